@@ -1,0 +1,130 @@
+"""Code emission: print the intermediate form with a language's printer and templates.
+
+Languages differ only in their printer (`kingen.printers`) and their jinja2 templates
+(`templates/<lang>/`). Files are rendered completely in memory, then written to
+temporary names and renamed into place only when all of them succeeded.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import jinja2
+
+from . import __version__, ir
+from .model import Robot
+from .printers import CPrinter, NumPyBatchPrinter, PythonPrinter
+
+LANGUAGES = ("c", "python")
+TOLERANCE = 1e-12
+SAMPLES = 1000
+
+
+def comment_text(text: str) -> str:
+    """Free text made safe for a C or Python comment: one line, no comment delimiters."""
+    text = re.sub(r"[\x00-\x1f\x7f\u2028\u2029]+", " ", text)
+    return text.replace("*/", "* /").replace("/*", "/ *").strip()
+
+
+@dataclass
+class PrintedFunction:
+    """An `ir.Function` printed for one language: strings only, for the templates."""
+
+    fn: ir.Function
+    body: list[tuple[str, str]]
+    writes: list[tuple[str, int, str]]
+
+
+def _print(fn: ir.Function, printer_cls, fmt_input) -> PrintedFunction:
+    names = {s: fmt_input(arr, i) for s, (arr, i) in fn.symbols.items()}
+    printer = printer_cls(names)
+    body = [(a.name.name, printer.doprint(a.expr)) for a in fn.body if isinstance(a, ir.Assign)]
+    writes = [(arr, i, printer.doprint(e)) for arr, i, e in fn.writes]
+    return PrintedFunction(fn, body, writes)
+
+
+def _environment() -> jinja2.Environment:
+    root = resources.files("kingen.templates")
+    loader = jinja2.FunctionLoader(lambda name: (root / name).read_text(encoding="utf-8"))
+    return jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
+                              keep_trailing_newline=True, trim_blocks=True,
+                              lstrip_blocks=True, autoescape=False)
+
+
+def _context(robot: Robot, fns: list[ir.Function], lang: str) -> dict:
+    model_file = Path(robot.path).name if robot.path else "<string>"
+    return {
+        "robot": robot,
+        "name": robot.name,
+        "macro": robot.name.upper(),
+        "version": __version__,
+        "model_file": comment_text(model_file),
+        "description": comment_text(robot.description or robot.name),
+        "manufacturer": comment_text(robot.manufacturer),
+        "units": comment_text(robot.units),
+        "sha256": robot.sha256,
+        "kind": "planar" if robot.planar else "spatial",
+        "convention": {"ets": "ETS", "standard": "standard DH",
+                       "modified": "modified DH"}[robot.convention],
+        "samples": SAMPLES,
+        "tolerance": f"{TOLERANCE:g}",
+        "lang": lang,
+        "ops": [(f.name, f.operation_count(), f.function_calls()) for f in fns],
+    }
+
+
+def render_c(robot: Robot, fns: list[ir.Function]) -> dict[str, str]:
+    env = _environment()
+    printed = [_print(f, CPrinter, lambda arr, i: f"{arr}[{i}]") for f in fns]
+    ctx = _context(robot, fns, "c") | {"functions": printed}
+    return {f"{robot.name}.h": env.get_template("c/header.h.j2").render(ctx),
+            f"{robot.name}.c": env.get_template("c/source.c.j2").render(ctx)}
+
+
+def render_python(robot: Robot, fns: list[ir.Function]) -> dict[str, str]:
+    env = _environment()
+    scalar = [_print(f, PythonPrinter, lambda arr, i: f"{arr}[{i}]") for f in fns]
+    batch = [_print(f, NumPyBatchPrinter, lambda arr, i: f"{arr}[{i}]") for f in fns]
+    ctx = _context(robot, fns, "python") | {"functions": list(zip(scalar, batch,
+                                                                  strict=True))}
+    return {f"{robot.name}.py": env.get_template("python/module.py.j2").render(ctx)}
+
+
+def render(robot: Robot, langs: tuple[str, ...] | list[str],
+           fns: list[ir.Function] | None = None) -> dict[str, str]:
+    """All files for `langs`, as name → text, nothing written."""
+    from .codegen import functions
+
+    fns = functions(robot) if fns is None else fns
+    files: dict[str, str] = {}
+    for lang in langs:
+        files |= render_c(robot, fns) if lang == "c" else render_python(robot, fns)
+    return files
+
+
+def write_files(files: dict[str, str], outdir: str | Path) -> list[Path]:
+    """Write all files or none: temporary names first, then rename into place."""
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    staged: list[tuple[str, Path]] = []
+    try:
+        for name, text in files.items():
+            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=out)
+            with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+                fh.write(text)
+            staged.append((tmp, out / name))
+        for tmp, final in staged:
+            os.replace(tmp, final)
+    finally:
+        for tmp, _ in staged:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+    return [final for _, final in staged]
+
+
+__all__ = ["render", "write_files", "comment_text", "LANGUAGES"]

@@ -1,0 +1,92 @@
+"""The one intermediate form every emitter prints.
+
+A `Function` is an ordered list of named assignments (`Assign`, temporaries found by
+`sympy.cse` over *all* outputs of the function at once) followed by the writes of its
+output arrays. `Branch` holds alternative assignment lists for solvers that need them.
+Emitters never see sympy structure beyond single expressions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+
+@dataclass(frozen=True)
+class Assign:
+    """``name = expr``; `name` is a temporary (a sympy Symbol)."""
+
+    name: sp.Symbol
+    expr: sp.Expr
+
+
+@dataclass(frozen=True)
+class Branch:
+    """``if cond: then else: otherwise`` over assignments (for solvers)."""
+
+    cond: sp.Expr
+    then: tuple[Assign | Branch, ...]
+    otherwise: tuple[Assign | Branch, ...] = ()
+
+
+@dataclass(frozen=True)
+class Array:
+    """A function argument: a flat array of `size` doubles, `shape` for documentation."""
+
+    name: str
+    shape: tuple[int, ...]
+    doc: str = ""
+
+    @property
+    def size(self) -> int:
+        n = 1
+        for s in self.shape:
+            n *= s
+        return n
+
+
+@dataclass
+class Function:
+    """A generated function: inputs, outputs, body and the output writes."""
+
+    name: str
+    doc: str
+    inputs: tuple[Array, ...]
+    outputs: tuple[Array, ...]
+    symbols: dict[sp.Symbol, tuple[str, int]]  # input symbol -> (array, flat index)
+    body: list[Assign | Branch] = field(default_factory=list)
+    writes: list[tuple[str, int, sp.Expr]] = field(default_factory=list)
+
+    def operation_count(self) -> int:
+        """Arithmetic operations and function calls (sympy's count_ops) of body + writes."""
+        exprs = [a.expr for a in self.body if isinstance(a, Assign)]
+        exprs += [w[2] for w in self.writes]
+        return int(sum(sp.count_ops(e) for e in exprs))
+
+    def function_calls(self) -> dict[str, int]:
+        """How many calls to each math function the body makes (e.g. sin, cos)."""
+        calls: dict[str, int] = {}
+        exprs = [a.expr for a in self.body if isinstance(a, Assign)] + [w[2] for w in
+                                                                       self.writes]
+        for e in exprs:
+            for f in e.atoms(sp.Function):
+                calls[f.func.__name__] = calls.get(f.func.__name__, 0) + 1
+        return dict(sorted(calls.items()))
+
+
+def build(name: str, doc: str, inputs: list[tuple[Array, list[sp.Symbol]]],
+          outputs: list[tuple[Array, list[sp.Expr]]], temp_prefix: str = "x") -> Function:
+    """Common-subexpression elimination over all outputs → a `Function`."""
+    symbols = {s: (arr.name, i) for arr, syms in inputs for i, s in enumerate(syms)}
+    flat = [sp.sympify(e) for _, exprs in outputs for e in exprs]
+    temps = sp.numbered_symbols(temp_prefix, real=True)
+    replacements, reduced = sp.cse(flat, symbols=temps, order="none")
+    fn = Function(name, doc, tuple(a for a, _ in inputs), tuple(a for a, _ in outputs),
+                  symbols, [Assign(s, e) for s, e in replacements])
+    k = 0
+    for arr, exprs in outputs:
+        for i in range(len(exprs)):
+            fn.writes.append((arr.name, i, reduced[k]))
+            k += 1
+    return fn

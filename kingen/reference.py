@@ -1,0 +1,88 @@
+"""Independent numeric forward kinematics (numpy), the oracle for all generated code.
+
+Plain products of link matrices, vectorised over configurations: ``T = base · A_1 ⋯
+A_N · tool``. DH models use the closed-form DH link matrix, ETS models the elementary
+matrices. It shares nothing with the symbolic path but the model data (as floats).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .model import ETS, Robot
+
+
+def _rot(axis: str, angle: np.ndarray) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    m = np.zeros(angle.shape + (4, 4))
+    m[..., 3, 3] = 1.0
+    i = "xyz".index(axis)
+    j, k = (i + 1) % 3, (i + 2) % 3
+    m[..., i, i] = 1.0
+    m[..., j, j], m[..., j, k], m[..., k, j], m[..., k, k] = c, -s, s, c
+    return m
+
+
+def _trans(axis: str, dist: np.ndarray) -> np.ndarray:
+    m = np.zeros(dist.shape + (4, 4))
+    m[..., [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
+    m[..., "xyz".index(axis), 3] = dist
+    return m
+
+
+def dh_standard(theta, d, a, alpha) -> np.ndarray:
+    """Rz(θ) Tz(d) Tx(a) Rx(α) in closed form."""
+    theta, d, a, alpha = np.broadcast_arrays(*(np.asarray(x, float) for x in (theta, d, a,
+                                                                              alpha)))
+    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+    m = np.zeros(theta.shape + (4, 4))
+    m[..., 0, :] = np.stack([ct, -st * ca, st * sa, a * ct], -1)
+    m[..., 1, :] = np.stack([st, ct * ca, -ct * sa, a * st], -1)
+    m[..., 2, 1], m[..., 2, 2], m[..., 2, 3] = sa, ca, d
+    m[..., 3, 3] = 1.0
+    return m
+
+
+def dh_modified(theta, d, a, alpha) -> np.ndarray:
+    """Rx(α) Tx(a) Rz(θ) Tz(d) in closed form (Craig)."""
+    theta, d, a, alpha = np.broadcast_arrays(*(np.asarray(x, float) for x in (theta, d, a,
+                                                                              alpha)))
+    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+    m = np.zeros(theta.shape + (4, 4))
+    m[..., 0, :] = np.stack([ct, -st, np.zeros_like(ct), a], -1)
+    m[..., 1, :] = np.stack([st * ca, ct * ca, -sa, -sa * d], -1)
+    m[..., 2, :] = np.stack([st * sa, ct * sa, ca, ca * d], -1)
+    m[..., 3, 3] = 1.0
+    return m
+
+
+def _ets_matrices(robot: Robot, ets: ETS, Q: np.ndarray) -> np.ndarray:
+    t = np.broadcast_to(np.eye(4), (Q.shape[0], 4, 4)).copy()
+    for e in ets:
+        if e.joint is not None:
+            v = -Q[:, e.joint] if e.flip else Q[:, e.joint]
+        else:
+            v = np.full(Q.shape[0], robot.numeric(e.value))
+        t = t @ (_rot(e.axis, v) if e.is_rotation else _trans(e.axis, v))
+    return t
+
+
+def fkine(robot: Robot, Q) -> np.ndarray:
+    """Poses for configurations `Q` of shape (M, N) or (N,): (M, 4, 4) or (M, 3, 3)."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    if Q.shape[1] != robot.n:
+        raise ValueError(f"expected {robot.n} joint values, got {Q.shape[1]}")
+    if robot.convention == "ets":
+        t = _ets_matrices(robot, robot.full_chain(), Q)
+    else:
+        t = _ets_matrices(robot, robot.base, Q)
+        link = dh_standard if robot.convention == "standard" else dh_modified
+        for j, lk in enumerate(robot.links):
+            v = (-Q[:, j] if lk.flip else Q[:, j]) + robot.numeric(lk.offset)
+            theta = v if lk.is_revolute else robot.numeric(lk.theta)
+            d = robot.numeric(lk.d) if lk.is_revolute else v
+            t = t @ link(theta, d, robot.numeric(lk.a), robot.numeric(lk.alpha))
+        t = t @ _ets_matrices(robot, robot.tool, Q)
+    if robot.planar:
+        return t[:, [0, 1, 3]][:, :, [0, 1, 3]]
+    return t

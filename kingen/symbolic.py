@@ -1,0 +1,75 @@
+"""Symbolic forward kinematics with sympy.
+
+T(q) is the product of the elementary transforms of ``base · links · tool``, built
+link by link from sparse elementary matrices, so that zeros and ones vanish as the
+product is formed and no `simplify()` is needed. `distribute(False)` keeps sympy from
+multiplying numeric constants into sums (``0.4318*(a + b)`` stays one product), which
+keeps the expressions in the nested, cheap-to-evaluate form of the chain product.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+from sympy.core.parameters import distribute
+
+from .model import ET, ETS, Robot
+
+
+def elementary(e: ET, planar: bool, numeric: dict[sp.Symbol, sp.Expr] | None = None
+               ) -> sp.Matrix:
+    """The homogeneous matrix of one elementary transform (3x3 planar, 4x4 spatial)."""
+    v = e.argument()
+    if numeric:
+        v = v.xreplace(numeric)
+    if planar:
+        if e.kind == "Rz":
+            c, s = sp.cos(v), sp.sin(v)
+            return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+        m = sp.eye(3)
+        m["xy".index(e.axis), 2] = v
+        return m
+    m = sp.eye(4)
+    i = "xyz".index(e.axis)
+    if e.is_rotation:
+        c, s = sp.cos(v), sp.sin(v)
+        j, k = (i + 1) % 3, (i + 2) % 3
+        m[j, j], m[j, k], m[k, j], m[k, k] = c, -s, s, c
+    else:
+        m[i, 3] = v
+    return m
+
+
+def _mul(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
+    """Matrix product that skips structural zeros and ones (cheap on sparse factors)."""
+    n = a.shape[0]
+    out = sp.zeros(n, n)
+    for r in range(n):
+        for c in range(n):
+            acc = sp.S.Zero
+            for k in range(n):
+                x, y = a[r, k], b[k, c]
+                if x == 0 or y == 0:
+                    continue
+                acc = acc + (y if x == 1 else x if y == 1 else x * y)
+            out[r, c] = acc
+    return out
+
+
+def chain_product(ets: ETS, numeric: dict[sp.Symbol, sp.Expr] | None = None) -> sp.Matrix:
+    """∏ elementary(e) over the chain, left to right."""
+    size = 3 if ets.planar else 4
+    with distribute(False):
+        t = sp.eye(size)
+        for e in ets:
+            t = _mul(t, elementary(e, ets.planar, numeric))
+    return t
+
+
+def numeric_constants(robot: Robot) -> dict[sp.Symbol, sp.Expr]:
+    """Named constants → their values, as given in the model (exact where exact)."""
+    return dict(robot.parameters)
+
+
+def fkine_sym(robot: Robot, symbolic: bool = False) -> sp.Matrix:
+    """Pose T(q) as a sympy Matrix; named constants substituted unless `symbolic`."""
+    return chain_product(robot.full_chain(), None if symbolic else numeric_constants(robot))
