@@ -1,0 +1,55 @@
+"""Test helpers: every way kingen evaluates a pose, and model loading."""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+import kingen
+from kingen import check, emit, reference
+from kingen.model import Robot, joint_symbol
+
+ROOT = Path(__file__).resolve().parent.parent
+MODELS = sorted((ROOT / "models").glob("*.yaml"))
+SHARED = ROOT.parent / "shared"
+ORACLE = SHARED / "oracle"
+
+_cache: dict[str, dict[str, Callable[[np.ndarray], np.ndarray]]] = {}
+_tmp = tempfile.TemporaryDirectory(prefix="kingen-tests-")
+
+
+def symbolic_fkine(robot: Robot) -> Callable[[np.ndarray], np.ndarray]:
+    """Evaluate the sympy T(q) (constants substituted) with lambdify, pose by pose."""
+    q = [joint_symbol(j) for j in range(robot.n)]
+    f = sp.lambdify(q, robot.fkine_sym().tolist(), modules="math")
+    return lambda Q: np.array([f(*row) for row in np.atleast_2d(Q).tolist()], dtype=float)
+
+
+def evaluators(robot: Robot) -> dict[str, Callable[[np.ndarray], np.ndarray]]:
+    """name → (Q of shape (M, N) → poses (M, 4, 4) or (M, 3, 3)) for every path."""
+    key = robot.sha256 + robot.name
+    if key not in _cache:
+        files = emit.render(robot, ["c", "python"])
+        work = Path(_tmp.name) / key
+        ffi, lib = check.compile_c(robot, files, work / "c")
+        (work / "py").mkdir(parents=True)
+        mod = check.import_python(robot, files, work / "py")
+        _cache[key] = {
+            "reference": lambda Q: reference.fkine(robot, Q),
+            "symbolic": symbolic_fkine(robot),
+            "C": lambda Q: check.c_fkine(ffi, lib, robot, np.atleast_2d(Q)),
+            "python": lambda Q: np.array([mod.fkine(list(q)) for q in np.atleast_2d(Q)]),
+            "python_batch": lambda Q: mod.fkine_batch(np.atleast_2d(Q)),
+        }
+    return _cache[key]
+
+
+PATHS = ["reference", "symbolic", "C", "python", "python_batch"]
+
+
+def load_model(name: str) -> Robot:
+    return kingen.load(ROOT / "models" / f"{name}.yaml")

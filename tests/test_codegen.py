@@ -1,0 +1,151 @@
+"""Generated code as a product: strict compilers, determinism, committed output current,
+self-contained C and Python, and the numerical check for every model."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import MODELS, ROOT
+
+import kingen
+from kingen import check, emit, reference
+
+STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wconversion",
+          "-Wdouble-promotion", "-Wstrict-prototypes", "-Wmissing-prototypes", "-Werror"]
+IDS = [m.stem for m in MODELS]
+
+
+@pytest.fixture(scope="module", params=MODELS, ids=IDS)
+def rendered(request):
+    robot = kingen.load(request.param)
+    return robot, emit.render(robot, ["c", "python"])
+
+
+@pytest.mark.parametrize("compiler", ["gcc", "clang"])
+def test_strict_compile_and_no_globals(rendered, compiler, tmp_path):
+    assert shutil.which(compiler), f"{compiler} is required (.ci/run installs it)"
+    robot, files = rendered
+    emit.write_files(files, tmp_path)
+    obj = tmp_path / "out.o"
+    subprocess.run([compiler, *STRICT, "-c", str(tmp_path / f"{robot.name}.c"), "-o",
+                    str(obj)], check=True, capture_output=True, text=True)
+    symbols = subprocess.run(["nm", "--defined-only", str(obj)], check=True,
+                             capture_output=True, text=True).stdout.split("\n")
+    kinds = {line.split()[1] for line in symbols if line.strip()}
+    # T: functions; r: the compiler's read-only constant pool. No data, no bss.
+    assert kinds <= {"T", "r"} and "T" in kinds, f"unexpected symbol kinds {kinds}"
+
+
+def test_c_depends_on_math_h_only(rendered):
+    robot, files = rendered
+    includes = re.findall(r"#include\s*(\S+)", files[f"{robot.name}.c"])
+    assert includes == ["<math.h>", f'"{robot.name}.h"']
+    assert "#include" not in files[f"{robot.name}.h"]
+    assert "malloc" not in files[f"{robot.name}.c"] and "static" not in files[f"{robot.name}.c"]
+
+
+def test_each_joint_sin_cos_once(rendered):
+    robot, files = rendered
+    src = files[f"{robot.name}.c"]
+    for f in ("sin", "cos"):
+        calls = re.findall(rf"\b{f}\(q\[(\d+)\]\)", src)
+        assert len(calls) == len(set(calls)), f"{f} of a joint computed twice"
+
+
+def test_header_comment(rendered):
+    robot, files = rendered
+    for text in files.values():
+        head = text[:1500]
+        assert f"kingen {kingen.__version__}" in head
+        assert robot.sha256 in head and f"{robot.name}.yaml" in head
+        assert "operations" in head and "--check" in head
+
+
+def test_numerical_check_passes(rendered):
+    robot, files = rendered
+    report = check.check(robot, files)
+    assert report.ok, report.table()
+    assert [r.samples for r in report.rows] == [1000 + len(robot.configs)] * 3
+
+
+def test_check_detects_a_wrong_constant():
+    """The check must fail if the generated code is wrong (here: one length altered)."""
+    robot = kingen.load(ROOT / "models" / "puma560.yaml")
+    files = emit.render(robot, ["c", "python"])
+    bad = {k: v.replace("0.4318", "0.4319") for k, v in files.items()}
+    report = check.check(robot, bad, count=50)
+    assert not report.ok and all(r.max_error > 1e-5 for r in report.rows)
+
+
+def test_committed_generated_is_current(rendered):
+    robot, files = rendered
+    for name, text in files.items():
+        committed = ROOT / "generated" / robot.name / name
+        assert committed.exists(), f"{committed} missing: regenerate generated/"
+        assert committed.read_text(encoding="utf-8") == text, f"{committed} is stale"
+
+
+def test_generated_folder_has_nothing_else():
+    names = {p.stem for p in MODELS}
+    assert {p.name for p in (ROOT / "generated").iterdir() if p.is_dir()} == names
+
+
+def test_output_is_deterministic_across_processes(tmp_path):
+    """Same model, different hash seeds and processes: byte-identical files."""
+    outs = []
+    for seed in ("0", "12345"):
+        out = tmp_path / seed
+        env = dict(os.environ, PYTHONHASHSEED=seed)
+        subprocess.run([sys.executable, "-m", "kingen.cli", str(ROOT / "models" /
+                        "puma560_ets.yaml"), "--out", str(out)], check=True, env=env,
+                       capture_output=True)
+        outs.append({p.name: p.read_bytes() for p in out.iterdir()})
+    assert outs[0] == outs[1] and len(outs[0]) == 3
+
+
+def test_generated_python_needs_only_math(tmp_path):
+    """Importable without kingen; the scalar function does not import numpy."""
+    gen = ROOT / "generated" / "puma560"
+    code = ("import sys; sys.path.insert(0, '.'); import puma560 as m; T = m.fkine([0.1]*6); "
+            "assert 'numpy' not in sys.modules and 'kingen' not in sys.modules; "
+            "print(repr(T))")
+    out = subprocess.run([sys.executable, "-I", "-c", code], cwd=gen, check=True,
+                         capture_output=True, text=True, env={"PATH": os.environ["PATH"]})
+    T = np.array(eval(out.stdout))  # noqa: S307 - our own repr of a nested list
+    robot = kingen.load(ROOT / "models" / "puma560.yaml")
+    np.testing.assert_allclose(T, reference.fkine(robot, [0.1] * 6)[0], atol=1e-15)
+
+
+def test_batch_shape_and_errors():
+    sys.path.insert(0, str(ROOT / "generated" / "planar2r"))
+    try:
+        import planar2r
+    finally:
+        sys.path.pop(0)
+    assert planar2r.fkine_batch(np.zeros((5, 2))).shape == (5, 3, 3)
+    with pytest.raises(ValueError, match=r"shape \(M, 2\)"):
+        planar2r.fkine_batch(np.zeros((5, 3)))
+
+
+def test_c_function_contract():
+    header = (ROOT / "generated" / "puma560" / "puma560.h").read_text()
+    assert "#define PUMA560_DOF 6" in header
+    assert "void puma560_fkine(const double q[PUMA560_DOF], double T[16]);" in header
+    planar = (ROOT / "generated" / "planar2r" / "planar2r.h").read_text()
+    assert "void planar2r_fkine(const double q[PLANAR2R_DOF], double T[9]);" in planar
+
+
+def test_generation_leaves_no_temporary_files(tmp_path):
+    robot = kingen.load(ROOT / "models" / "leg.yaml")
+    written = emit.write_files(emit.render(robot, ["c", "python"]), tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in written)
+
+
+__all__ = ["Path"]
