@@ -17,7 +17,7 @@ import yaml
 
 from .errors import ModelError
 from .expr import ExprError, parse_value
-from .model import KINDS, PLANAR_KINDS, ET, ETS, DHLink, Robot
+from .model import ET, ETS, KINDS, PLANAR_KINDS, DHLink, Robot
 
 FORMAT_VERSION = 1
 MAX_JOINTS = 64

@@ -12,9 +12,10 @@ import math
 
 import numpy as np
 import pytest
-from helpers import ORACLE, evaluators, load_model
 
 import kingen
+
+from helpers import ORACLE, evaluators, load_model
 
 ORACLE_FILES = sorted(ORACLE.glob("*.json"))
 TOL = 1e-12

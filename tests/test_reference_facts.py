@@ -11,6 +11,7 @@ import pytest
 import sympy as sp
 
 import kingen
+
 from helpers import ROOT, evaluators, load_model
 
 PI = math.pi
