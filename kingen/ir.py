@@ -75,18 +75,51 @@ class Function:
         return dict(sorted(calls.items()))
 
 
+def _toposort(assigns: list[Assign], known: set[sp.Symbol]) -> list[Assign]:
+    """Order assignments so each comes after what it uses; stable otherwise."""
+    defined = {a.name for a in assigns}
+    done = set(known)
+    pending = list(assigns)
+    ordered: list[Assign] = []
+    while pending:
+        for i, a in enumerate(pending):
+            if all(s in done or s not in defined for s in a.expr.free_symbols):
+                ordered.append(a)
+                done.add(a.name)
+                del pending[i]
+                break
+        else:
+            raise ValueError("circular definitions: " + ", ".join(str(a.name) for a in pending))
+    return ordered
+
+
 def build(name: str, doc: str, inputs: list[tuple[Array, list[sp.Symbol]]],
-          outputs: list[tuple[Array, list[sp.Expr]]], temp_prefix: str = "x") -> Function:
-    """Common-subexpression elimination over all outputs → a `Function`."""
+          outputs: list[tuple[Array, list[sp.Expr]]],
+          definitions: list[tuple[sp.Symbol, sp.Expr]] = (),  # type: ignore[assignment]
+          temp_prefix: str = "x") -> Function:
+    """Common-subexpression elimination over all outputs → a `Function`.
+
+    `definitions` are named intermediates (e.g. ``c_2_3 = c2*c3 - s2*s3``) that the
+    outputs refer to by symbol; they take part in the CSE and keep their names.
+    """
     symbols = {s: (arr.name, i) for arr, syms in inputs for i, s in enumerate(syms)}
-    flat = [sp.sympify(e) for _, exprs in outputs for e in exprs]
+    defs = list(definitions)
+    flat = [sp.sympify(e) for _, e in defs] + [sp.sympify(e) for _, exprs in outputs
+                                               for e in exprs]
     temps = sp.numbered_symbols(temp_prefix, real=True)
     replacements, reduced = sp.cse(flat, symbols=temps, order="none")
+    assigns = [Assign(s, e) for s, e in replacements]
+    assigns += [Assign(sym, reduced[i]) for i, (sym, _) in enumerate(defs)]
+    ordered = _toposort(assigns, set(symbols))
+    # Renumber temporaries in the order they are computed, for readable output.
+    fresh = sp.numbered_symbols(temp_prefix, real=True)
+    rename = {a.name: next(fresh) for a in ordered if a.name in {s for s, _ in replacements}}
+    body = [Assign(rename.get(a.name, a.name), a.expr.xreplace(rename)) for a in ordered]
     fn = Function(name, doc, tuple(a for a, _ in inputs), tuple(a for a, _ in outputs),
-                  symbols, [Assign(s, e) for s, e in replacements])
-    k = 0
+                  symbols, body)
+    k = len(defs)
     for arr, exprs in outputs:
         for i in range(len(exprs)):
-            fn.writes.append((arr.name, i, reduced[k]))
+            fn.writes.append((arr.name, i, reduced[k].xreplace(rename)))
             k += 1
     return fn

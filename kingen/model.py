@@ -123,7 +123,7 @@ class DHLink:
             seq = (*rz, *tz, ET("Tx", self.a), ET("Rx", self.alpha))
         else:
             seq = (ET("Rx", self.alpha), ET("Tx", self.a), *rz, *tz)
-        return tuple(e for e in seq if e.is_joint or e.value != 0)
+        return tuple(e for e in seq if e.is_joint or not e.value.is_zero)
 
 
 @dataclass
