@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import re
 import sys
 import tempfile
 from dataclasses import dataclass, field
@@ -25,6 +26,12 @@ class CheckRow:
     language: str
     samples: int
     max_error: float
+    tolerance: float = TOLERANCE
+    note: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.max_error <= self.tolerance
 
 
 @dataclass
@@ -35,16 +42,18 @@ class CheckReport:
 
     @property
     def ok(self) -> bool:
-        return all(r.max_error <= self.tolerance for r in self.rows)
+        return all(r.ok for r in self.rows)
 
     def table(self) -> str:
-        lines = [f"{'function':<16} {'language':<14} {'samples':>8} {'max abs error':>14}"]
+        lines = [f"{'function':<22} {'language':<14} {'samples':>8} {'max abs error':>14} "
+                 f"{'tolerance':>10}"]
         for r in self.rows:
-            flag = "" if r.max_error <= self.tolerance else "  FAIL"
-            lines.append(f"{r.function:<16} {r.language:<14} {r.samples:>8} "
-                         f"{r.max_error:>14.3e}{flag}")
+            flag = "" if r.ok else "  FAIL"
+            note = f"  {r.note}" if r.note else ""
+            lines.append(f"{r.function:<22} {r.language:<14} {r.samples:>8} "
+                         f"{r.max_error:>14.3e} {r.tolerance:>10.0e}{flag}{note}")
         verdict = "ok" if self.ok else "FAILED"
-        lines.append(f"{self.robot}: {verdict} (tolerance {self.tolerance:g})")
+        lines.append(f"{self.robot}: {verdict}")
         return "\n".join(lines)
 
 
@@ -61,6 +70,17 @@ def _unique_name(prefix: str, text: str) -> str:
     return f"{prefix}_{hashlib.sha256(text.encode()).hexdigest()[:12]}"
 
 
+def cdef_from_header(header: str) -> str:
+    """The generated header as cffi declarations: comments and preprocessor lines
+    dropped, integer macros (``PUMA560_DOF``) replaced by their values."""
+    macros = dict(re.findall(r"^#define\s+(\w+)\s+(\d+)\s*$", header, flags=re.M))
+    text = re.sub(r"/\*.*?\*/", "", header, flags=re.S)
+    text = "\n".join(line for line in text.splitlines() if not line.lstrip().startswith("#"))
+    for name, value in macros.items():
+        text = re.sub(rf"\b{name}\b", value, text)
+    return text
+
+
 def compile_c(robot: Robot, files: dict[str, str], workdir: Path):
     """Build the generated C as a cffi extension in `workdir`; returns its `lib`."""
     import cffi
@@ -71,8 +91,7 @@ def compile_c(robot: Robot, files: dict[str, str], workdir: Path):
         if name.endswith((".c", ".h")):
             (src_dir / name).write_text(text, encoding="utf-8")
     ffi = cffi.FFI()
-    decls = [f"void {robot.name}_fkine(const double *q, double *T);"]
-    ffi.cdef("\n".join(decls))
+    ffi.cdef(cdef_from_header(files[f"{robot.name}.h"]))
     modname = _unique_name(f"_kingen_{robot.name}", files[f"{robot.name}.c"])
     ffi.set_source(modname, f'#include "{robot.name}.h"',
                    sources=[str(src_dir / f"{robot.name}.c")], include_dirs=[str(src_dir)],
@@ -115,26 +134,59 @@ def c_fkine(ffi, lib, robot: Robot, Q: np.ndarray) -> np.ndarray:
     return out.reshape(-1, rows, cols)
 
 
+@dataclass
+class Built:
+    """The generated code, loaded: cffi `ffi`/`lib` for C, the Python module."""
+
+    robot: Robot
+    ffi: object = None
+    lib: object = None
+    py: object = None
+
+
+def check_fkine(built: Built, Q: np.ndarray) -> list[CheckRow]:
+    """fkine in every language against `reference.fkine`."""
+    robot = built.robot
+    expected = reference.fkine(robot, Q)
+    rows = []
+    if built.lib is not None:
+        got = c_fkine(built.ffi, built.lib, robot, Q)
+        rows.append(CheckRow("fkine", "C", len(Q), _err(got, expected)))
+    if built.py is not None:
+        got = np.array([built.py.fkine(q.tolist()) for q in Q])
+        rows.append(CheckRow("fkine", "Python", len(Q), _err(got, expected)))
+        got = built.py.fkine_batch(Q)
+        rows.append(CheckRow("fkine_batch", "Python/numpy", len(Q), _err(got, expected)))
+    return rows
+
+
+def checkers() -> list:
+    """Every check, in report order: one per generated capability."""
+    from . import ikine, ikine_num, jacobian
+
+    return [check_fkine, jacobian.check_rows, ikine.check_rows, ikine_num.check_rows]
+
+
+def build(robot: Robot, files: dict[str, str], workdir: Path) -> Built:
+    """Compile and import whatever languages `files` holds."""
+    built = Built(robot)
+    if f"{robot.name}.c" in files:
+        built.ffi, built.lib = compile_c(robot, files, workdir / "c")
+    if f"{robot.name}.py" in files:
+        (workdir / "py").mkdir(parents=True, exist_ok=True)
+        built.py = import_python(robot, files, workdir / "py")
+    return built
+
+
 def check(robot: Robot, files: dict[str, str], count: int = 1000, seed: int = 1,
           tolerance: float = TOLERANCE) -> CheckReport:
     """Compare every generated language in `files` with the numpy reference."""
     Q = sample_configurations(robot, count, seed)
-    expected = reference.fkine(robot, Q)
     report = CheckReport(robot.name, tolerance)
     with tempfile.TemporaryDirectory(prefix="kingen-check-") as tmp:
-        work = Path(tmp)
-        if f"{robot.name}.c" in files:
-            ffi, lib = compile_c(robot, files, work / "c")
-            got = c_fkine(ffi, lib, robot, Q)
-            report.rows.append(CheckRow("fkine", "C", len(Q), _err(got, expected)))
-        if f"{robot.name}.py" in files:
-            (work / "py").mkdir()
-            mod = import_python(robot, files, work / "py")
-            got = np.array([mod.fkine(q.tolist()) for q in Q])
-            report.rows.append(CheckRow("fkine", "Python", len(Q), _err(got, expected)))
-            got = mod.fkine_batch(Q)
-            report.rows.append(CheckRow("fkine_batch", "Python/numpy", len(Q),
-                                        _err(got, expected)))
+        built = build(robot, files, Path(tmp))
+        for checker in checkers():
+            report.rows.extend(checker(built, Q))
     return report
 
 

@@ -91,5 +91,9 @@ def fkine_function(robot: Robot) -> ir.Function:
 
 
 def functions(robot: Robot) -> list[ir.Function]:
-    """Every function kingen generates for `robot`, in emission order."""
-    return [fkine_function(robot)]
+    """Every function kingen generates for `robot`, in emission order (a function may
+    call those before it: the numerical IK calls fkine and jacob0)."""
+    from . import ikine, ikine_num, jacobian
+
+    return [fkine_function(robot), *jacobian.functions(robot), *ikine.functions(robot),
+            *ikine_num.functions(robot)]

@@ -57,6 +57,10 @@ class Function:
     symbols: dict[sp.Symbol, tuple[str, int]]  # input symbol -> (array, flat index)
     body: list[Assign | Branch] = field(default_factory=list)
     writes: list[tuple[str, int, sp.Expr]] = field(default_factory=list)
+    # How the templates print it: "expr" is straight-line code writing the outputs;
+    # other kinds (templates/<lang>/kinds/<kind>.*.j2) wrap the body, using `extra`.
+    kind: str = "expr"
+    extra: dict = field(default_factory=dict)
 
     def operation_count(self) -> int:
         """Arithmetic operations and function calls (sympy's count_ops) of body + writes."""
