@@ -27,6 +27,8 @@ commands:
                              into generated/<name>/)
   kingen show MODEL.yaml     print the model: DH table or ETS, structure, base, tool
   kingen factor ETS|MODEL    factorise an ETS into DH form (see kingen factor --help)
+  kingen ik MODEL.yaml [--show|--latex]
+                             print the derived closed-form inverse kinematics
 
 exit status: 0 success, 1 generated code failed its check, 2 bad input or usage
 """
@@ -86,13 +88,30 @@ def _show(argv: list[str]) -> int:
     return EXIT_OK
 
 
+def _ik(argv: list[str]) -> int:
+    from .ikine import solve_for
+    from .parse import load
+
+    p = _Parser(prog="kingen ik", description="Derive the closed-form inverse kinematics "
+                "of a model and print the solution steps (the class recognised, the branch "
+                "signs and every step as q = …).")
+    p.add_argument("model", metavar="MODEL.yaml")
+    p.add_argument("--show", action="store_true", help="print the steps (the default)")
+    p.add_argument("--latex", action="store_true", help="print the steps as LaTeX")
+    args = p.parse_args(argv)
+    sol = solve_for(load(args.model))
+    print("\n".join(sol.latex()) if args.latex else sol.describe())
+    return EXIT_OK
+
+
 def _factor(argv: list[str]) -> int:
     from .factor import cli
 
     return cli(argv)
 
 
-COMMANDS: dict[str, Callable[[list[str]], int]] = {"show": _show, "factor": _factor}
+COMMANDS: dict[str, Callable[[list[str]], int]] = {"show": _show, "factor": _factor,
+                                                    "ik": _ik}
 
 
 def main(argv: list[str] | None = None) -> int:

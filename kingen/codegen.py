@@ -18,8 +18,10 @@ def fold_constants(expr: sp.Expr) -> sp.Expr:
     of a number (C99 has no M_PI, M_SQRT2).
     """
     with distribute(False):  # keep 0.4318*(a + b) a product, as the chain built it
-        return sp.sympify(expr).replace(lambda e: e.is_number and not e.is_Number,
-                                        lambda e: sp.Float(e.evalf(30), 30))
+        return sp.sympify(expr).replace(
+            lambda e: e.is_number and not e.is_Integer and not e.is_Float
+            and not isinstance(e, sp.core.numbers.NaN),
+            lambda e: sp.Float(e.evalf(30), 30))
 
 
 def _sum_key(term: sp.Expr) -> tuple[int, str]:

@@ -18,7 +18,7 @@ import jinja2
 
 from . import __version__, ir
 from .model import Robot
-from .printers import CPrinter, NumPyBatchPrinter, PythonPrinter
+from .printers import CPrinter, NumPyBatchPrinter, PythonPrinter, float_literal
 
 LANGUAGES = ("c", "python")
 TOLERANCE = 1e-12
@@ -48,12 +48,20 @@ def _print(fn: ir.Function, printer_cls, fmt_input) -> PrintedFunction:
     return PrintedFunction(fn, body, writes)
 
 
+def _template_root():
+    """templates/ of this source tree when run from a checkout, else the installed copy."""
+    here = Path(__file__).resolve().parent.parent / "templates"
+    return here if (here / "c" / "header.h.j2").is_file() else resources.files("kingen.templates")
+
+
 def _environment() -> jinja2.Environment:
-    root = resources.files("kingen.templates")
+    root = _template_root()
     loader = jinja2.FunctionLoader(lambda name: (root / name).read_text(encoding="utf-8"))
-    return jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
-                              keep_trailing_newline=True, trim_blocks=True,
-                              lstrip_blocks=True, autoescape=False)
+    env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
+                             keep_trailing_newline=True, trim_blocks=True,
+                             lstrip_blocks=True, autoescape=False)
+    env.filters["num"] = float_literal
+    return env
 
 
 def _context(robot: Robot, fns: list[ir.Function], lang: str) -> dict:

@@ -13,6 +13,77 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 
+class acos_clamped(sp.Function):  # noqa: N801 - printed as a function name
+    """acos(u) for |u| ≤ 1 + tol (clamped to ±1 at the workspace boundary), NaN beyond.
+
+    Arguments: (u, tol). Opaque to sympy (no automatic simplification), printed by each
+    language's printer."""
+
+    nargs = 2
+
+    def _eval_evalf(self, prec):
+        return _numeric(self, prec)
+
+    def _sympystr(self, printer):
+        return f"acos({printer._print(self.args[0])})"
+
+    def _latex(self, printer):
+        return rf"\operatorname{{acos}}\left({printer._print(self.args[0])}\right)"
+
+
+class sqrt_clamped(sp.Function):  # noqa: N801
+    """sqrt(x) for x ≥ −tol (0 for the rounding residue below 0), NaN below.
+
+    Arguments: (x, tol)."""
+
+    nargs = 2
+
+    def _eval_evalf(self, prec):
+        return _numeric(self, prec)
+
+    def _sympystr(self, printer):
+        return f"sqrt({printer._print(self.args[0])})"
+
+    def _latex(self, printer):
+        return rf"\sqrt{{{printer._print(self.args[0])}}}"
+
+
+class wrap_angle(sp.Function):  # noqa: N801
+    """An angle in (−3π, 3π] wrapped to (−π, π]."""
+
+    nargs = 1
+
+    def _eval_evalf(self, prec):
+        return _numeric(self, prec)
+
+    def _sympystr(self, printer):
+        return f"wrap({printer._print(self.args[0])})"
+
+
+def _numeric(f: sp.Function, prec: int) -> sp.Expr | None:
+    """evalf of a guarded function with numeric arguments (constant folding)."""
+    if not all(a.is_number for a in f.args):
+        return None
+    value = guard_math()[type(f).__name__](*(float(a.evalf(prec)) for a in f.args))
+    return sp.nan if value != value else sp.Float(value, 30)
+
+
+def guard_math(nan: float = float("nan")) -> dict:
+    """Python implementations of the guarded functions (for lambdify)."""
+    import math
+
+    def acos_c(u, tol):
+        return math.acos(min(max(u, -1.0), 1.0)) if abs(u) <= 1 + tol else nan
+
+    def sqrt_c(x, tol):
+        return math.sqrt(max(x, 0.0)) if x >= -tol else nan
+
+    def wrap(x):
+        return x - 2 * math.pi if x > math.pi else x + 2 * math.pi if x <= -math.pi else x
+
+    return {"acos_clamped": acos_c, "sqrt_clamped": sqrt_c, "wrap_angle": wrap}
+
+
 @dataclass(frozen=True)
 class Assign:
     """``name = expr``; `name` is a temporary (a sympy Symbol)."""
@@ -97,6 +168,19 @@ def _toposort(assigns: list[Assign], known: set[sp.Symbol]) -> list[Assign]:
     return ordered
 
 
+def _live(assigns: list[Assign], results: list[sp.Expr]) -> list[Assign]:
+    """Drop assignments no output depends on (dead code warns in C)."""
+    need: set[sp.Symbol] = set()
+    for e in results:
+        need |= e.free_symbols
+    keep: list[Assign] = []
+    for a in reversed(assigns):
+        if a.name in need:
+            keep.append(a)
+            need |= a.expr.free_symbols
+    return keep[::-1]
+
+
 def build(name: str, doc: str, inputs: list[tuple[Array, list[sp.Symbol]]],
           outputs: list[tuple[Array, list[sp.Expr]]],
           definitions: list[tuple[sp.Symbol, sp.Expr]] = (),  # type: ignore[assignment]
@@ -114,7 +198,7 @@ def build(name: str, doc: str, inputs: list[tuple[Array, list[sp.Symbol]]],
     replacements, reduced = sp.cse(flat, symbols=temps, order="none")
     assigns = [Assign(s, e) for s, e in replacements]
     assigns += [Assign(sym, reduced[i]) for i, (sym, _) in enumerate(defs)]
-    ordered = _toposort(assigns, set(symbols))
+    ordered = _live(_toposort(assigns, set(symbols)), list(reduced[len(defs):]))
     # Renumber temporaries in the order they are computed, for readable output.
     fresh = sp.numbered_symbols(temp_prefix, real=True)
     rename = {a.name: next(fresh) for a in ordered if a.name in {s for s, _ in replacements}}

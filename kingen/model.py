@@ -186,6 +186,13 @@ class Robot:
 
         return fkine_sym(self, symbolic=symbolic)
 
+    def ikine_sym(self):
+        """The closed-form IK as ordered solution steps (`kingen.ikine.Solution`):
+        ``.steps``, ``.describe()``, ``.latex()``; raises IKError outside its classes."""
+        from .ikine import solve_for
+
+        return solve_for(self)
+
     def describe(self) -> str:
         from .show import describe
 

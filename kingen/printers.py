@@ -48,16 +48,84 @@ class _Names:
         return super()._print_Pow(expr)  # type: ignore[misc]
 
 
-class CPrinter(_Names, C99CodePrinter):
+class _Guards:
+    """Printing of kingen.ir's guarded functions as conditional expressions."""
+
+    def _cond(self, c: str, a: str, b: str) -> str:
+        raise NotImplementedError
+
+    def _nan(self) -> str:
+        raise NotImplementedError
+
+    def _fn(self, name: str) -> str:
+        return name
+
+    def _print_acos_clamped(self, expr) -> str:
+        u, tol = (self._print(a) for a in expr.args)
+        acos, fmin, fmax, fabs = (self._fn(n) for n in ("acos", "fmin", "fmax", "fabs"))
+        return self._cond(f"{fabs}({u}) <= 1.0 + ({tol})",
+                          f"{acos}({fmin}({fmax}({u}, -1.0), 1.0))", self._nan())
+
+    def _print_sqrt_clamped(self, expr) -> str:
+        x, tol = (self._print(a) for a in expr.args)
+        sqrt, fmax = self._fn("sqrt"), self._fn("fmax")
+        return self._cond(f"{x} >= -({tol})", f"{sqrt}({fmax}({x}, 0.0))", self._nan())
+
+    def _print_wrap_angle(self, expr) -> str:
+        x = self._print(expr.args[0])
+        pi, two = float_literal(3.141592653589793), float_literal(6.283185307179586)
+        return self._cond(f"{x} > {pi}", f"{x} - {two}",
+                          self._cond(f"{x} <= -{pi}", f"{x} + {two}", x))
+
+
+class CPrinter(_Guards, _Names, C99CodePrinter):
     """C99 expressions over `double`."""
 
+    def _cond(self, c: str, a: str, b: str) -> str:
+        return f"(({c}) ? ({a}) : ({b}))"
 
-class PythonPrinter(_Names, PythonCodePrinter):
+    def _nan(self) -> str:
+        return "(double)NAN"
+
+    def _print_NaN(self, expr) -> str:
+        return "(double)NAN"  # NAN is a float constant: no silent promotion
+
+    def _print_Piecewise(self, expr: sp.Piecewise) -> str:
+        """Inline nested conditionals: ``((c1) ? (e1) : ((c2) ? (e2) : (e3)))``."""
+        *pairs, (last, cond) = expr.args
+        if cond is not sp.true:
+            raise ValueError("Piecewise needs a final (expr, True) branch")
+        out = self._print(last)
+        for e, c in reversed(pairs):
+            out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
+        return out
+
+
+class PythonPrinter(_Guards, _Names, PythonCodePrinter):
     """Scalar Python using only `math`."""
 
+    def _cond(self, c: str, a: str, b: str) -> str:
+        return f"(({a}) if ({c}) else ({b}))"
 
-class NumPyBatchPrinter(_Names, NumPyPrinter):
+    def _nan(self) -> str:
+        return "math.nan"
+
+    def _fn(self, name: str) -> str:
+        return {"fmin": "min", "fmax": "max", "fabs": "abs"}.get(name, f"math.{name}")
+
+
+class NumPyBatchPrinter(_Guards, _Names, NumPyPrinter):
     """Vectorised Python over numpy arrays (one joint per row of `q`)."""
+
+    def _cond(self, c: str, a: str, b: str) -> str:
+        return f"numpy.where({c}, {a}, {b})"
+
+    def _nan(self) -> str:
+        return "numpy.nan"
+
+    def _fn(self, name: str) -> str:
+        return {"fmin": "numpy.minimum", "fmax": "numpy.maximum", "fabs": "numpy.abs",
+                "acos": "numpy.arccos"}.get(name, f"numpy.{name}")
 
     def __init__(self, names: dict[sp.Symbol, str]):
         super().__init__(names, {"fully_qualified_modules": True})

@@ -73,7 +73,10 @@ def test_numerical_check_passes(rendered):
     robot, files = rendered
     report = check.check(robot, files)
     assert report.ok, report.table()
-    assert [r.samples for r in report.rows] == [1000 + len(robot.configs)] * 3
+    fk = [r for r in report.rows if r.function.startswith("fkine")]
+    assert [r.samples for r in fk] == [1000 + len(robot.configs)] * 3
+    ik = [r for r in report.rows if r.function.startswith("ikine")]
+    assert all(r.samples >= 10_000 for r in ik)
 
 
 def test_check_detects_a_wrong_constant():
@@ -82,7 +85,8 @@ def test_check_detects_a_wrong_constant():
     files = emit.render(robot, ["c", "python"])
     bad = {k: v.replace("0.4318", "0.4319") for k, v in files.items()}
     report = check.check(robot, bad, count=50)
-    assert not report.ok and all(r.max_error > 1e-5 for r in report.rows)
+    fk = [r for r in report.rows if r.function.startswith("fkine")]
+    assert not report.ok and len(fk) == 3 and all(r.max_error > 1e-5 for r in fk)
 
 
 def test_committed_generated_is_current(rendered):

@@ -4,6 +4,8 @@
  *   (sha256 3d770ca0b5b2ac9483f483e0b9d6de7680f5f98d27d06a057be894cdcb650c7c); spatial, standard DH, 4 joints RRPR, lengths in m.
  * Operations after common-subexpression elimination:
  *   cobra600_fkine: 27 operations (3 cos, 3 sin)
+ *   cobra600_ikine: 118 operations (1 acos_clamped, 4 atan2, 4 cos, 4 sin, 6 wrap_angle)
+ *   cobra600_ikine_config: 65 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 3 wrap_angle)
  * Checked by `kingen cobra600.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -42,4 +44,159 @@ void cobra600_fkine(const double q[COBRA600_DOF], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+}
+
+int cobra600_target_valid(const double T[16])
+{
+    int i;
+    for (i = 0; i < 16; ++i) {
+        if (!isfinite(T[i])) {
+            return 0;
+        }
+    }
+    {
+        int r, c, k;
+        for (r = 0; r < 3; ++r) {
+            for (c = 0; c < 3; ++c) {
+                double dot = 0.0;
+                for (k = 0; k < 3; ++k) {
+                    dot += T[k * 4 + r] * T[k * 4 + c];
+                }
+                if (fabs(dot - (r == c ? 1.0 : 0.0)) > 1e-9) {
+                    return 0;
+                }
+            }
+        }
+    }
+    return 1;
+}
+
+int cobra600_within_limits(const double q[COBRA600_DOF])
+{
+    return (q[0] >= -0.8726646259971648 && q[0] <= 0.8726646259971648) &&
+           (q[1] >= -1.53588974175501 && q[1] <= 1.53588974175501) &&
+           (q[2] >= 0.0 && q[2] <= 0.21) &&
+           (q[3] >= -6.283185307179586 && q[3] <= 6.283185307179586);
+}
+
+int cobra600_ikine(const double T[16], double q[COBRA600_NSOL][COBRA600_DOF])
+{
+    int k, j, n = 0;
+    if (!cobra600_target_valid(T)) {
+        for (k = 0; k < COBRA600_NSOL; ++k) {
+            for (j = 0; j < COBRA600_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double x0 = ((fabs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014, -1.0), 1.0))) : ((double)NAN));
+        const double x1 = 0.325*T[7];
+        const double x2 = 0.325*T[3];
+        const double q3 = 0.387 - 1.0*T[11];
+        const double q2_p = x0;
+        const double x3 = cos(q2_p);
+        const double x4 = 0.275*x3;
+        const double x5 = sin(q2_p);
+        const double x6 = 0.275*x5;
+        const double q1_p = atan2(-T[3]*x6 + T[7]*x4 + x1, T[3]*x4 + T[7]*x6 + x2);
+        const double x7 = cos(q1_p);
+        const double x8 = x3*x7;
+        const double x9 = x5*x7;
+        const double x10 = sin(q1_p);
+        const double x11 = x10*x3;
+        const double x12 = x10*x5;
+        const double R_0_p = -T[0]*x12 + T[0]*x8 + T[4]*x11 + T[4]*x9;
+        const double R_1_p = -T[1]*x12 + T[1]*x8 + T[5]*x11 + T[5]*x9;
+        const double R_3_p = T[0]*x11 + T[0]*x9 + T[4]*x12 - T[4]*x8;
+        const double R_4_p = T[1]*x11 + T[1]*x9 + T[5]*x12 - T[5]*x8;
+        const double q4_p = atan2(-R_1_p + R_3_p, R_0_p + R_4_p);
+        const double q2_m = -x0;
+        const double x13 = cos(q2_m);
+        const double x14 = 0.275*x13;
+        const double x15 = sin(q2_m);
+        const double x16 = 0.275*x15;
+        const double q1_m = atan2(-T[3]*x16 + T[7]*x14 + x1, T[3]*x14 + T[7]*x16 + x2);
+        const double x17 = cos(q1_m);
+        const double x18 = x13*x17;
+        const double x19 = x15*x17;
+        const double x20 = sin(q1_m);
+        const double x21 = x13*x20;
+        const double x22 = x15*x20;
+        const double R_0_m = T[0]*x18 - T[0]*x22 + T[4]*x19 + T[4]*x21;
+        const double R_1_m = T[1]*x18 - T[1]*x22 + T[5]*x19 + T[5]*x21;
+        const double R_3_m = T[0]*x19 + T[0]*x21 - T[4]*x18 + T[4]*x22;
+        const double R_4_m = T[1]*x19 + T[1]*x21 - T[5]*x18 + T[5]*x22;
+        const double q4_m = atan2(-R_1_m + R_3_m, R_0_m + R_4_m);
+        q[0][0] = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
+        q[0][2] = q3;
+        q[0][3] = ((q4_p > 3.141592653589793) ? (q4_p - 6.283185307179586) : (((q4_p <= -3.141592653589793) ? (q4_p + 6.283185307179586) : (q4_p))));
+        q[1][0] = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        q[1][1] = ((q2_m > 3.141592653589793) ? (q2_m - 6.283185307179586) : (((q2_m <= -3.141592653589793) ? (q2_m + 6.283185307179586) : (q2_m))));
+        q[1][2] = q3;
+        q[1][3] = ((q4_m > 3.141592653589793) ? (q4_m - 6.283185307179586) : (((q4_m <= -3.141592653589793) ? (q4_m + 6.283185307179586) : (q4_m))));
+    }
+    for (k = 0; k < COBRA600_NSOL; ++k) {
+        int ok = 1;
+        for (j = 0; j < COBRA600_DOF; ++j) {
+            ok = ok && isfinite(q[k][j]);
+        }
+        if (ok) {
+            ++n;
+        } else {
+            for (j = 0; j < COBRA600_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+int cobra600_ikine_config(const double T[16], unsigned config, double q[COBRA600_DOF])
+{
+    int j, ok = 1;
+    double sigma[1];
+    if (config >= COBRA600_NSOL || !cobra600_target_valid(T)) {
+        for (j = 0; j < COBRA600_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    sigma[0] = (((config >> 0) & 1u)) ? -1.0 : 1.0;
+    {
+        const double q3 = 0.387 - 1.0*T[11];
+        const double q2 = sigma[0]*((fabs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014, -1.0), 1.0))) : ((double)NAN));
+        const double x0 = cos(q2);
+        const double x1 = 0.275*x0;
+        const double x2 = sin(q2);
+        const double x3 = 0.275*x2;
+        const double q1 = atan2(-T[3]*x3 + T[7]*x1 + 0.325*T[7], T[3]*x1 + 0.325*T[3] + T[7]*x3);
+        const double x4 = cos(q1);
+        const double x5 = x0*x4;
+        const double x6 = x2*x4;
+        const double x7 = sin(q1);
+        const double x8 = x0*x7;
+        const double x9 = x2*x7;
+        const double R_0 = T[0]*x5 - T[0]*x9 + T[4]*x6 + T[4]*x8;
+        const double R_1 = T[1]*x5 - T[1]*x9 + T[5]*x6 + T[5]*x8;
+        const double R_3 = T[0]*x6 + T[0]*x8 - T[4]*x5 + T[4]*x9;
+        const double R_4 = T[1]*x6 + T[1]*x8 - T[5]*x5 + T[5]*x9;
+        const double q4 = atan2(-R_1 + R_3, R_0 + R_4);
+        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
+        q[2] = q3;
+        q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
+    }
+    for (j = 0; j < COBRA600_DOF; ++j) {
+        ok = ok && isfinite(q[j]);
+    }
+    if (!ok) {
+        for (j = 0; j < COBRA600_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    return 0;
 }

@@ -4,6 +4,8 @@
  *   (sha256 3d770ca0b5b2ac9483f483e0b9d6de7680f5f98d27d06a057be894cdcb650c7c); spatial, standard DH, 4 joints RRPR, lengths in m.
  * Operations after common-subexpression elimination:
  *   cobra600_fkine: 27 operations (3 cos, 3 sin)
+ *   cobra600_ikine: 118 operations (1 acos_clamped, 4 atan2, 4 cos, 4 sin, 6 wrap_angle)
+ *   cobra600_ikine_config: 65 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 3 wrap_angle)
  * Checked by `kingen cobra600.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -18,5 +20,27 @@
 
 /* Pose of the tool frame, base and tool included: 4x4 homogeneous matrix, row-major. */
 void cobra600_fkine(const double q[COBRA600_DOF], double T[16]);
+
+/* Closed-form inverse kinematics (SCARA), 2 configurations.
+ * Target: pose T[16] (4x4 row-major); x, y, z and yaw are solved, roll and pitch ignored.
+ * Configuration k, bit b of k:
+ *   bit 0: elbow branch (0 +, 1 -: the sign of the acos/sqrt term)
+ *   configurations: 0 = +, 1 = -
+ * Unreachable targets and invalid input (NaN, Inf, a non-orthonormal rotation) give
+ * NaN rows. Angles are wrapped to (-pi, pi]; joint limits are not applied (see
+ * cobra600_within_limits). */
+#define COBRA600_NSOL 2
+
+/* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
+int cobra600_target_valid(const double T[16]);
+
+/* 1 if every joint of q is within the model's joint limits, else 0. */
+int cobra600_within_limits(const double q[COBRA600_DOF]);
+
+/* All 2 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
+int cobra600_ikine(const double T[16], double q[COBRA600_NSOL][COBRA600_DOF]);
+
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+int cobra600_ikine_config(const double T[16], unsigned config, double q[COBRA600_DOF]);
 
 #endif /* COBRA600_KINGEN_H */

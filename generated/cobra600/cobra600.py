@@ -3,6 +3,8 @@
 #   (sha256 3d770ca0b5b2ac9483f483e0b9d6de7680f5f98d27d06a057be894cdcb650c7c); spatial, standard DH, 4 joints RRPR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 27 operations (3 cos, 3 sin)
+#   ikine: 118 operations (1 acos_clamped, 4 atan2, 4 cos, 4 sin, 6 wrap_angle)
+#   ikine_config: 65 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 3 wrap_angle)
 # Checked by `kingen cobra600.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -75,3 +77,180 @@ def fkine_batch(Q):
     T[:, 3, 2] = 0.0
     T[:, 3, 3] = 1.0
     return T
+
+NSOL = 2
+# Configuration k: bit b of k selects the second letter of branch b (elbow).
+CONFIGS = ['+', '-']
+LIMITS = [(-0.8726646259971648, 0.8726646259971648), (-1.53588974175501, 1.53588974175501), (0.0, 0.21), (-6.283185307179586, 6.283185307179586)]
+
+
+def _target(target, size):
+    """A target as a flat list: accepts nested rows (as fkine returns) or flat values."""
+    flat = [float(v) for row in target for v in (row if hasattr(row, "__len__") else [row])]
+    if len(flat) != size:
+        raise ValueError(f"expected a target of {size} values, got {len(flat)}")
+    return flat
+
+
+def target_valid(T):
+    """True if the target is finite and its rotation orthonormal within 1e-9."""
+    T = _target(T, 16)
+    if not all(math.isfinite(v) for v in T):
+        return False
+    for r in range(3):
+        for c in range(3):
+            dot = sum(T[k * 4 + r] * T[k * 4 + c] for k in range(3))
+            if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
+                return False
+    return True
+
+
+def within_limits(q):
+    """True if every joint of q is within the model's joint limits."""
+    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+
+
+def ikine(T):
+    """All 2 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+
+    T: pose T[16] (4x4 row-major). Returns NSOL rows of DOF joint values (NaN rows invalid).
+    """
+    T = _target(T, 16)
+    if not target_valid(T):
+        return [[math.nan] * DOF for _ in range(NSOL)]
+    x0 = ((math.acos(min(max(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014, -1.0), 1.0))) if (abs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) else (math.nan))
+    x1 = 0.325*T[7]
+    x2 = 0.325*T[3]
+    q3 = 0.387 - 1.0*T[11]
+    q2_p = x0
+    x3 = math.cos(q2_p)
+    x4 = 0.275*x3
+    x5 = math.sin(q2_p)
+    x6 = 0.275*x5
+    q1_p = math.atan2(-T[3]*x6 + T[7]*x4 + x1, T[3]*x4 + T[7]*x6 + x2)
+    x7 = math.cos(q1_p)
+    x8 = x3*x7
+    x9 = x5*x7
+    x10 = math.sin(q1_p)
+    x11 = x10*x3
+    x12 = x10*x5
+    R_0_p = -T[0]*x12 + T[0]*x8 + T[4]*x11 + T[4]*x9
+    R_1_p = -T[1]*x12 + T[1]*x8 + T[5]*x11 + T[5]*x9
+    R_3_p = T[0]*x11 + T[0]*x9 + T[4]*x12 - T[4]*x8
+    R_4_p = T[1]*x11 + T[1]*x9 + T[5]*x12 - T[5]*x8
+    q4_p = math.atan2(-R_1_p + R_3_p, R_0_p + R_4_p)
+    q2_m = -x0
+    x13 = math.cos(q2_m)
+    x14 = 0.275*x13
+    x15 = math.sin(q2_m)
+    x16 = 0.275*x15
+    q1_m = math.atan2(-T[3]*x16 + T[7]*x14 + x1, T[3]*x14 + T[7]*x16 + x2)
+    x17 = math.cos(q1_m)
+    x18 = x13*x17
+    x19 = x15*x17
+    x20 = math.sin(q1_m)
+    x21 = x13*x20
+    x22 = x15*x20
+    R_0_m = T[0]*x18 - T[0]*x22 + T[4]*x19 + T[4]*x21
+    R_1_m = T[1]*x18 - T[1]*x22 + T[5]*x19 + T[5]*x21
+    R_3_m = T[0]*x19 + T[0]*x21 - T[4]*x18 + T[4]*x22
+    R_4_m = T[1]*x19 + T[1]*x21 - T[5]*x18 + T[5]*x22
+    q4_m = math.atan2(-R_1_m + R_3_m, R_0_m + R_4_m)
+    q = [
+        [((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p)))), ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p)))), q3, ((q4_p - 6.283185307179586) if (q4_p > 3.141592653589793) else (((q4_p + 6.283185307179586) if (q4_p <= -3.141592653589793) else (q4_p))))],
+        [((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m)))), ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m)))), q3, ((q4_m - 6.283185307179586) if (q4_m > 3.141592653589793) else (((q4_m + 6.283185307179586) if (q4_m <= -3.141592653589793) else (q4_m))))],
+    ]
+    return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
+
+
+def ikine_batch(targets):
+    """Vectorised ikine: targets of shape (M, 4, 4) -> array (M, NSOL, DOF), NaN rows invalid."""
+    import functools  # used by numpy's printing of Min/Max
+
+    import numpy
+
+    targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
+    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    T = targets.T
+    with numpy.errstate(all="ignore"):
+        x0 = numpy.where(numpy.abs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014, -1.0), 1.0)), numpy.nan)
+        x1 = 0.325*T[7]
+        x2 = 0.325*T[3]
+        q3 = 0.387 - 1.0*T[11]
+        q2_p = x0
+        x3 = numpy.cos(q2_p)
+        x4 = 0.275*x3
+        x5 = numpy.sin(q2_p)
+        x6 = 0.275*x5
+        q1_p = numpy.arctan2(-T[3]*x6 + T[7]*x4 + x1, T[3]*x4 + T[7]*x6 + x2)
+        x7 = numpy.cos(q1_p)
+        x8 = x3*x7
+        x9 = x5*x7
+        x10 = numpy.sin(q1_p)
+        x11 = x10*x3
+        x12 = x10*x5
+        R_0_p = -T[0]*x12 + T[0]*x8 + T[4]*x11 + T[4]*x9
+        R_1_p = -T[1]*x12 + T[1]*x8 + T[5]*x11 + T[5]*x9
+        R_3_p = T[0]*x11 + T[0]*x9 + T[4]*x12 - T[4]*x8
+        R_4_p = T[1]*x11 + T[1]*x9 + T[5]*x12 - T[5]*x8
+        q4_p = numpy.arctan2(-R_1_p + R_3_p, R_0_p + R_4_p)
+        q2_m = -x0
+        x13 = numpy.cos(q2_m)
+        x14 = 0.275*x13
+        x15 = numpy.sin(q2_m)
+        x16 = 0.275*x15
+        q1_m = numpy.arctan2(-T[3]*x16 + T[7]*x14 + x1, T[3]*x14 + T[7]*x16 + x2)
+        x17 = numpy.cos(q1_m)
+        x18 = x13*x17
+        x19 = x15*x17
+        x20 = numpy.sin(q1_m)
+        x21 = x13*x20
+        x22 = x15*x20
+        R_0_m = T[0]*x18 - T[0]*x22 + T[4]*x19 + T[4]*x21
+        R_1_m = T[1]*x18 - T[1]*x22 + T[5]*x19 + T[5]*x21
+        R_3_m = T[0]*x19 + T[0]*x21 - T[4]*x18 + T[4]*x22
+        R_4_m = T[1]*x19 + T[1]*x21 - T[5]*x18 + T[5]*x22
+        q4_m = numpy.arctan2(-R_1_m + R_3_m, R_0_m + R_4_m)
+        out = numpy.empty((targets.shape[0], NSOL, DOF))
+        out[:, 0, 0] = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
+        out[:, 0, 2] = q3
+        out[:, 0, 3] = numpy.where(q4_p > 3.141592653589793, q4_p - 6.283185307179586, numpy.where(q4_p <= -3.141592653589793, q4_p + 6.283185307179586, q4_p))
+        out[:, 1, 0] = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        out[:, 1, 1] = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
+        out[:, 1, 2] = q3
+        out[:, 1, 3] = numpy.where(q4_m > 3.141592653589793, q4_m - 6.283185307179586, numpy.where(q4_m <= -3.141592653589793, q4_m + 6.283185307179586, q4_m))
+    bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
+    out[bad] = numpy.nan
+    return out
+
+
+def ikine_config(T, config):
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+
+    Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
+    """
+    T = _target(T, 16)
+    if not 0 <= config < NSOL or not target_valid(T):
+        return [math.nan] * DOF
+    sigma = [-1.0 if (((config >> 0) & 1)) else 1.0]
+    q3 = 0.387 - 1.0*T[11]
+    q2 = sigma[0]*((math.acos(min(max(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014, -1.0), 1.0))) if (abs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) else (math.nan))
+    x0 = math.cos(q2)
+    x1 = 0.275*x0
+    x2 = math.sin(q2)
+    x3 = 0.275*x2
+    q1 = math.atan2(-T[3]*x3 + T[7]*x1 + 0.325*T[7], T[3]*x1 + 0.325*T[3] + T[7]*x3)
+    x4 = math.cos(q1)
+    x5 = x0*x4
+    x6 = x2*x4
+    x7 = math.sin(q1)
+    x8 = x0*x7
+    x9 = x2*x7
+    R_0 = T[0]*x5 - T[0]*x9 + T[4]*x6 + T[4]*x8
+    R_1 = T[1]*x5 - T[1]*x9 + T[5]*x6 + T[5]*x8
+    R_3 = T[0]*x6 + T[0]*x8 - T[4]*x5 + T[4]*x9
+    R_4 = T[1]*x6 + T[1]*x8 - T[5]*x5 + T[5]*x9
+    q4 = math.atan2(-R_1 + R_3, R_0 + R_4)
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), q3, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4))))]
+    return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

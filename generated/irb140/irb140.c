@@ -4,6 +4,8 @@
  *   (sha256 04ad55ea519d71707c6b12062ba402a78f4ab649f02fd02704e630b8d8c954ec); spatial, standard DH, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   irb140_fkine: 96 operations (6 cos, 6 sin)
+ *   irb140_ikine: 644 operations (2 acos_clamped, 25 atan2, 26 cos, 26 sin, 34 wrap_angle)
+ *   irb140_ikine_config: 176 operations (1 acos_clamped, 6 atan2, 5 cos, 5 sin, 6 wrap_angle)
  * Checked by `kingen irb140.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -65,4 +67,346 @@ void irb140_fkine(const double q[IRB140_DOF], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+}
+
+int irb140_target_valid(const double T[16])
+{
+    int i;
+    for (i = 0; i < 16; ++i) {
+        if (!isfinite(T[i])) {
+            return 0;
+        }
+    }
+    {
+        int r, c, k;
+        for (r = 0; r < 3; ++r) {
+            for (c = 0; c < 3; ++c) {
+                double dot = 0.0;
+                for (k = 0; k < 3; ++k) {
+                    dot += T[k * 4 + r] * T[k * 4 + c];
+                }
+                if (fabs(dot - (r == c ? 1.0 : 0.0)) > 1e-9) {
+                    return 0;
+                }
+            }
+        }
+    }
+    return 1;
+}
+
+int irb140_within_limits(const double q[IRB140_DOF])
+{
+    return (q[0] >= -3.141592653589793 && q[0] <= 3.141592653589793) &&
+           (q[1] >= -1.7453292519943295 && q[1] <= 1.7453292519943295) &&
+           (q[2] >= -3.839724354387525 && q[2] <= 1.0471975511965979) &&
+           (q[3] >= -3.490658503988659 && q[3] <= 3.490658503988659) &&
+           (q[4] >= -2.0943951023931957 && q[4] <= 2.0943951023931957) &&
+           (q[5] >= -6.981317007977318 && q[5] <= 6.981317007977318);
+}
+
+int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
+{
+    int k, j, n = 0;
+    if (!irb140_target_valid(T)) {
+        for (k = 0; k < IRB140_NSOL; ++k) {
+            for (j = 0; j < IRB140_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double w_0 = T[3] - 0.065*T[2];
+        const double x0 = 3.654970760233918*w_0*w_0;
+        const double w_1 = T[7] - 0.065*T[6];
+        const double x1 = atan2(-w_0, w_1);
+        const double x2 = 3.654970760233918*w_1*w_1;
+        const double w_2 = T[11] - 0.065*T[10];
+        const double x3 = 3.654970760233918*w_2*w_2 - 2.573099415204678*w_2 - 0.530687134502924;
+        const double x4 = 0.36*w_2 - 0.12672;
+        const double x5 = 0.38*w_2;
+        const double q1_m = x1 - 1.5707963267948966;
+        const double x6 = cos(q1_m);
+        const double x7 = sin(q1_m);
+        const double x8 = w_0*x6;
+        const double x9 = w_1*x7;
+        const double x10 = ((fabs(0.5116959064327485*w_0*x6 + 0.5116959064327485*w_1*x7 - x0*x6*x6 - x2*x7*x7 - x3 - 7.309941520467836*x8*x9) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(0.5116959064327485*w_0*x6 + 0.5116959064327485*w_1*x7 - x0*x6*x6 - x2*x7*x7 - x3 - 7.309941520467836*x8*x9, -1.0), 1.0))) : ((double)NAN));
+        const double x11 = -0.36*w_0*x6 - 0.36*w_1*x7 + 0.0252;
+        const double x12 = T[0]*x6;
+        const double x13 = T[4]*x7;
+        const double x14 = T[2]*x6;
+        const double x15 = T[6]*x7;
+        const double x16 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double q3_mp = x10 + 1.5707963267948966;
+        const double x17 = sin(q3_mp);
+        const double x18 = cos(q3_mp);
+        const double x19 = 0.38*x18;
+        const double x20 = 0.38*x17;
+        const double x21 = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
+        const double q2_mp = atan2(0.38*w_2*x17 - 0.13376*x17 + 0.026600000000000002*x18 - x19*x8 - x19*x9 - x4, -x11 + 0.026600000000000002*x17 - x18*x5 + 0.13376*x18 - x20*x8 - x20*x9);
+        const double x22 = cos(q2_mp);
+        const double x23 = x17*x22;
+        const double x24 = sin(q2_mp);
+        const double x25 = x18*x24;
+        const double x26 = x17*x24;
+        const double x27 = x18*x22;
+        const double x28 = ((q2_mp > 3.141592653589793) ? (q2_mp - 6.283185307179586) : (((q2_mp <= -3.141592653589793) ? (q2_mp + 6.283185307179586) : (q2_mp))));
+        const double R_0_mp = T[0]*x18*x22*x6 + T[4]*x18*x22*x7 - T[8]*x23 - T[8]*x25 - x12*x26 - x13*x26;
+        const double R_2_mp = T[2]*x18*x22*x6 + T[6]*x18*x22*x7 - T[10]*x23 - T[10]*x25 - x14*x26 - x15*x26;
+        const double R_3_m = T[0]*x7 - T[4]*x6;
+        const double R_5_m = T[2]*x7 - T[6]*x6;
+        const double x29 = atan2(R_5_m, R_2_mp);
+        const double R_6_mp = T[8]*x17*x24 - T[8]*x27 - x12*x23 - x12*x25 - x13*x23 - x13*x25;
+        const double R_8_mp = T[10]*x17*x24 - T[10]*x27 - x14*x23 - x14*x25 - x15*x23 - x15*x25;
+        const double q4_mpm = x29;
+        const double x30 = cos(q4_mpm);
+        const double x31 = sin(q4_mpm);
+        const double q5_mpm = atan2(-R_2_mp*x30 - R_5_m*x31, R_8_mp);
+        const double x32 = cos(q5_mpm);
+        const double q6_mpm = atan2(-R_0_mp*x31 + R_3_m*x30, R_0_mp*x30*x32 + R_3_m*x31*x32 + R_6_mp*sin(q5_mpm));
+        const double q1_p = x1 + 1.5707963267948966;
+        const double x33 = cos(q1_p);
+        const double x34 = sin(q1_p);
+        const double x35 = w_0*x33;
+        const double x36 = w_1*x34;
+        const double x37 = ((fabs(0.5116959064327485*w_0*x33 + 0.5116959064327485*w_1*x34 - x0*x33*x33 - x2*x34*x34 - x3 - 7.309941520467836*x35*x36) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(0.5116959064327485*w_0*x33 + 0.5116959064327485*w_1*x34 - x0*x33*x33 - x2*x34*x34 - x3 - 7.309941520467836*x35*x36, -1.0), 1.0))) : ((double)NAN));
+        const double x38 = -0.36*w_0*x33 - 0.36*w_1*x34 + 0.0252;
+        const double x39 = T[0]*x33;
+        const double x40 = T[4]*x34;
+        const double x41 = T[2]*x33;
+        const double x42 = T[6]*x34;
+        const double x43 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        const double q3_pm = 1.5707963267948966 - x37;
+        const double x44 = sin(q3_pm);
+        const double x45 = cos(q3_pm);
+        const double x46 = 0.38*x45;
+        const double x47 = 0.38*x44;
+        const double x48 = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
+        const double q2_pm = atan2(0.38*w_2*x44 - x35*x46 - x36*x46 - x4 - 0.13376*x44 + 0.026600000000000002*x45, -x35*x47 - x36*x47 - x38 + 0.026600000000000002*x44 - x45*x5 + 0.13376*x45);
+        const double x49 = cos(q2_pm);
+        const double x50 = x44*x49;
+        const double x51 = sin(q2_pm);
+        const double x52 = x45*x51;
+        const double x53 = x44*x51;
+        const double x54 = x45*x49;
+        const double x55 = ((q2_pm > 3.141592653589793) ? (q2_pm - 6.283185307179586) : (((q2_pm <= -3.141592653589793) ? (q2_pm + 6.283185307179586) : (q2_pm))));
+        const double R_0_pm = T[0]*x33*x45*x49 + T[4]*x34*x45*x49 - T[8]*x50 - T[8]*x52 - x39*x53 - x40*x53;
+        const double R_2_pm = T[2]*x33*x45*x49 + T[6]*x34*x45*x49 - T[10]*x50 - T[10]*x52 - x41*x53 - x42*x53;
+        const double R_3_p = T[0]*x34 - T[4]*x33;
+        const double R_5_p = T[2]*x34 - T[6]*x33;
+        const double x56 = atan2(R_5_p, R_2_pm);
+        const double R_6_pm = T[8]*x44*x51 - T[8]*x54 - x39*x50 - x39*x52 - x40*x50 - x40*x52;
+        const double R_8_pm = T[10]*x44*x51 - T[10]*x54 - x41*x50 - x41*x52 - x42*x50 - x42*x52;
+        const double q4_pmm = x56;
+        const double x57 = cos(q4_pmm);
+        const double x58 = sin(q4_pmm);
+        const double q5_pmm = atan2(-R_2_pm*x57 - R_5_p*x58, R_8_pm);
+        const double x59 = cos(q5_pmm);
+        const double q6_pmm = atan2(-R_0_pm*x58 + R_3_p*x57, R_0_pm*x57*x59 + R_3_p*x58*x59 + R_6_pm*sin(q5_pmm));
+        const double q3_mm = 1.5707963267948966 - x10;
+        const double x60 = sin(q3_mm);
+        const double x61 = cos(q3_mm);
+        const double x62 = 0.38*x61;
+        const double x63 = 0.38*x60;
+        const double x64 = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
+        const double q2_mm = atan2(0.38*w_2*x60 - x4 - 0.13376*x60 + 0.026600000000000002*x61 - x62*x8 - x62*x9, -x11 - x5*x61 + 0.026600000000000002*x60 + 0.13376*x61 - x63*x8 - x63*x9);
+        const double x65 = cos(q2_mm);
+        const double x66 = x60*x65;
+        const double x67 = sin(q2_mm);
+        const double x68 = x61*x67;
+        const double x69 = x60*x67;
+        const double x70 = x61*x65;
+        const double x71 = ((q2_mm > 3.141592653589793) ? (q2_mm - 6.283185307179586) : (((q2_mm <= -3.141592653589793) ? (q2_mm + 6.283185307179586) : (q2_mm))));
+        const double R_0_mm = T[0]*x6*x61*x65 + T[4]*x61*x65*x7 - T[8]*x66 - T[8]*x68 - x12*x69 - x13*x69;
+        const double R_2_mm = T[2]*x6*x61*x65 + T[6]*x61*x65*x7 - T[10]*x66 - T[10]*x68 - x14*x69 - x15*x69;
+        const double x72 = atan2(R_5_m, R_2_mm);
+        const double R_6_mm = T[8]*x60*x67 - T[8]*x70 - x12*x66 - x12*x68 - x13*x66 - x13*x68;
+        const double R_8_mm = T[10]*x60*x67 - T[10]*x70 - x14*x66 - x14*x68 - x15*x66 - x15*x68;
+        const double q4_mmm = x72;
+        const double x73 = cos(q4_mmm);
+        const double x74 = sin(q4_mmm);
+        const double q5_mmm = atan2(-R_2_mm*x73 - R_5_m*x74, R_8_mm);
+        const double x75 = cos(q5_mmm);
+        const double q6_mmm = atan2(-R_0_mm*x74 + R_3_m*x73, R_0_mm*x73*x75 + R_3_m*x74*x75 + R_6_mm*sin(q5_mmm));
+        const double q3_pp = x37 + 1.5707963267948966;
+        const double x76 = sin(q3_pp);
+        const double x77 = cos(q3_pp);
+        const double x78 = 0.38*x77;
+        const double x79 = 0.38*x76;
+        const double x80 = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
+        const double q2_pp = atan2(0.38*w_2*x76 - x35*x78 - x36*x78 - x4 - 0.13376*x76 + 0.026600000000000002*x77, -x35*x79 - x36*x79 - x38 - x5*x77 + 0.026600000000000002*x76 + 0.13376*x77);
+        const double x81 = cos(q2_pp);
+        const double x82 = x76*x81;
+        const double x83 = sin(q2_pp);
+        const double x84 = x77*x83;
+        const double x85 = x76*x83;
+        const double x86 = x77*x81;
+        const double x87 = ((q2_pp > 3.141592653589793) ? (q2_pp - 6.283185307179586) : (((q2_pp <= -3.141592653589793) ? (q2_pp + 6.283185307179586) : (q2_pp))));
+        const double R_0_pp = T[0]*x33*x77*x81 + T[4]*x34*x77*x81 - T[8]*x82 - T[8]*x84 - x39*x85 - x40*x85;
+        const double R_2_pp = T[2]*x33*x77*x81 + T[6]*x34*x77*x81 - T[10]*x82 - T[10]*x84 - x41*x85 - x42*x85;
+        const double x88 = atan2(R_5_p, R_2_pp);
+        const double R_6_pp = T[8]*x76*x83 - T[8]*x86 - x39*x82 - x39*x84 - x40*x82 - x40*x84;
+        const double R_8_pp = T[10]*x76*x83 - T[10]*x86 - x41*x82 - x41*x84 - x42*x82 - x42*x84;
+        const double q4_ppm = x88;
+        const double x89 = cos(q4_ppm);
+        const double x90 = sin(q4_ppm);
+        const double q5_ppm = atan2(-R_2_pp*x89 - R_5_p*x90, R_8_pp);
+        const double x91 = cos(q5_ppm);
+        const double q6_ppm = atan2(-R_0_pp*x90 + R_3_p*x89, R_0_pp*x89*x91 + R_3_p*x90*x91 + R_6_pp*sin(q5_ppm));
+        const double q4_mpp = x29 - 3.141592653589793;
+        const double x92 = cos(q4_mpp);
+        const double x93 = sin(q4_mpp);
+        const double q5_mpp = atan2(-R_2_mp*x92 - R_5_m*x93, R_8_mp);
+        const double x94 = cos(q5_mpp);
+        const double q6_mpp = atan2(-R_0_mp*x93 + R_3_m*x92, R_0_mp*x92*x94 + R_3_m*x93*x94 + R_6_mp*sin(q5_mpp));
+        const double q4_pmp = x56 - 3.141592653589793;
+        const double x95 = cos(q4_pmp);
+        const double x96 = sin(q4_pmp);
+        const double q5_pmp = atan2(-R_2_pm*x95 - R_5_p*x96, R_8_pm);
+        const double x97 = cos(q5_pmp);
+        const double q6_pmp = atan2(-R_0_pm*x96 + R_3_p*x95, R_0_pm*x95*x97 + R_3_p*x96*x97 + R_6_pm*sin(q5_pmp));
+        const double q4_mmp = x72 - 3.141592653589793;
+        const double x98 = cos(q4_mmp);
+        const double x99 = sin(q4_mmp);
+        const double q5_mmp = atan2(-R_2_mm*x98 - R_5_m*x99, R_8_mm);
+        const double x100 = cos(q5_mmp);
+        const double q6_mmp = atan2(-R_0_mm*x99 + R_3_m*x98, R_0_mm*x100*x98 + R_3_m*x100*x99 + R_6_mm*sin(q5_mmp));
+        const double q4_ppp = x88 - 3.141592653589793;
+        const double x101 = cos(q4_ppp);
+        const double x102 = sin(q4_ppp);
+        const double q5_ppp = atan2(-R_2_pp*x101 - R_5_p*x102, R_8_pp);
+        const double x103 = cos(q5_ppp);
+        const double q6_ppp = atan2(-R_0_pp*x102 + R_3_p*x101, R_0_pp*x101*x103 + R_3_p*x102*x103 + R_6_pp*sin(q5_ppp));
+        q[0][0] = x16;
+        q[0][1] = x28;
+        q[0][2] = x21;
+        q[0][3] = ((q4_mpm > 3.141592653589793) ? (q4_mpm - 6.283185307179586) : (((q4_mpm <= -3.141592653589793) ? (q4_mpm + 6.283185307179586) : (q4_mpm))));
+        q[0][4] = ((q5_mpm > 3.141592653589793) ? (q5_mpm - 6.283185307179586) : (((q5_mpm <= -3.141592653589793) ? (q5_mpm + 6.283185307179586) : (q5_mpm))));
+        q[0][5] = ((q6_mpm > 3.141592653589793) ? (q6_mpm - 6.283185307179586) : (((q6_mpm <= -3.141592653589793) ? (q6_mpm + 6.283185307179586) : (q6_mpm))));
+        q[1][0] = x43;
+        q[1][1] = x55;
+        q[1][2] = x48;
+        q[1][3] = ((q4_pmm > 3.141592653589793) ? (q4_pmm - 6.283185307179586) : (((q4_pmm <= -3.141592653589793) ? (q4_pmm + 6.283185307179586) : (q4_pmm))));
+        q[1][4] = ((q5_pmm > 3.141592653589793) ? (q5_pmm - 6.283185307179586) : (((q5_pmm <= -3.141592653589793) ? (q5_pmm + 6.283185307179586) : (q5_pmm))));
+        q[1][5] = ((q6_pmm > 3.141592653589793) ? (q6_pmm - 6.283185307179586) : (((q6_pmm <= -3.141592653589793) ? (q6_pmm + 6.283185307179586) : (q6_pmm))));
+        q[2][0] = x16;
+        q[2][1] = x71;
+        q[2][2] = x64;
+        q[2][3] = ((q4_mmm > 3.141592653589793) ? (q4_mmm - 6.283185307179586) : (((q4_mmm <= -3.141592653589793) ? (q4_mmm + 6.283185307179586) : (q4_mmm))));
+        q[2][4] = ((q5_mmm > 3.141592653589793) ? (q5_mmm - 6.283185307179586) : (((q5_mmm <= -3.141592653589793) ? (q5_mmm + 6.283185307179586) : (q5_mmm))));
+        q[2][5] = ((q6_mmm > 3.141592653589793) ? (q6_mmm - 6.283185307179586) : (((q6_mmm <= -3.141592653589793) ? (q6_mmm + 6.283185307179586) : (q6_mmm))));
+        q[3][0] = x43;
+        q[3][1] = x87;
+        q[3][2] = x80;
+        q[3][3] = ((q4_ppm > 3.141592653589793) ? (q4_ppm - 6.283185307179586) : (((q4_ppm <= -3.141592653589793) ? (q4_ppm + 6.283185307179586) : (q4_ppm))));
+        q[3][4] = ((q5_ppm > 3.141592653589793) ? (q5_ppm - 6.283185307179586) : (((q5_ppm <= -3.141592653589793) ? (q5_ppm + 6.283185307179586) : (q5_ppm))));
+        q[3][5] = ((q6_ppm > 3.141592653589793) ? (q6_ppm - 6.283185307179586) : (((q6_ppm <= -3.141592653589793) ? (q6_ppm + 6.283185307179586) : (q6_ppm))));
+        q[4][0] = x16;
+        q[4][1] = x28;
+        q[4][2] = x21;
+        q[4][3] = ((q4_mpp > 3.141592653589793) ? (q4_mpp - 6.283185307179586) : (((q4_mpp <= -3.141592653589793) ? (q4_mpp + 6.283185307179586) : (q4_mpp))));
+        q[4][4] = ((q5_mpp > 3.141592653589793) ? (q5_mpp - 6.283185307179586) : (((q5_mpp <= -3.141592653589793) ? (q5_mpp + 6.283185307179586) : (q5_mpp))));
+        q[4][5] = ((q6_mpp > 3.141592653589793) ? (q6_mpp - 6.283185307179586) : (((q6_mpp <= -3.141592653589793) ? (q6_mpp + 6.283185307179586) : (q6_mpp))));
+        q[5][0] = x43;
+        q[5][1] = x55;
+        q[5][2] = x48;
+        q[5][3] = ((q4_pmp > 3.141592653589793) ? (q4_pmp - 6.283185307179586) : (((q4_pmp <= -3.141592653589793) ? (q4_pmp + 6.283185307179586) : (q4_pmp))));
+        q[5][4] = ((q5_pmp > 3.141592653589793) ? (q5_pmp - 6.283185307179586) : (((q5_pmp <= -3.141592653589793) ? (q5_pmp + 6.283185307179586) : (q5_pmp))));
+        q[5][5] = ((q6_pmp > 3.141592653589793) ? (q6_pmp - 6.283185307179586) : (((q6_pmp <= -3.141592653589793) ? (q6_pmp + 6.283185307179586) : (q6_pmp))));
+        q[6][0] = x16;
+        q[6][1] = x71;
+        q[6][2] = x64;
+        q[6][3] = ((q4_mmp > 3.141592653589793) ? (q4_mmp - 6.283185307179586) : (((q4_mmp <= -3.141592653589793) ? (q4_mmp + 6.283185307179586) : (q4_mmp))));
+        q[6][4] = ((q5_mmp > 3.141592653589793) ? (q5_mmp - 6.283185307179586) : (((q5_mmp <= -3.141592653589793) ? (q5_mmp + 6.283185307179586) : (q5_mmp))));
+        q[6][5] = ((q6_mmp > 3.141592653589793) ? (q6_mmp - 6.283185307179586) : (((q6_mmp <= -3.141592653589793) ? (q6_mmp + 6.283185307179586) : (q6_mmp))));
+        q[7][0] = x43;
+        q[7][1] = x87;
+        q[7][2] = x80;
+        q[7][3] = ((q4_ppp > 3.141592653589793) ? (q4_ppp - 6.283185307179586) : (((q4_ppp <= -3.141592653589793) ? (q4_ppp + 6.283185307179586) : (q4_ppp))));
+        q[7][4] = ((q5_ppp > 3.141592653589793) ? (q5_ppp - 6.283185307179586) : (((q5_ppp <= -3.141592653589793) ? (q5_ppp + 6.283185307179586) : (q5_ppp))));
+        q[7][5] = ((q6_ppp > 3.141592653589793) ? (q6_ppp - 6.283185307179586) : (((q6_ppp <= -3.141592653589793) ? (q6_ppp + 6.283185307179586) : (q6_ppp))));
+    }
+    for (k = 0; k < IRB140_NSOL; ++k) {
+        int ok = 1;
+        for (j = 0; j < IRB140_DOF; ++j) {
+            ok = ok && isfinite(q[k][j]);
+        }
+        if (ok) {
+            ++n;
+        } else {
+            for (j = 0; j < IRB140_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+int irb140_ikine_config(const double T[16], unsigned config, double q[IRB140_DOF])
+{
+    int j, ok = 1;
+    double sigma[3];
+    if (config >= IRB140_NSOL || !irb140_target_valid(T)) {
+        for (j = 0; j < IRB140_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    sigma[0] = (((config >> 0) & 1u) ^ 1u) ? -1.0 : 1.0;
+    sigma[1] = (((config >> 0) & 1u) ^ ((config >> 1) & 1u)) ? -1.0 : 1.0;
+    sigma[2] = (((config >> 2) & 1u) ^ 1u) ? -1.0 : 1.0;
+    {
+        const double w_0 = T[3] - 0.065*T[2];
+        const double w_1 = T[7] - 0.065*T[6];
+        const double w_2 = T[11] - 0.065*T[10];
+        const double q1 = 1.5707963267948966*sigma[0] + atan2(-w_0, w_1);
+        const double x0 = cos(q1);
+        const double x1 = sin(q1);
+        const double x2 = w_0*x0;
+        const double x3 = w_1*x1;
+        const double x4 = T[0]*x0;
+        const double x5 = T[4]*x1;
+        const double x6 = T[2]*x0;
+        const double x7 = T[6]*x1;
+        const double q3 = sigma[1]*((fabs(-3.654970760233918*w_0*w_0*x0*x0 + 0.5116959064327485*w_0*x0 - 3.654970760233918*w_1*w_1*x1*x1 + 0.5116959064327485*w_1*x1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x2*x3 + 0.530687134502924) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(-3.654970760233918*w_0*w_0*x0*x0 + 0.5116959064327485*w_0*x0 - 3.654970760233918*w_1*w_1*x1*x1 + 0.5116959064327485*w_1*x1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x2*x3 + 0.530687134502924, -1.0), 1.0))) : ((double)NAN)) + 1.5707963267948966;
+        const double x8 = sin(q3);
+        const double x9 = cos(q3);
+        const double x10 = 0.38*x9;
+        const double x11 = 0.38*x8;
+        const double q2 = atan2(0.38*w_2*x8 - 0.36*w_2 - x10*x2 - x10*x3 - 0.13376*x8 + 0.026600000000000002*x9 + 0.12672, 0.36*w_0*x0 + 0.36*w_1*x1 - 0.38*w_2*x9 - x11*x2 - x11*x3 + 0.026600000000000002*x8 + 0.13376*x9 - 0.0252);
+        const double x12 = cos(q2);
+        const double x13 = x12*x8;
+        const double x14 = sin(q2);
+        const double x15 = x14*x9;
+        const double x16 = x14*x8;
+        const double x17 = x12*x9;
+        const double R_0 = T[0]*x0*x12*x9 + T[4]*x1*x12*x9 - T[8]*x13 - T[8]*x15 - x16*x4 - x16*x5;
+        const double R_2 = T[2]*x0*x12*x9 + T[6]*x1*x12*x9 - T[10]*x13 - T[10]*x15 - x16*x6 - x16*x7;
+        const double R_3 = T[0]*x1 - T[4]*x0;
+        const double R_5 = T[2]*x1 - T[6]*x0;
+        const double R_6 = T[8]*x14*x8 - T[8]*x17 - x13*x4 - x13*x5 - x15*x4 - x15*x5;
+        const double R_8 = T[10]*x14*x8 - T[10]*x17 - x13*x6 - x13*x7 - x15*x6 - x15*x7;
+        const double q4 = -atan2(0.0, -sigma[2]) + atan2(R_5, R_2);
+        const double x18 = cos(q4);
+        const double x19 = sin(q4);
+        const double q5 = atan2(-R_2*x18 - R_5*x19, R_8);
+        const double x20 = cos(q5);
+        const double q6 = atan2(-R_0*x19 + R_3*x18, R_0*x18*x20 + R_3*x19*x20 + R_6*sin(q5));
+        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
+        q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
+        q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
+        q[4] = ((q5 > 3.141592653589793) ? (q5 - 6.283185307179586) : (((q5 <= -3.141592653589793) ? (q5 + 6.283185307179586) : (q5))));
+        q[5] = ((q6 > 3.141592653589793) ? (q6 - 6.283185307179586) : (((q6 <= -3.141592653589793) ? (q6 + 6.283185307179586) : (q6))));
+    }
+    for (j = 0; j < IRB140_DOF; ++j) {
+        ok = ok && isfinite(q[j]);
+    }
+    if (!ok) {
+        for (j = 0; j < IRB140_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    return 0;
 }

@@ -4,6 +4,8 @@
  *   (sha256 04ad55ea519d71707c6b12062ba402a78f4ab649f02fd02704e630b8d8c954ec); spatial, standard DH, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   irb140_fkine: 96 operations (6 cos, 6 sin)
+ *   irb140_ikine: 644 operations (2 acos_clamped, 25 atan2, 26 cos, 26 sin, 34 wrap_angle)
+ *   irb140_ikine_config: 176 operations (1 acos_clamped, 6 atan2, 5 cos, 5 sin, 6 wrap_angle)
  * Checked by `kingen irb140.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -18,5 +20,29 @@
 
 /* Pose of the tool frame, base and tool included: 4x4 homogeneous matrix, row-major. */
 void irb140_fkine(const double q[IRB140_DOF], double T[16]);
+
+/* Closed-form inverse kinematics (spherical wrist), 8 configurations.
+ * Target: pose T[16] (4x4 row-major).
+ * Configuration k, bit b of k:
+ *   bit 0: shoulder (0 r right, 1 l left)
+ *   bit 1: elbow (0 u up, 1 d down)
+ *   bit 2: wrist (0 n no flip, 1 f flip)
+ *   configurations: 0 = run, 1 = lun, 2 = rdn, 3 = ldn, 4 = ruf, 5 = luf, 6 = rdf, 7 = ldf
+ * Unreachable targets and invalid input (NaN, Inf, a non-orthonormal rotation) give
+ * NaN rows. Angles are wrapped to (-pi, pi]; joint limits are not applied (see
+ * irb140_within_limits). */
+#define IRB140_NSOL 8
+
+/* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
+int irb140_target_valid(const double T[16]);
+
+/* 1 if every joint of q is within the model's joint limits, else 0. */
+int irb140_within_limits(const double q[IRB140_DOF]);
+
+/* All 8 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
+int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF]);
+
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+int irb140_ikine_config(const double T[16], unsigned config, double q[IRB140_DOF]);
 
 #endif /* IRB140_KINGEN_H */

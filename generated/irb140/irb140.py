@@ -3,6 +3,8 @@
 #   (sha256 04ad55ea519d71707c6b12062ba402a78f4ab649f02fd02704e630b8d8c954ec); spatial, standard DH, 6 joints RRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 96 operations (6 cos, 6 sin)
+#   ikine: 644 operations (2 acos_clamped, 25 atan2, 26 cos, 26 sin, 34 wrap_angle)
+#   ikine_config: 176 operations (1 acos_clamped, 6 atan2, 5 cos, 5 sin, 6 wrap_angle)
 # Checked by `kingen irb140.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -121,3 +123,490 @@ def fkine_batch(Q):
     T[:, 3, 2] = 0.0
     T[:, 3, 3] = 1.0
     return T
+
+NSOL = 8
+# Configuration k: bit b of k selects the second letter of branch b (shoulder, elbow, wrist).
+CONFIGS = ['run', 'lun', 'rdn', 'ldn', 'ruf', 'luf', 'rdf', 'ldf']
+LIMITS = [(-3.141592653589793, 3.141592653589793), (-1.7453292519943295, 1.7453292519943295), (-3.839724354387525, 1.0471975511965979), (-3.490658503988659, 3.490658503988659), (-2.0943951023931957, 2.0943951023931957), (-6.981317007977318, 6.981317007977318)]
+
+
+def _target(target, size):
+    """A target as a flat list: accepts nested rows (as fkine returns) or flat values."""
+    flat = [float(v) for row in target for v in (row if hasattr(row, "__len__") else [row])]
+    if len(flat) != size:
+        raise ValueError(f"expected a target of {size} values, got {len(flat)}")
+    return flat
+
+
+def target_valid(T):
+    """True if the target is finite and its rotation orthonormal within 1e-9."""
+    T = _target(T, 16)
+    if not all(math.isfinite(v) for v in T):
+        return False
+    for r in range(3):
+        for c in range(3):
+            dot = sum(T[k * 4 + r] * T[k * 4 + c] for k in range(3))
+            if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
+                return False
+    return True
+
+
+def within_limits(q):
+    """True if every joint of q is within the model's joint limits."""
+    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+
+
+def ikine(T):
+    """All 8 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+
+    T: pose T[16] (4x4 row-major). Returns NSOL rows of DOF joint values (NaN rows invalid).
+    """
+    T = _target(T, 16)
+    if not target_valid(T):
+        return [[math.nan] * DOF for _ in range(NSOL)]
+    w_0 = T[3] - 0.065*T[2]
+    x0 = 3.654970760233918*w_0*w_0
+    w_1 = T[7] - 0.065*T[6]
+    x1 = math.atan2(-w_0, w_1)
+    x2 = 3.654970760233918*w_1*w_1
+    w_2 = T[11] - 0.065*T[10]
+    x3 = 3.654970760233918*w_2*w_2 - 2.573099415204678*w_2 - 0.530687134502924
+    x4 = 0.36*w_2 - 0.12672
+    x5 = 0.38*w_2
+    q1_m = x1 - 1.5707963267948966
+    x6 = math.cos(q1_m)
+    x7 = math.sin(q1_m)
+    x8 = w_0*x6
+    x9 = w_1*x7
+    x10 = ((math.acos(min(max(0.5116959064327485*w_0*x6 + 0.5116959064327485*w_1*x7 - x0*x6*x6 - x2*x7*x7 - x3 - 7.309941520467836*x8*x9, -1.0), 1.0))) if (abs(0.5116959064327485*w_0*x6 + 0.5116959064327485*w_1*x7 - x0*x6*x6 - x2*x7*x7 - x3 - 7.309941520467836*x8*x9) <= 1.0 + (1e-10)) else (math.nan))
+    x11 = -0.36*w_0*x6 - 0.36*w_1*x7 + 0.0252
+    x12 = T[0]*x6
+    x13 = T[4]*x7
+    x14 = T[2]*x6
+    x15 = T[6]*x7
+    x16 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    q3_mp = x10 + 1.5707963267948966
+    x17 = math.sin(q3_mp)
+    x18 = math.cos(q3_mp)
+    x19 = 0.38*x18
+    x20 = 0.38*x17
+    x21 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
+    q2_mp = math.atan2(0.38*w_2*x17 - 0.13376*x17 + 0.026600000000000002*x18 - x19*x8 - x19*x9 - x4, -x11 + 0.026600000000000002*x17 - x18*x5 + 0.13376*x18 - x20*x8 - x20*x9)
+    x22 = math.cos(q2_mp)
+    x23 = x17*x22
+    x24 = math.sin(q2_mp)
+    x25 = x18*x24
+    x26 = x17*x24
+    x27 = x18*x22
+    x28 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
+    R_0_mp = T[0]*x18*x22*x6 + T[4]*x18*x22*x7 - T[8]*x23 - T[8]*x25 - x12*x26 - x13*x26
+    R_2_mp = T[2]*x18*x22*x6 + T[6]*x18*x22*x7 - T[10]*x23 - T[10]*x25 - x14*x26 - x15*x26
+    R_3_m = T[0]*x7 - T[4]*x6
+    R_5_m = T[2]*x7 - T[6]*x6
+    x29 = math.atan2(R_5_m, R_2_mp)
+    R_6_mp = T[8]*x17*x24 - T[8]*x27 - x12*x23 - x12*x25 - x13*x23 - x13*x25
+    R_8_mp = T[10]*x17*x24 - T[10]*x27 - x14*x23 - x14*x25 - x15*x23 - x15*x25
+    q4_mpm = x29
+    x30 = math.cos(q4_mpm)
+    x31 = math.sin(q4_mpm)
+    q5_mpm = math.atan2(-R_2_mp*x30 - R_5_m*x31, R_8_mp)
+    x32 = math.cos(q5_mpm)
+    q6_mpm = math.atan2(-R_0_mp*x31 + R_3_m*x30, R_0_mp*x30*x32 + R_3_m*x31*x32 + R_6_mp*math.sin(q5_mpm))
+    q1_p = x1 + 1.5707963267948966
+    x33 = math.cos(q1_p)
+    x34 = math.sin(q1_p)
+    x35 = w_0*x33
+    x36 = w_1*x34
+    x37 = ((math.acos(min(max(0.5116959064327485*w_0*x33 + 0.5116959064327485*w_1*x34 - x0*x33*x33 - x2*x34*x34 - x3 - 7.309941520467836*x35*x36, -1.0), 1.0))) if (abs(0.5116959064327485*w_0*x33 + 0.5116959064327485*w_1*x34 - x0*x33*x33 - x2*x34*x34 - x3 - 7.309941520467836*x35*x36) <= 1.0 + (1e-10)) else (math.nan))
+    x38 = -0.36*w_0*x33 - 0.36*w_1*x34 + 0.0252
+    x39 = T[0]*x33
+    x40 = T[4]*x34
+    x41 = T[2]*x33
+    x42 = T[6]*x34
+    x43 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    q3_pm = 1.5707963267948966 - x37
+    x44 = math.sin(q3_pm)
+    x45 = math.cos(q3_pm)
+    x46 = 0.38*x45
+    x47 = 0.38*x44
+    x48 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
+    q2_pm = math.atan2(0.38*w_2*x44 - x35*x46 - x36*x46 - x4 - 0.13376*x44 + 0.026600000000000002*x45, -x35*x47 - x36*x47 - x38 + 0.026600000000000002*x44 - x45*x5 + 0.13376*x45)
+    x49 = math.cos(q2_pm)
+    x50 = x44*x49
+    x51 = math.sin(q2_pm)
+    x52 = x45*x51
+    x53 = x44*x51
+    x54 = x45*x49
+    x55 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
+    R_0_pm = T[0]*x33*x45*x49 + T[4]*x34*x45*x49 - T[8]*x50 - T[8]*x52 - x39*x53 - x40*x53
+    R_2_pm = T[2]*x33*x45*x49 + T[6]*x34*x45*x49 - T[10]*x50 - T[10]*x52 - x41*x53 - x42*x53
+    R_3_p = T[0]*x34 - T[4]*x33
+    R_5_p = T[2]*x34 - T[6]*x33
+    x56 = math.atan2(R_5_p, R_2_pm)
+    R_6_pm = T[8]*x44*x51 - T[8]*x54 - x39*x50 - x39*x52 - x40*x50 - x40*x52
+    R_8_pm = T[10]*x44*x51 - T[10]*x54 - x41*x50 - x41*x52 - x42*x50 - x42*x52
+    q4_pmm = x56
+    x57 = math.cos(q4_pmm)
+    x58 = math.sin(q4_pmm)
+    q5_pmm = math.atan2(-R_2_pm*x57 - R_5_p*x58, R_8_pm)
+    x59 = math.cos(q5_pmm)
+    q6_pmm = math.atan2(-R_0_pm*x58 + R_3_p*x57, R_0_pm*x57*x59 + R_3_p*x58*x59 + R_6_pm*math.sin(q5_pmm))
+    q3_mm = 1.5707963267948966 - x10
+    x60 = math.sin(q3_mm)
+    x61 = math.cos(q3_mm)
+    x62 = 0.38*x61
+    x63 = 0.38*x60
+    x64 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
+    q2_mm = math.atan2(0.38*w_2*x60 - x4 - 0.13376*x60 + 0.026600000000000002*x61 - x62*x8 - x62*x9, -x11 - x5*x61 + 0.026600000000000002*x60 + 0.13376*x61 - x63*x8 - x63*x9)
+    x65 = math.cos(q2_mm)
+    x66 = x60*x65
+    x67 = math.sin(q2_mm)
+    x68 = x61*x67
+    x69 = x60*x67
+    x70 = x61*x65
+    x71 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
+    R_0_mm = T[0]*x6*x61*x65 + T[4]*x61*x65*x7 - T[8]*x66 - T[8]*x68 - x12*x69 - x13*x69
+    R_2_mm = T[2]*x6*x61*x65 + T[6]*x61*x65*x7 - T[10]*x66 - T[10]*x68 - x14*x69 - x15*x69
+    x72 = math.atan2(R_5_m, R_2_mm)
+    R_6_mm = T[8]*x60*x67 - T[8]*x70 - x12*x66 - x12*x68 - x13*x66 - x13*x68
+    R_8_mm = T[10]*x60*x67 - T[10]*x70 - x14*x66 - x14*x68 - x15*x66 - x15*x68
+    q4_mmm = x72
+    x73 = math.cos(q4_mmm)
+    x74 = math.sin(q4_mmm)
+    q5_mmm = math.atan2(-R_2_mm*x73 - R_5_m*x74, R_8_mm)
+    x75 = math.cos(q5_mmm)
+    q6_mmm = math.atan2(-R_0_mm*x74 + R_3_m*x73, R_0_mm*x73*x75 + R_3_m*x74*x75 + R_6_mm*math.sin(q5_mmm))
+    q3_pp = x37 + 1.5707963267948966
+    x76 = math.sin(q3_pp)
+    x77 = math.cos(q3_pp)
+    x78 = 0.38*x77
+    x79 = 0.38*x76
+    x80 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
+    q2_pp = math.atan2(0.38*w_2*x76 - x35*x78 - x36*x78 - x4 - 0.13376*x76 + 0.026600000000000002*x77, -x35*x79 - x36*x79 - x38 - x5*x77 + 0.026600000000000002*x76 + 0.13376*x77)
+    x81 = math.cos(q2_pp)
+    x82 = x76*x81
+    x83 = math.sin(q2_pp)
+    x84 = x77*x83
+    x85 = x76*x83
+    x86 = x77*x81
+    x87 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
+    R_0_pp = T[0]*x33*x77*x81 + T[4]*x34*x77*x81 - T[8]*x82 - T[8]*x84 - x39*x85 - x40*x85
+    R_2_pp = T[2]*x33*x77*x81 + T[6]*x34*x77*x81 - T[10]*x82 - T[10]*x84 - x41*x85 - x42*x85
+    x88 = math.atan2(R_5_p, R_2_pp)
+    R_6_pp = T[8]*x76*x83 - T[8]*x86 - x39*x82 - x39*x84 - x40*x82 - x40*x84
+    R_8_pp = T[10]*x76*x83 - T[10]*x86 - x41*x82 - x41*x84 - x42*x82 - x42*x84
+    q4_ppm = x88
+    x89 = math.cos(q4_ppm)
+    x90 = math.sin(q4_ppm)
+    q5_ppm = math.atan2(-R_2_pp*x89 - R_5_p*x90, R_8_pp)
+    x91 = math.cos(q5_ppm)
+    q6_ppm = math.atan2(-R_0_pp*x90 + R_3_p*x89, R_0_pp*x89*x91 + R_3_p*x90*x91 + R_6_pp*math.sin(q5_ppm))
+    q4_mpp = x29 - 3.141592653589793
+    x92 = math.cos(q4_mpp)
+    x93 = math.sin(q4_mpp)
+    q5_mpp = math.atan2(-R_2_mp*x92 - R_5_m*x93, R_8_mp)
+    x94 = math.cos(q5_mpp)
+    q6_mpp = math.atan2(-R_0_mp*x93 + R_3_m*x92, R_0_mp*x92*x94 + R_3_m*x93*x94 + R_6_mp*math.sin(q5_mpp))
+    q4_pmp = x56 - 3.141592653589793
+    x95 = math.cos(q4_pmp)
+    x96 = math.sin(q4_pmp)
+    q5_pmp = math.atan2(-R_2_pm*x95 - R_5_p*x96, R_8_pm)
+    x97 = math.cos(q5_pmp)
+    q6_pmp = math.atan2(-R_0_pm*x96 + R_3_p*x95, R_0_pm*x95*x97 + R_3_p*x96*x97 + R_6_pm*math.sin(q5_pmp))
+    q4_mmp = x72 - 3.141592653589793
+    x98 = math.cos(q4_mmp)
+    x99 = math.sin(q4_mmp)
+    q5_mmp = math.atan2(-R_2_mm*x98 - R_5_m*x99, R_8_mm)
+    x100 = math.cos(q5_mmp)
+    q6_mmp = math.atan2(-R_0_mm*x99 + R_3_m*x98, R_0_mm*x100*x98 + R_3_m*x100*x99 + R_6_mm*math.sin(q5_mmp))
+    q4_ppp = x88 - 3.141592653589793
+    x101 = math.cos(q4_ppp)
+    x102 = math.sin(q4_ppp)
+    q5_ppp = math.atan2(-R_2_pp*x101 - R_5_p*x102, R_8_pp)
+    x103 = math.cos(q5_ppp)
+    q6_ppp = math.atan2(-R_0_pp*x102 + R_3_p*x101, R_0_pp*x101*x103 + R_3_p*x102*x103 + R_6_pp*math.sin(q5_ppp))
+    q = [
+        [x16, x28, x21, ((q4_mpm - 6.283185307179586) if (q4_mpm > 3.141592653589793) else (((q4_mpm + 6.283185307179586) if (q4_mpm <= -3.141592653589793) else (q4_mpm)))), ((q5_mpm - 6.283185307179586) if (q5_mpm > 3.141592653589793) else (((q5_mpm + 6.283185307179586) if (q5_mpm <= -3.141592653589793) else (q5_mpm)))), ((q6_mpm - 6.283185307179586) if (q6_mpm > 3.141592653589793) else (((q6_mpm + 6.283185307179586) if (q6_mpm <= -3.141592653589793) else (q6_mpm))))],
+        [x43, x55, x48, ((q4_pmm - 6.283185307179586) if (q4_pmm > 3.141592653589793) else (((q4_pmm + 6.283185307179586) if (q4_pmm <= -3.141592653589793) else (q4_pmm)))), ((q5_pmm - 6.283185307179586) if (q5_pmm > 3.141592653589793) else (((q5_pmm + 6.283185307179586) if (q5_pmm <= -3.141592653589793) else (q5_pmm)))), ((q6_pmm - 6.283185307179586) if (q6_pmm > 3.141592653589793) else (((q6_pmm + 6.283185307179586) if (q6_pmm <= -3.141592653589793) else (q6_pmm))))],
+        [x16, x71, x64, ((q4_mmm - 6.283185307179586) if (q4_mmm > 3.141592653589793) else (((q4_mmm + 6.283185307179586) if (q4_mmm <= -3.141592653589793) else (q4_mmm)))), ((q5_mmm - 6.283185307179586) if (q5_mmm > 3.141592653589793) else (((q5_mmm + 6.283185307179586) if (q5_mmm <= -3.141592653589793) else (q5_mmm)))), ((q6_mmm - 6.283185307179586) if (q6_mmm > 3.141592653589793) else (((q6_mmm + 6.283185307179586) if (q6_mmm <= -3.141592653589793) else (q6_mmm))))],
+        [x43, x87, x80, ((q4_ppm - 6.283185307179586) if (q4_ppm > 3.141592653589793) else (((q4_ppm + 6.283185307179586) if (q4_ppm <= -3.141592653589793) else (q4_ppm)))), ((q5_ppm - 6.283185307179586) if (q5_ppm > 3.141592653589793) else (((q5_ppm + 6.283185307179586) if (q5_ppm <= -3.141592653589793) else (q5_ppm)))), ((q6_ppm - 6.283185307179586) if (q6_ppm > 3.141592653589793) else (((q6_ppm + 6.283185307179586) if (q6_ppm <= -3.141592653589793) else (q6_ppm))))],
+        [x16, x28, x21, ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp)))), ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp)))), ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))],
+        [x43, x55, x48, ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp)))), ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp)))), ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))],
+        [x16, x71, x64, ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp)))), ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp)))), ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))],
+        [x43, x87, x80, ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp)))), ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp)))), ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))],
+    ]
+    return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
+
+
+def ikine_batch(targets):
+    """Vectorised ikine: targets of shape (M, 4, 4) -> array (M, NSOL, DOF), NaN rows invalid."""
+    import functools  # used by numpy's printing of Min/Max
+
+    import numpy
+
+    targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
+    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    T = targets.T
+    with numpy.errstate(all="ignore"):
+        w_0 = T[3] - 0.065*T[2]
+        x0 = 3.654970760233918*w_0*w_0
+        w_1 = T[7] - 0.065*T[6]
+        x1 = numpy.arctan2(-w_0, w_1)
+        x2 = 3.654970760233918*w_1*w_1
+        w_2 = T[11] - 0.065*T[10]
+        x3 = 3.654970760233918*w_2*w_2 - 2.573099415204678*w_2 - 0.530687134502924
+        x4 = 0.36*w_2 - 0.12672
+        x5 = 0.38*w_2
+        q1_m = x1 - 1.5707963267948966
+        x6 = numpy.cos(q1_m)
+        x7 = numpy.sin(q1_m)
+        x8 = w_0*x6
+        x9 = w_1*x7
+        x10 = numpy.where(numpy.abs(0.5116959064327485*w_0*x6 + 0.5116959064327485*w_1*x7 - x0*x6*x6 - x2*x7*x7 - x3 - 7.309941520467836*x8*x9) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(0.5116959064327485*w_0*x6 + 0.5116959064327485*w_1*x7 - x0*x6*x6 - x2*x7*x7 - x3 - 7.309941520467836*x8*x9, -1.0), 1.0)), numpy.nan)
+        x11 = -0.36*w_0*x6 - 0.36*w_1*x7 + 0.0252
+        x12 = T[0]*x6
+        x13 = T[4]*x7
+        x14 = T[2]*x6
+        x15 = T[6]*x7
+        x16 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        q3_mp = x10 + 1.5707963267948966
+        x17 = numpy.sin(q3_mp)
+        x18 = numpy.cos(q3_mp)
+        x19 = 0.38*x18
+        x20 = 0.38*x17
+        x21 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        q2_mp = numpy.arctan2(0.38*w_2*x17 - 0.13376*x17 + 0.026600000000000002*x18 - x19*x8 - x19*x9 - x4, -x11 + 0.026600000000000002*x17 - x18*x5 + 0.13376*x18 - x20*x8 - x20*x9)
+        x22 = numpy.cos(q2_mp)
+        x23 = x17*x22
+        x24 = numpy.sin(q2_mp)
+        x25 = x18*x24
+        x26 = x17*x24
+        x27 = x18*x22
+        x28 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
+        R_0_mp = T[0]*x18*x22*x6 + T[4]*x18*x22*x7 - T[8]*x23 - T[8]*x25 - x12*x26 - x13*x26
+        R_2_mp = T[2]*x18*x22*x6 + T[6]*x18*x22*x7 - T[10]*x23 - T[10]*x25 - x14*x26 - x15*x26
+        R_3_m = T[0]*x7 - T[4]*x6
+        R_5_m = T[2]*x7 - T[6]*x6
+        x29 = numpy.arctan2(R_5_m, R_2_mp)
+        R_6_mp = T[8]*x17*x24 - T[8]*x27 - x12*x23 - x12*x25 - x13*x23 - x13*x25
+        R_8_mp = T[10]*x17*x24 - T[10]*x27 - x14*x23 - x14*x25 - x15*x23 - x15*x25
+        q4_mpm = x29
+        x30 = numpy.cos(q4_mpm)
+        x31 = numpy.sin(q4_mpm)
+        q5_mpm = numpy.arctan2(-R_2_mp*x30 - R_5_m*x31, R_8_mp)
+        x32 = numpy.cos(q5_mpm)
+        q6_mpm = numpy.arctan2(-R_0_mp*x31 + R_3_m*x30, R_0_mp*x30*x32 + R_3_m*x31*x32 + R_6_mp*numpy.sin(q5_mpm))
+        q1_p = x1 + 1.5707963267948966
+        x33 = numpy.cos(q1_p)
+        x34 = numpy.sin(q1_p)
+        x35 = w_0*x33
+        x36 = w_1*x34
+        x37 = numpy.where(numpy.abs(0.5116959064327485*w_0*x33 + 0.5116959064327485*w_1*x34 - x0*x33*x33 - x2*x34*x34 - x3 - 7.309941520467836*x35*x36) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(0.5116959064327485*w_0*x33 + 0.5116959064327485*w_1*x34 - x0*x33*x33 - x2*x34*x34 - x3 - 7.309941520467836*x35*x36, -1.0), 1.0)), numpy.nan)
+        x38 = -0.36*w_0*x33 - 0.36*w_1*x34 + 0.0252
+        x39 = T[0]*x33
+        x40 = T[4]*x34
+        x41 = T[2]*x33
+        x42 = T[6]*x34
+        x43 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        q3_pm = 1.5707963267948966 - x37
+        x44 = numpy.sin(q3_pm)
+        x45 = numpy.cos(q3_pm)
+        x46 = 0.38*x45
+        x47 = 0.38*x44
+        x48 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        q2_pm = numpy.arctan2(0.38*w_2*x44 - x35*x46 - x36*x46 - x4 - 0.13376*x44 + 0.026600000000000002*x45, -x35*x47 - x36*x47 - x38 + 0.026600000000000002*x44 - x45*x5 + 0.13376*x45)
+        x49 = numpy.cos(q2_pm)
+        x50 = x44*x49
+        x51 = numpy.sin(q2_pm)
+        x52 = x45*x51
+        x53 = x44*x51
+        x54 = x45*x49
+        x55 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
+        R_0_pm = T[0]*x33*x45*x49 + T[4]*x34*x45*x49 - T[8]*x50 - T[8]*x52 - x39*x53 - x40*x53
+        R_2_pm = T[2]*x33*x45*x49 + T[6]*x34*x45*x49 - T[10]*x50 - T[10]*x52 - x41*x53 - x42*x53
+        R_3_p = T[0]*x34 - T[4]*x33
+        R_5_p = T[2]*x34 - T[6]*x33
+        x56 = numpy.arctan2(R_5_p, R_2_pm)
+        R_6_pm = T[8]*x44*x51 - T[8]*x54 - x39*x50 - x39*x52 - x40*x50 - x40*x52
+        R_8_pm = T[10]*x44*x51 - T[10]*x54 - x41*x50 - x41*x52 - x42*x50 - x42*x52
+        q4_pmm = x56
+        x57 = numpy.cos(q4_pmm)
+        x58 = numpy.sin(q4_pmm)
+        q5_pmm = numpy.arctan2(-R_2_pm*x57 - R_5_p*x58, R_8_pm)
+        x59 = numpy.cos(q5_pmm)
+        q6_pmm = numpy.arctan2(-R_0_pm*x58 + R_3_p*x57, R_0_pm*x57*x59 + R_3_p*x58*x59 + R_6_pm*numpy.sin(q5_pmm))
+        q3_mm = 1.5707963267948966 - x10
+        x60 = numpy.sin(q3_mm)
+        x61 = numpy.cos(q3_mm)
+        x62 = 0.38*x61
+        x63 = 0.38*x60
+        x64 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        q2_mm = numpy.arctan2(0.38*w_2*x60 - x4 - 0.13376*x60 + 0.026600000000000002*x61 - x62*x8 - x62*x9, -x11 - x5*x61 + 0.026600000000000002*x60 + 0.13376*x61 - x63*x8 - x63*x9)
+        x65 = numpy.cos(q2_mm)
+        x66 = x60*x65
+        x67 = numpy.sin(q2_mm)
+        x68 = x61*x67
+        x69 = x60*x67
+        x70 = x61*x65
+        x71 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
+        R_0_mm = T[0]*x6*x61*x65 + T[4]*x61*x65*x7 - T[8]*x66 - T[8]*x68 - x12*x69 - x13*x69
+        R_2_mm = T[2]*x6*x61*x65 + T[6]*x61*x65*x7 - T[10]*x66 - T[10]*x68 - x14*x69 - x15*x69
+        x72 = numpy.arctan2(R_5_m, R_2_mm)
+        R_6_mm = T[8]*x60*x67 - T[8]*x70 - x12*x66 - x12*x68 - x13*x66 - x13*x68
+        R_8_mm = T[10]*x60*x67 - T[10]*x70 - x14*x66 - x14*x68 - x15*x66 - x15*x68
+        q4_mmm = x72
+        x73 = numpy.cos(q4_mmm)
+        x74 = numpy.sin(q4_mmm)
+        q5_mmm = numpy.arctan2(-R_2_mm*x73 - R_5_m*x74, R_8_mm)
+        x75 = numpy.cos(q5_mmm)
+        q6_mmm = numpy.arctan2(-R_0_mm*x74 + R_3_m*x73, R_0_mm*x73*x75 + R_3_m*x74*x75 + R_6_mm*numpy.sin(q5_mmm))
+        q3_pp = x37 + 1.5707963267948966
+        x76 = numpy.sin(q3_pp)
+        x77 = numpy.cos(q3_pp)
+        x78 = 0.38*x77
+        x79 = 0.38*x76
+        x80 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
+        q2_pp = numpy.arctan2(0.38*w_2*x76 - x35*x78 - x36*x78 - x4 - 0.13376*x76 + 0.026600000000000002*x77, -x35*x79 - x36*x79 - x38 - x5*x77 + 0.026600000000000002*x76 + 0.13376*x77)
+        x81 = numpy.cos(q2_pp)
+        x82 = x76*x81
+        x83 = numpy.sin(q2_pp)
+        x84 = x77*x83
+        x85 = x76*x83
+        x86 = x77*x81
+        x87 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
+        R_0_pp = T[0]*x33*x77*x81 + T[4]*x34*x77*x81 - T[8]*x82 - T[8]*x84 - x39*x85 - x40*x85
+        R_2_pp = T[2]*x33*x77*x81 + T[6]*x34*x77*x81 - T[10]*x82 - T[10]*x84 - x41*x85 - x42*x85
+        x88 = numpy.arctan2(R_5_p, R_2_pp)
+        R_6_pp = T[8]*x76*x83 - T[8]*x86 - x39*x82 - x39*x84 - x40*x82 - x40*x84
+        R_8_pp = T[10]*x76*x83 - T[10]*x86 - x41*x82 - x41*x84 - x42*x82 - x42*x84
+        q4_ppm = x88
+        x89 = numpy.cos(q4_ppm)
+        x90 = numpy.sin(q4_ppm)
+        q5_ppm = numpy.arctan2(-R_2_pp*x89 - R_5_p*x90, R_8_pp)
+        x91 = numpy.cos(q5_ppm)
+        q6_ppm = numpy.arctan2(-R_0_pp*x90 + R_3_p*x89, R_0_pp*x89*x91 + R_3_p*x90*x91 + R_6_pp*numpy.sin(q5_ppm))
+        q4_mpp = x29 - 3.141592653589793
+        x92 = numpy.cos(q4_mpp)
+        x93 = numpy.sin(q4_mpp)
+        q5_mpp = numpy.arctan2(-R_2_mp*x92 - R_5_m*x93, R_8_mp)
+        x94 = numpy.cos(q5_mpp)
+        q6_mpp = numpy.arctan2(-R_0_mp*x93 + R_3_m*x92, R_0_mp*x92*x94 + R_3_m*x93*x94 + R_6_mp*numpy.sin(q5_mpp))
+        q4_pmp = x56 - 3.141592653589793
+        x95 = numpy.cos(q4_pmp)
+        x96 = numpy.sin(q4_pmp)
+        q5_pmp = numpy.arctan2(-R_2_pm*x95 - R_5_p*x96, R_8_pm)
+        x97 = numpy.cos(q5_pmp)
+        q6_pmp = numpy.arctan2(-R_0_pm*x96 + R_3_p*x95, R_0_pm*x95*x97 + R_3_p*x96*x97 + R_6_pm*numpy.sin(q5_pmp))
+        q4_mmp = x72 - 3.141592653589793
+        x98 = numpy.cos(q4_mmp)
+        x99 = numpy.sin(q4_mmp)
+        q5_mmp = numpy.arctan2(-R_2_mm*x98 - R_5_m*x99, R_8_mm)
+        x100 = numpy.cos(q5_mmp)
+        q6_mmp = numpy.arctan2(-R_0_mm*x99 + R_3_m*x98, R_0_mm*x100*x98 + R_3_m*x100*x99 + R_6_mm*numpy.sin(q5_mmp))
+        q4_ppp = x88 - 3.141592653589793
+        x101 = numpy.cos(q4_ppp)
+        x102 = numpy.sin(q4_ppp)
+        q5_ppp = numpy.arctan2(-R_2_pp*x101 - R_5_p*x102, R_8_pp)
+        x103 = numpy.cos(q5_ppp)
+        q6_ppp = numpy.arctan2(-R_0_pp*x102 + R_3_p*x101, R_0_pp*x101*x103 + R_3_p*x102*x103 + R_6_pp*numpy.sin(q5_ppp))
+        out = numpy.empty((targets.shape[0], NSOL, DOF))
+        out[:, 0, 0] = x16
+        out[:, 0, 1] = x28
+        out[:, 0, 2] = x21
+        out[:, 0, 3] = numpy.where(q4_mpm > 3.141592653589793, q4_mpm - 6.283185307179586, numpy.where(q4_mpm <= -3.141592653589793, q4_mpm + 6.283185307179586, q4_mpm))
+        out[:, 0, 4] = numpy.where(q5_mpm > 3.141592653589793, q5_mpm - 6.283185307179586, numpy.where(q5_mpm <= -3.141592653589793, q5_mpm + 6.283185307179586, q5_mpm))
+        out[:, 0, 5] = numpy.where(q6_mpm > 3.141592653589793, q6_mpm - 6.283185307179586, numpy.where(q6_mpm <= -3.141592653589793, q6_mpm + 6.283185307179586, q6_mpm))
+        out[:, 1, 0] = x43
+        out[:, 1, 1] = x55
+        out[:, 1, 2] = x48
+        out[:, 1, 3] = numpy.where(q4_pmm > 3.141592653589793, q4_pmm - 6.283185307179586, numpy.where(q4_pmm <= -3.141592653589793, q4_pmm + 6.283185307179586, q4_pmm))
+        out[:, 1, 4] = numpy.where(q5_pmm > 3.141592653589793, q5_pmm - 6.283185307179586, numpy.where(q5_pmm <= -3.141592653589793, q5_pmm + 6.283185307179586, q5_pmm))
+        out[:, 1, 5] = numpy.where(q6_pmm > 3.141592653589793, q6_pmm - 6.283185307179586, numpy.where(q6_pmm <= -3.141592653589793, q6_pmm + 6.283185307179586, q6_pmm))
+        out[:, 2, 0] = x16
+        out[:, 2, 1] = x71
+        out[:, 2, 2] = x64
+        out[:, 2, 3] = numpy.where(q4_mmm > 3.141592653589793, q4_mmm - 6.283185307179586, numpy.where(q4_mmm <= -3.141592653589793, q4_mmm + 6.283185307179586, q4_mmm))
+        out[:, 2, 4] = numpy.where(q5_mmm > 3.141592653589793, q5_mmm - 6.283185307179586, numpy.where(q5_mmm <= -3.141592653589793, q5_mmm + 6.283185307179586, q5_mmm))
+        out[:, 2, 5] = numpy.where(q6_mmm > 3.141592653589793, q6_mmm - 6.283185307179586, numpy.where(q6_mmm <= -3.141592653589793, q6_mmm + 6.283185307179586, q6_mmm))
+        out[:, 3, 0] = x43
+        out[:, 3, 1] = x87
+        out[:, 3, 2] = x80
+        out[:, 3, 3] = numpy.where(q4_ppm > 3.141592653589793, q4_ppm - 6.283185307179586, numpy.where(q4_ppm <= -3.141592653589793, q4_ppm + 6.283185307179586, q4_ppm))
+        out[:, 3, 4] = numpy.where(q5_ppm > 3.141592653589793, q5_ppm - 6.283185307179586, numpy.where(q5_ppm <= -3.141592653589793, q5_ppm + 6.283185307179586, q5_ppm))
+        out[:, 3, 5] = numpy.where(q6_ppm > 3.141592653589793, q6_ppm - 6.283185307179586, numpy.where(q6_ppm <= -3.141592653589793, q6_ppm + 6.283185307179586, q6_ppm))
+        out[:, 4, 0] = x16
+        out[:, 4, 1] = x28
+        out[:, 4, 2] = x21
+        out[:, 4, 3] = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
+        out[:, 4, 4] = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
+        out[:, 4, 5] = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
+        out[:, 5, 0] = x43
+        out[:, 5, 1] = x55
+        out[:, 5, 2] = x48
+        out[:, 5, 3] = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
+        out[:, 5, 4] = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
+        out[:, 5, 5] = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
+        out[:, 6, 0] = x16
+        out[:, 6, 1] = x71
+        out[:, 6, 2] = x64
+        out[:, 6, 3] = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
+        out[:, 6, 4] = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
+        out[:, 6, 5] = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
+        out[:, 7, 0] = x43
+        out[:, 7, 1] = x87
+        out[:, 7, 2] = x80
+        out[:, 7, 3] = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
+        out[:, 7, 4] = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
+        out[:, 7, 5] = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
+    bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
+    out[bad] = numpy.nan
+    return out
+
+
+def ikine_config(T, config):
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+
+    Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
+    """
+    T = _target(T, 16)
+    if not 0 <= config < NSOL or not target_valid(T):
+        return [math.nan] * DOF
+    sigma = [-1.0 if (((config >> 0) & 1) ^ 1) else 1.0, -1.0 if (((config >> 0) & 1) ^ ((config >> 1) & 1)) else 1.0, -1.0 if (((config >> 2) & 1) ^ 1) else 1.0]
+    w_0 = T[3] - 0.065*T[2]
+    w_1 = T[7] - 0.065*T[6]
+    w_2 = T[11] - 0.065*T[10]
+    q1 = 1.5707963267948966*sigma[0] + math.atan2(-w_0, w_1)
+    x0 = math.cos(q1)
+    x1 = math.sin(q1)
+    x2 = w_0*x0
+    x3 = w_1*x1
+    x4 = T[0]*x0
+    x5 = T[4]*x1
+    x6 = T[2]*x0
+    x7 = T[6]*x1
+    q3 = sigma[1]*((math.acos(min(max(-3.654970760233918*w_0*w_0*x0*x0 + 0.5116959064327485*w_0*x0 - 3.654970760233918*w_1*w_1*x1*x1 + 0.5116959064327485*w_1*x1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x2*x3 + 0.530687134502924, -1.0), 1.0))) if (abs(-3.654970760233918*w_0*w_0*x0*x0 + 0.5116959064327485*w_0*x0 - 3.654970760233918*w_1*w_1*x1*x1 + 0.5116959064327485*w_1*x1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x2*x3 + 0.530687134502924) <= 1.0 + (1e-10)) else (math.nan)) + 1.5707963267948966
+    x8 = math.sin(q3)
+    x9 = math.cos(q3)
+    x10 = 0.38*x9
+    x11 = 0.38*x8
+    q2 = math.atan2(0.38*w_2*x8 - 0.36*w_2 - x10*x2 - x10*x3 - 0.13376*x8 + 0.026600000000000002*x9 + 0.12672, 0.36*w_0*x0 + 0.36*w_1*x1 - 0.38*w_2*x9 - x11*x2 - x11*x3 + 0.026600000000000002*x8 + 0.13376*x9 - 0.0252)
+    x12 = math.cos(q2)
+    x13 = x12*x8
+    x14 = math.sin(q2)
+    x15 = x14*x9
+    x16 = x14*x8
+    x17 = x12*x9
+    R_0 = T[0]*x0*x12*x9 + T[4]*x1*x12*x9 - T[8]*x13 - T[8]*x15 - x16*x4 - x16*x5
+    R_2 = T[2]*x0*x12*x9 + T[6]*x1*x12*x9 - T[10]*x13 - T[10]*x15 - x16*x6 - x16*x7
+    R_3 = T[0]*x1 - T[4]*x0
+    R_5 = T[2]*x1 - T[6]*x0
+    R_6 = T[8]*x14*x8 - T[8]*x17 - x13*x4 - x13*x5 - x15*x4 - x15*x5
+    R_8 = T[10]*x14*x8 - T[10]*x17 - x13*x6 - x13*x7 - x15*x6 - x15*x7
+    q4 = -math.atan2(0.0, -sigma[2]) + math.atan2(R_5, R_2)
+    x18 = math.cos(q4)
+    x19 = math.sin(q4)
+    q5 = math.atan2(-R_2*x18 - R_5*x19, R_8)
+    x20 = math.cos(q5)
+    q6 = math.atan2(-R_0*x19 + R_3*x18, R_0*x18*x20 + R_3*x19*x20 + R_6*math.sin(q5))
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
+    return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

@@ -4,6 +4,8 @@
  *   (sha256 9cda12f3ca5ede7c7287d8e02457a8340f5f5b5557f397f7c70dcc9540d89ea8); spatial, ETS, 3 joints RRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   leg_fkine: 27 operations (3 cos, 3 sin)
+ *   leg_ikine: 121 operations (2 acos_clamped, 5 atan2, 6 cos, 6 sin, 10 wrap_angle)
+ *   leg_ikine_config: 50 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 3 wrap_angle)
  * Checked by `kingen leg.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -41,4 +43,141 @@ void leg_fkine(const double q[LEG_DOF], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+}
+
+int leg_target_valid(const double p[3])
+{
+    int i;
+    for (i = 0; i < 3; ++i) {
+        if (!isfinite(p[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int leg_within_limits(const double q[LEG_DOF])
+{
+    return (q[0] >= -3.141592653589793 && q[0] <= 3.141592653589793) &&
+           (q[1] >= -3.141592653589793 && q[1] <= 3.141592653589793) &&
+           (q[2] >= -3.141592653589793 && q[2] <= 3.141592653589793);
+}
+
+int leg_ikine(const double p[3], double q[LEG_NSOL][LEG_DOF])
+{
+    int k, j, n = 0;
+    if (!leg_target_valid(p)) {
+        for (k = 0; k < LEG_NSOL; ++k) {
+            for (j = 0; j < LEG_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double x0 = atan2(p[1], p[0]);
+        const double x1 = 49.99999999999999*p[0]*p[0];
+        const double x2 = 49.99999999999999*p[1]*p[1];
+        const double x3 = 49.99999999999999*p[2]*p[2] - 1.0;
+        const double x4 = 0.1*p[2];
+        const double x5 = 0.1*p[0];
+        const double x6 = 0.1*p[1];
+        const double q1_p = x0 + 1.5707963267948966;
+        const double x7 = sin(q1_p);
+        const double x8 = cos(q1_p);
+        const double x9 = ((fabs(99.99999999999999*p[0]*p[1]*x7*x8 - x1*x7*x7 - x2*x8*x8 - x3) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(99.99999999999999*p[0]*p[1]*x7*x8 - x1*x7*x7 - x2*x8*x8 - x3, -1.0), 1.0))) : ((double)NAN));
+        const double x10 = x5*x7;
+        const double x11 = x6*x8;
+        const double x12 = -x10 + x11;
+        const double x13 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        const double q3_pp = x9 + 1.5707963267948966;
+        const double x14 = sin(q3_pp);
+        const double x15 = cos(q3_pp);
+        const double q2_pp = atan2(x10*x15 - x11*x15 - x14*x4 + x4, x10*x14 - x11*x14 + x12 + x15*x4);
+        const double q1_m = x0 - 1.5707963267948966;
+        const double x16 = sin(q1_m);
+        const double x17 = cos(q1_m);
+        const double x18 = ((fabs(99.99999999999999*p[0]*p[1]*x16*x17 - x1*x16*x16 - x17*x17*x2 - x3) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(99.99999999999999*p[0]*p[1]*x16*x17 - x1*x16*x16 - x17*x17*x2 - x3, -1.0), 1.0))) : ((double)NAN));
+        const double x19 = x16*x5;
+        const double x20 = x17*x6;
+        const double x21 = -x19 + x20;
+        const double x22 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double q3_mp = x18 + 1.5707963267948966;
+        const double x23 = sin(q3_mp);
+        const double x24 = cos(q3_mp);
+        const double q2_mp = atan2(x19*x24 - x20*x24 - x23*x4 + x4, x19*x23 - x20*x23 + x21 + x24*x4);
+        const double q3_pm = 1.5707963267948966 - x9;
+        const double x25 = sin(q3_pm);
+        const double x26 = cos(q3_pm);
+        const double q2_pm = atan2(x10*x26 - x11*x26 - x25*x4 + x4, x10*x25 - x11*x25 + x12 + x26*x4);
+        const double q3_mm = 1.5707963267948966 - x18;
+        const double x27 = sin(q3_mm);
+        const double x28 = cos(q3_mm);
+        const double q2_mm = atan2(x19*x28 - x20*x28 - x27*x4 + x4, x19*x27 - x20*x27 + x21 + x28*x4);
+        q[0][0] = x13;
+        q[0][1] = ((q2_pp > 3.141592653589793) ? (q2_pp - 6.283185307179586) : (((q2_pp <= -3.141592653589793) ? (q2_pp + 6.283185307179586) : (q2_pp))));
+        q[0][2] = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
+        q[1][0] = x22;
+        q[1][1] = ((q2_mp > 3.141592653589793) ? (q2_mp - 6.283185307179586) : (((q2_mp <= -3.141592653589793) ? (q2_mp + 6.283185307179586) : (q2_mp))));
+        q[1][2] = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
+        q[2][0] = x13;
+        q[2][1] = ((q2_pm > 3.141592653589793) ? (q2_pm - 6.283185307179586) : (((q2_pm <= -3.141592653589793) ? (q2_pm + 6.283185307179586) : (q2_pm))));
+        q[2][2] = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
+        q[3][0] = x22;
+        q[3][1] = ((q2_mm > 3.141592653589793) ? (q2_mm - 6.283185307179586) : (((q2_mm <= -3.141592653589793) ? (q2_mm + 6.283185307179586) : (q2_mm))));
+        q[3][2] = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
+    }
+    for (k = 0; k < LEG_NSOL; ++k) {
+        int ok = 1;
+        for (j = 0; j < LEG_DOF; ++j) {
+            ok = ok && isfinite(q[k][j]);
+        }
+        if (ok) {
+            ++n;
+        } else {
+            for (j = 0; j < LEG_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+int leg_ikine_config(const double p[3], unsigned config, double q[LEG_DOF])
+{
+    int j, ok = 1;
+    double sigma[2];
+    if (config >= LEG_NSOL || !leg_target_valid(p)) {
+        for (j = 0; j < LEG_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    sigma[0] = (((config >> 0) & 1u)) ? -1.0 : 1.0;
+    sigma[1] = (((config >> 1) & 1u)) ? -1.0 : 1.0;
+    {
+        const double x0 = 0.1*p[2];
+        const double q1 = 1.5707963267948966*sigma[0] + atan2(p[1], p[0]);
+        const double x1 = sin(q1);
+        const double x2 = cos(q1);
+        const double x3 = 0.1*p[0]*x1;
+        const double x4 = 0.1*p[1]*x2;
+        const double q3 = sigma[1]*((fabs(-49.99999999999999*p[0]*p[0]*x1*x1 + 99.99999999999999*p[0]*p[1]*x1*x2 - 49.99999999999999*p[1]*p[1]*x2*x2 - 49.99999999999999*p[2]*p[2] + 1.0) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(-49.99999999999999*p[0]*p[0]*x1*x1 + 99.99999999999999*p[0]*p[1]*x1*x2 - 49.99999999999999*p[1]*p[1]*x2*x2 - 49.99999999999999*p[2]*p[2] + 1.0, -1.0), 1.0))) : ((double)NAN)) + 1.5707963267948966;
+        const double x5 = sin(q3);
+        const double x6 = cos(q3);
+        const double q2 = atan2(-x0*x5 + x0 + x3*x6 - x4*x6, x0*x6 + x3*x5 - x3 - x4*x5 + x4);
+        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
+        q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
+    }
+    for (j = 0; j < LEG_DOF; ++j) {
+        ok = ok && isfinite(q[j]);
+    }
+    if (!ok) {
+        for (j = 0; j < LEG_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    return 0;
 }

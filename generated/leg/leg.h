@@ -4,6 +4,8 @@
  *   (sha256 9cda12f3ca5ede7c7287d8e02457a8340f5f5b5557f397f7c70dcc9540d89ea8); spatial, ETS, 3 joints RRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   leg_fkine: 27 operations (3 cos, 3 sin)
+ *   leg_ikine: 121 operations (2 acos_clamped, 5 atan2, 6 cos, 6 sin, 10 wrap_angle)
+ *   leg_ikine_config: 50 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 3 wrap_angle)
  * Checked by `kingen leg.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -18,5 +20,28 @@
 
 /* Pose of the tool frame, base and tool included: 4x4 homogeneous matrix, row-major. */
 void leg_fkine(const double q[LEG_DOF], double T[16]);
+
+/* Closed-form inverse kinematics (position), 4 configurations.
+ * Target: point p[3] (x, y, z).
+ * Configuration k, bit b of k:
+ *   bit 0: shoulder branch (0 +, 1 -: the sign of the acos/sqrt term)
+ *   bit 1: elbow branch (0 +, 1 -: the sign of the acos/sqrt term)
+ *   configurations: 0 = ++, 1 = -+, 2 = +-, 3 = --
+ * Unreachable targets and invalid input (NaN, Inf, a non-orthonormal rotation) give
+ * NaN rows. Angles are wrapped to (-pi, pi]; joint limits are not applied (see
+ * leg_within_limits). */
+#define LEG_NSOL 4
+
+/* 1 if the target is finite, else 0. */
+int leg_target_valid(const double p[3]);
+
+/* 1 if every joint of q is within the model's joint limits, else 0. */
+int leg_within_limits(const double q[LEG_DOF]);
+
+/* All 4 closed-form solutions for a point p[3] (x, y, z): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
+int leg_ikine(const double p[3], double q[LEG_NSOL][LEG_DOF]);
+
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+int leg_ikine_config(const double p[3], unsigned config, double q[LEG_DOF]);
 
 #endif /* LEG_KINGEN_H */

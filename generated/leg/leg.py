@@ -3,6 +3,8 @@
 #   (sha256 9cda12f3ca5ede7c7287d8e02457a8340f5f5b5557f397f7c70dcc9540d89ea8); spatial, ETS, 3 joints RRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 27 operations (3 cos, 3 sin)
+#   ikine: 121 operations (2 acos_clamped, 5 atan2, 6 cos, 6 sin, 10 wrap_angle)
+#   ikine_config: 50 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 3 wrap_angle)
 # Checked by `kingen leg.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -73,3 +75,175 @@ def fkine_batch(Q):
     T[:, 3, 2] = 0.0
     T[:, 3, 3] = 1.0
     return T
+
+NSOL = 4
+# Configuration k: bit b of k selects the second letter of branch b (shoulder, elbow).
+CONFIGS = ['++', '-+', '+-', '--']
+LIMITS = [(-3.141592653589793, 3.141592653589793), (-3.141592653589793, 3.141592653589793), (-3.141592653589793, 3.141592653589793)]
+
+
+def _target(target, size):
+    """A target as a flat list: accepts nested rows (as fkine returns) or flat values."""
+    flat = [float(v) for row in target for v in (row if hasattr(row, "__len__") else [row])]
+    if len(flat) != size:
+        raise ValueError(f"expected a target of {size} values, got {len(flat)}")
+    return flat
+
+
+def target_valid(p):
+    """True if the target is finite."""
+    p = _target(p, 3)
+    if not all(math.isfinite(v) for v in p):
+        return False
+    return True
+
+
+def within_limits(q):
+    """True if every joint of q is within the model's joint limits."""
+    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+
+
+def ikine(p):
+    """All 4 closed-form solutions for a point p[3] (x, y, z): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+
+    p: point p[3] (x, y, z). Returns NSOL rows of DOF joint values (NaN rows invalid).
+    """
+    p = _target(p, 3)
+    if not target_valid(p):
+        return [[math.nan] * DOF for _ in range(NSOL)]
+    x0 = math.atan2(p[1], p[0])
+    x1 = 49.99999999999999*p[0]*p[0]
+    x2 = 49.99999999999999*p[1]*p[1]
+    x3 = 49.99999999999999*p[2]*p[2] - 1.0
+    x4 = 0.1*p[2]
+    x5 = 0.1*p[0]
+    x6 = 0.1*p[1]
+    q1_p = x0 + 1.5707963267948966
+    x7 = math.sin(q1_p)
+    x8 = math.cos(q1_p)
+    x9 = ((math.acos(min(max(99.99999999999999*p[0]*p[1]*x7*x8 - x1*x7*x7 - x2*x8*x8 - x3, -1.0), 1.0))) if (abs(99.99999999999999*p[0]*p[1]*x7*x8 - x1*x7*x7 - x2*x8*x8 - x3) <= 1.0 + (1e-10)) else (math.nan))
+    x10 = x5*x7
+    x11 = x6*x8
+    x12 = -x10 + x11
+    x13 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    q3_pp = x9 + 1.5707963267948966
+    x14 = math.sin(q3_pp)
+    x15 = math.cos(q3_pp)
+    q2_pp = math.atan2(x10*x15 - x11*x15 - x14*x4 + x4, x10*x14 - x11*x14 + x12 + x15*x4)
+    q1_m = x0 - 1.5707963267948966
+    x16 = math.sin(q1_m)
+    x17 = math.cos(q1_m)
+    x18 = ((math.acos(min(max(99.99999999999999*p[0]*p[1]*x16*x17 - x1*x16*x16 - x17*x17*x2 - x3, -1.0), 1.0))) if (abs(99.99999999999999*p[0]*p[1]*x16*x17 - x1*x16*x16 - x17*x17*x2 - x3) <= 1.0 + (1e-10)) else (math.nan))
+    x19 = x16*x5
+    x20 = x17*x6
+    x21 = -x19 + x20
+    x22 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    q3_mp = x18 + 1.5707963267948966
+    x23 = math.sin(q3_mp)
+    x24 = math.cos(q3_mp)
+    q2_mp = math.atan2(x19*x24 - x20*x24 - x23*x4 + x4, x19*x23 - x20*x23 + x21 + x24*x4)
+    q3_pm = 1.5707963267948966 - x9
+    x25 = math.sin(q3_pm)
+    x26 = math.cos(q3_pm)
+    q2_pm = math.atan2(x10*x26 - x11*x26 - x25*x4 + x4, x10*x25 - x11*x25 + x12 + x26*x4)
+    q3_mm = 1.5707963267948966 - x18
+    x27 = math.sin(q3_mm)
+    x28 = math.cos(q3_mm)
+    q2_mm = math.atan2(x19*x28 - x20*x28 - x27*x4 + x4, x19*x27 - x20*x27 + x21 + x28*x4)
+    q = [
+        [x13, ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp)))), ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))],
+        [x22, ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp)))), ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))],
+        [x13, ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm)))), ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))],
+        [x22, ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm)))), ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))],
+    ]
+    return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
+
+
+def ikine_batch(targets):
+    """Vectorised ikine: targets of shape (M, 3) -> array (M, NSOL, DOF), NaN rows invalid."""
+    import functools  # used by numpy's printing of Min/Max
+
+    import numpy
+
+    targets = numpy.asarray(targets, dtype=float).reshape(-1, 3)
+    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    p = targets.T
+    with numpy.errstate(all="ignore"):
+        x0 = numpy.arctan2(p[1], p[0])
+        x1 = 49.99999999999999*p[0]*p[0]
+        x2 = 49.99999999999999*p[1]*p[1]
+        x3 = 49.99999999999999*p[2]*p[2] - 1.0
+        x4 = 0.1*p[2]
+        x5 = 0.1*p[0]
+        x6 = 0.1*p[1]
+        q1_p = x0 + 1.5707963267948966
+        x7 = numpy.sin(q1_p)
+        x8 = numpy.cos(q1_p)
+        x9 = numpy.where(numpy.abs(99.99999999999999*p[0]*p[1]*x7*x8 - x1*x7*x7 - x2*x8*x8 - x3) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(99.99999999999999*p[0]*p[1]*x7*x8 - x1*x7*x7 - x2*x8*x8 - x3, -1.0), 1.0)), numpy.nan)
+        x10 = x5*x7
+        x11 = x6*x8
+        x12 = -x10 + x11
+        x13 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        q3_pp = x9 + 1.5707963267948966
+        x14 = numpy.sin(q3_pp)
+        x15 = numpy.cos(q3_pp)
+        q2_pp = numpy.arctan2(x10*x15 - x11*x15 - x14*x4 + x4, x10*x14 - x11*x14 + x12 + x15*x4)
+        q1_m = x0 - 1.5707963267948966
+        x16 = numpy.sin(q1_m)
+        x17 = numpy.cos(q1_m)
+        x18 = numpy.where(numpy.abs(99.99999999999999*p[0]*p[1]*x16*x17 - x1*x16*x16 - x17*x17*x2 - x3) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(99.99999999999999*p[0]*p[1]*x16*x17 - x1*x16*x16 - x17*x17*x2 - x3, -1.0), 1.0)), numpy.nan)
+        x19 = x16*x5
+        x20 = x17*x6
+        x21 = -x19 + x20
+        x22 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        q3_mp = x18 + 1.5707963267948966
+        x23 = numpy.sin(q3_mp)
+        x24 = numpy.cos(q3_mp)
+        q2_mp = numpy.arctan2(x19*x24 - x20*x24 - x23*x4 + x4, x19*x23 - x20*x23 + x21 + x24*x4)
+        q3_pm = 1.5707963267948966 - x9
+        x25 = numpy.sin(q3_pm)
+        x26 = numpy.cos(q3_pm)
+        q2_pm = numpy.arctan2(x10*x26 - x11*x26 - x25*x4 + x4, x10*x25 - x11*x25 + x12 + x26*x4)
+        q3_mm = 1.5707963267948966 - x18
+        x27 = numpy.sin(q3_mm)
+        x28 = numpy.cos(q3_mm)
+        q2_mm = numpy.arctan2(x19*x28 - x20*x28 - x27*x4 + x4, x19*x27 - x20*x27 + x21 + x28*x4)
+        out = numpy.empty((targets.shape[0], NSOL, DOF))
+        out[:, 0, 0] = x13
+        out[:, 0, 1] = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
+        out[:, 0, 2] = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
+        out[:, 1, 0] = x22
+        out[:, 1, 1] = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
+        out[:, 1, 2] = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        out[:, 2, 0] = x13
+        out[:, 2, 1] = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
+        out[:, 2, 2] = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        out[:, 3, 0] = x22
+        out[:, 3, 1] = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
+        out[:, 3, 2] = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+    bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
+    out[bad] = numpy.nan
+    return out
+
+
+def ikine_config(p, config):
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+
+    Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
+    """
+    p = _target(p, 3)
+    if not 0 <= config < NSOL or not target_valid(p):
+        return [math.nan] * DOF
+    sigma = [-1.0 if (((config >> 0) & 1)) else 1.0, -1.0 if (((config >> 1) & 1)) else 1.0]
+    x0 = 0.1*p[2]
+    q1 = 1.5707963267948966*sigma[0] + math.atan2(p[1], p[0])
+    x1 = math.sin(q1)
+    x2 = math.cos(q1)
+    x3 = 0.1*p[0]*x1
+    x4 = 0.1*p[1]*x2
+    q3 = sigma[1]*((math.acos(min(max(-49.99999999999999*p[0]*p[0]*x1*x1 + 99.99999999999999*p[0]*p[1]*x1*x2 - 49.99999999999999*p[1]*p[1]*x2*x2 - 49.99999999999999*p[2]*p[2] + 1.0, -1.0), 1.0))) if (abs(-49.99999999999999*p[0]*p[0]*x1*x1 + 99.99999999999999*p[0]*p[1]*x1*x2 - 49.99999999999999*p[1]*p[1]*x2*x2 - 49.99999999999999*p[2]*p[2] + 1.0) <= 1.0 + (1e-10)) else (math.nan)) + 1.5707963267948966
+    x5 = math.sin(q3)
+    x6 = math.cos(q3)
+    q2 = math.atan2(-x0*x5 + x0 + x3*x6 - x4*x6, x0*x6 + x3*x5 - x3 - x4*x5 + x4)
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))]
+    return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

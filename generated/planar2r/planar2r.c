@@ -4,6 +4,8 @@
  *   (sha256 bb89b47c59513b6f27bde3c99ad26a57862fe0718355c6ad51cf9dea29160ef5); planar, ETS, 2 joints RR, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar2r_fkine: 13 operations (2 cos, 2 sin)
+ *   planar2r_ikine: 34 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 4 wrap_angle)
+ *   planar2r_ikine_config: 21 operations (1 acos_clamped, 1 atan2, 1 cos, 1 sin, 2 wrap_angle)
  * Checked by `kingen planar2r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -31,4 +33,94 @@ void planar2r_fkine(const double q[PLANAR2R_DOF], double T[9])
     T[6] = 0.0;
     T[7] = 0.0;
     T[8] = 1.0;
+}
+
+int planar2r_target_valid(const double p[2])
+{
+    int i;
+    for (i = 0; i < 2; ++i) {
+        if (!isfinite(p[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int planar2r_within_limits(const double q[PLANAR2R_DOF])
+{
+    return (q[0] >= -3.141592653589793 && q[0] <= 3.141592653589793) &&
+           (q[1] >= -3.141592653589793 && q[1] <= 3.141592653589793);
+}
+
+int planar2r_ikine(const double p[2], double q[PLANAR2R_NSOL][PLANAR2R_DOF])
+{
+    int k, j, n = 0;
+    if (!planar2r_target_valid(p)) {
+        for (k = 0; k < PLANAR2R_NSOL; ++k) {
+            for (j = 0; j < PLANAR2R_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double x0 = ((fabs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0, -1.0), 1.0))) : ((double)NAN));
+        const double q2_p = x0;
+        const double x1 = cos(q2_p);
+        const double x2 = sin(q2_p);
+        const double q1_p = atan2(-p[0]*x2 + p[1]*x1 + p[1], p[0]*x1 + p[0] + p[1]*x2);
+        const double q2_m = -x0;
+        const double x3 = cos(q2_m);
+        const double x4 = sin(q2_m);
+        const double q1_m = atan2(-p[0]*x4 + p[1]*x3 + p[1], p[0]*x3 + p[0] + p[1]*x4);
+        q[0][0] = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
+        q[1][0] = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        q[1][1] = ((q2_m > 3.141592653589793) ? (q2_m - 6.283185307179586) : (((q2_m <= -3.141592653589793) ? (q2_m + 6.283185307179586) : (q2_m))));
+    }
+    for (k = 0; k < PLANAR2R_NSOL; ++k) {
+        int ok = 1;
+        for (j = 0; j < PLANAR2R_DOF; ++j) {
+            ok = ok && isfinite(q[k][j]);
+        }
+        if (ok) {
+            ++n;
+        } else {
+            for (j = 0; j < PLANAR2R_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+int planar2r_ikine_config(const double p[2], unsigned config, double q[PLANAR2R_DOF])
+{
+    int j, ok = 1;
+    double sigma[1];
+    if (config >= PLANAR2R_NSOL || !planar2r_target_valid(p)) {
+        for (j = 0; j < PLANAR2R_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    sigma[0] = (((config >> 0) & 1u)) ? -1.0 : 1.0;
+    {
+        const double q2 = sigma[0]*((fabs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0, -1.0), 1.0))) : ((double)NAN));
+        const double x0 = cos(q2);
+        const double x1 = sin(q2);
+        const double q1 = atan2(-p[0]*x1 + p[1]*x0 + p[1], p[0]*x0 + p[0] + p[1]*x1);
+        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
+    }
+    for (j = 0; j < PLANAR2R_DOF; ++j) {
+        ok = ok && isfinite(q[j]);
+    }
+    if (!ok) {
+        for (j = 0; j < PLANAR2R_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    return 0;
 }

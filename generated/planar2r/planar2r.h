@@ -4,6 +4,8 @@
  *   (sha256 bb89b47c59513b6f27bde3c99ad26a57862fe0718355c6ad51cf9dea29160ef5); planar, ETS, 2 joints RR, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar2r_fkine: 13 operations (2 cos, 2 sin)
+ *   planar2r_ikine: 34 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 4 wrap_angle)
+ *   planar2r_ikine_config: 21 operations (1 acos_clamped, 1 atan2, 1 cos, 1 sin, 2 wrap_angle)
  * Checked by `kingen planar2r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -18,5 +20,27 @@
 
 /* Pose of the tool frame, base and tool included: 3x3 homogeneous matrix, row-major. */
 void planar2r_fkine(const double q[PLANAR2R_DOF], double T[9]);
+
+/* Closed-form inverse kinematics (position), 2 configurations.
+ * Target: point p[2] (x, y).
+ * Configuration k, bit b of k:
+ *   bit 0: elbow branch (0 +, 1 -: the sign of the acos/sqrt term)
+ *   configurations: 0 = +, 1 = -
+ * Unreachable targets and invalid input (NaN, Inf, a non-orthonormal rotation) give
+ * NaN rows. Angles are wrapped to (-pi, pi]; joint limits are not applied (see
+ * planar2r_within_limits). */
+#define PLANAR2R_NSOL 2
+
+/* 1 if the target is finite, else 0. */
+int planar2r_target_valid(const double p[2]);
+
+/* 1 if every joint of q is within the model's joint limits, else 0. */
+int planar2r_within_limits(const double q[PLANAR2R_DOF]);
+
+/* All 2 closed-form solutions for a point p[2] (x, y): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
+int planar2r_ikine(const double p[2], double q[PLANAR2R_NSOL][PLANAR2R_DOF]);
+
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+int planar2r_ikine_config(const double p[2], unsigned config, double q[PLANAR2R_DOF]);
 
 #endif /* PLANAR2R_KINGEN_H */

@@ -3,6 +3,8 @@
 #   (sha256 bb89b47c59513b6f27bde3c99ad26a57862fe0718355c6ad51cf9dea29160ef5); planar, ETS, 2 joints RR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 13 operations (2 cos, 2 sin)
+#   ikine: 34 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 4 wrap_angle)
+#   ikine_config: 21 operations (1 acos_clamped, 1 atan2, 1 cos, 1 sin, 2 wrap_angle)
 # Checked by `kingen planar2r.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -59,3 +61,99 @@ def fkine_batch(Q):
     T[:, 2, 1] = 0.0
     T[:, 2, 2] = 1.0
     return T
+
+NSOL = 2
+# Configuration k: bit b of k selects the second letter of branch b (elbow).
+CONFIGS = ['+', '-']
+LIMITS = [(-3.141592653589793, 3.141592653589793), (-3.141592653589793, 3.141592653589793)]
+
+
+def _target(target, size):
+    """A target as a flat list: accepts nested rows (as fkine returns) or flat values."""
+    flat = [float(v) for row in target for v in (row if hasattr(row, "__len__") else [row])]
+    if len(flat) != size:
+        raise ValueError(f"expected a target of {size} values, got {len(flat)}")
+    return flat
+
+
+def target_valid(p):
+    """True if the target is finite."""
+    p = _target(p, 2)
+    if not all(math.isfinite(v) for v in p):
+        return False
+    return True
+
+
+def within_limits(q):
+    """True if every joint of q is within the model's joint limits."""
+    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+
+
+def ikine(p):
+    """All 2 closed-form solutions for a point p[2] (x, y): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+
+    p: point p[2] (x, y). Returns NSOL rows of DOF joint values (NaN rows invalid).
+    """
+    p = _target(p, 2)
+    if not target_valid(p):
+        return [[math.nan] * DOF for _ in range(NSOL)]
+    x0 = ((math.acos(min(max(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0, -1.0), 1.0))) if (abs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) else (math.nan))
+    q2_p = x0
+    x1 = math.cos(q2_p)
+    x2 = math.sin(q2_p)
+    q1_p = math.atan2(-p[0]*x2 + p[1]*x1 + p[1], p[0]*x1 + p[0] + p[1]*x2)
+    q2_m = -x0
+    x3 = math.cos(q2_m)
+    x4 = math.sin(q2_m)
+    q1_m = math.atan2(-p[0]*x4 + p[1]*x3 + p[1], p[0]*x3 + p[0] + p[1]*x4)
+    q = [
+        [((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p)))), ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p))))],
+        [((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m)))), ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m))))],
+    ]
+    return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
+
+
+def ikine_batch(targets):
+    """Vectorised ikine: targets of shape (M, 2) -> array (M, NSOL, DOF), NaN rows invalid."""
+    import functools  # used by numpy's printing of Min/Max
+
+    import numpy
+
+    targets = numpy.asarray(targets, dtype=float).reshape(-1, 2)
+    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    p = targets.T
+    with numpy.errstate(all="ignore"):
+        x0 = numpy.where(numpy.abs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0, -1.0), 1.0)), numpy.nan)
+        q2_p = x0
+        x1 = numpy.cos(q2_p)
+        x2 = numpy.sin(q2_p)
+        q1_p = numpy.arctan2(-p[0]*x2 + p[1]*x1 + p[1], p[0]*x1 + p[0] + p[1]*x2)
+        q2_m = -x0
+        x3 = numpy.cos(q2_m)
+        x4 = numpy.sin(q2_m)
+        q1_m = numpy.arctan2(-p[0]*x4 + p[1]*x3 + p[1], p[0]*x3 + p[0] + p[1]*x4)
+        out = numpy.empty((targets.shape[0], NSOL, DOF))
+        out[:, 0, 0] = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
+        out[:, 1, 0] = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        out[:, 1, 1] = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
+    bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
+    out[bad] = numpy.nan
+    return out
+
+
+def ikine_config(p, config):
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+
+    Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
+    """
+    p = _target(p, 2)
+    if not 0 <= config < NSOL or not target_valid(p):
+        return [math.nan] * DOF
+    sigma = [-1.0 if (((config >> 0) & 1)) else 1.0]
+    q2 = sigma[0]*((math.acos(min(max(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0, -1.0), 1.0))) if (abs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) else (math.nan))
+    x0 = math.cos(q2)
+    x1 = math.sin(q2)
+    q1 = math.atan2(-p[0]*x1 + p[1]*x0 + p[1], p[0]*x0 + p[0] + p[1]*x1)
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2))))]
+    return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

@@ -4,6 +4,8 @@
  *   (sha256 5b4b809f7472e8de1e60e5a63dd76657d335d44dd2b579b3a718459be61a2f29); planar, ETS, 3 joints RRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar3r_fkine: 23 operations (3 cos, 3 sin)
+ *   planar3r_ikine: 116 operations (1 acos_clamped, 4 atan2, 4 cos, 4 sin, 6 wrap_angle)
+ *   planar3r_ikine_config: 63 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 3 wrap_angle)
  * Checked by `kingen planar3r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -35,4 +37,149 @@ void planar3r_fkine(const double q[PLANAR3R_DOF], double T[9])
     T[6] = 0.0;
     T[7] = 0.0;
     T[8] = 1.0;
+}
+
+int planar3r_target_valid(const double T[9])
+{
+    int i;
+    for (i = 0; i < 9; ++i) {
+        if (!isfinite(T[i])) {
+            return 0;
+        }
+    }
+    {
+        int r, c, k;
+        for (r = 0; r < 2; ++r) {
+            for (c = 0; c < 2; ++c) {
+                double dot = 0.0;
+                for (k = 0; k < 2; ++k) {
+                    dot += T[k * 3 + r] * T[k * 3 + c];
+                }
+                if (fabs(dot - (r == c ? 1.0 : 0.0)) > 1e-9) {
+                    return 0;
+                }
+            }
+        }
+    }
+    return 1;
+}
+
+int planar3r_within_limits(const double q[PLANAR3R_DOF])
+{
+    return (q[0] >= -3.141592653589793 && q[0] <= 3.141592653589793) &&
+           (q[1] >= -3.141592653589793 && q[1] <= 3.141592653589793) &&
+           (q[2] >= -3.141592653589793 && q[2] <= 3.141592653589793);
+}
+
+int planar3r_ikine(const double T[9], double q[PLANAR3R_NSOL][PLANAR3R_DOF])
+{
+    int k, j, n = 0;
+    if (!planar3r_target_valid(T)) {
+        for (k = 0; k < PLANAR3R_NSOL; ++k) {
+            for (j = 0; j < PLANAR3R_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double w_0 = T[2] - T[0];
+        const double w_1 = T[5] - T[3];
+        const double x0 = ((fabs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0, -1.0), 1.0))) : ((double)NAN));
+        const double q2_p = x0;
+        const double x1 = cos(q2_p);
+        const double x2 = sin(q2_p);
+        const double q1_p = atan2(-w_0*x2 + w_1*x1 + w_1, w_0*x1 + w_0 + w_1*x2);
+        const double x3 = cos(q1_p);
+        const double x4 = x1*x3;
+        const double x5 = x2*x3;
+        const double x6 = sin(q1_p);
+        const double x7 = x1*x6;
+        const double x8 = x2*x6;
+        const double R_0_p = T[0]*x4 - T[0]*x8 + T[3]*x5 + T[3]*x7;
+        const double R_1_p = T[1]*x4 - T[1]*x8 + T[4]*x5 + T[4]*x7;
+        const double R_2_p = -T[0]*x5 - T[0]*x7 + T[3]*x1*x3 - T[3]*x8;
+        const double R_3_p = -T[1]*x5 - T[1]*x7 + T[4]*x1*x3 - T[4]*x8;
+        const double q3_p = atan2(-R_1_p + R_2_p, R_0_p + R_3_p);
+        const double q2_m = -x0;
+        const double x9 = cos(q2_m);
+        const double x10 = sin(q2_m);
+        const double q1_m = atan2(-w_0*x10 + w_1*x9 + w_1, w_0*x9 + w_0 + w_1*x10);
+        const double x11 = cos(q1_m);
+        const double x12 = x11*x9;
+        const double x13 = x10*x11;
+        const double x14 = sin(q1_m);
+        const double x15 = x14*x9;
+        const double x16 = x10*x14;
+        const double R_0_m = T[0]*x12 - T[0]*x16 + T[3]*x13 + T[3]*x15;
+        const double R_1_m = T[1]*x12 - T[1]*x16 + T[4]*x13 + T[4]*x15;
+        const double R_2_m = -T[0]*x13 - T[0]*x15 + T[3]*x11*x9 - T[3]*x16;
+        const double R_3_m = -T[1]*x13 - T[1]*x15 + T[4]*x11*x9 - T[4]*x16;
+        const double q3_m = atan2(-R_1_m + R_2_m, R_0_m + R_3_m);
+        q[0][0] = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
+        q[0][2] = ((q3_p > 3.141592653589793) ? (q3_p - 6.283185307179586) : (((q3_p <= -3.141592653589793) ? (q3_p + 6.283185307179586) : (q3_p))));
+        q[1][0] = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        q[1][1] = ((q2_m > 3.141592653589793) ? (q2_m - 6.283185307179586) : (((q2_m <= -3.141592653589793) ? (q2_m + 6.283185307179586) : (q2_m))));
+        q[1][2] = ((q3_m > 3.141592653589793) ? (q3_m - 6.283185307179586) : (((q3_m <= -3.141592653589793) ? (q3_m + 6.283185307179586) : (q3_m))));
+    }
+    for (k = 0; k < PLANAR3R_NSOL; ++k) {
+        int ok = 1;
+        for (j = 0; j < PLANAR3R_DOF; ++j) {
+            ok = ok && isfinite(q[k][j]);
+        }
+        if (ok) {
+            ++n;
+        } else {
+            for (j = 0; j < PLANAR3R_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+int planar3r_ikine_config(const double T[9], unsigned config, double q[PLANAR3R_DOF])
+{
+    int j, ok = 1;
+    double sigma[1];
+    if (config >= PLANAR3R_NSOL || !planar3r_target_valid(T)) {
+        for (j = 0; j < PLANAR3R_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    sigma[0] = (((config >> 0) & 1u)) ? -1.0 : 1.0;
+    {
+        const double w_0 = T[2] - T[0];
+        const double w_1 = T[5] - T[3];
+        const double q2 = sigma[0]*((fabs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0, -1.0), 1.0))) : ((double)NAN));
+        const double x0 = cos(q2);
+        const double x1 = sin(q2);
+        const double q1 = atan2(-w_0*x1 + w_1*x0 + w_1, w_0*x0 + w_0 + w_1*x1);
+        const double x2 = cos(q1);
+        const double x3 = x0*x2;
+        const double x4 = x1*x2;
+        const double x5 = sin(q1);
+        const double x6 = x0*x5;
+        const double x7 = x1*x5;
+        const double R_0 = T[0]*x3 - T[0]*x7 + T[3]*x4 + T[3]*x6;
+        const double R_1 = T[1]*x3 - T[1]*x7 + T[4]*x4 + T[4]*x6;
+        const double R_2 = -T[0]*x4 - T[0]*x6 + T[3]*x0*x2 - T[3]*x7;
+        const double R_3 = -T[1]*x4 - T[1]*x6 + T[4]*x0*x2 - T[4]*x7;
+        const double q3 = atan2(-R_1 + R_2, R_0 + R_3);
+        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
+        q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
+    }
+    for (j = 0; j < PLANAR3R_DOF; ++j) {
+        ok = ok && isfinite(q[j]);
+    }
+    if (!ok) {
+        for (j = 0; j < PLANAR3R_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    return 0;
 }

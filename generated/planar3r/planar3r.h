@@ -4,6 +4,8 @@
  *   (sha256 5b4b809f7472e8de1e60e5a63dd76657d335d44dd2b579b3a718459be61a2f29); planar, ETS, 3 joints RRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar3r_fkine: 23 operations (3 cos, 3 sin)
+ *   planar3r_ikine: 116 operations (1 acos_clamped, 4 atan2, 4 cos, 4 sin, 6 wrap_angle)
+ *   planar3r_ikine_config: 63 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 3 wrap_angle)
  * Checked by `kingen planar3r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -18,5 +20,27 @@
 
 /* Pose of the tool frame, base and tool included: 3x3 homogeneous matrix, row-major. */
 void planar3r_fkine(const double q[PLANAR3R_DOF], double T[9]);
+
+/* Closed-form inverse kinematics (planar 3R), 2 configurations.
+ * Target: pose T[9] (3x3 row-major).
+ * Configuration k, bit b of k:
+ *   bit 0: elbow branch (0 +, 1 -: the sign of the acos/sqrt term)
+ *   configurations: 0 = +, 1 = -
+ * Unreachable targets and invalid input (NaN, Inf, a non-orthonormal rotation) give
+ * NaN rows. Angles are wrapped to (-pi, pi]; joint limits are not applied (see
+ * planar3r_within_limits). */
+#define PLANAR3R_NSOL 2
+
+/* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
+int planar3r_target_valid(const double T[9]);
+
+/* 1 if every joint of q is within the model's joint limits, else 0. */
+int planar3r_within_limits(const double q[PLANAR3R_DOF]);
+
+/* All 2 closed-form solutions for a pose T[9] (3x3 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
+int planar3r_ikine(const double T[9], double q[PLANAR3R_NSOL][PLANAR3R_DOF]);
+
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+int planar3r_ikine_config(const double T[9], unsigned config, double q[PLANAR3R_DOF]);
 
 #endif /* PLANAR3R_KINGEN_H */

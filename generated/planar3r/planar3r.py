@@ -3,6 +3,8 @@
 #   (sha256 5b4b809f7472e8de1e60e5a63dd76657d335d44dd2b579b3a718459be61a2f29); planar, ETS, 3 joints RRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 23 operations (3 cos, 3 sin)
+#   ikine: 116 operations (1 acos_clamped, 4 atan2, 4 cos, 4 sin, 6 wrap_angle)
+#   ikine_config: 63 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 3 wrap_angle)
 # Checked by `kingen planar3r.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -67,3 +69,167 @@ def fkine_batch(Q):
     T[:, 2, 1] = 0.0
     T[:, 2, 2] = 1.0
     return T
+
+NSOL = 2
+# Configuration k: bit b of k selects the second letter of branch b (elbow).
+CONFIGS = ['+', '-']
+LIMITS = [(-3.141592653589793, 3.141592653589793), (-3.141592653589793, 3.141592653589793), (-3.141592653589793, 3.141592653589793)]
+
+
+def _target(target, size):
+    """A target as a flat list: accepts nested rows (as fkine returns) or flat values."""
+    flat = [float(v) for row in target for v in (row if hasattr(row, "__len__") else [row])]
+    if len(flat) != size:
+        raise ValueError(f"expected a target of {size} values, got {len(flat)}")
+    return flat
+
+
+def target_valid(T):
+    """True if the target is finite and its rotation orthonormal within 1e-9."""
+    T = _target(T, 9)
+    if not all(math.isfinite(v) for v in T):
+        return False
+    for r in range(2):
+        for c in range(2):
+            dot = sum(T[k * 3 + r] * T[k * 3 + c] for k in range(2))
+            if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
+                return False
+    return True
+
+
+def within_limits(q):
+    """True if every joint of q is within the model's joint limits."""
+    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+
+
+def ikine(T):
+    """All 2 closed-form solutions for a pose T[9] (3x3 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+
+    T: pose T[9] (3x3 row-major). Returns NSOL rows of DOF joint values (NaN rows invalid).
+    """
+    T = _target(T, 9)
+    if not target_valid(T):
+        return [[math.nan] * DOF for _ in range(NSOL)]
+    w_0 = T[2] - T[0]
+    w_1 = T[5] - T[3]
+    x0 = ((math.acos(min(max(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0, -1.0), 1.0))) if (abs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) else (math.nan))
+    q2_p = x0
+    x1 = math.cos(q2_p)
+    x2 = math.sin(q2_p)
+    q1_p = math.atan2(-w_0*x2 + w_1*x1 + w_1, w_0*x1 + w_0 + w_1*x2)
+    x3 = math.cos(q1_p)
+    x4 = x1*x3
+    x5 = x2*x3
+    x6 = math.sin(q1_p)
+    x7 = x1*x6
+    x8 = x2*x6
+    R_0_p = T[0]*x4 - T[0]*x8 + T[3]*x5 + T[3]*x7
+    R_1_p = T[1]*x4 - T[1]*x8 + T[4]*x5 + T[4]*x7
+    R_2_p = -T[0]*x5 - T[0]*x7 + T[3]*x1*x3 - T[3]*x8
+    R_3_p = -T[1]*x5 - T[1]*x7 + T[4]*x1*x3 - T[4]*x8
+    q3_p = math.atan2(-R_1_p + R_2_p, R_0_p + R_3_p)
+    q2_m = -x0
+    x9 = math.cos(q2_m)
+    x10 = math.sin(q2_m)
+    q1_m = math.atan2(-w_0*x10 + w_1*x9 + w_1, w_0*x9 + w_0 + w_1*x10)
+    x11 = math.cos(q1_m)
+    x12 = x11*x9
+    x13 = x10*x11
+    x14 = math.sin(q1_m)
+    x15 = x14*x9
+    x16 = x10*x14
+    R_0_m = T[0]*x12 - T[0]*x16 + T[3]*x13 + T[3]*x15
+    R_1_m = T[1]*x12 - T[1]*x16 + T[4]*x13 + T[4]*x15
+    R_2_m = -T[0]*x13 - T[0]*x15 + T[3]*x11*x9 - T[3]*x16
+    R_3_m = -T[1]*x13 - T[1]*x15 + T[4]*x11*x9 - T[4]*x16
+    q3_m = math.atan2(-R_1_m + R_2_m, R_0_m + R_3_m)
+    q = [
+        [((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p)))), ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p)))), ((q3_p - 6.283185307179586) if (q3_p > 3.141592653589793) else (((q3_p + 6.283185307179586) if (q3_p <= -3.141592653589793) else (q3_p))))],
+        [((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m)))), ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m)))), ((q3_m - 6.283185307179586) if (q3_m > 3.141592653589793) else (((q3_m + 6.283185307179586) if (q3_m <= -3.141592653589793) else (q3_m))))],
+    ]
+    return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
+
+
+def ikine_batch(targets):
+    """Vectorised ikine: targets of shape (M, 3, 3) -> array (M, NSOL, DOF), NaN rows invalid."""
+    import functools  # used by numpy's printing of Min/Max
+
+    import numpy
+
+    targets = numpy.asarray(targets, dtype=float).reshape(-1, 9)
+    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    T = targets.T
+    with numpy.errstate(all="ignore"):
+        w_0 = T[2] - T[0]
+        w_1 = T[5] - T[3]
+        x0 = numpy.where(numpy.abs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0, -1.0), 1.0)), numpy.nan)
+        q2_p = x0
+        x1 = numpy.cos(q2_p)
+        x2 = numpy.sin(q2_p)
+        q1_p = numpy.arctan2(-w_0*x2 + w_1*x1 + w_1, w_0*x1 + w_0 + w_1*x2)
+        x3 = numpy.cos(q1_p)
+        x4 = x1*x3
+        x5 = x2*x3
+        x6 = numpy.sin(q1_p)
+        x7 = x1*x6
+        x8 = x2*x6
+        R_0_p = T[0]*x4 - T[0]*x8 + T[3]*x5 + T[3]*x7
+        R_1_p = T[1]*x4 - T[1]*x8 + T[4]*x5 + T[4]*x7
+        R_2_p = -T[0]*x5 - T[0]*x7 + T[3]*x1*x3 - T[3]*x8
+        R_3_p = -T[1]*x5 - T[1]*x7 + T[4]*x1*x3 - T[4]*x8
+        q3_p = numpy.arctan2(-R_1_p + R_2_p, R_0_p + R_3_p)
+        q2_m = -x0
+        x9 = numpy.cos(q2_m)
+        x10 = numpy.sin(q2_m)
+        q1_m = numpy.arctan2(-w_0*x10 + w_1*x9 + w_1, w_0*x9 + w_0 + w_1*x10)
+        x11 = numpy.cos(q1_m)
+        x12 = x11*x9
+        x13 = x10*x11
+        x14 = numpy.sin(q1_m)
+        x15 = x14*x9
+        x16 = x10*x14
+        R_0_m = T[0]*x12 - T[0]*x16 + T[3]*x13 + T[3]*x15
+        R_1_m = T[1]*x12 - T[1]*x16 + T[4]*x13 + T[4]*x15
+        R_2_m = -T[0]*x13 - T[0]*x15 + T[3]*x11*x9 - T[3]*x16
+        R_3_m = -T[1]*x13 - T[1]*x15 + T[4]*x11*x9 - T[4]*x16
+        q3_m = numpy.arctan2(-R_1_m + R_2_m, R_0_m + R_3_m)
+        out = numpy.empty((targets.shape[0], NSOL, DOF))
+        out[:, 0, 0] = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
+        out[:, 0, 2] = numpy.where(q3_p > 3.141592653589793, q3_p - 6.283185307179586, numpy.where(q3_p <= -3.141592653589793, q3_p + 6.283185307179586, q3_p))
+        out[:, 1, 0] = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        out[:, 1, 1] = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
+        out[:, 1, 2] = numpy.where(q3_m > 3.141592653589793, q3_m - 6.283185307179586, numpy.where(q3_m <= -3.141592653589793, q3_m + 6.283185307179586, q3_m))
+    bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
+    out[bad] = numpy.nan
+    return out
+
+
+def ikine_config(T, config):
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+
+    Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
+    """
+    T = _target(T, 9)
+    if not 0 <= config < NSOL or not target_valid(T):
+        return [math.nan] * DOF
+    sigma = [-1.0 if (((config >> 0) & 1)) else 1.0]
+    w_0 = T[2] - T[0]
+    w_1 = T[5] - T[3]
+    q2 = sigma[0]*((math.acos(min(max(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0, -1.0), 1.0))) if (abs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) else (math.nan))
+    x0 = math.cos(q2)
+    x1 = math.sin(q2)
+    q1 = math.atan2(-w_0*x1 + w_1*x0 + w_1, w_0*x0 + w_0 + w_1*x1)
+    x2 = math.cos(q1)
+    x3 = x0*x2
+    x4 = x1*x2
+    x5 = math.sin(q1)
+    x6 = x0*x5
+    x7 = x1*x5
+    R_0 = T[0]*x3 - T[0]*x7 + T[3]*x4 + T[3]*x6
+    R_1 = T[1]*x3 - T[1]*x7 + T[4]*x4 + T[4]*x6
+    R_2 = -T[0]*x4 - T[0]*x6 + T[3]*x0*x2 - T[3]*x7
+    R_3 = -T[1]*x4 - T[1]*x6 + T[4]*x0*x2 - T[4]*x7
+    q3 = math.atan2(-R_1 + R_2, R_0 + R_3)
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))]
+    return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

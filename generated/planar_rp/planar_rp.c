@@ -4,6 +4,8 @@
  *   (sha256 b7019012ab9fb2595fccd9a61bbe8f314a92cc37996264fc22001534e6b26713); planar, ETS, 2 joints RP, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar_rp_fkine: 5 operations (1 cos, 1 sin)
+ *   planar_rp_ikine: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
+ *   planar_rp_ikine_config: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
  * Checked by `kingen planar_rp.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -27,4 +29,85 @@ void planar_rp_fkine(const double q[PLANAR_RP_DOF], double T[9])
     T[6] = 0.0;
     T[7] = 0.0;
     T[8] = 1.0;
+}
+
+int planar_rp_target_valid(const double p[2])
+{
+    int i;
+    for (i = 0; i < 2; ++i) {
+        if (!isfinite(p[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int planar_rp_within_limits(const double q[PLANAR_RP_DOF])
+{
+    return (q[0] >= -3.141592653589793 && q[0] <= 3.141592653589793) &&
+           (q[1] >= 0.1 && q[1] <= 1.0);
+}
+
+int planar_rp_ikine(const double p[2], double q[PLANAR_RP_NSOL][PLANAR_RP_DOF])
+{
+    int k, j, n = 0;
+    if (!planar_rp_target_valid(p)) {
+        for (k = 0; k < PLANAR_RP_NSOL; ++k) {
+            for (j = 0; j < PLANAR_RP_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double x0 = p[0]*p[0];
+        const double x1 = p[1]*p[1];
+        const double q2 = 0.5*((4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) ? (sqrt(fmax(4.0*x0 + 4.0*x1, 0.0))) : ((double)NAN));
+        const double q1 = atan2(p[1]*q2, p[0]*q2);
+        q[0][0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[0][1] = q2;
+    }
+    for (k = 0; k < PLANAR_RP_NSOL; ++k) {
+        int ok = 1;
+        for (j = 0; j < PLANAR_RP_DOF; ++j) {
+            ok = ok && isfinite(q[k][j]);
+        }
+        if (ok) {
+            ++n;
+        } else {
+            for (j = 0; j < PLANAR_RP_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+int planar_rp_ikine_config(const double p[2], unsigned config, double q[PLANAR_RP_DOF])
+{
+    int j, ok = 1;
+    if (config >= PLANAR_RP_NSOL || !planar_rp_target_valid(p)) {
+        for (j = 0; j < PLANAR_RP_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    {
+        const double x0 = p[0]*p[0];
+        const double x1 = p[1]*p[1];
+        const double q2 = 0.5*((4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) ? (sqrt(fmax(4.0*x0 + 4.0*x1, 0.0))) : ((double)NAN));
+        const double q1 = atan2(p[1]*q2, p[0]*q2);
+        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[1] = q2;
+    }
+    for (j = 0; j < PLANAR_RP_DOF; ++j) {
+        ok = ok && isfinite(q[j]);
+    }
+    if (!ok) {
+        for (j = 0; j < PLANAR_RP_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    return 0;
 }

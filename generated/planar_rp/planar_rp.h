@@ -4,6 +4,8 @@
  *   (sha256 b7019012ab9fb2595fccd9a61bbe8f314a92cc37996264fc22001534e6b26713); planar, ETS, 2 joints RP, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar_rp_fkine: 5 operations (1 cos, 1 sin)
+ *   planar_rp_ikine: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
+ *   planar_rp_ikine_config: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
  * Checked by `kingen planar_rp.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -18,5 +20,26 @@
 
 /* Pose of the tool frame, base and tool included: 3x3 homogeneous matrix, row-major. */
 void planar_rp_fkine(const double q[PLANAR_RP_DOF], double T[9]);
+
+/* Closed-form inverse kinematics (position), 1 configurations.
+ * Target: point p[2] (x, y).
+ * Configuration k, bit b of k:
+ *   configurations: 0 = 
+ * Unreachable targets and invalid input (NaN, Inf, a non-orthonormal rotation) give
+ * NaN rows. Angles are wrapped to (-pi, pi]; joint limits are not applied (see
+ * planar_rp_within_limits). */
+#define PLANAR_RP_NSOL 1
+
+/* 1 if the target is finite, else 0. */
+int planar_rp_target_valid(const double p[2]);
+
+/* 1 if every joint of q is within the model's joint limits, else 0. */
+int planar_rp_within_limits(const double q[PLANAR_RP_DOF]);
+
+/* All 1 closed-form solutions for a point p[2] (x, y): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
+int planar_rp_ikine(const double p[2], double q[PLANAR_RP_NSOL][PLANAR_RP_DOF]);
+
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+int planar_rp_ikine_config(const double p[2], unsigned config, double q[PLANAR_RP_DOF]);
 
 #endif /* PLANAR_RP_KINGEN_H */

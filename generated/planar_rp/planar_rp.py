@@ -3,6 +3,8 @@
 #   (sha256 b7019012ab9fb2595fccd9a61bbe8f314a92cc37996264fc22001534e6b26713); planar, ETS, 2 joints RP, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 5 operations (1 cos, 1 sin)
+#   ikine: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
+#   ikine_config: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
 # Checked by `kingen planar_rp.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -51,3 +53,86 @@ def fkine_batch(Q):
     T[:, 2, 1] = 0.0
     T[:, 2, 2] = 1.0
     return T
+
+NSOL = 1
+# Configuration k: bit b of k selects the second letter of branch b ().
+CONFIGS = ['']
+LIMITS = [(-3.141592653589793, 3.141592653589793), (0.1, 1.0)]
+
+
+def _target(target, size):
+    """A target as a flat list: accepts nested rows (as fkine returns) or flat values."""
+    flat = [float(v) for row in target for v in (row if hasattr(row, "__len__") else [row])]
+    if len(flat) != size:
+        raise ValueError(f"expected a target of {size} values, got {len(flat)}")
+    return flat
+
+
+def target_valid(p):
+    """True if the target is finite."""
+    p = _target(p, 2)
+    if not all(math.isfinite(v) for v in p):
+        return False
+    return True
+
+
+def within_limits(q):
+    """True if every joint of q is within the model's joint limits."""
+    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+
+
+def ikine(p):
+    """All 1 closed-form solutions for a point p[2] (x, y): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+
+    p: point p[2] (x, y). Returns NSOL rows of DOF joint values (NaN rows invalid).
+    """
+    p = _target(p, 2)
+    if not target_valid(p):
+        return [[math.nan] * DOF for _ in range(NSOL)]
+    x0 = p[0]*p[0]
+    x1 = p[1]*p[1]
+    q2 = 0.5*((math.sqrt(max(4.0*x0 + 4.0*x1, 0.0))) if (4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) else (math.nan))
+    q1 = math.atan2(p[1]*q2, p[0]*q2)
+    q = [
+        [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2],
+    ]
+    return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
+
+
+def ikine_batch(targets):
+    """Vectorised ikine: targets of shape (M, 2) -> array (M, NSOL, DOF), NaN rows invalid."""
+    import functools  # used by numpy's printing of Min/Max
+
+    import numpy
+
+    targets = numpy.asarray(targets, dtype=float).reshape(-1, 2)
+    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    p = targets.T
+    with numpy.errstate(all="ignore"):
+        x0 = p[0]*p[0]
+        x1 = p[1]*p[1]
+        q2 = 0.5*numpy.where(4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10), numpy.sqrt(numpy.maximum(4.0*x0 + 4.0*x1, 0.0)), numpy.nan)
+        q1 = numpy.arctan2(p[1]*q2, p[0]*q2)
+        out = numpy.empty((targets.shape[0], NSOL, DOF))
+        out[:, 0, 0] = numpy.where(q1 > 3.141592653589793, q1 - 6.283185307179586, numpy.where(q1 <= -3.141592653589793, q1 + 6.283185307179586, q1))
+        out[:, 0, 1] = q2
+    bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
+    out[bad] = numpy.nan
+    return out
+
+
+def ikine_config(p, config):
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+
+    Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
+    """
+    p = _target(p, 2)
+    if not 0 <= config < NSOL or not target_valid(p):
+        return [math.nan] * DOF
+    sigma = []
+    x0 = p[0]*p[0]
+    x1 = p[1]*p[1]
+    q2 = 0.5*((math.sqrt(max(4.0*x0 + 4.0*x1, 0.0))) if (4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) else (math.nan))
+    q1 = math.atan2(p[1]*q2, p[0]*q2)
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2]
+    return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

@@ -4,6 +4,8 @@
  *   (sha256 c65c71c90e990700afe1f2be246662eaec3832089e9ddc3c7e78ad36073c9a06); spatial, standard DH, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   puma560_fkine: 88 operations (6 cos, 6 sin)
+ *   puma560_ikine: 616 operations (3 acos_clamped, 25 atan2, 26 cos, 26 sin, 34 wrap_angle)
+ *   puma560_ikine_config: 164 operations (2 acos_clamped, 6 atan2, 5 cos, 5 sin, 6 wrap_angle)
  * Checked by `kingen puma560.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -60,4 +62,355 @@ void puma560_fkine(const double q[PUMA560_DOF], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+}
+
+int puma560_target_valid(const double T[16])
+{
+    int i;
+    for (i = 0; i < 16; ++i) {
+        if (!isfinite(T[i])) {
+            return 0;
+        }
+    }
+    {
+        int r, c, k;
+        for (r = 0; r < 3; ++r) {
+            for (c = 0; c < 3; ++c) {
+                double dot = 0.0;
+                for (k = 0; k < 3; ++k) {
+                    dot += T[k * 4 + r] * T[k * 4 + c];
+                }
+                if (fabs(dot - (r == c ? 1.0 : 0.0)) > 1e-9) {
+                    return 0;
+                }
+            }
+        }
+    }
+    return 1;
+}
+
+int puma560_within_limits(const double q[PUMA560_DOF])
+{
+    return (q[0] >= -2.792526803190927 && q[0] <= 2.792526803190927) &&
+           (q[1] >= -0.7853981633974483 && q[1] <= 3.9269908169872414) &&
+           (q[2] >= -3.9269908169872414 && q[2] <= 0.7853981633974483) &&
+           (q[3] >= -1.9198621771937625 && q[3] <= 2.9670597283903604) &&
+           (q[4] >= -1.7453292519943295 && q[4] <= 1.7453292519943295) &&
+           (q[5] >= -4.642575810304916 && q[5] <= 4.642575810304916);
+}
+
+int puma560_ikine(const double T[16], double q[PUMA560_NSOL][PUMA560_DOF])
+{
+    int k, j, n = 0;
+    if (!puma560_target_valid(T)) {
+        for (k = 0; k < PUMA560_NSOL; ++k) {
+            for (j = 0; j < PUMA560_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double x0 = atan2(1.0*T[3], -1.0*T[7]);
+        const double x1 = T[3]*T[3];
+        const double x2 = T[7]*T[7];
+        const double x3 = ((fabs(0.15/(sqrt(1.0*x1 + 1.0*x2) + 1e-300)) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(0.15/(sqrt(1.0*x1 + 1.0*x2) + 1e-300), -1.0), 1.0))) : ((double)NAN));
+        const double x4 = 2.6787076895038266*x1;
+        const double x5 = 2.6787076895038266*x2;
+        const double x6 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146;
+        const double x7 = -0.4318*T[11];
+        const double x8 = 0.4318*T[11];
+        const double x9 = 0.4318*T[3];
+        const double x10 = 0.4318*T[7];
+        const double x11 = 0.0203*T[11];
+        const double q1_m = x0 - x3;
+        const double x12 = cos(q1_m);
+        const double x13 = sin(q1_m);
+        const double x14 = T[3]*x12;
+        const double x15 = T[7]*x13;
+        const double x16 = ((fabs(-x12*x12*x4 - x13*x13*x5 - 5.357415379007653*x14*x15 - x6) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(-x12*x12*x4 - x13*x13*x5 - 5.357415379007653*x14*x15 - x6, -1.0), 1.0))) : ((double)NAN));
+        const double x17 = x12*x9;
+        const double x18 = x10*x13;
+        const double x19 = x17 + x18;
+        const double x20 = T[0]*x12;
+        const double x21 = T[4]*x13;
+        const double x22 = T[2]*x12;
+        const double x23 = T[6]*x13;
+        const double x24 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double q3_mp = x16 + 1.6177742431429798;
+        const double x25 = sin(q3_mp);
+        const double x26 = cos(q3_mp);
+        const double x27 = 0.0203*x25;
+        const double x28 = 0.0203*x26;
+        const double x29 = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
+        const double q2_mp = atan2(0.0203*T[11]*x26 - x14*x27 - x15*x27 - x17*x26 - x18*x26 - x25*x8 - x7, x11*x25 + x14*x28 + x15*x28 - x17*x25 - x18*x25 + x19 + x26*x8);
+        const double x30 = cos(q2_mp);
+        const double x31 = x25*x30;
+        const double x32 = sin(q2_mp);
+        const double x33 = x26*x32;
+        const double x34 = x26*x30;
+        const double x35 = x25*x32;
+        const double x36 = ((q2_mp > 3.141592653589793) ? (q2_mp - 6.283185307179586) : (((q2_mp <= -3.141592653589793) ? (q2_mp + 6.283185307179586) : (q2_mp))));
+        const double R_0_mp = T[8]*x31 + T[8]*x33 + x20*x34 - x20*x35 + x21*x34 - x21*x35;
+        const double R_2_mp = T[10]*x31 + T[10]*x33 + x22*x34 - x22*x35 + x23*x34 - x23*x35;
+        const double R_3_m = -T[0]*x13 + T[4]*x12;
+        const double R_5_m = -T[2]*x13 + T[6]*x12;
+        const double x37 = atan2(R_5_m, R_2_mp);
+        const double R_6_mp = T[8]*x26*x30 - T[8]*x35 - x20*x31 - x20*x33 - x21*x31 - x21*x33;
+        const double R_8_mp = T[10]*x26*x30 - T[10]*x35 - x22*x31 - x22*x33 - x23*x31 - x23*x33;
+        const double q4_mpm = x37;
+        const double x38 = cos(q4_mpm);
+        const double x39 = sin(q4_mpm);
+        const double q5_mpm = atan2(-R_2_mp*x38 - R_5_m*x39, R_8_mp);
+        const double x40 = cos(q5_mpm);
+        const double q6_mpm = atan2(-R_0_mp*x39 + R_3_m*x38, R_0_mp*x38*x40 + R_3_m*x39*x40 + R_6_mp*sin(q5_mpm));
+        const double q1_p = x0 + x3;
+        const double x41 = cos(q1_p);
+        const double x42 = sin(q1_p);
+        const double x43 = T[3]*x41;
+        const double x44 = T[7]*x42;
+        const double x45 = ((fabs(-x4*x41*x41 - x42*x42*x5 - 5.357415379007653*x43*x44 - x6) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(-x4*x41*x41 - x42*x42*x5 - 5.357415379007653*x43*x44 - x6, -1.0), 1.0))) : ((double)NAN));
+        const double x46 = x41*x9;
+        const double x47 = x10*x42;
+        const double x48 = x46 + x47;
+        const double x49 = T[0]*x41;
+        const double x50 = T[4]*x42;
+        const double x51 = T[2]*x41;
+        const double x52 = T[6]*x42;
+        const double x53 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        const double q3_pm = 1.6177742431429798 - x45;
+        const double x54 = sin(q3_pm);
+        const double x55 = cos(q3_pm);
+        const double x56 = 0.0203*x54;
+        const double x57 = 0.0203*x55;
+        const double x58 = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
+        const double q2_pm = atan2(0.0203*T[11]*x55 - x43*x56 - x44*x56 - x46*x55 - x47*x55 - x54*x8 - x7, x11*x54 + x43*x57 + x44*x57 - x46*x54 - x47*x54 + x48 + x55*x8);
+        const double x59 = cos(q2_pm);
+        const double x60 = x54*x59;
+        const double x61 = sin(q2_pm);
+        const double x62 = x55*x61;
+        const double x63 = x55*x59;
+        const double x64 = x54*x61;
+        const double x65 = ((q2_pm > 3.141592653589793) ? (q2_pm - 6.283185307179586) : (((q2_pm <= -3.141592653589793) ? (q2_pm + 6.283185307179586) : (q2_pm))));
+        const double R_0_pm = T[8]*x60 + T[8]*x62 + x49*x63 - x49*x64 + x50*x63 - x50*x64;
+        const double R_2_pm = T[10]*x60 + T[10]*x62 + x51*x63 - x51*x64 + x52*x63 - x52*x64;
+        const double R_3_p = -T[0]*x42 + T[4]*x41;
+        const double R_5_p = -T[2]*x42 + T[6]*x41;
+        const double x66 = atan2(R_5_p, R_2_pm);
+        const double R_6_pm = T[8]*x55*x59 - T[8]*x64 - x49*x60 - x49*x62 - x50*x60 - x50*x62;
+        const double R_8_pm = T[10]*x55*x59 - T[10]*x64 - x51*x60 - x51*x62 - x52*x60 - x52*x62;
+        const double q4_pmm = x66;
+        const double x67 = cos(q4_pmm);
+        const double x68 = sin(q4_pmm);
+        const double q5_pmm = atan2(-R_2_pm*x67 - R_5_p*x68, R_8_pm);
+        const double x69 = cos(q5_pmm);
+        const double q6_pmm = atan2(-R_0_pm*x68 + R_3_p*x67, R_0_pm*x67*x69 + R_3_p*x68*x69 + R_6_pm*sin(q5_pmm));
+        const double q3_mm = 1.6177742431429798 - x16;
+        const double x70 = sin(q3_mm);
+        const double x71 = cos(q3_mm);
+        const double x72 = 0.0203*x70;
+        const double x73 = 0.0203*x71;
+        const double x74 = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
+        const double q2_mm = atan2(0.0203*T[11]*x71 - x14*x72 - x15*x72 - x17*x71 - x18*x71 - x7 - x70*x8, x11*x70 + x14*x73 + x15*x73 - x17*x70 - x18*x70 + x19 + x71*x8);
+        const double x75 = cos(q2_mm);
+        const double x76 = x70*x75;
+        const double x77 = sin(q2_mm);
+        const double x78 = x71*x77;
+        const double x79 = x71*x75;
+        const double x80 = x70*x77;
+        const double x81 = ((q2_mm > 3.141592653589793) ? (q2_mm - 6.283185307179586) : (((q2_mm <= -3.141592653589793) ? (q2_mm + 6.283185307179586) : (q2_mm))));
+        const double R_0_mm = T[8]*x76 + T[8]*x78 + x20*x79 - x20*x80 + x21*x79 - x21*x80;
+        const double R_2_mm = T[10]*x76 + T[10]*x78 + x22*x79 - x22*x80 + x23*x79 - x23*x80;
+        const double x82 = atan2(R_5_m, R_2_mm);
+        const double R_6_mm = T[8]*x71*x75 - T[8]*x80 - x20*x76 - x20*x78 - x21*x76 - x21*x78;
+        const double R_8_mm = T[10]*x71*x75 - T[10]*x80 - x22*x76 - x22*x78 - x23*x76 - x23*x78;
+        const double q4_mmm = x82;
+        const double x83 = cos(q4_mmm);
+        const double x84 = sin(q4_mmm);
+        const double q5_mmm = atan2(-R_2_mm*x83 - R_5_m*x84, R_8_mm);
+        const double x85 = cos(q5_mmm);
+        const double q6_mmm = atan2(-R_0_mm*x84 + R_3_m*x83, R_0_mm*x83*x85 + R_3_m*x84*x85 + R_6_mm*sin(q5_mmm));
+        const double q3_pp = x45 + 1.6177742431429798;
+        const double x86 = sin(q3_pp);
+        const double x87 = cos(q3_pp);
+        const double x88 = 0.0203*x86;
+        const double x89 = 0.0203*x87;
+        const double x90 = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
+        const double q2_pp = atan2(0.0203*T[11]*x87 - x43*x88 - x44*x88 - x46*x87 - x47*x87 - x7 - x8*x86, x11*x86 + x43*x89 + x44*x89 - x46*x86 - x47*x86 + x48 + x8*x87);
+        const double x91 = cos(q2_pp);
+        const double x92 = x86*x91;
+        const double x93 = sin(q2_pp);
+        const double x94 = x87*x93;
+        const double x95 = x87*x91;
+        const double x96 = x86*x93;
+        const double x97 = ((q2_pp > 3.141592653589793) ? (q2_pp - 6.283185307179586) : (((q2_pp <= -3.141592653589793) ? (q2_pp + 6.283185307179586) : (q2_pp))));
+        const double R_0_pp = T[8]*x92 + T[8]*x94 + x49*x95 - x49*x96 + x50*x95 - x50*x96;
+        const double R_2_pp = T[10]*x92 + T[10]*x94 + x51*x95 - x51*x96 + x52*x95 - x52*x96;
+        const double x98 = atan2(R_5_p, R_2_pp);
+        const double R_6_pp = T[8]*x87*x91 - T[8]*x96 - x49*x92 - x49*x94 - x50*x92 - x50*x94;
+        const double R_8_pp = T[10]*x87*x91 - T[10]*x96 - x51*x92 - x51*x94 - x52*x92 - x52*x94;
+        const double q4_ppm = x98;
+        const double x99 = cos(q4_ppm);
+        const double x100 = sin(q4_ppm);
+        const double q5_ppm = atan2(-R_2_pp*x99 - R_5_p*x100, R_8_pp);
+        const double x101 = cos(q5_ppm);
+        const double q6_ppm = atan2(-R_0_pp*x100 + R_3_p*x99, R_0_pp*x101*x99 + R_3_p*x100*x101 + R_6_pp*sin(q5_ppm));
+        const double q4_mpp = x37 - 3.141592653589793;
+        const double x102 = cos(q4_mpp);
+        const double x103 = sin(q4_mpp);
+        const double q5_mpp = atan2(-R_2_mp*x102 - R_5_m*x103, R_8_mp);
+        const double x104 = cos(q5_mpp);
+        const double q6_mpp = atan2(-R_0_mp*x103 + R_3_m*x102, R_0_mp*x102*x104 + R_3_m*x103*x104 + R_6_mp*sin(q5_mpp));
+        const double q4_pmp = x66 - 3.141592653589793;
+        const double x105 = cos(q4_pmp);
+        const double x106 = sin(q4_pmp);
+        const double q5_pmp = atan2(-R_2_pm*x105 - R_5_p*x106, R_8_pm);
+        const double x107 = cos(q5_pmp);
+        const double q6_pmp = atan2(-R_0_pm*x106 + R_3_p*x105, R_0_pm*x105*x107 + R_3_p*x106*x107 + R_6_pm*sin(q5_pmp));
+        const double q4_mmp = x82 - 3.141592653589793;
+        const double x108 = cos(q4_mmp);
+        const double x109 = sin(q4_mmp);
+        const double q5_mmp = atan2(-R_2_mm*x108 - R_5_m*x109, R_8_mm);
+        const double x110 = cos(q5_mmp);
+        const double q6_mmp = atan2(-R_0_mm*x109 + R_3_m*x108, R_0_mm*x108*x110 + R_3_m*x109*x110 + R_6_mm*sin(q5_mmp));
+        const double q4_ppp = x98 - 3.141592653589793;
+        const double x111 = cos(q4_ppp);
+        const double x112 = sin(q4_ppp);
+        const double q5_ppp = atan2(-R_2_pp*x111 - R_5_p*x112, R_8_pp);
+        const double x113 = cos(q5_ppp);
+        const double q6_ppp = atan2(-R_0_pp*x112 + R_3_p*x111, R_0_pp*x111*x113 + R_3_p*x112*x113 + R_6_pp*sin(q5_ppp));
+        q[0][0] = x24;
+        q[0][1] = x36;
+        q[0][2] = x29;
+        q[0][3] = ((q4_mpm > 3.141592653589793) ? (q4_mpm - 6.283185307179586) : (((q4_mpm <= -3.141592653589793) ? (q4_mpm + 6.283185307179586) : (q4_mpm))));
+        q[0][4] = ((q5_mpm > 3.141592653589793) ? (q5_mpm - 6.283185307179586) : (((q5_mpm <= -3.141592653589793) ? (q5_mpm + 6.283185307179586) : (q5_mpm))));
+        q[0][5] = ((q6_mpm > 3.141592653589793) ? (q6_mpm - 6.283185307179586) : (((q6_mpm <= -3.141592653589793) ? (q6_mpm + 6.283185307179586) : (q6_mpm))));
+        q[1][0] = x53;
+        q[1][1] = x65;
+        q[1][2] = x58;
+        q[1][3] = ((q4_pmm > 3.141592653589793) ? (q4_pmm - 6.283185307179586) : (((q4_pmm <= -3.141592653589793) ? (q4_pmm + 6.283185307179586) : (q4_pmm))));
+        q[1][4] = ((q5_pmm > 3.141592653589793) ? (q5_pmm - 6.283185307179586) : (((q5_pmm <= -3.141592653589793) ? (q5_pmm + 6.283185307179586) : (q5_pmm))));
+        q[1][5] = ((q6_pmm > 3.141592653589793) ? (q6_pmm - 6.283185307179586) : (((q6_pmm <= -3.141592653589793) ? (q6_pmm + 6.283185307179586) : (q6_pmm))));
+        q[2][0] = x24;
+        q[2][1] = x81;
+        q[2][2] = x74;
+        q[2][3] = ((q4_mmm > 3.141592653589793) ? (q4_mmm - 6.283185307179586) : (((q4_mmm <= -3.141592653589793) ? (q4_mmm + 6.283185307179586) : (q4_mmm))));
+        q[2][4] = ((q5_mmm > 3.141592653589793) ? (q5_mmm - 6.283185307179586) : (((q5_mmm <= -3.141592653589793) ? (q5_mmm + 6.283185307179586) : (q5_mmm))));
+        q[2][5] = ((q6_mmm > 3.141592653589793) ? (q6_mmm - 6.283185307179586) : (((q6_mmm <= -3.141592653589793) ? (q6_mmm + 6.283185307179586) : (q6_mmm))));
+        q[3][0] = x53;
+        q[3][1] = x97;
+        q[3][2] = x90;
+        q[3][3] = ((q4_ppm > 3.141592653589793) ? (q4_ppm - 6.283185307179586) : (((q4_ppm <= -3.141592653589793) ? (q4_ppm + 6.283185307179586) : (q4_ppm))));
+        q[3][4] = ((q5_ppm > 3.141592653589793) ? (q5_ppm - 6.283185307179586) : (((q5_ppm <= -3.141592653589793) ? (q5_ppm + 6.283185307179586) : (q5_ppm))));
+        q[3][5] = ((q6_ppm > 3.141592653589793) ? (q6_ppm - 6.283185307179586) : (((q6_ppm <= -3.141592653589793) ? (q6_ppm + 6.283185307179586) : (q6_ppm))));
+        q[4][0] = x24;
+        q[4][1] = x36;
+        q[4][2] = x29;
+        q[4][3] = ((q4_mpp > 3.141592653589793) ? (q4_mpp - 6.283185307179586) : (((q4_mpp <= -3.141592653589793) ? (q4_mpp + 6.283185307179586) : (q4_mpp))));
+        q[4][4] = ((q5_mpp > 3.141592653589793) ? (q5_mpp - 6.283185307179586) : (((q5_mpp <= -3.141592653589793) ? (q5_mpp + 6.283185307179586) : (q5_mpp))));
+        q[4][5] = ((q6_mpp > 3.141592653589793) ? (q6_mpp - 6.283185307179586) : (((q6_mpp <= -3.141592653589793) ? (q6_mpp + 6.283185307179586) : (q6_mpp))));
+        q[5][0] = x53;
+        q[5][1] = x65;
+        q[5][2] = x58;
+        q[5][3] = ((q4_pmp > 3.141592653589793) ? (q4_pmp - 6.283185307179586) : (((q4_pmp <= -3.141592653589793) ? (q4_pmp + 6.283185307179586) : (q4_pmp))));
+        q[5][4] = ((q5_pmp > 3.141592653589793) ? (q5_pmp - 6.283185307179586) : (((q5_pmp <= -3.141592653589793) ? (q5_pmp + 6.283185307179586) : (q5_pmp))));
+        q[5][5] = ((q6_pmp > 3.141592653589793) ? (q6_pmp - 6.283185307179586) : (((q6_pmp <= -3.141592653589793) ? (q6_pmp + 6.283185307179586) : (q6_pmp))));
+        q[6][0] = x24;
+        q[6][1] = x81;
+        q[6][2] = x74;
+        q[6][3] = ((q4_mmp > 3.141592653589793) ? (q4_mmp - 6.283185307179586) : (((q4_mmp <= -3.141592653589793) ? (q4_mmp + 6.283185307179586) : (q4_mmp))));
+        q[6][4] = ((q5_mmp > 3.141592653589793) ? (q5_mmp - 6.283185307179586) : (((q5_mmp <= -3.141592653589793) ? (q5_mmp + 6.283185307179586) : (q5_mmp))));
+        q[6][5] = ((q6_mmp > 3.141592653589793) ? (q6_mmp - 6.283185307179586) : (((q6_mmp <= -3.141592653589793) ? (q6_mmp + 6.283185307179586) : (q6_mmp))));
+        q[7][0] = x53;
+        q[7][1] = x97;
+        q[7][2] = x90;
+        q[7][3] = ((q4_ppp > 3.141592653589793) ? (q4_ppp - 6.283185307179586) : (((q4_ppp <= -3.141592653589793) ? (q4_ppp + 6.283185307179586) : (q4_ppp))));
+        q[7][4] = ((q5_ppp > 3.141592653589793) ? (q5_ppp - 6.283185307179586) : (((q5_ppp <= -3.141592653589793) ? (q5_ppp + 6.283185307179586) : (q5_ppp))));
+        q[7][5] = ((q6_ppp > 3.141592653589793) ? (q6_ppp - 6.283185307179586) : (((q6_ppp <= -3.141592653589793) ? (q6_ppp + 6.283185307179586) : (q6_ppp))));
+    }
+    for (k = 0; k < PUMA560_NSOL; ++k) {
+        int ok = 1;
+        for (j = 0; j < PUMA560_DOF; ++j) {
+            ok = ok && isfinite(q[k][j]);
+        }
+        if (ok) {
+            ++n;
+        } else {
+            for (j = 0; j < PUMA560_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+int puma560_ikine_config(const double T[16], unsigned config, double q[PUMA560_DOF])
+{
+    int j, ok = 1;
+    double sigma[3];
+    if (config >= PUMA560_NSOL || !puma560_target_valid(T)) {
+        for (j = 0; j < PUMA560_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    sigma[0] = (((config >> 0) & 1u) ^ 1u) ? -1.0 : 1.0;
+    sigma[1] = (((config >> 0) & 1u) ^ ((config >> 1) & 1u)) ? -1.0 : 1.0;
+    sigma[2] = (((config >> 2) & 1u) ^ 1u) ? -1.0 : 1.0;
+    {
+        const double x0 = T[3]*T[3];
+        const double x1 = T[7]*T[7];
+        const double x2 = 0.4318*T[11];
+        const double q1 = sigma[0]*((fabs(0.15/(sqrt(1.0*x0 + 1.0*x1) + 1e-300)) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(0.15/(sqrt(1.0*x0 + 1.0*x1) + 1e-300), -1.0), 1.0))) : ((double)NAN)) + atan2(1.0*T[3], -1.0*T[7]);
+        const double x3 = cos(q1);
+        const double x4 = sin(q1);
+        const double x5 = T[3]*x3;
+        const double x6 = T[7]*x4;
+        const double x7 = 0.4318*x5;
+        const double x8 = 0.4318*x6;
+        const double x9 = T[0]*x3;
+        const double x10 = T[4]*x4;
+        const double x11 = T[2]*x3;
+        const double x12 = T[6]*x4;
+        const double q3 = sigma[1]*((fabs(-2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*x3*x3 - 2.6787076895038266*x1*x4*x4 - 5.357415379007653*x5*x6 + 1.0000006092628146) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(-2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*x3*x3 - 2.6787076895038266*x1*x4*x4 - 5.357415379007653*x5*x6 + 1.0000006092628146, -1.0), 1.0))) : ((double)NAN)) + 1.6177742431429798;
+        const double x13 = sin(q3);
+        const double x14 = cos(q3);
+        const double x15 = 0.0203*x13;
+        const double x16 = 0.0203*x14;
+        const double q2 = atan2(0.0203*T[11]*x14 + 0.4318*T[11] - x13*x2 - x14*x7 - x14*x8 - x15*x5 - x15*x6, 0.0203*T[11]*x13 - x13*x7 - x13*x8 + x14*x2 + x16*x5 + x16*x6 + x7 + x8);
+        const double x17 = cos(q2);
+        const double x18 = x13*x17;
+        const double x19 = sin(q2);
+        const double x20 = x14*x19;
+        const double x21 = x14*x17;
+        const double x22 = x13*x19;
+        const double R_0 = T[8]*x18 + T[8]*x20 + x10*x21 - x10*x22 + x21*x9 - x22*x9;
+        const double R_2 = T[10]*x18 + T[10]*x20 + x11*x21 - x11*x22 + x12*x21 - x12*x22;
+        const double R_3 = -T[0]*x4 + T[4]*x3;
+        const double R_5 = -T[2]*x4 + T[6]*x3;
+        const double R_6 = T[8]*x14*x17 - T[8]*x22 - x10*x18 - x10*x20 - x18*x9 - x20*x9;
+        const double R_8 = T[10]*x14*x17 - T[10]*x22 - x11*x18 - x11*x20 - x12*x18 - x12*x20;
+        const double q4 = -atan2(0.0, -sigma[2]) + atan2(R_5, R_2);
+        const double x23 = cos(q4);
+        const double x24 = sin(q4);
+        const double q5 = atan2(-R_2*x23 - R_5*x24, R_8);
+        const double x25 = cos(q5);
+        const double q6 = atan2(-R_0*x24 + R_3*x23, R_0*x23*x25 + R_3*x24*x25 + R_6*sin(q5));
+        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
+        q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
+        q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
+        q[4] = ((q5 > 3.141592653589793) ? (q5 - 6.283185307179586) : (((q5 <= -3.141592653589793) ? (q5 + 6.283185307179586) : (q5))));
+        q[5] = ((q6 > 3.141592653589793) ? (q6 - 6.283185307179586) : (((q6 <= -3.141592653589793) ? (q6 + 6.283185307179586) : (q6))));
+    }
+    for (j = 0; j < PUMA560_DOF; ++j) {
+        ok = ok && isfinite(q[j]);
+    }
+    if (!ok) {
+        for (j = 0; j < PUMA560_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    return 0;
 }

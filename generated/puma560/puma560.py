@@ -3,6 +3,8 @@
 #   (sha256 c65c71c90e990700afe1f2be246662eaec3832089e9ddc3c7e78ad36073c9a06); spatial, standard DH, 6 joints RRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 88 operations (6 cos, 6 sin)
+#   ikine: 616 operations (3 acos_clamped, 25 atan2, 26 cos, 26 sin, 34 wrap_angle)
+#   ikine_config: 164 operations (2 acos_clamped, 6 atan2, 5 cos, 5 sin, 6 wrap_angle)
 # Checked by `kingen puma560.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -111,3 +113,506 @@ def fkine_batch(Q):
     T[:, 3, 2] = 0.0
     T[:, 3, 3] = 1.0
     return T
+
+NSOL = 8
+# Configuration k: bit b of k selects the second letter of branch b (shoulder, elbow, wrist).
+CONFIGS = ['run', 'lun', 'rdn', 'ldn', 'ruf', 'luf', 'rdf', 'ldf']
+LIMITS = [(-2.792526803190927, 2.792526803190927), (-0.7853981633974483, 3.9269908169872414), (-3.9269908169872414, 0.7853981633974483), (-1.9198621771937625, 2.9670597283903604), (-1.7453292519943295, 1.7453292519943295), (-4.642575810304916, 4.642575810304916)]
+
+
+def _target(target, size):
+    """A target as a flat list: accepts nested rows (as fkine returns) or flat values."""
+    flat = [float(v) for row in target for v in (row if hasattr(row, "__len__") else [row])]
+    if len(flat) != size:
+        raise ValueError(f"expected a target of {size} values, got {len(flat)}")
+    return flat
+
+
+def target_valid(T):
+    """True if the target is finite and its rotation orthonormal within 1e-9."""
+    T = _target(T, 16)
+    if not all(math.isfinite(v) for v in T):
+        return False
+    for r in range(3):
+        for c in range(3):
+            dot = sum(T[k * 4 + r] * T[k * 4 + c] for k in range(3))
+            if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
+                return False
+    return True
+
+
+def within_limits(q):
+    """True if every joint of q is within the model's joint limits."""
+    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+
+
+def ikine(T):
+    """All 8 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+
+    T: pose T[16] (4x4 row-major). Returns NSOL rows of DOF joint values (NaN rows invalid).
+    """
+    T = _target(T, 16)
+    if not target_valid(T):
+        return [[math.nan] * DOF for _ in range(NSOL)]
+    x0 = math.atan2(1.0*T[3], -1.0*T[7])
+    x1 = T[3]*T[3]
+    x2 = T[7]*T[7]
+    x3 = ((math.acos(min(max(0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0))) if (abs(0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
+    x4 = 2.6787076895038266*x1
+    x5 = 2.6787076895038266*x2
+    x6 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
+    x7 = -0.4318*T[11]
+    x8 = 0.4318*T[11]
+    x9 = 0.4318*T[3]
+    x10 = 0.4318*T[7]
+    x11 = 0.0203*T[11]
+    q1_m = x0 - x3
+    x12 = math.cos(q1_m)
+    x13 = math.sin(q1_m)
+    x14 = T[3]*x12
+    x15 = T[7]*x13
+    x16 = ((math.acos(min(max(-x12*x12*x4 - x13*x13*x5 - 5.357415379007653*x14*x15 - x6, -1.0), 1.0))) if (abs(-x12*x12*x4 - x13*x13*x5 - 5.357415379007653*x14*x15 - x6) <= 1.0 + (1e-10)) else (math.nan))
+    x17 = x12*x9
+    x18 = x10*x13
+    x19 = x17 + x18
+    x20 = T[0]*x12
+    x21 = T[4]*x13
+    x22 = T[2]*x12
+    x23 = T[6]*x13
+    x24 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    q3_mp = x16 + 1.6177742431429798
+    x25 = math.sin(q3_mp)
+    x26 = math.cos(q3_mp)
+    x27 = 0.0203*x25
+    x28 = 0.0203*x26
+    x29 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
+    q2_mp = math.atan2(0.0203*T[11]*x26 - x14*x27 - x15*x27 - x17*x26 - x18*x26 - x25*x8 - x7, x11*x25 + x14*x28 + x15*x28 - x17*x25 - x18*x25 + x19 + x26*x8)
+    x30 = math.cos(q2_mp)
+    x31 = x25*x30
+    x32 = math.sin(q2_mp)
+    x33 = x26*x32
+    x34 = x26*x30
+    x35 = x25*x32
+    x36 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
+    R_0_mp = T[8]*x31 + T[8]*x33 + x20*x34 - x20*x35 + x21*x34 - x21*x35
+    R_2_mp = T[10]*x31 + T[10]*x33 + x22*x34 - x22*x35 + x23*x34 - x23*x35
+    R_3_m = -T[0]*x13 + T[4]*x12
+    R_5_m = -T[2]*x13 + T[6]*x12
+    x37 = math.atan2(R_5_m, R_2_mp)
+    R_6_mp = T[8]*x26*x30 - T[8]*x35 - x20*x31 - x20*x33 - x21*x31 - x21*x33
+    R_8_mp = T[10]*x26*x30 - T[10]*x35 - x22*x31 - x22*x33 - x23*x31 - x23*x33
+    q4_mpm = x37
+    x38 = math.cos(q4_mpm)
+    x39 = math.sin(q4_mpm)
+    q5_mpm = math.atan2(-R_2_mp*x38 - R_5_m*x39, R_8_mp)
+    x40 = math.cos(q5_mpm)
+    q6_mpm = math.atan2(-R_0_mp*x39 + R_3_m*x38, R_0_mp*x38*x40 + R_3_m*x39*x40 + R_6_mp*math.sin(q5_mpm))
+    q1_p = x0 + x3
+    x41 = math.cos(q1_p)
+    x42 = math.sin(q1_p)
+    x43 = T[3]*x41
+    x44 = T[7]*x42
+    x45 = ((math.acos(min(max(-x4*x41*x41 - x42*x42*x5 - 5.357415379007653*x43*x44 - x6, -1.0), 1.0))) if (abs(-x4*x41*x41 - x42*x42*x5 - 5.357415379007653*x43*x44 - x6) <= 1.0 + (1e-10)) else (math.nan))
+    x46 = x41*x9
+    x47 = x10*x42
+    x48 = x46 + x47
+    x49 = T[0]*x41
+    x50 = T[4]*x42
+    x51 = T[2]*x41
+    x52 = T[6]*x42
+    x53 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    q3_pm = 1.6177742431429798 - x45
+    x54 = math.sin(q3_pm)
+    x55 = math.cos(q3_pm)
+    x56 = 0.0203*x54
+    x57 = 0.0203*x55
+    x58 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
+    q2_pm = math.atan2(0.0203*T[11]*x55 - x43*x56 - x44*x56 - x46*x55 - x47*x55 - x54*x8 - x7, x11*x54 + x43*x57 + x44*x57 - x46*x54 - x47*x54 + x48 + x55*x8)
+    x59 = math.cos(q2_pm)
+    x60 = x54*x59
+    x61 = math.sin(q2_pm)
+    x62 = x55*x61
+    x63 = x55*x59
+    x64 = x54*x61
+    x65 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
+    R_0_pm = T[8]*x60 + T[8]*x62 + x49*x63 - x49*x64 + x50*x63 - x50*x64
+    R_2_pm = T[10]*x60 + T[10]*x62 + x51*x63 - x51*x64 + x52*x63 - x52*x64
+    R_3_p = -T[0]*x42 + T[4]*x41
+    R_5_p = -T[2]*x42 + T[6]*x41
+    x66 = math.atan2(R_5_p, R_2_pm)
+    R_6_pm = T[8]*x55*x59 - T[8]*x64 - x49*x60 - x49*x62 - x50*x60 - x50*x62
+    R_8_pm = T[10]*x55*x59 - T[10]*x64 - x51*x60 - x51*x62 - x52*x60 - x52*x62
+    q4_pmm = x66
+    x67 = math.cos(q4_pmm)
+    x68 = math.sin(q4_pmm)
+    q5_pmm = math.atan2(-R_2_pm*x67 - R_5_p*x68, R_8_pm)
+    x69 = math.cos(q5_pmm)
+    q6_pmm = math.atan2(-R_0_pm*x68 + R_3_p*x67, R_0_pm*x67*x69 + R_3_p*x68*x69 + R_6_pm*math.sin(q5_pmm))
+    q3_mm = 1.6177742431429798 - x16
+    x70 = math.sin(q3_mm)
+    x71 = math.cos(q3_mm)
+    x72 = 0.0203*x70
+    x73 = 0.0203*x71
+    x74 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
+    q2_mm = math.atan2(0.0203*T[11]*x71 - x14*x72 - x15*x72 - x17*x71 - x18*x71 - x7 - x70*x8, x11*x70 + x14*x73 + x15*x73 - x17*x70 - x18*x70 + x19 + x71*x8)
+    x75 = math.cos(q2_mm)
+    x76 = x70*x75
+    x77 = math.sin(q2_mm)
+    x78 = x71*x77
+    x79 = x71*x75
+    x80 = x70*x77
+    x81 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
+    R_0_mm = T[8]*x76 + T[8]*x78 + x20*x79 - x20*x80 + x21*x79 - x21*x80
+    R_2_mm = T[10]*x76 + T[10]*x78 + x22*x79 - x22*x80 + x23*x79 - x23*x80
+    x82 = math.atan2(R_5_m, R_2_mm)
+    R_6_mm = T[8]*x71*x75 - T[8]*x80 - x20*x76 - x20*x78 - x21*x76 - x21*x78
+    R_8_mm = T[10]*x71*x75 - T[10]*x80 - x22*x76 - x22*x78 - x23*x76 - x23*x78
+    q4_mmm = x82
+    x83 = math.cos(q4_mmm)
+    x84 = math.sin(q4_mmm)
+    q5_mmm = math.atan2(-R_2_mm*x83 - R_5_m*x84, R_8_mm)
+    x85 = math.cos(q5_mmm)
+    q6_mmm = math.atan2(-R_0_mm*x84 + R_3_m*x83, R_0_mm*x83*x85 + R_3_m*x84*x85 + R_6_mm*math.sin(q5_mmm))
+    q3_pp = x45 + 1.6177742431429798
+    x86 = math.sin(q3_pp)
+    x87 = math.cos(q3_pp)
+    x88 = 0.0203*x86
+    x89 = 0.0203*x87
+    x90 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
+    q2_pp = math.atan2(0.0203*T[11]*x87 - x43*x88 - x44*x88 - x46*x87 - x47*x87 - x7 - x8*x86, x11*x86 + x43*x89 + x44*x89 - x46*x86 - x47*x86 + x48 + x8*x87)
+    x91 = math.cos(q2_pp)
+    x92 = x86*x91
+    x93 = math.sin(q2_pp)
+    x94 = x87*x93
+    x95 = x87*x91
+    x96 = x86*x93
+    x97 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
+    R_0_pp = T[8]*x92 + T[8]*x94 + x49*x95 - x49*x96 + x50*x95 - x50*x96
+    R_2_pp = T[10]*x92 + T[10]*x94 + x51*x95 - x51*x96 + x52*x95 - x52*x96
+    x98 = math.atan2(R_5_p, R_2_pp)
+    R_6_pp = T[8]*x87*x91 - T[8]*x96 - x49*x92 - x49*x94 - x50*x92 - x50*x94
+    R_8_pp = T[10]*x87*x91 - T[10]*x96 - x51*x92 - x51*x94 - x52*x92 - x52*x94
+    q4_ppm = x98
+    x99 = math.cos(q4_ppm)
+    x100 = math.sin(q4_ppm)
+    q5_ppm = math.atan2(-R_2_pp*x99 - R_5_p*x100, R_8_pp)
+    x101 = math.cos(q5_ppm)
+    q6_ppm = math.atan2(-R_0_pp*x100 + R_3_p*x99, R_0_pp*x101*x99 + R_3_p*x100*x101 + R_6_pp*math.sin(q5_ppm))
+    q4_mpp = x37 - 3.141592653589793
+    x102 = math.cos(q4_mpp)
+    x103 = math.sin(q4_mpp)
+    q5_mpp = math.atan2(-R_2_mp*x102 - R_5_m*x103, R_8_mp)
+    x104 = math.cos(q5_mpp)
+    q6_mpp = math.atan2(-R_0_mp*x103 + R_3_m*x102, R_0_mp*x102*x104 + R_3_m*x103*x104 + R_6_mp*math.sin(q5_mpp))
+    q4_pmp = x66 - 3.141592653589793
+    x105 = math.cos(q4_pmp)
+    x106 = math.sin(q4_pmp)
+    q5_pmp = math.atan2(-R_2_pm*x105 - R_5_p*x106, R_8_pm)
+    x107 = math.cos(q5_pmp)
+    q6_pmp = math.atan2(-R_0_pm*x106 + R_3_p*x105, R_0_pm*x105*x107 + R_3_p*x106*x107 + R_6_pm*math.sin(q5_pmp))
+    q4_mmp = x82 - 3.141592653589793
+    x108 = math.cos(q4_mmp)
+    x109 = math.sin(q4_mmp)
+    q5_mmp = math.atan2(-R_2_mm*x108 - R_5_m*x109, R_8_mm)
+    x110 = math.cos(q5_mmp)
+    q6_mmp = math.atan2(-R_0_mm*x109 + R_3_m*x108, R_0_mm*x108*x110 + R_3_m*x109*x110 + R_6_mm*math.sin(q5_mmp))
+    q4_ppp = x98 - 3.141592653589793
+    x111 = math.cos(q4_ppp)
+    x112 = math.sin(q4_ppp)
+    q5_ppp = math.atan2(-R_2_pp*x111 - R_5_p*x112, R_8_pp)
+    x113 = math.cos(q5_ppp)
+    q6_ppp = math.atan2(-R_0_pp*x112 + R_3_p*x111, R_0_pp*x111*x113 + R_3_p*x112*x113 + R_6_pp*math.sin(q5_ppp))
+    q = [
+        [x24, x36, x29, ((q4_mpm - 6.283185307179586) if (q4_mpm > 3.141592653589793) else (((q4_mpm + 6.283185307179586) if (q4_mpm <= -3.141592653589793) else (q4_mpm)))), ((q5_mpm - 6.283185307179586) if (q5_mpm > 3.141592653589793) else (((q5_mpm + 6.283185307179586) if (q5_mpm <= -3.141592653589793) else (q5_mpm)))), ((q6_mpm - 6.283185307179586) if (q6_mpm > 3.141592653589793) else (((q6_mpm + 6.283185307179586) if (q6_mpm <= -3.141592653589793) else (q6_mpm))))],
+        [x53, x65, x58, ((q4_pmm - 6.283185307179586) if (q4_pmm > 3.141592653589793) else (((q4_pmm + 6.283185307179586) if (q4_pmm <= -3.141592653589793) else (q4_pmm)))), ((q5_pmm - 6.283185307179586) if (q5_pmm > 3.141592653589793) else (((q5_pmm + 6.283185307179586) if (q5_pmm <= -3.141592653589793) else (q5_pmm)))), ((q6_pmm - 6.283185307179586) if (q6_pmm > 3.141592653589793) else (((q6_pmm + 6.283185307179586) if (q6_pmm <= -3.141592653589793) else (q6_pmm))))],
+        [x24, x81, x74, ((q4_mmm - 6.283185307179586) if (q4_mmm > 3.141592653589793) else (((q4_mmm + 6.283185307179586) if (q4_mmm <= -3.141592653589793) else (q4_mmm)))), ((q5_mmm - 6.283185307179586) if (q5_mmm > 3.141592653589793) else (((q5_mmm + 6.283185307179586) if (q5_mmm <= -3.141592653589793) else (q5_mmm)))), ((q6_mmm - 6.283185307179586) if (q6_mmm > 3.141592653589793) else (((q6_mmm + 6.283185307179586) if (q6_mmm <= -3.141592653589793) else (q6_mmm))))],
+        [x53, x97, x90, ((q4_ppm - 6.283185307179586) if (q4_ppm > 3.141592653589793) else (((q4_ppm + 6.283185307179586) if (q4_ppm <= -3.141592653589793) else (q4_ppm)))), ((q5_ppm - 6.283185307179586) if (q5_ppm > 3.141592653589793) else (((q5_ppm + 6.283185307179586) if (q5_ppm <= -3.141592653589793) else (q5_ppm)))), ((q6_ppm - 6.283185307179586) if (q6_ppm > 3.141592653589793) else (((q6_ppm + 6.283185307179586) if (q6_ppm <= -3.141592653589793) else (q6_ppm))))],
+        [x24, x36, x29, ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp)))), ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp)))), ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))],
+        [x53, x65, x58, ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp)))), ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp)))), ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))],
+        [x24, x81, x74, ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp)))), ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp)))), ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))],
+        [x53, x97, x90, ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp)))), ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp)))), ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))],
+    ]
+    return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
+
+
+def ikine_batch(targets):
+    """Vectorised ikine: targets of shape (M, 4, 4) -> array (M, NSOL, DOF), NaN rows invalid."""
+    import functools  # used by numpy's printing of Min/Max
+
+    import numpy
+
+    targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
+    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    T = targets.T
+    with numpy.errstate(all="ignore"):
+        x0 = numpy.arctan2(1.0*T[3], -1.0*T[7])
+        x1 = T[3]*T[3]
+        x2 = T[7]*T[7]
+        x3 = numpy.where(numpy.abs(0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0)), numpy.nan)
+        x4 = 2.6787076895038266*x1
+        x5 = 2.6787076895038266*x2
+        x6 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
+        x7 = -0.4318*T[11]
+        x8 = 0.4318*T[11]
+        x9 = 0.4318*T[3]
+        x10 = 0.4318*T[7]
+        x11 = 0.0203*T[11]
+        q1_m = x0 - x3
+        x12 = numpy.cos(q1_m)
+        x13 = numpy.sin(q1_m)
+        x14 = T[3]*x12
+        x15 = T[7]*x13
+        x16 = numpy.where(numpy.abs(-x12*x12*x4 - x13*x13*x5 - 5.357415379007653*x14*x15 - x6) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(-x12*x12*x4 - x13*x13*x5 - 5.357415379007653*x14*x15 - x6, -1.0), 1.0)), numpy.nan)
+        x17 = x12*x9
+        x18 = x10*x13
+        x19 = x17 + x18
+        x20 = T[0]*x12
+        x21 = T[4]*x13
+        x22 = T[2]*x12
+        x23 = T[6]*x13
+        x24 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        q3_mp = x16 + 1.6177742431429798
+        x25 = numpy.sin(q3_mp)
+        x26 = numpy.cos(q3_mp)
+        x27 = 0.0203*x25
+        x28 = 0.0203*x26
+        x29 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        q2_mp = numpy.arctan2(0.0203*T[11]*x26 - x14*x27 - x15*x27 - x17*x26 - x18*x26 - x25*x8 - x7, x11*x25 + x14*x28 + x15*x28 - x17*x25 - x18*x25 + x19 + x26*x8)
+        x30 = numpy.cos(q2_mp)
+        x31 = x25*x30
+        x32 = numpy.sin(q2_mp)
+        x33 = x26*x32
+        x34 = x26*x30
+        x35 = x25*x32
+        x36 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
+        R_0_mp = T[8]*x31 + T[8]*x33 + x20*x34 - x20*x35 + x21*x34 - x21*x35
+        R_2_mp = T[10]*x31 + T[10]*x33 + x22*x34 - x22*x35 + x23*x34 - x23*x35
+        R_3_m = -T[0]*x13 + T[4]*x12
+        R_5_m = -T[2]*x13 + T[6]*x12
+        x37 = numpy.arctan2(R_5_m, R_2_mp)
+        R_6_mp = T[8]*x26*x30 - T[8]*x35 - x20*x31 - x20*x33 - x21*x31 - x21*x33
+        R_8_mp = T[10]*x26*x30 - T[10]*x35 - x22*x31 - x22*x33 - x23*x31 - x23*x33
+        q4_mpm = x37
+        x38 = numpy.cos(q4_mpm)
+        x39 = numpy.sin(q4_mpm)
+        q5_mpm = numpy.arctan2(-R_2_mp*x38 - R_5_m*x39, R_8_mp)
+        x40 = numpy.cos(q5_mpm)
+        q6_mpm = numpy.arctan2(-R_0_mp*x39 + R_3_m*x38, R_0_mp*x38*x40 + R_3_m*x39*x40 + R_6_mp*numpy.sin(q5_mpm))
+        q1_p = x0 + x3
+        x41 = numpy.cos(q1_p)
+        x42 = numpy.sin(q1_p)
+        x43 = T[3]*x41
+        x44 = T[7]*x42
+        x45 = numpy.where(numpy.abs(-x4*x41*x41 - x42*x42*x5 - 5.357415379007653*x43*x44 - x6) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(-x4*x41*x41 - x42*x42*x5 - 5.357415379007653*x43*x44 - x6, -1.0), 1.0)), numpy.nan)
+        x46 = x41*x9
+        x47 = x10*x42
+        x48 = x46 + x47
+        x49 = T[0]*x41
+        x50 = T[4]*x42
+        x51 = T[2]*x41
+        x52 = T[6]*x42
+        x53 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        q3_pm = 1.6177742431429798 - x45
+        x54 = numpy.sin(q3_pm)
+        x55 = numpy.cos(q3_pm)
+        x56 = 0.0203*x54
+        x57 = 0.0203*x55
+        x58 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        q2_pm = numpy.arctan2(0.0203*T[11]*x55 - x43*x56 - x44*x56 - x46*x55 - x47*x55 - x54*x8 - x7, x11*x54 + x43*x57 + x44*x57 - x46*x54 - x47*x54 + x48 + x55*x8)
+        x59 = numpy.cos(q2_pm)
+        x60 = x54*x59
+        x61 = numpy.sin(q2_pm)
+        x62 = x55*x61
+        x63 = x55*x59
+        x64 = x54*x61
+        x65 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
+        R_0_pm = T[8]*x60 + T[8]*x62 + x49*x63 - x49*x64 + x50*x63 - x50*x64
+        R_2_pm = T[10]*x60 + T[10]*x62 + x51*x63 - x51*x64 + x52*x63 - x52*x64
+        R_3_p = -T[0]*x42 + T[4]*x41
+        R_5_p = -T[2]*x42 + T[6]*x41
+        x66 = numpy.arctan2(R_5_p, R_2_pm)
+        R_6_pm = T[8]*x55*x59 - T[8]*x64 - x49*x60 - x49*x62 - x50*x60 - x50*x62
+        R_8_pm = T[10]*x55*x59 - T[10]*x64 - x51*x60 - x51*x62 - x52*x60 - x52*x62
+        q4_pmm = x66
+        x67 = numpy.cos(q4_pmm)
+        x68 = numpy.sin(q4_pmm)
+        q5_pmm = numpy.arctan2(-R_2_pm*x67 - R_5_p*x68, R_8_pm)
+        x69 = numpy.cos(q5_pmm)
+        q6_pmm = numpy.arctan2(-R_0_pm*x68 + R_3_p*x67, R_0_pm*x67*x69 + R_3_p*x68*x69 + R_6_pm*numpy.sin(q5_pmm))
+        q3_mm = 1.6177742431429798 - x16
+        x70 = numpy.sin(q3_mm)
+        x71 = numpy.cos(q3_mm)
+        x72 = 0.0203*x70
+        x73 = 0.0203*x71
+        x74 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        q2_mm = numpy.arctan2(0.0203*T[11]*x71 - x14*x72 - x15*x72 - x17*x71 - x18*x71 - x7 - x70*x8, x11*x70 + x14*x73 + x15*x73 - x17*x70 - x18*x70 + x19 + x71*x8)
+        x75 = numpy.cos(q2_mm)
+        x76 = x70*x75
+        x77 = numpy.sin(q2_mm)
+        x78 = x71*x77
+        x79 = x71*x75
+        x80 = x70*x77
+        x81 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
+        R_0_mm = T[8]*x76 + T[8]*x78 + x20*x79 - x20*x80 + x21*x79 - x21*x80
+        R_2_mm = T[10]*x76 + T[10]*x78 + x22*x79 - x22*x80 + x23*x79 - x23*x80
+        x82 = numpy.arctan2(R_5_m, R_2_mm)
+        R_6_mm = T[8]*x71*x75 - T[8]*x80 - x20*x76 - x20*x78 - x21*x76 - x21*x78
+        R_8_mm = T[10]*x71*x75 - T[10]*x80 - x22*x76 - x22*x78 - x23*x76 - x23*x78
+        q4_mmm = x82
+        x83 = numpy.cos(q4_mmm)
+        x84 = numpy.sin(q4_mmm)
+        q5_mmm = numpy.arctan2(-R_2_mm*x83 - R_5_m*x84, R_8_mm)
+        x85 = numpy.cos(q5_mmm)
+        q6_mmm = numpy.arctan2(-R_0_mm*x84 + R_3_m*x83, R_0_mm*x83*x85 + R_3_m*x84*x85 + R_6_mm*numpy.sin(q5_mmm))
+        q3_pp = x45 + 1.6177742431429798
+        x86 = numpy.sin(q3_pp)
+        x87 = numpy.cos(q3_pp)
+        x88 = 0.0203*x86
+        x89 = 0.0203*x87
+        x90 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
+        q2_pp = numpy.arctan2(0.0203*T[11]*x87 - x43*x88 - x44*x88 - x46*x87 - x47*x87 - x7 - x8*x86, x11*x86 + x43*x89 + x44*x89 - x46*x86 - x47*x86 + x48 + x8*x87)
+        x91 = numpy.cos(q2_pp)
+        x92 = x86*x91
+        x93 = numpy.sin(q2_pp)
+        x94 = x87*x93
+        x95 = x87*x91
+        x96 = x86*x93
+        x97 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
+        R_0_pp = T[8]*x92 + T[8]*x94 + x49*x95 - x49*x96 + x50*x95 - x50*x96
+        R_2_pp = T[10]*x92 + T[10]*x94 + x51*x95 - x51*x96 + x52*x95 - x52*x96
+        x98 = numpy.arctan2(R_5_p, R_2_pp)
+        R_6_pp = T[8]*x87*x91 - T[8]*x96 - x49*x92 - x49*x94 - x50*x92 - x50*x94
+        R_8_pp = T[10]*x87*x91 - T[10]*x96 - x51*x92 - x51*x94 - x52*x92 - x52*x94
+        q4_ppm = x98
+        x99 = numpy.cos(q4_ppm)
+        x100 = numpy.sin(q4_ppm)
+        q5_ppm = numpy.arctan2(-R_2_pp*x99 - R_5_p*x100, R_8_pp)
+        x101 = numpy.cos(q5_ppm)
+        q6_ppm = numpy.arctan2(-R_0_pp*x100 + R_3_p*x99, R_0_pp*x101*x99 + R_3_p*x100*x101 + R_6_pp*numpy.sin(q5_ppm))
+        q4_mpp = x37 - 3.141592653589793
+        x102 = numpy.cos(q4_mpp)
+        x103 = numpy.sin(q4_mpp)
+        q5_mpp = numpy.arctan2(-R_2_mp*x102 - R_5_m*x103, R_8_mp)
+        x104 = numpy.cos(q5_mpp)
+        q6_mpp = numpy.arctan2(-R_0_mp*x103 + R_3_m*x102, R_0_mp*x102*x104 + R_3_m*x103*x104 + R_6_mp*numpy.sin(q5_mpp))
+        q4_pmp = x66 - 3.141592653589793
+        x105 = numpy.cos(q4_pmp)
+        x106 = numpy.sin(q4_pmp)
+        q5_pmp = numpy.arctan2(-R_2_pm*x105 - R_5_p*x106, R_8_pm)
+        x107 = numpy.cos(q5_pmp)
+        q6_pmp = numpy.arctan2(-R_0_pm*x106 + R_3_p*x105, R_0_pm*x105*x107 + R_3_p*x106*x107 + R_6_pm*numpy.sin(q5_pmp))
+        q4_mmp = x82 - 3.141592653589793
+        x108 = numpy.cos(q4_mmp)
+        x109 = numpy.sin(q4_mmp)
+        q5_mmp = numpy.arctan2(-R_2_mm*x108 - R_5_m*x109, R_8_mm)
+        x110 = numpy.cos(q5_mmp)
+        q6_mmp = numpy.arctan2(-R_0_mm*x109 + R_3_m*x108, R_0_mm*x108*x110 + R_3_m*x109*x110 + R_6_mm*numpy.sin(q5_mmp))
+        q4_ppp = x98 - 3.141592653589793
+        x111 = numpy.cos(q4_ppp)
+        x112 = numpy.sin(q4_ppp)
+        q5_ppp = numpy.arctan2(-R_2_pp*x111 - R_5_p*x112, R_8_pp)
+        x113 = numpy.cos(q5_ppp)
+        q6_ppp = numpy.arctan2(-R_0_pp*x112 + R_3_p*x111, R_0_pp*x111*x113 + R_3_p*x112*x113 + R_6_pp*numpy.sin(q5_ppp))
+        out = numpy.empty((targets.shape[0], NSOL, DOF))
+        out[:, 0, 0] = x24
+        out[:, 0, 1] = x36
+        out[:, 0, 2] = x29
+        out[:, 0, 3] = numpy.where(q4_mpm > 3.141592653589793, q4_mpm - 6.283185307179586, numpy.where(q4_mpm <= -3.141592653589793, q4_mpm + 6.283185307179586, q4_mpm))
+        out[:, 0, 4] = numpy.where(q5_mpm > 3.141592653589793, q5_mpm - 6.283185307179586, numpy.where(q5_mpm <= -3.141592653589793, q5_mpm + 6.283185307179586, q5_mpm))
+        out[:, 0, 5] = numpy.where(q6_mpm > 3.141592653589793, q6_mpm - 6.283185307179586, numpy.where(q6_mpm <= -3.141592653589793, q6_mpm + 6.283185307179586, q6_mpm))
+        out[:, 1, 0] = x53
+        out[:, 1, 1] = x65
+        out[:, 1, 2] = x58
+        out[:, 1, 3] = numpy.where(q4_pmm > 3.141592653589793, q4_pmm - 6.283185307179586, numpy.where(q4_pmm <= -3.141592653589793, q4_pmm + 6.283185307179586, q4_pmm))
+        out[:, 1, 4] = numpy.where(q5_pmm > 3.141592653589793, q5_pmm - 6.283185307179586, numpy.where(q5_pmm <= -3.141592653589793, q5_pmm + 6.283185307179586, q5_pmm))
+        out[:, 1, 5] = numpy.where(q6_pmm > 3.141592653589793, q6_pmm - 6.283185307179586, numpy.where(q6_pmm <= -3.141592653589793, q6_pmm + 6.283185307179586, q6_pmm))
+        out[:, 2, 0] = x24
+        out[:, 2, 1] = x81
+        out[:, 2, 2] = x74
+        out[:, 2, 3] = numpy.where(q4_mmm > 3.141592653589793, q4_mmm - 6.283185307179586, numpy.where(q4_mmm <= -3.141592653589793, q4_mmm + 6.283185307179586, q4_mmm))
+        out[:, 2, 4] = numpy.where(q5_mmm > 3.141592653589793, q5_mmm - 6.283185307179586, numpy.where(q5_mmm <= -3.141592653589793, q5_mmm + 6.283185307179586, q5_mmm))
+        out[:, 2, 5] = numpy.where(q6_mmm > 3.141592653589793, q6_mmm - 6.283185307179586, numpy.where(q6_mmm <= -3.141592653589793, q6_mmm + 6.283185307179586, q6_mmm))
+        out[:, 3, 0] = x53
+        out[:, 3, 1] = x97
+        out[:, 3, 2] = x90
+        out[:, 3, 3] = numpy.where(q4_ppm > 3.141592653589793, q4_ppm - 6.283185307179586, numpy.where(q4_ppm <= -3.141592653589793, q4_ppm + 6.283185307179586, q4_ppm))
+        out[:, 3, 4] = numpy.where(q5_ppm > 3.141592653589793, q5_ppm - 6.283185307179586, numpy.where(q5_ppm <= -3.141592653589793, q5_ppm + 6.283185307179586, q5_ppm))
+        out[:, 3, 5] = numpy.where(q6_ppm > 3.141592653589793, q6_ppm - 6.283185307179586, numpy.where(q6_ppm <= -3.141592653589793, q6_ppm + 6.283185307179586, q6_ppm))
+        out[:, 4, 0] = x24
+        out[:, 4, 1] = x36
+        out[:, 4, 2] = x29
+        out[:, 4, 3] = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
+        out[:, 4, 4] = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
+        out[:, 4, 5] = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
+        out[:, 5, 0] = x53
+        out[:, 5, 1] = x65
+        out[:, 5, 2] = x58
+        out[:, 5, 3] = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
+        out[:, 5, 4] = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
+        out[:, 5, 5] = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
+        out[:, 6, 0] = x24
+        out[:, 6, 1] = x81
+        out[:, 6, 2] = x74
+        out[:, 6, 3] = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
+        out[:, 6, 4] = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
+        out[:, 6, 5] = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
+        out[:, 7, 0] = x53
+        out[:, 7, 1] = x97
+        out[:, 7, 2] = x90
+        out[:, 7, 3] = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
+        out[:, 7, 4] = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
+        out[:, 7, 5] = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
+    bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
+    out[bad] = numpy.nan
+    return out
+
+
+def ikine_config(T, config):
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+
+    Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
+    """
+    T = _target(T, 16)
+    if not 0 <= config < NSOL or not target_valid(T):
+        return [math.nan] * DOF
+    sigma = [-1.0 if (((config >> 0) & 1) ^ 1) else 1.0, -1.0 if (((config >> 0) & 1) ^ ((config >> 1) & 1)) else 1.0, -1.0 if (((config >> 2) & 1) ^ 1) else 1.0]
+    x0 = T[3]*T[3]
+    x1 = T[7]*T[7]
+    x2 = 0.4318*T[11]
+    q1 = sigma[0]*((math.acos(min(max(0.15/((1.0*x0 + 1.0*x1)**0.5 + 1e-300), -1.0), 1.0))) if (abs(0.15/((1.0*x0 + 1.0*x1)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(1.0*T[3], -1.0*T[7])
+    x3 = math.cos(q1)
+    x4 = math.sin(q1)
+    x5 = T[3]*x3
+    x6 = T[7]*x4
+    x7 = 0.4318*x5
+    x8 = 0.4318*x6
+    x9 = T[0]*x3
+    x10 = T[4]*x4
+    x11 = T[2]*x3
+    x12 = T[6]*x4
+    q3 = sigma[1]*((math.acos(min(max(-2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*x3*x3 - 2.6787076895038266*x1*x4*x4 - 5.357415379007653*x5*x6 + 1.0000006092628146, -1.0), 1.0))) if (abs(-2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*x3*x3 - 2.6787076895038266*x1*x4*x4 - 5.357415379007653*x5*x6 + 1.0000006092628146) <= 1.0 + (1e-10)) else (math.nan)) + 1.6177742431429798
+    x13 = math.sin(q3)
+    x14 = math.cos(q3)
+    x15 = 0.0203*x13
+    x16 = 0.0203*x14
+    q2 = math.atan2(0.0203*T[11]*x14 + 0.4318*T[11] - x13*x2 - x14*x7 - x14*x8 - x15*x5 - x15*x6, 0.0203*T[11]*x13 - x13*x7 - x13*x8 + x14*x2 + x16*x5 + x16*x6 + x7 + x8)
+    x17 = math.cos(q2)
+    x18 = x13*x17
+    x19 = math.sin(q2)
+    x20 = x14*x19
+    x21 = x14*x17
+    x22 = x13*x19
+    R_0 = T[8]*x18 + T[8]*x20 + x10*x21 - x10*x22 + x21*x9 - x22*x9
+    R_2 = T[10]*x18 + T[10]*x20 + x11*x21 - x11*x22 + x12*x21 - x12*x22
+    R_3 = -T[0]*x4 + T[4]*x3
+    R_5 = -T[2]*x4 + T[6]*x3
+    R_6 = T[8]*x14*x17 - T[8]*x22 - x10*x18 - x10*x20 - x18*x9 - x20*x9
+    R_8 = T[10]*x14*x17 - T[10]*x22 - x11*x18 - x11*x20 - x12*x18 - x12*x20
+    q4 = -math.atan2(0.0, -sigma[2]) + math.atan2(R_5, R_2)
+    x23 = math.cos(q4)
+    x24 = math.sin(q4)
+    q5 = math.atan2(-R_2*x23 - R_5*x24, R_8)
+    x25 = math.cos(q5)
+    q6 = math.atan2(-R_0*x24 + R_3*x23, R_0*x23*x25 + R_3*x24*x25 + R_6*math.sin(q5))
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
+    return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

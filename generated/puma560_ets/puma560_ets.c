@@ -4,6 +4,8 @@
  *   (sha256 509ade1c9080fe76764086b49fa88ece8882332ca7dbed8928c1452df6845190); spatial, ETS, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   puma560_ets_fkine: 88 operations (6 cos, 6 sin)
+ *   puma560_ets_ikine: 653 operations (3 acos_clamped, 25 atan2, 26 cos, 26 sin, 34 wrap_angle)
+ *   puma560_ets_ikine_config: 175 operations (2 acos_clamped, 6 atan2, 5 cos, 5 sin, 6 wrap_angle)
  * Checked by `kingen puma560_ets.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -60,4 +62,353 @@ void puma560_ets_fkine(const double q[PUMA560_ETS_DOF], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+}
+
+int puma560_ets_target_valid(const double T[16])
+{
+    int i;
+    for (i = 0; i < 16; ++i) {
+        if (!isfinite(T[i])) {
+            return 0;
+        }
+    }
+    {
+        int r, c, k;
+        for (r = 0; r < 3; ++r) {
+            for (c = 0; c < 3; ++c) {
+                double dot = 0.0;
+                for (k = 0; k < 3; ++k) {
+                    dot += T[k * 4 + r] * T[k * 4 + c];
+                }
+                if (fabs(dot - (r == c ? 1.0 : 0.0)) > 1e-9) {
+                    return 0;
+                }
+            }
+        }
+    }
+    return 1;
+}
+
+int puma560_ets_within_limits(const double q[PUMA560_ETS_DOF])
+{
+    return (q[0] >= -2.792526803190927 && q[0] <= 2.792526803190927) &&
+           (q[1] >= -3.9269908169872414 && q[1] <= 0.7853981633974483) &&
+           (q[2] >= -0.7853981633974483 && q[2] <= 3.9269908169872414) &&
+           (q[3] >= -1.9198621771937625 && q[3] <= 2.9670597283903604) &&
+           (q[4] >= -1.7453292519943295 && q[4] <= 1.7453292519943295) &&
+           (q[5] >= -4.642575810304916 && q[5] <= 4.642575810304916);
+}
+
+int puma560_ets_ikine(const double T[16], double q[PUMA560_ETS_NSOL][PUMA560_ETS_DOF])
+{
+    int k, j, n = 0;
+    if (!puma560_ets_target_valid(T)) {
+        for (k = 0; k < PUMA560_ETS_NSOL; ++k) {
+            for (j = 0; j < PUMA560_ETS_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double x0 = atan2(-1.0*T[3], 1.0*T[7]);
+        const double x1 = T[3]*T[3];
+        const double x2 = T[7]*T[7];
+        const double x3 = ((fabs(-0.15/(sqrt(1.0*x1 + 1.0*x2) + 1e-300)) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(-0.15/(sqrt(1.0*x1 + 1.0*x2) + 1e-300), -1.0), 1.0))) : ((double)NAN));
+        const double x4 = 2.6787076895038266*x1;
+        const double x5 = 2.6787076895038266*x2;
+        const double x6 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146;
+        const double x7 = 0.0203*T[11];
+        const double x8 = 0.4318*T[11];
+        const double x9 = 0.4318*T[3];
+        const double x10 = 0.4318*T[7];
+        const double q1_m = x0 - x3;
+        const double x11 = cos(q1_m);
+        const double x12 = sin(q1_m);
+        const double x13 = T[3]*x11;
+        const double x14 = T[7]*x12;
+        const double x15 = ((fabs(-x11*x11*x4 - x12*x12*x5 - 5.357415379007653*x13*x14 - x6) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(-x11*x11*x4 - x12*x12*x5 - 5.357415379007653*x13*x14 - x6, -1.0), 1.0))) : ((double)NAN));
+        const double x16 = -0.4318*T[3]*x11 - 0.4318*T[7]*x12;
+        const double x17 = x11*x9;
+        const double x18 = x10*x12;
+        const double x19 = T[0]*x11;
+        const double x20 = T[4]*x12;
+        const double x21 = T[2]*x11;
+        const double x22 = T[6]*x12;
+        const double x23 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double q3_mp = x15 + 3.0946147372417103;
+        const double x24 = cos(q3_mp);
+        const double x25 = sin(q3_mp);
+        const double x26 = 0.0203*x25;
+        const double x27 = 0.0203*x24;
+        const double x28 = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
+        const double q2_mp = atan2(0.4318*T[3]*x11*x24 + 0.4318*T[7]*x12*x24 - x13*x26 - x14*x26 - x16 - x24*x7 - x25*x8, x13*x27 + x14*x27 + x17*x25 + x18*x25 + x24*x8 - x25*x7 + x8);
+        const double x29 = cos(q2_mp);
+        const double x30 = x25*x29;
+        const double x31 = sin(q2_mp);
+        const double x32 = x24*x31;
+        const double x33 = x25*x31;
+        const double x34 = x24*x29;
+        const double x35 = ((q2_mp > 3.141592653589793) ? (q2_mp - 6.283185307179586) : (((q2_mp <= -3.141592653589793) ? (q2_mp + 6.283185307179586) : (q2_mp))));
+        const double R_0_mp = T[0]*x11*x24*x29 + T[4]*x12*x24*x29 - T[8]*x30 - T[8]*x32 - x19*x33 - x20*x33;
+        const double R_2_mp = T[2]*x11*x24*x29 + T[6]*x12*x24*x29 - T[10]*x30 - T[10]*x32 - x21*x33 - x22*x33;
+        const double R_3_m = -T[0]*x12 + T[4]*x11;
+        const double R_5_m = -T[2]*x12 + T[6]*x11;
+        const double x36 = atan2(R_5_m, R_2_mp);
+        const double R_6_mp = -T[8]*x33 + T[8]*x34 + x19*x30 + x19*x32 + x20*x30 + x20*x32;
+        const double R_8_mp = -T[10]*x33 + T[10]*x34 + x21*x30 + x21*x32 + x22*x30 + x22*x32;
+        const double q4_mpm = x36 - 3.141592653589793;
+        const double x37 = cos(q4_mpm);
+        const double x38 = sin(q4_mpm);
+        const double q5_mpm = atan2(R_2_mp*x37 + R_5_m*x38, R_8_mp);
+        const double x39 = cos(q5_mpm);
+        const double q6_mpm = atan2(-R_0_mp*x38 + R_3_m*x37, R_0_mp*x37*x39 + R_3_m*x38*x39 - R_6_mp*sin(q5_mpm));
+        const double q1_p = x0 + x3;
+        const double x40 = cos(q1_p);
+        const double x41 = sin(q1_p);
+        const double x42 = T[3]*x40;
+        const double x43 = T[7]*x41;
+        const double x44 = ((fabs(-x4*x40*x40 - x41*x41*x5 - 5.357415379007653*x42*x43 - x6) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(-x4*x40*x40 - x41*x41*x5 - 5.357415379007653*x42*x43 - x6, -1.0), 1.0))) : ((double)NAN));
+        const double x45 = -0.4318*T[3]*x40 - 0.4318*T[7]*x41;
+        const double x46 = x40*x9;
+        const double x47 = x10*x41;
+        const double x48 = T[0]*x40;
+        const double x49 = T[4]*x41;
+        const double x50 = T[2]*x40;
+        const double x51 = T[6]*x41;
+        const double x52 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        const double q3_pm = 3.0946147372417103 - x44;
+        const double x53 = cos(q3_pm);
+        const double x54 = sin(q3_pm);
+        const double x55 = 0.0203*x54;
+        const double x56 = 0.0203*x53;
+        const double x57 = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
+        const double q2_pm = atan2(0.4318*T[3]*x40*x53 + 0.4318*T[7]*x41*x53 - x42*x55 - x43*x55 - x45 - x53*x7 - x54*x8, x42*x56 + x43*x56 + x46*x54 + x47*x54 + x53*x8 - x54*x7 + x8);
+        const double x58 = cos(q2_pm);
+        const double x59 = x54*x58;
+        const double x60 = sin(q2_pm);
+        const double x61 = x53*x60;
+        const double x62 = x54*x60;
+        const double x63 = x53*x58;
+        const double x64 = ((q2_pm > 3.141592653589793) ? (q2_pm - 6.283185307179586) : (((q2_pm <= -3.141592653589793) ? (q2_pm + 6.283185307179586) : (q2_pm))));
+        const double R_0_pm = T[0]*x40*x53*x58 + T[4]*x41*x53*x58 - T[8]*x59 - T[8]*x61 - x48*x62 - x49*x62;
+        const double R_2_pm = T[2]*x40*x53*x58 + T[6]*x41*x53*x58 - T[10]*x59 - T[10]*x61 - x50*x62 - x51*x62;
+        const double R_3_p = -T[0]*x41 + T[4]*x40;
+        const double R_5_p = -T[2]*x41 + T[6]*x40;
+        const double x65 = atan2(R_5_p, R_2_pm);
+        const double R_6_pm = -T[8]*x62 + T[8]*x63 + x48*x59 + x48*x61 + x49*x59 + x49*x61;
+        const double R_8_pm = -T[10]*x62 + T[10]*x63 + x50*x59 + x50*x61 + x51*x59 + x51*x61;
+        const double q4_pmm = x65 - 3.141592653589793;
+        const double x66 = cos(q4_pmm);
+        const double x67 = sin(q4_pmm);
+        const double q5_pmm = atan2(R_2_pm*x66 + R_5_p*x67, R_8_pm);
+        const double x68 = cos(q5_pmm);
+        const double q6_pmm = atan2(-R_0_pm*x67 + R_3_p*x66, R_0_pm*x66*x68 + R_3_p*x67*x68 - R_6_pm*sin(q5_pmm));
+        const double q3_mm = 3.0946147372417103 - x15;
+        const double x69 = cos(q3_mm);
+        const double x70 = sin(q3_mm);
+        const double x71 = 0.0203*x70;
+        const double x72 = 0.0203*x69;
+        const double x73 = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
+        const double q2_mm = atan2(0.4318*T[3]*x11*x69 + 0.4318*T[7]*x12*x69 - x13*x71 - x14*x71 - x16 - x69*x7 - x70*x8, x13*x72 + x14*x72 + x17*x70 + x18*x70 + x69*x8 - x7*x70 + x8);
+        const double x74 = cos(q2_mm);
+        const double x75 = x70*x74;
+        const double x76 = sin(q2_mm);
+        const double x77 = x69*x76;
+        const double x78 = x70*x76;
+        const double x79 = x69*x74;
+        const double x80 = ((q2_mm > 3.141592653589793) ? (q2_mm - 6.283185307179586) : (((q2_mm <= -3.141592653589793) ? (q2_mm + 6.283185307179586) : (q2_mm))));
+        const double R_0_mm = T[0]*x11*x69*x74 + T[4]*x12*x69*x74 - T[8]*x75 - T[8]*x77 - x19*x78 - x20*x78;
+        const double R_2_mm = T[2]*x11*x69*x74 + T[6]*x12*x69*x74 - T[10]*x75 - T[10]*x77 - x21*x78 - x22*x78;
+        const double x81 = atan2(R_5_m, R_2_mm);
+        const double R_6_mm = -T[8]*x78 + T[8]*x79 + x19*x75 + x19*x77 + x20*x75 + x20*x77;
+        const double R_8_mm = -T[10]*x78 + T[10]*x79 + x21*x75 + x21*x77 + x22*x75 + x22*x77;
+        const double q4_mmm = x81 - 3.141592653589793;
+        const double x82 = cos(q4_mmm);
+        const double x83 = sin(q4_mmm);
+        const double q5_mmm = atan2(R_2_mm*x82 + R_5_m*x83, R_8_mm);
+        const double x84 = cos(q5_mmm);
+        const double q6_mmm = atan2(-R_0_mm*x83 + R_3_m*x82, R_0_mm*x82*x84 + R_3_m*x83*x84 - R_6_mm*sin(q5_mmm));
+        const double q3_pp = x44 + 3.0946147372417103;
+        const double x85 = cos(q3_pp);
+        const double x86 = sin(q3_pp);
+        const double x87 = 0.0203*x86;
+        const double x88 = 0.0203*x85;
+        const double x89 = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
+        const double q2_pp = atan2(0.4318*T[3]*x40*x85 + 0.4318*T[7]*x41*x85 - x42*x87 - x43*x87 - x45 - x7*x85 - x8*x86, x42*x88 + x43*x88 + x46*x86 + x47*x86 - x7*x86 + x8*x85 + x8);
+        const double x90 = cos(q2_pp);
+        const double x91 = x86*x90;
+        const double x92 = sin(q2_pp);
+        const double x93 = x85*x92;
+        const double x94 = x86*x92;
+        const double x95 = x85*x90;
+        const double x96 = ((q2_pp > 3.141592653589793) ? (q2_pp - 6.283185307179586) : (((q2_pp <= -3.141592653589793) ? (q2_pp + 6.283185307179586) : (q2_pp))));
+        const double R_0_pp = T[0]*x40*x85*x90 + T[4]*x41*x85*x90 - T[8]*x91 - T[8]*x93 - x48*x94 - x49*x94;
+        const double R_2_pp = T[2]*x40*x85*x90 + T[6]*x41*x85*x90 - T[10]*x91 - T[10]*x93 - x50*x94 - x51*x94;
+        const double x97 = atan2(R_5_p, R_2_pp);
+        const double R_6_pp = -T[8]*x94 + T[8]*x95 + x48*x91 + x48*x93 + x49*x91 + x49*x93;
+        const double R_8_pp = -T[10]*x94 + T[10]*x95 + x50*x91 + x50*x93 + x51*x91 + x51*x93;
+        const double q4_ppm = x97 - 3.141592653589793;
+        const double x98 = cos(q4_ppm);
+        const double x99 = sin(q4_ppm);
+        const double q5_ppm = atan2(R_2_pp*x98 + R_5_p*x99, R_8_pp);
+        const double x100 = cos(q5_ppm);
+        const double q6_ppm = atan2(-R_0_pp*x99 + R_3_p*x98, R_0_pp*x100*x98 + R_3_p*x100*x99 - R_6_pp*sin(q5_ppm));
+        const double q4_mpp = x36;
+        const double x101 = cos(q4_mpp);
+        const double x102 = sin(q4_mpp);
+        const double q5_mpp = atan2(R_2_mp*x101 + R_5_m*x102, R_8_mp);
+        const double x103 = cos(q5_mpp);
+        const double q6_mpp = atan2(-R_0_mp*x102 + R_3_m*x101, R_0_mp*x101*x103 + R_3_m*x102*x103 - R_6_mp*sin(q5_mpp));
+        const double q4_pmp = x65;
+        const double x104 = cos(q4_pmp);
+        const double x105 = sin(q4_pmp);
+        const double q5_pmp = atan2(R_2_pm*x104 + R_5_p*x105, R_8_pm);
+        const double x106 = cos(q5_pmp);
+        const double q6_pmp = atan2(-R_0_pm*x105 + R_3_p*x104, R_0_pm*x104*x106 + R_3_p*x105*x106 - R_6_pm*sin(q5_pmp));
+        const double q4_mmp = x81;
+        const double x107 = cos(q4_mmp);
+        const double x108 = sin(q4_mmp);
+        const double q5_mmp = atan2(R_2_mm*x107 + R_5_m*x108, R_8_mm);
+        const double x109 = cos(q5_mmp);
+        const double q6_mmp = atan2(-R_0_mm*x108 + R_3_m*x107, R_0_mm*x107*x109 + R_3_m*x108*x109 - R_6_mm*sin(q5_mmp));
+        const double q4_ppp = x97;
+        const double x110 = cos(q4_ppp);
+        const double x111 = sin(q4_ppp);
+        const double q5_ppp = atan2(R_2_pp*x110 + R_5_p*x111, R_8_pp);
+        const double x112 = cos(q5_ppp);
+        const double q6_ppp = atan2(-R_0_pp*x111 + R_3_p*x110, R_0_pp*x110*x112 + R_3_p*x111*x112 - R_6_pp*sin(q5_ppp));
+        q[0][0] = x23;
+        q[0][1] = x35;
+        q[0][2] = x28;
+        q[0][3] = ((q4_mpm > 3.141592653589793) ? (q4_mpm - 6.283185307179586) : (((q4_mpm <= -3.141592653589793) ? (q4_mpm + 6.283185307179586) : (q4_mpm))));
+        q[0][4] = ((q5_mpm > 3.141592653589793) ? (q5_mpm - 6.283185307179586) : (((q5_mpm <= -3.141592653589793) ? (q5_mpm + 6.283185307179586) : (q5_mpm))));
+        q[0][5] = ((q6_mpm > 3.141592653589793) ? (q6_mpm - 6.283185307179586) : (((q6_mpm <= -3.141592653589793) ? (q6_mpm + 6.283185307179586) : (q6_mpm))));
+        q[1][0] = x52;
+        q[1][1] = x64;
+        q[1][2] = x57;
+        q[1][3] = ((q4_pmm > 3.141592653589793) ? (q4_pmm - 6.283185307179586) : (((q4_pmm <= -3.141592653589793) ? (q4_pmm + 6.283185307179586) : (q4_pmm))));
+        q[1][4] = ((q5_pmm > 3.141592653589793) ? (q5_pmm - 6.283185307179586) : (((q5_pmm <= -3.141592653589793) ? (q5_pmm + 6.283185307179586) : (q5_pmm))));
+        q[1][5] = ((q6_pmm > 3.141592653589793) ? (q6_pmm - 6.283185307179586) : (((q6_pmm <= -3.141592653589793) ? (q6_pmm + 6.283185307179586) : (q6_pmm))));
+        q[2][0] = x23;
+        q[2][1] = x80;
+        q[2][2] = x73;
+        q[2][3] = ((q4_mmm > 3.141592653589793) ? (q4_mmm - 6.283185307179586) : (((q4_mmm <= -3.141592653589793) ? (q4_mmm + 6.283185307179586) : (q4_mmm))));
+        q[2][4] = ((q5_mmm > 3.141592653589793) ? (q5_mmm - 6.283185307179586) : (((q5_mmm <= -3.141592653589793) ? (q5_mmm + 6.283185307179586) : (q5_mmm))));
+        q[2][5] = ((q6_mmm > 3.141592653589793) ? (q6_mmm - 6.283185307179586) : (((q6_mmm <= -3.141592653589793) ? (q6_mmm + 6.283185307179586) : (q6_mmm))));
+        q[3][0] = x52;
+        q[3][1] = x96;
+        q[3][2] = x89;
+        q[3][3] = ((q4_ppm > 3.141592653589793) ? (q4_ppm - 6.283185307179586) : (((q4_ppm <= -3.141592653589793) ? (q4_ppm + 6.283185307179586) : (q4_ppm))));
+        q[3][4] = ((q5_ppm > 3.141592653589793) ? (q5_ppm - 6.283185307179586) : (((q5_ppm <= -3.141592653589793) ? (q5_ppm + 6.283185307179586) : (q5_ppm))));
+        q[3][5] = ((q6_ppm > 3.141592653589793) ? (q6_ppm - 6.283185307179586) : (((q6_ppm <= -3.141592653589793) ? (q6_ppm + 6.283185307179586) : (q6_ppm))));
+        q[4][0] = x23;
+        q[4][1] = x35;
+        q[4][2] = x28;
+        q[4][3] = ((q4_mpp > 3.141592653589793) ? (q4_mpp - 6.283185307179586) : (((q4_mpp <= -3.141592653589793) ? (q4_mpp + 6.283185307179586) : (q4_mpp))));
+        q[4][4] = ((q5_mpp > 3.141592653589793) ? (q5_mpp - 6.283185307179586) : (((q5_mpp <= -3.141592653589793) ? (q5_mpp + 6.283185307179586) : (q5_mpp))));
+        q[4][5] = ((q6_mpp > 3.141592653589793) ? (q6_mpp - 6.283185307179586) : (((q6_mpp <= -3.141592653589793) ? (q6_mpp + 6.283185307179586) : (q6_mpp))));
+        q[5][0] = x52;
+        q[5][1] = x64;
+        q[5][2] = x57;
+        q[5][3] = ((q4_pmp > 3.141592653589793) ? (q4_pmp - 6.283185307179586) : (((q4_pmp <= -3.141592653589793) ? (q4_pmp + 6.283185307179586) : (q4_pmp))));
+        q[5][4] = ((q5_pmp > 3.141592653589793) ? (q5_pmp - 6.283185307179586) : (((q5_pmp <= -3.141592653589793) ? (q5_pmp + 6.283185307179586) : (q5_pmp))));
+        q[5][5] = ((q6_pmp > 3.141592653589793) ? (q6_pmp - 6.283185307179586) : (((q6_pmp <= -3.141592653589793) ? (q6_pmp + 6.283185307179586) : (q6_pmp))));
+        q[6][0] = x23;
+        q[6][1] = x80;
+        q[6][2] = x73;
+        q[6][3] = ((q4_mmp > 3.141592653589793) ? (q4_mmp - 6.283185307179586) : (((q4_mmp <= -3.141592653589793) ? (q4_mmp + 6.283185307179586) : (q4_mmp))));
+        q[6][4] = ((q5_mmp > 3.141592653589793) ? (q5_mmp - 6.283185307179586) : (((q5_mmp <= -3.141592653589793) ? (q5_mmp + 6.283185307179586) : (q5_mmp))));
+        q[6][5] = ((q6_mmp > 3.141592653589793) ? (q6_mmp - 6.283185307179586) : (((q6_mmp <= -3.141592653589793) ? (q6_mmp + 6.283185307179586) : (q6_mmp))));
+        q[7][0] = x52;
+        q[7][1] = x96;
+        q[7][2] = x89;
+        q[7][3] = ((q4_ppp > 3.141592653589793) ? (q4_ppp - 6.283185307179586) : (((q4_ppp <= -3.141592653589793) ? (q4_ppp + 6.283185307179586) : (q4_ppp))));
+        q[7][4] = ((q5_ppp > 3.141592653589793) ? (q5_ppp - 6.283185307179586) : (((q5_ppp <= -3.141592653589793) ? (q5_ppp + 6.283185307179586) : (q5_ppp))));
+        q[7][5] = ((q6_ppp > 3.141592653589793) ? (q6_ppp - 6.283185307179586) : (((q6_ppp <= -3.141592653589793) ? (q6_ppp + 6.283185307179586) : (q6_ppp))));
+    }
+    for (k = 0; k < PUMA560_ETS_NSOL; ++k) {
+        int ok = 1;
+        for (j = 0; j < PUMA560_ETS_DOF; ++j) {
+            ok = ok && isfinite(q[k][j]);
+        }
+        if (ok) {
+            ++n;
+        } else {
+            for (j = 0; j < PUMA560_ETS_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+int puma560_ets_ikine_config(const double T[16], unsigned config, double q[PUMA560_ETS_DOF])
+{
+    int j, ok = 1;
+    double sigma[3];
+    if (config >= PUMA560_ETS_NSOL || !puma560_ets_target_valid(T)) {
+        for (j = 0; j < PUMA560_ETS_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    sigma[0] = (((config >> 0) & 1u) ^ 1u) ? -1.0 : 1.0;
+    sigma[1] = (((config >> 0) & 1u) ^ ((config >> 1) & 1u)) ? -1.0 : 1.0;
+    sigma[2] = (((config >> 2) & 1u) ^ 1u) ? -1.0 : 1.0;
+    {
+        const double x0 = T[3]*T[3];
+        const double x1 = T[7]*T[7];
+        const double x2 = 0.0203*T[11];
+        const double x3 = 0.4318*T[11];
+        const double q1 = sigma[0]*((fabs(-0.15/(sqrt(1.0*x0 + 1.0*x1) + 1e-300)) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(-0.15/(sqrt(1.0*x0 + 1.0*x1) + 1e-300), -1.0), 1.0))) : ((double)NAN)) + atan2(-1.0*T[3], 1.0*T[7]);
+        const double x4 = cos(q1);
+        const double x5 = sin(q1);
+        const double x6 = T[3]*x4;
+        const double x7 = T[7]*x5;
+        const double x8 = T[0]*x4;
+        const double x9 = T[4]*x5;
+        const double x10 = T[2]*x4;
+        const double x11 = T[6]*x5;
+        const double q3 = sigma[1]*((fabs(-2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*x4*x4 - 2.6787076895038266*x1*x5*x5 - 5.357415379007653*x6*x7 + 1.0000006092628146) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(-2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*x4*x4 - 2.6787076895038266*x1*x5*x5 - 5.357415379007653*x6*x7 + 1.0000006092628146, -1.0), 1.0))) : ((double)NAN)) + 3.0946147372417103;
+        const double x12 = cos(q3);
+        const double x13 = sin(q3);
+        const double x14 = 0.0203*x13;
+        const double x15 = 0.0203*x12;
+        const double q2 = atan2(0.4318*T[3]*x12*x4 + 0.4318*T[3]*x4 + 0.4318*T[7]*x12*x5 + 0.4318*T[7]*x5 - x12*x2 - x13*x3 - x14*x6 - x14*x7, x12*x3 - x13*x2 + 0.4318*x13*x6 + 0.4318*x13*x7 + x15*x6 + x15*x7 + x3);
+        const double x16 = cos(q2);
+        const double x17 = x13*x16;
+        const double x18 = sin(q2);
+        const double x19 = x12*x18;
+        const double x20 = x13*x18;
+        const double x21 = x12*x16;
+        const double R_0 = T[0]*x12*x16*x4 + T[4]*x12*x16*x5 - T[8]*x17 - T[8]*x19 - x20*x8 - x20*x9;
+        const double R_2 = T[2]*x12*x16*x4 + T[6]*x12*x16*x5 - T[10]*x17 - T[10]*x19 - x10*x20 - x11*x20;
+        const double R_3 = -T[0]*x5 + T[4]*x4;
+        const double R_5 = -T[2]*x5 + T[6]*x4;
+        const double R_6 = -T[8]*x20 + T[8]*x21 + x17*x8 + x17*x9 + x19*x8 + x19*x9;
+        const double R_8 = -T[10]*x20 + T[10]*x21 + x10*x17 + x10*x19 + x11*x17 + x11*x19;
+        const double q4 = -atan2(0.0, sigma[2]) + atan2(R_5, R_2);
+        const double x22 = cos(q4);
+        const double x23 = sin(q4);
+        const double q5 = atan2(R_2*x22 + R_5*x23, R_8);
+        const double x24 = cos(q5);
+        const double q6 = atan2(-R_0*x23 + R_3*x22, R_0*x22*x24 + R_3*x23*x24 - R_6*sin(q5));
+        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
+        q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
+        q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
+        q[4] = ((q5 > 3.141592653589793) ? (q5 - 6.283185307179586) : (((q5 <= -3.141592653589793) ? (q5 + 6.283185307179586) : (q5))));
+        q[5] = ((q6 > 3.141592653589793) ? (q6 - 6.283185307179586) : (((q6 <= -3.141592653589793) ? (q6 + 6.283185307179586) : (q6))));
+    }
+    for (j = 0; j < PUMA560_ETS_DOF; ++j) {
+        ok = ok && isfinite(q[j]);
+    }
+    if (!ok) {
+        for (j = 0; j < PUMA560_ETS_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    return 0;
 }

@@ -3,6 +3,8 @@
 #   (sha256 509ade1c9080fe76764086b49fa88ece8882332ca7dbed8928c1452df6845190); spatial, ETS, 6 joints RRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 88 operations (6 cos, 6 sin)
+#   ikine: 653 operations (3 acos_clamped, 25 atan2, 26 cos, 26 sin, 34 wrap_angle)
+#   ikine_config: 175 operations (2 acos_clamped, 6 atan2, 5 cos, 5 sin, 6 wrap_angle)
 # Checked by `kingen puma560_ets.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -111,3 +113,503 @@ def fkine_batch(Q):
     T[:, 3, 2] = 0.0
     T[:, 3, 3] = 1.0
     return T
+
+NSOL = 8
+# Configuration k: bit b of k selects the second letter of branch b (shoulder, elbow, wrist).
+CONFIGS = ['run', 'lun', 'rdn', 'ldn', 'ruf', 'luf', 'rdf', 'ldf']
+LIMITS = [(-2.792526803190927, 2.792526803190927), (-3.9269908169872414, 0.7853981633974483), (-0.7853981633974483, 3.9269908169872414), (-1.9198621771937625, 2.9670597283903604), (-1.7453292519943295, 1.7453292519943295), (-4.642575810304916, 4.642575810304916)]
+
+
+def _target(target, size):
+    """A target as a flat list: accepts nested rows (as fkine returns) or flat values."""
+    flat = [float(v) for row in target for v in (row if hasattr(row, "__len__") else [row])]
+    if len(flat) != size:
+        raise ValueError(f"expected a target of {size} values, got {len(flat)}")
+    return flat
+
+
+def target_valid(T):
+    """True if the target is finite and its rotation orthonormal within 1e-9."""
+    T = _target(T, 16)
+    if not all(math.isfinite(v) for v in T):
+        return False
+    for r in range(3):
+        for c in range(3):
+            dot = sum(T[k * 4 + r] * T[k * 4 + c] for k in range(3))
+            if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
+                return False
+    return True
+
+
+def within_limits(q):
+    """True if every joint of q is within the model's joint limits."""
+    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+
+
+def ikine(T):
+    """All 8 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+
+    T: pose T[16] (4x4 row-major). Returns NSOL rows of DOF joint values (NaN rows invalid).
+    """
+    T = _target(T, 16)
+    if not target_valid(T):
+        return [[math.nan] * DOF for _ in range(NSOL)]
+    x0 = math.atan2(-1.0*T[3], 1.0*T[7])
+    x1 = T[3]*T[3]
+    x2 = T[7]*T[7]
+    x3 = ((math.acos(min(max(-0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0))) if (abs(-0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
+    x4 = 2.6787076895038266*x1
+    x5 = 2.6787076895038266*x2
+    x6 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
+    x7 = 0.0203*T[11]
+    x8 = 0.4318*T[11]
+    x9 = 0.4318*T[3]
+    x10 = 0.4318*T[7]
+    q1_m = x0 - x3
+    x11 = math.cos(q1_m)
+    x12 = math.sin(q1_m)
+    x13 = T[3]*x11
+    x14 = T[7]*x12
+    x15 = ((math.acos(min(max(-x11*x11*x4 - x12*x12*x5 - 5.357415379007653*x13*x14 - x6, -1.0), 1.0))) if (abs(-x11*x11*x4 - x12*x12*x5 - 5.357415379007653*x13*x14 - x6) <= 1.0 + (1e-10)) else (math.nan))
+    x16 = -0.4318*T[3]*x11 - 0.4318*T[7]*x12
+    x17 = x11*x9
+    x18 = x10*x12
+    x19 = T[0]*x11
+    x20 = T[4]*x12
+    x21 = T[2]*x11
+    x22 = T[6]*x12
+    x23 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    q3_mp = x15 + 3.0946147372417103
+    x24 = math.cos(q3_mp)
+    x25 = math.sin(q3_mp)
+    x26 = 0.0203*x25
+    x27 = 0.0203*x24
+    x28 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
+    q2_mp = math.atan2(0.4318*T[3]*x11*x24 + 0.4318*T[7]*x12*x24 - x13*x26 - x14*x26 - x16 - x24*x7 - x25*x8, x13*x27 + x14*x27 + x17*x25 + x18*x25 + x24*x8 - x25*x7 + x8)
+    x29 = math.cos(q2_mp)
+    x30 = x25*x29
+    x31 = math.sin(q2_mp)
+    x32 = x24*x31
+    x33 = x25*x31
+    x34 = x24*x29
+    x35 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
+    R_0_mp = T[0]*x11*x24*x29 + T[4]*x12*x24*x29 - T[8]*x30 - T[8]*x32 - x19*x33 - x20*x33
+    R_2_mp = T[2]*x11*x24*x29 + T[6]*x12*x24*x29 - T[10]*x30 - T[10]*x32 - x21*x33 - x22*x33
+    R_3_m = -T[0]*x12 + T[4]*x11
+    R_5_m = -T[2]*x12 + T[6]*x11
+    x36 = math.atan2(R_5_m, R_2_mp)
+    R_6_mp = -T[8]*x33 + T[8]*x34 + x19*x30 + x19*x32 + x20*x30 + x20*x32
+    R_8_mp = -T[10]*x33 + T[10]*x34 + x21*x30 + x21*x32 + x22*x30 + x22*x32
+    q4_mpm = x36 - 3.141592653589793
+    x37 = math.cos(q4_mpm)
+    x38 = math.sin(q4_mpm)
+    q5_mpm = math.atan2(R_2_mp*x37 + R_5_m*x38, R_8_mp)
+    x39 = math.cos(q5_mpm)
+    q6_mpm = math.atan2(-R_0_mp*x38 + R_3_m*x37, R_0_mp*x37*x39 + R_3_m*x38*x39 - R_6_mp*math.sin(q5_mpm))
+    q1_p = x0 + x3
+    x40 = math.cos(q1_p)
+    x41 = math.sin(q1_p)
+    x42 = T[3]*x40
+    x43 = T[7]*x41
+    x44 = ((math.acos(min(max(-x4*x40*x40 - x41*x41*x5 - 5.357415379007653*x42*x43 - x6, -1.0), 1.0))) if (abs(-x4*x40*x40 - x41*x41*x5 - 5.357415379007653*x42*x43 - x6) <= 1.0 + (1e-10)) else (math.nan))
+    x45 = -0.4318*T[3]*x40 - 0.4318*T[7]*x41
+    x46 = x40*x9
+    x47 = x10*x41
+    x48 = T[0]*x40
+    x49 = T[4]*x41
+    x50 = T[2]*x40
+    x51 = T[6]*x41
+    x52 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    q3_pm = 3.0946147372417103 - x44
+    x53 = math.cos(q3_pm)
+    x54 = math.sin(q3_pm)
+    x55 = 0.0203*x54
+    x56 = 0.0203*x53
+    x57 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
+    q2_pm = math.atan2(0.4318*T[3]*x40*x53 + 0.4318*T[7]*x41*x53 - x42*x55 - x43*x55 - x45 - x53*x7 - x54*x8, x42*x56 + x43*x56 + x46*x54 + x47*x54 + x53*x8 - x54*x7 + x8)
+    x58 = math.cos(q2_pm)
+    x59 = x54*x58
+    x60 = math.sin(q2_pm)
+    x61 = x53*x60
+    x62 = x54*x60
+    x63 = x53*x58
+    x64 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
+    R_0_pm = T[0]*x40*x53*x58 + T[4]*x41*x53*x58 - T[8]*x59 - T[8]*x61 - x48*x62 - x49*x62
+    R_2_pm = T[2]*x40*x53*x58 + T[6]*x41*x53*x58 - T[10]*x59 - T[10]*x61 - x50*x62 - x51*x62
+    R_3_p = -T[0]*x41 + T[4]*x40
+    R_5_p = -T[2]*x41 + T[6]*x40
+    x65 = math.atan2(R_5_p, R_2_pm)
+    R_6_pm = -T[8]*x62 + T[8]*x63 + x48*x59 + x48*x61 + x49*x59 + x49*x61
+    R_8_pm = -T[10]*x62 + T[10]*x63 + x50*x59 + x50*x61 + x51*x59 + x51*x61
+    q4_pmm = x65 - 3.141592653589793
+    x66 = math.cos(q4_pmm)
+    x67 = math.sin(q4_pmm)
+    q5_pmm = math.atan2(R_2_pm*x66 + R_5_p*x67, R_8_pm)
+    x68 = math.cos(q5_pmm)
+    q6_pmm = math.atan2(-R_0_pm*x67 + R_3_p*x66, R_0_pm*x66*x68 + R_3_p*x67*x68 - R_6_pm*math.sin(q5_pmm))
+    q3_mm = 3.0946147372417103 - x15
+    x69 = math.cos(q3_mm)
+    x70 = math.sin(q3_mm)
+    x71 = 0.0203*x70
+    x72 = 0.0203*x69
+    x73 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
+    q2_mm = math.atan2(0.4318*T[3]*x11*x69 + 0.4318*T[7]*x12*x69 - x13*x71 - x14*x71 - x16 - x69*x7 - x70*x8, x13*x72 + x14*x72 + x17*x70 + x18*x70 + x69*x8 - x7*x70 + x8)
+    x74 = math.cos(q2_mm)
+    x75 = x70*x74
+    x76 = math.sin(q2_mm)
+    x77 = x69*x76
+    x78 = x70*x76
+    x79 = x69*x74
+    x80 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
+    R_0_mm = T[0]*x11*x69*x74 + T[4]*x12*x69*x74 - T[8]*x75 - T[8]*x77 - x19*x78 - x20*x78
+    R_2_mm = T[2]*x11*x69*x74 + T[6]*x12*x69*x74 - T[10]*x75 - T[10]*x77 - x21*x78 - x22*x78
+    x81 = math.atan2(R_5_m, R_2_mm)
+    R_6_mm = -T[8]*x78 + T[8]*x79 + x19*x75 + x19*x77 + x20*x75 + x20*x77
+    R_8_mm = -T[10]*x78 + T[10]*x79 + x21*x75 + x21*x77 + x22*x75 + x22*x77
+    q4_mmm = x81 - 3.141592653589793
+    x82 = math.cos(q4_mmm)
+    x83 = math.sin(q4_mmm)
+    q5_mmm = math.atan2(R_2_mm*x82 + R_5_m*x83, R_8_mm)
+    x84 = math.cos(q5_mmm)
+    q6_mmm = math.atan2(-R_0_mm*x83 + R_3_m*x82, R_0_mm*x82*x84 + R_3_m*x83*x84 - R_6_mm*math.sin(q5_mmm))
+    q3_pp = x44 + 3.0946147372417103
+    x85 = math.cos(q3_pp)
+    x86 = math.sin(q3_pp)
+    x87 = 0.0203*x86
+    x88 = 0.0203*x85
+    x89 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
+    q2_pp = math.atan2(0.4318*T[3]*x40*x85 + 0.4318*T[7]*x41*x85 - x42*x87 - x43*x87 - x45 - x7*x85 - x8*x86, x42*x88 + x43*x88 + x46*x86 + x47*x86 - x7*x86 + x8*x85 + x8)
+    x90 = math.cos(q2_pp)
+    x91 = x86*x90
+    x92 = math.sin(q2_pp)
+    x93 = x85*x92
+    x94 = x86*x92
+    x95 = x85*x90
+    x96 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
+    R_0_pp = T[0]*x40*x85*x90 + T[4]*x41*x85*x90 - T[8]*x91 - T[8]*x93 - x48*x94 - x49*x94
+    R_2_pp = T[2]*x40*x85*x90 + T[6]*x41*x85*x90 - T[10]*x91 - T[10]*x93 - x50*x94 - x51*x94
+    x97 = math.atan2(R_5_p, R_2_pp)
+    R_6_pp = -T[8]*x94 + T[8]*x95 + x48*x91 + x48*x93 + x49*x91 + x49*x93
+    R_8_pp = -T[10]*x94 + T[10]*x95 + x50*x91 + x50*x93 + x51*x91 + x51*x93
+    q4_ppm = x97 - 3.141592653589793
+    x98 = math.cos(q4_ppm)
+    x99 = math.sin(q4_ppm)
+    q5_ppm = math.atan2(R_2_pp*x98 + R_5_p*x99, R_8_pp)
+    x100 = math.cos(q5_ppm)
+    q6_ppm = math.atan2(-R_0_pp*x99 + R_3_p*x98, R_0_pp*x100*x98 + R_3_p*x100*x99 - R_6_pp*math.sin(q5_ppm))
+    q4_mpp = x36
+    x101 = math.cos(q4_mpp)
+    x102 = math.sin(q4_mpp)
+    q5_mpp = math.atan2(R_2_mp*x101 + R_5_m*x102, R_8_mp)
+    x103 = math.cos(q5_mpp)
+    q6_mpp = math.atan2(-R_0_mp*x102 + R_3_m*x101, R_0_mp*x101*x103 + R_3_m*x102*x103 - R_6_mp*math.sin(q5_mpp))
+    q4_pmp = x65
+    x104 = math.cos(q4_pmp)
+    x105 = math.sin(q4_pmp)
+    q5_pmp = math.atan2(R_2_pm*x104 + R_5_p*x105, R_8_pm)
+    x106 = math.cos(q5_pmp)
+    q6_pmp = math.atan2(-R_0_pm*x105 + R_3_p*x104, R_0_pm*x104*x106 + R_3_p*x105*x106 - R_6_pm*math.sin(q5_pmp))
+    q4_mmp = x81
+    x107 = math.cos(q4_mmp)
+    x108 = math.sin(q4_mmp)
+    q5_mmp = math.atan2(R_2_mm*x107 + R_5_m*x108, R_8_mm)
+    x109 = math.cos(q5_mmp)
+    q6_mmp = math.atan2(-R_0_mm*x108 + R_3_m*x107, R_0_mm*x107*x109 + R_3_m*x108*x109 - R_6_mm*math.sin(q5_mmp))
+    q4_ppp = x97
+    x110 = math.cos(q4_ppp)
+    x111 = math.sin(q4_ppp)
+    q5_ppp = math.atan2(R_2_pp*x110 + R_5_p*x111, R_8_pp)
+    x112 = math.cos(q5_ppp)
+    q6_ppp = math.atan2(-R_0_pp*x111 + R_3_p*x110, R_0_pp*x110*x112 + R_3_p*x111*x112 - R_6_pp*math.sin(q5_ppp))
+    q = [
+        [x23, x35, x28, ((q4_mpm - 6.283185307179586) if (q4_mpm > 3.141592653589793) else (((q4_mpm + 6.283185307179586) if (q4_mpm <= -3.141592653589793) else (q4_mpm)))), ((q5_mpm - 6.283185307179586) if (q5_mpm > 3.141592653589793) else (((q5_mpm + 6.283185307179586) if (q5_mpm <= -3.141592653589793) else (q5_mpm)))), ((q6_mpm - 6.283185307179586) if (q6_mpm > 3.141592653589793) else (((q6_mpm + 6.283185307179586) if (q6_mpm <= -3.141592653589793) else (q6_mpm))))],
+        [x52, x64, x57, ((q4_pmm - 6.283185307179586) if (q4_pmm > 3.141592653589793) else (((q4_pmm + 6.283185307179586) if (q4_pmm <= -3.141592653589793) else (q4_pmm)))), ((q5_pmm - 6.283185307179586) if (q5_pmm > 3.141592653589793) else (((q5_pmm + 6.283185307179586) if (q5_pmm <= -3.141592653589793) else (q5_pmm)))), ((q6_pmm - 6.283185307179586) if (q6_pmm > 3.141592653589793) else (((q6_pmm + 6.283185307179586) if (q6_pmm <= -3.141592653589793) else (q6_pmm))))],
+        [x23, x80, x73, ((q4_mmm - 6.283185307179586) if (q4_mmm > 3.141592653589793) else (((q4_mmm + 6.283185307179586) if (q4_mmm <= -3.141592653589793) else (q4_mmm)))), ((q5_mmm - 6.283185307179586) if (q5_mmm > 3.141592653589793) else (((q5_mmm + 6.283185307179586) if (q5_mmm <= -3.141592653589793) else (q5_mmm)))), ((q6_mmm - 6.283185307179586) if (q6_mmm > 3.141592653589793) else (((q6_mmm + 6.283185307179586) if (q6_mmm <= -3.141592653589793) else (q6_mmm))))],
+        [x52, x96, x89, ((q4_ppm - 6.283185307179586) if (q4_ppm > 3.141592653589793) else (((q4_ppm + 6.283185307179586) if (q4_ppm <= -3.141592653589793) else (q4_ppm)))), ((q5_ppm - 6.283185307179586) if (q5_ppm > 3.141592653589793) else (((q5_ppm + 6.283185307179586) if (q5_ppm <= -3.141592653589793) else (q5_ppm)))), ((q6_ppm - 6.283185307179586) if (q6_ppm > 3.141592653589793) else (((q6_ppm + 6.283185307179586) if (q6_ppm <= -3.141592653589793) else (q6_ppm))))],
+        [x23, x35, x28, ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp)))), ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp)))), ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))],
+        [x52, x64, x57, ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp)))), ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp)))), ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))],
+        [x23, x80, x73, ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp)))), ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp)))), ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))],
+        [x52, x96, x89, ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp)))), ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp)))), ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))],
+    ]
+    return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
+
+
+def ikine_batch(targets):
+    """Vectorised ikine: targets of shape (M, 4, 4) -> array (M, NSOL, DOF), NaN rows invalid."""
+    import functools  # used by numpy's printing of Min/Max
+
+    import numpy
+
+    targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
+    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    T = targets.T
+    with numpy.errstate(all="ignore"):
+        x0 = numpy.arctan2(-1.0*T[3], 1.0*T[7])
+        x1 = T[3]*T[3]
+        x2 = T[7]*T[7]
+        x3 = numpy.where(numpy.abs(-0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(-0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0)), numpy.nan)
+        x4 = 2.6787076895038266*x1
+        x5 = 2.6787076895038266*x2
+        x6 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
+        x7 = 0.0203*T[11]
+        x8 = 0.4318*T[11]
+        x9 = 0.4318*T[3]
+        x10 = 0.4318*T[7]
+        q1_m = x0 - x3
+        x11 = numpy.cos(q1_m)
+        x12 = numpy.sin(q1_m)
+        x13 = T[3]*x11
+        x14 = T[7]*x12
+        x15 = numpy.where(numpy.abs(-x11*x11*x4 - x12*x12*x5 - 5.357415379007653*x13*x14 - x6) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(-x11*x11*x4 - x12*x12*x5 - 5.357415379007653*x13*x14 - x6, -1.0), 1.0)), numpy.nan)
+        x16 = -0.4318*T[3]*x11 - 0.4318*T[7]*x12
+        x17 = x11*x9
+        x18 = x10*x12
+        x19 = T[0]*x11
+        x20 = T[4]*x12
+        x21 = T[2]*x11
+        x22 = T[6]*x12
+        x23 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        q3_mp = x15 + 3.0946147372417103
+        x24 = numpy.cos(q3_mp)
+        x25 = numpy.sin(q3_mp)
+        x26 = 0.0203*x25
+        x27 = 0.0203*x24
+        x28 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        q2_mp = numpy.arctan2(0.4318*T[3]*x11*x24 + 0.4318*T[7]*x12*x24 - x13*x26 - x14*x26 - x16 - x24*x7 - x25*x8, x13*x27 + x14*x27 + x17*x25 + x18*x25 + x24*x8 - x25*x7 + x8)
+        x29 = numpy.cos(q2_mp)
+        x30 = x25*x29
+        x31 = numpy.sin(q2_mp)
+        x32 = x24*x31
+        x33 = x25*x31
+        x34 = x24*x29
+        x35 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
+        R_0_mp = T[0]*x11*x24*x29 + T[4]*x12*x24*x29 - T[8]*x30 - T[8]*x32 - x19*x33 - x20*x33
+        R_2_mp = T[2]*x11*x24*x29 + T[6]*x12*x24*x29 - T[10]*x30 - T[10]*x32 - x21*x33 - x22*x33
+        R_3_m = -T[0]*x12 + T[4]*x11
+        R_5_m = -T[2]*x12 + T[6]*x11
+        x36 = numpy.arctan2(R_5_m, R_2_mp)
+        R_6_mp = -T[8]*x33 + T[8]*x34 + x19*x30 + x19*x32 + x20*x30 + x20*x32
+        R_8_mp = -T[10]*x33 + T[10]*x34 + x21*x30 + x21*x32 + x22*x30 + x22*x32
+        q4_mpm = x36 - 3.141592653589793
+        x37 = numpy.cos(q4_mpm)
+        x38 = numpy.sin(q4_mpm)
+        q5_mpm = numpy.arctan2(R_2_mp*x37 + R_5_m*x38, R_8_mp)
+        x39 = numpy.cos(q5_mpm)
+        q6_mpm = numpy.arctan2(-R_0_mp*x38 + R_3_m*x37, R_0_mp*x37*x39 + R_3_m*x38*x39 - R_6_mp*numpy.sin(q5_mpm))
+        q1_p = x0 + x3
+        x40 = numpy.cos(q1_p)
+        x41 = numpy.sin(q1_p)
+        x42 = T[3]*x40
+        x43 = T[7]*x41
+        x44 = numpy.where(numpy.abs(-x4*x40*x40 - x41*x41*x5 - 5.357415379007653*x42*x43 - x6) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(-x4*x40*x40 - x41*x41*x5 - 5.357415379007653*x42*x43 - x6, -1.0), 1.0)), numpy.nan)
+        x45 = -0.4318*T[3]*x40 - 0.4318*T[7]*x41
+        x46 = x40*x9
+        x47 = x10*x41
+        x48 = T[0]*x40
+        x49 = T[4]*x41
+        x50 = T[2]*x40
+        x51 = T[6]*x41
+        x52 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        q3_pm = 3.0946147372417103 - x44
+        x53 = numpy.cos(q3_pm)
+        x54 = numpy.sin(q3_pm)
+        x55 = 0.0203*x54
+        x56 = 0.0203*x53
+        x57 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        q2_pm = numpy.arctan2(0.4318*T[3]*x40*x53 + 0.4318*T[7]*x41*x53 - x42*x55 - x43*x55 - x45 - x53*x7 - x54*x8, x42*x56 + x43*x56 + x46*x54 + x47*x54 + x53*x8 - x54*x7 + x8)
+        x58 = numpy.cos(q2_pm)
+        x59 = x54*x58
+        x60 = numpy.sin(q2_pm)
+        x61 = x53*x60
+        x62 = x54*x60
+        x63 = x53*x58
+        x64 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
+        R_0_pm = T[0]*x40*x53*x58 + T[4]*x41*x53*x58 - T[8]*x59 - T[8]*x61 - x48*x62 - x49*x62
+        R_2_pm = T[2]*x40*x53*x58 + T[6]*x41*x53*x58 - T[10]*x59 - T[10]*x61 - x50*x62 - x51*x62
+        R_3_p = -T[0]*x41 + T[4]*x40
+        R_5_p = -T[2]*x41 + T[6]*x40
+        x65 = numpy.arctan2(R_5_p, R_2_pm)
+        R_6_pm = -T[8]*x62 + T[8]*x63 + x48*x59 + x48*x61 + x49*x59 + x49*x61
+        R_8_pm = -T[10]*x62 + T[10]*x63 + x50*x59 + x50*x61 + x51*x59 + x51*x61
+        q4_pmm = x65 - 3.141592653589793
+        x66 = numpy.cos(q4_pmm)
+        x67 = numpy.sin(q4_pmm)
+        q5_pmm = numpy.arctan2(R_2_pm*x66 + R_5_p*x67, R_8_pm)
+        x68 = numpy.cos(q5_pmm)
+        q6_pmm = numpy.arctan2(-R_0_pm*x67 + R_3_p*x66, R_0_pm*x66*x68 + R_3_p*x67*x68 - R_6_pm*numpy.sin(q5_pmm))
+        q3_mm = 3.0946147372417103 - x15
+        x69 = numpy.cos(q3_mm)
+        x70 = numpy.sin(q3_mm)
+        x71 = 0.0203*x70
+        x72 = 0.0203*x69
+        x73 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        q2_mm = numpy.arctan2(0.4318*T[3]*x11*x69 + 0.4318*T[7]*x12*x69 - x13*x71 - x14*x71 - x16 - x69*x7 - x70*x8, x13*x72 + x14*x72 + x17*x70 + x18*x70 + x69*x8 - x7*x70 + x8)
+        x74 = numpy.cos(q2_mm)
+        x75 = x70*x74
+        x76 = numpy.sin(q2_mm)
+        x77 = x69*x76
+        x78 = x70*x76
+        x79 = x69*x74
+        x80 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
+        R_0_mm = T[0]*x11*x69*x74 + T[4]*x12*x69*x74 - T[8]*x75 - T[8]*x77 - x19*x78 - x20*x78
+        R_2_mm = T[2]*x11*x69*x74 + T[6]*x12*x69*x74 - T[10]*x75 - T[10]*x77 - x21*x78 - x22*x78
+        x81 = numpy.arctan2(R_5_m, R_2_mm)
+        R_6_mm = -T[8]*x78 + T[8]*x79 + x19*x75 + x19*x77 + x20*x75 + x20*x77
+        R_8_mm = -T[10]*x78 + T[10]*x79 + x21*x75 + x21*x77 + x22*x75 + x22*x77
+        q4_mmm = x81 - 3.141592653589793
+        x82 = numpy.cos(q4_mmm)
+        x83 = numpy.sin(q4_mmm)
+        q5_mmm = numpy.arctan2(R_2_mm*x82 + R_5_m*x83, R_8_mm)
+        x84 = numpy.cos(q5_mmm)
+        q6_mmm = numpy.arctan2(-R_0_mm*x83 + R_3_m*x82, R_0_mm*x82*x84 + R_3_m*x83*x84 - R_6_mm*numpy.sin(q5_mmm))
+        q3_pp = x44 + 3.0946147372417103
+        x85 = numpy.cos(q3_pp)
+        x86 = numpy.sin(q3_pp)
+        x87 = 0.0203*x86
+        x88 = 0.0203*x85
+        x89 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
+        q2_pp = numpy.arctan2(0.4318*T[3]*x40*x85 + 0.4318*T[7]*x41*x85 - x42*x87 - x43*x87 - x45 - x7*x85 - x8*x86, x42*x88 + x43*x88 + x46*x86 + x47*x86 - x7*x86 + x8*x85 + x8)
+        x90 = numpy.cos(q2_pp)
+        x91 = x86*x90
+        x92 = numpy.sin(q2_pp)
+        x93 = x85*x92
+        x94 = x86*x92
+        x95 = x85*x90
+        x96 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
+        R_0_pp = T[0]*x40*x85*x90 + T[4]*x41*x85*x90 - T[8]*x91 - T[8]*x93 - x48*x94 - x49*x94
+        R_2_pp = T[2]*x40*x85*x90 + T[6]*x41*x85*x90 - T[10]*x91 - T[10]*x93 - x50*x94 - x51*x94
+        x97 = numpy.arctan2(R_5_p, R_2_pp)
+        R_6_pp = -T[8]*x94 + T[8]*x95 + x48*x91 + x48*x93 + x49*x91 + x49*x93
+        R_8_pp = -T[10]*x94 + T[10]*x95 + x50*x91 + x50*x93 + x51*x91 + x51*x93
+        q4_ppm = x97 - 3.141592653589793
+        x98 = numpy.cos(q4_ppm)
+        x99 = numpy.sin(q4_ppm)
+        q5_ppm = numpy.arctan2(R_2_pp*x98 + R_5_p*x99, R_8_pp)
+        x100 = numpy.cos(q5_ppm)
+        q6_ppm = numpy.arctan2(-R_0_pp*x99 + R_3_p*x98, R_0_pp*x100*x98 + R_3_p*x100*x99 - R_6_pp*numpy.sin(q5_ppm))
+        q4_mpp = x36
+        x101 = numpy.cos(q4_mpp)
+        x102 = numpy.sin(q4_mpp)
+        q5_mpp = numpy.arctan2(R_2_mp*x101 + R_5_m*x102, R_8_mp)
+        x103 = numpy.cos(q5_mpp)
+        q6_mpp = numpy.arctan2(-R_0_mp*x102 + R_3_m*x101, R_0_mp*x101*x103 + R_3_m*x102*x103 - R_6_mp*numpy.sin(q5_mpp))
+        q4_pmp = x65
+        x104 = numpy.cos(q4_pmp)
+        x105 = numpy.sin(q4_pmp)
+        q5_pmp = numpy.arctan2(R_2_pm*x104 + R_5_p*x105, R_8_pm)
+        x106 = numpy.cos(q5_pmp)
+        q6_pmp = numpy.arctan2(-R_0_pm*x105 + R_3_p*x104, R_0_pm*x104*x106 + R_3_p*x105*x106 - R_6_pm*numpy.sin(q5_pmp))
+        q4_mmp = x81
+        x107 = numpy.cos(q4_mmp)
+        x108 = numpy.sin(q4_mmp)
+        q5_mmp = numpy.arctan2(R_2_mm*x107 + R_5_m*x108, R_8_mm)
+        x109 = numpy.cos(q5_mmp)
+        q6_mmp = numpy.arctan2(-R_0_mm*x108 + R_3_m*x107, R_0_mm*x107*x109 + R_3_m*x108*x109 - R_6_mm*numpy.sin(q5_mmp))
+        q4_ppp = x97
+        x110 = numpy.cos(q4_ppp)
+        x111 = numpy.sin(q4_ppp)
+        q5_ppp = numpy.arctan2(R_2_pp*x110 + R_5_p*x111, R_8_pp)
+        x112 = numpy.cos(q5_ppp)
+        q6_ppp = numpy.arctan2(-R_0_pp*x111 + R_3_p*x110, R_0_pp*x110*x112 + R_3_p*x111*x112 - R_6_pp*numpy.sin(q5_ppp))
+        out = numpy.empty((targets.shape[0], NSOL, DOF))
+        out[:, 0, 0] = x23
+        out[:, 0, 1] = x35
+        out[:, 0, 2] = x28
+        out[:, 0, 3] = numpy.where(q4_mpm > 3.141592653589793, q4_mpm - 6.283185307179586, numpy.where(q4_mpm <= -3.141592653589793, q4_mpm + 6.283185307179586, q4_mpm))
+        out[:, 0, 4] = numpy.where(q5_mpm > 3.141592653589793, q5_mpm - 6.283185307179586, numpy.where(q5_mpm <= -3.141592653589793, q5_mpm + 6.283185307179586, q5_mpm))
+        out[:, 0, 5] = numpy.where(q6_mpm > 3.141592653589793, q6_mpm - 6.283185307179586, numpy.where(q6_mpm <= -3.141592653589793, q6_mpm + 6.283185307179586, q6_mpm))
+        out[:, 1, 0] = x52
+        out[:, 1, 1] = x64
+        out[:, 1, 2] = x57
+        out[:, 1, 3] = numpy.where(q4_pmm > 3.141592653589793, q4_pmm - 6.283185307179586, numpy.where(q4_pmm <= -3.141592653589793, q4_pmm + 6.283185307179586, q4_pmm))
+        out[:, 1, 4] = numpy.where(q5_pmm > 3.141592653589793, q5_pmm - 6.283185307179586, numpy.where(q5_pmm <= -3.141592653589793, q5_pmm + 6.283185307179586, q5_pmm))
+        out[:, 1, 5] = numpy.where(q6_pmm > 3.141592653589793, q6_pmm - 6.283185307179586, numpy.where(q6_pmm <= -3.141592653589793, q6_pmm + 6.283185307179586, q6_pmm))
+        out[:, 2, 0] = x23
+        out[:, 2, 1] = x80
+        out[:, 2, 2] = x73
+        out[:, 2, 3] = numpy.where(q4_mmm > 3.141592653589793, q4_mmm - 6.283185307179586, numpy.where(q4_mmm <= -3.141592653589793, q4_mmm + 6.283185307179586, q4_mmm))
+        out[:, 2, 4] = numpy.where(q5_mmm > 3.141592653589793, q5_mmm - 6.283185307179586, numpy.where(q5_mmm <= -3.141592653589793, q5_mmm + 6.283185307179586, q5_mmm))
+        out[:, 2, 5] = numpy.where(q6_mmm > 3.141592653589793, q6_mmm - 6.283185307179586, numpy.where(q6_mmm <= -3.141592653589793, q6_mmm + 6.283185307179586, q6_mmm))
+        out[:, 3, 0] = x52
+        out[:, 3, 1] = x96
+        out[:, 3, 2] = x89
+        out[:, 3, 3] = numpy.where(q4_ppm > 3.141592653589793, q4_ppm - 6.283185307179586, numpy.where(q4_ppm <= -3.141592653589793, q4_ppm + 6.283185307179586, q4_ppm))
+        out[:, 3, 4] = numpy.where(q5_ppm > 3.141592653589793, q5_ppm - 6.283185307179586, numpy.where(q5_ppm <= -3.141592653589793, q5_ppm + 6.283185307179586, q5_ppm))
+        out[:, 3, 5] = numpy.where(q6_ppm > 3.141592653589793, q6_ppm - 6.283185307179586, numpy.where(q6_ppm <= -3.141592653589793, q6_ppm + 6.283185307179586, q6_ppm))
+        out[:, 4, 0] = x23
+        out[:, 4, 1] = x35
+        out[:, 4, 2] = x28
+        out[:, 4, 3] = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
+        out[:, 4, 4] = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
+        out[:, 4, 5] = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
+        out[:, 5, 0] = x52
+        out[:, 5, 1] = x64
+        out[:, 5, 2] = x57
+        out[:, 5, 3] = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
+        out[:, 5, 4] = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
+        out[:, 5, 5] = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
+        out[:, 6, 0] = x23
+        out[:, 6, 1] = x80
+        out[:, 6, 2] = x73
+        out[:, 6, 3] = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
+        out[:, 6, 4] = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
+        out[:, 6, 5] = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
+        out[:, 7, 0] = x52
+        out[:, 7, 1] = x96
+        out[:, 7, 2] = x89
+        out[:, 7, 3] = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
+        out[:, 7, 4] = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
+        out[:, 7, 5] = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
+    bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
+    out[bad] = numpy.nan
+    return out
+
+
+def ikine_config(T, config):
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+
+    Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
+    """
+    T = _target(T, 16)
+    if not 0 <= config < NSOL or not target_valid(T):
+        return [math.nan] * DOF
+    sigma = [-1.0 if (((config >> 0) & 1) ^ 1) else 1.0, -1.0 if (((config >> 0) & 1) ^ ((config >> 1) & 1)) else 1.0, -1.0 if (((config >> 2) & 1) ^ 1) else 1.0]
+    x0 = T[3]*T[3]
+    x1 = T[7]*T[7]
+    x2 = 0.0203*T[11]
+    x3 = 0.4318*T[11]
+    q1 = sigma[0]*((math.acos(min(max(-0.15/((1.0*x0 + 1.0*x1)**0.5 + 1e-300), -1.0), 1.0))) if (abs(-0.15/((1.0*x0 + 1.0*x1)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(-1.0*T[3], 1.0*T[7])
+    x4 = math.cos(q1)
+    x5 = math.sin(q1)
+    x6 = T[3]*x4
+    x7 = T[7]*x5
+    x8 = T[0]*x4
+    x9 = T[4]*x5
+    x10 = T[2]*x4
+    x11 = T[6]*x5
+    q3 = sigma[1]*((math.acos(min(max(-2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*x4*x4 - 2.6787076895038266*x1*x5*x5 - 5.357415379007653*x6*x7 + 1.0000006092628146, -1.0), 1.0))) if (abs(-2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*x4*x4 - 2.6787076895038266*x1*x5*x5 - 5.357415379007653*x6*x7 + 1.0000006092628146) <= 1.0 + (1e-10)) else (math.nan)) + 3.0946147372417103
+    x12 = math.cos(q3)
+    x13 = math.sin(q3)
+    x14 = 0.0203*x13
+    x15 = 0.0203*x12
+    q2 = math.atan2(0.4318*T[3]*x12*x4 + 0.4318*T[3]*x4 + 0.4318*T[7]*x12*x5 + 0.4318*T[7]*x5 - x12*x2 - x13*x3 - x14*x6 - x14*x7, x12*x3 - x13*x2 + 0.4318*x13*x6 + 0.4318*x13*x7 + x15*x6 + x15*x7 + x3)
+    x16 = math.cos(q2)
+    x17 = x13*x16
+    x18 = math.sin(q2)
+    x19 = x12*x18
+    x20 = x13*x18
+    x21 = x12*x16
+    R_0 = T[0]*x12*x16*x4 + T[4]*x12*x16*x5 - T[8]*x17 - T[8]*x19 - x20*x8 - x20*x9
+    R_2 = T[2]*x12*x16*x4 + T[6]*x12*x16*x5 - T[10]*x17 - T[10]*x19 - x10*x20 - x11*x20
+    R_3 = -T[0]*x5 + T[4]*x4
+    R_5 = -T[2]*x5 + T[6]*x4
+    R_6 = -T[8]*x20 + T[8]*x21 + x17*x8 + x17*x9 + x19*x8 + x19*x9
+    R_8 = -T[10]*x20 + T[10]*x21 + x10*x17 + x10*x19 + x11*x17 + x11*x19
+    q4 = -math.atan2(0.0, sigma[2]) + math.atan2(R_5, R_2)
+    x22 = math.cos(q4)
+    x23 = math.sin(q4)
+    q5 = math.atan2(R_2*x22 + R_5*x23, R_8)
+    x24 = math.cos(q5)
+    q6 = math.atan2(-R_0*x23 + R_3*x22, R_0*x22*x24 + R_3*x23*x24 - R_6*math.sin(q5))
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
+    return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

@@ -4,6 +4,8 @@
  *   (sha256 d97bc22f63eac43b354c02932f2dcc0a70e64f55033231073b4d2619996d7e39); spatial, standard DH, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   puma560_pedestal_fkine: 89 operations (6 cos, 6 sin)
+ *   puma560_pedestal_ikine: 650 operations (3 acos_clamped, 25 atan2, 26 cos, 26 sin, 34 wrap_angle)
+ *   puma560_pedestal_ikine_config: 175 operations (2 acos_clamped, 6 atan2, 5 cos, 5 sin, 6 wrap_angle)
  * Checked by `kingen puma560_pedestal.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -18,5 +20,29 @@
 
 /* Pose of the tool frame, base and tool included: 4x4 homogeneous matrix, row-major. */
 void puma560_pedestal_fkine(const double q[PUMA560_PEDESTAL_DOF], double T[16]);
+
+/* Closed-form inverse kinematics (spherical wrist), 8 configurations.
+ * Target: pose T[16] (4x4 row-major).
+ * Configuration k, bit b of k:
+ *   bit 0: shoulder (0 r right, 1 l left)
+ *   bit 1: elbow (0 u up, 1 d down)
+ *   bit 2: wrist (0 n no flip, 1 f flip)
+ *   configurations: 0 = run, 1 = lun, 2 = rdn, 3 = ldn, 4 = ruf, 5 = luf, 6 = rdf, 7 = ldf
+ * Unreachable targets and invalid input (NaN, Inf, a non-orthonormal rotation) give
+ * NaN rows. Angles are wrapped to (-pi, pi]; joint limits are not applied (see
+ * puma560_pedestal_within_limits). */
+#define PUMA560_PEDESTAL_NSOL 8
+
+/* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
+int puma560_pedestal_target_valid(const double T[16]);
+
+/* 1 if every joint of q is within the model's joint limits, else 0. */
+int puma560_pedestal_within_limits(const double q[PUMA560_PEDESTAL_DOF]);
+
+/* All 8 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
+int puma560_pedestal_ikine(const double T[16], double q[PUMA560_PEDESTAL_NSOL][PUMA560_PEDESTAL_DOF]);
+
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+int puma560_pedestal_ikine_config(const double T[16], unsigned config, double q[PUMA560_PEDESTAL_DOF]);
 
 #endif /* PUMA560_PEDESTAL_KINGEN_H */

@@ -4,6 +4,8 @@
  *   (sha256 a4e1faaa72ce2724ad7d02164587aabd40be594f1c5983c6f86038b512a4d714); spatial, standard DH, 6 joints RRPRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   stanford_fkine: 72 operations (5 cos, 5 sin)
+ *   stanford_ikine: 232 operations (2 Abs, 1 acos_clamped, 13 atan2, 12 cos, 12 sin, 2 sqrt_clamped, 16 wrap_angle)
+ *   stanford_ikine_config: 106 operations (1 Abs, 1 acos_clamped, 6 atan2, 4 cos, 4 sin, 1 sqrt_clamped, 5 wrap_angle)
  * Checked by `kingen stanford.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -56,4 +58,229 @@ void stanford_fkine(const double q[STANFORD_DOF], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+}
+
+int stanford_target_valid(const double T[16])
+{
+    int i;
+    for (i = 0; i < 16; ++i) {
+        if (!isfinite(T[i])) {
+            return 0;
+        }
+    }
+    {
+        int r, c, k;
+        for (r = 0; r < 3; ++r) {
+            for (c = 0; c < 3; ++c) {
+                double dot = 0.0;
+                for (k = 0; k < 3; ++k) {
+                    dot += T[k * 4 + r] * T[k * 4 + c];
+                }
+                if (fabs(dot - (r == c ? 1.0 : 0.0)) > 1e-9) {
+                    return 0;
+                }
+            }
+        }
+    }
+    return 1;
+}
+
+int stanford_within_limits(const double q[STANFORD_DOF])
+{
+    return (q[0] >= -2.9670597283903604 && q[0] <= 2.9670597283903604) &&
+           (q[1] >= -2.9670597283903604 && q[1] <= 2.9670597283903604) &&
+           (q[2] >= 0.3048 && q[2] <= 1.27) &&
+           (q[3] >= -2.9670597283903604 && q[3] <= 2.9670597283903604) &&
+           (q[4] >= -1.5707963267948966 && q[4] <= 1.5707963267948966) &&
+           (q[5] >= -2.9670597283903604 && q[5] <= 2.9670597283903604);
+}
+
+int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF])
+{
+    int k, j, n = 0;
+    if (!stanford_target_valid(T)) {
+        for (k = 0; k < STANFORD_NSOL; ++k) {
+            for (j = 0; j < STANFORD_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double x0 = atan2(-1.0*T[3], 1.0*T[7]);
+        const double x1 = T[3]*T[3];
+        const double x2 = T[7]*T[7];
+        const double x3 = ((fabs(0.13369999999999999/(sqrt(1.0*x1 + 1.0*x2) + 1e-300)) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(0.13369999999999999/(sqrt(1.0*x1 + 1.0*x2) + 1e-300), -1.0), 1.0))) : ((double)NAN));
+        const double x4 = 4.0*x1;
+        const double x5 = 4.0*x2;
+        const double x6 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999;
+        const double q1_m = x0 - x3;
+        const double x7 = cos(q1_m);
+        const double x8 = sin(q1_m);
+        const double x9 = T[3]*x7;
+        const double x10 = T[7]*x8;
+        const double x11 = 8.0*x10*x9 + x4*x7*x7 + x5*x8*x8 + x6;
+        const double x12 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double q3_m = 0.5*((x11 >= -(1e-10*fabs(x11) + 1e-10)) ? (sqrt(fmax(x11, 0.0))) : ((double)NAN));
+        const double q2_m = atan2(q3_m*x10 + q3_m*x9, T[11]*q3_m - 0.412*q3_m);
+        const double x13 = sin(q2_m);
+        const double x14 = cos(q2_m);
+        const double x15 = x14*x7;
+        const double x16 = x14*x8;
+        const double x17 = x13*x7;
+        const double x18 = x13*x8;
+        const double x19 = ((q2_m > 3.141592653589793) ? (q2_m - 6.283185307179586) : (((q2_m <= -3.141592653589793) ? (q2_m + 6.283185307179586) : (q2_m))));
+        const double R_0_m = T[0]*x8 - T[4]*x7;
+        const double R_2_m = T[2]*x8 - T[6]*x7;
+        const double R_3_m = T[0]*x15 + T[4]*x16 - T[8]*x13;
+        const double R_5_m = T[2]*x15 + T[6]*x16 - T[10]*x13;
+        const double x20 = atan2(R_5_m, R_2_m);
+        const double R_6_m = T[0]*x17 + T[4]*x18 + T[8]*x14;
+        const double R_8_m = T[2]*x17 + T[6]*x18 + T[10]*x14;
+        const double q4_mm = x20 - 3.141592653589793;
+        const double x21 = cos(q4_mm);
+        const double x22 = sin(q4_mm);
+        const double q5_mm = atan2(R_2_m*x21 + R_5_m*x22, R_8_m);
+        const double x23 = cos(q5_mm);
+        const double q6_mm = atan2(-R_0_m*x22 + R_3_m*x21, R_0_m*x21*x23 + R_3_m*x22*x23 - R_6_m*sin(q5_mm));
+        const double q1_p = x0 + x3;
+        const double x24 = cos(q1_p);
+        const double x25 = sin(q1_p);
+        const double x26 = T[3]*x24;
+        const double x27 = T[7]*x25;
+        const double x28 = x24*x24*x4 + x25*x25*x5 + 8.0*x26*x27 + x6;
+        const double x29 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        const double q3_p = 0.5*((x28 >= -(1e-10*fabs(x28) + 1e-10)) ? (sqrt(fmax(x28, 0.0))) : ((double)NAN));
+        const double q2_p = atan2(q3_p*x26 + q3_p*x27, T[11]*q3_p - 0.412*q3_p);
+        const double x30 = sin(q2_p);
+        const double x31 = cos(q2_p);
+        const double x32 = x24*x31;
+        const double x33 = x25*x31;
+        const double x34 = x24*x30;
+        const double x35 = x25*x30;
+        const double x36 = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
+        const double R_0_p = T[0]*x25 - T[4]*x24;
+        const double R_2_p = T[2]*x25 - T[6]*x24;
+        const double R_3_p = T[0]*x32 + T[4]*x33 - T[8]*x30;
+        const double R_5_p = T[2]*x32 + T[6]*x33 - T[10]*x30;
+        const double x37 = atan2(R_5_p, R_2_p);
+        const double R_6_p = T[0]*x34 + T[4]*x35 + T[8]*x31;
+        const double R_8_p = T[2]*x34 + T[6]*x35 + T[10]*x31;
+        const double q4_pm = x37 - 3.141592653589793;
+        const double x38 = cos(q4_pm);
+        const double x39 = sin(q4_pm);
+        const double q5_pm = atan2(R_2_p*x38 + R_5_p*x39, R_8_p);
+        const double x40 = cos(q5_pm);
+        const double q6_pm = atan2(-R_0_p*x39 + R_3_p*x38, R_0_p*x38*x40 + R_3_p*x39*x40 - R_6_p*sin(q5_pm));
+        const double q4_mp = x20;
+        const double x41 = cos(q4_mp);
+        const double x42 = sin(q4_mp);
+        const double q5_mp = atan2(R_2_m*x41 + R_5_m*x42, R_8_m);
+        const double x43 = cos(q5_mp);
+        const double q6_mp = atan2(-R_0_m*x42 + R_3_m*x41, R_0_m*x41*x43 + R_3_m*x42*x43 - R_6_m*sin(q5_mp));
+        const double q4_pp = x37;
+        const double x44 = cos(q4_pp);
+        const double x45 = sin(q4_pp);
+        const double q5_pp = atan2(R_2_p*x44 + R_5_p*x45, R_8_p);
+        const double x46 = cos(q5_pp);
+        const double q6_pp = atan2(-R_0_p*x45 + R_3_p*x44, R_0_p*x44*x46 + R_3_p*x45*x46 - R_6_p*sin(q5_pp));
+        q[0][0] = x12;
+        q[0][1] = x19;
+        q[0][2] = q3_m;
+        q[0][3] = ((q4_mm > 3.141592653589793) ? (q4_mm - 6.283185307179586) : (((q4_mm <= -3.141592653589793) ? (q4_mm + 6.283185307179586) : (q4_mm))));
+        q[0][4] = ((q5_mm > 3.141592653589793) ? (q5_mm - 6.283185307179586) : (((q5_mm <= -3.141592653589793) ? (q5_mm + 6.283185307179586) : (q5_mm))));
+        q[0][5] = ((q6_mm > 3.141592653589793) ? (q6_mm - 6.283185307179586) : (((q6_mm <= -3.141592653589793) ? (q6_mm + 6.283185307179586) : (q6_mm))));
+        q[1][0] = x29;
+        q[1][1] = x36;
+        q[1][2] = q3_p;
+        q[1][3] = ((q4_pm > 3.141592653589793) ? (q4_pm - 6.283185307179586) : (((q4_pm <= -3.141592653589793) ? (q4_pm + 6.283185307179586) : (q4_pm))));
+        q[1][4] = ((q5_pm > 3.141592653589793) ? (q5_pm - 6.283185307179586) : (((q5_pm <= -3.141592653589793) ? (q5_pm + 6.283185307179586) : (q5_pm))));
+        q[1][5] = ((q6_pm > 3.141592653589793) ? (q6_pm - 6.283185307179586) : (((q6_pm <= -3.141592653589793) ? (q6_pm + 6.283185307179586) : (q6_pm))));
+        q[2][0] = x12;
+        q[2][1] = x19;
+        q[2][2] = q3_m;
+        q[2][3] = ((q4_mp > 3.141592653589793) ? (q4_mp - 6.283185307179586) : (((q4_mp <= -3.141592653589793) ? (q4_mp + 6.283185307179586) : (q4_mp))));
+        q[2][4] = ((q5_mp > 3.141592653589793) ? (q5_mp - 6.283185307179586) : (((q5_mp <= -3.141592653589793) ? (q5_mp + 6.283185307179586) : (q5_mp))));
+        q[2][5] = ((q6_mp > 3.141592653589793) ? (q6_mp - 6.283185307179586) : (((q6_mp <= -3.141592653589793) ? (q6_mp + 6.283185307179586) : (q6_mp))));
+        q[3][0] = x29;
+        q[3][1] = x36;
+        q[3][2] = q3_p;
+        q[3][3] = ((q4_pp > 3.141592653589793) ? (q4_pp - 6.283185307179586) : (((q4_pp <= -3.141592653589793) ? (q4_pp + 6.283185307179586) : (q4_pp))));
+        q[3][4] = ((q5_pp > 3.141592653589793) ? (q5_pp - 6.283185307179586) : (((q5_pp <= -3.141592653589793) ? (q5_pp + 6.283185307179586) : (q5_pp))));
+        q[3][5] = ((q6_pp > 3.141592653589793) ? (q6_pp - 6.283185307179586) : (((q6_pp <= -3.141592653589793) ? (q6_pp + 6.283185307179586) : (q6_pp))));
+    }
+    for (k = 0; k < STANFORD_NSOL; ++k) {
+        int ok = 1;
+        for (j = 0; j < STANFORD_DOF; ++j) {
+            ok = ok && isfinite(q[k][j]);
+        }
+        if (ok) {
+            ++n;
+        } else {
+            for (j = 0; j < STANFORD_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+int stanford_ikine_config(const double T[16], unsigned config, double q[STANFORD_DOF])
+{
+    int j, ok = 1;
+    double sigma[2];
+    if (config >= STANFORD_NSOL || !stanford_target_valid(T)) {
+        for (j = 0; j < STANFORD_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    sigma[0] = (((config >> 0) & 1u) ^ 1u) ? -1.0 : 1.0;
+    sigma[1] = (((config >> 1) & 1u) ^ 1u) ? -1.0 : 1.0;
+    {
+        const double x0 = T[3]*T[3];
+        const double x1 = T[7]*T[7];
+        const double q1 = sigma[0]*((fabs(0.13369999999999999/(sqrt(1.0*x0 + 1.0*x1) + 1e-300)) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(0.13369999999999999/(sqrt(1.0*x0 + 1.0*x1) + 1e-300), -1.0), 1.0))) : ((double)NAN)) + atan2(-1.0*T[3], 1.0*T[7]);
+        const double x2 = cos(q1);
+        const double x3 = sin(q1);
+        const double x4 = T[3]*x2;
+        const double x5 = T[7]*x3;
+        const double x6 = 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*x0*x2*x2 + 4.0*x1*x3*x3 + 8.0*x4*x5 + 0.6789759999999999;
+        const double q3 = 0.5*((x6 >= -(1e-10*fabs(x6) + 1e-10)) ? (sqrt(fmax(x6, 0.0))) : ((double)NAN));
+        const double q2 = atan2(q3*x4 + q3*x5, T[11]*q3 - 0.412*q3);
+        const double x7 = sin(q2);
+        const double x8 = cos(q2);
+        const double x9 = x2*x8;
+        const double x10 = x3*x8;
+        const double x11 = x2*x7;
+        const double x12 = x3*x7;
+        const double R_0 = T[0]*x3 - T[4]*x2;
+        const double R_2 = T[2]*x3 - T[6]*x2;
+        const double R_3 = T[0]*x9 + T[4]*x10 - T[8]*x7;
+        const double R_5 = T[2]*x9 + T[6]*x10 - T[10]*x7;
+        const double R_6 = T[0]*x11 + T[4]*x12 + T[8]*x8;
+        const double R_8 = T[2]*x11 + T[6]*x12 + T[10]*x8;
+        const double q4 = -atan2(0.0, sigma[1]) + atan2(R_5, R_2);
+        const double x13 = cos(q4);
+        const double x14 = sin(q4);
+        const double q5 = atan2(R_2*x13 + R_5*x14, R_8);
+        const double x15 = cos(q5);
+        const double q6 = atan2(-R_0*x14 + R_3*x13, R_0*x13*x15 + R_3*x14*x15 - R_6*sin(q5));
+        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
+        q[2] = q3;
+        q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
+        q[4] = ((q5 > 3.141592653589793) ? (q5 - 6.283185307179586) : (((q5 <= -3.141592653589793) ? (q5 + 6.283185307179586) : (q5))));
+        q[5] = ((q6 > 3.141592653589793) ? (q6 - 6.283185307179586) : (((q6 <= -3.141592653589793) ? (q6 + 6.283185307179586) : (q6))));
+    }
+    for (j = 0; j < STANFORD_DOF; ++j) {
+        ok = ok && isfinite(q[j]);
+    }
+    if (!ok) {
+        for (j = 0; j < STANFORD_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    return 0;
 }

@@ -4,6 +4,8 @@
  *   (sha256 a4e1faaa72ce2724ad7d02164587aabd40be594f1c5983c6f86038b512a4d714); spatial, standard DH, 6 joints RRPRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   stanford_fkine: 72 operations (5 cos, 5 sin)
+ *   stanford_ikine: 232 operations (2 Abs, 1 acos_clamped, 13 atan2, 12 cos, 12 sin, 2 sqrt_clamped, 16 wrap_angle)
+ *   stanford_ikine_config: 106 operations (1 Abs, 1 acos_clamped, 6 atan2, 4 cos, 4 sin, 1 sqrt_clamped, 5 wrap_angle)
  * Checked by `kingen stanford.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -18,5 +20,28 @@
 
 /* Pose of the tool frame, base and tool included: 4x4 homogeneous matrix, row-major. */
 void stanford_fkine(const double q[STANFORD_DOF], double T[16]);
+
+/* Closed-form inverse kinematics (spherical wrist), 4 configurations.
+ * Target: pose T[16] (4x4 row-major).
+ * Configuration k, bit b of k:
+ *   bit 0: shoulder (0 r right, 1 l left)
+ *   bit 1: wrist (0 n no flip, 1 f flip)
+ *   configurations: 0 = rn, 1 = ln, 2 = rf, 3 = lf
+ * Unreachable targets and invalid input (NaN, Inf, a non-orthonormal rotation) give
+ * NaN rows. Angles are wrapped to (-pi, pi]; joint limits are not applied (see
+ * stanford_within_limits). */
+#define STANFORD_NSOL 4
+
+/* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
+int stanford_target_valid(const double T[16]);
+
+/* 1 if every joint of q is within the model's joint limits, else 0. */
+int stanford_within_limits(const double q[STANFORD_DOF]);
+
+/* All 4 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
+int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF]);
+
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+int stanford_ikine_config(const double T[16], unsigned config, double q[STANFORD_DOF]);
 
 #endif /* STANFORD_KINGEN_H */

@@ -3,6 +3,8 @@
 #   (sha256 a4e1faaa72ce2724ad7d02164587aabd40be594f1c5983c6f86038b512a4d714); spatial, standard DH, 6 joints RRPRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 72 operations (5 cos, 5 sin)
+#   ikine: 232 operations (2 Abs, 1 acos_clamped, 13 atan2, 12 cos, 12 sin, 2 sqrt_clamped, 16 wrap_angle)
+#   ikine_config: 106 operations (1 Abs, 1 acos_clamped, 6 atan2, 4 cos, 4 sin, 1 sqrt_clamped, 5 wrap_angle)
 # Checked by `kingen stanford.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -103,3 +105,286 @@ def fkine_batch(Q):
     T[:, 3, 2] = 0.0
     T[:, 3, 3] = 1.0
     return T
+
+NSOL = 4
+# Configuration k: bit b of k selects the second letter of branch b (shoulder, wrist).
+CONFIGS = ['rn', 'ln', 'rf', 'lf']
+LIMITS = [(-2.9670597283903604, 2.9670597283903604), (-2.9670597283903604, 2.9670597283903604), (0.3048, 1.27), (-2.9670597283903604, 2.9670597283903604), (-1.5707963267948966, 1.5707963267948966), (-2.9670597283903604, 2.9670597283903604)]
+
+
+def _target(target, size):
+    """A target as a flat list: accepts nested rows (as fkine returns) or flat values."""
+    flat = [float(v) for row in target for v in (row if hasattr(row, "__len__") else [row])]
+    if len(flat) != size:
+        raise ValueError(f"expected a target of {size} values, got {len(flat)}")
+    return flat
+
+
+def target_valid(T):
+    """True if the target is finite and its rotation orthonormal within 1e-9."""
+    T = _target(T, 16)
+    if not all(math.isfinite(v) for v in T):
+        return False
+    for r in range(3):
+        for c in range(3):
+            dot = sum(T[k * 4 + r] * T[k * 4 + c] for k in range(3))
+            if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
+                return False
+    return True
+
+
+def within_limits(q):
+    """True if every joint of q is within the model's joint limits."""
+    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+
+
+def ikine(T):
+    """All 4 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+
+    T: pose T[16] (4x4 row-major). Returns NSOL rows of DOF joint values (NaN rows invalid).
+    """
+    T = _target(T, 16)
+    if not target_valid(T):
+        return [[math.nan] * DOF for _ in range(NSOL)]
+    x0 = math.atan2(-1.0*T[3], 1.0*T[7])
+    x1 = T[3]*T[3]
+    x2 = T[7]*T[7]
+    x3 = ((math.acos(min(max(0.13369999999999999/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0))) if (abs(0.13369999999999999/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
+    x4 = 4.0*x1
+    x5 = 4.0*x2
+    x6 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999
+    q1_m = x0 - x3
+    x7 = math.cos(q1_m)
+    x8 = math.sin(q1_m)
+    x9 = T[3]*x7
+    x10 = T[7]*x8
+    x11 = 8.0*x10*x9 + x4*x7*x7 + x5*x8*x8 + x6
+    x12 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    q3_m = 0.5*((math.sqrt(max(x11, 0.0))) if (x11 >= -(1e-10*abs(x11) + 1e-10)) else (math.nan))
+    q2_m = math.atan2(q3_m*x10 + q3_m*x9, T[11]*q3_m - 0.412*q3_m)
+    x13 = math.sin(q2_m)
+    x14 = math.cos(q2_m)
+    x15 = x14*x7
+    x16 = x14*x8
+    x17 = x13*x7
+    x18 = x13*x8
+    x19 = ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m))))
+    R_0_m = T[0]*x8 - T[4]*x7
+    R_2_m = T[2]*x8 - T[6]*x7
+    R_3_m = T[0]*x15 + T[4]*x16 - T[8]*x13
+    R_5_m = T[2]*x15 + T[6]*x16 - T[10]*x13
+    x20 = math.atan2(R_5_m, R_2_m)
+    R_6_m = T[0]*x17 + T[4]*x18 + T[8]*x14
+    R_8_m = T[2]*x17 + T[6]*x18 + T[10]*x14
+    q4_mm = x20 - 3.141592653589793
+    x21 = math.cos(q4_mm)
+    x22 = math.sin(q4_mm)
+    q5_mm = math.atan2(R_2_m*x21 + R_5_m*x22, R_8_m)
+    x23 = math.cos(q5_mm)
+    q6_mm = math.atan2(-R_0_m*x22 + R_3_m*x21, R_0_m*x21*x23 + R_3_m*x22*x23 - R_6_m*math.sin(q5_mm))
+    q1_p = x0 + x3
+    x24 = math.cos(q1_p)
+    x25 = math.sin(q1_p)
+    x26 = T[3]*x24
+    x27 = T[7]*x25
+    x28 = x24*x24*x4 + x25*x25*x5 + 8.0*x26*x27 + x6
+    x29 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    q3_p = 0.5*((math.sqrt(max(x28, 0.0))) if (x28 >= -(1e-10*abs(x28) + 1e-10)) else (math.nan))
+    q2_p = math.atan2(q3_p*x26 + q3_p*x27, T[11]*q3_p - 0.412*q3_p)
+    x30 = math.sin(q2_p)
+    x31 = math.cos(q2_p)
+    x32 = x24*x31
+    x33 = x25*x31
+    x34 = x24*x30
+    x35 = x25*x30
+    x36 = ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p))))
+    R_0_p = T[0]*x25 - T[4]*x24
+    R_2_p = T[2]*x25 - T[6]*x24
+    R_3_p = T[0]*x32 + T[4]*x33 - T[8]*x30
+    R_5_p = T[2]*x32 + T[6]*x33 - T[10]*x30
+    x37 = math.atan2(R_5_p, R_2_p)
+    R_6_p = T[0]*x34 + T[4]*x35 + T[8]*x31
+    R_8_p = T[2]*x34 + T[6]*x35 + T[10]*x31
+    q4_pm = x37 - 3.141592653589793
+    x38 = math.cos(q4_pm)
+    x39 = math.sin(q4_pm)
+    q5_pm = math.atan2(R_2_p*x38 + R_5_p*x39, R_8_p)
+    x40 = math.cos(q5_pm)
+    q6_pm = math.atan2(-R_0_p*x39 + R_3_p*x38, R_0_p*x38*x40 + R_3_p*x39*x40 - R_6_p*math.sin(q5_pm))
+    q4_mp = x20
+    x41 = math.cos(q4_mp)
+    x42 = math.sin(q4_mp)
+    q5_mp = math.atan2(R_2_m*x41 + R_5_m*x42, R_8_m)
+    x43 = math.cos(q5_mp)
+    q6_mp = math.atan2(-R_0_m*x42 + R_3_m*x41, R_0_m*x41*x43 + R_3_m*x42*x43 - R_6_m*math.sin(q5_mp))
+    q4_pp = x37
+    x44 = math.cos(q4_pp)
+    x45 = math.sin(q4_pp)
+    q5_pp = math.atan2(R_2_p*x44 + R_5_p*x45, R_8_p)
+    x46 = math.cos(q5_pp)
+    q6_pp = math.atan2(-R_0_p*x45 + R_3_p*x44, R_0_p*x44*x46 + R_3_p*x45*x46 - R_6_p*math.sin(q5_pp))
+    q = [
+        [x12, x19, q3_m, ((q4_mm - 6.283185307179586) if (q4_mm > 3.141592653589793) else (((q4_mm + 6.283185307179586) if (q4_mm <= -3.141592653589793) else (q4_mm)))), ((q5_mm - 6.283185307179586) if (q5_mm > 3.141592653589793) else (((q5_mm + 6.283185307179586) if (q5_mm <= -3.141592653589793) else (q5_mm)))), ((q6_mm - 6.283185307179586) if (q6_mm > 3.141592653589793) else (((q6_mm + 6.283185307179586) if (q6_mm <= -3.141592653589793) else (q6_mm))))],
+        [x29, x36, q3_p, ((q4_pm - 6.283185307179586) if (q4_pm > 3.141592653589793) else (((q4_pm + 6.283185307179586) if (q4_pm <= -3.141592653589793) else (q4_pm)))), ((q5_pm - 6.283185307179586) if (q5_pm > 3.141592653589793) else (((q5_pm + 6.283185307179586) if (q5_pm <= -3.141592653589793) else (q5_pm)))), ((q6_pm - 6.283185307179586) if (q6_pm > 3.141592653589793) else (((q6_pm + 6.283185307179586) if (q6_pm <= -3.141592653589793) else (q6_pm))))],
+        [x12, x19, q3_m, ((q4_mp - 6.283185307179586) if (q4_mp > 3.141592653589793) else (((q4_mp + 6.283185307179586) if (q4_mp <= -3.141592653589793) else (q4_mp)))), ((q5_mp - 6.283185307179586) if (q5_mp > 3.141592653589793) else (((q5_mp + 6.283185307179586) if (q5_mp <= -3.141592653589793) else (q5_mp)))), ((q6_mp - 6.283185307179586) if (q6_mp > 3.141592653589793) else (((q6_mp + 6.283185307179586) if (q6_mp <= -3.141592653589793) else (q6_mp))))],
+        [x29, x36, q3_p, ((q4_pp - 6.283185307179586) if (q4_pp > 3.141592653589793) else (((q4_pp + 6.283185307179586) if (q4_pp <= -3.141592653589793) else (q4_pp)))), ((q5_pp - 6.283185307179586) if (q5_pp > 3.141592653589793) else (((q5_pp + 6.283185307179586) if (q5_pp <= -3.141592653589793) else (q5_pp)))), ((q6_pp - 6.283185307179586) if (q6_pp > 3.141592653589793) else (((q6_pp + 6.283185307179586) if (q6_pp <= -3.141592653589793) else (q6_pp))))],
+    ]
+    return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
+
+
+def ikine_batch(targets):
+    """Vectorised ikine: targets of shape (M, 4, 4) -> array (M, NSOL, DOF), NaN rows invalid."""
+    import functools  # used by numpy's printing of Min/Max
+
+    import numpy
+
+    targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
+    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    T = targets.T
+    with numpy.errstate(all="ignore"):
+        x0 = numpy.arctan2(-1.0*T[3], 1.0*T[7])
+        x1 = T[3]*T[3]
+        x2 = T[7]*T[7]
+        x3 = numpy.where(numpy.abs(0.13369999999999999/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(0.13369999999999999/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0)), numpy.nan)
+        x4 = 4.0*x1
+        x5 = 4.0*x2
+        x6 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999
+        q1_m = x0 - x3
+        x7 = numpy.cos(q1_m)
+        x8 = numpy.sin(q1_m)
+        x9 = T[3]*x7
+        x10 = T[7]*x8
+        x11 = 8.0*x10*x9 + x4*x7*x7 + x5*x8*x8 + x6
+        x12 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        q3_m = 0.5*numpy.where(x11 >= -(1e-10*abs(x11) + 1e-10), numpy.sqrt(numpy.maximum(x11, 0.0)), numpy.nan)
+        q2_m = numpy.arctan2(q3_m*x10 + q3_m*x9, T[11]*q3_m - 0.412*q3_m)
+        x13 = numpy.sin(q2_m)
+        x14 = numpy.cos(q2_m)
+        x15 = x14*x7
+        x16 = x14*x8
+        x17 = x13*x7
+        x18 = x13*x8
+        x19 = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
+        R_0_m = T[0]*x8 - T[4]*x7
+        R_2_m = T[2]*x8 - T[6]*x7
+        R_3_m = T[0]*x15 + T[4]*x16 - T[8]*x13
+        R_5_m = T[2]*x15 + T[6]*x16 - T[10]*x13
+        x20 = numpy.arctan2(R_5_m, R_2_m)
+        R_6_m = T[0]*x17 + T[4]*x18 + T[8]*x14
+        R_8_m = T[2]*x17 + T[6]*x18 + T[10]*x14
+        q4_mm = x20 - 3.141592653589793
+        x21 = numpy.cos(q4_mm)
+        x22 = numpy.sin(q4_mm)
+        q5_mm = numpy.arctan2(R_2_m*x21 + R_5_m*x22, R_8_m)
+        x23 = numpy.cos(q5_mm)
+        q6_mm = numpy.arctan2(-R_0_m*x22 + R_3_m*x21, R_0_m*x21*x23 + R_3_m*x22*x23 - R_6_m*numpy.sin(q5_mm))
+        q1_p = x0 + x3
+        x24 = numpy.cos(q1_p)
+        x25 = numpy.sin(q1_p)
+        x26 = T[3]*x24
+        x27 = T[7]*x25
+        x28 = x24*x24*x4 + x25*x25*x5 + 8.0*x26*x27 + x6
+        x29 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        q3_p = 0.5*numpy.where(x28 >= -(1e-10*abs(x28) + 1e-10), numpy.sqrt(numpy.maximum(x28, 0.0)), numpy.nan)
+        q2_p = numpy.arctan2(q3_p*x26 + q3_p*x27, T[11]*q3_p - 0.412*q3_p)
+        x30 = numpy.sin(q2_p)
+        x31 = numpy.cos(q2_p)
+        x32 = x24*x31
+        x33 = x25*x31
+        x34 = x24*x30
+        x35 = x25*x30
+        x36 = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
+        R_0_p = T[0]*x25 - T[4]*x24
+        R_2_p = T[2]*x25 - T[6]*x24
+        R_3_p = T[0]*x32 + T[4]*x33 - T[8]*x30
+        R_5_p = T[2]*x32 + T[6]*x33 - T[10]*x30
+        x37 = numpy.arctan2(R_5_p, R_2_p)
+        R_6_p = T[0]*x34 + T[4]*x35 + T[8]*x31
+        R_8_p = T[2]*x34 + T[6]*x35 + T[10]*x31
+        q4_pm = x37 - 3.141592653589793
+        x38 = numpy.cos(q4_pm)
+        x39 = numpy.sin(q4_pm)
+        q5_pm = numpy.arctan2(R_2_p*x38 + R_5_p*x39, R_8_p)
+        x40 = numpy.cos(q5_pm)
+        q6_pm = numpy.arctan2(-R_0_p*x39 + R_3_p*x38, R_0_p*x38*x40 + R_3_p*x39*x40 - R_6_p*numpy.sin(q5_pm))
+        q4_mp = x20
+        x41 = numpy.cos(q4_mp)
+        x42 = numpy.sin(q4_mp)
+        q5_mp = numpy.arctan2(R_2_m*x41 + R_5_m*x42, R_8_m)
+        x43 = numpy.cos(q5_mp)
+        q6_mp = numpy.arctan2(-R_0_m*x42 + R_3_m*x41, R_0_m*x41*x43 + R_3_m*x42*x43 - R_6_m*numpy.sin(q5_mp))
+        q4_pp = x37
+        x44 = numpy.cos(q4_pp)
+        x45 = numpy.sin(q4_pp)
+        q5_pp = numpy.arctan2(R_2_p*x44 + R_5_p*x45, R_8_p)
+        x46 = numpy.cos(q5_pp)
+        q6_pp = numpy.arctan2(-R_0_p*x45 + R_3_p*x44, R_0_p*x44*x46 + R_3_p*x45*x46 - R_6_p*numpy.sin(q5_pp))
+        out = numpy.empty((targets.shape[0], NSOL, DOF))
+        out[:, 0, 0] = x12
+        out[:, 0, 1] = x19
+        out[:, 0, 2] = q3_m
+        out[:, 0, 3] = numpy.where(q4_mm > 3.141592653589793, q4_mm - 6.283185307179586, numpy.where(q4_mm <= -3.141592653589793, q4_mm + 6.283185307179586, q4_mm))
+        out[:, 0, 4] = numpy.where(q5_mm > 3.141592653589793, q5_mm - 6.283185307179586, numpy.where(q5_mm <= -3.141592653589793, q5_mm + 6.283185307179586, q5_mm))
+        out[:, 0, 5] = numpy.where(q6_mm > 3.141592653589793, q6_mm - 6.283185307179586, numpy.where(q6_mm <= -3.141592653589793, q6_mm + 6.283185307179586, q6_mm))
+        out[:, 1, 0] = x29
+        out[:, 1, 1] = x36
+        out[:, 1, 2] = q3_p
+        out[:, 1, 3] = numpy.where(q4_pm > 3.141592653589793, q4_pm - 6.283185307179586, numpy.where(q4_pm <= -3.141592653589793, q4_pm + 6.283185307179586, q4_pm))
+        out[:, 1, 4] = numpy.where(q5_pm > 3.141592653589793, q5_pm - 6.283185307179586, numpy.where(q5_pm <= -3.141592653589793, q5_pm + 6.283185307179586, q5_pm))
+        out[:, 1, 5] = numpy.where(q6_pm > 3.141592653589793, q6_pm - 6.283185307179586, numpy.where(q6_pm <= -3.141592653589793, q6_pm + 6.283185307179586, q6_pm))
+        out[:, 2, 0] = x12
+        out[:, 2, 1] = x19
+        out[:, 2, 2] = q3_m
+        out[:, 2, 3] = numpy.where(q4_mp > 3.141592653589793, q4_mp - 6.283185307179586, numpy.where(q4_mp <= -3.141592653589793, q4_mp + 6.283185307179586, q4_mp))
+        out[:, 2, 4] = numpy.where(q5_mp > 3.141592653589793, q5_mp - 6.283185307179586, numpy.where(q5_mp <= -3.141592653589793, q5_mp + 6.283185307179586, q5_mp))
+        out[:, 2, 5] = numpy.where(q6_mp > 3.141592653589793, q6_mp - 6.283185307179586, numpy.where(q6_mp <= -3.141592653589793, q6_mp + 6.283185307179586, q6_mp))
+        out[:, 3, 0] = x29
+        out[:, 3, 1] = x36
+        out[:, 3, 2] = q3_p
+        out[:, 3, 3] = numpy.where(q4_pp > 3.141592653589793, q4_pp - 6.283185307179586, numpy.where(q4_pp <= -3.141592653589793, q4_pp + 6.283185307179586, q4_pp))
+        out[:, 3, 4] = numpy.where(q5_pp > 3.141592653589793, q5_pp - 6.283185307179586, numpy.where(q5_pp <= -3.141592653589793, q5_pp + 6.283185307179586, q5_pp))
+        out[:, 3, 5] = numpy.where(q6_pp > 3.141592653589793, q6_pp - 6.283185307179586, numpy.where(q6_pp <= -3.141592653589793, q6_pp + 6.283185307179586, q6_pp))
+    bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
+    out[bad] = numpy.nan
+    return out
+
+
+def ikine_config(T, config):
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+
+    Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
+    """
+    T = _target(T, 16)
+    if not 0 <= config < NSOL or not target_valid(T):
+        return [math.nan] * DOF
+    sigma = [-1.0 if (((config >> 0) & 1) ^ 1) else 1.0, -1.0 if (((config >> 1) & 1) ^ 1) else 1.0]
+    x0 = T[3]*T[3]
+    x1 = T[7]*T[7]
+    q1 = sigma[0]*((math.acos(min(max(0.13369999999999999/((1.0*x0 + 1.0*x1)**0.5 + 1e-300), -1.0), 1.0))) if (abs(0.13369999999999999/((1.0*x0 + 1.0*x1)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(-1.0*T[3], 1.0*T[7])
+    x2 = math.cos(q1)
+    x3 = math.sin(q1)
+    x4 = T[3]*x2
+    x5 = T[7]*x3
+    x6 = 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*x0*x2*x2 + 4.0*x1*x3*x3 + 8.0*x4*x5 + 0.6789759999999999
+    q3 = 0.5*((math.sqrt(max(x6, 0.0))) if (x6 >= -(1e-10*abs(x6) + 1e-10)) else (math.nan))
+    q2 = math.atan2(q3*x4 + q3*x5, T[11]*q3 - 0.412*q3)
+    x7 = math.sin(q2)
+    x8 = math.cos(q2)
+    x9 = x2*x8
+    x10 = x3*x8
+    x11 = x2*x7
+    x12 = x3*x7
+    R_0 = T[0]*x3 - T[4]*x2
+    R_2 = T[2]*x3 - T[6]*x2
+    R_3 = T[0]*x9 + T[4]*x10 - T[8]*x7
+    R_5 = T[2]*x9 + T[6]*x10 - T[10]*x7
+    R_6 = T[0]*x11 + T[4]*x12 + T[8]*x8
+    R_8 = T[2]*x11 + T[6]*x12 + T[10]*x8
+    q4 = -math.atan2(0.0, sigma[1]) + math.atan2(R_5, R_2)
+    x13 = math.cos(q4)
+    x14 = math.sin(q4)
+    q5 = math.atan2(R_2*x13 + R_5*x14, R_8)
+    x15 = math.cos(q5)
+    q6 = math.atan2(-R_0*x14 + R_3*x13, R_0*x13*x15 + R_3*x14*x15 - R_6*math.sin(q5))
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), q3, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
+    return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
