@@ -732,21 +732,120 @@ def _definitions(sol: Solution, config: int | None) -> tuple[list[tuple[sp.Symbo
     return defs, names
 
 
+def _split_const(e: sp.Expr, sigmas: list[sp.Symbol]) -> tuple[sp.Expr, sp.Expr]:
+    """e = core + k with k a number once the branch signs are chosen (0 if none)."""
+    k = sum((t for t in sp.Add.make_args(e) if t.free_symbols <= set(sigmas)), sp.S.Zero)
+    return sp.expand(e - k), k
+
+
+def algebraic_trig(sol: Solution) -> Solution:
+    """The same solver with the sine and cosine of every solved angle computed
+    algebraically from its own formula instead of calling sin and cos again:
+    ``θ = atan2(y, x) + k`` gives ``cos θ, sin θ`` from ``(x, y)/√(x² + y²)`` and
+    ``θ = atan2(B, A) + σ acos(u)`` from ``(A, B)/√(A² + B²)`` and ``(u, σ√(1 − u²))``.
+    For the first form the joint value itself becomes ``atan2(sin θ, cos θ)`` so that it
+    always agrees with the trig values used downstream (also for a zero vector)."""
+    steps: list[Step] = []
+    trig: dict[sp.Expr, sp.Expr] = {}
+    for st in sol.steps:
+        expr = st.expr.xreplace(trig) if trig else st.expr
+        if st.joint is None or sol.robot.structure[st.joint] != "R":
+            steps.append(Step(st.symbol, expr, st.joint, st.branch, st.form))
+            continue
+        core, k = _split_const(expr, sol.sigmas)
+        name = st.symbol.name
+        c_sym, s_sym = sp.Symbol(f"c{name}", real=True), sp.Symbol(f"s{name}", real=True)
+        new: list[Step] = []
+        if isinstance(core, sp.atan2):
+            y, x = core.args
+            r = sp.Symbol(f"r{name}", real=True)
+            c0, s0 = sp.Symbol(f"c{name}_0", real=True), sp.Symbol(f"s{name}_0", real=True)
+            new += [Step(r, sp.sqrt(x**2 + y**2)), Step(c0, ir.div_or(x, r, 1)),
+                    Step(s0, ir.div_or(y, r, 0))]
+            ck, sk = sp.cos(k), sp.sin(k)
+            new += [Step(c_sym, c0 * ck - s0 * sk), Step(s_sym, s0 * ck + c0 * sk)]
+            new.append(Step(st.symbol, sp.atan2(s_sym, c_sym), st.joint, st.branch, st.form))
+        else:
+            terms = sp.Add.make_args(core)
+            a2 = [t for t in terms if isinstance(t, sp.atan2)]
+            ac = [t for t in terms if t.has(ir.acos_clamped)]
+            if len(ac) != 1 or len(a2) > 1 or len(terms) != len(a2) + 1:
+                steps.append(Step(st.symbol, expr, st.joint, st.branch, st.form))
+                continue
+            B, A = a2[0].args if a2 else (sp.S.Zero, sp.S.One)  # φ = 0: all in k
+            acos = next(iter(ac[0].atoms(ir.acos_clamped)))
+            sigma = sp.expand(ac[0] / acos)
+            u, tol = acos.args
+            r = sp.sqrt(A**2 + B**2)
+            cphi, sphi = ((A / r, B / r) if r.is_number else
+                          (ir.div_or(A, r, 1), ir.div_or(B, r, 0)))
+            ca = sp.Symbol(f"c{name}_a", real=True)
+            new.append(Step(ca, ir.clamp_unit(u, tol)))
+            sa = sigma * sp.sqrt(1 - ca**2)
+            ck, sk = sp.cos(k), sp.sin(k)
+            c1, s1 = cphi * ca - sphi * sa, sphi * ca + cphi * sa
+            new += [Step(c_sym, c1 * ck - s1 * sk), Step(s_sym, s1 * ck + c1 * sk)]
+            new.append(Step(st.symbol, expr, st.joint, st.branch, st.form))
+        steps += new
+        q = st.symbol
+        trig[sp.cos(q)] = c_sym
+        trig[sp.sin(q)] = s_sym
+    return Solution(sol.robot, sol.cls, sol.target, sol.target_symbols, steps,
+                    sol.branches, sol.sigmas)
+
+
+def _wrist_flip(sol: Solution, count: int = 16, seed: int = 23) -> int | None:
+    """The σ index of the wrist if its two branches are related by the wrist flip
+    (q4 + π, −q5, q6 + π) for this arm — checked numerically on reachable targets —
+    so the generated code computes one and derives the other; else None."""
+    if sol.cls != "spherical wrist" or "wrist" not in sol.branches:
+        return None
+    from . import reference
+
+    w = sol.branches.index("wrist")
+    robot = sol.robot
+    rng = np.random.default_rng(seed)
+    lim = np.array(robot.joint_limits())
+    Q = rng.uniform(lim[:, 0], lim[:, 1], size=(count, robot.n))
+    solve = numeric_solver(sol)
+    for T in reference.fkine(robot, Q):
+        S = solve(target_of(sol, T))
+        rows = {sigma_bits(sol, c): S[c] for c in range(sol.nsol)}
+        for bits, row in rows.items():
+            if bits >> w & 1 or np.isnan(row).any():
+                continue
+            other = rows[bits | 1 << w]
+            want = np.array([row[3] + math.pi, -row[4], row[5] + math.pi])
+            d = (other[3:6] - want + math.pi) % (2 * math.pi) - math.pi
+            if not np.all(np.abs(d) < 1e-9):
+                return None
+    return w
+
+
 def ikine_functions(sol: Solution) -> list[ir.Function]:
     robot = sol.robot
+    sol = algebraic_trig(sol)
     tarr = _target_array(sol)
     flat = sol.target_symbols if sol.target.startswith("T") else sol.target_symbols
     inputs = [(tarr, flat)]
     # all configurations: shared steps are defined once
     seen: dict[sp.Symbol, sp.Expr] = {}
     rows = []
-    for cfg in range(sol.nsol):
-        bits = sigma_bits(sol, cfg)
+    flip = _wrist_flip(sol)
+    by_bits: dict[int, list[sp.Expr]] = {}
+    for bits in sorted(range(sol.nsol), key=lambda b: (flip is not None and b >> flip & 1, b)):
         defs, names = _definitions(sol, bits)
         for sym, e in defs:
             seen.setdefault(sym, e)
         vals = joint_values(sol, bits)
-        rows += [vals[j].xreplace(names) for j in range(robot.n)]
+        row = [vals[j].xreplace(names) for j in range(robot.n)]
+        if flip is not None and bits >> flip & 1:
+            # the other wrist: q4 + π, −q5, q6 + π of the same arm (checked in _wrist_flip)
+            base = by_bits[bits & ~(1 << flip)]
+            row[3:6] = [wrap(base[3] + sp.pi), -base[4], wrap(base[5] + sp.pi)]
+        by_bits[bits] = row
+    for cfg in range(sol.nsol):
+        rows += by_bits[sigma_bits(sol, cfg)]
     defs_all = [(s, _fold(e)) for s, e in seen.items()]
     qarr = ir.Array("q", (sol.nsol, robot.n), "solutions, one row per configuration")
     doc = (f"All {sol.nsol} closed-form solutions for a {TARGET_DOC[sol.target]}: row k is "

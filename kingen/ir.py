@@ -68,6 +68,24 @@ def _numeric(f: sp.Function, prec: int) -> sp.Expr | None:
     return sp.nan if value != value else sp.Float(value, 30)
 
 
+class div_or(sp.Function):  # noqa: N801
+    """num/den, or `default` where den is 0 (the direction of a zero vector)."""
+
+    nargs = 3
+
+    def _eval_evalf(self, prec):
+        return _numeric(self, prec)
+
+
+class clamp_unit(sp.Function):  # noqa: N801
+    """u clamped to [−1, 1] for |u| ≤ 1 + tol, NaN beyond: cos(acos_clamped(u, tol))."""
+
+    nargs = 2
+
+    def _eval_evalf(self, prec):
+        return _numeric(self, prec)
+
+
 def guard_math(nan: float = float("nan")) -> dict:
     """Python implementations of the guarded functions (for lambdify)."""
     import math
@@ -81,7 +99,14 @@ def guard_math(nan: float = float("nan")) -> dict:
     def wrap(x):
         return x - 2 * math.pi if x > math.pi else x + 2 * math.pi if x <= -math.pi else x
 
-    return {"acos_clamped": acos_c, "sqrt_clamped": sqrt_c, "wrap_angle": wrap}
+    def div(num, den, default):
+        return num / den if den != 0 else default
+
+    def clamp(u, tol):
+        return min(max(u, -1.0), 1.0) if abs(u) <= 1 + tol else nan
+
+    return {"acos_clamped": acos_c, "sqrt_clamped": sqrt_c, "wrap_angle": wrap,
+            "div_or": div, "clamp_unit": clamp}
 
 
 @dataclass(frozen=True)

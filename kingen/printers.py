@@ -71,6 +71,16 @@ class _Guards:
         sqrt, fmax = self._fn("sqrt"), self._fn("fmax")
         return self._cond(f"{x} >= -({tol})", f"{sqrt}({fmax}({x}, 0.0))", self._nan())
 
+    def _print_div_or(self, expr) -> str:
+        num, den, default = (self._print(a) for a in expr.args)
+        return self._cond(f"{den} != 0.0", f"({num})/({den})", default)
+
+    def _print_clamp_unit(self, expr) -> str:
+        u, tol = (self._print(a) for a in expr.args)
+        fmin, fmax, fabs = (self._fn(n) for n in ("fmin", "fmax", "fabs"))
+        return self._cond(f"{fabs}({u}) <= 1.0 + ({tol})", f"{fmin}({fmax}({u}, -1.0), 1.0)",
+                          self._nan())
+
     def _print_wrap_angle(self, expr) -> str:
         x = self._print(expr.args[0])
         pi, two = float_literal(3.141592653589793), float_literal(6.283185307179586)

@@ -3,8 +3,8 @@
 #   (sha256 9cda12f3ca5ede7c7287d8e02457a8340f5f5b5557f397f7c70dcc9540d89ea8); spatial, ETS, 3 joints RRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 27 operations (3 cos, 3 sin)
-#   ikine: 121 operations (2 acos_clamped, 5 atan2, 6 cos, 6 sin, 10 wrap_angle)
-#   ikine_config: 50 operations (1 acos_clamped, 2 atan2, 2 cos, 2 sin, 3 wrap_angle)
+#   ikine: 153 operations (2 acos_clamped, 6 atan2, 2 clamp_unit, 10 div_or, 10 wrap_angle)
+#   ikine_config: 72 operations (1 acos_clamped, 2 atan2, 1 clamp_unit, 1 cos, 4 div_or, 1 sin, 3 wrap_angle)
 # Checked by `kingen leg.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -111,50 +111,92 @@ def ikine(p):
     p = _target(p, 3)
     if not target_valid(p):
         return [[math.nan] * DOF for _ in range(NSOL)]
-    x0 = math.atan2(p[1], p[0])
-    x1 = 49.99999999999999*p[0]*p[0]
-    x2 = 49.99999999999999*p[1]*p[1]
-    x3 = 49.99999999999999*p[2]*p[2] - 1.0
-    x4 = 0.1*p[2]
-    x5 = 0.1*p[0]
-    x6 = 0.1*p[1]
-    q1_p = x0 + 1.5707963267948966
-    x7 = math.sin(q1_p)
-    x8 = math.cos(q1_p)
-    x9 = ((math.acos(min(max(99.99999999999999*p[0]*p[1]*x7*x8 - x1*x7*x7 - x2*x8*x8 - x3, -1.0), 1.0))) if (abs(99.99999999999999*p[0]*p[1]*x7*x8 - x1*x7*x7 - x2*x8*x8 - x3) <= 1.0 + (1e-10)) else (math.nan))
-    x10 = x5*x7
-    x11 = x6*x8
-    x12 = -x10 + x11
-    x13 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
-    q3_pp = x9 + 1.5707963267948966
-    x14 = math.sin(q3_pp)
-    x15 = math.cos(q3_pp)
-    q2_pp = math.atan2(x10*x15 - x11*x15 - x14*x4 + x4, x10*x14 - x11*x14 + x12 + x15*x4)
-    q1_m = x0 - 1.5707963267948966
-    x16 = math.sin(q1_m)
-    x17 = math.cos(q1_m)
-    x18 = ((math.acos(min(max(99.99999999999999*p[0]*p[1]*x16*x17 - x1*x16*x16 - x17*x17*x2 - x3, -1.0), 1.0))) if (abs(99.99999999999999*p[0]*p[1]*x16*x17 - x1*x16*x16 - x17*x17*x2 - x3) <= 1.0 + (1e-10)) else (math.nan))
-    x19 = x16*x5
-    x20 = x17*x6
-    x21 = -x19 + x20
-    x22 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    q3_mp = x18 + 1.5707963267948966
-    x23 = math.sin(q3_mp)
-    x24 = math.cos(q3_mp)
-    q2_mp = math.atan2(x19*x24 - x20*x24 - x23*x4 + x4, x19*x23 - x20*x23 + x21 + x24*x4)
-    q3_pm = 1.5707963267948966 - x9
-    x25 = math.sin(q3_pm)
-    x26 = math.cos(q3_pm)
-    q2_pm = math.atan2(x10*x26 - x11*x26 - x25*x4 + x4, x10*x25 - x11*x25 + x12 + x26*x4)
-    q3_mm = 1.5707963267948966 - x18
-    x27 = math.sin(q3_mm)
-    x28 = math.cos(q3_mm)
-    q2_mm = math.atan2(x19*x28 - x20*x28 - x27*x4 + x4, x19*x27 - x20*x27 + x21 + x28*x4)
+    x0 = p[0]*p[0]
+    x1 = p[1]*p[1]
+    x2 = 49.99999999999999*x1
+    x3 = 49.99999999999999*x0
+    x4 = 49.99999999999999*p[2]*p[2] - 1.0
+    x5 = 0.1*p[1]
+    x6 = -0.1*p[2]
+    x7 = 0.1*p[2]
+    x8 = 0.1*p[0]
+    rq1 = (x0 + x1)**0.5
+    cq1_0 = (((p[0])/(rq1)) if (rq1 != 0.0) else (1.0))
+    x9 = 6.123233995736766e-17*cq1_0
+    x10 = 1.0*cq1_0
+    sq1_0 = (((p[1])/(rq1)) if (rq1 != 0.0) else (0.0))
+    x11 = 1.0*sq1_0
+    cq1_p = -x11 + x9
+    x12 = cq1_p*x5
+    sq1_p = 6.123233995736766e-17*sq1_0 + x10
+    x13 = -cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4
+    x14 = ((math.acos(min(max(x13, -1.0), 1.0))) if (abs(x13) <= 1.0 + (1e-10)) else (math.nan))
+    x15 = sq1_p*x8
+    q1_p = math.atan2(sq1_p, cq1_p)
+    x16 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    cq3_a_p = ((min(max(x13, -1.0), 1.0)) if (abs(x13) <= 1.0 + (1e-10)) else (math.nan))
+    x17 = (1.0 - cq3_a_p*cq3_a_p)**0.5
+    cq3_pp = -x17
+    sq3_p = cq3_a_p
+    x18 = sq3_p*x7 + x6
+    x19 = 0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x18
+    x20 = -sq3_p*x12 + sq3_p*x15 + x12 - x15
+    x21 = cq3_pp*x7 + x20
+    q3_pp = x14 + 1.5707963267948966
+    rq2_pp = (x19*x19 + x21*x21)**0.5
+    cq2_0_pp = (((x21)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
+    sq2_0_pp = (((x19)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
+    cq2_pp = cq2_0_pp
+    sq2_pp = sq2_0_pp
+    q2_pp = math.atan2(sq2_pp, cq2_pp)
+    cq1_m = x11 + x9
+    x22 = cq1_m*x5
+    sq1_m = 6.123233995736766e-17*sq1_0 - x10
+    x23 = -cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4
+    x24 = ((math.acos(min(max(x23, -1.0), 1.0))) if (abs(x23) <= 1.0 + (1e-10)) else (math.nan))
+    x25 = sq1_m*x8
+    q1_m = math.atan2(sq1_m, cq1_m)
+    x26 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    cq3_a_m = ((min(max(x23, -1.0), 1.0)) if (abs(x23) <= 1.0 + (1e-10)) else (math.nan))
+    x27 = (1.0 - cq3_a_m*cq3_a_m)**0.5
+    cq3_mp = -x27
+    sq3_m = cq3_a_m
+    x28 = sq3_m*x7 + x6
+    x29 = 0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x22 - x28
+    x30 = -sq3_m*x22 + sq3_m*x25 + x22 - x25
+    x31 = cq3_mp*x7 + x30
+    q3_mp = x24 + 1.5707963267948966
+    rq2_mp = (x29*x29 + x31*x31)**0.5
+    cq2_0_mp = (((x31)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
+    sq2_0_mp = (((x29)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
+    cq2_mp = cq2_0_mp
+    sq2_mp = sq2_0_mp
+    q2_mp = math.atan2(sq2_mp, cq2_mp)
+    cq3_pm = x17
+    x32 = 0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x18
+    x33 = cq3_pm*x7 + x20
+    q3_pm = 1.5707963267948966 - x14
+    rq2_pm = (x32*x32 + x33*x33)**0.5
+    cq2_0_pm = (((x33)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
+    sq2_0_pm = (((x32)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
+    cq2_pm = cq2_0_pm
+    sq2_pm = sq2_0_pm
+    q2_pm = math.atan2(sq2_pm, cq2_pm)
+    cq3_mm = x27
+    x34 = 0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x22 - x28
+    x35 = cq3_mm*x7 + x30
+    q3_mm = 1.5707963267948966 - x24
+    rq2_mm = (x34*x34 + x35*x35)**0.5
+    cq2_0_mm = (((x35)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
+    sq2_0_mm = (((x34)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
+    cq2_mm = cq2_0_mm
+    sq2_mm = sq2_0_mm
+    q2_mm = math.atan2(sq2_mm, cq2_mm)
     q = [
-        [x13, ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp)))), ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))],
-        [x22, ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp)))), ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))],
-        [x13, ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm)))), ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))],
-        [x22, ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm)))), ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))],
+        [x16, ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp)))), ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))],
+        [x26, ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp)))), ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))],
+        [x16, ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm)))), ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))],
+        [x26, ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm)))), ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -169,56 +211,98 @@ def ikine_batch(targets):
     valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
     p = targets.T
     with numpy.errstate(all="ignore"):
-        x0 = numpy.arctan2(p[1], p[0])
-        x1 = 49.99999999999999*p[0]*p[0]
-        x2 = 49.99999999999999*p[1]*p[1]
-        x3 = 49.99999999999999*p[2]*p[2] - 1.0
-        x4 = 0.1*p[2]
-        x5 = 0.1*p[0]
-        x6 = 0.1*p[1]
-        q1_p = x0 + 1.5707963267948966
-        x7 = numpy.sin(q1_p)
-        x8 = numpy.cos(q1_p)
-        x9 = numpy.where(numpy.abs(99.99999999999999*p[0]*p[1]*x7*x8 - x1*x7*x7 - x2*x8*x8 - x3) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(99.99999999999999*p[0]*p[1]*x7*x8 - x1*x7*x7 - x2*x8*x8 - x3, -1.0), 1.0)), numpy.nan)
-        x10 = x5*x7
-        x11 = x6*x8
-        x12 = -x10 + x11
-        x13 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
-        q3_pp = x9 + 1.5707963267948966
-        x14 = numpy.sin(q3_pp)
-        x15 = numpy.cos(q3_pp)
-        q2_pp = numpy.arctan2(x10*x15 - x11*x15 - x14*x4 + x4, x10*x14 - x11*x14 + x12 + x15*x4)
-        q1_m = x0 - 1.5707963267948966
-        x16 = numpy.sin(q1_m)
-        x17 = numpy.cos(q1_m)
-        x18 = numpy.where(numpy.abs(99.99999999999999*p[0]*p[1]*x16*x17 - x1*x16*x16 - x17*x17*x2 - x3) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(99.99999999999999*p[0]*p[1]*x16*x17 - x1*x16*x16 - x17*x17*x2 - x3, -1.0), 1.0)), numpy.nan)
-        x19 = x16*x5
-        x20 = x17*x6
-        x21 = -x19 + x20
-        x22 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        q3_mp = x18 + 1.5707963267948966
-        x23 = numpy.sin(q3_mp)
-        x24 = numpy.cos(q3_mp)
-        q2_mp = numpy.arctan2(x19*x24 - x20*x24 - x23*x4 + x4, x19*x23 - x20*x23 + x21 + x24*x4)
-        q3_pm = 1.5707963267948966 - x9
-        x25 = numpy.sin(q3_pm)
-        x26 = numpy.cos(q3_pm)
-        q2_pm = numpy.arctan2(x10*x26 - x11*x26 - x25*x4 + x4, x10*x25 - x11*x25 + x12 + x26*x4)
-        q3_mm = 1.5707963267948966 - x18
-        x27 = numpy.sin(q3_mm)
-        x28 = numpy.cos(q3_mm)
-        q2_mm = numpy.arctan2(x19*x28 - x20*x28 - x27*x4 + x4, x19*x27 - x20*x27 + x21 + x28*x4)
+        x0 = p[0]*p[0]
+        x1 = p[1]*p[1]
+        x2 = 49.99999999999999*x1
+        x3 = 49.99999999999999*x0
+        x4 = 49.99999999999999*p[2]*p[2] - 1.0
+        x5 = 0.1*p[1]
+        x6 = -0.1*p[2]
+        x7 = 0.1*p[2]
+        x8 = 0.1*p[0]
+        rq1 = (x0 + x1)**0.5
+        cq1_0 = numpy.where(rq1 != 0.0, (p[0])/(rq1), 1.0)
+        x9 = 6.123233995736766e-17*cq1_0
+        x10 = 1.0*cq1_0
+        sq1_0 = numpy.where(rq1 != 0.0, (p[1])/(rq1), 0.0)
+        x11 = 1.0*sq1_0
+        cq1_p = -x11 + x9
+        x12 = cq1_p*x5
+        sq1_p = 6.123233995736766e-17*sq1_0 + x10
+        x13 = -cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4
+        x14 = numpy.where(numpy.abs(x13) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x13, -1.0), 1.0)), numpy.nan)
+        x15 = sq1_p*x8
+        q1_p = numpy.arctan2(sq1_p, cq1_p)
+        x16 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        cq3_a_p = numpy.where(numpy.abs(x13) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x13, -1.0), 1.0), numpy.nan)
+        x17 = (1.0 - cq3_a_p*cq3_a_p)**0.5
+        cq3_pp = -x17
+        sq3_p = cq3_a_p
+        x18 = sq3_p*x7 + x6
+        x19 = 0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x18
+        x20 = -sq3_p*x12 + sq3_p*x15 + x12 - x15
+        x21 = cq3_pp*x7 + x20
+        q3_pp = x14 + 1.5707963267948966
+        rq2_pp = (x19*x19 + x21*x21)**0.5
+        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x21)/(rq2_pp), 1.0)
+        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x19)/(rq2_pp), 0.0)
+        cq2_pp = cq2_0_pp
+        sq2_pp = sq2_0_pp
+        q2_pp = numpy.arctan2(sq2_pp, cq2_pp)
+        cq1_m = x11 + x9
+        x22 = cq1_m*x5
+        sq1_m = 6.123233995736766e-17*sq1_0 - x10
+        x23 = -cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4
+        x24 = numpy.where(numpy.abs(x23) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x23, -1.0), 1.0)), numpy.nan)
+        x25 = sq1_m*x8
+        q1_m = numpy.arctan2(sq1_m, cq1_m)
+        x26 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        cq3_a_m = numpy.where(numpy.abs(x23) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x23, -1.0), 1.0), numpy.nan)
+        x27 = (1.0 - cq3_a_m*cq3_a_m)**0.5
+        cq3_mp = -x27
+        sq3_m = cq3_a_m
+        x28 = sq3_m*x7 + x6
+        x29 = 0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x22 - x28
+        x30 = -sq3_m*x22 + sq3_m*x25 + x22 - x25
+        x31 = cq3_mp*x7 + x30
+        q3_mp = x24 + 1.5707963267948966
+        rq2_mp = (x29*x29 + x31*x31)**0.5
+        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x31)/(rq2_mp), 1.0)
+        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x29)/(rq2_mp), 0.0)
+        cq2_mp = cq2_0_mp
+        sq2_mp = sq2_0_mp
+        q2_mp = numpy.arctan2(sq2_mp, cq2_mp)
+        cq3_pm = x17
+        x32 = 0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x18
+        x33 = cq3_pm*x7 + x20
+        q3_pm = 1.5707963267948966 - x14
+        rq2_pm = (x32*x32 + x33*x33)**0.5
+        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x33)/(rq2_pm), 1.0)
+        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x32)/(rq2_pm), 0.0)
+        cq2_pm = cq2_0_pm
+        sq2_pm = sq2_0_pm
+        q2_pm = numpy.arctan2(sq2_pm, cq2_pm)
+        cq3_mm = x27
+        x34 = 0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x22 - x28
+        x35 = cq3_mm*x7 + x30
+        q3_mm = 1.5707963267948966 - x24
+        rq2_mm = (x34*x34 + x35*x35)**0.5
+        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x35)/(rq2_mm), 1.0)
+        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x34)/(rq2_mm), 0.0)
+        cq2_mm = cq2_0_mm
+        sq2_mm = sq2_0_mm
+        q2_mm = numpy.arctan2(sq2_mm, cq2_mm)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x13
+        out[:, 0, 0] = x16
         out[:, 0, 1] = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
         out[:, 0, 2] = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
-        out[:, 1, 0] = x22
+        out[:, 1, 0] = x26
         out[:, 1, 1] = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
         out[:, 1, 2] = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
-        out[:, 2, 0] = x13
+        out[:, 2, 0] = x16
         out[:, 2, 1] = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
         out[:, 2, 2] = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
-        out[:, 3, 0] = x22
+        out[:, 3, 0] = x26
         out[:, 3, 1] = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
         out[:, 3, 2] = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
@@ -235,15 +319,32 @@ def ikine_config(p, config):
     if not 0 <= config < NSOL or not target_valid(p):
         return [math.nan] * DOF
     sigma = [-1.0 if (((config >> 0) & 1)) else 1.0, -1.0 if (((config >> 1) & 1)) else 1.0]
-    x0 = 0.1*p[2]
-    q1 = 1.5707963267948966*sigma[0] + math.atan2(p[1], p[0])
-    x1 = math.sin(q1)
-    x2 = math.cos(q1)
-    x3 = 0.1*p[0]*x1
-    x4 = 0.1*p[1]*x2
-    q3 = sigma[1]*((math.acos(min(max(-49.99999999999999*p[0]*p[0]*x1*x1 + 99.99999999999999*p[0]*p[1]*x1*x2 - 49.99999999999999*p[1]*p[1]*x2*x2 - 49.99999999999999*p[2]*p[2] + 1.0, -1.0), 1.0))) if (abs(-49.99999999999999*p[0]*p[0]*x1*x1 + 99.99999999999999*p[0]*p[1]*x1*x2 - 49.99999999999999*p[1]*p[1]*x2*x2 - 49.99999999999999*p[2]*p[2] + 1.0) <= 1.0 + (1e-10)) else (math.nan)) + 1.5707963267948966
-    x5 = math.sin(q3)
-    x6 = math.cos(q3)
-    q2 = math.atan2(-x0*x5 + x0 + x3*x6 - x4*x6, x0*x6 + x3*x5 - x3 - x4*x5 + x4)
+    x0 = p[0]*p[0]
+    x1 = p[1]*p[1]
+    x2 = 1.5707963267948966*sigma[0]
+    x3 = math.cos(x2)
+    x4 = math.sin(x2)
+    x5 = 0.1*p[2]
+    rq1 = (x0 + x1)**0.5
+    cq1_0 = (((p[0])/(rq1)) if (rq1 != 0.0) else (1.0))
+    sq1_0 = (((p[1])/(rq1)) if (rq1 != 0.0) else (0.0))
+    cq1 = cq1_0*x3 - sq1_0*x4
+    x6 = 0.1*cq1*p[1]
+    sq1 = cq1_0*x4 + sq1_0*x3
+    x7 = -49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0
+    x8 = 0.1*p[0]*sq1
+    q1 = math.atan2(sq1, cq1)
+    cq3_a = ((min(max(x7, -1.0), 1.0)) if (abs(x7) <= 1.0 + (1e-10)) else (math.nan))
+    cq3 = -sigma[1]*(1.0 - cq3_a*cq3_a)**0.5
+    sq3 = cq3_a
+    x9 = 0.1*cq3*p[0]*sq1 - cq3*x6 + 0.1*p[2] - sq3*x5
+    x10 = cq3*x5 - sq3*x6 + sq3*x8 + x6 - x8
+    q3 = sigma[1]*((math.acos(min(max(x7, -1.0), 1.0))) if (abs(x7) <= 1.0 + (1e-10)) else (math.nan)) + 1.5707963267948966
+    rq2 = (x10*x10 + x9*x9)**0.5
+    cq2_0 = (((x10)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0 = (((x9)/(rq2)) if (rq2 != 0.0) else (0.0))
+    cq2 = cq2_0
+    sq2 = sq2_0
+    q2 = math.atan2(sq2, cq2)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

@@ -3,8 +3,8 @@
 #   (sha256 509ade1c9080fe76764086b49fa88ece8882332ca7dbed8928c1452df6845190); spatial, ETS, 6 joints RRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 88 operations (6 cos, 6 sin)
-#   ikine: 653 operations (3 acos_clamped, 25 atan2, 26 cos, 26 sin, 34 wrap_angle)
-#   ikine_config: 175 operations (2 acos_clamped, 6 atan2, 5 cos, 5 sin, 6 wrap_angle)
+#   ikine: 653 operations (3 acos_clamped, 17 atan2, 3 clamp_unit, 34 div_or, 30 wrap_angle)
+#   ikine_config: 208 operations (1 Abs, 2 acos_clamped, 5 atan2, 2 clamp_unit, 10 div_or, 6 wrap_angle)
 # Checked by `kingen puma560_ets.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -154,182 +154,278 @@ def ikine(T):
     T = _target(T, 16)
     if not target_valid(T):
         return [[math.nan] * DOF for _ in range(NSOL)]
-    x0 = math.atan2(-1.0*T[3], 1.0*T[7])
-    x1 = T[3]*T[3]
-    x2 = T[7]*T[7]
-    x3 = ((math.acos(min(max(-0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0))) if (abs(-0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
-    x4 = 2.6787076895038266*x1
-    x5 = 2.6787076895038266*x2
-    x6 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
-    x7 = 0.0203*T[11]
-    x8 = 0.4318*T[11]
-    x9 = 0.4318*T[3]
-    x10 = 0.4318*T[7]
-    q1_m = x0 - x3
-    x11 = math.cos(q1_m)
-    x12 = math.sin(q1_m)
-    x13 = T[3]*x11
-    x14 = T[7]*x12
-    x15 = ((math.acos(min(max(-x11*x11*x4 - x12*x12*x5 - 5.357415379007653*x13*x14 - x6, -1.0), 1.0))) if (abs(-x11*x11*x4 - x12*x12*x5 - 5.357415379007653*x13*x14 - x6) <= 1.0 + (1e-10)) else (math.nan))
-    x16 = -0.4318*T[3]*x11 - 0.4318*T[7]*x12
-    x17 = x11*x9
-    x18 = x10*x12
-    x19 = T[0]*x11
-    x20 = T[4]*x12
-    x21 = T[2]*x11
-    x22 = T[6]*x12
-    x23 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    q3_mp = x15 + 3.0946147372417103
-    x24 = math.cos(q3_mp)
-    x25 = math.sin(q3_mp)
-    x26 = 0.0203*x25
-    x27 = 0.0203*x24
-    x28 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
-    q2_mp = math.atan2(0.4318*T[3]*x11*x24 + 0.4318*T[7]*x12*x24 - x13*x26 - x14*x26 - x16 - x24*x7 - x25*x8, x13*x27 + x14*x27 + x17*x25 + x18*x25 + x24*x8 - x25*x7 + x8)
-    x29 = math.cos(q2_mp)
-    x30 = x25*x29
-    x31 = math.sin(q2_mp)
-    x32 = x24*x31
-    x33 = x25*x31
-    x34 = x24*x29
-    x35 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
-    R_0_mp = T[0]*x11*x24*x29 + T[4]*x12*x24*x29 - T[8]*x30 - T[8]*x32 - x19*x33 - x20*x33
-    R_2_mp = T[2]*x11*x24*x29 + T[6]*x12*x24*x29 - T[10]*x30 - T[10]*x32 - x21*x33 - x22*x33
-    R_3_m = -T[0]*x12 + T[4]*x11
-    R_5_m = -T[2]*x12 + T[6]*x11
-    x36 = math.atan2(R_5_m, R_2_mp)
-    R_6_mp = -T[8]*x33 + T[8]*x34 + x19*x30 + x19*x32 + x20*x30 + x20*x32
-    R_8_mp = -T[10]*x33 + T[10]*x34 + x21*x30 + x21*x32 + x22*x30 + x22*x32
-    q4_mpm = x36 - 3.141592653589793
-    x37 = math.cos(q4_mpm)
-    x38 = math.sin(q4_mpm)
-    q5_mpm = math.atan2(R_2_mp*x37 + R_5_m*x38, R_8_mp)
-    x39 = math.cos(q5_mpm)
-    q6_mpm = math.atan2(-R_0_mp*x38 + R_3_m*x37, R_0_mp*x37*x39 + R_3_m*x38*x39 - R_6_mp*math.sin(q5_mpm))
-    q1_p = x0 + x3
-    x40 = math.cos(q1_p)
-    x41 = math.sin(q1_p)
-    x42 = T[3]*x40
-    x43 = T[7]*x41
-    x44 = ((math.acos(min(max(-x4*x40*x40 - x41*x41*x5 - 5.357415379007653*x42*x43 - x6, -1.0), 1.0))) if (abs(-x4*x40*x40 - x41*x41*x5 - 5.357415379007653*x42*x43 - x6) <= 1.0 + (1e-10)) else (math.nan))
-    x45 = -0.4318*T[3]*x40 - 0.4318*T[7]*x41
-    x46 = x40*x9
-    x47 = x10*x41
-    x48 = T[0]*x40
-    x49 = T[4]*x41
-    x50 = T[2]*x40
-    x51 = T[6]*x41
-    x52 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
-    q3_pm = 3.0946147372417103 - x44
-    x53 = math.cos(q3_pm)
-    x54 = math.sin(q3_pm)
-    x55 = 0.0203*x54
-    x56 = 0.0203*x53
-    x57 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
-    q2_pm = math.atan2(0.4318*T[3]*x40*x53 + 0.4318*T[7]*x41*x53 - x42*x55 - x43*x55 - x45 - x53*x7 - x54*x8, x42*x56 + x43*x56 + x46*x54 + x47*x54 + x53*x8 - x54*x7 + x8)
-    x58 = math.cos(q2_pm)
-    x59 = x54*x58
-    x60 = math.sin(q2_pm)
-    x61 = x53*x60
-    x62 = x54*x60
-    x63 = x53*x58
-    x64 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
-    R_0_pm = T[0]*x40*x53*x58 + T[4]*x41*x53*x58 - T[8]*x59 - T[8]*x61 - x48*x62 - x49*x62
-    R_2_pm = T[2]*x40*x53*x58 + T[6]*x41*x53*x58 - T[10]*x59 - T[10]*x61 - x50*x62 - x51*x62
-    R_3_p = -T[0]*x41 + T[4]*x40
-    R_5_p = -T[2]*x41 + T[6]*x40
-    x65 = math.atan2(R_5_p, R_2_pm)
-    R_6_pm = -T[8]*x62 + T[8]*x63 + x48*x59 + x48*x61 + x49*x59 + x49*x61
-    R_8_pm = -T[10]*x62 + T[10]*x63 + x50*x59 + x50*x61 + x51*x59 + x51*x61
-    q4_pmm = x65 - 3.141592653589793
-    x66 = math.cos(q4_pmm)
-    x67 = math.sin(q4_pmm)
-    q5_pmm = math.atan2(R_2_pm*x66 + R_5_p*x67, R_8_pm)
-    x68 = math.cos(q5_pmm)
-    q6_pmm = math.atan2(-R_0_pm*x67 + R_3_p*x66, R_0_pm*x66*x68 + R_3_p*x67*x68 - R_6_pm*math.sin(q5_pmm))
-    q3_mm = 3.0946147372417103 - x15
-    x69 = math.cos(q3_mm)
-    x70 = math.sin(q3_mm)
-    x71 = 0.0203*x70
-    x72 = 0.0203*x69
-    x73 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
-    q2_mm = math.atan2(0.4318*T[3]*x11*x69 + 0.4318*T[7]*x12*x69 - x13*x71 - x14*x71 - x16 - x69*x7 - x70*x8, x13*x72 + x14*x72 + x17*x70 + x18*x70 + x69*x8 - x7*x70 + x8)
-    x74 = math.cos(q2_mm)
-    x75 = x70*x74
-    x76 = math.sin(q2_mm)
-    x77 = x69*x76
-    x78 = x70*x76
-    x79 = x69*x74
-    x80 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
-    R_0_mm = T[0]*x11*x69*x74 + T[4]*x12*x69*x74 - T[8]*x75 - T[8]*x77 - x19*x78 - x20*x78
-    R_2_mm = T[2]*x11*x69*x74 + T[6]*x12*x69*x74 - T[10]*x75 - T[10]*x77 - x21*x78 - x22*x78
-    x81 = math.atan2(R_5_m, R_2_mm)
-    R_6_mm = -T[8]*x78 + T[8]*x79 + x19*x75 + x19*x77 + x20*x75 + x20*x77
-    R_8_mm = -T[10]*x78 + T[10]*x79 + x21*x75 + x21*x77 + x22*x75 + x22*x77
-    q4_mmm = x81 - 3.141592653589793
-    x82 = math.cos(q4_mmm)
-    x83 = math.sin(q4_mmm)
-    q5_mmm = math.atan2(R_2_mm*x82 + R_5_m*x83, R_8_mm)
-    x84 = math.cos(q5_mmm)
-    q6_mmm = math.atan2(-R_0_mm*x83 + R_3_m*x82, R_0_mm*x82*x84 + R_3_m*x83*x84 - R_6_mm*math.sin(q5_mmm))
-    q3_pp = x44 + 3.0946147372417103
-    x85 = math.cos(q3_pp)
-    x86 = math.sin(q3_pp)
-    x87 = 0.0203*x86
-    x88 = 0.0203*x85
-    x89 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
-    q2_pp = math.atan2(0.4318*T[3]*x40*x85 + 0.4318*T[7]*x41*x85 - x42*x87 - x43*x87 - x45 - x7*x85 - x8*x86, x42*x88 + x43*x88 + x46*x86 + x47*x86 - x7*x86 + x8*x85 + x8)
-    x90 = math.cos(q2_pp)
-    x91 = x86*x90
-    x92 = math.sin(q2_pp)
-    x93 = x85*x92
-    x94 = x86*x92
-    x95 = x85*x90
-    x96 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
-    R_0_pp = T[0]*x40*x85*x90 + T[4]*x41*x85*x90 - T[8]*x91 - T[8]*x93 - x48*x94 - x49*x94
-    R_2_pp = T[2]*x40*x85*x90 + T[6]*x41*x85*x90 - T[10]*x91 - T[10]*x93 - x50*x94 - x51*x94
-    x97 = math.atan2(R_5_p, R_2_pp)
-    R_6_pp = -T[8]*x94 + T[8]*x95 + x48*x91 + x48*x93 + x49*x91 + x49*x93
-    R_8_pp = -T[10]*x94 + T[10]*x95 + x50*x91 + x50*x93 + x51*x91 + x51*x93
-    q4_ppm = x97 - 3.141592653589793
-    x98 = math.cos(q4_ppm)
-    x99 = math.sin(q4_ppm)
-    q5_ppm = math.atan2(R_2_pp*x98 + R_5_p*x99, R_8_pp)
-    x100 = math.cos(q5_ppm)
-    q6_ppm = math.atan2(-R_0_pp*x99 + R_3_p*x98, R_0_pp*x100*x98 + R_3_p*x100*x99 - R_6_pp*math.sin(q5_ppm))
-    q4_mpp = x36
-    x101 = math.cos(q4_mpp)
-    x102 = math.sin(q4_mpp)
-    q5_mpp = math.atan2(R_2_mp*x101 + R_5_m*x102, R_8_mp)
-    x103 = math.cos(q5_mpp)
-    q6_mpp = math.atan2(-R_0_mp*x102 + R_3_m*x101, R_0_mp*x101*x103 + R_3_m*x102*x103 - R_6_mp*math.sin(q5_mpp))
-    q4_pmp = x65
-    x104 = math.cos(q4_pmp)
-    x105 = math.sin(q4_pmp)
-    q5_pmp = math.atan2(R_2_pm*x104 + R_5_p*x105, R_8_pm)
-    x106 = math.cos(q5_pmp)
-    q6_pmp = math.atan2(-R_0_pm*x105 + R_3_p*x104, R_0_pm*x104*x106 + R_3_p*x105*x106 - R_6_pm*math.sin(q5_pmp))
-    q4_mmp = x81
-    x107 = math.cos(q4_mmp)
-    x108 = math.sin(q4_mmp)
-    q5_mmp = math.atan2(R_2_mm*x107 + R_5_m*x108, R_8_mm)
-    x109 = math.cos(q5_mmp)
-    q6_mmp = math.atan2(-R_0_mm*x108 + R_3_m*x107, R_0_mm*x107*x109 + R_3_m*x108*x109 - R_6_mm*math.sin(q5_mmp))
-    q4_ppp = x97
-    x110 = math.cos(q4_ppp)
-    x111 = math.sin(q4_ppp)
-    q5_ppp = math.atan2(R_2_pp*x110 + R_5_p*x111, R_8_pp)
-    x112 = math.cos(q5_ppp)
-    q6_ppp = math.atan2(-R_0_pp*x111 + R_3_p*x110, R_0_pp*x110*x112 + R_3_p*x111*x112 - R_6_pp*math.sin(q5_ppp))
+    x0 = T[3]*T[3]
+    x1 = T[7]*T[7]
+    x2 = (1.0*x0 + 1.0*x1)**0.5
+    x3 = -0.15/(x2 + 1e-300)
+    x4 = 1.0*T[7]
+    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
+    x6 = -1.0*T[3]
+    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
+    x8 = ((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
+    x9 = math.atan2(x6, x4)
+    x10 = 2.6787076895038266*x0
+    x11 = 2.6787076895038266*x1
+    x12 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
+    x13 = 0.4318*T[11]
+    x14 = 0.0203*T[11]
+    x15 = 0.4318*T[3]
+    x16 = 0.4318*T[7]
+    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
+    x17 = cq1_a*x5
+    x18 = (1.0 - cq1_a*cq1_a)**0.5
+    x19 = x18*x7
+    x20 = cq1_a*x7
+    x21 = x18*x5
+    cq1_p = x17 - x19
+    x22 = cq1_p*T[3]
+    x23 = cq1_p*x15
+    x24 = cq1_p*T[0]
+    x25 = cq1_p*T[2]
+    sq1_p = x20 + x21
+    x26 = T[7]*sq1_p
+    x27 = -cq1_p*cq1_p*x10 - sq1_p*sq1_p*x11 - x12 - 5.357415379007653*x22*x26
+    x28 = ((math.acos(min(max(x27, -1.0), 1.0))) if (abs(x27) <= 1.0 + (1e-10)) else (math.nan))
+    x29 = sq1_p*x16
+    x30 = x23 + x29
+    x31 = T[4]*sq1_p
+    x32 = T[6]*sq1_p
+    q1_p = x8 + x9
+    x33 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    cq3_a_p = ((min(max(x27, -1.0), 1.0)) if (abs(x27) <= 1.0 + (1e-10)) else (math.nan))
+    x34 = (1.0 - cq3_a_p*cq3_a_p)**0.5
+    x35 = 0.04696063880130674*x34
+    x36 = 0.9988967406110469*cq3_a_p
+    x37 = 0.04696063880130674*cq3_a_p
+    x38 = 0.9988967406110469*x34
+    cq3_pp = -x35 - x36
+    x39 = 0.0203*cq3_pp
+    sq3_pp = x37 - x38
+    x40 = cq3_pp*x13 - sq3_pp*x14 + sq3_pp*x23 + sq3_pp*x29 + x13 + x22*x39 + x26*x39
+    x41 = 0.0203*sq3_pp
+    x42 = -cq3_pp*x14 + cq3_pp*x23 + cq3_pp*x29 - sq3_pp*x13 - x22*x41 - x26*x41 + x30
+    q3_pp = x28 + 3.0946147372417103
+    x43 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
+    rq2_pp = (x40*x40 + x42*x42)**0.5
+    cq2_0_pp = (((x40)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
+    sq2_0_pp = (((x42)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
+    cq2_pp = cq2_0_pp
+    x44 = cq2_pp*sq3_pp
+    x45 = cq2_pp*cq3_pp
+    sq2_pp = sq2_0_pp
+    x46 = cq3_pp*sq2_pp
+    x47 = sq2_pp*sq3_pp
+    q2_pp = math.atan2(sq2_pp, cq2_pp)
+    x48 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
+    R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x44 - T[8]*x46 - x24*x47 - x31*x47
+    R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x44 - T[10]*x46 - x25*x47 - x32*x47
+    R_3_p = cq1_p*T[4] - T[0]*sq1_p
+    R_5_p = cq1_p*T[6] - T[2]*sq1_p
+    x49 = R_5_p*R_5_p
+    R_6_pp = T[8]*x45 - T[8]*x47 + x24*x44 + x24*x46 + x31*x44 + x31*x46
+    R_8_pp = T[10]*x45 - T[10]*x47 + x25*x44 + x25*x46 + x32*x44 + x32*x46
+    x50 = R_8_pp*R_8_pp
+    rq4_pp = (R_2_pp*R_2_pp + x49)**0.5
+    cq4_0_pp = (((R_2_pp)/(rq4_pp)) if (rq4_pp != 0.0) else (1.0))
+    sq4_0_pp = (((R_5_p)/(rq4_pp)) if (rq4_pp != 0.0) else (0.0))
+    cq4_ppp = cq4_0_pp
+    sq4_ppp = sq4_0_pp
+    x51 = R_2_pp*cq4_ppp + R_5_p*sq4_ppp
+    x52 = -R_0_pp*sq4_ppp + R_3_p*cq4_ppp
+    q4_ppp = math.atan2(sq4_ppp, cq4_ppp)
+    x53 = ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp))))
+    rq5_ppp = (x50 + x51*x51)**0.5
+    cq5_0_ppp = (((R_8_pp)/(rq5_ppp)) if (rq5_ppp != 0.0) else (1.0))
+    sq5_0_ppp = (((x51)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
+    cq5_ppp = cq5_0_ppp
+    sq5_ppp = sq5_0_ppp
+    x54 = R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp - R_6_pp*sq5_ppp
+    q5_ppp = math.atan2(sq5_ppp, cq5_ppp)
+    x55 = ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp))))
+    rq6_ppp = (x52*x52 + x54*x54)**0.5
+    cq6_0_ppp = (((x54)/(rq6_ppp)) if (rq6_ppp != 0.0) else (1.0))
+    sq6_0_ppp = (((x52)/(rq6_ppp)) if (rq6_ppp != 0.0) else (0.0))
+    cq6_ppp = cq6_0_ppp
+    sq6_ppp = sq6_0_ppp
+    q6_ppp = math.atan2(sq6_ppp, cq6_ppp)
+    x56 = ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))
+    cq1_m = x17 + x19
+    x57 = cq1_m*T[3]
+    x58 = cq1_m*x15
+    x59 = cq1_m*T[0]
+    x60 = cq1_m*T[2]
+    sq1_m = x20 - x21
+    x61 = T[7]*sq1_m
+    x62 = -cq1_m*cq1_m*x10 - sq1_m*sq1_m*x11 - x12 - 5.357415379007653*x57*x61
+    x63 = ((math.acos(min(max(x62, -1.0), 1.0))) if (abs(x62) <= 1.0 + (1e-10)) else (math.nan))
+    x64 = sq1_m*x16
+    x65 = x58 + x64
+    x66 = T[4]*sq1_m
+    x67 = T[6]*sq1_m
+    q1_m = -x8 + x9
+    x68 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    cq3_a_m = ((min(max(x62, -1.0), 1.0)) if (abs(x62) <= 1.0 + (1e-10)) else (math.nan))
+    x69 = (1.0 - cq3_a_m*cq3_a_m)**0.5
+    x70 = 0.04696063880130674*x69
+    x71 = 0.9988967406110469*cq3_a_m
+    x72 = 0.04696063880130674*cq3_a_m
+    x73 = 0.9988967406110469*x69
+    cq3_mp = -x70 - x71
+    x74 = 0.0203*cq3_mp
+    sq3_mp = x72 - x73
+    x75 = cq3_mp*x13 - sq3_mp*x14 + sq3_mp*x58 + sq3_mp*x64 + x13 + x57*x74 + x61*x74
+    x76 = 0.0203*sq3_mp
+    x77 = -cq3_mp*x14 + cq3_mp*x58 + cq3_mp*x64 - sq3_mp*x13 - x57*x76 - x61*x76 + x65
+    q3_mp = x63 + 3.0946147372417103
+    x78 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
+    rq2_mp = (x75*x75 + x77*x77)**0.5
+    cq2_0_mp = (((x75)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
+    sq2_0_mp = (((x77)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
+    cq2_mp = cq2_0_mp
+    x79 = cq2_mp*sq3_mp
+    x80 = cq2_mp*cq3_mp
+    sq2_mp = sq2_0_mp
+    x81 = cq3_mp*sq2_mp
+    x82 = sq2_mp*sq3_mp
+    q2_mp = math.atan2(sq2_mp, cq2_mp)
+    x83 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
+    R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x79 - T[8]*x81 - x59*x82 - x66*x82
+    R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x79 - T[10]*x81 - x60*x82 - x67*x82
+    R_3_m = cq1_m*T[4] - T[0]*sq1_m
+    R_5_m = cq1_m*T[6] - T[2]*sq1_m
+    x84 = R_5_m*R_5_m
+    R_6_mp = T[8]*x80 - T[8]*x82 + x59*x79 + x59*x81 + x66*x79 + x66*x81
+    R_8_mp = T[10]*x80 - T[10]*x82 + x60*x79 + x60*x81 + x67*x79 + x67*x81
+    x85 = R_8_mp*R_8_mp
+    rq4_mp = (R_2_mp*R_2_mp + x84)**0.5
+    cq4_0_mp = (((R_2_mp)/(rq4_mp)) if (rq4_mp != 0.0) else (1.0))
+    sq4_0_mp = (((R_5_m)/(rq4_mp)) if (rq4_mp != 0.0) else (0.0))
+    cq4_mpp = cq4_0_mp
+    sq4_mpp = sq4_0_mp
+    x86 = R_2_mp*cq4_mpp + R_5_m*sq4_mpp
+    x87 = -R_0_mp*sq4_mpp + R_3_m*cq4_mpp
+    q4_mpp = math.atan2(sq4_mpp, cq4_mpp)
+    x88 = ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp))))
+    rq5_mpp = (x85 + x86*x86)**0.5
+    cq5_0_mpp = (((R_8_mp)/(rq5_mpp)) if (rq5_mpp != 0.0) else (1.0))
+    sq5_0_mpp = (((x86)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
+    cq5_mpp = cq5_0_mpp
+    sq5_mpp = sq5_0_mpp
+    x89 = R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp - R_6_mp*sq5_mpp
+    q5_mpp = math.atan2(sq5_mpp, cq5_mpp)
+    x90 = ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp))))
+    rq6_mpp = (x87*x87 + x89*x89)**0.5
+    cq6_0_mpp = (((x89)/(rq6_mpp)) if (rq6_mpp != 0.0) else (1.0))
+    sq6_0_mpp = (((x87)/(rq6_mpp)) if (rq6_mpp != 0.0) else (0.0))
+    cq6_mpp = cq6_0_mpp
+    sq6_mpp = sq6_0_mpp
+    q6_mpp = math.atan2(sq6_mpp, cq6_mpp)
+    x91 = ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))
+    cq3_pm = x35 - x36
+    x92 = 0.0203*cq3_pm
+    sq3_pm = x37 + x38
+    x93 = cq3_pm*x13 - sq3_pm*x14 + sq3_pm*x23 + sq3_pm*x29 + x13 + x22*x92 + x26*x92
+    x94 = 0.0203*sq3_pm
+    x95 = -cq3_pm*x14 + cq3_pm*x23 + cq3_pm*x29 - sq3_pm*x13 - x22*x94 - x26*x94 + x30
+    q3_pm = 3.0946147372417103 - x28
+    x96 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
+    rq2_pm = (x93*x93 + x95*x95)**0.5
+    cq2_0_pm = (((x93)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
+    sq2_0_pm = (((x95)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
+    cq2_pm = cq2_0_pm
+    x97 = cq2_pm*sq3_pm
+    x98 = cq2_pm*cq3_pm
+    sq2_pm = sq2_0_pm
+    x99 = cq3_pm*sq2_pm
+    x100 = sq2_pm*sq3_pm
+    q2_pm = math.atan2(sq2_pm, cq2_pm)
+    x101 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
+    R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x97 - T[8]*x99 - x100*x24 - x100*x31
+    R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x97 - T[10]*x99 - x100*x25 - x100*x32
+    R_6_pm = -T[8]*x100 + T[8]*x98 + x24*x97 + x24*x99 + x31*x97 + x31*x99
+    R_8_pm = -T[10]*x100 + T[10]*x98 + x25*x97 + x25*x99 + x32*x97 + x32*x99
+    x102 = R_8_pm*R_8_pm
+    rq4_pm = (R_2_pm*R_2_pm + x49)**0.5
+    cq4_0_pm = (((R_2_pm)/(rq4_pm)) if (rq4_pm != 0.0) else (1.0))
+    sq4_0_pm = (((R_5_p)/(rq4_pm)) if (rq4_pm != 0.0) else (0.0))
+    cq4_pmp = cq4_0_pm
+    sq4_pmp = sq4_0_pm
+    x103 = R_2_pm*cq4_pmp + R_5_p*sq4_pmp
+    x104 = -R_0_pm*sq4_pmp + R_3_p*cq4_pmp
+    q4_pmp = math.atan2(sq4_pmp, cq4_pmp)
+    x105 = ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp))))
+    rq5_pmp = (x102 + x103*x103)**0.5
+    cq5_0_pmp = (((R_8_pm)/(rq5_pmp)) if (rq5_pmp != 0.0) else (1.0))
+    sq5_0_pmp = (((x103)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
+    cq5_pmp = cq5_0_pmp
+    sq5_pmp = sq5_0_pmp
+    x106 = R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp - R_6_pm*sq5_pmp
+    q5_pmp = math.atan2(sq5_pmp, cq5_pmp)
+    x107 = ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp))))
+    rq6_pmp = (x104*x104 + x106*x106)**0.5
+    cq6_0_pmp = (((x106)/(rq6_pmp)) if (rq6_pmp != 0.0) else (1.0))
+    sq6_0_pmp = (((x104)/(rq6_pmp)) if (rq6_pmp != 0.0) else (0.0))
+    cq6_pmp = cq6_0_pmp
+    sq6_pmp = sq6_0_pmp
+    q6_pmp = math.atan2(sq6_pmp, cq6_pmp)
+    x108 = ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))
+    cq3_mm = x70 - x71
+    x109 = 0.0203*cq3_mm
+    sq3_mm = x72 + x73
+    x110 = cq3_mm*x13 - sq3_mm*x14 + sq3_mm*x58 + sq3_mm*x64 + x109*x57 + x109*x61 + x13
+    x111 = 0.0203*sq3_mm
+    x112 = -cq3_mm*x14 + cq3_mm*x58 + cq3_mm*x64 - sq3_mm*x13 - x111*x57 - x111*x61 + x65
+    q3_mm = 3.0946147372417103 - x63
+    x113 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
+    rq2_mm = (x110*x110 + x112*x112)**0.5
+    cq2_0_mm = (((x110)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
+    sq2_0_mm = (((x112)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
+    cq2_mm = cq2_0_mm
+    x114 = cq2_mm*sq3_mm
+    x115 = cq2_mm*cq3_mm
+    sq2_mm = sq2_0_mm
+    x116 = cq3_mm*sq2_mm
+    x117 = sq2_mm*sq3_mm
+    q2_mm = math.atan2(sq2_mm, cq2_mm)
+    x118 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
+    R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x114 - T[8]*x116 - x117*x59 - x117*x66
+    R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x114 - T[10]*x116 - x117*x60 - x117*x67
+    R_6_mm = T[8]*x115 - T[8]*x117 + x114*x59 + x114*x66 + x116*x59 + x116*x66
+    R_8_mm = T[10]*x115 - T[10]*x117 + x114*x60 + x114*x67 + x116*x60 + x116*x67
+    x119 = R_8_mm*R_8_mm
+    rq4_mm = (R_2_mm*R_2_mm + x84)**0.5
+    cq4_0_mm = (((R_2_mm)/(rq4_mm)) if (rq4_mm != 0.0) else (1.0))
+    sq4_0_mm = (((R_5_m)/(rq4_mm)) if (rq4_mm != 0.0) else (0.0))
+    cq4_mmp = cq4_0_mm
+    sq4_mmp = sq4_0_mm
+    x120 = R_2_mm*cq4_mmp + R_5_m*sq4_mmp
+    x121 = -R_0_mm*sq4_mmp + R_3_m*cq4_mmp
+    q4_mmp = math.atan2(sq4_mmp, cq4_mmp)
+    x122 = ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp))))
+    rq5_mmp = (x119 + x120*x120)**0.5
+    cq5_0_mmp = (((R_8_mm)/(rq5_mmp)) if (rq5_mmp != 0.0) else (1.0))
+    sq5_0_mmp = (((x120)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
+    cq5_mmp = cq5_0_mmp
+    sq5_mmp = sq5_0_mmp
+    x123 = R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp - R_6_mm*sq5_mmp
+    q5_mmp = math.atan2(sq5_mmp, cq5_mmp)
+    x124 = ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp))))
+    rq6_mmp = (x121*x121 + x123*x123)**0.5
+    cq6_0_mmp = (((x123)/(rq6_mmp)) if (rq6_mmp != 0.0) else (1.0))
+    sq6_0_mmp = (((x121)/(rq6_mmp)) if (rq6_mmp != 0.0) else (0.0))
+    cq6_mmp = cq6_0_mmp
+    sq6_mmp = sq6_0_mmp
+    q6_mmp = math.atan2(sq6_mmp, cq6_mmp)
+    x125 = ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))
     q = [
-        [x23, x35, x28, ((q4_mpm - 6.283185307179586) if (q4_mpm > 3.141592653589793) else (((q4_mpm + 6.283185307179586) if (q4_mpm <= -3.141592653589793) else (q4_mpm)))), ((q5_mpm - 6.283185307179586) if (q5_mpm > 3.141592653589793) else (((q5_mpm + 6.283185307179586) if (q5_mpm <= -3.141592653589793) else (q5_mpm)))), ((q6_mpm - 6.283185307179586) if (q6_mpm > 3.141592653589793) else (((q6_mpm + 6.283185307179586) if (q6_mpm <= -3.141592653589793) else (q6_mpm))))],
-        [x52, x64, x57, ((q4_pmm - 6.283185307179586) if (q4_pmm > 3.141592653589793) else (((q4_pmm + 6.283185307179586) if (q4_pmm <= -3.141592653589793) else (q4_pmm)))), ((q5_pmm - 6.283185307179586) if (q5_pmm > 3.141592653589793) else (((q5_pmm + 6.283185307179586) if (q5_pmm <= -3.141592653589793) else (q5_pmm)))), ((q6_pmm - 6.283185307179586) if (q6_pmm > 3.141592653589793) else (((q6_pmm + 6.283185307179586) if (q6_pmm <= -3.141592653589793) else (q6_pmm))))],
-        [x23, x80, x73, ((q4_mmm - 6.283185307179586) if (q4_mmm > 3.141592653589793) else (((q4_mmm + 6.283185307179586) if (q4_mmm <= -3.141592653589793) else (q4_mmm)))), ((q5_mmm - 6.283185307179586) if (q5_mmm > 3.141592653589793) else (((q5_mmm + 6.283185307179586) if (q5_mmm <= -3.141592653589793) else (q5_mmm)))), ((q6_mmm - 6.283185307179586) if (q6_mmm > 3.141592653589793) else (((q6_mmm + 6.283185307179586) if (q6_mmm <= -3.141592653589793) else (q6_mmm))))],
-        [x52, x96, x89, ((q4_ppm - 6.283185307179586) if (q4_ppm > 3.141592653589793) else (((q4_ppm + 6.283185307179586) if (q4_ppm <= -3.141592653589793) else (q4_ppm)))), ((q5_ppm - 6.283185307179586) if (q5_ppm > 3.141592653589793) else (((q5_ppm + 6.283185307179586) if (q5_ppm <= -3.141592653589793) else (q5_ppm)))), ((q6_ppm - 6.283185307179586) if (q6_ppm > 3.141592653589793) else (((q6_ppm + 6.283185307179586) if (q6_ppm <= -3.141592653589793) else (q6_ppm))))],
-        [x23, x35, x28, ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp)))), ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp)))), ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))],
-        [x52, x64, x57, ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp)))), ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp)))), ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))],
-        [x23, x80, x73, ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp)))), ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp)))), ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))],
-        [x52, x96, x89, ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp)))), ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp)))), ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))],
+        [x68, x83, x78, ((x88 + 3.141592653589793 - 6.283185307179586) if (x88 + 3.141592653589793 > 3.141592653589793) else (((x88 + 3.141592653589793 + 6.283185307179586) if (x88 + 3.141592653589793 <= -3.141592653589793) else (x88 + 3.141592653589793)))), -x90, ((x91 + 3.141592653589793 - 6.283185307179586) if (x91 + 3.141592653589793 > 3.141592653589793) else (((x91 + 3.141592653589793 + 6.283185307179586) if (x91 + 3.141592653589793 <= -3.141592653589793) else (x91 + 3.141592653589793))))],
+        [x33, x101, x96, ((x105 + 3.141592653589793 - 6.283185307179586) if (x105 + 3.141592653589793 > 3.141592653589793) else (((x105 + 3.141592653589793 + 6.283185307179586) if (x105 + 3.141592653589793 <= -3.141592653589793) else (x105 + 3.141592653589793)))), -x107, ((x108 + 3.141592653589793 - 6.283185307179586) if (x108 + 3.141592653589793 > 3.141592653589793) else (((x108 + 3.141592653589793 + 6.283185307179586) if (x108 + 3.141592653589793 <= -3.141592653589793) else (x108 + 3.141592653589793))))],
+        [x68, x118, x113, ((x122 + 3.141592653589793 - 6.283185307179586) if (x122 + 3.141592653589793 > 3.141592653589793) else (((x122 + 3.141592653589793 + 6.283185307179586) if (x122 + 3.141592653589793 <= -3.141592653589793) else (x122 + 3.141592653589793)))), -x124, ((x125 + 3.141592653589793 - 6.283185307179586) if (x125 + 3.141592653589793 > 3.141592653589793) else (((x125 + 3.141592653589793 + 6.283185307179586) if (x125 + 3.141592653589793 <= -3.141592653589793) else (x125 + 3.141592653589793))))],
+        [x33, x48, x43, ((x53 + 3.141592653589793 - 6.283185307179586) if (x53 + 3.141592653589793 > 3.141592653589793) else (((x53 + 3.141592653589793 + 6.283185307179586) if (x53 + 3.141592653589793 <= -3.141592653589793) else (x53 + 3.141592653589793)))), -x55, ((x56 + 3.141592653589793 - 6.283185307179586) if (x56 + 3.141592653589793 > 3.141592653589793) else (((x56 + 3.141592653589793 + 6.283185307179586) if (x56 + 3.141592653589793 <= -3.141592653589793) else (x56 + 3.141592653589793))))],
+        [x68, x83, x78, x88, x90, x91],
+        [x33, x101, x96, x105, x107, x108],
+        [x68, x118, x113, x122, x124, x125],
+        [x33, x48, x43, x53, x55, x56],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -344,222 +440,318 @@ def ikine_batch(targets):
     valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
     T = targets.T
     with numpy.errstate(all="ignore"):
-        x0 = numpy.arctan2(-1.0*T[3], 1.0*T[7])
-        x1 = T[3]*T[3]
-        x2 = T[7]*T[7]
-        x3 = numpy.where(numpy.abs(-0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(-0.15/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0)), numpy.nan)
-        x4 = 2.6787076895038266*x1
-        x5 = 2.6787076895038266*x2
-        x6 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
-        x7 = 0.0203*T[11]
-        x8 = 0.4318*T[11]
-        x9 = 0.4318*T[3]
-        x10 = 0.4318*T[7]
-        q1_m = x0 - x3
-        x11 = numpy.cos(q1_m)
-        x12 = numpy.sin(q1_m)
-        x13 = T[3]*x11
-        x14 = T[7]*x12
-        x15 = numpy.where(numpy.abs(-x11*x11*x4 - x12*x12*x5 - 5.357415379007653*x13*x14 - x6) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(-x11*x11*x4 - x12*x12*x5 - 5.357415379007653*x13*x14 - x6, -1.0), 1.0)), numpy.nan)
-        x16 = -0.4318*T[3]*x11 - 0.4318*T[7]*x12
-        x17 = x11*x9
-        x18 = x10*x12
-        x19 = T[0]*x11
-        x20 = T[4]*x12
-        x21 = T[2]*x11
-        x22 = T[6]*x12
-        x23 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        q3_mp = x15 + 3.0946147372417103
-        x24 = numpy.cos(q3_mp)
-        x25 = numpy.sin(q3_mp)
-        x26 = 0.0203*x25
-        x27 = 0.0203*x24
-        x28 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
-        q2_mp = numpy.arctan2(0.4318*T[3]*x11*x24 + 0.4318*T[7]*x12*x24 - x13*x26 - x14*x26 - x16 - x24*x7 - x25*x8, x13*x27 + x14*x27 + x17*x25 + x18*x25 + x24*x8 - x25*x7 + x8)
-        x29 = numpy.cos(q2_mp)
-        x30 = x25*x29
-        x31 = numpy.sin(q2_mp)
-        x32 = x24*x31
-        x33 = x25*x31
-        x34 = x24*x29
-        x35 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
-        R_0_mp = T[0]*x11*x24*x29 + T[4]*x12*x24*x29 - T[8]*x30 - T[8]*x32 - x19*x33 - x20*x33
-        R_2_mp = T[2]*x11*x24*x29 + T[6]*x12*x24*x29 - T[10]*x30 - T[10]*x32 - x21*x33 - x22*x33
-        R_3_m = -T[0]*x12 + T[4]*x11
-        R_5_m = -T[2]*x12 + T[6]*x11
-        x36 = numpy.arctan2(R_5_m, R_2_mp)
-        R_6_mp = -T[8]*x33 + T[8]*x34 + x19*x30 + x19*x32 + x20*x30 + x20*x32
-        R_8_mp = -T[10]*x33 + T[10]*x34 + x21*x30 + x21*x32 + x22*x30 + x22*x32
-        q4_mpm = x36 - 3.141592653589793
-        x37 = numpy.cos(q4_mpm)
-        x38 = numpy.sin(q4_mpm)
-        q5_mpm = numpy.arctan2(R_2_mp*x37 + R_5_m*x38, R_8_mp)
-        x39 = numpy.cos(q5_mpm)
-        q6_mpm = numpy.arctan2(-R_0_mp*x38 + R_3_m*x37, R_0_mp*x37*x39 + R_3_m*x38*x39 - R_6_mp*numpy.sin(q5_mpm))
-        q1_p = x0 + x3
-        x40 = numpy.cos(q1_p)
-        x41 = numpy.sin(q1_p)
-        x42 = T[3]*x40
-        x43 = T[7]*x41
-        x44 = numpy.where(numpy.abs(-x4*x40*x40 - x41*x41*x5 - 5.357415379007653*x42*x43 - x6) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(-x4*x40*x40 - x41*x41*x5 - 5.357415379007653*x42*x43 - x6, -1.0), 1.0)), numpy.nan)
-        x45 = -0.4318*T[3]*x40 - 0.4318*T[7]*x41
-        x46 = x40*x9
-        x47 = x10*x41
-        x48 = T[0]*x40
-        x49 = T[4]*x41
-        x50 = T[2]*x40
-        x51 = T[6]*x41
-        x52 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
-        q3_pm = 3.0946147372417103 - x44
-        x53 = numpy.cos(q3_pm)
-        x54 = numpy.sin(q3_pm)
-        x55 = 0.0203*x54
-        x56 = 0.0203*x53
-        x57 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
-        q2_pm = numpy.arctan2(0.4318*T[3]*x40*x53 + 0.4318*T[7]*x41*x53 - x42*x55 - x43*x55 - x45 - x53*x7 - x54*x8, x42*x56 + x43*x56 + x46*x54 + x47*x54 + x53*x8 - x54*x7 + x8)
-        x58 = numpy.cos(q2_pm)
-        x59 = x54*x58
-        x60 = numpy.sin(q2_pm)
-        x61 = x53*x60
-        x62 = x54*x60
-        x63 = x53*x58
-        x64 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
-        R_0_pm = T[0]*x40*x53*x58 + T[4]*x41*x53*x58 - T[8]*x59 - T[8]*x61 - x48*x62 - x49*x62
-        R_2_pm = T[2]*x40*x53*x58 + T[6]*x41*x53*x58 - T[10]*x59 - T[10]*x61 - x50*x62 - x51*x62
-        R_3_p = -T[0]*x41 + T[4]*x40
-        R_5_p = -T[2]*x41 + T[6]*x40
-        x65 = numpy.arctan2(R_5_p, R_2_pm)
-        R_6_pm = -T[8]*x62 + T[8]*x63 + x48*x59 + x48*x61 + x49*x59 + x49*x61
-        R_8_pm = -T[10]*x62 + T[10]*x63 + x50*x59 + x50*x61 + x51*x59 + x51*x61
-        q4_pmm = x65 - 3.141592653589793
-        x66 = numpy.cos(q4_pmm)
-        x67 = numpy.sin(q4_pmm)
-        q5_pmm = numpy.arctan2(R_2_pm*x66 + R_5_p*x67, R_8_pm)
-        x68 = numpy.cos(q5_pmm)
-        q6_pmm = numpy.arctan2(-R_0_pm*x67 + R_3_p*x66, R_0_pm*x66*x68 + R_3_p*x67*x68 - R_6_pm*numpy.sin(q5_pmm))
-        q3_mm = 3.0946147372417103 - x15
-        x69 = numpy.cos(q3_mm)
-        x70 = numpy.sin(q3_mm)
-        x71 = 0.0203*x70
-        x72 = 0.0203*x69
-        x73 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
-        q2_mm = numpy.arctan2(0.4318*T[3]*x11*x69 + 0.4318*T[7]*x12*x69 - x13*x71 - x14*x71 - x16 - x69*x7 - x70*x8, x13*x72 + x14*x72 + x17*x70 + x18*x70 + x69*x8 - x7*x70 + x8)
-        x74 = numpy.cos(q2_mm)
-        x75 = x70*x74
-        x76 = numpy.sin(q2_mm)
-        x77 = x69*x76
-        x78 = x70*x76
-        x79 = x69*x74
-        x80 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
-        R_0_mm = T[0]*x11*x69*x74 + T[4]*x12*x69*x74 - T[8]*x75 - T[8]*x77 - x19*x78 - x20*x78
-        R_2_mm = T[2]*x11*x69*x74 + T[6]*x12*x69*x74 - T[10]*x75 - T[10]*x77 - x21*x78 - x22*x78
-        x81 = numpy.arctan2(R_5_m, R_2_mm)
-        R_6_mm = -T[8]*x78 + T[8]*x79 + x19*x75 + x19*x77 + x20*x75 + x20*x77
-        R_8_mm = -T[10]*x78 + T[10]*x79 + x21*x75 + x21*x77 + x22*x75 + x22*x77
-        q4_mmm = x81 - 3.141592653589793
-        x82 = numpy.cos(q4_mmm)
-        x83 = numpy.sin(q4_mmm)
-        q5_mmm = numpy.arctan2(R_2_mm*x82 + R_5_m*x83, R_8_mm)
-        x84 = numpy.cos(q5_mmm)
-        q6_mmm = numpy.arctan2(-R_0_mm*x83 + R_3_m*x82, R_0_mm*x82*x84 + R_3_m*x83*x84 - R_6_mm*numpy.sin(q5_mmm))
-        q3_pp = x44 + 3.0946147372417103
-        x85 = numpy.cos(q3_pp)
-        x86 = numpy.sin(q3_pp)
-        x87 = 0.0203*x86
-        x88 = 0.0203*x85
-        x89 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
-        q2_pp = numpy.arctan2(0.4318*T[3]*x40*x85 + 0.4318*T[7]*x41*x85 - x42*x87 - x43*x87 - x45 - x7*x85 - x8*x86, x42*x88 + x43*x88 + x46*x86 + x47*x86 - x7*x86 + x8*x85 + x8)
-        x90 = numpy.cos(q2_pp)
-        x91 = x86*x90
-        x92 = numpy.sin(q2_pp)
-        x93 = x85*x92
-        x94 = x86*x92
-        x95 = x85*x90
-        x96 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
-        R_0_pp = T[0]*x40*x85*x90 + T[4]*x41*x85*x90 - T[8]*x91 - T[8]*x93 - x48*x94 - x49*x94
-        R_2_pp = T[2]*x40*x85*x90 + T[6]*x41*x85*x90 - T[10]*x91 - T[10]*x93 - x50*x94 - x51*x94
-        x97 = numpy.arctan2(R_5_p, R_2_pp)
-        R_6_pp = -T[8]*x94 + T[8]*x95 + x48*x91 + x48*x93 + x49*x91 + x49*x93
-        R_8_pp = -T[10]*x94 + T[10]*x95 + x50*x91 + x50*x93 + x51*x91 + x51*x93
-        q4_ppm = x97 - 3.141592653589793
-        x98 = numpy.cos(q4_ppm)
-        x99 = numpy.sin(q4_ppm)
-        q5_ppm = numpy.arctan2(R_2_pp*x98 + R_5_p*x99, R_8_pp)
-        x100 = numpy.cos(q5_ppm)
-        q6_ppm = numpy.arctan2(-R_0_pp*x99 + R_3_p*x98, R_0_pp*x100*x98 + R_3_p*x100*x99 - R_6_pp*numpy.sin(q5_ppm))
-        q4_mpp = x36
-        x101 = numpy.cos(q4_mpp)
-        x102 = numpy.sin(q4_mpp)
-        q5_mpp = numpy.arctan2(R_2_mp*x101 + R_5_m*x102, R_8_mp)
-        x103 = numpy.cos(q5_mpp)
-        q6_mpp = numpy.arctan2(-R_0_mp*x102 + R_3_m*x101, R_0_mp*x101*x103 + R_3_m*x102*x103 - R_6_mp*numpy.sin(q5_mpp))
-        q4_pmp = x65
-        x104 = numpy.cos(q4_pmp)
-        x105 = numpy.sin(q4_pmp)
-        q5_pmp = numpy.arctan2(R_2_pm*x104 + R_5_p*x105, R_8_pm)
-        x106 = numpy.cos(q5_pmp)
-        q6_pmp = numpy.arctan2(-R_0_pm*x105 + R_3_p*x104, R_0_pm*x104*x106 + R_3_p*x105*x106 - R_6_pm*numpy.sin(q5_pmp))
-        q4_mmp = x81
-        x107 = numpy.cos(q4_mmp)
-        x108 = numpy.sin(q4_mmp)
-        q5_mmp = numpy.arctan2(R_2_mm*x107 + R_5_m*x108, R_8_mm)
-        x109 = numpy.cos(q5_mmp)
-        q6_mmp = numpy.arctan2(-R_0_mm*x108 + R_3_m*x107, R_0_mm*x107*x109 + R_3_m*x108*x109 - R_6_mm*numpy.sin(q5_mmp))
-        q4_ppp = x97
-        x110 = numpy.cos(q4_ppp)
-        x111 = numpy.sin(q4_ppp)
-        q5_ppp = numpy.arctan2(R_2_pp*x110 + R_5_p*x111, R_8_pp)
-        x112 = numpy.cos(q5_ppp)
-        q6_ppp = numpy.arctan2(-R_0_pp*x111 + R_3_p*x110, R_0_pp*x110*x112 + R_3_p*x111*x112 - R_6_pp*numpy.sin(q5_ppp))
+        x0 = T[3]*T[3]
+        x1 = T[7]*T[7]
+        x2 = (1.0*x0 + 1.0*x1)**0.5
+        x3 = -0.15/(x2 + 1e-300)
+        x4 = 1.0*T[7]
+        x5 = numpy.where(x2 != 0.0, (x4)/(x2), 1.0)
+        x6 = -1.0*T[3]
+        x7 = numpy.where(x2 != 0.0, (x6)/(x2), 0.0)
+        x8 = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x3, -1.0), 1.0)), numpy.nan)
+        x9 = numpy.arctan2(x6, x4)
+        x10 = 2.6787076895038266*x0
+        x11 = 2.6787076895038266*x1
+        x12 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
+        x13 = 0.4318*T[11]
+        x14 = 0.0203*T[11]
+        x15 = 0.4318*T[3]
+        x16 = 0.4318*T[7]
+        cq1_a = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x3, -1.0), 1.0), numpy.nan)
+        x17 = cq1_a*x5
+        x18 = (1.0 - cq1_a*cq1_a)**0.5
+        x19 = x18*x7
+        x20 = cq1_a*x7
+        x21 = x18*x5
+        cq1_p = x17 - x19
+        x22 = cq1_p*T[3]
+        x23 = cq1_p*x15
+        x24 = cq1_p*T[0]
+        x25 = cq1_p*T[2]
+        sq1_p = x20 + x21
+        x26 = T[7]*sq1_p
+        x27 = -cq1_p*cq1_p*x10 - sq1_p*sq1_p*x11 - x12 - 5.357415379007653*x22*x26
+        x28 = numpy.where(numpy.abs(x27) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x27, -1.0), 1.0)), numpy.nan)
+        x29 = sq1_p*x16
+        x30 = x23 + x29
+        x31 = T[4]*sq1_p
+        x32 = T[6]*sq1_p
+        q1_p = x8 + x9
+        x33 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        cq3_a_p = numpy.where(numpy.abs(x27) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x27, -1.0), 1.0), numpy.nan)
+        x34 = (1.0 - cq3_a_p*cq3_a_p)**0.5
+        x35 = 0.04696063880130674*x34
+        x36 = 0.9988967406110469*cq3_a_p
+        x37 = 0.04696063880130674*cq3_a_p
+        x38 = 0.9988967406110469*x34
+        cq3_pp = -x35 - x36
+        x39 = 0.0203*cq3_pp
+        sq3_pp = x37 - x38
+        x40 = cq3_pp*x13 - sq3_pp*x14 + sq3_pp*x23 + sq3_pp*x29 + x13 + x22*x39 + x26*x39
+        x41 = 0.0203*sq3_pp
+        x42 = -cq3_pp*x14 + cq3_pp*x23 + cq3_pp*x29 - sq3_pp*x13 - x22*x41 - x26*x41 + x30
+        q3_pp = x28 + 3.0946147372417103
+        x43 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
+        rq2_pp = (x40*x40 + x42*x42)**0.5
+        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x40)/(rq2_pp), 1.0)
+        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x42)/(rq2_pp), 0.0)
+        cq2_pp = cq2_0_pp
+        x44 = cq2_pp*sq3_pp
+        x45 = cq2_pp*cq3_pp
+        sq2_pp = sq2_0_pp
+        x46 = cq3_pp*sq2_pp
+        x47 = sq2_pp*sq3_pp
+        q2_pp = numpy.arctan2(sq2_pp, cq2_pp)
+        x48 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
+        R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x44 - T[8]*x46 - x24*x47 - x31*x47
+        R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x44 - T[10]*x46 - x25*x47 - x32*x47
+        R_3_p = cq1_p*T[4] - T[0]*sq1_p
+        R_5_p = cq1_p*T[6] - T[2]*sq1_p
+        x49 = R_5_p*R_5_p
+        R_6_pp = T[8]*x45 - T[8]*x47 + x24*x44 + x24*x46 + x31*x44 + x31*x46
+        R_8_pp = T[10]*x45 - T[10]*x47 + x25*x44 + x25*x46 + x32*x44 + x32*x46
+        x50 = R_8_pp*R_8_pp
+        rq4_pp = (R_2_pp*R_2_pp + x49)**0.5
+        cq4_0_pp = numpy.where(rq4_pp != 0.0, (R_2_pp)/(rq4_pp), 1.0)
+        sq4_0_pp = numpy.where(rq4_pp != 0.0, (R_5_p)/(rq4_pp), 0.0)
+        cq4_ppp = cq4_0_pp
+        sq4_ppp = sq4_0_pp
+        x51 = R_2_pp*cq4_ppp + R_5_p*sq4_ppp
+        x52 = -R_0_pp*sq4_ppp + R_3_p*cq4_ppp
+        q4_ppp = numpy.arctan2(sq4_ppp, cq4_ppp)
+        x53 = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
+        rq5_ppp = (x50 + x51*x51)**0.5
+        cq5_0_ppp = numpy.where(rq5_ppp != 0.0, (R_8_pp)/(rq5_ppp), 1.0)
+        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x51)/(rq5_ppp), 0.0)
+        cq5_ppp = cq5_0_ppp
+        sq5_ppp = sq5_0_ppp
+        x54 = R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp - R_6_pp*sq5_ppp
+        q5_ppp = numpy.arctan2(sq5_ppp, cq5_ppp)
+        x55 = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
+        rq6_ppp = (x52*x52 + x54*x54)**0.5
+        cq6_0_ppp = numpy.where(rq6_ppp != 0.0, (x54)/(rq6_ppp), 1.0)
+        sq6_0_ppp = numpy.where(rq6_ppp != 0.0, (x52)/(rq6_ppp), 0.0)
+        cq6_ppp = cq6_0_ppp
+        sq6_ppp = sq6_0_ppp
+        q6_ppp = numpy.arctan2(sq6_ppp, cq6_ppp)
+        x56 = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
+        cq1_m = x17 + x19
+        x57 = cq1_m*T[3]
+        x58 = cq1_m*x15
+        x59 = cq1_m*T[0]
+        x60 = cq1_m*T[2]
+        sq1_m = x20 - x21
+        x61 = T[7]*sq1_m
+        x62 = -cq1_m*cq1_m*x10 - sq1_m*sq1_m*x11 - x12 - 5.357415379007653*x57*x61
+        x63 = numpy.where(numpy.abs(x62) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x62, -1.0), 1.0)), numpy.nan)
+        x64 = sq1_m*x16
+        x65 = x58 + x64
+        x66 = T[4]*sq1_m
+        x67 = T[6]*sq1_m
+        q1_m = -x8 + x9
+        x68 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        cq3_a_m = numpy.where(numpy.abs(x62) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x62, -1.0), 1.0), numpy.nan)
+        x69 = (1.0 - cq3_a_m*cq3_a_m)**0.5
+        x70 = 0.04696063880130674*x69
+        x71 = 0.9988967406110469*cq3_a_m
+        x72 = 0.04696063880130674*cq3_a_m
+        x73 = 0.9988967406110469*x69
+        cq3_mp = -x70 - x71
+        x74 = 0.0203*cq3_mp
+        sq3_mp = x72 - x73
+        x75 = cq3_mp*x13 - sq3_mp*x14 + sq3_mp*x58 + sq3_mp*x64 + x13 + x57*x74 + x61*x74
+        x76 = 0.0203*sq3_mp
+        x77 = -cq3_mp*x14 + cq3_mp*x58 + cq3_mp*x64 - sq3_mp*x13 - x57*x76 - x61*x76 + x65
+        q3_mp = x63 + 3.0946147372417103
+        x78 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        rq2_mp = (x75*x75 + x77*x77)**0.5
+        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x75)/(rq2_mp), 1.0)
+        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x77)/(rq2_mp), 0.0)
+        cq2_mp = cq2_0_mp
+        x79 = cq2_mp*sq3_mp
+        x80 = cq2_mp*cq3_mp
+        sq2_mp = sq2_0_mp
+        x81 = cq3_mp*sq2_mp
+        x82 = sq2_mp*sq3_mp
+        q2_mp = numpy.arctan2(sq2_mp, cq2_mp)
+        x83 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
+        R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x79 - T[8]*x81 - x59*x82 - x66*x82
+        R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x79 - T[10]*x81 - x60*x82 - x67*x82
+        R_3_m = cq1_m*T[4] - T[0]*sq1_m
+        R_5_m = cq1_m*T[6] - T[2]*sq1_m
+        x84 = R_5_m*R_5_m
+        R_6_mp = T[8]*x80 - T[8]*x82 + x59*x79 + x59*x81 + x66*x79 + x66*x81
+        R_8_mp = T[10]*x80 - T[10]*x82 + x60*x79 + x60*x81 + x67*x79 + x67*x81
+        x85 = R_8_mp*R_8_mp
+        rq4_mp = (R_2_mp*R_2_mp + x84)**0.5
+        cq4_0_mp = numpy.where(rq4_mp != 0.0, (R_2_mp)/(rq4_mp), 1.0)
+        sq4_0_mp = numpy.where(rq4_mp != 0.0, (R_5_m)/(rq4_mp), 0.0)
+        cq4_mpp = cq4_0_mp
+        sq4_mpp = sq4_0_mp
+        x86 = R_2_mp*cq4_mpp + R_5_m*sq4_mpp
+        x87 = -R_0_mp*sq4_mpp + R_3_m*cq4_mpp
+        q4_mpp = numpy.arctan2(sq4_mpp, cq4_mpp)
+        x88 = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
+        rq5_mpp = (x85 + x86*x86)**0.5
+        cq5_0_mpp = numpy.where(rq5_mpp != 0.0, (R_8_mp)/(rq5_mpp), 1.0)
+        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x86)/(rq5_mpp), 0.0)
+        cq5_mpp = cq5_0_mpp
+        sq5_mpp = sq5_0_mpp
+        x89 = R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp - R_6_mp*sq5_mpp
+        q5_mpp = numpy.arctan2(sq5_mpp, cq5_mpp)
+        x90 = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
+        rq6_mpp = (x87*x87 + x89*x89)**0.5
+        cq6_0_mpp = numpy.where(rq6_mpp != 0.0, (x89)/(rq6_mpp), 1.0)
+        sq6_0_mpp = numpy.where(rq6_mpp != 0.0, (x87)/(rq6_mpp), 0.0)
+        cq6_mpp = cq6_0_mpp
+        sq6_mpp = sq6_0_mpp
+        q6_mpp = numpy.arctan2(sq6_mpp, cq6_mpp)
+        x91 = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
+        cq3_pm = x35 - x36
+        x92 = 0.0203*cq3_pm
+        sq3_pm = x37 + x38
+        x93 = cq3_pm*x13 - sq3_pm*x14 + sq3_pm*x23 + sq3_pm*x29 + x13 + x22*x92 + x26*x92
+        x94 = 0.0203*sq3_pm
+        x95 = -cq3_pm*x14 + cq3_pm*x23 + cq3_pm*x29 - sq3_pm*x13 - x22*x94 - x26*x94 + x30
+        q3_pm = 3.0946147372417103 - x28
+        x96 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        rq2_pm = (x93*x93 + x95*x95)**0.5
+        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x93)/(rq2_pm), 1.0)
+        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x95)/(rq2_pm), 0.0)
+        cq2_pm = cq2_0_pm
+        x97 = cq2_pm*sq3_pm
+        x98 = cq2_pm*cq3_pm
+        sq2_pm = sq2_0_pm
+        x99 = cq3_pm*sq2_pm
+        x100 = sq2_pm*sq3_pm
+        q2_pm = numpy.arctan2(sq2_pm, cq2_pm)
+        x101 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
+        R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x97 - T[8]*x99 - x100*x24 - x100*x31
+        R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x97 - T[10]*x99 - x100*x25 - x100*x32
+        R_6_pm = -T[8]*x100 + T[8]*x98 + x24*x97 + x24*x99 + x31*x97 + x31*x99
+        R_8_pm = -T[10]*x100 + T[10]*x98 + x25*x97 + x25*x99 + x32*x97 + x32*x99
+        x102 = R_8_pm*R_8_pm
+        rq4_pm = (R_2_pm*R_2_pm + x49)**0.5
+        cq4_0_pm = numpy.where(rq4_pm != 0.0, (R_2_pm)/(rq4_pm), 1.0)
+        sq4_0_pm = numpy.where(rq4_pm != 0.0, (R_5_p)/(rq4_pm), 0.0)
+        cq4_pmp = cq4_0_pm
+        sq4_pmp = sq4_0_pm
+        x103 = R_2_pm*cq4_pmp + R_5_p*sq4_pmp
+        x104 = -R_0_pm*sq4_pmp + R_3_p*cq4_pmp
+        q4_pmp = numpy.arctan2(sq4_pmp, cq4_pmp)
+        x105 = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
+        rq5_pmp = (x102 + x103*x103)**0.5
+        cq5_0_pmp = numpy.where(rq5_pmp != 0.0, (R_8_pm)/(rq5_pmp), 1.0)
+        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x103)/(rq5_pmp), 0.0)
+        cq5_pmp = cq5_0_pmp
+        sq5_pmp = sq5_0_pmp
+        x106 = R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp - R_6_pm*sq5_pmp
+        q5_pmp = numpy.arctan2(sq5_pmp, cq5_pmp)
+        x107 = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
+        rq6_pmp = (x104*x104 + x106*x106)**0.5
+        cq6_0_pmp = numpy.where(rq6_pmp != 0.0, (x106)/(rq6_pmp), 1.0)
+        sq6_0_pmp = numpy.where(rq6_pmp != 0.0, (x104)/(rq6_pmp), 0.0)
+        cq6_pmp = cq6_0_pmp
+        sq6_pmp = sq6_0_pmp
+        q6_pmp = numpy.arctan2(sq6_pmp, cq6_pmp)
+        x108 = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
+        cq3_mm = x70 - x71
+        x109 = 0.0203*cq3_mm
+        sq3_mm = x72 + x73
+        x110 = cq3_mm*x13 - sq3_mm*x14 + sq3_mm*x58 + sq3_mm*x64 + x109*x57 + x109*x61 + x13
+        x111 = 0.0203*sq3_mm
+        x112 = -cq3_mm*x14 + cq3_mm*x58 + cq3_mm*x64 - sq3_mm*x13 - x111*x57 - x111*x61 + x65
+        q3_mm = 3.0946147372417103 - x63
+        x113 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        rq2_mm = (x110*x110 + x112*x112)**0.5
+        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x110)/(rq2_mm), 1.0)
+        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x112)/(rq2_mm), 0.0)
+        cq2_mm = cq2_0_mm
+        x114 = cq2_mm*sq3_mm
+        x115 = cq2_mm*cq3_mm
+        sq2_mm = sq2_0_mm
+        x116 = cq3_mm*sq2_mm
+        x117 = sq2_mm*sq3_mm
+        q2_mm = numpy.arctan2(sq2_mm, cq2_mm)
+        x118 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
+        R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x114 - T[8]*x116 - x117*x59 - x117*x66
+        R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x114 - T[10]*x116 - x117*x60 - x117*x67
+        R_6_mm = T[8]*x115 - T[8]*x117 + x114*x59 + x114*x66 + x116*x59 + x116*x66
+        R_8_mm = T[10]*x115 - T[10]*x117 + x114*x60 + x114*x67 + x116*x60 + x116*x67
+        x119 = R_8_mm*R_8_mm
+        rq4_mm = (R_2_mm*R_2_mm + x84)**0.5
+        cq4_0_mm = numpy.where(rq4_mm != 0.0, (R_2_mm)/(rq4_mm), 1.0)
+        sq4_0_mm = numpy.where(rq4_mm != 0.0, (R_5_m)/(rq4_mm), 0.0)
+        cq4_mmp = cq4_0_mm
+        sq4_mmp = sq4_0_mm
+        x120 = R_2_mm*cq4_mmp + R_5_m*sq4_mmp
+        x121 = -R_0_mm*sq4_mmp + R_3_m*cq4_mmp
+        q4_mmp = numpy.arctan2(sq4_mmp, cq4_mmp)
+        x122 = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
+        rq5_mmp = (x119 + x120*x120)**0.5
+        cq5_0_mmp = numpy.where(rq5_mmp != 0.0, (R_8_mm)/(rq5_mmp), 1.0)
+        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x120)/(rq5_mmp), 0.0)
+        cq5_mmp = cq5_0_mmp
+        sq5_mmp = sq5_0_mmp
+        x123 = R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp - R_6_mm*sq5_mmp
+        q5_mmp = numpy.arctan2(sq5_mmp, cq5_mmp)
+        x124 = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
+        rq6_mmp = (x121*x121 + x123*x123)**0.5
+        cq6_0_mmp = numpy.where(rq6_mmp != 0.0, (x123)/(rq6_mmp), 1.0)
+        sq6_0_mmp = numpy.where(rq6_mmp != 0.0, (x121)/(rq6_mmp), 0.0)
+        cq6_mmp = cq6_0_mmp
+        sq6_mmp = sq6_0_mmp
+        q6_mmp = numpy.arctan2(sq6_mmp, cq6_mmp)
+        x125 = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x23
-        out[:, 0, 1] = x35
-        out[:, 0, 2] = x28
-        out[:, 0, 3] = numpy.where(q4_mpm > 3.141592653589793, q4_mpm - 6.283185307179586, numpy.where(q4_mpm <= -3.141592653589793, q4_mpm + 6.283185307179586, q4_mpm))
-        out[:, 0, 4] = numpy.where(q5_mpm > 3.141592653589793, q5_mpm - 6.283185307179586, numpy.where(q5_mpm <= -3.141592653589793, q5_mpm + 6.283185307179586, q5_mpm))
-        out[:, 0, 5] = numpy.where(q6_mpm > 3.141592653589793, q6_mpm - 6.283185307179586, numpy.where(q6_mpm <= -3.141592653589793, q6_mpm + 6.283185307179586, q6_mpm))
-        out[:, 1, 0] = x52
-        out[:, 1, 1] = x64
-        out[:, 1, 2] = x57
-        out[:, 1, 3] = numpy.where(q4_pmm > 3.141592653589793, q4_pmm - 6.283185307179586, numpy.where(q4_pmm <= -3.141592653589793, q4_pmm + 6.283185307179586, q4_pmm))
-        out[:, 1, 4] = numpy.where(q5_pmm > 3.141592653589793, q5_pmm - 6.283185307179586, numpy.where(q5_pmm <= -3.141592653589793, q5_pmm + 6.283185307179586, q5_pmm))
-        out[:, 1, 5] = numpy.where(q6_pmm > 3.141592653589793, q6_pmm - 6.283185307179586, numpy.where(q6_pmm <= -3.141592653589793, q6_pmm + 6.283185307179586, q6_pmm))
-        out[:, 2, 0] = x23
-        out[:, 2, 1] = x80
-        out[:, 2, 2] = x73
-        out[:, 2, 3] = numpy.where(q4_mmm > 3.141592653589793, q4_mmm - 6.283185307179586, numpy.where(q4_mmm <= -3.141592653589793, q4_mmm + 6.283185307179586, q4_mmm))
-        out[:, 2, 4] = numpy.where(q5_mmm > 3.141592653589793, q5_mmm - 6.283185307179586, numpy.where(q5_mmm <= -3.141592653589793, q5_mmm + 6.283185307179586, q5_mmm))
-        out[:, 2, 5] = numpy.where(q6_mmm > 3.141592653589793, q6_mmm - 6.283185307179586, numpy.where(q6_mmm <= -3.141592653589793, q6_mmm + 6.283185307179586, q6_mmm))
-        out[:, 3, 0] = x52
-        out[:, 3, 1] = x96
-        out[:, 3, 2] = x89
-        out[:, 3, 3] = numpy.where(q4_ppm > 3.141592653589793, q4_ppm - 6.283185307179586, numpy.where(q4_ppm <= -3.141592653589793, q4_ppm + 6.283185307179586, q4_ppm))
-        out[:, 3, 4] = numpy.where(q5_ppm > 3.141592653589793, q5_ppm - 6.283185307179586, numpy.where(q5_ppm <= -3.141592653589793, q5_ppm + 6.283185307179586, q5_ppm))
-        out[:, 3, 5] = numpy.where(q6_ppm > 3.141592653589793, q6_ppm - 6.283185307179586, numpy.where(q6_ppm <= -3.141592653589793, q6_ppm + 6.283185307179586, q6_ppm))
-        out[:, 4, 0] = x23
-        out[:, 4, 1] = x35
-        out[:, 4, 2] = x28
-        out[:, 4, 3] = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
-        out[:, 4, 4] = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
-        out[:, 4, 5] = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
-        out[:, 5, 0] = x52
-        out[:, 5, 1] = x64
-        out[:, 5, 2] = x57
-        out[:, 5, 3] = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
-        out[:, 5, 4] = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
-        out[:, 5, 5] = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
-        out[:, 6, 0] = x23
-        out[:, 6, 1] = x80
-        out[:, 6, 2] = x73
-        out[:, 6, 3] = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
-        out[:, 6, 4] = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
-        out[:, 6, 5] = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
-        out[:, 7, 0] = x52
-        out[:, 7, 1] = x96
-        out[:, 7, 2] = x89
-        out[:, 7, 3] = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
-        out[:, 7, 4] = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
-        out[:, 7, 5] = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
+        out[:, 0, 0] = x68
+        out[:, 0, 1] = x83
+        out[:, 0, 2] = x78
+        out[:, 0, 3] = numpy.where(x88 + 3.141592653589793 > 3.141592653589793, x88 + 3.141592653589793 - 6.283185307179586, numpy.where(x88 + 3.141592653589793 <= -3.141592653589793, x88 + 3.141592653589793 + 6.283185307179586, x88 + 3.141592653589793))
+        out[:, 0, 4] = -x90
+        out[:, 0, 5] = numpy.where(x91 + 3.141592653589793 > 3.141592653589793, x91 + 3.141592653589793 - 6.283185307179586, numpy.where(x91 + 3.141592653589793 <= -3.141592653589793, x91 + 3.141592653589793 + 6.283185307179586, x91 + 3.141592653589793))
+        out[:, 1, 0] = x33
+        out[:, 1, 1] = x101
+        out[:, 1, 2] = x96
+        out[:, 1, 3] = numpy.where(x105 + 3.141592653589793 > 3.141592653589793, x105 + 3.141592653589793 - 6.283185307179586, numpy.where(x105 + 3.141592653589793 <= -3.141592653589793, x105 + 3.141592653589793 + 6.283185307179586, x105 + 3.141592653589793))
+        out[:, 1, 4] = -x107
+        out[:, 1, 5] = numpy.where(x108 + 3.141592653589793 > 3.141592653589793, x108 + 3.141592653589793 - 6.283185307179586, numpy.where(x108 + 3.141592653589793 <= -3.141592653589793, x108 + 3.141592653589793 + 6.283185307179586, x108 + 3.141592653589793))
+        out[:, 2, 0] = x68
+        out[:, 2, 1] = x118
+        out[:, 2, 2] = x113
+        out[:, 2, 3] = numpy.where(x122 + 3.141592653589793 > 3.141592653589793, x122 + 3.141592653589793 - 6.283185307179586, numpy.where(x122 + 3.141592653589793 <= -3.141592653589793, x122 + 3.141592653589793 + 6.283185307179586, x122 + 3.141592653589793))
+        out[:, 2, 4] = -x124
+        out[:, 2, 5] = numpy.where(x125 + 3.141592653589793 > 3.141592653589793, x125 + 3.141592653589793 - 6.283185307179586, numpy.where(x125 + 3.141592653589793 <= -3.141592653589793, x125 + 3.141592653589793 + 6.283185307179586, x125 + 3.141592653589793))
+        out[:, 3, 0] = x33
+        out[:, 3, 1] = x48
+        out[:, 3, 2] = x43
+        out[:, 3, 3] = numpy.where(x53 + 3.141592653589793 > 3.141592653589793, x53 + 3.141592653589793 - 6.283185307179586, numpy.where(x53 + 3.141592653589793 <= -3.141592653589793, x53 + 3.141592653589793 + 6.283185307179586, x53 + 3.141592653589793))
+        out[:, 3, 4] = -x55
+        out[:, 3, 5] = numpy.where(x56 + 3.141592653589793 > 3.141592653589793, x56 + 3.141592653589793 - 6.283185307179586, numpy.where(x56 + 3.141592653589793 <= -3.141592653589793, x56 + 3.141592653589793 + 6.283185307179586, x56 + 3.141592653589793))
+        out[:, 4, 0] = x68
+        out[:, 4, 1] = x83
+        out[:, 4, 2] = x78
+        out[:, 4, 3] = x88
+        out[:, 4, 4] = x90
+        out[:, 4, 5] = x91
+        out[:, 5, 0] = x33
+        out[:, 5, 1] = x101
+        out[:, 5, 2] = x96
+        out[:, 5, 3] = x105
+        out[:, 5, 4] = x107
+        out[:, 5, 5] = x108
+        out[:, 6, 0] = x68
+        out[:, 6, 1] = x118
+        out[:, 6, 2] = x113
+        out[:, 6, 3] = x122
+        out[:, 6, 4] = x124
+        out[:, 6, 5] = x125
+        out[:, 7, 0] = x33
+        out[:, 7, 1] = x48
+        out[:, 7, 2] = x43
+        out[:, 7, 3] = x53
+        out[:, 7, 4] = x55
+        out[:, 7, 5] = x56
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -576,40 +768,74 @@ def ikine_config(T, config):
     sigma = [-1.0 if (((config >> 0) & 1) ^ 1) else 1.0, -1.0 if (((config >> 0) & 1) ^ ((config >> 1) & 1)) else 1.0, -1.0 if (((config >> 2) & 1) ^ 1) else 1.0]
     x0 = T[3]*T[3]
     x1 = T[7]*T[7]
-    x2 = 0.0203*T[11]
-    x3 = 0.4318*T[11]
-    q1 = sigma[0]*((math.acos(min(max(-0.15/((1.0*x0 + 1.0*x1)**0.5 + 1e-300), -1.0), 1.0))) if (abs(-0.15/((1.0*x0 + 1.0*x1)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(-1.0*T[3], 1.0*T[7])
-    x4 = math.cos(q1)
-    x5 = math.sin(q1)
-    x6 = T[3]*x4
-    x7 = T[7]*x5
-    x8 = T[0]*x4
-    x9 = T[4]*x5
-    x10 = T[2]*x4
-    x11 = T[6]*x5
-    q3 = sigma[1]*((math.acos(min(max(-2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*x4*x4 - 2.6787076895038266*x1*x5*x5 - 5.357415379007653*x6*x7 + 1.0000006092628146, -1.0), 1.0))) if (abs(-2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*x4*x4 - 2.6787076895038266*x1*x5*x5 - 5.357415379007653*x6*x7 + 1.0000006092628146) <= 1.0 + (1e-10)) else (math.nan)) + 3.0946147372417103
-    x12 = math.cos(q3)
-    x13 = math.sin(q3)
-    x14 = 0.0203*x13
-    x15 = 0.0203*x12
-    q2 = math.atan2(0.4318*T[3]*x12*x4 + 0.4318*T[3]*x4 + 0.4318*T[7]*x12*x5 + 0.4318*T[7]*x5 - x12*x2 - x13*x3 - x14*x6 - x14*x7, x12*x3 - x13*x2 + 0.4318*x13*x6 + 0.4318*x13*x7 + x15*x6 + x15*x7 + x3)
-    x16 = math.cos(q2)
-    x17 = x13*x16
-    x18 = math.sin(q2)
-    x19 = x12*x18
-    x20 = x13*x18
-    x21 = x12*x16
-    R_0 = T[0]*x12*x16*x4 + T[4]*x12*x16*x5 - T[8]*x17 - T[8]*x19 - x20*x8 - x20*x9
-    R_2 = T[2]*x12*x16*x4 + T[6]*x12*x16*x5 - T[10]*x17 - T[10]*x19 - x10*x20 - x11*x20
-    R_3 = -T[0]*x5 + T[4]*x4
-    R_5 = -T[2]*x5 + T[6]*x4
-    R_6 = -T[8]*x20 + T[8]*x21 + x17*x8 + x17*x9 + x19*x8 + x19*x9
-    R_8 = -T[10]*x20 + T[10]*x21 + x10*x17 + x10*x19 + x11*x17 + x11*x19
-    q4 = -math.atan2(0.0, sigma[2]) + math.atan2(R_5, R_2)
-    x22 = math.cos(q4)
-    x23 = math.sin(q4)
-    q5 = math.atan2(R_2*x22 + R_5*x23, R_8)
-    x24 = math.cos(q5)
-    q6 = math.atan2(-R_0*x23 + R_3*x22, R_0*x22*x24 + R_3*x23*x24 - R_6*math.sin(q5))
+    x2 = (1.0*x0 + 1.0*x1)**0.5
+    x3 = -0.15/(x2 + 1e-300)
+    x4 = 1.0*T[7]
+    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
+    x6 = -1.0*T[3]
+    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
+    x8 = 0.4318*T[11]
+    x9 = 0.0203*T[11]
+    x10 = sigma[2]/abs(sigma[2])
+    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
+    x11 = sigma[0]*(1.0 - cq1_a*cq1_a)**0.5
+    cq1 = cq1_a*x5 - x11*x7
+    x12 = cq1*T[3]
+    x13 = 0.4318*x12
+    x14 = cq1*T[0]
+    x15 = cq1*T[2]
+    sq1 = cq1_a*x7 + x11*x5
+    x16 = T[7]*sq1
+    x17 = -2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x12*x16 + 1.0000006092628146
+    x18 = 0.4318*x16
+    x19 = T[4]*sq1
+    x20 = T[6]*sq1
+    q1 = sigma[0]*((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(x6, x4)
+    cq3_a = ((min(max(x17, -1.0), 1.0)) if (abs(x17) <= 1.0 + (1e-10)) else (math.nan))
+    x21 = sigma[1]*(1.0 - cq3_a*cq3_a)**0.5
+    cq3 = -0.9988967406110469*cq3_a - 0.04696063880130674*x21
+    x22 = 0.0203*cq3
+    sq3 = 0.04696063880130674*cq3_a - 0.9988967406110469*x21
+    x23 = cq3*x8 + sq3*x13 + sq3*x18 - sq3*x9 + x12*x22 + x16*x22 + x8
+    x24 = 0.0203*sq3
+    x25 = cq3*x13 + cq3*x18 - cq3*x9 - sq3*x8 - x12*x24 + x13 - x16*x24 + x18
+    q3 = sigma[1]*((math.acos(min(max(x17, -1.0), 1.0))) if (abs(x17) <= 1.0 + (1e-10)) else (math.nan)) + 3.0946147372417103
+    rq2 = (x23*x23 + x25*x25)**0.5
+    cq2_0 = (((x23)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0 = (((x25)/(rq2)) if (rq2 != 0.0) else (0.0))
+    cq2 = cq2_0
+    x26 = cq2*sq3
+    x27 = cq2*cq3
+    sq2 = sq2_0
+    x28 = cq3*sq2
+    x29 = sq2*sq3
+    q2 = math.atan2(sq2, cq2)
+    R_0 = cq1*cq2*cq3*T[0] + cq2*cq3*T[4]*sq1 - T[8]*x26 - T[8]*x28 - x14*x29 - x19*x29
+    R_2 = cq1*cq2*cq3*T[2] + cq2*cq3*T[6]*sq1 - T[10]*x26 - T[10]*x28 - x15*x29 - x20*x29
+    R_3 = cq1*T[4] - T[0]*sq1
+    R_5 = cq1*T[6] - T[2]*sq1
+    R_6 = T[8]*x27 - T[8]*x29 + x14*x26 + x14*x28 + x19*x26 + x19*x28
+    R_8 = T[10]*x27 - T[10]*x29 + x15*x26 + x15*x28 + x20*x26 + x20*x28
+    rq4 = (R_2*R_2 + R_5*R_5)**0.5
+    cq4_0 = (((R_2)/(rq4)) if (rq4 != 0.0) else (1.0))
+    sq4_0 = (((R_5)/(rq4)) if (rq4 != 0.0) else (0.0))
+    cq4 = cq4_0*x10
+    sq4 = sq4_0*x10
+    x30 = R_2*cq4 + R_5*sq4
+    x31 = -R_0*sq4 + R_3*cq4
+    q4 = math.atan2(sq4, cq4)
+    rq5 = (R_8*R_8 + x30*x30)**0.5
+    cq5_0 = (((R_8)/(rq5)) if (rq5 != 0.0) else (1.0))
+    sq5_0 = (((x30)/(rq5)) if (rq5 != 0.0) else (0.0))
+    cq5 = cq5_0
+    sq5 = sq5_0
+    x32 = R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5
+    q5 = math.atan2(sq5, cq5)
+    rq6 = (x31*x31 + x32*x32)**0.5
+    cq6_0 = (((x32)/(rq6)) if (rq6 != 0.0) else (1.0))
+    sq6_0 = (((x31)/(rq6)) if (rq6 != 0.0) else (0.0))
+    cq6 = cq6_0
+    sq6 = sq6_0
+    q6 = math.atan2(sq6, cq6)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

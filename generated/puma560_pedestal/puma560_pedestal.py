@@ -3,8 +3,8 @@
 #   (sha256 d97bc22f63eac43b354c02932f2dcc0a70e64f55033231073b4d2619996d7e39); spatial, standard DH, 6 joints RRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 89 operations (6 cos, 6 sin)
-#   ikine: 650 operations (3 acos_clamped, 25 atan2, 26 cos, 26 sin, 34 wrap_angle)
-#   ikine_config: 175 operations (2 acos_clamped, 6 atan2, 5 cos, 5 sin, 6 wrap_angle)
+#   ikine: 680 operations (3 acos_clamped, 17 atan2, 3 clamp_unit, 34 div_or, 30 wrap_angle)
+#   ikine_config: 217 operations (1 Abs, 2 acos_clamped, 5 atan2, 2 clamp_unit, 10 div_or, 6 wrap_angle)
 # Checked by `kingen puma560_pedestal.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -154,183 +154,279 @@ def ikine(T):
     T = _target(T, 16)
     if not target_valid(T):
         return [[math.nan] * DOF for _ in range(NSOL)]
-    x0 = math.atan2(1.0*T[3], -1.0*T[7])
-    x1 = T[3]*T[3]
-    x2 = T[7]*T[7]
-    x3 = ((math.acos(min(max(0.15005/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0))) if (abs(0.15005/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
-    x4 = 2.6787076895038266*x1
-    x5 = 2.6787076895038266*x2
-    x6 = 2.6787076895038266*T[11]*T[11] - 3.599272374078712*T[11] + 0.20904897027583597
-    x7 = 0.4318*T[11]
-    x8 = 0.4318*T[3]
-    x9 = 0.4318*T[7]
-    x10 = 0.29009619400000003 - 0.4318*T[11]
-    x11 = 0.0203*T[11]
-    q1_m = x0 - x3
-    x12 = math.cos(q1_m)
-    x13 = math.sin(q1_m)
-    x14 = T[3]*x12
-    x15 = T[7]*x13
-    x16 = ((math.acos(min(max(-x12*x12*x4 - x13*x13*x5 - 5.357415379007653*x14*x15 - x6, -1.0), 1.0))) if (abs(-x12*x12*x4 - x13*x13*x5 - 5.357415379007653*x14*x15 - x6) <= 1.0 + (1e-10)) else (math.nan))
-    x17 = x12*x8
-    x18 = x13*x9
-    x19 = x17 + x18
-    x20 = T[0]*x12
-    x21 = T[4]*x13
-    x22 = T[2]*x12
-    x23 = T[6]*x13
-    x24 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    q3_mp = x16 + 1.6177742431429798
-    x25 = math.cos(q3_mp)
-    x26 = math.sin(q3_mp)
-    x27 = 0.0203*x26
-    x28 = 0.0203*x25
-    x29 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
-    q2_mp = math.atan2(0.0203*T[11]*x25 - x10 - x14*x27 - x15*x27 - x17*x25 - x18*x25 - 0.013638149*x25 - x26*x7 + 0.29009619400000003*x26, x11*x26 + x14*x28 + x15*x28 - x17*x26 - x18*x26 + x19 + x25*x7 - 0.29009619400000003*x25 - 0.013638149*x26)
-    x30 = math.cos(q2_mp)
-    x31 = x26*x30
-    x32 = math.sin(q2_mp)
-    x33 = x25*x32
-    x34 = x25*x30
-    x35 = x26*x32
-    x36 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
-    R_0_mp = T[8]*x31 + T[8]*x33 + x20*x34 - x20*x35 + x21*x34 - x21*x35
-    R_2_mp = T[10]*x31 + T[10]*x33 + x22*x34 - x22*x35 + x23*x34 - x23*x35
-    R_3_m = -T[0]*x13 + T[4]*x12
-    R_5_m = -T[2]*x13 + T[6]*x12
-    x37 = math.atan2(R_5_m, R_2_mp)
-    R_6_mp = T[8]*x25*x30 - T[8]*x35 - x20*x31 - x20*x33 - x21*x31 - x21*x33
-    R_8_mp = T[10]*x25*x30 - T[10]*x35 - x22*x31 - x22*x33 - x23*x31 - x23*x33
-    q4_mpm = x37
-    x38 = math.cos(q4_mpm)
-    x39 = math.sin(q4_mpm)
-    q5_mpm = math.atan2(-R_2_mp*x38 - R_5_m*x39, R_8_mp)
-    x40 = math.cos(q5_mpm)
-    q6_mpm = math.atan2(-R_0_mp*x39 + R_3_m*x38, R_0_mp*x38*x40 + R_3_m*x39*x40 + R_6_mp*math.sin(q5_mpm))
-    q1_p = x0 + x3
-    x41 = math.cos(q1_p)
-    x42 = math.sin(q1_p)
-    x43 = T[3]*x41
-    x44 = T[7]*x42
-    x45 = ((math.acos(min(max(-x4*x41*x41 - x42*x42*x5 - 5.357415379007653*x43*x44 - x6, -1.0), 1.0))) if (abs(-x4*x41*x41 - x42*x42*x5 - 5.357415379007653*x43*x44 - x6) <= 1.0 + (1e-10)) else (math.nan))
-    x46 = x41*x8
-    x47 = x42*x9
-    x48 = x46 + x47
-    x49 = T[0]*x41
-    x50 = T[4]*x42
-    x51 = T[2]*x41
-    x52 = T[6]*x42
-    x53 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
-    q3_pm = 1.6177742431429798 - x45
-    x54 = math.cos(q3_pm)
-    x55 = math.sin(q3_pm)
-    x56 = 0.0203*x55
-    x57 = 0.0203*x54
-    x58 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
-    q2_pm = math.atan2(0.0203*T[11]*x54 - x10 - x43*x56 - x44*x56 - x46*x54 - x47*x54 - 0.013638149*x54 - x55*x7 + 0.29009619400000003*x55, x11*x55 + x43*x57 + x44*x57 - x46*x55 - x47*x55 + x48 + x54*x7 - 0.29009619400000003*x54 - 0.013638149*x55)
-    x59 = math.cos(q2_pm)
-    x60 = x55*x59
-    x61 = math.sin(q2_pm)
-    x62 = x54*x61
-    x63 = x54*x59
-    x64 = x55*x61
-    x65 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
-    R_0_pm = T[8]*x60 + T[8]*x62 + x49*x63 - x49*x64 + x50*x63 - x50*x64
-    R_2_pm = T[10]*x60 + T[10]*x62 + x51*x63 - x51*x64 + x52*x63 - x52*x64
-    R_3_p = -T[0]*x42 + T[4]*x41
-    R_5_p = -T[2]*x42 + T[6]*x41
-    x66 = math.atan2(R_5_p, R_2_pm)
-    R_6_pm = T[8]*x54*x59 - T[8]*x64 - x49*x60 - x49*x62 - x50*x60 - x50*x62
-    R_8_pm = T[10]*x54*x59 - T[10]*x64 - x51*x60 - x51*x62 - x52*x60 - x52*x62
-    q4_pmm = x66
-    x67 = math.cos(q4_pmm)
-    x68 = math.sin(q4_pmm)
-    q5_pmm = math.atan2(-R_2_pm*x67 - R_5_p*x68, R_8_pm)
-    x69 = math.cos(q5_pmm)
-    q6_pmm = math.atan2(-R_0_pm*x68 + R_3_p*x67, R_0_pm*x67*x69 + R_3_p*x68*x69 + R_6_pm*math.sin(q5_pmm))
-    q3_mm = 1.6177742431429798 - x16
-    x70 = math.cos(q3_mm)
-    x71 = math.sin(q3_mm)
-    x72 = 0.0203*x71
-    x73 = 0.0203*x70
-    x74 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
-    q2_mm = math.atan2(0.0203*T[11]*x70 - x10 - x14*x72 - x15*x72 - x17*x70 - x18*x70 - x7*x71 - 0.013638149*x70 + 0.29009619400000003*x71, x11*x71 + x14*x73 + x15*x73 - x17*x71 - x18*x71 + x19 + x7*x70 - 0.29009619400000003*x70 - 0.013638149*x71)
-    x75 = math.cos(q2_mm)
-    x76 = x71*x75
-    x77 = math.sin(q2_mm)
-    x78 = x70*x77
-    x79 = x70*x75
-    x80 = x71*x77
-    x81 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
-    R_0_mm = T[8]*x76 + T[8]*x78 + x20*x79 - x20*x80 + x21*x79 - x21*x80
-    R_2_mm = T[10]*x76 + T[10]*x78 + x22*x79 - x22*x80 + x23*x79 - x23*x80
-    x82 = math.atan2(R_5_m, R_2_mm)
-    R_6_mm = T[8]*x70*x75 - T[8]*x80 - x20*x76 - x20*x78 - x21*x76 - x21*x78
-    R_8_mm = T[10]*x70*x75 - T[10]*x80 - x22*x76 - x22*x78 - x23*x76 - x23*x78
-    q4_mmm = x82
-    x83 = math.cos(q4_mmm)
-    x84 = math.sin(q4_mmm)
-    q5_mmm = math.atan2(-R_2_mm*x83 - R_5_m*x84, R_8_mm)
-    x85 = math.cos(q5_mmm)
-    q6_mmm = math.atan2(-R_0_mm*x84 + R_3_m*x83, R_0_mm*x83*x85 + R_3_m*x84*x85 + R_6_mm*math.sin(q5_mmm))
-    q3_pp = x45 + 1.6177742431429798
-    x86 = math.cos(q3_pp)
-    x87 = math.sin(q3_pp)
-    x88 = 0.0203*x87
-    x89 = 0.0203*x86
-    x90 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
-    q2_pp = math.atan2(0.0203*T[11]*x86 - x10 - x43*x88 - x44*x88 - x46*x86 - x47*x86 - x7*x87 - 0.013638149*x86 + 0.29009619400000003*x87, x11*x87 + x43*x89 + x44*x89 - x46*x87 - x47*x87 + x48 + x7*x86 - 0.29009619400000003*x86 - 0.013638149*x87)
-    x91 = math.cos(q2_pp)
-    x92 = x87*x91
-    x93 = math.sin(q2_pp)
-    x94 = x86*x93
-    x95 = x86*x91
-    x96 = x87*x93
-    x97 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
-    R_0_pp = T[8]*x92 + T[8]*x94 + x49*x95 - x49*x96 + x50*x95 - x50*x96
-    R_2_pp = T[10]*x92 + T[10]*x94 + x51*x95 - x51*x96 + x52*x95 - x52*x96
-    x98 = math.atan2(R_5_p, R_2_pp)
-    R_6_pp = T[8]*x86*x91 - T[8]*x96 - x49*x92 - x49*x94 - x50*x92 - x50*x94
-    R_8_pp = T[10]*x86*x91 - T[10]*x96 - x51*x92 - x51*x94 - x52*x92 - x52*x94
-    q4_ppm = x98
-    x99 = math.cos(q4_ppm)
-    x100 = math.sin(q4_ppm)
-    q5_ppm = math.atan2(-R_2_pp*x99 - R_5_p*x100, R_8_pp)
-    x101 = math.cos(q5_ppm)
-    q6_ppm = math.atan2(-R_0_pp*x100 + R_3_p*x99, R_0_pp*x101*x99 + R_3_p*x100*x101 + R_6_pp*math.sin(q5_ppm))
-    q4_mpp = x37 - 3.141592653589793
-    x102 = math.cos(q4_mpp)
-    x103 = math.sin(q4_mpp)
-    q5_mpp = math.atan2(-R_2_mp*x102 - R_5_m*x103, R_8_mp)
-    x104 = math.cos(q5_mpp)
-    q6_mpp = math.atan2(-R_0_mp*x103 + R_3_m*x102, R_0_mp*x102*x104 + R_3_m*x103*x104 + R_6_mp*math.sin(q5_mpp))
-    q4_pmp = x66 - 3.141592653589793
-    x105 = math.cos(q4_pmp)
-    x106 = math.sin(q4_pmp)
-    q5_pmp = math.atan2(-R_2_pm*x105 - R_5_p*x106, R_8_pm)
-    x107 = math.cos(q5_pmp)
-    q6_pmp = math.atan2(-R_0_pm*x106 + R_3_p*x105, R_0_pm*x105*x107 + R_3_p*x106*x107 + R_6_pm*math.sin(q5_pmp))
-    q4_mmp = x82 - 3.141592653589793
-    x108 = math.cos(q4_mmp)
-    x109 = math.sin(q4_mmp)
-    q5_mmp = math.atan2(-R_2_mm*x108 - R_5_m*x109, R_8_mm)
-    x110 = math.cos(q5_mmp)
-    q6_mmp = math.atan2(-R_0_mm*x109 + R_3_m*x108, R_0_mm*x108*x110 + R_3_m*x109*x110 + R_6_mm*math.sin(q5_mmp))
-    q4_ppp = x98 - 3.141592653589793
-    x111 = math.cos(q4_ppp)
-    x112 = math.sin(q4_ppp)
-    q5_ppp = math.atan2(-R_2_pp*x111 - R_5_p*x112, R_8_pp)
-    x113 = math.cos(q5_ppp)
-    q6_ppp = math.atan2(-R_0_pp*x112 + R_3_p*x111, R_0_pp*x111*x113 + R_3_p*x112*x113 + R_6_pp*math.sin(q5_ppp))
+    x0 = T[3]*T[3]
+    x1 = T[7]*T[7]
+    x2 = (1.0*x0 + 1.0*x1)**0.5
+    x3 = 0.15005/(x2 + 1e-300)
+    x4 = -1.0*T[7]
+    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
+    x6 = 1.0*T[3]
+    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
+    x8 = ((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
+    x9 = math.atan2(x6, x4)
+    x10 = 2.6787076895038266*x0
+    x11 = 2.6787076895038266*x1
+    x12 = 2.6787076895038266*T[11]*T[11] - 3.599272374078712*T[11] + 0.20904897027583597
+    x13 = 0.4318*T[11]
+    x14 = 0.4318*T[3]
+    x15 = 0.4318*T[7]
+    x16 = 0.29009619400000003 - 0.4318*T[11]
+    x17 = 0.0203*T[11]
+    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
+    x18 = cq1_a*x5
+    x19 = (1.0 - cq1_a*cq1_a)**0.5
+    x20 = x19*x7
+    x21 = cq1_a*x7
+    x22 = x19*x5
+    cq1_p = x18 - x20
+    x23 = cq1_p*T[3]
+    x24 = cq1_p*x14
+    x25 = cq1_p*T[0]
+    x26 = cq1_p*T[2]
+    sq1_p = x21 + x22
+    x27 = T[7]*sq1_p
+    x28 = -cq1_p*cq1_p*x10 - sq1_p*sq1_p*x11 - x12 - 5.357415379007653*x23*x27
+    x29 = ((math.acos(min(max(x28, -1.0), 1.0))) if (abs(x28) <= 1.0 + (1e-10)) else (math.nan))
+    x30 = sq1_p*x15
+    x31 = x24 + x30
+    x32 = T[4]*sq1_p
+    x33 = T[6]*sq1_p
+    q1_p = x8 + x9
+    x34 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    cq3_a_p = ((min(max(x28, -1.0), 1.0)) if (abs(x28) <= 1.0 + (1e-10)) else (math.nan))
+    x35 = (1.0 - cq3_a_p*cq3_a_p)**0.5
+    x36 = 0.9988967406110469*x35
+    x37 = 0.04696063880130679*cq3_a_p
+    x38 = 0.9988967406110469*cq3_a_p
+    x39 = 0.04696063880130679*x35
+    cq3_pp = -x36 - x37
+    x40 = 0.0203*cq3_pp
+    sq3_pp = x38 - x39
+    x41 = 0.0203*sq3_pp
+    x42 = 0.0203*cq3_pp*T[11] - cq3_pp*x24 - cq3_pp*x30 - 0.013638149*cq3_pp - sq3_pp*x13 + 0.29009619400000003*sq3_pp - x16 - x23*x41 - x27*x41
+    x43 = cq3_pp*x13 - 0.29009619400000003*cq3_pp + sq3_pp*x17 - sq3_pp*x24 - sq3_pp*x30 - 0.013638149*sq3_pp + x23*x40 + x27*x40 + x31
+    q3_pp = x29 + 1.6177742431429798
+    x44 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
+    rq2_pp = (x42*x42 + x43*x43)**0.5
+    cq2_0_pp = (((x43)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
+    sq2_0_pp = (((x42)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
+    cq2_pp = cq2_0_pp
+    x45 = cq2_pp*sq3_pp
+    x46 = cq2_pp*cq3_pp
+    sq2_pp = sq2_0_pp
+    x47 = cq3_pp*sq2_pp
+    x48 = sq2_pp*sq3_pp
+    q2_pp = math.atan2(sq2_pp, cq2_pp)
+    x49 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
+    R_0_pp = T[8]*x45 + T[8]*x47 + x25*x46 - x25*x48 + x32*x46 - x32*x48
+    R_2_pp = T[10]*x45 + T[10]*x47 + x26*x46 - x26*x48 + x33*x46 - x33*x48
+    R_3_p = cq1_p*T[4] - T[0]*sq1_p
+    R_5_p = cq1_p*T[6] - T[2]*sq1_p
+    x50 = R_5_p*R_5_p
+    R_6_pp = cq2_pp*cq3_pp*T[8] - T[8]*x48 - x25*x45 - x25*x47 - x32*x45 - x32*x47
+    R_8_pp = cq2_pp*cq3_pp*T[10] - T[10]*x48 - x26*x45 - x26*x47 - x33*x45 - x33*x47
+    x51 = R_8_pp*R_8_pp
+    rq4_pp = (R_2_pp*R_2_pp + x50)**0.5
+    cq4_0_pp = (((R_2_pp)/(rq4_pp)) if (rq4_pp != 0.0) else (1.0))
+    sq4_0_pp = (((R_5_p)/(rq4_pp)) if (rq4_pp != 0.0) else (0.0))
+    cq4_ppp = -cq4_0_pp
+    sq4_ppp = -sq4_0_pp
+    x52 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
+    x53 = -R_0_pp*sq4_ppp + R_3_p*cq4_ppp
+    q4_ppp = math.atan2(sq4_ppp, cq4_ppp)
+    x54 = ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp))))
+    rq5_ppp = (x51 + x52*x52)**0.5
+    cq5_0_ppp = (((R_8_pp)/(rq5_ppp)) if (rq5_ppp != 0.0) else (1.0))
+    sq5_0_ppp = (((x52)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
+    cq5_ppp = cq5_0_ppp
+    sq5_ppp = sq5_0_ppp
+    x55 = R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp
+    q5_ppp = math.atan2(sq5_ppp, cq5_ppp)
+    x56 = ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp))))
+    rq6_ppp = (x53*x53 + x55*x55)**0.5
+    cq6_0_ppp = (((x55)/(rq6_ppp)) if (rq6_ppp != 0.0) else (1.0))
+    sq6_0_ppp = (((x53)/(rq6_ppp)) if (rq6_ppp != 0.0) else (0.0))
+    cq6_ppp = cq6_0_ppp
+    sq6_ppp = sq6_0_ppp
+    q6_ppp = math.atan2(sq6_ppp, cq6_ppp)
+    x57 = ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))
+    cq1_m = x18 + x20
+    x58 = cq1_m*T[3]
+    x59 = cq1_m*x14
+    x60 = cq1_m*T[0]
+    x61 = cq1_m*T[2]
+    sq1_m = x21 - x22
+    x62 = T[7]*sq1_m
+    x63 = -cq1_m*cq1_m*x10 - sq1_m*sq1_m*x11 - x12 - 5.357415379007653*x58*x62
+    x64 = ((math.acos(min(max(x63, -1.0), 1.0))) if (abs(x63) <= 1.0 + (1e-10)) else (math.nan))
+    x65 = sq1_m*x15
+    x66 = x59 + x65
+    x67 = T[4]*sq1_m
+    x68 = T[6]*sq1_m
+    q1_m = -x8 + x9
+    x69 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    cq3_a_m = ((min(max(x63, -1.0), 1.0)) if (abs(x63) <= 1.0 + (1e-10)) else (math.nan))
+    x70 = (1.0 - cq3_a_m*cq3_a_m)**0.5
+    x71 = 0.9988967406110469*x70
+    x72 = 0.04696063880130679*cq3_a_m
+    x73 = 0.9988967406110469*cq3_a_m
+    x74 = 0.04696063880130679*x70
+    cq3_mp = -x71 - x72
+    x75 = 0.0203*cq3_mp
+    sq3_mp = x73 - x74
+    x76 = 0.0203*sq3_mp
+    x77 = 0.0203*cq3_mp*T[11] - cq3_mp*x59 - cq3_mp*x65 - 0.013638149*cq3_mp - sq3_mp*x13 + 0.29009619400000003*sq3_mp - x16 - x58*x76 - x62*x76
+    x78 = cq3_mp*x13 - 0.29009619400000003*cq3_mp + sq3_mp*x17 - sq3_mp*x59 - sq3_mp*x65 - 0.013638149*sq3_mp + x58*x75 + x62*x75 + x66
+    q3_mp = x64 + 1.6177742431429798
+    x79 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
+    rq2_mp = (x77*x77 + x78*x78)**0.5
+    cq2_0_mp = (((x78)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
+    sq2_0_mp = (((x77)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
+    cq2_mp = cq2_0_mp
+    x80 = cq2_mp*sq3_mp
+    x81 = cq2_mp*cq3_mp
+    sq2_mp = sq2_0_mp
+    x82 = cq3_mp*sq2_mp
+    x83 = sq2_mp*sq3_mp
+    q2_mp = math.atan2(sq2_mp, cq2_mp)
+    x84 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
+    R_0_mp = T[8]*x80 + T[8]*x82 + x60*x81 - x60*x83 + x67*x81 - x67*x83
+    R_2_mp = T[10]*x80 + T[10]*x82 + x61*x81 - x61*x83 + x68*x81 - x68*x83
+    R_3_m = cq1_m*T[4] - T[0]*sq1_m
+    R_5_m = cq1_m*T[6] - T[2]*sq1_m
+    x85 = R_5_m*R_5_m
+    R_6_mp = cq2_mp*cq3_mp*T[8] - T[8]*x83 - x60*x80 - x60*x82 - x67*x80 - x67*x82
+    R_8_mp = cq2_mp*cq3_mp*T[10] - T[10]*x83 - x61*x80 - x61*x82 - x68*x80 - x68*x82
+    x86 = R_8_mp*R_8_mp
+    rq4_mp = (R_2_mp*R_2_mp + x85)**0.5
+    cq4_0_mp = (((R_2_mp)/(rq4_mp)) if (rq4_mp != 0.0) else (1.0))
+    sq4_0_mp = (((R_5_m)/(rq4_mp)) if (rq4_mp != 0.0) else (0.0))
+    cq4_mpp = -cq4_0_mp
+    sq4_mpp = -sq4_0_mp
+    x87 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
+    x88 = -R_0_mp*sq4_mpp + R_3_m*cq4_mpp
+    q4_mpp = math.atan2(sq4_mpp, cq4_mpp)
+    x89 = ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp))))
+    rq5_mpp = (x86 + x87*x87)**0.5
+    cq5_0_mpp = (((R_8_mp)/(rq5_mpp)) if (rq5_mpp != 0.0) else (1.0))
+    sq5_0_mpp = (((x87)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
+    cq5_mpp = cq5_0_mpp
+    sq5_mpp = sq5_0_mpp
+    x90 = R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp
+    q5_mpp = math.atan2(sq5_mpp, cq5_mpp)
+    x91 = ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp))))
+    rq6_mpp = (x88*x88 + x90*x90)**0.5
+    cq6_0_mpp = (((x90)/(rq6_mpp)) if (rq6_mpp != 0.0) else (1.0))
+    sq6_0_mpp = (((x88)/(rq6_mpp)) if (rq6_mpp != 0.0) else (0.0))
+    cq6_mpp = cq6_0_mpp
+    sq6_mpp = sq6_0_mpp
+    q6_mpp = math.atan2(sq6_mpp, cq6_mpp)
+    x92 = ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))
+    cq3_pm = x36 - x37
+    x93 = 0.0203*cq3_pm
+    sq3_pm = x38 + x39
+    x94 = 0.0203*sq3_pm
+    x95 = 0.0203*cq3_pm*T[11] - cq3_pm*x24 - cq3_pm*x30 - 0.013638149*cq3_pm - sq3_pm*x13 + 0.29009619400000003*sq3_pm - x16 - x23*x94 - x27*x94
+    x96 = cq3_pm*x13 - 0.29009619400000003*cq3_pm + sq3_pm*x17 - sq3_pm*x24 - sq3_pm*x30 - 0.013638149*sq3_pm + x23*x93 + x27*x93 + x31
+    q3_pm = 1.6177742431429798 - x29
+    x97 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
+    rq2_pm = (x95*x95 + x96*x96)**0.5
+    cq2_0_pm = (((x96)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
+    sq2_0_pm = (((x95)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
+    cq2_pm = cq2_0_pm
+    x98 = cq2_pm*sq3_pm
+    x99 = cq2_pm*cq3_pm
+    sq2_pm = sq2_0_pm
+    x100 = cq3_pm*sq2_pm
+    x101 = sq2_pm*sq3_pm
+    q2_pm = math.atan2(sq2_pm, cq2_pm)
+    x102 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
+    R_0_pm = T[8]*x100 + T[8]*x98 - x101*x25 - x101*x32 + x25*x99 + x32*x99
+    R_2_pm = T[10]*x100 + T[10]*x98 - x101*x26 - x101*x33 + x26*x99 + x33*x99
+    R_6_pm = cq2_pm*cq3_pm*T[8] - T[8]*x101 - x100*x25 - x100*x32 - x25*x98 - x32*x98
+    R_8_pm = cq2_pm*cq3_pm*T[10] - T[10]*x101 - x100*x26 - x100*x33 - x26*x98 - x33*x98
+    x103 = R_8_pm*R_8_pm
+    rq4_pm = (R_2_pm*R_2_pm + x50)**0.5
+    cq4_0_pm = (((R_2_pm)/(rq4_pm)) if (rq4_pm != 0.0) else (1.0))
+    sq4_0_pm = (((R_5_p)/(rq4_pm)) if (rq4_pm != 0.0) else (0.0))
+    cq4_pmp = -cq4_0_pm
+    sq4_pmp = -sq4_0_pm
+    x104 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
+    x105 = -R_0_pm*sq4_pmp + R_3_p*cq4_pmp
+    q4_pmp = math.atan2(sq4_pmp, cq4_pmp)
+    x106 = ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp))))
+    rq5_pmp = (x103 + x104*x104)**0.5
+    cq5_0_pmp = (((R_8_pm)/(rq5_pmp)) if (rq5_pmp != 0.0) else (1.0))
+    sq5_0_pmp = (((x104)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
+    cq5_pmp = cq5_0_pmp
+    sq5_pmp = sq5_0_pmp
+    x107 = R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp
+    q5_pmp = math.atan2(sq5_pmp, cq5_pmp)
+    x108 = ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp))))
+    rq6_pmp = (x105*x105 + x107*x107)**0.5
+    cq6_0_pmp = (((x107)/(rq6_pmp)) if (rq6_pmp != 0.0) else (1.0))
+    sq6_0_pmp = (((x105)/(rq6_pmp)) if (rq6_pmp != 0.0) else (0.0))
+    cq6_pmp = cq6_0_pmp
+    sq6_pmp = sq6_0_pmp
+    q6_pmp = math.atan2(sq6_pmp, cq6_pmp)
+    x109 = ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))
+    cq3_mm = x71 - x72
+    x110 = 0.0203*cq3_mm
+    sq3_mm = x73 + x74
+    x111 = 0.0203*sq3_mm
+    x112 = 0.0203*cq3_mm*T[11] - cq3_mm*x59 - cq3_mm*x65 - 0.013638149*cq3_mm - sq3_mm*x13 + 0.29009619400000003*sq3_mm - x111*x58 - x111*x62 - x16
+    x113 = cq3_mm*x13 - 0.29009619400000003*cq3_mm + sq3_mm*x17 - sq3_mm*x59 - sq3_mm*x65 - 0.013638149*sq3_mm + x110*x58 + x110*x62 + x66
+    q3_mm = 1.6177742431429798 - x64
+    x114 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
+    rq2_mm = (x112*x112 + x113*x113)**0.5
+    cq2_0_mm = (((x113)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
+    sq2_0_mm = (((x112)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
+    cq2_mm = cq2_0_mm
+    x115 = cq2_mm*sq3_mm
+    x116 = cq2_mm*cq3_mm
+    sq2_mm = sq2_0_mm
+    x117 = cq3_mm*sq2_mm
+    x118 = sq2_mm*sq3_mm
+    q2_mm = math.atan2(sq2_mm, cq2_mm)
+    x119 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
+    R_0_mm = T[8]*x115 + T[8]*x117 + x116*x60 + x116*x67 - x118*x60 - x118*x67
+    R_2_mm = T[10]*x115 + T[10]*x117 + x116*x61 + x116*x68 - x118*x61 - x118*x68
+    R_6_mm = cq2_mm*cq3_mm*T[8] - T[8]*x118 - x115*x60 - x115*x67 - x117*x60 - x117*x67
+    R_8_mm = cq2_mm*cq3_mm*T[10] - T[10]*x118 - x115*x61 - x115*x68 - x117*x61 - x117*x68
+    x120 = R_8_mm*R_8_mm
+    rq4_mm = (R_2_mm*R_2_mm + x85)**0.5
+    cq4_0_mm = (((R_2_mm)/(rq4_mm)) if (rq4_mm != 0.0) else (1.0))
+    sq4_0_mm = (((R_5_m)/(rq4_mm)) if (rq4_mm != 0.0) else (0.0))
+    cq4_mmp = -cq4_0_mm
+    sq4_mmp = -sq4_0_mm
+    x121 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
+    x122 = -R_0_mm*sq4_mmp + R_3_m*cq4_mmp
+    q4_mmp = math.atan2(sq4_mmp, cq4_mmp)
+    x123 = ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp))))
+    rq5_mmp = (x120 + x121*x121)**0.5
+    cq5_0_mmp = (((R_8_mm)/(rq5_mmp)) if (rq5_mmp != 0.0) else (1.0))
+    sq5_0_mmp = (((x121)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
+    cq5_mmp = cq5_0_mmp
+    sq5_mmp = sq5_0_mmp
+    x124 = R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp
+    q5_mmp = math.atan2(sq5_mmp, cq5_mmp)
+    x125 = ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp))))
+    rq6_mmp = (x122*x122 + x124*x124)**0.5
+    cq6_0_mmp = (((x124)/(rq6_mmp)) if (rq6_mmp != 0.0) else (1.0))
+    sq6_0_mmp = (((x122)/(rq6_mmp)) if (rq6_mmp != 0.0) else (0.0))
+    cq6_mmp = cq6_0_mmp
+    sq6_mmp = sq6_0_mmp
+    q6_mmp = math.atan2(sq6_mmp, cq6_mmp)
+    x126 = ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))
     q = [
-        [x24, x36, x29, ((q4_mpm - 6.283185307179586) if (q4_mpm > 3.141592653589793) else (((q4_mpm + 6.283185307179586) if (q4_mpm <= -3.141592653589793) else (q4_mpm)))), ((q5_mpm - 6.283185307179586) if (q5_mpm > 3.141592653589793) else (((q5_mpm + 6.283185307179586) if (q5_mpm <= -3.141592653589793) else (q5_mpm)))), ((q6_mpm - 6.283185307179586) if (q6_mpm > 3.141592653589793) else (((q6_mpm + 6.283185307179586) if (q6_mpm <= -3.141592653589793) else (q6_mpm))))],
-        [x53, x65, x58, ((q4_pmm - 6.283185307179586) if (q4_pmm > 3.141592653589793) else (((q4_pmm + 6.283185307179586) if (q4_pmm <= -3.141592653589793) else (q4_pmm)))), ((q5_pmm - 6.283185307179586) if (q5_pmm > 3.141592653589793) else (((q5_pmm + 6.283185307179586) if (q5_pmm <= -3.141592653589793) else (q5_pmm)))), ((q6_pmm - 6.283185307179586) if (q6_pmm > 3.141592653589793) else (((q6_pmm + 6.283185307179586) if (q6_pmm <= -3.141592653589793) else (q6_pmm))))],
-        [x24, x81, x74, ((q4_mmm - 6.283185307179586) if (q4_mmm > 3.141592653589793) else (((q4_mmm + 6.283185307179586) if (q4_mmm <= -3.141592653589793) else (q4_mmm)))), ((q5_mmm - 6.283185307179586) if (q5_mmm > 3.141592653589793) else (((q5_mmm + 6.283185307179586) if (q5_mmm <= -3.141592653589793) else (q5_mmm)))), ((q6_mmm - 6.283185307179586) if (q6_mmm > 3.141592653589793) else (((q6_mmm + 6.283185307179586) if (q6_mmm <= -3.141592653589793) else (q6_mmm))))],
-        [x53, x97, x90, ((q4_ppm - 6.283185307179586) if (q4_ppm > 3.141592653589793) else (((q4_ppm + 6.283185307179586) if (q4_ppm <= -3.141592653589793) else (q4_ppm)))), ((q5_ppm - 6.283185307179586) if (q5_ppm > 3.141592653589793) else (((q5_ppm + 6.283185307179586) if (q5_ppm <= -3.141592653589793) else (q5_ppm)))), ((q6_ppm - 6.283185307179586) if (q6_ppm > 3.141592653589793) else (((q6_ppm + 6.283185307179586) if (q6_ppm <= -3.141592653589793) else (q6_ppm))))],
-        [x24, x36, x29, ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp)))), ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp)))), ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))],
-        [x53, x65, x58, ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp)))), ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp)))), ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))],
-        [x24, x81, x74, ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp)))), ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp)))), ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))],
-        [x53, x97, x90, ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp)))), ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp)))), ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))],
+        [x69, x84, x79, ((x89 + 3.141592653589793 - 6.283185307179586) if (x89 + 3.141592653589793 > 3.141592653589793) else (((x89 + 3.141592653589793 + 6.283185307179586) if (x89 + 3.141592653589793 <= -3.141592653589793) else (x89 + 3.141592653589793)))), -x91, ((x92 + 3.141592653589793 - 6.283185307179586) if (x92 + 3.141592653589793 > 3.141592653589793) else (((x92 + 3.141592653589793 + 6.283185307179586) if (x92 + 3.141592653589793 <= -3.141592653589793) else (x92 + 3.141592653589793))))],
+        [x34, x102, x97, ((x106 + 3.141592653589793 - 6.283185307179586) if (x106 + 3.141592653589793 > 3.141592653589793) else (((x106 + 3.141592653589793 + 6.283185307179586) if (x106 + 3.141592653589793 <= -3.141592653589793) else (x106 + 3.141592653589793)))), -x108, ((x109 + 3.141592653589793 - 6.283185307179586) if (x109 + 3.141592653589793 > 3.141592653589793) else (((x109 + 3.141592653589793 + 6.283185307179586) if (x109 + 3.141592653589793 <= -3.141592653589793) else (x109 + 3.141592653589793))))],
+        [x69, x119, x114, ((x123 + 3.141592653589793 - 6.283185307179586) if (x123 + 3.141592653589793 > 3.141592653589793) else (((x123 + 3.141592653589793 + 6.283185307179586) if (x123 + 3.141592653589793 <= -3.141592653589793) else (x123 + 3.141592653589793)))), -x125, ((x126 + 3.141592653589793 - 6.283185307179586) if (x126 + 3.141592653589793 > 3.141592653589793) else (((x126 + 3.141592653589793 + 6.283185307179586) if (x126 + 3.141592653589793 <= -3.141592653589793) else (x126 + 3.141592653589793))))],
+        [x34, x49, x44, ((x54 + 3.141592653589793 - 6.283185307179586) if (x54 + 3.141592653589793 > 3.141592653589793) else (((x54 + 3.141592653589793 + 6.283185307179586) if (x54 + 3.141592653589793 <= -3.141592653589793) else (x54 + 3.141592653589793)))), -x56, ((x57 + 3.141592653589793 - 6.283185307179586) if (x57 + 3.141592653589793 > 3.141592653589793) else (((x57 + 3.141592653589793 + 6.283185307179586) if (x57 + 3.141592653589793 <= -3.141592653589793) else (x57 + 3.141592653589793))))],
+        [x69, x84, x79, x89, x91, x92],
+        [x34, x102, x97, x106, x108, x109],
+        [x69, x119, x114, x123, x125, x126],
+        [x34, x49, x44, x54, x56, x57],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -345,223 +441,319 @@ def ikine_batch(targets):
     valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
     T = targets.T
     with numpy.errstate(all="ignore"):
-        x0 = numpy.arctan2(1.0*T[3], -1.0*T[7])
-        x1 = T[3]*T[3]
-        x2 = T[7]*T[7]
-        x3 = numpy.where(numpy.abs(0.15005/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(0.15005/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0)), numpy.nan)
-        x4 = 2.6787076895038266*x1
-        x5 = 2.6787076895038266*x2
-        x6 = 2.6787076895038266*T[11]*T[11] - 3.599272374078712*T[11] + 0.20904897027583597
-        x7 = 0.4318*T[11]
-        x8 = 0.4318*T[3]
-        x9 = 0.4318*T[7]
-        x10 = 0.29009619400000003 - 0.4318*T[11]
-        x11 = 0.0203*T[11]
-        q1_m = x0 - x3
-        x12 = numpy.cos(q1_m)
-        x13 = numpy.sin(q1_m)
-        x14 = T[3]*x12
-        x15 = T[7]*x13
-        x16 = numpy.where(numpy.abs(-x12*x12*x4 - x13*x13*x5 - 5.357415379007653*x14*x15 - x6) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(-x12*x12*x4 - x13*x13*x5 - 5.357415379007653*x14*x15 - x6, -1.0), 1.0)), numpy.nan)
-        x17 = x12*x8
-        x18 = x13*x9
-        x19 = x17 + x18
-        x20 = T[0]*x12
-        x21 = T[4]*x13
-        x22 = T[2]*x12
-        x23 = T[6]*x13
-        x24 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        q3_mp = x16 + 1.6177742431429798
-        x25 = numpy.cos(q3_mp)
-        x26 = numpy.sin(q3_mp)
-        x27 = 0.0203*x26
-        x28 = 0.0203*x25
-        x29 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
-        q2_mp = numpy.arctan2(0.0203*T[11]*x25 - x10 - x14*x27 - x15*x27 - x17*x25 - x18*x25 - 0.013638149*x25 - x26*x7 + 0.29009619400000003*x26, x11*x26 + x14*x28 + x15*x28 - x17*x26 - x18*x26 + x19 + x25*x7 - 0.29009619400000003*x25 - 0.013638149*x26)
-        x30 = numpy.cos(q2_mp)
-        x31 = x26*x30
-        x32 = numpy.sin(q2_mp)
-        x33 = x25*x32
-        x34 = x25*x30
-        x35 = x26*x32
-        x36 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
-        R_0_mp = T[8]*x31 + T[8]*x33 + x20*x34 - x20*x35 + x21*x34 - x21*x35
-        R_2_mp = T[10]*x31 + T[10]*x33 + x22*x34 - x22*x35 + x23*x34 - x23*x35
-        R_3_m = -T[0]*x13 + T[4]*x12
-        R_5_m = -T[2]*x13 + T[6]*x12
-        x37 = numpy.arctan2(R_5_m, R_2_mp)
-        R_6_mp = T[8]*x25*x30 - T[8]*x35 - x20*x31 - x20*x33 - x21*x31 - x21*x33
-        R_8_mp = T[10]*x25*x30 - T[10]*x35 - x22*x31 - x22*x33 - x23*x31 - x23*x33
-        q4_mpm = x37
-        x38 = numpy.cos(q4_mpm)
-        x39 = numpy.sin(q4_mpm)
-        q5_mpm = numpy.arctan2(-R_2_mp*x38 - R_5_m*x39, R_8_mp)
-        x40 = numpy.cos(q5_mpm)
-        q6_mpm = numpy.arctan2(-R_0_mp*x39 + R_3_m*x38, R_0_mp*x38*x40 + R_3_m*x39*x40 + R_6_mp*numpy.sin(q5_mpm))
-        q1_p = x0 + x3
-        x41 = numpy.cos(q1_p)
-        x42 = numpy.sin(q1_p)
-        x43 = T[3]*x41
-        x44 = T[7]*x42
-        x45 = numpy.where(numpy.abs(-x4*x41*x41 - x42*x42*x5 - 5.357415379007653*x43*x44 - x6) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(-x4*x41*x41 - x42*x42*x5 - 5.357415379007653*x43*x44 - x6, -1.0), 1.0)), numpy.nan)
-        x46 = x41*x8
-        x47 = x42*x9
-        x48 = x46 + x47
-        x49 = T[0]*x41
-        x50 = T[4]*x42
-        x51 = T[2]*x41
-        x52 = T[6]*x42
-        x53 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
-        q3_pm = 1.6177742431429798 - x45
-        x54 = numpy.cos(q3_pm)
-        x55 = numpy.sin(q3_pm)
-        x56 = 0.0203*x55
-        x57 = 0.0203*x54
-        x58 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
-        q2_pm = numpy.arctan2(0.0203*T[11]*x54 - x10 - x43*x56 - x44*x56 - x46*x54 - x47*x54 - 0.013638149*x54 - x55*x7 + 0.29009619400000003*x55, x11*x55 + x43*x57 + x44*x57 - x46*x55 - x47*x55 + x48 + x54*x7 - 0.29009619400000003*x54 - 0.013638149*x55)
-        x59 = numpy.cos(q2_pm)
-        x60 = x55*x59
-        x61 = numpy.sin(q2_pm)
-        x62 = x54*x61
-        x63 = x54*x59
-        x64 = x55*x61
-        x65 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
-        R_0_pm = T[8]*x60 + T[8]*x62 + x49*x63 - x49*x64 + x50*x63 - x50*x64
-        R_2_pm = T[10]*x60 + T[10]*x62 + x51*x63 - x51*x64 + x52*x63 - x52*x64
-        R_3_p = -T[0]*x42 + T[4]*x41
-        R_5_p = -T[2]*x42 + T[6]*x41
-        x66 = numpy.arctan2(R_5_p, R_2_pm)
-        R_6_pm = T[8]*x54*x59 - T[8]*x64 - x49*x60 - x49*x62 - x50*x60 - x50*x62
-        R_8_pm = T[10]*x54*x59 - T[10]*x64 - x51*x60 - x51*x62 - x52*x60 - x52*x62
-        q4_pmm = x66
-        x67 = numpy.cos(q4_pmm)
-        x68 = numpy.sin(q4_pmm)
-        q5_pmm = numpy.arctan2(-R_2_pm*x67 - R_5_p*x68, R_8_pm)
-        x69 = numpy.cos(q5_pmm)
-        q6_pmm = numpy.arctan2(-R_0_pm*x68 + R_3_p*x67, R_0_pm*x67*x69 + R_3_p*x68*x69 + R_6_pm*numpy.sin(q5_pmm))
-        q3_mm = 1.6177742431429798 - x16
-        x70 = numpy.cos(q3_mm)
-        x71 = numpy.sin(q3_mm)
-        x72 = 0.0203*x71
-        x73 = 0.0203*x70
-        x74 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
-        q2_mm = numpy.arctan2(0.0203*T[11]*x70 - x10 - x14*x72 - x15*x72 - x17*x70 - x18*x70 - x7*x71 - 0.013638149*x70 + 0.29009619400000003*x71, x11*x71 + x14*x73 + x15*x73 - x17*x71 - x18*x71 + x19 + x7*x70 - 0.29009619400000003*x70 - 0.013638149*x71)
-        x75 = numpy.cos(q2_mm)
-        x76 = x71*x75
-        x77 = numpy.sin(q2_mm)
-        x78 = x70*x77
-        x79 = x70*x75
-        x80 = x71*x77
-        x81 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
-        R_0_mm = T[8]*x76 + T[8]*x78 + x20*x79 - x20*x80 + x21*x79 - x21*x80
-        R_2_mm = T[10]*x76 + T[10]*x78 + x22*x79 - x22*x80 + x23*x79 - x23*x80
-        x82 = numpy.arctan2(R_5_m, R_2_mm)
-        R_6_mm = T[8]*x70*x75 - T[8]*x80 - x20*x76 - x20*x78 - x21*x76 - x21*x78
-        R_8_mm = T[10]*x70*x75 - T[10]*x80 - x22*x76 - x22*x78 - x23*x76 - x23*x78
-        q4_mmm = x82
-        x83 = numpy.cos(q4_mmm)
-        x84 = numpy.sin(q4_mmm)
-        q5_mmm = numpy.arctan2(-R_2_mm*x83 - R_5_m*x84, R_8_mm)
-        x85 = numpy.cos(q5_mmm)
-        q6_mmm = numpy.arctan2(-R_0_mm*x84 + R_3_m*x83, R_0_mm*x83*x85 + R_3_m*x84*x85 + R_6_mm*numpy.sin(q5_mmm))
-        q3_pp = x45 + 1.6177742431429798
-        x86 = numpy.cos(q3_pp)
-        x87 = numpy.sin(q3_pp)
-        x88 = 0.0203*x87
-        x89 = 0.0203*x86
-        x90 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
-        q2_pp = numpy.arctan2(0.0203*T[11]*x86 - x10 - x43*x88 - x44*x88 - x46*x86 - x47*x86 - x7*x87 - 0.013638149*x86 + 0.29009619400000003*x87, x11*x87 + x43*x89 + x44*x89 - x46*x87 - x47*x87 + x48 + x7*x86 - 0.29009619400000003*x86 - 0.013638149*x87)
-        x91 = numpy.cos(q2_pp)
-        x92 = x87*x91
-        x93 = numpy.sin(q2_pp)
-        x94 = x86*x93
-        x95 = x86*x91
-        x96 = x87*x93
-        x97 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
-        R_0_pp = T[8]*x92 + T[8]*x94 + x49*x95 - x49*x96 + x50*x95 - x50*x96
-        R_2_pp = T[10]*x92 + T[10]*x94 + x51*x95 - x51*x96 + x52*x95 - x52*x96
-        x98 = numpy.arctan2(R_5_p, R_2_pp)
-        R_6_pp = T[8]*x86*x91 - T[8]*x96 - x49*x92 - x49*x94 - x50*x92 - x50*x94
-        R_8_pp = T[10]*x86*x91 - T[10]*x96 - x51*x92 - x51*x94 - x52*x92 - x52*x94
-        q4_ppm = x98
-        x99 = numpy.cos(q4_ppm)
-        x100 = numpy.sin(q4_ppm)
-        q5_ppm = numpy.arctan2(-R_2_pp*x99 - R_5_p*x100, R_8_pp)
-        x101 = numpy.cos(q5_ppm)
-        q6_ppm = numpy.arctan2(-R_0_pp*x100 + R_3_p*x99, R_0_pp*x101*x99 + R_3_p*x100*x101 + R_6_pp*numpy.sin(q5_ppm))
-        q4_mpp = x37 - 3.141592653589793
-        x102 = numpy.cos(q4_mpp)
-        x103 = numpy.sin(q4_mpp)
-        q5_mpp = numpy.arctan2(-R_2_mp*x102 - R_5_m*x103, R_8_mp)
-        x104 = numpy.cos(q5_mpp)
-        q6_mpp = numpy.arctan2(-R_0_mp*x103 + R_3_m*x102, R_0_mp*x102*x104 + R_3_m*x103*x104 + R_6_mp*numpy.sin(q5_mpp))
-        q4_pmp = x66 - 3.141592653589793
-        x105 = numpy.cos(q4_pmp)
-        x106 = numpy.sin(q4_pmp)
-        q5_pmp = numpy.arctan2(-R_2_pm*x105 - R_5_p*x106, R_8_pm)
-        x107 = numpy.cos(q5_pmp)
-        q6_pmp = numpy.arctan2(-R_0_pm*x106 + R_3_p*x105, R_0_pm*x105*x107 + R_3_p*x106*x107 + R_6_pm*numpy.sin(q5_pmp))
-        q4_mmp = x82 - 3.141592653589793
-        x108 = numpy.cos(q4_mmp)
-        x109 = numpy.sin(q4_mmp)
-        q5_mmp = numpy.arctan2(-R_2_mm*x108 - R_5_m*x109, R_8_mm)
-        x110 = numpy.cos(q5_mmp)
-        q6_mmp = numpy.arctan2(-R_0_mm*x109 + R_3_m*x108, R_0_mm*x108*x110 + R_3_m*x109*x110 + R_6_mm*numpy.sin(q5_mmp))
-        q4_ppp = x98 - 3.141592653589793
-        x111 = numpy.cos(q4_ppp)
-        x112 = numpy.sin(q4_ppp)
-        q5_ppp = numpy.arctan2(-R_2_pp*x111 - R_5_p*x112, R_8_pp)
-        x113 = numpy.cos(q5_ppp)
-        q6_ppp = numpy.arctan2(-R_0_pp*x112 + R_3_p*x111, R_0_pp*x111*x113 + R_3_p*x112*x113 + R_6_pp*numpy.sin(q5_ppp))
+        x0 = T[3]*T[3]
+        x1 = T[7]*T[7]
+        x2 = (1.0*x0 + 1.0*x1)**0.5
+        x3 = 0.15005/(x2 + 1e-300)
+        x4 = -1.0*T[7]
+        x5 = numpy.where(x2 != 0.0, (x4)/(x2), 1.0)
+        x6 = 1.0*T[3]
+        x7 = numpy.where(x2 != 0.0, (x6)/(x2), 0.0)
+        x8 = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x3, -1.0), 1.0)), numpy.nan)
+        x9 = numpy.arctan2(x6, x4)
+        x10 = 2.6787076895038266*x0
+        x11 = 2.6787076895038266*x1
+        x12 = 2.6787076895038266*T[11]*T[11] - 3.599272374078712*T[11] + 0.20904897027583597
+        x13 = 0.4318*T[11]
+        x14 = 0.4318*T[3]
+        x15 = 0.4318*T[7]
+        x16 = 0.29009619400000003 - 0.4318*T[11]
+        x17 = 0.0203*T[11]
+        cq1_a = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x3, -1.0), 1.0), numpy.nan)
+        x18 = cq1_a*x5
+        x19 = (1.0 - cq1_a*cq1_a)**0.5
+        x20 = x19*x7
+        x21 = cq1_a*x7
+        x22 = x19*x5
+        cq1_p = x18 - x20
+        x23 = cq1_p*T[3]
+        x24 = cq1_p*x14
+        x25 = cq1_p*T[0]
+        x26 = cq1_p*T[2]
+        sq1_p = x21 + x22
+        x27 = T[7]*sq1_p
+        x28 = -cq1_p*cq1_p*x10 - sq1_p*sq1_p*x11 - x12 - 5.357415379007653*x23*x27
+        x29 = numpy.where(numpy.abs(x28) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x28, -1.0), 1.0)), numpy.nan)
+        x30 = sq1_p*x15
+        x31 = x24 + x30
+        x32 = T[4]*sq1_p
+        x33 = T[6]*sq1_p
+        q1_p = x8 + x9
+        x34 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        cq3_a_p = numpy.where(numpy.abs(x28) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x28, -1.0), 1.0), numpy.nan)
+        x35 = (1.0 - cq3_a_p*cq3_a_p)**0.5
+        x36 = 0.9988967406110469*x35
+        x37 = 0.04696063880130679*cq3_a_p
+        x38 = 0.9988967406110469*cq3_a_p
+        x39 = 0.04696063880130679*x35
+        cq3_pp = -x36 - x37
+        x40 = 0.0203*cq3_pp
+        sq3_pp = x38 - x39
+        x41 = 0.0203*sq3_pp
+        x42 = 0.0203*cq3_pp*T[11] - cq3_pp*x24 - cq3_pp*x30 - 0.013638149*cq3_pp - sq3_pp*x13 + 0.29009619400000003*sq3_pp - x16 - x23*x41 - x27*x41
+        x43 = cq3_pp*x13 - 0.29009619400000003*cq3_pp + sq3_pp*x17 - sq3_pp*x24 - sq3_pp*x30 - 0.013638149*sq3_pp + x23*x40 + x27*x40 + x31
+        q3_pp = x29 + 1.6177742431429798
+        x44 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
+        rq2_pp = (x42*x42 + x43*x43)**0.5
+        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x43)/(rq2_pp), 1.0)
+        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x42)/(rq2_pp), 0.0)
+        cq2_pp = cq2_0_pp
+        x45 = cq2_pp*sq3_pp
+        x46 = cq2_pp*cq3_pp
+        sq2_pp = sq2_0_pp
+        x47 = cq3_pp*sq2_pp
+        x48 = sq2_pp*sq3_pp
+        q2_pp = numpy.arctan2(sq2_pp, cq2_pp)
+        x49 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
+        R_0_pp = T[8]*x45 + T[8]*x47 + x25*x46 - x25*x48 + x32*x46 - x32*x48
+        R_2_pp = T[10]*x45 + T[10]*x47 + x26*x46 - x26*x48 + x33*x46 - x33*x48
+        R_3_p = cq1_p*T[4] - T[0]*sq1_p
+        R_5_p = cq1_p*T[6] - T[2]*sq1_p
+        x50 = R_5_p*R_5_p
+        R_6_pp = cq2_pp*cq3_pp*T[8] - T[8]*x48 - x25*x45 - x25*x47 - x32*x45 - x32*x47
+        R_8_pp = cq2_pp*cq3_pp*T[10] - T[10]*x48 - x26*x45 - x26*x47 - x33*x45 - x33*x47
+        x51 = R_8_pp*R_8_pp
+        rq4_pp = (R_2_pp*R_2_pp + x50)**0.5
+        cq4_0_pp = numpy.where(rq4_pp != 0.0, (R_2_pp)/(rq4_pp), 1.0)
+        sq4_0_pp = numpy.where(rq4_pp != 0.0, (R_5_p)/(rq4_pp), 0.0)
+        cq4_ppp = -cq4_0_pp
+        sq4_ppp = -sq4_0_pp
+        x52 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
+        x53 = -R_0_pp*sq4_ppp + R_3_p*cq4_ppp
+        q4_ppp = numpy.arctan2(sq4_ppp, cq4_ppp)
+        x54 = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
+        rq5_ppp = (x51 + x52*x52)**0.5
+        cq5_0_ppp = numpy.where(rq5_ppp != 0.0, (R_8_pp)/(rq5_ppp), 1.0)
+        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x52)/(rq5_ppp), 0.0)
+        cq5_ppp = cq5_0_ppp
+        sq5_ppp = sq5_0_ppp
+        x55 = R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp
+        q5_ppp = numpy.arctan2(sq5_ppp, cq5_ppp)
+        x56 = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
+        rq6_ppp = (x53*x53 + x55*x55)**0.5
+        cq6_0_ppp = numpy.where(rq6_ppp != 0.0, (x55)/(rq6_ppp), 1.0)
+        sq6_0_ppp = numpy.where(rq6_ppp != 0.0, (x53)/(rq6_ppp), 0.0)
+        cq6_ppp = cq6_0_ppp
+        sq6_ppp = sq6_0_ppp
+        q6_ppp = numpy.arctan2(sq6_ppp, cq6_ppp)
+        x57 = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
+        cq1_m = x18 + x20
+        x58 = cq1_m*T[3]
+        x59 = cq1_m*x14
+        x60 = cq1_m*T[0]
+        x61 = cq1_m*T[2]
+        sq1_m = x21 - x22
+        x62 = T[7]*sq1_m
+        x63 = -cq1_m*cq1_m*x10 - sq1_m*sq1_m*x11 - x12 - 5.357415379007653*x58*x62
+        x64 = numpy.where(numpy.abs(x63) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x63, -1.0), 1.0)), numpy.nan)
+        x65 = sq1_m*x15
+        x66 = x59 + x65
+        x67 = T[4]*sq1_m
+        x68 = T[6]*sq1_m
+        q1_m = -x8 + x9
+        x69 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        cq3_a_m = numpy.where(numpy.abs(x63) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x63, -1.0), 1.0), numpy.nan)
+        x70 = (1.0 - cq3_a_m*cq3_a_m)**0.5
+        x71 = 0.9988967406110469*x70
+        x72 = 0.04696063880130679*cq3_a_m
+        x73 = 0.9988967406110469*cq3_a_m
+        x74 = 0.04696063880130679*x70
+        cq3_mp = -x71 - x72
+        x75 = 0.0203*cq3_mp
+        sq3_mp = x73 - x74
+        x76 = 0.0203*sq3_mp
+        x77 = 0.0203*cq3_mp*T[11] - cq3_mp*x59 - cq3_mp*x65 - 0.013638149*cq3_mp - sq3_mp*x13 + 0.29009619400000003*sq3_mp - x16 - x58*x76 - x62*x76
+        x78 = cq3_mp*x13 - 0.29009619400000003*cq3_mp + sq3_mp*x17 - sq3_mp*x59 - sq3_mp*x65 - 0.013638149*sq3_mp + x58*x75 + x62*x75 + x66
+        q3_mp = x64 + 1.6177742431429798
+        x79 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        rq2_mp = (x77*x77 + x78*x78)**0.5
+        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x78)/(rq2_mp), 1.0)
+        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x77)/(rq2_mp), 0.0)
+        cq2_mp = cq2_0_mp
+        x80 = cq2_mp*sq3_mp
+        x81 = cq2_mp*cq3_mp
+        sq2_mp = sq2_0_mp
+        x82 = cq3_mp*sq2_mp
+        x83 = sq2_mp*sq3_mp
+        q2_mp = numpy.arctan2(sq2_mp, cq2_mp)
+        x84 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
+        R_0_mp = T[8]*x80 + T[8]*x82 + x60*x81 - x60*x83 + x67*x81 - x67*x83
+        R_2_mp = T[10]*x80 + T[10]*x82 + x61*x81 - x61*x83 + x68*x81 - x68*x83
+        R_3_m = cq1_m*T[4] - T[0]*sq1_m
+        R_5_m = cq1_m*T[6] - T[2]*sq1_m
+        x85 = R_5_m*R_5_m
+        R_6_mp = cq2_mp*cq3_mp*T[8] - T[8]*x83 - x60*x80 - x60*x82 - x67*x80 - x67*x82
+        R_8_mp = cq2_mp*cq3_mp*T[10] - T[10]*x83 - x61*x80 - x61*x82 - x68*x80 - x68*x82
+        x86 = R_8_mp*R_8_mp
+        rq4_mp = (R_2_mp*R_2_mp + x85)**0.5
+        cq4_0_mp = numpy.where(rq4_mp != 0.0, (R_2_mp)/(rq4_mp), 1.0)
+        sq4_0_mp = numpy.where(rq4_mp != 0.0, (R_5_m)/(rq4_mp), 0.0)
+        cq4_mpp = -cq4_0_mp
+        sq4_mpp = -sq4_0_mp
+        x87 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
+        x88 = -R_0_mp*sq4_mpp + R_3_m*cq4_mpp
+        q4_mpp = numpy.arctan2(sq4_mpp, cq4_mpp)
+        x89 = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
+        rq5_mpp = (x86 + x87*x87)**0.5
+        cq5_0_mpp = numpy.where(rq5_mpp != 0.0, (R_8_mp)/(rq5_mpp), 1.0)
+        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x87)/(rq5_mpp), 0.0)
+        cq5_mpp = cq5_0_mpp
+        sq5_mpp = sq5_0_mpp
+        x90 = R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp
+        q5_mpp = numpy.arctan2(sq5_mpp, cq5_mpp)
+        x91 = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
+        rq6_mpp = (x88*x88 + x90*x90)**0.5
+        cq6_0_mpp = numpy.where(rq6_mpp != 0.0, (x90)/(rq6_mpp), 1.0)
+        sq6_0_mpp = numpy.where(rq6_mpp != 0.0, (x88)/(rq6_mpp), 0.0)
+        cq6_mpp = cq6_0_mpp
+        sq6_mpp = sq6_0_mpp
+        q6_mpp = numpy.arctan2(sq6_mpp, cq6_mpp)
+        x92 = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
+        cq3_pm = x36 - x37
+        x93 = 0.0203*cq3_pm
+        sq3_pm = x38 + x39
+        x94 = 0.0203*sq3_pm
+        x95 = 0.0203*cq3_pm*T[11] - cq3_pm*x24 - cq3_pm*x30 - 0.013638149*cq3_pm - sq3_pm*x13 + 0.29009619400000003*sq3_pm - x16 - x23*x94 - x27*x94
+        x96 = cq3_pm*x13 - 0.29009619400000003*cq3_pm + sq3_pm*x17 - sq3_pm*x24 - sq3_pm*x30 - 0.013638149*sq3_pm + x23*x93 + x27*x93 + x31
+        q3_pm = 1.6177742431429798 - x29
+        x97 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        rq2_pm = (x95*x95 + x96*x96)**0.5
+        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x96)/(rq2_pm), 1.0)
+        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x95)/(rq2_pm), 0.0)
+        cq2_pm = cq2_0_pm
+        x98 = cq2_pm*sq3_pm
+        x99 = cq2_pm*cq3_pm
+        sq2_pm = sq2_0_pm
+        x100 = cq3_pm*sq2_pm
+        x101 = sq2_pm*sq3_pm
+        q2_pm = numpy.arctan2(sq2_pm, cq2_pm)
+        x102 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
+        R_0_pm = T[8]*x100 + T[8]*x98 - x101*x25 - x101*x32 + x25*x99 + x32*x99
+        R_2_pm = T[10]*x100 + T[10]*x98 - x101*x26 - x101*x33 + x26*x99 + x33*x99
+        R_6_pm = cq2_pm*cq3_pm*T[8] - T[8]*x101 - x100*x25 - x100*x32 - x25*x98 - x32*x98
+        R_8_pm = cq2_pm*cq3_pm*T[10] - T[10]*x101 - x100*x26 - x100*x33 - x26*x98 - x33*x98
+        x103 = R_8_pm*R_8_pm
+        rq4_pm = (R_2_pm*R_2_pm + x50)**0.5
+        cq4_0_pm = numpy.where(rq4_pm != 0.0, (R_2_pm)/(rq4_pm), 1.0)
+        sq4_0_pm = numpy.where(rq4_pm != 0.0, (R_5_p)/(rq4_pm), 0.0)
+        cq4_pmp = -cq4_0_pm
+        sq4_pmp = -sq4_0_pm
+        x104 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
+        x105 = -R_0_pm*sq4_pmp + R_3_p*cq4_pmp
+        q4_pmp = numpy.arctan2(sq4_pmp, cq4_pmp)
+        x106 = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
+        rq5_pmp = (x103 + x104*x104)**0.5
+        cq5_0_pmp = numpy.where(rq5_pmp != 0.0, (R_8_pm)/(rq5_pmp), 1.0)
+        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x104)/(rq5_pmp), 0.0)
+        cq5_pmp = cq5_0_pmp
+        sq5_pmp = sq5_0_pmp
+        x107 = R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp
+        q5_pmp = numpy.arctan2(sq5_pmp, cq5_pmp)
+        x108 = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
+        rq6_pmp = (x105*x105 + x107*x107)**0.5
+        cq6_0_pmp = numpy.where(rq6_pmp != 0.0, (x107)/(rq6_pmp), 1.0)
+        sq6_0_pmp = numpy.where(rq6_pmp != 0.0, (x105)/(rq6_pmp), 0.0)
+        cq6_pmp = cq6_0_pmp
+        sq6_pmp = sq6_0_pmp
+        q6_pmp = numpy.arctan2(sq6_pmp, cq6_pmp)
+        x109 = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
+        cq3_mm = x71 - x72
+        x110 = 0.0203*cq3_mm
+        sq3_mm = x73 + x74
+        x111 = 0.0203*sq3_mm
+        x112 = 0.0203*cq3_mm*T[11] - cq3_mm*x59 - cq3_mm*x65 - 0.013638149*cq3_mm - sq3_mm*x13 + 0.29009619400000003*sq3_mm - x111*x58 - x111*x62 - x16
+        x113 = cq3_mm*x13 - 0.29009619400000003*cq3_mm + sq3_mm*x17 - sq3_mm*x59 - sq3_mm*x65 - 0.013638149*sq3_mm + x110*x58 + x110*x62 + x66
+        q3_mm = 1.6177742431429798 - x64
+        x114 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        rq2_mm = (x112*x112 + x113*x113)**0.5
+        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x113)/(rq2_mm), 1.0)
+        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x112)/(rq2_mm), 0.0)
+        cq2_mm = cq2_0_mm
+        x115 = cq2_mm*sq3_mm
+        x116 = cq2_mm*cq3_mm
+        sq2_mm = sq2_0_mm
+        x117 = cq3_mm*sq2_mm
+        x118 = sq2_mm*sq3_mm
+        q2_mm = numpy.arctan2(sq2_mm, cq2_mm)
+        x119 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
+        R_0_mm = T[8]*x115 + T[8]*x117 + x116*x60 + x116*x67 - x118*x60 - x118*x67
+        R_2_mm = T[10]*x115 + T[10]*x117 + x116*x61 + x116*x68 - x118*x61 - x118*x68
+        R_6_mm = cq2_mm*cq3_mm*T[8] - T[8]*x118 - x115*x60 - x115*x67 - x117*x60 - x117*x67
+        R_8_mm = cq2_mm*cq3_mm*T[10] - T[10]*x118 - x115*x61 - x115*x68 - x117*x61 - x117*x68
+        x120 = R_8_mm*R_8_mm
+        rq4_mm = (R_2_mm*R_2_mm + x85)**0.5
+        cq4_0_mm = numpy.where(rq4_mm != 0.0, (R_2_mm)/(rq4_mm), 1.0)
+        sq4_0_mm = numpy.where(rq4_mm != 0.0, (R_5_m)/(rq4_mm), 0.0)
+        cq4_mmp = -cq4_0_mm
+        sq4_mmp = -sq4_0_mm
+        x121 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
+        x122 = -R_0_mm*sq4_mmp + R_3_m*cq4_mmp
+        q4_mmp = numpy.arctan2(sq4_mmp, cq4_mmp)
+        x123 = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
+        rq5_mmp = (x120 + x121*x121)**0.5
+        cq5_0_mmp = numpy.where(rq5_mmp != 0.0, (R_8_mm)/(rq5_mmp), 1.0)
+        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x121)/(rq5_mmp), 0.0)
+        cq5_mmp = cq5_0_mmp
+        sq5_mmp = sq5_0_mmp
+        x124 = R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp
+        q5_mmp = numpy.arctan2(sq5_mmp, cq5_mmp)
+        x125 = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
+        rq6_mmp = (x122*x122 + x124*x124)**0.5
+        cq6_0_mmp = numpy.where(rq6_mmp != 0.0, (x124)/(rq6_mmp), 1.0)
+        sq6_0_mmp = numpy.where(rq6_mmp != 0.0, (x122)/(rq6_mmp), 0.0)
+        cq6_mmp = cq6_0_mmp
+        sq6_mmp = sq6_0_mmp
+        q6_mmp = numpy.arctan2(sq6_mmp, cq6_mmp)
+        x126 = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x24
-        out[:, 0, 1] = x36
-        out[:, 0, 2] = x29
-        out[:, 0, 3] = numpy.where(q4_mpm > 3.141592653589793, q4_mpm - 6.283185307179586, numpy.where(q4_mpm <= -3.141592653589793, q4_mpm + 6.283185307179586, q4_mpm))
-        out[:, 0, 4] = numpy.where(q5_mpm > 3.141592653589793, q5_mpm - 6.283185307179586, numpy.where(q5_mpm <= -3.141592653589793, q5_mpm + 6.283185307179586, q5_mpm))
-        out[:, 0, 5] = numpy.where(q6_mpm > 3.141592653589793, q6_mpm - 6.283185307179586, numpy.where(q6_mpm <= -3.141592653589793, q6_mpm + 6.283185307179586, q6_mpm))
-        out[:, 1, 0] = x53
-        out[:, 1, 1] = x65
-        out[:, 1, 2] = x58
-        out[:, 1, 3] = numpy.where(q4_pmm > 3.141592653589793, q4_pmm - 6.283185307179586, numpy.where(q4_pmm <= -3.141592653589793, q4_pmm + 6.283185307179586, q4_pmm))
-        out[:, 1, 4] = numpy.where(q5_pmm > 3.141592653589793, q5_pmm - 6.283185307179586, numpy.where(q5_pmm <= -3.141592653589793, q5_pmm + 6.283185307179586, q5_pmm))
-        out[:, 1, 5] = numpy.where(q6_pmm > 3.141592653589793, q6_pmm - 6.283185307179586, numpy.where(q6_pmm <= -3.141592653589793, q6_pmm + 6.283185307179586, q6_pmm))
-        out[:, 2, 0] = x24
-        out[:, 2, 1] = x81
-        out[:, 2, 2] = x74
-        out[:, 2, 3] = numpy.where(q4_mmm > 3.141592653589793, q4_mmm - 6.283185307179586, numpy.where(q4_mmm <= -3.141592653589793, q4_mmm + 6.283185307179586, q4_mmm))
-        out[:, 2, 4] = numpy.where(q5_mmm > 3.141592653589793, q5_mmm - 6.283185307179586, numpy.where(q5_mmm <= -3.141592653589793, q5_mmm + 6.283185307179586, q5_mmm))
-        out[:, 2, 5] = numpy.where(q6_mmm > 3.141592653589793, q6_mmm - 6.283185307179586, numpy.where(q6_mmm <= -3.141592653589793, q6_mmm + 6.283185307179586, q6_mmm))
-        out[:, 3, 0] = x53
-        out[:, 3, 1] = x97
-        out[:, 3, 2] = x90
-        out[:, 3, 3] = numpy.where(q4_ppm > 3.141592653589793, q4_ppm - 6.283185307179586, numpy.where(q4_ppm <= -3.141592653589793, q4_ppm + 6.283185307179586, q4_ppm))
-        out[:, 3, 4] = numpy.where(q5_ppm > 3.141592653589793, q5_ppm - 6.283185307179586, numpy.where(q5_ppm <= -3.141592653589793, q5_ppm + 6.283185307179586, q5_ppm))
-        out[:, 3, 5] = numpy.where(q6_ppm > 3.141592653589793, q6_ppm - 6.283185307179586, numpy.where(q6_ppm <= -3.141592653589793, q6_ppm + 6.283185307179586, q6_ppm))
-        out[:, 4, 0] = x24
-        out[:, 4, 1] = x36
-        out[:, 4, 2] = x29
-        out[:, 4, 3] = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
-        out[:, 4, 4] = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
-        out[:, 4, 5] = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
-        out[:, 5, 0] = x53
-        out[:, 5, 1] = x65
-        out[:, 5, 2] = x58
-        out[:, 5, 3] = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
-        out[:, 5, 4] = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
-        out[:, 5, 5] = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
-        out[:, 6, 0] = x24
-        out[:, 6, 1] = x81
-        out[:, 6, 2] = x74
-        out[:, 6, 3] = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
-        out[:, 6, 4] = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
-        out[:, 6, 5] = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
-        out[:, 7, 0] = x53
-        out[:, 7, 1] = x97
-        out[:, 7, 2] = x90
-        out[:, 7, 3] = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
-        out[:, 7, 4] = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
-        out[:, 7, 5] = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
+        out[:, 0, 0] = x69
+        out[:, 0, 1] = x84
+        out[:, 0, 2] = x79
+        out[:, 0, 3] = numpy.where(x89 + 3.141592653589793 > 3.141592653589793, x89 + 3.141592653589793 - 6.283185307179586, numpy.where(x89 + 3.141592653589793 <= -3.141592653589793, x89 + 3.141592653589793 + 6.283185307179586, x89 + 3.141592653589793))
+        out[:, 0, 4] = -x91
+        out[:, 0, 5] = numpy.where(x92 + 3.141592653589793 > 3.141592653589793, x92 + 3.141592653589793 - 6.283185307179586, numpy.where(x92 + 3.141592653589793 <= -3.141592653589793, x92 + 3.141592653589793 + 6.283185307179586, x92 + 3.141592653589793))
+        out[:, 1, 0] = x34
+        out[:, 1, 1] = x102
+        out[:, 1, 2] = x97
+        out[:, 1, 3] = numpy.where(x106 + 3.141592653589793 > 3.141592653589793, x106 + 3.141592653589793 - 6.283185307179586, numpy.where(x106 + 3.141592653589793 <= -3.141592653589793, x106 + 3.141592653589793 + 6.283185307179586, x106 + 3.141592653589793))
+        out[:, 1, 4] = -x108
+        out[:, 1, 5] = numpy.where(x109 + 3.141592653589793 > 3.141592653589793, x109 + 3.141592653589793 - 6.283185307179586, numpy.where(x109 + 3.141592653589793 <= -3.141592653589793, x109 + 3.141592653589793 + 6.283185307179586, x109 + 3.141592653589793))
+        out[:, 2, 0] = x69
+        out[:, 2, 1] = x119
+        out[:, 2, 2] = x114
+        out[:, 2, 3] = numpy.where(x123 + 3.141592653589793 > 3.141592653589793, x123 + 3.141592653589793 - 6.283185307179586, numpy.where(x123 + 3.141592653589793 <= -3.141592653589793, x123 + 3.141592653589793 + 6.283185307179586, x123 + 3.141592653589793))
+        out[:, 2, 4] = -x125
+        out[:, 2, 5] = numpy.where(x126 + 3.141592653589793 > 3.141592653589793, x126 + 3.141592653589793 - 6.283185307179586, numpy.where(x126 + 3.141592653589793 <= -3.141592653589793, x126 + 3.141592653589793 + 6.283185307179586, x126 + 3.141592653589793))
+        out[:, 3, 0] = x34
+        out[:, 3, 1] = x49
+        out[:, 3, 2] = x44
+        out[:, 3, 3] = numpy.where(x54 + 3.141592653589793 > 3.141592653589793, x54 + 3.141592653589793 - 6.283185307179586, numpy.where(x54 + 3.141592653589793 <= -3.141592653589793, x54 + 3.141592653589793 + 6.283185307179586, x54 + 3.141592653589793))
+        out[:, 3, 4] = -x56
+        out[:, 3, 5] = numpy.where(x57 + 3.141592653589793 > 3.141592653589793, x57 + 3.141592653589793 - 6.283185307179586, numpy.where(x57 + 3.141592653589793 <= -3.141592653589793, x57 + 3.141592653589793 + 6.283185307179586, x57 + 3.141592653589793))
+        out[:, 4, 0] = x69
+        out[:, 4, 1] = x84
+        out[:, 4, 2] = x79
+        out[:, 4, 3] = x89
+        out[:, 4, 4] = x91
+        out[:, 4, 5] = x92
+        out[:, 5, 0] = x34
+        out[:, 5, 1] = x102
+        out[:, 5, 2] = x97
+        out[:, 5, 3] = x106
+        out[:, 5, 4] = x108
+        out[:, 5, 5] = x109
+        out[:, 6, 0] = x69
+        out[:, 6, 1] = x119
+        out[:, 6, 2] = x114
+        out[:, 6, 3] = x123
+        out[:, 6, 4] = x125
+        out[:, 6, 5] = x126
+        out[:, 7, 0] = x34
+        out[:, 7, 1] = x49
+        out[:, 7, 2] = x44
+        out[:, 7, 3] = x54
+        out[:, 7, 4] = x56
+        out[:, 7, 5] = x57
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -578,41 +770,73 @@ def ikine_config(T, config):
     sigma = [-1.0 if (((config >> 0) & 1) ^ 1) else 1.0, -1.0 if (((config >> 0) & 1) ^ ((config >> 1) & 1)) else 1.0, -1.0 if (((config >> 2) & 1) ^ 1) else 1.0]
     x0 = T[3]*T[3]
     x1 = T[7]*T[7]
-    x2 = 0.4318*T[11]
-    q1 = sigma[0]*((math.acos(min(max(0.15005/((1.0*x0 + 1.0*x1)**0.5 + 1e-300), -1.0), 1.0))) if (abs(0.15005/((1.0*x0 + 1.0*x1)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(1.0*T[3], -1.0*T[7])
-    x3 = math.cos(q1)
-    x4 = math.sin(q1)
-    x5 = T[3]*x3
-    x6 = T[7]*x4
-    x7 = 0.4318*x5
-    x8 = 0.4318*x6
-    x9 = T[0]*x3
-    x10 = T[4]*x4
-    x11 = T[2]*x3
-    x12 = T[6]*x4
-    q3 = sigma[1]*((math.acos(min(max(-2.6787076895038266*T[11]*T[11] + 3.599272374078712*T[11] - 2.6787076895038266*x0*x3*x3 - 2.6787076895038266*x1*x4*x4 - 5.357415379007653*x5*x6 - 0.20904897027583597, -1.0), 1.0))) if (abs(-2.6787076895038266*T[11]*T[11] + 3.599272374078712*T[11] - 2.6787076895038266*x0*x3*x3 - 2.6787076895038266*x1*x4*x4 - 5.357415379007653*x5*x6 - 0.20904897027583597) <= 1.0 + (1e-10)) else (math.nan)) + 1.6177742431429798
-    x13 = math.cos(q3)
-    x14 = math.sin(q3)
-    x15 = 0.0203*x14
-    x16 = 0.0203*x13
-    q2 = math.atan2(0.0203*T[11]*x13 + 0.4318*T[11] - x13*x7 - x13*x8 - 0.013638149*x13 - x14*x2 + 0.29009619400000003*x14 - x15*x5 - x15*x6 - 0.29009619400000003, 0.0203*T[11]*x14 + x13*x2 - 0.29009619400000003*x13 - x14*x7 - x14*x8 - 0.013638149*x14 + x16*x5 + x16*x6 + x7 + x8)
-    x17 = math.cos(q2)
-    x18 = x14*x17
-    x19 = math.sin(q2)
-    x20 = x13*x19
-    x21 = x13*x17
-    x22 = x14*x19
-    R_0 = T[8]*x18 + T[8]*x20 + x10*x21 - x10*x22 + x21*x9 - x22*x9
-    R_2 = T[10]*x18 + T[10]*x20 + x11*x21 - x11*x22 + x12*x21 - x12*x22
-    R_3 = -T[0]*x4 + T[4]*x3
-    R_5 = -T[2]*x4 + T[6]*x3
-    R_6 = T[8]*x13*x17 - T[8]*x22 - x10*x18 - x10*x20 - x18*x9 - x20*x9
-    R_8 = T[10]*x13*x17 - T[10]*x22 - x11*x18 - x11*x20 - x12*x18 - x12*x20
-    q4 = -math.atan2(0.0, -sigma[2]) + math.atan2(R_5, R_2)
-    x23 = math.cos(q4)
-    x24 = math.sin(q4)
-    q5 = math.atan2(-R_2*x23 - R_5*x24, R_8)
-    x25 = math.cos(q5)
-    q6 = math.atan2(-R_0*x24 + R_3*x23, R_0*x23*x25 + R_3*x24*x25 + R_6*math.sin(q5))
+    x2 = (1.0*x0 + 1.0*x1)**0.5
+    x3 = 0.15005/(x2 + 1e-300)
+    x4 = -1.0*T[7]
+    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
+    x6 = 1.0*T[3]
+    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
+    x8 = 0.4318*T[11]
+    x9 = sigma[2]/abs(sigma[2])
+    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
+    x10 = sigma[0]*(1.0 - cq1_a*cq1_a)**0.5
+    cq1 = cq1_a*x5 - x10*x7
+    x11 = cq1*T[3]
+    x12 = 0.4318*x11
+    x13 = cq1*T[0]
+    x14 = cq1*T[2]
+    sq1 = cq1_a*x7 + x10*x5
+    x15 = T[7]*sq1
+    x16 = -2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] + 3.599272374078712*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x11*x15 - 0.20904897027583597
+    x17 = 0.4318*x15
+    x18 = T[4]*sq1
+    x19 = T[6]*sq1
+    q1 = sigma[0]*((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(x6, x4)
+    cq3_a = ((min(max(x16, -1.0), 1.0)) if (abs(x16) <= 1.0 + (1e-10)) else (math.nan))
+    x20 = sigma[1]*(1.0 - cq3_a*cq3_a)**0.5
+    cq3 = -0.04696063880130679*cq3_a - 0.9988967406110469*x20
+    x21 = 0.0203*cq3
+    sq3 = 0.9988967406110469*cq3_a - 0.04696063880130679*x20
+    x22 = 0.0203*sq3
+    x23 = 0.0203*cq3*T[11] - cq3*x12 - cq3*x17 - 0.013638149*cq3 + 0.4318*T[11] - sq3*x8 + 0.29009619400000003*sq3 - x11*x22 - x15*x22 - 0.29009619400000003
+    x24 = cq3*x8 - 0.29009619400000003*cq3 + 0.0203*T[11]*sq3 - sq3*x12 - sq3*x17 - 0.013638149*sq3 + x11*x21 + x12 + x15*x21 + x17
+    q3 = sigma[1]*((math.acos(min(max(x16, -1.0), 1.0))) if (abs(x16) <= 1.0 + (1e-10)) else (math.nan)) + 1.6177742431429798
+    rq2 = (x23*x23 + x24*x24)**0.5
+    cq2_0 = (((x24)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0 = (((x23)/(rq2)) if (rq2 != 0.0) else (0.0))
+    cq2 = cq2_0
+    x25 = cq2*sq3
+    x26 = cq2*cq3
+    sq2 = sq2_0
+    x27 = cq3*sq2
+    x28 = sq2*sq3
+    q2 = math.atan2(sq2, cq2)
+    R_0 = T[8]*x25 + T[8]*x27 + x13*x26 - x13*x28 + x18*x26 - x18*x28
+    R_2 = T[10]*x25 + T[10]*x27 + x14*x26 - x14*x28 + x19*x26 - x19*x28
+    R_3 = cq1*T[4] - T[0]*sq1
+    R_5 = cq1*T[6] - T[2]*sq1
+    R_6 = cq2*cq3*T[8] - T[8]*x28 - x13*x25 - x13*x27 - x18*x25 - x18*x27
+    R_8 = cq2*cq3*T[10] - T[10]*x28 - x14*x25 - x14*x27 - x19*x25 - x19*x27
+    rq4 = (R_2*R_2 + R_5*R_5)**0.5
+    cq4_0 = (((R_2)/(rq4)) if (rq4 != 0.0) else (1.0))
+    sq4_0 = (((R_5)/(rq4)) if (rq4 != 0.0) else (0.0))
+    cq4 = -cq4_0*x9
+    sq4 = -sq4_0*x9
+    x29 = -R_2*cq4 - R_5*sq4
+    x30 = -R_0*sq4 + R_3*cq4
+    q4 = math.atan2(sq4, cq4)
+    rq5 = (R_8*R_8 + x29*x29)**0.5
+    cq5_0 = (((R_8)/(rq5)) if (rq5 != 0.0) else (1.0))
+    sq5_0 = (((x29)/(rq5)) if (rq5 != 0.0) else (0.0))
+    cq5 = cq5_0
+    sq5 = sq5_0
+    x31 = R_0*cq4*cq5 + R_3*cq5*sq4 + R_6*sq5
+    q5 = math.atan2(sq5, cq5)
+    rq6 = (x30*x30 + x31*x31)**0.5
+    cq6_0 = (((x31)/(rq6)) if (rq6 != 0.0) else (1.0))
+    sq6_0 = (((x30)/(rq6)) if (rq6 != 0.0) else (0.0))
+    cq6 = cq6_0
+    sq6 = sq6_0
+    q6 = math.atan2(sq6, cq6)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

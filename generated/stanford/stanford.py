@@ -3,8 +3,8 @@
 #   (sha256 a4e1faaa72ce2724ad7d02164587aabd40be594f1c5983c6f86038b512a4d714); spatial, standard DH, 6 joints RRPRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 72 operations (5 cos, 5 sin)
-#   ikine: 232 operations (2 Abs, 1 acos_clamped, 13 atan2, 12 cos, 12 sin, 2 sqrt_clamped, 16 wrap_angle)
-#   ikine_config: 106 operations (1 Abs, 1 acos_clamped, 6 atan2, 4 cos, 4 sin, 1 sqrt_clamped, 5 wrap_angle)
+#   ikine: 242 operations (2 Abs, 1 acos_clamped, 9 atan2, 1 clamp_unit, 18 div_or, 2 sqrt_clamped, 14 wrap_angle)
+#   ikine_config: 137 operations (2 Abs, 1 acos_clamped, 5 atan2, 1 clamp_unit, 10 div_or, 1 sqrt_clamped, 5 wrap_angle)
 # Checked by `kingen stanford.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -146,88 +146,134 @@ def ikine(T):
     T = _target(T, 16)
     if not target_valid(T):
         return [[math.nan] * DOF for _ in range(NSOL)]
-    x0 = math.atan2(-1.0*T[3], 1.0*T[7])
-    x1 = T[3]*T[3]
-    x2 = T[7]*T[7]
-    x3 = ((math.acos(min(max(0.13369999999999999/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0))) if (abs(0.13369999999999999/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
-    x4 = 4.0*x1
-    x5 = 4.0*x2
-    x6 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999
-    q1_m = x0 - x3
-    x7 = math.cos(q1_m)
-    x8 = math.sin(q1_m)
-    x9 = T[3]*x7
-    x10 = T[7]*x8
-    x11 = 8.0*x10*x9 + x4*x7*x7 + x5*x8*x8 + x6
-    x12 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    q3_m = 0.5*((math.sqrt(max(x11, 0.0))) if (x11 >= -(1e-10*abs(x11) + 1e-10)) else (math.nan))
-    q2_m = math.atan2(q3_m*x10 + q3_m*x9, T[11]*q3_m - 0.412*q3_m)
-    x13 = math.sin(q2_m)
-    x14 = math.cos(q2_m)
+    x0 = T[3]*T[3]
+    x1 = T[7]*T[7]
+    x2 = (1.0*x0 + 1.0*x1)**0.5
+    x3 = 0.13369999999999999/(x2 + 1e-300)
+    x4 = 1.0*T[7]
+    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
+    x6 = -1.0*T[3]
+    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
+    x8 = ((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
+    x9 = math.atan2(x6, x4)
+    x10 = 4.0*x0
+    x11 = 4.0*x1
+    x12 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999
+    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
+    x13 = cq1_a*x5
+    x14 = (1.0 - cq1_a*cq1_a)**0.5
     x15 = x14*x7
-    x16 = x14*x8
-    x17 = x13*x7
-    x18 = x13*x8
-    x19 = ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m))))
-    R_0_m = T[0]*x8 - T[4]*x7
-    R_2_m = T[2]*x8 - T[6]*x7
-    R_3_m = T[0]*x15 + T[4]*x16 - T[8]*x13
-    R_5_m = T[2]*x15 + T[6]*x16 - T[10]*x13
-    x20 = math.atan2(R_5_m, R_2_m)
-    R_6_m = T[0]*x17 + T[4]*x18 + T[8]*x14
-    R_8_m = T[2]*x17 + T[6]*x18 + T[10]*x14
-    q4_mm = x20 - 3.141592653589793
-    x21 = math.cos(q4_mm)
-    x22 = math.sin(q4_mm)
-    q5_mm = math.atan2(R_2_m*x21 + R_5_m*x22, R_8_m)
-    x23 = math.cos(q5_mm)
-    q6_mm = math.atan2(-R_0_m*x22 + R_3_m*x21, R_0_m*x21*x23 + R_3_m*x22*x23 - R_6_m*math.sin(q5_mm))
-    q1_p = x0 + x3
-    x24 = math.cos(q1_p)
-    x25 = math.sin(q1_p)
-    x26 = T[3]*x24
-    x27 = T[7]*x25
-    x28 = x24*x24*x4 + x25*x25*x5 + 8.0*x26*x27 + x6
-    x29 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
-    q3_p = 0.5*((math.sqrt(max(x28, 0.0))) if (x28 >= -(1e-10*abs(x28) + 1e-10)) else (math.nan))
-    q2_p = math.atan2(q3_p*x26 + q3_p*x27, T[11]*q3_p - 0.412*q3_p)
-    x30 = math.sin(q2_p)
-    x31 = math.cos(q2_p)
-    x32 = x24*x31
-    x33 = x25*x31
-    x34 = x24*x30
-    x35 = x25*x30
-    x36 = ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p))))
-    R_0_p = T[0]*x25 - T[4]*x24
-    R_2_p = T[2]*x25 - T[6]*x24
-    R_3_p = T[0]*x32 + T[4]*x33 - T[8]*x30
-    R_5_p = T[2]*x32 + T[6]*x33 - T[10]*x30
-    x37 = math.atan2(R_5_p, R_2_p)
-    R_6_p = T[0]*x34 + T[4]*x35 + T[8]*x31
-    R_8_p = T[2]*x34 + T[6]*x35 + T[10]*x31
-    q4_pm = x37 - 3.141592653589793
-    x38 = math.cos(q4_pm)
-    x39 = math.sin(q4_pm)
-    q5_pm = math.atan2(R_2_p*x38 + R_5_p*x39, R_8_p)
-    x40 = math.cos(q5_pm)
-    q6_pm = math.atan2(-R_0_p*x39 + R_3_p*x38, R_0_p*x38*x40 + R_3_p*x39*x40 - R_6_p*math.sin(q5_pm))
-    q4_mp = x20
-    x41 = math.cos(q4_mp)
-    x42 = math.sin(q4_mp)
-    q5_mp = math.atan2(R_2_m*x41 + R_5_m*x42, R_8_m)
-    x43 = math.cos(q5_mp)
-    q6_mp = math.atan2(-R_0_m*x42 + R_3_m*x41, R_0_m*x41*x43 + R_3_m*x42*x43 - R_6_m*math.sin(q5_mp))
-    q4_pp = x37
-    x44 = math.cos(q4_pp)
-    x45 = math.sin(q4_pp)
-    q5_pp = math.atan2(R_2_p*x44 + R_5_p*x45, R_8_p)
-    x46 = math.cos(q5_pp)
-    q6_pp = math.atan2(-R_0_p*x45 + R_3_p*x44, R_0_p*x44*x46 + R_3_p*x45*x46 - R_6_p*math.sin(q5_pp))
+    x16 = cq1_a*x7
+    x17 = x14*x5
+    cq1_p = x13 - x15
+    x18 = cq1_p*T[3]
+    sq1_p = x16 + x17
+    x19 = T[7]*sq1_p
+    x20 = cq1_p*cq1_p*x10 + sq1_p*sq1_p*x11 + x12 + 8.0*x18*x19
+    q1_p = x8 + x9
+    x21 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    q3_p = 0.5*((math.sqrt(max(x20, 0.0))) if (x20 >= -(1e-10*abs(x20) + 1e-10)) else (math.nan))
+    x22 = T[11]*q3_p - 0.412*q3_p
+    x23 = q3_p*x18 + q3_p*x19
+    rq2_p = (x22*x22 + x23*x23)**0.5
+    cq2_0_p = (((x22)/(rq2_p)) if (rq2_p != 0.0) else (1.0))
+    sq2_0_p = (((x23)/(rq2_p)) if (rq2_p != 0.0) else (0.0))
+    cq2_p = cq2_0_p
+    x24 = cq1_p*cq2_p
+    x25 = cq2_p*sq1_p
+    sq2_p = sq2_0_p
+    x26 = cq1_p*sq2_p
+    x27 = sq1_p*sq2_p
+    q2_p = math.atan2(sq2_p, cq2_p)
+    x28 = ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p))))
+    R_0_p = -cq1_p*T[4] + T[0]*sq1_p
+    R_2_p = -cq1_p*T[6] + T[2]*sq1_p
+    R_3_p = T[0]*x24 + T[4]*x25 - T[8]*sq2_p
+    R_5_p = T[2]*x24 + T[6]*x25 - T[10]*sq2_p
+    R_6_p = cq2_p*T[8] + T[0]*x26 + T[4]*x27
+    R_8_p = cq2_p*T[10] + T[2]*x26 + T[6]*x27
+    x29 = R_8_p*R_8_p
+    rq4_p = (R_2_p*R_2_p + R_5_p*R_5_p)**0.5
+    cq4_0_p = (((R_2_p)/(rq4_p)) if (rq4_p != 0.0) else (1.0))
+    sq4_0_p = (((R_5_p)/(rq4_p)) if (rq4_p != 0.0) else (0.0))
+    cq4_pp = cq4_0_p
+    sq4_pp = sq4_0_p
+    x30 = R_2_p*cq4_pp + R_5_p*sq4_pp
+    x31 = -R_0_p*sq4_pp + R_3_p*cq4_pp
+    q4_pp = math.atan2(sq4_pp, cq4_pp)
+    x32 = ((q4_pp - 6.283185307179586) if (q4_pp > 3.141592653589793) else (((q4_pp + 6.283185307179586) if (q4_pp <= -3.141592653589793) else (q4_pp))))
+    rq5_pp = (x29 + x30*x30)**0.5
+    cq5_0_pp = (((R_8_p)/(rq5_pp)) if (rq5_pp != 0.0) else (1.0))
+    sq5_0_pp = (((x30)/(rq5_pp)) if (rq5_pp != 0.0) else (0.0))
+    cq5_pp = cq5_0_pp
+    sq5_pp = sq5_0_pp
+    x33 = R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp
+    q5_pp = math.atan2(sq5_pp, cq5_pp)
+    x34 = ((q5_pp - 6.283185307179586) if (q5_pp > 3.141592653589793) else (((q5_pp + 6.283185307179586) if (q5_pp <= -3.141592653589793) else (q5_pp))))
+    rq6_pp = (x31*x31 + x33*x33)**0.5
+    cq6_0_pp = (((x33)/(rq6_pp)) if (rq6_pp != 0.0) else (1.0))
+    sq6_0_pp = (((x31)/(rq6_pp)) if (rq6_pp != 0.0) else (0.0))
+    cq6_pp = cq6_0_pp
+    sq6_pp = sq6_0_pp
+    q6_pp = math.atan2(sq6_pp, cq6_pp)
+    x35 = ((q6_pp - 6.283185307179586) if (q6_pp > 3.141592653589793) else (((q6_pp + 6.283185307179586) if (q6_pp <= -3.141592653589793) else (q6_pp))))
+    cq1_m = x13 + x15
+    x36 = cq1_m*T[3]
+    sq1_m = x16 - x17
+    x37 = T[7]*sq1_m
+    x38 = cq1_m*cq1_m*x10 + sq1_m*sq1_m*x11 + x12 + 8.0*x36*x37
+    q1_m = -x8 + x9
+    x39 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    q3_m = 0.5*((math.sqrt(max(x38, 0.0))) if (x38 >= -(1e-10*abs(x38) + 1e-10)) else (math.nan))
+    x40 = T[11]*q3_m - 0.412*q3_m
+    x41 = q3_m*x36 + q3_m*x37
+    rq2_m = (x40*x40 + x41*x41)**0.5
+    cq2_0_m = (((x40)/(rq2_m)) if (rq2_m != 0.0) else (1.0))
+    sq2_0_m = (((x41)/(rq2_m)) if (rq2_m != 0.0) else (0.0))
+    cq2_m = cq2_0_m
+    x42 = cq1_m*cq2_m
+    x43 = cq2_m*sq1_m
+    sq2_m = sq2_0_m
+    x44 = cq1_m*sq2_m
+    x45 = sq1_m*sq2_m
+    q2_m = math.atan2(sq2_m, cq2_m)
+    x46 = ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m))))
+    R_0_m = -cq1_m*T[4] + T[0]*sq1_m
+    R_2_m = -cq1_m*T[6] + T[2]*sq1_m
+    R_3_m = T[0]*x42 + T[4]*x43 - T[8]*sq2_m
+    R_5_m = T[2]*x42 + T[6]*x43 - T[10]*sq2_m
+    R_6_m = cq2_m*T[8] + T[0]*x44 + T[4]*x45
+    R_8_m = cq2_m*T[10] + T[2]*x44 + T[6]*x45
+    x47 = R_8_m*R_8_m
+    rq4_m = (R_2_m*R_2_m + R_5_m*R_5_m)**0.5
+    cq4_0_m = (((R_2_m)/(rq4_m)) if (rq4_m != 0.0) else (1.0))
+    sq4_0_m = (((R_5_m)/(rq4_m)) if (rq4_m != 0.0) else (0.0))
+    cq4_mp = cq4_0_m
+    sq4_mp = sq4_0_m
+    x48 = R_2_m*cq4_mp + R_5_m*sq4_mp
+    x49 = -R_0_m*sq4_mp + R_3_m*cq4_mp
+    q4_mp = math.atan2(sq4_mp, cq4_mp)
+    x50 = ((q4_mp - 6.283185307179586) if (q4_mp > 3.141592653589793) else (((q4_mp + 6.283185307179586) if (q4_mp <= -3.141592653589793) else (q4_mp))))
+    rq5_mp = (x47 + x48*x48)**0.5
+    cq5_0_mp = (((R_8_m)/(rq5_mp)) if (rq5_mp != 0.0) else (1.0))
+    sq5_0_mp = (((x48)/(rq5_mp)) if (rq5_mp != 0.0) else (0.0))
+    cq5_mp = cq5_0_mp
+    sq5_mp = sq5_0_mp
+    x51 = R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp
+    q5_mp = math.atan2(sq5_mp, cq5_mp)
+    x52 = ((q5_mp - 6.283185307179586) if (q5_mp > 3.141592653589793) else (((q5_mp + 6.283185307179586) if (q5_mp <= -3.141592653589793) else (q5_mp))))
+    rq6_mp = (x49*x49 + x51*x51)**0.5
+    cq6_0_mp = (((x51)/(rq6_mp)) if (rq6_mp != 0.0) else (1.0))
+    sq6_0_mp = (((x49)/(rq6_mp)) if (rq6_mp != 0.0) else (0.0))
+    cq6_mp = cq6_0_mp
+    sq6_mp = sq6_0_mp
+    q6_mp = math.atan2(sq6_mp, cq6_mp)
+    x53 = ((q6_mp - 6.283185307179586) if (q6_mp > 3.141592653589793) else (((q6_mp + 6.283185307179586) if (q6_mp <= -3.141592653589793) else (q6_mp))))
     q = [
-        [x12, x19, q3_m, ((q4_mm - 6.283185307179586) if (q4_mm > 3.141592653589793) else (((q4_mm + 6.283185307179586) if (q4_mm <= -3.141592653589793) else (q4_mm)))), ((q5_mm - 6.283185307179586) if (q5_mm > 3.141592653589793) else (((q5_mm + 6.283185307179586) if (q5_mm <= -3.141592653589793) else (q5_mm)))), ((q6_mm - 6.283185307179586) if (q6_mm > 3.141592653589793) else (((q6_mm + 6.283185307179586) if (q6_mm <= -3.141592653589793) else (q6_mm))))],
-        [x29, x36, q3_p, ((q4_pm - 6.283185307179586) if (q4_pm > 3.141592653589793) else (((q4_pm + 6.283185307179586) if (q4_pm <= -3.141592653589793) else (q4_pm)))), ((q5_pm - 6.283185307179586) if (q5_pm > 3.141592653589793) else (((q5_pm + 6.283185307179586) if (q5_pm <= -3.141592653589793) else (q5_pm)))), ((q6_pm - 6.283185307179586) if (q6_pm > 3.141592653589793) else (((q6_pm + 6.283185307179586) if (q6_pm <= -3.141592653589793) else (q6_pm))))],
-        [x12, x19, q3_m, ((q4_mp - 6.283185307179586) if (q4_mp > 3.141592653589793) else (((q4_mp + 6.283185307179586) if (q4_mp <= -3.141592653589793) else (q4_mp)))), ((q5_mp - 6.283185307179586) if (q5_mp > 3.141592653589793) else (((q5_mp + 6.283185307179586) if (q5_mp <= -3.141592653589793) else (q5_mp)))), ((q6_mp - 6.283185307179586) if (q6_mp > 3.141592653589793) else (((q6_mp + 6.283185307179586) if (q6_mp <= -3.141592653589793) else (q6_mp))))],
-        [x29, x36, q3_p, ((q4_pp - 6.283185307179586) if (q4_pp > 3.141592653589793) else (((q4_pp + 6.283185307179586) if (q4_pp <= -3.141592653589793) else (q4_pp)))), ((q5_pp - 6.283185307179586) if (q5_pp > 3.141592653589793) else (((q5_pp + 6.283185307179586) if (q5_pp <= -3.141592653589793) else (q5_pp)))), ((q6_pp - 6.283185307179586) if (q6_pp > 3.141592653589793) else (((q6_pp + 6.283185307179586) if (q6_pp <= -3.141592653589793) else (q6_pp))))],
+        [x39, x46, q3_m, ((x50 + 3.141592653589793 - 6.283185307179586) if (x50 + 3.141592653589793 > 3.141592653589793) else (((x50 + 3.141592653589793 + 6.283185307179586) if (x50 + 3.141592653589793 <= -3.141592653589793) else (x50 + 3.141592653589793)))), -x52, ((x53 + 3.141592653589793 - 6.283185307179586) if (x53 + 3.141592653589793 > 3.141592653589793) else (((x53 + 3.141592653589793 + 6.283185307179586) if (x53 + 3.141592653589793 <= -3.141592653589793) else (x53 + 3.141592653589793))))],
+        [x21, x28, q3_p, ((x32 + 3.141592653589793 - 6.283185307179586) if (x32 + 3.141592653589793 > 3.141592653589793) else (((x32 + 3.141592653589793 + 6.283185307179586) if (x32 + 3.141592653589793 <= -3.141592653589793) else (x32 + 3.141592653589793)))), -x34, ((x35 + 3.141592653589793 - 6.283185307179586) if (x35 + 3.141592653589793 > 3.141592653589793) else (((x35 + 3.141592653589793 + 6.283185307179586) if (x35 + 3.141592653589793 <= -3.141592653589793) else (x35 + 3.141592653589793))))],
+        [x39, x46, q3_m, x50, x52, x53],
+        [x21, x28, q3_p, x32, x34, x35],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -242,108 +288,154 @@ def ikine_batch(targets):
     valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
     T = targets.T
     with numpy.errstate(all="ignore"):
-        x0 = numpy.arctan2(-1.0*T[3], 1.0*T[7])
-        x1 = T[3]*T[3]
-        x2 = T[7]*T[7]
-        x3 = numpy.where(numpy.abs(0.13369999999999999/((1.0*x1 + 1.0*x2)**0.5 + 1e-300)) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(0.13369999999999999/((1.0*x1 + 1.0*x2)**0.5 + 1e-300), -1.0), 1.0)), numpy.nan)
-        x4 = 4.0*x1
-        x5 = 4.0*x2
-        x6 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999
-        q1_m = x0 - x3
-        x7 = numpy.cos(q1_m)
-        x8 = numpy.sin(q1_m)
-        x9 = T[3]*x7
-        x10 = T[7]*x8
-        x11 = 8.0*x10*x9 + x4*x7*x7 + x5*x8*x8 + x6
-        x12 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        q3_m = 0.5*numpy.where(x11 >= -(1e-10*abs(x11) + 1e-10), numpy.sqrt(numpy.maximum(x11, 0.0)), numpy.nan)
-        q2_m = numpy.arctan2(q3_m*x10 + q3_m*x9, T[11]*q3_m - 0.412*q3_m)
-        x13 = numpy.sin(q2_m)
-        x14 = numpy.cos(q2_m)
+        x0 = T[3]*T[3]
+        x1 = T[7]*T[7]
+        x2 = (1.0*x0 + 1.0*x1)**0.5
+        x3 = 0.13369999999999999/(x2 + 1e-300)
+        x4 = 1.0*T[7]
+        x5 = numpy.where(x2 != 0.0, (x4)/(x2), 1.0)
+        x6 = -1.0*T[3]
+        x7 = numpy.where(x2 != 0.0, (x6)/(x2), 0.0)
+        x8 = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x3, -1.0), 1.0)), numpy.nan)
+        x9 = numpy.arctan2(x6, x4)
+        x10 = 4.0*x0
+        x11 = 4.0*x1
+        x12 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999
+        cq1_a = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x3, -1.0), 1.0), numpy.nan)
+        x13 = cq1_a*x5
+        x14 = (1.0 - cq1_a*cq1_a)**0.5
         x15 = x14*x7
-        x16 = x14*x8
-        x17 = x13*x7
-        x18 = x13*x8
-        x19 = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
-        R_0_m = T[0]*x8 - T[4]*x7
-        R_2_m = T[2]*x8 - T[6]*x7
-        R_3_m = T[0]*x15 + T[4]*x16 - T[8]*x13
-        R_5_m = T[2]*x15 + T[6]*x16 - T[10]*x13
-        x20 = numpy.arctan2(R_5_m, R_2_m)
-        R_6_m = T[0]*x17 + T[4]*x18 + T[8]*x14
-        R_8_m = T[2]*x17 + T[6]*x18 + T[10]*x14
-        q4_mm = x20 - 3.141592653589793
-        x21 = numpy.cos(q4_mm)
-        x22 = numpy.sin(q4_mm)
-        q5_mm = numpy.arctan2(R_2_m*x21 + R_5_m*x22, R_8_m)
-        x23 = numpy.cos(q5_mm)
-        q6_mm = numpy.arctan2(-R_0_m*x22 + R_3_m*x21, R_0_m*x21*x23 + R_3_m*x22*x23 - R_6_m*numpy.sin(q5_mm))
-        q1_p = x0 + x3
-        x24 = numpy.cos(q1_p)
-        x25 = numpy.sin(q1_p)
-        x26 = T[3]*x24
-        x27 = T[7]*x25
-        x28 = x24*x24*x4 + x25*x25*x5 + 8.0*x26*x27 + x6
-        x29 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
-        q3_p = 0.5*numpy.where(x28 >= -(1e-10*abs(x28) + 1e-10), numpy.sqrt(numpy.maximum(x28, 0.0)), numpy.nan)
-        q2_p = numpy.arctan2(q3_p*x26 + q3_p*x27, T[11]*q3_p - 0.412*q3_p)
-        x30 = numpy.sin(q2_p)
-        x31 = numpy.cos(q2_p)
-        x32 = x24*x31
-        x33 = x25*x31
-        x34 = x24*x30
-        x35 = x25*x30
-        x36 = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
-        R_0_p = T[0]*x25 - T[4]*x24
-        R_2_p = T[2]*x25 - T[6]*x24
-        R_3_p = T[0]*x32 + T[4]*x33 - T[8]*x30
-        R_5_p = T[2]*x32 + T[6]*x33 - T[10]*x30
-        x37 = numpy.arctan2(R_5_p, R_2_p)
-        R_6_p = T[0]*x34 + T[4]*x35 + T[8]*x31
-        R_8_p = T[2]*x34 + T[6]*x35 + T[10]*x31
-        q4_pm = x37 - 3.141592653589793
-        x38 = numpy.cos(q4_pm)
-        x39 = numpy.sin(q4_pm)
-        q5_pm = numpy.arctan2(R_2_p*x38 + R_5_p*x39, R_8_p)
-        x40 = numpy.cos(q5_pm)
-        q6_pm = numpy.arctan2(-R_0_p*x39 + R_3_p*x38, R_0_p*x38*x40 + R_3_p*x39*x40 - R_6_p*numpy.sin(q5_pm))
-        q4_mp = x20
-        x41 = numpy.cos(q4_mp)
-        x42 = numpy.sin(q4_mp)
-        q5_mp = numpy.arctan2(R_2_m*x41 + R_5_m*x42, R_8_m)
-        x43 = numpy.cos(q5_mp)
-        q6_mp = numpy.arctan2(-R_0_m*x42 + R_3_m*x41, R_0_m*x41*x43 + R_3_m*x42*x43 - R_6_m*numpy.sin(q5_mp))
-        q4_pp = x37
-        x44 = numpy.cos(q4_pp)
-        x45 = numpy.sin(q4_pp)
-        q5_pp = numpy.arctan2(R_2_p*x44 + R_5_p*x45, R_8_p)
-        x46 = numpy.cos(q5_pp)
-        q6_pp = numpy.arctan2(-R_0_p*x45 + R_3_p*x44, R_0_p*x44*x46 + R_3_p*x45*x46 - R_6_p*numpy.sin(q5_pp))
+        x16 = cq1_a*x7
+        x17 = x14*x5
+        cq1_p = x13 - x15
+        x18 = cq1_p*T[3]
+        sq1_p = x16 + x17
+        x19 = T[7]*sq1_p
+        x20 = cq1_p*cq1_p*x10 + sq1_p*sq1_p*x11 + x12 + 8.0*x18*x19
+        q1_p = x8 + x9
+        x21 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        q3_p = 0.5*numpy.where(x20 >= -(1e-10*abs(x20) + 1e-10), numpy.sqrt(numpy.maximum(x20, 0.0)), numpy.nan)
+        x22 = T[11]*q3_p - 0.412*q3_p
+        x23 = q3_p*x18 + q3_p*x19
+        rq2_p = (x22*x22 + x23*x23)**0.5
+        cq2_0_p = numpy.where(rq2_p != 0.0, (x22)/(rq2_p), 1.0)
+        sq2_0_p = numpy.where(rq2_p != 0.0, (x23)/(rq2_p), 0.0)
+        cq2_p = cq2_0_p
+        x24 = cq1_p*cq2_p
+        x25 = cq2_p*sq1_p
+        sq2_p = sq2_0_p
+        x26 = cq1_p*sq2_p
+        x27 = sq1_p*sq2_p
+        q2_p = numpy.arctan2(sq2_p, cq2_p)
+        x28 = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
+        R_0_p = -cq1_p*T[4] + T[0]*sq1_p
+        R_2_p = -cq1_p*T[6] + T[2]*sq1_p
+        R_3_p = T[0]*x24 + T[4]*x25 - T[8]*sq2_p
+        R_5_p = T[2]*x24 + T[6]*x25 - T[10]*sq2_p
+        R_6_p = cq2_p*T[8] + T[0]*x26 + T[4]*x27
+        R_8_p = cq2_p*T[10] + T[2]*x26 + T[6]*x27
+        x29 = R_8_p*R_8_p
+        rq4_p = (R_2_p*R_2_p + R_5_p*R_5_p)**0.5
+        cq4_0_p = numpy.where(rq4_p != 0.0, (R_2_p)/(rq4_p), 1.0)
+        sq4_0_p = numpy.where(rq4_p != 0.0, (R_5_p)/(rq4_p), 0.0)
+        cq4_pp = cq4_0_p
+        sq4_pp = sq4_0_p
+        x30 = R_2_p*cq4_pp + R_5_p*sq4_pp
+        x31 = -R_0_p*sq4_pp + R_3_p*cq4_pp
+        q4_pp = numpy.arctan2(sq4_pp, cq4_pp)
+        x32 = numpy.where(q4_pp > 3.141592653589793, q4_pp - 6.283185307179586, numpy.where(q4_pp <= -3.141592653589793, q4_pp + 6.283185307179586, q4_pp))
+        rq5_pp = (x29 + x30*x30)**0.5
+        cq5_0_pp = numpy.where(rq5_pp != 0.0, (R_8_p)/(rq5_pp), 1.0)
+        sq5_0_pp = numpy.where(rq5_pp != 0.0, (x30)/(rq5_pp), 0.0)
+        cq5_pp = cq5_0_pp
+        sq5_pp = sq5_0_pp
+        x33 = R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp
+        q5_pp = numpy.arctan2(sq5_pp, cq5_pp)
+        x34 = numpy.where(q5_pp > 3.141592653589793, q5_pp - 6.283185307179586, numpy.where(q5_pp <= -3.141592653589793, q5_pp + 6.283185307179586, q5_pp))
+        rq6_pp = (x31*x31 + x33*x33)**0.5
+        cq6_0_pp = numpy.where(rq6_pp != 0.0, (x33)/(rq6_pp), 1.0)
+        sq6_0_pp = numpy.where(rq6_pp != 0.0, (x31)/(rq6_pp), 0.0)
+        cq6_pp = cq6_0_pp
+        sq6_pp = sq6_0_pp
+        q6_pp = numpy.arctan2(sq6_pp, cq6_pp)
+        x35 = numpy.where(q6_pp > 3.141592653589793, q6_pp - 6.283185307179586, numpy.where(q6_pp <= -3.141592653589793, q6_pp + 6.283185307179586, q6_pp))
+        cq1_m = x13 + x15
+        x36 = cq1_m*T[3]
+        sq1_m = x16 - x17
+        x37 = T[7]*sq1_m
+        x38 = cq1_m*cq1_m*x10 + sq1_m*sq1_m*x11 + x12 + 8.0*x36*x37
+        q1_m = -x8 + x9
+        x39 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        q3_m = 0.5*numpy.where(x38 >= -(1e-10*abs(x38) + 1e-10), numpy.sqrt(numpy.maximum(x38, 0.0)), numpy.nan)
+        x40 = T[11]*q3_m - 0.412*q3_m
+        x41 = q3_m*x36 + q3_m*x37
+        rq2_m = (x40*x40 + x41*x41)**0.5
+        cq2_0_m = numpy.where(rq2_m != 0.0, (x40)/(rq2_m), 1.0)
+        sq2_0_m = numpy.where(rq2_m != 0.0, (x41)/(rq2_m), 0.0)
+        cq2_m = cq2_0_m
+        x42 = cq1_m*cq2_m
+        x43 = cq2_m*sq1_m
+        sq2_m = sq2_0_m
+        x44 = cq1_m*sq2_m
+        x45 = sq1_m*sq2_m
+        q2_m = numpy.arctan2(sq2_m, cq2_m)
+        x46 = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
+        R_0_m = -cq1_m*T[4] + T[0]*sq1_m
+        R_2_m = -cq1_m*T[6] + T[2]*sq1_m
+        R_3_m = T[0]*x42 + T[4]*x43 - T[8]*sq2_m
+        R_5_m = T[2]*x42 + T[6]*x43 - T[10]*sq2_m
+        R_6_m = cq2_m*T[8] + T[0]*x44 + T[4]*x45
+        R_8_m = cq2_m*T[10] + T[2]*x44 + T[6]*x45
+        x47 = R_8_m*R_8_m
+        rq4_m = (R_2_m*R_2_m + R_5_m*R_5_m)**0.5
+        cq4_0_m = numpy.where(rq4_m != 0.0, (R_2_m)/(rq4_m), 1.0)
+        sq4_0_m = numpy.where(rq4_m != 0.0, (R_5_m)/(rq4_m), 0.0)
+        cq4_mp = cq4_0_m
+        sq4_mp = sq4_0_m
+        x48 = R_2_m*cq4_mp + R_5_m*sq4_mp
+        x49 = -R_0_m*sq4_mp + R_3_m*cq4_mp
+        q4_mp = numpy.arctan2(sq4_mp, cq4_mp)
+        x50 = numpy.where(q4_mp > 3.141592653589793, q4_mp - 6.283185307179586, numpy.where(q4_mp <= -3.141592653589793, q4_mp + 6.283185307179586, q4_mp))
+        rq5_mp = (x47 + x48*x48)**0.5
+        cq5_0_mp = numpy.where(rq5_mp != 0.0, (R_8_m)/(rq5_mp), 1.0)
+        sq5_0_mp = numpy.where(rq5_mp != 0.0, (x48)/(rq5_mp), 0.0)
+        cq5_mp = cq5_0_mp
+        sq5_mp = sq5_0_mp
+        x51 = R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp
+        q5_mp = numpy.arctan2(sq5_mp, cq5_mp)
+        x52 = numpy.where(q5_mp > 3.141592653589793, q5_mp - 6.283185307179586, numpy.where(q5_mp <= -3.141592653589793, q5_mp + 6.283185307179586, q5_mp))
+        rq6_mp = (x49*x49 + x51*x51)**0.5
+        cq6_0_mp = numpy.where(rq6_mp != 0.0, (x51)/(rq6_mp), 1.0)
+        sq6_0_mp = numpy.where(rq6_mp != 0.0, (x49)/(rq6_mp), 0.0)
+        cq6_mp = cq6_0_mp
+        sq6_mp = sq6_0_mp
+        q6_mp = numpy.arctan2(sq6_mp, cq6_mp)
+        x53 = numpy.where(q6_mp > 3.141592653589793, q6_mp - 6.283185307179586, numpy.where(q6_mp <= -3.141592653589793, q6_mp + 6.283185307179586, q6_mp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x12
-        out[:, 0, 1] = x19
+        out[:, 0, 0] = x39
+        out[:, 0, 1] = x46
         out[:, 0, 2] = q3_m
-        out[:, 0, 3] = numpy.where(q4_mm > 3.141592653589793, q4_mm - 6.283185307179586, numpy.where(q4_mm <= -3.141592653589793, q4_mm + 6.283185307179586, q4_mm))
-        out[:, 0, 4] = numpy.where(q5_mm > 3.141592653589793, q5_mm - 6.283185307179586, numpy.where(q5_mm <= -3.141592653589793, q5_mm + 6.283185307179586, q5_mm))
-        out[:, 0, 5] = numpy.where(q6_mm > 3.141592653589793, q6_mm - 6.283185307179586, numpy.where(q6_mm <= -3.141592653589793, q6_mm + 6.283185307179586, q6_mm))
-        out[:, 1, 0] = x29
-        out[:, 1, 1] = x36
+        out[:, 0, 3] = numpy.where(x50 + 3.141592653589793 > 3.141592653589793, x50 + 3.141592653589793 - 6.283185307179586, numpy.where(x50 + 3.141592653589793 <= -3.141592653589793, x50 + 3.141592653589793 + 6.283185307179586, x50 + 3.141592653589793))
+        out[:, 0, 4] = -x52
+        out[:, 0, 5] = numpy.where(x53 + 3.141592653589793 > 3.141592653589793, x53 + 3.141592653589793 - 6.283185307179586, numpy.where(x53 + 3.141592653589793 <= -3.141592653589793, x53 + 3.141592653589793 + 6.283185307179586, x53 + 3.141592653589793))
+        out[:, 1, 0] = x21
+        out[:, 1, 1] = x28
         out[:, 1, 2] = q3_p
-        out[:, 1, 3] = numpy.where(q4_pm > 3.141592653589793, q4_pm - 6.283185307179586, numpy.where(q4_pm <= -3.141592653589793, q4_pm + 6.283185307179586, q4_pm))
-        out[:, 1, 4] = numpy.where(q5_pm > 3.141592653589793, q5_pm - 6.283185307179586, numpy.where(q5_pm <= -3.141592653589793, q5_pm + 6.283185307179586, q5_pm))
-        out[:, 1, 5] = numpy.where(q6_pm > 3.141592653589793, q6_pm - 6.283185307179586, numpy.where(q6_pm <= -3.141592653589793, q6_pm + 6.283185307179586, q6_pm))
-        out[:, 2, 0] = x12
-        out[:, 2, 1] = x19
+        out[:, 1, 3] = numpy.where(x32 + 3.141592653589793 > 3.141592653589793, x32 + 3.141592653589793 - 6.283185307179586, numpy.where(x32 + 3.141592653589793 <= -3.141592653589793, x32 + 3.141592653589793 + 6.283185307179586, x32 + 3.141592653589793))
+        out[:, 1, 4] = -x34
+        out[:, 1, 5] = numpy.where(x35 + 3.141592653589793 > 3.141592653589793, x35 + 3.141592653589793 - 6.283185307179586, numpy.where(x35 + 3.141592653589793 <= -3.141592653589793, x35 + 3.141592653589793 + 6.283185307179586, x35 + 3.141592653589793))
+        out[:, 2, 0] = x39
+        out[:, 2, 1] = x46
         out[:, 2, 2] = q3_m
-        out[:, 2, 3] = numpy.where(q4_mp > 3.141592653589793, q4_mp - 6.283185307179586, numpy.where(q4_mp <= -3.141592653589793, q4_mp + 6.283185307179586, q4_mp))
-        out[:, 2, 4] = numpy.where(q5_mp > 3.141592653589793, q5_mp - 6.283185307179586, numpy.where(q5_mp <= -3.141592653589793, q5_mp + 6.283185307179586, q5_mp))
-        out[:, 2, 5] = numpy.where(q6_mp > 3.141592653589793, q6_mp - 6.283185307179586, numpy.where(q6_mp <= -3.141592653589793, q6_mp + 6.283185307179586, q6_mp))
-        out[:, 3, 0] = x29
-        out[:, 3, 1] = x36
+        out[:, 2, 3] = x50
+        out[:, 2, 4] = x52
+        out[:, 2, 5] = x53
+        out[:, 3, 0] = x21
+        out[:, 3, 1] = x28
         out[:, 3, 2] = q3_p
-        out[:, 3, 3] = numpy.where(q4_pp > 3.141592653589793, q4_pp - 6.283185307179586, numpy.where(q4_pp <= -3.141592653589793, q4_pp + 6.283185307179586, q4_pp))
-        out[:, 3, 4] = numpy.where(q5_pp > 3.141592653589793, q5_pp - 6.283185307179586, numpy.where(q5_pp <= -3.141592653589793, q5_pp + 6.283185307179586, q5_pp))
-        out[:, 3, 5] = numpy.where(q6_pp > 3.141592653589793, q6_pp - 6.283185307179586, numpy.where(q6_pp <= -3.141592653589793, q6_pp + 6.283185307179586, q6_pp))
+        out[:, 3, 3] = x32
+        out[:, 3, 4] = x34
+        out[:, 3, 5] = x35
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -360,31 +452,60 @@ def ikine_config(T, config):
     sigma = [-1.0 if (((config >> 0) & 1) ^ 1) else 1.0, -1.0 if (((config >> 1) & 1) ^ 1) else 1.0]
     x0 = T[3]*T[3]
     x1 = T[7]*T[7]
-    q1 = sigma[0]*((math.acos(min(max(0.13369999999999999/((1.0*x0 + 1.0*x1)**0.5 + 1e-300), -1.0), 1.0))) if (abs(0.13369999999999999/((1.0*x0 + 1.0*x1)**0.5 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(-1.0*T[3], 1.0*T[7])
-    x2 = math.cos(q1)
-    x3 = math.sin(q1)
-    x4 = T[3]*x2
-    x5 = T[7]*x3
-    x6 = 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*x0*x2*x2 + 4.0*x1*x3*x3 + 8.0*x4*x5 + 0.6789759999999999
-    q3 = 0.5*((math.sqrt(max(x6, 0.0))) if (x6 >= -(1e-10*abs(x6) + 1e-10)) else (math.nan))
-    q2 = math.atan2(q3*x4 + q3*x5, T[11]*q3 - 0.412*q3)
-    x7 = math.sin(q2)
-    x8 = math.cos(q2)
-    x9 = x2*x8
-    x10 = x3*x8
-    x11 = x2*x7
-    x12 = x3*x7
-    R_0 = T[0]*x3 - T[4]*x2
-    R_2 = T[2]*x3 - T[6]*x2
-    R_3 = T[0]*x9 + T[4]*x10 - T[8]*x7
-    R_5 = T[2]*x9 + T[6]*x10 - T[10]*x7
-    R_6 = T[0]*x11 + T[4]*x12 + T[8]*x8
-    R_8 = T[2]*x11 + T[6]*x12 + T[10]*x8
-    q4 = -math.atan2(0.0, sigma[1]) + math.atan2(R_5, R_2)
-    x13 = math.cos(q4)
-    x14 = math.sin(q4)
-    q5 = math.atan2(R_2*x13 + R_5*x14, R_8)
-    x15 = math.cos(q5)
-    q6 = math.atan2(-R_0*x14 + R_3*x13, R_0*x13*x15 + R_3*x14*x15 - R_6*math.sin(q5))
+    x2 = (1.0*x0 + 1.0*x1)**0.5
+    x3 = 0.13369999999999999/(x2 + 1e-300)
+    x4 = 1.0*T[7]
+    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
+    x6 = -1.0*T[3]
+    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
+    x8 = sigma[1]/abs(sigma[1])
+    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
+    x9 = sigma[0]*(1.0 - cq1_a*cq1_a)**0.5
+    cq1 = cq1_a*x5 - x7*x9
+    x10 = cq1*T[3]
+    sq1 = cq1_a*x7 + x5*x9
+    x11 = T[7]*sq1
+    x12 = 4.0*cq1*cq1*x0 + 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*sq1*sq1*x1 + 8.0*x10*x11 + 0.6789759999999999
+    q1 = sigma[0]*((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(x6, x4)
+    q3 = 0.5*((math.sqrt(max(x12, 0.0))) if (x12 >= -(1e-10*abs(x12) + 1e-10)) else (math.nan))
+    x13 = T[11]*q3 - 0.412*q3
+    x14 = q3*x10 + q3*x11
+    rq2 = (x13*x13 + x14*x14)**0.5
+    cq2_0 = (((x13)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0 = (((x14)/(rq2)) if (rq2 != 0.0) else (0.0))
+    cq2 = cq2_0
+    x15 = cq1*cq2
+    x16 = cq2*sq1
+    sq2 = sq2_0
+    x17 = cq1*sq2
+    x18 = sq1*sq2
+    q2 = math.atan2(sq2, cq2)
+    R_0 = -cq1*T[4] + T[0]*sq1
+    R_2 = -cq1*T[6] + T[2]*sq1
+    R_3 = T[0]*x15 + T[4]*x16 - T[8]*sq2
+    R_5 = T[2]*x15 + T[6]*x16 - T[10]*sq2
+    R_6 = cq2*T[8] + T[0]*x17 + T[4]*x18
+    R_8 = cq2*T[10] + T[2]*x17 + T[6]*x18
+    rq4 = (R_2*R_2 + R_5*R_5)**0.5
+    cq4_0 = (((R_2)/(rq4)) if (rq4 != 0.0) else (1.0))
+    sq4_0 = (((R_5)/(rq4)) if (rq4 != 0.0) else (0.0))
+    cq4 = cq4_0*x8
+    sq4 = sq4_0*x8
+    x19 = R_2*cq4 + R_5*sq4
+    x20 = -R_0*sq4 + R_3*cq4
+    q4 = math.atan2(sq4, cq4)
+    rq5 = (R_8*R_8 + x19*x19)**0.5
+    cq5_0 = (((R_8)/(rq5)) if (rq5 != 0.0) else (1.0))
+    sq5_0 = (((x19)/(rq5)) if (rq5 != 0.0) else (0.0))
+    cq5 = cq5_0
+    sq5 = sq5_0
+    x21 = R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5
+    q5 = math.atan2(sq5, cq5)
+    rq6 = (x20*x20 + x21*x21)**0.5
+    cq6_0 = (((x21)/(rq6)) if (rq6 != 0.0) else (1.0))
+    sq6_0 = (((x20)/(rq6)) if (rq6 != 0.0) else (0.0))
+    cq6 = cq6_0
+    sq6 = sq6_0
+    q6 = math.atan2(sq6, cq6)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), q3, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
