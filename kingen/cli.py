@@ -38,8 +38,7 @@ class _Parser(argparse.ArgumentParser):
     """argparse with exit status 2 and a one-line error, as for every bad input."""
 
     def error(self, message: str):  # type: ignore[override]
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n"
-                              f"(see `{self.prog} --help`)\n")
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
 
 
 def _generate_parser() -> argparse.ArgumentParser:
@@ -72,7 +71,11 @@ def _generate(argv: list[str]) -> int:
             print(f"kingen: check failed for {robot.name}; nothing written", file=sys.stderr)
             return EXIT_CHECK_FAILED
     out = Path(args.out) if args.out else Path("generated") / robot.name
-    for path in emit.write_files(files, out):
+    try:
+        written = emit.write_files(files, out)
+    except OSError as e:
+        raise KingenError(f"cannot write output: {e.strerror}: {e.filename}", str(out)) from None
+    for path in written:
         print(f"wrote {path}")
     return EXIT_OK
 

@@ -119,12 +119,15 @@ def write_files(files: dict[str, str], outdir: str | Path) -> list[Path]:
     """Write all files or none: temporary names first, then rename into place."""
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
+    umask = os.umask(0)
+    os.umask(umask)
     staged: list[tuple[str, Path]] = []
     try:
         for name, text in files.items():
             fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=out)
             with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
                 fh.write(text)
+            os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; outputs are ordinary files
             staged.append((tmp, out / name))
         for tmp, final in staged:
             os.replace(tmp, final)

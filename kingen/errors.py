@@ -1,4 +1,8 @@
-"""Errors kingen reports to users: one line naming the file, the line and what was expected."""
+"""Errors kingen reports to users: one line naming the file, the line and what was expected.
+
+The CLI prints a `KingenError` as ``kingen: FILE:LINE[:COL]: error: MESSAGE``; messages
+say what is wrong and, after a colon, what was expected, on one line.
+"""
 
 from __future__ import annotations
 
@@ -8,22 +12,30 @@ class KingenError(Exception):
 
     def __init__(self, message: str, file: str | None = None, line: int | None = None,
                  column: int | None = None):
+        message = " ".join(str(message).split())  # always one line
         super().__init__(message)
         self.message = message
         self.file = file
         self.line = line
         self.column = column
 
+    @property
+    def where(self) -> str:
+        """``FILE:LINE:COL`` (as much of it as is known), or '' for no file."""
+        if self.file is None:
+            return ""
+        where = str(self.file)
+        if self.line is not None:
+            where += f":{self.line}"
+            if self.column is not None:
+                where += f":{self.column}"
+        return where
+
     def __str__(self) -> str:
-        where = ""
-        if self.file is not None:
-            where = str(self.file)
-            if self.line is not None:
-                where += f":{self.line}"
-                if self.column is not None:
-                    where += f":{self.column}"
-            where += ": "
-        return f"{where}error: {self.message}"
+        if self.file is None:  # e.g. an ETS string given directly: say where in it
+            where = f"column {self.column}: " if self.column is not None else ""
+            return f"error: {where}{self.message}"
+        return f"{self.where}: error: {self.message}"
 
 
 class ModelError(KingenError):

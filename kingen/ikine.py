@@ -216,6 +216,17 @@ def _linear_cs(eq: sp.Expr, q: sp.Symbol):
     return A, B, C
 
 
+def fast_function(args: list[sp.Symbol], expr: sp.Expr):
+    """A Python function of `args` evaluating `expr` with `math` (and kingen's guarded
+    functions), printed by the generated-code printer: much cheaper than lambdify."""
+    from .printers import PythonPrinter
+
+    names = {a: f"a[{i}]" for i, a in enumerate(args)}
+    text = PythonPrinter(names).doprint(expr)
+    env = {"math": math, **ir.guard_math()}
+    return eval(f"lambda a: {text}", env)  # noqa: S307 - our own printed expression
+
+
 class _Samples:
     """Consistent values of every symbol at random configurations: target entries from
     the reference FK, step intermediates evaluated in order, joints at their true value.
@@ -239,15 +250,15 @@ class _Samples:
 
     def define(self, sym: sp.Symbol, expr: sp.Expr) -> None:
         syms = sorted(expr.free_symbols, key=lambda x: x.name)
-        f = sp.lambdify(syms, expr, modules="math")
+        f = fast_function(syms, expr)
         for env in self.points:
-            env[sym] = float(f(*[env[x] for x in syms]))
+            env[sym] = float(f([env[x] for x in syms]))
 
     def sign(self, det: sp.Expr) -> int | None:
         """+1/−1 if det has that sign (and is not near zero) at every point."""
         syms = sorted(det.free_symbols, key=lambda x: x.name)
-        f = sp.lambdify(syms, det, modules="math")
-        vals = [f(*[env[x] for x in syms]) for env in self.points]
+        f = fast_function(syms, det)
+        vals = [f([env[x] for x in syms]) for env in self.points]
         if all(v > 1e-9 for v in vals):
             return 1
         if all(v < -1e-9 for v in vals):
@@ -265,28 +276,40 @@ def _chop(e: sp.Expr) -> sp.Expr:
     return e.xreplace(small) if small else e
 
 
+_linear_memo: dict[tuple[sp.Expr, sp.Symbol], tuple | None] = {}
+
+
+def _linear_cs_cached(eq: sp.Expr, q: sp.Symbol):
+    """`_linear_cs`, memoised: the equations are re-examined every round of the search."""
+    key = (eq, q)
+    if key not in _linear_memo:
+        _linear_memo[key] = _linear_cs(eq, q)
+    return _linear_memo[key]
+
+
 def _sign_of(det: sp.Expr, samples: _Samples | None) -> int | None:
     """+1/−1 if det is sign-definite (zero only at singularities), else None.
 
     Determinants of the rotation pairs are squared norms (v_i² + v_k²) in expanded
-    form, which sympy cannot always prove non-negative; then the sign must hold on
-    every sample point (reachable targets), and `_verify` checks the finished solver.
+    form, which sympy cannot always prove non-negative: the sign must hold on every
+    sample point (reachable targets), and `_verify` checks the finished solver.
     """
     if det.is_number:
         return None if det == 0 else (1 if det > 0 else -1)
-    if det.is_nonnegative:
-        return 1
-    if det.is_nonpositive:
-        return -1
+    # (sympy's assumption queries, det.is_nonnegative, cost more than the samples)
     return samples.sign(det) if samples is not None else None
 
 
 def _revolute_candidates(eqs: list[sp.Expr], j: int, q: sp.Symbol, sigma: sp.Symbol,
                          samples: _Samples | None = None) -> list[_Candidate]:
-    lin = [t for t in (_linear_cs(e, q) for e in eqs) if t is not None]
+    lin = [t for t in (_linear_cs_cached(e, q) for e in eqs) if t is not None]
     out: list[_Candidate] = []
-    for (A1, B1, C1), (A2, B2, C2) in itertools.combinations(lin, 2):
-        det = _chop(sp.expand(A1 * B2 - A2 * B1))
+    pairs = [(a, b, _chop(sp.expand(a[0] * b[1] - b[0] * a[1])))
+             for a, b in itertools.combinations(lin, 2)]
+    # A pair with a constant determinant is the best form there is: when one exists,
+    # skip the (costly, sampled) sign tests of the others.
+    numeric = [p for p in pairs if p[2].is_number and p[2] != 0]
+    for (A1, B1, C1), (A2, B2, C2), det in numeric or pairs:
         sign = _sign_of(det, samples)
         if sign is None:
             continue
@@ -626,27 +649,31 @@ def joint_values(sol: Solution, config: int) -> dict[int, sp.Expr]:
 
 
 def numeric_solver(sol: Solution):
-    """A slow pure-Python evaluator of all configurations (for verification)."""
-    fns = []
-    order = [s.symbol for s in sol.steps]
-    for st in sol.steps:
-        args = sol.target_symbols + order + sol.sigmas
-        fns.append(sp.lambdify(args, st.expr, modules=[ir.guard_math(), "math"]))
+    """A pure-Python evaluator of all configurations (for verification), printed with
+    the generated-code printer: target (flat) → (NSOL, N) in configuration order."""
+    from .printers import PythonPrinter
+
+    names = {s: f"t[{i}]" for i, s in enumerate(sol.target_symbols)}
+    names |= {s: f"g[{k}]" for k, s in enumerate(sol.sigmas)}
+    printer = PythonPrinter(names)
+    lines = ["def solve(t, g):"]
+    lines += [f"    {st.symbol.name} = {printer.doprint(st.expr)}" for st in sol.steps]
+    joints = sol.joint_steps()
+    lines.append("    return [" + ", ".join(joints[j].symbol.name for j in range(sol.robot.n))
+                 + "]")
+    env: dict = {"math": math, **ir.guard_math()}
+    exec("\n".join(lines), env)  # noqa: S102 - our own printed steps
+    one = env["solve"]
+    signs = [[-1.0 if sigma_bits(sol, c) >> k & 1 else 1.0 for k in range(len(sol.sigmas))]
+             for c in range(sol.nsol)]
 
     def solve(target_flat: list[float]) -> np.ndarray:
         out = np.full((sol.nsol, sol.robot.n), np.nan)
-        for cfg in range(sol.nsol):
-            bits = sigma_bits(sol, cfg)
-            sig = [(-1.0 if bits >> k & 1 else 1.0) for k in range(len(sol.sigmas))]
-            vals = [math.nan] * len(order)
-            for i, f in enumerate(fns):
-                try:
-                    vals[i] = float(f(*target_flat, *vals, *sig))
-                except (ValueError, ZeroDivisionError):
-                    vals[i] = math.nan
-            for st, v in zip(sol.steps, vals, strict=True):
-                if st.joint is not None:
-                    out[cfg, st.joint] = v
+        for cfg, g in enumerate(signs):
+            try:
+                out[cfg] = one(target_flat, g)
+            except (ValueError, ZeroDivisionError, OverflowError):
+                pass
         return out
     return solve
 
@@ -747,9 +774,12 @@ def algebraic_trig(sol: Solution) -> Solution:
     always agrees with the trig values used downstream (also for a zero vector)."""
     steps: list[Step] = []
     trig: dict[sp.Expr, sp.Expr] = {}
-    for st in sol.steps:
+    for n, st in enumerate(sol.steps):
         expr = st.expr.xreplace(trig) if trig else st.expr
-        if st.joint is None or sol.robot.structure[st.joint] != "R":
+        q = st.symbol
+        used = any(later.expr.has(sp.cos(q)) or later.expr.has(sp.sin(q))
+                   for later in sol.steps[n + 1:])
+        if st.joint is None or sol.robot.structure[st.joint] != "R" or not used:
             steps.append(Step(st.symbol, expr, st.joint, st.branch, st.form))
             continue
         core, k = _split_const(expr, sol.sigmas)
@@ -781,13 +811,17 @@ def algebraic_trig(sol: Solution) -> Solution:
                           (ir.div_or(A, r, 1), ir.div_or(B, r, 0)))
             ca = sp.Symbol(f"c{name}_a", real=True)
             new.append(Step(ca, ir.clamp_unit(u, tol)))
-            sa = sigma * sp.sqrt(1 - ca**2)
+            # (1 − u)(1 + u), not 1 − u²: exact near u = ±1 (Sterbenz), so sin(acos(u))
+            # agrees with the acos the joint value uses even at a double root
+            sa = sigma * sp.sqrt(sp.Mul(1 - ca, 1 + ca, evaluate=False))
             ck, sk = sp.cos(k), sp.sin(k)
             c1, s1 = cphi * ca - sphi * sa, sphi * ca + cphi * sa
             new += [Step(c_sym, c1 * ck - s1 * sk), Step(s_sym, s1 * ck + c1 * sk)]
-            new.append(Step(st.symbol, expr, st.joint, st.branch, st.form))
+            # the joint value from the same clamped cosine, so that it agrees with
+            # (c, s) to the last bit even where u rounds across ±1
+            value = (sp.atan2(B, A) if a2 else sp.S.Zero) + sigma * sp.acos(ca) + k
+            new.append(Step(st.symbol, value, st.joint, st.branch, st.form))
         steps += new
-        q = st.symbol
         trig[sp.cos(q)] = c_sym
         trig[sp.sin(q)] = s_sym
     return Solution(sol.robot, sol.cls, sol.target, sol.target_symbols, steps,
@@ -842,7 +876,7 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
         if flip is not None and bits >> flip & 1:
             # the other wrist: q4 + π, −q5, q6 + π of the same arm (checked in _wrist_flip)
             base = by_bits[bits & ~(1 << flip)]
-            row[3:6] = [wrap(base[3] + sp.pi), -base[4], wrap(base[5] + sp.pi)]
+            row[3:6] = [wrap(base[3] + sp.pi), wrap(-base[4]), wrap(base[5] + sp.pi)]
         by_bits[bits] = row
     for cfg in range(sol.nsol):
         rows += by_bits[sigma_bits(sol, cfg)]

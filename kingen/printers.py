@@ -77,9 +77,9 @@ class _Guards:
 
     def _print_clamp_unit(self, expr) -> str:
         u, tol = (self._print(a) for a in expr.args)
-        fmin, fmax, fabs = (self._fn(n) for n in ("fmin", "fmax", "fabs"))
-        return self._cond(f"{fabs}({u}) <= 1.0 + ({tol})", f"{fmin}({fmax}({u}, -1.0), 1.0)",
-                          self._nan())
+        fabs = self._fn("fabs")
+        clamped = self._cond(f"{u} < -1.0", "-1.0", self._cond(f"{u} > 1.0", "1.0", u))
+        return self._cond(f"{fabs}({u}) <= 1.0 + ({tol})", clamped, self._nan())
 
     def _print_wrap_angle(self, expr) -> str:
         x = self._print(expr.args[0])

@@ -239,3 +239,50 @@ def test_ikine_sym_latex():
     steps = load_model("planar2r").ikine_sym()
     latex = steps.latex()
     assert latex[0].startswith("q_{2} = ") and "acos" in latex[0]
+
+
+VARIANTS = {
+    "modified DH (Craig's Puma table)": """kingen: 1
+name: puma_craig
+dh:
+  convention: modified
+  links:
+    - {alpha: 0, a: 0, d: 0}
+    - {alpha: -pi/2, a: 0, d: 0}
+    - {alpha: 0, a: 0.4318, d: 0.15}
+    - {alpha: -pi/2, a: 0.0203, d: 0.4318}
+    - {alpha: pi/2, a: 0, d: 0}
+    - {alpha: -pi/2, a: 0, d: 0}
+""",
+    "base, tool, offsets and flips": """kingen: 1
+name: puma_odd
+dh:
+  convention: standard
+  links:
+    - {theta: q1, d: 0.1, a: 0, alpha: pi/2}
+    - {theta: q2, d: 0, a: 0.4318, alpha: 0, offset: 0.3}
+    - {theta: q3, d: 0.15, a: 0.0203, alpha: -pi/2, flip: true}
+    - {theta: q4, d: 0.4318, a: 0, alpha: pi/2, offset: -17.5deg}
+    - {theta: q5, d: 0, a: 0, alpha: -pi/2, flip: true}
+    - {theta: q6, d: 0, a: 0, alpha: 0, offset: pi}
+base: "Tz(0.5) Rz(30deg) Tx(0.1)"
+tool: {t: [0.01, 0.02, 0.1], rpy: [0.2, -0.1, 0.3]}
+""",
+    "ETS with arbitrary constant rotations at base and tool": """kingen: 1
+name: puma_ets_odd
+parameters: {L2: -0.2337, L3: 0.4318, L4: 0.0203, L5: 0.0837, L6: 0.4318}
+ets: >-
+  Rx(0.3) Tz(0.2) Rz(q1) Ry(q2) Ty(L2) Tz(L3) Ry(q3) Tx(L4) Ty(L5) Tz(L6)
+  Rz(q4) Ry(q5) Rz(q6) Ty(0.05) Rx(-17.5deg)
+""",
+}
+
+
+@pytest.mark.parametrize("text", VARIANTS.values(), ids=VARIANTS.keys())
+def test_spherical_wrist_variants_pass_the_random_check(text):
+    robot = kingen.load_text(text, "variant.yaml")
+    sol = ikine.solve_for(robot)
+    assert (sol.cls, sol.nsol) == ("spherical wrist", 8)
+    report = check.check(robot, emit.render(robot, ["c", "python"]), count=200)
+    ik = [r for r in report.rows if r.function.startswith("ikine")]
+    assert ik and report.ok, report.table()

@@ -4,8 +4,8 @@
  *   (sha256 3d770ca0b5b2ac9483f483e0b9d6de7680f5f98d27d06a057be894cdcb650c7c); spatial, standard DH, 4 joints RRPR, lengths in m.
  * Operations after common-subexpression elimination:
  *   cobra600_fkine: 27 operations (3 cos, 3 sin)
- *   cobra600_ikine: 134 operations (1 acos_clamped, 4 atan2, 1 clamp_unit, 8 div_or, 6 wrap_angle)
- *   cobra600_ikine_config: 78 operations (1 acos_clamped, 2 atan2, 1 clamp_unit, 4 div_or, 3 wrap_angle)
+ *   cobra600_ikine: 123 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 6 wrap_angle)
+ *   cobra600_ikine_config: 73 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 3 wrap_angle)
  * Checked by `kingen cobra600.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -48,27 +48,21 @@ void cobra600_fkine(const double q[COBRA600_DOF], double T[16])
 
 int cobra600_target_valid(const double T[16])
 {
-    int i;
-    for (i = 0; i < 16; ++i) {
-        if (!isfinite(T[i])) {
-            return 0;
-        }
-    }
-    {
-        int r, c, k;
-        for (r = 0; r < 3; ++r) {
-            for (c = 0; c < 3; ++c) {
-                double dot = 0.0;
-                for (k = 0; k < 3; ++k) {
-                    dot += T[k * 4 + r] * T[k * 4 + c];
-                }
-                if (fabs(dot - (r == c ? 1.0 : 0.0)) > 1e-9) {
-                    return 0;
-                }
-            }
-        }
-    }
-    return 1;
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
+    const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
+    const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
+    const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
+    const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
+    const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
+    return isfinite(sum) &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d02) <= 1e-9 &&
+           fabs(d11) <= 1e-9 &&
+           fabs(d12) <= 1e-9 &&
+           fabs(d22) <= 1e-9;
 }
 
 int cobra600_within_limits(const double q[COBRA600_DOF])
@@ -91,69 +85,54 @@ int cobra600_ikine(const double T[16], double q[COBRA600_NSOL][COBRA600_DOF])
         return 0;
     }
     {
-        const double x0 = 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014;
-        const double x1 = ((fabs(x0) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x0, -1.0), 1.0))) : ((double)NAN));
         const double q3 = 0.387 - 1.0*T[11];
-        const double cq2_a = ((fabs(x0) <= 1.0 + (1e-10)) ? (fmin(fmax(x0, -1.0), 1.0)) : ((double)NAN));
-        const double x2 = sqrt(1.0 - cq2_a*cq2_a);
+        const double cq2_a = ((fabs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) ? (((5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 < -1.0) ? (-1.0) : (((5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 > 1.0) ? (1.0) : (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014))))) : ((double)NAN));
+        const double x0 = sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
+        const double x1 = acos(cq2_a);
         const double cq2 = cq2_a;
-        const double x3 = 0.275*cq2;
-        const double x4 = T[3]*x3 + 0.325*T[3];
-        const double x5 = T[7]*x3 + 0.325*T[7];
-        const double sq2_p = x2;
-        const double x6 = 0.275*sq2_p;
-        const double x7 = T[7]*x6 + x4;
-        const double x8 = -T[3]*x6 + x5;
+        const double x2 = 0.275*cq2;
+        const double x3 = T[3]*x2 + 0.325*T[3];
+        const double x4 = T[7]*x2 + 0.325*T[7];
+        const double sq2_p = x0;
+        const double x5 = 0.275*sq2_p;
+        const double x6 = T[7]*x5 + x3;
+        const double x7 = -T[3]*x5 + x4;
         const double q2_p = x1;
-        const double rq1_p = sqrt(x7*x7 + x8*x8);
-        const double cq1_0_p = ((rq1_p != 0.0) ? ((x7)/(rq1_p)) : (1.0));
-        const double sq1_0_p = ((rq1_p != 0.0) ? ((x8)/(rq1_p)) : (0.0));
+        const double rq1_p = sqrt(x6*x6 + x7*x7);
+        const double cq1_0_p = ((rq1_p != 0.0) ? ((x6)/(rq1_p)) : (1.0));
+        const double sq1_0_p = ((rq1_p != 0.0) ? ((x7)/(rq1_p)) : (0.0));
         const double cq1_p = cq1_0_p;
-        const double x9 = cq1_p*cq2;
-        const double x10 = cq1_p*sq2_p;
+        const double x8 = cq1_p*cq2;
+        const double x9 = cq1_p*sq2_p;
         const double sq1_p = sq1_0_p;
-        const double x11 = cq2*sq1_p;
-        const double x12 = sq1_p*sq2_p;
+        const double x10 = cq2*sq1_p;
+        const double x11 = sq1_p*sq2_p;
         const double q1_p = atan2(sq1_p, cq1_p);
-        const double R_0_p = -T[0]*x12 + T[0]*x9 + T[4]*x10 + T[4]*x11;
-        const double R_1_p = -T[1]*x12 + T[1]*x9 + T[5]*x10 + T[5]*x11;
-        const double R_3_p = T[0]*x10 + T[0]*x11 + T[4]*x12 - T[4]*x9;
-        const double x13 = -R_1_p + R_3_p;
-        const double R_4_p = T[1]*x10 + T[1]*x11 + T[5]*x12 - T[5]*x9;
-        const double x14 = R_0_p + R_4_p;
-        const double rq4_p = sqrt(x13*x13 + x14*x14);
-        const double cq4_0_p = ((rq4_p != 0.0) ? ((x14)/(rq4_p)) : (1.0));
-        const double sq4_0_p = ((rq4_p != 0.0) ? ((x13)/(rq4_p)) : (0.0));
-        const double cq4_p = cq4_0_p;
-        const double sq4_p = sq4_0_p;
-        const double q4_p = atan2(sq4_p, cq4_p);
-        const double sq2_m = -x2;
-        const double x15 = 0.275*sq2_m;
-        const double x16 = T[7]*x15 + x4;
-        const double x17 = -T[3]*x15 + x5;
+        const double R_0_p = -T[0]*x11 + T[0]*x8 + T[4]*x10 + T[4]*x9;
+        const double R_1_p = -T[1]*x11 + T[1]*x8 + T[5]*x10 + T[5]*x9;
+        const double R_3_p = T[0]*x10 + T[0]*x9 + T[4]*x11 - T[4]*x8;
+        const double R_4_p = T[1]*x10 + T[1]*x9 + T[5]*x11 - T[5]*x8;
+        const double q4_p = atan2(-R_1_p + R_3_p, R_0_p + R_4_p);
+        const double sq2_m = -x0;
+        const double x12 = 0.275*sq2_m;
+        const double x13 = T[7]*x12 + x3;
+        const double x14 = -T[3]*x12 + x4;
         const double q2_m = -x1;
-        const double rq1_m = sqrt(x16*x16 + x17*x17);
-        const double cq1_0_m = ((rq1_m != 0.0) ? ((x16)/(rq1_m)) : (1.0));
-        const double sq1_0_m = ((rq1_m != 0.0) ? ((x17)/(rq1_m)) : (0.0));
+        const double rq1_m = sqrt(x13*x13 + x14*x14);
+        const double cq1_0_m = ((rq1_m != 0.0) ? ((x13)/(rq1_m)) : (1.0));
+        const double sq1_0_m = ((rq1_m != 0.0) ? ((x14)/(rq1_m)) : (0.0));
         const double cq1_m = cq1_0_m;
-        const double x18 = cq1_m*cq2;
-        const double x19 = cq1_m*sq2_m;
+        const double x15 = cq1_m*cq2;
+        const double x16 = cq1_m*sq2_m;
         const double sq1_m = sq1_0_m;
-        const double x20 = cq2*sq1_m;
-        const double x21 = sq1_m*sq2_m;
+        const double x17 = cq2*sq1_m;
+        const double x18 = sq1_m*sq2_m;
         const double q1_m = atan2(sq1_m, cq1_m);
-        const double R_0_m = T[0]*x18 - T[0]*x21 + T[4]*x19 + T[4]*x20;
-        const double R_1_m = T[1]*x18 - T[1]*x21 + T[5]*x19 + T[5]*x20;
-        const double R_3_m = T[0]*x19 + T[0]*x20 - T[4]*x18 + T[4]*x21;
-        const double x22 = -R_1_m + R_3_m;
-        const double R_4_m = T[1]*x19 + T[1]*x20 - T[5]*x18 + T[5]*x21;
-        const double x23 = R_0_m + R_4_m;
-        const double rq4_m = sqrt(x22*x22 + x23*x23);
-        const double cq4_0_m = ((rq4_m != 0.0) ? ((x23)/(rq4_m)) : (1.0));
-        const double sq4_0_m = ((rq4_m != 0.0) ? ((x22)/(rq4_m)) : (0.0));
-        const double cq4_m = cq4_0_m;
-        const double sq4_m = sq4_0_m;
-        const double q4_m = atan2(sq4_m, cq4_m);
+        const double R_0_m = T[0]*x15 - T[0]*x18 + T[4]*x16 + T[4]*x17;
+        const double R_1_m = T[1]*x15 - T[1]*x18 + T[5]*x16 + T[5]*x17;
+        const double R_3_m = T[0]*x16 + T[0]*x17 - T[4]*x15 + T[4]*x18;
+        const double R_4_m = T[1]*x16 + T[1]*x17 - T[5]*x15 + T[5]*x18;
+        const double q4_m = atan2(-R_1_m + R_3_m, R_0_m + R_4_m);
         q[0][0] = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         q[0][2] = q3;
@@ -164,11 +143,8 @@ int cobra600_ikine(const double T[16], double q[COBRA600_NSOL][COBRA600_DOF])
         q[1][3] = ((q4_m > 3.141592653589793) ? (q4_m - 6.283185307179586) : (((q4_m <= -3.141592653589793) ? (q4_m + 6.283185307179586) : (q4_m))));
     }
     for (k = 0; k < COBRA600_NSOL; ++k) {
-        int ok = 1;
-        for (j = 0; j < COBRA600_DOF; ++j) {
-            ok = ok && isfinite(q[k][j]);
-        }
-        if (ok) {
+        /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
+        if (isfinite(q[k][0] + q[k][1] + q[k][2] + q[k][3])) {
             ++n;
         } else {
             for (j = 0; j < COBRA600_DOF; ++j) {
@@ -181,7 +157,7 @@ int cobra600_ikine(const double T[16], double q[COBRA600_NSOL][COBRA600_DOF])
 
 int cobra600_ikine_config(const double T[16], unsigned config, double q[COBRA600_DOF])
 {
-    int j, ok = 1;
+    int j;
     double sigma[1];
     if (config >= COBRA600_NSOL || !cobra600_target_valid(T)) {
         for (j = 0; j < COBRA600_DOF; ++j) {
@@ -191,47 +167,36 @@ int cobra600_ikine_config(const double T[16], unsigned config, double q[COBRA600
     }
     sigma[0] = (((config >> 0) & 1u)) ? -1.0 : 1.0;
     {
-        const double x0 = 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014;
         const double q3 = 0.387 - 1.0*T[11];
-        const double cq2_a = ((fabs(x0) <= 1.0 + (1e-10)) ? (fmin(fmax(x0, -1.0), 1.0)) : ((double)NAN));
+        const double cq2_a = ((fabs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) ? (((5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 < -1.0) ? (-1.0) : (((5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 > 1.0) ? (1.0) : (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014))))) : ((double)NAN));
         const double cq2 = cq2_a;
-        const double x1 = 0.275*cq2;
-        const double sq2 = sigma[0]*sqrt(1.0 - cq2_a*cq2_a);
-        const double x2 = 0.275*sq2;
-        const double x3 = T[3]*x1 + 0.325*T[3] + T[7]*x2;
-        const double x4 = -T[3]*x2 + T[7]*x1 + 0.325*T[7];
-        const double q2 = sigma[0]*((fabs(x0) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x0, -1.0), 1.0))) : ((double)NAN));
-        const double rq1 = sqrt(x3*x3 + x4*x4);
-        const double cq1_0 = ((rq1 != 0.0) ? ((x3)/(rq1)) : (1.0));
-        const double sq1_0 = ((rq1 != 0.0) ? ((x4)/(rq1)) : (0.0));
+        const double x0 = 0.275*cq2;
+        const double sq2 = sigma[0]*sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
+        const double x1 = 0.275*sq2;
+        const double x2 = T[3]*x0 + 0.325*T[3] + T[7]*x1;
+        const double x3 = -T[3]*x1 + T[7]*x0 + 0.325*T[7];
+        const double q2 = sigma[0]*acos(cq2_a);
+        const double rq1 = sqrt(x2*x2 + x3*x3);
+        const double cq1_0 = ((rq1 != 0.0) ? ((x2)/(rq1)) : (1.0));
+        const double sq1_0 = ((rq1 != 0.0) ? ((x3)/(rq1)) : (0.0));
         const double cq1 = cq1_0;
-        const double x5 = cq1*cq2;
-        const double x6 = cq1*sq2;
+        const double x4 = cq1*cq2;
+        const double x5 = cq1*sq2;
         const double sq1 = sq1_0;
-        const double x7 = cq2*sq1;
-        const double x8 = sq1*sq2;
+        const double x6 = cq2*sq1;
+        const double x7 = sq1*sq2;
         const double q1 = atan2(sq1, cq1);
-        const double R_0 = T[0]*x5 - T[0]*x8 + T[4]*x6 + T[4]*x7;
-        const double R_1 = T[1]*x5 - T[1]*x8 + T[5]*x6 + T[5]*x7;
-        const double R_3 = T[0]*x6 + T[0]*x7 - T[4]*x5 + T[4]*x8;
-        const double x9 = -R_1 + R_3;
-        const double R_4 = T[1]*x6 + T[1]*x7 - T[5]*x5 + T[5]*x8;
-        const double x10 = R_0 + R_4;
-        const double rq4 = sqrt(x10*x10 + x9*x9);
-        const double cq4_0 = ((rq4 != 0.0) ? ((x10)/(rq4)) : (1.0));
-        const double sq4_0 = ((rq4 != 0.0) ? ((x9)/(rq4)) : (0.0));
-        const double cq4 = cq4_0;
-        const double sq4 = sq4_0;
-        const double q4 = atan2(sq4, cq4);
+        const double R_0 = T[0]*x4 - T[0]*x7 + T[4]*x5 + T[4]*x6;
+        const double R_1 = T[1]*x4 - T[1]*x7 + T[5]*x5 + T[5]*x6;
+        const double R_3 = T[0]*x5 + T[0]*x6 - T[4]*x4 + T[4]*x7;
+        const double R_4 = T[1]*x5 + T[1]*x6 - T[5]*x4 + T[5]*x7;
+        const double q4 = atan2(-R_1 + R_3, R_0 + R_4);
         q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
         q[2] = q3;
         q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
     }
-    for (j = 0; j < COBRA600_DOF; ++j) {
-        ok = ok && isfinite(q[j]);
-    }
-    if (!ok) {
+    if (!isfinite(q[0] + q[1] + q[2] + q[3])) {
         for (j = 0; j < COBRA600_DOF; ++j) {
             q[j] = (double)NAN;
         }

@@ -3,8 +3,8 @@
 #   (sha256 3d770ca0b5b2ac9483f483e0b9d6de7680f5f98d27d06a057be894cdcb650c7c); spatial, standard DH, 4 joints RRPR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 27 operations (3 cos, 3 sin)
-#   ikine: 134 operations (1 acos_clamped, 4 atan2, 1 clamp_unit, 8 div_or, 6 wrap_angle)
-#   ikine_config: 78 operations (1 acos_clamped, 2 atan2, 1 clamp_unit, 4 div_or, 3 wrap_angle)
+#   ikine: 123 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 6 wrap_angle)
+#   ikine_config: 73 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 3 wrap_angle)
 # Checked by `kingen cobra600.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -118,69 +118,54 @@ def ikine(T):
     T = _target(T, 16)
     if not target_valid(T):
         return [[math.nan] * DOF for _ in range(NSOL)]
-    x0 = 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014
-    x1 = ((math.acos(min(max(x0, -1.0), 1.0))) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
     q3 = 0.387 - 1.0*T[11]
-    cq2_a = ((min(max(x0, -1.0), 1.0)) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
-    x2 = (1.0 - cq2_a*cq2_a)**0.5
+    cq2_a = ((((-1.0) if (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 < -1.0) else (((1.0) if (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 > 1.0) else (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014))))) if (abs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) else (math.nan))
+    x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+    x1 = math.acos(cq2_a)
     cq2 = cq2_a
-    x3 = 0.275*cq2
-    x4 = T[3]*x3 + 0.325*T[3]
-    x5 = T[7]*x3 + 0.325*T[7]
-    sq2_p = x2
-    x6 = 0.275*sq2_p
-    x7 = T[7]*x6 + x4
-    x8 = -T[3]*x6 + x5
+    x2 = 0.275*cq2
+    x3 = T[3]*x2 + 0.325*T[3]
+    x4 = T[7]*x2 + 0.325*T[7]
+    sq2_p = x0
+    x5 = 0.275*sq2_p
+    x6 = T[7]*x5 + x3
+    x7 = -T[3]*x5 + x4
     q2_p = x1
-    rq1_p = (x7*x7 + x8*x8)**0.5
-    cq1_0_p = (((x7)/(rq1_p)) if (rq1_p != 0.0) else (1.0))
-    sq1_0_p = (((x8)/(rq1_p)) if (rq1_p != 0.0) else (0.0))
+    rq1_p = (x6*x6 + x7*x7)**0.5
+    cq1_0_p = (((x6)/(rq1_p)) if (rq1_p != 0.0) else (1.0))
+    sq1_0_p = (((x7)/(rq1_p)) if (rq1_p != 0.0) else (0.0))
     cq1_p = cq1_0_p
-    x9 = cq1_p*cq2
-    x10 = cq1_p*sq2_p
+    x8 = cq1_p*cq2
+    x9 = cq1_p*sq2_p
     sq1_p = sq1_0_p
-    x11 = cq2*sq1_p
-    x12 = sq1_p*sq2_p
+    x10 = cq2*sq1_p
+    x11 = sq1_p*sq2_p
     q1_p = math.atan2(sq1_p, cq1_p)
-    R_0_p = -T[0]*x12 + T[0]*x9 + T[4]*x10 + T[4]*x11
-    R_1_p = -T[1]*x12 + T[1]*x9 + T[5]*x10 + T[5]*x11
-    R_3_p = T[0]*x10 + T[0]*x11 + T[4]*x12 - T[4]*x9
-    x13 = -R_1_p + R_3_p
-    R_4_p = T[1]*x10 + T[1]*x11 + T[5]*x12 - T[5]*x9
-    x14 = R_0_p + R_4_p
-    rq4_p = (x13*x13 + x14*x14)**0.5
-    cq4_0_p = (((x14)/(rq4_p)) if (rq4_p != 0.0) else (1.0))
-    sq4_0_p = (((x13)/(rq4_p)) if (rq4_p != 0.0) else (0.0))
-    cq4_p = cq4_0_p
-    sq4_p = sq4_0_p
-    q4_p = math.atan2(sq4_p, cq4_p)
-    sq2_m = -x2
-    x15 = 0.275*sq2_m
-    x16 = T[7]*x15 + x4
-    x17 = -T[3]*x15 + x5
+    R_0_p = -T[0]*x11 + T[0]*x8 + T[4]*x10 + T[4]*x9
+    R_1_p = -T[1]*x11 + T[1]*x8 + T[5]*x10 + T[5]*x9
+    R_3_p = T[0]*x10 + T[0]*x9 + T[4]*x11 - T[4]*x8
+    R_4_p = T[1]*x10 + T[1]*x9 + T[5]*x11 - T[5]*x8
+    q4_p = math.atan2(-R_1_p + R_3_p, R_0_p + R_4_p)
+    sq2_m = -x0
+    x12 = 0.275*sq2_m
+    x13 = T[7]*x12 + x3
+    x14 = -T[3]*x12 + x4
     q2_m = -x1
-    rq1_m = (x16*x16 + x17*x17)**0.5
-    cq1_0_m = (((x16)/(rq1_m)) if (rq1_m != 0.0) else (1.0))
-    sq1_0_m = (((x17)/(rq1_m)) if (rq1_m != 0.0) else (0.0))
+    rq1_m = (x13*x13 + x14*x14)**0.5
+    cq1_0_m = (((x13)/(rq1_m)) if (rq1_m != 0.0) else (1.0))
+    sq1_0_m = (((x14)/(rq1_m)) if (rq1_m != 0.0) else (0.0))
     cq1_m = cq1_0_m
-    x18 = cq1_m*cq2
-    x19 = cq1_m*sq2_m
+    x15 = cq1_m*cq2
+    x16 = cq1_m*sq2_m
     sq1_m = sq1_0_m
-    x20 = cq2*sq1_m
-    x21 = sq1_m*sq2_m
+    x17 = cq2*sq1_m
+    x18 = sq1_m*sq2_m
     q1_m = math.atan2(sq1_m, cq1_m)
-    R_0_m = T[0]*x18 - T[0]*x21 + T[4]*x19 + T[4]*x20
-    R_1_m = T[1]*x18 - T[1]*x21 + T[5]*x19 + T[5]*x20
-    R_3_m = T[0]*x19 + T[0]*x20 - T[4]*x18 + T[4]*x21
-    x22 = -R_1_m + R_3_m
-    R_4_m = T[1]*x19 + T[1]*x20 - T[5]*x18 + T[5]*x21
-    x23 = R_0_m + R_4_m
-    rq4_m = (x22*x22 + x23*x23)**0.5
-    cq4_0_m = (((x23)/(rq4_m)) if (rq4_m != 0.0) else (1.0))
-    sq4_0_m = (((x22)/(rq4_m)) if (rq4_m != 0.0) else (0.0))
-    cq4_m = cq4_0_m
-    sq4_m = sq4_0_m
-    q4_m = math.atan2(sq4_m, cq4_m)
+    R_0_m = T[0]*x15 - T[0]*x18 + T[4]*x16 + T[4]*x17
+    R_1_m = T[1]*x15 - T[1]*x18 + T[5]*x16 + T[5]*x17
+    R_3_m = T[0]*x16 + T[0]*x17 - T[4]*x15 + T[4]*x18
+    R_4_m = T[1]*x16 + T[1]*x17 - T[5]*x15 + T[5]*x18
+    q4_m = math.atan2(-R_1_m + R_3_m, R_0_m + R_4_m)
     q = [
         [((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p)))), ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p)))), q3, ((q4_p - 6.283185307179586) if (q4_p > 3.141592653589793) else (((q4_p + 6.283185307179586) if (q4_p <= -3.141592653589793) else (q4_p))))],
         [((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m)))), ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m)))), q3, ((q4_m - 6.283185307179586) if (q4_m > 3.141592653589793) else (((q4_m + 6.283185307179586) if (q4_m <= -3.141592653589793) else (q4_m))))],
@@ -195,72 +180,60 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
-    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    R = targets.reshape(-1, 4, 4)[:, :3, :3]
+    with numpy.errstate(all="ignore"):
+        ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(3)).max(axis=(1, 2))
+        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
     T = targets.T
     with numpy.errstate(all="ignore"):
-        x0 = 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014
-        x1 = numpy.where(numpy.abs(x0) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x0, -1.0), 1.0)), numpy.nan)
         q3 = 0.387 - 1.0*T[11]
-        cq2_a = numpy.where(numpy.abs(x0) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x0, -1.0), 1.0), numpy.nan)
-        x2 = (1.0 - cq2_a*cq2_a)**0.5
+        cq2_a = numpy.where(numpy.abs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10), numpy.where(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 < -1.0, -1.0, numpy.where(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 > 1.0, 1.0, 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014)), numpy.nan)
+        x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+        x1 = numpy.arccos(cq2_a)
         cq2 = cq2_a
-        x3 = 0.275*cq2
-        x4 = T[3]*x3 + 0.325*T[3]
-        x5 = T[7]*x3 + 0.325*T[7]
-        sq2_p = x2
-        x6 = 0.275*sq2_p
-        x7 = T[7]*x6 + x4
-        x8 = -T[3]*x6 + x5
+        x2 = 0.275*cq2
+        x3 = T[3]*x2 + 0.325*T[3]
+        x4 = T[7]*x2 + 0.325*T[7]
+        sq2_p = x0
+        x5 = 0.275*sq2_p
+        x6 = T[7]*x5 + x3
+        x7 = -T[3]*x5 + x4
         q2_p = x1
-        rq1_p = (x7*x7 + x8*x8)**0.5
-        cq1_0_p = numpy.where(rq1_p != 0.0, (x7)/(rq1_p), 1.0)
-        sq1_0_p = numpy.where(rq1_p != 0.0, (x8)/(rq1_p), 0.0)
+        rq1_p = (x6*x6 + x7*x7)**0.5
+        cq1_0_p = numpy.where(rq1_p != 0.0, (x6)/(rq1_p), 1.0)
+        sq1_0_p = numpy.where(rq1_p != 0.0, (x7)/(rq1_p), 0.0)
         cq1_p = cq1_0_p
-        x9 = cq1_p*cq2
-        x10 = cq1_p*sq2_p
+        x8 = cq1_p*cq2
+        x9 = cq1_p*sq2_p
         sq1_p = sq1_0_p
-        x11 = cq2*sq1_p
-        x12 = sq1_p*sq2_p
+        x10 = cq2*sq1_p
+        x11 = sq1_p*sq2_p
         q1_p = numpy.arctan2(sq1_p, cq1_p)
-        R_0_p = -T[0]*x12 + T[0]*x9 + T[4]*x10 + T[4]*x11
-        R_1_p = -T[1]*x12 + T[1]*x9 + T[5]*x10 + T[5]*x11
-        R_3_p = T[0]*x10 + T[0]*x11 + T[4]*x12 - T[4]*x9
-        x13 = -R_1_p + R_3_p
-        R_4_p = T[1]*x10 + T[1]*x11 + T[5]*x12 - T[5]*x9
-        x14 = R_0_p + R_4_p
-        rq4_p = (x13*x13 + x14*x14)**0.5
-        cq4_0_p = numpy.where(rq4_p != 0.0, (x14)/(rq4_p), 1.0)
-        sq4_0_p = numpy.where(rq4_p != 0.0, (x13)/(rq4_p), 0.0)
-        cq4_p = cq4_0_p
-        sq4_p = sq4_0_p
-        q4_p = numpy.arctan2(sq4_p, cq4_p)
-        sq2_m = -x2
-        x15 = 0.275*sq2_m
-        x16 = T[7]*x15 + x4
-        x17 = -T[3]*x15 + x5
+        R_0_p = -T[0]*x11 + T[0]*x8 + T[4]*x10 + T[4]*x9
+        R_1_p = -T[1]*x11 + T[1]*x8 + T[5]*x10 + T[5]*x9
+        R_3_p = T[0]*x10 + T[0]*x9 + T[4]*x11 - T[4]*x8
+        R_4_p = T[1]*x10 + T[1]*x9 + T[5]*x11 - T[5]*x8
+        q4_p = numpy.arctan2(-R_1_p + R_3_p, R_0_p + R_4_p)
+        sq2_m = -x0
+        x12 = 0.275*sq2_m
+        x13 = T[7]*x12 + x3
+        x14 = -T[3]*x12 + x4
         q2_m = -x1
-        rq1_m = (x16*x16 + x17*x17)**0.5
-        cq1_0_m = numpy.where(rq1_m != 0.0, (x16)/(rq1_m), 1.0)
-        sq1_0_m = numpy.where(rq1_m != 0.0, (x17)/(rq1_m), 0.0)
+        rq1_m = (x13*x13 + x14*x14)**0.5
+        cq1_0_m = numpy.where(rq1_m != 0.0, (x13)/(rq1_m), 1.0)
+        sq1_0_m = numpy.where(rq1_m != 0.0, (x14)/(rq1_m), 0.0)
         cq1_m = cq1_0_m
-        x18 = cq1_m*cq2
-        x19 = cq1_m*sq2_m
+        x15 = cq1_m*cq2
+        x16 = cq1_m*sq2_m
         sq1_m = sq1_0_m
-        x20 = cq2*sq1_m
-        x21 = sq1_m*sq2_m
+        x17 = cq2*sq1_m
+        x18 = sq1_m*sq2_m
         q1_m = numpy.arctan2(sq1_m, cq1_m)
-        R_0_m = T[0]*x18 - T[0]*x21 + T[4]*x19 + T[4]*x20
-        R_1_m = T[1]*x18 - T[1]*x21 + T[5]*x19 + T[5]*x20
-        R_3_m = T[0]*x19 + T[0]*x20 - T[4]*x18 + T[4]*x21
-        x22 = -R_1_m + R_3_m
-        R_4_m = T[1]*x19 + T[1]*x20 - T[5]*x18 + T[5]*x21
-        x23 = R_0_m + R_4_m
-        rq4_m = (x22*x22 + x23*x23)**0.5
-        cq4_0_m = numpy.where(rq4_m != 0.0, (x23)/(rq4_m), 1.0)
-        sq4_0_m = numpy.where(rq4_m != 0.0, (x22)/(rq4_m), 0.0)
-        cq4_m = cq4_0_m
-        sq4_m = sq4_0_m
-        q4_m = numpy.arctan2(sq4_m, cq4_m)
+        R_0_m = T[0]*x15 - T[0]*x18 + T[4]*x16 + T[4]*x17
+        R_1_m = T[1]*x15 - T[1]*x18 + T[5]*x16 + T[5]*x17
+        R_3_m = T[0]*x16 + T[0]*x17 - T[4]*x15 + T[4]*x18
+        R_4_m = T[1]*x16 + T[1]*x17 - T[5]*x15 + T[5]*x18
+        q4_m = numpy.arctan2(-R_1_m + R_3_m, R_0_m + R_4_m)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
         out[:, 0, 0] = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
         out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
@@ -284,37 +257,29 @@ def ikine_config(T, config):
     if not 0 <= config < NSOL or not target_valid(T):
         return [math.nan] * DOF
     sigma = [-1.0 if (((config >> 0) & 1)) else 1.0]
-    x0 = 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014
     q3 = 0.387 - 1.0*T[11]
-    cq2_a = ((min(max(x0, -1.0), 1.0)) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
+    cq2_a = ((((-1.0) if (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 < -1.0) else (((1.0) if (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 > 1.0) else (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014))))) if (abs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) else (math.nan))
     cq2 = cq2_a
-    x1 = 0.275*cq2
-    sq2 = sigma[0]*(1.0 - cq2_a*cq2_a)**0.5
-    x2 = 0.275*sq2
-    x3 = T[3]*x1 + 0.325*T[3] + T[7]*x2
-    x4 = -T[3]*x2 + T[7]*x1 + 0.325*T[7]
-    q2 = sigma[0]*((math.acos(min(max(x0, -1.0), 1.0))) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
-    rq1 = (x3*x3 + x4*x4)**0.5
-    cq1_0 = (((x3)/(rq1)) if (rq1 != 0.0) else (1.0))
-    sq1_0 = (((x4)/(rq1)) if (rq1 != 0.0) else (0.0))
+    x0 = 0.275*cq2
+    sq2 = sigma[0]*((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+    x1 = 0.275*sq2
+    x2 = T[3]*x0 + 0.325*T[3] + T[7]*x1
+    x3 = -T[3]*x1 + T[7]*x0 + 0.325*T[7]
+    q2 = sigma[0]*math.acos(cq2_a)
+    rq1 = (x2*x2 + x3*x3)**0.5
+    cq1_0 = (((x2)/(rq1)) if (rq1 != 0.0) else (1.0))
+    sq1_0 = (((x3)/(rq1)) if (rq1 != 0.0) else (0.0))
     cq1 = cq1_0
-    x5 = cq1*cq2
-    x6 = cq1*sq2
+    x4 = cq1*cq2
+    x5 = cq1*sq2
     sq1 = sq1_0
-    x7 = cq2*sq1
-    x8 = sq1*sq2
+    x6 = cq2*sq1
+    x7 = sq1*sq2
     q1 = math.atan2(sq1, cq1)
-    R_0 = T[0]*x5 - T[0]*x8 + T[4]*x6 + T[4]*x7
-    R_1 = T[1]*x5 - T[1]*x8 + T[5]*x6 + T[5]*x7
-    R_3 = T[0]*x6 + T[0]*x7 - T[4]*x5 + T[4]*x8
-    x9 = -R_1 + R_3
-    R_4 = T[1]*x6 + T[1]*x7 - T[5]*x5 + T[5]*x8
-    x10 = R_0 + R_4
-    rq4 = (x10*x10 + x9*x9)**0.5
-    cq4_0 = (((x10)/(rq4)) if (rq4 != 0.0) else (1.0))
-    sq4_0 = (((x9)/(rq4)) if (rq4 != 0.0) else (0.0))
-    cq4 = cq4_0
-    sq4 = sq4_0
-    q4 = math.atan2(sq4, cq4)
+    R_0 = T[0]*x4 - T[0]*x7 + T[4]*x5 + T[4]*x6
+    R_1 = T[1]*x4 - T[1]*x7 + T[5]*x5 + T[5]*x6
+    R_3 = T[0]*x5 + T[0]*x6 - T[4]*x4 + T[4]*x7
+    R_4 = T[1]*x5 + T[1]*x6 - T[5]*x4 + T[5]*x7
+    q4 = math.atan2(-R_1 + R_3, R_0 + R_4)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), q3, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

@@ -4,8 +4,8 @@
  *   (sha256 04ad55ea519d71707c6b12062ba402a78f4ab649f02fd02704e630b8d8c954ec); spatial, standard DH, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   irb140_fkine: 96 operations (6 cos, 6 sin)
- *   irb140_ikine: 632 operations (2 acos_clamped, 18 atan2, 2 clamp_unit, 34 div_or, 30 wrap_angle)
- *   irb140_ikine_config: 210 operations (1 Abs, 1 acos_clamped, 5 atan2, 1 clamp_unit, 1 cos, 10 div_or, 1 sin, 6 wrap_angle)
+ *   irb140_ikine: 614 operations (2 acos, 18 atan2, 2 clamp_unit, 26 div_or, 34 wrap_angle)
+ *   irb140_ikine_config: 205 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 1 cos, 8 div_or, 1 sin, 6 wrap_angle)
  * Checked by `kingen irb140.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -71,27 +71,21 @@ void irb140_fkine(const double q[IRB140_DOF], double T[16])
 
 int irb140_target_valid(const double T[16])
 {
-    int i;
-    for (i = 0; i < 16; ++i) {
-        if (!isfinite(T[i])) {
-            return 0;
-        }
-    }
-    {
-        int r, c, k;
-        for (r = 0; r < 3; ++r) {
-            for (c = 0; c < 3; ++c) {
-                double dot = 0.0;
-                for (k = 0; k < 3; ++k) {
-                    dot += T[k * 4 + r] * T[k * 4 + c];
-                }
-                if (fabs(dot - (r == c ? 1.0 : 0.0)) > 1e-9) {
-                    return 0;
-                }
-            }
-        }
-    }
-    return 1;
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
+    const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
+    const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
+    const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
+    const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
+    const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
+    return isfinite(sum) &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d02) <= 1e-9 &&
+           fabs(d11) <= 1e-9 &&
+           fabs(d12) <= 1e-9 &&
+           fabs(d22) <= 1e-9;
 }
 
 int irb140_within_limits(const double q[IRB140_DOF])
@@ -138,281 +132,248 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
         const double x12 = cq1_p*T[2];
         const double sq1_p = 6.123233995736766e-17*sq1_0 + x8;
         const double x13 = sq1_p*w_1;
-        const double x14 = -cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4;
-        const double x15 = ((fabs(x14) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x14, -1.0), 1.0))) : ((double)NAN));
-        const double x16 = T[4]*sq1_p;
-        const double x17 = T[6]*sq1_p;
+        const double x14 = T[4]*sq1_p;
+        const double x15 = T[6]*sq1_p;
         const double q1_p = atan2(sq1_p, cq1_p);
-        const double x18 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
-        const double cq3_a_p = ((fabs(x14) <= 1.0 + (1e-10)) ? (fmin(fmax(x14, -1.0), 1.0)) : ((double)NAN));
-        const double x19 = sqrt(1.0 - cq3_a_p*cq3_a_p);
-        const double cq3_pp = -x19;
-        const double x20 = 0.38*cq3_pp;
+        const double x16 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        const double cq3_a_p = ((fabs(-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4) <= 1.0 + (1e-10)) ? (((-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4 < -1.0) ? (-1.0) : (((-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4 > 1.0) ? (1.0) : (-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4))))) : ((double)NAN));
+        const double x17 = sqrt((1.0 - cq3_a_p)*(cq3_a_p + 1.0));
+        const double x18 = acos(cq3_a_p);
+        const double cq3_pp = -x17;
+        const double x19 = 0.38*cq3_pp;
         const double sq3_p = cq3_a_p;
-        const double x21 = -0.38*sq3_p*w_2 + 0.13376*sq3_p + x5;
-        const double x22 = 0.026600000000000002*cq3_pp - x10*x20 - x13*x20 - x21;
-        const double x23 = 0.38*sq3_p;
-        const double x24 = -0.36*cq1_p*w_0 - 0.36*sq1_p*w_1 - 0.026600000000000002*sq3_p + x10*x23 + x13*x23 + 0.0252;
-        const double x25 = -cq3_pp*x6 + 0.13376*cq3_pp - x24;
-        const double q3_pp = x15 + 1.5707963267948966;
-        const double x26 = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
-        const double rq2_pp = sqrt(x22*x22 + x25*x25);
-        const double cq2_0_pp = ((rq2_pp != 0.0) ? ((x25)/(rq2_pp)) : (1.0));
-        const double sq2_0_pp = ((rq2_pp != 0.0) ? ((x22)/(rq2_pp)) : (0.0));
+        const double x20 = -0.38*sq3_p*w_2 + 0.13376*sq3_p + x5;
+        const double x21 = 0.026600000000000002*cq3_pp - x10*x19 - x13*x19 - x20;
+        const double x22 = 0.38*sq3_p;
+        const double x23 = -0.36*cq1_p*w_0 - 0.36*sq1_p*w_1 - 0.026600000000000002*sq3_p + x10*x22 + x13*x22 + 0.0252;
+        const double x24 = -cq3_pp*x6 + 0.13376*cq3_pp - x23;
+        const double q3_pp = x18 + 1.5707963267948966;
+        const double x25 = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
+        const double rq2_pp = sqrt(x21*x21 + x24*x24);
+        const double cq2_0_pp = ((rq2_pp != 0.0) ? ((x24)/(rq2_pp)) : (1.0));
+        const double sq2_0_pp = ((rq2_pp != 0.0) ? ((x21)/(rq2_pp)) : (0.0));
         const double cq2_pp = cq2_0_pp;
-        const double x27 = cq2_pp*sq3_p;
-        const double x28 = cq2_pp*cq3_pp;
+        const double x26 = cq2_pp*sq3_p;
+        const double x27 = cq2_pp*cq3_pp;
         const double sq2_pp = sq2_0_pp;
-        const double x29 = cq3_pp*sq2_pp;
-        const double x30 = sq2_pp*sq3_p;
+        const double x28 = cq3_pp*sq2_pp;
+        const double x29 = sq2_pp*sq3_p;
         const double q2_pp = atan2(sq2_pp, cq2_pp);
-        const double x31 = ((q2_pp > 3.141592653589793) ? (q2_pp - 6.283185307179586) : (((q2_pp <= -3.141592653589793) ? (q2_pp + 6.283185307179586) : (q2_pp))));
-        const double R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x27 - T[8]*x29 - x11*x30 - x16*x30;
-        const double R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x27 - T[10]*x29 - x12*x30 - x17*x30;
+        const double x30 = ((q2_pp > 3.141592653589793) ? (q2_pp - 6.283185307179586) : (((q2_pp <= -3.141592653589793) ? (q2_pp + 6.283185307179586) : (q2_pp))));
+        const double R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x26 - T[8]*x28 - x11*x29 - x14*x29;
+        const double R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x26 - T[10]*x28 - x12*x29 - x15*x29;
         const double R_3_p = -cq1_p*T[4] + T[0]*sq1_p;
         const double R_5_p = -cq1_p*T[6] + T[2]*sq1_p;
-        const double x32 = R_5_p*R_5_p;
-        const double R_6_pp = T[8]*sq2_pp*sq3_p - T[8]*x28 - x11*x27 - x11*x29 - x16*x27 - x16*x29;
-        const double R_8_pp = T[10]*sq2_pp*sq3_p - T[10]*x28 - x12*x27 - x12*x29 - x17*x27 - x17*x29;
-        const double x33 = R_8_pp*R_8_pp;
-        const double rq4_pp = sqrt(R_2_pp*R_2_pp + x32);
+        const double x31 = R_5_p*R_5_p;
+        const double R_6_pp = T[8]*sq2_pp*sq3_p - T[8]*x27 - x11*x26 - x11*x28 - x14*x26 - x14*x28;
+        const double R_8_pp = T[10]*sq2_pp*sq3_p - T[10]*x27 - x12*x26 - x12*x28 - x15*x26 - x15*x28;
+        const double x32 = R_8_pp*R_8_pp;
+        const double rq4_pp = sqrt(R_2_pp*R_2_pp + x31);
         const double cq4_0_pp = ((rq4_pp != 0.0) ? ((R_2_pp)/(rq4_pp)) : (1.0));
         const double sq4_0_pp = ((rq4_pp != 0.0) ? ((R_5_p)/(rq4_pp)) : (0.0));
         const double cq4_ppp = -cq4_0_pp;
         const double sq4_ppp = -sq4_0_pp;
-        const double x34 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp;
-        const double x35 = -R_0_pp*sq4_ppp + R_3_p*cq4_ppp;
+        const double x33 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp;
         const double q4_ppp = atan2(sq4_ppp, cq4_ppp);
-        const double x36 = ((q4_ppp > 3.141592653589793) ? (q4_ppp - 6.283185307179586) : (((q4_ppp <= -3.141592653589793) ? (q4_ppp + 6.283185307179586) : (q4_ppp))));
-        const double rq5_ppp = sqrt(x33 + x34*x34);
+        const double x34 = ((q4_ppp > 3.141592653589793) ? (q4_ppp - 6.283185307179586) : (((q4_ppp <= -3.141592653589793) ? (q4_ppp + 6.283185307179586) : (q4_ppp))));
+        const double rq5_ppp = sqrt(x32 + x33*x33);
         const double cq5_0_ppp = ((rq5_ppp != 0.0) ? ((R_8_pp)/(rq5_ppp)) : (1.0));
-        const double sq5_0_ppp = ((rq5_ppp != 0.0) ? ((x34)/(rq5_ppp)) : (0.0));
+        const double sq5_0_ppp = ((rq5_ppp != 0.0) ? ((x33)/(rq5_ppp)) : (0.0));
         const double cq5_ppp = cq5_0_ppp;
         const double sq5_ppp = sq5_0_ppp;
-        const double x37 = R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp;
         const double q5_ppp = atan2(sq5_ppp, cq5_ppp);
-        const double x38 = ((q5_ppp > 3.141592653589793) ? (q5_ppp - 6.283185307179586) : (((q5_ppp <= -3.141592653589793) ? (q5_ppp + 6.283185307179586) : (q5_ppp))));
-        const double rq6_ppp = sqrt(x35*x35 + x37*x37);
-        const double cq6_0_ppp = ((rq6_ppp != 0.0) ? ((x37)/(rq6_ppp)) : (1.0));
-        const double sq6_0_ppp = ((rq6_ppp != 0.0) ? ((x35)/(rq6_ppp)) : (0.0));
-        const double cq6_ppp = cq6_0_ppp;
-        const double sq6_ppp = sq6_0_ppp;
-        const double q6_ppp = atan2(sq6_ppp, cq6_ppp);
-        const double x39 = ((q6_ppp > 3.141592653589793) ? (q6_ppp - 6.283185307179586) : (((q6_ppp <= -3.141592653589793) ? (q6_ppp + 6.283185307179586) : (q6_ppp))));
+        const double x35 = ((q5_ppp > 3.141592653589793) ? (q5_ppp - 6.283185307179586) : (((q5_ppp <= -3.141592653589793) ? (q5_ppp + 6.283185307179586) : (q5_ppp))));
+        const double q6_ppp = atan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp);
+        const double x36 = ((q6_ppp > 3.141592653589793) ? (q6_ppp - 6.283185307179586) : (((q6_ppp <= -3.141592653589793) ? (q6_ppp + 6.283185307179586) : (q6_ppp))));
         const double cq1_m = x7 + x9;
-        const double x40 = cq1_m*w_0;
-        const double x41 = cq1_m*T[0];
-        const double x42 = cq1_m*T[2];
+        const double x37 = cq1_m*w_0;
+        const double x38 = cq1_m*T[0];
+        const double x39 = cq1_m*T[2];
         const double sq1_m = 6.123233995736766e-17*sq1_0 - x8;
-        const double x43 = sq1_m*w_1;
-        const double x44 = -cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - x4 - 7.309941520467836*x40*x43;
-        const double x45 = ((fabs(x44) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x44, -1.0), 1.0))) : ((double)NAN));
-        const double x46 = T[4]*sq1_m;
-        const double x47 = T[6]*sq1_m;
+        const double x40 = sq1_m*w_1;
+        const double x41 = T[4]*sq1_m;
+        const double x42 = T[6]*sq1_m;
         const double q1_m = atan2(sq1_m, cq1_m);
-        const double x48 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
-        const double cq3_a_m = ((fabs(x44) <= 1.0 + (1e-10)) ? (fmin(fmax(x44, -1.0), 1.0)) : ((double)NAN));
-        const double x49 = sqrt(1.0 - cq3_a_m*cq3_a_m);
-        const double cq3_mp = -x49;
-        const double x50 = 0.38*cq3_mp;
+        const double x43 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double cq3_a_m = ((fabs(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4) <= 1.0 + (1e-10)) ? (((-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4 < -1.0) ? (-1.0) : (((-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4 > 1.0) ? (1.0) : (-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4))))) : ((double)NAN));
+        const double x44 = sqrt((1.0 - cq3_a_m)*(cq3_a_m + 1.0));
+        const double x45 = acos(cq3_a_m);
+        const double cq3_mp = -x44;
+        const double x46 = 0.38*cq3_mp;
         const double sq3_m = cq3_a_m;
-        const double x51 = -0.38*sq3_m*w_2 + 0.13376*sq3_m + x5;
-        const double x52 = 0.026600000000000002*cq3_mp - x40*x50 - x43*x50 - x51;
-        const double x53 = 0.38*sq3_m;
-        const double x54 = -0.36*cq1_m*w_0 - 0.36*sq1_m*w_1 - 0.026600000000000002*sq3_m + x40*x53 + x43*x53 + 0.0252;
-        const double x55 = -cq3_mp*x6 + 0.13376*cq3_mp - x54;
+        const double x47 = -0.38*sq3_m*w_2 + 0.13376*sq3_m + x5;
+        const double x48 = 0.026600000000000002*cq3_mp - x37*x46 - x40*x46 - x47;
+        const double x49 = 0.38*sq3_m;
+        const double x50 = -0.36*cq1_m*w_0 - 0.36*sq1_m*w_1 - 0.026600000000000002*sq3_m + x37*x49 + x40*x49 + 0.0252;
+        const double x51 = -cq3_mp*x6 + 0.13376*cq3_mp - x50;
         const double q3_mp = x45 + 1.5707963267948966;
-        const double x56 = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
-        const double rq2_mp = sqrt(x52*x52 + x55*x55);
-        const double cq2_0_mp = ((rq2_mp != 0.0) ? ((x55)/(rq2_mp)) : (1.0));
-        const double sq2_0_mp = ((rq2_mp != 0.0) ? ((x52)/(rq2_mp)) : (0.0));
+        const double x52 = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
+        const double rq2_mp = sqrt(x48*x48 + x51*x51);
+        const double cq2_0_mp = ((rq2_mp != 0.0) ? ((x51)/(rq2_mp)) : (1.0));
+        const double sq2_0_mp = ((rq2_mp != 0.0) ? ((x48)/(rq2_mp)) : (0.0));
         const double cq2_mp = cq2_0_mp;
-        const double x57 = cq2_mp*sq3_m;
-        const double x58 = cq2_mp*cq3_mp;
+        const double x53 = cq2_mp*sq3_m;
+        const double x54 = cq2_mp*cq3_mp;
         const double sq2_mp = sq2_0_mp;
-        const double x59 = cq3_mp*sq2_mp;
-        const double x60 = sq2_mp*sq3_m;
+        const double x55 = cq3_mp*sq2_mp;
+        const double x56 = sq2_mp*sq3_m;
         const double q2_mp = atan2(sq2_mp, cq2_mp);
-        const double x61 = ((q2_mp > 3.141592653589793) ? (q2_mp - 6.283185307179586) : (((q2_mp <= -3.141592653589793) ? (q2_mp + 6.283185307179586) : (q2_mp))));
-        const double R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x57 - T[8]*x59 - x41*x60 - x46*x60;
-        const double R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x57 - T[10]*x59 - x42*x60 - x47*x60;
+        const double x57 = ((q2_mp > 3.141592653589793) ? (q2_mp - 6.283185307179586) : (((q2_mp <= -3.141592653589793) ? (q2_mp + 6.283185307179586) : (q2_mp))));
+        const double R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x53 - T[8]*x55 - x38*x56 - x41*x56;
+        const double R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x53 - T[10]*x55 - x39*x56 - x42*x56;
         const double R_3_m = -cq1_m*T[4] + T[0]*sq1_m;
         const double R_5_m = -cq1_m*T[6] + T[2]*sq1_m;
-        const double x62 = R_5_m*R_5_m;
-        const double R_6_mp = T[8]*sq2_mp*sq3_m - T[8]*x58 - x41*x57 - x41*x59 - x46*x57 - x46*x59;
-        const double R_8_mp = T[10]*sq2_mp*sq3_m - T[10]*x58 - x42*x57 - x42*x59 - x47*x57 - x47*x59;
-        const double x63 = R_8_mp*R_8_mp;
-        const double rq4_mp = sqrt(R_2_mp*R_2_mp + x62);
+        const double x58 = R_5_m*R_5_m;
+        const double R_6_mp = T[8]*sq2_mp*sq3_m - T[8]*x54 - x38*x53 - x38*x55 - x41*x53 - x41*x55;
+        const double R_8_mp = T[10]*sq2_mp*sq3_m - T[10]*x54 - x39*x53 - x39*x55 - x42*x53 - x42*x55;
+        const double x59 = R_8_mp*R_8_mp;
+        const double rq4_mp = sqrt(R_2_mp*R_2_mp + x58);
         const double cq4_0_mp = ((rq4_mp != 0.0) ? ((R_2_mp)/(rq4_mp)) : (1.0));
         const double sq4_0_mp = ((rq4_mp != 0.0) ? ((R_5_m)/(rq4_mp)) : (0.0));
         const double cq4_mpp = -cq4_0_mp;
         const double sq4_mpp = -sq4_0_mp;
-        const double x64 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp;
-        const double x65 = -R_0_mp*sq4_mpp + R_3_m*cq4_mpp;
+        const double x60 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp;
         const double q4_mpp = atan2(sq4_mpp, cq4_mpp);
-        const double x66 = ((q4_mpp > 3.141592653589793) ? (q4_mpp - 6.283185307179586) : (((q4_mpp <= -3.141592653589793) ? (q4_mpp + 6.283185307179586) : (q4_mpp))));
-        const double rq5_mpp = sqrt(x63 + x64*x64);
+        const double x61 = ((q4_mpp > 3.141592653589793) ? (q4_mpp - 6.283185307179586) : (((q4_mpp <= -3.141592653589793) ? (q4_mpp + 6.283185307179586) : (q4_mpp))));
+        const double rq5_mpp = sqrt(x59 + x60*x60);
         const double cq5_0_mpp = ((rq5_mpp != 0.0) ? ((R_8_mp)/(rq5_mpp)) : (1.0));
-        const double sq5_0_mpp = ((rq5_mpp != 0.0) ? ((x64)/(rq5_mpp)) : (0.0));
+        const double sq5_0_mpp = ((rq5_mpp != 0.0) ? ((x60)/(rq5_mpp)) : (0.0));
         const double cq5_mpp = cq5_0_mpp;
         const double sq5_mpp = sq5_0_mpp;
-        const double x67 = R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp;
         const double q5_mpp = atan2(sq5_mpp, cq5_mpp);
-        const double x68 = ((q5_mpp > 3.141592653589793) ? (q5_mpp - 6.283185307179586) : (((q5_mpp <= -3.141592653589793) ? (q5_mpp + 6.283185307179586) : (q5_mpp))));
-        const double rq6_mpp = sqrt(x65*x65 + x67*x67);
-        const double cq6_0_mpp = ((rq6_mpp != 0.0) ? ((x67)/(rq6_mpp)) : (1.0));
-        const double sq6_0_mpp = ((rq6_mpp != 0.0) ? ((x65)/(rq6_mpp)) : (0.0));
-        const double cq6_mpp = cq6_0_mpp;
-        const double sq6_mpp = sq6_0_mpp;
-        const double q6_mpp = atan2(sq6_mpp, cq6_mpp);
-        const double x69 = ((q6_mpp > 3.141592653589793) ? (q6_mpp - 6.283185307179586) : (((q6_mpp <= -3.141592653589793) ? (q6_mpp + 6.283185307179586) : (q6_mpp))));
-        const double cq3_pm = x19;
-        const double x70 = 0.38*cq3_pm;
-        const double x71 = 0.026600000000000002*cq3_pm - x10*x70 - x13*x70 - x21;
-        const double x72 = -cq3_pm*x6 + 0.13376*cq3_pm - x24;
-        const double q3_pm = 1.5707963267948966 - x15;
-        const double x73 = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
-        const double rq2_pm = sqrt(x71*x71 + x72*x72);
-        const double cq2_0_pm = ((rq2_pm != 0.0) ? ((x72)/(rq2_pm)) : (1.0));
-        const double sq2_0_pm = ((rq2_pm != 0.0) ? ((x71)/(rq2_pm)) : (0.0));
+        const double x62 = ((q5_mpp > 3.141592653589793) ? (q5_mpp - 6.283185307179586) : (((q5_mpp <= -3.141592653589793) ? (q5_mpp + 6.283185307179586) : (q5_mpp))));
+        const double q6_mpp = atan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp);
+        const double x63 = ((q6_mpp > 3.141592653589793) ? (q6_mpp - 6.283185307179586) : (((q6_mpp <= -3.141592653589793) ? (q6_mpp + 6.283185307179586) : (q6_mpp))));
+        const double cq3_pm = x17;
+        const double x64 = 0.38*cq3_pm;
+        const double x65 = 0.026600000000000002*cq3_pm - x10*x64 - x13*x64 - x20;
+        const double x66 = -cq3_pm*x6 + 0.13376*cq3_pm - x23;
+        const double q3_pm = 1.5707963267948966 - x18;
+        const double x67 = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
+        const double rq2_pm = sqrt(x65*x65 + x66*x66);
+        const double cq2_0_pm = ((rq2_pm != 0.0) ? ((x66)/(rq2_pm)) : (1.0));
+        const double sq2_0_pm = ((rq2_pm != 0.0) ? ((x65)/(rq2_pm)) : (0.0));
         const double cq2_pm = cq2_0_pm;
-        const double x74 = cq2_pm*sq3_p;
-        const double x75 = cq2_pm*cq3_pm;
+        const double x68 = cq2_pm*sq3_p;
+        const double x69 = cq2_pm*cq3_pm;
         const double sq2_pm = sq2_0_pm;
-        const double x76 = cq3_pm*sq2_pm;
-        const double x77 = sq2_pm*sq3_p;
+        const double x70 = cq3_pm*sq2_pm;
+        const double x71 = sq2_pm*sq3_p;
         const double q2_pm = atan2(sq2_pm, cq2_pm);
-        const double x78 = ((q2_pm > 3.141592653589793) ? (q2_pm - 6.283185307179586) : (((q2_pm <= -3.141592653589793) ? (q2_pm + 6.283185307179586) : (q2_pm))));
-        const double R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x74 - T[8]*x76 - x11*x77 - x16*x77;
-        const double R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x74 - T[10]*x76 - x12*x77 - x17*x77;
-        const double R_6_pm = T[8]*sq2_pm*sq3_p - T[8]*x75 - x11*x74 - x11*x76 - x16*x74 - x16*x76;
-        const double R_8_pm = T[10]*sq2_pm*sq3_p - T[10]*x75 - x12*x74 - x12*x76 - x17*x74 - x17*x76;
-        const double x79 = R_8_pm*R_8_pm;
-        const double rq4_pm = sqrt(R_2_pm*R_2_pm + x32);
+        const double x72 = ((q2_pm > 3.141592653589793) ? (q2_pm - 6.283185307179586) : (((q2_pm <= -3.141592653589793) ? (q2_pm + 6.283185307179586) : (q2_pm))));
+        const double R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x68 - T[8]*x70 - x11*x71 - x14*x71;
+        const double R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x68 - T[10]*x70 - x12*x71 - x15*x71;
+        const double R_6_pm = T[8]*sq2_pm*sq3_p - T[8]*x69 - x11*x68 - x11*x70 - x14*x68 - x14*x70;
+        const double R_8_pm = T[10]*sq2_pm*sq3_p - T[10]*x69 - x12*x68 - x12*x70 - x15*x68 - x15*x70;
+        const double x73 = R_8_pm*R_8_pm;
+        const double rq4_pm = sqrt(R_2_pm*R_2_pm + x31);
         const double cq4_0_pm = ((rq4_pm != 0.0) ? ((R_2_pm)/(rq4_pm)) : (1.0));
         const double sq4_0_pm = ((rq4_pm != 0.0) ? ((R_5_p)/(rq4_pm)) : (0.0));
         const double cq4_pmp = -cq4_0_pm;
         const double sq4_pmp = -sq4_0_pm;
-        const double x80 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp;
-        const double x81 = -R_0_pm*sq4_pmp + R_3_p*cq4_pmp;
+        const double x74 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp;
         const double q4_pmp = atan2(sq4_pmp, cq4_pmp);
-        const double x82 = ((q4_pmp > 3.141592653589793) ? (q4_pmp - 6.283185307179586) : (((q4_pmp <= -3.141592653589793) ? (q4_pmp + 6.283185307179586) : (q4_pmp))));
-        const double rq5_pmp = sqrt(x79 + x80*x80);
+        const double x75 = ((q4_pmp > 3.141592653589793) ? (q4_pmp - 6.283185307179586) : (((q4_pmp <= -3.141592653589793) ? (q4_pmp + 6.283185307179586) : (q4_pmp))));
+        const double rq5_pmp = sqrt(x73 + x74*x74);
         const double cq5_0_pmp = ((rq5_pmp != 0.0) ? ((R_8_pm)/(rq5_pmp)) : (1.0));
-        const double sq5_0_pmp = ((rq5_pmp != 0.0) ? ((x80)/(rq5_pmp)) : (0.0));
+        const double sq5_0_pmp = ((rq5_pmp != 0.0) ? ((x74)/(rq5_pmp)) : (0.0));
         const double cq5_pmp = cq5_0_pmp;
         const double sq5_pmp = sq5_0_pmp;
-        const double x83 = R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp;
         const double q5_pmp = atan2(sq5_pmp, cq5_pmp);
-        const double x84 = ((q5_pmp > 3.141592653589793) ? (q5_pmp - 6.283185307179586) : (((q5_pmp <= -3.141592653589793) ? (q5_pmp + 6.283185307179586) : (q5_pmp))));
-        const double rq6_pmp = sqrt(x81*x81 + x83*x83);
-        const double cq6_0_pmp = ((rq6_pmp != 0.0) ? ((x83)/(rq6_pmp)) : (1.0));
-        const double sq6_0_pmp = ((rq6_pmp != 0.0) ? ((x81)/(rq6_pmp)) : (0.0));
-        const double cq6_pmp = cq6_0_pmp;
-        const double sq6_pmp = sq6_0_pmp;
-        const double q6_pmp = atan2(sq6_pmp, cq6_pmp);
-        const double x85 = ((q6_pmp > 3.141592653589793) ? (q6_pmp - 6.283185307179586) : (((q6_pmp <= -3.141592653589793) ? (q6_pmp + 6.283185307179586) : (q6_pmp))));
-        const double cq3_mm = x49;
-        const double x86 = 0.38*cq3_mm;
-        const double x87 = 0.026600000000000002*cq3_mm - x40*x86 - x43*x86 - x51;
-        const double x88 = -cq3_mm*x6 + 0.13376*cq3_mm - x54;
+        const double x76 = ((q5_pmp > 3.141592653589793) ? (q5_pmp - 6.283185307179586) : (((q5_pmp <= -3.141592653589793) ? (q5_pmp + 6.283185307179586) : (q5_pmp))));
+        const double q6_pmp = atan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp);
+        const double x77 = ((q6_pmp > 3.141592653589793) ? (q6_pmp - 6.283185307179586) : (((q6_pmp <= -3.141592653589793) ? (q6_pmp + 6.283185307179586) : (q6_pmp))));
+        const double cq3_mm = x44;
+        const double x78 = 0.38*cq3_mm;
+        const double x79 = 0.026600000000000002*cq3_mm - x37*x78 - x40*x78 - x47;
+        const double x80 = -cq3_mm*x6 + 0.13376*cq3_mm - x50;
         const double q3_mm = 1.5707963267948966 - x45;
-        const double x89 = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
-        const double rq2_mm = sqrt(x87*x87 + x88*x88);
-        const double cq2_0_mm = ((rq2_mm != 0.0) ? ((x88)/(rq2_mm)) : (1.0));
-        const double sq2_0_mm = ((rq2_mm != 0.0) ? ((x87)/(rq2_mm)) : (0.0));
+        const double x81 = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
+        const double rq2_mm = sqrt(x79*x79 + x80*x80);
+        const double cq2_0_mm = ((rq2_mm != 0.0) ? ((x80)/(rq2_mm)) : (1.0));
+        const double sq2_0_mm = ((rq2_mm != 0.0) ? ((x79)/(rq2_mm)) : (0.0));
         const double cq2_mm = cq2_0_mm;
-        const double x90 = cq2_mm*sq3_m;
-        const double x91 = cq2_mm*cq3_mm;
+        const double x82 = cq2_mm*sq3_m;
+        const double x83 = cq2_mm*cq3_mm;
         const double sq2_mm = sq2_0_mm;
-        const double x92 = cq3_mm*sq2_mm;
-        const double x93 = sq2_mm*sq3_m;
+        const double x84 = cq3_mm*sq2_mm;
+        const double x85 = sq2_mm*sq3_m;
         const double q2_mm = atan2(sq2_mm, cq2_mm);
-        const double x94 = ((q2_mm > 3.141592653589793) ? (q2_mm - 6.283185307179586) : (((q2_mm <= -3.141592653589793) ? (q2_mm + 6.283185307179586) : (q2_mm))));
-        const double R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x90 - T[8]*x92 - x41*x93 - x46*x93;
-        const double R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x90 - T[10]*x92 - x42*x93 - x47*x93;
-        const double R_6_mm = T[8]*sq2_mm*sq3_m - T[8]*x91 - x41*x90 - x41*x92 - x46*x90 - x46*x92;
-        const double R_8_mm = T[10]*sq2_mm*sq3_m - T[10]*x91 - x42*x90 - x42*x92 - x47*x90 - x47*x92;
-        const double x95 = R_8_mm*R_8_mm;
-        const double rq4_mm = sqrt(R_2_mm*R_2_mm + x62);
+        const double x86 = ((q2_mm > 3.141592653589793) ? (q2_mm - 6.283185307179586) : (((q2_mm <= -3.141592653589793) ? (q2_mm + 6.283185307179586) : (q2_mm))));
+        const double R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x82 - T[8]*x84 - x38*x85 - x41*x85;
+        const double R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x82 - T[10]*x84 - x39*x85 - x42*x85;
+        const double R_6_mm = T[8]*sq2_mm*sq3_m - T[8]*x83 - x38*x82 - x38*x84 - x41*x82 - x41*x84;
+        const double R_8_mm = T[10]*sq2_mm*sq3_m - T[10]*x83 - x39*x82 - x39*x84 - x42*x82 - x42*x84;
+        const double x87 = R_8_mm*R_8_mm;
+        const double rq4_mm = sqrt(R_2_mm*R_2_mm + x58);
         const double cq4_0_mm = ((rq4_mm != 0.0) ? ((R_2_mm)/(rq4_mm)) : (1.0));
         const double sq4_0_mm = ((rq4_mm != 0.0) ? ((R_5_m)/(rq4_mm)) : (0.0));
         const double cq4_mmp = -cq4_0_mm;
         const double sq4_mmp = -sq4_0_mm;
-        const double x96 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp;
-        const double x97 = -R_0_mm*sq4_mmp + R_3_m*cq4_mmp;
+        const double x88 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp;
         const double q4_mmp = atan2(sq4_mmp, cq4_mmp);
-        const double x98 = ((q4_mmp > 3.141592653589793) ? (q4_mmp - 6.283185307179586) : (((q4_mmp <= -3.141592653589793) ? (q4_mmp + 6.283185307179586) : (q4_mmp))));
-        const double rq5_mmp = sqrt(x95 + x96*x96);
+        const double x89 = ((q4_mmp > 3.141592653589793) ? (q4_mmp - 6.283185307179586) : (((q4_mmp <= -3.141592653589793) ? (q4_mmp + 6.283185307179586) : (q4_mmp))));
+        const double rq5_mmp = sqrt(x87 + x88*x88);
         const double cq5_0_mmp = ((rq5_mmp != 0.0) ? ((R_8_mm)/(rq5_mmp)) : (1.0));
-        const double sq5_0_mmp = ((rq5_mmp != 0.0) ? ((x96)/(rq5_mmp)) : (0.0));
+        const double sq5_0_mmp = ((rq5_mmp != 0.0) ? ((x88)/(rq5_mmp)) : (0.0));
         const double cq5_mmp = cq5_0_mmp;
         const double sq5_mmp = sq5_0_mmp;
-        const double x99 = R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp;
         const double q5_mmp = atan2(sq5_mmp, cq5_mmp);
-        const double x100 = ((q5_mmp > 3.141592653589793) ? (q5_mmp - 6.283185307179586) : (((q5_mmp <= -3.141592653589793) ? (q5_mmp + 6.283185307179586) : (q5_mmp))));
-        const double rq6_mmp = sqrt(x97*x97 + x99*x99);
-        const double cq6_0_mmp = ((rq6_mmp != 0.0) ? ((x99)/(rq6_mmp)) : (1.0));
-        const double sq6_0_mmp = ((rq6_mmp != 0.0) ? ((x97)/(rq6_mmp)) : (0.0));
-        const double cq6_mmp = cq6_0_mmp;
-        const double sq6_mmp = sq6_0_mmp;
-        const double q6_mmp = atan2(sq6_mmp, cq6_mmp);
-        const double x101 = ((q6_mmp > 3.141592653589793) ? (q6_mmp - 6.283185307179586) : (((q6_mmp <= -3.141592653589793) ? (q6_mmp + 6.283185307179586) : (q6_mmp))));
-        q[0][0] = x48;
-        q[0][1] = x61;
-        q[0][2] = x56;
-        q[0][3] = ((x66 + 3.141592653589793 > 3.141592653589793) ? (x66 + 3.141592653589793 - 6.283185307179586) : (((x66 + 3.141592653589793 <= -3.141592653589793) ? (x66 + 3.141592653589793 + 6.283185307179586) : (x66 + 3.141592653589793))));
-        q[0][4] = -x68;
-        q[0][5] = ((x69 + 3.141592653589793 > 3.141592653589793) ? (x69 + 3.141592653589793 - 6.283185307179586) : (((x69 + 3.141592653589793 <= -3.141592653589793) ? (x69 + 3.141592653589793 + 6.283185307179586) : (x69 + 3.141592653589793))));
-        q[1][0] = x18;
-        q[1][1] = x78;
-        q[1][2] = x73;
-        q[1][3] = ((x82 + 3.141592653589793 > 3.141592653589793) ? (x82 + 3.141592653589793 - 6.283185307179586) : (((x82 + 3.141592653589793 <= -3.141592653589793) ? (x82 + 3.141592653589793 + 6.283185307179586) : (x82 + 3.141592653589793))));
-        q[1][4] = -x84;
-        q[1][5] = ((x85 + 3.141592653589793 > 3.141592653589793) ? (x85 + 3.141592653589793 - 6.283185307179586) : (((x85 + 3.141592653589793 <= -3.141592653589793) ? (x85 + 3.141592653589793 + 6.283185307179586) : (x85 + 3.141592653589793))));
-        q[2][0] = x48;
-        q[2][1] = x94;
-        q[2][2] = x89;
-        q[2][3] = ((x98 + 3.141592653589793 > 3.141592653589793) ? (x98 + 3.141592653589793 - 6.283185307179586) : (((x98 + 3.141592653589793 <= -3.141592653589793) ? (x98 + 3.141592653589793 + 6.283185307179586) : (x98 + 3.141592653589793))));
-        q[2][4] = -x100;
-        q[2][5] = ((x101 + 3.141592653589793 > 3.141592653589793) ? (x101 + 3.141592653589793 - 6.283185307179586) : (((x101 + 3.141592653589793 <= -3.141592653589793) ? (x101 + 3.141592653589793 + 6.283185307179586) : (x101 + 3.141592653589793))));
-        q[3][0] = x18;
-        q[3][1] = x31;
-        q[3][2] = x26;
-        q[3][3] = ((x36 + 3.141592653589793 > 3.141592653589793) ? (x36 + 3.141592653589793 - 6.283185307179586) : (((x36 + 3.141592653589793 <= -3.141592653589793) ? (x36 + 3.141592653589793 + 6.283185307179586) : (x36 + 3.141592653589793))));
-        q[3][4] = -x38;
-        q[3][5] = ((x39 + 3.141592653589793 > 3.141592653589793) ? (x39 + 3.141592653589793 - 6.283185307179586) : (((x39 + 3.141592653589793 <= -3.141592653589793) ? (x39 + 3.141592653589793 + 6.283185307179586) : (x39 + 3.141592653589793))));
-        q[4][0] = x48;
-        q[4][1] = x61;
-        q[4][2] = x56;
-        q[4][3] = x66;
-        q[4][4] = x68;
-        q[4][5] = x69;
-        q[5][0] = x18;
-        q[5][1] = x78;
-        q[5][2] = x73;
-        q[5][3] = x82;
-        q[5][4] = x84;
-        q[5][5] = x85;
-        q[6][0] = x48;
-        q[6][1] = x94;
-        q[6][2] = x89;
-        q[6][3] = x98;
-        q[6][4] = x100;
-        q[6][5] = x101;
-        q[7][0] = x18;
-        q[7][1] = x31;
-        q[7][2] = x26;
-        q[7][3] = x36;
-        q[7][4] = x38;
-        q[7][5] = x39;
+        const double x90 = ((q5_mmp > 3.141592653589793) ? (q5_mmp - 6.283185307179586) : (((q5_mmp <= -3.141592653589793) ? (q5_mmp + 6.283185307179586) : (q5_mmp))));
+        const double q6_mmp = atan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp);
+        const double x91 = ((q6_mmp > 3.141592653589793) ? (q6_mmp - 6.283185307179586) : (((q6_mmp <= -3.141592653589793) ? (q6_mmp + 6.283185307179586) : (q6_mmp))));
+        q[0][0] = x43;
+        q[0][1] = x57;
+        q[0][2] = x52;
+        q[0][3] = ((x61 + 3.141592653589793 > 3.141592653589793) ? (x61 + 3.141592653589793 - 6.283185307179586) : (((x61 + 3.141592653589793 <= -3.141592653589793) ? (x61 + 3.141592653589793 + 6.283185307179586) : (x61 + 3.141592653589793))));
+        q[0][4] = ((-x62 > 3.141592653589793) ? (-x62 - 6.283185307179586) : (((-x62 <= -3.141592653589793) ? (-x62 + 6.283185307179586) : (-x62))));
+        q[0][5] = ((x63 + 3.141592653589793 > 3.141592653589793) ? (x63 + 3.141592653589793 - 6.283185307179586) : (((x63 + 3.141592653589793 <= -3.141592653589793) ? (x63 + 3.141592653589793 + 6.283185307179586) : (x63 + 3.141592653589793))));
+        q[1][0] = x16;
+        q[1][1] = x72;
+        q[1][2] = x67;
+        q[1][3] = ((x75 + 3.141592653589793 > 3.141592653589793) ? (x75 + 3.141592653589793 - 6.283185307179586) : (((x75 + 3.141592653589793 <= -3.141592653589793) ? (x75 + 3.141592653589793 + 6.283185307179586) : (x75 + 3.141592653589793))));
+        q[1][4] = ((-x76 > 3.141592653589793) ? (-x76 - 6.283185307179586) : (((-x76 <= -3.141592653589793) ? (-x76 + 6.283185307179586) : (-x76))));
+        q[1][5] = ((x77 + 3.141592653589793 > 3.141592653589793) ? (x77 + 3.141592653589793 - 6.283185307179586) : (((x77 + 3.141592653589793 <= -3.141592653589793) ? (x77 + 3.141592653589793 + 6.283185307179586) : (x77 + 3.141592653589793))));
+        q[2][0] = x43;
+        q[2][1] = x86;
+        q[2][2] = x81;
+        q[2][3] = ((x89 + 3.141592653589793 > 3.141592653589793) ? (x89 + 3.141592653589793 - 6.283185307179586) : (((x89 + 3.141592653589793 <= -3.141592653589793) ? (x89 + 3.141592653589793 + 6.283185307179586) : (x89 + 3.141592653589793))));
+        q[2][4] = ((-x90 > 3.141592653589793) ? (-x90 - 6.283185307179586) : (((-x90 <= -3.141592653589793) ? (-x90 + 6.283185307179586) : (-x90))));
+        q[2][5] = ((x91 + 3.141592653589793 > 3.141592653589793) ? (x91 + 3.141592653589793 - 6.283185307179586) : (((x91 + 3.141592653589793 <= -3.141592653589793) ? (x91 + 3.141592653589793 + 6.283185307179586) : (x91 + 3.141592653589793))));
+        q[3][0] = x16;
+        q[3][1] = x30;
+        q[3][2] = x25;
+        q[3][3] = ((x34 + 3.141592653589793 > 3.141592653589793) ? (x34 + 3.141592653589793 - 6.283185307179586) : (((x34 + 3.141592653589793 <= -3.141592653589793) ? (x34 + 3.141592653589793 + 6.283185307179586) : (x34 + 3.141592653589793))));
+        q[3][4] = ((-x35 > 3.141592653589793) ? (-x35 - 6.283185307179586) : (((-x35 <= -3.141592653589793) ? (-x35 + 6.283185307179586) : (-x35))));
+        q[3][5] = ((x36 + 3.141592653589793 > 3.141592653589793) ? (x36 + 3.141592653589793 - 6.283185307179586) : (((x36 + 3.141592653589793 <= -3.141592653589793) ? (x36 + 3.141592653589793 + 6.283185307179586) : (x36 + 3.141592653589793))));
+        q[4][0] = x43;
+        q[4][1] = x57;
+        q[4][2] = x52;
+        q[4][3] = x61;
+        q[4][4] = x62;
+        q[4][5] = x63;
+        q[5][0] = x16;
+        q[5][1] = x72;
+        q[5][2] = x67;
+        q[5][3] = x75;
+        q[5][4] = x76;
+        q[5][5] = x77;
+        q[6][0] = x43;
+        q[6][1] = x86;
+        q[6][2] = x81;
+        q[6][3] = x89;
+        q[6][4] = x90;
+        q[6][5] = x91;
+        q[7][0] = x16;
+        q[7][1] = x30;
+        q[7][2] = x25;
+        q[7][3] = x34;
+        q[7][4] = x35;
+        q[7][5] = x36;
     }
     for (k = 0; k < IRB140_NSOL; ++k) {
-        int ok = 1;
-        for (j = 0; j < IRB140_DOF; ++j) {
-            ok = ok && isfinite(q[k][j]);
-        }
-        if (ok) {
+        /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
+        if (isfinite(q[k][0] + q[k][1] + q[k][2] + q[k][3] + q[k][4] + q[k][5])) {
             ++n;
         } else {
             for (j = 0; j < IRB140_DOF; ++j) {
@@ -425,7 +386,7 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
 
 int irb140_ikine_config(const double T[16], unsigned config, double q[IRB140_DOF])
 {
-    int j, ok = 1;
+    int j;
     double sigma[3];
     if (config >= IRB140_NSOL || !irb140_target_valid(T)) {
         for (j = 0; j < IRB140_DOF; ++j) {
@@ -455,55 +416,47 @@ int irb140_ikine_config(const double T[16], unsigned config, double q[IRB140_DOF
         const double x8 = cq1*T[2];
         const double sq1 = cq1_0*x2 + sq1_0*x1;
         const double x9 = sq1*w_1;
-        const double x10 = -3.654970760233918*cq1*cq1*x4 + 0.5116959064327485*cq1*w_0 - 3.654970760233918*sq1*sq1*x5 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x6*x9 + 0.530687134502924;
-        const double x11 = T[4]*sq1;
-        const double x12 = T[6]*sq1;
+        const double x10 = T[4]*sq1;
+        const double x11 = T[6]*sq1;
         const double q1 = atan2(sq1, cq1);
-        const double cq3_a = ((fabs(x10) <= 1.0 + (1e-10)) ? (fmin(fmax(x10, -1.0), 1.0)) : ((double)NAN));
-        const double cq3 = -sigma[1]*sqrt(1.0 - cq3_a*cq3_a);
-        const double x13 = 0.38*cq3;
+        const double cq3_a = ((fabs(-3.654970760233918*cq1*cq1*x4 + 0.5116959064327485*cq1*w_0 - 3.654970760233918*sq1*sq1*x5 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x6*x9 + 0.530687134502924) <= 1.0 + (1e-10)) ? (((-3.654970760233918*cq1*cq1*x4 + 0.5116959064327485*cq1*w_0 - 3.654970760233918*sq1*sq1*x5 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x6*x9 + 0.530687134502924 < -1.0) ? (-1.0) : (((-3.654970760233918*cq1*cq1*x4 + 0.5116959064327485*cq1*w_0 - 3.654970760233918*sq1*sq1*x5 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x6*x9 + 0.530687134502924 > 1.0) ? (1.0) : (-3.654970760233918*cq1*cq1*x4 + 0.5116959064327485*cq1*w_0 - 3.654970760233918*sq1*sq1*x5 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x6*x9 + 0.530687134502924))))) : ((double)NAN));
+        const double cq3 = -sigma[1]*sqrt((1.0 - cq3_a)*(cq3_a + 1.0));
+        const double x12 = 0.38*cq3;
         const double sq3 = cq3_a;
-        const double x14 = 0.026600000000000002*cq3 + 0.38*sq3*w_2 - 0.13376*sq3 - 0.36*w_2 - x13*x6 - x13*x9 + 0.12672;
-        const double x15 = 0.38*sq3;
-        const double x16 = 0.36*cq1*w_0 - 0.38*cq3*w_2 + 0.13376*cq3 + 0.36*sq1*w_1 + 0.026600000000000002*sq3 - x15*x6 - x15*x9 - 0.0252;
-        const double q3 = sigma[1]*((fabs(x10) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x10, -1.0), 1.0))) : ((double)NAN)) + 1.5707963267948966;
-        const double rq2 = sqrt(x14*x14 + x16*x16);
-        const double cq2_0 = ((rq2 != 0.0) ? ((x16)/(rq2)) : (1.0));
-        const double sq2_0 = ((rq2 != 0.0) ? ((x14)/(rq2)) : (0.0));
+        const double x13 = 0.026600000000000002*cq3 + 0.38*sq3*w_2 - 0.13376*sq3 - 0.36*w_2 - x12*x6 - x12*x9 + 0.12672;
+        const double x14 = 0.38*sq3;
+        const double x15 = 0.36*cq1*w_0 - 0.38*cq3*w_2 + 0.13376*cq3 + 0.36*sq1*w_1 + 0.026600000000000002*sq3 - x14*x6 - x14*x9 - 0.0252;
+        const double q3 = sigma[1]*acos(cq3_a) + 1.5707963267948966;
+        const double rq2 = sqrt(x13*x13 + x15*x15);
+        const double cq2_0 = ((rq2 != 0.0) ? ((x15)/(rq2)) : (1.0));
+        const double sq2_0 = ((rq2 != 0.0) ? ((x13)/(rq2)) : (0.0));
         const double cq2 = cq2_0;
-        const double x17 = cq2*sq3;
-        const double x18 = cq2*cq3;
+        const double x16 = cq2*sq3;
+        const double x17 = cq2*cq3;
         const double sq2 = sq2_0;
-        const double x19 = cq3*sq2;
-        const double x20 = sq2*sq3;
+        const double x18 = cq3*sq2;
+        const double x19 = sq2*sq3;
         const double q2 = atan2(sq2, cq2);
-        const double R_0 = cq1*cq2*cq3*T[0] + cq2*cq3*T[4]*sq1 - T[8]*x17 - T[8]*x19 - x11*x20 - x20*x7;
-        const double R_2 = cq1*cq2*cq3*T[2] + cq2*cq3*T[6]*sq1 - T[10]*x17 - T[10]*x19 - x12*x20 - x20*x8;
+        const double R_0 = cq1*cq2*cq3*T[0] + cq2*cq3*T[4]*sq1 - T[8]*x16 - T[8]*x18 - x10*x19 - x19*x7;
+        const double R_2 = cq1*cq2*cq3*T[2] + cq2*cq3*T[6]*sq1 - T[10]*x16 - T[10]*x18 - x11*x19 - x19*x8;
         const double R_3 = -cq1*T[4] + T[0]*sq1;
         const double R_5 = -cq1*T[6] + T[2]*sq1;
-        const double R_6 = T[8]*sq2*sq3 - T[8]*x18 - x11*x17 - x11*x19 - x17*x7 - x19*x7;
-        const double R_8 = T[10]*sq2*sq3 - T[10]*x18 - x12*x17 - x12*x19 - x17*x8 - x19*x8;
+        const double R_6 = T[8]*sq2*sq3 - T[8]*x17 - x10*x16 - x10*x18 - x16*x7 - x18*x7;
+        const double R_8 = T[10]*sq2*sq3 - T[10]*x17 - x11*x16 - x11*x18 - x16*x8 - x18*x8;
         const double rq4 = sqrt(R_2*R_2 + R_5*R_5);
         const double cq4_0 = ((rq4 != 0.0) ? ((R_2)/(rq4)) : (1.0));
         const double sq4_0 = ((rq4 != 0.0) ? ((R_5)/(rq4)) : (0.0));
         const double cq4 = -cq4_0*x3;
         const double sq4 = -sq4_0*x3;
-        const double x21 = -R_2*cq4 - R_5*sq4;
-        const double x22 = -R_0*sq4 + R_3*cq4;
+        const double x20 = -R_2*cq4 - R_5*sq4;
         const double q4 = atan2(sq4, cq4);
-        const double rq5 = sqrt(R_8*R_8 + x21*x21);
+        const double rq5 = sqrt(R_8*R_8 + x20*x20);
         const double cq5_0 = ((rq5 != 0.0) ? ((R_8)/(rq5)) : (1.0));
-        const double sq5_0 = ((rq5 != 0.0) ? ((x21)/(rq5)) : (0.0));
+        const double sq5_0 = ((rq5 != 0.0) ? ((x20)/(rq5)) : (0.0));
         const double cq5 = cq5_0;
         const double sq5 = sq5_0;
-        const double x23 = R_0*cq4*cq5 + R_3*cq5*sq4 + R_6*sq5;
         const double q5 = atan2(sq5, cq5);
-        const double rq6 = sqrt(x22*x22 + x23*x23);
-        const double cq6_0 = ((rq6 != 0.0) ? ((x23)/(rq6)) : (1.0));
-        const double sq6_0 = ((rq6 != 0.0) ? ((x22)/(rq6)) : (0.0));
-        const double cq6 = cq6_0;
-        const double sq6 = sq6_0;
-        const double q6 = atan2(sq6, cq6);
+        const double q6 = atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 + R_6*sq5);
         q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
         q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
@@ -511,10 +464,7 @@ int irb140_ikine_config(const double T[16], unsigned config, double q[IRB140_DOF
         q[4] = ((q5 > 3.141592653589793) ? (q5 - 6.283185307179586) : (((q5 <= -3.141592653589793) ? (q5 + 6.283185307179586) : (q5))));
         q[5] = ((q6 > 3.141592653589793) ? (q6 - 6.283185307179586) : (((q6 <= -3.141592653589793) ? (q6 + 6.283185307179586) : (q6))));
     }
-    for (j = 0; j < IRB140_DOF; ++j) {
-        ok = ok && isfinite(q[j]);
-    }
-    if (!ok) {
+    if (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5])) {
         for (j = 0; j < IRB140_DOF; ++j) {
             q[j] = (double)NAN;
         }

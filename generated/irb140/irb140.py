@@ -3,8 +3,8 @@
 #   (sha256 04ad55ea519d71707c6b12062ba402a78f4ab649f02fd02704e630b8d8c954ec); spatial, standard DH, 6 joints RRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 96 operations (6 cos, 6 sin)
-#   ikine: 632 operations (2 acos_clamped, 18 atan2, 2 clamp_unit, 34 div_or, 30 wrap_angle)
-#   ikine_config: 210 operations (1 Abs, 1 acos_clamped, 5 atan2, 1 clamp_unit, 1 cos, 10 div_or, 1 sin, 6 wrap_angle)
+#   ikine: 614 operations (2 acos, 18 atan2, 2 clamp_unit, 26 div_or, 34 wrap_angle)
+#   ikine_config: 205 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 1 cos, 8 div_or, 1 sin, 6 wrap_angle)
 # Checked by `kingen irb140.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -186,235 +186,205 @@ def ikine(T):
     x12 = cq1_p*T[2]
     sq1_p = 6.123233995736766e-17*sq1_0 + x8
     x13 = sq1_p*w_1
-    x14 = -cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4
-    x15 = ((math.acos(min(max(x14, -1.0), 1.0))) if (abs(x14) <= 1.0 + (1e-10)) else (math.nan))
-    x16 = T[4]*sq1_p
-    x17 = T[6]*sq1_p
+    x14 = T[4]*sq1_p
+    x15 = T[6]*sq1_p
     q1_p = math.atan2(sq1_p, cq1_p)
-    x18 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
-    cq3_a_p = ((min(max(x14, -1.0), 1.0)) if (abs(x14) <= 1.0 + (1e-10)) else (math.nan))
-    x19 = (1.0 - cq3_a_p*cq3_a_p)**0.5
-    cq3_pp = -x19
-    x20 = 0.38*cq3_pp
+    x16 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    cq3_a_p = ((((-1.0) if (-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4 < -1.0) else (((1.0) if (-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4 > 1.0) else (-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4))))) if (abs(-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4) <= 1.0 + (1e-10)) else (math.nan))
+    x17 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+    x18 = math.acos(cq3_a_p)
+    cq3_pp = -x17
+    x19 = 0.38*cq3_pp
     sq3_p = cq3_a_p
-    x21 = -0.38*sq3_p*w_2 + 0.13376*sq3_p + x5
-    x22 = 0.026600000000000002*cq3_pp - x10*x20 - x13*x20 - x21
-    x23 = 0.38*sq3_p
-    x24 = -0.36*cq1_p*w_0 - 0.36*sq1_p*w_1 - 0.026600000000000002*sq3_p + x10*x23 + x13*x23 + 0.0252
-    x25 = -cq3_pp*x6 + 0.13376*cq3_pp - x24
-    q3_pp = x15 + 1.5707963267948966
-    x26 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
-    rq2_pp = (x22*x22 + x25*x25)**0.5
-    cq2_0_pp = (((x25)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
-    sq2_0_pp = (((x22)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
+    x20 = -0.38*sq3_p*w_2 + 0.13376*sq3_p + x5
+    x21 = 0.026600000000000002*cq3_pp - x10*x19 - x13*x19 - x20
+    x22 = 0.38*sq3_p
+    x23 = -0.36*cq1_p*w_0 - 0.36*sq1_p*w_1 - 0.026600000000000002*sq3_p + x10*x22 + x13*x22 + 0.0252
+    x24 = -cq3_pp*x6 + 0.13376*cq3_pp - x23
+    q3_pp = x18 + 1.5707963267948966
+    x25 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
+    rq2_pp = (x21*x21 + x24*x24)**0.5
+    cq2_0_pp = (((x24)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
+    sq2_0_pp = (((x21)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
     cq2_pp = cq2_0_pp
-    x27 = cq2_pp*sq3_p
-    x28 = cq2_pp*cq3_pp
+    x26 = cq2_pp*sq3_p
+    x27 = cq2_pp*cq3_pp
     sq2_pp = sq2_0_pp
-    x29 = cq3_pp*sq2_pp
-    x30 = sq2_pp*sq3_p
+    x28 = cq3_pp*sq2_pp
+    x29 = sq2_pp*sq3_p
     q2_pp = math.atan2(sq2_pp, cq2_pp)
-    x31 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
-    R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x27 - T[8]*x29 - x11*x30 - x16*x30
-    R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x27 - T[10]*x29 - x12*x30 - x17*x30
+    x30 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
+    R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x26 - T[8]*x28 - x11*x29 - x14*x29
+    R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x26 - T[10]*x28 - x12*x29 - x15*x29
     R_3_p = -cq1_p*T[4] + T[0]*sq1_p
     R_5_p = -cq1_p*T[6] + T[2]*sq1_p
-    x32 = R_5_p*R_5_p
-    R_6_pp = T[8]*sq2_pp*sq3_p - T[8]*x28 - x11*x27 - x11*x29 - x16*x27 - x16*x29
-    R_8_pp = T[10]*sq2_pp*sq3_p - T[10]*x28 - x12*x27 - x12*x29 - x17*x27 - x17*x29
-    x33 = R_8_pp*R_8_pp
-    rq4_pp = (R_2_pp*R_2_pp + x32)**0.5
+    x31 = R_5_p*R_5_p
+    R_6_pp = T[8]*sq2_pp*sq3_p - T[8]*x27 - x11*x26 - x11*x28 - x14*x26 - x14*x28
+    R_8_pp = T[10]*sq2_pp*sq3_p - T[10]*x27 - x12*x26 - x12*x28 - x15*x26 - x15*x28
+    x32 = R_8_pp*R_8_pp
+    rq4_pp = (R_2_pp*R_2_pp + x31)**0.5
     cq4_0_pp = (((R_2_pp)/(rq4_pp)) if (rq4_pp != 0.0) else (1.0))
     sq4_0_pp = (((R_5_p)/(rq4_pp)) if (rq4_pp != 0.0) else (0.0))
     cq4_ppp = -cq4_0_pp
     sq4_ppp = -sq4_0_pp
-    x34 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
-    x35 = -R_0_pp*sq4_ppp + R_3_p*cq4_ppp
+    x33 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
     q4_ppp = math.atan2(sq4_ppp, cq4_ppp)
-    x36 = ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp))))
-    rq5_ppp = (x33 + x34*x34)**0.5
+    x34 = ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp))))
+    rq5_ppp = (x32 + x33*x33)**0.5
     cq5_0_ppp = (((R_8_pp)/(rq5_ppp)) if (rq5_ppp != 0.0) else (1.0))
-    sq5_0_ppp = (((x34)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
+    sq5_0_ppp = (((x33)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
     cq5_ppp = cq5_0_ppp
     sq5_ppp = sq5_0_ppp
-    x37 = R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp
     q5_ppp = math.atan2(sq5_ppp, cq5_ppp)
-    x38 = ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp))))
-    rq6_ppp = (x35*x35 + x37*x37)**0.5
-    cq6_0_ppp = (((x37)/(rq6_ppp)) if (rq6_ppp != 0.0) else (1.0))
-    sq6_0_ppp = (((x35)/(rq6_ppp)) if (rq6_ppp != 0.0) else (0.0))
-    cq6_ppp = cq6_0_ppp
-    sq6_ppp = sq6_0_ppp
-    q6_ppp = math.atan2(sq6_ppp, cq6_ppp)
-    x39 = ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))
+    x35 = ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp))))
+    q6_ppp = math.atan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp)
+    x36 = ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))
     cq1_m = x7 + x9
-    x40 = cq1_m*w_0
-    x41 = cq1_m*T[0]
-    x42 = cq1_m*T[2]
+    x37 = cq1_m*w_0
+    x38 = cq1_m*T[0]
+    x39 = cq1_m*T[2]
     sq1_m = 6.123233995736766e-17*sq1_0 - x8
-    x43 = sq1_m*w_1
-    x44 = -cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - x4 - 7.309941520467836*x40*x43
-    x45 = ((math.acos(min(max(x44, -1.0), 1.0))) if (abs(x44) <= 1.0 + (1e-10)) else (math.nan))
-    x46 = T[4]*sq1_m
-    x47 = T[6]*sq1_m
+    x40 = sq1_m*w_1
+    x41 = T[4]*sq1_m
+    x42 = T[6]*sq1_m
     q1_m = math.atan2(sq1_m, cq1_m)
-    x48 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    cq3_a_m = ((min(max(x44, -1.0), 1.0)) if (abs(x44) <= 1.0 + (1e-10)) else (math.nan))
-    x49 = (1.0 - cq3_a_m*cq3_a_m)**0.5
-    cq3_mp = -x49
-    x50 = 0.38*cq3_mp
+    x43 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4 > 1.0) else (-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4))))) if (abs(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4) <= 1.0 + (1e-10)) else (math.nan))
+    x44 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+    x45 = math.acos(cq3_a_m)
+    cq3_mp = -x44
+    x46 = 0.38*cq3_mp
     sq3_m = cq3_a_m
-    x51 = -0.38*sq3_m*w_2 + 0.13376*sq3_m + x5
-    x52 = 0.026600000000000002*cq3_mp - x40*x50 - x43*x50 - x51
-    x53 = 0.38*sq3_m
-    x54 = -0.36*cq1_m*w_0 - 0.36*sq1_m*w_1 - 0.026600000000000002*sq3_m + x40*x53 + x43*x53 + 0.0252
-    x55 = -cq3_mp*x6 + 0.13376*cq3_mp - x54
+    x47 = -0.38*sq3_m*w_2 + 0.13376*sq3_m + x5
+    x48 = 0.026600000000000002*cq3_mp - x37*x46 - x40*x46 - x47
+    x49 = 0.38*sq3_m
+    x50 = -0.36*cq1_m*w_0 - 0.36*sq1_m*w_1 - 0.026600000000000002*sq3_m + x37*x49 + x40*x49 + 0.0252
+    x51 = -cq3_mp*x6 + 0.13376*cq3_mp - x50
     q3_mp = x45 + 1.5707963267948966
-    x56 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
-    rq2_mp = (x52*x52 + x55*x55)**0.5
-    cq2_0_mp = (((x55)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
-    sq2_0_mp = (((x52)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
+    x52 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
+    rq2_mp = (x48*x48 + x51*x51)**0.5
+    cq2_0_mp = (((x51)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
+    sq2_0_mp = (((x48)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
     cq2_mp = cq2_0_mp
-    x57 = cq2_mp*sq3_m
-    x58 = cq2_mp*cq3_mp
+    x53 = cq2_mp*sq3_m
+    x54 = cq2_mp*cq3_mp
     sq2_mp = sq2_0_mp
-    x59 = cq3_mp*sq2_mp
-    x60 = sq2_mp*sq3_m
+    x55 = cq3_mp*sq2_mp
+    x56 = sq2_mp*sq3_m
     q2_mp = math.atan2(sq2_mp, cq2_mp)
-    x61 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
-    R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x57 - T[8]*x59 - x41*x60 - x46*x60
-    R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x57 - T[10]*x59 - x42*x60 - x47*x60
+    x57 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
+    R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x53 - T[8]*x55 - x38*x56 - x41*x56
+    R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x53 - T[10]*x55 - x39*x56 - x42*x56
     R_3_m = -cq1_m*T[4] + T[0]*sq1_m
     R_5_m = -cq1_m*T[6] + T[2]*sq1_m
-    x62 = R_5_m*R_5_m
-    R_6_mp = T[8]*sq2_mp*sq3_m - T[8]*x58 - x41*x57 - x41*x59 - x46*x57 - x46*x59
-    R_8_mp = T[10]*sq2_mp*sq3_m - T[10]*x58 - x42*x57 - x42*x59 - x47*x57 - x47*x59
-    x63 = R_8_mp*R_8_mp
-    rq4_mp = (R_2_mp*R_2_mp + x62)**0.5
+    x58 = R_5_m*R_5_m
+    R_6_mp = T[8]*sq2_mp*sq3_m - T[8]*x54 - x38*x53 - x38*x55 - x41*x53 - x41*x55
+    R_8_mp = T[10]*sq2_mp*sq3_m - T[10]*x54 - x39*x53 - x39*x55 - x42*x53 - x42*x55
+    x59 = R_8_mp*R_8_mp
+    rq4_mp = (R_2_mp*R_2_mp + x58)**0.5
     cq4_0_mp = (((R_2_mp)/(rq4_mp)) if (rq4_mp != 0.0) else (1.0))
     sq4_0_mp = (((R_5_m)/(rq4_mp)) if (rq4_mp != 0.0) else (0.0))
     cq4_mpp = -cq4_0_mp
     sq4_mpp = -sq4_0_mp
-    x64 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
-    x65 = -R_0_mp*sq4_mpp + R_3_m*cq4_mpp
+    x60 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
     q4_mpp = math.atan2(sq4_mpp, cq4_mpp)
-    x66 = ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp))))
-    rq5_mpp = (x63 + x64*x64)**0.5
+    x61 = ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp))))
+    rq5_mpp = (x59 + x60*x60)**0.5
     cq5_0_mpp = (((R_8_mp)/(rq5_mpp)) if (rq5_mpp != 0.0) else (1.0))
-    sq5_0_mpp = (((x64)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
+    sq5_0_mpp = (((x60)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
     cq5_mpp = cq5_0_mpp
     sq5_mpp = sq5_0_mpp
-    x67 = R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp
     q5_mpp = math.atan2(sq5_mpp, cq5_mpp)
-    x68 = ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp))))
-    rq6_mpp = (x65*x65 + x67*x67)**0.5
-    cq6_0_mpp = (((x67)/(rq6_mpp)) if (rq6_mpp != 0.0) else (1.0))
-    sq6_0_mpp = (((x65)/(rq6_mpp)) if (rq6_mpp != 0.0) else (0.0))
-    cq6_mpp = cq6_0_mpp
-    sq6_mpp = sq6_0_mpp
-    q6_mpp = math.atan2(sq6_mpp, cq6_mpp)
-    x69 = ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))
-    cq3_pm = x19
-    x70 = 0.38*cq3_pm
-    x71 = 0.026600000000000002*cq3_pm - x10*x70 - x13*x70 - x21
-    x72 = -cq3_pm*x6 + 0.13376*cq3_pm - x24
-    q3_pm = 1.5707963267948966 - x15
-    x73 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
-    rq2_pm = (x71*x71 + x72*x72)**0.5
-    cq2_0_pm = (((x72)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
-    sq2_0_pm = (((x71)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
+    x62 = ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp))))
+    q6_mpp = math.atan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp)
+    x63 = ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))
+    cq3_pm = x17
+    x64 = 0.38*cq3_pm
+    x65 = 0.026600000000000002*cq3_pm - x10*x64 - x13*x64 - x20
+    x66 = -cq3_pm*x6 + 0.13376*cq3_pm - x23
+    q3_pm = 1.5707963267948966 - x18
+    x67 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
+    rq2_pm = (x65*x65 + x66*x66)**0.5
+    cq2_0_pm = (((x66)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
+    sq2_0_pm = (((x65)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
     cq2_pm = cq2_0_pm
-    x74 = cq2_pm*sq3_p
-    x75 = cq2_pm*cq3_pm
+    x68 = cq2_pm*sq3_p
+    x69 = cq2_pm*cq3_pm
     sq2_pm = sq2_0_pm
-    x76 = cq3_pm*sq2_pm
-    x77 = sq2_pm*sq3_p
+    x70 = cq3_pm*sq2_pm
+    x71 = sq2_pm*sq3_p
     q2_pm = math.atan2(sq2_pm, cq2_pm)
-    x78 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
-    R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x74 - T[8]*x76 - x11*x77 - x16*x77
-    R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x74 - T[10]*x76 - x12*x77 - x17*x77
-    R_6_pm = T[8]*sq2_pm*sq3_p - T[8]*x75 - x11*x74 - x11*x76 - x16*x74 - x16*x76
-    R_8_pm = T[10]*sq2_pm*sq3_p - T[10]*x75 - x12*x74 - x12*x76 - x17*x74 - x17*x76
-    x79 = R_8_pm*R_8_pm
-    rq4_pm = (R_2_pm*R_2_pm + x32)**0.5
+    x72 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
+    R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x68 - T[8]*x70 - x11*x71 - x14*x71
+    R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x68 - T[10]*x70 - x12*x71 - x15*x71
+    R_6_pm = T[8]*sq2_pm*sq3_p - T[8]*x69 - x11*x68 - x11*x70 - x14*x68 - x14*x70
+    R_8_pm = T[10]*sq2_pm*sq3_p - T[10]*x69 - x12*x68 - x12*x70 - x15*x68 - x15*x70
+    x73 = R_8_pm*R_8_pm
+    rq4_pm = (R_2_pm*R_2_pm + x31)**0.5
     cq4_0_pm = (((R_2_pm)/(rq4_pm)) if (rq4_pm != 0.0) else (1.0))
     sq4_0_pm = (((R_5_p)/(rq4_pm)) if (rq4_pm != 0.0) else (0.0))
     cq4_pmp = -cq4_0_pm
     sq4_pmp = -sq4_0_pm
-    x80 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
-    x81 = -R_0_pm*sq4_pmp + R_3_p*cq4_pmp
+    x74 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
     q4_pmp = math.atan2(sq4_pmp, cq4_pmp)
-    x82 = ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp))))
-    rq5_pmp = (x79 + x80*x80)**0.5
+    x75 = ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp))))
+    rq5_pmp = (x73 + x74*x74)**0.5
     cq5_0_pmp = (((R_8_pm)/(rq5_pmp)) if (rq5_pmp != 0.0) else (1.0))
-    sq5_0_pmp = (((x80)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
+    sq5_0_pmp = (((x74)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
     cq5_pmp = cq5_0_pmp
     sq5_pmp = sq5_0_pmp
-    x83 = R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp
     q5_pmp = math.atan2(sq5_pmp, cq5_pmp)
-    x84 = ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp))))
-    rq6_pmp = (x81*x81 + x83*x83)**0.5
-    cq6_0_pmp = (((x83)/(rq6_pmp)) if (rq6_pmp != 0.0) else (1.0))
-    sq6_0_pmp = (((x81)/(rq6_pmp)) if (rq6_pmp != 0.0) else (0.0))
-    cq6_pmp = cq6_0_pmp
-    sq6_pmp = sq6_0_pmp
-    q6_pmp = math.atan2(sq6_pmp, cq6_pmp)
-    x85 = ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))
-    cq3_mm = x49
-    x86 = 0.38*cq3_mm
-    x87 = 0.026600000000000002*cq3_mm - x40*x86 - x43*x86 - x51
-    x88 = -cq3_mm*x6 + 0.13376*cq3_mm - x54
+    x76 = ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp))))
+    q6_pmp = math.atan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp)
+    x77 = ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))
+    cq3_mm = x44
+    x78 = 0.38*cq3_mm
+    x79 = 0.026600000000000002*cq3_mm - x37*x78 - x40*x78 - x47
+    x80 = -cq3_mm*x6 + 0.13376*cq3_mm - x50
     q3_mm = 1.5707963267948966 - x45
-    x89 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
-    rq2_mm = (x87*x87 + x88*x88)**0.5
-    cq2_0_mm = (((x88)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
-    sq2_0_mm = (((x87)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
+    x81 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
+    rq2_mm = (x79*x79 + x80*x80)**0.5
+    cq2_0_mm = (((x80)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
+    sq2_0_mm = (((x79)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
     cq2_mm = cq2_0_mm
-    x90 = cq2_mm*sq3_m
-    x91 = cq2_mm*cq3_mm
+    x82 = cq2_mm*sq3_m
+    x83 = cq2_mm*cq3_mm
     sq2_mm = sq2_0_mm
-    x92 = cq3_mm*sq2_mm
-    x93 = sq2_mm*sq3_m
+    x84 = cq3_mm*sq2_mm
+    x85 = sq2_mm*sq3_m
     q2_mm = math.atan2(sq2_mm, cq2_mm)
-    x94 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
-    R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x90 - T[8]*x92 - x41*x93 - x46*x93
-    R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x90 - T[10]*x92 - x42*x93 - x47*x93
-    R_6_mm = T[8]*sq2_mm*sq3_m - T[8]*x91 - x41*x90 - x41*x92 - x46*x90 - x46*x92
-    R_8_mm = T[10]*sq2_mm*sq3_m - T[10]*x91 - x42*x90 - x42*x92 - x47*x90 - x47*x92
-    x95 = R_8_mm*R_8_mm
-    rq4_mm = (R_2_mm*R_2_mm + x62)**0.5
+    x86 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
+    R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x82 - T[8]*x84 - x38*x85 - x41*x85
+    R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x82 - T[10]*x84 - x39*x85 - x42*x85
+    R_6_mm = T[8]*sq2_mm*sq3_m - T[8]*x83 - x38*x82 - x38*x84 - x41*x82 - x41*x84
+    R_8_mm = T[10]*sq2_mm*sq3_m - T[10]*x83 - x39*x82 - x39*x84 - x42*x82 - x42*x84
+    x87 = R_8_mm*R_8_mm
+    rq4_mm = (R_2_mm*R_2_mm + x58)**0.5
     cq4_0_mm = (((R_2_mm)/(rq4_mm)) if (rq4_mm != 0.0) else (1.0))
     sq4_0_mm = (((R_5_m)/(rq4_mm)) if (rq4_mm != 0.0) else (0.0))
     cq4_mmp = -cq4_0_mm
     sq4_mmp = -sq4_0_mm
-    x96 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
-    x97 = -R_0_mm*sq4_mmp + R_3_m*cq4_mmp
+    x88 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
     q4_mmp = math.atan2(sq4_mmp, cq4_mmp)
-    x98 = ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp))))
-    rq5_mmp = (x95 + x96*x96)**0.5
+    x89 = ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp))))
+    rq5_mmp = (x87 + x88*x88)**0.5
     cq5_0_mmp = (((R_8_mm)/(rq5_mmp)) if (rq5_mmp != 0.0) else (1.0))
-    sq5_0_mmp = (((x96)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
+    sq5_0_mmp = (((x88)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
     cq5_mmp = cq5_0_mmp
     sq5_mmp = sq5_0_mmp
-    x99 = R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp
     q5_mmp = math.atan2(sq5_mmp, cq5_mmp)
-    x100 = ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp))))
-    rq6_mmp = (x97*x97 + x99*x99)**0.5
-    cq6_0_mmp = (((x99)/(rq6_mmp)) if (rq6_mmp != 0.0) else (1.0))
-    sq6_0_mmp = (((x97)/(rq6_mmp)) if (rq6_mmp != 0.0) else (0.0))
-    cq6_mmp = cq6_0_mmp
-    sq6_mmp = sq6_0_mmp
-    q6_mmp = math.atan2(sq6_mmp, cq6_mmp)
-    x101 = ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))
+    x90 = ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp))))
+    q6_mmp = math.atan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp)
+    x91 = ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))
     q = [
-        [x48, x61, x56, ((x66 + 3.141592653589793 - 6.283185307179586) if (x66 + 3.141592653589793 > 3.141592653589793) else (((x66 + 3.141592653589793 + 6.283185307179586) if (x66 + 3.141592653589793 <= -3.141592653589793) else (x66 + 3.141592653589793)))), -x68, ((x69 + 3.141592653589793 - 6.283185307179586) if (x69 + 3.141592653589793 > 3.141592653589793) else (((x69 + 3.141592653589793 + 6.283185307179586) if (x69 + 3.141592653589793 <= -3.141592653589793) else (x69 + 3.141592653589793))))],
-        [x18, x78, x73, ((x82 + 3.141592653589793 - 6.283185307179586) if (x82 + 3.141592653589793 > 3.141592653589793) else (((x82 + 3.141592653589793 + 6.283185307179586) if (x82 + 3.141592653589793 <= -3.141592653589793) else (x82 + 3.141592653589793)))), -x84, ((x85 + 3.141592653589793 - 6.283185307179586) if (x85 + 3.141592653589793 > 3.141592653589793) else (((x85 + 3.141592653589793 + 6.283185307179586) if (x85 + 3.141592653589793 <= -3.141592653589793) else (x85 + 3.141592653589793))))],
-        [x48, x94, x89, ((x98 + 3.141592653589793 - 6.283185307179586) if (x98 + 3.141592653589793 > 3.141592653589793) else (((x98 + 3.141592653589793 + 6.283185307179586) if (x98 + 3.141592653589793 <= -3.141592653589793) else (x98 + 3.141592653589793)))), -x100, ((x101 + 3.141592653589793 - 6.283185307179586) if (x101 + 3.141592653589793 > 3.141592653589793) else (((x101 + 3.141592653589793 + 6.283185307179586) if (x101 + 3.141592653589793 <= -3.141592653589793) else (x101 + 3.141592653589793))))],
-        [x18, x31, x26, ((x36 + 3.141592653589793 - 6.283185307179586) if (x36 + 3.141592653589793 > 3.141592653589793) else (((x36 + 3.141592653589793 + 6.283185307179586) if (x36 + 3.141592653589793 <= -3.141592653589793) else (x36 + 3.141592653589793)))), -x38, ((x39 + 3.141592653589793 - 6.283185307179586) if (x39 + 3.141592653589793 > 3.141592653589793) else (((x39 + 3.141592653589793 + 6.283185307179586) if (x39 + 3.141592653589793 <= -3.141592653589793) else (x39 + 3.141592653589793))))],
-        [x48, x61, x56, x66, x68, x69],
-        [x18, x78, x73, x82, x84, x85],
-        [x48, x94, x89, x98, x100, x101],
-        [x18, x31, x26, x36, x38, x39],
+        [x43, x57, x52, ((x61 + 3.141592653589793 - 6.283185307179586) if (x61 + 3.141592653589793 > 3.141592653589793) else (((x61 + 3.141592653589793 + 6.283185307179586) if (x61 + 3.141592653589793 <= -3.141592653589793) else (x61 + 3.141592653589793)))), ((-x62 - 6.283185307179586) if (-x62 > 3.141592653589793) else (((-x62 + 6.283185307179586) if (-x62 <= -3.141592653589793) else (-x62)))), ((x63 + 3.141592653589793 - 6.283185307179586) if (x63 + 3.141592653589793 > 3.141592653589793) else (((x63 + 3.141592653589793 + 6.283185307179586) if (x63 + 3.141592653589793 <= -3.141592653589793) else (x63 + 3.141592653589793))))],
+        [x16, x72, x67, ((x75 + 3.141592653589793 - 6.283185307179586) if (x75 + 3.141592653589793 > 3.141592653589793) else (((x75 + 3.141592653589793 + 6.283185307179586) if (x75 + 3.141592653589793 <= -3.141592653589793) else (x75 + 3.141592653589793)))), ((-x76 - 6.283185307179586) if (-x76 > 3.141592653589793) else (((-x76 + 6.283185307179586) if (-x76 <= -3.141592653589793) else (-x76)))), ((x77 + 3.141592653589793 - 6.283185307179586) if (x77 + 3.141592653589793 > 3.141592653589793) else (((x77 + 3.141592653589793 + 6.283185307179586) if (x77 + 3.141592653589793 <= -3.141592653589793) else (x77 + 3.141592653589793))))],
+        [x43, x86, x81, ((x89 + 3.141592653589793 - 6.283185307179586) if (x89 + 3.141592653589793 > 3.141592653589793) else (((x89 + 3.141592653589793 + 6.283185307179586) if (x89 + 3.141592653589793 <= -3.141592653589793) else (x89 + 3.141592653589793)))), ((-x90 - 6.283185307179586) if (-x90 > 3.141592653589793) else (((-x90 + 6.283185307179586) if (-x90 <= -3.141592653589793) else (-x90)))), ((x91 + 3.141592653589793 - 6.283185307179586) if (x91 + 3.141592653589793 > 3.141592653589793) else (((x91 + 3.141592653589793 + 6.283185307179586) if (x91 + 3.141592653589793 <= -3.141592653589793) else (x91 + 3.141592653589793))))],
+        [x16, x30, x25, ((x34 + 3.141592653589793 - 6.283185307179586) if (x34 + 3.141592653589793 > 3.141592653589793) else (((x34 + 3.141592653589793 + 6.283185307179586) if (x34 + 3.141592653589793 <= -3.141592653589793) else (x34 + 3.141592653589793)))), ((-x35 - 6.283185307179586) if (-x35 > 3.141592653589793) else (((-x35 + 6.283185307179586) if (-x35 <= -3.141592653589793) else (-x35)))), ((x36 + 3.141592653589793 - 6.283185307179586) if (x36 + 3.141592653589793 > 3.141592653589793) else (((x36 + 3.141592653589793 + 6.283185307179586) if (x36 + 3.141592653589793 <= -3.141592653589793) else (x36 + 3.141592653589793))))],
+        [x43, x57, x52, x61, x62, x63],
+        [x16, x72, x67, x75, x76, x77],
+        [x43, x86, x81, x89, x90, x91],
+        [x16, x30, x25, x34, x35, x36],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -426,7 +396,10 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
-    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    R = targets.reshape(-1, 4, 4)[:, :3, :3]
+    with numpy.errstate(all="ignore"):
+        ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(3)).max(axis=(1, 2))
+        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
     T = targets.T
     with numpy.errstate(all="ignore"):
         w_0 = T[3] - 0.065*T[2]
@@ -451,275 +424,245 @@ def ikine_batch(targets):
         x12 = cq1_p*T[2]
         sq1_p = 6.123233995736766e-17*sq1_0 + x8
         x13 = sq1_p*w_1
-        x14 = -cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4
-        x15 = numpy.where(numpy.abs(x14) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x14, -1.0), 1.0)), numpy.nan)
-        x16 = T[4]*sq1_p
-        x17 = T[6]*sq1_p
+        x14 = T[4]*sq1_p
+        x15 = T[6]*sq1_p
         q1_p = numpy.arctan2(sq1_p, cq1_p)
-        x18 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
-        cq3_a_p = numpy.where(numpy.abs(x14) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x14, -1.0), 1.0), numpy.nan)
-        x19 = (1.0 - cq3_a_p*cq3_a_p)**0.5
-        cq3_pp = -x19
-        x20 = 0.38*cq3_pp
+        x16 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        cq3_a_p = numpy.where(numpy.abs(-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4) <= 1.0 + (1e-10), numpy.where(-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4 < -1.0, -1.0, numpy.where(-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4 > 1.0, 1.0, -cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4)), numpy.nan)
+        x17 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+        x18 = numpy.arccos(cq3_a_p)
+        cq3_pp = -x17
+        x19 = 0.38*cq3_pp
         sq3_p = cq3_a_p
-        x21 = -0.38*sq3_p*w_2 + 0.13376*sq3_p + x5
-        x22 = 0.026600000000000002*cq3_pp - x10*x20 - x13*x20 - x21
-        x23 = 0.38*sq3_p
-        x24 = -0.36*cq1_p*w_0 - 0.36*sq1_p*w_1 - 0.026600000000000002*sq3_p + x10*x23 + x13*x23 + 0.0252
-        x25 = -cq3_pp*x6 + 0.13376*cq3_pp - x24
-        q3_pp = x15 + 1.5707963267948966
-        x26 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
-        rq2_pp = (x22*x22 + x25*x25)**0.5
-        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x25)/(rq2_pp), 1.0)
-        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x22)/(rq2_pp), 0.0)
+        x20 = -0.38*sq3_p*w_2 + 0.13376*sq3_p + x5
+        x21 = 0.026600000000000002*cq3_pp - x10*x19 - x13*x19 - x20
+        x22 = 0.38*sq3_p
+        x23 = -0.36*cq1_p*w_0 - 0.36*sq1_p*w_1 - 0.026600000000000002*sq3_p + x10*x22 + x13*x22 + 0.0252
+        x24 = -cq3_pp*x6 + 0.13376*cq3_pp - x23
+        q3_pp = x18 + 1.5707963267948966
+        x25 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
+        rq2_pp = (x21*x21 + x24*x24)**0.5
+        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x24)/(rq2_pp), 1.0)
+        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x21)/(rq2_pp), 0.0)
         cq2_pp = cq2_0_pp
-        x27 = cq2_pp*sq3_p
-        x28 = cq2_pp*cq3_pp
+        x26 = cq2_pp*sq3_p
+        x27 = cq2_pp*cq3_pp
         sq2_pp = sq2_0_pp
-        x29 = cq3_pp*sq2_pp
-        x30 = sq2_pp*sq3_p
+        x28 = cq3_pp*sq2_pp
+        x29 = sq2_pp*sq3_p
         q2_pp = numpy.arctan2(sq2_pp, cq2_pp)
-        x31 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
-        R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x27 - T[8]*x29 - x11*x30 - x16*x30
-        R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x27 - T[10]*x29 - x12*x30 - x17*x30
+        x30 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
+        R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x26 - T[8]*x28 - x11*x29 - x14*x29
+        R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x26 - T[10]*x28 - x12*x29 - x15*x29
         R_3_p = -cq1_p*T[4] + T[0]*sq1_p
         R_5_p = -cq1_p*T[6] + T[2]*sq1_p
-        x32 = R_5_p*R_5_p
-        R_6_pp = T[8]*sq2_pp*sq3_p - T[8]*x28 - x11*x27 - x11*x29 - x16*x27 - x16*x29
-        R_8_pp = T[10]*sq2_pp*sq3_p - T[10]*x28 - x12*x27 - x12*x29 - x17*x27 - x17*x29
-        x33 = R_8_pp*R_8_pp
-        rq4_pp = (R_2_pp*R_2_pp + x32)**0.5
+        x31 = R_5_p*R_5_p
+        R_6_pp = T[8]*sq2_pp*sq3_p - T[8]*x27 - x11*x26 - x11*x28 - x14*x26 - x14*x28
+        R_8_pp = T[10]*sq2_pp*sq3_p - T[10]*x27 - x12*x26 - x12*x28 - x15*x26 - x15*x28
+        x32 = R_8_pp*R_8_pp
+        rq4_pp = (R_2_pp*R_2_pp + x31)**0.5
         cq4_0_pp = numpy.where(rq4_pp != 0.0, (R_2_pp)/(rq4_pp), 1.0)
         sq4_0_pp = numpy.where(rq4_pp != 0.0, (R_5_p)/(rq4_pp), 0.0)
         cq4_ppp = -cq4_0_pp
         sq4_ppp = -sq4_0_pp
-        x34 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
-        x35 = -R_0_pp*sq4_ppp + R_3_p*cq4_ppp
+        x33 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
         q4_ppp = numpy.arctan2(sq4_ppp, cq4_ppp)
-        x36 = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
-        rq5_ppp = (x33 + x34*x34)**0.5
+        x34 = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
+        rq5_ppp = (x32 + x33*x33)**0.5
         cq5_0_ppp = numpy.where(rq5_ppp != 0.0, (R_8_pp)/(rq5_ppp), 1.0)
-        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x34)/(rq5_ppp), 0.0)
+        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x33)/(rq5_ppp), 0.0)
         cq5_ppp = cq5_0_ppp
         sq5_ppp = sq5_0_ppp
-        x37 = R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp
         q5_ppp = numpy.arctan2(sq5_ppp, cq5_ppp)
-        x38 = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
-        rq6_ppp = (x35*x35 + x37*x37)**0.5
-        cq6_0_ppp = numpy.where(rq6_ppp != 0.0, (x37)/(rq6_ppp), 1.0)
-        sq6_0_ppp = numpy.where(rq6_ppp != 0.0, (x35)/(rq6_ppp), 0.0)
-        cq6_ppp = cq6_0_ppp
-        sq6_ppp = sq6_0_ppp
-        q6_ppp = numpy.arctan2(sq6_ppp, cq6_ppp)
-        x39 = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
+        x35 = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
+        q6_ppp = numpy.arctan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp)
+        x36 = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
         cq1_m = x7 + x9
-        x40 = cq1_m*w_0
-        x41 = cq1_m*T[0]
-        x42 = cq1_m*T[2]
+        x37 = cq1_m*w_0
+        x38 = cq1_m*T[0]
+        x39 = cq1_m*T[2]
         sq1_m = 6.123233995736766e-17*sq1_0 - x8
-        x43 = sq1_m*w_1
-        x44 = -cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - x4 - 7.309941520467836*x40*x43
-        x45 = numpy.where(numpy.abs(x44) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x44, -1.0), 1.0)), numpy.nan)
-        x46 = T[4]*sq1_m
-        x47 = T[6]*sq1_m
+        x40 = sq1_m*w_1
+        x41 = T[4]*sq1_m
+        x42 = T[6]*sq1_m
         q1_m = numpy.arctan2(sq1_m, cq1_m)
-        x48 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        cq3_a_m = numpy.where(numpy.abs(x44) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x44, -1.0), 1.0), numpy.nan)
-        x49 = (1.0 - cq3_a_m*cq3_a_m)**0.5
-        cq3_mp = -x49
-        x50 = 0.38*cq3_mp
+        x43 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4 > 1.0, 1.0, -cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4)), numpy.nan)
+        x44 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+        x45 = numpy.arccos(cq3_a_m)
+        cq3_mp = -x44
+        x46 = 0.38*cq3_mp
         sq3_m = cq3_a_m
-        x51 = -0.38*sq3_m*w_2 + 0.13376*sq3_m + x5
-        x52 = 0.026600000000000002*cq3_mp - x40*x50 - x43*x50 - x51
-        x53 = 0.38*sq3_m
-        x54 = -0.36*cq1_m*w_0 - 0.36*sq1_m*w_1 - 0.026600000000000002*sq3_m + x40*x53 + x43*x53 + 0.0252
-        x55 = -cq3_mp*x6 + 0.13376*cq3_mp - x54
+        x47 = -0.38*sq3_m*w_2 + 0.13376*sq3_m + x5
+        x48 = 0.026600000000000002*cq3_mp - x37*x46 - x40*x46 - x47
+        x49 = 0.38*sq3_m
+        x50 = -0.36*cq1_m*w_0 - 0.36*sq1_m*w_1 - 0.026600000000000002*sq3_m + x37*x49 + x40*x49 + 0.0252
+        x51 = -cq3_mp*x6 + 0.13376*cq3_mp - x50
         q3_mp = x45 + 1.5707963267948966
-        x56 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
-        rq2_mp = (x52*x52 + x55*x55)**0.5
-        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x55)/(rq2_mp), 1.0)
-        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x52)/(rq2_mp), 0.0)
+        x52 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        rq2_mp = (x48*x48 + x51*x51)**0.5
+        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x51)/(rq2_mp), 1.0)
+        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x48)/(rq2_mp), 0.0)
         cq2_mp = cq2_0_mp
-        x57 = cq2_mp*sq3_m
-        x58 = cq2_mp*cq3_mp
+        x53 = cq2_mp*sq3_m
+        x54 = cq2_mp*cq3_mp
         sq2_mp = sq2_0_mp
-        x59 = cq3_mp*sq2_mp
-        x60 = sq2_mp*sq3_m
+        x55 = cq3_mp*sq2_mp
+        x56 = sq2_mp*sq3_m
         q2_mp = numpy.arctan2(sq2_mp, cq2_mp)
-        x61 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
-        R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x57 - T[8]*x59 - x41*x60 - x46*x60
-        R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x57 - T[10]*x59 - x42*x60 - x47*x60
+        x57 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
+        R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x53 - T[8]*x55 - x38*x56 - x41*x56
+        R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x53 - T[10]*x55 - x39*x56 - x42*x56
         R_3_m = -cq1_m*T[4] + T[0]*sq1_m
         R_5_m = -cq1_m*T[6] + T[2]*sq1_m
-        x62 = R_5_m*R_5_m
-        R_6_mp = T[8]*sq2_mp*sq3_m - T[8]*x58 - x41*x57 - x41*x59 - x46*x57 - x46*x59
-        R_8_mp = T[10]*sq2_mp*sq3_m - T[10]*x58 - x42*x57 - x42*x59 - x47*x57 - x47*x59
-        x63 = R_8_mp*R_8_mp
-        rq4_mp = (R_2_mp*R_2_mp + x62)**0.5
+        x58 = R_5_m*R_5_m
+        R_6_mp = T[8]*sq2_mp*sq3_m - T[8]*x54 - x38*x53 - x38*x55 - x41*x53 - x41*x55
+        R_8_mp = T[10]*sq2_mp*sq3_m - T[10]*x54 - x39*x53 - x39*x55 - x42*x53 - x42*x55
+        x59 = R_8_mp*R_8_mp
+        rq4_mp = (R_2_mp*R_2_mp + x58)**0.5
         cq4_0_mp = numpy.where(rq4_mp != 0.0, (R_2_mp)/(rq4_mp), 1.0)
         sq4_0_mp = numpy.where(rq4_mp != 0.0, (R_5_m)/(rq4_mp), 0.0)
         cq4_mpp = -cq4_0_mp
         sq4_mpp = -sq4_0_mp
-        x64 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
-        x65 = -R_0_mp*sq4_mpp + R_3_m*cq4_mpp
+        x60 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
         q4_mpp = numpy.arctan2(sq4_mpp, cq4_mpp)
-        x66 = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
-        rq5_mpp = (x63 + x64*x64)**0.5
+        x61 = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
+        rq5_mpp = (x59 + x60*x60)**0.5
         cq5_0_mpp = numpy.where(rq5_mpp != 0.0, (R_8_mp)/(rq5_mpp), 1.0)
-        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x64)/(rq5_mpp), 0.0)
+        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x60)/(rq5_mpp), 0.0)
         cq5_mpp = cq5_0_mpp
         sq5_mpp = sq5_0_mpp
-        x67 = R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp
         q5_mpp = numpy.arctan2(sq5_mpp, cq5_mpp)
-        x68 = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
-        rq6_mpp = (x65*x65 + x67*x67)**0.5
-        cq6_0_mpp = numpy.where(rq6_mpp != 0.0, (x67)/(rq6_mpp), 1.0)
-        sq6_0_mpp = numpy.where(rq6_mpp != 0.0, (x65)/(rq6_mpp), 0.0)
-        cq6_mpp = cq6_0_mpp
-        sq6_mpp = sq6_0_mpp
-        q6_mpp = numpy.arctan2(sq6_mpp, cq6_mpp)
-        x69 = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
-        cq3_pm = x19
-        x70 = 0.38*cq3_pm
-        x71 = 0.026600000000000002*cq3_pm - x10*x70 - x13*x70 - x21
-        x72 = -cq3_pm*x6 + 0.13376*cq3_pm - x24
-        q3_pm = 1.5707963267948966 - x15
-        x73 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
-        rq2_pm = (x71*x71 + x72*x72)**0.5
-        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x72)/(rq2_pm), 1.0)
-        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x71)/(rq2_pm), 0.0)
+        x62 = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
+        q6_mpp = numpy.arctan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp)
+        x63 = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
+        cq3_pm = x17
+        x64 = 0.38*cq3_pm
+        x65 = 0.026600000000000002*cq3_pm - x10*x64 - x13*x64 - x20
+        x66 = -cq3_pm*x6 + 0.13376*cq3_pm - x23
+        q3_pm = 1.5707963267948966 - x18
+        x67 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        rq2_pm = (x65*x65 + x66*x66)**0.5
+        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x66)/(rq2_pm), 1.0)
+        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x65)/(rq2_pm), 0.0)
         cq2_pm = cq2_0_pm
-        x74 = cq2_pm*sq3_p
-        x75 = cq2_pm*cq3_pm
+        x68 = cq2_pm*sq3_p
+        x69 = cq2_pm*cq3_pm
         sq2_pm = sq2_0_pm
-        x76 = cq3_pm*sq2_pm
-        x77 = sq2_pm*sq3_p
+        x70 = cq3_pm*sq2_pm
+        x71 = sq2_pm*sq3_p
         q2_pm = numpy.arctan2(sq2_pm, cq2_pm)
-        x78 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
-        R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x74 - T[8]*x76 - x11*x77 - x16*x77
-        R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x74 - T[10]*x76 - x12*x77 - x17*x77
-        R_6_pm = T[8]*sq2_pm*sq3_p - T[8]*x75 - x11*x74 - x11*x76 - x16*x74 - x16*x76
-        R_8_pm = T[10]*sq2_pm*sq3_p - T[10]*x75 - x12*x74 - x12*x76 - x17*x74 - x17*x76
-        x79 = R_8_pm*R_8_pm
-        rq4_pm = (R_2_pm*R_2_pm + x32)**0.5
+        x72 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
+        R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x68 - T[8]*x70 - x11*x71 - x14*x71
+        R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x68 - T[10]*x70 - x12*x71 - x15*x71
+        R_6_pm = T[8]*sq2_pm*sq3_p - T[8]*x69 - x11*x68 - x11*x70 - x14*x68 - x14*x70
+        R_8_pm = T[10]*sq2_pm*sq3_p - T[10]*x69 - x12*x68 - x12*x70 - x15*x68 - x15*x70
+        x73 = R_8_pm*R_8_pm
+        rq4_pm = (R_2_pm*R_2_pm + x31)**0.5
         cq4_0_pm = numpy.where(rq4_pm != 0.0, (R_2_pm)/(rq4_pm), 1.0)
         sq4_0_pm = numpy.where(rq4_pm != 0.0, (R_5_p)/(rq4_pm), 0.0)
         cq4_pmp = -cq4_0_pm
         sq4_pmp = -sq4_0_pm
-        x80 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
-        x81 = -R_0_pm*sq4_pmp + R_3_p*cq4_pmp
+        x74 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
         q4_pmp = numpy.arctan2(sq4_pmp, cq4_pmp)
-        x82 = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
-        rq5_pmp = (x79 + x80*x80)**0.5
+        x75 = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
+        rq5_pmp = (x73 + x74*x74)**0.5
         cq5_0_pmp = numpy.where(rq5_pmp != 0.0, (R_8_pm)/(rq5_pmp), 1.0)
-        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x80)/(rq5_pmp), 0.0)
+        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x74)/(rq5_pmp), 0.0)
         cq5_pmp = cq5_0_pmp
         sq5_pmp = sq5_0_pmp
-        x83 = R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp
         q5_pmp = numpy.arctan2(sq5_pmp, cq5_pmp)
-        x84 = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
-        rq6_pmp = (x81*x81 + x83*x83)**0.5
-        cq6_0_pmp = numpy.where(rq6_pmp != 0.0, (x83)/(rq6_pmp), 1.0)
-        sq6_0_pmp = numpy.where(rq6_pmp != 0.0, (x81)/(rq6_pmp), 0.0)
-        cq6_pmp = cq6_0_pmp
-        sq6_pmp = sq6_0_pmp
-        q6_pmp = numpy.arctan2(sq6_pmp, cq6_pmp)
-        x85 = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
-        cq3_mm = x49
-        x86 = 0.38*cq3_mm
-        x87 = 0.026600000000000002*cq3_mm - x40*x86 - x43*x86 - x51
-        x88 = -cq3_mm*x6 + 0.13376*cq3_mm - x54
+        x76 = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
+        q6_pmp = numpy.arctan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp)
+        x77 = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
+        cq3_mm = x44
+        x78 = 0.38*cq3_mm
+        x79 = 0.026600000000000002*cq3_mm - x37*x78 - x40*x78 - x47
+        x80 = -cq3_mm*x6 + 0.13376*cq3_mm - x50
         q3_mm = 1.5707963267948966 - x45
-        x89 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
-        rq2_mm = (x87*x87 + x88*x88)**0.5
-        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x88)/(rq2_mm), 1.0)
-        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x87)/(rq2_mm), 0.0)
+        x81 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        rq2_mm = (x79*x79 + x80*x80)**0.5
+        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x80)/(rq2_mm), 1.0)
+        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x79)/(rq2_mm), 0.0)
         cq2_mm = cq2_0_mm
-        x90 = cq2_mm*sq3_m
-        x91 = cq2_mm*cq3_mm
+        x82 = cq2_mm*sq3_m
+        x83 = cq2_mm*cq3_mm
         sq2_mm = sq2_0_mm
-        x92 = cq3_mm*sq2_mm
-        x93 = sq2_mm*sq3_m
+        x84 = cq3_mm*sq2_mm
+        x85 = sq2_mm*sq3_m
         q2_mm = numpy.arctan2(sq2_mm, cq2_mm)
-        x94 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
-        R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x90 - T[8]*x92 - x41*x93 - x46*x93
-        R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x90 - T[10]*x92 - x42*x93 - x47*x93
-        R_6_mm = T[8]*sq2_mm*sq3_m - T[8]*x91 - x41*x90 - x41*x92 - x46*x90 - x46*x92
-        R_8_mm = T[10]*sq2_mm*sq3_m - T[10]*x91 - x42*x90 - x42*x92 - x47*x90 - x47*x92
-        x95 = R_8_mm*R_8_mm
-        rq4_mm = (R_2_mm*R_2_mm + x62)**0.5
+        x86 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
+        R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x82 - T[8]*x84 - x38*x85 - x41*x85
+        R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x82 - T[10]*x84 - x39*x85 - x42*x85
+        R_6_mm = T[8]*sq2_mm*sq3_m - T[8]*x83 - x38*x82 - x38*x84 - x41*x82 - x41*x84
+        R_8_mm = T[10]*sq2_mm*sq3_m - T[10]*x83 - x39*x82 - x39*x84 - x42*x82 - x42*x84
+        x87 = R_8_mm*R_8_mm
+        rq4_mm = (R_2_mm*R_2_mm + x58)**0.5
         cq4_0_mm = numpy.where(rq4_mm != 0.0, (R_2_mm)/(rq4_mm), 1.0)
         sq4_0_mm = numpy.where(rq4_mm != 0.0, (R_5_m)/(rq4_mm), 0.0)
         cq4_mmp = -cq4_0_mm
         sq4_mmp = -sq4_0_mm
-        x96 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
-        x97 = -R_0_mm*sq4_mmp + R_3_m*cq4_mmp
+        x88 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
         q4_mmp = numpy.arctan2(sq4_mmp, cq4_mmp)
-        x98 = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
-        rq5_mmp = (x95 + x96*x96)**0.5
+        x89 = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
+        rq5_mmp = (x87 + x88*x88)**0.5
         cq5_0_mmp = numpy.where(rq5_mmp != 0.0, (R_8_mm)/(rq5_mmp), 1.0)
-        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x96)/(rq5_mmp), 0.0)
+        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x88)/(rq5_mmp), 0.0)
         cq5_mmp = cq5_0_mmp
         sq5_mmp = sq5_0_mmp
-        x99 = R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp
         q5_mmp = numpy.arctan2(sq5_mmp, cq5_mmp)
-        x100 = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
-        rq6_mmp = (x97*x97 + x99*x99)**0.5
-        cq6_0_mmp = numpy.where(rq6_mmp != 0.0, (x99)/(rq6_mmp), 1.0)
-        sq6_0_mmp = numpy.where(rq6_mmp != 0.0, (x97)/(rq6_mmp), 0.0)
-        cq6_mmp = cq6_0_mmp
-        sq6_mmp = sq6_0_mmp
-        q6_mmp = numpy.arctan2(sq6_mmp, cq6_mmp)
-        x101 = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
+        x90 = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
+        q6_mmp = numpy.arctan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp)
+        x91 = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x48
-        out[:, 0, 1] = x61
-        out[:, 0, 2] = x56
-        out[:, 0, 3] = numpy.where(x66 + 3.141592653589793 > 3.141592653589793, x66 + 3.141592653589793 - 6.283185307179586, numpy.where(x66 + 3.141592653589793 <= -3.141592653589793, x66 + 3.141592653589793 + 6.283185307179586, x66 + 3.141592653589793))
-        out[:, 0, 4] = -x68
-        out[:, 0, 5] = numpy.where(x69 + 3.141592653589793 > 3.141592653589793, x69 + 3.141592653589793 - 6.283185307179586, numpy.where(x69 + 3.141592653589793 <= -3.141592653589793, x69 + 3.141592653589793 + 6.283185307179586, x69 + 3.141592653589793))
-        out[:, 1, 0] = x18
-        out[:, 1, 1] = x78
-        out[:, 1, 2] = x73
-        out[:, 1, 3] = numpy.where(x82 + 3.141592653589793 > 3.141592653589793, x82 + 3.141592653589793 - 6.283185307179586, numpy.where(x82 + 3.141592653589793 <= -3.141592653589793, x82 + 3.141592653589793 + 6.283185307179586, x82 + 3.141592653589793))
-        out[:, 1, 4] = -x84
-        out[:, 1, 5] = numpy.where(x85 + 3.141592653589793 > 3.141592653589793, x85 + 3.141592653589793 - 6.283185307179586, numpy.where(x85 + 3.141592653589793 <= -3.141592653589793, x85 + 3.141592653589793 + 6.283185307179586, x85 + 3.141592653589793))
-        out[:, 2, 0] = x48
-        out[:, 2, 1] = x94
-        out[:, 2, 2] = x89
-        out[:, 2, 3] = numpy.where(x98 + 3.141592653589793 > 3.141592653589793, x98 + 3.141592653589793 - 6.283185307179586, numpy.where(x98 + 3.141592653589793 <= -3.141592653589793, x98 + 3.141592653589793 + 6.283185307179586, x98 + 3.141592653589793))
-        out[:, 2, 4] = -x100
-        out[:, 2, 5] = numpy.where(x101 + 3.141592653589793 > 3.141592653589793, x101 + 3.141592653589793 - 6.283185307179586, numpy.where(x101 + 3.141592653589793 <= -3.141592653589793, x101 + 3.141592653589793 + 6.283185307179586, x101 + 3.141592653589793))
-        out[:, 3, 0] = x18
-        out[:, 3, 1] = x31
-        out[:, 3, 2] = x26
-        out[:, 3, 3] = numpy.where(x36 + 3.141592653589793 > 3.141592653589793, x36 + 3.141592653589793 - 6.283185307179586, numpy.where(x36 + 3.141592653589793 <= -3.141592653589793, x36 + 3.141592653589793 + 6.283185307179586, x36 + 3.141592653589793))
-        out[:, 3, 4] = -x38
-        out[:, 3, 5] = numpy.where(x39 + 3.141592653589793 > 3.141592653589793, x39 + 3.141592653589793 - 6.283185307179586, numpy.where(x39 + 3.141592653589793 <= -3.141592653589793, x39 + 3.141592653589793 + 6.283185307179586, x39 + 3.141592653589793))
-        out[:, 4, 0] = x48
-        out[:, 4, 1] = x61
-        out[:, 4, 2] = x56
-        out[:, 4, 3] = x66
-        out[:, 4, 4] = x68
-        out[:, 4, 5] = x69
-        out[:, 5, 0] = x18
-        out[:, 5, 1] = x78
-        out[:, 5, 2] = x73
-        out[:, 5, 3] = x82
-        out[:, 5, 4] = x84
-        out[:, 5, 5] = x85
-        out[:, 6, 0] = x48
-        out[:, 6, 1] = x94
-        out[:, 6, 2] = x89
-        out[:, 6, 3] = x98
-        out[:, 6, 4] = x100
-        out[:, 6, 5] = x101
-        out[:, 7, 0] = x18
-        out[:, 7, 1] = x31
-        out[:, 7, 2] = x26
-        out[:, 7, 3] = x36
-        out[:, 7, 4] = x38
-        out[:, 7, 5] = x39
+        out[:, 0, 0] = x43
+        out[:, 0, 1] = x57
+        out[:, 0, 2] = x52
+        out[:, 0, 3] = numpy.where(x61 + 3.141592653589793 > 3.141592653589793, x61 + 3.141592653589793 - 6.283185307179586, numpy.where(x61 + 3.141592653589793 <= -3.141592653589793, x61 + 3.141592653589793 + 6.283185307179586, x61 + 3.141592653589793))
+        out[:, 0, 4] = numpy.where(-x62 > 3.141592653589793, -x62 - 6.283185307179586, numpy.where(-x62 <= -3.141592653589793, -x62 + 6.283185307179586, -x62))
+        out[:, 0, 5] = numpy.where(x63 + 3.141592653589793 > 3.141592653589793, x63 + 3.141592653589793 - 6.283185307179586, numpy.where(x63 + 3.141592653589793 <= -3.141592653589793, x63 + 3.141592653589793 + 6.283185307179586, x63 + 3.141592653589793))
+        out[:, 1, 0] = x16
+        out[:, 1, 1] = x72
+        out[:, 1, 2] = x67
+        out[:, 1, 3] = numpy.where(x75 + 3.141592653589793 > 3.141592653589793, x75 + 3.141592653589793 - 6.283185307179586, numpy.where(x75 + 3.141592653589793 <= -3.141592653589793, x75 + 3.141592653589793 + 6.283185307179586, x75 + 3.141592653589793))
+        out[:, 1, 4] = numpy.where(-x76 > 3.141592653589793, -x76 - 6.283185307179586, numpy.where(-x76 <= -3.141592653589793, -x76 + 6.283185307179586, -x76))
+        out[:, 1, 5] = numpy.where(x77 + 3.141592653589793 > 3.141592653589793, x77 + 3.141592653589793 - 6.283185307179586, numpy.where(x77 + 3.141592653589793 <= -3.141592653589793, x77 + 3.141592653589793 + 6.283185307179586, x77 + 3.141592653589793))
+        out[:, 2, 0] = x43
+        out[:, 2, 1] = x86
+        out[:, 2, 2] = x81
+        out[:, 2, 3] = numpy.where(x89 + 3.141592653589793 > 3.141592653589793, x89 + 3.141592653589793 - 6.283185307179586, numpy.where(x89 + 3.141592653589793 <= -3.141592653589793, x89 + 3.141592653589793 + 6.283185307179586, x89 + 3.141592653589793))
+        out[:, 2, 4] = numpy.where(-x90 > 3.141592653589793, -x90 - 6.283185307179586, numpy.where(-x90 <= -3.141592653589793, -x90 + 6.283185307179586, -x90))
+        out[:, 2, 5] = numpy.where(x91 + 3.141592653589793 > 3.141592653589793, x91 + 3.141592653589793 - 6.283185307179586, numpy.where(x91 + 3.141592653589793 <= -3.141592653589793, x91 + 3.141592653589793 + 6.283185307179586, x91 + 3.141592653589793))
+        out[:, 3, 0] = x16
+        out[:, 3, 1] = x30
+        out[:, 3, 2] = x25
+        out[:, 3, 3] = numpy.where(x34 + 3.141592653589793 > 3.141592653589793, x34 + 3.141592653589793 - 6.283185307179586, numpy.where(x34 + 3.141592653589793 <= -3.141592653589793, x34 + 3.141592653589793 + 6.283185307179586, x34 + 3.141592653589793))
+        out[:, 3, 4] = numpy.where(-x35 > 3.141592653589793, -x35 - 6.283185307179586, numpy.where(-x35 <= -3.141592653589793, -x35 + 6.283185307179586, -x35))
+        out[:, 3, 5] = numpy.where(x36 + 3.141592653589793 > 3.141592653589793, x36 + 3.141592653589793 - 6.283185307179586, numpy.where(x36 + 3.141592653589793 <= -3.141592653589793, x36 + 3.141592653589793 + 6.283185307179586, x36 + 3.141592653589793))
+        out[:, 4, 0] = x43
+        out[:, 4, 1] = x57
+        out[:, 4, 2] = x52
+        out[:, 4, 3] = x61
+        out[:, 4, 4] = x62
+        out[:, 4, 5] = x63
+        out[:, 5, 0] = x16
+        out[:, 5, 1] = x72
+        out[:, 5, 2] = x67
+        out[:, 5, 3] = x75
+        out[:, 5, 4] = x76
+        out[:, 5, 5] = x77
+        out[:, 6, 0] = x43
+        out[:, 6, 1] = x86
+        out[:, 6, 2] = x81
+        out[:, 6, 3] = x89
+        out[:, 6, 4] = x90
+        out[:, 6, 5] = x91
+        out[:, 7, 0] = x16
+        out[:, 7, 1] = x30
+        out[:, 7, 2] = x25
+        out[:, 7, 3] = x34
+        out[:, 7, 4] = x35
+        out[:, 7, 5] = x36
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -752,54 +695,46 @@ def ikine_config(T, config):
     x8 = cq1*T[2]
     sq1 = cq1_0*x2 + sq1_0*x1
     x9 = sq1*w_1
-    x10 = -3.654970760233918*cq1*cq1*x4 + 0.5116959064327485*cq1*w_0 - 3.654970760233918*sq1*sq1*x5 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x6*x9 + 0.530687134502924
-    x11 = T[4]*sq1
-    x12 = T[6]*sq1
+    x10 = T[4]*sq1
+    x11 = T[6]*sq1
     q1 = math.atan2(sq1, cq1)
-    cq3_a = ((min(max(x10, -1.0), 1.0)) if (abs(x10) <= 1.0 + (1e-10)) else (math.nan))
-    cq3 = -sigma[1]*(1.0 - cq3_a*cq3_a)**0.5
-    x13 = 0.38*cq3
+    cq3_a = ((((-1.0) if (-3.654970760233918*cq1*cq1*x4 + 0.5116959064327485*cq1*w_0 - 3.654970760233918*sq1*sq1*x5 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x6*x9 + 0.530687134502924 < -1.0) else (((1.0) if (-3.654970760233918*cq1*cq1*x4 + 0.5116959064327485*cq1*w_0 - 3.654970760233918*sq1*sq1*x5 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x6*x9 + 0.530687134502924 > 1.0) else (-3.654970760233918*cq1*cq1*x4 + 0.5116959064327485*cq1*w_0 - 3.654970760233918*sq1*sq1*x5 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x6*x9 + 0.530687134502924))))) if (abs(-3.654970760233918*cq1*cq1*x4 + 0.5116959064327485*cq1*w_0 - 3.654970760233918*sq1*sq1*x5 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*w_2*w_2 + 2.573099415204678*w_2 - 7.309941520467836*x6*x9 + 0.530687134502924) <= 1.0 + (1e-10)) else (math.nan))
+    cq3 = -sigma[1]*((1.0 - cq3_a)*(cq3_a + 1.0))**0.5
+    x12 = 0.38*cq3
     sq3 = cq3_a
-    x14 = 0.026600000000000002*cq3 + 0.38*sq3*w_2 - 0.13376*sq3 - 0.36*w_2 - x13*x6 - x13*x9 + 0.12672
-    x15 = 0.38*sq3
-    x16 = 0.36*cq1*w_0 - 0.38*cq3*w_2 + 0.13376*cq3 + 0.36*sq1*w_1 + 0.026600000000000002*sq3 - x15*x6 - x15*x9 - 0.0252
-    q3 = sigma[1]*((math.acos(min(max(x10, -1.0), 1.0))) if (abs(x10) <= 1.0 + (1e-10)) else (math.nan)) + 1.5707963267948966
-    rq2 = (x14*x14 + x16*x16)**0.5
-    cq2_0 = (((x16)/(rq2)) if (rq2 != 0.0) else (1.0))
-    sq2_0 = (((x14)/(rq2)) if (rq2 != 0.0) else (0.0))
+    x13 = 0.026600000000000002*cq3 + 0.38*sq3*w_2 - 0.13376*sq3 - 0.36*w_2 - x12*x6 - x12*x9 + 0.12672
+    x14 = 0.38*sq3
+    x15 = 0.36*cq1*w_0 - 0.38*cq3*w_2 + 0.13376*cq3 + 0.36*sq1*w_1 + 0.026600000000000002*sq3 - x14*x6 - x14*x9 - 0.0252
+    q3 = sigma[1]*math.acos(cq3_a) + 1.5707963267948966
+    rq2 = (x13*x13 + x15*x15)**0.5
+    cq2_0 = (((x15)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0 = (((x13)/(rq2)) if (rq2 != 0.0) else (0.0))
     cq2 = cq2_0
-    x17 = cq2*sq3
-    x18 = cq2*cq3
+    x16 = cq2*sq3
+    x17 = cq2*cq3
     sq2 = sq2_0
-    x19 = cq3*sq2
-    x20 = sq2*sq3
+    x18 = cq3*sq2
+    x19 = sq2*sq3
     q2 = math.atan2(sq2, cq2)
-    R_0 = cq1*cq2*cq3*T[0] + cq2*cq3*T[4]*sq1 - T[8]*x17 - T[8]*x19 - x11*x20 - x20*x7
-    R_2 = cq1*cq2*cq3*T[2] + cq2*cq3*T[6]*sq1 - T[10]*x17 - T[10]*x19 - x12*x20 - x20*x8
+    R_0 = cq1*cq2*cq3*T[0] + cq2*cq3*T[4]*sq1 - T[8]*x16 - T[8]*x18 - x10*x19 - x19*x7
+    R_2 = cq1*cq2*cq3*T[2] + cq2*cq3*T[6]*sq1 - T[10]*x16 - T[10]*x18 - x11*x19 - x19*x8
     R_3 = -cq1*T[4] + T[0]*sq1
     R_5 = -cq1*T[6] + T[2]*sq1
-    R_6 = T[8]*sq2*sq3 - T[8]*x18 - x11*x17 - x11*x19 - x17*x7 - x19*x7
-    R_8 = T[10]*sq2*sq3 - T[10]*x18 - x12*x17 - x12*x19 - x17*x8 - x19*x8
+    R_6 = T[8]*sq2*sq3 - T[8]*x17 - x10*x16 - x10*x18 - x16*x7 - x18*x7
+    R_8 = T[10]*sq2*sq3 - T[10]*x17 - x11*x16 - x11*x18 - x16*x8 - x18*x8
     rq4 = (R_2*R_2 + R_5*R_5)**0.5
     cq4_0 = (((R_2)/(rq4)) if (rq4 != 0.0) else (1.0))
     sq4_0 = (((R_5)/(rq4)) if (rq4 != 0.0) else (0.0))
     cq4 = -cq4_0*x3
     sq4 = -sq4_0*x3
-    x21 = -R_2*cq4 - R_5*sq4
-    x22 = -R_0*sq4 + R_3*cq4
+    x20 = -R_2*cq4 - R_5*sq4
     q4 = math.atan2(sq4, cq4)
-    rq5 = (R_8*R_8 + x21*x21)**0.5
+    rq5 = (R_8*R_8 + x20*x20)**0.5
     cq5_0 = (((R_8)/(rq5)) if (rq5 != 0.0) else (1.0))
-    sq5_0 = (((x21)/(rq5)) if (rq5 != 0.0) else (0.0))
+    sq5_0 = (((x20)/(rq5)) if (rq5 != 0.0) else (0.0))
     cq5 = cq5_0
     sq5 = sq5_0
-    x23 = R_0*cq4*cq5 + R_3*cq5*sq4 + R_6*sq5
     q5 = math.atan2(sq5, cq5)
-    rq6 = (x22*x22 + x23*x23)**0.5
-    cq6_0 = (((x23)/(rq6)) if (rq6 != 0.0) else (1.0))
-    sq6_0 = (((x22)/(rq6)) if (rq6 != 0.0) else (0.0))
-    cq6 = cq6_0
-    sq6 = sq6_0
-    q6 = math.atan2(sq6, cq6)
+    q6 = math.atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 + R_6*sq5)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

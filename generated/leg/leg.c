@@ -4,8 +4,8 @@
  *   (sha256 9cda12f3ca5ede7c7287d8e02457a8340f5f5b5557f397f7c70dcc9540d89ea8); spatial, ETS, 3 joints RRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   leg_fkine: 27 operations (3 cos, 3 sin)
- *   leg_ikine: 153 operations (2 acos_clamped, 6 atan2, 2 clamp_unit, 10 div_or, 10 wrap_angle)
- *   leg_ikine_config: 72 operations (1 acos_clamped, 2 atan2, 1 clamp_unit, 1 cos, 4 div_or, 1 sin, 3 wrap_angle)
+ *   leg_ikine: 131 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 10 wrap_angle)
+ *   leg_ikine_config: 67 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 3 wrap_angle)
  * Checked by `kingen leg.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -47,13 +47,7 @@ void leg_fkine(const double q[LEG_DOF], double T[16])
 
 int leg_target_valid(const double p[3])
 {
-    int i;
-    for (i = 0; i < 3; ++i) {
-        if (!isfinite(p[i])) {
-            return 0;
-        }
-    }
-    return 1;
+    return isfinite(p[0] + p[1] + p[2]);
 }
 
 int leg_within_limits(const double q[LEG_DOF])
@@ -93,88 +87,55 @@ int leg_ikine(const double p[3], double q[LEG_NSOL][LEG_DOF])
         const double cq1_p = -x11 + x9;
         const double x12 = cq1_p*x5;
         const double sq1_p = 6.123233995736766e-17*sq1_0 + x10;
-        const double x13 = -cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4;
-        const double x14 = ((fabs(x13) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x13, -1.0), 1.0))) : ((double)NAN));
-        const double x15 = sq1_p*x8;
+        const double x13 = sq1_p*x8;
         const double q1_p = atan2(sq1_p, cq1_p);
-        const double x16 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
-        const double cq3_a_p = ((fabs(x13) <= 1.0 + (1e-10)) ? (fmin(fmax(x13, -1.0), 1.0)) : ((double)NAN));
-        const double x17 = sqrt(1.0 - cq3_a_p*cq3_a_p);
-        const double cq3_pp = -x17;
+        const double x14 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        const double cq3_a_p = ((fabs(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4) <= 1.0 + (1e-10)) ? (((-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 < -1.0) ? (-1.0) : (((-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 > 1.0) ? (1.0) : (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4))))) : ((double)NAN));
+        const double x15 = sqrt((1.0 - cq3_a_p)*(cq3_a_p + 1.0));
+        const double x16 = acos(cq3_a_p);
+        const double cq3_pp = -x15;
         const double sq3_p = cq3_a_p;
-        const double x18 = sq3_p*x7 + x6;
-        const double x19 = 0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x18;
-        const double x20 = -sq3_p*x12 + sq3_p*x15 + x12 - x15;
-        const double x21 = cq3_pp*x7 + x20;
-        const double q3_pp = x14 + 1.5707963267948966;
-        const double rq2_pp = sqrt(x19*x19 + x21*x21);
-        const double cq2_0_pp = ((rq2_pp != 0.0) ? ((x21)/(rq2_pp)) : (1.0));
-        const double sq2_0_pp = ((rq2_pp != 0.0) ? ((x19)/(rq2_pp)) : (0.0));
-        const double cq2_pp = cq2_0_pp;
-        const double sq2_pp = sq2_0_pp;
-        const double q2_pp = atan2(sq2_pp, cq2_pp);
+        const double x17 = sq3_p*x7 + x6;
+        const double x18 = -sq3_p*x12 + sq3_p*x13 + x12 - x13;
+        const double q3_pp = x16 + 1.5707963267948966;
+        const double q2_pp = atan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x17, cq3_pp*x7 + x18);
         const double cq1_m = x11 + x9;
-        const double x22 = cq1_m*x5;
+        const double x19 = cq1_m*x5;
         const double sq1_m = 6.123233995736766e-17*sq1_0 - x10;
-        const double x23 = -cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4;
-        const double x24 = ((fabs(x23) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x23, -1.0), 1.0))) : ((double)NAN));
-        const double x25 = sq1_m*x8;
+        const double x20 = sq1_m*x8;
         const double q1_m = atan2(sq1_m, cq1_m);
-        const double x26 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
-        const double cq3_a_m = ((fabs(x23) <= 1.0 + (1e-10)) ? (fmin(fmax(x23, -1.0), 1.0)) : ((double)NAN));
-        const double x27 = sqrt(1.0 - cq3_a_m*cq3_a_m);
-        const double cq3_mp = -x27;
+        const double x21 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double cq3_a_m = ((fabs(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4) <= 1.0 + (1e-10)) ? (((-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 < -1.0) ? (-1.0) : (((-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 > 1.0) ? (1.0) : (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4))))) : ((double)NAN));
+        const double x22 = sqrt((1.0 - cq3_a_m)*(cq3_a_m + 1.0));
+        const double x23 = acos(cq3_a_m);
+        const double cq3_mp = -x22;
         const double sq3_m = cq3_a_m;
-        const double x28 = sq3_m*x7 + x6;
-        const double x29 = 0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x22 - x28;
-        const double x30 = -sq3_m*x22 + sq3_m*x25 + x22 - x25;
-        const double x31 = cq3_mp*x7 + x30;
-        const double q3_mp = x24 + 1.5707963267948966;
-        const double rq2_mp = sqrt(x29*x29 + x31*x31);
-        const double cq2_0_mp = ((rq2_mp != 0.0) ? ((x31)/(rq2_mp)) : (1.0));
-        const double sq2_0_mp = ((rq2_mp != 0.0) ? ((x29)/(rq2_mp)) : (0.0));
-        const double cq2_mp = cq2_0_mp;
-        const double sq2_mp = sq2_0_mp;
-        const double q2_mp = atan2(sq2_mp, cq2_mp);
-        const double cq3_pm = x17;
-        const double x32 = 0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x18;
-        const double x33 = cq3_pm*x7 + x20;
-        const double q3_pm = 1.5707963267948966 - x14;
-        const double rq2_pm = sqrt(x32*x32 + x33*x33);
-        const double cq2_0_pm = ((rq2_pm != 0.0) ? ((x33)/(rq2_pm)) : (1.0));
-        const double sq2_0_pm = ((rq2_pm != 0.0) ? ((x32)/(rq2_pm)) : (0.0));
-        const double cq2_pm = cq2_0_pm;
-        const double sq2_pm = sq2_0_pm;
-        const double q2_pm = atan2(sq2_pm, cq2_pm);
-        const double cq3_mm = x27;
-        const double x34 = 0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x22 - x28;
-        const double x35 = cq3_mm*x7 + x30;
-        const double q3_mm = 1.5707963267948966 - x24;
-        const double rq2_mm = sqrt(x34*x34 + x35*x35);
-        const double cq2_0_mm = ((rq2_mm != 0.0) ? ((x35)/(rq2_mm)) : (1.0));
-        const double sq2_0_mm = ((rq2_mm != 0.0) ? ((x34)/(rq2_mm)) : (0.0));
-        const double cq2_mm = cq2_0_mm;
-        const double sq2_mm = sq2_0_mm;
-        const double q2_mm = atan2(sq2_mm, cq2_mm);
-        q[0][0] = x16;
+        const double x24 = sq3_m*x7 + x6;
+        const double x25 = -sq3_m*x19 + sq3_m*x20 + x19 - x20;
+        const double q3_mp = x23 + 1.5707963267948966;
+        const double q2_mp = atan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x19 - x24, cq3_mp*x7 + x25);
+        const double cq3_pm = x15;
+        const double q3_pm = 1.5707963267948966 - x16;
+        const double q2_pm = atan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x17, cq3_pm*x7 + x18);
+        const double cq3_mm = x22;
+        const double q3_mm = 1.5707963267948966 - x23;
+        const double q2_mm = atan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x19 - x24, cq3_mm*x7 + x25);
+        q[0][0] = x14;
         q[0][1] = ((q2_pp > 3.141592653589793) ? (q2_pp - 6.283185307179586) : (((q2_pp <= -3.141592653589793) ? (q2_pp + 6.283185307179586) : (q2_pp))));
         q[0][2] = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
-        q[1][0] = x26;
+        q[1][0] = x21;
         q[1][1] = ((q2_mp > 3.141592653589793) ? (q2_mp - 6.283185307179586) : (((q2_mp <= -3.141592653589793) ? (q2_mp + 6.283185307179586) : (q2_mp))));
         q[1][2] = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
-        q[2][0] = x16;
+        q[2][0] = x14;
         q[2][1] = ((q2_pm > 3.141592653589793) ? (q2_pm - 6.283185307179586) : (((q2_pm <= -3.141592653589793) ? (q2_pm + 6.283185307179586) : (q2_pm))));
         q[2][2] = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
-        q[3][0] = x26;
+        q[3][0] = x21;
         q[3][1] = ((q2_mm > 3.141592653589793) ? (q2_mm - 6.283185307179586) : (((q2_mm <= -3.141592653589793) ? (q2_mm + 6.283185307179586) : (q2_mm))));
         q[3][2] = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
     }
     for (k = 0; k < LEG_NSOL; ++k) {
-        int ok = 1;
-        for (j = 0; j < LEG_DOF; ++j) {
-            ok = ok && isfinite(q[k][j]);
-        }
-        if (ok) {
+        /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
+        if (isfinite(q[k][0] + q[k][1] + q[k][2])) {
             ++n;
         } else {
             for (j = 0; j < LEG_DOF; ++j) {
@@ -187,7 +148,7 @@ int leg_ikine(const double p[3], double q[LEG_NSOL][LEG_DOF])
 
 int leg_ikine_config(const double p[3], unsigned config, double q[LEG_DOF])
 {
-    int j, ok = 1;
+    int j;
     double sigma[2];
     if (config >= LEG_NSOL || !leg_target_valid(p)) {
         for (j = 0; j < LEG_DOF; ++j) {
@@ -210,29 +171,18 @@ int leg_ikine_config(const double p[3], unsigned config, double q[LEG_DOF])
         const double cq1 = cq1_0*x3 - sq1_0*x4;
         const double x6 = 0.1*cq1*p[1];
         const double sq1 = cq1_0*x4 + sq1_0*x3;
-        const double x7 = -49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0;
-        const double x8 = 0.1*p[0]*sq1;
+        const double x7 = 0.1*p[0]*sq1;
         const double q1 = atan2(sq1, cq1);
-        const double cq3_a = ((fabs(x7) <= 1.0 + (1e-10)) ? (fmin(fmax(x7, -1.0), 1.0)) : ((double)NAN));
-        const double cq3 = -sigma[1]*sqrt(1.0 - cq3_a*cq3_a);
+        const double cq3_a = ((fabs(-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0) <= 1.0 + (1e-10)) ? (((-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0 < -1.0) ? (-1.0) : (((-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0 > 1.0) ? (1.0) : (-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0))))) : ((double)NAN));
+        const double cq3 = -sigma[1]*sqrt((1.0 - cq3_a)*(cq3_a + 1.0));
         const double sq3 = cq3_a;
-        const double x9 = 0.1*cq3*p[0]*sq1 - cq3*x6 + 0.1*p[2] - sq3*x5;
-        const double x10 = cq3*x5 - sq3*x6 + sq3*x8 + x6 - x8;
-        const double q3 = sigma[1]*((fabs(x7) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x7, -1.0), 1.0))) : ((double)NAN)) + 1.5707963267948966;
-        const double rq2 = sqrt(x10*x10 + x9*x9);
-        const double cq2_0 = ((rq2 != 0.0) ? ((x10)/(rq2)) : (1.0));
-        const double sq2_0 = ((rq2 != 0.0) ? ((x9)/(rq2)) : (0.0));
-        const double cq2 = cq2_0;
-        const double sq2 = sq2_0;
-        const double q2 = atan2(sq2, cq2);
+        const double q3 = sigma[1]*acos(cq3_a) + 1.5707963267948966;
+        const double q2 = atan2(0.1*cq3*p[0]*sq1 - cq3*x6 + 0.1*p[2] - sq3*x5, cq3*x5 - sq3*x6 + sq3*x7 + x6 - x7);
         q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
         q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
     }
-    for (j = 0; j < LEG_DOF; ++j) {
-        ok = ok && isfinite(q[j]);
-    }
-    if (!ok) {
+    if (!isfinite(q[0] + q[1] + q[2])) {
         for (j = 0; j < LEG_DOF; ++j) {
             q[j] = (double)NAN;
         }

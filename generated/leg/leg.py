@@ -3,8 +3,8 @@
 #   (sha256 9cda12f3ca5ede7c7287d8e02457a8340f5f5b5557f397f7c70dcc9540d89ea8); spatial, ETS, 3 joints RRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 27 operations (3 cos, 3 sin)
-#   ikine: 153 operations (2 acos_clamped, 6 atan2, 2 clamp_unit, 10 div_or, 10 wrap_angle)
-#   ikine_config: 72 operations (1 acos_clamped, 2 atan2, 1 clamp_unit, 1 cos, 4 div_or, 1 sin, 3 wrap_angle)
+#   ikine: 131 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 10 wrap_angle)
+#   ikine_config: 67 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 3 wrap_angle)
 # Checked by `kingen leg.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -129,74 +129,44 @@ def ikine(p):
     cq1_p = -x11 + x9
     x12 = cq1_p*x5
     sq1_p = 6.123233995736766e-17*sq1_0 + x10
-    x13 = -cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4
-    x14 = ((math.acos(min(max(x13, -1.0), 1.0))) if (abs(x13) <= 1.0 + (1e-10)) else (math.nan))
-    x15 = sq1_p*x8
+    x13 = sq1_p*x8
     q1_p = math.atan2(sq1_p, cq1_p)
-    x16 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
-    cq3_a_p = ((min(max(x13, -1.0), 1.0)) if (abs(x13) <= 1.0 + (1e-10)) else (math.nan))
-    x17 = (1.0 - cq3_a_p*cq3_a_p)**0.5
-    cq3_pp = -x17
+    x14 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    cq3_a_p = ((((-1.0) if (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 < -1.0) else (((1.0) if (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 > 1.0) else (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4))))) if (abs(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4) <= 1.0 + (1e-10)) else (math.nan))
+    x15 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+    x16 = math.acos(cq3_a_p)
+    cq3_pp = -x15
     sq3_p = cq3_a_p
-    x18 = sq3_p*x7 + x6
-    x19 = 0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x18
-    x20 = -sq3_p*x12 + sq3_p*x15 + x12 - x15
-    x21 = cq3_pp*x7 + x20
-    q3_pp = x14 + 1.5707963267948966
-    rq2_pp = (x19*x19 + x21*x21)**0.5
-    cq2_0_pp = (((x21)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
-    sq2_0_pp = (((x19)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
-    cq2_pp = cq2_0_pp
-    sq2_pp = sq2_0_pp
-    q2_pp = math.atan2(sq2_pp, cq2_pp)
+    x17 = sq3_p*x7 + x6
+    x18 = -sq3_p*x12 + sq3_p*x13 + x12 - x13
+    q3_pp = x16 + 1.5707963267948966
+    q2_pp = math.atan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x17, cq3_pp*x7 + x18)
     cq1_m = x11 + x9
-    x22 = cq1_m*x5
+    x19 = cq1_m*x5
     sq1_m = 6.123233995736766e-17*sq1_0 - x10
-    x23 = -cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4
-    x24 = ((math.acos(min(max(x23, -1.0), 1.0))) if (abs(x23) <= 1.0 + (1e-10)) else (math.nan))
-    x25 = sq1_m*x8
+    x20 = sq1_m*x8
     q1_m = math.atan2(sq1_m, cq1_m)
-    x26 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    cq3_a_m = ((min(max(x23, -1.0), 1.0)) if (abs(x23) <= 1.0 + (1e-10)) else (math.nan))
-    x27 = (1.0 - cq3_a_m*cq3_a_m)**0.5
-    cq3_mp = -x27
+    x21 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 > 1.0) else (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4))))) if (abs(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4) <= 1.0 + (1e-10)) else (math.nan))
+    x22 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+    x23 = math.acos(cq3_a_m)
+    cq3_mp = -x22
     sq3_m = cq3_a_m
-    x28 = sq3_m*x7 + x6
-    x29 = 0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x22 - x28
-    x30 = -sq3_m*x22 + sq3_m*x25 + x22 - x25
-    x31 = cq3_mp*x7 + x30
-    q3_mp = x24 + 1.5707963267948966
-    rq2_mp = (x29*x29 + x31*x31)**0.5
-    cq2_0_mp = (((x31)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
-    sq2_0_mp = (((x29)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
-    cq2_mp = cq2_0_mp
-    sq2_mp = sq2_0_mp
-    q2_mp = math.atan2(sq2_mp, cq2_mp)
-    cq3_pm = x17
-    x32 = 0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x18
-    x33 = cq3_pm*x7 + x20
-    q3_pm = 1.5707963267948966 - x14
-    rq2_pm = (x32*x32 + x33*x33)**0.5
-    cq2_0_pm = (((x33)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
-    sq2_0_pm = (((x32)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
-    cq2_pm = cq2_0_pm
-    sq2_pm = sq2_0_pm
-    q2_pm = math.atan2(sq2_pm, cq2_pm)
-    cq3_mm = x27
-    x34 = 0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x22 - x28
-    x35 = cq3_mm*x7 + x30
-    q3_mm = 1.5707963267948966 - x24
-    rq2_mm = (x34*x34 + x35*x35)**0.5
-    cq2_0_mm = (((x35)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
-    sq2_0_mm = (((x34)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
-    cq2_mm = cq2_0_mm
-    sq2_mm = sq2_0_mm
-    q2_mm = math.atan2(sq2_mm, cq2_mm)
+    x24 = sq3_m*x7 + x6
+    x25 = -sq3_m*x19 + sq3_m*x20 + x19 - x20
+    q3_mp = x23 + 1.5707963267948966
+    q2_mp = math.atan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x19 - x24, cq3_mp*x7 + x25)
+    cq3_pm = x15
+    q3_pm = 1.5707963267948966 - x16
+    q2_pm = math.atan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x17, cq3_pm*x7 + x18)
+    cq3_mm = x22
+    q3_mm = 1.5707963267948966 - x23
+    q2_mm = math.atan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x19 - x24, cq3_mm*x7 + x25)
     q = [
-        [x16, ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp)))), ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))],
-        [x26, ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp)))), ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))],
-        [x16, ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm)))), ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))],
-        [x26, ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm)))), ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))],
+        [x14, ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp)))), ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))],
+        [x21, ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp)))), ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))],
+        [x14, ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm)))), ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))],
+        [x21, ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm)))), ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -208,7 +178,7 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 3)
-    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    valid = numpy.isfinite(targets).all(axis=1)
     p = targets.T
     with numpy.errstate(all="ignore"):
         x0 = p[0]*p[0]
@@ -229,80 +199,50 @@ def ikine_batch(targets):
         cq1_p = -x11 + x9
         x12 = cq1_p*x5
         sq1_p = 6.123233995736766e-17*sq1_0 + x10
-        x13 = -cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4
-        x14 = numpy.where(numpy.abs(x13) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x13, -1.0), 1.0)), numpy.nan)
-        x15 = sq1_p*x8
+        x13 = sq1_p*x8
         q1_p = numpy.arctan2(sq1_p, cq1_p)
-        x16 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
-        cq3_a_p = numpy.where(numpy.abs(x13) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x13, -1.0), 1.0), numpy.nan)
-        x17 = (1.0 - cq3_a_p*cq3_a_p)**0.5
-        cq3_pp = -x17
+        x14 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        cq3_a_p = numpy.where(numpy.abs(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4) <= 1.0 + (1e-10), numpy.where(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 < -1.0, -1.0, numpy.where(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 > 1.0, 1.0, -cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4)), numpy.nan)
+        x15 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+        x16 = numpy.arccos(cq3_a_p)
+        cq3_pp = -x15
         sq3_p = cq3_a_p
-        x18 = sq3_p*x7 + x6
-        x19 = 0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x18
-        x20 = -sq3_p*x12 + sq3_p*x15 + x12 - x15
-        x21 = cq3_pp*x7 + x20
-        q3_pp = x14 + 1.5707963267948966
-        rq2_pp = (x19*x19 + x21*x21)**0.5
-        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x21)/(rq2_pp), 1.0)
-        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x19)/(rq2_pp), 0.0)
-        cq2_pp = cq2_0_pp
-        sq2_pp = sq2_0_pp
-        q2_pp = numpy.arctan2(sq2_pp, cq2_pp)
+        x17 = sq3_p*x7 + x6
+        x18 = -sq3_p*x12 + sq3_p*x13 + x12 - x13
+        q3_pp = x16 + 1.5707963267948966
+        q2_pp = numpy.arctan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x17, cq3_pp*x7 + x18)
         cq1_m = x11 + x9
-        x22 = cq1_m*x5
+        x19 = cq1_m*x5
         sq1_m = 6.123233995736766e-17*sq1_0 - x10
-        x23 = -cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4
-        x24 = numpy.where(numpy.abs(x23) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x23, -1.0), 1.0)), numpy.nan)
-        x25 = sq1_m*x8
+        x20 = sq1_m*x8
         q1_m = numpy.arctan2(sq1_m, cq1_m)
-        x26 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        cq3_a_m = numpy.where(numpy.abs(x23) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x23, -1.0), 1.0), numpy.nan)
-        x27 = (1.0 - cq3_a_m*cq3_a_m)**0.5
-        cq3_mp = -x27
+        x21 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 > 1.0, 1.0, -cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4)), numpy.nan)
+        x22 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+        x23 = numpy.arccos(cq3_a_m)
+        cq3_mp = -x22
         sq3_m = cq3_a_m
-        x28 = sq3_m*x7 + x6
-        x29 = 0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x22 - x28
-        x30 = -sq3_m*x22 + sq3_m*x25 + x22 - x25
-        x31 = cq3_mp*x7 + x30
-        q3_mp = x24 + 1.5707963267948966
-        rq2_mp = (x29*x29 + x31*x31)**0.5
-        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x31)/(rq2_mp), 1.0)
-        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x29)/(rq2_mp), 0.0)
-        cq2_mp = cq2_0_mp
-        sq2_mp = sq2_0_mp
-        q2_mp = numpy.arctan2(sq2_mp, cq2_mp)
-        cq3_pm = x17
-        x32 = 0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x18
-        x33 = cq3_pm*x7 + x20
-        q3_pm = 1.5707963267948966 - x14
-        rq2_pm = (x32*x32 + x33*x33)**0.5
-        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x33)/(rq2_pm), 1.0)
-        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x32)/(rq2_pm), 0.0)
-        cq2_pm = cq2_0_pm
-        sq2_pm = sq2_0_pm
-        q2_pm = numpy.arctan2(sq2_pm, cq2_pm)
-        cq3_mm = x27
-        x34 = 0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x22 - x28
-        x35 = cq3_mm*x7 + x30
-        q3_mm = 1.5707963267948966 - x24
-        rq2_mm = (x34*x34 + x35*x35)**0.5
-        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x35)/(rq2_mm), 1.0)
-        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x34)/(rq2_mm), 0.0)
-        cq2_mm = cq2_0_mm
-        sq2_mm = sq2_0_mm
-        q2_mm = numpy.arctan2(sq2_mm, cq2_mm)
+        x24 = sq3_m*x7 + x6
+        x25 = -sq3_m*x19 + sq3_m*x20 + x19 - x20
+        q3_mp = x23 + 1.5707963267948966
+        q2_mp = numpy.arctan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x19 - x24, cq3_mp*x7 + x25)
+        cq3_pm = x15
+        q3_pm = 1.5707963267948966 - x16
+        q2_pm = numpy.arctan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x17, cq3_pm*x7 + x18)
+        cq3_mm = x22
+        q3_mm = 1.5707963267948966 - x23
+        q2_mm = numpy.arctan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x19 - x24, cq3_mm*x7 + x25)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x16
+        out[:, 0, 0] = x14
         out[:, 0, 1] = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
         out[:, 0, 2] = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
-        out[:, 1, 0] = x26
+        out[:, 1, 0] = x21
         out[:, 1, 1] = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
         out[:, 1, 2] = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
-        out[:, 2, 0] = x16
+        out[:, 2, 0] = x14
         out[:, 2, 1] = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
         out[:, 2, 2] = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
-        out[:, 3, 0] = x26
+        out[:, 3, 0] = x21
         out[:, 3, 1] = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
         out[:, 3, 2] = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
@@ -331,20 +271,12 @@ def ikine_config(p, config):
     cq1 = cq1_0*x3 - sq1_0*x4
     x6 = 0.1*cq1*p[1]
     sq1 = cq1_0*x4 + sq1_0*x3
-    x7 = -49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0
-    x8 = 0.1*p[0]*sq1
+    x7 = 0.1*p[0]*sq1
     q1 = math.atan2(sq1, cq1)
-    cq3_a = ((min(max(x7, -1.0), 1.0)) if (abs(x7) <= 1.0 + (1e-10)) else (math.nan))
-    cq3 = -sigma[1]*(1.0 - cq3_a*cq3_a)**0.5
+    cq3_a = ((((-1.0) if (-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0 < -1.0) else (((1.0) if (-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0 > 1.0) else (-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0))))) if (abs(-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0) <= 1.0 + (1e-10)) else (math.nan))
+    cq3 = -sigma[1]*((1.0 - cq3_a)*(cq3_a + 1.0))**0.5
     sq3 = cq3_a
-    x9 = 0.1*cq3*p[0]*sq1 - cq3*x6 + 0.1*p[2] - sq3*x5
-    x10 = cq3*x5 - sq3*x6 + sq3*x8 + x6 - x8
-    q3 = sigma[1]*((math.acos(min(max(x7, -1.0), 1.0))) if (abs(x7) <= 1.0 + (1e-10)) else (math.nan)) + 1.5707963267948966
-    rq2 = (x10*x10 + x9*x9)**0.5
-    cq2_0 = (((x10)/(rq2)) if (rq2 != 0.0) else (1.0))
-    sq2_0 = (((x9)/(rq2)) if (rq2 != 0.0) else (0.0))
-    cq2 = cq2_0
-    sq2 = sq2_0
-    q2 = math.atan2(sq2, cq2)
+    q3 = sigma[1]*math.acos(cq3_a) + 1.5707963267948966
+    q2 = math.atan2(0.1*cq3*p[0]*sq1 - cq3*x6 + 0.1*p[2] - sq3*x5, cq3*x5 - sq3*x6 + sq3*x7 + x6 - x7)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

@@ -4,8 +4,8 @@
  *   (sha256 bb89b47c59513b6f27bde3c99ad26a57862fe0718355c6ad51cf9dea29160ef5); planar, ETS, 2 joints RR, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar2r_fkine: 13 operations (2 cos, 2 sin)
- *   planar2r_ikine: 43 operations (1 acos_clamped, 2 atan2, 1 clamp_unit, 4 div_or, 4 wrap_angle)
- *   planar2r_ikine_config: 30 operations (1 acos_clamped, 1 atan2, 1 clamp_unit, 2 div_or, 2 wrap_angle)
+ *   planar2r_ikine: 32 operations (1 acos, 2 atan2, 1 clamp_unit, 4 wrap_angle)
+ *   planar2r_ikine_config: 25 operations (1 acos, 1 atan2, 1 clamp_unit, 2 wrap_angle)
  * Checked by `kingen planar2r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -37,13 +37,7 @@ void planar2r_fkine(const double q[PLANAR2R_DOF], double T[9])
 
 int planar2r_target_valid(const double p[2])
 {
-    int i;
-    for (i = 0; i < 2; ++i) {
-        if (!isfinite(p[i])) {
-            return 0;
-        }
-    }
-    return 1;
+    return isfinite(p[0] + p[1]);
 }
 
 int planar2r_within_limits(const double q[PLANAR2R_DOF])
@@ -64,44 +58,26 @@ int planar2r_ikine(const double p[2], double q[PLANAR2R_NSOL][PLANAR2R_DOF])
         return 0;
     }
     {
-        const double x0 = 0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0;
-        const double x1 = ((fabs(x0) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x0, -1.0), 1.0))) : ((double)NAN));
-        const double cq2_a = ((fabs(x0) <= 1.0 + (1e-10)) ? (fmin(fmax(x0, -1.0), 1.0)) : ((double)NAN));
-        const double x2 = sqrt(1.0 - cq2_a*cq2_a);
+        const double cq2_a = ((fabs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) ? (((0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 < -1.0) ? (-1.0) : (((0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 > 1.0) ? (1.0) : (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0))))) : ((double)NAN));
+        const double x0 = sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
+        const double x1 = acos(cq2_a);
         const double cq2 = cq2_a;
+        const double x2 = cq2*p[1] + p[1];
         const double x3 = cq2*p[0] + p[0];
-        const double x4 = cq2*p[1] + p[1];
-        const double sq2_p = x2;
-        const double x5 = p[1]*sq2_p + x3;
-        const double x6 = -p[0]*sq2_p + x4;
+        const double sq2_p = x0;
         const double q2_p = x1;
-        const double rq1_p = sqrt(x5*x5 + x6*x6);
-        const double cq1_0_p = ((rq1_p != 0.0) ? ((x5)/(rq1_p)) : (1.0));
-        const double sq1_0_p = ((rq1_p != 0.0) ? ((x6)/(rq1_p)) : (0.0));
-        const double cq1_p = cq1_0_p;
-        const double sq1_p = sq1_0_p;
-        const double q1_p = atan2(sq1_p, cq1_p);
-        const double sq2_m = -x2;
-        const double x7 = p[1]*sq2_m + x3;
-        const double x8 = -p[0]*sq2_m + x4;
+        const double q1_p = atan2(-p[0]*sq2_p + x2, p[1]*sq2_p + x3);
+        const double sq2_m = -x0;
         const double q2_m = -x1;
-        const double rq1_m = sqrt(x7*x7 + x8*x8);
-        const double cq1_0_m = ((rq1_m != 0.0) ? ((x7)/(rq1_m)) : (1.0));
-        const double sq1_0_m = ((rq1_m != 0.0) ? ((x8)/(rq1_m)) : (0.0));
-        const double cq1_m = cq1_0_m;
-        const double sq1_m = sq1_0_m;
-        const double q1_m = atan2(sq1_m, cq1_m);
+        const double q1_m = atan2(-p[0]*sq2_m + x2, p[1]*sq2_m + x3);
         q[0][0] = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         q[1][0] = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
         q[1][1] = ((q2_m > 3.141592653589793) ? (q2_m - 6.283185307179586) : (((q2_m <= -3.141592653589793) ? (q2_m + 6.283185307179586) : (q2_m))));
     }
     for (k = 0; k < PLANAR2R_NSOL; ++k) {
-        int ok = 1;
-        for (j = 0; j < PLANAR2R_DOF; ++j) {
-            ok = ok && isfinite(q[k][j]);
-        }
-        if (ok) {
+        /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
+        if (isfinite(q[k][0] + q[k][1])) {
             ++n;
         } else {
             for (j = 0; j < PLANAR2R_DOF; ++j) {
@@ -114,7 +90,7 @@ int planar2r_ikine(const double p[2], double q[PLANAR2R_NSOL][PLANAR2R_DOF])
 
 int planar2r_ikine_config(const double p[2], unsigned config, double q[PLANAR2R_DOF])
 {
-    int j, ok = 1;
+    int j;
     double sigma[1];
     if (config >= PLANAR2R_NSOL || !planar2r_target_valid(p)) {
         for (j = 0; j < PLANAR2R_DOF; ++j) {
@@ -124,26 +100,15 @@ int planar2r_ikine_config(const double p[2], unsigned config, double q[PLANAR2R_
     }
     sigma[0] = (((config >> 0) & 1u)) ? -1.0 : 1.0;
     {
-        const double x0 = 0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0;
-        const double cq2_a = ((fabs(x0) <= 1.0 + (1e-10)) ? (fmin(fmax(x0, -1.0), 1.0)) : ((double)NAN));
+        const double cq2_a = ((fabs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) ? (((0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 < -1.0) ? (-1.0) : (((0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 > 1.0) ? (1.0) : (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0))))) : ((double)NAN));
         const double cq2 = cq2_a;
-        const double sq2 = sigma[0]*sqrt(1.0 - cq2_a*cq2_a);
-        const double x1 = cq2*p[0] + p[0] + p[1]*sq2;
-        const double x2 = cq2*p[1] - p[0]*sq2 + p[1];
-        const double q2 = sigma[0]*((fabs(x0) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x0, -1.0), 1.0))) : ((double)NAN));
-        const double rq1 = sqrt(x1*x1 + x2*x2);
-        const double cq1_0 = ((rq1 != 0.0) ? ((x1)/(rq1)) : (1.0));
-        const double sq1_0 = ((rq1 != 0.0) ? ((x2)/(rq1)) : (0.0));
-        const double cq1 = cq1_0;
-        const double sq1 = sq1_0;
-        const double q1 = atan2(sq1, cq1);
+        const double sq2 = sigma[0]*sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
+        const double q2 = sigma[0]*acos(cq2_a);
+        const double q1 = atan2(cq2*p[1] - p[0]*sq2 + p[1], cq2*p[0] + p[0] + p[1]*sq2);
         q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
     }
-    for (j = 0; j < PLANAR2R_DOF; ++j) {
-        ok = ok && isfinite(q[j]);
-    }
-    if (!ok) {
+    if (!isfinite(q[0] + q[1])) {
         for (j = 0; j < PLANAR2R_DOF; ++j) {
             q[j] = (double)NAN;
         }

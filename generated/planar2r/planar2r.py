@@ -3,8 +3,8 @@
 #   (sha256 bb89b47c59513b6f27bde3c99ad26a57862fe0718355c6ad51cf9dea29160ef5); planar, ETS, 2 joints RR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 13 operations (2 cos, 2 sin)
-#   ikine: 43 operations (1 acos_clamped, 2 atan2, 1 clamp_unit, 4 div_or, 4 wrap_angle)
-#   ikine_config: 30 operations (1 acos_clamped, 1 atan2, 1 clamp_unit, 2 div_or, 2 wrap_angle)
+#   ikine: 32 operations (1 acos, 2 atan2, 1 clamp_unit, 4 wrap_angle)
+#   ikine_config: 25 operations (1 acos, 1 atan2, 1 clamp_unit, 2 wrap_angle)
 # Checked by `kingen planar2r.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -97,33 +97,18 @@ def ikine(p):
     p = _target(p, 2)
     if not target_valid(p):
         return [[math.nan] * DOF for _ in range(NSOL)]
-    x0 = 0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0
-    x1 = ((math.acos(min(max(x0, -1.0), 1.0))) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
-    cq2_a = ((min(max(x0, -1.0), 1.0)) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
-    x2 = (1.0 - cq2_a*cq2_a)**0.5
+    cq2_a = ((((-1.0) if (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 < -1.0) else (((1.0) if (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 > 1.0) else (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0))))) if (abs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) else (math.nan))
+    x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+    x1 = math.acos(cq2_a)
     cq2 = cq2_a
+    x2 = cq2*p[1] + p[1]
     x3 = cq2*p[0] + p[0]
-    x4 = cq2*p[1] + p[1]
-    sq2_p = x2
-    x5 = p[1]*sq2_p + x3
-    x6 = -p[0]*sq2_p + x4
+    sq2_p = x0
     q2_p = x1
-    rq1_p = (x5*x5 + x6*x6)**0.5
-    cq1_0_p = (((x5)/(rq1_p)) if (rq1_p != 0.0) else (1.0))
-    sq1_0_p = (((x6)/(rq1_p)) if (rq1_p != 0.0) else (0.0))
-    cq1_p = cq1_0_p
-    sq1_p = sq1_0_p
-    q1_p = math.atan2(sq1_p, cq1_p)
-    sq2_m = -x2
-    x7 = p[1]*sq2_m + x3
-    x8 = -p[0]*sq2_m + x4
+    q1_p = math.atan2(-p[0]*sq2_p + x2, p[1]*sq2_p + x3)
+    sq2_m = -x0
     q2_m = -x1
-    rq1_m = (x7*x7 + x8*x8)**0.5
-    cq1_0_m = (((x7)/(rq1_m)) if (rq1_m != 0.0) else (1.0))
-    sq1_0_m = (((x8)/(rq1_m)) if (rq1_m != 0.0) else (0.0))
-    cq1_m = cq1_0_m
-    sq1_m = sq1_0_m
-    q1_m = math.atan2(sq1_m, cq1_m)
+    q1_m = math.atan2(-p[0]*sq2_m + x2, p[1]*sq2_m + x3)
     q = [
         [((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p)))), ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p))))],
         [((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m)))), ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m))))],
@@ -138,36 +123,21 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 2)
-    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    valid = numpy.isfinite(targets).all(axis=1)
     p = targets.T
     with numpy.errstate(all="ignore"):
-        x0 = 0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0
-        x1 = numpy.where(numpy.abs(x0) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x0, -1.0), 1.0)), numpy.nan)
-        cq2_a = numpy.where(numpy.abs(x0) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x0, -1.0), 1.0), numpy.nan)
-        x2 = (1.0 - cq2_a*cq2_a)**0.5
+        cq2_a = numpy.where(numpy.abs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10), numpy.where(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 < -1.0, -1.0, numpy.where(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 > 1.0, 1.0, 0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0)), numpy.nan)
+        x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+        x1 = numpy.arccos(cq2_a)
         cq2 = cq2_a
+        x2 = cq2*p[1] + p[1]
         x3 = cq2*p[0] + p[0]
-        x4 = cq2*p[1] + p[1]
-        sq2_p = x2
-        x5 = p[1]*sq2_p + x3
-        x6 = -p[0]*sq2_p + x4
+        sq2_p = x0
         q2_p = x1
-        rq1_p = (x5*x5 + x6*x6)**0.5
-        cq1_0_p = numpy.where(rq1_p != 0.0, (x5)/(rq1_p), 1.0)
-        sq1_0_p = numpy.where(rq1_p != 0.0, (x6)/(rq1_p), 0.0)
-        cq1_p = cq1_0_p
-        sq1_p = sq1_0_p
-        q1_p = numpy.arctan2(sq1_p, cq1_p)
-        sq2_m = -x2
-        x7 = p[1]*sq2_m + x3
-        x8 = -p[0]*sq2_m + x4
+        q1_p = numpy.arctan2(-p[0]*sq2_p + x2, p[1]*sq2_p + x3)
+        sq2_m = -x0
         q2_m = -x1
-        rq1_m = (x7*x7 + x8*x8)**0.5
-        cq1_0_m = numpy.where(rq1_m != 0.0, (x7)/(rq1_m), 1.0)
-        sq1_0_m = numpy.where(rq1_m != 0.0, (x8)/(rq1_m), 0.0)
-        cq1_m = cq1_0_m
-        sq1_m = sq1_0_m
-        q1_m = numpy.arctan2(sq1_m, cq1_m)
+        q1_m = numpy.arctan2(-p[0]*sq2_m + x2, p[1]*sq2_m + x3)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
         out[:, 0, 0] = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
         out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
@@ -187,18 +157,10 @@ def ikine_config(p, config):
     if not 0 <= config < NSOL or not target_valid(p):
         return [math.nan] * DOF
     sigma = [-1.0 if (((config >> 0) & 1)) else 1.0]
-    x0 = 0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0
-    cq2_a = ((min(max(x0, -1.0), 1.0)) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
+    cq2_a = ((((-1.0) if (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 < -1.0) else (((1.0) if (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 > 1.0) else (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0))))) if (abs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) else (math.nan))
     cq2 = cq2_a
-    sq2 = sigma[0]*(1.0 - cq2_a*cq2_a)**0.5
-    x1 = cq2*p[0] + p[0] + p[1]*sq2
-    x2 = cq2*p[1] - p[0]*sq2 + p[1]
-    q2 = sigma[0]*((math.acos(min(max(x0, -1.0), 1.0))) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
-    rq1 = (x1*x1 + x2*x2)**0.5
-    cq1_0 = (((x1)/(rq1)) if (rq1 != 0.0) else (1.0))
-    sq1_0 = (((x2)/(rq1)) if (rq1 != 0.0) else (0.0))
-    cq1 = cq1_0
-    sq1 = sq1_0
-    q1 = math.atan2(sq1, cq1)
+    sq2 = sigma[0]*((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+    q2 = sigma[0]*math.acos(cq2_a)
+    q1 = math.atan2(cq2*p[1] - p[0]*sq2 + p[1], cq2*p[0] + p[0] + p[1]*sq2)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

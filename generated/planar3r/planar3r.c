@@ -4,8 +4,8 @@
  *   (sha256 5b4b809f7472e8de1e60e5a63dd76657d335d44dd2b579b3a718459be61a2f29); planar, ETS, 3 joints RRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar3r_fkine: 23 operations (3 cos, 3 sin)
- *   planar3r_ikine: 133 operations (1 acos_clamped, 4 atan2, 1 clamp_unit, 8 div_or, 6 wrap_angle)
- *   planar3r_ikine_config: 76 operations (1 acos_clamped, 2 atan2, 1 clamp_unit, 4 div_or, 3 wrap_angle)
+ *   planar3r_ikine: 122 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 6 wrap_angle)
+ *   planar3r_ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 3 wrap_angle)
  * Checked by `kingen planar3r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -41,27 +41,15 @@ void planar3r_fkine(const double q[PLANAR3R_DOF], double T[9])
 
 int planar3r_target_valid(const double T[9])
 {
-    int i;
-    for (i = 0; i < 9; ++i) {
-        if (!isfinite(T[i])) {
-            return 0;
-        }
-    }
-    {
-        int r, c, k;
-        for (r = 0; r < 2; ++r) {
-            for (c = 0; c < 2; ++c) {
-                double dot = 0.0;
-                for (k = 0; k < 2; ++k) {
-                    dot += T[k * 3 + r] * T[k * 3 + c];
-                }
-                if (fabs(dot - (r == c ? 1.0 : 0.0)) > 1e-9) {
-                    return 0;
-                }
-            }
-        }
-    }
-    return 1;
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8];
+    const double d00 = T[0]*T[0] + T[3]*T[3] - 1.0;
+    const double d01 = T[0]*T[1] + T[3]*T[4];
+    const double d11 = T[1]*T[1] + T[4]*T[4] - 1.0;
+    return isfinite(sum) &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d11) <= 1e-9;
 }
 
 int planar3r_within_limits(const double q[PLANAR3R_DOF])
@@ -85,65 +73,50 @@ int planar3r_ikine(const double T[9], double q[PLANAR3R_NSOL][PLANAR3R_DOF])
     {
         const double w_0 = T[2] - T[0];
         const double w_1 = T[5] - T[3];
-        const double x0 = 0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0;
-        const double x1 = ((fabs(x0) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x0, -1.0), 1.0))) : ((double)NAN));
-        const double cq2_a = ((fabs(x0) <= 1.0 + (1e-10)) ? (fmin(fmax(x0, -1.0), 1.0)) : ((double)NAN));
-        const double x2 = sqrt(1.0 - cq2_a*cq2_a);
+        const double cq2_a = ((fabs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) ? (((0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 < -1.0) ? (-1.0) : (((0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 > 1.0) ? (1.0) : (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0))))) : ((double)NAN));
+        const double x0 = sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
+        const double x1 = acos(cq2_a);
         const double cq2 = cq2_a;
-        const double x3 = cq2*w_0 + w_0;
-        const double x4 = cq2*w_1 + w_1;
-        const double sq2_p = x2;
-        const double x5 = sq2_p*w_1 + x3;
-        const double x6 = -sq2_p*w_0 + x4;
+        const double x2 = cq2*w_0 + w_0;
+        const double x3 = cq2*w_1 + w_1;
+        const double sq2_p = x0;
+        const double x4 = sq2_p*w_1 + x2;
+        const double x5 = -sq2_p*w_0 + x3;
         const double q2_p = x1;
-        const double rq1_p = sqrt(x5*x5 + x6*x6);
-        const double cq1_0_p = ((rq1_p != 0.0) ? ((x5)/(rq1_p)) : (1.0));
-        const double sq1_0_p = ((rq1_p != 0.0) ? ((x6)/(rq1_p)) : (0.0));
+        const double rq1_p = sqrt(x4*x4 + x5*x5);
+        const double cq1_0_p = ((rq1_p != 0.0) ? ((x4)/(rq1_p)) : (1.0));
+        const double sq1_0_p = ((rq1_p != 0.0) ? ((x5)/(rq1_p)) : (0.0));
         const double cq1_p = cq1_0_p;
-        const double x7 = cq1_p*cq2;
-        const double x8 = cq1_p*sq2_p;
+        const double x6 = cq1_p*cq2;
+        const double x7 = cq1_p*sq2_p;
         const double sq1_p = sq1_0_p;
-        const double x9 = cq2*sq1_p;
-        const double x10 = sq1_p*sq2_p;
+        const double x8 = cq2*sq1_p;
+        const double x9 = sq1_p*sq2_p;
         const double q1_p = atan2(sq1_p, cq1_p);
-        const double R_0_p = -T[0]*x10 + T[0]*x7 + T[3]*x8 + T[3]*x9;
-        const double R_1_p = -T[1]*x10 + T[1]*x7 + T[4]*x8 + T[4]*x9;
-        const double R_2_p = cq1_p*cq2*T[3] - T[0]*x8 - T[0]*x9 - T[3]*x10;
-        const double x11 = -R_1_p + R_2_p;
-        const double R_3_p = cq1_p*cq2*T[4] - T[1]*x8 - T[1]*x9 - T[4]*x10;
-        const double x12 = R_0_p + R_3_p;
-        const double rq3_p = sqrt(x11*x11 + x12*x12);
-        const double cq3_0_p = ((rq3_p != 0.0) ? ((x12)/(rq3_p)) : (1.0));
-        const double sq3_0_p = ((rq3_p != 0.0) ? ((x11)/(rq3_p)) : (0.0));
-        const double cq3_p = cq3_0_p;
-        const double sq3_p = sq3_0_p;
-        const double q3_p = atan2(sq3_p, cq3_p);
-        const double sq2_m = -x2;
-        const double x13 = sq2_m*w_1 + x3;
-        const double x14 = -sq2_m*w_0 + x4;
+        const double R_0_p = T[0]*x6 - T[0]*x9 + T[3]*x7 + T[3]*x8;
+        const double R_1_p = T[1]*x6 - T[1]*x9 + T[4]*x7 + T[4]*x8;
+        const double R_2_p = cq1_p*cq2*T[3] - T[0]*x7 - T[0]*x8 - T[3]*x9;
+        const double R_3_p = cq1_p*cq2*T[4] - T[1]*x7 - T[1]*x8 - T[4]*x9;
+        const double q3_p = atan2(-R_1_p + R_2_p, R_0_p + R_3_p);
+        const double sq2_m = -x0;
+        const double x10 = sq2_m*w_1 + x2;
+        const double x11 = -sq2_m*w_0 + x3;
         const double q2_m = -x1;
-        const double rq1_m = sqrt(x13*x13 + x14*x14);
-        const double cq1_0_m = ((rq1_m != 0.0) ? ((x13)/(rq1_m)) : (1.0));
-        const double sq1_0_m = ((rq1_m != 0.0) ? ((x14)/(rq1_m)) : (0.0));
+        const double rq1_m = sqrt(x10*x10 + x11*x11);
+        const double cq1_0_m = ((rq1_m != 0.0) ? ((x10)/(rq1_m)) : (1.0));
+        const double sq1_0_m = ((rq1_m != 0.0) ? ((x11)/(rq1_m)) : (0.0));
         const double cq1_m = cq1_0_m;
-        const double x15 = cq1_m*cq2;
-        const double x16 = cq1_m*sq2_m;
+        const double x12 = cq1_m*cq2;
+        const double x13 = cq1_m*sq2_m;
         const double sq1_m = sq1_0_m;
-        const double x17 = cq2*sq1_m;
-        const double x18 = sq1_m*sq2_m;
+        const double x14 = cq2*sq1_m;
+        const double x15 = sq1_m*sq2_m;
         const double q1_m = atan2(sq1_m, cq1_m);
-        const double R_0_m = T[0]*x15 - T[0]*x18 + T[3]*x16 + T[3]*x17;
-        const double R_1_m = T[1]*x15 - T[1]*x18 + T[4]*x16 + T[4]*x17;
-        const double R_2_m = cq1_m*cq2*T[3] - T[0]*x16 - T[0]*x17 - T[3]*x18;
-        const double x19 = -R_1_m + R_2_m;
-        const double R_3_m = cq1_m*cq2*T[4] - T[1]*x16 - T[1]*x17 - T[4]*x18;
-        const double x20 = R_0_m + R_3_m;
-        const double rq3_m = sqrt(x19*x19 + x20*x20);
-        const double cq3_0_m = ((rq3_m != 0.0) ? ((x20)/(rq3_m)) : (1.0));
-        const double sq3_0_m = ((rq3_m != 0.0) ? ((x19)/(rq3_m)) : (0.0));
-        const double cq3_m = cq3_0_m;
-        const double sq3_m = sq3_0_m;
-        const double q3_m = atan2(sq3_m, cq3_m);
+        const double R_0_m = T[0]*x12 - T[0]*x15 + T[3]*x13 + T[3]*x14;
+        const double R_1_m = T[1]*x12 - T[1]*x15 + T[4]*x13 + T[4]*x14;
+        const double R_2_m = cq1_m*cq2*T[3] - T[0]*x13 - T[0]*x14 - T[3]*x15;
+        const double R_3_m = cq1_m*cq2*T[4] - T[1]*x13 - T[1]*x14 - T[4]*x15;
+        const double q3_m = atan2(-R_1_m + R_2_m, R_0_m + R_3_m);
         q[0][0] = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         q[0][2] = ((q3_p > 3.141592653589793) ? (q3_p - 6.283185307179586) : (((q3_p <= -3.141592653589793) ? (q3_p + 6.283185307179586) : (q3_p))));
@@ -152,11 +125,8 @@ int planar3r_ikine(const double T[9], double q[PLANAR3R_NSOL][PLANAR3R_DOF])
         q[1][2] = ((q3_m > 3.141592653589793) ? (q3_m - 6.283185307179586) : (((q3_m <= -3.141592653589793) ? (q3_m + 6.283185307179586) : (q3_m))));
     }
     for (k = 0; k < PLANAR3R_NSOL; ++k) {
-        int ok = 1;
-        for (j = 0; j < PLANAR3R_DOF; ++j) {
-            ok = ok && isfinite(q[k][j]);
-        }
-        if (ok) {
+        /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
+        if (isfinite(q[k][0] + q[k][1] + q[k][2])) {
             ++n;
         } else {
             for (j = 0; j < PLANAR3R_DOF; ++j) {
@@ -169,7 +139,7 @@ int planar3r_ikine(const double T[9], double q[PLANAR3R_NSOL][PLANAR3R_DOF])
 
 int planar3r_ikine_config(const double T[9], unsigned config, double q[PLANAR3R_DOF])
 {
-    int j, ok = 1;
+    int j;
     double sigma[1];
     if (config >= PLANAR3R_NSOL || !planar3r_target_valid(T)) {
         for (j = 0; j < PLANAR3R_DOF; ++j) {
@@ -181,43 +151,32 @@ int planar3r_ikine_config(const double T[9], unsigned config, double q[PLANAR3R_
     {
         const double w_0 = T[2] - T[0];
         const double w_1 = T[5] - T[3];
-        const double x0 = 0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0;
-        const double cq2_a = ((fabs(x0) <= 1.0 + (1e-10)) ? (fmin(fmax(x0, -1.0), 1.0)) : ((double)NAN));
+        const double cq2_a = ((fabs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) ? (((0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 < -1.0) ? (-1.0) : (((0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 > 1.0) ? (1.0) : (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0))))) : ((double)NAN));
         const double cq2 = cq2_a;
-        const double sq2 = sigma[0]*sqrt(1.0 - cq2_a*cq2_a);
-        const double x1 = cq2*w_0 + sq2*w_1 + w_0;
-        const double x2 = cq2*w_1 - sq2*w_0 + w_1;
-        const double q2 = sigma[0]*((fabs(x0) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x0, -1.0), 1.0))) : ((double)NAN));
-        const double rq1 = sqrt(x1*x1 + x2*x2);
-        const double cq1_0 = ((rq1 != 0.0) ? ((x1)/(rq1)) : (1.0));
-        const double sq1_0 = ((rq1 != 0.0) ? ((x2)/(rq1)) : (0.0));
+        const double sq2 = sigma[0]*sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
+        const double x0 = cq2*w_0 + sq2*w_1 + w_0;
+        const double x1 = cq2*w_1 - sq2*w_0 + w_1;
+        const double q2 = sigma[0]*acos(cq2_a);
+        const double rq1 = sqrt(x0*x0 + x1*x1);
+        const double cq1_0 = ((rq1 != 0.0) ? ((x0)/(rq1)) : (1.0));
+        const double sq1_0 = ((rq1 != 0.0) ? ((x1)/(rq1)) : (0.0));
         const double cq1 = cq1_0;
-        const double x3 = cq1*cq2;
-        const double x4 = cq1*sq2;
+        const double x2 = cq1*cq2;
+        const double x3 = cq1*sq2;
         const double sq1 = sq1_0;
-        const double x5 = cq2*sq1;
-        const double x6 = sq1*sq2;
+        const double x4 = cq2*sq1;
+        const double x5 = sq1*sq2;
         const double q1 = atan2(sq1, cq1);
-        const double R_0 = T[0]*x3 - T[0]*x6 + T[3]*x4 + T[3]*x5;
-        const double R_1 = T[1]*x3 - T[1]*x6 + T[4]*x4 + T[4]*x5;
-        const double R_2 = cq1*cq2*T[3] - T[0]*x4 - T[0]*x5 - T[3]*x6;
-        const double x7 = -R_1 + R_2;
-        const double R_3 = cq1*cq2*T[4] - T[1]*x4 - T[1]*x5 - T[4]*x6;
-        const double x8 = R_0 + R_3;
-        const double rq3 = sqrt(x7*x7 + x8*x8);
-        const double cq3_0 = ((rq3 != 0.0) ? ((x8)/(rq3)) : (1.0));
-        const double sq3_0 = ((rq3 != 0.0) ? ((x7)/(rq3)) : (0.0));
-        const double cq3 = cq3_0;
-        const double sq3 = sq3_0;
-        const double q3 = atan2(sq3, cq3);
+        const double R_0 = T[0]*x2 - T[0]*x5 + T[3]*x3 + T[3]*x4;
+        const double R_1 = T[1]*x2 - T[1]*x5 + T[4]*x3 + T[4]*x4;
+        const double R_2 = cq1*cq2*T[3] - T[0]*x3 - T[0]*x4 - T[3]*x5;
+        const double R_3 = cq1*cq2*T[4] - T[1]*x3 - T[1]*x4 - T[4]*x5;
+        const double q3 = atan2(-R_1 + R_2, R_0 + R_3);
         q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
         q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
     }
-    for (j = 0; j < PLANAR3R_DOF; ++j) {
-        ok = ok && isfinite(q[j]);
-    }
-    if (!ok) {
+    if (!isfinite(q[0] + q[1] + q[2])) {
         for (j = 0; j < PLANAR3R_DOF; ++j) {
             q[j] = (double)NAN;
         }

@@ -3,8 +3,8 @@
 #   (sha256 5b4b809f7472e8de1e60e5a63dd76657d335d44dd2b579b3a718459be61a2f29); planar, ETS, 3 joints RRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 23 operations (3 cos, 3 sin)
-#   ikine: 133 operations (1 acos_clamped, 4 atan2, 1 clamp_unit, 8 div_or, 6 wrap_angle)
-#   ikine_config: 76 operations (1 acos_clamped, 2 atan2, 1 clamp_unit, 4 div_or, 3 wrap_angle)
+#   ikine: 122 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 6 wrap_angle)
+#   ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 3 wrap_angle)
 # Checked by `kingen planar3r.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -112,65 +112,50 @@ def ikine(T):
         return [[math.nan] * DOF for _ in range(NSOL)]
     w_0 = T[2] - T[0]
     w_1 = T[5] - T[3]
-    x0 = 0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0
-    x1 = ((math.acos(min(max(x0, -1.0), 1.0))) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
-    cq2_a = ((min(max(x0, -1.0), 1.0)) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
-    x2 = (1.0 - cq2_a*cq2_a)**0.5
+    cq2_a = ((((-1.0) if (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 < -1.0) else (((1.0) if (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 > 1.0) else (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0))))) if (abs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) else (math.nan))
+    x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+    x1 = math.acos(cq2_a)
     cq2 = cq2_a
-    x3 = cq2*w_0 + w_0
-    x4 = cq2*w_1 + w_1
-    sq2_p = x2
-    x5 = sq2_p*w_1 + x3
-    x6 = -sq2_p*w_0 + x4
+    x2 = cq2*w_0 + w_0
+    x3 = cq2*w_1 + w_1
+    sq2_p = x0
+    x4 = sq2_p*w_1 + x2
+    x5 = -sq2_p*w_0 + x3
     q2_p = x1
-    rq1_p = (x5*x5 + x6*x6)**0.5
-    cq1_0_p = (((x5)/(rq1_p)) if (rq1_p != 0.0) else (1.0))
-    sq1_0_p = (((x6)/(rq1_p)) if (rq1_p != 0.0) else (0.0))
+    rq1_p = (x4*x4 + x5*x5)**0.5
+    cq1_0_p = (((x4)/(rq1_p)) if (rq1_p != 0.0) else (1.0))
+    sq1_0_p = (((x5)/(rq1_p)) if (rq1_p != 0.0) else (0.0))
     cq1_p = cq1_0_p
-    x7 = cq1_p*cq2
-    x8 = cq1_p*sq2_p
+    x6 = cq1_p*cq2
+    x7 = cq1_p*sq2_p
     sq1_p = sq1_0_p
-    x9 = cq2*sq1_p
-    x10 = sq1_p*sq2_p
+    x8 = cq2*sq1_p
+    x9 = sq1_p*sq2_p
     q1_p = math.atan2(sq1_p, cq1_p)
-    R_0_p = -T[0]*x10 + T[0]*x7 + T[3]*x8 + T[3]*x9
-    R_1_p = -T[1]*x10 + T[1]*x7 + T[4]*x8 + T[4]*x9
-    R_2_p = cq1_p*cq2*T[3] - T[0]*x8 - T[0]*x9 - T[3]*x10
-    x11 = -R_1_p + R_2_p
-    R_3_p = cq1_p*cq2*T[4] - T[1]*x8 - T[1]*x9 - T[4]*x10
-    x12 = R_0_p + R_3_p
-    rq3_p = (x11*x11 + x12*x12)**0.5
-    cq3_0_p = (((x12)/(rq3_p)) if (rq3_p != 0.0) else (1.0))
-    sq3_0_p = (((x11)/(rq3_p)) if (rq3_p != 0.0) else (0.0))
-    cq3_p = cq3_0_p
-    sq3_p = sq3_0_p
-    q3_p = math.atan2(sq3_p, cq3_p)
-    sq2_m = -x2
-    x13 = sq2_m*w_1 + x3
-    x14 = -sq2_m*w_0 + x4
+    R_0_p = T[0]*x6 - T[0]*x9 + T[3]*x7 + T[3]*x8
+    R_1_p = T[1]*x6 - T[1]*x9 + T[4]*x7 + T[4]*x8
+    R_2_p = cq1_p*cq2*T[3] - T[0]*x7 - T[0]*x8 - T[3]*x9
+    R_3_p = cq1_p*cq2*T[4] - T[1]*x7 - T[1]*x8 - T[4]*x9
+    q3_p = math.atan2(-R_1_p + R_2_p, R_0_p + R_3_p)
+    sq2_m = -x0
+    x10 = sq2_m*w_1 + x2
+    x11 = -sq2_m*w_0 + x3
     q2_m = -x1
-    rq1_m = (x13*x13 + x14*x14)**0.5
-    cq1_0_m = (((x13)/(rq1_m)) if (rq1_m != 0.0) else (1.0))
-    sq1_0_m = (((x14)/(rq1_m)) if (rq1_m != 0.0) else (0.0))
+    rq1_m = (x10*x10 + x11*x11)**0.5
+    cq1_0_m = (((x10)/(rq1_m)) if (rq1_m != 0.0) else (1.0))
+    sq1_0_m = (((x11)/(rq1_m)) if (rq1_m != 0.0) else (0.0))
     cq1_m = cq1_0_m
-    x15 = cq1_m*cq2
-    x16 = cq1_m*sq2_m
+    x12 = cq1_m*cq2
+    x13 = cq1_m*sq2_m
     sq1_m = sq1_0_m
-    x17 = cq2*sq1_m
-    x18 = sq1_m*sq2_m
+    x14 = cq2*sq1_m
+    x15 = sq1_m*sq2_m
     q1_m = math.atan2(sq1_m, cq1_m)
-    R_0_m = T[0]*x15 - T[0]*x18 + T[3]*x16 + T[3]*x17
-    R_1_m = T[1]*x15 - T[1]*x18 + T[4]*x16 + T[4]*x17
-    R_2_m = cq1_m*cq2*T[3] - T[0]*x16 - T[0]*x17 - T[3]*x18
-    x19 = -R_1_m + R_2_m
-    R_3_m = cq1_m*cq2*T[4] - T[1]*x16 - T[1]*x17 - T[4]*x18
-    x20 = R_0_m + R_3_m
-    rq3_m = (x19*x19 + x20*x20)**0.5
-    cq3_0_m = (((x20)/(rq3_m)) if (rq3_m != 0.0) else (1.0))
-    sq3_0_m = (((x19)/(rq3_m)) if (rq3_m != 0.0) else (0.0))
-    cq3_m = cq3_0_m
-    sq3_m = sq3_0_m
-    q3_m = math.atan2(sq3_m, cq3_m)
+    R_0_m = T[0]*x12 - T[0]*x15 + T[3]*x13 + T[3]*x14
+    R_1_m = T[1]*x12 - T[1]*x15 + T[4]*x13 + T[4]*x14
+    R_2_m = cq1_m*cq2*T[3] - T[0]*x13 - T[0]*x14 - T[3]*x15
+    R_3_m = cq1_m*cq2*T[4] - T[1]*x13 - T[1]*x14 - T[4]*x15
+    q3_m = math.atan2(-R_1_m + R_2_m, R_0_m + R_3_m)
     q = [
         [((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p)))), ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p)))), ((q3_p - 6.283185307179586) if (q3_p > 3.141592653589793) else (((q3_p + 6.283185307179586) if (q3_p <= -3.141592653589793) else (q3_p))))],
         [((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m)))), ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m)))), ((q3_m - 6.283185307179586) if (q3_m > 3.141592653589793) else (((q3_m + 6.283185307179586) if (q3_m <= -3.141592653589793) else (q3_m))))],
@@ -185,70 +170,58 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 9)
-    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    R = targets.reshape(-1, 3, 3)[:, :2, :2]
+    with numpy.errstate(all="ignore"):
+        ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(2)).max(axis=(1, 2))
+        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
     T = targets.T
     with numpy.errstate(all="ignore"):
         w_0 = T[2] - T[0]
         w_1 = T[5] - T[3]
-        x0 = 0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0
-        x1 = numpy.where(numpy.abs(x0) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x0, -1.0), 1.0)), numpy.nan)
-        cq2_a = numpy.where(numpy.abs(x0) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x0, -1.0), 1.0), numpy.nan)
-        x2 = (1.0 - cq2_a*cq2_a)**0.5
+        cq2_a = numpy.where(numpy.abs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10), numpy.where(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 < -1.0, -1.0, numpy.where(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 > 1.0, 1.0, 0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0)), numpy.nan)
+        x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+        x1 = numpy.arccos(cq2_a)
         cq2 = cq2_a
-        x3 = cq2*w_0 + w_0
-        x4 = cq2*w_1 + w_1
-        sq2_p = x2
-        x5 = sq2_p*w_1 + x3
-        x6 = -sq2_p*w_0 + x4
+        x2 = cq2*w_0 + w_0
+        x3 = cq2*w_1 + w_1
+        sq2_p = x0
+        x4 = sq2_p*w_1 + x2
+        x5 = -sq2_p*w_0 + x3
         q2_p = x1
-        rq1_p = (x5*x5 + x6*x6)**0.5
-        cq1_0_p = numpy.where(rq1_p != 0.0, (x5)/(rq1_p), 1.0)
-        sq1_0_p = numpy.where(rq1_p != 0.0, (x6)/(rq1_p), 0.0)
+        rq1_p = (x4*x4 + x5*x5)**0.5
+        cq1_0_p = numpy.where(rq1_p != 0.0, (x4)/(rq1_p), 1.0)
+        sq1_0_p = numpy.where(rq1_p != 0.0, (x5)/(rq1_p), 0.0)
         cq1_p = cq1_0_p
-        x7 = cq1_p*cq2
-        x8 = cq1_p*sq2_p
+        x6 = cq1_p*cq2
+        x7 = cq1_p*sq2_p
         sq1_p = sq1_0_p
-        x9 = cq2*sq1_p
-        x10 = sq1_p*sq2_p
+        x8 = cq2*sq1_p
+        x9 = sq1_p*sq2_p
         q1_p = numpy.arctan2(sq1_p, cq1_p)
-        R_0_p = -T[0]*x10 + T[0]*x7 + T[3]*x8 + T[3]*x9
-        R_1_p = -T[1]*x10 + T[1]*x7 + T[4]*x8 + T[4]*x9
-        R_2_p = cq1_p*cq2*T[3] - T[0]*x8 - T[0]*x9 - T[3]*x10
-        x11 = -R_1_p + R_2_p
-        R_3_p = cq1_p*cq2*T[4] - T[1]*x8 - T[1]*x9 - T[4]*x10
-        x12 = R_0_p + R_3_p
-        rq3_p = (x11*x11 + x12*x12)**0.5
-        cq3_0_p = numpy.where(rq3_p != 0.0, (x12)/(rq3_p), 1.0)
-        sq3_0_p = numpy.where(rq3_p != 0.0, (x11)/(rq3_p), 0.0)
-        cq3_p = cq3_0_p
-        sq3_p = sq3_0_p
-        q3_p = numpy.arctan2(sq3_p, cq3_p)
-        sq2_m = -x2
-        x13 = sq2_m*w_1 + x3
-        x14 = -sq2_m*w_0 + x4
+        R_0_p = T[0]*x6 - T[0]*x9 + T[3]*x7 + T[3]*x8
+        R_1_p = T[1]*x6 - T[1]*x9 + T[4]*x7 + T[4]*x8
+        R_2_p = cq1_p*cq2*T[3] - T[0]*x7 - T[0]*x8 - T[3]*x9
+        R_3_p = cq1_p*cq2*T[4] - T[1]*x7 - T[1]*x8 - T[4]*x9
+        q3_p = numpy.arctan2(-R_1_p + R_2_p, R_0_p + R_3_p)
+        sq2_m = -x0
+        x10 = sq2_m*w_1 + x2
+        x11 = -sq2_m*w_0 + x3
         q2_m = -x1
-        rq1_m = (x13*x13 + x14*x14)**0.5
-        cq1_0_m = numpy.where(rq1_m != 0.0, (x13)/(rq1_m), 1.0)
-        sq1_0_m = numpy.where(rq1_m != 0.0, (x14)/(rq1_m), 0.0)
+        rq1_m = (x10*x10 + x11*x11)**0.5
+        cq1_0_m = numpy.where(rq1_m != 0.0, (x10)/(rq1_m), 1.0)
+        sq1_0_m = numpy.where(rq1_m != 0.0, (x11)/(rq1_m), 0.0)
         cq1_m = cq1_0_m
-        x15 = cq1_m*cq2
-        x16 = cq1_m*sq2_m
+        x12 = cq1_m*cq2
+        x13 = cq1_m*sq2_m
         sq1_m = sq1_0_m
-        x17 = cq2*sq1_m
-        x18 = sq1_m*sq2_m
+        x14 = cq2*sq1_m
+        x15 = sq1_m*sq2_m
         q1_m = numpy.arctan2(sq1_m, cq1_m)
-        R_0_m = T[0]*x15 - T[0]*x18 + T[3]*x16 + T[3]*x17
-        R_1_m = T[1]*x15 - T[1]*x18 + T[4]*x16 + T[4]*x17
-        R_2_m = cq1_m*cq2*T[3] - T[0]*x16 - T[0]*x17 - T[3]*x18
-        x19 = -R_1_m + R_2_m
-        R_3_m = cq1_m*cq2*T[4] - T[1]*x16 - T[1]*x17 - T[4]*x18
-        x20 = R_0_m + R_3_m
-        rq3_m = (x19*x19 + x20*x20)**0.5
-        cq3_0_m = numpy.where(rq3_m != 0.0, (x20)/(rq3_m), 1.0)
-        sq3_0_m = numpy.where(rq3_m != 0.0, (x19)/(rq3_m), 0.0)
-        cq3_m = cq3_0_m
-        sq3_m = sq3_0_m
-        q3_m = numpy.arctan2(sq3_m, cq3_m)
+        R_0_m = T[0]*x12 - T[0]*x15 + T[3]*x13 + T[3]*x14
+        R_1_m = T[1]*x12 - T[1]*x15 + T[4]*x13 + T[4]*x14
+        R_2_m = cq1_m*cq2*T[3] - T[0]*x13 - T[0]*x14 - T[3]*x15
+        R_3_m = cq1_m*cq2*T[4] - T[1]*x13 - T[1]*x14 - T[4]*x15
+        q3_m = numpy.arctan2(-R_1_m + R_2_m, R_0_m + R_3_m)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
         out[:, 0, 0] = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
         out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
@@ -272,34 +245,26 @@ def ikine_config(T, config):
     sigma = [-1.0 if (((config >> 0) & 1)) else 1.0]
     w_0 = T[2] - T[0]
     w_1 = T[5] - T[3]
-    x0 = 0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0
-    cq2_a = ((min(max(x0, -1.0), 1.0)) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
+    cq2_a = ((((-1.0) if (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 < -1.0) else (((1.0) if (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 > 1.0) else (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0))))) if (abs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) else (math.nan))
     cq2 = cq2_a
-    sq2 = sigma[0]*(1.0 - cq2_a*cq2_a)**0.5
-    x1 = cq2*w_0 + sq2*w_1 + w_0
-    x2 = cq2*w_1 - sq2*w_0 + w_1
-    q2 = sigma[0]*((math.acos(min(max(x0, -1.0), 1.0))) if (abs(x0) <= 1.0 + (1e-10)) else (math.nan))
-    rq1 = (x1*x1 + x2*x2)**0.5
-    cq1_0 = (((x1)/(rq1)) if (rq1 != 0.0) else (1.0))
-    sq1_0 = (((x2)/(rq1)) if (rq1 != 0.0) else (0.0))
+    sq2 = sigma[0]*((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+    x0 = cq2*w_0 + sq2*w_1 + w_0
+    x1 = cq2*w_1 - sq2*w_0 + w_1
+    q2 = sigma[0]*math.acos(cq2_a)
+    rq1 = (x0*x0 + x1*x1)**0.5
+    cq1_0 = (((x0)/(rq1)) if (rq1 != 0.0) else (1.0))
+    sq1_0 = (((x1)/(rq1)) if (rq1 != 0.0) else (0.0))
     cq1 = cq1_0
-    x3 = cq1*cq2
-    x4 = cq1*sq2
+    x2 = cq1*cq2
+    x3 = cq1*sq2
     sq1 = sq1_0
-    x5 = cq2*sq1
-    x6 = sq1*sq2
+    x4 = cq2*sq1
+    x5 = sq1*sq2
     q1 = math.atan2(sq1, cq1)
-    R_0 = T[0]*x3 - T[0]*x6 + T[3]*x4 + T[3]*x5
-    R_1 = T[1]*x3 - T[1]*x6 + T[4]*x4 + T[4]*x5
-    R_2 = cq1*cq2*T[3] - T[0]*x4 - T[0]*x5 - T[3]*x6
-    x7 = -R_1 + R_2
-    R_3 = cq1*cq2*T[4] - T[1]*x4 - T[1]*x5 - T[4]*x6
-    x8 = R_0 + R_3
-    rq3 = (x7*x7 + x8*x8)**0.5
-    cq3_0 = (((x8)/(rq3)) if (rq3 != 0.0) else (1.0))
-    sq3_0 = (((x7)/(rq3)) if (rq3 != 0.0) else (0.0))
-    cq3 = cq3_0
-    sq3 = sq3_0
-    q3 = math.atan2(sq3, cq3)
+    R_0 = T[0]*x2 - T[0]*x5 + T[3]*x3 + T[3]*x4
+    R_1 = T[1]*x2 - T[1]*x5 + T[4]*x3 + T[4]*x4
+    R_2 = cq1*cq2*T[3] - T[0]*x3 - T[0]*x4 - T[3]*x5
+    R_3 = cq1*cq2*T[4] - T[1]*x3 - T[1]*x4 - T[4]*x5
+    q3 = math.atan2(-R_1 + R_2, R_0 + R_3)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

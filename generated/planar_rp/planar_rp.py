@@ -3,8 +3,8 @@
 #   (sha256 b7019012ab9fb2595fccd9a61bbe8f314a92cc37996264fc22001534e6b26713); planar, ETS, 2 joints RP, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 5 operations (1 cos, 1 sin)
-#   ikine: 22 operations (1 atan2, 2 div_or, 1 sqrt_clamped, 1 wrap_angle)
-#   ikine_config: 22 operations (1 atan2, 2 div_or, 1 sqrt_clamped, 1 wrap_angle)
+#   ikine: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
+#   ikine_config: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
 # Checked by `kingen planar_rp.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -92,13 +92,7 @@ def ikine(p):
     x0 = p[0]*p[0]
     x1 = p[1]*p[1]
     q2 = 0.5*((math.sqrt(max(4.0*x0 + 4.0*x1, 0.0))) if (4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) else (math.nan))
-    x2 = q2*q2
-    rq1 = (x0*x2 + x1*x2)**0.5
-    cq1_0 = (((p[0]*q2)/(rq1)) if (rq1 != 0.0) else (1.0))
-    sq1_0 = (((p[1]*q2)/(rq1)) if (rq1 != 0.0) else (0.0))
-    cq1 = cq1_0
-    sq1 = sq1_0
-    q1 = math.atan2(sq1, cq1)
+    q1 = math.atan2(p[1]*q2, p[0]*q2)
     q = [
         [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2],
     ]
@@ -112,19 +106,13 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 2)
-    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    valid = numpy.isfinite(targets).all(axis=1)
     p = targets.T
     with numpy.errstate(all="ignore"):
         x0 = p[0]*p[0]
         x1 = p[1]*p[1]
         q2 = 0.5*numpy.where(4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10), numpy.sqrt(numpy.maximum(4.0*x0 + 4.0*x1, 0.0)), numpy.nan)
-        x2 = q2*q2
-        rq1 = (x0*x2 + x1*x2)**0.5
-        cq1_0 = numpy.where(rq1 != 0.0, (p[0]*q2)/(rq1), 1.0)
-        sq1_0 = numpy.where(rq1 != 0.0, (p[1]*q2)/(rq1), 0.0)
-        cq1 = cq1_0
-        sq1 = sq1_0
-        q1 = numpy.arctan2(sq1, cq1)
+        q1 = numpy.arctan2(p[1]*q2, p[0]*q2)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
         out[:, 0, 0] = numpy.where(q1 > 3.141592653589793, q1 - 6.283185307179586, numpy.where(q1 <= -3.141592653589793, q1 + 6.283185307179586, q1))
         out[:, 0, 1] = q2
@@ -145,12 +133,6 @@ def ikine_config(p, config):
     x0 = p[0]*p[0]
     x1 = p[1]*p[1]
     q2 = 0.5*((math.sqrt(max(4.0*x0 + 4.0*x1, 0.0))) if (4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) else (math.nan))
-    x2 = q2*q2
-    rq1 = (x0*x2 + x1*x2)**0.5
-    cq1_0 = (((p[0]*q2)/(rq1)) if (rq1 != 0.0) else (1.0))
-    sq1_0 = (((p[1]*q2)/(rq1)) if (rq1 != 0.0) else (0.0))
-    cq1 = cq1_0
-    sq1 = sq1_0
-    q1 = math.atan2(sq1, cq1)
+    q1 = math.atan2(p[1]*q2, p[0]*q2)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

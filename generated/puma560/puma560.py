@@ -3,8 +3,8 @@
 #   (sha256 c65c71c90e990700afe1f2be246662eaec3832089e9ddc3c7e78ad36073c9a06); spatial, standard DH, 6 joints RRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 88 operations (6 cos, 6 sin)
-#   ikine: 646 operations (3 acos_clamped, 17 atan2, 3 clamp_unit, 34 div_or, 30 wrap_angle)
-#   ikine_config: 206 operations (1 Abs, 2 acos_clamped, 5 atan2, 2 clamp_unit, 10 div_or, 6 wrap_angle)
+#   ikine: 629 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 34 wrap_angle)
+#   ikine_config: 202 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 6 wrap_angle)
 # Checked by `kingen puma560.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -157,276 +157,245 @@ def ikine(T):
     x0 = T[3]*T[3]
     x1 = T[7]*T[7]
     x2 = (1.0*x0 + 1.0*x1)**0.5
-    x3 = 0.15/(x2 + 1e-300)
-    x4 = -1.0*T[7]
-    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
-    x6 = 1.0*T[3]
-    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
-    x8 = ((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
-    x9 = math.atan2(x6, x4)
-    x10 = 2.6787076895038266*x0
-    x11 = 2.6787076895038266*x1
-    x12 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
-    x13 = -0.4318*T[11]
-    x14 = 0.4318*T[11]
-    x15 = 0.4318*T[3]
-    x16 = 0.4318*T[7]
-    x17 = 0.0203*T[11]
-    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
-    x18 = cq1_a*x5
-    x19 = (1.0 - cq1_a*cq1_a)**0.5
-    x20 = x19*x7
-    x21 = cq1_a*x7
-    x22 = x19*x5
-    cq1_p = x18 - x20
-    x23 = cq1_p*T[3]
-    x24 = cq1_p*x15
-    x25 = cq1_p*T[0]
-    x26 = cq1_p*T[2]
-    sq1_p = x21 + x22
-    x27 = T[7]*sq1_p
-    x28 = -cq1_p*cq1_p*x10 - sq1_p*sq1_p*x11 - x12 - 5.357415379007653*x23*x27
-    x29 = ((math.acos(min(max(x28, -1.0), 1.0))) if (abs(x28) <= 1.0 + (1e-10)) else (math.nan))
-    x30 = sq1_p*x16
-    x31 = x24 + x30
-    x32 = T[4]*sq1_p
-    x33 = T[6]*sq1_p
-    q1_p = x8 + x9
-    x34 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
-    cq3_a_p = ((min(max(x28, -1.0), 1.0)) if (abs(x28) <= 1.0 + (1e-10)) else (math.nan))
-    x35 = (1.0 - cq3_a_p*cq3_a_p)**0.5
-    x36 = 0.9988967406110469*x35
-    x37 = 0.04696063880130679*cq3_a_p
-    x38 = 0.9988967406110469*cq3_a_p
-    x39 = 0.04696063880130679*x35
-    cq3_pp = -x36 - x37
-    x40 = 0.0203*cq3_pp
-    sq3_pp = x38 - x39
-    x41 = 0.0203*sq3_pp
-    x42 = 0.0203*cq3_pp*T[11] - cq3_pp*x24 - cq3_pp*x30 - sq3_pp*x14 - x13 - x23*x41 - x27*x41
-    x43 = cq3_pp*x14 + sq3_pp*x17 - sq3_pp*x24 - sq3_pp*x30 + x23*x40 + x27*x40 + x31
-    q3_pp = x29 + 1.6177742431429798
-    x44 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
-    rq2_pp = (x42*x42 + x43*x43)**0.5
-    cq2_0_pp = (((x43)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
-    sq2_0_pp = (((x42)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
+    x3 = -1.0*T[7]
+    x4 = (((x3)/(x2)) if (x2 != 0.0) else (1.0))
+    x5 = 1.0*T[3]
+    x6 = (((x5)/(x2)) if (x2 != 0.0) else (0.0))
+    x7 = math.atan2(x5, x3)
+    x8 = 2.6787076895038266*x0
+    x9 = 2.6787076895038266*x1
+    x10 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
+    x11 = -0.4318*T[11]
+    x12 = 0.4318*T[11]
+    x13 = 0.4318*T[3]
+    x14 = 0.4318*T[7]
+    x15 = 0.0203*T[11]
+    cq1_a = ((((-1.0) if (0.15/(x2 + 1e-300) < -1.0) else (((1.0) if (0.15/(x2 + 1e-300) > 1.0) else (0.15/(x2 + 1e-300)))))) if (abs(0.15/(x2 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
+    x16 = cq1_a*x4
+    x17 = ((1.0 - cq1_a)*(cq1_a + 1.0))**0.5
+    x18 = x17*x6
+    x19 = cq1_a*x6
+    x20 = x17*x4
+    x21 = math.acos(cq1_a)
+    cq1_p = x16 - x18
+    x22 = cq1_p*T[3]
+    x23 = cq1_p*x13
+    x24 = cq1_p*T[0]
+    x25 = cq1_p*T[2]
+    sq1_p = x19 + x20
+    x26 = T[7]*sq1_p
+    x27 = sq1_p*x14
+    x28 = x23 + x27
+    x29 = T[4]*sq1_p
+    x30 = T[6]*sq1_p
+    q1_p = x21 + x7
+    x31 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    cq3_a_p = ((((-1.0) if (-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x22*x26 < -1.0) else (((1.0) if (-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x22*x26 > 1.0) else (-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x22*x26))))) if (abs(-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x22*x26) <= 1.0 + (1e-10)) else (math.nan))
+    x32 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+    x33 = 0.9988967406110469*x32
+    x34 = 0.04696063880130679*cq3_a_p
+    x35 = 0.9988967406110469*cq3_a_p
+    x36 = 0.04696063880130679*x32
+    x37 = math.acos(cq3_a_p)
+    cq3_pp = -x33 - x34
+    x38 = 0.0203*cq3_pp
+    sq3_pp = x35 - x36
+    x39 = 0.0203*sq3_pp
+    x40 = 0.0203*cq3_pp*T[11] - cq3_pp*x23 - cq3_pp*x27 - sq3_pp*x12 - x11 - x22*x39 - x26*x39
+    x41 = cq3_pp*x12 + sq3_pp*x15 - sq3_pp*x23 - sq3_pp*x27 + x22*x38 + x26*x38 + x28
+    q3_pp = x37 + 1.6177742431429798
+    x42 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
+    rq2_pp = (x40*x40 + x41*x41)**0.5
+    cq2_0_pp = (((x41)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
+    sq2_0_pp = (((x40)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
     cq2_pp = cq2_0_pp
-    x45 = cq2_pp*sq3_pp
-    x46 = cq2_pp*cq3_pp
+    x43 = cq2_pp*sq3_pp
+    x44 = cq2_pp*cq3_pp
     sq2_pp = sq2_0_pp
-    x47 = cq3_pp*sq2_pp
-    x48 = sq2_pp*sq3_pp
+    x45 = cq3_pp*sq2_pp
+    x46 = sq2_pp*sq3_pp
     q2_pp = math.atan2(sq2_pp, cq2_pp)
-    x49 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
-    R_0_pp = T[8]*x45 + T[8]*x47 + x25*x46 - x25*x48 + x32*x46 - x32*x48
-    R_2_pp = T[10]*x45 + T[10]*x47 + x26*x46 - x26*x48 + x33*x46 - x33*x48
+    x47 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
+    R_0_pp = T[8]*x43 + T[8]*x45 + x24*x44 - x24*x46 + x29*x44 - x29*x46
+    R_2_pp = T[10]*x43 + T[10]*x45 + x25*x44 - x25*x46 + x30*x44 - x30*x46
     R_3_p = cq1_p*T[4] - T[0]*sq1_p
     R_5_p = cq1_p*T[6] - T[2]*sq1_p
-    x50 = R_5_p*R_5_p
-    R_6_pp = cq2_pp*cq3_pp*T[8] - T[8]*x48 - x25*x45 - x25*x47 - x32*x45 - x32*x47
-    R_8_pp = cq2_pp*cq3_pp*T[10] - T[10]*x48 - x26*x45 - x26*x47 - x33*x45 - x33*x47
-    x51 = R_8_pp*R_8_pp
-    rq4_pp = (R_2_pp*R_2_pp + x50)**0.5
+    x48 = R_5_p*R_5_p
+    R_6_pp = cq2_pp*cq3_pp*T[8] - T[8]*x46 - x24*x43 - x24*x45 - x29*x43 - x29*x45
+    R_8_pp = cq2_pp*cq3_pp*T[10] - T[10]*x46 - x25*x43 - x25*x45 - x30*x43 - x30*x45
+    x49 = R_8_pp*R_8_pp
+    rq4_pp = (R_2_pp*R_2_pp + x48)**0.5
     cq4_0_pp = (((R_2_pp)/(rq4_pp)) if (rq4_pp != 0.0) else (1.0))
     sq4_0_pp = (((R_5_p)/(rq4_pp)) if (rq4_pp != 0.0) else (0.0))
     cq4_ppp = -cq4_0_pp
     sq4_ppp = -sq4_0_pp
-    x52 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
-    x53 = -R_0_pp*sq4_ppp + R_3_p*cq4_ppp
+    x50 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
     q4_ppp = math.atan2(sq4_ppp, cq4_ppp)
-    x54 = ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp))))
-    rq5_ppp = (x51 + x52*x52)**0.5
+    x51 = ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp))))
+    rq5_ppp = (x49 + x50*x50)**0.5
     cq5_0_ppp = (((R_8_pp)/(rq5_ppp)) if (rq5_ppp != 0.0) else (1.0))
-    sq5_0_ppp = (((x52)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
+    sq5_0_ppp = (((x50)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
     cq5_ppp = cq5_0_ppp
     sq5_ppp = sq5_0_ppp
-    x55 = R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp
     q5_ppp = math.atan2(sq5_ppp, cq5_ppp)
-    x56 = ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp))))
-    rq6_ppp = (x53*x53 + x55*x55)**0.5
-    cq6_0_ppp = (((x55)/(rq6_ppp)) if (rq6_ppp != 0.0) else (1.0))
-    sq6_0_ppp = (((x53)/(rq6_ppp)) if (rq6_ppp != 0.0) else (0.0))
-    cq6_ppp = cq6_0_ppp
-    sq6_ppp = sq6_0_ppp
-    q6_ppp = math.atan2(sq6_ppp, cq6_ppp)
-    x57 = ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))
-    cq1_m = x18 + x20
-    x58 = cq1_m*T[3]
-    x59 = cq1_m*x15
-    x60 = cq1_m*T[0]
-    x61 = cq1_m*T[2]
-    sq1_m = x21 - x22
-    x62 = T[7]*sq1_m
-    x63 = -cq1_m*cq1_m*x10 - sq1_m*sq1_m*x11 - x12 - 5.357415379007653*x58*x62
-    x64 = ((math.acos(min(max(x63, -1.0), 1.0))) if (abs(x63) <= 1.0 + (1e-10)) else (math.nan))
-    x65 = sq1_m*x16
-    x66 = x59 + x65
-    x67 = T[4]*sq1_m
-    x68 = T[6]*sq1_m
-    q1_m = -x8 + x9
-    x69 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    cq3_a_m = ((min(max(x63, -1.0), 1.0)) if (abs(x63) <= 1.0 + (1e-10)) else (math.nan))
-    x70 = (1.0 - cq3_a_m*cq3_a_m)**0.5
-    x71 = 0.9988967406110469*x70
-    x72 = 0.04696063880130679*cq3_a_m
-    x73 = 0.9988967406110469*cq3_a_m
-    x74 = 0.04696063880130679*x70
-    cq3_mp = -x71 - x72
-    x75 = 0.0203*cq3_mp
-    sq3_mp = x73 - x74
-    x76 = 0.0203*sq3_mp
-    x77 = 0.0203*cq3_mp*T[11] - cq3_mp*x59 - cq3_mp*x65 - sq3_mp*x14 - x13 - x58*x76 - x62*x76
-    x78 = cq3_mp*x14 + sq3_mp*x17 - sq3_mp*x59 - sq3_mp*x65 + x58*x75 + x62*x75 + x66
-    q3_mp = x64 + 1.6177742431429798
-    x79 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
-    rq2_mp = (x77*x77 + x78*x78)**0.5
-    cq2_0_mp = (((x78)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
-    sq2_0_mp = (((x77)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
+    x52 = ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp))))
+    q6_ppp = math.atan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp)
+    x53 = ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))
+    cq1_m = x16 + x18
+    x54 = cq1_m*T[3]
+    x55 = cq1_m*x13
+    x56 = cq1_m*T[0]
+    x57 = cq1_m*T[2]
+    sq1_m = x19 - x20
+    x58 = T[7]*sq1_m
+    x59 = sq1_m*x14
+    x60 = x55 + x59
+    x61 = T[4]*sq1_m
+    x62 = T[6]*sq1_m
+    q1_m = -x21 + x7
+    x63 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58 > 1.0) else (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58))))) if (abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58) <= 1.0 + (1e-10)) else (math.nan))
+    x64 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+    x65 = 0.9988967406110469*x64
+    x66 = 0.04696063880130679*cq3_a_m
+    x67 = 0.9988967406110469*cq3_a_m
+    x68 = 0.04696063880130679*x64
+    x69 = math.acos(cq3_a_m)
+    cq3_mp = -x65 - x66
+    x70 = 0.0203*cq3_mp
+    sq3_mp = x67 - x68
+    x71 = 0.0203*sq3_mp
+    x72 = 0.0203*cq3_mp*T[11] - cq3_mp*x55 - cq3_mp*x59 - sq3_mp*x12 - x11 - x54*x71 - x58*x71
+    x73 = cq3_mp*x12 + sq3_mp*x15 - sq3_mp*x55 - sq3_mp*x59 + x54*x70 + x58*x70 + x60
+    q3_mp = x69 + 1.6177742431429798
+    x74 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
+    rq2_mp = (x72*x72 + x73*x73)**0.5
+    cq2_0_mp = (((x73)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
+    sq2_0_mp = (((x72)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
     cq2_mp = cq2_0_mp
-    x80 = cq2_mp*sq3_mp
-    x81 = cq2_mp*cq3_mp
+    x75 = cq2_mp*sq3_mp
+    x76 = cq2_mp*cq3_mp
     sq2_mp = sq2_0_mp
-    x82 = cq3_mp*sq2_mp
-    x83 = sq2_mp*sq3_mp
+    x77 = cq3_mp*sq2_mp
+    x78 = sq2_mp*sq3_mp
     q2_mp = math.atan2(sq2_mp, cq2_mp)
-    x84 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
-    R_0_mp = T[8]*x80 + T[8]*x82 + x60*x81 - x60*x83 + x67*x81 - x67*x83
-    R_2_mp = T[10]*x80 + T[10]*x82 + x61*x81 - x61*x83 + x68*x81 - x68*x83
+    x79 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
+    R_0_mp = T[8]*x75 + T[8]*x77 + x56*x76 - x56*x78 + x61*x76 - x61*x78
+    R_2_mp = T[10]*x75 + T[10]*x77 + x57*x76 - x57*x78 + x62*x76 - x62*x78
     R_3_m = cq1_m*T[4] - T[0]*sq1_m
     R_5_m = cq1_m*T[6] - T[2]*sq1_m
-    x85 = R_5_m*R_5_m
-    R_6_mp = cq2_mp*cq3_mp*T[8] - T[8]*x83 - x60*x80 - x60*x82 - x67*x80 - x67*x82
-    R_8_mp = cq2_mp*cq3_mp*T[10] - T[10]*x83 - x61*x80 - x61*x82 - x68*x80 - x68*x82
-    x86 = R_8_mp*R_8_mp
-    rq4_mp = (R_2_mp*R_2_mp + x85)**0.5
+    x80 = R_5_m*R_5_m
+    R_6_mp = cq2_mp*cq3_mp*T[8] - T[8]*x78 - x56*x75 - x56*x77 - x61*x75 - x61*x77
+    R_8_mp = cq2_mp*cq3_mp*T[10] - T[10]*x78 - x57*x75 - x57*x77 - x62*x75 - x62*x77
+    x81 = R_8_mp*R_8_mp
+    rq4_mp = (R_2_mp*R_2_mp + x80)**0.5
     cq4_0_mp = (((R_2_mp)/(rq4_mp)) if (rq4_mp != 0.0) else (1.0))
     sq4_0_mp = (((R_5_m)/(rq4_mp)) if (rq4_mp != 0.0) else (0.0))
     cq4_mpp = -cq4_0_mp
     sq4_mpp = -sq4_0_mp
-    x87 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
-    x88 = -R_0_mp*sq4_mpp + R_3_m*cq4_mpp
+    x82 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
     q4_mpp = math.atan2(sq4_mpp, cq4_mpp)
-    x89 = ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp))))
-    rq5_mpp = (x86 + x87*x87)**0.5
+    x83 = ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp))))
+    rq5_mpp = (x81 + x82*x82)**0.5
     cq5_0_mpp = (((R_8_mp)/(rq5_mpp)) if (rq5_mpp != 0.0) else (1.0))
-    sq5_0_mpp = (((x87)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
+    sq5_0_mpp = (((x82)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
     cq5_mpp = cq5_0_mpp
     sq5_mpp = sq5_0_mpp
-    x90 = R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp
     q5_mpp = math.atan2(sq5_mpp, cq5_mpp)
-    x91 = ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp))))
-    rq6_mpp = (x88*x88 + x90*x90)**0.5
-    cq6_0_mpp = (((x90)/(rq6_mpp)) if (rq6_mpp != 0.0) else (1.0))
-    sq6_0_mpp = (((x88)/(rq6_mpp)) if (rq6_mpp != 0.0) else (0.0))
-    cq6_mpp = cq6_0_mpp
-    sq6_mpp = sq6_0_mpp
-    q6_mpp = math.atan2(sq6_mpp, cq6_mpp)
-    x92 = ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))
-    cq3_pm = x36 - x37
-    x93 = 0.0203*cq3_pm
-    sq3_pm = x38 + x39
-    x94 = 0.0203*sq3_pm
-    x95 = 0.0203*cq3_pm*T[11] - cq3_pm*x24 - cq3_pm*x30 - sq3_pm*x14 - x13 - x23*x94 - x27*x94
-    x96 = cq3_pm*x14 + sq3_pm*x17 - sq3_pm*x24 - sq3_pm*x30 + x23*x93 + x27*x93 + x31
-    q3_pm = 1.6177742431429798 - x29
-    x97 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
-    rq2_pm = (x95*x95 + x96*x96)**0.5
-    cq2_0_pm = (((x96)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
-    sq2_0_pm = (((x95)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
+    x84 = ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp))))
+    q6_mpp = math.atan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp)
+    x85 = ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))
+    cq3_pm = x33 - x34
+    x86 = 0.0203*cq3_pm
+    sq3_pm = x35 + x36
+    x87 = 0.0203*sq3_pm
+    x88 = 0.0203*cq3_pm*T[11] - cq3_pm*x23 - cq3_pm*x27 - sq3_pm*x12 - x11 - x22*x87 - x26*x87
+    x89 = cq3_pm*x12 + sq3_pm*x15 - sq3_pm*x23 - sq3_pm*x27 + x22*x86 + x26*x86 + x28
+    q3_pm = 1.6177742431429798 - x37
+    x90 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
+    rq2_pm = (x88*x88 + x89*x89)**0.5
+    cq2_0_pm = (((x89)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
+    sq2_0_pm = (((x88)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
     cq2_pm = cq2_0_pm
-    x98 = cq2_pm*sq3_pm
-    x99 = cq2_pm*cq3_pm
+    x91 = cq2_pm*sq3_pm
+    x92 = cq2_pm*cq3_pm
     sq2_pm = sq2_0_pm
-    x100 = cq3_pm*sq2_pm
-    x101 = sq2_pm*sq3_pm
+    x93 = cq3_pm*sq2_pm
+    x94 = sq2_pm*sq3_pm
     q2_pm = math.atan2(sq2_pm, cq2_pm)
-    x102 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
-    R_0_pm = T[8]*x100 + T[8]*x98 - x101*x25 - x101*x32 + x25*x99 + x32*x99
-    R_2_pm = T[10]*x100 + T[10]*x98 - x101*x26 - x101*x33 + x26*x99 + x33*x99
-    R_6_pm = cq2_pm*cq3_pm*T[8] - T[8]*x101 - x100*x25 - x100*x32 - x25*x98 - x32*x98
-    R_8_pm = cq2_pm*cq3_pm*T[10] - T[10]*x101 - x100*x26 - x100*x33 - x26*x98 - x33*x98
-    x103 = R_8_pm*R_8_pm
-    rq4_pm = (R_2_pm*R_2_pm + x50)**0.5
+    x95 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
+    R_0_pm = T[8]*x91 + T[8]*x93 + x24*x92 - x24*x94 + x29*x92 - x29*x94
+    R_2_pm = T[10]*x91 + T[10]*x93 + x25*x92 - x25*x94 + x30*x92 - x30*x94
+    R_6_pm = cq2_pm*cq3_pm*T[8] - T[8]*x94 - x24*x91 - x24*x93 - x29*x91 - x29*x93
+    R_8_pm = cq2_pm*cq3_pm*T[10] - T[10]*x94 - x25*x91 - x25*x93 - x30*x91 - x30*x93
+    x96 = R_8_pm*R_8_pm
+    rq4_pm = (R_2_pm*R_2_pm + x48)**0.5
     cq4_0_pm = (((R_2_pm)/(rq4_pm)) if (rq4_pm != 0.0) else (1.0))
     sq4_0_pm = (((R_5_p)/(rq4_pm)) if (rq4_pm != 0.0) else (0.0))
     cq4_pmp = -cq4_0_pm
     sq4_pmp = -sq4_0_pm
-    x104 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
-    x105 = -R_0_pm*sq4_pmp + R_3_p*cq4_pmp
+    x97 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
     q4_pmp = math.atan2(sq4_pmp, cq4_pmp)
-    x106 = ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp))))
-    rq5_pmp = (x103 + x104*x104)**0.5
+    x98 = ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp))))
+    rq5_pmp = (x96 + x97*x97)**0.5
     cq5_0_pmp = (((R_8_pm)/(rq5_pmp)) if (rq5_pmp != 0.0) else (1.0))
-    sq5_0_pmp = (((x104)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
+    sq5_0_pmp = (((x97)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
     cq5_pmp = cq5_0_pmp
     sq5_pmp = sq5_0_pmp
-    x107 = R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp
     q5_pmp = math.atan2(sq5_pmp, cq5_pmp)
-    x108 = ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp))))
-    rq6_pmp = (x105*x105 + x107*x107)**0.5
-    cq6_0_pmp = (((x107)/(rq6_pmp)) if (rq6_pmp != 0.0) else (1.0))
-    sq6_0_pmp = (((x105)/(rq6_pmp)) if (rq6_pmp != 0.0) else (0.0))
-    cq6_pmp = cq6_0_pmp
-    sq6_pmp = sq6_0_pmp
-    q6_pmp = math.atan2(sq6_pmp, cq6_pmp)
-    x109 = ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))
-    cq3_mm = x71 - x72
-    x110 = 0.0203*cq3_mm
-    sq3_mm = x73 + x74
-    x111 = 0.0203*sq3_mm
-    x112 = 0.0203*cq3_mm*T[11] - cq3_mm*x59 - cq3_mm*x65 - sq3_mm*x14 - x111*x58 - x111*x62 - x13
-    x113 = cq3_mm*x14 + sq3_mm*x17 - sq3_mm*x59 - sq3_mm*x65 + x110*x58 + x110*x62 + x66
-    q3_mm = 1.6177742431429798 - x64
-    x114 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
-    rq2_mm = (x112*x112 + x113*x113)**0.5
-    cq2_0_mm = (((x113)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
-    sq2_0_mm = (((x112)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
+    x99 = ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp))))
+    q6_pmp = math.atan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp)
+    x100 = ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))
+    cq3_mm = x65 - x66
+    x101 = 0.0203*cq3_mm
+    sq3_mm = x67 + x68
+    x102 = 0.0203*sq3_mm
+    x103 = 0.0203*cq3_mm*T[11] - cq3_mm*x55 - cq3_mm*x59 - sq3_mm*x12 - x102*x54 - x102*x58 - x11
+    x104 = cq3_mm*x12 + sq3_mm*x15 - sq3_mm*x55 - sq3_mm*x59 + x101*x54 + x101*x58 + x60
+    q3_mm = 1.6177742431429798 - x69
+    x105 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
+    rq2_mm = (x103*x103 + x104*x104)**0.5
+    cq2_0_mm = (((x104)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
+    sq2_0_mm = (((x103)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
     cq2_mm = cq2_0_mm
-    x115 = cq2_mm*sq3_mm
-    x116 = cq2_mm*cq3_mm
+    x106 = cq2_mm*sq3_mm
+    x107 = cq2_mm*cq3_mm
     sq2_mm = sq2_0_mm
-    x117 = cq3_mm*sq2_mm
-    x118 = sq2_mm*sq3_mm
+    x108 = cq3_mm*sq2_mm
+    x109 = sq2_mm*sq3_mm
     q2_mm = math.atan2(sq2_mm, cq2_mm)
-    x119 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
-    R_0_mm = T[8]*x115 + T[8]*x117 + x116*x60 + x116*x67 - x118*x60 - x118*x67
-    R_2_mm = T[10]*x115 + T[10]*x117 + x116*x61 + x116*x68 - x118*x61 - x118*x68
-    R_6_mm = cq2_mm*cq3_mm*T[8] - T[8]*x118 - x115*x60 - x115*x67 - x117*x60 - x117*x67
-    R_8_mm = cq2_mm*cq3_mm*T[10] - T[10]*x118 - x115*x61 - x115*x68 - x117*x61 - x117*x68
-    x120 = R_8_mm*R_8_mm
-    rq4_mm = (R_2_mm*R_2_mm + x85)**0.5
+    x110 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
+    R_0_mm = T[8]*x106 + T[8]*x108 + x107*x56 + x107*x61 - x109*x56 - x109*x61
+    R_2_mm = T[10]*x106 + T[10]*x108 + x107*x57 + x107*x62 - x109*x57 - x109*x62
+    R_6_mm = cq2_mm*cq3_mm*T[8] - T[8]*x109 - x106*x56 - x106*x61 - x108*x56 - x108*x61
+    R_8_mm = cq2_mm*cq3_mm*T[10] - T[10]*x109 - x106*x57 - x106*x62 - x108*x57 - x108*x62
+    x111 = R_8_mm*R_8_mm
+    rq4_mm = (R_2_mm*R_2_mm + x80)**0.5
     cq4_0_mm = (((R_2_mm)/(rq4_mm)) if (rq4_mm != 0.0) else (1.0))
     sq4_0_mm = (((R_5_m)/(rq4_mm)) if (rq4_mm != 0.0) else (0.0))
     cq4_mmp = -cq4_0_mm
     sq4_mmp = -sq4_0_mm
-    x121 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
-    x122 = -R_0_mm*sq4_mmp + R_3_m*cq4_mmp
+    x112 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
     q4_mmp = math.atan2(sq4_mmp, cq4_mmp)
-    x123 = ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp))))
-    rq5_mmp = (x120 + x121*x121)**0.5
+    x113 = ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp))))
+    rq5_mmp = (x111 + x112*x112)**0.5
     cq5_0_mmp = (((R_8_mm)/(rq5_mmp)) if (rq5_mmp != 0.0) else (1.0))
-    sq5_0_mmp = (((x121)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
+    sq5_0_mmp = (((x112)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
     cq5_mmp = cq5_0_mmp
     sq5_mmp = sq5_0_mmp
-    x124 = R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp
     q5_mmp = math.atan2(sq5_mmp, cq5_mmp)
-    x125 = ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp))))
-    rq6_mmp = (x122*x122 + x124*x124)**0.5
-    cq6_0_mmp = (((x124)/(rq6_mmp)) if (rq6_mmp != 0.0) else (1.0))
-    sq6_0_mmp = (((x122)/(rq6_mmp)) if (rq6_mmp != 0.0) else (0.0))
-    cq6_mmp = cq6_0_mmp
-    sq6_mmp = sq6_0_mmp
-    q6_mmp = math.atan2(sq6_mmp, cq6_mmp)
-    x126 = ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))
+    x114 = ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp))))
+    q6_mmp = math.atan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp)
+    x115 = ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))
     q = [
-        [x69, x84, x79, ((x89 + 3.141592653589793 - 6.283185307179586) if (x89 + 3.141592653589793 > 3.141592653589793) else (((x89 + 3.141592653589793 + 6.283185307179586) if (x89 + 3.141592653589793 <= -3.141592653589793) else (x89 + 3.141592653589793)))), -x91, ((x92 + 3.141592653589793 - 6.283185307179586) if (x92 + 3.141592653589793 > 3.141592653589793) else (((x92 + 3.141592653589793 + 6.283185307179586) if (x92 + 3.141592653589793 <= -3.141592653589793) else (x92 + 3.141592653589793))))],
-        [x34, x102, x97, ((x106 + 3.141592653589793 - 6.283185307179586) if (x106 + 3.141592653589793 > 3.141592653589793) else (((x106 + 3.141592653589793 + 6.283185307179586) if (x106 + 3.141592653589793 <= -3.141592653589793) else (x106 + 3.141592653589793)))), -x108, ((x109 + 3.141592653589793 - 6.283185307179586) if (x109 + 3.141592653589793 > 3.141592653589793) else (((x109 + 3.141592653589793 + 6.283185307179586) if (x109 + 3.141592653589793 <= -3.141592653589793) else (x109 + 3.141592653589793))))],
-        [x69, x119, x114, ((x123 + 3.141592653589793 - 6.283185307179586) if (x123 + 3.141592653589793 > 3.141592653589793) else (((x123 + 3.141592653589793 + 6.283185307179586) if (x123 + 3.141592653589793 <= -3.141592653589793) else (x123 + 3.141592653589793)))), -x125, ((x126 + 3.141592653589793 - 6.283185307179586) if (x126 + 3.141592653589793 > 3.141592653589793) else (((x126 + 3.141592653589793 + 6.283185307179586) if (x126 + 3.141592653589793 <= -3.141592653589793) else (x126 + 3.141592653589793))))],
-        [x34, x49, x44, ((x54 + 3.141592653589793 - 6.283185307179586) if (x54 + 3.141592653589793 > 3.141592653589793) else (((x54 + 3.141592653589793 + 6.283185307179586) if (x54 + 3.141592653589793 <= -3.141592653589793) else (x54 + 3.141592653589793)))), -x56, ((x57 + 3.141592653589793 - 6.283185307179586) if (x57 + 3.141592653589793 > 3.141592653589793) else (((x57 + 3.141592653589793 + 6.283185307179586) if (x57 + 3.141592653589793 <= -3.141592653589793) else (x57 + 3.141592653589793))))],
-        [x69, x84, x79, x89, x91, x92],
-        [x34, x102, x97, x106, x108, x109],
-        [x69, x119, x114, x123, x125, x126],
-        [x34, x49, x44, x54, x56, x57],
+        [x63, x79, x74, ((x83 + 3.141592653589793 - 6.283185307179586) if (x83 + 3.141592653589793 > 3.141592653589793) else (((x83 + 3.141592653589793 + 6.283185307179586) if (x83 + 3.141592653589793 <= -3.141592653589793) else (x83 + 3.141592653589793)))), ((-x84 - 6.283185307179586) if (-x84 > 3.141592653589793) else (((-x84 + 6.283185307179586) if (-x84 <= -3.141592653589793) else (-x84)))), ((x85 + 3.141592653589793 - 6.283185307179586) if (x85 + 3.141592653589793 > 3.141592653589793) else (((x85 + 3.141592653589793 + 6.283185307179586) if (x85 + 3.141592653589793 <= -3.141592653589793) else (x85 + 3.141592653589793))))],
+        [x31, x95, x90, ((x98 + 3.141592653589793 - 6.283185307179586) if (x98 + 3.141592653589793 > 3.141592653589793) else (((x98 + 3.141592653589793 + 6.283185307179586) if (x98 + 3.141592653589793 <= -3.141592653589793) else (x98 + 3.141592653589793)))), ((-x99 - 6.283185307179586) if (-x99 > 3.141592653589793) else (((-x99 + 6.283185307179586) if (-x99 <= -3.141592653589793) else (-x99)))), ((x100 + 3.141592653589793 - 6.283185307179586) if (x100 + 3.141592653589793 > 3.141592653589793) else (((x100 + 3.141592653589793 + 6.283185307179586) if (x100 + 3.141592653589793 <= -3.141592653589793) else (x100 + 3.141592653589793))))],
+        [x63, x110, x105, ((x113 + 3.141592653589793 - 6.283185307179586) if (x113 + 3.141592653589793 > 3.141592653589793) else (((x113 + 3.141592653589793 + 6.283185307179586) if (x113 + 3.141592653589793 <= -3.141592653589793) else (x113 + 3.141592653589793)))), ((-x114 - 6.283185307179586) if (-x114 > 3.141592653589793) else (((-x114 + 6.283185307179586) if (-x114 <= -3.141592653589793) else (-x114)))), ((x115 + 3.141592653589793 - 6.283185307179586) if (x115 + 3.141592653589793 > 3.141592653589793) else (((x115 + 3.141592653589793 + 6.283185307179586) if (x115 + 3.141592653589793 <= -3.141592653589793) else (x115 + 3.141592653589793))))],
+        [x31, x47, x42, ((x51 + 3.141592653589793 - 6.283185307179586) if (x51 + 3.141592653589793 > 3.141592653589793) else (((x51 + 3.141592653589793 + 6.283185307179586) if (x51 + 3.141592653589793 <= -3.141592653589793) else (x51 + 3.141592653589793)))), ((-x52 - 6.283185307179586) if (-x52 > 3.141592653589793) else (((-x52 + 6.283185307179586) if (-x52 <= -3.141592653589793) else (-x52)))), ((x53 + 3.141592653589793 - 6.283185307179586) if (x53 + 3.141592653589793 > 3.141592653589793) else (((x53 + 3.141592653589793 + 6.283185307179586) if (x53 + 3.141592653589793 <= -3.141592653589793) else (x53 + 3.141592653589793))))],
+        [x63, x79, x74, x83, x84, x85],
+        [x31, x95, x90, x98, x99, x100],
+        [x63, x110, x105, x113, x114, x115],
+        [x31, x47, x42, x51, x52, x53],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -438,322 +407,294 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
-    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    R = targets.reshape(-1, 4, 4)[:, :3, :3]
+    with numpy.errstate(all="ignore"):
+        ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(3)).max(axis=(1, 2))
+        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
     T = targets.T
     with numpy.errstate(all="ignore"):
         x0 = T[3]*T[3]
         x1 = T[7]*T[7]
         x2 = (1.0*x0 + 1.0*x1)**0.5
-        x3 = 0.15/(x2 + 1e-300)
-        x4 = -1.0*T[7]
-        x5 = numpy.where(x2 != 0.0, (x4)/(x2), 1.0)
-        x6 = 1.0*T[3]
-        x7 = numpy.where(x2 != 0.0, (x6)/(x2), 0.0)
-        x8 = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x3, -1.0), 1.0)), numpy.nan)
-        x9 = numpy.arctan2(x6, x4)
-        x10 = 2.6787076895038266*x0
-        x11 = 2.6787076895038266*x1
-        x12 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
-        x13 = -0.4318*T[11]
-        x14 = 0.4318*T[11]
-        x15 = 0.4318*T[3]
-        x16 = 0.4318*T[7]
-        x17 = 0.0203*T[11]
-        cq1_a = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x3, -1.0), 1.0), numpy.nan)
-        x18 = cq1_a*x5
-        x19 = (1.0 - cq1_a*cq1_a)**0.5
-        x20 = x19*x7
-        x21 = cq1_a*x7
-        x22 = x19*x5
-        cq1_p = x18 - x20
-        x23 = cq1_p*T[3]
-        x24 = cq1_p*x15
-        x25 = cq1_p*T[0]
-        x26 = cq1_p*T[2]
-        sq1_p = x21 + x22
-        x27 = T[7]*sq1_p
-        x28 = -cq1_p*cq1_p*x10 - sq1_p*sq1_p*x11 - x12 - 5.357415379007653*x23*x27
-        x29 = numpy.where(numpy.abs(x28) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x28, -1.0), 1.0)), numpy.nan)
-        x30 = sq1_p*x16
-        x31 = x24 + x30
-        x32 = T[4]*sq1_p
-        x33 = T[6]*sq1_p
-        q1_p = x8 + x9
-        x34 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
-        cq3_a_p = numpy.where(numpy.abs(x28) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x28, -1.0), 1.0), numpy.nan)
-        x35 = (1.0 - cq3_a_p*cq3_a_p)**0.5
-        x36 = 0.9988967406110469*x35
-        x37 = 0.04696063880130679*cq3_a_p
-        x38 = 0.9988967406110469*cq3_a_p
-        x39 = 0.04696063880130679*x35
-        cq3_pp = -x36 - x37
-        x40 = 0.0203*cq3_pp
-        sq3_pp = x38 - x39
-        x41 = 0.0203*sq3_pp
-        x42 = 0.0203*cq3_pp*T[11] - cq3_pp*x24 - cq3_pp*x30 - sq3_pp*x14 - x13 - x23*x41 - x27*x41
-        x43 = cq3_pp*x14 + sq3_pp*x17 - sq3_pp*x24 - sq3_pp*x30 + x23*x40 + x27*x40 + x31
-        q3_pp = x29 + 1.6177742431429798
-        x44 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
-        rq2_pp = (x42*x42 + x43*x43)**0.5
-        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x43)/(rq2_pp), 1.0)
-        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x42)/(rq2_pp), 0.0)
+        x3 = -1.0*T[7]
+        x4 = numpy.where(x2 != 0.0, (x3)/(x2), 1.0)
+        x5 = 1.0*T[3]
+        x6 = numpy.where(x2 != 0.0, (x5)/(x2), 0.0)
+        x7 = numpy.arctan2(x5, x3)
+        x8 = 2.6787076895038266*x0
+        x9 = 2.6787076895038266*x1
+        x10 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
+        x11 = -0.4318*T[11]
+        x12 = 0.4318*T[11]
+        x13 = 0.4318*T[3]
+        x14 = 0.4318*T[7]
+        x15 = 0.0203*T[11]
+        cq1_a = numpy.where(numpy.abs(0.15/(x2 + 1e-300)) <= 1.0 + (1e-10), numpy.where(0.15/(x2 + 1e-300) < -1.0, -1.0, numpy.where(0.15/(x2 + 1e-300) > 1.0, 1.0, 0.15/(x2 + 1e-300))), numpy.nan)
+        x16 = cq1_a*x4
+        x17 = ((1.0 - cq1_a)*(cq1_a + 1.0))**0.5
+        x18 = x17*x6
+        x19 = cq1_a*x6
+        x20 = x17*x4
+        x21 = numpy.arccos(cq1_a)
+        cq1_p = x16 - x18
+        x22 = cq1_p*T[3]
+        x23 = cq1_p*x13
+        x24 = cq1_p*T[0]
+        x25 = cq1_p*T[2]
+        sq1_p = x19 + x20
+        x26 = T[7]*sq1_p
+        x27 = sq1_p*x14
+        x28 = x23 + x27
+        x29 = T[4]*sq1_p
+        x30 = T[6]*sq1_p
+        q1_p = x21 + x7
+        x31 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        cq3_a_p = numpy.where(numpy.abs(-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x22*x26) <= 1.0 + (1e-10), numpy.where(-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x22*x26 < -1.0, -1.0, numpy.where(-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x22*x26 > 1.0, 1.0, -cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x22*x26)), numpy.nan)
+        x32 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+        x33 = 0.9988967406110469*x32
+        x34 = 0.04696063880130679*cq3_a_p
+        x35 = 0.9988967406110469*cq3_a_p
+        x36 = 0.04696063880130679*x32
+        x37 = numpy.arccos(cq3_a_p)
+        cq3_pp = -x33 - x34
+        x38 = 0.0203*cq3_pp
+        sq3_pp = x35 - x36
+        x39 = 0.0203*sq3_pp
+        x40 = 0.0203*cq3_pp*T[11] - cq3_pp*x23 - cq3_pp*x27 - sq3_pp*x12 - x11 - x22*x39 - x26*x39
+        x41 = cq3_pp*x12 + sq3_pp*x15 - sq3_pp*x23 - sq3_pp*x27 + x22*x38 + x26*x38 + x28
+        q3_pp = x37 + 1.6177742431429798
+        x42 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
+        rq2_pp = (x40*x40 + x41*x41)**0.5
+        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x41)/(rq2_pp), 1.0)
+        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x40)/(rq2_pp), 0.0)
         cq2_pp = cq2_0_pp
-        x45 = cq2_pp*sq3_pp
-        x46 = cq2_pp*cq3_pp
+        x43 = cq2_pp*sq3_pp
+        x44 = cq2_pp*cq3_pp
         sq2_pp = sq2_0_pp
-        x47 = cq3_pp*sq2_pp
-        x48 = sq2_pp*sq3_pp
+        x45 = cq3_pp*sq2_pp
+        x46 = sq2_pp*sq3_pp
         q2_pp = numpy.arctan2(sq2_pp, cq2_pp)
-        x49 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
-        R_0_pp = T[8]*x45 + T[8]*x47 + x25*x46 - x25*x48 + x32*x46 - x32*x48
-        R_2_pp = T[10]*x45 + T[10]*x47 + x26*x46 - x26*x48 + x33*x46 - x33*x48
+        x47 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
+        R_0_pp = T[8]*x43 + T[8]*x45 + x24*x44 - x24*x46 + x29*x44 - x29*x46
+        R_2_pp = T[10]*x43 + T[10]*x45 + x25*x44 - x25*x46 + x30*x44 - x30*x46
         R_3_p = cq1_p*T[4] - T[0]*sq1_p
         R_5_p = cq1_p*T[6] - T[2]*sq1_p
-        x50 = R_5_p*R_5_p
-        R_6_pp = cq2_pp*cq3_pp*T[8] - T[8]*x48 - x25*x45 - x25*x47 - x32*x45 - x32*x47
-        R_8_pp = cq2_pp*cq3_pp*T[10] - T[10]*x48 - x26*x45 - x26*x47 - x33*x45 - x33*x47
-        x51 = R_8_pp*R_8_pp
-        rq4_pp = (R_2_pp*R_2_pp + x50)**0.5
+        x48 = R_5_p*R_5_p
+        R_6_pp = cq2_pp*cq3_pp*T[8] - T[8]*x46 - x24*x43 - x24*x45 - x29*x43 - x29*x45
+        R_8_pp = cq2_pp*cq3_pp*T[10] - T[10]*x46 - x25*x43 - x25*x45 - x30*x43 - x30*x45
+        x49 = R_8_pp*R_8_pp
+        rq4_pp = (R_2_pp*R_2_pp + x48)**0.5
         cq4_0_pp = numpy.where(rq4_pp != 0.0, (R_2_pp)/(rq4_pp), 1.0)
         sq4_0_pp = numpy.where(rq4_pp != 0.0, (R_5_p)/(rq4_pp), 0.0)
         cq4_ppp = -cq4_0_pp
         sq4_ppp = -sq4_0_pp
-        x52 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
-        x53 = -R_0_pp*sq4_ppp + R_3_p*cq4_ppp
+        x50 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
         q4_ppp = numpy.arctan2(sq4_ppp, cq4_ppp)
-        x54 = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
-        rq5_ppp = (x51 + x52*x52)**0.5
+        x51 = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
+        rq5_ppp = (x49 + x50*x50)**0.5
         cq5_0_ppp = numpy.where(rq5_ppp != 0.0, (R_8_pp)/(rq5_ppp), 1.0)
-        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x52)/(rq5_ppp), 0.0)
+        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x50)/(rq5_ppp), 0.0)
         cq5_ppp = cq5_0_ppp
         sq5_ppp = sq5_0_ppp
-        x55 = R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp
         q5_ppp = numpy.arctan2(sq5_ppp, cq5_ppp)
-        x56 = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
-        rq6_ppp = (x53*x53 + x55*x55)**0.5
-        cq6_0_ppp = numpy.where(rq6_ppp != 0.0, (x55)/(rq6_ppp), 1.0)
-        sq6_0_ppp = numpy.where(rq6_ppp != 0.0, (x53)/(rq6_ppp), 0.0)
-        cq6_ppp = cq6_0_ppp
-        sq6_ppp = sq6_0_ppp
-        q6_ppp = numpy.arctan2(sq6_ppp, cq6_ppp)
-        x57 = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
-        cq1_m = x18 + x20
-        x58 = cq1_m*T[3]
-        x59 = cq1_m*x15
-        x60 = cq1_m*T[0]
-        x61 = cq1_m*T[2]
-        sq1_m = x21 - x22
-        x62 = T[7]*sq1_m
-        x63 = -cq1_m*cq1_m*x10 - sq1_m*sq1_m*x11 - x12 - 5.357415379007653*x58*x62
-        x64 = numpy.where(numpy.abs(x63) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x63, -1.0), 1.0)), numpy.nan)
-        x65 = sq1_m*x16
-        x66 = x59 + x65
-        x67 = T[4]*sq1_m
-        x68 = T[6]*sq1_m
-        q1_m = -x8 + x9
-        x69 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        cq3_a_m = numpy.where(numpy.abs(x63) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x63, -1.0), 1.0), numpy.nan)
-        x70 = (1.0 - cq3_a_m*cq3_a_m)**0.5
-        x71 = 0.9988967406110469*x70
-        x72 = 0.04696063880130679*cq3_a_m
-        x73 = 0.9988967406110469*cq3_a_m
-        x74 = 0.04696063880130679*x70
-        cq3_mp = -x71 - x72
-        x75 = 0.0203*cq3_mp
-        sq3_mp = x73 - x74
-        x76 = 0.0203*sq3_mp
-        x77 = 0.0203*cq3_mp*T[11] - cq3_mp*x59 - cq3_mp*x65 - sq3_mp*x14 - x13 - x58*x76 - x62*x76
-        x78 = cq3_mp*x14 + sq3_mp*x17 - sq3_mp*x59 - sq3_mp*x65 + x58*x75 + x62*x75 + x66
-        q3_mp = x64 + 1.6177742431429798
-        x79 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
-        rq2_mp = (x77*x77 + x78*x78)**0.5
-        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x78)/(rq2_mp), 1.0)
-        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x77)/(rq2_mp), 0.0)
+        x52 = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
+        q6_ppp = numpy.arctan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp)
+        x53 = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
+        cq1_m = x16 + x18
+        x54 = cq1_m*T[3]
+        x55 = cq1_m*x13
+        x56 = cq1_m*T[0]
+        x57 = cq1_m*T[2]
+        sq1_m = x19 - x20
+        x58 = T[7]*sq1_m
+        x59 = sq1_m*x14
+        x60 = x55 + x59
+        x61 = T[4]*sq1_m
+        x62 = T[6]*sq1_m
+        q1_m = -x21 + x7
+        x63 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58 > 1.0, 1.0, -cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58)), numpy.nan)
+        x64 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+        x65 = 0.9988967406110469*x64
+        x66 = 0.04696063880130679*cq3_a_m
+        x67 = 0.9988967406110469*cq3_a_m
+        x68 = 0.04696063880130679*x64
+        x69 = numpy.arccos(cq3_a_m)
+        cq3_mp = -x65 - x66
+        x70 = 0.0203*cq3_mp
+        sq3_mp = x67 - x68
+        x71 = 0.0203*sq3_mp
+        x72 = 0.0203*cq3_mp*T[11] - cq3_mp*x55 - cq3_mp*x59 - sq3_mp*x12 - x11 - x54*x71 - x58*x71
+        x73 = cq3_mp*x12 + sq3_mp*x15 - sq3_mp*x55 - sq3_mp*x59 + x54*x70 + x58*x70 + x60
+        q3_mp = x69 + 1.6177742431429798
+        x74 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        rq2_mp = (x72*x72 + x73*x73)**0.5
+        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x73)/(rq2_mp), 1.0)
+        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x72)/(rq2_mp), 0.0)
         cq2_mp = cq2_0_mp
-        x80 = cq2_mp*sq3_mp
-        x81 = cq2_mp*cq3_mp
+        x75 = cq2_mp*sq3_mp
+        x76 = cq2_mp*cq3_mp
         sq2_mp = sq2_0_mp
-        x82 = cq3_mp*sq2_mp
-        x83 = sq2_mp*sq3_mp
+        x77 = cq3_mp*sq2_mp
+        x78 = sq2_mp*sq3_mp
         q2_mp = numpy.arctan2(sq2_mp, cq2_mp)
-        x84 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
-        R_0_mp = T[8]*x80 + T[8]*x82 + x60*x81 - x60*x83 + x67*x81 - x67*x83
-        R_2_mp = T[10]*x80 + T[10]*x82 + x61*x81 - x61*x83 + x68*x81 - x68*x83
+        x79 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
+        R_0_mp = T[8]*x75 + T[8]*x77 + x56*x76 - x56*x78 + x61*x76 - x61*x78
+        R_2_mp = T[10]*x75 + T[10]*x77 + x57*x76 - x57*x78 + x62*x76 - x62*x78
         R_3_m = cq1_m*T[4] - T[0]*sq1_m
         R_5_m = cq1_m*T[6] - T[2]*sq1_m
-        x85 = R_5_m*R_5_m
-        R_6_mp = cq2_mp*cq3_mp*T[8] - T[8]*x83 - x60*x80 - x60*x82 - x67*x80 - x67*x82
-        R_8_mp = cq2_mp*cq3_mp*T[10] - T[10]*x83 - x61*x80 - x61*x82 - x68*x80 - x68*x82
-        x86 = R_8_mp*R_8_mp
-        rq4_mp = (R_2_mp*R_2_mp + x85)**0.5
+        x80 = R_5_m*R_5_m
+        R_6_mp = cq2_mp*cq3_mp*T[8] - T[8]*x78 - x56*x75 - x56*x77 - x61*x75 - x61*x77
+        R_8_mp = cq2_mp*cq3_mp*T[10] - T[10]*x78 - x57*x75 - x57*x77 - x62*x75 - x62*x77
+        x81 = R_8_mp*R_8_mp
+        rq4_mp = (R_2_mp*R_2_mp + x80)**0.5
         cq4_0_mp = numpy.where(rq4_mp != 0.0, (R_2_mp)/(rq4_mp), 1.0)
         sq4_0_mp = numpy.where(rq4_mp != 0.0, (R_5_m)/(rq4_mp), 0.0)
         cq4_mpp = -cq4_0_mp
         sq4_mpp = -sq4_0_mp
-        x87 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
-        x88 = -R_0_mp*sq4_mpp + R_3_m*cq4_mpp
+        x82 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
         q4_mpp = numpy.arctan2(sq4_mpp, cq4_mpp)
-        x89 = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
-        rq5_mpp = (x86 + x87*x87)**0.5
+        x83 = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
+        rq5_mpp = (x81 + x82*x82)**0.5
         cq5_0_mpp = numpy.where(rq5_mpp != 0.0, (R_8_mp)/(rq5_mpp), 1.0)
-        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x87)/(rq5_mpp), 0.0)
+        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x82)/(rq5_mpp), 0.0)
         cq5_mpp = cq5_0_mpp
         sq5_mpp = sq5_0_mpp
-        x90 = R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp
         q5_mpp = numpy.arctan2(sq5_mpp, cq5_mpp)
-        x91 = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
-        rq6_mpp = (x88*x88 + x90*x90)**0.5
-        cq6_0_mpp = numpy.where(rq6_mpp != 0.0, (x90)/(rq6_mpp), 1.0)
-        sq6_0_mpp = numpy.where(rq6_mpp != 0.0, (x88)/(rq6_mpp), 0.0)
-        cq6_mpp = cq6_0_mpp
-        sq6_mpp = sq6_0_mpp
-        q6_mpp = numpy.arctan2(sq6_mpp, cq6_mpp)
-        x92 = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
-        cq3_pm = x36 - x37
-        x93 = 0.0203*cq3_pm
-        sq3_pm = x38 + x39
-        x94 = 0.0203*sq3_pm
-        x95 = 0.0203*cq3_pm*T[11] - cq3_pm*x24 - cq3_pm*x30 - sq3_pm*x14 - x13 - x23*x94 - x27*x94
-        x96 = cq3_pm*x14 + sq3_pm*x17 - sq3_pm*x24 - sq3_pm*x30 + x23*x93 + x27*x93 + x31
-        q3_pm = 1.6177742431429798 - x29
-        x97 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
-        rq2_pm = (x95*x95 + x96*x96)**0.5
-        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x96)/(rq2_pm), 1.0)
-        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x95)/(rq2_pm), 0.0)
+        x84 = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
+        q6_mpp = numpy.arctan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp)
+        x85 = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
+        cq3_pm = x33 - x34
+        x86 = 0.0203*cq3_pm
+        sq3_pm = x35 + x36
+        x87 = 0.0203*sq3_pm
+        x88 = 0.0203*cq3_pm*T[11] - cq3_pm*x23 - cq3_pm*x27 - sq3_pm*x12 - x11 - x22*x87 - x26*x87
+        x89 = cq3_pm*x12 + sq3_pm*x15 - sq3_pm*x23 - sq3_pm*x27 + x22*x86 + x26*x86 + x28
+        q3_pm = 1.6177742431429798 - x37
+        x90 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        rq2_pm = (x88*x88 + x89*x89)**0.5
+        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x89)/(rq2_pm), 1.0)
+        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x88)/(rq2_pm), 0.0)
         cq2_pm = cq2_0_pm
-        x98 = cq2_pm*sq3_pm
-        x99 = cq2_pm*cq3_pm
+        x91 = cq2_pm*sq3_pm
+        x92 = cq2_pm*cq3_pm
         sq2_pm = sq2_0_pm
-        x100 = cq3_pm*sq2_pm
-        x101 = sq2_pm*sq3_pm
+        x93 = cq3_pm*sq2_pm
+        x94 = sq2_pm*sq3_pm
         q2_pm = numpy.arctan2(sq2_pm, cq2_pm)
-        x102 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
-        R_0_pm = T[8]*x100 + T[8]*x98 - x101*x25 - x101*x32 + x25*x99 + x32*x99
-        R_2_pm = T[10]*x100 + T[10]*x98 - x101*x26 - x101*x33 + x26*x99 + x33*x99
-        R_6_pm = cq2_pm*cq3_pm*T[8] - T[8]*x101 - x100*x25 - x100*x32 - x25*x98 - x32*x98
-        R_8_pm = cq2_pm*cq3_pm*T[10] - T[10]*x101 - x100*x26 - x100*x33 - x26*x98 - x33*x98
-        x103 = R_8_pm*R_8_pm
-        rq4_pm = (R_2_pm*R_2_pm + x50)**0.5
+        x95 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
+        R_0_pm = T[8]*x91 + T[8]*x93 + x24*x92 - x24*x94 + x29*x92 - x29*x94
+        R_2_pm = T[10]*x91 + T[10]*x93 + x25*x92 - x25*x94 + x30*x92 - x30*x94
+        R_6_pm = cq2_pm*cq3_pm*T[8] - T[8]*x94 - x24*x91 - x24*x93 - x29*x91 - x29*x93
+        R_8_pm = cq2_pm*cq3_pm*T[10] - T[10]*x94 - x25*x91 - x25*x93 - x30*x91 - x30*x93
+        x96 = R_8_pm*R_8_pm
+        rq4_pm = (R_2_pm*R_2_pm + x48)**0.5
         cq4_0_pm = numpy.where(rq4_pm != 0.0, (R_2_pm)/(rq4_pm), 1.0)
         sq4_0_pm = numpy.where(rq4_pm != 0.0, (R_5_p)/(rq4_pm), 0.0)
         cq4_pmp = -cq4_0_pm
         sq4_pmp = -sq4_0_pm
-        x104 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
-        x105 = -R_0_pm*sq4_pmp + R_3_p*cq4_pmp
+        x97 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
         q4_pmp = numpy.arctan2(sq4_pmp, cq4_pmp)
-        x106 = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
-        rq5_pmp = (x103 + x104*x104)**0.5
+        x98 = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
+        rq5_pmp = (x96 + x97*x97)**0.5
         cq5_0_pmp = numpy.where(rq5_pmp != 0.0, (R_8_pm)/(rq5_pmp), 1.0)
-        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x104)/(rq5_pmp), 0.0)
+        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x97)/(rq5_pmp), 0.0)
         cq5_pmp = cq5_0_pmp
         sq5_pmp = sq5_0_pmp
-        x107 = R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp
         q5_pmp = numpy.arctan2(sq5_pmp, cq5_pmp)
-        x108 = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
-        rq6_pmp = (x105*x105 + x107*x107)**0.5
-        cq6_0_pmp = numpy.where(rq6_pmp != 0.0, (x107)/(rq6_pmp), 1.0)
-        sq6_0_pmp = numpy.where(rq6_pmp != 0.0, (x105)/(rq6_pmp), 0.0)
-        cq6_pmp = cq6_0_pmp
-        sq6_pmp = sq6_0_pmp
-        q6_pmp = numpy.arctan2(sq6_pmp, cq6_pmp)
-        x109 = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
-        cq3_mm = x71 - x72
-        x110 = 0.0203*cq3_mm
-        sq3_mm = x73 + x74
-        x111 = 0.0203*sq3_mm
-        x112 = 0.0203*cq3_mm*T[11] - cq3_mm*x59 - cq3_mm*x65 - sq3_mm*x14 - x111*x58 - x111*x62 - x13
-        x113 = cq3_mm*x14 + sq3_mm*x17 - sq3_mm*x59 - sq3_mm*x65 + x110*x58 + x110*x62 + x66
-        q3_mm = 1.6177742431429798 - x64
-        x114 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
-        rq2_mm = (x112*x112 + x113*x113)**0.5
-        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x113)/(rq2_mm), 1.0)
-        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x112)/(rq2_mm), 0.0)
+        x99 = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
+        q6_pmp = numpy.arctan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp)
+        x100 = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
+        cq3_mm = x65 - x66
+        x101 = 0.0203*cq3_mm
+        sq3_mm = x67 + x68
+        x102 = 0.0203*sq3_mm
+        x103 = 0.0203*cq3_mm*T[11] - cq3_mm*x55 - cq3_mm*x59 - sq3_mm*x12 - x102*x54 - x102*x58 - x11
+        x104 = cq3_mm*x12 + sq3_mm*x15 - sq3_mm*x55 - sq3_mm*x59 + x101*x54 + x101*x58 + x60
+        q3_mm = 1.6177742431429798 - x69
+        x105 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        rq2_mm = (x103*x103 + x104*x104)**0.5
+        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x104)/(rq2_mm), 1.0)
+        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x103)/(rq2_mm), 0.0)
         cq2_mm = cq2_0_mm
-        x115 = cq2_mm*sq3_mm
-        x116 = cq2_mm*cq3_mm
+        x106 = cq2_mm*sq3_mm
+        x107 = cq2_mm*cq3_mm
         sq2_mm = sq2_0_mm
-        x117 = cq3_mm*sq2_mm
-        x118 = sq2_mm*sq3_mm
+        x108 = cq3_mm*sq2_mm
+        x109 = sq2_mm*sq3_mm
         q2_mm = numpy.arctan2(sq2_mm, cq2_mm)
-        x119 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
-        R_0_mm = T[8]*x115 + T[8]*x117 + x116*x60 + x116*x67 - x118*x60 - x118*x67
-        R_2_mm = T[10]*x115 + T[10]*x117 + x116*x61 + x116*x68 - x118*x61 - x118*x68
-        R_6_mm = cq2_mm*cq3_mm*T[8] - T[8]*x118 - x115*x60 - x115*x67 - x117*x60 - x117*x67
-        R_8_mm = cq2_mm*cq3_mm*T[10] - T[10]*x118 - x115*x61 - x115*x68 - x117*x61 - x117*x68
-        x120 = R_8_mm*R_8_mm
-        rq4_mm = (R_2_mm*R_2_mm + x85)**0.5
+        x110 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
+        R_0_mm = T[8]*x106 + T[8]*x108 + x107*x56 + x107*x61 - x109*x56 - x109*x61
+        R_2_mm = T[10]*x106 + T[10]*x108 + x107*x57 + x107*x62 - x109*x57 - x109*x62
+        R_6_mm = cq2_mm*cq3_mm*T[8] - T[8]*x109 - x106*x56 - x106*x61 - x108*x56 - x108*x61
+        R_8_mm = cq2_mm*cq3_mm*T[10] - T[10]*x109 - x106*x57 - x106*x62 - x108*x57 - x108*x62
+        x111 = R_8_mm*R_8_mm
+        rq4_mm = (R_2_mm*R_2_mm + x80)**0.5
         cq4_0_mm = numpy.where(rq4_mm != 0.0, (R_2_mm)/(rq4_mm), 1.0)
         sq4_0_mm = numpy.where(rq4_mm != 0.0, (R_5_m)/(rq4_mm), 0.0)
         cq4_mmp = -cq4_0_mm
         sq4_mmp = -sq4_0_mm
-        x121 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
-        x122 = -R_0_mm*sq4_mmp + R_3_m*cq4_mmp
+        x112 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
         q4_mmp = numpy.arctan2(sq4_mmp, cq4_mmp)
-        x123 = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
-        rq5_mmp = (x120 + x121*x121)**0.5
+        x113 = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
+        rq5_mmp = (x111 + x112*x112)**0.5
         cq5_0_mmp = numpy.where(rq5_mmp != 0.0, (R_8_mm)/(rq5_mmp), 1.0)
-        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x121)/(rq5_mmp), 0.0)
+        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x112)/(rq5_mmp), 0.0)
         cq5_mmp = cq5_0_mmp
         sq5_mmp = sq5_0_mmp
-        x124 = R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp
         q5_mmp = numpy.arctan2(sq5_mmp, cq5_mmp)
-        x125 = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
-        rq6_mmp = (x122*x122 + x124*x124)**0.5
-        cq6_0_mmp = numpy.where(rq6_mmp != 0.0, (x124)/(rq6_mmp), 1.0)
-        sq6_0_mmp = numpy.where(rq6_mmp != 0.0, (x122)/(rq6_mmp), 0.0)
-        cq6_mmp = cq6_0_mmp
-        sq6_mmp = sq6_0_mmp
-        q6_mmp = numpy.arctan2(sq6_mmp, cq6_mmp)
-        x126 = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
+        x114 = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
+        q6_mmp = numpy.arctan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp)
+        x115 = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x69
-        out[:, 0, 1] = x84
-        out[:, 0, 2] = x79
-        out[:, 0, 3] = numpy.where(x89 + 3.141592653589793 > 3.141592653589793, x89 + 3.141592653589793 - 6.283185307179586, numpy.where(x89 + 3.141592653589793 <= -3.141592653589793, x89 + 3.141592653589793 + 6.283185307179586, x89 + 3.141592653589793))
-        out[:, 0, 4] = -x91
-        out[:, 0, 5] = numpy.where(x92 + 3.141592653589793 > 3.141592653589793, x92 + 3.141592653589793 - 6.283185307179586, numpy.where(x92 + 3.141592653589793 <= -3.141592653589793, x92 + 3.141592653589793 + 6.283185307179586, x92 + 3.141592653589793))
-        out[:, 1, 0] = x34
-        out[:, 1, 1] = x102
-        out[:, 1, 2] = x97
-        out[:, 1, 3] = numpy.where(x106 + 3.141592653589793 > 3.141592653589793, x106 + 3.141592653589793 - 6.283185307179586, numpy.where(x106 + 3.141592653589793 <= -3.141592653589793, x106 + 3.141592653589793 + 6.283185307179586, x106 + 3.141592653589793))
-        out[:, 1, 4] = -x108
-        out[:, 1, 5] = numpy.where(x109 + 3.141592653589793 > 3.141592653589793, x109 + 3.141592653589793 - 6.283185307179586, numpy.where(x109 + 3.141592653589793 <= -3.141592653589793, x109 + 3.141592653589793 + 6.283185307179586, x109 + 3.141592653589793))
-        out[:, 2, 0] = x69
-        out[:, 2, 1] = x119
-        out[:, 2, 2] = x114
-        out[:, 2, 3] = numpy.where(x123 + 3.141592653589793 > 3.141592653589793, x123 + 3.141592653589793 - 6.283185307179586, numpy.where(x123 + 3.141592653589793 <= -3.141592653589793, x123 + 3.141592653589793 + 6.283185307179586, x123 + 3.141592653589793))
-        out[:, 2, 4] = -x125
-        out[:, 2, 5] = numpy.where(x126 + 3.141592653589793 > 3.141592653589793, x126 + 3.141592653589793 - 6.283185307179586, numpy.where(x126 + 3.141592653589793 <= -3.141592653589793, x126 + 3.141592653589793 + 6.283185307179586, x126 + 3.141592653589793))
-        out[:, 3, 0] = x34
-        out[:, 3, 1] = x49
-        out[:, 3, 2] = x44
-        out[:, 3, 3] = numpy.where(x54 + 3.141592653589793 > 3.141592653589793, x54 + 3.141592653589793 - 6.283185307179586, numpy.where(x54 + 3.141592653589793 <= -3.141592653589793, x54 + 3.141592653589793 + 6.283185307179586, x54 + 3.141592653589793))
-        out[:, 3, 4] = -x56
-        out[:, 3, 5] = numpy.where(x57 + 3.141592653589793 > 3.141592653589793, x57 + 3.141592653589793 - 6.283185307179586, numpy.where(x57 + 3.141592653589793 <= -3.141592653589793, x57 + 3.141592653589793 + 6.283185307179586, x57 + 3.141592653589793))
-        out[:, 4, 0] = x69
-        out[:, 4, 1] = x84
-        out[:, 4, 2] = x79
-        out[:, 4, 3] = x89
-        out[:, 4, 4] = x91
-        out[:, 4, 5] = x92
-        out[:, 5, 0] = x34
-        out[:, 5, 1] = x102
-        out[:, 5, 2] = x97
-        out[:, 5, 3] = x106
-        out[:, 5, 4] = x108
-        out[:, 5, 5] = x109
-        out[:, 6, 0] = x69
-        out[:, 6, 1] = x119
-        out[:, 6, 2] = x114
-        out[:, 6, 3] = x123
-        out[:, 6, 4] = x125
-        out[:, 6, 5] = x126
-        out[:, 7, 0] = x34
-        out[:, 7, 1] = x49
-        out[:, 7, 2] = x44
-        out[:, 7, 3] = x54
-        out[:, 7, 4] = x56
-        out[:, 7, 5] = x57
+        out[:, 0, 0] = x63
+        out[:, 0, 1] = x79
+        out[:, 0, 2] = x74
+        out[:, 0, 3] = numpy.where(x83 + 3.141592653589793 > 3.141592653589793, x83 + 3.141592653589793 - 6.283185307179586, numpy.where(x83 + 3.141592653589793 <= -3.141592653589793, x83 + 3.141592653589793 + 6.283185307179586, x83 + 3.141592653589793))
+        out[:, 0, 4] = numpy.where(-x84 > 3.141592653589793, -x84 - 6.283185307179586, numpy.where(-x84 <= -3.141592653589793, -x84 + 6.283185307179586, -x84))
+        out[:, 0, 5] = numpy.where(x85 + 3.141592653589793 > 3.141592653589793, x85 + 3.141592653589793 - 6.283185307179586, numpy.where(x85 + 3.141592653589793 <= -3.141592653589793, x85 + 3.141592653589793 + 6.283185307179586, x85 + 3.141592653589793))
+        out[:, 1, 0] = x31
+        out[:, 1, 1] = x95
+        out[:, 1, 2] = x90
+        out[:, 1, 3] = numpy.where(x98 + 3.141592653589793 > 3.141592653589793, x98 + 3.141592653589793 - 6.283185307179586, numpy.where(x98 + 3.141592653589793 <= -3.141592653589793, x98 + 3.141592653589793 + 6.283185307179586, x98 + 3.141592653589793))
+        out[:, 1, 4] = numpy.where(-x99 > 3.141592653589793, -x99 - 6.283185307179586, numpy.where(-x99 <= -3.141592653589793, -x99 + 6.283185307179586, -x99))
+        out[:, 1, 5] = numpy.where(x100 + 3.141592653589793 > 3.141592653589793, x100 + 3.141592653589793 - 6.283185307179586, numpy.where(x100 + 3.141592653589793 <= -3.141592653589793, x100 + 3.141592653589793 + 6.283185307179586, x100 + 3.141592653589793))
+        out[:, 2, 0] = x63
+        out[:, 2, 1] = x110
+        out[:, 2, 2] = x105
+        out[:, 2, 3] = numpy.where(x113 + 3.141592653589793 > 3.141592653589793, x113 + 3.141592653589793 - 6.283185307179586, numpy.where(x113 + 3.141592653589793 <= -3.141592653589793, x113 + 3.141592653589793 + 6.283185307179586, x113 + 3.141592653589793))
+        out[:, 2, 4] = numpy.where(-x114 > 3.141592653589793, -x114 - 6.283185307179586, numpy.where(-x114 <= -3.141592653589793, -x114 + 6.283185307179586, -x114))
+        out[:, 2, 5] = numpy.where(x115 + 3.141592653589793 > 3.141592653589793, x115 + 3.141592653589793 - 6.283185307179586, numpy.where(x115 + 3.141592653589793 <= -3.141592653589793, x115 + 3.141592653589793 + 6.283185307179586, x115 + 3.141592653589793))
+        out[:, 3, 0] = x31
+        out[:, 3, 1] = x47
+        out[:, 3, 2] = x42
+        out[:, 3, 3] = numpy.where(x51 + 3.141592653589793 > 3.141592653589793, x51 + 3.141592653589793 - 6.283185307179586, numpy.where(x51 + 3.141592653589793 <= -3.141592653589793, x51 + 3.141592653589793 + 6.283185307179586, x51 + 3.141592653589793))
+        out[:, 3, 4] = numpy.where(-x52 > 3.141592653589793, -x52 - 6.283185307179586, numpy.where(-x52 <= -3.141592653589793, -x52 + 6.283185307179586, -x52))
+        out[:, 3, 5] = numpy.where(x53 + 3.141592653589793 > 3.141592653589793, x53 + 3.141592653589793 - 6.283185307179586, numpy.where(x53 + 3.141592653589793 <= -3.141592653589793, x53 + 3.141592653589793 + 6.283185307179586, x53 + 3.141592653589793))
+        out[:, 4, 0] = x63
+        out[:, 4, 1] = x79
+        out[:, 4, 2] = x74
+        out[:, 4, 3] = x83
+        out[:, 4, 4] = x84
+        out[:, 4, 5] = x85
+        out[:, 5, 0] = x31
+        out[:, 5, 1] = x95
+        out[:, 5, 2] = x90
+        out[:, 5, 3] = x98
+        out[:, 5, 4] = x99
+        out[:, 5, 5] = x100
+        out[:, 6, 0] = x63
+        out[:, 6, 1] = x110
+        out[:, 6, 2] = x105
+        out[:, 6, 3] = x113
+        out[:, 6, 4] = x114
+        out[:, 6, 5] = x115
+        out[:, 7, 0] = x31
+        out[:, 7, 1] = x47
+        out[:, 7, 2] = x42
+        out[:, 7, 3] = x51
+        out[:, 7, 4] = x52
+        out[:, 7, 5] = x53
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -771,72 +712,63 @@ def ikine_config(T, config):
     x0 = T[3]*T[3]
     x1 = T[7]*T[7]
     x2 = (1.0*x0 + 1.0*x1)**0.5
-    x3 = 0.15/(x2 + 1e-300)
-    x4 = -1.0*T[7]
-    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
-    x6 = 1.0*T[3]
-    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
-    x8 = 0.4318*T[11]
-    x9 = sigma[2]/abs(sigma[2])
-    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
-    x10 = sigma[0]*(1.0 - cq1_a*cq1_a)**0.5
-    cq1 = cq1_a*x5 - x10*x7
-    x11 = cq1*T[3]
-    x12 = 0.4318*x11
-    x13 = cq1*T[0]
-    x14 = cq1*T[2]
-    sq1 = cq1_a*x7 + x10*x5
-    x15 = T[7]*sq1
-    x16 = -2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x11*x15 + 1.0000006092628146
-    x17 = 0.4318*x15
-    x18 = T[4]*sq1
-    x19 = T[6]*sq1
-    q1 = sigma[0]*((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(x6, x4)
-    cq3_a = ((min(max(x16, -1.0), 1.0)) if (abs(x16) <= 1.0 + (1e-10)) else (math.nan))
-    x20 = sigma[1]*(1.0 - cq3_a*cq3_a)**0.5
-    cq3 = -0.04696063880130679*cq3_a - 0.9988967406110469*x20
-    x21 = 0.0203*cq3
-    sq3 = 0.9988967406110469*cq3_a - 0.04696063880130679*x20
-    x22 = 0.0203*sq3
-    x23 = 0.0203*cq3*T[11] - cq3*x12 - cq3*x17 + 0.4318*T[11] - sq3*x8 - x11*x22 - x15*x22
-    x24 = cq3*x8 + 0.0203*T[11]*sq3 - sq3*x12 - sq3*x17 + x11*x21 + x12 + x15*x21 + x17
-    q3 = sigma[1]*((math.acos(min(max(x16, -1.0), 1.0))) if (abs(x16) <= 1.0 + (1e-10)) else (math.nan)) + 1.6177742431429798
-    rq2 = (x23*x23 + x24*x24)**0.5
-    cq2_0 = (((x24)/(rq2)) if (rq2 != 0.0) else (1.0))
-    sq2_0 = (((x23)/(rq2)) if (rq2 != 0.0) else (0.0))
+    x3 = -1.0*T[7]
+    x4 = (((x3)/(x2)) if (x2 != 0.0) else (1.0))
+    x5 = 1.0*T[3]
+    x6 = (((x5)/(x2)) if (x2 != 0.0) else (0.0))
+    x7 = 0.4318*T[11]
+    x8 = sigma[2]/abs(sigma[2])
+    cq1_a = ((((-1.0) if (0.15/(x2 + 1e-300) < -1.0) else (((1.0) if (0.15/(x2 + 1e-300) > 1.0) else (0.15/(x2 + 1e-300)))))) if (abs(0.15/(x2 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
+    x9 = sigma[0]*((1.0 - cq1_a)*(cq1_a + 1.0))**0.5
+    cq1 = cq1_a*x4 - x6*x9
+    x10 = cq1*T[3]
+    x11 = 0.4318*x10
+    x12 = cq1*T[0]
+    x13 = cq1*T[2]
+    sq1 = cq1_a*x6 + x4*x9
+    x14 = T[7]*sq1
+    x15 = 0.4318*x14
+    x16 = T[4]*sq1
+    x17 = T[6]*sq1
+    q1 = sigma[0]*math.acos(cq1_a) + math.atan2(x5, x3)
+    cq3_a = ((((-1.0) if (-2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x10*x14 + 1.0000006092628146 < -1.0) else (((1.0) if (-2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x10*x14 + 1.0000006092628146 > 1.0) else (-2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x10*x14 + 1.0000006092628146))))) if (abs(-2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x10*x14 + 1.0000006092628146) <= 1.0 + (1e-10)) else (math.nan))
+    x18 = sigma[1]*((1.0 - cq3_a)*(cq3_a + 1.0))**0.5
+    cq3 = -0.04696063880130679*cq3_a - 0.9988967406110469*x18
+    x19 = 0.0203*cq3
+    sq3 = 0.9988967406110469*cq3_a - 0.04696063880130679*x18
+    x20 = 0.0203*sq3
+    x21 = 0.0203*cq3*T[11] - cq3*x11 - cq3*x15 + 0.4318*T[11] - sq3*x7 - x10*x20 - x14*x20
+    x22 = cq3*x7 + 0.0203*T[11]*sq3 - sq3*x11 - sq3*x15 + x10*x19 + x11 + x14*x19 + x15
+    q3 = sigma[1]*math.acos(cq3_a) + 1.6177742431429798
+    rq2 = (x21*x21 + x22*x22)**0.5
+    cq2_0 = (((x22)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0 = (((x21)/(rq2)) if (rq2 != 0.0) else (0.0))
     cq2 = cq2_0
-    x25 = cq2*sq3
-    x26 = cq2*cq3
+    x23 = cq2*sq3
+    x24 = cq2*cq3
     sq2 = sq2_0
-    x27 = cq3*sq2
-    x28 = sq2*sq3
+    x25 = cq3*sq2
+    x26 = sq2*sq3
     q2 = math.atan2(sq2, cq2)
-    R_0 = T[8]*x25 + T[8]*x27 + x13*x26 - x13*x28 + x18*x26 - x18*x28
-    R_2 = T[10]*x25 + T[10]*x27 + x14*x26 - x14*x28 + x19*x26 - x19*x28
+    R_0 = T[8]*x23 + T[8]*x25 + x12*x24 - x12*x26 + x16*x24 - x16*x26
+    R_2 = T[10]*x23 + T[10]*x25 + x13*x24 - x13*x26 + x17*x24 - x17*x26
     R_3 = cq1*T[4] - T[0]*sq1
     R_5 = cq1*T[6] - T[2]*sq1
-    R_6 = cq2*cq3*T[8] - T[8]*x28 - x13*x25 - x13*x27 - x18*x25 - x18*x27
-    R_8 = cq2*cq3*T[10] - T[10]*x28 - x14*x25 - x14*x27 - x19*x25 - x19*x27
+    R_6 = cq2*cq3*T[8] - T[8]*x26 - x12*x23 - x12*x25 - x16*x23 - x16*x25
+    R_8 = cq2*cq3*T[10] - T[10]*x26 - x13*x23 - x13*x25 - x17*x23 - x17*x25
     rq4 = (R_2*R_2 + R_5*R_5)**0.5
     cq4_0 = (((R_2)/(rq4)) if (rq4 != 0.0) else (1.0))
     sq4_0 = (((R_5)/(rq4)) if (rq4 != 0.0) else (0.0))
-    cq4 = -cq4_0*x9
-    sq4 = -sq4_0*x9
-    x29 = -R_2*cq4 - R_5*sq4
-    x30 = -R_0*sq4 + R_3*cq4
+    cq4 = -cq4_0*x8
+    sq4 = -sq4_0*x8
+    x27 = -R_2*cq4 - R_5*sq4
     q4 = math.atan2(sq4, cq4)
-    rq5 = (R_8*R_8 + x29*x29)**0.5
+    rq5 = (R_8*R_8 + x27*x27)**0.5
     cq5_0 = (((R_8)/(rq5)) if (rq5 != 0.0) else (1.0))
-    sq5_0 = (((x29)/(rq5)) if (rq5 != 0.0) else (0.0))
+    sq5_0 = (((x27)/(rq5)) if (rq5 != 0.0) else (0.0))
     cq5 = cq5_0
     sq5 = sq5_0
-    x31 = R_0*cq4*cq5 + R_3*cq5*sq4 + R_6*sq5
     q5 = math.atan2(sq5, cq5)
-    rq6 = (x30*x30 + x31*x31)**0.5
-    cq6_0 = (((x31)/(rq6)) if (rq6 != 0.0) else (1.0))
-    sq6_0 = (((x30)/(rq6)) if (rq6 != 0.0) else (0.0))
-    cq6 = cq6_0
-    sq6 = sq6_0
-    q6 = math.atan2(sq6, cq6)
+    q6 = math.atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 + R_6*sq5)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

@@ -3,8 +3,8 @@
 #   (sha256 509ade1c9080fe76764086b49fa88ece8882332ca7dbed8928c1452df6845190); spatial, ETS, 6 joints RRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 88 operations (6 cos, 6 sin)
-#   ikine: 653 operations (3 acos_clamped, 17 atan2, 3 clamp_unit, 34 div_or, 30 wrap_angle)
-#   ikine_config: 208 operations (1 Abs, 2 acos_clamped, 5 atan2, 2 clamp_unit, 10 div_or, 6 wrap_angle)
+#   ikine: 636 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 34 wrap_angle)
+#   ikine_config: 204 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 6 wrap_angle)
 # Checked by `kingen puma560_ets.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -157,275 +157,244 @@ def ikine(T):
     x0 = T[3]*T[3]
     x1 = T[7]*T[7]
     x2 = (1.0*x0 + 1.0*x1)**0.5
-    x3 = -0.15/(x2 + 1e-300)
-    x4 = 1.0*T[7]
-    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
-    x6 = -1.0*T[3]
-    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
-    x8 = ((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
-    x9 = math.atan2(x6, x4)
-    x10 = 2.6787076895038266*x0
-    x11 = 2.6787076895038266*x1
-    x12 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
-    x13 = 0.4318*T[11]
-    x14 = 0.0203*T[11]
-    x15 = 0.4318*T[3]
-    x16 = 0.4318*T[7]
-    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
-    x17 = cq1_a*x5
-    x18 = (1.0 - cq1_a*cq1_a)**0.5
-    x19 = x18*x7
-    x20 = cq1_a*x7
-    x21 = x18*x5
-    cq1_p = x17 - x19
-    x22 = cq1_p*T[3]
-    x23 = cq1_p*x15
-    x24 = cq1_p*T[0]
-    x25 = cq1_p*T[2]
-    sq1_p = x20 + x21
-    x26 = T[7]*sq1_p
-    x27 = -cq1_p*cq1_p*x10 - sq1_p*sq1_p*x11 - x12 - 5.357415379007653*x22*x26
-    x28 = ((math.acos(min(max(x27, -1.0), 1.0))) if (abs(x27) <= 1.0 + (1e-10)) else (math.nan))
-    x29 = sq1_p*x16
-    x30 = x23 + x29
-    x31 = T[4]*sq1_p
-    x32 = T[6]*sq1_p
-    q1_p = x8 + x9
-    x33 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
-    cq3_a_p = ((min(max(x27, -1.0), 1.0)) if (abs(x27) <= 1.0 + (1e-10)) else (math.nan))
-    x34 = (1.0 - cq3_a_p*cq3_a_p)**0.5
-    x35 = 0.04696063880130674*x34
-    x36 = 0.9988967406110469*cq3_a_p
-    x37 = 0.04696063880130674*cq3_a_p
-    x38 = 0.9988967406110469*x34
-    cq3_pp = -x35 - x36
-    x39 = 0.0203*cq3_pp
-    sq3_pp = x37 - x38
-    x40 = cq3_pp*x13 - sq3_pp*x14 + sq3_pp*x23 + sq3_pp*x29 + x13 + x22*x39 + x26*x39
-    x41 = 0.0203*sq3_pp
-    x42 = -cq3_pp*x14 + cq3_pp*x23 + cq3_pp*x29 - sq3_pp*x13 - x22*x41 - x26*x41 + x30
-    q3_pp = x28 + 3.0946147372417103
-    x43 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
-    rq2_pp = (x40*x40 + x42*x42)**0.5
-    cq2_0_pp = (((x40)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
-    sq2_0_pp = (((x42)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
+    x3 = 1.0*T[7]
+    x4 = (((x3)/(x2)) if (x2 != 0.0) else (1.0))
+    x5 = -1.0*T[3]
+    x6 = (((x5)/(x2)) if (x2 != 0.0) else (0.0))
+    x7 = math.atan2(x5, x3)
+    x8 = 2.6787076895038266*x0
+    x9 = 2.6787076895038266*x1
+    x10 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
+    x11 = 0.4318*T[11]
+    x12 = 0.0203*T[11]
+    x13 = 0.4318*T[3]
+    x14 = 0.4318*T[7]
+    cq1_a = ((((-1.0) if (-0.15/(x2 + 1e-300) < -1.0) else (((1.0) if (-0.15/(x2 + 1e-300) > 1.0) else (-0.15/(x2 + 1e-300)))))) if (abs(-0.15/(x2 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
+    x15 = cq1_a*x4
+    x16 = ((1.0 - cq1_a)*(cq1_a + 1.0))**0.5
+    x17 = x16*x6
+    x18 = cq1_a*x6
+    x19 = x16*x4
+    x20 = math.acos(cq1_a)
+    cq1_p = x15 - x17
+    x21 = cq1_p*T[3]
+    x22 = cq1_p*x13
+    x23 = cq1_p*T[0]
+    x24 = cq1_p*T[2]
+    sq1_p = x18 + x19
+    x25 = T[7]*sq1_p
+    x26 = sq1_p*x14
+    x27 = x22 + x26
+    x28 = T[4]*sq1_p
+    x29 = T[6]*sq1_p
+    q1_p = x20 + x7
+    x30 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    cq3_a_p = ((((-1.0) if (-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x21*x25 < -1.0) else (((1.0) if (-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x21*x25 > 1.0) else (-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x21*x25))))) if (abs(-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x21*x25) <= 1.0 + (1e-10)) else (math.nan))
+    x31 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+    x32 = 0.04696063880130674*x31
+    x33 = 0.9988967406110469*cq3_a_p
+    x34 = 0.04696063880130674*cq3_a_p
+    x35 = 0.9988967406110469*x31
+    x36 = math.acos(cq3_a_p)
+    cq3_pp = -x32 - x33
+    x37 = 0.0203*cq3_pp
+    sq3_pp = x34 - x35
+    x38 = cq3_pp*x11 - sq3_pp*x12 + sq3_pp*x22 + sq3_pp*x26 + x11 + x21*x37 + x25*x37
+    x39 = 0.0203*sq3_pp
+    x40 = -cq3_pp*x12 + cq3_pp*x22 + cq3_pp*x26 - sq3_pp*x11 - x21*x39 - x25*x39 + x27
+    q3_pp = x36 + 3.0946147372417103
+    x41 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
+    rq2_pp = (x38*x38 + x40*x40)**0.5
+    cq2_0_pp = (((x38)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
+    sq2_0_pp = (((x40)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
     cq2_pp = cq2_0_pp
-    x44 = cq2_pp*sq3_pp
-    x45 = cq2_pp*cq3_pp
+    x42 = cq2_pp*sq3_pp
+    x43 = cq2_pp*cq3_pp
     sq2_pp = sq2_0_pp
-    x46 = cq3_pp*sq2_pp
-    x47 = sq2_pp*sq3_pp
+    x44 = cq3_pp*sq2_pp
+    x45 = sq2_pp*sq3_pp
     q2_pp = math.atan2(sq2_pp, cq2_pp)
-    x48 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
-    R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x44 - T[8]*x46 - x24*x47 - x31*x47
-    R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x44 - T[10]*x46 - x25*x47 - x32*x47
+    x46 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
+    R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x42 - T[8]*x44 - x23*x45 - x28*x45
+    R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x42 - T[10]*x44 - x24*x45 - x29*x45
     R_3_p = cq1_p*T[4] - T[0]*sq1_p
     R_5_p = cq1_p*T[6] - T[2]*sq1_p
-    x49 = R_5_p*R_5_p
-    R_6_pp = T[8]*x45 - T[8]*x47 + x24*x44 + x24*x46 + x31*x44 + x31*x46
-    R_8_pp = T[10]*x45 - T[10]*x47 + x25*x44 + x25*x46 + x32*x44 + x32*x46
-    x50 = R_8_pp*R_8_pp
-    rq4_pp = (R_2_pp*R_2_pp + x49)**0.5
+    x47 = R_5_p*R_5_p
+    R_6_pp = T[8]*x43 - T[8]*x45 + x23*x42 + x23*x44 + x28*x42 + x28*x44
+    R_8_pp = T[10]*x43 - T[10]*x45 + x24*x42 + x24*x44 + x29*x42 + x29*x44
+    x48 = R_8_pp*R_8_pp
+    rq4_pp = (R_2_pp*R_2_pp + x47)**0.5
     cq4_0_pp = (((R_2_pp)/(rq4_pp)) if (rq4_pp != 0.0) else (1.0))
     sq4_0_pp = (((R_5_p)/(rq4_pp)) if (rq4_pp != 0.0) else (0.0))
     cq4_ppp = cq4_0_pp
     sq4_ppp = sq4_0_pp
-    x51 = R_2_pp*cq4_ppp + R_5_p*sq4_ppp
-    x52 = -R_0_pp*sq4_ppp + R_3_p*cq4_ppp
+    x49 = R_2_pp*cq4_ppp + R_5_p*sq4_ppp
     q4_ppp = math.atan2(sq4_ppp, cq4_ppp)
-    x53 = ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp))))
-    rq5_ppp = (x50 + x51*x51)**0.5
+    x50 = ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp))))
+    rq5_ppp = (x48 + x49*x49)**0.5
     cq5_0_ppp = (((R_8_pp)/(rq5_ppp)) if (rq5_ppp != 0.0) else (1.0))
-    sq5_0_ppp = (((x51)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
+    sq5_0_ppp = (((x49)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
     cq5_ppp = cq5_0_ppp
     sq5_ppp = sq5_0_ppp
-    x54 = R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp - R_6_pp*sq5_ppp
     q5_ppp = math.atan2(sq5_ppp, cq5_ppp)
-    x55 = ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp))))
-    rq6_ppp = (x52*x52 + x54*x54)**0.5
-    cq6_0_ppp = (((x54)/(rq6_ppp)) if (rq6_ppp != 0.0) else (1.0))
-    sq6_0_ppp = (((x52)/(rq6_ppp)) if (rq6_ppp != 0.0) else (0.0))
-    cq6_ppp = cq6_0_ppp
-    sq6_ppp = sq6_0_ppp
-    q6_ppp = math.atan2(sq6_ppp, cq6_ppp)
-    x56 = ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))
-    cq1_m = x17 + x19
-    x57 = cq1_m*T[3]
-    x58 = cq1_m*x15
-    x59 = cq1_m*T[0]
-    x60 = cq1_m*T[2]
-    sq1_m = x20 - x21
-    x61 = T[7]*sq1_m
-    x62 = -cq1_m*cq1_m*x10 - sq1_m*sq1_m*x11 - x12 - 5.357415379007653*x57*x61
-    x63 = ((math.acos(min(max(x62, -1.0), 1.0))) if (abs(x62) <= 1.0 + (1e-10)) else (math.nan))
-    x64 = sq1_m*x16
-    x65 = x58 + x64
-    x66 = T[4]*sq1_m
-    x67 = T[6]*sq1_m
-    q1_m = -x8 + x9
-    x68 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    cq3_a_m = ((min(max(x62, -1.0), 1.0)) if (abs(x62) <= 1.0 + (1e-10)) else (math.nan))
-    x69 = (1.0 - cq3_a_m*cq3_a_m)**0.5
-    x70 = 0.04696063880130674*x69
-    x71 = 0.9988967406110469*cq3_a_m
-    x72 = 0.04696063880130674*cq3_a_m
-    x73 = 0.9988967406110469*x69
-    cq3_mp = -x70 - x71
-    x74 = 0.0203*cq3_mp
-    sq3_mp = x72 - x73
-    x75 = cq3_mp*x13 - sq3_mp*x14 + sq3_mp*x58 + sq3_mp*x64 + x13 + x57*x74 + x61*x74
-    x76 = 0.0203*sq3_mp
-    x77 = -cq3_mp*x14 + cq3_mp*x58 + cq3_mp*x64 - sq3_mp*x13 - x57*x76 - x61*x76 + x65
-    q3_mp = x63 + 3.0946147372417103
-    x78 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
-    rq2_mp = (x75*x75 + x77*x77)**0.5
-    cq2_0_mp = (((x75)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
-    sq2_0_mp = (((x77)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
+    x51 = ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp))))
+    q6_ppp = math.atan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp - R_6_pp*sq5_ppp)
+    x52 = ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))
+    cq1_m = x15 + x17
+    x53 = cq1_m*T[3]
+    x54 = cq1_m*x13
+    x55 = cq1_m*T[0]
+    x56 = cq1_m*T[2]
+    sq1_m = x18 - x19
+    x57 = T[7]*sq1_m
+    x58 = sq1_m*x14
+    x59 = x54 + x58
+    x60 = T[4]*sq1_m
+    x61 = T[6]*sq1_m
+    q1_m = -x20 + x7
+    x62 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57 > 1.0) else (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57))))) if (abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57) <= 1.0 + (1e-10)) else (math.nan))
+    x63 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+    x64 = 0.04696063880130674*x63
+    x65 = 0.9988967406110469*cq3_a_m
+    x66 = 0.04696063880130674*cq3_a_m
+    x67 = 0.9988967406110469*x63
+    x68 = math.acos(cq3_a_m)
+    cq3_mp = -x64 - x65
+    x69 = 0.0203*cq3_mp
+    sq3_mp = x66 - x67
+    x70 = cq3_mp*x11 - sq3_mp*x12 + sq3_mp*x54 + sq3_mp*x58 + x11 + x53*x69 + x57*x69
+    x71 = 0.0203*sq3_mp
+    x72 = -cq3_mp*x12 + cq3_mp*x54 + cq3_mp*x58 - sq3_mp*x11 - x53*x71 - x57*x71 + x59
+    q3_mp = x68 + 3.0946147372417103
+    x73 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
+    rq2_mp = (x70*x70 + x72*x72)**0.5
+    cq2_0_mp = (((x70)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
+    sq2_0_mp = (((x72)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
     cq2_mp = cq2_0_mp
-    x79 = cq2_mp*sq3_mp
-    x80 = cq2_mp*cq3_mp
+    x74 = cq2_mp*sq3_mp
+    x75 = cq2_mp*cq3_mp
     sq2_mp = sq2_0_mp
-    x81 = cq3_mp*sq2_mp
-    x82 = sq2_mp*sq3_mp
+    x76 = cq3_mp*sq2_mp
+    x77 = sq2_mp*sq3_mp
     q2_mp = math.atan2(sq2_mp, cq2_mp)
-    x83 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
-    R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x79 - T[8]*x81 - x59*x82 - x66*x82
-    R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x79 - T[10]*x81 - x60*x82 - x67*x82
+    x78 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
+    R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x74 - T[8]*x76 - x55*x77 - x60*x77
+    R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x74 - T[10]*x76 - x56*x77 - x61*x77
     R_3_m = cq1_m*T[4] - T[0]*sq1_m
     R_5_m = cq1_m*T[6] - T[2]*sq1_m
-    x84 = R_5_m*R_5_m
-    R_6_mp = T[8]*x80 - T[8]*x82 + x59*x79 + x59*x81 + x66*x79 + x66*x81
-    R_8_mp = T[10]*x80 - T[10]*x82 + x60*x79 + x60*x81 + x67*x79 + x67*x81
-    x85 = R_8_mp*R_8_mp
-    rq4_mp = (R_2_mp*R_2_mp + x84)**0.5
+    x79 = R_5_m*R_5_m
+    R_6_mp = T[8]*x75 - T[8]*x77 + x55*x74 + x55*x76 + x60*x74 + x60*x76
+    R_8_mp = T[10]*x75 - T[10]*x77 + x56*x74 + x56*x76 + x61*x74 + x61*x76
+    x80 = R_8_mp*R_8_mp
+    rq4_mp = (R_2_mp*R_2_mp + x79)**0.5
     cq4_0_mp = (((R_2_mp)/(rq4_mp)) if (rq4_mp != 0.0) else (1.0))
     sq4_0_mp = (((R_5_m)/(rq4_mp)) if (rq4_mp != 0.0) else (0.0))
     cq4_mpp = cq4_0_mp
     sq4_mpp = sq4_0_mp
-    x86 = R_2_mp*cq4_mpp + R_5_m*sq4_mpp
-    x87 = -R_0_mp*sq4_mpp + R_3_m*cq4_mpp
+    x81 = R_2_mp*cq4_mpp + R_5_m*sq4_mpp
     q4_mpp = math.atan2(sq4_mpp, cq4_mpp)
-    x88 = ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp))))
-    rq5_mpp = (x85 + x86*x86)**0.5
+    x82 = ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp))))
+    rq5_mpp = (x80 + x81*x81)**0.5
     cq5_0_mpp = (((R_8_mp)/(rq5_mpp)) if (rq5_mpp != 0.0) else (1.0))
-    sq5_0_mpp = (((x86)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
+    sq5_0_mpp = (((x81)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
     cq5_mpp = cq5_0_mpp
     sq5_mpp = sq5_0_mpp
-    x89 = R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp - R_6_mp*sq5_mpp
     q5_mpp = math.atan2(sq5_mpp, cq5_mpp)
-    x90 = ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp))))
-    rq6_mpp = (x87*x87 + x89*x89)**0.5
-    cq6_0_mpp = (((x89)/(rq6_mpp)) if (rq6_mpp != 0.0) else (1.0))
-    sq6_0_mpp = (((x87)/(rq6_mpp)) if (rq6_mpp != 0.0) else (0.0))
-    cq6_mpp = cq6_0_mpp
-    sq6_mpp = sq6_0_mpp
-    q6_mpp = math.atan2(sq6_mpp, cq6_mpp)
-    x91 = ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))
-    cq3_pm = x35 - x36
-    x92 = 0.0203*cq3_pm
-    sq3_pm = x37 + x38
-    x93 = cq3_pm*x13 - sq3_pm*x14 + sq3_pm*x23 + sq3_pm*x29 + x13 + x22*x92 + x26*x92
-    x94 = 0.0203*sq3_pm
-    x95 = -cq3_pm*x14 + cq3_pm*x23 + cq3_pm*x29 - sq3_pm*x13 - x22*x94 - x26*x94 + x30
-    q3_pm = 3.0946147372417103 - x28
-    x96 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
-    rq2_pm = (x93*x93 + x95*x95)**0.5
-    cq2_0_pm = (((x93)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
-    sq2_0_pm = (((x95)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
+    x83 = ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp))))
+    q6_mpp = math.atan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp - R_6_mp*sq5_mpp)
+    x84 = ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))
+    cq3_pm = x32 - x33
+    x85 = 0.0203*cq3_pm
+    sq3_pm = x34 + x35
+    x86 = cq3_pm*x11 - sq3_pm*x12 + sq3_pm*x22 + sq3_pm*x26 + x11 + x21*x85 + x25*x85
+    x87 = 0.0203*sq3_pm
+    x88 = -cq3_pm*x12 + cq3_pm*x22 + cq3_pm*x26 - sq3_pm*x11 - x21*x87 - x25*x87 + x27
+    q3_pm = 3.0946147372417103 - x36
+    x89 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
+    rq2_pm = (x86*x86 + x88*x88)**0.5
+    cq2_0_pm = (((x86)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
+    sq2_0_pm = (((x88)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
     cq2_pm = cq2_0_pm
-    x97 = cq2_pm*sq3_pm
-    x98 = cq2_pm*cq3_pm
+    x90 = cq2_pm*sq3_pm
+    x91 = cq2_pm*cq3_pm
     sq2_pm = sq2_0_pm
-    x99 = cq3_pm*sq2_pm
-    x100 = sq2_pm*sq3_pm
+    x92 = cq3_pm*sq2_pm
+    x93 = sq2_pm*sq3_pm
     q2_pm = math.atan2(sq2_pm, cq2_pm)
-    x101 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
-    R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x97 - T[8]*x99 - x100*x24 - x100*x31
-    R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x97 - T[10]*x99 - x100*x25 - x100*x32
-    R_6_pm = -T[8]*x100 + T[8]*x98 + x24*x97 + x24*x99 + x31*x97 + x31*x99
-    R_8_pm = -T[10]*x100 + T[10]*x98 + x25*x97 + x25*x99 + x32*x97 + x32*x99
-    x102 = R_8_pm*R_8_pm
-    rq4_pm = (R_2_pm*R_2_pm + x49)**0.5
+    x94 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
+    R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x90 - T[8]*x92 - x23*x93 - x28*x93
+    R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x90 - T[10]*x92 - x24*x93 - x29*x93
+    R_6_pm = T[8]*x91 - T[8]*x93 + x23*x90 + x23*x92 + x28*x90 + x28*x92
+    R_8_pm = T[10]*x91 - T[10]*x93 + x24*x90 + x24*x92 + x29*x90 + x29*x92
+    x95 = R_8_pm*R_8_pm
+    rq4_pm = (R_2_pm*R_2_pm + x47)**0.5
     cq4_0_pm = (((R_2_pm)/(rq4_pm)) if (rq4_pm != 0.0) else (1.0))
     sq4_0_pm = (((R_5_p)/(rq4_pm)) if (rq4_pm != 0.0) else (0.0))
     cq4_pmp = cq4_0_pm
     sq4_pmp = sq4_0_pm
-    x103 = R_2_pm*cq4_pmp + R_5_p*sq4_pmp
-    x104 = -R_0_pm*sq4_pmp + R_3_p*cq4_pmp
+    x96 = R_2_pm*cq4_pmp + R_5_p*sq4_pmp
     q4_pmp = math.atan2(sq4_pmp, cq4_pmp)
-    x105 = ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp))))
-    rq5_pmp = (x102 + x103*x103)**0.5
+    x97 = ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp))))
+    rq5_pmp = (x95 + x96*x96)**0.5
     cq5_0_pmp = (((R_8_pm)/(rq5_pmp)) if (rq5_pmp != 0.0) else (1.0))
-    sq5_0_pmp = (((x103)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
+    sq5_0_pmp = (((x96)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
     cq5_pmp = cq5_0_pmp
     sq5_pmp = sq5_0_pmp
-    x106 = R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp - R_6_pm*sq5_pmp
     q5_pmp = math.atan2(sq5_pmp, cq5_pmp)
-    x107 = ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp))))
-    rq6_pmp = (x104*x104 + x106*x106)**0.5
-    cq6_0_pmp = (((x106)/(rq6_pmp)) if (rq6_pmp != 0.0) else (1.0))
-    sq6_0_pmp = (((x104)/(rq6_pmp)) if (rq6_pmp != 0.0) else (0.0))
-    cq6_pmp = cq6_0_pmp
-    sq6_pmp = sq6_0_pmp
-    q6_pmp = math.atan2(sq6_pmp, cq6_pmp)
-    x108 = ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))
-    cq3_mm = x70 - x71
-    x109 = 0.0203*cq3_mm
-    sq3_mm = x72 + x73
-    x110 = cq3_mm*x13 - sq3_mm*x14 + sq3_mm*x58 + sq3_mm*x64 + x109*x57 + x109*x61 + x13
-    x111 = 0.0203*sq3_mm
-    x112 = -cq3_mm*x14 + cq3_mm*x58 + cq3_mm*x64 - sq3_mm*x13 - x111*x57 - x111*x61 + x65
-    q3_mm = 3.0946147372417103 - x63
-    x113 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
-    rq2_mm = (x110*x110 + x112*x112)**0.5
-    cq2_0_mm = (((x110)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
-    sq2_0_mm = (((x112)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
+    x98 = ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp))))
+    q6_pmp = math.atan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp - R_6_pm*sq5_pmp)
+    x99 = ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))
+    cq3_mm = x64 - x65
+    x100 = 0.0203*cq3_mm
+    sq3_mm = x66 + x67
+    x101 = cq3_mm*x11 - sq3_mm*x12 + sq3_mm*x54 + sq3_mm*x58 + x100*x53 + x100*x57 + x11
+    x102 = 0.0203*sq3_mm
+    x103 = -cq3_mm*x12 + cq3_mm*x54 + cq3_mm*x58 - sq3_mm*x11 - x102*x53 - x102*x57 + x59
+    q3_mm = 3.0946147372417103 - x68
+    x104 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
+    rq2_mm = (x101*x101 + x103*x103)**0.5
+    cq2_0_mm = (((x101)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
+    sq2_0_mm = (((x103)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
     cq2_mm = cq2_0_mm
-    x114 = cq2_mm*sq3_mm
-    x115 = cq2_mm*cq3_mm
+    x105 = cq2_mm*sq3_mm
+    x106 = cq2_mm*cq3_mm
     sq2_mm = sq2_0_mm
-    x116 = cq3_mm*sq2_mm
-    x117 = sq2_mm*sq3_mm
+    x107 = cq3_mm*sq2_mm
+    x108 = sq2_mm*sq3_mm
     q2_mm = math.atan2(sq2_mm, cq2_mm)
-    x118 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
-    R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x114 - T[8]*x116 - x117*x59 - x117*x66
-    R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x114 - T[10]*x116 - x117*x60 - x117*x67
-    R_6_mm = T[8]*x115 - T[8]*x117 + x114*x59 + x114*x66 + x116*x59 + x116*x66
-    R_8_mm = T[10]*x115 - T[10]*x117 + x114*x60 + x114*x67 + x116*x60 + x116*x67
-    x119 = R_8_mm*R_8_mm
-    rq4_mm = (R_2_mm*R_2_mm + x84)**0.5
+    x109 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
+    R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x105 - T[8]*x107 - x108*x55 - x108*x60
+    R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x105 - T[10]*x107 - x108*x56 - x108*x61
+    R_6_mm = T[8]*x106 - T[8]*x108 + x105*x55 + x105*x60 + x107*x55 + x107*x60
+    R_8_mm = T[10]*x106 - T[10]*x108 + x105*x56 + x105*x61 + x107*x56 + x107*x61
+    x110 = R_8_mm*R_8_mm
+    rq4_mm = (R_2_mm*R_2_mm + x79)**0.5
     cq4_0_mm = (((R_2_mm)/(rq4_mm)) if (rq4_mm != 0.0) else (1.0))
     sq4_0_mm = (((R_5_m)/(rq4_mm)) if (rq4_mm != 0.0) else (0.0))
     cq4_mmp = cq4_0_mm
     sq4_mmp = sq4_0_mm
-    x120 = R_2_mm*cq4_mmp + R_5_m*sq4_mmp
-    x121 = -R_0_mm*sq4_mmp + R_3_m*cq4_mmp
+    x111 = R_2_mm*cq4_mmp + R_5_m*sq4_mmp
     q4_mmp = math.atan2(sq4_mmp, cq4_mmp)
-    x122 = ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp))))
-    rq5_mmp = (x119 + x120*x120)**0.5
+    x112 = ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp))))
+    rq5_mmp = (x110 + x111*x111)**0.5
     cq5_0_mmp = (((R_8_mm)/(rq5_mmp)) if (rq5_mmp != 0.0) else (1.0))
-    sq5_0_mmp = (((x120)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
+    sq5_0_mmp = (((x111)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
     cq5_mmp = cq5_0_mmp
     sq5_mmp = sq5_0_mmp
-    x123 = R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp - R_6_mm*sq5_mmp
     q5_mmp = math.atan2(sq5_mmp, cq5_mmp)
-    x124 = ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp))))
-    rq6_mmp = (x121*x121 + x123*x123)**0.5
-    cq6_0_mmp = (((x123)/(rq6_mmp)) if (rq6_mmp != 0.0) else (1.0))
-    sq6_0_mmp = (((x121)/(rq6_mmp)) if (rq6_mmp != 0.0) else (0.0))
-    cq6_mmp = cq6_0_mmp
-    sq6_mmp = sq6_0_mmp
-    q6_mmp = math.atan2(sq6_mmp, cq6_mmp)
-    x125 = ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))
+    x113 = ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp))))
+    q6_mmp = math.atan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp - R_6_mm*sq5_mmp)
+    x114 = ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))
     q = [
-        [x68, x83, x78, ((x88 + 3.141592653589793 - 6.283185307179586) if (x88 + 3.141592653589793 > 3.141592653589793) else (((x88 + 3.141592653589793 + 6.283185307179586) if (x88 + 3.141592653589793 <= -3.141592653589793) else (x88 + 3.141592653589793)))), -x90, ((x91 + 3.141592653589793 - 6.283185307179586) if (x91 + 3.141592653589793 > 3.141592653589793) else (((x91 + 3.141592653589793 + 6.283185307179586) if (x91 + 3.141592653589793 <= -3.141592653589793) else (x91 + 3.141592653589793))))],
-        [x33, x101, x96, ((x105 + 3.141592653589793 - 6.283185307179586) if (x105 + 3.141592653589793 > 3.141592653589793) else (((x105 + 3.141592653589793 + 6.283185307179586) if (x105 + 3.141592653589793 <= -3.141592653589793) else (x105 + 3.141592653589793)))), -x107, ((x108 + 3.141592653589793 - 6.283185307179586) if (x108 + 3.141592653589793 > 3.141592653589793) else (((x108 + 3.141592653589793 + 6.283185307179586) if (x108 + 3.141592653589793 <= -3.141592653589793) else (x108 + 3.141592653589793))))],
-        [x68, x118, x113, ((x122 + 3.141592653589793 - 6.283185307179586) if (x122 + 3.141592653589793 > 3.141592653589793) else (((x122 + 3.141592653589793 + 6.283185307179586) if (x122 + 3.141592653589793 <= -3.141592653589793) else (x122 + 3.141592653589793)))), -x124, ((x125 + 3.141592653589793 - 6.283185307179586) if (x125 + 3.141592653589793 > 3.141592653589793) else (((x125 + 3.141592653589793 + 6.283185307179586) if (x125 + 3.141592653589793 <= -3.141592653589793) else (x125 + 3.141592653589793))))],
-        [x33, x48, x43, ((x53 + 3.141592653589793 - 6.283185307179586) if (x53 + 3.141592653589793 > 3.141592653589793) else (((x53 + 3.141592653589793 + 6.283185307179586) if (x53 + 3.141592653589793 <= -3.141592653589793) else (x53 + 3.141592653589793)))), -x55, ((x56 + 3.141592653589793 - 6.283185307179586) if (x56 + 3.141592653589793 > 3.141592653589793) else (((x56 + 3.141592653589793 + 6.283185307179586) if (x56 + 3.141592653589793 <= -3.141592653589793) else (x56 + 3.141592653589793))))],
-        [x68, x83, x78, x88, x90, x91],
-        [x33, x101, x96, x105, x107, x108],
-        [x68, x118, x113, x122, x124, x125],
-        [x33, x48, x43, x53, x55, x56],
+        [x62, x78, x73, ((x82 + 3.141592653589793 - 6.283185307179586) if (x82 + 3.141592653589793 > 3.141592653589793) else (((x82 + 3.141592653589793 + 6.283185307179586) if (x82 + 3.141592653589793 <= -3.141592653589793) else (x82 + 3.141592653589793)))), ((-x83 - 6.283185307179586) if (-x83 > 3.141592653589793) else (((-x83 + 6.283185307179586) if (-x83 <= -3.141592653589793) else (-x83)))), ((x84 + 3.141592653589793 - 6.283185307179586) if (x84 + 3.141592653589793 > 3.141592653589793) else (((x84 + 3.141592653589793 + 6.283185307179586) if (x84 + 3.141592653589793 <= -3.141592653589793) else (x84 + 3.141592653589793))))],
+        [x30, x94, x89, ((x97 + 3.141592653589793 - 6.283185307179586) if (x97 + 3.141592653589793 > 3.141592653589793) else (((x97 + 3.141592653589793 + 6.283185307179586) if (x97 + 3.141592653589793 <= -3.141592653589793) else (x97 + 3.141592653589793)))), ((-x98 - 6.283185307179586) if (-x98 > 3.141592653589793) else (((-x98 + 6.283185307179586) if (-x98 <= -3.141592653589793) else (-x98)))), ((x99 + 3.141592653589793 - 6.283185307179586) if (x99 + 3.141592653589793 > 3.141592653589793) else (((x99 + 3.141592653589793 + 6.283185307179586) if (x99 + 3.141592653589793 <= -3.141592653589793) else (x99 + 3.141592653589793))))],
+        [x62, x109, x104, ((x112 + 3.141592653589793 - 6.283185307179586) if (x112 + 3.141592653589793 > 3.141592653589793) else (((x112 + 3.141592653589793 + 6.283185307179586) if (x112 + 3.141592653589793 <= -3.141592653589793) else (x112 + 3.141592653589793)))), ((-x113 - 6.283185307179586) if (-x113 > 3.141592653589793) else (((-x113 + 6.283185307179586) if (-x113 <= -3.141592653589793) else (-x113)))), ((x114 + 3.141592653589793 - 6.283185307179586) if (x114 + 3.141592653589793 > 3.141592653589793) else (((x114 + 3.141592653589793 + 6.283185307179586) if (x114 + 3.141592653589793 <= -3.141592653589793) else (x114 + 3.141592653589793))))],
+        [x30, x46, x41, ((x50 + 3.141592653589793 - 6.283185307179586) if (x50 + 3.141592653589793 > 3.141592653589793) else (((x50 + 3.141592653589793 + 6.283185307179586) if (x50 + 3.141592653589793 <= -3.141592653589793) else (x50 + 3.141592653589793)))), ((-x51 - 6.283185307179586) if (-x51 > 3.141592653589793) else (((-x51 + 6.283185307179586) if (-x51 <= -3.141592653589793) else (-x51)))), ((x52 + 3.141592653589793 - 6.283185307179586) if (x52 + 3.141592653589793 > 3.141592653589793) else (((x52 + 3.141592653589793 + 6.283185307179586) if (x52 + 3.141592653589793 <= -3.141592653589793) else (x52 + 3.141592653589793))))],
+        [x62, x78, x73, x82, x83, x84],
+        [x30, x94, x89, x97, x98, x99],
+        [x62, x109, x104, x112, x113, x114],
+        [x30, x46, x41, x50, x51, x52],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -437,321 +406,293 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
-    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    R = targets.reshape(-1, 4, 4)[:, :3, :3]
+    with numpy.errstate(all="ignore"):
+        ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(3)).max(axis=(1, 2))
+        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
     T = targets.T
     with numpy.errstate(all="ignore"):
         x0 = T[3]*T[3]
         x1 = T[7]*T[7]
         x2 = (1.0*x0 + 1.0*x1)**0.5
-        x3 = -0.15/(x2 + 1e-300)
-        x4 = 1.0*T[7]
-        x5 = numpy.where(x2 != 0.0, (x4)/(x2), 1.0)
-        x6 = -1.0*T[3]
-        x7 = numpy.where(x2 != 0.0, (x6)/(x2), 0.0)
-        x8 = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x3, -1.0), 1.0)), numpy.nan)
-        x9 = numpy.arctan2(x6, x4)
-        x10 = 2.6787076895038266*x0
-        x11 = 2.6787076895038266*x1
-        x12 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
-        x13 = 0.4318*T[11]
-        x14 = 0.0203*T[11]
-        x15 = 0.4318*T[3]
-        x16 = 0.4318*T[7]
-        cq1_a = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x3, -1.0), 1.0), numpy.nan)
-        x17 = cq1_a*x5
-        x18 = (1.0 - cq1_a*cq1_a)**0.5
-        x19 = x18*x7
-        x20 = cq1_a*x7
-        x21 = x18*x5
-        cq1_p = x17 - x19
-        x22 = cq1_p*T[3]
-        x23 = cq1_p*x15
-        x24 = cq1_p*T[0]
-        x25 = cq1_p*T[2]
-        sq1_p = x20 + x21
-        x26 = T[7]*sq1_p
-        x27 = -cq1_p*cq1_p*x10 - sq1_p*sq1_p*x11 - x12 - 5.357415379007653*x22*x26
-        x28 = numpy.where(numpy.abs(x27) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x27, -1.0), 1.0)), numpy.nan)
-        x29 = sq1_p*x16
-        x30 = x23 + x29
-        x31 = T[4]*sq1_p
-        x32 = T[6]*sq1_p
-        q1_p = x8 + x9
-        x33 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
-        cq3_a_p = numpy.where(numpy.abs(x27) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x27, -1.0), 1.0), numpy.nan)
-        x34 = (1.0 - cq3_a_p*cq3_a_p)**0.5
-        x35 = 0.04696063880130674*x34
-        x36 = 0.9988967406110469*cq3_a_p
-        x37 = 0.04696063880130674*cq3_a_p
-        x38 = 0.9988967406110469*x34
-        cq3_pp = -x35 - x36
-        x39 = 0.0203*cq3_pp
-        sq3_pp = x37 - x38
-        x40 = cq3_pp*x13 - sq3_pp*x14 + sq3_pp*x23 + sq3_pp*x29 + x13 + x22*x39 + x26*x39
-        x41 = 0.0203*sq3_pp
-        x42 = -cq3_pp*x14 + cq3_pp*x23 + cq3_pp*x29 - sq3_pp*x13 - x22*x41 - x26*x41 + x30
-        q3_pp = x28 + 3.0946147372417103
-        x43 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
-        rq2_pp = (x40*x40 + x42*x42)**0.5
-        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x40)/(rq2_pp), 1.0)
-        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x42)/(rq2_pp), 0.0)
+        x3 = 1.0*T[7]
+        x4 = numpy.where(x2 != 0.0, (x3)/(x2), 1.0)
+        x5 = -1.0*T[3]
+        x6 = numpy.where(x2 != 0.0, (x5)/(x2), 0.0)
+        x7 = numpy.arctan2(x5, x3)
+        x8 = 2.6787076895038266*x0
+        x9 = 2.6787076895038266*x1
+        x10 = 2.6787076895038266*T[11]*T[11] - 1.0000006092628146
+        x11 = 0.4318*T[11]
+        x12 = 0.0203*T[11]
+        x13 = 0.4318*T[3]
+        x14 = 0.4318*T[7]
+        cq1_a = numpy.where(numpy.abs(-0.15/(x2 + 1e-300)) <= 1.0 + (1e-10), numpy.where(-0.15/(x2 + 1e-300) < -1.0, -1.0, numpy.where(-0.15/(x2 + 1e-300) > 1.0, 1.0, -0.15/(x2 + 1e-300))), numpy.nan)
+        x15 = cq1_a*x4
+        x16 = ((1.0 - cq1_a)*(cq1_a + 1.0))**0.5
+        x17 = x16*x6
+        x18 = cq1_a*x6
+        x19 = x16*x4
+        x20 = numpy.arccos(cq1_a)
+        cq1_p = x15 - x17
+        x21 = cq1_p*T[3]
+        x22 = cq1_p*x13
+        x23 = cq1_p*T[0]
+        x24 = cq1_p*T[2]
+        sq1_p = x18 + x19
+        x25 = T[7]*sq1_p
+        x26 = sq1_p*x14
+        x27 = x22 + x26
+        x28 = T[4]*sq1_p
+        x29 = T[6]*sq1_p
+        q1_p = x20 + x7
+        x30 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        cq3_a_p = numpy.where(numpy.abs(-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x21*x25) <= 1.0 + (1e-10), numpy.where(-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x21*x25 < -1.0, -1.0, numpy.where(-cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x21*x25 > 1.0, 1.0, -cq1_p*cq1_p*x8 - sq1_p*sq1_p*x9 - x10 - 5.357415379007653*x21*x25)), numpy.nan)
+        x31 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+        x32 = 0.04696063880130674*x31
+        x33 = 0.9988967406110469*cq3_a_p
+        x34 = 0.04696063880130674*cq3_a_p
+        x35 = 0.9988967406110469*x31
+        x36 = numpy.arccos(cq3_a_p)
+        cq3_pp = -x32 - x33
+        x37 = 0.0203*cq3_pp
+        sq3_pp = x34 - x35
+        x38 = cq3_pp*x11 - sq3_pp*x12 + sq3_pp*x22 + sq3_pp*x26 + x11 + x21*x37 + x25*x37
+        x39 = 0.0203*sq3_pp
+        x40 = -cq3_pp*x12 + cq3_pp*x22 + cq3_pp*x26 - sq3_pp*x11 - x21*x39 - x25*x39 + x27
+        q3_pp = x36 + 3.0946147372417103
+        x41 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
+        rq2_pp = (x38*x38 + x40*x40)**0.5
+        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x38)/(rq2_pp), 1.0)
+        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x40)/(rq2_pp), 0.0)
         cq2_pp = cq2_0_pp
-        x44 = cq2_pp*sq3_pp
-        x45 = cq2_pp*cq3_pp
+        x42 = cq2_pp*sq3_pp
+        x43 = cq2_pp*cq3_pp
         sq2_pp = sq2_0_pp
-        x46 = cq3_pp*sq2_pp
-        x47 = sq2_pp*sq3_pp
+        x44 = cq3_pp*sq2_pp
+        x45 = sq2_pp*sq3_pp
         q2_pp = numpy.arctan2(sq2_pp, cq2_pp)
-        x48 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
-        R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x44 - T[8]*x46 - x24*x47 - x31*x47
-        R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x44 - T[10]*x46 - x25*x47 - x32*x47
+        x46 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
+        R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x42 - T[8]*x44 - x23*x45 - x28*x45
+        R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x42 - T[10]*x44 - x24*x45 - x29*x45
         R_3_p = cq1_p*T[4] - T[0]*sq1_p
         R_5_p = cq1_p*T[6] - T[2]*sq1_p
-        x49 = R_5_p*R_5_p
-        R_6_pp = T[8]*x45 - T[8]*x47 + x24*x44 + x24*x46 + x31*x44 + x31*x46
-        R_8_pp = T[10]*x45 - T[10]*x47 + x25*x44 + x25*x46 + x32*x44 + x32*x46
-        x50 = R_8_pp*R_8_pp
-        rq4_pp = (R_2_pp*R_2_pp + x49)**0.5
+        x47 = R_5_p*R_5_p
+        R_6_pp = T[8]*x43 - T[8]*x45 + x23*x42 + x23*x44 + x28*x42 + x28*x44
+        R_8_pp = T[10]*x43 - T[10]*x45 + x24*x42 + x24*x44 + x29*x42 + x29*x44
+        x48 = R_8_pp*R_8_pp
+        rq4_pp = (R_2_pp*R_2_pp + x47)**0.5
         cq4_0_pp = numpy.where(rq4_pp != 0.0, (R_2_pp)/(rq4_pp), 1.0)
         sq4_0_pp = numpy.where(rq4_pp != 0.0, (R_5_p)/(rq4_pp), 0.0)
         cq4_ppp = cq4_0_pp
         sq4_ppp = sq4_0_pp
-        x51 = R_2_pp*cq4_ppp + R_5_p*sq4_ppp
-        x52 = -R_0_pp*sq4_ppp + R_3_p*cq4_ppp
+        x49 = R_2_pp*cq4_ppp + R_5_p*sq4_ppp
         q4_ppp = numpy.arctan2(sq4_ppp, cq4_ppp)
-        x53 = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
-        rq5_ppp = (x50 + x51*x51)**0.5
+        x50 = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
+        rq5_ppp = (x48 + x49*x49)**0.5
         cq5_0_ppp = numpy.where(rq5_ppp != 0.0, (R_8_pp)/(rq5_ppp), 1.0)
-        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x51)/(rq5_ppp), 0.0)
+        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x49)/(rq5_ppp), 0.0)
         cq5_ppp = cq5_0_ppp
         sq5_ppp = sq5_0_ppp
-        x54 = R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp - R_6_pp*sq5_ppp
         q5_ppp = numpy.arctan2(sq5_ppp, cq5_ppp)
-        x55 = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
-        rq6_ppp = (x52*x52 + x54*x54)**0.5
-        cq6_0_ppp = numpy.where(rq6_ppp != 0.0, (x54)/(rq6_ppp), 1.0)
-        sq6_0_ppp = numpy.where(rq6_ppp != 0.0, (x52)/(rq6_ppp), 0.0)
-        cq6_ppp = cq6_0_ppp
-        sq6_ppp = sq6_0_ppp
-        q6_ppp = numpy.arctan2(sq6_ppp, cq6_ppp)
-        x56 = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
-        cq1_m = x17 + x19
-        x57 = cq1_m*T[3]
-        x58 = cq1_m*x15
-        x59 = cq1_m*T[0]
-        x60 = cq1_m*T[2]
-        sq1_m = x20 - x21
-        x61 = T[7]*sq1_m
-        x62 = -cq1_m*cq1_m*x10 - sq1_m*sq1_m*x11 - x12 - 5.357415379007653*x57*x61
-        x63 = numpy.where(numpy.abs(x62) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x62, -1.0), 1.0)), numpy.nan)
-        x64 = sq1_m*x16
-        x65 = x58 + x64
-        x66 = T[4]*sq1_m
-        x67 = T[6]*sq1_m
-        q1_m = -x8 + x9
-        x68 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        cq3_a_m = numpy.where(numpy.abs(x62) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x62, -1.0), 1.0), numpy.nan)
-        x69 = (1.0 - cq3_a_m*cq3_a_m)**0.5
-        x70 = 0.04696063880130674*x69
-        x71 = 0.9988967406110469*cq3_a_m
-        x72 = 0.04696063880130674*cq3_a_m
-        x73 = 0.9988967406110469*x69
-        cq3_mp = -x70 - x71
-        x74 = 0.0203*cq3_mp
-        sq3_mp = x72 - x73
-        x75 = cq3_mp*x13 - sq3_mp*x14 + sq3_mp*x58 + sq3_mp*x64 + x13 + x57*x74 + x61*x74
-        x76 = 0.0203*sq3_mp
-        x77 = -cq3_mp*x14 + cq3_mp*x58 + cq3_mp*x64 - sq3_mp*x13 - x57*x76 - x61*x76 + x65
-        q3_mp = x63 + 3.0946147372417103
-        x78 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
-        rq2_mp = (x75*x75 + x77*x77)**0.5
-        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x75)/(rq2_mp), 1.0)
-        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x77)/(rq2_mp), 0.0)
+        x51 = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
+        q6_ppp = numpy.arctan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp - R_6_pp*sq5_ppp)
+        x52 = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
+        cq1_m = x15 + x17
+        x53 = cq1_m*T[3]
+        x54 = cq1_m*x13
+        x55 = cq1_m*T[0]
+        x56 = cq1_m*T[2]
+        sq1_m = x18 - x19
+        x57 = T[7]*sq1_m
+        x58 = sq1_m*x14
+        x59 = x54 + x58
+        x60 = T[4]*sq1_m
+        x61 = T[6]*sq1_m
+        q1_m = -x20 + x7
+        x62 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57 > 1.0, 1.0, -cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57)), numpy.nan)
+        x63 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+        x64 = 0.04696063880130674*x63
+        x65 = 0.9988967406110469*cq3_a_m
+        x66 = 0.04696063880130674*cq3_a_m
+        x67 = 0.9988967406110469*x63
+        x68 = numpy.arccos(cq3_a_m)
+        cq3_mp = -x64 - x65
+        x69 = 0.0203*cq3_mp
+        sq3_mp = x66 - x67
+        x70 = cq3_mp*x11 - sq3_mp*x12 + sq3_mp*x54 + sq3_mp*x58 + x11 + x53*x69 + x57*x69
+        x71 = 0.0203*sq3_mp
+        x72 = -cq3_mp*x12 + cq3_mp*x54 + cq3_mp*x58 - sq3_mp*x11 - x53*x71 - x57*x71 + x59
+        q3_mp = x68 + 3.0946147372417103
+        x73 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        rq2_mp = (x70*x70 + x72*x72)**0.5
+        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x70)/(rq2_mp), 1.0)
+        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x72)/(rq2_mp), 0.0)
         cq2_mp = cq2_0_mp
-        x79 = cq2_mp*sq3_mp
-        x80 = cq2_mp*cq3_mp
+        x74 = cq2_mp*sq3_mp
+        x75 = cq2_mp*cq3_mp
         sq2_mp = sq2_0_mp
-        x81 = cq3_mp*sq2_mp
-        x82 = sq2_mp*sq3_mp
+        x76 = cq3_mp*sq2_mp
+        x77 = sq2_mp*sq3_mp
         q2_mp = numpy.arctan2(sq2_mp, cq2_mp)
-        x83 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
-        R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x79 - T[8]*x81 - x59*x82 - x66*x82
-        R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x79 - T[10]*x81 - x60*x82 - x67*x82
+        x78 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
+        R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x74 - T[8]*x76 - x55*x77 - x60*x77
+        R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x74 - T[10]*x76 - x56*x77 - x61*x77
         R_3_m = cq1_m*T[4] - T[0]*sq1_m
         R_5_m = cq1_m*T[6] - T[2]*sq1_m
-        x84 = R_5_m*R_5_m
-        R_6_mp = T[8]*x80 - T[8]*x82 + x59*x79 + x59*x81 + x66*x79 + x66*x81
-        R_8_mp = T[10]*x80 - T[10]*x82 + x60*x79 + x60*x81 + x67*x79 + x67*x81
-        x85 = R_8_mp*R_8_mp
-        rq4_mp = (R_2_mp*R_2_mp + x84)**0.5
+        x79 = R_5_m*R_5_m
+        R_6_mp = T[8]*x75 - T[8]*x77 + x55*x74 + x55*x76 + x60*x74 + x60*x76
+        R_8_mp = T[10]*x75 - T[10]*x77 + x56*x74 + x56*x76 + x61*x74 + x61*x76
+        x80 = R_8_mp*R_8_mp
+        rq4_mp = (R_2_mp*R_2_mp + x79)**0.5
         cq4_0_mp = numpy.where(rq4_mp != 0.0, (R_2_mp)/(rq4_mp), 1.0)
         sq4_0_mp = numpy.where(rq4_mp != 0.0, (R_5_m)/(rq4_mp), 0.0)
         cq4_mpp = cq4_0_mp
         sq4_mpp = sq4_0_mp
-        x86 = R_2_mp*cq4_mpp + R_5_m*sq4_mpp
-        x87 = -R_0_mp*sq4_mpp + R_3_m*cq4_mpp
+        x81 = R_2_mp*cq4_mpp + R_5_m*sq4_mpp
         q4_mpp = numpy.arctan2(sq4_mpp, cq4_mpp)
-        x88 = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
-        rq5_mpp = (x85 + x86*x86)**0.5
+        x82 = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
+        rq5_mpp = (x80 + x81*x81)**0.5
         cq5_0_mpp = numpy.where(rq5_mpp != 0.0, (R_8_mp)/(rq5_mpp), 1.0)
-        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x86)/(rq5_mpp), 0.0)
+        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x81)/(rq5_mpp), 0.0)
         cq5_mpp = cq5_0_mpp
         sq5_mpp = sq5_0_mpp
-        x89 = R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp - R_6_mp*sq5_mpp
         q5_mpp = numpy.arctan2(sq5_mpp, cq5_mpp)
-        x90 = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
-        rq6_mpp = (x87*x87 + x89*x89)**0.5
-        cq6_0_mpp = numpy.where(rq6_mpp != 0.0, (x89)/(rq6_mpp), 1.0)
-        sq6_0_mpp = numpy.where(rq6_mpp != 0.0, (x87)/(rq6_mpp), 0.0)
-        cq6_mpp = cq6_0_mpp
-        sq6_mpp = sq6_0_mpp
-        q6_mpp = numpy.arctan2(sq6_mpp, cq6_mpp)
-        x91 = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
-        cq3_pm = x35 - x36
-        x92 = 0.0203*cq3_pm
-        sq3_pm = x37 + x38
-        x93 = cq3_pm*x13 - sq3_pm*x14 + sq3_pm*x23 + sq3_pm*x29 + x13 + x22*x92 + x26*x92
-        x94 = 0.0203*sq3_pm
-        x95 = -cq3_pm*x14 + cq3_pm*x23 + cq3_pm*x29 - sq3_pm*x13 - x22*x94 - x26*x94 + x30
-        q3_pm = 3.0946147372417103 - x28
-        x96 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
-        rq2_pm = (x93*x93 + x95*x95)**0.5
-        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x93)/(rq2_pm), 1.0)
-        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x95)/(rq2_pm), 0.0)
+        x83 = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
+        q6_mpp = numpy.arctan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp - R_6_mp*sq5_mpp)
+        x84 = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
+        cq3_pm = x32 - x33
+        x85 = 0.0203*cq3_pm
+        sq3_pm = x34 + x35
+        x86 = cq3_pm*x11 - sq3_pm*x12 + sq3_pm*x22 + sq3_pm*x26 + x11 + x21*x85 + x25*x85
+        x87 = 0.0203*sq3_pm
+        x88 = -cq3_pm*x12 + cq3_pm*x22 + cq3_pm*x26 - sq3_pm*x11 - x21*x87 - x25*x87 + x27
+        q3_pm = 3.0946147372417103 - x36
+        x89 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        rq2_pm = (x86*x86 + x88*x88)**0.5
+        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x86)/(rq2_pm), 1.0)
+        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x88)/(rq2_pm), 0.0)
         cq2_pm = cq2_0_pm
-        x97 = cq2_pm*sq3_pm
-        x98 = cq2_pm*cq3_pm
+        x90 = cq2_pm*sq3_pm
+        x91 = cq2_pm*cq3_pm
         sq2_pm = sq2_0_pm
-        x99 = cq3_pm*sq2_pm
-        x100 = sq2_pm*sq3_pm
+        x92 = cq3_pm*sq2_pm
+        x93 = sq2_pm*sq3_pm
         q2_pm = numpy.arctan2(sq2_pm, cq2_pm)
-        x101 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
-        R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x97 - T[8]*x99 - x100*x24 - x100*x31
-        R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x97 - T[10]*x99 - x100*x25 - x100*x32
-        R_6_pm = -T[8]*x100 + T[8]*x98 + x24*x97 + x24*x99 + x31*x97 + x31*x99
-        R_8_pm = -T[10]*x100 + T[10]*x98 + x25*x97 + x25*x99 + x32*x97 + x32*x99
-        x102 = R_8_pm*R_8_pm
-        rq4_pm = (R_2_pm*R_2_pm + x49)**0.5
+        x94 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
+        R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x90 - T[8]*x92 - x23*x93 - x28*x93
+        R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x90 - T[10]*x92 - x24*x93 - x29*x93
+        R_6_pm = T[8]*x91 - T[8]*x93 + x23*x90 + x23*x92 + x28*x90 + x28*x92
+        R_8_pm = T[10]*x91 - T[10]*x93 + x24*x90 + x24*x92 + x29*x90 + x29*x92
+        x95 = R_8_pm*R_8_pm
+        rq4_pm = (R_2_pm*R_2_pm + x47)**0.5
         cq4_0_pm = numpy.where(rq4_pm != 0.0, (R_2_pm)/(rq4_pm), 1.0)
         sq4_0_pm = numpy.where(rq4_pm != 0.0, (R_5_p)/(rq4_pm), 0.0)
         cq4_pmp = cq4_0_pm
         sq4_pmp = sq4_0_pm
-        x103 = R_2_pm*cq4_pmp + R_5_p*sq4_pmp
-        x104 = -R_0_pm*sq4_pmp + R_3_p*cq4_pmp
+        x96 = R_2_pm*cq4_pmp + R_5_p*sq4_pmp
         q4_pmp = numpy.arctan2(sq4_pmp, cq4_pmp)
-        x105 = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
-        rq5_pmp = (x102 + x103*x103)**0.5
+        x97 = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
+        rq5_pmp = (x95 + x96*x96)**0.5
         cq5_0_pmp = numpy.where(rq5_pmp != 0.0, (R_8_pm)/(rq5_pmp), 1.0)
-        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x103)/(rq5_pmp), 0.0)
+        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x96)/(rq5_pmp), 0.0)
         cq5_pmp = cq5_0_pmp
         sq5_pmp = sq5_0_pmp
-        x106 = R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp - R_6_pm*sq5_pmp
         q5_pmp = numpy.arctan2(sq5_pmp, cq5_pmp)
-        x107 = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
-        rq6_pmp = (x104*x104 + x106*x106)**0.5
-        cq6_0_pmp = numpy.where(rq6_pmp != 0.0, (x106)/(rq6_pmp), 1.0)
-        sq6_0_pmp = numpy.where(rq6_pmp != 0.0, (x104)/(rq6_pmp), 0.0)
-        cq6_pmp = cq6_0_pmp
-        sq6_pmp = sq6_0_pmp
-        q6_pmp = numpy.arctan2(sq6_pmp, cq6_pmp)
-        x108 = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
-        cq3_mm = x70 - x71
-        x109 = 0.0203*cq3_mm
-        sq3_mm = x72 + x73
-        x110 = cq3_mm*x13 - sq3_mm*x14 + sq3_mm*x58 + sq3_mm*x64 + x109*x57 + x109*x61 + x13
-        x111 = 0.0203*sq3_mm
-        x112 = -cq3_mm*x14 + cq3_mm*x58 + cq3_mm*x64 - sq3_mm*x13 - x111*x57 - x111*x61 + x65
-        q3_mm = 3.0946147372417103 - x63
-        x113 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
-        rq2_mm = (x110*x110 + x112*x112)**0.5
-        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x110)/(rq2_mm), 1.0)
-        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x112)/(rq2_mm), 0.0)
+        x98 = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
+        q6_pmp = numpy.arctan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp - R_6_pm*sq5_pmp)
+        x99 = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
+        cq3_mm = x64 - x65
+        x100 = 0.0203*cq3_mm
+        sq3_mm = x66 + x67
+        x101 = cq3_mm*x11 - sq3_mm*x12 + sq3_mm*x54 + sq3_mm*x58 + x100*x53 + x100*x57 + x11
+        x102 = 0.0203*sq3_mm
+        x103 = -cq3_mm*x12 + cq3_mm*x54 + cq3_mm*x58 - sq3_mm*x11 - x102*x53 - x102*x57 + x59
+        q3_mm = 3.0946147372417103 - x68
+        x104 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        rq2_mm = (x101*x101 + x103*x103)**0.5
+        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x101)/(rq2_mm), 1.0)
+        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x103)/(rq2_mm), 0.0)
         cq2_mm = cq2_0_mm
-        x114 = cq2_mm*sq3_mm
-        x115 = cq2_mm*cq3_mm
+        x105 = cq2_mm*sq3_mm
+        x106 = cq2_mm*cq3_mm
         sq2_mm = sq2_0_mm
-        x116 = cq3_mm*sq2_mm
-        x117 = sq2_mm*sq3_mm
+        x107 = cq3_mm*sq2_mm
+        x108 = sq2_mm*sq3_mm
         q2_mm = numpy.arctan2(sq2_mm, cq2_mm)
-        x118 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
-        R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x114 - T[8]*x116 - x117*x59 - x117*x66
-        R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x114 - T[10]*x116 - x117*x60 - x117*x67
-        R_6_mm = T[8]*x115 - T[8]*x117 + x114*x59 + x114*x66 + x116*x59 + x116*x66
-        R_8_mm = T[10]*x115 - T[10]*x117 + x114*x60 + x114*x67 + x116*x60 + x116*x67
-        x119 = R_8_mm*R_8_mm
-        rq4_mm = (R_2_mm*R_2_mm + x84)**0.5
+        x109 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
+        R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x105 - T[8]*x107 - x108*x55 - x108*x60
+        R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x105 - T[10]*x107 - x108*x56 - x108*x61
+        R_6_mm = T[8]*x106 - T[8]*x108 + x105*x55 + x105*x60 + x107*x55 + x107*x60
+        R_8_mm = T[10]*x106 - T[10]*x108 + x105*x56 + x105*x61 + x107*x56 + x107*x61
+        x110 = R_8_mm*R_8_mm
+        rq4_mm = (R_2_mm*R_2_mm + x79)**0.5
         cq4_0_mm = numpy.where(rq4_mm != 0.0, (R_2_mm)/(rq4_mm), 1.0)
         sq4_0_mm = numpy.where(rq4_mm != 0.0, (R_5_m)/(rq4_mm), 0.0)
         cq4_mmp = cq4_0_mm
         sq4_mmp = sq4_0_mm
-        x120 = R_2_mm*cq4_mmp + R_5_m*sq4_mmp
-        x121 = -R_0_mm*sq4_mmp + R_3_m*cq4_mmp
+        x111 = R_2_mm*cq4_mmp + R_5_m*sq4_mmp
         q4_mmp = numpy.arctan2(sq4_mmp, cq4_mmp)
-        x122 = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
-        rq5_mmp = (x119 + x120*x120)**0.5
+        x112 = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
+        rq5_mmp = (x110 + x111*x111)**0.5
         cq5_0_mmp = numpy.where(rq5_mmp != 0.0, (R_8_mm)/(rq5_mmp), 1.0)
-        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x120)/(rq5_mmp), 0.0)
+        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x111)/(rq5_mmp), 0.0)
         cq5_mmp = cq5_0_mmp
         sq5_mmp = sq5_0_mmp
-        x123 = R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp - R_6_mm*sq5_mmp
         q5_mmp = numpy.arctan2(sq5_mmp, cq5_mmp)
-        x124 = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
-        rq6_mmp = (x121*x121 + x123*x123)**0.5
-        cq6_0_mmp = numpy.where(rq6_mmp != 0.0, (x123)/(rq6_mmp), 1.0)
-        sq6_0_mmp = numpy.where(rq6_mmp != 0.0, (x121)/(rq6_mmp), 0.0)
-        cq6_mmp = cq6_0_mmp
-        sq6_mmp = sq6_0_mmp
-        q6_mmp = numpy.arctan2(sq6_mmp, cq6_mmp)
-        x125 = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
+        x113 = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
+        q6_mmp = numpy.arctan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp - R_6_mm*sq5_mmp)
+        x114 = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x68
-        out[:, 0, 1] = x83
-        out[:, 0, 2] = x78
-        out[:, 0, 3] = numpy.where(x88 + 3.141592653589793 > 3.141592653589793, x88 + 3.141592653589793 - 6.283185307179586, numpy.where(x88 + 3.141592653589793 <= -3.141592653589793, x88 + 3.141592653589793 + 6.283185307179586, x88 + 3.141592653589793))
-        out[:, 0, 4] = -x90
-        out[:, 0, 5] = numpy.where(x91 + 3.141592653589793 > 3.141592653589793, x91 + 3.141592653589793 - 6.283185307179586, numpy.where(x91 + 3.141592653589793 <= -3.141592653589793, x91 + 3.141592653589793 + 6.283185307179586, x91 + 3.141592653589793))
-        out[:, 1, 0] = x33
-        out[:, 1, 1] = x101
-        out[:, 1, 2] = x96
-        out[:, 1, 3] = numpy.where(x105 + 3.141592653589793 > 3.141592653589793, x105 + 3.141592653589793 - 6.283185307179586, numpy.where(x105 + 3.141592653589793 <= -3.141592653589793, x105 + 3.141592653589793 + 6.283185307179586, x105 + 3.141592653589793))
-        out[:, 1, 4] = -x107
-        out[:, 1, 5] = numpy.where(x108 + 3.141592653589793 > 3.141592653589793, x108 + 3.141592653589793 - 6.283185307179586, numpy.where(x108 + 3.141592653589793 <= -3.141592653589793, x108 + 3.141592653589793 + 6.283185307179586, x108 + 3.141592653589793))
-        out[:, 2, 0] = x68
-        out[:, 2, 1] = x118
-        out[:, 2, 2] = x113
-        out[:, 2, 3] = numpy.where(x122 + 3.141592653589793 > 3.141592653589793, x122 + 3.141592653589793 - 6.283185307179586, numpy.where(x122 + 3.141592653589793 <= -3.141592653589793, x122 + 3.141592653589793 + 6.283185307179586, x122 + 3.141592653589793))
-        out[:, 2, 4] = -x124
-        out[:, 2, 5] = numpy.where(x125 + 3.141592653589793 > 3.141592653589793, x125 + 3.141592653589793 - 6.283185307179586, numpy.where(x125 + 3.141592653589793 <= -3.141592653589793, x125 + 3.141592653589793 + 6.283185307179586, x125 + 3.141592653589793))
-        out[:, 3, 0] = x33
-        out[:, 3, 1] = x48
-        out[:, 3, 2] = x43
-        out[:, 3, 3] = numpy.where(x53 + 3.141592653589793 > 3.141592653589793, x53 + 3.141592653589793 - 6.283185307179586, numpy.where(x53 + 3.141592653589793 <= -3.141592653589793, x53 + 3.141592653589793 + 6.283185307179586, x53 + 3.141592653589793))
-        out[:, 3, 4] = -x55
-        out[:, 3, 5] = numpy.where(x56 + 3.141592653589793 > 3.141592653589793, x56 + 3.141592653589793 - 6.283185307179586, numpy.where(x56 + 3.141592653589793 <= -3.141592653589793, x56 + 3.141592653589793 + 6.283185307179586, x56 + 3.141592653589793))
-        out[:, 4, 0] = x68
-        out[:, 4, 1] = x83
-        out[:, 4, 2] = x78
-        out[:, 4, 3] = x88
-        out[:, 4, 4] = x90
-        out[:, 4, 5] = x91
-        out[:, 5, 0] = x33
-        out[:, 5, 1] = x101
-        out[:, 5, 2] = x96
-        out[:, 5, 3] = x105
-        out[:, 5, 4] = x107
-        out[:, 5, 5] = x108
-        out[:, 6, 0] = x68
-        out[:, 6, 1] = x118
-        out[:, 6, 2] = x113
-        out[:, 6, 3] = x122
-        out[:, 6, 4] = x124
-        out[:, 6, 5] = x125
-        out[:, 7, 0] = x33
-        out[:, 7, 1] = x48
-        out[:, 7, 2] = x43
-        out[:, 7, 3] = x53
-        out[:, 7, 4] = x55
-        out[:, 7, 5] = x56
+        out[:, 0, 0] = x62
+        out[:, 0, 1] = x78
+        out[:, 0, 2] = x73
+        out[:, 0, 3] = numpy.where(x82 + 3.141592653589793 > 3.141592653589793, x82 + 3.141592653589793 - 6.283185307179586, numpy.where(x82 + 3.141592653589793 <= -3.141592653589793, x82 + 3.141592653589793 + 6.283185307179586, x82 + 3.141592653589793))
+        out[:, 0, 4] = numpy.where(-x83 > 3.141592653589793, -x83 - 6.283185307179586, numpy.where(-x83 <= -3.141592653589793, -x83 + 6.283185307179586, -x83))
+        out[:, 0, 5] = numpy.where(x84 + 3.141592653589793 > 3.141592653589793, x84 + 3.141592653589793 - 6.283185307179586, numpy.where(x84 + 3.141592653589793 <= -3.141592653589793, x84 + 3.141592653589793 + 6.283185307179586, x84 + 3.141592653589793))
+        out[:, 1, 0] = x30
+        out[:, 1, 1] = x94
+        out[:, 1, 2] = x89
+        out[:, 1, 3] = numpy.where(x97 + 3.141592653589793 > 3.141592653589793, x97 + 3.141592653589793 - 6.283185307179586, numpy.where(x97 + 3.141592653589793 <= -3.141592653589793, x97 + 3.141592653589793 + 6.283185307179586, x97 + 3.141592653589793))
+        out[:, 1, 4] = numpy.where(-x98 > 3.141592653589793, -x98 - 6.283185307179586, numpy.where(-x98 <= -3.141592653589793, -x98 + 6.283185307179586, -x98))
+        out[:, 1, 5] = numpy.where(x99 + 3.141592653589793 > 3.141592653589793, x99 + 3.141592653589793 - 6.283185307179586, numpy.where(x99 + 3.141592653589793 <= -3.141592653589793, x99 + 3.141592653589793 + 6.283185307179586, x99 + 3.141592653589793))
+        out[:, 2, 0] = x62
+        out[:, 2, 1] = x109
+        out[:, 2, 2] = x104
+        out[:, 2, 3] = numpy.where(x112 + 3.141592653589793 > 3.141592653589793, x112 + 3.141592653589793 - 6.283185307179586, numpy.where(x112 + 3.141592653589793 <= -3.141592653589793, x112 + 3.141592653589793 + 6.283185307179586, x112 + 3.141592653589793))
+        out[:, 2, 4] = numpy.where(-x113 > 3.141592653589793, -x113 - 6.283185307179586, numpy.where(-x113 <= -3.141592653589793, -x113 + 6.283185307179586, -x113))
+        out[:, 2, 5] = numpy.where(x114 + 3.141592653589793 > 3.141592653589793, x114 + 3.141592653589793 - 6.283185307179586, numpy.where(x114 + 3.141592653589793 <= -3.141592653589793, x114 + 3.141592653589793 + 6.283185307179586, x114 + 3.141592653589793))
+        out[:, 3, 0] = x30
+        out[:, 3, 1] = x46
+        out[:, 3, 2] = x41
+        out[:, 3, 3] = numpy.where(x50 + 3.141592653589793 > 3.141592653589793, x50 + 3.141592653589793 - 6.283185307179586, numpy.where(x50 + 3.141592653589793 <= -3.141592653589793, x50 + 3.141592653589793 + 6.283185307179586, x50 + 3.141592653589793))
+        out[:, 3, 4] = numpy.where(-x51 > 3.141592653589793, -x51 - 6.283185307179586, numpy.where(-x51 <= -3.141592653589793, -x51 + 6.283185307179586, -x51))
+        out[:, 3, 5] = numpy.where(x52 + 3.141592653589793 > 3.141592653589793, x52 + 3.141592653589793 - 6.283185307179586, numpy.where(x52 + 3.141592653589793 <= -3.141592653589793, x52 + 3.141592653589793 + 6.283185307179586, x52 + 3.141592653589793))
+        out[:, 4, 0] = x62
+        out[:, 4, 1] = x78
+        out[:, 4, 2] = x73
+        out[:, 4, 3] = x82
+        out[:, 4, 4] = x83
+        out[:, 4, 5] = x84
+        out[:, 5, 0] = x30
+        out[:, 5, 1] = x94
+        out[:, 5, 2] = x89
+        out[:, 5, 3] = x97
+        out[:, 5, 4] = x98
+        out[:, 5, 5] = x99
+        out[:, 6, 0] = x62
+        out[:, 6, 1] = x109
+        out[:, 6, 2] = x104
+        out[:, 6, 3] = x112
+        out[:, 6, 4] = x113
+        out[:, 6, 5] = x114
+        out[:, 7, 0] = x30
+        out[:, 7, 1] = x46
+        out[:, 7, 2] = x41
+        out[:, 7, 3] = x50
+        out[:, 7, 4] = x51
+        out[:, 7, 5] = x52
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -769,73 +710,64 @@ def ikine_config(T, config):
     x0 = T[3]*T[3]
     x1 = T[7]*T[7]
     x2 = (1.0*x0 + 1.0*x1)**0.5
-    x3 = -0.15/(x2 + 1e-300)
-    x4 = 1.0*T[7]
-    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
-    x6 = -1.0*T[3]
-    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
-    x8 = 0.4318*T[11]
-    x9 = 0.0203*T[11]
-    x10 = sigma[2]/abs(sigma[2])
-    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
-    x11 = sigma[0]*(1.0 - cq1_a*cq1_a)**0.5
-    cq1 = cq1_a*x5 - x11*x7
-    x12 = cq1*T[3]
-    x13 = 0.4318*x12
-    x14 = cq1*T[0]
-    x15 = cq1*T[2]
-    sq1 = cq1_a*x7 + x11*x5
-    x16 = T[7]*sq1
-    x17 = -2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x12*x16 + 1.0000006092628146
-    x18 = 0.4318*x16
-    x19 = T[4]*sq1
-    x20 = T[6]*sq1
-    q1 = sigma[0]*((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(x6, x4)
-    cq3_a = ((min(max(x17, -1.0), 1.0)) if (abs(x17) <= 1.0 + (1e-10)) else (math.nan))
-    x21 = sigma[1]*(1.0 - cq3_a*cq3_a)**0.5
-    cq3 = -0.9988967406110469*cq3_a - 0.04696063880130674*x21
-    x22 = 0.0203*cq3
-    sq3 = 0.04696063880130674*cq3_a - 0.9988967406110469*x21
-    x23 = cq3*x8 + sq3*x13 + sq3*x18 - sq3*x9 + x12*x22 + x16*x22 + x8
-    x24 = 0.0203*sq3
-    x25 = cq3*x13 + cq3*x18 - cq3*x9 - sq3*x8 - x12*x24 + x13 - x16*x24 + x18
-    q3 = sigma[1]*((math.acos(min(max(x17, -1.0), 1.0))) if (abs(x17) <= 1.0 + (1e-10)) else (math.nan)) + 3.0946147372417103
-    rq2 = (x23*x23 + x25*x25)**0.5
-    cq2_0 = (((x23)/(rq2)) if (rq2 != 0.0) else (1.0))
-    sq2_0 = (((x25)/(rq2)) if (rq2 != 0.0) else (0.0))
+    x3 = 1.0*T[7]
+    x4 = (((x3)/(x2)) if (x2 != 0.0) else (1.0))
+    x5 = -1.0*T[3]
+    x6 = (((x5)/(x2)) if (x2 != 0.0) else (0.0))
+    x7 = 0.4318*T[11]
+    x8 = 0.0203*T[11]
+    x9 = sigma[2]/abs(sigma[2])
+    cq1_a = ((((-1.0) if (-0.15/(x2 + 1e-300) < -1.0) else (((1.0) if (-0.15/(x2 + 1e-300) > 1.0) else (-0.15/(x2 + 1e-300)))))) if (abs(-0.15/(x2 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
+    x10 = sigma[0]*((1.0 - cq1_a)*(cq1_a + 1.0))**0.5
+    cq1 = cq1_a*x4 - x10*x6
+    x11 = cq1*T[3]
+    x12 = 0.4318*x11
+    x13 = cq1*T[0]
+    x14 = cq1*T[2]
+    sq1 = cq1_a*x6 + x10*x4
+    x15 = T[7]*sq1
+    x16 = 0.4318*x15
+    x17 = T[4]*sq1
+    x18 = T[6]*sq1
+    q1 = sigma[0]*math.acos(cq1_a) + math.atan2(x5, x3)
+    cq3_a = ((((-1.0) if (-2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x11*x15 + 1.0000006092628146 < -1.0) else (((1.0) if (-2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x11*x15 + 1.0000006092628146 > 1.0) else (-2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x11*x15 + 1.0000006092628146))))) if (abs(-2.6787076895038266*cq1*cq1*x0 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*sq1*sq1*x1 - 5.357415379007653*x11*x15 + 1.0000006092628146) <= 1.0 + (1e-10)) else (math.nan))
+    x19 = sigma[1]*((1.0 - cq3_a)*(cq3_a + 1.0))**0.5
+    cq3 = -0.9988967406110469*cq3_a - 0.04696063880130674*x19
+    x20 = 0.0203*cq3
+    sq3 = 0.04696063880130674*cq3_a - 0.9988967406110469*x19
+    x21 = cq3*x7 + sq3*x12 + sq3*x16 - sq3*x8 + x11*x20 + x15*x20 + x7
+    x22 = 0.0203*sq3
+    x23 = cq3*x12 + cq3*x16 - cq3*x8 - sq3*x7 - x11*x22 + x12 - x15*x22 + x16
+    q3 = sigma[1]*math.acos(cq3_a) + 3.0946147372417103
+    rq2 = (x21*x21 + x23*x23)**0.5
+    cq2_0 = (((x21)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0 = (((x23)/(rq2)) if (rq2 != 0.0) else (0.0))
     cq2 = cq2_0
-    x26 = cq2*sq3
-    x27 = cq2*cq3
+    x24 = cq2*sq3
+    x25 = cq2*cq3
     sq2 = sq2_0
-    x28 = cq3*sq2
-    x29 = sq2*sq3
+    x26 = cq3*sq2
+    x27 = sq2*sq3
     q2 = math.atan2(sq2, cq2)
-    R_0 = cq1*cq2*cq3*T[0] + cq2*cq3*T[4]*sq1 - T[8]*x26 - T[8]*x28 - x14*x29 - x19*x29
-    R_2 = cq1*cq2*cq3*T[2] + cq2*cq3*T[6]*sq1 - T[10]*x26 - T[10]*x28 - x15*x29 - x20*x29
+    R_0 = cq1*cq2*cq3*T[0] + cq2*cq3*T[4]*sq1 - T[8]*x24 - T[8]*x26 - x13*x27 - x17*x27
+    R_2 = cq1*cq2*cq3*T[2] + cq2*cq3*T[6]*sq1 - T[10]*x24 - T[10]*x26 - x14*x27 - x18*x27
     R_3 = cq1*T[4] - T[0]*sq1
     R_5 = cq1*T[6] - T[2]*sq1
-    R_6 = T[8]*x27 - T[8]*x29 + x14*x26 + x14*x28 + x19*x26 + x19*x28
-    R_8 = T[10]*x27 - T[10]*x29 + x15*x26 + x15*x28 + x20*x26 + x20*x28
+    R_6 = T[8]*x25 - T[8]*x27 + x13*x24 + x13*x26 + x17*x24 + x17*x26
+    R_8 = T[10]*x25 - T[10]*x27 + x14*x24 + x14*x26 + x18*x24 + x18*x26
     rq4 = (R_2*R_2 + R_5*R_5)**0.5
     cq4_0 = (((R_2)/(rq4)) if (rq4 != 0.0) else (1.0))
     sq4_0 = (((R_5)/(rq4)) if (rq4 != 0.0) else (0.0))
-    cq4 = cq4_0*x10
-    sq4 = sq4_0*x10
-    x30 = R_2*cq4 + R_5*sq4
-    x31 = -R_0*sq4 + R_3*cq4
+    cq4 = cq4_0*x9
+    sq4 = sq4_0*x9
+    x28 = R_2*cq4 + R_5*sq4
     q4 = math.atan2(sq4, cq4)
-    rq5 = (R_8*R_8 + x30*x30)**0.5
+    rq5 = (R_8*R_8 + x28*x28)**0.5
     cq5_0 = (((R_8)/(rq5)) if (rq5 != 0.0) else (1.0))
-    sq5_0 = (((x30)/(rq5)) if (rq5 != 0.0) else (0.0))
+    sq5_0 = (((x28)/(rq5)) if (rq5 != 0.0) else (0.0))
     cq5 = cq5_0
     sq5 = sq5_0
-    x32 = R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5
     q5 = math.atan2(sq5, cq5)
-    rq6 = (x31*x31 + x32*x32)**0.5
-    cq6_0 = (((x32)/(rq6)) if (rq6 != 0.0) else (1.0))
-    sq6_0 = (((x31)/(rq6)) if (rq6 != 0.0) else (0.0))
-    cq6 = cq6_0
-    sq6 = sq6_0
-    q6 = math.atan2(sq6, cq6)
+    q6 = math.atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

@@ -4,8 +4,8 @@
  *   (sha256 a4e1faaa72ce2724ad7d02164587aabd40be594f1c5983c6f86038b512a4d714); spatial, standard DH, 6 joints RRPRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   stanford_fkine: 72 operations (5 cos, 5 sin)
- *   stanford_ikine: 242 operations (2 Abs, 1 acos_clamped, 9 atan2, 1 clamp_unit, 18 div_or, 2 sqrt_clamped, 14 wrap_angle)
- *   stanford_ikine_config: 137 operations (2 Abs, 1 acos_clamped, 5 atan2, 1 clamp_unit, 10 div_or, 1 sqrt_clamped, 5 wrap_angle)
+ *   stanford_ikine: 233 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 14 div_or, 2 sqrt_clamped, 16 wrap_angle)
+ *   stanford_ikine_config: 132 operations (2 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 5 wrap_angle)
  * Checked by `kingen stanford.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -62,27 +62,21 @@ void stanford_fkine(const double q[STANFORD_DOF], double T[16])
 
 int stanford_target_valid(const double T[16])
 {
-    int i;
-    for (i = 0; i < 16; ++i) {
-        if (!isfinite(T[i])) {
-            return 0;
-        }
-    }
-    {
-        int r, c, k;
-        for (r = 0; r < 3; ++r) {
-            for (c = 0; c < 3; ++c) {
-                double dot = 0.0;
-                for (k = 0; k < 3; ++k) {
-                    dot += T[k * 4 + r] * T[k * 4 + c];
-                }
-                if (fabs(dot - (r == c ? 1.0 : 0.0)) > 1e-9) {
-                    return 0;
-                }
-            }
-        }
-    }
-    return 1;
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
+    const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
+    const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
+    const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
+    const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
+    const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
+    return isfinite(sum) &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d02) <= 1e-9 &&
+           fabs(d11) <= 1e-9 &&
+           fabs(d12) <= 1e-9 &&
+           fabs(d22) <= 1e-9;
 }
 
 int stanford_within_limits(const double q[STANFORD_DOF])
@@ -110,157 +104,139 @@ int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF])
         const double x0 = T[3]*T[3];
         const double x1 = T[7]*T[7];
         const double x2 = sqrt(1.0*x0 + 1.0*x1);
-        const double x3 = 0.13369999999999999/(x2 + 1e-300);
-        const double x4 = 1.0*T[7];
-        const double x5 = ((x2 != 0.0) ? ((x4)/(x2)) : (1.0));
-        const double x6 = -1.0*T[3];
-        const double x7 = ((x2 != 0.0) ? ((x6)/(x2)) : (0.0));
-        const double x8 = ((fabs(x3) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x3, -1.0), 1.0))) : ((double)NAN));
-        const double x9 = atan2(x6, x4);
-        const double x10 = 4.0*x0;
-        const double x11 = 4.0*x1;
-        const double x12 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999;
-        const double cq1_a = ((fabs(x3) <= 1.0 + (1e-10)) ? (fmin(fmax(x3, -1.0), 1.0)) : ((double)NAN));
-        const double x13 = cq1_a*x5;
-        const double x14 = sqrt(1.0 - cq1_a*cq1_a);
-        const double x15 = x14*x7;
-        const double x16 = cq1_a*x7;
-        const double x17 = x14*x5;
-        const double cq1_p = x13 - x15;
-        const double x18 = cq1_p*T[3];
-        const double sq1_p = x16 + x17;
-        const double x19 = T[7]*sq1_p;
-        const double x20 = cq1_p*cq1_p*x10 + sq1_p*sq1_p*x11 + x12 + 8.0*x18*x19;
-        const double q1_p = x8 + x9;
-        const double x21 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
-        const double q3_p = 0.5*((x20 >= -(1e-10*fabs(x20) + 1e-10)) ? (sqrt(fmax(x20, 0.0))) : ((double)NAN));
-        const double x22 = T[11]*q3_p - 0.412*q3_p;
-        const double x23 = q3_p*x18 + q3_p*x19;
-        const double rq2_p = sqrt(x22*x22 + x23*x23);
-        const double cq2_0_p = ((rq2_p != 0.0) ? ((x22)/(rq2_p)) : (1.0));
-        const double sq2_0_p = ((rq2_p != 0.0) ? ((x23)/(rq2_p)) : (0.0));
+        const double x3 = 1.0*T[7];
+        const double x4 = ((x2 != 0.0) ? ((x3)/(x2)) : (1.0));
+        const double x5 = -1.0*T[3];
+        const double x6 = ((x2 != 0.0) ? ((x5)/(x2)) : (0.0));
+        const double x7 = atan2(x5, x3);
+        const double x8 = 4.0*x0;
+        const double x9 = 4.0*x1;
+        const double x10 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999;
+        const double cq1_a = ((fabs(0.13369999999999999/(x2 + 1e-300)) <= 1.0 + (1e-10)) ? (((0.13369999999999999/(x2 + 1e-300) < -1.0) ? (-1.0) : (((0.13369999999999999/(x2 + 1e-300) > 1.0) ? (1.0) : (0.13369999999999999/(x2 + 1e-300)))))) : ((double)NAN));
+        const double x11 = cq1_a*x4;
+        const double x12 = sqrt((1.0 - cq1_a)*(cq1_a + 1.0));
+        const double x13 = x12*x6;
+        const double x14 = cq1_a*x6;
+        const double x15 = x12*x4;
+        const double x16 = acos(cq1_a);
+        const double cq1_p = x11 - x13;
+        const double x17 = cq1_p*T[3];
+        const double sq1_p = x14 + x15;
+        const double x18 = T[7]*sq1_p;
+        const double x19 = cq1_p*cq1_p*x8 + sq1_p*sq1_p*x9 + x10 + 8.0*x17*x18;
+        const double q1_p = x16 + x7;
+        const double x20 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        const double q3_p = 0.5*((x19 >= -(1e-10*fabs(x19) + 1e-10)) ? (sqrt(fmax(x19, 0.0))) : ((double)NAN));
+        const double x21 = T[11]*q3_p - 0.412*q3_p;
+        const double x22 = q3_p*x17 + q3_p*x18;
+        const double rq2_p = sqrt(x21*x21 + x22*x22);
+        const double cq2_0_p = ((rq2_p != 0.0) ? ((x21)/(rq2_p)) : (1.0));
+        const double sq2_0_p = ((rq2_p != 0.0) ? ((x22)/(rq2_p)) : (0.0));
         const double cq2_p = cq2_0_p;
-        const double x24 = cq1_p*cq2_p;
-        const double x25 = cq2_p*sq1_p;
+        const double x23 = cq1_p*cq2_p;
+        const double x24 = cq2_p*sq1_p;
         const double sq2_p = sq2_0_p;
-        const double x26 = cq1_p*sq2_p;
-        const double x27 = sq1_p*sq2_p;
+        const double x25 = cq1_p*sq2_p;
+        const double x26 = sq1_p*sq2_p;
         const double q2_p = atan2(sq2_p, cq2_p);
-        const double x28 = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
+        const double x27 = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         const double R_0_p = -cq1_p*T[4] + T[0]*sq1_p;
         const double R_2_p = -cq1_p*T[6] + T[2]*sq1_p;
-        const double R_3_p = T[0]*x24 + T[4]*x25 - T[8]*sq2_p;
-        const double R_5_p = T[2]*x24 + T[6]*x25 - T[10]*sq2_p;
-        const double R_6_p = cq2_p*T[8] + T[0]*x26 + T[4]*x27;
-        const double R_8_p = cq2_p*T[10] + T[2]*x26 + T[6]*x27;
-        const double x29 = R_8_p*R_8_p;
+        const double R_3_p = T[0]*x23 + T[4]*x24 - T[8]*sq2_p;
+        const double R_5_p = T[2]*x23 + T[6]*x24 - T[10]*sq2_p;
+        const double R_6_p = cq2_p*T[8] + T[0]*x25 + T[4]*x26;
+        const double R_8_p = cq2_p*T[10] + T[2]*x25 + T[6]*x26;
+        const double x28 = R_8_p*R_8_p;
         const double rq4_p = sqrt(R_2_p*R_2_p + R_5_p*R_5_p);
         const double cq4_0_p = ((rq4_p != 0.0) ? ((R_2_p)/(rq4_p)) : (1.0));
         const double sq4_0_p = ((rq4_p != 0.0) ? ((R_5_p)/(rq4_p)) : (0.0));
         const double cq4_pp = cq4_0_p;
         const double sq4_pp = sq4_0_p;
-        const double x30 = R_2_p*cq4_pp + R_5_p*sq4_pp;
-        const double x31 = -R_0_p*sq4_pp + R_3_p*cq4_pp;
+        const double x29 = R_2_p*cq4_pp + R_5_p*sq4_pp;
         const double q4_pp = atan2(sq4_pp, cq4_pp);
-        const double x32 = ((q4_pp > 3.141592653589793) ? (q4_pp - 6.283185307179586) : (((q4_pp <= -3.141592653589793) ? (q4_pp + 6.283185307179586) : (q4_pp))));
-        const double rq5_pp = sqrt(x29 + x30*x30);
+        const double x30 = ((q4_pp > 3.141592653589793) ? (q4_pp - 6.283185307179586) : (((q4_pp <= -3.141592653589793) ? (q4_pp + 6.283185307179586) : (q4_pp))));
+        const double rq5_pp = sqrt(x28 + x29*x29);
         const double cq5_0_pp = ((rq5_pp != 0.0) ? ((R_8_p)/(rq5_pp)) : (1.0));
-        const double sq5_0_pp = ((rq5_pp != 0.0) ? ((x30)/(rq5_pp)) : (0.0));
+        const double sq5_0_pp = ((rq5_pp != 0.0) ? ((x29)/(rq5_pp)) : (0.0));
         const double cq5_pp = cq5_0_pp;
         const double sq5_pp = sq5_0_pp;
-        const double x33 = R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp;
         const double q5_pp = atan2(sq5_pp, cq5_pp);
-        const double x34 = ((q5_pp > 3.141592653589793) ? (q5_pp - 6.283185307179586) : (((q5_pp <= -3.141592653589793) ? (q5_pp + 6.283185307179586) : (q5_pp))));
-        const double rq6_pp = sqrt(x31*x31 + x33*x33);
-        const double cq6_0_pp = ((rq6_pp != 0.0) ? ((x33)/(rq6_pp)) : (1.0));
-        const double sq6_0_pp = ((rq6_pp != 0.0) ? ((x31)/(rq6_pp)) : (0.0));
-        const double cq6_pp = cq6_0_pp;
-        const double sq6_pp = sq6_0_pp;
-        const double q6_pp = atan2(sq6_pp, cq6_pp);
-        const double x35 = ((q6_pp > 3.141592653589793) ? (q6_pp - 6.283185307179586) : (((q6_pp <= -3.141592653589793) ? (q6_pp + 6.283185307179586) : (q6_pp))));
-        const double cq1_m = x13 + x15;
-        const double x36 = cq1_m*T[3];
-        const double sq1_m = x16 - x17;
-        const double x37 = T[7]*sq1_m;
-        const double x38 = cq1_m*cq1_m*x10 + sq1_m*sq1_m*x11 + x12 + 8.0*x36*x37;
-        const double q1_m = -x8 + x9;
-        const double x39 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
-        const double q3_m = 0.5*((x38 >= -(1e-10*fabs(x38) + 1e-10)) ? (sqrt(fmax(x38, 0.0))) : ((double)NAN));
-        const double x40 = T[11]*q3_m - 0.412*q3_m;
-        const double x41 = q3_m*x36 + q3_m*x37;
-        const double rq2_m = sqrt(x40*x40 + x41*x41);
-        const double cq2_0_m = ((rq2_m != 0.0) ? ((x40)/(rq2_m)) : (1.0));
-        const double sq2_0_m = ((rq2_m != 0.0) ? ((x41)/(rq2_m)) : (0.0));
+        const double x31 = ((q5_pp > 3.141592653589793) ? (q5_pp - 6.283185307179586) : (((q5_pp <= -3.141592653589793) ? (q5_pp + 6.283185307179586) : (q5_pp))));
+        const double q6_pp = atan2(-R_0_p*sq4_pp + R_3_p*cq4_pp, R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp);
+        const double x32 = ((q6_pp > 3.141592653589793) ? (q6_pp - 6.283185307179586) : (((q6_pp <= -3.141592653589793) ? (q6_pp + 6.283185307179586) : (q6_pp))));
+        const double cq1_m = x11 + x13;
+        const double x33 = cq1_m*T[3];
+        const double sq1_m = x14 - x15;
+        const double x34 = T[7]*sq1_m;
+        const double x35 = cq1_m*cq1_m*x8 + sq1_m*sq1_m*x9 + x10 + 8.0*x33*x34;
+        const double q1_m = -x16 + x7;
+        const double x36 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double q3_m = 0.5*((x35 >= -(1e-10*fabs(x35) + 1e-10)) ? (sqrt(fmax(x35, 0.0))) : ((double)NAN));
+        const double x37 = T[11]*q3_m - 0.412*q3_m;
+        const double x38 = q3_m*x33 + q3_m*x34;
+        const double rq2_m = sqrt(x37*x37 + x38*x38);
+        const double cq2_0_m = ((rq2_m != 0.0) ? ((x37)/(rq2_m)) : (1.0));
+        const double sq2_0_m = ((rq2_m != 0.0) ? ((x38)/(rq2_m)) : (0.0));
         const double cq2_m = cq2_0_m;
-        const double x42 = cq1_m*cq2_m;
-        const double x43 = cq2_m*sq1_m;
+        const double x39 = cq1_m*cq2_m;
+        const double x40 = cq2_m*sq1_m;
         const double sq2_m = sq2_0_m;
-        const double x44 = cq1_m*sq2_m;
-        const double x45 = sq1_m*sq2_m;
+        const double x41 = cq1_m*sq2_m;
+        const double x42 = sq1_m*sq2_m;
         const double q2_m = atan2(sq2_m, cq2_m);
-        const double x46 = ((q2_m > 3.141592653589793) ? (q2_m - 6.283185307179586) : (((q2_m <= -3.141592653589793) ? (q2_m + 6.283185307179586) : (q2_m))));
+        const double x43 = ((q2_m > 3.141592653589793) ? (q2_m - 6.283185307179586) : (((q2_m <= -3.141592653589793) ? (q2_m + 6.283185307179586) : (q2_m))));
         const double R_0_m = -cq1_m*T[4] + T[0]*sq1_m;
         const double R_2_m = -cq1_m*T[6] + T[2]*sq1_m;
-        const double R_3_m = T[0]*x42 + T[4]*x43 - T[8]*sq2_m;
-        const double R_5_m = T[2]*x42 + T[6]*x43 - T[10]*sq2_m;
-        const double R_6_m = cq2_m*T[8] + T[0]*x44 + T[4]*x45;
-        const double R_8_m = cq2_m*T[10] + T[2]*x44 + T[6]*x45;
-        const double x47 = R_8_m*R_8_m;
+        const double R_3_m = T[0]*x39 + T[4]*x40 - T[8]*sq2_m;
+        const double R_5_m = T[2]*x39 + T[6]*x40 - T[10]*sq2_m;
+        const double R_6_m = cq2_m*T[8] + T[0]*x41 + T[4]*x42;
+        const double R_8_m = cq2_m*T[10] + T[2]*x41 + T[6]*x42;
+        const double x44 = R_8_m*R_8_m;
         const double rq4_m = sqrt(R_2_m*R_2_m + R_5_m*R_5_m);
         const double cq4_0_m = ((rq4_m != 0.0) ? ((R_2_m)/(rq4_m)) : (1.0));
         const double sq4_0_m = ((rq4_m != 0.0) ? ((R_5_m)/(rq4_m)) : (0.0));
         const double cq4_mp = cq4_0_m;
         const double sq4_mp = sq4_0_m;
-        const double x48 = R_2_m*cq4_mp + R_5_m*sq4_mp;
-        const double x49 = -R_0_m*sq4_mp + R_3_m*cq4_mp;
+        const double x45 = R_2_m*cq4_mp + R_5_m*sq4_mp;
         const double q4_mp = atan2(sq4_mp, cq4_mp);
-        const double x50 = ((q4_mp > 3.141592653589793) ? (q4_mp - 6.283185307179586) : (((q4_mp <= -3.141592653589793) ? (q4_mp + 6.283185307179586) : (q4_mp))));
-        const double rq5_mp = sqrt(x47 + x48*x48);
+        const double x46 = ((q4_mp > 3.141592653589793) ? (q4_mp - 6.283185307179586) : (((q4_mp <= -3.141592653589793) ? (q4_mp + 6.283185307179586) : (q4_mp))));
+        const double rq5_mp = sqrt(x44 + x45*x45);
         const double cq5_0_mp = ((rq5_mp != 0.0) ? ((R_8_m)/(rq5_mp)) : (1.0));
-        const double sq5_0_mp = ((rq5_mp != 0.0) ? ((x48)/(rq5_mp)) : (0.0));
+        const double sq5_0_mp = ((rq5_mp != 0.0) ? ((x45)/(rq5_mp)) : (0.0));
         const double cq5_mp = cq5_0_mp;
         const double sq5_mp = sq5_0_mp;
-        const double x51 = R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp;
         const double q5_mp = atan2(sq5_mp, cq5_mp);
-        const double x52 = ((q5_mp > 3.141592653589793) ? (q5_mp - 6.283185307179586) : (((q5_mp <= -3.141592653589793) ? (q5_mp + 6.283185307179586) : (q5_mp))));
-        const double rq6_mp = sqrt(x49*x49 + x51*x51);
-        const double cq6_0_mp = ((rq6_mp != 0.0) ? ((x51)/(rq6_mp)) : (1.0));
-        const double sq6_0_mp = ((rq6_mp != 0.0) ? ((x49)/(rq6_mp)) : (0.0));
-        const double cq6_mp = cq6_0_mp;
-        const double sq6_mp = sq6_0_mp;
-        const double q6_mp = atan2(sq6_mp, cq6_mp);
-        const double x53 = ((q6_mp > 3.141592653589793) ? (q6_mp - 6.283185307179586) : (((q6_mp <= -3.141592653589793) ? (q6_mp + 6.283185307179586) : (q6_mp))));
-        q[0][0] = x39;
-        q[0][1] = x46;
+        const double x47 = ((q5_mp > 3.141592653589793) ? (q5_mp - 6.283185307179586) : (((q5_mp <= -3.141592653589793) ? (q5_mp + 6.283185307179586) : (q5_mp))));
+        const double q6_mp = atan2(-R_0_m*sq4_mp + R_3_m*cq4_mp, R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp);
+        const double x48 = ((q6_mp > 3.141592653589793) ? (q6_mp - 6.283185307179586) : (((q6_mp <= -3.141592653589793) ? (q6_mp + 6.283185307179586) : (q6_mp))));
+        q[0][0] = x36;
+        q[0][1] = x43;
         q[0][2] = q3_m;
-        q[0][3] = ((x50 + 3.141592653589793 > 3.141592653589793) ? (x50 + 3.141592653589793 - 6.283185307179586) : (((x50 + 3.141592653589793 <= -3.141592653589793) ? (x50 + 3.141592653589793 + 6.283185307179586) : (x50 + 3.141592653589793))));
-        q[0][4] = -x52;
-        q[0][5] = ((x53 + 3.141592653589793 > 3.141592653589793) ? (x53 + 3.141592653589793 - 6.283185307179586) : (((x53 + 3.141592653589793 <= -3.141592653589793) ? (x53 + 3.141592653589793 + 6.283185307179586) : (x53 + 3.141592653589793))));
-        q[1][0] = x21;
-        q[1][1] = x28;
+        q[0][3] = ((x46 + 3.141592653589793 > 3.141592653589793) ? (x46 + 3.141592653589793 - 6.283185307179586) : (((x46 + 3.141592653589793 <= -3.141592653589793) ? (x46 + 3.141592653589793 + 6.283185307179586) : (x46 + 3.141592653589793))));
+        q[0][4] = ((-x47 > 3.141592653589793) ? (-x47 - 6.283185307179586) : (((-x47 <= -3.141592653589793) ? (-x47 + 6.283185307179586) : (-x47))));
+        q[0][5] = ((x48 + 3.141592653589793 > 3.141592653589793) ? (x48 + 3.141592653589793 - 6.283185307179586) : (((x48 + 3.141592653589793 <= -3.141592653589793) ? (x48 + 3.141592653589793 + 6.283185307179586) : (x48 + 3.141592653589793))));
+        q[1][0] = x20;
+        q[1][1] = x27;
         q[1][2] = q3_p;
-        q[1][3] = ((x32 + 3.141592653589793 > 3.141592653589793) ? (x32 + 3.141592653589793 - 6.283185307179586) : (((x32 + 3.141592653589793 <= -3.141592653589793) ? (x32 + 3.141592653589793 + 6.283185307179586) : (x32 + 3.141592653589793))));
-        q[1][4] = -x34;
-        q[1][5] = ((x35 + 3.141592653589793 > 3.141592653589793) ? (x35 + 3.141592653589793 - 6.283185307179586) : (((x35 + 3.141592653589793 <= -3.141592653589793) ? (x35 + 3.141592653589793 + 6.283185307179586) : (x35 + 3.141592653589793))));
-        q[2][0] = x39;
-        q[2][1] = x46;
+        q[1][3] = ((x30 + 3.141592653589793 > 3.141592653589793) ? (x30 + 3.141592653589793 - 6.283185307179586) : (((x30 + 3.141592653589793 <= -3.141592653589793) ? (x30 + 3.141592653589793 + 6.283185307179586) : (x30 + 3.141592653589793))));
+        q[1][4] = ((-x31 > 3.141592653589793) ? (-x31 - 6.283185307179586) : (((-x31 <= -3.141592653589793) ? (-x31 + 6.283185307179586) : (-x31))));
+        q[1][5] = ((x32 + 3.141592653589793 > 3.141592653589793) ? (x32 + 3.141592653589793 - 6.283185307179586) : (((x32 + 3.141592653589793 <= -3.141592653589793) ? (x32 + 3.141592653589793 + 6.283185307179586) : (x32 + 3.141592653589793))));
+        q[2][0] = x36;
+        q[2][1] = x43;
         q[2][2] = q3_m;
-        q[2][3] = x50;
-        q[2][4] = x52;
-        q[2][5] = x53;
-        q[3][0] = x21;
-        q[3][1] = x28;
+        q[2][3] = x46;
+        q[2][4] = x47;
+        q[2][5] = x48;
+        q[3][0] = x20;
+        q[3][1] = x27;
         q[3][2] = q3_p;
-        q[3][3] = x32;
-        q[3][4] = x34;
-        q[3][5] = x35;
+        q[3][3] = x30;
+        q[3][4] = x31;
+        q[3][5] = x32;
     }
     for (k = 0; k < STANFORD_NSOL; ++k) {
-        int ok = 1;
-        for (j = 0; j < STANFORD_DOF; ++j) {
-            ok = ok && isfinite(q[k][j]);
-        }
-        if (ok) {
+        /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
+        if (isfinite(q[k][0] + q[k][1] + q[k][2] + q[k][3] + q[k][4] + q[k][5])) {
             ++n;
         } else {
             for (j = 0; j < STANFORD_DOF; ++j) {
@@ -273,7 +249,7 @@ int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF])
 
 int stanford_ikine_config(const double T[16], unsigned config, double q[STANFORD_DOF])
 {
-    int j, ok = 1;
+    int j;
     double sigma[2];
     if (config >= STANFORD_NSOL || !stanford_target_valid(T)) {
         for (j = 0; j < STANFORD_DOF; ++j) {
@@ -287,60 +263,52 @@ int stanford_ikine_config(const double T[16], unsigned config, double q[STANFORD
         const double x0 = T[3]*T[3];
         const double x1 = T[7]*T[7];
         const double x2 = sqrt(1.0*x0 + 1.0*x1);
-        const double x3 = 0.13369999999999999/(x2 + 1e-300);
-        const double x4 = 1.0*T[7];
-        const double x5 = ((x2 != 0.0) ? ((x4)/(x2)) : (1.0));
-        const double x6 = -1.0*T[3];
-        const double x7 = ((x2 != 0.0) ? ((x6)/(x2)) : (0.0));
-        const double x8 = sigma[1]/fabs(sigma[1]);
-        const double cq1_a = ((fabs(x3) <= 1.0 + (1e-10)) ? (fmin(fmax(x3, -1.0), 1.0)) : ((double)NAN));
-        const double x9 = sigma[0]*sqrt(1.0 - cq1_a*cq1_a);
-        const double cq1 = cq1_a*x5 - x7*x9;
-        const double x10 = cq1*T[3];
-        const double sq1 = cq1_a*x7 + x5*x9;
-        const double x11 = T[7]*sq1;
-        const double x12 = 4.0*cq1*cq1*x0 + 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*sq1*sq1*x1 + 8.0*x10*x11 + 0.6789759999999999;
-        const double q1 = sigma[0]*((fabs(x3) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x3, -1.0), 1.0))) : ((double)NAN)) + atan2(x6, x4);
-        const double q3 = 0.5*((x12 >= -(1e-10*fabs(x12) + 1e-10)) ? (sqrt(fmax(x12, 0.0))) : ((double)NAN));
-        const double x13 = T[11]*q3 - 0.412*q3;
-        const double x14 = q3*x10 + q3*x11;
-        const double rq2 = sqrt(x13*x13 + x14*x14);
-        const double cq2_0 = ((rq2 != 0.0) ? ((x13)/(rq2)) : (1.0));
-        const double sq2_0 = ((rq2 != 0.0) ? ((x14)/(rq2)) : (0.0));
+        const double x3 = 1.0*T[7];
+        const double x4 = ((x2 != 0.0) ? ((x3)/(x2)) : (1.0));
+        const double x5 = -1.0*T[3];
+        const double x6 = ((x2 != 0.0) ? ((x5)/(x2)) : (0.0));
+        const double x7 = sigma[1]/fabs(sigma[1]);
+        const double cq1_a = ((fabs(0.13369999999999999/(x2 + 1e-300)) <= 1.0 + (1e-10)) ? (((0.13369999999999999/(x2 + 1e-300) < -1.0) ? (-1.0) : (((0.13369999999999999/(x2 + 1e-300) > 1.0) ? (1.0) : (0.13369999999999999/(x2 + 1e-300)))))) : ((double)NAN));
+        const double x8 = sigma[0]*sqrt((1.0 - cq1_a)*(cq1_a + 1.0));
+        const double cq1 = cq1_a*x4 - x6*x8;
+        const double x9 = cq1*T[3];
+        const double sq1 = cq1_a*x6 + x4*x8;
+        const double x10 = T[7]*sq1;
+        const double x11 = 4.0*cq1*cq1*x0 + 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*sq1*sq1*x1 + 8.0*x10*x9 + 0.6789759999999999;
+        const double q1 = sigma[0]*acos(cq1_a) + atan2(x5, x3);
+        const double q3 = 0.5*((x11 >= -(1e-10*fabs(x11) + 1e-10)) ? (sqrt(fmax(x11, 0.0))) : ((double)NAN));
+        const double x12 = T[11]*q3 - 0.412*q3;
+        const double x13 = q3*x10 + q3*x9;
+        const double rq2 = sqrt(x12*x12 + x13*x13);
+        const double cq2_0 = ((rq2 != 0.0) ? ((x12)/(rq2)) : (1.0));
+        const double sq2_0 = ((rq2 != 0.0) ? ((x13)/(rq2)) : (0.0));
         const double cq2 = cq2_0;
-        const double x15 = cq1*cq2;
-        const double x16 = cq2*sq1;
+        const double x14 = cq1*cq2;
+        const double x15 = cq2*sq1;
         const double sq2 = sq2_0;
-        const double x17 = cq1*sq2;
-        const double x18 = sq1*sq2;
+        const double x16 = cq1*sq2;
+        const double x17 = sq1*sq2;
         const double q2 = atan2(sq2, cq2);
         const double R_0 = -cq1*T[4] + T[0]*sq1;
         const double R_2 = -cq1*T[6] + T[2]*sq1;
-        const double R_3 = T[0]*x15 + T[4]*x16 - T[8]*sq2;
-        const double R_5 = T[2]*x15 + T[6]*x16 - T[10]*sq2;
-        const double R_6 = cq2*T[8] + T[0]*x17 + T[4]*x18;
-        const double R_8 = cq2*T[10] + T[2]*x17 + T[6]*x18;
+        const double R_3 = T[0]*x14 + T[4]*x15 - T[8]*sq2;
+        const double R_5 = T[2]*x14 + T[6]*x15 - T[10]*sq2;
+        const double R_6 = cq2*T[8] + T[0]*x16 + T[4]*x17;
+        const double R_8 = cq2*T[10] + T[2]*x16 + T[6]*x17;
         const double rq4 = sqrt(R_2*R_2 + R_5*R_5);
         const double cq4_0 = ((rq4 != 0.0) ? ((R_2)/(rq4)) : (1.0));
         const double sq4_0 = ((rq4 != 0.0) ? ((R_5)/(rq4)) : (0.0));
-        const double cq4 = cq4_0*x8;
-        const double sq4 = sq4_0*x8;
-        const double x19 = R_2*cq4 + R_5*sq4;
-        const double x20 = -R_0*sq4 + R_3*cq4;
+        const double cq4 = cq4_0*x7;
+        const double sq4 = sq4_0*x7;
+        const double x18 = R_2*cq4 + R_5*sq4;
         const double q4 = atan2(sq4, cq4);
-        const double rq5 = sqrt(R_8*R_8 + x19*x19);
+        const double rq5 = sqrt(R_8*R_8 + x18*x18);
         const double cq5_0 = ((rq5 != 0.0) ? ((R_8)/(rq5)) : (1.0));
-        const double sq5_0 = ((rq5 != 0.0) ? ((x19)/(rq5)) : (0.0));
+        const double sq5_0 = ((rq5 != 0.0) ? ((x18)/(rq5)) : (0.0));
         const double cq5 = cq5_0;
         const double sq5 = sq5_0;
-        const double x21 = R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5;
         const double q5 = atan2(sq5, cq5);
-        const double rq6 = sqrt(x20*x20 + x21*x21);
-        const double cq6_0 = ((rq6 != 0.0) ? ((x21)/(rq6)) : (1.0));
-        const double sq6_0 = ((rq6 != 0.0) ? ((x20)/(rq6)) : (0.0));
-        const double cq6 = cq6_0;
-        const double sq6 = sq6_0;
-        const double q6 = atan2(sq6, cq6);
+        const double q6 = atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5);
         q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
         q[2] = q3;
@@ -348,10 +316,7 @@ int stanford_ikine_config(const double T[16], unsigned config, double q[STANFORD
         q[4] = ((q5 > 3.141592653589793) ? (q5 - 6.283185307179586) : (((q5 <= -3.141592653589793) ? (q5 + 6.283185307179586) : (q5))));
         q[5] = ((q6 > 3.141592653589793) ? (q6 - 6.283185307179586) : (((q6 <= -3.141592653589793) ? (q6 + 6.283185307179586) : (q6))));
     }
-    for (j = 0; j < STANFORD_DOF; ++j) {
-        ok = ok && isfinite(q[j]);
-    }
-    if (!ok) {
+    if (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5])) {
         for (j = 0; j < STANFORD_DOF; ++j) {
             q[j] = (double)NAN;
         }

@@ -3,8 +3,8 @@
 #   (sha256 a4e1faaa72ce2724ad7d02164587aabd40be594f1c5983c6f86038b512a4d714); spatial, standard DH, 6 joints RRPRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 72 operations (5 cos, 5 sin)
-#   ikine: 242 operations (2 Abs, 1 acos_clamped, 9 atan2, 1 clamp_unit, 18 div_or, 2 sqrt_clamped, 14 wrap_angle)
-#   ikine_config: 137 operations (2 Abs, 1 acos_clamped, 5 atan2, 1 clamp_unit, 10 div_or, 1 sqrt_clamped, 5 wrap_angle)
+#   ikine: 233 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 14 div_or, 2 sqrt_clamped, 16 wrap_angle)
+#   ikine_config: 132 operations (2 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 5 wrap_angle)
 # Checked by `kingen stanford.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -149,131 +149,116 @@ def ikine(T):
     x0 = T[3]*T[3]
     x1 = T[7]*T[7]
     x2 = (1.0*x0 + 1.0*x1)**0.5
-    x3 = 0.13369999999999999/(x2 + 1e-300)
-    x4 = 1.0*T[7]
-    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
-    x6 = -1.0*T[3]
-    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
-    x8 = ((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
-    x9 = math.atan2(x6, x4)
-    x10 = 4.0*x0
-    x11 = 4.0*x1
-    x12 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999
-    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
-    x13 = cq1_a*x5
-    x14 = (1.0 - cq1_a*cq1_a)**0.5
-    x15 = x14*x7
-    x16 = cq1_a*x7
-    x17 = x14*x5
-    cq1_p = x13 - x15
-    x18 = cq1_p*T[3]
-    sq1_p = x16 + x17
-    x19 = T[7]*sq1_p
-    x20 = cq1_p*cq1_p*x10 + sq1_p*sq1_p*x11 + x12 + 8.0*x18*x19
-    q1_p = x8 + x9
-    x21 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
-    q3_p = 0.5*((math.sqrt(max(x20, 0.0))) if (x20 >= -(1e-10*abs(x20) + 1e-10)) else (math.nan))
-    x22 = T[11]*q3_p - 0.412*q3_p
-    x23 = q3_p*x18 + q3_p*x19
-    rq2_p = (x22*x22 + x23*x23)**0.5
-    cq2_0_p = (((x22)/(rq2_p)) if (rq2_p != 0.0) else (1.0))
-    sq2_0_p = (((x23)/(rq2_p)) if (rq2_p != 0.0) else (0.0))
+    x3 = 1.0*T[7]
+    x4 = (((x3)/(x2)) if (x2 != 0.0) else (1.0))
+    x5 = -1.0*T[3]
+    x6 = (((x5)/(x2)) if (x2 != 0.0) else (0.0))
+    x7 = math.atan2(x5, x3)
+    x8 = 4.0*x0
+    x9 = 4.0*x1
+    x10 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999
+    cq1_a = ((((-1.0) if (0.13369999999999999/(x2 + 1e-300) < -1.0) else (((1.0) if (0.13369999999999999/(x2 + 1e-300) > 1.0) else (0.13369999999999999/(x2 + 1e-300)))))) if (abs(0.13369999999999999/(x2 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
+    x11 = cq1_a*x4
+    x12 = ((1.0 - cq1_a)*(cq1_a + 1.0))**0.5
+    x13 = x12*x6
+    x14 = cq1_a*x6
+    x15 = x12*x4
+    x16 = math.acos(cq1_a)
+    cq1_p = x11 - x13
+    x17 = cq1_p*T[3]
+    sq1_p = x14 + x15
+    x18 = T[7]*sq1_p
+    x19 = cq1_p*cq1_p*x8 + sq1_p*sq1_p*x9 + x10 + 8.0*x17*x18
+    q1_p = x16 + x7
+    x20 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
+    q3_p = 0.5*((math.sqrt(max(x19, 0.0))) if (x19 >= -(1e-10*abs(x19) + 1e-10)) else (math.nan))
+    x21 = T[11]*q3_p - 0.412*q3_p
+    x22 = q3_p*x17 + q3_p*x18
+    rq2_p = (x21*x21 + x22*x22)**0.5
+    cq2_0_p = (((x21)/(rq2_p)) if (rq2_p != 0.0) else (1.0))
+    sq2_0_p = (((x22)/(rq2_p)) if (rq2_p != 0.0) else (0.0))
     cq2_p = cq2_0_p
-    x24 = cq1_p*cq2_p
-    x25 = cq2_p*sq1_p
+    x23 = cq1_p*cq2_p
+    x24 = cq2_p*sq1_p
     sq2_p = sq2_0_p
-    x26 = cq1_p*sq2_p
-    x27 = sq1_p*sq2_p
+    x25 = cq1_p*sq2_p
+    x26 = sq1_p*sq2_p
     q2_p = math.atan2(sq2_p, cq2_p)
-    x28 = ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p))))
+    x27 = ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p))))
     R_0_p = -cq1_p*T[4] + T[0]*sq1_p
     R_2_p = -cq1_p*T[6] + T[2]*sq1_p
-    R_3_p = T[0]*x24 + T[4]*x25 - T[8]*sq2_p
-    R_5_p = T[2]*x24 + T[6]*x25 - T[10]*sq2_p
-    R_6_p = cq2_p*T[8] + T[0]*x26 + T[4]*x27
-    R_8_p = cq2_p*T[10] + T[2]*x26 + T[6]*x27
-    x29 = R_8_p*R_8_p
+    R_3_p = T[0]*x23 + T[4]*x24 - T[8]*sq2_p
+    R_5_p = T[2]*x23 + T[6]*x24 - T[10]*sq2_p
+    R_6_p = cq2_p*T[8] + T[0]*x25 + T[4]*x26
+    R_8_p = cq2_p*T[10] + T[2]*x25 + T[6]*x26
+    x28 = R_8_p*R_8_p
     rq4_p = (R_2_p*R_2_p + R_5_p*R_5_p)**0.5
     cq4_0_p = (((R_2_p)/(rq4_p)) if (rq4_p != 0.0) else (1.0))
     sq4_0_p = (((R_5_p)/(rq4_p)) if (rq4_p != 0.0) else (0.0))
     cq4_pp = cq4_0_p
     sq4_pp = sq4_0_p
-    x30 = R_2_p*cq4_pp + R_5_p*sq4_pp
-    x31 = -R_0_p*sq4_pp + R_3_p*cq4_pp
+    x29 = R_2_p*cq4_pp + R_5_p*sq4_pp
     q4_pp = math.atan2(sq4_pp, cq4_pp)
-    x32 = ((q4_pp - 6.283185307179586) if (q4_pp > 3.141592653589793) else (((q4_pp + 6.283185307179586) if (q4_pp <= -3.141592653589793) else (q4_pp))))
-    rq5_pp = (x29 + x30*x30)**0.5
+    x30 = ((q4_pp - 6.283185307179586) if (q4_pp > 3.141592653589793) else (((q4_pp + 6.283185307179586) if (q4_pp <= -3.141592653589793) else (q4_pp))))
+    rq5_pp = (x28 + x29*x29)**0.5
     cq5_0_pp = (((R_8_p)/(rq5_pp)) if (rq5_pp != 0.0) else (1.0))
-    sq5_0_pp = (((x30)/(rq5_pp)) if (rq5_pp != 0.0) else (0.0))
+    sq5_0_pp = (((x29)/(rq5_pp)) if (rq5_pp != 0.0) else (0.0))
     cq5_pp = cq5_0_pp
     sq5_pp = sq5_0_pp
-    x33 = R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp
     q5_pp = math.atan2(sq5_pp, cq5_pp)
-    x34 = ((q5_pp - 6.283185307179586) if (q5_pp > 3.141592653589793) else (((q5_pp + 6.283185307179586) if (q5_pp <= -3.141592653589793) else (q5_pp))))
-    rq6_pp = (x31*x31 + x33*x33)**0.5
-    cq6_0_pp = (((x33)/(rq6_pp)) if (rq6_pp != 0.0) else (1.0))
-    sq6_0_pp = (((x31)/(rq6_pp)) if (rq6_pp != 0.0) else (0.0))
-    cq6_pp = cq6_0_pp
-    sq6_pp = sq6_0_pp
-    q6_pp = math.atan2(sq6_pp, cq6_pp)
-    x35 = ((q6_pp - 6.283185307179586) if (q6_pp > 3.141592653589793) else (((q6_pp + 6.283185307179586) if (q6_pp <= -3.141592653589793) else (q6_pp))))
-    cq1_m = x13 + x15
-    x36 = cq1_m*T[3]
-    sq1_m = x16 - x17
-    x37 = T[7]*sq1_m
-    x38 = cq1_m*cq1_m*x10 + sq1_m*sq1_m*x11 + x12 + 8.0*x36*x37
-    q1_m = -x8 + x9
-    x39 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    q3_m = 0.5*((math.sqrt(max(x38, 0.0))) if (x38 >= -(1e-10*abs(x38) + 1e-10)) else (math.nan))
-    x40 = T[11]*q3_m - 0.412*q3_m
-    x41 = q3_m*x36 + q3_m*x37
-    rq2_m = (x40*x40 + x41*x41)**0.5
-    cq2_0_m = (((x40)/(rq2_m)) if (rq2_m != 0.0) else (1.0))
-    sq2_0_m = (((x41)/(rq2_m)) if (rq2_m != 0.0) else (0.0))
+    x31 = ((q5_pp - 6.283185307179586) if (q5_pp > 3.141592653589793) else (((q5_pp + 6.283185307179586) if (q5_pp <= -3.141592653589793) else (q5_pp))))
+    q6_pp = math.atan2(-R_0_p*sq4_pp + R_3_p*cq4_pp, R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp)
+    x32 = ((q6_pp - 6.283185307179586) if (q6_pp > 3.141592653589793) else (((q6_pp + 6.283185307179586) if (q6_pp <= -3.141592653589793) else (q6_pp))))
+    cq1_m = x11 + x13
+    x33 = cq1_m*T[3]
+    sq1_m = x14 - x15
+    x34 = T[7]*sq1_m
+    x35 = cq1_m*cq1_m*x8 + sq1_m*sq1_m*x9 + x10 + 8.0*x33*x34
+    q1_m = -x16 + x7
+    x36 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    q3_m = 0.5*((math.sqrt(max(x35, 0.0))) if (x35 >= -(1e-10*abs(x35) + 1e-10)) else (math.nan))
+    x37 = T[11]*q3_m - 0.412*q3_m
+    x38 = q3_m*x33 + q3_m*x34
+    rq2_m = (x37*x37 + x38*x38)**0.5
+    cq2_0_m = (((x37)/(rq2_m)) if (rq2_m != 0.0) else (1.0))
+    sq2_0_m = (((x38)/(rq2_m)) if (rq2_m != 0.0) else (0.0))
     cq2_m = cq2_0_m
-    x42 = cq1_m*cq2_m
-    x43 = cq2_m*sq1_m
+    x39 = cq1_m*cq2_m
+    x40 = cq2_m*sq1_m
     sq2_m = sq2_0_m
-    x44 = cq1_m*sq2_m
-    x45 = sq1_m*sq2_m
+    x41 = cq1_m*sq2_m
+    x42 = sq1_m*sq2_m
     q2_m = math.atan2(sq2_m, cq2_m)
-    x46 = ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m))))
+    x43 = ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m))))
     R_0_m = -cq1_m*T[4] + T[0]*sq1_m
     R_2_m = -cq1_m*T[6] + T[2]*sq1_m
-    R_3_m = T[0]*x42 + T[4]*x43 - T[8]*sq2_m
-    R_5_m = T[2]*x42 + T[6]*x43 - T[10]*sq2_m
-    R_6_m = cq2_m*T[8] + T[0]*x44 + T[4]*x45
-    R_8_m = cq2_m*T[10] + T[2]*x44 + T[6]*x45
-    x47 = R_8_m*R_8_m
+    R_3_m = T[0]*x39 + T[4]*x40 - T[8]*sq2_m
+    R_5_m = T[2]*x39 + T[6]*x40 - T[10]*sq2_m
+    R_6_m = cq2_m*T[8] + T[0]*x41 + T[4]*x42
+    R_8_m = cq2_m*T[10] + T[2]*x41 + T[6]*x42
+    x44 = R_8_m*R_8_m
     rq4_m = (R_2_m*R_2_m + R_5_m*R_5_m)**0.5
     cq4_0_m = (((R_2_m)/(rq4_m)) if (rq4_m != 0.0) else (1.0))
     sq4_0_m = (((R_5_m)/(rq4_m)) if (rq4_m != 0.0) else (0.0))
     cq4_mp = cq4_0_m
     sq4_mp = sq4_0_m
-    x48 = R_2_m*cq4_mp + R_5_m*sq4_mp
-    x49 = -R_0_m*sq4_mp + R_3_m*cq4_mp
+    x45 = R_2_m*cq4_mp + R_5_m*sq4_mp
     q4_mp = math.atan2(sq4_mp, cq4_mp)
-    x50 = ((q4_mp - 6.283185307179586) if (q4_mp > 3.141592653589793) else (((q4_mp + 6.283185307179586) if (q4_mp <= -3.141592653589793) else (q4_mp))))
-    rq5_mp = (x47 + x48*x48)**0.5
+    x46 = ((q4_mp - 6.283185307179586) if (q4_mp > 3.141592653589793) else (((q4_mp + 6.283185307179586) if (q4_mp <= -3.141592653589793) else (q4_mp))))
+    rq5_mp = (x44 + x45*x45)**0.5
     cq5_0_mp = (((R_8_m)/(rq5_mp)) if (rq5_mp != 0.0) else (1.0))
-    sq5_0_mp = (((x48)/(rq5_mp)) if (rq5_mp != 0.0) else (0.0))
+    sq5_0_mp = (((x45)/(rq5_mp)) if (rq5_mp != 0.0) else (0.0))
     cq5_mp = cq5_0_mp
     sq5_mp = sq5_0_mp
-    x51 = R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp
     q5_mp = math.atan2(sq5_mp, cq5_mp)
-    x52 = ((q5_mp - 6.283185307179586) if (q5_mp > 3.141592653589793) else (((q5_mp + 6.283185307179586) if (q5_mp <= -3.141592653589793) else (q5_mp))))
-    rq6_mp = (x49*x49 + x51*x51)**0.5
-    cq6_0_mp = (((x51)/(rq6_mp)) if (rq6_mp != 0.0) else (1.0))
-    sq6_0_mp = (((x49)/(rq6_mp)) if (rq6_mp != 0.0) else (0.0))
-    cq6_mp = cq6_0_mp
-    sq6_mp = sq6_0_mp
-    q6_mp = math.atan2(sq6_mp, cq6_mp)
-    x53 = ((q6_mp - 6.283185307179586) if (q6_mp > 3.141592653589793) else (((q6_mp + 6.283185307179586) if (q6_mp <= -3.141592653589793) else (q6_mp))))
+    x47 = ((q5_mp - 6.283185307179586) if (q5_mp > 3.141592653589793) else (((q5_mp + 6.283185307179586) if (q5_mp <= -3.141592653589793) else (q5_mp))))
+    q6_mp = math.atan2(-R_0_m*sq4_mp + R_3_m*cq4_mp, R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp)
+    x48 = ((q6_mp - 6.283185307179586) if (q6_mp > 3.141592653589793) else (((q6_mp + 6.283185307179586) if (q6_mp <= -3.141592653589793) else (q6_mp))))
     q = [
-        [x39, x46, q3_m, ((x50 + 3.141592653589793 - 6.283185307179586) if (x50 + 3.141592653589793 > 3.141592653589793) else (((x50 + 3.141592653589793 + 6.283185307179586) if (x50 + 3.141592653589793 <= -3.141592653589793) else (x50 + 3.141592653589793)))), -x52, ((x53 + 3.141592653589793 - 6.283185307179586) if (x53 + 3.141592653589793 > 3.141592653589793) else (((x53 + 3.141592653589793 + 6.283185307179586) if (x53 + 3.141592653589793 <= -3.141592653589793) else (x53 + 3.141592653589793))))],
-        [x21, x28, q3_p, ((x32 + 3.141592653589793 - 6.283185307179586) if (x32 + 3.141592653589793 > 3.141592653589793) else (((x32 + 3.141592653589793 + 6.283185307179586) if (x32 + 3.141592653589793 <= -3.141592653589793) else (x32 + 3.141592653589793)))), -x34, ((x35 + 3.141592653589793 - 6.283185307179586) if (x35 + 3.141592653589793 > 3.141592653589793) else (((x35 + 3.141592653589793 + 6.283185307179586) if (x35 + 3.141592653589793 <= -3.141592653589793) else (x35 + 3.141592653589793))))],
-        [x39, x46, q3_m, x50, x52, x53],
-        [x21, x28, q3_p, x32, x34, x35],
+        [x36, x43, q3_m, ((x46 + 3.141592653589793 - 6.283185307179586) if (x46 + 3.141592653589793 > 3.141592653589793) else (((x46 + 3.141592653589793 + 6.283185307179586) if (x46 + 3.141592653589793 <= -3.141592653589793) else (x46 + 3.141592653589793)))), ((-x47 - 6.283185307179586) if (-x47 > 3.141592653589793) else (((-x47 + 6.283185307179586) if (-x47 <= -3.141592653589793) else (-x47)))), ((x48 + 3.141592653589793 - 6.283185307179586) if (x48 + 3.141592653589793 > 3.141592653589793) else (((x48 + 3.141592653589793 + 6.283185307179586) if (x48 + 3.141592653589793 <= -3.141592653589793) else (x48 + 3.141592653589793))))],
+        [x20, x27, q3_p, ((x30 + 3.141592653589793 - 6.283185307179586) if (x30 + 3.141592653589793 > 3.141592653589793) else (((x30 + 3.141592653589793 + 6.283185307179586) if (x30 + 3.141592653589793 <= -3.141592653589793) else (x30 + 3.141592653589793)))), ((-x31 - 6.283185307179586) if (-x31 > 3.141592653589793) else (((-x31 + 6.283185307179586) if (-x31 <= -3.141592653589793) else (-x31)))), ((x32 + 3.141592653589793 - 6.283185307179586) if (x32 + 3.141592653589793 > 3.141592653589793) else (((x32 + 3.141592653589793 + 6.283185307179586) if (x32 + 3.141592653589793 <= -3.141592653589793) else (x32 + 3.141592653589793))))],
+        [x36, x43, q3_m, x46, x47, x48],
+        [x20, x27, q3_p, x30, x31, x32],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -285,157 +270,145 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
-    valid = numpy.array([target_valid(row) for row in targets], dtype=bool)
+    R = targets.reshape(-1, 4, 4)[:, :3, :3]
+    with numpy.errstate(all="ignore"):
+        ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(3)).max(axis=(1, 2))
+        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
     T = targets.T
     with numpy.errstate(all="ignore"):
         x0 = T[3]*T[3]
         x1 = T[7]*T[7]
         x2 = (1.0*x0 + 1.0*x1)**0.5
-        x3 = 0.13369999999999999/(x2 + 1e-300)
-        x4 = 1.0*T[7]
-        x5 = numpy.where(x2 != 0.0, (x4)/(x2), 1.0)
-        x6 = -1.0*T[3]
-        x7 = numpy.where(x2 != 0.0, (x6)/(x2), 0.0)
-        x8 = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.arccos(numpy.minimum(numpy.maximum(x3, -1.0), 1.0)), numpy.nan)
-        x9 = numpy.arctan2(x6, x4)
-        x10 = 4.0*x0
-        x11 = 4.0*x1
-        x12 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999
-        cq1_a = numpy.where(numpy.abs(x3) <= 1.0 + (1e-10), numpy.minimum(numpy.maximum(x3, -1.0), 1.0), numpy.nan)
-        x13 = cq1_a*x5
-        x14 = (1.0 - cq1_a*cq1_a)**0.5
-        x15 = x14*x7
-        x16 = cq1_a*x7
-        x17 = x14*x5
-        cq1_p = x13 - x15
-        x18 = cq1_p*T[3]
-        sq1_p = x16 + x17
-        x19 = T[7]*sq1_p
-        x20 = cq1_p*cq1_p*x10 + sq1_p*sq1_p*x11 + x12 + 8.0*x18*x19
-        q1_p = x8 + x9
-        x21 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
-        q3_p = 0.5*numpy.where(x20 >= -(1e-10*abs(x20) + 1e-10), numpy.sqrt(numpy.maximum(x20, 0.0)), numpy.nan)
-        x22 = T[11]*q3_p - 0.412*q3_p
-        x23 = q3_p*x18 + q3_p*x19
-        rq2_p = (x22*x22 + x23*x23)**0.5
-        cq2_0_p = numpy.where(rq2_p != 0.0, (x22)/(rq2_p), 1.0)
-        sq2_0_p = numpy.where(rq2_p != 0.0, (x23)/(rq2_p), 0.0)
+        x3 = 1.0*T[7]
+        x4 = numpy.where(x2 != 0.0, (x3)/(x2), 1.0)
+        x5 = -1.0*T[3]
+        x6 = numpy.where(x2 != 0.0, (x5)/(x2), 0.0)
+        x7 = numpy.arctan2(x5, x3)
+        x8 = 4.0*x0
+        x9 = 4.0*x1
+        x10 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999
+        cq1_a = numpy.where(numpy.abs(0.13369999999999999/(x2 + 1e-300)) <= 1.0 + (1e-10), numpy.where(0.13369999999999999/(x2 + 1e-300) < -1.0, -1.0, numpy.where(0.13369999999999999/(x2 + 1e-300) > 1.0, 1.0, 0.13369999999999999/(x2 + 1e-300))), numpy.nan)
+        x11 = cq1_a*x4
+        x12 = ((1.0 - cq1_a)*(cq1_a + 1.0))**0.5
+        x13 = x12*x6
+        x14 = cq1_a*x6
+        x15 = x12*x4
+        x16 = numpy.arccos(cq1_a)
+        cq1_p = x11 - x13
+        x17 = cq1_p*T[3]
+        sq1_p = x14 + x15
+        x18 = T[7]*sq1_p
+        x19 = cq1_p*cq1_p*x8 + sq1_p*sq1_p*x9 + x10 + 8.0*x17*x18
+        q1_p = x16 + x7
+        x20 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        q3_p = 0.5*numpy.where(x19 >= -(1e-10*abs(x19) + 1e-10), numpy.sqrt(numpy.maximum(x19, 0.0)), numpy.nan)
+        x21 = T[11]*q3_p - 0.412*q3_p
+        x22 = q3_p*x17 + q3_p*x18
+        rq2_p = (x21*x21 + x22*x22)**0.5
+        cq2_0_p = numpy.where(rq2_p != 0.0, (x21)/(rq2_p), 1.0)
+        sq2_0_p = numpy.where(rq2_p != 0.0, (x22)/(rq2_p), 0.0)
         cq2_p = cq2_0_p
-        x24 = cq1_p*cq2_p
-        x25 = cq2_p*sq1_p
+        x23 = cq1_p*cq2_p
+        x24 = cq2_p*sq1_p
         sq2_p = sq2_0_p
-        x26 = cq1_p*sq2_p
-        x27 = sq1_p*sq2_p
+        x25 = cq1_p*sq2_p
+        x26 = sq1_p*sq2_p
         q2_p = numpy.arctan2(sq2_p, cq2_p)
-        x28 = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
+        x27 = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
         R_0_p = -cq1_p*T[4] + T[0]*sq1_p
         R_2_p = -cq1_p*T[6] + T[2]*sq1_p
-        R_3_p = T[0]*x24 + T[4]*x25 - T[8]*sq2_p
-        R_5_p = T[2]*x24 + T[6]*x25 - T[10]*sq2_p
-        R_6_p = cq2_p*T[8] + T[0]*x26 + T[4]*x27
-        R_8_p = cq2_p*T[10] + T[2]*x26 + T[6]*x27
-        x29 = R_8_p*R_8_p
+        R_3_p = T[0]*x23 + T[4]*x24 - T[8]*sq2_p
+        R_5_p = T[2]*x23 + T[6]*x24 - T[10]*sq2_p
+        R_6_p = cq2_p*T[8] + T[0]*x25 + T[4]*x26
+        R_8_p = cq2_p*T[10] + T[2]*x25 + T[6]*x26
+        x28 = R_8_p*R_8_p
         rq4_p = (R_2_p*R_2_p + R_5_p*R_5_p)**0.5
         cq4_0_p = numpy.where(rq4_p != 0.0, (R_2_p)/(rq4_p), 1.0)
         sq4_0_p = numpy.where(rq4_p != 0.0, (R_5_p)/(rq4_p), 0.0)
         cq4_pp = cq4_0_p
         sq4_pp = sq4_0_p
-        x30 = R_2_p*cq4_pp + R_5_p*sq4_pp
-        x31 = -R_0_p*sq4_pp + R_3_p*cq4_pp
+        x29 = R_2_p*cq4_pp + R_5_p*sq4_pp
         q4_pp = numpy.arctan2(sq4_pp, cq4_pp)
-        x32 = numpy.where(q4_pp > 3.141592653589793, q4_pp - 6.283185307179586, numpy.where(q4_pp <= -3.141592653589793, q4_pp + 6.283185307179586, q4_pp))
-        rq5_pp = (x29 + x30*x30)**0.5
+        x30 = numpy.where(q4_pp > 3.141592653589793, q4_pp - 6.283185307179586, numpy.where(q4_pp <= -3.141592653589793, q4_pp + 6.283185307179586, q4_pp))
+        rq5_pp = (x28 + x29*x29)**0.5
         cq5_0_pp = numpy.where(rq5_pp != 0.0, (R_8_p)/(rq5_pp), 1.0)
-        sq5_0_pp = numpy.where(rq5_pp != 0.0, (x30)/(rq5_pp), 0.0)
+        sq5_0_pp = numpy.where(rq5_pp != 0.0, (x29)/(rq5_pp), 0.0)
         cq5_pp = cq5_0_pp
         sq5_pp = sq5_0_pp
-        x33 = R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp
         q5_pp = numpy.arctan2(sq5_pp, cq5_pp)
-        x34 = numpy.where(q5_pp > 3.141592653589793, q5_pp - 6.283185307179586, numpy.where(q5_pp <= -3.141592653589793, q5_pp + 6.283185307179586, q5_pp))
-        rq6_pp = (x31*x31 + x33*x33)**0.5
-        cq6_0_pp = numpy.where(rq6_pp != 0.0, (x33)/(rq6_pp), 1.0)
-        sq6_0_pp = numpy.where(rq6_pp != 0.0, (x31)/(rq6_pp), 0.0)
-        cq6_pp = cq6_0_pp
-        sq6_pp = sq6_0_pp
-        q6_pp = numpy.arctan2(sq6_pp, cq6_pp)
-        x35 = numpy.where(q6_pp > 3.141592653589793, q6_pp - 6.283185307179586, numpy.where(q6_pp <= -3.141592653589793, q6_pp + 6.283185307179586, q6_pp))
-        cq1_m = x13 + x15
-        x36 = cq1_m*T[3]
-        sq1_m = x16 - x17
-        x37 = T[7]*sq1_m
-        x38 = cq1_m*cq1_m*x10 + sq1_m*sq1_m*x11 + x12 + 8.0*x36*x37
-        q1_m = -x8 + x9
-        x39 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        q3_m = 0.5*numpy.where(x38 >= -(1e-10*abs(x38) + 1e-10), numpy.sqrt(numpy.maximum(x38, 0.0)), numpy.nan)
-        x40 = T[11]*q3_m - 0.412*q3_m
-        x41 = q3_m*x36 + q3_m*x37
-        rq2_m = (x40*x40 + x41*x41)**0.5
-        cq2_0_m = numpy.where(rq2_m != 0.0, (x40)/(rq2_m), 1.0)
-        sq2_0_m = numpy.where(rq2_m != 0.0, (x41)/(rq2_m), 0.0)
+        x31 = numpy.where(q5_pp > 3.141592653589793, q5_pp - 6.283185307179586, numpy.where(q5_pp <= -3.141592653589793, q5_pp + 6.283185307179586, q5_pp))
+        q6_pp = numpy.arctan2(-R_0_p*sq4_pp + R_3_p*cq4_pp, R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp)
+        x32 = numpy.where(q6_pp > 3.141592653589793, q6_pp - 6.283185307179586, numpy.where(q6_pp <= -3.141592653589793, q6_pp + 6.283185307179586, q6_pp))
+        cq1_m = x11 + x13
+        x33 = cq1_m*T[3]
+        sq1_m = x14 - x15
+        x34 = T[7]*sq1_m
+        x35 = cq1_m*cq1_m*x8 + sq1_m*sq1_m*x9 + x10 + 8.0*x33*x34
+        q1_m = -x16 + x7
+        x36 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        q3_m = 0.5*numpy.where(x35 >= -(1e-10*abs(x35) + 1e-10), numpy.sqrt(numpy.maximum(x35, 0.0)), numpy.nan)
+        x37 = T[11]*q3_m - 0.412*q3_m
+        x38 = q3_m*x33 + q3_m*x34
+        rq2_m = (x37*x37 + x38*x38)**0.5
+        cq2_0_m = numpy.where(rq2_m != 0.0, (x37)/(rq2_m), 1.0)
+        sq2_0_m = numpy.where(rq2_m != 0.0, (x38)/(rq2_m), 0.0)
         cq2_m = cq2_0_m
-        x42 = cq1_m*cq2_m
-        x43 = cq2_m*sq1_m
+        x39 = cq1_m*cq2_m
+        x40 = cq2_m*sq1_m
         sq2_m = sq2_0_m
-        x44 = cq1_m*sq2_m
-        x45 = sq1_m*sq2_m
+        x41 = cq1_m*sq2_m
+        x42 = sq1_m*sq2_m
         q2_m = numpy.arctan2(sq2_m, cq2_m)
-        x46 = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
+        x43 = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
         R_0_m = -cq1_m*T[4] + T[0]*sq1_m
         R_2_m = -cq1_m*T[6] + T[2]*sq1_m
-        R_3_m = T[0]*x42 + T[4]*x43 - T[8]*sq2_m
-        R_5_m = T[2]*x42 + T[6]*x43 - T[10]*sq2_m
-        R_6_m = cq2_m*T[8] + T[0]*x44 + T[4]*x45
-        R_8_m = cq2_m*T[10] + T[2]*x44 + T[6]*x45
-        x47 = R_8_m*R_8_m
+        R_3_m = T[0]*x39 + T[4]*x40 - T[8]*sq2_m
+        R_5_m = T[2]*x39 + T[6]*x40 - T[10]*sq2_m
+        R_6_m = cq2_m*T[8] + T[0]*x41 + T[4]*x42
+        R_8_m = cq2_m*T[10] + T[2]*x41 + T[6]*x42
+        x44 = R_8_m*R_8_m
         rq4_m = (R_2_m*R_2_m + R_5_m*R_5_m)**0.5
         cq4_0_m = numpy.where(rq4_m != 0.0, (R_2_m)/(rq4_m), 1.0)
         sq4_0_m = numpy.where(rq4_m != 0.0, (R_5_m)/(rq4_m), 0.0)
         cq4_mp = cq4_0_m
         sq4_mp = sq4_0_m
-        x48 = R_2_m*cq4_mp + R_5_m*sq4_mp
-        x49 = -R_0_m*sq4_mp + R_3_m*cq4_mp
+        x45 = R_2_m*cq4_mp + R_5_m*sq4_mp
         q4_mp = numpy.arctan2(sq4_mp, cq4_mp)
-        x50 = numpy.where(q4_mp > 3.141592653589793, q4_mp - 6.283185307179586, numpy.where(q4_mp <= -3.141592653589793, q4_mp + 6.283185307179586, q4_mp))
-        rq5_mp = (x47 + x48*x48)**0.5
+        x46 = numpy.where(q4_mp > 3.141592653589793, q4_mp - 6.283185307179586, numpy.where(q4_mp <= -3.141592653589793, q4_mp + 6.283185307179586, q4_mp))
+        rq5_mp = (x44 + x45*x45)**0.5
         cq5_0_mp = numpy.where(rq5_mp != 0.0, (R_8_m)/(rq5_mp), 1.0)
-        sq5_0_mp = numpy.where(rq5_mp != 0.0, (x48)/(rq5_mp), 0.0)
+        sq5_0_mp = numpy.where(rq5_mp != 0.0, (x45)/(rq5_mp), 0.0)
         cq5_mp = cq5_0_mp
         sq5_mp = sq5_0_mp
-        x51 = R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp
         q5_mp = numpy.arctan2(sq5_mp, cq5_mp)
-        x52 = numpy.where(q5_mp > 3.141592653589793, q5_mp - 6.283185307179586, numpy.where(q5_mp <= -3.141592653589793, q5_mp + 6.283185307179586, q5_mp))
-        rq6_mp = (x49*x49 + x51*x51)**0.5
-        cq6_0_mp = numpy.where(rq6_mp != 0.0, (x51)/(rq6_mp), 1.0)
-        sq6_0_mp = numpy.where(rq6_mp != 0.0, (x49)/(rq6_mp), 0.0)
-        cq6_mp = cq6_0_mp
-        sq6_mp = sq6_0_mp
-        q6_mp = numpy.arctan2(sq6_mp, cq6_mp)
-        x53 = numpy.where(q6_mp > 3.141592653589793, q6_mp - 6.283185307179586, numpy.where(q6_mp <= -3.141592653589793, q6_mp + 6.283185307179586, q6_mp))
+        x47 = numpy.where(q5_mp > 3.141592653589793, q5_mp - 6.283185307179586, numpy.where(q5_mp <= -3.141592653589793, q5_mp + 6.283185307179586, q5_mp))
+        q6_mp = numpy.arctan2(-R_0_m*sq4_mp + R_3_m*cq4_mp, R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp)
+        x48 = numpy.where(q6_mp > 3.141592653589793, q6_mp - 6.283185307179586, numpy.where(q6_mp <= -3.141592653589793, q6_mp + 6.283185307179586, q6_mp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x39
-        out[:, 0, 1] = x46
+        out[:, 0, 0] = x36
+        out[:, 0, 1] = x43
         out[:, 0, 2] = q3_m
-        out[:, 0, 3] = numpy.where(x50 + 3.141592653589793 > 3.141592653589793, x50 + 3.141592653589793 - 6.283185307179586, numpy.where(x50 + 3.141592653589793 <= -3.141592653589793, x50 + 3.141592653589793 + 6.283185307179586, x50 + 3.141592653589793))
-        out[:, 0, 4] = -x52
-        out[:, 0, 5] = numpy.where(x53 + 3.141592653589793 > 3.141592653589793, x53 + 3.141592653589793 - 6.283185307179586, numpy.where(x53 + 3.141592653589793 <= -3.141592653589793, x53 + 3.141592653589793 + 6.283185307179586, x53 + 3.141592653589793))
-        out[:, 1, 0] = x21
-        out[:, 1, 1] = x28
+        out[:, 0, 3] = numpy.where(x46 + 3.141592653589793 > 3.141592653589793, x46 + 3.141592653589793 - 6.283185307179586, numpy.where(x46 + 3.141592653589793 <= -3.141592653589793, x46 + 3.141592653589793 + 6.283185307179586, x46 + 3.141592653589793))
+        out[:, 0, 4] = numpy.where(-x47 > 3.141592653589793, -x47 - 6.283185307179586, numpy.where(-x47 <= -3.141592653589793, -x47 + 6.283185307179586, -x47))
+        out[:, 0, 5] = numpy.where(x48 + 3.141592653589793 > 3.141592653589793, x48 + 3.141592653589793 - 6.283185307179586, numpy.where(x48 + 3.141592653589793 <= -3.141592653589793, x48 + 3.141592653589793 + 6.283185307179586, x48 + 3.141592653589793))
+        out[:, 1, 0] = x20
+        out[:, 1, 1] = x27
         out[:, 1, 2] = q3_p
-        out[:, 1, 3] = numpy.where(x32 + 3.141592653589793 > 3.141592653589793, x32 + 3.141592653589793 - 6.283185307179586, numpy.where(x32 + 3.141592653589793 <= -3.141592653589793, x32 + 3.141592653589793 + 6.283185307179586, x32 + 3.141592653589793))
-        out[:, 1, 4] = -x34
-        out[:, 1, 5] = numpy.where(x35 + 3.141592653589793 > 3.141592653589793, x35 + 3.141592653589793 - 6.283185307179586, numpy.where(x35 + 3.141592653589793 <= -3.141592653589793, x35 + 3.141592653589793 + 6.283185307179586, x35 + 3.141592653589793))
-        out[:, 2, 0] = x39
-        out[:, 2, 1] = x46
+        out[:, 1, 3] = numpy.where(x30 + 3.141592653589793 > 3.141592653589793, x30 + 3.141592653589793 - 6.283185307179586, numpy.where(x30 + 3.141592653589793 <= -3.141592653589793, x30 + 3.141592653589793 + 6.283185307179586, x30 + 3.141592653589793))
+        out[:, 1, 4] = numpy.where(-x31 > 3.141592653589793, -x31 - 6.283185307179586, numpy.where(-x31 <= -3.141592653589793, -x31 + 6.283185307179586, -x31))
+        out[:, 1, 5] = numpy.where(x32 + 3.141592653589793 > 3.141592653589793, x32 + 3.141592653589793 - 6.283185307179586, numpy.where(x32 + 3.141592653589793 <= -3.141592653589793, x32 + 3.141592653589793 + 6.283185307179586, x32 + 3.141592653589793))
+        out[:, 2, 0] = x36
+        out[:, 2, 1] = x43
         out[:, 2, 2] = q3_m
-        out[:, 2, 3] = x50
-        out[:, 2, 4] = x52
-        out[:, 2, 5] = x53
-        out[:, 3, 0] = x21
-        out[:, 3, 1] = x28
+        out[:, 2, 3] = x46
+        out[:, 2, 4] = x47
+        out[:, 2, 5] = x48
+        out[:, 3, 0] = x20
+        out[:, 3, 1] = x27
         out[:, 3, 2] = q3_p
-        out[:, 3, 3] = x32
-        out[:, 3, 4] = x34
-        out[:, 3, 5] = x35
+        out[:, 3, 3] = x30
+        out[:, 3, 4] = x31
+        out[:, 3, 5] = x32
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -453,59 +426,51 @@ def ikine_config(T, config):
     x0 = T[3]*T[3]
     x1 = T[7]*T[7]
     x2 = (1.0*x0 + 1.0*x1)**0.5
-    x3 = 0.13369999999999999/(x2 + 1e-300)
-    x4 = 1.0*T[7]
-    x5 = (((x4)/(x2)) if (x2 != 0.0) else (1.0))
-    x6 = -1.0*T[3]
-    x7 = (((x6)/(x2)) if (x2 != 0.0) else (0.0))
-    x8 = sigma[1]/abs(sigma[1])
-    cq1_a = ((min(max(x3, -1.0), 1.0)) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan))
-    x9 = sigma[0]*(1.0 - cq1_a*cq1_a)**0.5
-    cq1 = cq1_a*x5 - x7*x9
-    x10 = cq1*T[3]
-    sq1 = cq1_a*x7 + x5*x9
-    x11 = T[7]*sq1
-    x12 = 4.0*cq1*cq1*x0 + 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*sq1*sq1*x1 + 8.0*x10*x11 + 0.6789759999999999
-    q1 = sigma[0]*((math.acos(min(max(x3, -1.0), 1.0))) if (abs(x3) <= 1.0 + (1e-10)) else (math.nan)) + math.atan2(x6, x4)
-    q3 = 0.5*((math.sqrt(max(x12, 0.0))) if (x12 >= -(1e-10*abs(x12) + 1e-10)) else (math.nan))
-    x13 = T[11]*q3 - 0.412*q3
-    x14 = q3*x10 + q3*x11
-    rq2 = (x13*x13 + x14*x14)**0.5
-    cq2_0 = (((x13)/(rq2)) if (rq2 != 0.0) else (1.0))
-    sq2_0 = (((x14)/(rq2)) if (rq2 != 0.0) else (0.0))
+    x3 = 1.0*T[7]
+    x4 = (((x3)/(x2)) if (x2 != 0.0) else (1.0))
+    x5 = -1.0*T[3]
+    x6 = (((x5)/(x2)) if (x2 != 0.0) else (0.0))
+    x7 = sigma[1]/abs(sigma[1])
+    cq1_a = ((((-1.0) if (0.13369999999999999/(x2 + 1e-300) < -1.0) else (((1.0) if (0.13369999999999999/(x2 + 1e-300) > 1.0) else (0.13369999999999999/(x2 + 1e-300)))))) if (abs(0.13369999999999999/(x2 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
+    x8 = sigma[0]*((1.0 - cq1_a)*(cq1_a + 1.0))**0.5
+    cq1 = cq1_a*x4 - x6*x8
+    x9 = cq1*T[3]
+    sq1 = cq1_a*x6 + x4*x8
+    x10 = T[7]*sq1
+    x11 = 4.0*cq1*cq1*x0 + 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*sq1*sq1*x1 + 8.0*x10*x9 + 0.6789759999999999
+    q1 = sigma[0]*math.acos(cq1_a) + math.atan2(x5, x3)
+    q3 = 0.5*((math.sqrt(max(x11, 0.0))) if (x11 >= -(1e-10*abs(x11) + 1e-10)) else (math.nan))
+    x12 = T[11]*q3 - 0.412*q3
+    x13 = q3*x10 + q3*x9
+    rq2 = (x12*x12 + x13*x13)**0.5
+    cq2_0 = (((x12)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0 = (((x13)/(rq2)) if (rq2 != 0.0) else (0.0))
     cq2 = cq2_0
-    x15 = cq1*cq2
-    x16 = cq2*sq1
+    x14 = cq1*cq2
+    x15 = cq2*sq1
     sq2 = sq2_0
-    x17 = cq1*sq2
-    x18 = sq1*sq2
+    x16 = cq1*sq2
+    x17 = sq1*sq2
     q2 = math.atan2(sq2, cq2)
     R_0 = -cq1*T[4] + T[0]*sq1
     R_2 = -cq1*T[6] + T[2]*sq1
-    R_3 = T[0]*x15 + T[4]*x16 - T[8]*sq2
-    R_5 = T[2]*x15 + T[6]*x16 - T[10]*sq2
-    R_6 = cq2*T[8] + T[0]*x17 + T[4]*x18
-    R_8 = cq2*T[10] + T[2]*x17 + T[6]*x18
+    R_3 = T[0]*x14 + T[4]*x15 - T[8]*sq2
+    R_5 = T[2]*x14 + T[6]*x15 - T[10]*sq2
+    R_6 = cq2*T[8] + T[0]*x16 + T[4]*x17
+    R_8 = cq2*T[10] + T[2]*x16 + T[6]*x17
     rq4 = (R_2*R_2 + R_5*R_5)**0.5
     cq4_0 = (((R_2)/(rq4)) if (rq4 != 0.0) else (1.0))
     sq4_0 = (((R_5)/(rq4)) if (rq4 != 0.0) else (0.0))
-    cq4 = cq4_0*x8
-    sq4 = sq4_0*x8
-    x19 = R_2*cq4 + R_5*sq4
-    x20 = -R_0*sq4 + R_3*cq4
+    cq4 = cq4_0*x7
+    sq4 = sq4_0*x7
+    x18 = R_2*cq4 + R_5*sq4
     q4 = math.atan2(sq4, cq4)
-    rq5 = (R_8*R_8 + x19*x19)**0.5
+    rq5 = (R_8*R_8 + x18*x18)**0.5
     cq5_0 = (((R_8)/(rq5)) if (rq5 != 0.0) else (1.0))
-    sq5_0 = (((x19)/(rq5)) if (rq5 != 0.0) else (0.0))
+    sq5_0 = (((x18)/(rq5)) if (rq5 != 0.0) else (0.0))
     cq5 = cq5_0
     sq5 = sq5_0
-    x21 = R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5
     q5 = math.atan2(sq5, cq5)
-    rq6 = (x20*x20 + x21*x21)**0.5
-    cq6_0 = (((x21)/(rq6)) if (rq6 != 0.0) else (1.0))
-    sq6_0 = (((x20)/(rq6)) if (rq6 != 0.0) else (0.0))
-    cq6 = cq6_0
-    sq6 = sq6_0
-    q6 = math.atan2(sq6, cq6)
+    q6 = math.atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5)
     q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), q3, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
