@@ -170,6 +170,7 @@ def checkers() -> list:
 def build(robot: Robot, files: dict[str, str], workdir: Path) -> Built:
     """Compile and import whatever languages `files` holds."""
     built = Built(robot)
+    files = {k: v for k, v in files.items() if not k.startswith(f"{robot.name}_f.")}
     if f"{robot.name}.c" in files:
         built.ffi, built.lib = compile_c(robot, files, workdir / "c")
     if f"{robot.name}.py" in files:
@@ -195,3 +196,84 @@ def _err(got: np.ndarray, expected: np.ndarray) -> float:
         return float("inf")
     diff = np.abs(got - expected)
     return float("inf") if not np.all(np.isfinite(diff)) else float(diff.max())
+
+
+FLOAT_FK_TOLERANCE = 1e-5
+FLOAT_IK_TOLERANCE = 1e-3
+
+
+def check_float(robot: Robot, files: dict[str, str], count: int = 1000,
+                seed: int = 1) -> CheckReport:
+    """The single-precision C (`<name>_f.c`) against the double numpy reference: FK
+    position and rotation errors, the IK residual of every valid solution (evaluated in
+    double), and that unreachable targets are still flagged."""
+    import cffi
+
+    from . import ikine
+
+    name = f"{robot.name}_f"
+    report = CheckReport(name, FLOAT_FK_TOLERANCE)
+    Q = sample_configurations(robot, count, seed)
+    with tempfile.TemporaryDirectory(prefix="kingen-float-") as tmp:
+        src = Path(tmp) / "src"
+        src.mkdir()
+        for fname in (f"{name}.h", f"{name}.c"):
+            (src / fname).write_text(files[fname], encoding="utf-8")
+        ffi = cffi.FFI()
+        ffi.cdef(cdef_from_header(files[f"{name}.h"]))
+        modname = _unique_name(f"_kingen_{name}", files[f"{name}.c"])
+        ffi.set_source(modname, f'#include "{name}.h"', sources=[str(src / f"{name}.c")],
+                       include_dirs=[str(src)], extra_compile_args=["-O2", "-std=c99"],
+                       libraries=["m"])
+        so = ffi.compile(tmpdir=str(Path(tmp) / "build"), verbose=False)
+        spec = importlib.util.spec_from_file_location(modname, so)
+        assert spec and spec.loader
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        lib, ffi = module.lib, module.ffi
+        rows, cols = robot.pose_shape
+        want = reference.fkine(robot, Q)
+        qb, tb = ffi.new("float[]", robot.n), ffi.new("float[]", rows * cols)
+        got = np.empty_like(want)
+        for k, q in enumerate(Q):
+            qb[0:robot.n] = q.tolist()
+            getattr(lib, f"{name}_fkine")(qb, tb)
+            got[k] = np.array(ffi.unpack(tb, rows * cols)).reshape(rows, cols)
+        d = np.abs(got - want)
+        report.rows.append(CheckRow("fkine position", "C float", len(Q),
+                                    float(d[:, :-1, -1].max()), FLOAT_FK_TOLERANCE))
+        report.rows.append(CheckRow("fkine rotation", "C float", len(Q),
+                                    float(d[:, :-1, :-1].max()), FLOAT_FK_TOLERANCE))
+        try:
+            sol = ikine.solve_for(robot)
+        except ikine.IKError:
+            return report
+        X = ikine.targets(sol, Q)
+        xb = ffi.new("float[]", X.shape[1])
+        sb = ffi.new(f"float[{sol.nsol}][{robot.n}]")
+        S = np.empty((len(X), sol.nsol, robot.n))
+        for k, x in enumerate(X):
+            xb[0:X.shape[1]] = x.tolist()
+            getattr(lib, f"{name}_ikine")(xb, sb)
+            S[k] = [ffi.unpack(sb[r], robot.n) for r in range(sol.nsol)]
+        st = ikine.evaluate(sol, Q, S)
+        report.rows.append(CheckRow("ikine residual", "C float", st.samples, st.max_residual,
+                                    FLOAT_IK_TOLERANCE, st.note()))
+        # reachability must agree with double precision: targets 1 km out on each axis
+        solve = ikine.numeric_solver(sol)
+        disagree = 0
+        for axis in range(cols - 1):
+            far = np.eye(rows) if sol.target.startswith("T") else np.zeros((1, cols - 1))
+            if sol.target.startswith("T"):
+                far[axis, -1] = 1e3
+                x = far.reshape(-1)
+            else:
+                far[0, axis] = 1e3
+                x = far[0]
+            xb[0:X.shape[1]] = x.tolist()
+            n = getattr(lib, f"{name}_ikine")(xb, sb)
+            n_double = int((~np.isnan(solve(list(x))).any(axis=1)).sum())
+            disagree += n != n_double
+        report.rows.append(CheckRow("ikine reachability", "C float", cols - 1, float(disagree),
+                                    0.0, "targets 1 km away: float and double agree"))
+    return report

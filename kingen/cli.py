@@ -48,6 +48,9 @@ def _generate_parser() -> argparse.ArgumentParser:
     p.add_argument("--lang", choices=("c", "python", "all"), default="all",
                    help="output language (default: all)")
     p.add_argument("--out", metavar="DIR", help="output folder (default: generated/<name>/)")
+    p.add_argument("--real", choices=("double", "float", "both"), default="double",
+                   help="C floating-point type: double (<name>.c), float (<name>_f.c with "
+                        "<name>_f_* functions, sinf/cosf, F literals) or both (default: double)")
     p.add_argument("--check", action="store_true",
                    help="compile and import the generated code and compare it with the numpy "
                         "reference at 1000 random and every named configuration before "
@@ -63,9 +66,12 @@ def _generate(argv: list[str]) -> int:
     args = _generate_parser().parse_args(argv)
     robot = load(args.model)
     langs = list(emit.LANGUAGES) if args.lang == "all" else [args.lang]
-    files = emit.render(robot, langs)
+    reals = ("double", "float") if args.real == "both" else (args.real,)
+    files = emit.render(robot, langs, reals=reals)
     if args.check:
         report = check.check(robot, files)
+        if "c" in langs and "float" in reals:
+            report.rows += check.check_float(robot, files).rows
         print(report.table())
         if not report.ok:
             print(f"kingen: check failed for {robot.name}; nothing written", file=sys.stderr)

@@ -18,7 +18,14 @@ import jinja2
 
 from . import __version__, ir
 from .model import Robot
-from .printers import CPrinter, NumPyBatchPrinter, PythonPrinter, float_literal
+from .printers import (
+    CFloatPrinter,
+    CPrinter,
+    NumPyBatchPrinter,
+    PythonPrinter,
+    float32_literal,
+    float_literal,
+)
 
 LANGUAGES = ("c", "python")
 TOLERANCE = 1e-12
@@ -54,13 +61,13 @@ def _template_root():
     return here if (here / "c" / "header.h.j2").is_file() else resources.files("kingen.templates")
 
 
-def _environment() -> jinja2.Environment:
+def _environment(real: str = "double") -> jinja2.Environment:
     root = _template_root()
     loader = jinja2.FunctionLoader(lambda name: (root / name).read_text(encoding="utf-8"))
     env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
                              keep_trailing_newline=True, trim_blocks=True,
                              lstrip_blocks=True, autoescape=False)
-    env.filters["num"] = float_literal
+    env.filters["num"] = float32_literal if real == "float" else float_literal
     return env
 
 
@@ -86,12 +93,31 @@ def _context(robot: Robot, fns: list[ir.Function], lang: str) -> dict:
     }
 
 
-def render_c(robot: Robot, fns: list[ir.Function]) -> dict[str, str]:
-    env = _environment()
-    printed = [_print(f, CPrinter, lambda arr, i: f"{arr}[{i}]") for f in fns]
-    ctx = _context(robot, fns, "c") | {"functions": printed}
-    return {f"{robot.name}.h": env.get_template("c/header.h.j2").render(ctx),
-            f"{robot.name}.c": env.get_template("c/source.c.j2").render(ctx)}
+# Function kinds the single-precision C supports (the numerical IK and manipulability
+# are double only for now).
+FLOAT_KINDS = ("expr", "ikine", "ikine_config")
+REALS = ("double", "float")
+
+
+def render_c(robot: Robot, fns: list[ir.Function], real: str = "double") -> dict[str, str]:
+    """`<name>.h/.c` over double, or `<name>_f.h/.c` with `<name>_f_*` functions over float."""
+    env = _environment(real)
+    single = real == "float"
+    printer = CFloatPrinter if single else CPrinter
+    if single:
+        fns = [f for f in fns if f.kind in FLOAT_KINDS]
+    printed = [_print(f, printer, lambda arr, i: f"{arr}[{i}]") for f in fns]
+    name = f"{robot.name}_f" if single else robot.name
+    ctx = _context(robot, fns, "c") | {
+        "functions": printed, "name": name, "macro": name.upper(), "real": real,
+        "F": "F" if single else "", "fs": "f" if single else "",
+        "nan": "NAN" if single else "(double)NAN",
+        "ortho_tol": "1e-5F" if single else "1e-9",
+        "lang_note": ("single precision (float): every value, literal and math function "
+                      "is float" if single else "double precision"),
+    }
+    return {f"{name}.h": env.get_template("c/header.h.j2").render(ctx),
+            f"{name}.c": env.get_template("c/source.c.j2").render(ctx)}
 
 
 def render_python(robot: Robot, fns: list[ir.Function]) -> dict[str, str]:
@@ -104,14 +130,20 @@ def render_python(robot: Robot, fns: list[ir.Function]) -> dict[str, str]:
 
 
 def render(robot: Robot, langs: tuple[str, ...] | list[str],
-           fns: list[ir.Function] | None = None) -> dict[str, str]:
-    """All files for `langs`, as name → text, nothing written."""
+           fns: list[ir.Function] | None = None,
+           reals: tuple[str, ...] | list[str] = ("double",)) -> dict[str, str]:
+    """All files for `langs` (C once per entry of `reals`), as name → text, nothing
+    written."""
     from .codegen import functions
 
     fns = functions(robot) if fns is None else fns
     files: dict[str, str] = {}
     for lang in langs:
-        files |= render_c(robot, fns) if lang == "c" else render_python(robot, fns)
+        if lang == "c":
+            for real in reals:
+                files |= render_c(robot, fns, real)
+        else:
+            files |= render_python(robot, fns)
     return files
 
 

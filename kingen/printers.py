@@ -63,27 +63,30 @@ class _Guards:
     def _print_acos_clamped(self, expr) -> str:
         u, tol = (self._print(a) for a in expr.args)
         acos, fmin, fmax, fabs = (self._fn(n) for n in ("acos", "fmin", "fmax", "fabs"))
-        return self._cond(f"{fabs}({u}) <= 1.0 + ({tol})",
-                          f"{acos}({fmin}({fmax}({u}, -1.0), 1.0))", self._nan())
+        one = self._print(sp.Float(1.0))
+        return self._cond(f"{fabs}({u}) <= {one} + ({tol})",
+                          f"{acos}({fmin}({fmax}({u}, -{one}), {one}))", self._nan())
 
     def _print_sqrt_clamped(self, expr) -> str:
         x, tol = (self._print(a) for a in expr.args)
         sqrt, fmax = self._fn("sqrt"), self._fn("fmax")
-        return self._cond(f"{x} >= -({tol})", f"{sqrt}({fmax}({x}, 0.0))", self._nan())
+        zero = self._print(sp.Float(0.0))
+        return self._cond(f"{x} >= -({tol})", f"{sqrt}({fmax}({x}, {zero}))", self._nan())
 
     def _print_div_or(self, expr) -> str:
         num, den, default = (self._print(a) for a in expr.args)
-        return self._cond(f"{den} != 0.0", f"({num})/({den})", default)
+        return self._cond(f"{den} != {self._print(sp.Float(0.0))}", f"({num})/({den})", default)
 
     def _print_clamp_unit(self, expr) -> str:
         u, tol = (self._print(a) for a in expr.args)
         fabs = self._fn("fabs")
-        clamped = self._cond(f"{u} < -1.0", "-1.0", self._cond(f"{u} > 1.0", "1.0", u))
-        return self._cond(f"{fabs}({u}) <= 1.0 + ({tol})", clamped, self._nan())
+        one = self._print(sp.Float(1.0))
+        clamped = self._cond(f"{u} < -{one}", f"-{one}", self._cond(f"{u} > {one}", one, u))
+        return self._cond(f"{fabs}({u}) <= {one} + ({tol})", clamped, self._nan())
 
     def _print_wrap_angle(self, expr) -> str:
         x = self._print(expr.args[0])
-        pi, two = float_literal(3.141592653589793), float_literal(6.283185307179586)
+        pi, two = self._print(sp.Float(3.141592653589793)), self._print(sp.Float(6.283185307179586))
         return self._cond(f"{x} > {pi}", f"{x} - {two}",
                           self._cond(f"{x} <= -{pi}", f"{x} + {two}", x))
 
@@ -96,6 +99,62 @@ class CPrinter(_Guards, _Names, C99CodePrinter):
 
     def _nan(self) -> str:
         return "(double)NAN"
+
+
+def float32_literal(value: float) -> str:
+    """Shortest decimal (≤ 9 digits) that reads back as the same float, with an F suffix."""
+    import numpy as np
+
+    v = np.float32(value)
+    for digits in range(1, 10):
+        text = f"{float(v):.{digits}g}"
+        if np.float32(float(text)) == v:
+            break
+    if not any(ch in text for ch in ".en"):
+        text += ".0"
+    return text + "F"
+
+
+class CFloatPrinter(CPrinter):
+    """C99 expressions over `float`: `sinf`, `F` literals, no promotion to double."""
+
+    FLOAT_CLAMP = 1e-5  # clamping tolerances scaled to float (eps 1.2e-7)
+
+    def __init__(self, names: dict[sp.Symbol, str]):
+        from sympy.codegen.ast import float32, real
+
+        super().__init__(names, {"type_aliases": {real: float32}})
+
+    def _print_Float(self, expr: sp.Float) -> str:
+        return float32_literal(float(expr))
+
+    _print_Integer = _print_Float
+    _print_Rational = _print_Float
+
+    def _nan(self) -> str:
+        return "NAN"
+
+    def _fn(self, name: str) -> str:
+        return name + "f"
+
+    def _print_acos_clamped(self, expr) -> str:
+        return super()._print_acos_clamped(expr.func(expr.args[0], sp.Float(self.FLOAT_CLAMP)))
+
+    def _print_clamp_unit(self, expr) -> str:
+        return super()._print_clamp_unit(expr.func(expr.args[0], sp.Float(self.FLOAT_CLAMP)))
+
+    def _print_sqrt_clamped(self, expr) -> str:
+        x, tol = expr.args
+        return super()._print_sqrt_clamped(expr.func(x, tol * self.FLOAT_CLAMP / 1e-10))
+
+    def _print_Pow(self, expr: sp.Pow) -> str:
+        base, exp = expr.as_base_exp()
+        if exp == sp.Rational(1, 2):
+            return f"sqrtf({self._print(base)})"
+        if exp == -sp.Rational(1, 2):
+            return f"1.0F/sqrtf({self._print(base)})"
+        return super()._print_Pow(expr)
+
 
     def _print_NaN(self, expr) -> str:
         return "(double)NAN"  # NAN is a float constant: no silent promotion

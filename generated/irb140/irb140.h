@@ -9,7 +9,8 @@
  * Checked by `kingen irb140.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
- * Depends on <math.h> only; no heap, no globals, every function reentrant.
+ * double precision. Depends on <math.h> only; no heap, no globals,
+ *   every function reentrant.
  * Do not edit: regenerate with `kingen irb140.yaml --lang c`.
  */
 #ifndef IRB140_KINGEN_H

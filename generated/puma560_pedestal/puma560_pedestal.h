@@ -9,7 +9,8 @@
  * Checked by `kingen puma560_pedestal.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
- * Depends on <math.h> only; no heap, no globals, every function reentrant.
+ * double precision. Depends on <math.h> only; no heap, no globals,
+ *   every function reentrant.
  * Do not edit: regenerate with `kingen puma560_pedestal.yaml --lang c`.
  */
 #ifndef PUMA560_PEDESTAL_KINGEN_H
