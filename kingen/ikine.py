@@ -638,14 +638,19 @@ def derive(robot: Robot) -> Solution:
 
 # ---------------------------------------------------------------- evaluation
 
+def _output(sol: Solution, j: int, st: Step) -> sp.Expr:
+    """A joint's output: revolute angles wrapped to (−π, π], except a bare atan2 (already
+    in that range)."""
+    v = joint_symbol(j)
+    if sol.robot.structure[j] != "R" or isinstance(st.expr, sp.atan2):
+        return v
+    return wrap(v)
+
+
 def joint_values(sol: Solution, config: int) -> dict[int, sp.Expr]:
     """Final (wrapped) joint values of one configuration, in step symbols."""
     subs = {s: (-1 if config >> k & 1 else 1) for k, s in enumerate(sol.sigmas)}
-    out = {}
-    for j, _st in sol.joint_steps().items():
-        v = joint_symbol(j)
-        out[j] = wrap(v) if sol.robot.structure[j] == "R" else v
-    return {j: e.xreplace(subs) for j, e in out.items()}
+    return {j: _output(sol, j, st).xreplace(subs) for j, st in sol.joint_steps().items()}
 
 
 def numeric_solver(sol: Solution):
@@ -907,11 +912,7 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
 
 
 def joint_values_sigma(sol: Solution) -> dict[int, sp.Expr]:
-    out = {}
-    for j in sol.joint_steps():
-        v = joint_symbol(j)
-        out[j] = wrap(v) if sol.robot.structure[j] == "R" else v
-    return out
+    return {j: _output(sol, j, st) for j, st in sol.joint_steps().items()}
 
 
 LETTERS = {"shoulder": ("r", "l"), "elbow": ("u", "d"), "wrist": ("n", "f")}

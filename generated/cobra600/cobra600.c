@@ -4,8 +4,8 @@
  *   (sha256 3d770ca0b5b2ac9483f483e0b9d6de7680f5f98d27d06a057be894cdcb650c7c); spatial, standard DH, 4 joints RRPR, lengths in m.
  * Operations after common-subexpression elimination:
  *   cobra600_fkine: 27 operations (3 cos, 3 sin)
- *   cobra600_ikine: 123 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 6 wrap_angle)
- *   cobra600_ikine_config: 73 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 3 wrap_angle)
+ *   cobra600_ikine: 119 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+ *   cobra600_ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
  * Checked by `kingen cobra600.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -57,7 +57,15 @@ int cobra600_target_valid(const double T[16])
     const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
     const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
     const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
-    return isfinite(sum) &&
+    const double det = T[0]*(T[5]*T[10] - T[6]*T[9]) - T[1]*(T[4]*T[10] - T[6]*T[8]) + T[2]*(T[4]*T[9] - T[5]*T[8]);
+    /* a rigid transform: last row (0 … 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
+    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+           T[12] == 0.0 &&
+           T[13] == 0.0 &&
+           T[14] == 0.0 &&
+           T[15] == 1.0 &&
            fabs(d00) <= 1e-9 &&
            fabs(d01) <= 1e-9 &&
            fabs(d02) <= 1e-9 &&
@@ -134,14 +142,14 @@ int cobra600_ikine(const double T[16], double q[COBRA600_NSOL][COBRA600_DOF])
         const double R_3_m = T[0]*x16 + T[0]*x17 - T[4]*x15 + T[4]*x18;
         const double R_4_m = T[1]*x16 + T[1]*x17 - T[5]*x15 + T[5]*x18;
         const double q4_m = atan2(-R_1_m + R_3_m, R_0_m + R_4_m);
-        q[0][0] = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        q[0][0] = q1_p;
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         q[0][2] = q3;
-        q[0][3] = ((q4_p > 3.141592653589793) ? (q4_p - 6.283185307179586) : (((q4_p <= -3.141592653589793) ? (q4_p + 6.283185307179586) : (q4_p))));
-        q[1][0] = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        q[0][3] = q4_p;
+        q[1][0] = q1_m;
         q[1][1] = ((q2_m > 3.141592653589793) ? (q2_m - 6.283185307179586) : (((q2_m <= -3.141592653589793) ? (q2_m + 6.283185307179586) : (q2_m))));
         q[1][2] = q3;
-        q[1][3] = ((q4_m > 3.141592653589793) ? (q4_m - 6.283185307179586) : (((q4_m <= -3.141592653589793) ? (q4_m + 6.283185307179586) : (q4_m))));
+        q[1][3] = q4_m;
     }
     for (k = 0; k < COBRA600_NSOL; ++k) {
         /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
@@ -192,10 +200,10 @@ int cobra600_ikine_config(const double T[16], unsigned config, double q[COBRA600
         const double R_3 = T[0]*x5 + T[0]*x6 - T[4]*x4 + T[4]*x7;
         const double R_4 = T[1]*x5 + T[1]*x6 - T[5]*x4 + T[5]*x7;
         const double q4 = atan2(-R_1 + R_3, R_0 + R_4);
-        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[0] = q1;
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
         q[2] = q3;
-        q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
+        q[3] = q4;
     }
     if (!isfinite(q[0] + q[1] + q[2] + q[3])) {
         for (j = 0; j < COBRA600_DOF; ++j) {

@@ -4,8 +4,8 @@
  *   (sha256 3d770ca0b5b2ac9483f483e0b9d6de7680f5f98d27d06a057be894cdcb650c7c); spatial, standard DH, 4 joints RRPR, lengths in m.
  * Operations after common-subexpression elimination:
  *   cobra600_fkine: 27 operations (3 cos, 3 sin)
- *   cobra600_ikine: 123 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 6 wrap_angle)
- *   cobra600_ikine_config: 73 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 3 wrap_angle)
+ *   cobra600_ikine: 119 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+ *   cobra600_ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
  * Checked by `kingen cobra600.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).

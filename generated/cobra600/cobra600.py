@@ -3,8 +3,8 @@
 #   (sha256 3d770ca0b5b2ac9483f483e0b9d6de7680f5f98d27d06a057be894cdcb650c7c); spatial, standard DH, 4 joints RRPR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 27 operations (3 cos, 3 sin)
-#   ikine: 123 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 6 wrap_angle)
-#   ikine_config: 73 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 3 wrap_angle)
+#   ikine: 119 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+#   ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
 # Checked by `kingen cobra600.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -97,12 +97,19 @@ def target_valid(T):
     T = _target(T, 16)
     if not all(math.isfinite(v) for v in T):
         return False
+    if not math.isfinite(sum(T[r * 4 + 3] ** 2 for r in range(3))):
+        return False
+    if T[12:] != [0.0, 0.0, 0.0, 1.0]:
+        return False
     for r in range(3):
         for c in range(3):
             dot = sum(T[k * 4 + r] * T[k * 4 + c] for k in range(3))
             if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
                 return False
-    return True
+    det = (T[0] * (T[5] * T[10] - T[6] * T[9])
+           - T[1] * (T[4] * T[10] - T[6] * T[8])
+           + T[2] * (T[4] * T[9] - T[5] * T[8]))
+    return det > 0.0
 
 
 def within_limits(q):
@@ -167,8 +174,8 @@ def ikine(T):
     R_4_m = T[1]*x16 + T[1]*x17 - T[5]*x15 + T[5]*x18
     q4_m = math.atan2(-R_1_m + R_3_m, R_0_m + R_4_m)
     q = [
-        [((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p)))), ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p)))), q3, ((q4_p - 6.283185307179586) if (q4_p > 3.141592653589793) else (((q4_p + 6.283185307179586) if (q4_p <= -3.141592653589793) else (q4_p))))],
-        [((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m)))), ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m)))), q3, ((q4_m - 6.283185307179586) if (q4_m > 3.141592653589793) else (((q4_m + 6.283185307179586) if (q4_m <= -3.141592653589793) else (q4_m))))],
+        [q1_p, ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p)))), q3, q4_p],
+        [q1_m, ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m)))), q3, q4_m],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -180,10 +187,14 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
-    R = targets.reshape(-1, 4, 4)[:, :3, :3]
+    M = targets.reshape(-1, 4, 4)
+    R = M[:, :3, :3]
     with numpy.errstate(all="ignore"):
         ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(3)).max(axis=(1, 2))
-        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+        valid = (numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+                 & (numpy.linalg.det(numpy.nan_to_num(R)) > 0)
+                 & numpy.isfinite((M[:, :3, 3] ** 2).sum(axis=1))
+                 & (M[:, 3, :] == numpy.eye(4)[3]).all(axis=1))
     T = targets.T
     with numpy.errstate(all="ignore"):
         q3 = 0.387 - 1.0*T[11]
@@ -235,14 +246,14 @@ def ikine_batch(targets):
         R_4_m = T[1]*x16 + T[1]*x17 - T[5]*x15 + T[5]*x18
         q4_m = numpy.arctan2(-R_1_m + R_3_m, R_0_m + R_4_m)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        out[:, 0, 0] = q1_p
         out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
         out[:, 0, 2] = q3
-        out[:, 0, 3] = numpy.where(q4_p > 3.141592653589793, q4_p - 6.283185307179586, numpy.where(q4_p <= -3.141592653589793, q4_p + 6.283185307179586, q4_p))
-        out[:, 1, 0] = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        out[:, 0, 3] = q4_p
+        out[:, 1, 0] = q1_m
         out[:, 1, 1] = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
         out[:, 1, 2] = q3
-        out[:, 1, 3] = numpy.where(q4_m > 3.141592653589793, q4_m - 6.283185307179586, numpy.where(q4_m <= -3.141592653589793, q4_m + 6.283185307179586, q4_m))
+        out[:, 1, 3] = q4_m
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -281,5 +292,5 @@ def ikine_config(T, config):
     R_3 = T[0]*x5 + T[0]*x6 - T[4]*x4 + T[4]*x7
     R_4 = T[1]*x5 + T[1]*x6 - T[5]*x4 + T[5]*x7
     q4 = math.atan2(-R_1 + R_3, R_0 + R_4)
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), q3, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4))))]
+    q = [q1, ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), q3, q4]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

@@ -4,8 +4,8 @@
  *   (sha256 04ad55ea519d71707c6b12062ba402a78f4ab649f02fd02704e630b8d8c954ec); spatial, standard DH, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   irb140_fkine: 96 operations (6 cos, 6 sin)
- *   irb140_ikine: 614 operations (2 acos, 18 atan2, 2 clamp_unit, 26 div_or, 34 wrap_angle)
- *   irb140_ikine_config: 205 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 1 cos, 8 div_or, 1 sin, 6 wrap_angle)
+ *   irb140_ikine: 596 operations (2 acos, 18 atan2, 2 clamp_unit, 26 div_or, 16 wrap_angle)
+ *   irb140_ikine_config: 200 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 1 cos, 8 div_or, 1 sin, 1 wrap_angle)
  * Checked by `kingen irb140.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).

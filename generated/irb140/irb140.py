@@ -3,8 +3,8 @@
 #   (sha256 04ad55ea519d71707c6b12062ba402a78f4ab649f02fd02704e630b8d8c954ec); spatial, standard DH, 6 joints RRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 96 operations (6 cos, 6 sin)
-#   ikine: 614 operations (2 acos, 18 atan2, 2 clamp_unit, 26 div_or, 34 wrap_angle)
-#   ikine_config: 205 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 1 cos, 8 div_or, 1 sin, 6 wrap_angle)
+#   ikine: 596 operations (2 acos, 18 atan2, 2 clamp_unit, 26 div_or, 16 wrap_angle)
+#   ikine_config: 200 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 1 cos, 8 div_or, 1 sin, 1 wrap_angle)
 # Checked by `kingen irb140.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -143,12 +143,19 @@ def target_valid(T):
     T = _target(T, 16)
     if not all(math.isfinite(v) for v in T):
         return False
+    if not math.isfinite(sum(T[r * 4 + 3] ** 2 for r in range(3))):
+        return False
+    if T[12:] != [0.0, 0.0, 0.0, 1.0]:
+        return False
     for r in range(3):
         for c in range(3):
             dot = sum(T[k * 4 + r] * T[k * 4 + c] for k in range(3))
             if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
                 return False
-    return True
+    det = (T[0] * (T[5] * T[10] - T[6] * T[9])
+           - T[1] * (T[4] * T[10] - T[6] * T[8])
+           + T[2] * (T[4] * T[9] - T[5] * T[8]))
+    return det > 0.0
 
 
 def within_limits(q):
@@ -189,202 +196,184 @@ def ikine(T):
     x14 = T[4]*sq1_p
     x15 = T[6]*sq1_p
     q1_p = math.atan2(sq1_p, cq1_p)
-    x16 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
     cq3_a_p = ((((-1.0) if (-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4 < -1.0) else (((1.0) if (-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4 > 1.0) else (-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4))))) if (abs(-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4) <= 1.0 + (1e-10)) else (math.nan))
-    x17 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
-    x18 = math.acos(cq3_a_p)
-    cq3_pp = -x17
-    x19 = 0.38*cq3_pp
+    x16 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+    x17 = math.acos(cq3_a_p)
+    cq3_pp = -x16
+    x18 = 0.38*cq3_pp
     sq3_p = cq3_a_p
-    x20 = -0.38*sq3_p*w_2 + 0.13376*sq3_p + x5
-    x21 = 0.026600000000000002*cq3_pp - x10*x19 - x13*x19 - x20
-    x22 = 0.38*sq3_p
-    x23 = -0.36*cq1_p*w_0 - 0.36*sq1_p*w_1 - 0.026600000000000002*sq3_p + x10*x22 + x13*x22 + 0.0252
-    x24 = -cq3_pp*x6 + 0.13376*cq3_pp - x23
-    q3_pp = x18 + 1.5707963267948966
-    x25 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
-    rq2_pp = (x21*x21 + x24*x24)**0.5
-    cq2_0_pp = (((x24)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
-    sq2_0_pp = (((x21)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
+    x19 = -0.38*sq3_p*w_2 + 0.13376*sq3_p + x5
+    x20 = 0.026600000000000002*cq3_pp - x10*x18 - x13*x18 - x19
+    x21 = 0.38*sq3_p
+    x22 = -0.36*cq1_p*w_0 - 0.36*sq1_p*w_1 - 0.026600000000000002*sq3_p + x10*x21 + x13*x21 + 0.0252
+    x23 = -cq3_pp*x6 + 0.13376*cq3_pp - x22
+    q3_pp = x17 + 1.5707963267948966
+    x24 = ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))
+    rq2_pp = (x20*x20 + x23*x23)**0.5
+    cq2_0_pp = (((x23)/(rq2_pp)) if (rq2_pp != 0.0) else (1.0))
+    sq2_0_pp = (((x20)/(rq2_pp)) if (rq2_pp != 0.0) else (0.0))
     cq2_pp = cq2_0_pp
-    x26 = cq2_pp*sq3_p
-    x27 = cq2_pp*cq3_pp
+    x25 = cq2_pp*sq3_p
+    x26 = cq2_pp*cq3_pp
     sq2_pp = sq2_0_pp
-    x28 = cq3_pp*sq2_pp
-    x29 = sq2_pp*sq3_p
+    x27 = cq3_pp*sq2_pp
+    x28 = sq2_pp*sq3_p
     q2_pp = math.atan2(sq2_pp, cq2_pp)
-    x30 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
-    R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x26 - T[8]*x28 - x11*x29 - x14*x29
-    R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x26 - T[10]*x28 - x12*x29 - x15*x29
+    R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x25 - T[8]*x27 - x11*x28 - x14*x28
+    R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x25 - T[10]*x27 - x12*x28 - x15*x28
     R_3_p = -cq1_p*T[4] + T[0]*sq1_p
     R_5_p = -cq1_p*T[6] + T[2]*sq1_p
-    x31 = R_5_p*R_5_p
-    R_6_pp = T[8]*sq2_pp*sq3_p - T[8]*x27 - x11*x26 - x11*x28 - x14*x26 - x14*x28
-    R_8_pp = T[10]*sq2_pp*sq3_p - T[10]*x27 - x12*x26 - x12*x28 - x15*x26 - x15*x28
-    x32 = R_8_pp*R_8_pp
-    rq4_pp = (R_2_pp*R_2_pp + x31)**0.5
+    x29 = R_5_p*R_5_p
+    R_6_pp = T[8]*sq2_pp*sq3_p - T[8]*x26 - x11*x25 - x11*x27 - x14*x25 - x14*x27
+    R_8_pp = T[10]*sq2_pp*sq3_p - T[10]*x26 - x12*x25 - x12*x27 - x15*x25 - x15*x27
+    x30 = R_8_pp*R_8_pp
+    rq4_pp = (R_2_pp*R_2_pp + x29)**0.5
     cq4_0_pp = (((R_2_pp)/(rq4_pp)) if (rq4_pp != 0.0) else (1.0))
     sq4_0_pp = (((R_5_p)/(rq4_pp)) if (rq4_pp != 0.0) else (0.0))
     cq4_ppp = -cq4_0_pp
     sq4_ppp = -sq4_0_pp
-    x33 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
+    x31 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
     q4_ppp = math.atan2(sq4_ppp, cq4_ppp)
-    x34 = ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp))))
-    rq5_ppp = (x32 + x33*x33)**0.5
+    rq5_ppp = (x30 + x31*x31)**0.5
     cq5_0_ppp = (((R_8_pp)/(rq5_ppp)) if (rq5_ppp != 0.0) else (1.0))
-    sq5_0_ppp = (((x33)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
+    sq5_0_ppp = (((x31)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
     cq5_ppp = cq5_0_ppp
     sq5_ppp = sq5_0_ppp
     q5_ppp = math.atan2(sq5_ppp, cq5_ppp)
-    x35 = ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp))))
     q6_ppp = math.atan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp)
-    x36 = ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))
     cq1_m = x7 + x9
-    x37 = cq1_m*w_0
-    x38 = cq1_m*T[0]
-    x39 = cq1_m*T[2]
+    x32 = cq1_m*w_0
+    x33 = cq1_m*T[0]
+    x34 = cq1_m*T[2]
     sq1_m = 6.123233995736766e-17*sq1_0 - x8
-    x40 = sq1_m*w_1
-    x41 = T[4]*sq1_m
-    x42 = T[6]*sq1_m
+    x35 = sq1_m*w_1
+    x36 = T[4]*sq1_m
+    x37 = T[6]*sq1_m
     q1_m = math.atan2(sq1_m, cq1_m)
-    x43 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4 > 1.0) else (-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4))))) if (abs(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4) <= 1.0 + (1e-10)) else (math.nan))
-    x44 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
-    x45 = math.acos(cq3_a_m)
-    cq3_mp = -x44
-    x46 = 0.38*cq3_mp
+    cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x32*x35 - x4 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x32*x35 - x4 > 1.0) else (-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x32*x35 - x4))))) if (abs(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x32*x35 - x4) <= 1.0 + (1e-10)) else (math.nan))
+    x38 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+    x39 = math.acos(cq3_a_m)
+    cq3_mp = -x38
+    x40 = 0.38*cq3_mp
     sq3_m = cq3_a_m
-    x47 = -0.38*sq3_m*w_2 + 0.13376*sq3_m + x5
-    x48 = 0.026600000000000002*cq3_mp - x37*x46 - x40*x46 - x47
-    x49 = 0.38*sq3_m
-    x50 = -0.36*cq1_m*w_0 - 0.36*sq1_m*w_1 - 0.026600000000000002*sq3_m + x37*x49 + x40*x49 + 0.0252
-    x51 = -cq3_mp*x6 + 0.13376*cq3_mp - x50
-    q3_mp = x45 + 1.5707963267948966
-    x52 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
-    rq2_mp = (x48*x48 + x51*x51)**0.5
-    cq2_0_mp = (((x51)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
-    sq2_0_mp = (((x48)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
+    x41 = -0.38*sq3_m*w_2 + 0.13376*sq3_m + x5
+    x42 = 0.026600000000000002*cq3_mp - x32*x40 - x35*x40 - x41
+    x43 = 0.38*sq3_m
+    x44 = -0.36*cq1_m*w_0 - 0.36*sq1_m*w_1 - 0.026600000000000002*sq3_m + x32*x43 + x35*x43 + 0.0252
+    x45 = -cq3_mp*x6 + 0.13376*cq3_mp - x44
+    q3_mp = x39 + 1.5707963267948966
+    x46 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
+    rq2_mp = (x42*x42 + x45*x45)**0.5
+    cq2_0_mp = (((x45)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
+    sq2_0_mp = (((x42)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
     cq2_mp = cq2_0_mp
-    x53 = cq2_mp*sq3_m
-    x54 = cq2_mp*cq3_mp
+    x47 = cq2_mp*sq3_m
+    x48 = cq2_mp*cq3_mp
     sq2_mp = sq2_0_mp
-    x55 = cq3_mp*sq2_mp
-    x56 = sq2_mp*sq3_m
+    x49 = cq3_mp*sq2_mp
+    x50 = sq2_mp*sq3_m
     q2_mp = math.atan2(sq2_mp, cq2_mp)
-    x57 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
-    R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x53 - T[8]*x55 - x38*x56 - x41*x56
-    R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x53 - T[10]*x55 - x39*x56 - x42*x56
+    R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x47 - T[8]*x49 - x33*x50 - x36*x50
+    R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x47 - T[10]*x49 - x34*x50 - x37*x50
     R_3_m = -cq1_m*T[4] + T[0]*sq1_m
     R_5_m = -cq1_m*T[6] + T[2]*sq1_m
-    x58 = R_5_m*R_5_m
-    R_6_mp = T[8]*sq2_mp*sq3_m - T[8]*x54 - x38*x53 - x38*x55 - x41*x53 - x41*x55
-    R_8_mp = T[10]*sq2_mp*sq3_m - T[10]*x54 - x39*x53 - x39*x55 - x42*x53 - x42*x55
-    x59 = R_8_mp*R_8_mp
-    rq4_mp = (R_2_mp*R_2_mp + x58)**0.5
+    x51 = R_5_m*R_5_m
+    R_6_mp = T[8]*sq2_mp*sq3_m - T[8]*x48 - x33*x47 - x33*x49 - x36*x47 - x36*x49
+    R_8_mp = T[10]*sq2_mp*sq3_m - T[10]*x48 - x34*x47 - x34*x49 - x37*x47 - x37*x49
+    x52 = R_8_mp*R_8_mp
+    rq4_mp = (R_2_mp*R_2_mp + x51)**0.5
     cq4_0_mp = (((R_2_mp)/(rq4_mp)) if (rq4_mp != 0.0) else (1.0))
     sq4_0_mp = (((R_5_m)/(rq4_mp)) if (rq4_mp != 0.0) else (0.0))
     cq4_mpp = -cq4_0_mp
     sq4_mpp = -sq4_0_mp
-    x60 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
+    x53 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
     q4_mpp = math.atan2(sq4_mpp, cq4_mpp)
-    x61 = ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp))))
-    rq5_mpp = (x59 + x60*x60)**0.5
+    rq5_mpp = (x52 + x53*x53)**0.5
     cq5_0_mpp = (((R_8_mp)/(rq5_mpp)) if (rq5_mpp != 0.0) else (1.0))
-    sq5_0_mpp = (((x60)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
+    sq5_0_mpp = (((x53)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
     cq5_mpp = cq5_0_mpp
     sq5_mpp = sq5_0_mpp
     q5_mpp = math.atan2(sq5_mpp, cq5_mpp)
-    x62 = ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp))))
     q6_mpp = math.atan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp)
-    x63 = ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))
-    cq3_pm = x17
-    x64 = 0.38*cq3_pm
-    x65 = 0.026600000000000002*cq3_pm - x10*x64 - x13*x64 - x20
-    x66 = -cq3_pm*x6 + 0.13376*cq3_pm - x23
-    q3_pm = 1.5707963267948966 - x18
-    x67 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
-    rq2_pm = (x65*x65 + x66*x66)**0.5
-    cq2_0_pm = (((x66)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
-    sq2_0_pm = (((x65)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
+    cq3_pm = x16
+    x54 = 0.38*cq3_pm
+    x55 = 0.026600000000000002*cq3_pm - x10*x54 - x13*x54 - x19
+    x56 = -cq3_pm*x6 + 0.13376*cq3_pm - x22
+    q3_pm = 1.5707963267948966 - x17
+    x57 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
+    rq2_pm = (x55*x55 + x56*x56)**0.5
+    cq2_0_pm = (((x56)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
+    sq2_0_pm = (((x55)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
     cq2_pm = cq2_0_pm
-    x68 = cq2_pm*sq3_p
-    x69 = cq2_pm*cq3_pm
+    x58 = cq2_pm*sq3_p
+    x59 = cq2_pm*cq3_pm
     sq2_pm = sq2_0_pm
-    x70 = cq3_pm*sq2_pm
-    x71 = sq2_pm*sq3_p
+    x60 = cq3_pm*sq2_pm
+    x61 = sq2_pm*sq3_p
     q2_pm = math.atan2(sq2_pm, cq2_pm)
-    x72 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
-    R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x68 - T[8]*x70 - x11*x71 - x14*x71
-    R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x68 - T[10]*x70 - x12*x71 - x15*x71
-    R_6_pm = T[8]*sq2_pm*sq3_p - T[8]*x69 - x11*x68 - x11*x70 - x14*x68 - x14*x70
-    R_8_pm = T[10]*sq2_pm*sq3_p - T[10]*x69 - x12*x68 - x12*x70 - x15*x68 - x15*x70
-    x73 = R_8_pm*R_8_pm
-    rq4_pm = (R_2_pm*R_2_pm + x31)**0.5
+    R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x58 - T[8]*x60 - x11*x61 - x14*x61
+    R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x58 - T[10]*x60 - x12*x61 - x15*x61
+    R_6_pm = T[8]*sq2_pm*sq3_p - T[8]*x59 - x11*x58 - x11*x60 - x14*x58 - x14*x60
+    R_8_pm = T[10]*sq2_pm*sq3_p - T[10]*x59 - x12*x58 - x12*x60 - x15*x58 - x15*x60
+    x62 = R_8_pm*R_8_pm
+    rq4_pm = (R_2_pm*R_2_pm + x29)**0.5
     cq4_0_pm = (((R_2_pm)/(rq4_pm)) if (rq4_pm != 0.0) else (1.0))
     sq4_0_pm = (((R_5_p)/(rq4_pm)) if (rq4_pm != 0.0) else (0.0))
     cq4_pmp = -cq4_0_pm
     sq4_pmp = -sq4_0_pm
-    x74 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
+    x63 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
     q4_pmp = math.atan2(sq4_pmp, cq4_pmp)
-    x75 = ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp))))
-    rq5_pmp = (x73 + x74*x74)**0.5
+    rq5_pmp = (x62 + x63*x63)**0.5
     cq5_0_pmp = (((R_8_pm)/(rq5_pmp)) if (rq5_pmp != 0.0) else (1.0))
-    sq5_0_pmp = (((x74)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
+    sq5_0_pmp = (((x63)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
     cq5_pmp = cq5_0_pmp
     sq5_pmp = sq5_0_pmp
     q5_pmp = math.atan2(sq5_pmp, cq5_pmp)
-    x76 = ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp))))
     q6_pmp = math.atan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp)
-    x77 = ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))
-    cq3_mm = x44
-    x78 = 0.38*cq3_mm
-    x79 = 0.026600000000000002*cq3_mm - x37*x78 - x40*x78 - x47
-    x80 = -cq3_mm*x6 + 0.13376*cq3_mm - x50
-    q3_mm = 1.5707963267948966 - x45
-    x81 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
-    rq2_mm = (x79*x79 + x80*x80)**0.5
-    cq2_0_mm = (((x80)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
-    sq2_0_mm = (((x79)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
+    cq3_mm = x38
+    x64 = 0.38*cq3_mm
+    x65 = 0.026600000000000002*cq3_mm - x32*x64 - x35*x64 - x41
+    x66 = -cq3_mm*x6 + 0.13376*cq3_mm - x44
+    q3_mm = 1.5707963267948966 - x39
+    x67 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
+    rq2_mm = (x65*x65 + x66*x66)**0.5
+    cq2_0_mm = (((x66)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
+    sq2_0_mm = (((x65)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
     cq2_mm = cq2_0_mm
-    x82 = cq2_mm*sq3_m
-    x83 = cq2_mm*cq3_mm
+    x68 = cq2_mm*sq3_m
+    x69 = cq2_mm*cq3_mm
     sq2_mm = sq2_0_mm
-    x84 = cq3_mm*sq2_mm
-    x85 = sq2_mm*sq3_m
+    x70 = cq3_mm*sq2_mm
+    x71 = sq2_mm*sq3_m
     q2_mm = math.atan2(sq2_mm, cq2_mm)
-    x86 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
-    R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x82 - T[8]*x84 - x38*x85 - x41*x85
-    R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x82 - T[10]*x84 - x39*x85 - x42*x85
-    R_6_mm = T[8]*sq2_mm*sq3_m - T[8]*x83 - x38*x82 - x38*x84 - x41*x82 - x41*x84
-    R_8_mm = T[10]*sq2_mm*sq3_m - T[10]*x83 - x39*x82 - x39*x84 - x42*x82 - x42*x84
-    x87 = R_8_mm*R_8_mm
-    rq4_mm = (R_2_mm*R_2_mm + x58)**0.5
+    R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x68 - T[8]*x70 - x33*x71 - x36*x71
+    R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x68 - T[10]*x70 - x34*x71 - x37*x71
+    R_6_mm = T[8]*sq2_mm*sq3_m - T[8]*x69 - x33*x68 - x33*x70 - x36*x68 - x36*x70
+    R_8_mm = T[10]*sq2_mm*sq3_m - T[10]*x69 - x34*x68 - x34*x70 - x37*x68 - x37*x70
+    x72 = R_8_mm*R_8_mm
+    rq4_mm = (R_2_mm*R_2_mm + x51)**0.5
     cq4_0_mm = (((R_2_mm)/(rq4_mm)) if (rq4_mm != 0.0) else (1.0))
     sq4_0_mm = (((R_5_m)/(rq4_mm)) if (rq4_mm != 0.0) else (0.0))
     cq4_mmp = -cq4_0_mm
     sq4_mmp = -sq4_0_mm
-    x88 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
+    x73 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
     q4_mmp = math.atan2(sq4_mmp, cq4_mmp)
-    x89 = ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp))))
-    rq5_mmp = (x87 + x88*x88)**0.5
+    rq5_mmp = (x72 + x73*x73)**0.5
     cq5_0_mmp = (((R_8_mm)/(rq5_mmp)) if (rq5_mmp != 0.0) else (1.0))
-    sq5_0_mmp = (((x88)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
+    sq5_0_mmp = (((x73)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
     cq5_mmp = cq5_0_mmp
     sq5_mmp = sq5_0_mmp
     q5_mmp = math.atan2(sq5_mmp, cq5_mmp)
-    x90 = ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp))))
     q6_mmp = math.atan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp)
-    x91 = ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))
     q = [
-        [x43, x57, x52, ((x61 + 3.141592653589793 - 6.283185307179586) if (x61 + 3.141592653589793 > 3.141592653589793) else (((x61 + 3.141592653589793 + 6.283185307179586) if (x61 + 3.141592653589793 <= -3.141592653589793) else (x61 + 3.141592653589793)))), ((-x62 - 6.283185307179586) if (-x62 > 3.141592653589793) else (((-x62 + 6.283185307179586) if (-x62 <= -3.141592653589793) else (-x62)))), ((x63 + 3.141592653589793 - 6.283185307179586) if (x63 + 3.141592653589793 > 3.141592653589793) else (((x63 + 3.141592653589793 + 6.283185307179586) if (x63 + 3.141592653589793 <= -3.141592653589793) else (x63 + 3.141592653589793))))],
-        [x16, x72, x67, ((x75 + 3.141592653589793 - 6.283185307179586) if (x75 + 3.141592653589793 > 3.141592653589793) else (((x75 + 3.141592653589793 + 6.283185307179586) if (x75 + 3.141592653589793 <= -3.141592653589793) else (x75 + 3.141592653589793)))), ((-x76 - 6.283185307179586) if (-x76 > 3.141592653589793) else (((-x76 + 6.283185307179586) if (-x76 <= -3.141592653589793) else (-x76)))), ((x77 + 3.141592653589793 - 6.283185307179586) if (x77 + 3.141592653589793 > 3.141592653589793) else (((x77 + 3.141592653589793 + 6.283185307179586) if (x77 + 3.141592653589793 <= -3.141592653589793) else (x77 + 3.141592653589793))))],
-        [x43, x86, x81, ((x89 + 3.141592653589793 - 6.283185307179586) if (x89 + 3.141592653589793 > 3.141592653589793) else (((x89 + 3.141592653589793 + 6.283185307179586) if (x89 + 3.141592653589793 <= -3.141592653589793) else (x89 + 3.141592653589793)))), ((-x90 - 6.283185307179586) if (-x90 > 3.141592653589793) else (((-x90 + 6.283185307179586) if (-x90 <= -3.141592653589793) else (-x90)))), ((x91 + 3.141592653589793 - 6.283185307179586) if (x91 + 3.141592653589793 > 3.141592653589793) else (((x91 + 3.141592653589793 + 6.283185307179586) if (x91 + 3.141592653589793 <= -3.141592653589793) else (x91 + 3.141592653589793))))],
-        [x16, x30, x25, ((x34 + 3.141592653589793 - 6.283185307179586) if (x34 + 3.141592653589793 > 3.141592653589793) else (((x34 + 3.141592653589793 + 6.283185307179586) if (x34 + 3.141592653589793 <= -3.141592653589793) else (x34 + 3.141592653589793)))), ((-x35 - 6.283185307179586) if (-x35 > 3.141592653589793) else (((-x35 + 6.283185307179586) if (-x35 <= -3.141592653589793) else (-x35)))), ((x36 + 3.141592653589793 - 6.283185307179586) if (x36 + 3.141592653589793 > 3.141592653589793) else (((x36 + 3.141592653589793 + 6.283185307179586) if (x36 + 3.141592653589793 <= -3.141592653589793) else (x36 + 3.141592653589793))))],
-        [x43, x57, x52, x61, x62, x63],
-        [x16, x72, x67, x75, x76, x77],
-        [x43, x86, x81, x89, x90, x91],
-        [x16, x30, x25, x34, x35, x36],
+        [q1_m, q2_mp, x46, ((q4_mpp + 3.141592653589793 - 6.283185307179586) if (q4_mpp + 3.141592653589793 > 3.141592653589793) else (((q4_mpp + 3.141592653589793 + 6.283185307179586) if (q4_mpp + 3.141592653589793 <= -3.141592653589793) else (q4_mpp + 3.141592653589793)))), ((-q5_mpp - 6.283185307179586) if (-q5_mpp > 3.141592653589793) else (((-q5_mpp + 6.283185307179586) if (-q5_mpp <= -3.141592653589793) else (-q5_mpp)))), ((q6_mpp + 3.141592653589793 - 6.283185307179586) if (q6_mpp + 3.141592653589793 > 3.141592653589793) else (((q6_mpp + 3.141592653589793 + 6.283185307179586) if (q6_mpp + 3.141592653589793 <= -3.141592653589793) else (q6_mpp + 3.141592653589793))))],
+        [q1_p, q2_pm, x57, ((q4_pmp + 3.141592653589793 - 6.283185307179586) if (q4_pmp + 3.141592653589793 > 3.141592653589793) else (((q4_pmp + 3.141592653589793 + 6.283185307179586) if (q4_pmp + 3.141592653589793 <= -3.141592653589793) else (q4_pmp + 3.141592653589793)))), ((-q5_pmp - 6.283185307179586) if (-q5_pmp > 3.141592653589793) else (((-q5_pmp + 6.283185307179586) if (-q5_pmp <= -3.141592653589793) else (-q5_pmp)))), ((q6_pmp + 3.141592653589793 - 6.283185307179586) if (q6_pmp + 3.141592653589793 > 3.141592653589793) else (((q6_pmp + 3.141592653589793 + 6.283185307179586) if (q6_pmp + 3.141592653589793 <= -3.141592653589793) else (q6_pmp + 3.141592653589793))))],
+        [q1_m, q2_mm, x67, ((q4_mmp + 3.141592653589793 - 6.283185307179586) if (q4_mmp + 3.141592653589793 > 3.141592653589793) else (((q4_mmp + 3.141592653589793 + 6.283185307179586) if (q4_mmp + 3.141592653589793 <= -3.141592653589793) else (q4_mmp + 3.141592653589793)))), ((-q5_mmp - 6.283185307179586) if (-q5_mmp > 3.141592653589793) else (((-q5_mmp + 6.283185307179586) if (-q5_mmp <= -3.141592653589793) else (-q5_mmp)))), ((q6_mmp + 3.141592653589793 - 6.283185307179586) if (q6_mmp + 3.141592653589793 > 3.141592653589793) else (((q6_mmp + 3.141592653589793 + 6.283185307179586) if (q6_mmp + 3.141592653589793 <= -3.141592653589793) else (q6_mmp + 3.141592653589793))))],
+        [q1_p, q2_pp, x24, ((q4_ppp + 3.141592653589793 - 6.283185307179586) if (q4_ppp + 3.141592653589793 > 3.141592653589793) else (((q4_ppp + 3.141592653589793 + 6.283185307179586) if (q4_ppp + 3.141592653589793 <= -3.141592653589793) else (q4_ppp + 3.141592653589793)))), ((-q5_ppp - 6.283185307179586) if (-q5_ppp > 3.141592653589793) else (((-q5_ppp + 6.283185307179586) if (-q5_ppp <= -3.141592653589793) else (-q5_ppp)))), ((q6_ppp + 3.141592653589793 - 6.283185307179586) if (q6_ppp + 3.141592653589793 > 3.141592653589793) else (((q6_ppp + 3.141592653589793 + 6.283185307179586) if (q6_ppp + 3.141592653589793 <= -3.141592653589793) else (q6_ppp + 3.141592653589793))))],
+        [q1_m, q2_mp, x46, q4_mpp, q5_mpp, q6_mpp],
+        [q1_p, q2_pm, x57, q4_pmp, q5_pmp, q6_pmp],
+        [q1_m, q2_mm, x67, q4_mmp, q5_mmp, q6_mmp],
+        [q1_p, q2_pp, x24, q4_ppp, q5_ppp, q6_ppp],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -396,10 +385,14 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
-    R = targets.reshape(-1, 4, 4)[:, :3, :3]
+    M = targets.reshape(-1, 4, 4)
+    R = M[:, :3, :3]
     with numpy.errstate(all="ignore"):
         ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(3)).max(axis=(1, 2))
-        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+        valid = (numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+                 & (numpy.linalg.det(numpy.nan_to_num(R)) > 0)
+                 & numpy.isfinite((M[:, :3, 3] ** 2).sum(axis=1))
+                 & (M[:, 3, :] == numpy.eye(4)[3]).all(axis=1))
     T = targets.T
     with numpy.errstate(all="ignore"):
         w_0 = T[3] - 0.065*T[2]
@@ -427,242 +420,224 @@ def ikine_batch(targets):
         x14 = T[4]*sq1_p
         x15 = T[6]*sq1_p
         q1_p = numpy.arctan2(sq1_p, cq1_p)
-        x16 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
         cq3_a_p = numpy.where(numpy.abs(-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4) <= 1.0 + (1e-10), numpy.where(-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4 < -1.0, -1.0, numpy.where(-cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4 > 1.0, 1.0, -cq1_p*cq1_p*x1 + 0.5116959064327485*cq1_p*w_0 - sq1_p*sq1_p*x3 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x13 - x4)), numpy.nan)
-        x17 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
-        x18 = numpy.arccos(cq3_a_p)
-        cq3_pp = -x17
-        x19 = 0.38*cq3_pp
+        x16 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+        x17 = numpy.arccos(cq3_a_p)
+        cq3_pp = -x16
+        x18 = 0.38*cq3_pp
         sq3_p = cq3_a_p
-        x20 = -0.38*sq3_p*w_2 + 0.13376*sq3_p + x5
-        x21 = 0.026600000000000002*cq3_pp - x10*x19 - x13*x19 - x20
-        x22 = 0.38*sq3_p
-        x23 = -0.36*cq1_p*w_0 - 0.36*sq1_p*w_1 - 0.026600000000000002*sq3_p + x10*x22 + x13*x22 + 0.0252
-        x24 = -cq3_pp*x6 + 0.13376*cq3_pp - x23
-        q3_pp = x18 + 1.5707963267948966
-        x25 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
-        rq2_pp = (x21*x21 + x24*x24)**0.5
-        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x24)/(rq2_pp), 1.0)
-        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x21)/(rq2_pp), 0.0)
+        x19 = -0.38*sq3_p*w_2 + 0.13376*sq3_p + x5
+        x20 = 0.026600000000000002*cq3_pp - x10*x18 - x13*x18 - x19
+        x21 = 0.38*sq3_p
+        x22 = -0.36*cq1_p*w_0 - 0.36*sq1_p*w_1 - 0.026600000000000002*sq3_p + x10*x21 + x13*x21 + 0.0252
+        x23 = -cq3_pp*x6 + 0.13376*cq3_pp - x22
+        q3_pp = x17 + 1.5707963267948966
+        x24 = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
+        rq2_pp = (x20*x20 + x23*x23)**0.5
+        cq2_0_pp = numpy.where(rq2_pp != 0.0, (x23)/(rq2_pp), 1.0)
+        sq2_0_pp = numpy.where(rq2_pp != 0.0, (x20)/(rq2_pp), 0.0)
         cq2_pp = cq2_0_pp
-        x26 = cq2_pp*sq3_p
-        x27 = cq2_pp*cq3_pp
+        x25 = cq2_pp*sq3_p
+        x26 = cq2_pp*cq3_pp
         sq2_pp = sq2_0_pp
-        x28 = cq3_pp*sq2_pp
-        x29 = sq2_pp*sq3_p
+        x27 = cq3_pp*sq2_pp
+        x28 = sq2_pp*sq3_p
         q2_pp = numpy.arctan2(sq2_pp, cq2_pp)
-        x30 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
-        R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x26 - T[8]*x28 - x11*x29 - x14*x29
-        R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x26 - T[10]*x28 - x12*x29 - x15*x29
+        R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x25 - T[8]*x27 - x11*x28 - x14*x28
+        R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x25 - T[10]*x27 - x12*x28 - x15*x28
         R_3_p = -cq1_p*T[4] + T[0]*sq1_p
         R_5_p = -cq1_p*T[6] + T[2]*sq1_p
-        x31 = R_5_p*R_5_p
-        R_6_pp = T[8]*sq2_pp*sq3_p - T[8]*x27 - x11*x26 - x11*x28 - x14*x26 - x14*x28
-        R_8_pp = T[10]*sq2_pp*sq3_p - T[10]*x27 - x12*x26 - x12*x28 - x15*x26 - x15*x28
-        x32 = R_8_pp*R_8_pp
-        rq4_pp = (R_2_pp*R_2_pp + x31)**0.5
+        x29 = R_5_p*R_5_p
+        R_6_pp = T[8]*sq2_pp*sq3_p - T[8]*x26 - x11*x25 - x11*x27 - x14*x25 - x14*x27
+        R_8_pp = T[10]*sq2_pp*sq3_p - T[10]*x26 - x12*x25 - x12*x27 - x15*x25 - x15*x27
+        x30 = R_8_pp*R_8_pp
+        rq4_pp = (R_2_pp*R_2_pp + x29)**0.5
         cq4_0_pp = numpy.where(rq4_pp != 0.0, (R_2_pp)/(rq4_pp), 1.0)
         sq4_0_pp = numpy.where(rq4_pp != 0.0, (R_5_p)/(rq4_pp), 0.0)
         cq4_ppp = -cq4_0_pp
         sq4_ppp = -sq4_0_pp
-        x33 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
+        x31 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
         q4_ppp = numpy.arctan2(sq4_ppp, cq4_ppp)
-        x34 = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
-        rq5_ppp = (x32 + x33*x33)**0.5
+        rq5_ppp = (x30 + x31*x31)**0.5
         cq5_0_ppp = numpy.where(rq5_ppp != 0.0, (R_8_pp)/(rq5_ppp), 1.0)
-        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x33)/(rq5_ppp), 0.0)
+        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x31)/(rq5_ppp), 0.0)
         cq5_ppp = cq5_0_ppp
         sq5_ppp = sq5_0_ppp
         q5_ppp = numpy.arctan2(sq5_ppp, cq5_ppp)
-        x35 = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
         q6_ppp = numpy.arctan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp)
-        x36 = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
         cq1_m = x7 + x9
-        x37 = cq1_m*w_0
-        x38 = cq1_m*T[0]
-        x39 = cq1_m*T[2]
+        x32 = cq1_m*w_0
+        x33 = cq1_m*T[0]
+        x34 = cq1_m*T[2]
         sq1_m = 6.123233995736766e-17*sq1_0 - x8
-        x40 = sq1_m*w_1
-        x41 = T[4]*sq1_m
-        x42 = T[6]*sq1_m
+        x35 = sq1_m*w_1
+        x36 = T[4]*sq1_m
+        x37 = T[6]*sq1_m
         q1_m = numpy.arctan2(sq1_m, cq1_m)
-        x43 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4 > 1.0, 1.0, -cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x37*x40 - x4)), numpy.nan)
-        x44 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
-        x45 = numpy.arccos(cq3_a_m)
-        cq3_mp = -x44
-        x46 = 0.38*cq3_mp
+        cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x32*x35 - x4) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x32*x35 - x4 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x32*x35 - x4 > 1.0, 1.0, -cq1_m*cq1_m*x1 + 0.5116959064327485*cq1_m*w_0 - sq1_m*sq1_m*x3 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x32*x35 - x4)), numpy.nan)
+        x38 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+        x39 = numpy.arccos(cq3_a_m)
+        cq3_mp = -x38
+        x40 = 0.38*cq3_mp
         sq3_m = cq3_a_m
-        x47 = -0.38*sq3_m*w_2 + 0.13376*sq3_m + x5
-        x48 = 0.026600000000000002*cq3_mp - x37*x46 - x40*x46 - x47
-        x49 = 0.38*sq3_m
-        x50 = -0.36*cq1_m*w_0 - 0.36*sq1_m*w_1 - 0.026600000000000002*sq3_m + x37*x49 + x40*x49 + 0.0252
-        x51 = -cq3_mp*x6 + 0.13376*cq3_mp - x50
-        q3_mp = x45 + 1.5707963267948966
-        x52 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
-        rq2_mp = (x48*x48 + x51*x51)**0.5
-        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x51)/(rq2_mp), 1.0)
-        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x48)/(rq2_mp), 0.0)
+        x41 = -0.38*sq3_m*w_2 + 0.13376*sq3_m + x5
+        x42 = 0.026600000000000002*cq3_mp - x32*x40 - x35*x40 - x41
+        x43 = 0.38*sq3_m
+        x44 = -0.36*cq1_m*w_0 - 0.36*sq1_m*w_1 - 0.026600000000000002*sq3_m + x32*x43 + x35*x43 + 0.0252
+        x45 = -cq3_mp*x6 + 0.13376*cq3_mp - x44
+        q3_mp = x39 + 1.5707963267948966
+        x46 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        rq2_mp = (x42*x42 + x45*x45)**0.5
+        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x45)/(rq2_mp), 1.0)
+        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x42)/(rq2_mp), 0.0)
         cq2_mp = cq2_0_mp
-        x53 = cq2_mp*sq3_m
-        x54 = cq2_mp*cq3_mp
+        x47 = cq2_mp*sq3_m
+        x48 = cq2_mp*cq3_mp
         sq2_mp = sq2_0_mp
-        x55 = cq3_mp*sq2_mp
-        x56 = sq2_mp*sq3_m
+        x49 = cq3_mp*sq2_mp
+        x50 = sq2_mp*sq3_m
         q2_mp = numpy.arctan2(sq2_mp, cq2_mp)
-        x57 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
-        R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x53 - T[8]*x55 - x38*x56 - x41*x56
-        R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x53 - T[10]*x55 - x39*x56 - x42*x56
+        R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x47 - T[8]*x49 - x33*x50 - x36*x50
+        R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x47 - T[10]*x49 - x34*x50 - x37*x50
         R_3_m = -cq1_m*T[4] + T[0]*sq1_m
         R_5_m = -cq1_m*T[6] + T[2]*sq1_m
-        x58 = R_5_m*R_5_m
-        R_6_mp = T[8]*sq2_mp*sq3_m - T[8]*x54 - x38*x53 - x38*x55 - x41*x53 - x41*x55
-        R_8_mp = T[10]*sq2_mp*sq3_m - T[10]*x54 - x39*x53 - x39*x55 - x42*x53 - x42*x55
-        x59 = R_8_mp*R_8_mp
-        rq4_mp = (R_2_mp*R_2_mp + x58)**0.5
+        x51 = R_5_m*R_5_m
+        R_6_mp = T[8]*sq2_mp*sq3_m - T[8]*x48 - x33*x47 - x33*x49 - x36*x47 - x36*x49
+        R_8_mp = T[10]*sq2_mp*sq3_m - T[10]*x48 - x34*x47 - x34*x49 - x37*x47 - x37*x49
+        x52 = R_8_mp*R_8_mp
+        rq4_mp = (R_2_mp*R_2_mp + x51)**0.5
         cq4_0_mp = numpy.where(rq4_mp != 0.0, (R_2_mp)/(rq4_mp), 1.0)
         sq4_0_mp = numpy.where(rq4_mp != 0.0, (R_5_m)/(rq4_mp), 0.0)
         cq4_mpp = -cq4_0_mp
         sq4_mpp = -sq4_0_mp
-        x60 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
+        x53 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
         q4_mpp = numpy.arctan2(sq4_mpp, cq4_mpp)
-        x61 = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
-        rq5_mpp = (x59 + x60*x60)**0.5
+        rq5_mpp = (x52 + x53*x53)**0.5
         cq5_0_mpp = numpy.where(rq5_mpp != 0.0, (R_8_mp)/(rq5_mpp), 1.0)
-        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x60)/(rq5_mpp), 0.0)
+        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x53)/(rq5_mpp), 0.0)
         cq5_mpp = cq5_0_mpp
         sq5_mpp = sq5_0_mpp
         q5_mpp = numpy.arctan2(sq5_mpp, cq5_mpp)
-        x62 = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
         q6_mpp = numpy.arctan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp)
-        x63 = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
-        cq3_pm = x17
-        x64 = 0.38*cq3_pm
-        x65 = 0.026600000000000002*cq3_pm - x10*x64 - x13*x64 - x20
-        x66 = -cq3_pm*x6 + 0.13376*cq3_pm - x23
-        q3_pm = 1.5707963267948966 - x18
-        x67 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
-        rq2_pm = (x65*x65 + x66*x66)**0.5
-        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x66)/(rq2_pm), 1.0)
-        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x65)/(rq2_pm), 0.0)
+        cq3_pm = x16
+        x54 = 0.38*cq3_pm
+        x55 = 0.026600000000000002*cq3_pm - x10*x54 - x13*x54 - x19
+        x56 = -cq3_pm*x6 + 0.13376*cq3_pm - x22
+        q3_pm = 1.5707963267948966 - x17
+        x57 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        rq2_pm = (x55*x55 + x56*x56)**0.5
+        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x56)/(rq2_pm), 1.0)
+        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x55)/(rq2_pm), 0.0)
         cq2_pm = cq2_0_pm
-        x68 = cq2_pm*sq3_p
-        x69 = cq2_pm*cq3_pm
+        x58 = cq2_pm*sq3_p
+        x59 = cq2_pm*cq3_pm
         sq2_pm = sq2_0_pm
-        x70 = cq3_pm*sq2_pm
-        x71 = sq2_pm*sq3_p
+        x60 = cq3_pm*sq2_pm
+        x61 = sq2_pm*sq3_p
         q2_pm = numpy.arctan2(sq2_pm, cq2_pm)
-        x72 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
-        R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x68 - T[8]*x70 - x11*x71 - x14*x71
-        R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x68 - T[10]*x70 - x12*x71 - x15*x71
-        R_6_pm = T[8]*sq2_pm*sq3_p - T[8]*x69 - x11*x68 - x11*x70 - x14*x68 - x14*x70
-        R_8_pm = T[10]*sq2_pm*sq3_p - T[10]*x69 - x12*x68 - x12*x70 - x15*x68 - x15*x70
-        x73 = R_8_pm*R_8_pm
-        rq4_pm = (R_2_pm*R_2_pm + x31)**0.5
+        R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x58 - T[8]*x60 - x11*x61 - x14*x61
+        R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x58 - T[10]*x60 - x12*x61 - x15*x61
+        R_6_pm = T[8]*sq2_pm*sq3_p - T[8]*x59 - x11*x58 - x11*x60 - x14*x58 - x14*x60
+        R_8_pm = T[10]*sq2_pm*sq3_p - T[10]*x59 - x12*x58 - x12*x60 - x15*x58 - x15*x60
+        x62 = R_8_pm*R_8_pm
+        rq4_pm = (R_2_pm*R_2_pm + x29)**0.5
         cq4_0_pm = numpy.where(rq4_pm != 0.0, (R_2_pm)/(rq4_pm), 1.0)
         sq4_0_pm = numpy.where(rq4_pm != 0.0, (R_5_p)/(rq4_pm), 0.0)
         cq4_pmp = -cq4_0_pm
         sq4_pmp = -sq4_0_pm
-        x74 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
+        x63 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
         q4_pmp = numpy.arctan2(sq4_pmp, cq4_pmp)
-        x75 = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
-        rq5_pmp = (x73 + x74*x74)**0.5
+        rq5_pmp = (x62 + x63*x63)**0.5
         cq5_0_pmp = numpy.where(rq5_pmp != 0.0, (R_8_pm)/(rq5_pmp), 1.0)
-        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x74)/(rq5_pmp), 0.0)
+        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x63)/(rq5_pmp), 0.0)
         cq5_pmp = cq5_0_pmp
         sq5_pmp = sq5_0_pmp
         q5_pmp = numpy.arctan2(sq5_pmp, cq5_pmp)
-        x76 = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
         q6_pmp = numpy.arctan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp)
-        x77 = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
-        cq3_mm = x44
-        x78 = 0.38*cq3_mm
-        x79 = 0.026600000000000002*cq3_mm - x37*x78 - x40*x78 - x47
-        x80 = -cq3_mm*x6 + 0.13376*cq3_mm - x50
-        q3_mm = 1.5707963267948966 - x45
-        x81 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
-        rq2_mm = (x79*x79 + x80*x80)**0.5
-        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x80)/(rq2_mm), 1.0)
-        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x79)/(rq2_mm), 0.0)
+        cq3_mm = x38
+        x64 = 0.38*cq3_mm
+        x65 = 0.026600000000000002*cq3_mm - x32*x64 - x35*x64 - x41
+        x66 = -cq3_mm*x6 + 0.13376*cq3_mm - x44
+        q3_mm = 1.5707963267948966 - x39
+        x67 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        rq2_mm = (x65*x65 + x66*x66)**0.5
+        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x66)/(rq2_mm), 1.0)
+        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x65)/(rq2_mm), 0.0)
         cq2_mm = cq2_0_mm
-        x82 = cq2_mm*sq3_m
-        x83 = cq2_mm*cq3_mm
+        x68 = cq2_mm*sq3_m
+        x69 = cq2_mm*cq3_mm
         sq2_mm = sq2_0_mm
-        x84 = cq3_mm*sq2_mm
-        x85 = sq2_mm*sq3_m
+        x70 = cq3_mm*sq2_mm
+        x71 = sq2_mm*sq3_m
         q2_mm = numpy.arctan2(sq2_mm, cq2_mm)
-        x86 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
-        R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x82 - T[8]*x84 - x38*x85 - x41*x85
-        R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x82 - T[10]*x84 - x39*x85 - x42*x85
-        R_6_mm = T[8]*sq2_mm*sq3_m - T[8]*x83 - x38*x82 - x38*x84 - x41*x82 - x41*x84
-        R_8_mm = T[10]*sq2_mm*sq3_m - T[10]*x83 - x39*x82 - x39*x84 - x42*x82 - x42*x84
-        x87 = R_8_mm*R_8_mm
-        rq4_mm = (R_2_mm*R_2_mm + x58)**0.5
+        R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x68 - T[8]*x70 - x33*x71 - x36*x71
+        R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x68 - T[10]*x70 - x34*x71 - x37*x71
+        R_6_mm = T[8]*sq2_mm*sq3_m - T[8]*x69 - x33*x68 - x33*x70 - x36*x68 - x36*x70
+        R_8_mm = T[10]*sq2_mm*sq3_m - T[10]*x69 - x34*x68 - x34*x70 - x37*x68 - x37*x70
+        x72 = R_8_mm*R_8_mm
+        rq4_mm = (R_2_mm*R_2_mm + x51)**0.5
         cq4_0_mm = numpy.where(rq4_mm != 0.0, (R_2_mm)/(rq4_mm), 1.0)
         sq4_0_mm = numpy.where(rq4_mm != 0.0, (R_5_m)/(rq4_mm), 0.0)
         cq4_mmp = -cq4_0_mm
         sq4_mmp = -sq4_0_mm
-        x88 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
+        x73 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
         q4_mmp = numpy.arctan2(sq4_mmp, cq4_mmp)
-        x89 = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
-        rq5_mmp = (x87 + x88*x88)**0.5
+        rq5_mmp = (x72 + x73*x73)**0.5
         cq5_0_mmp = numpy.where(rq5_mmp != 0.0, (R_8_mm)/(rq5_mmp), 1.0)
-        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x88)/(rq5_mmp), 0.0)
+        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x73)/(rq5_mmp), 0.0)
         cq5_mmp = cq5_0_mmp
         sq5_mmp = sq5_0_mmp
         q5_mmp = numpy.arctan2(sq5_mmp, cq5_mmp)
-        x90 = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
         q6_mmp = numpy.arctan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp)
-        x91 = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x43
-        out[:, 0, 1] = x57
-        out[:, 0, 2] = x52
-        out[:, 0, 3] = numpy.where(x61 + 3.141592653589793 > 3.141592653589793, x61 + 3.141592653589793 - 6.283185307179586, numpy.where(x61 + 3.141592653589793 <= -3.141592653589793, x61 + 3.141592653589793 + 6.283185307179586, x61 + 3.141592653589793))
-        out[:, 0, 4] = numpy.where(-x62 > 3.141592653589793, -x62 - 6.283185307179586, numpy.where(-x62 <= -3.141592653589793, -x62 + 6.283185307179586, -x62))
-        out[:, 0, 5] = numpy.where(x63 + 3.141592653589793 > 3.141592653589793, x63 + 3.141592653589793 - 6.283185307179586, numpy.where(x63 + 3.141592653589793 <= -3.141592653589793, x63 + 3.141592653589793 + 6.283185307179586, x63 + 3.141592653589793))
-        out[:, 1, 0] = x16
-        out[:, 1, 1] = x72
-        out[:, 1, 2] = x67
-        out[:, 1, 3] = numpy.where(x75 + 3.141592653589793 > 3.141592653589793, x75 + 3.141592653589793 - 6.283185307179586, numpy.where(x75 + 3.141592653589793 <= -3.141592653589793, x75 + 3.141592653589793 + 6.283185307179586, x75 + 3.141592653589793))
-        out[:, 1, 4] = numpy.where(-x76 > 3.141592653589793, -x76 - 6.283185307179586, numpy.where(-x76 <= -3.141592653589793, -x76 + 6.283185307179586, -x76))
-        out[:, 1, 5] = numpy.where(x77 + 3.141592653589793 > 3.141592653589793, x77 + 3.141592653589793 - 6.283185307179586, numpy.where(x77 + 3.141592653589793 <= -3.141592653589793, x77 + 3.141592653589793 + 6.283185307179586, x77 + 3.141592653589793))
-        out[:, 2, 0] = x43
-        out[:, 2, 1] = x86
-        out[:, 2, 2] = x81
-        out[:, 2, 3] = numpy.where(x89 + 3.141592653589793 > 3.141592653589793, x89 + 3.141592653589793 - 6.283185307179586, numpy.where(x89 + 3.141592653589793 <= -3.141592653589793, x89 + 3.141592653589793 + 6.283185307179586, x89 + 3.141592653589793))
-        out[:, 2, 4] = numpy.where(-x90 > 3.141592653589793, -x90 - 6.283185307179586, numpy.where(-x90 <= -3.141592653589793, -x90 + 6.283185307179586, -x90))
-        out[:, 2, 5] = numpy.where(x91 + 3.141592653589793 > 3.141592653589793, x91 + 3.141592653589793 - 6.283185307179586, numpy.where(x91 + 3.141592653589793 <= -3.141592653589793, x91 + 3.141592653589793 + 6.283185307179586, x91 + 3.141592653589793))
-        out[:, 3, 0] = x16
-        out[:, 3, 1] = x30
-        out[:, 3, 2] = x25
-        out[:, 3, 3] = numpy.where(x34 + 3.141592653589793 > 3.141592653589793, x34 + 3.141592653589793 - 6.283185307179586, numpy.where(x34 + 3.141592653589793 <= -3.141592653589793, x34 + 3.141592653589793 + 6.283185307179586, x34 + 3.141592653589793))
-        out[:, 3, 4] = numpy.where(-x35 > 3.141592653589793, -x35 - 6.283185307179586, numpy.where(-x35 <= -3.141592653589793, -x35 + 6.283185307179586, -x35))
-        out[:, 3, 5] = numpy.where(x36 + 3.141592653589793 > 3.141592653589793, x36 + 3.141592653589793 - 6.283185307179586, numpy.where(x36 + 3.141592653589793 <= -3.141592653589793, x36 + 3.141592653589793 + 6.283185307179586, x36 + 3.141592653589793))
-        out[:, 4, 0] = x43
-        out[:, 4, 1] = x57
-        out[:, 4, 2] = x52
-        out[:, 4, 3] = x61
-        out[:, 4, 4] = x62
-        out[:, 4, 5] = x63
-        out[:, 5, 0] = x16
-        out[:, 5, 1] = x72
-        out[:, 5, 2] = x67
-        out[:, 5, 3] = x75
-        out[:, 5, 4] = x76
-        out[:, 5, 5] = x77
-        out[:, 6, 0] = x43
-        out[:, 6, 1] = x86
-        out[:, 6, 2] = x81
-        out[:, 6, 3] = x89
-        out[:, 6, 4] = x90
-        out[:, 6, 5] = x91
-        out[:, 7, 0] = x16
-        out[:, 7, 1] = x30
-        out[:, 7, 2] = x25
-        out[:, 7, 3] = x34
-        out[:, 7, 4] = x35
-        out[:, 7, 5] = x36
+        out[:, 0, 0] = q1_m
+        out[:, 0, 1] = q2_mp
+        out[:, 0, 2] = x46
+        out[:, 0, 3] = numpy.where(q4_mpp + 3.141592653589793 > 3.141592653589793, q4_mpp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_mpp + 3.141592653589793 <= -3.141592653589793, q4_mpp + 3.141592653589793 + 6.283185307179586, q4_mpp + 3.141592653589793))
+        out[:, 0, 4] = numpy.where(-q5_mpp > 3.141592653589793, -q5_mpp - 6.283185307179586, numpy.where(-q5_mpp <= -3.141592653589793, -q5_mpp + 6.283185307179586, -q5_mpp))
+        out[:, 0, 5] = numpy.where(q6_mpp + 3.141592653589793 > 3.141592653589793, q6_mpp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_mpp + 3.141592653589793 <= -3.141592653589793, q6_mpp + 3.141592653589793 + 6.283185307179586, q6_mpp + 3.141592653589793))
+        out[:, 1, 0] = q1_p
+        out[:, 1, 1] = q2_pm
+        out[:, 1, 2] = x57
+        out[:, 1, 3] = numpy.where(q4_pmp + 3.141592653589793 > 3.141592653589793, q4_pmp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_pmp + 3.141592653589793 <= -3.141592653589793, q4_pmp + 3.141592653589793 + 6.283185307179586, q4_pmp + 3.141592653589793))
+        out[:, 1, 4] = numpy.where(-q5_pmp > 3.141592653589793, -q5_pmp - 6.283185307179586, numpy.where(-q5_pmp <= -3.141592653589793, -q5_pmp + 6.283185307179586, -q5_pmp))
+        out[:, 1, 5] = numpy.where(q6_pmp + 3.141592653589793 > 3.141592653589793, q6_pmp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_pmp + 3.141592653589793 <= -3.141592653589793, q6_pmp + 3.141592653589793 + 6.283185307179586, q6_pmp + 3.141592653589793))
+        out[:, 2, 0] = q1_m
+        out[:, 2, 1] = q2_mm
+        out[:, 2, 2] = x67
+        out[:, 2, 3] = numpy.where(q4_mmp + 3.141592653589793 > 3.141592653589793, q4_mmp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_mmp + 3.141592653589793 <= -3.141592653589793, q4_mmp + 3.141592653589793 + 6.283185307179586, q4_mmp + 3.141592653589793))
+        out[:, 2, 4] = numpy.where(-q5_mmp > 3.141592653589793, -q5_mmp - 6.283185307179586, numpy.where(-q5_mmp <= -3.141592653589793, -q5_mmp + 6.283185307179586, -q5_mmp))
+        out[:, 2, 5] = numpy.where(q6_mmp + 3.141592653589793 > 3.141592653589793, q6_mmp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_mmp + 3.141592653589793 <= -3.141592653589793, q6_mmp + 3.141592653589793 + 6.283185307179586, q6_mmp + 3.141592653589793))
+        out[:, 3, 0] = q1_p
+        out[:, 3, 1] = q2_pp
+        out[:, 3, 2] = x24
+        out[:, 3, 3] = numpy.where(q4_ppp + 3.141592653589793 > 3.141592653589793, q4_ppp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_ppp + 3.141592653589793 <= -3.141592653589793, q4_ppp + 3.141592653589793 + 6.283185307179586, q4_ppp + 3.141592653589793))
+        out[:, 3, 4] = numpy.where(-q5_ppp > 3.141592653589793, -q5_ppp - 6.283185307179586, numpy.where(-q5_ppp <= -3.141592653589793, -q5_ppp + 6.283185307179586, -q5_ppp))
+        out[:, 3, 5] = numpy.where(q6_ppp + 3.141592653589793 > 3.141592653589793, q6_ppp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_ppp + 3.141592653589793 <= -3.141592653589793, q6_ppp + 3.141592653589793 + 6.283185307179586, q6_ppp + 3.141592653589793))
+        out[:, 4, 0] = q1_m
+        out[:, 4, 1] = q2_mp
+        out[:, 4, 2] = x46
+        out[:, 4, 3] = q4_mpp
+        out[:, 4, 4] = q5_mpp
+        out[:, 4, 5] = q6_mpp
+        out[:, 5, 0] = q1_p
+        out[:, 5, 1] = q2_pm
+        out[:, 5, 2] = x57
+        out[:, 5, 3] = q4_pmp
+        out[:, 5, 4] = q5_pmp
+        out[:, 5, 5] = q6_pmp
+        out[:, 6, 0] = q1_m
+        out[:, 6, 1] = q2_mm
+        out[:, 6, 2] = x67
+        out[:, 6, 3] = q4_mmp
+        out[:, 6, 4] = q5_mmp
+        out[:, 6, 5] = q6_mmp
+        out[:, 7, 0] = q1_p
+        out[:, 7, 1] = q2_pp
+        out[:, 7, 2] = x24
+        out[:, 7, 3] = q4_ppp
+        out[:, 7, 4] = q5_ppp
+        out[:, 7, 5] = q6_ppp
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -736,5 +711,5 @@ def ikine_config(T, config):
     sq5 = sq5_0
     q5 = math.atan2(sq5, cq5)
     q6 = math.atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 + R_6*sq5)
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
+    q = [q1, q2, ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), q4, q5, q6]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

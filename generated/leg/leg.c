@@ -4,8 +4,8 @@
  *   (sha256 9cda12f3ca5ede7c7287d8e02457a8340f5f5b5557f397f7c70dcc9540d89ea8); spatial, ETS, 3 joints RRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   leg_fkine: 27 operations (3 cos, 3 sin)
- *   leg_ikine: 131 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 10 wrap_angle)
- *   leg_ikine_config: 67 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 3 wrap_angle)
+ *   leg_ikine: 125 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
+ *   leg_ikine_config: 65 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
  * Checked by `kingen leg.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -48,7 +48,8 @@ void leg_fkine(const double q[LEG_DOF], double T[16])
 
 int leg_target_valid(const double p[3])
 {
-    return isfinite(p[0] + p[1] + p[2]);
+    /* finite, with a finite squared norm (the solver squares it) */
+    return isfinite(p[0]*p[0] + p[1]*p[1] + p[2]*p[2]);
 }
 
 int leg_within_limits(const double q[LEG_DOF])
@@ -90,48 +91,46 @@ int leg_ikine(const double p[3], double q[LEG_NSOL][LEG_DOF])
         const double sq1_p = 6.123233995736766e-17*sq1_0 + x10;
         const double x13 = sq1_p*x8;
         const double q1_p = atan2(sq1_p, cq1_p);
-        const double x14 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
         const double cq3_a_p = ((fabs(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4) <= 1.0 + (1e-10)) ? (((-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 < -1.0) ? (-1.0) : (((-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 > 1.0) ? (1.0) : (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4))))) : ((double)NAN));
-        const double x15 = sqrt((1.0 - cq3_a_p)*(cq3_a_p + 1.0));
-        const double x16 = acos(cq3_a_p);
-        const double cq3_pp = -x15;
+        const double x14 = sqrt((1.0 - cq3_a_p)*(cq3_a_p + 1.0));
+        const double x15 = acos(cq3_a_p);
+        const double cq3_pp = -x14;
         const double sq3_p = cq3_a_p;
-        const double x17 = sq3_p*x7 + x6;
-        const double x18 = -sq3_p*x12 + sq3_p*x13 + x12 - x13;
-        const double q3_pp = x16 + 1.5707963267948966;
-        const double q2_pp = atan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x17, cq3_pp*x7 + x18);
+        const double x16 = sq3_p*x7 + x6;
+        const double x17 = -sq3_p*x12 + sq3_p*x13 + x12 - x13;
+        const double q3_pp = x15 + 1.5707963267948966;
+        const double q2_pp = atan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x16, cq3_pp*x7 + x17);
         const double cq1_m = x11 + x9;
-        const double x19 = cq1_m*x5;
+        const double x18 = cq1_m*x5;
         const double sq1_m = 6.123233995736766e-17*sq1_0 - x10;
-        const double x20 = sq1_m*x8;
+        const double x19 = sq1_m*x8;
         const double q1_m = atan2(sq1_m, cq1_m);
-        const double x21 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
         const double cq3_a_m = ((fabs(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4) <= 1.0 + (1e-10)) ? (((-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 < -1.0) ? (-1.0) : (((-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 > 1.0) ? (1.0) : (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4))))) : ((double)NAN));
-        const double x22 = sqrt((1.0 - cq3_a_m)*(cq3_a_m + 1.0));
-        const double x23 = acos(cq3_a_m);
-        const double cq3_mp = -x22;
+        const double x20 = sqrt((1.0 - cq3_a_m)*(cq3_a_m + 1.0));
+        const double x21 = acos(cq3_a_m);
+        const double cq3_mp = -x20;
         const double sq3_m = cq3_a_m;
-        const double x24 = sq3_m*x7 + x6;
-        const double x25 = -sq3_m*x19 + sq3_m*x20 + x19 - x20;
-        const double q3_mp = x23 + 1.5707963267948966;
-        const double q2_mp = atan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x19 - x24, cq3_mp*x7 + x25);
-        const double cq3_pm = x15;
-        const double q3_pm = 1.5707963267948966 - x16;
-        const double q2_pm = atan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x17, cq3_pm*x7 + x18);
-        const double cq3_mm = x22;
-        const double q3_mm = 1.5707963267948966 - x23;
-        const double q2_mm = atan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x19 - x24, cq3_mm*x7 + x25);
-        q[0][0] = x14;
-        q[0][1] = ((q2_pp > 3.141592653589793) ? (q2_pp - 6.283185307179586) : (((q2_pp <= -3.141592653589793) ? (q2_pp + 6.283185307179586) : (q2_pp))));
+        const double x22 = sq3_m*x7 + x6;
+        const double x23 = -sq3_m*x18 + sq3_m*x19 + x18 - x19;
+        const double q3_mp = x21 + 1.5707963267948966;
+        const double q2_mp = atan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x18 - x22, cq3_mp*x7 + x23);
+        const double cq3_pm = x14;
+        const double q3_pm = 1.5707963267948966 - x15;
+        const double q2_pm = atan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x16, cq3_pm*x7 + x17);
+        const double cq3_mm = x20;
+        const double q3_mm = 1.5707963267948966 - x21;
+        const double q2_mm = atan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x18 - x22, cq3_mm*x7 + x23);
+        q[0][0] = q1_p;
+        q[0][1] = q2_pp;
         q[0][2] = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
-        q[1][0] = x21;
-        q[1][1] = ((q2_mp > 3.141592653589793) ? (q2_mp - 6.283185307179586) : (((q2_mp <= -3.141592653589793) ? (q2_mp + 6.283185307179586) : (q2_mp))));
+        q[1][0] = q1_m;
+        q[1][1] = q2_mp;
         q[1][2] = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
-        q[2][0] = x14;
-        q[2][1] = ((q2_pm > 3.141592653589793) ? (q2_pm - 6.283185307179586) : (((q2_pm <= -3.141592653589793) ? (q2_pm + 6.283185307179586) : (q2_pm))));
+        q[2][0] = q1_p;
+        q[2][1] = q2_pm;
         q[2][2] = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
-        q[3][0] = x21;
-        q[3][1] = ((q2_mm > 3.141592653589793) ? (q2_mm - 6.283185307179586) : (((q2_mm <= -3.141592653589793) ? (q2_mm + 6.283185307179586) : (q2_mm))));
+        q[3][0] = q1_m;
+        q[3][1] = q2_mm;
         q[3][2] = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
     }
     for (k = 0; k < LEG_NSOL; ++k) {
@@ -179,8 +178,8 @@ int leg_ikine_config(const double p[3], unsigned config, double q[LEG_DOF])
         const double sq3 = cq3_a;
         const double q3 = sigma[1]*acos(cq3_a) + 1.5707963267948966;
         const double q2 = atan2(0.1*cq3*p[0]*sq1 - cq3*x6 + 0.1*p[2] - sq3*x5, cq3*x5 - sq3*x6 + sq3*x7 + x6 - x7);
-        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
-        q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
+        q[0] = q1;
+        q[1] = q2;
         q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
     }
     if (!isfinite(q[0] + q[1] + q[2])) {

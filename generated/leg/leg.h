@@ -4,8 +4,8 @@
  *   (sha256 9cda12f3ca5ede7c7287d8e02457a8340f5f5b5557f397f7c70dcc9540d89ea8); spatial, ETS, 3 joints RRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   leg_fkine: 27 operations (3 cos, 3 sin)
- *   leg_ikine: 131 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 10 wrap_angle)
- *   leg_ikine_config: 67 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 3 wrap_angle)
+ *   leg_ikine: 125 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
+ *   leg_ikine_config: 65 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
  * Checked by `kingen leg.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).

@@ -3,8 +3,8 @@
 #   (sha256 9cda12f3ca5ede7c7287d8e02457a8340f5f5b5557f397f7c70dcc9540d89ea8); spatial, ETS, 3 joints RRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 27 operations (3 cos, 3 sin)
-#   ikine: 131 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 10 wrap_angle)
-#   ikine_config: 67 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 3 wrap_angle)
+#   ikine: 125 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
+#   ikine_config: 65 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
 # Checked by `kingen leg.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -95,7 +95,7 @@ def target_valid(p):
     p = _target(p, 3)
     if not all(math.isfinite(v) for v in p):
         return False
-    return True
+    return math.isfinite(sum(v * v for v in p))
 
 
 def within_limits(q):
@@ -131,42 +131,40 @@ def ikine(p):
     sq1_p = 6.123233995736766e-17*sq1_0 + x10
     x13 = sq1_p*x8
     q1_p = math.atan2(sq1_p, cq1_p)
-    x14 = ((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p))))
     cq3_a_p = ((((-1.0) if (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 < -1.0) else (((1.0) if (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 > 1.0) else (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4))))) if (abs(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4) <= 1.0 + (1e-10)) else (math.nan))
-    x15 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
-    x16 = math.acos(cq3_a_p)
-    cq3_pp = -x15
+    x14 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+    x15 = math.acos(cq3_a_p)
+    cq3_pp = -x14
     sq3_p = cq3_a_p
-    x17 = sq3_p*x7 + x6
-    x18 = -sq3_p*x12 + sq3_p*x13 + x12 - x13
-    q3_pp = x16 + 1.5707963267948966
-    q2_pp = math.atan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x17, cq3_pp*x7 + x18)
+    x16 = sq3_p*x7 + x6
+    x17 = -sq3_p*x12 + sq3_p*x13 + x12 - x13
+    q3_pp = x15 + 1.5707963267948966
+    q2_pp = math.atan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x16, cq3_pp*x7 + x17)
     cq1_m = x11 + x9
-    x19 = cq1_m*x5
+    x18 = cq1_m*x5
     sq1_m = 6.123233995736766e-17*sq1_0 - x10
-    x20 = sq1_m*x8
+    x19 = sq1_m*x8
     q1_m = math.atan2(sq1_m, cq1_m)
-    x21 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
     cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 > 1.0) else (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4))))) if (abs(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4) <= 1.0 + (1e-10)) else (math.nan))
-    x22 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
-    x23 = math.acos(cq3_a_m)
-    cq3_mp = -x22
+    x20 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+    x21 = math.acos(cq3_a_m)
+    cq3_mp = -x20
     sq3_m = cq3_a_m
-    x24 = sq3_m*x7 + x6
-    x25 = -sq3_m*x19 + sq3_m*x20 + x19 - x20
-    q3_mp = x23 + 1.5707963267948966
-    q2_mp = math.atan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x19 - x24, cq3_mp*x7 + x25)
-    cq3_pm = x15
-    q3_pm = 1.5707963267948966 - x16
-    q2_pm = math.atan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x17, cq3_pm*x7 + x18)
-    cq3_mm = x22
-    q3_mm = 1.5707963267948966 - x23
-    q2_mm = math.atan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x19 - x24, cq3_mm*x7 + x25)
+    x22 = sq3_m*x7 + x6
+    x23 = -sq3_m*x18 + sq3_m*x19 + x18 - x19
+    q3_mp = x21 + 1.5707963267948966
+    q2_mp = math.atan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x18 - x22, cq3_mp*x7 + x23)
+    cq3_pm = x14
+    q3_pm = 1.5707963267948966 - x15
+    q2_pm = math.atan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x16, cq3_pm*x7 + x17)
+    cq3_mm = x20
+    q3_mm = 1.5707963267948966 - x21
+    q2_mm = math.atan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x18 - x22, cq3_mm*x7 + x23)
     q = [
-        [x14, ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp)))), ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))],
-        [x21, ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp)))), ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))],
-        [x14, ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm)))), ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))],
-        [x21, ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm)))), ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))],
+        [q1_p, q2_pp, ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))],
+        [q1_m, q2_mp, ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))],
+        [q1_p, q2_pm, ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))],
+        [q1_m, q2_mm, ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -178,7 +176,8 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 3)
-    valid = numpy.isfinite(targets).all(axis=1)
+    with numpy.errstate(all="ignore"):
+        valid = numpy.isfinite((targets ** 2).sum(axis=1))
     p = targets.T
     with numpy.errstate(all="ignore"):
         x0 = p[0]*p[0]
@@ -201,49 +200,47 @@ def ikine_batch(targets):
         sq1_p = 6.123233995736766e-17*sq1_0 + x10
         x13 = sq1_p*x8
         q1_p = numpy.arctan2(sq1_p, cq1_p)
-        x14 = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
         cq3_a_p = numpy.where(numpy.abs(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4) <= 1.0 + (1e-10), numpy.where(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 < -1.0, -1.0, numpy.where(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 > 1.0, 1.0, -cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4)), numpy.nan)
-        x15 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
-        x16 = numpy.arccos(cq3_a_p)
-        cq3_pp = -x15
+        x14 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
+        x15 = numpy.arccos(cq3_a_p)
+        cq3_pp = -x14
         sq3_p = cq3_a_p
-        x17 = sq3_p*x7 + x6
-        x18 = -sq3_p*x12 + sq3_p*x13 + x12 - x13
-        q3_pp = x16 + 1.5707963267948966
-        q2_pp = numpy.arctan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x17, cq3_pp*x7 + x18)
+        x16 = sq3_p*x7 + x6
+        x17 = -sq3_p*x12 + sq3_p*x13 + x12 - x13
+        q3_pp = x15 + 1.5707963267948966
+        q2_pp = numpy.arctan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x16, cq3_pp*x7 + x17)
         cq1_m = x11 + x9
-        x19 = cq1_m*x5
+        x18 = cq1_m*x5
         sq1_m = 6.123233995736766e-17*sq1_0 - x10
-        x20 = sq1_m*x8
+        x19 = sq1_m*x8
         q1_m = numpy.arctan2(sq1_m, cq1_m)
-        x21 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
         cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 > 1.0, 1.0, -cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4)), numpy.nan)
-        x22 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
-        x23 = numpy.arccos(cq3_a_m)
-        cq3_mp = -x22
+        x20 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+        x21 = numpy.arccos(cq3_a_m)
+        cq3_mp = -x20
         sq3_m = cq3_a_m
-        x24 = sq3_m*x7 + x6
-        x25 = -sq3_m*x19 + sq3_m*x20 + x19 - x20
-        q3_mp = x23 + 1.5707963267948966
-        q2_mp = numpy.arctan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x19 - x24, cq3_mp*x7 + x25)
-        cq3_pm = x15
-        q3_pm = 1.5707963267948966 - x16
-        q2_pm = numpy.arctan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x17, cq3_pm*x7 + x18)
-        cq3_mm = x22
-        q3_mm = 1.5707963267948966 - x23
-        q2_mm = numpy.arctan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x19 - x24, cq3_mm*x7 + x25)
+        x22 = sq3_m*x7 + x6
+        x23 = -sq3_m*x18 + sq3_m*x19 + x18 - x19
+        q3_mp = x21 + 1.5707963267948966
+        q2_mp = numpy.arctan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x18 - x22, cq3_mp*x7 + x23)
+        cq3_pm = x14
+        q3_pm = 1.5707963267948966 - x15
+        q2_pm = numpy.arctan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x16, cq3_pm*x7 + x17)
+        cq3_mm = x20
+        q3_mm = 1.5707963267948966 - x21
+        q2_mm = numpy.arctan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x18 - x22, cq3_mm*x7 + x23)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x14
-        out[:, 0, 1] = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
+        out[:, 0, 0] = q1_p
+        out[:, 0, 1] = q2_pp
         out[:, 0, 2] = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
-        out[:, 1, 0] = x21
-        out[:, 1, 1] = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
+        out[:, 1, 0] = q1_m
+        out[:, 1, 1] = q2_mp
         out[:, 1, 2] = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
-        out[:, 2, 0] = x14
-        out[:, 2, 1] = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
+        out[:, 2, 0] = q1_p
+        out[:, 2, 1] = q2_pm
         out[:, 2, 2] = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
-        out[:, 3, 0] = x21
-        out[:, 3, 1] = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
+        out[:, 3, 0] = q1_m
+        out[:, 3, 1] = q2_mm
         out[:, 3, 2] = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
@@ -278,5 +275,5 @@ def ikine_config(p, config):
     sq3 = cq3_a
     q3 = sigma[1]*math.acos(cq3_a) + 1.5707963267948966
     q2 = math.atan2(0.1*cq3*p[0]*sq1 - cq3*x6 + 0.1*p[2] - sq3*x5, cq3*x5 - sq3*x6 + sq3*x7 + x6 - x7)
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))]
+    q = [q1, q2, ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

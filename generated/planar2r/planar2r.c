@@ -4,8 +4,8 @@
  *   (sha256 bb89b47c59513b6f27bde3c99ad26a57862fe0718355c6ad51cf9dea29160ef5); planar, ETS, 2 joints RR, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar2r_fkine: 13 operations (2 cos, 2 sin)
- *   planar2r_ikine: 32 operations (1 acos, 2 atan2, 1 clamp_unit, 4 wrap_angle)
- *   planar2r_ikine_config: 25 operations (1 acos, 1 atan2, 1 clamp_unit, 2 wrap_angle)
+ *   planar2r_ikine: 30 operations (1 acos, 2 atan2, 1 clamp_unit, 2 wrap_angle)
+ *   planar2r_ikine_config: 24 operations (1 acos, 1 atan2, 1 clamp_unit, 1 wrap_angle)
  * Checked by `kingen planar2r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -38,7 +38,8 @@ void planar2r_fkine(const double q[PLANAR2R_DOF], double T[9])
 
 int planar2r_target_valid(const double p[2])
 {
-    return isfinite(p[0] + p[1]);
+    /* finite, with a finite squared norm (the solver squares it) */
+    return isfinite(p[0]*p[0] + p[1]*p[1]);
 }
 
 int planar2r_within_limits(const double q[PLANAR2R_DOF])
@@ -71,9 +72,9 @@ int planar2r_ikine(const double p[2], double q[PLANAR2R_NSOL][PLANAR2R_DOF])
         const double sq2_m = -x0;
         const double q2_m = -x1;
         const double q1_m = atan2(-p[0]*sq2_m + x2, p[1]*sq2_m + x3);
-        q[0][0] = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        q[0][0] = q1_p;
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
-        q[1][0] = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        q[1][0] = q1_m;
         q[1][1] = ((q2_m > 3.141592653589793) ? (q2_m - 6.283185307179586) : (((q2_m <= -3.141592653589793) ? (q2_m + 6.283185307179586) : (q2_m))));
     }
     for (k = 0; k < PLANAR2R_NSOL; ++k) {
@@ -106,7 +107,7 @@ int planar2r_ikine_config(const double p[2], unsigned config, double q[PLANAR2R_
         const double sq2 = sigma[0]*sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
         const double q2 = sigma[0]*acos(cq2_a);
         const double q1 = atan2(cq2*p[1] - p[0]*sq2 + p[1], cq2*p[0] + p[0] + p[1]*sq2);
-        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[0] = q1;
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
     }
     if (!isfinite(q[0] + q[1])) {

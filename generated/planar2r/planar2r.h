@@ -4,8 +4,8 @@
  *   (sha256 bb89b47c59513b6f27bde3c99ad26a57862fe0718355c6ad51cf9dea29160ef5); planar, ETS, 2 joints RR, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar2r_fkine: 13 operations (2 cos, 2 sin)
- *   planar2r_ikine: 32 operations (1 acos, 2 atan2, 1 clamp_unit, 4 wrap_angle)
- *   planar2r_ikine_config: 25 operations (1 acos, 1 atan2, 1 clamp_unit, 2 wrap_angle)
+ *   planar2r_ikine: 30 operations (1 acos, 2 atan2, 1 clamp_unit, 2 wrap_angle)
+ *   planar2r_ikine_config: 24 operations (1 acos, 1 atan2, 1 clamp_unit, 1 wrap_angle)
  * Checked by `kingen planar2r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).

@@ -3,8 +3,8 @@
 #   (sha256 bb89b47c59513b6f27bde3c99ad26a57862fe0718355c6ad51cf9dea29160ef5); planar, ETS, 2 joints RR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 13 operations (2 cos, 2 sin)
-#   ikine: 32 operations (1 acos, 2 atan2, 1 clamp_unit, 4 wrap_angle)
-#   ikine_config: 25 operations (1 acos, 1 atan2, 1 clamp_unit, 2 wrap_angle)
+#   ikine: 30 operations (1 acos, 2 atan2, 1 clamp_unit, 2 wrap_angle)
+#   ikine_config: 24 operations (1 acos, 1 atan2, 1 clamp_unit, 1 wrap_angle)
 # Checked by `kingen planar2r.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -81,7 +81,7 @@ def target_valid(p):
     p = _target(p, 2)
     if not all(math.isfinite(v) for v in p):
         return False
-    return True
+    return math.isfinite(sum(v * v for v in p))
 
 
 def within_limits(q):
@@ -110,8 +110,8 @@ def ikine(p):
     q2_m = -x1
     q1_m = math.atan2(-p[0]*sq2_m + x2, p[1]*sq2_m + x3)
     q = [
-        [((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p)))), ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p))))],
-        [((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m)))), ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m))))],
+        [q1_p, ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p))))],
+        [q1_m, ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m))))],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -123,7 +123,8 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 2)
-    valid = numpy.isfinite(targets).all(axis=1)
+    with numpy.errstate(all="ignore"):
+        valid = numpy.isfinite((targets ** 2).sum(axis=1))
     p = targets.T
     with numpy.errstate(all="ignore"):
         cq2_a = numpy.where(numpy.abs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10), numpy.where(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 < -1.0, -1.0, numpy.where(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 > 1.0, 1.0, 0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0)), numpy.nan)
@@ -139,9 +140,9 @@ def ikine_batch(targets):
         q2_m = -x1
         q1_m = numpy.arctan2(-p[0]*sq2_m + x2, p[1]*sq2_m + x3)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        out[:, 0, 0] = q1_p
         out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
-        out[:, 1, 0] = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        out[:, 1, 0] = q1_m
         out[:, 1, 1] = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
@@ -162,5 +163,5 @@ def ikine_config(p, config):
     sq2 = sigma[0]*((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
     q2 = sigma[0]*math.acos(cq2_a)
     q1 = math.atan2(cq2*p[1] - p[0]*sq2 + p[1], cq2*p[0] + p[0] + p[1]*sq2)
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2))))]
+    q = [q1, ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

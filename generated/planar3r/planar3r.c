@@ -4,8 +4,8 @@
  *   (sha256 5b4b809f7472e8de1e60e5a63dd76657d335d44dd2b579b3a718459be61a2f29); planar, ETS, 3 joints RRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar3r_fkine: 23 operations (3 cos, 3 sin)
- *   planar3r_ikine: 122 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 6 wrap_angle)
- *   planar3r_ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 3 wrap_angle)
+ *   planar3r_ikine: 118 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+ *   planar3r_ikine_config: 69 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
  * Checked by `kingen planar3r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -47,7 +47,14 @@ int planar3r_target_valid(const double T[9])
     const double d00 = T[0]*T[0] + T[3]*T[3] - 1.0;
     const double d01 = T[0]*T[1] + T[3]*T[4];
     const double d11 = T[1]*T[1] + T[4]*T[4] - 1.0;
-    return isfinite(sum) &&
+    const double det = T[0]*T[4] - T[1]*T[3];
+    /* a rigid transform: last row (0 … 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[2]*T[2] + T[5]*T[5];
+    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+           T[6] == 0.0 &&
+           T[7] == 0.0 &&
+           T[8] == 1.0 &&
            fabs(d00) <= 1e-9 &&
            fabs(d01) <= 1e-9 &&
            fabs(d11) <= 1e-9;
@@ -118,12 +125,12 @@ int planar3r_ikine(const double T[9], double q[PLANAR3R_NSOL][PLANAR3R_DOF])
         const double R_2_m = cq1_m*cq2*T[3] - T[0]*x13 - T[0]*x14 - T[3]*x15;
         const double R_3_m = cq1_m*cq2*T[4] - T[1]*x13 - T[1]*x14 - T[4]*x15;
         const double q3_m = atan2(-R_1_m + R_2_m, R_0_m + R_3_m);
-        q[0][0] = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        q[0][0] = q1_p;
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
-        q[0][2] = ((q3_p > 3.141592653589793) ? (q3_p - 6.283185307179586) : (((q3_p <= -3.141592653589793) ? (q3_p + 6.283185307179586) : (q3_p))));
-        q[1][0] = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        q[0][2] = q3_p;
+        q[1][0] = q1_m;
         q[1][1] = ((q2_m > 3.141592653589793) ? (q2_m - 6.283185307179586) : (((q2_m <= -3.141592653589793) ? (q2_m + 6.283185307179586) : (q2_m))));
-        q[1][2] = ((q3_m > 3.141592653589793) ? (q3_m - 6.283185307179586) : (((q3_m <= -3.141592653589793) ? (q3_m + 6.283185307179586) : (q3_m))));
+        q[1][2] = q3_m;
     }
     for (k = 0; k < PLANAR3R_NSOL; ++k) {
         /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
@@ -173,9 +180,9 @@ int planar3r_ikine_config(const double T[9], unsigned config, double q[PLANAR3R_
         const double R_2 = cq1*cq2*T[3] - T[0]*x3 - T[0]*x4 - T[3]*x5;
         const double R_3 = cq1*cq2*T[4] - T[1]*x3 - T[1]*x4 - T[4]*x5;
         const double q3 = atan2(-R_1 + R_2, R_0 + R_3);
-        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[0] = q1;
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
-        q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
+        q[2] = q3;
     }
     if (!isfinite(q[0] + q[1] + q[2])) {
         for (j = 0; j < PLANAR3R_DOF; ++j) {

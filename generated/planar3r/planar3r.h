@@ -4,8 +4,8 @@
  *   (sha256 5b4b809f7472e8de1e60e5a63dd76657d335d44dd2b579b3a718459be61a2f29); planar, ETS, 3 joints RRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar3r_fkine: 23 operations (3 cos, 3 sin)
- *   planar3r_ikine: 122 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 6 wrap_angle)
- *   planar3r_ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 3 wrap_angle)
+ *   planar3r_ikine: 118 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+ *   planar3r_ikine_config: 69 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
  * Checked by `kingen planar3r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).

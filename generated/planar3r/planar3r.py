@@ -3,8 +3,8 @@
 #   (sha256 5b4b809f7472e8de1e60e5a63dd76657d335d44dd2b579b3a718459be61a2f29); planar, ETS, 3 joints RRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 23 operations (3 cos, 3 sin)
-#   ikine: 122 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 6 wrap_angle)
-#   ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 3 wrap_angle)
+#   ikine: 118 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+#   ikine_config: 69 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
 # Checked by `kingen planar3r.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -89,12 +89,17 @@ def target_valid(T):
     T = _target(T, 9)
     if not all(math.isfinite(v) for v in T):
         return False
+    if not math.isfinite(sum(T[r * 3 + 2] ** 2 for r in range(2))):
+        return False
+    if T[6:] != [0.0, 0.0, 1.0]:
+        return False
     for r in range(2):
         for c in range(2):
             dot = sum(T[k * 3 + r] * T[k * 3 + c] for k in range(2))
             if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
                 return False
-    return True
+    det = T[0] * T[4] - T[1] * T[3]
+    return det > 0.0
 
 
 def within_limits(q):
@@ -157,8 +162,8 @@ def ikine(T):
     R_3_m = cq1_m*cq2*T[4] - T[1]*x13 - T[1]*x14 - T[4]*x15
     q3_m = math.atan2(-R_1_m + R_2_m, R_0_m + R_3_m)
     q = [
-        [((q1_p - 6.283185307179586) if (q1_p > 3.141592653589793) else (((q1_p + 6.283185307179586) if (q1_p <= -3.141592653589793) else (q1_p)))), ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p)))), ((q3_p - 6.283185307179586) if (q3_p > 3.141592653589793) else (((q3_p + 6.283185307179586) if (q3_p <= -3.141592653589793) else (q3_p))))],
-        [((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m)))), ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m)))), ((q3_m - 6.283185307179586) if (q3_m > 3.141592653589793) else (((q3_m + 6.283185307179586) if (q3_m <= -3.141592653589793) else (q3_m))))],
+        [q1_p, ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p)))), q3_p],
+        [q1_m, ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m)))), q3_m],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -170,10 +175,14 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 9)
-    R = targets.reshape(-1, 3, 3)[:, :2, :2]
+    M = targets.reshape(-1, 3, 3)
+    R = M[:, :2, :2]
     with numpy.errstate(all="ignore"):
         ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(2)).max(axis=(1, 2))
-        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+        valid = (numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+                 & (numpy.linalg.det(numpy.nan_to_num(R)) > 0)
+                 & numpy.isfinite((M[:, :2, 2] ** 2).sum(axis=1))
+                 & (M[:, 2, :] == numpy.eye(3)[2]).all(axis=1))
     T = targets.T
     with numpy.errstate(all="ignore"):
         w_0 = T[2] - T[0]
@@ -223,12 +232,12 @@ def ikine_batch(targets):
         R_3_m = cq1_m*cq2*T[4] - T[1]*x13 - T[1]*x14 - T[4]*x15
         q3_m = numpy.arctan2(-R_1_m + R_2_m, R_0_m + R_3_m)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = numpy.where(q1_p > 3.141592653589793, q1_p - 6.283185307179586, numpy.where(q1_p <= -3.141592653589793, q1_p + 6.283185307179586, q1_p))
+        out[:, 0, 0] = q1_p
         out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
-        out[:, 0, 2] = numpy.where(q3_p > 3.141592653589793, q3_p - 6.283185307179586, numpy.where(q3_p <= -3.141592653589793, q3_p + 6.283185307179586, q3_p))
-        out[:, 1, 0] = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        out[:, 0, 2] = q3_p
+        out[:, 1, 0] = q1_m
         out[:, 1, 1] = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
-        out[:, 1, 2] = numpy.where(q3_m > 3.141592653589793, q3_m - 6.283185307179586, numpy.where(q3_m <= -3.141592653589793, q3_m + 6.283185307179586, q3_m))
+        out[:, 1, 2] = q3_m
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -266,5 +275,5 @@ def ikine_config(T, config):
     R_2 = cq1*cq2*T[3] - T[0]*x3 - T[0]*x4 - T[3]*x5
     R_3 = cq1*cq2*T[4] - T[1]*x3 - T[1]*x4 - T[4]*x5
     q3 = math.atan2(-R_1 + R_2, R_0 + R_3)
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))]
+    q = [q1, ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), q3]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

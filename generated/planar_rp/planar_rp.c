@@ -4,8 +4,8 @@
  *   (sha256 b7019012ab9fb2595fccd9a61bbe8f314a92cc37996264fc22001534e6b26713); planar, ETS, 2 joints RP, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar_rp_fkine: 5 operations (1 cos, 1 sin)
- *   planar_rp_ikine: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
- *   planar_rp_ikine_config: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
+ *   planar_rp_ikine: 14 operations (1 atan2, 1 sqrt_clamped)
+ *   planar_rp_ikine_config: 14 operations (1 atan2, 1 sqrt_clamped)
  * Checked by `kingen planar_rp.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -34,7 +34,8 @@ void planar_rp_fkine(const double q[PLANAR_RP_DOF], double T[9])
 
 int planar_rp_target_valid(const double p[2])
 {
-    return isfinite(p[0] + p[1]);
+    /* finite, with a finite squared norm (the solver squares it) */
+    return isfinite(p[0]*p[0] + p[1]*p[1]);
 }
 
 int planar_rp_within_limits(const double q[PLANAR_RP_DOF])
@@ -59,7 +60,7 @@ int planar_rp_ikine(const double p[2], double q[PLANAR_RP_NSOL][PLANAR_RP_DOF])
         const double x1 = p[1]*p[1];
         const double q2 = 0.5*((4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) ? (sqrt(fmax(4.0*x0 + 4.0*x1, 0.0))) : ((double)NAN));
         const double q1 = atan2(p[1]*q2, p[0]*q2);
-        q[0][0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[0][0] = q1;
         q[0][1] = q2;
     }
     for (k = 0; k < PLANAR_RP_NSOL; ++k) {
@@ -89,7 +90,7 @@ int planar_rp_ikine_config(const double p[2], unsigned config, double q[PLANAR_R
         const double x1 = p[1]*p[1];
         const double q2 = 0.5*((4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) ? (sqrt(fmax(4.0*x0 + 4.0*x1, 0.0))) : ((double)NAN));
         const double q1 = atan2(p[1]*q2, p[0]*q2);
-        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[0] = q1;
         q[1] = q2;
     }
     if (!isfinite(q[0] + q[1])) {

@@ -4,8 +4,8 @@
  *   (sha256 b7019012ab9fb2595fccd9a61bbe8f314a92cc37996264fc22001534e6b26713); planar, ETS, 2 joints RP, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar_rp_fkine: 5 operations (1 cos, 1 sin)
- *   planar_rp_ikine: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
- *   planar_rp_ikine_config: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
+ *   planar_rp_ikine: 14 operations (1 atan2, 1 sqrt_clamped)
+ *   planar_rp_ikine_config: 14 operations (1 atan2, 1 sqrt_clamped)
  * Checked by `kingen planar_rp.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).

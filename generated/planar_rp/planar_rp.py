@@ -3,8 +3,8 @@
 #   (sha256 b7019012ab9fb2595fccd9a61bbe8f314a92cc37996264fc22001534e6b26713); planar, ETS, 2 joints RP, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 5 operations (1 cos, 1 sin)
-#   ikine: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
-#   ikine_config: 15 operations (1 atan2, 1 sqrt_clamped, 1 wrap_angle)
+#   ikine: 14 operations (1 atan2, 1 sqrt_clamped)
+#   ikine_config: 14 operations (1 atan2, 1 sqrt_clamped)
 # Checked by `kingen planar_rp.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -73,7 +73,7 @@ def target_valid(p):
     p = _target(p, 2)
     if not all(math.isfinite(v) for v in p):
         return False
-    return True
+    return math.isfinite(sum(v * v for v in p))
 
 
 def within_limits(q):
@@ -94,7 +94,7 @@ def ikine(p):
     q2 = 0.5*((math.sqrt(max(4.0*x0 + 4.0*x1, 0.0))) if (4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) else (math.nan))
     q1 = math.atan2(p[1]*q2, p[0]*q2)
     q = [
-        [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2],
+        [q1, q2],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -106,7 +106,8 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 2)
-    valid = numpy.isfinite(targets).all(axis=1)
+    with numpy.errstate(all="ignore"):
+        valid = numpy.isfinite((targets ** 2).sum(axis=1))
     p = targets.T
     with numpy.errstate(all="ignore"):
         x0 = p[0]*p[0]
@@ -114,7 +115,7 @@ def ikine_batch(targets):
         q2 = 0.5*numpy.where(4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10), numpy.sqrt(numpy.maximum(4.0*x0 + 4.0*x1, 0.0)), numpy.nan)
         q1 = numpy.arctan2(p[1]*q2, p[0]*q2)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = numpy.where(q1 > 3.141592653589793, q1 - 6.283185307179586, numpy.where(q1 <= -3.141592653589793, q1 + 6.283185307179586, q1))
+        out[:, 0, 0] = q1
         out[:, 0, 1] = q2
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
@@ -134,5 +135,5 @@ def ikine_config(p, config):
     x1 = p[1]*p[1]
     q2 = 0.5*((math.sqrt(max(4.0*x0 + 4.0*x1, 0.0))) if (4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) else (math.nan))
     q1 = math.atan2(p[1]*q2, p[0]*q2)
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2]
+    q = [q1, q2]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

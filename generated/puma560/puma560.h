@@ -4,8 +4,8 @@
  *   (sha256 c65c71c90e990700afe1f2be246662eaec3832089e9ddc3c7e78ad36073c9a06); spatial, standard DH, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   puma560_fkine: 88 operations (6 cos, 6 sin)
- *   puma560_ikine: 629 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 34 wrap_angle)
- *   puma560_ikine_config: 202 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 6 wrap_angle)
+ *   puma560_ikine: 613 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 18 wrap_angle)
+ *   puma560_ikine_config: 198 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 2 wrap_angle)
  * Checked by `kingen puma560.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).

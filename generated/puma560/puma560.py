@@ -3,8 +3,8 @@
 #   (sha256 c65c71c90e990700afe1f2be246662eaec3832089e9ddc3c7e78ad36073c9a06); spatial, standard DH, 6 joints RRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 88 operations (6 cos, 6 sin)
-#   ikine: 629 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 34 wrap_angle)
-#   ikine_config: 202 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 6 wrap_angle)
+#   ikine: 613 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 18 wrap_angle)
+#   ikine_config: 198 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 2 wrap_angle)
 # Checked by `kingen puma560.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -133,12 +133,19 @@ def target_valid(T):
     T = _target(T, 16)
     if not all(math.isfinite(v) for v in T):
         return False
+    if not math.isfinite(sum(T[r * 4 + 3] ** 2 for r in range(3))):
+        return False
+    if T[12:] != [0.0, 0.0, 0.0, 1.0]:
+        return False
     for r in range(3):
         for c in range(3):
             dot = sum(T[k * 4 + r] * T[k * 4 + c] for k in range(3))
             if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
                 return False
-    return True
+    det = (T[0] * (T[5] * T[10] - T[6] * T[9])
+           - T[1] * (T[4] * T[10] - T[6] * T[8])
+           + T[2] * (T[4] * T[9] - T[5] * T[8]))
+    return det > 0.0
 
 
 def within_limits(q):
@@ -215,187 +222,171 @@ def ikine(T):
     x45 = cq3_pp*sq2_pp
     x46 = sq2_pp*sq3_pp
     q2_pp = math.atan2(sq2_pp, cq2_pp)
-    x47 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
     R_0_pp = T[8]*x43 + T[8]*x45 + x24*x44 - x24*x46 + x29*x44 - x29*x46
     R_2_pp = T[10]*x43 + T[10]*x45 + x25*x44 - x25*x46 + x30*x44 - x30*x46
     R_3_p = cq1_p*T[4] - T[0]*sq1_p
     R_5_p = cq1_p*T[6] - T[2]*sq1_p
-    x48 = R_5_p*R_5_p
+    x47 = R_5_p*R_5_p
     R_6_pp = cq2_pp*cq3_pp*T[8] - T[8]*x46 - x24*x43 - x24*x45 - x29*x43 - x29*x45
     R_8_pp = cq2_pp*cq3_pp*T[10] - T[10]*x46 - x25*x43 - x25*x45 - x30*x43 - x30*x45
-    x49 = R_8_pp*R_8_pp
-    rq4_pp = (R_2_pp*R_2_pp + x48)**0.5
+    x48 = R_8_pp*R_8_pp
+    rq4_pp = (R_2_pp*R_2_pp + x47)**0.5
     cq4_0_pp = (((R_2_pp)/(rq4_pp)) if (rq4_pp != 0.0) else (1.0))
     sq4_0_pp = (((R_5_p)/(rq4_pp)) if (rq4_pp != 0.0) else (0.0))
     cq4_ppp = -cq4_0_pp
     sq4_ppp = -sq4_0_pp
-    x50 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
+    x49 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
     q4_ppp = math.atan2(sq4_ppp, cq4_ppp)
-    x51 = ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp))))
-    rq5_ppp = (x49 + x50*x50)**0.5
+    rq5_ppp = (x48 + x49*x49)**0.5
     cq5_0_ppp = (((R_8_pp)/(rq5_ppp)) if (rq5_ppp != 0.0) else (1.0))
-    sq5_0_ppp = (((x50)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
+    sq5_0_ppp = (((x49)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
     cq5_ppp = cq5_0_ppp
     sq5_ppp = sq5_0_ppp
     q5_ppp = math.atan2(sq5_ppp, cq5_ppp)
-    x52 = ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp))))
     q6_ppp = math.atan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp)
-    x53 = ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))
     cq1_m = x16 + x18
-    x54 = cq1_m*T[3]
-    x55 = cq1_m*x13
-    x56 = cq1_m*T[0]
-    x57 = cq1_m*T[2]
+    x50 = cq1_m*T[3]
+    x51 = cq1_m*x13
+    x52 = cq1_m*T[0]
+    x53 = cq1_m*T[2]
     sq1_m = x19 - x20
-    x58 = T[7]*sq1_m
-    x59 = sq1_m*x14
-    x60 = x55 + x59
-    x61 = T[4]*sq1_m
-    x62 = T[6]*sq1_m
+    x54 = T[7]*sq1_m
+    x55 = sq1_m*x14
+    x56 = x51 + x55
+    x57 = T[4]*sq1_m
+    x58 = T[6]*sq1_m
     q1_m = -x21 + x7
-    x63 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58 > 1.0) else (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58))))) if (abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58) <= 1.0 + (1e-10)) else (math.nan))
-    x64 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
-    x65 = 0.9988967406110469*x64
-    x66 = 0.04696063880130679*cq3_a_m
-    x67 = 0.9988967406110469*cq3_a_m
-    x68 = 0.04696063880130679*x64
-    x69 = math.acos(cq3_a_m)
-    cq3_mp = -x65 - x66
-    x70 = 0.0203*cq3_mp
-    sq3_mp = x67 - x68
-    x71 = 0.0203*sq3_mp
-    x72 = 0.0203*cq3_mp*T[11] - cq3_mp*x55 - cq3_mp*x59 - sq3_mp*x12 - x11 - x54*x71 - x58*x71
-    x73 = cq3_mp*x12 + sq3_mp*x15 - sq3_mp*x55 - sq3_mp*x59 + x54*x70 + x58*x70 + x60
-    q3_mp = x69 + 1.6177742431429798
-    x74 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
-    rq2_mp = (x72*x72 + x73*x73)**0.5
-    cq2_0_mp = (((x73)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
-    sq2_0_mp = (((x72)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
+    x59 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x50*x54 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x50*x54 > 1.0) else (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x50*x54))))) if (abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x50*x54) <= 1.0 + (1e-10)) else (math.nan))
+    x60 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+    x61 = 0.9988967406110469*x60
+    x62 = 0.04696063880130679*cq3_a_m
+    x63 = 0.9988967406110469*cq3_a_m
+    x64 = 0.04696063880130679*x60
+    x65 = math.acos(cq3_a_m)
+    cq3_mp = -x61 - x62
+    x66 = 0.0203*cq3_mp
+    sq3_mp = x63 - x64
+    x67 = 0.0203*sq3_mp
+    x68 = 0.0203*cq3_mp*T[11] - cq3_mp*x51 - cq3_mp*x55 - sq3_mp*x12 - x11 - x50*x67 - x54*x67
+    x69 = cq3_mp*x12 + sq3_mp*x15 - sq3_mp*x51 - sq3_mp*x55 + x50*x66 + x54*x66 + x56
+    q3_mp = x65 + 1.6177742431429798
+    x70 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
+    rq2_mp = (x68*x68 + x69*x69)**0.5
+    cq2_0_mp = (((x69)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
+    sq2_0_mp = (((x68)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
     cq2_mp = cq2_0_mp
-    x75 = cq2_mp*sq3_mp
-    x76 = cq2_mp*cq3_mp
+    x71 = cq2_mp*sq3_mp
+    x72 = cq2_mp*cq3_mp
     sq2_mp = sq2_0_mp
-    x77 = cq3_mp*sq2_mp
-    x78 = sq2_mp*sq3_mp
+    x73 = cq3_mp*sq2_mp
+    x74 = sq2_mp*sq3_mp
     q2_mp = math.atan2(sq2_mp, cq2_mp)
-    x79 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
-    R_0_mp = T[8]*x75 + T[8]*x77 + x56*x76 - x56*x78 + x61*x76 - x61*x78
-    R_2_mp = T[10]*x75 + T[10]*x77 + x57*x76 - x57*x78 + x62*x76 - x62*x78
+    R_0_mp = T[8]*x71 + T[8]*x73 + x52*x72 - x52*x74 + x57*x72 - x57*x74
+    R_2_mp = T[10]*x71 + T[10]*x73 + x53*x72 - x53*x74 + x58*x72 - x58*x74
     R_3_m = cq1_m*T[4] - T[0]*sq1_m
     R_5_m = cq1_m*T[6] - T[2]*sq1_m
-    x80 = R_5_m*R_5_m
-    R_6_mp = cq2_mp*cq3_mp*T[8] - T[8]*x78 - x56*x75 - x56*x77 - x61*x75 - x61*x77
-    R_8_mp = cq2_mp*cq3_mp*T[10] - T[10]*x78 - x57*x75 - x57*x77 - x62*x75 - x62*x77
-    x81 = R_8_mp*R_8_mp
-    rq4_mp = (R_2_mp*R_2_mp + x80)**0.5
+    x75 = R_5_m*R_5_m
+    R_6_mp = cq2_mp*cq3_mp*T[8] - T[8]*x74 - x52*x71 - x52*x73 - x57*x71 - x57*x73
+    R_8_mp = cq2_mp*cq3_mp*T[10] - T[10]*x74 - x53*x71 - x53*x73 - x58*x71 - x58*x73
+    x76 = R_8_mp*R_8_mp
+    rq4_mp = (R_2_mp*R_2_mp + x75)**0.5
     cq4_0_mp = (((R_2_mp)/(rq4_mp)) if (rq4_mp != 0.0) else (1.0))
     sq4_0_mp = (((R_5_m)/(rq4_mp)) if (rq4_mp != 0.0) else (0.0))
     cq4_mpp = -cq4_0_mp
     sq4_mpp = -sq4_0_mp
-    x82 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
+    x77 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
     q4_mpp = math.atan2(sq4_mpp, cq4_mpp)
-    x83 = ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp))))
-    rq5_mpp = (x81 + x82*x82)**0.5
+    rq5_mpp = (x76 + x77*x77)**0.5
     cq5_0_mpp = (((R_8_mp)/(rq5_mpp)) if (rq5_mpp != 0.0) else (1.0))
-    sq5_0_mpp = (((x82)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
+    sq5_0_mpp = (((x77)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
     cq5_mpp = cq5_0_mpp
     sq5_mpp = sq5_0_mpp
     q5_mpp = math.atan2(sq5_mpp, cq5_mpp)
-    x84 = ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp))))
     q6_mpp = math.atan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp)
-    x85 = ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))
     cq3_pm = x33 - x34
-    x86 = 0.0203*cq3_pm
+    x78 = 0.0203*cq3_pm
     sq3_pm = x35 + x36
-    x87 = 0.0203*sq3_pm
-    x88 = 0.0203*cq3_pm*T[11] - cq3_pm*x23 - cq3_pm*x27 - sq3_pm*x12 - x11 - x22*x87 - x26*x87
-    x89 = cq3_pm*x12 + sq3_pm*x15 - sq3_pm*x23 - sq3_pm*x27 + x22*x86 + x26*x86 + x28
+    x79 = 0.0203*sq3_pm
+    x80 = 0.0203*cq3_pm*T[11] - cq3_pm*x23 - cq3_pm*x27 - sq3_pm*x12 - x11 - x22*x79 - x26*x79
+    x81 = cq3_pm*x12 + sq3_pm*x15 - sq3_pm*x23 - sq3_pm*x27 + x22*x78 + x26*x78 + x28
     q3_pm = 1.6177742431429798 - x37
-    x90 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
-    rq2_pm = (x88*x88 + x89*x89)**0.5
-    cq2_0_pm = (((x89)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
-    sq2_0_pm = (((x88)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
+    x82 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
+    rq2_pm = (x80*x80 + x81*x81)**0.5
+    cq2_0_pm = (((x81)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
+    sq2_0_pm = (((x80)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
     cq2_pm = cq2_0_pm
-    x91 = cq2_pm*sq3_pm
-    x92 = cq2_pm*cq3_pm
+    x83 = cq2_pm*sq3_pm
+    x84 = cq2_pm*cq3_pm
     sq2_pm = sq2_0_pm
-    x93 = cq3_pm*sq2_pm
-    x94 = sq2_pm*sq3_pm
+    x85 = cq3_pm*sq2_pm
+    x86 = sq2_pm*sq3_pm
     q2_pm = math.atan2(sq2_pm, cq2_pm)
-    x95 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
-    R_0_pm = T[8]*x91 + T[8]*x93 + x24*x92 - x24*x94 + x29*x92 - x29*x94
-    R_2_pm = T[10]*x91 + T[10]*x93 + x25*x92 - x25*x94 + x30*x92 - x30*x94
-    R_6_pm = cq2_pm*cq3_pm*T[8] - T[8]*x94 - x24*x91 - x24*x93 - x29*x91 - x29*x93
-    R_8_pm = cq2_pm*cq3_pm*T[10] - T[10]*x94 - x25*x91 - x25*x93 - x30*x91 - x30*x93
-    x96 = R_8_pm*R_8_pm
-    rq4_pm = (R_2_pm*R_2_pm + x48)**0.5
+    R_0_pm = T[8]*x83 + T[8]*x85 + x24*x84 - x24*x86 + x29*x84 - x29*x86
+    R_2_pm = T[10]*x83 + T[10]*x85 + x25*x84 - x25*x86 + x30*x84 - x30*x86
+    R_6_pm = cq2_pm*cq3_pm*T[8] - T[8]*x86 - x24*x83 - x24*x85 - x29*x83 - x29*x85
+    R_8_pm = cq2_pm*cq3_pm*T[10] - T[10]*x86 - x25*x83 - x25*x85 - x30*x83 - x30*x85
+    x87 = R_8_pm*R_8_pm
+    rq4_pm = (R_2_pm*R_2_pm + x47)**0.5
     cq4_0_pm = (((R_2_pm)/(rq4_pm)) if (rq4_pm != 0.0) else (1.0))
     sq4_0_pm = (((R_5_p)/(rq4_pm)) if (rq4_pm != 0.0) else (0.0))
     cq4_pmp = -cq4_0_pm
     sq4_pmp = -sq4_0_pm
-    x97 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
+    x88 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
     q4_pmp = math.atan2(sq4_pmp, cq4_pmp)
-    x98 = ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp))))
-    rq5_pmp = (x96 + x97*x97)**0.5
+    rq5_pmp = (x87 + x88*x88)**0.5
     cq5_0_pmp = (((R_8_pm)/(rq5_pmp)) if (rq5_pmp != 0.0) else (1.0))
-    sq5_0_pmp = (((x97)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
+    sq5_0_pmp = (((x88)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
     cq5_pmp = cq5_0_pmp
     sq5_pmp = sq5_0_pmp
     q5_pmp = math.atan2(sq5_pmp, cq5_pmp)
-    x99 = ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp))))
     q6_pmp = math.atan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp)
-    x100 = ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))
-    cq3_mm = x65 - x66
-    x101 = 0.0203*cq3_mm
-    sq3_mm = x67 + x68
-    x102 = 0.0203*sq3_mm
-    x103 = 0.0203*cq3_mm*T[11] - cq3_mm*x55 - cq3_mm*x59 - sq3_mm*x12 - x102*x54 - x102*x58 - x11
-    x104 = cq3_mm*x12 + sq3_mm*x15 - sq3_mm*x55 - sq3_mm*x59 + x101*x54 + x101*x58 + x60
-    q3_mm = 1.6177742431429798 - x69
-    x105 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
-    rq2_mm = (x103*x103 + x104*x104)**0.5
-    cq2_0_mm = (((x104)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
-    sq2_0_mm = (((x103)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
+    cq3_mm = x61 - x62
+    x89 = 0.0203*cq3_mm
+    sq3_mm = x63 + x64
+    x90 = 0.0203*sq3_mm
+    x91 = 0.0203*cq3_mm*T[11] - cq3_mm*x51 - cq3_mm*x55 - sq3_mm*x12 - x11 - x50*x90 - x54*x90
+    x92 = cq3_mm*x12 + sq3_mm*x15 - sq3_mm*x51 - sq3_mm*x55 + x50*x89 + x54*x89 + x56
+    q3_mm = 1.6177742431429798 - x65
+    x93 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
+    rq2_mm = (x91*x91 + x92*x92)**0.5
+    cq2_0_mm = (((x92)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
+    sq2_0_mm = (((x91)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
     cq2_mm = cq2_0_mm
-    x106 = cq2_mm*sq3_mm
-    x107 = cq2_mm*cq3_mm
+    x94 = cq2_mm*sq3_mm
+    x95 = cq2_mm*cq3_mm
     sq2_mm = sq2_0_mm
-    x108 = cq3_mm*sq2_mm
-    x109 = sq2_mm*sq3_mm
+    x96 = cq3_mm*sq2_mm
+    x97 = sq2_mm*sq3_mm
     q2_mm = math.atan2(sq2_mm, cq2_mm)
-    x110 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
-    R_0_mm = T[8]*x106 + T[8]*x108 + x107*x56 + x107*x61 - x109*x56 - x109*x61
-    R_2_mm = T[10]*x106 + T[10]*x108 + x107*x57 + x107*x62 - x109*x57 - x109*x62
-    R_6_mm = cq2_mm*cq3_mm*T[8] - T[8]*x109 - x106*x56 - x106*x61 - x108*x56 - x108*x61
-    R_8_mm = cq2_mm*cq3_mm*T[10] - T[10]*x109 - x106*x57 - x106*x62 - x108*x57 - x108*x62
-    x111 = R_8_mm*R_8_mm
-    rq4_mm = (R_2_mm*R_2_mm + x80)**0.5
+    R_0_mm = T[8]*x94 + T[8]*x96 + x52*x95 - x52*x97 + x57*x95 - x57*x97
+    R_2_mm = T[10]*x94 + T[10]*x96 + x53*x95 - x53*x97 + x58*x95 - x58*x97
+    R_6_mm = cq2_mm*cq3_mm*T[8] - T[8]*x97 - x52*x94 - x52*x96 - x57*x94 - x57*x96
+    R_8_mm = cq2_mm*cq3_mm*T[10] - T[10]*x97 - x53*x94 - x53*x96 - x58*x94 - x58*x96
+    x98 = R_8_mm*R_8_mm
+    rq4_mm = (R_2_mm*R_2_mm + x75)**0.5
     cq4_0_mm = (((R_2_mm)/(rq4_mm)) if (rq4_mm != 0.0) else (1.0))
     sq4_0_mm = (((R_5_m)/(rq4_mm)) if (rq4_mm != 0.0) else (0.0))
     cq4_mmp = -cq4_0_mm
     sq4_mmp = -sq4_0_mm
-    x112 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
+    x99 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
     q4_mmp = math.atan2(sq4_mmp, cq4_mmp)
-    x113 = ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp))))
-    rq5_mmp = (x111 + x112*x112)**0.5
+    rq5_mmp = (x98 + x99*x99)**0.5
     cq5_0_mmp = (((R_8_mm)/(rq5_mmp)) if (rq5_mmp != 0.0) else (1.0))
-    sq5_0_mmp = (((x112)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
+    sq5_0_mmp = (((x99)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
     cq5_mmp = cq5_0_mmp
     sq5_mmp = sq5_0_mmp
     q5_mmp = math.atan2(sq5_mmp, cq5_mmp)
-    x114 = ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp))))
     q6_mmp = math.atan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp)
-    x115 = ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))
     q = [
-        [x63, x79, x74, ((x83 + 3.141592653589793 - 6.283185307179586) if (x83 + 3.141592653589793 > 3.141592653589793) else (((x83 + 3.141592653589793 + 6.283185307179586) if (x83 + 3.141592653589793 <= -3.141592653589793) else (x83 + 3.141592653589793)))), ((-x84 - 6.283185307179586) if (-x84 > 3.141592653589793) else (((-x84 + 6.283185307179586) if (-x84 <= -3.141592653589793) else (-x84)))), ((x85 + 3.141592653589793 - 6.283185307179586) if (x85 + 3.141592653589793 > 3.141592653589793) else (((x85 + 3.141592653589793 + 6.283185307179586) if (x85 + 3.141592653589793 <= -3.141592653589793) else (x85 + 3.141592653589793))))],
-        [x31, x95, x90, ((x98 + 3.141592653589793 - 6.283185307179586) if (x98 + 3.141592653589793 > 3.141592653589793) else (((x98 + 3.141592653589793 + 6.283185307179586) if (x98 + 3.141592653589793 <= -3.141592653589793) else (x98 + 3.141592653589793)))), ((-x99 - 6.283185307179586) if (-x99 > 3.141592653589793) else (((-x99 + 6.283185307179586) if (-x99 <= -3.141592653589793) else (-x99)))), ((x100 + 3.141592653589793 - 6.283185307179586) if (x100 + 3.141592653589793 > 3.141592653589793) else (((x100 + 3.141592653589793 + 6.283185307179586) if (x100 + 3.141592653589793 <= -3.141592653589793) else (x100 + 3.141592653589793))))],
-        [x63, x110, x105, ((x113 + 3.141592653589793 - 6.283185307179586) if (x113 + 3.141592653589793 > 3.141592653589793) else (((x113 + 3.141592653589793 + 6.283185307179586) if (x113 + 3.141592653589793 <= -3.141592653589793) else (x113 + 3.141592653589793)))), ((-x114 - 6.283185307179586) if (-x114 > 3.141592653589793) else (((-x114 + 6.283185307179586) if (-x114 <= -3.141592653589793) else (-x114)))), ((x115 + 3.141592653589793 - 6.283185307179586) if (x115 + 3.141592653589793 > 3.141592653589793) else (((x115 + 3.141592653589793 + 6.283185307179586) if (x115 + 3.141592653589793 <= -3.141592653589793) else (x115 + 3.141592653589793))))],
-        [x31, x47, x42, ((x51 + 3.141592653589793 - 6.283185307179586) if (x51 + 3.141592653589793 > 3.141592653589793) else (((x51 + 3.141592653589793 + 6.283185307179586) if (x51 + 3.141592653589793 <= -3.141592653589793) else (x51 + 3.141592653589793)))), ((-x52 - 6.283185307179586) if (-x52 > 3.141592653589793) else (((-x52 + 6.283185307179586) if (-x52 <= -3.141592653589793) else (-x52)))), ((x53 + 3.141592653589793 - 6.283185307179586) if (x53 + 3.141592653589793 > 3.141592653589793) else (((x53 + 3.141592653589793 + 6.283185307179586) if (x53 + 3.141592653589793 <= -3.141592653589793) else (x53 + 3.141592653589793))))],
-        [x63, x79, x74, x83, x84, x85],
-        [x31, x95, x90, x98, x99, x100],
-        [x63, x110, x105, x113, x114, x115],
-        [x31, x47, x42, x51, x52, x53],
+        [x59, q2_mp, x70, ((q4_mpp + 3.141592653589793 - 6.283185307179586) if (q4_mpp + 3.141592653589793 > 3.141592653589793) else (((q4_mpp + 3.141592653589793 + 6.283185307179586) if (q4_mpp + 3.141592653589793 <= -3.141592653589793) else (q4_mpp + 3.141592653589793)))), ((-q5_mpp - 6.283185307179586) if (-q5_mpp > 3.141592653589793) else (((-q5_mpp + 6.283185307179586) if (-q5_mpp <= -3.141592653589793) else (-q5_mpp)))), ((q6_mpp + 3.141592653589793 - 6.283185307179586) if (q6_mpp + 3.141592653589793 > 3.141592653589793) else (((q6_mpp + 3.141592653589793 + 6.283185307179586) if (q6_mpp + 3.141592653589793 <= -3.141592653589793) else (q6_mpp + 3.141592653589793))))],
+        [x31, q2_pm, x82, ((q4_pmp + 3.141592653589793 - 6.283185307179586) if (q4_pmp + 3.141592653589793 > 3.141592653589793) else (((q4_pmp + 3.141592653589793 + 6.283185307179586) if (q4_pmp + 3.141592653589793 <= -3.141592653589793) else (q4_pmp + 3.141592653589793)))), ((-q5_pmp - 6.283185307179586) if (-q5_pmp > 3.141592653589793) else (((-q5_pmp + 6.283185307179586) if (-q5_pmp <= -3.141592653589793) else (-q5_pmp)))), ((q6_pmp + 3.141592653589793 - 6.283185307179586) if (q6_pmp + 3.141592653589793 > 3.141592653589793) else (((q6_pmp + 3.141592653589793 + 6.283185307179586) if (q6_pmp + 3.141592653589793 <= -3.141592653589793) else (q6_pmp + 3.141592653589793))))],
+        [x59, q2_mm, x93, ((q4_mmp + 3.141592653589793 - 6.283185307179586) if (q4_mmp + 3.141592653589793 > 3.141592653589793) else (((q4_mmp + 3.141592653589793 + 6.283185307179586) if (q4_mmp + 3.141592653589793 <= -3.141592653589793) else (q4_mmp + 3.141592653589793)))), ((-q5_mmp - 6.283185307179586) if (-q5_mmp > 3.141592653589793) else (((-q5_mmp + 6.283185307179586) if (-q5_mmp <= -3.141592653589793) else (-q5_mmp)))), ((q6_mmp + 3.141592653589793 - 6.283185307179586) if (q6_mmp + 3.141592653589793 > 3.141592653589793) else (((q6_mmp + 3.141592653589793 + 6.283185307179586) if (q6_mmp + 3.141592653589793 <= -3.141592653589793) else (q6_mmp + 3.141592653589793))))],
+        [x31, q2_pp, x42, ((q4_ppp + 3.141592653589793 - 6.283185307179586) if (q4_ppp + 3.141592653589793 > 3.141592653589793) else (((q4_ppp + 3.141592653589793 + 6.283185307179586) if (q4_ppp + 3.141592653589793 <= -3.141592653589793) else (q4_ppp + 3.141592653589793)))), ((-q5_ppp - 6.283185307179586) if (-q5_ppp > 3.141592653589793) else (((-q5_ppp + 6.283185307179586) if (-q5_ppp <= -3.141592653589793) else (-q5_ppp)))), ((q6_ppp + 3.141592653589793 - 6.283185307179586) if (q6_ppp + 3.141592653589793 > 3.141592653589793) else (((q6_ppp + 3.141592653589793 + 6.283185307179586) if (q6_ppp + 3.141592653589793 <= -3.141592653589793) else (q6_ppp + 3.141592653589793))))],
+        [x59, q2_mp, x70, q4_mpp, q5_mpp, q6_mpp],
+        [x31, q2_pm, x82, q4_pmp, q5_pmp, q6_pmp],
+        [x59, q2_mm, x93, q4_mmp, q5_mmp, q6_mmp],
+        [x31, q2_pp, x42, q4_ppp, q5_ppp, q6_ppp],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -407,10 +398,14 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
-    R = targets.reshape(-1, 4, 4)[:, :3, :3]
+    M = targets.reshape(-1, 4, 4)
+    R = M[:, :3, :3]
     with numpy.errstate(all="ignore"):
         ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(3)).max(axis=(1, 2))
-        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+        valid = (numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+                 & (numpy.linalg.det(numpy.nan_to_num(R)) > 0)
+                 & numpy.isfinite((M[:, :3, 3] ** 2).sum(axis=1))
+                 & (M[:, 3, :] == numpy.eye(4)[3]).all(axis=1))
     T = targets.T
     with numpy.errstate(all="ignore"):
         x0 = T[3]*T[3]
@@ -474,227 +469,211 @@ def ikine_batch(targets):
         x45 = cq3_pp*sq2_pp
         x46 = sq2_pp*sq3_pp
         q2_pp = numpy.arctan2(sq2_pp, cq2_pp)
-        x47 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
         R_0_pp = T[8]*x43 + T[8]*x45 + x24*x44 - x24*x46 + x29*x44 - x29*x46
         R_2_pp = T[10]*x43 + T[10]*x45 + x25*x44 - x25*x46 + x30*x44 - x30*x46
         R_3_p = cq1_p*T[4] - T[0]*sq1_p
         R_5_p = cq1_p*T[6] - T[2]*sq1_p
-        x48 = R_5_p*R_5_p
+        x47 = R_5_p*R_5_p
         R_6_pp = cq2_pp*cq3_pp*T[8] - T[8]*x46 - x24*x43 - x24*x45 - x29*x43 - x29*x45
         R_8_pp = cq2_pp*cq3_pp*T[10] - T[10]*x46 - x25*x43 - x25*x45 - x30*x43 - x30*x45
-        x49 = R_8_pp*R_8_pp
-        rq4_pp = (R_2_pp*R_2_pp + x48)**0.5
+        x48 = R_8_pp*R_8_pp
+        rq4_pp = (R_2_pp*R_2_pp + x47)**0.5
         cq4_0_pp = numpy.where(rq4_pp != 0.0, (R_2_pp)/(rq4_pp), 1.0)
         sq4_0_pp = numpy.where(rq4_pp != 0.0, (R_5_p)/(rq4_pp), 0.0)
         cq4_ppp = -cq4_0_pp
         sq4_ppp = -sq4_0_pp
-        x50 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
+        x49 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
         q4_ppp = numpy.arctan2(sq4_ppp, cq4_ppp)
-        x51 = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
-        rq5_ppp = (x49 + x50*x50)**0.5
+        rq5_ppp = (x48 + x49*x49)**0.5
         cq5_0_ppp = numpy.where(rq5_ppp != 0.0, (R_8_pp)/(rq5_ppp), 1.0)
-        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x50)/(rq5_ppp), 0.0)
+        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x49)/(rq5_ppp), 0.0)
         cq5_ppp = cq5_0_ppp
         sq5_ppp = sq5_0_ppp
         q5_ppp = numpy.arctan2(sq5_ppp, cq5_ppp)
-        x52 = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
         q6_ppp = numpy.arctan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp + R_6_pp*sq5_ppp)
-        x53 = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
         cq1_m = x16 + x18
-        x54 = cq1_m*T[3]
-        x55 = cq1_m*x13
-        x56 = cq1_m*T[0]
-        x57 = cq1_m*T[2]
+        x50 = cq1_m*T[3]
+        x51 = cq1_m*x13
+        x52 = cq1_m*T[0]
+        x53 = cq1_m*T[2]
         sq1_m = x19 - x20
-        x58 = T[7]*sq1_m
-        x59 = sq1_m*x14
-        x60 = x55 + x59
-        x61 = T[4]*sq1_m
-        x62 = T[6]*sq1_m
+        x54 = T[7]*sq1_m
+        x55 = sq1_m*x14
+        x56 = x51 + x55
+        x57 = T[4]*sq1_m
+        x58 = T[6]*sq1_m
         q1_m = -x21 + x7
-        x63 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58 > 1.0, 1.0, -cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x54*x58)), numpy.nan)
-        x64 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
-        x65 = 0.9988967406110469*x64
-        x66 = 0.04696063880130679*cq3_a_m
-        x67 = 0.9988967406110469*cq3_a_m
-        x68 = 0.04696063880130679*x64
-        x69 = numpy.arccos(cq3_a_m)
-        cq3_mp = -x65 - x66
-        x70 = 0.0203*cq3_mp
-        sq3_mp = x67 - x68
-        x71 = 0.0203*sq3_mp
-        x72 = 0.0203*cq3_mp*T[11] - cq3_mp*x55 - cq3_mp*x59 - sq3_mp*x12 - x11 - x54*x71 - x58*x71
-        x73 = cq3_mp*x12 + sq3_mp*x15 - sq3_mp*x55 - sq3_mp*x59 + x54*x70 + x58*x70 + x60
-        q3_mp = x69 + 1.6177742431429798
-        x74 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
-        rq2_mp = (x72*x72 + x73*x73)**0.5
-        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x73)/(rq2_mp), 1.0)
-        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x72)/(rq2_mp), 0.0)
+        x59 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x50*x54) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x50*x54 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x50*x54 > 1.0, 1.0, -cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x50*x54)), numpy.nan)
+        x60 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+        x61 = 0.9988967406110469*x60
+        x62 = 0.04696063880130679*cq3_a_m
+        x63 = 0.9988967406110469*cq3_a_m
+        x64 = 0.04696063880130679*x60
+        x65 = numpy.arccos(cq3_a_m)
+        cq3_mp = -x61 - x62
+        x66 = 0.0203*cq3_mp
+        sq3_mp = x63 - x64
+        x67 = 0.0203*sq3_mp
+        x68 = 0.0203*cq3_mp*T[11] - cq3_mp*x51 - cq3_mp*x55 - sq3_mp*x12 - x11 - x50*x67 - x54*x67
+        x69 = cq3_mp*x12 + sq3_mp*x15 - sq3_mp*x51 - sq3_mp*x55 + x50*x66 + x54*x66 + x56
+        q3_mp = x65 + 1.6177742431429798
+        x70 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        rq2_mp = (x68*x68 + x69*x69)**0.5
+        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x69)/(rq2_mp), 1.0)
+        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x68)/(rq2_mp), 0.0)
         cq2_mp = cq2_0_mp
-        x75 = cq2_mp*sq3_mp
-        x76 = cq2_mp*cq3_mp
+        x71 = cq2_mp*sq3_mp
+        x72 = cq2_mp*cq3_mp
         sq2_mp = sq2_0_mp
-        x77 = cq3_mp*sq2_mp
-        x78 = sq2_mp*sq3_mp
+        x73 = cq3_mp*sq2_mp
+        x74 = sq2_mp*sq3_mp
         q2_mp = numpy.arctan2(sq2_mp, cq2_mp)
-        x79 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
-        R_0_mp = T[8]*x75 + T[8]*x77 + x56*x76 - x56*x78 + x61*x76 - x61*x78
-        R_2_mp = T[10]*x75 + T[10]*x77 + x57*x76 - x57*x78 + x62*x76 - x62*x78
+        R_0_mp = T[8]*x71 + T[8]*x73 + x52*x72 - x52*x74 + x57*x72 - x57*x74
+        R_2_mp = T[10]*x71 + T[10]*x73 + x53*x72 - x53*x74 + x58*x72 - x58*x74
         R_3_m = cq1_m*T[4] - T[0]*sq1_m
         R_5_m = cq1_m*T[6] - T[2]*sq1_m
-        x80 = R_5_m*R_5_m
-        R_6_mp = cq2_mp*cq3_mp*T[8] - T[8]*x78 - x56*x75 - x56*x77 - x61*x75 - x61*x77
-        R_8_mp = cq2_mp*cq3_mp*T[10] - T[10]*x78 - x57*x75 - x57*x77 - x62*x75 - x62*x77
-        x81 = R_8_mp*R_8_mp
-        rq4_mp = (R_2_mp*R_2_mp + x80)**0.5
+        x75 = R_5_m*R_5_m
+        R_6_mp = cq2_mp*cq3_mp*T[8] - T[8]*x74 - x52*x71 - x52*x73 - x57*x71 - x57*x73
+        R_8_mp = cq2_mp*cq3_mp*T[10] - T[10]*x74 - x53*x71 - x53*x73 - x58*x71 - x58*x73
+        x76 = R_8_mp*R_8_mp
+        rq4_mp = (R_2_mp*R_2_mp + x75)**0.5
         cq4_0_mp = numpy.where(rq4_mp != 0.0, (R_2_mp)/(rq4_mp), 1.0)
         sq4_0_mp = numpy.where(rq4_mp != 0.0, (R_5_m)/(rq4_mp), 0.0)
         cq4_mpp = -cq4_0_mp
         sq4_mpp = -sq4_0_mp
-        x82 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
+        x77 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp
         q4_mpp = numpy.arctan2(sq4_mpp, cq4_mpp)
-        x83 = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
-        rq5_mpp = (x81 + x82*x82)**0.5
+        rq5_mpp = (x76 + x77*x77)**0.5
         cq5_0_mpp = numpy.where(rq5_mpp != 0.0, (R_8_mp)/(rq5_mpp), 1.0)
-        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x82)/(rq5_mpp), 0.0)
+        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x77)/(rq5_mpp), 0.0)
         cq5_mpp = cq5_0_mpp
         sq5_mpp = sq5_0_mpp
         q5_mpp = numpy.arctan2(sq5_mpp, cq5_mpp)
-        x84 = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
         q6_mpp = numpy.arctan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp + R_6_mp*sq5_mpp)
-        x85 = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
         cq3_pm = x33 - x34
-        x86 = 0.0203*cq3_pm
+        x78 = 0.0203*cq3_pm
         sq3_pm = x35 + x36
-        x87 = 0.0203*sq3_pm
-        x88 = 0.0203*cq3_pm*T[11] - cq3_pm*x23 - cq3_pm*x27 - sq3_pm*x12 - x11 - x22*x87 - x26*x87
-        x89 = cq3_pm*x12 + sq3_pm*x15 - sq3_pm*x23 - sq3_pm*x27 + x22*x86 + x26*x86 + x28
+        x79 = 0.0203*sq3_pm
+        x80 = 0.0203*cq3_pm*T[11] - cq3_pm*x23 - cq3_pm*x27 - sq3_pm*x12 - x11 - x22*x79 - x26*x79
+        x81 = cq3_pm*x12 + sq3_pm*x15 - sq3_pm*x23 - sq3_pm*x27 + x22*x78 + x26*x78 + x28
         q3_pm = 1.6177742431429798 - x37
-        x90 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
-        rq2_pm = (x88*x88 + x89*x89)**0.5
-        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x89)/(rq2_pm), 1.0)
-        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x88)/(rq2_pm), 0.0)
+        x82 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        rq2_pm = (x80*x80 + x81*x81)**0.5
+        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x81)/(rq2_pm), 1.0)
+        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x80)/(rq2_pm), 0.0)
         cq2_pm = cq2_0_pm
-        x91 = cq2_pm*sq3_pm
-        x92 = cq2_pm*cq3_pm
+        x83 = cq2_pm*sq3_pm
+        x84 = cq2_pm*cq3_pm
         sq2_pm = sq2_0_pm
-        x93 = cq3_pm*sq2_pm
-        x94 = sq2_pm*sq3_pm
+        x85 = cq3_pm*sq2_pm
+        x86 = sq2_pm*sq3_pm
         q2_pm = numpy.arctan2(sq2_pm, cq2_pm)
-        x95 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
-        R_0_pm = T[8]*x91 + T[8]*x93 + x24*x92 - x24*x94 + x29*x92 - x29*x94
-        R_2_pm = T[10]*x91 + T[10]*x93 + x25*x92 - x25*x94 + x30*x92 - x30*x94
-        R_6_pm = cq2_pm*cq3_pm*T[8] - T[8]*x94 - x24*x91 - x24*x93 - x29*x91 - x29*x93
-        R_8_pm = cq2_pm*cq3_pm*T[10] - T[10]*x94 - x25*x91 - x25*x93 - x30*x91 - x30*x93
-        x96 = R_8_pm*R_8_pm
-        rq4_pm = (R_2_pm*R_2_pm + x48)**0.5
+        R_0_pm = T[8]*x83 + T[8]*x85 + x24*x84 - x24*x86 + x29*x84 - x29*x86
+        R_2_pm = T[10]*x83 + T[10]*x85 + x25*x84 - x25*x86 + x30*x84 - x30*x86
+        R_6_pm = cq2_pm*cq3_pm*T[8] - T[8]*x86 - x24*x83 - x24*x85 - x29*x83 - x29*x85
+        R_8_pm = cq2_pm*cq3_pm*T[10] - T[10]*x86 - x25*x83 - x25*x85 - x30*x83 - x30*x85
+        x87 = R_8_pm*R_8_pm
+        rq4_pm = (R_2_pm*R_2_pm + x47)**0.5
         cq4_0_pm = numpy.where(rq4_pm != 0.0, (R_2_pm)/(rq4_pm), 1.0)
         sq4_0_pm = numpy.where(rq4_pm != 0.0, (R_5_p)/(rq4_pm), 0.0)
         cq4_pmp = -cq4_0_pm
         sq4_pmp = -sq4_0_pm
-        x97 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
+        x88 = -R_2_pm*cq4_pmp - R_5_p*sq4_pmp
         q4_pmp = numpy.arctan2(sq4_pmp, cq4_pmp)
-        x98 = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
-        rq5_pmp = (x96 + x97*x97)**0.5
+        rq5_pmp = (x87 + x88*x88)**0.5
         cq5_0_pmp = numpy.where(rq5_pmp != 0.0, (R_8_pm)/(rq5_pmp), 1.0)
-        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x97)/(rq5_pmp), 0.0)
+        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x88)/(rq5_pmp), 0.0)
         cq5_pmp = cq5_0_pmp
         sq5_pmp = sq5_0_pmp
         q5_pmp = numpy.arctan2(sq5_pmp, cq5_pmp)
-        x99 = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
         q6_pmp = numpy.arctan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp + R_6_pm*sq5_pmp)
-        x100 = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
-        cq3_mm = x65 - x66
-        x101 = 0.0203*cq3_mm
-        sq3_mm = x67 + x68
-        x102 = 0.0203*sq3_mm
-        x103 = 0.0203*cq3_mm*T[11] - cq3_mm*x55 - cq3_mm*x59 - sq3_mm*x12 - x102*x54 - x102*x58 - x11
-        x104 = cq3_mm*x12 + sq3_mm*x15 - sq3_mm*x55 - sq3_mm*x59 + x101*x54 + x101*x58 + x60
-        q3_mm = 1.6177742431429798 - x69
-        x105 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
-        rq2_mm = (x103*x103 + x104*x104)**0.5
-        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x104)/(rq2_mm), 1.0)
-        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x103)/(rq2_mm), 0.0)
+        cq3_mm = x61 - x62
+        x89 = 0.0203*cq3_mm
+        sq3_mm = x63 + x64
+        x90 = 0.0203*sq3_mm
+        x91 = 0.0203*cq3_mm*T[11] - cq3_mm*x51 - cq3_mm*x55 - sq3_mm*x12 - x11 - x50*x90 - x54*x90
+        x92 = cq3_mm*x12 + sq3_mm*x15 - sq3_mm*x51 - sq3_mm*x55 + x50*x89 + x54*x89 + x56
+        q3_mm = 1.6177742431429798 - x65
+        x93 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        rq2_mm = (x91*x91 + x92*x92)**0.5
+        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x92)/(rq2_mm), 1.0)
+        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x91)/(rq2_mm), 0.0)
         cq2_mm = cq2_0_mm
-        x106 = cq2_mm*sq3_mm
-        x107 = cq2_mm*cq3_mm
+        x94 = cq2_mm*sq3_mm
+        x95 = cq2_mm*cq3_mm
         sq2_mm = sq2_0_mm
-        x108 = cq3_mm*sq2_mm
-        x109 = sq2_mm*sq3_mm
+        x96 = cq3_mm*sq2_mm
+        x97 = sq2_mm*sq3_mm
         q2_mm = numpy.arctan2(sq2_mm, cq2_mm)
-        x110 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
-        R_0_mm = T[8]*x106 + T[8]*x108 + x107*x56 + x107*x61 - x109*x56 - x109*x61
-        R_2_mm = T[10]*x106 + T[10]*x108 + x107*x57 + x107*x62 - x109*x57 - x109*x62
-        R_6_mm = cq2_mm*cq3_mm*T[8] - T[8]*x109 - x106*x56 - x106*x61 - x108*x56 - x108*x61
-        R_8_mm = cq2_mm*cq3_mm*T[10] - T[10]*x109 - x106*x57 - x106*x62 - x108*x57 - x108*x62
-        x111 = R_8_mm*R_8_mm
-        rq4_mm = (R_2_mm*R_2_mm + x80)**0.5
+        R_0_mm = T[8]*x94 + T[8]*x96 + x52*x95 - x52*x97 + x57*x95 - x57*x97
+        R_2_mm = T[10]*x94 + T[10]*x96 + x53*x95 - x53*x97 + x58*x95 - x58*x97
+        R_6_mm = cq2_mm*cq3_mm*T[8] - T[8]*x97 - x52*x94 - x52*x96 - x57*x94 - x57*x96
+        R_8_mm = cq2_mm*cq3_mm*T[10] - T[10]*x97 - x53*x94 - x53*x96 - x58*x94 - x58*x96
+        x98 = R_8_mm*R_8_mm
+        rq4_mm = (R_2_mm*R_2_mm + x75)**0.5
         cq4_0_mm = numpy.where(rq4_mm != 0.0, (R_2_mm)/(rq4_mm), 1.0)
         sq4_0_mm = numpy.where(rq4_mm != 0.0, (R_5_m)/(rq4_mm), 0.0)
         cq4_mmp = -cq4_0_mm
         sq4_mmp = -sq4_0_mm
-        x112 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
+        x99 = -R_2_mm*cq4_mmp - R_5_m*sq4_mmp
         q4_mmp = numpy.arctan2(sq4_mmp, cq4_mmp)
-        x113 = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
-        rq5_mmp = (x111 + x112*x112)**0.5
+        rq5_mmp = (x98 + x99*x99)**0.5
         cq5_0_mmp = numpy.where(rq5_mmp != 0.0, (R_8_mm)/(rq5_mmp), 1.0)
-        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x112)/(rq5_mmp), 0.0)
+        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x99)/(rq5_mmp), 0.0)
         cq5_mmp = cq5_0_mmp
         sq5_mmp = sq5_0_mmp
         q5_mmp = numpy.arctan2(sq5_mmp, cq5_mmp)
-        x114 = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
         q6_mmp = numpy.arctan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp + R_6_mm*sq5_mmp)
-        x115 = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x63
-        out[:, 0, 1] = x79
-        out[:, 0, 2] = x74
-        out[:, 0, 3] = numpy.where(x83 + 3.141592653589793 > 3.141592653589793, x83 + 3.141592653589793 - 6.283185307179586, numpy.where(x83 + 3.141592653589793 <= -3.141592653589793, x83 + 3.141592653589793 + 6.283185307179586, x83 + 3.141592653589793))
-        out[:, 0, 4] = numpy.where(-x84 > 3.141592653589793, -x84 - 6.283185307179586, numpy.where(-x84 <= -3.141592653589793, -x84 + 6.283185307179586, -x84))
-        out[:, 0, 5] = numpy.where(x85 + 3.141592653589793 > 3.141592653589793, x85 + 3.141592653589793 - 6.283185307179586, numpy.where(x85 + 3.141592653589793 <= -3.141592653589793, x85 + 3.141592653589793 + 6.283185307179586, x85 + 3.141592653589793))
+        out[:, 0, 0] = x59
+        out[:, 0, 1] = q2_mp
+        out[:, 0, 2] = x70
+        out[:, 0, 3] = numpy.where(q4_mpp + 3.141592653589793 > 3.141592653589793, q4_mpp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_mpp + 3.141592653589793 <= -3.141592653589793, q4_mpp + 3.141592653589793 + 6.283185307179586, q4_mpp + 3.141592653589793))
+        out[:, 0, 4] = numpy.where(-q5_mpp > 3.141592653589793, -q5_mpp - 6.283185307179586, numpy.where(-q5_mpp <= -3.141592653589793, -q5_mpp + 6.283185307179586, -q5_mpp))
+        out[:, 0, 5] = numpy.where(q6_mpp + 3.141592653589793 > 3.141592653589793, q6_mpp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_mpp + 3.141592653589793 <= -3.141592653589793, q6_mpp + 3.141592653589793 + 6.283185307179586, q6_mpp + 3.141592653589793))
         out[:, 1, 0] = x31
-        out[:, 1, 1] = x95
-        out[:, 1, 2] = x90
-        out[:, 1, 3] = numpy.where(x98 + 3.141592653589793 > 3.141592653589793, x98 + 3.141592653589793 - 6.283185307179586, numpy.where(x98 + 3.141592653589793 <= -3.141592653589793, x98 + 3.141592653589793 + 6.283185307179586, x98 + 3.141592653589793))
-        out[:, 1, 4] = numpy.where(-x99 > 3.141592653589793, -x99 - 6.283185307179586, numpy.where(-x99 <= -3.141592653589793, -x99 + 6.283185307179586, -x99))
-        out[:, 1, 5] = numpy.where(x100 + 3.141592653589793 > 3.141592653589793, x100 + 3.141592653589793 - 6.283185307179586, numpy.where(x100 + 3.141592653589793 <= -3.141592653589793, x100 + 3.141592653589793 + 6.283185307179586, x100 + 3.141592653589793))
-        out[:, 2, 0] = x63
-        out[:, 2, 1] = x110
-        out[:, 2, 2] = x105
-        out[:, 2, 3] = numpy.where(x113 + 3.141592653589793 > 3.141592653589793, x113 + 3.141592653589793 - 6.283185307179586, numpy.where(x113 + 3.141592653589793 <= -3.141592653589793, x113 + 3.141592653589793 + 6.283185307179586, x113 + 3.141592653589793))
-        out[:, 2, 4] = numpy.where(-x114 > 3.141592653589793, -x114 - 6.283185307179586, numpy.where(-x114 <= -3.141592653589793, -x114 + 6.283185307179586, -x114))
-        out[:, 2, 5] = numpy.where(x115 + 3.141592653589793 > 3.141592653589793, x115 + 3.141592653589793 - 6.283185307179586, numpy.where(x115 + 3.141592653589793 <= -3.141592653589793, x115 + 3.141592653589793 + 6.283185307179586, x115 + 3.141592653589793))
+        out[:, 1, 1] = q2_pm
+        out[:, 1, 2] = x82
+        out[:, 1, 3] = numpy.where(q4_pmp + 3.141592653589793 > 3.141592653589793, q4_pmp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_pmp + 3.141592653589793 <= -3.141592653589793, q4_pmp + 3.141592653589793 + 6.283185307179586, q4_pmp + 3.141592653589793))
+        out[:, 1, 4] = numpy.where(-q5_pmp > 3.141592653589793, -q5_pmp - 6.283185307179586, numpy.where(-q5_pmp <= -3.141592653589793, -q5_pmp + 6.283185307179586, -q5_pmp))
+        out[:, 1, 5] = numpy.where(q6_pmp + 3.141592653589793 > 3.141592653589793, q6_pmp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_pmp + 3.141592653589793 <= -3.141592653589793, q6_pmp + 3.141592653589793 + 6.283185307179586, q6_pmp + 3.141592653589793))
+        out[:, 2, 0] = x59
+        out[:, 2, 1] = q2_mm
+        out[:, 2, 2] = x93
+        out[:, 2, 3] = numpy.where(q4_mmp + 3.141592653589793 > 3.141592653589793, q4_mmp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_mmp + 3.141592653589793 <= -3.141592653589793, q4_mmp + 3.141592653589793 + 6.283185307179586, q4_mmp + 3.141592653589793))
+        out[:, 2, 4] = numpy.where(-q5_mmp > 3.141592653589793, -q5_mmp - 6.283185307179586, numpy.where(-q5_mmp <= -3.141592653589793, -q5_mmp + 6.283185307179586, -q5_mmp))
+        out[:, 2, 5] = numpy.where(q6_mmp + 3.141592653589793 > 3.141592653589793, q6_mmp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_mmp + 3.141592653589793 <= -3.141592653589793, q6_mmp + 3.141592653589793 + 6.283185307179586, q6_mmp + 3.141592653589793))
         out[:, 3, 0] = x31
-        out[:, 3, 1] = x47
+        out[:, 3, 1] = q2_pp
         out[:, 3, 2] = x42
-        out[:, 3, 3] = numpy.where(x51 + 3.141592653589793 > 3.141592653589793, x51 + 3.141592653589793 - 6.283185307179586, numpy.where(x51 + 3.141592653589793 <= -3.141592653589793, x51 + 3.141592653589793 + 6.283185307179586, x51 + 3.141592653589793))
-        out[:, 3, 4] = numpy.where(-x52 > 3.141592653589793, -x52 - 6.283185307179586, numpy.where(-x52 <= -3.141592653589793, -x52 + 6.283185307179586, -x52))
-        out[:, 3, 5] = numpy.where(x53 + 3.141592653589793 > 3.141592653589793, x53 + 3.141592653589793 - 6.283185307179586, numpy.where(x53 + 3.141592653589793 <= -3.141592653589793, x53 + 3.141592653589793 + 6.283185307179586, x53 + 3.141592653589793))
-        out[:, 4, 0] = x63
-        out[:, 4, 1] = x79
-        out[:, 4, 2] = x74
-        out[:, 4, 3] = x83
-        out[:, 4, 4] = x84
-        out[:, 4, 5] = x85
+        out[:, 3, 3] = numpy.where(q4_ppp + 3.141592653589793 > 3.141592653589793, q4_ppp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_ppp + 3.141592653589793 <= -3.141592653589793, q4_ppp + 3.141592653589793 + 6.283185307179586, q4_ppp + 3.141592653589793))
+        out[:, 3, 4] = numpy.where(-q5_ppp > 3.141592653589793, -q5_ppp - 6.283185307179586, numpy.where(-q5_ppp <= -3.141592653589793, -q5_ppp + 6.283185307179586, -q5_ppp))
+        out[:, 3, 5] = numpy.where(q6_ppp + 3.141592653589793 > 3.141592653589793, q6_ppp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_ppp + 3.141592653589793 <= -3.141592653589793, q6_ppp + 3.141592653589793 + 6.283185307179586, q6_ppp + 3.141592653589793))
+        out[:, 4, 0] = x59
+        out[:, 4, 1] = q2_mp
+        out[:, 4, 2] = x70
+        out[:, 4, 3] = q4_mpp
+        out[:, 4, 4] = q5_mpp
+        out[:, 4, 5] = q6_mpp
         out[:, 5, 0] = x31
-        out[:, 5, 1] = x95
-        out[:, 5, 2] = x90
-        out[:, 5, 3] = x98
-        out[:, 5, 4] = x99
-        out[:, 5, 5] = x100
-        out[:, 6, 0] = x63
-        out[:, 6, 1] = x110
-        out[:, 6, 2] = x105
-        out[:, 6, 3] = x113
-        out[:, 6, 4] = x114
-        out[:, 6, 5] = x115
+        out[:, 5, 1] = q2_pm
+        out[:, 5, 2] = x82
+        out[:, 5, 3] = q4_pmp
+        out[:, 5, 4] = q5_pmp
+        out[:, 5, 5] = q6_pmp
+        out[:, 6, 0] = x59
+        out[:, 6, 1] = q2_mm
+        out[:, 6, 2] = x93
+        out[:, 6, 3] = q4_mmp
+        out[:, 6, 4] = q5_mmp
+        out[:, 6, 5] = q6_mmp
         out[:, 7, 0] = x31
-        out[:, 7, 1] = x47
+        out[:, 7, 1] = q2_pp
         out[:, 7, 2] = x42
-        out[:, 7, 3] = x51
-        out[:, 7, 4] = x52
-        out[:, 7, 5] = x53
+        out[:, 7, 3] = q4_ppp
+        out[:, 7, 4] = q5_ppp
+        out[:, 7, 5] = q6_ppp
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -770,5 +749,5 @@ def ikine_config(T, config):
     sq5 = sq5_0
     q5 = math.atan2(sq5, cq5)
     q6 = math.atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 + R_6*sq5)
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2, ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), q4, q5, q6]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

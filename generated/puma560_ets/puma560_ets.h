@@ -4,8 +4,8 @@
  *   (sha256 509ade1c9080fe76764086b49fa88ece8882332ca7dbed8928c1452df6845190); spatial, ETS, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   puma560_ets_fkine: 88 operations (6 cos, 6 sin)
- *   puma560_ets_ikine: 636 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 34 wrap_angle)
- *   puma560_ets_ikine_config: 204 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 6 wrap_angle)
+ *   puma560_ets_ikine: 620 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 18 wrap_angle)
+ *   puma560_ets_ikine_config: 200 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 2 wrap_angle)
  * Checked by `kingen puma560_ets.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).

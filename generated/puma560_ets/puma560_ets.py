@@ -3,8 +3,8 @@
 #   (sha256 509ade1c9080fe76764086b49fa88ece8882332ca7dbed8928c1452df6845190); spatial, ETS, 6 joints RRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 88 operations (6 cos, 6 sin)
-#   ikine: 636 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 34 wrap_angle)
-#   ikine_config: 204 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 6 wrap_angle)
+#   ikine: 620 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 18 wrap_angle)
+#   ikine_config: 200 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 2 wrap_angle)
 # Checked by `kingen puma560_ets.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -133,12 +133,19 @@ def target_valid(T):
     T = _target(T, 16)
     if not all(math.isfinite(v) for v in T):
         return False
+    if not math.isfinite(sum(T[r * 4 + 3] ** 2 for r in range(3))):
+        return False
+    if T[12:] != [0.0, 0.0, 0.0, 1.0]:
+        return False
     for r in range(3):
         for c in range(3):
             dot = sum(T[k * 4 + r] * T[k * 4 + c] for k in range(3))
             if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
                 return False
-    return True
+    det = (T[0] * (T[5] * T[10] - T[6] * T[9])
+           - T[1] * (T[4] * T[10] - T[6] * T[8])
+           + T[2] * (T[4] * T[9] - T[5] * T[8]))
+    return det > 0.0
 
 
 def within_limits(q):
@@ -214,187 +221,171 @@ def ikine(T):
     x44 = cq3_pp*sq2_pp
     x45 = sq2_pp*sq3_pp
     q2_pp = math.atan2(sq2_pp, cq2_pp)
-    x46 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
     R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x42 - T[8]*x44 - x23*x45 - x28*x45
     R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x42 - T[10]*x44 - x24*x45 - x29*x45
     R_3_p = cq1_p*T[4] - T[0]*sq1_p
     R_5_p = cq1_p*T[6] - T[2]*sq1_p
-    x47 = R_5_p*R_5_p
+    x46 = R_5_p*R_5_p
     R_6_pp = T[8]*x43 - T[8]*x45 + x23*x42 + x23*x44 + x28*x42 + x28*x44
     R_8_pp = T[10]*x43 - T[10]*x45 + x24*x42 + x24*x44 + x29*x42 + x29*x44
-    x48 = R_8_pp*R_8_pp
-    rq4_pp = (R_2_pp*R_2_pp + x47)**0.5
+    x47 = R_8_pp*R_8_pp
+    rq4_pp = (R_2_pp*R_2_pp + x46)**0.5
     cq4_0_pp = (((R_2_pp)/(rq4_pp)) if (rq4_pp != 0.0) else (1.0))
     sq4_0_pp = (((R_5_p)/(rq4_pp)) if (rq4_pp != 0.0) else (0.0))
     cq4_ppp = cq4_0_pp
     sq4_ppp = sq4_0_pp
-    x49 = R_2_pp*cq4_ppp + R_5_p*sq4_ppp
+    x48 = R_2_pp*cq4_ppp + R_5_p*sq4_ppp
     q4_ppp = math.atan2(sq4_ppp, cq4_ppp)
-    x50 = ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp))))
-    rq5_ppp = (x48 + x49*x49)**0.5
+    rq5_ppp = (x47 + x48*x48)**0.5
     cq5_0_ppp = (((R_8_pp)/(rq5_ppp)) if (rq5_ppp != 0.0) else (1.0))
-    sq5_0_ppp = (((x49)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
+    sq5_0_ppp = (((x48)/(rq5_ppp)) if (rq5_ppp != 0.0) else (0.0))
     cq5_ppp = cq5_0_ppp
     sq5_ppp = sq5_0_ppp
     q5_ppp = math.atan2(sq5_ppp, cq5_ppp)
-    x51 = ((q5_ppp - 6.283185307179586) if (q5_ppp > 3.141592653589793) else (((q5_ppp + 6.283185307179586) if (q5_ppp <= -3.141592653589793) else (q5_ppp))))
     q6_ppp = math.atan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp - R_6_pp*sq5_ppp)
-    x52 = ((q6_ppp - 6.283185307179586) if (q6_ppp > 3.141592653589793) else (((q6_ppp + 6.283185307179586) if (q6_ppp <= -3.141592653589793) else (q6_ppp))))
     cq1_m = x15 + x17
-    x53 = cq1_m*T[3]
-    x54 = cq1_m*x13
-    x55 = cq1_m*T[0]
-    x56 = cq1_m*T[2]
+    x49 = cq1_m*T[3]
+    x50 = cq1_m*x13
+    x51 = cq1_m*T[0]
+    x52 = cq1_m*T[2]
     sq1_m = x18 - x19
-    x57 = T[7]*sq1_m
-    x58 = sq1_m*x14
-    x59 = x54 + x58
-    x60 = T[4]*sq1_m
-    x61 = T[6]*sq1_m
+    x53 = T[7]*sq1_m
+    x54 = sq1_m*x14
+    x55 = x50 + x54
+    x56 = T[4]*sq1_m
+    x57 = T[6]*sq1_m
     q1_m = -x20 + x7
-    x62 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57 > 1.0) else (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57))))) if (abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57) <= 1.0 + (1e-10)) else (math.nan))
-    x63 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
-    x64 = 0.04696063880130674*x63
-    x65 = 0.9988967406110469*cq3_a_m
-    x66 = 0.04696063880130674*cq3_a_m
-    x67 = 0.9988967406110469*x63
-    x68 = math.acos(cq3_a_m)
-    cq3_mp = -x64 - x65
-    x69 = 0.0203*cq3_mp
-    sq3_mp = x66 - x67
-    x70 = cq3_mp*x11 - sq3_mp*x12 + sq3_mp*x54 + sq3_mp*x58 + x11 + x53*x69 + x57*x69
-    x71 = 0.0203*sq3_mp
-    x72 = -cq3_mp*x12 + cq3_mp*x54 + cq3_mp*x58 - sq3_mp*x11 - x53*x71 - x57*x71 + x59
-    q3_mp = x68 + 3.0946147372417103
-    x73 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
-    rq2_mp = (x70*x70 + x72*x72)**0.5
-    cq2_0_mp = (((x70)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
-    sq2_0_mp = (((x72)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
+    x58 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x49*x53 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x49*x53 > 1.0) else (-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x49*x53))))) if (abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x49*x53) <= 1.0 + (1e-10)) else (math.nan))
+    x59 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+    x60 = 0.04696063880130674*x59
+    x61 = 0.9988967406110469*cq3_a_m
+    x62 = 0.04696063880130674*cq3_a_m
+    x63 = 0.9988967406110469*x59
+    x64 = math.acos(cq3_a_m)
+    cq3_mp = -x60 - x61
+    x65 = 0.0203*cq3_mp
+    sq3_mp = x62 - x63
+    x66 = cq3_mp*x11 - sq3_mp*x12 + sq3_mp*x50 + sq3_mp*x54 + x11 + x49*x65 + x53*x65
+    x67 = 0.0203*sq3_mp
+    x68 = -cq3_mp*x12 + cq3_mp*x50 + cq3_mp*x54 - sq3_mp*x11 - x49*x67 - x53*x67 + x55
+    q3_mp = x64 + 3.0946147372417103
+    x69 = ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))
+    rq2_mp = (x66*x66 + x68*x68)**0.5
+    cq2_0_mp = (((x66)/(rq2_mp)) if (rq2_mp != 0.0) else (1.0))
+    sq2_0_mp = (((x68)/(rq2_mp)) if (rq2_mp != 0.0) else (0.0))
     cq2_mp = cq2_0_mp
-    x74 = cq2_mp*sq3_mp
-    x75 = cq2_mp*cq3_mp
+    x70 = cq2_mp*sq3_mp
+    x71 = cq2_mp*cq3_mp
     sq2_mp = sq2_0_mp
-    x76 = cq3_mp*sq2_mp
-    x77 = sq2_mp*sq3_mp
+    x72 = cq3_mp*sq2_mp
+    x73 = sq2_mp*sq3_mp
     q2_mp = math.atan2(sq2_mp, cq2_mp)
-    x78 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
-    R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x74 - T[8]*x76 - x55*x77 - x60*x77
-    R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x74 - T[10]*x76 - x56*x77 - x61*x77
+    R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x70 - T[8]*x72 - x51*x73 - x56*x73
+    R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x70 - T[10]*x72 - x52*x73 - x57*x73
     R_3_m = cq1_m*T[4] - T[0]*sq1_m
     R_5_m = cq1_m*T[6] - T[2]*sq1_m
-    x79 = R_5_m*R_5_m
-    R_6_mp = T[8]*x75 - T[8]*x77 + x55*x74 + x55*x76 + x60*x74 + x60*x76
-    R_8_mp = T[10]*x75 - T[10]*x77 + x56*x74 + x56*x76 + x61*x74 + x61*x76
-    x80 = R_8_mp*R_8_mp
-    rq4_mp = (R_2_mp*R_2_mp + x79)**0.5
+    x74 = R_5_m*R_5_m
+    R_6_mp = T[8]*x71 - T[8]*x73 + x51*x70 + x51*x72 + x56*x70 + x56*x72
+    R_8_mp = T[10]*x71 - T[10]*x73 + x52*x70 + x52*x72 + x57*x70 + x57*x72
+    x75 = R_8_mp*R_8_mp
+    rq4_mp = (R_2_mp*R_2_mp + x74)**0.5
     cq4_0_mp = (((R_2_mp)/(rq4_mp)) if (rq4_mp != 0.0) else (1.0))
     sq4_0_mp = (((R_5_m)/(rq4_mp)) if (rq4_mp != 0.0) else (0.0))
     cq4_mpp = cq4_0_mp
     sq4_mpp = sq4_0_mp
-    x81 = R_2_mp*cq4_mpp + R_5_m*sq4_mpp
+    x76 = R_2_mp*cq4_mpp + R_5_m*sq4_mpp
     q4_mpp = math.atan2(sq4_mpp, cq4_mpp)
-    x82 = ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp))))
-    rq5_mpp = (x80 + x81*x81)**0.5
+    rq5_mpp = (x75 + x76*x76)**0.5
     cq5_0_mpp = (((R_8_mp)/(rq5_mpp)) if (rq5_mpp != 0.0) else (1.0))
-    sq5_0_mpp = (((x81)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
+    sq5_0_mpp = (((x76)/(rq5_mpp)) if (rq5_mpp != 0.0) else (0.0))
     cq5_mpp = cq5_0_mpp
     sq5_mpp = sq5_0_mpp
     q5_mpp = math.atan2(sq5_mpp, cq5_mpp)
-    x83 = ((q5_mpp - 6.283185307179586) if (q5_mpp > 3.141592653589793) else (((q5_mpp + 6.283185307179586) if (q5_mpp <= -3.141592653589793) else (q5_mpp))))
     q6_mpp = math.atan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp - R_6_mp*sq5_mpp)
-    x84 = ((q6_mpp - 6.283185307179586) if (q6_mpp > 3.141592653589793) else (((q6_mpp + 6.283185307179586) if (q6_mpp <= -3.141592653589793) else (q6_mpp))))
     cq3_pm = x32 - x33
-    x85 = 0.0203*cq3_pm
+    x77 = 0.0203*cq3_pm
     sq3_pm = x34 + x35
-    x86 = cq3_pm*x11 - sq3_pm*x12 + sq3_pm*x22 + sq3_pm*x26 + x11 + x21*x85 + x25*x85
-    x87 = 0.0203*sq3_pm
-    x88 = -cq3_pm*x12 + cq3_pm*x22 + cq3_pm*x26 - sq3_pm*x11 - x21*x87 - x25*x87 + x27
+    x78 = cq3_pm*x11 - sq3_pm*x12 + sq3_pm*x22 + sq3_pm*x26 + x11 + x21*x77 + x25*x77
+    x79 = 0.0203*sq3_pm
+    x80 = -cq3_pm*x12 + cq3_pm*x22 + cq3_pm*x26 - sq3_pm*x11 - x21*x79 - x25*x79 + x27
     q3_pm = 3.0946147372417103 - x36
-    x89 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
-    rq2_pm = (x86*x86 + x88*x88)**0.5
-    cq2_0_pm = (((x86)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
-    sq2_0_pm = (((x88)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
+    x81 = ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))
+    rq2_pm = (x78*x78 + x80*x80)**0.5
+    cq2_0_pm = (((x78)/(rq2_pm)) if (rq2_pm != 0.0) else (1.0))
+    sq2_0_pm = (((x80)/(rq2_pm)) if (rq2_pm != 0.0) else (0.0))
     cq2_pm = cq2_0_pm
-    x90 = cq2_pm*sq3_pm
-    x91 = cq2_pm*cq3_pm
+    x82 = cq2_pm*sq3_pm
+    x83 = cq2_pm*cq3_pm
     sq2_pm = sq2_0_pm
-    x92 = cq3_pm*sq2_pm
-    x93 = sq2_pm*sq3_pm
+    x84 = cq3_pm*sq2_pm
+    x85 = sq2_pm*sq3_pm
     q2_pm = math.atan2(sq2_pm, cq2_pm)
-    x94 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
-    R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x90 - T[8]*x92 - x23*x93 - x28*x93
-    R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x90 - T[10]*x92 - x24*x93 - x29*x93
-    R_6_pm = T[8]*x91 - T[8]*x93 + x23*x90 + x23*x92 + x28*x90 + x28*x92
-    R_8_pm = T[10]*x91 - T[10]*x93 + x24*x90 + x24*x92 + x29*x90 + x29*x92
-    x95 = R_8_pm*R_8_pm
-    rq4_pm = (R_2_pm*R_2_pm + x47)**0.5
+    R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x82 - T[8]*x84 - x23*x85 - x28*x85
+    R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x82 - T[10]*x84 - x24*x85 - x29*x85
+    R_6_pm = T[8]*x83 - T[8]*x85 + x23*x82 + x23*x84 + x28*x82 + x28*x84
+    R_8_pm = T[10]*x83 - T[10]*x85 + x24*x82 + x24*x84 + x29*x82 + x29*x84
+    x86 = R_8_pm*R_8_pm
+    rq4_pm = (R_2_pm*R_2_pm + x46)**0.5
     cq4_0_pm = (((R_2_pm)/(rq4_pm)) if (rq4_pm != 0.0) else (1.0))
     sq4_0_pm = (((R_5_p)/(rq4_pm)) if (rq4_pm != 0.0) else (0.0))
     cq4_pmp = cq4_0_pm
     sq4_pmp = sq4_0_pm
-    x96 = R_2_pm*cq4_pmp + R_5_p*sq4_pmp
+    x87 = R_2_pm*cq4_pmp + R_5_p*sq4_pmp
     q4_pmp = math.atan2(sq4_pmp, cq4_pmp)
-    x97 = ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp))))
-    rq5_pmp = (x95 + x96*x96)**0.5
+    rq5_pmp = (x86 + x87*x87)**0.5
     cq5_0_pmp = (((R_8_pm)/(rq5_pmp)) if (rq5_pmp != 0.0) else (1.0))
-    sq5_0_pmp = (((x96)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
+    sq5_0_pmp = (((x87)/(rq5_pmp)) if (rq5_pmp != 0.0) else (0.0))
     cq5_pmp = cq5_0_pmp
     sq5_pmp = sq5_0_pmp
     q5_pmp = math.atan2(sq5_pmp, cq5_pmp)
-    x98 = ((q5_pmp - 6.283185307179586) if (q5_pmp > 3.141592653589793) else (((q5_pmp + 6.283185307179586) if (q5_pmp <= -3.141592653589793) else (q5_pmp))))
     q6_pmp = math.atan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp - R_6_pm*sq5_pmp)
-    x99 = ((q6_pmp - 6.283185307179586) if (q6_pmp > 3.141592653589793) else (((q6_pmp + 6.283185307179586) if (q6_pmp <= -3.141592653589793) else (q6_pmp))))
-    cq3_mm = x64 - x65
-    x100 = 0.0203*cq3_mm
-    sq3_mm = x66 + x67
-    x101 = cq3_mm*x11 - sq3_mm*x12 + sq3_mm*x54 + sq3_mm*x58 + x100*x53 + x100*x57 + x11
-    x102 = 0.0203*sq3_mm
-    x103 = -cq3_mm*x12 + cq3_mm*x54 + cq3_mm*x58 - sq3_mm*x11 - x102*x53 - x102*x57 + x59
-    q3_mm = 3.0946147372417103 - x68
-    x104 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
-    rq2_mm = (x101*x101 + x103*x103)**0.5
-    cq2_0_mm = (((x101)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
-    sq2_0_mm = (((x103)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
+    cq3_mm = x60 - x61
+    x88 = 0.0203*cq3_mm
+    sq3_mm = x62 + x63
+    x89 = cq3_mm*x11 - sq3_mm*x12 + sq3_mm*x50 + sq3_mm*x54 + x11 + x49*x88 + x53*x88
+    x90 = 0.0203*sq3_mm
+    x91 = -cq3_mm*x12 + cq3_mm*x50 + cq3_mm*x54 - sq3_mm*x11 - x49*x90 - x53*x90 + x55
+    q3_mm = 3.0946147372417103 - x64
+    x92 = ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))
+    rq2_mm = (x89*x89 + x91*x91)**0.5
+    cq2_0_mm = (((x89)/(rq2_mm)) if (rq2_mm != 0.0) else (1.0))
+    sq2_0_mm = (((x91)/(rq2_mm)) if (rq2_mm != 0.0) else (0.0))
     cq2_mm = cq2_0_mm
-    x105 = cq2_mm*sq3_mm
-    x106 = cq2_mm*cq3_mm
+    x93 = cq2_mm*sq3_mm
+    x94 = cq2_mm*cq3_mm
     sq2_mm = sq2_0_mm
-    x107 = cq3_mm*sq2_mm
-    x108 = sq2_mm*sq3_mm
+    x95 = cq3_mm*sq2_mm
+    x96 = sq2_mm*sq3_mm
     q2_mm = math.atan2(sq2_mm, cq2_mm)
-    x109 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
-    R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x105 - T[8]*x107 - x108*x55 - x108*x60
-    R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x105 - T[10]*x107 - x108*x56 - x108*x61
-    R_6_mm = T[8]*x106 - T[8]*x108 + x105*x55 + x105*x60 + x107*x55 + x107*x60
-    R_8_mm = T[10]*x106 - T[10]*x108 + x105*x56 + x105*x61 + x107*x56 + x107*x61
-    x110 = R_8_mm*R_8_mm
-    rq4_mm = (R_2_mm*R_2_mm + x79)**0.5
+    R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x93 - T[8]*x95 - x51*x96 - x56*x96
+    R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x93 - T[10]*x95 - x52*x96 - x57*x96
+    R_6_mm = T[8]*x94 - T[8]*x96 + x51*x93 + x51*x95 + x56*x93 + x56*x95
+    R_8_mm = T[10]*x94 - T[10]*x96 + x52*x93 + x52*x95 + x57*x93 + x57*x95
+    x97 = R_8_mm*R_8_mm
+    rq4_mm = (R_2_mm*R_2_mm + x74)**0.5
     cq4_0_mm = (((R_2_mm)/(rq4_mm)) if (rq4_mm != 0.0) else (1.0))
     sq4_0_mm = (((R_5_m)/(rq4_mm)) if (rq4_mm != 0.0) else (0.0))
     cq4_mmp = cq4_0_mm
     sq4_mmp = sq4_0_mm
-    x111 = R_2_mm*cq4_mmp + R_5_m*sq4_mmp
+    x98 = R_2_mm*cq4_mmp + R_5_m*sq4_mmp
     q4_mmp = math.atan2(sq4_mmp, cq4_mmp)
-    x112 = ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp))))
-    rq5_mmp = (x110 + x111*x111)**0.5
+    rq5_mmp = (x97 + x98*x98)**0.5
     cq5_0_mmp = (((R_8_mm)/(rq5_mmp)) if (rq5_mmp != 0.0) else (1.0))
-    sq5_0_mmp = (((x111)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
+    sq5_0_mmp = (((x98)/(rq5_mmp)) if (rq5_mmp != 0.0) else (0.0))
     cq5_mmp = cq5_0_mmp
     sq5_mmp = sq5_0_mmp
     q5_mmp = math.atan2(sq5_mmp, cq5_mmp)
-    x113 = ((q5_mmp - 6.283185307179586) if (q5_mmp > 3.141592653589793) else (((q5_mmp + 6.283185307179586) if (q5_mmp <= -3.141592653589793) else (q5_mmp))))
     q6_mmp = math.atan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp - R_6_mm*sq5_mmp)
-    x114 = ((q6_mmp - 6.283185307179586) if (q6_mmp > 3.141592653589793) else (((q6_mmp + 6.283185307179586) if (q6_mmp <= -3.141592653589793) else (q6_mmp))))
     q = [
-        [x62, x78, x73, ((x82 + 3.141592653589793 - 6.283185307179586) if (x82 + 3.141592653589793 > 3.141592653589793) else (((x82 + 3.141592653589793 + 6.283185307179586) if (x82 + 3.141592653589793 <= -3.141592653589793) else (x82 + 3.141592653589793)))), ((-x83 - 6.283185307179586) if (-x83 > 3.141592653589793) else (((-x83 + 6.283185307179586) if (-x83 <= -3.141592653589793) else (-x83)))), ((x84 + 3.141592653589793 - 6.283185307179586) if (x84 + 3.141592653589793 > 3.141592653589793) else (((x84 + 3.141592653589793 + 6.283185307179586) if (x84 + 3.141592653589793 <= -3.141592653589793) else (x84 + 3.141592653589793))))],
-        [x30, x94, x89, ((x97 + 3.141592653589793 - 6.283185307179586) if (x97 + 3.141592653589793 > 3.141592653589793) else (((x97 + 3.141592653589793 + 6.283185307179586) if (x97 + 3.141592653589793 <= -3.141592653589793) else (x97 + 3.141592653589793)))), ((-x98 - 6.283185307179586) if (-x98 > 3.141592653589793) else (((-x98 + 6.283185307179586) if (-x98 <= -3.141592653589793) else (-x98)))), ((x99 + 3.141592653589793 - 6.283185307179586) if (x99 + 3.141592653589793 > 3.141592653589793) else (((x99 + 3.141592653589793 + 6.283185307179586) if (x99 + 3.141592653589793 <= -3.141592653589793) else (x99 + 3.141592653589793))))],
-        [x62, x109, x104, ((x112 + 3.141592653589793 - 6.283185307179586) if (x112 + 3.141592653589793 > 3.141592653589793) else (((x112 + 3.141592653589793 + 6.283185307179586) if (x112 + 3.141592653589793 <= -3.141592653589793) else (x112 + 3.141592653589793)))), ((-x113 - 6.283185307179586) if (-x113 > 3.141592653589793) else (((-x113 + 6.283185307179586) if (-x113 <= -3.141592653589793) else (-x113)))), ((x114 + 3.141592653589793 - 6.283185307179586) if (x114 + 3.141592653589793 > 3.141592653589793) else (((x114 + 3.141592653589793 + 6.283185307179586) if (x114 + 3.141592653589793 <= -3.141592653589793) else (x114 + 3.141592653589793))))],
-        [x30, x46, x41, ((x50 + 3.141592653589793 - 6.283185307179586) if (x50 + 3.141592653589793 > 3.141592653589793) else (((x50 + 3.141592653589793 + 6.283185307179586) if (x50 + 3.141592653589793 <= -3.141592653589793) else (x50 + 3.141592653589793)))), ((-x51 - 6.283185307179586) if (-x51 > 3.141592653589793) else (((-x51 + 6.283185307179586) if (-x51 <= -3.141592653589793) else (-x51)))), ((x52 + 3.141592653589793 - 6.283185307179586) if (x52 + 3.141592653589793 > 3.141592653589793) else (((x52 + 3.141592653589793 + 6.283185307179586) if (x52 + 3.141592653589793 <= -3.141592653589793) else (x52 + 3.141592653589793))))],
-        [x62, x78, x73, x82, x83, x84],
-        [x30, x94, x89, x97, x98, x99],
-        [x62, x109, x104, x112, x113, x114],
-        [x30, x46, x41, x50, x51, x52],
+        [x58, q2_mp, x69, ((q4_mpp + 3.141592653589793 - 6.283185307179586) if (q4_mpp + 3.141592653589793 > 3.141592653589793) else (((q4_mpp + 3.141592653589793 + 6.283185307179586) if (q4_mpp + 3.141592653589793 <= -3.141592653589793) else (q4_mpp + 3.141592653589793)))), ((-q5_mpp - 6.283185307179586) if (-q5_mpp > 3.141592653589793) else (((-q5_mpp + 6.283185307179586) if (-q5_mpp <= -3.141592653589793) else (-q5_mpp)))), ((q6_mpp + 3.141592653589793 - 6.283185307179586) if (q6_mpp + 3.141592653589793 > 3.141592653589793) else (((q6_mpp + 3.141592653589793 + 6.283185307179586) if (q6_mpp + 3.141592653589793 <= -3.141592653589793) else (q6_mpp + 3.141592653589793))))],
+        [x30, q2_pm, x81, ((q4_pmp + 3.141592653589793 - 6.283185307179586) if (q4_pmp + 3.141592653589793 > 3.141592653589793) else (((q4_pmp + 3.141592653589793 + 6.283185307179586) if (q4_pmp + 3.141592653589793 <= -3.141592653589793) else (q4_pmp + 3.141592653589793)))), ((-q5_pmp - 6.283185307179586) if (-q5_pmp > 3.141592653589793) else (((-q5_pmp + 6.283185307179586) if (-q5_pmp <= -3.141592653589793) else (-q5_pmp)))), ((q6_pmp + 3.141592653589793 - 6.283185307179586) if (q6_pmp + 3.141592653589793 > 3.141592653589793) else (((q6_pmp + 3.141592653589793 + 6.283185307179586) if (q6_pmp + 3.141592653589793 <= -3.141592653589793) else (q6_pmp + 3.141592653589793))))],
+        [x58, q2_mm, x92, ((q4_mmp + 3.141592653589793 - 6.283185307179586) if (q4_mmp + 3.141592653589793 > 3.141592653589793) else (((q4_mmp + 3.141592653589793 + 6.283185307179586) if (q4_mmp + 3.141592653589793 <= -3.141592653589793) else (q4_mmp + 3.141592653589793)))), ((-q5_mmp - 6.283185307179586) if (-q5_mmp > 3.141592653589793) else (((-q5_mmp + 6.283185307179586) if (-q5_mmp <= -3.141592653589793) else (-q5_mmp)))), ((q6_mmp + 3.141592653589793 - 6.283185307179586) if (q6_mmp + 3.141592653589793 > 3.141592653589793) else (((q6_mmp + 3.141592653589793 + 6.283185307179586) if (q6_mmp + 3.141592653589793 <= -3.141592653589793) else (q6_mmp + 3.141592653589793))))],
+        [x30, q2_pp, x41, ((q4_ppp + 3.141592653589793 - 6.283185307179586) if (q4_ppp + 3.141592653589793 > 3.141592653589793) else (((q4_ppp + 3.141592653589793 + 6.283185307179586) if (q4_ppp + 3.141592653589793 <= -3.141592653589793) else (q4_ppp + 3.141592653589793)))), ((-q5_ppp - 6.283185307179586) if (-q5_ppp > 3.141592653589793) else (((-q5_ppp + 6.283185307179586) if (-q5_ppp <= -3.141592653589793) else (-q5_ppp)))), ((q6_ppp + 3.141592653589793 - 6.283185307179586) if (q6_ppp + 3.141592653589793 > 3.141592653589793) else (((q6_ppp + 3.141592653589793 + 6.283185307179586) if (q6_ppp + 3.141592653589793 <= -3.141592653589793) else (q6_ppp + 3.141592653589793))))],
+        [x58, q2_mp, x69, q4_mpp, q5_mpp, q6_mpp],
+        [x30, q2_pm, x81, q4_pmp, q5_pmp, q6_pmp],
+        [x58, q2_mm, x92, q4_mmp, q5_mmp, q6_mmp],
+        [x30, q2_pp, x41, q4_ppp, q5_ppp, q6_ppp],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -406,10 +397,14 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
-    R = targets.reshape(-1, 4, 4)[:, :3, :3]
+    M = targets.reshape(-1, 4, 4)
+    R = M[:, :3, :3]
     with numpy.errstate(all="ignore"):
         ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(3)).max(axis=(1, 2))
-        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+        valid = (numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+                 & (numpy.linalg.det(numpy.nan_to_num(R)) > 0)
+                 & numpy.isfinite((M[:, :3, 3] ** 2).sum(axis=1))
+                 & (M[:, 3, :] == numpy.eye(4)[3]).all(axis=1))
     T = targets.T
     with numpy.errstate(all="ignore"):
         x0 = T[3]*T[3]
@@ -472,227 +467,211 @@ def ikine_batch(targets):
         x44 = cq3_pp*sq2_pp
         x45 = sq2_pp*sq3_pp
         q2_pp = numpy.arctan2(sq2_pp, cq2_pp)
-        x46 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
         R_0_pp = cq1_p*cq2_pp*cq3_pp*T[0] + cq2_pp*cq3_pp*T[4]*sq1_p - T[8]*x42 - T[8]*x44 - x23*x45 - x28*x45
         R_2_pp = cq1_p*cq2_pp*cq3_pp*T[2] + cq2_pp*cq3_pp*T[6]*sq1_p - T[10]*x42 - T[10]*x44 - x24*x45 - x29*x45
         R_3_p = cq1_p*T[4] - T[0]*sq1_p
         R_5_p = cq1_p*T[6] - T[2]*sq1_p
-        x47 = R_5_p*R_5_p
+        x46 = R_5_p*R_5_p
         R_6_pp = T[8]*x43 - T[8]*x45 + x23*x42 + x23*x44 + x28*x42 + x28*x44
         R_8_pp = T[10]*x43 - T[10]*x45 + x24*x42 + x24*x44 + x29*x42 + x29*x44
-        x48 = R_8_pp*R_8_pp
-        rq4_pp = (R_2_pp*R_2_pp + x47)**0.5
+        x47 = R_8_pp*R_8_pp
+        rq4_pp = (R_2_pp*R_2_pp + x46)**0.5
         cq4_0_pp = numpy.where(rq4_pp != 0.0, (R_2_pp)/(rq4_pp), 1.0)
         sq4_0_pp = numpy.where(rq4_pp != 0.0, (R_5_p)/(rq4_pp), 0.0)
         cq4_ppp = cq4_0_pp
         sq4_ppp = sq4_0_pp
-        x49 = R_2_pp*cq4_ppp + R_5_p*sq4_ppp
+        x48 = R_2_pp*cq4_ppp + R_5_p*sq4_ppp
         q4_ppp = numpy.arctan2(sq4_ppp, cq4_ppp)
-        x50 = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
-        rq5_ppp = (x48 + x49*x49)**0.5
+        rq5_ppp = (x47 + x48*x48)**0.5
         cq5_0_ppp = numpy.where(rq5_ppp != 0.0, (R_8_pp)/(rq5_ppp), 1.0)
-        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x49)/(rq5_ppp), 0.0)
+        sq5_0_ppp = numpy.where(rq5_ppp != 0.0, (x48)/(rq5_ppp), 0.0)
         cq5_ppp = cq5_0_ppp
         sq5_ppp = sq5_0_ppp
         q5_ppp = numpy.arctan2(sq5_ppp, cq5_ppp)
-        x51 = numpy.where(q5_ppp > 3.141592653589793, q5_ppp - 6.283185307179586, numpy.where(q5_ppp <= -3.141592653589793, q5_ppp + 6.283185307179586, q5_ppp))
         q6_ppp = numpy.arctan2(-R_0_pp*sq4_ppp + R_3_p*cq4_ppp, R_0_pp*cq4_ppp*cq5_ppp + R_3_p*cq5_ppp*sq4_ppp - R_6_pp*sq5_ppp)
-        x52 = numpy.where(q6_ppp > 3.141592653589793, q6_ppp - 6.283185307179586, numpy.where(q6_ppp <= -3.141592653589793, q6_ppp + 6.283185307179586, q6_ppp))
         cq1_m = x15 + x17
-        x53 = cq1_m*T[3]
-        x54 = cq1_m*x13
-        x55 = cq1_m*T[0]
-        x56 = cq1_m*T[2]
+        x49 = cq1_m*T[3]
+        x50 = cq1_m*x13
+        x51 = cq1_m*T[0]
+        x52 = cq1_m*T[2]
         sq1_m = x18 - x19
-        x57 = T[7]*sq1_m
-        x58 = sq1_m*x14
-        x59 = x54 + x58
-        x60 = T[4]*sq1_m
-        x61 = T[6]*sq1_m
+        x53 = T[7]*sq1_m
+        x54 = sq1_m*x14
+        x55 = x50 + x54
+        x56 = T[4]*sq1_m
+        x57 = T[6]*sq1_m
         q1_m = -x20 + x7
-        x62 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57 > 1.0, 1.0, -cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x53*x57)), numpy.nan)
-        x63 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
-        x64 = 0.04696063880130674*x63
-        x65 = 0.9988967406110469*cq3_a_m
-        x66 = 0.04696063880130674*cq3_a_m
-        x67 = 0.9988967406110469*x63
-        x68 = numpy.arccos(cq3_a_m)
-        cq3_mp = -x64 - x65
-        x69 = 0.0203*cq3_mp
-        sq3_mp = x66 - x67
-        x70 = cq3_mp*x11 - sq3_mp*x12 + sq3_mp*x54 + sq3_mp*x58 + x11 + x53*x69 + x57*x69
-        x71 = 0.0203*sq3_mp
-        x72 = -cq3_mp*x12 + cq3_mp*x54 + cq3_mp*x58 - sq3_mp*x11 - x53*x71 - x57*x71 + x59
-        q3_mp = x68 + 3.0946147372417103
-        x73 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
-        rq2_mp = (x70*x70 + x72*x72)**0.5
-        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x70)/(rq2_mp), 1.0)
-        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x72)/(rq2_mp), 0.0)
+        x58 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x49*x53) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x49*x53 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x49*x53 > 1.0, 1.0, -cq1_m*cq1_m*x8 - sq1_m*sq1_m*x9 - x10 - 5.357415379007653*x49*x53)), numpy.nan)
+        x59 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
+        x60 = 0.04696063880130674*x59
+        x61 = 0.9988967406110469*cq3_a_m
+        x62 = 0.04696063880130674*cq3_a_m
+        x63 = 0.9988967406110469*x59
+        x64 = numpy.arccos(cq3_a_m)
+        cq3_mp = -x60 - x61
+        x65 = 0.0203*cq3_mp
+        sq3_mp = x62 - x63
+        x66 = cq3_mp*x11 - sq3_mp*x12 + sq3_mp*x50 + sq3_mp*x54 + x11 + x49*x65 + x53*x65
+        x67 = 0.0203*sq3_mp
+        x68 = -cq3_mp*x12 + cq3_mp*x50 + cq3_mp*x54 - sq3_mp*x11 - x49*x67 - x53*x67 + x55
+        q3_mp = x64 + 3.0946147372417103
+        x69 = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        rq2_mp = (x66*x66 + x68*x68)**0.5
+        cq2_0_mp = numpy.where(rq2_mp != 0.0, (x66)/(rq2_mp), 1.0)
+        sq2_0_mp = numpy.where(rq2_mp != 0.0, (x68)/(rq2_mp), 0.0)
         cq2_mp = cq2_0_mp
-        x74 = cq2_mp*sq3_mp
-        x75 = cq2_mp*cq3_mp
+        x70 = cq2_mp*sq3_mp
+        x71 = cq2_mp*cq3_mp
         sq2_mp = sq2_0_mp
-        x76 = cq3_mp*sq2_mp
-        x77 = sq2_mp*sq3_mp
+        x72 = cq3_mp*sq2_mp
+        x73 = sq2_mp*sq3_mp
         q2_mp = numpy.arctan2(sq2_mp, cq2_mp)
-        x78 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
-        R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x74 - T[8]*x76 - x55*x77 - x60*x77
-        R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x74 - T[10]*x76 - x56*x77 - x61*x77
+        R_0_mp = cq1_m*cq2_mp*cq3_mp*T[0] + cq2_mp*cq3_mp*T[4]*sq1_m - T[8]*x70 - T[8]*x72 - x51*x73 - x56*x73
+        R_2_mp = cq1_m*cq2_mp*cq3_mp*T[2] + cq2_mp*cq3_mp*T[6]*sq1_m - T[10]*x70 - T[10]*x72 - x52*x73 - x57*x73
         R_3_m = cq1_m*T[4] - T[0]*sq1_m
         R_5_m = cq1_m*T[6] - T[2]*sq1_m
-        x79 = R_5_m*R_5_m
-        R_6_mp = T[8]*x75 - T[8]*x77 + x55*x74 + x55*x76 + x60*x74 + x60*x76
-        R_8_mp = T[10]*x75 - T[10]*x77 + x56*x74 + x56*x76 + x61*x74 + x61*x76
-        x80 = R_8_mp*R_8_mp
-        rq4_mp = (R_2_mp*R_2_mp + x79)**0.5
+        x74 = R_5_m*R_5_m
+        R_6_mp = T[8]*x71 - T[8]*x73 + x51*x70 + x51*x72 + x56*x70 + x56*x72
+        R_8_mp = T[10]*x71 - T[10]*x73 + x52*x70 + x52*x72 + x57*x70 + x57*x72
+        x75 = R_8_mp*R_8_mp
+        rq4_mp = (R_2_mp*R_2_mp + x74)**0.5
         cq4_0_mp = numpy.where(rq4_mp != 0.0, (R_2_mp)/(rq4_mp), 1.0)
         sq4_0_mp = numpy.where(rq4_mp != 0.0, (R_5_m)/(rq4_mp), 0.0)
         cq4_mpp = cq4_0_mp
         sq4_mpp = sq4_0_mp
-        x81 = R_2_mp*cq4_mpp + R_5_m*sq4_mpp
+        x76 = R_2_mp*cq4_mpp + R_5_m*sq4_mpp
         q4_mpp = numpy.arctan2(sq4_mpp, cq4_mpp)
-        x82 = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
-        rq5_mpp = (x80 + x81*x81)**0.5
+        rq5_mpp = (x75 + x76*x76)**0.5
         cq5_0_mpp = numpy.where(rq5_mpp != 0.0, (R_8_mp)/(rq5_mpp), 1.0)
-        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x81)/(rq5_mpp), 0.0)
+        sq5_0_mpp = numpy.where(rq5_mpp != 0.0, (x76)/(rq5_mpp), 0.0)
         cq5_mpp = cq5_0_mpp
         sq5_mpp = sq5_0_mpp
         q5_mpp = numpy.arctan2(sq5_mpp, cq5_mpp)
-        x83 = numpy.where(q5_mpp > 3.141592653589793, q5_mpp - 6.283185307179586, numpy.where(q5_mpp <= -3.141592653589793, q5_mpp + 6.283185307179586, q5_mpp))
         q6_mpp = numpy.arctan2(-R_0_mp*sq4_mpp + R_3_m*cq4_mpp, R_0_mp*cq4_mpp*cq5_mpp + R_3_m*cq5_mpp*sq4_mpp - R_6_mp*sq5_mpp)
-        x84 = numpy.where(q6_mpp > 3.141592653589793, q6_mpp - 6.283185307179586, numpy.where(q6_mpp <= -3.141592653589793, q6_mpp + 6.283185307179586, q6_mpp))
         cq3_pm = x32 - x33
-        x85 = 0.0203*cq3_pm
+        x77 = 0.0203*cq3_pm
         sq3_pm = x34 + x35
-        x86 = cq3_pm*x11 - sq3_pm*x12 + sq3_pm*x22 + sq3_pm*x26 + x11 + x21*x85 + x25*x85
-        x87 = 0.0203*sq3_pm
-        x88 = -cq3_pm*x12 + cq3_pm*x22 + cq3_pm*x26 - sq3_pm*x11 - x21*x87 - x25*x87 + x27
+        x78 = cq3_pm*x11 - sq3_pm*x12 + sq3_pm*x22 + sq3_pm*x26 + x11 + x21*x77 + x25*x77
+        x79 = 0.0203*sq3_pm
+        x80 = -cq3_pm*x12 + cq3_pm*x22 + cq3_pm*x26 - sq3_pm*x11 - x21*x79 - x25*x79 + x27
         q3_pm = 3.0946147372417103 - x36
-        x89 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
-        rq2_pm = (x86*x86 + x88*x88)**0.5
-        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x86)/(rq2_pm), 1.0)
-        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x88)/(rq2_pm), 0.0)
+        x81 = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        rq2_pm = (x78*x78 + x80*x80)**0.5
+        cq2_0_pm = numpy.where(rq2_pm != 0.0, (x78)/(rq2_pm), 1.0)
+        sq2_0_pm = numpy.where(rq2_pm != 0.0, (x80)/(rq2_pm), 0.0)
         cq2_pm = cq2_0_pm
-        x90 = cq2_pm*sq3_pm
-        x91 = cq2_pm*cq3_pm
+        x82 = cq2_pm*sq3_pm
+        x83 = cq2_pm*cq3_pm
         sq2_pm = sq2_0_pm
-        x92 = cq3_pm*sq2_pm
-        x93 = sq2_pm*sq3_pm
+        x84 = cq3_pm*sq2_pm
+        x85 = sq2_pm*sq3_pm
         q2_pm = numpy.arctan2(sq2_pm, cq2_pm)
-        x94 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
-        R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x90 - T[8]*x92 - x23*x93 - x28*x93
-        R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x90 - T[10]*x92 - x24*x93 - x29*x93
-        R_6_pm = T[8]*x91 - T[8]*x93 + x23*x90 + x23*x92 + x28*x90 + x28*x92
-        R_8_pm = T[10]*x91 - T[10]*x93 + x24*x90 + x24*x92 + x29*x90 + x29*x92
-        x95 = R_8_pm*R_8_pm
-        rq4_pm = (R_2_pm*R_2_pm + x47)**0.5
+        R_0_pm = cq1_p*cq2_pm*cq3_pm*T[0] + cq2_pm*cq3_pm*T[4]*sq1_p - T[8]*x82 - T[8]*x84 - x23*x85 - x28*x85
+        R_2_pm = cq1_p*cq2_pm*cq3_pm*T[2] + cq2_pm*cq3_pm*T[6]*sq1_p - T[10]*x82 - T[10]*x84 - x24*x85 - x29*x85
+        R_6_pm = T[8]*x83 - T[8]*x85 + x23*x82 + x23*x84 + x28*x82 + x28*x84
+        R_8_pm = T[10]*x83 - T[10]*x85 + x24*x82 + x24*x84 + x29*x82 + x29*x84
+        x86 = R_8_pm*R_8_pm
+        rq4_pm = (R_2_pm*R_2_pm + x46)**0.5
         cq4_0_pm = numpy.where(rq4_pm != 0.0, (R_2_pm)/(rq4_pm), 1.0)
         sq4_0_pm = numpy.where(rq4_pm != 0.0, (R_5_p)/(rq4_pm), 0.0)
         cq4_pmp = cq4_0_pm
         sq4_pmp = sq4_0_pm
-        x96 = R_2_pm*cq4_pmp + R_5_p*sq4_pmp
+        x87 = R_2_pm*cq4_pmp + R_5_p*sq4_pmp
         q4_pmp = numpy.arctan2(sq4_pmp, cq4_pmp)
-        x97 = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
-        rq5_pmp = (x95 + x96*x96)**0.5
+        rq5_pmp = (x86 + x87*x87)**0.5
         cq5_0_pmp = numpy.where(rq5_pmp != 0.0, (R_8_pm)/(rq5_pmp), 1.0)
-        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x96)/(rq5_pmp), 0.0)
+        sq5_0_pmp = numpy.where(rq5_pmp != 0.0, (x87)/(rq5_pmp), 0.0)
         cq5_pmp = cq5_0_pmp
         sq5_pmp = sq5_0_pmp
         q5_pmp = numpy.arctan2(sq5_pmp, cq5_pmp)
-        x98 = numpy.where(q5_pmp > 3.141592653589793, q5_pmp - 6.283185307179586, numpy.where(q5_pmp <= -3.141592653589793, q5_pmp + 6.283185307179586, q5_pmp))
         q6_pmp = numpy.arctan2(-R_0_pm*sq4_pmp + R_3_p*cq4_pmp, R_0_pm*cq4_pmp*cq5_pmp + R_3_p*cq5_pmp*sq4_pmp - R_6_pm*sq5_pmp)
-        x99 = numpy.where(q6_pmp > 3.141592653589793, q6_pmp - 6.283185307179586, numpy.where(q6_pmp <= -3.141592653589793, q6_pmp + 6.283185307179586, q6_pmp))
-        cq3_mm = x64 - x65
-        x100 = 0.0203*cq3_mm
-        sq3_mm = x66 + x67
-        x101 = cq3_mm*x11 - sq3_mm*x12 + sq3_mm*x54 + sq3_mm*x58 + x100*x53 + x100*x57 + x11
-        x102 = 0.0203*sq3_mm
-        x103 = -cq3_mm*x12 + cq3_mm*x54 + cq3_mm*x58 - sq3_mm*x11 - x102*x53 - x102*x57 + x59
-        q3_mm = 3.0946147372417103 - x68
-        x104 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
-        rq2_mm = (x101*x101 + x103*x103)**0.5
-        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x101)/(rq2_mm), 1.0)
-        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x103)/(rq2_mm), 0.0)
+        cq3_mm = x60 - x61
+        x88 = 0.0203*cq3_mm
+        sq3_mm = x62 + x63
+        x89 = cq3_mm*x11 - sq3_mm*x12 + sq3_mm*x50 + sq3_mm*x54 + x11 + x49*x88 + x53*x88
+        x90 = 0.0203*sq3_mm
+        x91 = -cq3_mm*x12 + cq3_mm*x50 + cq3_mm*x54 - sq3_mm*x11 - x49*x90 - x53*x90 + x55
+        q3_mm = 3.0946147372417103 - x64
+        x92 = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        rq2_mm = (x89*x89 + x91*x91)**0.5
+        cq2_0_mm = numpy.where(rq2_mm != 0.0, (x89)/(rq2_mm), 1.0)
+        sq2_0_mm = numpy.where(rq2_mm != 0.0, (x91)/(rq2_mm), 0.0)
         cq2_mm = cq2_0_mm
-        x105 = cq2_mm*sq3_mm
-        x106 = cq2_mm*cq3_mm
+        x93 = cq2_mm*sq3_mm
+        x94 = cq2_mm*cq3_mm
         sq2_mm = sq2_0_mm
-        x107 = cq3_mm*sq2_mm
-        x108 = sq2_mm*sq3_mm
+        x95 = cq3_mm*sq2_mm
+        x96 = sq2_mm*sq3_mm
         q2_mm = numpy.arctan2(sq2_mm, cq2_mm)
-        x109 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
-        R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x105 - T[8]*x107 - x108*x55 - x108*x60
-        R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x105 - T[10]*x107 - x108*x56 - x108*x61
-        R_6_mm = T[8]*x106 - T[8]*x108 + x105*x55 + x105*x60 + x107*x55 + x107*x60
-        R_8_mm = T[10]*x106 - T[10]*x108 + x105*x56 + x105*x61 + x107*x56 + x107*x61
-        x110 = R_8_mm*R_8_mm
-        rq4_mm = (R_2_mm*R_2_mm + x79)**0.5
+        R_0_mm = cq1_m*cq2_mm*cq3_mm*T[0] + cq2_mm*cq3_mm*T[4]*sq1_m - T[8]*x93 - T[8]*x95 - x51*x96 - x56*x96
+        R_2_mm = cq1_m*cq2_mm*cq3_mm*T[2] + cq2_mm*cq3_mm*T[6]*sq1_m - T[10]*x93 - T[10]*x95 - x52*x96 - x57*x96
+        R_6_mm = T[8]*x94 - T[8]*x96 + x51*x93 + x51*x95 + x56*x93 + x56*x95
+        R_8_mm = T[10]*x94 - T[10]*x96 + x52*x93 + x52*x95 + x57*x93 + x57*x95
+        x97 = R_8_mm*R_8_mm
+        rq4_mm = (R_2_mm*R_2_mm + x74)**0.5
         cq4_0_mm = numpy.where(rq4_mm != 0.0, (R_2_mm)/(rq4_mm), 1.0)
         sq4_0_mm = numpy.where(rq4_mm != 0.0, (R_5_m)/(rq4_mm), 0.0)
         cq4_mmp = cq4_0_mm
         sq4_mmp = sq4_0_mm
-        x111 = R_2_mm*cq4_mmp + R_5_m*sq4_mmp
+        x98 = R_2_mm*cq4_mmp + R_5_m*sq4_mmp
         q4_mmp = numpy.arctan2(sq4_mmp, cq4_mmp)
-        x112 = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
-        rq5_mmp = (x110 + x111*x111)**0.5
+        rq5_mmp = (x97 + x98*x98)**0.5
         cq5_0_mmp = numpy.where(rq5_mmp != 0.0, (R_8_mm)/(rq5_mmp), 1.0)
-        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x111)/(rq5_mmp), 0.0)
+        sq5_0_mmp = numpy.where(rq5_mmp != 0.0, (x98)/(rq5_mmp), 0.0)
         cq5_mmp = cq5_0_mmp
         sq5_mmp = sq5_0_mmp
         q5_mmp = numpy.arctan2(sq5_mmp, cq5_mmp)
-        x113 = numpy.where(q5_mmp > 3.141592653589793, q5_mmp - 6.283185307179586, numpy.where(q5_mmp <= -3.141592653589793, q5_mmp + 6.283185307179586, q5_mmp))
         q6_mmp = numpy.arctan2(-R_0_mm*sq4_mmp + R_3_m*cq4_mmp, R_0_mm*cq4_mmp*cq5_mmp + R_3_m*cq5_mmp*sq4_mmp - R_6_mm*sq5_mmp)
-        x114 = numpy.where(q6_mmp > 3.141592653589793, q6_mmp - 6.283185307179586, numpy.where(q6_mmp <= -3.141592653589793, q6_mmp + 6.283185307179586, q6_mmp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x62
-        out[:, 0, 1] = x78
-        out[:, 0, 2] = x73
-        out[:, 0, 3] = numpy.where(x82 + 3.141592653589793 > 3.141592653589793, x82 + 3.141592653589793 - 6.283185307179586, numpy.where(x82 + 3.141592653589793 <= -3.141592653589793, x82 + 3.141592653589793 + 6.283185307179586, x82 + 3.141592653589793))
-        out[:, 0, 4] = numpy.where(-x83 > 3.141592653589793, -x83 - 6.283185307179586, numpy.where(-x83 <= -3.141592653589793, -x83 + 6.283185307179586, -x83))
-        out[:, 0, 5] = numpy.where(x84 + 3.141592653589793 > 3.141592653589793, x84 + 3.141592653589793 - 6.283185307179586, numpy.where(x84 + 3.141592653589793 <= -3.141592653589793, x84 + 3.141592653589793 + 6.283185307179586, x84 + 3.141592653589793))
+        out[:, 0, 0] = x58
+        out[:, 0, 1] = q2_mp
+        out[:, 0, 2] = x69
+        out[:, 0, 3] = numpy.where(q4_mpp + 3.141592653589793 > 3.141592653589793, q4_mpp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_mpp + 3.141592653589793 <= -3.141592653589793, q4_mpp + 3.141592653589793 + 6.283185307179586, q4_mpp + 3.141592653589793))
+        out[:, 0, 4] = numpy.where(-q5_mpp > 3.141592653589793, -q5_mpp - 6.283185307179586, numpy.where(-q5_mpp <= -3.141592653589793, -q5_mpp + 6.283185307179586, -q5_mpp))
+        out[:, 0, 5] = numpy.where(q6_mpp + 3.141592653589793 > 3.141592653589793, q6_mpp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_mpp + 3.141592653589793 <= -3.141592653589793, q6_mpp + 3.141592653589793 + 6.283185307179586, q6_mpp + 3.141592653589793))
         out[:, 1, 0] = x30
-        out[:, 1, 1] = x94
-        out[:, 1, 2] = x89
-        out[:, 1, 3] = numpy.where(x97 + 3.141592653589793 > 3.141592653589793, x97 + 3.141592653589793 - 6.283185307179586, numpy.where(x97 + 3.141592653589793 <= -3.141592653589793, x97 + 3.141592653589793 + 6.283185307179586, x97 + 3.141592653589793))
-        out[:, 1, 4] = numpy.where(-x98 > 3.141592653589793, -x98 - 6.283185307179586, numpy.where(-x98 <= -3.141592653589793, -x98 + 6.283185307179586, -x98))
-        out[:, 1, 5] = numpy.where(x99 + 3.141592653589793 > 3.141592653589793, x99 + 3.141592653589793 - 6.283185307179586, numpy.where(x99 + 3.141592653589793 <= -3.141592653589793, x99 + 3.141592653589793 + 6.283185307179586, x99 + 3.141592653589793))
-        out[:, 2, 0] = x62
-        out[:, 2, 1] = x109
-        out[:, 2, 2] = x104
-        out[:, 2, 3] = numpy.where(x112 + 3.141592653589793 > 3.141592653589793, x112 + 3.141592653589793 - 6.283185307179586, numpy.where(x112 + 3.141592653589793 <= -3.141592653589793, x112 + 3.141592653589793 + 6.283185307179586, x112 + 3.141592653589793))
-        out[:, 2, 4] = numpy.where(-x113 > 3.141592653589793, -x113 - 6.283185307179586, numpy.where(-x113 <= -3.141592653589793, -x113 + 6.283185307179586, -x113))
-        out[:, 2, 5] = numpy.where(x114 + 3.141592653589793 > 3.141592653589793, x114 + 3.141592653589793 - 6.283185307179586, numpy.where(x114 + 3.141592653589793 <= -3.141592653589793, x114 + 3.141592653589793 + 6.283185307179586, x114 + 3.141592653589793))
+        out[:, 1, 1] = q2_pm
+        out[:, 1, 2] = x81
+        out[:, 1, 3] = numpy.where(q4_pmp + 3.141592653589793 > 3.141592653589793, q4_pmp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_pmp + 3.141592653589793 <= -3.141592653589793, q4_pmp + 3.141592653589793 + 6.283185307179586, q4_pmp + 3.141592653589793))
+        out[:, 1, 4] = numpy.where(-q5_pmp > 3.141592653589793, -q5_pmp - 6.283185307179586, numpy.where(-q5_pmp <= -3.141592653589793, -q5_pmp + 6.283185307179586, -q5_pmp))
+        out[:, 1, 5] = numpy.where(q6_pmp + 3.141592653589793 > 3.141592653589793, q6_pmp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_pmp + 3.141592653589793 <= -3.141592653589793, q6_pmp + 3.141592653589793 + 6.283185307179586, q6_pmp + 3.141592653589793))
+        out[:, 2, 0] = x58
+        out[:, 2, 1] = q2_mm
+        out[:, 2, 2] = x92
+        out[:, 2, 3] = numpy.where(q4_mmp + 3.141592653589793 > 3.141592653589793, q4_mmp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_mmp + 3.141592653589793 <= -3.141592653589793, q4_mmp + 3.141592653589793 + 6.283185307179586, q4_mmp + 3.141592653589793))
+        out[:, 2, 4] = numpy.where(-q5_mmp > 3.141592653589793, -q5_mmp - 6.283185307179586, numpy.where(-q5_mmp <= -3.141592653589793, -q5_mmp + 6.283185307179586, -q5_mmp))
+        out[:, 2, 5] = numpy.where(q6_mmp + 3.141592653589793 > 3.141592653589793, q6_mmp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_mmp + 3.141592653589793 <= -3.141592653589793, q6_mmp + 3.141592653589793 + 6.283185307179586, q6_mmp + 3.141592653589793))
         out[:, 3, 0] = x30
-        out[:, 3, 1] = x46
+        out[:, 3, 1] = q2_pp
         out[:, 3, 2] = x41
-        out[:, 3, 3] = numpy.where(x50 + 3.141592653589793 > 3.141592653589793, x50 + 3.141592653589793 - 6.283185307179586, numpy.where(x50 + 3.141592653589793 <= -3.141592653589793, x50 + 3.141592653589793 + 6.283185307179586, x50 + 3.141592653589793))
-        out[:, 3, 4] = numpy.where(-x51 > 3.141592653589793, -x51 - 6.283185307179586, numpy.where(-x51 <= -3.141592653589793, -x51 + 6.283185307179586, -x51))
-        out[:, 3, 5] = numpy.where(x52 + 3.141592653589793 > 3.141592653589793, x52 + 3.141592653589793 - 6.283185307179586, numpy.where(x52 + 3.141592653589793 <= -3.141592653589793, x52 + 3.141592653589793 + 6.283185307179586, x52 + 3.141592653589793))
-        out[:, 4, 0] = x62
-        out[:, 4, 1] = x78
-        out[:, 4, 2] = x73
-        out[:, 4, 3] = x82
-        out[:, 4, 4] = x83
-        out[:, 4, 5] = x84
+        out[:, 3, 3] = numpy.where(q4_ppp + 3.141592653589793 > 3.141592653589793, q4_ppp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_ppp + 3.141592653589793 <= -3.141592653589793, q4_ppp + 3.141592653589793 + 6.283185307179586, q4_ppp + 3.141592653589793))
+        out[:, 3, 4] = numpy.where(-q5_ppp > 3.141592653589793, -q5_ppp - 6.283185307179586, numpy.where(-q5_ppp <= -3.141592653589793, -q5_ppp + 6.283185307179586, -q5_ppp))
+        out[:, 3, 5] = numpy.where(q6_ppp + 3.141592653589793 > 3.141592653589793, q6_ppp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_ppp + 3.141592653589793 <= -3.141592653589793, q6_ppp + 3.141592653589793 + 6.283185307179586, q6_ppp + 3.141592653589793))
+        out[:, 4, 0] = x58
+        out[:, 4, 1] = q2_mp
+        out[:, 4, 2] = x69
+        out[:, 4, 3] = q4_mpp
+        out[:, 4, 4] = q5_mpp
+        out[:, 4, 5] = q6_mpp
         out[:, 5, 0] = x30
-        out[:, 5, 1] = x94
-        out[:, 5, 2] = x89
-        out[:, 5, 3] = x97
-        out[:, 5, 4] = x98
-        out[:, 5, 5] = x99
-        out[:, 6, 0] = x62
-        out[:, 6, 1] = x109
-        out[:, 6, 2] = x104
-        out[:, 6, 3] = x112
-        out[:, 6, 4] = x113
-        out[:, 6, 5] = x114
+        out[:, 5, 1] = q2_pm
+        out[:, 5, 2] = x81
+        out[:, 5, 3] = q4_pmp
+        out[:, 5, 4] = q5_pmp
+        out[:, 5, 5] = q6_pmp
+        out[:, 6, 0] = x58
+        out[:, 6, 1] = q2_mm
+        out[:, 6, 2] = x92
+        out[:, 6, 3] = q4_mmp
+        out[:, 6, 4] = q5_mmp
+        out[:, 6, 5] = q6_mmp
         out[:, 7, 0] = x30
-        out[:, 7, 1] = x46
+        out[:, 7, 1] = q2_pp
         out[:, 7, 2] = x41
-        out[:, 7, 3] = x50
-        out[:, 7, 4] = x51
-        out[:, 7, 5] = x52
+        out[:, 7, 3] = q4_ppp
+        out[:, 7, 4] = q5_ppp
+        out[:, 7, 5] = q6_ppp
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -769,5 +748,5 @@ def ikine_config(T, config):
     sq5 = sq5_0
     q5 = math.atan2(sq5, cq5)
     q6 = math.atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5)
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2, ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), q4, q5, q6]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

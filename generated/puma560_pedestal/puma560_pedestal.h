@@ -4,8 +4,8 @@
  *   (sha256 d97bc22f63eac43b354c02932f2dcc0a70e64f55033231073b4d2619996d7e39); spatial, standard DH, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   puma560_pedestal_fkine: 89 operations (6 cos, 6 sin)
- *   puma560_pedestal_ikine: 663 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 34 wrap_angle)
- *   puma560_pedestal_ikine_config: 213 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 6 wrap_angle)
+ *   puma560_pedestal_ikine: 647 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 18 wrap_angle)
+ *   puma560_pedestal_ikine_config: 209 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 2 wrap_angle)
  * Checked by `kingen puma560_pedestal.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).

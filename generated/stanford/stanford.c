@@ -4,8 +4,8 @@
  *   (sha256 a4e1faaa72ce2724ad7d02164587aabd40be594f1c5983c6f86038b512a4d714); spatial, standard DH, 6 joints RRPRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   stanford_fkine: 72 operations (5 cos, 5 sin)
- *   stanford_ikine: 233 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 14 div_or, 2 sqrt_clamped, 16 wrap_angle)
- *   stanford_ikine_config: 132 operations (2 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 5 wrap_angle)
+ *   stanford_ikine: 225 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 14 div_or, 2 sqrt_clamped, 8 wrap_angle)
+ *   stanford_ikine_config: 128 operations (2 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 1 wrap_angle)
  * Checked by `kingen stanford.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -71,7 +71,15 @@ int stanford_target_valid(const double T[16])
     const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
     const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
     const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
-    return isfinite(sum) &&
+    const double det = T[0]*(T[5]*T[10] - T[6]*T[9]) - T[1]*(T[4]*T[10] - T[6]*T[8]) + T[2]*(T[4]*T[9] - T[5]*T[8]);
+    /* a rigid transform: last row (0 … 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
+    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+           T[12] == 0.0 &&
+           T[13] == 0.0 &&
+           T[14] == 0.0 &&
+           T[15] == 1.0 &&
            fabs(d00) <= 1e-9 &&
            fabs(d01) <= 1e-9 &&
            fabs(d02) <= 1e-9 &&
@@ -140,100 +148,92 @@ int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF])
         const double x25 = cq1_p*sq2_p;
         const double x26 = sq1_p*sq2_p;
         const double q2_p = atan2(sq2_p, cq2_p);
-        const double x27 = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         const double R_0_p = -cq1_p*T[4] + T[0]*sq1_p;
         const double R_2_p = -cq1_p*T[6] + T[2]*sq1_p;
         const double R_3_p = T[0]*x23 + T[4]*x24 - T[8]*sq2_p;
         const double R_5_p = T[2]*x23 + T[6]*x24 - T[10]*sq2_p;
         const double R_6_p = cq2_p*T[8] + T[0]*x25 + T[4]*x26;
         const double R_8_p = cq2_p*T[10] + T[2]*x25 + T[6]*x26;
-        const double x28 = R_8_p*R_8_p;
+        const double x27 = R_8_p*R_8_p;
         const double rq4_p = sqrt(R_2_p*R_2_p + R_5_p*R_5_p);
         const double cq4_0_p = ((rq4_p != 0.0) ? ((R_2_p)/(rq4_p)) : (1.0));
         const double sq4_0_p = ((rq4_p != 0.0) ? ((R_5_p)/(rq4_p)) : (0.0));
         const double cq4_pp = cq4_0_p;
         const double sq4_pp = sq4_0_p;
-        const double x29 = R_2_p*cq4_pp + R_5_p*sq4_pp;
+        const double x28 = R_2_p*cq4_pp + R_5_p*sq4_pp;
         const double q4_pp = atan2(sq4_pp, cq4_pp);
-        const double x30 = ((q4_pp > 3.141592653589793) ? (q4_pp - 6.283185307179586) : (((q4_pp <= -3.141592653589793) ? (q4_pp + 6.283185307179586) : (q4_pp))));
-        const double rq5_pp = sqrt(x28 + x29*x29);
+        const double rq5_pp = sqrt(x27 + x28*x28);
         const double cq5_0_pp = ((rq5_pp != 0.0) ? ((R_8_p)/(rq5_pp)) : (1.0));
-        const double sq5_0_pp = ((rq5_pp != 0.0) ? ((x29)/(rq5_pp)) : (0.0));
+        const double sq5_0_pp = ((rq5_pp != 0.0) ? ((x28)/(rq5_pp)) : (0.0));
         const double cq5_pp = cq5_0_pp;
         const double sq5_pp = sq5_0_pp;
         const double q5_pp = atan2(sq5_pp, cq5_pp);
-        const double x31 = ((q5_pp > 3.141592653589793) ? (q5_pp - 6.283185307179586) : (((q5_pp <= -3.141592653589793) ? (q5_pp + 6.283185307179586) : (q5_pp))));
         const double q6_pp = atan2(-R_0_p*sq4_pp + R_3_p*cq4_pp, R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp);
-        const double x32 = ((q6_pp > 3.141592653589793) ? (q6_pp - 6.283185307179586) : (((q6_pp <= -3.141592653589793) ? (q6_pp + 6.283185307179586) : (q6_pp))));
         const double cq1_m = x11 + x13;
-        const double x33 = cq1_m*T[3];
+        const double x29 = cq1_m*T[3];
         const double sq1_m = x14 - x15;
-        const double x34 = T[7]*sq1_m;
-        const double x35 = cq1_m*cq1_m*x8 + sq1_m*sq1_m*x9 + x10 + 8.0*x33*x34;
+        const double x30 = T[7]*sq1_m;
+        const double x31 = cq1_m*cq1_m*x8 + sq1_m*sq1_m*x9 + x10 + 8.0*x29*x30;
         const double q1_m = -x16 + x7;
-        const double x36 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
-        const double q3_m = 0.5*((x35 >= -(1e-10*fabs(x35) + 1e-10)) ? (sqrt(fmax(x35, 0.0))) : ((double)NAN));
-        const double x37 = T[11]*q3_m - 0.412*q3_m;
-        const double x38 = q3_m*x33 + q3_m*x34;
-        const double rq2_m = sqrt(x37*x37 + x38*x38);
-        const double cq2_0_m = ((rq2_m != 0.0) ? ((x37)/(rq2_m)) : (1.0));
-        const double sq2_0_m = ((rq2_m != 0.0) ? ((x38)/(rq2_m)) : (0.0));
+        const double x32 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double q3_m = 0.5*((x31 >= -(1e-10*fabs(x31) + 1e-10)) ? (sqrt(fmax(x31, 0.0))) : ((double)NAN));
+        const double x33 = T[11]*q3_m - 0.412*q3_m;
+        const double x34 = q3_m*x29 + q3_m*x30;
+        const double rq2_m = sqrt(x33*x33 + x34*x34);
+        const double cq2_0_m = ((rq2_m != 0.0) ? ((x33)/(rq2_m)) : (1.0));
+        const double sq2_0_m = ((rq2_m != 0.0) ? ((x34)/(rq2_m)) : (0.0));
         const double cq2_m = cq2_0_m;
-        const double x39 = cq1_m*cq2_m;
-        const double x40 = cq2_m*sq1_m;
+        const double x35 = cq1_m*cq2_m;
+        const double x36 = cq2_m*sq1_m;
         const double sq2_m = sq2_0_m;
-        const double x41 = cq1_m*sq2_m;
-        const double x42 = sq1_m*sq2_m;
+        const double x37 = cq1_m*sq2_m;
+        const double x38 = sq1_m*sq2_m;
         const double q2_m = atan2(sq2_m, cq2_m);
-        const double x43 = ((q2_m > 3.141592653589793) ? (q2_m - 6.283185307179586) : (((q2_m <= -3.141592653589793) ? (q2_m + 6.283185307179586) : (q2_m))));
         const double R_0_m = -cq1_m*T[4] + T[0]*sq1_m;
         const double R_2_m = -cq1_m*T[6] + T[2]*sq1_m;
-        const double R_3_m = T[0]*x39 + T[4]*x40 - T[8]*sq2_m;
-        const double R_5_m = T[2]*x39 + T[6]*x40 - T[10]*sq2_m;
-        const double R_6_m = cq2_m*T[8] + T[0]*x41 + T[4]*x42;
-        const double R_8_m = cq2_m*T[10] + T[2]*x41 + T[6]*x42;
-        const double x44 = R_8_m*R_8_m;
+        const double R_3_m = T[0]*x35 + T[4]*x36 - T[8]*sq2_m;
+        const double R_5_m = T[2]*x35 + T[6]*x36 - T[10]*sq2_m;
+        const double R_6_m = cq2_m*T[8] + T[0]*x37 + T[4]*x38;
+        const double R_8_m = cq2_m*T[10] + T[2]*x37 + T[6]*x38;
+        const double x39 = R_8_m*R_8_m;
         const double rq4_m = sqrt(R_2_m*R_2_m + R_5_m*R_5_m);
         const double cq4_0_m = ((rq4_m != 0.0) ? ((R_2_m)/(rq4_m)) : (1.0));
         const double sq4_0_m = ((rq4_m != 0.0) ? ((R_5_m)/(rq4_m)) : (0.0));
         const double cq4_mp = cq4_0_m;
         const double sq4_mp = sq4_0_m;
-        const double x45 = R_2_m*cq4_mp + R_5_m*sq4_mp;
+        const double x40 = R_2_m*cq4_mp + R_5_m*sq4_mp;
         const double q4_mp = atan2(sq4_mp, cq4_mp);
-        const double x46 = ((q4_mp > 3.141592653589793) ? (q4_mp - 6.283185307179586) : (((q4_mp <= -3.141592653589793) ? (q4_mp + 6.283185307179586) : (q4_mp))));
-        const double rq5_mp = sqrt(x44 + x45*x45);
+        const double rq5_mp = sqrt(x39 + x40*x40);
         const double cq5_0_mp = ((rq5_mp != 0.0) ? ((R_8_m)/(rq5_mp)) : (1.0));
-        const double sq5_0_mp = ((rq5_mp != 0.0) ? ((x45)/(rq5_mp)) : (0.0));
+        const double sq5_0_mp = ((rq5_mp != 0.0) ? ((x40)/(rq5_mp)) : (0.0));
         const double cq5_mp = cq5_0_mp;
         const double sq5_mp = sq5_0_mp;
         const double q5_mp = atan2(sq5_mp, cq5_mp);
-        const double x47 = ((q5_mp > 3.141592653589793) ? (q5_mp - 6.283185307179586) : (((q5_mp <= -3.141592653589793) ? (q5_mp + 6.283185307179586) : (q5_mp))));
         const double q6_mp = atan2(-R_0_m*sq4_mp + R_3_m*cq4_mp, R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp);
-        const double x48 = ((q6_mp > 3.141592653589793) ? (q6_mp - 6.283185307179586) : (((q6_mp <= -3.141592653589793) ? (q6_mp + 6.283185307179586) : (q6_mp))));
-        q[0][0] = x36;
-        q[0][1] = x43;
+        q[0][0] = x32;
+        q[0][1] = q2_m;
         q[0][2] = q3_m;
-        q[0][3] = ((x46 + 3.141592653589793 > 3.141592653589793) ? (x46 + 3.141592653589793 - 6.283185307179586) : (((x46 + 3.141592653589793 <= -3.141592653589793) ? (x46 + 3.141592653589793 + 6.283185307179586) : (x46 + 3.141592653589793))));
-        q[0][4] = ((-x47 > 3.141592653589793) ? (-x47 - 6.283185307179586) : (((-x47 <= -3.141592653589793) ? (-x47 + 6.283185307179586) : (-x47))));
-        q[0][5] = ((x48 + 3.141592653589793 > 3.141592653589793) ? (x48 + 3.141592653589793 - 6.283185307179586) : (((x48 + 3.141592653589793 <= -3.141592653589793) ? (x48 + 3.141592653589793 + 6.283185307179586) : (x48 + 3.141592653589793))));
+        q[0][3] = ((q4_mp + 3.141592653589793 > 3.141592653589793) ? (q4_mp + 3.141592653589793 - 6.283185307179586) : (((q4_mp + 3.141592653589793 <= -3.141592653589793) ? (q4_mp + 3.141592653589793 + 6.283185307179586) : (q4_mp + 3.141592653589793))));
+        q[0][4] = ((-q5_mp > 3.141592653589793) ? (-q5_mp - 6.283185307179586) : (((-q5_mp <= -3.141592653589793) ? (-q5_mp + 6.283185307179586) : (-q5_mp))));
+        q[0][5] = ((q6_mp + 3.141592653589793 > 3.141592653589793) ? (q6_mp + 3.141592653589793 - 6.283185307179586) : (((q6_mp + 3.141592653589793 <= -3.141592653589793) ? (q6_mp + 3.141592653589793 + 6.283185307179586) : (q6_mp + 3.141592653589793))));
         q[1][0] = x20;
-        q[1][1] = x27;
+        q[1][1] = q2_p;
         q[1][2] = q3_p;
-        q[1][3] = ((x30 + 3.141592653589793 > 3.141592653589793) ? (x30 + 3.141592653589793 - 6.283185307179586) : (((x30 + 3.141592653589793 <= -3.141592653589793) ? (x30 + 3.141592653589793 + 6.283185307179586) : (x30 + 3.141592653589793))));
-        q[1][4] = ((-x31 > 3.141592653589793) ? (-x31 - 6.283185307179586) : (((-x31 <= -3.141592653589793) ? (-x31 + 6.283185307179586) : (-x31))));
-        q[1][5] = ((x32 + 3.141592653589793 > 3.141592653589793) ? (x32 + 3.141592653589793 - 6.283185307179586) : (((x32 + 3.141592653589793 <= -3.141592653589793) ? (x32 + 3.141592653589793 + 6.283185307179586) : (x32 + 3.141592653589793))));
-        q[2][0] = x36;
-        q[2][1] = x43;
+        q[1][3] = ((q4_pp + 3.141592653589793 > 3.141592653589793) ? (q4_pp + 3.141592653589793 - 6.283185307179586) : (((q4_pp + 3.141592653589793 <= -3.141592653589793) ? (q4_pp + 3.141592653589793 + 6.283185307179586) : (q4_pp + 3.141592653589793))));
+        q[1][4] = ((-q5_pp > 3.141592653589793) ? (-q5_pp - 6.283185307179586) : (((-q5_pp <= -3.141592653589793) ? (-q5_pp + 6.283185307179586) : (-q5_pp))));
+        q[1][5] = ((q6_pp + 3.141592653589793 > 3.141592653589793) ? (q6_pp + 3.141592653589793 - 6.283185307179586) : (((q6_pp + 3.141592653589793 <= -3.141592653589793) ? (q6_pp + 3.141592653589793 + 6.283185307179586) : (q6_pp + 3.141592653589793))));
+        q[2][0] = x32;
+        q[2][1] = q2_m;
         q[2][2] = q3_m;
-        q[2][3] = x46;
-        q[2][4] = x47;
-        q[2][5] = x48;
+        q[2][3] = q4_mp;
+        q[2][4] = q5_mp;
+        q[2][5] = q6_mp;
         q[3][0] = x20;
-        q[3][1] = x27;
+        q[3][1] = q2_p;
         q[3][2] = q3_p;
-        q[3][3] = x30;
-        q[3][4] = x31;
-        q[3][5] = x32;
+        q[3][3] = q4_pp;
+        q[3][4] = q5_pp;
+        q[3][5] = q6_pp;
     }
     for (k = 0; k < STANFORD_NSOL; ++k) {
         /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
@@ -311,11 +311,11 @@ int stanford_ikine_config(const double T[16], unsigned config, double q[STANFORD
         const double q5 = atan2(sq5, cq5);
         const double q6 = atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5);
         q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
-        q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
+        q[1] = q2;
         q[2] = q3;
-        q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
-        q[4] = ((q5 > 3.141592653589793) ? (q5 - 6.283185307179586) : (((q5 <= -3.141592653589793) ? (q5 + 6.283185307179586) : (q5))));
-        q[5] = ((q6 > 3.141592653589793) ? (q6 - 6.283185307179586) : (((q6 <= -3.141592653589793) ? (q6 + 6.283185307179586) : (q6))));
+        q[3] = q4;
+        q[4] = q5;
+        q[5] = q6;
     }
     if (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5])) {
         for (j = 0; j < STANFORD_DOF; ++j) {

@@ -4,8 +4,8 @@
  *   (sha256 a4e1faaa72ce2724ad7d02164587aabd40be594f1c5983c6f86038b512a4d714); spatial, standard DH, 6 joints RRPRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   stanford_fkine: 72 operations (5 cos, 5 sin)
- *   stanford_ikine: 233 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 14 div_or, 2 sqrt_clamped, 16 wrap_angle)
- *   stanford_ikine_config: 132 operations (2 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 5 wrap_angle)
+ *   stanford_ikine: 225 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 14 div_or, 2 sqrt_clamped, 8 wrap_angle)
+ *   stanford_ikine_config: 128 operations (2 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 1 wrap_angle)
  * Checked by `kingen stanford.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).

@@ -3,8 +3,8 @@
 #   (sha256 a4e1faaa72ce2724ad7d02164587aabd40be594f1c5983c6f86038b512a4d714); spatial, standard DH, 6 joints RRPRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 72 operations (5 cos, 5 sin)
-#   ikine: 233 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 14 div_or, 2 sqrt_clamped, 16 wrap_angle)
-#   ikine_config: 132 operations (2 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 5 wrap_angle)
+#   ikine: 225 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 14 div_or, 2 sqrt_clamped, 8 wrap_angle)
+#   ikine_config: 128 operations (2 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 1 wrap_angle)
 # Checked by `kingen stanford.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -125,12 +125,19 @@ def target_valid(T):
     T = _target(T, 16)
     if not all(math.isfinite(v) for v in T):
         return False
+    if not math.isfinite(sum(T[r * 4 + 3] ** 2 for r in range(3))):
+        return False
+    if T[12:] != [0.0, 0.0, 0.0, 1.0]:
+        return False
     for r in range(3):
         for c in range(3):
             dot = sum(T[k * 4 + r] * T[k * 4 + c] for k in range(3))
             if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
                 return False
-    return True
+    det = (T[0] * (T[5] * T[10] - T[6] * T[9])
+           - T[1] * (T[4] * T[10] - T[6] * T[8])
+           + T[2] * (T[4] * T[9] - T[5] * T[8]))
+    return det > 0.0
 
 
 def within_limits(q):
@@ -184,81 +191,73 @@ def ikine(T):
     x25 = cq1_p*sq2_p
     x26 = sq1_p*sq2_p
     q2_p = math.atan2(sq2_p, cq2_p)
-    x27 = ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p))))
     R_0_p = -cq1_p*T[4] + T[0]*sq1_p
     R_2_p = -cq1_p*T[6] + T[2]*sq1_p
     R_3_p = T[0]*x23 + T[4]*x24 - T[8]*sq2_p
     R_5_p = T[2]*x23 + T[6]*x24 - T[10]*sq2_p
     R_6_p = cq2_p*T[8] + T[0]*x25 + T[4]*x26
     R_8_p = cq2_p*T[10] + T[2]*x25 + T[6]*x26
-    x28 = R_8_p*R_8_p
+    x27 = R_8_p*R_8_p
     rq4_p = (R_2_p*R_2_p + R_5_p*R_5_p)**0.5
     cq4_0_p = (((R_2_p)/(rq4_p)) if (rq4_p != 0.0) else (1.0))
     sq4_0_p = (((R_5_p)/(rq4_p)) if (rq4_p != 0.0) else (0.0))
     cq4_pp = cq4_0_p
     sq4_pp = sq4_0_p
-    x29 = R_2_p*cq4_pp + R_5_p*sq4_pp
+    x28 = R_2_p*cq4_pp + R_5_p*sq4_pp
     q4_pp = math.atan2(sq4_pp, cq4_pp)
-    x30 = ((q4_pp - 6.283185307179586) if (q4_pp > 3.141592653589793) else (((q4_pp + 6.283185307179586) if (q4_pp <= -3.141592653589793) else (q4_pp))))
-    rq5_pp = (x28 + x29*x29)**0.5
+    rq5_pp = (x27 + x28*x28)**0.5
     cq5_0_pp = (((R_8_p)/(rq5_pp)) if (rq5_pp != 0.0) else (1.0))
-    sq5_0_pp = (((x29)/(rq5_pp)) if (rq5_pp != 0.0) else (0.0))
+    sq5_0_pp = (((x28)/(rq5_pp)) if (rq5_pp != 0.0) else (0.0))
     cq5_pp = cq5_0_pp
     sq5_pp = sq5_0_pp
     q5_pp = math.atan2(sq5_pp, cq5_pp)
-    x31 = ((q5_pp - 6.283185307179586) if (q5_pp > 3.141592653589793) else (((q5_pp + 6.283185307179586) if (q5_pp <= -3.141592653589793) else (q5_pp))))
     q6_pp = math.atan2(-R_0_p*sq4_pp + R_3_p*cq4_pp, R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp)
-    x32 = ((q6_pp - 6.283185307179586) if (q6_pp > 3.141592653589793) else (((q6_pp + 6.283185307179586) if (q6_pp <= -3.141592653589793) else (q6_pp))))
     cq1_m = x11 + x13
-    x33 = cq1_m*T[3]
+    x29 = cq1_m*T[3]
     sq1_m = x14 - x15
-    x34 = T[7]*sq1_m
-    x35 = cq1_m*cq1_m*x8 + sq1_m*sq1_m*x9 + x10 + 8.0*x33*x34
+    x30 = T[7]*sq1_m
+    x31 = cq1_m*cq1_m*x8 + sq1_m*sq1_m*x9 + x10 + 8.0*x29*x30
     q1_m = -x16 + x7
-    x36 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    q3_m = 0.5*((math.sqrt(max(x35, 0.0))) if (x35 >= -(1e-10*abs(x35) + 1e-10)) else (math.nan))
-    x37 = T[11]*q3_m - 0.412*q3_m
-    x38 = q3_m*x33 + q3_m*x34
-    rq2_m = (x37*x37 + x38*x38)**0.5
-    cq2_0_m = (((x37)/(rq2_m)) if (rq2_m != 0.0) else (1.0))
-    sq2_0_m = (((x38)/(rq2_m)) if (rq2_m != 0.0) else (0.0))
+    x32 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    q3_m = 0.5*((math.sqrt(max(x31, 0.0))) if (x31 >= -(1e-10*abs(x31) + 1e-10)) else (math.nan))
+    x33 = T[11]*q3_m - 0.412*q3_m
+    x34 = q3_m*x29 + q3_m*x30
+    rq2_m = (x33*x33 + x34*x34)**0.5
+    cq2_0_m = (((x33)/(rq2_m)) if (rq2_m != 0.0) else (1.0))
+    sq2_0_m = (((x34)/(rq2_m)) if (rq2_m != 0.0) else (0.0))
     cq2_m = cq2_0_m
-    x39 = cq1_m*cq2_m
-    x40 = cq2_m*sq1_m
+    x35 = cq1_m*cq2_m
+    x36 = cq2_m*sq1_m
     sq2_m = sq2_0_m
-    x41 = cq1_m*sq2_m
-    x42 = sq1_m*sq2_m
+    x37 = cq1_m*sq2_m
+    x38 = sq1_m*sq2_m
     q2_m = math.atan2(sq2_m, cq2_m)
-    x43 = ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m))))
     R_0_m = -cq1_m*T[4] + T[0]*sq1_m
     R_2_m = -cq1_m*T[6] + T[2]*sq1_m
-    R_3_m = T[0]*x39 + T[4]*x40 - T[8]*sq2_m
-    R_5_m = T[2]*x39 + T[6]*x40 - T[10]*sq2_m
-    R_6_m = cq2_m*T[8] + T[0]*x41 + T[4]*x42
-    R_8_m = cq2_m*T[10] + T[2]*x41 + T[6]*x42
-    x44 = R_8_m*R_8_m
+    R_3_m = T[0]*x35 + T[4]*x36 - T[8]*sq2_m
+    R_5_m = T[2]*x35 + T[6]*x36 - T[10]*sq2_m
+    R_6_m = cq2_m*T[8] + T[0]*x37 + T[4]*x38
+    R_8_m = cq2_m*T[10] + T[2]*x37 + T[6]*x38
+    x39 = R_8_m*R_8_m
     rq4_m = (R_2_m*R_2_m + R_5_m*R_5_m)**0.5
     cq4_0_m = (((R_2_m)/(rq4_m)) if (rq4_m != 0.0) else (1.0))
     sq4_0_m = (((R_5_m)/(rq4_m)) if (rq4_m != 0.0) else (0.0))
     cq4_mp = cq4_0_m
     sq4_mp = sq4_0_m
-    x45 = R_2_m*cq4_mp + R_5_m*sq4_mp
+    x40 = R_2_m*cq4_mp + R_5_m*sq4_mp
     q4_mp = math.atan2(sq4_mp, cq4_mp)
-    x46 = ((q4_mp - 6.283185307179586) if (q4_mp > 3.141592653589793) else (((q4_mp + 6.283185307179586) if (q4_mp <= -3.141592653589793) else (q4_mp))))
-    rq5_mp = (x44 + x45*x45)**0.5
+    rq5_mp = (x39 + x40*x40)**0.5
     cq5_0_mp = (((R_8_m)/(rq5_mp)) if (rq5_mp != 0.0) else (1.0))
-    sq5_0_mp = (((x45)/(rq5_mp)) if (rq5_mp != 0.0) else (0.0))
+    sq5_0_mp = (((x40)/(rq5_mp)) if (rq5_mp != 0.0) else (0.0))
     cq5_mp = cq5_0_mp
     sq5_mp = sq5_0_mp
     q5_mp = math.atan2(sq5_mp, cq5_mp)
-    x47 = ((q5_mp - 6.283185307179586) if (q5_mp > 3.141592653589793) else (((q5_mp + 6.283185307179586) if (q5_mp <= -3.141592653589793) else (q5_mp))))
     q6_mp = math.atan2(-R_0_m*sq4_mp + R_3_m*cq4_mp, R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp)
-    x48 = ((q6_mp - 6.283185307179586) if (q6_mp > 3.141592653589793) else (((q6_mp + 6.283185307179586) if (q6_mp <= -3.141592653589793) else (q6_mp))))
     q = [
-        [x36, x43, q3_m, ((x46 + 3.141592653589793 - 6.283185307179586) if (x46 + 3.141592653589793 > 3.141592653589793) else (((x46 + 3.141592653589793 + 6.283185307179586) if (x46 + 3.141592653589793 <= -3.141592653589793) else (x46 + 3.141592653589793)))), ((-x47 - 6.283185307179586) if (-x47 > 3.141592653589793) else (((-x47 + 6.283185307179586) if (-x47 <= -3.141592653589793) else (-x47)))), ((x48 + 3.141592653589793 - 6.283185307179586) if (x48 + 3.141592653589793 > 3.141592653589793) else (((x48 + 3.141592653589793 + 6.283185307179586) if (x48 + 3.141592653589793 <= -3.141592653589793) else (x48 + 3.141592653589793))))],
-        [x20, x27, q3_p, ((x30 + 3.141592653589793 - 6.283185307179586) if (x30 + 3.141592653589793 > 3.141592653589793) else (((x30 + 3.141592653589793 + 6.283185307179586) if (x30 + 3.141592653589793 <= -3.141592653589793) else (x30 + 3.141592653589793)))), ((-x31 - 6.283185307179586) if (-x31 > 3.141592653589793) else (((-x31 + 6.283185307179586) if (-x31 <= -3.141592653589793) else (-x31)))), ((x32 + 3.141592653589793 - 6.283185307179586) if (x32 + 3.141592653589793 > 3.141592653589793) else (((x32 + 3.141592653589793 + 6.283185307179586) if (x32 + 3.141592653589793 <= -3.141592653589793) else (x32 + 3.141592653589793))))],
-        [x36, x43, q3_m, x46, x47, x48],
-        [x20, x27, q3_p, x30, x31, x32],
+        [x32, q2_m, q3_m, ((q4_mp + 3.141592653589793 - 6.283185307179586) if (q4_mp + 3.141592653589793 > 3.141592653589793) else (((q4_mp + 3.141592653589793 + 6.283185307179586) if (q4_mp + 3.141592653589793 <= -3.141592653589793) else (q4_mp + 3.141592653589793)))), ((-q5_mp - 6.283185307179586) if (-q5_mp > 3.141592653589793) else (((-q5_mp + 6.283185307179586) if (-q5_mp <= -3.141592653589793) else (-q5_mp)))), ((q6_mp + 3.141592653589793 - 6.283185307179586) if (q6_mp + 3.141592653589793 > 3.141592653589793) else (((q6_mp + 3.141592653589793 + 6.283185307179586) if (q6_mp + 3.141592653589793 <= -3.141592653589793) else (q6_mp + 3.141592653589793))))],
+        [x20, q2_p, q3_p, ((q4_pp + 3.141592653589793 - 6.283185307179586) if (q4_pp + 3.141592653589793 > 3.141592653589793) else (((q4_pp + 3.141592653589793 + 6.283185307179586) if (q4_pp + 3.141592653589793 <= -3.141592653589793) else (q4_pp + 3.141592653589793)))), ((-q5_pp - 6.283185307179586) if (-q5_pp > 3.141592653589793) else (((-q5_pp + 6.283185307179586) if (-q5_pp <= -3.141592653589793) else (-q5_pp)))), ((q6_pp + 3.141592653589793 - 6.283185307179586) if (q6_pp + 3.141592653589793 > 3.141592653589793) else (((q6_pp + 3.141592653589793 + 6.283185307179586) if (q6_pp + 3.141592653589793 <= -3.141592653589793) else (q6_pp + 3.141592653589793))))],
+        [x32, q2_m, q3_m, q4_mp, q5_mp, q6_mp],
+        [x20, q2_p, q3_p, q4_pp, q5_pp, q6_pp],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -270,10 +269,14 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
-    R = targets.reshape(-1, 4, 4)[:, :3, :3]
+    M = targets.reshape(-1, 4, 4)
+    R = M[:, :3, :3]
     with numpy.errstate(all="ignore"):
         ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(3)).max(axis=(1, 2))
-        valid = numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+        valid = (numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
+                 & (numpy.linalg.det(numpy.nan_to_num(R)) > 0)
+                 & numpy.isfinite((M[:, :3, 3] ** 2).sum(axis=1))
+                 & (M[:, 3, :] == numpy.eye(4)[3]).all(axis=1))
     T = targets.T
     with numpy.errstate(all="ignore"):
         x0 = T[3]*T[3]
@@ -314,101 +317,93 @@ def ikine_batch(targets):
         x25 = cq1_p*sq2_p
         x26 = sq1_p*sq2_p
         q2_p = numpy.arctan2(sq2_p, cq2_p)
-        x27 = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
         R_0_p = -cq1_p*T[4] + T[0]*sq1_p
         R_2_p = -cq1_p*T[6] + T[2]*sq1_p
         R_3_p = T[0]*x23 + T[4]*x24 - T[8]*sq2_p
         R_5_p = T[2]*x23 + T[6]*x24 - T[10]*sq2_p
         R_6_p = cq2_p*T[8] + T[0]*x25 + T[4]*x26
         R_8_p = cq2_p*T[10] + T[2]*x25 + T[6]*x26
-        x28 = R_8_p*R_8_p
+        x27 = R_8_p*R_8_p
         rq4_p = (R_2_p*R_2_p + R_5_p*R_5_p)**0.5
         cq4_0_p = numpy.where(rq4_p != 0.0, (R_2_p)/(rq4_p), 1.0)
         sq4_0_p = numpy.where(rq4_p != 0.0, (R_5_p)/(rq4_p), 0.0)
         cq4_pp = cq4_0_p
         sq4_pp = sq4_0_p
-        x29 = R_2_p*cq4_pp + R_5_p*sq4_pp
+        x28 = R_2_p*cq4_pp + R_5_p*sq4_pp
         q4_pp = numpy.arctan2(sq4_pp, cq4_pp)
-        x30 = numpy.where(q4_pp > 3.141592653589793, q4_pp - 6.283185307179586, numpy.where(q4_pp <= -3.141592653589793, q4_pp + 6.283185307179586, q4_pp))
-        rq5_pp = (x28 + x29*x29)**0.5
+        rq5_pp = (x27 + x28*x28)**0.5
         cq5_0_pp = numpy.where(rq5_pp != 0.0, (R_8_p)/(rq5_pp), 1.0)
-        sq5_0_pp = numpy.where(rq5_pp != 0.0, (x29)/(rq5_pp), 0.0)
+        sq5_0_pp = numpy.where(rq5_pp != 0.0, (x28)/(rq5_pp), 0.0)
         cq5_pp = cq5_0_pp
         sq5_pp = sq5_0_pp
         q5_pp = numpy.arctan2(sq5_pp, cq5_pp)
-        x31 = numpy.where(q5_pp > 3.141592653589793, q5_pp - 6.283185307179586, numpy.where(q5_pp <= -3.141592653589793, q5_pp + 6.283185307179586, q5_pp))
         q6_pp = numpy.arctan2(-R_0_p*sq4_pp + R_3_p*cq4_pp, R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp)
-        x32 = numpy.where(q6_pp > 3.141592653589793, q6_pp - 6.283185307179586, numpy.where(q6_pp <= -3.141592653589793, q6_pp + 6.283185307179586, q6_pp))
         cq1_m = x11 + x13
-        x33 = cq1_m*T[3]
+        x29 = cq1_m*T[3]
         sq1_m = x14 - x15
-        x34 = T[7]*sq1_m
-        x35 = cq1_m*cq1_m*x8 + sq1_m*sq1_m*x9 + x10 + 8.0*x33*x34
+        x30 = T[7]*sq1_m
+        x31 = cq1_m*cq1_m*x8 + sq1_m*sq1_m*x9 + x10 + 8.0*x29*x30
         q1_m = -x16 + x7
-        x36 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        q3_m = 0.5*numpy.where(x35 >= -(1e-10*abs(x35) + 1e-10), numpy.sqrt(numpy.maximum(x35, 0.0)), numpy.nan)
-        x37 = T[11]*q3_m - 0.412*q3_m
-        x38 = q3_m*x33 + q3_m*x34
-        rq2_m = (x37*x37 + x38*x38)**0.5
-        cq2_0_m = numpy.where(rq2_m != 0.0, (x37)/(rq2_m), 1.0)
-        sq2_0_m = numpy.where(rq2_m != 0.0, (x38)/(rq2_m), 0.0)
+        x32 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        q3_m = 0.5*numpy.where(x31 >= -(1e-10*abs(x31) + 1e-10), numpy.sqrt(numpy.maximum(x31, 0.0)), numpy.nan)
+        x33 = T[11]*q3_m - 0.412*q3_m
+        x34 = q3_m*x29 + q3_m*x30
+        rq2_m = (x33*x33 + x34*x34)**0.5
+        cq2_0_m = numpy.where(rq2_m != 0.0, (x33)/(rq2_m), 1.0)
+        sq2_0_m = numpy.where(rq2_m != 0.0, (x34)/(rq2_m), 0.0)
         cq2_m = cq2_0_m
-        x39 = cq1_m*cq2_m
-        x40 = cq2_m*sq1_m
+        x35 = cq1_m*cq2_m
+        x36 = cq2_m*sq1_m
         sq2_m = sq2_0_m
-        x41 = cq1_m*sq2_m
-        x42 = sq1_m*sq2_m
+        x37 = cq1_m*sq2_m
+        x38 = sq1_m*sq2_m
         q2_m = numpy.arctan2(sq2_m, cq2_m)
-        x43 = numpy.where(q2_m > 3.141592653589793, q2_m - 6.283185307179586, numpy.where(q2_m <= -3.141592653589793, q2_m + 6.283185307179586, q2_m))
         R_0_m = -cq1_m*T[4] + T[0]*sq1_m
         R_2_m = -cq1_m*T[6] + T[2]*sq1_m
-        R_3_m = T[0]*x39 + T[4]*x40 - T[8]*sq2_m
-        R_5_m = T[2]*x39 + T[6]*x40 - T[10]*sq2_m
-        R_6_m = cq2_m*T[8] + T[0]*x41 + T[4]*x42
-        R_8_m = cq2_m*T[10] + T[2]*x41 + T[6]*x42
-        x44 = R_8_m*R_8_m
+        R_3_m = T[0]*x35 + T[4]*x36 - T[8]*sq2_m
+        R_5_m = T[2]*x35 + T[6]*x36 - T[10]*sq2_m
+        R_6_m = cq2_m*T[8] + T[0]*x37 + T[4]*x38
+        R_8_m = cq2_m*T[10] + T[2]*x37 + T[6]*x38
+        x39 = R_8_m*R_8_m
         rq4_m = (R_2_m*R_2_m + R_5_m*R_5_m)**0.5
         cq4_0_m = numpy.where(rq4_m != 0.0, (R_2_m)/(rq4_m), 1.0)
         sq4_0_m = numpy.where(rq4_m != 0.0, (R_5_m)/(rq4_m), 0.0)
         cq4_mp = cq4_0_m
         sq4_mp = sq4_0_m
-        x45 = R_2_m*cq4_mp + R_5_m*sq4_mp
+        x40 = R_2_m*cq4_mp + R_5_m*sq4_mp
         q4_mp = numpy.arctan2(sq4_mp, cq4_mp)
-        x46 = numpy.where(q4_mp > 3.141592653589793, q4_mp - 6.283185307179586, numpy.where(q4_mp <= -3.141592653589793, q4_mp + 6.283185307179586, q4_mp))
-        rq5_mp = (x44 + x45*x45)**0.5
+        rq5_mp = (x39 + x40*x40)**0.5
         cq5_0_mp = numpy.where(rq5_mp != 0.0, (R_8_m)/(rq5_mp), 1.0)
-        sq5_0_mp = numpy.where(rq5_mp != 0.0, (x45)/(rq5_mp), 0.0)
+        sq5_0_mp = numpy.where(rq5_mp != 0.0, (x40)/(rq5_mp), 0.0)
         cq5_mp = cq5_0_mp
         sq5_mp = sq5_0_mp
         q5_mp = numpy.arctan2(sq5_mp, cq5_mp)
-        x47 = numpy.where(q5_mp > 3.141592653589793, q5_mp - 6.283185307179586, numpy.where(q5_mp <= -3.141592653589793, q5_mp + 6.283185307179586, q5_mp))
         q6_mp = numpy.arctan2(-R_0_m*sq4_mp + R_3_m*cq4_mp, R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp)
-        x48 = numpy.where(q6_mp > 3.141592653589793, q6_mp - 6.283185307179586, numpy.where(q6_mp <= -3.141592653589793, q6_mp + 6.283185307179586, q6_mp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x36
-        out[:, 0, 1] = x43
+        out[:, 0, 0] = x32
+        out[:, 0, 1] = q2_m
         out[:, 0, 2] = q3_m
-        out[:, 0, 3] = numpy.where(x46 + 3.141592653589793 > 3.141592653589793, x46 + 3.141592653589793 - 6.283185307179586, numpy.where(x46 + 3.141592653589793 <= -3.141592653589793, x46 + 3.141592653589793 + 6.283185307179586, x46 + 3.141592653589793))
-        out[:, 0, 4] = numpy.where(-x47 > 3.141592653589793, -x47 - 6.283185307179586, numpy.where(-x47 <= -3.141592653589793, -x47 + 6.283185307179586, -x47))
-        out[:, 0, 5] = numpy.where(x48 + 3.141592653589793 > 3.141592653589793, x48 + 3.141592653589793 - 6.283185307179586, numpy.where(x48 + 3.141592653589793 <= -3.141592653589793, x48 + 3.141592653589793 + 6.283185307179586, x48 + 3.141592653589793))
+        out[:, 0, 3] = numpy.where(q4_mp + 3.141592653589793 > 3.141592653589793, q4_mp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_mp + 3.141592653589793 <= -3.141592653589793, q4_mp + 3.141592653589793 + 6.283185307179586, q4_mp + 3.141592653589793))
+        out[:, 0, 4] = numpy.where(-q5_mp > 3.141592653589793, -q5_mp - 6.283185307179586, numpy.where(-q5_mp <= -3.141592653589793, -q5_mp + 6.283185307179586, -q5_mp))
+        out[:, 0, 5] = numpy.where(q6_mp + 3.141592653589793 > 3.141592653589793, q6_mp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_mp + 3.141592653589793 <= -3.141592653589793, q6_mp + 3.141592653589793 + 6.283185307179586, q6_mp + 3.141592653589793))
         out[:, 1, 0] = x20
-        out[:, 1, 1] = x27
+        out[:, 1, 1] = q2_p
         out[:, 1, 2] = q3_p
-        out[:, 1, 3] = numpy.where(x30 + 3.141592653589793 > 3.141592653589793, x30 + 3.141592653589793 - 6.283185307179586, numpy.where(x30 + 3.141592653589793 <= -3.141592653589793, x30 + 3.141592653589793 + 6.283185307179586, x30 + 3.141592653589793))
-        out[:, 1, 4] = numpy.where(-x31 > 3.141592653589793, -x31 - 6.283185307179586, numpy.where(-x31 <= -3.141592653589793, -x31 + 6.283185307179586, -x31))
-        out[:, 1, 5] = numpy.where(x32 + 3.141592653589793 > 3.141592653589793, x32 + 3.141592653589793 - 6.283185307179586, numpy.where(x32 + 3.141592653589793 <= -3.141592653589793, x32 + 3.141592653589793 + 6.283185307179586, x32 + 3.141592653589793))
-        out[:, 2, 0] = x36
-        out[:, 2, 1] = x43
+        out[:, 1, 3] = numpy.where(q4_pp + 3.141592653589793 > 3.141592653589793, q4_pp + 3.141592653589793 - 6.283185307179586, numpy.where(q4_pp + 3.141592653589793 <= -3.141592653589793, q4_pp + 3.141592653589793 + 6.283185307179586, q4_pp + 3.141592653589793))
+        out[:, 1, 4] = numpy.where(-q5_pp > 3.141592653589793, -q5_pp - 6.283185307179586, numpy.where(-q5_pp <= -3.141592653589793, -q5_pp + 6.283185307179586, -q5_pp))
+        out[:, 1, 5] = numpy.where(q6_pp + 3.141592653589793 > 3.141592653589793, q6_pp + 3.141592653589793 - 6.283185307179586, numpy.where(q6_pp + 3.141592653589793 <= -3.141592653589793, q6_pp + 3.141592653589793 + 6.283185307179586, q6_pp + 3.141592653589793))
+        out[:, 2, 0] = x32
+        out[:, 2, 1] = q2_m
         out[:, 2, 2] = q3_m
-        out[:, 2, 3] = x46
-        out[:, 2, 4] = x47
-        out[:, 2, 5] = x48
+        out[:, 2, 3] = q4_mp
+        out[:, 2, 4] = q5_mp
+        out[:, 2, 5] = q6_mp
         out[:, 3, 0] = x20
-        out[:, 3, 1] = x27
+        out[:, 3, 1] = q2_p
         out[:, 3, 2] = q3_p
-        out[:, 3, 3] = x30
-        out[:, 3, 4] = x31
-        out[:, 3, 5] = x32
+        out[:, 3, 3] = q4_pp
+        out[:, 3, 4] = q5_pp
+        out[:, 3, 5] = q6_pp
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -472,5 +467,5 @@ def ikine_config(T, config):
     sq5 = sq5_0
     q5 = math.atan2(sq5, cq5)
     q6 = math.atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5)
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), q3, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2, q3, q4, q5, q6]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
