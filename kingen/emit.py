@@ -95,7 +95,7 @@ def _context(robot: Robot, fns: list[ir.Function], lang: str) -> dict:
 
 # Function kinds the single-precision C supports (the numerical IK and manipulability
 # are double only for now).
-FLOAT_KINDS = ("expr", "ikine", "ikine_config")
+FLOAT_KINDS = ("expr", "jacobian", "multi", "ikine", "ikine_config")
 REALS = ("double", "float")
 
 

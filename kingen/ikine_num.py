@@ -1,15 +1,238 @@
-"""(in progress) Generated functions of this stage; see the module of the same name in README."""
+"""Numerical inverse kinematics (issue 5): a generated Levenberg–Marquardt solver.
+
+The same algorithm in C (`templates/c/kinds/ikine_num.c.j2`: same steps, same restart
+sequence, identical iterates) and in scalar Python (`templates/python/kinds/ikine_num.py.j2`,
+only `math`), plus a numpy batch variant over M targets (restarts drawn from numpy's
+generator instead); all call the generated `fkine_jacob0`.
+
+- error: ``e = [t* − t; angle-axis(R* Rᵀ)]`` in the world frame (planar
+  ``[t* − t; θ* − θ]``), weighted by the task mask W (tx ty tz rx ry rz; planar uses
+  tx ty rz); residual ``‖W^½ e‖``; converged iff residual ≤ tol (default 1e-12);
+- step: ``(Jᵀ W J + λ I) Δq = Jᵀ W e`` (Cholesky); first λ = λ0·max diag·min(1, r²)
+  (λ0 = 0.1: damped from far, nearly Gauss–Newton from a warm start), then Nielsen's
+  update from the gain ratio (× max(1/3, 1 − (2ρ − 1)³) on success, × ν with ν doubling
+  on failure), λ ≥ 1e-12·max diag;
+- joint limits: every candidate is clamped to the model's limits; revolute joints
+  without limits are kept in [−π, π];
+- an attempt ends when it converges, when the model predicts no decrease along the
+  (clamped) step (``pred ≤ 1e-12·E``: a stationary point, or pinned at a limit), when E
+  did not halve in ten iterations, after 20 rejections in a row, or after `max_iter`
+  iterations; then it restarts from a pseudo-random configuration within the limits
+  (splitmix64 from `seed`), at most `max_restarts` times; not converged: the best q
+  found, status SINGULAR if that attempt stalled, else ITERATION_LIMIT;
+- redundant arms (`min_norm` = k > 0, more joints than weighted task rows): after
+  convergence, steps ``Δq = Jfᵀ (Jf Jfᵀ)⁻¹ (ea + k Jf q) − k q`` (for k = 1 the smallest
+  q + Δq on the linearised constraint; at most 0.5 rad), each followed by Gauss–Newton
+  corrections back to the tolerance, kept if ‖q‖ did not grow, else undone with k
+  halved; joints at a limit that a step would push out are held (active set). It
+  converges linearly to a (local) minimum-norm solution: q has no component left in the
+  null space of the free joints' Jacobian. The last point within tolerance is returned.
+
+Work bound: at most ``(max_restarts + 1)(max_iter + 1) + max_iter`` FK+Jacobian
+evaluations (each iteration at most one), each with O(N³) arithmetic; no heap, fixed-size
+stack arrays, no globals.
+"""
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
+from . import ir, reference
 from .model import Robot
+from .printers import float_literal
+
+STATUS = ("converged", "iteration limit", "singular", "invalid input")
+CONVERGED, ITERATION_LIMIT, SINGULAR, INVALID_INPUT = range(4)
+DEFAULTS = {"tol": 1e-12, "max_iter": 100, "max_restarts": 50, "mask": (1.0,) * 6,
+            "use_limits": True, "min_norm": 0.0, "lambda0": 0.1, "seed": 1}
+REPRODUCE_TOLERANCE = 1e-10  # converged solutions: max |fkine_ref(q) - T| (weighted rows)
 
 
-def functions(robot: Robot) -> list:
-    """The ir.Functions this stage adds for `robot` (none yet)."""
-    return []
+def extra(robot: Robot) -> dict:
+    """What the ikine_num templates need, numbers preformatted."""
+    lim = robot.joint_limits()
+    limited = bool(robot.qlim)
+    n = robot.n
+    rows = 3 if robot.planar else 6
+    from .jacobian import structural_zeros
+
+    zero = set(structural_zeros(robot))
+    g_rows = [[i for i in range(rows) if i * n + j not in zero] for j in range(n)]
+    a_rows = [[[i for i in g_rows[j] if i * n + k not in zero] for k in range(j + 1)]
+              for j in range(n)]
+    return {
+        "g_rows": g_rows, "a_rows": a_rows,  # rows i of J that contribute (structural zeros)
+        "n": n, "rows": rows, "rows_min": 1, "K": max(n, rows), "planar": robot.planar,
+        "pose_size": robot.pose_shape[0] * robot.pose_shape[1],
+        "pose_rows": robot.pose_shape[0], "limited": limited,
+        "lo": [float_literal(a) for a, _ in lim], "hi": [float_literal(b) for _, b in lim],
+        "clamp": [int(limited)] * n,
+        "wrap": [int(not limited and c == "R") for c in robot.structure],
+    }
+
+
+def functions(robot: Robot) -> list[ir.Function]:
+    """One function of kind ``ikine_num`` (it calls the generated fkine_jacob0)."""
+    shape = robot.pose_shape
+    fn = ir.Function(
+        "ikine_num",
+        "Numerical IK (Levenberg-Marquardt with restarts) on the generated fkine_jacob0.",
+        (ir.Array("T", shape, "target pose"), ir.Array("q0", (robot.n,), "initial guess")),
+        (ir.Array("q", (robot.n,), "solution"),), {}, kind="ikine_num", extra=extra(robot))
+    return [fn]
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def task_weights(robot: Robot, mask) -> np.ndarray:
+    """The mask as weights of the error rows (planar: tx ty rz of the 6-vector)."""
+    m = np.asarray(mask, dtype=float)
+    if robot.planar and m.size == 6:
+        m = m[[0, 1, 5]]
+    return m
+
+
+def pose_error(robot: Robot, T: np.ndarray, target: np.ndarray, mask=None) -> np.ndarray:
+    """Max abs difference of the pose elements that the mask constrains, from the numpy
+    side (no generated code): translation rows for tx ty tz; the rotation as a whole
+    when all rotation weights are set; for a partial rotation mask (SCARA yaw only)
+    the yaw-relevant part, the angle of the tool x-axis about z."""
+    T = np.atleast_3d(T).reshape(-1, *robot.pose_shape)
+    target = np.asarray(target, dtype=float).reshape(-1, *robot.pose_shape)
+    w = task_weights(robot, (1.0,) * 6 if mask is None else mask)
+    d = 2 if robot.planar else 3
+    parts = [np.abs(T[:, :d, d] - target[:, :d, d])[:, w[:d] > 0].max(axis=1, initial=0.0)]
+    rot = w[d:] > 0
+    if rot.all():
+        parts.append(np.abs(T[:, :d, :d] - target[:, :d, :d]).reshape(len(T), -1).max(axis=1))
+    elif rot.any():  # spatial, some rotation rows: compare the angle-axis rows asked for
+        for i in np.flatnonzero(rot):
+            parts.append(np.abs(_angle_axis(target[:, :3, :3] @ np.swapaxes(T[:, :3, :3],
+                                                                              1, 2))[:, i]))
+    return np.max(np.stack(parts), axis=0)
+
+
+def _angle_axis(R: np.ndarray) -> np.ndarray:
+    """Angle-axis vectors of rotation matrices (M, 3, 3), away from π."""
+    lv = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]],
+                  axis=1)
+    ln = np.linalg.norm(lv, axis=1)
+    th = np.arctan2(ln, np.trace(R, axis1=1, axis2=2) - 1)
+    f = np.where(ln > 0, th / np.where(ln > 0, ln, 1), 0.5)
+    return lv * f[:, None]
+
+
+def random_targets(robot: Robot, count: int, seed: int) -> tuple[np.ndarray, np.ndarray,
+                                                                   np.ndarray]:
+    """Reachable targets (numpy reference FK of random q within the limits) and random
+    starts: (Qtrue, T, Q0)."""
+    rng = np.random.default_rng(seed)
+    lim = np.array(robot.joint_limits(), dtype=float)
+    qt = rng.uniform(lim[:, 0], lim[:, 1], size=(count, robot.n))
+    q0 = rng.uniform(lim[:, 0], lim[:, 1], size=(count, robot.n))
+    return qt, reference.fkine(robot, qt), q0
+
+
+def c_solver(built, **options):
+    """A Python callable (T, q0) -> (status, q, residual, iterations, attempts) around the
+    compiled `<name>_ikine_num_info`."""
+    ffi, lib, robot = built.ffi, built.lib, built.robot
+    fn = getattr(lib, f"{robot.name}_ikine_num_info")
+    opt = ffi.new("kg_ik_options *")
+    getattr(lib, f"{robot.name}_ikine_num_defaults")(opt)
+    for key, value in options.items():
+        if key == "mask":
+            opt.mask[0:6] = [float(v) for v in _mask6(robot, value)]
+        else:
+            setattr(opt, key, value)
+    size = robot.pose_shape[0] * robot.pose_shape[1]
+    tbuf, q0buf = ffi.new("double[]", size), ffi.new("double[]", robot.n)
+    qbuf, info = ffi.new("double[]", robot.n), ffi.new("kg_ik_info *")
+
+    def solve(T, q0=None):
+        tbuf[0:size] = np.asarray(T, dtype=float).reshape(-1).tolist()
+        if q0 is None:
+            status = fn(tbuf, ffi.NULL, opt, qbuf, info)
+        else:
+            q0buf[0:robot.n] = [float(v) for v in q0]
+            status = fn(tbuf, q0buf, opt, qbuf, info)
+        return status, np.array(ffi.unpack(qbuf, robot.n)), info.residual, info.iterations, \
+            info.attempts
+
+    return solve
+
+
+def _mask6(robot: Robot, mask) -> list[float]:
+    m = [float(v) for v in mask]
+    if robot.planar and len(m) == 3:
+        m = [m[0], m[1], 0.0, 0.0, 0.0, m[2]]
+    return m
+
+
+# ----------------------------------------------------------------------------- checks
+
+CHECK_TARGETS = {"C": 10_000, "Python": 100, "Python/numpy": 10_000}
+CHECK_SEED = 5
+MIN_SUCCESS = 0.95  # of the random reachable targets in the check (fewer fails the row)
+
+
+def summary(results, targets: np.ndarray, robot: Robot, mask=None,
+            tol: float = DEFAULTS["tol"]) -> dict:
+    """Statistics of solves `results` = [(status, q, residual, iterations, ...)] of
+    `targets`: converged fraction, median and p99 iterations (all solves), max residual
+    of the converged ones, and `error`: the max reproduction error of the converged
+    solutions measured with the numpy reference FK (inf if any converged solve reports a
+    residual above `tol`)."""
+    status = np.array([r[0] for r in results])
+    conv = status == CONVERGED
+    iters = np.array([r[3] for r in results], dtype=float)
+    res = np.array([r[2] for r in results], dtype=float)
+    err = 0.0
+    if conv.any():
+        Q = np.array([r[1] for r, c in zip(results, conv, strict=True) if c], dtype=float)
+        err = float(pose_error(robot, reference.fkine(robot, Q), targets[conv], mask).max())
+        if np.any(res[conv] > tol):
+            err = math.inf
+    return {"converged": float(conv.mean()), "median_iterations": float(np.median(iters)),
+            "p99_iterations": float(np.percentile(iters, 99)),
+            "max_residual": float(res[conv].max()) if conv.any() else math.nan,
+            "error": err, "status": np.bincount(status, minlength=4).tolist()}
+
+
+def _row(name: str, lang: str, stats: dict, count: int):
+    from .check import CheckRow
+
+    err = stats["error"] if stats["converged"] >= MIN_SUCCESS else math.inf
+    note = (f"{100 * stats['converged']:.2f}% converged, iterations median "
+            f"{stats['median_iterations']:.0f} p99 {stats['p99_iterations']:.0f}, max residual "
+            f"{stats['max_residual']:.1e}")
+    return CheckRow(name, lang, count, err, REPRODUCE_TOLERANCE, note)
 
 
 def check_rows(built, Q) -> list:
-    """Check rows for kingen.check (none yet)."""
-    return []
+    """ikine_num on random reachable targets (numpy reference FK of random q within the
+    limits, random starts): 10,000 in C and in the numpy batch, 100 in scalar Python.
+    A row fails if a converged solution misses its target by more than 1e-10 (numpy
+    reference FK), reports a residual above tol, or if fewer than 95% converged."""
+    robot = built.robot
+    n_max = max(CHECK_TARGETS.values())
+    _, targets, starts = random_targets(robot, n_max, CHECK_SEED)
+    rows = []
+    if built.lib is not None:
+        k = CHECK_TARGETS["C"]
+        solve = c_solver(built)
+        res = [solve(t, q0) for t, q0 in zip(targets[:k], starts[:k], strict=True)]
+        rows.append(_row("ikine_num", "C", summary(res, targets[:k], robot), k))
+    if built.py is not None:
+        k = CHECK_TARGETS["Python"]
+        res = [built.py.ikine_num(t.tolist(), q0.tolist())
+               for t, q0 in zip(targets[:k], starts[:k], strict=True)]
+        rows.append(_row("ikine_num", "Python", summary(res, targets[:k], robot), k))
+        k = CHECK_TARGETS["Python/numpy"]
+        st, qs, rs, its = built.py.ikine_num_batch(targets[:k], starts[:k])
+        res = list(zip(st.tolist(), qs, rs.tolist(), its.tolist(), strict=True))
+        rows.append(_row("ikine_num_batch", "Python/numpy", summary(res, targets[:k], robot), k))
+    return rows

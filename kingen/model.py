@@ -186,6 +186,13 @@ class Robot:
 
         return fkine_sym(self, symbolic=symbolic)
 
+    def jacob0_sym(self, symbolic: bool = False) -> sp.Matrix:
+        """World-frame Jacobian J(q) (6xN, rows vx vy vz wx wy wz; planar 3xN), base and
+        tool included."""
+        from .jacobian import jacob0_sym
+
+        return jacob0_sym(self, symbolic=symbolic)
+
     def ikine_sym(self):
         """The closed-form IK as ordered solution steps (`kingen.ikine.Solution`):
         ``.steps``, ``.describe()``, ``.latex()``; raises IKError outside its classes."""

@@ -30,7 +30,7 @@ if _spec.name not in sys.modules:   # one instance (and one render cache) for al
 MODELS = ["puma560", "planar2r"]
 # The builds run on the targets. "float" (the <name>_f single-precision C) plugs in here
 # once its tolerances (fwbuild.TOLERANCE, RESIDUAL) are measured and settled.
-REALS = ["double"]
+REALS = ["double", "float"]
 RESIDUAL = {"double": 1e-9, "float": 1e-3}   # a valid IK row must reproduce its target
 
 
@@ -136,7 +136,8 @@ def test_ikine_matches_host_c_and_reproduces_targets(run):
         assert np.array_equal(valid, np.all(np.isfinite(q_host), axis=1)), (kind, c)
         assert np.all(np.isnan(q[~valid])), (kind, c)
         if valid.any():
-            assert np.max(_angle_diff(q[valid], q_host[valid])) <= tol, (kind, c)
+            if real == "double":  # float angles: only the residual (q4/q6 singular pairs)
+                assert np.max(_angle_diff(q[valid], q_host[valid])) <= tol, (kind, c)
             assert _residual(robot, q[valid], target, size) <= RESIDUAL[real], (kind, c)
         for config in range(nsol):
             # ikine_config: as on the host, valid exactly when ikine's row is, and then a
@@ -147,7 +148,8 @@ def test_ikine_matches_host_c_and_reproduces_targets(run):
             ret_host = getattr(lib, f"{robot.name}_ikine_config")(tbuf, config, qc_host)
             assert (ret == 0) == (ret_host == 0) == bool(valid[config]), (kind, c, config)
             if ret == 0:
-                assert np.max(_angle_diff(qc, np.array(ffi.unpack(qc_host, dof)))) <= tol
+                if real == "double":
+                    assert np.max(_angle_diff(qc, np.array(ffi.unpack(qc_host, dof)))) <= tol
                 assert _residual(robot, qc[None], target, size) <= RESIDUAL[real], (kind, c)
             else:
                 assert np.all(np.isnan(qc)), (kind, c, config)
@@ -161,6 +163,9 @@ def test_ikine_matches_host_c_and_reproduces_targets(run):
 
 def test_ikine_num_converges_on_target(run):
     robot, _, real, b, _, out = run
+    if real == "float":  # the numerical IK is double only (README)
+        assert b.cases.num_targets is None and "ikine_num" not in b.header.functions
+        return
     if b.cases.num_targets is None:
         pytest.skip(f"no {b.header.model}_ikine_num")
     assert len(out.ikn) == len(b.cases.num_targets)

@@ -206,7 +206,8 @@ def test_classes_recognised(model, nsol, cls):
 def test_unsupported_classes_say_why(model, why):
     with pytest.raises(ikine.IKError, match=why):
         ikine.derive(load_model(model))
-    assert "ikine" not in (ROOT / "generated" / model / f"{model}.h").read_text()
+    header = (ROOT / "generated" / model / f"{model}.h").read_text()
+    assert f"int {model}_ikine(" not in header and f"{model}_NSOL" not in header.upper()
 
 
 def test_no_spherical_wrist_is_explained():

@@ -4,6 +4,12 @@
  *   (sha256 e32c9964ee6dc4c4214cb5b79b490d573c9571a5f873a4633206e28c35c002c0); spatial, standard DH, 7 joints RRRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   baxter_left_fkine: 157 operations (7 cos, 7 sin)
+ *   baxter_left_jacob0: 173 operations (6 cos, 6 sin)
+ *   baxter_left_jacobe: 166 operations (6 cos, 6 sin)
+ *   baxter_left_fkine_jacob0: 282 operations (7 cos, 7 sin)
+ *   baxter_left_manipulability: 166 operations (6 cos, 6 sin)
+ *   baxter_left_manipulability_trans: 153 operations (6 cos, 6 sin)
+ *   baxter_left_ikine_num: iterative (calls the functions above)
  * Checked by `kingen baxter_left.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -83,4 +89,1468 @@ void baxter_left_fkine(const double q[BAXTER_LEFT_DOF], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+}
+
+void baxter_left_jacob0(const double q[BAXTER_LEFT_DOF], double J[42])
+{
+    const double x0 = sin(q[0]);
+    const double x1 = cos(q[0]);
+    const double x2 = sin(q[2]);
+    const double x3 = sin(q[4]);
+    const double x4 = sin(q[5]);
+    const double x5 = 0.28*x4;
+    const double x6 = x3*x5 + 0.01*x3;
+    const double x7 = cos(q[2]);
+    const double x8 = x6*x7;
+    const double x9 = cos(q[5]);
+    const double x10 = 0.28*x9 + 0.374;
+    const double x11 = sin(q[3]);
+    const double x12 = cos(q[4]);
+    const double x13 = x12*x5 + 0.01*x12;
+    const double x14 = cos(q[3]);
+    const double x15 = x10*x11 + x13*x14;
+    const double x16 = x15*x2 + 0.069*x2 + x8;
+    const double x17 = x10*x14 - x11*x13 + 0.364;
+    const double x18 = cos(q[1]);
+    const double x19 = x15*x7 - x2*x6 + 0.069*x7;
+    const double x20 = sin(q[1]);
+    const double x21 = x17*x18 - x19*x20;
+    const double x22 = x21 + 0.069;
+    const double x23 = x17*x20;
+    const double x24 = x15 + 0.069;
+    const double x25 = x5 + 0.01;
+    const double x26 = x18*x2;
+    const double x27 = x18*x7;
+    const double x28 = x11*x20 - x14*x27;
+    const double x29 = x11*x27 + x14*x20;
+    const double x30 = x12*x18*x2 - x28*x3;
+    const double x31 = x12*x28 + x26*x3;
+    const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x32 = c_1_k1*x18;
+    const double x33 = c_1_k1*x7;
+    const double x34 = c_1_k1*x2;
+    const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x35 = s_1_k2*x2;
+    const double x36 = -x20*x33 - x35;
+    const double x37 = s_1_k2*x7;
+    const double x38 = x20*x34 - x37;
+    const double x39 = -x11*x32 + x14*x36;
+    const double x40 = -x11*x36 - x14*x32;
+    const double x41 = x12*x38 - x3*x39;
+    const double x42 = x12*x39 + x3*x38;
+    const double x43 = s_1_k2*x18;
+    const double x44 = -x20*x37 + x34;
+    const double x45 = x20*x35 + x33;
+    const double x46 = -x11*x43 + x14*x44;
+    const double x47 = -x11*x44 - x14*x43;
+    const double x48 = x12*x45 - x3*x46;
+    const double x49 = x12*x46 + x3*x45;
+    J[0] = -c_1_k1*x16 - s_1_k2*x22;
+    J[1] = -c_1_k1*x23 - x19*x32;
+    J[2] = x24*x38 - x36*x6;
+    J[3] = x10*x39 + x13*x40;
+    J[4] = x25*x41;
+    J[5] = 0.28*x4*x40 + 0.28*x42*x9;
+    J[6] = 0.0;
+    J[7] = c_1_k1*x22 - s_1_k2*x16;
+    J[8] = -s_1_k2*x23 - x19*x43;
+    J[9] = x24*x45 - x44*x6;
+    J[10] = x10*x46 + x13*x47;
+    J[11] = x25*x48;
+    J[12] = 0.28*x4*x47 + 0.28*x49*x9;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = -x21;
+    J[16] = x18*x8 + x24*x26;
+    J[17] = x10*x28 + x13*x29;
+    J[18] = x25*x30;
+    J[19] = 0.28*x29*x4 + 0.28*x31*x9;
+    J[20] = 0.0;
+    J[21] = 0.0;
+    J[22] = -s_1_k2;
+    J[23] = x32;
+    J[24] = x38;
+    J[25] = -x40;
+    J[26] = x41;
+    J[27] = x4*x42 - x40*x9;
+    J[28] = 0.0;
+    J[29] = c_1_k1;
+    J[30] = x43;
+    J[31] = x45;
+    J[32] = -x47;
+    J[33] = x48;
+    J[34] = x4*x49 - x47*x9;
+    J[35] = 1.0;
+    J[36] = 0.0;
+    J[37] = -x20;
+    J[38] = x26;
+    J[39] = -x29;
+    J[40] = x30;
+    J[41] = -x29*x9 + x31*x4;
+}
+
+void baxter_left_jacobe(const double q[BAXTER_LEFT_DOF], double J[42])
+{
+    const double x0 = sin(q[4]);
+    const double x1 = sin(q[6]);
+    const double x2 = x0*x1;
+    const double x3 = cos(q[4]);
+    const double x4 = cos(q[5]);
+    const double x5 = cos(q[6]);
+    const double x6 = -x2 + x3*x4*x5;
+    const double x7 = cos(q[3]);
+    const double x8 = sin(q[3]);
+    const double x9 = sin(q[5]);
+    const double x10 = x5*x9;
+    const double x11 = -x10*x8 + x6*x7;
+    const double x12 = cos(q[2]);
+    const double x13 = x1*x3;
+    const double x14 = x0*x5;
+    const double x15 = x13 + x14*x4;
+    const double x16 = sin(q[2]);
+    const double x17 = x11*x12 - x15*x16;
+    const double x18 = sin(q[1]);
+    const double x19 = x10*x7 + x6*x8;
+    const double x20 = cos(q[1]);
+    const double x21 = 0.28*x9;
+    const double x22 = x0*x21 + 0.01*x0;
+    const double x23 = 0.28*x4 + 0.374;
+    const double x24 = x21*x3 + 0.01*x3;
+    const double x25 = x23*x8 + x24*x7;
+    const double x26 = x12*x22 + x16*x25 + 0.069*x16;
+    const double x27 = x11*x16 + x12*x15;
+    const double x28 = x23*x7 - x24*x8 + 0.364;
+    const double x29 = x12*x25 + 0.069*x12 - x16*x22;
+    const double x30 = -x18*x29 + x20*x28 + 0.069;
+    const double x31 = x25 + 0.069;
+    const double x32 = x21 + 0.01;
+    const double x33 = -x13*x4 - x14;
+    const double x34 = x1*x9;
+    const double x35 = x33*x7 + x34*x8;
+    const double x36 = -x2*x4 + x3*x5;
+    const double x37 = x12*x35 - x16*x36;
+    const double x38 = x33*x8 - x34*x7;
+    const double x39 = x12*x36 + x16*x35;
+    const double x40 = x3*x9;
+    const double x41 = x4*x8 + x40*x7;
+    const double x42 = x0*x9;
+    const double x43 = x12*x41 - x16*x42;
+    const double x44 = -x4*x7 + x40*x8;
+    const double x45 = x12*x42 + x16*x41;
+    J[0] = -x26*(-x17*x18 - x19*x20) + x27*x30;
+    J[1] = x17*x28 + x19*x29;
+    J[2] = -x11*x22 + x15*x31;
+    J[3] = x10*x24 + x23*x6;
+    J[4] = x1*x32;
+    J[5] = 0.28*x5;
+    J[6] = 0.0;
+    J[7] = -x26*(-x18*x37 - x20*x38) + x30*x39;
+    J[8] = x28*x37 + x29*x38;
+    J[9] = -x22*x35 + x31*x36;
+    J[10] = x23*x33 - x24*x34;
+    J[11] = x32*x5;
+    J[12] = -0.28*x1;
+    J[13] = 0.0;
+    J[14] = -x26*(-x18*x43 - x20*x44) + x30*x45;
+    J[15] = x28*x43 + x29*x44;
+    J[16] = x0*x31*x9 - x22*x41;
+    J[17] = x23*x3*x9 - x24*x4;
+    J[18] = 0.0;
+    J[19] = 0.0;
+    J[20] = 0.0;
+    J[21] = -x17*x20 + x18*x19;
+    J[22] = x27;
+    J[23] = -x19;
+    J[24] = x15;
+    J[25] = -x10;
+    J[26] = x1;
+    J[27] = 0.0;
+    J[28] = x18*x38 - x20*x37;
+    J[29] = x39;
+    J[30] = -x38;
+    J[31] = x36;
+    J[32] = x34;
+    J[33] = x5;
+    J[34] = 0.0;
+    J[35] = x18*x44 - x20*x43;
+    J[36] = x45;
+    J[37] = -x44;
+    J[38] = x42;
+    J[39] = x4;
+    J[40] = 0.0;
+    J[41] = 1.0;
+}
+
+void baxter_left_fkine_jacob0(const double q[BAXTER_LEFT_DOF], double T[16], double J[42])
+{
+    const double x0 = sin(q[0]);
+    const double x1 = cos(q[0]);
+    const double x2 = sin(q[4]);
+    const double x3 = sin(q[6]);
+    const double x4 = x2*x3;
+    const double x5 = cos(q[4]);
+    const double x6 = cos(q[5]);
+    const double x7 = cos(q[6]);
+    const double x8 = -x4 + x5*x6*x7;
+    const double x9 = cos(q[3]);
+    const double x10 = sin(q[3]);
+    const double x11 = sin(q[5]);
+    const double x12 = x11*x7;
+    const double x13 = -x10*x12 + x8*x9;
+    const double x14 = cos(q[2]);
+    const double x15 = x3*x5;
+    const double x16 = x2*x7;
+    const double x17 = x15 + x16*x6;
+    const double x18 = sin(q[2]);
+    const double x19 = x13*x14 - x17*x18;
+    const double x20 = sin(q[1]);
+    const double x21 = x10*x8 + x12*x9;
+    const double x22 = cos(q[1]);
+    const double x23 = -x19*x20 - x21*x22;
+    const double x24 = x13*x18 + x14*x17;
+    const double x25 = -x15*x6 - x16;
+    const double x26 = x11*x3;
+    const double x27 = x10*x26 + x25*x9;
+    const double x28 = -x4*x6 + x5*x7;
+    const double x29 = x14*x27 - x18*x28;
+    const double x30 = x10*x25 - x26*x9;
+    const double x31 = -x20*x29 - x22*x30;
+    const double x32 = x14*x28 + x18*x27;
+    const double x33 = x11*x5;
+    const double x34 = x10*x6 + x33*x9;
+    const double x35 = x11*x2;
+    const double x36 = x14*x34 - x18*x35;
+    const double x37 = x10*x33 - x6*x9;
+    const double x38 = -x20*x36 - x22*x37;
+    const double x39 = x14*x35 + x18*x34;
+    const double x40 = 0.28*x11;
+    const double x41 = x40*x5 + 0.01*x5;
+    const double x42 = 0.28*x6 + 0.374;
+    const double x43 = -x10*x41 + x42*x9 + 0.364;
+    const double x44 = x10*x42 + x41*x9;
+    const double x45 = x2*x40 + 0.01*x2;
+    const double x46 = x14*x44 + 0.069*x14 - x18*x45;
+    const double x47 = -x20*x46 + x22*x43;
+    const double x48 = x14*x45;
+    const double x49 = x18*x44 + 0.069*x18 + x48;
+    const double x50 = x20*x43;
+    const double x51 = x22*x46;
+    const double x52 = x47 + 0.069;
+    const double x53 = x44 + 0.069;
+    const double x54 = x40 + 0.01;
+    const double x55 = x18*x22;
+    const double x56 = x14*x22;
+    const double x57 = x10*x20 - x56*x9;
+    const double x58 = x10*x56 + x20*x9;
+    const double x59 = x18*x22*x5 - x2*x57;
+    const double x60 = x2*x55 + x5*x57;
+    const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x61 = c_1_k1*x49;
+    const double x62 = c_1_k1*x14;
+    const double x63 = c_1_k1*x18;
+    const double x64 = c_1_k1*x22;
+    const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x65 = -s_1_k2*x49;
+    const double x66 = s_1_k2*x18;
+    const double x67 = -x20*x62 - x66;
+    const double x68 = s_1_k2*x14;
+    const double x69 = x20*x63 - x68;
+    const double x70 = -x10*x64 + x67*x9;
+    const double x71 = -x10*x67 - x64*x9;
+    const double x72 = -x2*x70 + x5*x69;
+    const double x73 = x2*x69 + x5*x70;
+    const double x74 = -x20*x68 + x63;
+    const double x75 = x20*x66 + x62;
+    const double x76 = s_1_k2*x22;
+    const double x77 = -x10*x76 + x74*x9;
+    const double x78 = -x10*x74 - x76*x9;
+    const double x79 = -x2*x77 + x5*x75;
+    const double x80 = x2*x75 + x5*x77;
+    T[0] = c_1_k1*x23 - s_1_k2*x24;
+    T[1] = c_1_k1*x31 - s_1_k2*x32;
+    T[2] = c_1_k1*x38 - s_1_k2*x39;
+    T[3] = c_1_k1*x47 + 0.069*c_1_k1 + x65 + 0.064614;
+    T[4] = c_1_k1*x24 + s_1_k2*x23;
+    T[5] = c_1_k1*x32 + s_1_k2*x31;
+    T[6] = c_1_k1*x39 + s_1_k2*x38;
+    T[7] = s_1_k2*x47 + 0.069*s_1_k2 + x61 + 0.25858;
+    T[8] = -x19*x22 + x20*x21;
+    T[9] = x20*x30 - x22*x29;
+    T[10] = x20*x37 - x22*x36;
+    T[11] = -x50 - x51 + 0.389;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -s_1_k2*x52 - x61;
+    J[1] = -c_1_k1*x50 - c_1_k1*x51;
+    J[2] = -x45*x67 + x53*x69;
+    J[3] = x41*x71 + x42*x70;
+    J[4] = x54*x72;
+    J[5] = 0.28*x11*x71 + 0.28*x6*x73;
+    J[6] = 0.0;
+    J[7] = c_1_k1*x52 + x65;
+    J[8] = -s_1_k2*x50 - s_1_k2*x51;
+    J[9] = -x45*x74 + x53*x75;
+    J[10] = x41*x78 + x42*x77;
+    J[11] = x54*x79;
+    J[12] = 0.28*x11*x78 + 0.28*x6*x80;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = -x47;
+    J[16] = x22*x48 + x53*x55;
+    J[17] = x41*x58 + x42*x57;
+    J[18] = x54*x59;
+    J[19] = 0.28*x11*x58 + 0.28*x6*x60;
+    J[20] = 0.0;
+    J[21] = 0.0;
+    J[22] = -s_1_k2;
+    J[23] = x64;
+    J[24] = x69;
+    J[25] = -x71;
+    J[26] = x72;
+    J[27] = x11*x73 - x6*x71;
+    J[28] = 0.0;
+    J[29] = c_1_k1;
+    J[30] = x76;
+    J[31] = x75;
+    J[32] = -x78;
+    J[33] = x79;
+    J[34] = x11*x80 - x6*x78;
+    J[35] = 1.0;
+    J[36] = 0.0;
+    J[37] = -x20;
+    J[38] = x55;
+    J[39] = -x58;
+    J[40] = x59;
+    J[41] = x11*x60 - x58*x6;
+}
+
+double baxter_left_manipulability(const double q[BAXTER_LEFT_DOF])
+{
+    double J[42];
+    double w = 1.0;
+    int i, k;
+    int j;
+    const double x0 = sin(q[4]);
+    const double x1 = sin(q[6]);
+    const double x2 = x0*x1;
+    const double x3 = cos(q[4]);
+    const double x4 = cos(q[5]);
+    const double x5 = cos(q[6]);
+    const double x6 = -x2 + x3*x4*x5;
+    const double x7 = cos(q[3]);
+    const double x8 = sin(q[3]);
+    const double x9 = sin(q[5]);
+    const double x10 = x5*x9;
+    const double x11 = -x10*x8 + x6*x7;
+    const double x12 = cos(q[2]);
+    const double x13 = x1*x3;
+    const double x14 = x0*x5;
+    const double x15 = x13 + x14*x4;
+    const double x16 = sin(q[2]);
+    const double x17 = x11*x12 - x15*x16;
+    const double x18 = sin(q[1]);
+    const double x19 = x10*x7 + x6*x8;
+    const double x20 = cos(q[1]);
+    const double x21 = 0.28*x9;
+    const double x22 = x0*x21 + 0.01*x0;
+    const double x23 = 0.28*x4 + 0.374;
+    const double x24 = x21*x3 + 0.01*x3;
+    const double x25 = x23*x8 + x24*x7;
+    const double x26 = x12*x22 + x16*x25 + 0.069*x16;
+    const double x27 = x11*x16 + x12*x15;
+    const double x28 = x23*x7 - x24*x8 + 0.364;
+    const double x29 = x12*x25 + 0.069*x12 - x16*x22;
+    const double x30 = -x18*x29 + x20*x28 + 0.069;
+    const double x31 = x25 + 0.069;
+    const double x32 = x21 + 0.01;
+    const double x33 = -x13*x4 - x14;
+    const double x34 = x1*x9;
+    const double x35 = x33*x7 + x34*x8;
+    const double x36 = -x2*x4 + x3*x5;
+    const double x37 = x12*x35 - x16*x36;
+    const double x38 = x33*x8 - x34*x7;
+    const double x39 = x12*x36 + x16*x35;
+    const double x40 = x3*x9;
+    const double x41 = x4*x8 + x40*x7;
+    const double x42 = x0*x9;
+    const double x43 = x12*x41 - x16*x42;
+    const double x44 = -x4*x7 + x40*x8;
+    const double x45 = x12*x42 + x16*x41;
+    J[0] = -x26*(-x17*x18 - x19*x20) + x27*x30;
+    J[1] = x17*x28 + x19*x29;
+    J[2] = -x11*x22 + x15*x31;
+    J[3] = x10*x24 + x23*x6;
+    J[4] = x1*x32;
+    J[5] = 0.28*x5;
+    J[6] = 0.0;
+    J[7] = -x26*(-x18*x37 - x20*x38) + x30*x39;
+    J[8] = x28*x37 + x29*x38;
+    J[9] = -x22*x35 + x31*x36;
+    J[10] = x23*x33 - x24*x34;
+    J[11] = x32*x5;
+    J[12] = -0.28*x1;
+    J[13] = 0.0;
+    J[14] = -x26*(-x18*x43 - x20*x44) + x30*x45;
+    J[15] = x28*x43 + x29*x44;
+    J[16] = x0*x31*x9 - x22*x41;
+    J[17] = x23*x3*x9 - x24*x4;
+    J[18] = 0.0;
+    J[19] = 0.0;
+    J[20] = 0.0;
+    J[21] = -x17*x20 + x18*x19;
+    J[22] = x27;
+    J[23] = -x19;
+    J[24] = x15;
+    J[25] = -x10;
+    J[26] = x1;
+    J[27] = 0.0;
+    J[28] = x18*x38 - x20*x37;
+    J[29] = x39;
+    J[30] = -x38;
+    J[31] = x36;
+    J[32] = x34;
+    J[33] = x5;
+    J[34] = 0.0;
+    J[35] = x18*x44 - x20*x43;
+    J[36] = x45;
+    J[37] = -x44;
+    J[38] = x42;
+    J[39] = x4;
+    J[40] = 0.0;
+    J[41] = 1.0;
+    /* Modified Gram-Schmidt on the 6 columns of J^T (7x6), in place:
+       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 6; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 7; ++i) {
+            nrm += J[k * 7 + i] * J[k * 7 + i];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 6; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 7; ++i) {
+                dot += J[k * 7 + i] * J[j * 7 + i];
+            }
+            dot /= nrm;
+            for (i = 0; i < 7; ++i) {
+                J[j * 7 + i] -= dot * J[k * 7 + i];
+            }
+        }
+    }
+    return w;
+}
+
+double baxter_left_manipulability_trans(const double q[BAXTER_LEFT_DOF])
+{
+    double J[21];
+    double w = 1.0;
+    int i, k;
+    int j;
+    const double x0 = sin(q[4]);
+    const double x1 = sin(q[6]);
+    const double x2 = x0*x1;
+    const double x3 = cos(q[4]);
+    const double x4 = cos(q[5]);
+    const double x5 = cos(q[6]);
+    const double x6 = -x2 + x3*x4*x5;
+    const double x7 = cos(q[3]);
+    const double x8 = sin(q[3]);
+    const double x9 = sin(q[5]);
+    const double x10 = x5*x9;
+    const double x11 = -x10*x8 + x6*x7;
+    const double x12 = cos(q[2]);
+    const double x13 = x1*x3;
+    const double x14 = x0*x5;
+    const double x15 = x13 + x14*x4;
+    const double x16 = sin(q[2]);
+    const double x17 = x11*x12 - x15*x16;
+    const double x18 = sin(q[1]);
+    const double x19 = x10*x7 + x6*x8;
+    const double x20 = cos(q[1]);
+    const double x21 = 0.28*x9;
+    const double x22 = x0*x21 + 0.01*x0;
+    const double x23 = 0.28*x4 + 0.374;
+    const double x24 = x21*x3 + 0.01*x3;
+    const double x25 = x23*x8 + x24*x7;
+    const double x26 = x12*x22 + x16*x25 + 0.069*x16;
+    const double x27 = x23*x7 - x24*x8 + 0.364;
+    const double x28 = x12*x25 + 0.069*x12 - x16*x22;
+    const double x29 = -x18*x28 + x20*x27 + 0.069;
+    const double x30 = x25 + 0.069;
+    const double x31 = x21 + 0.01;
+    const double x32 = -x13*x4 - x14;
+    const double x33 = x1*x9;
+    const double x34 = x32*x7 + x33*x8;
+    const double x35 = -x2*x4 + x3*x5;
+    const double x36 = x12*x34 - x16*x35;
+    const double x37 = x32*x8 - x33*x7;
+    const double x38 = x3*x9;
+    const double x39 = x38*x7 + x4*x8;
+    const double x40 = x0*x9;
+    const double x41 = x12*x39 - x16*x40;
+    const double x42 = x38*x8 - x4*x7;
+    J[0] = -x26*(-x17*x18 - x19*x20) + x29*(x11*x16 + x12*x15);
+    J[1] = x17*x27 + x19*x28;
+    J[2] = -x11*x22 + x15*x30;
+    J[3] = x10*x24 + x23*x6;
+    J[4] = x1*x31;
+    J[5] = 0.28*x5;
+    J[6] = 0.0;
+    J[7] = -x26*(-x18*x36 - x20*x37) + x29*(x12*x35 + x16*x34);
+    J[8] = x27*x36 + x28*x37;
+    J[9] = -x22*x34 + x30*x35;
+    J[10] = x23*x32 - x24*x33;
+    J[11] = x31*x5;
+    J[12] = -0.28*x1;
+    J[13] = 0.0;
+    J[14] = -x26*(-x18*x41 - x20*x42) + x29*(x12*x40 + x16*x39);
+    J[15] = x27*x41 + x28*x42;
+    J[16] = x0*x30*x9 - x22*x39;
+    J[17] = x23*x3*x9 - x24*x4;
+    J[18] = 0.0;
+    J[19] = 0.0;
+    J[20] = 0.0;
+    /* Modified Gram-Schmidt on the 3 columns of J^T (7x3), in place:
+       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 3; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 7; ++i) {
+            nrm += J[k * 7 + i] * J[k * 7 + i];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 3; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 7; ++i) {
+                dot += J[k * 7 + i] * J[j * 7 + i];
+            }
+            dot /= nrm;
+            for (i = 0; i < 7; ++i) {
+                J[j * 7 + i] -= dot * J[k * 7 + i];
+            }
+        }
+    }
+    return w;
+}
+
+void baxter_left_ikine_num_defaults(kg_ik_options *opt)
+{
+    int i;
+    if (opt == 0) {
+        return;
+    }
+    opt->tol = 1e-12;
+    opt->max_iter = 100;
+    opt->max_restarts = 50;
+    for (i = 0; i < 6; ++i) {
+        opt->mask[i] = 1.0;
+    }
+    opt->use_limits = 1;
+    opt->min_norm = 0.0;
+    opt->lambda0 = 0.1;
+    opt->seed = 1ul;
+}
+
+int baxter_left_ikine_num_info(const double T[16], const double q0[BAXTER_LEFT_DOF], const kg_ik_options *opt, double q[BAXTER_LEFT_DOF], kg_ik_info *info)
+{
+    /* joint ranges: limits of the model (none: restarts sample the default ranges) */
+    const double lo[7] = { -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793 };
+    const double hi[7] = { 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793 };
+    const int clamp[7] = { 0, 0, 0, 0, 0, 0, 0 };
+    const int wrap[7] = { 1, 1, 1, 1, 1, 1, 1 }; /* revolute without limits: kept in [-pi, pi] */
+    kg_ik_options o;
+    double w[6];
+    int act[6];
+    double qc[7], qn[7], qbest[7], dq[7], g[7], A[49], wj[42];
+    double Tbuf[2][16], Jbuf[2][42], ebuf[2][6];
+    double *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
+    double S[49], b[7], y[7];
+    double Ec = 0.0, En = 0.0, Eck = 0.0, rc = HUGE_VAL, rbest = HUGE_VAL, lam = -1.0, nu = 2.0;
+    unsigned long long rng;
+    int i, j, k, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, chol_ok = 0, status;
+
+    if (opt != 0) {
+        o = *opt;
+    } else {
+        baxter_left_ikine_num_defaults(&o);
+    }
+    /* validate the input: finite, a rigid transform, sane options */
+    for (i = 0; i < 16; ++i) {
+        if (!isfinite(T[i])) {
+            valid = 0;
+        }
+    }
+    for (j = 0; j < 7 && q0 != 0; ++j) {
+        if (!isfinite(q0[j])) {
+            valid = 0;
+        }
+    }
+    for (i = 0; i < 6; ++i) {
+        w[i] = o.mask[i];
+    }
+    if (valid && (T[12] != 0.0 || T[13] != 0.0 || T[14] != 0.0 || T[15] != 1.0)) {
+        valid = 0;
+    }
+    for (i = 0; i < 3 && valid; ++i) {
+        for (j = 0; j < 3; ++j) {
+            const double dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
+            if (fabs(dot - (i == j ? 1.0 : 0.0)) > 1e-6) {
+                valid = 0;
+            }
+        }
+    }
+    if (valid && T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
+                 + T[2] * (T[4] * T[9] - T[5] * T[8]) <= 0.0) {
+        valid = 0;
+    }
+    for (i = 0; i < 6; ++i) {
+        if (!isfinite(w[i]) || w[i] < 0.0) {
+            valid = 0;
+        } else if (w[i] > 0.0) {
+            act[nact] = i;
+            ++nact;
+        }
+    }
+    if (nact == 0 || !(o.tol > 0.0) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+        || !(o.lambda0 > 0.0) || !isfinite(o.lambda0) || !(o.min_norm >= 0.0) || !(o.min_norm <= 1.0)) {
+        valid = 0;
+    }
+    if (!valid) {
+        for (j = 0; j < 7; ++j) {
+            q[j] = (double)NAN;
+        }
+        if (info != 0) {
+            info->residual = (double)NAN;
+            info->iterations = 0;
+            info->attempts = 0;
+            info->status = KG_IK_INVALID_INPUT;
+        }
+        return KG_IK_INVALID_INPUT;
+    }
+
+    rng = (unsigned long long)o.seed;
+    for (j = 0; j < 7; ++j) {
+        qbest[j] = q0 != 0 ? q0[j] : 0.0;
+    }
+    for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
+        attempts = attempt + 1;
+        /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
+        for (j = 0; j < 7; ++j) {
+            if (attempt == 0) {
+                qc[j] = q0 != 0 ? q0[j] : 0.0;
+            } else {
+                unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
+                z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+                z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+                z ^= z >> 31;
+                qc[j] = lo[j] + (double)(z >> 11) * (1.0 / 9007199254740992.0) * (hi[j] - lo[j]);
+            }
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+        }
+        baxter_left_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+        rc = sqrt(2.0 * Ec);
+        Eck = Ec;
+        lam = -1.0;
+        nu = 2.0;
+        stalled = 0;
+        for (it = 0;; ++it) {
+            double dmax = 0.0, pred = 0.0;
+            int clamped = 0;
+            if (rc < rbest) {
+                rbest = rc;
+                best_attempt = attempt;
+                for (j = 0; j < 7; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+            if (rc <= o.tol) {
+                converged = 1;
+                break;
+            }
+            if (it >= o.max_iter) {
+                break;
+            }
+            if (it > 0 && it % 10 == 0) {
+                if (Ec > 0.5 * Eck) {
+                    stalled = 1; /* less than halved in ten iterations: a local minimum */
+                    break;
+                }
+                Eck = Ec;
+            }
+            /* normal equations A = J^T W J, g = J^T W e (structural zeros of J skipped) */
+            wj[0] = w[0] * Jc[0];
+            wj[7] = w[1] * Jc[7];
+            wj[35] = w[5] * Jc[35];
+            wj[1] = w[0] * Jc[1];
+            wj[8] = w[1] * Jc[8];
+            wj[15] = w[2] * Jc[15];
+            wj[22] = w[3] * Jc[22];
+            wj[29] = w[4] * Jc[29];
+            wj[2] = w[0] * Jc[2];
+            wj[9] = w[1] * Jc[9];
+            wj[16] = w[2] * Jc[16];
+            wj[23] = w[3] * Jc[23];
+            wj[30] = w[4] * Jc[30];
+            wj[37] = w[5] * Jc[37];
+            wj[3] = w[0] * Jc[3];
+            wj[10] = w[1] * Jc[10];
+            wj[17] = w[2] * Jc[17];
+            wj[24] = w[3] * Jc[24];
+            wj[31] = w[4] * Jc[31];
+            wj[38] = w[5] * Jc[38];
+            wj[4] = w[0] * Jc[4];
+            wj[11] = w[1] * Jc[11];
+            wj[18] = w[2] * Jc[18];
+            wj[25] = w[3] * Jc[25];
+            wj[32] = w[4] * Jc[32];
+            wj[39] = w[5] * Jc[39];
+            wj[5] = w[0] * Jc[5];
+            wj[12] = w[1] * Jc[12];
+            wj[19] = w[2] * Jc[19];
+            wj[26] = w[3] * Jc[26];
+            wj[33] = w[4] * Jc[33];
+            wj[40] = w[5] * Jc[40];
+            wj[27] = w[3] * Jc[27];
+            wj[34] = w[4] * Jc[34];
+            wj[41] = w[5] * Jc[41];
+            g[0] = wj[0] * ec[0] + wj[7] * ec[1] + wj[35] * ec[5];
+            A[0] = wj[0] * Jc[0] + wj[7] * Jc[7] + wj[35] * Jc[35];
+            g[1] = wj[1] * ec[0] + wj[8] * ec[1] + wj[15] * ec[2] + wj[22] * ec[3] + wj[29] * ec[4];
+            A[7] = wj[1] * Jc[0] + wj[8] * Jc[7];
+            A[1] = A[7];
+            A[8] = wj[1] * Jc[1] + wj[8] * Jc[8] + wj[15] * Jc[15] + wj[22] * Jc[22] + wj[29] * Jc[29];
+            g[2] = wj[2] * ec[0] + wj[9] * ec[1] + wj[16] * ec[2] + wj[23] * ec[3] + wj[30] * ec[4] + wj[37] * ec[5];
+            A[14] = wj[2] * Jc[0] + wj[9] * Jc[7] + wj[37] * Jc[35];
+            A[2] = A[14];
+            A[15] = wj[2] * Jc[1] + wj[9] * Jc[8] + wj[16] * Jc[15] + wj[23] * Jc[22] + wj[30] * Jc[29];
+            A[9] = A[15];
+            A[16] = wj[2] * Jc[2] + wj[9] * Jc[9] + wj[16] * Jc[16] + wj[23] * Jc[23] + wj[30] * Jc[30] + wj[37] * Jc[37];
+            g[3] = wj[3] * ec[0] + wj[10] * ec[1] + wj[17] * ec[2] + wj[24] * ec[3] + wj[31] * ec[4] + wj[38] * ec[5];
+            A[21] = wj[3] * Jc[0] + wj[10] * Jc[7] + wj[38] * Jc[35];
+            A[3] = A[21];
+            A[22] = wj[3] * Jc[1] + wj[10] * Jc[8] + wj[17] * Jc[15] + wj[24] * Jc[22] + wj[31] * Jc[29];
+            A[10] = A[22];
+            A[23] = wj[3] * Jc[2] + wj[10] * Jc[9] + wj[17] * Jc[16] + wj[24] * Jc[23] + wj[31] * Jc[30] + wj[38] * Jc[37];
+            A[17] = A[23];
+            A[24] = wj[3] * Jc[3] + wj[10] * Jc[10] + wj[17] * Jc[17] + wj[24] * Jc[24] + wj[31] * Jc[31] + wj[38] * Jc[38];
+            g[4] = wj[4] * ec[0] + wj[11] * ec[1] + wj[18] * ec[2] + wj[25] * ec[3] + wj[32] * ec[4] + wj[39] * ec[5];
+            A[28] = wj[4] * Jc[0] + wj[11] * Jc[7] + wj[39] * Jc[35];
+            A[4] = A[28];
+            A[29] = wj[4] * Jc[1] + wj[11] * Jc[8] + wj[18] * Jc[15] + wj[25] * Jc[22] + wj[32] * Jc[29];
+            A[11] = A[29];
+            A[30] = wj[4] * Jc[2] + wj[11] * Jc[9] + wj[18] * Jc[16] + wj[25] * Jc[23] + wj[32] * Jc[30] + wj[39] * Jc[37];
+            A[18] = A[30];
+            A[31] = wj[4] * Jc[3] + wj[11] * Jc[10] + wj[18] * Jc[17] + wj[25] * Jc[24] + wj[32] * Jc[31] + wj[39] * Jc[38];
+            A[25] = A[31];
+            A[32] = wj[4] * Jc[4] + wj[11] * Jc[11] + wj[18] * Jc[18] + wj[25] * Jc[25] + wj[32] * Jc[32] + wj[39] * Jc[39];
+            g[5] = wj[5] * ec[0] + wj[12] * ec[1] + wj[19] * ec[2] + wj[26] * ec[3] + wj[33] * ec[4] + wj[40] * ec[5];
+            A[35] = wj[5] * Jc[0] + wj[12] * Jc[7] + wj[40] * Jc[35];
+            A[5] = A[35];
+            A[36] = wj[5] * Jc[1] + wj[12] * Jc[8] + wj[19] * Jc[15] + wj[26] * Jc[22] + wj[33] * Jc[29];
+            A[12] = A[36];
+            A[37] = wj[5] * Jc[2] + wj[12] * Jc[9] + wj[19] * Jc[16] + wj[26] * Jc[23] + wj[33] * Jc[30] + wj[40] * Jc[37];
+            A[19] = A[37];
+            A[38] = wj[5] * Jc[3] + wj[12] * Jc[10] + wj[19] * Jc[17] + wj[26] * Jc[24] + wj[33] * Jc[31] + wj[40] * Jc[38];
+            A[26] = A[38];
+            A[39] = wj[5] * Jc[4] + wj[12] * Jc[11] + wj[19] * Jc[18] + wj[26] * Jc[25] + wj[33] * Jc[32] + wj[40] * Jc[39];
+            A[33] = A[39];
+            A[40] = wj[5] * Jc[5] + wj[12] * Jc[12] + wj[19] * Jc[19] + wj[26] * Jc[26] + wj[33] * Jc[33] + wj[40] * Jc[40];
+            g[6] = wj[27] * ec[3] + wj[34] * ec[4] + wj[41] * ec[5];
+            A[42] = wj[41] * Jc[35];
+            A[6] = A[42];
+            A[43] = wj[27] * Jc[22] + wj[34] * Jc[29];
+            A[13] = A[43];
+            A[44] = wj[27] * Jc[23] + wj[34] * Jc[30] + wj[41] * Jc[37];
+            A[20] = A[44];
+            A[45] = wj[27] * Jc[24] + wj[34] * Jc[31] + wj[41] * Jc[38];
+            A[27] = A[45];
+            A[46] = wj[27] * Jc[25] + wj[34] * Jc[32] + wj[41] * Jc[39];
+            A[34] = A[46];
+            A[47] = wj[27] * Jc[26] + wj[34] * Jc[33] + wj[41] * Jc[40];
+            A[41] = A[47];
+            A[48] = wj[27] * Jc[27] + wj[34] * Jc[34] + wj[41] * Jc[41];
+            for (j = 0; j < 7; ++j) {
+                if (A[j * 7 + j] > dmax) {
+                    dmax = A[j * 7 + j];
+                }
+            }
+            if (lam < 0.0) {
+                /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
+                lam = o.lambda0 * (dmax > 0.0 ? dmax : 1.0) * (rc < 1.0 ? rc * rc : 1.0);
+            }
+            if (lam < 1e-12 * dmax) {
+                lam = 1e-12 * dmax;
+            }
+            /* damped step (A + lam I) y = g */
+            S[0] = A[0] + lam;
+            b[0] = g[0];
+            S[7] = A[7];
+            S[8] = A[8] + lam;
+            b[1] = g[1];
+            S[14] = A[14];
+            S[15] = A[15];
+            S[16] = A[16] + lam;
+            b[2] = g[2];
+            S[21] = A[21];
+            S[22] = A[22];
+            S[23] = A[23];
+            S[24] = A[24] + lam;
+            b[3] = g[3];
+            S[28] = A[28];
+            S[29] = A[29];
+            S[30] = A[30];
+            S[31] = A[31];
+            S[32] = A[32] + lam;
+            b[4] = g[4];
+            S[35] = A[35];
+            S[36] = A[36];
+            S[37] = A[37];
+            S[38] = A[38];
+            S[39] = A[39];
+            S[40] = A[40] + lam;
+            b[5] = g[5];
+            S[42] = A[42];
+            S[43] = A[43];
+            S[44] = A[44];
+            S[45] = A[45];
+            S[46] = A[46];
+            S[47] = A[47];
+            S[48] = A[48] + lam;
+            b[6] = g[6];
+        chol_ok = 1;
+        {
+            double piv = S[0];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[0] = piv;
+            S[7] = (S[7]) / piv;
+            S[14] = (S[14]) / piv;
+            S[21] = (S[21]) / piv;
+            S[28] = (S[28]) / piv;
+            S[35] = (S[35]) / piv;
+            S[42] = (S[42]) / piv;
+        }
+        {
+            double piv = S[8] - S[7] * S[7];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[8] = piv;
+            S[15] = (S[15] - S[14] * S[7]) / piv;
+            S[22] = (S[22] - S[21] * S[7]) / piv;
+            S[29] = (S[29] - S[28] * S[7]) / piv;
+            S[36] = (S[36] - S[35] * S[7]) / piv;
+            S[43] = (S[43] - S[42] * S[7]) / piv;
+        }
+        {
+            double piv = S[16] - S[14] * S[14] - S[15] * S[15];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[16] = piv;
+            S[23] = (S[23] - S[21] * S[14] - S[22] * S[15]) / piv;
+            S[30] = (S[30] - S[28] * S[14] - S[29] * S[15]) / piv;
+            S[37] = (S[37] - S[35] * S[14] - S[36] * S[15]) / piv;
+            S[44] = (S[44] - S[42] * S[14] - S[43] * S[15]) / piv;
+        }
+        {
+            double piv = S[24] - S[21] * S[21] - S[22] * S[22] - S[23] * S[23];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[24] = piv;
+            S[31] = (S[31] - S[28] * S[21] - S[29] * S[22] - S[30] * S[23]) / piv;
+            S[38] = (S[38] - S[35] * S[21] - S[36] * S[22] - S[37] * S[23]) / piv;
+            S[45] = (S[45] - S[42] * S[21] - S[43] * S[22] - S[44] * S[23]) / piv;
+        }
+        {
+            double piv = S[32] - S[28] * S[28] - S[29] * S[29] - S[30] * S[30] - S[31] * S[31];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[32] = piv;
+            S[39] = (S[39] - S[35] * S[28] - S[36] * S[29] - S[37] * S[30] - S[38] * S[31]) / piv;
+            S[46] = (S[46] - S[42] * S[28] - S[43] * S[29] - S[44] * S[30] - S[45] * S[31]) / piv;
+        }
+        {
+            double piv = S[40] - S[35] * S[35] - S[36] * S[36] - S[37] * S[37] - S[38] * S[38] - S[39] * S[39];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[40] = piv;
+            S[47] = (S[47] - S[42] * S[35] - S[43] * S[36] - S[44] * S[37] - S[45] * S[38] - S[46] * S[39]) / piv;
+        }
+        {
+            double piv = S[48] - S[42] * S[42] - S[43] * S[43] - S[44] * S[44] - S[45] * S[45] - S[46] * S[46] - S[47] * S[47];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[48] = piv;
+        }
+        y[0] = (b[0]) / S[0];
+        y[1] = (b[1] - S[7] * y[0]) / S[8];
+        y[2] = (b[2] - S[14] * y[0] - S[15] * y[1]) / S[16];
+        y[3] = (b[3] - S[21] * y[0] - S[22] * y[1] - S[23] * y[2]) / S[24];
+        y[4] = (b[4] - S[28] * y[0] - S[29] * y[1] - S[30] * y[2] - S[31] * y[3]) / S[32];
+        y[5] = (b[5] - S[35] * y[0] - S[36] * y[1] - S[37] * y[2] - S[38] * y[3] - S[39] * y[4]) / S[40];
+        y[6] = (b[6] - S[42] * y[0] - S[43] * y[1] - S[44] * y[2] - S[45] * y[3] - S[46] * y[4] - S[47] * y[5]) / S[48];
+        y[6] = (y[6]) / S[48];
+        y[5] = (y[5] - S[47] * y[6]) / S[40];
+        y[4] = (y[4] - S[39] * y[5] - S[46] * y[6]) / S[32];
+        y[3] = (y[3] - S[31] * y[4] - S[38] * y[5] - S[45] * y[6]) / S[24];
+        y[2] = (y[2] - S[23] * y[3] - S[30] * y[4] - S[37] * y[5] - S[44] * y[6]) / S[16];
+        y[1] = (y[1] - S[15] * y[2] - S[22] * y[3] - S[29] * y[4] - S[36] * y[5] - S[43] * y[6]) / S[8];
+        y[0] = (y[0] - S[7] * y[1] - S[14] * y[2] - S[21] * y[3] - S[28] * y[4] - S[35] * y[5] - S[42] * y[6]) / S[0];
+
+            if (!chol_ok) {
+                lam *= nu;
+                nu *= 2.0;
+                continue;
+            }
+            for (j = 0; j < 7; ++j) {
+                qn[j] = qc[j] + y[j];
+                dq[j] = qn[j];
+            if (o.use_limits && clamp[j]) {
+                if (qn[j] < lo[j]) {
+                    qn[j] = lo[j];
+                } else if (qn[j] > hi[j]) {
+                    qn[j] = hi[j];
+                }
+            }
+
+                clamped |= qn[j] != dq[j];
+                dq[j] = qn[j] - qc[j];
+            if (wrap[j]) {
+                qn[j] = remainder(qn[j], 6.283185307179586);
+            }
+
+            }
+            /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
+               which is (g'y + lam y'y)/2 for the damped step itself */
+            if (clamped) {
+                pred += dq[0] * (g[0] - 0.5 * (A[0] * dq[0] + A[1] * dq[1] + A[2] * dq[2] + A[3] * dq[3] + A[4] * dq[4] + A[5] * dq[5] + A[6] * dq[6]));
+                pred += dq[1] * (g[1] - 0.5 * (A[7] * dq[0] + A[8] * dq[1] + A[9] * dq[2] + A[10] * dq[3] + A[11] * dq[4] + A[12] * dq[5] + A[13] * dq[6]));
+                pred += dq[2] * (g[2] - 0.5 * (A[14] * dq[0] + A[15] * dq[1] + A[16] * dq[2] + A[17] * dq[3] + A[18] * dq[4] + A[19] * dq[5] + A[20] * dq[6]));
+                pred += dq[3] * (g[3] - 0.5 * (A[21] * dq[0] + A[22] * dq[1] + A[23] * dq[2] + A[24] * dq[3] + A[25] * dq[4] + A[26] * dq[5] + A[27] * dq[6]));
+                pred += dq[4] * (g[4] - 0.5 * (A[28] * dq[0] + A[29] * dq[1] + A[30] * dq[2] + A[31] * dq[3] + A[32] * dq[4] + A[33] * dq[5] + A[34] * dq[6]));
+                pred += dq[5] * (g[5] - 0.5 * (A[35] * dq[0] + A[36] * dq[1] + A[37] * dq[2] + A[38] * dq[3] + A[39] * dq[4] + A[40] * dq[5] + A[41] * dq[6]));
+                pred += dq[6] * (g[6] - 0.5 * (A[42] * dq[0] + A[43] * dq[1] + A[44] * dq[2] + A[45] * dq[3] + A[46] * dq[4] + A[47] * dq[5] + A[48] * dq[6]));
+            } else {
+                pred = 0.5 * (y[0] * (g[0] + lam * y[0]) + y[1] * (g[1] + lam * y[1]) + y[2] * (g[2] + lam * y[2]) + y[3] * (g[3] + lam * y[3]) + y[4] * (g[4] + lam * y[4]) + y[5] * (g[5] + lam * y[5]) + y[6] * (g[6] + lam * y[6]));
+            }
+            if (!(pred > 1e-12 * Ec)) {
+                stalled = 1; /* no descent left: a stationary point (or pinned at a limit) */
+                break;
+            }
+        baxter_left_fkine_jacob0(qn, Tn, Jn);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tn[0] + T[1] * Tn[1] + T[2] * Tn[2];
+            er_re[1] = T[0] * Tn[4] + T[1] * Tn[5] + T[2] * Tn[6];
+            er_re[2] = T[0] * Tn[8] + T[1] * Tn[9] + T[2] * Tn[10];
+            er_re[3] = T[4] * Tn[0] + T[5] * Tn[1] + T[6] * Tn[2];
+            er_re[4] = T[4] * Tn[4] + T[5] * Tn[5] + T[6] * Tn[6];
+            er_re[5] = T[4] * Tn[8] + T[5] * Tn[9] + T[6] * Tn[10];
+            er_re[6] = T[8] * Tn[0] + T[9] * Tn[1] + T[10] * Tn[2];
+            er_re[7] = T[8] * Tn[4] + T[9] * Tn[5] + T[10] * Tn[6];
+            er_re[8] = T[8] * Tn[8] + T[9] * Tn[9] + T[10] * Tn[10];
+            en[0] = T[3] - Tn[3];
+            en[1] = T[7] - Tn[7];
+            en[2] = T[11] - Tn[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                en[3] = er_f * er_lx;
+                en[4] = er_f * er_ly;
+                en[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                en[3] = er_th * er_ax[0] / er_nrm;
+                en[4] = er_th * er_ax[1] / er_nrm;
+                en[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        En = 0.5 * (w[0] * en[0] * en[0] + w[1] * en[1] * en[1] + w[2] * en[2] * en[2] + w[3] * en[3] * en[3] + w[4] * en[4] * en[4] + w[5] * en[5] * en[5]);
+
+            if (En < Ec) {
+                const double f = 2.0 * (Ec - En) / pred - 1.0;
+                const double shrink = 1.0 - f * f * f;
+                lam *= shrink > 1.0 / 3.0 ? shrink : 1.0 / 3.0;
+                nu = 2.0;
+                double *swap;
+                for (j = 0; j < 7; ++j) {
+                    qc[j] = qn[j];
+                }
+                swap = Jc;
+                Jc = Jn;
+                Jn = swap;
+                swap = ec;
+                ec = en;
+                en = swap;
+                swap = Tc;
+                Tc = Tn;
+                Tn = swap;
+                Ec = En;
+                rc = sqrt(2.0 * Ec);
+            } else {
+                lam *= nu;
+                nu *= 2.0;
+                if (nu > 1e6) {
+                    stalled = 1; /* twenty rejections in a row */
+                    break;
+                }
+            }
+        }
+        if (attempt == best_attempt) {
+            best_stalled = stalled;
+        }
+    }
+    /* minimum-norm phase (redundant arms), from the solution: a step
+       dq = Jf^T (Jf Jf^T)^-1 (ea + k Jf q) - k q over the free joints (for k = 1 the smallest
+       q + dq on the linearised constraint; at most 0.5 rad), then Gauss-Newton corrections
+       (k = 0) back to the tolerance; kept if |q| did not grow, else undone with k halved.
+       A joint at a limit that the step would push out is held (active set). */
+    if (converged && o.min_norm > 0.0 && nact < 7) {
+        double prev = HUGE_VAL, gain = o.min_norm, nfeas = 0.0;
+        int fixed[7];
+        int excursion = 0, corrections = 0;
+        for (j = 0; j < 7; ++j) {
+            nfeas += qc[j] * qc[j];
+        }
+        rbest = rc;
+        for (j = 0; j < 7; ++j) {
+            qbest[j] = qc[j];
+        }
+        for (it = 0; it < o.max_iter; ++it) {
+            const int feasible = rc <= o.tol;
+            double kg, step = 0.0, nq = 0.0;
+            int pass, nfree = 7, undo = 0;
+            for (j = 0; j < 7; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (feasible) {
+                if (excursion && nq > nfeas * (1.0 + 1e-12) + 1e-12) {
+                    undo = 1; /* |q| grew: undo the step, halve the gain */
+                } else {
+                    rbest = rc;
+                    nfeas = nq;
+                    for (j = 0; j < 7; ++j) {
+                        qbest[j] = qc[j];
+                    }
+                }
+                corrections = 0;
+            } else if (++corrections > 10) {
+                undo = 1; /* the corrections did not return to the tolerance */
+            }
+            if (undo) {
+                gain *= 0.5;
+                excursion = 0;
+                corrections = 0;
+                if (gain < 1e-3 * o.min_norm) {
+                    break;
+                }
+                for (j = 0; j < 7; ++j) {
+                    qc[j] = qbest[j];
+                }
+        baxter_left_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+                rc = sqrt(2.0 * Ec);
+                continue;
+            }
+            kg = feasible ? gain : 0.0;
+            for (j = 0; j < 7; ++j) {
+                fixed[j] = 0;
+            }
+            for (pass = 0; pass <= 7; ++pass) {
+                int more = 0;
+                double dmax = 0.0;
+                for (i = 0; i < nact; ++i) {
+                    const int ri = act[i];
+                    double acc = 0.0;
+                    for (k = 0; k <= i; ++k) {
+                        const int rk = act[k];
+                        double dot = 0.0;
+                        for (j = 0; j < 7; ++j) {
+                            if (!fixed[j]) {
+                                dot += Jc[ri * 7 + j] * Jc[rk * 7 + j];
+                            }
+                        }
+                        S[i * 7 + k] = sqrt(w[ri] * w[rk]) * dot;
+                    }
+                    if (S[i * 7 + i] > dmax) {
+                        dmax = S[i * 7 + i];
+                    }
+                    for (j = 0; j < 7; ++j) {
+                        if (!fixed[j]) {
+                            acc += Jc[ri * 7 + j] * qc[j];
+                        }
+                    }
+                    b[i] = sqrt(w[ri]) * (ec[ri] + kg * acc);
+                }
+                for (i = 0; i < nact; ++i) {
+                    S[i * 7 + i] += 1e-15 * dmax;
+                }
+        chol_ok = 1;
+        for (j = 0; j < nact; ++j) {
+            double piv = S[j * 7 + j];
+            for (k = 0; k < j; ++k) {
+                piv -= S[j * 7 + k] * S[j * 7 + k];
+            }
+            if (!(piv > 0.0)) {
+                chol_ok = 0;
+                break;
+            }
+            piv = sqrt(piv);
+            S[j * 7 + j] = piv;
+            for (i = j + 1; i < nact; ++i) {
+                double acc = S[i * 7 + j];
+                for (k = 0; k < j; ++k) {
+                    acc -= S[i * 7 + k] * S[j * 7 + k];
+                }
+                S[i * 7 + j] = acc / piv;
+            }
+        }
+        if (chol_ok) {
+            for (i = 0; i < nact; ++i) {
+                double acc = b[i];
+                for (k = 0; k < i; ++k) {
+                    acc -= S[i * 7 + k] * y[k];
+                }
+                y[i] = acc / S[i * 7 + i];
+            }
+            for (i = nact - 1; i >= 0; --i) {
+                double acc = y[i];
+                for (k = i + 1; k < nact; ++k) {
+                    acc -= S[k * 7 + i] * y[k];
+                }
+                y[i] = acc / S[i * 7 + i];
+            }
+        }
+
+                if (!chol_ok || nfree < nact) {
+                    break;
+                }
+                for (j = 0; j < 7; ++j) {
+                    double acc = -kg * qc[j];
+                    if (fixed[j]) {
+                        dq[j] = 0.0;
+                        continue;
+                    }
+                    for (i = 0; i < nact; ++i) {
+                        acc += sqrt(w[act[i]]) * Jc[act[i] * 7 + j] * y[i];
+                    }
+                    dq[j] = acc;
+                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < 0.0) || (qc[j] >= hi[j] && acc > 0.0))) {
+                        fixed[j] = 1; /* at its limit and pushed out: hold it, solve again */
+                        --nfree;
+                        more = 1;
+                    }
+                }
+                if (!more) {
+                    break;
+                }
+            }
+            if (!chol_ok || nfree < nact) {
+                break;
+            }
+            for (j = 0; j < 7; ++j) {
+                if (fabs(dq[j]) > step) {
+                    step = fabs(dq[j]);
+                }
+            }
+            if (feasible) {
+                if (step <= 1e-10 || (step <= 1e-6 && step >= 0.99 * prev)) {
+                    break; /* no null-space component left (or only rounding noise) */
+                }
+                prev = step;
+                if (step > 0.5) {
+                    for (j = 0; j < 7; ++j) {
+                        dq[j] *= 0.5 / step;
+                    }
+                }
+                excursion = 1;
+            }
+            for (j = 0; j < 7; ++j) {
+                qc[j] += dq[j];
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+            }
+        baxter_left_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+            rc = sqrt(2.0 * Ec);
+        }
+        {
+            double nq = 0.0;
+            for (j = 0; j < 7; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (rc <= o.tol && nq <= nfeas * (1.0 + 1e-12) + 1e-12) {
+                rbest = rc;
+                for (j = 0; j < 7; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+        }
+        for (j = 0; j < 7; ++j) {
+            qc[j] = qbest[j];
+        }
+        rc = rbest;
+    }
+    if (converged) {
+        status = KG_IK_CONVERGED;
+        for (j = 0; j < 7; ++j) {
+            q[j] = qc[j];
+        }
+    } else {
+        status = best_stalled ? KG_IK_SINGULAR : KG_IK_ITERATION_LIMIT;
+        rc = rbest;
+        for (j = 0; j < 7; ++j) {
+            q[j] = qbest[j];
+        }
+    }
+    if (info != 0) {
+        info->residual = rc;
+        info->iterations = total;
+        info->attempts = attempts;
+        info->status = status;
+    }
+    return status;
+}
+
+int baxter_left_ikine_num(const double T[16], const double q0[BAXTER_LEFT_DOF], const kg_ik_options *opt, double q[BAXTER_LEFT_DOF], double *residual)
+{
+    kg_ik_info info;
+    const int status = baxter_left_ikine_num_info(T, q0, opt, q, &info);
+    if (residual != 0) {
+        *residual = info.residual;
+    }
+    return status;
 }

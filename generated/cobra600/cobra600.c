@@ -4,8 +4,14 @@
  *   (sha256 3d770ca0b5b2ac9483f483e0b9d6de7680f5f98d27d06a057be894cdcb650c7c); spatial, standard DH, 4 joints RRPR, lengths in m.
  * Operations after common-subexpression elimination:
  *   cobra600_fkine: 27 operations (3 cos, 3 sin)
+ *   cobra600_jacob0: 20 operations (2 cos, 2 sin)
+ *   cobra600_jacobe: 26 operations (2 cos, 2 sin)
+ *   cobra600_fkine_jacob0: 31 operations (3 cos, 3 sin)
+ *   cobra600_manipulability: 20 operations (2 cos, 2 sin)
+ *   cobra600_manipulability_trans: 19 operations (2 cos, 2 sin)
  *   cobra600_ikine: 119 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
  *   cobra600_ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
+ *   cobra600_ikine_num: iterative (calls the functions above)
  * Checked by `kingen cobra600.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -45,6 +51,250 @@ void cobra600_fkine(const double q[COBRA600_DOF], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+}
+
+void cobra600_jacob0(const double q[COBRA600_DOF], double J[24])
+{
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double x4 = 0.275*c_1_2;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double x5 = 0.275*s_1_2;
+    J[0] = -0.325*x0 - x5;
+    J[1] = -x5;
+    J[2] = 0.0;
+    J[3] = 0.0;
+    J[4] = 0.325*x2 + x4;
+    J[5] = x4;
+    J[6] = 0.0;
+    J[7] = 0.0;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = -1.0;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = 0.0;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 0.0;
+    J[23] = -1.0;
+}
+
+void cobra600_jacobe(const double q[COBRA600_DOF], double J[24])
+{
+    const double x0 = cos(q[1]);
+    const double x1 = 0.275*x0 + 0.325;
+    const double x2 = cos(q[3]);
+    const double x3 = sin(q[1]);
+    const double x4 = sin(q[3]);
+    const double x5 = -x0*x4 + x2*x3;
+    const double x6 = x0*x2 + x3*x4;
+    const double x7 = 0.275*x3;
+    J[0] = x1*x5 - x6*x7;
+    J[1] = -0.275*x4;
+    J[2] = 0.0;
+    J[3] = 0.0;
+    J[4] = -x1*x6 - x5*x7;
+    J[5] = -0.275*x2;
+    J[6] = 0.0;
+    J[7] = 0.0;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = 1.0;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = 0.0;
+    J[20] = -1.0;
+    J[21] = -1.0;
+    J[22] = 0.0;
+    J[23] = 1.0;
+}
+
+void cobra600_fkine_jacob0(const double q[COBRA600_DOF], double T[16], double J[24])
+{
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[3]);
+    const double x5 = sin(q[3]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double x6 = 0.275*c_1_2;
+    const double x7 = 0.325*x2 + x6;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double x8 = c_1_2*x4 + s_1_2*x5;
+    const double x9 = -c_1_2*x5 + s_1_2*x4;
+    const double x10 = 0.275*s_1_2;
+    const double x11 = 0.325*x0 + x10;
+    T[0] = x8;
+    T[1] = x9;
+    T[2] = 0.0;
+    T[3] = x7;
+    T[4] = x9;
+    T[5] = -x8;
+    T[6] = 0.0;
+    T[7] = x11;
+    T[8] = 0.0;
+    T[9] = 0.0;
+    T[10] = -1.0;
+    T[11] = 0.387 - q[2];
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -x11;
+    J[1] = -x10;
+    J[2] = 0.0;
+    J[3] = 0.0;
+    J[4] = x7;
+    J[5] = x6;
+    J[6] = 0.0;
+    J[7] = 0.0;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = -1.0;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = 0.0;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 0.0;
+    J[23] = -1.0;
+}
+
+double cobra600_manipulability(const double q[COBRA600_DOF])
+{
+    double J[24];
+    double w = 1.0;
+    int i, k;
+    int j;
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double x4 = 0.275*c_1_2;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double x5 = 0.275*s_1_2;
+    J[0] = -0.325*x0 - x5;
+    J[1] = -x5;
+    J[2] = 0.0;
+    J[3] = 0.0;
+    J[4] = 0.325*x2 + x4;
+    J[5] = x4;
+    J[6] = 0.0;
+    J[7] = 0.0;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = -1.0;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = 0.0;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 0.0;
+    J[23] = -1.0;
+    /* Modified Gram-Schmidt on the 4 columns of J (6x4), in place:
+       sqrt(det(J^T J)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 4; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 6; ++i) {
+            nrm += J[i * 4 + k] * J[i * 4 + k];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 4; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 6; ++i) {
+                dot += J[i * 4 + k] * J[i * 4 + j];
+            }
+            dot /= nrm;
+            for (i = 0; i < 6; ++i) {
+                J[i * 4 + j] -= dot * J[i * 4 + k];
+            }
+        }
+    }
+    return w;
+}
+
+double cobra600_manipulability_trans(const double q[COBRA600_DOF])
+{
+    double J[12];
+    double w = 1.0;
+    int i, k;
+    int j;
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double x4 = 0.275*c_1_2;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double x5 = 0.275*s_1_2;
+    J[0] = -0.325*x0 - x5;
+    J[1] = -x5;
+    J[2] = 0.0;
+    J[3] = 0.0;
+    J[4] = 0.325*x2 + x4;
+    J[5] = x4;
+    J[6] = 0.0;
+    J[7] = 0.0;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = -1.0;
+    J[11] = 0.0;
+    /* Modified Gram-Schmidt on the 3 columns of J^T (4x3), in place:
+       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 3; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 4; ++i) {
+            nrm += J[k * 4 + i] * J[k * 4 + i];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 3; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 4; ++i) {
+                dot += J[k * 4 + i] * J[j * 4 + i];
+            }
+            dot /= nrm;
+            for (i = 0; i < 4; ++i) {
+                J[j * 4 + i] -= dot * J[k * 4 + i];
+            }
+        }
+    }
+    return w;
 }
 
 int cobra600_target_valid(const double T[16])
@@ -212,4 +462,793 @@ int cobra600_ikine_config(const double T[16], unsigned config, double q[COBRA600
         return 1;
     }
     return 0;
+}
+
+void cobra600_ikine_num_defaults(kg_ik_options *opt)
+{
+    int i;
+    if (opt == 0) {
+        return;
+    }
+    opt->tol = 1e-12;
+    opt->max_iter = 100;
+    opt->max_restarts = 50;
+    for (i = 0; i < 6; ++i) {
+        opt->mask[i] = 1.0;
+    }
+    opt->use_limits = 1;
+    opt->min_norm = 0.0;
+    opt->lambda0 = 0.1;
+    opt->seed = 1ul;
+}
+
+int cobra600_ikine_num_info(const double T[16], const double q0[COBRA600_DOF], const kg_ik_options *opt, double q[COBRA600_DOF], kg_ik_info *info)
+{
+    /* joint ranges: limits of the model */
+    const double lo[4] = { -0.8726646259971648, -1.53588974175501, 0.0, -6.283185307179586 };
+    const double hi[4] = { 0.8726646259971648, 1.53588974175501, 0.21, 6.283185307179586 };
+    const int clamp[4] = { 1, 1, 1, 1 };
+    const int wrap[4] = { 0, 0, 0, 0 }; /* revolute without limits: kept in [-pi, pi] */
+    kg_ik_options o;
+    double w[6];
+    int act[6];
+    double qc[4], qn[4], qbest[4], dq[4], g[4], A[16], wj[24];
+    double Tbuf[2][16], Jbuf[2][24], ebuf[2][6];
+    double *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
+    double S[36], b[6], y[6];
+    double Ec = 0.0, En = 0.0, Eck = 0.0, rc = HUGE_VAL, rbest = HUGE_VAL, lam = -1.0, nu = 2.0;
+    unsigned long long rng;
+    int i, j, k, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, chol_ok = 0, status;
+
+    if (opt != 0) {
+        o = *opt;
+    } else {
+        cobra600_ikine_num_defaults(&o);
+    }
+    /* validate the input: finite, a rigid transform, sane options */
+    for (i = 0; i < 16; ++i) {
+        if (!isfinite(T[i])) {
+            valid = 0;
+        }
+    }
+    for (j = 0; j < 4 && q0 != 0; ++j) {
+        if (!isfinite(q0[j])) {
+            valid = 0;
+        }
+    }
+    for (i = 0; i < 6; ++i) {
+        w[i] = o.mask[i];
+    }
+    if (valid && (T[12] != 0.0 || T[13] != 0.0 || T[14] != 0.0 || T[15] != 1.0)) {
+        valid = 0;
+    }
+    for (i = 0; i < 3 && valid; ++i) {
+        for (j = 0; j < 3; ++j) {
+            const double dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
+            if (fabs(dot - (i == j ? 1.0 : 0.0)) > 1e-6) {
+                valid = 0;
+            }
+        }
+    }
+    if (valid && T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
+                 + T[2] * (T[4] * T[9] - T[5] * T[8]) <= 0.0) {
+        valid = 0;
+    }
+    for (i = 0; i < 6; ++i) {
+        if (!isfinite(w[i]) || w[i] < 0.0) {
+            valid = 0;
+        } else if (w[i] > 0.0) {
+            act[nact] = i;
+            ++nact;
+        }
+    }
+    if (nact == 0 || !(o.tol > 0.0) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+        || !(o.lambda0 > 0.0) || !isfinite(o.lambda0) || !(o.min_norm >= 0.0) || !(o.min_norm <= 1.0)) {
+        valid = 0;
+    }
+    if (!valid) {
+        for (j = 0; j < 4; ++j) {
+            q[j] = (double)NAN;
+        }
+        if (info != 0) {
+            info->residual = (double)NAN;
+            info->iterations = 0;
+            info->attempts = 0;
+            info->status = KG_IK_INVALID_INPUT;
+        }
+        return KG_IK_INVALID_INPUT;
+    }
+
+    rng = (unsigned long long)o.seed;
+    for (j = 0; j < 4; ++j) {
+        qbest[j] = q0 != 0 ? q0[j] : 0.0;
+    }
+    for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
+        attempts = attempt + 1;
+        /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
+        for (j = 0; j < 4; ++j) {
+            if (attempt == 0) {
+                qc[j] = q0 != 0 ? q0[j] : 0.0;
+            } else {
+                unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
+                z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+                z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+                z ^= z >> 31;
+                qc[j] = lo[j] + (double)(z >> 11) * (1.0 / 9007199254740992.0) * (hi[j] - lo[j]);
+            }
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+        }
+        cobra600_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+        rc = sqrt(2.0 * Ec);
+        Eck = Ec;
+        lam = -1.0;
+        nu = 2.0;
+        stalled = 0;
+        for (it = 0;; ++it) {
+            double dmax = 0.0, pred = 0.0;
+            int clamped = 0;
+            if (rc < rbest) {
+                rbest = rc;
+                best_attempt = attempt;
+                for (j = 0; j < 4; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+            if (rc <= o.tol) {
+                converged = 1;
+                break;
+            }
+            if (it >= o.max_iter) {
+                break;
+            }
+            if (it > 0 && it % 10 == 0) {
+                if (Ec > 0.5 * Eck) {
+                    stalled = 1; /* less than halved in ten iterations: a local minimum */
+                    break;
+                }
+                Eck = Ec;
+            }
+            /* normal equations A = J^T W J, g = J^T W e (structural zeros of J skipped) */
+            wj[0] = w[0] * Jc[0];
+            wj[4] = w[1] * Jc[4];
+            wj[20] = w[5] * Jc[20];
+            wj[1] = w[0] * Jc[1];
+            wj[5] = w[1] * Jc[5];
+            wj[21] = w[5] * Jc[21];
+            wj[10] = w[2] * Jc[10];
+            wj[23] = w[5] * Jc[23];
+            g[0] = wj[0] * ec[0] + wj[4] * ec[1] + wj[20] * ec[5];
+            A[0] = wj[0] * Jc[0] + wj[4] * Jc[4] + wj[20] * Jc[20];
+            g[1] = wj[1] * ec[0] + wj[5] * ec[1] + wj[21] * ec[5];
+            A[4] = wj[1] * Jc[0] + wj[5] * Jc[4] + wj[21] * Jc[20];
+            A[1] = A[4];
+            A[5] = wj[1] * Jc[1] + wj[5] * Jc[5] + wj[21] * Jc[21];
+            g[2] = wj[10] * ec[2];
+            A[8] = 0.0;
+            A[2] = A[8];
+            A[9] = 0.0;
+            A[6] = A[9];
+            A[10] = wj[10] * Jc[10];
+            g[3] = wj[23] * ec[5];
+            A[12] = wj[23] * Jc[20];
+            A[3] = A[12];
+            A[13] = wj[23] * Jc[21];
+            A[7] = A[13];
+            A[14] = 0.0;
+            A[11] = A[14];
+            A[15] = wj[23] * Jc[23];
+            for (j = 0; j < 4; ++j) {
+                if (A[j * 4 + j] > dmax) {
+                    dmax = A[j * 4 + j];
+                }
+            }
+            if (lam < 0.0) {
+                /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
+                lam = o.lambda0 * (dmax > 0.0 ? dmax : 1.0) * (rc < 1.0 ? rc * rc : 1.0);
+            }
+            if (lam < 1e-12 * dmax) {
+                lam = 1e-12 * dmax;
+            }
+            /* damped step (A + lam I) y = g */
+            S[0] = A[0] + lam;
+            b[0] = g[0];
+            S[6] = A[4];
+            S[7] = A[5] + lam;
+            b[1] = g[1];
+            S[12] = A[8];
+            S[13] = A[9];
+            S[14] = A[10] + lam;
+            b[2] = g[2];
+            S[18] = A[12];
+            S[19] = A[13];
+            S[20] = A[14];
+            S[21] = A[15] + lam;
+            b[3] = g[3];
+        chol_ok = 1;
+        {
+            double piv = S[0];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[0] = piv;
+            S[6] = (S[6]) / piv;
+            S[12] = (S[12]) / piv;
+            S[18] = (S[18]) / piv;
+        }
+        {
+            double piv = S[7] - S[6] * S[6];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[7] = piv;
+            S[13] = (S[13] - S[12] * S[6]) / piv;
+            S[19] = (S[19] - S[18] * S[6]) / piv;
+        }
+        {
+            double piv = S[14] - S[12] * S[12] - S[13] * S[13];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[14] = piv;
+            S[20] = (S[20] - S[18] * S[12] - S[19] * S[13]) / piv;
+        }
+        {
+            double piv = S[21] - S[18] * S[18] - S[19] * S[19] - S[20] * S[20];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[21] = piv;
+        }
+        y[0] = (b[0]) / S[0];
+        y[1] = (b[1] - S[6] * y[0]) / S[7];
+        y[2] = (b[2] - S[12] * y[0] - S[13] * y[1]) / S[14];
+        y[3] = (b[3] - S[18] * y[0] - S[19] * y[1] - S[20] * y[2]) / S[21];
+        y[3] = (y[3]) / S[21];
+        y[2] = (y[2] - S[20] * y[3]) / S[14];
+        y[1] = (y[1] - S[13] * y[2] - S[19] * y[3]) / S[7];
+        y[0] = (y[0] - S[6] * y[1] - S[12] * y[2] - S[18] * y[3]) / S[0];
+
+            if (!chol_ok) {
+                lam *= nu;
+                nu *= 2.0;
+                continue;
+            }
+            for (j = 0; j < 4; ++j) {
+                qn[j] = qc[j] + y[j];
+                dq[j] = qn[j];
+            if (o.use_limits && clamp[j]) {
+                if (qn[j] < lo[j]) {
+                    qn[j] = lo[j];
+                } else if (qn[j] > hi[j]) {
+                    qn[j] = hi[j];
+                }
+            }
+
+                clamped |= qn[j] != dq[j];
+                dq[j] = qn[j] - qc[j];
+            if (wrap[j]) {
+                qn[j] = remainder(qn[j], 6.283185307179586);
+            }
+
+            }
+            /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
+               which is (g'y + lam y'y)/2 for the damped step itself */
+            if (clamped) {
+                pred += dq[0] * (g[0] - 0.5 * (A[0] * dq[0] + A[1] * dq[1] + A[2] * dq[2] + A[3] * dq[3]));
+                pred += dq[1] * (g[1] - 0.5 * (A[4] * dq[0] + A[5] * dq[1] + A[6] * dq[2] + A[7] * dq[3]));
+                pred += dq[2] * (g[2] - 0.5 * (A[8] * dq[0] + A[9] * dq[1] + A[10] * dq[2] + A[11] * dq[3]));
+                pred += dq[3] * (g[3] - 0.5 * (A[12] * dq[0] + A[13] * dq[1] + A[14] * dq[2] + A[15] * dq[3]));
+            } else {
+                pred = 0.5 * (y[0] * (g[0] + lam * y[0]) + y[1] * (g[1] + lam * y[1]) + y[2] * (g[2] + lam * y[2]) + y[3] * (g[3] + lam * y[3]));
+            }
+            if (!(pred > 1e-12 * Ec)) {
+                stalled = 1; /* no descent left: a stationary point (or pinned at a limit) */
+                break;
+            }
+        cobra600_fkine_jacob0(qn, Tn, Jn);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tn[0] + T[1] * Tn[1] + T[2] * Tn[2];
+            er_re[1] = T[0] * Tn[4] + T[1] * Tn[5] + T[2] * Tn[6];
+            er_re[2] = T[0] * Tn[8] + T[1] * Tn[9] + T[2] * Tn[10];
+            er_re[3] = T[4] * Tn[0] + T[5] * Tn[1] + T[6] * Tn[2];
+            er_re[4] = T[4] * Tn[4] + T[5] * Tn[5] + T[6] * Tn[6];
+            er_re[5] = T[4] * Tn[8] + T[5] * Tn[9] + T[6] * Tn[10];
+            er_re[6] = T[8] * Tn[0] + T[9] * Tn[1] + T[10] * Tn[2];
+            er_re[7] = T[8] * Tn[4] + T[9] * Tn[5] + T[10] * Tn[6];
+            er_re[8] = T[8] * Tn[8] + T[9] * Tn[9] + T[10] * Tn[10];
+            en[0] = T[3] - Tn[3];
+            en[1] = T[7] - Tn[7];
+            en[2] = T[11] - Tn[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                en[3] = er_f * er_lx;
+                en[4] = er_f * er_ly;
+                en[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                en[3] = er_th * er_ax[0] / er_nrm;
+                en[4] = er_th * er_ax[1] / er_nrm;
+                en[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        En = 0.5 * (w[0] * en[0] * en[0] + w[1] * en[1] * en[1] + w[2] * en[2] * en[2] + w[3] * en[3] * en[3] + w[4] * en[4] * en[4] + w[5] * en[5] * en[5]);
+
+            if (En < Ec) {
+                const double f = 2.0 * (Ec - En) / pred - 1.0;
+                const double shrink = 1.0 - f * f * f;
+                lam *= shrink > 1.0 / 3.0 ? shrink : 1.0 / 3.0;
+                nu = 2.0;
+                double *swap;
+                for (j = 0; j < 4; ++j) {
+                    qc[j] = qn[j];
+                }
+                swap = Jc;
+                Jc = Jn;
+                Jn = swap;
+                swap = ec;
+                ec = en;
+                en = swap;
+                swap = Tc;
+                Tc = Tn;
+                Tn = swap;
+                Ec = En;
+                rc = sqrt(2.0 * Ec);
+            } else {
+                lam *= nu;
+                nu *= 2.0;
+                if (nu > 1e6) {
+                    stalled = 1; /* twenty rejections in a row */
+                    break;
+                }
+            }
+        }
+        if (attempt == best_attempt) {
+            best_stalled = stalled;
+        }
+    }
+    /* minimum-norm phase (redundant arms), from the solution: a step
+       dq = Jf^T (Jf Jf^T)^-1 (ea + k Jf q) - k q over the free joints (for k = 1 the smallest
+       q + dq on the linearised constraint; at most 0.5 rad), then Gauss-Newton corrections
+       (k = 0) back to the tolerance; kept if |q| did not grow, else undone with k halved.
+       A joint at a limit that the step would push out is held (active set). */
+    if (converged && o.min_norm > 0.0 && nact < 4) {
+        double prev = HUGE_VAL, gain = o.min_norm, nfeas = 0.0;
+        int fixed[4];
+        int excursion = 0, corrections = 0;
+        for (j = 0; j < 4; ++j) {
+            nfeas += qc[j] * qc[j];
+        }
+        rbest = rc;
+        for (j = 0; j < 4; ++j) {
+            qbest[j] = qc[j];
+        }
+        for (it = 0; it < o.max_iter; ++it) {
+            const int feasible = rc <= o.tol;
+            double kg, step = 0.0, nq = 0.0;
+            int pass, nfree = 4, undo = 0;
+            for (j = 0; j < 4; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (feasible) {
+                if (excursion && nq > nfeas * (1.0 + 1e-12) + 1e-12) {
+                    undo = 1; /* |q| grew: undo the step, halve the gain */
+                } else {
+                    rbest = rc;
+                    nfeas = nq;
+                    for (j = 0; j < 4; ++j) {
+                        qbest[j] = qc[j];
+                    }
+                }
+                corrections = 0;
+            } else if (++corrections > 10) {
+                undo = 1; /* the corrections did not return to the tolerance */
+            }
+            if (undo) {
+                gain *= 0.5;
+                excursion = 0;
+                corrections = 0;
+                if (gain < 1e-3 * o.min_norm) {
+                    break;
+                }
+                for (j = 0; j < 4; ++j) {
+                    qc[j] = qbest[j];
+                }
+        cobra600_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+                rc = sqrt(2.0 * Ec);
+                continue;
+            }
+            kg = feasible ? gain : 0.0;
+            for (j = 0; j < 4; ++j) {
+                fixed[j] = 0;
+            }
+            for (pass = 0; pass <= 4; ++pass) {
+                int more = 0;
+                double dmax = 0.0;
+                for (i = 0; i < nact; ++i) {
+                    const int ri = act[i];
+                    double acc = 0.0;
+                    for (k = 0; k <= i; ++k) {
+                        const int rk = act[k];
+                        double dot = 0.0;
+                        for (j = 0; j < 4; ++j) {
+                            if (!fixed[j]) {
+                                dot += Jc[ri * 4 + j] * Jc[rk * 4 + j];
+                            }
+                        }
+                        S[i * 6 + k] = sqrt(w[ri] * w[rk]) * dot;
+                    }
+                    if (S[i * 6 + i] > dmax) {
+                        dmax = S[i * 6 + i];
+                    }
+                    for (j = 0; j < 4; ++j) {
+                        if (!fixed[j]) {
+                            acc += Jc[ri * 4 + j] * qc[j];
+                        }
+                    }
+                    b[i] = sqrt(w[ri]) * (ec[ri] + kg * acc);
+                }
+                for (i = 0; i < nact; ++i) {
+                    S[i * 6 + i] += 1e-15 * dmax;
+                }
+        chol_ok = 1;
+        for (j = 0; j < nact; ++j) {
+            double piv = S[j * 6 + j];
+            for (k = 0; k < j; ++k) {
+                piv -= S[j * 6 + k] * S[j * 6 + k];
+            }
+            if (!(piv > 0.0)) {
+                chol_ok = 0;
+                break;
+            }
+            piv = sqrt(piv);
+            S[j * 6 + j] = piv;
+            for (i = j + 1; i < nact; ++i) {
+                double acc = S[i * 6 + j];
+                for (k = 0; k < j; ++k) {
+                    acc -= S[i * 6 + k] * S[j * 6 + k];
+                }
+                S[i * 6 + j] = acc / piv;
+            }
+        }
+        if (chol_ok) {
+            for (i = 0; i < nact; ++i) {
+                double acc = b[i];
+                for (k = 0; k < i; ++k) {
+                    acc -= S[i * 6 + k] * y[k];
+                }
+                y[i] = acc / S[i * 6 + i];
+            }
+            for (i = nact - 1; i >= 0; --i) {
+                double acc = y[i];
+                for (k = i + 1; k < nact; ++k) {
+                    acc -= S[k * 6 + i] * y[k];
+                }
+                y[i] = acc / S[i * 6 + i];
+            }
+        }
+
+                if (!chol_ok || nfree < nact) {
+                    break;
+                }
+                for (j = 0; j < 4; ++j) {
+                    double acc = -kg * qc[j];
+                    if (fixed[j]) {
+                        dq[j] = 0.0;
+                        continue;
+                    }
+                    for (i = 0; i < nact; ++i) {
+                        acc += sqrt(w[act[i]]) * Jc[act[i] * 4 + j] * y[i];
+                    }
+                    dq[j] = acc;
+                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < 0.0) || (qc[j] >= hi[j] && acc > 0.0))) {
+                        fixed[j] = 1; /* at its limit and pushed out: hold it, solve again */
+                        --nfree;
+                        more = 1;
+                    }
+                }
+                if (!more) {
+                    break;
+                }
+            }
+            if (!chol_ok || nfree < nact) {
+                break;
+            }
+            for (j = 0; j < 4; ++j) {
+                if (fabs(dq[j]) > step) {
+                    step = fabs(dq[j]);
+                }
+            }
+            if (feasible) {
+                if (step <= 1e-10 || (step <= 1e-6 && step >= 0.99 * prev)) {
+                    break; /* no null-space component left (or only rounding noise) */
+                }
+                prev = step;
+                if (step > 0.5) {
+                    for (j = 0; j < 4; ++j) {
+                        dq[j] *= 0.5 / step;
+                    }
+                }
+                excursion = 1;
+            }
+            for (j = 0; j < 4; ++j) {
+                qc[j] += dq[j];
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+            }
+        cobra600_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+            rc = sqrt(2.0 * Ec);
+        }
+        {
+            double nq = 0.0;
+            for (j = 0; j < 4; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (rc <= o.tol && nq <= nfeas * (1.0 + 1e-12) + 1e-12) {
+                rbest = rc;
+                for (j = 0; j < 4; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+        }
+        for (j = 0; j < 4; ++j) {
+            qc[j] = qbest[j];
+        }
+        rc = rbest;
+    }
+    if (converged) {
+        status = KG_IK_CONVERGED;
+        for (j = 0; j < 4; ++j) {
+            q[j] = qc[j];
+        }
+    } else {
+        status = best_stalled ? KG_IK_SINGULAR : KG_IK_ITERATION_LIMIT;
+        rc = rbest;
+        for (j = 0; j < 4; ++j) {
+            q[j] = qbest[j];
+        }
+    }
+    if (info != 0) {
+        info->residual = rc;
+        info->iterations = total;
+        info->attempts = attempts;
+        info->status = status;
+    }
+    return status;
+}
+
+int cobra600_ikine_num(const double T[16], const double q0[COBRA600_DOF], const kg_ik_options *opt, double q[COBRA600_DOF], double *residual)
+{
+    kg_ik_info info;
+    const int status = cobra600_ikine_num_info(T, q0, opt, q, &info);
+    if (residual != 0) {
+        *residual = info.residual;
+    }
+    return status;
 }

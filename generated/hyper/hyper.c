@@ -4,6 +4,12 @@
  *   (sha256 c4c18a82b7eaa035738aadca16b4b0b5421c11c2ebf2cc96fa589e7554086c3f); planar, standard DH, 10 joints RRRRRRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   hyper_fkine: 113 operations (10 cos, 10 sin)
+ *   hyper_jacob0: 122 operations (10 cos, 10 sin)
+ *   hyper_jacobe: 171 operations (10 cos, 10 sin)
+ *   hyper_fkine_jacob0: 123 operations (10 cos, 10 sin)
+ *   hyper_manipulability: 122 operations (10 cos, 10 sin)
+ *   hyper_manipulability_trans: 122 operations (10 cos, 10 sin)
+ *   hyper_ikine_num: iterative (calls the functions above)
  * Checked by `kingen hyper.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -64,4 +70,1332 @@ void hyper_fkine(const double q[HYPER_DOF], double T[9])
     T[6] = 0.0;
     T[7] = 0.0;
     T[8] = 1.0;
+}
+
+void hyper_jacob0(const double q[HYPER_DOF], double J[30])
+{
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[5]);
+    const double x11 = sin(q[5]);
+    const double x12 = cos(q[6]);
+    const double x13 = sin(q[6]);
+    const double x14 = cos(q[7]);
+    const double x15 = sin(q[7]);
+    const double x16 = cos(q[8]);
+    const double x17 = sin(q[8]);
+    const double x18 = cos(q[9]);
+    const double x19 = sin(q[9]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+    const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
+    const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
+    const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
+    const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
+    const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
+    const double x25 = 0.1*c_1_2_3_4_5 + x24;
+    const double x26 = 0.1*c_1_2_3_4 + x25;
+    const double x27 = 0.1*c_1_2_3 + x26;
+    const double x28 = 0.1*c_1_2 + x27;
+    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+    const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
+    const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9 + x29;
+    const double x31 = 0.1*s_1_2_3_4_5_6_7_8 + x30;
+    const double x32 = 0.1*s_1_2_3_4_5_6_7 + x31;
+    const double x33 = 0.1*s_1_2_3_4_5_6 + x32;
+    const double x34 = 0.1*s_1_2_3_4_5 + x33;
+    const double x35 = 0.1*s_1_2_3_4 + x34;
+    const double x36 = 0.1*s_1_2_3 + x35;
+    const double x37 = 0.1*s_1_2 + x36;
+    J[0] = -0.1*x0 - x37;
+    J[1] = -x37;
+    J[2] = -x36;
+    J[3] = -x35;
+    J[4] = -x34;
+    J[5] = -x33;
+    J[6] = -x32;
+    J[7] = -x31;
+    J[8] = -x30;
+    J[9] = -x29;
+    J[10] = 0.1*x2 + x28;
+    J[11] = x28;
+    J[12] = x27;
+    J[13] = x26;
+    J[14] = x25;
+    J[15] = x24;
+    J[16] = x23;
+    J[17] = x22;
+    J[18] = x21;
+    J[19] = x20;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 1.0;
+    J[23] = 1.0;
+    J[24] = 1.0;
+    J[25] = 1.0;
+    J[26] = 1.0;
+    J[27] = 1.0;
+    J[28] = 1.0;
+    J[29] = 1.0;
+}
+
+void hyper_jacobe(const double q[HYPER_DOF], double J[30])
+{
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[5]);
+    const double x11 = sin(q[5]);
+    const double x12 = cos(q[6]);
+    const double x13 = sin(q[6]);
+    const double x14 = cos(q[7]);
+    const double x15 = sin(q[7]);
+    const double x16 = cos(q[8]);
+    const double x17 = sin(q[8]);
+    const double x18 = cos(q[9]);
+    const double x19 = sin(q[9]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+    const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9 + 0.1*c_1_2_3_4_5_6_7_8_9_10;
+    const double x21 = 0.1*c_1_2_3_4_5_6_7_8 + x20;
+    const double x22 = 0.1*c_1_2_3_4_5_6_7 + x21;
+    const double x23 = 0.1*c_1_2_3_4_5_6 + x22;
+    const double x24 = 0.1*c_1_2_3_4_5 + x23;
+    const double x25 = 0.1*c_1_2_3_4 + x24;
+    const double x26 = 0.1*c_1_2_3 + x25;
+    const double x27 = 0.1*c_1_2 + x26;
+    const double x28 = 0.1*x2 + x27;
+    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+    const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9 + 0.1*s_1_2_3_4_5_6_7_8_9_10;
+    const double x30 = 0.1*s_1_2_3_4_5_6_7_8 + x29;
+    const double x31 = 0.1*s_1_2_3_4_5_6_7 + x30;
+    const double x32 = 0.1*s_1_2_3_4_5_6 + x31;
+    const double x33 = 0.1*s_1_2_3_4_5 + x32;
+    const double x34 = 0.1*s_1_2_3_4 + x33;
+    const double x35 = 0.1*s_1_2_3 + x34;
+    const double x36 = 0.1*s_1_2 + x35;
+    const double x37 = 0.1*x0 + x36;
+    J[0] = -c_1_2_3_4_5_6_7_8_9_10*x37 + s_1_2_3_4_5_6_7_8_9_10*x28;
+    J[1] = -c_1_2_3_4_5_6_7_8_9_10*x36 + s_1_2_3_4_5_6_7_8_9_10*x27;
+    J[2] = -c_1_2_3_4_5_6_7_8_9_10*x35 + s_1_2_3_4_5_6_7_8_9_10*x26;
+    J[3] = -c_1_2_3_4_5_6_7_8_9_10*x34 + s_1_2_3_4_5_6_7_8_9_10*x25;
+    J[4] = -c_1_2_3_4_5_6_7_8_9_10*x33 + s_1_2_3_4_5_6_7_8_9_10*x24;
+    J[5] = -c_1_2_3_4_5_6_7_8_9_10*x32 + s_1_2_3_4_5_6_7_8_9_10*x23;
+    J[6] = -c_1_2_3_4_5_6_7_8_9_10*x31 + s_1_2_3_4_5_6_7_8_9_10*x22;
+    J[7] = -c_1_2_3_4_5_6_7_8_9_10*x30 + s_1_2_3_4_5_6_7_8_9_10*x21;
+    J[8] = -c_1_2_3_4_5_6_7_8_9_10*x29 + s_1_2_3_4_5_6_7_8_9_10*x20;
+    J[9] = 0.0;
+    J[10] = c_1_2_3_4_5_6_7_8_9_10*x28 + s_1_2_3_4_5_6_7_8_9_10*x37;
+    J[11] = c_1_2_3_4_5_6_7_8_9_10*x27 + s_1_2_3_4_5_6_7_8_9_10*x36;
+    J[12] = c_1_2_3_4_5_6_7_8_9_10*x26 + s_1_2_3_4_5_6_7_8_9_10*x35;
+    J[13] = c_1_2_3_4_5_6_7_8_9_10*x25 + s_1_2_3_4_5_6_7_8_9_10*x34;
+    J[14] = c_1_2_3_4_5_6_7_8_9_10*x24 + s_1_2_3_4_5_6_7_8_9_10*x33;
+    J[15] = c_1_2_3_4_5_6_7_8_9_10*x23 + s_1_2_3_4_5_6_7_8_9_10*x32;
+    J[16] = c_1_2_3_4_5_6_7_8_9_10*x22 + s_1_2_3_4_5_6_7_8_9_10*x31;
+    J[17] = c_1_2_3_4_5_6_7_8_9_10*x21 + s_1_2_3_4_5_6_7_8_9_10*x30;
+    J[18] = c_1_2_3_4_5_6_7_8_9_10*x20 + s_1_2_3_4_5_6_7_8_9_10*x29;
+    J[19] = 0.1*c_1_2_3_4_5_6_7_8_9_10*c_1_2_3_4_5_6_7_8_9_10 + 0.1*s_1_2_3_4_5_6_7_8_9_10*s_1_2_3_4_5_6_7_8_9_10;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 1.0;
+    J[23] = 1.0;
+    J[24] = 1.0;
+    J[25] = 1.0;
+    J[26] = 1.0;
+    J[27] = 1.0;
+    J[28] = 1.0;
+    J[29] = 1.0;
+}
+
+void hyper_fkine_jacob0(const double q[HYPER_DOF], double T[9], double J[30])
+{
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[5]);
+    const double x11 = sin(q[5]);
+    const double x12 = cos(q[6]);
+    const double x13 = sin(q[6]);
+    const double x14 = cos(q[7]);
+    const double x15 = sin(q[7]);
+    const double x16 = cos(q[8]);
+    const double x17 = sin(q[8]);
+    const double x18 = cos(q[9]);
+    const double x19 = sin(q[9]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+    const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
+    const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
+    const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
+    const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
+    const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
+    const double x25 = 0.1*c_1_2_3_4_5 + x24;
+    const double x26 = 0.1*c_1_2_3_4 + x25;
+    const double x27 = 0.1*c_1_2_3 + x26;
+    const double x28 = 0.1*c_1_2 + x27;
+    const double x29 = 0.1*x2 + x28;
+    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+    const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
+    const double x31 = 0.1*s_1_2_3_4_5_6_7_8_9 + x30;
+    const double x32 = 0.1*s_1_2_3_4_5_6_7_8 + x31;
+    const double x33 = 0.1*s_1_2_3_4_5_6_7 + x32;
+    const double x34 = 0.1*s_1_2_3_4_5_6 + x33;
+    const double x35 = 0.1*s_1_2_3_4_5 + x34;
+    const double x36 = 0.1*s_1_2_3_4 + x35;
+    const double x37 = 0.1*s_1_2_3 + x36;
+    const double x38 = 0.1*s_1_2 + x37;
+    const double x39 = 0.1*x0 + x38;
+    T[0] = c_1_2_3_4_5_6_7_8_9_10;
+    T[1] = -s_1_2_3_4_5_6_7_8_9_10;
+    T[2] = x29;
+    T[3] = s_1_2_3_4_5_6_7_8_9_10;
+    T[4] = c_1_2_3_4_5_6_7_8_9_10;
+    T[5] = x39;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    J[0] = -x39;
+    J[1] = -x38;
+    J[2] = -x37;
+    J[3] = -x36;
+    J[4] = -x35;
+    J[5] = -x34;
+    J[6] = -x33;
+    J[7] = -x32;
+    J[8] = -x31;
+    J[9] = -x30;
+    J[10] = x29;
+    J[11] = x28;
+    J[12] = x27;
+    J[13] = x26;
+    J[14] = x25;
+    J[15] = x24;
+    J[16] = x23;
+    J[17] = x22;
+    J[18] = x21;
+    J[19] = x20;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 1.0;
+    J[23] = 1.0;
+    J[24] = 1.0;
+    J[25] = 1.0;
+    J[26] = 1.0;
+    J[27] = 1.0;
+    J[28] = 1.0;
+    J[29] = 1.0;
+}
+
+double hyper_manipulability(const double q[HYPER_DOF])
+{
+    double J[30];
+    double w = 1.0;
+    int i, k;
+    int j;
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[5]);
+    const double x11 = sin(q[5]);
+    const double x12 = cos(q[6]);
+    const double x13 = sin(q[6]);
+    const double x14 = cos(q[7]);
+    const double x15 = sin(q[7]);
+    const double x16 = cos(q[8]);
+    const double x17 = sin(q[8]);
+    const double x18 = cos(q[9]);
+    const double x19 = sin(q[9]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+    const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
+    const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
+    const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
+    const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
+    const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
+    const double x25 = 0.1*c_1_2_3_4_5 + x24;
+    const double x26 = 0.1*c_1_2_3_4 + x25;
+    const double x27 = 0.1*c_1_2_3 + x26;
+    const double x28 = 0.1*c_1_2 + x27;
+    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+    const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
+    const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9 + x29;
+    const double x31 = 0.1*s_1_2_3_4_5_6_7_8 + x30;
+    const double x32 = 0.1*s_1_2_3_4_5_6_7 + x31;
+    const double x33 = 0.1*s_1_2_3_4_5_6 + x32;
+    const double x34 = 0.1*s_1_2_3_4_5 + x33;
+    const double x35 = 0.1*s_1_2_3_4 + x34;
+    const double x36 = 0.1*s_1_2_3 + x35;
+    const double x37 = 0.1*s_1_2 + x36;
+    J[0] = -0.1*x0 - x37;
+    J[1] = -x37;
+    J[2] = -x36;
+    J[3] = -x35;
+    J[4] = -x34;
+    J[5] = -x33;
+    J[6] = -x32;
+    J[7] = -x31;
+    J[8] = -x30;
+    J[9] = -x29;
+    J[10] = 0.1*x2 + x28;
+    J[11] = x28;
+    J[12] = x27;
+    J[13] = x26;
+    J[14] = x25;
+    J[15] = x24;
+    J[16] = x23;
+    J[17] = x22;
+    J[18] = x21;
+    J[19] = x20;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 1.0;
+    J[23] = 1.0;
+    J[24] = 1.0;
+    J[25] = 1.0;
+    J[26] = 1.0;
+    J[27] = 1.0;
+    J[28] = 1.0;
+    J[29] = 1.0;
+    /* Modified Gram-Schmidt on the 3 columns of J^T (10x3), in place:
+       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 3; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 10; ++i) {
+            nrm += J[k * 10 + i] * J[k * 10 + i];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 3; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 10; ++i) {
+                dot += J[k * 10 + i] * J[j * 10 + i];
+            }
+            dot /= nrm;
+            for (i = 0; i < 10; ++i) {
+                J[j * 10 + i] -= dot * J[k * 10 + i];
+            }
+        }
+    }
+    return w;
+}
+
+double hyper_manipulability_trans(const double q[HYPER_DOF])
+{
+    double J[20];
+    double w = 1.0;
+    int i, k;
+    int j;
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[5]);
+    const double x11 = sin(q[5]);
+    const double x12 = cos(q[6]);
+    const double x13 = sin(q[6]);
+    const double x14 = cos(q[7]);
+    const double x15 = sin(q[7]);
+    const double x16 = cos(q[8]);
+    const double x17 = sin(q[8]);
+    const double x18 = cos(q[9]);
+    const double x19 = sin(q[9]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+    const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
+    const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
+    const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
+    const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
+    const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
+    const double x25 = 0.1*c_1_2_3_4_5 + x24;
+    const double x26 = 0.1*c_1_2_3_4 + x25;
+    const double x27 = 0.1*c_1_2_3 + x26;
+    const double x28 = 0.1*c_1_2 + x27;
+    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+    const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
+    const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9 + x29;
+    const double x31 = 0.1*s_1_2_3_4_5_6_7_8 + x30;
+    const double x32 = 0.1*s_1_2_3_4_5_6_7 + x31;
+    const double x33 = 0.1*s_1_2_3_4_5_6 + x32;
+    const double x34 = 0.1*s_1_2_3_4_5 + x33;
+    const double x35 = 0.1*s_1_2_3_4 + x34;
+    const double x36 = 0.1*s_1_2_3 + x35;
+    const double x37 = 0.1*s_1_2 + x36;
+    J[0] = -0.1*x0 - x37;
+    J[1] = -x37;
+    J[2] = -x36;
+    J[3] = -x35;
+    J[4] = -x34;
+    J[5] = -x33;
+    J[6] = -x32;
+    J[7] = -x31;
+    J[8] = -x30;
+    J[9] = -x29;
+    J[10] = 0.1*x2 + x28;
+    J[11] = x28;
+    J[12] = x27;
+    J[13] = x26;
+    J[14] = x25;
+    J[15] = x24;
+    J[16] = x23;
+    J[17] = x22;
+    J[18] = x21;
+    J[19] = x20;
+    /* Modified Gram-Schmidt on the 2 columns of J^T (10x2), in place:
+       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 2; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 10; ++i) {
+            nrm += J[k * 10 + i] * J[k * 10 + i];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 2; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 10; ++i) {
+                dot += J[k * 10 + i] * J[j * 10 + i];
+            }
+            dot /= nrm;
+            for (i = 0; i < 10; ++i) {
+                J[j * 10 + i] -= dot * J[k * 10 + i];
+            }
+        }
+    }
+    return w;
+}
+
+void hyper_ikine_num_defaults(kg_ik_options *opt)
+{
+    int i;
+    if (opt == 0) {
+        return;
+    }
+    opt->tol = 1e-12;
+    opt->max_iter = 100;
+    opt->max_restarts = 50;
+    for (i = 0; i < 6; ++i) {
+        opt->mask[i] = 1.0;
+    }
+    opt->use_limits = 1;
+    opt->min_norm = 0.0;
+    opt->lambda0 = 0.1;
+    opt->seed = 1ul;
+}
+
+int hyper_ikine_num_info(const double T[9], const double q0[HYPER_DOF], const kg_ik_options *opt, double q[HYPER_DOF], kg_ik_info *info)
+{
+    /* joint ranges: limits of the model (none: restarts sample the default ranges) */
+    const double lo[10] = { -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793 };
+    const double hi[10] = { 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793 };
+    const int clamp[10] = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0 };
+    const int wrap[10] = { 1, 1, 1, 1, 1, 1, 1, 1, 1, 1 }; /* revolute without limits: kept in [-pi, pi] */
+    kg_ik_options o;
+    double w[3];
+    int act[3];
+    double qc[10], qn[10], qbest[10], dq[10], g[10], A[100], wj[30];
+    double Tbuf[2][9], Jbuf[2][30], ebuf[2][3];
+    double *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
+    double S[100], b[10], y[10];
+    double Ec = 0.0, En = 0.0, Eck = 0.0, rc = HUGE_VAL, rbest = HUGE_VAL, lam = -1.0, nu = 2.0;
+    unsigned long long rng;
+    int i, j, k, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, chol_ok = 0, status;
+
+    if (opt != 0) {
+        o = *opt;
+    } else {
+        hyper_ikine_num_defaults(&o);
+    }
+    /* validate the input: finite, a rigid transform, sane options */
+    for (i = 0; i < 9; ++i) {
+        if (!isfinite(T[i])) {
+            valid = 0;
+        }
+    }
+    for (j = 0; j < 10 && q0 != 0; ++j) {
+        if (!isfinite(q0[j])) {
+            valid = 0;
+        }
+    }
+    w[0] = o.mask[0];
+    w[1] = o.mask[1];
+    w[2] = o.mask[5];
+    if (valid && (T[6] != 0.0 || T[7] != 0.0 || T[8] != 1.0
+                  || fabs(T[0] * T[0] + T[3] * T[3] - 1.0) > 1e-6 || fabs(T[1] * T[1] + T[4] * T[4] - 1.0) > 1e-6
+                  || fabs(T[0] * T[1] + T[3] * T[4]) > 1e-6 || T[0] * T[4] - T[1] * T[3] <= 0.0)) {
+        valid = 0;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (!isfinite(w[i]) || w[i] < 0.0) {
+            valid = 0;
+        } else if (w[i] > 0.0) {
+            act[nact] = i;
+            ++nact;
+        }
+    }
+    if (nact == 0 || !(o.tol > 0.0) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+        || !(o.lambda0 > 0.0) || !isfinite(o.lambda0) || !(o.min_norm >= 0.0) || !(o.min_norm <= 1.0)) {
+        valid = 0;
+    }
+    if (!valid) {
+        for (j = 0; j < 10; ++j) {
+            q[j] = (double)NAN;
+        }
+        if (info != 0) {
+            info->residual = (double)NAN;
+            info->iterations = 0;
+            info->attempts = 0;
+            info->status = KG_IK_INVALID_INPUT;
+        }
+        return KG_IK_INVALID_INPUT;
+    }
+
+    rng = (unsigned long long)o.seed;
+    for (j = 0; j < 10; ++j) {
+        qbest[j] = q0 != 0 ? q0[j] : 0.0;
+    }
+    for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
+        attempts = attempt + 1;
+        /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
+        for (j = 0; j < 10; ++j) {
+            if (attempt == 0) {
+                qc[j] = q0 != 0 ? q0[j] : 0.0;
+            } else {
+                unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
+                z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+                z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+                z ^= z >> 31;
+                qc[j] = lo[j] + (double)(z >> 11) * (1.0 / 9007199254740992.0) * (hi[j] - lo[j]);
+            }
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+        }
+        hyper_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        ec[0] = T[2] - Tc[2];
+        ec[1] = T[5] - Tc[5];
+        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
+
+        rc = sqrt(2.0 * Ec);
+        Eck = Ec;
+        lam = -1.0;
+        nu = 2.0;
+        stalled = 0;
+        for (it = 0;; ++it) {
+            double dmax = 0.0, pred = 0.0;
+            int clamped = 0;
+            if (rc < rbest) {
+                rbest = rc;
+                best_attempt = attempt;
+                for (j = 0; j < 10; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+            if (rc <= o.tol) {
+                converged = 1;
+                break;
+            }
+            if (it >= o.max_iter) {
+                break;
+            }
+            if (it > 0 && it % 10 == 0) {
+                if (Ec > 0.5 * Eck) {
+                    stalled = 1; /* less than halved in ten iterations: a local minimum */
+                    break;
+                }
+                Eck = Ec;
+            }
+            /* normal equations A = J^T W J, g = J^T W e (structural zeros of J skipped) */
+            wj[0] = w[0] * Jc[0];
+            wj[10] = w[1] * Jc[10];
+            wj[20] = w[2] * Jc[20];
+            wj[1] = w[0] * Jc[1];
+            wj[11] = w[1] * Jc[11];
+            wj[21] = w[2] * Jc[21];
+            wj[2] = w[0] * Jc[2];
+            wj[12] = w[1] * Jc[12];
+            wj[22] = w[2] * Jc[22];
+            wj[3] = w[0] * Jc[3];
+            wj[13] = w[1] * Jc[13];
+            wj[23] = w[2] * Jc[23];
+            wj[4] = w[0] * Jc[4];
+            wj[14] = w[1] * Jc[14];
+            wj[24] = w[2] * Jc[24];
+            wj[5] = w[0] * Jc[5];
+            wj[15] = w[1] * Jc[15];
+            wj[25] = w[2] * Jc[25];
+            wj[6] = w[0] * Jc[6];
+            wj[16] = w[1] * Jc[16];
+            wj[26] = w[2] * Jc[26];
+            wj[7] = w[0] * Jc[7];
+            wj[17] = w[1] * Jc[17];
+            wj[27] = w[2] * Jc[27];
+            wj[8] = w[0] * Jc[8];
+            wj[18] = w[1] * Jc[18];
+            wj[28] = w[2] * Jc[28];
+            wj[9] = w[0] * Jc[9];
+            wj[19] = w[1] * Jc[19];
+            wj[29] = w[2] * Jc[29];
+            g[0] = wj[0] * ec[0] + wj[10] * ec[1] + wj[20] * ec[2];
+            A[0] = wj[0] * Jc[0] + wj[10] * Jc[10] + wj[20] * Jc[20];
+            g[1] = wj[1] * ec[0] + wj[11] * ec[1] + wj[21] * ec[2];
+            A[10] = wj[1] * Jc[0] + wj[11] * Jc[10] + wj[21] * Jc[20];
+            A[1] = A[10];
+            A[11] = wj[1] * Jc[1] + wj[11] * Jc[11] + wj[21] * Jc[21];
+            g[2] = wj[2] * ec[0] + wj[12] * ec[1] + wj[22] * ec[2];
+            A[20] = wj[2] * Jc[0] + wj[12] * Jc[10] + wj[22] * Jc[20];
+            A[2] = A[20];
+            A[21] = wj[2] * Jc[1] + wj[12] * Jc[11] + wj[22] * Jc[21];
+            A[12] = A[21];
+            A[22] = wj[2] * Jc[2] + wj[12] * Jc[12] + wj[22] * Jc[22];
+            g[3] = wj[3] * ec[0] + wj[13] * ec[1] + wj[23] * ec[2];
+            A[30] = wj[3] * Jc[0] + wj[13] * Jc[10] + wj[23] * Jc[20];
+            A[3] = A[30];
+            A[31] = wj[3] * Jc[1] + wj[13] * Jc[11] + wj[23] * Jc[21];
+            A[13] = A[31];
+            A[32] = wj[3] * Jc[2] + wj[13] * Jc[12] + wj[23] * Jc[22];
+            A[23] = A[32];
+            A[33] = wj[3] * Jc[3] + wj[13] * Jc[13] + wj[23] * Jc[23];
+            g[4] = wj[4] * ec[0] + wj[14] * ec[1] + wj[24] * ec[2];
+            A[40] = wj[4] * Jc[0] + wj[14] * Jc[10] + wj[24] * Jc[20];
+            A[4] = A[40];
+            A[41] = wj[4] * Jc[1] + wj[14] * Jc[11] + wj[24] * Jc[21];
+            A[14] = A[41];
+            A[42] = wj[4] * Jc[2] + wj[14] * Jc[12] + wj[24] * Jc[22];
+            A[24] = A[42];
+            A[43] = wj[4] * Jc[3] + wj[14] * Jc[13] + wj[24] * Jc[23];
+            A[34] = A[43];
+            A[44] = wj[4] * Jc[4] + wj[14] * Jc[14] + wj[24] * Jc[24];
+            g[5] = wj[5] * ec[0] + wj[15] * ec[1] + wj[25] * ec[2];
+            A[50] = wj[5] * Jc[0] + wj[15] * Jc[10] + wj[25] * Jc[20];
+            A[5] = A[50];
+            A[51] = wj[5] * Jc[1] + wj[15] * Jc[11] + wj[25] * Jc[21];
+            A[15] = A[51];
+            A[52] = wj[5] * Jc[2] + wj[15] * Jc[12] + wj[25] * Jc[22];
+            A[25] = A[52];
+            A[53] = wj[5] * Jc[3] + wj[15] * Jc[13] + wj[25] * Jc[23];
+            A[35] = A[53];
+            A[54] = wj[5] * Jc[4] + wj[15] * Jc[14] + wj[25] * Jc[24];
+            A[45] = A[54];
+            A[55] = wj[5] * Jc[5] + wj[15] * Jc[15] + wj[25] * Jc[25];
+            g[6] = wj[6] * ec[0] + wj[16] * ec[1] + wj[26] * ec[2];
+            A[60] = wj[6] * Jc[0] + wj[16] * Jc[10] + wj[26] * Jc[20];
+            A[6] = A[60];
+            A[61] = wj[6] * Jc[1] + wj[16] * Jc[11] + wj[26] * Jc[21];
+            A[16] = A[61];
+            A[62] = wj[6] * Jc[2] + wj[16] * Jc[12] + wj[26] * Jc[22];
+            A[26] = A[62];
+            A[63] = wj[6] * Jc[3] + wj[16] * Jc[13] + wj[26] * Jc[23];
+            A[36] = A[63];
+            A[64] = wj[6] * Jc[4] + wj[16] * Jc[14] + wj[26] * Jc[24];
+            A[46] = A[64];
+            A[65] = wj[6] * Jc[5] + wj[16] * Jc[15] + wj[26] * Jc[25];
+            A[56] = A[65];
+            A[66] = wj[6] * Jc[6] + wj[16] * Jc[16] + wj[26] * Jc[26];
+            g[7] = wj[7] * ec[0] + wj[17] * ec[1] + wj[27] * ec[2];
+            A[70] = wj[7] * Jc[0] + wj[17] * Jc[10] + wj[27] * Jc[20];
+            A[7] = A[70];
+            A[71] = wj[7] * Jc[1] + wj[17] * Jc[11] + wj[27] * Jc[21];
+            A[17] = A[71];
+            A[72] = wj[7] * Jc[2] + wj[17] * Jc[12] + wj[27] * Jc[22];
+            A[27] = A[72];
+            A[73] = wj[7] * Jc[3] + wj[17] * Jc[13] + wj[27] * Jc[23];
+            A[37] = A[73];
+            A[74] = wj[7] * Jc[4] + wj[17] * Jc[14] + wj[27] * Jc[24];
+            A[47] = A[74];
+            A[75] = wj[7] * Jc[5] + wj[17] * Jc[15] + wj[27] * Jc[25];
+            A[57] = A[75];
+            A[76] = wj[7] * Jc[6] + wj[17] * Jc[16] + wj[27] * Jc[26];
+            A[67] = A[76];
+            A[77] = wj[7] * Jc[7] + wj[17] * Jc[17] + wj[27] * Jc[27];
+            g[8] = wj[8] * ec[0] + wj[18] * ec[1] + wj[28] * ec[2];
+            A[80] = wj[8] * Jc[0] + wj[18] * Jc[10] + wj[28] * Jc[20];
+            A[8] = A[80];
+            A[81] = wj[8] * Jc[1] + wj[18] * Jc[11] + wj[28] * Jc[21];
+            A[18] = A[81];
+            A[82] = wj[8] * Jc[2] + wj[18] * Jc[12] + wj[28] * Jc[22];
+            A[28] = A[82];
+            A[83] = wj[8] * Jc[3] + wj[18] * Jc[13] + wj[28] * Jc[23];
+            A[38] = A[83];
+            A[84] = wj[8] * Jc[4] + wj[18] * Jc[14] + wj[28] * Jc[24];
+            A[48] = A[84];
+            A[85] = wj[8] * Jc[5] + wj[18] * Jc[15] + wj[28] * Jc[25];
+            A[58] = A[85];
+            A[86] = wj[8] * Jc[6] + wj[18] * Jc[16] + wj[28] * Jc[26];
+            A[68] = A[86];
+            A[87] = wj[8] * Jc[7] + wj[18] * Jc[17] + wj[28] * Jc[27];
+            A[78] = A[87];
+            A[88] = wj[8] * Jc[8] + wj[18] * Jc[18] + wj[28] * Jc[28];
+            g[9] = wj[9] * ec[0] + wj[19] * ec[1] + wj[29] * ec[2];
+            A[90] = wj[9] * Jc[0] + wj[19] * Jc[10] + wj[29] * Jc[20];
+            A[9] = A[90];
+            A[91] = wj[9] * Jc[1] + wj[19] * Jc[11] + wj[29] * Jc[21];
+            A[19] = A[91];
+            A[92] = wj[9] * Jc[2] + wj[19] * Jc[12] + wj[29] * Jc[22];
+            A[29] = A[92];
+            A[93] = wj[9] * Jc[3] + wj[19] * Jc[13] + wj[29] * Jc[23];
+            A[39] = A[93];
+            A[94] = wj[9] * Jc[4] + wj[19] * Jc[14] + wj[29] * Jc[24];
+            A[49] = A[94];
+            A[95] = wj[9] * Jc[5] + wj[19] * Jc[15] + wj[29] * Jc[25];
+            A[59] = A[95];
+            A[96] = wj[9] * Jc[6] + wj[19] * Jc[16] + wj[29] * Jc[26];
+            A[69] = A[96];
+            A[97] = wj[9] * Jc[7] + wj[19] * Jc[17] + wj[29] * Jc[27];
+            A[79] = A[97];
+            A[98] = wj[9] * Jc[8] + wj[19] * Jc[18] + wj[29] * Jc[28];
+            A[89] = A[98];
+            A[99] = wj[9] * Jc[9] + wj[19] * Jc[19] + wj[29] * Jc[29];
+            for (j = 0; j < 10; ++j) {
+                if (A[j * 10 + j] > dmax) {
+                    dmax = A[j * 10 + j];
+                }
+            }
+            if (lam < 0.0) {
+                /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
+                lam = o.lambda0 * (dmax > 0.0 ? dmax : 1.0) * (rc < 1.0 ? rc * rc : 1.0);
+            }
+            if (lam < 1e-12 * dmax) {
+                lam = 1e-12 * dmax;
+            }
+            /* damped step (A + lam I) y = g */
+            S[0] = A[0] + lam;
+            b[0] = g[0];
+            S[10] = A[10];
+            S[11] = A[11] + lam;
+            b[1] = g[1];
+            S[20] = A[20];
+            S[21] = A[21];
+            S[22] = A[22] + lam;
+            b[2] = g[2];
+            S[30] = A[30];
+            S[31] = A[31];
+            S[32] = A[32];
+            S[33] = A[33] + lam;
+            b[3] = g[3];
+            S[40] = A[40];
+            S[41] = A[41];
+            S[42] = A[42];
+            S[43] = A[43];
+            S[44] = A[44] + lam;
+            b[4] = g[4];
+            S[50] = A[50];
+            S[51] = A[51];
+            S[52] = A[52];
+            S[53] = A[53];
+            S[54] = A[54];
+            S[55] = A[55] + lam;
+            b[5] = g[5];
+            S[60] = A[60];
+            S[61] = A[61];
+            S[62] = A[62];
+            S[63] = A[63];
+            S[64] = A[64];
+            S[65] = A[65];
+            S[66] = A[66] + lam;
+            b[6] = g[6];
+            S[70] = A[70];
+            S[71] = A[71];
+            S[72] = A[72];
+            S[73] = A[73];
+            S[74] = A[74];
+            S[75] = A[75];
+            S[76] = A[76];
+            S[77] = A[77] + lam;
+            b[7] = g[7];
+            S[80] = A[80];
+            S[81] = A[81];
+            S[82] = A[82];
+            S[83] = A[83];
+            S[84] = A[84];
+            S[85] = A[85];
+            S[86] = A[86];
+            S[87] = A[87];
+            S[88] = A[88] + lam;
+            b[8] = g[8];
+            S[90] = A[90];
+            S[91] = A[91];
+            S[92] = A[92];
+            S[93] = A[93];
+            S[94] = A[94];
+            S[95] = A[95];
+            S[96] = A[96];
+            S[97] = A[97];
+            S[98] = A[98];
+            S[99] = A[99] + lam;
+            b[9] = g[9];
+        chol_ok = 1;
+        {
+            double piv = S[0];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[0] = piv;
+            S[10] = (S[10]) / piv;
+            S[20] = (S[20]) / piv;
+            S[30] = (S[30]) / piv;
+            S[40] = (S[40]) / piv;
+            S[50] = (S[50]) / piv;
+            S[60] = (S[60]) / piv;
+            S[70] = (S[70]) / piv;
+            S[80] = (S[80]) / piv;
+            S[90] = (S[90]) / piv;
+        }
+        {
+            double piv = S[11] - S[10] * S[10];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[11] = piv;
+            S[21] = (S[21] - S[20] * S[10]) / piv;
+            S[31] = (S[31] - S[30] * S[10]) / piv;
+            S[41] = (S[41] - S[40] * S[10]) / piv;
+            S[51] = (S[51] - S[50] * S[10]) / piv;
+            S[61] = (S[61] - S[60] * S[10]) / piv;
+            S[71] = (S[71] - S[70] * S[10]) / piv;
+            S[81] = (S[81] - S[80] * S[10]) / piv;
+            S[91] = (S[91] - S[90] * S[10]) / piv;
+        }
+        {
+            double piv = S[22] - S[20] * S[20] - S[21] * S[21];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[22] = piv;
+            S[32] = (S[32] - S[30] * S[20] - S[31] * S[21]) / piv;
+            S[42] = (S[42] - S[40] * S[20] - S[41] * S[21]) / piv;
+            S[52] = (S[52] - S[50] * S[20] - S[51] * S[21]) / piv;
+            S[62] = (S[62] - S[60] * S[20] - S[61] * S[21]) / piv;
+            S[72] = (S[72] - S[70] * S[20] - S[71] * S[21]) / piv;
+            S[82] = (S[82] - S[80] * S[20] - S[81] * S[21]) / piv;
+            S[92] = (S[92] - S[90] * S[20] - S[91] * S[21]) / piv;
+        }
+        {
+            double piv = S[33] - S[30] * S[30] - S[31] * S[31] - S[32] * S[32];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[33] = piv;
+            S[43] = (S[43] - S[40] * S[30] - S[41] * S[31] - S[42] * S[32]) / piv;
+            S[53] = (S[53] - S[50] * S[30] - S[51] * S[31] - S[52] * S[32]) / piv;
+            S[63] = (S[63] - S[60] * S[30] - S[61] * S[31] - S[62] * S[32]) / piv;
+            S[73] = (S[73] - S[70] * S[30] - S[71] * S[31] - S[72] * S[32]) / piv;
+            S[83] = (S[83] - S[80] * S[30] - S[81] * S[31] - S[82] * S[32]) / piv;
+            S[93] = (S[93] - S[90] * S[30] - S[91] * S[31] - S[92] * S[32]) / piv;
+        }
+        {
+            double piv = S[44] - S[40] * S[40] - S[41] * S[41] - S[42] * S[42] - S[43] * S[43];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[44] = piv;
+            S[54] = (S[54] - S[50] * S[40] - S[51] * S[41] - S[52] * S[42] - S[53] * S[43]) / piv;
+            S[64] = (S[64] - S[60] * S[40] - S[61] * S[41] - S[62] * S[42] - S[63] * S[43]) / piv;
+            S[74] = (S[74] - S[70] * S[40] - S[71] * S[41] - S[72] * S[42] - S[73] * S[43]) / piv;
+            S[84] = (S[84] - S[80] * S[40] - S[81] * S[41] - S[82] * S[42] - S[83] * S[43]) / piv;
+            S[94] = (S[94] - S[90] * S[40] - S[91] * S[41] - S[92] * S[42] - S[93] * S[43]) / piv;
+        }
+        {
+            double piv = S[55] - S[50] * S[50] - S[51] * S[51] - S[52] * S[52] - S[53] * S[53] - S[54] * S[54];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[55] = piv;
+            S[65] = (S[65] - S[60] * S[50] - S[61] * S[51] - S[62] * S[52] - S[63] * S[53] - S[64] * S[54]) / piv;
+            S[75] = (S[75] - S[70] * S[50] - S[71] * S[51] - S[72] * S[52] - S[73] * S[53] - S[74] * S[54]) / piv;
+            S[85] = (S[85] - S[80] * S[50] - S[81] * S[51] - S[82] * S[52] - S[83] * S[53] - S[84] * S[54]) / piv;
+            S[95] = (S[95] - S[90] * S[50] - S[91] * S[51] - S[92] * S[52] - S[93] * S[53] - S[94] * S[54]) / piv;
+        }
+        {
+            double piv = S[66] - S[60] * S[60] - S[61] * S[61] - S[62] * S[62] - S[63] * S[63] - S[64] * S[64] - S[65] * S[65];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[66] = piv;
+            S[76] = (S[76] - S[70] * S[60] - S[71] * S[61] - S[72] * S[62] - S[73] * S[63] - S[74] * S[64] - S[75] * S[65]) / piv;
+            S[86] = (S[86] - S[80] * S[60] - S[81] * S[61] - S[82] * S[62] - S[83] * S[63] - S[84] * S[64] - S[85] * S[65]) / piv;
+            S[96] = (S[96] - S[90] * S[60] - S[91] * S[61] - S[92] * S[62] - S[93] * S[63] - S[94] * S[64] - S[95] * S[65]) / piv;
+        }
+        {
+            double piv = S[77] - S[70] * S[70] - S[71] * S[71] - S[72] * S[72] - S[73] * S[73] - S[74] * S[74] - S[75] * S[75] - S[76] * S[76];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[77] = piv;
+            S[87] = (S[87] - S[80] * S[70] - S[81] * S[71] - S[82] * S[72] - S[83] * S[73] - S[84] * S[74] - S[85] * S[75] - S[86] * S[76]) / piv;
+            S[97] = (S[97] - S[90] * S[70] - S[91] * S[71] - S[92] * S[72] - S[93] * S[73] - S[94] * S[74] - S[95] * S[75] - S[96] * S[76]) / piv;
+        }
+        {
+            double piv = S[88] - S[80] * S[80] - S[81] * S[81] - S[82] * S[82] - S[83] * S[83] - S[84] * S[84] - S[85] * S[85] - S[86] * S[86] - S[87] * S[87];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[88] = piv;
+            S[98] = (S[98] - S[90] * S[80] - S[91] * S[81] - S[92] * S[82] - S[93] * S[83] - S[94] * S[84] - S[95] * S[85] - S[96] * S[86] - S[97] * S[87]) / piv;
+        }
+        {
+            double piv = S[99] - S[90] * S[90] - S[91] * S[91] - S[92] * S[92] - S[93] * S[93] - S[94] * S[94] - S[95] * S[95] - S[96] * S[96] - S[97] * S[97] - S[98] * S[98];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[99] = piv;
+        }
+        y[0] = (b[0]) / S[0];
+        y[1] = (b[1] - S[10] * y[0]) / S[11];
+        y[2] = (b[2] - S[20] * y[0] - S[21] * y[1]) / S[22];
+        y[3] = (b[3] - S[30] * y[0] - S[31] * y[1] - S[32] * y[2]) / S[33];
+        y[4] = (b[4] - S[40] * y[0] - S[41] * y[1] - S[42] * y[2] - S[43] * y[3]) / S[44];
+        y[5] = (b[5] - S[50] * y[0] - S[51] * y[1] - S[52] * y[2] - S[53] * y[3] - S[54] * y[4]) / S[55];
+        y[6] = (b[6] - S[60] * y[0] - S[61] * y[1] - S[62] * y[2] - S[63] * y[3] - S[64] * y[4] - S[65] * y[5]) / S[66];
+        y[7] = (b[7] - S[70] * y[0] - S[71] * y[1] - S[72] * y[2] - S[73] * y[3] - S[74] * y[4] - S[75] * y[5] - S[76] * y[6]) / S[77];
+        y[8] = (b[8] - S[80] * y[0] - S[81] * y[1] - S[82] * y[2] - S[83] * y[3] - S[84] * y[4] - S[85] * y[5] - S[86] * y[6] - S[87] * y[7]) / S[88];
+        y[9] = (b[9] - S[90] * y[0] - S[91] * y[1] - S[92] * y[2] - S[93] * y[3] - S[94] * y[4] - S[95] * y[5] - S[96] * y[6] - S[97] * y[7] - S[98] * y[8]) / S[99];
+        y[9] = (y[9]) / S[99];
+        y[8] = (y[8] - S[98] * y[9]) / S[88];
+        y[7] = (y[7] - S[87] * y[8] - S[97] * y[9]) / S[77];
+        y[6] = (y[6] - S[76] * y[7] - S[86] * y[8] - S[96] * y[9]) / S[66];
+        y[5] = (y[5] - S[65] * y[6] - S[75] * y[7] - S[85] * y[8] - S[95] * y[9]) / S[55];
+        y[4] = (y[4] - S[54] * y[5] - S[64] * y[6] - S[74] * y[7] - S[84] * y[8] - S[94] * y[9]) / S[44];
+        y[3] = (y[3] - S[43] * y[4] - S[53] * y[5] - S[63] * y[6] - S[73] * y[7] - S[83] * y[8] - S[93] * y[9]) / S[33];
+        y[2] = (y[2] - S[32] * y[3] - S[42] * y[4] - S[52] * y[5] - S[62] * y[6] - S[72] * y[7] - S[82] * y[8] - S[92] * y[9]) / S[22];
+        y[1] = (y[1] - S[21] * y[2] - S[31] * y[3] - S[41] * y[4] - S[51] * y[5] - S[61] * y[6] - S[71] * y[7] - S[81] * y[8] - S[91] * y[9]) / S[11];
+        y[0] = (y[0] - S[10] * y[1] - S[20] * y[2] - S[30] * y[3] - S[40] * y[4] - S[50] * y[5] - S[60] * y[6] - S[70] * y[7] - S[80] * y[8] - S[90] * y[9]) / S[0];
+
+            if (!chol_ok) {
+                lam *= nu;
+                nu *= 2.0;
+                continue;
+            }
+            for (j = 0; j < 10; ++j) {
+                qn[j] = qc[j] + y[j];
+                dq[j] = qn[j];
+            if (o.use_limits && clamp[j]) {
+                if (qn[j] < lo[j]) {
+                    qn[j] = lo[j];
+                } else if (qn[j] > hi[j]) {
+                    qn[j] = hi[j];
+                }
+            }
+
+                clamped |= qn[j] != dq[j];
+                dq[j] = qn[j] - qc[j];
+            if (wrap[j]) {
+                qn[j] = remainder(qn[j], 6.283185307179586);
+            }
+
+            }
+            /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
+               which is (g'y + lam y'y)/2 for the damped step itself */
+            if (clamped) {
+                pred += dq[0] * (g[0] - 0.5 * (A[0] * dq[0] + A[1] * dq[1] + A[2] * dq[2] + A[3] * dq[3] + A[4] * dq[4] + A[5] * dq[5] + A[6] * dq[6] + A[7] * dq[7] + A[8] * dq[8] + A[9] * dq[9]));
+                pred += dq[1] * (g[1] - 0.5 * (A[10] * dq[0] + A[11] * dq[1] + A[12] * dq[2] + A[13] * dq[3] + A[14] * dq[4] + A[15] * dq[5] + A[16] * dq[6] + A[17] * dq[7] + A[18] * dq[8] + A[19] * dq[9]));
+                pred += dq[2] * (g[2] - 0.5 * (A[20] * dq[0] + A[21] * dq[1] + A[22] * dq[2] + A[23] * dq[3] + A[24] * dq[4] + A[25] * dq[5] + A[26] * dq[6] + A[27] * dq[7] + A[28] * dq[8] + A[29] * dq[9]));
+                pred += dq[3] * (g[3] - 0.5 * (A[30] * dq[0] + A[31] * dq[1] + A[32] * dq[2] + A[33] * dq[3] + A[34] * dq[4] + A[35] * dq[5] + A[36] * dq[6] + A[37] * dq[7] + A[38] * dq[8] + A[39] * dq[9]));
+                pred += dq[4] * (g[4] - 0.5 * (A[40] * dq[0] + A[41] * dq[1] + A[42] * dq[2] + A[43] * dq[3] + A[44] * dq[4] + A[45] * dq[5] + A[46] * dq[6] + A[47] * dq[7] + A[48] * dq[8] + A[49] * dq[9]));
+                pred += dq[5] * (g[5] - 0.5 * (A[50] * dq[0] + A[51] * dq[1] + A[52] * dq[2] + A[53] * dq[3] + A[54] * dq[4] + A[55] * dq[5] + A[56] * dq[6] + A[57] * dq[7] + A[58] * dq[8] + A[59] * dq[9]));
+                pred += dq[6] * (g[6] - 0.5 * (A[60] * dq[0] + A[61] * dq[1] + A[62] * dq[2] + A[63] * dq[3] + A[64] * dq[4] + A[65] * dq[5] + A[66] * dq[6] + A[67] * dq[7] + A[68] * dq[8] + A[69] * dq[9]));
+                pred += dq[7] * (g[7] - 0.5 * (A[70] * dq[0] + A[71] * dq[1] + A[72] * dq[2] + A[73] * dq[3] + A[74] * dq[4] + A[75] * dq[5] + A[76] * dq[6] + A[77] * dq[7] + A[78] * dq[8] + A[79] * dq[9]));
+                pred += dq[8] * (g[8] - 0.5 * (A[80] * dq[0] + A[81] * dq[1] + A[82] * dq[2] + A[83] * dq[3] + A[84] * dq[4] + A[85] * dq[5] + A[86] * dq[6] + A[87] * dq[7] + A[88] * dq[8] + A[89] * dq[9]));
+                pred += dq[9] * (g[9] - 0.5 * (A[90] * dq[0] + A[91] * dq[1] + A[92] * dq[2] + A[93] * dq[3] + A[94] * dq[4] + A[95] * dq[5] + A[96] * dq[6] + A[97] * dq[7] + A[98] * dq[8] + A[99] * dq[9]));
+            } else {
+                pred = 0.5 * (y[0] * (g[0] + lam * y[0]) + y[1] * (g[1] + lam * y[1]) + y[2] * (g[2] + lam * y[2]) + y[3] * (g[3] + lam * y[3]) + y[4] * (g[4] + lam * y[4]) + y[5] * (g[5] + lam * y[5]) + y[6] * (g[6] + lam * y[6]) + y[7] * (g[7] + lam * y[7]) + y[8] * (g[8] + lam * y[8]) + y[9] * (g[9] + lam * y[9]));
+            }
+            if (!(pred > 1e-12 * Ec)) {
+                stalled = 1; /* no descent left: a stationary point (or pinned at a limit) */
+                break;
+            }
+        hyper_fkine_jacob0(qn, Tn, Jn);
+        ++total;
+        en[0] = T[2] - Tn[2];
+        en[1] = T[5] - Tn[5];
+        en[2] = atan2(T[3] * Tn[0] + T[4] * Tn[1], T[0] * Tn[0] + T[1] * Tn[1]);
+        En = 0.5 * (w[0] * en[0] * en[0] + w[1] * en[1] * en[1] + w[2] * en[2] * en[2]);
+
+            if (En < Ec) {
+                const double f = 2.0 * (Ec - En) / pred - 1.0;
+                const double shrink = 1.0 - f * f * f;
+                lam *= shrink > 1.0 / 3.0 ? shrink : 1.0 / 3.0;
+                nu = 2.0;
+                double *swap;
+                for (j = 0; j < 10; ++j) {
+                    qc[j] = qn[j];
+                }
+                swap = Jc;
+                Jc = Jn;
+                Jn = swap;
+                swap = ec;
+                ec = en;
+                en = swap;
+                swap = Tc;
+                Tc = Tn;
+                Tn = swap;
+                Ec = En;
+                rc = sqrt(2.0 * Ec);
+            } else {
+                lam *= nu;
+                nu *= 2.0;
+                if (nu > 1e6) {
+                    stalled = 1; /* twenty rejections in a row */
+                    break;
+                }
+            }
+        }
+        if (attempt == best_attempt) {
+            best_stalled = stalled;
+        }
+    }
+    /* minimum-norm phase (redundant arms), from the solution: a step
+       dq = Jf^T (Jf Jf^T)^-1 (ea + k Jf q) - k q over the free joints (for k = 1 the smallest
+       q + dq on the linearised constraint; at most 0.5 rad), then Gauss-Newton corrections
+       (k = 0) back to the tolerance; kept if |q| did not grow, else undone with k halved.
+       A joint at a limit that the step would push out is held (active set). */
+    if (converged && o.min_norm > 0.0 && nact < 10) {
+        double prev = HUGE_VAL, gain = o.min_norm, nfeas = 0.0;
+        int fixed[10];
+        int excursion = 0, corrections = 0;
+        for (j = 0; j < 10; ++j) {
+            nfeas += qc[j] * qc[j];
+        }
+        rbest = rc;
+        for (j = 0; j < 10; ++j) {
+            qbest[j] = qc[j];
+        }
+        for (it = 0; it < o.max_iter; ++it) {
+            const int feasible = rc <= o.tol;
+            double kg, step = 0.0, nq = 0.0;
+            int pass, nfree = 10, undo = 0;
+            for (j = 0; j < 10; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (feasible) {
+                if (excursion && nq > nfeas * (1.0 + 1e-12) + 1e-12) {
+                    undo = 1; /* |q| grew: undo the step, halve the gain */
+                } else {
+                    rbest = rc;
+                    nfeas = nq;
+                    for (j = 0; j < 10; ++j) {
+                        qbest[j] = qc[j];
+                    }
+                }
+                corrections = 0;
+            } else if (++corrections > 10) {
+                undo = 1; /* the corrections did not return to the tolerance */
+            }
+            if (undo) {
+                gain *= 0.5;
+                excursion = 0;
+                corrections = 0;
+                if (gain < 1e-3 * o.min_norm) {
+                    break;
+                }
+                for (j = 0; j < 10; ++j) {
+                    qc[j] = qbest[j];
+                }
+        hyper_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        ec[0] = T[2] - Tc[2];
+        ec[1] = T[5] - Tc[5];
+        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
+
+                rc = sqrt(2.0 * Ec);
+                continue;
+            }
+            kg = feasible ? gain : 0.0;
+            for (j = 0; j < 10; ++j) {
+                fixed[j] = 0;
+            }
+            for (pass = 0; pass <= 10; ++pass) {
+                int more = 0;
+                double dmax = 0.0;
+                for (i = 0; i < nact; ++i) {
+                    const int ri = act[i];
+                    double acc = 0.0;
+                    for (k = 0; k <= i; ++k) {
+                        const int rk = act[k];
+                        double dot = 0.0;
+                        for (j = 0; j < 10; ++j) {
+                            if (!fixed[j]) {
+                                dot += Jc[ri * 10 + j] * Jc[rk * 10 + j];
+                            }
+                        }
+                        S[i * 10 + k] = sqrt(w[ri] * w[rk]) * dot;
+                    }
+                    if (S[i * 10 + i] > dmax) {
+                        dmax = S[i * 10 + i];
+                    }
+                    for (j = 0; j < 10; ++j) {
+                        if (!fixed[j]) {
+                            acc += Jc[ri * 10 + j] * qc[j];
+                        }
+                    }
+                    b[i] = sqrt(w[ri]) * (ec[ri] + kg * acc);
+                }
+                for (i = 0; i < nact; ++i) {
+                    S[i * 10 + i] += 1e-15 * dmax;
+                }
+        chol_ok = 1;
+        for (j = 0; j < nact; ++j) {
+            double piv = S[j * 10 + j];
+            for (k = 0; k < j; ++k) {
+                piv -= S[j * 10 + k] * S[j * 10 + k];
+            }
+            if (!(piv > 0.0)) {
+                chol_ok = 0;
+                break;
+            }
+            piv = sqrt(piv);
+            S[j * 10 + j] = piv;
+            for (i = j + 1; i < nact; ++i) {
+                double acc = S[i * 10 + j];
+                for (k = 0; k < j; ++k) {
+                    acc -= S[i * 10 + k] * S[j * 10 + k];
+                }
+                S[i * 10 + j] = acc / piv;
+            }
+        }
+        if (chol_ok) {
+            for (i = 0; i < nact; ++i) {
+                double acc = b[i];
+                for (k = 0; k < i; ++k) {
+                    acc -= S[i * 10 + k] * y[k];
+                }
+                y[i] = acc / S[i * 10 + i];
+            }
+            for (i = nact - 1; i >= 0; --i) {
+                double acc = y[i];
+                for (k = i + 1; k < nact; ++k) {
+                    acc -= S[k * 10 + i] * y[k];
+                }
+                y[i] = acc / S[i * 10 + i];
+            }
+        }
+
+                if (!chol_ok || nfree < nact) {
+                    break;
+                }
+                for (j = 0; j < 10; ++j) {
+                    double acc = -kg * qc[j];
+                    if (fixed[j]) {
+                        dq[j] = 0.0;
+                        continue;
+                    }
+                    for (i = 0; i < nact; ++i) {
+                        acc += sqrt(w[act[i]]) * Jc[act[i] * 10 + j] * y[i];
+                    }
+                    dq[j] = acc;
+                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < 0.0) || (qc[j] >= hi[j] && acc > 0.0))) {
+                        fixed[j] = 1; /* at its limit and pushed out: hold it, solve again */
+                        --nfree;
+                        more = 1;
+                    }
+                }
+                if (!more) {
+                    break;
+                }
+            }
+            if (!chol_ok || nfree < nact) {
+                break;
+            }
+            for (j = 0; j < 10; ++j) {
+                if (fabs(dq[j]) > step) {
+                    step = fabs(dq[j]);
+                }
+            }
+            if (feasible) {
+                if (step <= 1e-10 || (step <= 1e-6 && step >= 0.99 * prev)) {
+                    break; /* no null-space component left (or only rounding noise) */
+                }
+                prev = step;
+                if (step > 0.5) {
+                    for (j = 0; j < 10; ++j) {
+                        dq[j] *= 0.5 / step;
+                    }
+                }
+                excursion = 1;
+            }
+            for (j = 0; j < 10; ++j) {
+                qc[j] += dq[j];
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+            }
+        hyper_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        ec[0] = T[2] - Tc[2];
+        ec[1] = T[5] - Tc[5];
+        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
+
+            rc = sqrt(2.0 * Ec);
+        }
+        {
+            double nq = 0.0;
+            for (j = 0; j < 10; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (rc <= o.tol && nq <= nfeas * (1.0 + 1e-12) + 1e-12) {
+                rbest = rc;
+                for (j = 0; j < 10; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+        }
+        for (j = 0; j < 10; ++j) {
+            qc[j] = qbest[j];
+        }
+        rc = rbest;
+    }
+    if (converged) {
+        status = KG_IK_CONVERGED;
+        for (j = 0; j < 10; ++j) {
+            q[j] = qc[j];
+        }
+    } else {
+        status = best_stalled ? KG_IK_SINGULAR : KG_IK_ITERATION_LIMIT;
+        rc = rbest;
+        for (j = 0; j < 10; ++j) {
+            q[j] = qbest[j];
+        }
+    }
+    if (info != 0) {
+        info->residual = rc;
+        info->iterations = total;
+        info->attempts = attempts;
+        info->status = status;
+    }
+    return status;
+}
+
+int hyper_ikine_num(const double T[9], const double q0[HYPER_DOF], const kg_ik_options *opt, double q[HYPER_DOF], double *residual)
+{
+    kg_ik_info info;
+    const int status = hyper_ikine_num_info(T, q0, opt, q, &info);
+    if (residual != 0) {
+        *residual = info.residual;
+    }
+    return status;
 }

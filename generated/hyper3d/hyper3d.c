@@ -4,6 +4,12 @@
  *   (sha256 b9f0a32f279d6ffa260d5f4b7591e32f6ee397cefd9a484527bbcd1df276ea17); spatial, standard DH, 10 joints RRRRRRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   hyper3d_fkine: 250 operations (10 cos, 10 sin)
+ *   hyper3d_jacob0: 337 operations (10 cos, 10 sin)
+ *   hyper3d_jacobe: 301 operations (9 cos, 9 sin)
+ *   hyper3d_fkine_jacob0: 513 operations (10 cos, 10 sin)
+ *   hyper3d_manipulability: 301 operations (9 cos, 9 sin)
+ *   hyper3d_manipulability_trans: 290 operations (9 cos, 9 sin)
+ *   hyper3d_ikine_num: iterative (calls the functions above)
  * Checked by `kingen hyper3d.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -113,4 +119,1920 @@ void hyper3d_fkine(const double q[HYPER3D_DOF], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+}
+
+void hyper3d_jacob0(const double q[HYPER3D_DOF], double J[60])
+{
+    const double x0 = sin(q[0]);
+    const double x1 = 0.1*x0;
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[0]);
+    const double x4 = sin(q[2]);
+    const double x5 = x3*x4;
+    const double x6 = cos(q[2]);
+    const double x7 = x0*x6;
+    const double x8 = x2*x7 - x5;
+    const double x9 = cos(q[3]);
+    const double x10 = sin(q[3]);
+    const double x11 = sin(q[1]);
+    const double x12 = x0*x11;
+    const double x13 = x10*x12 + x8*x9;
+    const double x14 = cos(q[4]);
+    const double x15 = x3*x6;
+    const double x16 = x0*x4;
+    const double x17 = -x15 - x16*x2;
+    const double x18 = sin(q[4]);
+    const double x19 = x13*x14 - x17*x18;
+    const double x20 = cos(q[5]);
+    const double x21 = x0*x11*x9 - x10*x8;
+    const double x22 = sin(q[5]);
+    const double x23 = x19*x20 - x21*x22;
+    const double x24 = cos(q[6]);
+    const double x25 = -x13*x18 - x14*x17;
+    const double x26 = sin(q[6]);
+    const double x27 = x23*x24 - x25*x26;
+    const double x28 = cos(q[7]);
+    const double x29 = -x19*x22 - x20*x21;
+    const double x30 = sin(q[7]);
+    const double x31 = x27*x28 - x29*x30;
+    const double x32 = cos(q[8]);
+    const double x33 = -x23*x26 - x24*x25;
+    const double x34 = sin(q[8]);
+    const double x35 = x31*x32 - x33*x34;
+    const double x36 = cos(q[9]);
+    const double x37 = -x27*x30 - x28*x29;
+    const double x38 = sin(q[9]);
+    const double x39 = x35*x36 - x37*x38;
+    const double x40 = 0.1*x35 + 0.1*x39;
+    const double x41 = 0.1*x31 + x40;
+    const double x42 = 0.1*x27 + x41;
+    const double x43 = 0.1*x23 + x42;
+    const double x44 = 0.1*x19 + x43;
+    const double x45 = 0.1*x13 + x44;
+    const double x46 = x45 + 0.1*x8;
+    const double x47 = x1*x2 + x46;
+    const double x48 = 0.1*x11;
+    const double x49 = x11*x6;
+    const double x50 = -x10*x2 + x49*x9;
+    const double x51 = x11*x4;
+    const double x52 = x14*x50 + x18*x51;
+    const double x53 = -x10*x49 - x2*x9;
+    const double x54 = x20*x52 - x22*x53;
+    const double x55 = x11*x14*x4 - x18*x50;
+    const double x56 = x24*x54 - x26*x55;
+    const double x57 = -x20*x53 - x22*x52;
+    const double x58 = x28*x56 - x30*x57;
+    const double x59 = -x24*x55 - x26*x54;
+    const double x60 = x32*x58 - x34*x59;
+    const double x61 = -x28*x57 - x30*x56;
+    const double x62 = x36*x60 - x38*x61;
+    const double x63 = 0.1*x60 + 0.1*x62;
+    const double x64 = 0.1*x58 + x63;
+    const double x65 = 0.1*x56 + x64;
+    const double x66 = 0.1*x54 + x65;
+    const double x67 = 0.1*x52 + x66;
+    const double x68 = 0.1*x50 + x67;
+    const double x69 = x48*x6 + x68;
+    const double x70 = x48 + x69;
+    const double x71 = -x32*x59 - x34*x58;
+    const double x72 = 0.1*x71;
+    const double x73 = -x31*x34 - x32*x33;
+    const double x74 = 0.1*x3;
+    const double x75 = x15*x2 + x16;
+    const double x76 = x11*x3;
+    const double x77 = x10*x76 + x75*x9;
+    const double x78 = -x2*x5 + x7;
+    const double x79 = x14*x77 - x18*x78;
+    const double x80 = -x10*x75 + x11*x3*x9;
+    const double x81 = x20*x79 - x22*x80;
+    const double x82 = -x14*x78 - x18*x77;
+    const double x83 = x24*x81 - x26*x82;
+    const double x84 = -x20*x80 - x22*x79;
+    const double x85 = x28*x83 - x30*x84;
+    const double x86 = -x24*x82 - x26*x81;
+    const double x87 = x32*x85 - x34*x86;
+    const double x88 = -x28*x84 - x30*x83;
+    const double x89 = x36*x87 - x38*x88;
+    const double x90 = 0.1*x87 + 0.1*x89;
+    const double x91 = 0.1*x85 + x90;
+    const double x92 = 0.1*x83 + x91;
+    const double x93 = 0.1*x81 + x92;
+    const double x94 = 0.1*x79 + x93;
+    const double x95 = 0.1*x77 + x94;
+    const double x96 = 0.1*x75 + x95;
+    const double x97 = x2*x74 + x96;
+    const double x98 = -x32*x86 - x34*x85;
+    J[0] = -x1 - x47;
+    J[1] = -x3*x70;
+    J[2] = x12*x69 + x2*x46;
+    J[3] = -x17*x68 - x45*x51;
+    J[4] = -x21*x67 + x44*x53;
+    J[5] = -x25*x66 + x43*x55;
+    J[6] = -x29*x65 + x42*x57;
+    J[7] = -x33*x64 + x41*x59;
+    J[8] = -x37*x63 + x40*x61;
+    J[9] = x39*x72 - 0.1*x62*x73;
+    J[10] = x74 + x97;
+    J[11] = -x0*x70;
+    J[12] = -x2*x96 - x69*x76;
+    J[13] = x51*x95 + x68*x78;
+    J[14] = -x53*x94 + x67*x80;
+    J[15] = -x55*x93 + x66*x82;
+    J[16] = -x57*x92 + x65*x84;
+    J[17] = -x59*x91 + x64*x86;
+    J[18] = -x61*x90 + x63*x88;
+    J[19] = 0.1*x62*x98 - x72*x89;
+    J[20] = 0.0;
+    J[21] = x0*x47 + x3*x97;
+    J[22] = x11*x3*x46 - x12*x96;
+    J[23] = x17*x95 - x45*x78;
+    J[24] = x21*x94 - x44*x80;
+    J[25] = x25*x93 - x43*x82;
+    J[26] = x29*x92 - x42*x84;
+    J[27] = x33*x91 - x41*x86;
+    J[28] = x37*x90 - x40*x88;
+    J[29] = -0.1*x39*x98 + 0.1*x73*x89;
+    J[30] = 0.0;
+    J[31] = x0;
+    J[32] = x76;
+    J[33] = -x78;
+    J[34] = -x80;
+    J[35] = -x82;
+    J[36] = -x84;
+    J[37] = -x86;
+    J[38] = -x88;
+    J[39] = -x98;
+    J[40] = 0.0;
+    J[41] = -x3;
+    J[42] = x12;
+    J[43] = -x17;
+    J[44] = -x21;
+    J[45] = -x25;
+    J[46] = -x29;
+    J[47] = -x33;
+    J[48] = -x37;
+    J[49] = -x73;
+    J[50] = 1.0;
+    J[51] = 0.0;
+    J[52] = -x2;
+    J[53] = x51;
+    J[54] = -x53;
+    J[55] = -x55;
+    J[56] = -x57;
+    J[57] = -x59;
+    J[58] = -x61;
+    J[59] = -x71;
+}
+
+void hyper3d_jacobe(const double q[HYPER3D_DOF], double J[60])
+{
+    const double x0 = sin(q[9]);
+    const double x1 = sin(q[7]);
+    const double x2 = x0*x1;
+    const double x3 = cos(q[8]);
+    const double x4 = cos(q[9]);
+    const double x5 = cos(q[7]);
+    const double x6 = x4*x5;
+    const double x7 = x2 + x3*x6;
+    const double x8 = cos(q[6]);
+    const double x9 = sin(q[6]);
+    const double x10 = sin(q[8]);
+    const double x11 = x10*x4;
+    const double x12 = x11*x9 + x7*x8;
+    const double x13 = cos(q[5]);
+    const double x14 = x0*x5;
+    const double x15 = x1*x3*x4 - x14;
+    const double x16 = sin(q[5]);
+    const double x17 = x12*x13 + x15*x16;
+    const double x18 = cos(q[4]);
+    const double x19 = -x11*x8 + x7*x9;
+    const double x20 = sin(q[4]);
+    const double x21 = x17*x18 + x19*x20;
+    const double x22 = cos(q[3]);
+    const double x23 = x12*x16 - x13*x15;
+    const double x24 = sin(q[3]);
+    const double x25 = x21*x22 + x23*x24;
+    const double x26 = cos(q[2]);
+    const double x27 = x17*x20 - x18*x19;
+    const double x28 = sin(q[2]);
+    const double x29 = x25*x26 + x27*x28;
+    const double x30 = cos(q[1]);
+    const double x31 = x21*x24 - x22*x23;
+    const double x32 = sin(q[1]);
+    const double x33 = 0.1*x10;
+    const double x34 = x33*x4 + x33;
+    const double x35 = 0.1*x3;
+    const double x36 = x35*x4 + x35;
+    const double x37 = 0.1*x2 + x36*x5 + 0.1*x5;
+    const double x38 = x34*x9 + x37*x8 + 0.1*x8;
+    const double x39 = x1*x36 + 0.1*x1 - 0.1*x14;
+    const double x40 = x13*x38 + 0.1*x13 + x16*x39;
+    const double x41 = -x34*x8 + x37*x9 + 0.1*x9;
+    const double x42 = x18*x40 + 0.1*x18 + x20*x41;
+    const double x43 = -x13*x39 + x16*x38 + 0.1*x16;
+    const double x44 = x22*x42 + 0.1*x22 + x24*x43;
+    const double x45 = -x18*x41 + x20*x40 + 0.1*x20;
+    const double x46 = -x26*x45 + x28*x44 + 0.1*x28;
+    const double x47 = x25*x28 - x26*x27;
+    const double x48 = x26*x44 + 0.1*x26 + x28*x45;
+    const double x49 = -x22*x43 + x24*x42 + 0.1*x24;
+    const double x50 = x30*x48 + 0.1*x30 + x32*x49 + 0.1;
+    const double x51 = x48 + 0.1;
+    const double x52 = x44 + 0.1;
+    const double x53 = x42 + 0.1;
+    const double x54 = x40 + 0.1;
+    const double x55 = x38 + 0.1;
+    const double x56 = x37 + 0.1;
+    const double x57 = x36 + 0.1;
+    const double x58 = x10*x5*x8 - x3*x9;
+    const double x59 = x1*x10;
+    const double x60 = x13*x58 + x16*x59;
+    const double x61 = x10*x5;
+    const double x62 = x3*x8 + x61*x9;
+    const double x63 = x18*x60 + x20*x62;
+    const double x64 = -x13*x59 + x16*x58;
+    const double x65 = x22*x63 + x24*x64;
+    const double x66 = -x18*x62 + x20*x60;
+    const double x67 = x26*x65 + x28*x66;
+    const double x68 = -x22*x64 + x24*x63;
+    const double x69 = -x26*x66 + x28*x65;
+    const double x70 = -x1*x4 + x14*x3;
+    const double x71 = x0*x10;
+    const double x72 = x70*x8 + x71*x9;
+    const double x73 = x2*x3 + x6;
+    const double x74 = x13*x72 + x16*x73;
+    const double x75 = x70*x9 - x71*x8;
+    const double x76 = x18*x74 + x20*x75;
+    const double x77 = -x13*x73 + x16*x72;
+    const double x78 = x22*x76 + x24*x77;
+    const double x79 = -x18*x75 + x20*x74;
+    const double x80 = x26*x78 + x28*x79;
+    const double x81 = -x22*x77 + x24*x76;
+    const double x82 = -x26*x79 + x28*x78;
+    J[0] = x46*(x29*x30 + x31*x32) - x47*x50;
+    J[1] = x29*x49 - x31*x51;
+    J[2] = x25*x45 - x27*x52;
+    J[3] = x21*x43 - x23*x53;
+    J[4] = x17*x41 - x19*x54;
+    J[5] = x12*x39 - x15*x55;
+    J[6] = -x11*x56 + x34*x7;
+    J[7] = 0.1*x0*x3*x4 - x0*x57;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = x46*(x30*x67 + x32*x68) - x50*x69;
+    J[11] = x49*x67 - x51*x68;
+    J[12] = x45*x65 - x52*x66;
+    J[13] = x43*x63 - x53*x64;
+    J[14] = x41*x60 - x54*x62;
+    J[15] = x39*x58 - x55*x59;
+    J[16] = x3*x56 + x34*x61;
+    J[17] = x0*x33;
+    J[18] = -0.1*x4 - 0.1;
+    J[19] = 0.0;
+    J[20] = x46*(x30*x80 + x32*x81) - x50*x82;
+    J[21] = x49*x80 - x51*x81;
+    J[22] = x45*x78 - x52*x79;
+    J[23] = x43*x76 - x53*x77;
+    J[24] = x41*x74 - x54*x75;
+    J[25] = x39*x72 - x55*x73;
+    J[26] = x34*x70 - x56*x71;
+    J[27] = x0*x0*x35 + x4*x57;
+    J[28] = 0.0;
+    J[29] = -0.1;
+    J[30] = x29*x32 - x30*x31;
+    J[31] = x47;
+    J[32] = x31;
+    J[33] = x27;
+    J[34] = x23;
+    J[35] = x19;
+    J[36] = x15;
+    J[37] = x11;
+    J[38] = x0;
+    J[39] = 0.0;
+    J[40] = -x30*x68 + x32*x67;
+    J[41] = x69;
+    J[42] = x68;
+    J[43] = x66;
+    J[44] = x64;
+    J[45] = x62;
+    J[46] = x59;
+    J[47] = -x3;
+    J[48] = 0.0;
+    J[49] = 1.0;
+    J[50] = -x30*x81 + x32*x80;
+    J[51] = x82;
+    J[52] = x81;
+    J[53] = x79;
+    J[54] = x77;
+    J[55] = x75;
+    J[56] = x73;
+    J[57] = x71;
+    J[58] = -x4;
+    J[59] = 0.0;
+}
+
+void hyper3d_fkine_jacob0(const double q[HYPER3D_DOF], double T[16], double J[60])
+{
+    const double x0 = sin(q[9]);
+    const double x1 = sin(q[7]);
+    const double x2 = x0*x1;
+    const double x3 = cos(q[8]);
+    const double x4 = cos(q[9]);
+    const double x5 = cos(q[7]);
+    const double x6 = x4*x5;
+    const double x7 = x2 + x3*x6;
+    const double x8 = cos(q[6]);
+    const double x9 = sin(q[6]);
+    const double x10 = sin(q[8]);
+    const double x11 = x10*x4;
+    const double x12 = x11*x9 + x7*x8;
+    const double x13 = cos(q[5]);
+    const double x14 = x0*x5;
+    const double x15 = x1*x3*x4 - x14;
+    const double x16 = sin(q[5]);
+    const double x17 = x12*x13 + x15*x16;
+    const double x18 = cos(q[4]);
+    const double x19 = -x11*x8 + x7*x9;
+    const double x20 = sin(q[4]);
+    const double x21 = x17*x18 + x19*x20;
+    const double x22 = cos(q[3]);
+    const double x23 = x12*x16 - x13*x15;
+    const double x24 = sin(q[3]);
+    const double x25 = x21*x22 + x23*x24;
+    const double x26 = cos(q[2]);
+    const double x27 = x17*x20 - x18*x19;
+    const double x28 = sin(q[2]);
+    const double x29 = x25*x26 + x27*x28;
+    const double x30 = cos(q[1]);
+    const double x31 = x21*x24 - x22*x23;
+    const double x32 = sin(q[1]);
+    const double x33 = x29*x30 + x31*x32;
+    const double x34 = cos(q[0]);
+    const double x35 = x25*x28 - x26*x27;
+    const double x36 = sin(q[0]);
+    const double x37 = x10*x5*x8 - x3*x9;
+    const double x38 = x1*x10;
+    const double x39 = x13*x37 + x16*x38;
+    const double x40 = x10*x5*x9 + x3*x8;
+    const double x41 = x18*x39 + x20*x40;
+    const double x42 = -x13*x38 + x16*x37;
+    const double x43 = x22*x41 + x24*x42;
+    const double x44 = -x18*x40 + x20*x39;
+    const double x45 = x26*x43 + x28*x44;
+    const double x46 = -x22*x42 + x24*x41;
+    const double x47 = x30*x45 + x32*x46;
+    const double x48 = -x26*x44 + x28*x43;
+    const double x49 = -x1*x4 + x14*x3;
+    const double x50 = x0*x10;
+    const double x51 = x49*x8 + x50*x9;
+    const double x52 = x2*x3 + x6;
+    const double x53 = x13*x51 + x16*x52;
+    const double x54 = x49*x9 - x50*x8;
+    const double x55 = x18*x53 + x20*x54;
+    const double x56 = -x13*x52 + x16*x51;
+    const double x57 = x22*x55 + x24*x56;
+    const double x58 = -x18*x54 + x20*x53;
+    const double x59 = x26*x57 + x28*x58;
+    const double x60 = -x22*x56 + x24*x55;
+    const double x61 = x30*x59 + x32*x60;
+    const double x62 = -x26*x58 + x28*x57;
+    const double x63 = 0.1*x10;
+    const double x64 = x4*x63 + x63;
+    const double x65 = 0.1*x3;
+    const double x66 = x4*x65 + x65;
+    const double x67 = 0.1*x2 + x5*x66 + 0.1*x5;
+    const double x68 = x64*x9 + x67*x8 + 0.1*x8;
+    const double x69 = x1*x66 + 0.1*x1 - 0.1*x14;
+    const double x70 = x13*x68 + 0.1*x13 + x16*x69;
+    const double x71 = -x64*x8 + x67*x9 + 0.1*x9;
+    const double x72 = x18*x70 + 0.1*x18 + x20*x71;
+    const double x73 = -x13*x69 + x16*x68 + 0.1*x16;
+    const double x74 = x22*x72 + 0.1*x22 + x24*x73;
+    const double x75 = -x18*x71 + x20*x70 + 0.1*x20;
+    const double x76 = x26*x74 + 0.1*x26 + x28*x75;
+    const double x77 = -x22*x73 + x24*x72 + 0.1*x24;
+    const double x78 = x32*x77;
+    const double x79 = x30*x76 + 0.1*x30 + x78;
+    const double x80 = x26*x75;
+    const double x81 = x28*x74 + 0.1*x28 - x80;
+    const double x82 = x36*x81;
+    const double x83 = x34*x81;
+    const double x84 = x30*x77;
+    const double x85 = x79 + 0.1;
+    const double x86 = x76 + 0.1;
+    const double x87 = x32*x34;
+    const double x88 = x26*x36;
+    const double x89 = x28*x34;
+    const double x90 = -x30*x89 + x88;
+    const double x91 = x74 + 0.1;
+    const double x92 = x28*x36;
+    const double x93 = x26*x34;
+    const double x94 = x30*x93 + x92;
+    const double x95 = x22*x94 + x24*x87;
+    const double x96 = x22*x32*x34 - x24*x94;
+    const double x97 = x72 + 0.1;
+    const double x98 = x18*x95 - x20*x90;
+    const double x99 = -x18*x90 - x20*x95;
+    const double x100 = x70 + 0.1;
+    const double x101 = x13*x98 - x16*x96;
+    const double x102 = -x13*x96 - x16*x98;
+    const double x103 = x68 + 0.1;
+    const double x104 = x101*x8 - x9*x99;
+    const double x105 = -x101*x9 - x8*x99;
+    const double x106 = x67 + 0.1;
+    const double x107 = -x1*x104 - x102*x5;
+    const double x108 = x66 + 0.1;
+    const double x109 = -x1*x102 + x104*x5;
+    const double x110 = 0.1*x0;
+    const double x111 = 0.1*x4 + 0.1;
+    const double x112 = -x10*x109 - x105*x3;
+    const double x113 = x32*x36;
+    const double x114 = -x30*x92 - x93;
+    const double x115 = x30*x88 - x89;
+    const double x116 = x113*x24 + x115*x22;
+    const double x117 = -x115*x24 + x22*x32*x36;
+    const double x118 = -x114*x20 + x116*x18;
+    const double x119 = -x114*x18 - x116*x20;
+    const double x120 = -x117*x16 + x118*x13;
+    const double x121 = -x117*x13 - x118*x16;
+    const double x122 = -x119*x9 + x120*x8;
+    const double x123 = -x119*x8 - x120*x9;
+    const double x124 = -x1*x122 - x121*x5;
+    const double x125 = -x1*x121 + x122*x5;
+    const double x126 = -x10*x125 - x123*x3;
+    const double x127 = x28*x32;
+    const double x128 = x26*x32;
+    const double x129 = -x128*x24 - x22*x30;
+    const double x130 = x128*x22 - x24*x30;
+    const double x131 = x127*x20 + x130*x18;
+    const double x132 = -x130*x20 + x18*x28*x32;
+    const double x133 = -x129*x16 + x13*x131;
+    const double x134 = -x129*x13 - x131*x16;
+    const double x135 = -x132*x9 + x133*x8;
+    const double x136 = -x132*x8 - x133*x9;
+    const double x137 = -x1*x135 - x134*x5;
+    const double x138 = -x1*x134 + x135*x5;
+    const double x139 = -x10*x138 - x136*x3;
+    T[0] = x33*x34 + x35*x36;
+    T[1] = x34*x47 + x36*x48;
+    T[2] = x34*x61 + x36*x62;
+    T[3] = x34*x79 + 0.1*x34 + x82;
+    T[4] = x33*x36 - x34*x35;
+    T[5] = -x34*x48 + x36*x47;
+    T[6] = -x34*x62 + x36*x61;
+    T[7] = x36*x79 + 0.1*x36 - x83;
+    T[8] = x29*x32 - x30*x31;
+    T[9] = -x30*x46 + x32*x45;
+    T[10] = -x30*x60 + x32*x59;
+    T[11] = x32*x76 + 0.1*x32 - x84;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -x36*x85 + x83;
+    J[1] = x34*x84 - x86*x87;
+    J[2] = x75*x94 + x90*x91;
+    J[3] = x73*x95 + x96*x97;
+    J[4] = x100*x99 + x71*x98;
+    J[5] = x101*x69 + x102*x103;
+    J[6] = x104*x64 + x105*x106;
+    J[7] = x107*x108 + x109*x110;
+    J[8] = x111*x112;
+    J[9] = -0.1*x0*(-x10*x105 + x109*x3) - 0.1*x107*x4;
+    J[10] = x34*x85 + x82;
+    J[11] = -x113*x86 + x36*x84;
+    J[12] = x114*x91 + x115*x75;
+    J[13] = x116*x73 + x117*x97;
+    J[14] = x100*x119 + x118*x71;
+    J[15] = x103*x121 + x120*x69;
+    J[16] = x106*x123 + x122*x64;
+    J[17] = x108*x124 + x110*x125;
+    J[18] = x111*x126;
+    J[19] = -0.1*x0*(-x10*x123 + x125*x3) - 0.1*x124*x4;
+    J[20] = 0.0;
+    J[21] = x30*x86 + x78;
+    J[22] = -x127*x91 + x32*x80;
+    J[23] = x129*x97 + x130*x73;
+    J[24] = x100*x132 + x131*x71;
+    J[25] = x103*x134 + x133*x69;
+    J[26] = x106*x136 + x135*x64;
+    J[27] = x108*x137 + x110*x138;
+    J[28] = x111*x139;
+    J[29] = -0.1*x0*(-x10*x136 + x138*x3) - 0.1*x137*x4;
+    J[30] = 0.0;
+    J[31] = x36;
+    J[32] = x87;
+    J[33] = -x90;
+    J[34] = -x96;
+    J[35] = -x99;
+    J[36] = -x102;
+    J[37] = -x105;
+    J[38] = -x107;
+    J[39] = -x112;
+    J[40] = 0.0;
+    J[41] = -x34;
+    J[42] = x113;
+    J[43] = -x114;
+    J[44] = -x117;
+    J[45] = -x119;
+    J[46] = -x121;
+    J[47] = -x123;
+    J[48] = -x124;
+    J[49] = -x126;
+    J[50] = 1.0;
+    J[51] = 0.0;
+    J[52] = -x30;
+    J[53] = x127;
+    J[54] = -x129;
+    J[55] = -x132;
+    J[56] = -x134;
+    J[57] = -x136;
+    J[58] = -x137;
+    J[59] = -x139;
+}
+
+double hyper3d_manipulability(const double q[HYPER3D_DOF])
+{
+    double J[60];
+    double w = 1.0;
+    int i, k;
+    int j;
+    const double x0 = sin(q[9]);
+    const double x1 = sin(q[7]);
+    const double x2 = x0*x1;
+    const double x3 = cos(q[8]);
+    const double x4 = cos(q[9]);
+    const double x5 = cos(q[7]);
+    const double x6 = x4*x5;
+    const double x7 = x2 + x3*x6;
+    const double x8 = cos(q[6]);
+    const double x9 = sin(q[6]);
+    const double x10 = sin(q[8]);
+    const double x11 = x10*x4;
+    const double x12 = x11*x9 + x7*x8;
+    const double x13 = cos(q[5]);
+    const double x14 = x0*x5;
+    const double x15 = x1*x3*x4 - x14;
+    const double x16 = sin(q[5]);
+    const double x17 = x12*x13 + x15*x16;
+    const double x18 = cos(q[4]);
+    const double x19 = -x11*x8 + x7*x9;
+    const double x20 = sin(q[4]);
+    const double x21 = x17*x18 + x19*x20;
+    const double x22 = cos(q[3]);
+    const double x23 = x12*x16 - x13*x15;
+    const double x24 = sin(q[3]);
+    const double x25 = x21*x22 + x23*x24;
+    const double x26 = cos(q[2]);
+    const double x27 = x17*x20 - x18*x19;
+    const double x28 = sin(q[2]);
+    const double x29 = x25*x26 + x27*x28;
+    const double x30 = cos(q[1]);
+    const double x31 = x21*x24 - x22*x23;
+    const double x32 = sin(q[1]);
+    const double x33 = 0.1*x10;
+    const double x34 = x33*x4 + x33;
+    const double x35 = 0.1*x3;
+    const double x36 = x35*x4 + x35;
+    const double x37 = 0.1*x2 + x36*x5 + 0.1*x5;
+    const double x38 = x34*x9 + x37*x8 + 0.1*x8;
+    const double x39 = x1*x36 + 0.1*x1 - 0.1*x14;
+    const double x40 = x13*x38 + 0.1*x13 + x16*x39;
+    const double x41 = -x34*x8 + x37*x9 + 0.1*x9;
+    const double x42 = x18*x40 + 0.1*x18 + x20*x41;
+    const double x43 = -x13*x39 + x16*x38 + 0.1*x16;
+    const double x44 = x22*x42 + 0.1*x22 + x24*x43;
+    const double x45 = -x18*x41 + x20*x40 + 0.1*x20;
+    const double x46 = -x26*x45 + x28*x44 + 0.1*x28;
+    const double x47 = x25*x28 - x26*x27;
+    const double x48 = x26*x44 + 0.1*x26 + x28*x45;
+    const double x49 = -x22*x43 + x24*x42 + 0.1*x24;
+    const double x50 = x30*x48 + 0.1*x30 + x32*x49 + 0.1;
+    const double x51 = x48 + 0.1;
+    const double x52 = x44 + 0.1;
+    const double x53 = x42 + 0.1;
+    const double x54 = x40 + 0.1;
+    const double x55 = x38 + 0.1;
+    const double x56 = x37 + 0.1;
+    const double x57 = x36 + 0.1;
+    const double x58 = x10*x5*x8 - x3*x9;
+    const double x59 = x1*x10;
+    const double x60 = x13*x58 + x16*x59;
+    const double x61 = x10*x5;
+    const double x62 = x3*x8 + x61*x9;
+    const double x63 = x18*x60 + x20*x62;
+    const double x64 = -x13*x59 + x16*x58;
+    const double x65 = x22*x63 + x24*x64;
+    const double x66 = -x18*x62 + x20*x60;
+    const double x67 = x26*x65 + x28*x66;
+    const double x68 = -x22*x64 + x24*x63;
+    const double x69 = -x26*x66 + x28*x65;
+    const double x70 = -x1*x4 + x14*x3;
+    const double x71 = x0*x10;
+    const double x72 = x70*x8 + x71*x9;
+    const double x73 = x2*x3 + x6;
+    const double x74 = x13*x72 + x16*x73;
+    const double x75 = x70*x9 - x71*x8;
+    const double x76 = x18*x74 + x20*x75;
+    const double x77 = -x13*x73 + x16*x72;
+    const double x78 = x22*x76 + x24*x77;
+    const double x79 = -x18*x75 + x20*x74;
+    const double x80 = x26*x78 + x28*x79;
+    const double x81 = -x22*x77 + x24*x76;
+    const double x82 = -x26*x79 + x28*x78;
+    J[0] = x46*(x29*x30 + x31*x32) - x47*x50;
+    J[1] = x29*x49 - x31*x51;
+    J[2] = x25*x45 - x27*x52;
+    J[3] = x21*x43 - x23*x53;
+    J[4] = x17*x41 - x19*x54;
+    J[5] = x12*x39 - x15*x55;
+    J[6] = -x11*x56 + x34*x7;
+    J[7] = 0.1*x0*x3*x4 - x0*x57;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = x46*(x30*x67 + x32*x68) - x50*x69;
+    J[11] = x49*x67 - x51*x68;
+    J[12] = x45*x65 - x52*x66;
+    J[13] = x43*x63 - x53*x64;
+    J[14] = x41*x60 - x54*x62;
+    J[15] = x39*x58 - x55*x59;
+    J[16] = x3*x56 + x34*x61;
+    J[17] = x0*x33;
+    J[18] = -0.1*x4 - 0.1;
+    J[19] = 0.0;
+    J[20] = x46*(x30*x80 + x32*x81) - x50*x82;
+    J[21] = x49*x80 - x51*x81;
+    J[22] = x45*x78 - x52*x79;
+    J[23] = x43*x76 - x53*x77;
+    J[24] = x41*x74 - x54*x75;
+    J[25] = x39*x72 - x55*x73;
+    J[26] = x34*x70 - x56*x71;
+    J[27] = x0*x0*x35 + x4*x57;
+    J[28] = 0.0;
+    J[29] = -0.1;
+    J[30] = x29*x32 - x30*x31;
+    J[31] = x47;
+    J[32] = x31;
+    J[33] = x27;
+    J[34] = x23;
+    J[35] = x19;
+    J[36] = x15;
+    J[37] = x11;
+    J[38] = x0;
+    J[39] = 0.0;
+    J[40] = -x30*x68 + x32*x67;
+    J[41] = x69;
+    J[42] = x68;
+    J[43] = x66;
+    J[44] = x64;
+    J[45] = x62;
+    J[46] = x59;
+    J[47] = -x3;
+    J[48] = 0.0;
+    J[49] = 1.0;
+    J[50] = -x30*x81 + x32*x80;
+    J[51] = x82;
+    J[52] = x81;
+    J[53] = x79;
+    J[54] = x77;
+    J[55] = x75;
+    J[56] = x73;
+    J[57] = x71;
+    J[58] = -x4;
+    J[59] = 0.0;
+    /* Modified Gram-Schmidt on the 6 columns of J^T (10x6), in place:
+       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 6; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 10; ++i) {
+            nrm += J[k * 10 + i] * J[k * 10 + i];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 6; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 10; ++i) {
+                dot += J[k * 10 + i] * J[j * 10 + i];
+            }
+            dot /= nrm;
+            for (i = 0; i < 10; ++i) {
+                J[j * 10 + i] -= dot * J[k * 10 + i];
+            }
+        }
+    }
+    return w;
+}
+
+double hyper3d_manipulability_trans(const double q[HYPER3D_DOF])
+{
+    double J[30];
+    double w = 1.0;
+    int i, k;
+    int j;
+    const double x0 = sin(q[9]);
+    const double x1 = sin(q[7]);
+    const double x2 = x0*x1;
+    const double x3 = cos(q[8]);
+    const double x4 = cos(q[9]);
+    const double x5 = cos(q[7]);
+    const double x6 = x4*x5;
+    const double x7 = x2 + x3*x6;
+    const double x8 = cos(q[6]);
+    const double x9 = sin(q[6]);
+    const double x10 = sin(q[8]);
+    const double x11 = x10*x4;
+    const double x12 = x11*x9 + x7*x8;
+    const double x13 = cos(q[5]);
+    const double x14 = x0*x5;
+    const double x15 = x1*x3*x4 - x14;
+    const double x16 = sin(q[5]);
+    const double x17 = x12*x13 + x15*x16;
+    const double x18 = cos(q[4]);
+    const double x19 = -x11*x8 + x7*x9;
+    const double x20 = sin(q[4]);
+    const double x21 = x17*x18 + x19*x20;
+    const double x22 = cos(q[3]);
+    const double x23 = x12*x16 - x13*x15;
+    const double x24 = sin(q[3]);
+    const double x25 = x21*x22 + x23*x24;
+    const double x26 = cos(q[2]);
+    const double x27 = x17*x20 - x18*x19;
+    const double x28 = sin(q[2]);
+    const double x29 = x25*x26 + x27*x28;
+    const double x30 = cos(q[1]);
+    const double x31 = x21*x24 - x22*x23;
+    const double x32 = sin(q[1]);
+    const double x33 = 0.1*x10;
+    const double x34 = x33*x4 + x33;
+    const double x35 = 0.1*x3;
+    const double x36 = x35*x4 + x35;
+    const double x37 = 0.1*x2 + x36*x5 + 0.1*x5;
+    const double x38 = x34*x9 + x37*x8 + 0.1*x8;
+    const double x39 = x1*x36 + 0.1*x1 - 0.1*x14;
+    const double x40 = x13*x38 + 0.1*x13 + x16*x39;
+    const double x41 = -x34*x8 + x37*x9 + 0.1*x9;
+    const double x42 = x18*x40 + 0.1*x18 + x20*x41;
+    const double x43 = -x13*x39 + x16*x38 + 0.1*x16;
+    const double x44 = x22*x42 + 0.1*x22 + x24*x43;
+    const double x45 = -x18*x41 + x20*x40 + 0.1*x20;
+    const double x46 = -x26*x45 + x28*x44 + 0.1*x28;
+    const double x47 = x26*x44 + 0.1*x26 + x28*x45;
+    const double x48 = -x22*x43 + x24*x42 + 0.1*x24;
+    const double x49 = x30*x47 + 0.1*x30 + x32*x48 + 0.1;
+    const double x50 = x47 + 0.1;
+    const double x51 = x44 + 0.1;
+    const double x52 = x42 + 0.1;
+    const double x53 = x40 + 0.1;
+    const double x54 = x38 + 0.1;
+    const double x55 = x37 + 0.1;
+    const double x56 = x36 + 0.1;
+    const double x57 = x10*x5*x8 - x3*x9;
+    const double x58 = x1*x10;
+    const double x59 = x13*x57 + x16*x58;
+    const double x60 = x10*x5;
+    const double x61 = x3*x8 + x60*x9;
+    const double x62 = x18*x59 + x20*x61;
+    const double x63 = -x13*x58 + x16*x57;
+    const double x64 = x22*x62 + x24*x63;
+    const double x65 = -x18*x61 + x20*x59;
+    const double x66 = x26*x64 + x28*x65;
+    const double x67 = -x22*x63 + x24*x62;
+    const double x68 = -x1*x4 + x14*x3;
+    const double x69 = x0*x10;
+    const double x70 = x68*x8 + x69*x9;
+    const double x71 = x2*x3 + x6;
+    const double x72 = x13*x70 + x16*x71;
+    const double x73 = x68*x9 - x69*x8;
+    const double x74 = x18*x72 + x20*x73;
+    const double x75 = -x13*x71 + x16*x70;
+    const double x76 = x22*x74 + x24*x75;
+    const double x77 = -x18*x73 + x20*x72;
+    const double x78 = x26*x76 + x28*x77;
+    const double x79 = -x22*x75 + x24*x74;
+    J[0] = x46*(x29*x30 + x31*x32) - x49*(x25*x28 - x26*x27);
+    J[1] = x29*x48 - x31*x50;
+    J[2] = x25*x45 - x27*x51;
+    J[3] = x21*x43 - x23*x52;
+    J[4] = x17*x41 - x19*x53;
+    J[5] = x12*x39 - x15*x54;
+    J[6] = -x11*x55 + x34*x7;
+    J[7] = 0.1*x0*x3*x4 - x0*x56;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = x46*(x30*x66 + x32*x67) - x49*(-x26*x65 + x28*x64);
+    J[11] = x48*x66 - x50*x67;
+    J[12] = x45*x64 - x51*x65;
+    J[13] = x43*x62 - x52*x63;
+    J[14] = x41*x59 - x53*x61;
+    J[15] = x39*x57 - x54*x58;
+    J[16] = x3*x55 + x34*x60;
+    J[17] = x0*x33;
+    J[18] = -0.1*x4 - 0.1;
+    J[19] = 0.0;
+    J[20] = x46*(x30*x78 + x32*x79) - x49*(-x26*x77 + x28*x76);
+    J[21] = x48*x78 - x50*x79;
+    J[22] = x45*x76 - x51*x77;
+    J[23] = x43*x74 - x52*x75;
+    J[24] = x41*x72 - x53*x73;
+    J[25] = x39*x70 - x54*x71;
+    J[26] = x34*x68 - x55*x69;
+    J[27] = x0*x0*x35 + x4*x56;
+    J[28] = 0.0;
+    J[29] = -0.1;
+    /* Modified Gram-Schmidt on the 3 columns of J^T (10x3), in place:
+       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 3; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 10; ++i) {
+            nrm += J[k * 10 + i] * J[k * 10 + i];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 3; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 10; ++i) {
+                dot += J[k * 10 + i] * J[j * 10 + i];
+            }
+            dot /= nrm;
+            for (i = 0; i < 10; ++i) {
+                J[j * 10 + i] -= dot * J[k * 10 + i];
+            }
+        }
+    }
+    return w;
+}
+
+void hyper3d_ikine_num_defaults(kg_ik_options *opt)
+{
+    int i;
+    if (opt == 0) {
+        return;
+    }
+    opt->tol = 1e-12;
+    opt->max_iter = 100;
+    opt->max_restarts = 50;
+    for (i = 0; i < 6; ++i) {
+        opt->mask[i] = 1.0;
+    }
+    opt->use_limits = 1;
+    opt->min_norm = 0.0;
+    opt->lambda0 = 0.1;
+    opt->seed = 1ul;
+}
+
+int hyper3d_ikine_num_info(const double T[16], const double q0[HYPER3D_DOF], const kg_ik_options *opt, double q[HYPER3D_DOF], kg_ik_info *info)
+{
+    /* joint ranges: limits of the model (none: restarts sample the default ranges) */
+    const double lo[10] = { -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793 };
+    const double hi[10] = { 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793 };
+    const int clamp[10] = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0 };
+    const int wrap[10] = { 1, 1, 1, 1, 1, 1, 1, 1, 1, 1 }; /* revolute without limits: kept in [-pi, pi] */
+    kg_ik_options o;
+    double w[6];
+    int act[6];
+    double qc[10], qn[10], qbest[10], dq[10], g[10], A[100], wj[60];
+    double Tbuf[2][16], Jbuf[2][60], ebuf[2][6];
+    double *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
+    double S[100], b[10], y[10];
+    double Ec = 0.0, En = 0.0, Eck = 0.0, rc = HUGE_VAL, rbest = HUGE_VAL, lam = -1.0, nu = 2.0;
+    unsigned long long rng;
+    int i, j, k, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, chol_ok = 0, status;
+
+    if (opt != 0) {
+        o = *opt;
+    } else {
+        hyper3d_ikine_num_defaults(&o);
+    }
+    /* validate the input: finite, a rigid transform, sane options */
+    for (i = 0; i < 16; ++i) {
+        if (!isfinite(T[i])) {
+            valid = 0;
+        }
+    }
+    for (j = 0; j < 10 && q0 != 0; ++j) {
+        if (!isfinite(q0[j])) {
+            valid = 0;
+        }
+    }
+    for (i = 0; i < 6; ++i) {
+        w[i] = o.mask[i];
+    }
+    if (valid && (T[12] != 0.0 || T[13] != 0.0 || T[14] != 0.0 || T[15] != 1.0)) {
+        valid = 0;
+    }
+    for (i = 0; i < 3 && valid; ++i) {
+        for (j = 0; j < 3; ++j) {
+            const double dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
+            if (fabs(dot - (i == j ? 1.0 : 0.0)) > 1e-6) {
+                valid = 0;
+            }
+        }
+    }
+    if (valid && T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
+                 + T[2] * (T[4] * T[9] - T[5] * T[8]) <= 0.0) {
+        valid = 0;
+    }
+    for (i = 0; i < 6; ++i) {
+        if (!isfinite(w[i]) || w[i] < 0.0) {
+            valid = 0;
+        } else if (w[i] > 0.0) {
+            act[nact] = i;
+            ++nact;
+        }
+    }
+    if (nact == 0 || !(o.tol > 0.0) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+        || !(o.lambda0 > 0.0) || !isfinite(o.lambda0) || !(o.min_norm >= 0.0) || !(o.min_norm <= 1.0)) {
+        valid = 0;
+    }
+    if (!valid) {
+        for (j = 0; j < 10; ++j) {
+            q[j] = (double)NAN;
+        }
+        if (info != 0) {
+            info->residual = (double)NAN;
+            info->iterations = 0;
+            info->attempts = 0;
+            info->status = KG_IK_INVALID_INPUT;
+        }
+        return KG_IK_INVALID_INPUT;
+    }
+
+    rng = (unsigned long long)o.seed;
+    for (j = 0; j < 10; ++j) {
+        qbest[j] = q0 != 0 ? q0[j] : 0.0;
+    }
+    for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
+        attempts = attempt + 1;
+        /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
+        for (j = 0; j < 10; ++j) {
+            if (attempt == 0) {
+                qc[j] = q0 != 0 ? q0[j] : 0.0;
+            } else {
+                unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
+                z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+                z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+                z ^= z >> 31;
+                qc[j] = lo[j] + (double)(z >> 11) * (1.0 / 9007199254740992.0) * (hi[j] - lo[j]);
+            }
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+        }
+        hyper3d_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+        rc = sqrt(2.0 * Ec);
+        Eck = Ec;
+        lam = -1.0;
+        nu = 2.0;
+        stalled = 0;
+        for (it = 0;; ++it) {
+            double dmax = 0.0, pred = 0.0;
+            int clamped = 0;
+            if (rc < rbest) {
+                rbest = rc;
+                best_attempt = attempt;
+                for (j = 0; j < 10; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+            if (rc <= o.tol) {
+                converged = 1;
+                break;
+            }
+            if (it >= o.max_iter) {
+                break;
+            }
+            if (it > 0 && it % 10 == 0) {
+                if (Ec > 0.5 * Eck) {
+                    stalled = 1; /* less than halved in ten iterations: a local minimum */
+                    break;
+                }
+                Eck = Ec;
+            }
+            /* normal equations A = J^T W J, g = J^T W e (structural zeros of J skipped) */
+            wj[0] = w[0] * Jc[0];
+            wj[10] = w[1] * Jc[10];
+            wj[50] = w[5] * Jc[50];
+            wj[1] = w[0] * Jc[1];
+            wj[11] = w[1] * Jc[11];
+            wj[21] = w[2] * Jc[21];
+            wj[31] = w[3] * Jc[31];
+            wj[41] = w[4] * Jc[41];
+            wj[2] = w[0] * Jc[2];
+            wj[12] = w[1] * Jc[12];
+            wj[22] = w[2] * Jc[22];
+            wj[32] = w[3] * Jc[32];
+            wj[42] = w[4] * Jc[42];
+            wj[52] = w[5] * Jc[52];
+            wj[3] = w[0] * Jc[3];
+            wj[13] = w[1] * Jc[13];
+            wj[23] = w[2] * Jc[23];
+            wj[33] = w[3] * Jc[33];
+            wj[43] = w[4] * Jc[43];
+            wj[53] = w[5] * Jc[53];
+            wj[4] = w[0] * Jc[4];
+            wj[14] = w[1] * Jc[14];
+            wj[24] = w[2] * Jc[24];
+            wj[34] = w[3] * Jc[34];
+            wj[44] = w[4] * Jc[44];
+            wj[54] = w[5] * Jc[54];
+            wj[5] = w[0] * Jc[5];
+            wj[15] = w[1] * Jc[15];
+            wj[25] = w[2] * Jc[25];
+            wj[35] = w[3] * Jc[35];
+            wj[45] = w[4] * Jc[45];
+            wj[55] = w[5] * Jc[55];
+            wj[6] = w[0] * Jc[6];
+            wj[16] = w[1] * Jc[16];
+            wj[26] = w[2] * Jc[26];
+            wj[36] = w[3] * Jc[36];
+            wj[46] = w[4] * Jc[46];
+            wj[56] = w[5] * Jc[56];
+            wj[7] = w[0] * Jc[7];
+            wj[17] = w[1] * Jc[17];
+            wj[27] = w[2] * Jc[27];
+            wj[37] = w[3] * Jc[37];
+            wj[47] = w[4] * Jc[47];
+            wj[57] = w[5] * Jc[57];
+            wj[8] = w[0] * Jc[8];
+            wj[18] = w[1] * Jc[18];
+            wj[28] = w[2] * Jc[28];
+            wj[38] = w[3] * Jc[38];
+            wj[48] = w[4] * Jc[48];
+            wj[58] = w[5] * Jc[58];
+            wj[9] = w[0] * Jc[9];
+            wj[19] = w[1] * Jc[19];
+            wj[29] = w[2] * Jc[29];
+            wj[39] = w[3] * Jc[39];
+            wj[49] = w[4] * Jc[49];
+            wj[59] = w[5] * Jc[59];
+            g[0] = wj[0] * ec[0] + wj[10] * ec[1] + wj[50] * ec[5];
+            A[0] = wj[0] * Jc[0] + wj[10] * Jc[10] + wj[50] * Jc[50];
+            g[1] = wj[1] * ec[0] + wj[11] * ec[1] + wj[21] * ec[2] + wj[31] * ec[3] + wj[41] * ec[4];
+            A[10] = wj[1] * Jc[0] + wj[11] * Jc[10];
+            A[1] = A[10];
+            A[11] = wj[1] * Jc[1] + wj[11] * Jc[11] + wj[21] * Jc[21] + wj[31] * Jc[31] + wj[41] * Jc[41];
+            g[2] = wj[2] * ec[0] + wj[12] * ec[1] + wj[22] * ec[2] + wj[32] * ec[3] + wj[42] * ec[4] + wj[52] * ec[5];
+            A[20] = wj[2] * Jc[0] + wj[12] * Jc[10] + wj[52] * Jc[50];
+            A[2] = A[20];
+            A[21] = wj[2] * Jc[1] + wj[12] * Jc[11] + wj[22] * Jc[21] + wj[32] * Jc[31] + wj[42] * Jc[41];
+            A[12] = A[21];
+            A[22] = wj[2] * Jc[2] + wj[12] * Jc[12] + wj[22] * Jc[22] + wj[32] * Jc[32] + wj[42] * Jc[42] + wj[52] * Jc[52];
+            g[3] = wj[3] * ec[0] + wj[13] * ec[1] + wj[23] * ec[2] + wj[33] * ec[3] + wj[43] * ec[4] + wj[53] * ec[5];
+            A[30] = wj[3] * Jc[0] + wj[13] * Jc[10] + wj[53] * Jc[50];
+            A[3] = A[30];
+            A[31] = wj[3] * Jc[1] + wj[13] * Jc[11] + wj[23] * Jc[21] + wj[33] * Jc[31] + wj[43] * Jc[41];
+            A[13] = A[31];
+            A[32] = wj[3] * Jc[2] + wj[13] * Jc[12] + wj[23] * Jc[22] + wj[33] * Jc[32] + wj[43] * Jc[42] + wj[53] * Jc[52];
+            A[23] = A[32];
+            A[33] = wj[3] * Jc[3] + wj[13] * Jc[13] + wj[23] * Jc[23] + wj[33] * Jc[33] + wj[43] * Jc[43] + wj[53] * Jc[53];
+            g[4] = wj[4] * ec[0] + wj[14] * ec[1] + wj[24] * ec[2] + wj[34] * ec[3] + wj[44] * ec[4] + wj[54] * ec[5];
+            A[40] = wj[4] * Jc[0] + wj[14] * Jc[10] + wj[54] * Jc[50];
+            A[4] = A[40];
+            A[41] = wj[4] * Jc[1] + wj[14] * Jc[11] + wj[24] * Jc[21] + wj[34] * Jc[31] + wj[44] * Jc[41];
+            A[14] = A[41];
+            A[42] = wj[4] * Jc[2] + wj[14] * Jc[12] + wj[24] * Jc[22] + wj[34] * Jc[32] + wj[44] * Jc[42] + wj[54] * Jc[52];
+            A[24] = A[42];
+            A[43] = wj[4] * Jc[3] + wj[14] * Jc[13] + wj[24] * Jc[23] + wj[34] * Jc[33] + wj[44] * Jc[43] + wj[54] * Jc[53];
+            A[34] = A[43];
+            A[44] = wj[4] * Jc[4] + wj[14] * Jc[14] + wj[24] * Jc[24] + wj[34] * Jc[34] + wj[44] * Jc[44] + wj[54] * Jc[54];
+            g[5] = wj[5] * ec[0] + wj[15] * ec[1] + wj[25] * ec[2] + wj[35] * ec[3] + wj[45] * ec[4] + wj[55] * ec[5];
+            A[50] = wj[5] * Jc[0] + wj[15] * Jc[10] + wj[55] * Jc[50];
+            A[5] = A[50];
+            A[51] = wj[5] * Jc[1] + wj[15] * Jc[11] + wj[25] * Jc[21] + wj[35] * Jc[31] + wj[45] * Jc[41];
+            A[15] = A[51];
+            A[52] = wj[5] * Jc[2] + wj[15] * Jc[12] + wj[25] * Jc[22] + wj[35] * Jc[32] + wj[45] * Jc[42] + wj[55] * Jc[52];
+            A[25] = A[52];
+            A[53] = wj[5] * Jc[3] + wj[15] * Jc[13] + wj[25] * Jc[23] + wj[35] * Jc[33] + wj[45] * Jc[43] + wj[55] * Jc[53];
+            A[35] = A[53];
+            A[54] = wj[5] * Jc[4] + wj[15] * Jc[14] + wj[25] * Jc[24] + wj[35] * Jc[34] + wj[45] * Jc[44] + wj[55] * Jc[54];
+            A[45] = A[54];
+            A[55] = wj[5] * Jc[5] + wj[15] * Jc[15] + wj[25] * Jc[25] + wj[35] * Jc[35] + wj[45] * Jc[45] + wj[55] * Jc[55];
+            g[6] = wj[6] * ec[0] + wj[16] * ec[1] + wj[26] * ec[2] + wj[36] * ec[3] + wj[46] * ec[4] + wj[56] * ec[5];
+            A[60] = wj[6] * Jc[0] + wj[16] * Jc[10] + wj[56] * Jc[50];
+            A[6] = A[60];
+            A[61] = wj[6] * Jc[1] + wj[16] * Jc[11] + wj[26] * Jc[21] + wj[36] * Jc[31] + wj[46] * Jc[41];
+            A[16] = A[61];
+            A[62] = wj[6] * Jc[2] + wj[16] * Jc[12] + wj[26] * Jc[22] + wj[36] * Jc[32] + wj[46] * Jc[42] + wj[56] * Jc[52];
+            A[26] = A[62];
+            A[63] = wj[6] * Jc[3] + wj[16] * Jc[13] + wj[26] * Jc[23] + wj[36] * Jc[33] + wj[46] * Jc[43] + wj[56] * Jc[53];
+            A[36] = A[63];
+            A[64] = wj[6] * Jc[4] + wj[16] * Jc[14] + wj[26] * Jc[24] + wj[36] * Jc[34] + wj[46] * Jc[44] + wj[56] * Jc[54];
+            A[46] = A[64];
+            A[65] = wj[6] * Jc[5] + wj[16] * Jc[15] + wj[26] * Jc[25] + wj[36] * Jc[35] + wj[46] * Jc[45] + wj[56] * Jc[55];
+            A[56] = A[65];
+            A[66] = wj[6] * Jc[6] + wj[16] * Jc[16] + wj[26] * Jc[26] + wj[36] * Jc[36] + wj[46] * Jc[46] + wj[56] * Jc[56];
+            g[7] = wj[7] * ec[0] + wj[17] * ec[1] + wj[27] * ec[2] + wj[37] * ec[3] + wj[47] * ec[4] + wj[57] * ec[5];
+            A[70] = wj[7] * Jc[0] + wj[17] * Jc[10] + wj[57] * Jc[50];
+            A[7] = A[70];
+            A[71] = wj[7] * Jc[1] + wj[17] * Jc[11] + wj[27] * Jc[21] + wj[37] * Jc[31] + wj[47] * Jc[41];
+            A[17] = A[71];
+            A[72] = wj[7] * Jc[2] + wj[17] * Jc[12] + wj[27] * Jc[22] + wj[37] * Jc[32] + wj[47] * Jc[42] + wj[57] * Jc[52];
+            A[27] = A[72];
+            A[73] = wj[7] * Jc[3] + wj[17] * Jc[13] + wj[27] * Jc[23] + wj[37] * Jc[33] + wj[47] * Jc[43] + wj[57] * Jc[53];
+            A[37] = A[73];
+            A[74] = wj[7] * Jc[4] + wj[17] * Jc[14] + wj[27] * Jc[24] + wj[37] * Jc[34] + wj[47] * Jc[44] + wj[57] * Jc[54];
+            A[47] = A[74];
+            A[75] = wj[7] * Jc[5] + wj[17] * Jc[15] + wj[27] * Jc[25] + wj[37] * Jc[35] + wj[47] * Jc[45] + wj[57] * Jc[55];
+            A[57] = A[75];
+            A[76] = wj[7] * Jc[6] + wj[17] * Jc[16] + wj[27] * Jc[26] + wj[37] * Jc[36] + wj[47] * Jc[46] + wj[57] * Jc[56];
+            A[67] = A[76];
+            A[77] = wj[7] * Jc[7] + wj[17] * Jc[17] + wj[27] * Jc[27] + wj[37] * Jc[37] + wj[47] * Jc[47] + wj[57] * Jc[57];
+            g[8] = wj[8] * ec[0] + wj[18] * ec[1] + wj[28] * ec[2] + wj[38] * ec[3] + wj[48] * ec[4] + wj[58] * ec[5];
+            A[80] = wj[8] * Jc[0] + wj[18] * Jc[10] + wj[58] * Jc[50];
+            A[8] = A[80];
+            A[81] = wj[8] * Jc[1] + wj[18] * Jc[11] + wj[28] * Jc[21] + wj[38] * Jc[31] + wj[48] * Jc[41];
+            A[18] = A[81];
+            A[82] = wj[8] * Jc[2] + wj[18] * Jc[12] + wj[28] * Jc[22] + wj[38] * Jc[32] + wj[48] * Jc[42] + wj[58] * Jc[52];
+            A[28] = A[82];
+            A[83] = wj[8] * Jc[3] + wj[18] * Jc[13] + wj[28] * Jc[23] + wj[38] * Jc[33] + wj[48] * Jc[43] + wj[58] * Jc[53];
+            A[38] = A[83];
+            A[84] = wj[8] * Jc[4] + wj[18] * Jc[14] + wj[28] * Jc[24] + wj[38] * Jc[34] + wj[48] * Jc[44] + wj[58] * Jc[54];
+            A[48] = A[84];
+            A[85] = wj[8] * Jc[5] + wj[18] * Jc[15] + wj[28] * Jc[25] + wj[38] * Jc[35] + wj[48] * Jc[45] + wj[58] * Jc[55];
+            A[58] = A[85];
+            A[86] = wj[8] * Jc[6] + wj[18] * Jc[16] + wj[28] * Jc[26] + wj[38] * Jc[36] + wj[48] * Jc[46] + wj[58] * Jc[56];
+            A[68] = A[86];
+            A[87] = wj[8] * Jc[7] + wj[18] * Jc[17] + wj[28] * Jc[27] + wj[38] * Jc[37] + wj[48] * Jc[47] + wj[58] * Jc[57];
+            A[78] = A[87];
+            A[88] = wj[8] * Jc[8] + wj[18] * Jc[18] + wj[28] * Jc[28] + wj[38] * Jc[38] + wj[48] * Jc[48] + wj[58] * Jc[58];
+            g[9] = wj[9] * ec[0] + wj[19] * ec[1] + wj[29] * ec[2] + wj[39] * ec[3] + wj[49] * ec[4] + wj[59] * ec[5];
+            A[90] = wj[9] * Jc[0] + wj[19] * Jc[10] + wj[59] * Jc[50];
+            A[9] = A[90];
+            A[91] = wj[9] * Jc[1] + wj[19] * Jc[11] + wj[29] * Jc[21] + wj[39] * Jc[31] + wj[49] * Jc[41];
+            A[19] = A[91];
+            A[92] = wj[9] * Jc[2] + wj[19] * Jc[12] + wj[29] * Jc[22] + wj[39] * Jc[32] + wj[49] * Jc[42] + wj[59] * Jc[52];
+            A[29] = A[92];
+            A[93] = wj[9] * Jc[3] + wj[19] * Jc[13] + wj[29] * Jc[23] + wj[39] * Jc[33] + wj[49] * Jc[43] + wj[59] * Jc[53];
+            A[39] = A[93];
+            A[94] = wj[9] * Jc[4] + wj[19] * Jc[14] + wj[29] * Jc[24] + wj[39] * Jc[34] + wj[49] * Jc[44] + wj[59] * Jc[54];
+            A[49] = A[94];
+            A[95] = wj[9] * Jc[5] + wj[19] * Jc[15] + wj[29] * Jc[25] + wj[39] * Jc[35] + wj[49] * Jc[45] + wj[59] * Jc[55];
+            A[59] = A[95];
+            A[96] = wj[9] * Jc[6] + wj[19] * Jc[16] + wj[29] * Jc[26] + wj[39] * Jc[36] + wj[49] * Jc[46] + wj[59] * Jc[56];
+            A[69] = A[96];
+            A[97] = wj[9] * Jc[7] + wj[19] * Jc[17] + wj[29] * Jc[27] + wj[39] * Jc[37] + wj[49] * Jc[47] + wj[59] * Jc[57];
+            A[79] = A[97];
+            A[98] = wj[9] * Jc[8] + wj[19] * Jc[18] + wj[29] * Jc[28] + wj[39] * Jc[38] + wj[49] * Jc[48] + wj[59] * Jc[58];
+            A[89] = A[98];
+            A[99] = wj[9] * Jc[9] + wj[19] * Jc[19] + wj[29] * Jc[29] + wj[39] * Jc[39] + wj[49] * Jc[49] + wj[59] * Jc[59];
+            for (j = 0; j < 10; ++j) {
+                if (A[j * 10 + j] > dmax) {
+                    dmax = A[j * 10 + j];
+                }
+            }
+            if (lam < 0.0) {
+                /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
+                lam = o.lambda0 * (dmax > 0.0 ? dmax : 1.0) * (rc < 1.0 ? rc * rc : 1.0);
+            }
+            if (lam < 1e-12 * dmax) {
+                lam = 1e-12 * dmax;
+            }
+            /* damped step (A + lam I) y = g */
+            S[0] = A[0] + lam;
+            b[0] = g[0];
+            S[10] = A[10];
+            S[11] = A[11] + lam;
+            b[1] = g[1];
+            S[20] = A[20];
+            S[21] = A[21];
+            S[22] = A[22] + lam;
+            b[2] = g[2];
+            S[30] = A[30];
+            S[31] = A[31];
+            S[32] = A[32];
+            S[33] = A[33] + lam;
+            b[3] = g[3];
+            S[40] = A[40];
+            S[41] = A[41];
+            S[42] = A[42];
+            S[43] = A[43];
+            S[44] = A[44] + lam;
+            b[4] = g[4];
+            S[50] = A[50];
+            S[51] = A[51];
+            S[52] = A[52];
+            S[53] = A[53];
+            S[54] = A[54];
+            S[55] = A[55] + lam;
+            b[5] = g[5];
+            S[60] = A[60];
+            S[61] = A[61];
+            S[62] = A[62];
+            S[63] = A[63];
+            S[64] = A[64];
+            S[65] = A[65];
+            S[66] = A[66] + lam;
+            b[6] = g[6];
+            S[70] = A[70];
+            S[71] = A[71];
+            S[72] = A[72];
+            S[73] = A[73];
+            S[74] = A[74];
+            S[75] = A[75];
+            S[76] = A[76];
+            S[77] = A[77] + lam;
+            b[7] = g[7];
+            S[80] = A[80];
+            S[81] = A[81];
+            S[82] = A[82];
+            S[83] = A[83];
+            S[84] = A[84];
+            S[85] = A[85];
+            S[86] = A[86];
+            S[87] = A[87];
+            S[88] = A[88] + lam;
+            b[8] = g[8];
+            S[90] = A[90];
+            S[91] = A[91];
+            S[92] = A[92];
+            S[93] = A[93];
+            S[94] = A[94];
+            S[95] = A[95];
+            S[96] = A[96];
+            S[97] = A[97];
+            S[98] = A[98];
+            S[99] = A[99] + lam;
+            b[9] = g[9];
+        chol_ok = 1;
+        {
+            double piv = S[0];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[0] = piv;
+            S[10] = (S[10]) / piv;
+            S[20] = (S[20]) / piv;
+            S[30] = (S[30]) / piv;
+            S[40] = (S[40]) / piv;
+            S[50] = (S[50]) / piv;
+            S[60] = (S[60]) / piv;
+            S[70] = (S[70]) / piv;
+            S[80] = (S[80]) / piv;
+            S[90] = (S[90]) / piv;
+        }
+        {
+            double piv = S[11] - S[10] * S[10];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[11] = piv;
+            S[21] = (S[21] - S[20] * S[10]) / piv;
+            S[31] = (S[31] - S[30] * S[10]) / piv;
+            S[41] = (S[41] - S[40] * S[10]) / piv;
+            S[51] = (S[51] - S[50] * S[10]) / piv;
+            S[61] = (S[61] - S[60] * S[10]) / piv;
+            S[71] = (S[71] - S[70] * S[10]) / piv;
+            S[81] = (S[81] - S[80] * S[10]) / piv;
+            S[91] = (S[91] - S[90] * S[10]) / piv;
+        }
+        {
+            double piv = S[22] - S[20] * S[20] - S[21] * S[21];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[22] = piv;
+            S[32] = (S[32] - S[30] * S[20] - S[31] * S[21]) / piv;
+            S[42] = (S[42] - S[40] * S[20] - S[41] * S[21]) / piv;
+            S[52] = (S[52] - S[50] * S[20] - S[51] * S[21]) / piv;
+            S[62] = (S[62] - S[60] * S[20] - S[61] * S[21]) / piv;
+            S[72] = (S[72] - S[70] * S[20] - S[71] * S[21]) / piv;
+            S[82] = (S[82] - S[80] * S[20] - S[81] * S[21]) / piv;
+            S[92] = (S[92] - S[90] * S[20] - S[91] * S[21]) / piv;
+        }
+        {
+            double piv = S[33] - S[30] * S[30] - S[31] * S[31] - S[32] * S[32];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[33] = piv;
+            S[43] = (S[43] - S[40] * S[30] - S[41] * S[31] - S[42] * S[32]) / piv;
+            S[53] = (S[53] - S[50] * S[30] - S[51] * S[31] - S[52] * S[32]) / piv;
+            S[63] = (S[63] - S[60] * S[30] - S[61] * S[31] - S[62] * S[32]) / piv;
+            S[73] = (S[73] - S[70] * S[30] - S[71] * S[31] - S[72] * S[32]) / piv;
+            S[83] = (S[83] - S[80] * S[30] - S[81] * S[31] - S[82] * S[32]) / piv;
+            S[93] = (S[93] - S[90] * S[30] - S[91] * S[31] - S[92] * S[32]) / piv;
+        }
+        {
+            double piv = S[44] - S[40] * S[40] - S[41] * S[41] - S[42] * S[42] - S[43] * S[43];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[44] = piv;
+            S[54] = (S[54] - S[50] * S[40] - S[51] * S[41] - S[52] * S[42] - S[53] * S[43]) / piv;
+            S[64] = (S[64] - S[60] * S[40] - S[61] * S[41] - S[62] * S[42] - S[63] * S[43]) / piv;
+            S[74] = (S[74] - S[70] * S[40] - S[71] * S[41] - S[72] * S[42] - S[73] * S[43]) / piv;
+            S[84] = (S[84] - S[80] * S[40] - S[81] * S[41] - S[82] * S[42] - S[83] * S[43]) / piv;
+            S[94] = (S[94] - S[90] * S[40] - S[91] * S[41] - S[92] * S[42] - S[93] * S[43]) / piv;
+        }
+        {
+            double piv = S[55] - S[50] * S[50] - S[51] * S[51] - S[52] * S[52] - S[53] * S[53] - S[54] * S[54];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[55] = piv;
+            S[65] = (S[65] - S[60] * S[50] - S[61] * S[51] - S[62] * S[52] - S[63] * S[53] - S[64] * S[54]) / piv;
+            S[75] = (S[75] - S[70] * S[50] - S[71] * S[51] - S[72] * S[52] - S[73] * S[53] - S[74] * S[54]) / piv;
+            S[85] = (S[85] - S[80] * S[50] - S[81] * S[51] - S[82] * S[52] - S[83] * S[53] - S[84] * S[54]) / piv;
+            S[95] = (S[95] - S[90] * S[50] - S[91] * S[51] - S[92] * S[52] - S[93] * S[53] - S[94] * S[54]) / piv;
+        }
+        {
+            double piv = S[66] - S[60] * S[60] - S[61] * S[61] - S[62] * S[62] - S[63] * S[63] - S[64] * S[64] - S[65] * S[65];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[66] = piv;
+            S[76] = (S[76] - S[70] * S[60] - S[71] * S[61] - S[72] * S[62] - S[73] * S[63] - S[74] * S[64] - S[75] * S[65]) / piv;
+            S[86] = (S[86] - S[80] * S[60] - S[81] * S[61] - S[82] * S[62] - S[83] * S[63] - S[84] * S[64] - S[85] * S[65]) / piv;
+            S[96] = (S[96] - S[90] * S[60] - S[91] * S[61] - S[92] * S[62] - S[93] * S[63] - S[94] * S[64] - S[95] * S[65]) / piv;
+        }
+        {
+            double piv = S[77] - S[70] * S[70] - S[71] * S[71] - S[72] * S[72] - S[73] * S[73] - S[74] * S[74] - S[75] * S[75] - S[76] * S[76];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[77] = piv;
+            S[87] = (S[87] - S[80] * S[70] - S[81] * S[71] - S[82] * S[72] - S[83] * S[73] - S[84] * S[74] - S[85] * S[75] - S[86] * S[76]) / piv;
+            S[97] = (S[97] - S[90] * S[70] - S[91] * S[71] - S[92] * S[72] - S[93] * S[73] - S[94] * S[74] - S[95] * S[75] - S[96] * S[76]) / piv;
+        }
+        {
+            double piv = S[88] - S[80] * S[80] - S[81] * S[81] - S[82] * S[82] - S[83] * S[83] - S[84] * S[84] - S[85] * S[85] - S[86] * S[86] - S[87] * S[87];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[88] = piv;
+            S[98] = (S[98] - S[90] * S[80] - S[91] * S[81] - S[92] * S[82] - S[93] * S[83] - S[94] * S[84] - S[95] * S[85] - S[96] * S[86] - S[97] * S[87]) / piv;
+        }
+        {
+            double piv = S[99] - S[90] * S[90] - S[91] * S[91] - S[92] * S[92] - S[93] * S[93] - S[94] * S[94] - S[95] * S[95] - S[96] * S[96] - S[97] * S[97] - S[98] * S[98];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[99] = piv;
+        }
+        y[0] = (b[0]) / S[0];
+        y[1] = (b[1] - S[10] * y[0]) / S[11];
+        y[2] = (b[2] - S[20] * y[0] - S[21] * y[1]) / S[22];
+        y[3] = (b[3] - S[30] * y[0] - S[31] * y[1] - S[32] * y[2]) / S[33];
+        y[4] = (b[4] - S[40] * y[0] - S[41] * y[1] - S[42] * y[2] - S[43] * y[3]) / S[44];
+        y[5] = (b[5] - S[50] * y[0] - S[51] * y[1] - S[52] * y[2] - S[53] * y[3] - S[54] * y[4]) / S[55];
+        y[6] = (b[6] - S[60] * y[0] - S[61] * y[1] - S[62] * y[2] - S[63] * y[3] - S[64] * y[4] - S[65] * y[5]) / S[66];
+        y[7] = (b[7] - S[70] * y[0] - S[71] * y[1] - S[72] * y[2] - S[73] * y[3] - S[74] * y[4] - S[75] * y[5] - S[76] * y[6]) / S[77];
+        y[8] = (b[8] - S[80] * y[0] - S[81] * y[1] - S[82] * y[2] - S[83] * y[3] - S[84] * y[4] - S[85] * y[5] - S[86] * y[6] - S[87] * y[7]) / S[88];
+        y[9] = (b[9] - S[90] * y[0] - S[91] * y[1] - S[92] * y[2] - S[93] * y[3] - S[94] * y[4] - S[95] * y[5] - S[96] * y[6] - S[97] * y[7] - S[98] * y[8]) / S[99];
+        y[9] = (y[9]) / S[99];
+        y[8] = (y[8] - S[98] * y[9]) / S[88];
+        y[7] = (y[7] - S[87] * y[8] - S[97] * y[9]) / S[77];
+        y[6] = (y[6] - S[76] * y[7] - S[86] * y[8] - S[96] * y[9]) / S[66];
+        y[5] = (y[5] - S[65] * y[6] - S[75] * y[7] - S[85] * y[8] - S[95] * y[9]) / S[55];
+        y[4] = (y[4] - S[54] * y[5] - S[64] * y[6] - S[74] * y[7] - S[84] * y[8] - S[94] * y[9]) / S[44];
+        y[3] = (y[3] - S[43] * y[4] - S[53] * y[5] - S[63] * y[6] - S[73] * y[7] - S[83] * y[8] - S[93] * y[9]) / S[33];
+        y[2] = (y[2] - S[32] * y[3] - S[42] * y[4] - S[52] * y[5] - S[62] * y[6] - S[72] * y[7] - S[82] * y[8] - S[92] * y[9]) / S[22];
+        y[1] = (y[1] - S[21] * y[2] - S[31] * y[3] - S[41] * y[4] - S[51] * y[5] - S[61] * y[6] - S[71] * y[7] - S[81] * y[8] - S[91] * y[9]) / S[11];
+        y[0] = (y[0] - S[10] * y[1] - S[20] * y[2] - S[30] * y[3] - S[40] * y[4] - S[50] * y[5] - S[60] * y[6] - S[70] * y[7] - S[80] * y[8] - S[90] * y[9]) / S[0];
+
+            if (!chol_ok) {
+                lam *= nu;
+                nu *= 2.0;
+                continue;
+            }
+            for (j = 0; j < 10; ++j) {
+                qn[j] = qc[j] + y[j];
+                dq[j] = qn[j];
+            if (o.use_limits && clamp[j]) {
+                if (qn[j] < lo[j]) {
+                    qn[j] = lo[j];
+                } else if (qn[j] > hi[j]) {
+                    qn[j] = hi[j];
+                }
+            }
+
+                clamped |= qn[j] != dq[j];
+                dq[j] = qn[j] - qc[j];
+            if (wrap[j]) {
+                qn[j] = remainder(qn[j], 6.283185307179586);
+            }
+
+            }
+            /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
+               which is (g'y + lam y'y)/2 for the damped step itself */
+            if (clamped) {
+                pred += dq[0] * (g[0] - 0.5 * (A[0] * dq[0] + A[1] * dq[1] + A[2] * dq[2] + A[3] * dq[3] + A[4] * dq[4] + A[5] * dq[5] + A[6] * dq[6] + A[7] * dq[7] + A[8] * dq[8] + A[9] * dq[9]));
+                pred += dq[1] * (g[1] - 0.5 * (A[10] * dq[0] + A[11] * dq[1] + A[12] * dq[2] + A[13] * dq[3] + A[14] * dq[4] + A[15] * dq[5] + A[16] * dq[6] + A[17] * dq[7] + A[18] * dq[8] + A[19] * dq[9]));
+                pred += dq[2] * (g[2] - 0.5 * (A[20] * dq[0] + A[21] * dq[1] + A[22] * dq[2] + A[23] * dq[3] + A[24] * dq[4] + A[25] * dq[5] + A[26] * dq[6] + A[27] * dq[7] + A[28] * dq[8] + A[29] * dq[9]));
+                pred += dq[3] * (g[3] - 0.5 * (A[30] * dq[0] + A[31] * dq[1] + A[32] * dq[2] + A[33] * dq[3] + A[34] * dq[4] + A[35] * dq[5] + A[36] * dq[6] + A[37] * dq[7] + A[38] * dq[8] + A[39] * dq[9]));
+                pred += dq[4] * (g[4] - 0.5 * (A[40] * dq[0] + A[41] * dq[1] + A[42] * dq[2] + A[43] * dq[3] + A[44] * dq[4] + A[45] * dq[5] + A[46] * dq[6] + A[47] * dq[7] + A[48] * dq[8] + A[49] * dq[9]));
+                pred += dq[5] * (g[5] - 0.5 * (A[50] * dq[0] + A[51] * dq[1] + A[52] * dq[2] + A[53] * dq[3] + A[54] * dq[4] + A[55] * dq[5] + A[56] * dq[6] + A[57] * dq[7] + A[58] * dq[8] + A[59] * dq[9]));
+                pred += dq[6] * (g[6] - 0.5 * (A[60] * dq[0] + A[61] * dq[1] + A[62] * dq[2] + A[63] * dq[3] + A[64] * dq[4] + A[65] * dq[5] + A[66] * dq[6] + A[67] * dq[7] + A[68] * dq[8] + A[69] * dq[9]));
+                pred += dq[7] * (g[7] - 0.5 * (A[70] * dq[0] + A[71] * dq[1] + A[72] * dq[2] + A[73] * dq[3] + A[74] * dq[4] + A[75] * dq[5] + A[76] * dq[6] + A[77] * dq[7] + A[78] * dq[8] + A[79] * dq[9]));
+                pred += dq[8] * (g[8] - 0.5 * (A[80] * dq[0] + A[81] * dq[1] + A[82] * dq[2] + A[83] * dq[3] + A[84] * dq[4] + A[85] * dq[5] + A[86] * dq[6] + A[87] * dq[7] + A[88] * dq[8] + A[89] * dq[9]));
+                pred += dq[9] * (g[9] - 0.5 * (A[90] * dq[0] + A[91] * dq[1] + A[92] * dq[2] + A[93] * dq[3] + A[94] * dq[4] + A[95] * dq[5] + A[96] * dq[6] + A[97] * dq[7] + A[98] * dq[8] + A[99] * dq[9]));
+            } else {
+                pred = 0.5 * (y[0] * (g[0] + lam * y[0]) + y[1] * (g[1] + lam * y[1]) + y[2] * (g[2] + lam * y[2]) + y[3] * (g[3] + lam * y[3]) + y[4] * (g[4] + lam * y[4]) + y[5] * (g[5] + lam * y[5]) + y[6] * (g[6] + lam * y[6]) + y[7] * (g[7] + lam * y[7]) + y[8] * (g[8] + lam * y[8]) + y[9] * (g[9] + lam * y[9]));
+            }
+            if (!(pred > 1e-12 * Ec)) {
+                stalled = 1; /* no descent left: a stationary point (or pinned at a limit) */
+                break;
+            }
+        hyper3d_fkine_jacob0(qn, Tn, Jn);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tn[0] + T[1] * Tn[1] + T[2] * Tn[2];
+            er_re[1] = T[0] * Tn[4] + T[1] * Tn[5] + T[2] * Tn[6];
+            er_re[2] = T[0] * Tn[8] + T[1] * Tn[9] + T[2] * Tn[10];
+            er_re[3] = T[4] * Tn[0] + T[5] * Tn[1] + T[6] * Tn[2];
+            er_re[4] = T[4] * Tn[4] + T[5] * Tn[5] + T[6] * Tn[6];
+            er_re[5] = T[4] * Tn[8] + T[5] * Tn[9] + T[6] * Tn[10];
+            er_re[6] = T[8] * Tn[0] + T[9] * Tn[1] + T[10] * Tn[2];
+            er_re[7] = T[8] * Tn[4] + T[9] * Tn[5] + T[10] * Tn[6];
+            er_re[8] = T[8] * Tn[8] + T[9] * Tn[9] + T[10] * Tn[10];
+            en[0] = T[3] - Tn[3];
+            en[1] = T[7] - Tn[7];
+            en[2] = T[11] - Tn[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                en[3] = er_f * er_lx;
+                en[4] = er_f * er_ly;
+                en[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                en[3] = er_th * er_ax[0] / er_nrm;
+                en[4] = er_th * er_ax[1] / er_nrm;
+                en[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        En = 0.5 * (w[0] * en[0] * en[0] + w[1] * en[1] * en[1] + w[2] * en[2] * en[2] + w[3] * en[3] * en[3] + w[4] * en[4] * en[4] + w[5] * en[5] * en[5]);
+
+            if (En < Ec) {
+                const double f = 2.0 * (Ec - En) / pred - 1.0;
+                const double shrink = 1.0 - f * f * f;
+                lam *= shrink > 1.0 / 3.0 ? shrink : 1.0 / 3.0;
+                nu = 2.0;
+                double *swap;
+                for (j = 0; j < 10; ++j) {
+                    qc[j] = qn[j];
+                }
+                swap = Jc;
+                Jc = Jn;
+                Jn = swap;
+                swap = ec;
+                ec = en;
+                en = swap;
+                swap = Tc;
+                Tc = Tn;
+                Tn = swap;
+                Ec = En;
+                rc = sqrt(2.0 * Ec);
+            } else {
+                lam *= nu;
+                nu *= 2.0;
+                if (nu > 1e6) {
+                    stalled = 1; /* twenty rejections in a row */
+                    break;
+                }
+            }
+        }
+        if (attempt == best_attempt) {
+            best_stalled = stalled;
+        }
+    }
+    /* minimum-norm phase (redundant arms), from the solution: a step
+       dq = Jf^T (Jf Jf^T)^-1 (ea + k Jf q) - k q over the free joints (for k = 1 the smallest
+       q + dq on the linearised constraint; at most 0.5 rad), then Gauss-Newton corrections
+       (k = 0) back to the tolerance; kept if |q| did not grow, else undone with k halved.
+       A joint at a limit that the step would push out is held (active set). */
+    if (converged && o.min_norm > 0.0 && nact < 10) {
+        double prev = HUGE_VAL, gain = o.min_norm, nfeas = 0.0;
+        int fixed[10];
+        int excursion = 0, corrections = 0;
+        for (j = 0; j < 10; ++j) {
+            nfeas += qc[j] * qc[j];
+        }
+        rbest = rc;
+        for (j = 0; j < 10; ++j) {
+            qbest[j] = qc[j];
+        }
+        for (it = 0; it < o.max_iter; ++it) {
+            const int feasible = rc <= o.tol;
+            double kg, step = 0.0, nq = 0.0;
+            int pass, nfree = 10, undo = 0;
+            for (j = 0; j < 10; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (feasible) {
+                if (excursion && nq > nfeas * (1.0 + 1e-12) + 1e-12) {
+                    undo = 1; /* |q| grew: undo the step, halve the gain */
+                } else {
+                    rbest = rc;
+                    nfeas = nq;
+                    for (j = 0; j < 10; ++j) {
+                        qbest[j] = qc[j];
+                    }
+                }
+                corrections = 0;
+            } else if (++corrections > 10) {
+                undo = 1; /* the corrections did not return to the tolerance */
+            }
+            if (undo) {
+                gain *= 0.5;
+                excursion = 0;
+                corrections = 0;
+                if (gain < 1e-3 * o.min_norm) {
+                    break;
+                }
+                for (j = 0; j < 10; ++j) {
+                    qc[j] = qbest[j];
+                }
+        hyper3d_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+                rc = sqrt(2.0 * Ec);
+                continue;
+            }
+            kg = feasible ? gain : 0.0;
+            for (j = 0; j < 10; ++j) {
+                fixed[j] = 0;
+            }
+            for (pass = 0; pass <= 10; ++pass) {
+                int more = 0;
+                double dmax = 0.0;
+                for (i = 0; i < nact; ++i) {
+                    const int ri = act[i];
+                    double acc = 0.0;
+                    for (k = 0; k <= i; ++k) {
+                        const int rk = act[k];
+                        double dot = 0.0;
+                        for (j = 0; j < 10; ++j) {
+                            if (!fixed[j]) {
+                                dot += Jc[ri * 10 + j] * Jc[rk * 10 + j];
+                            }
+                        }
+                        S[i * 10 + k] = sqrt(w[ri] * w[rk]) * dot;
+                    }
+                    if (S[i * 10 + i] > dmax) {
+                        dmax = S[i * 10 + i];
+                    }
+                    for (j = 0; j < 10; ++j) {
+                        if (!fixed[j]) {
+                            acc += Jc[ri * 10 + j] * qc[j];
+                        }
+                    }
+                    b[i] = sqrt(w[ri]) * (ec[ri] + kg * acc);
+                }
+                for (i = 0; i < nact; ++i) {
+                    S[i * 10 + i] += 1e-15 * dmax;
+                }
+        chol_ok = 1;
+        for (j = 0; j < nact; ++j) {
+            double piv = S[j * 10 + j];
+            for (k = 0; k < j; ++k) {
+                piv -= S[j * 10 + k] * S[j * 10 + k];
+            }
+            if (!(piv > 0.0)) {
+                chol_ok = 0;
+                break;
+            }
+            piv = sqrt(piv);
+            S[j * 10 + j] = piv;
+            for (i = j + 1; i < nact; ++i) {
+                double acc = S[i * 10 + j];
+                for (k = 0; k < j; ++k) {
+                    acc -= S[i * 10 + k] * S[j * 10 + k];
+                }
+                S[i * 10 + j] = acc / piv;
+            }
+        }
+        if (chol_ok) {
+            for (i = 0; i < nact; ++i) {
+                double acc = b[i];
+                for (k = 0; k < i; ++k) {
+                    acc -= S[i * 10 + k] * y[k];
+                }
+                y[i] = acc / S[i * 10 + i];
+            }
+            for (i = nact - 1; i >= 0; --i) {
+                double acc = y[i];
+                for (k = i + 1; k < nact; ++k) {
+                    acc -= S[k * 10 + i] * y[k];
+                }
+                y[i] = acc / S[i * 10 + i];
+            }
+        }
+
+                if (!chol_ok || nfree < nact) {
+                    break;
+                }
+                for (j = 0; j < 10; ++j) {
+                    double acc = -kg * qc[j];
+                    if (fixed[j]) {
+                        dq[j] = 0.0;
+                        continue;
+                    }
+                    for (i = 0; i < nact; ++i) {
+                        acc += sqrt(w[act[i]]) * Jc[act[i] * 10 + j] * y[i];
+                    }
+                    dq[j] = acc;
+                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < 0.0) || (qc[j] >= hi[j] && acc > 0.0))) {
+                        fixed[j] = 1; /* at its limit and pushed out: hold it, solve again */
+                        --nfree;
+                        more = 1;
+                    }
+                }
+                if (!more) {
+                    break;
+                }
+            }
+            if (!chol_ok || nfree < nact) {
+                break;
+            }
+            for (j = 0; j < 10; ++j) {
+                if (fabs(dq[j]) > step) {
+                    step = fabs(dq[j]);
+                }
+            }
+            if (feasible) {
+                if (step <= 1e-10 || (step <= 1e-6 && step >= 0.99 * prev)) {
+                    break; /* no null-space component left (or only rounding noise) */
+                }
+                prev = step;
+                if (step > 0.5) {
+                    for (j = 0; j < 10; ++j) {
+                        dq[j] *= 0.5 / step;
+                    }
+                }
+                excursion = 1;
+            }
+            for (j = 0; j < 10; ++j) {
+                qc[j] += dq[j];
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+            }
+        hyper3d_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+            rc = sqrt(2.0 * Ec);
+        }
+        {
+            double nq = 0.0;
+            for (j = 0; j < 10; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (rc <= o.tol && nq <= nfeas * (1.0 + 1e-12) + 1e-12) {
+                rbest = rc;
+                for (j = 0; j < 10; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+        }
+        for (j = 0; j < 10; ++j) {
+            qc[j] = qbest[j];
+        }
+        rc = rbest;
+    }
+    if (converged) {
+        status = KG_IK_CONVERGED;
+        for (j = 0; j < 10; ++j) {
+            q[j] = qc[j];
+        }
+    } else {
+        status = best_stalled ? KG_IK_SINGULAR : KG_IK_ITERATION_LIMIT;
+        rc = rbest;
+        for (j = 0; j < 10; ++j) {
+            q[j] = qbest[j];
+        }
+    }
+    if (info != 0) {
+        info->residual = rc;
+        info->iterations = total;
+        info->attempts = attempts;
+        info->status = status;
+    }
+    return status;
+}
+
+int hyper3d_ikine_num(const double T[16], const double q0[HYPER3D_DOF], const kg_ik_options *opt, double q[HYPER3D_DOF], double *residual)
+{
+    kg_ik_info info;
+    const int status = hyper3d_ikine_num_info(T, q0, opt, q, &info);
+    if (residual != 0) {
+        *residual = info.residual;
+    }
+    return status;
 }

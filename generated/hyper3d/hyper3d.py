@@ -3,6 +3,12 @@
 #   (sha256 b9f0a32f279d6ffa260d5f4b7591e32f6ee397cefd9a484527bbcd1df276ea17); spatial, standard DH, 10 joints RRRRRRRRRR, lengths in m.
 # Operations after common-subexpression elimination:
 #   fkine: 250 operations (10 cos, 10 sin)
+#   jacob0: 337 operations (10 cos, 10 sin)
+#   jacobe: 301 operations (9 cos, 9 sin)
+#   fkine_jacob0: 513 operations (10 cos, 10 sin)
+#   manipulability: 301 operations (9 cos, 9 sin)
+#   manipulability_trans: 290 operations (9 cos, 9 sin)
+#   ikine_num: iterative (calls the functions above)
 # Checked by `kingen hyper3d.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
 #   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -215,3 +221,2011 @@ def fkine_batch(Q):
     T[:, 3, 2] = 0.0
     T[:, 3, 3] = 1.0
     return T
+
+
+def jacob0(q):
+    """World-frame Jacobian, base and tool included: 6x10 row-major, rows vx vy vz wx wy wz; J[10*row + joint].
+
+    q: sequence of 10 joint values. Returns a 6x10 nested list.
+    """
+    x0 = math.sin(q[0])
+    x1 = 0.1*x0
+    x2 = math.cos(q[1])
+    x3 = math.cos(q[0])
+    x4 = math.sin(q[2])
+    x5 = x3*x4
+    x6 = math.cos(q[2])
+    x7 = x0*x6
+    x8 = x2*x7 - x5
+    x9 = math.cos(q[3])
+    x10 = math.sin(q[3])
+    x11 = math.sin(q[1])
+    x12 = x0*x11
+    x13 = x10*x12 + x8*x9
+    x14 = math.cos(q[4])
+    x15 = x3*x6
+    x16 = x0*x4
+    x17 = -x15 - x16*x2
+    x18 = math.sin(q[4])
+    x19 = x13*x14 - x17*x18
+    x20 = math.cos(q[5])
+    x21 = x0*x11*x9 - x10*x8
+    x22 = math.sin(q[5])
+    x23 = x19*x20 - x21*x22
+    x24 = math.cos(q[6])
+    x25 = -x13*x18 - x14*x17
+    x26 = math.sin(q[6])
+    x27 = x23*x24 - x25*x26
+    x28 = math.cos(q[7])
+    x29 = -x19*x22 - x20*x21
+    x30 = math.sin(q[7])
+    x31 = x27*x28 - x29*x30
+    x32 = math.cos(q[8])
+    x33 = -x23*x26 - x24*x25
+    x34 = math.sin(q[8])
+    x35 = x31*x32 - x33*x34
+    x36 = math.cos(q[9])
+    x37 = -x27*x30 - x28*x29
+    x38 = math.sin(q[9])
+    x39 = x35*x36 - x37*x38
+    x40 = 0.1*x35 + 0.1*x39
+    x41 = 0.1*x31 + x40
+    x42 = 0.1*x27 + x41
+    x43 = 0.1*x23 + x42
+    x44 = 0.1*x19 + x43
+    x45 = 0.1*x13 + x44
+    x46 = x45 + 0.1*x8
+    x47 = x1*x2 + x46
+    x48 = 0.1*x11
+    x49 = x11*x6
+    x50 = -x10*x2 + x49*x9
+    x51 = x11*x4
+    x52 = x14*x50 + x18*x51
+    x53 = -x10*x49 - x2*x9
+    x54 = x20*x52 - x22*x53
+    x55 = x11*x14*x4 - x18*x50
+    x56 = x24*x54 - x26*x55
+    x57 = -x20*x53 - x22*x52
+    x58 = x28*x56 - x30*x57
+    x59 = -x24*x55 - x26*x54
+    x60 = x32*x58 - x34*x59
+    x61 = -x28*x57 - x30*x56
+    x62 = x36*x60 - x38*x61
+    x63 = 0.1*x60 + 0.1*x62
+    x64 = 0.1*x58 + x63
+    x65 = 0.1*x56 + x64
+    x66 = 0.1*x54 + x65
+    x67 = 0.1*x52 + x66
+    x68 = 0.1*x50 + x67
+    x69 = x48*x6 + x68
+    x70 = x48 + x69
+    x71 = -x32*x59 - x34*x58
+    x72 = 0.1*x71
+    x73 = -x31*x34 - x32*x33
+    x74 = 0.1*x3
+    x75 = x15*x2 + x16
+    x76 = x11*x3
+    x77 = x10*x76 + x75*x9
+    x78 = -x2*x5 + x7
+    x79 = x14*x77 - x18*x78
+    x80 = -x10*x75 + x11*x3*x9
+    x81 = x20*x79 - x22*x80
+    x82 = -x14*x78 - x18*x77
+    x83 = x24*x81 - x26*x82
+    x84 = -x20*x80 - x22*x79
+    x85 = x28*x83 - x30*x84
+    x86 = -x24*x82 - x26*x81
+    x87 = x32*x85 - x34*x86
+    x88 = -x28*x84 - x30*x83
+    x89 = x36*x87 - x38*x88
+    x90 = 0.1*x87 + 0.1*x89
+    x91 = 0.1*x85 + x90
+    x92 = 0.1*x83 + x91
+    x93 = 0.1*x81 + x92
+    x94 = 0.1*x79 + x93
+    x95 = 0.1*x77 + x94
+    x96 = 0.1*x75 + x95
+    x97 = x2*x74 + x96
+    x98 = -x32*x86 - x34*x85
+    return [
+        [-x1 - x47, -x3*x70, x12*x69 + x2*x46, -x17*x68 - x45*x51, -x21*x67 + x44*x53, -x25*x66 + x43*x55, -x29*x65 + x42*x57, -x33*x64 + x41*x59, -x37*x63 + x40*x61, x39*x72 - 0.1*x62*x73],
+        [x74 + x97, -x0*x70, -x2*x96 - x69*x76, x51*x95 + x68*x78, -x53*x94 + x67*x80, -x55*x93 + x66*x82, -x57*x92 + x65*x84, -x59*x91 + x64*x86, -x61*x90 + x63*x88, 0.1*x62*x98 - x72*x89],
+        [0.0, x0*x47 + x3*x97, x11*x3*x46 - x12*x96, x17*x95 - x45*x78, x21*x94 - x44*x80, x25*x93 - x43*x82, x29*x92 - x42*x84, x33*x91 - x41*x86, x37*x90 - x40*x88, -0.1*x39*x98 + 0.1*x73*x89],
+        [0.0, x0, x76, -x78, -x80, -x82, -x84, -x86, -x88, -x98],
+        [0.0, -x3, x12, -x17, -x21, -x25, -x29, -x33, -x37, -x73],
+        [1.0, 0.0, -x2, x51, -x53, -x55, -x57, -x59, -x61, -x71],
+    ]
+
+
+def jacob0_batch(Q):
+    """Vectorised jacob0: Q of shape (M, 10) -> array of shape (M, 6, 10)."""
+    import numpy
+
+    Q = numpy.asarray(Q, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != DOF:
+        raise ValueError(f"expected an array of shape (M, {DOF}), got {Q.shape}")
+    q = Q.T
+    x0 = numpy.sin(q[0])
+    x1 = 0.1*x0
+    x2 = numpy.cos(q[1])
+    x3 = numpy.cos(q[0])
+    x4 = numpy.sin(q[2])
+    x5 = x3*x4
+    x6 = numpy.cos(q[2])
+    x7 = x0*x6
+    x8 = x2*x7 - x5
+    x9 = numpy.cos(q[3])
+    x10 = numpy.sin(q[3])
+    x11 = numpy.sin(q[1])
+    x12 = x0*x11
+    x13 = x10*x12 + x8*x9
+    x14 = numpy.cos(q[4])
+    x15 = x3*x6
+    x16 = x0*x4
+    x17 = -x15 - x16*x2
+    x18 = numpy.sin(q[4])
+    x19 = x13*x14 - x17*x18
+    x20 = numpy.cos(q[5])
+    x21 = x0*x11*x9 - x10*x8
+    x22 = numpy.sin(q[5])
+    x23 = x19*x20 - x21*x22
+    x24 = numpy.cos(q[6])
+    x25 = -x13*x18 - x14*x17
+    x26 = numpy.sin(q[6])
+    x27 = x23*x24 - x25*x26
+    x28 = numpy.cos(q[7])
+    x29 = -x19*x22 - x20*x21
+    x30 = numpy.sin(q[7])
+    x31 = x27*x28 - x29*x30
+    x32 = numpy.cos(q[8])
+    x33 = -x23*x26 - x24*x25
+    x34 = numpy.sin(q[8])
+    x35 = x31*x32 - x33*x34
+    x36 = numpy.cos(q[9])
+    x37 = -x27*x30 - x28*x29
+    x38 = numpy.sin(q[9])
+    x39 = x35*x36 - x37*x38
+    x40 = 0.1*x35 + 0.1*x39
+    x41 = 0.1*x31 + x40
+    x42 = 0.1*x27 + x41
+    x43 = 0.1*x23 + x42
+    x44 = 0.1*x19 + x43
+    x45 = 0.1*x13 + x44
+    x46 = x45 + 0.1*x8
+    x47 = x1*x2 + x46
+    x48 = 0.1*x11
+    x49 = x11*x6
+    x50 = -x10*x2 + x49*x9
+    x51 = x11*x4
+    x52 = x14*x50 + x18*x51
+    x53 = -x10*x49 - x2*x9
+    x54 = x20*x52 - x22*x53
+    x55 = x11*x14*x4 - x18*x50
+    x56 = x24*x54 - x26*x55
+    x57 = -x20*x53 - x22*x52
+    x58 = x28*x56 - x30*x57
+    x59 = -x24*x55 - x26*x54
+    x60 = x32*x58 - x34*x59
+    x61 = -x28*x57 - x30*x56
+    x62 = x36*x60 - x38*x61
+    x63 = 0.1*x60 + 0.1*x62
+    x64 = 0.1*x58 + x63
+    x65 = 0.1*x56 + x64
+    x66 = 0.1*x54 + x65
+    x67 = 0.1*x52 + x66
+    x68 = 0.1*x50 + x67
+    x69 = x48*x6 + x68
+    x70 = x48 + x69
+    x71 = -x32*x59 - x34*x58
+    x72 = 0.1*x71
+    x73 = -x31*x34 - x32*x33
+    x74 = 0.1*x3
+    x75 = x15*x2 + x16
+    x76 = x11*x3
+    x77 = x10*x76 + x75*x9
+    x78 = -x2*x5 + x7
+    x79 = x14*x77 - x18*x78
+    x80 = -x10*x75 + x11*x3*x9
+    x81 = x20*x79 - x22*x80
+    x82 = -x14*x78 - x18*x77
+    x83 = x24*x81 - x26*x82
+    x84 = -x20*x80 - x22*x79
+    x85 = x28*x83 - x30*x84
+    x86 = -x24*x82 - x26*x81
+    x87 = x32*x85 - x34*x86
+    x88 = -x28*x84 - x30*x83
+    x89 = x36*x87 - x38*x88
+    x90 = 0.1*x87 + 0.1*x89
+    x91 = 0.1*x85 + x90
+    x92 = 0.1*x83 + x91
+    x93 = 0.1*x81 + x92
+    x94 = 0.1*x79 + x93
+    x95 = 0.1*x77 + x94
+    x96 = 0.1*x75 + x95
+    x97 = x2*x74 + x96
+    x98 = -x32*x86 - x34*x85
+    J = numpy.empty((Q.shape[0], 6, 10))
+    J[:, 0, 0] = -x1 - x47
+    J[:, 0, 1] = -x3*x70
+    J[:, 0, 2] = x12*x69 + x2*x46
+    J[:, 0, 3] = -x17*x68 - x45*x51
+    J[:, 0, 4] = -x21*x67 + x44*x53
+    J[:, 0, 5] = -x25*x66 + x43*x55
+    J[:, 0, 6] = -x29*x65 + x42*x57
+    J[:, 0, 7] = -x33*x64 + x41*x59
+    J[:, 0, 8] = -x37*x63 + x40*x61
+    J[:, 0, 9] = x39*x72 - 0.1*x62*x73
+    J[:, 1, 0] = x74 + x97
+    J[:, 1, 1] = -x0*x70
+    J[:, 1, 2] = -x2*x96 - x69*x76
+    J[:, 1, 3] = x51*x95 + x68*x78
+    J[:, 1, 4] = -x53*x94 + x67*x80
+    J[:, 1, 5] = -x55*x93 + x66*x82
+    J[:, 1, 6] = -x57*x92 + x65*x84
+    J[:, 1, 7] = -x59*x91 + x64*x86
+    J[:, 1, 8] = -x61*x90 + x63*x88
+    J[:, 1, 9] = 0.1*x62*x98 - x72*x89
+    J[:, 2, 0] = 0.0
+    J[:, 2, 1] = x0*x47 + x3*x97
+    J[:, 2, 2] = x11*x3*x46 - x12*x96
+    J[:, 2, 3] = x17*x95 - x45*x78
+    J[:, 2, 4] = x21*x94 - x44*x80
+    J[:, 2, 5] = x25*x93 - x43*x82
+    J[:, 2, 6] = x29*x92 - x42*x84
+    J[:, 2, 7] = x33*x91 - x41*x86
+    J[:, 2, 8] = x37*x90 - x40*x88
+    J[:, 2, 9] = -0.1*x39*x98 + 0.1*x73*x89
+    J[:, 3, 0] = 0.0
+    J[:, 3, 1] = x0
+    J[:, 3, 2] = x76
+    J[:, 3, 3] = -x78
+    J[:, 3, 4] = -x80
+    J[:, 3, 5] = -x82
+    J[:, 3, 6] = -x84
+    J[:, 3, 7] = -x86
+    J[:, 3, 8] = -x88
+    J[:, 3, 9] = -x98
+    J[:, 4, 0] = 0.0
+    J[:, 4, 1] = -x3
+    J[:, 4, 2] = x12
+    J[:, 4, 3] = -x17
+    J[:, 4, 4] = -x21
+    J[:, 4, 5] = -x25
+    J[:, 4, 6] = -x29
+    J[:, 4, 7] = -x33
+    J[:, 4, 8] = -x37
+    J[:, 4, 9] = -x73
+    J[:, 5, 0] = 1.0
+    J[:, 5, 1] = 0.0
+    J[:, 5, 2] = -x2
+    J[:, 5, 3] = x51
+    J[:, 5, 4] = -x53
+    J[:, 5, 5] = -x55
+    J[:, 5, 6] = -x57
+    J[:, 5, 7] = -x59
+    J[:, 5, 8] = -x61
+    J[:, 5, 9] = -x71
+    return J
+
+
+def jacobe(q):
+    """End-effector-frame Jacobian (velocities in the tool frame): 6x10 row-major, rows vx vy vz wx wy wz.
+
+    q: sequence of 10 joint values. Returns a 6x10 nested list.
+    """
+    x0 = math.sin(q[9])
+    x1 = math.sin(q[7])
+    x2 = x0*x1
+    x3 = math.cos(q[8])
+    x4 = math.cos(q[9])
+    x5 = math.cos(q[7])
+    x6 = x4*x5
+    x7 = x2 + x3*x6
+    x8 = math.cos(q[6])
+    x9 = math.sin(q[6])
+    x10 = math.sin(q[8])
+    x11 = x10*x4
+    x12 = x11*x9 + x7*x8
+    x13 = math.cos(q[5])
+    x14 = x0*x5
+    x15 = x1*x3*x4 - x14
+    x16 = math.sin(q[5])
+    x17 = x12*x13 + x15*x16
+    x18 = math.cos(q[4])
+    x19 = -x11*x8 + x7*x9
+    x20 = math.sin(q[4])
+    x21 = x17*x18 + x19*x20
+    x22 = math.cos(q[3])
+    x23 = x12*x16 - x13*x15
+    x24 = math.sin(q[3])
+    x25 = x21*x22 + x23*x24
+    x26 = math.cos(q[2])
+    x27 = x17*x20 - x18*x19
+    x28 = math.sin(q[2])
+    x29 = x25*x26 + x27*x28
+    x30 = math.cos(q[1])
+    x31 = x21*x24 - x22*x23
+    x32 = math.sin(q[1])
+    x33 = 0.1*x10
+    x34 = x33*x4 + x33
+    x35 = 0.1*x3
+    x36 = x35*x4 + x35
+    x37 = 0.1*x2 + x36*x5 + 0.1*x5
+    x38 = x34*x9 + x37*x8 + 0.1*x8
+    x39 = x1*x36 + 0.1*x1 - 0.1*x14
+    x40 = x13*x38 + 0.1*x13 + x16*x39
+    x41 = -x34*x8 + x37*x9 + 0.1*x9
+    x42 = x18*x40 + 0.1*x18 + x20*x41
+    x43 = -x13*x39 + x16*x38 + 0.1*x16
+    x44 = x22*x42 + 0.1*x22 + x24*x43
+    x45 = -x18*x41 + x20*x40 + 0.1*x20
+    x46 = -x26*x45 + x28*x44 + 0.1*x28
+    x47 = x25*x28 - x26*x27
+    x48 = x26*x44 + 0.1*x26 + x28*x45
+    x49 = -x22*x43 + x24*x42 + 0.1*x24
+    x50 = x30*x48 + 0.1*x30 + x32*x49 + 0.1
+    x51 = x48 + 0.1
+    x52 = x44 + 0.1
+    x53 = x42 + 0.1
+    x54 = x40 + 0.1
+    x55 = x38 + 0.1
+    x56 = x37 + 0.1
+    x57 = x36 + 0.1
+    x58 = x10*x5*x8 - x3*x9
+    x59 = x1*x10
+    x60 = x13*x58 + x16*x59
+    x61 = x10*x5
+    x62 = x3*x8 + x61*x9
+    x63 = x18*x60 + x20*x62
+    x64 = -x13*x59 + x16*x58
+    x65 = x22*x63 + x24*x64
+    x66 = -x18*x62 + x20*x60
+    x67 = x26*x65 + x28*x66
+    x68 = -x22*x64 + x24*x63
+    x69 = -x26*x66 + x28*x65
+    x70 = -x1*x4 + x14*x3
+    x71 = x0*x10
+    x72 = x70*x8 + x71*x9
+    x73 = x2*x3 + x6
+    x74 = x13*x72 + x16*x73
+    x75 = x70*x9 - x71*x8
+    x76 = x18*x74 + x20*x75
+    x77 = -x13*x73 + x16*x72
+    x78 = x22*x76 + x24*x77
+    x79 = -x18*x75 + x20*x74
+    x80 = x26*x78 + x28*x79
+    x81 = -x22*x77 + x24*x76
+    x82 = -x26*x79 + x28*x78
+    return [
+        [x46*(x29*x30 + x31*x32) - x47*x50, x29*x49 - x31*x51, x25*x45 - x27*x52, x21*x43 - x23*x53, x17*x41 - x19*x54, x12*x39 - x15*x55, -x11*x56 + x34*x7, 0.1*x0*x3*x4 - x0*x57, 0.0, 0.0],
+        [x46*(x30*x67 + x32*x68) - x50*x69, x49*x67 - x51*x68, x45*x65 - x52*x66, x43*x63 - x53*x64, x41*x60 - x54*x62, x39*x58 - x55*x59, x3*x56 + x34*x61, x0*x33, -0.1*x4 - 0.1, 0.0],
+        [x46*(x30*x80 + x32*x81) - x50*x82, x49*x80 - x51*x81, x45*x78 - x52*x79, x43*x76 - x53*x77, x41*x74 - x54*x75, x39*x72 - x55*x73, x34*x70 - x56*x71, x0*x0*x35 + x4*x57, 0.0, -0.1],
+        [x29*x32 - x30*x31, x47, x31, x27, x23, x19, x15, x11, x0, 0.0],
+        [-x30*x68 + x32*x67, x69, x68, x66, x64, x62, x59, -x3, 0.0, 1.0],
+        [-x30*x81 + x32*x80, x82, x81, x79, x77, x75, x73, x71, -x4, 0.0],
+    ]
+
+
+def jacobe_batch(Q):
+    """Vectorised jacobe: Q of shape (M, 10) -> array of shape (M, 6, 10)."""
+    import numpy
+
+    Q = numpy.asarray(Q, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != DOF:
+        raise ValueError(f"expected an array of shape (M, {DOF}), got {Q.shape}")
+    q = Q.T
+    x0 = numpy.sin(q[9])
+    x1 = numpy.sin(q[7])
+    x2 = x0*x1
+    x3 = numpy.cos(q[8])
+    x4 = numpy.cos(q[9])
+    x5 = numpy.cos(q[7])
+    x6 = x4*x5
+    x7 = x2 + x3*x6
+    x8 = numpy.cos(q[6])
+    x9 = numpy.sin(q[6])
+    x10 = numpy.sin(q[8])
+    x11 = x10*x4
+    x12 = x11*x9 + x7*x8
+    x13 = numpy.cos(q[5])
+    x14 = x0*x5
+    x15 = x1*x3*x4 - x14
+    x16 = numpy.sin(q[5])
+    x17 = x12*x13 + x15*x16
+    x18 = numpy.cos(q[4])
+    x19 = -x11*x8 + x7*x9
+    x20 = numpy.sin(q[4])
+    x21 = x17*x18 + x19*x20
+    x22 = numpy.cos(q[3])
+    x23 = x12*x16 - x13*x15
+    x24 = numpy.sin(q[3])
+    x25 = x21*x22 + x23*x24
+    x26 = numpy.cos(q[2])
+    x27 = x17*x20 - x18*x19
+    x28 = numpy.sin(q[2])
+    x29 = x25*x26 + x27*x28
+    x30 = numpy.cos(q[1])
+    x31 = x21*x24 - x22*x23
+    x32 = numpy.sin(q[1])
+    x33 = 0.1*x10
+    x34 = x33*x4 + x33
+    x35 = 0.1*x3
+    x36 = x35*x4 + x35
+    x37 = 0.1*x2 + x36*x5 + 0.1*x5
+    x38 = x34*x9 + x37*x8 + 0.1*x8
+    x39 = x1*x36 + 0.1*x1 - 0.1*x14
+    x40 = x13*x38 + 0.1*x13 + x16*x39
+    x41 = -x34*x8 + x37*x9 + 0.1*x9
+    x42 = x18*x40 + 0.1*x18 + x20*x41
+    x43 = -x13*x39 + x16*x38 + 0.1*x16
+    x44 = x22*x42 + 0.1*x22 + x24*x43
+    x45 = -x18*x41 + x20*x40 + 0.1*x20
+    x46 = -x26*x45 + x28*x44 + 0.1*x28
+    x47 = x25*x28 - x26*x27
+    x48 = x26*x44 + 0.1*x26 + x28*x45
+    x49 = -x22*x43 + x24*x42 + 0.1*x24
+    x50 = x30*x48 + 0.1*x30 + x32*x49 + 0.1
+    x51 = x48 + 0.1
+    x52 = x44 + 0.1
+    x53 = x42 + 0.1
+    x54 = x40 + 0.1
+    x55 = x38 + 0.1
+    x56 = x37 + 0.1
+    x57 = x36 + 0.1
+    x58 = x10*x5*x8 - x3*x9
+    x59 = x1*x10
+    x60 = x13*x58 + x16*x59
+    x61 = x10*x5
+    x62 = x3*x8 + x61*x9
+    x63 = x18*x60 + x20*x62
+    x64 = -x13*x59 + x16*x58
+    x65 = x22*x63 + x24*x64
+    x66 = -x18*x62 + x20*x60
+    x67 = x26*x65 + x28*x66
+    x68 = -x22*x64 + x24*x63
+    x69 = -x26*x66 + x28*x65
+    x70 = -x1*x4 + x14*x3
+    x71 = x0*x10
+    x72 = x70*x8 + x71*x9
+    x73 = x2*x3 + x6
+    x74 = x13*x72 + x16*x73
+    x75 = x70*x9 - x71*x8
+    x76 = x18*x74 + x20*x75
+    x77 = -x13*x73 + x16*x72
+    x78 = x22*x76 + x24*x77
+    x79 = -x18*x75 + x20*x74
+    x80 = x26*x78 + x28*x79
+    x81 = -x22*x77 + x24*x76
+    x82 = -x26*x79 + x28*x78
+    J = numpy.empty((Q.shape[0], 6, 10))
+    J[:, 0, 0] = x46*(x29*x30 + x31*x32) - x47*x50
+    J[:, 0, 1] = x29*x49 - x31*x51
+    J[:, 0, 2] = x25*x45 - x27*x52
+    J[:, 0, 3] = x21*x43 - x23*x53
+    J[:, 0, 4] = x17*x41 - x19*x54
+    J[:, 0, 5] = x12*x39 - x15*x55
+    J[:, 0, 6] = -x11*x56 + x34*x7
+    J[:, 0, 7] = 0.1*x0*x3*x4 - x0*x57
+    J[:, 0, 8] = 0.0
+    J[:, 0, 9] = 0.0
+    J[:, 1, 0] = x46*(x30*x67 + x32*x68) - x50*x69
+    J[:, 1, 1] = x49*x67 - x51*x68
+    J[:, 1, 2] = x45*x65 - x52*x66
+    J[:, 1, 3] = x43*x63 - x53*x64
+    J[:, 1, 4] = x41*x60 - x54*x62
+    J[:, 1, 5] = x39*x58 - x55*x59
+    J[:, 1, 6] = x3*x56 + x34*x61
+    J[:, 1, 7] = x0*x33
+    J[:, 1, 8] = -0.1*x4 - 0.1
+    J[:, 1, 9] = 0.0
+    J[:, 2, 0] = x46*(x30*x80 + x32*x81) - x50*x82
+    J[:, 2, 1] = x49*x80 - x51*x81
+    J[:, 2, 2] = x45*x78 - x52*x79
+    J[:, 2, 3] = x43*x76 - x53*x77
+    J[:, 2, 4] = x41*x74 - x54*x75
+    J[:, 2, 5] = x39*x72 - x55*x73
+    J[:, 2, 6] = x34*x70 - x56*x71
+    J[:, 2, 7] = x0*x0*x35 + x4*x57
+    J[:, 2, 8] = 0.0
+    J[:, 2, 9] = -0.1
+    J[:, 3, 0] = x29*x32 - x30*x31
+    J[:, 3, 1] = x47
+    J[:, 3, 2] = x31
+    J[:, 3, 3] = x27
+    J[:, 3, 4] = x23
+    J[:, 3, 5] = x19
+    J[:, 3, 6] = x15
+    J[:, 3, 7] = x11
+    J[:, 3, 8] = x0
+    J[:, 3, 9] = 0.0
+    J[:, 4, 0] = -x30*x68 + x32*x67
+    J[:, 4, 1] = x69
+    J[:, 4, 2] = x68
+    J[:, 4, 3] = x66
+    J[:, 4, 4] = x64
+    J[:, 4, 5] = x62
+    J[:, 4, 6] = x59
+    J[:, 4, 7] = -x3
+    J[:, 4, 8] = 0.0
+    J[:, 4, 9] = 1.0
+    J[:, 5, 0] = -x30*x81 + x32*x80
+    J[:, 5, 1] = x82
+    J[:, 5, 2] = x81
+    J[:, 5, 3] = x79
+    J[:, 5, 4] = x77
+    J[:, 5, 5] = x75
+    J[:, 5, 6] = x73
+    J[:, 5, 7] = x71
+    J[:, 5, 8] = -x4
+    J[:, 5, 9] = 0.0
+    return J
+
+
+def fkine_jacob0(q):
+    """Pose T (4x4, as fkine) and world-frame Jacobian J (6x10, as jacob0) in one pass.
+
+    q: sequence of 10 joint values. Returns 2 nested lists (T: 4x4, J: 6x10).
+    """
+    x0 = math.sin(q[9])
+    x1 = math.sin(q[7])
+    x2 = x0*x1
+    x3 = math.cos(q[8])
+    x4 = math.cos(q[9])
+    x5 = math.cos(q[7])
+    x6 = x4*x5
+    x7 = x2 + x3*x6
+    x8 = math.cos(q[6])
+    x9 = math.sin(q[6])
+    x10 = math.sin(q[8])
+    x11 = x10*x4
+    x12 = x11*x9 + x7*x8
+    x13 = math.cos(q[5])
+    x14 = x0*x5
+    x15 = x1*x3*x4 - x14
+    x16 = math.sin(q[5])
+    x17 = x12*x13 + x15*x16
+    x18 = math.cos(q[4])
+    x19 = -x11*x8 + x7*x9
+    x20 = math.sin(q[4])
+    x21 = x17*x18 + x19*x20
+    x22 = math.cos(q[3])
+    x23 = x12*x16 - x13*x15
+    x24 = math.sin(q[3])
+    x25 = x21*x22 + x23*x24
+    x26 = math.cos(q[2])
+    x27 = x17*x20 - x18*x19
+    x28 = math.sin(q[2])
+    x29 = x25*x26 + x27*x28
+    x30 = math.cos(q[1])
+    x31 = x21*x24 - x22*x23
+    x32 = math.sin(q[1])
+    x33 = x29*x30 + x31*x32
+    x34 = math.cos(q[0])
+    x35 = x25*x28 - x26*x27
+    x36 = math.sin(q[0])
+    x37 = x10*x5*x8 - x3*x9
+    x38 = x1*x10
+    x39 = x13*x37 + x16*x38
+    x40 = x10*x5*x9 + x3*x8
+    x41 = x18*x39 + x20*x40
+    x42 = -x13*x38 + x16*x37
+    x43 = x22*x41 + x24*x42
+    x44 = -x18*x40 + x20*x39
+    x45 = x26*x43 + x28*x44
+    x46 = -x22*x42 + x24*x41
+    x47 = x30*x45 + x32*x46
+    x48 = -x26*x44 + x28*x43
+    x49 = -x1*x4 + x14*x3
+    x50 = x0*x10
+    x51 = x49*x8 + x50*x9
+    x52 = x2*x3 + x6
+    x53 = x13*x51 + x16*x52
+    x54 = x49*x9 - x50*x8
+    x55 = x18*x53 + x20*x54
+    x56 = -x13*x52 + x16*x51
+    x57 = x22*x55 + x24*x56
+    x58 = -x18*x54 + x20*x53
+    x59 = x26*x57 + x28*x58
+    x60 = -x22*x56 + x24*x55
+    x61 = x30*x59 + x32*x60
+    x62 = -x26*x58 + x28*x57
+    x63 = 0.1*x10
+    x64 = x4*x63 + x63
+    x65 = 0.1*x3
+    x66 = x4*x65 + x65
+    x67 = 0.1*x2 + x5*x66 + 0.1*x5
+    x68 = x64*x9 + x67*x8 + 0.1*x8
+    x69 = x1*x66 + 0.1*x1 - 0.1*x14
+    x70 = x13*x68 + 0.1*x13 + x16*x69
+    x71 = -x64*x8 + x67*x9 + 0.1*x9
+    x72 = x18*x70 + 0.1*x18 + x20*x71
+    x73 = -x13*x69 + x16*x68 + 0.1*x16
+    x74 = x22*x72 + 0.1*x22 + x24*x73
+    x75 = -x18*x71 + x20*x70 + 0.1*x20
+    x76 = x26*x74 + 0.1*x26 + x28*x75
+    x77 = -x22*x73 + x24*x72 + 0.1*x24
+    x78 = x32*x77
+    x79 = x30*x76 + 0.1*x30 + x78
+    x80 = x26*x75
+    x81 = x28*x74 + 0.1*x28 - x80
+    x82 = x36*x81
+    x83 = x34*x81
+    x84 = x30*x77
+    x85 = x79 + 0.1
+    x86 = x76 + 0.1
+    x87 = x32*x34
+    x88 = x26*x36
+    x89 = x28*x34
+    x90 = -x30*x89 + x88
+    x91 = x74 + 0.1
+    x92 = x28*x36
+    x93 = x26*x34
+    x94 = x30*x93 + x92
+    x95 = x22*x94 + x24*x87
+    x96 = x22*x32*x34 - x24*x94
+    x97 = x72 + 0.1
+    x98 = x18*x95 - x20*x90
+    x99 = -x18*x90 - x20*x95
+    x100 = x70 + 0.1
+    x101 = x13*x98 - x16*x96
+    x102 = -x13*x96 - x16*x98
+    x103 = x68 + 0.1
+    x104 = x101*x8 - x9*x99
+    x105 = -x101*x9 - x8*x99
+    x106 = x67 + 0.1
+    x107 = -x1*x104 - x102*x5
+    x108 = x66 + 0.1
+    x109 = -x1*x102 + x104*x5
+    x110 = 0.1*x0
+    x111 = 0.1*x4 + 0.1
+    x112 = -x10*x109 - x105*x3
+    x113 = x32*x36
+    x114 = -x30*x92 - x93
+    x115 = x30*x88 - x89
+    x116 = x113*x24 + x115*x22
+    x117 = -x115*x24 + x22*x32*x36
+    x118 = -x114*x20 + x116*x18
+    x119 = -x114*x18 - x116*x20
+    x120 = -x117*x16 + x118*x13
+    x121 = -x117*x13 - x118*x16
+    x122 = -x119*x9 + x120*x8
+    x123 = -x119*x8 - x120*x9
+    x124 = -x1*x122 - x121*x5
+    x125 = -x1*x121 + x122*x5
+    x126 = -x10*x125 - x123*x3
+    x127 = x28*x32
+    x128 = x26*x32
+    x129 = -x128*x24 - x22*x30
+    x130 = x128*x22 - x24*x30
+    x131 = x127*x20 + x130*x18
+    x132 = -x130*x20 + x18*x28*x32
+    x133 = -x129*x16 + x13*x131
+    x134 = -x129*x13 - x131*x16
+    x135 = -x132*x9 + x133*x8
+    x136 = -x132*x8 - x133*x9
+    x137 = -x1*x135 - x134*x5
+    x138 = -x1*x134 + x135*x5
+    x139 = -x10*x138 - x136*x3
+    T = [
+        [x33*x34 + x35*x36, x34*x47 + x36*x48, x34*x61 + x36*x62, x34*x79 + 0.1*x34 + x82],
+        [x33*x36 - x34*x35, -x34*x48 + x36*x47, -x34*x62 + x36*x61, x36*x79 + 0.1*x36 - x83],
+        [x29*x32 - x30*x31, -x30*x46 + x32*x45, -x30*x60 + x32*x59, x32*x76 + 0.1*x32 - x84],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
+    J = [
+        [-x36*x85 + x83, x34*x84 - x86*x87, x75*x94 + x90*x91, x73*x95 + x96*x97, x100*x99 + x71*x98, x101*x69 + x102*x103, x104*x64 + x105*x106, x107*x108 + x109*x110, x111*x112, -0.1*x0*(-x10*x105 + x109*x3) - 0.1*x107*x4],
+        [x34*x85 + x82, -x113*x86 + x36*x84, x114*x91 + x115*x75, x116*x73 + x117*x97, x100*x119 + x118*x71, x103*x121 + x120*x69, x106*x123 + x122*x64, x108*x124 + x110*x125, x111*x126, -0.1*x0*(-x10*x123 + x125*x3) - 0.1*x124*x4],
+        [0.0, x30*x86 + x78, -x127*x91 + x32*x80, x129*x97 + x130*x73, x100*x132 + x131*x71, x103*x134 + x133*x69, x106*x136 + x135*x64, x108*x137 + x110*x138, x111*x139, -0.1*x0*(-x10*x136 + x138*x3) - 0.1*x137*x4],
+        [0.0, x36, x87, -x90, -x96, -x99, -x102, -x105, -x107, -x112],
+        [0.0, -x34, x113, -x114, -x117, -x119, -x121, -x123, -x124, -x126],
+        [1.0, 0.0, -x30, x127, -x129, -x132, -x134, -x136, -x137, -x139],
+    ]
+    return T, J
+
+
+def fkine_jacob0_batch(Q):
+    """Vectorised fkine_jacob0: Q of shape (M, 10) -> arrays of shape (M, 4, 4), (M, 6, 10)."""
+    import numpy
+
+    Q = numpy.asarray(Q, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != DOF:
+        raise ValueError(f"expected an array of shape (M, {DOF}), got {Q.shape}")
+    q = Q.T
+    x0 = numpy.sin(q[9])
+    x1 = numpy.sin(q[7])
+    x2 = x0*x1
+    x3 = numpy.cos(q[8])
+    x4 = numpy.cos(q[9])
+    x5 = numpy.cos(q[7])
+    x6 = x4*x5
+    x7 = x2 + x3*x6
+    x8 = numpy.cos(q[6])
+    x9 = numpy.sin(q[6])
+    x10 = numpy.sin(q[8])
+    x11 = x10*x4
+    x12 = x11*x9 + x7*x8
+    x13 = numpy.cos(q[5])
+    x14 = x0*x5
+    x15 = x1*x3*x4 - x14
+    x16 = numpy.sin(q[5])
+    x17 = x12*x13 + x15*x16
+    x18 = numpy.cos(q[4])
+    x19 = -x11*x8 + x7*x9
+    x20 = numpy.sin(q[4])
+    x21 = x17*x18 + x19*x20
+    x22 = numpy.cos(q[3])
+    x23 = x12*x16 - x13*x15
+    x24 = numpy.sin(q[3])
+    x25 = x21*x22 + x23*x24
+    x26 = numpy.cos(q[2])
+    x27 = x17*x20 - x18*x19
+    x28 = numpy.sin(q[2])
+    x29 = x25*x26 + x27*x28
+    x30 = numpy.cos(q[1])
+    x31 = x21*x24 - x22*x23
+    x32 = numpy.sin(q[1])
+    x33 = x29*x30 + x31*x32
+    x34 = numpy.cos(q[0])
+    x35 = x25*x28 - x26*x27
+    x36 = numpy.sin(q[0])
+    x37 = x10*x5*x8 - x3*x9
+    x38 = x1*x10
+    x39 = x13*x37 + x16*x38
+    x40 = x10*x5*x9 + x3*x8
+    x41 = x18*x39 + x20*x40
+    x42 = -x13*x38 + x16*x37
+    x43 = x22*x41 + x24*x42
+    x44 = -x18*x40 + x20*x39
+    x45 = x26*x43 + x28*x44
+    x46 = -x22*x42 + x24*x41
+    x47 = x30*x45 + x32*x46
+    x48 = -x26*x44 + x28*x43
+    x49 = -x1*x4 + x14*x3
+    x50 = x0*x10
+    x51 = x49*x8 + x50*x9
+    x52 = x2*x3 + x6
+    x53 = x13*x51 + x16*x52
+    x54 = x49*x9 - x50*x8
+    x55 = x18*x53 + x20*x54
+    x56 = -x13*x52 + x16*x51
+    x57 = x22*x55 + x24*x56
+    x58 = -x18*x54 + x20*x53
+    x59 = x26*x57 + x28*x58
+    x60 = -x22*x56 + x24*x55
+    x61 = x30*x59 + x32*x60
+    x62 = -x26*x58 + x28*x57
+    x63 = 0.1*x10
+    x64 = x4*x63 + x63
+    x65 = 0.1*x3
+    x66 = x4*x65 + x65
+    x67 = 0.1*x2 + x5*x66 + 0.1*x5
+    x68 = x64*x9 + x67*x8 + 0.1*x8
+    x69 = x1*x66 + 0.1*x1 - 0.1*x14
+    x70 = x13*x68 + 0.1*x13 + x16*x69
+    x71 = -x64*x8 + x67*x9 + 0.1*x9
+    x72 = x18*x70 + 0.1*x18 + x20*x71
+    x73 = -x13*x69 + x16*x68 + 0.1*x16
+    x74 = x22*x72 + 0.1*x22 + x24*x73
+    x75 = -x18*x71 + x20*x70 + 0.1*x20
+    x76 = x26*x74 + 0.1*x26 + x28*x75
+    x77 = -x22*x73 + x24*x72 + 0.1*x24
+    x78 = x32*x77
+    x79 = x30*x76 + 0.1*x30 + x78
+    x80 = x26*x75
+    x81 = x28*x74 + 0.1*x28 - x80
+    x82 = x36*x81
+    x83 = x34*x81
+    x84 = x30*x77
+    x85 = x79 + 0.1
+    x86 = x76 + 0.1
+    x87 = x32*x34
+    x88 = x26*x36
+    x89 = x28*x34
+    x90 = -x30*x89 + x88
+    x91 = x74 + 0.1
+    x92 = x28*x36
+    x93 = x26*x34
+    x94 = x30*x93 + x92
+    x95 = x22*x94 + x24*x87
+    x96 = x22*x32*x34 - x24*x94
+    x97 = x72 + 0.1
+    x98 = x18*x95 - x20*x90
+    x99 = -x18*x90 - x20*x95
+    x100 = x70 + 0.1
+    x101 = x13*x98 - x16*x96
+    x102 = -x13*x96 - x16*x98
+    x103 = x68 + 0.1
+    x104 = x101*x8 - x9*x99
+    x105 = -x101*x9 - x8*x99
+    x106 = x67 + 0.1
+    x107 = -x1*x104 - x102*x5
+    x108 = x66 + 0.1
+    x109 = -x1*x102 + x104*x5
+    x110 = 0.1*x0
+    x111 = 0.1*x4 + 0.1
+    x112 = -x10*x109 - x105*x3
+    x113 = x32*x36
+    x114 = -x30*x92 - x93
+    x115 = x30*x88 - x89
+    x116 = x113*x24 + x115*x22
+    x117 = -x115*x24 + x22*x32*x36
+    x118 = -x114*x20 + x116*x18
+    x119 = -x114*x18 - x116*x20
+    x120 = -x117*x16 + x118*x13
+    x121 = -x117*x13 - x118*x16
+    x122 = -x119*x9 + x120*x8
+    x123 = -x119*x8 - x120*x9
+    x124 = -x1*x122 - x121*x5
+    x125 = -x1*x121 + x122*x5
+    x126 = -x10*x125 - x123*x3
+    x127 = x28*x32
+    x128 = x26*x32
+    x129 = -x128*x24 - x22*x30
+    x130 = x128*x22 - x24*x30
+    x131 = x127*x20 + x130*x18
+    x132 = -x130*x20 + x18*x28*x32
+    x133 = -x129*x16 + x13*x131
+    x134 = -x129*x13 - x131*x16
+    x135 = -x132*x9 + x133*x8
+    x136 = -x132*x8 - x133*x9
+    x137 = -x1*x135 - x134*x5
+    x138 = -x1*x134 + x135*x5
+    x139 = -x10*x138 - x136*x3
+    T = numpy.empty((Q.shape[0], 4, 4))
+    J = numpy.empty((Q.shape[0], 6, 10))
+    T[:, 0, 0] = x33*x34 + x35*x36
+    T[:, 0, 1] = x34*x47 + x36*x48
+    T[:, 0, 2] = x34*x61 + x36*x62
+    T[:, 0, 3] = x34*x79 + 0.1*x34 + x82
+    T[:, 1, 0] = x33*x36 - x34*x35
+    T[:, 1, 1] = -x34*x48 + x36*x47
+    T[:, 1, 2] = -x34*x62 + x36*x61
+    T[:, 1, 3] = x36*x79 + 0.1*x36 - x83
+    T[:, 2, 0] = x29*x32 - x30*x31
+    T[:, 2, 1] = -x30*x46 + x32*x45
+    T[:, 2, 2] = -x30*x60 + x32*x59
+    T[:, 2, 3] = x32*x76 + 0.1*x32 - x84
+    T[:, 3, 0] = 0.0
+    T[:, 3, 1] = 0.0
+    T[:, 3, 2] = 0.0
+    T[:, 3, 3] = 1.0
+    J[:, 0, 0] = -x36*x85 + x83
+    J[:, 0, 1] = x34*x84 - x86*x87
+    J[:, 0, 2] = x75*x94 + x90*x91
+    J[:, 0, 3] = x73*x95 + x96*x97
+    J[:, 0, 4] = x100*x99 + x71*x98
+    J[:, 0, 5] = x101*x69 + x102*x103
+    J[:, 0, 6] = x104*x64 + x105*x106
+    J[:, 0, 7] = x107*x108 + x109*x110
+    J[:, 0, 8] = x111*x112
+    J[:, 0, 9] = -0.1*x0*(-x10*x105 + x109*x3) - 0.1*x107*x4
+    J[:, 1, 0] = x34*x85 + x82
+    J[:, 1, 1] = -x113*x86 + x36*x84
+    J[:, 1, 2] = x114*x91 + x115*x75
+    J[:, 1, 3] = x116*x73 + x117*x97
+    J[:, 1, 4] = x100*x119 + x118*x71
+    J[:, 1, 5] = x103*x121 + x120*x69
+    J[:, 1, 6] = x106*x123 + x122*x64
+    J[:, 1, 7] = x108*x124 + x110*x125
+    J[:, 1, 8] = x111*x126
+    J[:, 1, 9] = -0.1*x0*(-x10*x123 + x125*x3) - 0.1*x124*x4
+    J[:, 2, 0] = 0.0
+    J[:, 2, 1] = x30*x86 + x78
+    J[:, 2, 2] = -x127*x91 + x32*x80
+    J[:, 2, 3] = x129*x97 + x130*x73
+    J[:, 2, 4] = x100*x132 + x131*x71
+    J[:, 2, 5] = x103*x134 + x133*x69
+    J[:, 2, 6] = x106*x136 + x135*x64
+    J[:, 2, 7] = x108*x137 + x110*x138
+    J[:, 2, 8] = x111*x139
+    J[:, 2, 9] = -0.1*x0*(-x10*x136 + x138*x3) - 0.1*x137*x4
+    J[:, 3, 0] = 0.0
+    J[:, 3, 1] = x36
+    J[:, 3, 2] = x87
+    J[:, 3, 3] = -x90
+    J[:, 3, 4] = -x96
+    J[:, 3, 5] = -x99
+    J[:, 3, 6] = -x102
+    J[:, 3, 7] = -x105
+    J[:, 3, 8] = -x107
+    J[:, 3, 9] = -x112
+    J[:, 4, 0] = 0.0
+    J[:, 4, 1] = -x34
+    J[:, 4, 2] = x113
+    J[:, 4, 3] = -x114
+    J[:, 4, 4] = -x117
+    J[:, 4, 5] = -x119
+    J[:, 4, 6] = -x121
+    J[:, 4, 7] = -x123
+    J[:, 4, 8] = -x124
+    J[:, 4, 9] = -x126
+    J[:, 5, 0] = 1.0
+    J[:, 5, 1] = 0.0
+    J[:, 5, 2] = -x30
+    J[:, 5, 3] = x127
+    J[:, 5, 4] = -x129
+    J[:, 5, 5] = -x132
+    J[:, 5, 6] = -x134
+    J[:, 5, 7] = -x136
+    J[:, 5, 8] = -x137
+    J[:, 5, 9] = -x139
+    return T, J
+
+
+def manipulability(q):
+    """Yoshikawa manipulability sqrt(det(J J^T)) of the Jacobian, all rows (6x10): the product of its singular values, 0 at a singularity.
+
+    q: sequence of 10 joint values. Returns a float.
+    """
+    x0 = math.sin(q[9])
+    x1 = math.sin(q[7])
+    x2 = x0*x1
+    x3 = math.cos(q[8])
+    x4 = math.cos(q[9])
+    x5 = math.cos(q[7])
+    x6 = x4*x5
+    x7 = x2 + x3*x6
+    x8 = math.cos(q[6])
+    x9 = math.sin(q[6])
+    x10 = math.sin(q[8])
+    x11 = x10*x4
+    x12 = x11*x9 + x7*x8
+    x13 = math.cos(q[5])
+    x14 = x0*x5
+    x15 = x1*x3*x4 - x14
+    x16 = math.sin(q[5])
+    x17 = x12*x13 + x15*x16
+    x18 = math.cos(q[4])
+    x19 = -x11*x8 + x7*x9
+    x20 = math.sin(q[4])
+    x21 = x17*x18 + x19*x20
+    x22 = math.cos(q[3])
+    x23 = x12*x16 - x13*x15
+    x24 = math.sin(q[3])
+    x25 = x21*x22 + x23*x24
+    x26 = math.cos(q[2])
+    x27 = x17*x20 - x18*x19
+    x28 = math.sin(q[2])
+    x29 = x25*x26 + x27*x28
+    x30 = math.cos(q[1])
+    x31 = x21*x24 - x22*x23
+    x32 = math.sin(q[1])
+    x33 = 0.1*x10
+    x34 = x33*x4 + x33
+    x35 = 0.1*x3
+    x36 = x35*x4 + x35
+    x37 = 0.1*x2 + x36*x5 + 0.1*x5
+    x38 = x34*x9 + x37*x8 + 0.1*x8
+    x39 = x1*x36 + 0.1*x1 - 0.1*x14
+    x40 = x13*x38 + 0.1*x13 + x16*x39
+    x41 = -x34*x8 + x37*x9 + 0.1*x9
+    x42 = x18*x40 + 0.1*x18 + x20*x41
+    x43 = -x13*x39 + x16*x38 + 0.1*x16
+    x44 = x22*x42 + 0.1*x22 + x24*x43
+    x45 = -x18*x41 + x20*x40 + 0.1*x20
+    x46 = -x26*x45 + x28*x44 + 0.1*x28
+    x47 = x25*x28 - x26*x27
+    x48 = x26*x44 + 0.1*x26 + x28*x45
+    x49 = -x22*x43 + x24*x42 + 0.1*x24
+    x50 = x30*x48 + 0.1*x30 + x32*x49 + 0.1
+    x51 = x48 + 0.1
+    x52 = x44 + 0.1
+    x53 = x42 + 0.1
+    x54 = x40 + 0.1
+    x55 = x38 + 0.1
+    x56 = x37 + 0.1
+    x57 = x36 + 0.1
+    x58 = x10*x5*x8 - x3*x9
+    x59 = x1*x10
+    x60 = x13*x58 + x16*x59
+    x61 = x10*x5
+    x62 = x3*x8 + x61*x9
+    x63 = x18*x60 + x20*x62
+    x64 = -x13*x59 + x16*x58
+    x65 = x22*x63 + x24*x64
+    x66 = -x18*x62 + x20*x60
+    x67 = x26*x65 + x28*x66
+    x68 = -x22*x64 + x24*x63
+    x69 = -x26*x66 + x28*x65
+    x70 = -x1*x4 + x14*x3
+    x71 = x0*x10
+    x72 = x70*x8 + x71*x9
+    x73 = x2*x3 + x6
+    x74 = x13*x72 + x16*x73
+    x75 = x70*x9 - x71*x8
+    x76 = x18*x74 + x20*x75
+    x77 = -x13*x73 + x16*x72
+    x78 = x22*x76 + x24*x77
+    x79 = -x18*x75 + x20*x74
+    x80 = x26*x78 + x28*x79
+    x81 = -x22*x77 + x24*x76
+    x82 = -x26*x79 + x28*x78
+    J = [x46*(x29*x30 + x31*x32) - x47*x50, x29*x49 - x31*x51, x25*x45 - x27*x52, x21*x43 - x23*x53, x17*x41 - x19*x54, x12*x39 - x15*x55, -x11*x56 + x34*x7, 0.1*x0*x3*x4 - x0*x57, 0.0, 0.0, x46*(x30*x67 + x32*x68) - x50*x69, x49*x67 - x51*x68, x45*x65 - x52*x66, x43*x63 - x53*x64, x41*x60 - x54*x62, x39*x58 - x55*x59, x3*x56 + x34*x61, x0*x33, -0.1*x4 - 0.1, 0.0, x46*(x30*x80 + x32*x81) - x50*x82, x49*x80 - x51*x81, x45*x78 - x52*x79, x43*x76 - x53*x77, x41*x74 - x54*x75, x39*x72 - x55*x73, x34*x70 - x56*x71, x0*x0*x35 + x4*x57, 0.0, -0.1, x29*x32 - x30*x31, x47, x31, x27, x23, x19, x15, x11, x0, 0.0, -x30*x68 + x32*x67, x69, x68, x66, x64, x62, x59, -x3, 0.0, 1.0, -x30*x81 + x32*x80, x82, x81, x79, x77, x75, x73, x71, -x4, 0.0]
+    # Modified Gram-Schmidt on the columns of J^T: the product of the norms left.
+    A = [[J[k * 10 + i] for i in range(10)] for k in range(6)]
+    w = 1.0
+    for k in range(6):
+        ak = A[k]
+        nrm = 0.0
+        for v in ak:
+            nrm += v * v
+        if not nrm > 0.0:
+            return 0.0
+        w *= math.sqrt(nrm)
+        for j in range(k + 1, 6):
+            aj = A[j]
+            dot = 0.0
+            for i in range(10):
+                dot += ak[i] * aj[i]
+            dot /= nrm
+            for i in range(10):
+                aj[i] -= dot * ak[i]
+    return w
+
+
+def manipulability_batch(Q):
+    """Vectorised manipulability: Q of shape (M, 10) -> array of shape (M,)."""
+    import numpy
+
+    Q = numpy.asarray(Q, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != DOF:
+        raise ValueError(f"expected an array of shape (M, {DOF}), got {Q.shape}")
+    q = Q.T
+    x0 = numpy.sin(q[9])
+    x1 = numpy.sin(q[7])
+    x2 = x0*x1
+    x3 = numpy.cos(q[8])
+    x4 = numpy.cos(q[9])
+    x5 = numpy.cos(q[7])
+    x6 = x4*x5
+    x7 = x2 + x3*x6
+    x8 = numpy.cos(q[6])
+    x9 = numpy.sin(q[6])
+    x10 = numpy.sin(q[8])
+    x11 = x10*x4
+    x12 = x11*x9 + x7*x8
+    x13 = numpy.cos(q[5])
+    x14 = x0*x5
+    x15 = x1*x3*x4 - x14
+    x16 = numpy.sin(q[5])
+    x17 = x12*x13 + x15*x16
+    x18 = numpy.cos(q[4])
+    x19 = -x11*x8 + x7*x9
+    x20 = numpy.sin(q[4])
+    x21 = x17*x18 + x19*x20
+    x22 = numpy.cos(q[3])
+    x23 = x12*x16 - x13*x15
+    x24 = numpy.sin(q[3])
+    x25 = x21*x22 + x23*x24
+    x26 = numpy.cos(q[2])
+    x27 = x17*x20 - x18*x19
+    x28 = numpy.sin(q[2])
+    x29 = x25*x26 + x27*x28
+    x30 = numpy.cos(q[1])
+    x31 = x21*x24 - x22*x23
+    x32 = numpy.sin(q[1])
+    x33 = 0.1*x10
+    x34 = x33*x4 + x33
+    x35 = 0.1*x3
+    x36 = x35*x4 + x35
+    x37 = 0.1*x2 + x36*x5 + 0.1*x5
+    x38 = x34*x9 + x37*x8 + 0.1*x8
+    x39 = x1*x36 + 0.1*x1 - 0.1*x14
+    x40 = x13*x38 + 0.1*x13 + x16*x39
+    x41 = -x34*x8 + x37*x9 + 0.1*x9
+    x42 = x18*x40 + 0.1*x18 + x20*x41
+    x43 = -x13*x39 + x16*x38 + 0.1*x16
+    x44 = x22*x42 + 0.1*x22 + x24*x43
+    x45 = -x18*x41 + x20*x40 + 0.1*x20
+    x46 = -x26*x45 + x28*x44 + 0.1*x28
+    x47 = x25*x28 - x26*x27
+    x48 = x26*x44 + 0.1*x26 + x28*x45
+    x49 = -x22*x43 + x24*x42 + 0.1*x24
+    x50 = x30*x48 + 0.1*x30 + x32*x49 + 0.1
+    x51 = x48 + 0.1
+    x52 = x44 + 0.1
+    x53 = x42 + 0.1
+    x54 = x40 + 0.1
+    x55 = x38 + 0.1
+    x56 = x37 + 0.1
+    x57 = x36 + 0.1
+    x58 = x10*x5*x8 - x3*x9
+    x59 = x1*x10
+    x60 = x13*x58 + x16*x59
+    x61 = x10*x5
+    x62 = x3*x8 + x61*x9
+    x63 = x18*x60 + x20*x62
+    x64 = -x13*x59 + x16*x58
+    x65 = x22*x63 + x24*x64
+    x66 = -x18*x62 + x20*x60
+    x67 = x26*x65 + x28*x66
+    x68 = -x22*x64 + x24*x63
+    x69 = -x26*x66 + x28*x65
+    x70 = -x1*x4 + x14*x3
+    x71 = x0*x10
+    x72 = x70*x8 + x71*x9
+    x73 = x2*x3 + x6
+    x74 = x13*x72 + x16*x73
+    x75 = x70*x9 - x71*x8
+    x76 = x18*x74 + x20*x75
+    x77 = -x13*x73 + x16*x72
+    x78 = x22*x76 + x24*x77
+    x79 = -x18*x75 + x20*x74
+    x80 = x26*x78 + x28*x79
+    x81 = -x22*x77 + x24*x76
+    x82 = -x26*x79 + x28*x78
+    J = numpy.empty((Q.shape[0], 6, 10))
+    J[:, 0, 0] = x46*(x29*x30 + x31*x32) - x47*x50
+    J[:, 0, 1] = x29*x49 - x31*x51
+    J[:, 0, 2] = x25*x45 - x27*x52
+    J[:, 0, 3] = x21*x43 - x23*x53
+    J[:, 0, 4] = x17*x41 - x19*x54
+    J[:, 0, 5] = x12*x39 - x15*x55
+    J[:, 0, 6] = -x11*x56 + x34*x7
+    J[:, 0, 7] = 0.1*x0*x3*x4 - x0*x57
+    J[:, 0, 8] = 0.0
+    J[:, 0, 9] = 0.0
+    J[:, 1, 0] = x46*(x30*x67 + x32*x68) - x50*x69
+    J[:, 1, 1] = x49*x67 - x51*x68
+    J[:, 1, 2] = x45*x65 - x52*x66
+    J[:, 1, 3] = x43*x63 - x53*x64
+    J[:, 1, 4] = x41*x60 - x54*x62
+    J[:, 1, 5] = x39*x58 - x55*x59
+    J[:, 1, 6] = x3*x56 + x34*x61
+    J[:, 1, 7] = x0*x33
+    J[:, 1, 8] = -0.1*x4 - 0.1
+    J[:, 1, 9] = 0.0
+    J[:, 2, 0] = x46*(x30*x80 + x32*x81) - x50*x82
+    J[:, 2, 1] = x49*x80 - x51*x81
+    J[:, 2, 2] = x45*x78 - x52*x79
+    J[:, 2, 3] = x43*x76 - x53*x77
+    J[:, 2, 4] = x41*x74 - x54*x75
+    J[:, 2, 5] = x39*x72 - x55*x73
+    J[:, 2, 6] = x34*x70 - x56*x71
+    J[:, 2, 7] = x0*x0*x35 + x4*x57
+    J[:, 2, 8] = 0.0
+    J[:, 2, 9] = -0.1
+    J[:, 3, 0] = x29*x32 - x30*x31
+    J[:, 3, 1] = x47
+    J[:, 3, 2] = x31
+    J[:, 3, 3] = x27
+    J[:, 3, 4] = x23
+    J[:, 3, 5] = x19
+    J[:, 3, 6] = x15
+    J[:, 3, 7] = x11
+    J[:, 3, 8] = x0
+    J[:, 3, 9] = 0.0
+    J[:, 4, 0] = -x30*x68 + x32*x67
+    J[:, 4, 1] = x69
+    J[:, 4, 2] = x68
+    J[:, 4, 3] = x66
+    J[:, 4, 4] = x64
+    J[:, 4, 5] = x62
+    J[:, 4, 6] = x59
+    J[:, 4, 7] = -x3
+    J[:, 4, 8] = 0.0
+    J[:, 4, 9] = 1.0
+    J[:, 5, 0] = -x30*x81 + x32*x80
+    J[:, 5, 1] = x82
+    J[:, 5, 2] = x81
+    J[:, 5, 3] = x79
+    J[:, 5, 4] = x77
+    J[:, 5, 5] = x75
+    J[:, 5, 6] = x73
+    J[:, 5, 7] = x71
+    J[:, 5, 8] = -x4
+    J[:, 5, 9] = 0.0
+    return numpy.prod(numpy.linalg.svd(J, compute_uv=False), axis=-1)
+
+
+def manipulability_trans(q):
+    """Yoshikawa manipulability sqrt(det(J J^T)) of the Jacobian, translational rows (3x10): the product of its singular values, 0 at a singularity.
+
+    q: sequence of 10 joint values. Returns a float.
+    """
+    x0 = math.sin(q[9])
+    x1 = math.sin(q[7])
+    x2 = x0*x1
+    x3 = math.cos(q[8])
+    x4 = math.cos(q[9])
+    x5 = math.cos(q[7])
+    x6 = x4*x5
+    x7 = x2 + x3*x6
+    x8 = math.cos(q[6])
+    x9 = math.sin(q[6])
+    x10 = math.sin(q[8])
+    x11 = x10*x4
+    x12 = x11*x9 + x7*x8
+    x13 = math.cos(q[5])
+    x14 = x0*x5
+    x15 = x1*x3*x4 - x14
+    x16 = math.sin(q[5])
+    x17 = x12*x13 + x15*x16
+    x18 = math.cos(q[4])
+    x19 = -x11*x8 + x7*x9
+    x20 = math.sin(q[4])
+    x21 = x17*x18 + x19*x20
+    x22 = math.cos(q[3])
+    x23 = x12*x16 - x13*x15
+    x24 = math.sin(q[3])
+    x25 = x21*x22 + x23*x24
+    x26 = math.cos(q[2])
+    x27 = x17*x20 - x18*x19
+    x28 = math.sin(q[2])
+    x29 = x25*x26 + x27*x28
+    x30 = math.cos(q[1])
+    x31 = x21*x24 - x22*x23
+    x32 = math.sin(q[1])
+    x33 = 0.1*x10
+    x34 = x33*x4 + x33
+    x35 = 0.1*x3
+    x36 = x35*x4 + x35
+    x37 = 0.1*x2 + x36*x5 + 0.1*x5
+    x38 = x34*x9 + x37*x8 + 0.1*x8
+    x39 = x1*x36 + 0.1*x1 - 0.1*x14
+    x40 = x13*x38 + 0.1*x13 + x16*x39
+    x41 = -x34*x8 + x37*x9 + 0.1*x9
+    x42 = x18*x40 + 0.1*x18 + x20*x41
+    x43 = -x13*x39 + x16*x38 + 0.1*x16
+    x44 = x22*x42 + 0.1*x22 + x24*x43
+    x45 = -x18*x41 + x20*x40 + 0.1*x20
+    x46 = -x26*x45 + x28*x44 + 0.1*x28
+    x47 = x26*x44 + 0.1*x26 + x28*x45
+    x48 = -x22*x43 + x24*x42 + 0.1*x24
+    x49 = x30*x47 + 0.1*x30 + x32*x48 + 0.1
+    x50 = x47 + 0.1
+    x51 = x44 + 0.1
+    x52 = x42 + 0.1
+    x53 = x40 + 0.1
+    x54 = x38 + 0.1
+    x55 = x37 + 0.1
+    x56 = x36 + 0.1
+    x57 = x10*x5*x8 - x3*x9
+    x58 = x1*x10
+    x59 = x13*x57 + x16*x58
+    x60 = x10*x5
+    x61 = x3*x8 + x60*x9
+    x62 = x18*x59 + x20*x61
+    x63 = -x13*x58 + x16*x57
+    x64 = x22*x62 + x24*x63
+    x65 = -x18*x61 + x20*x59
+    x66 = x26*x64 + x28*x65
+    x67 = -x22*x63 + x24*x62
+    x68 = -x1*x4 + x14*x3
+    x69 = x0*x10
+    x70 = x68*x8 + x69*x9
+    x71 = x2*x3 + x6
+    x72 = x13*x70 + x16*x71
+    x73 = x68*x9 - x69*x8
+    x74 = x18*x72 + x20*x73
+    x75 = -x13*x71 + x16*x70
+    x76 = x22*x74 + x24*x75
+    x77 = -x18*x73 + x20*x72
+    x78 = x26*x76 + x28*x77
+    x79 = -x22*x75 + x24*x74
+    J = [x46*(x29*x30 + x31*x32) - x49*(x25*x28 - x26*x27), x29*x48 - x31*x50, x25*x45 - x27*x51, x21*x43 - x23*x52, x17*x41 - x19*x53, x12*x39 - x15*x54, -x11*x55 + x34*x7, 0.1*x0*x3*x4 - x0*x56, 0.0, 0.0, x46*(x30*x66 + x32*x67) - x49*(-x26*x65 + x28*x64), x48*x66 - x50*x67, x45*x64 - x51*x65, x43*x62 - x52*x63, x41*x59 - x53*x61, x39*x57 - x54*x58, x3*x55 + x34*x60, x0*x33, -0.1*x4 - 0.1, 0.0, x46*(x30*x78 + x32*x79) - x49*(-x26*x77 + x28*x76), x48*x78 - x50*x79, x45*x76 - x51*x77, x43*x74 - x52*x75, x41*x72 - x53*x73, x39*x70 - x54*x71, x34*x68 - x55*x69, x0*x0*x35 + x4*x56, 0.0, -0.1]
+    # Modified Gram-Schmidt on the columns of J^T: the product of the norms left.
+    A = [[J[k * 10 + i] for i in range(10)] for k in range(3)]
+    w = 1.0
+    for k in range(3):
+        ak = A[k]
+        nrm = 0.0
+        for v in ak:
+            nrm += v * v
+        if not nrm > 0.0:
+            return 0.0
+        w *= math.sqrt(nrm)
+        for j in range(k + 1, 3):
+            aj = A[j]
+            dot = 0.0
+            for i in range(10):
+                dot += ak[i] * aj[i]
+            dot /= nrm
+            for i in range(10):
+                aj[i] -= dot * ak[i]
+    return w
+
+
+def manipulability_trans_batch(Q):
+    """Vectorised manipulability_trans: Q of shape (M, 10) -> array of shape (M,)."""
+    import numpy
+
+    Q = numpy.asarray(Q, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != DOF:
+        raise ValueError(f"expected an array of shape (M, {DOF}), got {Q.shape}")
+    q = Q.T
+    x0 = numpy.sin(q[9])
+    x1 = numpy.sin(q[7])
+    x2 = x0*x1
+    x3 = numpy.cos(q[8])
+    x4 = numpy.cos(q[9])
+    x5 = numpy.cos(q[7])
+    x6 = x4*x5
+    x7 = x2 + x3*x6
+    x8 = numpy.cos(q[6])
+    x9 = numpy.sin(q[6])
+    x10 = numpy.sin(q[8])
+    x11 = x10*x4
+    x12 = x11*x9 + x7*x8
+    x13 = numpy.cos(q[5])
+    x14 = x0*x5
+    x15 = x1*x3*x4 - x14
+    x16 = numpy.sin(q[5])
+    x17 = x12*x13 + x15*x16
+    x18 = numpy.cos(q[4])
+    x19 = -x11*x8 + x7*x9
+    x20 = numpy.sin(q[4])
+    x21 = x17*x18 + x19*x20
+    x22 = numpy.cos(q[3])
+    x23 = x12*x16 - x13*x15
+    x24 = numpy.sin(q[3])
+    x25 = x21*x22 + x23*x24
+    x26 = numpy.cos(q[2])
+    x27 = x17*x20 - x18*x19
+    x28 = numpy.sin(q[2])
+    x29 = x25*x26 + x27*x28
+    x30 = numpy.cos(q[1])
+    x31 = x21*x24 - x22*x23
+    x32 = numpy.sin(q[1])
+    x33 = 0.1*x10
+    x34 = x33*x4 + x33
+    x35 = 0.1*x3
+    x36 = x35*x4 + x35
+    x37 = 0.1*x2 + x36*x5 + 0.1*x5
+    x38 = x34*x9 + x37*x8 + 0.1*x8
+    x39 = x1*x36 + 0.1*x1 - 0.1*x14
+    x40 = x13*x38 + 0.1*x13 + x16*x39
+    x41 = -x34*x8 + x37*x9 + 0.1*x9
+    x42 = x18*x40 + 0.1*x18 + x20*x41
+    x43 = -x13*x39 + x16*x38 + 0.1*x16
+    x44 = x22*x42 + 0.1*x22 + x24*x43
+    x45 = -x18*x41 + x20*x40 + 0.1*x20
+    x46 = -x26*x45 + x28*x44 + 0.1*x28
+    x47 = x26*x44 + 0.1*x26 + x28*x45
+    x48 = -x22*x43 + x24*x42 + 0.1*x24
+    x49 = x30*x47 + 0.1*x30 + x32*x48 + 0.1
+    x50 = x47 + 0.1
+    x51 = x44 + 0.1
+    x52 = x42 + 0.1
+    x53 = x40 + 0.1
+    x54 = x38 + 0.1
+    x55 = x37 + 0.1
+    x56 = x36 + 0.1
+    x57 = x10*x5*x8 - x3*x9
+    x58 = x1*x10
+    x59 = x13*x57 + x16*x58
+    x60 = x10*x5
+    x61 = x3*x8 + x60*x9
+    x62 = x18*x59 + x20*x61
+    x63 = -x13*x58 + x16*x57
+    x64 = x22*x62 + x24*x63
+    x65 = -x18*x61 + x20*x59
+    x66 = x26*x64 + x28*x65
+    x67 = -x22*x63 + x24*x62
+    x68 = -x1*x4 + x14*x3
+    x69 = x0*x10
+    x70 = x68*x8 + x69*x9
+    x71 = x2*x3 + x6
+    x72 = x13*x70 + x16*x71
+    x73 = x68*x9 - x69*x8
+    x74 = x18*x72 + x20*x73
+    x75 = -x13*x71 + x16*x70
+    x76 = x22*x74 + x24*x75
+    x77 = -x18*x73 + x20*x72
+    x78 = x26*x76 + x28*x77
+    x79 = -x22*x75 + x24*x74
+    J = numpy.empty((Q.shape[0], 3, 10))
+    J[:, 0, 0] = x46*(x29*x30 + x31*x32) - x49*(x25*x28 - x26*x27)
+    J[:, 0, 1] = x29*x48 - x31*x50
+    J[:, 0, 2] = x25*x45 - x27*x51
+    J[:, 0, 3] = x21*x43 - x23*x52
+    J[:, 0, 4] = x17*x41 - x19*x53
+    J[:, 0, 5] = x12*x39 - x15*x54
+    J[:, 0, 6] = -x11*x55 + x34*x7
+    J[:, 0, 7] = 0.1*x0*x3*x4 - x0*x56
+    J[:, 0, 8] = 0.0
+    J[:, 0, 9] = 0.0
+    J[:, 1, 0] = x46*(x30*x66 + x32*x67) - x49*(-x26*x65 + x28*x64)
+    J[:, 1, 1] = x48*x66 - x50*x67
+    J[:, 1, 2] = x45*x64 - x51*x65
+    J[:, 1, 3] = x43*x62 - x52*x63
+    J[:, 1, 4] = x41*x59 - x53*x61
+    J[:, 1, 5] = x39*x57 - x54*x58
+    J[:, 1, 6] = x3*x55 + x34*x60
+    J[:, 1, 7] = x0*x33
+    J[:, 1, 8] = -0.1*x4 - 0.1
+    J[:, 1, 9] = 0.0
+    J[:, 2, 0] = x46*(x30*x78 + x32*x79) - x49*(-x26*x77 + x28*x76)
+    J[:, 2, 1] = x48*x78 - x50*x79
+    J[:, 2, 2] = x45*x76 - x51*x77
+    J[:, 2, 3] = x43*x74 - x52*x75
+    J[:, 2, 4] = x41*x72 - x53*x73
+    J[:, 2, 5] = x39*x70 - x54*x71
+    J[:, 2, 6] = x34*x68 - x55*x69
+    J[:, 2, 7] = x0*x0*x35 + x4*x56
+    J[:, 2, 8] = 0.0
+    J[:, 2, 9] = -0.1
+    return numpy.prod(numpy.linalg.svd(J, compute_uv=False), axis=-1)
+
+
+IK_CONVERGED, IK_ITERATION_LIMIT, IK_SINGULAR, IK_INVALID_INPUT = 0, 1, 2, 3
+IK_STATUS = ("converged", "iteration limit", "singular", "invalid input")
+_IK_LO = (-3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793,)
+_IK_HI = (3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793,)
+_IK_CLAMP = (0, 0, 0, 0, 0, 0, 0, 0, 0, 0,)
+_IK_WRAP = (1, 1, 1, 1, 1, 1, 1, 1, 1, 1,)
+_IK_M64 = 0xFFFFFFFFFFFFFFFF
+
+
+def _ik_error(T, P, w):
+    """Weighted-task error e of pose P (flat) against the target T (flat), and E = e'We/2."""
+    re = [T[4 * a] * P[4 * b] + T[4 * a + 1] * P[4 * b + 1] + T[4 * a + 2] * P[4 * b + 2]
+          for a in range(3) for b in range(3)]
+    e = [T[3] - P[3], T[7] - P[7], T[11] - P[11], 0.0, 0.0, 0.0]
+    lx, ly, lz = re[7] - re[5], re[2] - re[6], re[3] - re[1]
+    ln = math.sqrt(lx * lx + ly * ly + lz * lz)
+    tr = re[0] + re[4] + re[8]
+    if tr > -0.99:
+        f = math.atan2(ln, tr - 1.0) / ln if ln > 0.0 else 0.5
+        e[3], e[4], e[5] = f * lx, f * ly, f * lz
+    else:  # near pi: the axis from R = c I + s [a]x + (1 - c) a a^T
+        c = 0.5 * (tr - 1.0)
+        th = math.atan2(ln, tr - 1.0)
+        i = 0
+        if re[4] > re[4 * i]:
+            i = 1
+        if re[8] > re[4 * i]:
+            i = 2
+        ax = [0.0, 0.0, 0.0]
+        ax[i] = math.sqrt(max(0.0, (re[4 * i] - c) / (1.0 - c)))
+        for a in range(3):
+            if a != i:
+                ax[a] = (re[3 * i + a] + re[3 * a + i]) / (2.0 * (1.0 - c) * ax[i])
+        nrm = math.sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2])
+        if ax[0] * lx + ax[1] * ly + ax[2] * lz < 0.0:
+            nrm = -nrm
+        e[3], e[4], e[5] = th * ax[0] / nrm, th * ax[1] / nrm, th * ax[2] / nrm
+    E = 0.0
+    for i in range(6):
+        E += w[i] * e[i] * e[i]
+    return e, 0.5 * E
+
+
+def _ik_cholesky_solve(S, b, ns):
+    """Solve S y = b (S: ns x ns lists, lower triangle used, overwritten); None if a pivot
+    is not positive."""
+    for j in range(ns):
+        piv = S[j][j]
+        for k in range(j):
+            piv -= S[j][k] * S[j][k]
+        if not piv > 0.0:
+            return None
+        piv = math.sqrt(piv)
+        S[j][j] = piv
+        for i in range(j + 1, ns):
+            acc = S[i][j]
+            for k in range(j):
+                acc -= S[i][k] * S[j][k]
+            S[i][j] = acc / piv
+    y = [0.0] * ns
+    for i in range(ns):
+        acc = b[i]
+        for k in range(i):
+            acc -= S[i][k] * y[k]
+        y[i] = acc / S[i][i]
+    for i in range(ns - 1, -1, -1):
+        acc = y[i]
+        for k in range(i + 1, ns):
+            acc -= S[k][i] * y[k]
+        y[i] = acc / S[i][i]
+    return y
+
+
+def _ik_project(qv, use_limits):
+    for j in range(10):
+        if use_limits and _IK_CLAMP[j]:
+            qv[j] = min(max(qv[j], _IK_LO[j]), _IK_HI[j])
+        if _IK_WRAP[j]:
+            qv[j] = math.remainder(qv[j], 6.283185307179586)
+
+
+def _ik_flat(T):
+    rows = list(T)
+    if len(rows) == 4 and all(hasattr(r, "__len__") for r in rows):
+        return [float(v) for r in rows for v in r]
+    return [float(v) for v in rows]
+
+
+def _ik_valid_target(T):
+    if len(T) != 16 or not all(math.isfinite(v) for v in T):
+        return False
+    if T[12] != 0.0 or T[13] != 0.0 or T[14] != 0.0 or T[15] != 1.0:
+        return False
+    for i in range(3):
+        for j in range(3):
+            dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j]
+            if abs(dot - (1.0 if i == j else 0.0)) > 1e-6:
+                return False
+    return (T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
+            + T[2] * (T[4] * T[9] - T[5] * T[8])) > 0.0
+
+
+def ikine_num(T, q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None, use_limits=True,
+              min_norm=0.0, lambda0=0.1, seed=1):
+    """Numerical IK: Levenberg-Marquardt on the world-frame pose error, with restarts.
+
+    The algorithm of the C `hyper3d_ikine_num` (same steps, same restart sequence).
+    T: target pose (4x4 nested or flat row-major); q0: initial guess (None: zeros);
+    mask: weights of tx ty tz rx ry rz (6 values); min_norm in [0, 1]: minimum-norm phase
+    for redundant arms. Returns (status, q, residual, iterations) with status one of
+    IK_CONVERGED, IK_ITERATION_LIMIT, IK_SINGULAR, IK_INVALID_INPUT (then q is NaN).
+    """
+    T = _ik_flat(T)
+    m6 = [1.0] * 6 if mask is None else [float(v) for v in mask]
+    w = m6 if len(m6) == 6 else []
+    q0 = None if q0 is None else [float(v) for v in q0]
+    act = [i for i in range(len(w)) if w[i] > 0.0]
+    valid = (_ik_valid_target(T) and len(w) == 6
+             and all(math.isfinite(v) and v >= 0.0 for v in w) and len(act) > 0
+             and (q0 is None or (len(q0) == 10 and all(math.isfinite(v) for v in q0)))
+             and tol > 0.0 and math.isfinite(tol) and int(max_iter) >= 1
+             and int(max_restarts) >= 0 and lambda0 > 0.0 and math.isfinite(lambda0)
+             and 0.0 <= min_norm <= 1.0)
+    if not valid:
+        return IK_INVALID_INPUT, [math.nan] * 10, math.nan, 0
+    max_iter, max_restarts = int(max_iter), int(max_restarts)
+    rng = int(seed) & _IK_M64
+    total = 0
+    rbest = math.inf
+    qbest = list(q0) if q0 is not None else [0.0] * 10
+    best_attempt, best_stalled, converged = -1, False, False
+    qc, Jc, ec, Ec, rc = None, None, None, 0.0, math.inf
+    for attempt in range(max_restarts + 1):
+        if attempt == 0:
+            qc = list(q0) if q0 is not None else [0.0] * 10
+        else:
+            qc = [0.0] * 10
+            for j in range(10):
+                rng = (rng + 0x9E3779B97F4A7C15) & _IK_M64
+                z = rng
+                z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _IK_M64
+                z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _IK_M64
+                z ^= z >> 31
+                qc[j] = _IK_LO[j] + (z >> 11) * (1.0 / 9007199254740992.0) * (_IK_HI[j] - _IK_LO[j])
+        _ik_project(qc, use_limits)
+        P, Jc = fkine_jacob0(qc)
+        total += 1
+        ec, Ec = _ik_error(T, _ik_flat(P), w)
+        rc = math.sqrt(2.0 * Ec)
+        Eck = Ec
+        lam, nu, stalled, it = -1.0, 2.0, False, 0
+        while True:
+            if rc < rbest:
+                rbest, best_attempt, qbest = rc, attempt, list(qc)
+            if rc <= tol:
+                converged = True
+                break
+            if it >= max_iter:
+                break
+            if it > 0 and it % 10 == 0:
+                if Ec > 0.5 * Eck:
+                    stalled = True  # less than halved in ten iterations: a local minimum
+                    break
+                Eck = Ec
+            it += 1
+            g = [0.0] * 10
+            A = [[0.0] * 10 for _ in range(10)]
+            dmax = 0.0
+            for j in range(10):
+                acc = 0.0
+                for i in range(6):
+                    acc += w[i] * Jc[i][j] * ec[i]
+                g[j] = acc
+                for k in range(j + 1):
+                    acc = 0.0
+                    for i in range(6):
+                        acc += w[i] * Jc[i][j] * Jc[i][k]
+                    A[j][k] = acc
+                    A[k][j] = acc
+                if A[j][j] > dmax:
+                    dmax = A[j][j]
+            if lam < 0.0:
+                lam = lambda0 * (dmax if dmax > 0.0 else 1.0) * (rc * rc if rc < 1.0 else 1.0)
+            if lam < 1e-12 * dmax:
+                lam = 1e-12 * dmax
+            S = [[A[j][k] + (lam if j == k else 0.0) for k in range(10)] for j in range(10)]
+            y = _ik_cholesky_solve(S, g, 10)
+            if y is None:
+                lam *= nu
+                nu *= 2.0
+                continue
+            qn = [qc[j] + y[j] for j in range(10)]
+            dq = [0.0] * 10
+            clamped = False
+            for j in range(10):
+                if use_limits and _IK_CLAMP[j]:
+                    v = min(max(qn[j], _IK_LO[j]), _IK_HI[j])
+                    clamped = clamped or v != qn[j]
+                    qn[j] = v
+                dq[j] = qn[j] - qc[j]
+                if _IK_WRAP[j]:
+                    qn[j] = math.remainder(qn[j], 6.283185307179586)
+            pred = 0.0
+            if clamped:
+                for j in range(10):
+                    acc = 0.0
+                    for k in range(10):
+                        acc += A[j][k] * dq[k]
+                    pred += dq[j] * (g[j] - 0.5 * acc)
+            else:
+                for j in range(10):
+                    pred += y[j] * (g[j] + lam * y[j])
+                pred *= 0.5
+            if not pred > 1e-12 * Ec:
+                stalled = True
+                break
+            P, Jn = fkine_jacob0(qn)
+            total += 1
+            en, En = _ik_error(T, _ik_flat(P), w)
+            if En < Ec:
+                f = 2.0 * (Ec - En) / pred - 1.0
+                lam *= max(1.0 - f * f * f, 1.0 / 3.0)
+                nu = 2.0
+                qc, Jc, ec, Ec = qn, Jn, en, En
+                rc = math.sqrt(2.0 * Ec)
+            else:
+                lam *= nu
+                nu *= 2.0
+                if nu > 1e6:
+                    stalled = True
+                    break
+        if attempt == best_attempt:
+            best_stalled = stalled
+        if converged:
+            break
+    if converged and min_norm > 0.0 and len(act) < 10:
+        # minimum-norm phase (as in C): a step dq = Jf^T (Jf Jf^T)^-1 (ea + k Jf q) - k q over
+        # the free joints (at most 0.5 rad), Gauss-Newton corrections back to the tolerance,
+        # kept if |q| did not grow, else undone with k halved; limits by an active set
+        na = len(act)
+        prev, gain = math.inf, min_norm
+        nfeas = sum(v * v for v in qc)
+        rbest, qbest = rc, list(qc)
+        excursion, corrections = False, 0
+        it = 0
+        while it < max_iter:
+            it += 1
+            feasible = rc <= tol
+            nq = sum(v * v for v in qc)
+            undo = False
+            if feasible:
+                if excursion and nq > nfeas * (1.0 + 1e-12) + 1e-12:
+                    undo = True
+                else:
+                    rbest, nfeas, qbest = rc, nq, list(qc)
+                corrections = 0
+            else:
+                corrections += 1
+                undo = corrections > 10
+            if undo:
+                gain *= 0.5
+                excursion, corrections = False, 0
+                if gain < 1e-3 * min_norm:
+                    break
+                qc = list(qbest)
+                P, Jc = fkine_jacob0(qc)
+                total += 1
+                ec, Ec = _ik_error(T, _ik_flat(P), w)
+                rc = math.sqrt(2.0 * Ec)
+                continue
+            kg = gain if feasible else 0.0
+            fixed = [False] * 10
+            nfree = 10
+            y = None
+            dq = [0.0] * 10
+            for _pass in range(10 + 1):
+                S = [[0.0] * na for _ in range(na)]
+                b = [0.0] * na
+                dmax = 0.0
+                for i in range(na):
+                    ri = act[i]
+                    for k in range(i + 1):
+                        rk = act[k]
+                        dot = 0.0
+                        for j in range(10):
+                            if not fixed[j]:
+                                dot += Jc[ri][j] * Jc[rk][j]
+                        S[i][k] = math.sqrt(w[ri] * w[rk]) * dot
+                    if S[i][i] > dmax:
+                        dmax = S[i][i]
+                    acc = 0.0
+                    for j in range(10):
+                        if not fixed[j]:
+                            acc += Jc[ri][j] * qc[j]
+                    b[i] = math.sqrt(w[ri]) * (ec[ri] + kg * acc)
+                for i in range(na):
+                    S[i][i] += 1e-15 * dmax
+                y = _ik_cholesky_solve(S, b, na)
+                if y is None or nfree < na:
+                    break
+                more = False
+                for j in range(10):
+                    if fixed[j]:
+                        dq[j] = 0.0
+                        continue
+                    acc = -kg * qc[j]
+                    for i in range(na):
+                        acc += math.sqrt(w[act[i]]) * Jc[act[i]][j] * y[i]
+                    dq[j] = acc
+                    if use_limits and _IK_CLAMP[j] and ((qc[j] <= _IK_LO[j] and acc < 0.0)
+                                                         or (qc[j] >= _IK_HI[j] and acc > 0.0)):
+                        fixed[j] = True
+                        nfree -= 1
+                        more = True
+                if not more:
+                    break
+            if y is None or nfree < na:
+                break
+            step = max(abs(v) for v in dq)
+            if feasible:
+                if step <= 1e-10 or (step <= 1e-6 and step >= 0.99 * prev):
+                    break
+                prev = step
+                if step > 0.5:
+                    dq = [v * (0.5 / step) for v in dq]
+                excursion = True
+            qc = [qc[j] + dq[j] for j in range(10)]
+            _ik_project(qc, use_limits)
+            P, Jc = fkine_jacob0(qc)
+            total += 1
+            ec, Ec = _ik_error(T, _ik_flat(P), w)
+            rc = math.sqrt(2.0 * Ec)
+        if rc <= tol and sum(v * v for v in qc) <= nfeas * (1.0 + 1e-12) + 1e-12:
+            rbest, qbest = rc, list(qc)
+        qc, rc = qbest, rbest
+    if converged:
+        return IK_CONVERGED, qc, rc, total
+    return (IK_SINGULAR if best_stalled else IK_ITERATION_LIMIT), qbest, rbest, total
+
+
+def ikine_num_batch(T, Q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None,
+                    use_limits=True, min_norm=0.0, lambda0=0.1, seed=1):
+    """Vectorised ikine_num over M targets (numpy): the same iteration, all targets at once.
+
+    T: (M, 4, 4) target poses; Q0: (M, 10) initial guesses (None: zeros). Restarts draw
+    from numpy.random.default_rng(seed), so they differ from the scalar solver's sequence.
+    Returns (status, Q, residual, iterations): arrays of shape (M,), (M, 10), (M,), (M,).
+    """
+    import numpy
+
+    T = numpy.asarray(T, dtype=float).reshape(-1, 16)
+    M = T.shape[0]
+    Q0 = numpy.zeros((M, 10)) if Q0 is None else numpy.asarray(Q0, dtype=float).reshape(M, 10)
+    m6 = [1.0] * 6 if mask is None else [float(v) for v in mask]
+    w = numpy.array(m6)
+    act = numpy.flatnonzero(w > 0.0)
+    status = numpy.full(M, IK_INVALID_INPUT)
+    Q = numpy.full((M, 10), numpy.nan)
+    residual = numpy.full(M, numpy.nan)
+    iterations = numpy.zeros(M, dtype=int)
+    if (w.shape != (6,) or not numpy.all(numpy.isfinite(w)) or numpy.any(w < 0.0) or act.size == 0
+            or not (tol > 0.0 and math.isfinite(tol)) or int(max_iter) < 1 or int(max_restarts) < 0
+            or not (lambda0 > 0.0 and math.isfinite(lambda0)) or not 0.0 <= min_norm <= 1.0):
+        return status, Q, residual, iterations
+    valid = numpy.array([_ik_valid_target(list(t)) for t in T]) & numpy.all(numpy.isfinite(Q0), axis=1)
+    max_iter, max_restarts = int(max_iter), int(max_restarts)
+    lo, hi = numpy.array(_IK_LO), numpy.array(_IK_HI)
+    clamp = numpy.array(_IK_CLAMP, dtype=bool) & bool(use_limits)
+    wrap = numpy.array(_IK_WRAP, dtype=bool)
+    rng = numpy.random.default_rng(seed)
+
+    def clip(Qv):
+        return numpy.where(clamp, numpy.clip(Qv, lo, hi), Qv)
+
+    def wrapped(Qv):
+        return numpy.where(wrap, numpy.remainder(Qv + math.pi, 2 * math.pi) - math.pi, Qv)
+
+    def evaluate(idx, Qv):
+        P, J = fkine_jacob0_batch(Qv)
+        P = P.reshape(len(Qv), 16)
+        Tt = T[idx]
+        e = numpy.empty((len(Qv), 6))
+        e[:, 0:3] = Tt[:, [3, 7, 11]] - P[:, [3, 7, 11]]
+        Re = Tt.reshape(-1, 4, 4)[:, :3, :3] @ numpy.swapaxes(P.reshape(-1, 4, 4)[:, :3, :3], 1, 2)
+        lv = numpy.stack([Re[:, 2, 1] - Re[:, 1, 2], Re[:, 0, 2] - Re[:, 2, 0], Re[:, 1, 0] - Re[:, 0, 1]], axis=1)
+        ln = numpy.sqrt(numpy.sum(lv * lv, axis=1))
+        tr = numpy.trace(Re, axis1=1, axis2=2)
+        th = numpy.arctan2(ln, tr - 1.0)
+        f = numpy.where(ln > 0.0, th / numpy.where(ln > 0.0, ln, 1.0), 0.5)
+        e[:, 3:6] = f[:, None] * lv
+        far = tr <= -0.99
+        for k in numpy.flatnonzero(far):  # near pi: as the scalar solver
+            e[k, 3:6] = _ik_error(list(Tt[k]), list(P[k]), [1.0] * 6)[0][3:6]
+        E = 0.5 * numpy.sum(w * e * e, axis=1)
+        return J, e, E
+
+    ids = numpy.flatnonzero(valid)
+    qc = numpy.zeros((M, 10))
+    Jc = numpy.zeros((M, 6, 10))
+    ec = numpy.zeros((M, 6))
+    Ec = numpy.zeros(M)
+    lam = numpy.full(M, -1.0)
+    Eck = numpy.zeros(M)
+    nu = numpy.full(M, 2.0)
+    it = numpy.zeros(M, dtype=int)
+    attempt = numpy.zeros(M, dtype=int)
+    rbest = numpy.full(M, numpy.inf)
+    qbest = numpy.where(valid[:, None], Q0, 0.0)
+    best_attempt = numpy.full(M, -1)
+    best_stalled = numpy.zeros(M, dtype=bool)
+    converged = numpy.zeros(M, dtype=bool)
+    running = valid.copy()
+
+    def start(idx):
+        if idx.size == 0:
+            return
+        first = attempt[idx] == 0
+        Qs = numpy.where(first[:, None], Q0[idx], rng.uniform(lo, hi, size=(idx.size, 10)))
+        Qs = wrapped(clip(Qs))
+        J, e, E = evaluate(idx, Qs)
+        qc[idx], Jc[idx], ec[idx], Ec[idx], Eck[idx] = Qs, J, e, E, E
+        iterations[idx] += 1
+        lam[idx], nu[idx], it[idx] = -1.0, 2.0, 0
+
+    def end_attempt(idx, stalled):
+        if idx.size == 0:
+            return
+        mine = attempt[idx] == best_attempt[idx]
+        best_stalled[idx[mine]] = stalled[mine]
+        again = attempt[idx] < max_restarts
+        attempt[idx[again]] += 1
+        running[idx[~again]] = False
+        start(idx[again])
+
+    start(ids)
+    while running.any():
+        idx = numpy.flatnonzero(running)
+        rc = numpy.sqrt(2.0 * Ec[idx])
+        better = rc < rbest[idx]
+        b = idx[better]
+        rbest[b], best_attempt[b], qbest[b] = rc[better], attempt[b], qc[b]
+        done = rc <= tol
+        converged[idx[done]] = True
+        running[idx[done]] = False
+        over = ~done & (it[idx] >= max_iter)
+        end_attempt(idx[over], numpy.zeros(int(over.sum()), dtype=bool))
+        idx = idx[~done & ~over]
+        check = (it[idx] > 0) & (it[idx] % 10 == 0)
+        slow = check & (Ec[idx] > 0.5 * Eck[idx])
+        end_attempt(idx[slow], numpy.ones(int(slow.sum()), dtype=bool))
+        Eck[idx[check & ~slow]] = Ec[idx[check & ~slow]]
+        idx = idx[~slow]
+        if idx.size == 0:
+            continue
+        it[idx] += 1
+        J, e = Jc[idx], ec[idx]
+        WJ = J * w[None, :, None]
+        g = numpy.einsum("mij,mi->mj", WJ, e)
+        A = numpy.einsum("mij,mik->mjk", WJ, J)
+        dmax = numpy.max(numpy.diagonal(A, axis1=1, axis2=2), axis=1)
+        first = lambda0 * numpy.where(dmax > 0.0, dmax, 1.0) * numpy.minimum(2.0 * Ec[idx], 1.0)
+        lam[idx] = numpy.where(lam[idx] < 0.0, first, lam[idx])
+        lam[idx] = numpy.maximum(lam[idx], 1e-12 * dmax)
+        S = A + lam[idx, None, None] * numpy.eye(10)
+        try:
+            y = numpy.linalg.solve(S, g[..., None])[..., 0]
+        except numpy.linalg.LinAlgError:
+            y = numpy.array([numpy.linalg.lstsq(s, v, rcond=None)[0] for s, v in zip(S, g)])
+        qn = qc[idx] + y
+        qcl = clip(qn)
+        clamped = numpy.any(qcl != qn, axis=1)
+        dq = qcl - qc[idx]
+        qn = wrapped(qcl)
+        pred = numpy.where(clamped,
+                           numpy.einsum("mj,mj->m", dq, g - 0.5 * numpy.einsum("mjk,mk->mj", A, dq)),
+                           0.5 * numpy.einsum("mj,mj->m", y, g + lam[idx, None] * y))
+        stall = ~(pred > 1e-12 * Ec[idx])
+        end_attempt(idx[stall], numpy.ones(int(stall.sum()), dtype=bool))
+        keep = ~stall
+        idx, qn, pred = idx[keep], qn[keep], pred[keep]
+        if idx.size == 0:
+            continue
+        Jn, en, En = evaluate(idx, qn)
+        iterations[idx] += 1
+        ok = En < Ec[idx]
+        f = 2.0 * (Ec[idx] - En) / numpy.where(ok, pred, 1.0) - 1.0
+        a = idx[ok]
+        lam[a] *= numpy.maximum(1.0 - f[ok] ** 3, 1.0 / 3.0)
+        nu[a] = 2.0
+        qc[a], Jc[a], ec[a], Ec[a] = qn[ok], Jn[ok], en[ok], En[ok]
+        r = idx[~ok]
+        lam[r] *= nu[r]
+        nu[r] *= 2.0
+        gave_up = r[nu[r] > 1e6]
+        end_attempt(gave_up, numpy.ones(gave_up.size, dtype=bool))
+    rc_all = numpy.sqrt(2.0 * Ec)
+    if min_norm > 0.0 and act.size < 10:
+        # the scalar solver's minimum-norm phase, vectorised over the converged targets
+        idx = numpy.flatnonzero(converged)
+        sw = numpy.sqrt(w[act])
+        qfeas, rfeas = qc[idx].copy(), rc_all[idx].copy()
+        nfeas = numpy.sum(qfeas * qfeas, axis=1)
+        prev = numpy.full(idx.size, numpy.inf)
+        gain = numpy.full(idx.size, float(min_norm))
+        excursion = numpy.zeros(idx.size, dtype=bool)
+        corrections = numpy.zeros(idx.size, dtype=int)
+        live = numpy.ones(idx.size, dtype=bool)
+        for _ in range(max_iter):
+            if not live.any():
+                break
+            sel = numpy.flatnonzero(live)
+            k = idx[sel]
+            rc = numpy.sqrt(2.0 * Ec[k])
+            feasible = rc <= tol
+            nq = numpy.sum(qc[k] * qc[k], axis=1)
+            grew = feasible & excursion[sel] & (nq > nfeas[sel] * (1.0 + 1e-12) + 1e-12)
+            good = sel[feasible & ~grew]
+            qfeas[good], rfeas[good], nfeas[good] = qc[idx[good]], rc[feasible & ~grew], nq[feasible & ~grew]
+            corrections[sel[feasible]] = 0
+            corrections[sel[~feasible]] += 1
+            undo = grew | (~feasible & (corrections[sel] > 10))
+            u = sel[undo]
+            gain[u] *= 0.5
+            excursion[u], corrections[u] = False, 0
+            dead = u[gain[u] < 1e-3 * min_norm]
+            live[dead] = False
+            back = u[gain[u] >= 1e-3 * min_norm]
+            if back.size:
+                Jn, en, En = evaluate(idx[back], qfeas[back])
+                iterations[idx[back]] += 1
+                qc[idx[back]], Jc[idx[back]], ec[idx[back]], Ec[idx[back]] = qfeas[back], Jn, en, En
+            sel, feasible = sel[~undo], feasible[~undo]
+            if sel.size == 0:
+                continue
+            k = idx[sel]
+            kg = numpy.where(feasible, gain[sel], 0.0)
+            Ja = Jc[k][:, act, :] * sw[None, :, None]
+            fixed = numpy.zeros((k.size, 10), dtype=bool)
+            for _pass in range(10 + 1):
+                Jf = Ja * ~fixed[:, None, :]
+                b = sw * ec[k][:, act] + kg[:, None] * numpy.einsum("mij,mj->mi", Jf, qc[k])
+                S = Jf @ numpy.swapaxes(Jf, 1, 2)
+                dm = numpy.max(numpy.diagonal(S, axis1=1, axis2=2), axis=1)
+                S = S + (1e-15 * dm)[:, None, None] * numpy.eye(act.size)
+                try:
+                    y = numpy.linalg.solve(S, b[..., None])[..., 0]
+                except numpy.linalg.LinAlgError:
+                    y = numpy.array([numpy.linalg.lstsq(a, v, rcond=None)[0] for a, v in zip(S, b)])
+                dq = numpy.where(fixed, 0.0, numpy.einsum("mij,mi->mj", Jf, y) - kg[:, None] * qc[k])
+                push = clamp & (((qc[k] <= lo) & (dq < 0.0)) | ((qc[k] >= hi) & (dq > 0.0))) & ~fixed
+                if not push.any():
+                    break
+                fixed |= push
+            rank_ok = (10 - fixed.sum(axis=1) >= act.size) & numpy.all(numpy.isfinite(dq), axis=1)
+            step = numpy.max(numpy.abs(dq), axis=1)
+            done = ~rank_ok | (feasible & ((step <= 1e-10) | ((step <= 1e-6) & (step >= 0.99 * prev[sel]))))
+            prev[sel[feasible]] = step[feasible]
+            scale = numpy.where(feasible & (step > 0.5), 0.5 / numpy.where(step > 0.0, step, 1.0), 1.0)
+            dq = dq * scale[:, None]
+            excursion[sel[feasible]] = True
+            live[sel[done]] = False
+            move = ~done
+            k, dq = k[move], dq[move]
+            if k.size == 0:
+                continue
+            qn = wrapped(clip(qc[k] + dq))
+            Jn, en, En = evaluate(k, qn)
+            iterations[k] += 1
+            qc[k], Jc[k], ec[k], Ec[k] = qn, Jn, en, En
+        rc = numpy.sqrt(2.0 * Ec[idx])
+        nq = numpy.sum(qc[idx] * qc[idx], axis=1)
+        keep = (rc <= tol) & (nq <= nfeas * (1.0 + 1e-12) + 1e-12)
+        qfeas[keep], rfeas[keep] = qc[idx[keep]], rc[keep]
+        qc[idx], rc_all[idx] = qfeas, rfeas
+    ok = valid & converged
+    status[valid] = numpy.where(best_stalled[valid], IK_SINGULAR, IK_ITERATION_LIMIT)
+    status[ok] = IK_CONVERGED
+    Q[valid] = qbest[valid]
+    residual[valid] = rbest[valid]
+    Q[ok], residual[ok] = qc[ok], rc_all[ok]
+    return status, Q, residual, iterations

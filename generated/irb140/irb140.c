@@ -4,8 +4,14 @@
  *   (sha256 04ad55ea519d71707c6b12062ba402a78f4ab649f02fd02704e630b8d8c954ec); spatial, standard DH, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   irb140_fkine: 96 operations (6 cos, 6 sin)
+ *   irb140_jacob0: 115 operations (5 cos, 5 sin)
+ *   irb140_jacobe: 136 operations (5 cos, 5 sin)
+ *   irb140_fkine_jacob0: 189 operations (6 cos, 6 sin)
+ *   irb140_manipulability: 115 operations (5 cos, 5 sin)
+ *   irb140_manipulability_trans: 108 operations (5 cos, 5 sin)
  *   irb140_ikine: 596 operations (2 acos, 18 atan2, 2 clamp_unit, 26 div_or, 16 wrap_angle)
  *   irb140_ikine_config: 200 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 1 cos, 8 div_or, 1 sin, 1 wrap_angle)
+ *   irb140_ikine_num: iterative (calls the functions above)
  * Checked by `kingen irb140.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -68,6 +74,467 @@ void irb140_fkine(const double q[IRB140_DOF], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+}
+
+void irb140_jacob0(const double q[IRB140_DOF], double J[36])
+{
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = sin(q[0]);
+    const double x5 = cos(q[0]);
+    const double x6 = sin(q[3]);
+    const double x7 = x5*x6;
+    const double x8 = cos(q[3]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[4]);
+    const double x11 = 0.36*x2;
+    const double x12 = x5*x8;
+    const double x13 = x4*x6;
+    const double x14 = -x4;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x15 = -c_2_3*x13 - x12;
+    const double x16 = -c_2_3*x7 + x4*x8;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x17 = s_2_3*x4;
+    const double x18 = -x10*x17 - x9*(c_2_3*x4*x8 - x7);
+    const double x19 = 0.38*x17;
+    const double x20 = x11*x4 + 0.065*x18 - x19;
+    const double x21 = -c_2_3*x10 + s_2_3*x8*x9;
+    const double x22 = 0.38*c_2_3 - 0.065*x21;
+    const double x23 = -0.36*x0 - x22;
+    const double x24 = -x22;
+    const double x25 = 0.065*x18 - x19;
+    const double x26 = x24*x4;
+    const double x27 = s_2_3*x6;
+    const double x28 = 0.065*x18;
+    const double x29 = s_2_3*x5;
+    const double x30 = -x10*x29 - x9*(c_2_3*x12 + x13);
+    const double x31 = 0.38*x29;
+    const double x32 = x11*x5 + 0.065*x30 - x31;
+    const double x33 = 0.065*x30 - x31;
+    const double x34 = 0.065*x30;
+    J[0] = -x20 - 0.07*x4;
+    J[1] = x23*x5;
+    J[2] = x24*x5;
+    J[3] = c_2_3*x25 - s_2_3*x26;
+    J[4] = -0.065*x15*x21 + x27*x28;
+    J[5] = 0.0;
+    J[6] = x32 + 0.07*x5;
+    J[7] = x23*x4;
+    J[8] = x26;
+    J[9] = -c_2_3*x33 + s_2_3*x24*x5;
+    J[10] = 0.065*x16*x21 - x27*x34;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -x20*x4 - x32*x5;
+    J[14] = -x25*x4 - x33*x5;
+    J[15] = s_2_3*x33*x4 - x25*x29;
+    J[16] = x15*x34 - x16*x28;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = x14;
+    J[20] = x14;
+    J[21] = -x29;
+    J[22] = -x16;
+    J[23] = x30;
+    J[24] = 0.0;
+    J[25] = x5;
+    J[26] = x5;
+    J[27] = -x17;
+    J[28] = -x15;
+    J[29] = x18;
+    J[30] = 1.0;
+    J[31] = 0.0;
+    J[32] = 0.0;
+    J[33] = -c_2_3;
+    J[34] = -x27;
+    J[35] = x21;
+}
+
+void irb140_jacobe(const double q[IRB140_DOF], double J[36])
+{
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = cos(q[3]);
+    const double x5 = sin(q[5]);
+    const double x6 = x4*x5;
+    const double x7 = cos(q[4]);
+    const double x8 = cos(q[5]);
+    const double x9 = sin(q[3]);
+    const double x10 = x8*x9;
+    const double x11 = x10*x7 + x6;
+    const double x12 = 0.065*x7;
+    const double x13 = x12 + 0.38;
+    const double x14 = sin(q[4]);
+    const double x15 = x14*x4;
+    const double x16 = x5*x9;
+    const double x17 = -x16 + x4*x7*x8;
+    const double x18 = x14*x8;
+    const double x19 = x14*x9;
+    const double x20 = 0.065*x19;
+    const double x21 = x15*x3;
+    const double x22 = -x1*x13 - 0.065*x21 + 0.36;
+    const double x23 = x1*x15;
+    const double x24 = x13*x3 - 0.065*x23;
+    const double x25 = x14*x14;
+    const double x26 = 0.065*x8;
+    const double x27 = 0.065*x5;
+    const double x28 = -x16*x7 + x4*x8;
+    const double x29 = -x10 - x6*x7;
+    const double x30 = x14*x5;
+    const double x31 = -x11;
+    const double x32 = -x28;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x33 = c_2_3*x15;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x34 = -s_2_3*x13 + 0.36*x2 - 0.065*x33 + 0.07;
+    J[0] = -x11*x34 - x20*(c_2_3*x17 - s_2_3*x18);
+    J[1] = x22*(x1*x17 + x18*x3) - x24*(-x1*x18 + x17*x3);
+    J[2] = -x13*x17 - x25*x26*x4;
+    J[3] = -x14*x27;
+    J[4] = -x26;
+    J[5] = 0.0;
+    J[6] = -x20*(c_2_3*x29 + s_2_3*x30) - x28*x34;
+    J[7] = x22*(x1*x29 - x3*x30) - x24*(x1*x30 + x29*x3);
+    J[8] = -x13*x29 + 0.065*x25*x4*x5;
+    J[9] = -x14*x26;
+    J[10] = x27;
+    J[11] = 0.0;
+    J[12] = x14*x34*x9 - x20*(-s_2_3*x7 - x33);
+    J[13] = x22*(-x23 + x3*x7) - x24*(-x1*x7 - x21);
+    J[14] = -x12*x15 + x13*x15;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = -c_2_3*x18 - s_2_3*x17;
+    J[19] = x31;
+    J[20] = x31;
+    J[21] = x18;
+    J[22] = -x5;
+    J[23] = 0.0;
+    J[24] = c_2_3*x30 - s_2_3*x29;
+    J[25] = x32;
+    J[26] = x32;
+    J[27] = -x30;
+    J[28] = -x8;
+    J[29] = 0.0;
+    J[30] = -c_2_3*x7 + s_2_3*x15;
+    J[31] = x19;
+    J[32] = x19;
+    J[33] = x7;
+    J[34] = 0.0;
+    J[35] = 1.0;
+}
+
+void irb140_fkine_jacob0(const double q[IRB140_DOF], double T[16], double J[36])
+{
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = sin(q[3]);
+    const double x5 = sin(q[5]);
+    const double x6 = x4*x5;
+    const double x7 = cos(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = cos(q[5]);
+    const double x10 = -x6 + x7*x8*x9;
+    const double x11 = sin(q[4]);
+    const double x12 = cos(q[0]);
+    const double x13 = x5*x7;
+    const double x14 = x4*x9;
+    const double x15 = x13 + x14*x8;
+    const double x16 = sin(q[0]);
+    const double x17 = -x13*x8 - x14;
+    const double x18 = -x6*x8 + x7*x9;
+    const double x19 = x16*x4;
+    const double x20 = x11*x19;
+    const double x21 = 0.07*x12;
+    const double x22 = 0.065*x8 + 0.38;
+    const double x23 = x12*x4;
+    const double x24 = x11*x23;
+    const double x25 = 0.07*x16;
+    const double x26 = 0.36*x0;
+    const double x27 = 0.36*x2;
+    const double x28 = x12*x7;
+    const double x29 = -x16;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x30 = c_2_3*x11;
+    const double x31 = x30*x7;
+    const double x32 = -c_2_3*x19 - x28;
+    const double x33 = -c_2_3*x23 + x16*x7;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x34 = s_2_3*x11;
+    const double x35 = c_2_3*x10 - x34*x9;
+    const double x36 = c_2_3*x17 + x34*x5;
+    const double x37 = s_2_3*x8;
+    const double x38 = -x31 - x37;
+    const double x39 = -s_2_3*x22 + 0.36*x2 - 0.065*x31;
+    const double x40 = x34*x7;
+    const double x41 = c_2_3*x8 - x40;
+    const double x42 = -x11*(c_2_3*x16*x7 - x23) - x16*x37;
+    const double x43 = s_2_3*x16;
+    const double x44 = 0.38*x43;
+    const double x45 = x16*x27 + 0.065*x42 - x44;
+    const double x46 = -x41;
+    const double x47 = 0.38*c_2_3 - 0.065*x46;
+    const double x48 = -x26 - x47;
+    const double x49 = -x47;
+    const double x50 = 0.065*x42 - x44;
+    const double x51 = x16*x49;
+    const double x52 = s_2_3*x4;
+    const double x53 = 0.065*x42;
+    const double x54 = -x11*(c_2_3*x28 + x19) - x12*x37;
+    const double x55 = s_2_3*x12;
+    const double x56 = 0.38*x55;
+    const double x57 = x12*x27 + 0.065*x54 - x56;
+    const double x58 = 0.065*x54 - x56;
+    const double x59 = 0.065*x54;
+    T[0] = x12*x35 + x15*x16;
+    T[1] = x12*x36 + x16*x18;
+    T[2] = x12*x38 - x20;
+    T[3] = x12*x39 - 0.065*x20 + x21;
+    T[4] = -x12*x15 + x16*x35;
+    T[5] = -x12*x18 + x16*x36;
+    T[6] = x16*x38 + x24;
+    T[7] = x16*x39 + 0.065*x24 + x25;
+    T[8] = -s_2_3*x10 - x30*x9;
+    T[9] = -s_2_3*x17 + x30*x5;
+    T[10] = -x41;
+    T[11] = -c_2_3*x22 - x26 + 0.065*x40 + 0.352;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -x25 - x45;
+    J[1] = x12*x48;
+    J[2] = x12*x49;
+    J[3] = c_2_3*x50 - s_2_3*x51;
+    J[4] = -0.065*x32*x46 + x52*x53;
+    J[5] = 0.0;
+    J[6] = x21 + x57;
+    J[7] = x16*x48;
+    J[8] = x51;
+    J[9] = -c_2_3*x58 + s_2_3*x12*x49;
+    J[10] = 0.065*x33*x46 - x52*x59;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -x12*x57 - x16*x45;
+    J[14] = -x12*x58 - x16*x50;
+    J[15] = s_2_3*x16*x58 - x50*x55;
+    J[16] = x32*x59 - x33*x53;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = x29;
+    J[20] = x29;
+    J[21] = -x55;
+    J[22] = -x33;
+    J[23] = x54;
+    J[24] = 0.0;
+    J[25] = x12;
+    J[26] = x12;
+    J[27] = -x43;
+    J[28] = -x32;
+    J[29] = x42;
+    J[30] = 1.0;
+    J[31] = 0.0;
+    J[32] = 0.0;
+    J[33] = -c_2_3;
+    J[34] = -x52;
+    J[35] = x46;
+}
+
+double irb140_manipulability(const double q[IRB140_DOF])
+{
+    double J[36];
+    double w = 1.0;
+    int i, k;
+    int j;
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = sin(q[0]);
+    const double x5 = cos(q[0]);
+    const double x6 = sin(q[3]);
+    const double x7 = x5*x6;
+    const double x8 = cos(q[3]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[4]);
+    const double x11 = 0.36*x2;
+    const double x12 = x5*x8;
+    const double x13 = x4*x6;
+    const double x14 = -x4;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x15 = -c_2_3*x13 - x12;
+    const double x16 = -c_2_3*x7 + x4*x8;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x17 = s_2_3*x4;
+    const double x18 = -x10*x17 - x9*(c_2_3*x4*x8 - x7);
+    const double x19 = 0.38*x17;
+    const double x20 = x11*x4 + 0.065*x18 - x19;
+    const double x21 = -c_2_3*x10 + s_2_3*x8*x9;
+    const double x22 = 0.38*c_2_3 - 0.065*x21;
+    const double x23 = -0.36*x0 - x22;
+    const double x24 = -x22;
+    const double x25 = 0.065*x18 - x19;
+    const double x26 = x24*x4;
+    const double x27 = s_2_3*x6;
+    const double x28 = 0.065*x18;
+    const double x29 = s_2_3*x5;
+    const double x30 = -x10*x29 - x9*(c_2_3*x12 + x13);
+    const double x31 = 0.38*x29;
+    const double x32 = x11*x5 + 0.065*x30 - x31;
+    const double x33 = 0.065*x30 - x31;
+    const double x34 = 0.065*x30;
+    J[0] = -x20 - 0.07*x4;
+    J[1] = x23*x5;
+    J[2] = x24*x5;
+    J[3] = c_2_3*x25 - s_2_3*x26;
+    J[4] = -0.065*x15*x21 + x27*x28;
+    J[5] = 0.0;
+    J[6] = x32 + 0.07*x5;
+    J[7] = x23*x4;
+    J[8] = x26;
+    J[9] = -c_2_3*x33 + s_2_3*x24*x5;
+    J[10] = 0.065*x16*x21 - x27*x34;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -x20*x4 - x32*x5;
+    J[14] = -x25*x4 - x33*x5;
+    J[15] = s_2_3*x33*x4 - x25*x29;
+    J[16] = x15*x34 - x16*x28;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = x14;
+    J[20] = x14;
+    J[21] = -x29;
+    J[22] = -x16;
+    J[23] = x30;
+    J[24] = 0.0;
+    J[25] = x5;
+    J[26] = x5;
+    J[27] = -x17;
+    J[28] = -x15;
+    J[29] = x18;
+    J[30] = 1.0;
+    J[31] = 0.0;
+    J[32] = 0.0;
+    J[33] = -c_2_3;
+    J[34] = -x27;
+    J[35] = x21;
+    /* Modified Gram-Schmidt on the 6 columns of J^T (6x6), in place:
+       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 6; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 6; ++i) {
+            nrm += J[k * 6 + i] * J[k * 6 + i];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 6; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 6; ++i) {
+                dot += J[k * 6 + i] * J[j * 6 + i];
+            }
+            dot /= nrm;
+            for (i = 0; i < 6; ++i) {
+                J[j * 6 + i] -= dot * J[k * 6 + i];
+            }
+        }
+    }
+    return w;
+}
+
+double irb140_manipulability_trans(const double q[IRB140_DOF])
+{
+    double J[18];
+    double w = 1.0;
+    int i, k;
+    int j;
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = sin(q[0]);
+    const double x5 = cos(q[0]);
+    const double x6 = sin(q[3]);
+    const double x7 = x5*x6;
+    const double x8 = cos(q[3]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[4]);
+    const double x11 = 0.36*x2;
+    const double x12 = x5*x8;
+    const double x13 = x4*x6;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x14 = -c_2_3*x13 - x12;
+    const double x15 = -c_2_3*x7 + x4*x8;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x16 = s_2_3*x4;
+    const double x17 = -x10*x16 - x9*(c_2_3*x4*x8 - x7);
+    const double x18 = 0.38*x16;
+    const double x19 = x11*x4 + 0.065*x17 - x18;
+    const double x20 = -c_2_3*x10 + s_2_3*x8*x9;
+    const double x21 = 0.38*c_2_3 - 0.065*x20;
+    const double x22 = -0.36*x0 - x21;
+    const double x23 = -x21;
+    const double x24 = 0.065*x17 - x18;
+    const double x25 = x23*x4;
+    const double x26 = 0.065*x17;
+    const double x27 = s_2_3*x6;
+    const double x28 = s_2_3*x5;
+    const double x29 = -x10*x28 - x9*(c_2_3*x12 + x13);
+    const double x30 = 0.38*x28;
+    const double x31 = x11*x5 + 0.065*x29 - x30;
+    const double x32 = 0.065*x29 - x30;
+    const double x33 = 0.065*x29;
+    J[0] = -x19 - 0.07*x4;
+    J[1] = x22*x5;
+    J[2] = x23*x5;
+    J[3] = c_2_3*x24 - s_2_3*x25;
+    J[4] = -0.065*x14*x20 + x26*x27;
+    J[5] = 0.0;
+    J[6] = x31 + 0.07*x5;
+    J[7] = x22*x4;
+    J[8] = x25;
+    J[9] = -c_2_3*x32 + s_2_3*x23*x5;
+    J[10] = 0.065*x15*x20 - x27*x33;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -x19*x4 - x31*x5;
+    J[14] = -x24*x4 - x32*x5;
+    J[15] = s_2_3*x32*x4 - x24*x28;
+    J[16] = x14*x33 - x15*x26;
+    J[17] = 0.0;
+    /* Modified Gram-Schmidt on the 3 columns of J^T (6x3), in place:
+       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 3; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 6; ++i) {
+            nrm += J[k * 6 + i] * J[k * 6 + i];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 3; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 6; ++i) {
+                dot += J[k * 6 + i] * J[j * 6 + i];
+            }
+            dot /= nrm;
+            for (i = 0; i < 6; ++i) {
+                J[j * 6 + i] -= dot * J[k * 6 + i];
+            }
+        }
+    }
+    return w;
 }
 
 int irb140_target_valid(const double T[16])
@@ -462,4 +929,875 @@ int irb140_ikine_config(const double T[16], unsigned config, double q[IRB140_DOF
         return 1;
     }
     return 0;
+}
+
+void irb140_ikine_num_defaults(kg_ik_options *opt)
+{
+    int i;
+    if (opt == 0) {
+        return;
+    }
+    opt->tol = 1e-12;
+    opt->max_iter = 100;
+    opt->max_restarts = 50;
+    for (i = 0; i < 6; ++i) {
+        opt->mask[i] = 1.0;
+    }
+    opt->use_limits = 1;
+    opt->min_norm = 0.0;
+    opt->lambda0 = 0.1;
+    opt->seed = 1ul;
+}
+
+int irb140_ikine_num_info(const double T[16], const double q0[IRB140_DOF], const kg_ik_options *opt, double q[IRB140_DOF], kg_ik_info *info)
+{
+    /* joint ranges: limits of the model */
+    const double lo[6] = { -3.141592653589793, -1.7453292519943295, -3.839724354387525, -3.490658503988659, -2.0943951023931957, -6.981317007977318 };
+    const double hi[6] = { 3.141592653589793, 1.7453292519943295, 1.0471975511965979, 3.490658503988659, 2.0943951023931957, 6.981317007977318 };
+    const int clamp[6] = { 1, 1, 1, 1, 1, 1 };
+    const int wrap[6] = { 0, 0, 0, 0, 0, 0 }; /* revolute without limits: kept in [-pi, pi] */
+    kg_ik_options o;
+    double w[6];
+    int act[6];
+    double qc[6], qn[6], qbest[6], dq[6], g[6], A[36], wj[36];
+    double Tbuf[2][16], Jbuf[2][36], ebuf[2][6];
+    double *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
+    double S[36], b[6], y[6];
+    double Ec = 0.0, En = 0.0, Eck = 0.0, rc = HUGE_VAL, rbest = HUGE_VAL, lam = -1.0, nu = 2.0;
+    unsigned long long rng;
+    int i, j, k, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, chol_ok = 0, status;
+
+    if (opt != 0) {
+        o = *opt;
+    } else {
+        irb140_ikine_num_defaults(&o);
+    }
+    /* validate the input: finite, a rigid transform, sane options */
+    for (i = 0; i < 16; ++i) {
+        if (!isfinite(T[i])) {
+            valid = 0;
+        }
+    }
+    for (j = 0; j < 6 && q0 != 0; ++j) {
+        if (!isfinite(q0[j])) {
+            valid = 0;
+        }
+    }
+    for (i = 0; i < 6; ++i) {
+        w[i] = o.mask[i];
+    }
+    if (valid && (T[12] != 0.0 || T[13] != 0.0 || T[14] != 0.0 || T[15] != 1.0)) {
+        valid = 0;
+    }
+    for (i = 0; i < 3 && valid; ++i) {
+        for (j = 0; j < 3; ++j) {
+            const double dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
+            if (fabs(dot - (i == j ? 1.0 : 0.0)) > 1e-6) {
+                valid = 0;
+            }
+        }
+    }
+    if (valid && T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
+                 + T[2] * (T[4] * T[9] - T[5] * T[8]) <= 0.0) {
+        valid = 0;
+    }
+    for (i = 0; i < 6; ++i) {
+        if (!isfinite(w[i]) || w[i] < 0.0) {
+            valid = 0;
+        } else if (w[i] > 0.0) {
+            act[nact] = i;
+            ++nact;
+        }
+    }
+    if (nact == 0 || !(o.tol > 0.0) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+        || !(o.lambda0 > 0.0) || !isfinite(o.lambda0) || !(o.min_norm >= 0.0) || !(o.min_norm <= 1.0)) {
+        valid = 0;
+    }
+    if (!valid) {
+        for (j = 0; j < 6; ++j) {
+            q[j] = (double)NAN;
+        }
+        if (info != 0) {
+            info->residual = (double)NAN;
+            info->iterations = 0;
+            info->attempts = 0;
+            info->status = KG_IK_INVALID_INPUT;
+        }
+        return KG_IK_INVALID_INPUT;
+    }
+
+    rng = (unsigned long long)o.seed;
+    for (j = 0; j < 6; ++j) {
+        qbest[j] = q0 != 0 ? q0[j] : 0.0;
+    }
+    for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
+        attempts = attempt + 1;
+        /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
+        for (j = 0; j < 6; ++j) {
+            if (attempt == 0) {
+                qc[j] = q0 != 0 ? q0[j] : 0.0;
+            } else {
+                unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
+                z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+                z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+                z ^= z >> 31;
+                qc[j] = lo[j] + (double)(z >> 11) * (1.0 / 9007199254740992.0) * (hi[j] - lo[j]);
+            }
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+        }
+        irb140_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+        rc = sqrt(2.0 * Ec);
+        Eck = Ec;
+        lam = -1.0;
+        nu = 2.0;
+        stalled = 0;
+        for (it = 0;; ++it) {
+            double dmax = 0.0, pred = 0.0;
+            int clamped = 0;
+            if (rc < rbest) {
+                rbest = rc;
+                best_attempt = attempt;
+                for (j = 0; j < 6; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+            if (rc <= o.tol) {
+                converged = 1;
+                break;
+            }
+            if (it >= o.max_iter) {
+                break;
+            }
+            if (it > 0 && it % 10 == 0) {
+                if (Ec > 0.5 * Eck) {
+                    stalled = 1; /* less than halved in ten iterations: a local minimum */
+                    break;
+                }
+                Eck = Ec;
+            }
+            /* normal equations A = J^T W J, g = J^T W e (structural zeros of J skipped) */
+            wj[0] = w[0] * Jc[0];
+            wj[6] = w[1] * Jc[6];
+            wj[30] = w[5] * Jc[30];
+            wj[1] = w[0] * Jc[1];
+            wj[7] = w[1] * Jc[7];
+            wj[13] = w[2] * Jc[13];
+            wj[19] = w[3] * Jc[19];
+            wj[25] = w[4] * Jc[25];
+            wj[2] = w[0] * Jc[2];
+            wj[8] = w[1] * Jc[8];
+            wj[14] = w[2] * Jc[14];
+            wj[20] = w[3] * Jc[20];
+            wj[26] = w[4] * Jc[26];
+            wj[3] = w[0] * Jc[3];
+            wj[9] = w[1] * Jc[9];
+            wj[15] = w[2] * Jc[15];
+            wj[21] = w[3] * Jc[21];
+            wj[27] = w[4] * Jc[27];
+            wj[33] = w[5] * Jc[33];
+            wj[4] = w[0] * Jc[4];
+            wj[10] = w[1] * Jc[10];
+            wj[16] = w[2] * Jc[16];
+            wj[22] = w[3] * Jc[22];
+            wj[28] = w[4] * Jc[28];
+            wj[34] = w[5] * Jc[34];
+            wj[23] = w[3] * Jc[23];
+            wj[29] = w[4] * Jc[29];
+            wj[35] = w[5] * Jc[35];
+            g[0] = wj[0] * ec[0] + wj[6] * ec[1] + wj[30] * ec[5];
+            A[0] = wj[0] * Jc[0] + wj[6] * Jc[6] + wj[30] * Jc[30];
+            g[1] = wj[1] * ec[0] + wj[7] * ec[1] + wj[13] * ec[2] + wj[19] * ec[3] + wj[25] * ec[4];
+            A[6] = wj[1] * Jc[0] + wj[7] * Jc[6];
+            A[1] = A[6];
+            A[7] = wj[1] * Jc[1] + wj[7] * Jc[7] + wj[13] * Jc[13] + wj[19] * Jc[19] + wj[25] * Jc[25];
+            g[2] = wj[2] * ec[0] + wj[8] * ec[1] + wj[14] * ec[2] + wj[20] * ec[3] + wj[26] * ec[4];
+            A[12] = wj[2] * Jc[0] + wj[8] * Jc[6];
+            A[2] = A[12];
+            A[13] = wj[2] * Jc[1] + wj[8] * Jc[7] + wj[14] * Jc[13] + wj[20] * Jc[19] + wj[26] * Jc[25];
+            A[8] = A[13];
+            A[14] = wj[2] * Jc[2] + wj[8] * Jc[8] + wj[14] * Jc[14] + wj[20] * Jc[20] + wj[26] * Jc[26];
+            g[3] = wj[3] * ec[0] + wj[9] * ec[1] + wj[15] * ec[2] + wj[21] * ec[3] + wj[27] * ec[4] + wj[33] * ec[5];
+            A[18] = wj[3] * Jc[0] + wj[9] * Jc[6] + wj[33] * Jc[30];
+            A[3] = A[18];
+            A[19] = wj[3] * Jc[1] + wj[9] * Jc[7] + wj[15] * Jc[13] + wj[21] * Jc[19] + wj[27] * Jc[25];
+            A[9] = A[19];
+            A[20] = wj[3] * Jc[2] + wj[9] * Jc[8] + wj[15] * Jc[14] + wj[21] * Jc[20] + wj[27] * Jc[26];
+            A[15] = A[20];
+            A[21] = wj[3] * Jc[3] + wj[9] * Jc[9] + wj[15] * Jc[15] + wj[21] * Jc[21] + wj[27] * Jc[27] + wj[33] * Jc[33];
+            g[4] = wj[4] * ec[0] + wj[10] * ec[1] + wj[16] * ec[2] + wj[22] * ec[3] + wj[28] * ec[4] + wj[34] * ec[5];
+            A[24] = wj[4] * Jc[0] + wj[10] * Jc[6] + wj[34] * Jc[30];
+            A[4] = A[24];
+            A[25] = wj[4] * Jc[1] + wj[10] * Jc[7] + wj[16] * Jc[13] + wj[22] * Jc[19] + wj[28] * Jc[25];
+            A[10] = A[25];
+            A[26] = wj[4] * Jc[2] + wj[10] * Jc[8] + wj[16] * Jc[14] + wj[22] * Jc[20] + wj[28] * Jc[26];
+            A[16] = A[26];
+            A[27] = wj[4] * Jc[3] + wj[10] * Jc[9] + wj[16] * Jc[15] + wj[22] * Jc[21] + wj[28] * Jc[27] + wj[34] * Jc[33];
+            A[22] = A[27];
+            A[28] = wj[4] * Jc[4] + wj[10] * Jc[10] + wj[16] * Jc[16] + wj[22] * Jc[22] + wj[28] * Jc[28] + wj[34] * Jc[34];
+            g[5] = wj[23] * ec[3] + wj[29] * ec[4] + wj[35] * ec[5];
+            A[30] = wj[35] * Jc[30];
+            A[5] = A[30];
+            A[31] = wj[23] * Jc[19] + wj[29] * Jc[25];
+            A[11] = A[31];
+            A[32] = wj[23] * Jc[20] + wj[29] * Jc[26];
+            A[17] = A[32];
+            A[33] = wj[23] * Jc[21] + wj[29] * Jc[27] + wj[35] * Jc[33];
+            A[23] = A[33];
+            A[34] = wj[23] * Jc[22] + wj[29] * Jc[28] + wj[35] * Jc[34];
+            A[29] = A[34];
+            A[35] = wj[23] * Jc[23] + wj[29] * Jc[29] + wj[35] * Jc[35];
+            for (j = 0; j < 6; ++j) {
+                if (A[j * 6 + j] > dmax) {
+                    dmax = A[j * 6 + j];
+                }
+            }
+            if (lam < 0.0) {
+                /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
+                lam = o.lambda0 * (dmax > 0.0 ? dmax : 1.0) * (rc < 1.0 ? rc * rc : 1.0);
+            }
+            if (lam < 1e-12 * dmax) {
+                lam = 1e-12 * dmax;
+            }
+            /* damped step (A + lam I) y = g */
+            S[0] = A[0] + lam;
+            b[0] = g[0];
+            S[6] = A[6];
+            S[7] = A[7] + lam;
+            b[1] = g[1];
+            S[12] = A[12];
+            S[13] = A[13];
+            S[14] = A[14] + lam;
+            b[2] = g[2];
+            S[18] = A[18];
+            S[19] = A[19];
+            S[20] = A[20];
+            S[21] = A[21] + lam;
+            b[3] = g[3];
+            S[24] = A[24];
+            S[25] = A[25];
+            S[26] = A[26];
+            S[27] = A[27];
+            S[28] = A[28] + lam;
+            b[4] = g[4];
+            S[30] = A[30];
+            S[31] = A[31];
+            S[32] = A[32];
+            S[33] = A[33];
+            S[34] = A[34];
+            S[35] = A[35] + lam;
+            b[5] = g[5];
+        chol_ok = 1;
+        {
+            double piv = S[0];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[0] = piv;
+            S[6] = (S[6]) / piv;
+            S[12] = (S[12]) / piv;
+            S[18] = (S[18]) / piv;
+            S[24] = (S[24]) / piv;
+            S[30] = (S[30]) / piv;
+        }
+        {
+            double piv = S[7] - S[6] * S[6];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[7] = piv;
+            S[13] = (S[13] - S[12] * S[6]) / piv;
+            S[19] = (S[19] - S[18] * S[6]) / piv;
+            S[25] = (S[25] - S[24] * S[6]) / piv;
+            S[31] = (S[31] - S[30] * S[6]) / piv;
+        }
+        {
+            double piv = S[14] - S[12] * S[12] - S[13] * S[13];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[14] = piv;
+            S[20] = (S[20] - S[18] * S[12] - S[19] * S[13]) / piv;
+            S[26] = (S[26] - S[24] * S[12] - S[25] * S[13]) / piv;
+            S[32] = (S[32] - S[30] * S[12] - S[31] * S[13]) / piv;
+        }
+        {
+            double piv = S[21] - S[18] * S[18] - S[19] * S[19] - S[20] * S[20];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[21] = piv;
+            S[27] = (S[27] - S[24] * S[18] - S[25] * S[19] - S[26] * S[20]) / piv;
+            S[33] = (S[33] - S[30] * S[18] - S[31] * S[19] - S[32] * S[20]) / piv;
+        }
+        {
+            double piv = S[28] - S[24] * S[24] - S[25] * S[25] - S[26] * S[26] - S[27] * S[27];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[28] = piv;
+            S[34] = (S[34] - S[30] * S[24] - S[31] * S[25] - S[32] * S[26] - S[33] * S[27]) / piv;
+        }
+        {
+            double piv = S[35] - S[30] * S[30] - S[31] * S[31] - S[32] * S[32] - S[33] * S[33] - S[34] * S[34];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[35] = piv;
+        }
+        y[0] = (b[0]) / S[0];
+        y[1] = (b[1] - S[6] * y[0]) / S[7];
+        y[2] = (b[2] - S[12] * y[0] - S[13] * y[1]) / S[14];
+        y[3] = (b[3] - S[18] * y[0] - S[19] * y[1] - S[20] * y[2]) / S[21];
+        y[4] = (b[4] - S[24] * y[0] - S[25] * y[1] - S[26] * y[2] - S[27] * y[3]) / S[28];
+        y[5] = (b[5] - S[30] * y[0] - S[31] * y[1] - S[32] * y[2] - S[33] * y[3] - S[34] * y[4]) / S[35];
+        y[5] = (y[5]) / S[35];
+        y[4] = (y[4] - S[34] * y[5]) / S[28];
+        y[3] = (y[3] - S[27] * y[4] - S[33] * y[5]) / S[21];
+        y[2] = (y[2] - S[20] * y[3] - S[26] * y[4] - S[32] * y[5]) / S[14];
+        y[1] = (y[1] - S[13] * y[2] - S[19] * y[3] - S[25] * y[4] - S[31] * y[5]) / S[7];
+        y[0] = (y[0] - S[6] * y[1] - S[12] * y[2] - S[18] * y[3] - S[24] * y[4] - S[30] * y[5]) / S[0];
+
+            if (!chol_ok) {
+                lam *= nu;
+                nu *= 2.0;
+                continue;
+            }
+            for (j = 0; j < 6; ++j) {
+                qn[j] = qc[j] + y[j];
+                dq[j] = qn[j];
+            if (o.use_limits && clamp[j]) {
+                if (qn[j] < lo[j]) {
+                    qn[j] = lo[j];
+                } else if (qn[j] > hi[j]) {
+                    qn[j] = hi[j];
+                }
+            }
+
+                clamped |= qn[j] != dq[j];
+                dq[j] = qn[j] - qc[j];
+            if (wrap[j]) {
+                qn[j] = remainder(qn[j], 6.283185307179586);
+            }
+
+            }
+            /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
+               which is (g'y + lam y'y)/2 for the damped step itself */
+            if (clamped) {
+                pred += dq[0] * (g[0] - 0.5 * (A[0] * dq[0] + A[1] * dq[1] + A[2] * dq[2] + A[3] * dq[3] + A[4] * dq[4] + A[5] * dq[5]));
+                pred += dq[1] * (g[1] - 0.5 * (A[6] * dq[0] + A[7] * dq[1] + A[8] * dq[2] + A[9] * dq[3] + A[10] * dq[4] + A[11] * dq[5]));
+                pred += dq[2] * (g[2] - 0.5 * (A[12] * dq[0] + A[13] * dq[1] + A[14] * dq[2] + A[15] * dq[3] + A[16] * dq[4] + A[17] * dq[5]));
+                pred += dq[3] * (g[3] - 0.5 * (A[18] * dq[0] + A[19] * dq[1] + A[20] * dq[2] + A[21] * dq[3] + A[22] * dq[4] + A[23] * dq[5]));
+                pred += dq[4] * (g[4] - 0.5 * (A[24] * dq[0] + A[25] * dq[1] + A[26] * dq[2] + A[27] * dq[3] + A[28] * dq[4] + A[29] * dq[5]));
+                pred += dq[5] * (g[5] - 0.5 * (A[30] * dq[0] + A[31] * dq[1] + A[32] * dq[2] + A[33] * dq[3] + A[34] * dq[4] + A[35] * dq[5]));
+            } else {
+                pred = 0.5 * (y[0] * (g[0] + lam * y[0]) + y[1] * (g[1] + lam * y[1]) + y[2] * (g[2] + lam * y[2]) + y[3] * (g[3] + lam * y[3]) + y[4] * (g[4] + lam * y[4]) + y[5] * (g[5] + lam * y[5]));
+            }
+            if (!(pred > 1e-12 * Ec)) {
+                stalled = 1; /* no descent left: a stationary point (or pinned at a limit) */
+                break;
+            }
+        irb140_fkine_jacob0(qn, Tn, Jn);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tn[0] + T[1] * Tn[1] + T[2] * Tn[2];
+            er_re[1] = T[0] * Tn[4] + T[1] * Tn[5] + T[2] * Tn[6];
+            er_re[2] = T[0] * Tn[8] + T[1] * Tn[9] + T[2] * Tn[10];
+            er_re[3] = T[4] * Tn[0] + T[5] * Tn[1] + T[6] * Tn[2];
+            er_re[4] = T[4] * Tn[4] + T[5] * Tn[5] + T[6] * Tn[6];
+            er_re[5] = T[4] * Tn[8] + T[5] * Tn[9] + T[6] * Tn[10];
+            er_re[6] = T[8] * Tn[0] + T[9] * Tn[1] + T[10] * Tn[2];
+            er_re[7] = T[8] * Tn[4] + T[9] * Tn[5] + T[10] * Tn[6];
+            er_re[8] = T[8] * Tn[8] + T[9] * Tn[9] + T[10] * Tn[10];
+            en[0] = T[3] - Tn[3];
+            en[1] = T[7] - Tn[7];
+            en[2] = T[11] - Tn[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                en[3] = er_f * er_lx;
+                en[4] = er_f * er_ly;
+                en[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                en[3] = er_th * er_ax[0] / er_nrm;
+                en[4] = er_th * er_ax[1] / er_nrm;
+                en[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        En = 0.5 * (w[0] * en[0] * en[0] + w[1] * en[1] * en[1] + w[2] * en[2] * en[2] + w[3] * en[3] * en[3] + w[4] * en[4] * en[4] + w[5] * en[5] * en[5]);
+
+            if (En < Ec) {
+                const double f = 2.0 * (Ec - En) / pred - 1.0;
+                const double shrink = 1.0 - f * f * f;
+                lam *= shrink > 1.0 / 3.0 ? shrink : 1.0 / 3.0;
+                nu = 2.0;
+                double *swap;
+                for (j = 0; j < 6; ++j) {
+                    qc[j] = qn[j];
+                }
+                swap = Jc;
+                Jc = Jn;
+                Jn = swap;
+                swap = ec;
+                ec = en;
+                en = swap;
+                swap = Tc;
+                Tc = Tn;
+                Tn = swap;
+                Ec = En;
+                rc = sqrt(2.0 * Ec);
+            } else {
+                lam *= nu;
+                nu *= 2.0;
+                if (nu > 1e6) {
+                    stalled = 1; /* twenty rejections in a row */
+                    break;
+                }
+            }
+        }
+        if (attempt == best_attempt) {
+            best_stalled = stalled;
+        }
+    }
+    /* minimum-norm phase (redundant arms), from the solution: a step
+       dq = Jf^T (Jf Jf^T)^-1 (ea + k Jf q) - k q over the free joints (for k = 1 the smallest
+       q + dq on the linearised constraint; at most 0.5 rad), then Gauss-Newton corrections
+       (k = 0) back to the tolerance; kept if |q| did not grow, else undone with k halved.
+       A joint at a limit that the step would push out is held (active set). */
+    if (converged && o.min_norm > 0.0 && nact < 6) {
+        double prev = HUGE_VAL, gain = o.min_norm, nfeas = 0.0;
+        int fixed[6];
+        int excursion = 0, corrections = 0;
+        for (j = 0; j < 6; ++j) {
+            nfeas += qc[j] * qc[j];
+        }
+        rbest = rc;
+        for (j = 0; j < 6; ++j) {
+            qbest[j] = qc[j];
+        }
+        for (it = 0; it < o.max_iter; ++it) {
+            const int feasible = rc <= o.tol;
+            double kg, step = 0.0, nq = 0.0;
+            int pass, nfree = 6, undo = 0;
+            for (j = 0; j < 6; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (feasible) {
+                if (excursion && nq > nfeas * (1.0 + 1e-12) + 1e-12) {
+                    undo = 1; /* |q| grew: undo the step, halve the gain */
+                } else {
+                    rbest = rc;
+                    nfeas = nq;
+                    for (j = 0; j < 6; ++j) {
+                        qbest[j] = qc[j];
+                    }
+                }
+                corrections = 0;
+            } else if (++corrections > 10) {
+                undo = 1; /* the corrections did not return to the tolerance */
+            }
+            if (undo) {
+                gain *= 0.5;
+                excursion = 0;
+                corrections = 0;
+                if (gain < 1e-3 * o.min_norm) {
+                    break;
+                }
+                for (j = 0; j < 6; ++j) {
+                    qc[j] = qbest[j];
+                }
+        irb140_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+                rc = sqrt(2.0 * Ec);
+                continue;
+            }
+            kg = feasible ? gain : 0.0;
+            for (j = 0; j < 6; ++j) {
+                fixed[j] = 0;
+            }
+            for (pass = 0; pass <= 6; ++pass) {
+                int more = 0;
+                double dmax = 0.0;
+                for (i = 0; i < nact; ++i) {
+                    const int ri = act[i];
+                    double acc = 0.0;
+                    for (k = 0; k <= i; ++k) {
+                        const int rk = act[k];
+                        double dot = 0.0;
+                        for (j = 0; j < 6; ++j) {
+                            if (!fixed[j]) {
+                                dot += Jc[ri * 6 + j] * Jc[rk * 6 + j];
+                            }
+                        }
+                        S[i * 6 + k] = sqrt(w[ri] * w[rk]) * dot;
+                    }
+                    if (S[i * 6 + i] > dmax) {
+                        dmax = S[i * 6 + i];
+                    }
+                    for (j = 0; j < 6; ++j) {
+                        if (!fixed[j]) {
+                            acc += Jc[ri * 6 + j] * qc[j];
+                        }
+                    }
+                    b[i] = sqrt(w[ri]) * (ec[ri] + kg * acc);
+                }
+                for (i = 0; i < nact; ++i) {
+                    S[i * 6 + i] += 1e-15 * dmax;
+                }
+        chol_ok = 1;
+        for (j = 0; j < nact; ++j) {
+            double piv = S[j * 6 + j];
+            for (k = 0; k < j; ++k) {
+                piv -= S[j * 6 + k] * S[j * 6 + k];
+            }
+            if (!(piv > 0.0)) {
+                chol_ok = 0;
+                break;
+            }
+            piv = sqrt(piv);
+            S[j * 6 + j] = piv;
+            for (i = j + 1; i < nact; ++i) {
+                double acc = S[i * 6 + j];
+                for (k = 0; k < j; ++k) {
+                    acc -= S[i * 6 + k] * S[j * 6 + k];
+                }
+                S[i * 6 + j] = acc / piv;
+            }
+        }
+        if (chol_ok) {
+            for (i = 0; i < nact; ++i) {
+                double acc = b[i];
+                for (k = 0; k < i; ++k) {
+                    acc -= S[i * 6 + k] * y[k];
+                }
+                y[i] = acc / S[i * 6 + i];
+            }
+            for (i = nact - 1; i >= 0; --i) {
+                double acc = y[i];
+                for (k = i + 1; k < nact; ++k) {
+                    acc -= S[k * 6 + i] * y[k];
+                }
+                y[i] = acc / S[i * 6 + i];
+            }
+        }
+
+                if (!chol_ok || nfree < nact) {
+                    break;
+                }
+                for (j = 0; j < 6; ++j) {
+                    double acc = -kg * qc[j];
+                    if (fixed[j]) {
+                        dq[j] = 0.0;
+                        continue;
+                    }
+                    for (i = 0; i < nact; ++i) {
+                        acc += sqrt(w[act[i]]) * Jc[act[i] * 6 + j] * y[i];
+                    }
+                    dq[j] = acc;
+                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < 0.0) || (qc[j] >= hi[j] && acc > 0.0))) {
+                        fixed[j] = 1; /* at its limit and pushed out: hold it, solve again */
+                        --nfree;
+                        more = 1;
+                    }
+                }
+                if (!more) {
+                    break;
+                }
+            }
+            if (!chol_ok || nfree < nact) {
+                break;
+            }
+            for (j = 0; j < 6; ++j) {
+                if (fabs(dq[j]) > step) {
+                    step = fabs(dq[j]);
+                }
+            }
+            if (feasible) {
+                if (step <= 1e-10 || (step <= 1e-6 && step >= 0.99 * prev)) {
+                    break; /* no null-space component left (or only rounding noise) */
+                }
+                prev = step;
+                if (step > 0.5) {
+                    for (j = 0; j < 6; ++j) {
+                        dq[j] *= 0.5 / step;
+                    }
+                }
+                excursion = 1;
+            }
+            for (j = 0; j < 6; ++j) {
+                qc[j] += dq[j];
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+            }
+        irb140_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        {
+            double er_re[9];
+            double er_lx, er_ly, er_lz, er_ln, er_tr;
+            int er_a;
+            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
+            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
+            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
+            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
+            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
+            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
+            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
+            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
+            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
+            ec[0] = T[3] - Tc[3];
+            ec[1] = T[7] - Tc[7];
+            ec[2] = T[11] - Tc[11];
+            /* rotation error: angle-axis vector of R* R^T */
+            er_lx = er_re[7] - er_re[5];
+            er_ly = er_re[2] - er_re[6];
+            er_lz = er_re[3] - er_re[1];
+            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
+            er_tr = er_re[0] + er_re[4] + er_re[8];
+            if (er_tr > -0.99) {
+                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
+                ec[3] = er_f * er_lx;
+                ec[4] = er_f * er_ly;
+                ec[5] = er_f * er_lz;
+            } else {
+                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+                const double er_c = 0.5 * (er_tr - 1.0);
+                const double er_th = atan2(er_ln, er_tr - 1.0);
+                double er_ax[3];
+                double er_nrm;
+                int er_i = 0;
+                if (er_re[4] > er_re[3 * er_i + er_i]) {
+                    er_i = 1;
+                }
+                if (er_re[8] > er_re[3 * er_i + er_i]) {
+                    er_i = 2;
+                }
+                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
+                for (er_a = 0; er_a < 3; ++er_a) {
+                    if (er_a != er_i) {
+                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
+                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
+                    }
+                }
+                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
+                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
+                    er_nrm = -er_nrm;
+                }
+                ec[3] = er_th * er_ax[0] / er_nrm;
+                ec[4] = er_th * er_ax[1] / er_nrm;
+                ec[5] = er_th * er_ax[2] / er_nrm;
+            }
+        }
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
+
+            rc = sqrt(2.0 * Ec);
+        }
+        {
+            double nq = 0.0;
+            for (j = 0; j < 6; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (rc <= o.tol && nq <= nfeas * (1.0 + 1e-12) + 1e-12) {
+                rbest = rc;
+                for (j = 0; j < 6; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+        }
+        for (j = 0; j < 6; ++j) {
+            qc[j] = qbest[j];
+        }
+        rc = rbest;
+    }
+    if (converged) {
+        status = KG_IK_CONVERGED;
+        for (j = 0; j < 6; ++j) {
+            q[j] = qc[j];
+        }
+    } else {
+        status = best_stalled ? KG_IK_SINGULAR : KG_IK_ITERATION_LIMIT;
+        rc = rbest;
+        for (j = 0; j < 6; ++j) {
+            q[j] = qbest[j];
+        }
+    }
+    if (info != 0) {
+        info->residual = rc;
+        info->iterations = total;
+        info->attempts = attempts;
+        info->status = status;
+    }
+    return status;
+}
+
+int irb140_ikine_num(const double T[16], const double q0[IRB140_DOF], const kg_ik_options *opt, double q[IRB140_DOF], double *residual)
+{
+    kg_ik_info info;
+    const int status = irb140_ikine_num_info(T, q0, opt, q, &info);
+    if (residual != 0) {
+        *residual = info.residual;
+    }
+    return status;
 }

@@ -4,6 +4,12 @@
  *   (sha256 90c2e37523cec9363971a657658caf293cf6cd7aa7b8105bda8bd0f9bf4ce261); spatial, modified DH, 7 joints RRRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   panda_fkine: 146 operations (7 cos, 7 sin)
+ *   panda_jacob0: 173 operations (6 cos, 6 sin)
+ *   panda_jacobe: 164 operations (6 cos, 6 sin)
+ *   panda_fkine_jacob0: 274 operations (7 cos, 7 sin)
+ *   panda_manipulability: 164 operations (6 cos, 6 sin)
+ *   panda_manipulability_trans: 150 operations (6 cos, 6 sin)
+ *   panda_ikine_num: iterative (calls the functions above)
  * Checked by `kingen panda.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -19,5 +25,73 @@
 
 /* Pose of the tool frame, base and tool included: 4x4 homogeneous matrix, row-major. */
 void panda_fkine(const double q[PANDA_DOF], double T[16]);
+
+/* World-frame Jacobian, base and tool included: 6x7 row-major, rows vx vy vz wx wy wz; J[7*row + joint]. */
+void panda_jacob0(const double q[PANDA_DOF], double J[42]);
+
+/* End-effector-frame Jacobian (velocities in the tool frame): 6x7 row-major, rows vx vy vz wx wy wz. */
+void panda_jacobe(const double q[PANDA_DOF], double J[42]);
+
+/* Pose T (4x4, as fkine) and world-frame Jacobian J (6x7, as jacob0) in one pass. */
+void panda_fkine_jacob0(const double q[PANDA_DOF], double T[16], double J[42]);
+
+/* Yoshikawa manipulability sqrt(det(J J^T)) of the Jacobian, all rows (6x7): the product of its singular values, 0 at a singularity. */
+double panda_manipulability(const double q[PANDA_DOF]);
+
+/* Yoshikawa manipulability sqrt(det(J J^T)) of the Jacobian, translational rows (3x7): the product of its singular values, 0 at a singularity. */
+double panda_manipulability_trans(const double q[PANDA_DOF]);
+
+#ifndef KINGEN_IK_OPTIONS
+#define KINGEN_IK_OPTIONS
+/* Options of the numerical IK, shared by every kingen-generated robot (guarded so that
+   several generated headers can be included together). */
+typedef struct kg_ik_options {
+    double tol;        /* converged when the weighted pose error norm <= tol (m and rad); default 1e-12 */
+    int max_iter;      /* LM iterations per attempt (at most one FK+Jacobian evaluation each); default 100 */
+    int max_restarts;  /* further attempts from pseudo-random configurations within the limits; default 50 */
+    double mask[6];    /* weights of the task errors tx ty tz rx ry rz, >= 0 (planar: tx ty rz = [0] [1] [5]); default 1 */
+    int use_limits;    /* 1: keep q within the model's joint limits; default 1 */
+    double min_norm;   /* redundant arms: 0 off; in (0, 1] gain of the minimum-norm phase after convergence; default 0 */
+    double lambda0;    /* initial damping, relative to the largest diagonal entry of J^T W J; default 0.1 */
+    unsigned long seed; /* seed of the restart configurations; default 1 */
+} kg_ik_options;
+
+/* What a solve did. */
+typedef struct kg_ik_info {
+    double residual;   /* weighted pose error norm at the returned q */
+    int iterations;    /* FK+Jacobian evaluations, all attempts */
+    int attempts;      /* 1 + restarts used */
+    int status;        /* as returned */
+} kg_ik_info;
+
+/* Status of <name>_ikine_num. */
+enum {
+    KG_IK_CONVERGED = 0,       /* residual <= tol */
+    KG_IK_ITERATION_LIMIT = 1, /* not converged: the best attempt ran out of iterations; q is the best found */
+    KG_IK_SINGULAR = 2,        /* the best attempt stalled: the error stopped decreasing away from a
+                                  solution (a stationary point, J^T W e ~ 0 with e != 0, or a joint limit):
+                                  the target is out of reach from there; with at least as many joints as
+                                  task rows, J is singular at such a point (unreachable targets end here) */
+    KG_IK_INVALID_INPUT = 3    /* NaN/Inf in T or q0, T not a rigid transform, or bad options; q = NaN */
+};
+
+/* Initialiser with the defaults: kg_ik_options opt = KG_IK_OPTIONS_DEFAULT; */
+#define KG_IK_OPTIONS_DEFAULT {1e-12, 100, 50, {1.0, 1.0, 1.0, 1.0, 1.0, 1.0}, 1, 0.0, 0.1, 1ul}
+#endif /* KINGEN_IK_OPTIONS */
+
+/* Fill *opt with the default options (what opt == NULL means). */
+void panda_ikine_num_defaults(kg_ik_options *opt);
+
+/* Numerical inverse kinematics: damped least squares (Levenberg-Marquardt) on the world-frame
+   pose error [t* - t; angle-axis(R* R^T)] weighted by opt->mask, using panda_fkine_jacob0,
+   from q0 (NULL: zeros), then restarts from pseudo-random configurations; joint limits respected
+   (every step is clamped to them). opt == NULL: the defaults. Stack arrays only; at most
+   (max_restarts + 1) * (max_iter + 1) + max_iter (minimum-norm phase) FK+Jacobian evaluations.
+   T: target pose (4x4 row-major); q: solution; *residual: its weighted error norm.
+   Returns KG_IK_CONVERGED, KG_IK_ITERATION_LIMIT, KG_IK_SINGULAR or KG_IK_INVALID_INPUT. */
+int panda_ikine_num(const double T[16], const double q0[PANDA_DOF], const kg_ik_options *opt, double q[PANDA_DOF], double *residual);
+
+/* The same, reporting iterations and attempts in *info (info may be NULL). */
+int panda_ikine_num_info(const double T[16], const double q0[PANDA_DOF], const kg_ik_options *opt, double q[PANDA_DOF], kg_ik_info *info);
 
 #endif /* PANDA_KINGEN_H */

@@ -4,6 +4,12 @@
  *   (sha256 7162020618cb6a7a84f869208cc94f9849acc6f72da83d868317812c99368c89); planar, ETS, 1 joints R, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar1r_fkine: 3 operations (1 cos, 1 sin)
+ *   planar1r_jacob0: 3 operations (1 cos, 1 sin)
+ *   planar1r_jacobe: iterative (calls the functions above)
+ *   planar1r_fkine_jacob0: 3 operations (1 cos, 1 sin)
+ *   planar1r_manipulability: iterative (calls the functions above)
+ *   planar1r_manipulability_trans: iterative (calls the functions above)
+ *   planar1r_ikine_num: iterative (calls the functions above)
  * Checked by `kingen planar1r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -28,4 +34,375 @@ void planar1r_fkine(const double q[PLANAR1R_DOF], double T[9])
     T[6] = 0.0;
     T[7] = 0.0;
     T[8] = 1.0;
+}
+
+void planar1r_jacob0(const double q[PLANAR1R_DOF], double J[3])
+{
+    J[0] = -sin(q[0]);
+    J[1] = cos(q[0]);
+    J[2] = 1.0;
+}
+
+void planar1r_jacobe(const double q[PLANAR1R_DOF], double J[3])
+{
+    (void)q; /* constant for this model */
+    J[0] = 0.0;
+    J[1] = 1.0;
+    J[2] = 1.0;
+}
+
+void planar1r_fkine_jacob0(const double q[PLANAR1R_DOF], double T[9], double J[3])
+{
+    const double x0 = cos(q[0]);
+    const double x1 = sin(q[0]);
+    const double x2 = -x1;
+    T[0] = x0;
+    T[1] = x2;
+    T[2] = x0;
+    T[3] = x1;
+    T[4] = x0;
+    T[5] = x1;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    J[0] = x2;
+    J[1] = x0;
+    J[2] = 1.0;
+}
+
+double planar1r_manipulability(const double q[PLANAR1R_DOF])
+{
+    double J[3];
+    double w = 1.0;
+    int i, k;
+    (void)q; /* constant for this model */
+    J[0] = 0.0;
+    J[1] = 1.0;
+    J[2] = 1.0;
+    /* Modified Gram-Schmidt on the 1 columns of J (3x1), in place:
+       sqrt(det(J^T J)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 1; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 3; ++i) {
+            nrm += J[i * 1 + k] * J[i * 1 + k];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+    }
+    return w;
+}
+
+double planar1r_manipulability_trans(const double q[PLANAR1R_DOF])
+{
+    double J[2];
+    double w = 1.0;
+    int i, k;
+    (void)q; /* constant for this model */
+    J[0] = 0.0;
+    J[1] = 1.0;
+    /* Modified Gram-Schmidt on the 1 columns of J (2x1), in place:
+       sqrt(det(J^T J)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 1; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 2; ++i) {
+            nrm += J[i * 1 + k] * J[i * 1 + k];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+    }
+    return w;
+}
+
+void planar1r_ikine_num_defaults(kg_ik_options *opt)
+{
+    int i;
+    if (opt == 0) {
+        return;
+    }
+    opt->tol = 1e-12;
+    opt->max_iter = 100;
+    opt->max_restarts = 50;
+    for (i = 0; i < 6; ++i) {
+        opt->mask[i] = 1.0;
+    }
+    opt->use_limits = 1;
+    opt->min_norm = 0.0;
+    opt->lambda0 = 0.1;
+    opt->seed = 1ul;
+}
+
+int planar1r_ikine_num_info(const double T[9], const double q0[PLANAR1R_DOF], const kg_ik_options *opt, double q[PLANAR1R_DOF], kg_ik_info *info)
+{
+    /* joint ranges: limits of the model (none: restarts sample the default ranges) */
+    const double lo[1] = { -3.141592653589793 };
+    const double hi[1] = { 3.141592653589793 };
+    const int clamp[1] = { 0 };
+    const int wrap[1] = { 1 }; /* revolute without limits: kept in [-pi, pi] */
+    kg_ik_options o;
+    double w[3];
+    int act[3];
+    double qc[1], qn[1], qbest[1], dq[1], g[1], A[1], wj[3];
+    double Tbuf[2][9], Jbuf[2][3], ebuf[2][3];
+    double *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
+    double S[9], b[3], y[3];
+    double Ec = 0.0, En = 0.0, Eck = 0.0, rc = HUGE_VAL, rbest = HUGE_VAL, lam = -1.0, nu = 2.0;
+    unsigned long long rng;
+    int i, j, k, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, chol_ok = 0, status;
+
+    if (opt != 0) {
+        o = *opt;
+    } else {
+        planar1r_ikine_num_defaults(&o);
+    }
+    /* validate the input: finite, a rigid transform, sane options */
+    for (i = 0; i < 9; ++i) {
+        if (!isfinite(T[i])) {
+            valid = 0;
+        }
+    }
+    for (j = 0; j < 1 && q0 != 0; ++j) {
+        if (!isfinite(q0[j])) {
+            valid = 0;
+        }
+    }
+    w[0] = o.mask[0];
+    w[1] = o.mask[1];
+    w[2] = o.mask[5];
+    if (valid && (T[6] != 0.0 || T[7] != 0.0 || T[8] != 1.0
+                  || fabs(T[0] * T[0] + T[3] * T[3] - 1.0) > 1e-6 || fabs(T[1] * T[1] + T[4] * T[4] - 1.0) > 1e-6
+                  || fabs(T[0] * T[1] + T[3] * T[4]) > 1e-6 || T[0] * T[4] - T[1] * T[3] <= 0.0)) {
+        valid = 0;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (!isfinite(w[i]) || w[i] < 0.0) {
+            valid = 0;
+        } else if (w[i] > 0.0) {
+            act[nact] = i;
+            ++nact;
+        }
+    }
+    if (nact == 0 || !(o.tol > 0.0) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+        || !(o.lambda0 > 0.0) || !isfinite(o.lambda0) || !(o.min_norm >= 0.0) || !(o.min_norm <= 1.0)) {
+        valid = 0;
+    }
+    if (!valid) {
+        for (j = 0; j < 1; ++j) {
+            q[j] = (double)NAN;
+        }
+        if (info != 0) {
+            info->residual = (double)NAN;
+            info->iterations = 0;
+            info->attempts = 0;
+            info->status = KG_IK_INVALID_INPUT;
+        }
+        return KG_IK_INVALID_INPUT;
+    }
+
+    (void)k; /* no minimum-norm phase for a single joint */
+    (void)act;
+    rng = (unsigned long long)o.seed;
+    for (j = 0; j < 1; ++j) {
+        qbest[j] = q0 != 0 ? q0[j] : 0.0;
+    }
+    for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
+        attempts = attempt + 1;
+        /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
+        for (j = 0; j < 1; ++j) {
+            if (attempt == 0) {
+                qc[j] = q0 != 0 ? q0[j] : 0.0;
+            } else {
+                unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
+                z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+                z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+                z ^= z >> 31;
+                qc[j] = lo[j] + (double)(z >> 11) * (1.0 / 9007199254740992.0) * (hi[j] - lo[j]);
+            }
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+        }
+        planar1r_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        ec[0] = T[2] - Tc[2];
+        ec[1] = T[5] - Tc[5];
+        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
+
+        rc = sqrt(2.0 * Ec);
+        Eck = Ec;
+        lam = -1.0;
+        nu = 2.0;
+        stalled = 0;
+        for (it = 0;; ++it) {
+            double dmax = 0.0, pred = 0.0;
+            int clamped = 0;
+            if (rc < rbest) {
+                rbest = rc;
+                best_attempt = attempt;
+                for (j = 0; j < 1; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+            if (rc <= o.tol) {
+                converged = 1;
+                break;
+            }
+            if (it >= o.max_iter) {
+                break;
+            }
+            if (it > 0 && it % 10 == 0) {
+                if (Ec > 0.5 * Eck) {
+                    stalled = 1; /* less than halved in ten iterations: a local minimum */
+                    break;
+                }
+                Eck = Ec;
+            }
+            /* normal equations A = J^T W J, g = J^T W e (structural zeros of J skipped) */
+            wj[0] = w[0] * Jc[0];
+            wj[1] = w[1] * Jc[1];
+            wj[2] = w[2] * Jc[2];
+            g[0] = wj[0] * ec[0] + wj[1] * ec[1] + wj[2] * ec[2];
+            A[0] = wj[0] * Jc[0] + wj[1] * Jc[1] + wj[2] * Jc[2];
+            for (j = 0; j < 1; ++j) {
+                if (A[j * 1 + j] > dmax) {
+                    dmax = A[j * 1 + j];
+                }
+            }
+            if (lam < 0.0) {
+                /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
+                lam = o.lambda0 * (dmax > 0.0 ? dmax : 1.0) * (rc < 1.0 ? rc * rc : 1.0);
+            }
+            if (lam < 1e-12 * dmax) {
+                lam = 1e-12 * dmax;
+            }
+            /* damped step (A + lam I) y = g */
+            S[0] = A[0] + lam;
+            b[0] = g[0];
+        chol_ok = 1;
+        {
+            double piv = S[0];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[0] = piv;
+        }
+        y[0] = (b[0]) / S[0];
+        y[0] = (y[0]) / S[0];
+
+            if (!chol_ok) {
+                lam *= nu;
+                nu *= 2.0;
+                continue;
+            }
+            for (j = 0; j < 1; ++j) {
+                qn[j] = qc[j] + y[j];
+                dq[j] = qn[j];
+            if (o.use_limits && clamp[j]) {
+                if (qn[j] < lo[j]) {
+                    qn[j] = lo[j];
+                } else if (qn[j] > hi[j]) {
+                    qn[j] = hi[j];
+                }
+            }
+
+                clamped |= qn[j] != dq[j];
+                dq[j] = qn[j] - qc[j];
+            if (wrap[j]) {
+                qn[j] = remainder(qn[j], 6.283185307179586);
+            }
+
+            }
+            /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
+               which is (g'y + lam y'y)/2 for the damped step itself */
+            if (clamped) {
+                pred += dq[0] * (g[0] - 0.5 * (A[0] * dq[0]));
+            } else {
+                pred = 0.5 * (y[0] * (g[0] + lam * y[0]));
+            }
+            if (!(pred > 1e-12 * Ec)) {
+                stalled = 1; /* no descent left: a stationary point (or pinned at a limit) */
+                break;
+            }
+        planar1r_fkine_jacob0(qn, Tn, Jn);
+        ++total;
+        en[0] = T[2] - Tn[2];
+        en[1] = T[5] - Tn[5];
+        en[2] = atan2(T[3] * Tn[0] + T[4] * Tn[1], T[0] * Tn[0] + T[1] * Tn[1]);
+        En = 0.5 * (w[0] * en[0] * en[0] + w[1] * en[1] * en[1] + w[2] * en[2] * en[2]);
+
+            if (En < Ec) {
+                const double f = 2.0 * (Ec - En) / pred - 1.0;
+                const double shrink = 1.0 - f * f * f;
+                lam *= shrink > 1.0 / 3.0 ? shrink : 1.0 / 3.0;
+                nu = 2.0;
+                double *swap;
+                for (j = 0; j < 1; ++j) {
+                    qc[j] = qn[j];
+                }
+                swap = Jc;
+                Jc = Jn;
+                Jn = swap;
+                swap = ec;
+                ec = en;
+                en = swap;
+                swap = Tc;
+                Tc = Tn;
+                Tn = swap;
+                Ec = En;
+                rc = sqrt(2.0 * Ec);
+            } else {
+                lam *= nu;
+                nu *= 2.0;
+                if (nu > 1e6) {
+                    stalled = 1; /* twenty rejections in a row */
+                    break;
+                }
+            }
+        }
+        if (attempt == best_attempt) {
+            best_stalled = stalled;
+        }
+    }
+    if (converged) {
+        status = KG_IK_CONVERGED;
+        for (j = 0; j < 1; ++j) {
+            q[j] = qc[j];
+        }
+    } else {
+        status = best_stalled ? KG_IK_SINGULAR : KG_IK_ITERATION_LIMIT;
+        rc = rbest;
+        for (j = 0; j < 1; ++j) {
+            q[j] = qbest[j];
+        }
+    }
+    if (info != 0) {
+        info->residual = rc;
+        info->iterations = total;
+        info->attempts = attempts;
+        info->status = status;
+    }
+    return status;
+}
+
+int planar1r_ikine_num(const double T[9], const double q0[PLANAR1R_DOF], const kg_ik_options *opt, double q[PLANAR1R_DOF], double *residual)
+{
+    kg_ik_info info;
+    const int status = planar1r_ikine_num_info(T, q0, opt, q, &info);
+    if (residual != 0) {
+        *residual = info.residual;
+    }
+    return status;
 }

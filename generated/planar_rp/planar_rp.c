@@ -4,8 +4,14 @@
  *   (sha256 b7019012ab9fb2595fccd9a61bbe8f314a92cc37996264fc22001534e6b26713); planar, ETS, 2 joints RP, lengths in m.
  * Operations after common-subexpression elimination:
  *   planar_rp_fkine: 5 operations (1 cos, 1 sin)
+ *   planar_rp_jacob0: 5 operations (1 cos, 1 sin)
+ *   planar_rp_jacobe: iterative (calls the functions above)
+ *   planar_rp_fkine_jacob0: 6 operations (1 cos, 1 sin)
+ *   planar_rp_manipulability: iterative (calls the functions above)
+ *   planar_rp_manipulability_trans: iterative (calls the functions above)
  *   planar_rp_ikine: 14 operations (1 atan2, 1 sqrt_clamped)
  *   planar_rp_ikine_config: 14 operations (1 atan2, 1 sqrt_clamped)
+ *   planar_rp_ikine_num: iterative (calls the functions above)
  * Checked by `kingen planar_rp.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -30,6 +36,123 @@ void planar_rp_fkine(const double q[PLANAR_RP_DOF], double T[9])
     T[6] = 0.0;
     T[7] = 0.0;
     T[8] = 1.0;
+}
+
+void planar_rp_jacob0(const double q[PLANAR_RP_DOF], double J[6])
+{
+    const double x0 = sin(q[0]);
+    const double x1 = cos(q[0]);
+    J[0] = -q[1]*x0;
+    J[1] = x1;
+    J[2] = q[1]*x1;
+    J[3] = x0;
+    J[4] = 1.0;
+    J[5] = 0.0;
+}
+
+void planar_rp_jacobe(const double q[PLANAR_RP_DOF], double J[6])
+{
+    J[0] = 0.0;
+    J[1] = 1.0;
+    J[2] = q[1];
+    J[3] = 0.0;
+    J[4] = 1.0;
+    J[5] = 0.0;
+}
+
+void planar_rp_fkine_jacob0(const double q[PLANAR_RP_DOF], double T[9], double J[6])
+{
+    const double x0 = cos(q[0]);
+    const double x1 = sin(q[0]);
+    const double x2 = q[1]*x0;
+    const double x3 = q[1]*x1;
+    T[0] = x0;
+    T[1] = -x1;
+    T[2] = x2;
+    T[3] = x1;
+    T[4] = x0;
+    T[5] = x3;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    J[0] = -x3;
+    J[1] = x0;
+    J[2] = x2;
+    J[3] = x1;
+    J[4] = 1.0;
+    J[5] = 0.0;
+}
+
+double planar_rp_manipulability(const double q[PLANAR_RP_DOF])
+{
+    double J[6];
+    double w = 1.0;
+    int i, k;
+    int j;
+    J[0] = 0.0;
+    J[1] = 1.0;
+    J[2] = q[1];
+    J[3] = 0.0;
+    J[4] = 1.0;
+    J[5] = 0.0;
+    /* Modified Gram-Schmidt on the 2 columns of J (3x2), in place:
+       sqrt(det(J^T J)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 2; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 3; ++i) {
+            nrm += J[i * 2 + k] * J[i * 2 + k];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 2; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 3; ++i) {
+                dot += J[i * 2 + k] * J[i * 2 + j];
+            }
+            dot /= nrm;
+            for (i = 0; i < 3; ++i) {
+                J[i * 2 + j] -= dot * J[i * 2 + k];
+            }
+        }
+    }
+    return w;
+}
+
+double planar_rp_manipulability_trans(const double q[PLANAR_RP_DOF])
+{
+    double J[4];
+    double w = 1.0;
+    int i, k;
+    int j;
+    J[0] = 0.0;
+    J[1] = 1.0;
+    J[2] = q[1];
+    J[3] = 0.0;
+    /* Modified Gram-Schmidt on the 2 columns of J^T (2x2), in place:
+       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+    for (k = 0; k < 2; ++k) {
+        double nrm = 0.0;
+        for (i = 0; i < 2; ++i) {
+            nrm += J[k * 2 + i] * J[k * 2 + i];
+        }
+        if (!(nrm > 0.0)) {
+            return 0.0; /* rank deficient: a singular configuration */
+        }
+        w *= sqrt(nrm);
+        for (j = k + 1; j < 2; ++j) {
+            double dot = 0.0;
+            for (i = 0; i < 2; ++i) {
+                dot += J[k * 2 + i] * J[j * 2 + i];
+            }
+            dot /= nrm;
+            for (i = 0; i < 2; ++i) {
+                J[j * 2 + i] -= dot * J[k * 2 + i];
+            }
+        }
+    }
+    return w;
 }
 
 int planar_rp_target_valid(const double p[2])
@@ -100,4 +223,522 @@ int planar_rp_ikine_config(const double p[2], unsigned config, double q[PLANAR_R
         return 1;
     }
     return 0;
+}
+
+void planar_rp_ikine_num_defaults(kg_ik_options *opt)
+{
+    int i;
+    if (opt == 0) {
+        return;
+    }
+    opt->tol = 1e-12;
+    opt->max_iter = 100;
+    opt->max_restarts = 50;
+    for (i = 0; i < 6; ++i) {
+        opt->mask[i] = 1.0;
+    }
+    opt->use_limits = 1;
+    opt->min_norm = 0.0;
+    opt->lambda0 = 0.1;
+    opt->seed = 1ul;
+}
+
+int planar_rp_ikine_num_info(const double T[9], const double q0[PLANAR_RP_DOF], const kg_ik_options *opt, double q[PLANAR_RP_DOF], kg_ik_info *info)
+{
+    /* joint ranges: limits of the model */
+    const double lo[2] = { -3.141592653589793, 0.1 };
+    const double hi[2] = { 3.141592653589793, 1.0 };
+    const int clamp[2] = { 1, 1 };
+    const int wrap[2] = { 0, 0 }; /* revolute without limits: kept in [-pi, pi] */
+    kg_ik_options o;
+    double w[3];
+    int act[3];
+    double qc[2], qn[2], qbest[2], dq[2], g[2], A[4], wj[6];
+    double Tbuf[2][9], Jbuf[2][6], ebuf[2][3];
+    double *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
+    double S[9], b[3], y[3];
+    double Ec = 0.0, En = 0.0, Eck = 0.0, rc = HUGE_VAL, rbest = HUGE_VAL, lam = -1.0, nu = 2.0;
+    unsigned long long rng;
+    int i, j, k, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, chol_ok = 0, status;
+
+    if (opt != 0) {
+        o = *opt;
+    } else {
+        planar_rp_ikine_num_defaults(&o);
+    }
+    /* validate the input: finite, a rigid transform, sane options */
+    for (i = 0; i < 9; ++i) {
+        if (!isfinite(T[i])) {
+            valid = 0;
+        }
+    }
+    for (j = 0; j < 2 && q0 != 0; ++j) {
+        if (!isfinite(q0[j])) {
+            valid = 0;
+        }
+    }
+    w[0] = o.mask[0];
+    w[1] = o.mask[1];
+    w[2] = o.mask[5];
+    if (valid && (T[6] != 0.0 || T[7] != 0.0 || T[8] != 1.0
+                  || fabs(T[0] * T[0] + T[3] * T[3] - 1.0) > 1e-6 || fabs(T[1] * T[1] + T[4] * T[4] - 1.0) > 1e-6
+                  || fabs(T[0] * T[1] + T[3] * T[4]) > 1e-6 || T[0] * T[4] - T[1] * T[3] <= 0.0)) {
+        valid = 0;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (!isfinite(w[i]) || w[i] < 0.0) {
+            valid = 0;
+        } else if (w[i] > 0.0) {
+            act[nact] = i;
+            ++nact;
+        }
+    }
+    if (nact == 0 || !(o.tol > 0.0) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+        || !(o.lambda0 > 0.0) || !isfinite(o.lambda0) || !(o.min_norm >= 0.0) || !(o.min_norm <= 1.0)) {
+        valid = 0;
+    }
+    if (!valid) {
+        for (j = 0; j < 2; ++j) {
+            q[j] = (double)NAN;
+        }
+        if (info != 0) {
+            info->residual = (double)NAN;
+            info->iterations = 0;
+            info->attempts = 0;
+            info->status = KG_IK_INVALID_INPUT;
+        }
+        return KG_IK_INVALID_INPUT;
+    }
+
+    rng = (unsigned long long)o.seed;
+    for (j = 0; j < 2; ++j) {
+        qbest[j] = q0 != 0 ? q0[j] : 0.0;
+    }
+    for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
+        attempts = attempt + 1;
+        /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
+        for (j = 0; j < 2; ++j) {
+            if (attempt == 0) {
+                qc[j] = q0 != 0 ? q0[j] : 0.0;
+            } else {
+                unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
+                z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+                z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+                z ^= z >> 31;
+                qc[j] = lo[j] + (double)(z >> 11) * (1.0 / 9007199254740992.0) * (hi[j] - lo[j]);
+            }
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+        }
+        planar_rp_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        ec[0] = T[2] - Tc[2];
+        ec[1] = T[5] - Tc[5];
+        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
+
+        rc = sqrt(2.0 * Ec);
+        Eck = Ec;
+        lam = -1.0;
+        nu = 2.0;
+        stalled = 0;
+        for (it = 0;; ++it) {
+            double dmax = 0.0, pred = 0.0;
+            int clamped = 0;
+            if (rc < rbest) {
+                rbest = rc;
+                best_attempt = attempt;
+                for (j = 0; j < 2; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+            if (rc <= o.tol) {
+                converged = 1;
+                break;
+            }
+            if (it >= o.max_iter) {
+                break;
+            }
+            if (it > 0 && it % 10 == 0) {
+                if (Ec > 0.5 * Eck) {
+                    stalled = 1; /* less than halved in ten iterations: a local minimum */
+                    break;
+                }
+                Eck = Ec;
+            }
+            /* normal equations A = J^T W J, g = J^T W e (structural zeros of J skipped) */
+            wj[0] = w[0] * Jc[0];
+            wj[2] = w[1] * Jc[2];
+            wj[4] = w[2] * Jc[4];
+            wj[1] = w[0] * Jc[1];
+            wj[3] = w[1] * Jc[3];
+            g[0] = wj[0] * ec[0] + wj[2] * ec[1] + wj[4] * ec[2];
+            A[0] = wj[0] * Jc[0] + wj[2] * Jc[2] + wj[4] * Jc[4];
+            g[1] = wj[1] * ec[0] + wj[3] * ec[1];
+            A[2] = wj[1] * Jc[0] + wj[3] * Jc[2];
+            A[1] = A[2];
+            A[3] = wj[1] * Jc[1] + wj[3] * Jc[3];
+            for (j = 0; j < 2; ++j) {
+                if (A[j * 2 + j] > dmax) {
+                    dmax = A[j * 2 + j];
+                }
+            }
+            if (lam < 0.0) {
+                /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
+                lam = o.lambda0 * (dmax > 0.0 ? dmax : 1.0) * (rc < 1.0 ? rc * rc : 1.0);
+            }
+            if (lam < 1e-12 * dmax) {
+                lam = 1e-12 * dmax;
+            }
+            /* damped step (A + lam I) y = g */
+            S[0] = A[0] + lam;
+            b[0] = g[0];
+            S[3] = A[2];
+            S[4] = A[3] + lam;
+            b[1] = g[1];
+        chol_ok = 1;
+        {
+            double piv = S[0];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[0] = piv;
+            S[3] = (S[3]) / piv;
+        }
+        {
+            double piv = S[4] - S[3] * S[3];
+            chol_ok &= piv > 0.0;
+            piv = sqrt(piv > 0.0 ? piv : 1.0);
+            S[4] = piv;
+        }
+        y[0] = (b[0]) / S[0];
+        y[1] = (b[1] - S[3] * y[0]) / S[4];
+        y[1] = (y[1]) / S[4];
+        y[0] = (y[0] - S[3] * y[1]) / S[0];
+
+            if (!chol_ok) {
+                lam *= nu;
+                nu *= 2.0;
+                continue;
+            }
+            for (j = 0; j < 2; ++j) {
+                qn[j] = qc[j] + y[j];
+                dq[j] = qn[j];
+            if (o.use_limits && clamp[j]) {
+                if (qn[j] < lo[j]) {
+                    qn[j] = lo[j];
+                } else if (qn[j] > hi[j]) {
+                    qn[j] = hi[j];
+                }
+            }
+
+                clamped |= qn[j] != dq[j];
+                dq[j] = qn[j] - qc[j];
+            if (wrap[j]) {
+                qn[j] = remainder(qn[j], 6.283185307179586);
+            }
+
+            }
+            /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
+               which is (g'y + lam y'y)/2 for the damped step itself */
+            if (clamped) {
+                pred += dq[0] * (g[0] - 0.5 * (A[0] * dq[0] + A[1] * dq[1]));
+                pred += dq[1] * (g[1] - 0.5 * (A[2] * dq[0] + A[3] * dq[1]));
+            } else {
+                pred = 0.5 * (y[0] * (g[0] + lam * y[0]) + y[1] * (g[1] + lam * y[1]));
+            }
+            if (!(pred > 1e-12 * Ec)) {
+                stalled = 1; /* no descent left: a stationary point (or pinned at a limit) */
+                break;
+            }
+        planar_rp_fkine_jacob0(qn, Tn, Jn);
+        ++total;
+        en[0] = T[2] - Tn[2];
+        en[1] = T[5] - Tn[5];
+        en[2] = atan2(T[3] * Tn[0] + T[4] * Tn[1], T[0] * Tn[0] + T[1] * Tn[1]);
+        En = 0.5 * (w[0] * en[0] * en[0] + w[1] * en[1] * en[1] + w[2] * en[2] * en[2]);
+
+            if (En < Ec) {
+                const double f = 2.0 * (Ec - En) / pred - 1.0;
+                const double shrink = 1.0 - f * f * f;
+                lam *= shrink > 1.0 / 3.0 ? shrink : 1.0 / 3.0;
+                nu = 2.0;
+                double *swap;
+                for (j = 0; j < 2; ++j) {
+                    qc[j] = qn[j];
+                }
+                swap = Jc;
+                Jc = Jn;
+                Jn = swap;
+                swap = ec;
+                ec = en;
+                en = swap;
+                swap = Tc;
+                Tc = Tn;
+                Tn = swap;
+                Ec = En;
+                rc = sqrt(2.0 * Ec);
+            } else {
+                lam *= nu;
+                nu *= 2.0;
+                if (nu > 1e6) {
+                    stalled = 1; /* twenty rejections in a row */
+                    break;
+                }
+            }
+        }
+        if (attempt == best_attempt) {
+            best_stalled = stalled;
+        }
+    }
+    /* minimum-norm phase (redundant arms), from the solution: a step
+       dq = Jf^T (Jf Jf^T)^-1 (ea + k Jf q) - k q over the free joints (for k = 1 the smallest
+       q + dq on the linearised constraint; at most 0.5 rad), then Gauss-Newton corrections
+       (k = 0) back to the tolerance; kept if |q| did not grow, else undone with k halved.
+       A joint at a limit that the step would push out is held (active set). */
+    if (converged && o.min_norm > 0.0 && nact < 2) {
+        double prev = HUGE_VAL, gain = o.min_norm, nfeas = 0.0;
+        int fixed[2];
+        int excursion = 0, corrections = 0;
+        for (j = 0; j < 2; ++j) {
+            nfeas += qc[j] * qc[j];
+        }
+        rbest = rc;
+        for (j = 0; j < 2; ++j) {
+            qbest[j] = qc[j];
+        }
+        for (it = 0; it < o.max_iter; ++it) {
+            const int feasible = rc <= o.tol;
+            double kg, step = 0.0, nq = 0.0;
+            int pass, nfree = 2, undo = 0;
+            for (j = 0; j < 2; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (feasible) {
+                if (excursion && nq > nfeas * (1.0 + 1e-12) + 1e-12) {
+                    undo = 1; /* |q| grew: undo the step, halve the gain */
+                } else {
+                    rbest = rc;
+                    nfeas = nq;
+                    for (j = 0; j < 2; ++j) {
+                        qbest[j] = qc[j];
+                    }
+                }
+                corrections = 0;
+            } else if (++corrections > 10) {
+                undo = 1; /* the corrections did not return to the tolerance */
+            }
+            if (undo) {
+                gain *= 0.5;
+                excursion = 0;
+                corrections = 0;
+                if (gain < 1e-3 * o.min_norm) {
+                    break;
+                }
+                for (j = 0; j < 2; ++j) {
+                    qc[j] = qbest[j];
+                }
+        planar_rp_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        ec[0] = T[2] - Tc[2];
+        ec[1] = T[5] - Tc[5];
+        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
+
+                rc = sqrt(2.0 * Ec);
+                continue;
+            }
+            kg = feasible ? gain : 0.0;
+            for (j = 0; j < 2; ++j) {
+                fixed[j] = 0;
+            }
+            for (pass = 0; pass <= 2; ++pass) {
+                int more = 0;
+                double dmax = 0.0;
+                for (i = 0; i < nact; ++i) {
+                    const int ri = act[i];
+                    double acc = 0.0;
+                    for (k = 0; k <= i; ++k) {
+                        const int rk = act[k];
+                        double dot = 0.0;
+                        for (j = 0; j < 2; ++j) {
+                            if (!fixed[j]) {
+                                dot += Jc[ri * 2 + j] * Jc[rk * 2 + j];
+                            }
+                        }
+                        S[i * 3 + k] = sqrt(w[ri] * w[rk]) * dot;
+                    }
+                    if (S[i * 3 + i] > dmax) {
+                        dmax = S[i * 3 + i];
+                    }
+                    for (j = 0; j < 2; ++j) {
+                        if (!fixed[j]) {
+                            acc += Jc[ri * 2 + j] * qc[j];
+                        }
+                    }
+                    b[i] = sqrt(w[ri]) * (ec[ri] + kg * acc);
+                }
+                for (i = 0; i < nact; ++i) {
+                    S[i * 3 + i] += 1e-15 * dmax;
+                }
+        chol_ok = 1;
+        for (j = 0; j < nact; ++j) {
+            double piv = S[j * 3 + j];
+            for (k = 0; k < j; ++k) {
+                piv -= S[j * 3 + k] * S[j * 3 + k];
+            }
+            if (!(piv > 0.0)) {
+                chol_ok = 0;
+                break;
+            }
+            piv = sqrt(piv);
+            S[j * 3 + j] = piv;
+            for (i = j + 1; i < nact; ++i) {
+                double acc = S[i * 3 + j];
+                for (k = 0; k < j; ++k) {
+                    acc -= S[i * 3 + k] * S[j * 3 + k];
+                }
+                S[i * 3 + j] = acc / piv;
+            }
+        }
+        if (chol_ok) {
+            for (i = 0; i < nact; ++i) {
+                double acc = b[i];
+                for (k = 0; k < i; ++k) {
+                    acc -= S[i * 3 + k] * y[k];
+                }
+                y[i] = acc / S[i * 3 + i];
+            }
+            for (i = nact - 1; i >= 0; --i) {
+                double acc = y[i];
+                for (k = i + 1; k < nact; ++k) {
+                    acc -= S[k * 3 + i] * y[k];
+                }
+                y[i] = acc / S[i * 3 + i];
+            }
+        }
+
+                if (!chol_ok || nfree < nact) {
+                    break;
+                }
+                for (j = 0; j < 2; ++j) {
+                    double acc = -kg * qc[j];
+                    if (fixed[j]) {
+                        dq[j] = 0.0;
+                        continue;
+                    }
+                    for (i = 0; i < nact; ++i) {
+                        acc += sqrt(w[act[i]]) * Jc[act[i] * 2 + j] * y[i];
+                    }
+                    dq[j] = acc;
+                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < 0.0) || (qc[j] >= hi[j] && acc > 0.0))) {
+                        fixed[j] = 1; /* at its limit and pushed out: hold it, solve again */
+                        --nfree;
+                        more = 1;
+                    }
+                }
+                if (!more) {
+                    break;
+                }
+            }
+            if (!chol_ok || nfree < nact) {
+                break;
+            }
+            for (j = 0; j < 2; ++j) {
+                if (fabs(dq[j]) > step) {
+                    step = fabs(dq[j]);
+                }
+            }
+            if (feasible) {
+                if (step <= 1e-10 || (step <= 1e-6 && step >= 0.99 * prev)) {
+                    break; /* no null-space component left (or only rounding noise) */
+                }
+                prev = step;
+                if (step > 0.5) {
+                    for (j = 0; j < 2; ++j) {
+                        dq[j] *= 0.5 / step;
+                    }
+                }
+                excursion = 1;
+            }
+            for (j = 0; j < 2; ++j) {
+                qc[j] += dq[j];
+            if (o.use_limits && clamp[j]) {
+                if (qc[j] < lo[j]) {
+                    qc[j] = lo[j];
+                } else if (qc[j] > hi[j]) {
+                    qc[j] = hi[j];
+                }
+            }
+
+            if (wrap[j]) {
+                qc[j] = remainder(qc[j], 6.283185307179586);
+            }
+
+            }
+        planar_rp_fkine_jacob0(qc, Tc, Jc);
+        ++total;
+        ec[0] = T[2] - Tc[2];
+        ec[1] = T[5] - Tc[5];
+        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
+        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
+
+            rc = sqrt(2.0 * Ec);
+        }
+        {
+            double nq = 0.0;
+            for (j = 0; j < 2; ++j) {
+                nq += qc[j] * qc[j];
+            }
+            if (rc <= o.tol && nq <= nfeas * (1.0 + 1e-12) + 1e-12) {
+                rbest = rc;
+                for (j = 0; j < 2; ++j) {
+                    qbest[j] = qc[j];
+                }
+            }
+        }
+        for (j = 0; j < 2; ++j) {
+            qc[j] = qbest[j];
+        }
+        rc = rbest;
+    }
+    if (converged) {
+        status = KG_IK_CONVERGED;
+        for (j = 0; j < 2; ++j) {
+            q[j] = qc[j];
+        }
+    } else {
+        status = best_stalled ? KG_IK_SINGULAR : KG_IK_ITERATION_LIMIT;
+        rc = rbest;
+        for (j = 0; j < 2; ++j) {
+            q[j] = qbest[j];
+        }
+    }
+    if (info != 0) {
+        info->residual = rc;
+        info->iterations = total;
+        info->attempts = attempts;
+        info->status = status;
+    }
+    return status;
+}
+
+int planar_rp_ikine_num(const double T[9], const double q0[PLANAR_RP_DOF], const kg_ik_options *opt, double q[PLANAR_RP_DOF], double *residual)
+{
+    kg_ik_info info;
+    const int status = planar_rp_ikine_num_info(T, q0, opt, q, &info);
+    if (residual != 0) {
+        *residual = info.residual;
+    }
+    return status;
 }

@@ -4,8 +4,14 @@
  *   (sha256 509ade1c9080fe76764086b49fa88ece8882332ca7dbed8928c1452df6845190); spatial, ETS, 6 joints RRRRRR, lengths in m.
  * Operations after common-subexpression elimination:
  *   puma560_ets_fkine: 88 operations (6 cos, 6 sin)
+ *   puma560_ets_jacob0: 82 operations (5 cos, 5 sin)
+ *   puma560_ets_jacobe: 116 operations (5 cos, 5 sin)
+ *   puma560_ets_fkine_jacob0: 139 operations (6 cos, 6 sin)
+ *   puma560_ets_manipulability: 82 operations (5 cos, 5 sin)
+ *   puma560_ets_manipulability_trans: 51 operations (3 cos, 3 sin)
  *   puma560_ets_ikine: 620 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 18 wrap_angle)
  *   puma560_ets_ikine_config: 200 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 2 wrap_angle)
+ *   puma560_ets_ikine_num: iterative (calls the functions above)
  * Checked by `kingen puma560_ets.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
  *   limits and every named configuration; fails above 1e-12 (max abs error).
@@ -21,6 +27,21 @@
 
 /* Pose of the tool frame, base and tool included: 4x4 homogeneous matrix, row-major. */
 void puma560_ets_fkine(const double q[PUMA560_ETS_DOF], double T[16]);
+
+/* World-frame Jacobian, base and tool included: 6x6 row-major, rows vx vy vz wx wy wz; J[6*row + joint]. */
+void puma560_ets_jacob0(const double q[PUMA560_ETS_DOF], double J[36]);
+
+/* End-effector-frame Jacobian (velocities in the tool frame): 6x6 row-major, rows vx vy vz wx wy wz. */
+void puma560_ets_jacobe(const double q[PUMA560_ETS_DOF], double J[36]);
+
+/* Pose T (4x4, as fkine) and world-frame Jacobian J (6x6, as jacob0) in one pass. */
+void puma560_ets_fkine_jacob0(const double q[PUMA560_ETS_DOF], double T[16], double J[36]);
+
+/* Yoshikawa manipulability sqrt(det(J J^T)) of the Jacobian, all rows (6x6): the product of its singular values, 0 at a singularity. */
+double puma560_ets_manipulability(const double q[PUMA560_ETS_DOF]);
+
+/* Yoshikawa manipulability sqrt(det(J J^T)) of the Jacobian, translational rows (3x6): the product of its singular values, 0 at a singularity. */
+double puma560_ets_manipulability_trans(const double q[PUMA560_ETS_DOF]);
 
 /* Closed-form inverse kinematics (spherical wrist), 8 configurations.
  * Target: pose T[16] (4x4 row-major).
@@ -45,5 +66,58 @@ int puma560_ets_ikine(const double T[16], double q[PUMA560_ETS_NSOL][PUMA560_ETS
 
 /* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
 int puma560_ets_ikine_config(const double T[16], unsigned config, double q[PUMA560_ETS_DOF]);
+
+#ifndef KINGEN_IK_OPTIONS
+#define KINGEN_IK_OPTIONS
+/* Options of the numerical IK, shared by every kingen-generated robot (guarded so that
+   several generated headers can be included together). */
+typedef struct kg_ik_options {
+    double tol;        /* converged when the weighted pose error norm <= tol (m and rad); default 1e-12 */
+    int max_iter;      /* LM iterations per attempt (at most one FK+Jacobian evaluation each); default 100 */
+    int max_restarts;  /* further attempts from pseudo-random configurations within the limits; default 50 */
+    double mask[6];    /* weights of the task errors tx ty tz rx ry rz, >= 0 (planar: tx ty rz = [0] [1] [5]); default 1 */
+    int use_limits;    /* 1: keep q within the model's joint limits; default 1 */
+    double min_norm;   /* redundant arms: 0 off; in (0, 1] gain of the minimum-norm phase after convergence; default 0 */
+    double lambda0;    /* initial damping, relative to the largest diagonal entry of J^T W J; default 0.1 */
+    unsigned long seed; /* seed of the restart configurations; default 1 */
+} kg_ik_options;
+
+/* What a solve did. */
+typedef struct kg_ik_info {
+    double residual;   /* weighted pose error norm at the returned q */
+    int iterations;    /* FK+Jacobian evaluations, all attempts */
+    int attempts;      /* 1 + restarts used */
+    int status;        /* as returned */
+} kg_ik_info;
+
+/* Status of <name>_ikine_num. */
+enum {
+    KG_IK_CONVERGED = 0,       /* residual <= tol */
+    KG_IK_ITERATION_LIMIT = 1, /* not converged: the best attempt ran out of iterations; q is the best found */
+    KG_IK_SINGULAR = 2,        /* the best attempt stalled: the error stopped decreasing away from a
+                                  solution (a stationary point, J^T W e ~ 0 with e != 0, or a joint limit):
+                                  the target is out of reach from there; with at least as many joints as
+                                  task rows, J is singular at such a point (unreachable targets end here) */
+    KG_IK_INVALID_INPUT = 3    /* NaN/Inf in T or q0, T not a rigid transform, or bad options; q = NaN */
+};
+
+/* Initialiser with the defaults: kg_ik_options opt = KG_IK_OPTIONS_DEFAULT; */
+#define KG_IK_OPTIONS_DEFAULT {1e-12, 100, 50, {1.0, 1.0, 1.0, 1.0, 1.0, 1.0}, 1, 0.0, 0.1, 1ul}
+#endif /* KINGEN_IK_OPTIONS */
+
+/* Fill *opt with the default options (what opt == NULL means). */
+void puma560_ets_ikine_num_defaults(kg_ik_options *opt);
+
+/* Numerical inverse kinematics: damped least squares (Levenberg-Marquardt) on the world-frame
+   pose error [t* - t; angle-axis(R* R^T)] weighted by opt->mask, using puma560_ets_fkine_jacob0,
+   from q0 (NULL: zeros), then restarts from pseudo-random configurations; joint limits respected
+   (every step is clamped to them). opt == NULL: the defaults. Stack arrays only; at most
+   (max_restarts + 1) * (max_iter + 1) + max_iter (minimum-norm phase) FK+Jacobian evaluations.
+   T: target pose (4x4 row-major); q: solution; *residual: its weighted error norm.
+   Returns KG_IK_CONVERGED, KG_IK_ITERATION_LIMIT, KG_IK_SINGULAR or KG_IK_INVALID_INPUT. */
+int puma560_ets_ikine_num(const double T[16], const double q0[PUMA560_ETS_DOF], const kg_ik_options *opt, double q[PUMA560_ETS_DOF], double *residual);
+
+/* The same, reporting iterations and attempts in *info (info may be NULL). */
+int puma560_ets_ikine_num_info(const double T[16], const double q0[PUMA560_ETS_DOF], const kg_ik_options *opt, double q[PUMA560_ETS_DOF], kg_ik_info *info);
 
 #endif /* PUMA560_ETS_KINGEN_H */

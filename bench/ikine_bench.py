@@ -1,0 +1,911 @@
+"""Closed-form inverse-kinematics benchmark (issue 4, "Performance"): one table for a model.
+
+    python bench/ikine_bench.py                      # Puma 560, plain-text table
+    python bench/ikine_bench.py --markdown           # the same as markdown (README)
+    python bench/ikine_bench.py --model models/X.yaml  # any model with a closed-form IK
+    python bench/ikine_bench.py --keep DIR           # also keep the code and profiles
+
+The code measured is generated afresh through the kingen API into a temporary
+directory (`kingen.emit.render` + `write_files`), not read from `generated/`.
+
+Inputs: 65,536 distinct reachable targets, fkine (kingen's numpy reference) of joint
+vectors uniform within the joint limits, written to a file the C harness reads.
+
+Rows:
+- generated C `<name>_ikine` (all solutions) and `<name>_ikine_config` (one configuration:
+  configuration 0, and the configurations in turn, call i using configuration i mod NSOL,
+  i.e. the mean over configurations), called from a small C harness
+  (bench/harness_ikine.c) built with -O2 as separate translation units: ns/call, median
+  of many passes over the 65,536 targets, results stored to a volatile sink;
+- instructions per call with `valgrind --tool=callgrind`, libm included: the harness runs
+  twice with different call counts and the difference in instructions over the difference
+  in calls excludes start-up and loading. The callgrind call graph then splits each call
+  into the solver's own instructions and every library function it calls (atan2, acos,
+  sincos, sqrt, fmin/fmax, ...), with the number of calls and instructions per call;
+- the generated C through cffi (API mode, -O2) from a Python loop with preallocated
+  buffers, and the bare cffi cost of a no-op C function of the same signature;
+- the generated scalar Python `ikine(T)` / `ikine_config(T, 0)` and the numpy
+  `ikine_batch(X)` per target;
+- derivation + emission: `kingen.emit.render(robot, ["c", "python"])` in a fresh
+  interpreter (cold caches; `import kingen` and `kingen.load` excluded and reported), the
+  median of a few runs; one more fresh run splits it into the derivation
+  (`kingen.ikine.solve_for`), the IK functions' intermediate form (`kingen.ikine.functions`)
+  and the rest of `render` with the derivation cached.
+
+Before anything is timed, the harness solves a subsample of the targets: every valid
+solution of `<name>_ikine` and of `<name>_ikine_config` must reproduce its target through
+`kingen.reference.fkine` to 1e-10, the return values must match the valid rows, and every
+target must get a solution; otherwise the benchmark aborts.
+
+For the Puma 560 a hand-written C solver (bench/hand_ikine_puma560.c) is measured in the
+same harness on the same targets, as a like-for-like baseline for the anchors (after the
+same validation; skipped with a note when it does not solve this model).
+
+Benchmarks print figures; they do not fail (except on wrong solutions): the last column
+says PASS or MISS against the targets of the issue.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import math
+import os
+import platform
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import kingen
+import kingen.emit
+import kingen.ikine
+from kingen.check import import_python
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+DEFAULT_MODEL = ROOT / "models" / "puma560.yaml"
+HARNESS = HERE / "harness_ikine.c"
+HAND_PUMA = HERE / "hand_ikine_puma560.c"
+
+NQ = 65536  # distinct targets in the C harness (must match KB_NQ in harness_ikine.c)
+VALIDATE = 4096  # targets solved and checked before timing
+TOL = 1e-10  # residual of every valid solution through kingen.reference.fkine
+TARGET_SIZE = {"T16": 16, "T9": 9, "p3": 3, "p2": 2}
+
+# Anchors and targets of issue 4, "Performance" (Puma 560, this machine class).
+ANCHOR_EAIK_US = 3.9
+ANCHOR_IKGEO_US = 4.4
+ANCHOR_CODEGEN_US = 5.2
+HAND_ALL_INSTR = 3250
+HAND_ONE_INSTR = 1100
+TARGET_ALL_INSTR = 4200  # ≈ 1.3 x the hand-written count
+TARGET_GEN_S = 3.0
+
+CC_FLAGS = ["-std=c99", "-O2"]
+LIBM_KINDS = ("atan2", "acos", "asin", "atan", "sincos", "sin", "cos", "sqrt", "hypot",
+              "fmin", "fmax")
+
+
+@dataclass
+class Row:
+    what: str
+    value: str
+    anchor: str = ""
+    target: str = ""
+    status: str = ""
+
+
+class BenchError(RuntimeError):
+    """A wrong solution or a failed tool: the benchmark stops."""
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
+    try:
+        return subprocess.run(cmd, check=True, capture_output=True, text=True, **kw)
+    except subprocess.CalledProcessError as e:
+        raise BenchError(f"{' '.join(map(str, cmd))} failed ({e.returncode}):\n"
+                         f"{e.stderr.strip()}") from None
+
+
+def median_spread(values: list[float]) -> tuple[float, float, float]:
+    """Median and the 10th/90th percentiles."""
+    q = np.percentile(values, [10, 90])
+    return statistics.median(values), float(q[0]), float(q[1])
+
+
+def verdict(ok: bool) -> str:
+    return "PASS" if ok else "MISS"
+
+
+def sample(robot: kingen.Robot, m: int, seed: int) -> np.ndarray:
+    lim = np.array(robot.joint_limits(), dtype=float)
+    return np.random.default_rng(seed).uniform(lim[:, 0], lim[:, 1], size=(m, robot.n))
+
+
+def wrapped_diff(robot: kingen.Robot, a: np.ndarray, b: np.ndarray) -> float:
+    """Max abs difference of joint vectors, revolute joints modulo 2π (NaN rows skipped)."""
+    d = a - b
+    rev = np.array([c == "R" for c in robot.structure])
+    d[..., rev] = (d[..., rev] + math.pi) % (2 * math.pi) - math.pi
+    d = d[~np.isnan(d).any(axis=-1)]
+    return float(np.abs(d).max()) if d.size else 0.0
+
+
+# ----------------------------------------------------------------------------- C harness
+
+
+@dataclass
+class Solver:
+    """A C solver of the kingen signatures, built into the harness."""
+
+    label: str
+    ikine: str
+    ikine_config: str
+    exe: Path
+
+
+def write_config(path: Path, decl: str, ikine: str, ikine_config: str, dof: int, nsol: int,
+                 tgt: int) -> None:
+    path.write_text(
+        "/* Rendered by bench/ikine_bench.py for bench/harness_ikine.c. */\n" + decl
+        + f"#define KB_IKINE {ikine}\n#define KB_IKCONFIG {ikine_config}\n"
+        + f"#define KB_DOF {dof}\n#define KB_NSOL {nsol}\n#define KB_TGT {tgt}\n",
+        encoding="utf-8")
+
+
+def build_harness(cc: str, label: str, source: Path, incdir: Path, work: Path, decl: str,
+                  prefix: str, dof: int, nsol: int, tgt: int) -> Solver:
+    work.mkdir(parents=True, exist_ok=True)
+    ik, ikc = f"{prefix}_ikine", f"{prefix}_ikine_config"
+    write_config(work / "kb_config.h", decl, ik, ikc, dof, nsol, tgt)
+    exe = work / "harness"
+    run([cc, *CC_FLAGS, "-I", str(work), "-I", str(incdir), str(HARNESS), str(source),
+         "-o", str(exe), "-lm"])
+    return Solver(label, ik, ikc, exe)
+
+
+@dataclass
+class Validation:
+    targets: int = 0
+    solutions: int = 0
+    max_residual: float = 0.0
+    config_residual: float = 0.0
+    config_vs_all: float = 0.0  # ikine_config(c) vs row c of ikine, modulo 2π
+    recovered: int = 0
+    unrecovered: int = 0  # not recovered (singular or wrong: see evaluate)
+    min_valid: int = 0
+
+
+def validate(solver: Solver, sol, targets_file: Path, Q: np.ndarray, work: Path) -> Validation:
+    """Solve the first VALIDATE targets in the harness and check every valid solution."""
+    robot = sol.robot
+    nsol, n, m = sol.nsol, robot.n, min(VALIDATE, len(Q))
+    out = work / "solve.bin"
+    run([str(solver.exe), str(targets_file), "solve", str(m), str(out)])
+    raw = np.fromfile(out, dtype=np.float64)
+    per = 1 + nsol * n + nsol * (1 + n)
+    if raw.size != m * per:
+        raise BenchError(f"{solver.label}: harness wrote {raw.size} values, expected {m * per}")
+    raw = raw.reshape(m, per)
+    ret = raw[:, 0]
+    rows = raw[:, 1:1 + nsol * n].reshape(m, nsol, n)
+    cfg = raw[:, 1 + nsol * n:].reshape(m, nsol, 1 + n)
+    status, crows = cfg[:, :, 0], cfg[:, :, 1:]
+    finite = ~np.isnan(rows).any(axis=2)
+    if np.any(ret != finite.sum(axis=1)):
+        raise BenchError(f"{solver.label}: `ikine` returned a count that is not the number "
+                         "of valid rows")
+    cfinite = ~np.isnan(crows).any(axis=2)
+    if np.any((status == 0) != cfinite):
+        raise BenchError(f"{solver.label}: `ikine_config` status disagrees with its output")
+    st = kingen.ikine.evaluate(sol, Q[:m], rows)
+    cst = kingen.ikine.evaluate(sol, Q[:m], crows)
+    v = Validation(targets=m, solutions=st.solutions, max_residual=st.max_residual,
+                   config_residual=cst.max_residual,
+                   config_vs_all=wrapped_diff(robot, crows, rows), recovered=st.recovered,
+                   unrecovered=m - st.recovered, min_valid=int(finite.sum(axis=1).min()))
+    bad = max(v.max_residual, v.config_residual)
+    if not bad <= TOL:
+        raise BenchError(f"{solver.label}: a valid solution misses its target by {bad:.2e} "
+                         f"(> {TOL:g}) through kingen.reference.fkine: not timing wrong code")
+    if v.min_valid == 0:
+        raise BenchError(f"{solver.label}: a reachable target got no valid solution")
+    return v
+
+
+def time_c(solver: Solver, targets_file: Path, mode: list[str], reps: int):
+    out = run([str(solver.exe), str(targets_file), "time", *mode, str(reps)]).stdout
+    return median_spread([float(x) for x in out.split()])
+
+
+# ----------------------------------------------------------------------------- callgrind
+
+
+def parse_callgrind(text: str) -> tuple[int, dict[str, int], dict[tuple[str, str], list[int]]]:
+    """Totals, self cost per function and (calls, inclusive cost) per caller → callee,
+    from a callgrind output file (name compression understood; files and objects
+    ignored: a function is its name)."""
+    names: dict[str, str] = {}
+
+    def resolve(spec: str) -> str:
+        m = re.match(r"\((\d+)\)(?:\s+(.*))?$", spec.strip())
+        if not m:
+            return spec.strip()
+        if m.group(2) is not None:
+            names[m.group(1)] = m.group(2)
+        return names.get(m.group(1), spec)
+
+    total = 0
+    selfc: dict[str, int] = defaultdict(int)
+    calls: dict[tuple[str, str], list[int]] = defaultdict(lambda: [0, 0])
+    fn = cfn = ""
+    pending: int | None = None
+    for line in text.splitlines():
+        if not line:
+            continue
+        c = line[0]
+        if c.isdigit() or c in "+-*":
+            parts = line.split()
+            cost = int(parts[1]) if len(parts) > 1 else 0
+            if pending is not None:
+                acc = calls[(fn, cfn)]
+                acc[0] += pending
+                acc[1] += cost
+                pending = None
+            else:
+                selfc[fn] += cost
+        elif line.startswith("fn="):
+            fn = resolve(line[3:])
+        elif line.startswith("cfn="):
+            cfn = resolve(line[4:])
+        elif line.startswith("calls="):
+            pending = int(line[6:].split()[0])
+        elif line.startswith("totals:") or line.startswith("summary:"):
+            total = int(line.split()[1])
+    return total, selfc, calls
+
+
+def libm_kind(name: str) -> str:
+    """atan2, sincos, ... for a library entry point (`atan2`, `__sincos_fma`, ...)."""
+    base = re.sub(r"@.*$", "", name).lstrip("_")
+    base = re.sub(r"^(ieee754_)", "", base)
+    base = re.sub(r"_(fma4?|avx2?|sse2|sse41|finite)$", "", base)
+    return base if base in LIBM_KINDS else name
+
+
+@dataclass
+class Instr:
+    per_call: float  # difference method: everything executed per extra call
+    body: float  # the solver function's own instructions (its PLT jumps included)
+    helpers: float  # own instructions of the program functions it calls (target_valid, ...)
+    library: float  # everything it (or its helpers) calls outside the program, inclusive
+    loop: float  # the harness loop
+    by_helper: dict[str, tuple[float, float]] = field(default_factory=dict)  # calls, self
+    by_kind: dict[str, tuple[float, float]] = field(default_factory=dict)  # calls, incl.
+
+
+def callgrind(solver: Solver, fn: str, targets_file: Path, mode: list[str],
+              calls: tuple[int, int], work: Path, program_fns: set[str]) -> Instr | None:
+    """Instructions per call from two callgrind runs (start-up cancels in the difference),
+    split along the call graph: the solver, the program functions it calls (transitively;
+    their own instructions) and the library functions they call (inclusive), by kind."""
+    if not shutil.which("valgrind"):
+        return None
+    results = []
+    tag = "_".join(mode).replace("-", "m")
+    for k, n in enumerate(calls):
+        out = work / f"callgrind.{tag}.{k}.out"
+        run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(solver.exe),
+             str(targets_file), "count", *mode, str(n)])
+        results.append(parse_callgrind(out.read_text(encoding="utf-8", errors="replace")))
+    dn = calls[1] - calls[0]
+    (t0, s0, c0), (t1, s1, c1) = results
+
+    def delta(key, a, b) -> tuple[float, float]:
+        n1, i1 = b.get(key, (0, 0))
+        n0, i0 = a.get(key, (0, 0))
+        return (n1 - n0) / dn, (i1 - i0) / dn
+
+    # program functions reachable from the solver (each run calls only this solver)
+    inside, todo = {fn}, [fn]
+    while todo:
+        caller = todo.pop()
+        for (a, b) in c1:
+            if a == caller and b in program_fns and b not in inside:
+                inside.add(b)
+                todo.append(b)
+    by_helper: dict[str, tuple[float, float]] = {}
+    by_kind: dict[str, tuple[float, float]] = {}
+    for (caller, callee) in c1:
+        if caller not in inside:
+            continue
+        ncall, instr = delta((caller, callee), c0, c1)
+        if ncall == 0 and instr == 0:
+            continue
+        if callee in inside:
+            a, b = by_helper.get(callee, (0.0, 0.0))
+            by_helper[callee] = (a + ncall, b)
+        else:
+            a, b = by_kind.get(libm_kind(callee), (0.0, 0.0))
+            by_kind[libm_kind(callee)] = (a + ncall, b + instr)
+    for h, (ncall, _) in by_helper.items():
+        by_helper[h] = (ncall, (s1[h] - s0[h]) / dn)
+    per_call = (t1 - t0) / dn
+    body = (s1[fn] - s0[fn]) / dn
+    helpers = sum(v[1] for v in by_helper.values())
+    library = sum(v[1] for v in by_kind.values())
+    return Instr(per_call, body, helpers, library, per_call - body - helpers - library,
+                 by_helper, by_kind)
+
+
+def program_functions(exe: Path) -> set[str]:
+    """Names of the functions defined in the harness binary (nm), to tell them from libm."""
+    if not shutil.which("nm"):
+        return set()
+    out = run(["nm", "--defined-only", str(exe)]).stdout
+    return {ln.split()[-1] for ln in out.splitlines() if len(ln.split()) == 3
+            and ln.split()[1] in "tT"}
+
+
+# ----------------------------------------------------------------------------- source counts
+
+
+def function_source(c_source: str, fn: str) -> str:
+    m = re.search(rf"^int {re.escape(fn)}\(.*?^\}}$", c_source, re.M | re.S)
+    return m.group(0) if m else ""
+
+
+_CALL = re.compile(r"\b(atan2|acos|asin|atan|sqrt|hypot|sincos|sin|cos|fmin|fmax)\s*\(")
+
+
+def source_calls(body: str) -> dict[str, int]:
+    counts: dict[str, int] = defaultdict(int)
+    for m in _CALL.finditer(body):
+        counts[m.group(1)] += 1
+    return dict(counts)
+
+
+def trig_pairs(body: str) -> tuple[int, int, int]:
+    """Distinct sin arguments, distinct cos arguments, and arguments with both."""
+    sins = set(re.findall(r"\bsin\(([^()]*)\)", body))
+    coss = set(re.findall(r"\bcos\(([^()]*)\)", body))
+    return len(sins), len(coss), len(sins & coss)
+
+
+def compiled_calls(exe: Path, fns: list[str]) -> dict[str, int]:
+    """Library call sites (PLT names) and inline sqrtsd/divsd in the compiled functions
+    (objdump); calls between the functions listed are not counted."""
+    if not shutil.which("objdump"):
+        return {}
+    text = run(["objdump", "-d", "--no-show-raw-insn", str(exe)]).stdout
+    code = []
+    for fn in fns:
+        m = re.search(rf"^[0-9a-f]+ <{re.escape(fn)}>:\n(.*?)(?:\n\n|\Z)", text, re.M | re.S)
+        code += m.group(1).splitlines() if m else []
+    counts: dict[str, int] = defaultdict(int)
+    for line in code:
+        c = re.search(r"\bcall\w*\s+[0-9a-f]+ <([^>]+)>", line)
+        if c and c.group(1) not in fns:
+            counts[libm_kind(c.group(1).replace("@plt", ""))] += 1
+        for op in ("sqrtsd", "divsd"):
+            if re.search(rf"\s{op}\s", line):
+                counts[f"{op} (inline)"] += 1
+    return dict(counts)
+
+
+# ----------------------------------------------------------------------------- Python side
+
+
+def build_cffi(robot: kingen.Robot, nsol: int, gen: Path, work: Path):
+    """The generated C as a cffi API-mode extension (-O2), plus no-ops of the same types."""
+    import cffi
+
+    name, n = robot.name, robot.n
+    ffi = cffi.FFI()
+    ffi.cdef(f"int {name}_ikine(const double *T, double q[{nsol}][{n}]);\n"
+             f"int {name}_ikine_config(const double *T, unsigned config, double *q);\n"
+             f"int kb_noop(const double *T, double q[{nsol}][{n}]);\n"
+             "int kb_noop_config(const double *T, unsigned config, double *q);")
+    modname = f"_kb_ikine_bench_{name}"
+    ffi.set_source(modname, f'#include "{name}.h"\n'
+                   f"static int kb_noop(const double *T, double q[{nsol}][{n}])"
+                   " { (void)T; (void)q; return 0; }\n"
+                   "static int kb_noop_config(const double *T, unsigned c, double *q)"
+                   " { (void)T; (void)c; (void)q; return 0; }\n",
+                   sources=[str(gen / f"{name}.c")], include_dirs=[str(gen)],
+                   extra_compile_args=CC_FLAGS, libraries=["m"])
+    so = ffi.compile(tmpdir=str(work), verbose=False)
+    spec = importlib.util.spec_from_file_location(modname, so)
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.ffi, module.lib
+
+
+def time_loop(body, reps: int) -> list[float]:
+    out = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        body()
+        out.append(time.perf_counter() - t0)
+    return out
+
+
+def time_cffi(sol, X: np.ndarray, Q: np.ndarray, ffi, lib, reps: int) -> dict[str, float]:
+    """ns per call from a Python loop over NQ preallocated target pointers."""
+    robot = sol.robot
+    name, n, nsol, size = robot.name, robot.n, sol.nsol, X.shape[1]
+    xall = ffi.new("double[]", X.size)
+    xall[0:X.size] = X.reshape(-1).tolist()
+    ptrs = [xall + size * i for i in range(len(X))]
+    qb = ffi.new(f"double[{nsol}][{n}]")
+    q1 = ffi.new("double[]", n)
+    ik, ikc = getattr(lib, f"{name}_ikine"), getattr(lib, f"{name}_ikine_config")
+    noop, noopc = lib.kb_noop, lib.kb_noop_config
+    xlists = X[:8192].tolist()
+    tb = ffi.new("double[]", size)
+    unpack = ffi.unpack
+
+    def calls():
+        for p in ptrs:
+            ik(p, qb)
+
+    def calls_config():
+        for p in ptrs:
+            ikc(p, 0, q1)
+
+    def noops():
+        for p in ptrs:
+            noop(p, qb)
+
+    def noops_config():
+        for p in ptrs:
+            noopc(p, 0, q1)
+
+    def convert():  # list in, list of rows out: what a caller holding Python floats pays
+        for x in xlists:
+            tb[0:size] = x
+            ik(tb, qb)
+            [unpack(qb[r], n) for r in range(nsol)]
+
+    got = []
+    for x in X[:256]:
+        tb[0:size] = x.tolist()
+        ik(tb, qb)
+        got.append([unpack(qb[r], n) for r in range(nsol)])
+    st = kingen.ikine.evaluate(sol, Q[:256], np.array(got, dtype=float))
+    return {
+        "call": statistics.median(time_loop(calls, reps)) / len(ptrs) * 1e9,
+        "config": statistics.median(time_loop(calls_config, reps)) / len(ptrs) * 1e9,
+        "noop": statistics.median(time_loop(noops, reps)) / len(ptrs) * 1e9,
+        "noop_config": statistics.median(time_loop(noops_config, reps)) / len(ptrs) * 1e9,
+        "convert": statistics.median(time_loop(convert, reps)) / len(xlists) * 1e9,
+        "residual": st.max_residual,
+    }
+
+
+def time_python(sol, X: np.ndarray, Q: np.ndarray, mod, reps: int) -> dict[str, float]:
+    xlists = X[:2048].tolist()
+    ikine, ikine_config, batch = mod.ikine, mod.ikine_config, mod.ikine_batch
+
+    def scalar():
+        for x in xlists:
+            ikine(x)
+
+    def scalar_config():
+        for x in xlists:
+            ikine_config(x, 0)
+
+    valid = getattr(mod, "target_valid", None)
+    rows = list(np.asarray(X[:8192]))  # what `ikine_batch` loops over
+
+    def validity():
+        for r in rows:
+            valid(r)
+
+    m = 512
+    res = [kingen.ikine.evaluate(sol, Q[:m], np.array([ikine(x) for x in xlists[:m]],
+                                                       dtype=float)).max_residual,
+           kingen.ikine.evaluate(sol, Q, np.asarray(batch(X), dtype=float)).max_residual]
+    return {
+        "scalar": statistics.median(time_loop(scalar, reps)) / len(xlists) * 1e6,
+        "config": statistics.median(time_loop(scalar_config, reps)) / len(xlists) * 1e6,
+        "batch": statistics.median(time_loop(lambda: batch(X), max(3, reps // 2)))
+        / len(X) * 1e6,
+        "valid": statistics.median(time_loop(validity, reps)) / len(rows) * 1e6
+        if valid else math.nan,
+        "residual": max(res),
+    }
+
+
+_GEN_SCRIPT = """
+import sys, time
+t0 = time.perf_counter()
+import kingen, kingen.emit, kingen.ikine
+t1 = time.perf_counter()
+robot = kingen.load(sys.argv[1])
+t2 = time.perf_counter()
+c2 = time.process_time()
+if sys.argv[2] == "split":
+    kingen.ikine.solve_for(robot)
+    t3 = time.perf_counter()
+    kingen.ikine.functions(robot)
+    t4 = time.perf_counter()
+    kingen.emit.render(robot, ["c", "python"])
+    t5 = time.perf_counter()
+    print(t3 - t2, t4 - t3, t5 - t4)
+else:
+    kingen.emit.render(robot, ["c", "python"])
+    t3 = time.perf_counter()
+    print(t1 - t0, t2 - t1, t3 - t2, time.process_time() - c2)
+"""
+
+
+def time_generation(model: Path, runs: int) -> dict[str, float]:
+    """Cold render (median of fresh interpreters), import and load, and one split run."""
+    imports, loads, gens, cpus = [], [], [], []
+    for _ in range(runs):
+        out = run([sys.executable, "-c", _GEN_SCRIPT, str(model), "cold"]).stdout.split()
+        imports.append(float(out[0]))
+        loads.append(float(out[1]))
+        gens.append(float(out[2]))
+        cpus.append(float(out[3]))
+    split = [float(x) for x in run([sys.executable, "-c", _GEN_SCRIPT, str(model),
+                                    "split"]).stdout.split()]
+    return {"render": statistics.median(gens), "min": min(gens), "max": max(gens),
+            "cpu": statistics.median(cpus),
+            "import": statistics.median(imports), "load": statistics.median(loads),
+            "derive": split[0], "ik_ir": split[1], "rest": split[2]}
+
+
+# ----------------------------------------------------------------------------- report
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        load = f", load average {os.getloadavg()[0]:.1f}"
+    except OSError:
+        load = ""
+    return f"{cpu}, {os.cpu_count()} CPUs{load}, {platform.system()} {platform.release()}"
+
+
+def cc_version(cc: str) -> str:
+    try:
+        return run([cc, "--version"]).stdout.splitlines()[0]
+    except (OSError, BenchError):
+        return cc
+
+
+def fmt_table(head: list[str], rows: list[list[str]], markdown: bool,
+              right: tuple[int, ...] = (1,)) -> str:
+    if markdown:
+        out = ["| " + " | ".join(head) + " |",
+               "|" + "|".join("--:" if i in right else "---" for i in range(len(head))) + "|"]
+        out += ["| " + " | ".join([re.sub(r"^  ", "↳ ", r[0]), *r[1:]]) + " |" for r in rows]
+        return "\n".join(out)
+    cols = [head, *rows]
+    widths = [max(len(c[i]) for c in cols) for i in range(len(head))]
+    lines = []
+    for k, c in enumerate(cols):
+        lines.append("  ".join(s.rjust(w) if i in right else s.ljust(w)
+                               for i, (s, w) in enumerate(zip(c, widths, strict=True)))
+                     .rstrip())
+        if k == 0:
+            lines.append("  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def split_row(instr: Instr) -> str:
+    return (f"{instr.body:,.0f} / {instr.helpers:,.0f} / {instr.library:,.0f} / "
+            f"{instr.loop:,.0f}")
+
+
+def libm_table(sections: list[tuple[str, Instr | None, dict[str, int], dict[str, int]]],
+               markdown: bool) -> str:
+    """Per library function: source calls, compiled call sites, calls and instructions
+    per solve (callgrind), instructions per call, share of the solve."""
+    head = ["Function", "kind", "source calls", "call sites (-O2)", "calls/solve",
+            "instr/call", "instr/solve", "share"]
+    rows = []
+
+    def num(x: float) -> str:
+        return f"{x:.2f}".rstrip("0").rstrip(".") if x else "0"
+
+    for label, instr, src, sites in sections:
+        if instr is None:
+            continue
+        kinds = sorted(set(instr.by_kind) | set(src) | set(sites),
+                       key=lambda k: (-instr.by_kind.get(k, (0, 0))[1], k))
+        for k in kinds:
+            ncall, ins = instr.by_kind.get(k, (0.0, 0.0))
+            src_n = str(src[k]) if src.get(k) else ""
+            site_n = str(sites[k]) if sites.get(k) else ""
+            if k.endswith("(inline)"):
+                rows.append([label, k, src_n, site_n, "inline", "", "in own code", ""])
+            elif k == "sqrt" and not ncall:
+                rows.append([label, k, src_n, site_n, "0 (inline sqrtsd)", "", "", ""])
+            else:
+                rows.append([label, k, src_n, site_n, num(ncall),
+                             f"{ins / ncall:,.1f}" if ncall else "", f"{ins:,.0f}",
+                             f"{ins / instr.per_call:.1%}"])
+        rows.append([label, "own code", "", "", "", "", f"{instr.body:,.0f}",
+                     f"{instr.body / instr.per_call:.1%}"])
+        for h, (ncall, ins) in sorted(instr.by_helper.items(), key=lambda kv: -kv[1][1]):
+            rows.append([label, f"own code: {h}", "", "", num(ncall),
+                         f"{ins / ncall:,.1f}" if ncall else "", f"{ins:,.0f}",
+                         f"{ins / instr.per_call:.1%}"])
+        rows.append([label, "harness loop", "", "", "", "", f"{instr.loop:,.0f}",
+                     f"{instr.loop / instr.per_call:.1%}"])
+        rows.append([label, "total", "", "", "", "", f"{instr.per_call:,.0f}", "100%"])
+    return fmt_table(head, rows, markdown, right=(2, 3, 4, 5, 6, 7))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--model", type=Path, default=DEFAULT_MODEL, help="model YAML")
+    ap.add_argument("--markdown", action="store_true", help="print the tables as markdown")
+    ap.add_argument("--cc", default="gcc", help="C compiler for the harness (default gcc)")
+    ap.add_argument("--reps", type=int, default=51,
+                    help="timed passes of the C harness over the 65,536 targets (default 51)")
+    ap.add_argument("--py-reps", type=int, default=5, help="repetitions of Python timings")
+    ap.add_argument("--gen-runs", type=int, default=3, help="fresh-process render runs")
+    ap.add_argument("--cg-calls", type=int, default=16384,
+                    help="callgrind: calls in the first run; the second makes twice as many "
+                         "(default 16384: the difference spans 16,384 distinct targets)")
+    ap.add_argument("--keep", type=Path, metavar="DIR",
+                    help="copy the rendered code, harness builds and callgrind outputs to DIR")
+    args = ap.parse_args(argv)
+    try:
+        return bench(args)
+    except (BenchError, kingen.ikine.IKError) as e:
+        print(f"ikine_bench: {e}", file=sys.stderr)
+        return 1
+
+
+def bench(args: argparse.Namespace) -> int:
+    started = time.perf_counter()
+    model = args.model.resolve()
+    robot = kingen.load(str(model))
+    name = robot.name
+    is_puma = name == "puma560"
+    sol = kingen.ikine.solve_for(robot)
+    files = kingen.emit.render(robot, ["c", "python"])
+    nsol, tgt = sol.nsol, TARGET_SIZE[sol.target]
+    csrc = files[f"{name}.c"]
+    ops = {m.group(1): (m.group(2), m.group(3)) for m in re.finditer(
+        r"\*\s+\w+?_(ikine|ikine_config): (\d+) operations \(([^)]*)\)", csrc)}
+    body_all = function_source(csrc, f"{name}_ikine")
+    body_one = function_source(csrc, f"{name}_ikine_config")
+    cg_calls = (args.cg_calls, 2 * args.cg_calls)
+
+    Q = sample(robot, NQ, seed=2)
+    X = kingen.ikine.targets(sol, Q)
+    notes: list[str] = []
+    with tempfile.TemporaryDirectory(prefix="kingen-ikbench-") as tmp:
+        work = Path(tmp)
+        gen = work / "generated"
+        kingen.emit.write_files(files, gen)
+        tfile = work / "targets.bin"
+        np.ascontiguousarray(X, dtype=np.float64).tofile(tfile)
+
+        decl = f'#include "{name}.h"\n'
+        solvers = [build_harness(args.cc, "generated C", gen / f"{name}.c", gen,
+                                 work / "c", decl, name, robot.n, nsol, tgt)]
+        if is_puma and HAND_PUMA.exists():
+            hdecl = ("int hand_puma560_ikine(const double T[16], double q[8][6]);\n"
+                     "int hand_puma560_ikine_config(const double T[16], unsigned config, "
+                     "double q[6]);\n")
+            solvers.append(build_harness(args.cc, "hand-written C", HAND_PUMA, gen,
+                                         work / "hand", hdecl, "hand_puma560", 6, 8, 16))
+        checks: dict[str, Validation] = {}
+        for s in list(solvers):
+            try:
+                checks[s.label] = validate(s, sol, tfile, Q, s.exe.parent)
+            except BenchError as e:
+                if s.label == "generated C":
+                    raise
+                notes.append(f"hand-written C skipped: {e}")
+                solvers.remove(s)
+        hand_s = solvers[1] if len(solvers) > 1 else None
+
+        # Instruction counts (callgrind), then wall-clock times.
+        cg: dict[tuple[str, str], Instr | None] = {}
+        for s in solvers:
+            pf = program_functions(s.exe)
+            cg[(s.label, "all")] = callgrind(s, s.ikine, tfile, ["all"], cg_calls,
+                                             s.exe.parent, pf)
+            cg[(s.label, "c0")] = callgrind(s, s.ikine_config, tfile, ["config", "0"],
+                                            cg_calls, s.exe.parent, pf)
+            cg[(s.label, "cyc")] = callgrind(s, s.ikine_config, tfile, ["config", "-1"],
+                                             cg_calls, s.exe.parent, pf)
+        sites = {}
+        for s in solvers:
+            for k, fn, ck in (("all", s.ikine, "all"), ("one", s.ikine_config, "c0")):
+                helpers = list(cg[(s.label, ck)].by_helper) if cg[(s.label, ck)] else []
+                sites[(s.label, k)] = compiled_calls(s.exe, [fn, *helpers])
+        ns: dict[tuple[str, str], tuple[float, float, float]] = {}
+        for s in solvers:
+            ns[(s.label, "all")] = time_c(s, tfile, ["all"], args.reps)
+            ns[(s.label, "c0")] = time_c(s, tfile, ["config", "0"], args.reps)
+            ns[(s.label, "cyc")] = time_c(s, tfile, ["config", "-1"], args.reps)
+
+        # Python side.
+        ffi, lib = build_cffi(robot, nsol, gen, work / "cffi")
+        cf = time_cffi(sol, X, Q, ffi, lib, args.py_reps)
+        (work / "py").mkdir()
+        py = time_python(sol, X, Q, import_python(robot, files, work / "py"), args.py_reps)
+        if args.keep:
+            shutil.copytree(work, args.keep, dirs_exist_ok=True,
+                            ignore=shutil.ignore_patterns("targets.bin", "cffi", "py"))
+    if max(cf["residual"], py["residual"]) > TOL:
+        raise BenchError(f"cffi/Python solutions miss their targets by "
+                         f"{max(cf['residual'], py['residual']):.2e} (> {TOL:g})")
+    gt = time_generation(model, args.gen_runs)
+
+    puma = is_puma  # the anchors and targets are Puma 560 figures
+    label = "Puma 560" if puma else name
+    if not puma:
+        notes.append("anchors and targets of issue 4 are Puma 560 figures: not shown")
+    G = "generated C"
+    ia, i0, ic = cg[(G, "all")], cg[(G, "c0")], cg[(G, "cyc")]
+    rows: list[Row] = []
+    if ia:
+        rows.append(Row(f"C `{name}_ikine` (all {nsol}), instructions/call (callgrind, libm "
+                        "incl.)", f"{ia.per_call:,.0f}",
+                        f"hand-written C ≈ {HAND_ALL_INSTR:,}" if puma else "",
+                        f"≤ ~{TARGET_ALL_INSTR:,}" if puma else "",
+                        f"{verdict(ia.per_call <= TARGET_ALL_INSTR)} "
+                        f"({ia.per_call / HAND_ALL_INSTR:.2f}× anchor)" if puma else ""))
+        rows.append(Row("  solver body / program functions it calls / libm / harness loop",
+                        split_row(ia),
+                        "nearly all in 17 atan2 + 6 sqrt" if puma else ""))
+    if i0 and ic:
+        rows.append(Row(f"C `{name}_ikine_config`, instructions/call: config 0 / mean over "
+                        "configs", f"{i0.per_call:,.0f} / {ic.per_call:,.0f}",
+                        f"hand-written C ≈ {HAND_ONE_INSTR:,}" if puma else "", "",
+                        f"({i0.per_call / HAND_ONE_INSTR:.2f}× anchor)" if puma else ""))
+        rows.append(Row("  solver body / program functions it calls / libm / harness loop",
+                        split_row(i0)))
+    if not ia:
+        rows.append(Row("C instructions/call (callgrind)", "n/a (no valgrind)"))
+    if hand_s:
+        ha, h0, hc = (cg[(hand_s.label, k)] for k in ("all", "c0", "cyc"))
+        if ha and h0 and hc:
+            rows.append(Row("hand-written C (bench/hand_ikine_puma560.c), instructions/call: "
+                            "all 8 / config 0 / mean over configs",
+                            f"{ha.per_call:,.0f} / {h0.per_call:,.0f} / {hc.per_call:,.0f}",
+                            "same harness and targets", "",
+                            f"kingen {ia.per_call / ha.per_call:.2f}× / "
+                            f"{i0.per_call / h0.per_call:.2f}×" if ia and i0 else ""))
+    a = ns[(G, "all")]
+    rows.append(Row(f"C `{name}_ikine` (all {nsol}), ns/call ({args.cc} -O2)",
+                    f"{a[0]:,.0f} ns",
+                    f"EAIK {ANCHOR_EAIK_US} µs, IK-Geo {ANCHOR_IKGEO_US} µs, codegen "
+                    f"{ANCHOR_CODEGEN_US} µs; hand C ≈ 0.43 µs" if puma else ""))
+    rows.append(Row(f"C `{name}_ikine_config`, ns/call: config 0 / mean over configs",
+                    f"{ns[(G, 'c0')][0]:,.0f} / {ns[(G, 'cyc')][0]:,.0f} ns",
+                    "hand C ≈ 0.14 µs" if puma else ""))
+    if hand_s:
+        h = [ns[(hand_s.label, k)][0] for k in ("all", "c0", "cyc")]
+        rows.append(Row("hand-written C, ns/call: all 8 / config 0 / mean over configs",
+                        f"{h[0]:,.0f} / {h[1]:,.0f} / {h[2]:,.0f} ns", "same harness"))
+    rows.append(Row("C through cffi, per call: `ikine` / `ikine_config(T, 0)`",
+                    f"{cf['call'] / 1000:.2f} / {cf['config'] / 1000:.2f} µs"))
+    rows.append(Row("  bare cffi call, no-op C of the same signatures",
+                    f"{cf['noop'] / 1000:.2f} / {cf['noop_config'] / 1000:.2f} µs"))
+    rows.append(Row("  cffi with a list in, `ffi.unpack` rows out (`ikine`)",
+                    f"{cf['convert'] / 1000:.2f} µs"))
+    rows.append(Row("generated Python, per call: `ikine(T)` / `ikine_config(T, 0)`",
+                    f"{py['scalar']:.1f} / {py['config']:.1f} µs"))
+    rows.append(Row(f"generated numpy `ikine_batch(X)`, per target (M = {NQ:,})",
+                    f"{py['batch']:.2f} µs"))
+    if not math.isnan(py["valid"]):
+        rows.append(Row("  `target_valid(row)` per target numpy row (a Python loop in "
+                        "`ikine_batch`)", f"{py['valid']:.2f} µs"))
+    rows.append(Row("derivation + emission: `render(robot, [\"c\", \"python\"])`, fresh "
+                    "process, median wall (CPU)", f"{gt['render']:.2f} s ({gt['cpu']:.2f} s)",
+                    "",
+                    f"< {TARGET_GEN_S:g} s" if puma else "",
+                    verdict(gt["render"] < TARGET_GEN_S) if puma else ""))
+    rows.append(Row("  derivation `solve_for` / IK functions' IR / rest of render (one run)",
+                    f"{gt['derive']:.2f} / {gt['ik_ir']:.2f} / {gt['rest']:.2f} s"))
+
+    v = checks[G]
+    title = (f"kingen {kingen.__version__} closed-form IK benchmark: {label} "
+             f"({model.name}, {sol.cls}, {nsol} configurations)")
+    lines = [
+        f"machine: {machine()}; {cc_version(args.cc)}; Python {platform.python_version()}, "
+        f"numpy {np.__version__}; libc {' '.join(platform.libc_ver())}",
+        f"targets: {NQ:,} distinct, fkine (kingen.reference) of joint vectors uniform within "
+        f"the joint limits; target = {kingen.ikine.TARGET_DOC[sol.target]}",
+        f"validated before timing ({v.targets:,} targets, harness): {v.solutions:,} valid "
+        f"solutions of `ikine`, max residual {v.max_residual:.1e} (`ikine_config` "
+        f"{v.config_residual:.1e}) through kingen.reference.fkine over what the solver "
+        "controls (kingen.ikine.evaluate: the whole pose, a point, or SCARA position + yaw), "
+        f"tolerance {TOL:g}; "
+        f"`ikine_config(c)` = row c of `ikine` to {v.config_vs_all:.1e}; original q among "
+        f"the solutions for {v.recovered:,}/{v.targets:,}; cffi/Python/numpy max residual "
+        f"{max(cf['residual'], py['residual']):.1e}",
+        *(f"{s}: validated, {c.solutions:,} valid solutions, max residual "
+          f"{c.max_residual:.1e}, original q recovered for {c.recovered:,}/{c.targets:,}"
+          for s, c in checks.items() if s != G),
+        f"generated operation counts (header): `ikine` {ops['ikine'][0]} ({ops['ikine'][1]}); "
+        f"`ikine_config` {ops['ikine_config'][0]} ({ops['ikine_config'][1]})"
+        if "ikine" in ops and "ikine_config" in ops else "",
+        f"instructions: (I({2 * args.cg_calls:,} calls) − I({args.cg_calls:,} calls)) / "
+        f"{args.cg_calls:,}, callgrind, libm included; the split follows the callgrind call "
+        "graph (own code includes its PLT jumps; library calls are inclusive)" if ia else "",
+        "C harness: {} passes over the targets, median (p10–p90): all {:.0f} ({:.0f}–{:.0f}) "
+        "ns, config 0 {:.0f} ({:.0f}–{:.0f}) ns, configs in turn {:.0f} ({:.0f}–{:.0f}) ns"
+        .format(args.reps, *ns[(G, "all")], *ns[(G, "c0")], *ns[(G, "cyc")]),
+        f"cffi: C work inside the cffi call ≈ {cf['call'] - cf['noop']:.0f} ns (`ikine`), "
+        f"{cf['config'] - cf['noop_config']:.0f} ns (`ikine_config`)",
+        f"render: {args.gen_runs} fresh interpreters, {gt['min']:.2f}–{gt['max']:.2f} s wall "
+        "(the verdict is on the wall median; the process CPU time is the figure that the "
+        "load of a shared machine moves least); "
+        f"`import kingen` adds {gt['import']:.2f} s and `kingen.load` {gt['load']:.2f} s",
+        "timings are wall-clock medians and move with machine load; the instruction "
+        "counts are the repeatable figures",
+        *notes,
+    ]
+    lines = [s for s in lines if s]
+    md = args.markdown
+    print(f"### {title}\n" if md else f"{title}\n")
+    print(fmt_table(["Measurement", "kingen", "Anchor", "Target", ""],
+                    [[r.what, r.value, r.anchor, r.target, r.status] for r in rows], md))
+    print()
+    for s in lines:
+        print(f"- {s}" if md else f"  {s}")
+    sections = [(f"`{name}_ikine`", ia, source_calls(body_all), sites[(G, "all")]),
+                (f"`{name}_ikine_config` (config 0)", i0, source_calls(body_one),
+                 sites[(G, "one")]),
+                (f"`{name}_ikine_config` (configs in turn)", ic, {}, {})]
+    if hand_s:
+        sections += [("hand `ikine`", cg[(hand_s.label, "all")], {},
+                      sites[(hand_s.label, "all")]),
+                     ("hand `ikine_config` (config 0)", cg[(hand_s.label, "c0")], {},
+                      sites[(hand_s.label, "one")])]
+    if ia:
+        print(f"\n{'#### ' if md else ''}Where the instructions go (callgrind, per call)\n")
+        print(libm_table(sections, md))
+        ns_, nc_, both = trig_pairs(body_all)
+        print()
+        extra = [
+            "source calls: calls written in the C source (sin and cos of one argument are "
+            "merged by gcc into one `sincos` call); call sites: call instructions in the "
+            "compiled function (objdump; `sqrt` call sites are the errno fallback of the "
+            "inline `sqrtsd`, counted apart with `divsd`); calls/solve and instr/call: "
+            "callgrind, inclusive; own code includes inline sqrtsd/divsd",
+            f"`{name}_ikine` source: {ns_} distinct sin arguments, {nc_} distinct cos "
+            f"arguments, {both} with both" if ns_ or nc_ else "",
+        ]
+        extra = [e for e in extra if e]
+        for s in extra:
+            print(f"- {s}" if md else f"  {s}")
+    elapsed = time.perf_counter() - started
+    print(f"\n{'- ' if md else '  '}benchmark ran in {elapsed:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
