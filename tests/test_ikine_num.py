@@ -114,7 +114,7 @@ def test_cobra_masked_target():
     pitch are ignored. The yaw depends on the rotation-error definition: with the
     world-frame angle-axis error (this solver's, and roboticstoolbox-python's ikine_LM)
     the masked rz error vanishes at q4 = 0.3313 for R = Rz(160) Ry(40) Rx(30); the
-    document's q4 = -0.8916 leaves it at -0.61 rad (see README)."""
+    document's q4 = -0.8916 belongs to the 'xyz' RPY order (the next test)."""
     b = built("cobra600")
     robot = b.robot
     T = txyz(0.4, -0.3, 0.2) @ rot("z", math.radians(160)) @ rot("y", math.radians(40)) \
@@ -332,3 +332,18 @@ def test_generated_c_has_no_heap_static_or_globals():
         for word in ("malloc", "static", "alloca", "calloc"):
             assert word not in body
     assert (ROOT / "generated" / "puma560" / "puma560.py").exists()
+
+
+def test_cobra_masked_target_in_the_manipulator_rpy_order():
+    """The document's full solution, q4 included, is the one for RPY(30, 40, 160 deg) in
+    the toolbox's manipulator order ('xyz': R = Rx(160) Ry(40) Rz(30), tool z the approach
+    axis), where the masked rz error of the angle-axis error also vanishes."""
+    b = built("cobra600")
+    robot = b.robot
+    T = txyz(0.4, -0.3, 0.2) @ rot("x", math.radians(160)) @ rot("y", math.radians(40)) \
+        @ rot("z", math.radians(30))
+    mask = [1, 1, 1, 0, 0, 1]
+    s, q, r, *_ = ikine_num.c_solver(b, mask=mask)(T, np.zeros(4))
+    assert s == CONVERGED and r <= TOL
+    np.testing.assert_allclose(q, (-0.1110, -1.1760, 0.1870, -0.8916), atol=2e-4)
+    assert reproduce_error(robot, q, T, mask) <= REPRODUCE
