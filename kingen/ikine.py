@@ -82,11 +82,6 @@ class Solution:
     def joint_steps(self) -> dict[int, Step]:
         return {s.joint: s for s in self.steps if s.joint is not None}
 
-    def solutions(self) -> list[list[sp.Expr]]:
-        """Per configuration (bit k set ⇔ σ_k = −1), the joint values as expressions
-        of the steps' symbols (the steps must be evaluated first)."""
-        raise NotImplementedError
-
     def describe(self) -> str:
         """The solution steps, readably (``kingen ik MODEL --show``)."""
         lines = [f"{self.robot.name}: {self.cls} ({self.robot.structure}), "
@@ -865,8 +860,7 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
     robot = sol.robot
     sol = algebraic_trig(sol)
     tarr = _target_array(sol)
-    flat = sol.target_symbols if sol.target.startswith("T") else sol.target_symbols
-    inputs = [(tarr, flat)]
+    inputs = [(tarr, sol.target_symbols)]
     # all configurations: shared steps are defined once
     seen: dict[sp.Symbol, sp.Expr] = {}
     rows = []
@@ -1039,7 +1033,6 @@ class IKStats:
     singular_unrecovered: int = 0
     wrong: int = 0  # not recovered and not singular
     max_residual: float = 0.0
-    unreachable_reported: int = 0
 
     def note(self) -> str:
         return (f"solutions {self.solutions}, recovered {self.recovered}/{self.samples}"

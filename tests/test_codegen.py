@@ -8,7 +8,6 @@ import re
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -154,5 +153,3 @@ def test_generation_leaves_no_temporary_files(tmp_path):
     written = emit.write_files(emit.render(robot, ["c", "python"]), tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in written)
 
-
-__all__ = ["Path"]

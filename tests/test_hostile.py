@@ -11,7 +11,6 @@ import re
 import subprocess
 import sys
 from contextlib import redirect_stderr, redirect_stdout
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -173,5 +172,3 @@ def test_fuzz_through_the_cli_never_half_writes(tmp_path):
             before = {p.name: p.read_bytes() for p in out.iterdir()}
     assert os.listdir(out)
 
-
-__all__ = ["Path"]
