@@ -1,6 +1,6 @@
 """ETS → Denavit-Hartenberg factorisation (the `kingen factor` command and `factor()`).
 
-Conventions (Corke, *Robotics, Vision and Control*; `../shared/docs/kinematics-reference.md`):
+Conventions (Corke, *Robotics, Vision and Control*; `tests/data/kinematics-reference.md`):
 
 - standard DH link ``A_j = Rz(θ_j) Tz(d_j) Tx(a_j) Rx(α_j)``; modified (Craig)
   ``A_j = Rx(α_{j-1}) Tx(a_{j-1}) Rz(θ_j) Tz(d_j)``; revolute θ_j = ±q_j + offset_j,

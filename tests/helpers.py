@@ -15,8 +15,8 @@ from kingen.model import Robot, joint_symbol
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = sorted((ROOT / "models").glob("*.yaml"))
-SHARED = ROOT.parent / "shared"
-ORACLE = SHARED / "oracle"
+DATA = ROOT / "tests" / "data"  # copied from the project's shared/ (see data/oracle/README.md)
+ORACLE = DATA / "oracle"
 
 _cache: dict[str, dict[str, Callable[[np.ndarray], np.ndarray]]] = {}
 _tmp = tempfile.TemporaryDirectory(prefix="kingen-tests-")

@@ -2,7 +2,7 @@
 
 Every numerical comparison is against numbers computed here, independently of the code
 under test: elementary-transform products written below, the closed-form DH matrices of
-`kingen.reference`, and the values listed in ../shared/docs/kinematics-reference.md.
+`kingen.reference`, and the values listed in tests/data/kinematics-reference.md.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Everything is compared with central finite differences of kingen's independent numpy
 reference (`kingen.jacobian.fd_jacobians`), never with kingen's own symbolic path, at
 the 1000 random + named configurations of the check, in C, scalar Python and numpy;
-and at the poses of ../shared/oracle for the committed models written from it.
+and at the poses of tests/data/oracle for the committed models written from it.
 
 The code under test is the committed generated/<name>/ (test_codegen checks that it is
 what the models give today); the C is built once per model as a shared library

@@ -1,4 +1,4 @@
-"""Poses from ../shared/oracle (roboticstoolbox-python, an independent toolbox).
+"""Poses from tests/data/oracle (roboticstoolbox-python, an independent toolbox).
 
 Each oracle DH table (offsets, flips, base, tool, limits) is written out as a kingen
 model file and loaded through the normal parser; every named configuration and every

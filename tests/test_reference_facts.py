@@ -1,4 +1,4 @@
-"""Every pose of ../shared/docs/kinematics-reference.md, through every evaluation path.
+"""Every pose of tests/data/kinematics-reference.md, through every evaluation path.
 
 Expected numbers are the document's (given to 4 decimals, hence the tolerances)."""
 
