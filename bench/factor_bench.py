@@ -36,8 +36,8 @@ COLD = f"""
 import time
 t0 = time.perf_counter()
 import sympy as sp
-from kingen.factor import factor
-from kingen.parse import parse_ets
+from kingen.verify.factor import factor
+from kingen.model.parse import parse_ets
 e = parse_ets({PUMA!r}, resolve=lambda n, c: sp.Symbol(n, real=True))
 t1 = time.perf_counter()
 f = factor(e)
@@ -59,7 +59,7 @@ def _tests_module():
 def _chunk(seeds: range) -> tuple[int, float, float, int, int]:
     """Factor the random ETS of each seed in both conventions: (count, standard s,
     modified s, oblique, numeric)."""
-    from kingen.factor import factor
+    from kingen.verify.factor import factor
 
     T = _tests_module()
     ets = [T.ets(*T.random_ets(random.Random(s))) for s in seeds]
@@ -88,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
                          check=True, cwd=ROOT)
     imports, cold = (float(x) for x in out.stdout.split())
 
-    from kingen import factor as F
+    from kingen.kinematics import factor as F
 
     e = _tests_module().ets(PUMA)
     warm = []

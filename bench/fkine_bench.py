@@ -5,7 +5,7 @@
     python bench/fkine_bench.py --model models/X.yaml
 
 The code measured is generated afresh through the kingen API into a temporary
-directory (`kingen.emit.render` + `write_files`), not read from `generated/`.
+directory (`kingen.generate` + `kingen.codegen.emit.write_files`), not read from `generated/`.
 
 Rows:
 - generated C `<name>_fkine`, called from a small C harness (bench/harness_fkine.c) built
@@ -18,8 +18,8 @@ Rows:
 - the generated C through cffi (API mode, -O2) from a Python loop with preallocated
   buffers, and the bare cffi cost of a no-op C function of the same signature;
 - the generated scalar Python `fkine(q)`, the numpy `fkine_batch(Q)` and kingen's numpy
-  reference `kingen.reference.fkine(robot, Q)`, the last two per configuration at M = 100k;
-- generation time: `kingen.load` + `kingen.emit.render(robot, ["c", "python"])`, each run
+  reference `kingen.verify.reference.fkine(robot, Q)`, the last two per configuration at M = 100k;
+- generation time: `kingen.load` + `kingen.generate(robot, ["c", "python"])`, each run
   in a fresh interpreter (cold sympy caches; imports excluded and reported separately).
 
 For the Puma 560 a hand-expanded C version (bench/hand_puma560.c) is measured in the same
@@ -48,9 +48,9 @@ from pathlib import Path
 import numpy as np
 
 import kingen
-import kingen.emit
-from kingen import reference
-from kingen.check import import_python
+import kingen.codegen.emit
+from kingen.verify import reference
+from kingen.verify.harness import import_python
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -296,10 +296,11 @@ def time_python(robot: kingen.Robot, mod, reps: int) -> dict[str, float]:
 _GEN_SCRIPT = """
 import sys, time
 t0 = time.perf_counter()
-import kingen, kingen.emit
+import kingen
+import kingen.codegen.emit
 t1 = time.perf_counter()
 robot = kingen.load(sys.argv[1])
-files = kingen.emit.render(robot, ["c", "python"])
+files = kingen.generate(robot, ["c", "python"])
 t2 = time.perf_counter()
 print(t1 - t0, t2 - t1, sum(len(v) for v in files.values()))
 """
@@ -374,7 +375,7 @@ def main(argv: list[str] | None = None) -> int:
     robot = kingen.load(str(model))
     name = robot.name
     is_puma = name == "puma560"
-    files = kingen.emit.render(robot, ["c", "python"])
+    files = kingen.generate(robot, ["c", "python"])
     ops = re.search(r"_?fkine: (\d+) operations \(([^)]*)\)", files[f"{name}.c"])
 
     rows: list[Row] = []
@@ -382,7 +383,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="kingen-bench-") as tmp:
         work = Path(tmp)
         gen = work / "generated"
-        kingen.emit.write_files(files, gen)
+        kingen.codegen.emit.write_files(files, gen)
 
         # C harness: generated code (and, for the Puma, the hand-expanded baseline).
         exe = build_harness(args.cc, gen / f"{name}.c", gen, work / "c", robot,
@@ -405,7 +406,7 @@ def main(argv: list[str] | None = None) -> int:
         ffi, lib = build_cffi(robot, gen, work / "cffi")
         cf = time_cffi(robot, ffi, lib, args.py_reps)
         (work / "py").mkdir()
-        py = time_python(robot, import_python(robot, files, work / "py"), args.py_reps)
+        py = time_python(robot, import_python(files, robot.name, work / "py"), args.py_reps)
     gen_med, gen_min, gen_max, import_s = time_generation(model, args.gen_runs)
 
     label = "Puma 560" if is_puma else name
@@ -454,7 +455,7 @@ def main(argv: list[str] | None = None) -> int:
                     f"{py['batch']:.3f} µs", "best Python toolbox 0.72 µs (batched)"
                     if puma else "", f"< {TARGET_BATCH_US} µs" if puma else "",
                     verdict(py["batch"] < TARGET_BATCH_US) if puma else ""))
-    rows.append(Row(f"numpy reference `kingen.reference.fkine`, per configuration "
+    rows.append(Row(f"numpy reference `kingen.verify.reference.fkine`, per configuration "
                     f"(M = {BATCH:,})", f"{py['reference']:.3f} µs",
                     "best Python toolbox 0.72 µs (batched)" if puma else ""))
     rows.append(Row("generation: load + render C and Python (fresh process, median)",

@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import kingen  # noqa: E402
-from kingen import check, emit  # noqa: E402
+from kingen.verify import check  # noqa: E402
 
 
 def main() -> int:
@@ -26,7 +26,8 @@ def main() -> int:
     rows = []
     for path in sorted((ROOT / "models").glob("*.yaml")):
         robot = kingen.load(path)
-        rep = check.check_float(robot, emit.render(robot, ["c"], reals=["float"]))
+        rep = check.check_float(robot, kingen.generate(robot, ["c"], reals=["float"]),
+                                kingen.closed_form(robot))
         by = {r.function: r for r in rep.rows}
         ik = by.get("ikine residual")
         reach = by.get("ikine reachability")

@@ -6,7 +6,7 @@
     python bench/ikine_bench.py --keep DIR           # also keep the code and profiles
 
 The code measured is generated afresh through the kingen API into a temporary
-directory (`kingen.emit.render` + `write_files`), not read from `generated/`.
+directory (`kingen.generate` + `kingen.codegen.emit.write_files`), not read from `generated/`.
 
 Inputs: 65,536 distinct reachable targets, fkine (kingen's numpy reference) of joint
 vectors uniform within the joint limits, written to a file the C harness reads.
@@ -26,15 +26,15 @@ Rows:
   buffers, and the bare cffi cost of a no-op C function of the same signature;
 - the generated scalar Python `ikine(T)` / `ikine_config(T, 0)` and the numpy
   `ikine_batch(X)` per target;
-- derivation + emission: `kingen.emit.render(robot, ["c", "python"])` in a fresh
+- derivation + emission: `kingen.generate(robot, ["c", "python"])` in a fresh
   interpreter (cold caches; `import kingen` and `kingen.load` excluded and reported), the
   median of a few runs; one more fresh run splits it into the derivation
-  (`kingen.ikine.solve_for`), the IK functions' intermediate form (`kingen.ikine.functions`)
+  (`kingen.solve_ik`), the IK functions' intermediate form (`kingen.codegen.lower.ikine`)
   and the rest of `render` with the derivation cached.
 
 Before anything is timed, the harness solves a subsample of the targets: every valid
 solution of `<name>_ikine` and of `<name>_ikine_config` must reproduce its target through
-`kingen.reference.fkine` to 1e-10, the return values must match the valid rows, and every
+`kingen.verify.reference.fkine` to 1e-10, the return values must match the valid rows, and every
 target must get a solution; otherwise the benchmark aborts.
 
 For the Puma 560 a hand-written C solver (bench/hand_ikine_puma560.c) is measured in the
@@ -66,9 +66,10 @@ from pathlib import Path
 import numpy as np
 
 import kingen
-import kingen.emit
-import kingen.ikine
-from kingen.check import import_python
+import kingen.codegen.emit
+import kingen.verify.ikine
+from kingen.kinematics.ikine.solution import TARGET_DOC
+from kingen.verify.harness import import_python
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -78,7 +79,7 @@ HAND_PUMA = HERE / "hand_ikine_puma560.c"
 
 NQ = 65536  # distinct targets in the C harness (must match KB_NQ in harness_ikine.c)
 VALIDATE = 4096  # targets solved and checked before timing
-TOL = 1e-10  # residual of every valid solution through kingen.reference.fkine
+TOL = 1e-10  # residual of every valid solution through kingen.verify.reference.fkine
 TARGET_SIZE = {"T16": 16, "T9": 9, "p3": 3, "p2": 2}
 
 # Anchors and targets of issue 4, "Performance" (Puma 560, this machine class).
@@ -210,8 +211,8 @@ def validate(solver: Solver, sol, targets_file: Path, Q: np.ndarray, work: Path)
     cfinite = ~np.isnan(crows).any(axis=2)
     if np.any((status == 0) != cfinite):
         raise BenchError(f"{solver.label}: `ikine_config` status disagrees with its output")
-    st = kingen.ikine.evaluate(sol, Q[:m], rows)
-    cst = kingen.ikine.evaluate(sol, Q[:m], crows)
+    st = kingen.verify.ikine.evaluate(sol, Q[:m], rows)
+    cst = kingen.verify.ikine.evaluate(sol, Q[:m], crows)
     v = Validation(targets=m, solutions=st.solutions, max_residual=st.max_residual,
                    config_residual=cst.max_residual,
                    config_vs_all=wrapped_diff(robot, crows, rows), recovered=st.recovered,
@@ -219,7 +220,7 @@ def validate(solver: Solver, sol, targets_file: Path, Q: np.ndarray, work: Path)
     bad = max(v.max_residual, v.config_residual)
     if not bad <= TOL:
         raise BenchError(f"{solver.label}: a valid solution misses its target by {bad:.2e} "
-                         f"(> {TOL:g}) through kingen.reference.fkine: not timing wrong code")
+                         f"(> {TOL:g}) through the numpy reference: not timing wrong code")
     if v.min_valid == 0:
         raise BenchError(f"{solver.label}: a reachable target got no valid solution")
     return v
@@ -485,7 +486,7 @@ def time_cffi(sol, X: np.ndarray, Q: np.ndarray, ffi, lib, reps: int) -> dict[st
         tb[0:size] = x.tolist()
         ik(tb, qb)
         got.append([unpack(qb[r], n) for r in range(nsol)])
-    st = kingen.ikine.evaluate(sol, Q[:256], np.array(got, dtype=float))
+    st = kingen.verify.ikine.evaluate(sol, Q[:256], np.array(got, dtype=float))
     return {
         "call": statistics.median(time_loop(calls, reps)) / len(ptrs) * 1e9,
         "config": statistics.median(time_loop(calls_config, reps)) / len(ptrs) * 1e9,
@@ -516,9 +517,9 @@ def time_python(sol, X: np.ndarray, Q: np.ndarray, mod, reps: int) -> dict[str, 
             valid(r)
 
     m = 512
-    res = [kingen.ikine.evaluate(sol, Q[:m], np.array([ikine(x) for x in xlists[:m]],
+    res = [kingen.verify.ikine.evaluate(sol, Q[:m], np.array([ikine(x) for x in xlists[:m]],
                                                        dtype=float)).max_residual,
-           kingen.ikine.evaluate(sol, Q, np.asarray(batch(X), dtype=float)).max_residual]
+           kingen.verify.ikine.evaluate(sol, Q, np.asarray(batch(X), dtype=float)).max_residual]
     return {
         "scalar": statistics.median(time_loop(scalar, reps)) / len(xlists) * 1e6,
         "config": statistics.median(time_loop(scalar_config, reps)) / len(xlists) * 1e6,
@@ -533,21 +534,23 @@ def time_python(sol, X: np.ndarray, Q: np.ndarray, mod, reps: int) -> dict[str, 
 _GEN_SCRIPT = """
 import sys, time
 t0 = time.perf_counter()
-import kingen, kingen.emit, kingen.ikine
+import kingen
+import kingen.codegen.emit
+import kingen.verify.ikine
 t1 = time.perf_counter()
 robot = kingen.load(sys.argv[1])
 t2 = time.perf_counter()
 c2 = time.process_time()
 if sys.argv[2] == "split":
-    kingen.ikine.solve_for(robot)
+    kingen.solve_ik(robot)
     t3 = time.perf_counter()
-    kingen.ikine.functions(robot)
+    kingen.codegen.lower.functions(robot, kingen.closed_form(robot))
     t4 = time.perf_counter()
-    kingen.emit.render(robot, ["c", "python"])
+    kingen.generate(robot, ["c", "python"])
     t5 = time.perf_counter()
     print(t3 - t2, t4 - t3, t5 - t4)
 else:
-    kingen.emit.render(robot, ["c", "python"])
+    kingen.generate(robot, ["c", "python"])
     t3 = time.perf_counter()
     print(t1 - t0, t2 - t1, t3 - t2, time.process_time() - c2)
 """
@@ -677,7 +680,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         return bench(args)
-    except (BenchError, kingen.ikine.IKError) as e:
+    except (BenchError, kingen.IKError) as e:
         print(f"ikine_bench: {e}", file=sys.stderr)
         return 1
 
@@ -688,8 +691,8 @@ def bench(args: argparse.Namespace) -> int:
     robot = kingen.load(str(model))
     name = robot.name
     is_puma = name == "puma560"
-    sol = kingen.ikine.solve_for(robot)
-    files = kingen.emit.render(robot, ["c", "python"])
+    sol = kingen.solve_ik(robot)
+    files = kingen.generate(robot, ["c", "python"])
     nsol, tgt = sol.nsol, TARGET_SIZE[sol.target]
     csrc = files[f"{name}.c"]
     ops = {m.group(1): (m.group(2), m.group(3)) for m in re.finditer(
@@ -699,12 +702,12 @@ def bench(args: argparse.Namespace) -> int:
     cg_calls = (args.cg_calls, 2 * args.cg_calls)
 
     Q = sample(robot, NQ, seed=2)
-    X = kingen.ikine.targets(sol, Q)
+    X = kingen.verify.ikine.targets(sol, Q)
     notes: list[str] = []
     with tempfile.TemporaryDirectory(prefix="kingen-ikbench-") as tmp:
         work = Path(tmp)
         gen = work / "generated"
-        kingen.emit.write_files(files, gen)
+        kingen.codegen.emit.write_files(files, gen)
         tfile = work / "targets.bin"
         np.ascontiguousarray(X, dtype=np.float64).tofile(tfile)
 
@@ -753,7 +756,7 @@ def bench(args: argparse.Namespace) -> int:
         ffi, lib = build_cffi(robot, nsol, gen, work / "cffi")
         cf = time_cffi(sol, X, Q, ffi, lib, args.py_reps)
         (work / "py").mkdir()
-        py = time_python(sol, X, Q, import_python(robot, files, work / "py"), args.py_reps)
+        py = time_python(sol, X, Q, import_python(files, robot.name, work / "py"), args.py_reps)
         if args.keep:
             shutil.copytree(work, args.keep, dirs_exist_ok=True,
                             ignore=shutil.ignore_patterns("targets.bin", "cffi", "py"))
@@ -836,12 +839,12 @@ def bench(args: argparse.Namespace) -> int:
     lines = [
         f"machine: {machine()}; {cc_version(args.cc)}; Python {platform.python_version()}, "
         f"numpy {np.__version__}; libc {' '.join(platform.libc_ver())}",
-        f"targets: {NQ:,} distinct, fkine (kingen.reference) of joint vectors uniform within "
-        f"the joint limits; target = {kingen.ikine.TARGET_DOC[sol.target]}",
+        f"targets: {NQ:,} distinct, fkine (numpy reference) of joint vectors uniform within "
+        f"the joint limits; target = {TARGET_DOC[sol.target]}",
         f"validated before timing ({v.targets:,} targets, harness): {v.solutions:,} valid "
         f"solutions of `ikine`, max residual {v.max_residual:.1e} (`ikine_config` "
-        f"{v.config_residual:.1e}) through kingen.reference.fkine over what the solver "
-        "controls (kingen.ikine.evaluate: the whole pose, a point, or SCARA position + yaw), "
+        f"{v.config_residual:.1e}) through the numpy reference over what the solver "
+        "controls (verify.ikine.evaluate: the whole pose, a point, or SCARA position + yaw), "
         f"tolerance {TOL:g}; "
         f"`ikine_config(c)` = row c of `ikine` to {v.config_vs_all:.1e}; original q among "
         f"the solutions for {v.recovered:,}/{v.targets:,}; cffi/Python/numpy max residual "

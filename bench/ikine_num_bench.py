@@ -6,7 +6,7 @@
     python bench/ikine_num_bench.py --models puma560 --targets 2000 --reps 3
 
 The code measured is generated afresh through the kingen API into a temporary directory
-(`kingen.emit.render` + `write_files`), not read from `generated/`.
+(`kingen.generate` + `kingen.codegen.emit.write_files`), not read from `generated/`.
 
 Per model, on the same `--targets` (default 10,000) random reachable targets (numpy
 reference FK of q uniform within the joint limits) from random starts (uniform within the
@@ -50,9 +50,10 @@ sys.path.insert(0, str(HERE))
 from fkine_bench import Row, cc_version, fmt_table, machine, median_spread, run, verdict  # noqa: E402
 
 import kingen  # noqa: E402
-import kingen.emit  # noqa: E402
-from kingen import ikine_num, jacobian, reference  # noqa: E402
-from kingen.check import compile_c, import_python  # noqa: E402
+import kingen.codegen.emit  # noqa: E402
+from kingen.kinematics import jacobian as kjac  # noqa: E402
+from kingen.verify import ikine_num, jacobian, reference  # noqa: E402
+from kingen.verify.harness import compile_c, import_python  # noqa: E402
 
 ROOT = HERE.parent
 HARNESS = HERE / "harness_ikine_num.c"
@@ -81,7 +82,7 @@ def write_config(path: Path, robot: kingen.Robot) -> None:
         f'#include "{robot.name}.h"\n'
         f"#define KB_PREFIX(fn) {robot.name}_##fn\n"
         f"#define KB_DOF {robot.n}\n#define KB_POSE {rows * cols}\n"
-        f"#define KB_ROWS {jacobian.task_rows(robot)}\n"
+        f"#define KB_ROWS {kjac.task_rows(robot)}\n"
         f"static const double kb_qlo[KB_DOF] = {{{lo}}};\n"
         f"static const double kb_qhi[KB_DOF] = {{{hi}}};\n", encoding="utf-8")
 
@@ -164,9 +165,9 @@ def model_rows(name: str, args, work: Path, notes: list[str]) -> tuple[list[Row]
     robot = kingen.load(ROOT / "models" / f"{name}.yaml")
     label = LABELS.get(name, name)
     puma = name == "puma560"
-    files = kingen.emit.render(robot, ["c", "python"])
+    files = kingen.generate(robot, ["c", "python"])
     gen = work / name / "gen"
-    kingen.emit.write_files(files, gen)
+    kingen.codegen.emit.write_files(files, gen)
     exe = build_harness(args.cc, robot, gen, work / name / "c")
     _, T, Q0 = ikine_num.random_targets(robot, args.targets, SEED)
     cases = work / name / "cases.bin"
@@ -193,7 +194,7 @@ def model_rows(name: str, args, work: Path, notes: list[str]) -> tuple[list[Row]
         per = (tot[1] - tot[0]) / (CG_SOLVES[1] - CG_SOLVES[0])
         rows.append(Row("  instructions per solve (callgrind, libm incl., mean of 1,000)",
                         f"{per:,.0f}"))
-    ffi, lib = compile_c(robot, files, work / name / "cffi")
+    ffi, lib = compile_c(files, robot.name, work / name / "cffi")
     cf_us, cf_res = time_cffi(robot, ffi, lib, T, Q0, max(1, args.reps // 2))
     same = all(a[0] == b and a[1] == c and np.array_equal(a[2], q)
                for a, b, c, q in zip(cf_res, st, it, Q, strict=True))
@@ -201,7 +202,7 @@ def model_rows(name: str, args, work: Path, notes: list[str]) -> tuple[list[Row]
                     f"toolbox C++ LM ≈ {ANCHOR_RTB_US:g} µs" if puma else "",
                     "", "same results" if same else "DIFFERENT results"))
     (work / name / "py").mkdir()
-    py = import_python(robot, files, work / name / "py")
+    py = import_python(files, robot.name, work / name / "py")
     t0 = time.perf_counter()
     bst, bq, bres, bit = py.ikine_num_batch(T, Q0)
     b_us = (time.perf_counter() - t0) / len(T) * 1e6
@@ -224,7 +225,7 @@ def jacobian_rows(info: dict, args, work: Path) -> list[Row]:
     per = {p: median_spread([float(v) for k, v in lines if int(k) == p])[0] for p in range(4)}
     out = run([str(exe), "jcheck"]).stdout.splitlines()
     q = np.array([float(x) for x in out[0].split()])
-    J = np.array([float(x) for x in out[1].split()]).reshape(jacobian.task_rows(robot), robot.n)
+    J = np.array([float(x) for x in out[1].split()]).reshape(kjac.task_rows(robot), robot.n)
     err = float(np.abs(J - jacobian.fd_jacobians(robot, q[None])[0][0]).max())
     rows = [Row(f"{info['label']}: C `{name}_jacob0`, ns/call (C harness)", f"{per[0]:.0f} ns",
                 "", f"< {TARGET_JACOB_NS:g} ns" if puma else "",
@@ -250,8 +251,8 @@ def success_table(args, work: Path) -> list[str]:
              "max error (ref. FK) | µs/solve (cffi) |", "|---|--:|--:|--:|--:|--:|--:|"]
     for path in sorted((ROOT / "models").glob("*.yaml")):
         robot = kingen.load(path)
-        files = kingen.emit.render(robot, ["c"])
-        ffi, lib = compile_c(robot, files, work / "all" / robot.name)
+        files = kingen.generate(robot, ["c"])
+        ffi, lib = compile_c(files, robot.name, work / "all" / robot.name)
         _, T, Q0 = ikine_num.random_targets(robot, args.targets, SEED)
         us, res = time_cffi(robot, ffi, lib, T, Q0, 1)
         st = np.array([r[0] for r in res])

@@ -1,12 +1,20 @@
-"""kingen: symbolic kinematics code generator for serial robot arms."""
+"""kingen: symbolic kinematics code generator for serial robot arms.
+
+Layers, each importing only from those before it: `model` (parsing, value classes,
+errors, writers) → `kinematics` (the maths, sympy) → `codegen` (IR, lowering, one
+backend per language and number type) → `verify` (numpy reference, harness, checks) →
+`api` (derive, verify, generate) → `cli`.
+"""
 
 from __future__ import annotations
 
-from .errors import CheckError, KingenError, ModelError
-from .model import ET, ETS, DHLink, Robot
-from .parse import load, load_text, parse_ets
-
-__version__ = "0.1.0"
+from .api import closed_form, convert, factor, fkine_sym, generate, ikine_sym, jacob0_sym, solve_ik
+from .kinematics.ikine import IKError
+from .model.errors import CheckError, KingenError, ModelError
+from .model.parse import load, load_text, parse_ets
+from .model.values import ET, ETS, DHLink, Robot
+from .version import __version__
 
 __all__ = ["ET", "ETS", "DHLink", "Robot", "load", "load_text", "parse_ets", "KingenError",
-           "ModelError", "CheckError", "__version__"]
+           "ModelError", "CheckError", "IKError", "__version__", "generate", "solve_ik",
+           "closed_form", "fkine_sym", "jacob0_sym", "ikine_sym", "factor", "convert"]

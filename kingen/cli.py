@@ -12,8 +12,17 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from . import __version__
-from .errors import CheckError, KingenError
+import sympy as sp
+
+from . import api
+from .codegen import backends, emit
+from .model.errors import CheckError, KingenError, ModelError
+from .model.expr import ExprError, parse_value
+from .model.parse import check_identifier, load, parse_ets
+from .model.values import ETS
+from .model.writers import write_atomic
+from .verify import check
+from .version import __version__
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -60,18 +69,17 @@ def _generate_parser() -> argparse.ArgumentParser:
 
 
 def _generate(argv: list[str]) -> int:
-    from . import check, emit
-    from .parse import load
-
     args = _generate_parser().parse_args(argv)
     robot = load(args.model)
-    langs = list(emit.LANGUAGES) if args.lang == "all" else [args.lang]
-    reals = ("double", "float") if args.real == "both" else (args.real,)
-    files = emit.render(robot, langs, reals=reals)
+    langs = list(backends.LANGUAGES) if args.lang == "all" else [args.lang]
+    reals = backends.REALS if args.real == "both" else (args.real,)
+    chosen = backends.select(langs, reals)
+    solution = api.closed_form(robot)
+    files = emit.render(robot, api.lower.functions(robot, solution), chosen)
     if args.check:
-        report = check.check(robot, files)
-        if "c" in langs and "float" in reals:
-            report.rows += check.check_float(robot, files).rows
+        report = check.check(robot, files, solution)
+        if backends.C_FLOAT in chosen:
+            report.rows += check.check_float(robot, files, solution).rows
         print(report.table())
         if not report.ok:
             print(f"kingen: check failed for {robot.name}; nothing written", file=sys.stderr)
@@ -87,8 +95,6 @@ def _generate(argv: list[str]) -> int:
 
 
 def _show(argv: list[str]) -> int:
-    from .parse import load
-
     p = _Parser(prog="kingen show", description="Print a model: its DH table or ETS, "
                 "structure string, base, tool, parameters and named configurations.")
     p.add_argument("model", metavar="MODEL.yaml")
@@ -98,9 +104,6 @@ def _show(argv: list[str]) -> int:
 
 
 def _ik(argv: list[str]) -> int:
-    from .ikine import solve_for
-    from .parse import load
-
     p = _Parser(prog="kingen ik", description="Derive the closed-form inverse kinematics "
                 "of a model and print the solution steps (the class recognised, the branch "
                 "signs and every step as q = …).")
@@ -108,15 +111,143 @@ def _ik(argv: list[str]) -> int:
     p.add_argument("--show", action="store_true", help="print the steps (the default)")
     p.add_argument("--latex", action="store_true", help="print the steps as LaTeX")
     args = p.parse_args(argv)
-    sol = solve_for(load(args.model))
+    sol = api.solve_ik(load(args.model))
     print("\n".join(sol.latex()) if args.latex else sol.describe())
     return EXIT_OK
 
 
-def _factor(argv: list[str]) -> int:
-    from .factor import cli
+FACTOR_DESCRIPTION = """\
+Factorise an elementary transform sequence into Denavit-Hartenberg form:
+ETS(q) = base · A_1(q1) ⋯ A_N(qN) · tool, exactly, with the named constants kept
+symbolic.  Standard DH links are A = Rz(θ) Tz(d) Tx(a) Rx(α); --modified gives Craig's
+A = Rx(α_{j-1}) Tx(a_{j-1}) Rz(θ) Tz(d).  The result is checked numerically before it
+is printed.
 
-    return cli(argv)
+The source is an ETS string such as "Rz(q1) Rx(q2) Ty(L1) Rx(q3) Tz(L2)" or a model file.
+For an ETS model the base and tool are folded in; a DH model is regrouped into the
+requested convention."""
+
+FACTOR_EPILOG = """\
+output (one of):
+  default   the factors in the reference notation, angles in degrees, e.g.
+            DH(q1+90, 0, 0, 90).DH(q2, 0, L1, 0).DH(q3-90, 0, -L2, 0).Rz(+90).Rx(-90).Rz(-90)
+  --table   the DH table with offsets, base and tool
+  --yaml    a kingen DH model file (needs a value for every named constant)
+  --rtb     Python that builds a roboticstoolbox-python DHRobot
+
+examples:
+  kingen factor "Rz(q1) Rx(q2) Ty(L1) Rx(q3) Tz(L2)"
+  kingen factor "Rz(q1) Tx(a1) Rz(q2) Tx(a2)" --planar --table
+  kingen factor "Rz(q1) Tx(L1) Rz(q2)" --yaml -p L1=0.5
+  kingen factor models/leg.yaml --modified --yaml -o leg_mdh.yaml
+
+exit status: 0 success, 2 bad input or usage"""
+
+
+def _factor_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="kingen factor", description=FACTOR_DESCRIPTION, epilog=FACTOR_EPILOG,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("source", metavar="ETS|MODEL.yaml",
+                   help="an ETS string (quote it) or a model file")
+    p.add_argument("--modified", action="store_true",
+                   help="modified (Craig) DH instead of standard DH")
+    p.add_argument("--planar", action="store_true",
+                   help="the ETS string is planar (ETS2: only Tx, Ty, Rz); it factors to "
+                   "planar DH (all alpha = 0)")
+    p.add_argument("--spatial", action="store_true",
+                   help="factor a planar chain as a spatial one (DH in 3-D), e.g. for a "
+                   "planar prismatic joint, which planar DH cannot express")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--table", action="store_true", help="print the DH table")
+    out.add_argument("--yaml", action="store_true", help="print a kingen DH model file")
+    out.add_argument("--rtb", action="store_true",
+                     help="print Python for a roboticstoolbox-python DHRobot")
+    p.add_argument("-o", "--output", metavar="FILE",
+                   help="write the output to FILE (atomically) instead of stdout")
+    p.add_argument("--name", help="robot name for --yaml and --rtb (default: the model's "
+                   "name, or 'factored')")
+    p.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="value of a named constant, for --yaml and --rtb (repeatable)")
+    return p
+
+
+def _is_model_path(src: str) -> bool:
+    if src.lower().endswith((".yaml", ".yml")):
+        return True
+    return "(" not in src and Path(src).is_file()
+
+
+def _parse_params(items: list[str]) -> dict[sp.Symbol, sp.Expr]:
+    def no_names(name: str, col: int) -> sp.Expr:
+        raise ExprError(f"unknown name {name!r}: expected a number, `pi` or `Ndeg`", col)
+
+    out: dict[sp.Symbol, sp.Expr] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise ModelError(f"--param {item!r}: expected NAME=VALUE")
+        if (why := check_identifier(name, "parameter name")) is not None:
+            raise ModelError(f"--param {item!r}: {why}")
+        try:
+            out[sp.Symbol(name, real=True)] = parse_value(text.strip(), no_names)
+        except ExprError as e:
+            raise ModelError(f"--param {item!r}: {e}") from None
+    return out
+
+
+def _factor(argv: list[str]) -> int:
+    """`kingen factor ETS|MODEL.yaml [--modified] [--table|--yaml|--rtb] [-o FILE]`."""
+    p = _factor_parser()
+    args = p.parse_args(argv)
+    convention = "modified" if args.modified else "standard"
+    params = _parse_params(args.param)
+    meta: dict = {}
+    if _is_model_path(args.source):
+        if args.planar:
+            p.error("--planar is for ETS strings; a model file says `planar: true` itself")
+        robot = load(args.source)
+        if args.spatial and robot.planar:
+            if robot.convention != "ets":
+                p.error("--spatial is for ETS models")
+            f = api.factor(ETS(robot.full_chain().ets, False), convention)
+        else:
+            f = api.convert(robot, convention)
+        values = dict(robot.parameters)
+        values.update(params)
+        name = args.name or robot.name
+        meta = {"description": robot.description, "manufacturer": robot.manufacturer,
+                "units": robot.units if robot.units != "m" else "",
+                "source": robot.source, "qlim": robot.qlim, "configs": robot.configs}
+    else:
+        def resolve(pname: str, col: int) -> sp.Expr:
+            if (why := check_identifier(pname, "constant")) is not None:
+                raise ExprError(why, col)
+            return sp.Symbol(pname, real=True)
+
+        ets = parse_ets(args.source, planar=args.planar, resolve=resolve,
+                        where=("ETS", 1))
+        f = api.factor(ETS(ets.ets, False) if args.spatial else ets, convention)
+        values = params
+        name = args.name or "factored"
+    unknown = sorted(s.name for s in params if s not in f.symbols())
+    if unknown:
+        raise ModelError(f"--param {unknown[0]}: no such constant in the factorisation")
+    if args.yaml:
+        text = f.to_yaml(name, values, **meta)
+    elif args.rtb:
+        text = f.to_rtb(name, values)
+    elif args.table:
+        text = f.table()
+    else:
+        text = str(f) + "\n"
+    if args.output:
+        write_atomic(args.output, text)
+        print(f"wrote {args.output}")
+    else:
+        sys.stdout.write(text)
+    return EXIT_OK
+
 
 
 COMMANDS: dict[str, Callable[[list[str]], int]] = {"show": _show, "factor": _factor,

@@ -10,8 +10,9 @@ import numpy as np
 import sympy as sp
 
 import kingen
-from kingen import check, emit, reference
 from kingen.model import Robot, joint_symbol
+from kingen.verify import fkine as vfkine
+from kingen.verify import harness, reference
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = sorted((ROOT / "models").glob("*.yaml"))
@@ -25,7 +26,7 @@ _tmp = tempfile.TemporaryDirectory(prefix="kingen-tests-")
 def symbolic_fkine(robot: Robot) -> Callable[[np.ndarray], np.ndarray]:
     """Evaluate the sympy T(q) (constants substituted) with lambdify, pose by pose."""
     q = [joint_symbol(j) for j in range(robot.n)]
-    f = sp.lambdify(q, robot.fkine_sym().tolist(), modules="math")
+    f = sp.lambdify(q, kingen.fkine_sym(robot).tolist(), modules="math")
     return lambda Q: np.array([f(*row) for row in np.atleast_2d(Q).tolist()], dtype=float)
 
 
@@ -33,15 +34,15 @@ def evaluators(robot: Robot) -> dict[str, Callable[[np.ndarray], np.ndarray]]:
     """name → (Q of shape (M, N) → poses (M, 4, 4) or (M, 3, 3)) for every path."""
     key = robot.sha256 + robot.name
     if key not in _cache:
-        files = emit.render(robot, ["c", "python"])
+        files = kingen.generate(robot, ["c", "python"])
         work = Path(_tmp.name) / key
-        ffi, lib = check.compile_c(robot, files, work / "c")
+        ffi, lib = harness.compile_c(files, robot.name, work / "c")
         (work / "py").mkdir(parents=True)
-        mod = check.import_python(robot, files, work / "py")
+        mod = harness.import_python(files, robot.name, work / "py")
         _cache[key] = {
             "reference": lambda Q: reference.fkine(robot, Q),
             "symbolic": symbolic_fkine(robot),
-            "C": lambda Q: check.c_fkine(ffi, lib, robot, np.atleast_2d(Q)),
+            "C": lambda Q: vfkine.c_fkine(harness.Built(robot, ffi, lib), np.atleast_2d(Q)),
             "python": lambda Q: np.array([mod.fkine(list(q)) for q in np.atleast_2d(Q)]),
             "python_batch": lambda Q: mod.fkine_batch(np.atleast_2d(Q)),
         }

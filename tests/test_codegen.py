@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 import kingen
-from kingen import check, emit, reference
+from kingen.codegen import emit
+from kingen.verify import check, reference
 
 from helpers import MODELS, ROOT
 
@@ -25,7 +26,7 @@ IDS = [m.stem for m in MODELS]
 @pytest.fixture(scope="module", params=MODELS, ids=IDS)
 def rendered(request):
     robot = kingen.load(request.param)
-    return robot, emit.render(robot, ["c", "python"])
+    return robot, kingen.generate(robot, ["c", "python"])
 
 
 @pytest.mark.parametrize("compiler", ["gcc", "clang"])
@@ -71,7 +72,7 @@ def test_header_comment(rendered):
 
 def test_numerical_check_passes(rendered):
     robot, files = rendered
-    report = check.check(robot, files)
+    report = check.check(robot, files, kingen.closed_form(robot))
     assert report.ok, report.table()
     fk = [r for r in report.rows if r.function.startswith("fkine")]
     assert [r.samples for r in fk] == [1000 + len(robot.configs)] * 3
@@ -83,9 +84,9 @@ def test_numerical_check_passes(rendered):
 def test_check_detects_a_wrong_constant():
     """The check must fail if the generated code is wrong (here: one length altered)."""
     robot = kingen.load(ROOT / "models" / "puma560.yaml")
-    files = emit.render(robot, ["c", "python"])
+    files = kingen.generate(robot, ["c", "python"])
     bad = {k: v.replace("0.4318", "0.4319") for k, v in files.items()}
-    report = check.check(robot, bad, count=50)
+    report = check.check(robot, bad, kingen.closed_form(robot), count=50)
     fk = [r for r in report.rows if r.function.startswith("fkine")]
     assert not report.ok and len(fk) == 3 and all(r.max_error > 1e-5 for r in fk)
 
@@ -150,6 +151,6 @@ def test_c_function_contract():
 
 def test_generation_leaves_no_temporary_files(tmp_path):
     robot = kingen.load(ROOT / "models" / "leg.yaml")
-    written = emit.write_files(emit.render(robot, ["c", "python"]), tmp_path)
+    written = emit.write_files(kingen.generate(robot, ["c", "python"]), tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in written)
 

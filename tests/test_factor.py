@@ -2,7 +2,7 @@
 
 Every numerical comparison is against numbers computed here, independently of the code
 under test: elementary-transform products written below, the closed-form DH matrices of
-`kingen.reference`, and the values listed in tests/data/kinematics-reference.md.
+`kingen.verify.reference`, and the values listed in tests/data/kinematics-reference.md.
 """
 
 from __future__ import annotations
@@ -20,12 +20,13 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from kingen import factor as F
-from kingen import reference
+import kingen
 from kingen.cli import main
-from kingen.errors import ModelError
+from kingen.kinematics import factor as F
 from kingen.model import ETS, DHLink
-from kingen.parse import load, load_text, parse_ets
+from kingen.model.errors import ModelError
+from kingen.model.parse import load, load_text, parse_ets
+from kingen.verify import reference
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -117,7 +118,7 @@ def ets_fk(e: ETS, Q: np.ndarray, env: dict, t: np.ndarray | None = None) -> np.
 
 
 def dh_fk(links, convention: str, Q: np.ndarray, env: dict, t: np.ndarray) -> np.ndarray:
-    """t · A_1 ⋯ A_N from the closed-form DH matrices of kingen.reference."""
+    """t · A_1 ⋯ A_N from the closed-form DH matrices of kingen.verify.reference."""
     M = Q.shape[0]
     link = reference.dh_standard if convention == "standard" else reference.dh_modified
     for j, lk in enumerate(links):
@@ -618,7 +619,7 @@ def test_wrong_factorisation_is_never_returned(monkeypatch):
     monkeypatch.setattr(F, "_end", broken)
     F._CORE_CACHE.clear()
     with pytest.raises(ModelError, match="failed its numerical check"):
-        F.factor(ets("Rz(q1) Tx(L1) Rz(q2) Tz(L2)"))
+        kingen.factor(ets("Rz(q1) Tx(L1) Rz(q2) Tz(L2)"))  # the checked factorisation
 
 
 def test_modified_convention_and_regroup():
@@ -792,7 +793,7 @@ def test_models(model, convention):
     err = max_error(chain, f, 1000, seed=11)
     print(f"\n{robot.name} {convention}: {f}  (max error {err:.1e})")
     assert err <= 1e-12
-    # with the model's own constants, via the file format and kingen.reference
+    # with the model's own constants, via the file format and kingen.verify.reference
     text = f.to_yaml(robot.name + "_dh", robot.parameters, qlim=robot.qlim,
                      configs=robot.configs)
     back = load_text(text)
@@ -945,7 +946,7 @@ def check_random(seeds: range) -> dict:
                 stats[key] = max(stats[key], err)
                 assert err <= 1e-10, f"{conv}: error {err:.2e}: {f}"
                 assert f.structure == e.structure
-                # the file as kingen.load_text reads it, evaluated here (kingen.reference
+                # the file as kingen.load_text reads it, evaluated here (kingen.verify.reference
                 # does the same for the models below, 20x slower for lack of caching)
                 robot = load_text(f.to_yaml("prop", values), f"<{seed}>")
                 got = robot_fk(robot, Qy)

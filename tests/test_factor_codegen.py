@@ -32,7 +32,6 @@ def test_factored_model_gets_closed_form_ik(tmp_path):
     out = tmp_path / "puma_factored.yaml"
     assert main(["factor", str(ROOT / "models" / "puma560_ets.yaml"), "--yaml", "-o",
                  str(out)]) == 0
-    from kingen import ikine
 
-    sol = ikine.solve_for(kingen.load(out))
+    sol = kingen.solve_ik(kingen.load(out))
     assert (sol.cls, sol.nsol) == ("spherical wrist", 8)

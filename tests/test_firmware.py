@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kingen import check, reference
+import kingen
+from kingen.verify import harness, reference
 
 from helpers import ROOT
 
@@ -43,7 +44,8 @@ def model(request, tmp_path_factory):
     """The model and its freshly generated double C compiled on the host (cffi)."""
     fw.require_tools()
     robot, files = fw.load_and_render(str(ROOT / "models" / f"{request.param}.yaml"))
-    host = check.build(robot, files, tmp_path_factory.mktemp(f"host-{robot.name}"))
+    host = harness.build(robot, files, tmp_path_factory.mktemp(f"host-{robot.name}"),
+                         kingen.closed_form(robot))
     return robot, host
 
 

@@ -10,8 +10,9 @@ import subprocess
 import pytest
 
 import kingen
-from kingen import check, emit
 from kingen.cli import main
+from kingen.codegen import emit
+from kingen.verify import check
 
 from helpers import MODELS
 
@@ -25,7 +26,7 @@ DOUBLE_LIBM = re.compile(r"\b(sin|cos|tan|atan2|atan|asin|acos|sqrt|fabs|fmin|fm
 @pytest.fixture(scope="module", params=MODELS, ids=[m.stem for m in MODELS])
 def rendered(request):
     robot = kingen.load(request.param)
-    return robot, emit.render(robot, ["c"], reals=["float"])
+    return robot, kingen.generate(robot, ["c"], reals=["float"])
 
 
 @pytest.mark.parametrize("compiler", ["gcc", "clang"])
@@ -42,7 +43,7 @@ def test_float_code_is_strict_and_float_only(rendered, compiler, tmp_path):
 
 def test_float_errors_within_tolerance(rendered):
     robot, files = rendered
-    report = check.check_float(robot, files)
+    report = check.check_float(robot, files, kingen.closed_form(robot))
     assert report.ok, report.table()
     names = [r.function for r in report.rows]
     assert "fkine position" in names and "fkine rotation" in names

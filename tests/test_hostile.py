@@ -14,11 +14,13 @@ from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 import pytest
+import sympy
 
 import kingen
-from kingen import emit, reference
 from kingen.cli import main
-from kingen.errors import ModelError
+from kingen.codegen import emit
+from kingen.model.errors import ModelError
+from kingen.verify import reference
 
 from helpers import ROOT
 
@@ -57,8 +59,8 @@ def test_hostile_free_text_only_reaches_comments(text, tmp_path):
         assert "control character" in str(e) or "not allowed" in str(e)
         return
     clean = kingen.load_text(BASE, "hostile.yaml")
-    files = emit.render(robot, ["c", "python"])
-    reference_files = emit.render(clean, ["c", "python"])
+    files = kingen.generate(robot, ["c", "python"])
+    reference_files = kingen.generate(clean, ["c", "python"])
     for name, code in files.items():
         strip = (lambda s: s.split("*/", 1)[1]) if name.endswith((".c", ".h")) else \
             (lambda s: s.split('"""Kinematics', 1)[1])
@@ -141,7 +143,7 @@ def test_fuzz_ets_strings():
     for _ in range(10_000):
         text = mutate(rng.choice(base), rng)
         try:
-            kingen.parse_ets(text, resolve=lambda n, c: kingen.model.sp.Symbol(n))
+            kingen.parse_ets(text, resolve=lambda n, c: sympy.Symbol(n))
         except ModelError as e:
             assert "error:" in str(e) and "\n" not in str(e).strip()
 

@@ -14,28 +14,28 @@ import numpy as np
 import pytest
 
 import kingen
-from kingen import check, emit, ikine, reference
 from kingen.cli import main
+from kingen.verify import check, harness, ikine, reference
 
 from helpers import ORACLE, ROOT, load_model
 
 PI = math.pi
-_built: dict[str, check.Built] = {}
+_built: dict[str, harness.Built] = {}
 _tmp = tempfile.TemporaryDirectory(prefix="kingen-ik-")
 
 
-def built(name: str) -> check.Built:
+def built(name: str) -> harness.Built:
     if name not in _built:
         robot = load_model(name)
-        _built[name] = check.build(robot, emit.render(robot, ["c", "python"]),
-                                   Path(_tmp.name) / name)
+        _built[name] = harness.build(robot, kingen.generate(robot, ["c", "python"]),
+                                     Path(_tmp.name) / name, kingen.closed_form(robot))
     return _built[name]
 
 
 def solve_all(name: str, target) -> dict[str, np.ndarray]:
     """ikine in C, Python and numpy batch for one target: language → (NSOL, DOF)."""
     b = built(name)
-    sol = ikine.solve_for(b.robot)
+    sol = kingen.solve_ik(b.robot)
     x = np.asarray(target, dtype=float).reshape(1, -1)
     return {"C": ikine.c_ikine(b, sol, x)[0],
             "C config": ikine.c_ikine_config(b, sol, x)[0],
@@ -56,7 +56,7 @@ def test_puma_qn_ruf_is_qn_and_the_listed_solution_is_among_them(lang):
     robot = load_model("puma560")
     qn = robot.config_values("qn")
     S = solve_all("puma560", pose("puma560", qn))[lang]
-    names = ikine.config_letters(ikine.solve_for(robot))
+    names = kingen.kinematics.ikine.solution.config_letters(kingen.solve_ik(robot))
     assert names[4] == "ruf"
     np.testing.assert_allclose(wrapped(S[4] - qn), 0, atol=1e-12)
     other = np.array([2.6486, -3.9270, 0.0940, 2.5326, 0.9743, 0.3734])
@@ -140,7 +140,7 @@ def test_cobra600_target():
     # closest to the target's, which is what the reference's masked solution converged to.
     for target in (T,):
         b = built("cobra600")
-        S = ikine.c_ikine(b, ikine.solve_for(b.robot), target.reshape(1, -1))[0]
+        S = ikine.c_ikine(b, kingen.solve_ik(b.robot), target.reshape(1, -1))[0]
         assert all(abs(r[2] - 0.1870) < 5e-5 for r in S)
         best = min(S, key=lambda r: abs(r[0] + 0.1110))
         np.testing.assert_allclose(best, (-0.1110, -1.1760, 0.1870, -0.8916), atol=2e-4)
@@ -154,8 +154,8 @@ def test_oracle_puma_solutions_all_configurations():
     """54 poses × 8 configurations of roboticstoolbox-python's ikine_a, same names."""
     data = json.loads((ORACLE / "Puma560.json").read_text())
     name = "puma560_pedestal"
-    sol = ikine.solve_for(load_model(name))
-    names = ikine.config_letters(sol)
+    sol = kingen.solve_ik(load_model(name))
+    names = kingen.kinematics.ikine.solution.config_letters(sol)
     assert sorted(names) == sorted(data["ikine_a"]["configs"])
     compared = singular = 0
     for item in data["ikine_a"]["poses"]:
@@ -192,7 +192,7 @@ def test_within_limits():
     ("stanford", 4, "spherical wrist"), ("puma560_pedestal", 8, "spherical wrist"),
 ])
 def test_classes_recognised(model, nsol, cls):
-    sol = ikine.solve_for(load_model(model))
+    sol = kingen.solve_ik(load_model(model))
     assert (sol.nsol, sol.cls) == (nsol, cls)
     header = (ROOT / "generated" / model / f"{model}.h").read_text()
     assert f"#define {model.upper()}_NSOL {nsol}" in header
@@ -204,8 +204,8 @@ def test_classes_recognised(model, nsol, cls):
     ("baxter_left", "7-joint"),
 ])
 def test_unsupported_classes_say_why(model, why):
-    with pytest.raises(ikine.IKError, match=why):
-        ikine.derive(load_model(model))
+    with pytest.raises(kingen.IKError, match=why):
+        kingen.kinematics.ikine.derive(load_model(model))
     header = (ROOT / "generated" / model / f"{model}.h").read_text()
     assert f"int {model}_ikine(" not in header and f"{model}_NSOL" not in header.upper()
 
@@ -223,8 +223,8 @@ dh:
     - {a: 0.05, alpha: -pi/2}
     - {}
 """
-    with pytest.raises(ikine.IKError, match="do not intersect"):
-        ikine.derive(kingen.load_text(text, "offset_wrist.yaml"))
+    with pytest.raises(kingen.IKError, match="do not intersect"):
+        kingen.kinematics.ikine.derive(kingen.load_text(text, "offset_wrist.yaml"))
 
 
 def test_ik_show_cli(capsys):
@@ -237,7 +237,7 @@ def test_ik_show_cli(capsys):
 
 
 def test_ikine_sym_latex():
-    steps = load_model("planar2r").ikine_sym()
+    steps = kingen.ikine_sym(load_model("planar2r"))
     latex = steps.latex()
     assert latex[0].startswith("q_{2} = ") and "acos" in latex[0]
 
@@ -282,8 +282,9 @@ ets: >-
 @pytest.mark.parametrize("text", VARIANTS.values(), ids=VARIANTS.keys())
 def test_spherical_wrist_variants_pass_the_random_check(text):
     robot = kingen.load_text(text, "variant.yaml")
-    sol = ikine.solve_for(robot)
+    sol = kingen.solve_ik(robot)
     assert (sol.cls, sol.nsol) == ("spherical wrist", 8)
-    report = check.check(robot, emit.render(robot, ["c", "python"]), count=200)
+    report = check.check(robot, kingen.generate(robot, ["c", "python"]), kingen.closed_form(robot),
+                         count=200)
     ik = [r for r in report.rows if r.function.startswith("ikine")]
     assert ik and report.ok, report.table()

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 from test_jacobian import GENERATED, NAMES, built
 
-from kingen import ikine_num, reference
-from kingen.ikine_num import CONVERGED, INVALID_INPUT, ITERATION_LIMIT, SINGULAR
+from kingen.codegen.lower.ikine_num import CONVERGED, INVALID_INPUT, ITERATION_LIMIT, SINGULAR
+from kingen.verify import ikine_num, reference
 
 from helpers import ROOT
 

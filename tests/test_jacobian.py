@@ -1,7 +1,7 @@
 """Jacobians and manipulability (issue 5) for every model in models/.
 
 Everything is compared with central finite differences of kingen's independent numpy
-reference (`kingen.jacobian.fd_jacobians`), never with kingen's own symbolic path, at
+reference (`kingen.verify.jacobian.fd_jacobians`), never with kingen's own symbolic path, at
 the 1000 random + named configurations of the check, in C, scalar Python and numpy;
 and at the poses of tests/data/oracle for the committed models written from it.
 
@@ -22,9 +22,15 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from kingen import check, jacobian, reference
-from kingen.check import Built, cdef_from_header, import_python, sample_configurations
+import kingen
+from kingen.codegen.lower import jacobian as lower_jacobian
+from kingen.codegen.lower.fkine import fkine_function
+from kingen.kinematics import jacobian as kjac
 from kingen.model import joint_symbol
+from kingen.model.sampling import with_named as sample_configurations
+from kingen.verify import harness, jacobian, reference
+from kingen.verify.harness import Built, cdef_from_header, import_python
+from kingen.verify.report import CheckReport
 
 from helpers import MODELS, ORACLE, ROOT, load_model
 
@@ -52,8 +58,8 @@ def built(name: str) -> Built:
         ffi = cffi.FFI()
         ffi.cdef(cdef_from_header((src / f"{name}.h").read_text(encoding="utf-8")))
         lib = ffi.dlopen(str(so))
-        py = import_python(robot, {f"{name}.py": (src / f"{name}.py").read_text(
-            encoding="utf-8")}, work)
+        py = import_python({f"{name}.py": (src / f"{name}.py").read_text(encoding="utf-8")},
+                           name, work)
         _built[name] = Built(robot, ffi, lib, py)
     return _built[name]
 
@@ -65,7 +71,7 @@ def test_against_finite_differences(name):
     b = built(name)
     Q = sample_configurations(b.robot)
     rows = jacobian.check_rows(b, Q)
-    table = check.CheckReport(name, 1e-12, rows).table()
+    table = CheckReport(name, 1e-12, rows).table()
     assert all(r.ok for r in rows), table
     assert all(r.samples >= 1000 for r in rows)
     names = {(r.function, r.language) for r in rows}
@@ -82,8 +88,8 @@ def test_oracle_poses(name):
     data = json.loads((ORACLE / f"{ORACLE_OF[name]}.json").read_text())
     Q = np.array([c["q"] for c in data["configs"].values()] + data["samples"]["q"])
     Tor = np.array([c["T"] for c in data["configs"].values()] + data["samples"]["T"])
-    T, J = jacobian.c_call(b, "fkine_jacob0", Q, [b.robot.pose_shape,
-                                                  (jacobian.task_rows(b.robot), b.robot.n)])
+    (T, J), _ = harness.call(b, "fkine_jacob0", [Q], [b.robot.pose_shape,
+                                                  (kjac.task_rows(b.robot), b.robot.n)])
     if b.robot.planar:
         Tor = Tor[:, [0, 1, 3]][:, :, [0, 1, 3]]
     np.testing.assert_allclose(T, Tor, rtol=0, atol=1e-12)
@@ -118,7 +124,7 @@ def test_shapes_and_row_order():
     T = reference.fkine(b.robot, q)[0]
     np.testing.assert_allclose(J[:, 0], [-T[1, 2], T[0, 2], 1], atol=1e-15)
     assert b.py.jacob0_batch(np.zeros((4, 2))).shape == (4, 3, 2)
-    c = jacobian.c_call(b, "jacob0", np.array([q]), [(6,)])[0][0]
+    c = harness.call(b, "jacob0", [np.array([q])], [(6,)])[0][0][0]
     np.testing.assert_array_equal(c, J.reshape(-1))
     p = built("puma560")
     assert np.array(p.py.jacobe([0.1] * 6)).shape == (6, 6)
@@ -149,8 +155,8 @@ def test_manipulability_at_the_wrist_singularity():
     b = built("puma560")
     qs = [0.0, np.pi / 4, np.pi, 0.1, 0.0, 0.2]
     qn = b.robot.config_values("qn")
-    for w in (b.py.manipulability, lambda q: jacobian.c_scalar(b, "manipulability",
-                                                              np.array([q]))[0],
+    for w in (b.py.manipulability,
+              lambda q: harness.call(b, "manipulability", [np.array([q])], [])[1][0],
               lambda q: b.py.manipulability_batch(np.array([q]))[0]):
         assert w(qs) < 1e-12
         assert w(qn) > 1e-3
@@ -179,7 +185,7 @@ def test_symbolic_jacobian():
     """jacob0_sym is the same function as the generated code and as finite
     differences; symbolic=True keeps named constants."""
     robot = load_model("puma560")
-    Js = jacobian.jacob0_sym(robot)
+    Js = kingen.jacob0_sym(robot)
     assert Js.shape == (6, 6)
     q = [joint_symbol(j) for j in range(6)]
     f = sp.lambdify(q, Js.tolist(), "math")
@@ -191,9 +197,9 @@ def test_symbolic_jacobian():
     # exact: at q = 0 the Puma's world Jacobian has exact zeros and ones
     J0 = Js.subs(dict.fromkeys(q, 0))
     assert J0[5, 0] == 1 and J0[3, 3] == 0 and J0[2, 0] == 0
-    leg = jacobian.jacob0_sym(load_model("leg"), symbolic=True)
+    leg = kingen.jacob0_sym(load_model("leg"), symbolic=True)
     assert {s.name for s in leg.free_symbols} == {"q1", "q2", "q3", "L1", "L2"}
-    assert jacobian.jacobe_sym(load_model("planar2r")).shape == (3, 2)
+    assert kjac.jacobe_sym(load_model("planar2r")).shape == (3, 2)
 
 
 def test_jacobian_shares_the_forward_kinematics():
@@ -202,8 +208,7 @@ def test_jacobian_shares_the_forward_kinematics():
     dominate the time), and jacob0 skips the last joint where it cannot matter (Puma:
     five sin/cos pairs)."""
     robot = load_model("puma560")
-    fns = {f.name: f for f in jacobian.functions(robot)}
-    from kingen.codegen import fkine_function
+    fns = {f.name: f for f in lower_jacobian.functions(robot)}
 
     fk = fkine_function(robot).operation_count()
     j0 = fns["jacob0"].operation_count()

@@ -15,10 +15,10 @@ import pytest
 import sympy as sp
 
 import kingen
-from kingen.errors import ModelError
-from kingen.expr import parse_value
 from kingen.model import ET, ETS
-from kingen.parse import load, load_text, parse_ets
+from kingen.model.errors import ModelError
+from kingen.model.expr import parse_value
+from kingen.model.parse import load, load_text, parse_ets
 
 ROOT = Path(__file__).resolve().parent.parent
 

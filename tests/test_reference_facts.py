@@ -133,7 +133,7 @@ def test_cobra600_solution(path):
 def test_symbolic_fk_is_exact_for_exact_angles():
     """sin(pi/2) is 1, not 1.0000000000000002: exact angles give exact rotations."""
     robot = load_model("puma560")
-    T = robot.fkine_sym()
+    T = kingen.fkine_sym(robot)
     q = sp.symbols("q1:7", real=True)
     qn = dict(zip(q, robot.configs["qn"], strict=True))
     R = sp.simplify(T[:3, :3].subs(qn))
@@ -142,6 +142,6 @@ def test_symbolic_fk_is_exact_for_exact_angles():
 
 
 def test_symbolic_keeps_named_constants():
-    T = load_model("leg").fkine_sym(symbolic=True)
+    T = kingen.fkine_sym(load_model("leg"), symbolic=True)
     names = {s.name for s in T.free_symbols}
     assert names == {"q1", "q2", "q3", "L1", "L2"}

@@ -23,7 +23,8 @@ import numpy as np
 import pytest
 
 import kingen
-from kingen import emit, reference
+from kingen.codegen import emit
+from kingen.verify import reference
 
 from helpers import MODELS, ROOT
 

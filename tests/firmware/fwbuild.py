@@ -21,8 +21,9 @@ from pathlib import Path
 import numpy as np
 
 import kingen
-from kingen import emit, reference
+from kingen.codegen import emit
 from kingen.model import Robot
+from kingen.verify import reference
 
 HERE = Path(__file__).resolve().parent
 APT_PACKAGES = ["gcc-arm-none-eabi", "libnewlib-arm-none-eabi", "qemu-system-arm"]
@@ -280,8 +281,8 @@ def c_name(robot: Robot, real: str = "double") -> str:
 def render_c(robot: Robot, real: str = "double") -> dict[str, str]:
     """The generated C (fresh from the model), in double or float."""
     if real == "double":
-        return emit.render(robot, ["c"])
-    return emit.render(robot, ["c"], reals=[real])  # the single-precision emitter
+        return kingen.generate(robot, ["c"])
+    return kingen.generate(robot, ["c"], reals=[real])  # the single-precision emitter
 
 
 @functools.cache

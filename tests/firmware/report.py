@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import fwbuild as fw  # noqa: E402
 
 import kingen  # noqa: E402
-from kingen import check, reference  # noqa: E402
+from kingen.verify import harness, reference  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -105,7 +105,8 @@ def collect(models: list[str], real: str = "double", workdir: Path | None = None
         work = workdir or Path(tmp)
         for m in models:
             robot = kingen.load(ROOT / "models" / f"{m}.yaml")
-            host = check.build(robot, fw.render_c(robot), work / m / "host")
+            host = harness.build(robot, fw.render_c(robot), work / m / "host",
+                                 kingen.closed_form(robot))
             files = fw.render_c(robot, real)
             for tname, target in fw.TARGETS.items():
                 b = fw.build(robot, files, target, work / m / tname, real)

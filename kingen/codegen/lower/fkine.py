@@ -1,13 +1,14 @@
-"""From symbolic kinematics to the intermediate form: one `ir.Function` per API function."""
+"""Lowering of the forward kinematics to the IR, and the passes every lowering shares:
+constant folding and sines and cosines of angle sums as named products."""
 
 from __future__ import annotations
 
 import sympy as sp
 from sympy.core.parameters import distribute
 
-from . import ir
-from .model import Robot, joint_symbol
-from .symbolic import fkine_sym
+from ...kinematics.fkine import fkine_sym
+from ...model.values import Robot, joint_symbol
+from .. import ir
 
 
 def fold_constants(expr: sp.Expr) -> sp.Expr:
@@ -90,12 +91,3 @@ def fkine_function(robot: Robot) -> ir.Function:
         [(ir.Array("T", shape, "pose, row-major"), pose)],
         definitions=[(sym, fold_constants(e)) for sym, e in sums],
     )
-
-
-def functions(robot: Robot) -> list[ir.Function]:
-    """Every function kingen generates for `robot`, in emission order (a function may
-    call those before it: the numerical IK calls fkine and jacob0)."""
-    from . import ikine, ikine_num, jacobian
-
-    return [fkine_function(robot), *jacobian.functions(robot), *ikine.functions(robot),
-            *ikine_num.functions(robot)]

@@ -1,37 +1,5 @@
-"""Numerical inverse kinematics (issue 5): a generated Levenberg–Marquardt solver.
-
-The same algorithm in C (`templates/c/kinds/ikine_num.c.j2`: same steps, same restart
-sequence, identical iterates) and in scalar Python (`templates/python/kinds/ikine_num.py.j2`,
-only `math`), plus a numpy batch variant over M targets (restarts drawn from numpy's
-generator instead); all call the generated `fkine_jacob0`.
-
-- error: ``e = [t* − t; angle-axis(R* Rᵀ)]`` in the world frame (planar
-  ``[t* − t; θ* − θ]``), weighted by the task mask W (tx ty tz rx ry rz; planar uses
-  tx ty rz); residual ``‖W^½ e‖``; converged iff residual ≤ tol (default 1e-12);
-- step: ``(Jᵀ W J + λ I) Δq = Jᵀ W e`` (Cholesky); first λ = λ0·max diag·min(1, r²)
-  (λ0 = 0.1: damped from far, nearly Gauss–Newton from a warm start), then Nielsen's
-  update from the gain ratio (× max(1/3, 1 − (2ρ − 1)³) on success, × ν with ν doubling
-  on failure), λ ≥ 1e-12·max diag;
-- joint limits: every candidate is clamped to the model's limits; revolute joints
-  without limits are kept in [−π, π];
-- an attempt ends when it converges, when the model predicts no decrease along the
-  (clamped) step (``pred ≤ 1e-12·E``: a stationary point, or pinned at a limit), when E
-  did not halve in ten iterations, after 20 rejections in a row, or after `max_iter`
-  iterations; then it restarts from a pseudo-random configuration within the limits
-  (splitmix64 from `seed`), at most `max_restarts` times; not converged: the best q
-  found, status SINGULAR if that attempt stalled, else ITERATION_LIMIT;
-- redundant arms (`min_norm` = k > 0, more joints than weighted task rows): after
-  convergence, steps ``Δq = Jfᵀ (Jf Jfᵀ)⁻¹ (ea + k Jf q) − k q`` (for k = 1 the smallest
-  q + Δq on the linearised constraint; at most 0.5 rad), each followed by Gauss–Newton
-  corrections back to the tolerance, kept if ‖q‖ did not grow, else undone with k
-  halved; joints at a limit that a step would push out are held (active set). It
-  converges linearly to a (local) minimum-norm solution: q has no component left in the
-  null space of the free joints' Jacobian. The last point within tolerance is returned.
-
-Work bound: at most ``(max_restarts + 1)(max_iter + 1) + max_iter`` FK+Jacobian
-evaluations (each iteration at most one), each with O(N³) arithmetic; no heap, fixed-size
-stack arrays, no globals.
-"""
+"""Checks of the generated numerical IK on random reachable targets, judged by the numpy
+reference FK (never by the generated FK the solver used)."""
 
 from __future__ import annotations
 
@@ -39,52 +7,13 @@ import math
 
 import numpy as np
 
-from . import ir, reference
-from .model import Robot
-from .printers import float_literal
+from ..codegen.lower.ikine_num import CONVERGED, DEFAULTS
+from ..model import sampling
+from ..model.values import Robot
+from . import reference
+from .report import CheckRow
 
-STATUS = ("converged", "iteration limit", "singular", "invalid input")
-CONVERGED, ITERATION_LIMIT, SINGULAR, INVALID_INPUT = range(4)
-DEFAULTS = {"tol": 1e-12, "max_iter": 100, "max_restarts": 50, "mask": (1.0,) * 6,
-            "use_limits": True, "min_norm": 0.0, "lambda0": 0.1, "seed": 1}
 REPRODUCE_TOLERANCE = 1e-10  # converged solutions: max |fkine_ref(q) - T| (weighted rows)
-
-
-def extra(robot: Robot) -> dict:
-    """What the ikine_num templates need, numbers preformatted."""
-    lim = robot.joint_limits()
-    limited = bool(robot.qlim)
-    n = robot.n
-    rows = 3 if robot.planar else 6
-    from .jacobian import structural_zeros
-
-    zero = set(structural_zeros(robot))
-    g_rows = [[i for i in range(rows) if i * n + j not in zero] for j in range(n)]
-    a_rows = [[[i for i in g_rows[j] if i * n + k not in zero] for k in range(j + 1)]
-              for j in range(n)]
-    return {
-        "g_rows": g_rows, "a_rows": a_rows,  # rows i of J that contribute (structural zeros)
-        "n": n, "rows": rows, "rows_min": 1, "K": max(n, rows), "planar": robot.planar,
-        "pose_size": robot.pose_shape[0] * robot.pose_shape[1],
-        "pose_rows": robot.pose_shape[0], "limited": limited,
-        "lo": [float_literal(a) for a, _ in lim], "hi": [float_literal(b) for _, b in lim],
-        "clamp": [int(limited)] * n,
-        "wrap": [int(not limited and c == "R") for c in robot.structure],
-    }
-
-
-def functions(robot: Robot) -> list[ir.Function]:
-    """One function of kind ``ikine_num`` (it calls the generated fkine_jacob0)."""
-    shape = robot.pose_shape
-    fn = ir.Function(
-        "ikine_num",
-        "Numerical IK (Levenberg-Marquardt with restarts) on the generated fkine_jacob0.",
-        (ir.Array("T", shape, "target pose"), ir.Array("q0", (robot.n,), "initial guess")),
-        (ir.Array("q", (robot.n,), "solution"),), {}, kind="ikine_num", extra=extra(robot))
-    return [fn]
-
-
-# ----------------------------------------------------------------------------- helpers
 
 
 def task_weights(robot: Robot, mask) -> np.ndarray:
@@ -129,10 +58,9 @@ def random_targets(robot: Robot, count: int, seed: int) -> tuple[np.ndarray, np.
                                                                    np.ndarray]:
     """Reachable targets (numpy reference FK of random q within the limits) and random
     starts: (Qtrue, T, Q0)."""
-    rng = np.random.default_rng(seed)
-    lim = np.array(robot.joint_limits(), dtype=float)
-    qt = rng.uniform(lim[:, 0], lim[:, 1], size=(count, robot.n))
-    q0 = rng.uniform(lim[:, 0], lim[:, 1], size=(count, robot.n))
+    rng = sampling.rng_of(seed)
+    qt = sampling.uniform(robot, count, rng)
+    q0 = sampling.uniform(robot, count, rng)
     return qt, reference.fkine(robot, qt), q0
 
 
@@ -172,10 +100,12 @@ def _mask6(robot: Robot, mask) -> list[float]:
     return m
 
 
-# ----------------------------------------------------------------------------- checks
-
 CHECK_TARGETS = {"C": 10_000, "Python": 100, "Python/numpy": 10_000}
+
+
 CHECK_SEED = 5
+
+
 MIN_SUCCESS = 0.95  # of the random reachable targets in the check (fewer fails the row)
 
 
@@ -203,8 +133,6 @@ def summary(results, targets: np.ndarray, robot: Robot, mask=None,
 
 
 def _row(name: str, lang: str, stats: dict, count: int):
-    from .check import CheckRow
-
     err = stats["error"] if stats["converged"] >= MIN_SUCCESS else math.inf
     note = (f"{100 * stats['converged']:.2f}% converged, iterations median "
             f"{stats['median_iterations']:.0f} p99 {stats['p99_iterations']:.0f}, max residual "

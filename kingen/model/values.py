@@ -179,28 +179,41 @@ class Robot:
             return list(self.qlim)
         return [(-math.pi, math.pi) if c == "R" else (-1.0, 1.0) for c in self.structure]
 
-    # Symbolic derivations live in kingen.symbolic; these are the notebook entry points.
-    def fkine_sym(self, symbolic: bool = False) -> sp.Matrix:
-        """Closed-form pose T(q); `symbolic=True` keeps named constants as symbols."""
-        from .symbolic import fkine_sym
-
-        return fkine_sym(self, symbolic=symbolic)
-
-    def jacob0_sym(self, symbolic: bool = False) -> sp.Matrix:
-        """World-frame Jacobian J(q) (6xN, rows vx vy vz wx wy wz; planar 3xN), base and
-        tool included."""
-        from .jacobian import jacob0_sym
-
-        return jacob0_sym(self, symbolic=symbolic)
-
-    def ikine_sym(self):
-        """The closed-form IK as ordered solution steps (`kingen.ikine.Solution`):
-        ``.steps``, ``.describe()``, ``.latex()``; raises IKError outside its classes."""
-        from .ikine import solve_for
-
-        return solve_for(self)
-
     def describe(self) -> str:
-        from .show import describe
+        """The model as its DH table or ETS string, with structure, base, tool and poses
+        (what `kingen show` prints)."""
+        kind = "planar (SE(2), 3x3 poses)" if self.planar else "spatial (SE(3), 4x4 poses)"
+        lines = [f"{self.name}: {self.description}".rstrip(": ")]
+        if self.manufacturer:
+            lines.append(f"manufacturer: {self.manufacturer}")
+        lines += [f"structure:    {self.structure} ({self.n} joints, {kind})",
+                  f"model:        {'ETS' if self.convention == 'ets' else self.convention + ' DH'}"]
+        if self.convention == "ets":
+            lines.append(f"ets:          {self.chain}")
+        else:
+            head = ["j", "theta", "d", "a", "alpha", "offset", "type"]
+            rows = []
+            for j, lk in enumerate(self.links):
+                q = f"{'-' if lk.flip else ''}q{j + 1}"
+                rows.append([str(j + 1), q if lk.is_revolute else _fmt(lk.theta),
+                             _fmt(lk.d) if lk.is_revolute else q, _fmt(lk.a), _fmt(lk.alpha),
+                             _fmt(lk.offset), lk.sigma])
+            widths = [max(len(r[i]) for r in [head] + rows) for i in range(len(head))]
+            for r in [head] + rows:
+                lines.append("  " + "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))
+            lines.append(f"as ETS:       {self.chain}")
+        lines.append(f"base:         {_pose(self.base)}")
+        lines.append(f"tool:         {_pose(self.tool)}")
+        if self.parameters:
+            lines.append("parameters:   " + ", ".join(f"{s} = {_fmt(v)}" for s, v in
+                                                      self.parameters.items()))
+        lim = ", ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in self.joint_limits())
+        lines.append(f"qlim:         {lim}{'' if self.qlim else ' (defaults)'}")
+        for name, values in self.configs.items():
+            lines.append(f"config {name}:".ljust(14) + "(" + ", ".join(_fmt(v) for v in values)
+                         + ")")
+        return "\n".join(lines)
 
-        return describe(self)
+
+def _pose(ets: ETS) -> str:
+    return str(ets) if len(ets) else "identity"

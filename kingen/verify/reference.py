@@ -8,8 +8,10 @@ matrices. It shares nothing with the symbolic path but the model data (as floats
 from __future__ import annotations
 
 import numpy as np
+import sympy as sp
 
-from .model import ETS, Robot
+from ..model.evaluate import evaluate
+from ..model.values import ETS, Robot
 
 
 def _rot(axis: str, angle: np.ndarray) -> np.ndarray:
@@ -56,33 +58,48 @@ def dh_modified(theta, d, a, alpha) -> np.ndarray:
     return m
 
 
-def _ets_matrices(robot: Robot, ets: ETS, Q: np.ndarray) -> np.ndarray:
+def _constant(robot: Robot, value, m: int, values: dict | None):
+    """A constant's value: a float, or (M,) when `values` gives names per sample."""
+    if values is None:
+        return robot.numeric(value)
+    return np.broadcast_to(np.asarray(evaluate(sp.sympify(value), values), float), (m,))
+
+
+def _ets_matrices(robot: Robot, ets: ETS, Q: np.ndarray, values: dict | None = None
+                  ) -> np.ndarray:
     t = np.broadcast_to(np.eye(4), (Q.shape[0], 4, 4)).copy()
     for e in ets:
         if e.joint is not None:
             v = -Q[:, e.joint] if e.flip else Q[:, e.joint]
         else:
-            v = np.full(Q.shape[0], robot.numeric(e.value))
+            v = np.full(Q.shape[0], _constant(robot, e.value, Q.shape[0], values))
         t = t @ (_rot(e.axis, v) if e.is_rotation else _trans(e.axis, v))
     return t
 
 
-def fkine(robot: Robot, Q) -> np.ndarray:
-    """Poses for configurations `Q` of shape (M, N) or (N,): (M, 4, 4) or (M, 3, 3)."""
+def fkine(robot: Robot, Q, values: dict | None = None) -> np.ndarray:
+    """Poses for configurations `Q` of shape (M, N) or (N,): (M, 4, 4) or (M, 3, 3).
+
+    `values` (optional) gives the named constants per configuration (name → (M,)
+    array) instead of `robot.parameters`, e.g. to check a model for all constants."""
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     if Q.shape[1] != robot.n:
         raise ValueError(f"expected {robot.n} joint values, got {Q.shape[1]}")
     if robot.convention == "ets":
-        t = _ets_matrices(robot, robot.full_chain(), Q)
+        t = _ets_matrices(robot, robot.full_chain(), Q, values)
     else:
-        t = _ets_matrices(robot, robot.base, Q)
+        m = Q.shape[0]
+
+        def num(x):
+            return _constant(robot, x, m, values)
+        t = _ets_matrices(robot, robot.base, Q, values)
         link = dh_standard if robot.convention == "standard" else dh_modified
         for j, lk in enumerate(robot.links):
-            v = (-Q[:, j] if lk.flip else Q[:, j]) + robot.numeric(lk.offset)
-            theta = v if lk.is_revolute else robot.numeric(lk.theta)
-            d = robot.numeric(lk.d) if lk.is_revolute else v
-            t = t @ link(theta, d, robot.numeric(lk.a), robot.numeric(lk.alpha))
-        t = t @ _ets_matrices(robot, robot.tool, Q)
+            v = (-Q[:, j] if lk.flip else Q[:, j]) + num(lk.offset)
+            theta = v if lk.is_revolute else num(lk.theta)
+            d = num(lk.d) if lk.is_revolute else v
+            t = t @ link(theta, d, num(lk.a), num(lk.alpha))
+        t = t @ _ets_matrices(robot, robot.tool, Q, values)
     if robot.planar:
         return t[:, [0, 1, 3]][:, :, [0, 1, 3]]
     return t

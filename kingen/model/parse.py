@@ -24,7 +24,7 @@ import yaml
 
 from .errors import ModelError
 from .expr import ExprError, check_finite, parse_value, shorten
-from .model import ET, ETS, KINDS, PLANAR_KINDS, DHLink, Robot
+from .values import ET, ETS, KINDS, PLANAR_KINDS, DHLink, Robot
 
 FORMAT_VERSION = 1
 MAX_JOINTS = 16  # generation time grows steeply with the joint count (16: ~30 s)

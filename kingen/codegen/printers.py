@@ -7,7 +7,9 @@ so C never mixes int and double).
 
 from __future__ import annotations
 
+import numpy as np
 import sympy as sp
+from sympy.codegen.ast import float32, real
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.pycode import PythonCodePrinter
@@ -103,8 +105,6 @@ class CPrinter(_Guards, _Names, C99CodePrinter):
 
 def float32_literal(value: float) -> str:
     """Shortest decimal (≤ 9 digits) that reads back as the same float, with an F suffix."""
-    import numpy as np
-
     v = np.float32(value)
     for digits in range(1, 10):
         text = f"{float(v):.{digits}g}"
@@ -121,8 +121,6 @@ class CFloatPrinter(CPrinter):
     FLOAT_CLAMP = 1e-5  # clamping tolerances scaled to float (eps 1.2e-7)
 
     def __init__(self, names: dict[sp.Symbol, str]):
-        from sympy.codegen.ast import float32, real
-
         super().__init__(names, {"type_aliases": {real: float32}})
 
     def _print_Float(self, expr: sp.Float) -> str:

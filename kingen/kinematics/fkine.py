@@ -13,7 +13,7 @@ from __future__ import annotations
 import sympy as sp
 from sympy.core.parameters import distribute
 
-from .model import ET, ETS, Robot
+from ..model.values import ET, ETS, Robot
 
 
 def elementary(e: ET, planar: bool, numeric: dict[sp.Symbol, sp.Expr] | None = None

@@ -37,25 +37,24 @@ tool's offset from its axis, then as much rotation as leaves the fewest tool ele
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import math
-import os
 import re
-import sys
-import tempfile
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 from fractions import Fraction
-from pathlib import Path
 
 import numpy as np
 import sympy as sp
 
-from .errors import ModelError
-from .model import ET, ETS, DHLink, Robot
+from ..model import writers
+from ..model.errors import ModelError
+from ..model.evaluate import constant, evaluate
+from ..model.parse import parse_ets
+from ..model.values import ET, ETS, DHLink, Robot
+from ..model.writers import as_symbol
 
-__all__ = ["Factorisation", "factor", "regroup", "convert", "cli", "RULES"]
+__all__ = ["Factorisation", "factor", "regroup", "convert", "RULES"]
 
 CONVENTIONS = ("standard", "modified")
 PI = sp.pi
@@ -68,7 +67,6 @@ _ANGLE_TOL = 1e-10
 _FLOAT_ZERO = 1e-13      # float coefficients this small are rounding noise of a zero
 _PARALLEL_TOL = 1e-12    # |sin α| below this: parallel axes
 _ILL_TOL = 1e-8          # |sin α| between the two: nearly parallel, ill-conditioned
-_CHECK_TOL = 1e-9        # relative tolerance of the self-check at random points
 
 # ------------------------------------------------------------------ rules, for tests/docs
 
@@ -137,7 +135,7 @@ def _constant_in_disguise(c: sp.Expr):
         _NC_CACHE.clear()
     envs = _sample_env(c.free_symbols, 3, 11)
     with np.errstate(all="ignore"):
-        v = [float(_feval(c, env)) for env in envs]
+        v = [float(evaluate(c, env)) for env in envs]
     if all(math.isfinite(x) for x in v) and max(v) - min(v) < 1e-12 * (1 + abs(v[0])):
         if c.has(sp.Float):  # inexact anyway
             return _nc(v[0])
@@ -145,53 +143,6 @@ def _constant_in_disguise(c: sp.Expr):
         if abs(float(r) - v[0]) < 1e-13:
             return int(r) if r.denominator == 1 else sp.Rational(r.numerator, r.denominator)
     return c  # exact: kept as it is
-
-
-_FCACHE: dict[sp.Basic, float] = {}
-
-
-def _fconst(e: sp.Expr) -> float:
-    """float(e) for a symbol-free expression, cached (float() on sympy is slow)."""
-    v = _FCACHE.get(e)
-    if v is None:
-        if len(_FCACHE) > 20000:
-            _FCACHE.clear()
-        v = _FCACHE[e] = float(e)
-    return v
-
-
-_NP_FUNCS: dict[type, Callable] = {
-    sp.cos: np.cos, sp.sin: np.sin, sp.tan: np.tan, sp.acos: np.arccos, sp.asin: np.arcsin,
-    sp.atan: np.arctan, sp.atan2: np.arctan2, sp.exp: np.exp, sp.log: np.log, sp.Abs: np.abs,
-}
-
-
-def _feval(e, env: dict):
-    """Evaluate a sympy expression with numpy, symbols from `env` (floats or arrays)."""
-    if isinstance(e, (int, float)):
-        return float(e)
-    if e.is_Symbol:
-        return env[e]
-    if e.is_Number or e.is_NumberSymbol:
-        return _fconst(e)
-    if e.is_Add:
-        out = 0.0
-        for a in e.args:
-            out = out + _feval(a, env)
-        return out
-    if e.is_Mul:
-        out = 1.0
-        for a in e.args:
-            out = out * _feval(a, env)
-        return out
-    if e.is_Pow:
-        return np.power(_feval(e.base, env), _feval(e.exp, env))
-    f = _NP_FUNCS.get(e.func)
-    if f is None:
-        if e.is_number:
-            return _fconst(e)
-        raise ModelError(f"cannot evaluate {e} numerically")
-    return f(*(_feval(a, env) for a in e.args))
 
 
 _ENV_CACHE: dict[tuple, list[dict]] = {}
@@ -224,7 +175,7 @@ def _is_zero(c) -> bool:
     if c.is_number:
         # exact irrational numbers (e.g. cos(7π/72)² + sin(7π/72)² − 1): a float estimate
         # settles the clear cases, 30 digits the rest
-        if abs(float(_feval(c, {}))) > 1e-9:
+        if abs(float(evaluate(c, {}))) > 1e-9:
             return False
         return abs(complex(c.evalf(30))) < 1e-25
     got = _ZERO_CACHE.get(c)
@@ -232,7 +183,7 @@ def _is_zero(c) -> bool:
         if len(_ZERO_CACHE) > 20000:
             _ZERO_CACHE.clear()
         with np.errstate(all="ignore"):
-            got = _ZERO_CACHE[c] = all(abs(_feval(c, env)) < 1e-11
+            got = _ZERO_CACHE[c] = all(abs(evaluate(c, env)) < 1e-11
                                        for env in _sample_env(c.free_symbols, 2, 7))
     return got
 
@@ -251,7 +202,7 @@ def _sym(c) -> sp.Expr:
 def _nice(c) -> sp.Expr:
     """Clean an exact coefficient: exact numbers that evaluate to an integer become it."""
     if isinstance(c, sp.Basic) and c.is_number and not c.is_Rational and not c.has(sp.Float):
-        f = float(_feval(c, {}))
+        f = float(evaluate(c, {}))
         if abs(f - round(f)) < 1e-9:
             v = complex(c.evalf(30))
             r = round(v.real)
@@ -468,7 +419,7 @@ class _Ang:
     def value(self, env: dict) -> float:
         v = float(self.r) * math.pi + self.f
         if self.s != 0:
-            v += _fconst(self.s) if not self.s.free_symbols else float(_feval(self.s, env))
+            v += constant(self.s) if not self.s.free_symbols else float(evaluate(self.s, env))
         return v
 
     def expr(self) -> sp.Expr:
@@ -1133,11 +1084,10 @@ def factor(ets: ETS | str, convention: str = "standard") -> Factorisation:
     or modified links ``Rx(α_{j-1}) Tx(a_{j-1}) Rz(θ) Tz(d)``; a planar ETS gives planar
     DH (α = d = 0).  A string is parsed as a spatial ETS with its names as real symbols.
     Raises `ModelError` naming the element when no factorisation exists for every value
-    of the constants, and never returns an unchecked result.
+    of the constants. `kingen.factor` (`kingen.verify.factor.factor`) also checks the
+    result numerically against the numpy reference before it returns it.
     """
     if isinstance(ets, str):
-        from .parse import parse_ets
-
         ets = parse_ets(ets, resolve=lambda name, col: sp.Symbol(name, real=True))
     if convention not in CONVENTIONS:
         raise ModelError(f"unknown DH convention {convention!r}: expected standard or modified")
@@ -1170,89 +1120,17 @@ def factor(ets: ETS | str, convention: str = "standard") -> Factorisation:
     result = Factorisation(links=tuple(links), base=_to_ets(base, ets.planar),
                            tool=_to_ets(tool, ets.planar), convention=convention, source=ets,
                            notes=tuple(core.notes))
-    _check(result)
     return result
-
-
-# ------------------------------------------------------------------ numeric self-check
-
-def _np_elem(kind: str, v: np.ndarray) -> np.ndarray:
-    m = np.zeros(v.shape + (4, 4))
-    m[..., [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
-    i = "xyz".index(kind[1])
-    if kind[0] == "T":
-        m[..., i, 3] = v
-        return m
-    c, s = np.cos(v), np.sin(v)
-    j, k = (i + 1) % 3, (i + 2) % 3
-    m[..., j, j], m[..., j, k], m[..., k, j], m[..., k, k] = c, -s, s, c
-    return m
-
-
-def _np_value(x, env: dict, n: int) -> np.ndarray:
-    return np.broadcast_to(np.asarray(_feval(sp.sympify(x), env), float), (n,))
-
-
-def _np_ets(ets: ETS, Q: np.ndarray, env: dict, t: np.ndarray | None = None) -> np.ndarray:
-    if t is None:
-        t = np.broadcast_to(np.eye(4), (Q.shape[0], 4, 4)).copy()
-    for e in ets:
-        if e.joint is not None:
-            v = -Q[:, e.joint] if e.flip else Q[:, e.joint]
-        else:
-            v = _np_value(e.value, env, Q.shape[0])
-        t = t @ _np_elem(e.kind, v)
-    return t
-
-
-def _np_factorisation(f: Factorisation, Q: np.ndarray, env: dict) -> np.ndarray:
-    """base · A_1 ⋯ A_N · tool from the closed-form DH matrices (not via DHLink.ets)."""
-    n = Q.shape[0]
-    t = _np_ets(f.base, Q, env)
-    for j, lk in enumerate(f.links):
-        v = (-Q[:, j] if lk.flip else Q[:, j]) + _np_value(lk.offset, env, n)
-        theta = v if lk.is_revolute else _np_value(lk.theta, env, n)
-        d = _np_value(lk.d, env, n) if lk.is_revolute else v
-        a, alpha = _np_value(lk.a, env, n), _np_value(lk.alpha, env, n)
-        ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
-        m = np.zeros((n, 4, 4))
-        m[:, 3, 3] = 1.0
-        if f.convention == "standard":
-            m[:, 0] = np.stack([ct, -st * ca, st * sa, a * ct], -1)
-            m[:, 1] = np.stack([st, ct * ca, -ct * sa, a * st], -1)
-            m[:, 2, 1], m[:, 2, 2], m[:, 2, 3] = sa, ca, d
-        else:
-            m[:, 0] = np.stack([ct, -st, np.zeros(n), a], -1)
-            m[:, 1] = np.stack([st * ca, ct * ca, -sa, -sa * d], -1)
-            m[:, 2] = np.stack([st * sa, ct * sa, ca, ca * d], -1)
-        t = t @ m
-    return _np_ets(f.tool, Q, env, t)
-
-
-def _check(f: Factorisation, samples: int = 6) -> None:
-    """Compare the factorisation with its ETS at random q and random constants."""
-    src = f.source
-    syms = set().union(*[sp.sympify(e.value).free_symbols for e in src if not e.is_joint])
-    extra = f.symbols() - syms
-    if extra:
-        raise ModelError(f"internal error: the factorisation uses unknown names {_names(extra)}")
-    rng = np.random.default_rng(4242)
-    env = {s: rng.uniform(0.2, 1.8, samples) * rng.choice([-1.0, 1.0], samples)
-           for s in sorted(syms, key=lambda s: s.name)}
-    Q = rng.uniform(-math.pi, math.pi, (samples, src.n))
-    with np.errstate(all="ignore"):
-        a, b = _np_ets(src, Q, env), _np_factorisation(f, Q, env)
-    err = float(np.max(np.abs(a - b)))
-    scale = 1.0 + float(np.max(np.abs(a)))
-    if not err <= _CHECK_TOL * scale:
-        raise ModelError(f"internal error: the DH factorisation of {src} failed its numerical "
-                         f"check (max error {err:.2e}); please report this ETS")
 
 
 # ------------------------------------------------------------------ formatting
 
 def _str(e) -> str:
     return sp.sstr(sp.sympify(e), full_prec=False).replace(" ", "")
+
+
+def _ets_text(ets: ETS) -> str:
+    return " ".join(f"{e.kind}({_str(e.value)})" for e in ets) if len(ets) else "identity"
 
 
 def _deg_number(v: sp.Rational) -> str:
@@ -1401,265 +1279,19 @@ class Factorisation:
         """A kingen `Robot` for this factorisation (as `kingen.load` would build it)."""
         chain = ETS(tuple(e for j, lk in enumerate(self.links) for e in
                           lk.ets(j, self.convention)), self.planar)
-        params = {_as_symbol(k): sp.sympify(v) for k, v in (parameters or {}).items()}
+        params = {as_symbol(k): sp.sympify(v) for k, v in (parameters or {}).items()}
         return Robot(name=name, chain=chain, base=self.base, tool=self.tool,
                      convention=self.convention, links=self.links, parameters=params, **meta)
 
-    def to_yaml(self, name: str = "factored", parameters: dict | None = None, *,
-                description: str = "", manufacturer: str = "", units: str = "",
-                source: str = "", qlim: Sequence[tuple[float, float]] = (),
-                configs: dict | None = None) -> str:
-        """A kingen DH model file (format 1) that `kingen.load_text` reads back.
-
-        Every named constant the factorisation uses needs a value in `parameters`; values
-        the model grammar cannot spell (atan2, sqrt of sums, numeric fallbacks) are
-        written as numbers, with the exact form in a comment."""
-        from .expr import MAX_EXPR_CHARS
-        from .parse import check_identifier
-
-        if (why := check_identifier(name, "name")) is not None:
-            raise ModelError(why)
-        values = {_as_symbol(k): sp.sympify(v) for k, v in (parameters or {}).items()}
-        used = sorted(self.symbols(), key=_natural)
-        missing = [s.name for s in used if s not in values]
-        if missing:
-            raise ModelError("a DH model file needs values for " + ", ".join(missing)
-                             + " (give them with --param NAME=VALUE, or factor a model file)")
-        env = {s: float(values[s].evalf(30)) for s in used}
-        named: set[sp.Symbol] = set()  # the constants the file spells out
-
-        def val(x) -> tuple[str, str]:
-            x = sp.sympify(x)
-            text = _grammar(x)
-            if text is not None and len(text) <= MAX_EXPR_CHARS:
-                named.update(x.free_symbols)
-                return text, ""
-            return repr(float(_feval(x, env))), f"{x}"
-
-        lines = [f"# {name}: {self.convention} DH model written by `kingen factor` from "
-                 f"the ETS", f"#   {self.source}"]
-        lines += ["kingen: 1", f"name: {name}"]
-        for key, text in (("manufacturer", manufacturer), ("description", description),
-                          ("units", units), ("source", source)):
-            if text:
-                lines.append(f"{key}: {_yaml_str(text)}")
-        if self.planar:
-            lines.append("planar: true")
-        body: list[str] = ["dh:", f"  convention: {self.convention}", "  links:"]
-        for j, lk in enumerate(self.links):
-            fields: list[tuple[str, object]] = []
-            if lk.is_revolute:
-                fields += [("theta", None), ("d", lk.d)]
-            else:
-                fields += [("type", "P"), ("theta", lk.theta), ("d", None)]
-            fields += [("a", lk.a), ("alpha", lk.alpha)]
-            if lk.offset != 0:
-                fields.append(("offset", lk.offset))
-            items, notes = [], []
-            for key, v in fields:
-                if v is None:
-                    items.append(f"{key}: q{j + 1}")
-                elif isinstance(v, str):
-                    items.append(f"{key}: {v}")
-                else:
-                    text, exact = val(v)
-                    items.append(f"{key}: {_yaml_plain(text)}")
-                    if exact:
-                        notes.append(f"{key} = {exact}")
-            if lk.flip:
-                items.append("flip: true")
-            if qlim:
-                lo, hi = qlim[j]
-                items.append(f"qlim: [{lo!r}, {hi!r}]")
-            line = f"    - {{{', '.join(items)}}}"
-            if notes:
-                line += "  # " + "; ".join(notes)
-            body.append(line)
-        for key, ets in (("base", self.base), ("tool", self.tool)):
-            if len(ets):
-                parts, notes = [], []
-                for e in ets:
-                    text, exact = val(e.value)
-                    parts.append(f"{e.kind}({text})")
-                    if exact:
-                        notes.append(f"{e.kind}({exact})")
-                line = f'{key}: "{" ".join(parts)}"'
-                if notes:
-                    line += "  # exact: " + " ".join(notes)
-                body.append(line)
-        # only the constants the file spells out (values written as numbers use none)
-        written = [s for s in used if s in named]
-        if written:
-            lines.append("parameters:")
-            for s in written:
-                text = _grammar(values[s])
-                lines.append(f"  {s.name}: {_yaml_plain(text) if text else repr(env[s])}")
-        lines += body
-        if configs:
-            lines.append("configs:")
-            for cname, qs in configs.items():
-                texts = []
-                for v in qs:
-                    text = _grammar(sp.sympify(v))
-                    texts.append(_yaml_plain(text) if text else repr(float(v)))
-                lines.append(f"  {cname}: [{', '.join(texts)}]")
-        return "\n".join(lines) + "\n"
+    def to_yaml(self, name: str = "factored", parameters: dict | None = None,
+                **meta) -> str:
+        """A kingen DH model file (format 1) that `kingen.load_text` reads back; every
+        named constant needs a value in `parameters` (see `kingen.model.writers.dh_yaml`)."""
+        return writers.dh_yaml(self, name, parameters, **meta)
 
     def to_rtb(self, name: str = "robot", parameters: dict | None = None) -> str:
         """Python source that builds this robot as a roboticstoolbox-python `DHRobot`."""
-        values = {_as_symbol(k): sp.sympify(v) for k, v in (parameters or {}).items()}
-        used = sorted(self.symbols(), key=_natural)
-        for s in used:
-            if not s.name.isidentifier() or s.name in _PY_RESERVED:
-                raise ModelError(f"constant {s.name!r} is not usable as a Python name")
-        std = self.convention == "standard"
-        rev, pri = ("RevoluteDH", "PrismaticDH") if std else ("RevoluteMDH", "PrismaticMDH")
-        out = [f'"""{name}: roboticstoolbox-python model written by `kingen factor`.',
-               "", f"ETS:  {self.source}", f"{'DH:  ' if std else 'MDH: '} {self}"]
-        if self.planar:
-            out.append("(planar chain: the DHRobot moves in its xy-plane)")
-        out += ['"""', "", "import math", "",
-                "from roboticstoolbox import DHRobot, " + ", ".join(sorted({rev, pri})),
-                "from spatialmath import SE3", "", ""]
-        args = []
-        for s in used:
-            if s in values:
-                args.append(f"{s.name}={_py(values[s])}")
-            else:
-                args.append(s.name)
-        if any("=" not in a for a in args):  # no defaults after a missing value
-            args = [a.split("=")[0] for a in args]
-        out.append(f"def make_robot({', '.join(args)}):")
-        out.append(f'    """The {name} robot; joint values q1 … q{self.n} as in the ETS."""')
-        out.append("    links = [")
-        for lk in self.links:
-            kw = [f"theta={_py(lk.theta)}"] if not lk.is_revolute else [f"d={_py(lk.d)}"]
-            kw += [f"a={_py(lk.a)}", f"alpha={_py(lk.alpha)}"]
-            if lk.offset != 0:
-                kw.append(f"offset={_py(lk.offset)}")
-            if lk.flip:
-                kw.append("flip=True")
-            out.append(f"        {rev if lk.is_revolute else pri}({', '.join(kw)}),")
-        out.append("    ]")
-        out.append(f"    base = {_se3(self.base)}")
-        out.append(f"    tool = {_se3(self.tool)}")
-        out.append(f"    return DHRobot(links, name={name!r}, base=base, tool=tool)")
-        out.append("")
-        out.append("")
-        if all("=" in a for a in args) or not args:
-            out.append("robot = make_robot()")
-        else:
-            out.append("# robot = make_robot(" + ", ".join(f"{s.name}=..." for s in used) + ")")
-        return "\n".join(out) + "\n"
-
-
-_PY_RESERVED = frozenset({"math", "SE3", "DHRobot", "RevoluteDH", "PrismaticDH", "RevoluteMDH",
-                          "PrismaticMDH", "links", "make_robot", "robot"})
-
-
-def _natural(s: sp.Symbol):
-    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", s.name)]
-
-
-def _as_symbol(k) -> sp.Symbol:
-    return k if isinstance(k, sp.Symbol) else sp.Symbol(str(k), real=True)
-
-
-def _ets_text(ets: ETS) -> str:
-    return " ".join(f"{e.kind}({_str(e.value)})" for e in ets) if len(ets) else "identity"
-
-
-def _py(x) -> str:
-    """Python source for a value: floats as repr, multiples of π as math.pi/k."""
-    x = sp.sympify(x)
-    if x == 0:
-        return "0"
-    if x.is_Float:
-        return repr(float(x))
-    if x.is_Rational:
-        return str(x.p) if x.q == 1 else f"{x.p}/{x.q}"
-    c = x.as_coefficient(PI)
-    if c is not None and c.is_Rational:
-        num = "math.pi" if c.p == 1 else "-math.pi" if c.p == -1 else f"{c.p}*math.pi"
-        return num if c.q == 1 else f"{num}/{c.q}"
-    return sp.pycode(x)
-
-
-def _se3(ets: ETS) -> str:
-    if not len(ets):
-        return "SE3()"
-    return " * ".join(f"SE3.{e.kind}({_py(e.value)})" for e in ets)
-
-
-def _yaml_str(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
-def _yaml_plain(text: str) -> str:
-    """Flow-mapping-safe YAML scalar for an expression."""
-    if re.fullmatch(r"[A-Za-z0-9_.+\-*/^() ]+", text) and not text.startswith(("- ", "*")):
-        return text
-    return _yaml_str(text)
-
-
-def _grammar(x: sp.Expr) -> str | None:
-    """`x` in the model-file value grammar (numbers, names, pi, + - * / ^), or None."""
-    if x.is_Integer:
-        return str(int(x))
-    if x.is_Rational:
-        return f"{x.p}/{x.q}"
-    if x.is_Float:
-        return repr(float(x))
-    if x is PI:
-        return "pi"
-    if x.is_Symbol:
-        return x.name
-    if x.is_Add:
-        parts = []
-        for t in x.as_ordered_terms():
-            s = _grammar(t)
-            if s is None:
-                return None
-            parts.append(s)
-        out = parts[0]
-        for s in parts[1:]:
-            out += f" - {s[1:]}" if s.startswith("-") else f" + {s}"
-        return out
-    if x.is_Mul:
-        c, rest = x.as_coeff_Mul()
-        r = _grammar_factor(rest)
-        if r is None:
-            return None
-        if c == 1:
-            return r
-        if c == -1:
-            return "-" + r
-        if c.is_Rational and not c.is_Integer:
-            num = "" if c.p == 1 else "-" if c.p == -1 else f"{c.p}*"
-            return f"{num}{r}/{c.q}"
-        cs = _grammar(c)
-        return f"{cs}*{r}"
-    if x.is_Pow:
-        b, e = _grammar_atom(x.base), _grammar_atom(x.exp)
-        return None if b is None or e is None else f"{b}^{e}"
-    return None
-
-
-def _grammar_factor(x: sp.Expr) -> str | None:
-    if x.is_Mul:
-        parts = [_grammar_atom(f) for f in x.args]
-        return None if any(p is None for p in parts) else "*".join(parts)  # type: ignore
-    return _grammar_atom(x)
-
-
-def _grammar_atom(x: sp.Expr) -> str | None:
-    s = _grammar(x)
-    if s is None:
-        return None
-    if x.is_Add or (x.is_Rational and not x.is_Integer) or s.startswith("-") or x.is_Pow:
-        return f"({s})"
-    return s
-
+        return writers.rtb_python(self, name, parameters)
 
 # ------------------------------------------------------------------ regrouping
 
@@ -1703,179 +1335,4 @@ def convert(robot: Robot, convention: str = "standard") -> Factorisation:
                                 convention)
     f = Factorisation(links=links, base=base, tool=tool, convention=convention,
                       source=robot.full_chain())
-    _check(f)
     return f
-
-
-# ------------------------------------------------------------------ command line
-
-_DESCRIPTION = """\
-Factorise an elementary transform sequence into Denavit-Hartenberg form:
-ETS(q) = base · A_1(q1) ⋯ A_N(qN) · tool, exactly, with the named constants kept
-symbolic.  Standard DH links are A = Rz(θ) Tz(d) Tx(a) Rx(α); --modified gives Craig's
-A = Rx(α_{j-1}) Tx(a_{j-1}) Rz(θ) Tz(d).  The result is checked numerically before it
-is printed.
-
-The source is an ETS string such as "Rz(q1) Rx(q2) Ty(L1) Rx(q3) Tz(L2)" or a model file.
-For an ETS model the base and tool are folded in; a DH model is regrouped into the
-requested convention."""
-
-_EPILOG = """\
-output (one of):
-  default   the factors in the reference notation, angles in degrees, e.g.
-            DH(q1+90, 0, 0, 90).DH(q2, 0, L1, 0).DH(q3-90, 0, -L2, 0).Rz(+90).Rx(-90).Rz(-90)
-  --table   the DH table with offsets, base and tool
-  --yaml    a kingen DH model file (needs a value for every named constant)
-  --rtb     Python that builds a roboticstoolbox-python DHRobot
-
-examples:
-  kingen factor "Rz(q1) Rx(q2) Ty(L1) Rx(q3) Tz(L2)"
-  kingen factor "Rz(q1) Tx(a1) Rz(q2) Tx(a2)" --planar --table
-  kingen factor "Rz(q1) Tx(L1) Rz(q2)" --yaml -p L1=0.5
-  kingen factor models/leg.yaml --modified --yaml -o leg_mdh.yaml
-
-exit status: 0 success, 2 bad input or usage"""
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with exit status 2 and a one-line error, like the other commands."""
-
-    def error(self, message: str):  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message}\n(see `{self.prog} --help`)\n")
-
-
-def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="kingen factor", description=_DESCRIPTION, epilog=_EPILOG,
-                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("source", metavar="ETS|MODEL.yaml",
-                   help="an ETS string (quote it) or a model file")
-    p.add_argument("--modified", action="store_true",
-                   help="modified (Craig) DH instead of standard DH")
-    p.add_argument("--planar", action="store_true",
-                   help="the ETS string is planar (ETS2: only Tx, Ty, Rz); it factors to "
-                   "planar DH (all alpha = 0)")
-    p.add_argument("--spatial", action="store_true",
-                   help="factor a planar chain as a spatial one (DH in 3-D), e.g. for a "
-                   "planar prismatic joint, which planar DH cannot express")
-    out = p.add_mutually_exclusive_group()
-    out.add_argument("--table", action="store_true", help="print the DH table")
-    out.add_argument("--yaml", action="store_true", help="print a kingen DH model file")
-    out.add_argument("--rtb", action="store_true",
-                     help="print Python for a roboticstoolbox-python DHRobot")
-    p.add_argument("-o", "--output", metavar="FILE",
-                   help="write the output to FILE (atomically) instead of stdout")
-    p.add_argument("--name", help="robot name for --yaml and --rtb (default: the model's "
-                   "name, or 'factored')")
-    p.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="value of a named constant, for --yaml and --rtb (repeatable)")
-    return p
-
-
-def _is_model_path(src: str) -> bool:
-    if src.lower().endswith((".yaml", ".yml")):
-        return True
-    return "(" not in src and Path(src).is_file()
-
-
-def _parse_params(items: list[str]) -> dict[sp.Symbol, sp.Expr]:
-    from .expr import ExprError, parse_value
-    from .parse import check_identifier
-
-    def no_names(name: str, col: int) -> sp.Expr:
-        raise ExprError(f"unknown name {name!r}: expected a number, `pi` or `Ndeg`", col)
-
-    out: dict[sp.Symbol, sp.Expr] = {}
-    for item in items:
-        name, sep, text = item.partition("=")
-        name = name.strip()
-        if not sep:
-            raise ModelError(f"--param {item!r}: expected NAME=VALUE")
-        if (why := check_identifier(name, "parameter name")) is not None:
-            raise ModelError(f"--param {item!r}: {why}")
-        try:
-            out[sp.Symbol(name, real=True)] = parse_value(text.strip(), no_names)
-        except ExprError as e:
-            raise ModelError(f"--param {item!r}: {e}") from None
-    return out
-
-
-def _write_atomic(path: str, text: str) -> None:
-    target = Path(path)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
-                                   dir=str(target.parent) or ".")
-    except OSError as e:
-        raise ModelError(f"cannot write {path}: {e.strerror}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
-    except OSError as e:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise ModelError(f"cannot write {path}: {e.strerror}") from None
-
-
-def cli(argv: list[str]) -> int:
-    """`kingen factor ETS|MODEL.yaml [--modified] [--table|--yaml|--rtb] [-o FILE]`.
-
-    Returns 0; raises `ModelError` for bad input (kingen's main prints it, exit 2);
-    usage errors exit 2 through argparse."""
-    from .parse import check_identifier, load, parse_ets
-
-    p = _parser()
-    args = p.parse_args(argv)
-    convention = "modified" if args.modified else "standard"
-    params = _parse_params(args.param)
-    meta: dict = {}
-    if _is_model_path(args.source):
-        if args.planar:
-            p.error("--planar is for ETS strings; a model file says `planar: true` itself")
-        robot = load(args.source)
-        if args.spatial and robot.planar:
-            if robot.convention != "ets":
-                p.error("--spatial is for ETS models")
-            f = factor(ETS(robot.full_chain().ets, False), convention)
-        else:
-            f = convert(robot, convention)
-        values = dict(robot.parameters)
-        values.update(params)
-        name = args.name or robot.name
-        meta = {"description": robot.description, "manufacturer": robot.manufacturer,
-                "units": robot.units if robot.units != "m" else "",
-                "source": robot.source, "qlim": robot.qlim, "configs": robot.configs}
-    else:
-        def resolve(pname: str, col: int) -> sp.Expr:
-            from .expr import ExprError
-
-            if (why := check_identifier(pname, "constant")) is not None:
-                raise ExprError(why, col)
-            return sp.Symbol(pname, real=True)
-
-        ets = parse_ets(args.source, planar=args.planar, resolve=resolve,
-                        where=("ETS", 1))
-        f = factor(ETS(ets.ets, False) if args.spatial else ets, convention)
-        values = params
-        name = args.name or "factored"
-    unknown = sorted(s.name for s in params if s not in f.symbols())
-    if unknown:
-        raise ModelError(f"--param {unknown[0]}: no such constant in the factorisation")
-    if args.yaml:
-        text = f.to_yaml(name, values, **meta)
-    elif args.rtb:
-        text = f.to_rtb(name, values)
-    elif args.table:
-        text = f.table()
-    else:
-        text = str(f) + "\n"
-    if args.output:
-        _write_atomic(args.output, text)
-        print(f"wrote {args.output}")
-    else:
-        sys.stdout.write(text)
-    return 0
-

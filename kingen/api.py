@@ -1,0 +1,78 @@
+"""The library's workflow: derive, verify and generate, the steps `kingen MODEL` runs.
+
+This is the only place that joins the layers: the maths (`kinematics`) is derived,
+checked numerically (`verify`) and lowered to code (`codegen`). The CLI calls it, and so
+can notebooks and programs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import sympy as sp
+
+from .codegen import backends, emit, lower
+from .kinematics import fkine, jacobian
+from .kinematics.ikine import IKError, Solution, derive
+from .model.values import Robot
+from .verify import ikine as verify_ikine
+from .verify.factor import convert, factor
+
+_derived: dict[tuple, Solution | IKError] = {}
+
+
+def solve_ik(robot: Robot) -> Solution:
+    """The closed-form IK of `robot`, derived and verified on random reachable targets
+    (memoised per model: a derivation takes a second or two). Raises `IKError` outside
+    the closed-form classes, saying why."""
+    key = (robot.name, robot.sha256, robot.path)
+    if key not in _derived:
+        try:
+            sol = derive(robot)
+            verify_ikine.verify_solution(sol)
+            _derived[key] = sol
+        except IKError as e:
+            _derived[key] = e
+    got = _derived[key]
+    if isinstance(got, IKError):
+        raise got
+    return got
+
+
+def closed_form(robot: Robot) -> Solution | None:
+    """`solve_ik`, or None for a robot outside the closed-form classes."""
+    try:
+        return solve_ik(robot)
+    except IKError:
+        return None
+
+
+def generate(robot: Robot, langs: Sequence[str] = backends.LANGUAGES,
+             reals: Sequence[str] = ("double",)) -> dict[str, str]:
+    """Every file for `langs` (C once per entry of `reals`), as name → text, nothing
+    written: FK, Jacobians, manipulability, the closed-form IK where a class applies and
+    the numerical IK."""
+    fns = lower.functions(robot, closed_form(robot))
+    return emit.render(robot, fns, backends.select(langs, reals))
+
+
+def fkine_sym(robot: Robot, symbolic: bool = False) -> sp.Matrix:
+    """Closed-form pose T(q) = base · links · tool as a sympy Matrix; `symbolic=True`
+    keeps named constants as symbols."""
+    return fkine.fkine_sym(robot, symbolic=symbolic)
+
+
+def jacob0_sym(robot: Robot, symbolic: bool = False) -> sp.Matrix:
+    """World-frame Jacobian J(q) (6xN, rows vx vy vz wx wy wz; planar 3xN: vx vy wz),
+    base and tool included, as a sympy Matrix."""
+    return jacobian.jacob0_sym(robot, symbolic=symbolic)
+
+
+def ikine_sym(robot: Robot) -> Solution:
+    """The closed-form IK as ordered solution steps: ``.steps``, ``.describe()``,
+    ``.latex()``; raises `IKError` outside its classes."""
+    return solve_ik(robot)
+
+
+__all__ = ["solve_ik", "closed_form", "generate", "fkine_sym", "jacob0_sym", "ikine_sym",
+           "factor", "convert"]

@@ -1,0 +1,33 @@
+"""Output backends: one object per language and number type.
+
+A backend owns everything that differs between outputs: its printers, its literal
+spelling, NaN, clamping tolerances, file names, the function kinds it supports and its
+templates (`templates/<lang>/`). `select` turns the command line's `--lang` and `--real`
+into backends; a new language is a new module here plus its templates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from .base import Backend
+from .c import C_DOUBLE, C_FLOAT, CBackend
+from .python import PYTHON, PythonBackend
+
+BACKENDS: dict[tuple[str, str], Backend] = {("c", "double"): C_DOUBLE, ("c", "float"): C_FLOAT,
+                                            ("python", "double"): PYTHON}
+LANGUAGES = ("c", "python")
+REALS = ("double", "float")
+
+
+def select(langs: Sequence[str], reals: Sequence[str] = ("double",)) -> list[Backend]:
+    """The backends for `langs`; C once per entry of `reals` (Python is always double)."""
+    out: list[Backend] = []
+    for lang in langs:
+        for real in (reals if lang == "c" else ("double",)):
+            out.append(BACKENDS[(lang, real)])
+    return out
+
+
+__all__ = ["Backend", "CBackend", "PythonBackend", "BACKENDS", "LANGUAGES", "REALS", "C_DOUBLE",
+           "C_FLOAT", "PYTHON", "select"]

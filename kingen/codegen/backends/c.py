@@ -1,0 +1,53 @@
+"""C99 backends: `<name>.h/.c` over double, `<name>_f.h/.c` with `<name>_f_*` over float."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...model.values import Robot
+from .. import ir
+from ..printers import CFloatPrinter, CPrinter, float32_literal, float_literal
+from ..render import context, environment, print_function
+from .base import Backend
+
+# Function kinds the single-precision C supports (the numerical IK and manipulability
+# are double only for now).
+FLOAT_KINDS = ("expr", "jacobian", "multi", "ikine", "ikine_config")
+
+
+@dataclass(frozen=True)
+class CBackend(Backend):
+    """C99 over `double` or `float`: printer, literals, NaN and tolerances per type."""
+
+    lang: str = "c"
+
+    @property
+    def single(self) -> bool:
+        return self.real == "float"
+
+    def file_names(self, robot: Robot) -> list[str]:
+        stem = self.stem(robot)
+        return [f"{stem}.h", f"{stem}.c"]
+
+    def render(self, robot: Robot, fns: list[ir.Function]) -> dict[str, str]:
+        single = self.single
+        env = environment(float32_literal if single else float_literal)
+        printer = CFloatPrinter if single else CPrinter
+        fns = [f for f in fns if self.supports(f)]
+        printed = [print_function(f, printer, lambda arr, i: f"{arr}[{i}]") for f in fns]
+        name = self.stem(robot)
+        ctx = context(robot, fns, "c") | {
+            "functions": printed, "name": name, "macro": name.upper(), "real": self.real,
+            "F": "F" if single else "", "fs": "f" if single else "",
+            "nan": "NAN" if single else "(double)NAN",
+            "ortho_tol": "1e-5F" if single else "1e-9",
+            "lang_note": ("single precision (float): every value, literal and math "
+                          "function is float" if single else "double precision"),
+        }
+        header, source = self.file_names(robot)
+        return {header: env.get_template("c/header.h.j2").render(ctx),
+                source: env.get_template("c/source.c.j2").render(ctx)}
+
+
+C_DOUBLE = CBackend(real="double")
+C_FLOAT = CBackend(real="float", kinds=FLOAT_KINDS)

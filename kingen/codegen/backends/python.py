@@ -1,0 +1,33 @@
+"""Python backend: one module with scalar functions (`math` only) and numpy batch ones."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...model.values import Robot
+from .. import ir
+from ..printers import NumPyBatchPrinter, PythonPrinter, float_literal
+from ..render import context, environment, print_function
+from .base import Backend
+
+
+@dataclass(frozen=True)
+class PythonBackend(Backend):
+    """`<name>.py`: each function printed twice, scalar and numpy batch."""
+
+    lang: str = "python"
+
+    def file_names(self, robot: Robot) -> list[str]:
+        return [f"{robot.name}.py"]
+
+    def render(self, robot: Robot, fns: list[ir.Function]) -> dict[str, str]:
+        env = environment(float_literal)
+        scalar = [print_function(f, PythonPrinter, lambda arr, i: f"{arr}[{i}]") for f in fns]
+        batch = [print_function(f, NumPyBatchPrinter, lambda arr, i: f"{arr}[{i}]")
+                 for f in fns]
+        ctx = context(robot, fns, "python") | {"functions": list(zip(scalar, batch,
+                                                                     strict=True))}
+        return {self.file_names(robot)[0]: env.get_template("python/module.py.j2").render(ctx)}
+
+
+PYTHON = PythonBackend()

@@ -1,0 +1,103 @@
+"""Lowering of a derived closed-form IK to the IR: every configuration at once (`ikine`),
+and one configuration chosen by its branch signs (`ikine_config`)."""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from ...kinematics.guards import wrap_angle
+from ...kinematics.ikine import algebraic_trig, flip_branch
+from ...kinematics.ikine.solution import (
+    TARGET_DOC,
+    Solution,
+    config_letters,
+    joint_values,
+    joint_values_sigma,
+    letters,
+    sigma_bits,
+    sign_rule,
+)
+from .. import ir
+from .fkine import fold_constants
+
+
+def _target_array(sol: Solution) -> ir.Array:
+    shape = {"T16": (4, 4), "T9": (3, 3), "p3": (3,), "p2": (2,)}[sol.target]
+    name = "T" if sol.target.startswith("T") else "p"
+    return ir.Array(name, shape, TARGET_DOC[sol.target])
+
+
+def _definitions(sol: Solution, config: int | None) -> tuple[list[tuple[sp.Symbol, sp.Expr]],
+                                                              dict[sp.Symbol, sp.Symbol]]:
+    """Step definitions for one configuration (or with σ symbols, config None), renaming
+    each step symbol by the branch signs it depends on so configurations share steps."""
+    depends: dict[sp.Symbol, set[int]] = {}
+    for st in sol.steps:
+        dep = {k for k, s in enumerate(sol.sigmas) if st.expr.has(s)}
+        for other in st.expr.free_symbols:
+            dep |= depends.get(other, set())
+        depends[st.symbol] = dep
+    defs: list[tuple[sp.Symbol, sp.Expr]] = []
+    names: dict[sp.Symbol, sp.Symbol] = {}
+    for st in sol.steps:
+        dep = sorted(depends[st.symbol])
+        if config is None or not dep:
+            new = st.symbol
+        else:
+            tag = "".join(("m" if config >> k & 1 else "p") for k in dep)
+            new = sp.Symbol(f"{st.symbol.name}_{tag}", real=True)
+        names[st.symbol] = new
+        sig = {} if config is None else {s: (-1 if config >> k & 1 else 1)
+                                         for k, s in enumerate(sol.sigmas)}
+        defs.append((new, st.expr.xreplace(sig).xreplace(names)))
+    return defs, names
+
+
+def ikine_functions(sol: Solution) -> list[ir.Function]:
+    robot = sol.robot
+    sol = algebraic_trig(sol)
+    tarr = _target_array(sol)
+    inputs = [(tarr, sol.target_symbols)]
+    # all configurations: shared steps are defined once
+    seen: dict[sp.Symbol, sp.Expr] = {}
+    rows = []
+    flip = flip_branch(sol)
+    by_bits: dict[int, list[sp.Expr]] = {}
+    for bits in sorted(range(sol.nsol), key=lambda b: (flip is not None and b >> flip & 1, b)):
+        defs, names = _definitions(sol, bits)
+        for sym, e in defs:
+            seen.setdefault(sym, e)
+        vals = joint_values(sol, bits)
+        row = [vals[j].xreplace(names) for j in range(robot.n)]
+        if flip is not None and bits >> flip & 1:
+            # the other wrist: q4 + π, −q5, q6 + π of the same arm (checked in flip_branch)
+            base = by_bits[bits & ~(1 << flip)]
+            row[3:6] = [wrap_angle(base[3] + sp.pi), wrap_angle(-base[4]),
+                        wrap_angle(base[5] + sp.pi)]
+        by_bits[bits] = row
+    for cfg in range(sol.nsol):
+        rows += by_bits[sigma_bits(sol, cfg)]
+    defs_all = [(s, fold_constants(e)) for s, e in seen.items()]
+    qarr = ir.Array("q", (sol.nsol, robot.n), "solutions, one row per configuration")
+    doc = (f"All {sol.nsol} closed-form solutions for a {TARGET_DOC[sol.target]}: row k is "
+           "configuration k, invalid rows are NaN. Returns the number of valid rows.")
+    f_all = ir.build("ikine", doc, inputs, [(qarr, [fold_constants(r) for r in rows])], defs_all)
+    f_all.kind = "ikine"
+    # one configuration: σ as inputs
+    defs, names = _definitions(sol, None)
+    vals = joint_values_sigma(sol)
+    sig_arr = ir.Array("sigma", (len(sol.sigmas),), "branch signs")
+    q1 = ir.Array("q", (robot.n,), "the solution")
+    doc1 = ("One configuration (bit k of `config` set selects the − branch of σ(k+1)); "
+            "returns 0 if valid, nonzero (and NaN) otherwise.")
+    f_one = ir.build("ikine_config", doc1, inputs + [(sig_arr, sol.sigmas)],
+                     [(q1, [fold_constants(vals[j].xreplace(names)) for j in range(robot.n)])],
+                     [(s, fold_constants(e)) for s, e in defs])
+    f_one.kind = "ikine_config"
+    extra = {"nsol": sol.nsol, "target": sol.target, "cls": sol.cls,
+             "branches": sol.branches, "target_doc": TARGET_DOC[sol.target],
+             "letters": config_letters(sol), "named": letters(sol),
+             "rule": [([b for b in range(len(sol.branches)) if mask >> b & 1], inv)
+                      for mask, inv in sign_rule(sol)]}
+    f_all.extra = f_one.extra = extra
+    return [f_all, f_one]

@@ -1,0 +1,78 @@
+"""Numerical inverse kinematics: a generated Levenberg–Marquardt solver.
+
+The same algorithm in C (`templates/c/kinds/ikine_num.c.j2`: same steps, same restart
+sequence, identical iterates) and in scalar Python (`templates/python/kinds/ikine_num.py.j2`,
+only `math`), plus a numpy batch variant over M targets (restarts drawn from numpy's
+generator instead); all call the generated `fkine_jacob0`.
+
+- error: ``e = [t* − t; angle-axis(R* Rᵀ)]`` in the world frame (planar
+  ``[t* − t; θ* − θ]``), weighted by the task mask W (tx ty tz rx ry rz; planar uses
+  tx ty rz); residual ``‖W^½ e‖``; converged iff residual ≤ tol (default 1e-12);
+- step: ``(Jᵀ W J + λ I) Δq = Jᵀ W e`` (Cholesky); first λ = λ0·max diag·min(1, r²)
+  (λ0 = 0.1: damped from far, nearly Gauss–Newton from a warm start), then Nielsen's
+  update from the gain ratio (× max(1/3, 1 − (2ρ − 1)³) on success, × ν with ν doubling
+  on failure), λ ≥ 1e-12·max diag;
+- joint limits: every candidate is clamped to the model's limits; revolute joints
+  without limits are kept in [−π, π];
+- an attempt ends when it converges, when the model predicts no decrease along the
+  (clamped) step (``pred ≤ 1e-12·E``: a stationary point, or pinned at a limit), when E
+  did not halve in ten iterations, after 20 rejections in a row, or after `max_iter`
+  iterations; then it restarts from a pseudo-random configuration within the limits
+  (splitmix64 from `seed`), at most `max_restarts` times; not converged: the best q
+  found, status SINGULAR if that attempt stalled, else ITERATION_LIMIT;
+- redundant arms (`min_norm` = k > 0, more joints than weighted task rows): after
+  convergence, steps ``Δq = Jfᵀ (Jf Jfᵀ)⁻¹ (ea + k Jf q) − k q`` (for k = 1 the smallest
+  q + Δq on the linearised constraint; at most 0.5 rad), each followed by Gauss–Newton
+  corrections back to the tolerance, kept if ‖q‖ did not grow, else undone with k
+  halved; joints at a limit that a step would push out are held (active set). It
+  converges linearly to a (local) minimum-norm solution: q has no component left in the
+  null space of the free joints' Jacobian. The last point within tolerance is returned.
+
+Work bound: at most ``(max_restarts + 1)(max_iter + 1) + max_iter`` FK+Jacobian
+evaluations (each iteration at most one), each with O(N³) arithmetic; no heap, fixed-size
+stack arrays, no globals.
+"""
+
+from __future__ import annotations
+
+from ...kinematics.jacobian import structural_zeros
+from ...model.values import Robot
+from .. import ir
+from ..printers import float_literal
+
+STATUS = ("converged", "iteration limit", "singular", "invalid input")
+CONVERGED, ITERATION_LIMIT, SINGULAR, INVALID_INPUT = range(4)
+DEFAULTS = {"tol": 1e-12, "max_iter": 100, "max_restarts": 50, "mask": (1.0,) * 6,
+            "use_limits": True, "min_norm": 0.0, "lambda0": 0.1, "seed": 1}
+
+
+def extra(robot: Robot) -> dict:
+    """What the ikine_num templates need, numbers preformatted."""
+    lim = robot.joint_limits()
+    limited = bool(robot.qlim)
+    n = robot.n
+    rows = 3 if robot.planar else 6
+    zero = set(structural_zeros(robot))
+    g_rows = [[i for i in range(rows) if i * n + j not in zero] for j in range(n)]
+    a_rows = [[[i for i in g_rows[j] if i * n + k not in zero] for k in range(j + 1)]
+              for j in range(n)]
+    return {
+        "g_rows": g_rows, "a_rows": a_rows,  # rows i of J that contribute (structural zeros)
+        "n": n, "rows": rows, "rows_min": 1, "K": max(n, rows), "planar": robot.planar,
+        "pose_size": robot.pose_shape[0] * robot.pose_shape[1],
+        "pose_rows": robot.pose_shape[0], "limited": limited,
+        "lo": [float_literal(a) for a, _ in lim], "hi": [float_literal(b) for _, b in lim],
+        "clamp": [int(limited)] * n,
+        "wrap": [int(not limited and c == "R") for c in robot.structure],
+    }
+
+
+def functions(robot: Robot) -> list[ir.Function]:
+    """One function of kind ``ikine_num`` (it calls the generated fkine_jacob0)."""
+    shape = robot.pose_shape
+    fn = ir.Function(
+        "ikine_num",
+        "Numerical IK (Levenberg-Marquardt with restarts) on the generated fkine_jacob0.",
+        (ir.Array("T", shape, "target pose"), ir.Array("q0", (robot.n,), "initial guess")),
+        (ir.Array("q", (robot.n,), "solution"),), {}, kind="ikine_num", extra=extra(robot))
+    return [fn]

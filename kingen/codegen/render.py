@@ -1,0 +1,81 @@
+"""Rendering shared by the backends: jinja2 environment, template context, and printing of
+an `ir.Function` with a backend's printer."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import jinja2
+
+from ..model.values import Robot
+from ..version import __version__
+from . import ir
+
+TOLERANCE = 1e-12  # of `kingen --check`, named in the banners
+SAMPLES = 1000
+
+
+def comment_text(text: str) -> str:
+    """Free text made safe for a C or Python comment: one line, no comment delimiters."""
+    text = re.sub(r"[\x00-\x1f\x7f\u2028\u2029]+", " ", text)
+    return text.replace("*/", "* /").replace("/*", "/ *").strip()
+
+
+@dataclass
+class PrintedFunction:
+    """An `ir.Function` printed for one language: strings only, for the templates."""
+
+    fn: ir.Function
+    body: list[tuple[str, str]]
+    writes: list[tuple[str, int, str]]
+
+
+def print_function(fn: ir.Function, printer_cls, fmt_input) -> PrintedFunction:
+    names = {s: fmt_input(arr, i) for s, (arr, i) in fn.symbols.items()}
+    printer = printer_cls(names)
+    body = [(a.name.name, printer.doprint(a.expr)) for a in fn.body if isinstance(a, ir.Assign)]
+    writes = [(arr, i, printer.doprint(e)) for arr, i, e in fn.writes]
+    return PrintedFunction(fn, body, writes)
+
+
+def _template_root():
+    """templates/ of this source tree when run from a checkout, else the installed copy."""
+    here = Path(__file__).resolve().parents[2] / "templates"
+    return here if (here / "c" / "header.h.j2").is_file() else resources.files("kingen.templates")
+
+
+def environment(literal: Callable[[float], str]) -> jinja2.Environment:
+    """The templates' environment; the `num` filter spells a number as `literal` does."""
+    root = _template_root()
+    loader = jinja2.FunctionLoader(lambda name: (root / name).read_text(encoding="utf-8"))
+    env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
+                             keep_trailing_newline=True, trim_blocks=True,
+                             lstrip_blocks=True, autoescape=False)
+    env.filters["num"] = literal
+    return env
+
+
+def context(robot: Robot, fns: list[ir.Function], lang: str) -> dict:
+    model_file = Path(robot.path).name if robot.path else "<string>"
+    return {
+        "robot": robot,
+        "name": robot.name,
+        "macro": robot.name.upper(),
+        "version": __version__,
+        "model_file": comment_text(model_file),
+        "description": comment_text(robot.description or robot.name),
+        "manufacturer": comment_text(robot.manufacturer),
+        "units": comment_text(robot.units),
+        "sha256": robot.sha256,
+        "kind": "planar" if robot.planar else "spatial",
+        "convention": {"ets": "ETS", "standard": "standard DH",
+                       "modified": "modified DH"}[robot.convention],
+        "samples": SAMPLES,
+        "tolerance": f"{TOLERANCE:g}",
+        "lang": lang,
+        "ops": [(f.name, f.operation_count(), f.function_calls()) for f in fns],
+    }

@@ -1,0 +1,12 @@
+"""Closed-form inverse kinematics, derived symbolically from the model's structure, one
+module per IK class (`position`, `wrist`; SCARA and planar 3R in `derive`), with the
+equation forms (`forms`), the chain algebra (`chain`) and the result (`solution`)."""
+
+from __future__ import annotations
+
+from .algebraic import algebraic_trig
+from .derive import derive
+from .solution import IKError, Solution, Step
+from .wrist import flip_branch
+
+__all__ = ["derive", "IKError", "Solution", "Step", "algebraic_trig", "flip_branch"]

@@ -1,0 +1,183 @@
+"""Equation forms of the IK search: one unknown joint in an equation, solved in closed form."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import sympy as sp
+
+from ...model import sampling
+from ...model.values import Robot, joint_symbol
+from ..guards import acos_clamped, sqrt_clamped
+from ..numeric import fast_function, pose_function
+
+CLAMP = 1e-10  # |acos argument| ≤ 1 + CLAMP is the workspace boundary, clamped
+
+
+def safe_acos(u: sp.Expr) -> sp.Expr:
+    """acos, clamped within CLAMP of ±1 (workspace boundary), NaN beyond (unreachable)."""
+    return acos_clamped(u, sp.Float(CLAMP))
+
+
+def safe_sqrt(x: sp.Expr, scale: sp.Expr) -> sp.Expr:
+    """sqrt, 0 for −CLAMP·scale ≤ x < 0 (rounding at a boundary), NaN below."""
+    return sqrt_clamped(x, CLAMP * scale)
+
+
+@dataclass
+class _Candidate:
+    score: int
+    joint: int
+    expr: sp.Expr
+    branch: bool
+    form: str
+    ops: int = 0
+
+
+def _linear_cs(eq: sp.Expr, q: sp.Symbol):
+    """eq as A cos q + B sin q + C (A, B, C free of q), or None."""
+    c, s = sp.Dummy("c"), sp.Dummy("s")
+    g = eq.subs({sp.cos(q): c, sp.sin(q): s})
+    if g.has(q):
+        return None
+    g = sp.expand(g)
+    g = _chop(sp.expand(g.subs(s**2, 1 - c**2)))
+    try:
+        poly = sp.Poly(g, c, s)
+    except sp.PolynomialError:
+        return None
+    if poly.total_degree() > 1:
+        return None
+    A, B = poly.coeff_monomial(c), poly.coeff_monomial(s)
+    C = poly.coeff_monomial(1)
+    if A == 0 and B == 0:
+        return None
+    return A, B, C
+
+
+class _Samples:
+    """Consistent values of every symbol at random configurations: target entries from
+    the symbolic FK, step intermediates evaluated in order, joints at their true value.
+    Sign tests of determinants are made on these points, i.e. on reachable targets."""
+
+    def __init__(self, robot: Robot, tsyms: list[sp.Symbol], target_kind: str,
+                 count: int = 48, seed: int = 17):
+        Q = sampling.uniform(robot, count, seed)
+        poses = pose_function(robot)(Q)
+        self.points: list[dict[sp.Symbol, float]] = []
+        for q, T in zip(Q, poses, strict=True):
+            vals = (T.reshape(-1) if target_kind.startswith("T") else
+                    T[:len(tsyms), -1])
+            env = {s: float(v) for s, v in zip(tsyms, vals, strict=True)}
+            env |= {joint_symbol(j): float(q[j]) for j in range(robot.n)}
+            self.points.append(env)
+
+    def define(self, sym: sp.Symbol, expr: sp.Expr) -> None:
+        syms = sorted(expr.free_symbols, key=lambda x: x.name)
+        f = fast_function(syms, expr)
+        for env in self.points:
+            env[sym] = float(f([env[x] for x in syms]))
+
+    def sign(self, det: sp.Expr) -> int | None:
+        """+1/−1 if det has that sign (and is not near zero) at every point."""
+        syms = sorted(det.free_symbols, key=lambda x: x.name)
+        f = fast_function(syms, det)
+        vals = [f([env[x] for x in syms]) for env in self.points]
+        if all(v > 1e-9 for v in vals):
+            return 1
+        if all(v < -1e-9 for v in vals):
+            return -1
+        return None
+
+CHOP = 1e-13
+
+
+def _chop(e: sp.Expr) -> sp.Expr:
+    """Float coefficients below CHOP are rounding residue (0.36*0.4 − 0.144 ≠ 0 in
+    binary): zero them, so they cannot pass for a structural nonzero."""
+    small = {f: sp.S.Zero for f in e.atoms(sp.Float) if abs(f) < CHOP}
+    return e.xreplace(small) if small else e
+
+_linear_memo: dict[tuple[sp.Expr, sp.Symbol], tuple | None] = {}
+
+
+def _linear_cs_cached(eq: sp.Expr, q: sp.Symbol):
+    """`_linear_cs`, memoised: the equations are re-examined every round of the search."""
+    key = (eq, q)
+    if key not in _linear_memo:
+        _linear_memo[key] = _linear_cs(eq, q)
+    return _linear_memo[key]
+
+
+def _sign_of(det: sp.Expr, samples: _Samples | None) -> int | None:
+    """+1/−1 if det is sign-definite (zero only at singularities), else None.
+
+    Determinants of the rotation pairs are squared norms (v_i² + v_k²) in expanded
+    form, which sympy cannot always prove non-negative: the sign must hold on every
+    sample point (reachable targets), and `_verify` checks the finished solver.
+    """
+    if det.is_number:
+        return None if det == 0 else (1 if det > 0 else -1)
+    # (sympy's assumption queries, det.is_nonnegative, cost more than the samples)
+    return samples.sign(det) if samples is not None else None
+
+
+def _revolute_candidates(eqs: list[sp.Expr], j: int, q: sp.Symbol, sigma: sp.Symbol,
+                         samples: _Samples | None = None) -> list[_Candidate]:
+    lin = [t for t in (_linear_cs_cached(e, q) for e in eqs) if t is not None]
+    out: list[_Candidate] = []
+    pairs = [(a, b, _chop(sp.expand(a[0] * b[1] - b[0] * a[1])))
+             for a, b in itertools.combinations(lin, 2)]
+    # A pair with a constant determinant is the best form there is: when one exists,
+    # skip the (costly, sampled) sign tests of the others.
+    numeric = [p for p in pairs if p[2].is_number and p[2] != 0]
+    for (A1, B1, C1), (A2, B2, C2), det in numeric or pairs:
+        sign = _sign_of(det, samples)
+        if sign is None:
+            continue
+        cnum = sp.expand(sign * (-C1 * B2 + C2 * B1))
+        snum = sp.expand(sign * (-A1 * C2 + A2 * C1))
+        expr = sp.atan2(snum, cnum)
+        score = 0 if det.is_number else 2
+        out.append(_Candidate(score, j, expr, False, "atan2 of two linear equations",
+                              sp.count_ops(expr)))
+    for A, B, C in lin:
+        if B == 0 and A.is_number and A < 0:  # −cos θ = … reads better as cos θ = …
+            A, C = -A, -C
+        r2 = A**2 + B**2
+        # A = B = C = 0 (a free joint, e.g. the wrist centre on axis 1): u = 0 and
+        # θ = ±π/2, a finite choice; A = B = 0 ≠ C: u = ±inf, NaN (unreachable).
+        u = -C / sp.sqrt(r2) if r2.is_number else -C / (sp.sqrt(r2) + 1e-300)
+        expr = sp.atan2(B, A) + sigma * safe_acos(u)
+        out.append(_Candidate(3, j, expr, True, "A cos θ + B sin θ = −C: atan2(B, A) ± acos",
+                              sp.count_ops(expr)))
+    return out
+
+
+def _prismatic_candidates(eqs: list[sp.Expr], j: int, q: sp.Symbol, sigma: sp.Symbol,
+                          lower: float | None) -> list[_Candidate]:
+    out: list[_Candidate] = []
+    for eq in eqs:
+        try:
+            poly = sp.Poly(sp.expand(eq), q)
+        except sp.PolynomialError:
+            continue
+        coeffs = poly.all_coeffs()
+        if any(c.has(q) for c in coeffs):
+            continue
+        if poly.degree() == 1 and coeffs[0].is_number and coeffs[0] != 0:
+            expr = -coeffs[1] / coeffs[0]
+            out.append(_Candidate(1, j, expr, False, "linear in d", sp.count_ops(expr)))
+        elif poly.degree() == 2 and coeffs[0].is_number and coeffs[0] != 0:
+            A, B, C = coeffs
+            root = safe_sqrt(B**2 - 4 * A * C, 1 + B**2 + sp.Abs(4 * A * C))
+            if B == 0 and lower is not None and lower >= 0:
+                # roots ±√(−C/A): the limits exclude the negative one
+                expr = root / (2 * sp.Abs(A))
+                out.append(_Candidate(1, j, expr, False, "d² = k, d ≥ 0 (joint limit)",
+                                      sp.count_ops(expr)))
+            else:
+                expr = (-B + sigma * root) / (2 * A)
+                out.append(_Candidate(3, j, expr, True, "quadratic in d", sp.count_ops(expr)))
+    return out

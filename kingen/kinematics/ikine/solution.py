@@ -1,0 +1,182 @@
+"""The derived closed-form IK: solution steps, branch signs and configuration names."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from ...model.errors import KingenError
+from ...model.values import Robot, joint_symbol
+from ..guards import wrap_angle
+from ..numeric import compile_lines, printer
+
+
+class IKError(KingenError):
+    """The model is outside every closed-form class (the message says why)."""
+
+
+@dataclass
+class Step:
+    """``symbol = expr``: a joint (joint index set) or a named intermediate."""
+
+    symbol: sp.Symbol
+    expr: sp.Expr
+    joint: int | None = None
+    branch: int | None = None  # index of the σ this step introduces
+    form: str = ""
+
+
+@dataclass
+class Solution:
+    """A derived closed-form solver for one robot."""
+
+    robot: Robot
+    cls: str  # "spherical wrist", "position", "SCARA", "planar 3R"
+    target: str  # "T16", "T9", "p3", "p2"
+    target_symbols: list[sp.Symbol]
+    steps: list[Step]
+    branches: list[str]  # a name per σ: "shoulder", "elbow", "wrist"
+    sigmas: list[sp.Symbol] = field(default_factory=list)
+
+    @property
+    def nsol(self) -> int:
+        return 2 ** len(self.branches)
+
+    def joint_steps(self) -> dict[int, Step]:
+        return {s.joint: s for s in self.steps if s.joint is not None}
+
+    def describe(self) -> str:
+        """The solution steps, readably (``kingen ik MODEL --show``)."""
+        lines = [f"{self.robot.name}: {self.cls} ({self.robot.structure}), "
+                 f"{self.nsol} solutions; target {TARGET_DOC[self.target]}"]
+        for k, name in enumerate(self.branches):
+            lines.append(f"  σ{k + 1} = ±1: {name} branch")
+        lines.append("  configurations: " + ", ".join(
+            f"{i} = {n}" for i, n in enumerate(config_letters(self))))
+        for s in self.steps:
+            lhs = f"q{s.joint + 1}" if s.joint is not None else s.symbol.name
+            form = f"    [{s.form}]" if s.form else ""
+            lines.append(f"  {lhs} = {sp.sstr(s.expr, full_prec=False)}{form}")
+        return "\n".join(lines)
+
+    def latex(self) -> list[str]:
+        out = []
+        for s in self.steps:
+            lhs = sp.latex(joint_symbol(s.joint)) if s.joint is not None else sp.latex(s.symbol)
+            out.append(f"{lhs} = {sp.latex(s.expr)}")
+        return out
+
+TARGET_DOC = {"T16": "pose T[16] (4x4 row-major)", "T9": "pose T[9] (3x3 row-major)",
+              "p3": "point p[3] (x, y, z)", "p2": "point p[2] (x, y)"}
+
+
+def output(sol: Solution, j: int, st: Step) -> sp.Expr:
+    """A joint's output: revolute angles wrapped to (−π, π], except a bare atan2 (already
+    in that range)."""
+    v = joint_symbol(j)
+    if sol.robot.structure[j] != "R" or isinstance(st.expr, sp.atan2):
+        return v
+    return wrap_angle(v)
+
+
+def joint_values(sol: Solution, config: int) -> dict[int, sp.Expr]:
+    """Final (wrapped) joint values of one configuration, in step symbols."""
+    subs = {s: (-1 if config >> k & 1 else 1) for k, s in enumerate(sol.sigmas)}
+    return {j: output(sol, j, st).xreplace(subs) for j, st in sol.joint_steps().items()}
+
+
+def joint_values_sigma(sol: Solution) -> dict[int, sp.Expr]:
+    return {j: output(sol, j, st) for j, st in sol.joint_steps().items()}
+
+
+def numeric_solver(sol: Solution):
+    """A pure-Python evaluator of all configurations (for verification), printed with
+    the generated-code printer: target (flat) → (NSOL, N) in configuration order."""
+    names = {s: f"t[{i}]" for i, s in enumerate(sol.target_symbols)}
+    names |= {s: f"g[{k}]" for k, s in enumerate(sol.sigmas)}
+    p = printer(names)
+    lines = ["def solve(t, g):"]
+    lines += [f"    {st.symbol.name} = {p.doprint(st.expr)}" for st in sol.steps]
+    joints = sol.joint_steps()
+    lines.append("    return [" + ", ".join(joints[j].symbol.name for j in range(sol.robot.n))
+                 + "]")
+    one = compile_lines(lines, names)["solve"]
+    signs = [[-1.0 if sigma_bits(sol, c) >> k & 1 else 1.0 for k in range(len(sol.sigmas))]
+             for c in range(sol.nsol)]
+
+    def solve(target_flat: list[float]) -> np.ndarray:
+        out = np.full((sol.nsol, sol.robot.n), np.nan)
+        for cfg, g in enumerate(signs):
+            try:
+                out[cfg] = one(target_flat, g)
+            except (ValueError, ZeroDivisionError, OverflowError):
+                pass
+        return out
+    return solve
+
+
+def target_of(sol: Solution, T: np.ndarray) -> list[float]:
+    """The target values (flat, in target_symbols order) for a pose T from fkine."""
+    if sol.target in ("T16", "T9"):
+        return [float(x) for x in np.asarray(T).reshape(-1)]
+    dim = 2 if sol.target == "p2" else 3
+    return [float(x) for x in np.asarray(T)[:dim, -1]]
+
+
+def task(sol: Solution, T: np.ndarray) -> np.ndarray:
+    """The part of the pose the IK controls (all of it, position, or x y z + yaw)."""
+    if sol.target in ("p2", "p3"):
+        dim = 2 if sol.target == "p2" else 3
+        return T[:, :dim, -1]
+    if sol.cls == "SCARA":
+        return np.concatenate([T[:, :3, 3], T[:, :2, 0]], axis=1)
+    return T.reshape(len(T), -1)
+
+LETTERS = {"shoulder": ("r", "l"), "elbow": ("u", "d"), "wrist": ("n", "f")}
+
+
+def letters(sol: Solution) -> bool:
+    """Configurations are named by letters (as in the reference and the oracle) for
+    spherical-wrist arms; other classes name each branch by its sign (+ / −)."""
+    return sol.cls == "spherical wrist"
+
+
+def sign_rule(sol: Solution) -> list[tuple[int, int]]:
+    """Per σ_k: (mask, invert) with σ_k = −1 ⇔ parity(config & mask) XOR invert.
+
+    For spherical-wrist arms the configuration bits are letters: bit 0 shoulder (0 r,
+    1 l), bit 1 elbow (0 u, 1 d), bit 2 wrist (0 n, 1 f). The signs that realise them
+    were matched against the 54 × 8 oracle solutions of the Puma 560 (Paul & Zhang's
+    definitions): right ⇔ σ_shoulder = −1; elbow up ⇔ σ_shoulder·σ_elbow = −1; no flip
+    ⇔ σ_wrist = −1. Other classes: bit k set ⇔ σ_k = −1.
+    """
+    if not letters(sol):
+        return [(1 << k, 0) for k in range(len(sol.branches))]
+    bit = {b: k for k, b in enumerate(sol.branches)}
+    rule = []
+    for k, b in enumerate(sol.branches):
+        if b == "elbow" and "shoulder" in bit:
+            rule.append(((1 << k) | (1 << bit["shoulder"]), 0))
+        else:
+            rule.append((1 << k, 1))
+    return rule
+
+
+def sigma_bits(sol: Solution, config: int) -> int:
+    """The σ assignment (bit k set ⇔ σ_k = −1) of a public configuration index."""
+    out = 0
+    for k, (mask, inv) in enumerate(sign_rule(sol)):
+        if (bin(config & mask).count("1") & 1) ^ inv:
+            out |= 1 << k
+    return out
+
+
+def config_letters(sol: Solution) -> list[str]:
+    """Configuration k by name: letters (spherical wrist) or branch signs."""
+    out = []
+    for cfg in range(sol.nsol):
+        out.append("".join((LETTERS.get(b, ("+", "-")) if letters(sol) else ("+", "-"))
+                           [cfg >> k & 1] for k, b in enumerate(sol.branches)))
+    return out

@@ -1,0 +1,80 @@
+"""Numerical check of generated code: compile the C with cffi, import the Python, and
+compare every function with the independent numpy reference (`kingen.verify.reference`).
+One checker per function kind, in report order."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..kinematics.ikine.solution import Solution, numeric_solver
+from ..model import sampling
+from ..model.values import Robot
+from . import fkine, ikine, ikine_num, jacobian, reference
+from .harness import Built, build, compile_c
+from .report import TOLERANCE, CheckReport, CheckRow
+
+CHECKERS = (fkine.check_rows, jacobian.check_rows, ikine.check_rows, ikine_num.check_rows)
+FLOAT_FK_TOLERANCE = 1e-5
+FLOAT_IK_TOLERANCE = 1e-3
+
+
+def check(robot: Robot, files: dict[str, str], solution: Solution | None = None,
+          count: int = 1000, seed: int = 1, tolerance: float = TOLERANCE) -> CheckReport:
+    """Compare every generated language in `files` (double precision) with the numpy
+    reference at `count` random and every named configuration; `solution` is the
+    closed-form IK the files were generated from, if any."""
+    Q = sampling.with_named(robot, count, seed)
+    report = CheckReport(robot.name, tolerance)
+    with tempfile.TemporaryDirectory(prefix="kingen-check-") as tmp:
+        built = build(robot, files, Path(tmp), solution)
+        for checker in CHECKERS:
+            report.rows.extend(checker(built, Q))
+    return report
+
+
+def check_float(robot: Robot, files: dict[str, str], solution: Solution | None = None,
+                count: int = 1000, seed: int = 1) -> CheckReport:
+    """The single-precision C (`<name>_f.c`) against the double numpy reference: FK
+    position and rotation errors, the IK residual of every valid solution (evaluated in
+    double), and that unreachable targets are still flagged."""
+    name = f"{robot.name}_f"
+    report = CheckReport(name, FLOAT_FK_TOLERANCE)
+    Q = sampling.with_named(robot, count, seed)
+    with tempfile.TemporaryDirectory(prefix="kingen-float-") as tmp:
+        ffi, lib = compile_c(files, name, Path(tmp))
+        built = Built(robot, ffi, lib, real="float", solution=solution)
+        rows, cols = robot.pose_shape
+        d = np.abs(fkine.c_fkine(built, Q) - reference.fkine(robot, Q))
+        report.rows.append(CheckRow("fkine position", "C float", len(Q),
+                                    float(d[:, :-1, -1].max()), FLOAT_FK_TOLERANCE))
+        report.rows.append(CheckRow("fkine rotation", "C float", len(Q),
+                                    float(d[:, :-1, :-1].max()), FLOAT_FK_TOLERANCE))
+        sol = solution
+        if sol is None:
+            return report
+        X = ikine.targets(sol, Q)
+        st = ikine.evaluate(sol, Q, ikine.c_ikine(built, sol, X))
+        report.rows.append(CheckRow("ikine residual", "C float", st.samples, st.max_residual,
+                                    FLOAT_IK_TOLERANCE, st.note()))
+        # reachability must agree with double precision: targets 1 km out on each axis
+        solve = numeric_solver(sol)
+        far = []
+        for axis in range(cols - 1):
+            if sol.target.startswith("T"):
+                T = np.eye(rows)
+                T[axis, -1] = 1e3
+                far.append(T.reshape(-1))
+            else:
+                p = np.zeros(cols - 1)
+                p[axis] = 1e3
+                far.append(p)
+        S = ikine.c_ikine(built, sol, np.array(far))
+        disagree = sum(int((~np.isnan(s).any(axis=1)).sum())
+                       != int((~np.isnan(solve(list(x))).any(axis=1)).sum())
+                       for s, x in zip(S, far, strict=True))
+        report.rows.append(CheckRow("ikine reachability", "C float", cols - 1, float(disagree),
+                                    0.0, "targets 1 km away: float and double agree"))
+    return report

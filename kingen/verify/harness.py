@@ -1,0 +1,133 @@
+"""One harness for generated code: build the C with cffi, import the Python, call them.
+
+Checks, tests and benchmarks all load generated code through here. `compile_c` builds
+one C file set (double `<name>.c` or float `<name>_f.c`) as a cffi extension; `call`
+evaluates a compiled function at every row of its inputs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import re
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import cffi
+import numpy as np
+
+from ..model.errors import CheckError
+from ..model.values import Robot
+
+
+def _unique_name(prefix: str, text: str) -> str:
+    return f"{prefix}_{hashlib.sha256(text.encode()).hexdigest()[:12]}"
+
+
+def cdef_from_header(header: str) -> str:
+    """The generated header as cffi declarations: comments and preprocessor lines
+    dropped, integer macros (``PUMA560_DOF``) replaced by their values."""
+    macros = dict(re.findall(r"^#define\s+(\w+)\s+(\d+)\s*$", header, flags=re.M))
+    text = re.sub(r"/\*.*?\*/", "", header, flags=re.S)
+    text = "\n".join(line for line in text.splitlines() if not line.lstrip().startswith("#"))
+    for name, value in macros.items():
+        text = re.sub(rf"\b{name}\b", value, text)
+    return text
+
+
+def compile_c(files: dict[str, str], name: str, workdir: Path):
+    """Build `<name>.c` (with `<name>.h`) from `files` as a cffi extension in `workdir`;
+    returns its (ffi, lib). A compiler failure is a `CheckError` (exit status 1)."""
+    src_dir = workdir / "src"
+    src_dir.mkdir(parents=True, exist_ok=True)
+    for fname in (f"{name}.h", f"{name}.c"):
+        (src_dir / fname).write_text(files[fname], encoding="utf-8")
+    ffi = cffi.FFI()
+    ffi.cdef(cdef_from_header(files[f"{name}.h"]))
+    modname = _unique_name(f"_kingen_{name}", files[f"{name}.c"])
+    ffi.set_source(modname, f'#include "{name}.h"',
+                   sources=[str(src_dir / f"{name}.c")], include_dirs=[str(src_dir)],
+                   extra_compile_args=["-O2", "-std=c99"], libraries=["m"])
+    try:
+        so = ffi.compile(tmpdir=str(workdir / "build"), verbose=False)
+    except Exception as e:  # a compiler failure is a check failure, reported as such
+        raise CheckError(f"generated C for {name} did not compile: {e}") from None
+    spec = importlib.util.spec_from_file_location(modname, so)
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.ffi, module.lib
+
+
+def import_python(files: dict[str, str], name: str, workdir: Path):
+    """Import the generated `<name>.py` from `workdir` without touching sys.path."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    path = workdir / f"{name}.py"
+    path.write_text(files[f"{name}.py"], encoding="utf-8")
+    modname = _unique_name(f"_kingen_py_{name}", files[f"{name}.py"])
+    spec = importlib.util.spec_from_file_location(modname, path)
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[modname] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+@dataclass
+class Built:
+    """Generated code, loaded: cffi `ffi`/`lib` for C (double, or float with `real`
+    "float"), the Python module; `solution` is the closed-form IK it was made from."""
+
+    robot: Robot
+    ffi: object = None
+    lib: object = None
+    py: object = None
+    real: str = "double"
+    solution: object = None
+
+    @property
+    def prefix(self) -> str:
+        """The C function prefix: `<name>_` (double) or `<name>_f_` (float)."""
+        return f"{self.robot.name}_f_" if self.real == "float" else f"{self.robot.name}_"
+
+
+def build(robot: Robot, files: dict[str, str], workdir: Path, solution=None) -> Built:
+    """Compile and import the double-precision C and the Python that `files` holds."""
+    built = Built(robot, solution=solution)
+    if f"{robot.name}.c" in files:
+        built.ffi, built.lib = compile_c(files, robot.name, workdir / "c")
+    if f"{robot.name}.py" in files:
+        built.py = import_python(files, robot.name, workdir / "py")
+    return built
+
+
+def call(built: Built, fname: str, inputs: Sequence[np.ndarray],
+         outputs: Sequence[tuple[int, ...]], extra: Sequence[int] = ()
+         ) -> tuple[list[np.ndarray], np.ndarray]:
+    """Call the compiled `<prefix><fname>(in..., extra..., out...)` for every row k of the
+    `inputs` (each (M, size)); returns the outputs, each (M, *shape), and the return
+    values (M,) (zeros for a void function)."""
+    ffi, lib = built.ffi, built.lib
+    ctype = "float" if built.real == "float" else "double"
+    dtype = np.float32 if built.real == "float" else np.float64
+    fn = getattr(lib, built.prefix + fname)
+    m = len(inputs[0])
+    ins = [np.ascontiguousarray(np.asarray(x, dtype=float).reshape(m, -1), dtype=dtype)
+           for x in inputs]
+    in_bufs = [ffi.new(f"{ctype}[]", x.shape[1]) for x in ins]
+    out_bufs = [ffi.new(f"{ctype}[]", int(np.prod(s))) for s in outputs]
+    # cast to the declared parameter types (e.g. double (*)[6] for q[8][6])
+    types = ffi.typeof(fn).args[len(ins) + len(extra):]
+    out_args = [ffi.cast(ty, b) for ty, b in zip(types, out_bufs, strict=True)]
+    outs = [np.empty((m, *s)) for s in outputs]
+    rets = np.zeros(m)
+    for k in range(m):
+        for buf, x in zip(in_bufs, ins, strict=True):
+            ffi.memmove(buf, x[k].tobytes(), x.shape[1] * x.itemsize)
+        r = fn(*in_bufs, *extra, *out_args)
+        rets[k] = 0 if r is None else r
+        for o, b in zip(outs, out_bufs, strict=True):
+            o[k] = np.frombuffer(ffi.buffer(b), dtype=dtype).reshape(o.shape[1:])
+    return outs, rets
