@@ -40,8 +40,9 @@ def test_strict_compile_and_no_globals(rendered, compiler, tmp_path):
     symbols = subprocess.run(["nm", "--defined-only", str(obj)], check=True,
                              capture_output=True, text=True).stdout.split("\n")
     kinds = {line.split()[1] for line in symbols if line.strip()}
-    # T: functions; r: the compiler's read-only constant pool. No data, no bss.
-    assert kinds <= {"T", "r"} and "T" in kinds, f"unexpected symbol kinds {kinds}"
+    # T: functions; t: static functions (the numerical IK's runtime); r: the compiler's
+    # read-only constant pool. No data, no bss.
+    assert kinds <= {"T", "t", "r"} and "T" in kinds, f"unexpected symbol kinds {kinds}"
 
 
 def test_c_depends_on_math_h_only(rendered):
@@ -49,7 +50,9 @@ def test_c_depends_on_math_h_only(rendered):
     includes = re.findall(r"#include\s*(\S+)", files[f"{robot.name}.c"])
     assert includes == ["<math.h>", f'"{robot.name}.h"']
     assert "#include" not in files[f"{robot.name}.h"]
-    assert "malloc" not in files[f"{robot.name}.c"] and "static" not in files[f"{robot.name}.c"]
+    src = files[f"{robot.name}.c"]
+    # no heap, and `static` only on functions (the numerical IK's runtime), never on data
+    assert "malloc" not in src and not re.search(r"\bstatic\b(?![^;{]*\()", src)
 
 
 def test_each_joint_sin_cos_once(rendered):

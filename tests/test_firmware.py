@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import kingen
+from kingen.codegen.lower.ikine_num import DEFAULTS, FLOAT_DEFAULTS
 from kingen.verify import harness, reference
 
 from helpers import ROOT
@@ -163,19 +164,25 @@ def test_ikine_matches_host_c_and_reproduces_targets(run):
     assert "unreachable" in b.cases.kinds
 
 
+# The numerical IK's default tolerance on the residual, and how well a converged solution
+# reproduces its target (max abs pose element, numpy reference FK in double).
+NUM_TOL = {"double": DEFAULTS["tol"], "float": FLOAT_DEFAULTS["tol"]}
+NUM_REPRODUCE = {"double": 1e-9, "float": 5e-5}
+
+
 def test_ikine_num_converges_on_target(run):
+    """<name>_ikine_num and, in float, <name>_f_ikine_num from q0 = 0 with the default
+    options on the target: converged within the default tol (double 1e-12, float 1e-5),
+    and the solution reproduces its target with the host's double reference FK."""
     robot, _, real, b, _, out = run
-    if real == "float":  # the numerical IK is double only (README)
-        assert b.cases.num_targets is None and "ikine_num" not in b.header.functions
-        return
     if b.cases.num_targets is None:
         pytest.skip(f"no {b.header.model}_ikine_num")
     assert len(out.ikn) == len(b.cases.num_targets)
     for c, target in enumerate(b.cases.num_targets):
         status, q, residual = out.ikn[c]
-        assert status == 0 and residual <= 1e-12, (c, status, residual)
+        assert status == 0 and residual <= NUM_TOL[real], (c, status, residual)
         T = reference.fkine(robot, q)[0].reshape(-1)
-        assert np.max(np.abs(T - target)) <= RESIDUAL[real], c
+        assert np.max(np.abs(T - target)) <= NUM_REPRODUCE[real], c
 
 
 def test_code_size_and_stack_use_reported(run):

@@ -9,16 +9,26 @@ generated FK the solver used. The code under test is the committed generated/<na
 
 from __future__ import annotations
 
+import functools
 import math
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
 from test_jacobian import GENERATED, NAMES, built
 
-from kingen.codegen.lower.ikine_num import CONVERGED, INVALID_INPUT, ITERATION_LIMIT, SINGULAR
-from kingen.verify import ikine_num, reference
+import kingen
+from kingen.codegen.lower.ikine_num import (
+    CONVERGED,
+    FLOAT_DEFAULTS,
+    INVALID_INPUT,
+    ITERATION_LIMIT,
+    SINGULAR,
+)
+from kingen.model import sampling
+from kingen.verify import harness, ikine_num, jacobian, reference
 
 from helpers import ROOT
 
@@ -347,3 +357,132 @@ def test_cobra_masked_target_in_the_manipulator_rpy_order():
     assert s == CONVERGED and r <= TOL
     np.testing.assert_allclose(q, (-0.1110, -1.1760, 0.1870, -0.8916), atol=2e-4)
     assert reproduce_error(robot, q, T, mask) <= REPRODUCE
+
+
+# ----------------------------------------------------------------------------- float
+
+FLOAT_TOL = FLOAT_DEFAULTS["tol"]  # the documented float default (1e-5)
+FLOAT_REPRODUCE = 5e-5  # converged float solutions reproduce their target (reference FK)
+FLOAT_MODELS = ["puma560", "panda", "cobra600", "planar2r", "planar1r", "hyper3d"]
+
+
+@functools.cache
+def built_float(name: str):
+    """The single-precision C (`--real float`) of a model, rendered now and built on the
+    host with cffi (the float files are not committed)."""
+    import tempfile
+
+    robot = kingen.load(ROOT / "models" / f"{name}.yaml")
+    files = kingen.generate(robot, ["c"], reals=["float"])
+    work = Path(tempfile.mkdtemp(prefix=f"kingen-float-{name}-"))
+    ffi, lib = harness.compile_c(files, f"{name}_f", work)
+    return harness.Built(robot, ffi=ffi, lib=lib, real="float")
+
+
+def float_within_limits(robot, q) -> bool:
+    """Within the limits up to the float rounding of the limits themselves."""
+    lim = np.array(robot.joint_limits())
+    slack = 1e-6 * np.maximum(1.0, np.abs(lim))
+    if robot.qlim:
+        return bool(np.all(q >= lim[:, 0] - slack[:, 0]) and np.all(q <= lim[:, 1] + slack[:, 1]))
+    rev = np.array([c == "R" for c in robot.structure])
+    return bool(np.all(np.abs(np.asarray(q)[rev]) <= math.pi + 1e-6))
+
+
+@pytest.mark.parametrize("name", FLOAT_MODELS)
+def test_float_random_reachable_targets(name):
+    """`<name>_f_ikine_num` on 200 reachable targets (reference FK of random q within the
+    limits, rounded to float) from random starts, default options: at least 97% converge,
+    every converged solution has residual ≤ tol = 1e-5 and reproduces its target within
+    5e-5 with the double numpy reference FK, q within the limits."""
+    b = built_float(name)
+    robot = b.robot
+    _, T, Q0 = ikine_num.random_targets(robot, 200, seed=11)
+    solve = ikine_num.c_solver(b)
+    res = [solve(t, q0) for t, q0 in zip(T, Q0, strict=True)]
+    stats = ikine_num.summary(res, T, robot, tol=FLOAT_TOL)
+    assert stats["converged"] >= 0.97, stats
+    assert stats["error"] <= FLOAT_REPRODUCE, stats
+    for s, q, r, its, attempts in res:
+        assert s in (CONVERGED, ITERATION_LIMIT, SINGULAR)
+        assert np.all(np.isfinite(q)) and float_within_limits(robot, q)
+        assert (r <= FLOAT_TOL) == (s == CONVERGED)
+        assert its <= 51 * 101 + 100 and attempts <= 51
+
+
+def test_float_puma_qn_and_options():
+    """The Puma's documented qn from q0 = 0 without limits, in float; NULL options are
+    the defaults (KG_IK_OPTIONS_F_DEFAULT); masked target (position only) reproduced in
+    position."""
+    b = built_float("puma560")
+    robot = b.robot
+    T = reference.fkine(robot, robot.config_values("qn"))[0]
+    s, q, r, *_ = ikine_num.c_solver(b, use_limits=0)(T, np.zeros(6))
+    assert s == CONVERGED and r <= FLOAT_TOL
+    np.testing.assert_allclose(q, (0, -0.8335, 0.0940, 0, -0.8312, 0), atol=1e-4)
+    assert reproduce_error(robot, q, T) <= FLOAT_REPRODUCE
+    ffi, lib = b.ffi, b.lib
+    opt = ffi.new("kg_ik_options_f *")
+    lib.puma560_f_ikine_num_defaults(opt)
+    assert opt.max_iter == 100 and opt.max_restarts == 50 and list(opt.mask) == [1.0] * 6
+    assert opt.tol == pytest.approx(1e-5, rel=1e-6)
+    tb, q0b, qb = ffi.new("float[16]", T.reshape(-1).tolist()), ffi.new("float[6]"), \
+        ffi.new("float[6]")
+    res = ffi.new("float *")
+    s1 = lib.puma560_f_ikine_num(tb, q0b, ffi.NULL, qb, res)
+    q1 = list(qb)
+    assert s1 == lib.puma560_f_ikine_num(tb, q0b, opt, qb, res) and q1 == list(qb)
+    _, Tr, Q0 = ikine_num.random_targets(robot, 20, seed=8)
+    mask = [1, 1, 1, 0, 0, 0]
+    for t, q0 in zip(Tr, Q0, strict=True):
+        s, q, r, *_ = ikine_num.c_solver(b, mask=mask)(t, q0)
+        assert s == CONVERGED
+        assert np.abs(reference.fkine(robot, q)[0][:3, 3] - t[:3, 3]).max() <= FLOAT_REPRODUCE
+
+
+def test_float_invalid_and_unreachable():
+    """Float: NaN / non-rigid targets and bad options are invalid input (q NaN, no
+    iteration); a target 3 m away is never reported converged and ends singular."""
+    b = built_float("puma560")
+    T = reference.fkine(b.robot, b.robot.config_values("qn"))[0]
+    solve = ikine_num.c_solver(b)
+    bad = [T.copy(), T.copy(), T @ np.diag([1.0, 1, -1, 1])]
+    bad[0][0, 3] = math.nan
+    bad[1][:3, :3] *= 1.01
+    for t in bad:
+        s, q, r, its, _ = solve(t, np.zeros(6))
+        assert s == INVALID_INPUT and np.all(np.isnan(q)) and math.isnan(r) and its == 0
+    for opts in ({"tol": 0.0}, {"mask": [0] * 6}, {"max_iter": 0}):
+        assert ikine_num.c_solver(b, **opts)(T, np.zeros(6))[0] == INVALID_INPUT
+    s, q, r, its, attempts = solve(txyz(3, 0, 0), np.zeros(6))
+    assert s == SINGULAR and np.all(np.isfinite(q)) and r > 2 and attempts == 51
+
+
+def test_float_minimum_norm_baxter():
+    """The minimum-norm phase in float: converged, target reproduced, and |q| smaller
+    than without it, close to the double solution's norm."""
+    b = built_float("baxter_left")
+    robot = b.robot
+    plain = ikine_num.c_solver(b)(BAXTER_T, np.zeros(7))
+    s, q, r, *_ = ikine_num.c_solver(b, min_norm=1.0)(BAXTER_T, np.zeros(7))
+    assert s == CONVERGED and r <= FLOAT_TOL
+    assert reproduce_error(robot, q, BAXTER_T) <= FLOAT_REPRODUCE
+    assert np.linalg.norm(q) < np.linalg.norm(plain[1])
+    np.testing.assert_allclose(q, (-0.8360, 0.1001, -0.0928, 0.4529, 0.1084, 1.0200,
+                                   -0.0982), atol=2e-3)
+
+
+@pytest.mark.parametrize("name", ["puma560", "panda", "planar2r", "cobra600"])
+def test_float_manipulability(name):
+    """`<name>_f_manipulability` and `_trans` against the product of the singular values
+    of the central-difference Jacobian of the numpy reference FK (double), 200 random
+    configurations: within 1e-6 (relative to max(1, w))."""
+    b = built_float(name)
+    robot = b.robot
+    Q = sampling.with_named(robot, 200, 3)
+    j0, _ = jacobian.fd_jacobians(robot, Q)
+    ntrans = 2 if robot.planar else 3
+    for fname, want in (("manipulability", jacobian.yoshikawa(j0)),
+                        ("manipulability_trans", jacobian.yoshikawa(j0[:, :ntrans]))):
+        got = harness.call(b, fname, [Q], [])[1]
+        assert np.max(np.abs(np.array(got) - want) / np.maximum(1.0, want)) <= 1e-6, fname

@@ -13,6 +13,7 @@ what the models give today); the C is built once per model as a shared library
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import tempfile
 from pathlib import Path
@@ -217,4 +218,5 @@ def test_jacobian_shares_the_forward_kinematics():
     assert fns["fkine_jacob0"].function_calls() == {"cos": 6, "sin": 6}
     assert fns["jacob0"].function_calls() == {"cos": 5, "sin": 5}
     src = (GENERATED / "puma560" / "puma560.c").read_text()
-    assert "puma560_fkine_jacob0: " in src and "static" not in src
+    assert "puma560_fkine_jacob0: " in src
+    assert not re.search(r"\bstatic\b(?![^;{]*\()", src)  # static functions only, no data

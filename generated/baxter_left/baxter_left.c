@@ -521,7 +521,7 @@ double baxter_left_manipulability(const double q[BAXTER_LEFT_DOF])
     J[40] = 0.0;
     J[41] = 1.0;
     /* Modified Gram-Schmidt on the 6 columns of J^T (7x6), in place:
-       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+       the square root of det(J J^T) = |det R| = product of the column norms left. */
     for (k = 0; k < 6; ++k) {
         double nrm = 0.0;
         for (i = 0; i < 7; ++i) {
@@ -616,7 +616,7 @@ double baxter_left_manipulability_trans(const double q[BAXTER_LEFT_DOF])
     J[19] = 0.0;
     J[20] = 0.0;
     /* Modified Gram-Schmidt on the 3 columns of J^T (7x3), in place:
-       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+       the square root of det(J J^T) = |det R| = product of the column norms left. */
     for (k = 0; k < 3; ++k) {
         double nrm = 0.0;
         for (i = 0; i < 7; ++i) {
@@ -640,95 +640,438 @@ double baxter_left_manipulability_trans(const double q[BAXTER_LEFT_DOF])
     return w;
 }
 
-void baxter_left_ikine_num_defaults(kg_ik_options *opt)
+/* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's
+   templates/c/runtime/kg_lm.c, the same text for every model): scalar type, sizes, joint
+   ranges and the kernels over the structure of this model's Jacobian. */
+typedef double kg_real;
+typedef kg_ik_options kg_lm_options;
+typedef kg_ik_info kg_lm_info;
+#define KG_R(x) x
+#define KG_SQRT sqrt
+#define KG_ATAN2 atan2
+#define KG_FABS fabs
+#define KG_FMAX fmax
+#define KG_REMAINDER remainder
+#define KG_HUGE HUGE_VAL
+#define KG_NAN ((double)NAN)
+#define KG_UNIFORM(z) ((double)((z) >> 11) * (1.0 / 9007199254740992.0))
+#define KG_ORTHO_TOL 1e-6
+#define KG_N 7
+#define KG_ROWS 6
+#define KG_K 7
+#define KG_POSE 16
+#define KG_TASK_ROW(i) (i)
+#define KG_MIN_NORM 1
+/* joint ranges: limits of the model (none: restarts sample the default ranges) */
+#define KG_LO { -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793 }
+#define KG_HI { 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793 }
+#define KG_CLAMP { 0, 0, 0, 0, 0, 0, 0 }
+#define KG_WRAP { 1, 1, 1, 1, 1, 1, 1 }
+#define kg_lm_fkine_jacob0 baxter_left_fkine_jacob0
+
+/* Error e of the pose P against the target T, world frame ([t* - t; angle-axis(R* R^T)]):
+   returns E = e'We/2. */
+static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], const kg_real w[KG_ROWS], kg_real e[KG_ROWS])
 {
-    int i;
-    if (opt == 0) {
-        return;
+    kg_real re[9];
+    kg_real lx, ly, lz, ln, tr;
+    re[0] = T[0] * P[0] + T[1] * P[1] + T[2] * P[2];
+    re[1] = T[0] * P[4] + T[1] * P[5] + T[2] * P[6];
+    re[2] = T[0] * P[8] + T[1] * P[9] + T[2] * P[10];
+    re[3] = T[4] * P[0] + T[5] * P[1] + T[6] * P[2];
+    re[4] = T[4] * P[4] + T[5] * P[5] + T[6] * P[6];
+    re[5] = T[4] * P[8] + T[5] * P[9] + T[6] * P[10];
+    re[6] = T[8] * P[0] + T[9] * P[1] + T[10] * P[2];
+    re[7] = T[8] * P[4] + T[9] * P[5] + T[10] * P[6];
+    re[8] = T[8] * P[8] + T[9] * P[9] + T[10] * P[10];
+    e[0] = T[3] - P[3];
+    e[1] = T[7] - P[7];
+    e[2] = T[11] - P[11];
+    /* rotation error: angle-axis vector of R* R^T */
+    lx = re[7] - re[5];
+    ly = re[2] - re[6];
+    lz = re[3] - re[1];
+    ln = KG_SQRT(lx * lx + ly * ly + lz * lz);
+    tr = re[0] + re[4] + re[8];
+    if (tr > KG_R(-0.99)) {
+        const kg_real f = ln > KG_R(0.0) ? KG_ATAN2(ln, tr - KG_R(1.0)) / ln : KG_R(0.5);
+        e[3] = f * lx;
+        e[4] = f * ly;
+        e[5] = f * lz;
+    } else {
+        /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
+        const kg_real c = KG_R(0.5) * (tr - KG_R(1.0));
+        const kg_real th = KG_ATAN2(ln, tr - KG_R(1.0));
+        kg_real ax[3];
+        kg_real nrm;
+        int a, i = 0;
+        if (re[4] > re[3 * i + i]) {
+            i = 1;
+        }
+        if (re[8] > re[3 * i + i]) {
+            i = 2;
+        }
+        ax[i] = KG_SQRT(KG_FMAX(KG_R(0.0), (re[4 * i] - c) / (KG_R(1.0) - c)));
+        for (a = 0; a < 3; ++a) {
+            if (a != i) {
+                ax[a] = (re[3 * i + a] + re[3 * a + i]) / (KG_R(2.0) * (KG_R(1.0) - c) * ax[i]);
+            }
+        }
+        nrm = KG_SQRT(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
+        if (ax[0] * lx + ax[1] * ly + ax[2] * lz < KG_R(0.0)) {
+            nrm = -nrm;
+        }
+        e[3] = th * ax[0] / nrm;
+        e[4] = th * ax[1] / nrm;
+        e[5] = th * ax[2] / nrm;
     }
-    opt->tol = 1e-12;
-    opt->max_iter = 100;
-    opt->max_restarts = 50;
-    for (i = 0; i < 6; ++i) {
-        opt->mask[i] = 1.0;
-    }
-    opt->use_limits = 1;
-    opt->min_norm = 0.0;
-    opt->lambda0 = 0.1;
-    opt->seed = 1ul;
+    return KG_R(0.5) * (w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2] + w[3] * e[3] * e[3] + w[4] * e[4] * e[4] + w[5] * e[5] * e[5]);
 }
 
-int baxter_left_ikine_num_info(const double T[16], const double q0[BAXTER_LEFT_DOF], const kg_ik_options *opt, double q[BAXTER_LEFT_DOF], kg_ik_info *info)
+/* Is the finite T a rigid transform (last row 0 0 0 1, a rotation within KG_ORTHO_TOL)? */
+static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* joint ranges: limits of the model (none: restarts sample the default ranges) */
-    const double lo[7] = { -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793 };
-    const double hi[7] = { 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793 };
-    const int clamp[7] = { 0, 0, 0, 0, 0, 0, 0 };
-    const int wrap[7] = { 1, 1, 1, 1, 1, 1, 1 }; /* revolute without limits: kept in [-pi, pi] */
-    kg_ik_options o;
-    double w[6];
-    int act[6];
-    double qc[7], qn[7], qbest[7], dq[7], g[7], A[49], wj[42];
-    double Tbuf[2][16], Jbuf[2][42], ebuf[2][6];
-    double *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
-    double S[49], b[7], y[7];
-    double Ec = 0.0, En = 0.0, Eck = 0.0, rc = HUGE_VAL, rbest = HUGE_VAL, lam = -1.0, nu = 2.0;
-    unsigned long long rng;
-    int i, j, k, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
-    int stalled = 0, best_attempt = -1, best_stalled = 0, chol_ok = 0, status;
-
-    if (opt != 0) {
-        o = *opt;
-    } else {
-        baxter_left_ikine_num_defaults(&o);
+    int i, j;
+    if (T[12] != KG_R(0.0) || T[13] != KG_R(0.0) || T[14] != KG_R(0.0) || T[15] != KG_R(1.0)) {
+        return 0;
     }
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            const kg_real dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
+            if (KG_FABS(dot - (i == j ? KG_R(1.0) : KG_R(0.0))) > KG_ORTHO_TOL) {
+                return 0;
+            }
+        }
+    }
+    return T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
+           + T[2] * (T[4] * T[9] - T[5] * T[8]) > KG_R(0.0);
+}
+
+/* Normal equations A = J^T W J (7x7, both triangles), g = J^T W e, over the entries of J that
+   are not structurally zero. */
+static void kg_lm_normal(const kg_real w[KG_ROWS], const kg_real J[KG_ROWS * KG_N], const kg_real e[KG_ROWS], kg_real A[KG_N * KG_N], kg_real g[KG_N])
+{
+    kg_real wj[KG_ROWS * KG_N];
+    wj[0] = w[0] * J[0];
+    wj[7] = w[1] * J[7];
+    wj[35] = w[5] * J[35];
+    wj[1] = w[0] * J[1];
+    wj[8] = w[1] * J[8];
+    wj[15] = w[2] * J[15];
+    wj[22] = w[3] * J[22];
+    wj[29] = w[4] * J[29];
+    wj[2] = w[0] * J[2];
+    wj[9] = w[1] * J[9];
+    wj[16] = w[2] * J[16];
+    wj[23] = w[3] * J[23];
+    wj[30] = w[4] * J[30];
+    wj[37] = w[5] * J[37];
+    wj[3] = w[0] * J[3];
+    wj[10] = w[1] * J[10];
+    wj[17] = w[2] * J[17];
+    wj[24] = w[3] * J[24];
+    wj[31] = w[4] * J[31];
+    wj[38] = w[5] * J[38];
+    wj[4] = w[0] * J[4];
+    wj[11] = w[1] * J[11];
+    wj[18] = w[2] * J[18];
+    wj[25] = w[3] * J[25];
+    wj[32] = w[4] * J[32];
+    wj[39] = w[5] * J[39];
+    wj[5] = w[0] * J[5];
+    wj[12] = w[1] * J[12];
+    wj[19] = w[2] * J[19];
+    wj[26] = w[3] * J[26];
+    wj[33] = w[4] * J[33];
+    wj[40] = w[5] * J[40];
+    wj[27] = w[3] * J[27];
+    wj[34] = w[4] * J[34];
+    wj[41] = w[5] * J[41];
+    g[0] = wj[0] * e[0] + wj[7] * e[1] + wj[35] * e[5];
+    A[0] = wj[0] * J[0] + wj[7] * J[7] + wj[35] * J[35];
+    g[1] = wj[1] * e[0] + wj[8] * e[1] + wj[15] * e[2] + wj[22] * e[3] + wj[29] * e[4];
+    A[7] = wj[1] * J[0] + wj[8] * J[7];
+    A[1] = A[7];
+    A[8] = wj[1] * J[1] + wj[8] * J[8] + wj[15] * J[15] + wj[22] * J[22] + wj[29] * J[29];
+    g[2] = wj[2] * e[0] + wj[9] * e[1] + wj[16] * e[2] + wj[23] * e[3] + wj[30] * e[4] + wj[37] * e[5];
+    A[14] = wj[2] * J[0] + wj[9] * J[7] + wj[37] * J[35];
+    A[2] = A[14];
+    A[15] = wj[2] * J[1] + wj[9] * J[8] + wj[16] * J[15] + wj[23] * J[22] + wj[30] * J[29];
+    A[9] = A[15];
+    A[16] = wj[2] * J[2] + wj[9] * J[9] + wj[16] * J[16] + wj[23] * J[23] + wj[30] * J[30] + wj[37] * J[37];
+    g[3] = wj[3] * e[0] + wj[10] * e[1] + wj[17] * e[2] + wj[24] * e[3] + wj[31] * e[4] + wj[38] * e[5];
+    A[21] = wj[3] * J[0] + wj[10] * J[7] + wj[38] * J[35];
+    A[3] = A[21];
+    A[22] = wj[3] * J[1] + wj[10] * J[8] + wj[17] * J[15] + wj[24] * J[22] + wj[31] * J[29];
+    A[10] = A[22];
+    A[23] = wj[3] * J[2] + wj[10] * J[9] + wj[17] * J[16] + wj[24] * J[23] + wj[31] * J[30] + wj[38] * J[37];
+    A[17] = A[23];
+    A[24] = wj[3] * J[3] + wj[10] * J[10] + wj[17] * J[17] + wj[24] * J[24] + wj[31] * J[31] + wj[38] * J[38];
+    g[4] = wj[4] * e[0] + wj[11] * e[1] + wj[18] * e[2] + wj[25] * e[3] + wj[32] * e[4] + wj[39] * e[5];
+    A[28] = wj[4] * J[0] + wj[11] * J[7] + wj[39] * J[35];
+    A[4] = A[28];
+    A[29] = wj[4] * J[1] + wj[11] * J[8] + wj[18] * J[15] + wj[25] * J[22] + wj[32] * J[29];
+    A[11] = A[29];
+    A[30] = wj[4] * J[2] + wj[11] * J[9] + wj[18] * J[16] + wj[25] * J[23] + wj[32] * J[30] + wj[39] * J[37];
+    A[18] = A[30];
+    A[31] = wj[4] * J[3] + wj[11] * J[10] + wj[18] * J[17] + wj[25] * J[24] + wj[32] * J[31] + wj[39] * J[38];
+    A[25] = A[31];
+    A[32] = wj[4] * J[4] + wj[11] * J[11] + wj[18] * J[18] + wj[25] * J[25] + wj[32] * J[32] + wj[39] * J[39];
+    g[5] = wj[5] * e[0] + wj[12] * e[1] + wj[19] * e[2] + wj[26] * e[3] + wj[33] * e[4] + wj[40] * e[5];
+    A[35] = wj[5] * J[0] + wj[12] * J[7] + wj[40] * J[35];
+    A[5] = A[35];
+    A[36] = wj[5] * J[1] + wj[12] * J[8] + wj[19] * J[15] + wj[26] * J[22] + wj[33] * J[29];
+    A[12] = A[36];
+    A[37] = wj[5] * J[2] + wj[12] * J[9] + wj[19] * J[16] + wj[26] * J[23] + wj[33] * J[30] + wj[40] * J[37];
+    A[19] = A[37];
+    A[38] = wj[5] * J[3] + wj[12] * J[10] + wj[19] * J[17] + wj[26] * J[24] + wj[33] * J[31] + wj[40] * J[38];
+    A[26] = A[38];
+    A[39] = wj[5] * J[4] + wj[12] * J[11] + wj[19] * J[18] + wj[26] * J[25] + wj[33] * J[32] + wj[40] * J[39];
+    A[33] = A[39];
+    A[40] = wj[5] * J[5] + wj[12] * J[12] + wj[19] * J[19] + wj[26] * J[26] + wj[33] * J[33] + wj[40] * J[40];
+    g[6] = wj[27] * e[3] + wj[34] * e[4] + wj[41] * e[5];
+    A[42] = wj[41] * J[35];
+    A[6] = A[42];
+    A[43] = wj[27] * J[22] + wj[34] * J[29];
+    A[13] = A[43];
+    A[44] = wj[27] * J[23] + wj[34] * J[30] + wj[41] * J[37];
+    A[20] = A[44];
+    A[45] = wj[27] * J[24] + wj[34] * J[31] + wj[41] * J[38];
+    A[27] = A[45];
+    A[46] = wj[27] * J[25] + wj[34] * J[32] + wj[41] * J[39];
+    A[34] = A[46];
+    A[47] = wj[27] * J[26] + wj[34] * J[33] + wj[41] * J[40];
+    A[41] = A[47];
+    A[48] = wj[27] * J[27] + wj[34] * J[34] + wj[41] * J[41];
+}
+
+/* The damped step: Cholesky solve of (A + lam I) y = g, 7x7 (the factor in S, row stride
+   KG_K), unrolled without branches: returns 0 if a pivot was not positive (y is then
+   meaningless). */
+static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g[KG_N], kg_real S[KG_K * KG_K], kg_real y[KG_K])
+{
+    int ok = 1;
+    {
+        kg_real piv = A[0] + lam;
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[0] = piv;
+        S[7] = (A[7]) / piv;
+        S[14] = (A[14]) / piv;
+        S[21] = (A[21]) / piv;
+        S[28] = (A[28]) / piv;
+        S[35] = (A[35]) / piv;
+        S[42] = (A[42]) / piv;
+    }
+    {
+        kg_real piv = A[8] + lam - S[7] * S[7];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[8] = piv;
+        S[15] = (A[15] - S[14] * S[7]) / piv;
+        S[22] = (A[22] - S[21] * S[7]) / piv;
+        S[29] = (A[29] - S[28] * S[7]) / piv;
+        S[36] = (A[36] - S[35] * S[7]) / piv;
+        S[43] = (A[43] - S[42] * S[7]) / piv;
+    }
+    {
+        kg_real piv = A[16] + lam - S[14] * S[14] - S[15] * S[15];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[16] = piv;
+        S[23] = (A[23] - S[21] * S[14] - S[22] * S[15]) / piv;
+        S[30] = (A[30] - S[28] * S[14] - S[29] * S[15]) / piv;
+        S[37] = (A[37] - S[35] * S[14] - S[36] * S[15]) / piv;
+        S[44] = (A[44] - S[42] * S[14] - S[43] * S[15]) / piv;
+    }
+    {
+        kg_real piv = A[24] + lam - S[21] * S[21] - S[22] * S[22] - S[23] * S[23];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[24] = piv;
+        S[31] = (A[31] - S[28] * S[21] - S[29] * S[22] - S[30] * S[23]) / piv;
+        S[38] = (A[38] - S[35] * S[21] - S[36] * S[22] - S[37] * S[23]) / piv;
+        S[45] = (A[45] - S[42] * S[21] - S[43] * S[22] - S[44] * S[23]) / piv;
+    }
+    {
+        kg_real piv = A[32] + lam - S[28] * S[28] - S[29] * S[29] - S[30] * S[30] - S[31] * S[31];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[32] = piv;
+        S[39] = (A[39] - S[35] * S[28] - S[36] * S[29] - S[37] * S[30] - S[38] * S[31]) / piv;
+        S[46] = (A[46] - S[42] * S[28] - S[43] * S[29] - S[44] * S[30] - S[45] * S[31]) / piv;
+    }
+    {
+        kg_real piv = A[40] + lam - S[35] * S[35] - S[36] * S[36] - S[37] * S[37] - S[38] * S[38] - S[39] * S[39];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[40] = piv;
+        S[47] = (A[47] - S[42] * S[35] - S[43] * S[36] - S[44] * S[37] - S[45] * S[38] - S[46] * S[39]) / piv;
+    }
+    {
+        kg_real piv = A[48] + lam - S[42] * S[42] - S[43] * S[43] - S[44] * S[44] - S[45] * S[45] - S[46] * S[46] - S[47] * S[47];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[48] = piv;
+    }
+    y[0] = (g[0]) / S[0];
+    y[1] = (g[1] - S[7] * y[0]) / S[8];
+    y[2] = (g[2] - S[14] * y[0] - S[15] * y[1]) / S[16];
+    y[3] = (g[3] - S[21] * y[0] - S[22] * y[1] - S[23] * y[2]) / S[24];
+    y[4] = (g[4] - S[28] * y[0] - S[29] * y[1] - S[30] * y[2] - S[31] * y[3]) / S[32];
+    y[5] = (g[5] - S[35] * y[0] - S[36] * y[1] - S[37] * y[2] - S[38] * y[3] - S[39] * y[4]) / S[40];
+    y[6] = (g[6] - S[42] * y[0] - S[43] * y[1] - S[44] * y[2] - S[45] * y[3] - S[46] * y[4] - S[47] * y[5]) / S[48];
+    y[6] = (y[6]) / S[48];
+    y[5] = (y[5] - S[47] * y[6]) / S[40];
+    y[4] = (y[4] - S[39] * y[5] - S[46] * y[6]) / S[32];
+    y[3] = (y[3] - S[31] * y[4] - S[38] * y[5] - S[45] * y[6]) / S[24];
+    y[2] = (y[2] - S[23] * y[3] - S[30] * y[4] - S[37] * y[5] - S[44] * y[6]) / S[16];
+    y[1] = (y[1] - S[15] * y[2] - S[22] * y[3] - S[29] * y[4] - S[36] * y[5] - S[43] * y[6]) / S[8];
+    y[0] = (y[0] - S[7] * y[1] - S[14] * y[2] - S[21] * y[3] - S[28] * y[4] - S[35] * y[5] - S[42] * y[6]) / S[0];
+    return ok;
+}
+
+/* kg_lm.c - kingen's numerical IK runtime: Levenberg-Marquardt with restarts.
+
+   The same text for every model and for both precisions, included verbatim by the
+   generated <name>.c and <name>_f.c (single precision) after the model's part, which
+   defines:
+     kg_real                    the scalar type of the file
+     KG_R(x)                    a literal of kg_real (float: x##F)
+     KG_SQRT KG_ATAN2 KG_FABS KG_FMAX KG_REMAINDER, KG_HUGE, KG_NAN
+     KG_UNIFORM(z)              a 64-bit random integer as a kg_real uniform in [0, 1)
+     KG_N KG_ROWS KG_K KG_POSE  joints, task rows, max(joints, rows), pose elements
+     KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
+     KG_ORTHO_TOL               tolerance of the rigid-transform test of the target
+     KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
+     KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
+     kg_lm_options kg_lm_info   the option and report structures of the header
+     kg_lm_fkine_jacob0(q, P, J)                  the generated pose and Jacobian
+     kg_lm_error(T, P, w, e)    the pose error e of P against T; returns E = e'We/2
+     kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
+     kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
+                                KG_K); returns 0 on a non-positive pivot
+     kg_lm_valid_target(T)      T finite-checked already: is it a rigid transform
+   Stack arrays only, no heap, no globals; every function is static. The algorithm is
+   described in kingen/ikine_num.py. */
+
+#if KG_MIN_NORM
+/* Cholesky solve of S y = b for ns x ns (row stride KG_K, lower triangle, overwritten):
+   0 on a non-positive pivot. */
+static int kg_lm_cholesky_n(kg_real S[KG_K * KG_K], const kg_real b[KG_K], kg_real y[KG_K], int ns)
+{
+    int i, j, k;
+    for (j = 0; j < ns; ++j) {
+        kg_real piv = S[j * KG_K + j];
+        for (k = 0; k < j; ++k) {
+            piv -= S[j * KG_K + k] * S[j * KG_K + k];
+        }
+        if (!(piv > KG_R(0.0))) {
+            return 0;
+        }
+        piv = KG_SQRT(piv);
+        S[j * KG_K + j] = piv;
+        for (i = j + 1; i < ns; ++i) {
+            kg_real acc = S[i * KG_K + j];
+            for (k = 0; k < j; ++k) {
+                acc -= S[i * KG_K + k] * S[j * KG_K + k];
+            }
+            S[i * KG_K + j] = acc / piv;
+        }
+    }
+    for (i = 0; i < ns; ++i) {
+        kg_real acc = b[i];
+        for (k = 0; k < i; ++k) {
+            acc -= S[i * KG_K + k] * y[k];
+        }
+        y[i] = acc / S[i * KG_K + i];
+    }
+    for (i = ns - 1; i >= 0; --i) {
+        kg_real acc = y[i];
+        for (k = i + 1; k < ns; ++k) {
+            acc -= S[k * KG_K + i] * y[k];
+        }
+        y[i] = acc / S[i * KG_K + i];
+    }
+    return 1;
+}
+#endif
+
+/* Clamp q[j] to the joint range (when limits are used and the joint has them). */
+static kg_real kg_lm_clamp(kg_real v, int j, int use_limits, const kg_real lo[KG_N], const kg_real hi[KG_N], const int clamp[KG_N])
+{
+    if (use_limits && clamp[j]) {
+        if (v < lo[j]) {
+            return lo[j];
+        }
+        if (v > hi[j]) {
+            return hi[j];
+        }
+    }
+    return v;
+}
+
+/* The pose and Jacobian at q and the error against T: returns E = e'We/2. */
+static kg_real kg_lm_evaluate(const kg_real T[KG_POSE], const kg_real w[KG_ROWS], const kg_real q[KG_N], kg_real P[KG_POSE], kg_real J[KG_ROWS * KG_N], kg_real e[KG_ROWS])
+{
+    kg_lm_fkine_jacob0(q, P, J);
+    return kg_lm_error(T, P, w, e);
+}
+
+/* The solver: o is never NULL (the caller substitutes the defaults). */
+static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const kg_lm_options *opt, kg_real q[KG_N], kg_lm_info *info)
+{
+    const kg_real lo[KG_N] = KG_LO;
+    const kg_real hi[KG_N] = KG_HI;
+    const int clamp[KG_N] = KG_CLAMP;
+    const int wrap[KG_N] = KG_WRAP; /* revolute without limits: kept in [-pi, pi] */
+    const kg_lm_options o = *opt;
+    kg_real w[KG_ROWS];
+    int act[KG_ROWS];
+    kg_real qc[KG_N], qn[KG_N], qbest[KG_N], dq[KG_N], g[KG_N], A[KG_N * KG_N];
+    kg_real Tbuf[2][KG_POSE], Jbuf[2][KG_ROWS * KG_N], ebuf[2][KG_ROWS];
+    kg_real *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
+    kg_real S[KG_K * KG_K], y[KG_K];
+    kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
+    kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
+    unsigned long long rng;
+    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, status;
+
     /* validate the input: finite, a rigid transform, sane options */
-    for (i = 0; i < 16; ++i) {
+    for (i = 0; i < KG_POSE; ++i) {
         if (!isfinite(T[i])) {
             valid = 0;
         }
     }
-    for (j = 0; j < 7 && q0 != 0; ++j) {
+    for (j = 0; j < KG_N && q0 != 0; ++j) {
         if (!isfinite(q0[j])) {
             valid = 0;
         }
     }
-    for (i = 0; i < 6; ++i) {
-        w[i] = o.mask[i];
-    }
-    if (valid && (T[12] != 0.0 || T[13] != 0.0 || T[14] != 0.0 || T[15] != 1.0)) {
+    if (valid && !kg_lm_valid_target(T)) {
         valid = 0;
     }
-    for (i = 0; i < 3 && valid; ++i) {
-        for (j = 0; j < 3; ++j) {
-            const double dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
-            if (fabs(dot - (i == j ? 1.0 : 0.0)) > 1e-6) {
-                valid = 0;
-            }
-        }
-    }
-    if (valid && T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
-                 + T[2] * (T[4] * T[9] - T[5] * T[8]) <= 0.0) {
-        valid = 0;
-    }
-    for (i = 0; i < 6; ++i) {
-        if (!isfinite(w[i]) || w[i] < 0.0) {
+    for (i = 0; i < KG_ROWS; ++i) {
+        w[i] = o.mask[KG_TASK_ROW(i)];
+        if (!isfinite(w[i]) || w[i] < KG_R(0.0)) {
             valid = 0;
-        } else if (w[i] > 0.0) {
+        } else if (w[i] > KG_R(0.0)) {
             act[nact] = i;
             ++nact;
         }
     }
-    if (nact == 0 || !(o.tol > 0.0) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
-        || !(o.lambda0 > 0.0) || !isfinite(o.lambda0) || !(o.min_norm >= 0.0) || !(o.min_norm <= 1.0)) {
+    if (nact == 0 || !(o.tol > KG_R(0.0)) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+        || !(o.lambda0 > KG_R(0.0)) || !isfinite(o.lambda0) || !(o.min_norm >= KG_R(0.0))
+        || !(o.min_norm <= KG_R(1.0))) {
         valid = 0;
     }
     if (!valid) {
-        for (j = 0; j < 7; ++j) {
-            q[j] = (double)NAN;
+        for (j = 0; j < KG_N; ++j) {
+            q[j] = KG_NAN;
         }
         if (info != 0) {
-            info->residual = (double)NAN;
+            info->residual = KG_NAN;
             info->iterations = 0;
             info->attempts = 0;
             info->status = KG_IK_INVALID_INPUT;
@@ -737,107 +1080,41 @@ int baxter_left_ikine_num_info(const double T[16], const double q0[BAXTER_LEFT_D
     }
 
     rng = (unsigned long long)o.seed;
-    for (j = 0; j < 7; ++j) {
-        qbest[j] = q0 != 0 ? q0[j] : 0.0;
+    for (j = 0; j < KG_N; ++j) {
+        qbest[j] = q0 != 0 ? q0[j] : KG_R(0.0);
     }
     for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
         attempts = attempt + 1;
         /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
-        for (j = 0; j < 7; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             if (attempt == 0) {
-                qc[j] = q0 != 0 ? q0[j] : 0.0;
+                qc[j] = q0 != 0 ? q0[j] : KG_R(0.0);
             } else {
                 unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
                 z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
                 z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
                 z ^= z >> 31;
-                qc[j] = lo[j] + (double)(z >> 11) * (1.0 / 9007199254740992.0) * (hi[j] - lo[j]);
+                qc[j] = lo[j] + KG_UNIFORM(z) * (hi[j] - lo[j]);
             }
-            if (o.use_limits && clamp[j]) {
-                if (qc[j] < lo[j]) {
-                    qc[j] = lo[j];
-                } else if (qc[j] > hi[j]) {
-                    qc[j] = hi[j];
-                }
-            }
-
+            qc[j] = kg_lm_clamp(qc[j], j, o.use_limits, lo, hi, clamp);
             if (wrap[j]) {
-                qc[j] = remainder(qc[j], 6.283185307179586);
+                qc[j] = KG_REMAINDER(qc[j], KG_R(6.283185307179586));
             }
-
         }
-        baxter_left_fkine_jacob0(qc, Tc, Jc);
+        Ec = kg_lm_evaluate(T, w, qc, Tc, Jc, ec);
         ++total;
-        {
-            double er_re[9];
-            double er_lx, er_ly, er_lz, er_ln, er_tr;
-            int er_a;
-            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
-            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
-            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
-            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
-            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
-            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
-            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
-            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
-            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
-            ec[0] = T[3] - Tc[3];
-            ec[1] = T[7] - Tc[7];
-            ec[2] = T[11] - Tc[11];
-            /* rotation error: angle-axis vector of R* R^T */
-            er_lx = er_re[7] - er_re[5];
-            er_ly = er_re[2] - er_re[6];
-            er_lz = er_re[3] - er_re[1];
-            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
-            er_tr = er_re[0] + er_re[4] + er_re[8];
-            if (er_tr > -0.99) {
-                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
-                ec[3] = er_f * er_lx;
-                ec[4] = er_f * er_ly;
-                ec[5] = er_f * er_lz;
-            } else {
-                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
-                const double er_c = 0.5 * (er_tr - 1.0);
-                const double er_th = atan2(er_ln, er_tr - 1.0);
-                double er_ax[3];
-                double er_nrm;
-                int er_i = 0;
-                if (er_re[4] > er_re[3 * er_i + er_i]) {
-                    er_i = 1;
-                }
-                if (er_re[8] > er_re[3 * er_i + er_i]) {
-                    er_i = 2;
-                }
-                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
-                for (er_a = 0; er_a < 3; ++er_a) {
-                    if (er_a != er_i) {
-                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
-                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
-                    }
-                }
-                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
-                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
-                    er_nrm = -er_nrm;
-                }
-                ec[3] = er_th * er_ax[0] / er_nrm;
-                ec[4] = er_th * er_ax[1] / er_nrm;
-                ec[5] = er_th * er_ax[2] / er_nrm;
-            }
-        }
-        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
-
-        rc = sqrt(2.0 * Ec);
+        rc = KG_SQRT(KG_R(2.0) * Ec);
         Eck = Ec;
-        lam = -1.0;
-        nu = 2.0;
+        lam = KG_R(-1.0);
+        nu = KG_R(2.0);
         stalled = 0;
         for (it = 0;; ++it) {
-            double dmax = 0.0, pred = 0.0;
+            kg_real dmax = KG_R(0.0), pred = KG_R(0.0);
             int clamped = 0;
             if (rc < rbest) {
                 rbest = rc;
                 best_attempt = attempt;
-                for (j = 0; j < 7; ++j) {
+                for (j = 0; j < KG_N; ++j) {
                     qbest[j] = qc[j];
                 }
             }
@@ -849,338 +1126,70 @@ int baxter_left_ikine_num_info(const double T[16], const double q0[BAXTER_LEFT_D
                 break;
             }
             if (it > 0 && it % 10 == 0) {
-                if (Ec > 0.5 * Eck) {
+                if (Ec > KG_R(0.5) * Eck) {
                     stalled = 1; /* less than halved in ten iterations: a local minimum */
                     break;
                 }
                 Eck = Ec;
             }
-            /* normal equations A = J^T W J, g = J^T W e (structural zeros of J skipped) */
-            wj[0] = w[0] * Jc[0];
-            wj[7] = w[1] * Jc[7];
-            wj[35] = w[5] * Jc[35];
-            wj[1] = w[0] * Jc[1];
-            wj[8] = w[1] * Jc[8];
-            wj[15] = w[2] * Jc[15];
-            wj[22] = w[3] * Jc[22];
-            wj[29] = w[4] * Jc[29];
-            wj[2] = w[0] * Jc[2];
-            wj[9] = w[1] * Jc[9];
-            wj[16] = w[2] * Jc[16];
-            wj[23] = w[3] * Jc[23];
-            wj[30] = w[4] * Jc[30];
-            wj[37] = w[5] * Jc[37];
-            wj[3] = w[0] * Jc[3];
-            wj[10] = w[1] * Jc[10];
-            wj[17] = w[2] * Jc[17];
-            wj[24] = w[3] * Jc[24];
-            wj[31] = w[4] * Jc[31];
-            wj[38] = w[5] * Jc[38];
-            wj[4] = w[0] * Jc[4];
-            wj[11] = w[1] * Jc[11];
-            wj[18] = w[2] * Jc[18];
-            wj[25] = w[3] * Jc[25];
-            wj[32] = w[4] * Jc[32];
-            wj[39] = w[5] * Jc[39];
-            wj[5] = w[0] * Jc[5];
-            wj[12] = w[1] * Jc[12];
-            wj[19] = w[2] * Jc[19];
-            wj[26] = w[3] * Jc[26];
-            wj[33] = w[4] * Jc[33];
-            wj[40] = w[5] * Jc[40];
-            wj[27] = w[3] * Jc[27];
-            wj[34] = w[4] * Jc[34];
-            wj[41] = w[5] * Jc[41];
-            g[0] = wj[0] * ec[0] + wj[7] * ec[1] + wj[35] * ec[5];
-            A[0] = wj[0] * Jc[0] + wj[7] * Jc[7] + wj[35] * Jc[35];
-            g[1] = wj[1] * ec[0] + wj[8] * ec[1] + wj[15] * ec[2] + wj[22] * ec[3] + wj[29] * ec[4];
-            A[7] = wj[1] * Jc[0] + wj[8] * Jc[7];
-            A[1] = A[7];
-            A[8] = wj[1] * Jc[1] + wj[8] * Jc[8] + wj[15] * Jc[15] + wj[22] * Jc[22] + wj[29] * Jc[29];
-            g[2] = wj[2] * ec[0] + wj[9] * ec[1] + wj[16] * ec[2] + wj[23] * ec[3] + wj[30] * ec[4] + wj[37] * ec[5];
-            A[14] = wj[2] * Jc[0] + wj[9] * Jc[7] + wj[37] * Jc[35];
-            A[2] = A[14];
-            A[15] = wj[2] * Jc[1] + wj[9] * Jc[8] + wj[16] * Jc[15] + wj[23] * Jc[22] + wj[30] * Jc[29];
-            A[9] = A[15];
-            A[16] = wj[2] * Jc[2] + wj[9] * Jc[9] + wj[16] * Jc[16] + wj[23] * Jc[23] + wj[30] * Jc[30] + wj[37] * Jc[37];
-            g[3] = wj[3] * ec[0] + wj[10] * ec[1] + wj[17] * ec[2] + wj[24] * ec[3] + wj[31] * ec[4] + wj[38] * ec[5];
-            A[21] = wj[3] * Jc[0] + wj[10] * Jc[7] + wj[38] * Jc[35];
-            A[3] = A[21];
-            A[22] = wj[3] * Jc[1] + wj[10] * Jc[8] + wj[17] * Jc[15] + wj[24] * Jc[22] + wj[31] * Jc[29];
-            A[10] = A[22];
-            A[23] = wj[3] * Jc[2] + wj[10] * Jc[9] + wj[17] * Jc[16] + wj[24] * Jc[23] + wj[31] * Jc[30] + wj[38] * Jc[37];
-            A[17] = A[23];
-            A[24] = wj[3] * Jc[3] + wj[10] * Jc[10] + wj[17] * Jc[17] + wj[24] * Jc[24] + wj[31] * Jc[31] + wj[38] * Jc[38];
-            g[4] = wj[4] * ec[0] + wj[11] * ec[1] + wj[18] * ec[2] + wj[25] * ec[3] + wj[32] * ec[4] + wj[39] * ec[5];
-            A[28] = wj[4] * Jc[0] + wj[11] * Jc[7] + wj[39] * Jc[35];
-            A[4] = A[28];
-            A[29] = wj[4] * Jc[1] + wj[11] * Jc[8] + wj[18] * Jc[15] + wj[25] * Jc[22] + wj[32] * Jc[29];
-            A[11] = A[29];
-            A[30] = wj[4] * Jc[2] + wj[11] * Jc[9] + wj[18] * Jc[16] + wj[25] * Jc[23] + wj[32] * Jc[30] + wj[39] * Jc[37];
-            A[18] = A[30];
-            A[31] = wj[4] * Jc[3] + wj[11] * Jc[10] + wj[18] * Jc[17] + wj[25] * Jc[24] + wj[32] * Jc[31] + wj[39] * Jc[38];
-            A[25] = A[31];
-            A[32] = wj[4] * Jc[4] + wj[11] * Jc[11] + wj[18] * Jc[18] + wj[25] * Jc[25] + wj[32] * Jc[32] + wj[39] * Jc[39];
-            g[5] = wj[5] * ec[0] + wj[12] * ec[1] + wj[19] * ec[2] + wj[26] * ec[3] + wj[33] * ec[4] + wj[40] * ec[5];
-            A[35] = wj[5] * Jc[0] + wj[12] * Jc[7] + wj[40] * Jc[35];
-            A[5] = A[35];
-            A[36] = wj[5] * Jc[1] + wj[12] * Jc[8] + wj[19] * Jc[15] + wj[26] * Jc[22] + wj[33] * Jc[29];
-            A[12] = A[36];
-            A[37] = wj[5] * Jc[2] + wj[12] * Jc[9] + wj[19] * Jc[16] + wj[26] * Jc[23] + wj[33] * Jc[30] + wj[40] * Jc[37];
-            A[19] = A[37];
-            A[38] = wj[5] * Jc[3] + wj[12] * Jc[10] + wj[19] * Jc[17] + wj[26] * Jc[24] + wj[33] * Jc[31] + wj[40] * Jc[38];
-            A[26] = A[38];
-            A[39] = wj[5] * Jc[4] + wj[12] * Jc[11] + wj[19] * Jc[18] + wj[26] * Jc[25] + wj[33] * Jc[32] + wj[40] * Jc[39];
-            A[33] = A[39];
-            A[40] = wj[5] * Jc[5] + wj[12] * Jc[12] + wj[19] * Jc[19] + wj[26] * Jc[26] + wj[33] * Jc[33] + wj[40] * Jc[40];
-            g[6] = wj[27] * ec[3] + wj[34] * ec[4] + wj[41] * ec[5];
-            A[42] = wj[41] * Jc[35];
-            A[6] = A[42];
-            A[43] = wj[27] * Jc[22] + wj[34] * Jc[29];
-            A[13] = A[43];
-            A[44] = wj[27] * Jc[23] + wj[34] * Jc[30] + wj[41] * Jc[37];
-            A[20] = A[44];
-            A[45] = wj[27] * Jc[24] + wj[34] * Jc[31] + wj[41] * Jc[38];
-            A[27] = A[45];
-            A[46] = wj[27] * Jc[25] + wj[34] * Jc[32] + wj[41] * Jc[39];
-            A[34] = A[46];
-            A[47] = wj[27] * Jc[26] + wj[34] * Jc[33] + wj[41] * Jc[40];
-            A[41] = A[47];
-            A[48] = wj[27] * Jc[27] + wj[34] * Jc[34] + wj[41] * Jc[41];
-            for (j = 0; j < 7; ++j) {
-                if (A[j * 7 + j] > dmax) {
-                    dmax = A[j * 7 + j];
+            /* normal equations A = J^T W J, g = J^T W e */
+            kg_lm_normal(w, Jc, ec, A, g);
+            for (j = 0; j < KG_N; ++j) {
+                if (A[j * KG_N + j] > dmax) {
+                    dmax = A[j * KG_N + j];
                 }
             }
-            if (lam < 0.0) {
+            if (lam < KG_R(0.0)) {
                 /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
-                lam = o.lambda0 * (dmax > 0.0 ? dmax : 1.0) * (rc < 1.0 ? rc * rc : 1.0);
+                lam = o.lambda0 * (dmax > KG_R(0.0) ? dmax : KG_R(1.0)) * (rc < KG_R(1.0) ? rc * rc : KG_R(1.0));
             }
-            if (lam < 1e-12 * dmax) {
-                lam = 1e-12 * dmax;
+            if (lam < KG_R(1e-12) * dmax) {
+                lam = KG_R(1e-12) * dmax;
             }
             /* damped step (A + lam I) y = g */
-            S[0] = A[0] + lam;
-            b[0] = g[0];
-            S[7] = A[7];
-            S[8] = A[8] + lam;
-            b[1] = g[1];
-            S[14] = A[14];
-            S[15] = A[15];
-            S[16] = A[16] + lam;
-            b[2] = g[2];
-            S[21] = A[21];
-            S[22] = A[22];
-            S[23] = A[23];
-            S[24] = A[24] + lam;
-            b[3] = g[3];
-            S[28] = A[28];
-            S[29] = A[29];
-            S[30] = A[30];
-            S[31] = A[31];
-            S[32] = A[32] + lam;
-            b[4] = g[4];
-            S[35] = A[35];
-            S[36] = A[36];
-            S[37] = A[37];
-            S[38] = A[38];
-            S[39] = A[39];
-            S[40] = A[40] + lam;
-            b[5] = g[5];
-            S[42] = A[42];
-            S[43] = A[43];
-            S[44] = A[44];
-            S[45] = A[45];
-            S[46] = A[46];
-            S[47] = A[47];
-            S[48] = A[48] + lam;
-            b[6] = g[6];
-        chol_ok = 1;
-        {
-            double piv = S[0];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[0] = piv;
-            S[7] = (S[7]) / piv;
-            S[14] = (S[14]) / piv;
-            S[21] = (S[21]) / piv;
-            S[28] = (S[28]) / piv;
-            S[35] = (S[35]) / piv;
-            S[42] = (S[42]) / piv;
-        }
-        {
-            double piv = S[8] - S[7] * S[7];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[8] = piv;
-            S[15] = (S[15] - S[14] * S[7]) / piv;
-            S[22] = (S[22] - S[21] * S[7]) / piv;
-            S[29] = (S[29] - S[28] * S[7]) / piv;
-            S[36] = (S[36] - S[35] * S[7]) / piv;
-            S[43] = (S[43] - S[42] * S[7]) / piv;
-        }
-        {
-            double piv = S[16] - S[14] * S[14] - S[15] * S[15];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[16] = piv;
-            S[23] = (S[23] - S[21] * S[14] - S[22] * S[15]) / piv;
-            S[30] = (S[30] - S[28] * S[14] - S[29] * S[15]) / piv;
-            S[37] = (S[37] - S[35] * S[14] - S[36] * S[15]) / piv;
-            S[44] = (S[44] - S[42] * S[14] - S[43] * S[15]) / piv;
-        }
-        {
-            double piv = S[24] - S[21] * S[21] - S[22] * S[22] - S[23] * S[23];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[24] = piv;
-            S[31] = (S[31] - S[28] * S[21] - S[29] * S[22] - S[30] * S[23]) / piv;
-            S[38] = (S[38] - S[35] * S[21] - S[36] * S[22] - S[37] * S[23]) / piv;
-            S[45] = (S[45] - S[42] * S[21] - S[43] * S[22] - S[44] * S[23]) / piv;
-        }
-        {
-            double piv = S[32] - S[28] * S[28] - S[29] * S[29] - S[30] * S[30] - S[31] * S[31];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[32] = piv;
-            S[39] = (S[39] - S[35] * S[28] - S[36] * S[29] - S[37] * S[30] - S[38] * S[31]) / piv;
-            S[46] = (S[46] - S[42] * S[28] - S[43] * S[29] - S[44] * S[30] - S[45] * S[31]) / piv;
-        }
-        {
-            double piv = S[40] - S[35] * S[35] - S[36] * S[36] - S[37] * S[37] - S[38] * S[38] - S[39] * S[39];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[40] = piv;
-            S[47] = (S[47] - S[42] * S[35] - S[43] * S[36] - S[44] * S[37] - S[45] * S[38] - S[46] * S[39]) / piv;
-        }
-        {
-            double piv = S[48] - S[42] * S[42] - S[43] * S[43] - S[44] * S[44] - S[45] * S[45] - S[46] * S[46] - S[47] * S[47];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[48] = piv;
-        }
-        y[0] = (b[0]) / S[0];
-        y[1] = (b[1] - S[7] * y[0]) / S[8];
-        y[2] = (b[2] - S[14] * y[0] - S[15] * y[1]) / S[16];
-        y[3] = (b[3] - S[21] * y[0] - S[22] * y[1] - S[23] * y[2]) / S[24];
-        y[4] = (b[4] - S[28] * y[0] - S[29] * y[1] - S[30] * y[2] - S[31] * y[3]) / S[32];
-        y[5] = (b[5] - S[35] * y[0] - S[36] * y[1] - S[37] * y[2] - S[38] * y[3] - S[39] * y[4]) / S[40];
-        y[6] = (b[6] - S[42] * y[0] - S[43] * y[1] - S[44] * y[2] - S[45] * y[3] - S[46] * y[4] - S[47] * y[5]) / S[48];
-        y[6] = (y[6]) / S[48];
-        y[5] = (y[5] - S[47] * y[6]) / S[40];
-        y[4] = (y[4] - S[39] * y[5] - S[46] * y[6]) / S[32];
-        y[3] = (y[3] - S[31] * y[4] - S[38] * y[5] - S[45] * y[6]) / S[24];
-        y[2] = (y[2] - S[23] * y[3] - S[30] * y[4] - S[37] * y[5] - S[44] * y[6]) / S[16];
-        y[1] = (y[1] - S[15] * y[2] - S[22] * y[3] - S[29] * y[4] - S[36] * y[5] - S[43] * y[6]) / S[8];
-        y[0] = (y[0] - S[7] * y[1] - S[14] * y[2] - S[21] * y[3] - S[28] * y[4] - S[35] * y[5] - S[42] * y[6]) / S[0];
-
-            if (!chol_ok) {
+            if (!kg_lm_step(A, lam, g, S, y)) {
                 lam *= nu;
-                nu *= 2.0;
+                nu *= KG_R(2.0);
                 continue;
             }
-            for (j = 0; j < 7; ++j) {
-                qn[j] = qc[j] + y[j];
-                dq[j] = qn[j];
-            if (o.use_limits && clamp[j]) {
-                if (qn[j] < lo[j]) {
-                    qn[j] = lo[j];
-                } else if (qn[j] > hi[j]) {
-                    qn[j] = hi[j];
-                }
-            }
-
-                clamped |= qn[j] != dq[j];
+            for (j = 0; j < KG_N; ++j) {
+                qn[j] = kg_lm_clamp(qc[j] + y[j], j, o.use_limits, lo, hi, clamp);
+                clamped |= qn[j] != qc[j] + y[j];
                 dq[j] = qn[j] - qc[j];
-            if (wrap[j]) {
-                qn[j] = remainder(qn[j], 6.283185307179586);
-            }
-
+                if (wrap[j]) {
+                    qn[j] = KG_REMAINDER(qn[j], KG_R(6.283185307179586));
+                }
             }
             /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
                which is (g'y + lam y'y)/2 for the damped step itself */
             if (clamped) {
-                pred += dq[0] * (g[0] - 0.5 * (A[0] * dq[0] + A[1] * dq[1] + A[2] * dq[2] + A[3] * dq[3] + A[4] * dq[4] + A[5] * dq[5] + A[6] * dq[6]));
-                pred += dq[1] * (g[1] - 0.5 * (A[7] * dq[0] + A[8] * dq[1] + A[9] * dq[2] + A[10] * dq[3] + A[11] * dq[4] + A[12] * dq[5] + A[13] * dq[6]));
-                pred += dq[2] * (g[2] - 0.5 * (A[14] * dq[0] + A[15] * dq[1] + A[16] * dq[2] + A[17] * dq[3] + A[18] * dq[4] + A[19] * dq[5] + A[20] * dq[6]));
-                pred += dq[3] * (g[3] - 0.5 * (A[21] * dq[0] + A[22] * dq[1] + A[23] * dq[2] + A[24] * dq[3] + A[25] * dq[4] + A[26] * dq[5] + A[27] * dq[6]));
-                pred += dq[4] * (g[4] - 0.5 * (A[28] * dq[0] + A[29] * dq[1] + A[30] * dq[2] + A[31] * dq[3] + A[32] * dq[4] + A[33] * dq[5] + A[34] * dq[6]));
-                pred += dq[5] * (g[5] - 0.5 * (A[35] * dq[0] + A[36] * dq[1] + A[37] * dq[2] + A[38] * dq[3] + A[39] * dq[4] + A[40] * dq[5] + A[41] * dq[6]));
-                pred += dq[6] * (g[6] - 0.5 * (A[42] * dq[0] + A[43] * dq[1] + A[44] * dq[2] + A[45] * dq[3] + A[46] * dq[4] + A[47] * dq[5] + A[48] * dq[6]));
+                for (j = 0; j < KG_N; ++j) {
+                    kg_real acc = A[j * KG_N] * dq[0];
+                    for (i = 1; i < KG_N; ++i) {
+                        acc += A[j * KG_N + i] * dq[i];
+                    }
+                    pred += dq[j] * (g[j] - KG_R(0.5) * acc);
+                }
             } else {
-                pred = 0.5 * (y[0] * (g[0] + lam * y[0]) + y[1] * (g[1] + lam * y[1]) + y[2] * (g[2] + lam * y[2]) + y[3] * (g[3] + lam * y[3]) + y[4] * (g[4] + lam * y[4]) + y[5] * (g[5] + lam * y[5]) + y[6] * (g[6] + lam * y[6]));
+                kg_real acc = y[0] * (g[0] + lam * y[0]);
+                for (j = 1; j < KG_N; ++j) {
+                    acc += y[j] * (g[j] + lam * y[j]);
+                }
+                pred = KG_R(0.5) * acc;
             }
-            if (!(pred > 1e-12 * Ec)) {
+            if (!(pred > KG_R(1e-12) * Ec)) {
                 stalled = 1; /* no descent left: a stationary point (or pinned at a limit) */
                 break;
             }
-        baxter_left_fkine_jacob0(qn, Tn, Jn);
-        ++total;
-        {
-            double er_re[9];
-            double er_lx, er_ly, er_lz, er_ln, er_tr;
-            int er_a;
-            er_re[0] = T[0] * Tn[0] + T[1] * Tn[1] + T[2] * Tn[2];
-            er_re[1] = T[0] * Tn[4] + T[1] * Tn[5] + T[2] * Tn[6];
-            er_re[2] = T[0] * Tn[8] + T[1] * Tn[9] + T[2] * Tn[10];
-            er_re[3] = T[4] * Tn[0] + T[5] * Tn[1] + T[6] * Tn[2];
-            er_re[4] = T[4] * Tn[4] + T[5] * Tn[5] + T[6] * Tn[6];
-            er_re[5] = T[4] * Tn[8] + T[5] * Tn[9] + T[6] * Tn[10];
-            er_re[6] = T[8] * Tn[0] + T[9] * Tn[1] + T[10] * Tn[2];
-            er_re[7] = T[8] * Tn[4] + T[9] * Tn[5] + T[10] * Tn[6];
-            er_re[8] = T[8] * Tn[8] + T[9] * Tn[9] + T[10] * Tn[10];
-            en[0] = T[3] - Tn[3];
-            en[1] = T[7] - Tn[7];
-            en[2] = T[11] - Tn[11];
-            /* rotation error: angle-axis vector of R* R^T */
-            er_lx = er_re[7] - er_re[5];
-            er_ly = er_re[2] - er_re[6];
-            er_lz = er_re[3] - er_re[1];
-            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
-            er_tr = er_re[0] + er_re[4] + er_re[8];
-            if (er_tr > -0.99) {
-                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
-                en[3] = er_f * er_lx;
-                en[4] = er_f * er_ly;
-                en[5] = er_f * er_lz;
-            } else {
-                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
-                const double er_c = 0.5 * (er_tr - 1.0);
-                const double er_th = atan2(er_ln, er_tr - 1.0);
-                double er_ax[3];
-                double er_nrm;
-                int er_i = 0;
-                if (er_re[4] > er_re[3 * er_i + er_i]) {
-                    er_i = 1;
-                }
-                if (er_re[8] > er_re[3 * er_i + er_i]) {
-                    er_i = 2;
-                }
-                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
-                for (er_a = 0; er_a < 3; ++er_a) {
-                    if (er_a != er_i) {
-                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
-                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
-                    }
-                }
-                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
-                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
-                    er_nrm = -er_nrm;
-                }
-                en[3] = er_th * er_ax[0] / er_nrm;
-                en[4] = er_th * er_ax[1] / er_nrm;
-                en[5] = er_th * er_ax[2] / er_nrm;
-            }
-        }
-        En = 0.5 * (w[0] * en[0] * en[0] + w[1] * en[1] * en[1] + w[2] * en[2] * en[2] + w[3] * en[3] * en[3] + w[4] * en[4] * en[4] + w[5] * en[5] * en[5]);
-
+            En = kg_lm_evaluate(T, w, qn, Tn, Jn, en);
+            ++total;
             if (En < Ec) {
-                const double f = 2.0 * (Ec - En) / pred - 1.0;
-                const double shrink = 1.0 - f * f * f;
-                lam *= shrink > 1.0 / 3.0 ? shrink : 1.0 / 3.0;
-                nu = 2.0;
-                double *swap;
-                for (j = 0; j < 7; ++j) {
+                const kg_real f = KG_R(2.0) * (Ec - En) / pred - KG_R(1.0);
+                const kg_real shrink = KG_R(1.0) - f * f * f;
+                kg_real *swap;
+                lam *= shrink > KG_R(0.3333333333333333) ? shrink : KG_R(0.3333333333333333);
+                nu = KG_R(2.0);
+                for (j = 0; j < KG_N; ++j) {
                     qc[j] = qn[j];
                 }
                 swap = Jc;
@@ -1193,11 +1202,11 @@ int baxter_left_ikine_num_info(const double T[16], const double q0[BAXTER_LEFT_D
                 Tc = Tn;
                 Tn = swap;
                 Ec = En;
-                rc = sqrt(2.0 * Ec);
+                rc = KG_SQRT(KG_R(2.0) * Ec);
             } else {
                 lam *= nu;
-                nu *= 2.0;
-                if (nu > 1e6) {
+                nu *= KG_R(2.0);
+                if (nu > KG_R(1e6)) {
                     stalled = 1; /* twenty rejections in a row */
                     break;
                 }
@@ -1207,36 +1216,37 @@ int baxter_left_ikine_num_info(const double T[16], const double q0[BAXTER_LEFT_D
             best_stalled = stalled;
         }
     }
+#if KG_MIN_NORM
     /* minimum-norm phase (redundant arms), from the solution: a step
        dq = Jf^T (Jf Jf^T)^-1 (ea + k Jf q) - k q over the free joints (for k = 1 the smallest
        q + dq on the linearised constraint; at most 0.5 rad), then Gauss-Newton corrections
        (k = 0) back to the tolerance; kept if |q| did not grow, else undone with k halved.
        A joint at a limit that the step would push out is held (active set). */
-    if (converged && o.min_norm > 0.0 && nact < 7) {
-        double prev = HUGE_VAL, gain = o.min_norm, nfeas = 0.0;
-        int fixed[7];
-        int excursion = 0, corrections = 0;
-        for (j = 0; j < 7; ++j) {
+    if (converged && o.min_norm > KG_R(0.0) && nact < KG_N) {
+        kg_real prev = KG_HUGE, gain = o.min_norm, nfeas = KG_R(0.0), b[KG_K];
+        int fixed[KG_N];
+        int excursion = 0, corrections = 0, chol_ok = 1, k;
+        for (j = 0; j < KG_N; ++j) {
             nfeas += qc[j] * qc[j];
         }
         rbest = rc;
-        for (j = 0; j < 7; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             qbest[j] = qc[j];
         }
         for (it = 0; it < o.max_iter; ++it) {
             const int feasible = rc <= o.tol;
-            double kg, step = 0.0, nq = 0.0;
-            int pass, nfree = 7, undo = 0;
-            for (j = 0; j < 7; ++j) {
+            kg_real kg, step = KG_R(0.0), nq = KG_R(0.0);
+            int pass, nfree = KG_N, undo = 0;
+            for (j = 0; j < KG_N; ++j) {
                 nq += qc[j] * qc[j];
             }
             if (feasible) {
-                if (excursion && nq > nfeas * (1.0 + 1e-12) + 1e-12) {
+                if (excursion && nq > nfeas * (KG_R(1.0) + KG_R(1e-12)) + KG_R(1e-12)) {
                     undo = 1; /* |q| grew: undo the step, halve the gain */
                 } else {
                     rbest = rc;
                     nfeas = nq;
-                    for (j = 0; j < 7; ++j) {
+                    for (j = 0; j < KG_N; ++j) {
                         qbest[j] = qc[j];
                     }
                 }
@@ -1245,162 +1255,68 @@ int baxter_left_ikine_num_info(const double T[16], const double q0[BAXTER_LEFT_D
                 undo = 1; /* the corrections did not return to the tolerance */
             }
             if (undo) {
-                gain *= 0.5;
+                gain *= KG_R(0.5);
                 excursion = 0;
                 corrections = 0;
-                if (gain < 1e-3 * o.min_norm) {
+                if (gain < KG_R(1e-3) * o.min_norm) {
                     break;
                 }
-                for (j = 0; j < 7; ++j) {
+                for (j = 0; j < KG_N; ++j) {
                     qc[j] = qbest[j];
                 }
-        baxter_left_fkine_jacob0(qc, Tc, Jc);
-        ++total;
-        {
-            double er_re[9];
-            double er_lx, er_ly, er_lz, er_ln, er_tr;
-            int er_a;
-            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
-            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
-            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
-            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
-            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
-            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
-            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
-            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
-            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
-            ec[0] = T[3] - Tc[3];
-            ec[1] = T[7] - Tc[7];
-            ec[2] = T[11] - Tc[11];
-            /* rotation error: angle-axis vector of R* R^T */
-            er_lx = er_re[7] - er_re[5];
-            er_ly = er_re[2] - er_re[6];
-            er_lz = er_re[3] - er_re[1];
-            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
-            er_tr = er_re[0] + er_re[4] + er_re[8];
-            if (er_tr > -0.99) {
-                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
-                ec[3] = er_f * er_lx;
-                ec[4] = er_f * er_ly;
-                ec[5] = er_f * er_lz;
-            } else {
-                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
-                const double er_c = 0.5 * (er_tr - 1.0);
-                const double er_th = atan2(er_ln, er_tr - 1.0);
-                double er_ax[3];
-                double er_nrm;
-                int er_i = 0;
-                if (er_re[4] > er_re[3 * er_i + er_i]) {
-                    er_i = 1;
-                }
-                if (er_re[8] > er_re[3 * er_i + er_i]) {
-                    er_i = 2;
-                }
-                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
-                for (er_a = 0; er_a < 3; ++er_a) {
-                    if (er_a != er_i) {
-                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
-                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
-                    }
-                }
-                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
-                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
-                    er_nrm = -er_nrm;
-                }
-                ec[3] = er_th * er_ax[0] / er_nrm;
-                ec[4] = er_th * er_ax[1] / er_nrm;
-                ec[5] = er_th * er_ax[2] / er_nrm;
-            }
-        }
-        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
-
-                rc = sqrt(2.0 * Ec);
+                Ec = kg_lm_evaluate(T, w, qc, Tc, Jc, ec);
+                ++total;
+                rc = KG_SQRT(KG_R(2.0) * Ec);
                 continue;
             }
-            kg = feasible ? gain : 0.0;
-            for (j = 0; j < 7; ++j) {
+            kg = feasible ? gain : KG_R(0.0);
+            for (j = 0; j < KG_N; ++j) {
                 fixed[j] = 0;
             }
-            for (pass = 0; pass <= 7; ++pass) {
+            for (pass = 0; pass <= KG_N; ++pass) {
                 int more = 0;
-                double dmax = 0.0;
+                kg_real dmax = KG_R(0.0);
                 for (i = 0; i < nact; ++i) {
                     const int ri = act[i];
-                    double acc = 0.0;
+                    kg_real acc = KG_R(0.0);
                     for (k = 0; k <= i; ++k) {
                         const int rk = act[k];
-                        double dot = 0.0;
-                        for (j = 0; j < 7; ++j) {
+                        kg_real dot = KG_R(0.0);
+                        for (j = 0; j < KG_N; ++j) {
                             if (!fixed[j]) {
-                                dot += Jc[ri * 7 + j] * Jc[rk * 7 + j];
+                                dot += Jc[ri * KG_N + j] * Jc[rk * KG_N + j];
                             }
                         }
-                        S[i * 7 + k] = sqrt(w[ri] * w[rk]) * dot;
+                        S[i * KG_K + k] = KG_SQRT(w[ri] * w[rk]) * dot;
                     }
-                    if (S[i * 7 + i] > dmax) {
-                        dmax = S[i * 7 + i];
+                    if (S[i * KG_K + i] > dmax) {
+                        dmax = S[i * KG_K + i];
                     }
-                    for (j = 0; j < 7; ++j) {
+                    for (j = 0; j < KG_N; ++j) {
                         if (!fixed[j]) {
-                            acc += Jc[ri * 7 + j] * qc[j];
+                            acc += Jc[ri * KG_N + j] * qc[j];
                         }
                     }
-                    b[i] = sqrt(w[ri]) * (ec[ri] + kg * acc);
+                    b[i] = KG_SQRT(w[ri]) * (ec[ri] + kg * acc);
                 }
                 for (i = 0; i < nact; ++i) {
-                    S[i * 7 + i] += 1e-15 * dmax;
+                    S[i * KG_K + i] += KG_R(1e-15) * dmax;
                 }
-        chol_ok = 1;
-        for (j = 0; j < nact; ++j) {
-            double piv = S[j * 7 + j];
-            for (k = 0; k < j; ++k) {
-                piv -= S[j * 7 + k] * S[j * 7 + k];
-            }
-            if (!(piv > 0.0)) {
-                chol_ok = 0;
-                break;
-            }
-            piv = sqrt(piv);
-            S[j * 7 + j] = piv;
-            for (i = j + 1; i < nact; ++i) {
-                double acc = S[i * 7 + j];
-                for (k = 0; k < j; ++k) {
-                    acc -= S[i * 7 + k] * S[j * 7 + k];
-                }
-                S[i * 7 + j] = acc / piv;
-            }
-        }
-        if (chol_ok) {
-            for (i = 0; i < nact; ++i) {
-                double acc = b[i];
-                for (k = 0; k < i; ++k) {
-                    acc -= S[i * 7 + k] * y[k];
-                }
-                y[i] = acc / S[i * 7 + i];
-            }
-            for (i = nact - 1; i >= 0; --i) {
-                double acc = y[i];
-                for (k = i + 1; k < nact; ++k) {
-                    acc -= S[k * 7 + i] * y[k];
-                }
-                y[i] = acc / S[i * 7 + i];
-            }
-        }
-
+                chol_ok = kg_lm_cholesky_n(S, b, y, nact);
                 if (!chol_ok || nfree < nact) {
                     break;
                 }
-                for (j = 0; j < 7; ++j) {
-                    double acc = -kg * qc[j];
+                for (j = 0; j < KG_N; ++j) {
+                    kg_real acc = -kg * qc[j];
                     if (fixed[j]) {
-                        dq[j] = 0.0;
+                        dq[j] = KG_R(0.0);
                         continue;
                     }
                     for (i = 0; i < nact; ++i) {
-                        acc += sqrt(w[act[i]]) * Jc[act[i] * 7 + j] * y[i];
+                        acc += KG_SQRT(w[act[i]]) * Jc[act[i] * KG_N + j] * y[i];
                     }
                     dq[j] = acc;
-                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < 0.0) || (qc[j] >= hi[j] && acc > 0.0))) {
+                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < KG_R(0.0)) || (qc[j] >= hi[j] && acc > KG_R(0.0)))) {
                         fixed[j] = 1; /* at its limit and pushed out: hold it, solve again */
                         --nfree;
                         more = 1;
@@ -1413,126 +1329,62 @@ int baxter_left_ikine_num_info(const double T[16], const double q0[BAXTER_LEFT_D
             if (!chol_ok || nfree < nact) {
                 break;
             }
-            for (j = 0; j < 7; ++j) {
-                if (fabs(dq[j]) > step) {
-                    step = fabs(dq[j]);
+            for (j = 0; j < KG_N; ++j) {
+                if (KG_FABS(dq[j]) > step) {
+                    step = KG_FABS(dq[j]);
                 }
             }
             if (feasible) {
-                if (step <= 1e-10 || (step <= 1e-6 && step >= 0.99 * prev)) {
+                if (step <= KG_R(1e-10) || (step <= KG_R(1e-6) && step >= KG_R(0.99) * prev)) {
                     break; /* no null-space component left (or only rounding noise) */
                 }
                 prev = step;
-                if (step > 0.5) {
-                    for (j = 0; j < 7; ++j) {
-                        dq[j] *= 0.5 / step;
+                if (step > KG_R(0.5)) {
+                    for (j = 0; j < KG_N; ++j) {
+                        dq[j] *= KG_R(0.5) / step;
                     }
                 }
                 excursion = 1;
             }
-            for (j = 0; j < 7; ++j) {
-                qc[j] += dq[j];
-            if (o.use_limits && clamp[j]) {
-                if (qc[j] < lo[j]) {
-                    qc[j] = lo[j];
-                } else if (qc[j] > hi[j]) {
-                    qc[j] = hi[j];
+            for (j = 0; j < KG_N; ++j) {
+                qc[j] = kg_lm_clamp(qc[j] + dq[j], j, o.use_limits, lo, hi, clamp);
+                if (wrap[j]) {
+                    qc[j] = KG_REMAINDER(qc[j], KG_R(6.283185307179586));
                 }
             }
-
-            if (wrap[j]) {
-                qc[j] = remainder(qc[j], 6.283185307179586);
-            }
-
-            }
-        baxter_left_fkine_jacob0(qc, Tc, Jc);
-        ++total;
-        {
-            double er_re[9];
-            double er_lx, er_ly, er_lz, er_ln, er_tr;
-            int er_a;
-            er_re[0] = T[0] * Tc[0] + T[1] * Tc[1] + T[2] * Tc[2];
-            er_re[1] = T[0] * Tc[4] + T[1] * Tc[5] + T[2] * Tc[6];
-            er_re[2] = T[0] * Tc[8] + T[1] * Tc[9] + T[2] * Tc[10];
-            er_re[3] = T[4] * Tc[0] + T[5] * Tc[1] + T[6] * Tc[2];
-            er_re[4] = T[4] * Tc[4] + T[5] * Tc[5] + T[6] * Tc[6];
-            er_re[5] = T[4] * Tc[8] + T[5] * Tc[9] + T[6] * Tc[10];
-            er_re[6] = T[8] * Tc[0] + T[9] * Tc[1] + T[10] * Tc[2];
-            er_re[7] = T[8] * Tc[4] + T[9] * Tc[5] + T[10] * Tc[6];
-            er_re[8] = T[8] * Tc[8] + T[9] * Tc[9] + T[10] * Tc[10];
-            ec[0] = T[3] - Tc[3];
-            ec[1] = T[7] - Tc[7];
-            ec[2] = T[11] - Tc[11];
-            /* rotation error: angle-axis vector of R* R^T */
-            er_lx = er_re[7] - er_re[5];
-            er_ly = er_re[2] - er_re[6];
-            er_lz = er_re[3] - er_re[1];
-            er_ln = sqrt(er_lx * er_lx + er_ly * er_ly + er_lz * er_lz);
-            er_tr = er_re[0] + er_re[4] + er_re[8];
-            if (er_tr > -0.99) {
-                const double er_f = er_ln > 0.0 ? atan2(er_ln, er_tr - 1.0) / er_ln : 0.5;
-                ec[3] = er_f * er_lx;
-                ec[4] = er_f * er_ly;
-                ec[5] = er_f * er_lz;
-            } else {
-                /* near pi: the axis from R = c I + s [a]x + (1 - c) a a^T */
-                const double er_c = 0.5 * (er_tr - 1.0);
-                const double er_th = atan2(er_ln, er_tr - 1.0);
-                double er_ax[3];
-                double er_nrm;
-                int er_i = 0;
-                if (er_re[4] > er_re[3 * er_i + er_i]) {
-                    er_i = 1;
-                }
-                if (er_re[8] > er_re[3 * er_i + er_i]) {
-                    er_i = 2;
-                }
-                er_ax[er_i] = sqrt(fmax(0.0, (er_re[4 * er_i] - er_c) / (1.0 - er_c)));
-                for (er_a = 0; er_a < 3; ++er_a) {
-                    if (er_a != er_i) {
-                        er_ax[er_a] = (er_re[3 * er_i + er_a] + er_re[3 * er_a + er_i])
-                            / (2.0 * (1.0 - er_c) * er_ax[er_i]);
-                    }
-                }
-                er_nrm = sqrt(er_ax[0] * er_ax[0] + er_ax[1] * er_ax[1] + er_ax[2] * er_ax[2]);
-                if (er_ax[0] * er_lx + er_ax[1] * er_ly + er_ax[2] * er_lz < 0.0) {
-                    er_nrm = -er_nrm;
-                }
-                ec[3] = er_th * er_ax[0] / er_nrm;
-                ec[4] = er_th * er_ax[1] / er_nrm;
-                ec[5] = er_th * er_ax[2] / er_nrm;
-            }
-        }
-        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2] + w[3] * ec[3] * ec[3] + w[4] * ec[4] * ec[4] + w[5] * ec[5] * ec[5]);
-
-            rc = sqrt(2.0 * Ec);
+            Ec = kg_lm_evaluate(T, w, qc, Tc, Jc, ec);
+            ++total;
+            rc = KG_SQRT(KG_R(2.0) * Ec);
         }
         {
-            double nq = 0.0;
-            for (j = 0; j < 7; ++j) {
+            kg_real nq = KG_R(0.0);
+            for (j = 0; j < KG_N; ++j) {
                 nq += qc[j] * qc[j];
             }
-            if (rc <= o.tol && nq <= nfeas * (1.0 + 1e-12) + 1e-12) {
+            if (rc <= o.tol && nq <= nfeas * (KG_R(1.0) + KG_R(1e-12)) + KG_R(1e-12)) {
                 rbest = rc;
-                for (j = 0; j < 7; ++j) {
+                for (j = 0; j < KG_N; ++j) {
                     qbest[j] = qc[j];
                 }
             }
         }
-        for (j = 0; j < 7; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             qc[j] = qbest[j];
         }
         rc = rbest;
     }
+#else
+    (void)act;
+#endif
     if (converged) {
         status = KG_IK_CONVERGED;
-        for (j = 0; j < 7; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             q[j] = qc[j];
         }
     } else {
         status = best_stalled ? KG_IK_SINGULAR : KG_IK_ITERATION_LIMIT;
         rc = rbest;
-        for (j = 0; j < 7; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             q[j] = qbest[j];
         }
     }
@@ -1543,6 +1395,20 @@ int baxter_left_ikine_num_info(const double T[16], const double q0[BAXTER_LEFT_D
         info->status = status;
     }
     return status;
+}
+
+void baxter_left_ikine_num_defaults(kg_ik_options *opt)
+{
+    const kg_ik_options defaults = KG_IK_OPTIONS_DEFAULT;
+    if (opt != 0) {
+        *opt = defaults;
+    }
+}
+
+int baxter_left_ikine_num_info(const double T[16], const double q0[BAXTER_LEFT_DOF], const kg_ik_options *opt, double q[BAXTER_LEFT_DOF], kg_ik_info *info)
+{
+    const kg_ik_options defaults = KG_IK_OPTIONS_DEFAULT;
+    return kg_lm_solve(T, q0, opt != 0 ? opt : &defaults, q, info);
 }
 
 int baxter_left_ikine_num(const double T[16], const double q0[BAXTER_LEFT_DOF], const kg_ik_options *opt, double q[BAXTER_LEFT_DOF], double *residual)

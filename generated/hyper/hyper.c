@@ -446,7 +446,7 @@ double hyper_manipulability(const double q[HYPER_DOF])
     J[28] = 1.0;
     J[29] = 1.0;
     /* Modified Gram-Schmidt on the 3 columns of J^T (10x3), in place:
-       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+       the square root of det(J J^T) = |det R| = product of the column norms left. */
     for (k = 0; k < 3; ++k) {
         double nrm = 0.0;
         for (i = 0; i < 10; ++i) {
@@ -553,7 +553,7 @@ double hyper_manipulability_trans(const double q[HYPER_DOF])
     J[18] = x21;
     J[19] = x20;
     /* Modified Gram-Schmidt on the 2 columns of J^T (10x2), in place:
-       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+       the square root of det(J J^T) = |det R| = product of the column norms left. */
     for (k = 0; k < 2; ++k) {
         double nrm = 0.0;
         for (i = 0; i < 10; ++i) {
@@ -577,85 +577,476 @@ double hyper_manipulability_trans(const double q[HYPER_DOF])
     return w;
 }
 
-void hyper_ikine_num_defaults(kg_ik_options *opt)
+/* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's
+   templates/c/runtime/kg_lm.c, the same text for every model): scalar type, sizes, joint
+   ranges and the kernels over the structure of this model's Jacobian. */
+typedef double kg_real;
+typedef kg_ik_options kg_lm_options;
+typedef kg_ik_info kg_lm_info;
+#define KG_R(x) x
+#define KG_SQRT sqrt
+#define KG_ATAN2 atan2
+#define KG_FABS fabs
+#define KG_FMAX fmax
+#define KG_REMAINDER remainder
+#define KG_HUGE HUGE_VAL
+#define KG_NAN ((double)NAN)
+#define KG_UNIFORM(z) ((double)((z) >> 11) * (1.0 / 9007199254740992.0))
+#define KG_ORTHO_TOL 1e-6
+#define KG_N 10
+#define KG_ROWS 3
+#define KG_K 10
+#define KG_POSE 9
+#define KG_TASK_ROW(i) ((i) == 2 ? 5 : (i))
+#define KG_MIN_NORM 1
+/* joint ranges: limits of the model (none: restarts sample the default ranges) */
+#define KG_LO { -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793 }
+#define KG_HI { 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793 }
+#define KG_CLAMP { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0 }
+#define KG_WRAP { 1, 1, 1, 1, 1, 1, 1, 1, 1, 1 }
+#define kg_lm_fkine_jacob0 hyper_fkine_jacob0
+
+/* Error e of the pose P against the target T, world frame ([t* - t; theta* - theta]):
+   returns E = e'We/2. */
+static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], const kg_real w[KG_ROWS], kg_real e[KG_ROWS])
 {
-    int i;
-    if (opt == 0) {
-        return;
-    }
-    opt->tol = 1e-12;
-    opt->max_iter = 100;
-    opt->max_restarts = 50;
-    for (i = 0; i < 6; ++i) {
-        opt->mask[i] = 1.0;
-    }
-    opt->use_limits = 1;
-    opt->min_norm = 0.0;
-    opt->lambda0 = 0.1;
-    opt->seed = 1ul;
+    e[0] = T[2] - P[2];
+    e[1] = T[5] - P[5];
+    e[2] = KG_ATAN2(T[3] * P[0] + T[4] * P[1], T[0] * P[0] + T[1] * P[1]);
+    return KG_R(0.5) * (w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2]);
 }
 
-int hyper_ikine_num_info(const double T[9], const double q0[HYPER_DOF], const kg_ik_options *opt, double q[HYPER_DOF], kg_ik_info *info)
+/* Is the finite T a rigid transform (last row 0 0 1, a rotation within KG_ORTHO_TOL)? */
+static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* joint ranges: limits of the model (none: restarts sample the default ranges) */
-    const double lo[10] = { -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793 };
-    const double hi[10] = { 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793 };
-    const int clamp[10] = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0 };
-    const int wrap[10] = { 1, 1, 1, 1, 1, 1, 1, 1, 1, 1 }; /* revolute without limits: kept in [-pi, pi] */
-    kg_ik_options o;
-    double w[3];
-    int act[3];
-    double qc[10], qn[10], qbest[10], dq[10], g[10], A[100], wj[30];
-    double Tbuf[2][9], Jbuf[2][30], ebuf[2][3];
-    double *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
-    double S[100], b[10], y[10];
-    double Ec = 0.0, En = 0.0, Eck = 0.0, rc = HUGE_VAL, rbest = HUGE_VAL, lam = -1.0, nu = 2.0;
-    unsigned long long rng;
-    int i, j, k, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
-    int stalled = 0, best_attempt = -1, best_stalled = 0, chol_ok = 0, status;
+    return !(T[6] != KG_R(0.0) || T[7] != KG_R(0.0) || T[8] != KG_R(1.0)
+             || KG_FABS(T[0] * T[0] + T[3] * T[3] - KG_R(1.0)) > KG_ORTHO_TOL
+             || KG_FABS(T[1] * T[1] + T[4] * T[4] - KG_R(1.0)) > KG_ORTHO_TOL
+             || KG_FABS(T[0] * T[1] + T[3] * T[4]) > KG_ORTHO_TOL || T[0] * T[4] - T[1] * T[3] <= KG_R(0.0));
+}
 
-    if (opt != 0) {
-        o = *opt;
-    } else {
-        hyper_ikine_num_defaults(&o);
+/* Normal equations A = J^T W J (10x10, both triangles), g = J^T W e, over the entries of J that
+   are not structurally zero. */
+static void kg_lm_normal(const kg_real w[KG_ROWS], const kg_real J[KG_ROWS * KG_N], const kg_real e[KG_ROWS], kg_real A[KG_N * KG_N], kg_real g[KG_N])
+{
+    kg_real wj[KG_ROWS * KG_N];
+    wj[0] = w[0] * J[0];
+    wj[10] = w[1] * J[10];
+    wj[20] = w[2] * J[20];
+    wj[1] = w[0] * J[1];
+    wj[11] = w[1] * J[11];
+    wj[21] = w[2] * J[21];
+    wj[2] = w[0] * J[2];
+    wj[12] = w[1] * J[12];
+    wj[22] = w[2] * J[22];
+    wj[3] = w[0] * J[3];
+    wj[13] = w[1] * J[13];
+    wj[23] = w[2] * J[23];
+    wj[4] = w[0] * J[4];
+    wj[14] = w[1] * J[14];
+    wj[24] = w[2] * J[24];
+    wj[5] = w[0] * J[5];
+    wj[15] = w[1] * J[15];
+    wj[25] = w[2] * J[25];
+    wj[6] = w[0] * J[6];
+    wj[16] = w[1] * J[16];
+    wj[26] = w[2] * J[26];
+    wj[7] = w[0] * J[7];
+    wj[17] = w[1] * J[17];
+    wj[27] = w[2] * J[27];
+    wj[8] = w[0] * J[8];
+    wj[18] = w[1] * J[18];
+    wj[28] = w[2] * J[28];
+    wj[9] = w[0] * J[9];
+    wj[19] = w[1] * J[19];
+    wj[29] = w[2] * J[29];
+    g[0] = wj[0] * e[0] + wj[10] * e[1] + wj[20] * e[2];
+    A[0] = wj[0] * J[0] + wj[10] * J[10] + wj[20] * J[20];
+    g[1] = wj[1] * e[0] + wj[11] * e[1] + wj[21] * e[2];
+    A[10] = wj[1] * J[0] + wj[11] * J[10] + wj[21] * J[20];
+    A[1] = A[10];
+    A[11] = wj[1] * J[1] + wj[11] * J[11] + wj[21] * J[21];
+    g[2] = wj[2] * e[0] + wj[12] * e[1] + wj[22] * e[2];
+    A[20] = wj[2] * J[0] + wj[12] * J[10] + wj[22] * J[20];
+    A[2] = A[20];
+    A[21] = wj[2] * J[1] + wj[12] * J[11] + wj[22] * J[21];
+    A[12] = A[21];
+    A[22] = wj[2] * J[2] + wj[12] * J[12] + wj[22] * J[22];
+    g[3] = wj[3] * e[0] + wj[13] * e[1] + wj[23] * e[2];
+    A[30] = wj[3] * J[0] + wj[13] * J[10] + wj[23] * J[20];
+    A[3] = A[30];
+    A[31] = wj[3] * J[1] + wj[13] * J[11] + wj[23] * J[21];
+    A[13] = A[31];
+    A[32] = wj[3] * J[2] + wj[13] * J[12] + wj[23] * J[22];
+    A[23] = A[32];
+    A[33] = wj[3] * J[3] + wj[13] * J[13] + wj[23] * J[23];
+    g[4] = wj[4] * e[0] + wj[14] * e[1] + wj[24] * e[2];
+    A[40] = wj[4] * J[0] + wj[14] * J[10] + wj[24] * J[20];
+    A[4] = A[40];
+    A[41] = wj[4] * J[1] + wj[14] * J[11] + wj[24] * J[21];
+    A[14] = A[41];
+    A[42] = wj[4] * J[2] + wj[14] * J[12] + wj[24] * J[22];
+    A[24] = A[42];
+    A[43] = wj[4] * J[3] + wj[14] * J[13] + wj[24] * J[23];
+    A[34] = A[43];
+    A[44] = wj[4] * J[4] + wj[14] * J[14] + wj[24] * J[24];
+    g[5] = wj[5] * e[0] + wj[15] * e[1] + wj[25] * e[2];
+    A[50] = wj[5] * J[0] + wj[15] * J[10] + wj[25] * J[20];
+    A[5] = A[50];
+    A[51] = wj[5] * J[1] + wj[15] * J[11] + wj[25] * J[21];
+    A[15] = A[51];
+    A[52] = wj[5] * J[2] + wj[15] * J[12] + wj[25] * J[22];
+    A[25] = A[52];
+    A[53] = wj[5] * J[3] + wj[15] * J[13] + wj[25] * J[23];
+    A[35] = A[53];
+    A[54] = wj[5] * J[4] + wj[15] * J[14] + wj[25] * J[24];
+    A[45] = A[54];
+    A[55] = wj[5] * J[5] + wj[15] * J[15] + wj[25] * J[25];
+    g[6] = wj[6] * e[0] + wj[16] * e[1] + wj[26] * e[2];
+    A[60] = wj[6] * J[0] + wj[16] * J[10] + wj[26] * J[20];
+    A[6] = A[60];
+    A[61] = wj[6] * J[1] + wj[16] * J[11] + wj[26] * J[21];
+    A[16] = A[61];
+    A[62] = wj[6] * J[2] + wj[16] * J[12] + wj[26] * J[22];
+    A[26] = A[62];
+    A[63] = wj[6] * J[3] + wj[16] * J[13] + wj[26] * J[23];
+    A[36] = A[63];
+    A[64] = wj[6] * J[4] + wj[16] * J[14] + wj[26] * J[24];
+    A[46] = A[64];
+    A[65] = wj[6] * J[5] + wj[16] * J[15] + wj[26] * J[25];
+    A[56] = A[65];
+    A[66] = wj[6] * J[6] + wj[16] * J[16] + wj[26] * J[26];
+    g[7] = wj[7] * e[0] + wj[17] * e[1] + wj[27] * e[2];
+    A[70] = wj[7] * J[0] + wj[17] * J[10] + wj[27] * J[20];
+    A[7] = A[70];
+    A[71] = wj[7] * J[1] + wj[17] * J[11] + wj[27] * J[21];
+    A[17] = A[71];
+    A[72] = wj[7] * J[2] + wj[17] * J[12] + wj[27] * J[22];
+    A[27] = A[72];
+    A[73] = wj[7] * J[3] + wj[17] * J[13] + wj[27] * J[23];
+    A[37] = A[73];
+    A[74] = wj[7] * J[4] + wj[17] * J[14] + wj[27] * J[24];
+    A[47] = A[74];
+    A[75] = wj[7] * J[5] + wj[17] * J[15] + wj[27] * J[25];
+    A[57] = A[75];
+    A[76] = wj[7] * J[6] + wj[17] * J[16] + wj[27] * J[26];
+    A[67] = A[76];
+    A[77] = wj[7] * J[7] + wj[17] * J[17] + wj[27] * J[27];
+    g[8] = wj[8] * e[0] + wj[18] * e[1] + wj[28] * e[2];
+    A[80] = wj[8] * J[0] + wj[18] * J[10] + wj[28] * J[20];
+    A[8] = A[80];
+    A[81] = wj[8] * J[1] + wj[18] * J[11] + wj[28] * J[21];
+    A[18] = A[81];
+    A[82] = wj[8] * J[2] + wj[18] * J[12] + wj[28] * J[22];
+    A[28] = A[82];
+    A[83] = wj[8] * J[3] + wj[18] * J[13] + wj[28] * J[23];
+    A[38] = A[83];
+    A[84] = wj[8] * J[4] + wj[18] * J[14] + wj[28] * J[24];
+    A[48] = A[84];
+    A[85] = wj[8] * J[5] + wj[18] * J[15] + wj[28] * J[25];
+    A[58] = A[85];
+    A[86] = wj[8] * J[6] + wj[18] * J[16] + wj[28] * J[26];
+    A[68] = A[86];
+    A[87] = wj[8] * J[7] + wj[18] * J[17] + wj[28] * J[27];
+    A[78] = A[87];
+    A[88] = wj[8] * J[8] + wj[18] * J[18] + wj[28] * J[28];
+    g[9] = wj[9] * e[0] + wj[19] * e[1] + wj[29] * e[2];
+    A[90] = wj[9] * J[0] + wj[19] * J[10] + wj[29] * J[20];
+    A[9] = A[90];
+    A[91] = wj[9] * J[1] + wj[19] * J[11] + wj[29] * J[21];
+    A[19] = A[91];
+    A[92] = wj[9] * J[2] + wj[19] * J[12] + wj[29] * J[22];
+    A[29] = A[92];
+    A[93] = wj[9] * J[3] + wj[19] * J[13] + wj[29] * J[23];
+    A[39] = A[93];
+    A[94] = wj[9] * J[4] + wj[19] * J[14] + wj[29] * J[24];
+    A[49] = A[94];
+    A[95] = wj[9] * J[5] + wj[19] * J[15] + wj[29] * J[25];
+    A[59] = A[95];
+    A[96] = wj[9] * J[6] + wj[19] * J[16] + wj[29] * J[26];
+    A[69] = A[96];
+    A[97] = wj[9] * J[7] + wj[19] * J[17] + wj[29] * J[27];
+    A[79] = A[97];
+    A[98] = wj[9] * J[8] + wj[19] * J[18] + wj[29] * J[28];
+    A[89] = A[98];
+    A[99] = wj[9] * J[9] + wj[19] * J[19] + wj[29] * J[29];
+}
+
+/* The damped step: Cholesky solve of (A + lam I) y = g, 10x10 (the factor in S, row stride
+   KG_K), unrolled without branches: returns 0 if a pivot was not positive (y is then
+   meaningless). */
+static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g[KG_N], kg_real S[KG_K * KG_K], kg_real y[KG_K])
+{
+    int ok = 1;
+    {
+        kg_real piv = A[0] + lam;
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[0] = piv;
+        S[10] = (A[10]) / piv;
+        S[20] = (A[20]) / piv;
+        S[30] = (A[30]) / piv;
+        S[40] = (A[40]) / piv;
+        S[50] = (A[50]) / piv;
+        S[60] = (A[60]) / piv;
+        S[70] = (A[70]) / piv;
+        S[80] = (A[80]) / piv;
+        S[90] = (A[90]) / piv;
     }
+    {
+        kg_real piv = A[11] + lam - S[10] * S[10];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[11] = piv;
+        S[21] = (A[21] - S[20] * S[10]) / piv;
+        S[31] = (A[31] - S[30] * S[10]) / piv;
+        S[41] = (A[41] - S[40] * S[10]) / piv;
+        S[51] = (A[51] - S[50] * S[10]) / piv;
+        S[61] = (A[61] - S[60] * S[10]) / piv;
+        S[71] = (A[71] - S[70] * S[10]) / piv;
+        S[81] = (A[81] - S[80] * S[10]) / piv;
+        S[91] = (A[91] - S[90] * S[10]) / piv;
+    }
+    {
+        kg_real piv = A[22] + lam - S[20] * S[20] - S[21] * S[21];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[22] = piv;
+        S[32] = (A[32] - S[30] * S[20] - S[31] * S[21]) / piv;
+        S[42] = (A[42] - S[40] * S[20] - S[41] * S[21]) / piv;
+        S[52] = (A[52] - S[50] * S[20] - S[51] * S[21]) / piv;
+        S[62] = (A[62] - S[60] * S[20] - S[61] * S[21]) / piv;
+        S[72] = (A[72] - S[70] * S[20] - S[71] * S[21]) / piv;
+        S[82] = (A[82] - S[80] * S[20] - S[81] * S[21]) / piv;
+        S[92] = (A[92] - S[90] * S[20] - S[91] * S[21]) / piv;
+    }
+    {
+        kg_real piv = A[33] + lam - S[30] * S[30] - S[31] * S[31] - S[32] * S[32];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[33] = piv;
+        S[43] = (A[43] - S[40] * S[30] - S[41] * S[31] - S[42] * S[32]) / piv;
+        S[53] = (A[53] - S[50] * S[30] - S[51] * S[31] - S[52] * S[32]) / piv;
+        S[63] = (A[63] - S[60] * S[30] - S[61] * S[31] - S[62] * S[32]) / piv;
+        S[73] = (A[73] - S[70] * S[30] - S[71] * S[31] - S[72] * S[32]) / piv;
+        S[83] = (A[83] - S[80] * S[30] - S[81] * S[31] - S[82] * S[32]) / piv;
+        S[93] = (A[93] - S[90] * S[30] - S[91] * S[31] - S[92] * S[32]) / piv;
+    }
+    {
+        kg_real piv = A[44] + lam - S[40] * S[40] - S[41] * S[41] - S[42] * S[42] - S[43] * S[43];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[44] = piv;
+        S[54] = (A[54] - S[50] * S[40] - S[51] * S[41] - S[52] * S[42] - S[53] * S[43]) / piv;
+        S[64] = (A[64] - S[60] * S[40] - S[61] * S[41] - S[62] * S[42] - S[63] * S[43]) / piv;
+        S[74] = (A[74] - S[70] * S[40] - S[71] * S[41] - S[72] * S[42] - S[73] * S[43]) / piv;
+        S[84] = (A[84] - S[80] * S[40] - S[81] * S[41] - S[82] * S[42] - S[83] * S[43]) / piv;
+        S[94] = (A[94] - S[90] * S[40] - S[91] * S[41] - S[92] * S[42] - S[93] * S[43]) / piv;
+    }
+    {
+        kg_real piv = A[55] + lam - S[50] * S[50] - S[51] * S[51] - S[52] * S[52] - S[53] * S[53] - S[54] * S[54];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[55] = piv;
+        S[65] = (A[65] - S[60] * S[50] - S[61] * S[51] - S[62] * S[52] - S[63] * S[53] - S[64] * S[54]) / piv;
+        S[75] = (A[75] - S[70] * S[50] - S[71] * S[51] - S[72] * S[52] - S[73] * S[53] - S[74] * S[54]) / piv;
+        S[85] = (A[85] - S[80] * S[50] - S[81] * S[51] - S[82] * S[52] - S[83] * S[53] - S[84] * S[54]) / piv;
+        S[95] = (A[95] - S[90] * S[50] - S[91] * S[51] - S[92] * S[52] - S[93] * S[53] - S[94] * S[54]) / piv;
+    }
+    {
+        kg_real piv = A[66] + lam - S[60] * S[60] - S[61] * S[61] - S[62] * S[62] - S[63] * S[63] - S[64] * S[64] - S[65] * S[65];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[66] = piv;
+        S[76] = (A[76] - S[70] * S[60] - S[71] * S[61] - S[72] * S[62] - S[73] * S[63] - S[74] * S[64] - S[75] * S[65]) / piv;
+        S[86] = (A[86] - S[80] * S[60] - S[81] * S[61] - S[82] * S[62] - S[83] * S[63] - S[84] * S[64] - S[85] * S[65]) / piv;
+        S[96] = (A[96] - S[90] * S[60] - S[91] * S[61] - S[92] * S[62] - S[93] * S[63] - S[94] * S[64] - S[95] * S[65]) / piv;
+    }
+    {
+        kg_real piv = A[77] + lam - S[70] * S[70] - S[71] * S[71] - S[72] * S[72] - S[73] * S[73] - S[74] * S[74] - S[75] * S[75] - S[76] * S[76];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[77] = piv;
+        S[87] = (A[87] - S[80] * S[70] - S[81] * S[71] - S[82] * S[72] - S[83] * S[73] - S[84] * S[74] - S[85] * S[75] - S[86] * S[76]) / piv;
+        S[97] = (A[97] - S[90] * S[70] - S[91] * S[71] - S[92] * S[72] - S[93] * S[73] - S[94] * S[74] - S[95] * S[75] - S[96] * S[76]) / piv;
+    }
+    {
+        kg_real piv = A[88] + lam - S[80] * S[80] - S[81] * S[81] - S[82] * S[82] - S[83] * S[83] - S[84] * S[84] - S[85] * S[85] - S[86] * S[86] - S[87] * S[87];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[88] = piv;
+        S[98] = (A[98] - S[90] * S[80] - S[91] * S[81] - S[92] * S[82] - S[93] * S[83] - S[94] * S[84] - S[95] * S[85] - S[96] * S[86] - S[97] * S[87]) / piv;
+    }
+    {
+        kg_real piv = A[99] + lam - S[90] * S[90] - S[91] * S[91] - S[92] * S[92] - S[93] * S[93] - S[94] * S[94] - S[95] * S[95] - S[96] * S[96] - S[97] * S[97] - S[98] * S[98];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[99] = piv;
+    }
+    y[0] = (g[0]) / S[0];
+    y[1] = (g[1] - S[10] * y[0]) / S[11];
+    y[2] = (g[2] - S[20] * y[0] - S[21] * y[1]) / S[22];
+    y[3] = (g[3] - S[30] * y[0] - S[31] * y[1] - S[32] * y[2]) / S[33];
+    y[4] = (g[4] - S[40] * y[0] - S[41] * y[1] - S[42] * y[2] - S[43] * y[3]) / S[44];
+    y[5] = (g[5] - S[50] * y[0] - S[51] * y[1] - S[52] * y[2] - S[53] * y[3] - S[54] * y[4]) / S[55];
+    y[6] = (g[6] - S[60] * y[0] - S[61] * y[1] - S[62] * y[2] - S[63] * y[3] - S[64] * y[4] - S[65] * y[5]) / S[66];
+    y[7] = (g[7] - S[70] * y[0] - S[71] * y[1] - S[72] * y[2] - S[73] * y[3] - S[74] * y[4] - S[75] * y[5] - S[76] * y[6]) / S[77];
+    y[8] = (g[8] - S[80] * y[0] - S[81] * y[1] - S[82] * y[2] - S[83] * y[3] - S[84] * y[4] - S[85] * y[5] - S[86] * y[6] - S[87] * y[7]) / S[88];
+    y[9] = (g[9] - S[90] * y[0] - S[91] * y[1] - S[92] * y[2] - S[93] * y[3] - S[94] * y[4] - S[95] * y[5] - S[96] * y[6] - S[97] * y[7] - S[98] * y[8]) / S[99];
+    y[9] = (y[9]) / S[99];
+    y[8] = (y[8] - S[98] * y[9]) / S[88];
+    y[7] = (y[7] - S[87] * y[8] - S[97] * y[9]) / S[77];
+    y[6] = (y[6] - S[76] * y[7] - S[86] * y[8] - S[96] * y[9]) / S[66];
+    y[5] = (y[5] - S[65] * y[6] - S[75] * y[7] - S[85] * y[8] - S[95] * y[9]) / S[55];
+    y[4] = (y[4] - S[54] * y[5] - S[64] * y[6] - S[74] * y[7] - S[84] * y[8] - S[94] * y[9]) / S[44];
+    y[3] = (y[3] - S[43] * y[4] - S[53] * y[5] - S[63] * y[6] - S[73] * y[7] - S[83] * y[8] - S[93] * y[9]) / S[33];
+    y[2] = (y[2] - S[32] * y[3] - S[42] * y[4] - S[52] * y[5] - S[62] * y[6] - S[72] * y[7] - S[82] * y[8] - S[92] * y[9]) / S[22];
+    y[1] = (y[1] - S[21] * y[2] - S[31] * y[3] - S[41] * y[4] - S[51] * y[5] - S[61] * y[6] - S[71] * y[7] - S[81] * y[8] - S[91] * y[9]) / S[11];
+    y[0] = (y[0] - S[10] * y[1] - S[20] * y[2] - S[30] * y[3] - S[40] * y[4] - S[50] * y[5] - S[60] * y[6] - S[70] * y[7] - S[80] * y[8] - S[90] * y[9]) / S[0];
+    return ok;
+}
+
+/* kg_lm.c - kingen's numerical IK runtime: Levenberg-Marquardt with restarts.
+
+   The same text for every model and for both precisions, included verbatim by the
+   generated <name>.c and <name>_f.c (single precision) after the model's part, which
+   defines:
+     kg_real                    the scalar type of the file
+     KG_R(x)                    a literal of kg_real (float: x##F)
+     KG_SQRT KG_ATAN2 KG_FABS KG_FMAX KG_REMAINDER, KG_HUGE, KG_NAN
+     KG_UNIFORM(z)              a 64-bit random integer as a kg_real uniform in [0, 1)
+     KG_N KG_ROWS KG_K KG_POSE  joints, task rows, max(joints, rows), pose elements
+     KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
+     KG_ORTHO_TOL               tolerance of the rigid-transform test of the target
+     KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
+     KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
+     kg_lm_options kg_lm_info   the option and report structures of the header
+     kg_lm_fkine_jacob0(q, P, J)                  the generated pose and Jacobian
+     kg_lm_error(T, P, w, e)    the pose error e of P against T; returns E = e'We/2
+     kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
+     kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
+                                KG_K); returns 0 on a non-positive pivot
+     kg_lm_valid_target(T)      T finite-checked already: is it a rigid transform
+   Stack arrays only, no heap, no globals; every function is static. The algorithm is
+   described in kingen/ikine_num.py. */
+
+#if KG_MIN_NORM
+/* Cholesky solve of S y = b for ns x ns (row stride KG_K, lower triangle, overwritten):
+   0 on a non-positive pivot. */
+static int kg_lm_cholesky_n(kg_real S[KG_K * KG_K], const kg_real b[KG_K], kg_real y[KG_K], int ns)
+{
+    int i, j, k;
+    for (j = 0; j < ns; ++j) {
+        kg_real piv = S[j * KG_K + j];
+        for (k = 0; k < j; ++k) {
+            piv -= S[j * KG_K + k] * S[j * KG_K + k];
+        }
+        if (!(piv > KG_R(0.0))) {
+            return 0;
+        }
+        piv = KG_SQRT(piv);
+        S[j * KG_K + j] = piv;
+        for (i = j + 1; i < ns; ++i) {
+            kg_real acc = S[i * KG_K + j];
+            for (k = 0; k < j; ++k) {
+                acc -= S[i * KG_K + k] * S[j * KG_K + k];
+            }
+            S[i * KG_K + j] = acc / piv;
+        }
+    }
+    for (i = 0; i < ns; ++i) {
+        kg_real acc = b[i];
+        for (k = 0; k < i; ++k) {
+            acc -= S[i * KG_K + k] * y[k];
+        }
+        y[i] = acc / S[i * KG_K + i];
+    }
+    for (i = ns - 1; i >= 0; --i) {
+        kg_real acc = y[i];
+        for (k = i + 1; k < ns; ++k) {
+            acc -= S[k * KG_K + i] * y[k];
+        }
+        y[i] = acc / S[i * KG_K + i];
+    }
+    return 1;
+}
+#endif
+
+/* Clamp q[j] to the joint range (when limits are used and the joint has them). */
+static kg_real kg_lm_clamp(kg_real v, int j, int use_limits, const kg_real lo[KG_N], const kg_real hi[KG_N], const int clamp[KG_N])
+{
+    if (use_limits && clamp[j]) {
+        if (v < lo[j]) {
+            return lo[j];
+        }
+        if (v > hi[j]) {
+            return hi[j];
+        }
+    }
+    return v;
+}
+
+/* The pose and Jacobian at q and the error against T: returns E = e'We/2. */
+static kg_real kg_lm_evaluate(const kg_real T[KG_POSE], const kg_real w[KG_ROWS], const kg_real q[KG_N], kg_real P[KG_POSE], kg_real J[KG_ROWS * KG_N], kg_real e[KG_ROWS])
+{
+    kg_lm_fkine_jacob0(q, P, J);
+    return kg_lm_error(T, P, w, e);
+}
+
+/* The solver: o is never NULL (the caller substitutes the defaults). */
+static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const kg_lm_options *opt, kg_real q[KG_N], kg_lm_info *info)
+{
+    const kg_real lo[KG_N] = KG_LO;
+    const kg_real hi[KG_N] = KG_HI;
+    const int clamp[KG_N] = KG_CLAMP;
+    const int wrap[KG_N] = KG_WRAP; /* revolute without limits: kept in [-pi, pi] */
+    const kg_lm_options o = *opt;
+    kg_real w[KG_ROWS];
+    int act[KG_ROWS];
+    kg_real qc[KG_N], qn[KG_N], qbest[KG_N], dq[KG_N], g[KG_N], A[KG_N * KG_N];
+    kg_real Tbuf[2][KG_POSE], Jbuf[2][KG_ROWS * KG_N], ebuf[2][KG_ROWS];
+    kg_real *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
+    kg_real S[KG_K * KG_K], y[KG_K];
+    kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
+    kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
+    unsigned long long rng;
+    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, status;
+
     /* validate the input: finite, a rigid transform, sane options */
-    for (i = 0; i < 9; ++i) {
+    for (i = 0; i < KG_POSE; ++i) {
         if (!isfinite(T[i])) {
             valid = 0;
         }
     }
-    for (j = 0; j < 10 && q0 != 0; ++j) {
+    for (j = 0; j < KG_N && q0 != 0; ++j) {
         if (!isfinite(q0[j])) {
             valid = 0;
         }
     }
-    w[0] = o.mask[0];
-    w[1] = o.mask[1];
-    w[2] = o.mask[5];
-    if (valid && (T[6] != 0.0 || T[7] != 0.0 || T[8] != 1.0
-                  || fabs(T[0] * T[0] + T[3] * T[3] - 1.0) > 1e-6 || fabs(T[1] * T[1] + T[4] * T[4] - 1.0) > 1e-6
-                  || fabs(T[0] * T[1] + T[3] * T[4]) > 1e-6 || T[0] * T[4] - T[1] * T[3] <= 0.0)) {
+    if (valid && !kg_lm_valid_target(T)) {
         valid = 0;
     }
-    for (i = 0; i < 3; ++i) {
-        if (!isfinite(w[i]) || w[i] < 0.0) {
+    for (i = 0; i < KG_ROWS; ++i) {
+        w[i] = o.mask[KG_TASK_ROW(i)];
+        if (!isfinite(w[i]) || w[i] < KG_R(0.0)) {
             valid = 0;
-        } else if (w[i] > 0.0) {
+        } else if (w[i] > KG_R(0.0)) {
             act[nact] = i;
             ++nact;
         }
     }
-    if (nact == 0 || !(o.tol > 0.0) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
-        || !(o.lambda0 > 0.0) || !isfinite(o.lambda0) || !(o.min_norm >= 0.0) || !(o.min_norm <= 1.0)) {
+    if (nact == 0 || !(o.tol > KG_R(0.0)) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+        || !(o.lambda0 > KG_R(0.0)) || !isfinite(o.lambda0) || !(o.min_norm >= KG_R(0.0))
+        || !(o.min_norm <= KG_R(1.0))) {
         valid = 0;
     }
     if (!valid) {
-        for (j = 0; j < 10; ++j) {
-            q[j] = (double)NAN;
+        for (j = 0; j < KG_N; ++j) {
+            q[j] = KG_NAN;
         }
         if (info != 0) {
-            info->residual = (double)NAN;
+            info->residual = KG_NAN;
             info->iterations = 0;
             info->attempts = 0;
             info->status = KG_IK_INVALID_INPUT;
@@ -664,54 +1055,41 @@ int hyper_ikine_num_info(const double T[9], const double q0[HYPER_DOF], const kg
     }
 
     rng = (unsigned long long)o.seed;
-    for (j = 0; j < 10; ++j) {
-        qbest[j] = q0 != 0 ? q0[j] : 0.0;
+    for (j = 0; j < KG_N; ++j) {
+        qbest[j] = q0 != 0 ? q0[j] : KG_R(0.0);
     }
     for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
         attempts = attempt + 1;
         /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
-        for (j = 0; j < 10; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             if (attempt == 0) {
-                qc[j] = q0 != 0 ? q0[j] : 0.0;
+                qc[j] = q0 != 0 ? q0[j] : KG_R(0.0);
             } else {
                 unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
                 z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
                 z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
                 z ^= z >> 31;
-                qc[j] = lo[j] + (double)(z >> 11) * (1.0 / 9007199254740992.0) * (hi[j] - lo[j]);
+                qc[j] = lo[j] + KG_UNIFORM(z) * (hi[j] - lo[j]);
             }
-            if (o.use_limits && clamp[j]) {
-                if (qc[j] < lo[j]) {
-                    qc[j] = lo[j];
-                } else if (qc[j] > hi[j]) {
-                    qc[j] = hi[j];
-                }
-            }
-
+            qc[j] = kg_lm_clamp(qc[j], j, o.use_limits, lo, hi, clamp);
             if (wrap[j]) {
-                qc[j] = remainder(qc[j], 6.283185307179586);
+                qc[j] = KG_REMAINDER(qc[j], KG_R(6.283185307179586));
             }
-
         }
-        hyper_fkine_jacob0(qc, Tc, Jc);
+        Ec = kg_lm_evaluate(T, w, qc, Tc, Jc, ec);
         ++total;
-        ec[0] = T[2] - Tc[2];
-        ec[1] = T[5] - Tc[5];
-        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
-        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
-
-        rc = sqrt(2.0 * Ec);
+        rc = KG_SQRT(KG_R(2.0) * Ec);
         Eck = Ec;
-        lam = -1.0;
-        nu = 2.0;
+        lam = KG_R(-1.0);
+        nu = KG_R(2.0);
         stalled = 0;
         for (it = 0;; ++it) {
-            double dmax = 0.0, pred = 0.0;
+            kg_real dmax = KG_R(0.0), pred = KG_R(0.0);
             int clamped = 0;
             if (rc < rbest) {
                 rbest = rc;
                 best_attempt = attempt;
-                for (j = 0; j < 10; ++j) {
+                for (j = 0; j < KG_N; ++j) {
                     qbest[j] = qc[j];
                 }
             }
@@ -723,415 +1101,70 @@ int hyper_ikine_num_info(const double T[9], const double q0[HYPER_DOF], const kg
                 break;
             }
             if (it > 0 && it % 10 == 0) {
-                if (Ec > 0.5 * Eck) {
+                if (Ec > KG_R(0.5) * Eck) {
                     stalled = 1; /* less than halved in ten iterations: a local minimum */
                     break;
                 }
                 Eck = Ec;
             }
-            /* normal equations A = J^T W J, g = J^T W e (structural zeros of J skipped) */
-            wj[0] = w[0] * Jc[0];
-            wj[10] = w[1] * Jc[10];
-            wj[20] = w[2] * Jc[20];
-            wj[1] = w[0] * Jc[1];
-            wj[11] = w[1] * Jc[11];
-            wj[21] = w[2] * Jc[21];
-            wj[2] = w[0] * Jc[2];
-            wj[12] = w[1] * Jc[12];
-            wj[22] = w[2] * Jc[22];
-            wj[3] = w[0] * Jc[3];
-            wj[13] = w[1] * Jc[13];
-            wj[23] = w[2] * Jc[23];
-            wj[4] = w[0] * Jc[4];
-            wj[14] = w[1] * Jc[14];
-            wj[24] = w[2] * Jc[24];
-            wj[5] = w[0] * Jc[5];
-            wj[15] = w[1] * Jc[15];
-            wj[25] = w[2] * Jc[25];
-            wj[6] = w[0] * Jc[6];
-            wj[16] = w[1] * Jc[16];
-            wj[26] = w[2] * Jc[26];
-            wj[7] = w[0] * Jc[7];
-            wj[17] = w[1] * Jc[17];
-            wj[27] = w[2] * Jc[27];
-            wj[8] = w[0] * Jc[8];
-            wj[18] = w[1] * Jc[18];
-            wj[28] = w[2] * Jc[28];
-            wj[9] = w[0] * Jc[9];
-            wj[19] = w[1] * Jc[19];
-            wj[29] = w[2] * Jc[29];
-            g[0] = wj[0] * ec[0] + wj[10] * ec[1] + wj[20] * ec[2];
-            A[0] = wj[0] * Jc[0] + wj[10] * Jc[10] + wj[20] * Jc[20];
-            g[1] = wj[1] * ec[0] + wj[11] * ec[1] + wj[21] * ec[2];
-            A[10] = wj[1] * Jc[0] + wj[11] * Jc[10] + wj[21] * Jc[20];
-            A[1] = A[10];
-            A[11] = wj[1] * Jc[1] + wj[11] * Jc[11] + wj[21] * Jc[21];
-            g[2] = wj[2] * ec[0] + wj[12] * ec[1] + wj[22] * ec[2];
-            A[20] = wj[2] * Jc[0] + wj[12] * Jc[10] + wj[22] * Jc[20];
-            A[2] = A[20];
-            A[21] = wj[2] * Jc[1] + wj[12] * Jc[11] + wj[22] * Jc[21];
-            A[12] = A[21];
-            A[22] = wj[2] * Jc[2] + wj[12] * Jc[12] + wj[22] * Jc[22];
-            g[3] = wj[3] * ec[0] + wj[13] * ec[1] + wj[23] * ec[2];
-            A[30] = wj[3] * Jc[0] + wj[13] * Jc[10] + wj[23] * Jc[20];
-            A[3] = A[30];
-            A[31] = wj[3] * Jc[1] + wj[13] * Jc[11] + wj[23] * Jc[21];
-            A[13] = A[31];
-            A[32] = wj[3] * Jc[2] + wj[13] * Jc[12] + wj[23] * Jc[22];
-            A[23] = A[32];
-            A[33] = wj[3] * Jc[3] + wj[13] * Jc[13] + wj[23] * Jc[23];
-            g[4] = wj[4] * ec[0] + wj[14] * ec[1] + wj[24] * ec[2];
-            A[40] = wj[4] * Jc[0] + wj[14] * Jc[10] + wj[24] * Jc[20];
-            A[4] = A[40];
-            A[41] = wj[4] * Jc[1] + wj[14] * Jc[11] + wj[24] * Jc[21];
-            A[14] = A[41];
-            A[42] = wj[4] * Jc[2] + wj[14] * Jc[12] + wj[24] * Jc[22];
-            A[24] = A[42];
-            A[43] = wj[4] * Jc[3] + wj[14] * Jc[13] + wj[24] * Jc[23];
-            A[34] = A[43];
-            A[44] = wj[4] * Jc[4] + wj[14] * Jc[14] + wj[24] * Jc[24];
-            g[5] = wj[5] * ec[0] + wj[15] * ec[1] + wj[25] * ec[2];
-            A[50] = wj[5] * Jc[0] + wj[15] * Jc[10] + wj[25] * Jc[20];
-            A[5] = A[50];
-            A[51] = wj[5] * Jc[1] + wj[15] * Jc[11] + wj[25] * Jc[21];
-            A[15] = A[51];
-            A[52] = wj[5] * Jc[2] + wj[15] * Jc[12] + wj[25] * Jc[22];
-            A[25] = A[52];
-            A[53] = wj[5] * Jc[3] + wj[15] * Jc[13] + wj[25] * Jc[23];
-            A[35] = A[53];
-            A[54] = wj[5] * Jc[4] + wj[15] * Jc[14] + wj[25] * Jc[24];
-            A[45] = A[54];
-            A[55] = wj[5] * Jc[5] + wj[15] * Jc[15] + wj[25] * Jc[25];
-            g[6] = wj[6] * ec[0] + wj[16] * ec[1] + wj[26] * ec[2];
-            A[60] = wj[6] * Jc[0] + wj[16] * Jc[10] + wj[26] * Jc[20];
-            A[6] = A[60];
-            A[61] = wj[6] * Jc[1] + wj[16] * Jc[11] + wj[26] * Jc[21];
-            A[16] = A[61];
-            A[62] = wj[6] * Jc[2] + wj[16] * Jc[12] + wj[26] * Jc[22];
-            A[26] = A[62];
-            A[63] = wj[6] * Jc[3] + wj[16] * Jc[13] + wj[26] * Jc[23];
-            A[36] = A[63];
-            A[64] = wj[6] * Jc[4] + wj[16] * Jc[14] + wj[26] * Jc[24];
-            A[46] = A[64];
-            A[65] = wj[6] * Jc[5] + wj[16] * Jc[15] + wj[26] * Jc[25];
-            A[56] = A[65];
-            A[66] = wj[6] * Jc[6] + wj[16] * Jc[16] + wj[26] * Jc[26];
-            g[7] = wj[7] * ec[0] + wj[17] * ec[1] + wj[27] * ec[2];
-            A[70] = wj[7] * Jc[0] + wj[17] * Jc[10] + wj[27] * Jc[20];
-            A[7] = A[70];
-            A[71] = wj[7] * Jc[1] + wj[17] * Jc[11] + wj[27] * Jc[21];
-            A[17] = A[71];
-            A[72] = wj[7] * Jc[2] + wj[17] * Jc[12] + wj[27] * Jc[22];
-            A[27] = A[72];
-            A[73] = wj[7] * Jc[3] + wj[17] * Jc[13] + wj[27] * Jc[23];
-            A[37] = A[73];
-            A[74] = wj[7] * Jc[4] + wj[17] * Jc[14] + wj[27] * Jc[24];
-            A[47] = A[74];
-            A[75] = wj[7] * Jc[5] + wj[17] * Jc[15] + wj[27] * Jc[25];
-            A[57] = A[75];
-            A[76] = wj[7] * Jc[6] + wj[17] * Jc[16] + wj[27] * Jc[26];
-            A[67] = A[76];
-            A[77] = wj[7] * Jc[7] + wj[17] * Jc[17] + wj[27] * Jc[27];
-            g[8] = wj[8] * ec[0] + wj[18] * ec[1] + wj[28] * ec[2];
-            A[80] = wj[8] * Jc[0] + wj[18] * Jc[10] + wj[28] * Jc[20];
-            A[8] = A[80];
-            A[81] = wj[8] * Jc[1] + wj[18] * Jc[11] + wj[28] * Jc[21];
-            A[18] = A[81];
-            A[82] = wj[8] * Jc[2] + wj[18] * Jc[12] + wj[28] * Jc[22];
-            A[28] = A[82];
-            A[83] = wj[8] * Jc[3] + wj[18] * Jc[13] + wj[28] * Jc[23];
-            A[38] = A[83];
-            A[84] = wj[8] * Jc[4] + wj[18] * Jc[14] + wj[28] * Jc[24];
-            A[48] = A[84];
-            A[85] = wj[8] * Jc[5] + wj[18] * Jc[15] + wj[28] * Jc[25];
-            A[58] = A[85];
-            A[86] = wj[8] * Jc[6] + wj[18] * Jc[16] + wj[28] * Jc[26];
-            A[68] = A[86];
-            A[87] = wj[8] * Jc[7] + wj[18] * Jc[17] + wj[28] * Jc[27];
-            A[78] = A[87];
-            A[88] = wj[8] * Jc[8] + wj[18] * Jc[18] + wj[28] * Jc[28];
-            g[9] = wj[9] * ec[0] + wj[19] * ec[1] + wj[29] * ec[2];
-            A[90] = wj[9] * Jc[0] + wj[19] * Jc[10] + wj[29] * Jc[20];
-            A[9] = A[90];
-            A[91] = wj[9] * Jc[1] + wj[19] * Jc[11] + wj[29] * Jc[21];
-            A[19] = A[91];
-            A[92] = wj[9] * Jc[2] + wj[19] * Jc[12] + wj[29] * Jc[22];
-            A[29] = A[92];
-            A[93] = wj[9] * Jc[3] + wj[19] * Jc[13] + wj[29] * Jc[23];
-            A[39] = A[93];
-            A[94] = wj[9] * Jc[4] + wj[19] * Jc[14] + wj[29] * Jc[24];
-            A[49] = A[94];
-            A[95] = wj[9] * Jc[5] + wj[19] * Jc[15] + wj[29] * Jc[25];
-            A[59] = A[95];
-            A[96] = wj[9] * Jc[6] + wj[19] * Jc[16] + wj[29] * Jc[26];
-            A[69] = A[96];
-            A[97] = wj[9] * Jc[7] + wj[19] * Jc[17] + wj[29] * Jc[27];
-            A[79] = A[97];
-            A[98] = wj[9] * Jc[8] + wj[19] * Jc[18] + wj[29] * Jc[28];
-            A[89] = A[98];
-            A[99] = wj[9] * Jc[9] + wj[19] * Jc[19] + wj[29] * Jc[29];
-            for (j = 0; j < 10; ++j) {
-                if (A[j * 10 + j] > dmax) {
-                    dmax = A[j * 10 + j];
+            /* normal equations A = J^T W J, g = J^T W e */
+            kg_lm_normal(w, Jc, ec, A, g);
+            for (j = 0; j < KG_N; ++j) {
+                if (A[j * KG_N + j] > dmax) {
+                    dmax = A[j * KG_N + j];
                 }
             }
-            if (lam < 0.0) {
+            if (lam < KG_R(0.0)) {
                 /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
-                lam = o.lambda0 * (dmax > 0.0 ? dmax : 1.0) * (rc < 1.0 ? rc * rc : 1.0);
+                lam = o.lambda0 * (dmax > KG_R(0.0) ? dmax : KG_R(1.0)) * (rc < KG_R(1.0) ? rc * rc : KG_R(1.0));
             }
-            if (lam < 1e-12 * dmax) {
-                lam = 1e-12 * dmax;
+            if (lam < KG_R(1e-12) * dmax) {
+                lam = KG_R(1e-12) * dmax;
             }
             /* damped step (A + lam I) y = g */
-            S[0] = A[0] + lam;
-            b[0] = g[0];
-            S[10] = A[10];
-            S[11] = A[11] + lam;
-            b[1] = g[1];
-            S[20] = A[20];
-            S[21] = A[21];
-            S[22] = A[22] + lam;
-            b[2] = g[2];
-            S[30] = A[30];
-            S[31] = A[31];
-            S[32] = A[32];
-            S[33] = A[33] + lam;
-            b[3] = g[3];
-            S[40] = A[40];
-            S[41] = A[41];
-            S[42] = A[42];
-            S[43] = A[43];
-            S[44] = A[44] + lam;
-            b[4] = g[4];
-            S[50] = A[50];
-            S[51] = A[51];
-            S[52] = A[52];
-            S[53] = A[53];
-            S[54] = A[54];
-            S[55] = A[55] + lam;
-            b[5] = g[5];
-            S[60] = A[60];
-            S[61] = A[61];
-            S[62] = A[62];
-            S[63] = A[63];
-            S[64] = A[64];
-            S[65] = A[65];
-            S[66] = A[66] + lam;
-            b[6] = g[6];
-            S[70] = A[70];
-            S[71] = A[71];
-            S[72] = A[72];
-            S[73] = A[73];
-            S[74] = A[74];
-            S[75] = A[75];
-            S[76] = A[76];
-            S[77] = A[77] + lam;
-            b[7] = g[7];
-            S[80] = A[80];
-            S[81] = A[81];
-            S[82] = A[82];
-            S[83] = A[83];
-            S[84] = A[84];
-            S[85] = A[85];
-            S[86] = A[86];
-            S[87] = A[87];
-            S[88] = A[88] + lam;
-            b[8] = g[8];
-            S[90] = A[90];
-            S[91] = A[91];
-            S[92] = A[92];
-            S[93] = A[93];
-            S[94] = A[94];
-            S[95] = A[95];
-            S[96] = A[96];
-            S[97] = A[97];
-            S[98] = A[98];
-            S[99] = A[99] + lam;
-            b[9] = g[9];
-        chol_ok = 1;
-        {
-            double piv = S[0];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[0] = piv;
-            S[10] = (S[10]) / piv;
-            S[20] = (S[20]) / piv;
-            S[30] = (S[30]) / piv;
-            S[40] = (S[40]) / piv;
-            S[50] = (S[50]) / piv;
-            S[60] = (S[60]) / piv;
-            S[70] = (S[70]) / piv;
-            S[80] = (S[80]) / piv;
-            S[90] = (S[90]) / piv;
-        }
-        {
-            double piv = S[11] - S[10] * S[10];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[11] = piv;
-            S[21] = (S[21] - S[20] * S[10]) / piv;
-            S[31] = (S[31] - S[30] * S[10]) / piv;
-            S[41] = (S[41] - S[40] * S[10]) / piv;
-            S[51] = (S[51] - S[50] * S[10]) / piv;
-            S[61] = (S[61] - S[60] * S[10]) / piv;
-            S[71] = (S[71] - S[70] * S[10]) / piv;
-            S[81] = (S[81] - S[80] * S[10]) / piv;
-            S[91] = (S[91] - S[90] * S[10]) / piv;
-        }
-        {
-            double piv = S[22] - S[20] * S[20] - S[21] * S[21];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[22] = piv;
-            S[32] = (S[32] - S[30] * S[20] - S[31] * S[21]) / piv;
-            S[42] = (S[42] - S[40] * S[20] - S[41] * S[21]) / piv;
-            S[52] = (S[52] - S[50] * S[20] - S[51] * S[21]) / piv;
-            S[62] = (S[62] - S[60] * S[20] - S[61] * S[21]) / piv;
-            S[72] = (S[72] - S[70] * S[20] - S[71] * S[21]) / piv;
-            S[82] = (S[82] - S[80] * S[20] - S[81] * S[21]) / piv;
-            S[92] = (S[92] - S[90] * S[20] - S[91] * S[21]) / piv;
-        }
-        {
-            double piv = S[33] - S[30] * S[30] - S[31] * S[31] - S[32] * S[32];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[33] = piv;
-            S[43] = (S[43] - S[40] * S[30] - S[41] * S[31] - S[42] * S[32]) / piv;
-            S[53] = (S[53] - S[50] * S[30] - S[51] * S[31] - S[52] * S[32]) / piv;
-            S[63] = (S[63] - S[60] * S[30] - S[61] * S[31] - S[62] * S[32]) / piv;
-            S[73] = (S[73] - S[70] * S[30] - S[71] * S[31] - S[72] * S[32]) / piv;
-            S[83] = (S[83] - S[80] * S[30] - S[81] * S[31] - S[82] * S[32]) / piv;
-            S[93] = (S[93] - S[90] * S[30] - S[91] * S[31] - S[92] * S[32]) / piv;
-        }
-        {
-            double piv = S[44] - S[40] * S[40] - S[41] * S[41] - S[42] * S[42] - S[43] * S[43];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[44] = piv;
-            S[54] = (S[54] - S[50] * S[40] - S[51] * S[41] - S[52] * S[42] - S[53] * S[43]) / piv;
-            S[64] = (S[64] - S[60] * S[40] - S[61] * S[41] - S[62] * S[42] - S[63] * S[43]) / piv;
-            S[74] = (S[74] - S[70] * S[40] - S[71] * S[41] - S[72] * S[42] - S[73] * S[43]) / piv;
-            S[84] = (S[84] - S[80] * S[40] - S[81] * S[41] - S[82] * S[42] - S[83] * S[43]) / piv;
-            S[94] = (S[94] - S[90] * S[40] - S[91] * S[41] - S[92] * S[42] - S[93] * S[43]) / piv;
-        }
-        {
-            double piv = S[55] - S[50] * S[50] - S[51] * S[51] - S[52] * S[52] - S[53] * S[53] - S[54] * S[54];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[55] = piv;
-            S[65] = (S[65] - S[60] * S[50] - S[61] * S[51] - S[62] * S[52] - S[63] * S[53] - S[64] * S[54]) / piv;
-            S[75] = (S[75] - S[70] * S[50] - S[71] * S[51] - S[72] * S[52] - S[73] * S[53] - S[74] * S[54]) / piv;
-            S[85] = (S[85] - S[80] * S[50] - S[81] * S[51] - S[82] * S[52] - S[83] * S[53] - S[84] * S[54]) / piv;
-            S[95] = (S[95] - S[90] * S[50] - S[91] * S[51] - S[92] * S[52] - S[93] * S[53] - S[94] * S[54]) / piv;
-        }
-        {
-            double piv = S[66] - S[60] * S[60] - S[61] * S[61] - S[62] * S[62] - S[63] * S[63] - S[64] * S[64] - S[65] * S[65];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[66] = piv;
-            S[76] = (S[76] - S[70] * S[60] - S[71] * S[61] - S[72] * S[62] - S[73] * S[63] - S[74] * S[64] - S[75] * S[65]) / piv;
-            S[86] = (S[86] - S[80] * S[60] - S[81] * S[61] - S[82] * S[62] - S[83] * S[63] - S[84] * S[64] - S[85] * S[65]) / piv;
-            S[96] = (S[96] - S[90] * S[60] - S[91] * S[61] - S[92] * S[62] - S[93] * S[63] - S[94] * S[64] - S[95] * S[65]) / piv;
-        }
-        {
-            double piv = S[77] - S[70] * S[70] - S[71] * S[71] - S[72] * S[72] - S[73] * S[73] - S[74] * S[74] - S[75] * S[75] - S[76] * S[76];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[77] = piv;
-            S[87] = (S[87] - S[80] * S[70] - S[81] * S[71] - S[82] * S[72] - S[83] * S[73] - S[84] * S[74] - S[85] * S[75] - S[86] * S[76]) / piv;
-            S[97] = (S[97] - S[90] * S[70] - S[91] * S[71] - S[92] * S[72] - S[93] * S[73] - S[94] * S[74] - S[95] * S[75] - S[96] * S[76]) / piv;
-        }
-        {
-            double piv = S[88] - S[80] * S[80] - S[81] * S[81] - S[82] * S[82] - S[83] * S[83] - S[84] * S[84] - S[85] * S[85] - S[86] * S[86] - S[87] * S[87];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[88] = piv;
-            S[98] = (S[98] - S[90] * S[80] - S[91] * S[81] - S[92] * S[82] - S[93] * S[83] - S[94] * S[84] - S[95] * S[85] - S[96] * S[86] - S[97] * S[87]) / piv;
-        }
-        {
-            double piv = S[99] - S[90] * S[90] - S[91] * S[91] - S[92] * S[92] - S[93] * S[93] - S[94] * S[94] - S[95] * S[95] - S[96] * S[96] - S[97] * S[97] - S[98] * S[98];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[99] = piv;
-        }
-        y[0] = (b[0]) / S[0];
-        y[1] = (b[1] - S[10] * y[0]) / S[11];
-        y[2] = (b[2] - S[20] * y[0] - S[21] * y[1]) / S[22];
-        y[3] = (b[3] - S[30] * y[0] - S[31] * y[1] - S[32] * y[2]) / S[33];
-        y[4] = (b[4] - S[40] * y[0] - S[41] * y[1] - S[42] * y[2] - S[43] * y[3]) / S[44];
-        y[5] = (b[5] - S[50] * y[0] - S[51] * y[1] - S[52] * y[2] - S[53] * y[3] - S[54] * y[4]) / S[55];
-        y[6] = (b[6] - S[60] * y[0] - S[61] * y[1] - S[62] * y[2] - S[63] * y[3] - S[64] * y[4] - S[65] * y[5]) / S[66];
-        y[7] = (b[7] - S[70] * y[0] - S[71] * y[1] - S[72] * y[2] - S[73] * y[3] - S[74] * y[4] - S[75] * y[5] - S[76] * y[6]) / S[77];
-        y[8] = (b[8] - S[80] * y[0] - S[81] * y[1] - S[82] * y[2] - S[83] * y[3] - S[84] * y[4] - S[85] * y[5] - S[86] * y[6] - S[87] * y[7]) / S[88];
-        y[9] = (b[9] - S[90] * y[0] - S[91] * y[1] - S[92] * y[2] - S[93] * y[3] - S[94] * y[4] - S[95] * y[5] - S[96] * y[6] - S[97] * y[7] - S[98] * y[8]) / S[99];
-        y[9] = (y[9]) / S[99];
-        y[8] = (y[8] - S[98] * y[9]) / S[88];
-        y[7] = (y[7] - S[87] * y[8] - S[97] * y[9]) / S[77];
-        y[6] = (y[6] - S[76] * y[7] - S[86] * y[8] - S[96] * y[9]) / S[66];
-        y[5] = (y[5] - S[65] * y[6] - S[75] * y[7] - S[85] * y[8] - S[95] * y[9]) / S[55];
-        y[4] = (y[4] - S[54] * y[5] - S[64] * y[6] - S[74] * y[7] - S[84] * y[8] - S[94] * y[9]) / S[44];
-        y[3] = (y[3] - S[43] * y[4] - S[53] * y[5] - S[63] * y[6] - S[73] * y[7] - S[83] * y[8] - S[93] * y[9]) / S[33];
-        y[2] = (y[2] - S[32] * y[3] - S[42] * y[4] - S[52] * y[5] - S[62] * y[6] - S[72] * y[7] - S[82] * y[8] - S[92] * y[9]) / S[22];
-        y[1] = (y[1] - S[21] * y[2] - S[31] * y[3] - S[41] * y[4] - S[51] * y[5] - S[61] * y[6] - S[71] * y[7] - S[81] * y[8] - S[91] * y[9]) / S[11];
-        y[0] = (y[0] - S[10] * y[1] - S[20] * y[2] - S[30] * y[3] - S[40] * y[4] - S[50] * y[5] - S[60] * y[6] - S[70] * y[7] - S[80] * y[8] - S[90] * y[9]) / S[0];
-
-            if (!chol_ok) {
+            if (!kg_lm_step(A, lam, g, S, y)) {
                 lam *= nu;
-                nu *= 2.0;
+                nu *= KG_R(2.0);
                 continue;
             }
-            for (j = 0; j < 10; ++j) {
-                qn[j] = qc[j] + y[j];
-                dq[j] = qn[j];
-            if (o.use_limits && clamp[j]) {
-                if (qn[j] < lo[j]) {
-                    qn[j] = lo[j];
-                } else if (qn[j] > hi[j]) {
-                    qn[j] = hi[j];
-                }
-            }
-
-                clamped |= qn[j] != dq[j];
+            for (j = 0; j < KG_N; ++j) {
+                qn[j] = kg_lm_clamp(qc[j] + y[j], j, o.use_limits, lo, hi, clamp);
+                clamped |= qn[j] != qc[j] + y[j];
                 dq[j] = qn[j] - qc[j];
-            if (wrap[j]) {
-                qn[j] = remainder(qn[j], 6.283185307179586);
-            }
-
+                if (wrap[j]) {
+                    qn[j] = KG_REMAINDER(qn[j], KG_R(6.283185307179586));
+                }
             }
             /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
                which is (g'y + lam y'y)/2 for the damped step itself */
             if (clamped) {
-                pred += dq[0] * (g[0] - 0.5 * (A[0] * dq[0] + A[1] * dq[1] + A[2] * dq[2] + A[3] * dq[3] + A[4] * dq[4] + A[5] * dq[5] + A[6] * dq[6] + A[7] * dq[7] + A[8] * dq[8] + A[9] * dq[9]));
-                pred += dq[1] * (g[1] - 0.5 * (A[10] * dq[0] + A[11] * dq[1] + A[12] * dq[2] + A[13] * dq[3] + A[14] * dq[4] + A[15] * dq[5] + A[16] * dq[6] + A[17] * dq[7] + A[18] * dq[8] + A[19] * dq[9]));
-                pred += dq[2] * (g[2] - 0.5 * (A[20] * dq[0] + A[21] * dq[1] + A[22] * dq[2] + A[23] * dq[3] + A[24] * dq[4] + A[25] * dq[5] + A[26] * dq[6] + A[27] * dq[7] + A[28] * dq[8] + A[29] * dq[9]));
-                pred += dq[3] * (g[3] - 0.5 * (A[30] * dq[0] + A[31] * dq[1] + A[32] * dq[2] + A[33] * dq[3] + A[34] * dq[4] + A[35] * dq[5] + A[36] * dq[6] + A[37] * dq[7] + A[38] * dq[8] + A[39] * dq[9]));
-                pred += dq[4] * (g[4] - 0.5 * (A[40] * dq[0] + A[41] * dq[1] + A[42] * dq[2] + A[43] * dq[3] + A[44] * dq[4] + A[45] * dq[5] + A[46] * dq[6] + A[47] * dq[7] + A[48] * dq[8] + A[49] * dq[9]));
-                pred += dq[5] * (g[5] - 0.5 * (A[50] * dq[0] + A[51] * dq[1] + A[52] * dq[2] + A[53] * dq[3] + A[54] * dq[4] + A[55] * dq[5] + A[56] * dq[6] + A[57] * dq[7] + A[58] * dq[8] + A[59] * dq[9]));
-                pred += dq[6] * (g[6] - 0.5 * (A[60] * dq[0] + A[61] * dq[1] + A[62] * dq[2] + A[63] * dq[3] + A[64] * dq[4] + A[65] * dq[5] + A[66] * dq[6] + A[67] * dq[7] + A[68] * dq[8] + A[69] * dq[9]));
-                pred += dq[7] * (g[7] - 0.5 * (A[70] * dq[0] + A[71] * dq[1] + A[72] * dq[2] + A[73] * dq[3] + A[74] * dq[4] + A[75] * dq[5] + A[76] * dq[6] + A[77] * dq[7] + A[78] * dq[8] + A[79] * dq[9]));
-                pred += dq[8] * (g[8] - 0.5 * (A[80] * dq[0] + A[81] * dq[1] + A[82] * dq[2] + A[83] * dq[3] + A[84] * dq[4] + A[85] * dq[5] + A[86] * dq[6] + A[87] * dq[7] + A[88] * dq[8] + A[89] * dq[9]));
-                pred += dq[9] * (g[9] - 0.5 * (A[90] * dq[0] + A[91] * dq[1] + A[92] * dq[2] + A[93] * dq[3] + A[94] * dq[4] + A[95] * dq[5] + A[96] * dq[6] + A[97] * dq[7] + A[98] * dq[8] + A[99] * dq[9]));
+                for (j = 0; j < KG_N; ++j) {
+                    kg_real acc = A[j * KG_N] * dq[0];
+                    for (i = 1; i < KG_N; ++i) {
+                        acc += A[j * KG_N + i] * dq[i];
+                    }
+                    pred += dq[j] * (g[j] - KG_R(0.5) * acc);
+                }
             } else {
-                pred = 0.5 * (y[0] * (g[0] + lam * y[0]) + y[1] * (g[1] + lam * y[1]) + y[2] * (g[2] + lam * y[2]) + y[3] * (g[3] + lam * y[3]) + y[4] * (g[4] + lam * y[4]) + y[5] * (g[5] + lam * y[5]) + y[6] * (g[6] + lam * y[6]) + y[7] * (g[7] + lam * y[7]) + y[8] * (g[8] + lam * y[8]) + y[9] * (g[9] + lam * y[9]));
+                kg_real acc = y[0] * (g[0] + lam * y[0]);
+                for (j = 1; j < KG_N; ++j) {
+                    acc += y[j] * (g[j] + lam * y[j]);
+                }
+                pred = KG_R(0.5) * acc;
             }
-            if (!(pred > 1e-12 * Ec)) {
+            if (!(pred > KG_R(1e-12) * Ec)) {
                 stalled = 1; /* no descent left: a stationary point (or pinned at a limit) */
                 break;
             }
-        hyper_fkine_jacob0(qn, Tn, Jn);
-        ++total;
-        en[0] = T[2] - Tn[2];
-        en[1] = T[5] - Tn[5];
-        en[2] = atan2(T[3] * Tn[0] + T[4] * Tn[1], T[0] * Tn[0] + T[1] * Tn[1]);
-        En = 0.5 * (w[0] * en[0] * en[0] + w[1] * en[1] * en[1] + w[2] * en[2] * en[2]);
-
+            En = kg_lm_evaluate(T, w, qn, Tn, Jn, en);
+            ++total;
             if (En < Ec) {
-                const double f = 2.0 * (Ec - En) / pred - 1.0;
-                const double shrink = 1.0 - f * f * f;
-                lam *= shrink > 1.0 / 3.0 ? shrink : 1.0 / 3.0;
-                nu = 2.0;
-                double *swap;
-                for (j = 0; j < 10; ++j) {
+                const kg_real f = KG_R(2.0) * (Ec - En) / pred - KG_R(1.0);
+                const kg_real shrink = KG_R(1.0) - f * f * f;
+                kg_real *swap;
+                lam *= shrink > KG_R(0.3333333333333333) ? shrink : KG_R(0.3333333333333333);
+                nu = KG_R(2.0);
+                for (j = 0; j < KG_N; ++j) {
                     qc[j] = qn[j];
                 }
                 swap = Jc;
@@ -1144,11 +1177,11 @@ int hyper_ikine_num_info(const double T[9], const double q0[HYPER_DOF], const kg
                 Tc = Tn;
                 Tn = swap;
                 Ec = En;
-                rc = sqrt(2.0 * Ec);
+                rc = KG_SQRT(KG_R(2.0) * Ec);
             } else {
                 lam *= nu;
-                nu *= 2.0;
-                if (nu > 1e6) {
+                nu *= KG_R(2.0);
+                if (nu > KG_R(1e6)) {
                     stalled = 1; /* twenty rejections in a row */
                     break;
                 }
@@ -1158,36 +1191,37 @@ int hyper_ikine_num_info(const double T[9], const double q0[HYPER_DOF], const kg
             best_stalled = stalled;
         }
     }
+#if KG_MIN_NORM
     /* minimum-norm phase (redundant arms), from the solution: a step
        dq = Jf^T (Jf Jf^T)^-1 (ea + k Jf q) - k q over the free joints (for k = 1 the smallest
        q + dq on the linearised constraint; at most 0.5 rad), then Gauss-Newton corrections
        (k = 0) back to the tolerance; kept if |q| did not grow, else undone with k halved.
        A joint at a limit that the step would push out is held (active set). */
-    if (converged && o.min_norm > 0.0 && nact < 10) {
-        double prev = HUGE_VAL, gain = o.min_norm, nfeas = 0.0;
-        int fixed[10];
-        int excursion = 0, corrections = 0;
-        for (j = 0; j < 10; ++j) {
+    if (converged && o.min_norm > KG_R(0.0) && nact < KG_N) {
+        kg_real prev = KG_HUGE, gain = o.min_norm, nfeas = KG_R(0.0), b[KG_K];
+        int fixed[KG_N];
+        int excursion = 0, corrections = 0, chol_ok = 1, k;
+        for (j = 0; j < KG_N; ++j) {
             nfeas += qc[j] * qc[j];
         }
         rbest = rc;
-        for (j = 0; j < 10; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             qbest[j] = qc[j];
         }
         for (it = 0; it < o.max_iter; ++it) {
             const int feasible = rc <= o.tol;
-            double kg, step = 0.0, nq = 0.0;
-            int pass, nfree = 10, undo = 0;
-            for (j = 0; j < 10; ++j) {
+            kg_real kg, step = KG_R(0.0), nq = KG_R(0.0);
+            int pass, nfree = KG_N, undo = 0;
+            for (j = 0; j < KG_N; ++j) {
                 nq += qc[j] * qc[j];
             }
             if (feasible) {
-                if (excursion && nq > nfeas * (1.0 + 1e-12) + 1e-12) {
+                if (excursion && nq > nfeas * (KG_R(1.0) + KG_R(1e-12)) + KG_R(1e-12)) {
                     undo = 1; /* |q| grew: undo the step, halve the gain */
                 } else {
                     rbest = rc;
                     nfeas = nq;
-                    for (j = 0; j < 10; ++j) {
+                    for (j = 0; j < KG_N; ++j) {
                         qbest[j] = qc[j];
                     }
                 }
@@ -1196,109 +1230,68 @@ int hyper_ikine_num_info(const double T[9], const double q0[HYPER_DOF], const kg
                 undo = 1; /* the corrections did not return to the tolerance */
             }
             if (undo) {
-                gain *= 0.5;
+                gain *= KG_R(0.5);
                 excursion = 0;
                 corrections = 0;
-                if (gain < 1e-3 * o.min_norm) {
+                if (gain < KG_R(1e-3) * o.min_norm) {
                     break;
                 }
-                for (j = 0; j < 10; ++j) {
+                for (j = 0; j < KG_N; ++j) {
                     qc[j] = qbest[j];
                 }
-        hyper_fkine_jacob0(qc, Tc, Jc);
-        ++total;
-        ec[0] = T[2] - Tc[2];
-        ec[1] = T[5] - Tc[5];
-        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
-        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
-
-                rc = sqrt(2.0 * Ec);
+                Ec = kg_lm_evaluate(T, w, qc, Tc, Jc, ec);
+                ++total;
+                rc = KG_SQRT(KG_R(2.0) * Ec);
                 continue;
             }
-            kg = feasible ? gain : 0.0;
-            for (j = 0; j < 10; ++j) {
+            kg = feasible ? gain : KG_R(0.0);
+            for (j = 0; j < KG_N; ++j) {
                 fixed[j] = 0;
             }
-            for (pass = 0; pass <= 10; ++pass) {
+            for (pass = 0; pass <= KG_N; ++pass) {
                 int more = 0;
-                double dmax = 0.0;
+                kg_real dmax = KG_R(0.0);
                 for (i = 0; i < nact; ++i) {
                     const int ri = act[i];
-                    double acc = 0.0;
+                    kg_real acc = KG_R(0.0);
                     for (k = 0; k <= i; ++k) {
                         const int rk = act[k];
-                        double dot = 0.0;
-                        for (j = 0; j < 10; ++j) {
+                        kg_real dot = KG_R(0.0);
+                        for (j = 0; j < KG_N; ++j) {
                             if (!fixed[j]) {
-                                dot += Jc[ri * 10 + j] * Jc[rk * 10 + j];
+                                dot += Jc[ri * KG_N + j] * Jc[rk * KG_N + j];
                             }
                         }
-                        S[i * 10 + k] = sqrt(w[ri] * w[rk]) * dot;
+                        S[i * KG_K + k] = KG_SQRT(w[ri] * w[rk]) * dot;
                     }
-                    if (S[i * 10 + i] > dmax) {
-                        dmax = S[i * 10 + i];
+                    if (S[i * KG_K + i] > dmax) {
+                        dmax = S[i * KG_K + i];
                     }
-                    for (j = 0; j < 10; ++j) {
+                    for (j = 0; j < KG_N; ++j) {
                         if (!fixed[j]) {
-                            acc += Jc[ri * 10 + j] * qc[j];
+                            acc += Jc[ri * KG_N + j] * qc[j];
                         }
                     }
-                    b[i] = sqrt(w[ri]) * (ec[ri] + kg * acc);
+                    b[i] = KG_SQRT(w[ri]) * (ec[ri] + kg * acc);
                 }
                 for (i = 0; i < nact; ++i) {
-                    S[i * 10 + i] += 1e-15 * dmax;
+                    S[i * KG_K + i] += KG_R(1e-15) * dmax;
                 }
-        chol_ok = 1;
-        for (j = 0; j < nact; ++j) {
-            double piv = S[j * 10 + j];
-            for (k = 0; k < j; ++k) {
-                piv -= S[j * 10 + k] * S[j * 10 + k];
-            }
-            if (!(piv > 0.0)) {
-                chol_ok = 0;
-                break;
-            }
-            piv = sqrt(piv);
-            S[j * 10 + j] = piv;
-            for (i = j + 1; i < nact; ++i) {
-                double acc = S[i * 10 + j];
-                for (k = 0; k < j; ++k) {
-                    acc -= S[i * 10 + k] * S[j * 10 + k];
-                }
-                S[i * 10 + j] = acc / piv;
-            }
-        }
-        if (chol_ok) {
-            for (i = 0; i < nact; ++i) {
-                double acc = b[i];
-                for (k = 0; k < i; ++k) {
-                    acc -= S[i * 10 + k] * y[k];
-                }
-                y[i] = acc / S[i * 10 + i];
-            }
-            for (i = nact - 1; i >= 0; --i) {
-                double acc = y[i];
-                for (k = i + 1; k < nact; ++k) {
-                    acc -= S[k * 10 + i] * y[k];
-                }
-                y[i] = acc / S[i * 10 + i];
-            }
-        }
-
+                chol_ok = kg_lm_cholesky_n(S, b, y, nact);
                 if (!chol_ok || nfree < nact) {
                     break;
                 }
-                for (j = 0; j < 10; ++j) {
-                    double acc = -kg * qc[j];
+                for (j = 0; j < KG_N; ++j) {
+                    kg_real acc = -kg * qc[j];
                     if (fixed[j]) {
-                        dq[j] = 0.0;
+                        dq[j] = KG_R(0.0);
                         continue;
                     }
                     for (i = 0; i < nact; ++i) {
-                        acc += sqrt(w[act[i]]) * Jc[act[i] * 10 + j] * y[i];
+                        acc += KG_SQRT(w[act[i]]) * Jc[act[i] * KG_N + j] * y[i];
                     }
                     dq[j] = acc;
-                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < 0.0) || (qc[j] >= hi[j] && acc > 0.0))) {
+                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < KG_R(0.0)) || (qc[j] >= hi[j] && acc > KG_R(0.0)))) {
                         fixed[j] = 1; /* at its limit and pushed out: hold it, solve again */
                         --nfree;
                         more = 1;
@@ -1311,73 +1304,62 @@ int hyper_ikine_num_info(const double T[9], const double q0[HYPER_DOF], const kg
             if (!chol_ok || nfree < nact) {
                 break;
             }
-            for (j = 0; j < 10; ++j) {
-                if (fabs(dq[j]) > step) {
-                    step = fabs(dq[j]);
+            for (j = 0; j < KG_N; ++j) {
+                if (KG_FABS(dq[j]) > step) {
+                    step = KG_FABS(dq[j]);
                 }
             }
             if (feasible) {
-                if (step <= 1e-10 || (step <= 1e-6 && step >= 0.99 * prev)) {
+                if (step <= KG_R(1e-10) || (step <= KG_R(1e-6) && step >= KG_R(0.99) * prev)) {
                     break; /* no null-space component left (or only rounding noise) */
                 }
                 prev = step;
-                if (step > 0.5) {
-                    for (j = 0; j < 10; ++j) {
-                        dq[j] *= 0.5 / step;
+                if (step > KG_R(0.5)) {
+                    for (j = 0; j < KG_N; ++j) {
+                        dq[j] *= KG_R(0.5) / step;
                     }
                 }
                 excursion = 1;
             }
-            for (j = 0; j < 10; ++j) {
-                qc[j] += dq[j];
-            if (o.use_limits && clamp[j]) {
-                if (qc[j] < lo[j]) {
-                    qc[j] = lo[j];
-                } else if (qc[j] > hi[j]) {
-                    qc[j] = hi[j];
+            for (j = 0; j < KG_N; ++j) {
+                qc[j] = kg_lm_clamp(qc[j] + dq[j], j, o.use_limits, lo, hi, clamp);
+                if (wrap[j]) {
+                    qc[j] = KG_REMAINDER(qc[j], KG_R(6.283185307179586));
                 }
             }
-
-            if (wrap[j]) {
-                qc[j] = remainder(qc[j], 6.283185307179586);
-            }
-
-            }
-        hyper_fkine_jacob0(qc, Tc, Jc);
-        ++total;
-        ec[0] = T[2] - Tc[2];
-        ec[1] = T[5] - Tc[5];
-        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
-        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
-
-            rc = sqrt(2.0 * Ec);
+            Ec = kg_lm_evaluate(T, w, qc, Tc, Jc, ec);
+            ++total;
+            rc = KG_SQRT(KG_R(2.0) * Ec);
         }
         {
-            double nq = 0.0;
-            for (j = 0; j < 10; ++j) {
+            kg_real nq = KG_R(0.0);
+            for (j = 0; j < KG_N; ++j) {
                 nq += qc[j] * qc[j];
             }
-            if (rc <= o.tol && nq <= nfeas * (1.0 + 1e-12) + 1e-12) {
+            if (rc <= o.tol && nq <= nfeas * (KG_R(1.0) + KG_R(1e-12)) + KG_R(1e-12)) {
                 rbest = rc;
-                for (j = 0; j < 10; ++j) {
+                for (j = 0; j < KG_N; ++j) {
                     qbest[j] = qc[j];
                 }
             }
         }
-        for (j = 0; j < 10; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             qc[j] = qbest[j];
         }
         rc = rbest;
     }
+#else
+    (void)act;
+#endif
     if (converged) {
         status = KG_IK_CONVERGED;
-        for (j = 0; j < 10; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             q[j] = qc[j];
         }
     } else {
         status = best_stalled ? KG_IK_SINGULAR : KG_IK_ITERATION_LIMIT;
         rc = rbest;
-        for (j = 0; j < 10; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             q[j] = qbest[j];
         }
     }
@@ -1388,6 +1370,20 @@ int hyper_ikine_num_info(const double T[9], const double q0[HYPER_DOF], const kg
         info->status = status;
     }
     return status;
+}
+
+void hyper_ikine_num_defaults(kg_ik_options *opt)
+{
+    const kg_ik_options defaults = KG_IK_OPTIONS_DEFAULT;
+    if (opt != 0) {
+        *opt = defaults;
+    }
+}
+
+int hyper_ikine_num_info(const double T[9], const double q0[HYPER_DOF], const kg_ik_options *opt, double q[HYPER_DOF], kg_ik_info *info)
+{
+    const kg_ik_options defaults = KG_IK_OPTIONS_DEFAULT;
+    return kg_lm_solve(T, q0, opt != 0 ? opt : &defaults, q, info);
 }
 
 int hyper_ikine_num(const double T[9], const double q0[HYPER_DOF], const kg_ik_options *opt, double q[HYPER_DOF], double *residual)

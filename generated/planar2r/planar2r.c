@@ -115,7 +115,7 @@ double planar2r_manipulability(const double q[PLANAR2R_DOF])
     J[4] = 1.0;
     J[5] = 1.0;
     /* Modified Gram-Schmidt on the 2 columns of J (3x2), in place:
-       sqrt(det(J^T J)) = |det R| = product of the column norms left. */
+       the square root of det(J^T J) = |det R| = product of the column norms left. */
     for (k = 0; k < 2; ++k) {
         double nrm = 0.0;
         for (i = 0; i < 3; ++i) {
@@ -153,7 +153,7 @@ double planar2r_manipulability_trans(const double q[PLANAR2R_DOF])
     J[2] = x0*x1 + x2*x2;
     J[3] = 1.0;
     /* Modified Gram-Schmidt on the 2 columns of J^T (2x2), in place:
-       sqrt(det(J J^T)) = |det R| = product of the column norms left. */
+       the square root of det(J J^T) = |det R| = product of the column norms left. */
     for (k = 0; k < 2; ++k) {
         double nrm = 0.0;
         for (i = 0; i < 2; ++i) {
@@ -260,85 +260,240 @@ int planar2r_ikine_config(const double p[2], unsigned config, double q[PLANAR2R_
     return 0;
 }
 
-void planar2r_ikine_num_defaults(kg_ik_options *opt)
+/* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's
+   templates/c/runtime/kg_lm.c, the same text for every model): scalar type, sizes, joint
+   ranges and the kernels over the structure of this model's Jacobian. */
+typedef double kg_real;
+typedef kg_ik_options kg_lm_options;
+typedef kg_ik_info kg_lm_info;
+#define KG_R(x) x
+#define KG_SQRT sqrt
+#define KG_ATAN2 atan2
+#define KG_FABS fabs
+#define KG_FMAX fmax
+#define KG_REMAINDER remainder
+#define KG_HUGE HUGE_VAL
+#define KG_NAN ((double)NAN)
+#define KG_UNIFORM(z) ((double)((z) >> 11) * (1.0 / 9007199254740992.0))
+#define KG_ORTHO_TOL 1e-6
+#define KG_N 2
+#define KG_ROWS 3
+#define KG_K 3
+#define KG_POSE 9
+#define KG_TASK_ROW(i) ((i) == 2 ? 5 : (i))
+#define KG_MIN_NORM 1
+/* joint ranges: limits of the model (none: restarts sample the default ranges) */
+#define KG_LO { -3.141592653589793, -3.141592653589793 }
+#define KG_HI { 3.141592653589793, 3.141592653589793 }
+#define KG_CLAMP { 0, 0 }
+#define KG_WRAP { 1, 1 }
+#define kg_lm_fkine_jacob0 planar2r_fkine_jacob0
+
+/* Error e of the pose P against the target T, world frame ([t* - t; theta* - theta]):
+   returns E = e'We/2. */
+static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], const kg_real w[KG_ROWS], kg_real e[KG_ROWS])
 {
-    int i;
-    if (opt == 0) {
-        return;
-    }
-    opt->tol = 1e-12;
-    opt->max_iter = 100;
-    opt->max_restarts = 50;
-    for (i = 0; i < 6; ++i) {
-        opt->mask[i] = 1.0;
-    }
-    opt->use_limits = 1;
-    opt->min_norm = 0.0;
-    opt->lambda0 = 0.1;
-    opt->seed = 1ul;
+    e[0] = T[2] - P[2];
+    e[1] = T[5] - P[5];
+    e[2] = KG_ATAN2(T[3] * P[0] + T[4] * P[1], T[0] * P[0] + T[1] * P[1]);
+    return KG_R(0.5) * (w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2]);
 }
 
-int planar2r_ikine_num_info(const double T[9], const double q0[PLANAR2R_DOF], const kg_ik_options *opt, double q[PLANAR2R_DOF], kg_ik_info *info)
+/* Is the finite T a rigid transform (last row 0 0 1, a rotation within KG_ORTHO_TOL)? */
+static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* joint ranges: limits of the model (none: restarts sample the default ranges) */
-    const double lo[2] = { -3.141592653589793, -3.141592653589793 };
-    const double hi[2] = { 3.141592653589793, 3.141592653589793 };
-    const int clamp[2] = { 0, 0 };
-    const int wrap[2] = { 1, 1 }; /* revolute without limits: kept in [-pi, pi] */
-    kg_ik_options o;
-    double w[3];
-    int act[3];
-    double qc[2], qn[2], qbest[2], dq[2], g[2], A[4], wj[6];
-    double Tbuf[2][9], Jbuf[2][6], ebuf[2][3];
-    double *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
-    double S[9], b[3], y[3];
-    double Ec = 0.0, En = 0.0, Eck = 0.0, rc = HUGE_VAL, rbest = HUGE_VAL, lam = -1.0, nu = 2.0;
-    unsigned long long rng;
-    int i, j, k, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
-    int stalled = 0, best_attempt = -1, best_stalled = 0, chol_ok = 0, status;
+    return !(T[6] != KG_R(0.0) || T[7] != KG_R(0.0) || T[8] != KG_R(1.0)
+             || KG_FABS(T[0] * T[0] + T[3] * T[3] - KG_R(1.0)) > KG_ORTHO_TOL
+             || KG_FABS(T[1] * T[1] + T[4] * T[4] - KG_R(1.0)) > KG_ORTHO_TOL
+             || KG_FABS(T[0] * T[1] + T[3] * T[4]) > KG_ORTHO_TOL || T[0] * T[4] - T[1] * T[3] <= KG_R(0.0));
+}
 
-    if (opt != 0) {
-        o = *opt;
-    } else {
-        planar2r_ikine_num_defaults(&o);
+/* Normal equations A = J^T W J (2x2, both triangles), g = J^T W e, over the entries of J that
+   are not structurally zero. */
+static void kg_lm_normal(const kg_real w[KG_ROWS], const kg_real J[KG_ROWS * KG_N], const kg_real e[KG_ROWS], kg_real A[KG_N * KG_N], kg_real g[KG_N])
+{
+    kg_real wj[KG_ROWS * KG_N];
+    wj[0] = w[0] * J[0];
+    wj[2] = w[1] * J[2];
+    wj[4] = w[2] * J[4];
+    wj[1] = w[0] * J[1];
+    wj[3] = w[1] * J[3];
+    wj[5] = w[2] * J[5];
+    g[0] = wj[0] * e[0] + wj[2] * e[1] + wj[4] * e[2];
+    A[0] = wj[0] * J[0] + wj[2] * J[2] + wj[4] * J[4];
+    g[1] = wj[1] * e[0] + wj[3] * e[1] + wj[5] * e[2];
+    A[2] = wj[1] * J[0] + wj[3] * J[2] + wj[5] * J[4];
+    A[1] = A[2];
+    A[3] = wj[1] * J[1] + wj[3] * J[3] + wj[5] * J[5];
+}
+
+/* The damped step: Cholesky solve of (A + lam I) y = g, 2x2 (the factor in S, row stride
+   KG_K), unrolled without branches: returns 0 if a pivot was not positive (y is then
+   meaningless). */
+static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g[KG_N], kg_real S[KG_K * KG_K], kg_real y[KG_K])
+{
+    int ok = 1;
+    {
+        kg_real piv = A[0] + lam;
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[0] = piv;
+        S[3] = (A[2]) / piv;
     }
+    {
+        kg_real piv = A[3] + lam - S[3] * S[3];
+        ok &= piv > KG_R(0.0);
+        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+        S[4] = piv;
+    }
+    y[0] = (g[0]) / S[0];
+    y[1] = (g[1] - S[3] * y[0]) / S[4];
+    y[1] = (y[1]) / S[4];
+    y[0] = (y[0] - S[3] * y[1]) / S[0];
+    return ok;
+}
+
+/* kg_lm.c - kingen's numerical IK runtime: Levenberg-Marquardt with restarts.
+
+   The same text for every model and for both precisions, included verbatim by the
+   generated <name>.c and <name>_f.c (single precision) after the model's part, which
+   defines:
+     kg_real                    the scalar type of the file
+     KG_R(x)                    a literal of kg_real (float: x##F)
+     KG_SQRT KG_ATAN2 KG_FABS KG_FMAX KG_REMAINDER, KG_HUGE, KG_NAN
+     KG_UNIFORM(z)              a 64-bit random integer as a kg_real uniform in [0, 1)
+     KG_N KG_ROWS KG_K KG_POSE  joints, task rows, max(joints, rows), pose elements
+     KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
+     KG_ORTHO_TOL               tolerance of the rigid-transform test of the target
+     KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
+     KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
+     kg_lm_options kg_lm_info   the option and report structures of the header
+     kg_lm_fkine_jacob0(q, P, J)                  the generated pose and Jacobian
+     kg_lm_error(T, P, w, e)    the pose error e of P against T; returns E = e'We/2
+     kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
+     kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
+                                KG_K); returns 0 on a non-positive pivot
+     kg_lm_valid_target(T)      T finite-checked already: is it a rigid transform
+   Stack arrays only, no heap, no globals; every function is static. The algorithm is
+   described in kingen/ikine_num.py. */
+
+#if KG_MIN_NORM
+/* Cholesky solve of S y = b for ns x ns (row stride KG_K, lower triangle, overwritten):
+   0 on a non-positive pivot. */
+static int kg_lm_cholesky_n(kg_real S[KG_K * KG_K], const kg_real b[KG_K], kg_real y[KG_K], int ns)
+{
+    int i, j, k;
+    for (j = 0; j < ns; ++j) {
+        kg_real piv = S[j * KG_K + j];
+        for (k = 0; k < j; ++k) {
+            piv -= S[j * KG_K + k] * S[j * KG_K + k];
+        }
+        if (!(piv > KG_R(0.0))) {
+            return 0;
+        }
+        piv = KG_SQRT(piv);
+        S[j * KG_K + j] = piv;
+        for (i = j + 1; i < ns; ++i) {
+            kg_real acc = S[i * KG_K + j];
+            for (k = 0; k < j; ++k) {
+                acc -= S[i * KG_K + k] * S[j * KG_K + k];
+            }
+            S[i * KG_K + j] = acc / piv;
+        }
+    }
+    for (i = 0; i < ns; ++i) {
+        kg_real acc = b[i];
+        for (k = 0; k < i; ++k) {
+            acc -= S[i * KG_K + k] * y[k];
+        }
+        y[i] = acc / S[i * KG_K + i];
+    }
+    for (i = ns - 1; i >= 0; --i) {
+        kg_real acc = y[i];
+        for (k = i + 1; k < ns; ++k) {
+            acc -= S[k * KG_K + i] * y[k];
+        }
+        y[i] = acc / S[i * KG_K + i];
+    }
+    return 1;
+}
+#endif
+
+/* Clamp q[j] to the joint range (when limits are used and the joint has them). */
+static kg_real kg_lm_clamp(kg_real v, int j, int use_limits, const kg_real lo[KG_N], const kg_real hi[KG_N], const int clamp[KG_N])
+{
+    if (use_limits && clamp[j]) {
+        if (v < lo[j]) {
+            return lo[j];
+        }
+        if (v > hi[j]) {
+            return hi[j];
+        }
+    }
+    return v;
+}
+
+/* The pose and Jacobian at q and the error against T: returns E = e'We/2. */
+static kg_real kg_lm_evaluate(const kg_real T[KG_POSE], const kg_real w[KG_ROWS], const kg_real q[KG_N], kg_real P[KG_POSE], kg_real J[KG_ROWS * KG_N], kg_real e[KG_ROWS])
+{
+    kg_lm_fkine_jacob0(q, P, J);
+    return kg_lm_error(T, P, w, e);
+}
+
+/* The solver: o is never NULL (the caller substitutes the defaults). */
+static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const kg_lm_options *opt, kg_real q[KG_N], kg_lm_info *info)
+{
+    const kg_real lo[KG_N] = KG_LO;
+    const kg_real hi[KG_N] = KG_HI;
+    const int clamp[KG_N] = KG_CLAMP;
+    const int wrap[KG_N] = KG_WRAP; /* revolute without limits: kept in [-pi, pi] */
+    const kg_lm_options o = *opt;
+    kg_real w[KG_ROWS];
+    int act[KG_ROWS];
+    kg_real qc[KG_N], qn[KG_N], qbest[KG_N], dq[KG_N], g[KG_N], A[KG_N * KG_N];
+    kg_real Tbuf[2][KG_POSE], Jbuf[2][KG_ROWS * KG_N], ebuf[2][KG_ROWS];
+    kg_real *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
+    kg_real S[KG_K * KG_K], y[KG_K];
+    kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
+    kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
+    unsigned long long rng;
+    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, status;
+
     /* validate the input: finite, a rigid transform, sane options */
-    for (i = 0; i < 9; ++i) {
+    for (i = 0; i < KG_POSE; ++i) {
         if (!isfinite(T[i])) {
             valid = 0;
         }
     }
-    for (j = 0; j < 2 && q0 != 0; ++j) {
+    for (j = 0; j < KG_N && q0 != 0; ++j) {
         if (!isfinite(q0[j])) {
             valid = 0;
         }
     }
-    w[0] = o.mask[0];
-    w[1] = o.mask[1];
-    w[2] = o.mask[5];
-    if (valid && (T[6] != 0.0 || T[7] != 0.0 || T[8] != 1.0
-                  || fabs(T[0] * T[0] + T[3] * T[3] - 1.0) > 1e-6 || fabs(T[1] * T[1] + T[4] * T[4] - 1.0) > 1e-6
-                  || fabs(T[0] * T[1] + T[3] * T[4]) > 1e-6 || T[0] * T[4] - T[1] * T[3] <= 0.0)) {
+    if (valid && !kg_lm_valid_target(T)) {
         valid = 0;
     }
-    for (i = 0; i < 3; ++i) {
-        if (!isfinite(w[i]) || w[i] < 0.0) {
+    for (i = 0; i < KG_ROWS; ++i) {
+        w[i] = o.mask[KG_TASK_ROW(i)];
+        if (!isfinite(w[i]) || w[i] < KG_R(0.0)) {
             valid = 0;
-        } else if (w[i] > 0.0) {
+        } else if (w[i] > KG_R(0.0)) {
             act[nact] = i;
             ++nact;
         }
     }
-    if (nact == 0 || !(o.tol > 0.0) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
-        || !(o.lambda0 > 0.0) || !isfinite(o.lambda0) || !(o.min_norm >= 0.0) || !(o.min_norm <= 1.0)) {
+    if (nact == 0 || !(o.tol > KG_R(0.0)) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+        || !(o.lambda0 > KG_R(0.0)) || !isfinite(o.lambda0) || !(o.min_norm >= KG_R(0.0))
+        || !(o.min_norm <= KG_R(1.0))) {
         valid = 0;
     }
     if (!valid) {
-        for (j = 0; j < 2; ++j) {
-            q[j] = (double)NAN;
+        for (j = 0; j < KG_N; ++j) {
+            q[j] = KG_NAN;
         }
         if (info != 0) {
-            info->residual = (double)NAN;
+            info->residual = KG_NAN;
             info->iterations = 0;
             info->attempts = 0;
             info->status = KG_IK_INVALID_INPUT;
@@ -347,54 +502,41 @@ int planar2r_ikine_num_info(const double T[9], const double q0[PLANAR2R_DOF], co
     }
 
     rng = (unsigned long long)o.seed;
-    for (j = 0; j < 2; ++j) {
-        qbest[j] = q0 != 0 ? q0[j] : 0.0;
+    for (j = 0; j < KG_N; ++j) {
+        qbest[j] = q0 != 0 ? q0[j] : KG_R(0.0);
     }
     for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
         attempts = attempt + 1;
         /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
-        for (j = 0; j < 2; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             if (attempt == 0) {
-                qc[j] = q0 != 0 ? q0[j] : 0.0;
+                qc[j] = q0 != 0 ? q0[j] : KG_R(0.0);
             } else {
                 unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
                 z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
                 z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
                 z ^= z >> 31;
-                qc[j] = lo[j] + (double)(z >> 11) * (1.0 / 9007199254740992.0) * (hi[j] - lo[j]);
+                qc[j] = lo[j] + KG_UNIFORM(z) * (hi[j] - lo[j]);
             }
-            if (o.use_limits && clamp[j]) {
-                if (qc[j] < lo[j]) {
-                    qc[j] = lo[j];
-                } else if (qc[j] > hi[j]) {
-                    qc[j] = hi[j];
-                }
-            }
-
+            qc[j] = kg_lm_clamp(qc[j], j, o.use_limits, lo, hi, clamp);
             if (wrap[j]) {
-                qc[j] = remainder(qc[j], 6.283185307179586);
+                qc[j] = KG_REMAINDER(qc[j], KG_R(6.283185307179586));
             }
-
         }
-        planar2r_fkine_jacob0(qc, Tc, Jc);
+        Ec = kg_lm_evaluate(T, w, qc, Tc, Jc, ec);
         ++total;
-        ec[0] = T[2] - Tc[2];
-        ec[1] = T[5] - Tc[5];
-        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
-        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
-
-        rc = sqrt(2.0 * Ec);
+        rc = KG_SQRT(KG_R(2.0) * Ec);
         Eck = Ec;
-        lam = -1.0;
-        nu = 2.0;
+        lam = KG_R(-1.0);
+        nu = KG_R(2.0);
         stalled = 0;
         for (it = 0;; ++it) {
-            double dmax = 0.0, pred = 0.0;
+            kg_real dmax = KG_R(0.0), pred = KG_R(0.0);
             int clamped = 0;
             if (rc < rbest) {
                 rbest = rc;
                 best_attempt = attempt;
-                for (j = 0; j < 2; ++j) {
+                for (j = 0; j < KG_N; ++j) {
                     qbest[j] = qc[j];
                 }
             }
@@ -406,111 +548,70 @@ int planar2r_ikine_num_info(const double T[9], const double q0[PLANAR2R_DOF], co
                 break;
             }
             if (it > 0 && it % 10 == 0) {
-                if (Ec > 0.5 * Eck) {
+                if (Ec > KG_R(0.5) * Eck) {
                     stalled = 1; /* less than halved in ten iterations: a local minimum */
                     break;
                 }
                 Eck = Ec;
             }
-            /* normal equations A = J^T W J, g = J^T W e (structural zeros of J skipped) */
-            wj[0] = w[0] * Jc[0];
-            wj[2] = w[1] * Jc[2];
-            wj[4] = w[2] * Jc[4];
-            wj[1] = w[0] * Jc[1];
-            wj[3] = w[1] * Jc[3];
-            wj[5] = w[2] * Jc[5];
-            g[0] = wj[0] * ec[0] + wj[2] * ec[1] + wj[4] * ec[2];
-            A[0] = wj[0] * Jc[0] + wj[2] * Jc[2] + wj[4] * Jc[4];
-            g[1] = wj[1] * ec[0] + wj[3] * ec[1] + wj[5] * ec[2];
-            A[2] = wj[1] * Jc[0] + wj[3] * Jc[2] + wj[5] * Jc[4];
-            A[1] = A[2];
-            A[3] = wj[1] * Jc[1] + wj[3] * Jc[3] + wj[5] * Jc[5];
-            for (j = 0; j < 2; ++j) {
-                if (A[j * 2 + j] > dmax) {
-                    dmax = A[j * 2 + j];
+            /* normal equations A = J^T W J, g = J^T W e */
+            kg_lm_normal(w, Jc, ec, A, g);
+            for (j = 0; j < KG_N; ++j) {
+                if (A[j * KG_N + j] > dmax) {
+                    dmax = A[j * KG_N + j];
                 }
             }
-            if (lam < 0.0) {
+            if (lam < KG_R(0.0)) {
                 /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
-                lam = o.lambda0 * (dmax > 0.0 ? dmax : 1.0) * (rc < 1.0 ? rc * rc : 1.0);
+                lam = o.lambda0 * (dmax > KG_R(0.0) ? dmax : KG_R(1.0)) * (rc < KG_R(1.0) ? rc * rc : KG_R(1.0));
             }
-            if (lam < 1e-12 * dmax) {
-                lam = 1e-12 * dmax;
+            if (lam < KG_R(1e-12) * dmax) {
+                lam = KG_R(1e-12) * dmax;
             }
             /* damped step (A + lam I) y = g */
-            S[0] = A[0] + lam;
-            b[0] = g[0];
-            S[3] = A[2];
-            S[4] = A[3] + lam;
-            b[1] = g[1];
-        chol_ok = 1;
-        {
-            double piv = S[0];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[0] = piv;
-            S[3] = (S[3]) / piv;
-        }
-        {
-            double piv = S[4] - S[3] * S[3];
-            chol_ok &= piv > 0.0;
-            piv = sqrt(piv > 0.0 ? piv : 1.0);
-            S[4] = piv;
-        }
-        y[0] = (b[0]) / S[0];
-        y[1] = (b[1] - S[3] * y[0]) / S[4];
-        y[1] = (y[1]) / S[4];
-        y[0] = (y[0] - S[3] * y[1]) / S[0];
-
-            if (!chol_ok) {
+            if (!kg_lm_step(A, lam, g, S, y)) {
                 lam *= nu;
-                nu *= 2.0;
+                nu *= KG_R(2.0);
                 continue;
             }
-            for (j = 0; j < 2; ++j) {
-                qn[j] = qc[j] + y[j];
-                dq[j] = qn[j];
-            if (o.use_limits && clamp[j]) {
-                if (qn[j] < lo[j]) {
-                    qn[j] = lo[j];
-                } else if (qn[j] > hi[j]) {
-                    qn[j] = hi[j];
-                }
-            }
-
-                clamped |= qn[j] != dq[j];
+            for (j = 0; j < KG_N; ++j) {
+                qn[j] = kg_lm_clamp(qc[j] + y[j], j, o.use_limits, lo, hi, clamp);
+                clamped |= qn[j] != qc[j] + y[j];
                 dq[j] = qn[j] - qc[j];
-            if (wrap[j]) {
-                qn[j] = remainder(qn[j], 6.283185307179586);
-            }
-
+                if (wrap[j]) {
+                    qn[j] = KG_REMAINDER(qn[j], KG_R(6.283185307179586));
+                }
             }
             /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
                which is (g'y + lam y'y)/2 for the damped step itself */
             if (clamped) {
-                pred += dq[0] * (g[0] - 0.5 * (A[0] * dq[0] + A[1] * dq[1]));
-                pred += dq[1] * (g[1] - 0.5 * (A[2] * dq[0] + A[3] * dq[1]));
+                for (j = 0; j < KG_N; ++j) {
+                    kg_real acc = A[j * KG_N] * dq[0];
+                    for (i = 1; i < KG_N; ++i) {
+                        acc += A[j * KG_N + i] * dq[i];
+                    }
+                    pred += dq[j] * (g[j] - KG_R(0.5) * acc);
+                }
             } else {
-                pred = 0.5 * (y[0] * (g[0] + lam * y[0]) + y[1] * (g[1] + lam * y[1]));
+                kg_real acc = y[0] * (g[0] + lam * y[0]);
+                for (j = 1; j < KG_N; ++j) {
+                    acc += y[j] * (g[j] + lam * y[j]);
+                }
+                pred = KG_R(0.5) * acc;
             }
-            if (!(pred > 1e-12 * Ec)) {
+            if (!(pred > KG_R(1e-12) * Ec)) {
                 stalled = 1; /* no descent left: a stationary point (or pinned at a limit) */
                 break;
             }
-        planar2r_fkine_jacob0(qn, Tn, Jn);
-        ++total;
-        en[0] = T[2] - Tn[2];
-        en[1] = T[5] - Tn[5];
-        en[2] = atan2(T[3] * Tn[0] + T[4] * Tn[1], T[0] * Tn[0] + T[1] * Tn[1]);
-        En = 0.5 * (w[0] * en[0] * en[0] + w[1] * en[1] * en[1] + w[2] * en[2] * en[2]);
-
+            En = kg_lm_evaluate(T, w, qn, Tn, Jn, en);
+            ++total;
             if (En < Ec) {
-                const double f = 2.0 * (Ec - En) / pred - 1.0;
-                const double shrink = 1.0 - f * f * f;
-                lam *= shrink > 1.0 / 3.0 ? shrink : 1.0 / 3.0;
-                nu = 2.0;
-                double *swap;
-                for (j = 0; j < 2; ++j) {
+                const kg_real f = KG_R(2.0) * (Ec - En) / pred - KG_R(1.0);
+                const kg_real shrink = KG_R(1.0) - f * f * f;
+                kg_real *swap;
+                lam *= shrink > KG_R(0.3333333333333333) ? shrink : KG_R(0.3333333333333333);
+                nu = KG_R(2.0);
+                for (j = 0; j < KG_N; ++j) {
                     qc[j] = qn[j];
                 }
                 swap = Jc;
@@ -523,11 +624,11 @@ int planar2r_ikine_num_info(const double T[9], const double q0[PLANAR2R_DOF], co
                 Tc = Tn;
                 Tn = swap;
                 Ec = En;
-                rc = sqrt(2.0 * Ec);
+                rc = KG_SQRT(KG_R(2.0) * Ec);
             } else {
                 lam *= nu;
-                nu *= 2.0;
-                if (nu > 1e6) {
+                nu *= KG_R(2.0);
+                if (nu > KG_R(1e6)) {
                     stalled = 1; /* twenty rejections in a row */
                     break;
                 }
@@ -537,36 +638,37 @@ int planar2r_ikine_num_info(const double T[9], const double q0[PLANAR2R_DOF], co
             best_stalled = stalled;
         }
     }
+#if KG_MIN_NORM
     /* minimum-norm phase (redundant arms), from the solution: a step
        dq = Jf^T (Jf Jf^T)^-1 (ea + k Jf q) - k q over the free joints (for k = 1 the smallest
        q + dq on the linearised constraint; at most 0.5 rad), then Gauss-Newton corrections
        (k = 0) back to the tolerance; kept if |q| did not grow, else undone with k halved.
        A joint at a limit that the step would push out is held (active set). */
-    if (converged && o.min_norm > 0.0 && nact < 2) {
-        double prev = HUGE_VAL, gain = o.min_norm, nfeas = 0.0;
-        int fixed[2];
-        int excursion = 0, corrections = 0;
-        for (j = 0; j < 2; ++j) {
+    if (converged && o.min_norm > KG_R(0.0) && nact < KG_N) {
+        kg_real prev = KG_HUGE, gain = o.min_norm, nfeas = KG_R(0.0), b[KG_K];
+        int fixed[KG_N];
+        int excursion = 0, corrections = 0, chol_ok = 1, k;
+        for (j = 0; j < KG_N; ++j) {
             nfeas += qc[j] * qc[j];
         }
         rbest = rc;
-        for (j = 0; j < 2; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             qbest[j] = qc[j];
         }
         for (it = 0; it < o.max_iter; ++it) {
             const int feasible = rc <= o.tol;
-            double kg, step = 0.0, nq = 0.0;
-            int pass, nfree = 2, undo = 0;
-            for (j = 0; j < 2; ++j) {
+            kg_real kg, step = KG_R(0.0), nq = KG_R(0.0);
+            int pass, nfree = KG_N, undo = 0;
+            for (j = 0; j < KG_N; ++j) {
                 nq += qc[j] * qc[j];
             }
             if (feasible) {
-                if (excursion && nq > nfeas * (1.0 + 1e-12) + 1e-12) {
+                if (excursion && nq > nfeas * (KG_R(1.0) + KG_R(1e-12)) + KG_R(1e-12)) {
                     undo = 1; /* |q| grew: undo the step, halve the gain */
                 } else {
                     rbest = rc;
                     nfeas = nq;
-                    for (j = 0; j < 2; ++j) {
+                    for (j = 0; j < KG_N; ++j) {
                         qbest[j] = qc[j];
                     }
                 }
@@ -575,109 +677,68 @@ int planar2r_ikine_num_info(const double T[9], const double q0[PLANAR2R_DOF], co
                 undo = 1; /* the corrections did not return to the tolerance */
             }
             if (undo) {
-                gain *= 0.5;
+                gain *= KG_R(0.5);
                 excursion = 0;
                 corrections = 0;
-                if (gain < 1e-3 * o.min_norm) {
+                if (gain < KG_R(1e-3) * o.min_norm) {
                     break;
                 }
-                for (j = 0; j < 2; ++j) {
+                for (j = 0; j < KG_N; ++j) {
                     qc[j] = qbest[j];
                 }
-        planar2r_fkine_jacob0(qc, Tc, Jc);
-        ++total;
-        ec[0] = T[2] - Tc[2];
-        ec[1] = T[5] - Tc[5];
-        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
-        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
-
-                rc = sqrt(2.0 * Ec);
+                Ec = kg_lm_evaluate(T, w, qc, Tc, Jc, ec);
+                ++total;
+                rc = KG_SQRT(KG_R(2.0) * Ec);
                 continue;
             }
-            kg = feasible ? gain : 0.0;
-            for (j = 0; j < 2; ++j) {
+            kg = feasible ? gain : KG_R(0.0);
+            for (j = 0; j < KG_N; ++j) {
                 fixed[j] = 0;
             }
-            for (pass = 0; pass <= 2; ++pass) {
+            for (pass = 0; pass <= KG_N; ++pass) {
                 int more = 0;
-                double dmax = 0.0;
+                kg_real dmax = KG_R(0.0);
                 for (i = 0; i < nact; ++i) {
                     const int ri = act[i];
-                    double acc = 0.0;
+                    kg_real acc = KG_R(0.0);
                     for (k = 0; k <= i; ++k) {
                         const int rk = act[k];
-                        double dot = 0.0;
-                        for (j = 0; j < 2; ++j) {
+                        kg_real dot = KG_R(0.0);
+                        for (j = 0; j < KG_N; ++j) {
                             if (!fixed[j]) {
-                                dot += Jc[ri * 2 + j] * Jc[rk * 2 + j];
+                                dot += Jc[ri * KG_N + j] * Jc[rk * KG_N + j];
                             }
                         }
-                        S[i * 3 + k] = sqrt(w[ri] * w[rk]) * dot;
+                        S[i * KG_K + k] = KG_SQRT(w[ri] * w[rk]) * dot;
                     }
-                    if (S[i * 3 + i] > dmax) {
-                        dmax = S[i * 3 + i];
+                    if (S[i * KG_K + i] > dmax) {
+                        dmax = S[i * KG_K + i];
                     }
-                    for (j = 0; j < 2; ++j) {
+                    for (j = 0; j < KG_N; ++j) {
                         if (!fixed[j]) {
-                            acc += Jc[ri * 2 + j] * qc[j];
+                            acc += Jc[ri * KG_N + j] * qc[j];
                         }
                     }
-                    b[i] = sqrt(w[ri]) * (ec[ri] + kg * acc);
+                    b[i] = KG_SQRT(w[ri]) * (ec[ri] + kg * acc);
                 }
                 for (i = 0; i < nact; ++i) {
-                    S[i * 3 + i] += 1e-15 * dmax;
+                    S[i * KG_K + i] += KG_R(1e-15) * dmax;
                 }
-        chol_ok = 1;
-        for (j = 0; j < nact; ++j) {
-            double piv = S[j * 3 + j];
-            for (k = 0; k < j; ++k) {
-                piv -= S[j * 3 + k] * S[j * 3 + k];
-            }
-            if (!(piv > 0.0)) {
-                chol_ok = 0;
-                break;
-            }
-            piv = sqrt(piv);
-            S[j * 3 + j] = piv;
-            for (i = j + 1; i < nact; ++i) {
-                double acc = S[i * 3 + j];
-                for (k = 0; k < j; ++k) {
-                    acc -= S[i * 3 + k] * S[j * 3 + k];
-                }
-                S[i * 3 + j] = acc / piv;
-            }
-        }
-        if (chol_ok) {
-            for (i = 0; i < nact; ++i) {
-                double acc = b[i];
-                for (k = 0; k < i; ++k) {
-                    acc -= S[i * 3 + k] * y[k];
-                }
-                y[i] = acc / S[i * 3 + i];
-            }
-            for (i = nact - 1; i >= 0; --i) {
-                double acc = y[i];
-                for (k = i + 1; k < nact; ++k) {
-                    acc -= S[k * 3 + i] * y[k];
-                }
-                y[i] = acc / S[i * 3 + i];
-            }
-        }
-
+                chol_ok = kg_lm_cholesky_n(S, b, y, nact);
                 if (!chol_ok || nfree < nact) {
                     break;
                 }
-                for (j = 0; j < 2; ++j) {
-                    double acc = -kg * qc[j];
+                for (j = 0; j < KG_N; ++j) {
+                    kg_real acc = -kg * qc[j];
                     if (fixed[j]) {
-                        dq[j] = 0.0;
+                        dq[j] = KG_R(0.0);
                         continue;
                     }
                     for (i = 0; i < nact; ++i) {
-                        acc += sqrt(w[act[i]]) * Jc[act[i] * 2 + j] * y[i];
+                        acc += KG_SQRT(w[act[i]]) * Jc[act[i] * KG_N + j] * y[i];
                     }
                     dq[j] = acc;
-                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < 0.0) || (qc[j] >= hi[j] && acc > 0.0))) {
+                    if (o.use_limits && clamp[j] && ((qc[j] <= lo[j] && acc < KG_R(0.0)) || (qc[j] >= hi[j] && acc > KG_R(0.0)))) {
                         fixed[j] = 1; /* at its limit and pushed out: hold it, solve again */
                         --nfree;
                         more = 1;
@@ -690,73 +751,62 @@ int planar2r_ikine_num_info(const double T[9], const double q0[PLANAR2R_DOF], co
             if (!chol_ok || nfree < nact) {
                 break;
             }
-            for (j = 0; j < 2; ++j) {
-                if (fabs(dq[j]) > step) {
-                    step = fabs(dq[j]);
+            for (j = 0; j < KG_N; ++j) {
+                if (KG_FABS(dq[j]) > step) {
+                    step = KG_FABS(dq[j]);
                 }
             }
             if (feasible) {
-                if (step <= 1e-10 || (step <= 1e-6 && step >= 0.99 * prev)) {
+                if (step <= KG_R(1e-10) || (step <= KG_R(1e-6) && step >= KG_R(0.99) * prev)) {
                     break; /* no null-space component left (or only rounding noise) */
                 }
                 prev = step;
-                if (step > 0.5) {
-                    for (j = 0; j < 2; ++j) {
-                        dq[j] *= 0.5 / step;
+                if (step > KG_R(0.5)) {
+                    for (j = 0; j < KG_N; ++j) {
+                        dq[j] *= KG_R(0.5) / step;
                     }
                 }
                 excursion = 1;
             }
-            for (j = 0; j < 2; ++j) {
-                qc[j] += dq[j];
-            if (o.use_limits && clamp[j]) {
-                if (qc[j] < lo[j]) {
-                    qc[j] = lo[j];
-                } else if (qc[j] > hi[j]) {
-                    qc[j] = hi[j];
+            for (j = 0; j < KG_N; ++j) {
+                qc[j] = kg_lm_clamp(qc[j] + dq[j], j, o.use_limits, lo, hi, clamp);
+                if (wrap[j]) {
+                    qc[j] = KG_REMAINDER(qc[j], KG_R(6.283185307179586));
                 }
             }
-
-            if (wrap[j]) {
-                qc[j] = remainder(qc[j], 6.283185307179586);
-            }
-
-            }
-        planar2r_fkine_jacob0(qc, Tc, Jc);
-        ++total;
-        ec[0] = T[2] - Tc[2];
-        ec[1] = T[5] - Tc[5];
-        ec[2] = atan2(T[3] * Tc[0] + T[4] * Tc[1], T[0] * Tc[0] + T[1] * Tc[1]);
-        Ec = 0.5 * (w[0] * ec[0] * ec[0] + w[1] * ec[1] * ec[1] + w[2] * ec[2] * ec[2]);
-
-            rc = sqrt(2.0 * Ec);
+            Ec = kg_lm_evaluate(T, w, qc, Tc, Jc, ec);
+            ++total;
+            rc = KG_SQRT(KG_R(2.0) * Ec);
         }
         {
-            double nq = 0.0;
-            for (j = 0; j < 2; ++j) {
+            kg_real nq = KG_R(0.0);
+            for (j = 0; j < KG_N; ++j) {
                 nq += qc[j] * qc[j];
             }
-            if (rc <= o.tol && nq <= nfeas * (1.0 + 1e-12) + 1e-12) {
+            if (rc <= o.tol && nq <= nfeas * (KG_R(1.0) + KG_R(1e-12)) + KG_R(1e-12)) {
                 rbest = rc;
-                for (j = 0; j < 2; ++j) {
+                for (j = 0; j < KG_N; ++j) {
                     qbest[j] = qc[j];
                 }
             }
         }
-        for (j = 0; j < 2; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             qc[j] = qbest[j];
         }
         rc = rbest;
     }
+#else
+    (void)act;
+#endif
     if (converged) {
         status = KG_IK_CONVERGED;
-        for (j = 0; j < 2; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             q[j] = qc[j];
         }
     } else {
         status = best_stalled ? KG_IK_SINGULAR : KG_IK_ITERATION_LIMIT;
         rc = rbest;
-        for (j = 0; j < 2; ++j) {
+        for (j = 0; j < KG_N; ++j) {
             q[j] = qbest[j];
         }
     }
@@ -767,6 +817,20 @@ int planar2r_ikine_num_info(const double T[9], const double q0[PLANAR2R_DOF], co
         info->status = status;
     }
     return status;
+}
+
+void planar2r_ikine_num_defaults(kg_ik_options *opt)
+{
+    const kg_ik_options defaults = KG_IK_OPTIONS_DEFAULT;
+    if (opt != 0) {
+        *opt = defaults;
+    }
+}
+
+int planar2r_ikine_num_info(const double T[9], const double q0[PLANAR2R_DOF], const kg_ik_options *opt, double q[PLANAR2R_DOF], kg_ik_info *info)
+{
+    const kg_ik_options defaults = KG_IK_OPTIONS_DEFAULT;
+    return kg_lm_solve(T, q0, opt != 0 ? opt : &defaults, q, info);
 }
 
 int planar2r_ikine_num(const double T[9], const double q0[PLANAR2R_DOF], const kg_ik_options *opt, double q[PLANAR2R_DOF], double *residual)

@@ -64,6 +64,20 @@ int planar_rp_ikine(const double p[2], double q[PLANAR_RP_NSOL][PLANAR_RP_DOF]);
 /* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
 int planar_rp_ikine_config(const double p[2], unsigned config, double q[PLANAR_RP_DOF]);
 
+#ifndef KINGEN_IK_STATUS
+#define KINGEN_IK_STATUS
+/* Status of <name>_ikine_num (shared by every kingen-generated robot, double and float). */
+enum {
+    KG_IK_CONVERGED = 0,       /* residual <= tol */
+    KG_IK_ITERATION_LIMIT = 1, /* not converged: the best attempt ran out of iterations; q is the best found */
+    KG_IK_SINGULAR = 2,        /* the best attempt stalled: the error stopped decreasing away from a
+                                  solution (a stationary point, J^T W e ~ 0 with e != 0, or a joint limit):
+                                  the target is out of reach from there; with at least as many joints as
+                                  task rows, J is singular at such a point (unreachable targets end here) */
+    KG_IK_INVALID_INPUT = 3    /* NaN/Inf in T or q0, T not a rigid transform, or bad options; q = NaN */
+};
+#endif /* KINGEN_IK_STATUS */
+
 #ifndef KINGEN_IK_OPTIONS
 #define KINGEN_IK_OPTIONS
 /* Options of the numerical IK, shared by every kingen-generated robot (guarded so that
@@ -86,17 +100,6 @@ typedef struct kg_ik_info {
     int attempts;      /* 1 + restarts used */
     int status;        /* as returned */
 } kg_ik_info;
-
-/* Status of <name>_ikine_num. */
-enum {
-    KG_IK_CONVERGED = 0,       /* residual <= tol */
-    KG_IK_ITERATION_LIMIT = 1, /* not converged: the best attempt ran out of iterations; q is the best found */
-    KG_IK_SINGULAR = 2,        /* the best attempt stalled: the error stopped decreasing away from a
-                                  solution (a stationary point, J^T W e ~ 0 with e != 0, or a joint limit):
-                                  the target is out of reach from there; with at least as many joints as
-                                  task rows, J is singular at such a point (unreachable targets end here) */
-    KG_IK_INVALID_INPUT = 3    /* NaN/Inf in T or q0, T not a rigid transform, or bad options; q = NaN */
-};
 
 /* Initialiser with the defaults: kg_ik_options opt = KG_IK_OPTIONS_DEFAULT; */
 #define KG_IK_OPTIONS_DEFAULT {1e-12, 100, 50, {1.0, 1.0, 1.0, 1.0, 1.0, 1.0}, 1, 0.0, 0.1, 1ul}

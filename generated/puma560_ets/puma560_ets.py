@@ -1377,17 +1377,45 @@ def ikine_config(T, config):
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
 
 
+# Numerical IK: this model's part of kingen's runtime below (templates/python/runtime/
+# kg_lm.py, the same text for every model).
 IK_CONVERGED, IK_ITERATION_LIMIT, IK_SINGULAR, IK_INVALID_INPUT = 0, 1, 2, 3
 IK_STATUS = ("converged", "iteration limit", "singular", "invalid input")
+IK_DEFAULTS = {"tol": 1e-12, "max_iter": 100, "max_restarts": 50, "use_limits": True,
+               "min_norm": 0.0, "lambda0": 0.1, "seed": 1}
+_IK_N = 6
+_IK_ROWS = 6
+_IK_POSE_ROWS = 4
+_IK_POSE_SIZE = 16
+_IK_PLANAR = False
+_IK_TASK_ROWS = (0, 1, 2, 3, 4, 5)
 _IK_LO = (-2.792526803190927, -3.9269908169872414, -0.7853981633974483, -1.9198621771937625, -1.7453292519943295, -4.642575810304916,)
 _IK_HI = (2.792526803190927, 0.7853981633974483, 3.9269908169872414, 2.9670597283903604, 1.7453292519943295, 4.642575810304916,)
 _IK_CLAMP = (1, 1, 1, 1, 1, 1,)
 _IK_WRAP = (0, 0, 0, 0, 0, 0,)
+# kg_lm.py - kingen's numerical IK runtime (Levenberg-Marquardt with restarts), the same
+# text in every generated Python module, pasted after the model's part, which defines
+# math, fkine_jacob0, fkine_jacob0_batch, IK_DEFAULTS, the IK_* status codes and
+# _IK_N _IK_ROWS _IK_POSE_ROWS _IK_POSE_SIZE _IK_PLANAR _IK_TASK_ROWS (the mask entries of
+# the task rows) _IK_LO _IK_HI _IK_CLAMP _IK_WRAP (joint ranges, clamped / wrapped joints).
+# The algorithm is described in kingen/ikine_num.py; it is the C runtime's (kg_lm.c).
+
 _IK_M64 = 0xFFFFFFFFFFFFFFFF
 
+def _ik_error_planar(T, P, w):
+    """Weighted-task error e of the planar pose P (flat 3x3) against the target T, and
+    E = e'We/2: e = [t* - t; theta* - theta]."""
+    e = [T[2] - P[2], T[5] - P[5],
+         math.atan2(T[3] * P[0] + T[4] * P[1], T[0] * P[0] + T[1] * P[1])]
+    E = 0.0
+    for i in range(3):
+        E += w[i] * e[i] * e[i]
+    return e, 0.5 * E
 
-def _ik_error(T, P, w):
-    """Weighted-task error e of pose P (flat) against the target T (flat), and E = e'We/2."""
+
+def _ik_error_spatial(T, P, w):
+    """Weighted-task error e of the pose P (flat 4x4) against the target T, and
+    E = e'We/2: e = [t* - t; angle-axis(R* R^T)]."""
     re = [T[4 * a] * P[4 * b] + T[4 * a + 1] * P[4 * b + 1] + T[4 * a + 2] * P[4 * b + 2]
           for a in range(3) for b in range(3)]
     e = [T[3] - P[3], T[7] - P[7], T[11] - P[11], 0.0, 0.0, 0.0]
@@ -1418,6 +1446,20 @@ def _ik_error(T, P, w):
     for i in range(6):
         E += w[i] * e[i] * e[i]
     return e, 0.5 * E
+
+
+_ik_error = _ik_error_planar if _IK_PLANAR else _ik_error_spatial
+
+
+def _ik_weights(mask, strict=True):
+    """The weights of the task rows from a mask of tx ty tz rx ry rz (planar: 6 values or
+    tx ty rz); [] if the mask has the wrong length (strict) or as given (not strict)."""
+    m6 = [1.0] * 6 if mask is None else [float(v) for v in mask]
+    if _IK_PLANAR and len(m6) == 3:
+        m6 = [m6[0], m6[1], 0.0, 0.0, 0.0, m6[2]]
+    if len(m6) != 6:
+        return [] if strict else m6
+    return [m6[i] for i in _IK_TASK_ROWS]
 
 
 def _ik_cholesky_solve(S, b, ns):
@@ -1451,7 +1493,7 @@ def _ik_cholesky_solve(S, b, ns):
 
 
 def _ik_project(qv, use_limits):
-    for j in range(6):
+    for j in range(_IK_N):
         if use_limits and _IK_CLAMP[j]:
             qv[j] = min(max(qv[j], _IK_LO[j]), _IK_HI[j])
         if _IK_WRAP[j]:
@@ -1460,14 +1502,20 @@ def _ik_project(qv, use_limits):
 
 def _ik_flat(T):
     rows = list(T)
-    if len(rows) == 4 and all(hasattr(r, "__len__") for r in rows):
+    if len(rows) == _IK_POSE_ROWS and all(hasattr(r, "__len__") for r in rows):
         return [float(v) for r in rows for v in r]
     return [float(v) for v in rows]
 
 
 def _ik_valid_target(T):
-    if len(T) != 16 or not all(math.isfinite(v) for v in T):
+    """T (flat) finite and a rigid transform (a rotation within 1e-6)."""
+    if len(T) != _IK_POSE_SIZE or not all(math.isfinite(v) for v in T):
         return False
+    if _IK_PLANAR:
+        return (T[6] == 0.0 and T[7] == 0.0 and T[8] == 1.0
+                and abs(T[0] * T[0] + T[3] * T[3] - 1.0) <= 1e-6
+                and abs(T[1] * T[1] + T[4] * T[4] - 1.0) <= 1e-6
+                and abs(T[0] * T[1] + T[3] * T[4]) <= 1e-6 and T[0] * T[4] - T[1] * T[3] > 0.0)
     if T[12] != 0.0 or T[13] != 0.0 or T[14] != 0.0 or T[15] != 1.0:
         return False
     for i in range(3):
@@ -1479,42 +1527,44 @@ def _ik_valid_target(T):
             + T[2] * (T[4] * T[9] - T[5] * T[8])) > 0.0
 
 
-def ikine_num(T, q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None, use_limits=True,
-              min_norm=0.0, lambda0=0.1, seed=1):
+def ikine_num(T, q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["max_iter"],
+              max_restarts=IK_DEFAULTS["max_restarts"], mask=None,
+              use_limits=IK_DEFAULTS["use_limits"], min_norm=IK_DEFAULTS["min_norm"],
+              lambda0=IK_DEFAULTS["lambda0"], seed=IK_DEFAULTS["seed"]):
     """Numerical IK: Levenberg-Marquardt on the world-frame pose error, with restarts.
 
-    The algorithm of the C `puma560_ets_ikine_num` (same steps, same restart sequence).
-    T: target pose (4x4 nested or flat row-major); q0: initial guess (None: zeros);
-    mask: weights of tx ty tz rx ry rz (6 values); min_norm in [0, 1]: minimum-norm phase
-    for redundant arms. Returns (status, q, residual, iterations) with status one of
+    The algorithm of the generated C `<name>_ikine_num` (same steps, same restart
+    sequence). T: target pose (4x4, planar 3x3; nested or flat row-major); q0: initial
+    guess (None: zeros); mask: weights of tx ty tz rx ry rz (6 values; planar also tx ty
+    rz); min_norm in [0, 1]: minimum-norm phase for redundant arms; the defaults are
+    IK_DEFAULTS. Returns (status, q, residual, iterations) with status one of
     IK_CONVERGED, IK_ITERATION_LIMIT, IK_SINGULAR, IK_INVALID_INPUT (then q is NaN).
     """
     T = _ik_flat(T)
-    m6 = [1.0] * 6 if mask is None else [float(v) for v in mask]
-    w = m6 if len(m6) == 6 else []
+    w = _ik_weights(mask)
     q0 = None if q0 is None else [float(v) for v in q0]
     act = [i for i in range(len(w)) if w[i] > 0.0]
-    valid = (_ik_valid_target(T) and len(w) == 6
+    valid = (_ik_valid_target(T) and len(w) == _IK_ROWS
              and all(math.isfinite(v) and v >= 0.0 for v in w) and len(act) > 0
-             and (q0 is None or (len(q0) == 6 and all(math.isfinite(v) for v in q0)))
+             and (q0 is None or (len(q0) == _IK_N and all(math.isfinite(v) for v in q0)))
              and tol > 0.0 and math.isfinite(tol) and int(max_iter) >= 1
              and int(max_restarts) >= 0 and lambda0 > 0.0 and math.isfinite(lambda0)
              and 0.0 <= min_norm <= 1.0)
     if not valid:
-        return IK_INVALID_INPUT, [math.nan] * 6, math.nan, 0
+        return IK_INVALID_INPUT, [math.nan] * _IK_N, math.nan, 0
     max_iter, max_restarts = int(max_iter), int(max_restarts)
     rng = int(seed) & _IK_M64
     total = 0
     rbest = math.inf
-    qbest = list(q0) if q0 is not None else [0.0] * 6
+    qbest = list(q0) if q0 is not None else [0.0] * _IK_N
     best_attempt, best_stalled, converged = -1, False, False
     qc, Jc, ec, Ec, rc = None, None, None, 0.0, math.inf
     for attempt in range(max_restarts + 1):
         if attempt == 0:
-            qc = list(q0) if q0 is not None else [0.0] * 6
+            qc = list(q0) if q0 is not None else [0.0] * _IK_N
         else:
-            qc = [0.0] * 6
-            for j in range(6):
+            qc = [0.0] * _IK_N
+            for j in range(_IK_N):
                 rng = (rng + 0x9E3779B97F4A7C15) & _IK_M64
                 z = rng
                 z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _IK_M64
@@ -1542,17 +1592,17 @@ def ikine_num(T, q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None, u
                     break
                 Eck = Ec
             it += 1
-            g = [0.0] * 6
-            A = [[0.0] * 6 for _ in range(6)]
+            g = [0.0] * _IK_N
+            A = [[0.0] * _IK_N for _ in range(_IK_N)]
             dmax = 0.0
-            for j in range(6):
+            for j in range(_IK_N):
                 acc = 0.0
-                for i in range(6):
+                for i in range(_IK_ROWS):
                     acc += w[i] * Jc[i][j] * ec[i]
                 g[j] = acc
                 for k in range(j + 1):
                     acc = 0.0
-                    for i in range(6):
+                    for i in range(_IK_ROWS):
                         acc += w[i] * Jc[i][j] * Jc[i][k]
                     A[j][k] = acc
                     A[k][j] = acc
@@ -1562,16 +1612,16 @@ def ikine_num(T, q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None, u
                 lam = lambda0 * (dmax if dmax > 0.0 else 1.0) * (rc * rc if rc < 1.0 else 1.0)
             if lam < 1e-12 * dmax:
                 lam = 1e-12 * dmax
-            S = [[A[j][k] + (lam if j == k else 0.0) for k in range(6)] for j in range(6)]
-            y = _ik_cholesky_solve(S, g, 6)
+            S = [[A[j][k] + (lam if j == k else 0.0) for k in range(_IK_N)] for j in range(_IK_N)]
+            y = _ik_cholesky_solve(S, g, _IK_N)
             if y is None:
                 lam *= nu
                 nu *= 2.0
                 continue
-            qn = [qc[j] + y[j] for j in range(6)]
-            dq = [0.0] * 6
+            qn = [qc[j] + y[j] for j in range(_IK_N)]
+            dq = [0.0] * _IK_N
             clamped = False
-            for j in range(6):
+            for j in range(_IK_N):
                 if use_limits and _IK_CLAMP[j]:
                     v = min(max(qn[j], _IK_LO[j]), _IK_HI[j])
                     clamped = clamped or v != qn[j]
@@ -1581,13 +1631,13 @@ def ikine_num(T, q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None, u
                     qn[j] = math.remainder(qn[j], 6.283185307179586)
             pred = 0.0
             if clamped:
-                for j in range(6):
+                for j in range(_IK_N):
                     acc = 0.0
-                    for k in range(6):
+                    for k in range(_IK_N):
                         acc += A[j][k] * dq[k]
                     pred += dq[j] * (g[j] - 0.5 * acc)
             else:
-                for j in range(6):
+                for j in range(_IK_N):
                     pred += y[j] * (g[j] + lam * y[j])
                 pred *= 0.5
             if not pred > 1e-12 * Ec:
@@ -1612,7 +1662,7 @@ def ikine_num(T, q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None, u
             best_stalled = stalled
         if converged:
             break
-    if converged and min_norm > 0.0 and len(act) < 6:
+    if converged and min_norm > 0.0 and len(act) < _IK_N:
         # minimum-norm phase (as in C): a step dq = Jf^T (Jf Jf^T)^-1 (ea + k Jf q) - k q over
         # the free joints (at most 0.5 rad), Gauss-Newton corrections back to the tolerance,
         # kept if |q| did not grow, else undone with k halved; limits by an active set
@@ -1648,11 +1698,11 @@ def ikine_num(T, q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None, u
                 rc = math.sqrt(2.0 * Ec)
                 continue
             kg = gain if feasible else 0.0
-            fixed = [False] * 6
-            nfree = 6
+            fixed = [False] * _IK_N
+            nfree = _IK_N
             y = None
-            dq = [0.0] * 6
-            for _pass in range(6 + 1):
+            dq = [0.0] * _IK_N
+            for _pass in range(_IK_N + 1):
                 S = [[0.0] * na for _ in range(na)]
                 b = [0.0] * na
                 dmax = 0.0
@@ -1661,14 +1711,14 @@ def ikine_num(T, q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None, u
                     for k in range(i + 1):
                         rk = act[k]
                         dot = 0.0
-                        for j in range(6):
+                        for j in range(_IK_N):
                             if not fixed[j]:
                                 dot += Jc[ri][j] * Jc[rk][j]
                         S[i][k] = math.sqrt(w[ri] * w[rk]) * dot
                     if S[i][i] > dmax:
                         dmax = S[i][i]
                     acc = 0.0
-                    for j in range(6):
+                    for j in range(_IK_N):
                         if not fixed[j]:
                             acc += Jc[ri][j] * qc[j]
                     b[i] = math.sqrt(w[ri]) * (ec[ri] + kg * acc)
@@ -1678,7 +1728,7 @@ def ikine_num(T, q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None, u
                 if y is None or nfree < na:
                     break
                 more = False
-                for j in range(6):
+                for j in range(_IK_N):
                     if fixed[j]:
                         dq[j] = 0.0
                         continue
@@ -1703,7 +1753,7 @@ def ikine_num(T, q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None, u
                 if step > 0.5:
                     dq = [v * (0.5 / step) for v in dq]
                 excursion = True
-            qc = [qc[j] + dq[j] for j in range(6)]
+            qc = [qc[j] + dq[j] for j in range(_IK_N)]
             _ik_project(qc, use_limits)
             P, Jc = fkine_jacob0(qc)
             total += 1
@@ -1717,31 +1767,35 @@ def ikine_num(T, q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None, u
     return (IK_SINGULAR if best_stalled else IK_ITERATION_LIMIT), qbest, rbest, total
 
 
-def ikine_num_batch(T, Q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=None,
-                    use_limits=True, min_norm=0.0, lambda0=0.1, seed=1):
+def ikine_num_batch(T, Q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["max_iter"],
+                    max_restarts=IK_DEFAULTS["max_restarts"], mask=None,
+                    use_limits=IK_DEFAULTS["use_limits"], min_norm=IK_DEFAULTS["min_norm"],
+                    lambda0=IK_DEFAULTS["lambda0"], seed=IK_DEFAULTS["seed"]):
     """Vectorised ikine_num over M targets (numpy): the same iteration, all targets at once.
 
-    T: (M, 4, 4) target poses; Q0: (M, 6) initial guesses (None: zeros). Restarts draw
-    from numpy.random.default_rng(seed), so they differ from the scalar solver's sequence.
-    Returns (status, Q, residual, iterations): arrays of shape (M,), (M, 6), (M,), (M,).
+    T: (M, 4, 4) target poses (planar (M, 3, 3)); Q0: (M, DOF) initial guesses (None:
+    zeros). Restarts draw from numpy.random.default_rng(seed), so they differ from the
+    scalar solver's sequence. Returns (status, Q, residual, iterations): arrays of shape
+    (M,), (M, DOF), (M,), (M,).
     """
     import numpy
 
-    T = numpy.asarray(T, dtype=float).reshape(-1, 16)
+    T = numpy.asarray(T, dtype=float).reshape(-1, _IK_POSE_SIZE)
     M = T.shape[0]
-    Q0 = numpy.zeros((M, 6)) if Q0 is None else numpy.asarray(Q0, dtype=float).reshape(M, 6)
-    m6 = [1.0] * 6 if mask is None else [float(v) for v in mask]
-    w = numpy.array(m6)
+    Q0 = numpy.zeros((M, _IK_N)) if Q0 is None else numpy.asarray(Q0, dtype=float).reshape(M, _IK_N)
+    w = numpy.array(_ik_weights(mask, strict=False))
     act = numpy.flatnonzero(w > 0.0)
     status = numpy.full(M, IK_INVALID_INPUT)
-    Q = numpy.full((M, 6), numpy.nan)
+    Q = numpy.full((M, _IK_N), numpy.nan)
     residual = numpy.full(M, numpy.nan)
     iterations = numpy.zeros(M, dtype=int)
-    if (w.shape != (6,) or not numpy.all(numpy.isfinite(w)) or numpy.any(w < 0.0) or act.size == 0
+    if (w.shape != (_IK_ROWS,) or not numpy.all(numpy.isfinite(w)) or numpy.any(w < 0.0)
+            or act.size == 0
             or not (tol > 0.0 and math.isfinite(tol)) or int(max_iter) < 1 or int(max_restarts) < 0
             or not (lambda0 > 0.0 and math.isfinite(lambda0)) or not 0.0 <= min_norm <= 1.0):
         return status, Q, residual, iterations
-    valid = numpy.array([_ik_valid_target(list(t)) for t in T]) & numpy.all(numpy.isfinite(Q0), axis=1)
+    valid = (numpy.array([_ik_valid_target(list(t)) for t in T])
+             & numpy.all(numpy.isfinite(Q0), axis=1))
     max_iter, max_restarts = int(max_iter), int(max_restarts)
     lo, hi = numpy.array(_IK_LO), numpy.array(_IK_HI)
     clamp = numpy.array(_IK_CLAMP, dtype=bool) & bool(use_limits)
@@ -1756,27 +1810,35 @@ def ikine_num_batch(T, Q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=N
 
     def evaluate(idx, Qv):
         P, J = fkine_jacob0_batch(Qv)
-        P = P.reshape(len(Qv), 16)
+        P = P.reshape(len(Qv), _IK_POSE_SIZE)
         Tt = T[idx]
-        e = numpy.empty((len(Qv), 6))
-        e[:, 0:3] = Tt[:, [3, 7, 11]] - P[:, [3, 7, 11]]
-        Re = Tt.reshape(-1, 4, 4)[:, :3, :3] @ numpy.swapaxes(P.reshape(-1, 4, 4)[:, :3, :3], 1, 2)
-        lv = numpy.stack([Re[:, 2, 1] - Re[:, 1, 2], Re[:, 0, 2] - Re[:, 2, 0], Re[:, 1, 0] - Re[:, 0, 1]], axis=1)
-        ln = numpy.sqrt(numpy.sum(lv * lv, axis=1))
-        tr = numpy.trace(Re, axis1=1, axis2=2)
-        th = numpy.arctan2(ln, tr - 1.0)
-        f = numpy.where(ln > 0.0, th / numpy.where(ln > 0.0, ln, 1.0), 0.5)
-        e[:, 3:6] = f[:, None] * lv
-        far = tr <= -0.99
-        for k in numpy.flatnonzero(far):  # near pi: as the scalar solver
-            e[k, 3:6] = _ik_error(list(Tt[k]), list(P[k]), [1.0] * 6)[0][3:6]
+        e = numpy.empty((len(Qv), _IK_ROWS))
+        if _IK_PLANAR:
+            e[:, 0] = Tt[:, 2] - P[:, 2]
+            e[:, 1] = Tt[:, 5] - P[:, 5]
+            e[:, 2] = numpy.arctan2(Tt[:, 3] * P[:, 0] + Tt[:, 4] * P[:, 1],
+                                    Tt[:, 0] * P[:, 0] + Tt[:, 1] * P[:, 1])
+        else:
+            e[:, 0:3] = Tt[:, [3, 7, 11]] - P[:, [3, 7, 11]]
+            Re = Tt.reshape(-1, 4, 4)[:, :3, :3] @ numpy.swapaxes(
+                P.reshape(-1, 4, 4)[:, :3, :3], 1, 2)
+            lv = numpy.stack([Re[:, 2, 1] - Re[:, 1, 2], Re[:, 0, 2] - Re[:, 2, 0],
+                              Re[:, 1, 0] - Re[:, 0, 1]], axis=1)
+            ln = numpy.sqrt(numpy.sum(lv * lv, axis=1))
+            tr = numpy.trace(Re, axis1=1, axis2=2)
+            th = numpy.arctan2(ln, tr - 1.0)
+            f = numpy.where(ln > 0.0, th / numpy.where(ln > 0.0, ln, 1.0), 0.5)
+            e[:, 3:6] = f[:, None] * lv
+            far = tr <= -0.99
+            for k in numpy.flatnonzero(far):  # near pi: as the scalar solver
+                e[k, 3:6] = _ik_error(list(Tt[k]), list(P[k]), [1.0] * 6)[0][3:6]
         E = 0.5 * numpy.sum(w * e * e, axis=1)
         return J, e, E
 
     ids = numpy.flatnonzero(valid)
-    qc = numpy.zeros((M, 6))
-    Jc = numpy.zeros((M, 6, 6))
-    ec = numpy.zeros((M, 6))
+    qc = numpy.zeros((M, _IK_N))
+    Jc = numpy.zeros((M, _IK_ROWS, _IK_N))
+    ec = numpy.zeros((M, _IK_ROWS))
     Ec = numpy.zeros(M)
     lam = numpy.full(M, -1.0)
     Eck = numpy.zeros(M)
@@ -1794,7 +1856,7 @@ def ikine_num_batch(T, Q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=N
         if idx.size == 0:
             return
         first = attempt[idx] == 0
-        Qs = numpy.where(first[:, None], Q0[idx], rng.uniform(lo, hi, size=(idx.size, 6)))
+        Qs = numpy.where(first[:, None], Q0[idx], rng.uniform(lo, hi, size=(idx.size, _IK_N)))
         Qs = wrapped(clip(Qs))
         J, e, E = evaluate(idx, Qs)
         qc[idx], Jc[idx], ec[idx], Ec[idx], Eck[idx] = Qs, J, e, E, E
@@ -1840,18 +1902,20 @@ def ikine_num_batch(T, Q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=N
         first = lambda0 * numpy.where(dmax > 0.0, dmax, 1.0) * numpy.minimum(2.0 * Ec[idx], 1.0)
         lam[idx] = numpy.where(lam[idx] < 0.0, first, lam[idx])
         lam[idx] = numpy.maximum(lam[idx], 1e-12 * dmax)
-        S = A + lam[idx, None, None] * numpy.eye(6)
+        S = A + lam[idx, None, None] * numpy.eye(_IK_N)
         try:
             y = numpy.linalg.solve(S, g[..., None])[..., 0]
         except numpy.linalg.LinAlgError:
-            y = numpy.array([numpy.linalg.lstsq(s, v, rcond=None)[0] for s, v in zip(S, g)])
+            y = numpy.array([numpy.linalg.lstsq(s, v, rcond=None)[0]
+                          for s, v in zip(S, g, strict=True)])
         qn = qc[idx] + y
         qcl = clip(qn)
         clamped = numpy.any(qcl != qn, axis=1)
         dq = qcl - qc[idx]
         qn = wrapped(qcl)
         pred = numpy.where(clamped,
-                           numpy.einsum("mj,mj->m", dq, g - 0.5 * numpy.einsum("mjk,mk->mj", A, dq)),
+                           numpy.einsum("mj,mj->m", dq,
+                                        g - 0.5 * numpy.einsum("mjk,mk->mj", A, dq)),
                            0.5 * numpy.einsum("mj,mj->m", y, g + lam[idx, None] * y))
         stall = ~(pred > 1e-12 * Ec[idx])
         end_attempt(idx[stall], numpy.ones(int(stall.sum()), dtype=bool))
@@ -1873,7 +1937,7 @@ def ikine_num_batch(T, Q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=N
         gave_up = r[nu[r] > 1e6]
         end_attempt(gave_up, numpy.ones(gave_up.size, dtype=bool))
     rc_all = numpy.sqrt(2.0 * Ec)
-    if min_norm > 0.0 and act.size < 6:
+    if min_norm > 0.0 and act.size < _IK_N:
         # the scalar solver's minimum-norm phase, vectorised over the converged targets
         idx = numpy.flatnonzero(converged)
         sw = numpy.sqrt(w[act])
@@ -1894,7 +1958,8 @@ def ikine_num_batch(T, Q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=N
             nq = numpy.sum(qc[k] * qc[k], axis=1)
             grew = feasible & excursion[sel] & (nq > nfeas[sel] * (1.0 + 1e-12) + 1e-12)
             good = sel[feasible & ~grew]
-            qfeas[good], rfeas[good], nfeas[good] = qc[idx[good]], rc[feasible & ~grew], nq[feasible & ~grew]
+            kept = feasible & ~grew
+            qfeas[good], rfeas[good], nfeas[good] = qc[idx[good]], rc[kept], nq[kept]
             corrections[sel[feasible]] = 0
             corrections[sel[~feasible]] += 1
             undo = grew | (~feasible & (corrections[sel] > 10))
@@ -1914,8 +1979,8 @@ def ikine_num_batch(T, Q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=N
             k = idx[sel]
             kg = numpy.where(feasible, gain[sel], 0.0)
             Ja = Jc[k][:, act, :] * sw[None, :, None]
-            fixed = numpy.zeros((k.size, 6), dtype=bool)
-            for _pass in range(6 + 1):
+            fixed = numpy.zeros((k.size, _IK_N), dtype=bool)
+            for _pass in range(_IK_N + 1):
                 Jf = Ja * ~fixed[:, None, :]
                 b = sw * ec[k][:, act] + kg[:, None] * numpy.einsum("mij,mj->mi", Jf, qc[k])
                 S = Jf @ numpy.swapaxes(Jf, 1, 2)
@@ -1924,17 +1989,23 @@ def ikine_num_batch(T, Q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=N
                 try:
                     y = numpy.linalg.solve(S, b[..., None])[..., 0]
                 except numpy.linalg.LinAlgError:
-                    y = numpy.array([numpy.linalg.lstsq(a, v, rcond=None)[0] for a, v in zip(S, b)])
-                dq = numpy.where(fixed, 0.0, numpy.einsum("mij,mi->mj", Jf, y) - kg[:, None] * qc[k])
-                push = clamp & (((qc[k] <= lo) & (dq < 0.0)) | ((qc[k] >= hi) & (dq > 0.0))) & ~fixed
+                    y = numpy.array([numpy.linalg.lstsq(a, v, rcond=None)[0]
+                                  for a, v in zip(S, b, strict=True)])
+                dq = numpy.where(fixed, 0.0,
+                                 numpy.einsum("mij,mi->mj", Jf, y) - kg[:, None] * qc[k])
+                push = (clamp & (((qc[k] <= lo) & (dq < 0.0)) | ((qc[k] >= hi) & (dq > 0.0)))
+                        & ~fixed)
                 if not push.any():
                     break
                 fixed |= push
-            rank_ok = (6 - fixed.sum(axis=1) >= act.size) & numpy.all(numpy.isfinite(dq), axis=1)
+            rank_ok = ((_IK_N - fixed.sum(axis=1) >= act.size)
+                       & numpy.all(numpy.isfinite(dq), axis=1))
             step = numpy.max(numpy.abs(dq), axis=1)
-            done = ~rank_ok | (feasible & ((step <= 1e-10) | ((step <= 1e-6) & (step >= 0.99 * prev[sel]))))
+            done = ~rank_ok | (feasible & ((step <= 1e-10)
+                                           | ((step <= 1e-6) & (step >= 0.99 * prev[sel]))))
             prev[sel[feasible]] = step[feasible]
-            scale = numpy.where(feasible & (step > 0.5), 0.5 / numpy.where(step > 0.0, step, 1.0), 1.0)
+            scale = numpy.where(feasible & (step > 0.5),
+                                0.5 / numpy.where(step > 0.0, step, 1.0), 1.0)
             dq = dq * scale[:, None]
             excursion[sel[feasible]] = True
             live[sel[done]] = False
@@ -1958,3 +2029,4 @@ def ikine_num_batch(T, Q0=None, tol=1e-12, max_iter=100, max_restarts=50, mask=N
     residual[valid] = rbest[valid]
     Q[ok], residual[ok] = qc[ok], rc_all[ok]
     return status, Q, residual, iterations
+

@@ -9,11 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..codegen.lower.ikine_num import FLOAT_DEFAULTS
 from ..kinematics.ikine.solution import Solution, numeric_solver
 from ..model import sampling
 from ..model.values import Robot
 from . import fkine, ikine, ikine_num, jacobian, reference
-from .harness import Built, build, compile_c
+from .harness import Built, build, call, compile_c
 from .report import TOLERANCE, CheckReport, CheckRow
 
 CHECKERS = (fkine.check_rows, jacobian.check_rows, ikine.check_rows, ikine_num.check_rows)
@@ -35,10 +36,36 @@ def check(robot: Robot, files: dict[str, str], solution: Solution | None = None,
     return report
 
 
+def _float_manipulability_and_ikine_num(built: Built, Q: np.ndarray) -> list[CheckRow]:
+    """Float manipulabilities against the singular values of the central-difference
+    Jacobian of the reference (relative to max(1, w)), and the float numerical IK on
+    random reachable targets judged with the double reference FK (as
+    `ikine_num.check_rows`, at the float tolerance)."""
+    robot = built.robot
+    rows = []
+    j0, _ = jacobian.fd_jacobians(robot, Q)
+    ntrans = 2 if robot.planar else 3
+    for fname, J in (("manipulability", j0), ("manipulability_trans", j0[:, :ntrans])):
+        got = call(built, fname, [Q], [])[1]
+        want = jacobian.yoshikawa(J)
+        rows.append(CheckRow(fname, "C float", len(Q),
+                             float(np.max(np.abs(got - want) / np.maximum(1.0, want))),
+                             FLOAT_FK_TOLERANCE, "relative to max(1, w), vs finite differences"))
+    k = ikine_num.CHECK_TARGETS["Python/numpy"] // 10
+    _, T, Q0 = ikine_num.random_targets(robot, k, ikine_num.CHECK_SEED)
+    solve = ikine_num.c_solver(built)
+    res = [solve(t, q0) for t, q0 in zip(T, Q0, strict=True)]
+    stats = ikine_num.summary(res, T, robot, tol=FLOAT_DEFAULTS["tol"])
+    rows.append(ikine_num.row("ikine_num", "C float", stats, k,
+                              ikine_num.FLOAT_REPRODUCE_TOLERANCE))
+    return rows
+
+
 def check_float(robot: Robot, files: dict[str, str], solution: Solution | None = None,
                 count: int = 1000, seed: int = 1) -> CheckReport:
     """The single-precision C (`<name>_f.c`) against the double numpy reference: FK
-    position and rotation errors, the IK residual of every valid solution (evaluated in
+    position and rotation errors, manipulability, the numerical IK on 1,000 random
+    reachable targets, the IK residual of every valid solution (evaluated in
     double), and that unreachable targets are still flagged."""
     name = f"{robot.name}_f"
     report = CheckReport(name, FLOAT_FK_TOLERANCE)
@@ -52,6 +79,7 @@ def check_float(robot: Robot, files: dict[str, str], solution: Solution | None =
                                     float(d[:, :-1, -1].max()), FLOAT_FK_TOLERANCE))
         report.rows.append(CheckRow("fkine rotation", "C float", len(Q),
                                     float(d[:, :-1, :-1].max()), FLOAT_FK_TOLERANCE))
+        report.rows.extend(_float_manipulability_and_ikine_num(built, Q))
         sol = solution
         if sol is None:
             return report

@@ -14,6 +14,7 @@ from . import reference
 from .report import CheckRow
 
 REPRODUCE_TOLERANCE = 1e-10  # converged solutions: max |fkine_ref(q) - T| (weighted rows)
+FLOAT_REPRODUCE_TOLERANCE = 5e-5  # the same for the float C (tol 1e-5 on the residual)
 
 
 def task_weights(robot: Robot, mask) -> np.ndarray:
@@ -66,19 +67,20 @@ def random_targets(robot: Robot, count: int, seed: int) -> tuple[np.ndarray, np.
 
 def c_solver(built, **options):
     """A Python callable (T, q0) -> (status, q, residual, iterations, attempts) around the
-    compiled `<name>_ikine_num_info`."""
+    compiled `<prefix>ikine_num_info` (double, or float for a float `built`)."""
     ffi, lib, robot = built.ffi, built.lib, built.robot
-    fn = getattr(lib, f"{robot.name}_ikine_num_info")
-    opt = ffi.new("kg_ik_options *")
-    getattr(lib, f"{robot.name}_ikine_num_defaults")(opt)
+    sfx, scalar = ("_f", "float") if built.real == "float" else ("", "double")
+    fn = getattr(lib, f"{built.prefix}ikine_num_info")
+    opt = ffi.new(f"kg_ik_options{sfx} *")
+    getattr(lib, f"{built.prefix}ikine_num_defaults")(opt)
     for key, value in options.items():
         if key == "mask":
             opt.mask[0:6] = [float(v) for v in _mask6(robot, value)]
         else:
             setattr(opt, key, value)
     size = robot.pose_shape[0] * robot.pose_shape[1]
-    tbuf, q0buf = ffi.new("double[]", size), ffi.new("double[]", robot.n)
-    qbuf, info = ffi.new("double[]", robot.n), ffi.new("kg_ik_info *")
+    tbuf, q0buf = ffi.new(f"{scalar}[]", size), ffi.new(f"{scalar}[]", robot.n)
+    qbuf, info = ffi.new(f"{scalar}[]", robot.n), ffi.new(f"kg_ik_info{sfx} *")
 
     def solve(T, q0=None):
         tbuf[0:size] = np.asarray(T, dtype=float).reshape(-1).tolist()
@@ -132,12 +134,14 @@ def summary(results, targets: np.ndarray, robot: Robot, mask=None,
             "error": err, "status": np.bincount(status, minlength=4).tolist()}
 
 
-def _row(name: str, lang: str, stats: dict, count: int):
+def row(name: str, lang: str, stats: dict, count: int,
+        tolerance: float = REPRODUCE_TOLERANCE) -> CheckRow:
+    """A check row from `summary` statistics; fails below MIN_SUCCESS converged."""
     err = stats["error"] if stats["converged"] >= MIN_SUCCESS else math.inf
     note = (f"{100 * stats['converged']:.2f}% converged, iterations median "
             f"{stats['median_iterations']:.0f} p99 {stats['p99_iterations']:.0f}, max residual "
             f"{stats['max_residual']:.1e}")
-    return CheckRow(name, lang, count, err, REPRODUCE_TOLERANCE, note)
+    return CheckRow(name, lang, count, err, tolerance, note)
 
 
 def check_rows(built, Q) -> list:
@@ -153,14 +157,14 @@ def check_rows(built, Q) -> list:
         k = CHECK_TARGETS["C"]
         solve = c_solver(built)
         res = [solve(t, q0) for t, q0 in zip(targets[:k], starts[:k], strict=True)]
-        rows.append(_row("ikine_num", "C", summary(res, targets[:k], robot), k))
+        rows.append(row("ikine_num", "C", summary(res, targets[:k], robot), k))
     if built.py is not None:
         k = CHECK_TARGETS["Python"]
         res = [built.py.ikine_num(t.tolist(), q0.tolist())
                for t, q0 in zip(targets[:k], starts[:k], strict=True)]
-        rows.append(_row("ikine_num", "Python", summary(res, targets[:k], robot), k))
+        rows.append(row("ikine_num", "Python", summary(res, targets[:k], robot), k))
         k = CHECK_TARGETS["Python/numpy"]
         st, qs, rs, its = built.py.ikine_num_batch(targets[:k], starts[:k])
         res = list(zip(st.tolist(), qs, rs.tolist(), its.tolist(), strict=True))
-        rows.append(_row("ikine_num_batch", "Python/numpy", summary(res, targets[:k], robot), k))
+        rows.append(row("ikine_num_batch", "Python/numpy", summary(res, targets[:k], robot), k))
     return rows

@@ -10,10 +10,6 @@ from ..printers import CFloatPrinter, CPrinter, float32_literal, float_literal
 from ..render import context, environment, print_function
 from .base import Backend
 
-# Function kinds the single-precision C supports (the numerical IK and manipulability
-# are double only for now).
-FLOAT_KINDS = ("expr", "jacobian", "multi", "ikine", "ikine_config")
-
 
 @dataclass(frozen=True)
 class CBackend(Backend):
@@ -50,4 +46,4 @@ class CBackend(Backend):
 
 
 C_DOUBLE = CBackend(real="double")
-C_FLOAT = CBackend(real="float", kinds=FLOAT_KINDS)
+C_FLOAT = CBackend(real="float")

@@ -1,13 +1,20 @@
 """Numerical inverse kinematics: a generated Levenberg–Marquardt solver.
 
-The same algorithm in C (`templates/c/kinds/ikine_num.c.j2`: same steps, same restart
-sequence, identical iterates) and in scalar Python (`templates/python/kinds/ikine_num.py.j2`,
-only `math`), plus a numpy batch variant over M targets (restarts drawn from numpy's
-generator instead); all call the generated `fkine_jacob0`.
+The loop is written once per language, the same text for every model: the C runtime
+`templates/c/runtime/kg_lm.c` over a `kg_real` type (so the double `<name>.c` and the
+float `<name>_f.c` paste the same source, as static functions) and the Python runtime
+`templates/python/runtime/kg_lm.py` (scalar, only `math`, plus a numpy batch variant over
+M targets whose restarts come from numpy's generator). What depends on the model is
+generated in front of it (`templates/<lang>/kinds/ikine_num.*.j2`): sizes and joint
+ranges, and in C the kernels over the structure of the Jacobian — the pose error, the
+normal equations JᵀWJ, JᵀWe with the structural zeros of J left out, and the unrolled
+Cholesky solve of the damped step. C and scalar Python take the same steps with the same
+restart sequence (identical iterates); both call the generated `fkine_jacob0`. The
+options' defaults are `DEFAULTS` (float: `FLOAT_DEFAULTS`), rendered into both.
 
 - error: ``e = [t* − t; angle-axis(R* Rᵀ)]`` in the world frame (planar
   ``[t* − t; θ* − θ]``), weighted by the task mask W (tx ty tz rx ry rz; planar uses
-  tx ty rz); residual ``‖W^½ e‖``; converged iff residual ≤ tol (default 1e-12);
+  tx ty rz); residual ``‖W^½ e‖``; converged iff residual ≤ tol (default 1e-12, float 1e-5);
 - step: ``(Jᵀ W J + λ I) Δq = Jᵀ W e`` (Cholesky); first λ = λ0·max diag·min(1, r²)
   (λ0 = 0.1: damped from far, nearly Gauss–Newton from a warm start), then Nielsen's
   update from the gain ratio (× max(1/3, 1 − (2ρ − 1)³) on success, × ν with ν doubling
@@ -42,8 +49,15 @@ from ..printers import float_literal
 
 STATUS = ("converged", "iteration limit", "singular", "invalid input")
 CONVERGED, ITERATION_LIMIT, SINGULAR, INVALID_INPUT = range(4)
+# The options' defaults: the one place they are written (rendered into the C headers'
+# KG_IK_OPTIONS_DEFAULT / KG_IK_OPTIONS_F_DEFAULT and the Python IK_DEFAULTS).
 DEFAULTS = {"tol": 1e-12, "max_iter": 100, "max_restarts": 50, "mask": (1.0,) * 6,
             "use_limits": True, "min_norm": 0.0, "lambda0": 0.1, "seed": 1}
+# Single precision (`--real float`): the tolerance on the residual (m and rad) is 1e-5,
+# about 100 float epsilons (1.19e-7) for an arm of a metre, whose float FK is exact to
+# ~1e-7..1e-6; every other default is the double one. The residual is absolute: for
+# lengths in other units than metres scale tol with them.
+FLOAT_DEFAULTS = DEFAULTS | {"tol": 1e-5}
 
 
 def extra(robot: Robot) -> dict:
@@ -62,6 +76,8 @@ def extra(robot: Robot) -> dict:
         "pose_size": robot.pose_shape[0] * robot.pose_shape[1],
         "pose_rows": robot.pose_shape[0], "limited": limited,
         "lo": [float_literal(a) for a, _ in lim], "hi": [float_literal(b) for _, b in lim],
+        "lo_v": [float(a) for a, _ in lim], "hi_v": [float(b) for _, b in lim],
+        "defaults": DEFAULTS, "defaults_float": FLOAT_DEFAULTS,
         "clamp": [int(limited)] * n,
         "wrap": [int(not limited and c == "R") for c in robot.structure],
     }
