@@ -102,6 +102,19 @@ class CPrinter(_Guards, _Names, C99CodePrinter):
     def _nan(self) -> str:
         return "(double)NAN"
 
+    def _print_NaN(self, expr) -> str:
+        return self._nan()  # C's NAN is a float constant: cast where the type is double
+
+    def _print_Piecewise(self, expr: sp.Piecewise) -> str:
+        """Inline nested conditionals: ``((c1) ? (e1) : ((c2) ? (e2) : (e3)))``."""
+        *pairs, (last, cond) = expr.args
+        if cond is not sp.true:
+            raise ValueError("Piecewise needs a final (expr, True) branch")
+        out = self._print(last)
+        for e, c in reversed(pairs):
+            out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
+        return out
+
 
 def float32_literal(value: float) -> str:
     """Shortest decimal (≤ 9 digits) that reads back as the same float, with an F suffix."""
@@ -152,20 +165,6 @@ class CFloatPrinter(CPrinter):
         if exp == -sp.Rational(1, 2):
             return f"1.0F/sqrtf({self._print(base)})"
         return super()._print_Pow(expr)
-
-
-    def _print_NaN(self, expr) -> str:
-        return "(double)NAN"  # NAN is a float constant: no silent promotion
-
-    def _print_Piecewise(self, expr: sp.Piecewise) -> str:
-        """Inline nested conditionals: ``((c1) ? (e1) : ((c2) ? (e2) : (e3)))``."""
-        *pairs, (last, cond) = expr.args
-        if cond is not sp.true:
-            raise ValueError("Piecewise needs a final (expr, True) branch")
-        out = self._print(last)
-        for e, c in reversed(pairs):
-            out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
-        return out
 
 
 class PythonPrinter(_Guards, _Names, PythonCodePrinter):
