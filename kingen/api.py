@@ -8,6 +8,7 @@ can notebooks and programs.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import sympy as sp
 
@@ -18,14 +19,15 @@ from .model.values import Robot
 from .verify import ikine as verify_ikine
 from .verify.factor import convert, factor
 
-_derived: dict[tuple, Solution | IKError] = {}
+_derived: dict[str, Solution | IKError] = {}
 
 
 def solve_ik(robot: Robot) -> Solution:
     """The closed-form IK of `robot`, derived and verified on random reachable targets
-    (memoised per model: a derivation takes a second or two). Raises `IKError` outside
+    (memoised by the model's content, `Robot.fingerprint`: a derivation takes a second
+    or two). Raises `IKError` outside
     the closed-form classes, saying why."""
-    key = (robot.name, robot.sha256, robot.path)
+    key = robot.fingerprint()
     if key not in _derived:
         try:
             sol = derive(robot)
@@ -36,7 +38,8 @@ def solve_ik(robot: Robot) -> Solution:
     got = _derived[key]
     if isinstance(got, IKError):
         raise got
-    return got
+    # the same maths under another name or file: the steps, with this robot
+    return got if got.robot is robot else replace(got, robot=robot)
 
 
 def closed_form(robot: Robot) -> Solution | None:

@@ -288,3 +288,20 @@ def test_spherical_wrist_variants_pass_the_random_check(text):
                          count=200)
     ik = [r for r in report.rows if r.function.startswith("ikine")]
     assert ik and report.ok, report.table()
+
+
+def test_solutions_are_cached_by_content_not_by_name():
+    """Regression: robots without a path or sha256 (e.g. `Factorisation.to_robot`) shared
+    one cache entry, so two different arms got the same `Solution` back."""
+    f = kingen.factor("Rz(q1) Ry(q2) Tx(L1) Ry(q3) Tx(L2)")  # a 3-joint position arm
+    a = f.to_robot("arm", {"L1": 0.5, "L2": 0.3})
+    b = f.to_robot("arm", {"L1": 0.9, "L2": 0.2})
+    assert a.fingerprint() != b.fingerprint()
+    for robot in (a, b):
+        sol = kingen.solve_ik(robot)
+        assert sol.robot is robot
+        q = np.array([[0.4, 0.7, -0.5]])
+        S = ikine.numeric_solver(sol)(ikine.target_of(sol, reference.fkine(robot, q)[0]))
+        valid = S[~np.isnan(S).any(axis=1)]
+        tip = reference.fkine(robot, q)[0, :3, 3]  # the class solves the position
+        assert len(valid) and np.abs(reference.fkine(robot, valid)[:, :3, 3] - tip).max() < 1e-12

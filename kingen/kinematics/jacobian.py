@@ -213,14 +213,13 @@ class Kinematics:
         return j0
 
 
-_cache: dict[tuple, Kinematics] = {}
+_cache: dict[str, Kinematics] = {}
 
 
 def kinematics(robot: Robot) -> Kinematics:
     """`Kinematics(robot)` (constants substituted), cached per model content, so the
     numerical IK can read the Jacobian's structure without deriving it again."""
-    key = (robot.name, robot.sha256, str(robot.full_chain()), robot.planar,
-           tuple(sorted((str(k), str(v)) for k, v in robot.parameters.items())))
+    key = robot.fingerprint()
     if key not in _cache:
         if len(_cache) > 32:
             _cache.clear()

@@ -14,6 +14,7 @@ constants are `Symbol`s whose values are in `Robot.parameters`.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, field
 
@@ -161,6 +162,14 @@ class Robot:
     @property
     def pose_shape(self) -> tuple[int, int]:
         return (3, 3) if self.planar else (4, 4)
+
+    def fingerprint(self) -> str:
+        """A digest of everything the maths depends on (chain, base, tool, DH links,
+        parameters, limits): equal for equal models, whatever their name or file."""
+        content = repr((self.convention, self.planar, str(self.full_chain()), self.links,
+                        sorted((str(k), sp.srepr(v)) for k, v in self.parameters.items()),
+                        self.joint_limits()))
+        return hashlib.sha256(content.encode()).hexdigest()
 
     def full_chain(self) -> ETS:
         """base · links · tool as one ETS."""
