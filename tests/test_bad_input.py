@@ -222,8 +222,6 @@ CASES = [
          col=True),
     Case("dh-planar-alpha", dh("{a: 1, alpha: pi/2}", head=HEAD + "planar: true\n"), "{a: 1",
          "is not a planar link: expected alpha = 0, d = 0 and type R"),
-    Case("dh-some-qlim", dh("{a: 1, qlim: [-1, 1]}", "{a: 1}"), "{a: 1}",
-         "dh.links[1] has no qlim, but dh.links[0] has one: expected qlim on every link"),
     Case("dh-top-level-qlim", dh("{a: 1}") + "qlim: [[-1, 1]]\n", "qlim",
          "expected qlim inside each entry of dh.links"),
     Case("dh-bad-value", dh("{a: 1, offset: ninety}"), "ninety",

@@ -305,3 +305,21 @@ def test_solutions_are_cached_by_content_not_by_name():
         valid = S[~np.isnan(S).any(axis=1)]
         tip = reference.fkine(robot, q)[0, :3, 3]  # the class solves the position
         assert len(valid) and np.abs(reference.fkine(robot, valid)[:, :3, 3] - tip).max() < 1e-12
+
+
+def test_unlimited_joints_are_not_limited():
+    """Regression: within_limits rejected a prismatic joint outside [-1, 1] on a model
+    without qlim, although it documents the model's joint limits. The planar RP arm
+    without limits: q2 = 5 m is within limits, q1 = 0.3 of the limited copy is not."""
+    text = (ROOT / "models" / "planar_rp.yaml").read_text()
+    free = kingen.load_text("\n".join(line for line in text.splitlines()
+                                      if "qlim" not in line and not line.startswith("  - ["))
+                            .replace("name: planar_rp", "name: rp_free") + "\n", "rp_free.yaml")
+    assert free.qlim == () and free.structure == "RP"
+    b = harness.build(free, kingen.generate(free, ["c", "python"]),
+                      Path(_tmp.name) / "rp_free", kingen.closed_form(free))
+    q = [0.3, 5.0]
+    assert b.lib.rp_free_within_limits(b.ffi.new("double[]", q)) == 1
+    assert b.py.within_limits(q)
+    assert b.lib.rp_free_within_limits(b.ffi.new("double[]", [math.nan, 0.0])) == 0
+    assert not b.py.within_limits([math.nan, 0.0])

@@ -411,3 +411,21 @@ def test_kingen_load_is_parse_load():
     assert kingen.load is load and kingen.load_text is load_text and kingen.parse_ets is \
         parse_ets
     assert isinstance(parse_ets("Rz(q1)").ets[0], ET)
+
+
+def test_qlim_on_some_links_only():
+    """A DH link without qlim is an unlimited joint (roboticstoolbox models do this); the
+    limits are stored once, on the robot, and sampling uses the default range there."""
+    r = load_text("""kingen: 1
+name: partial
+dh:
+  convention: standard
+  links:
+    - {a: 0.5, qlim: [-1, 1]}
+    - {type: P, a: 0.2}
+""", "partial.yaml")
+    assert r.qlim == ((-1.0, 1.0), None)
+    assert r.limits() == [(-1.0, 1.0), None]
+    assert r.joint_limits() == [(-1.0, 1.0), (-1.0, 1.0)]  # sampling range of joint 2
+    assert not hasattr(r.links[0], "qlim")
+    assert "qlim:         [-1, 1], none" in r.describe()

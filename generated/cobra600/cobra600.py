@@ -472,7 +472,7 @@ def manipulability_trans_batch(Q):
 NSOL = 2
 # Configuration k: bit b of k selects the second letter of branch b (elbow).
 CONFIGS = ['+', '-']
-LIMITS = [(-0.8726646259971648, 0.8726646259971648), (-1.53588974175501, 1.53588974175501), (0.0, 0.21), (-6.283185307179586, 6.283185307179586)]
+LIMITS = [(-0.8726646259971648, 0.8726646259971648), (-1.53588974175501, 1.53588974175501), (0.0, 0.21), (-6.283185307179586, 6.283185307179586)]  # per joint (lower, upper), None: unlimited
 
 
 def _target(target, size):
@@ -504,8 +504,10 @@ def target_valid(T):
 
 
 def within_limits(q):
-    """True if every joint of q is within the model's joint limits."""
-    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+    """True if every joint of q is within the model's joint limits (finite where the
+    joint is unlimited)."""
+    return all(math.isfinite(v) if lim is None else lim[0] <= v <= lim[1]
+               for v, lim in zip(q, LIMITS))
 
 
 def ikine(T):

@@ -898,7 +898,7 @@ def manipulability_trans_batch(Q):
 NSOL = 8
 # Configuration k: bit b of k selects the second letter of branch b (shoulder, elbow, wrist).
 CONFIGS = ['run', 'lun', 'rdn', 'ldn', 'ruf', 'luf', 'rdf', 'ldf']
-LIMITS = [(-3.141592653589793, 3.141592653589793), (-1.7453292519943295, 1.7453292519943295), (-3.839724354387525, 1.0471975511965979), (-3.490658503988659, 3.490658503988659), (-2.0943951023931957, 2.0943951023931957), (-6.981317007977318, 6.981317007977318)]
+LIMITS = [(-3.141592653589793, 3.141592653589793), (-1.7453292519943295, 1.7453292519943295), (-3.839724354387525, 1.0471975511965979), (-3.490658503988659, 3.490658503988659), (-2.0943951023931957, 2.0943951023931957), (-6.981317007977318, 6.981317007977318)]  # per joint (lower, upper), None: unlimited
 
 
 def _target(target, size):
@@ -930,8 +930,10 @@ def target_valid(T):
 
 
 def within_limits(q):
-    """True if every joint of q is within the model's joint limits."""
-    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+    """True if every joint of q is within the model's joint limits (finite where the
+    joint is unlimited)."""
+    return all(math.isfinite(v) if lim is None else lim[0] <= v <= lim[1]
+               for v, lim in zip(q, LIMITS))
 
 
 def ikine(T):

@@ -287,9 +287,9 @@ int leg_target_valid(const double p[3])
 
 int leg_within_limits(const double q[LEG_DOF])
 {
-    return (q[0] >= -3.141592653589793 && q[0] <= 3.141592653589793) &&
-           (q[1] >= -3.141592653589793 && q[1] <= 3.141592653589793) &&
-           (q[2] >= -3.141592653589793 && q[2] <= 3.141592653589793);
+    return isfinite(q[0]) &&
+           isfinite(q[1]) &&
+           isfinite(q[2]);
 }
 
 int leg_ikine(const double p[3], double q[LEG_NSOL][LEG_DOF])

@@ -57,7 +57,8 @@ double leg_manipulability_trans(const double q[LEG_DOF]);
 /* 1 if the target is finite, else 0. */
 int leg_target_valid(const double p[3]);
 
-/* 1 if every joint of q is within the model's joint limits, else 0. */
+/* 1 if every joint of q is within the model's joint limits (finite where a joint is
+   unlimited), else 0. */
 int leg_within_limits(const double q[LEG_DOF]);
 
 /* All 4 closed-form solutions for a point p[3] (x, y, z): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */

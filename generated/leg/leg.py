@@ -463,7 +463,7 @@ def manipulability_trans_batch(Q):
 NSOL = 4
 # Configuration k: bit b of k selects the second letter of branch b (shoulder, elbow).
 CONFIGS = ['++', '-+', '+-', '--']
-LIMITS = [(-3.141592653589793, 3.141592653589793), (-3.141592653589793, 3.141592653589793), (-3.141592653589793, 3.141592653589793)]
+LIMITS = [None, None, None]  # per joint (lower, upper), None: unlimited
 
 
 def _target(target, size):
@@ -483,8 +483,10 @@ def target_valid(p):
 
 
 def within_limits(q):
-    """True if every joint of q is within the model's joint limits."""
-    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+    """True if every joint of q is within the model's joint limits (finite where the
+    joint is unlimited)."""
+    return all(math.isfinite(v) if lim is None else lim[0] <= v <= lim[1]
+               for v, lim in zip(q, LIMITS))
 
 
 def ikine(p):

@@ -185,8 +185,8 @@ int planar2r_target_valid(const double p[2])
 
 int planar2r_within_limits(const double q[PLANAR2R_DOF])
 {
-    return (q[0] >= -3.141592653589793 && q[0] <= 3.141592653589793) &&
-           (q[1] >= -3.141592653589793 && q[1] <= 3.141592653589793);
+    return isfinite(q[0]) &&
+           isfinite(q[1]);
 }
 
 int planar2r_ikine(const double p[2], double q[PLANAR2R_NSOL][PLANAR2R_DOF])

@@ -56,7 +56,8 @@ double planar2r_manipulability_trans(const double q[PLANAR2R_DOF]);
 /* 1 if the target is finite, else 0. */
 int planar2r_target_valid(const double p[2]);
 
-/* 1 if every joint of q is within the model's joint limits, else 0. */
+/* 1 if every joint of q is within the model's joint limits (finite where a joint is
+   unlimited), else 0. */
 int planar2r_within_limits(const double q[PLANAR2R_DOF]);
 
 /* All 2 closed-form solutions for a point p[2] (x, y): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */

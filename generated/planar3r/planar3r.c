@@ -253,9 +253,9 @@ int planar3r_target_valid(const double T[9])
 
 int planar3r_within_limits(const double q[PLANAR3R_DOF])
 {
-    return (q[0] >= -3.141592653589793 && q[0] <= 3.141592653589793) &&
-           (q[1] >= -3.141592653589793 && q[1] <= 3.141592653589793) &&
-           (q[2] >= -3.141592653589793 && q[2] <= 3.141592653589793);
+    return isfinite(q[0]) &&
+           isfinite(q[1]) &&
+           isfinite(q[2]);
 }
 
 int planar3r_ikine(const double T[9], double q[PLANAR3R_NSOL][PLANAR3R_DOF])

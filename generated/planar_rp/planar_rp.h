@@ -55,7 +55,8 @@ double planar_rp_manipulability_trans(const double q[PLANAR_RP_DOF]);
 /* 1 if the target is finite, else 0. */
 int planar_rp_target_valid(const double p[2]);
 
-/* 1 if every joint of q is within the model's joint limits, else 0. */
+/* 1 if every joint of q is within the model's joint limits (finite where a joint is
+   unlimited), else 0. */
 int planar_rp_within_limits(const double q[PLANAR_RP_DOF]);
 
 /* All 1 closed-form solutions for a point p[2] (x, y): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */

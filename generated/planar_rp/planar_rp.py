@@ -271,7 +271,7 @@ def manipulability_trans_batch(Q):
 NSOL = 1
 # Configuration k: bit b of k selects the second letter of branch b ().
 CONFIGS = ['']
-LIMITS = [(-3.141592653589793, 3.141592653589793), (0.1, 1.0)]
+LIMITS = [(-3.141592653589793, 3.141592653589793), (0.1, 1.0)]  # per joint (lower, upper), None: unlimited
 
 
 def _target(target, size):
@@ -291,8 +291,10 @@ def target_valid(p):
 
 
 def within_limits(q):
-    """True if every joint of q is within the model's joint limits."""
-    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+    """True if every joint of q is within the model's joint limits (finite where the
+    joint is unlimited)."""
+    return all(math.isfinite(v) if lim is None else lim[0] <= v <= lim[1]
+               for v, lim in zip(q, LIMITS))
 
 
 def ikine(p):

@@ -58,7 +58,8 @@ double puma560_manipulability_trans(const double q[PUMA560_DOF]);
 /* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
 int puma560_target_valid(const double T[16]);
 
-/* 1 if every joint of q is within the model's joint limits, else 0. */
+/* 1 if every joint of q is within the model's joint limits (finite where a joint is
+   unlimited), else 0. */
 int puma560_within_limits(const double q[PUMA560_DOF]);
 
 /* All 8 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */

@@ -742,7 +742,7 @@ def manipulability_trans_batch(Q):
 NSOL = 8
 # Configuration k: bit b of k selects the second letter of branch b (shoulder, elbow, wrist).
 CONFIGS = ['run', 'lun', 'rdn', 'ldn', 'ruf', 'luf', 'rdf', 'ldf']
-LIMITS = [(-2.792526803190927, 2.792526803190927), (-0.7853981633974483, 3.9269908169872414), (-3.9269908169872414, 0.7853981633974483), (-1.9198621771937625, 2.9670597283903604), (-1.7453292519943295, 1.7453292519943295), (-4.642575810304916, 4.642575810304916)]
+LIMITS = [(-2.792526803190927, 2.792526803190927), (-0.7853981633974483, 3.9269908169872414), (-3.9269908169872414, 0.7853981633974483), (-1.9198621771937625, 2.9670597283903604), (-1.7453292519943295, 1.7453292519943295), (-4.642575810304916, 4.642575810304916)]  # per joint (lower, upper), None: unlimited
 
 
 def _target(target, size):
@@ -774,8 +774,10 @@ def target_valid(T):
 
 
 def within_limits(q):
-    """True if every joint of q is within the model's joint limits."""
-    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+    """True if every joint of q is within the model's joint limits (finite where the
+    joint is unlimited)."""
+    return all(math.isfinite(v) if lim is None else lim[0] <= v <= lim[1]
+               for v, lim in zip(q, LIMITS))
 
 
 def ikine(T):

@@ -640,7 +640,7 @@ def manipulability_trans_batch(Q):
 NSOL = 4
 # Configuration k: bit b of k selects the second letter of branch b (shoulder, wrist).
 CONFIGS = ['rn', 'ln', 'rf', 'lf']
-LIMITS = [(-2.9670597283903604, 2.9670597283903604), (-2.9670597283903604, 2.9670597283903604), (0.3048, 1.27), (-2.9670597283903604, 2.9670597283903604), (-1.5707963267948966, 1.5707963267948966), (-2.9670597283903604, 2.9670597283903604)]
+LIMITS = [(-2.9670597283903604, 2.9670597283903604), (-2.9670597283903604, 2.9670597283903604), (0.3048, 1.27), (-2.9670597283903604, 2.9670597283903604), (-1.5707963267948966, 1.5707963267948966), (-2.9670597283903604, 2.9670597283903604)]  # per joint (lower, upper), None: unlimited
 
 
 def _target(target, size):
@@ -672,8 +672,10 @@ def target_valid(T):
 
 
 def within_limits(q):
-    """True if every joint of q is within the model's joint limits."""
-    return all(lo <= v <= hi for v, (lo, hi) in zip(q, LIMITS))
+    """True if every joint of q is within the model's joint limits (finite where the
+    joint is unlimited)."""
+    return all(math.isfinite(v) if lim is None else lim[0] <= v <= lim[1]
+               for v, lim in zip(q, LIMITS))
 
 
 def ikine(T):

@@ -560,7 +560,7 @@ def load_text(text: str, file: str = "<string>") -> Robot:
                          "`dh:` (a DH table)", file, root_line)
     links: tuple[DHLink, ...] = ()
     convention = "ets"
-    qlim: tuple[tuple[float, float], ...] = ()
+    qlim: tuple[tuple[float, float] | None, ...] = ()
     if "ets" in top:
         enode = top["ets"][1]
         text_ets = _scalar(ctx, enode, "ets", _ETS_EXAMPLE)
@@ -599,19 +599,14 @@ def load_text(text: str, file: str = "<string>") -> Robot:
         if len(link_nodes) > MAX_JOINTS:
             raise ctx.error(link_nodes[MAX_JOINTS], f"dh.links has {len(link_nodes)} links: "
                             f"expected at most {MAX_JOINTS} (kingen refuses longer chains)")
-        links = tuple(_dh_link(ctx, node, j, resolve, parameters, planar)
-                      for j, node in enumerate(link_nodes))
+        parsed = [_dh_link(ctx, node, j, resolve, parameters, planar)
+                  for j, node in enumerate(link_nodes)]
+        links = tuple(lk for lk, _ in parsed)
         chain = ETS(tuple(e for j, lk in enumerate(links) for e in lk.ets(j, convention)),
                     planar)
-        have = [lk.qlim is not None for lk in links]
-        if any(have) and not all(have):
-            j = have.index(not have[0])
-            state = "has no qlim, but dh.links[0] has one" if have[0] else \
-                "has a qlim, but dh.links[0] has none"
-            raise ctx.error(link_nodes[j], f"dh.links[{j}] {state}: expected qlim on every "
-                            "link or on none")
-        if all(have):
-            qlim = tuple(lk.qlim for lk in links)  # type: ignore[misc]
+        # a link without qlim is an unlimited joint (as in roboticstoolbox models)
+        if any(lim is not None for _, lim in parsed):
+            qlim = tuple(lim for _, lim in parsed)
     base = _pose(ctx, top["base"][1], "base", planar, resolve, parameters) \
         if "base" in top else ETS((), planar)
     tool = _pose(ctx, top["tool"][1], "tool", planar, resolve, parameters) \
@@ -651,7 +646,9 @@ def load_text(text: str, file: str = "<string>") -> Robot:
 
 
 def _dh_link(ctx: _Ctx, node: yaml.Node, j: int, resolve: Resolver,
-             values: dict[sp.Symbol, sp.Expr], planar: bool) -> DHLink:
+             values: dict[sp.Symbol, sp.Expr], planar: bool
+             ) -> tuple[DHLink, tuple[float, float] | None]:
+    """One link of a DH table, and its joint limits (None: unlimited)."""
     what = f"dh.links[{j}]"
     m = _mapping(ctx, node, what, LINK_KEYS,
                  "a mapping such as {theta: q1, d: 0, a: 0.5, alpha: pi/2}")
@@ -682,7 +679,7 @@ def _dh_link(ctx: _Ctx, node: yaml.Node, j: int, resolve: Resolver,
         raise ctx.error(node, f"{what} is not a planar link: expected alpha = 0, d = 0 and "
                         "type R in a planar model")
     return DHLink(theta=vals["theta"], d=vals["d"], a=vals["a"], alpha=vals["alpha"],
-                  sigma=sigma, offset=vals["offset"], flip=flip, qlim=qlim)
+                  sigma=sigma, offset=vals["offset"], flip=flip), qlim
 
 
 def load(path: str | Path) -> Robot:

@@ -107,7 +107,6 @@ class DHLink:
     sigma: str = "R"
     offset: sp.Expr = sp.S.Zero
     flip: bool = False
-    qlim: tuple[float, float] | None = None
 
     @property
     def is_revolute(self) -> bool:
@@ -138,7 +137,9 @@ class Robot:
     convention: str = "ets"  # "ets", "standard" or "modified"
     links: tuple[DHLink, ...] = ()
     parameters: dict[sp.Symbol, sp.Expr] = field(default_factory=dict)
-    qlim: tuple[tuple[float, float], ...] = ()
+    # joint limits, one entry per joint ((lower, upper), or None: unlimited); () when the
+    # model gives none. The sampling ranges of unlimited joints are `joint_limits()`.
+    qlim: tuple[tuple[float, float] | None, ...] = ()
     configs: dict[str, tuple[sp.Expr, ...]] = field(default_factory=dict)
     manufacturer: str = ""
     description: str = ""
@@ -182,11 +183,15 @@ class Robot:
     def config_values(self, name: str) -> list[float]:
         return [self.numeric(v) for v in self.configs[name]]
 
+    def limits(self) -> list[tuple[float, float] | None]:
+        """The model's joint limits per joint; None for an unlimited joint."""
+        return list(self.qlim) if self.qlim else [None] * self.n
+
     def joint_limits(self) -> list[tuple[float, float]]:
-        """Limits per joint; defaults are (-π, π] for revolute and [-1, 1] for prismatic."""
-        if self.qlim:
-            return list(self.qlim)
-        return [(-math.pi, math.pi) if c == "R" else (-1.0, 1.0) for c in self.structure]
+        """Sampling ranges per joint: the limits, or for an unlimited joint (-π, π] if
+        revolute and [-1, 1] if prismatic."""
+        return [lim if lim is not None else (-math.pi, math.pi) if c == "R" else (-1.0, 1.0)
+                for lim, c in zip(self.limits(), self.structure, strict=True)]
 
     def describe(self) -> str:
         """The model as its DH table or ETS string, with structure, base, tool and poses
@@ -216,8 +221,13 @@ class Robot:
         if self.parameters:
             lines.append("parameters:   " + ", ".join(f"{s} = {_fmt(v)}" for s, v in
                                                       self.parameters.items()))
-        lim = ", ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in self.joint_limits())
-        lines.append(f"qlim:         {lim}{'' if self.qlim else ' (defaults)'}")
+        if self.qlim:
+            lim = ", ".join("none" if q is None else f"[{q[0]:.4g}, {q[1]:.4g}]"
+                            for q in self.qlim)
+            lines.append(f"qlim:         {lim}")
+        else:
+            lim = ", ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in self.joint_limits())
+            lines.append(f"qlim:         {lim} (defaults)")
         for name, values in self.configs.items():
             lines.append(f"config {name}:".ljust(14) + "(" + ", ".join(_fmt(v) for v in values)
                          + ")")

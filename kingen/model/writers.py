@@ -42,7 +42,7 @@ class DHTable(Protocol):
 
 def dh_yaml(table: DHTable, name: str = "factored", parameters: dict | None = None, *,
             description: str = "", manufacturer: str = "", units: str = "",
-            source: str = "", qlim: Sequence[tuple[float, float]] = (),
+            source: str = "", qlim: Sequence[tuple[float, float] | None] = (),
             configs: dict | None = None) -> str:
     """A kingen DH model file (format 1) that `kingen.load_text` reads back.
 
@@ -100,7 +100,7 @@ def dh_yaml(table: DHTable, name: str = "factored", parameters: dict | None = No
                     notes.append(f"{key} = {exact}")
         if lk.flip:
             items.append("flip: true")
-        if qlim:
+        if qlim and qlim[j] is not None:
             lo, hi = qlim[j]
             items.append(f"qlim: [{lo!r}, {hi!r}]")
         line = f"    - {{{', '.join(items)}}}"

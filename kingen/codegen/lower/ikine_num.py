@@ -64,6 +64,7 @@ def extra(robot: Robot) -> dict:
     """What the ikine_num templates need, numbers preformatted."""
     lim = robot.joint_limits()
     limited = bool(robot.qlim)
+    bounded = [lim is not None for lim in robot.limits()]
     n = robot.n
     rows = 3 if robot.planar else 6
     zero = set(structural_zeros(robot))
@@ -78,8 +79,9 @@ def extra(robot: Robot) -> dict:
         "lo": [float_literal(a) for a, _ in lim], "hi": [float_literal(b) for _, b in lim],
         "lo_v": [float(a) for a, _ in lim], "hi_v": [float(b) for _, b in lim],
         "defaults": DEFAULTS, "defaults_float": FLOAT_DEFAULTS,
-        "clamp": [int(limited)] * n,
-        "wrap": [int(not limited and c == "R") for c in robot.structure],
+        "clamp": [int(b) for b in bounded],  # limited joints are clamped to their limits,
+        "wrap": [int(not b and c == "R") for b, c in zip(bounded, robot.structure,
+                                                        strict=True)],  # unlimited wrapped
     }
 
 
