@@ -42,6 +42,15 @@ def solve_ik(robot: Robot) -> Solution:
     return got if got.robot is robot else replace(got, robot=robot)
 
 
+def ik_failure(robot: Robot) -> str:
+    """Why `robot` has no closed-form IK ('' if it has one)."""
+    try:
+        solve_ik(robot)
+    except IKError as e:
+        return e.message
+    return ""
+
+
 def closed_form(robot: Robot) -> Solution | None:
     """`solve_ik`, or None for a robot outside the closed-form classes."""
     try:

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -232,8 +234,31 @@ def test_ik_show_cli(capsys):
     out = capsys.readouterr().out
     assert "spherical wrist" in out and "8 solutions" in out and "q1 = " in out
     assert "4 = ruf" in out
-    assert main(["ik", str(ROOT / "models" / "panda.yaml")]) == 2
-    assert "numerical IK" in capsys.readouterr().err
+    panda = str(ROOT / "models" / "panda.yaml")
+    assert main(["ik", panda]) == 3  # a valid model without a closed form: not bad input
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"kingen: {panda}: no closed-form IK: ")
+    assert "7-joint" in err and "panda_ikine_num" in err
+
+
+def test_generation_says_which_ik_it_emitted(capsys, tmp_path):
+    for model, want in (("puma560", "closed-form IK: spherical wrist, 8 solutions"),
+                        ("panda", "no closed-form IK (7-joint")):
+        assert main([str(ROOT / "models" / f"{model}.yaml"), "--lang", "c", "--out",
+                     str(tmp_path / model)]) == 0
+        notes = [ln for ln in capsys.readouterr().err.splitlines() if "note:" in ln]
+        assert len(notes) == 1 and want in notes[0] and f"{model}_ikine_num" in notes[0]
+
+
+def test_closed_pipe_exits_quietly():
+    """Regression: `kingen ik MODEL --latex | head -1` could end in `internal error:
+    BrokenPipeError` (exit 70). The reader here closes before kingen writes."""
+    proc = subprocess.Popen([sys.executable, "-m", "kingen.cli", "ik",
+                             str(ROOT / "models" / "planar2r.yaml"), "--latex"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141 and err == "", err
 
 
 def test_ikine_sym_latex():
