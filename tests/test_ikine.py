@@ -348,3 +348,17 @@ def test_unlimited_joints_are_not_limited():
     assert b.py.within_limits(q)
     assert b.lib.rp_free_within_limits(b.ffi.new("double[]", [math.nan, 0.0])) == 0
     assert not b.py.within_limits([math.nan, 0.0])
+
+
+def test_docstrings_say_what_each_language_returns():
+    """Regression: the Python `ikine` docstring said it returns the number of valid rows
+    (the C convention); it returns the rows."""
+    b = built("puma560")
+    T = reference.fkine(b.robot, [[0.1, -0.5, 0.3, 0.2, 0.4, 0.6]])[0]
+    rows = b.py.ikine(T.tolist())
+    assert len(rows) == 8 and all(len(r) == 6 for r in rows)
+    assert "number of valid rows" not in b.py.ikine.__doc__
+    assert "Returns NSOL rows" in b.py.ikine.__doc__
+    assert "returns 0" not in b.py.ikine_config.__doc__.lower()
+    header = (ROOT / "generated" / "puma560" / "puma560.h").read_text()
+    assert "Returns the number of valid rows. */\nint puma560_ikine(" in header

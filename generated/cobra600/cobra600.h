@@ -63,7 +63,7 @@ int cobra600_within_limits(const double q[COBRA600_DOF]);
 /* All 2 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
 int cobra600_ikine(const double T[16], double q[COBRA600_NSOL][COBRA600_DOF]);
 
-/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int cobra600_ikine_config(const double T[16], unsigned config, double q[COBRA600_DOF]);
 
 #ifndef KINGEN_IK_STATUS

@@ -64,7 +64,7 @@ int leg_within_limits(const double q[LEG_DOF]);
 /* All 4 closed-form solutions for a point p[3] (x, y, z): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
 int leg_ikine(const double p[3], double q[LEG_NSOL][LEG_DOF]);
 
-/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int leg_ikine_config(const double p[3], unsigned config, double q[LEG_DOF]);
 
 #ifndef KINGEN_IK_STATUS

@@ -490,7 +490,7 @@ def within_limits(q):
 
 
 def ikine(p):
-    """All 4 closed-form solutions for a point p[3] (x, y, z): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+    """All 4 closed-form solutions for a point p[3] (x, y, z): row k is configuration k, invalid rows are NaN.
 
     p: point p[3] (x, y, z). Returns NSOL rows of DOF joint values (NaN rows invalid).
     """
@@ -634,7 +634,7 @@ def ikine_batch(targets):
 
 
 def ikine_config(p, config):
-    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)).
 
     Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
     """

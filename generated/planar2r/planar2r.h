@@ -63,7 +63,7 @@ int planar2r_within_limits(const double q[PLANAR2R_DOF]);
 /* All 2 closed-form solutions for a point p[2] (x, y): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
 int planar2r_ikine(const double p[2], double q[PLANAR2R_NSOL][PLANAR2R_DOF]);
 
-/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int planar2r_ikine_config(const double p[2], unsigned config, double q[PLANAR2R_DOF]);
 
 #ifndef KINGEN_IK_STATUS

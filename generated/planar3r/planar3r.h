@@ -63,7 +63,7 @@ int planar3r_within_limits(const double q[PLANAR3R_DOF]);
 /* All 2 closed-form solutions for a pose T[9] (3x3 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
 int planar3r_ikine(const double T[9], double q[PLANAR3R_NSOL][PLANAR3R_DOF]);
 
-/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int planar3r_ikine_config(const double T[9], unsigned config, double q[PLANAR3R_DOF]);
 
 #ifndef KINGEN_IK_STATUS

@@ -62,7 +62,7 @@ int planar_rp_within_limits(const double q[PLANAR_RP_DOF]);
 /* All 1 closed-form solutions for a point p[2] (x, y): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
 int planar_rp_ikine(const double p[2], double q[PLANAR_RP_NSOL][PLANAR_RP_DOF]);
 
-/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int planar_rp_ikine_config(const double p[2], unsigned config, double q[PLANAR_RP_DOF]);
 
 #ifndef KINGEN_IK_STATUS

@@ -298,7 +298,7 @@ def within_limits(q):
 
 
 def ikine(p):
-    """All 1 closed-form solutions for a point p[2] (x, y): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+    """All 1 closed-form solutions for a point p[2] (x, y): row k is configuration k, invalid rows are NaN.
 
     p: point p[2] (x, y). Returns NSOL rows of DOF joint values (NaN rows invalid).
     """
@@ -339,7 +339,7 @@ def ikine_batch(targets):
 
 
 def ikine_config(p, config):
-    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)).
 
     Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
     """

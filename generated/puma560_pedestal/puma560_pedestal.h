@@ -65,7 +65,7 @@ int puma560_pedestal_within_limits(const double q[PUMA560_PEDESTAL_DOF]);
 /* All 8 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
 int puma560_pedestal_ikine(const double T[16], double q[PUMA560_PEDESTAL_NSOL][PUMA560_PEDESTAL_DOF]);
 
-/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int puma560_pedestal_ikine_config(const double T[16], unsigned config, double q[PUMA560_PEDESTAL_DOF]);
 
 #ifndef KINGEN_IK_STATUS

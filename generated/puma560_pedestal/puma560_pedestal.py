@@ -781,7 +781,7 @@ def within_limits(q):
 
 
 def ikine(T):
-    """All 8 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows.
+    """All 8 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN.
 
     T: pose T[16] (4x4 row-major). Returns NSOL rows of DOF joint values (NaN rows invalid).
     """
@@ -1307,7 +1307,7 @@ def ikine_batch(targets):
 
 
 def ikine_config(T, config):
-    """One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise.
+    """One configuration (bit k of `config` set selects the − branch of σ(k+1)).
 
     Returns DOF joint values, all NaN if the configuration is invalid or unreachable.
     """

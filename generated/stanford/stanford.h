@@ -64,7 +64,7 @@ int stanford_within_limits(const double q[STANFORD_DOF]);
 /* All 4 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
 int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF]);
 
-/* One configuration (bit k of `config` set selects the − branch of σ(k+1)); returns 0 if valid, nonzero (and NaN) otherwise. */
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int stanford_ikine_config(const double T[16], unsigned config, double q[STANFORD_DOF]);
 
 #ifndef KINGEN_IK_STATUS

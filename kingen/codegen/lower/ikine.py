@@ -80,7 +80,7 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
     defs_all = [(s, fold_constants(e)) for s, e in seen.items()]
     qarr = ir.Array("q", (sol.nsol, robot.n), "solutions, one row per configuration")
     doc = (f"All {sol.nsol} closed-form solutions for a {TARGET_DOC[sol.target]}: row k is "
-           "configuration k, invalid rows are NaN. Returns the number of valid rows.")
+           "configuration k, invalid rows are NaN.")  # each language says what it returns
     f_all = ir.build("ikine", doc, inputs, [(qarr, [fold_constants(r) for r in rows])], defs_all)
     f_all.kind = "ikine"
     # one configuration: σ as inputs
@@ -88,8 +88,7 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
     vals = joint_values_sigma(sol)
     sig_arr = ir.Array("sigma", (len(sol.sigmas),), "branch signs")
     q1 = ir.Array("q", (robot.n,), "the solution")
-    doc1 = ("One configuration (bit k of `config` set selects the − branch of σ(k+1)); "
-            "returns 0 if valid, nonzero (and NaN) otherwise.")
+    doc1 = "One configuration (bit k of `config` set selects the − branch of σ(k+1))."
     f_one = ir.build("ikine_config", doc1, inputs + [(sig_arr, sol.sigmas)],
                      [(q1, [fold_constants(vals[j].xreplace(names)) for j in range(robot.n)])],
                      [(s, fold_constants(e)) for s, e in defs])
