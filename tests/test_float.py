@@ -14,7 +14,7 @@ from kingen.cli import main
 from kingen.codegen import emit
 from kingen.verify import check
 
-from helpers import MODELS
+from helpers import MODELS, ROOT
 
 FLOAT_FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow",
                "-Wconversion", "-Wdouble-promotion", "-Wfloat-conversion",
@@ -50,7 +50,7 @@ def test_float_errors_within_tolerance(rendered):
 
 
 def test_cli_real_both_writes_both_and_checks(tmp_path, capsys):
-    from helpers import ROOT
+
 
     assert main([str(ROOT / "models" / "planar2r.yaml"), "--lang", "c", "--real", "both",
                  "--out", str(tmp_path), "--check"]) == 0
@@ -58,3 +58,14 @@ def test_cli_real_both_writes_both_and_checks(tmp_path, capsys):
         "planar2r.c", "planar2r.h", "planar2r_f.c", "planar2r_f.h"]
     out = capsys.readouterr().out
     assert "C float" in out and "planar2r: ok" in out
+
+
+def test_float_compile_failure_is_a_check_failure():
+    """Regression: check_float copied compile_c without its error wrapping, so a float
+    file that does not compile ended in internal error (exit 70) instead of a check
+    failure (CheckError, exit 1)."""
+    robot = kingen.load(ROOT / "models" / "planar2r.yaml")
+    files = kingen.generate(robot, ["c"], reals=["float"])
+    files["planar2r_f.c"] += "\nthis is not C;\n"
+    with pytest.raises(kingen.CheckError, match="planar2r_f did not compile"):
+        check.check_float(robot, files, kingen.closed_form(robot))

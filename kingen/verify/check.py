@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..codegen import backends
 from ..codegen.lower.ikine_num import FLOAT_DEFAULTS
 from ..kinematics.ikine.solution import Solution, numeric_solver
 from ..model import sampling
@@ -67,7 +68,7 @@ def check_float(robot: Robot, files: dict[str, str], solution: Solution | None =
     position and rotation errors, manipulability, the numerical IK on 1,000 random
     reachable targets, the IK residual of every valid solution (evaluated in
     double), and that unreachable targets are still flagged."""
-    name = f"{robot.name}_f"
+    name = backends.C_FLOAT.stem(robot)
     report = CheckReport(name, FLOAT_FK_TOLERANCE)
     Q = sampling.with_named(robot, count, seed)
     with tempfile.TemporaryDirectory(prefix="kingen-float-") as tmp:

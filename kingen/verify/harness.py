@@ -18,6 +18,7 @@ from pathlib import Path
 import cffi
 import numpy as np
 
+from ..codegen.backends import BACKENDS
 from ..model.errors import CheckError
 from ..model.values import Robot
 
@@ -90,14 +91,15 @@ class Built:
     @property
     def prefix(self) -> str:
         """The C function prefix: `<name>_` (double) or `<name>_f_` (float)."""
-        return f"{self.robot.name}_f_" if self.real == "float" else f"{self.robot.name}_"
+        return BACKENDS[("c", self.real)].stem(self.robot) + "_"
 
 
 def build(robot: Robot, files: dict[str, str], workdir: Path, solution=None) -> Built:
     """Compile and import the double-precision C and the Python that `files` holds."""
     built = Built(robot, solution=solution)
-    if f"{robot.name}.c" in files:
-        built.ffi, built.lib = compile_c(files, robot.name, workdir / "c")
+    stem = BACKENDS[("c", "double")].stem(robot)
+    if f"{stem}.c" in files:
+        built.ffi, built.lib = compile_c(files, stem, workdir / "c")
     if f"{robot.name}.py" in files:
         built.py = import_python(files, robot.name, workdir / "py")
     return built
