@@ -78,13 +78,12 @@ def _generate(argv: list[str]) -> int:
     robot = load(args.model)
     langs = list(backends.LANGUAGES) if args.lang == "all" else [args.lang]
     reals = backends.REALS if args.real == "both" else (args.real,)
-    chosen = backends.select(langs, reals)
-    solution = api.closed_form(robot)
-    files = emit.render(robot, api.lower.functions(robot, solution), chosen)
+    files = api.generate(robot, langs, reals)
+    solution = api.closed_form(robot)  # memoised: the one generate used
     print(f"kingen: note: {_ik_note(robot, solution)}", file=sys.stderr)
     if args.check:
         report = check.check(robot, files, solution)
-        if backends.C_FLOAT in chosen:
+        if backends.C_FLOAT in backends.select(langs, reals):
             report.rows += check.check_float(robot, files, solution).rows
         print(report.table())
         if not report.ok:
