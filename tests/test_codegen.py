@@ -8,6 +8,7 @@ import re
 import shutil
 import subprocess
 import sys
+import unicodedata
 
 import numpy as np
 import pytest
@@ -157,3 +158,50 @@ def test_generation_leaves_no_temporary_files(tmp_path):
     written = emit.write_files(kingen.generate(robot, ["c", "python"]), tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in written)
 
+
+
+def test_control_and_format_characters_are_neutralised(tmp_path):
+    """Regression: bidirectional controls (Unicode Cf) and U+0085 in free text reached a
+    comment, and gcc's strict build failed (unpaired UTF-8 bidirectional control
+    characters). Every Cc, Cf, Zl and Zp character is spelled <U+XXXX> or a space."""
+    text = (ROOT / "models" / "planar2r.yaml").read_text(encoding="utf-8")
+    text = text.replace("name: planar2r", 'name: bidi\ndescription: "\\u202e evil \\u2066 x'
+                        '\\u0085y\\u200b z"\nmanufacturer: "a\\u2028b"', 1)
+    text = "\n".join(line for line in text.splitlines()
+                     if not line.startswith(("description:", "manufacturer:"))
+                     or "\\u" in line) + "\n"
+    robot = kingen.load_text(text, "bidi.yaml")
+    files = kingen.generate(robot, ["c", "python"])
+    for name, out in files.items():
+        bad = [ch for ch in out if unicodedata.category(ch) in ("Cf", "Zl", "Zp")
+               or (unicodedata.category(ch) == "Cc" and ch not in "\n")]
+        assert not bad, (name, bad)
+    assert "<U+202E> evil <U+2066> x y<U+200B> z" in files["bidi.c"]
+    emit.write_files(files, tmp_path)
+    for cc in ("gcc", "clang"):
+        subprocess.run([cc, *STRICT, "-c", str(tmp_path / "bidi.c"), "-o",
+                        str(tmp_path / f"bidi-{cc}.o")], check=True, capture_output=True,
+                       text=True)
+
+
+def test_cpp_program_links_against_the_c(tmp_path):
+    """Regression: the header had no extern "C", so C++ callers got undefined references.
+    A C++ program built with g++ against the gcc-compiled C prints fkine(q), which must
+    match the numpy reference."""
+    robot = kingen.load(ROOT / "models" / "puma560.yaml")
+    files = kingen.generate(robot, ["c"])
+    emit.write_files(files, tmp_path)
+    (tmp_path / "main.cpp").write_text(
+        '#include <cstdio>\n#include "puma560.h"\n'
+        "int main() {\n  const double q[6] = {0.1, -0.4, 0.3, 0.7, -0.2, 0.5};\n"
+        "  double T[16];\n  puma560_fkine(q, T);\n"
+        '  for (int i = 0; i < 16; ++i) std::printf("%.17g\\n", T[i]);\n  return 0;\n}\n')
+    for cmd in (["gcc", *STRICT, "-c", "puma560.c", "-o", "puma560.o"],
+                ["g++", "-std=c++11", "-Wall", "-Wextra", "-Werror", "main.cpp", "puma560.o",
+                 "-o", "main", "-lm"]):
+        run = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)
+        assert run.returncode == 0, run.stderr
+    out = subprocess.run([str(tmp_path / "main")], check=True, capture_output=True,
+                         text=True).stdout.split()
+    want = reference.fkine(robot, [[0.1, -0.4, 0.3, 0.7, -0.2, 0.5]])[0].reshape(-1)
+    np.testing.assert_allclose([float(v) for v in out], want, atol=1e-15)

@@ -20,6 +20,10 @@
 #ifndef BAXTER_LEFT_KINGEN_H
 #define BAXTER_LEFT_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define BAXTER_LEFT_DOF 7
 
@@ -96,5 +100,9 @@ int baxter_left_ikine_num(const double T[16], const double q0[BAXTER_LEFT_DOF], 
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int baxter_left_ikine_num_info(const double T[16], const double q0[BAXTER_LEFT_DOF], const kg_ik_options *opt, double q[BAXTER_LEFT_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* BAXTER_LEFT_KINGEN_H */

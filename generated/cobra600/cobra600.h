@@ -22,6 +22,10 @@
 #ifndef COBRA600_KINGEN_H
 #define COBRA600_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define COBRA600_DOF 4
 
@@ -121,5 +125,9 @@ int cobra600_ikine_num(const double T[16], const double q0[COBRA600_DOF], const 
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int cobra600_ikine_num_info(const double T[16], const double q0[COBRA600_DOF], const kg_ik_options *opt, double q[COBRA600_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* COBRA600_KINGEN_H */

@@ -20,6 +20,10 @@
 #ifndef HYPER_KINGEN_H
 #define HYPER_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define HYPER_DOF 10
 
@@ -96,5 +100,9 @@ int hyper_ikine_num(const double T[9], const double q0[HYPER_DOF], const kg_ik_o
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int hyper_ikine_num_info(const double T[9], const double q0[HYPER_DOF], const kg_ik_options *opt, double q[HYPER_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* HYPER_KINGEN_H */

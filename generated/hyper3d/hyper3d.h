@@ -20,6 +20,10 @@
 #ifndef HYPER3D_KINGEN_H
 #define HYPER3D_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define HYPER3D_DOF 10
 
@@ -96,5 +100,9 @@ int hyper3d_ikine_num(const double T[16], const double q0[HYPER3D_DOF], const kg
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int hyper3d_ikine_num_info(const double T[16], const double q0[HYPER3D_DOF], const kg_ik_options *opt, double q[HYPER3D_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* HYPER3D_KINGEN_H */

@@ -22,6 +22,10 @@
 #ifndef IRB140_KINGEN_H
 #define IRB140_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define IRB140_DOF 6
 
@@ -123,5 +127,9 @@ int irb140_ikine_num(const double T[16], const double q0[IRB140_DOF], const kg_i
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int irb140_ikine_num_info(const double T[16], const double q0[IRB140_DOF], const kg_ik_options *opt, double q[IRB140_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* IRB140_KINGEN_H */

@@ -22,6 +22,10 @@
 #ifndef LEG_KINGEN_H
 #define LEG_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define LEG_DOF 3
 
@@ -122,5 +126,9 @@ int leg_ikine_num(const double T[16], const double q0[LEG_DOF], const kg_ik_opti
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int leg_ikine_num_info(const double T[16], const double q0[LEG_DOF], const kg_ik_options *opt, double q[LEG_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* LEG_KINGEN_H */

@@ -20,6 +20,10 @@
 #ifndef PANDA_KINGEN_H
 #define PANDA_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define PANDA_DOF 7
 
@@ -96,5 +100,9 @@ int panda_ikine_num(const double T[16], const double q0[PANDA_DOF], const kg_ik_
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int panda_ikine_num_info(const double T[16], const double q0[PANDA_DOF], const kg_ik_options *opt, double q[PANDA_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PANDA_KINGEN_H */

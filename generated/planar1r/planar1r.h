@@ -20,6 +20,10 @@
 #ifndef PLANAR1R_KINGEN_H
 #define PLANAR1R_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define PLANAR1R_DOF 1
 
@@ -96,5 +100,9 @@ int planar1r_ikine_num(const double T[9], const double q0[PLANAR1R_DOF], const k
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int planar1r_ikine_num_info(const double T[9], const double q0[PLANAR1R_DOF], const kg_ik_options *opt, double q[PLANAR1R_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR1R_KINGEN_H */

@@ -22,6 +22,10 @@
 #ifndef PLANAR3R_KINGEN_H
 #define PLANAR3R_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define PLANAR3R_DOF 3
 
@@ -121,5 +125,9 @@ int planar3r_ikine_num(const double T[9], const double q0[PLANAR3R_DOF], const k
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int planar3r_ikine_num_info(const double T[9], const double q0[PLANAR3R_DOF], const kg_ik_options *opt, double q[PLANAR3R_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR3R_KINGEN_H */

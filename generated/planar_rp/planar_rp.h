@@ -22,6 +22,10 @@
 #ifndef PLANAR_RP_KINGEN_H
 #define PLANAR_RP_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define PLANAR_RP_DOF 2
 
@@ -120,5 +124,9 @@ int planar_rp_ikine_num(const double T[9], const double q0[PLANAR_RP_DOF], const
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int planar_rp_ikine_num_info(const double T[9], const double q0[PLANAR_RP_DOF], const kg_ik_options *opt, double q[PLANAR_RP_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR_RP_KINGEN_H */

@@ -22,6 +22,10 @@
 #ifndef PUMA560_KINGEN_H
 #define PUMA560_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define PUMA560_DOF 6
 
@@ -123,5 +127,9 @@ int puma560_ikine_num(const double T[16], const double q0[PUMA560_DOF], const kg
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int puma560_ikine_num_info(const double T[16], const double q0[PUMA560_DOF], const kg_ik_options *opt, double q[PUMA560_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PUMA560_KINGEN_H */

@@ -22,6 +22,10 @@
 #ifndef STANFORD_KINGEN_H
 #define STANFORD_KINGEN_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Number of joints. */
 #define STANFORD_DOF 6
 
@@ -122,5 +126,9 @@ int stanford_ikine_num(const double T[16], const double q0[STANFORD_DOF], const 
 
 /* The same, reporting iterations and attempts in *info (info may be NULL). */
 int stanford_ikine_num_info(const double T[16], const double q0[STANFORD_DOF], const kg_ik_options *opt, double q[STANFORD_DOF], kg_ik_info *info);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* STANFORD_KINGEN_H */

@@ -4,6 +4,7 @@ an `ir.Function` with a backend's printer."""
 from __future__ import annotations
 
 import re
+import unicodedata
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
@@ -19,9 +20,19 @@ TOLERANCE = 1e-12  # of `kingen --check`, named in the banners
 SAMPLES = 1000
 
 
+def _neutral(ch: str) -> str:
+    """A control or format character (Unicode Cc, Cf, Zl, Zp) as visible text: line breaks
+    and tabs become a space, anything else `<U+XXXX>` (bidirectional controls in a comment
+    fail gcc's -Werror=bidi-chars, and hide what the code says)."""
+    if unicodedata.category(ch) not in ("Cc", "Cf", "Zl", "Zp"):
+        return ch
+    return " " if ch in "\t\n\r\v\f\x85\u2028\u2029" else f"<U+{ord(ch):04X}>"
+
+
 def comment_text(text: str) -> str:
-    """Free text made safe for a C or Python comment: one line, no comment delimiters."""
-    text = re.sub(r"[\x00-\x1f\x7f\u2028\u2029]+", " ", text)
+    """Free text made safe for a C or Python comment: one line, no comment delimiters, no
+    control or format characters."""
+    text = re.sub(r"\s+", " ", "".join(_neutral(ch) for ch in text))
     return text.replace("*/", "* /").replace("/*", "/ *").strip()
 
 

@@ -28,10 +28,13 @@ def _unique_name(prefix: str, text: str) -> str:
 
 
 def cdef_from_header(header: str) -> str:
-    """The generated header as cffi declarations: comments and preprocessor lines
-    dropped, integer macros (``PUMA560_DOF``) replaced by their values."""
+    """The generated header as cffi declarations: comments, the C++ guards and
+    preprocessor lines dropped, integer macros (``PUMA560_DOF``) replaced by their
+    values."""
     macros = dict(re.findall(r"^#define\s+(\w+)\s+(\d+)\s*$", header, flags=re.M))
     text = re.sub(r"/\*.*?\*/", "", header, flags=re.S)
+    # the C++ guards (extern "C" { … }) are not C
+    text = re.sub(r"^#ifdef __cplusplus\n.*?^#endif\n", "", text, flags=re.M | re.S)
     text = "\n".join(line for line in text.splitlines() if not line.lstrip().startswith("#"))
     for name, value in macros.items():
         text = re.sub(rf"\b{name}\b", value, text)
