@@ -99,7 +99,7 @@ def test_data_inside_the_repository():
     outside = ("..", "/shar", "ed")  # spelled apart so that this file does not match itself
     for p in (ROOT / "tests").rglob("*.py"):
         text = p.read_text(encoding="utf-8")
-        assert "".join(outside) not in text and 'parent / "' + "shared" not in text, p
+        assert "".join(outside) not in text and 'parent / "' + "sha" + "red" not in text, p
     assert (ROOT / "tests" / "data" / "oracle" / "Puma560.json").is_file()
     assert (ROOT / "tests" / "data" / "kinematics-reference.md").is_file()
 
