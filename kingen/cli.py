@@ -21,7 +21,7 @@ from .codegen import backends, emit
 from .kinematics.ikine import IKError
 from .model.errors import CheckError, KingenError, ModelError
 from .model.expr import ExprError, parse_value
-from .model.parse import check_identifier, load, parse_ets
+from .model.parse import check_identifier, load, load_text, parse_ets
 from .model.values import ETS
 from .model.writers import write_atomic
 from .verify import check
@@ -58,7 +58,8 @@ class _Parser(argparse.ArgumentParser):
 def _generate_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="kingen", description=DESCRIPTION,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("model", metavar="MODEL.yaml", help="robot model file (see README)")
+    p.add_argument("model", metavar="MODEL.yaml",
+                   help="robot model file (see README), or - for standard input")
     p.add_argument("--lang", choices=("c", "python", "all"), default="all",
                    help="output language (default: all)")
     p.add_argument("--out", metavar="DIR", help="output folder (default: generated/<name>/)")
@@ -75,7 +76,7 @@ def _generate_parser() -> argparse.ArgumentParser:
 
 def _generate(argv: list[str]) -> int:
     args = _generate_parser().parse_args(argv)
-    robot = load(args.model)
+    robot = _load(args.model)
     langs = list(backends.LANGUAGES) if args.lang == "all" else [args.lang]
     reals = backends.REALS if args.real == "both" else (args.real,)
     files = api.generate(robot, langs, reals)
@@ -99,6 +100,16 @@ def _generate(argv: list[str]) -> int:
     return EXIT_OK
 
 
+def _load(path: str):
+    """The model at `path`; `-` reads it from standard input (errors name `<stdin>`)."""
+    if path == "-":
+        return load_text(sys.stdin.read(), "<stdin>")
+    if not path.strip():
+        raise ModelError("no model given: expected a model file (MODEL.yaml), or - for "
+                         "standard input")
+    return load(path)
+
+
 def _ik_note(robot, solution) -> str:
     """Which IK the generated code has (one line)."""
     if solution is None:
@@ -112,9 +123,9 @@ def _ik_note(robot, solution) -> str:
 def _show(argv: list[str]) -> int:
     p = _Parser(prog="kingen show", description="Print a model: its DH table or ETS, "
                 "structure string, base, tool, parameters and named configurations.")
-    p.add_argument("model", metavar="MODEL.yaml")
+    p.add_argument("model", metavar="MODEL.yaml", help="model file, or - for standard input")
     args = p.parse_args(argv)
-    print(load(args.model).describe())
+    print(_load(args.model).describe())
     return EXIT_OK
 
 
@@ -122,11 +133,11 @@ def _ik(argv: list[str]) -> int:
     p = _Parser(prog="kingen ik", description="Derive the closed-form inverse kinematics "
                 "of a model and print the solution steps (the class recognised, the branch "
                 "signs and every step as q = …).")
-    p.add_argument("model", metavar="MODEL.yaml")
+    p.add_argument("model", metavar="MODEL.yaml", help="model file, or - for standard input")
     p.add_argument("--show", action="store_true", help="print the steps (the default)")
     p.add_argument("--latex", action="store_true", help="print the steps as LaTeX")
     args = p.parse_args(argv)
-    robot = load(args.model)
+    robot = _load(args.model)
     try:
         sol = api.solve_ik(robot)
     except IKError as e:
@@ -195,7 +206,7 @@ def _factor_parser() -> argparse.ArgumentParser:
 
 
 def _is_model_path(src: str) -> bool:
-    if src.lower().endswith((".yaml", ".yml")):
+    if src == "-" or src.lower().endswith((".yaml", ".yml")):
         return True
     return "(" not in src and Path(src).is_file()
 
@@ -229,7 +240,7 @@ def _factor(argv: list[str]) -> int:
     if _is_model_path(args.source):
         if args.planar:
             p.error("--planar is for ETS strings; a model file says `planar: true` itself")
-        robot = load(args.source)
+        robot = _load(args.source)
         if args.spatial and robot.planar:
             if robot.convention != "ets":
                 p.error("--spatial is for ETS models")

@@ -8,6 +8,7 @@ of its last occurrence — never taken from kingen's own output.
 
 from __future__ import annotations
 
+import io
 import os
 import re
 import time
@@ -16,6 +17,10 @@ from dataclasses import dataclass
 import pytest
 
 from kingen.cli import main
+from kingen.model.errors import ModelError
+from kingen.model.parse import load_text
+
+from helpers import ROOT
 
 HEAD = "kingen: 1\nname: bad\n"
 ERROR_LINE = re.compile(
@@ -426,3 +431,35 @@ def test_failed_run_leaves_any_existing_files_untouched(tmp_path, capsys):
     for name in ("goodbot.h", "goodbot.c", "goodbot.py", "notes.txt"):
         (out / name).write_text(f"/* {name}: must survive */\n", encoding="utf-8")
     check_untouched(tmp_path, capsys, out)
+
+
+def test_empty_model_path_is_a_usage_error(capsys):
+    """Regression: `kingen ""` printed `kingen: : error: … Is a directory`."""
+    for argv in ([""], ["show", ""], ["ik", " "]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "no model given" in err and "directory" not in err
+
+
+def test_model_from_standard_input(tmp_path, capsys, monkeypatch):
+    """`-` reads the model from standard input; errors name <stdin> and the line."""
+    text = (ROOT / "models" / "planar2r.yaml").read_text(encoding="utf-8")
+    monkeypatch.setattr("sys.stdin", io.StringIO(text))
+    assert main(["-", "--lang", "c", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "planar2r.c").is_file() and (tmp_path / "planar2r.h").is_file()
+    capsys.readouterr()
+    monkeypatch.setattr("sys.stdin", io.StringIO(text.replace("name: planar2r", "name: 2r")))
+    assert main(["show", "-"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("kingen: <stdin>:") and "not a valid identifier" in err
+
+
+@pytest.mark.parametrize("name", ["errno", "typing", "numbers", "random"])
+def test_standard_library_names_are_refused(name, capsys):
+    """Regression: a robot named after a standard-library module gave a Python module
+    that shadows it (`import errno` got the robot and numpy failed to import)."""
+    text = (ROOT / "models" / "planar2r.yaml").read_text(encoding="utf-8")
+    line = next(k for k, ln in enumerate(text.splitlines(), 1) if ln.startswith("name:"))
+    with pytest.raises(ModelError, match="standard-library module") as e:
+        load_text(text.replace("name: planar2r", f"name: {name}"), "m.yaml")
+    assert e.value.line == line

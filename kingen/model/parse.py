@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import keyword
 import re
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -67,6 +68,21 @@ def check_identifier(text: str, what: str) -> str | None:
         return f"{what} {text!r} is a reserved word in C or Python: expected another name"
     if len(text) > 63:
         return f"{what} {shorten(text)!r} is longer than 63 characters: expected a shorter name"
+    return None
+
+
+# The generated Python module is named after the robot: a standard-library name would
+# shadow that module for every program that imports it (`import errno` gets the robot).
+STDLIB_MODULES = frozenset(sys.stdlib_module_names) | {"numpy"}
+
+
+def check_robot_name(text: str, what: str = "name") -> str | None:
+    """Why `text` is not usable as a robot name (the C prefix and the Python module)."""
+    if (why := check_identifier(text, what)) is not None:
+        return why
+    if text in STDLIB_MODULES:
+        return (f"{what} {text!r} is the name of a Python standard-library module, which "
+                "the generated module would shadow: expected another name")
     return None
 
 
@@ -508,7 +524,7 @@ def load_text(text: str, file: str = "<string>") -> Robot:
                         f"expected `kingen: {FORMAT_VERSION}`")
     name_node = need("name")
     name = _scalar(ctx, name_node, "name", "an identifier")
-    if (why := check_identifier(name, "name")) is not None:
+    if (why := check_robot_name(name)) is not None:
         raise ctx.error(name_node, why)
     planar = _bool(ctx, top["planar"][1], "planar") if "planar" in top else False
     meta = {k: _text(ctx, top[k][1], k) for k in ("manufacturer", "description", "units",

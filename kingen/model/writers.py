@@ -18,7 +18,7 @@ import sympy as sp
 
 from .errors import ModelError
 from .expr import MAX_EXPR_CHARS
-from .parse import check_identifier
+from .parse import check_robot_name
 from .values import ETS, DHLink
 
 
@@ -49,7 +49,7 @@ def dh_yaml(table: DHTable, name: str = "factored", parameters: dict | None = No
     Every named constant the factorisation uses needs a value in `parameters`; values
     the model grammar cannot spell (atan2, sqrt of sums, numeric fallbacks) are
     written as numbers, with the exact form in a comment."""
-    if (why := check_identifier(name, "name")) is not None:
+    if (why := check_robot_name(name)) is not None:
         raise ModelError(why)
     values = {as_symbol(k): sp.sympify(v) for k, v in (parameters or {}).items()}
     used = sorted(table.symbols(), key=natural_key)
