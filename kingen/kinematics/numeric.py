@@ -56,8 +56,22 @@ def fast_function(args: Sequence[sp.Symbol], expr) -> Callable[[Sequence[float]]
     return compile_lines([f"def f(a):\n    return {body}"], names)["f"]
 
 
+_poses: dict[str, Callable[[np.ndarray], np.ndarray]] = {}
+
+
 def pose_function(robot: Robot) -> Callable[[np.ndarray], np.ndarray]:
-    """Q (M, N) → T(q) (M, rows, cols) from the symbolic FK, constants substituted."""
+    """Q (M, N) → T(q) (M, rows, cols) from the symbolic FK, constants substituted;
+    built once per model content (the derivation's samples and its wrist-flip test
+    both need it)."""
+    key = robot.fingerprint()
+    if key not in _poses:
+        if len(_poses) > 32:
+            _poses.clear()
+        _poses[key] = _pose_function(robot)
+    return _poses[key]
+
+
+def _pose_function(robot: Robot) -> Callable[[np.ndarray], np.ndarray]:
     T = fkine_sym(robot)
     f = fast_function([joint_symbol(j) for j in range(robot.n)], list(T))
     shape = T.shape
