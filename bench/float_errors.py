@@ -46,7 +46,7 @@ def main() -> int:
         for r in [head, *rows]:
             print("  ".join(x.ljust(n) for x, n in zip(r, w, strict=True)))
     print("1000 random configurations within limits + named ones per model; float C "
-          "compiled with -O2, errors are max abs against kingen.reference (double).")
+          "compiled with -O2, errors are max abs against kingen.verify.reference (double).")
     return 0
 
 

@@ -830,7 +830,7 @@ def bench(args: argparse.Namespace) -> int:
                     "",
                     f"< {TARGET_GEN_S:g} s" if puma else "",
                     verdict(gt["render"] < TARGET_GEN_S) if puma else ""))
-    rows.append(Row("  derivation `solve_for` / IK functions' IR / rest of render (one run)",
+    rows.append(Row("  derivation `solve_ik` / IK functions' IR / rest of render (one run)",
                     f"{gt['derive']:.2f} / {gt['ik_ir']:.2f} / {gt['rest']:.2f} s"))
 
     v = checks[G]
