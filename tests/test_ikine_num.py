@@ -459,8 +459,11 @@ def test_float_invalid_and_unreachable():
 
 
 def test_float_minimum_norm_baxter():
-    """The minimum-norm phase in float: converged, target reproduced, and |q| smaller
-    than without it, close to the double solution's norm."""
+    """The minimum-norm phase in float: converged, target reproduced, |q| smaller than
+    without it, and q a stationary point of |q| on the self-motion manifold: no component
+    in the null space of the Jacobian, taken by central differences of the numpy
+    reference (9e-6 measured; the double solver reaches 1e-8). The last check is
+    consistency with the double solver's solution (test_baxter_minimum_norm)."""
     b = built_float("baxter_left")
     robot = b.robot
     plain = ikine_num.c_solver(b)(BAXTER_T, np.zeros(7))
@@ -468,6 +471,8 @@ def test_float_minimum_norm_baxter():
     assert s == CONVERGED and r <= FLOAT_TOL
     assert reproduce_error(robot, q, BAXTER_T) <= FLOAT_REPRODUCE
     assert np.linalg.norm(q) < np.linalg.norm(plain[1])
+    J = jacobian.fd_jacobians(robot, q[None])[0][0]
+    assert np.linalg.norm((np.eye(7) - np.linalg.pinv(J) @ J) @ q) < 1e-4
     np.testing.assert_allclose(q, (-0.8360, 0.1001, -0.0928, 0.4529, 0.1084, 1.0200,
                                    -0.0982), atol=2e-3)
 
