@@ -23,8 +23,8 @@ from .model.errors import CheckError, KingenError, ModelError
 from .model.expr import ExprError, parse_value
 from .model.parse import check_identifier, load, load_text, parse_ets
 from .model.values import ETS
-from .model.writers import write_atomic
-from .verify import check
+from .model.writers import urdf_yaml, write_atomic
+from .verify import check, urdf
 from .version import __version__
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_USAGE, EXIT_NO_CLOSED_FORM = 0, 1, 2, 3
@@ -38,6 +38,11 @@ commands:
   kingen MODEL.yaml [--lang c|python|all] [--out DIR] [--check]
                              generate code for a model (default: all languages,
                              into generated/<name>/)
+  kingen ARM.urdf [--base LINK] [--tip LINK] [--name NAME] [--no-snap] ...
+                             the same from a URDF: the chain from --base (default:
+                             the root link) to --tip (default: the one leaf link)
+  kingen import ARM.urdf [--base LINK] [--tip LINK] [-o ARM.yaml]
+                             write the URDF chain as a kingen model file
   kingen show MODEL.yaml     print the model: DH table or ETS, structure, base, tool
   kingen factor ETS|MODEL    factorise an ETS into DH form (see kingen factor --help)
   kingen ik MODEL.yaml [--show|--latex]
@@ -55,11 +60,27 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
 
 
+def _model_arguments(p: argparse.ArgumentParser, what: str = "robot model file (YAML, "
+                     "see README) or URDF, or - for standard input") -> None:
+    """The model argument and the URDF chain options, shared by every command."""
+    p.add_argument("model", metavar="MODEL", help=what)
+    g = p.add_argument_group("URDF models")
+    g.add_argument("--base", metavar="LINK", help="first link of the chain (default: the "
+                   "root link)")
+    g.add_argument("--tip", metavar="LINK", help="last link of the chain (default: the one "
+                   "leaf link; a tree with several leaves needs it)")
+    g.add_argument("--name", help="robot name, the C prefix and Python module (default: the "
+                   "URDF's robot name)")
+    g.add_argument("--no-snap", dest="snap", action="store_false",
+                   help="keep decimal angles literal (default: angles within 1e-9 of a "
+                   "multiple of pi/12, and direction cosines within 1e-9 of 0 or ±1, are "
+                   "read as exact; this applies to YAML models too)")
+
+
 def _generate_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="kingen", description=DESCRIPTION,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("model", metavar="MODEL.yaml",
-                   help="robot model file (see README), or - for standard input")
+    _model_arguments(p)
     p.add_argument("--lang", choices=("c", "python", "all"), default="all",
                    help="output language (default: all)")
     p.add_argument("--out", metavar="DIR", help="output folder (default: generated/<name>/)")
@@ -76,7 +97,7 @@ def _generate_parser() -> argparse.ArgumentParser:
 
 def _generate(argv: list[str]) -> int:
     args = _generate_parser().parse_args(argv)
-    robot = _load(args.model)
+    robot = _load(args)
     langs = list(backends.LANGUAGES) if args.lang == "all" else [args.lang]
     reals = backends.REALS if args.real == "both" else (args.real,)
     files = api.generate(robot, langs, reals)
@@ -100,14 +121,26 @@ def _generate(argv: list[str]) -> int:
     return EXIT_OK
 
 
-def _load(path: str):
-    """The model at `path`; `-` reads it from standard input (errors name `<stdin>`)."""
+def _load(args: argparse.Namespace, note: bool = True):
+    """The model `args.model` names, with the URDF chain options; `-` reads it from
+    standard input (errors name `<stdin>`). Prints a note listing what was snapped."""
+    path = args.model
     if path == "-":
-        return load_text(sys.stdin.read(), "<stdin>")
-    if not path.strip():
-        raise ModelError("no model given: expected a model file (MODEL.yaml), or - for "
-                         "standard input")
-    return load(path)
+        robot = load_text(sys.stdin.read(), "<stdin>", snap=args.snap)
+    elif not path.strip():
+        raise ModelError("no model given: expected a model file (MODEL.yaml or ARM.urdf), "
+                         "or - for standard input")
+    else:
+        robot = load(path, args.base, args.tip, args.name, args.snap)
+    if note and robot.snaps:
+        shown = "; ".join(str(s) for s in robot.snaps[:6])
+        more = f"; … ({len(robot.snaps)} in all)" if len(robot.snaps) > 6 else ""
+        diff = urdf.snap_difference(robot)
+        against = (f"; largest FK difference against the literal URDF: {diff:.1e} over "
+                   f"{urdf.samples(robot).shape[0]} configurations") if robot.urdf else ""
+        print(f"kingen: note: read {len(robot.snaps)} decimal values as exact ({shown}{more})"
+              f"{against}; --no-snap keeps them literal", file=sys.stderr)
+    return robot
 
 
 def _ik_note(robot, solution) -> str:
@@ -123,9 +156,9 @@ def _ik_note(robot, solution) -> str:
 def _show(argv: list[str]) -> int:
     p = _Parser(prog="kingen show", description="Print a model: its DH table or ETS, "
                 "structure string, base, tool, parameters and named configurations.")
-    p.add_argument("model", metavar="MODEL.yaml", help="model file, or - for standard input")
+    _model_arguments(p)
     args = p.parse_args(argv)
-    print(_load(args.model).describe())
+    print(_load(args).describe())
     return EXIT_OK
 
 
@@ -133,11 +166,11 @@ def _ik(argv: list[str]) -> int:
     p = _Parser(prog="kingen ik", description="Derive the closed-form inverse kinematics "
                 "of a model and print the solution steps (the class recognised, the branch "
                 "signs and every step as q = …).")
-    p.add_argument("model", metavar="MODEL.yaml", help="model file, or - for standard input")
+    _model_arguments(p)
     p.add_argument("--show", action="store_true", help="print the steps (the default)")
     p.add_argument("--latex", action="store_true", help="print the steps as LaTeX")
     args = p.parse_args(argv)
-    robot = _load(args.model)
+    robot = _load(args)
     try:
         sol = api.solve_ik(robot)
     except IKError as e:
@@ -240,7 +273,8 @@ def _factor(argv: list[str]) -> int:
     if _is_model_path(args.source):
         if args.planar:
             p.error("--planar is for ETS strings; a model file says `planar: true` itself")
-        robot = _load(args.source)
+        robot = _load(argparse.Namespace(model=args.source, base=None, tip=None, name=None,
+                                         snap=True))
         if args.spatial and robot.planar:
             if robot.convention != "ets":
                 p.error("--spatial is for ETS models")
@@ -284,8 +318,41 @@ def _factor(argv: list[str]) -> int:
 
 
 
+IMPORT_DESCRIPTION = """\
+Convert the chain of a URDF, from --base to --tip, into a kingen model file (an ETS,
+one line per URDF joint: its origin, then its motion), recording the URDF's file name,
+SHA-256, base and tip links and joint names. `kingen ARM.yaml` then generates exactly
+the code `kingen ARM.urdf` does.
+
+examples:
+  kingen import ur5_robot.urdf --tip tool0 -o models/ur5.yaml
+  kingen import baxter.urdf --base torso --tip left_hand --name baxter_left
+
+exit status: 0 success, 2 bad input or usage (nothing is written)"""
+
+
+def _import(argv: list[str]) -> int:
+    """`kingen import ARM.urdf [--base LINK] [--tip LINK] [--name NAME] [-o FILE]`."""
+    p = _Parser(prog="kingen import", description=IMPORT_DESCRIPTION,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    _model_arguments(p, "the URDF file, or - for standard input")
+    p.add_argument("-o", "--output", metavar="FILE",
+                   help="write the model to FILE (atomically) instead of stdout")
+    args = p.parse_args(argv)
+    if args.model != "-" and not args.model.lower().endswith((".urdf", ".xacro")):
+        p.error(f"{args.model!r} is not a .urdf file: expected a URDF to import")
+    robot = _load(args)
+    text = urdf_yaml(robot, __version__)
+    if args.output:
+        write_atomic(args.output, text)
+        print(f"wrote {args.output}", file=sys.stderr)
+    else:
+        sys.stdout.write(text)
+    return EXIT_OK
+
+
 COMMANDS: dict[str, Callable[[list[str]], int]] = {"show": _show, "factor": _factor,
-                                                    "ik": _ik}
+                                                    "ik": _ik, "import": _import}
 
 
 def main(argv: list[str] | None = None) -> int:

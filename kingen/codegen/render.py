@@ -74,16 +74,21 @@ def environment(literal: Callable[[float], str]) -> jinja2.Environment:
 
 def context(robot: Robot, fns: list[ir.Function], lang: str) -> dict:
     model_file = Path(robot.path).name if robot.path else "<string>"
+    model_args, sha256 = model_file, robot.sha256
+    if robot.urdf is not None:  # the URDF, also for its imported model: the same code
+        model_file, model_args, sha256 = robot.urdf.file, robot.urdf.arguments, \
+            robot.urdf.sha256
     return {
         "robot": robot,
         "name": robot.name,
         "macro": robot.name.upper(),
         "version": __version__,
         "model_file": comment_text(model_file),
+        "model_args": comment_text(model_args),
         "description": comment_text(robot.description or robot.name),
         "manufacturer": comment_text(robot.manufacturer),
         "units": comment_text(robot.units),
-        "sha256": robot.sha256,
+        "sha256": sha256,
         "kind": "planar" if robot.planar else "spatial",
         "convention": {"ets": "ETS", "standard": "standard DH",
                        "modified": "modified DH"}[robot.convention],

@@ -14,37 +14,31 @@ prints as ``kingen: FILE:LINE[:COL]: error: MESSAGE`` (exit status 2).
 from __future__ import annotations
 
 import hashlib
-import keyword
 import re
-import sys
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import sympy as sp
 import yaml
 
+from . import urdf
 from .errors import ModelError
 from .expr import ExprError, check_finite, parse_value, shorten
-from .values import ET, ETS, KINDS, PLANAR_KINDS, DHLink, Robot
+from .names import STDLIB_MODULES, check_identifier, check_robot_name
+from .snap import snap_robot
+from .values import ET, ETS, KINDS, MAX_JOINTS, PLANAR_KINDS, DHLink, Robot, UrdfSource
 
 FORMAT_VERSION = 1
-MAX_JOINTS = 16  # generation time grows steeply with the joint count (16: ~30 s)
 MAX_TRANSFORMS = 512  # elementary transforms in one ETS string (chain, base or tool)
 MAX_FILE_BYTES = 128 * 1024
 MAX_YAML_DEPTH = 16
 MAX_YAML_ITEMS = 256  # entries in one YAML list or mapping
 MAX_TEXT_CHARS = 2000
-IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z", re.ASCII)
 JOINT_NAME = re.compile(r"q[0-9]+\Z", re.ASCII)
-C_KEYWORDS = frozenset(
-    "auto break case char const continue default do double else enum extern float for goto "
-    "if inline int long register restrict return short signed sizeof static struct switch "
-    "typedef union unsigned void volatile while _Bool _Complex _Imaginary main".split()
-)
-RESERVED = C_KEYWORDS | frozenset(keyword.kwlist) | {"math", "numpy", "np", "pi", "deg"}
-
 TOP_KEYS = {"kingen", "name", "manufacturer", "description", "units", "source", "planar",
-            "parameters", "ets", "dh", "base", "tool", "qlim", "configs"}
+            "parameters", "ets", "dh", "base", "tool", "qlim", "configs", "urdf", "snap"}
+URDF_KEYS = {"file", "sha256", "base", "tip", "joints"}
 DH_KEYS = {"convention", "links"}
 LINK_KEYS = {"theta", "d", "a", "alpha", "offset", "type", "flip", "qlim"}
 
@@ -57,33 +51,6 @@ _JOINT_ARG = re.compile(r"[ \t\r\n]*(-?)[ \t\r\n]*q([0-9]+)[ \t\r\n]*", re.ASCII
 _ETS_EXAMPLE = "an ETS string such as `Rz(q1) Tx(L1) Rz(q2)`"
 
 Resolver = Callable[[str, int], sp.Expr]
-
-
-def check_identifier(text: str, what: str) -> str | None:
-    """Why `text` is not usable as an identifier in generated C and Python (None: fine)."""
-    if not IDENTIFIER.match(text):
-        return (f"{what} {shorten(text)!r} is not a valid identifier: expected letters, "
-                "digits and _ ([A-Za-z_][A-Za-z0-9_]*)")
-    if text in RESERVED:
-        return f"{what} {text!r} is a reserved word in C or Python: expected another name"
-    if len(text) > 63:
-        return f"{what} {shorten(text)!r} is longer than 63 characters: expected a shorter name"
-    return None
-
-
-# The generated Python module is named after the robot: a standard-library name would
-# shadow that module for every program that imports it (`import errno` gets the robot).
-STDLIB_MODULES = frozenset(sys.stdlib_module_names) | {"numpy"}
-
-
-def check_robot_name(text: str, what: str = "name") -> str | None:
-    """Why `text` is not usable as a robot name (the C prefix and the Python module)."""
-    if (why := check_identifier(text, what)) is not None:
-        return why
-    if text in STDLIB_MODULES:
-        return (f"{what} {text!r} is the name of a Python standard-library module, which "
-                "the generated module would shadow: expected another name")
-    return None
 
 
 # ---------------------------------------------------------------- YAML with bounds
@@ -496,8 +463,12 @@ def _limits(ctx: _Ctx, node: yaml.Node, what: str) -> tuple[float, float]:
     return lo, hi
 
 
-def load_text(text: str, file: str = "<string>") -> Robot:
-    """Load a model from YAML text; errors name `file`, the line and the column."""
+def load_text(text: str, file: str = "<string>", *, snap: bool = True) -> Robot:
+    """Load a model from YAML (or URDF) text; errors name `file`, the line and the
+    column. Decimal angles are read as exact (`kingen.model.snap`) unless `snap` is
+    false or the model says `snap: false`."""
+    if text.lstrip()[:1] == "<":
+        return urdf.to_robot(urdf.read_tree(text.encode("utf-8"), file), snap=snap)
     if len(text) > MAX_FILE_BYTES or len(text.encode("utf-8", "replace")) > MAX_FILE_BYTES:
         raise ModelError(f"model file is larger than {MAX_FILE_BYTES // 1024} KiB: expected "
                          "a model file (a few KiB)", file, 1)
@@ -592,7 +563,9 @@ def load_text(text: str, file: str = "<string>") -> Robot:
             if len(items) != chain.n:
                 raise ctx.error(qkey, f"qlim has {len(items)} entries for {chain.n} joints: "
                                 f"expected {chain.n} [lower, upper] pairs")
-            qlim = tuple(_limits(ctx, i, f"qlim[{k}]") for k, i in enumerate(items))
+            # null (or ~): an unlimited joint, e.g. a URDF's continuous joint
+            qlim = tuple(None if isinstance(i, yaml.ScalarNode) and i.value in ("null", "~")
+                         else _limits(ctx, i, f"qlim[{k}]") for k, i in enumerate(items))
     else:
         if "qlim" in top:
             raise ctx.error(top["qlim"][0], "qlim: a DH model gives `qlim` per link: expected "
@@ -649,16 +622,45 @@ def load_text(text: str, file: str = "<string>") -> Robot:
             configs[cname] = tuple(_value(ctx, v, f"configs.{cname}[{k}]")
                                    for k, v in enumerate(items))
 
+    source = _urdf_source(ctx, top["urdf"][1], chain.n) if "urdf" in top else None
+    if "snap" in top:
+        snap = snap and _bool(ctx, top["snap"][1], "snap")
+        if source is not None:
+            source = replace(source, snap=snap)
+
     unused = [p for p in key_nodes if p not in used]
     if unused:
         raise ctx.error(key_nodes[unused[0]], f"parameter {unused[0]!r} is never used in the "
                         "model: expected every parameter to appear in the chain, base or tool")
-    return Robot(name=name, chain=chain, base=base, tool=tool, convention=convention,
-                 links=links, parameters=parameters, qlim=qlim, configs=configs,
-                 manufacturer=meta.get("manufacturer", ""),
-                 description=meta.get("description", ""), units=meta.get("units", "m"),
-                 source=meta.get("source", ""), path=file,
-                 sha256=hashlib.sha256(text.encode("utf-8")).hexdigest())
+    robot = Robot(name=name, chain=chain, base=base, tool=tool, convention=convention,
+                  links=links, parameters=parameters, qlim=qlim, configs=configs,
+                  manufacturer=meta.get("manufacturer", ""),
+                  description=meta.get("description", ""), units=meta.get("units", "m"),
+                  source=meta.get("source", ""), path=file,
+                  sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(), urdf=source)
+    return snap_robot(robot) if snap else robot
+
+
+def _urdf_source(ctx: _Ctx, node: yaml.Node, n: int) -> UrdfSource:
+    """The `urdf:` provenance of an imported model: file, sha256, base, tip, joints."""
+    m = _mapping(ctx, node, "urdf", URDF_KEYS,
+                 "a mapping with file, sha256, base, tip and joints (as `kingen import` "
+                 "writes it)")
+    for k in sorted(URDF_KEYS):
+        if k not in m:
+            raise ctx.error(node, f"urdf has no `{k}`: expected file, sha256, base, tip and "
+                            "joints")
+    fields = {k: _text(ctx, m[k][1], f"urdf.{k}") for k in ("file", "sha256", "base", "tip")}
+    if not re.fullmatch(r"[0-9a-f]{64}", fields["sha256"]):
+        raise ctx.error(m["sha256"][1], "urdf.sha256 must be 64 hexadecimal digits (the "
+                        "SHA-256 of the URDF file)")
+    jkey, jnode = m["joints"]
+    items = _sequence(ctx, jnode, "urdf.joints", "a list of joint names")
+    if len(items) != n:
+        raise ctx.error(jkey, f"urdf.joints has {len(items)} names for {n} joints: expected "
+                        f"{n}")
+    joints = tuple(_text(ctx, i, "urdf.joints") for i in items)
+    return UrdfSource(fields["file"], fields["sha256"], fields["base"], fields["tip"], joints)
 
 
 def _dh_link(ctx: _Ctx, node: yaml.Node, j: int, resolve: Resolver,
@@ -698,9 +700,19 @@ def _dh_link(ctx: _Ctx, node: yaml.Node, j: int, resolve: Resolver,
                   sigma=sigma, offset=vals["offset"], flip=flip), qlim
 
 
-def load(path: str | Path) -> Robot:
-    """Load and validate a model file."""
+def load(path: str | Path, base: str | None = None, tip: str | None = None,
+         name: str | None = None, snap: bool = True) -> Robot:
+    """Load and validate a model file: YAML, or a URDF (``.urdf``) whose chain runs from
+    link `base` (default: the root) to `tip` (default: the one leaf), named `name`
+    (default: the URDF's robot name). Decimal angles are read as exact unless `snap`
+    is false (see `kingen.model.snap`)."""
     file = str(path)
+    if urdf.is_urdf(file):
+        return urdf.load_urdf(path, base, tip, name, snap)
+    given = [f"--{k}" for k, v in (("base", base), ("tip", tip), ("name", name)) if v]
+    if given:
+        raise ModelError(f"{', '.join(given)} select a chain of a URDF: expected a .urdf file "
+                         "(a YAML model names its chain itself)", file)
     try:
         with Path(path).open("rb") as fh:
             raw = fh.read(MAX_FILE_BYTES + 1)
@@ -718,8 +730,9 @@ def load(path: str | Path) -> Robot:
         col = e.start - (raw.rfind(b"\n", 0, e.start) + 1) + 1
         raise ModelError(f"model file is not UTF-8 text: byte 0x{raw[e.start]:02x} cannot be "
                          "decoded: expected UTF-8", file, line, col) from None
-    return load_text(text, file)
+    return load_text(text, file, snap=snap)
 
 
-__all__ = ["load", "load_text", "parse_ets", "check_identifier", "MAX_JOINTS",
+__all__ = ["load", "load_text", "parse_ets", "check_identifier", "check_robot_name",
+           "STDLIB_MODULES", "MAX_JOINTS",
            "MAX_TRANSFORMS", "MAX_FILE_BYTES"]

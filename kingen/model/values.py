@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+MAX_JOINTS = 16  # generation time grows steeply with the joint count (16: ~30 s)
 KINDS = ("Tx", "Ty", "Tz", "Rx", "Ry", "Rz")
 PLANAR_KINDS = ("Tx", "Ty", "Rz")
 
@@ -126,6 +127,41 @@ class DHLink:
         return tuple(e for e in seq if e.is_joint or not e.value.is_zero)
 
 
+@dataclass(frozen=True)
+class Snap:
+    """One value read as exact: `where` it was, the `literal` written and the `exact`
+    value used (e.g. ``1.57079632679`` → ``pi/2``)."""
+
+    where: str
+    literal: str
+    exact: str
+
+    def __str__(self) -> str:
+        return f"{self.where}: {self.literal} -> {self.exact}"
+
+
+@dataclass(frozen=True)
+class UrdfSource:
+    """Where a model imported from a URDF came from: the file's name and SHA-256, the
+    chain's base and tip links and its joint names (in order). `chain` holds the parsed
+    URDF joints (`kingen.model.urdf.UrdfJoint`) when the URDF itself was read, for the
+    independent URDF check; `snap` says whether angles were read as exact."""
+
+    file: str
+    sha256: str
+    base: str
+    tip: str
+    joints: tuple[str, ...]
+    chain: tuple = ()
+    snap: bool = True
+
+    @property
+    def arguments(self) -> str:
+        """The command-line arguments that select this chain."""
+        return f"{self.file} --base {self.base} --tip {self.tip}" + (
+            "" if self.snap else " --no-snap")
+
+
 @dataclass
 class Robot:
     """A serial arm: metadata, its kinematic chain, base, tool, limits and named poses."""
@@ -147,6 +183,8 @@ class Robot:
     source: str = ""
     path: str = ""
     sha256: str = ""
+    urdf: UrdfSource | None = None  # set for a chain read from (or imported from) a URDF
+    snaps: tuple[Snap, ...] = ()  # values read as exact multiples of pi/12 (or 0, ±1)
 
     @property
     def planar(self) -> bool:
@@ -216,6 +254,9 @@ class Robot:
             for r in [head] + rows:
                 lines.append("  " + "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))
             lines.append(f"as ETS:       {self.chain}")
+        if self.urdf is not None:
+            lines.append(f"urdf:         {self.urdf.file}, link {self.urdf.base} to link "
+                         f"{self.urdf.tip}; joints {', '.join(self.urdf.joints)}")
         lines.append(f"base:         {_pose(self.base)}")
         lines.append(f"tool:         {_pose(self.tool)}")
         if self.parameters:

@@ -19,7 +19,7 @@ import sympy as sp
 from .errors import ModelError
 from .expr import MAX_EXPR_CHARS
 from .parse import check_robot_name
-from .values import ETS, DHLink
+from .values import ETS, DHLink, Robot
 
 
 class DHTable(Protocol):
@@ -188,6 +188,56 @@ def rtb_python(table: DHTable, name: str = "robot", parameters: dict | None = No
 
 PY_RESERVED = frozenset({"math", "SE3", "DHRobot", "RevoluteDH", "PrismaticDH", "RevoluteMDH",
                           "PrismaticMDH", "links", "make_robot", "robot"})
+
+
+def urdf_yaml(robot: Robot, version: str = "") -> str:
+    """A kingen ETS model file for a chain read from a URDF (`robot.urdf` set), which
+    `kingen.load` reads back to the same model: one line of `ets` per URDF joint (its
+    origin, then its motion), decimals written as the shortest round-trip repr."""
+    src = robot.urdf
+    if src is None:
+        raise ModelError(f"{robot.name} was not read from a URDF")
+
+    def value(x: sp.Expr) -> str:
+        text = _grammar(sp.sympify(x))
+        if text is None:  # the ETS of a URDF holds numbers and multiples of pi only
+            raise ModelError(f"cannot write the constant {x} in a model file")
+        return text
+
+    def et(e) -> str:
+        return str(e) if e.is_joint else f"{e.kind}({value(e.value)})"
+
+    rows, row = [], []
+    for e in robot.chain:
+        row.append(et(e))
+        if e.is_joint:
+            rows.append(" ".join(row))
+            row = []
+    if row:  # the tip's fixed frames
+        rows[-1] += " " + " ".join(row)
+    by = f"`kingen import` (kingen {version})" if version else "`kingen import`"
+    lines = [f"# Imported from {src.file} by {by}: the chain from link {src.base} to link "
+             f"{src.tip}.",
+             "# Each line of `ets` is one URDF joint: its origin (translation, then "
+             "R = Rz(yaw) Ry(pitch) Rx(roll))",
+             "# and its motion. Edit freely; `kingen MODEL.yaml` reads it as any model.",
+             "kingen: 1", f"name: {robot.name}"]
+    for key, text in (("description", robot.description), ("source", robot.source)):
+        if text:
+            lines.append(f"{key}: {_yaml_str(text)}")
+    if not src.snap:
+        lines.append("snap: false  # imported with --no-snap: decimal angles stay literal")
+    lines += ["urdf:", f"  file: {_yaml_str(src.file)}", f"  sha256: {src.sha256}",
+              f"  base: {_yaml_str(src.base)}", f"  tip: {_yaml_str(src.tip)}",
+              "  joints: [" + ", ".join(_yaml_str(j) for j in src.joints) + "]",
+              "ets: |"]
+    lines += [f"  {r}" for r in rows]
+    if robot.qlim:
+        lines.append("qlim:")
+        for lim, jname in zip(robot.qlim, src.joints, strict=True):
+            pair = "null" if lim is None else f"[{lim[0]!r}, {lim[1]!r}]"
+            lines.append(f"  - {pair}  # {jname}" + (" (continuous)" if lim is None else ""))
+    return "\n".join(lines) + "\n"
 
 
 def natural_key(s: sp.Symbol):

@@ -14,11 +14,12 @@ from ..codegen.lower.ikine_num import FLOAT_DEFAULTS
 from ..kinematics.ikine.solution import Solution, numeric_solver
 from ..model import sampling
 from ..model.values import Robot
-from . import fkine, ikine, ikine_num, jacobian, reference
+from . import fkine, ikine, ikine_num, jacobian, reference, urdf
 from .harness import Built, build, call, compile_c
 from .report import TOLERANCE, CheckReport, CheckRow
 
-CHECKERS = (fkine.check_rows, jacobian.check_rows, ikine.check_rows, ikine_num.check_rows)
+CHECKERS = (fkine.check_rows, urdf.check_rows, jacobian.check_rows, ikine.check_rows,
+            ikine_num.check_rows)
 FLOAT_FK_TOLERANCE = 1e-5
 FLOAT_IK_TOLERANCE = 1e-3
 
