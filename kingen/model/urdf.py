@@ -294,8 +294,12 @@ def read_tree(data: bytes, file: str) -> UrdfTree:
                 j = parents[start]
                 raise ModelError(f"the joints form a cycle through link {start!r}: expected "
                                  "a tree", file, j.line)
-    if not tree.roots():
-        raise ModelError("every link has a parent joint: expected one root link", file)
+    roots = tree.roots()
+    if len(roots) != 1:
+        lines = sorted(links[r] for r in roots)
+        raise ModelError(f"the URDF's links form {len(roots)} separate trees (root links "
+                         f"{_listing(roots)}): expected one tree, every link but the root "
+                         "the child of a joint", file, lines[1] if len(lines) > 1 else None)
     return tree
 
 
