@@ -19,6 +19,7 @@ import sympy as sp
 from . import api
 from .codegen import backends, emit
 from .kinematics.ikine import IKError
+from .model.bounds import check_value
 from .model.errors import CheckError, KingenError, ModelError
 from .model.expr import ExprError, parse_value
 from .model.parse import check_identifier, load, load_text, parse_ets
@@ -224,7 +225,8 @@ def _parse_params(items: list[str]) -> dict[sp.Symbol, sp.Expr]:
         if (why := check_identifier(name, "parameter name")) is not None:
             raise ModelError(f"--param {item!r}: {why}")
         try:
-            out[sp.Symbol(name, real=True)] = parse_value(text.strip(), no_names)
+            value = check_value(parse_value(text.strip(), no_names), None, 1)
+            out[sp.Symbol(name, real=True)] = value
         except ExprError as e:
             raise ModelError(f"--param {item!r}: {e}") from None
     return out

@@ -182,7 +182,7 @@ CASES = [
     Case("non-finite-rpy", HEAD + "ets: Rz(q1)\ntool: {rpy: [0, nan, 0]}\n", "nan",
          "not finite", col=True),
     Case("non-finite-after-substitution",
-         HEAD + "parameters:\n  L1: 1e200\nets: Rz(q1) Tx(L1*L1)\n", "L1*L1",
+         HEAD + "parameters:\n  L1: 1e6\nets: Rz(q1) Tx(L1^60)\n", "L1^60",
          "with its parameters substituted is not finite"),
     # --- names
     Case("name-with-dash", "kingen: 1\nname: 2dof-arm\nets: Rz(q1)\n", "2dof",

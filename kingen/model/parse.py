@@ -7,7 +7,9 @@ column — also inside multi-line (folded, literal or quoted) ETS strings.
 Hostile input is bounded before any real work: files over `MAX_FILE_BYTES`, YAML nested
 deeper than `MAX_YAML_DEPTH`, YAML aliases and tags, chains of more than `MAX_JOINTS`
 joints and ETS strings of more than `MAX_TRANSFORMS` transforms are refused with a
-message, as is every non-finite value. Every problem is one `ModelError`, which the CLI
+message, as is every non-finite value. Every number (lengths, offsets, angles,
+parameters, joint limits, configurations) must be finite with |x| <= 1e6, named constants
+substituted (`kingen.model.bounds`). Every problem is one `ModelError`, which the CLI
 prints as ``kingen: FILE:LINE[:COL]: error: MESSAGE`` (exit status 2).
 """
 
@@ -23,8 +25,9 @@ from pathlib import Path
 import sympy as sp
 import yaml
 
+from .bounds import check_value
 from .errors import ModelError
-from .expr import ExprError, check_finite, parse_value, shorten
+from .expr import ExprError, parse_value, shorten
 from .values import ET, ETS, KINDS, PLANAR_KINDS, DHLink, Robot
 
 FORMAT_VERSION = 1
@@ -316,11 +319,7 @@ def _value(ctx: _Ctx, node: yaml.Node, what: str, resolve: Resolver | None = Non
            values: dict[sp.Symbol, sp.Expr] | None = None) -> sp.Expr:
     text = _scalar(ctx, node, what, "a number")
     try:
-        value = parse_value(text, resolve or _no_names)
-        if values and value.free_symbols:
-            check_finite(value.xreplace(values), 1, "the value with its parameters "
-                         "substituted")
-        return value
+        return check_value(parse_value(text, resolve or _no_names), values, 1)
     except ExprError as e:
         raise ctx.error(node, f"{what}: {e}", e.column - 1) from None
 
@@ -427,12 +426,10 @@ def parse_ets(text: str, *, planar: bool = False, resolve: Resolver | None = Non
                 value = parse_value(arg, lookup)
             except ExprError as e:
                 raise fail(f"{shown}: {e}", m.end() + e.column - 1) from None
-            if values and value.free_symbols:
-                try:
-                    check_finite(value.xreplace(values), 1,
-                                 "the value with its parameters substituted")
-                except ExprError as e:
-                    raise fail(f"{shown}: {e}", m.end()) from None
+            try:
+                check_value(value, values, 1)
+            except ExprError as e:
+                raise fail(f"{shown}: {e}", m.end() + len(arg) - len(arg.lstrip())) from None
             elements.append(ET(kind, value))
         pos = end
     return ETS(tuple(elements), planar)

@@ -1,0 +1,53 @@
+"""Bounds on the numbers of a model, and finiteness of constants in a target precision.
+
+Every number a model gives — a length, an offset, an angle, a parameter, a joint limit, a
+named configuration — must be finite and at most `MAX_MAGNITUDE` (1e6) in magnitude, with
+its named constants substituted. That keeps every single value finite in `float` too and
+the products the kinematics forms of them (squares in the IK, sums along the chain) well
+inside a double. Constants the derivation folds from several values (e.g. 1/a² of a tiny
+`a`) are checked against the target precision with `finite_in` once the code is lowered.
+"""
+
+from __future__ import annotations
+
+import math
+
+import sympy as sp
+
+from .expr import ExprError, check_finite
+
+MAX_MAGNITUDE = 1e6  # model units for lengths, radians for angles
+# The smallest magnitude that rounds to infinity in IEEE binary32 (FLT_MAX + half an ulp).
+_FLOAT_OVERFLOW = 2.0 ** 128 - 2.0 ** 103
+_BOUND_HINT = ("expected a magnitude of at most 1e6 (lengths in model units, angles in "
+               "radians)")
+
+
+def check_value(value: sp.Expr, values: dict[sp.Symbol, sp.Expr] | None, column: int
+                ) -> sp.Expr:
+    """`value` if it is finite and bounded by `MAX_MAGNITUDE`, its named constants taken
+    from `values`; else an `ExprError` at `column`. A value whose names have no values
+    (an ETS given on the command line) is checked where it is given them."""
+    what = "value"
+    numeric = value
+    if value.free_symbols:
+        if not values:
+            return value
+        numeric = value.xreplace(values)
+        what = "the value with its parameters substituted"
+    check_finite(numeric, column, what)
+    if numeric.is_number:
+        x = float(numeric.evalf(30))  # a finite real double: checked just above
+        if abs(x) > MAX_MAGNITUDE:
+            raise ExprError(f"{what} {x:.6g} is out of range: {_BOUND_HINT}", column)
+    return value
+
+
+def finite_in(value: float, real: str) -> bool:
+    """Whether the double `value` is finite in `real` ("double" or "float") once rounded."""
+    if not math.isfinite(value):
+        return False
+    return real != "float" or abs(value) < _FLOAT_OVERFLOW
+
+
+__all__ = ["MAX_MAGNITUDE", "check_value", "finite_in"]
