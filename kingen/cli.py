@@ -2,7 +2,8 @@
 `kingen show MODEL.yaml`, `kingen factor ETS|MODEL.yaml`, `kingen ik MODEL.yaml`.
 
 Exit status: 0 success, 1 generated code failed its numerical check, 2 bad input or
-usage, 3 (`kingen ik`) the model has no closed-form IK, 141 the reader of the output
+usage, 3 (`kingen ik`) the model has no closed-form IK, 70 an internal error (a bug in
+kingen, e.g. a non-finite literal about to be emitted), 141 the reader of the output
 went away (`| head`), as for a program ended by SIGPIPE.
 """
 
@@ -20,7 +21,7 @@ from . import api
 from .codegen import backends, emit
 from .kinematics.ikine import IKError
 from .model.bounds import check_value
-from .model.errors import CheckError, KingenError, ModelError
+from .model.errors import CheckError, CodegenError, KingenError, ModelError
 from .model.expr import ExprError, parse_value
 from .model.parse import check_identifier, load, load_text, parse_ets
 from .model.values import ETS
@@ -29,6 +30,7 @@ from .verify import check
 from .version import __version__
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_USAGE, EXIT_NO_CLOSED_FORM = 0, 1, 2, 3
+EXIT_INTERNAL = 70  # a bug in kingen (EX_SOFTWARE)
 EXIT_BROKEN_PIPE = 128 + 13  # SIGPIPE
 
 DESCRIPTION = """\
@@ -310,6 +312,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BROKEN_PIPE
     except KingenError as e:
         print(f"kingen: {e}", file=sys.stderr)
+        if isinstance(e, CodegenError):
+            return EXIT_INTERNAL
         return EXIT_CHECK_FAILED if isinstance(e, CheckError) else EXIT_USAGE
     except KeyboardInterrupt:
         return 130
@@ -318,7 +322,7 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"kingen: internal error: {type(e).__name__}: {e} (please report this; "
               "KINGEN_DEBUG=1 shows the traceback)", file=sys.stderr)
-        return 70
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -14,9 +14,22 @@ from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.pycode import PythonCodePrinter
 
+from ..model.bounds import finite_in
+from ..model.errors import CodegenError
+
+
+def _refuse(value: object, real: str) -> CodegenError:
+    """The error for a number that has no finite literal in `real` (C would read `inf` as
+    an undeclared name, Python raise NameError): never emit it."""
+    return CodegenError(f"internal error: the constant {value} is not finite in {real} and "
+                        "has no literal: expected finite constants (kingen refuses to emit "
+                        "code that cannot compile; please report this)")
+
 
 def float_literal(value: float) -> str:
     """Shortest decimal that reads back as the same double, with a '.' or an exponent."""
+    if not finite_in(float(value), "double"):
+        raise _refuse(value, "double")
     text = repr(float(value))
     return text if any(ch in text for ch in ".en") else text + ".0"
 
@@ -39,6 +52,12 @@ class _Names:
 
     def _print_Rational(self, expr: sp.Rational) -> str:
         return float_literal(float(expr))
+
+    def _print_Infinity(self, expr) -> str:  # sympy would print HUGE_VAL or float('inf')
+        raise _refuse(expr, "any precision")
+
+    _print_NegativeInfinity = _print_Infinity
+    _print_ComplexInfinity = _print_Infinity
 
     def _print_Pow(self, expr: sp.Pow) -> str:
         base, exp = expr.as_base_exp()
@@ -118,6 +137,8 @@ class CPrinter(_Guards, _Names, C99CodePrinter):
 
 def float32_literal(value: float) -> str:
     """Shortest decimal (≤ 9 digits) that reads back as the same float, with an F suffix."""
+    if not finite_in(float(value), "float"):
+        raise _refuse(value, "float")
     v = np.float32(value)
     for digits in range(1, 10):
         text = f"{float(v):.{digits}g}"

@@ -44,3 +44,9 @@ class ModelError(KingenError):
 
 class CheckError(KingenError):
     """Generated code disagrees with the numpy reference, or did not build."""
+
+
+class CodegenError(KingenError):
+    """kingen was about to emit code that cannot be right (a non-finite literal): a bug in
+    kingen, not in the model, which the checks on the model should have caught first.
+    The CLI reports it as an internal error (exit status 70)."""
