@@ -140,10 +140,11 @@ def float32_literal(value: float) -> str:
     if not finite_in(float(value), "float"):
         raise _refuse(value, "float")
     v = np.float32(value)
-    for digits in range(1, 10):
-        text = f"{float(v):.{digits}g}"
-        if np.float32(float(text)) == v:
-            break
+    with np.errstate(over="ignore"):  # a candidate just above FLT_MAX reads back as inf
+        for digits in range(1, 10):
+            text = f"{float(v):.{digits}g}"
+            if np.float32(float(text)) == v:
+                break
     if not any(ch in text for ch in ".en"):
         text += ".0"
     return text + "F"
