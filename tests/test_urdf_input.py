@@ -214,6 +214,9 @@ BAD = {
             r":14:5: error: joint 'j2': <origin xyz> value 'nan' is not a number"),
     "inf": (lambda t: t.replace('rpy="1.5707963267948966 0 0"', 'rpy="0 1e999 0"'),
             r":14:5: error: joint 'j2': <origin rpy> value '1e999' is not finite"),
+    "out of range": (lambda t: t.replace('xyz="0.3 0 0"', 'xyz="1e308 0 0"'),
+                     r":14:5: error: joint 'j2': <origin xyz> value '1e308' is not finite or "
+                     r"out of range: expected a magnitude of at most 1e\+06"),
     "zero axis": (lambda t: t.replace("0.6 0 0.8", "0 0 0"),
                   r":15:5: error: joint 'j2': <axis xyz=\"0 0 0\"> is zero"),
     "floating": (lambda t: t.replace('type="continuous"', 'type="floating"'),

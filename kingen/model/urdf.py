@@ -28,6 +28,7 @@ from pathlib import Path
 
 import sympy as sp
 
+from .bounds import MAX_MAGNITUDE
 from .errors import ModelError
 from .expr import shorten
 from .names import check_robot_name
@@ -218,9 +219,10 @@ def _numbers(file: str, el: Element, attr: str, count: int, default: tuple[float
                              "expected a decimal number such as 0.5 or -1.5708", file,
                              el.line, el.column)
         v = float(w)
-        if not math.isfinite(v):
-            raise ModelError(f"{what}: <{el.tag} {attr}> value {shorten(w)!r} is not finite: "
-                             "expected a finite number", file, el.line, el.column)
+        if not math.isfinite(v) or abs(v) > MAX_MAGNITUDE:
+            raise ModelError(f"{what}: <{el.tag} {attr}> value {shorten(w)!r} is not finite or "
+                             f"out of range: expected a magnitude of at most {MAX_MAGNITUDE:g}",
+                             file, el.line, el.column)
         out.append(v)
     return tuple(out)
 
