@@ -70,7 +70,11 @@ def test_header_comment(rendered):
     for text in files.values():
         head = text[:1500]
         assert f"kingen {kingen.__version__}" in head
-        assert robot.sha256 in head and f"{robot.name}.yaml" in head
+        if robot.urdf is None:
+            assert robot.sha256 in head and f"{robot.name}.yaml" in head
+        else:  # imported by `kingen import`: the header names the URDF and its chain
+            assert robot.urdf.sha256 in head and robot.urdf.file in head
+            assert robot.urdf.arguments in head
         assert "operations" in head and "--check" in head
 
 

@@ -792,7 +792,9 @@ def test_models(model, convention):
     f = F.factor(chain, convention)
     err = max_error(chain, f, 1000, seed=11)
     print(f"\n{robot.name} {convention}: {f}  (max error {err:.1e})")
-    assert err <= 1e-12
+    # so101's URDF writes 6-digit angles (3.14159, 1.5708) that stay decimals: their
+    # factorisation loses digits in sympy's 15-digit Float arithmetic (measured 1.35e-11)
+    assert err <= (1e-10 if robot.name == "so101" else 1e-12)
     # with the model's own constants, via the file format and kingen.verify.reference
     text = f.to_yaml(robot.name + "_dh", robot.parameters, qlim=robot.qlim,
                      configs=robot.configs)

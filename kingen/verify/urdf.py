@@ -119,7 +119,7 @@ def snap_difference(robot: Robot, Q: np.ndarray | None = None) -> float:
     """The largest FK difference snapping makes, literal URDF against snapped URDF, over
     `Q` (default: `samples`); 0.0 when nothing was snapped or no URDF is at hand."""
     chain = urdf_chain(robot)
-    if not chain or not robot.snaps:
+    if not chain or not robot.urdf.snap:
         return 0.0
     Q = samples(robot) if Q is None else Q
     return max_error(fkine(snapped(chain), Q), fkine(chain, Q))
@@ -135,7 +135,8 @@ def check_rows(built: Built, Q: np.ndarray) -> list[CheckRow]:
         return []
     Q = samples(robot)
     literal = fkine(chain, Q)
-    exact = fkine(snapped(chain), Q) if robot.snaps else literal
+    snap = robot.urdf.snap  # angles were snapped (here, or by `kingen import`)
+    exact = fkine(snapped(chain), Q) if snap else literal
     diff = max_error(exact, literal)
     rows = []
     got = []
@@ -144,10 +145,10 @@ def check_rows(built: Built, Q: np.ndarray) -> list[CheckRow]:
     if built.py is not None:
         got.append(("Python/numpy", built.py.fkine_batch(Q)))
     for lang, T in got:
-        if robot.snaps:
+        if snap:
             rows.append(CheckRow("fkine vs URDF", lang, len(Q), max_error(T, exact), TOLERANCE,
                                  "the URDF's own FK, angles snapped"))
         rows.append(CheckRow("fkine vs URDF", lang, len(Q), max_error(T, literal),
                              TOLERANCE + diff, f"literal URDF; snap difference {diff:.1e}"
-                             if robot.snaps else "the URDF's own FK"))
+                             if snap else "the URDF's own FK"))
     return rows
