@@ -234,8 +234,9 @@ def _remove_stage(stage: Path) -> None:
             _unlink(entry.path)
     try:
         os.rmdir(stage)
-    except OSError:
-        pass
+    except OSError as e:
+        if e.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+            raise
 
 
 def _write_journalled(folder: Path, data: dict[str, bytes]) -> None:
