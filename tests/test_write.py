@@ -29,7 +29,8 @@ import pytest
 
 from kingen.cli import main
 from kingen.codegen import emit
-from kingen.model.errors import KingenError
+from kingen.model import writers
+from kingen.model.errors import KingenError, ModelError
 
 from helpers import ROOT
 
@@ -502,3 +503,20 @@ def test_names_that_are_not_plain_file_names_are_refused(tmp_path):
         with pytest.raises(ValueError):
             emit.write_files({bad: "x"}, tmp_path / "out")
     assert not (tmp_path / "out").exists()
+
+
+def test_write_atomic_removes_its_litter_and_waits_its_turn(tmp_path, monkeypatch):
+    target = tmp_path / "arm.yaml"
+    (tmp_path / ".arm.yaml.k3j_9zq1.tmp").write_text("a killed run's")
+    keep = {".other.yaml.k3j_9zq1.tmp": "another file's", ".arm.yaml.swp": "editor"}
+    for name, text in keep.items():
+        (tmp_path / name).write_text(text)
+    writers.write_atomic(str(target), "kingen: 1\n")
+    assert _files(tmp_path) == _as_bytes(keep | {"arm.yaml": "kingen: 1\n"})
+    monkeypatch.setattr(writers, "LOCK_TIMEOUT", 0.05)
+    with _holding_lock(target):
+        with pytest.raises(ModelError, match="another kingen has been writing"):
+            writers.write_atomic(str(target), "kingen: 2\n")
+    assert target.read_text() == "kingen: 1\n"
+    with pytest.raises(ModelError, match="No such file or directory"):
+        writers.write_atomic(str(tmp_path / "missing" / "arm.yaml"), "x")

@@ -10,11 +10,17 @@ from __future__ import annotations
 import os
 import re
 import tempfile
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
 
 import sympy as sp
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: no lock
+    fcntl = None  # type: ignore[assignment]
 
 from .errors import ModelError
 from .expr import MAX_EXPR_CHARS
@@ -290,24 +296,61 @@ def _grammar_atom(x: sp.Expr) -> str | None:
     return s
 
 
+LOCK_TIMEOUT = 30.0  # seconds write_atomic waits for another writer into the same folder
+
+
 def write_atomic(path: str, text: str) -> None:
-    """Write `text` to `path` atomically: a temporary file in the same folder, then a
-    rename; nothing is left behind on failure."""
+    """Write `text` to `path` atomically: a temporary file ``.NAME.XXXXXXXX.tmp`` in the
+    same folder, then a rename; nothing is left behind on failure, and such temporary
+    files a killed run left are removed. Writers into one folder take turns (an flock
+    on the folder, waiting up to `LOCK_TIMEOUT` seconds)."""
     target = Path(path)
+    folder = target.parent
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
-                                   dir=str(target.parent) or ".")
+        lock = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
     except OSError as e:
         raise ModelError(f"cannot write {path}: {e.strerror}") from None
+    try:
+        _flock_within(lock, LOCK_TIMEOUT, path)
+        stale = re.compile(re.escape(f".{target.name}.") + r"[a-z0-9_]{8}\.tmp")
+        for entry in os.scandir(folder):
+            if stale.fullmatch(entry.name) and entry.is_file(follow_symlinks=False):
+                try:
+                    os.unlink(entry.path)
+                except FileNotFoundError:
+                    pass
+        _write_renamed(path, target, text)
+    except OSError as e:
+        raise ModelError(f"cannot write {path}: {e.strerror}") from None
+    finally:
+        os.close(lock)  # releases the lock
+
+
+def _flock_within(fd: int, timeout: float, path: str) -> None:
+    deadline = time.monotonic() + timeout
+    while fcntl is not None:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return
+        except BlockingIOError:
+            if time.monotonic() >= deadline:
+                raise ModelError(f"cannot write {path}: another kingen has been writing "
+                                 f"into its folder for {timeout:g} s") from None
+            time.sleep(0.01)
+
+
+def _write_renamed(path: str, target: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
+                               dir=str(target.parent))
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, target)
-    except OSError as e:
+    except BaseException:
         try:
             os.unlink(tmp)
         except OSError:
             pass
-        raise ModelError(f"cannot write {path}: {e.strerror}") from None
+        raise
