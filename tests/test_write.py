@@ -520,3 +520,17 @@ def test_write_atomic_removes_its_litter_and_waits_its_turn(tmp_path, monkeypatc
     assert target.read_text() == "kingen: 1\n"
     with pytest.raises(ModelError, match="No such file or directory"):
         writers.write_atomic(str(tmp_path / "missing" / "arm.yaml"), "x")
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="needs root to give the folder another group")
+def test_a_swapped_folder_keeps_its_group_and_set_gid(tmp_path):
+    out = _setup(tmp_path / "base", OLD, {})
+    group = pwd.getpwnam("nobody").pw_gid
+    os.chown(out, -1, group)
+    out.chmod(0o2775)
+    ino = out.stat().st_ino
+    emit.write_files(NEW, out)
+    st = out.stat()
+    assert st.st_ino != ino  # swapped
+    assert (st.st_gid, stat.S_IMODE(st.st_mode)) == (group, 0o2775)
+    assert _files(out) == _as_bytes(NEW)

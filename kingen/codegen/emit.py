@@ -139,7 +139,8 @@ def _locked(folder: Path, shown: Path) -> Iterator[bool]:
                 if time.monotonic() >= deadline:
                     raise KingenError(
                         f"cannot write output: another kingen has been writing into this "
-                        f"folder for {LOCK_TIMEOUT:g} s; try again when it has finished",
+                        f"folder or one beside it for {LOCK_TIMEOUT:g} s; try again when it "
+                        f"has finished",
                         str(shown)) from None
                 time.sleep(0.01)
         yield can_swap
@@ -176,9 +177,9 @@ def _swap(folder: Path, data: dict[str, bytes]) -> bool:
         for name, blob in data.items():
             _create(stage / name, blob)
         st = os.stat(folder)
-        os.chmod(stage, stat.S_IMODE(st.st_mode))
         if os.stat(stage).st_gid != st.st_gid:
             os.chown(stage, -1, st.st_gid)
+        os.chmod(stage, stat.S_IMODE(st.st_mode))  # after chown, which may clear set-gid
         _fsync(stage)
         _exchange(stage, folder)
     except OSError:
