@@ -82,8 +82,13 @@ def test_numerical_check_passes(rendered):
     robot, files = rendered
     report = check.check(robot, files, kingen.closed_form(robot))
     assert report.ok, report.table()
-    fk = [r for r in report.rows if r.function.startswith("fkine")]
+    fk = [r for r in report.rows if r.function.startswith("fkine")
+          and r.function != "fkine vs URDF"]
     assert [r.samples for r in fk] == [1000 + len(robot.configs)] * 3
+    # an imported model is also compared with its URDF (beside it): C and Python, each
+    # snapped and literal, at 1000 random configurations and the zero one
+    urdf_rows = [r for r in report.rows if r.function == "fkine vs URDF"]
+    assert [r.samples for r in urdf_rows] == ([1001] * 4 if robot.urdf else [])
     ik = [r for r in report.rows if r.function.startswith("ikine")
           and not (r.function == "ikine_num" and r.language == "Python")]  # scalar: 100
     assert all(r.samples >= 10_000 for r in ik)

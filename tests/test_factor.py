@@ -794,7 +794,8 @@ def test_models(model, convention):
     print(f"\n{robot.name} {convention}: {f}  (max error {err:.1e})")
     # so101's URDF writes 6-digit angles (3.14159, 1.5708) that stay decimals: their
     # factorisation loses digits in sympy's 15-digit Float arithmetic (measured 1.35e-11)
-    assert err <= (1e-10 if robot.name == "so101" else 1e-12)
+    bound = 1e-10 if robot.name == "so101" else 1e-12
+    assert err <= bound
     # with the model's own constants, via the file format and kingen.verify.reference
     text = f.to_yaml(robot.name + "_dh", robot.parameters, qlim=robot.qlim,
                      configs=robot.configs)
@@ -804,7 +805,7 @@ def test_models(model, convention):
     values = {s.name: float(v) for s, v in robot.parameters.items()}
     want = ets_fk(chain, Q, values)
     got = reference.fkine(back, Q)
-    assert np.max(np.abs(got - (planar3(want) if robot.planar else want))) <= 1e-12
+    assert np.max(np.abs(got - (planar3(want) if robot.planar else want))) <= bound
     for name in robot.configs:
         q = np.array([robot.config_values(name)])
         assert _close(reference.fkine(back, q), reference.fkine(robot, q), 1e-12)
