@@ -534,3 +534,22 @@ def test_a_swapped_folder_keeps_its_group_and_set_gid(tmp_path):
     assert st.st_ino != ino  # swapped
     assert (st.st_gid, stat.S_IMODE(st.st_mode)) == (group, 0o2775)
     assert _files(out) == _as_bytes(NEW)
+
+
+def test_names_differing_only_in_case_are_refused_in_one_folder(tmp_path, capsys):
+    """`arm` and `ARM` share ARM_KINGEN_H and ARM_DOF: the second is refused, naming the
+    first, and nothing of it is written (issue 14, item 5)."""
+    model = "kingen: 1\nname: {}\nets: Rz(q1) Tx(1) Rz(q2) Tx(1)\n"
+    for name in ("arm", "ARM"):
+        (tmp_path / f"{name}_m.yaml").write_text(model.format(name))
+    out = tmp_path / "out"
+    assert main([str(tmp_path / "arm_m.yaml"), "--lang", "c", "--out", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    capsys.readouterr()
+    assert main([str(tmp_path / "ARM_m.yaml"), "--lang", "c", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "arm.c is already in the folder and differs from ARM.c only in case" in err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    # into a folder of its own it is fine
+    assert main([str(tmp_path / "ARM_m.yaml"), "--lang", "c", "--out",
+                     str(tmp_path / "other")]) == 0

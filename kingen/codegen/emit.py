@@ -142,6 +142,7 @@ def write_files(files: dict[str, str], outdir: str | Path) -> list[Path]:
             if (folder / name).is_dir() and not (folder / name).is_symlink():
                 raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR),
                                         str(out / name))
+        _refuse_case_twins(folder, out, data)
         if not (can_swap and _swap(folder, data)):
             _write_journalled(folder, data)
     return [out / name for name in files]
@@ -154,6 +155,20 @@ def recover(outdir: str | Path) -> None:
     if folder.is_dir():
         with _locked(folder, Path(outdir)) as can_swap:
             _recover(folder, can_swap, ())
+
+
+def _refuse_case_twins(folder: Path, shown: Path, names: Collection[str]) -> None:
+    """Refuse to write `arm.h` beside `ARM.h`: models whose names differ only in case
+    share include guards and macros (`ARM_KINGEN_H`, `ARM_DOF`), so a program including
+    both silently gets one, and a case-insensitive file system merges the files."""
+    mine = {n.lower(): n for n in names}
+    for entry in sorted(os.listdir(folder)):
+        twin = mine.get(entry.lower())
+        if twin is not None and twin != entry:
+            raise KingenError(f"{entry} is already in the folder and differs from {twin} only "
+                              "in case: models whose names differ only in case share include "
+                              "guards and macros: expected another name or another --out "
+                              "folder", str(shown))
 
 
 def _check_name(name: str) -> None:
