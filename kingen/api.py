@@ -7,7 +7,10 @@ can notebooks and programs.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import signal
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import replace
 
 import sympy as sp
@@ -15,6 +18,7 @@ import sympy as sp
 from .codegen import backends, emit, lower
 from .kinematics import fkine, jacobian
 from .kinematics.ikine import IKError, Solution, derive
+from .model.errors import LimitError
 from .model.values import Robot
 from .verify import ikine as verify_ikine
 from .verify.factor import convert, factor
@@ -59,6 +63,32 @@ def closed_form(robot: Robot) -> Solution | None:
         return None
 
 
+@contextmanager
+def time_limit(seconds: float | None, what: str = "the work", file: str | None = None
+               ) -> Iterator[None]:
+    """Stop the work inside with a `LimitError` once it has used `seconds` of this
+    process's CPU time (SIGPROF). Symbolic work on a valid model can grow steeply with
+    its size; this bounds it. No limit for None or 0, or outside the main thread (where
+    signals cannot be delivered)."""
+    if not seconds or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def expire(signum, frame):
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        raise LimitError(f"{what} used more than its CPU-time limit of {seconds:g} s: "
+                         "expected a smaller model (fewer joints or constant transforms) "
+                         "or a larger --time-limit", file)
+
+    previous = signal.signal(signal.SIGPROF, expire)
+    signal.setitimer(signal.ITIMER_PROF, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.signal(signal.SIGPROF, previous)
+
+
 def generate(robot: Robot, langs: Sequence[str] = backends.LANGUAGES,
              reals: Sequence[str] = ("double",)) -> dict[str, str]:
     """Every file for `langs` (C once per entry of `reals`), as name → text, nothing
@@ -86,5 +116,6 @@ def ikine_sym(robot: Robot) -> Solution:
     return solve_ik(robot)
 
 
-__all__ = ["solve_ik", "closed_form", "generate", "fkine_sym", "jacob0_sym", "ikine_sym",
+__all__ = ["solve_ik", "closed_form", "generate", "time_limit", "fkine_sym", "jacob0_sym",
+           "ikine_sym",
            "factor", "convert"]

@@ -21,7 +21,7 @@ from . import api
 from .codegen import backends, emit
 from .kinematics.ikine import IKError
 from .model.bounds import check_value
-from .model.errors import CheckError, CodegenError, KingenError, ModelError
+from .model.errors import CheckError, CodegenError, KingenError, LimitError, ModelError
 from .model.expr import ExprError, parse_value
 from .model.parse import check_identifier, load, load_text, parse_ets
 from .model.values import ETS
@@ -29,7 +29,8 @@ from .model.writers import urdf_yaml, write_atomic
 from .verify import check, urdf
 from .version import __version__
 
-EXIT_OK, EXIT_CHECK_FAILED, EXIT_USAGE, EXIT_NO_CLOSED_FORM = 0, 1, 2, 3
+EXIT_OK, EXIT_CHECK_FAILED, EXIT_USAGE, EXIT_NO_CLOSED_FORM, EXIT_LIMIT = 0, 1, 2, 3, 4
+TIME_LIMIT = 300.0  # CPU seconds for one model's derivation, generation and check
 EXIT_INTERNAL = 70  # a bug in kingen (EX_SOFTWARE)
 EXIT_BROKEN_PIPE = 128 + 13  # SIGPIPE
 
@@ -52,7 +53,8 @@ commands:
                              print the derived closed-form inverse kinematics
 
 exit status: 0 success, 1 generated code failed its check, 2 bad input or usage,
-  3 `kingen ik`: no closed-form IK for this model (the numerical IK covers it)
+  3 `kingen ik`: no closed-form IK for this model (the numerical IK covers it),
+  4 the work ran past --time-limit (nothing written)
 """
 
 
@@ -94,6 +96,10 @@ def _generate_parser() -> argparse.ArgumentParser:
                    help="compile and import the generated code and compare it with the numpy "
                         "reference at 1000 random and every named configuration before "
                         "writing; exit 1 above 1e-12")
+    p.add_argument("--time-limit", metavar="SECONDS", type=float, default=TIME_LIMIT,
+                   help=f"stop with exit status 4, writing nothing, once the derivation, "
+                   f"generation and check have used this much CPU time (default: "
+                   f"{TIME_LIMIT:g}; 0: no limit)")
     p.add_argument("--version", action="version", version=f"kingen {__version__}")
     return p
 
@@ -103,13 +109,18 @@ def _generate(argv: list[str]) -> int:
     robot = _load(args)
     langs = list(backends.LANGUAGES) if args.lang == "all" else [args.lang]
     reals = backends.REALS if args.real == "both" else (args.real,)
-    files = api.generate(robot, langs, reals)
-    solution = api.closed_form(robot)  # memoised: the one generate used
-    print(f"kingen: note: {_ik_note(robot, solution)}", file=sys.stderr)
-    if args.check:
-        report = check.check(robot, files, solution)
-        if backends.C_FLOAT in backends.select(langs, reals):
-            report.rows += check.check_float(robot, files, solution).rows
+    if args.time_limit < 0:
+        raise ModelError("--time-limit must be 0 (no limit) or a number of seconds")
+    with api.time_limit(args.time_limit, f"generating {robot.name}", robot.path or None):
+        files = api.generate(robot, langs, reals)
+        solution = api.closed_form(robot)  # memoised: the one generate used
+        print(f"kingen: note: {_ik_note(robot, solution)}", file=sys.stderr)
+        report = None
+        if args.check:
+            report = check.check(robot, files, solution)
+            if backends.C_FLOAT in backends.select(langs, reals):
+                report.rows += check.check_float(robot, files, solution).rows
+    if report is not None:
         print(report.table())
         if not report.ok:
             print(f"kingen: check failed for {robot.name}; nothing written", file=sys.stderr)
@@ -381,6 +392,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"kingen: {e}", file=sys.stderr)
         if isinstance(e, CodegenError):
             return EXIT_INTERNAL
+        if isinstance(e, LimitError):
+            return EXIT_LIMIT
         return EXIT_CHECK_FAILED if isinstance(e, CheckError) else EXIT_USAGE
     except KeyboardInterrupt:
         return 130

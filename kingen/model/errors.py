@@ -50,3 +50,7 @@ class CodegenError(KingenError):
     """kingen was about to emit code that cannot be right (a non-finite literal): a bug in
     kingen, not in the model, which the checks on the model should have caught first.
     The CLI reports it as an internal error (exit status 70)."""
+
+
+class LimitError(KingenError):
+    """The work for a model ran past its CPU-time limit (`kingen --time-limit`)."""
