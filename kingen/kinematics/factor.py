@@ -1240,6 +1240,15 @@ class Factorisation:
         parts += [_et_str(e) for e in self.tool]
         return ".".join(parts)
 
+    def __repr__(self) -> str:
+        return (f"Factorisation({self.convention} DH, {self.structure}, {self.n} links: "
+                f"{self})")
+
+    def _repr_html_(self) -> str:
+        """The DH table (`table`) as preformatted HTML (Jupyter shows it)."""
+        text = self.table().replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+        return f"<pre>{text}</pre>"
+
     def table(self) -> str:
         """The DH table (angles in radians, exact), with offsets, base and tool."""
         if self.convention == "standard":

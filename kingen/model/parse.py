@@ -16,6 +16,7 @@ prints as ``kingen: FILE:LINE[:COL]: error: MESSAGE`` (exit status 2).
 from __future__ import annotations
 
 import hashlib
+import importlib.resources
 import re
 from collections.abc import Callable
 from dataclasses import replace
@@ -697,13 +698,31 @@ def _dh_link(ctx: _Ctx, node: yaml.Node, j: int, resolve: Resolver,
                   sigma=sigma, offset=vals["offset"], flip=flip), qlim
 
 
+def shipped_models() -> list[str]:
+    """The names of the models kingen ships (`kingen.load(name)` finds them)."""
+    root = importlib.resources.files("kingen.models")
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
+
+
+def shipped_model(name: str) -> Path | None:
+    """The path of the shipped model `name`, or None."""
+    root = importlib.resources.files("kingen.models")
+    p = root / f"{name}.yaml"
+    return Path(str(p)) if p.is_file() else None
+
+
 def load(path: str | Path, base: str | None = None, tip: str | None = None,
          name: str | None = None, snap: bool = True) -> Robot:
-    """Load and validate a model file: YAML, or a URDF (``.urdf``) whose chain runs from
+    """Load and validate a model file — or a model kingen ships, by name (`"puma560"`,
+    see `shipped_models`): YAML, or a URDF (``.urdf``) whose chain runs from
     link `base` (default: the root) to `tip` (default: the one leaf), named `name`
     (default: the URDF's robot name). Decimal angles are read as exact unless `snap`
     is false (see `kingen.model.snap`)."""
     file = str(path)
+    if not Path(path).exists() and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", file):
+        shipped = shipped_model(file)  # a name: one of the models kingen ships
+        if shipped is not None:
+            return load(shipped, base, tip, name, snap)
     if urdf.is_urdf(file):
         return urdf.load_urdf(path, base, tip, name, snap)
     given = [f"--{k}" for k, v in (("base", base), ("tip", tip), ("name", name)) if v]

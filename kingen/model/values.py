@@ -195,6 +195,12 @@ class Robot:
         return self.chain.n
 
     @property
+    def q(self) -> tuple[sp.Symbol, ...]:
+        """The joint symbols q1 … qN (real), as kingen's expressions use them: e.g.
+        ``T.subs(dict(zip(robot.q, values)))``."""
+        return tuple(joint_symbol(j) for j in range(self.n))
+
+    @property
     def structure(self) -> str:
         return self.chain.structure
 
@@ -230,6 +236,57 @@ class Robot:
         revolute and [-1, 1] if prismatic."""
         return [lim if lim is not None else (-math.pi, math.pi) if c == "R" else (-1.0, 1.0)
                 for lim, c in zip(self.limits(), self.structure, strict=True)]
+
+    def __repr__(self) -> str:
+        kind = "ETS" if self.convention == "ets" else f"{self.convention} DH"
+        return (f"Robot({self.name!r}, {self.structure}, {kind}, {self.n} joints"
+                f"{', planar' if self.planar else ''})")
+
+    def table_rows(self) -> tuple[list[str], list[list[str]]]:
+        """(header, rows) of the model's table: its DH links, or its ETS elements."""
+        if self.convention == "ets":
+            return (["k", "transform", "joint"],
+                    [[str(k + 1), str(e), f"q{e.joint + 1}" if e.is_joint else ""]
+                     for k, e in enumerate(self.chain)])
+        rows = []
+        for j, lk in enumerate(self.links):
+            q = f"{'-' if lk.flip else ''}q{j + 1}"
+            rows.append([str(j + 1), q if lk.is_revolute else _fmt(lk.theta),
+                         _fmt(lk.d) if lk.is_revolute else q, _fmt(lk.a), _fmt(lk.alpha),
+                         _fmt(lk.offset), lk.sigma])
+        return ["j", "theta", "d", "a", "alpha", "offset", "type"], rows
+
+    def _repr_html_(self) -> str:
+        """The model's table as HTML (Jupyter shows it)."""
+        esc = {"&": "&amp;", "<": "&lt;", ">": "&gt;"}
+
+        def cell(text: str, tag: str = "td") -> str:
+            return f"<{tag}>" + "".join(esc.get(c, c) for c in text) + f"</{tag}>"
+
+        head, rows = self.table_rows()
+        kind = "ETS" if self.convention == "ets" else f"{self.convention} DH"
+        out = [f"<p><b>{cell(self.name, 'span')}</b>: {cell(self.structure, 'span')}, "
+               f"{kind}, {self.n} joints</p>", "<table>",
+               "<tr>" + "".join(cell(h, "th") for h in head) + "</tr>"]
+        out += ["<tr>" + "".join(cell(c) for c in r) + "</tr>" for r in rows]
+        out.append("</table>")
+        extra = [f"base: {_pose(self.base)}", f"tool: {_pose(self.tool)}"]
+        out.append("<p>" + "; ".join(cell(x, "span") for x in extra) + "</p>")
+        return "\n".join(out)
+
+    def _repr_latex_(self) -> str:
+        """The model's table as a LaTeX array (symbols typeset by sympy)."""
+        head, rows = self.table_rows()
+        if self.convention == "ets":
+            body = [[r[0], f"\\mathrm{{{e.kind}}}({sp.latex(e.argument())})", r[2]]
+                    for r, e in zip(rows, self.chain, strict=True)]
+        else:
+            body = [[r[0]] + [sp.latex(sp.sympify(c)) if c not in ("R", "P") else c
+                              for c in r[1:]] for r in rows]
+        cols = "c" * len(head)
+        lines = [" & ".join(f"\\mathrm{{{h}}}" for h in head)]
+        lines += [" & ".join(r) for r in body]
+        return f"$$\\begin{{array}}{{{cols}}}" + " \\\\ ".join(lines) + "\\end{array}$$"
 
     def describe(self) -> str:
         """The model as its DH table or ETS string, with structure, base, tool and poses

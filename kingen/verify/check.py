@@ -25,10 +25,14 @@ FLOAT_IK_TOLERANCE = 1e-3
 
 
 def check(robot: Robot, files: dict[str, str], solution: Solution | None = None,
-          count: int = 1000, seed: int = 1, tolerance: float = TOLERANCE) -> CheckReport:
+          count: int = 1000, seed: int = 1, tolerance: float = TOLERANCE,
+          samples: int | None = None) -> CheckReport:
     """Compare every generated language in `files` (double precision) with the numpy
     reference at `count` random and every named configuration; `solution` is the
-    closed-form IK the files were generated from, if any."""
+    closed-form IK the files were generated from, if any. `samples=N` is a quick check
+    (e.g. in a notebook): N configurations, and 10 IK targets per configuration."""
+    if samples is not None:
+        count = samples
     Q = sampling.with_named(robot, count, seed)
     report = CheckReport(robot.name, tolerance)
     with tempfile.TemporaryDirectory(prefix="kingen-check-") as tmp:

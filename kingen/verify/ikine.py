@@ -41,13 +41,9 @@ def _singular(robot: Robot, sol: Solution, q: np.ndarray) -> bool:
     """Is q at a singularity of the task (smallest singular value of the finite-
     difference Jacobian of the reference FK below 1e-6)?"""
     h = 1e-6
-    cols = []
-    for j in range(robot.n):
-        dq = np.zeros(robot.n)
-        dq[j] = h
-        Tp, Tm = reference.fkine(robot, np.array([q + dq, q - dq]))
-        cols.append((task(sol, Tp[None]) - task(sol, Tm[None]))[0] / (2 * h))
-    J = np.array(cols).T
+    step = h * np.eye(robot.n)
+    T = reference.fkine(robot, np.vstack([q + step, q - step]))  # one call: 2N poses
+    J = ((task(sol, T[:robot.n]) - task(sol, T[robot.n:])) / (2 * h)).T
     return bool(np.linalg.svd(J, compute_uv=False)[-1] < 1e-6)
 
 

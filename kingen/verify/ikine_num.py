@@ -150,20 +150,23 @@ def check_rows(built, Q) -> list:
     A row fails if a converged solution misses its target by more than 1e-10 (numpy
     reference FK), reports a residual above tol, or if fewer than 95% converged."""
     robot = built.robot
-    n_max = max(CHECK_TARGETS.values())
+    # 10 targets per FK sample, at most CHECK_TARGETS: 10,000 for the default check,
+    # fewer for a quick one (`check(…, samples=N)`)
+    limit = {lang: min(k, 10 * len(Q)) for lang, k in CHECK_TARGETS.items()}
+    n_max = max(limit.values())
     _, targets, starts = random_targets(robot, n_max, CHECK_SEED)
     rows = []
     if built.lib is not None:
-        k = CHECK_TARGETS["C"]
+        k = limit["C"]
         solve = c_solver(built)
         res = [solve(t, q0) for t, q0 in zip(targets[:k], starts[:k], strict=True)]
         rows.append(row("ikine_num", "C", summary(res, targets[:k], robot), k))
     if built.py is not None:
-        k = CHECK_TARGETS["Python"]
+        k = limit["Python"]
         res = [built.py.ikine_num(t.tolist(), q0.tolist())
                for t, q0 in zip(targets[:k], starts[:k], strict=True)]
         rows.append(row("ikine_num", "Python", summary(res, targets[:k], robot), k))
-        k = CHECK_TARGETS["Python/numpy"]
+        k = limit["Python/numpy"]
         st, qs, rs, its = built.py.ikine_num_batch(targets[:k], starts[:k])
         res = list(zip(st.tolist(), qs, rs.tolist(), its.tolist(), strict=True))
         rows.append(row("ikine_num_batch", "Python/numpy", summary(res, targets[:k], robot), k))

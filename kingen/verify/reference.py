@@ -7,6 +7,8 @@ matrices. It shares nothing with the symbolic path but the model data (as floats
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import sympy as sp
 
@@ -58,10 +60,17 @@ def dh_modified(theta, d, a, alpha) -> np.ndarray:
     return m
 
 
+@functools.lru_cache(maxsize=4096)
+def _numeric(value: sp.Expr, parameters: tuple) -> float:
+    # evalf at 30 digits costs ~0.5 ms: the checks evaluate the same constants thousands
+    # of times (the IK check's singularity test calls fkine per sample)
+    return float(sp.sympify(value).xreplace(dict(parameters)).evalf(30))
+
+
 def _constant(robot: Robot, value, m: int, values: dict | None):
     """A constant's value: a float, or (M,) when `values` gives names per sample."""
     if values is None:
-        return robot.numeric(value)
+        return _numeric(value, tuple(robot.parameters.items()))
     return np.broadcast_to(np.asarray(evaluate(sp.sympify(value), values), float), (m,))
 
 

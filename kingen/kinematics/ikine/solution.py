@@ -9,6 +9,7 @@ import sympy as sp
 
 from ...model.errors import KingenError
 from ...model.values import Robot, joint_symbol
+from .. import display
 from ..guards import wrap_angle
 from ..numeric import compile_lines, printer
 
@@ -61,12 +62,23 @@ class Solution:
             lines.append(f"  {lhs} = {sp.sstr(s.expr, full_prec=False)}{form}")
         return "\n".join(lines)
 
-    def latex(self) -> list[str]:
+    def latex(self, readable: bool = False) -> list[str]:
+        """Every step as ``lhs = rhs`` in LaTeX; `readable` drops guard terms and
+        rounds decimals (`kingen.kinematics.display`), for reading only."""
         out = []
         for s in self.steps:
             lhs = sp.latex(joint_symbol(s.joint)) if s.joint is not None else sp.latex(s.symbol)
-            out.append(f"{lhs} = {sp.latex(s.expr)}")
+            expr = display.readable(s.expr) if readable else s.expr
+            out.append(f"{lhs} = {sp.latex(expr)}")
         return out
+
+    def __repr__(self) -> str:
+        return (f"Solution({self.robot.name}: {self.cls}, {self.nsol} solutions, "
+                f"{len(self.steps)} steps)")
+
+    def _repr_latex_(self) -> str:
+        """The steps, readable, as one LaTeX block (Jupyter shows it)."""
+        return display.latex_block(self.latex(readable=True))
 
 TARGET_DOC = {"T16": "pose T[16] (4x4 row-major)", "T9": "pose T[9] (3x3 row-major)",
               "p3": "point p[3] (x, y, z)", "p2": "point p[2] (x, y)"}

@@ -1,0 +1,206 @@
+"""kingen.traj against the textbook's definitions (boundary conditions, continuity,
+segment timing), IK along paths, and the notebook conveniences (robot.q, shipped models,
+rich display, quick check)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import kingen
+from kingen import traj
+from kingen.kinematics.display import readable
+from kingen.model.parse import shipped_models
+from kingen.verify import check, reference
+
+
+def _finite_difference(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    return np.gradient(x, t, axis=0)
+
+
+@pytest.mark.parametrize("qd", [(0.0, 0.0), (0.5, -1.0)])
+def test_quintic_boundary_values_and_derivatives(qd):
+    t = np.linspace(0, 2.0, 2001)
+    tr = traj.quintic(0.3, -1.2, t, *qd)
+    assert tr.q[0] == pytest.approx(0.3, abs=1e-15) and tr.q[-1] == pytest.approx(-1.2)
+    assert (tr.qd[0], tr.qd[-1]) == pytest.approx(qd, abs=1e-12)
+    assert (tr.qdd[0], tr.qdd[-1]) == pytest.approx((0, 0), abs=1e-12)
+    # qd and qdd are the derivatives of q
+    assert np.abs(_finite_difference(t, tr.q) - tr.qd)[1:-1].max() < 1e-5
+    assert np.abs(_finite_difference(t, tr.qd) - tr.qdd)[1:-1].max() < 1e-4
+
+
+def test_jtraj_steps_and_joints():
+    tr = traj.jtraj([0, 1, -1], [1, 1, 2], 11)
+    assert tr.q.shape == (11, 3) and tr.t[-1] == 1.0
+    assert np.allclose(tr.q[0], [0, 1, -1]) and np.allclose(tr.q[-1], [1, 1, 2])
+    assert np.allclose(tr.q[:, 1], 1)  # no motion: constant
+    # symmetric: q(1/2) is the midpoint
+    assert np.allclose(tr.q[5], [0.5, 1, 0.5])
+    with pytest.raises(ValueError):
+        traj.jtraj([0, 1], [1], 10)
+
+
+def test_trapezoidal_profile():
+    tr = traj.trapezoidal(0.0, 1.0, 51)  # t = 0 … 50
+    tf = 50.0
+    V = 1.5 / tf
+    assert tr.q[0] == 0 and tr.q[-1] == pytest.approx(1.0, abs=1e-15)
+    assert tr.qd.max() == pytest.approx(V)
+    assert tr.qd[0] == 0 and tr.qd[-1] == pytest.approx(0, abs=1e-15)
+    # three phases: +a, 0, -a, with the blend time tb = (q0 - qf + V tf) / V
+    tb = (0 - 1 + V * tf) / V
+    a = V / tb
+    assert set(np.round(tr.qdd, 12)) == {round(a, 12), 0.0, round(-a, 12)}
+    assert np.abs(_finite_difference(tr.t, tr.q) - tr.qd)[1:-1].max() < 2 * a
+    with pytest.raises(ValueError, match="too small"):
+        traj.trapezoidal(0, 1, 51, V=0.01)
+    with pytest.raises(ValueError, match="too large"):
+        traj.trapezoidal(0, 1, 51, V=0.05)
+    assert np.all(traj.trapezoidal(2, 2, 5).q == 2)
+
+
+def test_mtraj_applies_the_profile_per_joint():
+    tr = traj.mtraj(traj.trapezoidal, [0, 1], [1, -1], 21)
+    assert tr.q.shape == (21, 2)
+    assert np.allclose(tr.q[:, 0], traj.trapezoidal(0, 1, 21).q)
+    assert np.allclose(tr.q[:, 1], traj.trapezoidal(1, -1, 21).q)
+
+
+def test_mstraj_timing_continuity_and_corners():
+    via = np.array([[0, 0], [1, 0], [1, 2], [0, 2]], float)
+    dt, tacc = 0.02, 0.2
+    tr = traj.mstraj(via, dt, tacc, qdmax=[1.0, 1.0])
+    # segment times from the slowest joint at qdmax: 1 s, 2 s, 1 s
+    assert np.allclose(np.diff(np.concatenate([[tacc / 2], tr.arrive])), [1, 2, 1])
+    assert np.allclose(tr.t[1:] - tr.t[:-1], dt)
+    assert tr.t[-1] == pytest.approx(tacc + 4)
+    assert np.allclose(tr.q[0], via[0]) and np.allclose(tr.q[-1], via[-1])
+    assert np.allclose(tr.qd[0], 0) and np.allclose(tr.qd[-1], 0)
+    # velocity is continuous: no step larger than acceleration × dt
+    assert np.abs(np.diff(tr.qd, axis=0)).max() <= np.abs(tr.qdd).max() * dt + 1e-12
+    # speeds stay within qdmax; the corner is cut by Δv·tacc/8 at the via time
+    assert np.abs(tr.qd).max() <= 1.0 + 1e-12
+    k = int(round(tr.arrive[0] / dt))
+    dv = np.array([0, 1.0]) - np.array([1.0, 0])
+    assert np.allclose(tr.q[k], via[1] + dv * tacc / 8, atol=1e-12)
+    assert np.abs(_finite_difference(tr.t, tr.q) - tr.qd)[1:-1].max() < 0.11
+    # given segment times
+    tr2 = traj.mstraj(via, dt, tacc, tsegment=[1, 1, 1])
+    assert tr2.t[-1] == pytest.approx(3 + tacc)
+    with pytest.raises(ValueError):
+        traj.mstraj(via, dt, tacc, tsegment=[1, 1])
+
+
+def _rotz(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def test_ctraj_straight_line_and_slerp():
+    T0, T1 = np.eye(4), np.eye(4)
+    T1[:3, :3], T1[:3, 3] = _rotz(2.0), [1, 2, 3]
+    s = np.linspace(0, 1, 11)
+    Ts = traj.ctraj(T0, T1, s)
+    for si, T in zip(s, Ts, strict=True):
+        assert np.allclose(T[:3, 3], si * np.array([1, 2, 3]))
+        assert np.allclose(T[:3, :3], _rotz(2.0 * si))  # slerp about z: angle linear in s
+        assert np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3))
+    Ts = traj.ctraj(T0, T1, 20)  # a trapezoidal profile
+    assert np.allclose(Ts[0], T0) and np.allclose(Ts[-1], T1)
+
+
+def test_ikine_path_follows_a_line_through_the_wrist_singularity():
+    """The Puma on a straight line that crosses q5 = 0 (the wrist singularity): the
+    closed form, nearest solution each step, unwrapped; FK(q) is the path, and no joint
+    jumps although ikine_config would flip q4/q6 by π there."""
+    robot = kingen.load("puma560")
+    q0 = np.array([0.2, 0.6, 2.6, 0.4, -0.3, 0.1])
+    q1 = np.array([0.5, 0.8, 2.3, 0.4, 0.3, 0.1])
+    Q = traj.jtraj(q0, q1, 200).q
+    Ts = reference.fkine(robot, Q)
+    ps = traj.ikine_path(robot, Ts, q0, max_step=0.2)
+    assert ps.method == "closed form" and ps.ok, ps.failed
+    assert np.abs(reference.fkine(robot, ps.q) - Ts).max() < 1e-12
+    assert np.abs(np.diff(ps.q, axis=0)).max() < 0.2
+
+
+def test_ikine_path_numerical_for_a_redundant_arm():
+    robot = kingen.load("panda")
+    q0 = np.array([0.1, -0.3, 0.2, -2.0, 0.1, 1.8, 0.5])
+    T0 = reference.fkine(robot, q0)[0]
+    T1 = T0.copy()
+    T1[:3, 3] += [0.05, -0.05, 0.05]
+    Ts = traj.ctraj(T0, T1, 30)
+    ps = traj.ikine_path(robot, Ts, q0)
+    assert ps.method == "numerical" and ps.ok, ps.failed
+    assert np.abs(reference.fkine(robot, ps.q) - Ts).max() < 1e-10
+    assert np.abs(np.diff(ps.q, axis=0)).max() < 0.1
+
+
+def test_ikine_path_reports_unreachable_steps():
+    robot = kingen.load("puma560")
+    T = np.eye(4)
+    T[:3, 3] = [3, 0, 0]
+    ps = traj.ikine_path(robot, np.array([T]), np.zeros(6))
+    assert not ps.ok and ps.failed == [(0, "no solution (unreachable)")]
+
+
+# ---------------------------------------------------------------- notebook conveniences
+
+def test_robot_q_substitutes():
+    robot = kingen.load("puma560")
+    T = kingen.fkine_sym(robot)
+    q = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
+    got = np.array(T.subs(dict(zip(robot.q, q, strict=True))), dtype=float)
+    assert np.abs(got - reference.fkine(robot, q)[0]).max() < 1e-12
+
+
+def test_shipped_models_load_by_name():
+    names = shipped_models()
+    assert {"puma560", "ur5", "panda", "so101"} <= set(names)
+    assert kingen.load("puma560").fingerprint() == kingen.load(
+        "models/puma560.yaml").fingerprint()
+    with pytest.raises(kingen.ModelError, match="cannot read model file"):
+        kingen.load("no_such_model")
+
+
+def test_short_reprs_and_rich_display():
+    robot = kingen.load("puma560")
+    assert repr(robot) == "Robot('puma560', RRRRRR, standard DH, 6 joints)"
+    html = robot._repr_html_()
+    assert html.count("<tr>") == 7 and "<td>0.4318</td>" in html
+    latex = robot._repr_latex_()
+    assert latex.startswith("$$\\begin{array}{ccccccc}") and "\\frac{\\pi}{2}" in latex
+    sol = kingen.solve_ik(robot)
+    assert repr(sol) == "Solution(puma560: spherical wrist, 8 solutions, 15 steps)"
+    text = sol._repr_latex_()
+    assert "10^{-300}" not in text and "1.0 px" not in text
+    assert "\\frac{3}{20 \\sqrt{px^{2} + py^{2}}}" in text  # 0.15 exact, guard gone
+    f = kingen.convert(robot, "modified")
+    assert repr(f).startswith("Factorisation(modified DH, RRRRRR, 6 links: ")
+    assert f._repr_html_().startswith("<pre>modified DH")
+
+
+def test_readable_keeps_the_value_and_drops_guards():
+    px = sp.Symbol("px")
+    e = sp.acos(sp.Float(0.15) / (sp.sqrt(sp.Float(1.0) * px ** 2) + sp.Float(1e-300))) \
+        + sp.Float(1.5707963267948966) + sp.Float(2.67870768950383) * px
+    r = readable(e)
+    assert r.atoms(sp.Float) == {sp.Float("2.67871", 6)}
+    assert r.has(sp.pi / 2)
+    assert abs(float((r - e).subs(px, 0.7))) < 1e-5
+
+
+def test_quick_check_samples():
+    robot = kingen.load("planar2r")
+    files = kingen.generate(robot, ["python"])
+    report = check.check(robot, files, kingen.closed_form(robot), samples=20)
+    assert report.ok
+    fk = [r for r in report.rows if r.function == "fkine_batch"]
+    assert fk[0].samples == 20 + len(robot.configs)
+    ik = [r for r in report.rows if r.function == "ikine_num_batch"]
+    assert ik[0].samples == 10 * fk[0].samples
