@@ -8,7 +8,17 @@ backend per language and number type) → `verify` (numpy reference, harness, ch
 
 from __future__ import annotations
 
-from .api import closed_form, convert, factor, fkine_sym, generate, ikine_sym, jacob0_sym, solve_ik
+from .api import (
+                  closed_form,
+                  convert,
+                  factor,
+                  fkine_all,
+                  fkine_sym,
+                  generate,
+                  ikine_sym,
+                  jacob0_sym,
+                  solve_ik,
+)
 from .kinematics.ikine import IKError
 from .model.errors import CheckError, KingenError, ModelError
 from .model.parse import load, load_text, parse_ets
@@ -17,4 +27,4 @@ from .version import __version__
 
 __all__ = ["ET", "ETS", "DHLink", "Robot", "load", "load_text", "parse_ets", "KingenError",
            "ModelError", "CheckError", "IKError", "__version__", "generate", "solve_ik",
-           "closed_form", "fkine_sym", "jacob0_sym", "ikine_sym", "factor", "convert"]
+           "closed_form", "fkine_all", "fkine_sym", "jacob0_sym", "ikine_sym", "factor", "convert"]

@@ -13,14 +13,16 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import replace
 
+import numpy as np
 import sympy as sp
 
 from .codegen import backends, emit, lower
 from .kinematics import fkine, jacobian
 from .kinematics.ikine import IKError, Solution, derive
 from .model.errors import LimitError
-from .model.values import Robot
+from .model.values import ETS, Robot
 from .verify import ikine as verify_ikine
+from .verify import reference
 from .verify.factor import convert, factor
 
 _derived: dict[str, Solution | IKError] = {}
@@ -98,6 +100,21 @@ def generate(robot: Robot, langs: Sequence[str] = backends.LANGUAGES,
     return emit.render(robot, fns, backends.select(langs, reals))
 
 
+def fkine_all(robot: Robot, q=None) -> np.ndarray | list[sp.Matrix]:
+    """The frames along the chain: the base, for each joint the frame just before its
+    motion (its axis is the joint's x, y or z axis), and the tool — (N + 2, 4, 4) numpy
+    poses at `q` (N,), or (M, N + 2, 4, 4) for q of shape (M, N); with no `q`, the same
+    frames as sympy matrices of the joint symbols `robot.q`."""
+    if q is not None:
+        Q = np.asarray(q, dtype=float)
+        F = reference.frames(robot, Q)
+        return F[0] if Q.ndim == 1 else F
+    chain = robot.full_chain()
+    cuts = [len(robot.base)] + [k for k, e in enumerate(chain) if e.is_joint] + [len(chain)]
+    consts = fkine.numeric_constants(robot)
+    return [fkine.chain_product(ETS(chain.ets[:k], chain.planar), consts) for k in cuts]
+
+
 def fkine_sym(robot: Robot, symbolic: bool = False) -> sp.Matrix:
     """Closed-form pose T(q) = base · links · tool as a sympy Matrix; `symbolic=True`
     keeps named constants as symbols."""
@@ -116,6 +133,5 @@ def ikine_sym(robot: Robot) -> Solution:
     return solve_ik(robot)
 
 
-__all__ = ["solve_ik", "closed_form", "generate", "time_limit", "fkine_sym", "jacob0_sym",
-           "ikine_sym",
-           "factor", "convert"]
+__all__ = ["solve_ik", "closed_form", "generate", "time_limit", "fkine_all", "fkine_sym",
+           "jacob0_sym", "ikine_sym", "factor", "convert"]

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from . import api
+from . import api, plot
 from .codegen import backends, emit
 from .kinematics.ikine import IKError
 from .model.bounds import check_value
@@ -47,6 +47,8 @@ commands:
                              the root link) to --tip (default: the one leaf link)
   kingen import ARM.urdf [--base LINK] [--tip LINK] [-o ARM.yaml]
                              write the URDF chain as a kingen model file
+  kingen plot MODEL [--q Q1,Q2,…|--config NAME] -o ARM.png
+                             draw the arm's skeleton (needs matplotlib)
   kingen show MODEL.yaml     print the model: DH table or ETS, structure, base, tool
   kingen factor ETS|MODEL    factorise an ETS into DH form (see kingen factor --help)
   kingen ik MODEL.yaml [--show|--latex]
@@ -346,6 +348,47 @@ examples:
 exit status: 0 success, 2 bad input or usage (nothing is written)"""
 
 
+def _plot(argv: list[str]) -> int:
+    """`kingen plot MODEL [--q Q1,Q2,…|--config NAME] -o ARM.png`."""
+    p = _Parser(prog="kingen plot", description="Draw a model's skeleton (frame origins, "
+                "joint axes, tool frame) at a configuration, as a PNG (needs matplotlib: "
+                "pip install 'kingen[plot]'; works without a display).")
+    _model_arguments(p)
+    at = p.add_mutually_exclusive_group()
+    at.add_argument("--q", metavar="Q1,Q2,…", help="joint values, comma-separated (radians "
+                    "or metres; default: all zero)")
+    at.add_argument("--config", metavar="NAME", help="a named configuration of the model")
+    p.add_argument("-o", "--output", metavar="FILE", required=True,
+                   help="the picture to write (.png, .svg, .pdf)")
+    args = p.parse_args(argv)
+    robot = _load(args)
+    if args.config is not None:
+        if args.config not in robot.configs:
+            known = ", ".join(robot.configs) or "none"
+            raise ModelError(f"--config {args.config!r}: no such configuration (the model "
+                             f"has: {known})", robot.path or None)
+        q = robot.config_values(args.config)
+    elif args.q is not None:
+        try:
+            q = [float(v) for v in args.q.split(",")]
+        except ValueError:
+            raise ModelError(f"--q {args.q!r}: expected {robot.n} comma-separated numbers") \
+                from None
+        if len(q) != robot.n:
+            raise ModelError(f"--q has {len(q)} values: expected {robot.n}")
+    else:
+        q = [0.0] * robot.n
+    try:
+        ax = plot.plot(robot, q)
+        plot.save(ax, args.output)
+    except ModuleNotFoundError as e:
+        raise KingenError(f"kingen plot needs {e.name}: pip install 'kingen[plot]'") from None
+    except (OSError, ValueError) as e:
+        raise KingenError(f"cannot write {args.output}: {e}") from None
+    print(f"wrote {args.output}", file=sys.stderr)
+    return EXIT_OK
+
+
 def _import(argv: list[str]) -> int:
     """`kingen import ARM.urdf [--base LINK] [--tip LINK] [--name NAME] [-o FILE]`."""
     p = _Parser(prog="kingen import", description=IMPORT_DESCRIPTION,
@@ -367,7 +410,8 @@ def _import(argv: list[str]) -> int:
 
 
 COMMANDS: dict[str, Callable[[list[str]], int]] = {"show": _show, "factor": _factor,
-                                                    "ik": _ik, "import": _import}
+                                                    "ik": _ik, "import": _import,
+                                                    "plot": _plot}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,8 +15,8 @@ from helpers import ROOT
 PKG = ROOT / "kingen"
 LAYERS = {"kingen.version": 0, "kingen.models": 0, "kingen.model": 0, "kingen.kinematics": 1,
           "kingen.codegen": 2, "kingen.verify": 3, "kingen.api": 4, "kingen.traj": 4,
-          "kingen.cli": 5, "kingen": 5}
-OPTIONAL = set()  # optional dependencies that may be imported inside a function
+          "kingen.plot": 4, "kingen.cli": 5, "kingen": 5}
+OPTIONAL = {"matplotlib"}  # optional dependencies, imported inside a function
 
 
 def _modules() -> dict[str, Path]:

@@ -112,3 +112,32 @@ def fkine(robot: Robot, Q, values: dict | None = None) -> np.ndarray:
     if robot.planar:
         return t[:, [0, 1, 3]][:, :, [0, 1, 3]]
     return t
+
+
+def frames(robot: Robot, Q) -> np.ndarray:
+    """The frames along the chain at every configuration of `Q` (M, N): (M, N + 2, 4, 4)
+    (3x3 for planar models): the base, then for each joint j the frame just before its
+    motion (whose x, y or z axis is joint j's axis, as its transform says), then the
+    tool. Products of the elementary matrices of ``base · links · tool``."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    if Q.shape[1] != robot.n:
+        raise ValueError(f"expected {robot.n} joint values, got {Q.shape[1]}")
+    chain = robot.full_chain()
+    t = np.broadcast_to(np.eye(4), (Q.shape[0], 4, 4)).copy()
+    out = []
+    for k, e in enumerate(chain):
+        if k == len(robot.base):
+            out.append(t)
+        if e.joint is not None:
+            out.append(t)
+            v = -Q[:, e.joint] if e.flip else Q[:, e.joint]
+        else:
+            v = np.full(Q.shape[0], _constant(robot, e.value, Q.shape[0], None))
+        t = t @ (_rot(e.axis, v) if e.is_rotation else _trans(e.axis, v))
+    if len(chain) == len(robot.base):
+        out.append(t)
+    out.append(t)
+    F = np.stack(out, axis=1)
+    if robot.planar:
+        return F[:, :, [0, 1, 3]][:, :, :, [0, 1, 3]]
+    return F
