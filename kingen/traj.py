@@ -148,10 +148,16 @@ def mtraj(tfunc: Callable[..., Trajectory], q0, qf, t: int | np.ndarray) -> Traj
 
 def mstraj(viapoints, dt: float, tacc: float, qdmax=None, tsegment=None, q0=None
            ) -> Trajectory:
-    """Multi-segment trajectory through `viapoints` (M, N), from `q0` (default: the first
-    via point) at rest to the last via point at rest: linear segments, timed by the
-    slowest joint at `qdmax` (rounded up to whole `dt`, at least `tacc`) or by
-    `tsegment` (M,), blended over `tacc` at each via point; sampled every `dt`."""
+    """Multi-segment trajectory from `q0` (default: the first via point) at rest
+    through `viapoints` (M, N) to the last one at rest: straight segments, each joined
+    to the next by a constant acceleration over `tacc` centred on the via point.
+
+    Segment times are `tsegment` (M,), or — the toolbox's rule — for segment k the
+    slowest joint's ``taccx + ceil(|Δq| / qdmax / dt)·dt`` (taccx = tacc/2 for the first
+    segment, else tacc), at least 2·tacc. The trajectory lasts their sum and is sampled
+    at dt, 2·dt, …, the end (the start q0 itself is not a sample, as in the toolbox);
+    the first and last segments give half a blend to the start and the stop. `arrive`
+    holds the times at which the path (virtually) passes each via point."""
     P = np.atleast_2d(np.asarray(viapoints, float))
     if q0 is None:
         q0, P = P[0], P[1:]
@@ -162,39 +168,51 @@ def mstraj(viapoints, dt: float, tacc: float, qdmax=None, tsegment=None, q0=None
     if dt <= 0 or tacc < 0:
         raise ValueError("dt must be positive and tacc non-negative")
     tacc = math.ceil(tacc / dt - 1e-9) * dt
+    half = math.ceil(tacc / 2 / dt - 1e-9) * dt
     dq = np.diff(P, axis=0)
     if tsegment is not None:
         T = np.asarray(tsegment, float).reshape(-1)
         if len(T) != nseg:
             raise ValueError(f"tsegment has {len(T)} times for {nseg} segments")
-        if np.any(T < tacc) or np.any(T <= 0):
-            raise ValueError(f"every segment time must be at least tacc = {tacc:g}")
+        if np.any(T < 0):
+            raise ValueError("segment times must not be negative")
     elif qdmax is not None:
         vmax = np.broadcast_to(np.asarray(qdmax, float), P.shape[1:])
         if np.any(vmax <= 0):
             raise ValueError("qdmax must be positive")
-        T = np.max(np.abs(dq) / vmax, axis=1)
-        T = np.maximum(np.ceil(T / dt - 1e-9) * dt, max(tacc, dt))
+        taccx = np.full(nseg, tacc)
+        taccx[0] = half
+        T = np.max(taccx[:, None] + np.ceil(np.abs(dq) / vmax / dt - 1e-9) * dt, axis=1)
+        T = np.maximum(T, 2 * tacc)
     else:
         raise ValueError("give qdmax or tsegment")
-    v = np.vstack([np.zeros((1, P.shape[1])), dq / T[:, None], np.zeros((1, P.shape[1]))])
-    # via point k is passed (virtually) at time via[k]; time 0 is the start of the
-    # first blend, half a blend before via[0]
-    via = tacc / 2 + np.concatenate([[0.0], np.cumsum(T)])
-    ts = np.arange(0.0, via[-1] + tacc / 2 + dt / 2, dt)
+    # the via points' (virtual) times: the first and last segments lose half a blend
+    spacing = T.copy()
+    spacing[0] -= half
+    spacing[-1] -= half
+    if tacc > 0 and np.any(spacing < tacc - 1e-12):
+        raise ValueError(f"segment times too short for blends of tacc = {tacc:g}")
+    via = half + np.concatenate([[0.0], np.cumsum(spacing)])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        v = np.where(spacing[:, None] > 0, dq / spacing[:, None], 0.0)
+    v = np.vstack([np.zeros((1, P.shape[1])), v, np.zeros((1, P.shape[1]))])
+    total = float(T.sum())
+    ts = dt * np.arange(1, int(round(total / dt)) + 1)
     q = np.empty((len(ts), P.shape[1]))
     qd, qdd = np.empty_like(q), np.zeros_like(q)
     for i, t in enumerate(ts):
         near = int(np.argmin(np.abs(via - t)))
         tau = t - via[near]
-        if abs(tau) <= tacc / 2 + 1e-12 and tacc > 0:  # the blend around via point `near`
-            a = (v[near + 1] - v[near]) / tacc
-            x = tau + tacc / 2
+        if tacc > 0 and abs(tau) <= half + 1e-12:  # the blend around via point `near`
+            a = (v[near + 1] - v[near]) / (2 * half)
+            x = tau + half
             q[i] = P[near] + v[near] * tau + a / 2 * x * x
             qd[i] = v[near] + a * x
             qdd[i] = a
+        elif t >= via[-1]:  # at rest after the last via point (tacc = 0)
+            q[i], qd[i] = P[-1], 0.0
         else:  # the straight part of segment `seg` (via point seg to seg + 1)
-            seg = int(np.clip(np.searchsorted(via, t) - 1, 0, nseg - 1))
+            seg = int(np.clip(np.searchsorted(via, t, side="right") - 1, 0, nseg - 1))
             q[i] = P[seg] + v[seg + 1] * (t - via[seg])
             qd[i] = v[seg + 1]
     return Trajectory("mstraj", ts, q, qd, qdd, arrive=via[1:])

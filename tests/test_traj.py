@@ -74,25 +74,34 @@ def test_mstraj_timing_continuity_and_corners():
     via = np.array([[0, 0], [1, 0], [1, 2], [0, 2]], float)
     dt, tacc = 0.02, 0.2
     tr = traj.mstraj(via, dt, tacc, qdmax=[1.0, 1.0])
-    # segment times from the slowest joint at qdmax: 1 s, 2 s, 1 s
-    assert np.allclose(np.diff(np.concatenate([[tacc / 2], tr.arrive])), [1, 2, 1])
-    assert np.allclose(tr.t[1:] - tr.t[:-1], dt)
-    assert tr.t[-1] == pytest.approx(tacc + 4)
-    assert np.allclose(tr.q[0], via[0]) and np.allclose(tr.q[-1], via[-1])
-    assert np.allclose(tr.qd[0], 0) and np.allclose(tr.qd[-1], 0)
+    # the toolbox's segment times: taccx + the slowest joint's |Δq|/qdmax in whole dt
+    # (taccx = tacc/2 for the first segment): 1.1, 2.2, 1.2 s; they add up to the length
+    T = np.array([0.1 + 1.0, 0.2 + 2.0, 0.2 + 1.0])
+    assert tr.t[-1] == pytest.approx(T.sum()) and len(tr) == round(T.sum() / dt)
+    assert np.allclose(np.diff(tr.t), dt) and tr.t[0] == pytest.approx(dt)
+    # via points are passed (virtually) at: start + half a blend, then the segment
+    # times, the first and last shortened by half a blend
+    spacing = T - [0.1, 0, 0.1]
+    assert np.allclose(tr.arrive, 0.1 + np.cumsum(spacing))
+    assert np.allclose(tr.q[-1], via[-1]) and np.allclose(tr.qd[-1], 0)
+    v1 = (via[1] - via[0]) / spacing[0]
+    assert np.allclose(tr.q[0], via[0] + v1 / tacc / 2 * dt ** 2)  # one step from rest
     # velocity is continuous: no step larger than acceleration × dt
     assert np.abs(np.diff(tr.qd, axis=0)).max() <= np.abs(tr.qdd).max() * dt + 1e-12
     # speeds stay within qdmax; the corner is cut by Δv·tacc/8 at the via time
     assert np.abs(tr.qd).max() <= 1.0 + 1e-12
-    k = int(round(tr.arrive[0] / dt))
-    dv = np.array([0, 1.0]) - np.array([1.0, 0])
-    assert np.allclose(tr.q[k], via[1] + dv * tacc / 8, atol=1e-12)
+    v1, v2 = (via[1] - via[0]) / spacing[0], (via[2] - via[1]) / spacing[1]
+    k = int(round(tr.arrive[0] / dt)) - 1
+    assert tr.t[k] == pytest.approx(tr.arrive[0])
+    assert np.allclose(tr.q[k], via[1] + (v2 - v1) * tacc / 8, atol=1e-12)
     assert np.abs(_finite_difference(tr.t, tr.q) - tr.qd)[1:-1].max() < 0.11
     # given segment times
     tr2 = traj.mstraj(via, dt, tacc, tsegment=[1, 1, 1])
-    assert tr2.t[-1] == pytest.approx(3 + tacc)
+    assert tr2.t[-1] == pytest.approx(3)
     with pytest.raises(ValueError):
         traj.mstraj(via, dt, tacc, tsegment=[1, 1])
+    with pytest.raises(ValueError, match="too short for blends"):
+        traj.mstraj(via, dt, tacc, tsegment=[0.2, 0.1, 1])
 
 
 def _rotz(a: float) -> np.ndarray:
@@ -204,3 +213,38 @@ def test_quick_check_samples():
     assert fk[0].samples == 20 + len(robot.configs)
     ik = [r for r in report.rows if r.function == "ikine_num_batch"]
     assert ik[0].samples == 10 * fk[0].samples
+
+
+def test_mstraj_reproduces_the_textbooks_walking_cycle():
+    """The walker's foot cycle: segment times (0, 3, 0.25, 0.5, 0.25), dt = 0.01 s, no
+    blend: 400 points over 4 s, the stance (z = zd) for 3/4 of the cycle."""
+    xf, xb, y, zu, zd = 50, -50, 50, 20, 50
+    path = np.array([[xf, y, zd], [xb, y, zd], [xb, y, zu], [xf, y, zu], [xf, y, zd]]) * 1e-3
+    tr = traj.mstraj(path, 0.01, 0, tsegment=[0, 3, 0.25, 0.5, 0.25], q0=path[0])
+    assert len(tr) == 400 and tr.t[-1] == pytest.approx(4.0)
+    assert np.all(tr.q[tr.t <= 3, 2] == zd * 1e-3) and tr.q[tr.t > 3.1, 2].min() < zd * 1e-3
+    assert np.allclose(tr.arrive, [0, 3, 3.25, 3.75, 4])
+
+
+def test_mstraj_reproduces_the_textbooks_letter_timing():
+    """The letter B (Hershey rowmans, 0.84 high, scaled by 0.25, lifted to z = 0.2
+    between strokes) at qdmax 0.5, dt 0.02 s, tacc 0.2 s: 487 points, 9.74 s."""
+    fonts = pytest.importorskip("HersheyFonts")  # a test extra: always installed by CI
+    font = fonts.HersheyFonts()
+    font.load_default_font("rowmans")
+    strokes: list[list] = []
+    for a, b in font.lines_for_text("B"):
+        if strokes and strokes[-1][-1] == a:
+            strokes[-1].append(b)
+        else:
+            strokes.append([a, b])
+    lo = np.array([p for s in strokes for p in s], float).min(axis=0)
+    points: list[list[float]] = []
+    for s in strokes:
+        xy = (np.array(s, float) - lo) * 0.04 * 0.25
+        if points:
+            points.append([*points[-1][:2], 0.2])
+        points += [[x, y, 0.0] for x, y in xy]
+    P = np.array(points)
+    tr = traj.mstraj(P[1:], 0.02, 0.2, qdmax=[0.5, 0.5, 0.5], q0=P[0])
+    assert len(tr) == 487 and tr.t[-1] == pytest.approx(9.74)
