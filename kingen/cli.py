@@ -97,7 +97,8 @@ def _generate_parser() -> argparse.ArgumentParser:
     p.add_argument("--check", action="store_true",
                    help="compile and import the generated code and compare it with the numpy "
                         "reference at 1000 random and every named configuration before "
-                        "writing; exit 1 above 1e-12")
+                        "writing; prints a table with each row's tolerance (1e-12 for "
+                        "poses) and exits 1, writing nothing, if a row is above it")
     p.add_argument("--time-limit", metavar="SECONDS", type=float, default=TIME_LIMIT,
                    help=f"stop with exit status 4, writing nothing, once the derivation, "
                    f"generation and check have used this much CPU time (default: "
