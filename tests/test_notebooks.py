@@ -14,7 +14,7 @@ from nbclient import NotebookClient
 from helpers import ROOT
 
 NOTEBOOKS = sorted((ROOT / "examples").glob("*.ipynb"))
-PICTURES = {"puma560": 2, "factorisation": 0, "drawing": 2, "walking": 2}
+PICTURES = {"puma560": 2, "factorisation": 0, "drawing": 2, "walking": 2, "firmware": 0}
 
 
 def test_every_notebook_is_listed():
