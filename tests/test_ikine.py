@@ -225,7 +225,10 @@ dh:
     - {a: 0.05, alpha: -pi/2}
     - {}
 """
-    with pytest.raises(kingen.IKError, match="do not intersect"):
+    # a5 = 0.05 is the common normal of axes 5 and 6; axes 2, 3 are parallel, 4 is not
+    with pytest.raises(kingen.IKError, match="axes 4, 5, 6 do not meet in one point: closest "
+                       r"approach 0.05 m between 5 and 6: no spherical wrist; axes 2, 3, 4 "
+                       "are not parallel: 90° between 3 and 4"):
         kingen.kinematics.ikine.derive(kingen.load_text(text, "offset_wrist.yaml"))
 
 

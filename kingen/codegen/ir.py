@@ -19,6 +19,7 @@ from ..kinematics.guards import (  # noqa: F401 - re-exported for the lowering p
     clamp_unit,
     div_or,
     guard_math,
+    residue_or,
     sqrt_clamped,
     wrap_angle,
 )

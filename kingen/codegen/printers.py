@@ -98,6 +98,10 @@ class _Guards:
         num, den, default = (self._print(a) for a in expr.args)
         return self._cond(f"{den} != {self._print(sp.Float(0.0))}", f"({num})/({den})", default)
 
+    def _print_residue_or(self, expr) -> str:
+        x2, tol, v, w = (self._print(a) for a in expr.args)
+        return self._cond(f"{x2} > ({tol})", v, w)
+
     def _print_clamp_unit(self, expr) -> str:
         u, tol = (self._print(a) for a in expr.args)
         fabs = self._fn("fabs")
@@ -179,6 +183,12 @@ class CFloatPrinter(CPrinter):
     def _print_sqrt_clamped(self, expr) -> str:
         x, tol = expr.args
         return super()._print_sqrt_clamped(expr.func(x, tol * self.FLOAT_CLAMP / 1e-10))
+
+    def _print_residue_or(self, expr) -> str:
+        # a squared norm's residue: the tolerance scaled by the square of the precision ratio
+        x2, tol, v, w = expr.args
+        return super()._print_residue_or(expr.func(x2, tol * (self.FLOAT_CLAMP / 1e-10) ** 2,
+                                                   v, w))
 
     def _print_Pow(self, expr: sp.Pow) -> str:
         base, exp = expr.as_base_exp()

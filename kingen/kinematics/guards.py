@@ -86,6 +86,18 @@ class clamp_unit(sp.Function):  # noqa: N801
         return _numeric(self, prec)
 
 
+class residue_or(sp.Function):  # noqa: N801
+    """v, or the fallback w where x2 ≤ tol: x2 is a squared norm that is rounding residue
+    of zero there (a singular direction, replaced by a chosen one).
+
+    Arguments: (x2, tol, v, w)."""
+
+    nargs = 4
+
+    def _eval_evalf(self, prec):
+        return _numeric(self, prec)
+
+
 def guard_math(nan: float = float("nan")) -> dict:
     """Python implementations of the guarded functions (for numeric evaluation)."""
 
@@ -104,5 +116,8 @@ def guard_math(nan: float = float("nan")) -> dict:
     def clamp(u, tol):
         return min(max(u, -1.0), 1.0) if abs(u) <= 1 + tol else nan
 
+    def residue(x2, tol, v, w):
+        return v if x2 > tol else w
+
     return {"acos_clamped": acos_c, "sqrt_clamped": sqrt_c, "wrap_angle": wrap,
-            "div_or": div, "clamp_unit": clamp}
+            "div_or": div, "clamp_unit": clamp, "residue_or": residue}

@@ -28,7 +28,8 @@ def algebraic_trig(sol: Solution) -> Solution:
         q = st.symbol
         used = any(later.expr.has(sp.cos(q)) or later.expr.has(sp.sin(q))
                    for later in sol.steps[n + 1:])
-        if st.joint is None or sol.robot.structure[st.joint] != "R" or not used:
+        revolute = st.angle if st.joint is None else sol.robot.structure[st.joint] == "R"
+        if not revolute or not used:
             steps.append(Step(st.symbol, expr, st.joint, st.branch, st.form))
             continue
         core, k = _split_const(expr, sol.sigmas)
@@ -43,7 +44,8 @@ def algebraic_trig(sol: Solution) -> Solution:
                     Step(s0, div_or(y, r, 0))]
             ck, sk = sp.cos(k), sp.sin(k)
             new += [Step(c_sym, c0 * ck - s0 * sk), Step(s_sym, s0 * ck + c0 * sk)]
-            new.append(Step(st.symbol, sp.atan2(s_sym, c_sym), st.joint, st.branch, st.form))
+            new.append(Step(st.symbol, sp.atan2(s_sym, c_sym), st.joint, st.branch, st.form,
+                            st.angle))
         else:
             terms = sp.Add.make_args(core)
             a2 = [t for t in terms if isinstance(t, sp.atan2)]

@@ -39,6 +39,9 @@ from ...model.values import Robot, joint_symbol
 from ..fkine import elementary
 from .chain import _axes_parallel, _inv, _perp, _prod, _split, _target
 from .forms import _Samples
+from .parallel import CLASS as PARALLEL
+from .parallel import failure as parallel_failure
+from .parallel import solve_parallel, wrist_failure
 from .position import _solve_position
 from .solution import IKError, Solution, Step
 from .wrist import _solve_wrist, _wrist_centre
@@ -101,7 +104,17 @@ def derive(robot: Robot) -> Solution:
         Tc = _inv(base) * Tm * _inv(tool)
         n = robot.n
         if cls == "spherical wrist":
-            c, c6 = _wrist_centre(chain)
+            try:
+                c, c6 = _wrist_centre(chain)
+            except IKError as no_wrist:
+                # not a spherical wrist: three parallel axes (UR family), or say why not
+                why = parallel_failure(robot.structure, chain)
+                if why is not None:
+                    wrist = (str(no_wrist) if "revolute" in str(no_wrist)
+                             else wrist_failure(chain) + ": no spherical wrist")
+                    raise IKError(f"{wrist}; {why}") from None
+                solve_parallel(chain, Tc, define, steps, branches, sigmas, samples, robot)
+                return Solution(robot, PARALLEL, target, tsyms, steps, branches, sigmas)
             upto, w = 3, c
             pt = (Tc * c6.col_join(sp.Matrix([1])))[:3, 0]
         else:  # SCARA / planar 3R: the point on the last joint's axis

@@ -42,9 +42,11 @@ def _position_equations(chain: _Chain, upto: int, w: sp.Matrix, p: sp.Matrix) ->
 
 def _solve_position(robot: Robot, chain: _Chain, upto: int, w: sp.Matrix, p: sp.Matrix,
                     steps: list[Step], branches: list[str], sigmas: list[sp.Symbol],
-                    samples: _Samples) -> None:
+                    samples: _Samples, first: int = 0) -> None:
+    """Solve joints first … first + upto − 1 of the robot; `chain` starts at joint `first`
+    (a sub-chain whose indices are offset by `first`)."""
     eqs = _position_equations(chain, upto, w, p)
-    unknown = set(range(upto))
+    unknown = set(range(first, first + upto))
     limits = robot.joint_limits()
     while unknown:
         cands: list[_Candidate] = []
@@ -55,7 +57,7 @@ def _solve_position(robot: Robot, chain: _Chain, upto: int, w: sp.Matrix, p: sp.
             if not single:
                 continue
             sigma = sp.Symbol(f"sigma{len(sigmas) + 1}", real=True)
-            if chain.joints[j].is_rotation:
+            if chain.joints[j - first].is_rotation:
                 cands += _revolute_candidates(single, j, q, sigma, samples)
             else:
                 cands += _prismatic_candidates(single, j, q, sigma, limits[j][0])

@@ -26,6 +26,7 @@ class Step:
     joint: int | None = None
     branch: int | None = None  # index of the σ this step introduces
     form: str = ""
+    angle: bool = False  # a non-joint angle whose sine and cosine later steps use
 
 
 @dataclass
