@@ -1,5 +1,5 @@
 """Closed-form inverse kinematics, derived symbolically from the model's structure, one
-module per IK class (`position`, `wrist`; SCARA and planar 3R in `derive`), with the
+module per IK class (`position`, `wrist`, `parallel`; SCARA and planar 3R in `derive`), with the
 equation forms (`forms`), the chain algebra (`chain`) and the result (`solution`)."""
 
 from __future__ import annotations

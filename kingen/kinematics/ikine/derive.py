@@ -9,6 +9,8 @@ Classes, recognised from the structure:
 - *spherical wrist* (6 joints, the last three revolute with intersecting axes): the wrist
   centre is found from the target (Pieper's decoupling), joints 1–3 solve the position
   of that point, joints 4–6 the remaining rotation;
+- *three parallel axes* (6R, axes 2, 3, 4 parallel, axes 5 and 6 meeting: the UR
+  family; tried when axes 4–6 have no common point): see `parallel`;
 - *position* (3 joints, or planar with 2): joints solve the position of the tool point;
 - *SCARA* (R R P R about parallel axes): x, y, z as position, then the yaw (roll and
   pitch of the target are ignored);

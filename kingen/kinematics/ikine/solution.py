@@ -34,7 +34,7 @@ class Solution:
     """A derived closed-form solver for one robot."""
 
     robot: Robot
-    cls: str  # "spherical wrist", "position", "SCARA", "planar 3R"
+    cls: str  # "spherical wrist", "three parallel axes", "position", "SCARA", "planar 3R"
     target: str  # "T16", "T9", "p3", "p2"
     target_symbols: list[sp.Symbol]
     steps: list[Step]
