@@ -9,6 +9,8 @@
  *   ur5_fkine_jacob0: 160 operations (6 cos, 6 sin)
  *   ur5_manipulability: 113 operations (5 cos, 5 sin)
  *   ur5_manipulability_trans: 108 operations (5 cos, 5 sin)
+ *   ur5_ikine: 381 operations (5 acos, 21 atan2, 5 clamp_unit, 14 div_or, 4 residue_or, 18 wrap_angle)
+ *   ur5_ikine_config: 127 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 3 wrap_angle)
  *   ur5_ikine_num: iterative (calls the functions above)
  * Checked by `kingen ur5_robot.urdf --base base_link --tip tool0 --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -530,6 +532,382 @@ double ur5_manipulability_trans(const double q[UR5_DOF])
         }
     }
     return w;
+}
+
+int ur5_target_valid(const double T[16])
+{
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
+    const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
+    const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
+    const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
+    const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
+    const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
+    const double det = T[0]*(T[5]*T[10] - T[6]*T[9]) - T[1]*(T[4]*T[10] - T[6]*T[8]) + T[2]*(T[4]*T[9] - T[5]*T[8]);
+    /* a rigid transform: last row (0 … 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
+    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+           T[12] == 0.0 &&
+           T[13] == 0.0 &&
+           T[14] == 0.0 &&
+           T[15] == 1.0 &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d02) <= 1e-9 &&
+           fabs(d11) <= 1e-9 &&
+           fabs(d12) <= 1e-9 &&
+           fabs(d22) <= 1e-9;
+}
+
+int ur5_within_limits(const double q[UR5_DOF])
+{
+    return (q[0] >= -6.28318530718 && q[0] <= 6.28318530718) &&
+           (q[1] >= -6.28318530718 && q[1] <= 6.28318530718) &&
+           (q[2] >= -3.14159265359 && q[2] <= 3.14159265359) &&
+           (q[3] >= -6.28318530718 && q[3] <= 6.28318530718) &&
+           (q[4] >= -6.28318530718 && q[4] <= 6.28318530718) &&
+           (q[5] >= -6.28318530718 && q[5] <= 6.28318530718);
+}
+
+int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF])
+{
+    int k, j, n = 0;
+    if (!ur5_target_valid(T)) {
+        for (k = 0; k < UR5_NSOL; ++k) {
+            for (j = 0; j < UR5_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double w_0 = T[3] - 0.0823*T[2];
+        const double x0 = -1.0*w_0;
+        const double w_1 = T[7] - 0.0823*T[6];
+        const double x1 = sqrt(1.0*w_0*w_0 + 1.0*w_1*w_1);
+        const double x2 = 1.0*w_1;
+        const double x3 = ((x1 != 0.0) ? ((x2)/(x1)) : (1.0));
+        const double x4 = ((x1 != 0.0) ? ((x0)/(x1)) : (0.0));
+        const double x5 = atan2(x0, x2);
+        const double w_2 = T[11] - 0.0823*T[10];
+        const double cq1_a = ((fabs(0.10915/(x1 + 1e-300)) <= 1.0 + (1e-10)) ? (((0.10915/(x1 + 1e-300) < -1.0) ? (-1.0) : (((0.10915/(x1 + 1e-300) > 1.0) ? (1.0) : (0.10915/(x1 + 1e-300)))))) : ((double)NAN));
+        const double x6 = cq1_a*x3;
+        const double x7 = sqrt((1.0 - cq1_a)*(cq1_a + 1.0));
+        const double x8 = x4*x7;
+        const double x9 = cq1_a*x4;
+        const double x10 = x3*x7;
+        const double x11 = acos(cq1_a);
+        const double cq1_p = x6 - x8;
+        const double sq1_p = x10 + x9;
+        const double q1_p = x11 + x5;
+        const double x12 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        const double R_1 = -T[9];
+        const double R_2 = -T[10];
+        const double x13 = R_2*R_2;
+        const double R_4_p = cq1_p*T[5] - T[1]*sq1_p;
+        const double R_5_p = cq1_p*T[6] - T[2]*sq1_p;
+        const double x14 = R_5_p*R_5_p;
+        const double R_7_p = cq1_p*T[1] + T[5]*sq1_p;
+        const double R_8_p = cq1_p*T[2] + T[6]*sq1_p;
+        const double x15 = R_8_p*R_8_p + x13;
+        const double u_0_p = cq1_p*w_0 + sq1_p*w_1;
+        const double x16 = ((x15 > (1e-22)) ? (R_2) : (-u_0_p));
+        const double u_1 = 0.089159 - w_2;
+        const double x17 = ((x15 > (1e-22)) ? (R_8_p) : (u_1));
+        const double x18 = -u_1;
+        const double rpsi_p = sqrt(x16*x16 + x17*x17);
+        const double cpsi_0_p = ((rpsi_p != 0.0) ? ((x17)/(rpsi_p)) : (1.0));
+        const double spsi_0_p = ((rpsi_p != 0.0) ? ((x16)/(rpsi_p)) : (0.0));
+        const double cpsi_pp = cpsi_0_p;
+        const double spsi_pp = spsi_0_p;
+        const double x19 = R_2*spsi_pp + R_8_p*cpsi_pp;
+        const double psi_pp = atan2(spsi_pp, cpsi_pp);
+        const double x20 = -psi_pp;
+        const double rq5_pp = sqrt(x14 + x19*x19);
+        const double cq5_0_pp = ((rq5_pp != 0.0) ? ((R_5_p)/(rq5_pp)) : (1.0));
+        const double sq5_0_pp = ((rq5_pp != 0.0) ? ((x19)/(rq5_pp)) : (0.0));
+        const double cq5_pp = cq5_0_pp;
+        const double sq5_pp = sq5_0_pp;
+        const double q5_pp = atan2(sq5_pp, cq5_pp);
+        const double q6_pp = atan2(R_1*cq5_pp*spsi_pp - R_4_p*sq5_pp + R_7_p*cpsi_pp*cq5_pp, -R_1*cpsi_pp + R_7_p*spsi_pp);
+        const double v_0_pp = -0.09465*cpsi_pp - x18;
+        const double v_2_pp = 0.09465*spsi_pp + u_0_p;
+        const double cq3_a_pp = ((fabs(2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734) <= 1.0 + (1e-10)) ? (((2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734 < -1.0) ? (-1.0) : (((2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734 > 1.0) ? (1.0) : (2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734))))) : ((double)NAN));
+        const double x21 = sqrt((1.0 - cq3_a_pp)*(cq3_a_pp + 1.0));
+        const double x22 = acos(cq3_a_pp);
+        const double cq3_pp = cq3_a_pp;
+        const double x23 = 0.39225*cq3_pp;
+        const double x24 = v_0_pp*x23 + 0.425*v_0_pp;
+        const double x25 = v_2_pp*x23 + 0.425*v_2_pp;
+        const double sq3_ppp = x21;
+        const double x26 = 0.39225*sq3_ppp;
+        const double q3_ppp = x22;
+        const double x27 = ((q3_ppp > 3.141592653589793) ? (q3_ppp - 6.283185307179586) : (((q3_ppp <= -3.141592653589793) ? (q3_ppp + 6.283185307179586) : (q3_ppp))));
+        const double q2_ppp = atan2(-v_2_pp*x26 + x24, v_0_pp*x26 + x25);
+        const double q4_ppp = -q2_ppp - x20 - x27;
+        const double cq1_m = x6 + x8;
+        const double sq1_m = -x10 + x9;
+        const double q1_m = -x11 + x5;
+        const double x28 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double R_4_m = cq1_m*T[5] - T[1]*sq1_m;
+        const double R_5_m = cq1_m*T[6] - T[2]*sq1_m;
+        const double x29 = R_5_m*R_5_m;
+        const double R_7_m = cq1_m*T[1] + T[5]*sq1_m;
+        const double R_8_m = cq1_m*T[2] + T[6]*sq1_m;
+        const double x30 = R_8_m*R_8_m + x13;
+        const double x31 = ((x30 > (1e-22)) ? (R_8_m) : (u_1));
+        const double u_0_m = cq1_m*w_0 + sq1_m*w_1;
+        const double x32 = ((x30 > (1e-22)) ? (R_2) : (-u_0_m));
+        const double rpsi_m = sqrt(x31*x31 + x32*x32);
+        const double cpsi_0_m = ((rpsi_m != 0.0) ? ((x31)/(rpsi_m)) : (1.0));
+        const double spsi_0_m = ((rpsi_m != 0.0) ? ((x32)/(rpsi_m)) : (0.0));
+        const double cpsi_mp = cpsi_0_m;
+        const double spsi_mp = spsi_0_m;
+        const double x33 = R_2*spsi_mp + R_8_m*cpsi_mp;
+        const double psi_mp = atan2(spsi_mp, cpsi_mp);
+        const double x34 = -psi_mp;
+        const double rq5_mp = sqrt(x29 + x33*x33);
+        const double cq5_0_mp = ((rq5_mp != 0.0) ? ((R_5_m)/(rq5_mp)) : (1.0));
+        const double sq5_0_mp = ((rq5_mp != 0.0) ? ((x33)/(rq5_mp)) : (0.0));
+        const double cq5_mp = cq5_0_mp;
+        const double sq5_mp = sq5_0_mp;
+        const double q5_mp = atan2(sq5_mp, cq5_mp);
+        const double q6_mp = atan2(R_1*cq5_mp*spsi_mp - R_4_m*sq5_mp + R_7_m*cpsi_mp*cq5_mp, -R_1*cpsi_mp + R_7_m*spsi_mp);
+        const double v_0_mp = -0.09465*cpsi_mp - x18;
+        const double v_2_mp = 0.09465*spsi_mp + u_0_m;
+        const double cq3_a_mp = ((fabs(2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734) <= 1.0 + (1e-10)) ? (((2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734 < -1.0) ? (-1.0) : (((2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734 > 1.0) ? (1.0) : (2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734))))) : ((double)NAN));
+        const double x35 = sqrt((1.0 - cq3_a_mp)*(cq3_a_mp + 1.0));
+        const double x36 = acos(cq3_a_mp);
+        const double cq3_mp = cq3_a_mp;
+        const double x37 = 0.39225*cq3_mp;
+        const double x38 = v_0_mp*x37 + 0.425*v_0_mp;
+        const double x39 = v_2_mp*x37 + 0.425*v_2_mp;
+        const double sq3_mpp = x35;
+        const double x40 = 0.39225*sq3_mpp;
+        const double q3_mpp = x36;
+        const double x41 = ((q3_mpp > 3.141592653589793) ? (q3_mpp - 6.283185307179586) : (((q3_mpp <= -3.141592653589793) ? (q3_mpp + 6.283185307179586) : (q3_mpp))));
+        const double q2_mpp = atan2(-v_2_mp*x40 + x38, v_0_mp*x40 + x39);
+        const double q4_mpp = -q2_mpp - x34 - x41;
+        const double cpsi_pm = -cpsi_0_p;
+        const double spsi_pm = -spsi_0_p;
+        const double x42 = R_2*spsi_pm + R_8_p*cpsi_pm;
+        const double psi_pm = atan2(spsi_pm, cpsi_pm);
+        const double x43 = -psi_pm;
+        const double rq5_pm = sqrt(x14 + x42*x42);
+        const double cq5_0_pm = ((rq5_pm != 0.0) ? ((R_5_p)/(rq5_pm)) : (1.0));
+        const double sq5_0_pm = ((rq5_pm != 0.0) ? ((x42)/(rq5_pm)) : (0.0));
+        const double cq5_pm = cq5_0_pm;
+        const double sq5_pm = sq5_0_pm;
+        const double q5_pm = atan2(sq5_pm, cq5_pm);
+        const double q6_pm = atan2(R_1*cq5_pm*spsi_pm - R_4_p*sq5_pm + R_7_p*cpsi_pm*cq5_pm, -R_1*cpsi_pm + R_7_p*spsi_pm);
+        const double v_0_pm = -0.09465*cpsi_pm - x18;
+        const double v_2_pm = 0.09465*spsi_pm + u_0_p;
+        const double cq3_a_pm = ((fabs(2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734) <= 1.0 + (1e-10)) ? (((2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734 < -1.0) ? (-1.0) : (((2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734 > 1.0) ? (1.0) : (2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734))))) : ((double)NAN));
+        const double x44 = sqrt((1.0 - cq3_a_pm)*(cq3_a_pm + 1.0));
+        const double x45 = acos(cq3_a_pm);
+        const double cq3_pm = cq3_a_pm;
+        const double x46 = 0.39225*cq3_pm;
+        const double x47 = v_0_pm*x46 + 0.425*v_0_pm;
+        const double x48 = v_2_pm*x46 + 0.425*v_2_pm;
+        const double sq3_pmp = x44;
+        const double x49 = 0.39225*sq3_pmp;
+        const double q3_pmp = x45;
+        const double x50 = ((q3_pmp > 3.141592653589793) ? (q3_pmp - 6.283185307179586) : (((q3_pmp <= -3.141592653589793) ? (q3_pmp + 6.283185307179586) : (q3_pmp))));
+        const double q2_pmp = atan2(-v_2_pm*x49 + x47, v_0_pm*x49 + x48);
+        const double q4_pmp = -q2_pmp - x43 - x50;
+        const double cpsi_mm = -cpsi_0_m;
+        const double spsi_mm = -spsi_0_m;
+        const double x51 = R_2*spsi_mm + R_8_m*cpsi_mm;
+        const double psi_mm = atan2(spsi_mm, cpsi_mm);
+        const double x52 = -psi_mm;
+        const double rq5_mm = sqrt(x29 + x51*x51);
+        const double cq5_0_mm = ((rq5_mm != 0.0) ? ((R_5_m)/(rq5_mm)) : (1.0));
+        const double sq5_0_mm = ((rq5_mm != 0.0) ? ((x51)/(rq5_mm)) : (0.0));
+        const double cq5_mm = cq5_0_mm;
+        const double sq5_mm = sq5_0_mm;
+        const double q5_mm = atan2(sq5_mm, cq5_mm);
+        const double q6_mm = atan2(R_1*cq5_mm*spsi_mm - R_4_m*sq5_mm + R_7_m*cpsi_mm*cq5_mm, -R_1*cpsi_mm + R_7_m*spsi_mm);
+        const double v_0_mm = -0.09465*cpsi_mm - x18;
+        const double v_2_mm = 0.09465*spsi_mm + u_0_m;
+        const double cq3_a_mm = ((fabs(2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734) <= 1.0 + (1e-10)) ? (((2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734 < -1.0) ? (-1.0) : (((2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734 > 1.0) ? (1.0) : (2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734))))) : ((double)NAN));
+        const double x53 = sqrt((1.0 - cq3_a_mm)*(cq3_a_mm + 1.0));
+        const double x54 = acos(cq3_a_mm);
+        const double cq3_mm = cq3_a_mm;
+        const double x55 = 0.39225*cq3_mm;
+        const double x56 = v_0_mm*x55 + 0.425*v_0_mm;
+        const double x57 = v_2_mm*x55 + 0.425*v_2_mm;
+        const double sq3_mmp = x53;
+        const double x58 = 0.39225*sq3_mmp;
+        const double q3_mmp = x54;
+        const double x59 = ((q3_mmp > 3.141592653589793) ? (q3_mmp - 6.283185307179586) : (((q3_mmp <= -3.141592653589793) ? (q3_mmp + 6.283185307179586) : (q3_mmp))));
+        const double q2_mmp = atan2(-v_2_mm*x58 + x56, v_0_mm*x58 + x57);
+        const double q4_mmp = -q2_mmp - x52 - x59;
+        const double sq3_ppm = -x21;
+        const double x60 = 0.39225*sq3_ppm;
+        const double q3_ppm = -x22;
+        const double x61 = ((q3_ppm > 3.141592653589793) ? (q3_ppm - 6.283185307179586) : (((q3_ppm <= -3.141592653589793) ? (q3_ppm + 6.283185307179586) : (q3_ppm))));
+        const double q2_ppm = atan2(-v_2_pp*x60 + x24, v_0_pp*x60 + x25);
+        const double q4_ppm = -q2_ppm - x20 - x61;
+        const double sq3_mpm = -x35;
+        const double x62 = 0.39225*sq3_mpm;
+        const double q3_mpm = -x36;
+        const double x63 = ((q3_mpm > 3.141592653589793) ? (q3_mpm - 6.283185307179586) : (((q3_mpm <= -3.141592653589793) ? (q3_mpm + 6.283185307179586) : (q3_mpm))));
+        const double q2_mpm = atan2(-v_2_mp*x62 + x38, v_0_mp*x62 + x39);
+        const double q4_mpm = -q2_mpm - x34 - x63;
+        const double sq3_pmm = -x44;
+        const double x64 = 0.39225*sq3_pmm;
+        const double q3_pmm = -x45;
+        const double x65 = ((q3_pmm > 3.141592653589793) ? (q3_pmm - 6.283185307179586) : (((q3_pmm <= -3.141592653589793) ? (q3_pmm + 6.283185307179586) : (q3_pmm))));
+        const double q2_pmm = atan2(-v_2_pm*x64 + x47, v_0_pm*x64 + x48);
+        const double q4_pmm = -q2_pmm - x43 - x65;
+        const double sq3_mmm = -x53;
+        const double x66 = 0.39225*sq3_mmm;
+        const double q3_mmm = -x54;
+        const double x67 = ((q3_mmm > 3.141592653589793) ? (q3_mmm - 6.283185307179586) : (((q3_mmm <= -3.141592653589793) ? (q3_mmm + 6.283185307179586) : (q3_mmm))));
+        const double q2_mmm = atan2(-v_2_mm*x66 + x56, v_0_mm*x66 + x57);
+        const double q4_mmm = -q2_mmm - x52 - x67;
+        q[0][0] = x12;
+        q[0][1] = q2_ppp;
+        q[0][2] = x27;
+        q[0][3] = ((q4_ppp > 3.141592653589793) ? (q4_ppp - 6.283185307179586) : (((q4_ppp <= -3.141592653589793) ? (q4_ppp + 6.283185307179586) : (q4_ppp))));
+        q[0][4] = q5_pp;
+        q[0][5] = q6_pp;
+        q[1][0] = x28;
+        q[1][1] = q2_mpp;
+        q[1][2] = x41;
+        q[1][3] = ((q4_mpp > 3.141592653589793) ? (q4_mpp - 6.283185307179586) : (((q4_mpp <= -3.141592653589793) ? (q4_mpp + 6.283185307179586) : (q4_mpp))));
+        q[1][4] = q5_mp;
+        q[1][5] = q6_mp;
+        q[2][0] = x12;
+        q[2][1] = q2_pmp;
+        q[2][2] = x50;
+        q[2][3] = ((q4_pmp > 3.141592653589793) ? (q4_pmp - 6.283185307179586) : (((q4_pmp <= -3.141592653589793) ? (q4_pmp + 6.283185307179586) : (q4_pmp))));
+        q[2][4] = q5_pm;
+        q[2][5] = q6_pm;
+        q[3][0] = x28;
+        q[3][1] = q2_mmp;
+        q[3][2] = x59;
+        q[3][3] = ((q4_mmp > 3.141592653589793) ? (q4_mmp - 6.283185307179586) : (((q4_mmp <= -3.141592653589793) ? (q4_mmp + 6.283185307179586) : (q4_mmp))));
+        q[3][4] = q5_mm;
+        q[3][5] = q6_mm;
+        q[4][0] = x12;
+        q[4][1] = q2_ppm;
+        q[4][2] = x61;
+        q[4][3] = ((q4_ppm > 3.141592653589793) ? (q4_ppm - 6.283185307179586) : (((q4_ppm <= -3.141592653589793) ? (q4_ppm + 6.283185307179586) : (q4_ppm))));
+        q[4][4] = q5_pp;
+        q[4][5] = q6_pp;
+        q[5][0] = x28;
+        q[5][1] = q2_mpm;
+        q[5][2] = x63;
+        q[5][3] = ((q4_mpm > 3.141592653589793) ? (q4_mpm - 6.283185307179586) : (((q4_mpm <= -3.141592653589793) ? (q4_mpm + 6.283185307179586) : (q4_mpm))));
+        q[5][4] = q5_mp;
+        q[5][5] = q6_mp;
+        q[6][0] = x12;
+        q[6][1] = q2_pmm;
+        q[6][2] = x65;
+        q[6][3] = ((q4_pmm > 3.141592653589793) ? (q4_pmm - 6.283185307179586) : (((q4_pmm <= -3.141592653589793) ? (q4_pmm + 6.283185307179586) : (q4_pmm))));
+        q[6][4] = q5_pm;
+        q[6][5] = q6_pm;
+        q[7][0] = x28;
+        q[7][1] = q2_mmm;
+        q[7][2] = x67;
+        q[7][3] = ((q4_mmm > 3.141592653589793) ? (q4_mmm - 6.283185307179586) : (((q4_mmm <= -3.141592653589793) ? (q4_mmm + 6.283185307179586) : (q4_mmm))));
+        q[7][4] = q5_mm;
+        q[7][5] = q6_mm;
+    }
+    for (k = 0; k < UR5_NSOL; ++k) {
+        /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
+        if (isfinite(q[k][0] + q[k][1] + q[k][2] + q[k][3] + q[k][4] + q[k][5])) {
+            ++n;
+        } else {
+            for (j = 0; j < UR5_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+int ur5_ikine_config(const double T[16], unsigned config, double q[UR5_DOF])
+{
+    int j;
+    double sigma[3];
+    if (config >= UR5_NSOL || !ur5_target_valid(T)) {
+        for (j = 0; j < UR5_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    sigma[0] = (((config >> 0) & 1u)) ? -1.0 : 1.0;
+    sigma[1] = (((config >> 1) & 1u)) ? -1.0 : 1.0;
+    sigma[2] = (((config >> 2) & 1u)) ? -1.0 : 1.0;
+    {
+        const double x0 = sigma[1]/fabs(sigma[1]);
+        const double w_0 = T[3] - 0.0823*T[2];
+        const double x1 = -1.0*w_0;
+        const double w_1 = T[7] - 0.0823*T[6];
+        const double x2 = sqrt(1.0*w_0*w_0 + 1.0*w_1*w_1);
+        const double x3 = 1.0*w_1;
+        const double x4 = ((x2 != 0.0) ? ((x3)/(x2)) : (1.0));
+        const double x5 = ((x2 != 0.0) ? ((x1)/(x2)) : (0.0));
+        const double w_2 = T[11] - 0.0823*T[10];
+        const double cq1_a = ((fabs(0.10915/(x2 + 1e-300)) <= 1.0 + (1e-10)) ? (((0.10915/(x2 + 1e-300) < -1.0) ? (-1.0) : (((0.10915/(x2 + 1e-300) > 1.0) ? (1.0) : (0.10915/(x2 + 1e-300)))))) : ((double)NAN));
+        const double x6 = sigma[0]*sqrt((1.0 - cq1_a)*(cq1_a + 1.0));
+        const double cq1 = cq1_a*x4 - x5*x6;
+        const double sq1 = cq1_a*x5 + x4*x6;
+        const double q1 = sigma[0]*acos(cq1_a) + atan2(x1, x3);
+        const double R_1 = -T[9];
+        const double R_2 = -T[10];
+        const double R_4 = cq1*T[5] - T[1]*sq1;
+        const double R_5 = cq1*T[6] - T[2]*sq1;
+        const double R_7 = cq1*T[1] + T[5]*sq1;
+        const double R_8 = cq1*T[2] + T[6]*sq1;
+        const double x7 = R_2*R_2 + R_8*R_8;
+        const double u_0 = cq1*w_0 + sq1*w_1;
+        const double x8 = ((x7 > (1e-22)) ? (R_2) : (-u_0));
+        const double u_1 = 0.089159 - w_2;
+        const double x9 = ((x7 > (1e-22)) ? (R_8) : (u_1));
+        const double rpsi = sqrt(x8*x8 + x9*x9);
+        const double cpsi_0 = ((rpsi != 0.0) ? ((x9)/(rpsi)) : (1.0));
+        const double spsi_0 = ((rpsi != 0.0) ? ((x8)/(rpsi)) : (0.0));
+        const double cpsi = cpsi_0*x0;
+        const double spsi = spsi_0*x0;
+        const double x10 = R_2*spsi + R_8*cpsi;
+        const double psi = atan2(spsi, cpsi);
+        const double rq5 = sqrt(R_5*R_5 + x10*x10);
+        const double cq5_0 = ((rq5 != 0.0) ? ((R_5)/(rq5)) : (1.0));
+        const double sq5_0 = ((rq5 != 0.0) ? ((x10)/(rq5)) : (0.0));
+        const double cq5 = cq5_0;
+        const double sq5 = sq5_0;
+        const double q5 = atan2(sq5, cq5);
+        const double q6 = atan2(R_1*cq5*spsi - R_4*sq5 + R_7*cpsi*cq5, -R_1*cpsi + R_7*spsi);
+        const double v_0 = -0.09465*cpsi + u_1;
+        const double v_2 = 0.09465*spsi + u_0;
+        const double cq3_a = ((fabs(2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734) <= 1.0 + (1e-10)) ? (((2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734 < -1.0) ? (-1.0) : (((2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734 > 1.0) ? (1.0) : (2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734))))) : ((double)NAN));
+        const double cq3 = cq3_a;
+        const double x11 = 0.39225*cq3;
+        const double sq3 = sigma[2]*sqrt((1.0 - cq3_a)*(cq3_a + 1.0));
+        const double x12 = 0.39225*sq3;
+        const double q3 = sigma[2]*acos(cq3_a);
+        const double x13 = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
+        const double q2 = atan2(v_0*x11 + 0.425*v_0 - v_2*x12, v_0*x12 + v_2*x11 + 0.425*v_2);
+        const double q4 = psi - q2 - x13;
+        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[1] = q2;
+        q[2] = x13;
+        q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
+        q[4] = q5;
+        q[5] = q6;
+    }
+    if (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5])) {
+        for (j = 0; j < UR5_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    return 0;
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

@@ -9,6 +9,8 @@
  *   ur5_fkine_jacob0: 160 operations (6 cos, 6 sin)
  *   ur5_manipulability: 113 operations (5 cos, 5 sin)
  *   ur5_manipulability_trans: 108 operations (5 cos, 5 sin)
+ *   ur5_ikine: 381 operations (5 acos, 21 atan2, 5 clamp_unit, 14 div_or, 4 residue_or, 18 wrap_angle)
+ *   ur5_ikine_config: 127 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 3 wrap_angle)
  *   ur5_ikine_num: iterative (calls the functions above)
  * Checked by `kingen ur5_robot.urdf --base base_link --tip tool0 --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -44,6 +46,31 @@ double ur5_manipulability(const double q[UR5_DOF]);
 
 /* Yoshikawa manipulability sqrt(det(J J^T)) of the Jacobian, translational rows (3x6): the product of its singular values, 0 at a singularity. */
 double ur5_manipulability_trans(const double q[UR5_DOF]);
+
+/* Closed-form inverse kinematics (three parallel axes), 8 configurations.
+ * Target: pose T[16] (4x4 row-major).
+ * Configuration k, bit b of k:
+ *   bit 0: shoulder branch (0 +, 1 -: the sign of the acos/sqrt term)
+ *   bit 1: wrist branch (0 +, 1 -: the sign of the acos/sqrt term)
+ *   bit 2: elbow branch (0 +, 1 -: the sign of the acos/sqrt term)
+ *   configurations: 0 = +++, 1 = -++, 2 = +-+, 3 = --+, 4 = ++-, 5 = -+-, 6 = +--, 7 = ---
+ * Unreachable targets and invalid input (NaN, Inf, a non-orthonormal rotation) give
+ * NaN rows. Angles are wrapped to (-pi, pi]; joint limits are not applied (see
+ * ur5_within_limits). */
+#define UR5_NSOL 8
+
+/* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
+int ur5_target_valid(const double T[16]);
+
+/* 1 if every joint of q is within the model's joint limits (finite where a joint is
+   unlimited), else 0. */
+int ur5_within_limits(const double q[UR5_DOF]);
+
+/* All 8 closed-form solutions for a pose T[16] (4x4 row-major): row k is configuration k, invalid rows are NaN. Returns the number of valid rows. */
+int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF]);
+
+/* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
+int ur5_ikine_config(const double T[16], unsigned config, double q[UR5_DOF]);
 
 #ifndef KINGEN_IK_STATUS
 #define KINGEN_IK_STATUS
