@@ -112,8 +112,9 @@ def derive(robot: Robot) -> Solution:
                 # not a spherical wrist: three parallel axes (UR family), or say why not
                 why = parallel_failure(robot.structure, chain)
                 if why is not None:
-                    wrist = (str(no_wrist) if "revolute" in str(no_wrist)
-                             else wrist_failure(chain) + ": no spherical wrist")
+                    revolute = all(e.is_rotation for e in chain.joints[3:6])
+                    wrist = (wrist_failure(chain) + ": no spherical wrist" if revolute
+                             else str(no_wrist))
                     raise IKError(f"{wrist}; {why}") from None
                 solve_parallel(chain, Tc, define, steps, branches, sigmas, samples, robot)
                 return Solution(robot, PARALLEL, target, tsyms, steps, branches, sigmas)

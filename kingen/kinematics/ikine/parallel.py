@@ -12,8 +12,8 @@ axis k along n) and P0 = P(q = 0); it keeps every a-component up to a constant.
 - ψ, q5, q6: ``F1ᵀ R = R_a(ψ) D4 R5(q5) D5 R6(q6) D6``, a wrist about (n, axis 5,
   axis 6) solved as the spherical wrist is, in the order that stays exact at the wrist
   singularity: ψ from the direction of axis 6 (branch σ = sign sin(q5 − φ0)), then q5
-  and q6 by atan2. At the singularity (axis 6 parallel to n) ψ and q6 are one rotation:
-  atan2 gives a finite split of it.
+  and q6 by atan2. At the singularity (axis 6 parallel to n) ψ and q6 are one rotation
+  and ψ is free: it is chosen (`residue_or`) so that the planar 2R below stays reachable.
 - q2, q3: the point on axis 4 is p5 less the fixed offset R_a(ψ) P0 y; the planar 2R
   problem is solved by the position search (q3 by acos, the elbow branch; q2 by atan2).
 - q4 = s4 (ψ − s2 q2 − s3 q3).
@@ -22,11 +22,12 @@ axis k along n) and P0 = P(q = 0); it keeps every a-component up to a constant.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import sympy as sp
 
-from ...model.values import joint_symbol
+from ...model.values import Robot, joint_symbol
 from ..guards import residue_or, wrap_angle
 from .chain import _axis_vec, _Chain, _inv, _perp, _prod
 from .forms import _linear_cs, _revolute_candidates, _Samples
@@ -40,8 +41,12 @@ SINGULAR_TOL = 1e-22
 GEOMETRY_TOL = 1e-9  # m, rad: axes "meet" / "are parallel" within this (exact after snapping)
 
 
-def _lines(chain: _Chain) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(point, unit direction) of every joint axis at q = 0, in the frame before C0."""
+Line = tuple[np.ndarray, np.ndarray]
+
+
+def _lines(chain: _Chain) -> list[Line]:
+    """(point, unit direction) of every joint axis at q = 0, in the chain's base frame
+    (the model's base transform left out: it moves all axes alike)."""
     m = chain.consts[0]
     out = []
     for k, e in enumerate(chain.joints):
@@ -51,7 +56,7 @@ def _lines(chain: _Chain) -> list[tuple[np.ndarray, np.ndarray]]:
     return out
 
 
-def _approach(l1, l2) -> float:
+def _approach(l1: Line, l2: Line) -> float:
     """Closest approach of two lines (point, unit direction)."""
     (p1, d1), (p2, d2) = l1, l2
     c = np.cross(d1, d2)
@@ -60,7 +65,7 @@ def _approach(l1, l2) -> float:
     return float(abs(np.dot(p2 - p1, c)) / np.linalg.norm(c))
 
 
-def _angle(l1, l2) -> float:
+def _angle(l1: Line, l2: Line) -> float:
     """Angle between two axes' lines (0 for parallel or anti-parallel)."""
     return float(np.arcsin(min(1.0, np.linalg.norm(np.cross(l1[1], l2[1])))))
 
@@ -75,9 +80,10 @@ def wrist_failure(chain: _Chain) -> str:
            f"{i + 1} and {j + 1}"
 
 
-def failure(robot_structure: str, chain: _Chain) -> str | None:
-    """None if the chain is in the class, else which geometric condition fails."""
-    if robot_structure != "RRRRRR":
+def failure(structure: str, chain: _Chain) -> str | None:
+    """None if the chain is in the class, else which geometric condition fails (axes at
+    q = 0: directions parallel within GEOMETRY_TOL rad, lines meeting within GEOMETRY_TOL m)."""
+    if structure != "RRRRRR":
         return "not a 6R arm: no three-parallel-axes closed form"
     lines = _lines(chain)
     ang, k = max((_angle(lines[k], lines[k + 1]), k) for k in (1, 2))
@@ -131,10 +137,12 @@ def _sense(R: sp.Matrix, axis: str, q: sp.Symbol) -> int:
     return 1 if v > 0 else -1
 
 
-def solve_parallel(chain: _Chain, Tc: sp.Matrix, define, steps: list[Step],
+def solve_parallel(chain: _Chain, Tc: sp.Matrix,
+                   define: Callable[[str, Sequence[sp.Expr]], sp.Matrix], steps: list[Step],
                    branches: list[str], sigmas: list[sp.Symbol], samples: _Samples,
-                   robot) -> None:
-    """Append the steps of the class to `steps` (Tc: the target with base and tool undone)."""
+                   robot: Robot) -> None:
+    """Append the steps of the class to `steps`, its branch signs to `sigmas` (Tc: the
+    target with base and tool undone; `define` names intermediate expressions)."""
     joints = chain.joints
     a = joints[1].axis
     ia = "xyz".index(a)
