@@ -14,6 +14,8 @@ axis k along n) and P0 = P(q = 0); it keeps every a-component up to a constant.
   singularity: ψ from the direction of axis 6 (branch σ = sign sin(q5 − φ0)), then q5
   and q6 by atan2. At the singularity (axis 6 parallel to n) ψ and q6 are one rotation
   and ψ is free: it is chosen (`residue_or`) so that the planar 2R below stays reachable.
+  Only σ = +1 is solved: σ = −1 is its wrist flip (ψ + π, 2φ0 − q5, q6 + Δ), the same
+  rotation (Δ found and checked numerically), so the wrist's atan2 calls are halved.
 - q2, q3: the point on axis 4 is p5 less the fixed offset R_a(ψ) P0 y; the planar 2R
   problem is solved by the position search (q3 by acos, the elbow branch; q2 by atan2).
 - q4 = s4 (ψ − s2 q2 − s3 q3).
@@ -27,7 +29,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import sympy as sp
 
-from ...model.values import Robot, joint_symbol
+from ...model.values import ET, Robot, joint_symbol
 from ..guards import residue_or, wrap_angle
 from .chain import _axis_vec, _Chain, _inv, _perp, _prod
 from .forms import _linear_cs, _revolute_candidates, _Samples
@@ -106,13 +108,44 @@ def _number(x) -> sp.Expr:
     return sp.Integer(round(x)) if abs(x - round(x)) < 1e-15 else sp.Float(x)
 
 
-def _rot_a(axis: str, angle: sp.Expr) -> sp.Matrix:
-    """Rotation by `angle` about a coordinate axis (right-handed)."""
+def _angle_number(x: float) -> sp.Expr:
+    """An angle as a sympy number, multiples of π/2 exact."""
+    m = float(x) / (math.pi / 2)
+    return sp.Integer(round(m)) * sp.pi / 2 if abs(m - round(m)) < 1e-12 else sp.Float(x)
+
+
+def _rot_cs(axis: str, c: sp.Expr, s: sp.Expr) -> sp.Matrix:
+    """Rotation about a coordinate axis (right-handed) by the angle of cosine c, sine s."""
     i = "xyz".index(axis)
     j, k = (i + 1) % 3, (i + 2) % 3
     m = sp.eye(3)
-    m[j, j], m[j, k], m[k, j], m[k, k] = sp.cos(angle), -sp.sin(angle), sp.sin(angle), sp.cos(angle)
+    m[j, j], m[j, k], m[k, j], m[k, k] = c, -s, s, c
     return m
+
+
+def _rot_a(axis: str, angle: sp.Expr) -> sp.Matrix:
+    """Rotation by `angle` about a coordinate axis (right-handed)."""
+    return _rot_cs(axis, sp.cos(angle), sp.sin(angle))
+
+
+def _flip_delta(a: str, D4: sp.Matrix, R5: sp.Matrix, D5: sp.Matrix, j6: ET,
+                R6: sp.Matrix, q5: sp.Symbol, q6: sp.Symbol, phi0: float) -> float:
+    """Δ with R_a(ψ + π) D4 R5(2φ0 − q5) D5 R6(q6 + Δ) = R_a(ψ) D4 R5(q5) D5 R6(q6) for
+    all ψ, q5, q6 (the wrist flip): R6(Δ) = (R_a(π) D4 R5(2φ0 − q5) D5)ᵀ D4 R5(q5) D5,
+    checked at two values of q5."""
+    i6, k6 = _perp(j6.axis)
+    sgn = -1 if j6.flip else 1
+    out = []
+    for x in (0.3, 1.7):
+        M = ((_rot_a(a, sp.pi) * D4 * R5.subs(q5, 2 * phi0 - x) * D5).T
+             * D4 * R5.subs(q5, x) * D5)
+        M = np.array(M.evalf(), dtype=float)
+        d = math.atan2(sgn * M[k6, i6], M[i6, i6])
+        err = np.abs(np.array(R6.subs(q6, d).evalf(), dtype=float) - M).max()
+        out.append((d, err))
+    if any(err > 1e-9 for _, err in out) or abs(out[0][0] - out[1][0]) > 1e-9:
+        raise IKError("the wrist about axes 2–4, 5, 6 has no flip symmetry")
+    return out[0][0]
 
 
 def _meet_56(chain: _Chain) -> tuple[sp.Matrix, sp.Matrix]:
@@ -209,7 +242,18 @@ def solve_parallel(chain: _Chain, Tc: sp.Matrix,
     sigmas.append(sigma)
     branches.append("wrist")
     b = len(sigmas) - 1
-    offset = sp.atan2(sigma * g[1], sigma * g[0])
+    # The two wrist branches are one flip apart, (ψ, q5, q6) → (ψ + π, 2φ0 − q5, q6 + Δ),
+    # the same rotation: σ = +1 is solved (ψ₊, q5₊, q6₊), σ = −1 derived from it, which
+    # halves the atan2 calls of the wrist.
+    delta = _flip_delta(a, D4, R5, D5, j6, chain.mats[5][:3, :3], q[4], q[5], phi0)
+    psi_n, q5_n, q6_n = (sp.Symbol(nm, real=True) for nm in ("psi", "q5_n", "q6_n"))
+    flip = (1 - sigma) / 2  # 0 for σ = +1, 1 for σ = −1
+    for env in samples.points:  # the σ = +1 values of the true configuration
+        sg = 1.0 if math.sin(env[q[4]] - phi0) >= 0 else -1.0
+        env[sigma] = sg
+        env[psi_n] = env[psi] - (1 - sg) / 2 * math.pi
+        env[q5_n] = env[q[4]] if sg > 0 else 2 * phi0 - env[q[4]]
+        env[q6_n] = env[q[5]] - (1 - sg) / 2 * delta
     # At the wrist singularity (axis 6 along n, t_perp rounding residue) ψ and q6 are one
     # rotation and ψ is free: choose it so that the offset from axis 4 to p5 points along
     # p5 (σ = +1: the axis-4 point moves in by |Y|, σ = −1: out by |Y|), one of which the
@@ -221,24 +265,29 @@ def solve_parallel(chain: _Chain, Tc: sp.Matrix,
     r2 = t[i] ** 2 + t[k] ** 2
     ti = residue_or(r2, SINGULAR_TOL, t[i], cb * u5[0] - sb * u5[1])
     tk = residue_or(r2, SINGULAR_TOL, t[k], sb * u5[0] + cb * u5[1])
-    steps.append(Step(psi, sp.atan2(tk, ti) - offset, None, b,
-                      "ψ = s2 q2 + s3 q3 + s4 q4 from the direction of axis 6; "
+    steps.append(Step(psi_n, sp.atan2(tk, ti) - sp.atan2(g[1], g[0]), None, None,
+                      "ψ₊ = s2 q2 + s3 q3 + s4 q4 (σ = +1) from the direction of axis 6; "
                       "σ = sign sin(q5 − φ0)", angle=True))
-    u = _rot_a(a, psi).T * t
+    u = _rot_a(a, psi_n).T * t
     eqs = [sp.expand(u[n] - v[n]) for n in range(3)]
     cands = [c for c in _revolute_candidates(eqs, 4, q[4], sigma) if c.score == 0]
     if not cands:
         raise IKError("three parallel axes: cannot isolate q5")
     best = min(cands, key=lambda c: c.ops)
-    steps.append(Step(q[4], best.expr, 4, None, best.form))
-    W6 = (_rot_a(a, psi) * D4 * R5 * D5).T * W * D6.T
+    steps.append(Step(q5_n, best.expr, None, None, best.form + " (σ = +1)", angle=True))
+    W6 = (_rot_a(a, psi_n) * D4 * R5.subs(q[4], q5_n) * D5).T * W * D6.T
     i6, k6 = _perp(j6.axis)
     sgn = -1 if j6.flip else 1
-    steps.append(Step(q[5], sp.atan2(sgn * W6[k6, i6], W6[i6, i6]), 5, None,
-                      "atan2 of the remaining rotation"))
+    steps.append(Step(q6_n, sp.atan2(sgn * W6[k6, i6], W6[i6, i6]), None, None,
+                      "atan2 of the remaining rotation (σ = +1)"))
+    steps.append(Step(q[4], sigma * q5_n + (1 - sigma) * _angle_number(phi0), 4, b,
+                      "q5₊, or its flip 2φ0 − q5₊"))
+    steps.append(Step(q[5], q6_n + flip * _angle_number(delta), 5, None, "q6₊, or q6₊ + Δ"))
 
-    # q2, q3: the point on axis 4 (origin of J4's frame) in F1, a planar 2R problem
-    off = _rot_a(a, psi) * (P0[:3, :3] * y[:3, 0])
+    # q2, q3: the point on axis 4 (origin of J4's frame) in F1, a planar 2R problem;
+    # ψ = ψ₊ + π for σ = −1, i.e. (cos ψ, sin ψ) = σ (cos ψ₊, sin ψ₊)
+    rot = _rot_cs(a, sigma * sp.cos(psi_n), sigma * sp.sin(psi_n))
+    off = rot * (P0[:3, :3] * y[:3, 0])
     w4 = [0, 0, 0]
     w4[i], w4[k] = u5[0] - off[i], u5[1] - off[k]
     w4[ia] = P0[ia, 3]  # a constant (J2 keeps it): not recomputed from the target
@@ -248,6 +297,6 @@ def solve_parallel(chain: _Chain, Tc: sp.Matrix,
     _solve_position(robot, sub, 2, sp.zeros(3, 1), w4, steps, branches, sigmas, samples,
                     first=1)
     # q4 from ψ; q3 wrapped first so that the sum stays within wrap_angle's (−3π, 3π]
-    from_sum = s4 * (psi - s2 * q[1] - s3 * wrap_angle(q[2]))
+    from_sum = s4 * (wrap_angle(psi_n + flip * sp.pi) - s2 * q[1] - s3 * wrap_angle(q[2]))
     steps.append(Step(q[3], from_sum, 3, None, "q4 = s4 (ψ − s2 q2 − s3 q3)"))
 
