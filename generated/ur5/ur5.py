@@ -8,8 +8,8 @@
 #   fkine_jacob0: 160 operations (6 cos, 6 sin)
 #   manipulability: 113 operations (5 cos, 5 sin)
 #   manipulability_trans: 108 operations (5 cos, 5 sin)
-#   ikine: 381 operations (5 acos, 21 atan2, 5 clamp_unit, 14 div_or, 4 residue_or, 18 wrap_angle)
-#   ikine_config: 127 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 3 wrap_angle)
+#   ikine: 349 operations (5 acos, 15 atan2, 5 clamp_unit, 10 div_or, 4 residue_or, 30 wrap_angle)
+#   ikine_config: 132 operations (2 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 6 wrap_angle)
 #   ikine_num: iterative (calls the functions above)
 # Checked by `kingen ur5_robot.urdf --base base_link --tip tool0 --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
@@ -963,175 +963,173 @@ def ikine(T):
     x13 = R_2*R_2
     R_4_p = cq1_p*T[5] - T[1]*sq1_p
     R_5_p = cq1_p*T[6] - T[2]*sq1_p
-    x14 = R_5_p*R_5_p
     R_7_p = cq1_p*T[1] + T[5]*sq1_p
     R_8_p = cq1_p*T[2] + T[6]*sq1_p
-    x15 = R_8_p*R_8_p + x13
+    x14 = R_8_p*R_8_p + x13
     u_0_p = cq1_p*w_0 + sq1_p*w_1
-    x16 = ((R_2) if (x15 > (1e-22)) else (-u_0_p))
+    x15 = -u_0_p
+    x16 = ((R_2) if (x14 > (1e-22)) else (x15))
     u_1 = 0.089159 - w_2
-    x17 = ((R_8_p) if (x15 > (1e-22)) else (u_1))
+    x17 = ((R_8_p) if (x14 > (1e-22)) else (u_1))
     x18 = -u_1
     rpsi_p = (x16*x16 + x17*x17)**0.5
     cpsi_0_p = (((x17)/(rpsi_p)) if (rpsi_p != 0.0) else (1.0))
     spsi_0_p = (((x16)/(rpsi_p)) if (rpsi_p != 0.0) else (0.0))
-    cpsi_pp = cpsi_0_p
-    spsi_pp = spsi_0_p
-    x19 = R_2*spsi_pp + R_8_p*cpsi_pp
-    psi_pp = math.atan2(spsi_pp, cpsi_pp)
-    x20 = -psi_pp
-    rq5_pp = (x14 + x19*x19)**0.5
-    cq5_0_pp = (((R_5_p)/(rq5_pp)) if (rq5_pp != 0.0) else (1.0))
-    sq5_0_pp = (((x19)/(rq5_pp)) if (rq5_pp != 0.0) else (0.0))
-    cq5_pp = cq5_0_pp
-    sq5_pp = sq5_0_pp
-    q5_pp = math.atan2(sq5_pp, cq5_pp)
-    q6_pp = math.atan2(R_1*cq5_pp*spsi_pp - R_4_p*sq5_pp + R_7_p*cpsi_pp*cq5_pp, -R_1*cpsi_pp + R_7_p*spsi_pp)
-    v_0_pp = -0.09465*cpsi_pp - x18
-    v_2_pp = 0.09465*spsi_pp + u_0_p
+    cpsi_p = cpsi_0_p
+    x19 = 0.09465*cpsi_p
+    spsi_p = spsi_0_p
+    x20 = R_2*spsi_p + R_8_p*cpsi_p
+    x21 = 0.09465*spsi_p
+    psi_p = math.atan2(spsi_p, cpsi_p)
+    x22 = -((psi_p - 6.283185307179586) if (psi_p > 3.141592653589793) else (((psi_p + 6.283185307179586) if (psi_p <= -3.141592653589793) else (psi_p))))
+    x23 = -((psi_p + 3.141592653589793 - 6.283185307179586) if (psi_p + 3.141592653589793 > 3.141592653589793) else (((psi_p + 3.141592653589793 + 6.283185307179586) if (psi_p + 3.141592653589793 <= -3.141592653589793) else (psi_p + 3.141592653589793))))
+    rq5_n_p = (R_5_p*R_5_p + x20*x20)**0.5
+    cq5_n_0_p = (((R_5_p)/(rq5_n_p)) if (rq5_n_p != 0.0) else (1.0))
+    sq5_n_0_p = (((x20)/(rq5_n_p)) if (rq5_n_p != 0.0) else (0.0))
+    cq5_n_p = cq5_n_0_p
+    sq5_n_p = sq5_n_0_p
+    q5_n_p = math.atan2(sq5_n_p, cq5_n_p)
+    q6_n_p = math.atan2(R_1*cq5_n_p*spsi_p - R_4_p*sq5_n_p + R_7_p*cpsi_p*cq5_n_p, -R_1*cpsi_p + R_7_p*spsi_p)
+    q5_pp = q5_n_p
+    x24 = ((q5_pp - 6.283185307179586) if (q5_pp > 3.141592653589793) else (((q5_pp + 6.283185307179586) if (q5_pp <= -3.141592653589793) else (q5_pp))))
+    q6_pp = q6_n_p
+    x25 = ((q6_pp - 6.283185307179586) if (q6_pp > 3.141592653589793) else (((q6_pp + 6.283185307179586) if (q6_pp <= -3.141592653589793) else (q6_pp))))
+    v_0_pp = -x18 - x19
+    v_2_pp = u_0_p + x21
     cq3_a_pp = ((((-1.0) if (2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734 < -1.0) else (((1.0) if (2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734 > 1.0) else (2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734))))) if (abs(2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734) <= 1.0 + (1e-10)) else (math.nan))
-    x21 = ((1.0 - cq3_a_pp)*(cq3_a_pp + 1.0))**0.5
-    x22 = math.acos(cq3_a_pp)
+    x26 = ((1.0 - cq3_a_pp)*(cq3_a_pp + 1.0))**0.5
+    x27 = math.acos(cq3_a_pp)
     cq3_pp = cq3_a_pp
-    x23 = 0.39225*cq3_pp
-    x24 = v_0_pp*x23 + 0.425*v_0_pp
-    x25 = v_2_pp*x23 + 0.425*v_2_pp
-    sq3_ppp = x21
-    x26 = 0.39225*sq3_ppp
-    q3_ppp = x22
-    x27 = ((q3_ppp - 6.283185307179586) if (q3_ppp > 3.141592653589793) else (((q3_ppp + 6.283185307179586) if (q3_ppp <= -3.141592653589793) else (q3_ppp))))
-    q2_ppp = math.atan2(-v_2_pp*x26 + x24, v_0_pp*x26 + x25)
-    q4_ppp = -q2_ppp - x20 - x27
+    x28 = 0.39225*cq3_pp
+    x29 = v_0_pp*x28 + 0.425*v_0_pp
+    x30 = v_2_pp*x28 + 0.425*v_2_pp
+    sq3_ppp = x26
+    x31 = 0.39225*sq3_ppp
+    q3_ppp = x27
+    x32 = ((q3_ppp - 6.283185307179586) if (q3_ppp > 3.141592653589793) else (((q3_ppp + 6.283185307179586) if (q3_ppp <= -3.141592653589793) else (q3_ppp))))
+    q2_ppp = math.atan2(-v_2_pp*x31 + x29, v_0_pp*x31 + x30)
+    q4_ppp = -q2_ppp - x22 - x32
     cq1_m = x6 + x8
     sq1_m = -x10 + x9
     q1_m = -x11 + x5
-    x28 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    x33 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
     R_4_m = cq1_m*T[5] - T[1]*sq1_m
     R_5_m = cq1_m*T[6] - T[2]*sq1_m
-    x29 = R_5_m*R_5_m
     R_7_m = cq1_m*T[1] + T[5]*sq1_m
     R_8_m = cq1_m*T[2] + T[6]*sq1_m
-    x30 = R_8_m*R_8_m + x13
-    x31 = ((R_8_m) if (x30 > (1e-22)) else (u_1))
+    x34 = R_8_m*R_8_m + x13
+    x35 = ((R_8_m) if (x34 > (1e-22)) else (u_1))
     u_0_m = cq1_m*w_0 + sq1_m*w_1
-    x32 = ((R_2) if (x30 > (1e-22)) else (-u_0_m))
-    rpsi_m = (x31*x31 + x32*x32)**0.5
-    cpsi_0_m = (((x31)/(rpsi_m)) if (rpsi_m != 0.0) else (1.0))
-    spsi_0_m = (((x32)/(rpsi_m)) if (rpsi_m != 0.0) else (0.0))
-    cpsi_mp = cpsi_0_m
-    spsi_mp = spsi_0_m
-    x33 = R_2*spsi_mp + R_8_m*cpsi_mp
-    psi_mp = math.atan2(spsi_mp, cpsi_mp)
-    x34 = -psi_mp
-    rq5_mp = (x29 + x33*x33)**0.5
-    cq5_0_mp = (((R_5_m)/(rq5_mp)) if (rq5_mp != 0.0) else (1.0))
-    sq5_0_mp = (((x33)/(rq5_mp)) if (rq5_mp != 0.0) else (0.0))
-    cq5_mp = cq5_0_mp
-    sq5_mp = sq5_0_mp
-    q5_mp = math.atan2(sq5_mp, cq5_mp)
-    q6_mp = math.atan2(R_1*cq5_mp*spsi_mp - R_4_m*sq5_mp + R_7_m*cpsi_mp*cq5_mp, -R_1*cpsi_mp + R_7_m*spsi_mp)
-    v_0_mp = -0.09465*cpsi_mp - x18
-    v_2_mp = 0.09465*spsi_mp + u_0_m
+    x36 = -u_0_m
+    x37 = ((R_2) if (x34 > (1e-22)) else (x36))
+    rpsi_m = (x35*x35 + x37*x37)**0.5
+    cpsi_0_m = (((x35)/(rpsi_m)) if (rpsi_m != 0.0) else (1.0))
+    spsi_0_m = (((x37)/(rpsi_m)) if (rpsi_m != 0.0) else (0.0))
+    cpsi_m = cpsi_0_m
+    x38 = 0.09465*cpsi_m
+    spsi_m = spsi_0_m
+    x39 = R_2*spsi_m + R_8_m*cpsi_m
+    x40 = 0.09465*spsi_m
+    psi_m = math.atan2(spsi_m, cpsi_m)
+    x41 = -((psi_m - 6.283185307179586) if (psi_m > 3.141592653589793) else (((psi_m + 6.283185307179586) if (psi_m <= -3.141592653589793) else (psi_m))))
+    x42 = -((psi_m + 3.141592653589793 - 6.283185307179586) if (psi_m + 3.141592653589793 > 3.141592653589793) else (((psi_m + 3.141592653589793 + 6.283185307179586) if (psi_m + 3.141592653589793 <= -3.141592653589793) else (psi_m + 3.141592653589793))))
+    rq5_n_m = (R_5_m*R_5_m + x39*x39)**0.5
+    cq5_n_0_m = (((R_5_m)/(rq5_n_m)) if (rq5_n_m != 0.0) else (1.0))
+    sq5_n_0_m = (((x39)/(rq5_n_m)) if (rq5_n_m != 0.0) else (0.0))
+    cq5_n_m = cq5_n_0_m
+    sq5_n_m = sq5_n_0_m
+    q5_n_m = math.atan2(sq5_n_m, cq5_n_m)
+    q6_n_m = math.atan2(R_1*cq5_n_m*spsi_m - R_4_m*sq5_n_m + R_7_m*cpsi_m*cq5_n_m, -R_1*cpsi_m + R_7_m*spsi_m)
+    q5_mp = q5_n_m
+    x43 = ((q5_mp - 6.283185307179586) if (q5_mp > 3.141592653589793) else (((q5_mp + 6.283185307179586) if (q5_mp <= -3.141592653589793) else (q5_mp))))
+    q6_mp = q6_n_m
+    x44 = ((q6_mp - 6.283185307179586) if (q6_mp > 3.141592653589793) else (((q6_mp + 6.283185307179586) if (q6_mp <= -3.141592653589793) else (q6_mp))))
+    v_0_mp = -x18 - x38
+    v_2_mp = u_0_m + x40
     cq3_a_mp = ((((-1.0) if (2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734 < -1.0) else (((1.0) if (2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734 > 1.0) else (2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734))))) if (abs(2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734) <= 1.0 + (1e-10)) else (math.nan))
-    x35 = ((1.0 - cq3_a_mp)*(cq3_a_mp + 1.0))**0.5
-    x36 = math.acos(cq3_a_mp)
+    x45 = ((1.0 - cq3_a_mp)*(cq3_a_mp + 1.0))**0.5
+    x46 = math.acos(cq3_a_mp)
     cq3_mp = cq3_a_mp
-    x37 = 0.39225*cq3_mp
-    x38 = v_0_mp*x37 + 0.425*v_0_mp
-    x39 = v_2_mp*x37 + 0.425*v_2_mp
-    sq3_mpp = x35
-    x40 = 0.39225*sq3_mpp
-    q3_mpp = x36
-    x41 = ((q3_mpp - 6.283185307179586) if (q3_mpp > 3.141592653589793) else (((q3_mpp + 6.283185307179586) if (q3_mpp <= -3.141592653589793) else (q3_mpp))))
-    q2_mpp = math.atan2(-v_2_mp*x40 + x38, v_0_mp*x40 + x39)
-    q4_mpp = -q2_mpp - x34 - x41
-    cpsi_pm = -cpsi_0_p
-    spsi_pm = -spsi_0_p
-    x42 = R_2*spsi_pm + R_8_p*cpsi_pm
-    psi_pm = math.atan2(spsi_pm, cpsi_pm)
-    x43 = -psi_pm
-    rq5_pm = (x14 + x42*x42)**0.5
-    cq5_0_pm = (((R_5_p)/(rq5_pm)) if (rq5_pm != 0.0) else (1.0))
-    sq5_0_pm = (((x42)/(rq5_pm)) if (rq5_pm != 0.0) else (0.0))
-    cq5_pm = cq5_0_pm
-    sq5_pm = sq5_0_pm
-    q5_pm = math.atan2(sq5_pm, cq5_pm)
-    q6_pm = math.atan2(R_1*cq5_pm*spsi_pm - R_4_p*sq5_pm + R_7_p*cpsi_pm*cq5_pm, -R_1*cpsi_pm + R_7_p*spsi_pm)
-    v_0_pm = -0.09465*cpsi_pm - x18
-    v_2_pm = 0.09465*spsi_pm + u_0_p
+    x47 = 0.39225*cq3_mp
+    x48 = v_0_mp*x47 + 0.425*v_0_mp
+    x49 = v_2_mp*x47 + 0.425*v_2_mp
+    sq3_mpp = x45
+    x50 = 0.39225*sq3_mpp
+    q3_mpp = x46
+    x51 = ((q3_mpp - 6.283185307179586) if (q3_mpp > 3.141592653589793) else (((q3_mpp + 6.283185307179586) if (q3_mpp <= -3.141592653589793) else (q3_mpp))))
+    q2_mpp = math.atan2(-v_2_mp*x50 + x48, v_0_mp*x50 + x49)
+    q4_mpp = -q2_mpp - x41 - x51
+    q5_pm = -q5_n_p
+    x52 = ((q5_pm - 6.283185307179586) if (q5_pm > 3.141592653589793) else (((q5_pm + 6.283185307179586) if (q5_pm <= -3.141592653589793) else (q5_pm))))
+    q6_pm = q6_n_p + 3.141592653589793
+    x53 = ((q6_pm - 6.283185307179586) if (q6_pm > 3.141592653589793) else (((q6_pm + 6.283185307179586) if (q6_pm <= -3.141592653589793) else (q6_pm))))
+    v_0_pm = u_1 + x19
+    v_2_pm = -x15 - x21
     cq3_a_pm = ((((-1.0) if (2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734 < -1.0) else (((1.0) if (2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734 > 1.0) else (2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734))))) if (abs(2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734) <= 1.0 + (1e-10)) else (math.nan))
-    x44 = ((1.0 - cq3_a_pm)*(cq3_a_pm + 1.0))**0.5
-    x45 = math.acos(cq3_a_pm)
+    x54 = ((1.0 - cq3_a_pm)*(cq3_a_pm + 1.0))**0.5
+    x55 = math.acos(cq3_a_pm)
     cq3_pm = cq3_a_pm
-    x46 = 0.39225*cq3_pm
-    x47 = v_0_pm*x46 + 0.425*v_0_pm
-    x48 = v_2_pm*x46 + 0.425*v_2_pm
-    sq3_pmp = x44
-    x49 = 0.39225*sq3_pmp
-    q3_pmp = x45
-    x50 = ((q3_pmp - 6.283185307179586) if (q3_pmp > 3.141592653589793) else (((q3_pmp + 6.283185307179586) if (q3_pmp <= -3.141592653589793) else (q3_pmp))))
-    q2_pmp = math.atan2(-v_2_pm*x49 + x47, v_0_pm*x49 + x48)
-    q4_pmp = -q2_pmp - x43 - x50
-    cpsi_mm = -cpsi_0_m
-    spsi_mm = -spsi_0_m
-    x51 = R_2*spsi_mm + R_8_m*cpsi_mm
-    psi_mm = math.atan2(spsi_mm, cpsi_mm)
-    x52 = -psi_mm
-    rq5_mm = (x29 + x51*x51)**0.5
-    cq5_0_mm = (((R_5_m)/(rq5_mm)) if (rq5_mm != 0.0) else (1.0))
-    sq5_0_mm = (((x51)/(rq5_mm)) if (rq5_mm != 0.0) else (0.0))
-    cq5_mm = cq5_0_mm
-    sq5_mm = sq5_0_mm
-    q5_mm = math.atan2(sq5_mm, cq5_mm)
-    q6_mm = math.atan2(R_1*cq5_mm*spsi_mm - R_4_m*sq5_mm + R_7_m*cpsi_mm*cq5_mm, -R_1*cpsi_mm + R_7_m*spsi_mm)
-    v_0_mm = -0.09465*cpsi_mm - x18
-    v_2_mm = 0.09465*spsi_mm + u_0_m
+    x56 = 0.39225*cq3_pm
+    x57 = v_0_pm*x56 + 0.425*v_0_pm
+    x58 = v_2_pm*x56 + 0.425*v_2_pm
+    sq3_pmp = x54
+    x59 = 0.39225*sq3_pmp
+    q3_pmp = x55
+    x60 = ((q3_pmp - 6.283185307179586) if (q3_pmp > 3.141592653589793) else (((q3_pmp + 6.283185307179586) if (q3_pmp <= -3.141592653589793) else (q3_pmp))))
+    q2_pmp = math.atan2(-v_2_pm*x59 + x57, v_0_pm*x59 + x58)
+    q4_pmp = -q2_pmp - x23 - x60
+    q5_mm = -q5_n_m
+    x61 = ((q5_mm - 6.283185307179586) if (q5_mm > 3.141592653589793) else (((q5_mm + 6.283185307179586) if (q5_mm <= -3.141592653589793) else (q5_mm))))
+    q6_mm = q6_n_m + 3.141592653589793
+    x62 = ((q6_mm - 6.283185307179586) if (q6_mm > 3.141592653589793) else (((q6_mm + 6.283185307179586) if (q6_mm <= -3.141592653589793) else (q6_mm))))
+    v_0_mm = u_1 + x38
+    v_2_mm = -x36 - x40
     cq3_a_mm = ((((-1.0) if (2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734 < -1.0) else (((1.0) if (2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734 > 1.0) else (2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734))))) if (abs(2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734) <= 1.0 + (1e-10)) else (math.nan))
-    x53 = ((1.0 - cq3_a_mm)*(cq3_a_mm + 1.0))**0.5
-    x54 = math.acos(cq3_a_mm)
+    x63 = ((1.0 - cq3_a_mm)*(cq3_a_mm + 1.0))**0.5
+    x64 = math.acos(cq3_a_mm)
     cq3_mm = cq3_a_mm
-    x55 = 0.39225*cq3_mm
-    x56 = v_0_mm*x55 + 0.425*v_0_mm
-    x57 = v_2_mm*x55 + 0.425*v_2_mm
-    sq3_mmp = x53
-    x58 = 0.39225*sq3_mmp
-    q3_mmp = x54
-    x59 = ((q3_mmp - 6.283185307179586) if (q3_mmp > 3.141592653589793) else (((q3_mmp + 6.283185307179586) if (q3_mmp <= -3.141592653589793) else (q3_mmp))))
-    q2_mmp = math.atan2(-v_2_mm*x58 + x56, v_0_mm*x58 + x57)
-    q4_mmp = -q2_mmp - x52 - x59
-    sq3_ppm = -x21
-    x60 = 0.39225*sq3_ppm
-    q3_ppm = -x22
-    x61 = ((q3_ppm - 6.283185307179586) if (q3_ppm > 3.141592653589793) else (((q3_ppm + 6.283185307179586) if (q3_ppm <= -3.141592653589793) else (q3_ppm))))
-    q2_ppm = math.atan2(-v_2_pp*x60 + x24, v_0_pp*x60 + x25)
-    q4_ppm = -q2_ppm - x20 - x61
-    sq3_mpm = -x35
-    x62 = 0.39225*sq3_mpm
-    q3_mpm = -x36
-    x63 = ((q3_mpm - 6.283185307179586) if (q3_mpm > 3.141592653589793) else (((q3_mpm + 6.283185307179586) if (q3_mpm <= -3.141592653589793) else (q3_mpm))))
-    q2_mpm = math.atan2(-v_2_mp*x62 + x38, v_0_mp*x62 + x39)
-    q4_mpm = -q2_mpm - x34 - x63
-    sq3_pmm = -x44
-    x64 = 0.39225*sq3_pmm
-    q3_pmm = -x45
-    x65 = ((q3_pmm - 6.283185307179586) if (q3_pmm > 3.141592653589793) else (((q3_pmm + 6.283185307179586) if (q3_pmm <= -3.141592653589793) else (q3_pmm))))
-    q2_pmm = math.atan2(-v_2_pm*x64 + x47, v_0_pm*x64 + x48)
-    q4_pmm = -q2_pmm - x43 - x65
-    sq3_mmm = -x53
-    x66 = 0.39225*sq3_mmm
-    q3_mmm = -x54
-    x67 = ((q3_mmm - 6.283185307179586) if (q3_mmm > 3.141592653589793) else (((q3_mmm + 6.283185307179586) if (q3_mmm <= -3.141592653589793) else (q3_mmm))))
-    q2_mmm = math.atan2(-v_2_mm*x66 + x56, v_0_mm*x66 + x57)
-    q4_mmm = -q2_mmm - x52 - x67
+    x65 = 0.39225*cq3_mm
+    x66 = v_0_mm*x65 + 0.425*v_0_mm
+    x67 = v_2_mm*x65 + 0.425*v_2_mm
+    sq3_mmp = x63
+    x68 = 0.39225*sq3_mmp
+    q3_mmp = x64
+    x69 = ((q3_mmp - 6.283185307179586) if (q3_mmp > 3.141592653589793) else (((q3_mmp + 6.283185307179586) if (q3_mmp <= -3.141592653589793) else (q3_mmp))))
+    q2_mmp = math.atan2(-v_2_mm*x68 + x66, v_0_mm*x68 + x67)
+    q4_mmp = -q2_mmp - x42 - x69
+    sq3_ppm = -x26
+    x70 = 0.39225*sq3_ppm
+    q3_ppm = -x27
+    x71 = ((q3_ppm - 6.283185307179586) if (q3_ppm > 3.141592653589793) else (((q3_ppm + 6.283185307179586) if (q3_ppm <= -3.141592653589793) else (q3_ppm))))
+    q2_ppm = math.atan2(-v_2_pp*x70 + x29, v_0_pp*x70 + x30)
+    q4_ppm = -q2_ppm - x22 - x71
+    sq3_mpm = -x45
+    x72 = 0.39225*sq3_mpm
+    q3_mpm = -x46
+    x73 = ((q3_mpm - 6.283185307179586) if (q3_mpm > 3.141592653589793) else (((q3_mpm + 6.283185307179586) if (q3_mpm <= -3.141592653589793) else (q3_mpm))))
+    q2_mpm = math.atan2(-v_2_mp*x72 + x48, v_0_mp*x72 + x49)
+    q4_mpm = -q2_mpm - x41 - x73
+    sq3_pmm = -x54
+    x74 = 0.39225*sq3_pmm
+    q3_pmm = -x55
+    x75 = ((q3_pmm - 6.283185307179586) if (q3_pmm > 3.141592653589793) else (((q3_pmm + 6.283185307179586) if (q3_pmm <= -3.141592653589793) else (q3_pmm))))
+    q2_pmm = math.atan2(-v_2_pm*x74 + x57, v_0_pm*x74 + x58)
+    q4_pmm = -q2_pmm - x23 - x75
+    sq3_mmm = -x63
+    x76 = 0.39225*sq3_mmm
+    q3_mmm = -x64
+    x77 = ((q3_mmm - 6.283185307179586) if (q3_mmm > 3.141592653589793) else (((q3_mmm + 6.283185307179586) if (q3_mmm <= -3.141592653589793) else (q3_mmm))))
+    q2_mmm = math.atan2(-v_2_mm*x76 + x66, v_0_mm*x76 + x67)
+    q4_mmm = -q2_mmm - x42 - x77
     q = [
-        [x12, q2_ppp, x27, ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp)))), q5_pp, q6_pp],
-        [x28, q2_mpp, x41, ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp)))), q5_mp, q6_mp],
-        [x12, q2_pmp, x50, ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp)))), q5_pm, q6_pm],
-        [x28, q2_mmp, x59, ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp)))), q5_mm, q6_mm],
-        [x12, q2_ppm, x61, ((q4_ppm - 6.283185307179586) if (q4_ppm > 3.141592653589793) else (((q4_ppm + 6.283185307179586) if (q4_ppm <= -3.141592653589793) else (q4_ppm)))), q5_pp, q6_pp],
-        [x28, q2_mpm, x63, ((q4_mpm - 6.283185307179586) if (q4_mpm > 3.141592653589793) else (((q4_mpm + 6.283185307179586) if (q4_mpm <= -3.141592653589793) else (q4_mpm)))), q5_mp, q6_mp],
-        [x12, q2_pmm, x65, ((q4_pmm - 6.283185307179586) if (q4_pmm > 3.141592653589793) else (((q4_pmm + 6.283185307179586) if (q4_pmm <= -3.141592653589793) else (q4_pmm)))), q5_pm, q6_pm],
-        [x28, q2_mmm, x67, ((q4_mmm - 6.283185307179586) if (q4_mmm > 3.141592653589793) else (((q4_mmm + 6.283185307179586) if (q4_mmm <= -3.141592653589793) else (q4_mmm)))), q5_mm, q6_mm],
+        [x12, q2_ppp, x32, ((q4_ppp - 6.283185307179586) if (q4_ppp > 3.141592653589793) else (((q4_ppp + 6.283185307179586) if (q4_ppp <= -3.141592653589793) else (q4_ppp)))), x24, x25],
+        [x33, q2_mpp, x51, ((q4_mpp - 6.283185307179586) if (q4_mpp > 3.141592653589793) else (((q4_mpp + 6.283185307179586) if (q4_mpp <= -3.141592653589793) else (q4_mpp)))), x43, x44],
+        [x12, q2_pmp, x60, ((q4_pmp - 6.283185307179586) if (q4_pmp > 3.141592653589793) else (((q4_pmp + 6.283185307179586) if (q4_pmp <= -3.141592653589793) else (q4_pmp)))), x52, x53],
+        [x33, q2_mmp, x69, ((q4_mmp - 6.283185307179586) if (q4_mmp > 3.141592653589793) else (((q4_mmp + 6.283185307179586) if (q4_mmp <= -3.141592653589793) else (q4_mmp)))), x61, x62],
+        [x12, q2_ppm, x71, ((q4_ppm - 6.283185307179586) if (q4_ppm > 3.141592653589793) else (((q4_ppm + 6.283185307179586) if (q4_ppm <= -3.141592653589793) else (q4_ppm)))), x24, x25],
+        [x33, q2_mpm, x73, ((q4_mpm - 6.283185307179586) if (q4_mpm > 3.141592653589793) else (((q4_mpm + 6.283185307179586) if (q4_mpm <= -3.141592653589793) else (q4_mpm)))), x43, x44],
+        [x12, q2_pmm, x75, ((q4_pmm - 6.283185307179586) if (q4_pmm > 3.141592653589793) else (((q4_pmm + 6.283185307179586) if (q4_pmm <= -3.141592653589793) else (q4_pmm)))), x52, x53],
+        [x33, q2_mmm, x77, ((q4_mmm - 6.283185307179586) if (q4_mmm > 3.141592653589793) else (((q4_mmm + 6.283185307179586) if (q4_mmm <= -3.141592653589793) else (q4_mmm)))), x61, x62],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -1178,215 +1176,213 @@ def ikine_batch(targets):
         x13 = R_2*R_2
         R_4_p = cq1_p*T[5] - T[1]*sq1_p
         R_5_p = cq1_p*T[6] - T[2]*sq1_p
-        x14 = R_5_p*R_5_p
         R_7_p = cq1_p*T[1] + T[5]*sq1_p
         R_8_p = cq1_p*T[2] + T[6]*sq1_p
-        x15 = R_8_p*R_8_p + x13
+        x14 = R_8_p*R_8_p + x13
         u_0_p = cq1_p*w_0 + sq1_p*w_1
-        x16 = numpy.where(x15 > (1e-22), R_2, -u_0_p)
+        x15 = -u_0_p
+        x16 = numpy.where(x14 > (1e-22), R_2, x15)
         u_1 = 0.089159 - w_2
-        x17 = numpy.where(x15 > (1e-22), R_8_p, u_1)
+        x17 = numpy.where(x14 > (1e-22), R_8_p, u_1)
         x18 = -u_1
         rpsi_p = (x16*x16 + x17*x17)**0.5
         cpsi_0_p = numpy.where(rpsi_p != 0.0, (x17)/(rpsi_p), 1.0)
         spsi_0_p = numpy.where(rpsi_p != 0.0, (x16)/(rpsi_p), 0.0)
-        cpsi_pp = cpsi_0_p
-        spsi_pp = spsi_0_p
-        x19 = R_2*spsi_pp + R_8_p*cpsi_pp
-        psi_pp = numpy.arctan2(spsi_pp, cpsi_pp)
-        x20 = -psi_pp
-        rq5_pp = (x14 + x19*x19)**0.5
-        cq5_0_pp = numpy.where(rq5_pp != 0.0, (R_5_p)/(rq5_pp), 1.0)
-        sq5_0_pp = numpy.where(rq5_pp != 0.0, (x19)/(rq5_pp), 0.0)
-        cq5_pp = cq5_0_pp
-        sq5_pp = sq5_0_pp
-        q5_pp = numpy.arctan2(sq5_pp, cq5_pp)
-        q6_pp = numpy.arctan2(R_1*cq5_pp*spsi_pp - R_4_p*sq5_pp + R_7_p*cpsi_pp*cq5_pp, -R_1*cpsi_pp + R_7_p*spsi_pp)
-        v_0_pp = -0.09465*cpsi_pp - x18
-        v_2_pp = 0.09465*spsi_pp + u_0_p
+        cpsi_p = cpsi_0_p
+        x19 = 0.09465*cpsi_p
+        spsi_p = spsi_0_p
+        x20 = R_2*spsi_p + R_8_p*cpsi_p
+        x21 = 0.09465*spsi_p
+        psi_p = numpy.arctan2(spsi_p, cpsi_p)
+        x22 = -numpy.where(psi_p > 3.141592653589793, psi_p - 6.283185307179586, numpy.where(psi_p <= -3.141592653589793, psi_p + 6.283185307179586, psi_p))
+        x23 = -numpy.where(psi_p + 3.141592653589793 > 3.141592653589793, psi_p + 3.141592653589793 - 6.283185307179586, numpy.where(psi_p + 3.141592653589793 <= -3.141592653589793, psi_p + 3.141592653589793 + 6.283185307179586, psi_p + 3.141592653589793))
+        rq5_n_p = (R_5_p*R_5_p + x20*x20)**0.5
+        cq5_n_0_p = numpy.where(rq5_n_p != 0.0, (R_5_p)/(rq5_n_p), 1.0)
+        sq5_n_0_p = numpy.where(rq5_n_p != 0.0, (x20)/(rq5_n_p), 0.0)
+        cq5_n_p = cq5_n_0_p
+        sq5_n_p = sq5_n_0_p
+        q5_n_p = numpy.arctan2(sq5_n_p, cq5_n_p)
+        q6_n_p = numpy.arctan2(R_1*cq5_n_p*spsi_p - R_4_p*sq5_n_p + R_7_p*cpsi_p*cq5_n_p, -R_1*cpsi_p + R_7_p*spsi_p)
+        q5_pp = q5_n_p
+        x24 = numpy.where(q5_pp > 3.141592653589793, q5_pp - 6.283185307179586, numpy.where(q5_pp <= -3.141592653589793, q5_pp + 6.283185307179586, q5_pp))
+        q6_pp = q6_n_p
+        x25 = numpy.where(q6_pp > 3.141592653589793, q6_pp - 6.283185307179586, numpy.where(q6_pp <= -3.141592653589793, q6_pp + 6.283185307179586, q6_pp))
+        v_0_pp = -x18 - x19
+        v_2_pp = u_0_p + x21
         cq3_a_pp = numpy.where(numpy.abs(2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734) <= 1.0 + (1e-10), numpy.where(2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734 < -1.0, -1.0, numpy.where(2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734 > 1.0, 1.0, 2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734)), numpy.nan)
-        x21 = ((1.0 - cq3_a_pp)*(cq3_a_pp + 1.0))**0.5
-        x22 = numpy.arccos(cq3_a_pp)
+        x26 = ((1.0 - cq3_a_pp)*(cq3_a_pp + 1.0))**0.5
+        x27 = numpy.arccos(cq3_a_pp)
         cq3_pp = cq3_a_pp
-        x23 = 0.39225*cq3_pp
-        x24 = v_0_pp*x23 + 0.425*v_0_pp
-        x25 = v_2_pp*x23 + 0.425*v_2_pp
-        sq3_ppp = x21
-        x26 = 0.39225*sq3_ppp
-        q3_ppp = x22
-        x27 = numpy.where(q3_ppp > 3.141592653589793, q3_ppp - 6.283185307179586, numpy.where(q3_ppp <= -3.141592653589793, q3_ppp + 6.283185307179586, q3_ppp))
-        q2_ppp = numpy.arctan2(-v_2_pp*x26 + x24, v_0_pp*x26 + x25)
-        q4_ppp = -q2_ppp - x20 - x27
+        x28 = 0.39225*cq3_pp
+        x29 = v_0_pp*x28 + 0.425*v_0_pp
+        x30 = v_2_pp*x28 + 0.425*v_2_pp
+        sq3_ppp = x26
+        x31 = 0.39225*sq3_ppp
+        q3_ppp = x27
+        x32 = numpy.where(q3_ppp > 3.141592653589793, q3_ppp - 6.283185307179586, numpy.where(q3_ppp <= -3.141592653589793, q3_ppp + 6.283185307179586, q3_ppp))
+        q2_ppp = numpy.arctan2(-v_2_pp*x31 + x29, v_0_pp*x31 + x30)
+        q4_ppp = -q2_ppp - x22 - x32
         cq1_m = x6 + x8
         sq1_m = -x10 + x9
         q1_m = -x11 + x5
-        x28 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        x33 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
         R_4_m = cq1_m*T[5] - T[1]*sq1_m
         R_5_m = cq1_m*T[6] - T[2]*sq1_m
-        x29 = R_5_m*R_5_m
         R_7_m = cq1_m*T[1] + T[5]*sq1_m
         R_8_m = cq1_m*T[2] + T[6]*sq1_m
-        x30 = R_8_m*R_8_m + x13
-        x31 = numpy.where(x30 > (1e-22), R_8_m, u_1)
+        x34 = R_8_m*R_8_m + x13
+        x35 = numpy.where(x34 > (1e-22), R_8_m, u_1)
         u_0_m = cq1_m*w_0 + sq1_m*w_1
-        x32 = numpy.where(x30 > (1e-22), R_2, -u_0_m)
-        rpsi_m = (x31*x31 + x32*x32)**0.5
-        cpsi_0_m = numpy.where(rpsi_m != 0.0, (x31)/(rpsi_m), 1.0)
-        spsi_0_m = numpy.where(rpsi_m != 0.0, (x32)/(rpsi_m), 0.0)
-        cpsi_mp = cpsi_0_m
-        spsi_mp = spsi_0_m
-        x33 = R_2*spsi_mp + R_8_m*cpsi_mp
-        psi_mp = numpy.arctan2(spsi_mp, cpsi_mp)
-        x34 = -psi_mp
-        rq5_mp = (x29 + x33*x33)**0.5
-        cq5_0_mp = numpy.where(rq5_mp != 0.0, (R_5_m)/(rq5_mp), 1.0)
-        sq5_0_mp = numpy.where(rq5_mp != 0.0, (x33)/(rq5_mp), 0.0)
-        cq5_mp = cq5_0_mp
-        sq5_mp = sq5_0_mp
-        q5_mp = numpy.arctan2(sq5_mp, cq5_mp)
-        q6_mp = numpy.arctan2(R_1*cq5_mp*spsi_mp - R_4_m*sq5_mp + R_7_m*cpsi_mp*cq5_mp, -R_1*cpsi_mp + R_7_m*spsi_mp)
-        v_0_mp = -0.09465*cpsi_mp - x18
-        v_2_mp = 0.09465*spsi_mp + u_0_m
+        x36 = -u_0_m
+        x37 = numpy.where(x34 > (1e-22), R_2, x36)
+        rpsi_m = (x35*x35 + x37*x37)**0.5
+        cpsi_0_m = numpy.where(rpsi_m != 0.0, (x35)/(rpsi_m), 1.0)
+        spsi_0_m = numpy.where(rpsi_m != 0.0, (x37)/(rpsi_m), 0.0)
+        cpsi_m = cpsi_0_m
+        x38 = 0.09465*cpsi_m
+        spsi_m = spsi_0_m
+        x39 = R_2*spsi_m + R_8_m*cpsi_m
+        x40 = 0.09465*spsi_m
+        psi_m = numpy.arctan2(spsi_m, cpsi_m)
+        x41 = -numpy.where(psi_m > 3.141592653589793, psi_m - 6.283185307179586, numpy.where(psi_m <= -3.141592653589793, psi_m + 6.283185307179586, psi_m))
+        x42 = -numpy.where(psi_m + 3.141592653589793 > 3.141592653589793, psi_m + 3.141592653589793 - 6.283185307179586, numpy.where(psi_m + 3.141592653589793 <= -3.141592653589793, psi_m + 3.141592653589793 + 6.283185307179586, psi_m + 3.141592653589793))
+        rq5_n_m = (R_5_m*R_5_m + x39*x39)**0.5
+        cq5_n_0_m = numpy.where(rq5_n_m != 0.0, (R_5_m)/(rq5_n_m), 1.0)
+        sq5_n_0_m = numpy.where(rq5_n_m != 0.0, (x39)/(rq5_n_m), 0.0)
+        cq5_n_m = cq5_n_0_m
+        sq5_n_m = sq5_n_0_m
+        q5_n_m = numpy.arctan2(sq5_n_m, cq5_n_m)
+        q6_n_m = numpy.arctan2(R_1*cq5_n_m*spsi_m - R_4_m*sq5_n_m + R_7_m*cpsi_m*cq5_n_m, -R_1*cpsi_m + R_7_m*spsi_m)
+        q5_mp = q5_n_m
+        x43 = numpy.where(q5_mp > 3.141592653589793, q5_mp - 6.283185307179586, numpy.where(q5_mp <= -3.141592653589793, q5_mp + 6.283185307179586, q5_mp))
+        q6_mp = q6_n_m
+        x44 = numpy.where(q6_mp > 3.141592653589793, q6_mp - 6.283185307179586, numpy.where(q6_mp <= -3.141592653589793, q6_mp + 6.283185307179586, q6_mp))
+        v_0_mp = -x18 - x38
+        v_2_mp = u_0_m + x40
         cq3_a_mp = numpy.where(numpy.abs(2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734) <= 1.0 + (1e-10), numpy.where(2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734 < -1.0, -1.0, numpy.where(2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734 > 1.0, 1.0, 2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734)), numpy.nan)
-        x35 = ((1.0 - cq3_a_mp)*(cq3_a_mp + 1.0))**0.5
-        x36 = numpy.arccos(cq3_a_mp)
+        x45 = ((1.0 - cq3_a_mp)*(cq3_a_mp + 1.0))**0.5
+        x46 = numpy.arccos(cq3_a_mp)
         cq3_mp = cq3_a_mp
-        x37 = 0.39225*cq3_mp
-        x38 = v_0_mp*x37 + 0.425*v_0_mp
-        x39 = v_2_mp*x37 + 0.425*v_2_mp
-        sq3_mpp = x35
-        x40 = 0.39225*sq3_mpp
-        q3_mpp = x36
-        x41 = numpy.where(q3_mpp > 3.141592653589793, q3_mpp - 6.283185307179586, numpy.where(q3_mpp <= -3.141592653589793, q3_mpp + 6.283185307179586, q3_mpp))
-        q2_mpp = numpy.arctan2(-v_2_mp*x40 + x38, v_0_mp*x40 + x39)
-        q4_mpp = -q2_mpp - x34 - x41
-        cpsi_pm = -cpsi_0_p
-        spsi_pm = -spsi_0_p
-        x42 = R_2*spsi_pm + R_8_p*cpsi_pm
-        psi_pm = numpy.arctan2(spsi_pm, cpsi_pm)
-        x43 = -psi_pm
-        rq5_pm = (x14 + x42*x42)**0.5
-        cq5_0_pm = numpy.where(rq5_pm != 0.0, (R_5_p)/(rq5_pm), 1.0)
-        sq5_0_pm = numpy.where(rq5_pm != 0.0, (x42)/(rq5_pm), 0.0)
-        cq5_pm = cq5_0_pm
-        sq5_pm = sq5_0_pm
-        q5_pm = numpy.arctan2(sq5_pm, cq5_pm)
-        q6_pm = numpy.arctan2(R_1*cq5_pm*spsi_pm - R_4_p*sq5_pm + R_7_p*cpsi_pm*cq5_pm, -R_1*cpsi_pm + R_7_p*spsi_pm)
-        v_0_pm = -0.09465*cpsi_pm - x18
-        v_2_pm = 0.09465*spsi_pm + u_0_p
+        x47 = 0.39225*cq3_mp
+        x48 = v_0_mp*x47 + 0.425*v_0_mp
+        x49 = v_2_mp*x47 + 0.425*v_2_mp
+        sq3_mpp = x45
+        x50 = 0.39225*sq3_mpp
+        q3_mpp = x46
+        x51 = numpy.where(q3_mpp > 3.141592653589793, q3_mpp - 6.283185307179586, numpy.where(q3_mpp <= -3.141592653589793, q3_mpp + 6.283185307179586, q3_mpp))
+        q2_mpp = numpy.arctan2(-v_2_mp*x50 + x48, v_0_mp*x50 + x49)
+        q4_mpp = -q2_mpp - x41 - x51
+        q5_pm = -q5_n_p
+        x52 = numpy.where(q5_pm > 3.141592653589793, q5_pm - 6.283185307179586, numpy.where(q5_pm <= -3.141592653589793, q5_pm + 6.283185307179586, q5_pm))
+        q6_pm = q6_n_p + 3.141592653589793
+        x53 = numpy.where(q6_pm > 3.141592653589793, q6_pm - 6.283185307179586, numpy.where(q6_pm <= -3.141592653589793, q6_pm + 6.283185307179586, q6_pm))
+        v_0_pm = u_1 + x19
+        v_2_pm = -x15 - x21
         cq3_a_pm = numpy.where(numpy.abs(2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734) <= 1.0 + (1e-10), numpy.where(2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734 < -1.0, -1.0, numpy.where(2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734 > 1.0, 1.0, 2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734)), numpy.nan)
-        x44 = ((1.0 - cq3_a_pm)*(cq3_a_pm + 1.0))**0.5
-        x45 = numpy.arccos(cq3_a_pm)
+        x54 = ((1.0 - cq3_a_pm)*(cq3_a_pm + 1.0))**0.5
+        x55 = numpy.arccos(cq3_a_pm)
         cq3_pm = cq3_a_pm
-        x46 = 0.39225*cq3_pm
-        x47 = v_0_pm*x46 + 0.425*v_0_pm
-        x48 = v_2_pm*x46 + 0.425*v_2_pm
-        sq3_pmp = x44
-        x49 = 0.39225*sq3_pmp
-        q3_pmp = x45
-        x50 = numpy.where(q3_pmp > 3.141592653589793, q3_pmp - 6.283185307179586, numpy.where(q3_pmp <= -3.141592653589793, q3_pmp + 6.283185307179586, q3_pmp))
-        q2_pmp = numpy.arctan2(-v_2_pm*x49 + x47, v_0_pm*x49 + x48)
-        q4_pmp = -q2_pmp - x43 - x50
-        cpsi_mm = -cpsi_0_m
-        spsi_mm = -spsi_0_m
-        x51 = R_2*spsi_mm + R_8_m*cpsi_mm
-        psi_mm = numpy.arctan2(spsi_mm, cpsi_mm)
-        x52 = -psi_mm
-        rq5_mm = (x29 + x51*x51)**0.5
-        cq5_0_mm = numpy.where(rq5_mm != 0.0, (R_5_m)/(rq5_mm), 1.0)
-        sq5_0_mm = numpy.where(rq5_mm != 0.0, (x51)/(rq5_mm), 0.0)
-        cq5_mm = cq5_0_mm
-        sq5_mm = sq5_0_mm
-        q5_mm = numpy.arctan2(sq5_mm, cq5_mm)
-        q6_mm = numpy.arctan2(R_1*cq5_mm*spsi_mm - R_4_m*sq5_mm + R_7_m*cpsi_mm*cq5_mm, -R_1*cpsi_mm + R_7_m*spsi_mm)
-        v_0_mm = -0.09465*cpsi_mm - x18
-        v_2_mm = 0.09465*spsi_mm + u_0_m
+        x56 = 0.39225*cq3_pm
+        x57 = v_0_pm*x56 + 0.425*v_0_pm
+        x58 = v_2_pm*x56 + 0.425*v_2_pm
+        sq3_pmp = x54
+        x59 = 0.39225*sq3_pmp
+        q3_pmp = x55
+        x60 = numpy.where(q3_pmp > 3.141592653589793, q3_pmp - 6.283185307179586, numpy.where(q3_pmp <= -3.141592653589793, q3_pmp + 6.283185307179586, q3_pmp))
+        q2_pmp = numpy.arctan2(-v_2_pm*x59 + x57, v_0_pm*x59 + x58)
+        q4_pmp = -q2_pmp - x23 - x60
+        q5_mm = -q5_n_m
+        x61 = numpy.where(q5_mm > 3.141592653589793, q5_mm - 6.283185307179586, numpy.where(q5_mm <= -3.141592653589793, q5_mm + 6.283185307179586, q5_mm))
+        q6_mm = q6_n_m + 3.141592653589793
+        x62 = numpy.where(q6_mm > 3.141592653589793, q6_mm - 6.283185307179586, numpy.where(q6_mm <= -3.141592653589793, q6_mm + 6.283185307179586, q6_mm))
+        v_0_mm = u_1 + x38
+        v_2_mm = -x36 - x40
         cq3_a_mm = numpy.where(numpy.abs(2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734) <= 1.0 + (1e-10), numpy.where(2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734 < -1.0, -1.0, numpy.where(2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734 > 1.0, 1.0, 2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734)), numpy.nan)
-        x53 = ((1.0 - cq3_a_mm)*(cq3_a_mm + 1.0))**0.5
-        x54 = numpy.arccos(cq3_a_mm)
+        x63 = ((1.0 - cq3_a_mm)*(cq3_a_mm + 1.0))**0.5
+        x64 = numpy.arccos(cq3_a_mm)
         cq3_mm = cq3_a_mm
-        x55 = 0.39225*cq3_mm
-        x56 = v_0_mm*x55 + 0.425*v_0_mm
-        x57 = v_2_mm*x55 + 0.425*v_2_mm
-        sq3_mmp = x53
-        x58 = 0.39225*sq3_mmp
-        q3_mmp = x54
-        x59 = numpy.where(q3_mmp > 3.141592653589793, q3_mmp - 6.283185307179586, numpy.where(q3_mmp <= -3.141592653589793, q3_mmp + 6.283185307179586, q3_mmp))
-        q2_mmp = numpy.arctan2(-v_2_mm*x58 + x56, v_0_mm*x58 + x57)
-        q4_mmp = -q2_mmp - x52 - x59
-        sq3_ppm = -x21
-        x60 = 0.39225*sq3_ppm
-        q3_ppm = -x22
-        x61 = numpy.where(q3_ppm > 3.141592653589793, q3_ppm - 6.283185307179586, numpy.where(q3_ppm <= -3.141592653589793, q3_ppm + 6.283185307179586, q3_ppm))
-        q2_ppm = numpy.arctan2(-v_2_pp*x60 + x24, v_0_pp*x60 + x25)
-        q4_ppm = -q2_ppm - x20 - x61
-        sq3_mpm = -x35
-        x62 = 0.39225*sq3_mpm
-        q3_mpm = -x36
-        x63 = numpy.where(q3_mpm > 3.141592653589793, q3_mpm - 6.283185307179586, numpy.where(q3_mpm <= -3.141592653589793, q3_mpm + 6.283185307179586, q3_mpm))
-        q2_mpm = numpy.arctan2(-v_2_mp*x62 + x38, v_0_mp*x62 + x39)
-        q4_mpm = -q2_mpm - x34 - x63
-        sq3_pmm = -x44
-        x64 = 0.39225*sq3_pmm
-        q3_pmm = -x45
-        x65 = numpy.where(q3_pmm > 3.141592653589793, q3_pmm - 6.283185307179586, numpy.where(q3_pmm <= -3.141592653589793, q3_pmm + 6.283185307179586, q3_pmm))
-        q2_pmm = numpy.arctan2(-v_2_pm*x64 + x47, v_0_pm*x64 + x48)
-        q4_pmm = -q2_pmm - x43 - x65
-        sq3_mmm = -x53
-        x66 = 0.39225*sq3_mmm
-        q3_mmm = -x54
-        x67 = numpy.where(q3_mmm > 3.141592653589793, q3_mmm - 6.283185307179586, numpy.where(q3_mmm <= -3.141592653589793, q3_mmm + 6.283185307179586, q3_mmm))
-        q2_mmm = numpy.arctan2(-v_2_mm*x66 + x56, v_0_mm*x66 + x57)
-        q4_mmm = -q2_mmm - x52 - x67
+        x65 = 0.39225*cq3_mm
+        x66 = v_0_mm*x65 + 0.425*v_0_mm
+        x67 = v_2_mm*x65 + 0.425*v_2_mm
+        sq3_mmp = x63
+        x68 = 0.39225*sq3_mmp
+        q3_mmp = x64
+        x69 = numpy.where(q3_mmp > 3.141592653589793, q3_mmp - 6.283185307179586, numpy.where(q3_mmp <= -3.141592653589793, q3_mmp + 6.283185307179586, q3_mmp))
+        q2_mmp = numpy.arctan2(-v_2_mm*x68 + x66, v_0_mm*x68 + x67)
+        q4_mmp = -q2_mmp - x42 - x69
+        sq3_ppm = -x26
+        x70 = 0.39225*sq3_ppm
+        q3_ppm = -x27
+        x71 = numpy.where(q3_ppm > 3.141592653589793, q3_ppm - 6.283185307179586, numpy.where(q3_ppm <= -3.141592653589793, q3_ppm + 6.283185307179586, q3_ppm))
+        q2_ppm = numpy.arctan2(-v_2_pp*x70 + x29, v_0_pp*x70 + x30)
+        q4_ppm = -q2_ppm - x22 - x71
+        sq3_mpm = -x45
+        x72 = 0.39225*sq3_mpm
+        q3_mpm = -x46
+        x73 = numpy.where(q3_mpm > 3.141592653589793, q3_mpm - 6.283185307179586, numpy.where(q3_mpm <= -3.141592653589793, q3_mpm + 6.283185307179586, q3_mpm))
+        q2_mpm = numpy.arctan2(-v_2_mp*x72 + x48, v_0_mp*x72 + x49)
+        q4_mpm = -q2_mpm - x41 - x73
+        sq3_pmm = -x54
+        x74 = 0.39225*sq3_pmm
+        q3_pmm = -x55
+        x75 = numpy.where(q3_pmm > 3.141592653589793, q3_pmm - 6.283185307179586, numpy.where(q3_pmm <= -3.141592653589793, q3_pmm + 6.283185307179586, q3_pmm))
+        q2_pmm = numpy.arctan2(-v_2_pm*x74 + x57, v_0_pm*x74 + x58)
+        q4_pmm = -q2_pmm - x23 - x75
+        sq3_mmm = -x63
+        x76 = 0.39225*sq3_mmm
+        q3_mmm = -x64
+        x77 = numpy.where(q3_mmm > 3.141592653589793, q3_mmm - 6.283185307179586, numpy.where(q3_mmm <= -3.141592653589793, q3_mmm + 6.283185307179586, q3_mmm))
+        q2_mmm = numpy.arctan2(-v_2_mm*x76 + x66, v_0_mm*x76 + x67)
+        q4_mmm = -q2_mmm - x42 - x77
         out = numpy.empty((targets.shape[0], NSOL, DOF))
         out[:, 0, 0] = x12
         out[:, 0, 1] = q2_ppp
-        out[:, 0, 2] = x27
+        out[:, 0, 2] = x32
         out[:, 0, 3] = numpy.where(q4_ppp > 3.141592653589793, q4_ppp - 6.283185307179586, numpy.where(q4_ppp <= -3.141592653589793, q4_ppp + 6.283185307179586, q4_ppp))
-        out[:, 0, 4] = q5_pp
-        out[:, 0, 5] = q6_pp
-        out[:, 1, 0] = x28
+        out[:, 0, 4] = x24
+        out[:, 0, 5] = x25
+        out[:, 1, 0] = x33
         out[:, 1, 1] = q2_mpp
-        out[:, 1, 2] = x41
+        out[:, 1, 2] = x51
         out[:, 1, 3] = numpy.where(q4_mpp > 3.141592653589793, q4_mpp - 6.283185307179586, numpy.where(q4_mpp <= -3.141592653589793, q4_mpp + 6.283185307179586, q4_mpp))
-        out[:, 1, 4] = q5_mp
-        out[:, 1, 5] = q6_mp
+        out[:, 1, 4] = x43
+        out[:, 1, 5] = x44
         out[:, 2, 0] = x12
         out[:, 2, 1] = q2_pmp
-        out[:, 2, 2] = x50
+        out[:, 2, 2] = x60
         out[:, 2, 3] = numpy.where(q4_pmp > 3.141592653589793, q4_pmp - 6.283185307179586, numpy.where(q4_pmp <= -3.141592653589793, q4_pmp + 6.283185307179586, q4_pmp))
-        out[:, 2, 4] = q5_pm
-        out[:, 2, 5] = q6_pm
-        out[:, 3, 0] = x28
+        out[:, 2, 4] = x52
+        out[:, 2, 5] = x53
+        out[:, 3, 0] = x33
         out[:, 3, 1] = q2_mmp
-        out[:, 3, 2] = x59
+        out[:, 3, 2] = x69
         out[:, 3, 3] = numpy.where(q4_mmp > 3.141592653589793, q4_mmp - 6.283185307179586, numpy.where(q4_mmp <= -3.141592653589793, q4_mmp + 6.283185307179586, q4_mmp))
-        out[:, 3, 4] = q5_mm
-        out[:, 3, 5] = q6_mm
+        out[:, 3, 4] = x61
+        out[:, 3, 5] = x62
         out[:, 4, 0] = x12
         out[:, 4, 1] = q2_ppm
-        out[:, 4, 2] = x61
+        out[:, 4, 2] = x71
         out[:, 4, 3] = numpy.where(q4_ppm > 3.141592653589793, q4_ppm - 6.283185307179586, numpy.where(q4_ppm <= -3.141592653589793, q4_ppm + 6.283185307179586, q4_ppm))
-        out[:, 4, 4] = q5_pp
-        out[:, 4, 5] = q6_pp
-        out[:, 5, 0] = x28
+        out[:, 4, 4] = x24
+        out[:, 4, 5] = x25
+        out[:, 5, 0] = x33
         out[:, 5, 1] = q2_mpm
-        out[:, 5, 2] = x63
+        out[:, 5, 2] = x73
         out[:, 5, 3] = numpy.where(q4_mpm > 3.141592653589793, q4_mpm - 6.283185307179586, numpy.where(q4_mpm <= -3.141592653589793, q4_mpm + 6.283185307179586, q4_mpm))
-        out[:, 5, 4] = q5_mp
-        out[:, 5, 5] = q6_mp
+        out[:, 5, 4] = x43
+        out[:, 5, 5] = x44
         out[:, 6, 0] = x12
         out[:, 6, 1] = q2_pmm
-        out[:, 6, 2] = x65
+        out[:, 6, 2] = x75
         out[:, 6, 3] = numpy.where(q4_pmm > 3.141592653589793, q4_pmm - 6.283185307179586, numpy.where(q4_pmm <= -3.141592653589793, q4_pmm + 6.283185307179586, q4_pmm))
-        out[:, 6, 4] = q5_pm
-        out[:, 6, 5] = q6_pm
-        out[:, 7, 0] = x28
+        out[:, 6, 4] = x52
+        out[:, 6, 5] = x53
+        out[:, 7, 0] = x33
         out[:, 7, 1] = q2_mmm
-        out[:, 7, 2] = x67
+        out[:, 7, 2] = x77
         out[:, 7, 3] = numpy.where(q4_mmm > 3.141592653589793, q4_mmm - 6.283185307179586, numpy.where(q4_mmm <= -3.141592653589793, q4_mmm + 6.283185307179586, q4_mmm))
-        out[:, 7, 4] = q5_mm
-        out[:, 7, 5] = q6_mm
+        out[:, 7, 4] = x61
+        out[:, 7, 5] = x62
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -1401,57 +1397,60 @@ def ikine_config(T, config):
     if not 0 <= config < NSOL or not target_valid(T):
         return [math.nan] * DOF
     sigma = [-1.0 if (((config >> 0) & 1)) else 1.0, -1.0 if (((config >> 1) & 1)) else 1.0, -1.0 if (((config >> 2) & 1)) else 1.0]
-    x0 = sigma[1]/abs(sigma[1])
+    x0 = 1.5707963267948966 - 1.5707963267948966*sigma[1]
+    x1 = 0.09465*sigma[1]
     w_0 = T[3] - 0.0823*T[2]
-    x1 = -1.0*w_0
+    x2 = -1.0*w_0
     w_1 = T[7] - 0.0823*T[6]
-    x2 = (1.0*w_0*w_0 + 1.0*w_1*w_1)**0.5
-    x3 = 1.0*w_1
-    x4 = (((x3)/(x2)) if (x2 != 0.0) else (1.0))
-    x5 = (((x1)/(x2)) if (x2 != 0.0) else (0.0))
+    x3 = (1.0*w_0*w_0 + 1.0*w_1*w_1)**0.5
+    x4 = 1.0*w_1
+    x5 = (((x4)/(x3)) if (x3 != 0.0) else (1.0))
+    x6 = (((x2)/(x3)) if (x3 != 0.0) else (0.0))
     w_2 = T[11] - 0.0823*T[10]
-    cq1_a = ((((-1.0) if (0.10915/(x2 + 1e-300) < -1.0) else (((1.0) if (0.10915/(x2 + 1e-300) > 1.0) else (0.10915/(x2 + 1e-300)))))) if (abs(0.10915/(x2 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
-    x6 = sigma[0]*((1.0 - cq1_a)*(cq1_a + 1.0))**0.5
-    cq1 = cq1_a*x4 - x5*x6
-    sq1 = cq1_a*x5 + x4*x6
-    q1 = sigma[0]*math.acos(cq1_a) + math.atan2(x1, x3)
+    cq1_a = ((((-1.0) if (0.10915/(x3 + 1e-300) < -1.0) else (((1.0) if (0.10915/(x3 + 1e-300) > 1.0) else (0.10915/(x3 + 1e-300)))))) if (abs(0.10915/(x3 + 1e-300)) <= 1.0 + (1e-10)) else (math.nan))
+    x7 = sigma[0]*((1.0 - cq1_a)*(cq1_a + 1.0))**0.5
+    cq1 = cq1_a*x5 - x6*x7
+    sq1 = cq1_a*x6 + x5*x7
+    q1 = sigma[0]*math.acos(cq1_a) + math.atan2(x2, x4)
     R_1 = -T[9]
     R_2 = -T[10]
     R_4 = cq1*T[5] - T[1]*sq1
     R_5 = cq1*T[6] - T[2]*sq1
     R_7 = cq1*T[1] + T[5]*sq1
     R_8 = cq1*T[2] + T[6]*sq1
-    x7 = R_2*R_2 + R_8*R_8
+    x8 = R_2*R_2 + R_8*R_8
     u_0 = cq1*w_0 + sq1*w_1
-    x8 = ((R_2) if (x7 > (1e-22)) else (-u_0))
+    x9 = ((R_2) if (x8 > (1e-22)) else (-u_0))
     u_1 = 0.089159 - w_2
-    x9 = ((R_8) if (x7 > (1e-22)) else (u_1))
-    rpsi = (x8*x8 + x9*x9)**0.5
-    cpsi_0 = (((x9)/(rpsi)) if (rpsi != 0.0) else (1.0))
-    spsi_0 = (((x8)/(rpsi)) if (rpsi != 0.0) else (0.0))
-    cpsi = cpsi_0*x0
-    spsi = spsi_0*x0
-    x10 = R_2*spsi + R_8*cpsi
+    x10 = ((R_8) if (x8 > (1e-22)) else (u_1))
+    rpsi = (x10*x10 + x9*x9)**0.5
+    cpsi_0 = (((x10)/(rpsi)) if (rpsi != 0.0) else (1.0))
+    spsi_0 = (((x9)/(rpsi)) if (rpsi != 0.0) else (0.0))
+    cpsi = cpsi_0
+    spsi = spsi_0
+    x11 = R_2*spsi + R_8*cpsi
     psi = math.atan2(spsi, cpsi)
-    rq5 = (R_5*R_5 + x10*x10)**0.5
-    cq5_0 = (((R_5)/(rq5)) if (rq5 != 0.0) else (1.0))
-    sq5_0 = (((x10)/(rq5)) if (rq5 != 0.0) else (0.0))
-    cq5 = cq5_0
-    sq5 = sq5_0
-    q5 = math.atan2(sq5, cq5)
-    q6 = math.atan2(R_1*cq5*spsi - R_4*sq5 + R_7*cpsi*cq5, -R_1*cpsi + R_7*spsi)
-    v_0 = -0.09465*cpsi + u_1
-    v_2 = 0.09465*spsi + u_0
+    rq5_n = (R_5*R_5 + x11*x11)**0.5
+    cq5_n_0 = (((R_5)/(rq5_n)) if (rq5_n != 0.0) else (1.0))
+    sq5_n_0 = (((x11)/(rq5_n)) if (rq5_n != 0.0) else (0.0))
+    cq5_n = cq5_n_0
+    sq5_n = sq5_n_0
+    q5_n = math.atan2(sq5_n, cq5_n)
+    q6_n = math.atan2(R_1*cq5_n*spsi - R_4*sq5_n + R_7*cpsi*cq5_n, -R_1*cpsi + R_7*spsi)
+    q5 = q5_n*sigma[1]
+    q6 = q6_n + x0
+    v_0 = -cpsi*x1 + u_1
+    v_2 = spsi*x1 + u_0
     cq3_a = ((((-1.0) if (2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734 < -1.0) else (((1.0) if (2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734 > 1.0) else (2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734))))) if (abs(2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734) <= 1.0 + (1e-10)) else (math.nan))
     cq3 = cq3_a
-    x11 = 0.39225*cq3
+    x12 = 0.39225*cq3
     sq3 = sigma[2]*((1.0 - cq3_a)*(cq3_a + 1.0))**0.5
-    x12 = 0.39225*sq3
+    x13 = 0.39225*sq3
     q3 = sigma[2]*math.acos(cq3_a)
-    x13 = ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))
-    q2 = math.atan2(v_0*x11 + 0.425*v_0 - v_2*x12, v_0*x12 + v_2*x11 + 0.425*v_2)
-    q4 = psi - q2 - x13
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2, x13, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), q5, q6]
+    x14 = ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))
+    q2 = math.atan2(v_0*x12 + 0.425*v_0 - v_2*x13, v_0*x13 + v_2*x12 + 0.425*v_2)
+    q4 = -q2 - x14 + ((psi + x0 - 6.283185307179586) if (psi + x0 > 3.141592653589793) else (((psi + x0 + 6.283185307179586) if (psi + x0 <= -3.141592653589793) else (psi + x0))))
+    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2, x14, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
 
 
