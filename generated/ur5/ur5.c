@@ -9,6 +9,8 @@
  *   ur5_fkine_jacob0: 160 operations (6 cos, 6 sin)
  *   ur5_manipulability: 113 operations (5 cos, 5 sin)
  *   ur5_manipulability_trans: 108 operations (5 cos, 5 sin)
+ *   ur5_ikine: 349 operations (5 acos, 15 atan2, 5 clamp_unit, 10 div_or, 4 residue_or, 30 wrap_angle)
+ *   ur5_ikine_config: 132 operations (2 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 6 wrap_angle)
  *   ur5_ikine_num: iterative (calls the functions above)
  * Checked by `kingen ur5_robot.urdf --base base_link --tip tool0 --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -530,6 +532,383 @@ double ur5_manipulability_trans(const double q[UR5_DOF])
         }
     }
     return w;
+}
+
+int ur5_target_valid(const double T[16])
+{
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
+    const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
+    const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
+    const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
+    const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
+    const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
+    const double det = T[0]*(T[5]*T[10] - T[6]*T[9]) - T[1]*(T[4]*T[10] - T[6]*T[8]) + T[2]*(T[4]*T[9] - T[5]*T[8]);
+    /* a rigid transform: last row (0 … 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
+    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+           T[12] == 0.0 &&
+           T[13] == 0.0 &&
+           T[14] == 0.0 &&
+           T[15] == 1.0 &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d02) <= 1e-9 &&
+           fabs(d11) <= 1e-9 &&
+           fabs(d12) <= 1e-9 &&
+           fabs(d22) <= 1e-9;
+}
+
+int ur5_within_limits(const double q[UR5_DOF])
+{
+    return (q[0] >= -6.28318530718 && q[0] <= 6.28318530718) &&
+           (q[1] >= -6.28318530718 && q[1] <= 6.28318530718) &&
+           (q[2] >= -3.14159265359 && q[2] <= 3.14159265359) &&
+           (q[3] >= -6.28318530718 && q[3] <= 6.28318530718) &&
+           (q[4] >= -6.28318530718 && q[4] <= 6.28318530718) &&
+           (q[5] >= -6.28318530718 && q[5] <= 6.28318530718);
+}
+
+int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF])
+{
+    int k, j, n = 0;
+    if (!ur5_target_valid(T)) {
+        for (k = 0; k < UR5_NSOL; ++k) {
+            for (j = 0; j < UR5_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double w_0 = T[3] - 0.0823*T[2];
+        const double x0 = -1.0*w_0;
+        const double w_1 = T[7] - 0.0823*T[6];
+        const double x1 = sqrt(1.0*w_0*w_0 + 1.0*w_1*w_1);
+        const double x2 = 1.0*w_1;
+        const double x3 = ((x1 != 0.0) ? ((x2)/(x1)) : (1.0));
+        const double x4 = ((x1 != 0.0) ? ((x0)/(x1)) : (0.0));
+        const double x5 = atan2(x0, x2);
+        const double w_2 = T[11] - 0.0823*T[10];
+        const double cq1_a = ((fabs(0.10915/(x1 + 1e-300)) <= 1.0 + (1e-10)) ? (((0.10915/(x1 + 1e-300) < -1.0) ? (-1.0) : (((0.10915/(x1 + 1e-300) > 1.0) ? (1.0) : (0.10915/(x1 + 1e-300)))))) : ((double)NAN));
+        const double x6 = cq1_a*x3;
+        const double x7 = sqrt((1.0 - cq1_a)*(cq1_a + 1.0));
+        const double x8 = x4*x7;
+        const double x9 = cq1_a*x4;
+        const double x10 = x3*x7;
+        const double x11 = acos(cq1_a);
+        const double cq1_p = x6 - x8;
+        const double sq1_p = x10 + x9;
+        const double q1_p = x11 + x5;
+        const double x12 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        const double R_1 = -T[9];
+        const double R_2 = -T[10];
+        const double x13 = R_2*R_2;
+        const double R_4_p = cq1_p*T[5] - T[1]*sq1_p;
+        const double R_5_p = cq1_p*T[6] - T[2]*sq1_p;
+        const double R_7_p = cq1_p*T[1] + T[5]*sq1_p;
+        const double R_8_p = cq1_p*T[2] + T[6]*sq1_p;
+        const double x14 = R_8_p*R_8_p + x13;
+        const double u_0_p = cq1_p*w_0 + sq1_p*w_1;
+        const double x15 = -u_0_p;
+        const double x16 = ((x14 > (1e-22)) ? (R_2) : (x15));
+        const double u_1 = 0.089159 - w_2;
+        const double x17 = ((x14 > (1e-22)) ? (R_8_p) : (u_1));
+        const double x18 = -u_1;
+        const double rpsi_p = sqrt(x16*x16 + x17*x17);
+        const double cpsi_0_p = ((rpsi_p != 0.0) ? ((x17)/(rpsi_p)) : (1.0));
+        const double spsi_0_p = ((rpsi_p != 0.0) ? ((x16)/(rpsi_p)) : (0.0));
+        const double cpsi_p = cpsi_0_p;
+        const double x19 = 0.09465*cpsi_p;
+        const double spsi_p = spsi_0_p;
+        const double x20 = R_2*spsi_p + R_8_p*cpsi_p;
+        const double x21 = 0.09465*spsi_p;
+        const double psi_p = atan2(spsi_p, cpsi_p);
+        const double x22 = -((psi_p > 3.141592653589793) ? (psi_p - 6.283185307179586) : (((psi_p <= -3.141592653589793) ? (psi_p + 6.283185307179586) : (psi_p))));
+        const double x23 = -((psi_p + 3.141592653589793 > 3.141592653589793) ? (psi_p + 3.141592653589793 - 6.283185307179586) : (((psi_p + 3.141592653589793 <= -3.141592653589793) ? (psi_p + 3.141592653589793 + 6.283185307179586) : (psi_p + 3.141592653589793))));
+        const double rq5_n_p = sqrt(R_5_p*R_5_p + x20*x20);
+        const double cq5_n_0_p = ((rq5_n_p != 0.0) ? ((R_5_p)/(rq5_n_p)) : (1.0));
+        const double sq5_n_0_p = ((rq5_n_p != 0.0) ? ((x20)/(rq5_n_p)) : (0.0));
+        const double cq5_n_p = cq5_n_0_p;
+        const double sq5_n_p = sq5_n_0_p;
+        const double q5_n_p = atan2(sq5_n_p, cq5_n_p);
+        const double q6_n_p = atan2(R_1*cq5_n_p*spsi_p - R_4_p*sq5_n_p + R_7_p*cpsi_p*cq5_n_p, -R_1*cpsi_p + R_7_p*spsi_p);
+        const double q5_pp = q5_n_p;
+        const double x24 = ((q5_pp > 3.141592653589793) ? (q5_pp - 6.283185307179586) : (((q5_pp <= -3.141592653589793) ? (q5_pp + 6.283185307179586) : (q5_pp))));
+        const double q6_pp = q6_n_p;
+        const double x25 = ((q6_pp > 3.141592653589793) ? (q6_pp - 6.283185307179586) : (((q6_pp <= -3.141592653589793) ? (q6_pp + 6.283185307179586) : (q6_pp))));
+        const double v_0_pp = -x18 - x19;
+        const double v_2_pp = u_0_p + x21;
+        const double cq3_a_pp = ((fabs(2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734) <= 1.0 + (1e-10)) ? (((2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734 < -1.0) ? (-1.0) : (((2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734 > 1.0) ? (1.0) : (2.99928766917857*v_0_pp*v_0_pp + 2.99928766917857*v_2_pp*v_2_pp - 1.0032169234806734))))) : ((double)NAN));
+        const double x26 = sqrt((1.0 - cq3_a_pp)*(cq3_a_pp + 1.0));
+        const double x27 = acos(cq3_a_pp);
+        const double cq3_pp = cq3_a_pp;
+        const double x28 = 0.39225*cq3_pp;
+        const double x29 = v_0_pp*x28 + 0.425*v_0_pp;
+        const double x30 = v_2_pp*x28 + 0.425*v_2_pp;
+        const double sq3_ppp = x26;
+        const double x31 = 0.39225*sq3_ppp;
+        const double q3_ppp = x27;
+        const double x32 = ((q3_ppp > 3.141592653589793) ? (q3_ppp - 6.283185307179586) : (((q3_ppp <= -3.141592653589793) ? (q3_ppp + 6.283185307179586) : (q3_ppp))));
+        const double q2_ppp = atan2(-v_2_pp*x31 + x29, v_0_pp*x31 + x30);
+        const double q4_ppp = -q2_ppp - x22 - x32;
+        const double cq1_m = x6 + x8;
+        const double sq1_m = -x10 + x9;
+        const double q1_m = -x11 + x5;
+        const double x33 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double R_4_m = cq1_m*T[5] - T[1]*sq1_m;
+        const double R_5_m = cq1_m*T[6] - T[2]*sq1_m;
+        const double R_7_m = cq1_m*T[1] + T[5]*sq1_m;
+        const double R_8_m = cq1_m*T[2] + T[6]*sq1_m;
+        const double x34 = R_8_m*R_8_m + x13;
+        const double x35 = ((x34 > (1e-22)) ? (R_8_m) : (u_1));
+        const double u_0_m = cq1_m*w_0 + sq1_m*w_1;
+        const double x36 = -u_0_m;
+        const double x37 = ((x34 > (1e-22)) ? (R_2) : (x36));
+        const double rpsi_m = sqrt(x35*x35 + x37*x37);
+        const double cpsi_0_m = ((rpsi_m != 0.0) ? ((x35)/(rpsi_m)) : (1.0));
+        const double spsi_0_m = ((rpsi_m != 0.0) ? ((x37)/(rpsi_m)) : (0.0));
+        const double cpsi_m = cpsi_0_m;
+        const double x38 = 0.09465*cpsi_m;
+        const double spsi_m = spsi_0_m;
+        const double x39 = R_2*spsi_m + R_8_m*cpsi_m;
+        const double x40 = 0.09465*spsi_m;
+        const double psi_m = atan2(spsi_m, cpsi_m);
+        const double x41 = -((psi_m > 3.141592653589793) ? (psi_m - 6.283185307179586) : (((psi_m <= -3.141592653589793) ? (psi_m + 6.283185307179586) : (psi_m))));
+        const double x42 = -((psi_m + 3.141592653589793 > 3.141592653589793) ? (psi_m + 3.141592653589793 - 6.283185307179586) : (((psi_m + 3.141592653589793 <= -3.141592653589793) ? (psi_m + 3.141592653589793 + 6.283185307179586) : (psi_m + 3.141592653589793))));
+        const double rq5_n_m = sqrt(R_5_m*R_5_m + x39*x39);
+        const double cq5_n_0_m = ((rq5_n_m != 0.0) ? ((R_5_m)/(rq5_n_m)) : (1.0));
+        const double sq5_n_0_m = ((rq5_n_m != 0.0) ? ((x39)/(rq5_n_m)) : (0.0));
+        const double cq5_n_m = cq5_n_0_m;
+        const double sq5_n_m = sq5_n_0_m;
+        const double q5_n_m = atan2(sq5_n_m, cq5_n_m);
+        const double q6_n_m = atan2(R_1*cq5_n_m*spsi_m - R_4_m*sq5_n_m + R_7_m*cpsi_m*cq5_n_m, -R_1*cpsi_m + R_7_m*spsi_m);
+        const double q5_mp = q5_n_m;
+        const double x43 = ((q5_mp > 3.141592653589793) ? (q5_mp - 6.283185307179586) : (((q5_mp <= -3.141592653589793) ? (q5_mp + 6.283185307179586) : (q5_mp))));
+        const double q6_mp = q6_n_m;
+        const double x44 = ((q6_mp > 3.141592653589793) ? (q6_mp - 6.283185307179586) : (((q6_mp <= -3.141592653589793) ? (q6_mp + 6.283185307179586) : (q6_mp))));
+        const double v_0_mp = -x18 - x38;
+        const double v_2_mp = u_0_m + x40;
+        const double cq3_a_mp = ((fabs(2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734) <= 1.0 + (1e-10)) ? (((2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734 < -1.0) ? (-1.0) : (((2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734 > 1.0) ? (1.0) : (2.99928766917857*v_0_mp*v_0_mp + 2.99928766917857*v_2_mp*v_2_mp - 1.0032169234806734))))) : ((double)NAN));
+        const double x45 = sqrt((1.0 - cq3_a_mp)*(cq3_a_mp + 1.0));
+        const double x46 = acos(cq3_a_mp);
+        const double cq3_mp = cq3_a_mp;
+        const double x47 = 0.39225*cq3_mp;
+        const double x48 = v_0_mp*x47 + 0.425*v_0_mp;
+        const double x49 = v_2_mp*x47 + 0.425*v_2_mp;
+        const double sq3_mpp = x45;
+        const double x50 = 0.39225*sq3_mpp;
+        const double q3_mpp = x46;
+        const double x51 = ((q3_mpp > 3.141592653589793) ? (q3_mpp - 6.283185307179586) : (((q3_mpp <= -3.141592653589793) ? (q3_mpp + 6.283185307179586) : (q3_mpp))));
+        const double q2_mpp = atan2(-v_2_mp*x50 + x48, v_0_mp*x50 + x49);
+        const double q4_mpp = -q2_mpp - x41 - x51;
+        const double q5_pm = -q5_n_p;
+        const double x52 = ((q5_pm > 3.141592653589793) ? (q5_pm - 6.283185307179586) : (((q5_pm <= -3.141592653589793) ? (q5_pm + 6.283185307179586) : (q5_pm))));
+        const double q6_pm = q6_n_p + 3.141592653589793;
+        const double x53 = ((q6_pm > 3.141592653589793) ? (q6_pm - 6.283185307179586) : (((q6_pm <= -3.141592653589793) ? (q6_pm + 6.283185307179586) : (q6_pm))));
+        const double v_0_pm = u_1 + x19;
+        const double v_2_pm = -x15 - x21;
+        const double cq3_a_pm = ((fabs(2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734) <= 1.0 + (1e-10)) ? (((2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734 < -1.0) ? (-1.0) : (((2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734 > 1.0) ? (1.0) : (2.99928766917857*v_0_pm*v_0_pm + 2.99928766917857*v_2_pm*v_2_pm - 1.0032169234806734))))) : ((double)NAN));
+        const double x54 = sqrt((1.0 - cq3_a_pm)*(cq3_a_pm + 1.0));
+        const double x55 = acos(cq3_a_pm);
+        const double cq3_pm = cq3_a_pm;
+        const double x56 = 0.39225*cq3_pm;
+        const double x57 = v_0_pm*x56 + 0.425*v_0_pm;
+        const double x58 = v_2_pm*x56 + 0.425*v_2_pm;
+        const double sq3_pmp = x54;
+        const double x59 = 0.39225*sq3_pmp;
+        const double q3_pmp = x55;
+        const double x60 = ((q3_pmp > 3.141592653589793) ? (q3_pmp - 6.283185307179586) : (((q3_pmp <= -3.141592653589793) ? (q3_pmp + 6.283185307179586) : (q3_pmp))));
+        const double q2_pmp = atan2(-v_2_pm*x59 + x57, v_0_pm*x59 + x58);
+        const double q4_pmp = -q2_pmp - x23 - x60;
+        const double q5_mm = -q5_n_m;
+        const double x61 = ((q5_mm > 3.141592653589793) ? (q5_mm - 6.283185307179586) : (((q5_mm <= -3.141592653589793) ? (q5_mm + 6.283185307179586) : (q5_mm))));
+        const double q6_mm = q6_n_m + 3.141592653589793;
+        const double x62 = ((q6_mm > 3.141592653589793) ? (q6_mm - 6.283185307179586) : (((q6_mm <= -3.141592653589793) ? (q6_mm + 6.283185307179586) : (q6_mm))));
+        const double v_0_mm = u_1 + x38;
+        const double v_2_mm = -x36 - x40;
+        const double cq3_a_mm = ((fabs(2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734) <= 1.0 + (1e-10)) ? (((2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734 < -1.0) ? (-1.0) : (((2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734 > 1.0) ? (1.0) : (2.99928766917857*v_0_mm*v_0_mm + 2.99928766917857*v_2_mm*v_2_mm - 1.0032169234806734))))) : ((double)NAN));
+        const double x63 = sqrt((1.0 - cq3_a_mm)*(cq3_a_mm + 1.0));
+        const double x64 = acos(cq3_a_mm);
+        const double cq3_mm = cq3_a_mm;
+        const double x65 = 0.39225*cq3_mm;
+        const double x66 = v_0_mm*x65 + 0.425*v_0_mm;
+        const double x67 = v_2_mm*x65 + 0.425*v_2_mm;
+        const double sq3_mmp = x63;
+        const double x68 = 0.39225*sq3_mmp;
+        const double q3_mmp = x64;
+        const double x69 = ((q3_mmp > 3.141592653589793) ? (q3_mmp - 6.283185307179586) : (((q3_mmp <= -3.141592653589793) ? (q3_mmp + 6.283185307179586) : (q3_mmp))));
+        const double q2_mmp = atan2(-v_2_mm*x68 + x66, v_0_mm*x68 + x67);
+        const double q4_mmp = -q2_mmp - x42 - x69;
+        const double sq3_ppm = -x26;
+        const double x70 = 0.39225*sq3_ppm;
+        const double q3_ppm = -x27;
+        const double x71 = ((q3_ppm > 3.141592653589793) ? (q3_ppm - 6.283185307179586) : (((q3_ppm <= -3.141592653589793) ? (q3_ppm + 6.283185307179586) : (q3_ppm))));
+        const double q2_ppm = atan2(-v_2_pp*x70 + x29, v_0_pp*x70 + x30);
+        const double q4_ppm = -q2_ppm - x22 - x71;
+        const double sq3_mpm = -x45;
+        const double x72 = 0.39225*sq3_mpm;
+        const double q3_mpm = -x46;
+        const double x73 = ((q3_mpm > 3.141592653589793) ? (q3_mpm - 6.283185307179586) : (((q3_mpm <= -3.141592653589793) ? (q3_mpm + 6.283185307179586) : (q3_mpm))));
+        const double q2_mpm = atan2(-v_2_mp*x72 + x48, v_0_mp*x72 + x49);
+        const double q4_mpm = -q2_mpm - x41 - x73;
+        const double sq3_pmm = -x54;
+        const double x74 = 0.39225*sq3_pmm;
+        const double q3_pmm = -x55;
+        const double x75 = ((q3_pmm > 3.141592653589793) ? (q3_pmm - 6.283185307179586) : (((q3_pmm <= -3.141592653589793) ? (q3_pmm + 6.283185307179586) : (q3_pmm))));
+        const double q2_pmm = atan2(-v_2_pm*x74 + x57, v_0_pm*x74 + x58);
+        const double q4_pmm = -q2_pmm - x23 - x75;
+        const double sq3_mmm = -x63;
+        const double x76 = 0.39225*sq3_mmm;
+        const double q3_mmm = -x64;
+        const double x77 = ((q3_mmm > 3.141592653589793) ? (q3_mmm - 6.283185307179586) : (((q3_mmm <= -3.141592653589793) ? (q3_mmm + 6.283185307179586) : (q3_mmm))));
+        const double q2_mmm = atan2(-v_2_mm*x76 + x66, v_0_mm*x76 + x67);
+        const double q4_mmm = -q2_mmm - x42 - x77;
+        q[0][0] = x12;
+        q[0][1] = q2_ppp;
+        q[0][2] = x32;
+        q[0][3] = ((q4_ppp > 3.141592653589793) ? (q4_ppp - 6.283185307179586) : (((q4_ppp <= -3.141592653589793) ? (q4_ppp + 6.283185307179586) : (q4_ppp))));
+        q[0][4] = x24;
+        q[0][5] = x25;
+        q[1][0] = x33;
+        q[1][1] = q2_mpp;
+        q[1][2] = x51;
+        q[1][3] = ((q4_mpp > 3.141592653589793) ? (q4_mpp - 6.283185307179586) : (((q4_mpp <= -3.141592653589793) ? (q4_mpp + 6.283185307179586) : (q4_mpp))));
+        q[1][4] = x43;
+        q[1][5] = x44;
+        q[2][0] = x12;
+        q[2][1] = q2_pmp;
+        q[2][2] = x60;
+        q[2][3] = ((q4_pmp > 3.141592653589793) ? (q4_pmp - 6.283185307179586) : (((q4_pmp <= -3.141592653589793) ? (q4_pmp + 6.283185307179586) : (q4_pmp))));
+        q[2][4] = x52;
+        q[2][5] = x53;
+        q[3][0] = x33;
+        q[3][1] = q2_mmp;
+        q[3][2] = x69;
+        q[3][3] = ((q4_mmp > 3.141592653589793) ? (q4_mmp - 6.283185307179586) : (((q4_mmp <= -3.141592653589793) ? (q4_mmp + 6.283185307179586) : (q4_mmp))));
+        q[3][4] = x61;
+        q[3][5] = x62;
+        q[4][0] = x12;
+        q[4][1] = q2_ppm;
+        q[4][2] = x71;
+        q[4][3] = ((q4_ppm > 3.141592653589793) ? (q4_ppm - 6.283185307179586) : (((q4_ppm <= -3.141592653589793) ? (q4_ppm + 6.283185307179586) : (q4_ppm))));
+        q[4][4] = x24;
+        q[4][5] = x25;
+        q[5][0] = x33;
+        q[5][1] = q2_mpm;
+        q[5][2] = x73;
+        q[5][3] = ((q4_mpm > 3.141592653589793) ? (q4_mpm - 6.283185307179586) : (((q4_mpm <= -3.141592653589793) ? (q4_mpm + 6.283185307179586) : (q4_mpm))));
+        q[5][4] = x43;
+        q[5][5] = x44;
+        q[6][0] = x12;
+        q[6][1] = q2_pmm;
+        q[6][2] = x75;
+        q[6][3] = ((q4_pmm > 3.141592653589793) ? (q4_pmm - 6.283185307179586) : (((q4_pmm <= -3.141592653589793) ? (q4_pmm + 6.283185307179586) : (q4_pmm))));
+        q[6][4] = x52;
+        q[6][5] = x53;
+        q[7][0] = x33;
+        q[7][1] = q2_mmm;
+        q[7][2] = x77;
+        q[7][3] = ((q4_mmm > 3.141592653589793) ? (q4_mmm - 6.283185307179586) : (((q4_mmm <= -3.141592653589793) ? (q4_mmm + 6.283185307179586) : (q4_mmm))));
+        q[7][4] = x61;
+        q[7][5] = x62;
+    }
+    for (k = 0; k < UR5_NSOL; ++k) {
+        /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
+        if (isfinite(q[k][0] + q[k][1] + q[k][2] + q[k][3] + q[k][4] + q[k][5])) {
+            ++n;
+        } else {
+            for (j = 0; j < UR5_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+int ur5_ikine_config(const double T[16], unsigned config, double q[UR5_DOF])
+{
+    int j;
+    double sigma[3];
+    if (config >= UR5_NSOL || !ur5_target_valid(T)) {
+        for (j = 0; j < UR5_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    sigma[0] = (((config >> 0) & 1u)) ? -1.0 : 1.0;
+    sigma[1] = (((config >> 1) & 1u)) ? -1.0 : 1.0;
+    sigma[2] = (((config >> 2) & 1u)) ? -1.0 : 1.0;
+    {
+        const double x0 = 1.5707963267948966 - 1.5707963267948966*sigma[1];
+        const double x1 = 0.09465*sigma[1];
+        const double w_0 = T[3] - 0.0823*T[2];
+        const double x2 = -1.0*w_0;
+        const double w_1 = T[7] - 0.0823*T[6];
+        const double x3 = sqrt(1.0*w_0*w_0 + 1.0*w_1*w_1);
+        const double x4 = 1.0*w_1;
+        const double x5 = ((x3 != 0.0) ? ((x4)/(x3)) : (1.0));
+        const double x6 = ((x3 != 0.0) ? ((x2)/(x3)) : (0.0));
+        const double w_2 = T[11] - 0.0823*T[10];
+        const double cq1_a = ((fabs(0.10915/(x3 + 1e-300)) <= 1.0 + (1e-10)) ? (((0.10915/(x3 + 1e-300) < -1.0) ? (-1.0) : (((0.10915/(x3 + 1e-300) > 1.0) ? (1.0) : (0.10915/(x3 + 1e-300)))))) : ((double)NAN));
+        const double x7 = sigma[0]*sqrt((1.0 - cq1_a)*(cq1_a + 1.0));
+        const double cq1 = cq1_a*x5 - x6*x7;
+        const double sq1 = cq1_a*x6 + x5*x7;
+        const double q1 = sigma[0]*acos(cq1_a) + atan2(x2, x4);
+        const double R_1 = -T[9];
+        const double R_2 = -T[10];
+        const double R_4 = cq1*T[5] - T[1]*sq1;
+        const double R_5 = cq1*T[6] - T[2]*sq1;
+        const double R_7 = cq1*T[1] + T[5]*sq1;
+        const double R_8 = cq1*T[2] + T[6]*sq1;
+        const double x8 = R_2*R_2 + R_8*R_8;
+        const double u_0 = cq1*w_0 + sq1*w_1;
+        const double x9 = ((x8 > (1e-22)) ? (R_2) : (-u_0));
+        const double u_1 = 0.089159 - w_2;
+        const double x10 = ((x8 > (1e-22)) ? (R_8) : (u_1));
+        const double rpsi = sqrt(x10*x10 + x9*x9);
+        const double cpsi_0 = ((rpsi != 0.0) ? ((x10)/(rpsi)) : (1.0));
+        const double spsi_0 = ((rpsi != 0.0) ? ((x9)/(rpsi)) : (0.0));
+        const double cpsi = cpsi_0;
+        const double spsi = spsi_0;
+        const double x11 = R_2*spsi + R_8*cpsi;
+        const double psi = atan2(spsi, cpsi);
+        const double rq5_n = sqrt(R_5*R_5 + x11*x11);
+        const double cq5_n_0 = ((rq5_n != 0.0) ? ((R_5)/(rq5_n)) : (1.0));
+        const double sq5_n_0 = ((rq5_n != 0.0) ? ((x11)/(rq5_n)) : (0.0));
+        const double cq5_n = cq5_n_0;
+        const double sq5_n = sq5_n_0;
+        const double q5_n = atan2(sq5_n, cq5_n);
+        const double q6_n = atan2(R_1*cq5_n*spsi - R_4*sq5_n + R_7*cpsi*cq5_n, -R_1*cpsi + R_7*spsi);
+        const double q5 = q5_n*sigma[1];
+        const double q6 = q6_n + x0;
+        const double v_0 = -cpsi*x1 + u_1;
+        const double v_2 = spsi*x1 + u_0;
+        const double cq3_a = ((fabs(2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734) <= 1.0 + (1e-10)) ? (((2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734 < -1.0) ? (-1.0) : (((2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734 > 1.0) ? (1.0) : (2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 - 1.0032169234806734))))) : ((double)NAN));
+        const double cq3 = cq3_a;
+        const double x12 = 0.39225*cq3;
+        const double sq3 = sigma[2]*sqrt((1.0 - cq3_a)*(cq3_a + 1.0));
+        const double x13 = 0.39225*sq3;
+        const double q3 = sigma[2]*acos(cq3_a);
+        const double x14 = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
+        const double q2 = atan2(v_0*x12 + 0.425*v_0 - v_2*x13, v_0*x13 + v_2*x12 + 0.425*v_2);
+        const double q4 = -q2 - x14 + ((psi + x0 > 3.141592653589793) ? (psi + x0 - 6.283185307179586) : (((psi + x0 <= -3.141592653589793) ? (psi + x0 + 6.283185307179586) : (psi + x0))));
+        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[1] = q2;
+        q[2] = x14;
+        q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
+        q[4] = ((q5 > 3.141592653589793) ? (q5 - 6.283185307179586) : (((q5 <= -3.141592653589793) ? (q5 + 6.283185307179586) : (q5))));
+        q[5] = ((q6 > 3.141592653589793) ? (q6 - 6.283185307179586) : (((q6 <= -3.141592653589793) ? (q6 + 6.283185307179586) : (q6))));
+    }
+    if (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5])) {
+        for (j = 0; j < UR5_DOF; ++j) {
+            q[j] = (double)NAN;
+        }
+        return 1;
+    }
+    return 0;
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

@@ -9,6 +9,8 @@ Classes, recognised from the structure:
 - *spherical wrist* (6 joints, the last three revolute with intersecting axes): the wrist
   centre is found from the target (Pieper's decoupling), joints 1–3 solve the position
   of that point, joints 4–6 the remaining rotation;
+- *three parallel axes* (6R, axes 2, 3, 4 parallel, axes 5 and 6 meeting: the UR
+  family; tried when axes 4–6 have no common point): see `parallel`;
 - *position* (3 joints, or planar with 2): joints solve the position of the tool point;
 - *SCARA* (R R P R about parallel axes): x, y, z as position, then the yaw (roll and
   pitch of the target are ignored);
@@ -39,6 +41,9 @@ from ...model.values import Robot, joint_symbol
 from ..fkine import elementary
 from .chain import _axes_parallel, _inv, _perp, _prod, _split, _target
 from .forms import _Samples
+from .parallel import CLASS as PARALLEL
+from .parallel import failure as parallel_failure
+from .parallel import solve_parallel, wrist_failure
 from .position import _solve_position
 from .solution import IKError, Solution, Step
 from .wrist import _solve_wrist, _wrist_centre
@@ -101,7 +106,18 @@ def derive(robot: Robot) -> Solution:
         Tc = _inv(base) * Tm * _inv(tool)
         n = robot.n
         if cls == "spherical wrist":
-            c, c6 = _wrist_centre(chain)
+            try:
+                c, c6 = _wrist_centre(chain)
+            except IKError as no_wrist:
+                # not a spherical wrist: three parallel axes (UR family), or say why not
+                why = parallel_failure(robot.structure, chain)
+                if why is not None:
+                    revolute = all(e.is_rotation for e in chain.joints[3:6])
+                    wrist = (wrist_failure(chain) + ": no spherical wrist" if revolute
+                             else str(no_wrist))
+                    raise IKError(f"{wrist}; {why}") from None
+                solve_parallel(chain, Tc, define, steps, branches, sigmas, samples, robot)
+                return Solution(robot, PARALLEL, target, tsyms, steps, branches, sigmas)
             upto, w = 3, c
             pt = (Tc * c6.col_join(sp.Matrix([1])))[:3, 0]
         else:  # SCARA / planar 3R: the point on the last joint's axis
