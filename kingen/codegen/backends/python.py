@@ -25,8 +25,10 @@ class PythonBackend(Backend):
         scalar = [print_function(f, PythonPrinter, lambda arr, i: f"{arr}[{i}]") for f in fns]
         batch = [print_function(f, NumPyBatchPrinter, lambda arr, i: f"{arr}[{i}]")
                  for f in fns]
-        ctx = context(robot, fns, "python") | {"functions": list(zip(scalar, batch,
-                                                                     strict=True))}
+        ctx = context(robot, fns, "python") | {
+            "functions": list(zip(scalar, batch, strict=True)),
+            "ortho_tol": "1e-9",  # of the target test, as the double C's
+        }
         return {self.file_names(robot)[0]: env.get_template("python/module.py.j2").render(ctx)}
 
 

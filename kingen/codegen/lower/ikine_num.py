@@ -58,6 +58,12 @@ DEFAULTS = {"tol": 1e-12, "max_iter": 100, "max_restarts": 50, "mask": (1.0,) * 
 # ~1e-7..1e-6; every other default is the double one. The residual is absolute: for
 # lengths in other units than metres scale tol with them.
 FLOAT_DEFAULTS = DEFAULTS | {"tol": 1e-5}
+# The accepted options, the same in every language and precision: a tolerance below 1e-15
+# is below the rounding of any pose, one above 1e-3 (or DBL_MAX) calls a pose 1 mm or
+# 1 mrad away converged; a weight in (0, 1e-6) (a denormal) shrinks its error row until any
+# target "converges". Anything else gives the INVALID_INPUT status.
+TOL_RANGE = (1e-15, 1e-3)
+WEIGHT_MIN = 1e-6  # each task weight is 0 (row ignored) or in [WEIGHT_MIN, inf)
 
 
 def extra(robot: Robot) -> dict:
@@ -79,6 +85,7 @@ def extra(robot: Robot) -> dict:
         "lo": [float_literal(a) for a, _ in lim], "hi": [float_literal(b) for _, b in lim],
         "lo_v": [float(a) for a, _ in lim], "hi_v": [float(b) for _, b in lim],
         "defaults": DEFAULTS, "defaults_float": FLOAT_DEFAULTS,
+        "tol_range": TOL_RANGE, "weight_min": WEIGHT_MIN,
         "clamp": [int(b) for b in bounded],  # limited joints are clamped to their limits,
         "wrap": [int(not b and c == "R") for b, c in zip(bounded, robot.structure,
                                                         strict=True)],  # unlimited wrapped

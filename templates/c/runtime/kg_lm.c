@@ -9,7 +9,7 @@
      KG_UNIFORM(z)              a 64-bit random integer as a kg_real uniform in [0, 1)
      KG_N KG_ROWS KG_K KG_POSE  joints, task rows, max(joints, rows), pose elements
      KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
-     KG_ORTHO_TOL               tolerance of the rigid-transform test of the target
+     KG_TOL_MIN KG_TOL_MAX KG_WEIGHT_MIN  the accepted range of tol and of a nonzero weight
      KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
      KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
      kg_lm_options kg_lm_info   the option and report structures of the header
@@ -18,7 +18,8 @@
      kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
      kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
                                 KG_K); returns 0 on a non-positive pivot
-     kg_lm_valid_target(T)      T finite-checked already: is it a rigid transform
+     kg_lm_valid_target(T)      is T a valid target (<name>_target_valid's test: finite, a
+                                rigid transform)
    Stack arrays only, no heap, no globals; every function is static. The algorithm is
    described in kingen/ikine_num.py. */
 
@@ -102,33 +103,27 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
     kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
     kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
     unsigned long long rng;
-    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid, converged = 0;
     int stalled = 0, best_attempt = -1, best_stalled = 0, status;
 
-    /* validate the input: finite, a rigid transform, sane options */
-    for (i = 0; i < KG_POSE; ++i) {
-        if (!isfinite(T[i])) {
-            valid = 0;
-        }
-    }
+    /* validate the input: the target test of every IK function, a finite q0, and options
+       in range (a denormal weight or a huge tol would call any target converged) */
+    valid = kg_lm_valid_target(T);
     for (j = 0; j < KG_N && q0 != 0; ++j) {
         if (!isfinite(q0[j])) {
             valid = 0;
         }
     }
-    if (valid && !kg_lm_valid_target(T)) {
-        valid = 0;
-    }
     for (i = 0; i < KG_ROWS; ++i) {
         w[i] = o.mask[KG_TASK_ROW(i)];
-        if (!isfinite(w[i]) || w[i] < KG_R(0.0)) {
-            valid = 0;
-        } else if (w[i] > KG_R(0.0)) {
+        if (w[i] >= KG_WEIGHT_MIN && isfinite(w[i])) {
             act[nact] = i;
             ++nact;
+        } else if (!(w[i] == KG_R(0.0))) {
+            valid = 0; /* NaN, negative, +Inf or in (0, KG_WEIGHT_MIN) */
         }
     }
-    if (nact == 0 || !(o.tol > KG_R(0.0)) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+    if (nact == 0 || !(o.tol >= KG_TOL_MIN && o.tol <= KG_TOL_MAX) || o.max_iter < 1 || o.max_restarts < 0
         || !(o.lambda0 > KG_R(0.0)) || !isfinite(o.lambda0) || !(o.min_norm >= KG_R(0.0))
         || !(o.min_norm <= KG_R(1.0))) {
         valid = 0;

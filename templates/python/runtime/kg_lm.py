@@ -113,23 +113,20 @@ def _ik_flat(T):
 
 
 def _ik_valid_target(T):
-    """T (flat) finite and a rigid transform (a rotation within 1e-6)."""
-    if len(T) != _IK_POSE_SIZE or not all(math.isfinite(v) for v in T):
-        return False
-    if _IK_PLANAR:
-        return (T[6] == 0.0 and T[7] == 0.0 and T[8] == 1.0
-                and abs(T[0] * T[0] + T[3] * T[3] - 1.0) <= 1e-6
-                and abs(T[1] * T[1] + T[4] * T[4] - 1.0) <= 1e-6
-                and abs(T[0] * T[1] + T[3] * T[4]) <= 1e-6 and T[0] * T[4] - T[1] * T[3] > 0.0)
-    if T[12] != 0.0 or T[13] != 0.0 or T[14] != 0.0 or T[15] != 1.0:
-        return False
-    for i in range(3):
-        for j in range(3):
-            dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j]
-            if abs(dot - (1.0 if i == j else 0.0)) > 1e-6:
-                return False
-    return (T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
-            + T[2] * (T[4] * T[9] - T[5] * T[8])) > 0.0
+    """T (flat) a valid target: the test of every IK function (_pose_valid)."""
+    return len(T) == _IK_POSE_SIZE and _pose_valid(T, _IK_POSE_ROWS)
+
+
+def _ik_weights_valid(w):
+    """Each task weight 0 or finite and >= _IK_WEIGHT_MIN (a denormal weight would make any
+    target converge), at least one nonzero."""
+    return (len(w) == _IK_ROWS and any(v != 0.0 for v in w)
+            and all(v == 0.0 or (math.isfinite(v) and v >= _IK_WEIGHT_MIN) for v in w))
+
+
+def _ik_tol_valid(tol):
+    """tol within [_IK_TOL_MIN, _IK_TOL_MAX] (NaN is not)."""
+    return _IK_TOL_MIN <= tol <= _IK_TOL_MAX
 
 
 def ikine_num(T, q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["max_iter"],
@@ -141,18 +138,19 @@ def ikine_num(T, q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["max_iter
     The algorithm of the generated C `<name>_ikine_num` (same steps, same restart
     sequence). T: target pose (4x4, planar 3x3; nested or flat row-major); q0: initial
     guess (None: zeros); mask: weights of tx ty tz rx ry rz (6 values; planar also tx ty
-    rz); min_norm in [0, 1]: minimum-norm phase for redundant arms; the defaults are
-    IK_DEFAULTS. Returns (status, q, residual, iterations) with status one of
-    IK_CONVERGED, IK_ITERATION_LIMIT, IK_SINGULAR, IK_INVALID_INPUT (then q is NaN).
+    rz), each 0 or finite >= _IK_WEIGHT_MIN; tol in [_IK_TOL_MIN, _IK_TOL_MAX]; min_norm
+    in [0, 1]: minimum-norm phase for redundant arms; the defaults are IK_DEFAULTS. T must
+    pass target_valid's test (_pose_valid), q0 be finite. Returns (status, q, residual,
+    iterations) with status one of IK_CONVERGED, IK_ITERATION_LIMIT, IK_SINGULAR,
+    IK_INVALID_INPUT (then q and the residual are NaN).
     """
     T = _ik_flat(T)
     w = _ik_weights(mask)
     q0 = None if q0 is None else [float(v) for v in q0]
     act = [i for i in range(len(w)) if w[i] > 0.0]
-    valid = (_ik_valid_target(T) and len(w) == _IK_ROWS
-             and all(math.isfinite(v) and v >= 0.0 for v in w) and len(act) > 0
+    valid = (_ik_valid_target(T) and _ik_weights_valid(w)
              and (q0 is None or (len(q0) == _IK_N and all(math.isfinite(v) for v in q0)))
-             and tol > 0.0 and math.isfinite(tol) and int(max_iter) >= 1
+             and _ik_tol_valid(tol) and int(max_iter) >= 1
              and int(max_restarts) >= 0 and lambda0 > 0.0 and math.isfinite(lambda0)
              and 0.0 <= min_norm <= 1.0)
     if not valid:
@@ -394,13 +392,11 @@ def ikine_num_batch(T, Q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["ma
     Q = numpy.full((M, _IK_N), numpy.nan)
     residual = numpy.full(M, numpy.nan)
     iterations = numpy.zeros(M, dtype=int)
-    if (w.shape != (_IK_ROWS,) or not numpy.all(numpy.isfinite(w)) or numpy.any(w < 0.0)
-            or act.size == 0
-            or not (tol > 0.0 and math.isfinite(tol)) or int(max_iter) < 1 or int(max_restarts) < 0
+    if (not _ik_weights_valid(list(w)) or not _ik_tol_valid(tol)
+            or int(max_iter) < 1 or int(max_restarts) < 0
             or not (lambda0 > 0.0 and math.isfinite(lambda0)) or not 0.0 <= min_norm <= 1.0):
         return status, Q, residual, iterations
-    valid = (numpy.array([_ik_valid_target(list(t)) for t in T])
-             & numpy.all(numpy.isfinite(Q0), axis=1))
+    valid = _pose_valid_batch(T, _IK_POSE_ROWS) & numpy.all(numpy.isfinite(Q0), axis=1)
     max_iter, max_restarts = int(max_iter), int(max_restarts)
     lo, hi = numpy.array(_IK_LO), numpy.array(_IK_HI)
     clamp = numpy.array(_IK_CLAMP, dtype=bool) & bool(use_limits)
