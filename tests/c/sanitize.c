@@ -11,7 +11,8 @@
  * Checks (a failure is counted in its category and the first few are printed):
  *   q functions (fkine, jacob0, ...): finite, not huge q -> finite outputs; fkine's
  *     rotation orthonormal and bottom row exact; fkine_jacob0 = (fkine, jacob0);
- *     manipulability >= 0; a NaN/Inf joint -> some non-finite pose entry.
+ *     manipulability >= 0; a NaN/Inf joint -> every output element of every q
+ *     function NaN (manipulability NaN, not the 0 of a singularity).
  *   ikine / ikine_config / target_valid: NaN/Inf, non-orthonormal, huge targets ->
  *     0 solutions, every row NaN, target_valid 0 (not for huge), ikine_config nonzero and
  *     NaN; otherwise every row all-NaN or finite, a finite row reproduces the target
@@ -19,7 +20,8 @@
  *     by fkine from q within the limits has a solution.
  *   ikine_num: invalid T, q0 or options -> KG_IK_INVALID_INPUT and NaN; otherwise q
  *     finite and within the limits, converged -> residual <= tol and the pose
- *     reproduced; a huge target never converges.
+ *     reproduced; a far target never converges; a position whose square overflows fails
+ *     the one target test (target_valid's), so ikine_num calls it invalid too.
  *
  * Usage: sanitize [scale [printed]]   (scale multiplies the number of inputs, default 1;
  * printed: failures printed per category, default 5)
@@ -397,8 +399,10 @@ static void run_q(int cat, const double *qsrc, double *q, double **outs, long *c
         }
 #endif
     }
-    if (!finite_in && all_finite(outs[KG_FN_FKINE], KG_POSE_N)) {
-        fail(cat, "fkine of a NaN/Inf joint looks valid", qsrc, KG_NQ);
+    for (f = 0; f < KG_NQFN && !finite_in; ++f) {
+        if (!all_nan(outs[f], kg_qfns[f].nout)) { /* manipulability: its one value */
+            fail(cat, "a NaN/Inf joint leaves an output element not NaN", qsrc, KG_NQ);
+        }
     }
 }
 
@@ -812,12 +816,18 @@ static long fuzz_num(long n)
             run_num(cat, T, q0, &o, 1, q, Tbuf, &calls);
             break;
         case C_NUM_INVALID_OPT:
-            switch (irand(9)) {
+            switch (irand(11)) {
             case 0:
                 o.tol = irand(2) ? (double)NAN : -1e-12;
                 break;
             case 1:
                 o.tol = irand(2) ? 0.0 : (double)INFINITY;
+                break;
+            case 9: /* out of [1e-15, 1e-3] */
+                o.tol = irand(2) ? (irand(2) ? DBL_MAX : 2e-3) : 5e-16;
+                break;
+            case 10: /* in (0, 1e-6): a denormal or a tiny weight */
+                o.mask[mask_index()] = irand(2) ? 1e-310 : 9.99e-7;
                 break;
             case 2:
                 o.max_iter = irand(2) ? 0 : -5;
@@ -856,11 +866,20 @@ static long fuzz_num(long n)
             run_num(cat, T, q0, &o, 0, q, Tbuf, &calls);
             break;
         default: /* C_NUM_HUGE */
-            T[pos_index(irand(KG_POSE_R - 1))] = PICK(huge_vals);
-            if (irand(2)) {
-                T[pos_index(irand(KG_POSE_R - 1))] = PICK(overflow_vals);
+            k = irand(KG_POSE_R - 1);
+            T[pos_index(k)] = PICK(huge_vals);
+            if (irand(2)) { /* and another coordinate far */
+                T[pos_index((k + 1) % (KG_POSE_R - 1))] = PICK(overflow_vals);
             }
-            run_num(cat, T, q0, &o, 0, q, Tbuf, &calls);
+            {
+                /* a position whose squared norm overflows fails the target test (as
+                   target_valid); a finite one is valid, and too far to converge */
+                double p2 = 0.0;
+                for (r = 0; r < KG_POSE_R - 1; ++r) {
+                    p2 += T[pos_index(r)] * T[pos_index(r)];
+                }
+                run_num(cat, T, q0, &o, !isfinite(p2), q, Tbuf, &calls);
+            }
             break;
         }
     }
