@@ -23,407 +23,450 @@
 
 void baxter_left_fkine(const double q[BAXTER_LEFT_DOF], double T[16])
 {
-    const double x0 = sin(q[0]);
-    const double x1 = cos(q[0]);
-    const double x2 = sin(q[4]);
-    const double x3 = sin(q[6]);
-    const double x4 = x2*x3;
-    const double x5 = cos(q[4]);
-    const double x6 = cos(q[5]);
-    const double x7 = cos(q[6]);
-    const double x8 = -x4 + x5*x6*x7;
-    const double x9 = cos(q[3]);
-    const double x10 = sin(q[3]);
-    const double x11 = sin(q[5]);
-    const double x12 = x11*x7;
-    const double x13 = -x10*x12 + x8*x9;
-    const double x14 = cos(q[2]);
-    const double x15 = x3*x5;
-    const double x16 = x2*x7;
-    const double x17 = x15 + x16*x6;
-    const double x18 = sin(q[2]);
-    const double x19 = x13*x14 - x17*x18;
-    const double x20 = sin(q[1]);
-    const double x21 = x10*x8 + x12*x9;
-    const double x22 = cos(q[1]);
-    const double x23 = -x19*x20 - x21*x22;
-    const double x24 = x13*x18 + x14*x17;
-    const double x25 = -x15*x6 - x16;
-    const double x26 = x11*x3;
-    const double x27 = x10*x26 + x25*x9;
-    const double x28 = -x4*x6 + x5*x7;
-    const double x29 = x14*x27 - x18*x28;
-    const double x30 = x10*x25 - x26*x9;
-    const double x31 = -x20*x29 - x22*x30;
-    const double x32 = x14*x28 + x18*x27;
-    const double x33 = x11*x5;
-    const double x34 = x10*x6 + x33*x9;
-    const double x35 = x11*x2;
-    const double x36 = x14*x34 - x18*x35;
-    const double x37 = x10*x33 - x6*x9;
-    const double x38 = -x20*x36 - x22*x37;
-    const double x39 = x14*x35 + x18*x34;
-    const double x40 = 0.28*x33 + 0.01*x5;
-    const double x41 = 0.28*x6 + 0.374;
-    const double x42 = -x10*x40 + x41*x9 + 0.364;
-    const double x43 = x10*x41 + x40*x9;
-    const double x44 = 0.01*x2 + 0.28*x35;
-    const double x45 = x14*x43 + 0.069*x14 - x18*x44;
-    const double x46 = -x20*x45 + x22*x42;
-    const double x47 = x14*x44 + x18*x43 + 0.069*x18;
-    const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-    const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-    T[0] = c_1_k1*x23 - s_1_k2*x24;
-    T[1] = c_1_k1*x31 - s_1_k2*x32;
-    T[2] = c_1_k1*x38 - s_1_k2*x39;
-    T[3] = c_1_k1*x46 + 0.069*c_1_k1 - s_1_k2*x47 + 0.064614;
-    T[4] = c_1_k1*x24 + s_1_k2*x23;
-    T[5] = c_1_k1*x32 + s_1_k2*x31;
-    T[6] = c_1_k1*x39 + s_1_k2*x38;
-    T[7] = c_1_k1*x47 + s_1_k2*x46 + 0.069*s_1_k2 + 0.25858;
-    T[8] = -x19*x22 + x20*x21;
-    T[9] = x20*x30 - x22*x29;
-    T[10] = x20*x37 - x22*x36;
-    T[11] = -x20*x42 - x22*x45 + 0.389;
-    T[12] = 0.0;
-    T[13] = 0.0;
-    T[14] = 0.0;
-    T[15] = 1.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 16; ++i) {
+            T[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[0]);
+        const double x1 = cos(q[0]);
+        const double x2 = sin(q[4]);
+        const double x3 = sin(q[6]);
+        const double x4 = x2*x3;
+        const double x5 = cos(q[4]);
+        const double x6 = cos(q[5]);
+        const double x7 = cos(q[6]);
+        const double x8 = -x4 + x5*x6*x7;
+        const double x9 = cos(q[3]);
+        const double x10 = sin(q[3]);
+        const double x11 = sin(q[5]);
+        const double x12 = x11*x7;
+        const double x13 = -x10*x12 + x8*x9;
+        const double x14 = cos(q[2]);
+        const double x15 = x3*x5;
+        const double x16 = x2*x7;
+        const double x17 = x15 + x16*x6;
+        const double x18 = sin(q[2]);
+        const double x19 = x13*x14 - x17*x18;
+        const double x20 = sin(q[1]);
+        const double x21 = x10*x8 + x12*x9;
+        const double x22 = cos(q[1]);
+        const double x23 = -x19*x20 - x21*x22;
+        const double x24 = x13*x18 + x14*x17;
+        const double x25 = -x15*x6 - x16;
+        const double x26 = x11*x3;
+        const double x27 = x10*x26 + x25*x9;
+        const double x28 = -x4*x6 + x5*x7;
+        const double x29 = x14*x27 - x18*x28;
+        const double x30 = x10*x25 - x26*x9;
+        const double x31 = -x20*x29 - x22*x30;
+        const double x32 = x14*x28 + x18*x27;
+        const double x33 = x11*x5;
+        const double x34 = x10*x6 + x33*x9;
+        const double x35 = x11*x2;
+        const double x36 = x14*x34 - x18*x35;
+        const double x37 = x10*x33 - x6*x9;
+        const double x38 = -x20*x36 - x22*x37;
+        const double x39 = x14*x35 + x18*x34;
+        const double x40 = 0.28*x33 + 0.01*x5;
+        const double x41 = 0.28*x6 + 0.374;
+        const double x42 = -x10*x40 + x41*x9 + 0.364;
+        const double x43 = x10*x41 + x40*x9;
+        const double x44 = 0.01*x2 + 0.28*x35;
+        const double x45 = x14*x43 + 0.069*x14 - x18*x44;
+        const double x46 = -x20*x45 + x22*x42;
+        const double x47 = x14*x44 + x18*x43 + 0.069*x18;
+        const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+        const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+        T[0] = c_1_k1*x23 - s_1_k2*x24;
+        T[1] = c_1_k1*x31 - s_1_k2*x32;
+        T[2] = c_1_k1*x38 - s_1_k2*x39;
+        T[3] = c_1_k1*x46 + 0.069*c_1_k1 - s_1_k2*x47 + 0.064614;
+        T[4] = c_1_k1*x24 + s_1_k2*x23;
+        T[5] = c_1_k1*x32 + s_1_k2*x31;
+        T[6] = c_1_k1*x39 + s_1_k2*x38;
+        T[7] = c_1_k1*x47 + s_1_k2*x46 + 0.069*s_1_k2 + 0.25858;
+        T[8] = -x19*x22 + x20*x21;
+        T[9] = x20*x30 - x22*x29;
+        T[10] = x20*x37 - x22*x36;
+        T[11] = -x20*x42 - x22*x45 + 0.389;
+        T[12] = 0.0;
+        T[13] = 0.0;
+        T[14] = 0.0;
+        T[15] = 1.0;
+    }
 }
 
 void baxter_left_jacob0(const double q[BAXTER_LEFT_DOF], double J[42])
 {
-    const double x0 = sin(q[0]);
-    const double x1 = cos(q[0]);
-    const double x2 = sin(q[2]);
-    const double x3 = sin(q[4]);
-    const double x4 = sin(q[5]);
-    const double x5 = 0.28*x4;
-    const double x6 = x3*x5 + 0.01*x3;
-    const double x7 = cos(q[2]);
-    const double x8 = x6*x7;
-    const double x9 = cos(q[5]);
-    const double x10 = 0.28*x9 + 0.374;
-    const double x11 = sin(q[3]);
-    const double x12 = cos(q[4]);
-    const double x13 = x12*x5 + 0.01*x12;
-    const double x14 = cos(q[3]);
-    const double x15 = x10*x11 + x13*x14;
-    const double x16 = x15*x2 + 0.069*x2 + x8;
-    const double x17 = x10*x14 - x11*x13 + 0.364;
-    const double x18 = cos(q[1]);
-    const double x19 = x15*x7 - x2*x6 + 0.069*x7;
-    const double x20 = sin(q[1]);
-    const double x21 = x17*x18 - x19*x20;
-    const double x22 = x21 + 0.069;
-    const double x23 = x17*x20;
-    const double x24 = x15 + 0.069;
-    const double x25 = x5 + 0.01;
-    const double x26 = x18*x2;
-    const double x27 = x18*x7;
-    const double x28 = x11*x20 - x14*x27;
-    const double x29 = x11*x27 + x14*x20;
-    const double x30 = x12*x18*x2 - x28*x3;
-    const double x31 = x12*x28 + x26*x3;
-    const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-    const double x32 = c_1_k1*x18;
-    const double x33 = c_1_k1*x7;
-    const double x34 = c_1_k1*x2;
-    const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-    const double x35 = s_1_k2*x2;
-    const double x36 = -x20*x33 - x35;
-    const double x37 = s_1_k2*x7;
-    const double x38 = x20*x34 - x37;
-    const double x39 = -x11*x32 + x14*x36;
-    const double x40 = -x11*x36 - x14*x32;
-    const double x41 = x12*x38 - x3*x39;
-    const double x42 = x12*x39 + x3*x38;
-    const double x43 = s_1_k2*x18;
-    const double x44 = -x20*x37 + x34;
-    const double x45 = x20*x35 + x33;
-    const double x46 = -x11*x43 + x14*x44;
-    const double x47 = -x11*x44 - x14*x43;
-    const double x48 = x12*x45 - x3*x46;
-    const double x49 = x12*x46 + x3*x45;
-    J[0] = -c_1_k1*x16 - s_1_k2*x22;
-    J[1] = -c_1_k1*x23 - x19*x32;
-    J[2] = x24*x38 - x36*x6;
-    J[3] = x10*x39 + x13*x40;
-    J[4] = x25*x41;
-    J[5] = 0.28*x4*x40 + 0.28*x42*x9;
-    J[6] = 0.0;
-    J[7] = c_1_k1*x22 - s_1_k2*x16;
-    J[8] = -s_1_k2*x23 - x19*x43;
-    J[9] = x24*x45 - x44*x6;
-    J[10] = x10*x46 + x13*x47;
-    J[11] = x25*x48;
-    J[12] = 0.28*x4*x47 + 0.28*x49*x9;
-    J[13] = 0.0;
-    J[14] = 0.0;
-    J[15] = -x21;
-    J[16] = x18*x8 + x24*x26;
-    J[17] = x10*x28 + x13*x29;
-    J[18] = x25*x30;
-    J[19] = 0.28*x29*x4 + 0.28*x31*x9;
-    J[20] = 0.0;
-    J[21] = 0.0;
-    J[22] = -s_1_k2;
-    J[23] = x32;
-    J[24] = x38;
-    J[25] = -x40;
-    J[26] = x41;
-    J[27] = x4*x42 - x40*x9;
-    J[28] = 0.0;
-    J[29] = c_1_k1;
-    J[30] = x43;
-    J[31] = x45;
-    J[32] = -x47;
-    J[33] = x48;
-    J[34] = x4*x49 - x47*x9;
-    J[35] = 1.0;
-    J[36] = 0.0;
-    J[37] = -x20;
-    J[38] = x26;
-    J[39] = -x29;
-    J[40] = x30;
-    J[41] = -x29*x9 + x31*x4;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 42; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[0]);
+        const double x1 = cos(q[0]);
+        const double x2 = sin(q[2]);
+        const double x3 = sin(q[4]);
+        const double x4 = sin(q[5]);
+        const double x5 = 0.28*x4;
+        const double x6 = x3*x5 + 0.01*x3;
+        const double x7 = cos(q[2]);
+        const double x8 = x6*x7;
+        const double x9 = cos(q[5]);
+        const double x10 = 0.28*x9 + 0.374;
+        const double x11 = sin(q[3]);
+        const double x12 = cos(q[4]);
+        const double x13 = x12*x5 + 0.01*x12;
+        const double x14 = cos(q[3]);
+        const double x15 = x10*x11 + x13*x14;
+        const double x16 = x15*x2 + 0.069*x2 + x8;
+        const double x17 = x10*x14 - x11*x13 + 0.364;
+        const double x18 = cos(q[1]);
+        const double x19 = x15*x7 - x2*x6 + 0.069*x7;
+        const double x20 = sin(q[1]);
+        const double x21 = x17*x18 - x19*x20;
+        const double x22 = x21 + 0.069;
+        const double x23 = x17*x20;
+        const double x24 = x15 + 0.069;
+        const double x25 = x5 + 0.01;
+        const double x26 = x18*x2;
+        const double x27 = x18*x7;
+        const double x28 = x11*x20 - x14*x27;
+        const double x29 = x11*x27 + x14*x20;
+        const double x30 = x12*x18*x2 - x28*x3;
+        const double x31 = x12*x28 + x26*x3;
+        const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+        const double x32 = c_1_k1*x18;
+        const double x33 = c_1_k1*x7;
+        const double x34 = c_1_k1*x2;
+        const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+        const double x35 = s_1_k2*x2;
+        const double x36 = -x20*x33 - x35;
+        const double x37 = s_1_k2*x7;
+        const double x38 = x20*x34 - x37;
+        const double x39 = -x11*x32 + x14*x36;
+        const double x40 = -x11*x36 - x14*x32;
+        const double x41 = x12*x38 - x3*x39;
+        const double x42 = x12*x39 + x3*x38;
+        const double x43 = s_1_k2*x18;
+        const double x44 = -x20*x37 + x34;
+        const double x45 = x20*x35 + x33;
+        const double x46 = -x11*x43 + x14*x44;
+        const double x47 = -x11*x44 - x14*x43;
+        const double x48 = x12*x45 - x3*x46;
+        const double x49 = x12*x46 + x3*x45;
+        J[0] = -c_1_k1*x16 - s_1_k2*x22;
+        J[1] = -c_1_k1*x23 - x19*x32;
+        J[2] = x24*x38 - x36*x6;
+        J[3] = x10*x39 + x13*x40;
+        J[4] = x25*x41;
+        J[5] = 0.28*x4*x40 + 0.28*x42*x9;
+        J[6] = 0.0;
+        J[7] = c_1_k1*x22 - s_1_k2*x16;
+        J[8] = -s_1_k2*x23 - x19*x43;
+        J[9] = x24*x45 - x44*x6;
+        J[10] = x10*x46 + x13*x47;
+        J[11] = x25*x48;
+        J[12] = 0.28*x4*x47 + 0.28*x49*x9;
+        J[13] = 0.0;
+        J[14] = 0.0;
+        J[15] = -x21;
+        J[16] = x18*x8 + x24*x26;
+        J[17] = x10*x28 + x13*x29;
+        J[18] = x25*x30;
+        J[19] = 0.28*x29*x4 + 0.28*x31*x9;
+        J[20] = 0.0;
+        J[21] = 0.0;
+        J[22] = -s_1_k2;
+        J[23] = x32;
+        J[24] = x38;
+        J[25] = -x40;
+        J[26] = x41;
+        J[27] = x4*x42 - x40*x9;
+        J[28] = 0.0;
+        J[29] = c_1_k1;
+        J[30] = x43;
+        J[31] = x45;
+        J[32] = -x47;
+        J[33] = x48;
+        J[34] = x4*x49 - x47*x9;
+        J[35] = 1.0;
+        J[36] = 0.0;
+        J[37] = -x20;
+        J[38] = x26;
+        J[39] = -x29;
+        J[40] = x30;
+        J[41] = -x29*x9 + x31*x4;
+    }
 }
 
 void baxter_left_jacobe(const double q[BAXTER_LEFT_DOF], double J[42])
 {
-    const double x0 = sin(q[4]);
-    const double x1 = sin(q[6]);
-    const double x2 = x0*x1;
-    const double x3 = cos(q[4]);
-    const double x4 = cos(q[5]);
-    const double x5 = cos(q[6]);
-    const double x6 = -x2 + x3*x4*x5;
-    const double x7 = cos(q[3]);
-    const double x8 = sin(q[3]);
-    const double x9 = sin(q[5]);
-    const double x10 = x5*x9;
-    const double x11 = -x10*x8 + x6*x7;
-    const double x12 = cos(q[2]);
-    const double x13 = x1*x3;
-    const double x14 = x0*x5;
-    const double x15 = x13 + x14*x4;
-    const double x16 = sin(q[2]);
-    const double x17 = x11*x12 - x15*x16;
-    const double x18 = sin(q[1]);
-    const double x19 = x10*x7 + x6*x8;
-    const double x20 = cos(q[1]);
-    const double x21 = 0.28*x9;
-    const double x22 = x0*x21 + 0.01*x0;
-    const double x23 = 0.28*x4 + 0.374;
-    const double x24 = x21*x3 + 0.01*x3;
-    const double x25 = x23*x8 + x24*x7;
-    const double x26 = x12*x22 + x16*x25 + 0.069*x16;
-    const double x27 = x11*x16 + x12*x15;
-    const double x28 = x23*x7 - x24*x8 + 0.364;
-    const double x29 = x12*x25 + 0.069*x12 - x16*x22;
-    const double x30 = -x18*x29 + x20*x28 + 0.069;
-    const double x31 = x25 + 0.069;
-    const double x32 = x21 + 0.01;
-    const double x33 = -x13*x4 - x14;
-    const double x34 = x1*x9;
-    const double x35 = x33*x7 + x34*x8;
-    const double x36 = -x2*x4 + x3*x5;
-    const double x37 = x12*x35 - x16*x36;
-    const double x38 = x33*x8 - x34*x7;
-    const double x39 = x12*x36 + x16*x35;
-    const double x40 = x3*x9;
-    const double x41 = x4*x8 + x40*x7;
-    const double x42 = x0*x9;
-    const double x43 = x12*x41 - x16*x42;
-    const double x44 = -x4*x7 + x40*x8;
-    const double x45 = x12*x42 + x16*x41;
-    J[0] = -x26*(-x17*x18 - x19*x20) + x27*x30;
-    J[1] = x17*x28 + x19*x29;
-    J[2] = -x11*x22 + x15*x31;
-    J[3] = x10*x24 + x23*x6;
-    J[4] = x1*x32;
-    J[5] = 0.28*x5;
-    J[6] = 0.0;
-    J[7] = -x26*(-x18*x37 - x20*x38) + x30*x39;
-    J[8] = x28*x37 + x29*x38;
-    J[9] = -x22*x35 + x31*x36;
-    J[10] = x23*x33 - x24*x34;
-    J[11] = x32*x5;
-    J[12] = -0.28*x1;
-    J[13] = 0.0;
-    J[14] = -x26*(-x18*x43 - x20*x44) + x30*x45;
-    J[15] = x28*x43 + x29*x44;
-    J[16] = x0*x31*x9 - x22*x41;
-    J[17] = x23*x3*x9 - x24*x4;
-    J[18] = 0.0;
-    J[19] = 0.0;
-    J[20] = 0.0;
-    J[21] = -x17*x20 + x18*x19;
-    J[22] = x27;
-    J[23] = -x19;
-    J[24] = x15;
-    J[25] = -x10;
-    J[26] = x1;
-    J[27] = 0.0;
-    J[28] = x18*x38 - x20*x37;
-    J[29] = x39;
-    J[30] = -x38;
-    J[31] = x36;
-    J[32] = x34;
-    J[33] = x5;
-    J[34] = 0.0;
-    J[35] = x18*x44 - x20*x43;
-    J[36] = x45;
-    J[37] = -x44;
-    J[38] = x42;
-    J[39] = x4;
-    J[40] = 0.0;
-    J[41] = 1.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 42; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[4]);
+        const double x1 = sin(q[6]);
+        const double x2 = x0*x1;
+        const double x3 = cos(q[4]);
+        const double x4 = cos(q[5]);
+        const double x5 = cos(q[6]);
+        const double x6 = -x2 + x3*x4*x5;
+        const double x7 = cos(q[3]);
+        const double x8 = sin(q[3]);
+        const double x9 = sin(q[5]);
+        const double x10 = x5*x9;
+        const double x11 = -x10*x8 + x6*x7;
+        const double x12 = cos(q[2]);
+        const double x13 = x1*x3;
+        const double x14 = x0*x5;
+        const double x15 = x13 + x14*x4;
+        const double x16 = sin(q[2]);
+        const double x17 = x11*x12 - x15*x16;
+        const double x18 = sin(q[1]);
+        const double x19 = x10*x7 + x6*x8;
+        const double x20 = cos(q[1]);
+        const double x21 = 0.28*x9;
+        const double x22 = x0*x21 + 0.01*x0;
+        const double x23 = 0.28*x4 + 0.374;
+        const double x24 = x21*x3 + 0.01*x3;
+        const double x25 = x23*x8 + x24*x7;
+        const double x26 = x12*x22 + x16*x25 + 0.069*x16;
+        const double x27 = x11*x16 + x12*x15;
+        const double x28 = x23*x7 - x24*x8 + 0.364;
+        const double x29 = x12*x25 + 0.069*x12 - x16*x22;
+        const double x30 = -x18*x29 + x20*x28 + 0.069;
+        const double x31 = x25 + 0.069;
+        const double x32 = x21 + 0.01;
+        const double x33 = -x13*x4 - x14;
+        const double x34 = x1*x9;
+        const double x35 = x33*x7 + x34*x8;
+        const double x36 = -x2*x4 + x3*x5;
+        const double x37 = x12*x35 - x16*x36;
+        const double x38 = x33*x8 - x34*x7;
+        const double x39 = x12*x36 + x16*x35;
+        const double x40 = x3*x9;
+        const double x41 = x4*x8 + x40*x7;
+        const double x42 = x0*x9;
+        const double x43 = x12*x41 - x16*x42;
+        const double x44 = -x4*x7 + x40*x8;
+        const double x45 = x12*x42 + x16*x41;
+        J[0] = -x26*(-x17*x18 - x19*x20) + x27*x30;
+        J[1] = x17*x28 + x19*x29;
+        J[2] = -x11*x22 + x15*x31;
+        J[3] = x10*x24 + x23*x6;
+        J[4] = x1*x32;
+        J[5] = 0.28*x5;
+        J[6] = 0.0;
+        J[7] = -x26*(-x18*x37 - x20*x38) + x30*x39;
+        J[8] = x28*x37 + x29*x38;
+        J[9] = -x22*x35 + x31*x36;
+        J[10] = x23*x33 - x24*x34;
+        J[11] = x32*x5;
+        J[12] = -0.28*x1;
+        J[13] = 0.0;
+        J[14] = -x26*(-x18*x43 - x20*x44) + x30*x45;
+        J[15] = x28*x43 + x29*x44;
+        J[16] = x0*x31*x9 - x22*x41;
+        J[17] = x23*x3*x9 - x24*x4;
+        J[18] = 0.0;
+        J[19] = 0.0;
+        J[20] = 0.0;
+        J[21] = -x17*x20 + x18*x19;
+        J[22] = x27;
+        J[23] = -x19;
+        J[24] = x15;
+        J[25] = -x10;
+        J[26] = x1;
+        J[27] = 0.0;
+        J[28] = x18*x38 - x20*x37;
+        J[29] = x39;
+        J[30] = -x38;
+        J[31] = x36;
+        J[32] = x34;
+        J[33] = x5;
+        J[34] = 0.0;
+        J[35] = x18*x44 - x20*x43;
+        J[36] = x45;
+        J[37] = -x44;
+        J[38] = x42;
+        J[39] = x4;
+        J[40] = 0.0;
+        J[41] = 1.0;
+    }
 }
 
 void baxter_left_fkine_jacob0(const double q[BAXTER_LEFT_DOF], double T[16], double J[42])
 {
-    const double x0 = sin(q[0]);
-    const double x1 = cos(q[0]);
-    const double x2 = sin(q[4]);
-    const double x3 = sin(q[6]);
-    const double x4 = x2*x3;
-    const double x5 = cos(q[4]);
-    const double x6 = cos(q[5]);
-    const double x7 = cos(q[6]);
-    const double x8 = -x4 + x5*x6*x7;
-    const double x9 = cos(q[3]);
-    const double x10 = sin(q[3]);
-    const double x11 = sin(q[5]);
-    const double x12 = x11*x7;
-    const double x13 = -x10*x12 + x8*x9;
-    const double x14 = cos(q[2]);
-    const double x15 = x3*x5;
-    const double x16 = x2*x7;
-    const double x17 = x15 + x16*x6;
-    const double x18 = sin(q[2]);
-    const double x19 = x13*x14 - x17*x18;
-    const double x20 = sin(q[1]);
-    const double x21 = x10*x8 + x12*x9;
-    const double x22 = cos(q[1]);
-    const double x23 = -x19*x20 - x21*x22;
-    const double x24 = x13*x18 + x14*x17;
-    const double x25 = -x15*x6 - x16;
-    const double x26 = x11*x3;
-    const double x27 = x10*x26 + x25*x9;
-    const double x28 = -x4*x6 + x5*x7;
-    const double x29 = x14*x27 - x18*x28;
-    const double x30 = x10*x25 - x26*x9;
-    const double x31 = -x20*x29 - x22*x30;
-    const double x32 = x14*x28 + x18*x27;
-    const double x33 = x11*x5;
-    const double x34 = x10*x6 + x33*x9;
-    const double x35 = x11*x2;
-    const double x36 = x14*x34 - x18*x35;
-    const double x37 = x10*x33 - x6*x9;
-    const double x38 = -x20*x36 - x22*x37;
-    const double x39 = x14*x35 + x18*x34;
-    const double x40 = 0.28*x11;
-    const double x41 = x40*x5 + 0.01*x5;
-    const double x42 = 0.28*x6 + 0.374;
-    const double x43 = -x10*x41 + x42*x9 + 0.364;
-    const double x44 = x10*x42 + x41*x9;
-    const double x45 = x2*x40 + 0.01*x2;
-    const double x46 = x14*x44 + 0.069*x14 - x18*x45;
-    const double x47 = -x20*x46 + x22*x43;
-    const double x48 = x14*x45;
-    const double x49 = x18*x44 + 0.069*x18 + x48;
-    const double x50 = x20*x43;
-    const double x51 = x22*x46;
-    const double x52 = x47 + 0.069;
-    const double x53 = x44 + 0.069;
-    const double x54 = x40 + 0.01;
-    const double x55 = x18*x22;
-    const double x56 = x14*x22;
-    const double x57 = x10*x20 - x56*x9;
-    const double x58 = x10*x56 + x20*x9;
-    const double x59 = x18*x22*x5 - x2*x57;
-    const double x60 = x2*x55 + x5*x57;
-    const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-    const double x61 = c_1_k1*x49;
-    const double x62 = c_1_k1*x14;
-    const double x63 = c_1_k1*x18;
-    const double x64 = c_1_k1*x22;
-    const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-    const double x65 = -s_1_k2*x49;
-    const double x66 = s_1_k2*x18;
-    const double x67 = -x20*x62 - x66;
-    const double x68 = s_1_k2*x14;
-    const double x69 = x20*x63 - x68;
-    const double x70 = -x10*x64 + x67*x9;
-    const double x71 = -x10*x67 - x64*x9;
-    const double x72 = -x2*x70 + x5*x69;
-    const double x73 = x2*x69 + x5*x70;
-    const double x74 = -x20*x68 + x63;
-    const double x75 = x20*x66 + x62;
-    const double x76 = s_1_k2*x22;
-    const double x77 = -x10*x76 + x74*x9;
-    const double x78 = -x10*x74 - x76*x9;
-    const double x79 = -x2*x77 + x5*x75;
-    const double x80 = x2*x75 + x5*x77;
-    T[0] = c_1_k1*x23 - s_1_k2*x24;
-    T[1] = c_1_k1*x31 - s_1_k2*x32;
-    T[2] = c_1_k1*x38 - s_1_k2*x39;
-    T[3] = c_1_k1*x47 + 0.069*c_1_k1 + x65 + 0.064614;
-    T[4] = c_1_k1*x24 + s_1_k2*x23;
-    T[5] = c_1_k1*x32 + s_1_k2*x31;
-    T[6] = c_1_k1*x39 + s_1_k2*x38;
-    T[7] = s_1_k2*x47 + 0.069*s_1_k2 + x61 + 0.25858;
-    T[8] = -x19*x22 + x20*x21;
-    T[9] = x20*x30 - x22*x29;
-    T[10] = x20*x37 - x22*x36;
-    T[11] = -x50 - x51 + 0.389;
-    T[12] = 0.0;
-    T[13] = 0.0;
-    T[14] = 0.0;
-    T[15] = 1.0;
-    J[0] = -s_1_k2*x52 - x61;
-    J[1] = -c_1_k1*x50 - c_1_k1*x51;
-    J[2] = -x45*x67 + x53*x69;
-    J[3] = x41*x71 + x42*x70;
-    J[4] = x54*x72;
-    J[5] = 0.28*x11*x71 + 0.28*x6*x73;
-    J[6] = 0.0;
-    J[7] = c_1_k1*x52 + x65;
-    J[8] = -s_1_k2*x50 - s_1_k2*x51;
-    J[9] = -x45*x74 + x53*x75;
-    J[10] = x41*x78 + x42*x77;
-    J[11] = x54*x79;
-    J[12] = 0.28*x11*x78 + 0.28*x6*x80;
-    J[13] = 0.0;
-    J[14] = 0.0;
-    J[15] = -x47;
-    J[16] = x22*x48 + x53*x55;
-    J[17] = x41*x58 + x42*x57;
-    J[18] = x54*x59;
-    J[19] = 0.28*x11*x58 + 0.28*x6*x60;
-    J[20] = 0.0;
-    J[21] = 0.0;
-    J[22] = -s_1_k2;
-    J[23] = x64;
-    J[24] = x69;
-    J[25] = -x71;
-    J[26] = x72;
-    J[27] = x11*x73 - x6*x71;
-    J[28] = 0.0;
-    J[29] = c_1_k1;
-    J[30] = x76;
-    J[31] = x75;
-    J[32] = -x78;
-    J[33] = x79;
-    J[34] = x11*x80 - x6*x78;
-    J[35] = 1.0;
-    J[36] = 0.0;
-    J[37] = -x20;
-    J[38] = x55;
-    J[39] = -x58;
-    J[40] = x59;
-    J[41] = x11*x60 - x58*x6;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 16; ++i) {
+            T[i] = (double)NAN;
+        }
+        for (i = 0; i < 42; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[0]);
+        const double x1 = cos(q[0]);
+        const double x2 = sin(q[4]);
+        const double x3 = sin(q[6]);
+        const double x4 = x2*x3;
+        const double x5 = cos(q[4]);
+        const double x6 = cos(q[5]);
+        const double x7 = cos(q[6]);
+        const double x8 = -x4 + x5*x6*x7;
+        const double x9 = cos(q[3]);
+        const double x10 = sin(q[3]);
+        const double x11 = sin(q[5]);
+        const double x12 = x11*x7;
+        const double x13 = -x10*x12 + x8*x9;
+        const double x14 = cos(q[2]);
+        const double x15 = x3*x5;
+        const double x16 = x2*x7;
+        const double x17 = x15 + x16*x6;
+        const double x18 = sin(q[2]);
+        const double x19 = x13*x14 - x17*x18;
+        const double x20 = sin(q[1]);
+        const double x21 = x10*x8 + x12*x9;
+        const double x22 = cos(q[1]);
+        const double x23 = -x19*x20 - x21*x22;
+        const double x24 = x13*x18 + x14*x17;
+        const double x25 = -x15*x6 - x16;
+        const double x26 = x11*x3;
+        const double x27 = x10*x26 + x25*x9;
+        const double x28 = -x4*x6 + x5*x7;
+        const double x29 = x14*x27 - x18*x28;
+        const double x30 = x10*x25 - x26*x9;
+        const double x31 = -x20*x29 - x22*x30;
+        const double x32 = x14*x28 + x18*x27;
+        const double x33 = x11*x5;
+        const double x34 = x10*x6 + x33*x9;
+        const double x35 = x11*x2;
+        const double x36 = x14*x34 - x18*x35;
+        const double x37 = x10*x33 - x6*x9;
+        const double x38 = -x20*x36 - x22*x37;
+        const double x39 = x14*x35 + x18*x34;
+        const double x40 = 0.28*x11;
+        const double x41 = x40*x5 + 0.01*x5;
+        const double x42 = 0.28*x6 + 0.374;
+        const double x43 = -x10*x41 + x42*x9 + 0.364;
+        const double x44 = x10*x42 + x41*x9;
+        const double x45 = x2*x40 + 0.01*x2;
+        const double x46 = x14*x44 + 0.069*x14 - x18*x45;
+        const double x47 = -x20*x46 + x22*x43;
+        const double x48 = x14*x45;
+        const double x49 = x18*x44 + 0.069*x18 + x48;
+        const double x50 = x20*x43;
+        const double x51 = x22*x46;
+        const double x52 = x47 + 0.069;
+        const double x53 = x44 + 0.069;
+        const double x54 = x40 + 0.01;
+        const double x55 = x18*x22;
+        const double x56 = x14*x22;
+        const double x57 = x10*x20 - x56*x9;
+        const double x58 = x10*x56 + x20*x9;
+        const double x59 = x18*x22*x5 - x2*x57;
+        const double x60 = x2*x55 + x5*x57;
+        const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+        const double x61 = c_1_k1*x49;
+        const double x62 = c_1_k1*x14;
+        const double x63 = c_1_k1*x18;
+        const double x64 = c_1_k1*x22;
+        const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+        const double x65 = -s_1_k2*x49;
+        const double x66 = s_1_k2*x18;
+        const double x67 = -x20*x62 - x66;
+        const double x68 = s_1_k2*x14;
+        const double x69 = x20*x63 - x68;
+        const double x70 = -x10*x64 + x67*x9;
+        const double x71 = -x10*x67 - x64*x9;
+        const double x72 = -x2*x70 + x5*x69;
+        const double x73 = x2*x69 + x5*x70;
+        const double x74 = -x20*x68 + x63;
+        const double x75 = x20*x66 + x62;
+        const double x76 = s_1_k2*x22;
+        const double x77 = -x10*x76 + x74*x9;
+        const double x78 = -x10*x74 - x76*x9;
+        const double x79 = -x2*x77 + x5*x75;
+        const double x80 = x2*x75 + x5*x77;
+        T[0] = c_1_k1*x23 - s_1_k2*x24;
+        T[1] = c_1_k1*x31 - s_1_k2*x32;
+        T[2] = c_1_k1*x38 - s_1_k2*x39;
+        T[3] = c_1_k1*x47 + 0.069*c_1_k1 + x65 + 0.064614;
+        T[4] = c_1_k1*x24 + s_1_k2*x23;
+        T[5] = c_1_k1*x32 + s_1_k2*x31;
+        T[6] = c_1_k1*x39 + s_1_k2*x38;
+        T[7] = s_1_k2*x47 + 0.069*s_1_k2 + x61 + 0.25858;
+        T[8] = -x19*x22 + x20*x21;
+        T[9] = x20*x30 - x22*x29;
+        T[10] = x20*x37 - x22*x36;
+        T[11] = -x50 - x51 + 0.389;
+        T[12] = 0.0;
+        T[13] = 0.0;
+        T[14] = 0.0;
+        T[15] = 1.0;
+        J[0] = -s_1_k2*x52 - x61;
+        J[1] = -c_1_k1*x50 - c_1_k1*x51;
+        J[2] = -x45*x67 + x53*x69;
+        J[3] = x41*x71 + x42*x70;
+        J[4] = x54*x72;
+        J[5] = 0.28*x11*x71 + 0.28*x6*x73;
+        J[6] = 0.0;
+        J[7] = c_1_k1*x52 + x65;
+        J[8] = -s_1_k2*x50 - s_1_k2*x51;
+        J[9] = -x45*x74 + x53*x75;
+        J[10] = x41*x78 + x42*x77;
+        J[11] = x54*x79;
+        J[12] = 0.28*x11*x78 + 0.28*x6*x80;
+        J[13] = 0.0;
+        J[14] = 0.0;
+        J[15] = -x47;
+        J[16] = x22*x48 + x53*x55;
+        J[17] = x41*x58 + x42*x57;
+        J[18] = x54*x59;
+        J[19] = 0.28*x11*x58 + 0.28*x6*x60;
+        J[20] = 0.0;
+        J[21] = 0.0;
+        J[22] = -s_1_k2;
+        J[23] = x64;
+        J[24] = x69;
+        J[25] = -x71;
+        J[26] = x72;
+        J[27] = x11*x73 - x6*x71;
+        J[28] = 0.0;
+        J[29] = c_1_k1;
+        J[30] = x76;
+        J[31] = x75;
+        J[32] = -x78;
+        J[33] = x79;
+        J[34] = x11*x80 - x6*x78;
+        J[35] = 1.0;
+        J[36] = 0.0;
+        J[37] = -x20;
+        J[38] = x55;
+        J[39] = -x58;
+        J[40] = x59;
+        J[41] = x11*x60 - x58*x6;
+    }
 }
 
 double baxter_left_manipulability(const double q[BAXTER_LEFT_DOF])
@@ -432,6 +475,9 @@ double baxter_left_manipulability(const double q[BAXTER_LEFT_DOF])
     double w = 1.0;
     int i, k;
     int j;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     const double x0 = sin(q[4]);
     const double x1 = sin(q[6]);
     const double x2 = x0*x1;
@@ -551,6 +597,9 @@ double baxter_left_manipulability_trans(const double q[BAXTER_LEFT_DOF])
     double w = 1.0;
     int i, k;
     int j;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     const double x0 = sin(q[4]);
     const double x1 = sin(q[6]);
     const double x2 = x0*x1;
@@ -655,12 +704,15 @@ typedef kg_ik_info kg_lm_info;
 #define KG_HUGE HUGE_VAL
 #define KG_NAN ((double)NAN)
 #define KG_UNIFORM(z) ((double)((z) >> 11) * (1.0 / 9007199254740992.0))
-#define KG_ORTHO_TOL 1e-6
 #define KG_N 7
 #define KG_ROWS 6
 #define KG_K 7
 #define KG_POSE 16
 #define KG_TASK_ROW(i) (i)
+/* accepted options: tol in [KG_TOL_MIN, KG_TOL_MAX], each task weight 0 or in [KG_WEIGHT_MIN, inf) */
+#define KG_TOL_MIN 1e-15
+#define KG_TOL_MAX 0.001
+#define KG_WEIGHT_MIN 1e-06
 #define KG_MIN_NORM 1
 /* joint ranges: limits of the model (none: restarts sample the default ranges) */
 #define KG_LO { -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793 }
@@ -728,23 +780,33 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
     return KG_R(0.5) * (w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2] + w[3] * e[3] * e[3] + w[4] * e[4] * e[4] + w[5] * e[5] * e[5]);
 }
 
-/* Is the finite T a rigid transform (last row 0 0 0 1, a rotation within KG_ORTHO_TOL)? */
+/* Is T a valid target: the test of baxter_left_target_valid (last row 0 0 0 1, finite, a
+   rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    int i, j;
-    if (T[12] != KG_R(0.0) || T[13] != KG_R(0.0) || T[14] != KG_R(0.0) || T[15] != KG_R(1.0)) {
-        return 0;
-    }
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            const kg_real dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
-            if (KG_FABS(dot - (i == j ? KG_R(1.0) : KG_R(0.0))) > KG_ORTHO_TOL) {
-                return 0;
-            }
-        }
-    }
-    return T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
-           + T[2] * (T[4] * T[9] - T[5] * T[8]) > KG_R(0.0);
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
+    const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
+    const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
+    const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
+    const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
+    const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
+    const double det = T[0]*(T[5]*T[10] - T[6]*T[9]) - T[1]*(T[4]*T[10] - T[6]*T[8]) + T[2]*(T[4]*T[9] - T[5]*T[8]);
+    /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
+    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+           T[12] == 0.0 &&
+           T[13] == 0.0 &&
+           T[14] == 0.0 &&
+           T[15] == 1.0 &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d02) <= 1e-9 &&
+           fabs(d11) <= 1e-9 &&
+           fabs(d12) <= 1e-9 &&
+           fabs(d22) <= 1e-9;
 }
 
 /* Normal equations A = J^T W J (7x7, both triangles), g = J^T W e, over the entries of J that
@@ -942,7 +1004,7 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      KG_UNIFORM(z)              a 64-bit random integer as a kg_real uniform in [0, 1)
      KG_N KG_ROWS KG_K KG_POSE  joints, task rows, max(joints, rows), pose elements
      KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
-     KG_ORTHO_TOL               tolerance of the rigid-transform test of the target
+     KG_TOL_MIN KG_TOL_MAX KG_WEIGHT_MIN  the accepted range of tol and of a nonzero weight
      KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
      KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
      kg_lm_options kg_lm_info   the option and report structures of the header
@@ -951,7 +1013,8 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
      kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
                                 KG_K); returns 0 on a non-positive pivot
-     kg_lm_valid_target(T)      T finite-checked already: is it a rigid transform
+     kg_lm_valid_target(T)      is T a valid target (<name>_target_valid's test: finite, a
+                                rigid transform)
    Stack arrays only, no heap, no globals; every function is static. The algorithm is
    described in kingen/ikine_num.py. */
 
@@ -1035,33 +1098,27 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
     kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
     kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
     unsigned long long rng;
-    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid, converged = 0;
     int stalled = 0, best_attempt = -1, best_stalled = 0, status;
 
-    /* validate the input: finite, a rigid transform, sane options */
-    for (i = 0; i < KG_POSE; ++i) {
-        if (!isfinite(T[i])) {
-            valid = 0;
-        }
-    }
+    /* validate the input: the target test of every IK function, a finite q0, and options
+       in range (a denormal weight or a huge tol would call any target converged) */
+    valid = kg_lm_valid_target(T);
     for (j = 0; j < KG_N && q0 != 0; ++j) {
         if (!isfinite(q0[j])) {
             valid = 0;
         }
     }
-    if (valid && !kg_lm_valid_target(T)) {
-        valid = 0;
-    }
     for (i = 0; i < KG_ROWS; ++i) {
         w[i] = o.mask[KG_TASK_ROW(i)];
-        if (!isfinite(w[i]) || w[i] < KG_R(0.0)) {
-            valid = 0;
-        } else if (w[i] > KG_R(0.0)) {
+        if (w[i] >= KG_WEIGHT_MIN && isfinite(w[i])) {
             act[nact] = i;
             ++nact;
+        } else if (!(w[i] == KG_R(0.0))) {
+            valid = 0; /* NaN, negative, +Inf or in (0, KG_WEIGHT_MIN) */
         }
     }
-    if (nact == 0 || !(o.tol > KG_R(0.0)) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+    if (nact == 0 || !(o.tol >= KG_TOL_MIN && o.tol <= KG_TOL_MAX) || o.max_iter < 1 || o.max_restarts < 0
         || !(o.lambda0 > KG_R(0.0)) || !isfinite(o.lambda0) || !(o.min_norm >= KG_R(0.0))
         || !(o.min_norm <= KG_R(1.0))) {
         valid = 0;

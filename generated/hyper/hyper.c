@@ -23,334 +23,377 @@
 
 void hyper_fkine(const double q[HYPER_DOF], double T[9])
 {
-    const double x0 = sin(q[0]);
-    const double x1 = sin(q[1]);
-    const double x2 = cos(q[0]);
-    const double x3 = cos(q[1]);
-    const double x4 = cos(q[2]);
-    const double x5 = sin(q[2]);
-    const double x6 = cos(q[3]);
-    const double x7 = sin(q[3]);
-    const double x8 = cos(q[4]);
-    const double x9 = sin(q[4]);
-    const double x10 = cos(q[5]);
-    const double x11 = sin(q[5]);
-    const double x12 = cos(q[6]);
-    const double x13 = sin(q[6]);
-    const double x14 = cos(q[7]);
-    const double x15 = sin(q[7]);
-    const double x16 = cos(q[8]);
-    const double x17 = sin(q[8]);
-    const double x18 = cos(q[9]);
-    const double x19 = sin(q[9]);
-    const double c_1_2 = -x0*x1 + x2*x3;
-    const double s_1_2 = x0*x3 + x1*x2;
-    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
-    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
-    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
-    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
-    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
-    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
-    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
-    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
-    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
-    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
-    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
-    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
-    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
-    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
-    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
-    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
-    T[0] = c_1_2_3_4_5_6_7_8_9_10;
-    T[1] = -s_1_2_3_4_5_6_7_8_9_10;
-    T[2] = 0.1*c_1_2 + 0.1*c_1_2_3 + 0.1*c_1_2_3_4 + 0.1*c_1_2_3_4_5 + 0.1*c_1_2_3_4_5_6 + 0.1*c_1_2_3_4_5_6_7 + 0.1*c_1_2_3_4_5_6_7_8 + 0.1*c_1_2_3_4_5_6_7_8_9 + 0.1*c_1_2_3_4_5_6_7_8_9_10 + 0.1*x2;
-    T[3] = s_1_2_3_4_5_6_7_8_9_10;
-    T[4] = c_1_2_3_4_5_6_7_8_9_10;
-    T[5] = 0.1*s_1_2 + 0.1*s_1_2_3 + 0.1*s_1_2_3_4 + 0.1*s_1_2_3_4_5 + 0.1*s_1_2_3_4_5_6 + 0.1*s_1_2_3_4_5_6_7 + 0.1*s_1_2_3_4_5_6_7_8 + 0.1*s_1_2_3_4_5_6_7_8_9 + 0.1*s_1_2_3_4_5_6_7_8_9_10 + 0.1*x0;
-    T[6] = 0.0;
-    T[7] = 0.0;
-    T[8] = 1.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 9; ++i) {
+            T[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[0]);
+        const double x1 = sin(q[1]);
+        const double x2 = cos(q[0]);
+        const double x3 = cos(q[1]);
+        const double x4 = cos(q[2]);
+        const double x5 = sin(q[2]);
+        const double x6 = cos(q[3]);
+        const double x7 = sin(q[3]);
+        const double x8 = cos(q[4]);
+        const double x9 = sin(q[4]);
+        const double x10 = cos(q[5]);
+        const double x11 = sin(q[5]);
+        const double x12 = cos(q[6]);
+        const double x13 = sin(q[6]);
+        const double x14 = cos(q[7]);
+        const double x15 = sin(q[7]);
+        const double x16 = cos(q[8]);
+        const double x17 = sin(q[8]);
+        const double x18 = cos(q[9]);
+        const double x19 = sin(q[9]);
+        const double c_1_2 = -x0*x1 + x2*x3;
+        const double s_1_2 = x0*x3 + x1*x2;
+        const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+        const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+        const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+        const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+        const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+        const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+        const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+        const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+        const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+        const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+        const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+        const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+        const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+        const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+        const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+        const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+        T[0] = c_1_2_3_4_5_6_7_8_9_10;
+        T[1] = -s_1_2_3_4_5_6_7_8_9_10;
+        T[2] = 0.1*c_1_2 + 0.1*c_1_2_3 + 0.1*c_1_2_3_4 + 0.1*c_1_2_3_4_5 + 0.1*c_1_2_3_4_5_6 + 0.1*c_1_2_3_4_5_6_7 + 0.1*c_1_2_3_4_5_6_7_8 + 0.1*c_1_2_3_4_5_6_7_8_9 + 0.1*c_1_2_3_4_5_6_7_8_9_10 + 0.1*x2;
+        T[3] = s_1_2_3_4_5_6_7_8_9_10;
+        T[4] = c_1_2_3_4_5_6_7_8_9_10;
+        T[5] = 0.1*s_1_2 + 0.1*s_1_2_3 + 0.1*s_1_2_3_4 + 0.1*s_1_2_3_4_5 + 0.1*s_1_2_3_4_5_6 + 0.1*s_1_2_3_4_5_6_7 + 0.1*s_1_2_3_4_5_6_7_8 + 0.1*s_1_2_3_4_5_6_7_8_9 + 0.1*s_1_2_3_4_5_6_7_8_9_10 + 0.1*x0;
+        T[6] = 0.0;
+        T[7] = 0.0;
+        T[8] = 1.0;
+    }
 }
 
 void hyper_jacob0(const double q[HYPER_DOF], double J[30])
 {
-    const double x0 = sin(q[0]);
-    const double x1 = sin(q[1]);
-    const double x2 = cos(q[0]);
-    const double x3 = cos(q[1]);
-    const double x4 = cos(q[2]);
-    const double x5 = sin(q[2]);
-    const double x6 = cos(q[3]);
-    const double x7 = sin(q[3]);
-    const double x8 = cos(q[4]);
-    const double x9 = sin(q[4]);
-    const double x10 = cos(q[5]);
-    const double x11 = sin(q[5]);
-    const double x12 = cos(q[6]);
-    const double x13 = sin(q[6]);
-    const double x14 = cos(q[7]);
-    const double x15 = sin(q[7]);
-    const double x16 = cos(q[8]);
-    const double x17 = sin(q[8]);
-    const double x18 = cos(q[9]);
-    const double x19 = sin(q[9]);
-    const double c_1_2 = -x0*x1 + x2*x3;
-    const double s_1_2 = x0*x3 + x1*x2;
-    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
-    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
-    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
-    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
-    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
-    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
-    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
-    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
-    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
-    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
-    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
-    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
-    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
-    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
-    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
-    const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
-    const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
-    const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
-    const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
-    const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
-    const double x25 = 0.1*c_1_2_3_4_5 + x24;
-    const double x26 = 0.1*c_1_2_3_4 + x25;
-    const double x27 = 0.1*c_1_2_3 + x26;
-    const double x28 = 0.1*c_1_2 + x27;
-    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
-    const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
-    const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9 + x29;
-    const double x31 = 0.1*s_1_2_3_4_5_6_7_8 + x30;
-    const double x32 = 0.1*s_1_2_3_4_5_6_7 + x31;
-    const double x33 = 0.1*s_1_2_3_4_5_6 + x32;
-    const double x34 = 0.1*s_1_2_3_4_5 + x33;
-    const double x35 = 0.1*s_1_2_3_4 + x34;
-    const double x36 = 0.1*s_1_2_3 + x35;
-    const double x37 = 0.1*s_1_2 + x36;
-    J[0] = -0.1*x0 - x37;
-    J[1] = -x37;
-    J[2] = -x36;
-    J[3] = -x35;
-    J[4] = -x34;
-    J[5] = -x33;
-    J[6] = -x32;
-    J[7] = -x31;
-    J[8] = -x30;
-    J[9] = -x29;
-    J[10] = 0.1*x2 + x28;
-    J[11] = x28;
-    J[12] = x27;
-    J[13] = x26;
-    J[14] = x25;
-    J[15] = x24;
-    J[16] = x23;
-    J[17] = x22;
-    J[18] = x21;
-    J[19] = x20;
-    J[20] = 1.0;
-    J[21] = 1.0;
-    J[22] = 1.0;
-    J[23] = 1.0;
-    J[24] = 1.0;
-    J[25] = 1.0;
-    J[26] = 1.0;
-    J[27] = 1.0;
-    J[28] = 1.0;
-    J[29] = 1.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 30; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[0]);
+        const double x1 = sin(q[1]);
+        const double x2 = cos(q[0]);
+        const double x3 = cos(q[1]);
+        const double x4 = cos(q[2]);
+        const double x5 = sin(q[2]);
+        const double x6 = cos(q[3]);
+        const double x7 = sin(q[3]);
+        const double x8 = cos(q[4]);
+        const double x9 = sin(q[4]);
+        const double x10 = cos(q[5]);
+        const double x11 = sin(q[5]);
+        const double x12 = cos(q[6]);
+        const double x13 = sin(q[6]);
+        const double x14 = cos(q[7]);
+        const double x15 = sin(q[7]);
+        const double x16 = cos(q[8]);
+        const double x17 = sin(q[8]);
+        const double x18 = cos(q[9]);
+        const double x19 = sin(q[9]);
+        const double c_1_2 = -x0*x1 + x2*x3;
+        const double s_1_2 = x0*x3 + x1*x2;
+        const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+        const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+        const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+        const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+        const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+        const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+        const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+        const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+        const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+        const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+        const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+        const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+        const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+        const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+        const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+        const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
+        const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
+        const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
+        const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
+        const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
+        const double x25 = 0.1*c_1_2_3_4_5 + x24;
+        const double x26 = 0.1*c_1_2_3_4 + x25;
+        const double x27 = 0.1*c_1_2_3 + x26;
+        const double x28 = 0.1*c_1_2 + x27;
+        const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+        const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
+        const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9 + x29;
+        const double x31 = 0.1*s_1_2_3_4_5_6_7_8 + x30;
+        const double x32 = 0.1*s_1_2_3_4_5_6_7 + x31;
+        const double x33 = 0.1*s_1_2_3_4_5_6 + x32;
+        const double x34 = 0.1*s_1_2_3_4_5 + x33;
+        const double x35 = 0.1*s_1_2_3_4 + x34;
+        const double x36 = 0.1*s_1_2_3 + x35;
+        const double x37 = 0.1*s_1_2 + x36;
+        J[0] = -0.1*x0 - x37;
+        J[1] = -x37;
+        J[2] = -x36;
+        J[3] = -x35;
+        J[4] = -x34;
+        J[5] = -x33;
+        J[6] = -x32;
+        J[7] = -x31;
+        J[8] = -x30;
+        J[9] = -x29;
+        J[10] = 0.1*x2 + x28;
+        J[11] = x28;
+        J[12] = x27;
+        J[13] = x26;
+        J[14] = x25;
+        J[15] = x24;
+        J[16] = x23;
+        J[17] = x22;
+        J[18] = x21;
+        J[19] = x20;
+        J[20] = 1.0;
+        J[21] = 1.0;
+        J[22] = 1.0;
+        J[23] = 1.0;
+        J[24] = 1.0;
+        J[25] = 1.0;
+        J[26] = 1.0;
+        J[27] = 1.0;
+        J[28] = 1.0;
+        J[29] = 1.0;
+    }
 }
 
 void hyper_jacobe(const double q[HYPER_DOF], double J[30])
 {
-    const double x0 = sin(q[0]);
-    const double x1 = sin(q[1]);
-    const double x2 = cos(q[0]);
-    const double x3 = cos(q[1]);
-    const double x4 = cos(q[2]);
-    const double x5 = sin(q[2]);
-    const double x6 = cos(q[3]);
-    const double x7 = sin(q[3]);
-    const double x8 = cos(q[4]);
-    const double x9 = sin(q[4]);
-    const double x10 = cos(q[5]);
-    const double x11 = sin(q[5]);
-    const double x12 = cos(q[6]);
-    const double x13 = sin(q[6]);
-    const double x14 = cos(q[7]);
-    const double x15 = sin(q[7]);
-    const double x16 = cos(q[8]);
-    const double x17 = sin(q[8]);
-    const double x18 = cos(q[9]);
-    const double x19 = sin(q[9]);
-    const double c_1_2 = -x0*x1 + x2*x3;
-    const double s_1_2 = x0*x3 + x1*x2;
-    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
-    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
-    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
-    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
-    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
-    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
-    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
-    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
-    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
-    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
-    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
-    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
-    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
-    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
-    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
-    const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9 + 0.1*c_1_2_3_4_5_6_7_8_9_10;
-    const double x21 = 0.1*c_1_2_3_4_5_6_7_8 + x20;
-    const double x22 = 0.1*c_1_2_3_4_5_6_7 + x21;
-    const double x23 = 0.1*c_1_2_3_4_5_6 + x22;
-    const double x24 = 0.1*c_1_2_3_4_5 + x23;
-    const double x25 = 0.1*c_1_2_3_4 + x24;
-    const double x26 = 0.1*c_1_2_3 + x25;
-    const double x27 = 0.1*c_1_2 + x26;
-    const double x28 = 0.1*x2 + x27;
-    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
-    const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9 + 0.1*s_1_2_3_4_5_6_7_8_9_10;
-    const double x30 = 0.1*s_1_2_3_4_5_6_7_8 + x29;
-    const double x31 = 0.1*s_1_2_3_4_5_6_7 + x30;
-    const double x32 = 0.1*s_1_2_3_4_5_6 + x31;
-    const double x33 = 0.1*s_1_2_3_4_5 + x32;
-    const double x34 = 0.1*s_1_2_3_4 + x33;
-    const double x35 = 0.1*s_1_2_3 + x34;
-    const double x36 = 0.1*s_1_2 + x35;
-    const double x37 = 0.1*x0 + x36;
-    J[0] = -c_1_2_3_4_5_6_7_8_9_10*x37 + s_1_2_3_4_5_6_7_8_9_10*x28;
-    J[1] = -c_1_2_3_4_5_6_7_8_9_10*x36 + s_1_2_3_4_5_6_7_8_9_10*x27;
-    J[2] = -c_1_2_3_4_5_6_7_8_9_10*x35 + s_1_2_3_4_5_6_7_8_9_10*x26;
-    J[3] = -c_1_2_3_4_5_6_7_8_9_10*x34 + s_1_2_3_4_5_6_7_8_9_10*x25;
-    J[4] = -c_1_2_3_4_5_6_7_8_9_10*x33 + s_1_2_3_4_5_6_7_8_9_10*x24;
-    J[5] = -c_1_2_3_4_5_6_7_8_9_10*x32 + s_1_2_3_4_5_6_7_8_9_10*x23;
-    J[6] = -c_1_2_3_4_5_6_7_8_9_10*x31 + s_1_2_3_4_5_6_7_8_9_10*x22;
-    J[7] = -c_1_2_3_4_5_6_7_8_9_10*x30 + s_1_2_3_4_5_6_7_8_9_10*x21;
-    J[8] = -c_1_2_3_4_5_6_7_8_9_10*x29 + s_1_2_3_4_5_6_7_8_9_10*x20;
-    J[9] = 0.0;
-    J[10] = c_1_2_3_4_5_6_7_8_9_10*x28 + s_1_2_3_4_5_6_7_8_9_10*x37;
-    J[11] = c_1_2_3_4_5_6_7_8_9_10*x27 + s_1_2_3_4_5_6_7_8_9_10*x36;
-    J[12] = c_1_2_3_4_5_6_7_8_9_10*x26 + s_1_2_3_4_5_6_7_8_9_10*x35;
-    J[13] = c_1_2_3_4_5_6_7_8_9_10*x25 + s_1_2_3_4_5_6_7_8_9_10*x34;
-    J[14] = c_1_2_3_4_5_6_7_8_9_10*x24 + s_1_2_3_4_5_6_7_8_9_10*x33;
-    J[15] = c_1_2_3_4_5_6_7_8_9_10*x23 + s_1_2_3_4_5_6_7_8_9_10*x32;
-    J[16] = c_1_2_3_4_5_6_7_8_9_10*x22 + s_1_2_3_4_5_6_7_8_9_10*x31;
-    J[17] = c_1_2_3_4_5_6_7_8_9_10*x21 + s_1_2_3_4_5_6_7_8_9_10*x30;
-    J[18] = c_1_2_3_4_5_6_7_8_9_10*x20 + s_1_2_3_4_5_6_7_8_9_10*x29;
-    J[19] = 0.1*c_1_2_3_4_5_6_7_8_9_10*c_1_2_3_4_5_6_7_8_9_10 + 0.1*s_1_2_3_4_5_6_7_8_9_10*s_1_2_3_4_5_6_7_8_9_10;
-    J[20] = 1.0;
-    J[21] = 1.0;
-    J[22] = 1.0;
-    J[23] = 1.0;
-    J[24] = 1.0;
-    J[25] = 1.0;
-    J[26] = 1.0;
-    J[27] = 1.0;
-    J[28] = 1.0;
-    J[29] = 1.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 30; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[0]);
+        const double x1 = sin(q[1]);
+        const double x2 = cos(q[0]);
+        const double x3 = cos(q[1]);
+        const double x4 = cos(q[2]);
+        const double x5 = sin(q[2]);
+        const double x6 = cos(q[3]);
+        const double x7 = sin(q[3]);
+        const double x8 = cos(q[4]);
+        const double x9 = sin(q[4]);
+        const double x10 = cos(q[5]);
+        const double x11 = sin(q[5]);
+        const double x12 = cos(q[6]);
+        const double x13 = sin(q[6]);
+        const double x14 = cos(q[7]);
+        const double x15 = sin(q[7]);
+        const double x16 = cos(q[8]);
+        const double x17 = sin(q[8]);
+        const double x18 = cos(q[9]);
+        const double x19 = sin(q[9]);
+        const double c_1_2 = -x0*x1 + x2*x3;
+        const double s_1_2 = x0*x3 + x1*x2;
+        const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+        const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+        const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+        const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+        const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+        const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+        const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+        const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+        const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+        const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+        const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+        const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+        const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+        const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+        const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+        const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9 + 0.1*c_1_2_3_4_5_6_7_8_9_10;
+        const double x21 = 0.1*c_1_2_3_4_5_6_7_8 + x20;
+        const double x22 = 0.1*c_1_2_3_4_5_6_7 + x21;
+        const double x23 = 0.1*c_1_2_3_4_5_6 + x22;
+        const double x24 = 0.1*c_1_2_3_4_5 + x23;
+        const double x25 = 0.1*c_1_2_3_4 + x24;
+        const double x26 = 0.1*c_1_2_3 + x25;
+        const double x27 = 0.1*c_1_2 + x26;
+        const double x28 = 0.1*x2 + x27;
+        const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+        const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9 + 0.1*s_1_2_3_4_5_6_7_8_9_10;
+        const double x30 = 0.1*s_1_2_3_4_5_6_7_8 + x29;
+        const double x31 = 0.1*s_1_2_3_4_5_6_7 + x30;
+        const double x32 = 0.1*s_1_2_3_4_5_6 + x31;
+        const double x33 = 0.1*s_1_2_3_4_5 + x32;
+        const double x34 = 0.1*s_1_2_3_4 + x33;
+        const double x35 = 0.1*s_1_2_3 + x34;
+        const double x36 = 0.1*s_1_2 + x35;
+        const double x37 = 0.1*x0 + x36;
+        J[0] = -c_1_2_3_4_5_6_7_8_9_10*x37 + s_1_2_3_4_5_6_7_8_9_10*x28;
+        J[1] = -c_1_2_3_4_5_6_7_8_9_10*x36 + s_1_2_3_4_5_6_7_8_9_10*x27;
+        J[2] = -c_1_2_3_4_5_6_7_8_9_10*x35 + s_1_2_3_4_5_6_7_8_9_10*x26;
+        J[3] = -c_1_2_3_4_5_6_7_8_9_10*x34 + s_1_2_3_4_5_6_7_8_9_10*x25;
+        J[4] = -c_1_2_3_4_5_6_7_8_9_10*x33 + s_1_2_3_4_5_6_7_8_9_10*x24;
+        J[5] = -c_1_2_3_4_5_6_7_8_9_10*x32 + s_1_2_3_4_5_6_7_8_9_10*x23;
+        J[6] = -c_1_2_3_4_5_6_7_8_9_10*x31 + s_1_2_3_4_5_6_7_8_9_10*x22;
+        J[7] = -c_1_2_3_4_5_6_7_8_9_10*x30 + s_1_2_3_4_5_6_7_8_9_10*x21;
+        J[8] = -c_1_2_3_4_5_6_7_8_9_10*x29 + s_1_2_3_4_5_6_7_8_9_10*x20;
+        J[9] = 0.0;
+        J[10] = c_1_2_3_4_5_6_7_8_9_10*x28 + s_1_2_3_4_5_6_7_8_9_10*x37;
+        J[11] = c_1_2_3_4_5_6_7_8_9_10*x27 + s_1_2_3_4_5_6_7_8_9_10*x36;
+        J[12] = c_1_2_3_4_5_6_7_8_9_10*x26 + s_1_2_3_4_5_6_7_8_9_10*x35;
+        J[13] = c_1_2_3_4_5_6_7_8_9_10*x25 + s_1_2_3_4_5_6_7_8_9_10*x34;
+        J[14] = c_1_2_3_4_5_6_7_8_9_10*x24 + s_1_2_3_4_5_6_7_8_9_10*x33;
+        J[15] = c_1_2_3_4_5_6_7_8_9_10*x23 + s_1_2_3_4_5_6_7_8_9_10*x32;
+        J[16] = c_1_2_3_4_5_6_7_8_9_10*x22 + s_1_2_3_4_5_6_7_8_9_10*x31;
+        J[17] = c_1_2_3_4_5_6_7_8_9_10*x21 + s_1_2_3_4_5_6_7_8_9_10*x30;
+        J[18] = c_1_2_3_4_5_6_7_8_9_10*x20 + s_1_2_3_4_5_6_7_8_9_10*x29;
+        J[19] = 0.1*c_1_2_3_4_5_6_7_8_9_10*c_1_2_3_4_5_6_7_8_9_10 + 0.1*s_1_2_3_4_5_6_7_8_9_10*s_1_2_3_4_5_6_7_8_9_10;
+        J[20] = 1.0;
+        J[21] = 1.0;
+        J[22] = 1.0;
+        J[23] = 1.0;
+        J[24] = 1.0;
+        J[25] = 1.0;
+        J[26] = 1.0;
+        J[27] = 1.0;
+        J[28] = 1.0;
+        J[29] = 1.0;
+    }
 }
 
 void hyper_fkine_jacob0(const double q[HYPER_DOF], double T[9], double J[30])
 {
-    const double x0 = sin(q[0]);
-    const double x1 = sin(q[1]);
-    const double x2 = cos(q[0]);
-    const double x3 = cos(q[1]);
-    const double x4 = cos(q[2]);
-    const double x5 = sin(q[2]);
-    const double x6 = cos(q[3]);
-    const double x7 = sin(q[3]);
-    const double x8 = cos(q[4]);
-    const double x9 = sin(q[4]);
-    const double x10 = cos(q[5]);
-    const double x11 = sin(q[5]);
-    const double x12 = cos(q[6]);
-    const double x13 = sin(q[6]);
-    const double x14 = cos(q[7]);
-    const double x15 = sin(q[7]);
-    const double x16 = cos(q[8]);
-    const double x17 = sin(q[8]);
-    const double x18 = cos(q[9]);
-    const double x19 = sin(q[9]);
-    const double c_1_2 = -x0*x1 + x2*x3;
-    const double s_1_2 = x0*x3 + x1*x2;
-    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
-    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
-    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
-    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
-    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
-    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
-    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
-    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
-    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
-    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
-    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
-    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
-    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
-    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
-    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
-    const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
-    const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
-    const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
-    const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
-    const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
-    const double x25 = 0.1*c_1_2_3_4_5 + x24;
-    const double x26 = 0.1*c_1_2_3_4 + x25;
-    const double x27 = 0.1*c_1_2_3 + x26;
-    const double x28 = 0.1*c_1_2 + x27;
-    const double x29 = 0.1*x2 + x28;
-    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
-    const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
-    const double x31 = 0.1*s_1_2_3_4_5_6_7_8_9 + x30;
-    const double x32 = 0.1*s_1_2_3_4_5_6_7_8 + x31;
-    const double x33 = 0.1*s_1_2_3_4_5_6_7 + x32;
-    const double x34 = 0.1*s_1_2_3_4_5_6 + x33;
-    const double x35 = 0.1*s_1_2_3_4_5 + x34;
-    const double x36 = 0.1*s_1_2_3_4 + x35;
-    const double x37 = 0.1*s_1_2_3 + x36;
-    const double x38 = 0.1*s_1_2 + x37;
-    const double x39 = 0.1*x0 + x38;
-    T[0] = c_1_2_3_4_5_6_7_8_9_10;
-    T[1] = -s_1_2_3_4_5_6_7_8_9_10;
-    T[2] = x29;
-    T[3] = s_1_2_3_4_5_6_7_8_9_10;
-    T[4] = c_1_2_3_4_5_6_7_8_9_10;
-    T[5] = x39;
-    T[6] = 0.0;
-    T[7] = 0.0;
-    T[8] = 1.0;
-    J[0] = -x39;
-    J[1] = -x38;
-    J[2] = -x37;
-    J[3] = -x36;
-    J[4] = -x35;
-    J[5] = -x34;
-    J[6] = -x33;
-    J[7] = -x32;
-    J[8] = -x31;
-    J[9] = -x30;
-    J[10] = x29;
-    J[11] = x28;
-    J[12] = x27;
-    J[13] = x26;
-    J[14] = x25;
-    J[15] = x24;
-    J[16] = x23;
-    J[17] = x22;
-    J[18] = x21;
-    J[19] = x20;
-    J[20] = 1.0;
-    J[21] = 1.0;
-    J[22] = 1.0;
-    J[23] = 1.0;
-    J[24] = 1.0;
-    J[25] = 1.0;
-    J[26] = 1.0;
-    J[27] = 1.0;
-    J[28] = 1.0;
-    J[29] = 1.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 9; ++i) {
+            T[i] = (double)NAN;
+        }
+        for (i = 0; i < 30; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[0]);
+        const double x1 = sin(q[1]);
+        const double x2 = cos(q[0]);
+        const double x3 = cos(q[1]);
+        const double x4 = cos(q[2]);
+        const double x5 = sin(q[2]);
+        const double x6 = cos(q[3]);
+        const double x7 = sin(q[3]);
+        const double x8 = cos(q[4]);
+        const double x9 = sin(q[4]);
+        const double x10 = cos(q[5]);
+        const double x11 = sin(q[5]);
+        const double x12 = cos(q[6]);
+        const double x13 = sin(q[6]);
+        const double x14 = cos(q[7]);
+        const double x15 = sin(q[7]);
+        const double x16 = cos(q[8]);
+        const double x17 = sin(q[8]);
+        const double x18 = cos(q[9]);
+        const double x19 = sin(q[9]);
+        const double c_1_2 = -x0*x1 + x2*x3;
+        const double s_1_2 = x0*x3 + x1*x2;
+        const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+        const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+        const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+        const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+        const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+        const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+        const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+        const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+        const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+        const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+        const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+        const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+        const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+        const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+        const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+        const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
+        const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
+        const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
+        const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
+        const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
+        const double x25 = 0.1*c_1_2_3_4_5 + x24;
+        const double x26 = 0.1*c_1_2_3_4 + x25;
+        const double x27 = 0.1*c_1_2_3 + x26;
+        const double x28 = 0.1*c_1_2 + x27;
+        const double x29 = 0.1*x2 + x28;
+        const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+        const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
+        const double x31 = 0.1*s_1_2_3_4_5_6_7_8_9 + x30;
+        const double x32 = 0.1*s_1_2_3_4_5_6_7_8 + x31;
+        const double x33 = 0.1*s_1_2_3_4_5_6_7 + x32;
+        const double x34 = 0.1*s_1_2_3_4_5_6 + x33;
+        const double x35 = 0.1*s_1_2_3_4_5 + x34;
+        const double x36 = 0.1*s_1_2_3_4 + x35;
+        const double x37 = 0.1*s_1_2_3 + x36;
+        const double x38 = 0.1*s_1_2 + x37;
+        const double x39 = 0.1*x0 + x38;
+        T[0] = c_1_2_3_4_5_6_7_8_9_10;
+        T[1] = -s_1_2_3_4_5_6_7_8_9_10;
+        T[2] = x29;
+        T[3] = s_1_2_3_4_5_6_7_8_9_10;
+        T[4] = c_1_2_3_4_5_6_7_8_9_10;
+        T[5] = x39;
+        T[6] = 0.0;
+        T[7] = 0.0;
+        T[8] = 1.0;
+        J[0] = -x39;
+        J[1] = -x38;
+        J[2] = -x37;
+        J[3] = -x36;
+        J[4] = -x35;
+        J[5] = -x34;
+        J[6] = -x33;
+        J[7] = -x32;
+        J[8] = -x31;
+        J[9] = -x30;
+        J[10] = x29;
+        J[11] = x28;
+        J[12] = x27;
+        J[13] = x26;
+        J[14] = x25;
+        J[15] = x24;
+        J[16] = x23;
+        J[17] = x22;
+        J[18] = x21;
+        J[19] = x20;
+        J[20] = 1.0;
+        J[21] = 1.0;
+        J[22] = 1.0;
+        J[23] = 1.0;
+        J[24] = 1.0;
+        J[25] = 1.0;
+        J[26] = 1.0;
+        J[27] = 1.0;
+        J[28] = 1.0;
+        J[29] = 1.0;
+    }
 }
 
 double hyper_manipulability(const double q[HYPER_DOF])
@@ -359,6 +402,9 @@ double hyper_manipulability(const double q[HYPER_DOF])
     double w = 1.0;
     int i, k;
     int j;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     const double x0 = sin(q[0]);
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
@@ -476,6 +522,9 @@ double hyper_manipulability_trans(const double q[HYPER_DOF])
     double w = 1.0;
     int i, k;
     int j;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     const double x0 = sin(q[0]);
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
@@ -592,12 +641,15 @@ typedef kg_ik_info kg_lm_info;
 #define KG_HUGE HUGE_VAL
 #define KG_NAN ((double)NAN)
 #define KG_UNIFORM(z) ((double)((z) >> 11) * (1.0 / 9007199254740992.0))
-#define KG_ORTHO_TOL 1e-6
 #define KG_N 10
 #define KG_ROWS 3
 #define KG_K 10
 #define KG_POSE 9
 #define KG_TASK_ROW(i) ((i) == 2 ? 5 : (i))
+/* accepted options: tol in [KG_TOL_MIN, KG_TOL_MAX], each task weight 0 or in [KG_WEIGHT_MIN, inf) */
+#define KG_TOL_MIN 1e-15
+#define KG_TOL_MAX 0.001
+#define KG_WEIGHT_MIN 1e-06
 #define KG_MIN_NORM 1
 /* joint ranges: limits of the model (none: restarts sample the default ranges) */
 #define KG_LO { -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793 }
@@ -616,13 +668,26 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
     return KG_R(0.5) * (w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2]);
 }
 
-/* Is the finite T a rigid transform (last row 0 0 1, a rotation within KG_ORTHO_TOL)? */
+/* Is T a valid target: the test of hyper_target_valid (last row 0 0 1, finite, a
+   rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    return !(T[6] != KG_R(0.0) || T[7] != KG_R(0.0) || T[8] != KG_R(1.0)
-             || KG_FABS(T[0] * T[0] + T[3] * T[3] - KG_R(1.0)) > KG_ORTHO_TOL
-             || KG_FABS(T[1] * T[1] + T[4] * T[4] - KG_R(1.0)) > KG_ORTHO_TOL
-             || KG_FABS(T[0] * T[1] + T[3] * T[4]) > KG_ORTHO_TOL || T[0] * T[4] - T[1] * T[3] <= KG_R(0.0));
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8];
+    const double d00 = T[0]*T[0] + T[3]*T[3] - 1.0;
+    const double d01 = T[0]*T[1] + T[3]*T[4];
+    const double d11 = T[1]*T[1] + T[4]*T[4] - 1.0;
+    const double det = T[0]*T[4] - T[1]*T[3];
+    /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[2]*T[2] + T[5]*T[5];
+    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+           T[6] == 0.0 &&
+           T[7] == 0.0 &&
+           T[8] == 1.0 &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d11) <= 1e-9;
 }
 
 /* Normal equations A = J^T W J (10x10, both triangles), g = J^T W e, over the entries of J that
@@ -917,7 +982,7 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      KG_UNIFORM(z)              a 64-bit random integer as a kg_real uniform in [0, 1)
      KG_N KG_ROWS KG_K KG_POSE  joints, task rows, max(joints, rows), pose elements
      KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
-     KG_ORTHO_TOL               tolerance of the rigid-transform test of the target
+     KG_TOL_MIN KG_TOL_MAX KG_WEIGHT_MIN  the accepted range of tol and of a nonzero weight
      KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
      KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
      kg_lm_options kg_lm_info   the option and report structures of the header
@@ -926,7 +991,8 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
      kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
                                 KG_K); returns 0 on a non-positive pivot
-     kg_lm_valid_target(T)      T finite-checked already: is it a rigid transform
+     kg_lm_valid_target(T)      is T a valid target (<name>_target_valid's test: finite, a
+                                rigid transform)
    Stack arrays only, no heap, no globals; every function is static. The algorithm is
    described in kingen/ikine_num.py. */
 
@@ -1010,33 +1076,27 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
     kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
     kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
     unsigned long long rng;
-    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid, converged = 0;
     int stalled = 0, best_attempt = -1, best_stalled = 0, status;
 
-    /* validate the input: finite, a rigid transform, sane options */
-    for (i = 0; i < KG_POSE; ++i) {
-        if (!isfinite(T[i])) {
-            valid = 0;
-        }
-    }
+    /* validate the input: the target test of every IK function, a finite q0, and options
+       in range (a denormal weight or a huge tol would call any target converged) */
+    valid = kg_lm_valid_target(T);
     for (j = 0; j < KG_N && q0 != 0; ++j) {
         if (!isfinite(q0[j])) {
             valid = 0;
         }
     }
-    if (valid && !kg_lm_valid_target(T)) {
-        valid = 0;
-    }
     for (i = 0; i < KG_ROWS; ++i) {
         w[i] = o.mask[KG_TASK_ROW(i)];
-        if (!isfinite(w[i]) || w[i] < KG_R(0.0)) {
-            valid = 0;
-        } else if (w[i] > KG_R(0.0)) {
+        if (w[i] >= KG_WEIGHT_MIN && isfinite(w[i])) {
             act[nact] = i;
             ++nact;
+        } else if (!(w[i] == KG_R(0.0))) {
+            valid = 0; /* NaN, negative, +Inf or in (0, KG_WEIGHT_MIN) */
         }
     }
-    if (nact == 0 || !(o.tol > KG_R(0.0)) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+    if (nact == 0 || !(o.tol >= KG_TOL_MIN && o.tol <= KG_TOL_MAX) || o.max_iter < 1 || o.max_restarts < 0
         || !(o.lambda0 > KG_R(0.0)) || !isfinite(o.lambda0) || !(o.min_norm >= KG_R(0.0))
         || !(o.min_norm <= KG_R(1.0))) {
         valid = 0;

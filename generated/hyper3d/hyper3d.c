@@ -23,632 +23,675 @@
 
 void hyper3d_fkine(const double q[HYPER3D_DOF], double T[16])
 {
-    const double x0 = sin(q[9]);
-    const double x1 = sin(q[7]);
-    const double x2 = x0*x1;
-    const double x3 = cos(q[8]);
-    const double x4 = cos(q[9]);
-    const double x5 = cos(q[7]);
-    const double x6 = x4*x5;
-    const double x7 = x2 + x3*x6;
-    const double x8 = cos(q[6]);
-    const double x9 = sin(q[6]);
-    const double x10 = sin(q[8]);
-    const double x11 = x10*x4;
-    const double x12 = x11*x9 + x7*x8;
-    const double x13 = cos(q[5]);
-    const double x14 = x0*x5;
-    const double x15 = x1*x3*x4 - x14;
-    const double x16 = sin(q[5]);
-    const double x17 = x12*x13 + x15*x16;
-    const double x18 = cos(q[4]);
-    const double x19 = -x11*x8 + x7*x9;
-    const double x20 = sin(q[4]);
-    const double x21 = x17*x18 + x19*x20;
-    const double x22 = cos(q[3]);
-    const double x23 = x12*x16 - x13*x15;
-    const double x24 = sin(q[3]);
-    const double x25 = x21*x22 + x23*x24;
-    const double x26 = cos(q[2]);
-    const double x27 = x17*x20 - x18*x19;
-    const double x28 = sin(q[2]);
-    const double x29 = x25*x26 + x27*x28;
-    const double x30 = cos(q[1]);
-    const double x31 = x21*x24 - x22*x23;
-    const double x32 = sin(q[1]);
-    const double x33 = x29*x30 + x31*x32;
-    const double x34 = cos(q[0]);
-    const double x35 = x25*x28 - x26*x27;
-    const double x36 = sin(q[0]);
-    const double x37 = x10*x5*x8 - x3*x9;
-    const double x38 = x1*x10;
-    const double x39 = x13*x37 + x16*x38;
-    const double x40 = x10*x5*x9 + x3*x8;
-    const double x41 = x18*x39 + x20*x40;
-    const double x42 = -x13*x38 + x16*x37;
-    const double x43 = x22*x41 + x24*x42;
-    const double x44 = -x18*x40 + x20*x39;
-    const double x45 = x26*x43 + x28*x44;
-    const double x46 = -x22*x42 + x24*x41;
-    const double x47 = x30*x45 + x32*x46;
-    const double x48 = -x26*x44 + x28*x43;
-    const double x49 = -x1*x4 + x14*x3;
-    const double x50 = x0*x10;
-    const double x51 = x49*x8 + x50*x9;
-    const double x52 = x2*x3 + x6;
-    const double x53 = x13*x51 + x16*x52;
-    const double x54 = x49*x9 - x50*x8;
-    const double x55 = x18*x53 + x20*x54;
-    const double x56 = -x13*x52 + x16*x51;
-    const double x57 = x22*x55 + x24*x56;
-    const double x58 = -x18*x54 + x20*x53;
-    const double x59 = x26*x57 + x28*x58;
-    const double x60 = -x22*x56 + x24*x55;
-    const double x61 = x30*x59 + x32*x60;
-    const double x62 = -x26*x58 + x28*x57;
-    const double x63 = 0.1*x10;
-    const double x64 = x4*x63 + x63;
-    const double x65 = 0.1*x3;
-    const double x66 = x4*x65 + x65;
-    const double x67 = 0.1*x2 + x5*x66 + 0.1*x5;
-    const double x68 = x64*x9 + x67*x8 + 0.1*x8;
-    const double x69 = x1*x66 + 0.1*x1 - 0.1*x14;
-    const double x70 = x13*x68 + 0.1*x13 + x16*x69;
-    const double x71 = -x64*x8 + x67*x9 + 0.1*x9;
-    const double x72 = x18*x70 + 0.1*x18 + x20*x71;
-    const double x73 = -x13*x69 + x16*x68 + 0.1*x16;
-    const double x74 = x22*x72 + 0.1*x22 + x24*x73;
-    const double x75 = -x18*x71 + x20*x70 + 0.1*x20;
-    const double x76 = x26*x74 + 0.1*x26 + x28*x75;
-    const double x77 = -x22*x73 + x24*x72 + 0.1*x24;
-    const double x78 = x30*x76 + 0.1*x30 + x32*x77;
-    const double x79 = -x26*x75 + x28*x74 + 0.1*x28;
-    T[0] = x33*x34 + x35*x36;
-    T[1] = x34*x47 + x36*x48;
-    T[2] = x34*x61 + x36*x62;
-    T[3] = x34*x78 + 0.1*x34 + x36*x79;
-    T[4] = x33*x36 - x34*x35;
-    T[5] = -x34*x48 + x36*x47;
-    T[6] = -x34*x62 + x36*x61;
-    T[7] = -x34*x79 + x36*x78 + 0.1*x36;
-    T[8] = x29*x32 - x30*x31;
-    T[9] = -x30*x46 + x32*x45;
-    T[10] = -x30*x60 + x32*x59;
-    T[11] = -x30*x77 + x32*x76 + 0.1*x32;
-    T[12] = 0.0;
-    T[13] = 0.0;
-    T[14] = 0.0;
-    T[15] = 1.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 16; ++i) {
+            T[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[9]);
+        const double x1 = sin(q[7]);
+        const double x2 = x0*x1;
+        const double x3 = cos(q[8]);
+        const double x4 = cos(q[9]);
+        const double x5 = cos(q[7]);
+        const double x6 = x4*x5;
+        const double x7 = x2 + x3*x6;
+        const double x8 = cos(q[6]);
+        const double x9 = sin(q[6]);
+        const double x10 = sin(q[8]);
+        const double x11 = x10*x4;
+        const double x12 = x11*x9 + x7*x8;
+        const double x13 = cos(q[5]);
+        const double x14 = x0*x5;
+        const double x15 = x1*x3*x4 - x14;
+        const double x16 = sin(q[5]);
+        const double x17 = x12*x13 + x15*x16;
+        const double x18 = cos(q[4]);
+        const double x19 = -x11*x8 + x7*x9;
+        const double x20 = sin(q[4]);
+        const double x21 = x17*x18 + x19*x20;
+        const double x22 = cos(q[3]);
+        const double x23 = x12*x16 - x13*x15;
+        const double x24 = sin(q[3]);
+        const double x25 = x21*x22 + x23*x24;
+        const double x26 = cos(q[2]);
+        const double x27 = x17*x20 - x18*x19;
+        const double x28 = sin(q[2]);
+        const double x29 = x25*x26 + x27*x28;
+        const double x30 = cos(q[1]);
+        const double x31 = x21*x24 - x22*x23;
+        const double x32 = sin(q[1]);
+        const double x33 = x29*x30 + x31*x32;
+        const double x34 = cos(q[0]);
+        const double x35 = x25*x28 - x26*x27;
+        const double x36 = sin(q[0]);
+        const double x37 = x10*x5*x8 - x3*x9;
+        const double x38 = x1*x10;
+        const double x39 = x13*x37 + x16*x38;
+        const double x40 = x10*x5*x9 + x3*x8;
+        const double x41 = x18*x39 + x20*x40;
+        const double x42 = -x13*x38 + x16*x37;
+        const double x43 = x22*x41 + x24*x42;
+        const double x44 = -x18*x40 + x20*x39;
+        const double x45 = x26*x43 + x28*x44;
+        const double x46 = -x22*x42 + x24*x41;
+        const double x47 = x30*x45 + x32*x46;
+        const double x48 = -x26*x44 + x28*x43;
+        const double x49 = -x1*x4 + x14*x3;
+        const double x50 = x0*x10;
+        const double x51 = x49*x8 + x50*x9;
+        const double x52 = x2*x3 + x6;
+        const double x53 = x13*x51 + x16*x52;
+        const double x54 = x49*x9 - x50*x8;
+        const double x55 = x18*x53 + x20*x54;
+        const double x56 = -x13*x52 + x16*x51;
+        const double x57 = x22*x55 + x24*x56;
+        const double x58 = -x18*x54 + x20*x53;
+        const double x59 = x26*x57 + x28*x58;
+        const double x60 = -x22*x56 + x24*x55;
+        const double x61 = x30*x59 + x32*x60;
+        const double x62 = -x26*x58 + x28*x57;
+        const double x63 = 0.1*x10;
+        const double x64 = x4*x63 + x63;
+        const double x65 = 0.1*x3;
+        const double x66 = x4*x65 + x65;
+        const double x67 = 0.1*x2 + x5*x66 + 0.1*x5;
+        const double x68 = x64*x9 + x67*x8 + 0.1*x8;
+        const double x69 = x1*x66 + 0.1*x1 - 0.1*x14;
+        const double x70 = x13*x68 + 0.1*x13 + x16*x69;
+        const double x71 = -x64*x8 + x67*x9 + 0.1*x9;
+        const double x72 = x18*x70 + 0.1*x18 + x20*x71;
+        const double x73 = -x13*x69 + x16*x68 + 0.1*x16;
+        const double x74 = x22*x72 + 0.1*x22 + x24*x73;
+        const double x75 = -x18*x71 + x20*x70 + 0.1*x20;
+        const double x76 = x26*x74 + 0.1*x26 + x28*x75;
+        const double x77 = -x22*x73 + x24*x72 + 0.1*x24;
+        const double x78 = x30*x76 + 0.1*x30 + x32*x77;
+        const double x79 = -x26*x75 + x28*x74 + 0.1*x28;
+        T[0] = x33*x34 + x35*x36;
+        T[1] = x34*x47 + x36*x48;
+        T[2] = x34*x61 + x36*x62;
+        T[3] = x34*x78 + 0.1*x34 + x36*x79;
+        T[4] = x33*x36 - x34*x35;
+        T[5] = -x34*x48 + x36*x47;
+        T[6] = -x34*x62 + x36*x61;
+        T[7] = -x34*x79 + x36*x78 + 0.1*x36;
+        T[8] = x29*x32 - x30*x31;
+        T[9] = -x30*x46 + x32*x45;
+        T[10] = -x30*x60 + x32*x59;
+        T[11] = -x30*x77 + x32*x76 + 0.1*x32;
+        T[12] = 0.0;
+        T[13] = 0.0;
+        T[14] = 0.0;
+        T[15] = 1.0;
+    }
 }
 
 void hyper3d_jacob0(const double q[HYPER3D_DOF], double J[60])
 {
-    const double x0 = sin(q[0]);
-    const double x1 = 0.1*x0;
-    const double x2 = cos(q[1]);
-    const double x3 = cos(q[0]);
-    const double x4 = sin(q[2]);
-    const double x5 = x3*x4;
-    const double x6 = cos(q[2]);
-    const double x7 = x0*x6;
-    const double x8 = x2*x7 - x5;
-    const double x9 = cos(q[3]);
-    const double x10 = sin(q[3]);
-    const double x11 = sin(q[1]);
-    const double x12 = x0*x11;
-    const double x13 = x10*x12 + x8*x9;
-    const double x14 = cos(q[4]);
-    const double x15 = x3*x6;
-    const double x16 = x0*x4;
-    const double x17 = -x15 - x16*x2;
-    const double x18 = sin(q[4]);
-    const double x19 = x13*x14 - x17*x18;
-    const double x20 = cos(q[5]);
-    const double x21 = x0*x11*x9 - x10*x8;
-    const double x22 = sin(q[5]);
-    const double x23 = x19*x20 - x21*x22;
-    const double x24 = cos(q[6]);
-    const double x25 = -x13*x18 - x14*x17;
-    const double x26 = sin(q[6]);
-    const double x27 = x23*x24 - x25*x26;
-    const double x28 = cos(q[7]);
-    const double x29 = -x19*x22 - x20*x21;
-    const double x30 = sin(q[7]);
-    const double x31 = x27*x28 - x29*x30;
-    const double x32 = cos(q[8]);
-    const double x33 = -x23*x26 - x24*x25;
-    const double x34 = sin(q[8]);
-    const double x35 = x31*x32 - x33*x34;
-    const double x36 = cos(q[9]);
-    const double x37 = -x27*x30 - x28*x29;
-    const double x38 = sin(q[9]);
-    const double x39 = x35*x36 - x37*x38;
-    const double x40 = 0.1*x35 + 0.1*x39;
-    const double x41 = 0.1*x31 + x40;
-    const double x42 = 0.1*x27 + x41;
-    const double x43 = 0.1*x23 + x42;
-    const double x44 = 0.1*x19 + x43;
-    const double x45 = 0.1*x13 + x44;
-    const double x46 = x45 + 0.1*x8;
-    const double x47 = x1*x2 + x46;
-    const double x48 = 0.1*x11;
-    const double x49 = x11*x6;
-    const double x50 = -x10*x2 + x49*x9;
-    const double x51 = x11*x4;
-    const double x52 = x14*x50 + x18*x51;
-    const double x53 = -x10*x49 - x2*x9;
-    const double x54 = x20*x52 - x22*x53;
-    const double x55 = x11*x14*x4 - x18*x50;
-    const double x56 = x24*x54 - x26*x55;
-    const double x57 = -x20*x53 - x22*x52;
-    const double x58 = x28*x56 - x30*x57;
-    const double x59 = -x24*x55 - x26*x54;
-    const double x60 = x32*x58 - x34*x59;
-    const double x61 = -x28*x57 - x30*x56;
-    const double x62 = x36*x60 - x38*x61;
-    const double x63 = 0.1*x60 + 0.1*x62;
-    const double x64 = 0.1*x58 + x63;
-    const double x65 = 0.1*x56 + x64;
-    const double x66 = 0.1*x54 + x65;
-    const double x67 = 0.1*x52 + x66;
-    const double x68 = 0.1*x50 + x67;
-    const double x69 = x48*x6 + x68;
-    const double x70 = x48 + x69;
-    const double x71 = -x32*x59 - x34*x58;
-    const double x72 = 0.1*x71;
-    const double x73 = -x31*x34 - x32*x33;
-    const double x74 = 0.1*x3;
-    const double x75 = x15*x2 + x16;
-    const double x76 = x11*x3;
-    const double x77 = x10*x76 + x75*x9;
-    const double x78 = -x2*x5 + x7;
-    const double x79 = x14*x77 - x18*x78;
-    const double x80 = -x10*x75 + x11*x3*x9;
-    const double x81 = x20*x79 - x22*x80;
-    const double x82 = -x14*x78 - x18*x77;
-    const double x83 = x24*x81 - x26*x82;
-    const double x84 = -x20*x80 - x22*x79;
-    const double x85 = x28*x83 - x30*x84;
-    const double x86 = -x24*x82 - x26*x81;
-    const double x87 = x32*x85 - x34*x86;
-    const double x88 = -x28*x84 - x30*x83;
-    const double x89 = x36*x87 - x38*x88;
-    const double x90 = 0.1*x87 + 0.1*x89;
-    const double x91 = 0.1*x85 + x90;
-    const double x92 = 0.1*x83 + x91;
-    const double x93 = 0.1*x81 + x92;
-    const double x94 = 0.1*x79 + x93;
-    const double x95 = 0.1*x77 + x94;
-    const double x96 = 0.1*x75 + x95;
-    const double x97 = x2*x74 + x96;
-    const double x98 = -x32*x86 - x34*x85;
-    J[0] = -x1 - x47;
-    J[1] = -x3*x70;
-    J[2] = x12*x69 + x2*x46;
-    J[3] = -x17*x68 - x45*x51;
-    J[4] = -x21*x67 + x44*x53;
-    J[5] = -x25*x66 + x43*x55;
-    J[6] = -x29*x65 + x42*x57;
-    J[7] = -x33*x64 + x41*x59;
-    J[8] = -x37*x63 + x40*x61;
-    J[9] = x39*x72 - 0.1*x62*x73;
-    J[10] = x74 + x97;
-    J[11] = -x0*x70;
-    J[12] = -x2*x96 - x69*x76;
-    J[13] = x51*x95 + x68*x78;
-    J[14] = -x53*x94 + x67*x80;
-    J[15] = -x55*x93 + x66*x82;
-    J[16] = -x57*x92 + x65*x84;
-    J[17] = -x59*x91 + x64*x86;
-    J[18] = -x61*x90 + x63*x88;
-    J[19] = 0.1*x62*x98 - x72*x89;
-    J[20] = 0.0;
-    J[21] = x0*x47 + x3*x97;
-    J[22] = x11*x3*x46 - x12*x96;
-    J[23] = x17*x95 - x45*x78;
-    J[24] = x21*x94 - x44*x80;
-    J[25] = x25*x93 - x43*x82;
-    J[26] = x29*x92 - x42*x84;
-    J[27] = x33*x91 - x41*x86;
-    J[28] = x37*x90 - x40*x88;
-    J[29] = -0.1*x39*x98 + 0.1*x73*x89;
-    J[30] = 0.0;
-    J[31] = x0;
-    J[32] = x76;
-    J[33] = -x78;
-    J[34] = -x80;
-    J[35] = -x82;
-    J[36] = -x84;
-    J[37] = -x86;
-    J[38] = -x88;
-    J[39] = -x98;
-    J[40] = 0.0;
-    J[41] = -x3;
-    J[42] = x12;
-    J[43] = -x17;
-    J[44] = -x21;
-    J[45] = -x25;
-    J[46] = -x29;
-    J[47] = -x33;
-    J[48] = -x37;
-    J[49] = -x73;
-    J[50] = 1.0;
-    J[51] = 0.0;
-    J[52] = -x2;
-    J[53] = x51;
-    J[54] = -x53;
-    J[55] = -x55;
-    J[56] = -x57;
-    J[57] = -x59;
-    J[58] = -x61;
-    J[59] = -x71;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 60; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[0]);
+        const double x1 = 0.1*x0;
+        const double x2 = cos(q[1]);
+        const double x3 = cos(q[0]);
+        const double x4 = sin(q[2]);
+        const double x5 = x3*x4;
+        const double x6 = cos(q[2]);
+        const double x7 = x0*x6;
+        const double x8 = x2*x7 - x5;
+        const double x9 = cos(q[3]);
+        const double x10 = sin(q[3]);
+        const double x11 = sin(q[1]);
+        const double x12 = x0*x11;
+        const double x13 = x10*x12 + x8*x9;
+        const double x14 = cos(q[4]);
+        const double x15 = x3*x6;
+        const double x16 = x0*x4;
+        const double x17 = -x15 - x16*x2;
+        const double x18 = sin(q[4]);
+        const double x19 = x13*x14 - x17*x18;
+        const double x20 = cos(q[5]);
+        const double x21 = x0*x11*x9 - x10*x8;
+        const double x22 = sin(q[5]);
+        const double x23 = x19*x20 - x21*x22;
+        const double x24 = cos(q[6]);
+        const double x25 = -x13*x18 - x14*x17;
+        const double x26 = sin(q[6]);
+        const double x27 = x23*x24 - x25*x26;
+        const double x28 = cos(q[7]);
+        const double x29 = -x19*x22 - x20*x21;
+        const double x30 = sin(q[7]);
+        const double x31 = x27*x28 - x29*x30;
+        const double x32 = cos(q[8]);
+        const double x33 = -x23*x26 - x24*x25;
+        const double x34 = sin(q[8]);
+        const double x35 = x31*x32 - x33*x34;
+        const double x36 = cos(q[9]);
+        const double x37 = -x27*x30 - x28*x29;
+        const double x38 = sin(q[9]);
+        const double x39 = x35*x36 - x37*x38;
+        const double x40 = 0.1*x35 + 0.1*x39;
+        const double x41 = 0.1*x31 + x40;
+        const double x42 = 0.1*x27 + x41;
+        const double x43 = 0.1*x23 + x42;
+        const double x44 = 0.1*x19 + x43;
+        const double x45 = 0.1*x13 + x44;
+        const double x46 = x45 + 0.1*x8;
+        const double x47 = x1*x2 + x46;
+        const double x48 = 0.1*x11;
+        const double x49 = x11*x6;
+        const double x50 = -x10*x2 + x49*x9;
+        const double x51 = x11*x4;
+        const double x52 = x14*x50 + x18*x51;
+        const double x53 = -x10*x49 - x2*x9;
+        const double x54 = x20*x52 - x22*x53;
+        const double x55 = x11*x14*x4 - x18*x50;
+        const double x56 = x24*x54 - x26*x55;
+        const double x57 = -x20*x53 - x22*x52;
+        const double x58 = x28*x56 - x30*x57;
+        const double x59 = -x24*x55 - x26*x54;
+        const double x60 = x32*x58 - x34*x59;
+        const double x61 = -x28*x57 - x30*x56;
+        const double x62 = x36*x60 - x38*x61;
+        const double x63 = 0.1*x60 + 0.1*x62;
+        const double x64 = 0.1*x58 + x63;
+        const double x65 = 0.1*x56 + x64;
+        const double x66 = 0.1*x54 + x65;
+        const double x67 = 0.1*x52 + x66;
+        const double x68 = 0.1*x50 + x67;
+        const double x69 = x48*x6 + x68;
+        const double x70 = x48 + x69;
+        const double x71 = -x32*x59 - x34*x58;
+        const double x72 = 0.1*x71;
+        const double x73 = -x31*x34 - x32*x33;
+        const double x74 = 0.1*x3;
+        const double x75 = x15*x2 + x16;
+        const double x76 = x11*x3;
+        const double x77 = x10*x76 + x75*x9;
+        const double x78 = -x2*x5 + x7;
+        const double x79 = x14*x77 - x18*x78;
+        const double x80 = -x10*x75 + x11*x3*x9;
+        const double x81 = x20*x79 - x22*x80;
+        const double x82 = -x14*x78 - x18*x77;
+        const double x83 = x24*x81 - x26*x82;
+        const double x84 = -x20*x80 - x22*x79;
+        const double x85 = x28*x83 - x30*x84;
+        const double x86 = -x24*x82 - x26*x81;
+        const double x87 = x32*x85 - x34*x86;
+        const double x88 = -x28*x84 - x30*x83;
+        const double x89 = x36*x87 - x38*x88;
+        const double x90 = 0.1*x87 + 0.1*x89;
+        const double x91 = 0.1*x85 + x90;
+        const double x92 = 0.1*x83 + x91;
+        const double x93 = 0.1*x81 + x92;
+        const double x94 = 0.1*x79 + x93;
+        const double x95 = 0.1*x77 + x94;
+        const double x96 = 0.1*x75 + x95;
+        const double x97 = x2*x74 + x96;
+        const double x98 = -x32*x86 - x34*x85;
+        J[0] = -x1 - x47;
+        J[1] = -x3*x70;
+        J[2] = x12*x69 + x2*x46;
+        J[3] = -x17*x68 - x45*x51;
+        J[4] = -x21*x67 + x44*x53;
+        J[5] = -x25*x66 + x43*x55;
+        J[6] = -x29*x65 + x42*x57;
+        J[7] = -x33*x64 + x41*x59;
+        J[8] = -x37*x63 + x40*x61;
+        J[9] = x39*x72 - 0.1*x62*x73;
+        J[10] = x74 + x97;
+        J[11] = -x0*x70;
+        J[12] = -x2*x96 - x69*x76;
+        J[13] = x51*x95 + x68*x78;
+        J[14] = -x53*x94 + x67*x80;
+        J[15] = -x55*x93 + x66*x82;
+        J[16] = -x57*x92 + x65*x84;
+        J[17] = -x59*x91 + x64*x86;
+        J[18] = -x61*x90 + x63*x88;
+        J[19] = 0.1*x62*x98 - x72*x89;
+        J[20] = 0.0;
+        J[21] = x0*x47 + x3*x97;
+        J[22] = x11*x3*x46 - x12*x96;
+        J[23] = x17*x95 - x45*x78;
+        J[24] = x21*x94 - x44*x80;
+        J[25] = x25*x93 - x43*x82;
+        J[26] = x29*x92 - x42*x84;
+        J[27] = x33*x91 - x41*x86;
+        J[28] = x37*x90 - x40*x88;
+        J[29] = -0.1*x39*x98 + 0.1*x73*x89;
+        J[30] = 0.0;
+        J[31] = x0;
+        J[32] = x76;
+        J[33] = -x78;
+        J[34] = -x80;
+        J[35] = -x82;
+        J[36] = -x84;
+        J[37] = -x86;
+        J[38] = -x88;
+        J[39] = -x98;
+        J[40] = 0.0;
+        J[41] = -x3;
+        J[42] = x12;
+        J[43] = -x17;
+        J[44] = -x21;
+        J[45] = -x25;
+        J[46] = -x29;
+        J[47] = -x33;
+        J[48] = -x37;
+        J[49] = -x73;
+        J[50] = 1.0;
+        J[51] = 0.0;
+        J[52] = -x2;
+        J[53] = x51;
+        J[54] = -x53;
+        J[55] = -x55;
+        J[56] = -x57;
+        J[57] = -x59;
+        J[58] = -x61;
+        J[59] = -x71;
+    }
 }
 
 void hyper3d_jacobe(const double q[HYPER3D_DOF], double J[60])
 {
-    const double x0 = sin(q[9]);
-    const double x1 = sin(q[7]);
-    const double x2 = x0*x1;
-    const double x3 = cos(q[8]);
-    const double x4 = cos(q[9]);
-    const double x5 = cos(q[7]);
-    const double x6 = x4*x5;
-    const double x7 = x2 + x3*x6;
-    const double x8 = cos(q[6]);
-    const double x9 = sin(q[6]);
-    const double x10 = sin(q[8]);
-    const double x11 = x10*x4;
-    const double x12 = x11*x9 + x7*x8;
-    const double x13 = cos(q[5]);
-    const double x14 = x0*x5;
-    const double x15 = x1*x3*x4 - x14;
-    const double x16 = sin(q[5]);
-    const double x17 = x12*x13 + x15*x16;
-    const double x18 = cos(q[4]);
-    const double x19 = -x11*x8 + x7*x9;
-    const double x20 = sin(q[4]);
-    const double x21 = x17*x18 + x19*x20;
-    const double x22 = cos(q[3]);
-    const double x23 = x12*x16 - x13*x15;
-    const double x24 = sin(q[3]);
-    const double x25 = x21*x22 + x23*x24;
-    const double x26 = cos(q[2]);
-    const double x27 = x17*x20 - x18*x19;
-    const double x28 = sin(q[2]);
-    const double x29 = x25*x26 + x27*x28;
-    const double x30 = cos(q[1]);
-    const double x31 = x21*x24 - x22*x23;
-    const double x32 = sin(q[1]);
-    const double x33 = 0.1*x10;
-    const double x34 = x33*x4 + x33;
-    const double x35 = 0.1*x3;
-    const double x36 = x35*x4 + x35;
-    const double x37 = 0.1*x2 + x36*x5 + 0.1*x5;
-    const double x38 = x34*x9 + x37*x8 + 0.1*x8;
-    const double x39 = x1*x36 + 0.1*x1 - 0.1*x14;
-    const double x40 = x13*x38 + 0.1*x13 + x16*x39;
-    const double x41 = -x34*x8 + x37*x9 + 0.1*x9;
-    const double x42 = x18*x40 + 0.1*x18 + x20*x41;
-    const double x43 = -x13*x39 + x16*x38 + 0.1*x16;
-    const double x44 = x22*x42 + 0.1*x22 + x24*x43;
-    const double x45 = -x18*x41 + x20*x40 + 0.1*x20;
-    const double x46 = -x26*x45 + x28*x44 + 0.1*x28;
-    const double x47 = x25*x28 - x26*x27;
-    const double x48 = x26*x44 + 0.1*x26 + x28*x45;
-    const double x49 = -x22*x43 + x24*x42 + 0.1*x24;
-    const double x50 = x30*x48 + 0.1*x30 + x32*x49 + 0.1;
-    const double x51 = x48 + 0.1;
-    const double x52 = x44 + 0.1;
-    const double x53 = x42 + 0.1;
-    const double x54 = x40 + 0.1;
-    const double x55 = x38 + 0.1;
-    const double x56 = x37 + 0.1;
-    const double x57 = x36 + 0.1;
-    const double x58 = x10*x5*x8 - x3*x9;
-    const double x59 = x1*x10;
-    const double x60 = x13*x58 + x16*x59;
-    const double x61 = x10*x5;
-    const double x62 = x3*x8 + x61*x9;
-    const double x63 = x18*x60 + x20*x62;
-    const double x64 = -x13*x59 + x16*x58;
-    const double x65 = x22*x63 + x24*x64;
-    const double x66 = -x18*x62 + x20*x60;
-    const double x67 = x26*x65 + x28*x66;
-    const double x68 = -x22*x64 + x24*x63;
-    const double x69 = -x26*x66 + x28*x65;
-    const double x70 = -x1*x4 + x14*x3;
-    const double x71 = x0*x10;
-    const double x72 = x70*x8 + x71*x9;
-    const double x73 = x2*x3 + x6;
-    const double x74 = x13*x72 + x16*x73;
-    const double x75 = x70*x9 - x71*x8;
-    const double x76 = x18*x74 + x20*x75;
-    const double x77 = -x13*x73 + x16*x72;
-    const double x78 = x22*x76 + x24*x77;
-    const double x79 = -x18*x75 + x20*x74;
-    const double x80 = x26*x78 + x28*x79;
-    const double x81 = -x22*x77 + x24*x76;
-    const double x82 = -x26*x79 + x28*x78;
-    J[0] = x46*(x29*x30 + x31*x32) - x47*x50;
-    J[1] = x29*x49 - x31*x51;
-    J[2] = x25*x45 - x27*x52;
-    J[3] = x21*x43 - x23*x53;
-    J[4] = x17*x41 - x19*x54;
-    J[5] = x12*x39 - x15*x55;
-    J[6] = -x11*x56 + x34*x7;
-    J[7] = 0.1*x0*x3*x4 - x0*x57;
-    J[8] = 0.0;
-    J[9] = 0.0;
-    J[10] = x46*(x30*x67 + x32*x68) - x50*x69;
-    J[11] = x49*x67 - x51*x68;
-    J[12] = x45*x65 - x52*x66;
-    J[13] = x43*x63 - x53*x64;
-    J[14] = x41*x60 - x54*x62;
-    J[15] = x39*x58 - x55*x59;
-    J[16] = x3*x56 + x34*x61;
-    J[17] = x0*x33;
-    J[18] = -0.1*x4 - 0.1;
-    J[19] = 0.0;
-    J[20] = x46*(x30*x80 + x32*x81) - x50*x82;
-    J[21] = x49*x80 - x51*x81;
-    J[22] = x45*x78 - x52*x79;
-    J[23] = x43*x76 - x53*x77;
-    J[24] = x41*x74 - x54*x75;
-    J[25] = x39*x72 - x55*x73;
-    J[26] = x34*x70 - x56*x71;
-    J[27] = x0*x0*x35 + x4*x57;
-    J[28] = 0.0;
-    J[29] = -0.1;
-    J[30] = x29*x32 - x30*x31;
-    J[31] = x47;
-    J[32] = x31;
-    J[33] = x27;
-    J[34] = x23;
-    J[35] = x19;
-    J[36] = x15;
-    J[37] = x11;
-    J[38] = x0;
-    J[39] = 0.0;
-    J[40] = -x30*x68 + x32*x67;
-    J[41] = x69;
-    J[42] = x68;
-    J[43] = x66;
-    J[44] = x64;
-    J[45] = x62;
-    J[46] = x59;
-    J[47] = -x3;
-    J[48] = 0.0;
-    J[49] = 1.0;
-    J[50] = -x30*x81 + x32*x80;
-    J[51] = x82;
-    J[52] = x81;
-    J[53] = x79;
-    J[54] = x77;
-    J[55] = x75;
-    J[56] = x73;
-    J[57] = x71;
-    J[58] = -x4;
-    J[59] = 0.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 60; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[9]);
+        const double x1 = sin(q[7]);
+        const double x2 = x0*x1;
+        const double x3 = cos(q[8]);
+        const double x4 = cos(q[9]);
+        const double x5 = cos(q[7]);
+        const double x6 = x4*x5;
+        const double x7 = x2 + x3*x6;
+        const double x8 = cos(q[6]);
+        const double x9 = sin(q[6]);
+        const double x10 = sin(q[8]);
+        const double x11 = x10*x4;
+        const double x12 = x11*x9 + x7*x8;
+        const double x13 = cos(q[5]);
+        const double x14 = x0*x5;
+        const double x15 = x1*x3*x4 - x14;
+        const double x16 = sin(q[5]);
+        const double x17 = x12*x13 + x15*x16;
+        const double x18 = cos(q[4]);
+        const double x19 = -x11*x8 + x7*x9;
+        const double x20 = sin(q[4]);
+        const double x21 = x17*x18 + x19*x20;
+        const double x22 = cos(q[3]);
+        const double x23 = x12*x16 - x13*x15;
+        const double x24 = sin(q[3]);
+        const double x25 = x21*x22 + x23*x24;
+        const double x26 = cos(q[2]);
+        const double x27 = x17*x20 - x18*x19;
+        const double x28 = sin(q[2]);
+        const double x29 = x25*x26 + x27*x28;
+        const double x30 = cos(q[1]);
+        const double x31 = x21*x24 - x22*x23;
+        const double x32 = sin(q[1]);
+        const double x33 = 0.1*x10;
+        const double x34 = x33*x4 + x33;
+        const double x35 = 0.1*x3;
+        const double x36 = x35*x4 + x35;
+        const double x37 = 0.1*x2 + x36*x5 + 0.1*x5;
+        const double x38 = x34*x9 + x37*x8 + 0.1*x8;
+        const double x39 = x1*x36 + 0.1*x1 - 0.1*x14;
+        const double x40 = x13*x38 + 0.1*x13 + x16*x39;
+        const double x41 = -x34*x8 + x37*x9 + 0.1*x9;
+        const double x42 = x18*x40 + 0.1*x18 + x20*x41;
+        const double x43 = -x13*x39 + x16*x38 + 0.1*x16;
+        const double x44 = x22*x42 + 0.1*x22 + x24*x43;
+        const double x45 = -x18*x41 + x20*x40 + 0.1*x20;
+        const double x46 = -x26*x45 + x28*x44 + 0.1*x28;
+        const double x47 = x25*x28 - x26*x27;
+        const double x48 = x26*x44 + 0.1*x26 + x28*x45;
+        const double x49 = -x22*x43 + x24*x42 + 0.1*x24;
+        const double x50 = x30*x48 + 0.1*x30 + x32*x49 + 0.1;
+        const double x51 = x48 + 0.1;
+        const double x52 = x44 + 0.1;
+        const double x53 = x42 + 0.1;
+        const double x54 = x40 + 0.1;
+        const double x55 = x38 + 0.1;
+        const double x56 = x37 + 0.1;
+        const double x57 = x36 + 0.1;
+        const double x58 = x10*x5*x8 - x3*x9;
+        const double x59 = x1*x10;
+        const double x60 = x13*x58 + x16*x59;
+        const double x61 = x10*x5;
+        const double x62 = x3*x8 + x61*x9;
+        const double x63 = x18*x60 + x20*x62;
+        const double x64 = -x13*x59 + x16*x58;
+        const double x65 = x22*x63 + x24*x64;
+        const double x66 = -x18*x62 + x20*x60;
+        const double x67 = x26*x65 + x28*x66;
+        const double x68 = -x22*x64 + x24*x63;
+        const double x69 = -x26*x66 + x28*x65;
+        const double x70 = -x1*x4 + x14*x3;
+        const double x71 = x0*x10;
+        const double x72 = x70*x8 + x71*x9;
+        const double x73 = x2*x3 + x6;
+        const double x74 = x13*x72 + x16*x73;
+        const double x75 = x70*x9 - x71*x8;
+        const double x76 = x18*x74 + x20*x75;
+        const double x77 = -x13*x73 + x16*x72;
+        const double x78 = x22*x76 + x24*x77;
+        const double x79 = -x18*x75 + x20*x74;
+        const double x80 = x26*x78 + x28*x79;
+        const double x81 = -x22*x77 + x24*x76;
+        const double x82 = -x26*x79 + x28*x78;
+        J[0] = x46*(x29*x30 + x31*x32) - x47*x50;
+        J[1] = x29*x49 - x31*x51;
+        J[2] = x25*x45 - x27*x52;
+        J[3] = x21*x43 - x23*x53;
+        J[4] = x17*x41 - x19*x54;
+        J[5] = x12*x39 - x15*x55;
+        J[6] = -x11*x56 + x34*x7;
+        J[7] = 0.1*x0*x3*x4 - x0*x57;
+        J[8] = 0.0;
+        J[9] = 0.0;
+        J[10] = x46*(x30*x67 + x32*x68) - x50*x69;
+        J[11] = x49*x67 - x51*x68;
+        J[12] = x45*x65 - x52*x66;
+        J[13] = x43*x63 - x53*x64;
+        J[14] = x41*x60 - x54*x62;
+        J[15] = x39*x58 - x55*x59;
+        J[16] = x3*x56 + x34*x61;
+        J[17] = x0*x33;
+        J[18] = -0.1*x4 - 0.1;
+        J[19] = 0.0;
+        J[20] = x46*(x30*x80 + x32*x81) - x50*x82;
+        J[21] = x49*x80 - x51*x81;
+        J[22] = x45*x78 - x52*x79;
+        J[23] = x43*x76 - x53*x77;
+        J[24] = x41*x74 - x54*x75;
+        J[25] = x39*x72 - x55*x73;
+        J[26] = x34*x70 - x56*x71;
+        J[27] = x0*x0*x35 + x4*x57;
+        J[28] = 0.0;
+        J[29] = -0.1;
+        J[30] = x29*x32 - x30*x31;
+        J[31] = x47;
+        J[32] = x31;
+        J[33] = x27;
+        J[34] = x23;
+        J[35] = x19;
+        J[36] = x15;
+        J[37] = x11;
+        J[38] = x0;
+        J[39] = 0.0;
+        J[40] = -x30*x68 + x32*x67;
+        J[41] = x69;
+        J[42] = x68;
+        J[43] = x66;
+        J[44] = x64;
+        J[45] = x62;
+        J[46] = x59;
+        J[47] = -x3;
+        J[48] = 0.0;
+        J[49] = 1.0;
+        J[50] = -x30*x81 + x32*x80;
+        J[51] = x82;
+        J[52] = x81;
+        J[53] = x79;
+        J[54] = x77;
+        J[55] = x75;
+        J[56] = x73;
+        J[57] = x71;
+        J[58] = -x4;
+        J[59] = 0.0;
+    }
 }
 
 void hyper3d_fkine_jacob0(const double q[HYPER3D_DOF], double T[16], double J[60])
 {
-    const double x0 = sin(q[9]);
-    const double x1 = sin(q[7]);
-    const double x2 = x0*x1;
-    const double x3 = cos(q[8]);
-    const double x4 = cos(q[9]);
-    const double x5 = cos(q[7]);
-    const double x6 = x4*x5;
-    const double x7 = x2 + x3*x6;
-    const double x8 = cos(q[6]);
-    const double x9 = sin(q[6]);
-    const double x10 = sin(q[8]);
-    const double x11 = x10*x4;
-    const double x12 = x11*x9 + x7*x8;
-    const double x13 = cos(q[5]);
-    const double x14 = x0*x5;
-    const double x15 = x1*x3*x4 - x14;
-    const double x16 = sin(q[5]);
-    const double x17 = x12*x13 + x15*x16;
-    const double x18 = cos(q[4]);
-    const double x19 = -x11*x8 + x7*x9;
-    const double x20 = sin(q[4]);
-    const double x21 = x17*x18 + x19*x20;
-    const double x22 = cos(q[3]);
-    const double x23 = x12*x16 - x13*x15;
-    const double x24 = sin(q[3]);
-    const double x25 = x21*x22 + x23*x24;
-    const double x26 = cos(q[2]);
-    const double x27 = x17*x20 - x18*x19;
-    const double x28 = sin(q[2]);
-    const double x29 = x25*x26 + x27*x28;
-    const double x30 = cos(q[1]);
-    const double x31 = x21*x24 - x22*x23;
-    const double x32 = sin(q[1]);
-    const double x33 = x29*x30 + x31*x32;
-    const double x34 = cos(q[0]);
-    const double x35 = x25*x28 - x26*x27;
-    const double x36 = sin(q[0]);
-    const double x37 = x10*x5*x8 - x3*x9;
-    const double x38 = x1*x10;
-    const double x39 = x13*x37 + x16*x38;
-    const double x40 = x10*x5*x9 + x3*x8;
-    const double x41 = x18*x39 + x20*x40;
-    const double x42 = -x13*x38 + x16*x37;
-    const double x43 = x22*x41 + x24*x42;
-    const double x44 = -x18*x40 + x20*x39;
-    const double x45 = x26*x43 + x28*x44;
-    const double x46 = -x22*x42 + x24*x41;
-    const double x47 = x30*x45 + x32*x46;
-    const double x48 = -x26*x44 + x28*x43;
-    const double x49 = -x1*x4 + x14*x3;
-    const double x50 = x0*x10;
-    const double x51 = x49*x8 + x50*x9;
-    const double x52 = x2*x3 + x6;
-    const double x53 = x13*x51 + x16*x52;
-    const double x54 = x49*x9 - x50*x8;
-    const double x55 = x18*x53 + x20*x54;
-    const double x56 = -x13*x52 + x16*x51;
-    const double x57 = x22*x55 + x24*x56;
-    const double x58 = -x18*x54 + x20*x53;
-    const double x59 = x26*x57 + x28*x58;
-    const double x60 = -x22*x56 + x24*x55;
-    const double x61 = x30*x59 + x32*x60;
-    const double x62 = -x26*x58 + x28*x57;
-    const double x63 = 0.1*x10;
-    const double x64 = x4*x63 + x63;
-    const double x65 = 0.1*x3;
-    const double x66 = x4*x65 + x65;
-    const double x67 = 0.1*x2 + x5*x66 + 0.1*x5;
-    const double x68 = x64*x9 + x67*x8 + 0.1*x8;
-    const double x69 = x1*x66 + 0.1*x1 - 0.1*x14;
-    const double x70 = x13*x68 + 0.1*x13 + x16*x69;
-    const double x71 = -x64*x8 + x67*x9 + 0.1*x9;
-    const double x72 = x18*x70 + 0.1*x18 + x20*x71;
-    const double x73 = -x13*x69 + x16*x68 + 0.1*x16;
-    const double x74 = x22*x72 + 0.1*x22 + x24*x73;
-    const double x75 = -x18*x71 + x20*x70 + 0.1*x20;
-    const double x76 = x26*x74 + 0.1*x26 + x28*x75;
-    const double x77 = -x22*x73 + x24*x72 + 0.1*x24;
-    const double x78 = x32*x77;
-    const double x79 = x30*x76 + 0.1*x30 + x78;
-    const double x80 = x26*x75;
-    const double x81 = x28*x74 + 0.1*x28 - x80;
-    const double x82 = x36*x81;
-    const double x83 = x34*x81;
-    const double x84 = x30*x77;
-    const double x85 = x79 + 0.1;
-    const double x86 = x76 + 0.1;
-    const double x87 = x32*x34;
-    const double x88 = x26*x36;
-    const double x89 = x28*x34;
-    const double x90 = -x30*x89 + x88;
-    const double x91 = x74 + 0.1;
-    const double x92 = x28*x36;
-    const double x93 = x26*x34;
-    const double x94 = x30*x93 + x92;
-    const double x95 = x22*x94 + x24*x87;
-    const double x96 = x22*x32*x34 - x24*x94;
-    const double x97 = x72 + 0.1;
-    const double x98 = x18*x95 - x20*x90;
-    const double x99 = -x18*x90 - x20*x95;
-    const double x100 = x70 + 0.1;
-    const double x101 = x13*x98 - x16*x96;
-    const double x102 = -x13*x96 - x16*x98;
-    const double x103 = x68 + 0.1;
-    const double x104 = x101*x8 - x9*x99;
-    const double x105 = -x101*x9 - x8*x99;
-    const double x106 = x67 + 0.1;
-    const double x107 = -x1*x104 - x102*x5;
-    const double x108 = x66 + 0.1;
-    const double x109 = -x1*x102 + x104*x5;
-    const double x110 = 0.1*x0;
-    const double x111 = 0.1*x4 + 0.1;
-    const double x112 = -x10*x109 - x105*x3;
-    const double x113 = x32*x36;
-    const double x114 = -x30*x92 - x93;
-    const double x115 = x30*x88 - x89;
-    const double x116 = x113*x24 + x115*x22;
-    const double x117 = -x115*x24 + x22*x32*x36;
-    const double x118 = -x114*x20 + x116*x18;
-    const double x119 = -x114*x18 - x116*x20;
-    const double x120 = -x117*x16 + x118*x13;
-    const double x121 = -x117*x13 - x118*x16;
-    const double x122 = -x119*x9 + x120*x8;
-    const double x123 = -x119*x8 - x120*x9;
-    const double x124 = -x1*x122 - x121*x5;
-    const double x125 = -x1*x121 + x122*x5;
-    const double x126 = -x10*x125 - x123*x3;
-    const double x127 = x28*x32;
-    const double x128 = x26*x32;
-    const double x129 = -x128*x24 - x22*x30;
-    const double x130 = x128*x22 - x24*x30;
-    const double x131 = x127*x20 + x130*x18;
-    const double x132 = -x130*x20 + x18*x28*x32;
-    const double x133 = -x129*x16 + x13*x131;
-    const double x134 = -x129*x13 - x131*x16;
-    const double x135 = -x132*x9 + x133*x8;
-    const double x136 = -x132*x8 - x133*x9;
-    const double x137 = -x1*x135 - x134*x5;
-    const double x138 = -x1*x134 + x135*x5;
-    const double x139 = -x10*x138 - x136*x3;
-    T[0] = x33*x34 + x35*x36;
-    T[1] = x34*x47 + x36*x48;
-    T[2] = x34*x61 + x36*x62;
-    T[3] = x34*x79 + 0.1*x34 + x82;
-    T[4] = x33*x36 - x34*x35;
-    T[5] = -x34*x48 + x36*x47;
-    T[6] = -x34*x62 + x36*x61;
-    T[7] = x36*x79 + 0.1*x36 - x83;
-    T[8] = x29*x32 - x30*x31;
-    T[9] = -x30*x46 + x32*x45;
-    T[10] = -x30*x60 + x32*x59;
-    T[11] = x32*x76 + 0.1*x32 - x84;
-    T[12] = 0.0;
-    T[13] = 0.0;
-    T[14] = 0.0;
-    T[15] = 1.0;
-    J[0] = -x36*x85 + x83;
-    J[1] = x34*x84 - x86*x87;
-    J[2] = x75*x94 + x90*x91;
-    J[3] = x73*x95 + x96*x97;
-    J[4] = x100*x99 + x71*x98;
-    J[5] = x101*x69 + x102*x103;
-    J[6] = x104*x64 + x105*x106;
-    J[7] = x107*x108 + x109*x110;
-    J[8] = x111*x112;
-    J[9] = -0.1*x0*(-x10*x105 + x109*x3) - 0.1*x107*x4;
-    J[10] = x34*x85 + x82;
-    J[11] = -x113*x86 + x36*x84;
-    J[12] = x114*x91 + x115*x75;
-    J[13] = x116*x73 + x117*x97;
-    J[14] = x100*x119 + x118*x71;
-    J[15] = x103*x121 + x120*x69;
-    J[16] = x106*x123 + x122*x64;
-    J[17] = x108*x124 + x110*x125;
-    J[18] = x111*x126;
-    J[19] = -0.1*x0*(-x10*x123 + x125*x3) - 0.1*x124*x4;
-    J[20] = 0.0;
-    J[21] = x30*x86 + x78;
-    J[22] = -x127*x91 + x32*x80;
-    J[23] = x129*x97 + x130*x73;
-    J[24] = x100*x132 + x131*x71;
-    J[25] = x103*x134 + x133*x69;
-    J[26] = x106*x136 + x135*x64;
-    J[27] = x108*x137 + x110*x138;
-    J[28] = x111*x139;
-    J[29] = -0.1*x0*(-x10*x136 + x138*x3) - 0.1*x137*x4;
-    J[30] = 0.0;
-    J[31] = x36;
-    J[32] = x87;
-    J[33] = -x90;
-    J[34] = -x96;
-    J[35] = -x99;
-    J[36] = -x102;
-    J[37] = -x105;
-    J[38] = -x107;
-    J[39] = -x112;
-    J[40] = 0.0;
-    J[41] = -x34;
-    J[42] = x113;
-    J[43] = -x114;
-    J[44] = -x117;
-    J[45] = -x119;
-    J[46] = -x121;
-    J[47] = -x123;
-    J[48] = -x124;
-    J[49] = -x126;
-    J[50] = 1.0;
-    J[51] = 0.0;
-    J[52] = -x30;
-    J[53] = x127;
-    J[54] = -x129;
-    J[55] = -x132;
-    J[56] = -x134;
-    J[57] = -x136;
-    J[58] = -x137;
-    J[59] = -x139;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 16; ++i) {
+            T[i] = (double)NAN;
+        }
+        for (i = 0; i < 60; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[9]);
+        const double x1 = sin(q[7]);
+        const double x2 = x0*x1;
+        const double x3 = cos(q[8]);
+        const double x4 = cos(q[9]);
+        const double x5 = cos(q[7]);
+        const double x6 = x4*x5;
+        const double x7 = x2 + x3*x6;
+        const double x8 = cos(q[6]);
+        const double x9 = sin(q[6]);
+        const double x10 = sin(q[8]);
+        const double x11 = x10*x4;
+        const double x12 = x11*x9 + x7*x8;
+        const double x13 = cos(q[5]);
+        const double x14 = x0*x5;
+        const double x15 = x1*x3*x4 - x14;
+        const double x16 = sin(q[5]);
+        const double x17 = x12*x13 + x15*x16;
+        const double x18 = cos(q[4]);
+        const double x19 = -x11*x8 + x7*x9;
+        const double x20 = sin(q[4]);
+        const double x21 = x17*x18 + x19*x20;
+        const double x22 = cos(q[3]);
+        const double x23 = x12*x16 - x13*x15;
+        const double x24 = sin(q[3]);
+        const double x25 = x21*x22 + x23*x24;
+        const double x26 = cos(q[2]);
+        const double x27 = x17*x20 - x18*x19;
+        const double x28 = sin(q[2]);
+        const double x29 = x25*x26 + x27*x28;
+        const double x30 = cos(q[1]);
+        const double x31 = x21*x24 - x22*x23;
+        const double x32 = sin(q[1]);
+        const double x33 = x29*x30 + x31*x32;
+        const double x34 = cos(q[0]);
+        const double x35 = x25*x28 - x26*x27;
+        const double x36 = sin(q[0]);
+        const double x37 = x10*x5*x8 - x3*x9;
+        const double x38 = x1*x10;
+        const double x39 = x13*x37 + x16*x38;
+        const double x40 = x10*x5*x9 + x3*x8;
+        const double x41 = x18*x39 + x20*x40;
+        const double x42 = -x13*x38 + x16*x37;
+        const double x43 = x22*x41 + x24*x42;
+        const double x44 = -x18*x40 + x20*x39;
+        const double x45 = x26*x43 + x28*x44;
+        const double x46 = -x22*x42 + x24*x41;
+        const double x47 = x30*x45 + x32*x46;
+        const double x48 = -x26*x44 + x28*x43;
+        const double x49 = -x1*x4 + x14*x3;
+        const double x50 = x0*x10;
+        const double x51 = x49*x8 + x50*x9;
+        const double x52 = x2*x3 + x6;
+        const double x53 = x13*x51 + x16*x52;
+        const double x54 = x49*x9 - x50*x8;
+        const double x55 = x18*x53 + x20*x54;
+        const double x56 = -x13*x52 + x16*x51;
+        const double x57 = x22*x55 + x24*x56;
+        const double x58 = -x18*x54 + x20*x53;
+        const double x59 = x26*x57 + x28*x58;
+        const double x60 = -x22*x56 + x24*x55;
+        const double x61 = x30*x59 + x32*x60;
+        const double x62 = -x26*x58 + x28*x57;
+        const double x63 = 0.1*x10;
+        const double x64 = x4*x63 + x63;
+        const double x65 = 0.1*x3;
+        const double x66 = x4*x65 + x65;
+        const double x67 = 0.1*x2 + x5*x66 + 0.1*x5;
+        const double x68 = x64*x9 + x67*x8 + 0.1*x8;
+        const double x69 = x1*x66 + 0.1*x1 - 0.1*x14;
+        const double x70 = x13*x68 + 0.1*x13 + x16*x69;
+        const double x71 = -x64*x8 + x67*x9 + 0.1*x9;
+        const double x72 = x18*x70 + 0.1*x18 + x20*x71;
+        const double x73 = -x13*x69 + x16*x68 + 0.1*x16;
+        const double x74 = x22*x72 + 0.1*x22 + x24*x73;
+        const double x75 = -x18*x71 + x20*x70 + 0.1*x20;
+        const double x76 = x26*x74 + 0.1*x26 + x28*x75;
+        const double x77 = -x22*x73 + x24*x72 + 0.1*x24;
+        const double x78 = x32*x77;
+        const double x79 = x30*x76 + 0.1*x30 + x78;
+        const double x80 = x26*x75;
+        const double x81 = x28*x74 + 0.1*x28 - x80;
+        const double x82 = x36*x81;
+        const double x83 = x34*x81;
+        const double x84 = x30*x77;
+        const double x85 = x79 + 0.1;
+        const double x86 = x76 + 0.1;
+        const double x87 = x32*x34;
+        const double x88 = x26*x36;
+        const double x89 = x28*x34;
+        const double x90 = -x30*x89 + x88;
+        const double x91 = x74 + 0.1;
+        const double x92 = x28*x36;
+        const double x93 = x26*x34;
+        const double x94 = x30*x93 + x92;
+        const double x95 = x22*x94 + x24*x87;
+        const double x96 = x22*x32*x34 - x24*x94;
+        const double x97 = x72 + 0.1;
+        const double x98 = x18*x95 - x20*x90;
+        const double x99 = -x18*x90 - x20*x95;
+        const double x100 = x70 + 0.1;
+        const double x101 = x13*x98 - x16*x96;
+        const double x102 = -x13*x96 - x16*x98;
+        const double x103 = x68 + 0.1;
+        const double x104 = x101*x8 - x9*x99;
+        const double x105 = -x101*x9 - x8*x99;
+        const double x106 = x67 + 0.1;
+        const double x107 = -x1*x104 - x102*x5;
+        const double x108 = x66 + 0.1;
+        const double x109 = -x1*x102 + x104*x5;
+        const double x110 = 0.1*x0;
+        const double x111 = 0.1*x4 + 0.1;
+        const double x112 = -x10*x109 - x105*x3;
+        const double x113 = x32*x36;
+        const double x114 = -x30*x92 - x93;
+        const double x115 = x30*x88 - x89;
+        const double x116 = x113*x24 + x115*x22;
+        const double x117 = -x115*x24 + x22*x32*x36;
+        const double x118 = -x114*x20 + x116*x18;
+        const double x119 = -x114*x18 - x116*x20;
+        const double x120 = -x117*x16 + x118*x13;
+        const double x121 = -x117*x13 - x118*x16;
+        const double x122 = -x119*x9 + x120*x8;
+        const double x123 = -x119*x8 - x120*x9;
+        const double x124 = -x1*x122 - x121*x5;
+        const double x125 = -x1*x121 + x122*x5;
+        const double x126 = -x10*x125 - x123*x3;
+        const double x127 = x28*x32;
+        const double x128 = x26*x32;
+        const double x129 = -x128*x24 - x22*x30;
+        const double x130 = x128*x22 - x24*x30;
+        const double x131 = x127*x20 + x130*x18;
+        const double x132 = -x130*x20 + x18*x28*x32;
+        const double x133 = -x129*x16 + x13*x131;
+        const double x134 = -x129*x13 - x131*x16;
+        const double x135 = -x132*x9 + x133*x8;
+        const double x136 = -x132*x8 - x133*x9;
+        const double x137 = -x1*x135 - x134*x5;
+        const double x138 = -x1*x134 + x135*x5;
+        const double x139 = -x10*x138 - x136*x3;
+        T[0] = x33*x34 + x35*x36;
+        T[1] = x34*x47 + x36*x48;
+        T[2] = x34*x61 + x36*x62;
+        T[3] = x34*x79 + 0.1*x34 + x82;
+        T[4] = x33*x36 - x34*x35;
+        T[5] = -x34*x48 + x36*x47;
+        T[6] = -x34*x62 + x36*x61;
+        T[7] = x36*x79 + 0.1*x36 - x83;
+        T[8] = x29*x32 - x30*x31;
+        T[9] = -x30*x46 + x32*x45;
+        T[10] = -x30*x60 + x32*x59;
+        T[11] = x32*x76 + 0.1*x32 - x84;
+        T[12] = 0.0;
+        T[13] = 0.0;
+        T[14] = 0.0;
+        T[15] = 1.0;
+        J[0] = -x36*x85 + x83;
+        J[1] = x34*x84 - x86*x87;
+        J[2] = x75*x94 + x90*x91;
+        J[3] = x73*x95 + x96*x97;
+        J[4] = x100*x99 + x71*x98;
+        J[5] = x101*x69 + x102*x103;
+        J[6] = x104*x64 + x105*x106;
+        J[7] = x107*x108 + x109*x110;
+        J[8] = x111*x112;
+        J[9] = -0.1*x0*(-x10*x105 + x109*x3) - 0.1*x107*x4;
+        J[10] = x34*x85 + x82;
+        J[11] = -x113*x86 + x36*x84;
+        J[12] = x114*x91 + x115*x75;
+        J[13] = x116*x73 + x117*x97;
+        J[14] = x100*x119 + x118*x71;
+        J[15] = x103*x121 + x120*x69;
+        J[16] = x106*x123 + x122*x64;
+        J[17] = x108*x124 + x110*x125;
+        J[18] = x111*x126;
+        J[19] = -0.1*x0*(-x10*x123 + x125*x3) - 0.1*x124*x4;
+        J[20] = 0.0;
+        J[21] = x30*x86 + x78;
+        J[22] = -x127*x91 + x32*x80;
+        J[23] = x129*x97 + x130*x73;
+        J[24] = x100*x132 + x131*x71;
+        J[25] = x103*x134 + x133*x69;
+        J[26] = x106*x136 + x135*x64;
+        J[27] = x108*x137 + x110*x138;
+        J[28] = x111*x139;
+        J[29] = -0.1*x0*(-x10*x136 + x138*x3) - 0.1*x137*x4;
+        J[30] = 0.0;
+        J[31] = x36;
+        J[32] = x87;
+        J[33] = -x90;
+        J[34] = -x96;
+        J[35] = -x99;
+        J[36] = -x102;
+        J[37] = -x105;
+        J[38] = -x107;
+        J[39] = -x112;
+        J[40] = 0.0;
+        J[41] = -x34;
+        J[42] = x113;
+        J[43] = -x114;
+        J[44] = -x117;
+        J[45] = -x119;
+        J[46] = -x121;
+        J[47] = -x123;
+        J[48] = -x124;
+        J[49] = -x126;
+        J[50] = 1.0;
+        J[51] = 0.0;
+        J[52] = -x30;
+        J[53] = x127;
+        J[54] = -x129;
+        J[55] = -x132;
+        J[56] = -x134;
+        J[57] = -x136;
+        J[58] = -x137;
+        J[59] = -x139;
+    }
 }
 
 double hyper3d_manipulability(const double q[HYPER3D_DOF])
@@ -657,6 +700,9 @@ double hyper3d_manipulability(const double q[HYPER3D_DOF])
     double w = 1.0;
     int i, k;
     int j;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     const double x0 = sin(q[9]);
     const double x1 = sin(q[7]);
     const double x2 = x0*x1;
@@ -831,6 +877,9 @@ double hyper3d_manipulability_trans(const double q[HYPER3D_DOF])
     double w = 1.0;
     int i, k;
     int j;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     const double x0 = sin(q[9]);
     const double x1 = sin(q[7]);
     const double x2 = x0*x1;
@@ -981,12 +1030,15 @@ typedef kg_ik_info kg_lm_info;
 #define KG_HUGE HUGE_VAL
 #define KG_NAN ((double)NAN)
 #define KG_UNIFORM(z) ((double)((z) >> 11) * (1.0 / 9007199254740992.0))
-#define KG_ORTHO_TOL 1e-6
 #define KG_N 10
 #define KG_ROWS 6
 #define KG_K 10
 #define KG_POSE 16
 #define KG_TASK_ROW(i) (i)
+/* accepted options: tol in [KG_TOL_MIN, KG_TOL_MAX], each task weight 0 or in [KG_WEIGHT_MIN, inf) */
+#define KG_TOL_MIN 1e-15
+#define KG_TOL_MAX 0.001
+#define KG_WEIGHT_MIN 1e-06
 #define KG_MIN_NORM 1
 /* joint ranges: limits of the model (none: restarts sample the default ranges) */
 #define KG_LO { -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793 }
@@ -1054,23 +1106,33 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
     return KG_R(0.5) * (w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2] + w[3] * e[3] * e[3] + w[4] * e[4] * e[4] + w[5] * e[5] * e[5]);
 }
 
-/* Is the finite T a rigid transform (last row 0 0 0 1, a rotation within KG_ORTHO_TOL)? */
+/* Is T a valid target: the test of hyper3d_target_valid (last row 0 0 0 1, finite, a
+   rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    int i, j;
-    if (T[12] != KG_R(0.0) || T[13] != KG_R(0.0) || T[14] != KG_R(0.0) || T[15] != KG_R(1.0)) {
-        return 0;
-    }
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            const kg_real dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
-            if (KG_FABS(dot - (i == j ? KG_R(1.0) : KG_R(0.0))) > KG_ORTHO_TOL) {
-                return 0;
-            }
-        }
-    }
-    return T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
-           + T[2] * (T[4] * T[9] - T[5] * T[8]) > KG_R(0.0);
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
+    const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
+    const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
+    const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
+    const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
+    const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
+    const double det = T[0]*(T[5]*T[10] - T[6]*T[9]) - T[1]*(T[4]*T[10] - T[6]*T[8]) + T[2]*(T[4]*T[9] - T[5]*T[8]);
+    /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
+    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+           T[12] == 0.0 &&
+           T[13] == 0.0 &&
+           T[14] == 0.0 &&
+           T[15] == 1.0 &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d02) <= 1e-9 &&
+           fabs(d11) <= 1e-9 &&
+           fabs(d12) <= 1e-9 &&
+           fabs(d22) <= 1e-9;
 }
 
 /* Normal equations A = J^T W J (10x10, both triangles), g = J^T W e, over the entries of J that
@@ -1391,7 +1453,7 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      KG_UNIFORM(z)              a 64-bit random integer as a kg_real uniform in [0, 1)
      KG_N KG_ROWS KG_K KG_POSE  joints, task rows, max(joints, rows), pose elements
      KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
-     KG_ORTHO_TOL               tolerance of the rigid-transform test of the target
+     KG_TOL_MIN KG_TOL_MAX KG_WEIGHT_MIN  the accepted range of tol and of a nonzero weight
      KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
      KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
      kg_lm_options kg_lm_info   the option and report structures of the header
@@ -1400,7 +1462,8 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
      kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
                                 KG_K); returns 0 on a non-positive pivot
-     kg_lm_valid_target(T)      T finite-checked already: is it a rigid transform
+     kg_lm_valid_target(T)      is T a valid target (<name>_target_valid's test: finite, a
+                                rigid transform)
    Stack arrays only, no heap, no globals; every function is static. The algorithm is
    described in kingen/ikine_num.py. */
 
@@ -1484,33 +1547,27 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
     kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
     kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
     unsigned long long rng;
-    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid, converged = 0;
     int stalled = 0, best_attempt = -1, best_stalled = 0, status;
 
-    /* validate the input: finite, a rigid transform, sane options */
-    for (i = 0; i < KG_POSE; ++i) {
-        if (!isfinite(T[i])) {
-            valid = 0;
-        }
-    }
+    /* validate the input: the target test of every IK function, a finite q0, and options
+       in range (a denormal weight or a huge tol would call any target converged) */
+    valid = kg_lm_valid_target(T);
     for (j = 0; j < KG_N && q0 != 0; ++j) {
         if (!isfinite(q0[j])) {
             valid = 0;
         }
     }
-    if (valid && !kg_lm_valid_target(T)) {
-        valid = 0;
-    }
     for (i = 0; i < KG_ROWS; ++i) {
         w[i] = o.mask[KG_TASK_ROW(i)];
-        if (!isfinite(w[i]) || w[i] < KG_R(0.0)) {
-            valid = 0;
-        } else if (w[i] > KG_R(0.0)) {
+        if (w[i] >= KG_WEIGHT_MIN && isfinite(w[i])) {
             act[nact] = i;
             ++nact;
+        } else if (!(w[i] == KG_R(0.0))) {
+            valid = 0; /* NaN, negative, +Inf or in (0, KG_WEIGHT_MIN) */
         }
     }
-    if (nact == 0 || !(o.tol > KG_R(0.0)) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+    if (nact == 0 || !(o.tol >= KG_TOL_MIN && o.tol <= KG_TOL_MAX) || o.max_iter < 1 || o.max_restarts < 0
         || !(o.lambda0 > KG_R(0.0)) || !isfinite(o.lambda0) || !(o.min_norm >= KG_R(0.0))
         || !(o.min_norm <= KG_R(1.0))) {
         valid = 0;

@@ -25,154 +25,197 @@
 
 void leg_fkine(const double q[LEG_DOF], double T[16])
 {
-    const double x0 = sin(q[1]);
-    const double x1 = sin(q[2]);
-    const double x2 = cos(q[1]);
-    const double x3 = cos(q[2]);
-    const double x4 = cos(q[0]);
-    const double x5 = sin(q[0]);
-    const double c_2_3 = -x0*x1 + x2*x3;
-    const double s_2_3 = x0*x3 + x1*x2;
-    const double x6 = -0.1*s_2_3 + 0.1*x2;
-    T[0] = x4;
-    T[1] = -c_2_3*x5;
-    T[2] = s_2_3*x5;
-    T[3] = -x5*x6;
-    T[4] = x5;
-    T[5] = c_2_3*x4;
-    T[6] = -s_2_3*x4;
-    T[7] = x4*x6;
-    T[8] = 0.0;
-    T[9] = s_2_3;
-    T[10] = c_2_3;
-    T[11] = 0.1*c_2_3 + 0.1*x0;
-    T[12] = 0.0;
-    T[13] = 0.0;
-    T[14] = 0.0;
-    T[15] = 1.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 16; ++i) {
+            T[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[1]);
+        const double x1 = sin(q[2]);
+        const double x2 = cos(q[1]);
+        const double x3 = cos(q[2]);
+        const double x4 = cos(q[0]);
+        const double x5 = sin(q[0]);
+        const double c_2_3 = -x0*x1 + x2*x3;
+        const double s_2_3 = x0*x3 + x1*x2;
+        const double x6 = -0.1*s_2_3 + 0.1*x2;
+        T[0] = x4;
+        T[1] = -c_2_3*x5;
+        T[2] = s_2_3*x5;
+        T[3] = -x5*x6;
+        T[4] = x5;
+        T[5] = c_2_3*x4;
+        T[6] = -s_2_3*x4;
+        T[7] = x4*x6;
+        T[8] = 0.0;
+        T[9] = s_2_3;
+        T[10] = c_2_3;
+        T[11] = 0.1*c_2_3 + 0.1*x0;
+        T[12] = 0.0;
+        T[13] = 0.0;
+        T[14] = 0.0;
+        T[15] = 1.0;
+    }
 }
 
 void leg_jacob0(const double q[LEG_DOF], double J[18])
 {
-    const double x0 = sin(q[1]);
-    const double x1 = sin(q[2]);
-    const double x2 = cos(q[1]);
-    const double x3 = cos(q[2]);
-    const double x4 = x0*x3;
-    const double x5 = cos(q[0]);
-    const double x6 = sin(q[0]);
-    const double x7 = 0.1 - 0.1*x1;
-    const double x8 = x0*x7;
-    const double x9 = 0.1*x2*x3;
-    const double c_2_3 = -x0*x1 + x2*x3;
-    const double x10 = 0.1*c_2_3;
-    const double s_2_3 = x1*x2 + x4;
-    const double x11 = 0.1*s_2_3;
-    const double x12 = -x11 + 0.1*x2;
-    J[0] = -x12*x5;
-    J[1] = x6*x8 + x6*x9;
-    J[2] = x10*x6;
-    J[3] = -x12*x6;
-    J[4] = -x5*x8 - x5*x9;
-    J[5] = -x10*x5;
-    J[6] = 0.0;
-    J[7] = x2*x7 - 0.1*x4;
-    J[8] = -x11;
-    J[9] = 0.0;
-    J[10] = x5;
-    J[11] = x5;
-    J[12] = 0.0;
-    J[13] = x6;
-    J[14] = x6;
-    J[15] = 1.0;
-    J[16] = 0.0;
-    J[17] = 0.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 18; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[1]);
+        const double x1 = sin(q[2]);
+        const double x2 = cos(q[1]);
+        const double x3 = cos(q[2]);
+        const double x4 = x0*x3;
+        const double x5 = cos(q[0]);
+        const double x6 = sin(q[0]);
+        const double x7 = 0.1 - 0.1*x1;
+        const double x8 = x0*x7;
+        const double x9 = 0.1*x2*x3;
+        const double c_2_3 = -x0*x1 + x2*x3;
+        const double x10 = 0.1*c_2_3;
+        const double s_2_3 = x1*x2 + x4;
+        const double x11 = 0.1*s_2_3;
+        const double x12 = -x11 + 0.1*x2;
+        J[0] = -x12*x5;
+        J[1] = x6*x8 + x6*x9;
+        J[2] = x10*x6;
+        J[3] = -x12*x6;
+        J[4] = -x5*x8 - x5*x9;
+        J[5] = -x10*x5;
+        J[6] = 0.0;
+        J[7] = x2*x7 - 0.1*x4;
+        J[8] = -x11;
+        J[9] = 0.0;
+        J[10] = x5;
+        J[11] = x5;
+        J[12] = 0.0;
+        J[13] = x6;
+        J[14] = x6;
+        J[15] = 1.0;
+        J[16] = 0.0;
+        J[17] = 0.0;
+    }
 }
 
 void leg_jacobe(const double q[LEG_DOF], double J[18])
 {
-    const double x0 = sin(q[1]);
-    const double x1 = sin(q[2]);
-    const double x2 = cos(q[1]);
-    const double x3 = cos(q[2]);
-    const double x4 = 0.1*x1;
-    const double x5 = 0.1 - x4;
-    const double c_2_3 = -x0*x1 + x2*x3;
-    const double s_2_3 = x0*x3 + x1*x2;
-    J[0] = 0.1*s_2_3 - 0.1*x2;
-    J[1] = 0.0;
-    J[2] = 0.0;
-    J[3] = 0.0;
-    J[4] = x1*x5 - 0.1*x3*x3;
-    J[5] = -0.1;
-    J[6] = 0.0;
-    J[7] = x3*x4 + x3*x5;
-    J[8] = 0.0;
-    J[9] = 0.0;
-    J[10] = 1.0;
-    J[11] = 1.0;
-    J[12] = s_2_3;
-    J[13] = 0.0;
-    J[14] = 0.0;
-    J[15] = c_2_3;
-    J[16] = 0.0;
-    J[17] = 0.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 18; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[1]);
+        const double x1 = sin(q[2]);
+        const double x2 = cos(q[1]);
+        const double x3 = cos(q[2]);
+        const double x4 = 0.1*x1;
+        const double x5 = 0.1 - x4;
+        const double c_2_3 = -x0*x1 + x2*x3;
+        const double s_2_3 = x0*x3 + x1*x2;
+        J[0] = 0.1*s_2_3 - 0.1*x2;
+        J[1] = 0.0;
+        J[2] = 0.0;
+        J[3] = 0.0;
+        J[4] = x1*x5 - 0.1*x3*x3;
+        J[5] = -0.1;
+        J[6] = 0.0;
+        J[7] = x3*x4 + x3*x5;
+        J[8] = 0.0;
+        J[9] = 0.0;
+        J[10] = 1.0;
+        J[11] = 1.0;
+        J[12] = s_2_3;
+        J[13] = 0.0;
+        J[14] = 0.0;
+        J[15] = c_2_3;
+        J[16] = 0.0;
+        J[17] = 0.0;
+    }
 }
 
 void leg_fkine_jacob0(const double q[LEG_DOF], double T[16], double J[18])
 {
-    const double x0 = sin(q[1]);
-    const double x1 = sin(q[2]);
-    const double x2 = cos(q[1]);
-    const double x3 = cos(q[2]);
-    const double x4 = x0*x3;
-    const double x5 = cos(q[0]);
-    const double x6 = sin(q[0]);
-    const double x7 = 0.1 - 0.1*x1;
-    const double x8 = x0*x7;
-    const double x9 = 0.1*x2*x3;
-    const double c_2_3 = -x0*x1 + x2*x3;
-    const double x10 = c_2_3*x6;
-    const double x11 = c_2_3*x5;
-    const double s_2_3 = x1*x2 + x4;
-    const double x12 = 0.1*s_2_3;
-    const double x13 = -x12 + 0.1*x2;
-    const double x14 = -x13*x6;
-    const double x15 = x13*x5;
-    T[0] = x5;
-    T[1] = -x10;
-    T[2] = s_2_3*x6;
-    T[3] = x14;
-    T[4] = x6;
-    T[5] = x11;
-    T[6] = -s_2_3*x5;
-    T[7] = x15;
-    T[8] = 0.0;
-    T[9] = s_2_3;
-    T[10] = c_2_3;
-    T[11] = 0.1*c_2_3 + 0.1*x0;
-    T[12] = 0.0;
-    T[13] = 0.0;
-    T[14] = 0.0;
-    T[15] = 1.0;
-    J[0] = -x15;
-    J[1] = x6*x8 + x6*x9;
-    J[2] = 0.1*x10;
-    J[3] = x14;
-    J[4] = -x5*x8 - x5*x9;
-    J[5] = -0.1*x11;
-    J[6] = 0.0;
-    J[7] = x2*x7 - 0.1*x4;
-    J[8] = -x12;
-    J[9] = 0.0;
-    J[10] = x5;
-    J[11] = x5;
-    J[12] = 0.0;
-    J[13] = x6;
-    J[14] = x6;
-    J[15] = 1.0;
-    J[16] = 0.0;
-    J[17] = 0.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 16; ++i) {
+            T[i] = (double)NAN;
+        }
+        for (i = 0; i < 18; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[1]);
+        const double x1 = sin(q[2]);
+        const double x2 = cos(q[1]);
+        const double x3 = cos(q[2]);
+        const double x4 = x0*x3;
+        const double x5 = cos(q[0]);
+        const double x6 = sin(q[0]);
+        const double x7 = 0.1 - 0.1*x1;
+        const double x8 = x0*x7;
+        const double x9 = 0.1*x2*x3;
+        const double c_2_3 = -x0*x1 + x2*x3;
+        const double x10 = c_2_3*x6;
+        const double x11 = c_2_3*x5;
+        const double s_2_3 = x1*x2 + x4;
+        const double x12 = 0.1*s_2_3;
+        const double x13 = -x12 + 0.1*x2;
+        const double x14 = -x13*x6;
+        const double x15 = x13*x5;
+        T[0] = x5;
+        T[1] = -x10;
+        T[2] = s_2_3*x6;
+        T[3] = x14;
+        T[4] = x6;
+        T[5] = x11;
+        T[6] = -s_2_3*x5;
+        T[7] = x15;
+        T[8] = 0.0;
+        T[9] = s_2_3;
+        T[10] = c_2_3;
+        T[11] = 0.1*c_2_3 + 0.1*x0;
+        T[12] = 0.0;
+        T[13] = 0.0;
+        T[14] = 0.0;
+        T[15] = 1.0;
+        J[0] = -x15;
+        J[1] = x6*x8 + x6*x9;
+        J[2] = 0.1*x10;
+        J[3] = x14;
+        J[4] = -x5*x8 - x5*x9;
+        J[5] = -0.1*x11;
+        J[6] = 0.0;
+        J[7] = x2*x7 - 0.1*x4;
+        J[8] = -x12;
+        J[9] = 0.0;
+        J[10] = x5;
+        J[11] = x5;
+        J[12] = 0.0;
+        J[13] = x6;
+        J[14] = x6;
+        J[15] = 1.0;
+        J[16] = 0.0;
+        J[17] = 0.0;
+    }
 }
 
 double leg_manipulability(const double q[LEG_DOF])
@@ -181,6 +224,9 @@ double leg_manipulability(const double q[LEG_DOF])
     double w = 1.0;
     int i, k;
     int j;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -238,6 +284,9 @@ double leg_manipulability_trans(const double q[LEG_DOF])
     double w = 1.0;
     int i, k;
     int j;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -439,12 +488,15 @@ typedef kg_ik_info kg_lm_info;
 #define KG_HUGE HUGE_VAL
 #define KG_NAN ((double)NAN)
 #define KG_UNIFORM(z) ((double)((z) >> 11) * (1.0 / 9007199254740992.0))
-#define KG_ORTHO_TOL 1e-6
 #define KG_N 3
 #define KG_ROWS 6
 #define KG_K 6
 #define KG_POSE 16
 #define KG_TASK_ROW(i) (i)
+/* accepted options: tol in [KG_TOL_MIN, KG_TOL_MAX], each task weight 0 or in [KG_WEIGHT_MIN, inf) */
+#define KG_TOL_MIN 1e-15
+#define KG_TOL_MAX 0.001
+#define KG_WEIGHT_MIN 1e-06
 #define KG_MIN_NORM 1
 /* joint ranges: limits of the model (none: restarts sample the default ranges) */
 #define KG_LO { -3.141592653589793, -3.141592653589793, -3.141592653589793 }
@@ -512,23 +564,33 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
     return KG_R(0.5) * (w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2] + w[3] * e[3] * e[3] + w[4] * e[4] * e[4] + w[5] * e[5] * e[5]);
 }
 
-/* Is the finite T a rigid transform (last row 0 0 0 1, a rotation within KG_ORTHO_TOL)? */
+/* Is T a valid target: the test of leg_target_valid (last row 0 0 0 1, finite, a
+   rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    int i, j;
-    if (T[12] != KG_R(0.0) || T[13] != KG_R(0.0) || T[14] != KG_R(0.0) || T[15] != KG_R(1.0)) {
-        return 0;
-    }
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            const kg_real dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
-            if (KG_FABS(dot - (i == j ? KG_R(1.0) : KG_R(0.0))) > KG_ORTHO_TOL) {
-                return 0;
-            }
-        }
-    }
-    return T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
-           + T[2] * (T[4] * T[9] - T[5] * T[8]) > KG_R(0.0);
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
+    const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
+    const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
+    const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
+    const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
+    const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
+    const double det = T[0]*(T[5]*T[10] - T[6]*T[9]) - T[1]*(T[4]*T[10] - T[6]*T[8]) + T[2]*(T[4]*T[9] - T[5]*T[8]);
+    /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
+    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+           T[12] == 0.0 &&
+           T[13] == 0.0 &&
+           T[14] == 0.0 &&
+           T[15] == 1.0 &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d02) <= 1e-9 &&
+           fabs(d11) <= 1e-9 &&
+           fabs(d12) <= 1e-9 &&
+           fabs(d22) <= 1e-9;
 }
 
 /* Normal equations A = J^T W J (3x3, both triangles), g = J^T W e, over the entries of J that
@@ -610,7 +672,7 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      KG_UNIFORM(z)              a 64-bit random integer as a kg_real uniform in [0, 1)
      KG_N KG_ROWS KG_K KG_POSE  joints, task rows, max(joints, rows), pose elements
      KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
-     KG_ORTHO_TOL               tolerance of the rigid-transform test of the target
+     KG_TOL_MIN KG_TOL_MAX KG_WEIGHT_MIN  the accepted range of tol and of a nonzero weight
      KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
      KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
      kg_lm_options kg_lm_info   the option and report structures of the header
@@ -619,7 +681,8 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
      kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
                                 KG_K); returns 0 on a non-positive pivot
-     kg_lm_valid_target(T)      T finite-checked already: is it a rigid transform
+     kg_lm_valid_target(T)      is T a valid target (<name>_target_valid's test: finite, a
+                                rigid transform)
    Stack arrays only, no heap, no globals; every function is static. The algorithm is
    described in kingen/ikine_num.py. */
 
@@ -703,33 +766,27 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
     kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
     kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
     unsigned long long rng;
-    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid, converged = 0;
     int stalled = 0, best_attempt = -1, best_stalled = 0, status;
 
-    /* validate the input: finite, a rigid transform, sane options */
-    for (i = 0; i < KG_POSE; ++i) {
-        if (!isfinite(T[i])) {
-            valid = 0;
-        }
-    }
+    /* validate the input: the target test of every IK function, a finite q0, and options
+       in range (a denormal weight or a huge tol would call any target converged) */
+    valid = kg_lm_valid_target(T);
     for (j = 0; j < KG_N && q0 != 0; ++j) {
         if (!isfinite(q0[j])) {
             valid = 0;
         }
     }
-    if (valid && !kg_lm_valid_target(T)) {
-        valid = 0;
-    }
     for (i = 0; i < KG_ROWS; ++i) {
         w[i] = o.mask[KG_TASK_ROW(i)];
-        if (!isfinite(w[i]) || w[i] < KG_R(0.0)) {
-            valid = 0;
-        } else if (w[i] > KG_R(0.0)) {
+        if (w[i] >= KG_WEIGHT_MIN && isfinite(w[i])) {
             act[nact] = i;
             ++nact;
+        } else if (!(w[i] == KG_R(0.0))) {
+            valid = 0; /* NaN, negative, +Inf or in (0, KG_WEIGHT_MIN) */
         }
     }
-    if (nact == 0 || !(o.tol > KG_R(0.0)) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+    if (nact == 0 || !(o.tol >= KG_TOL_MIN && o.tol <= KG_TOL_MAX) || o.max_iter < 1 || o.max_restarts < 0
         || !(o.lambda0 > KG_R(0.0)) || !isfinite(o.lambda0) || !(o.min_norm >= KG_R(0.0))
         || !(o.min_norm <= KG_R(1.0))) {
         valid = 0;

@@ -23,51 +23,93 @@
 
 void planar1r_fkine(const double q[PLANAR1R_DOF], double T[9])
 {
-    const double x0 = cos(q[0]);
-    const double x1 = sin(q[0]);
-    T[0] = x0;
-    T[1] = -x1;
-    T[2] = x0;
-    T[3] = x1;
-    T[4] = x0;
-    T[5] = x1;
-    T[6] = 0.0;
-    T[7] = 0.0;
-    T[8] = 1.0;
+    if (!isfinite(q[0] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 9; ++i) {
+            T[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = cos(q[0]);
+        const double x1 = sin(q[0]);
+        T[0] = x0;
+        T[1] = -x1;
+        T[2] = x0;
+        T[3] = x1;
+        T[4] = x0;
+        T[5] = x1;
+        T[6] = 0.0;
+        T[7] = 0.0;
+        T[8] = 1.0;
+    }
 }
 
 void planar1r_jacob0(const double q[PLANAR1R_DOF], double J[3])
 {
-    J[0] = -sin(q[0]);
-    J[1] = cos(q[0]);
-    J[2] = 1.0;
+    if (!isfinite(q[0] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 3; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        J[0] = -sin(q[0]);
+        J[1] = cos(q[0]);
+        J[2] = 1.0;
+    }
 }
 
 void planar1r_jacobe(const double q[PLANAR1R_DOF], double J[3])
 {
-    (void)q; /* constant for this model */
-    J[0] = 0.0;
-    J[1] = 1.0;
-    J[2] = 1.0;
+    if (!isfinite(q[0] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 3; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        J[0] = 0.0;
+        J[1] = 1.0;
+        J[2] = 1.0;
+    }
 }
 
 void planar1r_fkine_jacob0(const double q[PLANAR1R_DOF], double T[9], double J[3])
 {
-    const double x0 = cos(q[0]);
-    const double x1 = sin(q[0]);
-    const double x2 = -x1;
-    T[0] = x0;
-    T[1] = x2;
-    T[2] = x0;
-    T[3] = x1;
-    T[4] = x0;
-    T[5] = x1;
-    T[6] = 0.0;
-    T[7] = 0.0;
-    T[8] = 1.0;
-    J[0] = x2;
-    J[1] = x0;
-    J[2] = 1.0;
+    if (!isfinite(q[0] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 9; ++i) {
+            T[i] = (double)NAN;
+        }
+        for (i = 0; i < 3; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = cos(q[0]);
+        const double x1 = sin(q[0]);
+        const double x2 = -x1;
+        T[0] = x0;
+        T[1] = x2;
+        T[2] = x0;
+        T[3] = x1;
+        T[4] = x0;
+        T[5] = x1;
+        T[6] = 0.0;
+        T[7] = 0.0;
+        T[8] = 1.0;
+        J[0] = x2;
+        J[1] = x0;
+        J[2] = 1.0;
+    }
 }
 
 double planar1r_manipulability(const double q[PLANAR1R_DOF])
@@ -75,7 +117,9 @@ double planar1r_manipulability(const double q[PLANAR1R_DOF])
     double J[3];
     double w = 1.0;
     int i, k;
-    (void)q; /* constant for this model */
+    if (!isfinite(q[0] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     J[0] = 0.0;
     J[1] = 1.0;
     J[2] = 1.0;
@@ -99,7 +143,9 @@ double planar1r_manipulability_trans(const double q[PLANAR1R_DOF])
     double J[2];
     double w = 1.0;
     int i, k;
-    (void)q; /* constant for this model */
+    if (!isfinite(q[0] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     J[0] = 0.0;
     J[1] = 1.0;
     /* Modified Gram-Schmidt on the 1 columns of J (2x1), in place:
@@ -132,12 +178,15 @@ typedef kg_ik_info kg_lm_info;
 #define KG_HUGE HUGE_VAL
 #define KG_NAN ((double)NAN)
 #define KG_UNIFORM(z) ((double)((z) >> 11) * (1.0 / 9007199254740992.0))
-#define KG_ORTHO_TOL 1e-6
 #define KG_N 1
 #define KG_ROWS 3
 #define KG_K 3
 #define KG_POSE 9
 #define KG_TASK_ROW(i) ((i) == 2 ? 5 : (i))
+/* accepted options: tol in [KG_TOL_MIN, KG_TOL_MAX], each task weight 0 or in [KG_WEIGHT_MIN, inf) */
+#define KG_TOL_MIN 1e-15
+#define KG_TOL_MAX 0.001
+#define KG_WEIGHT_MIN 1e-06
 #define KG_MIN_NORM 0
 /* joint ranges: limits of the model (none: restarts sample the default ranges) */
 #define KG_LO { -3.141592653589793 }
@@ -156,13 +205,26 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
     return KG_R(0.5) * (w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2]);
 }
 
-/* Is the finite T a rigid transform (last row 0 0 1, a rotation within KG_ORTHO_TOL)? */
+/* Is T a valid target: the test of planar1r_target_valid (last row 0 0 1, finite, a
+   rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    return !(T[6] != KG_R(0.0) || T[7] != KG_R(0.0) || T[8] != KG_R(1.0)
-             || KG_FABS(T[0] * T[0] + T[3] * T[3] - KG_R(1.0)) > KG_ORTHO_TOL
-             || KG_FABS(T[1] * T[1] + T[4] * T[4] - KG_R(1.0)) > KG_ORTHO_TOL
-             || KG_FABS(T[0] * T[1] + T[3] * T[4]) > KG_ORTHO_TOL || T[0] * T[4] - T[1] * T[3] <= KG_R(0.0));
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8];
+    const double d00 = T[0]*T[0] + T[3]*T[3] - 1.0;
+    const double d01 = T[0]*T[1] + T[3]*T[4];
+    const double d11 = T[1]*T[1] + T[4]*T[4] - 1.0;
+    const double det = T[0]*T[4] - T[1]*T[3];
+    /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[2]*T[2] + T[5]*T[5];
+    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+           T[6] == 0.0 &&
+           T[7] == 0.0 &&
+           T[8] == 1.0 &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d11) <= 1e-9;
 }
 
 /* Normal equations A = J^T W J (1x1, both triangles), g = J^T W e, over the entries of J that
@@ -205,7 +267,7 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      KG_UNIFORM(z)              a 64-bit random integer as a kg_real uniform in [0, 1)
      KG_N KG_ROWS KG_K KG_POSE  joints, task rows, max(joints, rows), pose elements
      KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
-     KG_ORTHO_TOL               tolerance of the rigid-transform test of the target
+     KG_TOL_MIN KG_TOL_MAX KG_WEIGHT_MIN  the accepted range of tol and of a nonzero weight
      KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
      KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
      kg_lm_options kg_lm_info   the option and report structures of the header
@@ -214,7 +276,8 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
      kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
                                 KG_K); returns 0 on a non-positive pivot
-     kg_lm_valid_target(T)      T finite-checked already: is it a rigid transform
+     kg_lm_valid_target(T)      is T a valid target (<name>_target_valid's test: finite, a
+                                rigid transform)
    Stack arrays only, no heap, no globals; every function is static. The algorithm is
    described in kingen/ikine_num.py. */
 
@@ -298,33 +361,27 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
     kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
     kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
     unsigned long long rng;
-    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid, converged = 0;
     int stalled = 0, best_attempt = -1, best_stalled = 0, status;
 
-    /* validate the input: finite, a rigid transform, sane options */
-    for (i = 0; i < KG_POSE; ++i) {
-        if (!isfinite(T[i])) {
-            valid = 0;
-        }
-    }
+    /* validate the input: the target test of every IK function, a finite q0, and options
+       in range (a denormal weight or a huge tol would call any target converged) */
+    valid = kg_lm_valid_target(T);
     for (j = 0; j < KG_N && q0 != 0; ++j) {
         if (!isfinite(q0[j])) {
             valid = 0;
         }
     }
-    if (valid && !kg_lm_valid_target(T)) {
-        valid = 0;
-    }
     for (i = 0; i < KG_ROWS; ++i) {
         w[i] = o.mask[KG_TASK_ROW(i)];
-        if (!isfinite(w[i]) || w[i] < KG_R(0.0)) {
-            valid = 0;
-        } else if (w[i] > KG_R(0.0)) {
+        if (w[i] >= KG_WEIGHT_MIN && isfinite(w[i])) {
             act[nact] = i;
             ++nact;
+        } else if (!(w[i] == KG_R(0.0))) {
+            valid = 0; /* NaN, negative, +Inf or in (0, KG_WEIGHT_MIN) */
         }
     }
-    if (nact == 0 || !(o.tol > KG_R(0.0)) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+    if (nact == 0 || !(o.tol >= KG_TOL_MIN && o.tol <= KG_TOL_MAX) || o.max_iter < 1 || o.max_restarts < 0
         || !(o.lambda0 > KG_R(0.0)) || !isfinite(o.lambda0) || !(o.min_norm >= KG_R(0.0))
         || !(o.min_norm <= KG_R(1.0))) {
         valid = 0;

@@ -22,11 +22,74 @@ NAME = "planar1r"
 DOF = 1
 
 
+def _q_finite(q):
+    """False if a joint is NaN or +-Inf: every function then returns NaN (not a plausible
+    value from the other joints)."""
+    return all(map(math.isfinite, q))
+
+
+def _pose_valid(T, n):
+    """The one validity test of a target pose, used by every IK function (the C's
+    <name>_target_valid): T flat n x n row-major, finite, last row (0 ... 0 1), R^T R = I
+    within 1e-9, det R > 0, and a position whose squared norm is finite."""
+    if len(T) != n * n or not all(map(math.isfinite, T)):
+        return False
+    m = n - 1
+    if not math.isfinite(sum(T[r * n + m] * T[r * n + m] for r in range(m))):
+        return False
+    if T[m * n:] != [0.0] * m + [1.0]:
+        return False
+    for r in range(m):
+        for c in range(m):
+            dot = sum(T[k * n + r] * T[k * n + c] for k in range(m))
+            if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
+                return False
+    if m == 3:
+        det = (T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
+               + T[2] * (T[4] * T[9] - T[5] * T[8]))
+    else:
+        det = T[0] * T[4] - T[1] * T[3]
+    return det > 0.0
+
+
+def _pose_valid_batch(T, n):
+    """_pose_valid of each row of T (M, n*n), vectorised with the same arithmetic in the
+    same order (so the same verdict on every target)."""
+    import numpy
+
+    T = numpy.asarray(T, dtype=float).reshape(-1, n * n)
+    m = n - 1
+    with numpy.errstate(all="ignore"):
+        ok = numpy.isfinite(T).all(axis=1) & (T[:, n * n - 1] == 1.0)
+        ok &= (T[:, m * n:n * n - 1] == 0.0).all(axis=1)
+        p2 = numpy.zeros(len(T))
+        for r in range(m):
+            p2 = p2 + T[:, r * n + m] * T[:, r * n + m]
+        ok &= numpy.isfinite(p2)
+        for r in range(m):
+            for c in range(m):
+                dot = numpy.zeros(len(T))
+                for k in range(m):
+                    dot = dot + T[:, k * n + r] * T[:, k * n + c]
+                ok &= numpy.abs(dot - (1.0 if r == c else 0.0)) <= 1e-9
+        if m == 3:
+            det = (T[:, 0] * (T[:, 5] * T[:, 10] - T[:, 6] * T[:, 9])
+                   - T[:, 1] * (T[:, 4] * T[:, 10] - T[:, 6] * T[:, 8])
+                   + T[:, 2] * (T[:, 4] * T[:, 9] - T[:, 5] * T[:, 8]))
+        else:
+            det = T[:, 0] * T[:, 4] - T[:, 1] * T[:, 3]
+        ok &= det > 0.0
+    return ok
+
+
 def fkine(q):
     """Pose of the tool frame, base and tool included: 3x3 homogeneous matrix, row-major.
 
-    q: sequence of 1 joint values. Returns a 3x3 nested list.
+    q: sequence of 1 joint values. Returns a 3x3 nested list (all NaN if a
+    joint is NaN or +-Inf).
     """
+    if not _q_finite(q):
+        return [[math.nan] * 3 for _ in range(3)]
     x0 = math.cos(q[0])
     x1 = math.sin(q[0])
     return [
@@ -37,13 +100,14 @@ def fkine(q):
 
 
 def fkine_batch(Q):
-    """Vectorised fkine: Q of shape (M, 1) -> array of shape (M, 3, 3)."""
+    """Vectorised fkine: Q of shape (M, 1) -> array of shape (M, 3, 3), NaN where a row of Q has a NaN or Inf."""
     import numpy
 
     Q = numpy.asarray(Q, dtype=float)
     if Q.ndim != 2 or Q.shape[1] != DOF:
         raise ValueError(f"expected an array of shape (M, {DOF}), got {Q.shape}")
-    q = Q.T
+    bad = ~numpy.isfinite(Q).all(axis=1)  # rows with a NaN or Inf joint: NaN out
+    q = numpy.where(bad[:, None], 0.0, Q).T
     x0 = numpy.cos(q[0])
     x1 = numpy.sin(q[0])
     T = numpy.empty((Q.shape[0], 3, 3))
@@ -56,14 +120,18 @@ def fkine_batch(Q):
     T[:, 2, 0] = 0.0
     T[:, 2, 1] = 0.0
     T[:, 2, 2] = 1.0
+    T[bad] = numpy.nan
     return T
 
 
 def jacob0(q):
     """World-frame Jacobian, base and tool included: 3x1 row-major, rows vx vy wz; J[1*row + joint].
 
-    q: sequence of 1 joint values. Returns a 3x1 nested list.
+    q: sequence of 1 joint values. Returns a 3x1 nested list (all NaN if a
+    joint is NaN or +-Inf).
     """
+    if not _q_finite(q):
+        return [[math.nan] * 1 for _ in range(3)]
     return [
         [-math.sin(q[0])],
         [math.cos(q[0])],
@@ -72,25 +140,30 @@ def jacob0(q):
 
 
 def jacob0_batch(Q):
-    """Vectorised jacob0: Q of shape (M, 1) -> array of shape (M, 3, 1)."""
+    """Vectorised jacob0: Q of shape (M, 1) -> array of shape (M, 3, 1), NaN where a row of Q has a NaN or Inf."""
     import numpy
 
     Q = numpy.asarray(Q, dtype=float)
     if Q.ndim != 2 or Q.shape[1] != DOF:
         raise ValueError(f"expected an array of shape (M, {DOF}), got {Q.shape}")
-    q = Q.T
+    bad = ~numpy.isfinite(Q).all(axis=1)  # rows with a NaN or Inf joint: NaN out
+    q = numpy.where(bad[:, None], 0.0, Q).T
     J = numpy.empty((Q.shape[0], 3, 1))
     J[:, 0, 0] = -numpy.sin(q[0])
     J[:, 1, 0] = numpy.cos(q[0])
     J[:, 2, 0] = 1.0
+    J[bad] = numpy.nan
     return J
 
 
 def jacobe(q):
     """End-effector-frame Jacobian (velocities in the tool frame): 3x1 row-major, rows vx vy wz.
 
-    q: sequence of 1 joint values. Returns a 3x1 nested list.
+    q: sequence of 1 joint values. Returns a 3x1 nested list (all NaN if a
+    joint is NaN or +-Inf).
     """
+    if not _q_finite(q):
+        return [[math.nan] * 1 for _ in range(3)]
     return [
         [0.0],
         [1.0],
@@ -99,25 +172,29 @@ def jacobe(q):
 
 
 def jacobe_batch(Q):
-    """Vectorised jacobe: Q of shape (M, 1) -> array of shape (M, 3, 1)."""
+    """Vectorised jacobe: Q of shape (M, 1) -> array of shape (M, 3, 1), NaN where a row of Q has a NaN or Inf."""
     import numpy
 
     Q = numpy.asarray(Q, dtype=float)
     if Q.ndim != 2 or Q.shape[1] != DOF:
         raise ValueError(f"expected an array of shape (M, {DOF}), got {Q.shape}")
-    q = Q.T
+    bad = ~numpy.isfinite(Q).all(axis=1)  # rows with a NaN or Inf joint: NaN out
+    q = numpy.where(bad[:, None], 0.0, Q).T
     J = numpy.empty((Q.shape[0], 3, 1))
     J[:, 0, 0] = 0.0
     J[:, 1, 0] = 1.0
     J[:, 2, 0] = 1.0
+    J[bad] = numpy.nan
     return J
 
 
 def fkine_jacob0(q):
     """Pose T (3x3, as fkine) and world-frame Jacobian J (3x1, as jacob0) in one pass.
 
-    q: sequence of 1 joint values. Returns 2 nested lists (T: 3x3, J: 3x1).
+    q: sequence of 1 joint values. Returns 2 nested lists (T: 3x3, J: 3x1), all NaN if a joint is NaN or +-Inf.
     """
+    if not _q_finite(q):
+        return [[math.nan] * 3 for _ in range(3)], [[math.nan] * 1 for _ in range(3)]
     x0 = math.cos(q[0])
     x1 = math.sin(q[0])
     x2 = -x1
@@ -135,13 +212,14 @@ def fkine_jacob0(q):
 
 
 def fkine_jacob0_batch(Q):
-    """Vectorised fkine_jacob0: Q of shape (M, 1) -> arrays of shape (M, 3, 3), (M, 3, 1)."""
+    """Vectorised fkine_jacob0: Q of shape (M, 1) -> arrays of shape (M, 3, 3), (M, 3, 1), NaN where a row of Q has a NaN or Inf."""
     import numpy
 
     Q = numpy.asarray(Q, dtype=float)
     if Q.ndim != 2 or Q.shape[1] != DOF:
         raise ValueError(f"expected an array of shape (M, {DOF}), got {Q.shape}")
-    q = Q.T
+    bad = ~numpy.isfinite(Q).all(axis=1)  # rows with a NaN or Inf joint: NaN out
+    q = numpy.where(bad[:, None], 0.0, Q).T
     x0 = numpy.cos(q[0])
     x1 = numpy.sin(q[0])
     x2 = -x1
@@ -159,14 +237,19 @@ def fkine_jacob0_batch(Q):
     J[:, 0, 0] = x2
     J[:, 1, 0] = x0
     J[:, 2, 0] = 1.0
+    T[bad] = numpy.nan
+    J[bad] = numpy.nan
     return T, J
 
 
 def manipulability(q):
     """Yoshikawa manipulability sqrt(det(J^T J)) of the Jacobian, all rows (3x1): the product of its singular values, 0 at a singularity.
 
-    q: sequence of 1 joint values. Returns a float.
+    q: sequence of 1 joint values. Returns a float (NaN if a joint is NaN or
+    +-Inf, 0 at a singularity).
     """
+    if not _q_finite(q):
+        return math.nan
     J = [0.0, 1.0, 1.0]
     # Modified Gram-Schmidt on the columns of J: the product of the norms left.
     A = [[J[i * 1 + k] for i in range(3)] for k in range(1)]
@@ -191,25 +274,31 @@ def manipulability(q):
 
 
 def manipulability_batch(Q):
-    """Vectorised manipulability: Q of shape (M, 1) -> array of shape (M,)."""
+    """Vectorised manipulability: Q of shape (M, 1) -> array of shape (M,), NaN where a row of Q has a NaN or Inf."""
     import numpy
 
     Q = numpy.asarray(Q, dtype=float)
     if Q.ndim != 2 or Q.shape[1] != DOF:
         raise ValueError(f"expected an array of shape (M, {DOF}), got {Q.shape}")
-    q = Q.T
+    bad = ~numpy.isfinite(Q).all(axis=1)  # rows with a NaN or Inf joint: NaN out
+    q = numpy.where(bad[:, None], 0.0, Q).T
     J = numpy.empty((Q.shape[0], 3, 1))
     J[:, 0, 0] = 0.0
     J[:, 1, 0] = 1.0
     J[:, 2, 0] = 1.0
-    return numpy.prod(numpy.linalg.svd(J, compute_uv=False), axis=-1)
+    w = numpy.prod(numpy.linalg.svd(J, compute_uv=False), axis=-1)
+    w[bad] = numpy.nan
+    return w
 
 
 def manipulability_trans(q):
     """Yoshikawa manipulability sqrt(det(J^T J)) of the Jacobian, translational rows (2x1): the product of its singular values, 0 at a singularity.
 
-    q: sequence of 1 joint values. Returns a float.
+    q: sequence of 1 joint values. Returns a float (NaN if a joint is NaN or
+    +-Inf, 0 at a singularity).
     """
+    if not _q_finite(q):
+        return math.nan
     J = [0.0, 1.0]
     # Modified Gram-Schmidt on the columns of J: the product of the norms left.
     A = [[J[i * 1 + k] for i in range(2)] for k in range(1)]
@@ -234,17 +323,20 @@ def manipulability_trans(q):
 
 
 def manipulability_trans_batch(Q):
-    """Vectorised manipulability_trans: Q of shape (M, 1) -> array of shape (M,)."""
+    """Vectorised manipulability_trans: Q of shape (M, 1) -> array of shape (M,), NaN where a row of Q has a NaN or Inf."""
     import numpy
 
     Q = numpy.asarray(Q, dtype=float)
     if Q.ndim != 2 or Q.shape[1] != DOF:
         raise ValueError(f"expected an array of shape (M, {DOF}), got {Q.shape}")
-    q = Q.T
+    bad = ~numpy.isfinite(Q).all(axis=1)  # rows with a NaN or Inf joint: NaN out
+    q = numpy.where(bad[:, None], 0.0, Q).T
     J = numpy.empty((Q.shape[0], 2, 1))
     J[:, 0, 0] = 0.0
     J[:, 1, 0] = 1.0
-    return numpy.prod(numpy.linalg.svd(J, compute_uv=False), axis=-1)
+    w = numpy.prod(numpy.linalg.svd(J, compute_uv=False), axis=-1)
+    w[bad] = numpy.nan
+    return w
 
 
 # Numerical IK: this model's part of kingen's runtime below (templates/python/runtime/
@@ -253,6 +345,8 @@ IK_CONVERGED, IK_ITERATION_LIMIT, IK_SINGULAR, IK_INVALID_INPUT = 0, 1, 2, 3
 IK_STATUS = ("converged", "iteration limit", "singular", "invalid input")
 IK_DEFAULTS = {"tol": 1e-12, "max_iter": 100, "max_restarts": 50, "use_limits": True,
                "min_norm": 0.0, "lambda0": 0.1, "seed": 1}
+_IK_TOL_MIN, _IK_TOL_MAX = 1e-15, 0.001  # accepted tol
+_IK_WEIGHT_MIN = 1e-06  # a task weight is 0 or at least this
 _IK_N = 1
 _IK_ROWS = 3
 _IK_POSE_ROWS = 3
@@ -378,23 +472,20 @@ def _ik_flat(T):
 
 
 def _ik_valid_target(T):
-    """T (flat) finite and a rigid transform (a rotation within 1e-6)."""
-    if len(T) != _IK_POSE_SIZE or not all(math.isfinite(v) for v in T):
-        return False
-    if _IK_PLANAR:
-        return (T[6] == 0.0 and T[7] == 0.0 and T[8] == 1.0
-                and abs(T[0] * T[0] + T[3] * T[3] - 1.0) <= 1e-6
-                and abs(T[1] * T[1] + T[4] * T[4] - 1.0) <= 1e-6
-                and abs(T[0] * T[1] + T[3] * T[4]) <= 1e-6 and T[0] * T[4] - T[1] * T[3] > 0.0)
-    if T[12] != 0.0 or T[13] != 0.0 or T[14] != 0.0 or T[15] != 1.0:
-        return False
-    for i in range(3):
-        for j in range(3):
-            dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j]
-            if abs(dot - (1.0 if i == j else 0.0)) > 1e-6:
-                return False
-    return (T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
-            + T[2] * (T[4] * T[9] - T[5] * T[8])) > 0.0
+    """T (flat) a valid target: the test of every IK function (_pose_valid)."""
+    return len(T) == _IK_POSE_SIZE and _pose_valid(T, _IK_POSE_ROWS)
+
+
+def _ik_weights_valid(w):
+    """Each task weight 0 or finite and >= _IK_WEIGHT_MIN (a denormal weight would make any
+    target converge), at least one nonzero."""
+    return (len(w) == _IK_ROWS and any(v != 0.0 for v in w)
+            and all(v == 0.0 or (math.isfinite(v) and v >= _IK_WEIGHT_MIN) for v in w))
+
+
+def _ik_tol_valid(tol):
+    """tol within [_IK_TOL_MIN, _IK_TOL_MAX] (NaN is not)."""
+    return _IK_TOL_MIN <= tol <= _IK_TOL_MAX
 
 
 def ikine_num(T, q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["max_iter"],
@@ -406,18 +497,19 @@ def ikine_num(T, q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["max_iter
     The algorithm of the generated C `<name>_ikine_num` (same steps, same restart
     sequence). T: target pose (4x4, planar 3x3; nested or flat row-major); q0: initial
     guess (None: zeros); mask: weights of tx ty tz rx ry rz (6 values; planar also tx ty
-    rz); min_norm in [0, 1]: minimum-norm phase for redundant arms; the defaults are
-    IK_DEFAULTS. Returns (status, q, residual, iterations) with status one of
-    IK_CONVERGED, IK_ITERATION_LIMIT, IK_SINGULAR, IK_INVALID_INPUT (then q is NaN).
+    rz), each 0 or finite >= _IK_WEIGHT_MIN; tol in [_IK_TOL_MIN, _IK_TOL_MAX]; min_norm
+    in [0, 1]: minimum-norm phase for redundant arms; the defaults are IK_DEFAULTS. T must
+    pass target_valid's test (_pose_valid), q0 be finite. Returns (status, q, residual,
+    iterations) with status one of IK_CONVERGED, IK_ITERATION_LIMIT, IK_SINGULAR,
+    IK_INVALID_INPUT (then q and the residual are NaN).
     """
     T = _ik_flat(T)
     w = _ik_weights(mask)
     q0 = None if q0 is None else [float(v) for v in q0]
     act = [i for i in range(len(w)) if w[i] > 0.0]
-    valid = (_ik_valid_target(T) and len(w) == _IK_ROWS
-             and all(math.isfinite(v) and v >= 0.0 for v in w) and len(act) > 0
+    valid = (_ik_valid_target(T) and _ik_weights_valid(w)
              and (q0 is None or (len(q0) == _IK_N and all(math.isfinite(v) for v in q0)))
-             and tol > 0.0 and math.isfinite(tol) and int(max_iter) >= 1
+             and _ik_tol_valid(tol) and int(max_iter) >= 1
              and int(max_restarts) >= 0 and lambda0 > 0.0 and math.isfinite(lambda0)
              and 0.0 <= min_norm <= 1.0)
     if not valid:
@@ -659,13 +751,11 @@ def ikine_num_batch(T, Q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["ma
     Q = numpy.full((M, _IK_N), numpy.nan)
     residual = numpy.full(M, numpy.nan)
     iterations = numpy.zeros(M, dtype=int)
-    if (w.shape != (_IK_ROWS,) or not numpy.all(numpy.isfinite(w)) or numpy.any(w < 0.0)
-            or act.size == 0
-            or not (tol > 0.0 and math.isfinite(tol)) or int(max_iter) < 1 or int(max_restarts) < 0
+    if (not _ik_weights_valid(list(w)) or not _ik_tol_valid(tol)
+            or int(max_iter) < 1 or int(max_restarts) < 0
             or not (lambda0 > 0.0 and math.isfinite(lambda0)) or not 0.0 <= min_norm <= 1.0):
         return status, Q, residual, iterations
-    valid = (numpy.array([_ik_valid_target(list(t)) for t in T])
-             & numpy.all(numpy.isfinite(Q0), axis=1))
+    valid = _pose_valid_batch(T, _IK_POSE_ROWS) & numpy.all(numpy.isfinite(Q0), axis=1)
     max_iter, max_restarts = int(max_iter), int(max_restarts)
     lo, hi = numpy.array(_IK_LO), numpy.array(_IK_HI)
     clamp = numpy.array(_IK_CLAMP, dtype=bool) & bool(use_limits)

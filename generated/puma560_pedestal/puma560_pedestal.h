@@ -29,6 +29,12 @@ extern "C" {
 /* Number of joints. */
 #define PUMA560_PEDESTAL_DOF 6
 
+/* Invalid input: a NaN or +-Inf joint makes every output element of the functions of q
+   NaN (manipulability: NaN, while a singularity gives 0); the IK functions share one
+   target test (puma560_pedestal_target_valid's where it exists) and give NaN for a target that
+   fails it; puma560_pedestal_ikine_num returns KG_IK_INVALID_INPUT (q NaN) for such a target, a NaN
+   or Inf in q0, or an option out of range. */
+
 /* Pose of the tool frame, base and tool included: 4x4 homogeneous matrix, row-major. */
 void puma560_pedestal_fkine(const double q[PUMA560_PEDESTAL_DOF], double T[16]);
 
@@ -82,7 +88,9 @@ enum {
                                   solution (a stationary point, J^T W e ~ 0 with e != 0, or a joint limit):
                                   the target is out of reach from there; with at least as many joints as
                                   task rows, J is singular at such a point (unreachable targets end here) */
-    KG_IK_INVALID_INPUT = 3    /* NaN/Inf in T or q0, T not a rigid transform, or bad options; q = NaN */
+    KG_IK_INVALID_INPUT = 3    /* T fails <name>_target_valid's test (NaN/Inf, not a rigid transform,
+                                  rotation not orthonormal within 1e-9, float 1e-5), NaN/Inf in q0, or
+                                  an option out of range (see kg_ik_options); q = NaN, residual NaN */
 };
 #endif /* KINGEN_IK_STATUS */
 
@@ -91,10 +99,10 @@ enum {
 /* Options of the numerical IK, shared by every kingen-generated robot (guarded so that
    several generated headers can be included together). */
 typedef struct kg_ik_options {
-    double tol;        /* converged when the weighted pose error norm <= tol (m and rad); default 1e-12 */
+    double tol;        /* converged when the weighted pose error norm <= tol (m and rad), in [1e-15, 0.001]; default 1e-12 */
     int max_iter;      /* LM iterations per attempt (at most one FK+Jacobian evaluation each); default 100 */
     int max_restarts;  /* further attempts from pseudo-random configurations within the limits; default 50 */
-    double mask[6];    /* weights of the task errors tx ty tz rx ry rz, >= 0 (planar: tx ty rz = [0] [1] [5]); default 1 */
+    double mask[6];    /* weights of the task errors tx ty tz rx ry rz, each 0 or finite >= 1e-06 (planar: tx ty rz = [0] [1] [5]); default 1 */
     int use_limits;    /* 1: keep q within the model's joint limits; default 1 */
     double min_norm;   /* redundant arms: 0 off; in (0, 1] gain of the minimum-norm phase after convergence; default 0 */
     double lambda0;    /* initial damping, relative to the largest diagonal entry of J^T W J; default 0.1 */

@@ -23,318 +23,361 @@
 
 void ur5_fkine(const double q[UR5_DOF], double T[16])
 {
-    const double x0 = sin(q[1]);
-    const double x1 = sin(q[2]);
-    const double x2 = cos(q[1]);
-    const double x3 = cos(q[2]);
-    const double x4 = cos(q[3]);
-    const double x5 = sin(q[3]);
-    const double x6 = sin(q[5]);
-    const double x7 = cos(q[4]);
-    const double x8 = cos(q[5]);
-    const double x9 = cos(q[0]);
-    const double x10 = sin(q[0]);
-    const double x11 = sin(q[4]);
-    const double x12 = x10*x11;
-    const double x13 = 0.0823*x7 - 0.0267;
-    const double x14 = x11*x9;
-    const double c_2_3 = -x0*x1 + x2*x3;
-    const double s_2_3 = x0*x3 + x1*x2;
-    const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
-    const double x15 = c_2_3_4*x8;
-    const double x16 = c_2_3_4*x6;
-    const double x17 = c_2_3_4*x11;
-    const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
-    const double x18 = s_2_3_4*x6 - x15*x7;
-    const double x19 = s_2_3_4*x8;
-    const double x20 = x16*x7 + x19;
-    const double x21 = 0.39225*c_2_3 - 0.09465*s_2_3_4 + 0.0823*x17 + 0.425*x2;
-    const double x22 = s_2_3_4*x11;
-    T[0] = -x12*x8 + x18*x9;
-    T[1] = x12*x6 + x20*x9;
-    T[2] = -x10*x7 + x17*x9;
-    T[3] = -x10*x13 - 0.13585*x10 + x21*x9;
-    T[4] = x10*x18 + x14*x8;
-    T[5] = x10*x20 - x14*x6;
-    T[6] = c_2_3_4*x12 + x7*x9;
-    T[7] = x10*x21 + x13*x9 + 0.13585*x9;
-    T[8] = x16 + x19*x7;
-    T[9] = -s_2_3_4*x6*x7 + x15;
-    T[10] = -x22;
-    T[11] = -0.09465*c_2_3_4 - 0.39225*s_2_3 - 0.425*x0 - 0.0823*x22 + 0.089159;
-    T[12] = 0.0;
-    T[13] = 0.0;
-    T[14] = 0.0;
-    T[15] = 1.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 16; ++i) {
+            T[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[1]);
+        const double x1 = sin(q[2]);
+        const double x2 = cos(q[1]);
+        const double x3 = cos(q[2]);
+        const double x4 = cos(q[3]);
+        const double x5 = sin(q[3]);
+        const double x6 = sin(q[5]);
+        const double x7 = cos(q[4]);
+        const double x8 = cos(q[5]);
+        const double x9 = cos(q[0]);
+        const double x10 = sin(q[0]);
+        const double x11 = sin(q[4]);
+        const double x12 = x10*x11;
+        const double x13 = 0.0823*x7 - 0.0267;
+        const double x14 = x11*x9;
+        const double c_2_3 = -x0*x1 + x2*x3;
+        const double s_2_3 = x0*x3 + x1*x2;
+        const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
+        const double x15 = c_2_3_4*x8;
+        const double x16 = c_2_3_4*x6;
+        const double x17 = c_2_3_4*x11;
+        const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
+        const double x18 = s_2_3_4*x6 - x15*x7;
+        const double x19 = s_2_3_4*x8;
+        const double x20 = x16*x7 + x19;
+        const double x21 = 0.39225*c_2_3 - 0.09465*s_2_3_4 + 0.0823*x17 + 0.425*x2;
+        const double x22 = s_2_3_4*x11;
+        T[0] = -x12*x8 + x18*x9;
+        T[1] = x12*x6 + x20*x9;
+        T[2] = -x10*x7 + x17*x9;
+        T[3] = -x10*x13 - 0.13585*x10 + x21*x9;
+        T[4] = x10*x18 + x14*x8;
+        T[5] = x10*x20 - x14*x6;
+        T[6] = c_2_3_4*x12 + x7*x9;
+        T[7] = x10*x21 + x13*x9 + 0.13585*x9;
+        T[8] = x16 + x19*x7;
+        T[9] = -s_2_3_4*x6*x7 + x15;
+        T[10] = -x22;
+        T[11] = -0.09465*c_2_3_4 - 0.39225*s_2_3 - 0.425*x0 - 0.0823*x22 + 0.089159;
+        T[12] = 0.0;
+        T[13] = 0.0;
+        T[14] = 0.0;
+        T[15] = 1.0;
+    }
 }
 
 void ur5_jacob0(const double q[UR5_DOF], double J[36])
 {
-    const double x0 = sin(q[1]);
-    const double x1 = sin(q[2]);
-    const double x2 = cos(q[1]);
-    const double x3 = cos(q[2]);
-    const double x4 = cos(q[3]);
-    const double x5 = sin(q[3]);
-    const double x6 = cos(q[0]);
-    const double x7 = sin(q[0]);
-    const double x8 = 0.425*x2;
-    const double x9 = cos(q[4]);
-    const double x10 = sin(q[4]);
-    const double x11 = 0.093*x7;
-    const double x12 = -x7;
-    const double c_2_3 = -x0*x1 + x2*x3;
-    const double x13 = 0.39225*c_2_3;
-    const double x14 = x13*x7;
-    const double s_2_3 = x0*x3 + x1*x2;
-    const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
-    const double x15 = c_2_3_4*x10;
-    const double x16 = x15*x7 + x6*x9;
-    const double x17 = x15*x6 - x7*x9;
-    const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
-    const double x18 = s_2_3_4*x7;
-    const double x19 = 0.09465*x18;
-    const double x20 = 0.0823*x16 - x19;
-    const double x21 = x14 + x20 + x7*x8;
-    const double x22 = s_2_3_4*x10;
-    const double x23 = 0.09465*c_2_3_4 + 0.0823*x22;
-    const double x24 = 0.39225*s_2_3 + x23;
-    const double x25 = -0.425*x0 - x24;
-    const double x26 = -x24;
-    const double x27 = -x23;
-    const double x28 = 0.0823*x16 - x19;
-    const double x29 = x27*x7;
-    const double x30 = s_2_3_4*x6;
-    const double x31 = 0.09465*x30;
-    const double x32 = x13*x6 + 0.0823*x17 - x31;
-    const double x33 = x32 + x6*x8;
-    const double x34 = -0.0823*x17 + x31;
-    const double x35 = -x34;
-    const double x36 = x20 + 0.093*x6;
-    J[0] = -x21 - 0.10915*x6;
-    J[1] = x25*x6;
-    J[2] = x26*x6;
-    J[3] = x27*x6;
-    J[4] = c_2_3_4*x28 - s_2_3_4*x29;
-    J[5] = 0.0;
-    J[6] = x33 - 0.10915*x7;
-    J[7] = x25*x7;
-    J[8] = x26*x7;
-    J[9] = x29;
-    J[10] = -c_2_3_4*x35 + s_2_3_4*x27*x6;
-    J[11] = 0.0;
-    J[12] = 0.0;
-    J[13] = -x6*(x33 + 0.0267*x7) - x7*(x21 - 0.0267*x6);
-    J[14] = -x6*(-x11 + x32) - x7*(x14 + x36);
-    J[15] = -x36*x7 - x6*(-x11 - x34);
-    J[16] = s_2_3_4*x35*x7 - x28*x30;
-    J[17] = 0.0;
-    J[18] = 0.0;
-    J[19] = x12;
-    J[20] = x12;
-    J[21] = x12;
-    J[22] = -x30;
-    J[23] = x17;
-    J[24] = 0.0;
-    J[25] = x6;
-    J[26] = x6;
-    J[27] = x6;
-    J[28] = -x18;
-    J[29] = x16;
-    J[30] = 1.0;
-    J[31] = 0.0;
-    J[32] = 0.0;
-    J[33] = 0.0;
-    J[34] = -c_2_3_4;
-    J[35] = -x22;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 36; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[1]);
+        const double x1 = sin(q[2]);
+        const double x2 = cos(q[1]);
+        const double x3 = cos(q[2]);
+        const double x4 = cos(q[3]);
+        const double x5 = sin(q[3]);
+        const double x6 = cos(q[0]);
+        const double x7 = sin(q[0]);
+        const double x8 = 0.425*x2;
+        const double x9 = cos(q[4]);
+        const double x10 = sin(q[4]);
+        const double x11 = 0.093*x7;
+        const double x12 = -x7;
+        const double c_2_3 = -x0*x1 + x2*x3;
+        const double x13 = 0.39225*c_2_3;
+        const double x14 = x13*x7;
+        const double s_2_3 = x0*x3 + x1*x2;
+        const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
+        const double x15 = c_2_3_4*x10;
+        const double x16 = x15*x7 + x6*x9;
+        const double x17 = x15*x6 - x7*x9;
+        const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
+        const double x18 = s_2_3_4*x7;
+        const double x19 = 0.09465*x18;
+        const double x20 = 0.0823*x16 - x19;
+        const double x21 = x14 + x20 + x7*x8;
+        const double x22 = s_2_3_4*x10;
+        const double x23 = 0.09465*c_2_3_4 + 0.0823*x22;
+        const double x24 = 0.39225*s_2_3 + x23;
+        const double x25 = -0.425*x0 - x24;
+        const double x26 = -x24;
+        const double x27 = -x23;
+        const double x28 = 0.0823*x16 - x19;
+        const double x29 = x27*x7;
+        const double x30 = s_2_3_4*x6;
+        const double x31 = 0.09465*x30;
+        const double x32 = x13*x6 + 0.0823*x17 - x31;
+        const double x33 = x32 + x6*x8;
+        const double x34 = -0.0823*x17 + x31;
+        const double x35 = -x34;
+        const double x36 = x20 + 0.093*x6;
+        J[0] = -x21 - 0.10915*x6;
+        J[1] = x25*x6;
+        J[2] = x26*x6;
+        J[3] = x27*x6;
+        J[4] = c_2_3_4*x28 - s_2_3_4*x29;
+        J[5] = 0.0;
+        J[6] = x33 - 0.10915*x7;
+        J[7] = x25*x7;
+        J[8] = x26*x7;
+        J[9] = x29;
+        J[10] = -c_2_3_4*x35 + s_2_3_4*x27*x6;
+        J[11] = 0.0;
+        J[12] = 0.0;
+        J[13] = -x6*(x33 + 0.0267*x7) - x7*(x21 - 0.0267*x6);
+        J[14] = -x6*(-x11 + x32) - x7*(x14 + x36);
+        J[15] = -x36*x7 - x6*(-x11 - x34);
+        J[16] = s_2_3_4*x35*x7 - x28*x30;
+        J[17] = 0.0;
+        J[18] = 0.0;
+        J[19] = x12;
+        J[20] = x12;
+        J[21] = x12;
+        J[22] = -x30;
+        J[23] = x17;
+        J[24] = 0.0;
+        J[25] = x6;
+        J[26] = x6;
+        J[27] = x6;
+        J[28] = -x18;
+        J[29] = x16;
+        J[30] = 1.0;
+        J[31] = 0.0;
+        J[32] = 0.0;
+        J[33] = 0.0;
+        J[34] = -c_2_3_4;
+        J[35] = -x22;
+    }
 }
 
 void ur5_jacobe(const double q[UR5_DOF], double J[36])
 {
-    const double x0 = sin(q[1]);
-    const double x1 = sin(q[2]);
-    const double x2 = cos(q[1]);
-    const double x3 = cos(q[2]);
-    const double x4 = cos(q[3]);
-    const double x5 = sin(q[3]);
-    const double x6 = cos(q[4]);
-    const double x7 = 0.0823*x6 + 0.10915;
-    const double x8 = sin(q[5]);
-    const double x9 = cos(q[5]);
-    const double x10 = sin(q[4]);
-    const double x11 = 0.0823*x10;
-    const double x12 = x11*x5 + 0.09465*x4;
-    const double x13 = x5*x8;
-    const double x14 = x4*x9;
-    const double x15 = x4*x8;
-    const double x16 = x5*x9;
-    const double x17 = x11*x4 - 0.09465*x5 + 0.39225;
-    const double x18 = 0.0823*x8;
-    const double x19 = 0.0823*x9;
-    const double x20 = x10*x8;
-    const double x21 = x10*x9;
-    const double x22 = -x20;
-    const double c_2_3 = -x0*x1 + x2*x3;
-    const double s_2_3 = x0*x3 + x1*x2;
-    const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
-    const double x23 = c_2_3_4*x9;
-    const double x24 = c_2_3_4*x8;
-    const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
-    const double x25 = 0.39225*c_2_3 + c_2_3_4*x11 - 0.09465*s_2_3_4 + 0.425*x2;
-    const double x26 = s_2_3_4*x9;
-    const double c_3_4 = -x1*x5 + x3*x4;
-    const double x27 = c_3_4*x8;
-    const double x28 = c_3_4*x9;
-    const double s_3_4 = x1*x4 + x3*x5;
-    const double x29 = s_3_4*x9;
-    const double x30 = c_3_4*x11 - 0.09465*s_3_4 + 0.39225*x3 + 0.425;
-    const double x31 = 0.09465*c_3_4 + s_3_4*x11 + 0.39225*x1;
-    J[0] = x10*x25*x9 - x7*(s_2_3_4*x8 - x23*x6);
-    J[1] = x30*(-x27 - x29*x6) - x31*(s_3_4*x8 - x28*x6);
-    J[2] = -x12*(x13 - x14*x6) + x17*(-x15 - x16*x6);
-    J[3] = -x10*x18 + 0.09465*x6*x9;
-    J[4] = -x19;
-    J[5] = 0.0;
-    J[6] = -x20*x25 - x7*(x24*x6 + x26);
-    J[7] = x30*(s_3_4*x6*x8 - x28) - x31*(x27*x6 + x29);
-    J[8] = -x12*(x15*x6 + x16) + x17*(x13*x6 - x14);
-    J[9] = -x10*x19 - 0.09465*x6*x8;
-    J[10] = x18;
-    J[11] = 0.0;
-    J[12] = -c_2_3_4*x10*x7 + x25*x6;
-    J[13] = -c_3_4*x10*x31 + s_3_4*x10*x30;
-    J[14] = -x10*x12*x4 + x10*x17*x5;
-    J[15] = -0.09465*x10;
-    J[16] = 0.0;
-    J[17] = 0.0;
-    J[18] = x24 + x26*x6;
-    J[19] = x21;
-    J[20] = x21;
-    J[21] = x21;
-    J[22] = -x8;
-    J[23] = 0.0;
-    J[24] = -s_2_3_4*x6*x8 + x23;
-    J[25] = x22;
-    J[26] = x22;
-    J[27] = x22;
-    J[28] = -x9;
-    J[29] = 0.0;
-    J[30] = -s_2_3_4*x10;
-    J[31] = x6;
-    J[32] = x6;
-    J[33] = x6;
-    J[34] = 0.0;
-    J[35] = 1.0;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 36; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[1]);
+        const double x1 = sin(q[2]);
+        const double x2 = cos(q[1]);
+        const double x3 = cos(q[2]);
+        const double x4 = cos(q[3]);
+        const double x5 = sin(q[3]);
+        const double x6 = cos(q[4]);
+        const double x7 = 0.0823*x6 + 0.10915;
+        const double x8 = sin(q[5]);
+        const double x9 = cos(q[5]);
+        const double x10 = sin(q[4]);
+        const double x11 = 0.0823*x10;
+        const double x12 = x11*x5 + 0.09465*x4;
+        const double x13 = x5*x8;
+        const double x14 = x4*x9;
+        const double x15 = x4*x8;
+        const double x16 = x5*x9;
+        const double x17 = x11*x4 - 0.09465*x5 + 0.39225;
+        const double x18 = 0.0823*x8;
+        const double x19 = 0.0823*x9;
+        const double x20 = x10*x8;
+        const double x21 = x10*x9;
+        const double x22 = -x20;
+        const double c_2_3 = -x0*x1 + x2*x3;
+        const double s_2_3 = x0*x3 + x1*x2;
+        const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
+        const double x23 = c_2_3_4*x9;
+        const double x24 = c_2_3_4*x8;
+        const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
+        const double x25 = 0.39225*c_2_3 + c_2_3_4*x11 - 0.09465*s_2_3_4 + 0.425*x2;
+        const double x26 = s_2_3_4*x9;
+        const double c_3_4 = -x1*x5 + x3*x4;
+        const double x27 = c_3_4*x8;
+        const double x28 = c_3_4*x9;
+        const double s_3_4 = x1*x4 + x3*x5;
+        const double x29 = s_3_4*x9;
+        const double x30 = c_3_4*x11 - 0.09465*s_3_4 + 0.39225*x3 + 0.425;
+        const double x31 = 0.09465*c_3_4 + s_3_4*x11 + 0.39225*x1;
+        J[0] = x10*x25*x9 - x7*(s_2_3_4*x8 - x23*x6);
+        J[1] = x30*(-x27 - x29*x6) - x31*(s_3_4*x8 - x28*x6);
+        J[2] = -x12*(x13 - x14*x6) + x17*(-x15 - x16*x6);
+        J[3] = -x10*x18 + 0.09465*x6*x9;
+        J[4] = -x19;
+        J[5] = 0.0;
+        J[6] = -x20*x25 - x7*(x24*x6 + x26);
+        J[7] = x30*(s_3_4*x6*x8 - x28) - x31*(x27*x6 + x29);
+        J[8] = -x12*(x15*x6 + x16) + x17*(x13*x6 - x14);
+        J[9] = -x10*x19 - 0.09465*x6*x8;
+        J[10] = x18;
+        J[11] = 0.0;
+        J[12] = -c_2_3_4*x10*x7 + x25*x6;
+        J[13] = -c_3_4*x10*x31 + s_3_4*x10*x30;
+        J[14] = -x10*x12*x4 + x10*x17*x5;
+        J[15] = -0.09465*x10;
+        J[16] = 0.0;
+        J[17] = 0.0;
+        J[18] = x24 + x26*x6;
+        J[19] = x21;
+        J[20] = x21;
+        J[21] = x21;
+        J[22] = -x8;
+        J[23] = 0.0;
+        J[24] = -s_2_3_4*x6*x8 + x23;
+        J[25] = x22;
+        J[26] = x22;
+        J[27] = x22;
+        J[28] = -x9;
+        J[29] = 0.0;
+        J[30] = -s_2_3_4*x10;
+        J[31] = x6;
+        J[32] = x6;
+        J[33] = x6;
+        J[34] = 0.0;
+        J[35] = 1.0;
+    }
 }
 
 void ur5_fkine_jacob0(const double q[UR5_DOF], double T[16], double J[36])
 {
-    const double x0 = sin(q[1]);
-    const double x1 = sin(q[2]);
-    const double x2 = cos(q[1]);
-    const double x3 = cos(q[2]);
-    const double x4 = cos(q[3]);
-    const double x5 = sin(q[3]);
-    const double x6 = sin(q[5]);
-    const double x7 = cos(q[4]);
-    const double x8 = cos(q[5]);
-    const double x9 = cos(q[0]);
-    const double x10 = sin(q[0]);
-    const double x11 = sin(q[4]);
-    const double x12 = x10*x11;
-    const double x13 = 0.0823*x7 - 0.0267;
-    const double x14 = 0.425*x2;
-    const double x15 = x11*x9;
-    const double x16 = 0.093*x10;
-    const double x17 = -x10;
-    const double c_2_3 = -x0*x1 + x2*x3;
-    const double x18 = 0.39225*c_2_3;
-    const double x19 = x10*x18;
-    const double s_2_3 = x0*x3 + x1*x2;
-    const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
-    const double x20 = c_2_3_4*x8;
-    const double x21 = c_2_3_4*x6;
-    const double x22 = c_2_3_4*x11;
-    const double x23 = -x10*x7 + x22*x9;
-    const double x24 = c_2_3_4*x12 + x7*x9;
-    const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
-    const double x25 = s_2_3_4*x6 - x20*x7;
-    const double x26 = s_2_3_4*x8;
-    const double x27 = x21*x7 + x26;
-    const double x28 = 0.09465*s_2_3_4;
-    const double x29 = x14 + x18 + 0.0823*x22 - x28;
-    const double x30 = s_2_3_4*x11;
-    const double x31 = -x30;
-    const double x32 = 0.09465*c_2_3_4 + 0.0823*x30;
-    const double x33 = 0.39225*s_2_3 + x32;
-    const double x34 = 0.425*x0 + x33;
-    const double x35 = x10*x28;
-    const double x36 = 0.0823*x24 - x35;
-    const double x37 = x10*x14 + x19 + x36;
-    const double x38 = -x34;
-    const double x39 = -x33;
-    const double x40 = -x32;
-    const double x41 = 0.0823*x24 - x35;
-    const double x42 = x10*x40;
-    const double x43 = x28*x9;
-    const double x44 = x18*x9 + 0.0823*x23 - x43;
-    const double x45 = x14*x9 + x44;
-    const double x46 = -0.0823*x23 + x43;
-    const double x47 = -x46;
-    const double x48 = x36 + 0.093*x9;
-    const double x49 = s_2_3_4*x9;
-    T[0] = -x12*x8 + x25*x9;
-    T[1] = x12*x6 + x27*x9;
-    T[2] = x23;
-    T[3] = -x10*x13 - 0.13585*x10 + x29*x9;
-    T[4] = x10*x25 + x15*x8;
-    T[5] = x10*x27 - x15*x6;
-    T[6] = x24;
-    T[7] = x10*x29 + x13*x9 + 0.13585*x9;
-    T[8] = x21 + x26*x7;
-    T[9] = -s_2_3_4*x6*x7 + x20;
-    T[10] = x31;
-    T[11] = 0.089159 - x34;
-    T[12] = 0.0;
-    T[13] = 0.0;
-    T[14] = 0.0;
-    T[15] = 1.0;
-    J[0] = -x37 - 0.10915*x9;
-    J[1] = x38*x9;
-    J[2] = x39*x9;
-    J[3] = x40*x9;
-    J[4] = c_2_3_4*x41 - s_2_3_4*x42;
-    J[5] = 0.0;
-    J[6] = -0.10915*x10 + x45;
-    J[7] = x10*x38;
-    J[8] = x10*x39;
-    J[9] = x42;
-    J[10] = -c_2_3_4*x47 + s_2_3_4*x40*x9;
-    J[11] = 0.0;
-    J[12] = 0.0;
-    J[13] = -x10*(x37 - 0.0267*x9) - x9*(0.0267*x10 + x45);
-    J[14] = -x10*(x19 + x48) - x9*(-x16 + x44);
-    J[15] = -x10*x48 - x9*(-x16 - x46);
-    J[16] = s_2_3_4*x10*x47 - x41*x49;
-    J[17] = 0.0;
-    J[18] = 0.0;
-    J[19] = x17;
-    J[20] = x17;
-    J[21] = x17;
-    J[22] = -x49;
-    J[23] = x23;
-    J[24] = 0.0;
-    J[25] = x9;
-    J[26] = x9;
-    J[27] = x9;
-    J[28] = -s_2_3_4*x10;
-    J[29] = x24;
-    J[30] = 1.0;
-    J[31] = 0.0;
-    J[32] = 0.0;
-    J[33] = 0.0;
-    J[34] = -c_2_3_4;
-    J[35] = x31;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
+        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+        int i;
+        for (i = 0; i < 16; ++i) {
+            T[i] = (double)NAN;
+        }
+        for (i = 0; i < 36; ++i) {
+            J[i] = (double)NAN;
+        }
+        return;
+    }
+    {
+        const double x0 = sin(q[1]);
+        const double x1 = sin(q[2]);
+        const double x2 = cos(q[1]);
+        const double x3 = cos(q[2]);
+        const double x4 = cos(q[3]);
+        const double x5 = sin(q[3]);
+        const double x6 = sin(q[5]);
+        const double x7 = cos(q[4]);
+        const double x8 = cos(q[5]);
+        const double x9 = cos(q[0]);
+        const double x10 = sin(q[0]);
+        const double x11 = sin(q[4]);
+        const double x12 = x10*x11;
+        const double x13 = 0.0823*x7 - 0.0267;
+        const double x14 = 0.425*x2;
+        const double x15 = x11*x9;
+        const double x16 = 0.093*x10;
+        const double x17 = -x10;
+        const double c_2_3 = -x0*x1 + x2*x3;
+        const double x18 = 0.39225*c_2_3;
+        const double x19 = x10*x18;
+        const double s_2_3 = x0*x3 + x1*x2;
+        const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
+        const double x20 = c_2_3_4*x8;
+        const double x21 = c_2_3_4*x6;
+        const double x22 = c_2_3_4*x11;
+        const double x23 = -x10*x7 + x22*x9;
+        const double x24 = c_2_3_4*x12 + x7*x9;
+        const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
+        const double x25 = s_2_3_4*x6 - x20*x7;
+        const double x26 = s_2_3_4*x8;
+        const double x27 = x21*x7 + x26;
+        const double x28 = 0.09465*s_2_3_4;
+        const double x29 = x14 + x18 + 0.0823*x22 - x28;
+        const double x30 = s_2_3_4*x11;
+        const double x31 = -x30;
+        const double x32 = 0.09465*c_2_3_4 + 0.0823*x30;
+        const double x33 = 0.39225*s_2_3 + x32;
+        const double x34 = 0.425*x0 + x33;
+        const double x35 = x10*x28;
+        const double x36 = 0.0823*x24 - x35;
+        const double x37 = x10*x14 + x19 + x36;
+        const double x38 = -x34;
+        const double x39 = -x33;
+        const double x40 = -x32;
+        const double x41 = 0.0823*x24 - x35;
+        const double x42 = x10*x40;
+        const double x43 = x28*x9;
+        const double x44 = x18*x9 + 0.0823*x23 - x43;
+        const double x45 = x14*x9 + x44;
+        const double x46 = -0.0823*x23 + x43;
+        const double x47 = -x46;
+        const double x48 = x36 + 0.093*x9;
+        const double x49 = s_2_3_4*x9;
+        T[0] = -x12*x8 + x25*x9;
+        T[1] = x12*x6 + x27*x9;
+        T[2] = x23;
+        T[3] = -x10*x13 - 0.13585*x10 + x29*x9;
+        T[4] = x10*x25 + x15*x8;
+        T[5] = x10*x27 - x15*x6;
+        T[6] = x24;
+        T[7] = x10*x29 + x13*x9 + 0.13585*x9;
+        T[8] = x21 + x26*x7;
+        T[9] = -s_2_3_4*x6*x7 + x20;
+        T[10] = x31;
+        T[11] = 0.089159 - x34;
+        T[12] = 0.0;
+        T[13] = 0.0;
+        T[14] = 0.0;
+        T[15] = 1.0;
+        J[0] = -x37 - 0.10915*x9;
+        J[1] = x38*x9;
+        J[2] = x39*x9;
+        J[3] = x40*x9;
+        J[4] = c_2_3_4*x41 - s_2_3_4*x42;
+        J[5] = 0.0;
+        J[6] = -0.10915*x10 + x45;
+        J[7] = x10*x38;
+        J[8] = x10*x39;
+        J[9] = x42;
+        J[10] = -c_2_3_4*x47 + s_2_3_4*x40*x9;
+        J[11] = 0.0;
+        J[12] = 0.0;
+        J[13] = -x10*(x37 - 0.0267*x9) - x9*(0.0267*x10 + x45);
+        J[14] = -x10*(x19 + x48) - x9*(-x16 + x44);
+        J[15] = -x10*x48 - x9*(-x16 - x46);
+        J[16] = s_2_3_4*x10*x47 - x41*x49;
+        J[17] = 0.0;
+        J[18] = 0.0;
+        J[19] = x17;
+        J[20] = x17;
+        J[21] = x17;
+        J[22] = -x49;
+        J[23] = x23;
+        J[24] = 0.0;
+        J[25] = x9;
+        J[26] = x9;
+        J[27] = x9;
+        J[28] = -s_2_3_4*x10;
+        J[29] = x24;
+        J[30] = 1.0;
+        J[31] = 0.0;
+        J[32] = 0.0;
+        J[33] = 0.0;
+        J[34] = -c_2_3_4;
+        J[35] = x31;
+    }
 }
 
 double ur5_manipulability(const double q[UR5_DOF])
@@ -343,6 +386,9 @@ double ur5_manipulability(const double q[UR5_DOF])
     double w = 1.0;
     int i, k;
     int j;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -451,6 +497,9 @@ double ur5_manipulability_trans(const double q[UR5_DOF])
     double w = 1.0;
     int i, k;
     int j;
+    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
+        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
+    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -547,12 +596,15 @@ typedef kg_ik_info kg_lm_info;
 #define KG_HUGE HUGE_VAL
 #define KG_NAN ((double)NAN)
 #define KG_UNIFORM(z) ((double)((z) >> 11) * (1.0 / 9007199254740992.0))
-#define KG_ORTHO_TOL 1e-6
 #define KG_N 6
 #define KG_ROWS 6
 #define KG_K 6
 #define KG_POSE 16
 #define KG_TASK_ROW(i) (i)
+/* accepted options: tol in [KG_TOL_MIN, KG_TOL_MAX], each task weight 0 or in [KG_WEIGHT_MIN, inf) */
+#define KG_TOL_MIN 1e-15
+#define KG_TOL_MAX 0.001
+#define KG_WEIGHT_MIN 1e-06
 #define KG_MIN_NORM 1
 /* joint ranges: limits of the model */
 #define KG_LO { -6.28318530718, -6.28318530718, -3.14159265359, -6.28318530718, -6.28318530718, -6.28318530718 }
@@ -620,23 +672,33 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
     return KG_R(0.5) * (w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2] + w[3] * e[3] * e[3] + w[4] * e[4] * e[4] + w[5] * e[5] * e[5]);
 }
 
-/* Is the finite T a rigid transform (last row 0 0 0 1, a rotation within KG_ORTHO_TOL)? */
+/* Is T a valid target: the test of ur5_target_valid (last row 0 0 0 1, finite, a
+   rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    int i, j;
-    if (T[12] != KG_R(0.0) || T[13] != KG_R(0.0) || T[14] != KG_R(0.0) || T[15] != KG_R(1.0)) {
-        return 0;
-    }
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            const kg_real dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
-            if (KG_FABS(dot - (i == j ? KG_R(1.0) : KG_R(0.0))) > KG_ORTHO_TOL) {
-                return 0;
-            }
-        }
-    }
-    return T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8])
-           + T[2] * (T[4] * T[9] - T[5] * T[8]) > KG_R(0.0);
+    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
+    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
+    const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
+    const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
+    const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
+    const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
+    const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
+    const double det = T[0]*(T[5]*T[10] - T[6]*T[9]) - T[1]*(T[4]*T[10] - T[6]*T[8]) + T[2]*(T[4]*T[9] - T[5]*T[8]);
+    /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
+    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+           T[12] == 0.0 &&
+           T[13] == 0.0 &&
+           T[14] == 0.0 &&
+           T[15] == 1.0 &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d02) <= 1e-9 &&
+           fabs(d11) <= 1e-9 &&
+           fabs(d12) <= 1e-9 &&
+           fabs(d22) <= 1e-9;
 }
 
 /* Normal equations A = J^T W J (6x6, both triangles), g = J^T W e, over the entries of J that
@@ -798,7 +860,7 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      KG_UNIFORM(z)              a 64-bit random integer as a kg_real uniform in [0, 1)
      KG_N KG_ROWS KG_K KG_POSE  joints, task rows, max(joints, rows), pose elements
      KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
-     KG_ORTHO_TOL               tolerance of the rigid-transform test of the target
+     KG_TOL_MIN KG_TOL_MAX KG_WEIGHT_MIN  the accepted range of tol and of a nonzero weight
      KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
      KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
      kg_lm_options kg_lm_info   the option and report structures of the header
@@ -807,7 +869,8 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
      kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
                                 KG_K); returns 0 on a non-positive pivot
-     kg_lm_valid_target(T)      T finite-checked already: is it a rigid transform
+     kg_lm_valid_target(T)      is T a valid target (<name>_target_valid's test: finite, a
+                                rigid transform)
    Stack arrays only, no heap, no globals; every function is static. The algorithm is
    described in kingen/ikine_num.py. */
 
@@ -891,33 +954,27 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
     kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
     kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
     unsigned long long rng;
-    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid = 1, converged = 0;
+    int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid, converged = 0;
     int stalled = 0, best_attempt = -1, best_stalled = 0, status;
 
-    /* validate the input: finite, a rigid transform, sane options */
-    for (i = 0; i < KG_POSE; ++i) {
-        if (!isfinite(T[i])) {
-            valid = 0;
-        }
-    }
+    /* validate the input: the target test of every IK function, a finite q0, and options
+       in range (a denormal weight or a huge tol would call any target converged) */
+    valid = kg_lm_valid_target(T);
     for (j = 0; j < KG_N && q0 != 0; ++j) {
         if (!isfinite(q0[j])) {
             valid = 0;
         }
     }
-    if (valid && !kg_lm_valid_target(T)) {
-        valid = 0;
-    }
     for (i = 0; i < KG_ROWS; ++i) {
         w[i] = o.mask[KG_TASK_ROW(i)];
-        if (!isfinite(w[i]) || w[i] < KG_R(0.0)) {
-            valid = 0;
-        } else if (w[i] > KG_R(0.0)) {
+        if (w[i] >= KG_WEIGHT_MIN && isfinite(w[i])) {
             act[nact] = i;
             ++nact;
+        } else if (!(w[i] == KG_R(0.0))) {
+            valid = 0; /* NaN, negative, +Inf or in (0, KG_WEIGHT_MIN) */
         }
     }
-    if (nact == 0 || !(o.tol > KG_R(0.0)) || !isfinite(o.tol) || o.max_iter < 1 || o.max_restarts < 0
+    if (nact == 0 || !(o.tol >= KG_TOL_MIN && o.tol <= KG_TOL_MAX) || o.max_iter < 1 || o.max_restarts < 0
         || !(o.lambda0 > KG_R(0.0)) || !isfinite(o.lambda0) || !(o.min_norm >= KG_R(0.0))
         || !(o.min_norm <= KG_R(1.0))) {
         valid = 0;
