@@ -35,6 +35,10 @@ options' defaults are `DEFAULTS` (float: `FLOAT_DEFAULTS`), rendered into both.
   converges linearly to a (local) minimum-norm solution: q has no component left in the
   null space of the free joints' Jacobian. The last point within tolerance is returned.
 
+Input: T must pass the target test of every IK function (`<name>_target_valid`'s, in
+the C a template macro, in Python `_pose_valid`), q0 be finite, tol lie in TOL_RANGE and
+each weight be 0 or at least WEIGHT_MIN; anything else is INVALID_INPUT with q NaN.
+
 Work bound: at most ``(max_restarts + 1)(max_iter + 1) + max_iter`` FK+Jacobian
 evaluations (each iteration at most one), each with O(N³) arithmetic; no heap, fixed-size
 stack arrays, no globals.

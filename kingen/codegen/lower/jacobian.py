@@ -35,9 +35,8 @@ def _build(robot: Robot, name: str, doc: str, outputs: list[tuple[ir.Array, list
     fn = ir.build(name, doc, [joint_input(robot)], outs,
                   definitions=[(sym, fold_constants(e)) for sym, e in sums])
     fn.kind = kind
-    used = set().union(*(a.expr.free_symbols for a in fn.body if isinstance(a, ir.Assign)),
-                       *(e.free_symbols for _, _, e in fn.writes))
-    fn.extra = dict(extra or {}) | {"uses_q": bool(used & set(fn.symbols))}
+    # (a Jacobian constant for the model still reads q: the NaN guard every function has)
+    fn.extra = dict(extra or {})
     return fn
 
 
