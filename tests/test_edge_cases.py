@@ -161,8 +161,12 @@ def test_manipulability_is_nan_for_a_nonfinite_joint_and_zero_at_a_singularity(n
 @pytest.mark.parametrize("real", REALS)
 @pytest.mark.parametrize("name", MODELS)
 def test_ikine_num_nonfinite_q0_is_invalid(name, real):
-    """A NaN or Inf in q0: KG_IK_INVALID_INPUT, q and the residual NaN, no iteration."""
+    """A NaN or Inf in q0: KG_IK_INVALID_INPUT, q and the residual NaN, no iteration;
+    within_limits of such a q is 0."""
     b = built(name, real)
+    _, inside = harness.call(b, "within_limits", [bad_configurations(b.robot)], [])
+    assert not inside.any()
+    assert harness.call(b, "within_limits", [good_configuration(b.robot)[None]], [])[1][0] == 1
     solve = ikine_num.c_solver(b)
     T = reachable_target(b.robot)
     for q0 in bad_configurations(b.robot):
