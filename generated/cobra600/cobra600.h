@@ -63,7 +63,8 @@ double cobra600_manipulability_trans(const double q[COBRA600_DOF]);
  * cobra600_within_limits). */
 #define COBRA600_NSOL 2
 
-/* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
+/* 1 if the target is finite, a rigid transform (last row 0 .. 0 1) and its rotation orthonormal
+   within 1e-9 with det > 0 (the one target test: cobra600_ikine_num applies it too), else 0. */
 int cobra600_target_valid(const double T[16]);
 
 /* 1 if every joint of q is within the model's joint limits (finite where a joint is

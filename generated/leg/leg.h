@@ -64,7 +64,7 @@ double leg_manipulability_trans(const double q[LEG_DOF]);
  * leg_within_limits). */
 #define LEG_NSOL 4
 
-/* 1 if the target is finite, else 0. */
+/* 1 if the target is finite with a finite squared norm, else 0. */
 int leg_target_valid(const double p[3]);
 
 /* 1 if every joint of q is within the model's joint limits (finite where a joint is

@@ -63,7 +63,7 @@ double planar2r_manipulability_trans(const double q[PLANAR2R_DOF]);
  * planar2r_within_limits). */
 #define PLANAR2R_NSOL 2
 
-/* 1 if the target is finite, else 0. */
+/* 1 if the target is finite with a finite squared norm, else 0. */
 int planar2r_target_valid(const double p[2]);
 
 /* 1 if every joint of q is within the model's joint limits (finite where a joint is

@@ -63,7 +63,8 @@ double planar3r_manipulability_trans(const double q[PLANAR3R_DOF]);
  * planar3r_within_limits). */
 #define PLANAR3R_NSOL 2
 
-/* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
+/* 1 if the target is finite, a rigid transform (last row 0 .. 0 1) and its rotation orthonormal
+   within 1e-9 with det > 0 (the one target test: planar3r_ikine_num applies it too), else 0. */
 int planar3r_target_valid(const double T[9]);
 
 /* 1 if every joint of q is within the model's joint limits (finite where a joint is

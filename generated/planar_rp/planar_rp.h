@@ -62,7 +62,7 @@ double planar_rp_manipulability_trans(const double q[PLANAR_RP_DOF]);
  * planar_rp_within_limits). */
 #define PLANAR_RP_NSOL 1
 
-/* 1 if the target is finite, else 0. */
+/* 1 if the target is finite with a finite squared norm, else 0. */
 int planar_rp_target_valid(const double p[2]);
 
 /* 1 if every joint of q is within the model's joint limits (finite where a joint is

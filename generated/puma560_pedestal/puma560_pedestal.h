@@ -65,7 +65,8 @@ double puma560_pedestal_manipulability_trans(const double q[PUMA560_PEDESTAL_DOF
  * puma560_pedestal_within_limits). */
 #define PUMA560_PEDESTAL_NSOL 8
 
-/* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
+/* 1 if the target is finite, a rigid transform (last row 0 .. 0 1) and its rotation orthonormal
+   within 1e-9 with det > 0 (the one target test: puma560_pedestal_ikine_num applies it too), else 0. */
 int puma560_pedestal_target_valid(const double T[16]);
 
 /* 1 if every joint of q is within the model's joint limits (finite where a joint is

@@ -64,7 +64,8 @@ double stanford_manipulability_trans(const double q[STANFORD_DOF]);
  * stanford_within_limits). */
 #define STANFORD_NSOL 4
 
-/* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
+/* 1 if the target is finite, a rigid transform (last row 0 .. 0 1) and its rotation orthonormal
+   within 1e-9 with det > 0 (the one target test: stanford_ikine_num applies it too), else 0. */
 int stanford_target_valid(const double T[16]);
 
 /* 1 if every joint of q is within the model's joint limits (finite where a joint is
