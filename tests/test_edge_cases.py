@@ -101,6 +101,14 @@ def test_void_functions_write_nan_everywhere_for_a_nonfinite_joint(name, real):
             assert np.isnan(out).all(), (fname, np.argwhere(~np.isnan(out))[:3])
         good, _ = harness.call(b, fname, [good_configuration(b.robot)[None]], shapes)
         assert all(np.isfinite(out).all() for out in good), fname
+    # finite joints whose sum overflows are finite joints: computed, not NaN (revolute
+    # joints only: a prismatic joint of 1e308 overflows the pose itself)
+    big = good_configuration(b.robot)
+    rev = [j for j, c in enumerate(b.robot.structure) if c == "R"][:2]
+    big[rev] = 0.9 * (FLT_MAX if real == "float" else 1.7976931348623157e308)
+    for fname in ("fkine", "jacob0"):
+        outs, _ = harness.call(b, fname, [big[None]], out_shapes(b.robot, fname))
+        assert not np.isnan(outs[0]).any(), fname
 
 
 @pytest.mark.parametrize("name", MODELS)
