@@ -23,298 +23,434 @@
 
 void baxter_left_fkine(const double q[BAXTER_LEFT_DOF], double T[16])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = cos(q[0]);
+    const double x2 = sin(q[4]);
+    const double x3 = sin(q[6]);
+    const double x4 = x2*x3;
+    const double x5 = cos(q[4]);
+    const double x6 = cos(q[5]);
+    const double x7 = cos(q[6]);
+    const double x8 = -x4 + x5*x6*x7;
+    const double x9 = cos(q[3]);
+    const double x10 = sin(q[3]);
+    const double x11 = sin(q[5]);
+    const double x12 = x11*x7;
+    const double x13 = -x10*x12 + x8*x9;
+    const double x14 = cos(q[2]);
+    const double x15 = x3*x5;
+    const double x16 = x2*x7;
+    const double x17 = x15 + x16*x6;
+    const double x18 = sin(q[2]);
+    const double x19 = x13*x14 - x17*x18;
+    const double x20 = sin(q[1]);
+    const double x21 = x10*x8 + x12*x9;
+    const double x22 = cos(q[1]);
+    const double x23 = -x19*x20 - x21*x22;
+    const double x24 = x13*x18 + x14*x17;
+    const double x25 = -x15*x6 - x16;
+    const double x26 = x11*x3;
+    const double x27 = x10*x26 + x25*x9;
+    const double x28 = -x4*x6 + x5*x7;
+    const double x29 = x14*x27 - x18*x28;
+    const double x30 = x10*x25 - x26*x9;
+    const double x31 = -x20*x29 - x22*x30;
+    const double x32 = x14*x28 + x18*x27;
+    const double x33 = x11*x5;
+    const double x34 = x10*x6 + x33*x9;
+    const double x35 = x11*x2;
+    const double x36 = x14*x34 - x18*x35;
+    const double x37 = x10*x33 - x6*x9;
+    const double x38 = -x20*x36 - x22*x37;
+    const double x39 = x14*x35 + x18*x34;
+    const double x40 = 0.28*x33 + 0.01*x5;
+    const double x41 = 0.28*x6 + 0.374;
+    const double x42 = -x10*x40 + x41*x9 + 0.364;
+    const double x43 = x10*x41 + x40*x9;
+    const double x44 = 0.01*x2 + 0.28*x35;
+    const double x45 = x14*x43 + 0.069*x14 - x18*x44;
+    const double x46 = -x20*x45 + x22*x42;
+    const double x47 = x14*x44 + x18*x43 + 0.069*x18;
+    const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    T[0] = c_1_k1*x23 - s_1_k2*x24;
+    T[1] = c_1_k1*x31 - s_1_k2*x32;
+    T[2] = c_1_k1*x38 - s_1_k2*x39;
+    T[3] = c_1_k1*x46 + 0.069*c_1_k1 - s_1_k2*x47 + 0.064614;
+    T[4] = c_1_k1*x24 + s_1_k2*x23;
+    T[5] = c_1_k1*x32 + s_1_k2*x31;
+    T[6] = c_1_k1*x39 + s_1_k2*x38;
+    T[7] = c_1_k1*x47 + s_1_k2*x46 + 0.069*s_1_k2 + 0.25858;
+    T[8] = -x19*x22 + x20*x21;
+    T[9] = x20*x30 - x22*x29;
+    T[10] = x20*x37 - x22*x36;
+    T[11] = -x20*x42 - x22*x45 + 0.389;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = cos(q[0]);
-        const double x2 = sin(q[4]);
-        const double x3 = sin(q[6]);
-        const double x4 = x2*x3;
-        const double x5 = cos(q[4]);
-        const double x6 = cos(q[5]);
-        const double x7 = cos(q[6]);
-        const double x8 = -x4 + x5*x6*x7;
-        const double x9 = cos(q[3]);
-        const double x10 = sin(q[3]);
-        const double x11 = sin(q[5]);
-        const double x12 = x11*x7;
-        const double x13 = -x10*x12 + x8*x9;
-        const double x14 = cos(q[2]);
-        const double x15 = x3*x5;
-        const double x16 = x2*x7;
-        const double x17 = x15 + x16*x6;
-        const double x18 = sin(q[2]);
-        const double x19 = x13*x14 - x17*x18;
-        const double x20 = sin(q[1]);
-        const double x21 = x10*x8 + x12*x9;
-        const double x22 = cos(q[1]);
-        const double x23 = -x19*x20 - x21*x22;
-        const double x24 = x13*x18 + x14*x17;
-        const double x25 = -x15*x6 - x16;
-        const double x26 = x11*x3;
-        const double x27 = x10*x26 + x25*x9;
-        const double x28 = -x4*x6 + x5*x7;
-        const double x29 = x14*x27 - x18*x28;
-        const double x30 = x10*x25 - x26*x9;
-        const double x31 = -x20*x29 - x22*x30;
-        const double x32 = x14*x28 + x18*x27;
-        const double x33 = x11*x5;
-        const double x34 = x10*x6 + x33*x9;
-        const double x35 = x11*x2;
-        const double x36 = x14*x34 - x18*x35;
-        const double x37 = x10*x33 - x6*x9;
-        const double x38 = -x20*x36 - x22*x37;
-        const double x39 = x14*x35 + x18*x34;
-        const double x40 = 0.28*x33 + 0.01*x5;
-        const double x41 = 0.28*x6 + 0.374;
-        const double x42 = -x10*x40 + x41*x9 + 0.364;
-        const double x43 = x10*x41 + x40*x9;
-        const double x44 = 0.01*x2 + 0.28*x35;
-        const double x45 = x14*x43 + 0.069*x14 - x18*x44;
-        const double x46 = -x20*x45 + x22*x42;
-        const double x47 = x14*x44 + x18*x43 + 0.069*x18;
-        const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-        T[0] = c_1_k1*x23 - s_1_k2*x24;
-        T[1] = c_1_k1*x31 - s_1_k2*x32;
-        T[2] = c_1_k1*x38 - s_1_k2*x39;
-        T[3] = c_1_k1*x46 + 0.069*c_1_k1 - s_1_k2*x47 + 0.064614;
-        T[4] = c_1_k1*x24 + s_1_k2*x23;
-        T[5] = c_1_k1*x32 + s_1_k2*x31;
-        T[6] = c_1_k1*x39 + s_1_k2*x38;
-        T[7] = c_1_k1*x47 + s_1_k2*x46 + 0.069*s_1_k2 + 0.25858;
-        T[8] = -x19*x22 + x20*x21;
-        T[9] = x20*x30 - x22*x29;
-        T[10] = x20*x37 - x22*x36;
-        T[11] = -x20*x42 - x22*x45 + 0.389;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
     }
 }
 
 void baxter_left_jacob0(const double q[BAXTER_LEFT_DOF], double J[42])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = cos(q[0]);
+    const double x2 = sin(q[2]);
+    const double x3 = sin(q[4]);
+    const double x4 = sin(q[5]);
+    const double x5 = 0.28*x4;
+    const double x6 = x3*x5 + 0.01*x3;
+    const double x7 = cos(q[2]);
+    const double x8 = x6*x7;
+    const double x9 = cos(q[5]);
+    const double x10 = 0.28*x9 + 0.374;
+    const double x11 = sin(q[3]);
+    const double x12 = cos(q[4]);
+    const double x13 = x12*x5 + 0.01*x12;
+    const double x14 = cos(q[3]);
+    const double x15 = x10*x11 + x13*x14;
+    const double x16 = x15*x2 + 0.069*x2 + x8;
+    const double x17 = x10*x14 - x11*x13 + 0.364;
+    const double x18 = cos(q[1]);
+    const double x19 = x15*x7 - x2*x6 + 0.069*x7;
+    const double x20 = sin(q[1]);
+    const double x21 = x17*x18 - x19*x20;
+    const double x22 = x21 + 0.069;
+    const double x23 = x17*x20;
+    const double x24 = x15 + 0.069;
+    const double x25 = x5 + 0.01;
+    const double x26 = x18*x2;
+    const double x27 = x18*x7;
+    const double x28 = x11*x20 - x14*x27;
+    const double x29 = x11*x27 + x14*x20;
+    const double x30 = x12*x18*x2 - x28*x3;
+    const double x31 = x12*x28 + x26*x3;
+    const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x32 = c_1_k1*x18;
+    const double x33 = c_1_k1*x7;
+    const double x34 = c_1_k1*x2;
+    const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x35 = s_1_k2*x2;
+    const double x36 = -x20*x33 - x35;
+    const double x37 = s_1_k2*x7;
+    const double x38 = x20*x34 - x37;
+    const double x39 = -x11*x32 + x14*x36;
+    const double x40 = -x11*x36 - x14*x32;
+    const double x41 = x12*x38 - x3*x39;
+    const double x42 = x12*x39 + x3*x38;
+    const double x43 = s_1_k2*x18;
+    const double x44 = -x20*x37 + x34;
+    const double x45 = x20*x35 + x33;
+    const double x46 = -x11*x43 + x14*x44;
+    const double x47 = -x11*x44 - x14*x43;
+    const double x48 = x12*x45 - x3*x46;
+    const double x49 = x12*x46 + x3*x45;
+    J[0] = -c_1_k1*x16 - s_1_k2*x22;
+    J[1] = -c_1_k1*x23 - x19*x32;
+    J[2] = x24*x38 - x36*x6;
+    J[3] = x10*x39 + x13*x40;
+    J[4] = x25*x41;
+    J[5] = 0.28*x4*x40 + 0.28*x42*x9;
+    J[6] = 0.0;
+    J[7] = c_1_k1*x22 - s_1_k2*x16;
+    J[8] = -s_1_k2*x23 - x19*x43;
+    J[9] = x24*x45 - x44*x6;
+    J[10] = x10*x46 + x13*x47;
+    J[11] = x25*x48;
+    J[12] = 0.28*x4*x47 + 0.28*x49*x9;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = -x21;
+    J[16] = x18*x8 + x24*x26;
+    J[17] = x10*x28 + x13*x29;
+    J[18] = x25*x30;
+    J[19] = 0.28*x29*x4 + 0.28*x31*x9;
+    J[20] = 0.0;
+    J[21] = 0.0;
+    J[22] = -s_1_k2;
+    J[23] = x32;
+    J[24] = x38;
+    J[25] = -x40;
+    J[26] = x41;
+    J[27] = x4*x42 - x40*x9;
+    J[28] = 0.0;
+    J[29] = c_1_k1;
+    J[30] = x43;
+    J[31] = x45;
+    J[32] = -x47;
+    J[33] = x48;
+    J[34] = x4*x49 - x47*x9;
+    J[35] = 1.0;
+    J[36] = 0.0;
+    J[37] = -x20;
+    J[38] = x26;
+    J[39] = -x29;
+    J[40] = x30;
+    J[41] = -x29*x9 + x31*x4;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 42; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = cos(q[0]);
-        const double x2 = sin(q[2]);
-        const double x3 = sin(q[4]);
-        const double x4 = sin(q[5]);
-        const double x5 = 0.28*x4;
-        const double x6 = x3*x5 + 0.01*x3;
-        const double x7 = cos(q[2]);
-        const double x8 = x6*x7;
-        const double x9 = cos(q[5]);
-        const double x10 = 0.28*x9 + 0.374;
-        const double x11 = sin(q[3]);
-        const double x12 = cos(q[4]);
-        const double x13 = x12*x5 + 0.01*x12;
-        const double x14 = cos(q[3]);
-        const double x15 = x10*x11 + x13*x14;
-        const double x16 = x15*x2 + 0.069*x2 + x8;
-        const double x17 = x10*x14 - x11*x13 + 0.364;
-        const double x18 = cos(q[1]);
-        const double x19 = x15*x7 - x2*x6 + 0.069*x7;
-        const double x20 = sin(q[1]);
-        const double x21 = x17*x18 - x19*x20;
-        const double x22 = x21 + 0.069;
-        const double x23 = x17*x20;
-        const double x24 = x15 + 0.069;
-        const double x25 = x5 + 0.01;
-        const double x26 = x18*x2;
-        const double x27 = x18*x7;
-        const double x28 = x11*x20 - x14*x27;
-        const double x29 = x11*x27 + x14*x20;
-        const double x30 = x12*x18*x2 - x28*x3;
-        const double x31 = x12*x28 + x26*x3;
-        const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x32 = c_1_k1*x18;
-        const double x33 = c_1_k1*x7;
-        const double x34 = c_1_k1*x2;
-        const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x35 = s_1_k2*x2;
-        const double x36 = -x20*x33 - x35;
-        const double x37 = s_1_k2*x7;
-        const double x38 = x20*x34 - x37;
-        const double x39 = -x11*x32 + x14*x36;
-        const double x40 = -x11*x36 - x14*x32;
-        const double x41 = x12*x38 - x3*x39;
-        const double x42 = x12*x39 + x3*x38;
-        const double x43 = s_1_k2*x18;
-        const double x44 = -x20*x37 + x34;
-        const double x45 = x20*x35 + x33;
-        const double x46 = -x11*x43 + x14*x44;
-        const double x47 = -x11*x44 - x14*x43;
-        const double x48 = x12*x45 - x3*x46;
-        const double x49 = x12*x46 + x3*x45;
-        J[0] = -c_1_k1*x16 - s_1_k2*x22;
-        J[1] = -c_1_k1*x23 - x19*x32;
-        J[2] = x24*x38 - x36*x6;
-        J[3] = x10*x39 + x13*x40;
-        J[4] = x25*x41;
-        J[5] = 0.28*x4*x40 + 0.28*x42*x9;
-        J[6] = 0.0;
-        J[7] = c_1_k1*x22 - s_1_k2*x16;
-        J[8] = -s_1_k2*x23 - x19*x43;
-        J[9] = x24*x45 - x44*x6;
-        J[10] = x10*x46 + x13*x47;
-        J[11] = x25*x48;
-        J[12] = 0.28*x4*x47 + 0.28*x49*x9;
-        J[13] = 0.0;
-        J[14] = 0.0;
-        J[15] = -x21;
-        J[16] = x18*x8 + x24*x26;
-        J[17] = x10*x28 + x13*x29;
-        J[18] = x25*x30;
-        J[19] = 0.28*x29*x4 + 0.28*x31*x9;
-        J[20] = 0.0;
-        J[21] = 0.0;
-        J[22] = -s_1_k2;
-        J[23] = x32;
-        J[24] = x38;
-        J[25] = -x40;
-        J[26] = x41;
-        J[27] = x4*x42 - x40*x9;
-        J[28] = 0.0;
-        J[29] = c_1_k1;
-        J[30] = x43;
-        J[31] = x45;
-        J[32] = -x47;
-        J[33] = x48;
-        J[34] = x4*x49 - x47*x9;
-        J[35] = 1.0;
-        J[36] = 0.0;
-        J[37] = -x20;
-        J[38] = x26;
-        J[39] = -x29;
-        J[40] = x30;
-        J[41] = -x29*x9 + x31*x4;
     }
 }
 
 void baxter_left_jacobe(const double q[BAXTER_LEFT_DOF], double J[42])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[4]);
+    const double x1 = sin(q[6]);
+    const double x2 = x0*x1;
+    const double x3 = cos(q[4]);
+    const double x4 = cos(q[5]);
+    const double x5 = cos(q[6]);
+    const double x6 = -x2 + x3*x4*x5;
+    const double x7 = cos(q[3]);
+    const double x8 = sin(q[3]);
+    const double x9 = sin(q[5]);
+    const double x10 = x5*x9;
+    const double x11 = -x10*x8 + x6*x7;
+    const double x12 = cos(q[2]);
+    const double x13 = x1*x3;
+    const double x14 = x0*x5;
+    const double x15 = x13 + x14*x4;
+    const double x16 = sin(q[2]);
+    const double x17 = x11*x12 - x15*x16;
+    const double x18 = sin(q[1]);
+    const double x19 = x10*x7 + x6*x8;
+    const double x20 = cos(q[1]);
+    const double x21 = 0.28*x9;
+    const double x22 = x0*x21 + 0.01*x0;
+    const double x23 = 0.28*x4 + 0.374;
+    const double x24 = x21*x3 + 0.01*x3;
+    const double x25 = x23*x8 + x24*x7;
+    const double x26 = x12*x22 + x16*x25 + 0.069*x16;
+    const double x27 = x11*x16 + x12*x15;
+    const double x28 = x23*x7 - x24*x8 + 0.364;
+    const double x29 = x12*x25 + 0.069*x12 - x16*x22;
+    const double x30 = -x18*x29 + x20*x28 + 0.069;
+    const double x31 = x25 + 0.069;
+    const double x32 = x21 + 0.01;
+    const double x33 = -x13*x4 - x14;
+    const double x34 = x1*x9;
+    const double x35 = x33*x7 + x34*x8;
+    const double x36 = -x2*x4 + x3*x5;
+    const double x37 = x12*x35 - x16*x36;
+    const double x38 = x33*x8 - x34*x7;
+    const double x39 = x12*x36 + x16*x35;
+    const double x40 = x3*x9;
+    const double x41 = x4*x8 + x40*x7;
+    const double x42 = x0*x9;
+    const double x43 = x12*x41 - x16*x42;
+    const double x44 = -x4*x7 + x40*x8;
+    const double x45 = x12*x42 + x16*x41;
+    J[0] = -x26*(-x17*x18 - x19*x20) + x27*x30;
+    J[1] = x17*x28 + x19*x29;
+    J[2] = -x11*x22 + x15*x31;
+    J[3] = x10*x24 + x23*x6;
+    J[4] = x1*x32;
+    J[5] = 0.28*x5;
+    J[6] = 0.0;
+    J[7] = -x26*(-x18*x37 - x20*x38) + x30*x39;
+    J[8] = x28*x37 + x29*x38;
+    J[9] = -x22*x35 + x31*x36;
+    J[10] = x23*x33 - x24*x34;
+    J[11] = x32*x5;
+    J[12] = -0.28*x1;
+    J[13] = 0.0;
+    J[14] = -x26*(-x18*x43 - x20*x44) + x30*x45;
+    J[15] = x28*x43 + x29*x44;
+    J[16] = x0*x31*x9 - x22*x41;
+    J[17] = x23*x3*x9 - x24*x4;
+    J[18] = 0.0;
+    J[19] = 0.0;
+    J[20] = 0.0;
+    J[21] = -x17*x20 + x18*x19;
+    J[22] = x27;
+    J[23] = -x19;
+    J[24] = x15;
+    J[25] = -x10;
+    J[26] = x1;
+    J[27] = 0.0;
+    J[28] = x18*x38 - x20*x37;
+    J[29] = x39;
+    J[30] = -x38;
+    J[31] = x36;
+    J[32] = x34;
+    J[33] = x5;
+    J[34] = 0.0;
+    J[35] = x18*x44 - x20*x43;
+    J[36] = x45;
+    J[37] = -x44;
+    J[38] = x42;
+    J[39] = x4;
+    J[40] = 0.0;
+    J[41] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 42; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[4]);
-        const double x1 = sin(q[6]);
-        const double x2 = x0*x1;
-        const double x3 = cos(q[4]);
-        const double x4 = cos(q[5]);
-        const double x5 = cos(q[6]);
-        const double x6 = -x2 + x3*x4*x5;
-        const double x7 = cos(q[3]);
-        const double x8 = sin(q[3]);
-        const double x9 = sin(q[5]);
-        const double x10 = x5*x9;
-        const double x11 = -x10*x8 + x6*x7;
-        const double x12 = cos(q[2]);
-        const double x13 = x1*x3;
-        const double x14 = x0*x5;
-        const double x15 = x13 + x14*x4;
-        const double x16 = sin(q[2]);
-        const double x17 = x11*x12 - x15*x16;
-        const double x18 = sin(q[1]);
-        const double x19 = x10*x7 + x6*x8;
-        const double x20 = cos(q[1]);
-        const double x21 = 0.28*x9;
-        const double x22 = x0*x21 + 0.01*x0;
-        const double x23 = 0.28*x4 + 0.374;
-        const double x24 = x21*x3 + 0.01*x3;
-        const double x25 = x23*x8 + x24*x7;
-        const double x26 = x12*x22 + x16*x25 + 0.069*x16;
-        const double x27 = x11*x16 + x12*x15;
-        const double x28 = x23*x7 - x24*x8 + 0.364;
-        const double x29 = x12*x25 + 0.069*x12 - x16*x22;
-        const double x30 = -x18*x29 + x20*x28 + 0.069;
-        const double x31 = x25 + 0.069;
-        const double x32 = x21 + 0.01;
-        const double x33 = -x13*x4 - x14;
-        const double x34 = x1*x9;
-        const double x35 = x33*x7 + x34*x8;
-        const double x36 = -x2*x4 + x3*x5;
-        const double x37 = x12*x35 - x16*x36;
-        const double x38 = x33*x8 - x34*x7;
-        const double x39 = x12*x36 + x16*x35;
-        const double x40 = x3*x9;
-        const double x41 = x4*x8 + x40*x7;
-        const double x42 = x0*x9;
-        const double x43 = x12*x41 - x16*x42;
-        const double x44 = -x4*x7 + x40*x8;
-        const double x45 = x12*x42 + x16*x41;
-        J[0] = -x26*(-x17*x18 - x19*x20) + x27*x30;
-        J[1] = x17*x28 + x19*x29;
-        J[2] = -x11*x22 + x15*x31;
-        J[3] = x10*x24 + x23*x6;
-        J[4] = x1*x32;
-        J[5] = 0.28*x5;
-        J[6] = 0.0;
-        J[7] = -x26*(-x18*x37 - x20*x38) + x30*x39;
-        J[8] = x28*x37 + x29*x38;
-        J[9] = -x22*x35 + x31*x36;
-        J[10] = x23*x33 - x24*x34;
-        J[11] = x32*x5;
-        J[12] = -0.28*x1;
-        J[13] = 0.0;
-        J[14] = -x26*(-x18*x43 - x20*x44) + x30*x45;
-        J[15] = x28*x43 + x29*x44;
-        J[16] = x0*x31*x9 - x22*x41;
-        J[17] = x23*x3*x9 - x24*x4;
-        J[18] = 0.0;
-        J[19] = 0.0;
-        J[20] = 0.0;
-        J[21] = -x17*x20 + x18*x19;
-        J[22] = x27;
-        J[23] = -x19;
-        J[24] = x15;
-        J[25] = -x10;
-        J[26] = x1;
-        J[27] = 0.0;
-        J[28] = x18*x38 - x20*x37;
-        J[29] = x39;
-        J[30] = -x38;
-        J[31] = x36;
-        J[32] = x34;
-        J[33] = x5;
-        J[34] = 0.0;
-        J[35] = x18*x44 - x20*x43;
-        J[36] = x45;
-        J[37] = -x44;
-        J[38] = x42;
-        J[39] = x4;
-        J[40] = 0.0;
-        J[41] = 1.0;
     }
 }
 
 void baxter_left_fkine_jacob0(const double q[BAXTER_LEFT_DOF], double T[16], double J[42])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = cos(q[0]);
+    const double x2 = sin(q[4]);
+    const double x3 = sin(q[6]);
+    const double x4 = x2*x3;
+    const double x5 = cos(q[4]);
+    const double x6 = cos(q[5]);
+    const double x7 = cos(q[6]);
+    const double x8 = -x4 + x5*x6*x7;
+    const double x9 = cos(q[3]);
+    const double x10 = sin(q[3]);
+    const double x11 = sin(q[5]);
+    const double x12 = x11*x7;
+    const double x13 = -x10*x12 + x8*x9;
+    const double x14 = cos(q[2]);
+    const double x15 = x3*x5;
+    const double x16 = x2*x7;
+    const double x17 = x15 + x16*x6;
+    const double x18 = sin(q[2]);
+    const double x19 = x13*x14 - x17*x18;
+    const double x20 = sin(q[1]);
+    const double x21 = x10*x8 + x12*x9;
+    const double x22 = cos(q[1]);
+    const double x23 = -x19*x20 - x21*x22;
+    const double x24 = x13*x18 + x14*x17;
+    const double x25 = -x15*x6 - x16;
+    const double x26 = x11*x3;
+    const double x27 = x10*x26 + x25*x9;
+    const double x28 = -x4*x6 + x5*x7;
+    const double x29 = x14*x27 - x18*x28;
+    const double x30 = x10*x25 - x26*x9;
+    const double x31 = -x20*x29 - x22*x30;
+    const double x32 = x14*x28 + x18*x27;
+    const double x33 = x11*x5;
+    const double x34 = x10*x6 + x33*x9;
+    const double x35 = x11*x2;
+    const double x36 = x14*x34 - x18*x35;
+    const double x37 = x10*x33 - x6*x9;
+    const double x38 = -x20*x36 - x22*x37;
+    const double x39 = x14*x35 + x18*x34;
+    const double x40 = 0.28*x11;
+    const double x41 = x40*x5 + 0.01*x5;
+    const double x42 = 0.28*x6 + 0.374;
+    const double x43 = -x10*x41 + x42*x9 + 0.364;
+    const double x44 = x10*x42 + x41*x9;
+    const double x45 = x2*x40 + 0.01*x2;
+    const double x46 = x14*x44 + 0.069*x14 - x18*x45;
+    const double x47 = -x20*x46 + x22*x43;
+    const double x48 = x14*x45;
+    const double x49 = x18*x44 + 0.069*x18 + x48;
+    const double x50 = x20*x43;
+    const double x51 = x22*x46;
+    const double x52 = x47 + 0.069;
+    const double x53 = x44 + 0.069;
+    const double x54 = x40 + 0.01;
+    const double x55 = x18*x22;
+    const double x56 = x14*x22;
+    const double x57 = x10*x20 - x56*x9;
+    const double x58 = x10*x56 + x20*x9;
+    const double x59 = x18*x22*x5 - x2*x57;
+    const double x60 = x2*x55 + x5*x57;
+    const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x61 = c_1_k1*x49;
+    const double x62 = c_1_k1*x14;
+    const double x63 = c_1_k1*x18;
+    const double x64 = c_1_k1*x22;
+    const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x65 = -s_1_k2*x49;
+    const double x66 = s_1_k2*x18;
+    const double x67 = -x20*x62 - x66;
+    const double x68 = s_1_k2*x14;
+    const double x69 = x20*x63 - x68;
+    const double x70 = -x10*x64 + x67*x9;
+    const double x71 = -x10*x67 - x64*x9;
+    const double x72 = -x2*x70 + x5*x69;
+    const double x73 = x2*x69 + x5*x70;
+    const double x74 = -x20*x68 + x63;
+    const double x75 = x20*x66 + x62;
+    const double x76 = s_1_k2*x22;
+    const double x77 = -x10*x76 + x74*x9;
+    const double x78 = -x10*x74 - x76*x9;
+    const double x79 = -x2*x77 + x5*x75;
+    const double x80 = x2*x75 + x5*x77;
+    T[0] = c_1_k1*x23 - s_1_k2*x24;
+    T[1] = c_1_k1*x31 - s_1_k2*x32;
+    T[2] = c_1_k1*x38 - s_1_k2*x39;
+    T[3] = c_1_k1*x47 + 0.069*c_1_k1 + x65 + 0.064614;
+    T[4] = c_1_k1*x24 + s_1_k2*x23;
+    T[5] = c_1_k1*x32 + s_1_k2*x31;
+    T[6] = c_1_k1*x39 + s_1_k2*x38;
+    T[7] = s_1_k2*x47 + 0.069*s_1_k2 + x61 + 0.25858;
+    T[8] = -x19*x22 + x20*x21;
+    T[9] = x20*x30 - x22*x29;
+    T[10] = x20*x37 - x22*x36;
+    T[11] = -x50 - x51 + 0.389;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -s_1_k2*x52 - x61;
+    J[1] = -c_1_k1*x50 - c_1_k1*x51;
+    J[2] = -x45*x67 + x53*x69;
+    J[3] = x41*x71 + x42*x70;
+    J[4] = x54*x72;
+    J[5] = 0.28*x11*x71 + 0.28*x6*x73;
+    J[6] = 0.0;
+    J[7] = c_1_k1*x52 + x65;
+    J[8] = -s_1_k2*x50 - s_1_k2*x51;
+    J[9] = -x45*x74 + x53*x75;
+    J[10] = x41*x78 + x42*x77;
+    J[11] = x54*x79;
+    J[12] = 0.28*x11*x78 + 0.28*x6*x80;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = -x47;
+    J[16] = x22*x48 + x53*x55;
+    J[17] = x41*x58 + x42*x57;
+    J[18] = x54*x59;
+    J[19] = 0.28*x11*x58 + 0.28*x6*x60;
+    J[20] = 0.0;
+    J[21] = 0.0;
+    J[22] = -s_1_k2;
+    J[23] = x64;
+    J[24] = x69;
+    J[25] = -x71;
+    J[26] = x72;
+    J[27] = x11*x73 - x6*x71;
+    J[28] = 0.0;
+    J[29] = c_1_k1;
+    J[30] = x76;
+    J[31] = x75;
+    J[32] = -x78;
+    J[33] = x79;
+    J[34] = x11*x80 - x6*x78;
+    J[35] = 1.0;
+    J[36] = 0.0;
+    J[37] = -x20;
+    J[38] = x55;
+    J[39] = -x58;
+    J[40] = x59;
+    J[41] = x11*x60 - x58*x6;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
@@ -322,150 +458,6 @@ void baxter_left_fkine_jacob0(const double q[BAXTER_LEFT_DOF], double T[16], dou
         for (i = 0; i < 42; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = cos(q[0]);
-        const double x2 = sin(q[4]);
-        const double x3 = sin(q[6]);
-        const double x4 = x2*x3;
-        const double x5 = cos(q[4]);
-        const double x6 = cos(q[5]);
-        const double x7 = cos(q[6]);
-        const double x8 = -x4 + x5*x6*x7;
-        const double x9 = cos(q[3]);
-        const double x10 = sin(q[3]);
-        const double x11 = sin(q[5]);
-        const double x12 = x11*x7;
-        const double x13 = -x10*x12 + x8*x9;
-        const double x14 = cos(q[2]);
-        const double x15 = x3*x5;
-        const double x16 = x2*x7;
-        const double x17 = x15 + x16*x6;
-        const double x18 = sin(q[2]);
-        const double x19 = x13*x14 - x17*x18;
-        const double x20 = sin(q[1]);
-        const double x21 = x10*x8 + x12*x9;
-        const double x22 = cos(q[1]);
-        const double x23 = -x19*x20 - x21*x22;
-        const double x24 = x13*x18 + x14*x17;
-        const double x25 = -x15*x6 - x16;
-        const double x26 = x11*x3;
-        const double x27 = x10*x26 + x25*x9;
-        const double x28 = -x4*x6 + x5*x7;
-        const double x29 = x14*x27 - x18*x28;
-        const double x30 = x10*x25 - x26*x9;
-        const double x31 = -x20*x29 - x22*x30;
-        const double x32 = x14*x28 + x18*x27;
-        const double x33 = x11*x5;
-        const double x34 = x10*x6 + x33*x9;
-        const double x35 = x11*x2;
-        const double x36 = x14*x34 - x18*x35;
-        const double x37 = x10*x33 - x6*x9;
-        const double x38 = -x20*x36 - x22*x37;
-        const double x39 = x14*x35 + x18*x34;
-        const double x40 = 0.28*x11;
-        const double x41 = x40*x5 + 0.01*x5;
-        const double x42 = 0.28*x6 + 0.374;
-        const double x43 = -x10*x41 + x42*x9 + 0.364;
-        const double x44 = x10*x42 + x41*x9;
-        const double x45 = x2*x40 + 0.01*x2;
-        const double x46 = x14*x44 + 0.069*x14 - x18*x45;
-        const double x47 = -x20*x46 + x22*x43;
-        const double x48 = x14*x45;
-        const double x49 = x18*x44 + 0.069*x18 + x48;
-        const double x50 = x20*x43;
-        const double x51 = x22*x46;
-        const double x52 = x47 + 0.069;
-        const double x53 = x44 + 0.069;
-        const double x54 = x40 + 0.01;
-        const double x55 = x18*x22;
-        const double x56 = x14*x22;
-        const double x57 = x10*x20 - x56*x9;
-        const double x58 = x10*x56 + x20*x9;
-        const double x59 = x18*x22*x5 - x2*x57;
-        const double x60 = x2*x55 + x5*x57;
-        const double c_1_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x61 = c_1_k1*x49;
-        const double x62 = c_1_k1*x14;
-        const double x63 = c_1_k1*x18;
-        const double x64 = c_1_k1*x22;
-        const double s_1_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x65 = -s_1_k2*x49;
-        const double x66 = s_1_k2*x18;
-        const double x67 = -x20*x62 - x66;
-        const double x68 = s_1_k2*x14;
-        const double x69 = x20*x63 - x68;
-        const double x70 = -x10*x64 + x67*x9;
-        const double x71 = -x10*x67 - x64*x9;
-        const double x72 = -x2*x70 + x5*x69;
-        const double x73 = x2*x69 + x5*x70;
-        const double x74 = -x20*x68 + x63;
-        const double x75 = x20*x66 + x62;
-        const double x76 = s_1_k2*x22;
-        const double x77 = -x10*x76 + x74*x9;
-        const double x78 = -x10*x74 - x76*x9;
-        const double x79 = -x2*x77 + x5*x75;
-        const double x80 = x2*x75 + x5*x77;
-        T[0] = c_1_k1*x23 - s_1_k2*x24;
-        T[1] = c_1_k1*x31 - s_1_k2*x32;
-        T[2] = c_1_k1*x38 - s_1_k2*x39;
-        T[3] = c_1_k1*x47 + 0.069*c_1_k1 + x65 + 0.064614;
-        T[4] = c_1_k1*x24 + s_1_k2*x23;
-        T[5] = c_1_k1*x32 + s_1_k2*x31;
-        T[6] = c_1_k1*x39 + s_1_k2*x38;
-        T[7] = s_1_k2*x47 + 0.069*s_1_k2 + x61 + 0.25858;
-        T[8] = -x19*x22 + x20*x21;
-        T[9] = x20*x30 - x22*x29;
-        T[10] = x20*x37 - x22*x36;
-        T[11] = -x50 - x51 + 0.389;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
-        J[0] = -s_1_k2*x52 - x61;
-        J[1] = -c_1_k1*x50 - c_1_k1*x51;
-        J[2] = -x45*x67 + x53*x69;
-        J[3] = x41*x71 + x42*x70;
-        J[4] = x54*x72;
-        J[5] = 0.28*x11*x71 + 0.28*x6*x73;
-        J[6] = 0.0;
-        J[7] = c_1_k1*x52 + x65;
-        J[8] = -s_1_k2*x50 - s_1_k2*x51;
-        J[9] = -x45*x74 + x53*x75;
-        J[10] = x41*x78 + x42*x77;
-        J[11] = x54*x79;
-        J[12] = 0.28*x11*x78 + 0.28*x6*x80;
-        J[13] = 0.0;
-        J[14] = 0.0;
-        J[15] = -x47;
-        J[16] = x22*x48 + x53*x55;
-        J[17] = x41*x58 + x42*x57;
-        J[18] = x54*x59;
-        J[19] = 0.28*x11*x58 + 0.28*x6*x60;
-        J[20] = 0.0;
-        J[21] = 0.0;
-        J[22] = -s_1_k2;
-        J[23] = x64;
-        J[24] = x69;
-        J[25] = -x71;
-        J[26] = x72;
-        J[27] = x11*x73 - x6*x71;
-        J[28] = 0.0;
-        J[29] = c_1_k1;
-        J[30] = x76;
-        J[31] = x75;
-        J[32] = -x78;
-        J[33] = x79;
-        J[34] = x11*x80 - x6*x78;
-        J[35] = 1.0;
-        J[36] = 0.0;
-        J[37] = -x20;
-        J[38] = x55;
-        J[39] = -x58;
-        J[40] = x59;
-        J[41] = x11*x60 - x58*x6;
     }
 }
 
@@ -475,9 +467,6 @@ double baxter_left_manipulability(const double q[BAXTER_LEFT_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[4]);
     const double x1 = sin(q[6]);
     const double x2 = x0*x1;
@@ -574,7 +563,8 @@ double baxter_left_manipulability(const double q[BAXTER_LEFT_DOF])
             nrm += J[k * 7 + i] * J[k * 7 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 6; ++j) {
@@ -588,7 +578,7 @@ double baxter_left_manipulability(const double q[BAXTER_LEFT_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double baxter_left_manipulability_trans(const double q[BAXTER_LEFT_DOF])
@@ -597,9 +587,6 @@ double baxter_left_manipulability_trans(const double q[BAXTER_LEFT_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[4]);
     const double x1 = sin(q[6]);
     const double x2 = x0*x1;
@@ -672,7 +659,8 @@ double baxter_left_manipulability_trans(const double q[BAXTER_LEFT_DOF])
             nrm += J[k * 7 + i] * J[k * 7 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -686,7 +674,7 @@ double baxter_left_manipulability_trans(const double q[BAXTER_LEFT_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

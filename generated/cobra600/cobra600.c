@@ -25,140 +25,189 @@
 
 void cobra600_fkine(const double q[COBRA600_DOF], double T[16])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[3]);
+    const double x5 = sin(q[3]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double x6 = c_1_2*x4 + s_1_2*x5;
+    const double x7 = -c_1_2*x5 + s_1_2*x4;
+    T[0] = x6;
+    T[1] = x7;
+    T[2] = 0.0;
+    T[3] = 0.275*c_1_2 + 0.325*x2;
+    T[4] = x7;
+    T[5] = -x6;
+    T[6] = 0.0;
+    T[7] = 0.275*s_1_2 + 0.325*x0;
+    T[8] = 0.0;
+    T[9] = 0.0;
+    T[10] = -1.0;
+    T[11] = 0.387 - q[2];
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double x4 = cos(q[3]);
-        const double x5 = sin(q[3]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double s_1_2 = x0*x3 + x1*x2;
-        const double x6 = c_1_2*x4 + s_1_2*x5;
-        const double x7 = -c_1_2*x5 + s_1_2*x4;
-        T[0] = x6;
-        T[1] = x7;
-        T[2] = 0.0;
-        T[3] = 0.275*c_1_2 + 0.325*x2;
-        T[4] = x7;
-        T[5] = -x6;
-        T[6] = 0.0;
-        T[7] = 0.275*s_1_2 + 0.325*x0;
-        T[8] = 0.0;
-        T[9] = 0.0;
-        T[10] = -1.0;
-        T[11] = 0.387 - q[2];
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
     }
 }
 
 void cobra600_jacob0(const double q[COBRA600_DOF], double J[24])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double x4 = 0.275*c_1_2;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double x5 = 0.275*s_1_2;
+    J[0] = -0.325*x0 - x5;
+    J[1] = -x5;
+    J[2] = 0.0;
+    J[3] = 0.0;
+    J[4] = 0.325*x2 + x4;
+    J[5] = x4;
+    J[6] = 0.0;
+    J[7] = 0.0;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = -1.0;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = 0.0;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 0.0;
+    J[23] = -1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3])))) {
         int i;
         for (i = 0; i < 24; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double x4 = 0.275*c_1_2;
-        const double s_1_2 = x0*x3 + x1*x2;
-        const double x5 = 0.275*s_1_2;
-        J[0] = -0.325*x0 - x5;
-        J[1] = -x5;
-        J[2] = 0.0;
-        J[3] = 0.0;
-        J[4] = 0.325*x2 + x4;
-        J[5] = x4;
-        J[6] = 0.0;
-        J[7] = 0.0;
-        J[8] = 0.0;
-        J[9] = 0.0;
-        J[10] = -1.0;
-        J[11] = 0.0;
-        J[12] = 0.0;
-        J[13] = 0.0;
-        J[14] = 0.0;
-        J[15] = 0.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
-        J[18] = 0.0;
-        J[19] = 0.0;
-        J[20] = 1.0;
-        J[21] = 1.0;
-        J[22] = 0.0;
-        J[23] = -1.0;
     }
 }
 
 void cobra600_jacobe(const double q[COBRA600_DOF], double J[24])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = cos(q[1]);
+    const double x1 = 0.275*x0 + 0.325;
+    const double x2 = cos(q[3]);
+    const double x3 = sin(q[1]);
+    const double x4 = sin(q[3]);
+    const double x5 = -x0*x4 + x2*x3;
+    const double x6 = x0*x2 + x3*x4;
+    const double x7 = 0.275*x3;
+    J[0] = x1*x5 - x6*x7;
+    J[1] = -0.275*x4;
+    J[2] = 0.0;
+    J[3] = 0.0;
+    J[4] = -x1*x6 - x5*x7;
+    J[5] = -0.275*x2;
+    J[6] = 0.0;
+    J[7] = 0.0;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = 1.0;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = 0.0;
+    J[20] = -1.0;
+    J[21] = -1.0;
+    J[22] = 0.0;
+    J[23] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3])))) {
         int i;
         for (i = 0; i < 24; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = cos(q[1]);
-        const double x1 = 0.275*x0 + 0.325;
-        const double x2 = cos(q[3]);
-        const double x3 = sin(q[1]);
-        const double x4 = sin(q[3]);
-        const double x5 = -x0*x4 + x2*x3;
-        const double x6 = x0*x2 + x3*x4;
-        const double x7 = 0.275*x3;
-        J[0] = x1*x5 - x6*x7;
-        J[1] = -0.275*x4;
-        J[2] = 0.0;
-        J[3] = 0.0;
-        J[4] = -x1*x6 - x5*x7;
-        J[5] = -0.275*x2;
-        J[6] = 0.0;
-        J[7] = 0.0;
-        J[8] = 0.0;
-        J[9] = 0.0;
-        J[10] = 1.0;
-        J[11] = 0.0;
-        J[12] = 0.0;
-        J[13] = 0.0;
-        J[14] = 0.0;
-        J[15] = 0.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
-        J[18] = 0.0;
-        J[19] = 0.0;
-        J[20] = -1.0;
-        J[21] = -1.0;
-        J[22] = 0.0;
-        J[23] = 1.0;
     }
 }
 
 void cobra600_fkine_jacob0(const double q[COBRA600_DOF], double T[16], double J[24])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[3]);
+    const double x5 = sin(q[3]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double x6 = 0.275*c_1_2;
+    const double x7 = 0.325*x2 + x6;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double x8 = c_1_2*x4 + s_1_2*x5;
+    const double x9 = -c_1_2*x5 + s_1_2*x4;
+    const double x10 = 0.275*s_1_2;
+    const double x11 = 0.325*x0 + x10;
+    T[0] = x8;
+    T[1] = x9;
+    T[2] = 0.0;
+    T[3] = x7;
+    T[4] = x9;
+    T[5] = -x8;
+    T[6] = 0.0;
+    T[7] = x11;
+    T[8] = 0.0;
+    T[9] = 0.0;
+    T[10] = -1.0;
+    T[11] = 0.387 - q[2];
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -x11;
+    J[1] = -x10;
+    J[2] = 0.0;
+    J[3] = 0.0;
+    J[4] = x7;
+    J[5] = x6;
+    J[6] = 0.0;
+    J[7] = 0.0;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = -1.0;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = 0.0;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 0.0;
+    J[23] = -1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
@@ -166,63 +215,6 @@ void cobra600_fkine_jacob0(const double q[COBRA600_DOF], double T[16], double J[
         for (i = 0; i < 24; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double x4 = cos(q[3]);
-        const double x5 = sin(q[3]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double x6 = 0.275*c_1_2;
-        const double x7 = 0.325*x2 + x6;
-        const double s_1_2 = x0*x3 + x1*x2;
-        const double x8 = c_1_2*x4 + s_1_2*x5;
-        const double x9 = -c_1_2*x5 + s_1_2*x4;
-        const double x10 = 0.275*s_1_2;
-        const double x11 = 0.325*x0 + x10;
-        T[0] = x8;
-        T[1] = x9;
-        T[2] = 0.0;
-        T[3] = x7;
-        T[4] = x9;
-        T[5] = -x8;
-        T[6] = 0.0;
-        T[7] = x11;
-        T[8] = 0.0;
-        T[9] = 0.0;
-        T[10] = -1.0;
-        T[11] = 0.387 - q[2];
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
-        J[0] = -x11;
-        J[1] = -x10;
-        J[2] = 0.0;
-        J[3] = 0.0;
-        J[4] = x7;
-        J[5] = x6;
-        J[6] = 0.0;
-        J[7] = 0.0;
-        J[8] = 0.0;
-        J[9] = 0.0;
-        J[10] = -1.0;
-        J[11] = 0.0;
-        J[12] = 0.0;
-        J[13] = 0.0;
-        J[14] = 0.0;
-        J[15] = 0.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
-        J[18] = 0.0;
-        J[19] = 0.0;
-        J[20] = 1.0;
-        J[21] = 1.0;
-        J[22] = 0.0;
-        J[23] = -1.0;
     }
 }
 
@@ -232,9 +224,6 @@ double cobra600_manipulability(const double q[COBRA600_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[0]);
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
@@ -275,7 +264,8 @@ double cobra600_manipulability(const double q[COBRA600_DOF])
             nrm += J[i * 4 + k] * J[i * 4 + k];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 4; ++j) {
@@ -289,7 +279,7 @@ double cobra600_manipulability(const double q[COBRA600_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double cobra600_manipulability_trans(const double q[COBRA600_DOF])
@@ -298,9 +288,6 @@ double cobra600_manipulability_trans(const double q[COBRA600_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[0]);
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
@@ -329,7 +316,8 @@ double cobra600_manipulability_trans(const double q[COBRA600_DOF])
             nrm += J[k * 4 + i] * J[k * 4 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -343,7 +331,7 @@ double cobra600_manipulability_trans(const double q[COBRA600_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 int cobra600_target_valid(const double T[16])

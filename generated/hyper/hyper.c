@@ -23,269 +23,361 @@
 
 void hyper_fkine(const double q[HYPER_DOF], double T[9])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[5]);
+    const double x11 = sin(q[5]);
+    const double x12 = cos(q[6]);
+    const double x13 = sin(q[6]);
+    const double x14 = cos(q[7]);
+    const double x15 = sin(q[7]);
+    const double x16 = cos(q[8]);
+    const double x17 = sin(q[8]);
+    const double x18 = cos(q[9]);
+    const double x19 = sin(q[9]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+    T[0] = c_1_2_3_4_5_6_7_8_9_10;
+    T[1] = -s_1_2_3_4_5_6_7_8_9_10;
+    T[2] = 0.1*c_1_2 + 0.1*c_1_2_3 + 0.1*c_1_2_3_4 + 0.1*c_1_2_3_4_5 + 0.1*c_1_2_3_4_5_6 + 0.1*c_1_2_3_4_5_6_7 + 0.1*c_1_2_3_4_5_6_7_8 + 0.1*c_1_2_3_4_5_6_7_8_9 + 0.1*c_1_2_3_4_5_6_7_8_9_10 + 0.1*x2;
+    T[3] = s_1_2_3_4_5_6_7_8_9_10;
+    T[4] = c_1_2_3_4_5_6_7_8_9_10;
+    T[5] = 0.1*s_1_2 + 0.1*s_1_2_3 + 0.1*s_1_2_3_4 + 0.1*s_1_2_3_4_5 + 0.1*s_1_2_3_4_5_6 + 0.1*s_1_2_3_4_5_6_7 + 0.1*s_1_2_3_4_5_6_7_8 + 0.1*s_1_2_3_4_5_6_7_8_9 + 0.1*s_1_2_3_4_5_6_7_8_9_10 + 0.1*x0;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9])))) {
         int i;
         for (i = 0; i < 9; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double x4 = cos(q[2]);
-        const double x5 = sin(q[2]);
-        const double x6 = cos(q[3]);
-        const double x7 = sin(q[3]);
-        const double x8 = cos(q[4]);
-        const double x9 = sin(q[4]);
-        const double x10 = cos(q[5]);
-        const double x11 = sin(q[5]);
-        const double x12 = cos(q[6]);
-        const double x13 = sin(q[6]);
-        const double x14 = cos(q[7]);
-        const double x15 = sin(q[7]);
-        const double x16 = cos(q[8]);
-        const double x17 = sin(q[8]);
-        const double x18 = cos(q[9]);
-        const double x19 = sin(q[9]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double s_1_2 = x0*x3 + x1*x2;
-        const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
-        const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
-        const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
-        const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
-        const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
-        const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
-        const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
-        const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
-        const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
-        const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
-        const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
-        const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
-        const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
-        const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
-        const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
-        const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
-        T[0] = c_1_2_3_4_5_6_7_8_9_10;
-        T[1] = -s_1_2_3_4_5_6_7_8_9_10;
-        T[2] = 0.1*c_1_2 + 0.1*c_1_2_3 + 0.1*c_1_2_3_4 + 0.1*c_1_2_3_4_5 + 0.1*c_1_2_3_4_5_6 + 0.1*c_1_2_3_4_5_6_7 + 0.1*c_1_2_3_4_5_6_7_8 + 0.1*c_1_2_3_4_5_6_7_8_9 + 0.1*c_1_2_3_4_5_6_7_8_9_10 + 0.1*x2;
-        T[3] = s_1_2_3_4_5_6_7_8_9_10;
-        T[4] = c_1_2_3_4_5_6_7_8_9_10;
-        T[5] = 0.1*s_1_2 + 0.1*s_1_2_3 + 0.1*s_1_2_3_4 + 0.1*s_1_2_3_4_5 + 0.1*s_1_2_3_4_5_6 + 0.1*s_1_2_3_4_5_6_7 + 0.1*s_1_2_3_4_5_6_7_8 + 0.1*s_1_2_3_4_5_6_7_8_9 + 0.1*s_1_2_3_4_5_6_7_8_9_10 + 0.1*x0;
-        T[6] = 0.0;
-        T[7] = 0.0;
-        T[8] = 1.0;
     }
 }
 
 void hyper_jacob0(const double q[HYPER_DOF], double J[30])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[5]);
+    const double x11 = sin(q[5]);
+    const double x12 = cos(q[6]);
+    const double x13 = sin(q[6]);
+    const double x14 = cos(q[7]);
+    const double x15 = sin(q[7]);
+    const double x16 = cos(q[8]);
+    const double x17 = sin(q[8]);
+    const double x18 = cos(q[9]);
+    const double x19 = sin(q[9]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+    const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
+    const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
+    const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
+    const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
+    const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
+    const double x25 = 0.1*c_1_2_3_4_5 + x24;
+    const double x26 = 0.1*c_1_2_3_4 + x25;
+    const double x27 = 0.1*c_1_2_3 + x26;
+    const double x28 = 0.1*c_1_2 + x27;
+    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+    const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
+    const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9 + x29;
+    const double x31 = 0.1*s_1_2_3_4_5_6_7_8 + x30;
+    const double x32 = 0.1*s_1_2_3_4_5_6_7 + x31;
+    const double x33 = 0.1*s_1_2_3_4_5_6 + x32;
+    const double x34 = 0.1*s_1_2_3_4_5 + x33;
+    const double x35 = 0.1*s_1_2_3_4 + x34;
+    const double x36 = 0.1*s_1_2_3 + x35;
+    const double x37 = 0.1*s_1_2 + x36;
+    J[0] = -0.1*x0 - x37;
+    J[1] = -x37;
+    J[2] = -x36;
+    J[3] = -x35;
+    J[4] = -x34;
+    J[5] = -x33;
+    J[6] = -x32;
+    J[7] = -x31;
+    J[8] = -x30;
+    J[9] = -x29;
+    J[10] = 0.1*x2 + x28;
+    J[11] = x28;
+    J[12] = x27;
+    J[13] = x26;
+    J[14] = x25;
+    J[15] = x24;
+    J[16] = x23;
+    J[17] = x22;
+    J[18] = x21;
+    J[19] = x20;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 1.0;
+    J[23] = 1.0;
+    J[24] = 1.0;
+    J[25] = 1.0;
+    J[26] = 1.0;
+    J[27] = 1.0;
+    J[28] = 1.0;
+    J[29] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9])))) {
         int i;
         for (i = 0; i < 30; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double x4 = cos(q[2]);
-        const double x5 = sin(q[2]);
-        const double x6 = cos(q[3]);
-        const double x7 = sin(q[3]);
-        const double x8 = cos(q[4]);
-        const double x9 = sin(q[4]);
-        const double x10 = cos(q[5]);
-        const double x11 = sin(q[5]);
-        const double x12 = cos(q[6]);
-        const double x13 = sin(q[6]);
-        const double x14 = cos(q[7]);
-        const double x15 = sin(q[7]);
-        const double x16 = cos(q[8]);
-        const double x17 = sin(q[8]);
-        const double x18 = cos(q[9]);
-        const double x19 = sin(q[9]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double s_1_2 = x0*x3 + x1*x2;
-        const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
-        const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
-        const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
-        const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
-        const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
-        const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
-        const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
-        const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
-        const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
-        const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
-        const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
-        const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
-        const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
-        const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
-        const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
-        const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
-        const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
-        const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
-        const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
-        const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
-        const double x25 = 0.1*c_1_2_3_4_5 + x24;
-        const double x26 = 0.1*c_1_2_3_4 + x25;
-        const double x27 = 0.1*c_1_2_3 + x26;
-        const double x28 = 0.1*c_1_2 + x27;
-        const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
-        const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
-        const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9 + x29;
-        const double x31 = 0.1*s_1_2_3_4_5_6_7_8 + x30;
-        const double x32 = 0.1*s_1_2_3_4_5_6_7 + x31;
-        const double x33 = 0.1*s_1_2_3_4_5_6 + x32;
-        const double x34 = 0.1*s_1_2_3_4_5 + x33;
-        const double x35 = 0.1*s_1_2_3_4 + x34;
-        const double x36 = 0.1*s_1_2_3 + x35;
-        const double x37 = 0.1*s_1_2 + x36;
-        J[0] = -0.1*x0 - x37;
-        J[1] = -x37;
-        J[2] = -x36;
-        J[3] = -x35;
-        J[4] = -x34;
-        J[5] = -x33;
-        J[6] = -x32;
-        J[7] = -x31;
-        J[8] = -x30;
-        J[9] = -x29;
-        J[10] = 0.1*x2 + x28;
-        J[11] = x28;
-        J[12] = x27;
-        J[13] = x26;
-        J[14] = x25;
-        J[15] = x24;
-        J[16] = x23;
-        J[17] = x22;
-        J[18] = x21;
-        J[19] = x20;
-        J[20] = 1.0;
-        J[21] = 1.0;
-        J[22] = 1.0;
-        J[23] = 1.0;
-        J[24] = 1.0;
-        J[25] = 1.0;
-        J[26] = 1.0;
-        J[27] = 1.0;
-        J[28] = 1.0;
-        J[29] = 1.0;
     }
 }
 
 void hyper_jacobe(const double q[HYPER_DOF], double J[30])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[5]);
+    const double x11 = sin(q[5]);
+    const double x12 = cos(q[6]);
+    const double x13 = sin(q[6]);
+    const double x14 = cos(q[7]);
+    const double x15 = sin(q[7]);
+    const double x16 = cos(q[8]);
+    const double x17 = sin(q[8]);
+    const double x18 = cos(q[9]);
+    const double x19 = sin(q[9]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+    const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9 + 0.1*c_1_2_3_4_5_6_7_8_9_10;
+    const double x21 = 0.1*c_1_2_3_4_5_6_7_8 + x20;
+    const double x22 = 0.1*c_1_2_3_4_5_6_7 + x21;
+    const double x23 = 0.1*c_1_2_3_4_5_6 + x22;
+    const double x24 = 0.1*c_1_2_3_4_5 + x23;
+    const double x25 = 0.1*c_1_2_3_4 + x24;
+    const double x26 = 0.1*c_1_2_3 + x25;
+    const double x27 = 0.1*c_1_2 + x26;
+    const double x28 = 0.1*x2 + x27;
+    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+    const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9 + 0.1*s_1_2_3_4_5_6_7_8_9_10;
+    const double x30 = 0.1*s_1_2_3_4_5_6_7_8 + x29;
+    const double x31 = 0.1*s_1_2_3_4_5_6_7 + x30;
+    const double x32 = 0.1*s_1_2_3_4_5_6 + x31;
+    const double x33 = 0.1*s_1_2_3_4_5 + x32;
+    const double x34 = 0.1*s_1_2_3_4 + x33;
+    const double x35 = 0.1*s_1_2_3 + x34;
+    const double x36 = 0.1*s_1_2 + x35;
+    const double x37 = 0.1*x0 + x36;
+    J[0] = -c_1_2_3_4_5_6_7_8_9_10*x37 + s_1_2_3_4_5_6_7_8_9_10*x28;
+    J[1] = -c_1_2_3_4_5_6_7_8_9_10*x36 + s_1_2_3_4_5_6_7_8_9_10*x27;
+    J[2] = -c_1_2_3_4_5_6_7_8_9_10*x35 + s_1_2_3_4_5_6_7_8_9_10*x26;
+    J[3] = -c_1_2_3_4_5_6_7_8_9_10*x34 + s_1_2_3_4_5_6_7_8_9_10*x25;
+    J[4] = -c_1_2_3_4_5_6_7_8_9_10*x33 + s_1_2_3_4_5_6_7_8_9_10*x24;
+    J[5] = -c_1_2_3_4_5_6_7_8_9_10*x32 + s_1_2_3_4_5_6_7_8_9_10*x23;
+    J[6] = -c_1_2_3_4_5_6_7_8_9_10*x31 + s_1_2_3_4_5_6_7_8_9_10*x22;
+    J[7] = -c_1_2_3_4_5_6_7_8_9_10*x30 + s_1_2_3_4_5_6_7_8_9_10*x21;
+    J[8] = -c_1_2_3_4_5_6_7_8_9_10*x29 + s_1_2_3_4_5_6_7_8_9_10*x20;
+    J[9] = 0.0;
+    J[10] = c_1_2_3_4_5_6_7_8_9_10*x28 + s_1_2_3_4_5_6_7_8_9_10*x37;
+    J[11] = c_1_2_3_4_5_6_7_8_9_10*x27 + s_1_2_3_4_5_6_7_8_9_10*x36;
+    J[12] = c_1_2_3_4_5_6_7_8_9_10*x26 + s_1_2_3_4_5_6_7_8_9_10*x35;
+    J[13] = c_1_2_3_4_5_6_7_8_9_10*x25 + s_1_2_3_4_5_6_7_8_9_10*x34;
+    J[14] = c_1_2_3_4_5_6_7_8_9_10*x24 + s_1_2_3_4_5_6_7_8_9_10*x33;
+    J[15] = c_1_2_3_4_5_6_7_8_9_10*x23 + s_1_2_3_4_5_6_7_8_9_10*x32;
+    J[16] = c_1_2_3_4_5_6_7_8_9_10*x22 + s_1_2_3_4_5_6_7_8_9_10*x31;
+    J[17] = c_1_2_3_4_5_6_7_8_9_10*x21 + s_1_2_3_4_5_6_7_8_9_10*x30;
+    J[18] = c_1_2_3_4_5_6_7_8_9_10*x20 + s_1_2_3_4_5_6_7_8_9_10*x29;
+    J[19] = 0.1*c_1_2_3_4_5_6_7_8_9_10*c_1_2_3_4_5_6_7_8_9_10 + 0.1*s_1_2_3_4_5_6_7_8_9_10*s_1_2_3_4_5_6_7_8_9_10;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 1.0;
+    J[23] = 1.0;
+    J[24] = 1.0;
+    J[25] = 1.0;
+    J[26] = 1.0;
+    J[27] = 1.0;
+    J[28] = 1.0;
+    J[29] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9])))) {
         int i;
         for (i = 0; i < 30; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double x4 = cos(q[2]);
-        const double x5 = sin(q[2]);
-        const double x6 = cos(q[3]);
-        const double x7 = sin(q[3]);
-        const double x8 = cos(q[4]);
-        const double x9 = sin(q[4]);
-        const double x10 = cos(q[5]);
-        const double x11 = sin(q[5]);
-        const double x12 = cos(q[6]);
-        const double x13 = sin(q[6]);
-        const double x14 = cos(q[7]);
-        const double x15 = sin(q[7]);
-        const double x16 = cos(q[8]);
-        const double x17 = sin(q[8]);
-        const double x18 = cos(q[9]);
-        const double x19 = sin(q[9]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double s_1_2 = x0*x3 + x1*x2;
-        const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
-        const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
-        const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
-        const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
-        const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
-        const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
-        const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
-        const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
-        const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
-        const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
-        const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
-        const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
-        const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
-        const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
-        const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
-        const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9 + 0.1*c_1_2_3_4_5_6_7_8_9_10;
-        const double x21 = 0.1*c_1_2_3_4_5_6_7_8 + x20;
-        const double x22 = 0.1*c_1_2_3_4_5_6_7 + x21;
-        const double x23 = 0.1*c_1_2_3_4_5_6 + x22;
-        const double x24 = 0.1*c_1_2_3_4_5 + x23;
-        const double x25 = 0.1*c_1_2_3_4 + x24;
-        const double x26 = 0.1*c_1_2_3 + x25;
-        const double x27 = 0.1*c_1_2 + x26;
-        const double x28 = 0.1*x2 + x27;
-        const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
-        const double x29 = 0.1*s_1_2_3_4_5_6_7_8_9 + 0.1*s_1_2_3_4_5_6_7_8_9_10;
-        const double x30 = 0.1*s_1_2_3_4_5_6_7_8 + x29;
-        const double x31 = 0.1*s_1_2_3_4_5_6_7 + x30;
-        const double x32 = 0.1*s_1_2_3_4_5_6 + x31;
-        const double x33 = 0.1*s_1_2_3_4_5 + x32;
-        const double x34 = 0.1*s_1_2_3_4 + x33;
-        const double x35 = 0.1*s_1_2_3 + x34;
-        const double x36 = 0.1*s_1_2 + x35;
-        const double x37 = 0.1*x0 + x36;
-        J[0] = -c_1_2_3_4_5_6_7_8_9_10*x37 + s_1_2_3_4_5_6_7_8_9_10*x28;
-        J[1] = -c_1_2_3_4_5_6_7_8_9_10*x36 + s_1_2_3_4_5_6_7_8_9_10*x27;
-        J[2] = -c_1_2_3_4_5_6_7_8_9_10*x35 + s_1_2_3_4_5_6_7_8_9_10*x26;
-        J[3] = -c_1_2_3_4_5_6_7_8_9_10*x34 + s_1_2_3_4_5_6_7_8_9_10*x25;
-        J[4] = -c_1_2_3_4_5_6_7_8_9_10*x33 + s_1_2_3_4_5_6_7_8_9_10*x24;
-        J[5] = -c_1_2_3_4_5_6_7_8_9_10*x32 + s_1_2_3_4_5_6_7_8_9_10*x23;
-        J[6] = -c_1_2_3_4_5_6_7_8_9_10*x31 + s_1_2_3_4_5_6_7_8_9_10*x22;
-        J[7] = -c_1_2_3_4_5_6_7_8_9_10*x30 + s_1_2_3_4_5_6_7_8_9_10*x21;
-        J[8] = -c_1_2_3_4_5_6_7_8_9_10*x29 + s_1_2_3_4_5_6_7_8_9_10*x20;
-        J[9] = 0.0;
-        J[10] = c_1_2_3_4_5_6_7_8_9_10*x28 + s_1_2_3_4_5_6_7_8_9_10*x37;
-        J[11] = c_1_2_3_4_5_6_7_8_9_10*x27 + s_1_2_3_4_5_6_7_8_9_10*x36;
-        J[12] = c_1_2_3_4_5_6_7_8_9_10*x26 + s_1_2_3_4_5_6_7_8_9_10*x35;
-        J[13] = c_1_2_3_4_5_6_7_8_9_10*x25 + s_1_2_3_4_5_6_7_8_9_10*x34;
-        J[14] = c_1_2_3_4_5_6_7_8_9_10*x24 + s_1_2_3_4_5_6_7_8_9_10*x33;
-        J[15] = c_1_2_3_4_5_6_7_8_9_10*x23 + s_1_2_3_4_5_6_7_8_9_10*x32;
-        J[16] = c_1_2_3_4_5_6_7_8_9_10*x22 + s_1_2_3_4_5_6_7_8_9_10*x31;
-        J[17] = c_1_2_3_4_5_6_7_8_9_10*x21 + s_1_2_3_4_5_6_7_8_9_10*x30;
-        J[18] = c_1_2_3_4_5_6_7_8_9_10*x20 + s_1_2_3_4_5_6_7_8_9_10*x29;
-        J[19] = 0.1*c_1_2_3_4_5_6_7_8_9_10*c_1_2_3_4_5_6_7_8_9_10 + 0.1*s_1_2_3_4_5_6_7_8_9_10*s_1_2_3_4_5_6_7_8_9_10;
-        J[20] = 1.0;
-        J[21] = 1.0;
-        J[22] = 1.0;
-        J[23] = 1.0;
-        J[24] = 1.0;
-        J[25] = 1.0;
-        J[26] = 1.0;
-        J[27] = 1.0;
-        J[28] = 1.0;
-        J[29] = 1.0;
     }
 }
 
 void hyper_fkine_jacob0(const double q[HYPER_DOF], double T[9], double J[30])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[5]);
+    const double x11 = sin(q[5]);
+    const double x12 = cos(q[6]);
+    const double x13 = sin(q[6]);
+    const double x14 = cos(q[7]);
+    const double x15 = sin(q[7]);
+    const double x16 = cos(q[8]);
+    const double x17 = sin(q[8]);
+    const double x18 = cos(q[9]);
+    const double x19 = sin(q[9]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
+    const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
+    const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
+    const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
+    const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
+    const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
+    const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
+    const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
+    const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
+    const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
+    const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
+    const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
+    const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
+    const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
+    const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
+    const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
+    const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
+    const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
+    const double x25 = 0.1*c_1_2_3_4_5 + x24;
+    const double x26 = 0.1*c_1_2_3_4 + x25;
+    const double x27 = 0.1*c_1_2_3 + x26;
+    const double x28 = 0.1*c_1_2 + x27;
+    const double x29 = 0.1*x2 + x28;
+    const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
+    const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
+    const double x31 = 0.1*s_1_2_3_4_5_6_7_8_9 + x30;
+    const double x32 = 0.1*s_1_2_3_4_5_6_7_8 + x31;
+    const double x33 = 0.1*s_1_2_3_4_5_6_7 + x32;
+    const double x34 = 0.1*s_1_2_3_4_5_6 + x33;
+    const double x35 = 0.1*s_1_2_3_4_5 + x34;
+    const double x36 = 0.1*s_1_2_3_4 + x35;
+    const double x37 = 0.1*s_1_2_3 + x36;
+    const double x38 = 0.1*s_1_2 + x37;
+    const double x39 = 0.1*x0 + x38;
+    T[0] = c_1_2_3_4_5_6_7_8_9_10;
+    T[1] = -s_1_2_3_4_5_6_7_8_9_10;
+    T[2] = x29;
+    T[3] = s_1_2_3_4_5_6_7_8_9_10;
+    T[4] = c_1_2_3_4_5_6_7_8_9_10;
+    T[5] = x39;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    J[0] = -x39;
+    J[1] = -x38;
+    J[2] = -x37;
+    J[3] = -x36;
+    J[4] = -x35;
+    J[5] = -x34;
+    J[6] = -x33;
+    J[7] = -x32;
+    J[8] = -x31;
+    J[9] = -x30;
+    J[10] = x29;
+    J[11] = x28;
+    J[12] = x27;
+    J[13] = x26;
+    J[14] = x25;
+    J[15] = x24;
+    J[16] = x23;
+    J[17] = x22;
+    J[18] = x21;
+    J[19] = x20;
+    J[20] = 1.0;
+    J[21] = 1.0;
+    J[22] = 1.0;
+    J[23] = 1.0;
+    J[24] = 1.0;
+    J[25] = 1.0;
+    J[26] = 1.0;
+    J[27] = 1.0;
+    J[28] = 1.0;
+    J[29] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9])))) {
         int i;
         for (i = 0; i < 9; ++i) {
             T[i] = (double)NAN;
@@ -293,106 +385,6 @@ void hyper_fkine_jacob0(const double q[HYPER_DOF], double T[9], double J[30])
         for (i = 0; i < 30; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double x4 = cos(q[2]);
-        const double x5 = sin(q[2]);
-        const double x6 = cos(q[3]);
-        const double x7 = sin(q[3]);
-        const double x8 = cos(q[4]);
-        const double x9 = sin(q[4]);
-        const double x10 = cos(q[5]);
-        const double x11 = sin(q[5]);
-        const double x12 = cos(q[6]);
-        const double x13 = sin(q[6]);
-        const double x14 = cos(q[7]);
-        const double x15 = sin(q[7]);
-        const double x16 = cos(q[8]);
-        const double x17 = sin(q[8]);
-        const double x18 = cos(q[9]);
-        const double x19 = sin(q[9]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double s_1_2 = x0*x3 + x1*x2;
-        const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
-        const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
-        const double c_1_2_3_4 = c_1_2_3*x6 - s_1_2_3*x7;
-        const double s_1_2_3_4 = c_1_2_3*x7 + s_1_2_3*x6;
-        const double c_1_2_3_4_5 = c_1_2_3_4*x8 - s_1_2_3_4*x9;
-        const double s_1_2_3_4_5 = c_1_2_3_4*x9 + s_1_2_3_4*x8;
-        const double c_1_2_3_4_5_6 = c_1_2_3_4_5*x10 - s_1_2_3_4_5*x11;
-        const double s_1_2_3_4_5_6 = c_1_2_3_4_5*x11 + s_1_2_3_4_5*x10;
-        const double c_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x12 - s_1_2_3_4_5_6*x13;
-        const double s_1_2_3_4_5_6_7 = c_1_2_3_4_5_6*x13 + s_1_2_3_4_5_6*x12;
-        const double c_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x14 - s_1_2_3_4_5_6_7*x15;
-        const double s_1_2_3_4_5_6_7_8 = c_1_2_3_4_5_6_7*x15 + s_1_2_3_4_5_6_7*x14;
-        const double c_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x16 - s_1_2_3_4_5_6_7_8*x17;
-        const double s_1_2_3_4_5_6_7_8_9 = c_1_2_3_4_5_6_7_8*x17 + s_1_2_3_4_5_6_7_8*x16;
-        const double c_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x18 - s_1_2_3_4_5_6_7_8_9*x19;
-        const double x20 = 0.1*c_1_2_3_4_5_6_7_8_9_10;
-        const double x21 = 0.1*c_1_2_3_4_5_6_7_8_9 + x20;
-        const double x22 = 0.1*c_1_2_3_4_5_6_7_8 + x21;
-        const double x23 = 0.1*c_1_2_3_4_5_6_7 + x22;
-        const double x24 = 0.1*c_1_2_3_4_5_6 + x23;
-        const double x25 = 0.1*c_1_2_3_4_5 + x24;
-        const double x26 = 0.1*c_1_2_3_4 + x25;
-        const double x27 = 0.1*c_1_2_3 + x26;
-        const double x28 = 0.1*c_1_2 + x27;
-        const double x29 = 0.1*x2 + x28;
-        const double s_1_2_3_4_5_6_7_8_9_10 = c_1_2_3_4_5_6_7_8_9*x19 + s_1_2_3_4_5_6_7_8_9*x18;
-        const double x30 = 0.1*s_1_2_3_4_5_6_7_8_9_10;
-        const double x31 = 0.1*s_1_2_3_4_5_6_7_8_9 + x30;
-        const double x32 = 0.1*s_1_2_3_4_5_6_7_8 + x31;
-        const double x33 = 0.1*s_1_2_3_4_5_6_7 + x32;
-        const double x34 = 0.1*s_1_2_3_4_5_6 + x33;
-        const double x35 = 0.1*s_1_2_3_4_5 + x34;
-        const double x36 = 0.1*s_1_2_3_4 + x35;
-        const double x37 = 0.1*s_1_2_3 + x36;
-        const double x38 = 0.1*s_1_2 + x37;
-        const double x39 = 0.1*x0 + x38;
-        T[0] = c_1_2_3_4_5_6_7_8_9_10;
-        T[1] = -s_1_2_3_4_5_6_7_8_9_10;
-        T[2] = x29;
-        T[3] = s_1_2_3_4_5_6_7_8_9_10;
-        T[4] = c_1_2_3_4_5_6_7_8_9_10;
-        T[5] = x39;
-        T[6] = 0.0;
-        T[7] = 0.0;
-        T[8] = 1.0;
-        J[0] = -x39;
-        J[1] = -x38;
-        J[2] = -x37;
-        J[3] = -x36;
-        J[4] = -x35;
-        J[5] = -x34;
-        J[6] = -x33;
-        J[7] = -x32;
-        J[8] = -x31;
-        J[9] = -x30;
-        J[10] = x29;
-        J[11] = x28;
-        J[12] = x27;
-        J[13] = x26;
-        J[14] = x25;
-        J[15] = x24;
-        J[16] = x23;
-        J[17] = x22;
-        J[18] = x21;
-        J[19] = x20;
-        J[20] = 1.0;
-        J[21] = 1.0;
-        J[22] = 1.0;
-        J[23] = 1.0;
-        J[24] = 1.0;
-        J[25] = 1.0;
-        J[26] = 1.0;
-        J[27] = 1.0;
-        J[28] = 1.0;
-        J[29] = 1.0;
     }
 }
 
@@ -402,9 +394,6 @@ double hyper_manipulability(const double q[HYPER_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[0]);
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
@@ -499,7 +488,8 @@ double hyper_manipulability(const double q[HYPER_DOF])
             nrm += J[k * 10 + i] * J[k * 10 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -513,7 +503,7 @@ double hyper_manipulability(const double q[HYPER_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double hyper_manipulability_trans(const double q[HYPER_DOF])
@@ -522,9 +512,6 @@ double hyper_manipulability_trans(const double q[HYPER_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0 + q[7] * 0.0 + q[8] * 0.0 + q[9] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[0]);
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
@@ -609,7 +596,8 @@ double hyper_manipulability_trans(const double q[HYPER_DOF])
             nrm += J[k * 10 + i] * J[k * 10 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 2; ++j) {
@@ -623,7 +611,7 @@ double hyper_manipulability_trans(const double q[HYPER_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

@@ -25,245 +25,354 @@
 
 void irb140_fkine(const double q[IRB140_DOF], double T[16])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = sin(q[3]);
+    const double x5 = sin(q[5]);
+    const double x6 = x4*x5;
+    const double x7 = cos(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = cos(q[5]);
+    const double x10 = -x6 + x7*x8*x9;
+    const double x11 = sin(q[4]);
+    const double x12 = cos(q[0]);
+    const double x13 = x5*x7;
+    const double x14 = x4*x9;
+    const double x15 = x13 + x14*x8;
+    const double x16 = sin(q[0]);
+    const double x17 = -x13*x8 - x14;
+    const double x18 = -x6*x8 + x7*x9;
+    const double x19 = x11*x4;
+    const double x20 = x16*x19;
+    const double x21 = 0.065*x8 + 0.38;
+    const double x22 = x12*x19;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x23 = c_2_3*x11;
+    const double x24 = x23*x7;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x25 = s_2_3*x11;
+    const double x26 = c_2_3*x10 - x25*x9;
+    const double x27 = c_2_3*x17 + x25*x5;
+    const double x28 = -s_2_3*x8 - x24;
+    const double x29 = -s_2_3*x21 + 0.36*x2 - 0.065*x24;
+    const double x30 = x25*x7;
+    T[0] = x12*x26 + x15*x16;
+    T[1] = x12*x27 + x16*x18;
+    T[2] = x12*x28 - x20;
+    T[3] = x12*x29 + 0.07*x12 - 0.065*x20;
+    T[4] = -x12*x15 + x16*x26;
+    T[5] = -x12*x18 + x16*x27;
+    T[6] = x16*x28 + x22;
+    T[7] = x16*x29 + 0.07*x16 + 0.065*x22;
+    T[8] = -s_2_3*x10 - x23*x9;
+    T[9] = -s_2_3*x17 + x23*x5;
+    T[10] = -c_2_3*x8 + x30;
+    T[11] = -c_2_3*x21 - 0.36*x0 + 0.065*x30 + 0.352;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = sin(q[3]);
-        const double x5 = sin(q[5]);
-        const double x6 = x4*x5;
-        const double x7 = cos(q[3]);
-        const double x8 = cos(q[4]);
-        const double x9 = cos(q[5]);
-        const double x10 = -x6 + x7*x8*x9;
-        const double x11 = sin(q[4]);
-        const double x12 = cos(q[0]);
-        const double x13 = x5*x7;
-        const double x14 = x4*x9;
-        const double x15 = x13 + x14*x8;
-        const double x16 = sin(q[0]);
-        const double x17 = -x13*x8 - x14;
-        const double x18 = -x6*x8 + x7*x9;
-        const double x19 = x11*x4;
-        const double x20 = x16*x19;
-        const double x21 = 0.065*x8 + 0.38;
-        const double x22 = x12*x19;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x23 = c_2_3*x11;
-        const double x24 = x23*x7;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double x25 = s_2_3*x11;
-        const double x26 = c_2_3*x10 - x25*x9;
-        const double x27 = c_2_3*x17 + x25*x5;
-        const double x28 = -s_2_3*x8 - x24;
-        const double x29 = -s_2_3*x21 + 0.36*x2 - 0.065*x24;
-        const double x30 = x25*x7;
-        T[0] = x12*x26 + x15*x16;
-        T[1] = x12*x27 + x16*x18;
-        T[2] = x12*x28 - x20;
-        T[3] = x12*x29 + 0.07*x12 - 0.065*x20;
-        T[4] = -x12*x15 + x16*x26;
-        T[5] = -x12*x18 + x16*x27;
-        T[6] = x16*x28 + x22;
-        T[7] = x16*x29 + 0.07*x16 + 0.065*x22;
-        T[8] = -s_2_3*x10 - x23*x9;
-        T[9] = -s_2_3*x17 + x23*x5;
-        T[10] = -c_2_3*x8 + x30;
-        T[11] = -c_2_3*x21 - 0.36*x0 + 0.065*x30 + 0.352;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
     }
 }
 
 void irb140_jacob0(const double q[IRB140_DOF], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = sin(q[0]);
+    const double x5 = cos(q[0]);
+    const double x6 = sin(q[3]);
+    const double x7 = x5*x6;
+    const double x8 = cos(q[3]);
+    const double x9 = sin(q[4]);
+    const double x10 = cos(q[4]);
+    const double x11 = 0.36*x2;
+    const double x12 = x5*x8;
+    const double x13 = x4*x6;
+    const double x14 = -x4;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x15 = -c_2_3*x13 - x12;
+    const double x16 = -c_2_3*x7 + x4*x8;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x17 = s_2_3*x4;
+    const double x18 = -x10*x17 - x9*(c_2_3*x4*x8 - x7);
+    const double x19 = 0.38*x17;
+    const double x20 = x11*x4 + 0.065*x18 - x19;
+    const double x21 = -c_2_3*x10 + s_2_3*x8*x9;
+    const double x22 = 0.38*c_2_3 - 0.065*x21;
+    const double x23 = -0.36*x0 - x22;
+    const double x24 = -x22;
+    const double x25 = 0.065*x18 - x19;
+    const double x26 = x24*x4;
+    const double x27 = s_2_3*x6;
+    const double x28 = 0.065*x18;
+    const double x29 = s_2_3*x5;
+    const double x30 = -x10*x29 - x9*(c_2_3*x12 + x13);
+    const double x31 = 0.38*x29;
+    const double x32 = x11*x5 + 0.065*x30 - x31;
+    const double x33 = 0.065*x30 - x31;
+    const double x34 = 0.065*x30;
+    J[0] = -x20 - 0.07*x4;
+    J[1] = x23*x5;
+    J[2] = x24*x5;
+    J[3] = c_2_3*x25 - s_2_3*x26;
+    J[4] = -0.065*x15*x21 + x27*x28;
+    J[5] = 0.0;
+    J[6] = x32 + 0.07*x5;
+    J[7] = x23*x4;
+    J[8] = x26;
+    J[9] = -c_2_3*x33 + s_2_3*x24*x5;
+    J[10] = 0.065*x16*x21 - x27*x34;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -x20*x4 - x32*x5;
+    J[14] = -x25*x4 - x33*x5;
+    J[15] = s_2_3*x33*x4 - x25*x29;
+    J[16] = x15*x34 - x16*x28;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = x14;
+    J[20] = x14;
+    J[21] = -x29;
+    J[22] = -x16;
+    J[23] = x30;
+    J[24] = 0.0;
+    J[25] = x5;
+    J[26] = x5;
+    J[27] = -x17;
+    J[28] = -x15;
+    J[29] = x18;
+    J[30] = 1.0;
+    J[31] = 0.0;
+    J[32] = 0.0;
+    J[33] = -c_2_3;
+    J[34] = -x27;
+    J[35] = x21;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = sin(q[0]);
-        const double x5 = cos(q[0]);
-        const double x6 = sin(q[3]);
-        const double x7 = x5*x6;
-        const double x8 = cos(q[3]);
-        const double x9 = sin(q[4]);
-        const double x10 = cos(q[4]);
-        const double x11 = 0.36*x2;
-        const double x12 = x5*x8;
-        const double x13 = x4*x6;
-        const double x14 = -x4;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x15 = -c_2_3*x13 - x12;
-        const double x16 = -c_2_3*x7 + x4*x8;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double x17 = s_2_3*x4;
-        const double x18 = -x10*x17 - x9*(c_2_3*x4*x8 - x7);
-        const double x19 = 0.38*x17;
-        const double x20 = x11*x4 + 0.065*x18 - x19;
-        const double x21 = -c_2_3*x10 + s_2_3*x8*x9;
-        const double x22 = 0.38*c_2_3 - 0.065*x21;
-        const double x23 = -0.36*x0 - x22;
-        const double x24 = -x22;
-        const double x25 = 0.065*x18 - x19;
-        const double x26 = x24*x4;
-        const double x27 = s_2_3*x6;
-        const double x28 = 0.065*x18;
-        const double x29 = s_2_3*x5;
-        const double x30 = -x10*x29 - x9*(c_2_3*x12 + x13);
-        const double x31 = 0.38*x29;
-        const double x32 = x11*x5 + 0.065*x30 - x31;
-        const double x33 = 0.065*x30 - x31;
-        const double x34 = 0.065*x30;
-        J[0] = -x20 - 0.07*x4;
-        J[1] = x23*x5;
-        J[2] = x24*x5;
-        J[3] = c_2_3*x25 - s_2_3*x26;
-        J[4] = -0.065*x15*x21 + x27*x28;
-        J[5] = 0.0;
-        J[6] = x32 + 0.07*x5;
-        J[7] = x23*x4;
-        J[8] = x26;
-        J[9] = -c_2_3*x33 + s_2_3*x24*x5;
-        J[10] = 0.065*x16*x21 - x27*x34;
-        J[11] = 0.0;
-        J[12] = 0.0;
-        J[13] = -x20*x4 - x32*x5;
-        J[14] = -x25*x4 - x33*x5;
-        J[15] = s_2_3*x33*x4 - x25*x29;
-        J[16] = x15*x34 - x16*x28;
-        J[17] = 0.0;
-        J[18] = 0.0;
-        J[19] = x14;
-        J[20] = x14;
-        J[21] = -x29;
-        J[22] = -x16;
-        J[23] = x30;
-        J[24] = 0.0;
-        J[25] = x5;
-        J[26] = x5;
-        J[27] = -x17;
-        J[28] = -x15;
-        J[29] = x18;
-        J[30] = 1.0;
-        J[31] = 0.0;
-        J[32] = 0.0;
-        J[33] = -c_2_3;
-        J[34] = -x27;
-        J[35] = x21;
     }
 }
 
 void irb140_jacobe(const double q[IRB140_DOF], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = cos(q[3]);
+    const double x5 = sin(q[5]);
+    const double x6 = x4*x5;
+    const double x7 = cos(q[4]);
+    const double x8 = cos(q[5]);
+    const double x9 = sin(q[3]);
+    const double x10 = x8*x9;
+    const double x11 = x10*x7 + x6;
+    const double x12 = 0.065*x7;
+    const double x13 = x12 + 0.38;
+    const double x14 = sin(q[4]);
+    const double x15 = x14*x4;
+    const double x16 = x5*x9;
+    const double x17 = -x16 + x4*x7*x8;
+    const double x18 = x14*x8;
+    const double x19 = x14*x9;
+    const double x20 = 0.065*x19;
+    const double x21 = x15*x3;
+    const double x22 = -x1*x13 - 0.065*x21 + 0.36;
+    const double x23 = x1*x15;
+    const double x24 = x13*x3 - 0.065*x23;
+    const double x25 = x14*x14;
+    const double x26 = 0.065*x8;
+    const double x27 = 0.065*x5;
+    const double x28 = -x16*x7 + x4*x8;
+    const double x29 = -x10 - x6*x7;
+    const double x30 = x14*x5;
+    const double x31 = -x11;
+    const double x32 = -x28;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x33 = c_2_3*x15;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x34 = -s_2_3*x13 + 0.36*x2 - 0.065*x33 + 0.07;
+    J[0] = -x11*x34 - x20*(c_2_3*x17 - s_2_3*x18);
+    J[1] = x22*(x1*x17 + x18*x3) - x24*(-x1*x18 + x17*x3);
+    J[2] = -x13*x17 - x25*x26*x4;
+    J[3] = -x14*x27;
+    J[4] = -x26;
+    J[5] = 0.0;
+    J[6] = -x20*(c_2_3*x29 + s_2_3*x30) - x28*x34;
+    J[7] = x22*(x1*x29 - x3*x30) - x24*(x1*x30 + x29*x3);
+    J[8] = -x13*x29 + 0.065*x25*x4*x5;
+    J[9] = -x14*x26;
+    J[10] = x27;
+    J[11] = 0.0;
+    J[12] = x14*x34*x9 - x20*(-s_2_3*x7 - x33);
+    J[13] = x22*(-x23 + x3*x7) - x24*(-x1*x7 - x21);
+    J[14] = -x12*x15 + x13*x15;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = -c_2_3*x18 - s_2_3*x17;
+    J[19] = x31;
+    J[20] = x31;
+    J[21] = x18;
+    J[22] = -x5;
+    J[23] = 0.0;
+    J[24] = c_2_3*x30 - s_2_3*x29;
+    J[25] = x32;
+    J[26] = x32;
+    J[27] = -x30;
+    J[28] = -x8;
+    J[29] = 0.0;
+    J[30] = -c_2_3*x7 + s_2_3*x15;
+    J[31] = x19;
+    J[32] = x19;
+    J[33] = x7;
+    J[34] = 0.0;
+    J[35] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = cos(q[3]);
-        const double x5 = sin(q[5]);
-        const double x6 = x4*x5;
-        const double x7 = cos(q[4]);
-        const double x8 = cos(q[5]);
-        const double x9 = sin(q[3]);
-        const double x10 = x8*x9;
-        const double x11 = x10*x7 + x6;
-        const double x12 = 0.065*x7;
-        const double x13 = x12 + 0.38;
-        const double x14 = sin(q[4]);
-        const double x15 = x14*x4;
-        const double x16 = x5*x9;
-        const double x17 = -x16 + x4*x7*x8;
-        const double x18 = x14*x8;
-        const double x19 = x14*x9;
-        const double x20 = 0.065*x19;
-        const double x21 = x15*x3;
-        const double x22 = -x1*x13 - 0.065*x21 + 0.36;
-        const double x23 = x1*x15;
-        const double x24 = x13*x3 - 0.065*x23;
-        const double x25 = x14*x14;
-        const double x26 = 0.065*x8;
-        const double x27 = 0.065*x5;
-        const double x28 = -x16*x7 + x4*x8;
-        const double x29 = -x10 - x6*x7;
-        const double x30 = x14*x5;
-        const double x31 = -x11;
-        const double x32 = -x28;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x33 = c_2_3*x15;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double x34 = -s_2_3*x13 + 0.36*x2 - 0.065*x33 + 0.07;
-        J[0] = -x11*x34 - x20*(c_2_3*x17 - s_2_3*x18);
-        J[1] = x22*(x1*x17 + x18*x3) - x24*(-x1*x18 + x17*x3);
-        J[2] = -x13*x17 - x25*x26*x4;
-        J[3] = -x14*x27;
-        J[4] = -x26;
-        J[5] = 0.0;
-        J[6] = -x20*(c_2_3*x29 + s_2_3*x30) - x28*x34;
-        J[7] = x22*(x1*x29 - x3*x30) - x24*(x1*x30 + x29*x3);
-        J[8] = -x13*x29 + 0.065*x25*x4*x5;
-        J[9] = -x14*x26;
-        J[10] = x27;
-        J[11] = 0.0;
-        J[12] = x14*x34*x9 - x20*(-s_2_3*x7 - x33);
-        J[13] = x22*(-x23 + x3*x7) - x24*(-x1*x7 - x21);
-        J[14] = -x12*x15 + x13*x15;
-        J[15] = 0.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
-        J[18] = -c_2_3*x18 - s_2_3*x17;
-        J[19] = x31;
-        J[20] = x31;
-        J[21] = x18;
-        J[22] = -x5;
-        J[23] = 0.0;
-        J[24] = c_2_3*x30 - s_2_3*x29;
-        J[25] = x32;
-        J[26] = x32;
-        J[27] = -x30;
-        J[28] = -x8;
-        J[29] = 0.0;
-        J[30] = -c_2_3*x7 + s_2_3*x15;
-        J[31] = x19;
-        J[32] = x19;
-        J[33] = x7;
-        J[34] = 0.0;
-        J[35] = 1.0;
     }
 }
 
 void irb140_fkine_jacob0(const double q[IRB140_DOF], double T[16], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = sin(q[3]);
+    const double x5 = sin(q[5]);
+    const double x6 = x4*x5;
+    const double x7 = cos(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = cos(q[5]);
+    const double x10 = -x6 + x7*x8*x9;
+    const double x11 = sin(q[4]);
+    const double x12 = cos(q[0]);
+    const double x13 = x5*x7;
+    const double x14 = x4*x9;
+    const double x15 = x13 + x14*x8;
+    const double x16 = sin(q[0]);
+    const double x17 = -x13*x8 - x14;
+    const double x18 = -x6*x8 + x7*x9;
+    const double x19 = x16*x4;
+    const double x20 = x11*x19;
+    const double x21 = 0.07*x12;
+    const double x22 = 0.065*x8 + 0.38;
+    const double x23 = x12*x4;
+    const double x24 = x11*x23;
+    const double x25 = 0.07*x16;
+    const double x26 = 0.36*x0;
+    const double x27 = 0.36*x2;
+    const double x28 = x12*x7;
+    const double x29 = -x16;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x30 = c_2_3*x11;
+    const double x31 = x30*x7;
+    const double x32 = -c_2_3*x19 - x28;
+    const double x33 = -c_2_3*x23 + x16*x7;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x34 = s_2_3*x11;
+    const double x35 = c_2_3*x10 - x34*x9;
+    const double x36 = c_2_3*x17 + x34*x5;
+    const double x37 = s_2_3*x8;
+    const double x38 = -x31 - x37;
+    const double x39 = -s_2_3*x22 + 0.36*x2 - 0.065*x31;
+    const double x40 = x34*x7;
+    const double x41 = c_2_3*x8 - x40;
+    const double x42 = -x11*(c_2_3*x16*x7 - x23) - x16*x37;
+    const double x43 = s_2_3*x16;
+    const double x44 = 0.38*x43;
+    const double x45 = x16*x27 + 0.065*x42 - x44;
+    const double x46 = -x41;
+    const double x47 = 0.38*c_2_3 - 0.065*x46;
+    const double x48 = -x26 - x47;
+    const double x49 = -x47;
+    const double x50 = 0.065*x42 - x44;
+    const double x51 = x16*x49;
+    const double x52 = s_2_3*x4;
+    const double x53 = 0.065*x42;
+    const double x54 = -x11*(c_2_3*x28 + x19) - x12*x37;
+    const double x55 = s_2_3*x12;
+    const double x56 = 0.38*x55;
+    const double x57 = x12*x27 + 0.065*x54 - x56;
+    const double x58 = 0.065*x54 - x56;
+    const double x59 = 0.065*x54;
+    T[0] = x12*x35 + x15*x16;
+    T[1] = x12*x36 + x16*x18;
+    T[2] = x12*x38 - x20;
+    T[3] = x12*x39 - 0.065*x20 + x21;
+    T[4] = -x12*x15 + x16*x35;
+    T[5] = -x12*x18 + x16*x36;
+    T[6] = x16*x38 + x24;
+    T[7] = x16*x39 + 0.065*x24 + x25;
+    T[8] = -s_2_3*x10 - x30*x9;
+    T[9] = -s_2_3*x17 + x30*x5;
+    T[10] = -x41;
+    T[11] = -c_2_3*x22 - x26 + 0.065*x40 + 0.352;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -x25 - x45;
+    J[1] = x12*x48;
+    J[2] = x12*x49;
+    J[3] = c_2_3*x50 - s_2_3*x51;
+    J[4] = -0.065*x32*x46 + x52*x53;
+    J[5] = 0.0;
+    J[6] = x21 + x57;
+    J[7] = x16*x48;
+    J[8] = x51;
+    J[9] = -c_2_3*x58 + s_2_3*x12*x49;
+    J[10] = 0.065*x33*x46 - x52*x59;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -x12*x57 - x16*x45;
+    J[14] = -x12*x58 - x16*x50;
+    J[15] = s_2_3*x16*x58 - x50*x55;
+    J[16] = x32*x59 - x33*x53;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = x29;
+    J[20] = x29;
+    J[21] = -x55;
+    J[22] = -x33;
+    J[23] = x54;
+    J[24] = 0.0;
+    J[25] = x12;
+    J[26] = x12;
+    J[27] = -x43;
+    J[28] = -x32;
+    J[29] = x42;
+    J[30] = 1.0;
+    J[31] = 0.0;
+    J[32] = 0.0;
+    J[33] = -c_2_3;
+    J[34] = -x52;
+    J[35] = x46;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
@@ -271,123 +380,6 @@ void irb140_fkine_jacob0(const double q[IRB140_DOF], double T[16], double J[36])
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = sin(q[3]);
-        const double x5 = sin(q[5]);
-        const double x6 = x4*x5;
-        const double x7 = cos(q[3]);
-        const double x8 = cos(q[4]);
-        const double x9 = cos(q[5]);
-        const double x10 = -x6 + x7*x8*x9;
-        const double x11 = sin(q[4]);
-        const double x12 = cos(q[0]);
-        const double x13 = x5*x7;
-        const double x14 = x4*x9;
-        const double x15 = x13 + x14*x8;
-        const double x16 = sin(q[0]);
-        const double x17 = -x13*x8 - x14;
-        const double x18 = -x6*x8 + x7*x9;
-        const double x19 = x16*x4;
-        const double x20 = x11*x19;
-        const double x21 = 0.07*x12;
-        const double x22 = 0.065*x8 + 0.38;
-        const double x23 = x12*x4;
-        const double x24 = x11*x23;
-        const double x25 = 0.07*x16;
-        const double x26 = 0.36*x0;
-        const double x27 = 0.36*x2;
-        const double x28 = x12*x7;
-        const double x29 = -x16;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x30 = c_2_3*x11;
-        const double x31 = x30*x7;
-        const double x32 = -c_2_3*x19 - x28;
-        const double x33 = -c_2_3*x23 + x16*x7;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double x34 = s_2_3*x11;
-        const double x35 = c_2_3*x10 - x34*x9;
-        const double x36 = c_2_3*x17 + x34*x5;
-        const double x37 = s_2_3*x8;
-        const double x38 = -x31 - x37;
-        const double x39 = -s_2_3*x22 + 0.36*x2 - 0.065*x31;
-        const double x40 = x34*x7;
-        const double x41 = c_2_3*x8 - x40;
-        const double x42 = -x11*(c_2_3*x16*x7 - x23) - x16*x37;
-        const double x43 = s_2_3*x16;
-        const double x44 = 0.38*x43;
-        const double x45 = x16*x27 + 0.065*x42 - x44;
-        const double x46 = -x41;
-        const double x47 = 0.38*c_2_3 - 0.065*x46;
-        const double x48 = -x26 - x47;
-        const double x49 = -x47;
-        const double x50 = 0.065*x42 - x44;
-        const double x51 = x16*x49;
-        const double x52 = s_2_3*x4;
-        const double x53 = 0.065*x42;
-        const double x54 = -x11*(c_2_3*x28 + x19) - x12*x37;
-        const double x55 = s_2_3*x12;
-        const double x56 = 0.38*x55;
-        const double x57 = x12*x27 + 0.065*x54 - x56;
-        const double x58 = 0.065*x54 - x56;
-        const double x59 = 0.065*x54;
-        T[0] = x12*x35 + x15*x16;
-        T[1] = x12*x36 + x16*x18;
-        T[2] = x12*x38 - x20;
-        T[3] = x12*x39 - 0.065*x20 + x21;
-        T[4] = -x12*x15 + x16*x35;
-        T[5] = -x12*x18 + x16*x36;
-        T[6] = x16*x38 + x24;
-        T[7] = x16*x39 + 0.065*x24 + x25;
-        T[8] = -s_2_3*x10 - x30*x9;
-        T[9] = -s_2_3*x17 + x30*x5;
-        T[10] = -x41;
-        T[11] = -c_2_3*x22 - x26 + 0.065*x40 + 0.352;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
-        J[0] = -x25 - x45;
-        J[1] = x12*x48;
-        J[2] = x12*x49;
-        J[3] = c_2_3*x50 - s_2_3*x51;
-        J[4] = -0.065*x32*x46 + x52*x53;
-        J[5] = 0.0;
-        J[6] = x21 + x57;
-        J[7] = x16*x48;
-        J[8] = x51;
-        J[9] = -c_2_3*x58 + s_2_3*x12*x49;
-        J[10] = 0.065*x33*x46 - x52*x59;
-        J[11] = 0.0;
-        J[12] = 0.0;
-        J[13] = -x12*x57 - x16*x45;
-        J[14] = -x12*x58 - x16*x50;
-        J[15] = s_2_3*x16*x58 - x50*x55;
-        J[16] = x32*x59 - x33*x53;
-        J[17] = 0.0;
-        J[18] = 0.0;
-        J[19] = x29;
-        J[20] = x29;
-        J[21] = -x55;
-        J[22] = -x33;
-        J[23] = x54;
-        J[24] = 0.0;
-        J[25] = x12;
-        J[26] = x12;
-        J[27] = -x43;
-        J[28] = -x32;
-        J[29] = x42;
-        J[30] = 1.0;
-        J[31] = 0.0;
-        J[32] = 0.0;
-        J[33] = -c_2_3;
-        J[34] = -x52;
-        J[35] = x46;
     }
 }
 
@@ -397,9 +389,6 @@ double irb140_manipulability(const double q[IRB140_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -481,7 +470,8 @@ double irb140_manipulability(const double q[IRB140_DOF])
             nrm += J[k * 6 + i] * J[k * 6 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 6; ++j) {
@@ -495,7 +485,7 @@ double irb140_manipulability(const double q[IRB140_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double irb140_manipulability_trans(const double q[IRB140_DOF])
@@ -504,9 +494,6 @@ double irb140_manipulability_trans(const double q[IRB140_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -569,7 +556,8 @@ double irb140_manipulability_trans(const double q[IRB140_DOF])
             nrm += J[k * 6 + i] * J[k * 6 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -583,7 +571,7 @@ double irb140_manipulability_trans(const double q[IRB140_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 int irb140_target_valid(const double T[16])

@@ -25,134 +25,181 @@
 
 void leg_fkine(const double q[LEG_DOF], double T[16])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = cos(q[0]);
+    const double x5 = sin(q[0]);
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x6 = -0.1*s_2_3 + 0.1*x2;
+    T[0] = x4;
+    T[1] = -c_2_3*x5;
+    T[2] = s_2_3*x5;
+    T[3] = -x5*x6;
+    T[4] = x5;
+    T[5] = c_2_3*x4;
+    T[6] = -s_2_3*x4;
+    T[7] = x4*x6;
+    T[8] = 0.0;
+    T[9] = s_2_3;
+    T[10] = c_2_3;
+    T[11] = 0.1*c_2_3 + 0.1*x0;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = cos(q[0]);
-        const double x5 = sin(q[0]);
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double x6 = -0.1*s_2_3 + 0.1*x2;
-        T[0] = x4;
-        T[1] = -c_2_3*x5;
-        T[2] = s_2_3*x5;
-        T[3] = -x5*x6;
-        T[4] = x5;
-        T[5] = c_2_3*x4;
-        T[6] = -s_2_3*x4;
-        T[7] = x4*x6;
-        T[8] = 0.0;
-        T[9] = s_2_3;
-        T[10] = c_2_3;
-        T[11] = 0.1*c_2_3 + 0.1*x0;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
     }
 }
 
 void leg_jacob0(const double q[LEG_DOF], double J[18])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = x0*x3;
+    const double x5 = cos(q[0]);
+    const double x6 = sin(q[0]);
+    const double x7 = 0.1 - 0.1*x1;
+    const double x8 = x0*x7;
+    const double x9 = 0.1*x2*x3;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x10 = 0.1*c_2_3;
+    const double s_2_3 = x1*x2 + x4;
+    const double x11 = 0.1*s_2_3;
+    const double x12 = -x11 + 0.1*x2;
+    J[0] = -x12*x5;
+    J[1] = x6*x8 + x6*x9;
+    J[2] = x10*x6;
+    J[3] = -x12*x6;
+    J[4] = -x5*x8 - x5*x9;
+    J[5] = -x10*x5;
+    J[6] = 0.0;
+    J[7] = x2*x7 - 0.1*x4;
+    J[8] = -x11;
+    J[9] = 0.0;
+    J[10] = x5;
+    J[11] = x5;
+    J[12] = 0.0;
+    J[13] = x6;
+    J[14] = x6;
+    J[15] = 1.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
         int i;
         for (i = 0; i < 18; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = x0*x3;
-        const double x5 = cos(q[0]);
-        const double x6 = sin(q[0]);
-        const double x7 = 0.1 - 0.1*x1;
-        const double x8 = x0*x7;
-        const double x9 = 0.1*x2*x3;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x10 = 0.1*c_2_3;
-        const double s_2_3 = x1*x2 + x4;
-        const double x11 = 0.1*s_2_3;
-        const double x12 = -x11 + 0.1*x2;
-        J[0] = -x12*x5;
-        J[1] = x6*x8 + x6*x9;
-        J[2] = x10*x6;
-        J[3] = -x12*x6;
-        J[4] = -x5*x8 - x5*x9;
-        J[5] = -x10*x5;
-        J[6] = 0.0;
-        J[7] = x2*x7 - 0.1*x4;
-        J[8] = -x11;
-        J[9] = 0.0;
-        J[10] = x5;
-        J[11] = x5;
-        J[12] = 0.0;
-        J[13] = x6;
-        J[14] = x6;
-        J[15] = 1.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
     }
 }
 
 void leg_jacobe(const double q[LEG_DOF], double J[18])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = 0.1*x1;
+    const double x5 = 0.1 - x4;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double s_2_3 = x0*x3 + x1*x2;
+    J[0] = 0.1*s_2_3 - 0.1*x2;
+    J[1] = 0.0;
+    J[2] = 0.0;
+    J[3] = 0.0;
+    J[4] = x1*x5 - 0.1*x3*x3;
+    J[5] = -0.1;
+    J[6] = 0.0;
+    J[7] = x3*x4 + x3*x5;
+    J[8] = 0.0;
+    J[9] = 0.0;
+    J[10] = 1.0;
+    J[11] = 1.0;
+    J[12] = s_2_3;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = c_2_3;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
         int i;
         for (i = 0; i < 18; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = 0.1*x1;
-        const double x5 = 0.1 - x4;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double s_2_3 = x0*x3 + x1*x2;
-        J[0] = 0.1*s_2_3 - 0.1*x2;
-        J[1] = 0.0;
-        J[2] = 0.0;
-        J[3] = 0.0;
-        J[4] = x1*x5 - 0.1*x3*x3;
-        J[5] = -0.1;
-        J[6] = 0.0;
-        J[7] = x3*x4 + x3*x5;
-        J[8] = 0.0;
-        J[9] = 0.0;
-        J[10] = 1.0;
-        J[11] = 1.0;
-        J[12] = s_2_3;
-        J[13] = 0.0;
-        J[14] = 0.0;
-        J[15] = c_2_3;
-        J[16] = 0.0;
-        J[17] = 0.0;
     }
 }
 
 void leg_fkine_jacob0(const double q[LEG_DOF], double T[16], double J[18])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = x0*x3;
+    const double x5 = cos(q[0]);
+    const double x6 = sin(q[0]);
+    const double x7 = 0.1 - 0.1*x1;
+    const double x8 = x0*x7;
+    const double x9 = 0.1*x2*x3;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x10 = c_2_3*x6;
+    const double x11 = c_2_3*x5;
+    const double s_2_3 = x1*x2 + x4;
+    const double x12 = 0.1*s_2_3;
+    const double x13 = -x12 + 0.1*x2;
+    const double x14 = -x13*x6;
+    const double x15 = x13*x5;
+    T[0] = x5;
+    T[1] = -x10;
+    T[2] = s_2_3*x6;
+    T[3] = x14;
+    T[4] = x6;
+    T[5] = x11;
+    T[6] = -s_2_3*x5;
+    T[7] = x15;
+    T[8] = 0.0;
+    T[9] = s_2_3;
+    T[10] = c_2_3;
+    T[11] = 0.1*c_2_3 + 0.1*x0;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -x15;
+    J[1] = x6*x8 + x6*x9;
+    J[2] = 0.1*x10;
+    J[3] = x14;
+    J[4] = -x5*x8 - x5*x9;
+    J[5] = -0.1*x11;
+    J[6] = 0.0;
+    J[7] = x2*x7 - 0.1*x4;
+    J[8] = -x12;
+    J[9] = 0.0;
+    J[10] = x5;
+    J[11] = x5;
+    J[12] = 0.0;
+    J[13] = x6;
+    J[14] = x6;
+    J[15] = 1.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
@@ -160,61 +207,6 @@ void leg_fkine_jacob0(const double q[LEG_DOF], double T[16], double J[18])
         for (i = 0; i < 18; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = x0*x3;
-        const double x5 = cos(q[0]);
-        const double x6 = sin(q[0]);
-        const double x7 = 0.1 - 0.1*x1;
-        const double x8 = x0*x7;
-        const double x9 = 0.1*x2*x3;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x10 = c_2_3*x6;
-        const double x11 = c_2_3*x5;
-        const double s_2_3 = x1*x2 + x4;
-        const double x12 = 0.1*s_2_3;
-        const double x13 = -x12 + 0.1*x2;
-        const double x14 = -x13*x6;
-        const double x15 = x13*x5;
-        T[0] = x5;
-        T[1] = -x10;
-        T[2] = s_2_3*x6;
-        T[3] = x14;
-        T[4] = x6;
-        T[5] = x11;
-        T[6] = -s_2_3*x5;
-        T[7] = x15;
-        T[8] = 0.0;
-        T[9] = s_2_3;
-        T[10] = c_2_3;
-        T[11] = 0.1*c_2_3 + 0.1*x0;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
-        J[0] = -x15;
-        J[1] = x6*x8 + x6*x9;
-        J[2] = 0.1*x10;
-        J[3] = x14;
-        J[4] = -x5*x8 - x5*x9;
-        J[5] = -0.1*x11;
-        J[6] = 0.0;
-        J[7] = x2*x7 - 0.1*x4;
-        J[8] = -x12;
-        J[9] = 0.0;
-        J[10] = x5;
-        J[11] = x5;
-        J[12] = 0.0;
-        J[13] = x6;
-        J[14] = x6;
-        J[15] = 1.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
     }
 }
 
@@ -224,9 +216,6 @@ double leg_manipulability(const double q[LEG_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -261,7 +250,8 @@ double leg_manipulability(const double q[LEG_DOF])
             nrm += J[i * 3 + k] * J[i * 3 + k];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -275,7 +265,7 @@ double leg_manipulability(const double q[LEG_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double leg_manipulability_trans(const double q[LEG_DOF])
@@ -284,9 +274,6 @@ double leg_manipulability_trans(const double q[LEG_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -311,7 +298,8 @@ double leg_manipulability_trans(const double q[LEG_DOF])
             nrm += J[k * 3 + i] * J[k * 3 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -325,7 +313,7 @@ double leg_manipulability_trans(const double q[LEG_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 int leg_target_valid(const double p[3])

@@ -23,296 +23,431 @@
 
 void panda_fkine(const double q[PANDA_DOF], double T[16])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[6]);
+    const double x1 = cos(q[6]);
+    const double x2 = cos(q[4]);
+    const double x3 = cos(q[5]);
+    const double x4 = sin(q[4]);
+    const double x5 = cos(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = sin(q[5]);
+    const double x9 = sin(q[2]);
+    const double x10 = sin(q[0]);
+    const double x11 = cos(q[1]);
+    const double x12 = sin(q[1]);
+    const double x13 = cos(q[0]);
+    const double x14 = x2*x8;
+    const double x15 = x14*x6 + x3*x7;
+    const double x16 = x4*x8;
+    const double x17 = x15*x5 - x16*x9;
+    const double x18 = x14*x7 - x3*x6;
+    const double x19 = x11*x17 + x12*x18;
+    const double x20 = x15*x9 + x16*x5;
+    const double x21 = 0.088*x3 + 0.21*x8;
+    const double x22 = x2*x21 - 0.0825;
+    const double x23 = -0.21*x3 + 0.088*x8 + 0.384;
+    const double x24 = x22*x6 - x23*x7 + 0.0825;
+    const double x25 = x21*x4;
+    const double x26 = x24*x5 - x25*x9;
+    const double x27 = x22*x7 + x23*x6 + 0.316;
+    const double x28 = x11*x26 + x12*x27;
+    const double x29 = x24*x9 + x25*x5;
+    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x30 = c_7_k1*x2;
+    const double x31 = c_7_k1*x4;
+    const double x32 = c_7_k1*x8;
+    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x33 = s_7_k2*x4;
+    const double x34 = x3*x33 + x30;
+    const double x35 = s_7_k2*x2*x3 - x31;
+    const double x36 = s_7_k2*x8;
+    const double x37 = x35*x6 - x36*x7;
+    const double x38 = x34*x5 + x37*x9;
+    const double x39 = -x34*x9 + x37*x5;
+    const double x40 = x35*x7 + x36*x6;
+    const double x41 = x11*x39 + x12*x40;
+    const double x42 = x3*x30 + x33;
+    const double x43 = x32*x6 + x42*x7;
+    const double x44 = -x32*x7 + x42*x6;
+    const double x45 = -s_7_k2*x2 + x3*x31;
+    const double x46 = x44*x5 - x45*x9;
+    const double x47 = x11*x46 + x12*x43;
+    const double x48 = x44*x9 + x45*x5;
+    T[0] = -x10*x38 + x13*x41;
+    T[1] = -x10*x48 + x13*x47;
+    T[2] = -x10*x20 + x13*x19;
+    T[3] = -x10*x29 + x13*x28;
+    T[4] = x10*x41 + x13*x38;
+    T[5] = x10*x47 + x13*x48;
+    T[6] = x10*x19 + x13*x20;
+    T[7] = x10*x28 + x13*x29;
+    T[8] = x11*x40 - x12*x39;
+    T[9] = x11*x43 - x12*x46;
+    T[10] = x11*x18 - x12*x17;
+    T[11] = x11*x27 - x12*x26 + 0.333;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[6]);
-        const double x1 = cos(q[6]);
-        const double x2 = cos(q[4]);
-        const double x3 = cos(q[5]);
-        const double x4 = sin(q[4]);
-        const double x5 = cos(q[2]);
-        const double x6 = cos(q[3]);
-        const double x7 = sin(q[3]);
-        const double x8 = sin(q[5]);
-        const double x9 = sin(q[2]);
-        const double x10 = sin(q[0]);
-        const double x11 = cos(q[1]);
-        const double x12 = sin(q[1]);
-        const double x13 = cos(q[0]);
-        const double x14 = x2*x8;
-        const double x15 = x14*x6 + x3*x7;
-        const double x16 = x4*x8;
-        const double x17 = x15*x5 - x16*x9;
-        const double x18 = x14*x7 - x3*x6;
-        const double x19 = x11*x17 + x12*x18;
-        const double x20 = x15*x9 + x16*x5;
-        const double x21 = 0.088*x3 + 0.21*x8;
-        const double x22 = x2*x21 - 0.0825;
-        const double x23 = -0.21*x3 + 0.088*x8 + 0.384;
-        const double x24 = x22*x6 - x23*x7 + 0.0825;
-        const double x25 = x21*x4;
-        const double x26 = x24*x5 - x25*x9;
-        const double x27 = x22*x7 + x23*x6 + 0.316;
-        const double x28 = x11*x26 + x12*x27;
-        const double x29 = x24*x9 + x25*x5;
-        const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x30 = c_7_k1*x2;
-        const double x31 = c_7_k1*x4;
-        const double x32 = c_7_k1*x8;
-        const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x33 = s_7_k2*x4;
-        const double x34 = x3*x33 + x30;
-        const double x35 = s_7_k2*x2*x3 - x31;
-        const double x36 = s_7_k2*x8;
-        const double x37 = x35*x6 - x36*x7;
-        const double x38 = x34*x5 + x37*x9;
-        const double x39 = -x34*x9 + x37*x5;
-        const double x40 = x35*x7 + x36*x6;
-        const double x41 = x11*x39 + x12*x40;
-        const double x42 = x3*x30 + x33;
-        const double x43 = x32*x6 + x42*x7;
-        const double x44 = -x32*x7 + x42*x6;
-        const double x45 = -s_7_k2*x2 + x3*x31;
-        const double x46 = x44*x5 - x45*x9;
-        const double x47 = x11*x46 + x12*x43;
-        const double x48 = x44*x9 + x45*x5;
-        T[0] = -x10*x38 + x13*x41;
-        T[1] = -x10*x48 + x13*x47;
-        T[2] = -x10*x20 + x13*x19;
-        T[3] = -x10*x29 + x13*x28;
-        T[4] = x10*x41 + x13*x38;
-        T[5] = x10*x47 + x13*x48;
-        T[6] = x10*x19 + x13*x20;
-        T[7] = x10*x28 + x13*x29;
-        T[8] = x11*x40 - x12*x39;
-        T[9] = x11*x43 - x12*x46;
-        T[10] = x11*x18 - x12*x17;
-        T[11] = x11*x27 - x12*x26 + 0.333;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
     }
 }
 
 void panda_jacob0(const double q[PANDA_DOF], double J[42])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = cos(q[5]);
+    const double x1 = sin(q[5]);
+    const double x2 = 0.088*x0 + 0.21*x1;
+    const double x3 = cos(q[4]);
+    const double x4 = x2*x3 - 0.0825;
+    const double x5 = cos(q[3]);
+    const double x6 = -0.21*x0 + 0.088*x1 + 0.384;
+    const double x7 = sin(q[3]);
+    const double x8 = x4*x5 - x6*x7 + 0.0825;
+    const double x9 = cos(q[2]);
+    const double x10 = sin(q[2]);
+    const double x11 = sin(q[4]);
+    const double x12 = x11*x2;
+    const double x13 = -x10*x12 + x8*x9;
+    const double x14 = cos(q[1]);
+    const double x15 = x4*x7 + x5*x6 + 0.316;
+    const double x16 = sin(q[1]);
+    const double x17 = x13*x14 + x15*x16;
+    const double x18 = sin(q[0]);
+    const double x19 = x10*x8;
+    const double x20 = x12*x9;
+    const double x21 = x19 + x20;
+    const double x22 = cos(q[0]);
+    const double x23 = x16*x22;
+    const double x24 = x18*x9;
+    const double x25 = x10*x22;
+    const double x26 = -x14*x25 - x24;
+    const double x27 = x10*x18;
+    const double x28 = x14*x22*x9 - x27;
+    const double x29 = x16*x22*x5 - x28*x7;
+    const double x30 = x23*x7 + x28*x5;
+    const double x31 = -x11*x30 + x26*x3;
+    const double x32 = x11*x26 + x3*x30;
+    const double x33 = x0*x29 - x1*x32;
+    const double x34 = x16*x18;
+    const double x35 = -x14*x27 + x22*x9;
+    const double x36 = x14*x24 + x25;
+    const double x37 = x16*x18*x5 - x36*x7;
+    const double x38 = x34*x7 + x36*x5;
+    const double x39 = -x11*x38 + x3*x35;
+    const double x40 = x11*x35 + x3*x38;
+    const double x41 = x0*x37 - x1*x40;
+    const double x42 = x16*x9;
+    const double x43 = x14*x5 + x42*x7;
+    const double x44 = x14*x7 - x42*x5;
+    const double x45 = x10*x16*x3 - x11*x44;
+    const double x46 = x10*x16;
+    const double x47 = x11*x46 + x3*x44;
+    const double x48 = x0*x43 - x1*x47;
+    J[0] = -x17*x18 - x21*x22;
+    J[1] = -x13*x23 + x14*x15*x22;
+    J[2] = -x12*x28 + x26*x8;
+    J[3] = x29*x4 - x30*x6;
+    J[4] = x2*x31;
+    J[5] = 0.21*x0*x32 + 0.21*x1*x29 + 0.088*x33;
+    J[6] = 0.0;
+    J[7] = x17*x22 - x18*x21;
+    J[8] = -x13*x34 + x14*x15*x18;
+    J[9] = -x12*x36 + x35*x8;
+    J[10] = x37*x4 - x38*x6;
+    J[11] = x2*x39;
+    J[12] = 0.21*x0*x40 + 0.21*x1*x37 + 0.088*x41;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = -x17;
+    J[16] = x16*x19 + x16*x20;
+    J[17] = x4*x43 - x44*x6;
+    J[18] = x2*x45;
+    J[19] = 0.21*x0*x47 + 0.21*x1*x43 + 0.088*x48;
+    J[20] = 0.0;
+    J[21] = 0.0;
+    J[22] = -x18;
+    J[23] = x23;
+    J[24] = -x26;
+    J[25] = x29;
+    J[26] = -x31;
+    J[27] = -x33;
+    J[28] = 0.0;
+    J[29] = x22;
+    J[30] = x34;
+    J[31] = -x35;
+    J[32] = x37;
+    J[33] = -x39;
+    J[34] = -x41;
+    J[35] = 1.0;
+    J[36] = 0.0;
+    J[37] = x14;
+    J[38] = -x46;
+    J[39] = x43;
+    J[40] = -x45;
+    J[41] = -x48;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 42; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = cos(q[5]);
-        const double x1 = sin(q[5]);
-        const double x2 = 0.088*x0 + 0.21*x1;
-        const double x3 = cos(q[4]);
-        const double x4 = x2*x3 - 0.0825;
-        const double x5 = cos(q[3]);
-        const double x6 = -0.21*x0 + 0.088*x1 + 0.384;
-        const double x7 = sin(q[3]);
-        const double x8 = x4*x5 - x6*x7 + 0.0825;
-        const double x9 = cos(q[2]);
-        const double x10 = sin(q[2]);
-        const double x11 = sin(q[4]);
-        const double x12 = x11*x2;
-        const double x13 = -x10*x12 + x8*x9;
-        const double x14 = cos(q[1]);
-        const double x15 = x4*x7 + x5*x6 + 0.316;
-        const double x16 = sin(q[1]);
-        const double x17 = x13*x14 + x15*x16;
-        const double x18 = sin(q[0]);
-        const double x19 = x10*x8;
-        const double x20 = x12*x9;
-        const double x21 = x19 + x20;
-        const double x22 = cos(q[0]);
-        const double x23 = x16*x22;
-        const double x24 = x18*x9;
-        const double x25 = x10*x22;
-        const double x26 = -x14*x25 - x24;
-        const double x27 = x10*x18;
-        const double x28 = x14*x22*x9 - x27;
-        const double x29 = x16*x22*x5 - x28*x7;
-        const double x30 = x23*x7 + x28*x5;
-        const double x31 = -x11*x30 + x26*x3;
-        const double x32 = x11*x26 + x3*x30;
-        const double x33 = x0*x29 - x1*x32;
-        const double x34 = x16*x18;
-        const double x35 = -x14*x27 + x22*x9;
-        const double x36 = x14*x24 + x25;
-        const double x37 = x16*x18*x5 - x36*x7;
-        const double x38 = x34*x7 + x36*x5;
-        const double x39 = -x11*x38 + x3*x35;
-        const double x40 = x11*x35 + x3*x38;
-        const double x41 = x0*x37 - x1*x40;
-        const double x42 = x16*x9;
-        const double x43 = x14*x5 + x42*x7;
-        const double x44 = x14*x7 - x42*x5;
-        const double x45 = x10*x16*x3 - x11*x44;
-        const double x46 = x10*x16;
-        const double x47 = x11*x46 + x3*x44;
-        const double x48 = x0*x43 - x1*x47;
-        J[0] = -x17*x18 - x21*x22;
-        J[1] = -x13*x23 + x14*x15*x22;
-        J[2] = -x12*x28 + x26*x8;
-        J[3] = x29*x4 - x30*x6;
-        J[4] = x2*x31;
-        J[5] = 0.21*x0*x32 + 0.21*x1*x29 + 0.088*x33;
-        J[6] = 0.0;
-        J[7] = x17*x22 - x18*x21;
-        J[8] = -x13*x34 + x14*x15*x18;
-        J[9] = -x12*x36 + x35*x8;
-        J[10] = x37*x4 - x38*x6;
-        J[11] = x2*x39;
-        J[12] = 0.21*x0*x40 + 0.21*x1*x37 + 0.088*x41;
-        J[13] = 0.0;
-        J[14] = 0.0;
-        J[15] = -x17;
-        J[16] = x16*x19 + x16*x20;
-        J[17] = x4*x43 - x44*x6;
-        J[18] = x2*x45;
-        J[19] = 0.21*x0*x47 + 0.21*x1*x43 + 0.088*x48;
-        J[20] = 0.0;
-        J[21] = 0.0;
-        J[22] = -x18;
-        J[23] = x23;
-        J[24] = -x26;
-        J[25] = x29;
-        J[26] = -x31;
-        J[27] = -x33;
-        J[28] = 0.0;
-        J[29] = x22;
-        J[30] = x34;
-        J[31] = -x35;
-        J[32] = x37;
-        J[33] = -x39;
-        J[34] = -x41;
-        J[35] = 1.0;
-        J[36] = 0.0;
-        J[37] = x14;
-        J[38] = -x46;
-        J[39] = x43;
-        J[40] = -x45;
-        J[41] = -x48;
     }
 }
 
 void panda_jacobe(const double q[PANDA_DOF], double J[42])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[6]);
+    const double x1 = cos(q[6]);
+    const double x2 = cos(q[4]);
+    const double x3 = cos(q[5]);
+    const double x4 = sin(q[4]);
+    const double x5 = cos(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = sin(q[5]);
+    const double x9 = sin(q[2]);
+    const double x10 = 0.088*x3 + 0.21*x8;
+    const double x11 = x10*x2 - 0.0825;
+    const double x12 = -0.21*x3 + 0.088*x8 + 0.384;
+    const double x13 = x11*x6 - x12*x7 + 0.0825;
+    const double x14 = x10*x4;
+    const double x15 = x13*x5 - x14*x9;
+    const double x16 = cos(q[1]);
+    const double x17 = x11*x7 + x12*x6 + 0.316;
+    const double x18 = sin(q[1]);
+    const double x19 = x15*x16 + x17*x18;
+    const double x20 = x13*x9 + x14*x5;
+    const double x21 = x2*x8;
+    const double x22 = x21*x6 + x3*x7;
+    const double x23 = x4*x8;
+    const double x24 = x22*x5 - x23*x9;
+    const double x25 = x21*x7 - x3*x6;
+    const double x26 = x22*x9 + x23*x5;
+    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x27 = c_7_k1*x2;
+    const double x28 = c_7_k1*x4;
+    const double x29 = c_7_k1*x8;
+    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x30 = s_7_k2*x4;
+    const double x31 = x27 + x3*x30;
+    const double x32 = s_7_k2*x2*x3 - x28;
+    const double x33 = s_7_k2*x8;
+    const double x34 = x32*x6 - x33*x7;
+    const double x35 = x31*x5 + x34*x9;
+    const double x36 = -x31*x9 + x34*x5;
+    const double x37 = x32*x7 + x33*x6;
+    const double x38 = x27*x3 + x30;
+    const double x39 = x29*x6 + x38*x7;
+    const double x40 = -x29*x7 + x38*x6;
+    const double x41 = -s_7_k2*x2 + x28*x3;
+    const double x42 = x40*x5 - x41*x9;
+    const double x43 = x40*x9 + x41*x5;
+    J[0] = x19*x35 - x20*(x16*x36 + x18*x37);
+    J[1] = -x15*x37 + x17*x36;
+    J[2] = x13*x31 - x14*x34;
+    J[3] = x11*x33 - x12*x32;
+    J[4] = c_7_k1*x10;
+    J[5] = 0.21*s_7_k2;
+    J[6] = 0.0;
+    J[7] = x19*x43 - x20*(x16*x42 + x18*x39);
+    J[8] = -x15*x39 + x17*x42;
+    J[9] = x13*x41 - x14*x40;
+    J[10] = x11*x29 - x12*x38;
+    J[11] = -s_7_k2*x10;
+    J[12] = 0.21*c_7_k1;
+    J[13] = 0.0;
+    J[14] = x19*x26 - x20*(x16*x24 + x18*x25);
+    J[15] = -x15*x25 + x17*x24;
+    J[16] = x13*x4*x8 - x14*x22;
+    J[17] = -x11*x3 - x12*x21;
+    J[18] = 0.0;
+    J[19] = -0.088;
+    J[20] = 0.0;
+    J[21] = x16*x37 - x18*x36;
+    J[22] = x35;
+    J[23] = x37;
+    J[24] = -x31;
+    J[25] = x33;
+    J[26] = -c_7_k1;
+    J[27] = 0.0;
+    J[28] = x16*x39 - x18*x42;
+    J[29] = x43;
+    J[30] = x39;
+    J[31] = -x41;
+    J[32] = x29;
+    J[33] = s_7_k2;
+    J[34] = 0.0;
+    J[35] = x16*x25 - x18*x24;
+    J[36] = x26;
+    J[37] = x25;
+    J[38] = -x23;
+    J[39] = -x3;
+    J[40] = 0.0;
+    J[41] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 42; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[6]);
-        const double x1 = cos(q[6]);
-        const double x2 = cos(q[4]);
-        const double x3 = cos(q[5]);
-        const double x4 = sin(q[4]);
-        const double x5 = cos(q[2]);
-        const double x6 = cos(q[3]);
-        const double x7 = sin(q[3]);
-        const double x8 = sin(q[5]);
-        const double x9 = sin(q[2]);
-        const double x10 = 0.088*x3 + 0.21*x8;
-        const double x11 = x10*x2 - 0.0825;
-        const double x12 = -0.21*x3 + 0.088*x8 + 0.384;
-        const double x13 = x11*x6 - x12*x7 + 0.0825;
-        const double x14 = x10*x4;
-        const double x15 = x13*x5 - x14*x9;
-        const double x16 = cos(q[1]);
-        const double x17 = x11*x7 + x12*x6 + 0.316;
-        const double x18 = sin(q[1]);
-        const double x19 = x15*x16 + x17*x18;
-        const double x20 = x13*x9 + x14*x5;
-        const double x21 = x2*x8;
-        const double x22 = x21*x6 + x3*x7;
-        const double x23 = x4*x8;
-        const double x24 = x22*x5 - x23*x9;
-        const double x25 = x21*x7 - x3*x6;
-        const double x26 = x22*x9 + x23*x5;
-        const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x27 = c_7_k1*x2;
-        const double x28 = c_7_k1*x4;
-        const double x29 = c_7_k1*x8;
-        const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x30 = s_7_k2*x4;
-        const double x31 = x27 + x3*x30;
-        const double x32 = s_7_k2*x2*x3 - x28;
-        const double x33 = s_7_k2*x8;
-        const double x34 = x32*x6 - x33*x7;
-        const double x35 = x31*x5 + x34*x9;
-        const double x36 = -x31*x9 + x34*x5;
-        const double x37 = x32*x7 + x33*x6;
-        const double x38 = x27*x3 + x30;
-        const double x39 = x29*x6 + x38*x7;
-        const double x40 = -x29*x7 + x38*x6;
-        const double x41 = -s_7_k2*x2 + x28*x3;
-        const double x42 = x40*x5 - x41*x9;
-        const double x43 = x40*x9 + x41*x5;
-        J[0] = x19*x35 - x20*(x16*x36 + x18*x37);
-        J[1] = -x15*x37 + x17*x36;
-        J[2] = x13*x31 - x14*x34;
-        J[3] = x11*x33 - x12*x32;
-        J[4] = c_7_k1*x10;
-        J[5] = 0.21*s_7_k2;
-        J[6] = 0.0;
-        J[7] = x19*x43 - x20*(x16*x42 + x18*x39);
-        J[8] = -x15*x39 + x17*x42;
-        J[9] = x13*x41 - x14*x40;
-        J[10] = x11*x29 - x12*x38;
-        J[11] = -s_7_k2*x10;
-        J[12] = 0.21*c_7_k1;
-        J[13] = 0.0;
-        J[14] = x19*x26 - x20*(x16*x24 + x18*x25);
-        J[15] = -x15*x25 + x17*x24;
-        J[16] = x13*x4*x8 - x14*x22;
-        J[17] = -x11*x3 - x12*x21;
-        J[18] = 0.0;
-        J[19] = -0.088;
-        J[20] = 0.0;
-        J[21] = x16*x37 - x18*x36;
-        J[22] = x35;
-        J[23] = x37;
-        J[24] = -x31;
-        J[25] = x33;
-        J[26] = -c_7_k1;
-        J[27] = 0.0;
-        J[28] = x16*x39 - x18*x42;
-        J[29] = x43;
-        J[30] = x39;
-        J[31] = -x41;
-        J[32] = x29;
-        J[33] = s_7_k2;
-        J[34] = 0.0;
-        J[35] = x16*x25 - x18*x24;
-        J[36] = x26;
-        J[37] = x25;
-        J[38] = -x23;
-        J[39] = -x3;
-        J[40] = 0.0;
-        J[41] = 1.0;
     }
 }
 
 void panda_fkine_jacob0(const double q[PANDA_DOF], double T[16], double J[42])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[6]);
+    const double x1 = cos(q[6]);
+    const double x2 = cos(q[4]);
+    const double x3 = cos(q[5]);
+    const double x4 = sin(q[4]);
+    const double x5 = cos(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = sin(q[5]);
+    const double x9 = sin(q[2]);
+    const double x10 = sin(q[0]);
+    const double x11 = cos(q[1]);
+    const double x12 = sin(q[1]);
+    const double x13 = cos(q[0]);
+    const double x14 = x2*x8;
+    const double x15 = x14*x6 + x3*x7;
+    const double x16 = x4*x8;
+    const double x17 = x15*x5 - x16*x9;
+    const double x18 = x14*x7 - x3*x6;
+    const double x19 = x11*x17 + x12*x18;
+    const double x20 = x15*x9 + x16*x5;
+    const double x21 = 0.088*x3 + 0.21*x8;
+    const double x22 = x2*x21 - 0.0825;
+    const double x23 = -0.21*x3 + 0.088*x8 + 0.384;
+    const double x24 = x22*x6 - x23*x7 + 0.0825;
+    const double x25 = x21*x4;
+    const double x26 = x24*x5 - x25*x9;
+    const double x27 = x22*x7 + x23*x6 + 0.316;
+    const double x28 = x11*x26 + x12*x27;
+    const double x29 = x24*x9;
+    const double x30 = x25*x5;
+    const double x31 = x29 + x30;
+    const double x32 = -x10*x31 + x13*x28;
+    const double x33 = x10*x28 + x13*x31;
+    const double x34 = x12*x26;
+    const double x35 = x10*x5;
+    const double x36 = x13*x9;
+    const double x37 = -x11*x36 - x35;
+    const double x38 = x10*x9;
+    const double x39 = x11*x13*x5 - x38;
+    const double x40 = x12*x13*x6 - x39*x7;
+    const double x41 = x12*x13;
+    const double x42 = x39*x6 + x41*x7;
+    const double x43 = x2*x37 - x4*x42;
+    const double x44 = x2*x42 + x37*x4;
+    const double x45 = x3*x40 - x44*x8;
+    const double x46 = -x11*x38 + x13*x5;
+    const double x47 = x11*x35 + x36;
+    const double x48 = x10*x12*x6 - x47*x7;
+    const double x49 = x10*x12;
+    const double x50 = x47*x6 + x49*x7;
+    const double x51 = x2*x46 - x4*x50;
+    const double x52 = x2*x50 + x4*x46;
+    const double x53 = x3*x48 - x52*x8;
+    const double x54 = x12*x5;
+    const double x55 = x11*x6 + x54*x7;
+    const double x56 = x11*x7 - x54*x6;
+    const double x57 = x12*x2*x9 - x4*x56;
+    const double x58 = x12*x9;
+    const double x59 = x2*x56 + x4*x58;
+    const double x60 = x3*x55 - x59*x8;
+    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x61 = c_7_k1*x2;
+    const double x62 = c_7_k1*x4;
+    const double x63 = c_7_k1*x8;
+    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x64 = s_7_k2*x4;
+    const double x65 = x3*x64 + x61;
+    const double x66 = s_7_k2*x2*x3 - x62;
+    const double x67 = s_7_k2*x8;
+    const double x68 = x6*x66 - x67*x7;
+    const double x69 = x5*x65 + x68*x9;
+    const double x70 = x5*x68 - x65*x9;
+    const double x71 = x6*x67 + x66*x7;
+    const double x72 = x11*x70 + x12*x71;
+    const double x73 = x3*x61 + x64;
+    const double x74 = x6*x63 + x7*x73;
+    const double x75 = x6*x73 - x63*x7;
+    const double x76 = -s_7_k2*x2 + x3*x62;
+    const double x77 = x5*x75 - x76*x9;
+    const double x78 = x11*x77 + x12*x74;
+    const double x79 = x5*x76 + x75*x9;
+    T[0] = -x10*x69 + x13*x72;
+    T[1] = -x10*x79 + x13*x78;
+    T[2] = -x10*x20 + x13*x19;
+    T[3] = x32;
+    T[4] = x10*x72 + x13*x69;
+    T[5] = x10*x78 + x13*x79;
+    T[6] = x10*x19 + x13*x20;
+    T[7] = x33;
+    T[8] = x11*x71 - x12*x70;
+    T[9] = x11*x74 - x12*x77;
+    T[10] = x11*x18 - x12*x17;
+    T[11] = x11*x27 - x34 + 0.333;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -x33;
+    J[1] = x11*x13*x27 - x13*x34;
+    J[2] = x24*x37 - x25*x39;
+    J[3] = x22*x40 - x23*x42;
+    J[4] = x21*x43;
+    J[5] = 0.21*x3*x44 + 0.21*x40*x8 + 0.088*x45;
+    J[6] = 0.0;
+    J[7] = x32;
+    J[8] = x10*x11*x27 - x10*x34;
+    J[9] = x24*x46 - x25*x47;
+    J[10] = x22*x48 - x23*x50;
+    J[11] = x21*x51;
+    J[12] = 0.21*x3*x52 + 0.21*x48*x8 + 0.088*x53;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = -x28;
+    J[16] = x12*x29 + x12*x30;
+    J[17] = x22*x55 - x23*x56;
+    J[18] = x21*x57;
+    J[19] = 0.21*x3*x59 + 0.21*x55*x8 + 0.088*x60;
+    J[20] = 0.0;
+    J[21] = 0.0;
+    J[22] = -x10;
+    J[23] = x41;
+    J[24] = -x37;
+    J[25] = x40;
+    J[26] = -x43;
+    J[27] = -x45;
+    J[28] = 0.0;
+    J[29] = x13;
+    J[30] = x49;
+    J[31] = -x46;
+    J[32] = x48;
+    J[33] = -x51;
+    J[34] = -x53;
+    J[35] = 1.0;
+    J[36] = 0.0;
+    J[37] = x11;
+    J[38] = -x58;
+    J[39] = x55;
+    J[40] = -x57;
+    J[41] = -x60;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
@@ -320,149 +455,6 @@ void panda_fkine_jacob0(const double q[PANDA_DOF], double T[16], double J[42])
         for (i = 0; i < 42; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[6]);
-        const double x1 = cos(q[6]);
-        const double x2 = cos(q[4]);
-        const double x3 = cos(q[5]);
-        const double x4 = sin(q[4]);
-        const double x5 = cos(q[2]);
-        const double x6 = cos(q[3]);
-        const double x7 = sin(q[3]);
-        const double x8 = sin(q[5]);
-        const double x9 = sin(q[2]);
-        const double x10 = sin(q[0]);
-        const double x11 = cos(q[1]);
-        const double x12 = sin(q[1]);
-        const double x13 = cos(q[0]);
-        const double x14 = x2*x8;
-        const double x15 = x14*x6 + x3*x7;
-        const double x16 = x4*x8;
-        const double x17 = x15*x5 - x16*x9;
-        const double x18 = x14*x7 - x3*x6;
-        const double x19 = x11*x17 + x12*x18;
-        const double x20 = x15*x9 + x16*x5;
-        const double x21 = 0.088*x3 + 0.21*x8;
-        const double x22 = x2*x21 - 0.0825;
-        const double x23 = -0.21*x3 + 0.088*x8 + 0.384;
-        const double x24 = x22*x6 - x23*x7 + 0.0825;
-        const double x25 = x21*x4;
-        const double x26 = x24*x5 - x25*x9;
-        const double x27 = x22*x7 + x23*x6 + 0.316;
-        const double x28 = x11*x26 + x12*x27;
-        const double x29 = x24*x9;
-        const double x30 = x25*x5;
-        const double x31 = x29 + x30;
-        const double x32 = -x10*x31 + x13*x28;
-        const double x33 = x10*x28 + x13*x31;
-        const double x34 = x12*x26;
-        const double x35 = x10*x5;
-        const double x36 = x13*x9;
-        const double x37 = -x11*x36 - x35;
-        const double x38 = x10*x9;
-        const double x39 = x11*x13*x5 - x38;
-        const double x40 = x12*x13*x6 - x39*x7;
-        const double x41 = x12*x13;
-        const double x42 = x39*x6 + x41*x7;
-        const double x43 = x2*x37 - x4*x42;
-        const double x44 = x2*x42 + x37*x4;
-        const double x45 = x3*x40 - x44*x8;
-        const double x46 = -x11*x38 + x13*x5;
-        const double x47 = x11*x35 + x36;
-        const double x48 = x10*x12*x6 - x47*x7;
-        const double x49 = x10*x12;
-        const double x50 = x47*x6 + x49*x7;
-        const double x51 = x2*x46 - x4*x50;
-        const double x52 = x2*x50 + x4*x46;
-        const double x53 = x3*x48 - x52*x8;
-        const double x54 = x12*x5;
-        const double x55 = x11*x6 + x54*x7;
-        const double x56 = x11*x7 - x54*x6;
-        const double x57 = x12*x2*x9 - x4*x56;
-        const double x58 = x12*x9;
-        const double x59 = x2*x56 + x4*x58;
-        const double x60 = x3*x55 - x59*x8;
-        const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x61 = c_7_k1*x2;
-        const double x62 = c_7_k1*x4;
-        const double x63 = c_7_k1*x8;
-        const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x64 = s_7_k2*x4;
-        const double x65 = x3*x64 + x61;
-        const double x66 = s_7_k2*x2*x3 - x62;
-        const double x67 = s_7_k2*x8;
-        const double x68 = x6*x66 - x67*x7;
-        const double x69 = x5*x65 + x68*x9;
-        const double x70 = x5*x68 - x65*x9;
-        const double x71 = x6*x67 + x66*x7;
-        const double x72 = x11*x70 + x12*x71;
-        const double x73 = x3*x61 + x64;
-        const double x74 = x6*x63 + x7*x73;
-        const double x75 = x6*x73 - x63*x7;
-        const double x76 = -s_7_k2*x2 + x3*x62;
-        const double x77 = x5*x75 - x76*x9;
-        const double x78 = x11*x77 + x12*x74;
-        const double x79 = x5*x76 + x75*x9;
-        T[0] = -x10*x69 + x13*x72;
-        T[1] = -x10*x79 + x13*x78;
-        T[2] = -x10*x20 + x13*x19;
-        T[3] = x32;
-        T[4] = x10*x72 + x13*x69;
-        T[5] = x10*x78 + x13*x79;
-        T[6] = x10*x19 + x13*x20;
-        T[7] = x33;
-        T[8] = x11*x71 - x12*x70;
-        T[9] = x11*x74 - x12*x77;
-        T[10] = x11*x18 - x12*x17;
-        T[11] = x11*x27 - x34 + 0.333;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
-        J[0] = -x33;
-        J[1] = x11*x13*x27 - x13*x34;
-        J[2] = x24*x37 - x25*x39;
-        J[3] = x22*x40 - x23*x42;
-        J[4] = x21*x43;
-        J[5] = 0.21*x3*x44 + 0.21*x40*x8 + 0.088*x45;
-        J[6] = 0.0;
-        J[7] = x32;
-        J[8] = x10*x11*x27 - x10*x34;
-        J[9] = x24*x46 - x25*x47;
-        J[10] = x22*x48 - x23*x50;
-        J[11] = x21*x51;
-        J[12] = 0.21*x3*x52 + 0.21*x48*x8 + 0.088*x53;
-        J[13] = 0.0;
-        J[14] = 0.0;
-        J[15] = -x28;
-        J[16] = x12*x29 + x12*x30;
-        J[17] = x22*x55 - x23*x56;
-        J[18] = x21*x57;
-        J[19] = 0.21*x3*x59 + 0.21*x55*x8 + 0.088*x60;
-        J[20] = 0.0;
-        J[21] = 0.0;
-        J[22] = -x10;
-        J[23] = x41;
-        J[24] = -x37;
-        J[25] = x40;
-        J[26] = -x43;
-        J[27] = -x45;
-        J[28] = 0.0;
-        J[29] = x13;
-        J[30] = x49;
-        J[31] = -x46;
-        J[32] = x48;
-        J[33] = -x51;
-        J[34] = -x53;
-        J[35] = 1.0;
-        J[36] = 0.0;
-        J[37] = x11;
-        J[38] = -x58;
-        J[39] = x55;
-        J[40] = -x57;
-        J[41] = -x60;
     }
 }
 
@@ -472,9 +464,6 @@ double panda_manipulability(const double q[PANDA_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[6]);
     const double x1 = cos(q[6]);
     const double x2 = cos(q[4]);
@@ -571,7 +560,8 @@ double panda_manipulability(const double q[PANDA_DOF])
             nrm += J[k * 7 + i] * J[k * 7 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 6; ++j) {
@@ -585,7 +575,7 @@ double panda_manipulability(const double q[PANDA_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double panda_manipulability_trans(const double q[PANDA_DOF])
@@ -594,9 +584,6 @@ double panda_manipulability_trans(const double q[PANDA_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[6]);
     const double x1 = cos(q[6]);
     const double x2 = cos(q[4]);
@@ -669,7 +656,8 @@ double panda_manipulability_trans(const double q[PANDA_DOF])
             nrm += J[k * 7 + i] * J[k * 7 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -683,7 +671,7 @@ double panda_manipulability_trans(const double q[PANDA_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

@@ -23,306 +23,447 @@
 
 void panda_urdf_fkine(const double q[PANDA_URDF_DOF], double T[16])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[6]);
+    const double x1 = cos(q[6]);
+    const double x2 = cos(q[4]);
+    const double x3 = cos(q[5]);
+    const double x4 = sin(q[4]);
+    const double x5 = cos(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = sin(q[5]);
+    const double x9 = sin(q[2]);
+    const double x10 = sin(q[0]);
+    const double x11 = cos(q[1]);
+    const double x12 = sin(q[1]);
+    const double x13 = cos(q[0]);
+    const double x14 = x2*x8;
+    const double x15 = x14*x6 + x3*x7;
+    const double x16 = x4*x8;
+    const double x17 = x15*x5 - x16*x9;
+    const double x18 = x14*x7 - x3*x6;
+    const double x19 = x11*x17 + x12*x18;
+    const double x20 = x15*x9 + x16*x5;
+    const double x21 = -0.2104*x3 + 0.088*x8;
+    const double x22 = 0.088*x3 + 0.2104*x8;
+    const double x23 = x2*x22*x6 - x21*x7 - 0.0825*x6 - 0.384*x7;
+    const double x24 = x22*x4;
+    const double x25 = x23*x5 - x24*x9 + 0.0825*x5;
+    const double x26 = x2*x22*x7 + x21*x6 + 0.384*x6 - 0.0825*x7;
+    const double x27 = x11*x25 + x12*x26 + 0.316*x12;
+    const double x28 = x23*x9 + x24*x5 + 0.0825*x9;
+    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x29 = c_7_k1*x2;
+    const double x30 = c_7_k1*x4;
+    const double x31 = c_7_k1*x8;
+    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x32 = s_7_k2*x4;
+    const double x33 = x29 + x3*x32;
+    const double x34 = s_7_k2*x2*x3 - x30;
+    const double x35 = s_7_k2*x8;
+    const double x36 = x34*x6 - x35*x7;
+    const double x37 = x33*x5 + x36*x9;
+    const double x38 = -x33*x9 + x36*x5;
+    const double x39 = x34*x7 + x35*x6;
+    const double x40 = x11*x38 + x12*x39;
+    const double x41 = x29*x3 + x32;
+    const double x42 = x31*x6 + x41*x7;
+    const double x43 = -x31*x7 + x41*x6;
+    const double x44 = -s_7_k2*x2 + x3*x30;
+    const double x45 = x43*x5 - x44*x9;
+    const double x46 = x11*x45 + x12*x42;
+    const double x47 = x43*x9 + x44*x5;
+    T[0] = -x10*x37 + x13*x40;
+    T[1] = -x10*x47 + x13*x46;
+    T[2] = -x10*x20 + x13*x19;
+    T[3] = -x10*x28 + x13*x27;
+    T[4] = x10*x40 + x13*x37;
+    T[5] = x10*x46 + x13*x47;
+    T[6] = x10*x19 + x13*x20;
+    T[7] = x10*x27 + x13*x28;
+    T[8] = x11*x39 - x12*x38;
+    T[9] = x11*x42 - x12*x45;
+    T[10] = x11*x18 - x12*x17;
+    T[11] = x11*x26 + 0.316*x11 - x12*x25 + 0.333;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[6]);
-        const double x1 = cos(q[6]);
-        const double x2 = cos(q[4]);
-        const double x3 = cos(q[5]);
-        const double x4 = sin(q[4]);
-        const double x5 = cos(q[2]);
-        const double x6 = cos(q[3]);
-        const double x7 = sin(q[3]);
-        const double x8 = sin(q[5]);
-        const double x9 = sin(q[2]);
-        const double x10 = sin(q[0]);
-        const double x11 = cos(q[1]);
-        const double x12 = sin(q[1]);
-        const double x13 = cos(q[0]);
-        const double x14 = x2*x8;
-        const double x15 = x14*x6 + x3*x7;
-        const double x16 = x4*x8;
-        const double x17 = x15*x5 - x16*x9;
-        const double x18 = x14*x7 - x3*x6;
-        const double x19 = x11*x17 + x12*x18;
-        const double x20 = x15*x9 + x16*x5;
-        const double x21 = -0.2104*x3 + 0.088*x8;
-        const double x22 = 0.088*x3 + 0.2104*x8;
-        const double x23 = x2*x22*x6 - x21*x7 - 0.0825*x6 - 0.384*x7;
-        const double x24 = x22*x4;
-        const double x25 = x23*x5 - x24*x9 + 0.0825*x5;
-        const double x26 = x2*x22*x7 + x21*x6 + 0.384*x6 - 0.0825*x7;
-        const double x27 = x11*x25 + x12*x26 + 0.316*x12;
-        const double x28 = x23*x9 + x24*x5 + 0.0825*x9;
-        const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x29 = c_7_k1*x2;
-        const double x30 = c_7_k1*x4;
-        const double x31 = c_7_k1*x8;
-        const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x32 = s_7_k2*x4;
-        const double x33 = x29 + x3*x32;
-        const double x34 = s_7_k2*x2*x3 - x30;
-        const double x35 = s_7_k2*x8;
-        const double x36 = x34*x6 - x35*x7;
-        const double x37 = x33*x5 + x36*x9;
-        const double x38 = -x33*x9 + x36*x5;
-        const double x39 = x34*x7 + x35*x6;
-        const double x40 = x11*x38 + x12*x39;
-        const double x41 = x29*x3 + x32;
-        const double x42 = x31*x6 + x41*x7;
-        const double x43 = -x31*x7 + x41*x6;
-        const double x44 = -s_7_k2*x2 + x3*x30;
-        const double x45 = x43*x5 - x44*x9;
-        const double x46 = x11*x45 + x12*x42;
-        const double x47 = x43*x9 + x44*x5;
-        T[0] = -x10*x37 + x13*x40;
-        T[1] = -x10*x47 + x13*x46;
-        T[2] = -x10*x20 + x13*x19;
-        T[3] = -x10*x28 + x13*x27;
-        T[4] = x10*x40 + x13*x37;
-        T[5] = x10*x46 + x13*x47;
-        T[6] = x10*x19 + x13*x20;
-        T[7] = x10*x27 + x13*x28;
-        T[8] = x11*x39 - x12*x38;
-        T[9] = x11*x42 - x12*x45;
-        T[10] = x11*x18 - x12*x17;
-        T[11] = x11*x26 + 0.316*x11 - x12*x25 + 0.333;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
     }
 }
 
 void panda_urdf_jacob0(const double q[PANDA_URDF_DOF], double J[42])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = cos(q[2]);
+    const double x2 = sin(q[3]);
+    const double x3 = cos(q[3]);
+    const double x4 = sin(q[5]);
+    const double x5 = cos(q[5]);
+    const double x6 = 0.088*x4 - 0.2104*x5;
+    const double x7 = 0.2104*x4 + 0.088*x5;
+    const double x8 = cos(q[4]);
+    const double x9 = x2*x6 + 0.384*x2 - x3*x7*x8 + 0.0825*x3;
+    const double x10 = -x9;
+    const double x11 = sin(q[2]);
+    const double x12 = sin(q[4]);
+    const double x13 = x12*x7;
+    const double x14 = x1*x10 + 0.0825*x1 - x11*x13;
+    const double x15 = cos(q[1]);
+    const double x16 = x14*x15;
+    const double x17 = x7*x8;
+    const double x18 = x17*x2 - 0.0825*x2 + x3*x6 + 0.384*x3;
+    const double x19 = x0*x18 + 0.316*x0 + x16;
+    const double x20 = sin(q[0]);
+    const double x21 = x1*x13;
+    const double x22 = x10*x11 + 0.0825*x11 + x21;
+    const double x23 = cos(q[0]);
+    const double x24 = -x18 - 0.316;
+    const double x25 = x15*x24;
+    const double x26 = x0*x23;
+    const double x27 = x1*x20;
+    const double x28 = x11*x23;
+    const double x29 = -x15*x28 - x27;
+    const double x30 = 0.0825 - x9;
+    const double x31 = x11*x20;
+    const double x32 = x1*x15*x23 - x31;
+    const double x33 = x17 - 0.0825;
+    const double x34 = x0*x23*x3 - x2*x32;
+    const double x35 = x2*x26 + x3*x32;
+    const double x36 = x6 + 0.384;
+    const double x37 = -x12*x35 + x29*x8;
+    const double x38 = x12*x29 + x35*x8;
+    const double x39 = x34*x5 - x38*x4;
+    const double x40 = x0*x20;
+    const double x41 = x1*x23 - x15*x31;
+    const double x42 = x15*x27 + x28;
+    const double x43 = x0*x20*x3 - x2*x42;
+    const double x44 = x2*x40 + x3*x42;
+    const double x45 = -x12*x44 + x41*x8;
+    const double x46 = x12*x41 + x44*x8;
+    const double x47 = -x4*x46 + x43*x5;
+    const double x48 = x0*x11;
+    const double x49 = x0*x1;
+    const double x50 = x15*x3 + x2*x49;
+    const double x51 = x15*x2 - x3*x49;
+    const double x52 = x0*x11*x8 - x12*x51;
+    const double x53 = x12*x48 + x51*x8;
+    const double x54 = -x4*x53 + x5*x50;
+    J[0] = -x19*x20 - x22*x23;
+    J[1] = -x14*x26 - x23*x25;
+    J[2] = -x13*x32 + x29*x30;
+    J[3] = x33*x34 - x35*x36;
+    J[4] = x37*x7;
+    J[5] = 0.2104*x34*x4 + 0.2104*x38*x5 + 0.088*x39;
+    J[6] = 0.0;
+    J[7] = x19*x23 - x20*x22;
+    J[8] = -x14*x40 - x20*x25;
+    J[9] = -x13*x42 + x30*x41;
+    J[10] = x33*x43 - x36*x44;
+    J[11] = x45*x7;
+    J[12] = 0.2104*x4*x43 + 0.2104*x46*x5 + 0.088*x47;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = x0*x24 - x16;
+    J[16] = x0*x21 + x30*x48;
+    J[17] = x33*x50 - x36*x51;
+    J[18] = x52*x7;
+    J[19] = 0.2104*x4*x50 + 0.2104*x5*x53 + 0.088*x54;
+    J[20] = 0.0;
+    J[21] = 0.0;
+    J[22] = -x20;
+    J[23] = x26;
+    J[24] = -x29;
+    J[25] = x34;
+    J[26] = -x37;
+    J[27] = -x39;
+    J[28] = 0.0;
+    J[29] = x23;
+    J[30] = x40;
+    J[31] = -x41;
+    J[32] = x43;
+    J[33] = -x45;
+    J[34] = -x47;
+    J[35] = 1.0;
+    J[36] = 0.0;
+    J[37] = x15;
+    J[38] = -x48;
+    J[39] = x50;
+    J[40] = -x52;
+    J[41] = -x54;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 42; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = cos(q[2]);
-        const double x2 = sin(q[3]);
-        const double x3 = cos(q[3]);
-        const double x4 = sin(q[5]);
-        const double x5 = cos(q[5]);
-        const double x6 = 0.088*x4 - 0.2104*x5;
-        const double x7 = 0.2104*x4 + 0.088*x5;
-        const double x8 = cos(q[4]);
-        const double x9 = x2*x6 + 0.384*x2 - x3*x7*x8 + 0.0825*x3;
-        const double x10 = -x9;
-        const double x11 = sin(q[2]);
-        const double x12 = sin(q[4]);
-        const double x13 = x12*x7;
-        const double x14 = x1*x10 + 0.0825*x1 - x11*x13;
-        const double x15 = cos(q[1]);
-        const double x16 = x14*x15;
-        const double x17 = x7*x8;
-        const double x18 = x17*x2 - 0.0825*x2 + x3*x6 + 0.384*x3;
-        const double x19 = x0*x18 + 0.316*x0 + x16;
-        const double x20 = sin(q[0]);
-        const double x21 = x1*x13;
-        const double x22 = x10*x11 + 0.0825*x11 + x21;
-        const double x23 = cos(q[0]);
-        const double x24 = -x18 - 0.316;
-        const double x25 = x15*x24;
-        const double x26 = x0*x23;
-        const double x27 = x1*x20;
-        const double x28 = x11*x23;
-        const double x29 = -x15*x28 - x27;
-        const double x30 = 0.0825 - x9;
-        const double x31 = x11*x20;
-        const double x32 = x1*x15*x23 - x31;
-        const double x33 = x17 - 0.0825;
-        const double x34 = x0*x23*x3 - x2*x32;
-        const double x35 = x2*x26 + x3*x32;
-        const double x36 = x6 + 0.384;
-        const double x37 = -x12*x35 + x29*x8;
-        const double x38 = x12*x29 + x35*x8;
-        const double x39 = x34*x5 - x38*x4;
-        const double x40 = x0*x20;
-        const double x41 = x1*x23 - x15*x31;
-        const double x42 = x15*x27 + x28;
-        const double x43 = x0*x20*x3 - x2*x42;
-        const double x44 = x2*x40 + x3*x42;
-        const double x45 = -x12*x44 + x41*x8;
-        const double x46 = x12*x41 + x44*x8;
-        const double x47 = -x4*x46 + x43*x5;
-        const double x48 = x0*x11;
-        const double x49 = x0*x1;
-        const double x50 = x15*x3 + x2*x49;
-        const double x51 = x15*x2 - x3*x49;
-        const double x52 = x0*x11*x8 - x12*x51;
-        const double x53 = x12*x48 + x51*x8;
-        const double x54 = -x4*x53 + x5*x50;
-        J[0] = -x19*x20 - x22*x23;
-        J[1] = -x14*x26 - x23*x25;
-        J[2] = -x13*x32 + x29*x30;
-        J[3] = x33*x34 - x35*x36;
-        J[4] = x37*x7;
-        J[5] = 0.2104*x34*x4 + 0.2104*x38*x5 + 0.088*x39;
-        J[6] = 0.0;
-        J[7] = x19*x23 - x20*x22;
-        J[8] = -x14*x40 - x20*x25;
-        J[9] = -x13*x42 + x30*x41;
-        J[10] = x33*x43 - x36*x44;
-        J[11] = x45*x7;
-        J[12] = 0.2104*x4*x43 + 0.2104*x46*x5 + 0.088*x47;
-        J[13] = 0.0;
-        J[14] = 0.0;
-        J[15] = x0*x24 - x16;
-        J[16] = x0*x21 + x30*x48;
-        J[17] = x33*x50 - x36*x51;
-        J[18] = x52*x7;
-        J[19] = 0.2104*x4*x50 + 0.2104*x5*x53 + 0.088*x54;
-        J[20] = 0.0;
-        J[21] = 0.0;
-        J[22] = -x20;
-        J[23] = x26;
-        J[24] = -x29;
-        J[25] = x34;
-        J[26] = -x37;
-        J[27] = -x39;
-        J[28] = 0.0;
-        J[29] = x23;
-        J[30] = x40;
-        J[31] = -x41;
-        J[32] = x43;
-        J[33] = -x45;
-        J[34] = -x47;
-        J[35] = 1.0;
-        J[36] = 0.0;
-        J[37] = x15;
-        J[38] = -x48;
-        J[39] = x50;
-        J[40] = -x52;
-        J[41] = -x54;
     }
 }
 
 void panda_urdf_jacobe(const double q[PANDA_URDF_DOF], double J[42])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[6]);
+    const double x1 = cos(q[6]);
+    const double x2 = cos(q[4]);
+    const double x3 = cos(q[5]);
+    const double x4 = sin(q[4]);
+    const double x5 = cos(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = sin(q[5]);
+    const double x9 = sin(q[2]);
+    const double x10 = sin(q[1]);
+    const double x11 = -0.2104*x3 + 0.088*x8;
+    const double x12 = 0.088*x3 + 0.2104*x8;
+    const double x13 = x11*x7 - x12*x2*x6 + 0.0825*x6 + 0.384*x7;
+    const double x14 = -x13;
+    const double x15 = x12*x4;
+    const double x16 = x14*x5 - x15*x9 + 0.0825*x5;
+    const double x17 = cos(q[1]);
+    const double x18 = x12*x2;
+    const double x19 = x11*x6 + x18*x7 + 0.384*x6 - 0.0825*x7;
+    const double x20 = x10*x19 + 0.316*x10 + x16*x17;
+    const double x21 = x14*x9 + x15*x5 + 0.0825*x9;
+    const double x22 = -x19 - 0.316;
+    const double x23 = 0.0825 - x13;
+    const double x24 = x11 + 0.384;
+    const double x25 = x18 - 0.0825;
+    const double x26 = x2*x8;
+    const double x27 = x26*x6 + x3*x7;
+    const double x28 = x4*x8;
+    const double x29 = x27*x5 - x28*x9;
+    const double x30 = x26*x7 - x3*x6;
+    const double x31 = x27*x9 + x28*x5;
+    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x32 = c_7_k1*x2;
+    const double x33 = c_7_k1*x4;
+    const double x34 = c_7_k1*x8;
+    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x35 = s_7_k2*x4;
+    const double x36 = x3*x35 + x32;
+    const double x37 = s_7_k2*x2*x3 - x33;
+    const double x38 = s_7_k2*x8;
+    const double x39 = x37*x6 - x38*x7;
+    const double x40 = x36*x5 + x39*x9;
+    const double x41 = -x36*x9 + x39*x5;
+    const double x42 = x37*x7 + x38*x6;
+    const double x43 = x3*x32 + x35;
+    const double x44 = x34*x6 + x43*x7;
+    const double x45 = -x34*x7 + x43*x6;
+    const double x46 = -s_7_k2*x2 + x3*x33;
+    const double x47 = x45*x5 - x46*x9;
+    const double x48 = x45*x9 + x46*x5;
+    J[0] = x20*x40 - x21*(x10*x42 + x17*x41);
+    J[1] = -x16*x42 - x22*x41;
+    J[2] = -x15*x39 + x23*x36;
+    J[3] = -x24*x37 + x25*x38;
+    J[4] = c_7_k1*x12;
+    J[5] = 0.2104*s_7_k2;
+    J[6] = 0.0;
+    J[7] = x20*x48 - x21*(x10*x44 + x17*x47);
+    J[8] = -x16*x44 - x22*x47;
+    J[9] = -x15*x45 + x23*x46;
+    J[10] = -x24*x43 + x25*x34;
+    J[11] = -s_7_k2*x12;
+    J[12] = 0.2104*c_7_k1;
+    J[13] = 0.0;
+    J[14] = x20*x31 - x21*(x10*x30 + x17*x29);
+    J[15] = -x16*x30 - x22*x29;
+    J[16] = -x15*x27 + x23*x4*x8;
+    J[17] = -x24*x26 - x25*x3;
+    J[18] = 0.0;
+    J[19] = -0.088;
+    J[20] = 0.0;
+    J[21] = -x10*x41 + x17*x42;
+    J[22] = x40;
+    J[23] = x42;
+    J[24] = -x36;
+    J[25] = x38;
+    J[26] = -c_7_k1;
+    J[27] = 0.0;
+    J[28] = -x10*x47 + x17*x44;
+    J[29] = x48;
+    J[30] = x44;
+    J[31] = -x46;
+    J[32] = x34;
+    J[33] = s_7_k2;
+    J[34] = 0.0;
+    J[35] = -x10*x29 + x17*x30;
+    J[36] = x31;
+    J[37] = x30;
+    J[38] = -x28;
+    J[39] = -x3;
+    J[40] = 0.0;
+    J[41] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 42; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[6]);
-        const double x1 = cos(q[6]);
-        const double x2 = cos(q[4]);
-        const double x3 = cos(q[5]);
-        const double x4 = sin(q[4]);
-        const double x5 = cos(q[2]);
-        const double x6 = cos(q[3]);
-        const double x7 = sin(q[3]);
-        const double x8 = sin(q[5]);
-        const double x9 = sin(q[2]);
-        const double x10 = sin(q[1]);
-        const double x11 = -0.2104*x3 + 0.088*x8;
-        const double x12 = 0.088*x3 + 0.2104*x8;
-        const double x13 = x11*x7 - x12*x2*x6 + 0.0825*x6 + 0.384*x7;
-        const double x14 = -x13;
-        const double x15 = x12*x4;
-        const double x16 = x14*x5 - x15*x9 + 0.0825*x5;
-        const double x17 = cos(q[1]);
-        const double x18 = x12*x2;
-        const double x19 = x11*x6 + x18*x7 + 0.384*x6 - 0.0825*x7;
-        const double x20 = x10*x19 + 0.316*x10 + x16*x17;
-        const double x21 = x14*x9 + x15*x5 + 0.0825*x9;
-        const double x22 = -x19 - 0.316;
-        const double x23 = 0.0825 - x13;
-        const double x24 = x11 + 0.384;
-        const double x25 = x18 - 0.0825;
-        const double x26 = x2*x8;
-        const double x27 = x26*x6 + x3*x7;
-        const double x28 = x4*x8;
-        const double x29 = x27*x5 - x28*x9;
-        const double x30 = x26*x7 - x3*x6;
-        const double x31 = x27*x9 + x28*x5;
-        const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x32 = c_7_k1*x2;
-        const double x33 = c_7_k1*x4;
-        const double x34 = c_7_k1*x8;
-        const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x35 = s_7_k2*x4;
-        const double x36 = x3*x35 + x32;
-        const double x37 = s_7_k2*x2*x3 - x33;
-        const double x38 = s_7_k2*x8;
-        const double x39 = x37*x6 - x38*x7;
-        const double x40 = x36*x5 + x39*x9;
-        const double x41 = -x36*x9 + x39*x5;
-        const double x42 = x37*x7 + x38*x6;
-        const double x43 = x3*x32 + x35;
-        const double x44 = x34*x6 + x43*x7;
-        const double x45 = -x34*x7 + x43*x6;
-        const double x46 = -s_7_k2*x2 + x3*x33;
-        const double x47 = x45*x5 - x46*x9;
-        const double x48 = x45*x9 + x46*x5;
-        J[0] = x20*x40 - x21*(x10*x42 + x17*x41);
-        J[1] = -x16*x42 - x22*x41;
-        J[2] = -x15*x39 + x23*x36;
-        J[3] = -x24*x37 + x25*x38;
-        J[4] = c_7_k1*x12;
-        J[5] = 0.2104*s_7_k2;
-        J[6] = 0.0;
-        J[7] = x20*x48 - x21*(x10*x44 + x17*x47);
-        J[8] = -x16*x44 - x22*x47;
-        J[9] = -x15*x45 + x23*x46;
-        J[10] = -x24*x43 + x25*x34;
-        J[11] = -s_7_k2*x12;
-        J[12] = 0.2104*c_7_k1;
-        J[13] = 0.0;
-        J[14] = x20*x31 - x21*(x10*x30 + x17*x29);
-        J[15] = -x16*x30 - x22*x29;
-        J[16] = -x15*x27 + x23*x4*x8;
-        J[17] = -x24*x26 - x25*x3;
-        J[18] = 0.0;
-        J[19] = -0.088;
-        J[20] = 0.0;
-        J[21] = -x10*x41 + x17*x42;
-        J[22] = x40;
-        J[23] = x42;
-        J[24] = -x36;
-        J[25] = x38;
-        J[26] = -c_7_k1;
-        J[27] = 0.0;
-        J[28] = -x10*x47 + x17*x44;
-        J[29] = x48;
-        J[30] = x44;
-        J[31] = -x46;
-        J[32] = x34;
-        J[33] = s_7_k2;
-        J[34] = 0.0;
-        J[35] = -x10*x29 + x17*x30;
-        J[36] = x31;
-        J[37] = x30;
-        J[38] = -x28;
-        J[39] = -x3;
-        J[40] = 0.0;
-        J[41] = 1.0;
     }
 }
 
 void panda_urdf_fkine_jacob0(const double q[PANDA_URDF_DOF], double T[16], double J[42])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[6]);
+    const double x1 = cos(q[6]);
+    const double x2 = cos(q[4]);
+    const double x3 = cos(q[5]);
+    const double x4 = sin(q[4]);
+    const double x5 = cos(q[2]);
+    const double x6 = cos(q[3]);
+    const double x7 = sin(q[3]);
+    const double x8 = sin(q[5]);
+    const double x9 = sin(q[2]);
+    const double x10 = sin(q[0]);
+    const double x11 = cos(q[1]);
+    const double x12 = sin(q[1]);
+    const double x13 = cos(q[0]);
+    const double x14 = x2*x8;
+    const double x15 = x14*x6 + x3*x7;
+    const double x16 = x4*x8;
+    const double x17 = x15*x5 - x16*x9;
+    const double x18 = x14*x7 - x3*x6;
+    const double x19 = x11*x17 + x12*x18;
+    const double x20 = x15*x9 + x16*x5;
+    const double x21 = -0.2104*x3 + 0.088*x8;
+    const double x22 = 0.088*x3 + 0.2104*x8;
+    const double x23 = -x2*x22*x6 + x21*x7 + 0.0825*x6 + 0.384*x7;
+    const double x24 = -x23;
+    const double x25 = x22*x4;
+    const double x26 = x24*x5 - x25*x9 + 0.0825*x5;
+    const double x27 = x11*x26;
+    const double x28 = x2*x22;
+    const double x29 = x21*x6 + x28*x7 + 0.384*x6 - 0.0825*x7;
+    const double x30 = x12*x29 + 0.316*x12 + x27;
+    const double x31 = x25*x5;
+    const double x32 = x24*x9 + x31 + 0.0825*x9;
+    const double x33 = -x10*x32 + x13*x30;
+    const double x34 = x10*x30 + x13*x32;
+    const double x35 = -x29 - 0.316;
+    const double x36 = x11*x35;
+    const double x37 = x12*x26;
+    const double x38 = x10*x5;
+    const double x39 = x13*x9;
+    const double x40 = -x11*x39 - x38;
+    const double x41 = 0.0825 - x23;
+    const double x42 = x10*x9;
+    const double x43 = x11*x13*x5 - x42;
+    const double x44 = x28 - 0.0825;
+    const double x45 = x12*x13*x6 - x43*x7;
+    const double x46 = x12*x13;
+    const double x47 = x43*x6 + x46*x7;
+    const double x48 = x21 + 0.384;
+    const double x49 = x2*x40 - x4*x47;
+    const double x50 = x2*x47 + x4*x40;
+    const double x51 = x3*x45 - x50*x8;
+    const double x52 = -x11*x42 + x13*x5;
+    const double x53 = x11*x38 + x39;
+    const double x54 = x10*x12*x6 - x53*x7;
+    const double x55 = x10*x12;
+    const double x56 = x53*x6 + x55*x7;
+    const double x57 = x2*x52 - x4*x56;
+    const double x58 = x2*x56 + x4*x52;
+    const double x59 = x3*x54 - x58*x8;
+    const double x60 = x12*x9;
+    const double x61 = x12*x5;
+    const double x62 = x11*x6 + x61*x7;
+    const double x63 = x11*x7 - x6*x61;
+    const double x64 = x12*x2*x9 - x4*x63;
+    const double x65 = x2*x63 + x4*x60;
+    const double x66 = x3*x62 - x65*x8;
+    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x67 = c_7_k1*x2;
+    const double x68 = c_7_k1*x4;
+    const double x69 = c_7_k1*x8;
+    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x70 = s_7_k2*x4;
+    const double x71 = x3*x70 + x67;
+    const double x72 = s_7_k2*x2*x3 - x68;
+    const double x73 = s_7_k2*x8;
+    const double x74 = x6*x72 - x7*x73;
+    const double x75 = x5*x71 + x74*x9;
+    const double x76 = x5*x74 - x71*x9;
+    const double x77 = x6*x73 + x7*x72;
+    const double x78 = x11*x76 + x12*x77;
+    const double x79 = x3*x67 + x70;
+    const double x80 = x6*x69 + x7*x79;
+    const double x81 = x6*x79 - x69*x7;
+    const double x82 = -s_7_k2*x2 + x3*x68;
+    const double x83 = x5*x81 - x82*x9;
+    const double x84 = x11*x83 + x12*x80;
+    const double x85 = x5*x82 + x81*x9;
+    T[0] = -x10*x75 + x13*x78;
+    T[1] = -x10*x85 + x13*x84;
+    T[2] = -x10*x20 + x13*x19;
+    T[3] = x33;
+    T[4] = x10*x78 + x13*x75;
+    T[5] = x10*x84 + x13*x85;
+    T[6] = x10*x19 + x13*x20;
+    T[7] = x34;
+    T[8] = x11*x77 - x12*x76;
+    T[9] = x11*x80 - x12*x83;
+    T[10] = x11*x18 - x12*x17;
+    T[11] = x11*x29 + 0.316*x11 - x12*x26 + 0.333;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -x34;
+    J[1] = -x13*x36 - x13*x37;
+    J[2] = -x25*x43 + x40*x41;
+    J[3] = x44*x45 - x47*x48;
+    J[4] = x22*x49;
+    J[5] = 0.2104*x3*x50 + 0.2104*x45*x8 + 0.088*x51;
+    J[6] = 0.0;
+    J[7] = x33;
+    J[8] = -x10*x36 - x10*x37;
+    J[9] = -x25*x53 + x41*x52;
+    J[10] = x44*x54 - x48*x56;
+    J[11] = x22*x57;
+    J[12] = 0.2104*x3*x58 + 0.2104*x54*x8 + 0.088*x59;
+    J[13] = 0.0;
+    J[14] = 0.0;
+    J[15] = x12*x35 - x27;
+    J[16] = x12*x31 + x41*x60;
+    J[17] = x44*x62 - x48*x63;
+    J[18] = x22*x64;
+    J[19] = 0.2104*x3*x65 + 0.2104*x62*x8 + 0.088*x66;
+    J[20] = 0.0;
+    J[21] = 0.0;
+    J[22] = -x10;
+    J[23] = x46;
+    J[24] = -x40;
+    J[25] = x45;
+    J[26] = -x49;
+    J[27] = -x51;
+    J[28] = 0.0;
+    J[29] = x13;
+    J[30] = x55;
+    J[31] = -x52;
+    J[32] = x54;
+    J[33] = -x57;
+    J[34] = -x59;
+    J[35] = 1.0;
+    J[36] = 0.0;
+    J[37] = x11;
+    J[38] = -x60;
+    J[39] = x62;
+    J[40] = -x64;
+    J[41] = -x66;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
@@ -330,155 +471,6 @@ void panda_urdf_fkine_jacob0(const double q[PANDA_URDF_DOF], double T[16], doubl
         for (i = 0; i < 42; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[6]);
-        const double x1 = cos(q[6]);
-        const double x2 = cos(q[4]);
-        const double x3 = cos(q[5]);
-        const double x4 = sin(q[4]);
-        const double x5 = cos(q[2]);
-        const double x6 = cos(q[3]);
-        const double x7 = sin(q[3]);
-        const double x8 = sin(q[5]);
-        const double x9 = sin(q[2]);
-        const double x10 = sin(q[0]);
-        const double x11 = cos(q[1]);
-        const double x12 = sin(q[1]);
-        const double x13 = cos(q[0]);
-        const double x14 = x2*x8;
-        const double x15 = x14*x6 + x3*x7;
-        const double x16 = x4*x8;
-        const double x17 = x15*x5 - x16*x9;
-        const double x18 = x14*x7 - x3*x6;
-        const double x19 = x11*x17 + x12*x18;
-        const double x20 = x15*x9 + x16*x5;
-        const double x21 = -0.2104*x3 + 0.088*x8;
-        const double x22 = 0.088*x3 + 0.2104*x8;
-        const double x23 = -x2*x22*x6 + x21*x7 + 0.0825*x6 + 0.384*x7;
-        const double x24 = -x23;
-        const double x25 = x22*x4;
-        const double x26 = x24*x5 - x25*x9 + 0.0825*x5;
-        const double x27 = x11*x26;
-        const double x28 = x2*x22;
-        const double x29 = x21*x6 + x28*x7 + 0.384*x6 - 0.0825*x7;
-        const double x30 = x12*x29 + 0.316*x12 + x27;
-        const double x31 = x25*x5;
-        const double x32 = x24*x9 + x31 + 0.0825*x9;
-        const double x33 = -x10*x32 + x13*x30;
-        const double x34 = x10*x30 + x13*x32;
-        const double x35 = -x29 - 0.316;
-        const double x36 = x11*x35;
-        const double x37 = x12*x26;
-        const double x38 = x10*x5;
-        const double x39 = x13*x9;
-        const double x40 = -x11*x39 - x38;
-        const double x41 = 0.0825 - x23;
-        const double x42 = x10*x9;
-        const double x43 = x11*x13*x5 - x42;
-        const double x44 = x28 - 0.0825;
-        const double x45 = x12*x13*x6 - x43*x7;
-        const double x46 = x12*x13;
-        const double x47 = x43*x6 + x46*x7;
-        const double x48 = x21 + 0.384;
-        const double x49 = x2*x40 - x4*x47;
-        const double x50 = x2*x47 + x4*x40;
-        const double x51 = x3*x45 - x50*x8;
-        const double x52 = -x11*x42 + x13*x5;
-        const double x53 = x11*x38 + x39;
-        const double x54 = x10*x12*x6 - x53*x7;
-        const double x55 = x10*x12;
-        const double x56 = x53*x6 + x55*x7;
-        const double x57 = x2*x52 - x4*x56;
-        const double x58 = x2*x56 + x4*x52;
-        const double x59 = x3*x54 - x58*x8;
-        const double x60 = x12*x9;
-        const double x61 = x12*x5;
-        const double x62 = x11*x6 + x61*x7;
-        const double x63 = x11*x7 - x6*x61;
-        const double x64 = x12*x2*x9 - x4*x63;
-        const double x65 = x2*x63 + x4*x60;
-        const double x66 = x3*x62 - x65*x8;
-        const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x67 = c_7_k1*x2;
-        const double x68 = c_7_k1*x4;
-        const double x69 = c_7_k1*x8;
-        const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
-        const double x70 = s_7_k2*x4;
-        const double x71 = x3*x70 + x67;
-        const double x72 = s_7_k2*x2*x3 - x68;
-        const double x73 = s_7_k2*x8;
-        const double x74 = x6*x72 - x7*x73;
-        const double x75 = x5*x71 + x74*x9;
-        const double x76 = x5*x74 - x71*x9;
-        const double x77 = x6*x73 + x7*x72;
-        const double x78 = x11*x76 + x12*x77;
-        const double x79 = x3*x67 + x70;
-        const double x80 = x6*x69 + x7*x79;
-        const double x81 = x6*x79 - x69*x7;
-        const double x82 = -s_7_k2*x2 + x3*x68;
-        const double x83 = x5*x81 - x82*x9;
-        const double x84 = x11*x83 + x12*x80;
-        const double x85 = x5*x82 + x81*x9;
-        T[0] = -x10*x75 + x13*x78;
-        T[1] = -x10*x85 + x13*x84;
-        T[2] = -x10*x20 + x13*x19;
-        T[3] = x33;
-        T[4] = x10*x78 + x13*x75;
-        T[5] = x10*x84 + x13*x85;
-        T[6] = x10*x19 + x13*x20;
-        T[7] = x34;
-        T[8] = x11*x77 - x12*x76;
-        T[9] = x11*x80 - x12*x83;
-        T[10] = x11*x18 - x12*x17;
-        T[11] = x11*x29 + 0.316*x11 - x12*x26 + 0.333;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
-        J[0] = -x34;
-        J[1] = -x13*x36 - x13*x37;
-        J[2] = -x25*x43 + x40*x41;
-        J[3] = x44*x45 - x47*x48;
-        J[4] = x22*x49;
-        J[5] = 0.2104*x3*x50 + 0.2104*x45*x8 + 0.088*x51;
-        J[6] = 0.0;
-        J[7] = x33;
-        J[8] = -x10*x36 - x10*x37;
-        J[9] = -x25*x53 + x41*x52;
-        J[10] = x44*x54 - x48*x56;
-        J[11] = x22*x57;
-        J[12] = 0.2104*x3*x58 + 0.2104*x54*x8 + 0.088*x59;
-        J[13] = 0.0;
-        J[14] = 0.0;
-        J[15] = x12*x35 - x27;
-        J[16] = x12*x31 + x41*x60;
-        J[17] = x44*x62 - x48*x63;
-        J[18] = x22*x64;
-        J[19] = 0.2104*x3*x65 + 0.2104*x62*x8 + 0.088*x66;
-        J[20] = 0.0;
-        J[21] = 0.0;
-        J[22] = -x10;
-        J[23] = x46;
-        J[24] = -x40;
-        J[25] = x45;
-        J[26] = -x49;
-        J[27] = -x51;
-        J[28] = 0.0;
-        J[29] = x13;
-        J[30] = x55;
-        J[31] = -x52;
-        J[32] = x54;
-        J[33] = -x57;
-        J[34] = -x59;
-        J[35] = 1.0;
-        J[36] = 0.0;
-        J[37] = x11;
-        J[38] = -x60;
-        J[39] = x62;
-        J[40] = -x64;
-        J[41] = -x66;
     }
 }
 
@@ -488,9 +480,6 @@ double panda_urdf_manipulability(const double q[PANDA_URDF_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[6]);
     const double x1 = cos(q[6]);
     const double x2 = cos(q[4]);
@@ -592,7 +581,8 @@ double panda_urdf_manipulability(const double q[PANDA_URDF_DOF])
             nrm += J[k * 7 + i] * J[k * 7 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 6; ++j) {
@@ -606,7 +596,7 @@ double panda_urdf_manipulability(const double q[PANDA_URDF_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double panda_urdf_manipulability_trans(const double q[PANDA_URDF_DOF])
@@ -615,9 +605,6 @@ double panda_urdf_manipulability_trans(const double q[PANDA_URDF_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0 + q[6] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[6]);
     const double x1 = cos(q[6]);
     const double x2 = cos(q[4]);
@@ -695,7 +682,8 @@ double panda_urdf_manipulability_trans(const double q[PANDA_URDF_DOF])
             nrm += J[k * 7 + i] * J[k * 7 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -709,7 +697,7 @@ double panda_urdf_manipulability_trans(const double q[PANDA_URDF_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

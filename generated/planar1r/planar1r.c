@@ -23,67 +23,77 @@
 
 void planar1r_fkine(const double q[PLANAR1R_DOF], double T[9])
 {
-    if (!isfinite(q[0] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = cos(q[0]);
+    const double x1 = sin(q[0]);
+    T[0] = x0;
+    T[1] = -x1;
+    T[2] = x0;
+    T[3] = x1;
+    T[4] = x0;
+    T[5] = x1;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if (!isfinite(q[0])) {
         int i;
         for (i = 0; i < 9; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = cos(q[0]);
-        const double x1 = sin(q[0]);
-        T[0] = x0;
-        T[1] = -x1;
-        T[2] = x0;
-        T[3] = x1;
-        T[4] = x0;
-        T[5] = x1;
-        T[6] = 0.0;
-        T[7] = 0.0;
-        T[8] = 1.0;
     }
 }
 
 void planar1r_jacob0(const double q[PLANAR1R_DOF], double J[3])
 {
-    if (!isfinite(q[0] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    J[0] = -sin(q[0]);
+    J[1] = cos(q[0]);
+    J[2] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if (!isfinite(q[0])) {
         int i;
         for (i = 0; i < 3; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        J[0] = -sin(q[0]);
-        J[1] = cos(q[0]);
-        J[2] = 1.0;
     }
 }
 
 void planar1r_jacobe(const double q[PLANAR1R_DOF], double J[3])
 {
-    if (!isfinite(q[0] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    J[0] = 0.0;
+    J[1] = 1.0;
+    J[2] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if (!isfinite(q[0])) {
         int i;
         for (i = 0; i < 3; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        J[0] = 0.0;
-        J[1] = 1.0;
-        J[2] = 1.0;
     }
 }
 
 void planar1r_fkine_jacob0(const double q[PLANAR1R_DOF], double T[9], double J[3])
 {
-    if (!isfinite(q[0] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = cos(q[0]);
+    const double x1 = sin(q[0]);
+    const double x2 = -x1;
+    T[0] = x0;
+    T[1] = x2;
+    T[2] = x0;
+    T[3] = x1;
+    T[4] = x0;
+    T[5] = x1;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    J[0] = x2;
+    J[1] = x0;
+    J[2] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if (!isfinite(q[0])) {
         int i;
         for (i = 0; i < 9; ++i) {
             T[i] = (double)NAN;
@@ -91,24 +101,6 @@ void planar1r_fkine_jacob0(const double q[PLANAR1R_DOF], double T[9], double J[3
         for (i = 0; i < 3; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = cos(q[0]);
-        const double x1 = sin(q[0]);
-        const double x2 = -x1;
-        T[0] = x0;
-        T[1] = x2;
-        T[2] = x0;
-        T[3] = x1;
-        T[4] = x0;
-        T[5] = x1;
-        T[6] = 0.0;
-        T[7] = 0.0;
-        T[8] = 1.0;
-        J[0] = x2;
-        J[1] = x0;
-        J[2] = 1.0;
     }
 }
 
@@ -117,9 +109,6 @@ double planar1r_manipulability(const double q[PLANAR1R_DOF])
     double J[3];
     double w = 1.0;
     int i, k;
-    if (!isfinite(q[0] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     J[0] = 0.0;
     J[1] = 1.0;
     J[2] = 1.0;
@@ -131,11 +120,12 @@ double planar1r_manipulability(const double q[PLANAR1R_DOF])
             nrm += J[i * 1 + k] * J[i * 1 + k];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return !isfinite(q[0]) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
     }
-    return w;
+    return !isfinite(q[0]) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double planar1r_manipulability_trans(const double q[PLANAR1R_DOF])
@@ -143,9 +133,6 @@ double planar1r_manipulability_trans(const double q[PLANAR1R_DOF])
     double J[2];
     double w = 1.0;
     int i, k;
-    if (!isfinite(q[0] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     J[0] = 0.0;
     J[1] = 1.0;
     /* Modified Gram-Schmidt on the 1 columns of J (2x1), in place:
@@ -156,11 +143,12 @@ double planar1r_manipulability_trans(const double q[PLANAR1R_DOF])
             nrm += J[i * 1 + k] * J[i * 1 + k];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return !isfinite(q[0]) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
     }
-    return w;
+    return !isfinite(q[0]) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

@@ -25,86 +25,105 @@
 
 void planar2r_fkine(const double q[PLANAR2R_DOF], double T[9])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    T[0] = c_1_2;
+    T[1] = -s_1_2;
+    T[2] = c_1_2 + x2;
+    T[3] = s_1_2;
+    T[4] = c_1_2;
+    T[5] = s_1_2 + x0;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
         int i;
         for (i = 0; i < 9; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double s_1_2 = x0*x3 + x1*x2;
-        T[0] = c_1_2;
-        T[1] = -s_1_2;
-        T[2] = c_1_2 + x2;
-        T[3] = s_1_2;
-        T[4] = c_1_2;
-        T[5] = s_1_2 + x0;
-        T[6] = 0.0;
-        T[7] = 0.0;
-        T[8] = 1.0;
     }
 }
 
 void planar2r_jacob0(const double q[PLANAR2R_DOF], double J[6])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    J[0] = -s_1_2 - x0;
+    J[1] = -s_1_2;
+    J[2] = c_1_2 + x2;
+    J[3] = c_1_2;
+    J[4] = 1.0;
+    J[5] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
         int i;
         for (i = 0; i < 6; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double s_1_2 = x0*x3 + x1*x2;
-        J[0] = -s_1_2 - x0;
-        J[1] = -s_1_2;
-        J[2] = c_1_2 + x2;
-        J[3] = c_1_2;
-        J[4] = 1.0;
-        J[5] = 1.0;
     }
 }
 
 void planar2r_jacobe(const double q[PLANAR2R_DOF], double J[6])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = cos(q[1]);
+    const double x1 = x0 + 1.0;
+    const double x2 = sin(q[1]);
+    J[0] = -x0*x2 + x1*x2;
+    J[1] = 0.0;
+    J[2] = x0*x1 + x2*x2;
+    J[3] = 1.0;
+    J[4] = 1.0;
+    J[5] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
         int i;
         for (i = 0; i < 6; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = cos(q[1]);
-        const double x1 = x0 + 1.0;
-        const double x2 = sin(q[1]);
-        J[0] = -x0*x2 + x1*x2;
-        J[1] = 0.0;
-        J[2] = x0*x1 + x2*x2;
-        J[3] = 1.0;
-        J[4] = 1.0;
-        J[5] = 1.0;
     }
 }
 
 void planar2r_fkine_jacob0(const double q[PLANAR2R_DOF], double T[9], double J[6])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double x4 = c_1_2 + x2;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double x5 = -s_1_2;
+    const double x6 = s_1_2 + x0;
+    T[0] = c_1_2;
+    T[1] = x5;
+    T[2] = x4;
+    T[3] = s_1_2;
+    T[4] = c_1_2;
+    T[5] = x6;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    J[0] = -x6;
+    J[1] = x5;
+    J[2] = x4;
+    J[3] = c_1_2;
+    J[4] = 1.0;
+    J[5] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
         int i;
         for (i = 0; i < 9; ++i) {
             T[i] = (double)NAN;
@@ -112,33 +131,6 @@ void planar2r_fkine_jacob0(const double q[PLANAR2R_DOF], double T[9], double J[6
         for (i = 0; i < 6; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double x4 = c_1_2 + x2;
-        const double s_1_2 = x0*x3 + x1*x2;
-        const double x5 = -s_1_2;
-        const double x6 = s_1_2 + x0;
-        T[0] = c_1_2;
-        T[1] = x5;
-        T[2] = x4;
-        T[3] = s_1_2;
-        T[4] = c_1_2;
-        T[5] = x6;
-        T[6] = 0.0;
-        T[7] = 0.0;
-        T[8] = 1.0;
-        J[0] = -x6;
-        J[1] = x5;
-        J[2] = x4;
-        J[3] = c_1_2;
-        J[4] = 1.0;
-        J[5] = 1.0;
     }
 }
 
@@ -148,9 +140,6 @@ double planar2r_manipulability(const double q[PLANAR2R_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = cos(q[1]);
     const double x1 = x0 + 1.0;
     const double x2 = sin(q[1]);
@@ -168,7 +157,8 @@ double planar2r_manipulability(const double q[PLANAR2R_DOF])
             nrm += J[i * 2 + k] * J[i * 2 + k];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 2; ++j) {
@@ -182,7 +172,7 @@ double planar2r_manipulability(const double q[PLANAR2R_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double planar2r_manipulability_trans(const double q[PLANAR2R_DOF])
@@ -191,9 +181,6 @@ double planar2r_manipulability_trans(const double q[PLANAR2R_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = cos(q[1]);
     const double x1 = x0 + 1.0;
     const double x2 = sin(q[1]);
@@ -209,7 +196,8 @@ double planar2r_manipulability_trans(const double q[PLANAR2R_DOF])
             nrm += J[k * 2 + i] * J[k * 2 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 2; ++j) {
@@ -223,7 +211,7 @@ double planar2r_manipulability_trans(const double q[PLANAR2R_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 int planar2r_target_valid(const double p[2])

@@ -25,108 +25,136 @@
 
 void planar3r_fkine(const double q[PLANAR3R_DOF], double T[9])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    T[0] = c_1_2_3;
+    T[1] = -s_1_2_3;
+    T[2] = c_1_2 + c_1_2_3 + x2;
+    T[3] = s_1_2_3;
+    T[4] = c_1_2_3;
+    T[5] = s_1_2 + s_1_2_3 + x0;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
         int i;
         for (i = 0; i < 9; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double x4 = cos(q[2]);
-        const double x5 = sin(q[2]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double s_1_2 = x0*x3 + x1*x2;
-        const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
-        const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
-        T[0] = c_1_2_3;
-        T[1] = -s_1_2_3;
-        T[2] = c_1_2 + c_1_2_3 + x2;
-        T[3] = s_1_2_3;
-        T[4] = c_1_2_3;
-        T[5] = s_1_2 + s_1_2_3 + x0;
-        T[6] = 0.0;
-        T[7] = 0.0;
-        T[8] = 1.0;
     }
 }
 
 void planar3r_jacob0(const double q[PLANAR3R_DOF], double J[9])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double x6 = c_1_2 + c_1_2_3;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    const double x7 = s_1_2 + s_1_2_3;
+    J[0] = -x0 - x7;
+    J[1] = -x7;
+    J[2] = -s_1_2_3;
+    J[3] = x2 + x6;
+    J[4] = x6;
+    J[5] = c_1_2_3;
+    J[6] = 1.0;
+    J[7] = 1.0;
+    J[8] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
         int i;
         for (i = 0; i < 9; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double x4 = cos(q[2]);
-        const double x5 = sin(q[2]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double s_1_2 = x0*x3 + x1*x2;
-        const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
-        const double x6 = c_1_2 + c_1_2_3;
-        const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
-        const double x7 = s_1_2 + s_1_2_3;
-        J[0] = -x0 - x7;
-        J[1] = -x7;
-        J[2] = -s_1_2_3;
-        J[3] = x2 + x6;
-        J[4] = x6;
-        J[5] = c_1_2_3;
-        J[6] = 1.0;
-        J[7] = 1.0;
-        J[8] = 1.0;
     }
 }
 
 void planar3r_jacobe(const double q[PLANAR3R_DOF], double J[9])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = x3 + 1.0;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x5 = c_2_3 + x2 + 1.0;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x6 = s_2_3 + x0;
+    J[0] = -c_2_3*x6 + s_2_3*x5;
+    J[1] = -x1*x3 + x1*x4;
+    J[2] = 0.0;
+    J[3] = c_2_3*x5 + s_2_3*x6;
+    J[4] = x1*x1 + x3*x4;
+    J[5] = 1.0;
+    J[6] = 1.0;
+    J[7] = 1.0;
+    J[8] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
         int i;
         for (i = 0; i < 9; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = x3 + 1.0;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x5 = c_2_3 + x2 + 1.0;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double x6 = s_2_3 + x0;
-        J[0] = -c_2_3*x6 + s_2_3*x5;
-        J[1] = -x1*x3 + x1*x4;
-        J[2] = 0.0;
-        J[3] = c_2_3*x5 + s_2_3*x6;
-        J[4] = x1*x1 + x3*x4;
-        J[5] = 1.0;
-        J[6] = 1.0;
-        J[7] = 1.0;
-        J[8] = 1.0;
     }
 }
 
 void planar3r_fkine_jacob0(const double q[PLANAR3R_DOF], double T[9], double J[9])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = sin(q[1]);
+    const double x2 = cos(q[0]);
+    const double x3 = cos(q[1]);
+    const double x4 = cos(q[2]);
+    const double x5 = sin(q[2]);
+    const double c_1_2 = -x0*x1 + x2*x3;
+    const double s_1_2 = x0*x3 + x1*x2;
+    const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
+    const double x6 = c_1_2 + c_1_2_3;
+    const double x7 = x2 + x6;
+    const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
+    const double x8 = -s_1_2_3;
+    const double x9 = s_1_2 + s_1_2_3;
+    const double x10 = x0 + x9;
+    T[0] = c_1_2_3;
+    T[1] = x8;
+    T[2] = x7;
+    T[3] = s_1_2_3;
+    T[4] = c_1_2_3;
+    T[5] = x10;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    J[0] = -x10;
+    J[1] = -x9;
+    J[2] = x8;
+    J[3] = x7;
+    J[4] = x6;
+    J[5] = c_1_2_3;
+    J[6] = 1.0;
+    J[7] = 1.0;
+    J[8] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
         int i;
         for (i = 0; i < 9; ++i) {
             T[i] = (double)NAN;
@@ -134,42 +162,6 @@ void planar3r_fkine_jacob0(const double q[PLANAR3R_DOF], double T[9], double J[9
         for (i = 0; i < 9; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = sin(q[1]);
-        const double x2 = cos(q[0]);
-        const double x3 = cos(q[1]);
-        const double x4 = cos(q[2]);
-        const double x5 = sin(q[2]);
-        const double c_1_2 = -x0*x1 + x2*x3;
-        const double s_1_2 = x0*x3 + x1*x2;
-        const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
-        const double x6 = c_1_2 + c_1_2_3;
-        const double x7 = x2 + x6;
-        const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
-        const double x8 = -s_1_2_3;
-        const double x9 = s_1_2 + s_1_2_3;
-        const double x10 = x0 + x9;
-        T[0] = c_1_2_3;
-        T[1] = x8;
-        T[2] = x7;
-        T[3] = s_1_2_3;
-        T[4] = c_1_2_3;
-        T[5] = x10;
-        T[6] = 0.0;
-        T[7] = 0.0;
-        T[8] = 1.0;
-        J[0] = -x10;
-        J[1] = -x9;
-        J[2] = x8;
-        J[3] = x7;
-        J[4] = x6;
-        J[5] = c_1_2_3;
-        J[6] = 1.0;
-        J[7] = 1.0;
-        J[8] = 1.0;
     }
 }
 
@@ -179,9 +171,6 @@ double planar3r_manipulability(const double q[PLANAR3R_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[0]);
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
@@ -211,7 +200,8 @@ double planar3r_manipulability(const double q[PLANAR3R_DOF])
             nrm += J[k * 3 + i] * J[k * 3 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -225,7 +215,7 @@ double planar3r_manipulability(const double q[PLANAR3R_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double planar3r_manipulability_trans(const double q[PLANAR3R_DOF])
@@ -234,9 +224,6 @@ double planar3r_manipulability_trans(const double q[PLANAR3R_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[0]);
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
@@ -263,7 +250,8 @@ double planar3r_manipulability_trans(const double q[PLANAR3R_DOF])
             nrm += J[k * 3 + i] * J[k * 3 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 2; ++j) {
@@ -277,7 +265,7 @@ double planar3r_manipulability_trans(const double q[PLANAR3R_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 int planar3r_target_valid(const double T[9])

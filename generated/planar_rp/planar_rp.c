@@ -25,75 +25,89 @@
 
 void planar_rp_fkine(const double q[PLANAR_RP_DOF], double T[9])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = cos(q[0]);
+    const double x1 = sin(q[0]);
+    T[0] = x0;
+    T[1] = -x1;
+    T[2] = q[1]*x0;
+    T[3] = x1;
+    T[4] = x0;
+    T[5] = q[1]*x1;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
         int i;
         for (i = 0; i < 9; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = cos(q[0]);
-        const double x1 = sin(q[0]);
-        T[0] = x0;
-        T[1] = -x1;
-        T[2] = q[1]*x0;
-        T[3] = x1;
-        T[4] = x0;
-        T[5] = q[1]*x1;
-        T[6] = 0.0;
-        T[7] = 0.0;
-        T[8] = 1.0;
     }
 }
 
 void planar_rp_jacob0(const double q[PLANAR_RP_DOF], double J[6])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[0]);
+    const double x1 = cos(q[0]);
+    J[0] = -q[1]*x0;
+    J[1] = x1;
+    J[2] = q[1]*x1;
+    J[3] = x0;
+    J[4] = 1.0;
+    J[5] = 0.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
         int i;
         for (i = 0; i < 6; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[0]);
-        const double x1 = cos(q[0]);
-        J[0] = -q[1]*x0;
-        J[1] = x1;
-        J[2] = q[1]*x1;
-        J[3] = x0;
-        J[4] = 1.0;
-        J[5] = 0.0;
     }
 }
 
 void planar_rp_jacobe(const double q[PLANAR_RP_DOF], double J[6])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    J[0] = 0.0;
+    J[1] = 1.0;
+    J[2] = q[1];
+    J[3] = 0.0;
+    J[4] = 1.0;
+    J[5] = 0.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
         int i;
         for (i = 0; i < 6; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        J[0] = 0.0;
-        J[1] = 1.0;
-        J[2] = q[1];
-        J[3] = 0.0;
-        J[4] = 1.0;
-        J[5] = 0.0;
     }
 }
 
 void planar_rp_fkine_jacob0(const double q[PLANAR_RP_DOF], double T[9], double J[6])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = cos(q[0]);
+    const double x1 = sin(q[0]);
+    const double x2 = q[1]*x0;
+    const double x3 = q[1]*x1;
+    T[0] = x0;
+    T[1] = -x1;
+    T[2] = x2;
+    T[3] = x1;
+    T[4] = x0;
+    T[5] = x3;
+    T[6] = 0.0;
+    T[7] = 0.0;
+    T[8] = 1.0;
+    J[0] = -x3;
+    J[1] = x0;
+    J[2] = x2;
+    J[3] = x1;
+    J[4] = 1.0;
+    J[5] = 0.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
         int i;
         for (i = 0; i < 9; ++i) {
             T[i] = (double)NAN;
@@ -101,28 +115,6 @@ void planar_rp_fkine_jacob0(const double q[PLANAR_RP_DOF], double T[9], double J
         for (i = 0; i < 6; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = cos(q[0]);
-        const double x1 = sin(q[0]);
-        const double x2 = q[1]*x0;
-        const double x3 = q[1]*x1;
-        T[0] = x0;
-        T[1] = -x1;
-        T[2] = x2;
-        T[3] = x1;
-        T[4] = x0;
-        T[5] = x3;
-        T[6] = 0.0;
-        T[7] = 0.0;
-        T[8] = 1.0;
-        J[0] = -x3;
-        J[1] = x0;
-        J[2] = x2;
-        J[3] = x1;
-        J[4] = 1.0;
-        J[5] = 0.0;
     }
 }
 
@@ -132,9 +124,6 @@ double planar_rp_manipulability(const double q[PLANAR_RP_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     J[0] = 0.0;
     J[1] = 1.0;
     J[2] = q[1];
@@ -149,7 +138,8 @@ double planar_rp_manipulability(const double q[PLANAR_RP_DOF])
             nrm += J[i * 2 + k] * J[i * 2 + k];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 2; ++j) {
@@ -163,7 +153,7 @@ double planar_rp_manipulability(const double q[PLANAR_RP_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double planar_rp_manipulability_trans(const double q[PLANAR_RP_DOF])
@@ -172,9 +162,6 @@ double planar_rp_manipulability_trans(const double q[PLANAR_RP_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     J[0] = 0.0;
     J[1] = 1.0;
     J[2] = q[1];
@@ -187,7 +174,8 @@ double planar_rp_manipulability_trans(const double q[PLANAR_RP_DOF])
             nrm += J[k * 2 + i] * J[k * 2 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 2; ++j) {
@@ -201,7 +189,7 @@ double planar_rp_manipulability_trans(const double q[PLANAR_RP_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 int planar_rp_target_valid(const double p[2])

@@ -25,219 +25,308 @@
 
 void puma560_pedestal_fkine(const double q[PUMA560_PEDESTAL_DOF], double T[16])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = sin(q[3]);
+    const double x5 = sin(q[5]);
+    const double x6 = x4*x5;
+    const double x7 = cos(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = cos(q[5]);
+    const double x10 = -x6 + x7*x8*x9;
+    const double x11 = sin(q[4]);
+    const double x12 = cos(q[0]);
+    const double x13 = x5*x7;
+    const double x14 = x4*x9;
+    const double x15 = x13 + x14*x8;
+    const double x16 = sin(q[0]);
+    const double x17 = -x13*x8 - x14;
+    const double x18 = -x6*x8 + x7*x9;
+    const double x19 = x11*x4;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x20 = c_2_3*x11;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x21 = s_2_3*x11;
+    const double x22 = c_2_3*x10 - x21*x9;
+    const double x23 = c_2_3*x17 + x21*x5;
+    const double x24 = -s_2_3*x8 - x20*x7;
+    const double x25 = 0.0203*c_2_3 - 0.4318*s_2_3 + 0.4318*x2;
+    T[0] = x12*x22 - x15*x16;
+    T[1] = x12*x23 - x16*x18;
+    T[2] = x12*x24 + x16*x19;
+    T[3] = x12*x25 + 0.15005*x16;
+    T[4] = x12*x15 + x16*x22;
+    T[5] = x12*x18 + x16*x23;
+    T[6] = -x12*x19 + x16*x24;
+    T[7] = -0.15005*x12 + x16*x25;
+    T[8] = s_2_3*x10 + x20*x9;
+    T[9] = s_2_3*x17 - x20*x5;
+    T[10] = c_2_3*x8 - x21*x7;
+    T[11] = 0.4318*c_2_3 + 0.0203*s_2_3 + 0.4318*x0 + 0.67183;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = sin(q[3]);
-        const double x5 = sin(q[5]);
-        const double x6 = x4*x5;
-        const double x7 = cos(q[3]);
-        const double x8 = cos(q[4]);
-        const double x9 = cos(q[5]);
-        const double x10 = -x6 + x7*x8*x9;
-        const double x11 = sin(q[4]);
-        const double x12 = cos(q[0]);
-        const double x13 = x5*x7;
-        const double x14 = x4*x9;
-        const double x15 = x13 + x14*x8;
-        const double x16 = sin(q[0]);
-        const double x17 = -x13*x8 - x14;
-        const double x18 = -x6*x8 + x7*x9;
-        const double x19 = x11*x4;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x20 = c_2_3*x11;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double x21 = s_2_3*x11;
-        const double x22 = c_2_3*x10 - x21*x9;
-        const double x23 = c_2_3*x17 + x21*x5;
-        const double x24 = -s_2_3*x8 - x20*x7;
-        const double x25 = 0.0203*c_2_3 - 0.4318*s_2_3 + 0.4318*x2;
-        T[0] = x12*x22 - x15*x16;
-        T[1] = x12*x23 - x16*x18;
-        T[2] = x12*x24 + x16*x19;
-        T[3] = x12*x25 + 0.15005*x16;
-        T[4] = x12*x15 + x16*x22;
-        T[5] = x12*x18 + x16*x23;
-        T[6] = -x12*x19 + x16*x24;
-        T[7] = -0.15005*x12 + x16*x25;
-        T[8] = s_2_3*x10 + x20*x9;
-        T[9] = s_2_3*x17 - x20*x5;
-        T[10] = c_2_3*x8 - x21*x7;
-        T[11] = 0.4318*c_2_3 + 0.0203*s_2_3 + 0.4318*x0 + 0.67183;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
     }
 }
 
 void puma560_pedestal_jacob0(const double q[PUMA560_PEDESTAL_DOF], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = cos(q[0]);
+    const double x5 = sin(q[0]);
+    const double x6 = 0.0203*x1 + 0.4318*x3;
+    const double x7 = x2*x6;
+    const double x8 = -0.4318*x1 + 0.0203*x3 + 0.4318;
+    const double x9 = x0*x8;
+    const double x10 = cos(q[3]);
+    const double x11 = x10*x5;
+    const double x12 = sin(q[3]);
+    const double x13 = x12*x4;
+    const double x14 = x12*x5;
+    const double x15 = sin(q[4]);
+    const double x16 = cos(q[4]);
+    const double x17 = -x4;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x18 = 0.4318*c_2_3;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x19 = 0.0203*c_2_3 - 0.4318*s_2_3;
+    const double x20 = x19 + 0.4318*x2;
+    const double x21 = s_2_3*x4;
+    const double x22 = s_2_3*x5;
+    J[0] = -x20*x5 + 0.15005*x4;
+    J[1] = -x4*x7 - x4*x9;
+    J[2] = -x18*x4 - 0.0203*x21;
+    J[3] = 0.0;
+    J[4] = 0.0;
+    J[5] = 0.0;
+    J[6] = x20*x4 + 0.15005*x5;
+    J[7] = -x5*x7 - x5*x9;
+    J[8] = -x18*x5 - 0.0203*x22;
+    J[9] = 0.0;
+    J[10] = 0.0;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -x0*x6 + x2*x8;
+    J[14] = x19;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = x5;
+    J[20] = x5;
+    J[21] = -x21;
+    J[22] = c_2_3*x13 + x11;
+    J[23] = -x15*(c_2_3*x10*x4 - x14) - x16*x21;
+    J[24] = 0.0;
+    J[25] = x17;
+    J[26] = x17;
+    J[27] = -x22;
+    J[28] = c_2_3*x14 - x10*x4;
+    J[29] = -x15*(c_2_3*x11 + x13) - x16*x22;
+    J[30] = 1.0;
+    J[31] = 0.0;
+    J[32] = 0.0;
+    J[33] = c_2_3;
+    J[34] = s_2_3*x12;
+    J[35] = c_2_3*x16 - s_2_3*x10*x15;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = cos(q[0]);
-        const double x5 = sin(q[0]);
-        const double x6 = 0.0203*x1 + 0.4318*x3;
-        const double x7 = x2*x6;
-        const double x8 = -0.4318*x1 + 0.0203*x3 + 0.4318;
-        const double x9 = x0*x8;
-        const double x10 = cos(q[3]);
-        const double x11 = x10*x5;
-        const double x12 = sin(q[3]);
-        const double x13 = x12*x4;
-        const double x14 = x12*x5;
-        const double x15 = sin(q[4]);
-        const double x16 = cos(q[4]);
-        const double x17 = -x4;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x18 = 0.4318*c_2_3;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double x19 = 0.0203*c_2_3 - 0.4318*s_2_3;
-        const double x20 = x19 + 0.4318*x2;
-        const double x21 = s_2_3*x4;
-        const double x22 = s_2_3*x5;
-        J[0] = -x20*x5 + 0.15005*x4;
-        J[1] = -x4*x7 - x4*x9;
-        J[2] = -x18*x4 - 0.0203*x21;
-        J[3] = 0.0;
-        J[4] = 0.0;
-        J[5] = 0.0;
-        J[6] = x20*x4 + 0.15005*x5;
-        J[7] = -x5*x7 - x5*x9;
-        J[8] = -x18*x5 - 0.0203*x22;
-        J[9] = 0.0;
-        J[10] = 0.0;
-        J[11] = 0.0;
-        J[12] = 0.0;
-        J[13] = -x0*x6 + x2*x8;
-        J[14] = x19;
-        J[15] = 0.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
-        J[18] = 0.0;
-        J[19] = x5;
-        J[20] = x5;
-        J[21] = -x21;
-        J[22] = c_2_3*x13 + x11;
-        J[23] = -x15*(c_2_3*x10*x4 - x14) - x16*x21;
-        J[24] = 0.0;
-        J[25] = x17;
-        J[26] = x17;
-        J[27] = -x22;
-        J[28] = c_2_3*x14 - x10*x4;
-        J[29] = -x15*(c_2_3*x11 + x13) - x16*x22;
-        J[30] = 1.0;
-        J[31] = 0.0;
-        J[32] = 0.0;
-        J[33] = c_2_3;
-        J[34] = s_2_3*x12;
-        J[35] = c_2_3*x16 - s_2_3*x10*x15;
     }
 }
 
 void puma560_pedestal_jacobe(const double q[PUMA560_PEDESTAL_DOF], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = sin(q[3]);
+    const double x5 = sin(q[5]);
+    const double x6 = x4*x5;
+    const double x7 = cos(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = cos(q[5]);
+    const double x10 = -x6 + x7*x8*x9;
+    const double x11 = sin(q[4]);
+    const double x12 = x11*x9;
+    const double x13 = x5*x7;
+    const double x14 = x4*x9;
+    const double x15 = x13 + x14*x8;
+    const double x16 = -0.4318*x1 + 0.0203*x3 + 0.4318;
+    const double x17 = 0.0203*x1 + 0.4318*x3;
+    const double x18 = -x13*x8 - x14;
+    const double x19 = x11*x5;
+    const double x20 = -x6*x8 + x7*x9;
+    const double x21 = x11*x7;
+    const double x22 = x11*x4;
+    const double x23 = -x15;
+    const double x24 = -x20;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x25 = 0.0203*c_2_3 - 0.4318*s_2_3 + 0.4318*x2;
+    J[0] = 0.15005*c_2_3*x10 - 0.15005*s_2_3*x12 + x15*x25;
+    J[1] = x16*(x1*x10 + x12*x3) - x17*(-x1*x12 + x10*x3);
+    J[2] = -0.4318*x10 + 0.0203*x11*x9;
+    J[3] = 0.0;
+    J[4] = 0.0;
+    J[5] = 0.0;
+    J[6] = 0.15005*c_2_3*x18 + 0.15005*s_2_3*x19 + x20*x25;
+    J[7] = x16*(x1*x18 - x19*x3) - x17*(x1*x19 + x18*x3);
+    J[8] = -0.4318*x18 - 0.0203*x19;
+    J[9] = 0.0;
+    J[10] = 0.0;
+    J[11] = 0.0;
+    J[12] = -0.15005*c_2_3*x21 - 0.15005*s_2_3*x8 - x22*x25;
+    J[13] = x16*(-x1*x21 + x3*x8) - x17*(-x1*x8 - x21*x3);
+    J[14] = 0.4318*x21 + 0.0203*x8;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = c_2_3*x12 + s_2_3*x10;
+    J[19] = x23;
+    J[20] = x23;
+    J[21] = x12;
+    J[22] = -x5;
+    J[23] = 0.0;
+    J[24] = -c_2_3*x19 + s_2_3*x18;
+    J[25] = x24;
+    J[26] = x24;
+    J[27] = -x19;
+    J[28] = -x9;
+    J[29] = 0.0;
+    J[30] = c_2_3*x8 - s_2_3*x21;
+    J[31] = x22;
+    J[32] = x22;
+    J[33] = x8;
+    J[34] = 0.0;
+    J[35] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = sin(q[3]);
-        const double x5 = sin(q[5]);
-        const double x6 = x4*x5;
-        const double x7 = cos(q[3]);
-        const double x8 = cos(q[4]);
-        const double x9 = cos(q[5]);
-        const double x10 = -x6 + x7*x8*x9;
-        const double x11 = sin(q[4]);
-        const double x12 = x11*x9;
-        const double x13 = x5*x7;
-        const double x14 = x4*x9;
-        const double x15 = x13 + x14*x8;
-        const double x16 = -0.4318*x1 + 0.0203*x3 + 0.4318;
-        const double x17 = 0.0203*x1 + 0.4318*x3;
-        const double x18 = -x13*x8 - x14;
-        const double x19 = x11*x5;
-        const double x20 = -x6*x8 + x7*x9;
-        const double x21 = x11*x7;
-        const double x22 = x11*x4;
-        const double x23 = -x15;
-        const double x24 = -x20;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double x25 = 0.0203*c_2_3 - 0.4318*s_2_3 + 0.4318*x2;
-        J[0] = 0.15005*c_2_3*x10 - 0.15005*s_2_3*x12 + x15*x25;
-        J[1] = x16*(x1*x10 + x12*x3) - x17*(-x1*x12 + x10*x3);
-        J[2] = -0.4318*x10 + 0.0203*x11*x9;
-        J[3] = 0.0;
-        J[4] = 0.0;
-        J[5] = 0.0;
-        J[6] = 0.15005*c_2_3*x18 + 0.15005*s_2_3*x19 + x20*x25;
-        J[7] = x16*(x1*x18 - x19*x3) - x17*(x1*x19 + x18*x3);
-        J[8] = -0.4318*x18 - 0.0203*x19;
-        J[9] = 0.0;
-        J[10] = 0.0;
-        J[11] = 0.0;
-        J[12] = -0.15005*c_2_3*x21 - 0.15005*s_2_3*x8 - x22*x25;
-        J[13] = x16*(-x1*x21 + x3*x8) - x17*(-x1*x8 - x21*x3);
-        J[14] = 0.4318*x21 + 0.0203*x8;
-        J[15] = 0.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
-        J[18] = c_2_3*x12 + s_2_3*x10;
-        J[19] = x23;
-        J[20] = x23;
-        J[21] = x12;
-        J[22] = -x5;
-        J[23] = 0.0;
-        J[24] = -c_2_3*x19 + s_2_3*x18;
-        J[25] = x24;
-        J[26] = x24;
-        J[27] = -x19;
-        J[28] = -x9;
-        J[29] = 0.0;
-        J[30] = c_2_3*x8 - s_2_3*x21;
-        J[31] = x22;
-        J[32] = x22;
-        J[33] = x8;
-        J[34] = 0.0;
-        J[35] = 1.0;
     }
 }
 
 void puma560_pedestal_fkine_jacob0(const double q[PUMA560_PEDESTAL_DOF], double T[16], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = sin(q[3]);
+    const double x5 = sin(q[5]);
+    const double x6 = x4*x5;
+    const double x7 = cos(q[3]);
+    const double x8 = cos(q[4]);
+    const double x9 = cos(q[5]);
+    const double x10 = -x6 + x7*x8*x9;
+    const double x11 = sin(q[4]);
+    const double x12 = cos(q[0]);
+    const double x13 = x5*x7;
+    const double x14 = x4*x9;
+    const double x15 = x13 + x14*x8;
+    const double x16 = sin(q[0]);
+    const double x17 = -x13*x8 - x14;
+    const double x18 = -x6*x8 + x7*x9;
+    const double x19 = x16*x4;
+    const double x20 = x12*x4;
+    const double x21 = 0.0203*x1 + 0.4318*x3;
+    const double x22 = x2*x21;
+    const double x23 = -0.4318*x1 + 0.0203*x3 + 0.4318;
+    const double x24 = x0*x23;
+    const double x25 = x16*x7;
+    const double x26 = -x12;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x27 = c_2_3*x11;
+    const double x28 = 0.4318*c_2_3;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double x29 = s_2_3*x11;
+    const double x30 = c_2_3*x10 - x29*x9;
+    const double x31 = c_2_3*x17 + x29*x5;
+    const double x32 = s_2_3*x8;
+    const double x33 = -x27*x7 - x32;
+    const double x34 = 0.0203*c_2_3 - 0.4318*s_2_3;
+    const double x35 = 0.4318*x2 + x34;
+    const double x36 = x12*x35 + 0.15005*x16;
+    const double x37 = -0.15005*x12 + x16*x35;
+    const double x38 = c_2_3*x8 - x29*x7;
+    const double x39 = 0.0203*s_2_3;
+    T[0] = x12*x30 - x15*x16;
+    T[1] = x12*x31 - x16*x18;
+    T[2] = x11*x19 + x12*x33;
+    T[3] = x36;
+    T[4] = x12*x15 + x16*x30;
+    T[5] = x12*x18 + x16*x31;
+    T[6] = -x11*x20 + x16*x33;
+    T[7] = x37;
+    T[8] = s_2_3*x10 + x27*x9;
+    T[9] = s_2_3*x17 - x27*x5;
+    T[10] = x38;
+    T[11] = 0.4318*x0 + x28 + x39 + 0.67183;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -x37;
+    J[1] = -x12*x22 - x12*x24;
+    J[2] = -x12*x28 - x12*x39;
+    J[3] = 0.0;
+    J[4] = 0.0;
+    J[5] = 0.0;
+    J[6] = x36;
+    J[7] = -x16*x22 - x16*x24;
+    J[8] = -x16*x28 - x16*x39;
+    J[9] = 0.0;
+    J[10] = 0.0;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -x0*x21 + x2*x23;
+    J[14] = x34;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = x16;
+    J[20] = x16;
+    J[21] = -s_2_3*x12;
+    J[22] = c_2_3*x20 + x25;
+    J[23] = -x11*(c_2_3*x12*x7 - x19) - x12*x32;
+    J[24] = 0.0;
+    J[25] = x26;
+    J[26] = x26;
+    J[27] = -s_2_3*x16;
+    J[28] = c_2_3*x19 - x12*x7;
+    J[29] = -x11*(c_2_3*x25 + x20) - x16*x32;
+    J[30] = 1.0;
+    J[31] = 0.0;
+    J[32] = 0.0;
+    J[33] = c_2_3;
+    J[34] = s_2_3*x4;
+    J[35] = x38;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
@@ -245,103 +334,6 @@ void puma560_pedestal_fkine_jacob0(const double q[PUMA560_PEDESTAL_DOF], double 
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = sin(q[3]);
-        const double x5 = sin(q[5]);
-        const double x6 = x4*x5;
-        const double x7 = cos(q[3]);
-        const double x8 = cos(q[4]);
-        const double x9 = cos(q[5]);
-        const double x10 = -x6 + x7*x8*x9;
-        const double x11 = sin(q[4]);
-        const double x12 = cos(q[0]);
-        const double x13 = x5*x7;
-        const double x14 = x4*x9;
-        const double x15 = x13 + x14*x8;
-        const double x16 = sin(q[0]);
-        const double x17 = -x13*x8 - x14;
-        const double x18 = -x6*x8 + x7*x9;
-        const double x19 = x16*x4;
-        const double x20 = x12*x4;
-        const double x21 = 0.0203*x1 + 0.4318*x3;
-        const double x22 = x2*x21;
-        const double x23 = -0.4318*x1 + 0.0203*x3 + 0.4318;
-        const double x24 = x0*x23;
-        const double x25 = x16*x7;
-        const double x26 = -x12;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x27 = c_2_3*x11;
-        const double x28 = 0.4318*c_2_3;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double x29 = s_2_3*x11;
-        const double x30 = c_2_3*x10 - x29*x9;
-        const double x31 = c_2_3*x17 + x29*x5;
-        const double x32 = s_2_3*x8;
-        const double x33 = -x27*x7 - x32;
-        const double x34 = 0.0203*c_2_3 - 0.4318*s_2_3;
-        const double x35 = 0.4318*x2 + x34;
-        const double x36 = x12*x35 + 0.15005*x16;
-        const double x37 = -0.15005*x12 + x16*x35;
-        const double x38 = c_2_3*x8 - x29*x7;
-        const double x39 = 0.0203*s_2_3;
-        T[0] = x12*x30 - x15*x16;
-        T[1] = x12*x31 - x16*x18;
-        T[2] = x11*x19 + x12*x33;
-        T[3] = x36;
-        T[4] = x12*x15 + x16*x30;
-        T[5] = x12*x18 + x16*x31;
-        T[6] = -x11*x20 + x16*x33;
-        T[7] = x37;
-        T[8] = s_2_3*x10 + x27*x9;
-        T[9] = s_2_3*x17 - x27*x5;
-        T[10] = x38;
-        T[11] = 0.4318*x0 + x28 + x39 + 0.67183;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
-        J[0] = -x37;
-        J[1] = -x12*x22 - x12*x24;
-        J[2] = -x12*x28 - x12*x39;
-        J[3] = 0.0;
-        J[4] = 0.0;
-        J[5] = 0.0;
-        J[6] = x36;
-        J[7] = -x16*x22 - x16*x24;
-        J[8] = -x16*x28 - x16*x39;
-        J[9] = 0.0;
-        J[10] = 0.0;
-        J[11] = 0.0;
-        J[12] = 0.0;
-        J[13] = -x0*x21 + x2*x23;
-        J[14] = x34;
-        J[15] = 0.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
-        J[18] = 0.0;
-        J[19] = x16;
-        J[20] = x16;
-        J[21] = -s_2_3*x12;
-        J[22] = c_2_3*x20 + x25;
-        J[23] = -x11*(c_2_3*x12*x7 - x19) - x12*x32;
-        J[24] = 0.0;
-        J[25] = x26;
-        J[26] = x26;
-        J[27] = -s_2_3*x16;
-        J[28] = c_2_3*x19 - x12*x7;
-        J[29] = -x11*(c_2_3*x25 + x20) - x16*x32;
-        J[30] = 1.0;
-        J[31] = 0.0;
-        J[32] = 0.0;
-        J[33] = c_2_3;
-        J[34] = s_2_3*x4;
-        J[35] = x38;
     }
 }
 
@@ -351,9 +343,6 @@ double puma560_pedestal_manipulability(const double q[PUMA560_PEDESTAL_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -423,7 +412,8 @@ double puma560_pedestal_manipulability(const double q[PUMA560_PEDESTAL_DOF])
             nrm += J[k * 6 + i] * J[k * 6 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 6; ++j) {
@@ -437,7 +427,7 @@ double puma560_pedestal_manipulability(const double q[PUMA560_PEDESTAL_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double puma560_pedestal_manipulability_trans(const double q[PUMA560_PEDESTAL_DOF])
@@ -446,9 +436,6 @@ double puma560_pedestal_manipulability_trans(const double q[PUMA560_PEDESTAL_DOF
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -491,7 +478,8 @@ double puma560_pedestal_manipulability_trans(const double q[PUMA560_PEDESTAL_DOF
             nrm += J[k * 6 + i] * J[k * 6 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -505,7 +493,7 @@ double puma560_pedestal_manipulability_trans(const double q[PUMA560_PEDESTAL_DOF
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 int puma560_pedestal_target_valid(const double T[16])

@@ -25,197 +25,277 @@
 
 void stanford_fkine(const double q[STANFORD_DOF], double T[16])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = cos(q[3]);
+    const double x1 = sin(q[5]);
+    const double x2 = x0*x1;
+    const double x3 = cos(q[4]);
+    const double x4 = cos(q[5]);
+    const double x5 = sin(q[3]);
+    const double x6 = x4*x5;
+    const double x7 = x2 + x3*x6;
+    const double x8 = cos(q[1]);
+    const double x9 = sin(q[1]);
+    const double x10 = sin(q[4]);
+    const double x11 = x10*x9;
+    const double x12 = -x11*x4 + x7*x8;
+    const double x13 = cos(q[0]);
+    const double x14 = x1*x5;
+    const double x15 = -x0*x3*x4 + x14;
+    const double x16 = sin(q[0]);
+    const double x17 = x0*x4 - x14*x3;
+    const double x18 = x1*x11 + x17*x8;
+    const double x19 = x2*x3 + x6;
+    const double x20 = x10*x8;
+    const double x21 = x20*x5 + x3*x9;
+    const double x22 = x0*x10;
+    const double x23 = q[2]*x9;
+    T[0] = x12*x13 - x15*x16;
+    T[1] = x13*x18 - x16*x19;
+    T[2] = x13*x21 + x16*x22;
+    T[3] = x13*x23 - 0.13369999999999999*x16;
+    T[4] = x12*x16 + x13*x15;
+    T[5] = x13*x19 + x16*x18;
+    T[6] = -x13*x22 + x16*x21;
+    T[7] = 0.13369999999999999*x13 + x16*x23;
+    T[8] = -x20*x4 - x7*x9;
+    T[9] = x1*x20 - x17*x9;
+    T[10] = -x11*x5 + x3*x8;
+    T[11] = q[2]*x8 + 0.412;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = cos(q[3]);
-        const double x1 = sin(q[5]);
-        const double x2 = x0*x1;
-        const double x3 = cos(q[4]);
-        const double x4 = cos(q[5]);
-        const double x5 = sin(q[3]);
-        const double x6 = x4*x5;
-        const double x7 = x2 + x3*x6;
-        const double x8 = cos(q[1]);
-        const double x9 = sin(q[1]);
-        const double x10 = sin(q[4]);
-        const double x11 = x10*x9;
-        const double x12 = -x11*x4 + x7*x8;
-        const double x13 = cos(q[0]);
-        const double x14 = x1*x5;
-        const double x15 = -x0*x3*x4 + x14;
-        const double x16 = sin(q[0]);
-        const double x17 = x0*x4 - x14*x3;
-        const double x18 = x1*x11 + x17*x8;
-        const double x19 = x2*x3 + x6;
-        const double x20 = x10*x8;
-        const double x21 = x20*x5 + x3*x9;
-        const double x22 = x0*x10;
-        const double x23 = q[2]*x9;
-        T[0] = x12*x13 - x15*x16;
-        T[1] = x13*x18 - x16*x19;
-        T[2] = x13*x21 + x16*x22;
-        T[3] = x13*x23 - 0.13369999999999999*x16;
-        T[4] = x12*x16 + x13*x15;
-        T[5] = x13*x19 + x16*x18;
-        T[6] = -x13*x22 + x16*x21;
-        T[7] = 0.13369999999999999*x13 + x16*x23;
-        T[8] = -x20*x4 - x7*x9;
-        T[9] = x1*x20 - x17*x9;
-        T[10] = -x11*x5 + x3*x8;
-        T[11] = q[2]*x8 + 0.412;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
     }
 }
 
 void stanford_jacob0(const double q[STANFORD_DOF], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = cos(q[0]);
+    const double x1 = sin(q[0]);
+    const double x2 = sin(q[1]);
+    const double x3 = x1*x2;
+    const double x4 = cos(q[1]);
+    const double x5 = q[2]*x4;
+    const double x6 = x0*x2;
+    const double x7 = sin(q[3]);
+    const double x8 = x1*x7;
+    const double x9 = cos(q[3]);
+    const double x10 = x1*x9;
+    const double x11 = x0*x7;
+    const double x12 = sin(q[4]);
+    const double x13 = cos(q[4]);
+    J[0] = -q[2]*x3 - 0.13369999999999999*x0;
+    J[1] = x0*x5;
+    J[2] = x6;
+    J[3] = 0.0;
+    J[4] = 0.0;
+    J[5] = 0.0;
+    J[6] = q[2]*x6 - 0.13369999999999999*x1;
+    J[7] = x1*x5;
+    J[8] = x3;
+    J[9] = 0.0;
+    J[10] = 0.0;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -q[2]*x2;
+    J[14] = x4;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = -x1;
+    J[20] = 0.0;
+    J[21] = x6;
+    J[22] = x0*x4*x9 - x8;
+    J[23] = x12*(x10 + x11*x4) + x13*x6;
+    J[24] = 0.0;
+    J[25] = x0;
+    J[26] = 0.0;
+    J[27] = x3;
+    J[28] = x10*x4 + x11;
+    J[29] = x12*(-x0*x9 + x4*x8) + x13*x3;
+    J[30] = 1.0;
+    J[31] = 0.0;
+    J[32] = 0.0;
+    J[33] = x4;
+    J[34] = -x2*x9;
+    J[35] = -x12*x2*x7 + x13*x4;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = cos(q[0]);
-        const double x1 = sin(q[0]);
-        const double x2 = sin(q[1]);
-        const double x3 = x1*x2;
-        const double x4 = cos(q[1]);
-        const double x5 = q[2]*x4;
-        const double x6 = x0*x2;
-        const double x7 = sin(q[3]);
-        const double x8 = x1*x7;
-        const double x9 = cos(q[3]);
-        const double x10 = x1*x9;
-        const double x11 = x0*x7;
-        const double x12 = sin(q[4]);
-        const double x13 = cos(q[4]);
-        J[0] = -q[2]*x3 - 0.13369999999999999*x0;
-        J[1] = x0*x5;
-        J[2] = x6;
-        J[3] = 0.0;
-        J[4] = 0.0;
-        J[5] = 0.0;
-        J[6] = q[2]*x6 - 0.13369999999999999*x1;
-        J[7] = x1*x5;
-        J[8] = x3;
-        J[9] = 0.0;
-        J[10] = 0.0;
-        J[11] = 0.0;
-        J[12] = 0.0;
-        J[13] = -q[2]*x2;
-        J[14] = x4;
-        J[15] = 0.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
-        J[18] = 0.0;
-        J[19] = -x1;
-        J[20] = 0.0;
-        J[21] = x6;
-        J[22] = x0*x4*x9 - x8;
-        J[23] = x12*(x10 + x11*x4) + x13*x6;
-        J[24] = 0.0;
-        J[25] = x0;
-        J[26] = 0.0;
-        J[27] = x3;
-        J[28] = x10*x4 + x11;
-        J[29] = x12*(-x0*x9 + x4*x8) + x13*x3;
-        J[30] = 1.0;
-        J[31] = 0.0;
-        J[32] = 0.0;
-        J[33] = x4;
-        J[34] = -x2*x9;
-        J[35] = -x12*x2*x7 + x13*x4;
     }
 }
 
 void stanford_jacobe(const double q[STANFORD_DOF], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = cos(q[3]);
+    const double x1 = sin(q[5]);
+    const double x2 = x0*x1;
+    const double x3 = cos(q[4]);
+    const double x4 = cos(q[5]);
+    const double x5 = sin(q[3]);
+    const double x6 = x4*x5;
+    const double x7 = x2 + x3*x6;
+    const double x8 = cos(q[1]);
+    const double x9 = sin(q[1]);
+    const double x10 = sin(q[4]);
+    const double x11 = x10*x4;
+    const double x12 = x1*x5;
+    const double x13 = -x0*x3*x4 + x12;
+    const double x14 = q[2]*x9;
+    const double x15 = -x11;
+    const double x16 = x0*x4 - x12*x3;
+    const double x17 = x1*x10;
+    const double x18 = x2*x3 + x6;
+    const double x19 = x10*x5;
+    const double x20 = x0*x10;
+    J[0] = 0.13369999999999999*x11*x9 + x13*x14 - 0.13369999999999999*x7*x8;
+    J[1] = q[2]*x7;
+    J[2] = x15;
+    J[3] = 0.0;
+    J[4] = 0.0;
+    J[5] = 0.0;
+    J[6] = x14*x18 - 0.13369999999999999*x16*x8 - 0.13369999999999999*x17*x9;
+    J[7] = q[2]*x16;
+    J[8] = x17;
+    J[9] = 0.0;
+    J[10] = 0.0;
+    J[11] = 0.0;
+    J[12] = -x14*x20 - 0.13369999999999999*x19*x8 - 0.13369999999999999*x3*x9;
+    J[13] = q[2]*x19;
+    J[14] = x3;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = -x11*x8 - x7*x9;
+    J[19] = x13;
+    J[20] = 0.0;
+    J[21] = x15;
+    J[22] = x1;
+    J[23] = 0.0;
+    J[24] = -x16*x9 + x17*x8;
+    J[25] = x18;
+    J[26] = 0.0;
+    J[27] = x17;
+    J[28] = x4;
+    J[29] = 0.0;
+    J[30] = -x19*x9 + x3*x8;
+    J[31] = -x20;
+    J[32] = 0.0;
+    J[33] = x3;
+    J[34] = 0.0;
+    J[35] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = cos(q[3]);
-        const double x1 = sin(q[5]);
-        const double x2 = x0*x1;
-        const double x3 = cos(q[4]);
-        const double x4 = cos(q[5]);
-        const double x5 = sin(q[3]);
-        const double x6 = x4*x5;
-        const double x7 = x2 + x3*x6;
-        const double x8 = cos(q[1]);
-        const double x9 = sin(q[1]);
-        const double x10 = sin(q[4]);
-        const double x11 = x10*x4;
-        const double x12 = x1*x5;
-        const double x13 = -x0*x3*x4 + x12;
-        const double x14 = q[2]*x9;
-        const double x15 = -x11;
-        const double x16 = x0*x4 - x12*x3;
-        const double x17 = x1*x10;
-        const double x18 = x2*x3 + x6;
-        const double x19 = x10*x5;
-        const double x20 = x0*x10;
-        J[0] = 0.13369999999999999*x11*x9 + x13*x14 - 0.13369999999999999*x7*x8;
-        J[1] = q[2]*x7;
-        J[2] = x15;
-        J[3] = 0.0;
-        J[4] = 0.0;
-        J[5] = 0.0;
-        J[6] = x14*x18 - 0.13369999999999999*x16*x8 - 0.13369999999999999*x17*x9;
-        J[7] = q[2]*x16;
-        J[8] = x17;
-        J[9] = 0.0;
-        J[10] = 0.0;
-        J[11] = 0.0;
-        J[12] = -x14*x20 - 0.13369999999999999*x19*x8 - 0.13369999999999999*x3*x9;
-        J[13] = q[2]*x19;
-        J[14] = x3;
-        J[15] = 0.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
-        J[18] = -x11*x8 - x7*x9;
-        J[19] = x13;
-        J[20] = 0.0;
-        J[21] = x15;
-        J[22] = x1;
-        J[23] = 0.0;
-        J[24] = -x16*x9 + x17*x8;
-        J[25] = x18;
-        J[26] = 0.0;
-        J[27] = x17;
-        J[28] = x4;
-        J[29] = 0.0;
-        J[30] = -x19*x9 + x3*x8;
-        J[31] = -x20;
-        J[32] = 0.0;
-        J[33] = x3;
-        J[34] = 0.0;
-        J[35] = 1.0;
     }
 }
 
 void stanford_fkine_jacob0(const double q[STANFORD_DOF], double T[16], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = cos(q[3]);
+    const double x1 = sin(q[5]);
+    const double x2 = x0*x1;
+    const double x3 = cos(q[4]);
+    const double x4 = cos(q[5]);
+    const double x5 = sin(q[3]);
+    const double x6 = x4*x5;
+    const double x7 = x2 + x3*x6;
+    const double x8 = cos(q[1]);
+    const double x9 = sin(q[1]);
+    const double x10 = sin(q[4]);
+    const double x11 = x10*x9;
+    const double x12 = -x11*x4 + x7*x8;
+    const double x13 = cos(q[0]);
+    const double x14 = x1*x5;
+    const double x15 = -x0*x3*x4 + x14;
+    const double x16 = sin(q[0]);
+    const double x17 = x0*x4 - x14*x3;
+    const double x18 = x1*x11 + x17*x8;
+    const double x19 = x2*x3 + x6;
+    const double x20 = x3*x9;
+    const double x21 = x10*x8;
+    const double x22 = x20 + x21*x5;
+    const double x23 = x0*x16;
+    const double x24 = x13*x9;
+    const double x25 = q[2]*x24 - 0.13369999999999999*x16;
+    const double x26 = x0*x13;
+    const double x27 = x16*x9;
+    const double x28 = q[2]*x27 + 0.13369999999999999*x13;
+    const double x29 = -x11*x5 + x3*x8;
+    const double x30 = q[2]*x8;
+    const double x31 = x16*x5;
+    const double x32 = x13*x5;
+    T[0] = x12*x13 - x15*x16;
+    T[1] = x13*x18 - x16*x19;
+    T[2] = x10*x23 + x13*x22;
+    T[3] = x25;
+    T[4] = x12*x16 + x13*x15;
+    T[5] = x13*x19 + x16*x18;
+    T[6] = -x10*x26 + x16*x22;
+    T[7] = x28;
+    T[8] = -x21*x4 - x7*x9;
+    T[9] = x1*x21 - x17*x9;
+    T[10] = x29;
+    T[11] = x30 + 0.412;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -x28;
+    J[1] = x13*x30;
+    J[2] = x24;
+    J[3] = 0.0;
+    J[4] = 0.0;
+    J[5] = 0.0;
+    J[6] = x25;
+    J[7] = x16*x30;
+    J[8] = x27;
+    J[9] = 0.0;
+    J[10] = 0.0;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -q[2]*x9;
+    J[14] = x8;
+    J[15] = 0.0;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = -x16;
+    J[20] = 0.0;
+    J[21] = x24;
+    J[22] = x0*x13*x8 - x31;
+    J[23] = x10*(x23 + x32*x8) + x13*x20;
+    J[24] = 0.0;
+    J[25] = x13;
+    J[26] = 0.0;
+    J[27] = x27;
+    J[28] = x23*x8 + x32;
+    J[29] = x10*(-x26 + x31*x8) + x16*x20;
+    J[30] = 1.0;
+    J[31] = 0.0;
+    J[32] = 0.0;
+    J[33] = x8;
+    J[34] = -x0*x9;
+    J[35] = x29;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
@@ -223,94 +303,6 @@ void stanford_fkine_jacob0(const double q[STANFORD_DOF], double T[16], double J[
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = cos(q[3]);
-        const double x1 = sin(q[5]);
-        const double x2 = x0*x1;
-        const double x3 = cos(q[4]);
-        const double x4 = cos(q[5]);
-        const double x5 = sin(q[3]);
-        const double x6 = x4*x5;
-        const double x7 = x2 + x3*x6;
-        const double x8 = cos(q[1]);
-        const double x9 = sin(q[1]);
-        const double x10 = sin(q[4]);
-        const double x11 = x10*x9;
-        const double x12 = -x11*x4 + x7*x8;
-        const double x13 = cos(q[0]);
-        const double x14 = x1*x5;
-        const double x15 = -x0*x3*x4 + x14;
-        const double x16 = sin(q[0]);
-        const double x17 = x0*x4 - x14*x3;
-        const double x18 = x1*x11 + x17*x8;
-        const double x19 = x2*x3 + x6;
-        const double x20 = x3*x9;
-        const double x21 = x10*x8;
-        const double x22 = x20 + x21*x5;
-        const double x23 = x0*x16;
-        const double x24 = x13*x9;
-        const double x25 = q[2]*x24 - 0.13369999999999999*x16;
-        const double x26 = x0*x13;
-        const double x27 = x16*x9;
-        const double x28 = q[2]*x27 + 0.13369999999999999*x13;
-        const double x29 = -x11*x5 + x3*x8;
-        const double x30 = q[2]*x8;
-        const double x31 = x16*x5;
-        const double x32 = x13*x5;
-        T[0] = x12*x13 - x15*x16;
-        T[1] = x13*x18 - x16*x19;
-        T[2] = x10*x23 + x13*x22;
-        T[3] = x25;
-        T[4] = x12*x16 + x13*x15;
-        T[5] = x13*x19 + x16*x18;
-        T[6] = -x10*x26 + x16*x22;
-        T[7] = x28;
-        T[8] = -x21*x4 - x7*x9;
-        T[9] = x1*x21 - x17*x9;
-        T[10] = x29;
-        T[11] = x30 + 0.412;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
-        J[0] = -x28;
-        J[1] = x13*x30;
-        J[2] = x24;
-        J[3] = 0.0;
-        J[4] = 0.0;
-        J[5] = 0.0;
-        J[6] = x25;
-        J[7] = x16*x30;
-        J[8] = x27;
-        J[9] = 0.0;
-        J[10] = 0.0;
-        J[11] = 0.0;
-        J[12] = 0.0;
-        J[13] = -q[2]*x9;
-        J[14] = x8;
-        J[15] = 0.0;
-        J[16] = 0.0;
-        J[17] = 0.0;
-        J[18] = 0.0;
-        J[19] = -x16;
-        J[20] = 0.0;
-        J[21] = x24;
-        J[22] = x0*x13*x8 - x31;
-        J[23] = x10*(x23 + x32*x8) + x13*x20;
-        J[24] = 0.0;
-        J[25] = x13;
-        J[26] = 0.0;
-        J[27] = x27;
-        J[28] = x23*x8 + x32;
-        J[29] = x10*(-x26 + x31*x8) + x16*x20;
-        J[30] = 1.0;
-        J[31] = 0.0;
-        J[32] = 0.0;
-        J[33] = x8;
-        J[34] = -x0*x9;
-        J[35] = x29;
     }
 }
 
@@ -320,9 +312,6 @@ double stanford_manipulability(const double q[STANFORD_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = cos(q[0]);
     const double x1 = sin(q[0]);
     const double x2 = sin(q[1]);
@@ -381,7 +370,8 @@ double stanford_manipulability(const double q[STANFORD_DOF])
             nrm += J[k * 6 + i] * J[k * 6 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 6; ++j) {
@@ -395,7 +385,7 @@ double stanford_manipulability(const double q[STANFORD_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double stanford_manipulability_trans(const double q[STANFORD_DOF])
@@ -404,9 +394,6 @@ double stanford_manipulability_trans(const double q[STANFORD_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = cos(q[0]);
     const double x1 = sin(q[0]);
     const double x2 = sin(q[1]);
@@ -440,7 +427,8 @@ double stanford_manipulability_trans(const double q[STANFORD_DOF])
             nrm += J[k * 6 + i] * J[k * 6 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -454,7 +442,7 @@ double stanford_manipulability_trans(const double q[STANFORD_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 int stanford_target_valid(const double T[16])

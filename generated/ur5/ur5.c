@@ -23,244 +23,345 @@
 
 void ur5_fkine(const double q[UR5_DOF], double T[16])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = cos(q[3]);
+    const double x5 = sin(q[3]);
+    const double x6 = sin(q[5]);
+    const double x7 = cos(q[4]);
+    const double x8 = cos(q[5]);
+    const double x9 = cos(q[0]);
+    const double x10 = sin(q[0]);
+    const double x11 = sin(q[4]);
+    const double x12 = x10*x11;
+    const double x13 = 0.0823*x7 - 0.0267;
+    const double x14 = x11*x9;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
+    const double x15 = c_2_3_4*x8;
+    const double x16 = c_2_3_4*x6;
+    const double x17 = c_2_3_4*x11;
+    const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
+    const double x18 = s_2_3_4*x6 - x15*x7;
+    const double x19 = s_2_3_4*x8;
+    const double x20 = x16*x7 + x19;
+    const double x21 = 0.39225*c_2_3 - 0.09465*s_2_3_4 + 0.0823*x17 + 0.425*x2;
+    const double x22 = s_2_3_4*x11;
+    T[0] = -x12*x8 + x18*x9;
+    T[1] = x12*x6 + x20*x9;
+    T[2] = -x10*x7 + x17*x9;
+    T[3] = -x10*x13 - 0.13585*x10 + x21*x9;
+    T[4] = x10*x18 + x14*x8;
+    T[5] = x10*x20 - x14*x6;
+    T[6] = c_2_3_4*x12 + x7*x9;
+    T[7] = x10*x21 + x13*x9 + 0.13585*x9;
+    T[8] = x16 + x19*x7;
+    T[9] = -s_2_3_4*x6*x7 + x15;
+    T[10] = -x22;
+    T[11] = -0.09465*c_2_3_4 - 0.39225*s_2_3 - 0.425*x0 - 0.0823*x22 + 0.089159;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = cos(q[3]);
-        const double x5 = sin(q[3]);
-        const double x6 = sin(q[5]);
-        const double x7 = cos(q[4]);
-        const double x8 = cos(q[5]);
-        const double x9 = cos(q[0]);
-        const double x10 = sin(q[0]);
-        const double x11 = sin(q[4]);
-        const double x12 = x10*x11;
-        const double x13 = 0.0823*x7 - 0.0267;
-        const double x14 = x11*x9;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
-        const double x15 = c_2_3_4*x8;
-        const double x16 = c_2_3_4*x6;
-        const double x17 = c_2_3_4*x11;
-        const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
-        const double x18 = s_2_3_4*x6 - x15*x7;
-        const double x19 = s_2_3_4*x8;
-        const double x20 = x16*x7 + x19;
-        const double x21 = 0.39225*c_2_3 - 0.09465*s_2_3_4 + 0.0823*x17 + 0.425*x2;
-        const double x22 = s_2_3_4*x11;
-        T[0] = -x12*x8 + x18*x9;
-        T[1] = x12*x6 + x20*x9;
-        T[2] = -x10*x7 + x17*x9;
-        T[3] = -x10*x13 - 0.13585*x10 + x21*x9;
-        T[4] = x10*x18 + x14*x8;
-        T[5] = x10*x20 - x14*x6;
-        T[6] = c_2_3_4*x12 + x7*x9;
-        T[7] = x10*x21 + x13*x9 + 0.13585*x9;
-        T[8] = x16 + x19*x7;
-        T[9] = -s_2_3_4*x6*x7 + x15;
-        T[10] = -x22;
-        T[11] = -0.09465*c_2_3_4 - 0.39225*s_2_3 - 0.425*x0 - 0.0823*x22 + 0.089159;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
     }
 }
 
 void ur5_jacob0(const double q[UR5_DOF], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = cos(q[3]);
+    const double x5 = sin(q[3]);
+    const double x6 = cos(q[0]);
+    const double x7 = sin(q[0]);
+    const double x8 = 0.425*x2;
+    const double x9 = cos(q[4]);
+    const double x10 = sin(q[4]);
+    const double x11 = 0.093*x7;
+    const double x12 = -x7;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x13 = 0.39225*c_2_3;
+    const double x14 = x13*x7;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
+    const double x15 = c_2_3_4*x10;
+    const double x16 = x15*x7 + x6*x9;
+    const double x17 = x15*x6 - x7*x9;
+    const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
+    const double x18 = s_2_3_4*x7;
+    const double x19 = 0.09465*x18;
+    const double x20 = 0.0823*x16 - x19;
+    const double x21 = x14 + x20 + x7*x8;
+    const double x22 = s_2_3_4*x10;
+    const double x23 = 0.09465*c_2_3_4 + 0.0823*x22;
+    const double x24 = 0.39225*s_2_3 + x23;
+    const double x25 = -0.425*x0 - x24;
+    const double x26 = -x24;
+    const double x27 = -x23;
+    const double x28 = 0.0823*x16 - x19;
+    const double x29 = x27*x7;
+    const double x30 = s_2_3_4*x6;
+    const double x31 = 0.09465*x30;
+    const double x32 = x13*x6 + 0.0823*x17 - x31;
+    const double x33 = x32 + x6*x8;
+    const double x34 = -0.0823*x17 + x31;
+    const double x35 = -x34;
+    const double x36 = x20 + 0.093*x6;
+    J[0] = -x21 - 0.10915*x6;
+    J[1] = x25*x6;
+    J[2] = x26*x6;
+    J[3] = x27*x6;
+    J[4] = c_2_3_4*x28 - s_2_3_4*x29;
+    J[5] = 0.0;
+    J[6] = x33 - 0.10915*x7;
+    J[7] = x25*x7;
+    J[8] = x26*x7;
+    J[9] = x29;
+    J[10] = -c_2_3_4*x35 + s_2_3_4*x27*x6;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -x6*(x33 + 0.0267*x7) - x7*(x21 - 0.0267*x6);
+    J[14] = -x6*(-x11 + x32) - x7*(x14 + x36);
+    J[15] = -x36*x7 - x6*(-x11 - x34);
+    J[16] = s_2_3_4*x35*x7 - x28*x30;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = x12;
+    J[20] = x12;
+    J[21] = x12;
+    J[22] = -x30;
+    J[23] = x17;
+    J[24] = 0.0;
+    J[25] = x6;
+    J[26] = x6;
+    J[27] = x6;
+    J[28] = -x18;
+    J[29] = x16;
+    J[30] = 1.0;
+    J[31] = 0.0;
+    J[32] = 0.0;
+    J[33] = 0.0;
+    J[34] = -c_2_3_4;
+    J[35] = -x22;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = cos(q[3]);
-        const double x5 = sin(q[3]);
-        const double x6 = cos(q[0]);
-        const double x7 = sin(q[0]);
-        const double x8 = 0.425*x2;
-        const double x9 = cos(q[4]);
-        const double x10 = sin(q[4]);
-        const double x11 = 0.093*x7;
-        const double x12 = -x7;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x13 = 0.39225*c_2_3;
-        const double x14 = x13*x7;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
-        const double x15 = c_2_3_4*x10;
-        const double x16 = x15*x7 + x6*x9;
-        const double x17 = x15*x6 - x7*x9;
-        const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
-        const double x18 = s_2_3_4*x7;
-        const double x19 = 0.09465*x18;
-        const double x20 = 0.0823*x16 - x19;
-        const double x21 = x14 + x20 + x7*x8;
-        const double x22 = s_2_3_4*x10;
-        const double x23 = 0.09465*c_2_3_4 + 0.0823*x22;
-        const double x24 = 0.39225*s_2_3 + x23;
-        const double x25 = -0.425*x0 - x24;
-        const double x26 = -x24;
-        const double x27 = -x23;
-        const double x28 = 0.0823*x16 - x19;
-        const double x29 = x27*x7;
-        const double x30 = s_2_3_4*x6;
-        const double x31 = 0.09465*x30;
-        const double x32 = x13*x6 + 0.0823*x17 - x31;
-        const double x33 = x32 + x6*x8;
-        const double x34 = -0.0823*x17 + x31;
-        const double x35 = -x34;
-        const double x36 = x20 + 0.093*x6;
-        J[0] = -x21 - 0.10915*x6;
-        J[1] = x25*x6;
-        J[2] = x26*x6;
-        J[3] = x27*x6;
-        J[4] = c_2_3_4*x28 - s_2_3_4*x29;
-        J[5] = 0.0;
-        J[6] = x33 - 0.10915*x7;
-        J[7] = x25*x7;
-        J[8] = x26*x7;
-        J[9] = x29;
-        J[10] = -c_2_3_4*x35 + s_2_3_4*x27*x6;
-        J[11] = 0.0;
-        J[12] = 0.0;
-        J[13] = -x6*(x33 + 0.0267*x7) - x7*(x21 - 0.0267*x6);
-        J[14] = -x6*(-x11 + x32) - x7*(x14 + x36);
-        J[15] = -x36*x7 - x6*(-x11 - x34);
-        J[16] = s_2_3_4*x35*x7 - x28*x30;
-        J[17] = 0.0;
-        J[18] = 0.0;
-        J[19] = x12;
-        J[20] = x12;
-        J[21] = x12;
-        J[22] = -x30;
-        J[23] = x17;
-        J[24] = 0.0;
-        J[25] = x6;
-        J[26] = x6;
-        J[27] = x6;
-        J[28] = -x18;
-        J[29] = x16;
-        J[30] = 1.0;
-        J[31] = 0.0;
-        J[32] = 0.0;
-        J[33] = 0.0;
-        J[34] = -c_2_3_4;
-        J[35] = -x22;
     }
 }
 
 void ur5_jacobe(const double q[UR5_DOF], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = cos(q[3]);
+    const double x5 = sin(q[3]);
+    const double x6 = cos(q[4]);
+    const double x7 = 0.0823*x6 + 0.10915;
+    const double x8 = sin(q[5]);
+    const double x9 = cos(q[5]);
+    const double x10 = sin(q[4]);
+    const double x11 = 0.0823*x10;
+    const double x12 = x11*x5 + 0.09465*x4;
+    const double x13 = x5*x8;
+    const double x14 = x4*x9;
+    const double x15 = x4*x8;
+    const double x16 = x5*x9;
+    const double x17 = x11*x4 - 0.09465*x5 + 0.39225;
+    const double x18 = 0.0823*x8;
+    const double x19 = 0.0823*x9;
+    const double x20 = x10*x8;
+    const double x21 = x10*x9;
+    const double x22 = -x20;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
+    const double x23 = c_2_3_4*x9;
+    const double x24 = c_2_3_4*x8;
+    const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
+    const double x25 = 0.39225*c_2_3 + c_2_3_4*x11 - 0.09465*s_2_3_4 + 0.425*x2;
+    const double x26 = s_2_3_4*x9;
+    const double c_3_4 = -x1*x5 + x3*x4;
+    const double x27 = c_3_4*x8;
+    const double x28 = c_3_4*x9;
+    const double s_3_4 = x1*x4 + x3*x5;
+    const double x29 = s_3_4*x9;
+    const double x30 = c_3_4*x11 - 0.09465*s_3_4 + 0.39225*x3 + 0.425;
+    const double x31 = 0.09465*c_3_4 + s_3_4*x11 + 0.39225*x1;
+    J[0] = x10*x25*x9 - x7*(s_2_3_4*x8 - x23*x6);
+    J[1] = x30*(-x27 - x29*x6) - x31*(s_3_4*x8 - x28*x6);
+    J[2] = -x12*(x13 - x14*x6) + x17*(-x15 - x16*x6);
+    J[3] = -x10*x18 + 0.09465*x6*x9;
+    J[4] = -x19;
+    J[5] = 0.0;
+    J[6] = -x20*x25 - x7*(x24*x6 + x26);
+    J[7] = x30*(s_3_4*x6*x8 - x28) - x31*(x27*x6 + x29);
+    J[8] = -x12*(x15*x6 + x16) + x17*(x13*x6 - x14);
+    J[9] = -x10*x19 - 0.09465*x6*x8;
+    J[10] = x18;
+    J[11] = 0.0;
+    J[12] = -c_2_3_4*x10*x7 + x25*x6;
+    J[13] = -c_3_4*x10*x31 + s_3_4*x10*x30;
+    J[14] = -x10*x12*x4 + x10*x17*x5;
+    J[15] = -0.09465*x10;
+    J[16] = 0.0;
+    J[17] = 0.0;
+    J[18] = x24 + x26*x6;
+    J[19] = x21;
+    J[20] = x21;
+    J[21] = x21;
+    J[22] = -x8;
+    J[23] = 0.0;
+    J[24] = -s_2_3_4*x6*x8 + x23;
+    J[25] = x22;
+    J[26] = x22;
+    J[27] = x22;
+    J[28] = -x9;
+    J[29] = 0.0;
+    J[30] = -s_2_3_4*x10;
+    J[31] = x6;
+    J[32] = x6;
+    J[33] = x6;
+    J[34] = 0.0;
+    J[35] = 1.0;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = cos(q[3]);
-        const double x5 = sin(q[3]);
-        const double x6 = cos(q[4]);
-        const double x7 = 0.0823*x6 + 0.10915;
-        const double x8 = sin(q[5]);
-        const double x9 = cos(q[5]);
-        const double x10 = sin(q[4]);
-        const double x11 = 0.0823*x10;
-        const double x12 = x11*x5 + 0.09465*x4;
-        const double x13 = x5*x8;
-        const double x14 = x4*x9;
-        const double x15 = x4*x8;
-        const double x16 = x5*x9;
-        const double x17 = x11*x4 - 0.09465*x5 + 0.39225;
-        const double x18 = 0.0823*x8;
-        const double x19 = 0.0823*x9;
-        const double x20 = x10*x8;
-        const double x21 = x10*x9;
-        const double x22 = -x20;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
-        const double x23 = c_2_3_4*x9;
-        const double x24 = c_2_3_4*x8;
-        const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
-        const double x25 = 0.39225*c_2_3 + c_2_3_4*x11 - 0.09465*s_2_3_4 + 0.425*x2;
-        const double x26 = s_2_3_4*x9;
-        const double c_3_4 = -x1*x5 + x3*x4;
-        const double x27 = c_3_4*x8;
-        const double x28 = c_3_4*x9;
-        const double s_3_4 = x1*x4 + x3*x5;
-        const double x29 = s_3_4*x9;
-        const double x30 = c_3_4*x11 - 0.09465*s_3_4 + 0.39225*x3 + 0.425;
-        const double x31 = 0.09465*c_3_4 + s_3_4*x11 + 0.39225*x1;
-        J[0] = x10*x25*x9 - x7*(s_2_3_4*x8 - x23*x6);
-        J[1] = x30*(-x27 - x29*x6) - x31*(s_3_4*x8 - x28*x6);
-        J[2] = -x12*(x13 - x14*x6) + x17*(-x15 - x16*x6);
-        J[3] = -x10*x18 + 0.09465*x6*x9;
-        J[4] = -x19;
-        J[5] = 0.0;
-        J[6] = -x20*x25 - x7*(x24*x6 + x26);
-        J[7] = x30*(s_3_4*x6*x8 - x28) - x31*(x27*x6 + x29);
-        J[8] = -x12*(x15*x6 + x16) + x17*(x13*x6 - x14);
-        J[9] = -x10*x19 - 0.09465*x6*x8;
-        J[10] = x18;
-        J[11] = 0.0;
-        J[12] = -c_2_3_4*x10*x7 + x25*x6;
-        J[13] = -c_3_4*x10*x31 + s_3_4*x10*x30;
-        J[14] = -x10*x12*x4 + x10*x17*x5;
-        J[15] = -0.09465*x10;
-        J[16] = 0.0;
-        J[17] = 0.0;
-        J[18] = x24 + x26*x6;
-        J[19] = x21;
-        J[20] = x21;
-        J[21] = x21;
-        J[22] = -x8;
-        J[23] = 0.0;
-        J[24] = -s_2_3_4*x6*x8 + x23;
-        J[25] = x22;
-        J[26] = x22;
-        J[27] = x22;
-        J[28] = -x9;
-        J[29] = 0.0;
-        J[30] = -s_2_3_4*x10;
-        J[31] = x6;
-        J[32] = x6;
-        J[33] = x6;
-        J[34] = 0.0;
-        J[35] = 1.0;
     }
 }
 
 void ur5_fkine_jacob0(const double q[UR5_DOF], double T[16], double J[36])
 {
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        /* a NaN or Inf joint: every output NaN (not a plausible pose from the others) */
+    const double x0 = sin(q[1]);
+    const double x1 = sin(q[2]);
+    const double x2 = cos(q[1]);
+    const double x3 = cos(q[2]);
+    const double x4 = cos(q[3]);
+    const double x5 = sin(q[3]);
+    const double x6 = sin(q[5]);
+    const double x7 = cos(q[4]);
+    const double x8 = cos(q[5]);
+    const double x9 = cos(q[0]);
+    const double x10 = sin(q[0]);
+    const double x11 = sin(q[4]);
+    const double x12 = x10*x11;
+    const double x13 = 0.0823*x7 - 0.0267;
+    const double x14 = 0.425*x2;
+    const double x15 = x11*x9;
+    const double x16 = 0.093*x10;
+    const double x17 = -x10;
+    const double c_2_3 = -x0*x1 + x2*x3;
+    const double x18 = 0.39225*c_2_3;
+    const double x19 = x10*x18;
+    const double s_2_3 = x0*x3 + x1*x2;
+    const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
+    const double x20 = c_2_3_4*x8;
+    const double x21 = c_2_3_4*x6;
+    const double x22 = c_2_3_4*x11;
+    const double x23 = -x10*x7 + x22*x9;
+    const double x24 = c_2_3_4*x12 + x7*x9;
+    const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
+    const double x25 = s_2_3_4*x6 - x20*x7;
+    const double x26 = s_2_3_4*x8;
+    const double x27 = x21*x7 + x26;
+    const double x28 = 0.09465*s_2_3_4;
+    const double x29 = x14 + x18 + 0.0823*x22 - x28;
+    const double x30 = s_2_3_4*x11;
+    const double x31 = -x30;
+    const double x32 = 0.09465*c_2_3_4 + 0.0823*x30;
+    const double x33 = 0.39225*s_2_3 + x32;
+    const double x34 = 0.425*x0 + x33;
+    const double x35 = x10*x28;
+    const double x36 = 0.0823*x24 - x35;
+    const double x37 = x10*x14 + x19 + x36;
+    const double x38 = -x34;
+    const double x39 = -x33;
+    const double x40 = -x32;
+    const double x41 = 0.0823*x24 - x35;
+    const double x42 = x10*x40;
+    const double x43 = x28*x9;
+    const double x44 = x18*x9 + 0.0823*x23 - x43;
+    const double x45 = x14*x9 + x44;
+    const double x46 = -0.0823*x23 + x43;
+    const double x47 = -x46;
+    const double x48 = x36 + 0.093*x9;
+    const double x49 = s_2_3_4*x9;
+    T[0] = -x12*x8 + x25*x9;
+    T[1] = x12*x6 + x27*x9;
+    T[2] = x23;
+    T[3] = -x10*x13 - 0.13585*x10 + x29*x9;
+    T[4] = x10*x25 + x15*x8;
+    T[5] = x10*x27 - x15*x6;
+    T[6] = x24;
+    T[7] = x10*x29 + x13*x9 + 0.13585*x9;
+    T[8] = x21 + x26*x7;
+    T[9] = -s_2_3_4*x6*x7 + x20;
+    T[10] = x31;
+    T[11] = 0.089159 - x34;
+    T[12] = 0.0;
+    T[13] = 0.0;
+    T[14] = 0.0;
+    T[15] = 1.0;
+    J[0] = -x37 - 0.10915*x9;
+    J[1] = x38*x9;
+    J[2] = x39*x9;
+    J[3] = x40*x9;
+    J[4] = c_2_3_4*x41 - s_2_3_4*x42;
+    J[5] = 0.0;
+    J[6] = -0.10915*x10 + x45;
+    J[7] = x10*x38;
+    J[8] = x10*x39;
+    J[9] = x42;
+    J[10] = -c_2_3_4*x47 + s_2_3_4*x40*x9;
+    J[11] = 0.0;
+    J[12] = 0.0;
+    J[13] = -x10*(x37 - 0.0267*x9) - x9*(0.0267*x10 + x45);
+    J[14] = -x10*(x19 + x48) - x9*(-x16 + x44);
+    J[15] = -x10*x48 - x9*(-x16 - x46);
+    J[16] = s_2_3_4*x10*x47 - x41*x49;
+    J[17] = 0.0;
+    J[18] = 0.0;
+    J[19] = x17;
+    J[20] = x17;
+    J[21] = x17;
+    J[22] = -x49;
+    J[23] = x23;
+    J[24] = 0.0;
+    J[25] = x9;
+    J[26] = x9;
+    J[27] = x9;
+    J[28] = -s_2_3_4*x10;
+    J[29] = x24;
+    J[30] = 1.0;
+    J[31] = 0.0;
+    J[32] = 0.0;
+    J[33] = 0.0;
+    J[34] = -c_2_3_4;
+    J[35] = x31;
+    /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
+       every output NaN, also those that do not depend on it */
+    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
         int i;
         for (i = 0; i < 16; ++i) {
             T[i] = (double)NAN;
@@ -268,115 +369,6 @@ void ur5_fkine_jacob0(const double q[UR5_DOF], double T[16], double J[36])
         for (i = 0; i < 36; ++i) {
             J[i] = (double)NAN;
         }
-        return;
-    }
-    {
-        const double x0 = sin(q[1]);
-        const double x1 = sin(q[2]);
-        const double x2 = cos(q[1]);
-        const double x3 = cos(q[2]);
-        const double x4 = cos(q[3]);
-        const double x5 = sin(q[3]);
-        const double x6 = sin(q[5]);
-        const double x7 = cos(q[4]);
-        const double x8 = cos(q[5]);
-        const double x9 = cos(q[0]);
-        const double x10 = sin(q[0]);
-        const double x11 = sin(q[4]);
-        const double x12 = x10*x11;
-        const double x13 = 0.0823*x7 - 0.0267;
-        const double x14 = 0.425*x2;
-        const double x15 = x11*x9;
-        const double x16 = 0.093*x10;
-        const double x17 = -x10;
-        const double c_2_3 = -x0*x1 + x2*x3;
-        const double x18 = 0.39225*c_2_3;
-        const double x19 = x10*x18;
-        const double s_2_3 = x0*x3 + x1*x2;
-        const double c_2_3_4 = c_2_3*x4 - s_2_3*x5;
-        const double x20 = c_2_3_4*x8;
-        const double x21 = c_2_3_4*x6;
-        const double x22 = c_2_3_4*x11;
-        const double x23 = -x10*x7 + x22*x9;
-        const double x24 = c_2_3_4*x12 + x7*x9;
-        const double s_2_3_4 = c_2_3*x5 + s_2_3*x4;
-        const double x25 = s_2_3_4*x6 - x20*x7;
-        const double x26 = s_2_3_4*x8;
-        const double x27 = x21*x7 + x26;
-        const double x28 = 0.09465*s_2_3_4;
-        const double x29 = x14 + x18 + 0.0823*x22 - x28;
-        const double x30 = s_2_3_4*x11;
-        const double x31 = -x30;
-        const double x32 = 0.09465*c_2_3_4 + 0.0823*x30;
-        const double x33 = 0.39225*s_2_3 + x32;
-        const double x34 = 0.425*x0 + x33;
-        const double x35 = x10*x28;
-        const double x36 = 0.0823*x24 - x35;
-        const double x37 = x10*x14 + x19 + x36;
-        const double x38 = -x34;
-        const double x39 = -x33;
-        const double x40 = -x32;
-        const double x41 = 0.0823*x24 - x35;
-        const double x42 = x10*x40;
-        const double x43 = x28*x9;
-        const double x44 = x18*x9 + 0.0823*x23 - x43;
-        const double x45 = x14*x9 + x44;
-        const double x46 = -0.0823*x23 + x43;
-        const double x47 = -x46;
-        const double x48 = x36 + 0.093*x9;
-        const double x49 = s_2_3_4*x9;
-        T[0] = -x12*x8 + x25*x9;
-        T[1] = x12*x6 + x27*x9;
-        T[2] = x23;
-        T[3] = -x10*x13 - 0.13585*x10 + x29*x9;
-        T[4] = x10*x25 + x15*x8;
-        T[5] = x10*x27 - x15*x6;
-        T[6] = x24;
-        T[7] = x10*x29 + x13*x9 + 0.13585*x9;
-        T[8] = x21 + x26*x7;
-        T[9] = -s_2_3_4*x6*x7 + x20;
-        T[10] = x31;
-        T[11] = 0.089159 - x34;
-        T[12] = 0.0;
-        T[13] = 0.0;
-        T[14] = 0.0;
-        T[15] = 1.0;
-        J[0] = -x37 - 0.10915*x9;
-        J[1] = x38*x9;
-        J[2] = x39*x9;
-        J[3] = x40*x9;
-        J[4] = c_2_3_4*x41 - s_2_3_4*x42;
-        J[5] = 0.0;
-        J[6] = -0.10915*x10 + x45;
-        J[7] = x10*x38;
-        J[8] = x10*x39;
-        J[9] = x42;
-        J[10] = -c_2_3_4*x47 + s_2_3_4*x40*x9;
-        J[11] = 0.0;
-        J[12] = 0.0;
-        J[13] = -x10*(x37 - 0.0267*x9) - x9*(0.0267*x10 + x45);
-        J[14] = -x10*(x19 + x48) - x9*(-x16 + x44);
-        J[15] = -x10*x48 - x9*(-x16 - x46);
-        J[16] = s_2_3_4*x10*x47 - x41*x49;
-        J[17] = 0.0;
-        J[18] = 0.0;
-        J[19] = x17;
-        J[20] = x17;
-        J[21] = x17;
-        J[22] = -x49;
-        J[23] = x23;
-        J[24] = 0.0;
-        J[25] = x9;
-        J[26] = x9;
-        J[27] = x9;
-        J[28] = -s_2_3_4*x10;
-        J[29] = x24;
-        J[30] = 1.0;
-        J[31] = 0.0;
-        J[32] = 0.0;
-        J[33] = 0.0;
-        J[34] = -c_2_3_4;
-        J[35] = x31;
     }
 }
 
@@ -386,9 +378,6 @@ double ur5_manipulability(const double q[UR5_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -474,7 +463,8 @@ double ur5_manipulability(const double q[UR5_DOF])
             nrm += J[k * 6 + i] * J[k * 6 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 6; ++j) {
@@ -488,7 +478,7 @@ double ur5_manipulability(const double q[UR5_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double ur5_manipulability_trans(const double q[UR5_DOF])
@@ -497,9 +487,6 @@ double ur5_manipulability_trans(const double q[UR5_DOF])
     double w = 1.0;
     int i, k;
     int j;
-    if (!isfinite(q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0 + q[3] * 0.0 + q[4] * 0.0 + q[5] * 0.0)) {
-        return (double)NAN; /* a NaN or Inf joint: not 0, which means a singularity */
-    }
     const double x0 = sin(q[1]);
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
@@ -564,7 +551,8 @@ double ur5_manipulability_trans(const double q[UR5_DOF])
             nrm += J[k * 6 + i] * J[k * 6 + i];
         }
         if (!(nrm > 0.0)) {
-            return 0.0; /* rank deficient: a singular configuration */
+            /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
+            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -578,7 +566,7 @@ double ur5_manipulability_trans(const double q[UR5_DOF])
             }
         }
     }
-    return w;
+    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's
