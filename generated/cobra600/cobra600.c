@@ -23,6 +23,33 @@
 
 #include "cobra600.h"
 
+/* 1 if a joint is NaN or +-Inf: every function of q then gives NaN. A finite sum means
+   finite joints (the valid path: an add per joint and one compare); a sum that is not
+   finite (a bad joint, or huge finite joints whose sum overflows) is looked at joint by
+   joint. Shared by the functions of this file, so that firmware pays for it once. */
+static int kg_q_bad(const double q[COBRA600_DOF])
+{
+    int j;
+    if (isfinite(q[0] + q[1] + q[2] + q[3])) {
+        return 0;
+    }
+    for (j = 0; j < COBRA600_DOF; ++j) {
+        if (!isfinite(q[j])) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* x[0 .. n-1] = NaN: the outputs of a function of q given a NaN or Inf joint. */
+static void kg_nan_fill(double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        x[i] = (double)NAN;
+    }
+}
+
 void cobra600_fkine(const double q[COBRA600_DOF], double T[16])
 {
     const double x0 = sin(q[0]);
@@ -53,11 +80,8 @@ void cobra600_fkine(const double q[COBRA600_DOF], double T[16])
     T[15] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
     }
 }
 
@@ -97,11 +121,8 @@ void cobra600_jacob0(const double q[COBRA600_DOF], double J[24])
     J[23] = -1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3])))) {
-        int i;
-        for (i = 0; i < 24; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 24);
     }
 }
 
@@ -141,11 +162,8 @@ void cobra600_jacobe(const double q[COBRA600_DOF], double J[24])
     J[23] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3])))) {
-        int i;
-        for (i = 0; i < 24; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 24);
     }
 }
 
@@ -207,14 +225,9 @@ void cobra600_fkine_jacob0(const double q[COBRA600_DOF], double T[16], double J[
     J[23] = -1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
-        for (i = 0; i < 24; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
+        kg_nan_fill(J, 24);
     }
 }
 
@@ -265,7 +278,7 @@ double cobra600_manipulability(const double q[COBRA600_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 4; ++j) {
@@ -279,7 +292,7 @@ double cobra600_manipulability(const double q[COBRA600_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double cobra600_manipulability_trans(const double q[COBRA600_DOF])
@@ -317,7 +330,7 @@ double cobra600_manipulability_trans(const double q[COBRA600_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -331,7 +344,7 @@ double cobra600_manipulability_trans(const double q[COBRA600_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 int cobra600_target_valid(const double T[16])

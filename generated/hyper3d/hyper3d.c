@@ -21,6 +21,33 @@
 
 #include "hyper3d.h"
 
+/* 1 if a joint is NaN or +-Inf: every function of q then gives NaN. A finite sum means
+   finite joints (the valid path: an add per joint and one compare); a sum that is not
+   finite (a bad joint, or huge finite joints whose sum overflows) is looked at joint by
+   joint. Shared by the functions of this file, so that firmware pays for it once. */
+static int kg_q_bad(const double q[HYPER3D_DOF])
+{
+    int j;
+    if (isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9])) {
+        return 0;
+    }
+    for (j = 0; j < HYPER3D_DOF; ++j) {
+        if (!isfinite(q[j])) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* x[0 .. n-1] = NaN: the outputs of a function of q given a NaN or Inf joint. */
+static void kg_nan_fill(double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        x[i] = (double)NAN;
+    }
+}
+
 void hyper3d_fkine(const double q[HYPER3D_DOF], double T[16])
 {
     const double x0 = sin(q[9]);
@@ -121,11 +148,8 @@ void hyper3d_fkine(const double q[HYPER3D_DOF], double T[16])
     T[15] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
     }
 }
 
@@ -292,11 +316,8 @@ void hyper3d_jacob0(const double q[HYPER3D_DOF], double J[60])
     J[59] = -x71;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9])))) {
-        int i;
-        for (i = 0; i < 60; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 60);
     }
 }
 
@@ -447,11 +468,8 @@ void hyper3d_jacobe(const double q[HYPER3D_DOF], double J[60])
     J[59] = 0.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9])))) {
-        int i;
-        for (i = 0; i < 60; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 60);
     }
 }
 
@@ -675,14 +693,9 @@ void hyper3d_fkine_jacob0(const double q[HYPER3D_DOF], double T[16], double J[60
     J[59] = -x139;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
-        for (i = 0; i < 60; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
+        kg_nan_fill(J, 60);
     }
 }
 
@@ -844,7 +857,7 @@ double hyper3d_manipulability(const double q[HYPER3D_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 6; ++j) {
@@ -858,7 +871,7 @@ double hyper3d_manipulability(const double q[HYPER3D_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double hyper3d_manipulability_trans(const double q[HYPER3D_DOF])
@@ -986,7 +999,7 @@ double hyper3d_manipulability_trans(const double q[HYPER3D_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -1000,7 +1013,7 @@ double hyper3d_manipulability_trans(const double q[HYPER3D_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7] + q[8] + q[9]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]) && isfinite(q[7]) && isfinite(q[8]) && isfinite(q[9]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

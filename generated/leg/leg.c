@@ -23,6 +23,33 @@
 
 #include "leg.h"
 
+/* 1 if a joint is NaN or +-Inf: every function of q then gives NaN. A finite sum means
+   finite joints (the valid path: an add per joint and one compare); a sum that is not
+   finite (a bad joint, or huge finite joints whose sum overflows) is looked at joint by
+   joint. Shared by the functions of this file, so that firmware pays for it once. */
+static int kg_q_bad(const double q[LEG_DOF])
+{
+    int j;
+    if (isfinite(q[0] + q[1] + q[2])) {
+        return 0;
+    }
+    for (j = 0; j < LEG_DOF; ++j) {
+        if (!isfinite(q[j])) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* x[0 .. n-1] = NaN: the outputs of a function of q given a NaN or Inf joint. */
+static void kg_nan_fill(double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        x[i] = (double)NAN;
+    }
+}
+
 void leg_fkine(const double q[LEG_DOF], double T[16])
 {
     const double x0 = sin(q[1]);
@@ -52,11 +79,8 @@ void leg_fkine(const double q[LEG_DOF], double T[16])
     T[15] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
     }
 }
 
@@ -97,11 +121,8 @@ void leg_jacob0(const double q[LEG_DOF], double J[18])
     J[17] = 0.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
-        int i;
-        for (i = 0; i < 18; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 18);
     }
 }
 
@@ -135,11 +156,8 @@ void leg_jacobe(const double q[LEG_DOF], double J[18])
     J[17] = 0.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
-        int i;
-        for (i = 0; i < 18; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 18);
     }
 }
 
@@ -199,14 +217,9 @@ void leg_fkine_jacob0(const double q[LEG_DOF], double T[16], double J[18])
     J[17] = 0.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
-        for (i = 0; i < 18; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
+        kg_nan_fill(J, 18);
     }
 }
 
@@ -251,7 +264,7 @@ double leg_manipulability(const double q[LEG_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -265,7 +278,7 @@ double leg_manipulability(const double q[LEG_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double leg_manipulability_trans(const double q[LEG_DOF])
@@ -299,7 +312,7 @@ double leg_manipulability_trans(const double q[LEG_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -313,7 +326,7 @@ double leg_manipulability_trans(const double q[LEG_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 int leg_target_valid(const double p[3])

@@ -21,6 +21,33 @@
 
 #include "panda.h"
 
+/* 1 if a joint is NaN or +-Inf: every function of q then gives NaN. A finite sum means
+   finite joints (the valid path: an add per joint and one compare); a sum that is not
+   finite (a bad joint, or huge finite joints whose sum overflows) is looked at joint by
+   joint. Shared by the functions of this file, so that firmware pays for it once. */
+static int kg_q_bad(const double q[PANDA_DOF])
+{
+    int j;
+    if (isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6])) {
+        return 0;
+    }
+    for (j = 0; j < PANDA_DOF; ++j) {
+        if (!isfinite(q[j])) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* x[0 .. n-1] = NaN: the outputs of a function of q given a NaN or Inf joint. */
+static void kg_nan_fill(double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        x[i] = (double)NAN;
+    }
+}
+
 void panda_fkine(const double q[PANDA_DOF], double T[16])
 {
     const double x0 = sin(q[6]);
@@ -92,11 +119,8 @@ void panda_fkine(const double q[PANDA_DOF], double T[16])
     T[15] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
     }
 }
 
@@ -195,11 +219,8 @@ void panda_jacob0(const double q[PANDA_DOF], double J[42])
     J[41] = -x48;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
-        int i;
-        for (i = 0; i < 42; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 42);
     }
 }
 
@@ -295,11 +316,8 @@ void panda_jacobe(const double q[PANDA_DOF], double J[42])
     J[41] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
-        int i;
-        for (i = 0; i < 42; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 42);
     }
 }
 
@@ -447,14 +465,9 @@ void panda_fkine_jacob0(const double q[PANDA_DOF], double T[16], double J[42])
     J[41] = -x60;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
-        for (i = 0; i < 42; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
+        kg_nan_fill(J, 42);
     }
 }
 
@@ -561,7 +574,7 @@ double panda_manipulability(const double q[PANDA_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 6; ++j) {
@@ -575,7 +588,7 @@ double panda_manipulability(const double q[PANDA_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double panda_manipulability_trans(const double q[PANDA_DOF])
@@ -657,7 +670,7 @@ double panda_manipulability_trans(const double q[PANDA_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -671,7 +684,7 @@ double panda_manipulability_trans(const double q[PANDA_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

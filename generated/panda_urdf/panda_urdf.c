@@ -21,6 +21,33 @@
 
 #include "panda_urdf.h"
 
+/* 1 if a joint is NaN or +-Inf: every function of q then gives NaN. A finite sum means
+   finite joints (the valid path: an add per joint and one compare); a sum that is not
+   finite (a bad joint, or huge finite joints whose sum overflows) is looked at joint by
+   joint. Shared by the functions of this file, so that firmware pays for it once. */
+static int kg_q_bad(const double q[PANDA_URDF_DOF])
+{
+    int j;
+    if (isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6])) {
+        return 0;
+    }
+    for (j = 0; j < PANDA_URDF_DOF; ++j) {
+        if (!isfinite(q[j])) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* x[0 .. n-1] = NaN: the outputs of a function of q given a NaN or Inf joint. */
+static void kg_nan_fill(double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        x[i] = (double)NAN;
+    }
+}
+
 void panda_urdf_fkine(const double q[PANDA_URDF_DOF], double T[16])
 {
     const double x0 = sin(q[6]);
@@ -91,11 +118,8 @@ void panda_urdf_fkine(const double q[PANDA_URDF_DOF], double T[16])
     T[15] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
     }
 }
 
@@ -200,11 +224,8 @@ void panda_urdf_jacob0(const double q[PANDA_URDF_DOF], double J[42])
     J[41] = -x54;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
-        int i;
-        for (i = 0; i < 42; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 42);
     }
 }
 
@@ -305,11 +326,8 @@ void panda_urdf_jacobe(const double q[PANDA_URDF_DOF], double J[42])
     J[41] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
-        int i;
-        for (i = 0; i < 42; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 42);
     }
 }
 
@@ -463,14 +481,9 @@ void panda_urdf_fkine_jacob0(const double q[PANDA_URDF_DOF], double T[16], doubl
     J[41] = -x66;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
-        for (i = 0; i < 42; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
+        kg_nan_fill(J, 42);
     }
 }
 
@@ -582,7 +595,7 @@ double panda_urdf_manipulability(const double q[PANDA_URDF_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 6; ++j) {
@@ -596,7 +609,7 @@ double panda_urdf_manipulability(const double q[PANDA_URDF_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double panda_urdf_manipulability_trans(const double q[PANDA_URDF_DOF])
@@ -683,7 +696,7 @@ double panda_urdf_manipulability_trans(const double q[PANDA_URDF_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -697,7 +710,7 @@ double panda_urdf_manipulability_trans(const double q[PANDA_URDF_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]) && isfinite(q[6]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

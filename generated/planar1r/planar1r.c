@@ -21,6 +21,33 @@
 
 #include "planar1r.h"
 
+/* 1 if a joint is NaN or +-Inf: every function of q then gives NaN. A finite sum means
+   finite joints (the valid path: an add per joint and one compare); a sum that is not
+   finite (a bad joint, or huge finite joints whose sum overflows) is looked at joint by
+   joint. Shared by the functions of this file, so that firmware pays for it once. */
+static int kg_q_bad(const double q[PLANAR1R_DOF])
+{
+    int j;
+    if (isfinite(q[0])) {
+        return 0;
+    }
+    for (j = 0; j < PLANAR1R_DOF; ++j) {
+        if (!isfinite(q[j])) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* x[0 .. n-1] = NaN: the outputs of a function of q given a NaN or Inf joint. */
+static void kg_nan_fill(double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        x[i] = (double)NAN;
+    }
+}
+
 void planar1r_fkine(const double q[PLANAR1R_DOF], double T[9])
 {
     const double x0 = cos(q[0]);
@@ -36,11 +63,8 @@ void planar1r_fkine(const double q[PLANAR1R_DOF], double T[9])
     T[8] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if (!isfinite(q[0])) {
-        int i;
-        for (i = 0; i < 9; ++i) {
-            T[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 9);
     }
 }
 
@@ -51,11 +75,8 @@ void planar1r_jacob0(const double q[PLANAR1R_DOF], double J[3])
     J[2] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if (!isfinite(q[0])) {
-        int i;
-        for (i = 0; i < 3; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 3);
     }
 }
 
@@ -66,11 +87,8 @@ void planar1r_jacobe(const double q[PLANAR1R_DOF], double J[3])
     J[2] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if (!isfinite(q[0])) {
-        int i;
-        for (i = 0; i < 3; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 3);
     }
 }
 
@@ -93,14 +111,9 @@ void planar1r_fkine_jacob0(const double q[PLANAR1R_DOF], double T[9], double J[3
     J[2] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if (!isfinite(q[0])) {
-        int i;
-        for (i = 0; i < 9; ++i) {
-            T[i] = (double)NAN;
-        }
-        for (i = 0; i < 3; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 9);
+        kg_nan_fill(J, 3);
     }
 }
 
@@ -121,11 +134,11 @@ double planar1r_manipulability(const double q[PLANAR1R_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return !isfinite(q[0]) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
     }
-    return !isfinite(q[0]) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double planar1r_manipulability_trans(const double q[PLANAR1R_DOF])
@@ -144,11 +157,11 @@ double planar1r_manipulability_trans(const double q[PLANAR1R_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return !isfinite(q[0]) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
     }
-    return !isfinite(q[0]) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

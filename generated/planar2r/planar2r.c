@@ -23,6 +23,33 @@
 
 #include "planar2r.h"
 
+/* 1 if a joint is NaN or +-Inf: every function of q then gives NaN. A finite sum means
+   finite joints (the valid path: an add per joint and one compare); a sum that is not
+   finite (a bad joint, or huge finite joints whose sum overflows) is looked at joint by
+   joint. Shared by the functions of this file, so that firmware pays for it once. */
+static int kg_q_bad(const double q[PLANAR2R_DOF])
+{
+    int j;
+    if (isfinite(q[0] + q[1])) {
+        return 0;
+    }
+    for (j = 0; j < PLANAR2R_DOF; ++j) {
+        if (!isfinite(q[j])) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* x[0 .. n-1] = NaN: the outputs of a function of q given a NaN or Inf joint. */
+static void kg_nan_fill(double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        x[i] = (double)NAN;
+    }
+}
+
 void planar2r_fkine(const double q[PLANAR2R_DOF], double T[9])
 {
     const double x0 = sin(q[0]);
@@ -42,11 +69,8 @@ void planar2r_fkine(const double q[PLANAR2R_DOF], double T[9])
     T[8] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
-        int i;
-        for (i = 0; i < 9; ++i) {
-            T[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 9);
     }
 }
 
@@ -66,11 +90,8 @@ void planar2r_jacob0(const double q[PLANAR2R_DOF], double J[6])
     J[5] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
-        int i;
-        for (i = 0; i < 6; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 6);
     }
 }
 
@@ -87,11 +108,8 @@ void planar2r_jacobe(const double q[PLANAR2R_DOF], double J[6])
     J[5] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
-        int i;
-        for (i = 0; i < 6; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 6);
     }
 }
 
@@ -123,14 +141,9 @@ void planar2r_fkine_jacob0(const double q[PLANAR2R_DOF], double T[9], double J[6
     J[5] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1])))) {
-        int i;
-        for (i = 0; i < 9; ++i) {
-            T[i] = (double)NAN;
-        }
-        for (i = 0; i < 6; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 9);
+        kg_nan_fill(J, 6);
     }
 }
 
@@ -158,7 +171,7 @@ double planar2r_manipulability(const double q[PLANAR2R_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 2; ++j) {
@@ -172,7 +185,7 @@ double planar2r_manipulability(const double q[PLANAR2R_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double planar2r_manipulability_trans(const double q[PLANAR2R_DOF])
@@ -197,7 +210,7 @@ double planar2r_manipulability_trans(const double q[PLANAR2R_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 2; ++j) {
@@ -211,7 +224,7 @@ double planar2r_manipulability_trans(const double q[PLANAR2R_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1]) && !(isfinite(q[0]) && isfinite(q[1]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 int planar2r_target_valid(const double p[2])

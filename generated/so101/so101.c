@@ -21,6 +21,33 @@
 
 #include "so101.h"
 
+/* 1 if a joint is NaN or +-Inf: every function of q then gives NaN. A finite sum means
+   finite joints (the valid path: an add per joint and one compare); a sum that is not
+   finite (a bad joint, or huge finite joints whose sum overflows) is looked at joint by
+   joint. Shared by the functions of this file, so that firmware pays for it once. */
+static int kg_q_bad(const double q[SO101_DOF])
+{
+    int j;
+    if (isfinite(q[0] + q[1] + q[2] + q[3] + q[4])) {
+        return 0;
+    }
+    for (j = 0; j < SO101_DOF; ++j) {
+        if (!isfinite(q[j])) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* x[0 .. n-1] = NaN: the outputs of a function of q given a NaN or Inf joint. */
+static void kg_nan_fill(double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        x[i] = (double)NAN;
+    }
+}
+
 void so101_fkine(const double q[SO101_DOF], double T[16])
 {
     const double x0 = sin(q[1]);
@@ -112,11 +139,8 @@ void so101_fkine(const double q[SO101_DOF], double T[16])
     T[15] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
     }
 }
 
@@ -233,11 +257,8 @@ void so101_jacob0(const double q[SO101_DOF], double J[30])
     J[29] = x42;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4])))) {
-        int i;
-        for (i = 0; i < 30; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 30);
     }
 }
 
@@ -336,11 +357,8 @@ void so101_jacobe(const double q[SO101_DOF], double J[30])
     J[29] = -0.9999999999964793;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4])))) {
-        int i;
-        for (i = 0; i < 30; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 30);
     }
 }
 
@@ -518,14 +536,9 @@ void so101_fkine_jacob0(const double q[SO101_DOF], double T[16], double J[30])
     J[29] = -0.9999999999932538*x84 - 3.673205103346574e-06*x86;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
-        for (i = 0; i < 30; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
+        kg_nan_fill(J, 30);
     }
 }
 
@@ -635,7 +648,7 @@ double so101_manipulability(const double q[SO101_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 5; ++j) {
@@ -649,7 +662,7 @@ double so101_manipulability(const double q[SO101_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double so101_manipulability_trans(const double q[SO101_DOF])
@@ -737,7 +750,7 @@ double so101_manipulability_trans(const double q[SO101_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -751,7 +764,7 @@ double so101_manipulability_trans(const double q[SO101_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's

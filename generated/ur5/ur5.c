@@ -21,6 +21,33 @@
 
 #include "ur5.h"
 
+/* 1 if a joint is NaN or +-Inf: every function of q then gives NaN. A finite sum means
+   finite joints (the valid path: an add per joint and one compare); a sum that is not
+   finite (a bad joint, or huge finite joints whose sum overflows) is looked at joint by
+   joint. Shared by the functions of this file, so that firmware pays for it once. */
+static int kg_q_bad(const double q[UR5_DOF])
+{
+    int j;
+    if (isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5])) {
+        return 0;
+    }
+    for (j = 0; j < UR5_DOF; ++j) {
+        if (!isfinite(q[j])) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* x[0 .. n-1] = NaN: the outputs of a function of q given a NaN or Inf joint. */
+static void kg_nan_fill(double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        x[i] = (double)NAN;
+    }
+}
+
 void ur5_fkine(const double q[UR5_DOF], double T[16])
 {
     const double x0 = sin(q[1]);
@@ -68,11 +95,8 @@ void ur5_fkine(const double q[UR5_DOF], double T[16])
     T[15] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
     }
 }
 
@@ -157,11 +181,8 @@ void ur5_jacob0(const double q[UR5_DOF], double J[36])
     J[35] = -x22;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
-        int i;
-        for (i = 0; i < 36; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 36);
     }
 }
 
@@ -243,11 +264,8 @@ void ur5_jacobe(const double q[UR5_DOF], double J[36])
     J[35] = 1.0;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
-        int i;
-        for (i = 0; i < 36; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(J, 36);
     }
 }
 
@@ -361,14 +379,9 @@ void ur5_fkine_jacob0(const double q[UR5_DOF], double T[16], double J[36])
     J[35] = x31;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
-    if ((!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5])))) {
-        int i;
-        for (i = 0; i < 16; ++i) {
-            T[i] = (double)NAN;
-        }
-        for (i = 0; i < 36; ++i) {
-            J[i] = (double)NAN;
-        }
+    if (kg_q_bad(q)) {
+        kg_nan_fill(T, 16);
+        kg_nan_fill(J, 36);
     }
 }
 
@@ -464,7 +477,7 @@ double ur5_manipulability(const double q[UR5_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 6; ++j) {
@@ -478,7 +491,7 @@ double ur5_manipulability(const double q[UR5_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 double ur5_manipulability_trans(const double q[UR5_DOF])
@@ -552,7 +565,7 @@ double ur5_manipulability_trans(const double q[UR5_DOF])
         }
         if (!(nrm > 0.0)) {
             /* rank deficient: a singular configuration, or NaN from a NaN or Inf joint */
-            return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : 0.0;
+            return kg_q_bad(q) ? (double)NAN : 0.0;
         }
         w *= sqrt(nrm);
         for (j = k + 1; j < 3; ++j) {
@@ -566,7 +579,7 @@ double ur5_manipulability_trans(const double q[UR5_DOF])
             }
         }
     }
-    return (!isfinite(q[0] + q[1] + q[2] + q[3] + q[4] + q[5]) && !(isfinite(q[0]) && isfinite(q[1]) && isfinite(q[2]) && isfinite(q[3]) && isfinite(q[4]) && isfinite(q[5]))) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+    return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's
