@@ -595,7 +595,7 @@ int ur5_target_valid(const double T[16])
     const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
     const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
     const double det = T[0]*(T[5]*T[10] - T[6]*T[9]) - T[1]*(T[4]*T[10] - T[6]*T[8]) + T[2]*(T[4]*T[9] - T[5]*T[8]);
-    /* a rigid transform: last row (0 … 0 1), a rotation (not a reflection), and a
+    /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
     return isfinite(sum) && isfinite(p2) && det > 0.0 &&

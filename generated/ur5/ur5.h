@@ -65,7 +65,8 @@ double ur5_manipulability_trans(const double q[UR5_DOF]);
  * ur5_within_limits). */
 #define UR5_NSOL 8
 
-/* 1 if the target is finite and its rotation orthonormal within 1e-9, else 0. */
+/* 1 if the target is finite, a rigid transform (last row 0 .. 0 1) and its rotation orthonormal
+   within 1e-9 with det > 0 (the one target test: ur5_ikine_num applies it too), else 0. */
 int ur5_target_valid(const double T[16]);
 
 /* 1 if every joint of q is within the model's joint limits (finite where a joint is

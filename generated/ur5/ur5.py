@@ -996,23 +996,9 @@ def _target(target, size):
 
 
 def target_valid(T):
-    """True if the target is finite and its rotation orthonormal within 1e-9."""
+    """True if the target is finite and a rigid transform whose rotation is orthonormal within 1e-9 (the test of every IK function: _pose_valid)."""
     T = _target(T, 16)
-    if not all(math.isfinite(v) for v in T):
-        return False
-    if not math.isfinite(sum(T[r * 4 + 3] ** 2 for r in range(3))):
-        return False
-    if T[12:] != [0.0, 0.0, 0.0, 1.0]:
-        return False
-    for r in range(3):
-        for c in range(3):
-            dot = sum(T[k * 4 + r] * T[k * 4 + c] for k in range(3))
-            if abs(dot - (1.0 if r == c else 0.0)) > 1e-9:
-                return False
-    det = (T[0] * (T[5] * T[10] - T[6] * T[9])
-           - T[1] * (T[4] * T[10] - T[6] * T[8])
-           + T[2] * (T[4] * T[9] - T[5] * T[8]))
-    return det > 0.0
+    return _pose_valid(T, 4)
 
 
 def within_limits(q):
@@ -1233,14 +1219,7 @@ def ikine_batch(targets):
     import numpy
 
     targets = numpy.asarray(targets, dtype=float).reshape(-1, 16)
-    M = targets.reshape(-1, 4, 4)
-    R = M[:, :3, :3]
-    with numpy.errstate(all="ignore"):
-        ortho = numpy.abs(numpy.einsum("mki,mkj->mij", R, R) - numpy.eye(3)).max(axis=(1, 2))
-        valid = (numpy.isfinite(targets).all(axis=1) & (ortho <= 1e-9)
-                 & (numpy.linalg.det(numpy.nan_to_num(R)) > 0)
-                 & numpy.isfinite((M[:, :3, 3] ** 2).sum(axis=1))
-                 & (M[:, 3, :] == numpy.eye(4)[3]).all(axis=1))
+    valid = _pose_valid_batch(targets, 4)
     T = targets.T
     with numpy.errstate(all="ignore"):
         w_0 = T[3] - 0.0823*T[2]
