@@ -56,7 +56,8 @@ commands:
 
 exit status: 0 success, 1 generated code failed its check, 2 bad input or usage,
   3 `kingen ik`: no closed-form IK for this model (the numerical IK covers it),
-  4 the work ran past --time-limit (nothing written)
+  4 the work ran past --time-limit (nothing written), 70 an internal error (a bug:
+  please report it)
 """
 
 
