@@ -300,13 +300,7 @@ class Robot:
         if self.convention == "ets":
             lines.append(f"ets:          {self.chain}")
         else:
-            head = ["j", "theta", "d", "a", "alpha", "offset", "type"]
-            rows = []
-            for j, lk in enumerate(self.links):
-                q = f"{'-' if lk.flip else ''}q{j + 1}"
-                rows.append([str(j + 1), q if lk.is_revolute else _fmt(lk.theta),
-                             _fmt(lk.d) if lk.is_revolute else q, _fmt(lk.a), _fmt(lk.alpha),
-                             _fmt(lk.offset), lk.sigma])
+            head, rows = self.table_rows()
             widths = [max(len(r[i]) for r in [head] + rows) for i in range(len(head))]
             for r in [head] + rows:
                 lines.append("  " + "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))
