@@ -248,3 +248,25 @@ def test_mstraj_reproduces_the_textbooks_letter_timing():
     P = np.array(points)
     tr = traj.mstraj(P[1:], 0.02, 0.2, qdmax=[0.5, 0.5, 0.5], q0=P[0])
     assert len(tr) == 487 and tr.t[-1] == pytest.approx(9.74)
+
+
+def test_ikine_path_follows_a_circle():
+    """A horizontal circle of radius 0.1 m at constant orientation, 200 steps: the Puma's
+    closed form, nearest solution each step; FK(q) is the circle, no joint jumps."""
+    robot = kingen.load("puma560")
+    q0 = np.array([0.3, 0.7, 2.7, 0.2, 0.6, 0.1])
+    T0 = reference.fkine(robot, q0)[0]
+    a = np.linspace(0, 2 * np.pi, 200)
+    Ts = np.broadcast_to(T0, (len(a), 4, 4)).copy()
+    Ts[:, 0, 3] += 0.1 * (np.cos(a) - 1)
+    Ts[:, 1, 3] += 0.1 * np.sin(a)
+    ps = traj.ikine_path(robot, Ts, q0, max_step=0.1)
+    assert ps.ok, ps.failed
+    assert np.abs(reference.fkine(robot, ps.q) - Ts).max() < 1e-12
+    assert np.abs(ps.q[-1] - ps.q[0]).max() < 1e-9  # back where it started: no branch change
+
+
+def test_short_reprs_of_the_value_classes():
+    robot = kingen.load("puma560_ets")
+    assert repr(robot.chain.ets[1]) == "ET(Rz(q1))"
+    assert repr(kingen.parse_ets("Rz(q1) Tx(0.5)")) == "ETS('Rz(q1) Tx(0.5)')"

@@ -68,6 +68,9 @@ class ET:
             return f"{self.kind}({'-' if self.flip else ''}q{self.joint + 1})"
         return f"{self.kind}({_fmt(self.value)})"
 
+    def __repr__(self) -> str:
+        return f"ET({self})"
+
 
 @dataclass(frozen=True)
 class ETS:
@@ -95,6 +98,9 @@ class ETS:
 
     def __str__(self) -> str:
         return " ".join(str(e) for e in self.ets)
+
+    def __repr__(self) -> str:
+        return f"ETS({str(self)!r}{', planar' if self.planar else ''})"
 
 
 @dataclass(frozen=True)
