@@ -2,7 +2,7 @@
 
 Pinocchio's `buildModelFromUrdf` is the reference implementation of URDF kinematics;
 every serial chain of 2 or more joints in example-robot-data's URDFs is converted by
-kingen and compared with it at 1000 random configurations within the limits (plus the
+kingen and compared with it at 200 random configurations within the limits (plus the
 zero configuration); the arms people buy are also generated as C and Python and their
 compiled fkine and jacob0 compared with Pinocchio's frame placement and
 `computeFrameJacobian` (LOCAL_WORLD_ALIGNED).
@@ -33,6 +33,7 @@ ROBOTS = Path(str(importlib.metadata.distribution("example-robot-data").locate_f
 FK_TOLERANCE = 1e-12
 JACOBIAN_TOLERANCE = 1e-10
 SAMPLES = 1000
+SWEEP_SAMPLES = 200  # per chain of the 489-chain sweep (+ the zero configuration)
 _tmp = tempfile.TemporaryDirectory(prefix="kingen-urdf-")
 
 # (file under robots/, base link or None for the root, tip link, kingen name)
@@ -147,7 +148,7 @@ def test_every_chain_matches_pinocchio(snap):
         tree = urdf.read_urdf_file(ROBOTS / f)
         for leaf in leaves:
             robot = urdf.to_robot(tree, tip=leaf, name="arm", snap=snap)
-            Q = vurdf.samples(robot, 200 if len(CHAINS) > 100 else SAMPLES)
+            Q = vurdf.samples(robot, SWEEP_SAMPLES)
             got = reference.fkine(robot, Q)
             want, _ = pinocchio(ROBOTS / f, robot, Q)
             err = float(np.abs(got - want).max())

@@ -345,3 +345,19 @@ def test_ten_thousand_mutated_urdfs_end_in_a_model_or_one_located_error():
             outcomes["error"] += 1
     assert outcomes["model"] > 1000 and outcomes["error"] > 1000, outcomes
     print(outcomes, f"{time.process_time() - start:.1f} s CPU")
+
+
+def test_the_urdf_check_snaps_axes_as_the_model_does(tmp_path):
+    """An axis written 1e-10 off z: the model reads it as z, and the check's snapped
+    URDF FK does the same (the literal one differs by the snap difference)."""
+    text = TWO.replace("0.6 0 0.8", "1e-10 0 1").replace(
+        'rpy="1.5707963267948966 0 0"', 'rpy="0.3 0 0"').replace(
+        '<origin xyz="0.3 0 0"', '<origin xyz="0.3 0 0.4"')
+    robot = kingen.load(_write(tmp_path, text))
+    assert "Rz(q2)" in str(robot.chain) and robot.snaps
+    Q = vurdf.samples(robot, 200)
+    chain = robot.urdf.chain
+    exact = np.abs(vurdf.fkine(vurdf.snapped(chain), Q) - reference.fkine(robot, Q)).max()
+    literal = np.abs(vurdf.fkine(chain, Q) - reference.fkine(robot, Q)).max()
+    assert exact < 1e-15 < literal < 1e-9
+    assert vurdf.snap_difference(robot, Q) == pytest.approx(literal, rel=0.5)

@@ -28,6 +28,14 @@ def snap_angle(v: float) -> sp.Expr | None:
     return None
 
 
+def snap_cosine(v: float) -> float:
+    """A direction cosine within `SNAP_TOLERANCE` of 0 or ±1 as that value, else `v`."""
+    for exact in (0.0, 1.0, -1.0):
+        if abs(v - exact) <= SNAP_TOLERANCE:
+            return exact
+    return v
+
+
 def _exact(value: sp.Expr) -> sp.Expr | None:
     """`value` snapped, if it is a constant written with decimals (not already exact)."""
     value = sp.sympify(value)

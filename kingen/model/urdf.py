@@ -32,7 +32,7 @@ from .bounds import MAX_MAGNITUDE
 from .errors import ModelError
 from .expr import shorten
 from .names import check_robot_name
-from .snap import SNAP_TOLERANCE, snap_angle
+from .snap import snap_angle, snap_cosine
 from .values import ET, ETS, MAX_JOINTS, Robot, Snap, UrdfSource
 
 MAX_URDF_BYTES = 4 * 1024 * 1024  # the largest URDF in example-robot-data is ~0.3 MiB
@@ -344,14 +344,6 @@ def _joint(file: str, el: Element, seen: dict[str, int]) -> UrdfJoint:
 
 # ---------------------------------------------------------------- to an ETS
 
-def _snap_cosine(v: float, snap: bool) -> float:
-    if snap:
-        for exact in (0.0, 1.0, -1.0):
-            if abs(v - exact) <= SNAP_TOLERANCE:
-                return exact
-    return v
-
-
 def _length(v: float) -> sp.Expr:
     return sp.Float(v) if v else sp.S.Zero
 
@@ -383,7 +375,7 @@ class _Builder:
         if j.type not in MOVABLE:
             return
         motion = "R" if MOVABLE[j.type] == "R" else "T"
-        axis = tuple(_snap_cosine(a, self.snap) for a in j.axis)
+        axis = tuple(snap_cosine(a) for a in j.axis) if self.snap else j.axis
         if axis != j.axis:
             self.snaps.append(Snap(f"joint {j.name}: axis", " ".join(map(repr, j.axis)),
                                    " ".join(f"{a:g}" for a in axis)))

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..model import sampling
 from ..model.errors import KingenError
-from ..model.snap import SNAP_TOLERANCE, snap_angle
+from ..model.snap import snap_angle, snap_cosine
 from ..model.urdf import MOVABLE, UrdfJoint, read_urdf_file
 from ..model.values import Robot
 from .fkine import c_fkine
@@ -72,8 +72,7 @@ def _snap_value(v: float) -> float:
 
 
 def _snap_axis(axis: tuple[float, float, float]) -> tuple[float, float, float]:
-    out = [min((0.0, 1.0, -1.0, a), key=lambda e: abs(e - a) if abs(e - a) <= SNAP_TOLERANCE
-               else math.inf) for a in axis]
+    out = [snap_cosine(a) for a in axis]
     if sum(1 for a in out if a) == 1:
         return tuple(out)  # type: ignore[return-value]
     theta = _snap_value(math.acos(max(-1.0, min(1.0, out[2]))))
