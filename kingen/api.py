@@ -22,7 +22,6 @@ from .kinematics.ikine import IKError, Solution, derive
 from .model.errors import LimitError
 from .model.values import ETS, Robot
 from .verify import ikine as verify_ikine
-from .verify import reference
 from .verify.factor import convert, factor
 
 _derived: dict[str, Solution | IKError] = {}
@@ -106,9 +105,7 @@ def fkine_all(robot: Robot, q=None) -> np.ndarray | list[sp.Matrix]:
     poses at `q` (N,), or (M, N + 2, 4, 4) for q of shape (M, N); with no `q`, the same
     frames as sympy matrices of the joint symbols `robot.q`."""
     if q is not None:
-        Q = np.asarray(q, dtype=float)
-        F = reference.frames(robot, Q)
-        return F[0] if Q.ndim == 1 else F
+        return robot.fkine_all(q)
     chain = robot.full_chain()
     cuts = [len(robot.base)] + [k for k, e in enumerate(chain) if e.is_joint] + [len(chain)]
     consts = fkine.numeric_constants(robot)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import sympy as sp
 
 import kingen
 from kingen import cli, plot, traj
@@ -23,6 +24,33 @@ def test_skeleton_is_the_chain_of_frames():
     # a DH model's joint axes are the z axes of frames 0 … 5
     F = kingen.fkine_all(robot, q)
     assert np.allclose(axes, F[1:7, :3, 2])
+
+
+@pytest.mark.parametrize("name", ["puma560", "stanford", "planar3r", "ur5"])
+def test_robot_fkine_all(name):
+    """robot.fkine_all: its last frame is the DH (or ETS) reference pose, for one q and a
+    batch; its symbolic frames, and kingen.fkine_all's factored ones, take the same
+    values."""
+    robot = kingen.load(name)
+    rng = np.random.default_rng(3)
+    lo, hi = np.array(robot.joint_limits()).T
+    Q = rng.uniform(lo, hi, (20, robot.n))
+    Q[::4, 0] = np.pi / 2  # aligned cases mixed in
+    F = robot.fkine_all(Q)
+    assert F.shape == (20, robot.n + 2) + robot.pose_shape
+    assert np.abs(F[:, -1] - reference.fkine(robot, Q)).max() < 1e-13
+    assert np.array_equal(robot.fkine_all(Q[3]), F[3])
+    plain, factored = robot.fkine_all(), kingen.fkine_all(robot)
+    assert len(plain) == len(factored) == robot.n + 2
+    for k in (0, 5):
+        env = dict(zip(robot.q, Q[k], strict=True))
+        for P, G, want in zip(plain, factored, F[k], strict=True):
+            for M in (P, G):
+                got = np.array(M.subs(env).evalf(), dtype=float)
+                assert np.abs(got - want).max() < 1e-12
+    with pytest.raises(ValueError, match=f"expected q of shape \\({robot.n},\\)"):
+        robot.fkine_all(np.zeros(robot.n + 1))
+    assert all(isinstance(M, sp.Matrix) for M in plain)
 
 
 def test_planar_joints_are_drawn_where_the_fk_puts_them():

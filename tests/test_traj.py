@@ -4,6 +4,7 @@ rich display, quick check)."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -12,9 +13,12 @@ import sympy as sp
 
 import kingen
 from kingen import traj
+from kingen.kinematics import display
 from kingen.kinematics.display import readable
 from kingen.model.parse import shipped_models
 from kingen.verify import check, reference
+
+from helpers import ROOT
 
 
 def _finite_difference(t: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -188,10 +192,70 @@ def test_short_reprs_and_rich_display():
     assert repr(sol) == "Solution(puma560: spherical wrist, 8 solutions, 15 steps)"
     text = sol._repr_latex_()
     assert "10^{-300}" not in text and "1.0 px" not in text
-    assert "\\frac{3}{20 \\sqrt{px^{2} + py^{2}}}" in text  # 0.15 exact, guard gone
+    assert "\\frac{3}{20 \\sqrt{p_{x}^{2} + p_{y}^{2}}}" in text  # 0.15 exact, guard gone
     f = kingen.convert(robot, "modified")
     assert repr(f).startswith("Factorisation(modified DH, RRRRRR, 6 links: ")
     assert f._repr_html_().startswith("<pre>modified DH")
+
+
+def _parse_back(text: str) -> sp.Expr:
+    """sympy's own LaTeX parser on displayed LaTeX. Its grammar has no atan2: the one
+    operator name kingen prints is read as a two-argument function, then made atan2."""
+    from sympy.parsing.latex import parse_latex
+
+    e = parse_latex(text.replace("\\operatorname{atan2}", "A_{2}"), backend="antlr")
+    e = e.replace(lambda x: isinstance(x, sp.Function) and str(x.func) == "A_{2}",
+                  lambda x: sp.atan2(*x.args))
+    return e.xreplace({sp.Symbol("pi"): sp.pi})  # its \\pi is a symbol named pi
+
+
+def _same_value(parsed: sp.Expr, expr: sp.Expr, rng: np.random.Generator) -> None:
+    # the parser names symbols as printed (p_{x}, sigma_{1}): print and parse each one
+    names = {s: _parse_back(display.latex(s)) for s in expr.free_symbols}
+    compared = 0
+    for _ in range(200):  # values in the guarded functions' domains (acos of |u| ≤ 1)
+        env = {s: float(rng.choice([-1.0, 1.0])) if s.name.startswith("sigma")
+               else float(rng.uniform(-0.6, 0.6)) for s in expr.free_symbols}
+        want = complex(sp.N(expr.subs(env)))
+        if want != want:
+            continue
+        got = complex(sp.N(parsed.subs({names[s]: v for s, v in env.items()})))
+        assert abs(got - want) <= 1e-6 * max(1.0, abs(want))  # 6-digit decimals
+        compared += 1
+        if compared == 5:
+            return
+    raise AssertionError(f"no sample inside the domain of {expr}")
+
+
+@pytest.mark.parametrize("name", ["puma560", "planar2r", "planar3r", "stanford"])
+def test_displayed_latex_parses_back_to_the_same_values(name):
+    """Each displayed IK step, and the robot's table cells, read back by sympy's LaTeX
+    parser give the same numbers as the readable expressions they were printed from."""
+    robot = kingen.load(name)
+    sol = kingen.solve_ik(robot)
+    rng = np.random.default_rng(7)
+    lines = sol.latex(readable=True)
+    assert len(lines) == len(sol.steps)
+    for line, step in zip(lines, sol.steps, strict=True):
+        lhs, rhs = line.split(" = ", 1)
+        assert _parse_back(lhs) == _parse_back(display.latex(
+            step.symbol if step.joint is None else robot.q[step.joint]))
+        _same_value(_parse_back(rhs), readable(step.expr), rng)
+    body = robot._repr_latex_().removeprefix("$$").removesuffix("$$")
+    rows = body.split("}", 1)[1].removesuffix("\\end{array}").split(" \\\\ ")[1:]
+    if robot.convention == "ets":  # k, Rz(arg), joint: the argument parses back
+        assert len(rows) == len(robot.chain)
+        for row, e in zip(rows, robot.chain, strict=True):
+            transform = row.split(" & ")[1]
+            assert transform.startswith(f"\\mathrm{{{e.kind}}}(")
+            _same_value(_parse_back(transform.split("(", 1)[1][:-1]), e.argument(), rng)
+        return
+    _, table = robot.table_rows()
+    assert len(rows) == len(table) == robot.n
+    for row, raw in zip(rows, table, strict=True):
+        for cell, value in zip(row.split(" & ")[1:], raw[1:], strict=True):
+            if cell not in ("R", "P"):
+                _same_value(_parse_back(cell), sp.sympify(value), rng)
 
 
 def test_readable_keeps_the_value_and_drops_guards():
@@ -270,3 +334,59 @@ def test_short_reprs_of_the_value_classes():
     robot = kingen.load("puma560_ets")
     assert repr(robot.chain.ets[1]) == "ET(Rz(q1))"
     assert repr(kingen.parse_ets("Rz(q1) Tx(0.5)")) == "ETS('Rz(q1) Tx(0.5)')"
+
+
+RTB = json.loads((ROOT / "tests" / "data" / "rtb" / "traj.json").read_text())
+
+
+@pytest.mark.parametrize("name", ["quintic_rest", "quintic_vel", "trapezoidal",
+                                  "trapezoidal_V"])
+def test_scalar_profiles_match_roboticstoolbox(name):
+    """quintic and trapezoidal against roboticstoolbox-python 1.5.0's, stored by
+    tests/data/rtb/make.py for the same inputs (times given: for a number of steps the
+    toolbox's quintic counts time in steps, kingen's normalises it to [0, 1])."""
+    ref = RTB[name]
+    t = np.array(ref["t"])
+    if name == "quintic_rest":
+        tr = traj.quintic(0.3, -1.2, 51)
+    elif name == "quintic_vel":
+        tr = traj.quintic(0.3, -1.2, t, qd0=0.5, qdf=-1.0)
+    elif name == "trapezoidal":
+        tr = traj.trapezoidal(0.2, 1.7, 61)
+    else:
+        tr = traj.trapezoidal(0.2, 1.7, t, V=0.8)
+    assert np.allclose(tr.t, t, rtol=0, atol=1e-15)
+    for k in ("q", "qd"):
+        assert np.abs(getattr(tr, k) - np.array(ref[k])).max() < 1e-13, k
+    # a trapezoid's acceleration jumps where its phases meet: there the two take
+    # different one-sided values; compare it inside the phases
+    qdd = np.array(ref["qdd"])
+    inside = np.ones(len(t), bool)
+    if name.startswith("trapezoidal"):
+        inside = np.r_[True, np.diff(qdd) == 0] & np.r_[np.diff(qdd) == 0, True]
+        assert inside.sum() >= len(t) - 4
+    assert np.abs(tr.qdd - qdd)[inside].max() < 1e-13
+
+
+def test_jtraj_matches_roboticstoolbox():
+    ref = RTB["jtraj"]
+    tr = traj.jtraj([0.1, -0.4, 1.2], [1.0, 0.6, -0.3], np.array(ref["t"]),
+                    [0.2, 0, -0.1], [0, 0.3, 0])
+    for k in ("q", "qd", "qdd"):
+        assert np.abs(getattr(tr, k) - np.array(ref[k])).max() < 1e-13, k
+
+
+def test_mstraj_walker_matches_roboticstoolbox():
+    ref = RTB["walker"]
+    path = np.array(ref["path"])
+    tr = traj.mstraj(path, 0.01, 0, tsegment=[0, 3, 0.25, 0.5, 0.25], q0=path[0])
+    # the same samples; the toolbox stamps them 0, dt, …, kingen dt, 2·dt, … the end
+    assert len(tr) == len(ref["t"]) == 400
+    assert np.allclose(tr.t, np.array(ref["t"]) + 0.01, rtol=0, atol=1e-12)
+    assert np.abs(tr.q - np.array(ref["q"])).max() < 1e-15
+
+
+def test_ctraj_matches_roboticstoolbox():
+    ref = RTB["ctraj"]
+    Ts = traj.ctraj(np.array(ref["T0"]), np.array(ref["T1"]), 11)
+    assert np.abs(Ts - np.array(ref["T"])).max() < 1e-14

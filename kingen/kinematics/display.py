@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import sympy as sp
+from sympy.printing.latex import LatexPrinter
 
 GUARD = 1e-200  # constants this small are guards added to denominators
 
@@ -35,6 +36,29 @@ def readable(expr: sp.Expr, digits: int = 6) -> sp.Expr:
     rationals or rational multiples of π, else rounded to `digits` significant digits."""
     expr = sp.sympify(expr)
     return expr.xreplace({f: _number(float(f), digits) for f in expr.atoms(sp.Float)})
+
+
+class ReadableLatex(LatexPrinter):
+    """sympy's LaTeX printer with the textbook's spellings: ``\\arccos``, ``atan2(y, x)``
+    as an operator name, and point coordinates subscripted (``px`` → ``p_{x}``)."""
+
+    def __init__(self, settings: dict | None = None) -> None:
+        super().__init__({"inv_trig_style": "full", **(settings or {})})
+
+    def _print_Symbol(self, expr: sp.Symbol, style: str = "plain") -> str:
+        name = expr.name
+        if len(name) == 2 and name[1] in "xyz" and name[0].isalpha():
+            return f"{name[0]}_{{{name[1]}}}"
+        return super()._print_Symbol(expr, style)
+
+    def _print_atan2(self, expr: sp.atan2) -> str:
+        y, x = (self._print(a) for a in expr.args)
+        return rf"\operatorname{{atan2}}\left({y}, {x}\right)"
+
+
+def latex(expr: sp.Expr) -> str:
+    """`expr` as LaTeX for reading (see `ReadableLatex`)."""
+    return ReadableLatex().doprint(expr)
 
 
 def latex_block(lines: list[str]) -> str:

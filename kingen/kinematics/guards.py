@@ -28,7 +28,7 @@ class acos_clamped(sp.Function):  # noqa: N801 - printed as a function name
         return f"acos({printer._print(self.args[0])})"
 
     def _latex(self, printer):
-        return rf"\operatorname{{acos}}\left({printer._print(self.args[0])}\right)"
+        return rf"\arccos\left({printer._print(self.args[0])}\right)"
 
 
 class sqrt_clamped(sp.Function):  # noqa: N801
@@ -58,6 +58,9 @@ class wrap_angle(sp.Function):  # noqa: N801
 
     def _sympystr(self, printer):
         return f"wrap({printer._print(self.args[0])})"
+
+    def _latex(self, printer):
+        return rf"\operatorname{{wrap}}\left({printer._print(self.args[0])}\right)"
 
 
 def _numeric(f: sp.Function, prec: int) -> sp.Expr | None:

@@ -18,7 +18,10 @@ import hashlib
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
 import sympy as sp
+
+from . import frames
 
 MAX_JOINTS = 16  # generation time grows steeply with the joint count (16: ~30 s)
 KINDS = ("Tx", "Ty", "Tz", "Rx", "Ry", "Rz")
@@ -62,6 +65,18 @@ class ET:
             return self.value
         q = joint_symbol(self.joint)
         return -q if self.flip else q
+
+    def matrix(self) -> sp.Matrix:
+        """The 4x4 homogeneous matrix of this transform, in its argument (sympy)."""
+        v = self.argument()
+        m = sp.eye(4)
+        i = "xyz".index(self.axis)
+        if not self.is_rotation:
+            m[i, 3] = v
+            return m
+        j, k = (i + 1) % 3, (i + 2) % 3
+        m[j, j], m[j, k], m[k, j], m[k, k] = sp.cos(v), -sp.sin(v), sp.sin(v), sp.cos(v)
+        return m
 
     def __str__(self) -> str:
         if self.joint is not None:
@@ -243,6 +258,40 @@ class Robot:
         return [lim if lim is not None else (-math.pi, math.pi) if c == "R" else (-1.0, 1.0)
                 for lim, c in zip(self.limits(), self.structure, strict=True)]
 
+    def fkine_all(self, q=None) -> np.ndarray | list[sp.Matrix]:
+        """The frames along the chain: the base, for each joint the frame just before its
+        motion (its axis is the joint's x, y or z axis), and the tool. At `q` (N,) an
+        (N + 2, 4, 4) numpy array, for `q` (M, N) an (M, N + 2, 4, 4) one (3x3 poses for
+        planar models); with no `q`, sympy matrices in the joint symbols `robot.q`, named
+        constants substituted (plain products: `kingen.fkine_all` gives them factored)."""
+        chain = self.full_chain()
+        if q is None:
+            size = [0, 1, 3] if self.planar else [0, 1, 2, 3]
+            t, out = sp.eye(4), []
+            for k, e in enumerate(chain):
+                if k == len(self.base):
+                    out.append(t)
+                if e.is_joint:
+                    out.append(t)
+                t = t * e.matrix().xreplace(self.parameters)
+            if len(chain) == len(self.base):
+                out.append(t)
+            out.append(t)
+            return [m.extract(size, size) for m in out]
+        Q = np.asarray(q, dtype=float)
+        if Q.shape[-1:] != (self.n,) or Q.ndim > 2:
+            raise ValueError(f"expected q of shape ({self.n},) or (M, {self.n}), got "
+                             f"{Q.shape}")
+        consts: dict[sp.Expr, float] = {}
+
+        def constant(v: sp.Expr) -> float:
+            if v not in consts:
+                consts[v] = self.numeric(v)
+            return consts[v]
+        F = frames.chain_frames(chain.ets, len(self.base), np.atleast_2d(Q), constant,
+                                self.planar)
+        return F[0] if Q.ndim == 1 else F
+
     def __repr__(self) -> str:
         kind = "ETS" if self.convention == "ets" else f"{self.convention} DH"
         return (f"Robot({self.name!r}, {self.structure}, {kind}, {self.n} joints"
@@ -284,7 +333,8 @@ class Robot:
         """The model's table as a LaTeX array (symbols typeset by sympy)."""
         head, rows = self.table_rows()
         if self.convention == "ets":
-            body = [[r[0], f"\\mathrm{{{e.kind}}}({sp.latex(e.argument())})", r[2]]
+            body = [[r[0], f"\\mathrm{{{e.kind}}}({sp.latex(e.argument())})",
+                     sp.latex(joint_symbol(e.joint)) if e.is_joint else ""]
                     for r, e in zip(rows, self.chain, strict=True)]
         else:
             body = [[r[0]] + [sp.latex(sp.sympify(c)) if c not in ("R", "P") else c

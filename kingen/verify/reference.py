@@ -13,25 +13,8 @@ import numpy as np
 import sympy as sp
 
 from ..model.evaluate import evaluate
+from ..model.frames import chain_frames, rot, trans
 from ..model.values import ETS, Robot
-
-
-def _rot(axis: str, angle: np.ndarray) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    m = np.zeros(angle.shape + (4, 4))
-    m[..., 3, 3] = 1.0
-    i = "xyz".index(axis)
-    j, k = (i + 1) % 3, (i + 2) % 3
-    m[..., i, i] = 1.0
-    m[..., j, j], m[..., j, k], m[..., k, j], m[..., k, k] = c, -s, s, c
-    return m
-
-
-def _trans(axis: str, dist: np.ndarray) -> np.ndarray:
-    m = np.zeros(dist.shape + (4, 4))
-    m[..., [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
-    m[..., "xyz".index(axis), 3] = dist
-    return m
 
 
 def dh_standard(theta, d, a, alpha) -> np.ndarray:
@@ -82,7 +65,7 @@ def _ets_matrices(robot: Robot, ets: ETS, Q: np.ndarray, values: dict | None = N
             v = -Q[:, e.joint] if e.flip else Q[:, e.joint]
         else:
             v = np.full(Q.shape[0], _constant(robot, e.value, Q.shape[0], values))
-        t = t @ (_rot(e.axis, v) if e.is_rotation else _trans(e.axis, v))
+        t = t @ (rot(e.axis, v) if e.is_rotation else trans(e.axis, v))
     return t
 
 
@@ -122,22 +105,5 @@ def frames(robot: Robot, Q) -> np.ndarray:
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     if Q.shape[1] != robot.n:
         raise ValueError(f"expected {robot.n} joint values, got {Q.shape[1]}")
-    chain = robot.full_chain()
-    t = np.broadcast_to(np.eye(4), (Q.shape[0], 4, 4)).copy()
-    out = []
-    for k, e in enumerate(chain):
-        if k == len(robot.base):
-            out.append(t)
-        if e.joint is not None:
-            out.append(t)
-            v = -Q[:, e.joint] if e.flip else Q[:, e.joint]
-        else:
-            v = np.full(Q.shape[0], _constant(robot, e.value, Q.shape[0], None))
-        t = t @ (_rot(e.axis, v) if e.is_rotation else _trans(e.axis, v))
-    if len(chain) == len(robot.base):
-        out.append(t)
-    out.append(t)
-    F = np.stack(out, axis=1)
-    if robot.planar:
-        return F[:, :, [0, 1, 3]][:, :, :, [0, 1, 3]]
-    return F
+    return chain_frames(robot.full_chain().ets, len(robot.base), Q,
+                        lambda v: _constant(robot, v, Q.shape[0], None), robot.planar)

@@ -69,8 +69,8 @@ class Solution:
         out = []
         for s in self.steps:
             lhs = sp.latex(joint_symbol(s.joint)) if s.joint is not None else sp.latex(s.symbol)
-            expr = display.readable(s.expr) if readable else s.expr
-            out.append(f"{lhs} = {sp.latex(expr)}")
+            rhs = display.latex(display.readable(s.expr)) if readable else sp.latex(s.expr)
+            out.append(f"{lhs} = {rhs}")
         return out
 
     def __repr__(self) -> str:
