@@ -92,12 +92,13 @@ def time_limit(seconds: float | None, what: str = "the work", file: str | None =
 
 
 def generate(robot: Robot, langs: Sequence[str] = backends.LANGUAGES,
-             reals: Sequence[str] = ("double",)) -> dict[str, str]:
+             reals: Sequence[str] = ("double",), batch: bool = False) -> dict[str, str]:
     """Every file for `langs` (C once per entry of `reals`), as name → text, nothing
     written: FK, Jacobians, manipulability, the closed-form IK where a class applies and
-    the numerical IK."""
+    the numerical IK. `batch` adds `<name>_batch.h/.c` (needs the double C): array
+    versions of fkine, jacob0, ikine and ikine_num that gcc vectorises."""
     fns = lower.functions(robot, closed_form(robot))
-    return emit.render(robot, fns, backends.select(langs, reals))
+    return emit.render(robot, fns, backends.select(langs, reals, batch))
 
 
 def fkine_all(robot: Robot, q=None) -> np.ndarray | list[sp.Matrix]:

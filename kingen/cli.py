@@ -39,9 +39,10 @@ kingen derives closed-form kinematics of a serial robot arm with sympy and emits
 optimised C99 and Python, checked against an independent numpy reference.
 
 commands:
-  kingen MODEL.yaml [--lang c|python|all] [--out DIR] [--check]
+  kingen MODEL.yaml [--lang c|python|all] [--out DIR] [--check] [--batch]
                              generate code for a model (default: all languages,
-                             into generated/<name>/)
+                             into generated/<name>/); --batch adds the vectorisable
+                             batch C
   kingen ARM.urdf [--base LINK] [--tip LINK] [--name NAME] [--no-snap] ...
                              the same from a URDF: the chain from --base (default:
                              the root link) to --tip (default: the one leaf link)
@@ -95,6 +96,11 @@ def _generate_parser() -> argparse.ArgumentParser:
     p.add_argument("--real", choices=("double", "float", "both"), default="double",
                    help="C floating-point type: double (<name>.c), float (<name>_f.c with "
                         "<name>_f_* functions, sinf/cosf, F literals) or both (default: double)")
+    p.add_argument("--batch", action="store_true",
+                   help="also write <name>_batch.h/.c: <name>_fkine_batch, _jacob0_batch, "
+                        "_ikine_batch and _ikine_num_batch over arrays of n items, written "
+                        "for gcc to vectorise (see docs/generated-code.md for the flags); "
+                        "needs the double C (--lang c or all)")
     p.add_argument("--check", action="store_true",
                    help="compile and import the generated code and compare it with the numpy "
                         "reference at 1000 random and every named configuration before "
@@ -113,10 +119,13 @@ def _generate(argv: list[str]) -> int:
     robot = _load(args)
     langs = list(backends.LANGUAGES) if args.lang == "all" else [args.lang]
     reals = backends.REALS if args.real == "both" else (args.real,)
+    if args.batch and ("c" not in langs or "double" not in reals):
+        raise ModelError("--batch writes the double C's batch functions: expected --lang c "
+                         "or all, with --real double or both")
     if args.time_limit < 0:
         raise ModelError("--time-limit must be 0 (no limit) or a number of seconds")
     with api.time_limit(args.time_limit, f"generating {robot.name}", robot.path or None):
-        files = api.generate(robot, langs, reals)
+        files = api.generate(robot, langs, reals, args.batch)
         solution = api.closed_form(robot)  # memoised: the one generate used
         print(f"kingen: note: {_ik_note(robot, solution)}", file=sys.stderr)
         report = None

@@ -7,8 +7,10 @@ evaluates a compiled function at every row of its inputs.
 
 from __future__ import annotations
 
+import ctypes.util
 import hashlib
 import importlib.util
+import platform
 import re
 import sys
 from collections.abc import Sequence
@@ -41,21 +43,62 @@ def cdef_from_header(header: str) -> str:
     return text
 
 
-def compile_c(files: dict[str, str], name: str, workdir: Path):
+# How the batch C (`<name>_batch.c`, `kingen --batch`) is built to be vectorised with gcc:
+# omp-simd loops, math functions without errno (sqrt an instruction), no FP traps (so the
+# conditional expressions become blends). None of them changes a computed value.
+VECTOR_FLAGS = ["-O3", "-fopenmp-simd", "-fno-math-errno", "-fno-trapping-math"]
+
+
+def vector_flags() -> list[str]:
+    """`VECTOR_FLAGS`, and -mavx2 -mfma when this x86-64 CPU has them (4-wide vectors;
+    else gcc uses SSE2's 2-wide ones)."""
+    flags = list(VECTOR_FLAGS)
+    if platform.machine() in ("x86_64", "AMD64"):
+        try:
+            cpu = Path("/proc/cpuinfo").read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            cpu = ""
+        have = set(re.findall(r"\w+", cpu.split("\nflags", 1)[-1].split("\n", 1)[0]))
+        if {"avx2", "fma"} <= have:
+            flags += ["-mavx2", "-mfma"]
+    return flags
+
+
+def math_libraries() -> list[str]:
+    """libm, and glibc's libmvec (the vector sin, cos, atan2, ...) where it exists."""
+    return (["mvec"] if ctypes.util.find_library("mvec") else []) + ["m"]
+
+
+def build_module(modname: str, cdef: str, include: str, sources: list[Path],
+                 include_dirs: list[Path], flags: list[str], tmpdir: Path,
+                 libraries: list[str]) -> Path:
+    """cffi's out-of-line API mode: compile `sources` into the extension module `modname`
+    (a dotted name puts it in that package folder under `tmpdir`); the .so's path."""
+    ffi = cffi.FFI()
+    ffi.cdef(cdef)
+    ffi.set_source(modname, include, sources=[str(s) for s in sources],
+                   include_dirs=[str(d) for d in include_dirs], extra_compile_args=flags,
+                   libraries=libraries)
+    return Path(ffi.compile(tmpdir=str(tmpdir), verbose=False))
+
+
+def compile_c(files: dict[str, str], name: str, workdir: Path, batch: bool = False):
     """Build `<name>.c` (with `<name>.h`) from `files` as a cffi extension in `workdir`;
-    returns its (ffi, lib). A compiler failure is a `CheckError` (exit status 1)."""
+    returns its (ffi, lib). `batch`: with `<name>_batch.c`, built with `vector_flags()`.
+    A compiler failure is a `CheckError` (exit status 1)."""
     src_dir = workdir / "src"
     src_dir.mkdir(parents=True, exist_ok=True)
-    for fname in (f"{name}.h", f"{name}.c"):
-        (src_dir / fname).write_text(files[fname], encoding="utf-8")
-    ffi = cffi.FFI()
-    ffi.cdef(cdef_from_header(files[f"{name}.h"]))
-    modname = _unique_name(f"_kingen_{name}", files[f"{name}.c"])
-    ffi.set_source(modname, f'#include "{name}.h"',
-                   sources=[str(src_dir / f"{name}.c")], include_dirs=[str(src_dir)],
-                   extra_compile_args=["-O2", "-std=c99"], libraries=["m"])
+    stems = [name, f"{name}_batch"] if batch else [name]
+    for stem in stems:
+        for fname in (f"{stem}.h", f"{stem}.c"):
+            (src_dir / fname).write_text(files[fname], encoding="utf-8")
+    cdef = "\n".join(cdef_from_header(files[f"{stem}.h"]) for stem in stems)
+    modname = _unique_name(f"_kingen_{name}", "".join(files[f"{s}.c"] for s in stems))
+    flags = ["-std=c99", *(vector_flags() if batch else ["-O2"])]
     try:
-        so = ffi.compile(tmpdir=str(workdir / "build"), verbose=False)
+        so = build_module(modname, cdef, f'#include "{stems[-1]}.h"',
+                          [src_dir / f"{s}.c" for s in stems], [src_dir], flags,
+                          workdir / "build", math_libraries() if batch else ["m"])
     except Exception as e:  # a compiler failure is a check failure, reported as such
         raise CheckError(f"generated C for {name} did not compile: {e}") from None
     spec = importlib.util.spec_from_file_location(modname, so)

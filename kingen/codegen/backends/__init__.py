@@ -12,6 +12,7 @@ from collections.abc import Sequence
 
 from .base import Backend
 from .c import C_DOUBLE, C_FLOAT, CBackend
+from .c_batch import C_BATCH, CBatchBackend
 from .python import PYTHON, PythonBackend
 
 BACKENDS: dict[tuple[str, str], Backend] = {("c", "double"): C_DOUBLE, ("c", "float"): C_FLOAT,
@@ -20,14 +21,22 @@ LANGUAGES = ("c", "python")
 REALS = ("double", "float")
 
 
-def select(langs: Sequence[str], reals: Sequence[str] = ("double",)) -> list[Backend]:
-    """The backends for `langs`; C once per entry of `reals` (Python is always double)."""
+def select(langs: Sequence[str], reals: Sequence[str] = ("double",),
+           batch: bool = False) -> list[Backend]:
+    """The backends for `langs`; C once per entry of `reals` (Python is always double);
+    `batch` adds the double C's batch files (`<name>_batch.h/.c`), which need the double
+    C."""
     out: list[Backend] = []
     for lang in langs:
         for real in (reals if lang == "c" else ("double",)):
             out.append(BACKENDS[(lang, real)])
+    if batch:
+        if C_DOUBLE not in out:
+            raise ValueError("the batch C needs the double C: expected --lang c or all "
+                             "with --real double or both")
+        out.append(C_BATCH)
     return out
 
 
 __all__ = ["Backend", "CBackend", "PythonBackend", "BACKENDS", "LANGUAGES", "REALS", "C_DOUBLE",
-           "C_FLOAT", "PYTHON", "select"]
+           "C_FLOAT", "PYTHON", "C_BATCH", "CBatchBackend", "select"]
