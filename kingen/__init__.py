@@ -9,6 +9,7 @@ backend per language and number type) → `verify` (numpy reference, harness, ch
 from __future__ import annotations
 
 from .api import (
+                  build_cext,
                   closed_form,
                   convert,
                   factor,
@@ -27,4 +28,5 @@ from .version import __version__
 
 __all__ = ["ET", "ETS", "DHLink", "Robot", "load", "load_text", "parse_ets", "KingenError",
            "ModelError", "CheckError", "IKError", "__version__", "generate", "solve_ik",
-           "closed_form", "fkine_all", "fkine_sym", "jacob0_sym", "ikine_sym", "factor", "convert"]
+           "build_cext", "closed_form", "fkine_all", "fkine_sym", "jacob0_sym", "ikine_sym",
+           "factor", "convert"]

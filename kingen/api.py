@@ -12,6 +12,7 @@ import threading
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
@@ -21,8 +22,8 @@ from .kinematics import fkine, jacobian
 from .kinematics.ikine import IKError, Solution, derive
 from .model.errors import LimitError
 from .model.values import ETS, Robot
+from .verify import harness, reference
 from .verify import ikine as verify_ikine
-from .verify import reference
 from .verify.factor import convert, factor
 
 _derived: dict[str, Solution | IKError] = {}
@@ -101,6 +102,16 @@ def generate(robot: Robot, langs: Sequence[str] = backends.LANGUAGES,
     return emit.render(robot, fns, backends.select(langs, reals, batch))
 
 
+def build_cext(robot: Robot, outdir: str | Path = "build",
+               files: dict[str, str] | None = None) -> Path:
+    """Build the compiled Python module of `robot` (`kingen MODEL --lang cext`): the
+    package `<name>_cext/` in `outdir` (import it with `outdir` on sys.path), whose
+    fkine_batch, jacob0_batch, ikine_batch and ikine_num_batch take and return numpy
+    arrays as the generated Python's do. `files`: `generate(robot, ["cext"])`, if at hand."""
+    files = generate(robot, ["cext"]) if files is None else files
+    return harness.build_package(files, robot.name, Path(outdir))
+
+
 def fkine_all(robot: Robot, q=None) -> np.ndarray | list[sp.Matrix]:
     """The frames along the chain: the base, for each joint the frame just before its
     motion (its axis is the joint's x, y or z axis), and the tool — (N + 2, 4, 4) numpy
@@ -134,5 +145,5 @@ def ikine_sym(robot: Robot) -> Solution:
     return solve_ik(robot)
 
 
-__all__ = ["solve_ik", "closed_form", "generate", "time_limit", "fkine_all", "fkine_sym",
-           "jacob0_sym", "ikine_sym", "factor", "convert"]
+__all__ = ["solve_ik", "closed_form", "generate", "build_cext", "time_limit", "fkine_all",
+           "fkine_sym", "jacob0_sym", "ikine_sym", "factor", "convert"]

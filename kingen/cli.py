@@ -42,7 +42,8 @@ commands:
   kingen MODEL.yaml [--lang c|python|all] [--out DIR] [--check] [--batch]
                              generate code for a model (default: all languages,
                              into generated/<name>/); --batch adds the vectorisable
-                             batch C
+                             batch C; --lang cext builds the compiled Python module
+                             (into build/<name>_cext/)
   kingen ARM.urdf [--base LINK] [--tip LINK] [--name NAME] [--no-snap] ...
                              the same from a URDF: the chain from --base (default:
                              the root link) to --tip (default: the one leaf link)
@@ -90,9 +91,12 @@ def _generate_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="kingen", description=DESCRIPTION,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     _model_arguments(p)
-    p.add_argument("--lang", choices=("c", "python", "all"), default="all",
-                   help="output language (default: all)")
-    p.add_argument("--out", metavar="DIR", help="output folder (default: generated/<name>/)")
+    p.add_argument("--lang", choices=("c", "python", "all", "cext"), default="all",
+                   help="output language (default: all: c and python); cext builds the "
+                        "compiled Python module <name>_cext (cffi, numpy entry points) "
+                        "as a package folder in --out (default: build/)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default: generated/<name>/; "
+                   "--lang cext: build/)")
     p.add_argument("--real", choices=("double", "float", "both"), default="double",
                    help="C floating-point type: double (<name>.c), float (<name>_f.c with "
                         "<name>_f_* functions, sinf/cosf, F literals) or both (default: double)")
@@ -119,7 +123,9 @@ def _generate(argv: list[str]) -> int:
     robot = _load(args)
     langs = list(backends.LANGUAGES) if args.lang == "all" else [args.lang]
     reals = backends.REALS if args.real == "both" else (args.real,)
-    if args.batch and ("c" not in langs or "double" not in reals):
+    if args.lang == "cext" and args.real != "double":
+        raise ModelError("--lang cext builds the double C: expected --real double")
+    if args.batch and args.lang != "cext" and ("c" not in langs or "double" not in reals):
         raise ModelError("--batch writes the double C's batch functions: expected --lang c "
                          "or all, with --real double or both")
     if args.time_limit < 0:
@@ -138,6 +144,10 @@ def _generate(argv: list[str]) -> int:
         if not report.ok:
             print(f"kingen: check failed for {robot.name}; nothing written", file=sys.stderr)
             return EXIT_CHECK_FAILED
+    if args.lang == "cext":
+        package = api.build_cext(robot, Path(args.out or "build"), files)
+        print(f"built {package} (import {package.name} with {package.parent} on sys.path)")
+        return EXIT_OK
     out = Path(args.out) if args.out else Path("generated") / robot.name
     try:
         written = emit.write_files(files, out)

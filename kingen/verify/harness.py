@@ -10,8 +10,11 @@ from __future__ import annotations
 import ctypes.util
 import hashlib
 import importlib.util
+import os
 import platform
 import re
+import secrets
+import shutil
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -106,6 +109,59 @@ def compile_c(files: dict[str, str], name: str, workdir: Path, batch: bool = Fal
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module.ffi, module.lib
+
+
+def build_package(files: dict[str, str], name: str, outdir: Path) -> Path:
+    """Build the compiled module of `kingen --lang cext` as the package `<name>_cext/` in
+    `outdir`: the double C, its batch C and `__init__.py` from `files` (`<name>_cext.py`),
+    and the cffi extension `_lib` built from them with `vector_flags()` (its build files
+    stay in the package). Built beside the target and renamed into place, replacing an
+    earlier build; the package's path. A compiler failure is a `CheckError`."""
+    pkg = f"{name}_cext"
+    outdir.mkdir(parents=True, exist_ok=True)
+    stage = outdir / f".{pkg}.kingen-{secrets.token_hex(4)}.tmp"
+    src = stage / pkg
+    src.mkdir(parents=True)
+    try:
+        stems = [name, f"{name}_batch"]
+        for stem in stems:
+            for fname in (f"{stem}.h", f"{stem}.c"):
+                (src / fname).write_text(files[fname], encoding="utf-8")
+        (src / "__init__.py").write_text(files[f"{pkg}.py"], encoding="utf-8")
+        cdef = "\n".join(cdef_from_header(files[f"{stem}.h"]) for stem in stems)
+        try:
+            build_module(f"{pkg}._lib", cdef, f'#include "{name}_batch.h"',
+                         [src / f"{s}.c" for s in stems], [src],
+                         ["-std=c99", *vector_flags()], stage, math_libraries())
+        except Exception as e:
+            raise CheckError(f"the compiled module {pkg} did not build: {e}") from None
+        for leftover in stage.iterdir():  # cffi's object files, outside the package
+            if leftover.name != pkg:
+                shutil.rmtree(leftover) if leftover.is_dir() else leftover.unlink()
+        final = outdir / pkg
+        old = outdir / f".{pkg}.kingen-{secrets.token_hex(4)}.old"
+        if final.exists():
+            os.rename(final, old)
+        os.rename(src, final)
+        if old.exists():
+            shutil.rmtree(old)
+        return final
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def import_package(path: Path):
+    """Import the package at `path` (a `build_package` result) under a unique name,
+    without touching sys.path."""
+    init = path / "__init__.py"
+    modname = _unique_name(f"_kingen_cext_{path.name}", init.read_text(encoding="utf-8"))
+    spec = importlib.util.spec_from_file_location(modname, init,
+                                                  submodule_search_locations=[str(path)])
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[modname] = module
+    spec.loader.exec_module(module)
+    return module
 
 
 def import_python(files: dict[str, str], name: str, workdir: Path):
