@@ -12,6 +12,7 @@ import threading
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
@@ -21,6 +22,7 @@ from .kinematics import fkine, jacobian
 from .kinematics.ikine import IKError, Solution, derive
 from .model.errors import LimitError
 from .model.values import ETS, Robot
+from .verify import harness, reference
 from .verify import ikine as verify_ikine
 from .verify.factor import convert, factor
 
@@ -91,12 +93,23 @@ def time_limit(seconds: float | None, what: str = "the work", file: str | None =
 
 
 def generate(robot: Robot, langs: Sequence[str] = backends.LANGUAGES,
-             reals: Sequence[str] = ("double",)) -> dict[str, str]:
+             reals: Sequence[str] = ("double",), batch: bool = False) -> dict[str, str]:
     """Every file for `langs` (C once per entry of `reals`), as name → text, nothing
     written: FK, Jacobians, manipulability, the closed-form IK where a class applies and
-    the numerical IK."""
+    the numerical IK. `batch` adds `<name>_batch.h/.c` (needs the double C): array
+    versions of fkine, jacob0, ikine and ikine_num that gcc vectorises."""
     fns = lower.functions(robot, closed_form(robot))
-    return emit.render(robot, fns, backends.select(langs, reals))
+    return emit.render(robot, fns, backends.select(langs, reals, batch))
+
+
+def build_cext(robot: Robot, outdir: str | Path = "build",
+               files: dict[str, str] | None = None) -> Path:
+    """Build the compiled Python module of `robot` (`kingen MODEL --lang cext`): the
+    package `<name>_cext/` in `outdir` (import it with `outdir` on sys.path), whose
+    fkine_batch, jacob0_batch, ikine_batch and ikine_num_batch take and return numpy
+    arrays as the generated Python's do. `files`: `generate(robot, ["cext"])`, if at hand."""
+    files = generate(robot, ["cext"]) if files is None else files
+    return harness.build_package(files, robot.name, Path(outdir))
 
 
 def fkine_all(robot: Robot, q=None) -> np.ndarray | list[sp.Matrix]:
@@ -130,5 +143,5 @@ def ikine_sym(robot: Robot) -> Solution:
     return solve_ik(robot)
 
 
-__all__ = ["solve_ik", "closed_form", "generate", "time_limit", "fkine_all", "fkine_sym",
-           "jacob0_sym", "ikine_sym", "factor", "convert"]
+__all__ = ["solve_ik", "closed_form", "generate", "build_cext", "time_limit", "fkine_all",
+           "fkine_sym", "jacob0_sym", "ikine_sym", "factor", "convert"]
