@@ -22,7 +22,7 @@ from .kinematics import fkine, jacobian
 from .kinematics.ikine import IKError, Solution, derive
 from .model.errors import LimitError
 from .model.values import ETS, Robot
-from .verify import harness, reference
+from .verify import harness
 from .verify import ikine as verify_ikine
 from .verify.factor import convert, factor
 
