@@ -10,6 +10,7 @@ inside a double. Constants the derivation folds from several values (e.g. 1/a² 
 
 from __future__ import annotations
 
+import functools
 import math
 
 import sympy as sp
@@ -21,6 +22,11 @@ MAX_MAGNITUDE = 1e6  # model units for lengths, radians for angles
 _FLOAT_OVERFLOW = 2.0 ** 128 - 2.0 ** 103
 _BOUND_HINT = ("expected a magnitude of at most 1e6 (lengths in model units, angles in "
                "radians)")
+
+
+@functools.lru_cache(maxsize=8192)
+def _float30(value: sp.Expr) -> float:
+    return float(value.evalf(30))
 
 
 def check_value(value: sp.Expr, values: dict[sp.Symbol, sp.Expr] | None, column: int
@@ -37,7 +43,7 @@ def check_value(value: sp.Expr, values: dict[sp.Symbol, sp.Expr] | None, column:
         what = "the value with its parameters substituted"
     check_finite(numeric, column, what)
     if numeric.is_number:
-        x = float(numeric.evalf(30))  # a finite real double: checked just above
+        x = _float30(numeric)  # a finite real double: checked just above
         if abs(x) > MAX_MAGNITUDE:
             raise ExprError(f"{what} {x:.6g} is out of range: {_BOUND_HINT}", column)
     return value

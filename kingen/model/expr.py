@@ -22,6 +22,7 @@ be plain numbers, and every numeric intermediate must be a finite, real double â
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 import sys
@@ -94,6 +95,16 @@ def _check_growth(value: sp.Expr, column: int, what: str = "value") -> sp.Expr:
     return value
 
 
+@functools.lru_cache(maxsize=8192)
+def _complex(value: sp.Expr) -> complex | None:
+    """complex(value), or None where sympy cannot evaluate it; cached, since models
+    repeat their constants (pi/2, lengths) and evalf costs ~0.3 ms a call."""
+    try:
+        return complex(value)
+    except (TypeError, ValueError, OverflowError):
+        return None
+
+
 def check_finite(value: sp.Expr, column: int, what: str = "value") -> sp.Expr:
     """`value` if it is finite (and real, when it is a number); else an `ExprError`."""
     if value.is_Rational or value.is_Float:
@@ -101,10 +112,9 @@ def check_finite(value: sp.Expr, column: int, what: str = "value") -> sp.Expr:
     if value.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
         raise ExprError(f"{what} is not finite: {_FINITE_HINT}", column)
     if value.is_number:
-        try:
-            z = complex(value)
-        except (TypeError, ValueError, OverflowError):
-            raise ExprError(f"{what} cannot be evaluated: {_FINITE_HINT}", column) from None
+        z = _complex(value)
+        if z is None:
+            raise ExprError(f"{what} cannot be evaluated: {_FINITE_HINT}", column)
         if not (math.isfinite(z.real) and math.isfinite(z.imag)):
             raise ExprError(f"{what} is not finite (overflows a double): {_FINITE_HINT}",
                             column)

@@ -68,12 +68,10 @@ class _Refused(Exception):
         self.mark = mark
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader's composer without aliases or tags, and with bounded nesting."""
+class _Bounded:
+    """A composer without aliases or tags, and with bounded nesting."""
 
-    def __init__(self, stream):
-        super().__init__(stream)
-        self._depth = 0
+    _depth = 0
 
     def compose_node(self, parent, index):
         event = self.peek_event()
@@ -97,9 +95,30 @@ class _Loader(yaml.SafeLoader):
             if self._depth > MAX_YAML_DEPTH:
                 raise _Refused(f"YAML nested more than {MAX_YAML_DEPTH} levels deep: "
                                "expected a model file", event.start_mark)
-            return super().compose_node(parent, index)
+            return super().compose_node(parent, index)  # type: ignore[misc]
         finally:
             self._depth -= 1
+
+
+class _Loader(_Bounded, yaml.SafeLoader):
+    """SafeLoader, bounded: the reference reader, whose errors kingen reports."""
+
+
+try:  # libyaml's parser under the same (Python) composer: 5x faster on a model file
+    from yaml._yaml import CParser
+except ImportError:  # PyYAML built without libyaml
+    _CLoader = None
+else:
+    class _CLoader(_Bounded, yaml.composer.Composer, CParser,
+                   yaml.constructor.SafeConstructor, yaml.resolver.Resolver):
+        """libyaml's events, the bounded composer: used for ASCII text, where its marks
+        are PyYAML's (with a BOM or other non-ASCII text its indices differ)."""
+
+        def __init__(self, stream):
+            CParser.__init__(self, stream)
+            yaml.composer.Composer.__init__(self)
+            yaml.constructor.SafeConstructor.__init__(self)
+            yaml.resolver.Resolver.__init__(self)
 
 
 def _line_col(text: str, index: int) -> tuple[int, int]:
@@ -118,6 +137,11 @@ def _advance(text: str, start: int, line: int, col: int, index: int) -> tuple[in
 
 
 def _compose(text: str, file: str) -> yaml.Node | None:
+    if _CLoader is not None and text.isascii():
+        try:
+            return yaml.compose(text, Loader=_CLoader)
+        except (yaml.YAMLError, _Refused):
+            pass  # the reference reader below says what is wrong, and where
     try:
         return yaml.compose(text, Loader=_Loader)
     except _Refused as e:

@@ -14,6 +14,7 @@ constants are `Symbol`s whose values are in `Robot.parameters`.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 from dataclasses import dataclass, field
@@ -31,6 +32,12 @@ PLANAR_KINDS = ("Tx", "Ty", "Rz")
 def joint_symbol(j: int) -> sp.Symbol:
     """The symbol of joint `j` (0-based) is ``q{j+1}``, as in the reference notation."""
     return sp.Symbol(f"q{j + 1}", real=True)
+
+
+@functools.lru_cache(maxsize=4096)
+def _is_zero(value: sp.Expr) -> bool:
+    """value.is_zero, cached: sympy's assumptions cost ~0.5 ms on a sum of names."""
+    return bool(value.is_zero)
 
 
 def _fmt(value: sp.Expr) -> str:
@@ -145,7 +152,7 @@ class DHLink:
             seq = (*rz, *tz, ET("Tx", self.a), ET("Rx", self.alpha))
         else:
             seq = (ET("Rx", self.alpha), ET("Tx", self.a), *rz, *tz)
-        return tuple(e for e in seq if e.is_joint or not e.value.is_zero)
+        return tuple(e for e in seq if e.is_joint or not _is_zero(e.value))
 
 
 @dataclass(frozen=True)
