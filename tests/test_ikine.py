@@ -267,7 +267,7 @@ def test_closed_pipe_exits_quietly():
 def test_ikine_sym_latex():
     steps = kingen.ikine_sym(load_model("planar2r"))
     latex = steps.latex()
-    assert latex[0].startswith("q_{2} = ") and "acos" in latex[0]
+    assert latex[0].startswith("q_{2} = ") and "\\arccos" in latex[0]
 
 
 VARIANTS = {

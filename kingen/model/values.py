@@ -101,11 +101,11 @@ class ETS:
     ets: tuple[ET, ...]
     planar: bool = False
 
-    @property
-    def n(self) -> int:
+    @functools.cached_property
+    def n(self) -> int:  # cached: asked per sample by the checks
         return sum(1 for e in self.ets if e.is_joint)
 
-    @property
+    @functools.cached_property
     def structure(self) -> str:
         return "".join("R" if e.is_rotation else "P" for e in self.ets if e.is_joint)
 

@@ -37,14 +37,19 @@ def verify_solution(sol: Solution, count: int = 12, seed: int = 3) -> None:
             raise IKError(f"derived closed form failed verification (error {err:.1e})")
 
 
-def _singular(robot: Robot, sol: Solution, q: np.ndarray) -> bool:
-    """Is q at a singularity of the task (smallest singular value of the finite-
-    difference Jacobian of the reference FK below 1e-6)?"""
-    h = 1e-6
-    step = h * np.eye(robot.n)
-    T = reference.fkine(robot, np.vstack([q + step, q - step]))  # one call: 2N poses
-    J = ((task(sol, T[:robot.n]) - task(sol, T[robot.n:])) / (2 * h)).T
-    return bool(np.linalg.svd(J, compute_uv=False)[-1] < 1e-6)
+def singular(robot: Robot, sol: Solution, Q: np.ndarray) -> np.ndarray:
+    """For each row of Q (M, N): is it at a singularity of the task (smallest singular
+    value of the central-difference Jacobian of the reference FK below 1e-6)? One FK
+    call of 2·N·M poses and one batched SVD."""
+    h, n = 1e-6, robot.n
+    if not len(Q):
+        return np.zeros(0, bool)
+    step = h * np.eye(n)
+    P = np.concatenate([Q[:, None, :] + step, Q[:, None, :] - step], axis=1)  # (M, 2N, N)
+    T = reference.fkine(robot, P.reshape(-1, n))
+    X = task(sol, T).reshape(len(Q), 2 * n, -1)
+    J = np.swapaxes((X[:, :n] - X[:, n:]) / (2 * h), 1, 2)  # (M, task, N)
+    return np.linalg.svd(J, compute_uv=False)[:, -1] < 1e-6
 
 
 @dataclass
@@ -61,8 +66,10 @@ class IKStats:
                 f" (+{self.singular_unrecovered} singular)")
 
 
-def evaluate(sol: Solution, Q: np.ndarray, solutions: np.ndarray) -> IKStats:
-    """Residuals and recovery of `solutions` (M, NSOL, DOF) for targets fkine(Q)."""
+def evaluate(sol: Solution, Q: np.ndarray, solutions: np.ndarray,
+             singular_at: dict[int, bool] | None = None) -> IKStats:
+    """Residuals and recovery of `solutions` (M, NSOL, DOF) for targets fkine(Q);
+    `singular_at` caches the singularity test per sample across calls."""
     robot = sol.robot
     M, K, N = solutions.shape
     want = task(sol, reference.fkine(robot, Q))
@@ -80,8 +87,11 @@ def evaluate(sol: Solution, Q: np.ndarray, solutions: np.ndarray) -> IKStats:
     recovered = (np.abs(d) <= 1e-6).all(axis=2).any(axis=1)
     st.recovered = int(recovered.sum())
     has_valid = ok.reshape(M, K).any(axis=1)
+    cache = {} if singular_at is None else singular_at
+    ask = [m for m in np.nonzero(~recovered & has_valid)[0] if m not in cache]
+    cache.update(zip(ask, singular(robot, sol, Q[ask]).tolist(), strict=True))
     for m in np.nonzero(~recovered)[0]:
-        if has_valid[m] and _singular(robot, sol, Q[m]):
+        if has_valid[m] and cache[m]:
             st.singular_unrecovered += 1
         else:
             st.wrong += 1
@@ -132,8 +142,9 @@ def check_rows(built, Q) -> list:
         results.append(("ikine", "Python", py))
         results.append(("ikine_batch", "Python/numpy", built.py.ikine_batch(X)))
     rows = []
+    singular_at: dict[int, bool] = {}  # the same samples in every language: test each once
     for fname, lang, S in results:
-        st = evaluate(sol, Qs, S)
+        st = evaluate(sol, Qs, S, singular_at)
         rows.append(CheckRow(fname, lang, st.samples, st.max_residual, IK_TOLERANCE,
                              st.note()))
         rows.append(CheckRow(f"{fname} recovery", lang, st.samples, float(st.wrong), 0.0,
