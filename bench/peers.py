@@ -60,7 +60,8 @@ RTB_TOL = 0.5 * SUCCESS**2  # rtb's tol bounds E = ½‖e‖²
 SEED = 13
 
 PEERS = {  # distribution name -> what is used from it
-    "roboticstoolbox-python": "DHRobot.fkine, ETS.eval (C++), ETS.ik_LM (C++), ETS.ikine_LM",
+    "roboticstoolbox-python": "roboticstoolbox: DHRobot.fkine, ETS.eval (C++), ETS.ik_LM (C++), "
+                              "ETS.ikine_LM",
     "pin": "Pinocchio: forwardKinematics + updateFramePlacement",
     "eaik": "EAIK: DhRobot.IK, IK_batched (closed form, all solutions)",
     "ik-geo": "ik-geo: Robot.spherical_two_parallel(H, P).get_ik (closed form)",
@@ -598,8 +599,8 @@ class Bench:
                     for p, q in zip(poses, starts, strict=True):
                         ets.ik_LM(p, q0=q, tol=tol)
 
-                self.rows.append(Row(task, f"rtb `ETS.ik_LM` (C++), {label}", r_lm, m,
-                                     check))
+                self.rows.append(Row(task, f"rtb `ETS.ik_LM` (C++), {label} (30 it, 100 "
+                                     "searches: its defaults)", r_lm, m, check))
             k = min(self.c.num_py, m)
             res = [ets.ikine_LM(p, q0=q, tol=RTB_TOL, seed=SEED)
                    for p, q in zip(poses[:k], starts[:k], strict=True)]
