@@ -58,6 +58,7 @@ FK_AGREE = 1e-12  # max abs element difference from the numpy reference
 SUCCESS = 1e-10  # the common test: ‖[Δt; rotation angle]‖
 RTB_TOL = 0.5 * SUCCESS**2  # rtb's tol bounds E = ½‖e‖²
 SEED = 13
+FAST_ROUNDS = 5  # FK and closed-form IK take `rounds` × this many rounds
 
 PEERS = {  # distribution name -> what is used from it
     "roboticstoolbox-python": "roboticstoolbox: DHRobot.fkine, ETS.eval (C++), ETS.ik_LM (C++), "
@@ -249,8 +250,11 @@ def interleave(rows: list[Row], rounds: int) -> None:
             r.times.append((time.perf_counter() - t0) / r.items)
 
 
-def ratio(base: Row, peer: Row) -> float:
-    return statistics.median(b / p for b, p in zip(base.times, peer.times, strict=True))
+def ratio(base: Row, peer: Row) -> str:
+    """Median of the per-round ratios base/peer, with their 10th–90th percentiles."""
+    r = [b / p for b, p in zip(base.times, peer.times, strict=True)]
+    lo, hi = np.percentile(r, [10, 90])
+    return f"{statistics.median(r):.3g} ({lo:.2g}–{hi:.2g})"
 
 
 def fmt_time(s: float) -> str:
@@ -626,8 +630,9 @@ class Bench:
         tasks: dict[str, list[Row]] = {}
         for r in self.rows:
             tasks.setdefault(r.task, []).append(r)
-        for rows in tasks.values():
-            interleave(rows, self.c.rounds)
+        for rows in tasks.values():  # the short tasks get more rounds: noise hits them most
+            many = not rows[0].task.startswith("numerical")
+            interleave(rows, self.c.rounds * (FAST_ROUNDS if many else 1))
         for r in self.rows:
             if r.post is not None and not r.post():
                 r.check = f"LAST OUTPUT WRONG AFTER TIMING: not a valid figure; {r.check}"
@@ -637,7 +642,7 @@ class Bench:
 
 
 def table(bench: Bench, markdown: bool) -> str:
-    head = ["task", "implementation", "time per item", "kingen/peer", "check"]
+    head = ["task", "implementation", "time per item", "kingen/peer (p10–p90)", "check"]
     body = []
     base: Row | None = None
     for r in bench.rows:
@@ -646,7 +651,7 @@ def table(bench: Bench, markdown: bool) -> str:
         if r.run is None:
             body.append([r.task, r.impl, "not timed (FK disagrees)", "", r.check])
             continue
-        rat = "1 (baseline)" if r is base else f"{ratio(base, r):.3g}"
+        rat = "1 (baseline)" if r is base else ratio(base, r)
         body.append([r.task, r.impl, fmt_time(r.per_item()), rat, r.check])
     if markdown:
         lines = ["| " + " | ".join(head) + " |", "|---|---|--:|--:|---|"]
@@ -689,8 +694,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{bullet}versions: " + ", ".join(f"{k} {v}" for k, v in vers.items()))
     print(f"{bullet}counts: FK {counts.fk:,} configurations per call, batch M = "
           f"{counts.batch:,}, closed-form IK {counts.ik:,} poses, numerical IK {counts.num:,} "
-          f"targets ({counts.num_py} for rtb's Python ikine_LM); {counts.rounds} interleaved "
-          "rounds, medians")
+          f"targets ({counts.num_py} for rtb's Python ikine_LM); interleaved rounds: "
+          f"{counts.rounds} for the numerical IK, {counts.rounds * FAST_ROUNDS} for the rest; "
+          "medians")
     print(f"\n{bullet}FK agreement with kingen's numpy reference (max abs element; "
           f"timed only if ≤ {FK_AGREE:g}):")
     for name, err in bench.agree:
@@ -700,8 +706,10 @@ def main(argv: list[str] | None = None) -> int:
     print(table(bench, args.markdown))
     print()
     notes = [
-        "kingen/peer: kingen's time over the peer's for the same inputs, median of the "
-        "per-round ratios against the task's baseline row (< 1: kingen is faster)",
+        "kingen/peer: the task's baseline row's time (kingen) over this row's for the same "
+        "inputs, median of the per-round ratios and their 10th–90th percentiles in "
+        "brackets (< 1: the baseline is faster; on kingen's own other rows it compares "
+        "kingen with itself)",
         "check, IK: every returned solution through kingen's numpy reference FK and "
         f"pose_error = ‖[Δt; rotation angle]‖ ≤ {SUCCESS:g} (the same function for every "
         "solver); 'own flag' is the solver's reported success",
