@@ -30,6 +30,7 @@ shared: compare ratios, not absolute times).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import importlib.metadata
 import json
@@ -679,7 +680,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     counts = QUICK if args.quick else FULL
     if args.rounds:
-        counts.rounds = args.rounds
+        counts = dataclasses.replace(counts, rounds=args.rounds)
     started = time.perf_counter()
     mach, vers = machine(), versions()
     with tempfile.TemporaryDirectory(prefix="kingen-peers-") as tmp:
