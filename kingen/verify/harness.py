@@ -85,6 +85,9 @@ def build_module(modname: str, cdef: str, include: str, sources: list[Path],
     return Path(ffi.compile(tmpdir=str(tmpdir), verbose=False))
 
 
+_BUILDS: dict[str, tuple] = {}  # (ffi, lib) of each build in this process, by content
+
+
 def compile_c(files: dict[str, str], name: str, workdir: Path, batch: bool = False):
     """Build `<name>.c` (with `<name>.h`) from `files` as a cffi extension in `workdir`;
     returns its (ffi, lib). `batch`: with `<name>_batch.c`, built with `vector_flags()`.
@@ -98,6 +101,10 @@ def compile_c(files: dict[str, str], name: str, workdir: Path, batch: bool = Fal
     cdef = "\n".join(cdef_from_header(files[f"{stem}.h"]) for stem in stems)
     modname = _unique_name(f"_kingen_{name}", "".join(files[f"{s}.c"] for s in stems))
     flags = ["-std=c99", *(vector_flags() if batch else ["-O2"])]
+    key = _unique_name(modname, "\0".join([*(files[f"{s}.{x}"] for s in stems
+                                               for x in ("h", "c")), *flags]))
+    if key in _BUILDS:  # the same sources with the same flags: built once per process
+        return _BUILDS[key]
     try:
         so = build_module(modname, cdef, f'#include "{stems[-1]}.h"',
                           [src_dir / f"{s}.c" for s in stems], [src_dir], flags,
@@ -108,6 +115,7 @@ def compile_c(files: dict[str, str], name: str, workdir: Path, batch: bool = Fal
     assert spec and spec.loader
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    _BUILDS[key] = module.ffi, module.lib
     return module.ffi, module.lib
 
 
