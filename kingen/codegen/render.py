@@ -3,6 +3,7 @@ an `ir.Function` with a backend's printer."""
 
 from __future__ import annotations
 
+import functools
 import re
 import unicodedata
 from collections.abc import Callable
@@ -59,8 +60,11 @@ def _template_root():
     return here if (here / "c" / "header.h.j2").is_file() else resources.files("kingen.templates")
 
 
+@functools.lru_cache(maxsize=8)
 def environment(literal: Callable[[float], str]) -> jinja2.Environment:
-    """The templates' environment; the `num` filter spells a number as `literal` does."""
+    """The templates' environment; the `num` filter spells a number as `literal` does.
+    One per `literal`, so that each template is compiled once per process (compiling
+    them was a third of rendering)."""
     root = _template_root()
     loader = jinja2.FunctionLoader(lambda name: (root / name).read_text(encoding="utf-8"))
     env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
