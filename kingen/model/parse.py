@@ -111,8 +111,7 @@ except ImportError:  # PyYAML built without libyaml
 else:
     class _CLoader(_Bounded, yaml.composer.Composer, CParser,
                    yaml.constructor.SafeConstructor, yaml.resolver.Resolver):
-        """libyaml's events, the bounded composer: used for ASCII text, where its marks
-        are PyYAML's (with a BOM or other non-ASCII text its indices differ)."""
+        """libyaml's events, the bounded composer (see `_compose` for where)."""
 
         def __init__(self, stream):
             CParser.__init__(self, stream)
@@ -136,12 +135,34 @@ def _advance(text: str, start: int, line: int, col: int, index: int) -> tuple[in
     return line + 1, col + 1
 
 
+def _has_empty_plain(root: yaml.Node | None) -> bool:
+    """Whether the tree has an empty plain scalar (``key:`` with no value), whose mark
+    libyaml puts a column or two from PyYAML's."""
+    stack = [root] if root is not None else []
+    while stack:
+        node = stack.pop()
+        if isinstance(node, yaml.ScalarNode):
+            if node.value == "" and not node.style:
+                return True
+        elif isinstance(node, yaml.MappingNode):
+            stack.extend(x for pair in node.value for x in pair)
+        else:
+            stack.extend(node.value)
+    return False
+
+
 def _compose(text: str, file: str) -> yaml.Node | None:
-    if _CLoader is not None and text.isascii():
+    # libyaml where its tree is PyYAML's, marks included (checked on 10,000 mutated model
+    # files): not with a BOM (its indices skip it) or tabs (it accepts some PyYAML
+    # refuses), nor with an empty value; any error is re-read by PyYAML, which reports it
+    if _CLoader is not None and "\ufeff" not in text and "\t" not in text:
         try:
-            return yaml.compose(text, Loader=_CLoader)
+            root = yaml.compose(text, Loader=_CLoader)
         except (yaml.YAMLError, _Refused):
-            pass  # the reference reader below says what is wrong, and where
+            pass
+        else:
+            if not _has_empty_plain(root):
+                return root
     try:
         return yaml.compose(text, Loader=_Loader)
     except _Refused as e:
