@@ -67,7 +67,8 @@ def _classify(robot: Robot) -> tuple[str, str]:
     if n == 6:
         return "spherical wrist", "T16"
     raise IKError(f"{n}-joint spatial arm ({s}): closed forms cover 3-joint position arms, "
-                  "SCARA (RRPR) and 6-joint arms with a spherical wrist; use the numerical IK")
+                  "SCARA (RRPR) and 6-joint arms with a spherical wrist or three parallel "
+                  "axes; use the numerical IK")
 
 
 def derive(robot: Robot) -> Solution:
