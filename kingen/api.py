@@ -98,8 +98,22 @@ def generate(robot: Robot, langs: Sequence[str] = backends.LANGUAGES,
     written: FK, Jacobians, manipulability, the closed-form IK where a class applies and
     the numerical IK. `batch` adds `<name>_batch.h/.c` (needs the double C): array
     versions of fkine, jacob0, ikine and ikine_num that gcc vectorises."""
-    fns = lower.functions(robot, closed_form(robot))
-    return emit.render(robot, fns, backends.select(langs, reals, batch))
+    return emit.render(robot, _lowered(robot), backends.select(langs, reals, batch))
+
+
+_lowered_cache: dict[str, list] = {}
+
+
+def _lowered(robot: Robot) -> list:
+    """`lower.functions` of the robot, memoised by its maths (`Robot.fingerprint`), as
+    `solve_ik` is: the IR holds no name, and rendering reads it without changing it, so
+    every language and number type renders from one lowering."""
+    key = robot.fingerprint()
+    if key not in _lowered_cache:
+        if len(_lowered_cache) > 32:
+            _lowered_cache.clear()
+        _lowered_cache[key] = lower.functions(robot, closed_form(robot))
+    return list(_lowered_cache[key])
 
 
 def build_cext(robot: Robot, outdir: str | Path = "build",
