@@ -168,7 +168,8 @@ def _ik_note(robot, solution) -> str:
         return (f"no closed-form IK ({why}); emitted the numerical IK "
                 f"{robot.name}_ikine_num")
     return (f"closed-form IK: {solution.cls}, {solution.nsol} solutions ({robot.name}_ikine, "
-            f"{robot.name}_ikine_config), and the numerical IK {robot.name}_ikine_num")
+            f"{robot.name}_ikine_config, {robot.name}_ikine_nearest), and the numerical IK "
+            f"{robot.name}_ikine_num")
 
 
 def _show(argv: list[str]) -> int:

@@ -11,6 +11,7 @@
  *   cobra600_manipulability_trans: 19 operations (2 cos, 2 sin)
  *   cobra600_ikine: 119 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
  *   cobra600_ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
+ *   cobra600_ikine_nearest: calls ikine, then picks one row
  *   cobra600_ikine_num: iterative (calls the functions above)
  * Checked by `kingen cobra600.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -76,6 +77,18 @@ int cobra600_ikine(const double T[16], double q[COBRA600_NSOL][COBRA600_DOF]);
 
 /* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int cobra600_ikine_config(const double T[16], unsigned config, double q[COBRA600_DOF]);
+
+/* The solution nearest a previous configuration (for control loops that follow a path):
+ * of the valid rows of cobra600_ikine, each revolute joint is unwrapped by a multiple of
+ * 2 pi to the representative nearest q_prev[j] that lies within the joint's limits (any
+ * multiple if the joint is unlimited; prismatic joints as solved), rows with a joint out
+ * of its limits are dropped, and the row with the least sum over joints of
+ * (q[j] - q_prev[j])^2 (rad and m alike, unweighted) is returned in q; ties go to the lower
+ * configuration. The result may lie outside (-pi, pi] (a multi-turn joint follows q_prev).
+ * Returns 0 if q was found, nonzero (and q NaN) if the target is unreachable or fails the
+ * target test, no solution is within the limits, or q_prev has a NaN or Inf.
+ * Calls cobra600_ikine once; stack only. */
+int cobra600_ikine_nearest(const double T[16], const double q_prev[COBRA600_DOF], double q[COBRA600_DOF]);
 
 #ifndef KINGEN_IK_STATUS
 #define KINGEN_IK_STATUS

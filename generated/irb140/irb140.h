@@ -11,6 +11,7 @@
  *   irb140_manipulability_trans: 108 operations (5 cos, 5 sin)
  *   irb140_ikine: 596 operations (2 acos, 18 atan2, 2 clamp_unit, 26 div_or, 16 wrap_angle)
  *   irb140_ikine_config: 200 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 1 cos, 8 div_or, 1 sin, 1 wrap_angle)
+ *   irb140_ikine_nearest: calls ikine, then picks one row
  *   irb140_ikine_num: iterative (calls the functions above)
  * Checked by `kingen irb140.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -78,6 +79,18 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF]);
 
 /* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int irb140_ikine_config(const double T[16], unsigned config, double q[IRB140_DOF]);
+
+/* The solution nearest a previous configuration (for control loops that follow a path):
+ * of the valid rows of irb140_ikine, each revolute joint is unwrapped by a multiple of
+ * 2 pi to the representative nearest q_prev[j] that lies within the joint's limits (any
+ * multiple if the joint is unlimited; prismatic joints as solved), rows with a joint out
+ * of its limits are dropped, and the row with the least sum over joints of
+ * (q[j] - q_prev[j])^2 (rad and m alike, unweighted) is returned in q; ties go to the lower
+ * configuration. The result may lie outside (-pi, pi] (a multi-turn joint follows q_prev).
+ * Returns 0 if q was found, nonzero (and q NaN) if the target is unreachable or fails the
+ * target test, no solution is within the limits, or q_prev has a NaN or Inf.
+ * Calls irb140_ikine once; stack only. */
+int irb140_ikine_nearest(const double T[16], const double q_prev[IRB140_DOF], double q[IRB140_DOF]);
 
 #ifndef KINGEN_IK_STATUS
 #define KINGEN_IK_STATUS

@@ -11,6 +11,7 @@
  *   leg_manipulability_trans: 19 operations (2 cos, 2 sin)
  *   leg_ikine: 125 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
  *   leg_ikine_config: 65 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
+ *   leg_ikine_nearest: calls ikine, then picks one row
  *   leg_ikine_num: iterative (calls the functions above)
  * Checked by `kingen leg.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -470,6 +471,48 @@ int leg_ikine_config(const double p[3], unsigned config, double q[LEG_DOF])
             q[j] = (double)NAN;
         }
         return 1;
+    }
+    return 0;
+}
+
+/* The angle r + 2 pi k (k an integer) nearest qp: k = 0 without a call when
+   |qp - r| <= pi, else the integer nearest (qp - r) / 2 pi. */
+static double kg_unwrap(double r, double qp)
+{
+    const double d = qp - r;
+    return (d <= 3.141592653589793 && d >= -3.141592653589793) ? r : r + 6.283185307179586 * floor(d * 0.15915494309189535 + 0.5);
+}
+
+int leg_ikine_nearest(const double p[3], const double q_prev[LEG_DOF], double q[LEG_DOF])
+{
+    double sol[LEG_NSOL][LEG_DOF];
+    double best = 0.0;
+    int k, j, pick = -1;
+    if (kg_q_bad(q_prev) || !(fabs(q_prev[0]) <= 100000.0) || !(fabs(q_prev[1]) <= 100000.0) || !(fabs(q_prev[2]) <= 100000.0) || leg_ikine(p, sol) == 0) {
+        kg_nan_fill(q, LEG_DOF);
+        return 1;
+    }
+    for (k = 0; k < LEG_NSOL; ++k) {
+        double *r = sol[k];
+        double d;
+        if (isnan(r[0])) {
+            continue; /* an invalid row: all NaN */
+        }
+        r[0] = kg_unwrap(r[0], q_prev[0]);
+        r[1] = kg_unwrap(r[1], q_prev[1]);
+        r[2] = kg_unwrap(r[2], q_prev[2]);
+        d = (r[0] - q_prev[0]) * (r[0] - q_prev[0]) + (r[1] - q_prev[1]) * (r[1] - q_prev[1]) + (r[2] - q_prev[2]) * (r[2] - q_prev[2]);
+        if (pick < 0 || d < best) {
+            best = d;
+            pick = k;
+        }
+    }
+    if (pick < 0) {
+        kg_nan_fill(q, LEG_DOF);
+        return 1;
+    }
+    for (j = 0; j < LEG_DOF; ++j) {
+        q[j] = sol[pick][j];
     }
     return 0;
 }

@@ -11,6 +11,7 @@
  *   leg_manipulability_trans: 19 operations (2 cos, 2 sin)
  *   leg_ikine: 125 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
  *   leg_ikine_config: 65 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
+ *   leg_ikine_nearest: calls ikine, then picks one row
  *   leg_ikine_num: iterative (calls the functions above)
  * Checked by `kingen leg.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -76,6 +77,19 @@ int leg_ikine(const double p[3], double q[LEG_NSOL][LEG_DOF]);
 
 /* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int leg_ikine_config(const double p[3], unsigned config, double q[LEG_DOF]);
+
+/* The solution nearest a previous configuration (for control loops that follow a path):
+ * of the valid rows of leg_ikine, each revolute joint is unwrapped by a multiple of
+ * 2 pi to the representative nearest q_prev[j] that lies within the joint's limits (any
+ * multiple if the joint is unlimited; prismatic joints as solved), rows with a joint out
+ * of its limits are dropped, and the row with the least sum over joints of
+ * (q[j] - q_prev[j])^2 (rad and m alike, unweighted) is returned in q; ties go to the lower
+ * configuration. The result may lie outside (-pi, pi] (a multi-turn joint follows q_prev).
+ * Returns 0 if q was found, nonzero (and q NaN) if the target is unreachable or fails the
+ * target test, no solution is within the limits, or q_prev has a NaN or Inf (or, on a
+ * revolute joint without limits, |q_prev[j]| > 1e5: beyond it r + 2 pi k loses the angle).
+ * Calls leg_ikine once; stack only. */
+int leg_ikine_nearest(const double p[3], const double q_prev[LEG_DOF], double q[LEG_DOF]);
 
 #ifndef KINGEN_IK_STATUS
 #define KINGEN_IK_STATUS

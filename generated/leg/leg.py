@@ -10,6 +10,7 @@
 #   manipulability_trans: 19 operations (2 cos, 2 sin)
 #   ikine: 125 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
 #   ikine_config: 65 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
+#   ikine_nearest: calls ikine, then picks one row
 #   ikine_num: iterative (calls the functions above)
 # Checked by `kingen leg.yaml --check`: imported and compared with kingen's
 #   independent numpy reference at 1000 random configurations within the joint
@@ -753,6 +754,120 @@ def ikine_config(p, config):
     q2 = math.atan2(0.1*cq3*p[0]*sq1 - cq3*x6 + 0.1*p[2] - sq3*x5, cq3*x5 - sq3*x6 + sq3*x7 + x6 - x7)
     q = [q1, q2, ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
+
+_PI = 3.141592653589793
+_TWO_PI = 6.283185307179586
+_INV_TWO_PI = 0.15915494309189535
+# per joint: True if revolute (unwrapped by 2 pi toward q_prev), and its limits (None: unlimited)
+_REVOLUTE = (True, True, True,)
+# unlimited revolute joints: |q_prev| beyond this is refused (r + 2 pi k loses the angle)
+_UNLIMITED = (0, 1, 2,)
+_MULTITURN = 100000.0
+
+
+def _unwrap(r, qp, lim):
+    """The angle r + 2 pi k (k an integer) nearest qp within lim (any k if lim is None):
+    qp clamped to lim, then below lo the smallest one >= lo, above hi the largest one
+    <= hi; None if none lies within lim. The C's kg_unwrap / kg_unwrap_within, with the
+    same arithmetic."""
+    if lim is not None:
+        qp = lim[0] if qp < lim[0] else (lim[1] if qp > lim[1] else qp)
+    d = qp - r
+    v = r if -_PI <= d <= _PI else r + _TWO_PI * math.floor(d * _INV_TWO_PI + 0.5)
+    if lim is None:
+        return v
+    lo, hi = lim
+    if v < lo:
+        v = v + _TWO_PI * math.ceil((lo - v) * _INV_TWO_PI)
+        v = lo if v < lo else v
+        return None if v > hi else v
+    if v > hi:
+        v = v - _TWO_PI * math.ceil((v - hi) * _INV_TWO_PI)
+        v = hi if v > hi else v
+        return None if v < lo else v
+    return v
+
+
+def ikine_nearest(p, q_prev):
+    """The valid solution within the joint limits nearest q_prev: every revolute joint unwrapped by 2 pi to its representative within its limits nearest q_prev, distance the sum of squared joint differences (rad and m alike), ties to the lower configuration.
+
+    p: point p[3] (x, y, z); q_prev: DOF joint values. Returns DOF joint values
+    (revolute joints may lie outside (-pi, pi], following q_prev), all NaN if the target
+    is unreachable or invalid, no solution is within the limits, or q_prev is not finite
+    (or beyond ±_MULTITURN on a revolute joint without limits).
+    """
+    q_prev = [float(v) for v in q_prev]
+    if len(q_prev) != DOF:
+        raise ValueError(f"expected q_prev of {DOF} values, got {len(q_prev)}")
+    if not _q_finite(q_prev) or any(abs(q_prev[j]) > _MULTITURN for j in _UNLIMITED):
+        return [math.nan] * DOF
+    best, pick = 0.0, None
+    for row in ikine(p):
+        if math.isnan(row[0]):
+            continue
+        q = []
+        for r, qp, rev, lim in zip(row, q_prev, _REVOLUTE, LIMITS):
+            v = _unwrap(r, qp, lim) if rev else (r if lim is None or lim[0] <= r <= lim[1]
+                                                 else None)
+            if v is None:
+                break
+            q.append(v)
+        else:
+            d = 0.0
+            for v, qp in zip(q, q_prev):
+                d += (v - qp) * (v - qp)
+            if pick is None or d < best:
+                best, pick = d, q
+    return pick if pick is not None else [math.nan] * DOF
+
+
+def ikine_nearest_batch(targets, Q_prev):
+    """Vectorised ikine_nearest: targets (M, 3) and Q_prev (M, DOF) (or one (DOF,)
+    for every target) -> array (M, DOF), NaN rows where ikine_nearest gives NaN."""
+    import numpy
+
+    targets = numpy.asarray(targets, dtype=float).reshape(-1, 3)
+    M = targets.shape[0]
+    Q_prev = numpy.asarray(Q_prev, dtype=float)
+    Q_prev = numpy.broadcast_to(Q_prev.reshape(-1, DOF) if Q_prev.ndim > 1 else Q_prev,
+                                (M, DOF))
+    S = ikine_batch(targets)  # (M, NSOL, DOF)
+    P = Q_prev[:, None, :]
+    with numpy.errstate(all="ignore"):
+        good = numpy.isfinite(Q_prev).all(axis=1)
+        for j in _UNLIMITED:
+            good &= numpy.abs(Q_prev[:, j]) <= _MULTITURN
+        ok = ~numpy.isnan(S[:, :, 0]) & good[:, None]
+        for j in range(DOF):
+            r, qp, lim = S[:, :, j], P[:, :, j], LIMITS[j]
+            if _REVOLUTE[j]:
+                if lim is not None:
+                    qp = numpy.where(qp < lim[0], lim[0], numpy.where(qp > lim[1], lim[1], qp))
+                d = qp - r
+                near = numpy.abs(d) <= _PI
+                v = numpy.where(near, r, r + _TWO_PI * numpy.floor(d * _INV_TWO_PI + 0.5))
+                if lim is None:
+                    S[:, :, j] = v
+                    continue
+                lo, hi = lim
+                up = v + _TWO_PI * numpy.ceil((lo - v) * _INV_TWO_PI)
+                up = numpy.where(up < lo, lo, up)
+                down = v - _TWO_PI * numpy.ceil((v - hi) * _INV_TWO_PI)
+                down = numpy.where(down > hi, hi, down)
+                v = numpy.where(v < lo, up, numpy.where(v > hi, down, v))
+                ok &= (v >= lo) & (v <= hi)
+                S[:, :, j] = v
+            elif lim is not None:
+                ok &= (r >= lim[0]) & (r <= lim[1])
+        d = numpy.zeros(S.shape[:2])
+        for j in range(DOF):
+            d = d + (S[:, :, j] - P[:, :, j]) * (S[:, :, j] - P[:, :, j])
+    # a valid row always beats an invalid one, even at an overflowing distance
+    d = numpy.where(ok, numpy.minimum(d, numpy.finfo(float).max), numpy.inf)
+    pick = numpy.argmin(d, axis=1)
+    out = S[numpy.arange(M), pick]
+    out[~ok.any(axis=1)] = numpy.nan
+    return out
 
 
 # Numerical IK: this model's part of kingen's runtime below (templates/python/runtime/

@@ -11,6 +11,7 @@
  *   planar2r_manipulability_trans: 9 operations (1 cos, 1 sin)
  *   planar2r_ikine: 30 operations (1 acos, 2 atan2, 1 clamp_unit, 2 wrap_angle)
  *   planar2r_ikine_config: 24 operations (1 acos, 1 atan2, 1 clamp_unit, 1 wrap_angle)
+ *   planar2r_ikine_nearest: calls ikine, then picks one row
  *   planar2r_ikine_num: iterative (calls the functions above)
  * Checked by `kingen planar2r.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -75,6 +76,19 @@ int planar2r_ikine(const double p[2], double q[PLANAR2R_NSOL][PLANAR2R_DOF]);
 
 /* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int planar2r_ikine_config(const double p[2], unsigned config, double q[PLANAR2R_DOF]);
+
+/* The solution nearest a previous configuration (for control loops that follow a path):
+ * of the valid rows of planar2r_ikine, each revolute joint is unwrapped by a multiple of
+ * 2 pi to the representative nearest q_prev[j] that lies within the joint's limits (any
+ * multiple if the joint is unlimited; prismatic joints as solved), rows with a joint out
+ * of its limits are dropped, and the row with the least sum over joints of
+ * (q[j] - q_prev[j])^2 (rad and m alike, unweighted) is returned in q; ties go to the lower
+ * configuration. The result may lie outside (-pi, pi] (a multi-turn joint follows q_prev).
+ * Returns 0 if q was found, nonzero (and q NaN) if the target is unreachable or fails the
+ * target test, no solution is within the limits, or q_prev has a NaN or Inf (or, on a
+ * revolute joint without limits, |q_prev[j]| > 1e5: beyond it r + 2 pi k loses the angle).
+ * Calls planar2r_ikine once; stack only. */
+int planar2r_ikine_nearest(const double p[2], const double q_prev[PLANAR2R_DOF], double q[PLANAR2R_DOF]);
 
 #ifndef KINGEN_IK_STATUS
 #define KINGEN_IK_STATUS

@@ -11,6 +11,7 @@
  *   planar_rp_manipulability_trans: iterative (calls the functions above)
  *   planar_rp_ikine: 14 operations (1 atan2, 1 sqrt_clamped)
  *   planar_rp_ikine_config: 14 operations (1 atan2, 1 sqrt_clamped)
+ *   planar_rp_ikine_nearest: calls ikine, then picks one row
  *   planar_rp_ikine_num: iterative (calls the functions above)
  * Checked by `kingen planar_rp.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -271,6 +272,77 @@ int planar_rp_ikine_config(const double p[2], unsigned config, double q[PLANAR_R
             q[j] = (double)NAN;
         }
         return 1;
+    }
+    return 0;
+}
+
+/* The angle r + 2 pi k (k an integer) nearest qp: k = 0 without a call when
+   |qp - r| <= pi, else the integer nearest (qp - r) / 2 pi. */
+static double kg_unwrap(double r, double qp)
+{
+    const double d = qp - r;
+    return (d <= 3.141592653589793 && d >= -3.141592653589793) ? r : r + 6.283185307179586 * floor(d * 0.15915494309189535 + 0.5);
+}
+
+/* *r moved by 2 pi k to the representative within [lo, hi] nearest qp: qp clamped to
+   [lo, hi] first (the same nearest one, and a huge qp keeps no digits of r), kg_unwrap's
+   if it is within; if that lies below lo, the smallest one >= lo, if above hi, the
+   largest one <= hi (the representatives within then all lie on that side of it, so that
+   one is the nearest), clamped to the limit against rounding. Returns 0 (r unchanged) if
+   none lies within [lo, hi]. */
+static int kg_unwrap_within(double *r, double qp, double lo, double hi)
+{
+    double v = kg_unwrap(*r, qp < lo ? lo : (qp > hi ? hi : qp));
+    if (v < lo) {
+        v = v + 6.283185307179586 * ceil((lo - v) * 0.15915494309189535);
+        v = v < lo ? lo : v;
+        if (v > hi) {
+            return 0;
+        }
+    } else if (v > hi) {
+        v = v - 6.283185307179586 * ceil((v - hi) * 0.15915494309189535);
+        v = v > hi ? hi : v;
+        if (v < lo) {
+            return 0;
+        }
+    }
+    *r = v;
+    return 1;
+}
+
+int planar_rp_ikine_nearest(const double p[2], const double q_prev[PLANAR_RP_DOF], double q[PLANAR_RP_DOF])
+{
+    double sol[PLANAR_RP_NSOL][PLANAR_RP_DOF];
+    double best = 0.0;
+    int k, j, pick = -1;
+    if (kg_q_bad(q_prev) || planar_rp_ikine(p, sol) == 0) {
+        kg_nan_fill(q, PLANAR_RP_DOF);
+        return 1;
+    }
+    for (k = 0; k < PLANAR_RP_NSOL; ++k) {
+        double *r = sol[k];
+        double d;
+        if (isnan(r[0])) {
+            continue; /* an invalid row: all NaN */
+        }
+        if (!kg_unwrap_within(&r[0], q_prev[0], -3.141592653589793, 3.141592653589793)) {
+            continue;
+        }
+        if (!planar_rp_within_limits(r)) {
+            continue; /* a prismatic joint out of its limits */
+        }
+        d = (r[0] - q_prev[0]) * (r[0] - q_prev[0]) + (r[1] - q_prev[1]) * (r[1] - q_prev[1]);
+        if (pick < 0 || d < best) {
+            best = d;
+            pick = k;
+        }
+    }
+    if (pick < 0) {
+        kg_nan_fill(q, PLANAR_RP_DOF);
+        return 1;
+    }
+    for (j = 0; j < PLANAR_RP_DOF; ++j) {
+        q[j] = sol[pick][j];
     }
     return 0;
 }

@@ -11,6 +11,7 @@
  *   planar_rp_manipulability_trans: iterative (calls the functions above)
  *   planar_rp_ikine: 14 operations (1 atan2, 1 sqrt_clamped)
  *   planar_rp_ikine_config: 14 operations (1 atan2, 1 sqrt_clamped)
+ *   planar_rp_ikine_nearest: calls ikine, then picks one row
  *   planar_rp_ikine_num: iterative (calls the functions above)
  * Checked by `kingen planar_rp.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -74,6 +75,18 @@ int planar_rp_ikine(const double p[2], double q[PLANAR_RP_NSOL][PLANAR_RP_DOF]);
 
 /* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int planar_rp_ikine_config(const double p[2], unsigned config, double q[PLANAR_RP_DOF]);
+
+/* The solution nearest a previous configuration (for control loops that follow a path):
+ * of the valid rows of planar_rp_ikine, each revolute joint is unwrapped by a multiple of
+ * 2 pi to the representative nearest q_prev[j] that lies within the joint's limits (any
+ * multiple if the joint is unlimited; prismatic joints as solved), rows with a joint out
+ * of its limits are dropped, and the row with the least sum over joints of
+ * (q[j] - q_prev[j])^2 (rad and m alike, unweighted) is returned in q; ties go to the lower
+ * configuration. The result may lie outside (-pi, pi] (a multi-turn joint follows q_prev).
+ * Returns 0 if q was found, nonzero (and q NaN) if the target is unreachable or fails the
+ * target test, no solution is within the limits, or q_prev has a NaN or Inf.
+ * Calls planar_rp_ikine once; stack only. */
+int planar_rp_ikine_nearest(const double p[2], const double q_prev[PLANAR_RP_DOF], double q[PLANAR_RP_DOF]);
 
 #ifndef KINGEN_IK_STATUS
 #define KINGEN_IK_STATUS

@@ -11,6 +11,7 @@
  *   puma560_manipulability_trans: 53 operations (3 cos, 3 sin)
  *   puma560_ikine: 613 operations (3 acos, 17 atan2, 3 clamp_unit, 26 div_or, 18 wrap_angle)
  *   puma560_ikine_config: 198 operations (1 Abs, 2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 2 wrap_angle)
+ *   puma560_ikine_nearest: calls ikine, then picks one row
  *   puma560_ikine_num: iterative (calls the functions above)
  * Checked by `kingen puma560.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -78,6 +79,18 @@ int puma560_ikine(const double T[16], double q[PUMA560_NSOL][PUMA560_DOF]);
 
 /* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int puma560_ikine_config(const double T[16], unsigned config, double q[PUMA560_DOF]);
+
+/* The solution nearest a previous configuration (for control loops that follow a path):
+ * of the valid rows of puma560_ikine, each revolute joint is unwrapped by a multiple of
+ * 2 pi to the representative nearest q_prev[j] that lies within the joint's limits (any
+ * multiple if the joint is unlimited; prismatic joints as solved), rows with a joint out
+ * of its limits are dropped, and the row with the least sum over joints of
+ * (q[j] - q_prev[j])^2 (rad and m alike, unweighted) is returned in q; ties go to the lower
+ * configuration. The result may lie outside (-pi, pi] (a multi-turn joint follows q_prev).
+ * Returns 0 if q was found, nonzero (and q NaN) if the target is unreachable or fails the
+ * target test, no solution is within the limits, or q_prev has a NaN or Inf.
+ * Calls puma560_ikine once; stack only. */
+int puma560_ikine_nearest(const double T[16], const double q_prev[PUMA560_DOF], double q[PUMA560_DOF]);
 
 #ifndef KINGEN_IK_STATUS
 #define KINGEN_IK_STATUS

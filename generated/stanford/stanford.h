@@ -11,6 +11,7 @@
  *   stanford_manipulability_trans: 18 operations (2 cos, 2 sin)
  *   stanford_ikine: 225 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 14 div_or, 2 sqrt_clamped, 8 wrap_angle)
  *   stanford_ikine_config: 128 operations (2 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 1 wrap_angle)
+ *   stanford_ikine_nearest: calls ikine, then picks one row
  *   stanford_ikine_num: iterative (calls the functions above)
  * Checked by `kingen stanford.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -77,6 +78,18 @@ int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF]);
 
 /* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int stanford_ikine_config(const double T[16], unsigned config, double q[STANFORD_DOF]);
+
+/* The solution nearest a previous configuration (for control loops that follow a path):
+ * of the valid rows of stanford_ikine, each revolute joint is unwrapped by a multiple of
+ * 2 pi to the representative nearest q_prev[j] that lies within the joint's limits (any
+ * multiple if the joint is unlimited; prismatic joints as solved), rows with a joint out
+ * of its limits are dropped, and the row with the least sum over joints of
+ * (q[j] - q_prev[j])^2 (rad and m alike, unweighted) is returned in q; ties go to the lower
+ * configuration. The result may lie outside (-pi, pi] (a multi-turn joint follows q_prev).
+ * Returns 0 if q was found, nonzero (and q NaN) if the target is unreachable or fails the
+ * target test, no solution is within the limits, or q_prev has a NaN or Inf.
+ * Calls stanford_ikine once; stack only. */
+int stanford_ikine_nearest(const double T[16], const double q_prev[STANFORD_DOF], double q[STANFORD_DOF]);
 
 #ifndef KINGEN_IK_STATUS
 #define KINGEN_IK_STATUS

@@ -11,6 +11,7 @@
  *   ur5_manipulability_trans: 108 operations (5 cos, 5 sin)
  *   ur5_ikine: 349 operations (5 acos, 15 atan2, 5 clamp_unit, 10 div_or, 4 residue_or, 30 wrap_angle)
  *   ur5_ikine_config: 132 operations (2 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 6 wrap_angle)
+ *   ur5_ikine_nearest: calls ikine, then picks one row
  *   ur5_ikine_num: iterative (calls the functions above)
  * Checked by `kingen ur5_robot.urdf --base base_link --tip tool0 --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -957,6 +958,89 @@ int ur5_ikine_config(const double T[16], unsigned config, double q[UR5_DOF])
             q[j] = (double)NAN;
         }
         return 1;
+    }
+    return 0;
+}
+
+/* The angle r + 2 pi k (k an integer) nearest qp: k = 0 without a call when
+   |qp - r| <= pi, else the integer nearest (qp - r) / 2 pi. */
+static double kg_unwrap(double r, double qp)
+{
+    const double d = qp - r;
+    return (d <= 3.141592653589793 && d >= -3.141592653589793) ? r : r + 6.283185307179586 * floor(d * 0.15915494309189535 + 0.5);
+}
+
+/* *r moved by 2 pi k to the representative within [lo, hi] nearest qp: qp clamped to
+   [lo, hi] first (the same nearest one, and a huge qp keeps no digits of r), kg_unwrap's
+   if it is within; if that lies below lo, the smallest one >= lo, if above hi, the
+   largest one <= hi (the representatives within then all lie on that side of it, so that
+   one is the nearest), clamped to the limit against rounding. Returns 0 (r unchanged) if
+   none lies within [lo, hi]. */
+static int kg_unwrap_within(double *r, double qp, double lo, double hi)
+{
+    double v = kg_unwrap(*r, qp < lo ? lo : (qp > hi ? hi : qp));
+    if (v < lo) {
+        v = v + 6.283185307179586 * ceil((lo - v) * 0.15915494309189535);
+        v = v < lo ? lo : v;
+        if (v > hi) {
+            return 0;
+        }
+    } else if (v > hi) {
+        v = v - 6.283185307179586 * ceil((v - hi) * 0.15915494309189535);
+        v = v > hi ? hi : v;
+        if (v < lo) {
+            return 0;
+        }
+    }
+    *r = v;
+    return 1;
+}
+
+int ur5_ikine_nearest(const double T[16], const double q_prev[UR5_DOF], double q[UR5_DOF])
+{
+    double sol[UR5_NSOL][UR5_DOF];
+    double best = 0.0;
+    int k, j, pick = -1;
+    if (kg_q_bad(q_prev) || ur5_ikine(T, sol) == 0) {
+        kg_nan_fill(q, UR5_DOF);
+        return 1;
+    }
+    for (k = 0; k < UR5_NSOL; ++k) {
+        double *r = sol[k];
+        double d;
+        if (isnan(r[0])) {
+            continue; /* an invalid row: all NaN */
+        }
+        if (!kg_unwrap_within(&r[0], q_prev[0], -6.28318530718, 6.28318530718)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[1], q_prev[1], -6.28318530718, 6.28318530718)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[2], q_prev[2], -3.14159265359, 3.14159265359)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[3], q_prev[3], -6.28318530718, 6.28318530718)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[4], q_prev[4], -6.28318530718, 6.28318530718)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[5], q_prev[5], -6.28318530718, 6.28318530718)) {
+            continue;
+        }
+        d = (r[0] - q_prev[0]) * (r[0] - q_prev[0]) + (r[1] - q_prev[1]) * (r[1] - q_prev[1]) + (r[2] - q_prev[2]) * (r[2] - q_prev[2]) + (r[3] - q_prev[3]) * (r[3] - q_prev[3]) + (r[4] - q_prev[4]) * (r[4] - q_prev[4]) + (r[5] - q_prev[5]) * (r[5] - q_prev[5]);
+        if (pick < 0 || d < best) {
+            best = d;
+            pick = k;
+        }
+    }
+    if (pick < 0) {
+        kg_nan_fill(q, UR5_DOF);
+        return 1;
+    }
+    for (j = 0; j < UR5_DOF; ++j) {
+        q[j] = sol[pick][j];
     }
     return 0;
 }

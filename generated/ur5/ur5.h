@@ -11,6 +11,7 @@
  *   ur5_manipulability_trans: 108 operations (5 cos, 5 sin)
  *   ur5_ikine: 349 operations (5 acos, 15 atan2, 5 clamp_unit, 10 div_or, 4 residue_or, 30 wrap_angle)
  *   ur5_ikine_config: 132 operations (2 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 6 wrap_angle)
+ *   ur5_ikine_nearest: calls ikine, then picks one row
  *   ur5_ikine_num: iterative (calls the functions above)
  * Checked by `kingen ur5_robot.urdf --base base_link --tip tool0 --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -78,6 +79,18 @@ int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF]);
 
 /* One configuration (bit k of `config` set selects the − branch of σ(k+1)). Returns 0 if valid, nonzero (and NaN) otherwise. */
 int ur5_ikine_config(const double T[16], unsigned config, double q[UR5_DOF]);
+
+/* The solution nearest a previous configuration (for control loops that follow a path):
+ * of the valid rows of ur5_ikine, each revolute joint is unwrapped by a multiple of
+ * 2 pi to the representative nearest q_prev[j] that lies within the joint's limits (any
+ * multiple if the joint is unlimited; prismatic joints as solved), rows with a joint out
+ * of its limits are dropped, and the row with the least sum over joints of
+ * (q[j] - q_prev[j])^2 (rad and m alike, unweighted) is returned in q; ties go to the lower
+ * configuration. The result may lie outside (-pi, pi] (a multi-turn joint follows q_prev).
+ * Returns 0 if q was found, nonzero (and q NaN) if the target is unreachable or fails the
+ * target test, no solution is within the limits, or q_prev has a NaN or Inf.
+ * Calls ur5_ikine once; stack only. */
+int ur5_ikine_nearest(const double T[16], const double q_prev[UR5_DOF], double q[UR5_DOF]);
 
 #ifndef KINGEN_IK_STATUS
 #define KINGEN_IK_STATUS

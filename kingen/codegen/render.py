@@ -95,5 +95,7 @@ def context(robot: Robot, fns: list[ir.Function], lang: str) -> dict:
         "samples": SAMPLES,
         "tolerance": f"{TOLERANCE:g}",
         "lang": lang,
-        "ops": [(f.name, f.operation_count(), f.function_calls()) for f in fns],
+        # name, operations, math calls, and what to say instead of a count of 0
+        "ops": [(f.name, f.operation_count(), f.function_calls(),
+                 f.extra.get("ops_note", "iterative (calls the functions above)")) for f in fns],
     }

@@ -1,5 +1,6 @@
 """Lowering of a derived closed-form IK to the IR: every configuration at once (`ikine`),
-and one configuration chosen by its branch signs (`ikine_config`)."""
+one configuration chosen by its branch signs (`ikine_config`), and the solution nearest
+a previous configuration (`ikine_nearest`, which calls `ikine`)."""
 
 from __future__ import annotations
 
@@ -99,4 +100,24 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
              "rule": [([b for b in range(len(sol.branches)) if mask >> b & 1], inv)
                       for mask, inv in sign_rule(sol)]}
     f_all.extra = f_one.extra = extra
-    return [f_all, f_one]
+    return [f_all, f_one, nearest_function(sol, tarr, extra)]
+
+
+def nearest_function(sol: Solution, target: ir.Array, extra: dict) -> ir.Function:
+    """`ikine_nearest(T, q_prev, q)`: no expressions of its own; the templates call
+    `ikine`, unwrap each revolute joint by 2π toward q_prev within its limits, and keep
+    the row nearest q_prev (sum of squared joint differences)."""
+    robot = sol.robot
+    joints = [(kind, lim) for kind, lim in zip(robot.structure, robot.limits(), strict=True)]
+    doc = ("The valid solution within the joint limits nearest q_prev: every revolute joint "
+           "unwrapped by 2 pi to its representative within its limits nearest q_prev, "
+           "distance the sum of squared joint differences (rad and m alike), ties to the "
+           "lower configuration.")
+    fn = ir.Function("ikine_nearest", doc,
+                     (target, ir.Array("q_prev", (robot.n,), "previous configuration")),
+                     (ir.Array("q", (robot.n,), "the nearest solution"),), {},
+                     kind="ikine_nearest")
+    unlimited = [j for j, (kind, lim) in enumerate(joints) if kind == "R" and lim is None]
+    fn.extra = extra | {"joints": joints, "unlimited": unlimited,
+                        "ops_note": "calls ikine, then picks one row"}
+    return fn
