@@ -98,7 +98,9 @@ def _glue(robot, header) -> str:
                 "static int kg_ikine_config(const double *t, unsigned c, double *q) "
                 f"{{ return {name}_ikine_config(t, c, q); }}\n",
                 "static int kg_within_limits(const double *q) "
-                f"{{ return {name}_within_limits(q); }}\n"]
+                f"{{ return {name}_within_limits(q); }}\n",
+                "static int kg_ikine_nearest(const double *t, const double *p, double *q) "
+                f"{{ return {name}_ikine_nearest(t, p, q); }}\n"]
     else:
         out.append("#define KG_HAVE_IKINE 0\n")
     if has_num:

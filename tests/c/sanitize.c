@@ -18,6 +18,9 @@
  *     NaN; otherwise every row all-NaN or finite, a finite row reproduces the target
  *     through fkine and has wrapped angles, ikine_config agrees with ikine; a target made
  *     by fkine from q within the limits has a solution.
+ *   ikine_nearest: valid -> finite, within the limits, reproduces the target, no farther
+ *     from q_prev than a row of ikine within the limits; invalid -> NaN and no such row; a
+ *     NaN q_prev -> invalid; a huge q_prev (1e300) solved within the limits or refused.
  *   ikine_num: invalid T, q0 or options -> KG_IK_INVALID_INPUT and NaN; otherwise q
  *     finite and within the limits, converged -> residual <= tol and the pose
  *     reproduced; a far target never converges; a position whose square overflows fails
@@ -480,6 +483,64 @@ static int has_prismatic(void)
     return 0;
 }
 
+/* ikine_nearest from three q_prev: a row of ikine moved by +-2 pi on every revolute joint
+   (or zeros), huge, and NaN. Valid -> finite, within the limits, reproduces the target and
+   no farther from q_prev than a row of ikine that is within the limits as it is; invalid ->
+   all NaN, and (first q_prev) then no row of ikine within the limits; a NaN q_prev ->
+   invalid; a huge one may be refused (unlimited joints), never answered wrongly. */
+static void run_nearest(int cat, const double *tsrc, double *t, const double *qall, double *qn,
+                        double *Tbuf, double tol, long *calls)
+{
+    double *qp = malloc(sizeof(double) * KG_NQ);
+    int k, j, p, ret, inside = -1;
+    for (k = 0; k < KG_NSOL && inside < 0; ++k) {
+        if (all_finite(qall + k * KG_NQ, KG_NQ) && kg_within_limits(qall + k * KG_NQ)) {
+            inside = k;
+        }
+    }
+    for (p = 0; p < 3; ++p) {
+        double dn = 0.0, di = 0.0;
+        for (j = 0; j < KG_NQ; ++j) {
+            double base = inside >= 0 ? qall[inside * KG_NQ + j] : 0.0;
+            qp[j] = p == 0 ? base + (kg_revolute[j] ? (j % 2 ? 2.0 : -2.0) * KG_PI : 0.0)
+                  : p == 1 ? 1e300 : (double)NAN;
+        }
+        ret = kg_ikine_nearest(t, qp, qn);
+        ++*calls;
+        cats[cat].calls++;
+        if (ret == 0) {
+            if (!all_finite(qn, KG_NQ) || !kg_within_limits(qn)) {
+                fail(cat, "a valid ikine_nearest is not finite within the limits", tsrc, KG_NT);
+            } else if (!(target_error(qn, tsrc, Tbuf) <= tol)) {
+                fail(cat, "a valid ikine_nearest does not reproduce the target", tsrc, KG_NT);
+            }
+            if (p == 2) {
+                fail(cat, "ikine_nearest accepts a NaN q_prev", tsrc, KG_NT);
+            }
+            if (p == 0 && inside >= 0) {
+                for (j = 0; j < KG_NQ; ++j) {
+                    dn += (qn[j] - qp[j]) * (qn[j] - qp[j]);
+                    di += (qall[inside * KG_NQ + j] - qp[j]) * (qall[inside * KG_NQ + j] - qp[j]);
+                }
+                if (!(dn <= di * (1.0 + 1e-12) + 1e-18)) {
+                    fail(cat, "ikine_nearest farther from q_prev than a row of ikine", tsrc, KG_NT);
+                }
+            }
+        } else {
+            if (!all_nan(qn, KG_NQ)) {
+                fail(cat, "ikine_nearest invalid but not NaN", tsrc, KG_NT);
+            }
+            if (p == 0 && inside >= 0) {
+                fail(cat, "ikine_nearest misses a solution within the limits", tsrc, KG_NT);
+            }
+        }
+        if (memcmp(t, tsrc, sizeof(double) * KG_NT) != 0) {
+            fail(cat, "target modified", tsrc, KG_NT);
+        }
+    }
+    free(qp);
+}
+
 static void run_ik(int cat, const double *tsrc, int expect, double *t, double *qall, double *qc,
                    double *Tbuf, long *calls)
 {
@@ -560,6 +621,7 @@ static void run_ik(int cat, const double *tsrc, int expect, double *t, double *q
             fail(cat, "ikine_config and ikine disagree on validity", tsrc, KG_NT);
         }
     }
+    run_nearest(cat, tsrc, t, qall, qc, Tbuf, tol_pos + tol, calls);
 }
 
 static void make_reachable(const double *q, double *T, double *t)
