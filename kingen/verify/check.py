@@ -93,6 +93,7 @@ def check_float(robot: Robot, files: dict[str, str], solution: Solution | None =
         st = ikine.evaluate(sol, Q, ikine.c_ikine(built, sol, X))
         report.rows.append(CheckRow("ikine residual", "C float", st.samples, st.max_residual,
                                     FLOAT_IK_TOLERANCE, st.note()))
+        report.rows.extend(ikine.nearest_rows(built, Q, X, FLOAT_IK_TOLERANCE))
         # reachability must agree with double precision: targets 1 km out on each axis
         solve = numeric_solver(sol)
         far = []

@@ -37,14 +37,14 @@ def verify_solution(sol: Solution, count: int = 12, seed: int = 3) -> None:
             raise IKError(f"derived closed form failed verification (error {err:.1e})")
 
 
-def _singular(robot: Robot, sol: Solution, q: np.ndarray) -> bool:
+def _singular(robot: Robot, sol: Solution, q: np.ndarray, threshold: float = 1e-6) -> bool:
     """Is q at a singularity of the task (smallest singular value of the finite-
-    difference Jacobian of the reference FK below 1e-6)?"""
+    difference Jacobian of the reference FK below `threshold`)?"""
     h = 1e-6
     step = h * np.eye(robot.n)
     T = reference.fkine(robot, np.vstack([q + step, q - step]))  # one call: 2N poses
     J = ((task(sol, T[:robot.n]) - task(sol, T[robot.n:])) / (2 * h)).T
-    return bool(np.linalg.svd(J, compute_uv=False)[-1] < 1e-6)
+    return bool(np.linalg.svd(J, compute_uv=False)[-1] < threshold)
 
 
 @dataclass
@@ -114,6 +114,100 @@ def c_ikine_config(built, sol: Solution, X: np.ndarray) -> np.ndarray:
     return out
 
 
+def c_ikine_nearest(built, sol: Solution, X: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """The compiled `<prefix>ikine_nearest` for every target row of X from q_prev = the
+    row of P: (M, N); its status must say whether the row is valid."""
+    (q,), status = call(built, "ikine_nearest", [X, P], [(sol.robot.n,)])
+    if np.any((status == 0) == np.isnan(q).any(axis=1)):
+        raise AssertionError("ikine_nearest's status disagrees with its output")
+    return q
+
+
+def _representative(robot: Robot, Q: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """Each revolute joint of Q moved by 2πk (|k| ≤ 3, by enumeration) to the value within
+    its limits nearest P; NaN where none is (prismatic joints: NaN outside the limits)."""
+    out = np.full(Q.shape, np.nan)
+    for j, (kind, lim) in enumerate(zip(robot.structure, robot.limits(), strict=True)):
+        shifts = np.arange(-3, 4) * 2 * math.pi if kind == "R" else np.zeros(1)
+        cand = Q[:, j, None] + shifts  # (M, 7)
+        if lim is not None:
+            cand[(cand < lim[0]) | (cand > lim[1])] = np.nan
+        dist = np.where(np.isnan(cand), np.inf, np.abs(cand - P[:, j, None]))
+        k = np.argmin(dist, axis=1)
+        out[:, j] = cand[np.arange(len(Q)), k]
+    return out
+
+
+@dataclass
+class NearestStats:
+    samples: int = 0
+    found: int = 0
+    max_residual: float = 0.0
+    recovered: int = 0
+    within: int = 0  # samples whose q (moved by 2π toward q_prev) is within the limits
+    singular: int = 0  # neither recovered nor nearer than q, at a singularity
+    wrong: int = 0  # a solution farther from q_prev than q itself, or none, not singular
+
+    def note(self) -> str:
+        return (f"found {self.found}, q recovered {self.recovered}/{self.within} within "
+                f"the limits (+{self.singular} singular)")
+
+
+def evaluate_nearest(sol: Solution, Q: np.ndarray, P: np.ndarray, got: np.ndarray,
+                     near: float = 1e-7, recover: float = 1e-6, singular: float = 1e-6,
+                     margin: float = 1e-8, single: bool = False) -> NearestStats:
+    """`got` (M, N), ikine_nearest of fkine(Q) from q_prev P: every solution reproduces
+    its target and lies within the limits, and where q (moved by 2π toward P) is within
+    the limits by `margin` (a solution on a limit may be computed just outside it and
+    rejected), `got` is no farther from P than q (Euclidean, within `near`), away from
+    singularities (`_singular` at `singular`); recovered: q to `recover`. `single`: the
+    float code, whose limits are the float-rounded ones."""
+    robot = sol.robot
+    st = NearestStats(samples=len(Q))
+    ok = ~np.isnan(got).any(axis=1)
+    st.found = int(ok.sum())
+    lim = [(-np.inf, np.inf) if v is None else v for v in robot.limits()]
+    lo, hi = np.array(lim, dtype=float).T
+    if single:  # the limits as the float code spells them
+        lo, hi = lo.astype(np.float32).astype(float), hi.astype(np.float32).astype(float)
+    if np.any(ok & ((got < lo) | (got > hi)).any(axis=1)):
+        st.max_residual = math.inf  # outside the limits counts as wrong
+    elif ok.any():
+        want = task(sol, reference.fkine(robot, Q[ok]))
+        st.max_residual = float(np.abs(task(sol, reference.fkine(robot, got[ok])) - want).max())
+    rep = _representative(robot, Q, P)
+    has = ~np.isnan(rep).any(axis=1)
+    interior = has & ((rep >= lo + margin) & (rep <= hi - margin)).all(axis=1)
+    d_got = np.where(ok, np.sqrt(((got - P) ** 2).sum(axis=1)), np.inf)
+    d_rep = np.sqrt(((rep - P) ** 2).sum(axis=1))
+    recovered = ok & has & (np.abs(got - rep) <= recover).all(axis=1)
+    st.recovered = int(recovered.sum())
+    for m in np.nonzero(interior & ~recovered & ~(d_got <= d_rep + near))[0]:
+        if ok[m] and _singular(robot, sol, Q[m], singular):
+            st.singular += 1
+        else:
+            st.wrong += 1
+    st.within = int(has.sum())
+    return st
+
+
+def nearest_inputs(robot: Robot, Qs: np.ndarray, seed: int = 11) -> np.ndarray:
+    """q_prev for targets fkine(Qs): q plus noise of 1e-5, and on a third of the revolute
+    joints ±2π where that stays within the limits (unlimited joints: ±2π or ±4π)."""
+    rng = np.random.default_rng(seed)
+    P = Qs + rng.uniform(-1e-5, 1e-5, Qs.shape)
+    for j, (kind, lim) in enumerate(zip(robot.structure, robot.limits(), strict=True)):
+        if kind != "R":
+            continue
+        turns = rng.choice([-2, -1, 1, 2] if lim is None else [-1, 1], size=len(Qs))
+        shifted = Qs[:, j] + 2 * math.pi * turns
+        use = rng.random(len(Qs)) < 1 / 3
+        if lim is not None:
+            use &= (shifted >= lim[0]) & (shifted <= lim[1])
+        P[use, j] += 2 * math.pi * turns[use]
+    return P
+
+
 def check_rows(built, Q) -> list:
     """IK rows for kingen.check: residual of every valid solution for fkine of random and
     degenerate configurations (10 per FK sample: 10,000 for the default check), recovery
@@ -138,4 +232,40 @@ def check_rows(built, Q) -> list:
                              st.note()))
         rows.append(CheckRow(f"{fname} recovery", lang, st.samples, float(st.wrong), 0.0,
                              "samples whose q was not recovered away from singularities"))
+    return rows + nearest_rows(built, Qs, X)
+
+
+# float: margins of distances and recovery, and singular within float precision
+FLOAT_NEAREST = {"near": 1e-2, "recover": 1e-3, "singular": 1e-4, "margin": 1e-4,
+                 "single": True}
+
+
+def nearest_rows(built, Qs: np.ndarray, X: np.ndarray, tolerance: float = IK_TOLERANCE,
+                 python_samples: int | None = None) -> list:
+    """ikine_nearest from q_prev near each q (`nearest_inputs`): residual, and no solution
+    farther from q_prev than q itself away from singularities (C, numpy batch, and the
+    scalar Python, on the first `python_samples` targets if given; float C with looser
+    margins, FLOAT_NEAREST)."""
+    robot, sol = built.robot, built.solution
+    P = nearest_inputs(robot, Qs)
+    single = built.real == "float"
+    lang = "C float" if single else "C"
+    margins = FLOAT_NEAREST if single else {}
+    results = []
+    if built.lib is not None:
+        results.append((lang, Qs, P, c_ikine_nearest(built, sol, X, P)))
+    if built.py is not None:
+        k = python_samples
+        pairs = zip(X[:k], P[:k], strict=True)
+        py = np.array([built.py.ikine_nearest(list(x), list(p)) for x, p in pairs], dtype=float)
+        results.append(("Python", Qs[:k], P[:k], py))
+        results.append(("Python/numpy", Qs, P, built.py.ikine_nearest_batch(X, P)))
+    rows = []
+    for lang_, Qk, Pk, got in results:
+        st = evaluate_nearest(sol, Qk, Pk, got, **margins)
+        fname = "ikine_nearest" if lang_ != "Python/numpy" else "ikine_nearest_batch"
+        rows.append(CheckRow(fname, lang_, st.samples, st.max_residual, tolerance, st.note()))
+        rows.append(CheckRow(f"{fname} nearest", lang_, st.samples, float(st.wrong), 0.0,
+                             "samples with a solution farther from q_prev than q, away from "
+                             "singularities"))
     return rows
