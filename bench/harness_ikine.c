@@ -1,6 +1,7 @@
 /*
  * Timing / instruction-count harness for a kingen-generated closed-form inverse kinematics
- * (`<name>_ikine`: all solutions, `<name>_ikine_config`: one configuration).
+ * (`<name>_ikine`: all solutions, `<name>_ikine_config`: one configuration, and, where
+ * KB_IKNEAREST is defined, `<name>_ikine_nearest`: the solution nearest q_prev).
  *
  * Built by bench/ikine_bench.py together with the generated `<name>.c` (or a hand-written
  * solver of the same signatures), compiled as separate translation units with -O2 (no LTO,
@@ -26,6 +27,10 @@
  *                                        doubles): the return value of KB_IKINE and its
  *                                        KB_NSOL x KB_DOF rows, then for every configuration
  *                                        c the status of KB_IKCONFIG(c) and its KB_DOF values
+ *   harness TARGETS time nearest REPS    (KB_IKNEAREST) as `time all` for KB_IKNEAREST, q_prev
+ *   harness TARGETS count nearest CALLS  of target i read from TARGETS.qprev (KB_NQ * KB_DOF
+ *   harness TARGETS nearest M OUT        doubles); `nearest` writes the status and KB_DOF
+ *                                        values of each of the first M targets to OUT
  *
  * Every result goes to a volatile sink.
  */
@@ -42,6 +47,9 @@
 #define KB_NQ 65536
 
 static double kb_t[KB_NQ][KB_TGT];
+#ifdef KB_IKNEAREST
+static double kb_qprev[KB_NQ][KB_DOF];
+#endif
 volatile double kb_sink;
 volatile int kb_isink;
 
@@ -59,6 +67,23 @@ static int load_targets(const char *path)
         fprintf(stderr, "%s: expected %d doubles, read %zu\n", path, KB_NQ * KB_TGT, got);
         return 0;
     }
+#ifdef KB_IKNEAREST
+    {
+        char qpath[4096];
+        snprintf(qpath, sizeof qpath, "%s.qprev", path);
+        f = fopen(qpath, "rb");
+        if (!f) {
+            perror(qpath);
+            return 0;
+        }
+        got = fread(kb_qprev, sizeof(double), (size_t)KB_NQ * KB_DOF, f);
+        fclose(f);
+        if (got != (size_t)KB_NQ * KB_DOF) {
+            fprintf(stderr, "%s: expected %d doubles, read %zu\n", qpath, KB_NQ * KB_DOF, got);
+            return 0;
+        }
+    }
+#endif
     return 1;
 }
 
@@ -117,6 +142,44 @@ static void calls_config(int c, long n)
     }
 }
 
+#ifdef KB_IKNEAREST
+static void pass_nearest(void)
+{
+    double q[KB_DOF];
+    for (long i = 0; i < KB_NQ; ++i) {
+        kb_isink = KB_IKNEAREST(kb_t[i], kb_qprev[i], q);
+        kb_sink = q[KB_DOF - 1];
+    }
+}
+
+static void calls_nearest(long n)
+{
+    double q[KB_DOF];
+    long i = 0;
+    while (n-- > 0) {
+        kb_isink = KB_IKNEAREST(kb_t[i], kb_qprev[i], q);
+        kb_sink = q[KB_DOF - 1];
+        i = (i + 1) & (KB_NQ - 1);
+    }
+}
+
+static int solve_nearest(long m, const char *path)
+{
+    double q[KB_DOF], v;
+    FILE *f = fopen(path, "wb");
+    if (!f) {
+        perror(path);
+        return 1;
+    }
+    for (long i = 0; i < m && i < KB_NQ; ++i) {
+        v = (double)KB_IKNEAREST(kb_t[i], kb_qprev[i], q);
+        fwrite(&v, sizeof v, 1, f);
+        fwrite(q, sizeof q, 1, f);
+    }
+    return fclose(f) != 0;
+}
+#endif
+
 static int solve(long m, const char *path)
 {
     double q[KB_NSOL][KB_DOF], q1[KB_DOF], v;
@@ -146,7 +209,8 @@ static void report(double ns)
 int main(int argc, char **argv)
 {
     const char *usage = "usage: %s TARGETS time all REPS | time config C REPS | "
-                        "count all CALLS | count config C CALLS | solve M OUT\n";
+                        "count all CALLS | count config C CALLS | solve M OUT | "
+                        "time nearest REPS | count nearest CALLS | nearest M OUT\n";
     if (argc < 4 || !load_targets(argv[1])) {
         fprintf(stderr, usage, argv[0]);
         return 2;
@@ -183,6 +247,25 @@ int main(int argc, char **argv)
     if (strcmp(argv[2], "solve") == 0 && argc == 5) {
         return solve(atol(argv[3]), argv[4]);
     }
+#ifdef KB_IKNEAREST
+    if (strcmp(argv[2], "time") == 0 && strcmp(argv[3], "nearest") == 0 && argc == 5) {
+        long reps = atol(argv[4]);
+        pass_nearest();
+        for (long r = 0; r < reps; ++r) {
+            double t0 = now_ns();
+            pass_nearest();
+            report(now_ns() - t0);
+        }
+        return 0;
+    }
+    if (strcmp(argv[2], "count") == 0 && strcmp(argv[3], "nearest") == 0 && argc == 5) {
+        calls_nearest(atol(argv[4]));
+        return 0;
+    }
+    if (strcmp(argv[2], "nearest") == 0 && argc == 5) {
+        return solve_nearest(atol(argv[3]), argv[4]);
+    }
+#endif
     fprintf(stderr, usage, argv[0]);
     return 2;
 }

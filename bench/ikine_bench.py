@@ -24,6 +24,10 @@ Rows:
   sincos, sqrt, fmin/fmax, ...), with the number of calls and instructions per call;
 - the generated C through cffi (API mode, -O2) from a Python loop with preallocated
   buffers, and the bare cffi cost of a no-op C function of the same signature;
+- generated C `<name>_ikine_nearest` (the solution nearest q_prev; q_prev of target i is
+  the joint vector it came from plus uniform noise of ±1e-3 rad or m, as from the previous
+  step of a control loop): instructions and ns per call in the same harness, beside
+  `<name>_ikine`, which it calls;
 - the generated scalar Python `ikine(T)` / `ikine_config(T, 0)` and the numpy
   `ikine_batch(X)` per target;
 - derivation + emission: `kingen.generate(robot, ["c", "python"])` in a fresh
@@ -35,7 +39,9 @@ Rows:
 Before anything is timed, the harness solves a subsample of the targets: every valid
 solution of `<name>_ikine` and of `<name>_ikine_config` must reproduce its target through
 `kingen.verify.reference.fkine` to 1e-10, the return values must match the valid rows, and every
-target must get a solution; otherwise the benchmark aborts.
+target must get a solution; `<name>_ikine_nearest` must reproduce its target to 1e-10, lie
+within the limits and be no farther from q_prev than the original joint vector away from
+singularities (`kingen.verify.ikine.evaluate_nearest`); otherwise the benchmark aborts.
 
 For the Puma 560 a hand-written C solver (bench/hand_ikine_puma560.c) is measured in the
 same harness on the same targets, as a like-for-like baseline for the anchors (after the
@@ -155,26 +161,29 @@ class Solver:
     ikine: str
     ikine_config: str
     exe: Path
+    ikine_nearest: str | None = None
 
 
 def write_config(path: Path, decl: str, ikine: str, ikine_config: str, dof: int, nsol: int,
-                 tgt: int) -> None:
+                 tgt: int, ikine_nearest: str | None = None) -> None:
     path.write_text(
         "/* Rendered by bench/ikine_bench.py for bench/harness_ikine.c. */\n" + decl
         + f"#define KB_IKINE {ikine}\n#define KB_IKCONFIG {ikine_config}\n"
+        + (f"#define KB_IKNEAREST {ikine_nearest}\n" if ikine_nearest else "")
         + f"#define KB_DOF {dof}\n#define KB_NSOL {nsol}\n#define KB_TGT {tgt}\n",
         encoding="utf-8")
 
 
 def build_harness(cc: str, label: str, source: Path, incdir: Path, work: Path, decl: str,
-                  prefix: str, dof: int, nsol: int, tgt: int) -> Solver:
+                  prefix: str, dof: int, nsol: int, tgt: int, nearest: bool = False) -> Solver:
     work.mkdir(parents=True, exist_ok=True)
     ik, ikc = f"{prefix}_ikine", f"{prefix}_ikine_config"
-    write_config(work / "kb_config.h", decl, ik, ikc, dof, nsol, tgt)
+    ikn = f"{prefix}_ikine_nearest" if nearest else None
+    write_config(work / "kb_config.h", decl, ik, ikc, dof, nsol, tgt, ikn)
     exe = work / "harness"
     run([cc, *CC_FLAGS, "-I", str(work), "-I", str(incdir), str(HARNESS), str(source),
          "-o", str(exe), "-lm"])
-    return Solver(label, ik, ikc, exe)
+    return Solver(label, ik, ikc, exe, ikn)
 
 
 @dataclass
@@ -187,6 +196,7 @@ class Validation:
     recovered: int = 0
     unrecovered: int = 0  # not recovered (singular or wrong: see evaluate)
     min_valid: int = 0
+    nearest: object = None  # kingen.verify.ikine.NearestStats of ikine_nearest
 
 
 def validate(solver: Solver, sol, targets_file: Path, Q: np.ndarray, work: Path) -> Validation:
@@ -223,6 +233,21 @@ def validate(solver: Solver, sol, targets_file: Path, Q: np.ndarray, work: Path)
                          f"(> {TOL:g}) through the numpy reference: not timing wrong code")
     if v.min_valid == 0:
         raise BenchError(f"{solver.label}: a reachable target got no valid solution")
+    if solver.ikine_nearest:
+        out = work / "nearest.bin"
+        run([str(solver.exe), str(targets_file), "nearest", str(m), str(out)])
+        raw = np.fromfile(out, dtype=np.float64).reshape(m, 1 + n)
+        q = raw[:, 1:]
+        if np.any((raw[:, 0] == 0) == np.isnan(q).any(axis=1)):
+            raise BenchError(f"{solver.label}: `ikine_nearest` status disagrees with its "
+                             "output")
+        P = np.fromfile(Path(f"{targets_file}.qprev"), dtype=np.float64).reshape(-1, n)[:m]
+        ns = kingen.verify.ikine.evaluate_nearest(sol, Q[:m], P, q)
+        if not ns.max_residual <= TOL or ns.wrong:
+            raise BenchError(f"{solver.label}: `ikine_nearest` misses its target by "
+                             f"{ns.max_residual:.2e} or is not the nearest ({ns.wrong} "
+                             "targets): not timing wrong code")
+        v.nearest = ns
     return v
 
 
@@ -710,10 +735,12 @@ def bench(args: argparse.Namespace) -> int:
         kingen.codegen.emit.write_files(files, gen)
         tfile = work / "targets.bin"
         np.ascontiguousarray(X, dtype=np.float64).tofile(tfile)
+        prev = Q + np.random.default_rng(3).uniform(-1e-3, 1e-3, Q.shape)
+        np.ascontiguousarray(prev, dtype=np.float64).tofile(Path(f"{tfile}.qprev"))
 
         decl = f'#include "{name}.h"\n'
         solvers = [build_harness(args.cc, "generated C", gen / f"{name}.c", gen,
-                                 work / "c", decl, name, robot.n, nsol, tgt)]
+                                 work / "c", decl, name, robot.n, nsol, tgt, nearest=True)]
         if is_puma and HAND_PUMA.exists():
             hdecl = ("int hand_puma560_ikine(const double T[16], double q[8][6]);\n"
                      "int hand_puma560_ikine_config(const double T[16], unsigned config, "
@@ -741,6 +768,9 @@ def bench(args: argparse.Namespace) -> int:
                                             cg_calls, s.exe.parent, pf)
             cg[(s.label, "cyc")] = callgrind(s, s.ikine_config, tfile, ["config", "-1"],
                                              cg_calls, s.exe.parent, pf)
+            if s.ikine_nearest:
+                cg[(s.label, "near")] = callgrind(s, s.ikine_nearest, tfile, ["nearest"],
+                                                  cg_calls, s.exe.parent, pf)
         sites = {}
         for s in solvers:
             for k, fn, ck in (("all", s.ikine, "all"), ("one", s.ikine_config, "c0")):
@@ -751,6 +781,8 @@ def bench(args: argparse.Namespace) -> int:
             ns[(s.label, "all")] = time_c(s, tfile, ["all"], args.reps)
             ns[(s.label, "c0")] = time_c(s, tfile, ["config", "0"], args.reps)
             ns[(s.label, "cyc")] = time_c(s, tfile, ["config", "-1"], args.reps)
+            if s.ikine_nearest:
+                ns[(s.label, "near")] = time_c(s, tfile, ["nearest"], args.reps)
 
         # Python side.
         ffi, lib = build_cffi(robot, nsol, gen, work / "cffi")
@@ -789,6 +821,15 @@ def bench(args: argparse.Namespace) -> int:
                         f"({i0.per_call / HAND_ONE_INSTR:.2f}× anchor)" if puma else ""))
         rows.append(Row("  solver body / program functions it calls / libm / harness loop",
                         split_row(i0)))
+    inear = cg.get((G, "near"))
+    if ia and inear:
+        rows.append(Row(f"C `{name}_ikine_nearest` (q_prev = q ± 1e-3), instructions/call",
+                        f"{inear.per_call:,.0f}",
+                        f"`{name}_ikine` {ia.per_call:,.0f}", "",
+                        f"{inear.per_call / ia.per_call:.2f}× ikine, "
+                        f"+{inear.per_call - ia.per_call:,.0f}"))
+        rows.append(Row("  own code (unwrap, limits, distances) / program functions "
+                        "(ikine) / libm / harness loop", split_row(inear)))
     if not ia:
         rows.append(Row("C instructions/call (callgrind)", "n/a (no valgrind)"))
     if hand_s:
@@ -808,6 +849,9 @@ def bench(args: argparse.Namespace) -> int:
     rows.append(Row(f"C `{name}_ikine_config`, ns/call: config 0 / mean over configs",
                     f"{ns[(G, 'c0')][0]:,.0f} / {ns[(G, 'cyc')][0]:,.0f} ns",
                     "hand C ≈ 0.14 µs" if puma else ""))
+    if (G, "near") in ns:
+        rows.append(Row(f"C `{name}_ikine_nearest`, ns/call",
+                        f"{ns[(G, 'near')][0]:,.0f} ns", f"`{name}_ikine` {a[0]:,.0f} ns"))
     if hand_s:
         h = [ns[(hand_s.label, k)][0] for k in ("all", "c0", "cyc")]
         rows.append(Row("hand-written C, ns/call: all 8 / config 0 / mean over configs",
@@ -849,6 +893,9 @@ def bench(args: argparse.Namespace) -> int:
         f"`ikine_config(c)` = row c of `ikine` to {v.config_vs_all:.1e}; original q among "
         f"the solutions for {v.recovered:,}/{v.targets:,}; cffi/Python/numpy max residual "
         f"{max(cf['residual'], py['residual']):.1e}",
+        f"`ikine_nearest` validated ({v.targets:,} targets, q_prev = q ± 1e-3): max residual "
+        f"{v.nearest.max_residual:.1e}, {v.nearest.note()}, none farther from q_prev than q"
+        if v.nearest else "",
         *(f"{s}: validated, {c.solutions:,} valid solutions, max residual "
           f"{c.max_residual:.1e}, original q recovered for {c.recovered:,}/{c.targets:,}"
           for s, c in checks.items() if s != G),
