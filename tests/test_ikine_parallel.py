@@ -184,12 +184,13 @@ def test_random_check_every_language(key):
     """10,000 configurations (20 % of joints at 0, ±π/2, π) plus 1,000 uniform ones for
     the UR tables (models/ur5.yaml gets the same through test_codegen's check), 2,200 for
     the variants: residual ≤ 1e-10 for every valid row, q recovered unless singular, in
-    C (ikine and ikine_config), Python and numpy."""
+    C (ikine and ikine_config), Python and numpy; and ikine_nearest in C, Python and numpy
+    (within the limits, no farther from q_prev than q away from singularities)."""
     b = built(key)
     count = 1000 if key.startswith("ur") else 200
     Q = sampling.uniform(b.robot, count, 1)
     rows = ikine.check_rows(b, Q)
-    assert len(rows) == 8 and all(r.samples == 11 * count for r in rows)
+    assert len(rows) == 14 and all(r.samples == 11 * count for r in rows)
     bad = [r for r in rows if not r.ok]
     assert not bad, "\n".join(map(str, bad))
     solved = [r for r in rows if r.function == "ikine" and r.language == "C"][0]
