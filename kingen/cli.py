@@ -27,6 +27,7 @@ from .model.parse import check_identifier, load, load_text, parse_ets
 from .model.values import ETS
 from .model.writers import urdf_yaml, write_atomic
 from .verify import check, urdf
+from .verify.batch import check_batch
 from .version import __version__
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_USAGE, EXIT_NO_CLOSED_FORM, EXIT_LIMIT = 0, 1, 2, 3, 4
@@ -139,6 +140,8 @@ def _generate(argv: list[str]) -> int:
             report = check.check(robot, files, solution)
             if backends.C_FLOAT in backends.select(langs, reals):
                 report.rows += check.check_float(robot, files, solution).rows
+            if args.batch:
+                report.rows += check_batch(robot, files, solution).rows
     if report is not None:
         print(report.table())
         if not report.ok:

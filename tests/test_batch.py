@@ -15,6 +15,7 @@ import kingen
 from kingen.codegen import emit
 from kingen.model import sampling
 from kingen.verify import harness, reference
+from kingen.verify.batch import check_batch
 
 from helpers import ROOT
 
@@ -197,3 +198,22 @@ def test_ikine_num_batch_equals_scalar(built):
     ok = status == 0
     got = reference.fkine(robot, q[ok]).reshape(int(ok.sum()), -1)
     np.testing.assert_allclose(got, T[ok], rtol=0, atol=1e-10)
+
+
+def test_check_batch_passes_and_catches_a_wrong_kernel(built):
+    """kingen --check --batch: the batch C against the scalar C and the reference; an FK
+    kernel with joint 1's sine halved (the scalar C left alone) fails it."""
+    robot, files, b, _ = built
+    report = check_batch(robot, files, b.solution, count=100)
+    assert report.ok, report.table()
+    names = [r.function for r in report.rows]
+    assert names == ["fkine_batch", "fkine_batch", "jacob0_batch", "ikine_batch",
+                     "ikine_batch"]
+    assert report.rows[-1].samples == 10 * 100 + 100 + len(robot.configs) * 11
+    stem = f"{robot.name}_batch.c"
+    sine = "= sin(kg_in[0][kg_l]);"  # joint 1's sine in the first kernel (the FK's)
+    assert files[stem].index(sine) < files[stem].index("kg_jacob0_block")
+    bad = dict(files, **{stem: files[stem].replace(sine, "= 0.5 * sin(kg_in[0][kg_l]);", 1)})
+    report = check_batch(robot, bad, b.solution, count=100)
+    assert not report.ok
+    assert any(not r.ok for r in report.rows if r.function == "fkine_batch")
