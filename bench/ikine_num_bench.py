@@ -64,12 +64,14 @@ SEED = 2024
 CG_SOLVES = (100, 1100)
 CG_CALLS = (16384, 49152)
 
-# Anchors and targets of issue 5 (Puma 560, this machine class).
+# Anchors and targets of issue 5 (Puma 560, this machine class) and issue 13 item 5.
 ANCHOR_RTB_US = 96.0  # roboticstoolbox-python C++ LM, per Puma solve from Python
 TARGET_SOLVE_US = 10.0
 TARGET_SUCCESS = 0.99
 TARGET_RESIDUAL = 1e-10
 TARGET_JACOB_NS = 100.0
+TARGET_INSTRUCTIONS = 40_000  # Puma, per solve (issue 13)
+TARGET_SUCCESS_ALL = 0.999  # every shipped model, 10,000 targets (issue 13)
 
 
 def write_config(path: Path, robot: kingen.Robot) -> None:
@@ -193,7 +195,8 @@ def model_rows(name: str, args, work: Path, notes: list[str]) -> tuple[list[Row]
                                work / name / f"cg.ik.{k}") for k in CG_SOLVES]
         per = (tot[1] - tot[0]) / (CG_SOLVES[1] - CG_SOLVES[0])
         rows.append(Row("  instructions per solve (callgrind, libm incl., mean of 1,000)",
-                        f"{per:,.0f}"))
+                        f"{per:,.0f}", "", f"≤ {TARGET_INSTRUCTIONS:,}" if puma else "",
+                        verdict(per <= TARGET_INSTRUCTIONS) if puma else ""))
     ffi, lib = compile_c(files, robot.name, work / name / "cffi")
     cf_us, cf_res = time_cffi(robot, ffi, lib, T, Q0, max(1, args.reps // 2))
     same = all(a[0] == b and a[1] == c and np.array_equal(a[2], q)
@@ -248,7 +251,8 @@ def jacobian_rows(info: dict, args, work: Path) -> list[Row]:
 def success_table(args, work: Path) -> list[str]:
     """10,000-target success rates for every model (C through cffi)."""
     lines = ["| model | targets | converged | iterations median / p99 | max residual | "
-             "max error (ref. FK) | µs/solve (cffi) |", "|---|--:|--:|--:|--:|--:|--:|"]
+             f"max error (ref. FK) | µs/solve (cffi) | ≥ {100 * TARGET_SUCCESS_ALL:g}%, "
+             "≤ 1e-10 |", "|---|--:|--:|--:|--:|--:|--:|---|"]
     for path in sorted((ROOT / "models").glob("*.yaml")):
         robot = kingen.load(path)
         files = kingen.generate(robot, ["c"])
@@ -262,7 +266,9 @@ def success_table(args, work: Path) -> list[str]:
         s = stats(robot, T, st, it, resid, Q)
         lines.append(f"| {robot.name} | {len(T):,} | {100 * s['conv']:.2f}% | "
                      f"{s['median']:.0f} / {s['p99']:.0f} | {s['max_res']:.1e} | "
-                     f"{s['err']:.1e} | {us:.1f} |")
+                     f"{s['err']:.1e} | {us:.1f} | "
+                     f"{verdict(s['conv'] >= TARGET_SUCCESS_ALL and s['err'] <= TARGET_RESIDUAL)}"
+                     " |")
     return lines
 
 

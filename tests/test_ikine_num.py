@@ -98,9 +98,10 @@ def test_random_reachable_targets(name):
 def test_puma_qn_from_zero():
     """The reference document: from q0 = 0 the solver finds (0, -0.8335, 0.0940, 0,
     -0.8312, 0) for fkine(qn). That q2 is below the model's limit (-45 deg); without
-    limits kingen finds it, with them a documented equivalent of the same pose: the
-    document's second solution (2.6486, -3.9270, 0.0940, 2.5326, 0.9743, 0.3734) with q2
-    taken +2π (within limits) and the wrist flipped (q4 - π, -q5, q6 + π)."""
+    limits kingen finds it. With them the attempt from q0 cannot reach it, and the first
+    restart starts from the closed-form solution nearest q0 within the limits: the
+    document's qn = (0, π/4, π, 0, π/4, 0) itself, q3 taken -2π (within limits), in C and
+    in Python."""
     b = built("puma560")
     robot = b.robot
     T = reference.fkine(robot, robot.config_values("qn"))[0]
@@ -110,12 +111,14 @@ def test_puma_qn_from_zero():
         assert s == CONVERGED and r <= TOL
         np.testing.assert_allclose(q, (0, -0.8335, 0.0940, 0, -0.8312, 0), atol=5e-5)
         assert reproduce_error(robot, q, T) <= REPRODUCE
-    s, q, r, *_ = ikine_num.c_solver(b)(T, np.zeros(6))
-    assert s == CONVERGED and within_limits(robot, q)
-    assert reproduce_error(robot, q, T) <= REPRODUCE
-    doc = np.array([2.6486, -3.9270 + 2 * math.pi, 0.0940, 2.5326 - math.pi, -0.9743,
-                    0.3734 + math.pi])
-    np.testing.assert_allclose(q, doc, atol=2e-4)
+    qn = np.array([0, math.pi / 4, math.pi - 2 * math.pi, 0, math.pi / 4, 0])
+    for solve in (ikine_num.c_solver(b),
+                  lambda t, q0: b.py.ikine_num(t.tolist(), q0.tolist()) + (None,)):
+        s, q, r, its, attempts = solve(T, np.zeros(6))
+        assert s == CONVERGED and within_limits(robot, np.asarray(q))
+        assert reproduce_error(robot, q, T) <= REPRODUCE
+        np.testing.assert_allclose(q, qn, atol=1e-9)
+        assert attempts in (2, None)
 
 
 def test_cobra_masked_target():
@@ -279,7 +282,7 @@ def test_unreachable_target_and_work_bound():
 
 def test_defaults_null_options_and_seed():
     """opt == NULL means the defaults, which <name>_ikine_num_defaults fills and
-    KG_IK_OPTIONS_DEFAULT initialises; the restart sequence follows the seed."""
+    KG_IK_OPTIONS_DEFAULT initialises; the random restarts follow the seed."""
     b = built("puma560")
     ffi, lib = b.ffi, b.lib
     opt = ffi.new("kg_ik_options *")
@@ -301,10 +304,11 @@ def test_defaults_null_options_and_seed():
     header = (GENERATED / "puma560" / "puma560.h").read_text()
     assert "#define KG_IK_OPTIONS_DEFAULT {1e-12, 100, 50, {1.0, 1.0, 1.0, 1.0, 1.0, 1.0}, " \
            "1, 0.0, 0.1, 1ul}" in header
-    runs = {seed: [ikine_num.c_solver(b, seed=seed)(t, q0)[3] for t, q0 in zip(T, Q0,
-                                                                               strict=True)]
-            for seed in (1, 2)}
-    assert runs[1] != runs[2]
+    # the restarts after the closed-form seeds are drawn from the seed: a target out of
+    # reach has no closed-form solution, so every restart is drawn
+    far = txyz(3, 0, 0)
+    runs = {seed: ikine_num.c_solver(b, seed=seed)(far, np.zeros(6)) for seed in (1, 2)}
+    assert runs[1][3] != runs[2][3] and runs[1][4] == runs[2][4] == 51
 
 
 def test_two_headers_in_one_program(tmp_path):

@@ -720,7 +720,10 @@ typedef kg_ik_info kg_lm_info;
 #define KG_HI { 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793 }
 #define KG_CLAMP { 0, 0, 0, 0, 0, 0, 0 }
 #define KG_WRAP { 1, 1, 1, 1, 1, 1, 1 }
+#define KG_REVOLUTE { 1, 1, 1, 1, 1, 1, 1 }
 #define kg_lm_fkine_jacob0 baxter_left_fkine_jacob0
+/* restart seeds: none (no closed form) */
+#define KG_NSEED 0
 
 /* Error e of the pose P against the target T, world frame ([t* - t; angle-axis(R* R^T)]):
    returns E = e'We/2. */
@@ -747,7 +750,9 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
     ln = KG_SQRT(lx * lx + ly * ly + lz * lz);
     tr = re[0] + re[4] + re[8];
     if (tr > KG_R(-0.99)) {
-        const kg_real f = ln > KG_R(0.0) ? KG_ATAN2(ln, tr - KG_R(1.0)) / ln : KG_R(0.5);
+        /* f = angle / ln = asin(s) / (2 s), s = ln / 2; below ln = 1e-4 its series
+           1/2 + ln^2/48 (the next term is 5e-19 of it): no atan2 near a solution */
+        const kg_real f = ln < KG_R(1e-4) ? KG_R(0.5) + ln * ln * KG_R(0.020833333333333332) : KG_ATAN2(ln, tr - KG_R(1.0)) / ln;
         e[3] = f * lx;
         e[4] = f * ly;
         e[5] = f * lz;
@@ -810,188 +815,226 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
            fabs(d22) <= 1e-9;
 }
 
-/* Normal equations A = J^T W J (7x7, both triangles), g = J^T W e, over the entries of J that
-   are not structurally zero. */
-static void kg_lm_normal(const kg_real w[KG_ROWS], const kg_real J[KG_ROWS * KG_N], const kg_real e[KG_ROWS], kg_real A[KG_N * KG_N], kg_real g[KG_N])
+/* Normal equations A = J^T W J (7x7: the lower triangle and the diagonal only), g = J^T W e,
+   over the entries of J that are not structurally zero: returns the largest diagonal
+   entry of A (0 if none is positive). */
+static kg_real kg_lm_normal(const kg_real w[KG_ROWS], const kg_real J[KG_ROWS * KG_N], const kg_real e[KG_ROWS], kg_real A[KG_N * KG_N], kg_real g[KG_N])
 {
-    kg_real wj[KG_ROWS * KG_N];
-    wj[0] = w[0] * J[0];
-    wj[7] = w[1] * J[7];
-    wj[35] = w[5] * J[35];
-    wj[1] = w[0] * J[1];
-    wj[8] = w[1] * J[8];
-    wj[15] = w[2] * J[15];
-    wj[22] = w[3] * J[22];
-    wj[29] = w[4] * J[29];
-    wj[2] = w[0] * J[2];
-    wj[9] = w[1] * J[9];
-    wj[16] = w[2] * J[16];
-    wj[23] = w[3] * J[23];
-    wj[30] = w[4] * J[30];
-    wj[37] = w[5] * J[37];
-    wj[3] = w[0] * J[3];
-    wj[10] = w[1] * J[10];
-    wj[17] = w[2] * J[17];
-    wj[24] = w[3] * J[24];
-    wj[31] = w[4] * J[31];
-    wj[38] = w[5] * J[38];
-    wj[4] = w[0] * J[4];
-    wj[11] = w[1] * J[11];
-    wj[18] = w[2] * J[18];
-    wj[25] = w[3] * J[25];
-    wj[32] = w[4] * J[32];
-    wj[39] = w[5] * J[39];
-    wj[5] = w[0] * J[5];
-    wj[12] = w[1] * J[12];
-    wj[19] = w[2] * J[19];
-    wj[26] = w[3] * J[26];
-    wj[33] = w[4] * J[33];
-    wj[40] = w[5] * J[40];
-    wj[27] = w[3] * J[27];
-    wj[34] = w[4] * J[34];
-    wj[41] = w[5] * J[41];
-    g[0] = wj[0] * e[0] + wj[7] * e[1] + wj[35] * e[5];
-    A[0] = wj[0] * J[0] + wj[7] * J[7] + wj[35] * J[35];
-    g[1] = wj[1] * e[0] + wj[8] * e[1] + wj[15] * e[2] + wj[22] * e[3] + wj[29] * e[4];
-    A[7] = wj[1] * J[0] + wj[8] * J[7];
-    A[1] = A[7];
-    A[8] = wj[1] * J[1] + wj[8] * J[8] + wj[15] * J[15] + wj[22] * J[22] + wj[29] * J[29];
-    g[2] = wj[2] * e[0] + wj[9] * e[1] + wj[16] * e[2] + wj[23] * e[3] + wj[30] * e[4] + wj[37] * e[5];
-    A[14] = wj[2] * J[0] + wj[9] * J[7] + wj[37] * J[35];
-    A[2] = A[14];
-    A[15] = wj[2] * J[1] + wj[9] * J[8] + wj[16] * J[15] + wj[23] * J[22] + wj[30] * J[29];
-    A[9] = A[15];
-    A[16] = wj[2] * J[2] + wj[9] * J[9] + wj[16] * J[16] + wj[23] * J[23] + wj[30] * J[30] + wj[37] * J[37];
-    g[3] = wj[3] * e[0] + wj[10] * e[1] + wj[17] * e[2] + wj[24] * e[3] + wj[31] * e[4] + wj[38] * e[5];
-    A[21] = wj[3] * J[0] + wj[10] * J[7] + wj[38] * J[35];
-    A[3] = A[21];
-    A[22] = wj[3] * J[1] + wj[10] * J[8] + wj[17] * J[15] + wj[24] * J[22] + wj[31] * J[29];
-    A[10] = A[22];
-    A[23] = wj[3] * J[2] + wj[10] * J[9] + wj[17] * J[16] + wj[24] * J[23] + wj[31] * J[30] + wj[38] * J[37];
-    A[17] = A[23];
-    A[24] = wj[3] * J[3] + wj[10] * J[10] + wj[17] * J[17] + wj[24] * J[24] + wj[31] * J[31] + wj[38] * J[38];
-    g[4] = wj[4] * e[0] + wj[11] * e[1] + wj[18] * e[2] + wj[25] * e[3] + wj[32] * e[4] + wj[39] * e[5];
-    A[28] = wj[4] * J[0] + wj[11] * J[7] + wj[39] * J[35];
-    A[4] = A[28];
-    A[29] = wj[4] * J[1] + wj[11] * J[8] + wj[18] * J[15] + wj[25] * J[22] + wj[32] * J[29];
-    A[11] = A[29];
-    A[30] = wj[4] * J[2] + wj[11] * J[9] + wj[18] * J[16] + wj[25] * J[23] + wj[32] * J[30] + wj[39] * J[37];
-    A[18] = A[30];
-    A[31] = wj[4] * J[3] + wj[11] * J[10] + wj[18] * J[17] + wj[25] * J[24] + wj[32] * J[31] + wj[39] * J[38];
-    A[25] = A[31];
-    A[32] = wj[4] * J[4] + wj[11] * J[11] + wj[18] * J[18] + wj[25] * J[25] + wj[32] * J[32] + wj[39] * J[39];
-    g[5] = wj[5] * e[0] + wj[12] * e[1] + wj[19] * e[2] + wj[26] * e[3] + wj[33] * e[4] + wj[40] * e[5];
-    A[35] = wj[5] * J[0] + wj[12] * J[7] + wj[40] * J[35];
-    A[5] = A[35];
-    A[36] = wj[5] * J[1] + wj[12] * J[8] + wj[19] * J[15] + wj[26] * J[22] + wj[33] * J[29];
-    A[12] = A[36];
-    A[37] = wj[5] * J[2] + wj[12] * J[9] + wj[19] * J[16] + wj[26] * J[23] + wj[33] * J[30] + wj[40] * J[37];
-    A[19] = A[37];
-    A[38] = wj[5] * J[3] + wj[12] * J[10] + wj[19] * J[17] + wj[26] * J[24] + wj[33] * J[31] + wj[40] * J[38];
-    A[26] = A[38];
-    A[39] = wj[5] * J[4] + wj[12] * J[11] + wj[19] * J[18] + wj[26] * J[25] + wj[33] * J[32] + wj[40] * J[39];
-    A[33] = A[39];
-    A[40] = wj[5] * J[5] + wj[12] * J[12] + wj[19] * J[19] + wj[26] * J[26] + wj[33] * J[33] + wj[40] * J[40];
-    g[6] = wj[27] * e[3] + wj[34] * e[4] + wj[41] * e[5];
-    A[42] = wj[41] * J[35];
-    A[6] = A[42];
-    A[43] = wj[27] * J[22] + wj[34] * J[29];
-    A[13] = A[43];
-    A[44] = wj[27] * J[23] + wj[34] * J[30] + wj[41] * J[37];
-    A[20] = A[44];
-    A[45] = wj[27] * J[24] + wj[34] * J[31] + wj[41] * J[38];
-    A[27] = A[45];
-    A[46] = wj[27] * J[25] + wj[34] * J[32] + wj[41] * J[39];
-    A[34] = A[46];
-    A[47] = wj[27] * J[26] + wj[34] * J[33] + wj[41] * J[40];
-    A[41] = A[47];
-    A[48] = wj[27] * J[27] + wj[34] * J[34] + wj[41] * J[41];
+    kg_real dmax = KG_R(0.0);
+    const kg_real wj0 = w[0] * J[0];
+    const kg_real wj7 = w[1] * J[7];
+    const kg_real wj35 = w[5] * J[35];
+    const kg_real wj1 = w[0] * J[1];
+    const kg_real wj8 = w[1] * J[8];
+    const kg_real wj15 = w[2] * J[15];
+    const kg_real wj22 = w[3] * J[22];
+    const kg_real wj29 = w[4] * J[29];
+    const kg_real wj2 = w[0] * J[2];
+    const kg_real wj9 = w[1] * J[9];
+    const kg_real wj16 = w[2] * J[16];
+    const kg_real wj23 = w[3] * J[23];
+    const kg_real wj30 = w[4] * J[30];
+    const kg_real wj37 = w[5] * J[37];
+    const kg_real wj3 = w[0] * J[3];
+    const kg_real wj10 = w[1] * J[10];
+    const kg_real wj17 = w[2] * J[17];
+    const kg_real wj24 = w[3] * J[24];
+    const kg_real wj31 = w[4] * J[31];
+    const kg_real wj38 = w[5] * J[38];
+    const kg_real wj4 = w[0] * J[4];
+    const kg_real wj11 = w[1] * J[11];
+    const kg_real wj18 = w[2] * J[18];
+    const kg_real wj25 = w[3] * J[25];
+    const kg_real wj32 = w[4] * J[32];
+    const kg_real wj39 = w[5] * J[39];
+    const kg_real wj5 = w[0] * J[5];
+    const kg_real wj12 = w[1] * J[12];
+    const kg_real wj19 = w[2] * J[19];
+    const kg_real wj26 = w[3] * J[26];
+    const kg_real wj33 = w[4] * J[33];
+    const kg_real wj40 = w[5] * J[40];
+    const kg_real wj27 = w[3] * J[27];
+    const kg_real wj34 = w[4] * J[34];
+    const kg_real wj41 = w[5] * J[41];
+    g[0] = wj0 * e[0] + wj7 * e[1] + wj35 * e[5];
+    A[0] = wj0 * J[0] + wj7 * J[7] + wj35 * J[35];
+    if (A[0] > dmax) {
+        dmax = A[0];
+    }
+    g[1] = wj1 * e[0] + wj8 * e[1] + wj15 * e[2] + wj22 * e[3] + wj29 * e[4];
+    A[7] = wj1 * J[0] + wj8 * J[7];
+    A[8] = wj1 * J[1] + wj8 * J[8] + wj15 * J[15] + wj22 * J[22] + wj29 * J[29];
+    if (A[8] > dmax) {
+        dmax = A[8];
+    }
+    g[2] = wj2 * e[0] + wj9 * e[1] + wj16 * e[2] + wj23 * e[3] + wj30 * e[4] + wj37 * e[5];
+    A[14] = wj2 * J[0] + wj9 * J[7] + wj37 * J[35];
+    A[15] = wj2 * J[1] + wj9 * J[8] + wj16 * J[15] + wj23 * J[22] + wj30 * J[29];
+    A[16] = wj2 * J[2] + wj9 * J[9] + wj16 * J[16] + wj23 * J[23] + wj30 * J[30] + wj37 * J[37];
+    if (A[16] > dmax) {
+        dmax = A[16];
+    }
+    g[3] = wj3 * e[0] + wj10 * e[1] + wj17 * e[2] + wj24 * e[3] + wj31 * e[4] + wj38 * e[5];
+    A[21] = wj3 * J[0] + wj10 * J[7] + wj38 * J[35];
+    A[22] = wj3 * J[1] + wj10 * J[8] + wj17 * J[15] + wj24 * J[22] + wj31 * J[29];
+    A[23] = wj3 * J[2] + wj10 * J[9] + wj17 * J[16] + wj24 * J[23] + wj31 * J[30] + wj38 * J[37];
+    A[24] = wj3 * J[3] + wj10 * J[10] + wj17 * J[17] + wj24 * J[24] + wj31 * J[31] + wj38 * J[38];
+    if (A[24] > dmax) {
+        dmax = A[24];
+    }
+    g[4] = wj4 * e[0] + wj11 * e[1] + wj18 * e[2] + wj25 * e[3] + wj32 * e[4] + wj39 * e[5];
+    A[28] = wj4 * J[0] + wj11 * J[7] + wj39 * J[35];
+    A[29] = wj4 * J[1] + wj11 * J[8] + wj18 * J[15] + wj25 * J[22] + wj32 * J[29];
+    A[30] = wj4 * J[2] + wj11 * J[9] + wj18 * J[16] + wj25 * J[23] + wj32 * J[30] + wj39 * J[37];
+    A[31] = wj4 * J[3] + wj11 * J[10] + wj18 * J[17] + wj25 * J[24] + wj32 * J[31] + wj39 * J[38];
+    A[32] = wj4 * J[4] + wj11 * J[11] + wj18 * J[18] + wj25 * J[25] + wj32 * J[32] + wj39 * J[39];
+    if (A[32] > dmax) {
+        dmax = A[32];
+    }
+    g[5] = wj5 * e[0] + wj12 * e[1] + wj19 * e[2] + wj26 * e[3] + wj33 * e[4] + wj40 * e[5];
+    A[35] = wj5 * J[0] + wj12 * J[7] + wj40 * J[35];
+    A[36] = wj5 * J[1] + wj12 * J[8] + wj19 * J[15] + wj26 * J[22] + wj33 * J[29];
+    A[37] = wj5 * J[2] + wj12 * J[9] + wj19 * J[16] + wj26 * J[23] + wj33 * J[30] + wj40 * J[37];
+    A[38] = wj5 * J[3] + wj12 * J[10] + wj19 * J[17] + wj26 * J[24] + wj33 * J[31] + wj40 * J[38];
+    A[39] = wj5 * J[4] + wj12 * J[11] + wj19 * J[18] + wj26 * J[25] + wj33 * J[32] + wj40 * J[39];
+    A[40] = wj5 * J[5] + wj12 * J[12] + wj19 * J[19] + wj26 * J[26] + wj33 * J[33] + wj40 * J[40];
+    if (A[40] > dmax) {
+        dmax = A[40];
+    }
+    g[6] = wj27 * e[3] + wj34 * e[4] + wj41 * e[5];
+    A[42] = wj41 * J[35];
+    A[43] = wj27 * J[22] + wj34 * J[29];
+    A[44] = wj27 * J[23] + wj34 * J[30] + wj41 * J[37];
+    A[45] = wj27 * J[24] + wj34 * J[31] + wj41 * J[38];
+    A[46] = wj27 * J[25] + wj34 * J[32] + wj41 * J[39];
+    A[47] = wj27 * J[26] + wj34 * J[33] + wj41 * J[40];
+    A[48] = wj27 * J[27] + wj34 * J[34] + wj41 * J[41];
+    if (A[48] > dmax) {
+        dmax = A[48];
+    }
+    return dmax;
 }
 
-/* The damped step: Cholesky solve of (A + lam I) y = g, 7x7 (the factor in S, row stride
-   KG_K), unrolled without branches: returns 0 if a pivot was not positive (y is then
-   meaningless). */
-static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g[KG_N], kg_real S[KG_K * KG_K], kg_real y[KG_K])
+/* The damped step: Cholesky solve of (A + lam I) y = g, 7x7 (A's lower triangle; the factor
+   in locals), unrolled without branches: returns 0 if a pivot was not positive (y is
+   then meaningless). */
+static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g[KG_N], kg_real y[KG_N])
 {
     int ok = 1;
-    {
-        kg_real piv = A[0] + lam;
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[0] = piv;
-        S[7] = (A[7]) / piv;
-        S[14] = (A[14]) / piv;
-        S[21] = (A[21]) / piv;
-        S[28] = (A[28]) / piv;
-        S[35] = (A[35]) / piv;
-        S[42] = (A[42]) / piv;
-    }
-    {
-        kg_real piv = A[8] + lam - S[7] * S[7];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[8] = piv;
-        S[15] = (A[15] - S[14] * S[7]) / piv;
-        S[22] = (A[22] - S[21] * S[7]) / piv;
-        S[29] = (A[29] - S[28] * S[7]) / piv;
-        S[36] = (A[36] - S[35] * S[7]) / piv;
-        S[43] = (A[43] - S[42] * S[7]) / piv;
-    }
-    {
-        kg_real piv = A[16] + lam - S[14] * S[14] - S[15] * S[15];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[16] = piv;
-        S[23] = (A[23] - S[21] * S[14] - S[22] * S[15]) / piv;
-        S[30] = (A[30] - S[28] * S[14] - S[29] * S[15]) / piv;
-        S[37] = (A[37] - S[35] * S[14] - S[36] * S[15]) / piv;
-        S[44] = (A[44] - S[42] * S[14] - S[43] * S[15]) / piv;
-    }
-    {
-        kg_real piv = A[24] + lam - S[21] * S[21] - S[22] * S[22] - S[23] * S[23];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[24] = piv;
-        S[31] = (A[31] - S[28] * S[21] - S[29] * S[22] - S[30] * S[23]) / piv;
-        S[38] = (A[38] - S[35] * S[21] - S[36] * S[22] - S[37] * S[23]) / piv;
-        S[45] = (A[45] - S[42] * S[21] - S[43] * S[22] - S[44] * S[23]) / piv;
-    }
-    {
-        kg_real piv = A[32] + lam - S[28] * S[28] - S[29] * S[29] - S[30] * S[30] - S[31] * S[31];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[32] = piv;
-        S[39] = (A[39] - S[35] * S[28] - S[36] * S[29] - S[37] * S[30] - S[38] * S[31]) / piv;
-        S[46] = (A[46] - S[42] * S[28] - S[43] * S[29] - S[44] * S[30] - S[45] * S[31]) / piv;
-    }
-    {
-        kg_real piv = A[40] + lam - S[35] * S[35] - S[36] * S[36] - S[37] * S[37] - S[38] * S[38] - S[39] * S[39];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[40] = piv;
-        S[47] = (A[47] - S[42] * S[35] - S[43] * S[36] - S[44] * S[37] - S[45] * S[38] - S[46] * S[39]) / piv;
-    }
-    {
-        kg_real piv = A[48] + lam - S[42] * S[42] - S[43] * S[43] - S[44] * S[44] - S[45] * S[45] - S[46] * S[46] - S[47] * S[47];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[48] = piv;
-    }
-    y[0] = (g[0]) / S[0];
-    y[1] = (g[1] - S[7] * y[0]) / S[8];
-    y[2] = (g[2] - S[14] * y[0] - S[15] * y[1]) / S[16];
-    y[3] = (g[3] - S[21] * y[0] - S[22] * y[1] - S[23] * y[2]) / S[24];
-    y[4] = (g[4] - S[28] * y[0] - S[29] * y[1] - S[30] * y[2] - S[31] * y[3]) / S[32];
-    y[5] = (g[5] - S[35] * y[0] - S[36] * y[1] - S[37] * y[2] - S[38] * y[3] - S[39] * y[4]) / S[40];
-    y[6] = (g[6] - S[42] * y[0] - S[43] * y[1] - S[44] * y[2] - S[45] * y[3] - S[46] * y[4] - S[47] * y[5]) / S[48];
-    y[6] = (y[6]) / S[48];
-    y[5] = (y[5] - S[47] * y[6]) / S[40];
-    y[4] = (y[4] - S[39] * y[5] - S[46] * y[6]) / S[32];
-    y[3] = (y[3] - S[31] * y[4] - S[38] * y[5] - S[45] * y[6]) / S[24];
-    y[2] = (y[2] - S[23] * y[3] - S[30] * y[4] - S[37] * y[5] - S[44] * y[6]) / S[16];
-    y[1] = (y[1] - S[15] * y[2] - S[22] * y[3] - S[29] * y[4] - S[36] * y[5] - S[43] * y[6]) / S[8];
-    y[0] = (y[0] - S[7] * y[1] - S[14] * y[2] - S[21] * y[3] - S[28] * y[4] - S[35] * y[5] - S[42] * y[6]) / S[0];
+    kg_real piv;
+    piv = A[0] + lam;
+    ok &= piv > KG_R(0.0);
+    const kg_real s0_0 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s1_0 = (A[7]) / s0_0;
+    const kg_real s2_0 = (A[14]) / s0_0;
+    const kg_real s3_0 = (A[21]) / s0_0;
+    const kg_real s4_0 = (A[28]) / s0_0;
+    const kg_real s5_0 = (A[35]) / s0_0;
+    const kg_real s6_0 = (A[42]) / s0_0;
+    piv = A[8] + lam - s1_0 * s1_0;
+    ok &= piv > KG_R(0.0);
+    const kg_real s1_1 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s2_1 = (A[15] - s2_0 * s1_0) / s1_1;
+    const kg_real s3_1 = (A[22] - s3_0 * s1_0) / s1_1;
+    const kg_real s4_1 = (A[29] - s4_0 * s1_0) / s1_1;
+    const kg_real s5_1 = (A[36] - s5_0 * s1_0) / s1_1;
+    const kg_real s6_1 = (A[43] - s6_0 * s1_0) / s1_1;
+    piv = A[16] + lam - s2_0 * s2_0 - s2_1 * s2_1;
+    ok &= piv > KG_R(0.0);
+    const kg_real s2_2 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s3_2 = (A[23] - s3_0 * s2_0 - s3_1 * s2_1) / s2_2;
+    const kg_real s4_2 = (A[30] - s4_0 * s2_0 - s4_1 * s2_1) / s2_2;
+    const kg_real s5_2 = (A[37] - s5_0 * s2_0 - s5_1 * s2_1) / s2_2;
+    const kg_real s6_2 = (A[44] - s6_0 * s2_0 - s6_1 * s2_1) / s2_2;
+    piv = A[24] + lam - s3_0 * s3_0 - s3_1 * s3_1 - s3_2 * s3_2;
+    ok &= piv > KG_R(0.0);
+    const kg_real s3_3 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s4_3 = (A[31] - s4_0 * s3_0 - s4_1 * s3_1 - s4_2 * s3_2) / s3_3;
+    const kg_real s5_3 = (A[38] - s5_0 * s3_0 - s5_1 * s3_1 - s5_2 * s3_2) / s3_3;
+    const kg_real s6_3 = (A[45] - s6_0 * s3_0 - s6_1 * s3_1 - s6_2 * s3_2) / s3_3;
+    piv = A[32] + lam - s4_0 * s4_0 - s4_1 * s4_1 - s4_2 * s4_2 - s4_3 * s4_3;
+    ok &= piv > KG_R(0.0);
+    const kg_real s4_4 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s5_4 = (A[39] - s5_0 * s4_0 - s5_1 * s4_1 - s5_2 * s4_2 - s5_3 * s4_3) / s4_4;
+    const kg_real s6_4 = (A[46] - s6_0 * s4_0 - s6_1 * s4_1 - s6_2 * s4_2 - s6_3 * s4_3) / s4_4;
+    piv = A[40] + lam - s5_0 * s5_0 - s5_1 * s5_1 - s5_2 * s5_2 - s5_3 * s5_3 - s5_4 * s5_4;
+    ok &= piv > KG_R(0.0);
+    const kg_real s5_5 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s6_5 = (A[47] - s6_0 * s5_0 - s6_1 * s5_1 - s6_2 * s5_2 - s6_3 * s5_3 - s6_4 * s5_4) / s5_5;
+    piv = A[48] + lam - s6_0 * s6_0 - s6_1 * s6_1 - s6_2 * s6_2 - s6_3 * s6_3 - s6_4 * s6_4 - s6_5 * s6_5;
+    ok &= piv > KG_R(0.0);
+    const kg_real s6_6 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    y[0] = (g[0]) / s0_0;
+    y[1] = (g[1] - s1_0 * y[0]) / s1_1;
+    y[2] = (g[2] - s2_0 * y[0] - s2_1 * y[1]) / s2_2;
+    y[3] = (g[3] - s3_0 * y[0] - s3_1 * y[1] - s3_2 * y[2]) / s3_3;
+    y[4] = (g[4] - s4_0 * y[0] - s4_1 * y[1] - s4_2 * y[2] - s4_3 * y[3]) / s4_4;
+    y[5] = (g[5] - s5_0 * y[0] - s5_1 * y[1] - s5_2 * y[2] - s5_3 * y[3] - s5_4 * y[4]) / s5_5;
+    y[6] = (g[6] - s6_0 * y[0] - s6_1 * y[1] - s6_2 * y[2] - s6_3 * y[3] - s6_4 * y[4] - s6_5 * y[5]) / s6_6;
+    y[6] = (y[6]) / s6_6;
+    y[5] = (y[5] - s6_5 * y[6]) / s5_5;
+    y[4] = (y[4] - s5_4 * y[5] - s6_4 * y[6]) / s4_4;
+    y[3] = (y[3] - s4_3 * y[4] - s5_3 * y[5] - s6_3 * y[6]) / s3_3;
+    y[2] = (y[2] - s3_2 * y[3] - s4_2 * y[4] - s5_2 * y[5] - s6_2 * y[6]) / s2_2;
+    y[1] = (y[1] - s2_1 * y[2] - s3_1 * y[3] - s4_1 * y[4] - s5_1 * y[5] - s6_1 * y[6]) / s1_1;
+    y[0] = (y[0] - s1_0 * y[1] - s2_0 * y[2] - s3_0 * y[3] - s4_0 * y[4] - s5_0 * y[5] - s6_0 * y[6]) / s0_0;
     return ok;
+}
+
+/* The candidate qn = qc + y projected onto the joint limits (when used), dq = qn - qc
+   before the unlimited revolute joints are wrapped into [-pi, pi]: returns 1 if a joint
+   was clamped. */
+static int kg_lm_project(const kg_real qc[KG_N], const kg_real y[KG_N], int use_limits, kg_real qn[KG_N], kg_real dq[KG_N])
+{
+    int clamped = 0;
+    kg_real v;
+    (void)use_limits;
+    v = qc[0] + y[0];
+    dq[0] = v - qc[0];
+    qn[0] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[1] + y[1];
+    dq[1] = v - qc[1];
+    qn[1] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[2] + y[2];
+    dq[2] = v - qc[2];
+    qn[2] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[3] + y[3];
+    dq[3] = v - qc[3];
+    qn[3] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[4] + y[4];
+    dq[4] = v - qc[4];
+    qn[4] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[5] + y[5];
+    dq[5] = v - qc[5];
+    qn[5] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[6] + y[6];
+    dq[6] = v - qc[6];
+    qn[6] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    return clamped;
+}
+
+/* Active set: a joint at a limit that the gradient g pushes out is held (its row and column
+   of A and its g zeroed, so that the step leaves it: y_j = 0). */
+static void kg_lm_hold(const kg_real qc[KG_N], kg_real A[KG_N * KG_N], kg_real g[KG_N])
+{
+    (void)qc;
+    (void)A;
+    (void)g;
+}
+
+/* The predicted decrease of the Gauss-Newton model along a clamped step dq:
+   dq'(g - A dq / 2), A symmetric from its lower triangle. */
+static kg_real kg_lm_predicted(const kg_real A[KG_N * KG_N], const kg_real g[KG_N], const kg_real dq[KG_N])
+{
+    kg_real pred = KG_R(0.0);
+    pred += dq[0] * (g[0] - KG_R(0.5) * (A[0] * dq[0] + A[7] * dq[1] + A[14] * dq[2] + A[21] * dq[3] + A[28] * dq[4] + A[35] * dq[5] + A[42] * dq[6]));
+    pred += dq[1] * (g[1] - KG_R(0.5) * (A[7] * dq[0] + A[8] * dq[1] + A[15] * dq[2] + A[22] * dq[3] + A[29] * dq[4] + A[36] * dq[5] + A[43] * dq[6]));
+    pred += dq[2] * (g[2] - KG_R(0.5) * (A[14] * dq[0] + A[15] * dq[1] + A[16] * dq[2] + A[23] * dq[3] + A[30] * dq[4] + A[37] * dq[5] + A[44] * dq[6]));
+    pred += dq[3] * (g[3] - KG_R(0.5) * (A[21] * dq[0] + A[22] * dq[1] + A[23] * dq[2] + A[24] * dq[3] + A[31] * dq[4] + A[38] * dq[5] + A[45] * dq[6]));
+    pred += dq[4] * (g[4] - KG_R(0.5) * (A[28] * dq[0] + A[29] * dq[1] + A[30] * dq[2] + A[31] * dq[3] + A[32] * dq[4] + A[39] * dq[5] + A[46] * dq[6]));
+    pred += dq[5] * (g[5] - KG_R(0.5) * (A[35] * dq[0] + A[36] * dq[1] + A[37] * dq[2] + A[38] * dq[3] + A[39] * dq[4] + A[40] * dq[5] + A[47] * dq[6]));
+    pred += dq[6] * (g[6] - KG_R(0.5) * (A[42] * dq[0] + A[43] * dq[1] + A[44] * dq[2] + A[45] * dq[3] + A[46] * dq[4] + A[47] * dq[5] + A[48] * dq[6]));
+    return pred;
 }
 
 /* kg_lm.c - kingen's numerical IK runtime: Levenberg-Marquardt with restarts.
@@ -1007,13 +1050,21 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
      KG_TOL_MIN KG_TOL_MAX KG_WEIGHT_MIN  the accepted range of tol and of a nonzero weight
      KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
+     KG_REVOLUTE                which joints are revolute
      KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
+     KG_NSEED                   rows of the closed-form IK (0: none), the first restart seeds
      kg_lm_options kg_lm_info   the option and report structures of the header
      kg_lm_fkine_jacob0(q, P, J)                  the generated pose and Jacobian
+     kg_lm_closed_form(T, sol)  (if KG_NSEED) the closed-form solutions of T, invalid rows NaN
      kg_lm_error(T, P, w, e)    the pose error e of P against T; returns E = e'We/2
-     kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
-     kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
-                                KG_K); returns 0 on a non-positive pivot
+     kg_lm_normal(w, J, e, A, g)  A = J'WJ (lower triangle), g = J'We, structural zeros
+                                skipped; returns the largest diagonal entry
+     kg_lm_step(A, lam, g, y)   (A + lam I) y = g by Cholesky; returns 0 on a non-positive
+                                pivot
+     kg_lm_project(qc, y, use_limits, qn, dq)  qn = qc + y on the limits, dq = qn - qc;
+                                returns 1 if a joint was clamped
+     kg_lm_predicted(A, g, dq)  dq'(g - A dq / 2)
+     kg_lm_hold(qc, A, g)       the active set: joints at a limit that g pushes out are held
      kg_lm_valid_target(T)      is T a valid target (<name>_target_valid's test: finite, a
                                 rigid transform)
    Stack arrays only, no heap, no globals; every function is static. The algorithm is
@@ -1061,6 +1112,75 @@ static int kg_lm_cholesky_n(kg_real S[KG_K * KG_K], const kg_real b[KG_K], kg_re
 }
 #endif
 
+#if KG_NSEED
+/* The restart seeds: the closed-form solutions of T (invalid rows left out), each limited
+   revolute joint moved by a turn into its limits when that brings it there (to the
+   admissible one of q, q + 2 pi, q - 2 pi nearest qr), ordered by distance to qr (NULL:
+   zeros), those within the limits first (ties keep the closed form's order). Returns
+   their number. */
+static int kg_lm_seeds(const kg_real T[KG_POSE], const kg_real *qr, int use_limits, kg_real s[KG_NSEED][KG_N])
+{
+    const kg_real lo[KG_N] = KG_LO;
+    const kg_real hi[KG_N] = KG_HI;
+    const int clamp[KG_N] = KG_CLAMP;
+    const int rev[KG_N] = KG_REVOLUTE;
+    kg_real sol[KG_NSEED][KG_N], key[KG_NSEED];
+    int outside[KG_NSEED], left[KG_NSEED];
+    int j, k, m, n = 0;
+    kg_lm_closed_form(T, sol);
+    for (k = 0; k < KG_NSEED; ++k) {
+        kg_real d = KG_R(0.0);
+        int out = 0;
+        left[k] = 1;
+        for (j = 0; j < KG_N && left[k]; ++j) {
+            const kg_real r = qr != 0 ? qr[j] : KG_R(0.0);
+            kg_real v = sol[k][j];
+            if (!isfinite(v)) {
+                left[k] = 0;
+                break;
+            }
+            if (use_limits && clamp[j]) {
+                if (rev[j]) {
+                    /* of v, v + 2 pi and v - 2 pi, the one within the limits nearest r */
+                    const kg_real up = v + KG_R(6.283185307179586), dn = v - KG_R(6.283185307179586);
+                    kg_real best = v, bd = v >= lo[j] && v <= hi[j] ? KG_FABS(v - r) : KG_HUGE;
+                    if (up <= hi[j] && up >= lo[j] && KG_FABS(up - r) < bd) {
+                        best = up;
+                        bd = KG_FABS(up - r);
+                    }
+                    if (dn >= lo[j] && dn <= hi[j] && KG_FABS(dn - r) < bd) {
+                        best = dn;
+                    }
+                    v = best;
+                }
+                if (v < lo[j] || v > hi[j]) {
+                    out = 1;
+                }
+            }
+            sol[k][j] = v;
+            d += (v - r) * (v - r);
+        }
+        key[k] = d;
+        outside[k] = out;
+        n += left[k];
+    }
+    /* selection in order: the smallest (outside, distance) left, the first on ties */
+    for (m = 0; m < n; ++m) {
+        int b = -1;
+        for (k = 0; k < KG_NSEED; ++k) {
+            if (left[k] && (b < 0 || outside[k] < outside[b] || (outside[k] == outside[b] && key[k] < key[b]))) {
+                b = k;
+            }
+        }
+        left[b] = 0;
+        for (j = 0; j < KG_N; ++j) {
+            s[m][j] = sol[b][j];
+        }
+    }
+    return n;
+}
+#endif
+
 /* Clamp q[j] to the joint range (when limits are used and the joint has them). */
 static kg_real kg_lm_clamp(kg_real v, int j, int use_limits, const kg_real lo[KG_N], const kg_real hi[KG_N], const int clamp[KG_N])
 {
@@ -1095,12 +1215,19 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
     kg_real qc[KG_N], qn[KG_N], qbest[KG_N], dq[KG_N], g[KG_N], A[KG_N * KG_N];
     kg_real Tbuf[2][KG_POSE], Jbuf[2][KG_ROWS * KG_N], ebuf[2][KG_ROWS];
     kg_real *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
-    kg_real S[KG_K * KG_K], y[KG_K];
+#if KG_MIN_NORM
+    kg_real S[KG_K * KG_K];
+#endif
+    kg_real y[KG_K];
     kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
-    kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
+    kg_real lam = KG_R(-1.0), nu = KG_R(2.0), amax = KG_R(0.0);
     unsigned long long rng;
     int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid, converged = 0;
-    int stalled = 0, best_attempt = -1, best_stalled = 0, status;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, status, fresh = 1;
+#if KG_NSEED
+    kg_real seeds[KG_NSEED][KG_N];
+    int nseed = -1;
+#endif
 
     /* validate the input: the target test of every IK function, a finite q0, and options
        in range (a denormal weight or a huge tol would call any target converged) */
@@ -1142,11 +1269,26 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
         qbest[j] = q0 != 0 ? q0[j] : KG_R(0.0);
     }
     for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
+        int seeded = 0, hold;
         attempts = attempt + 1;
-        /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
+#if KG_NSEED
+        /* restarts from the closed-form solutions first, the nearest to q0 first */
+        if (attempt > 0) {
+            if (nseed < 0) {
+                nseed = kg_lm_seeds(T, q0, o.use_limits, seeds);
+            }
+            seeded = attempt <= nseed;
+        }
+#endif
+        /* start: q0, the seeds, then pseudo-random configurations within the ranges
+           (splitmix64) */
         for (j = 0; j < KG_N; ++j) {
             if (attempt == 0) {
                 qc[j] = q0 != 0 ? q0[j] : KG_R(0.0);
+#if KG_NSEED
+            } else if (seeded) {
+                qc[j] = seeds[attempt - 1][j];
+#endif
             } else {
                 unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
                 z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -1166,9 +1308,12 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
         lam = KG_R(-1.0);
         nu = KG_R(2.0);
         stalled = 0;
+        fresh = 1;
+        /* the active set where no closed-form seed is left to try (a first attempt pinned at
+           a limit ends sooner without it, and the seeds are cheaper than sliding along it) */
+        hold = o.use_limits && !seeded && (attempt > 0 || KG_NSEED == 0);
         for (it = 0;; ++it) {
-            kg_real dmax = KG_R(0.0), pred = KG_R(0.0);
-            int clamped = 0;
+            kg_real pred;
             if (rc < rbest) {
                 rbest = rc;
                 best_attempt = attempt;
@@ -1190,44 +1335,33 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
                 }
                 Eck = Ec;
             }
-            /* normal equations A = J^T W J, g = J^T W e */
-            kg_lm_normal(w, Jc, ec, A, g);
-            for (j = 0; j < KG_N; ++j) {
-                if (A[j * KG_N + j] > dmax) {
-                    dmax = A[j * KG_N + j];
+            if (fresh) {
+                /* normal equations A = J^T W J, g = J^T W e at qc (kept over rejected
+                   steps); active set: a joint at a limit that the gradient g pushes out is
+                   held (its row and column of A and its g are zeroed, so y_j = 0) */
+                amax = kg_lm_normal(w, Jc, ec, A, g);
+                fresh = 0;
+                if (hold) {
+                    kg_lm_hold(qc, A, g);
                 }
             }
             if (lam < KG_R(0.0)) {
                 /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
-                lam = o.lambda0 * (dmax > KG_R(0.0) ? dmax : KG_R(1.0)) * (rc < KG_R(1.0) ? rc * rc : KG_R(1.0));
+                lam = o.lambda0 * (amax > KG_R(0.0) ? amax : KG_R(1.0)) * (rc < KG_R(1.0) ? rc * rc : KG_R(1.0));
             }
-            if (lam < KG_R(1e-12) * dmax) {
-                lam = KG_R(1e-12) * dmax;
+            if (lam < KG_R(1e-12) * amax) {
+                lam = KG_R(1e-12) * amax;
             }
             /* damped step (A + lam I) y = g */
-            if (!kg_lm_step(A, lam, g, S, y)) {
+            if (!kg_lm_step(A, lam, g, y)) {
                 lam *= nu;
                 nu *= KG_R(2.0);
                 continue;
             }
-            for (j = 0; j < KG_N; ++j) {
-                qn[j] = kg_lm_clamp(qc[j] + y[j], j, o.use_limits, lo, hi, clamp);
-                clamped |= qn[j] != qc[j] + y[j];
-                dq[j] = qn[j] - qc[j];
-                if (wrap[j]) {
-                    qn[j] = KG_REMAINDER(qn[j], KG_R(6.283185307179586));
-                }
-            }
             /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
                which is (g'y + lam y'y)/2 for the damped step itself */
-            if (clamped) {
-                for (j = 0; j < KG_N; ++j) {
-                    kg_real acc = A[j * KG_N] * dq[0];
-                    for (i = 1; i < KG_N; ++i) {
-                        acc += A[j * KG_N + i] * dq[i];
-                    }
-                    pred += dq[j] * (g[j] - KG_R(0.5) * acc);
-                }
+            if (kg_lm_project(qc, y, o.use_limits, qn, dq)) {
+                pred = kg_lm_predicted(A, g, dq);
             } else {
                 kg_real acc = y[0] * (g[0] + lam * y[0]);
                 for (j = 1; j < KG_N; ++j) {
@@ -1261,6 +1395,7 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
                 Tn = swap;
                 Ec = En;
                 rc = KG_SQRT(KG_R(2.0) * Ec);
+                fresh = 1;
             } else {
                 lam *= nu;
                 nu *= KG_R(2.0);

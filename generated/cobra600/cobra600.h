@@ -100,7 +100,7 @@ enum {
 typedef struct kg_ik_options {
     double tol;        /* converged when the weighted pose error norm <= tol (m and rad), in [1e-15, 0.001]; default 1e-12 */
     int max_iter;      /* LM iterations per attempt (at most one FK+Jacobian evaluation each); default 100 */
-    int max_restarts;  /* further attempts from pseudo-random configurations within the limits; default 50 */
+    int max_restarts;  /* further attempts: from the closed-form solutions (if the robot has a closed form), then pseudo-random configurations within the limits; default 50 */
     double mask[6];    /* weights of the task errors tx ty tz rx ry rz, each 0 or finite >= 1e-06 (planar: tx ty rz = [0] [1] [5]); default 1 */
     int use_limits;    /* 1: keep q within the model's joint limits; default 1 */
     double min_norm;   /* redundant arms: 0 off; in (0, 1] gain of the minimum-norm phase after convergence; default 0 */
@@ -125,8 +125,9 @@ void cobra600_ikine_num_defaults(kg_ik_options *opt);
 
 /* Numerical inverse kinematics: damped least squares (Levenberg-Marquardt) on the world-frame
    pose error [t* - t; angle-axis(R* R^T)] weighted by opt->mask, using cobra600_fkine_jacob0,
-   from q0 (NULL: zeros), then restarts from pseudo-random configurations; joint limits respected
-   (every step is clamped to them). opt == NULL: the defaults. Stack arrays only; at most
+   from q0 (NULL: zeros), then restarts from the closed-form solutions of cobra600_ikine (nearest q0
+   first), then pseudo-random configurations; joint limits respected (every step is clamped
+   to them, joints pushed out of them held). opt == NULL: the defaults. Stack arrays only; at most
    (max_restarts + 1) * (max_iter + 1) + max_iter (minimum-norm phase) FK+Jacobian evaluations.
    T: target pose (4x4 row-major); q: solution; *residual: its weighted error norm.
    Returns KG_IK_CONVERGED, KG_IK_ITERATION_LIMIT, KG_IK_SINGULAR or KG_IK_INVALID_INPUT. */

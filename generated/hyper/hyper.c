@@ -657,7 +657,10 @@ typedef kg_ik_info kg_lm_info;
 #define KG_HI { 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793 }
 #define KG_CLAMP { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0 }
 #define KG_WRAP { 1, 1, 1, 1, 1, 1, 1, 1, 1, 1 }
+#define KG_REVOLUTE { 1, 1, 1, 1, 1, 1, 1, 1, 1, 1 }
 #define kg_lm_fkine_jacob0 hyper_fkine_jacob0
+/* restart seeds: none (no closed form) */
+#define KG_NSEED 0
 
 /* Error e of the pose P against the target T, world frame ([t* - t; theta* - theta]):
    returns E = e'We/2. */
@@ -691,285 +694,311 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
            fabs(d11) <= 1e-9;
 }
 
-/* Normal equations A = J^T W J (10x10, both triangles), g = J^T W e, over the entries of J that
-   are not structurally zero. */
-static void kg_lm_normal(const kg_real w[KG_ROWS], const kg_real J[KG_ROWS * KG_N], const kg_real e[KG_ROWS], kg_real A[KG_N * KG_N], kg_real g[KG_N])
+/* Normal equations A = J^T W J (10x10: the lower triangle and the diagonal only), g = J^T W e,
+   over the entries of J that are not structurally zero: returns the largest diagonal
+   entry of A (0 if none is positive). */
+static kg_real kg_lm_normal(const kg_real w[KG_ROWS], const kg_real J[KG_ROWS * KG_N], const kg_real e[KG_ROWS], kg_real A[KG_N * KG_N], kg_real g[KG_N])
 {
-    kg_real wj[KG_ROWS * KG_N];
-    wj[0] = w[0] * J[0];
-    wj[10] = w[1] * J[10];
-    wj[20] = w[2] * J[20];
-    wj[1] = w[0] * J[1];
-    wj[11] = w[1] * J[11];
-    wj[21] = w[2] * J[21];
-    wj[2] = w[0] * J[2];
-    wj[12] = w[1] * J[12];
-    wj[22] = w[2] * J[22];
-    wj[3] = w[0] * J[3];
-    wj[13] = w[1] * J[13];
-    wj[23] = w[2] * J[23];
-    wj[4] = w[0] * J[4];
-    wj[14] = w[1] * J[14];
-    wj[24] = w[2] * J[24];
-    wj[5] = w[0] * J[5];
-    wj[15] = w[1] * J[15];
-    wj[25] = w[2] * J[25];
-    wj[6] = w[0] * J[6];
-    wj[16] = w[1] * J[16];
-    wj[26] = w[2] * J[26];
-    wj[7] = w[0] * J[7];
-    wj[17] = w[1] * J[17];
-    wj[27] = w[2] * J[27];
-    wj[8] = w[0] * J[8];
-    wj[18] = w[1] * J[18];
-    wj[28] = w[2] * J[28];
-    wj[9] = w[0] * J[9];
-    wj[19] = w[1] * J[19];
-    wj[29] = w[2] * J[29];
-    g[0] = wj[0] * e[0] + wj[10] * e[1] + wj[20] * e[2];
-    A[0] = wj[0] * J[0] + wj[10] * J[10] + wj[20] * J[20];
-    g[1] = wj[1] * e[0] + wj[11] * e[1] + wj[21] * e[2];
-    A[10] = wj[1] * J[0] + wj[11] * J[10] + wj[21] * J[20];
-    A[1] = A[10];
-    A[11] = wj[1] * J[1] + wj[11] * J[11] + wj[21] * J[21];
-    g[2] = wj[2] * e[0] + wj[12] * e[1] + wj[22] * e[2];
-    A[20] = wj[2] * J[0] + wj[12] * J[10] + wj[22] * J[20];
-    A[2] = A[20];
-    A[21] = wj[2] * J[1] + wj[12] * J[11] + wj[22] * J[21];
-    A[12] = A[21];
-    A[22] = wj[2] * J[2] + wj[12] * J[12] + wj[22] * J[22];
-    g[3] = wj[3] * e[0] + wj[13] * e[1] + wj[23] * e[2];
-    A[30] = wj[3] * J[0] + wj[13] * J[10] + wj[23] * J[20];
-    A[3] = A[30];
-    A[31] = wj[3] * J[1] + wj[13] * J[11] + wj[23] * J[21];
-    A[13] = A[31];
-    A[32] = wj[3] * J[2] + wj[13] * J[12] + wj[23] * J[22];
-    A[23] = A[32];
-    A[33] = wj[3] * J[3] + wj[13] * J[13] + wj[23] * J[23];
-    g[4] = wj[4] * e[0] + wj[14] * e[1] + wj[24] * e[2];
-    A[40] = wj[4] * J[0] + wj[14] * J[10] + wj[24] * J[20];
-    A[4] = A[40];
-    A[41] = wj[4] * J[1] + wj[14] * J[11] + wj[24] * J[21];
-    A[14] = A[41];
-    A[42] = wj[4] * J[2] + wj[14] * J[12] + wj[24] * J[22];
-    A[24] = A[42];
-    A[43] = wj[4] * J[3] + wj[14] * J[13] + wj[24] * J[23];
-    A[34] = A[43];
-    A[44] = wj[4] * J[4] + wj[14] * J[14] + wj[24] * J[24];
-    g[5] = wj[5] * e[0] + wj[15] * e[1] + wj[25] * e[2];
-    A[50] = wj[5] * J[0] + wj[15] * J[10] + wj[25] * J[20];
-    A[5] = A[50];
-    A[51] = wj[5] * J[1] + wj[15] * J[11] + wj[25] * J[21];
-    A[15] = A[51];
-    A[52] = wj[5] * J[2] + wj[15] * J[12] + wj[25] * J[22];
-    A[25] = A[52];
-    A[53] = wj[5] * J[3] + wj[15] * J[13] + wj[25] * J[23];
-    A[35] = A[53];
-    A[54] = wj[5] * J[4] + wj[15] * J[14] + wj[25] * J[24];
-    A[45] = A[54];
-    A[55] = wj[5] * J[5] + wj[15] * J[15] + wj[25] * J[25];
-    g[6] = wj[6] * e[0] + wj[16] * e[1] + wj[26] * e[2];
-    A[60] = wj[6] * J[0] + wj[16] * J[10] + wj[26] * J[20];
-    A[6] = A[60];
-    A[61] = wj[6] * J[1] + wj[16] * J[11] + wj[26] * J[21];
-    A[16] = A[61];
-    A[62] = wj[6] * J[2] + wj[16] * J[12] + wj[26] * J[22];
-    A[26] = A[62];
-    A[63] = wj[6] * J[3] + wj[16] * J[13] + wj[26] * J[23];
-    A[36] = A[63];
-    A[64] = wj[6] * J[4] + wj[16] * J[14] + wj[26] * J[24];
-    A[46] = A[64];
-    A[65] = wj[6] * J[5] + wj[16] * J[15] + wj[26] * J[25];
-    A[56] = A[65];
-    A[66] = wj[6] * J[6] + wj[16] * J[16] + wj[26] * J[26];
-    g[7] = wj[7] * e[0] + wj[17] * e[1] + wj[27] * e[2];
-    A[70] = wj[7] * J[0] + wj[17] * J[10] + wj[27] * J[20];
-    A[7] = A[70];
-    A[71] = wj[7] * J[1] + wj[17] * J[11] + wj[27] * J[21];
-    A[17] = A[71];
-    A[72] = wj[7] * J[2] + wj[17] * J[12] + wj[27] * J[22];
-    A[27] = A[72];
-    A[73] = wj[7] * J[3] + wj[17] * J[13] + wj[27] * J[23];
-    A[37] = A[73];
-    A[74] = wj[7] * J[4] + wj[17] * J[14] + wj[27] * J[24];
-    A[47] = A[74];
-    A[75] = wj[7] * J[5] + wj[17] * J[15] + wj[27] * J[25];
-    A[57] = A[75];
-    A[76] = wj[7] * J[6] + wj[17] * J[16] + wj[27] * J[26];
-    A[67] = A[76];
-    A[77] = wj[7] * J[7] + wj[17] * J[17] + wj[27] * J[27];
-    g[8] = wj[8] * e[0] + wj[18] * e[1] + wj[28] * e[2];
-    A[80] = wj[8] * J[0] + wj[18] * J[10] + wj[28] * J[20];
-    A[8] = A[80];
-    A[81] = wj[8] * J[1] + wj[18] * J[11] + wj[28] * J[21];
-    A[18] = A[81];
-    A[82] = wj[8] * J[2] + wj[18] * J[12] + wj[28] * J[22];
-    A[28] = A[82];
-    A[83] = wj[8] * J[3] + wj[18] * J[13] + wj[28] * J[23];
-    A[38] = A[83];
-    A[84] = wj[8] * J[4] + wj[18] * J[14] + wj[28] * J[24];
-    A[48] = A[84];
-    A[85] = wj[8] * J[5] + wj[18] * J[15] + wj[28] * J[25];
-    A[58] = A[85];
-    A[86] = wj[8] * J[6] + wj[18] * J[16] + wj[28] * J[26];
-    A[68] = A[86];
-    A[87] = wj[8] * J[7] + wj[18] * J[17] + wj[28] * J[27];
-    A[78] = A[87];
-    A[88] = wj[8] * J[8] + wj[18] * J[18] + wj[28] * J[28];
-    g[9] = wj[9] * e[0] + wj[19] * e[1] + wj[29] * e[2];
-    A[90] = wj[9] * J[0] + wj[19] * J[10] + wj[29] * J[20];
-    A[9] = A[90];
-    A[91] = wj[9] * J[1] + wj[19] * J[11] + wj[29] * J[21];
-    A[19] = A[91];
-    A[92] = wj[9] * J[2] + wj[19] * J[12] + wj[29] * J[22];
-    A[29] = A[92];
-    A[93] = wj[9] * J[3] + wj[19] * J[13] + wj[29] * J[23];
-    A[39] = A[93];
-    A[94] = wj[9] * J[4] + wj[19] * J[14] + wj[29] * J[24];
-    A[49] = A[94];
-    A[95] = wj[9] * J[5] + wj[19] * J[15] + wj[29] * J[25];
-    A[59] = A[95];
-    A[96] = wj[9] * J[6] + wj[19] * J[16] + wj[29] * J[26];
-    A[69] = A[96];
-    A[97] = wj[9] * J[7] + wj[19] * J[17] + wj[29] * J[27];
-    A[79] = A[97];
-    A[98] = wj[9] * J[8] + wj[19] * J[18] + wj[29] * J[28];
-    A[89] = A[98];
-    A[99] = wj[9] * J[9] + wj[19] * J[19] + wj[29] * J[29];
+    kg_real dmax = KG_R(0.0);
+    const kg_real wj0 = w[0] * J[0];
+    const kg_real wj10 = w[1] * J[10];
+    const kg_real wj20 = w[2] * J[20];
+    const kg_real wj1 = w[0] * J[1];
+    const kg_real wj11 = w[1] * J[11];
+    const kg_real wj21 = w[2] * J[21];
+    const kg_real wj2 = w[0] * J[2];
+    const kg_real wj12 = w[1] * J[12];
+    const kg_real wj22 = w[2] * J[22];
+    const kg_real wj3 = w[0] * J[3];
+    const kg_real wj13 = w[1] * J[13];
+    const kg_real wj23 = w[2] * J[23];
+    const kg_real wj4 = w[0] * J[4];
+    const kg_real wj14 = w[1] * J[14];
+    const kg_real wj24 = w[2] * J[24];
+    const kg_real wj5 = w[0] * J[5];
+    const kg_real wj15 = w[1] * J[15];
+    const kg_real wj25 = w[2] * J[25];
+    const kg_real wj6 = w[0] * J[6];
+    const kg_real wj16 = w[1] * J[16];
+    const kg_real wj26 = w[2] * J[26];
+    const kg_real wj7 = w[0] * J[7];
+    const kg_real wj17 = w[1] * J[17];
+    const kg_real wj27 = w[2] * J[27];
+    const kg_real wj8 = w[0] * J[8];
+    const kg_real wj18 = w[1] * J[18];
+    const kg_real wj28 = w[2] * J[28];
+    const kg_real wj9 = w[0] * J[9];
+    const kg_real wj19 = w[1] * J[19];
+    const kg_real wj29 = w[2] * J[29];
+    g[0] = wj0 * e[0] + wj10 * e[1] + wj20 * e[2];
+    A[0] = wj0 * J[0] + wj10 * J[10] + wj20 * J[20];
+    if (A[0] > dmax) {
+        dmax = A[0];
+    }
+    g[1] = wj1 * e[0] + wj11 * e[1] + wj21 * e[2];
+    A[10] = wj1 * J[0] + wj11 * J[10] + wj21 * J[20];
+    A[11] = wj1 * J[1] + wj11 * J[11] + wj21 * J[21];
+    if (A[11] > dmax) {
+        dmax = A[11];
+    }
+    g[2] = wj2 * e[0] + wj12 * e[1] + wj22 * e[2];
+    A[20] = wj2 * J[0] + wj12 * J[10] + wj22 * J[20];
+    A[21] = wj2 * J[1] + wj12 * J[11] + wj22 * J[21];
+    A[22] = wj2 * J[2] + wj12 * J[12] + wj22 * J[22];
+    if (A[22] > dmax) {
+        dmax = A[22];
+    }
+    g[3] = wj3 * e[0] + wj13 * e[1] + wj23 * e[2];
+    A[30] = wj3 * J[0] + wj13 * J[10] + wj23 * J[20];
+    A[31] = wj3 * J[1] + wj13 * J[11] + wj23 * J[21];
+    A[32] = wj3 * J[2] + wj13 * J[12] + wj23 * J[22];
+    A[33] = wj3 * J[3] + wj13 * J[13] + wj23 * J[23];
+    if (A[33] > dmax) {
+        dmax = A[33];
+    }
+    g[4] = wj4 * e[0] + wj14 * e[1] + wj24 * e[2];
+    A[40] = wj4 * J[0] + wj14 * J[10] + wj24 * J[20];
+    A[41] = wj4 * J[1] + wj14 * J[11] + wj24 * J[21];
+    A[42] = wj4 * J[2] + wj14 * J[12] + wj24 * J[22];
+    A[43] = wj4 * J[3] + wj14 * J[13] + wj24 * J[23];
+    A[44] = wj4 * J[4] + wj14 * J[14] + wj24 * J[24];
+    if (A[44] > dmax) {
+        dmax = A[44];
+    }
+    g[5] = wj5 * e[0] + wj15 * e[1] + wj25 * e[2];
+    A[50] = wj5 * J[0] + wj15 * J[10] + wj25 * J[20];
+    A[51] = wj5 * J[1] + wj15 * J[11] + wj25 * J[21];
+    A[52] = wj5 * J[2] + wj15 * J[12] + wj25 * J[22];
+    A[53] = wj5 * J[3] + wj15 * J[13] + wj25 * J[23];
+    A[54] = wj5 * J[4] + wj15 * J[14] + wj25 * J[24];
+    A[55] = wj5 * J[5] + wj15 * J[15] + wj25 * J[25];
+    if (A[55] > dmax) {
+        dmax = A[55];
+    }
+    g[6] = wj6 * e[0] + wj16 * e[1] + wj26 * e[2];
+    A[60] = wj6 * J[0] + wj16 * J[10] + wj26 * J[20];
+    A[61] = wj6 * J[1] + wj16 * J[11] + wj26 * J[21];
+    A[62] = wj6 * J[2] + wj16 * J[12] + wj26 * J[22];
+    A[63] = wj6 * J[3] + wj16 * J[13] + wj26 * J[23];
+    A[64] = wj6 * J[4] + wj16 * J[14] + wj26 * J[24];
+    A[65] = wj6 * J[5] + wj16 * J[15] + wj26 * J[25];
+    A[66] = wj6 * J[6] + wj16 * J[16] + wj26 * J[26];
+    if (A[66] > dmax) {
+        dmax = A[66];
+    }
+    g[7] = wj7 * e[0] + wj17 * e[1] + wj27 * e[2];
+    A[70] = wj7 * J[0] + wj17 * J[10] + wj27 * J[20];
+    A[71] = wj7 * J[1] + wj17 * J[11] + wj27 * J[21];
+    A[72] = wj7 * J[2] + wj17 * J[12] + wj27 * J[22];
+    A[73] = wj7 * J[3] + wj17 * J[13] + wj27 * J[23];
+    A[74] = wj7 * J[4] + wj17 * J[14] + wj27 * J[24];
+    A[75] = wj7 * J[5] + wj17 * J[15] + wj27 * J[25];
+    A[76] = wj7 * J[6] + wj17 * J[16] + wj27 * J[26];
+    A[77] = wj7 * J[7] + wj17 * J[17] + wj27 * J[27];
+    if (A[77] > dmax) {
+        dmax = A[77];
+    }
+    g[8] = wj8 * e[0] + wj18 * e[1] + wj28 * e[2];
+    A[80] = wj8 * J[0] + wj18 * J[10] + wj28 * J[20];
+    A[81] = wj8 * J[1] + wj18 * J[11] + wj28 * J[21];
+    A[82] = wj8 * J[2] + wj18 * J[12] + wj28 * J[22];
+    A[83] = wj8 * J[3] + wj18 * J[13] + wj28 * J[23];
+    A[84] = wj8 * J[4] + wj18 * J[14] + wj28 * J[24];
+    A[85] = wj8 * J[5] + wj18 * J[15] + wj28 * J[25];
+    A[86] = wj8 * J[6] + wj18 * J[16] + wj28 * J[26];
+    A[87] = wj8 * J[7] + wj18 * J[17] + wj28 * J[27];
+    A[88] = wj8 * J[8] + wj18 * J[18] + wj28 * J[28];
+    if (A[88] > dmax) {
+        dmax = A[88];
+    }
+    g[9] = wj9 * e[0] + wj19 * e[1] + wj29 * e[2];
+    A[90] = wj9 * J[0] + wj19 * J[10] + wj29 * J[20];
+    A[91] = wj9 * J[1] + wj19 * J[11] + wj29 * J[21];
+    A[92] = wj9 * J[2] + wj19 * J[12] + wj29 * J[22];
+    A[93] = wj9 * J[3] + wj19 * J[13] + wj29 * J[23];
+    A[94] = wj9 * J[4] + wj19 * J[14] + wj29 * J[24];
+    A[95] = wj9 * J[5] + wj19 * J[15] + wj29 * J[25];
+    A[96] = wj9 * J[6] + wj19 * J[16] + wj29 * J[26];
+    A[97] = wj9 * J[7] + wj19 * J[17] + wj29 * J[27];
+    A[98] = wj9 * J[8] + wj19 * J[18] + wj29 * J[28];
+    A[99] = wj9 * J[9] + wj19 * J[19] + wj29 * J[29];
+    if (A[99] > dmax) {
+        dmax = A[99];
+    }
+    return dmax;
 }
 
-/* The damped step: Cholesky solve of (A + lam I) y = g, 10x10 (the factor in S, row stride
-   KG_K), unrolled without branches: returns 0 if a pivot was not positive (y is then
-   meaningless). */
-static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g[KG_N], kg_real S[KG_K * KG_K], kg_real y[KG_K])
+/* The damped step: Cholesky solve of (A + lam I) y = g, 10x10 (A's lower triangle; the factor
+   in locals), unrolled without branches: returns 0 if a pivot was not positive (y is
+   then meaningless). */
+static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g[KG_N], kg_real y[KG_N])
 {
     int ok = 1;
-    {
-        kg_real piv = A[0] + lam;
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[0] = piv;
-        S[10] = (A[10]) / piv;
-        S[20] = (A[20]) / piv;
-        S[30] = (A[30]) / piv;
-        S[40] = (A[40]) / piv;
-        S[50] = (A[50]) / piv;
-        S[60] = (A[60]) / piv;
-        S[70] = (A[70]) / piv;
-        S[80] = (A[80]) / piv;
-        S[90] = (A[90]) / piv;
-    }
-    {
-        kg_real piv = A[11] + lam - S[10] * S[10];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[11] = piv;
-        S[21] = (A[21] - S[20] * S[10]) / piv;
-        S[31] = (A[31] - S[30] * S[10]) / piv;
-        S[41] = (A[41] - S[40] * S[10]) / piv;
-        S[51] = (A[51] - S[50] * S[10]) / piv;
-        S[61] = (A[61] - S[60] * S[10]) / piv;
-        S[71] = (A[71] - S[70] * S[10]) / piv;
-        S[81] = (A[81] - S[80] * S[10]) / piv;
-        S[91] = (A[91] - S[90] * S[10]) / piv;
-    }
-    {
-        kg_real piv = A[22] + lam - S[20] * S[20] - S[21] * S[21];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[22] = piv;
-        S[32] = (A[32] - S[30] * S[20] - S[31] * S[21]) / piv;
-        S[42] = (A[42] - S[40] * S[20] - S[41] * S[21]) / piv;
-        S[52] = (A[52] - S[50] * S[20] - S[51] * S[21]) / piv;
-        S[62] = (A[62] - S[60] * S[20] - S[61] * S[21]) / piv;
-        S[72] = (A[72] - S[70] * S[20] - S[71] * S[21]) / piv;
-        S[82] = (A[82] - S[80] * S[20] - S[81] * S[21]) / piv;
-        S[92] = (A[92] - S[90] * S[20] - S[91] * S[21]) / piv;
-    }
-    {
-        kg_real piv = A[33] + lam - S[30] * S[30] - S[31] * S[31] - S[32] * S[32];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[33] = piv;
-        S[43] = (A[43] - S[40] * S[30] - S[41] * S[31] - S[42] * S[32]) / piv;
-        S[53] = (A[53] - S[50] * S[30] - S[51] * S[31] - S[52] * S[32]) / piv;
-        S[63] = (A[63] - S[60] * S[30] - S[61] * S[31] - S[62] * S[32]) / piv;
-        S[73] = (A[73] - S[70] * S[30] - S[71] * S[31] - S[72] * S[32]) / piv;
-        S[83] = (A[83] - S[80] * S[30] - S[81] * S[31] - S[82] * S[32]) / piv;
-        S[93] = (A[93] - S[90] * S[30] - S[91] * S[31] - S[92] * S[32]) / piv;
-    }
-    {
-        kg_real piv = A[44] + lam - S[40] * S[40] - S[41] * S[41] - S[42] * S[42] - S[43] * S[43];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[44] = piv;
-        S[54] = (A[54] - S[50] * S[40] - S[51] * S[41] - S[52] * S[42] - S[53] * S[43]) / piv;
-        S[64] = (A[64] - S[60] * S[40] - S[61] * S[41] - S[62] * S[42] - S[63] * S[43]) / piv;
-        S[74] = (A[74] - S[70] * S[40] - S[71] * S[41] - S[72] * S[42] - S[73] * S[43]) / piv;
-        S[84] = (A[84] - S[80] * S[40] - S[81] * S[41] - S[82] * S[42] - S[83] * S[43]) / piv;
-        S[94] = (A[94] - S[90] * S[40] - S[91] * S[41] - S[92] * S[42] - S[93] * S[43]) / piv;
-    }
-    {
-        kg_real piv = A[55] + lam - S[50] * S[50] - S[51] * S[51] - S[52] * S[52] - S[53] * S[53] - S[54] * S[54];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[55] = piv;
-        S[65] = (A[65] - S[60] * S[50] - S[61] * S[51] - S[62] * S[52] - S[63] * S[53] - S[64] * S[54]) / piv;
-        S[75] = (A[75] - S[70] * S[50] - S[71] * S[51] - S[72] * S[52] - S[73] * S[53] - S[74] * S[54]) / piv;
-        S[85] = (A[85] - S[80] * S[50] - S[81] * S[51] - S[82] * S[52] - S[83] * S[53] - S[84] * S[54]) / piv;
-        S[95] = (A[95] - S[90] * S[50] - S[91] * S[51] - S[92] * S[52] - S[93] * S[53] - S[94] * S[54]) / piv;
-    }
-    {
-        kg_real piv = A[66] + lam - S[60] * S[60] - S[61] * S[61] - S[62] * S[62] - S[63] * S[63] - S[64] * S[64] - S[65] * S[65];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[66] = piv;
-        S[76] = (A[76] - S[70] * S[60] - S[71] * S[61] - S[72] * S[62] - S[73] * S[63] - S[74] * S[64] - S[75] * S[65]) / piv;
-        S[86] = (A[86] - S[80] * S[60] - S[81] * S[61] - S[82] * S[62] - S[83] * S[63] - S[84] * S[64] - S[85] * S[65]) / piv;
-        S[96] = (A[96] - S[90] * S[60] - S[91] * S[61] - S[92] * S[62] - S[93] * S[63] - S[94] * S[64] - S[95] * S[65]) / piv;
-    }
-    {
-        kg_real piv = A[77] + lam - S[70] * S[70] - S[71] * S[71] - S[72] * S[72] - S[73] * S[73] - S[74] * S[74] - S[75] * S[75] - S[76] * S[76];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[77] = piv;
-        S[87] = (A[87] - S[80] * S[70] - S[81] * S[71] - S[82] * S[72] - S[83] * S[73] - S[84] * S[74] - S[85] * S[75] - S[86] * S[76]) / piv;
-        S[97] = (A[97] - S[90] * S[70] - S[91] * S[71] - S[92] * S[72] - S[93] * S[73] - S[94] * S[74] - S[95] * S[75] - S[96] * S[76]) / piv;
-    }
-    {
-        kg_real piv = A[88] + lam - S[80] * S[80] - S[81] * S[81] - S[82] * S[82] - S[83] * S[83] - S[84] * S[84] - S[85] * S[85] - S[86] * S[86] - S[87] * S[87];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[88] = piv;
-        S[98] = (A[98] - S[90] * S[80] - S[91] * S[81] - S[92] * S[82] - S[93] * S[83] - S[94] * S[84] - S[95] * S[85] - S[96] * S[86] - S[97] * S[87]) / piv;
-    }
-    {
-        kg_real piv = A[99] + lam - S[90] * S[90] - S[91] * S[91] - S[92] * S[92] - S[93] * S[93] - S[94] * S[94] - S[95] * S[95] - S[96] * S[96] - S[97] * S[97] - S[98] * S[98];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[99] = piv;
-    }
-    y[0] = (g[0]) / S[0];
-    y[1] = (g[1] - S[10] * y[0]) / S[11];
-    y[2] = (g[2] - S[20] * y[0] - S[21] * y[1]) / S[22];
-    y[3] = (g[3] - S[30] * y[0] - S[31] * y[1] - S[32] * y[2]) / S[33];
-    y[4] = (g[4] - S[40] * y[0] - S[41] * y[1] - S[42] * y[2] - S[43] * y[3]) / S[44];
-    y[5] = (g[5] - S[50] * y[0] - S[51] * y[1] - S[52] * y[2] - S[53] * y[3] - S[54] * y[4]) / S[55];
-    y[6] = (g[6] - S[60] * y[0] - S[61] * y[1] - S[62] * y[2] - S[63] * y[3] - S[64] * y[4] - S[65] * y[5]) / S[66];
-    y[7] = (g[7] - S[70] * y[0] - S[71] * y[1] - S[72] * y[2] - S[73] * y[3] - S[74] * y[4] - S[75] * y[5] - S[76] * y[6]) / S[77];
-    y[8] = (g[8] - S[80] * y[0] - S[81] * y[1] - S[82] * y[2] - S[83] * y[3] - S[84] * y[4] - S[85] * y[5] - S[86] * y[6] - S[87] * y[7]) / S[88];
-    y[9] = (g[9] - S[90] * y[0] - S[91] * y[1] - S[92] * y[2] - S[93] * y[3] - S[94] * y[4] - S[95] * y[5] - S[96] * y[6] - S[97] * y[7] - S[98] * y[8]) / S[99];
-    y[9] = (y[9]) / S[99];
-    y[8] = (y[8] - S[98] * y[9]) / S[88];
-    y[7] = (y[7] - S[87] * y[8] - S[97] * y[9]) / S[77];
-    y[6] = (y[6] - S[76] * y[7] - S[86] * y[8] - S[96] * y[9]) / S[66];
-    y[5] = (y[5] - S[65] * y[6] - S[75] * y[7] - S[85] * y[8] - S[95] * y[9]) / S[55];
-    y[4] = (y[4] - S[54] * y[5] - S[64] * y[6] - S[74] * y[7] - S[84] * y[8] - S[94] * y[9]) / S[44];
-    y[3] = (y[3] - S[43] * y[4] - S[53] * y[5] - S[63] * y[6] - S[73] * y[7] - S[83] * y[8] - S[93] * y[9]) / S[33];
-    y[2] = (y[2] - S[32] * y[3] - S[42] * y[4] - S[52] * y[5] - S[62] * y[6] - S[72] * y[7] - S[82] * y[8] - S[92] * y[9]) / S[22];
-    y[1] = (y[1] - S[21] * y[2] - S[31] * y[3] - S[41] * y[4] - S[51] * y[5] - S[61] * y[6] - S[71] * y[7] - S[81] * y[8] - S[91] * y[9]) / S[11];
-    y[0] = (y[0] - S[10] * y[1] - S[20] * y[2] - S[30] * y[3] - S[40] * y[4] - S[50] * y[5] - S[60] * y[6] - S[70] * y[7] - S[80] * y[8] - S[90] * y[9]) / S[0];
+    kg_real piv;
+    piv = A[0] + lam;
+    ok &= piv > KG_R(0.0);
+    const kg_real s0_0 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s1_0 = (A[10]) / s0_0;
+    const kg_real s2_0 = (A[20]) / s0_0;
+    const kg_real s3_0 = (A[30]) / s0_0;
+    const kg_real s4_0 = (A[40]) / s0_0;
+    const kg_real s5_0 = (A[50]) / s0_0;
+    const kg_real s6_0 = (A[60]) / s0_0;
+    const kg_real s7_0 = (A[70]) / s0_0;
+    const kg_real s8_0 = (A[80]) / s0_0;
+    const kg_real s9_0 = (A[90]) / s0_0;
+    piv = A[11] + lam - s1_0 * s1_0;
+    ok &= piv > KG_R(0.0);
+    const kg_real s1_1 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s2_1 = (A[21] - s2_0 * s1_0) / s1_1;
+    const kg_real s3_1 = (A[31] - s3_0 * s1_0) / s1_1;
+    const kg_real s4_1 = (A[41] - s4_0 * s1_0) / s1_1;
+    const kg_real s5_1 = (A[51] - s5_0 * s1_0) / s1_1;
+    const kg_real s6_1 = (A[61] - s6_0 * s1_0) / s1_1;
+    const kg_real s7_1 = (A[71] - s7_0 * s1_0) / s1_1;
+    const kg_real s8_1 = (A[81] - s8_0 * s1_0) / s1_1;
+    const kg_real s9_1 = (A[91] - s9_0 * s1_0) / s1_1;
+    piv = A[22] + lam - s2_0 * s2_0 - s2_1 * s2_1;
+    ok &= piv > KG_R(0.0);
+    const kg_real s2_2 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s3_2 = (A[32] - s3_0 * s2_0 - s3_1 * s2_1) / s2_2;
+    const kg_real s4_2 = (A[42] - s4_0 * s2_0 - s4_1 * s2_1) / s2_2;
+    const kg_real s5_2 = (A[52] - s5_0 * s2_0 - s5_1 * s2_1) / s2_2;
+    const kg_real s6_2 = (A[62] - s6_0 * s2_0 - s6_1 * s2_1) / s2_2;
+    const kg_real s7_2 = (A[72] - s7_0 * s2_0 - s7_1 * s2_1) / s2_2;
+    const kg_real s8_2 = (A[82] - s8_0 * s2_0 - s8_1 * s2_1) / s2_2;
+    const kg_real s9_2 = (A[92] - s9_0 * s2_0 - s9_1 * s2_1) / s2_2;
+    piv = A[33] + lam - s3_0 * s3_0 - s3_1 * s3_1 - s3_2 * s3_2;
+    ok &= piv > KG_R(0.0);
+    const kg_real s3_3 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s4_3 = (A[43] - s4_0 * s3_0 - s4_1 * s3_1 - s4_2 * s3_2) / s3_3;
+    const kg_real s5_3 = (A[53] - s5_0 * s3_0 - s5_1 * s3_1 - s5_2 * s3_2) / s3_3;
+    const kg_real s6_3 = (A[63] - s6_0 * s3_0 - s6_1 * s3_1 - s6_2 * s3_2) / s3_3;
+    const kg_real s7_3 = (A[73] - s7_0 * s3_0 - s7_1 * s3_1 - s7_2 * s3_2) / s3_3;
+    const kg_real s8_3 = (A[83] - s8_0 * s3_0 - s8_1 * s3_1 - s8_2 * s3_2) / s3_3;
+    const kg_real s9_3 = (A[93] - s9_0 * s3_0 - s9_1 * s3_1 - s9_2 * s3_2) / s3_3;
+    piv = A[44] + lam - s4_0 * s4_0 - s4_1 * s4_1 - s4_2 * s4_2 - s4_3 * s4_3;
+    ok &= piv > KG_R(0.0);
+    const kg_real s4_4 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s5_4 = (A[54] - s5_0 * s4_0 - s5_1 * s4_1 - s5_2 * s4_2 - s5_3 * s4_3) / s4_4;
+    const kg_real s6_4 = (A[64] - s6_0 * s4_0 - s6_1 * s4_1 - s6_2 * s4_2 - s6_3 * s4_3) / s4_4;
+    const kg_real s7_4 = (A[74] - s7_0 * s4_0 - s7_1 * s4_1 - s7_2 * s4_2 - s7_3 * s4_3) / s4_4;
+    const kg_real s8_4 = (A[84] - s8_0 * s4_0 - s8_1 * s4_1 - s8_2 * s4_2 - s8_3 * s4_3) / s4_4;
+    const kg_real s9_4 = (A[94] - s9_0 * s4_0 - s9_1 * s4_1 - s9_2 * s4_2 - s9_3 * s4_3) / s4_4;
+    piv = A[55] + lam - s5_0 * s5_0 - s5_1 * s5_1 - s5_2 * s5_2 - s5_3 * s5_3 - s5_4 * s5_4;
+    ok &= piv > KG_R(0.0);
+    const kg_real s5_5 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s6_5 = (A[65] - s6_0 * s5_0 - s6_1 * s5_1 - s6_2 * s5_2 - s6_3 * s5_3 - s6_4 * s5_4) / s5_5;
+    const kg_real s7_5 = (A[75] - s7_0 * s5_0 - s7_1 * s5_1 - s7_2 * s5_2 - s7_3 * s5_3 - s7_4 * s5_4) / s5_5;
+    const kg_real s8_5 = (A[85] - s8_0 * s5_0 - s8_1 * s5_1 - s8_2 * s5_2 - s8_3 * s5_3 - s8_4 * s5_4) / s5_5;
+    const kg_real s9_5 = (A[95] - s9_0 * s5_0 - s9_1 * s5_1 - s9_2 * s5_2 - s9_3 * s5_3 - s9_4 * s5_4) / s5_5;
+    piv = A[66] + lam - s6_0 * s6_0 - s6_1 * s6_1 - s6_2 * s6_2 - s6_3 * s6_3 - s6_4 * s6_4 - s6_5 * s6_5;
+    ok &= piv > KG_R(0.0);
+    const kg_real s6_6 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s7_6 = (A[76] - s7_0 * s6_0 - s7_1 * s6_1 - s7_2 * s6_2 - s7_3 * s6_3 - s7_4 * s6_4 - s7_5 * s6_5) / s6_6;
+    const kg_real s8_6 = (A[86] - s8_0 * s6_0 - s8_1 * s6_1 - s8_2 * s6_2 - s8_3 * s6_3 - s8_4 * s6_4 - s8_5 * s6_5) / s6_6;
+    const kg_real s9_6 = (A[96] - s9_0 * s6_0 - s9_1 * s6_1 - s9_2 * s6_2 - s9_3 * s6_3 - s9_4 * s6_4 - s9_5 * s6_5) / s6_6;
+    piv = A[77] + lam - s7_0 * s7_0 - s7_1 * s7_1 - s7_2 * s7_2 - s7_3 * s7_3 - s7_4 * s7_4 - s7_5 * s7_5 - s7_6 * s7_6;
+    ok &= piv > KG_R(0.0);
+    const kg_real s7_7 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s8_7 = (A[87] - s8_0 * s7_0 - s8_1 * s7_1 - s8_2 * s7_2 - s8_3 * s7_3 - s8_4 * s7_4 - s8_5 * s7_5 - s8_6 * s7_6) / s7_7;
+    const kg_real s9_7 = (A[97] - s9_0 * s7_0 - s9_1 * s7_1 - s9_2 * s7_2 - s9_3 * s7_3 - s9_4 * s7_4 - s9_5 * s7_5 - s9_6 * s7_6) / s7_7;
+    piv = A[88] + lam - s8_0 * s8_0 - s8_1 * s8_1 - s8_2 * s8_2 - s8_3 * s8_3 - s8_4 * s8_4 - s8_5 * s8_5 - s8_6 * s8_6 - s8_7 * s8_7;
+    ok &= piv > KG_R(0.0);
+    const kg_real s8_8 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s9_8 = (A[98] - s9_0 * s8_0 - s9_1 * s8_1 - s9_2 * s8_2 - s9_3 * s8_3 - s9_4 * s8_4 - s9_5 * s8_5 - s9_6 * s8_6 - s9_7 * s8_7) / s8_8;
+    piv = A[99] + lam - s9_0 * s9_0 - s9_1 * s9_1 - s9_2 * s9_2 - s9_3 * s9_3 - s9_4 * s9_4 - s9_5 * s9_5 - s9_6 * s9_6 - s9_7 * s9_7 - s9_8 * s9_8;
+    ok &= piv > KG_R(0.0);
+    const kg_real s9_9 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    y[0] = (g[0]) / s0_0;
+    y[1] = (g[1] - s1_0 * y[0]) / s1_1;
+    y[2] = (g[2] - s2_0 * y[0] - s2_1 * y[1]) / s2_2;
+    y[3] = (g[3] - s3_0 * y[0] - s3_1 * y[1] - s3_2 * y[2]) / s3_3;
+    y[4] = (g[4] - s4_0 * y[0] - s4_1 * y[1] - s4_2 * y[2] - s4_3 * y[3]) / s4_4;
+    y[5] = (g[5] - s5_0 * y[0] - s5_1 * y[1] - s5_2 * y[2] - s5_3 * y[3] - s5_4 * y[4]) / s5_5;
+    y[6] = (g[6] - s6_0 * y[0] - s6_1 * y[1] - s6_2 * y[2] - s6_3 * y[3] - s6_4 * y[4] - s6_5 * y[5]) / s6_6;
+    y[7] = (g[7] - s7_0 * y[0] - s7_1 * y[1] - s7_2 * y[2] - s7_3 * y[3] - s7_4 * y[4] - s7_5 * y[5] - s7_6 * y[6]) / s7_7;
+    y[8] = (g[8] - s8_0 * y[0] - s8_1 * y[1] - s8_2 * y[2] - s8_3 * y[3] - s8_4 * y[4] - s8_5 * y[5] - s8_6 * y[6] - s8_7 * y[7]) / s8_8;
+    y[9] = (g[9] - s9_0 * y[0] - s9_1 * y[1] - s9_2 * y[2] - s9_3 * y[3] - s9_4 * y[4] - s9_5 * y[5] - s9_6 * y[6] - s9_7 * y[7] - s9_8 * y[8]) / s9_9;
+    y[9] = (y[9]) / s9_9;
+    y[8] = (y[8] - s9_8 * y[9]) / s8_8;
+    y[7] = (y[7] - s8_7 * y[8] - s9_7 * y[9]) / s7_7;
+    y[6] = (y[6] - s7_6 * y[7] - s8_6 * y[8] - s9_6 * y[9]) / s6_6;
+    y[5] = (y[5] - s6_5 * y[6] - s7_5 * y[7] - s8_5 * y[8] - s9_5 * y[9]) / s5_5;
+    y[4] = (y[4] - s5_4 * y[5] - s6_4 * y[6] - s7_4 * y[7] - s8_4 * y[8] - s9_4 * y[9]) / s4_4;
+    y[3] = (y[3] - s4_3 * y[4] - s5_3 * y[5] - s6_3 * y[6] - s7_3 * y[7] - s8_3 * y[8] - s9_3 * y[9]) / s3_3;
+    y[2] = (y[2] - s3_2 * y[3] - s4_2 * y[4] - s5_2 * y[5] - s6_2 * y[6] - s7_2 * y[7] - s8_2 * y[8] - s9_2 * y[9]) / s2_2;
+    y[1] = (y[1] - s2_1 * y[2] - s3_1 * y[3] - s4_1 * y[4] - s5_1 * y[5] - s6_1 * y[6] - s7_1 * y[7] - s8_1 * y[8] - s9_1 * y[9]) / s1_1;
+    y[0] = (y[0] - s1_0 * y[1] - s2_0 * y[2] - s3_0 * y[3] - s4_0 * y[4] - s5_0 * y[5] - s6_0 * y[6] - s7_0 * y[7] - s8_0 * y[8] - s9_0 * y[9]) / s0_0;
     return ok;
+}
+
+/* The candidate qn = qc + y projected onto the joint limits (when used), dq = qn - qc
+   before the unlimited revolute joints are wrapped into [-pi, pi]: returns 1 if a joint
+   was clamped. */
+static int kg_lm_project(const kg_real qc[KG_N], const kg_real y[KG_N], int use_limits, kg_real qn[KG_N], kg_real dq[KG_N])
+{
+    int clamped = 0;
+    kg_real v;
+    (void)use_limits;
+    v = qc[0] + y[0];
+    dq[0] = v - qc[0];
+    qn[0] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[1] + y[1];
+    dq[1] = v - qc[1];
+    qn[1] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[2] + y[2];
+    dq[2] = v - qc[2];
+    qn[2] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[3] + y[3];
+    dq[3] = v - qc[3];
+    qn[3] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[4] + y[4];
+    dq[4] = v - qc[4];
+    qn[4] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[5] + y[5];
+    dq[5] = v - qc[5];
+    qn[5] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[6] + y[6];
+    dq[6] = v - qc[6];
+    qn[6] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[7] + y[7];
+    dq[7] = v - qc[7];
+    qn[7] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[8] + y[8];
+    dq[8] = v - qc[8];
+    qn[8] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    v = qc[9] + y[9];
+    dq[9] = v - qc[9];
+    qn[9] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    return clamped;
+}
+
+/* Active set: a joint at a limit that the gradient g pushes out is held (its row and column
+   of A and its g zeroed, so that the step leaves it: y_j = 0). */
+static void kg_lm_hold(const kg_real qc[KG_N], kg_real A[KG_N * KG_N], kg_real g[KG_N])
+{
+    (void)qc;
+    (void)A;
+    (void)g;
+}
+
+/* The predicted decrease of the Gauss-Newton model along a clamped step dq:
+   dq'(g - A dq / 2), A symmetric from its lower triangle. */
+static kg_real kg_lm_predicted(const kg_real A[KG_N * KG_N], const kg_real g[KG_N], const kg_real dq[KG_N])
+{
+    kg_real pred = KG_R(0.0);
+    pred += dq[0] * (g[0] - KG_R(0.5) * (A[0] * dq[0] + A[10] * dq[1] + A[20] * dq[2] + A[30] * dq[3] + A[40] * dq[4] + A[50] * dq[5] + A[60] * dq[6] + A[70] * dq[7] + A[80] * dq[8] + A[90] * dq[9]));
+    pred += dq[1] * (g[1] - KG_R(0.5) * (A[10] * dq[0] + A[11] * dq[1] + A[21] * dq[2] + A[31] * dq[3] + A[41] * dq[4] + A[51] * dq[5] + A[61] * dq[6] + A[71] * dq[7] + A[81] * dq[8] + A[91] * dq[9]));
+    pred += dq[2] * (g[2] - KG_R(0.5) * (A[20] * dq[0] + A[21] * dq[1] + A[22] * dq[2] + A[32] * dq[3] + A[42] * dq[4] + A[52] * dq[5] + A[62] * dq[6] + A[72] * dq[7] + A[82] * dq[8] + A[92] * dq[9]));
+    pred += dq[3] * (g[3] - KG_R(0.5) * (A[30] * dq[0] + A[31] * dq[1] + A[32] * dq[2] + A[33] * dq[3] + A[43] * dq[4] + A[53] * dq[5] + A[63] * dq[6] + A[73] * dq[7] + A[83] * dq[8] + A[93] * dq[9]));
+    pred += dq[4] * (g[4] - KG_R(0.5) * (A[40] * dq[0] + A[41] * dq[1] + A[42] * dq[2] + A[43] * dq[3] + A[44] * dq[4] + A[54] * dq[5] + A[64] * dq[6] + A[74] * dq[7] + A[84] * dq[8] + A[94] * dq[9]));
+    pred += dq[5] * (g[5] - KG_R(0.5) * (A[50] * dq[0] + A[51] * dq[1] + A[52] * dq[2] + A[53] * dq[3] + A[54] * dq[4] + A[55] * dq[5] + A[65] * dq[6] + A[75] * dq[7] + A[85] * dq[8] + A[95] * dq[9]));
+    pred += dq[6] * (g[6] - KG_R(0.5) * (A[60] * dq[0] + A[61] * dq[1] + A[62] * dq[2] + A[63] * dq[3] + A[64] * dq[4] + A[65] * dq[5] + A[66] * dq[6] + A[76] * dq[7] + A[86] * dq[8] + A[96] * dq[9]));
+    pred += dq[7] * (g[7] - KG_R(0.5) * (A[70] * dq[0] + A[71] * dq[1] + A[72] * dq[2] + A[73] * dq[3] + A[74] * dq[4] + A[75] * dq[5] + A[76] * dq[6] + A[77] * dq[7] + A[87] * dq[8] + A[97] * dq[9]));
+    pred += dq[8] * (g[8] - KG_R(0.5) * (A[80] * dq[0] + A[81] * dq[1] + A[82] * dq[2] + A[83] * dq[3] + A[84] * dq[4] + A[85] * dq[5] + A[86] * dq[6] + A[87] * dq[7] + A[88] * dq[8] + A[98] * dq[9]));
+    pred += dq[9] * (g[9] - KG_R(0.5) * (A[90] * dq[0] + A[91] * dq[1] + A[92] * dq[2] + A[93] * dq[3] + A[94] * dq[4] + A[95] * dq[5] + A[96] * dq[6] + A[97] * dq[7] + A[98] * dq[8] + A[99] * dq[9]));
+    return pred;
 }
 
 /* kg_lm.c - kingen's numerical IK runtime: Levenberg-Marquardt with restarts.
@@ -985,13 +1014,21 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
      KG_TOL_MIN KG_TOL_MAX KG_WEIGHT_MIN  the accepted range of tol and of a nonzero weight
      KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
+     KG_REVOLUTE                which joints are revolute
      KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
+     KG_NSEED                   rows of the closed-form IK (0: none), the first restart seeds
      kg_lm_options kg_lm_info   the option and report structures of the header
      kg_lm_fkine_jacob0(q, P, J)                  the generated pose and Jacobian
+     kg_lm_closed_form(T, sol)  (if KG_NSEED) the closed-form solutions of T, invalid rows NaN
      kg_lm_error(T, P, w, e)    the pose error e of P against T; returns E = e'We/2
-     kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
-     kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
-                                KG_K); returns 0 on a non-positive pivot
+     kg_lm_normal(w, J, e, A, g)  A = J'WJ (lower triangle), g = J'We, structural zeros
+                                skipped; returns the largest diagonal entry
+     kg_lm_step(A, lam, g, y)   (A + lam I) y = g by Cholesky; returns 0 on a non-positive
+                                pivot
+     kg_lm_project(qc, y, use_limits, qn, dq)  qn = qc + y on the limits, dq = qn - qc;
+                                returns 1 if a joint was clamped
+     kg_lm_predicted(A, g, dq)  dq'(g - A dq / 2)
+     kg_lm_hold(qc, A, g)       the active set: joints at a limit that g pushes out are held
      kg_lm_valid_target(T)      is T a valid target (<name>_target_valid's test: finite, a
                                 rigid transform)
    Stack arrays only, no heap, no globals; every function is static. The algorithm is
@@ -1039,6 +1076,75 @@ static int kg_lm_cholesky_n(kg_real S[KG_K * KG_K], const kg_real b[KG_K], kg_re
 }
 #endif
 
+#if KG_NSEED
+/* The restart seeds: the closed-form solutions of T (invalid rows left out), each limited
+   revolute joint moved by a turn into its limits when that brings it there (to the
+   admissible one of q, q + 2 pi, q - 2 pi nearest qr), ordered by distance to qr (NULL:
+   zeros), those within the limits first (ties keep the closed form's order). Returns
+   their number. */
+static int kg_lm_seeds(const kg_real T[KG_POSE], const kg_real *qr, int use_limits, kg_real s[KG_NSEED][KG_N])
+{
+    const kg_real lo[KG_N] = KG_LO;
+    const kg_real hi[KG_N] = KG_HI;
+    const int clamp[KG_N] = KG_CLAMP;
+    const int rev[KG_N] = KG_REVOLUTE;
+    kg_real sol[KG_NSEED][KG_N], key[KG_NSEED];
+    int outside[KG_NSEED], left[KG_NSEED];
+    int j, k, m, n = 0;
+    kg_lm_closed_form(T, sol);
+    for (k = 0; k < KG_NSEED; ++k) {
+        kg_real d = KG_R(0.0);
+        int out = 0;
+        left[k] = 1;
+        for (j = 0; j < KG_N && left[k]; ++j) {
+            const kg_real r = qr != 0 ? qr[j] : KG_R(0.0);
+            kg_real v = sol[k][j];
+            if (!isfinite(v)) {
+                left[k] = 0;
+                break;
+            }
+            if (use_limits && clamp[j]) {
+                if (rev[j]) {
+                    /* of v, v + 2 pi and v - 2 pi, the one within the limits nearest r */
+                    const kg_real up = v + KG_R(6.283185307179586), dn = v - KG_R(6.283185307179586);
+                    kg_real best = v, bd = v >= lo[j] && v <= hi[j] ? KG_FABS(v - r) : KG_HUGE;
+                    if (up <= hi[j] && up >= lo[j] && KG_FABS(up - r) < bd) {
+                        best = up;
+                        bd = KG_FABS(up - r);
+                    }
+                    if (dn >= lo[j] && dn <= hi[j] && KG_FABS(dn - r) < bd) {
+                        best = dn;
+                    }
+                    v = best;
+                }
+                if (v < lo[j] || v > hi[j]) {
+                    out = 1;
+                }
+            }
+            sol[k][j] = v;
+            d += (v - r) * (v - r);
+        }
+        key[k] = d;
+        outside[k] = out;
+        n += left[k];
+    }
+    /* selection in order: the smallest (outside, distance) left, the first on ties */
+    for (m = 0; m < n; ++m) {
+        int b = -1;
+        for (k = 0; k < KG_NSEED; ++k) {
+            if (left[k] && (b < 0 || outside[k] < outside[b] || (outside[k] == outside[b] && key[k] < key[b]))) {
+                b = k;
+            }
+        }
+        left[b] = 0;
+        for (j = 0; j < KG_N; ++j) {
+            s[m][j] = sol[b][j];
+        }
+    }
+    return n;
+}
+#endif
+
 /* Clamp q[j] to the joint range (when limits are used and the joint has them). */
 static kg_real kg_lm_clamp(kg_real v, int j, int use_limits, const kg_real lo[KG_N], const kg_real hi[KG_N], const int clamp[KG_N])
 {
@@ -1073,12 +1179,19 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
     kg_real qc[KG_N], qn[KG_N], qbest[KG_N], dq[KG_N], g[KG_N], A[KG_N * KG_N];
     kg_real Tbuf[2][KG_POSE], Jbuf[2][KG_ROWS * KG_N], ebuf[2][KG_ROWS];
     kg_real *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
-    kg_real S[KG_K * KG_K], y[KG_K];
+#if KG_MIN_NORM
+    kg_real S[KG_K * KG_K];
+#endif
+    kg_real y[KG_K];
     kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
-    kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
+    kg_real lam = KG_R(-1.0), nu = KG_R(2.0), amax = KG_R(0.0);
     unsigned long long rng;
     int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid, converged = 0;
-    int stalled = 0, best_attempt = -1, best_stalled = 0, status;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, status, fresh = 1;
+#if KG_NSEED
+    kg_real seeds[KG_NSEED][KG_N];
+    int nseed = -1;
+#endif
 
     /* validate the input: the target test of every IK function, a finite q0, and options
        in range (a denormal weight or a huge tol would call any target converged) */
@@ -1120,11 +1233,26 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
         qbest[j] = q0 != 0 ? q0[j] : KG_R(0.0);
     }
     for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
+        int seeded = 0, hold;
         attempts = attempt + 1;
-        /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
+#if KG_NSEED
+        /* restarts from the closed-form solutions first, the nearest to q0 first */
+        if (attempt > 0) {
+            if (nseed < 0) {
+                nseed = kg_lm_seeds(T, q0, o.use_limits, seeds);
+            }
+            seeded = attempt <= nseed;
+        }
+#endif
+        /* start: q0, the seeds, then pseudo-random configurations within the ranges
+           (splitmix64) */
         for (j = 0; j < KG_N; ++j) {
             if (attempt == 0) {
                 qc[j] = q0 != 0 ? q0[j] : KG_R(0.0);
+#if KG_NSEED
+            } else if (seeded) {
+                qc[j] = seeds[attempt - 1][j];
+#endif
             } else {
                 unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
                 z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -1144,9 +1272,12 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
         lam = KG_R(-1.0);
         nu = KG_R(2.0);
         stalled = 0;
+        fresh = 1;
+        /* the active set where no closed-form seed is left to try (a first attempt pinned at
+           a limit ends sooner without it, and the seeds are cheaper than sliding along it) */
+        hold = o.use_limits && !seeded && (attempt > 0 || KG_NSEED == 0);
         for (it = 0;; ++it) {
-            kg_real dmax = KG_R(0.0), pred = KG_R(0.0);
-            int clamped = 0;
+            kg_real pred;
             if (rc < rbest) {
                 rbest = rc;
                 best_attempt = attempt;
@@ -1168,44 +1299,33 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
                 }
                 Eck = Ec;
             }
-            /* normal equations A = J^T W J, g = J^T W e */
-            kg_lm_normal(w, Jc, ec, A, g);
-            for (j = 0; j < KG_N; ++j) {
-                if (A[j * KG_N + j] > dmax) {
-                    dmax = A[j * KG_N + j];
+            if (fresh) {
+                /* normal equations A = J^T W J, g = J^T W e at qc (kept over rejected
+                   steps); active set: a joint at a limit that the gradient g pushes out is
+                   held (its row and column of A and its g are zeroed, so y_j = 0) */
+                amax = kg_lm_normal(w, Jc, ec, A, g);
+                fresh = 0;
+                if (hold) {
+                    kg_lm_hold(qc, A, g);
                 }
             }
             if (lam < KG_R(0.0)) {
                 /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
-                lam = o.lambda0 * (dmax > KG_R(0.0) ? dmax : KG_R(1.0)) * (rc < KG_R(1.0) ? rc * rc : KG_R(1.0));
+                lam = o.lambda0 * (amax > KG_R(0.0) ? amax : KG_R(1.0)) * (rc < KG_R(1.0) ? rc * rc : KG_R(1.0));
             }
-            if (lam < KG_R(1e-12) * dmax) {
-                lam = KG_R(1e-12) * dmax;
+            if (lam < KG_R(1e-12) * amax) {
+                lam = KG_R(1e-12) * amax;
             }
             /* damped step (A + lam I) y = g */
-            if (!kg_lm_step(A, lam, g, S, y)) {
+            if (!kg_lm_step(A, lam, g, y)) {
                 lam *= nu;
                 nu *= KG_R(2.0);
                 continue;
             }
-            for (j = 0; j < KG_N; ++j) {
-                qn[j] = kg_lm_clamp(qc[j] + y[j], j, o.use_limits, lo, hi, clamp);
-                clamped |= qn[j] != qc[j] + y[j];
-                dq[j] = qn[j] - qc[j];
-                if (wrap[j]) {
-                    qn[j] = KG_REMAINDER(qn[j], KG_R(6.283185307179586));
-                }
-            }
             /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
                which is (g'y + lam y'y)/2 for the damped step itself */
-            if (clamped) {
-                for (j = 0; j < KG_N; ++j) {
-                    kg_real acc = A[j * KG_N] * dq[0];
-                    for (i = 1; i < KG_N; ++i) {
-                        acc += A[j * KG_N + i] * dq[i];
-                    }
-                    pred += dq[j] * (g[j] - KG_R(0.5) * acc);
-                }
+            if (kg_lm_project(qc, y, o.use_limits, qn, dq)) {
+                pred = kg_lm_predicted(A, g, dq);
             } else {
                 kg_real acc = y[0] * (g[0] + lam * y[0]);
                 for (j = 1; j < KG_N; ++j) {
@@ -1239,6 +1359,7 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
                 Tn = swap;
                 Ec = En;
                 rc = KG_SQRT(KG_R(2.0) * Ec);
+                fresh = 1;
             } else {
                 lam *= nu;
                 nu *= KG_R(2.0);

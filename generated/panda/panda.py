@@ -1181,11 +1181,16 @@ _IK_LO = (-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973,)
 _IK_HI = (2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973,)
 _IK_CLAMP = (1, 1, 1, 1, 1, 1, 1,)
 _IK_WRAP = (0, 0, 0, 0, 0, 0, 0,)
+_IK_REVOLUTE = (1, 1, 1, 1, 1, 1, 1,)
+_IK_NSEED = 0  # no closed form: no restart seeds
+_ik_closed_form = None
 # kg_lm.py - kingen's numerical IK runtime (Levenberg-Marquardt with restarts), the same
 # text in every generated Python module, pasted after the model's part, which defines
 # math, fkine_jacob0, fkine_jacob0_batch, IK_DEFAULTS, the IK_* status codes and
 # _IK_N _IK_ROWS _IK_POSE_ROWS _IK_POSE_SIZE _IK_PLANAR _IK_TASK_ROWS (the mask entries of
-# the task rows) _IK_LO _IK_HI _IK_CLAMP _IK_WRAP (joint ranges, clamped / wrapped joints).
+# the task rows) _IK_LO _IK_HI _IK_CLAMP _IK_WRAP _IK_REVOLUTE (joint ranges, clamped /
+# wrapped / revolute joints), _IK_NSEED and _ik_closed_form (the closed-form IK whose
+# solutions seed the restarts; 0 and None without one).
 # The algorithm is described in kingen/ikine_num.py; it is the C runtime's (kg_lm.c).
 
 _IK_M64 = 0xFFFFFFFFFFFFFFFF
@@ -1211,7 +1216,8 @@ def _ik_error_spatial(T, P, w):
     ln = math.sqrt(lx * lx + ly * ly + lz * lz)
     tr = re[0] + re[4] + re[8]
     if tr > -0.99:
-        f = math.atan2(ln, tr - 1.0) / ln if ln > 0.0 else 0.5
+        # f = angle / ln = asin(s) / (2 s), s = ln / 2; below 1e-4 its series (as in C)
+        f = 0.5 + ln * ln * 0.020833333333333332 if ln < 1e-4 else math.atan2(ln, tr - 1.0) / ln
         e[3], e[4], e[5] = f * lx, f * ly, f * lz
     else:  # near pi: the axis from R = c I + s [a]x + (1 - c) a a^T
         c = 0.5 * (tr - 1.0)
@@ -1280,6 +1286,41 @@ def _ik_cholesky_solve(S, b, ns):
     return y
 
 
+def _ik_seeds(T, qr, use_limits):
+    """The restart seeds (as the C's kg_lm_seeds): the closed-form solutions of T
+    (invalid rows left out), each limited revolute joint moved to the admissible one of q,
+    q + 2 pi, q - 2 pi nearest qr (None: zeros), ordered by distance to qr, those within
+    the limits first (ties keep the closed form's order)."""
+    if _ik_closed_form is None:
+        return []
+    qr = [0.0] * _IK_N if qr is None else qr
+    keyed = []
+    for row in _ik_closed_form(T):
+        row = [float(v) for v in row]
+        if not all(math.isfinite(v) for v in row):
+            continue
+        d, out = 0.0, 0
+        for j in range(_IK_N):
+            v, r = row[j], qr[j]
+            if use_limits and _IK_CLAMP[j]:
+                lo, hi = _IK_LO[j], _IK_HI[j]
+                if _IK_REVOLUTE[j]:
+                    up, dn = v + 6.283185307179586, v - 6.283185307179586
+                    best, bd = v, (abs(v - r) if lo <= v <= hi else math.inf)
+                    if lo <= up <= hi and abs(up - r) < bd:
+                        best, bd = up, abs(up - r)
+                    if lo <= dn <= hi and abs(dn - r) < bd:
+                        best = dn
+                    v = best
+                if v < lo or v > hi:
+                    out = 1
+            row[j] = v
+            d += (v - r) * (v - r)
+        keyed.append((out, d, row))
+    keyed.sort(key=lambda k: (k[0], k[1]))  # stable: ties keep the order
+    return [row for _, _, row in keyed]
+
+
 def _ik_project(qv, use_limits):
     for j in range(_IK_N):
         if use_limits and _IK_CLAMP[j]:
@@ -1345,9 +1386,17 @@ def ikine_num(T, q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["max_iter
     qbest = list(q0) if q0 is not None else [0.0] * _IK_N
     best_attempt, best_stalled, converged = -1, False, False
     qc, Jc, ec, Ec, rc = None, None, None, 0.0, math.inf
+    seeds = None
     for attempt in range(max_restarts + 1):
+        if attempt > 0 and seeds is None:
+            seeds = _ik_seeds(T, q0, use_limits)
+        seeded = 0 < attempt <= len(seeds or ())
+        # the active set where no closed-form seed is left to try (as in C)
+        hold = use_limits and not seeded and (attempt > 0 or _IK_NSEED == 0)
         if attempt == 0:
             qc = list(q0) if q0 is not None else [0.0] * _IK_N
+        elif seeded:  # restarts from the closed-form solutions first
+            qc = list(seeds[attempt - 1])
         else:
             qc = [0.0] * _IK_N
             for j in range(_IK_N):
@@ -1364,6 +1413,7 @@ def ikine_num(T, q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["max_iter
         rc = math.sqrt(2.0 * Ec)
         Eck = Ec
         lam, nu, stalled, it = -1.0, 2.0, False, 0
+        fresh, A, g, dmax = True, None, None, 0.0
         while True:
             if rc < rbest:
                 rbest, best_attempt, qbest = rc, attempt, list(qc)
@@ -1378,22 +1428,32 @@ def ikine_num(T, q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["max_iter
                     break
                 Eck = Ec
             it += 1
-            g = [0.0] * _IK_N
-            A = [[0.0] * _IK_N for _ in range(_IK_N)]
-            dmax = 0.0
-            for j in range(_IK_N):
-                acc = 0.0
-                for i in range(_IK_ROWS):
-                    acc += w[i] * Jc[i][j] * ec[i]
-                g[j] = acc
-                for k in range(j + 1):
+            if fresh:  # the normal equations at qc, kept over rejected steps
+                fresh = False
+                g = [0.0] * _IK_N
+                A = [[0.0] * _IK_N for _ in range(_IK_N)]
+                dmax = 0.0
+                for j in range(_IK_N):
                     acc = 0.0
                     for i in range(_IK_ROWS):
-                        acc += w[i] * Jc[i][j] * Jc[i][k]
-                    A[j][k] = acc
-                    A[k][j] = acc
-                if A[j][j] > dmax:
-                    dmax = A[j][j]
+                        acc += w[i] * Jc[i][j] * ec[i]
+                    g[j] = acc
+                    for k in range(j + 1):
+                        acc = 0.0
+                        for i in range(_IK_ROWS):
+                            acc += w[i] * Jc[i][j] * Jc[i][k]
+                        A[j][k] = acc
+                        A[k][j] = acc
+                    if A[j][j] > dmax:
+                        dmax = A[j][j]
+                for j in range(_IK_N if hold else 0):
+                    # active set: a joint at a limit that g pushes out is held (y_j = 0)
+                    if _IK_CLAMP[j] and ((qc[j] <= _IK_LO[j] and g[j] < 0.0)
+                                         or (qc[j] >= _IK_HI[j] and g[j] > 0.0)):
+                        for i in range(_IK_N):
+                            if i != j:
+                                A[j][i] = A[i][j] = 0.0
+                        g[j] = 0.0
             if lam < 0.0:
                 lam = lambda0 * (dmax if dmax > 0.0 else 1.0) * (rc * rc if rc < 1.0 else 1.0)
             if lam < 1e-12 * dmax:
@@ -1438,6 +1498,7 @@ def ikine_num(T, q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["max_iter
                 nu = 2.0
                 qc, Jc, ec, Ec = qn, Jn, en, En
                 rc = math.sqrt(2.0 * Ec)
+                fresh = True
             else:
                 lam *= nu
                 nu *= 2.0
@@ -1560,9 +1621,10 @@ def ikine_num_batch(T, Q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["ma
     """Vectorised ikine_num over M targets (numpy): the same iteration, all targets at once.
 
     T: (M, 4, 4) target poses (planar (M, 3, 3)); Q0: (M, DOF) initial guesses (None:
-    zeros). Restarts draw from numpy.random.default_rng(seed), so they differ from the
-    scalar solver's sequence. Returns (status, Q, residual, iterations): arrays of shape
-    (M,), (M, DOF), (M,), (M,).
+    zeros). Restarts start from the closed-form seeds as the scalar solver's do, then draw
+    from numpy.random.default_rng(seed), so those differ from the scalar solver's
+    sequence. Returns (status, Q, residual, iterations): arrays of shape (M,), (M, DOF),
+    (M,), (M,).
     """
     import numpy
 
@@ -1636,11 +1698,22 @@ def ikine_num_batch(T, Q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["ma
     converged = numpy.zeros(M, dtype=bool)
     running = valid.copy()
 
+    seeds = {}
+    hold = numpy.zeros(M, dtype=bool)  # the active set in this attempt (as the scalar solver)
+
     def start(idx):
         if idx.size == 0:
             return
         first = attempt[idx] == 0
         Qs = numpy.where(first[:, None], Q0[idx], rng.uniform(lo, hi, size=(idx.size, _IK_N)))
+        hold[idx] = bool(use_limits) & ((_IK_NSEED == 0) | ~first)
+        for r in numpy.flatnonzero(~first) if _IK_NSEED else ():
+            k = idx[r]
+            if k not in seeds:
+                seeds[k] = _ik_seeds(T[k].tolist(), Q0[k].tolist(), use_limits)
+            if attempt[k] <= len(seeds[k]):
+                Qs[r] = seeds[k][attempt[k] - 1]
+                hold[k] = False
         Qs = wrapped(clip(Qs))
         J, e, E = evaluate(idx, Qs)
         qc[idx], Jc[idx], ec[idx], Ec[idx], Eck[idx] = Qs, J, e, E, E
@@ -1683,6 +1756,13 @@ def ikine_num_batch(T, Q0=None, tol=IK_DEFAULTS["tol"], max_iter=IK_DEFAULTS["ma
         g = numpy.einsum("mij,mi->mj", WJ, e)
         A = numpy.einsum("mij,mik->mjk", WJ, J)
         dmax = numpy.max(numpy.diagonal(A, axis1=1, axis2=2), axis=1)
+        # active set: joints at a limit that g pushes out are held (as the scalar solver)
+        held = clamp & hold[idx, None] & (((qc[idx] <= lo) & (g < 0.0))
+                                          | ((qc[idx] >= hi) & (g > 0.0)))
+        if held.any():
+            off = (held[:, :, None] | held[:, None, :]) & ~numpy.eye(_IK_N, dtype=bool)
+            A = numpy.where(off, 0.0, A)
+            g = numpy.where(held, 0.0, g)
         first = lambda0 * numpy.where(dmax > 0.0, dmax, 1.0) * numpy.minimum(2.0 * Ec[idx], 1.0)
         lam[idx] = numpy.where(lam[idx] < 0.0, first, lam[idx])
         lam[idx] = numpy.maximum(lam[idx], 1e-12 * dmax)

@@ -194,7 +194,10 @@ typedef kg_ik_info kg_lm_info;
 #define KG_HI { 3.141592653589793 }
 #define KG_CLAMP { 0 }
 #define KG_WRAP { 1 }
+#define KG_REVOLUTE { 1 }
 #define kg_lm_fkine_jacob0 planar1r_fkine_jacob0
+/* restart seeds: none (no closed form) */
+#define KG_NSEED 0
 
 /* Error e of the pose P against the target T, world frame ([t* - t; theta* - theta]):
    returns E = e'We/2. */
@@ -228,33 +231,68 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
            fabs(d11) <= 1e-9;
 }
 
-/* Normal equations A = J^T W J (1x1, both triangles), g = J^T W e, over the entries of J that
-   are not structurally zero. */
-static void kg_lm_normal(const kg_real w[KG_ROWS], const kg_real J[KG_ROWS * KG_N], const kg_real e[KG_ROWS], kg_real A[KG_N * KG_N], kg_real g[KG_N])
+/* Normal equations A = J^T W J (1x1: the lower triangle and the diagonal only), g = J^T W e,
+   over the entries of J that are not structurally zero: returns the largest diagonal
+   entry of A (0 if none is positive). */
+static kg_real kg_lm_normal(const kg_real w[KG_ROWS], const kg_real J[KG_ROWS * KG_N], const kg_real e[KG_ROWS], kg_real A[KG_N * KG_N], kg_real g[KG_N])
 {
-    kg_real wj[KG_ROWS * KG_N];
-    wj[0] = w[0] * J[0];
-    wj[1] = w[1] * J[1];
-    wj[2] = w[2] * J[2];
-    g[0] = wj[0] * e[0] + wj[1] * e[1] + wj[2] * e[2];
-    A[0] = wj[0] * J[0] + wj[1] * J[1] + wj[2] * J[2];
+    kg_real dmax = KG_R(0.0);
+    const kg_real wj0 = w[0] * J[0];
+    const kg_real wj1 = w[1] * J[1];
+    const kg_real wj2 = w[2] * J[2];
+    g[0] = wj0 * e[0] + wj1 * e[1] + wj2 * e[2];
+    A[0] = wj0 * J[0] + wj1 * J[1] + wj2 * J[2];
+    if (A[0] > dmax) {
+        dmax = A[0];
+    }
+    return dmax;
 }
 
-/* The damped step: Cholesky solve of (A + lam I) y = g, 1x1 (the factor in S, row stride
-   KG_K), unrolled without branches: returns 0 if a pivot was not positive (y is then
-   meaningless). */
-static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g[KG_N], kg_real S[KG_K * KG_K], kg_real y[KG_K])
+/* The damped step: Cholesky solve of (A + lam I) y = g, 1x1 (A's lower triangle; the factor
+   in locals), unrolled without branches: returns 0 if a pivot was not positive (y is
+   then meaningless). */
+static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g[KG_N], kg_real y[KG_N])
 {
     int ok = 1;
-    {
-        kg_real piv = A[0] + lam;
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[0] = piv;
-    }
-    y[0] = (g[0]) / S[0];
-    y[0] = (y[0]) / S[0];
+    kg_real piv;
+    piv = A[0] + lam;
+    ok &= piv > KG_R(0.0);
+    const kg_real s0_0 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    y[0] = (g[0]) / s0_0;
+    y[0] = (y[0]) / s0_0;
     return ok;
+}
+
+/* The candidate qn = qc + y projected onto the joint limits (when used), dq = qn - qc
+   before the unlimited revolute joints are wrapped into [-pi, pi]: returns 1 if a joint
+   was clamped. */
+static int kg_lm_project(const kg_real qc[KG_N], const kg_real y[KG_N], int use_limits, kg_real qn[KG_N], kg_real dq[KG_N])
+{
+    int clamped = 0;
+    kg_real v;
+    (void)use_limits;
+    v = qc[0] + y[0];
+    dq[0] = v - qc[0];
+    qn[0] = KG_REMAINDER(v, KG_R(6.283185307179586));
+    return clamped;
+}
+
+/* Active set: a joint at a limit that the gradient g pushes out is held (its row and column
+   of A and its g zeroed, so that the step leaves it: y_j = 0). */
+static void kg_lm_hold(const kg_real qc[KG_N], kg_real A[KG_N * KG_N], kg_real g[KG_N])
+{
+    (void)qc;
+    (void)A;
+    (void)g;
+}
+
+/* The predicted decrease of the Gauss-Newton model along a clamped step dq:
+   dq'(g - A dq / 2), A symmetric from its lower triangle. */
+static kg_real kg_lm_predicted(const kg_real A[KG_N * KG_N], const kg_real g[KG_N], const kg_real dq[KG_N])
+{
+    kg_real pred = KG_R(0.0);
+    pred += dq[0] * (g[0] - KG_R(0.5) * (A[0] * dq[0]));
+    return pred;
 }
 
 /* kg_lm.c - kingen's numerical IK runtime: Levenberg-Marquardt with restarts.
@@ -270,13 +308,21 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
      KG_TOL_MIN KG_TOL_MAX KG_WEIGHT_MIN  the accepted range of tol and of a nonzero weight
      KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
+     KG_REVOLUTE                which joints are revolute
      KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
+     KG_NSEED                   rows of the closed-form IK (0: none), the first restart seeds
      kg_lm_options kg_lm_info   the option and report structures of the header
      kg_lm_fkine_jacob0(q, P, J)                  the generated pose and Jacobian
+     kg_lm_closed_form(T, sol)  (if KG_NSEED) the closed-form solutions of T, invalid rows NaN
      kg_lm_error(T, P, w, e)    the pose error e of P against T; returns E = e'We/2
-     kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
-     kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
-                                KG_K); returns 0 on a non-positive pivot
+     kg_lm_normal(w, J, e, A, g)  A = J'WJ (lower triangle), g = J'We, structural zeros
+                                skipped; returns the largest diagonal entry
+     kg_lm_step(A, lam, g, y)   (A + lam I) y = g by Cholesky; returns 0 on a non-positive
+                                pivot
+     kg_lm_project(qc, y, use_limits, qn, dq)  qn = qc + y on the limits, dq = qn - qc;
+                                returns 1 if a joint was clamped
+     kg_lm_predicted(A, g, dq)  dq'(g - A dq / 2)
+     kg_lm_hold(qc, A, g)       the active set: joints at a limit that g pushes out are held
      kg_lm_valid_target(T)      is T a valid target (<name>_target_valid's test: finite, a
                                 rigid transform)
    Stack arrays only, no heap, no globals; every function is static. The algorithm is
@@ -324,6 +370,75 @@ static int kg_lm_cholesky_n(kg_real S[KG_K * KG_K], const kg_real b[KG_K], kg_re
 }
 #endif
 
+#if KG_NSEED
+/* The restart seeds: the closed-form solutions of T (invalid rows left out), each limited
+   revolute joint moved by a turn into its limits when that brings it there (to the
+   admissible one of q, q + 2 pi, q - 2 pi nearest qr), ordered by distance to qr (NULL:
+   zeros), those within the limits first (ties keep the closed form's order). Returns
+   their number. */
+static int kg_lm_seeds(const kg_real T[KG_POSE], const kg_real *qr, int use_limits, kg_real s[KG_NSEED][KG_N])
+{
+    const kg_real lo[KG_N] = KG_LO;
+    const kg_real hi[KG_N] = KG_HI;
+    const int clamp[KG_N] = KG_CLAMP;
+    const int rev[KG_N] = KG_REVOLUTE;
+    kg_real sol[KG_NSEED][KG_N], key[KG_NSEED];
+    int outside[KG_NSEED], left[KG_NSEED];
+    int j, k, m, n = 0;
+    kg_lm_closed_form(T, sol);
+    for (k = 0; k < KG_NSEED; ++k) {
+        kg_real d = KG_R(0.0);
+        int out = 0;
+        left[k] = 1;
+        for (j = 0; j < KG_N && left[k]; ++j) {
+            const kg_real r = qr != 0 ? qr[j] : KG_R(0.0);
+            kg_real v = sol[k][j];
+            if (!isfinite(v)) {
+                left[k] = 0;
+                break;
+            }
+            if (use_limits && clamp[j]) {
+                if (rev[j]) {
+                    /* of v, v + 2 pi and v - 2 pi, the one within the limits nearest r */
+                    const kg_real up = v + KG_R(6.283185307179586), dn = v - KG_R(6.283185307179586);
+                    kg_real best = v, bd = v >= lo[j] && v <= hi[j] ? KG_FABS(v - r) : KG_HUGE;
+                    if (up <= hi[j] && up >= lo[j] && KG_FABS(up - r) < bd) {
+                        best = up;
+                        bd = KG_FABS(up - r);
+                    }
+                    if (dn >= lo[j] && dn <= hi[j] && KG_FABS(dn - r) < bd) {
+                        best = dn;
+                    }
+                    v = best;
+                }
+                if (v < lo[j] || v > hi[j]) {
+                    out = 1;
+                }
+            }
+            sol[k][j] = v;
+            d += (v - r) * (v - r);
+        }
+        key[k] = d;
+        outside[k] = out;
+        n += left[k];
+    }
+    /* selection in order: the smallest (outside, distance) left, the first on ties */
+    for (m = 0; m < n; ++m) {
+        int b = -1;
+        for (k = 0; k < KG_NSEED; ++k) {
+            if (left[k] && (b < 0 || outside[k] < outside[b] || (outside[k] == outside[b] && key[k] < key[b]))) {
+                b = k;
+            }
+        }
+        left[b] = 0;
+        for (j = 0; j < KG_N; ++j) {
+            s[m][j] = sol[b][j];
+        }
+    }
+    return n;
+}
+#endif
+
 /* Clamp q[j] to the joint range (when limits are used and the joint has them). */
 static kg_real kg_lm_clamp(kg_real v, int j, int use_limits, const kg_real lo[KG_N], const kg_real hi[KG_N], const int clamp[KG_N])
 {
@@ -358,12 +473,19 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
     kg_real qc[KG_N], qn[KG_N], qbest[KG_N], dq[KG_N], g[KG_N], A[KG_N * KG_N];
     kg_real Tbuf[2][KG_POSE], Jbuf[2][KG_ROWS * KG_N], ebuf[2][KG_ROWS];
     kg_real *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
-    kg_real S[KG_K * KG_K], y[KG_K];
+#if KG_MIN_NORM
+    kg_real S[KG_K * KG_K];
+#endif
+    kg_real y[KG_K];
     kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
-    kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
+    kg_real lam = KG_R(-1.0), nu = KG_R(2.0), amax = KG_R(0.0);
     unsigned long long rng;
     int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid, converged = 0;
-    int stalled = 0, best_attempt = -1, best_stalled = 0, status;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, status, fresh = 1;
+#if KG_NSEED
+    kg_real seeds[KG_NSEED][KG_N];
+    int nseed = -1;
+#endif
 
     /* validate the input: the target test of every IK function, a finite q0, and options
        in range (a denormal weight or a huge tol would call any target converged) */
@@ -405,11 +527,26 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
         qbest[j] = q0 != 0 ? q0[j] : KG_R(0.0);
     }
     for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
+        int seeded = 0, hold;
         attempts = attempt + 1;
-        /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
+#if KG_NSEED
+        /* restarts from the closed-form solutions first, the nearest to q0 first */
+        if (attempt > 0) {
+            if (nseed < 0) {
+                nseed = kg_lm_seeds(T, q0, o.use_limits, seeds);
+            }
+            seeded = attempt <= nseed;
+        }
+#endif
+        /* start: q0, the seeds, then pseudo-random configurations within the ranges
+           (splitmix64) */
         for (j = 0; j < KG_N; ++j) {
             if (attempt == 0) {
                 qc[j] = q0 != 0 ? q0[j] : KG_R(0.0);
+#if KG_NSEED
+            } else if (seeded) {
+                qc[j] = seeds[attempt - 1][j];
+#endif
             } else {
                 unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
                 z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -429,9 +566,12 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
         lam = KG_R(-1.0);
         nu = KG_R(2.0);
         stalled = 0;
+        fresh = 1;
+        /* the active set where no closed-form seed is left to try (a first attempt pinned at
+           a limit ends sooner without it, and the seeds are cheaper than sliding along it) */
+        hold = o.use_limits && !seeded && (attempt > 0 || KG_NSEED == 0);
         for (it = 0;; ++it) {
-            kg_real dmax = KG_R(0.0), pred = KG_R(0.0);
-            int clamped = 0;
+            kg_real pred;
             if (rc < rbest) {
                 rbest = rc;
                 best_attempt = attempt;
@@ -453,44 +593,33 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
                 }
                 Eck = Ec;
             }
-            /* normal equations A = J^T W J, g = J^T W e */
-            kg_lm_normal(w, Jc, ec, A, g);
-            for (j = 0; j < KG_N; ++j) {
-                if (A[j * KG_N + j] > dmax) {
-                    dmax = A[j * KG_N + j];
+            if (fresh) {
+                /* normal equations A = J^T W J, g = J^T W e at qc (kept over rejected
+                   steps); active set: a joint at a limit that the gradient g pushes out is
+                   held (its row and column of A and its g are zeroed, so y_j = 0) */
+                amax = kg_lm_normal(w, Jc, ec, A, g);
+                fresh = 0;
+                if (hold) {
+                    kg_lm_hold(qc, A, g);
                 }
             }
             if (lam < KG_R(0.0)) {
                 /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
-                lam = o.lambda0 * (dmax > KG_R(0.0) ? dmax : KG_R(1.0)) * (rc < KG_R(1.0) ? rc * rc : KG_R(1.0));
+                lam = o.lambda0 * (amax > KG_R(0.0) ? amax : KG_R(1.0)) * (rc < KG_R(1.0) ? rc * rc : KG_R(1.0));
             }
-            if (lam < KG_R(1e-12) * dmax) {
-                lam = KG_R(1e-12) * dmax;
+            if (lam < KG_R(1e-12) * amax) {
+                lam = KG_R(1e-12) * amax;
             }
             /* damped step (A + lam I) y = g */
-            if (!kg_lm_step(A, lam, g, S, y)) {
+            if (!kg_lm_step(A, lam, g, y)) {
                 lam *= nu;
                 nu *= KG_R(2.0);
                 continue;
             }
-            for (j = 0; j < KG_N; ++j) {
-                qn[j] = kg_lm_clamp(qc[j] + y[j], j, o.use_limits, lo, hi, clamp);
-                clamped |= qn[j] != qc[j] + y[j];
-                dq[j] = qn[j] - qc[j];
-                if (wrap[j]) {
-                    qn[j] = KG_REMAINDER(qn[j], KG_R(6.283185307179586));
-                }
-            }
             /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
                which is (g'y + lam y'y)/2 for the damped step itself */
-            if (clamped) {
-                for (j = 0; j < KG_N; ++j) {
-                    kg_real acc = A[j * KG_N] * dq[0];
-                    for (i = 1; i < KG_N; ++i) {
-                        acc += A[j * KG_N + i] * dq[i];
-                    }
-                    pred += dq[j] * (g[j] - KG_R(0.5) * acc);
-                }
+            if (kg_lm_project(qc, y, o.use_limits, qn, dq)) {
+                pred = kg_lm_predicted(A, g, dq);
             } else {
                 kg_real acc = y[0] * (g[0] + lam * y[0]);
                 for (j = 1; j < KG_N; ++j) {
@@ -524,6 +653,7 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
                 Tn = swap;
                 Ec = En;
                 rc = KG_SQRT(KG_R(2.0) * Ec);
+                fresh = 1;
             } else {
                 lam *= nu;
                 nu *= KG_R(2.0);

@@ -958,7 +958,16 @@ typedef kg_ik_info kg_lm_info;
 #define KG_HI { 2.792526803190927, 3.9269908169872414, 0.7853981633974483, 2.9670597283903604, 1.7453292519943295, 4.642575810304916 }
 #define KG_CLAMP { 1, 1, 1, 1, 1, 1 }
 #define KG_WRAP { 0, 0, 0, 0, 0, 0 }
+#define KG_REVOLUTE { 1, 1, 1, 1, 1, 1 }
 #define kg_lm_fkine_jacob0 puma560_fkine_jacob0
+/* restart seeds: the 8 closed-form solutions of puma560_ikine */
+#define KG_NSEED 8
+
+/* The closed-form solutions of the target T (rows of invalid ones NaN). */
+static void kg_lm_closed_form(const kg_real T[KG_POSE], kg_real sol[KG_NSEED][KG_N])
+{
+    (void)puma560_ikine(T, sol);
+}
 
 /* Error e of the pose P against the target T, world frame ([t* - t; angle-axis(R* R^T)]):
    returns E = e'We/2. */
@@ -985,7 +994,9 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
     ln = KG_SQRT(lx * lx + ly * ly + lz * lz);
     tr = re[0] + re[4] + re[8];
     if (tr > KG_R(-0.99)) {
-        const kg_real f = ln > KG_R(0.0) ? KG_ATAN2(ln, tr - KG_R(1.0)) / ln : KG_R(0.5);
+        /* f = angle / ln = asin(s) / (2 s), s = ln / 2; below ln = 1e-4 its series
+           1/2 + ln^2/48 (the next term is 5e-19 of it): no atan2 near a solution */
+        const kg_real f = ln < KG_R(1e-4) ? KG_R(0.5) + ln * ln * KG_R(0.020833333333333332) : KG_ATAN2(ln, tr - KG_R(1.0)) / ln;
         e[3] = f * lx;
         e[4] = f * ly;
         e[5] = f * lz;
@@ -1048,147 +1059,285 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
            fabs(d22) <= 1e-9;
 }
 
-/* Normal equations A = J^T W J (6x6, both triangles), g = J^T W e, over the entries of J that
-   are not structurally zero. */
-static void kg_lm_normal(const kg_real w[KG_ROWS], const kg_real J[KG_ROWS * KG_N], const kg_real e[KG_ROWS], kg_real A[KG_N * KG_N], kg_real g[KG_N])
+/* Normal equations A = J^T W J (6x6: the lower triangle and the diagonal only), g = J^T W e,
+   over the entries of J that are not structurally zero: returns the largest diagonal
+   entry of A (0 if none is positive). */
+static kg_real kg_lm_normal(const kg_real w[KG_ROWS], const kg_real J[KG_ROWS * KG_N], const kg_real e[KG_ROWS], kg_real A[KG_N * KG_N], kg_real g[KG_N])
 {
-    kg_real wj[KG_ROWS * KG_N];
-    wj[0] = w[0] * J[0];
-    wj[6] = w[1] * J[6];
-    wj[30] = w[5] * J[30];
-    wj[1] = w[0] * J[1];
-    wj[7] = w[1] * J[7];
-    wj[13] = w[2] * J[13];
-    wj[19] = w[3] * J[19];
-    wj[25] = w[4] * J[25];
-    wj[2] = w[0] * J[2];
-    wj[8] = w[1] * J[8];
-    wj[14] = w[2] * J[14];
-    wj[20] = w[3] * J[20];
-    wj[26] = w[4] * J[26];
-    wj[21] = w[3] * J[21];
-    wj[27] = w[4] * J[27];
-    wj[33] = w[5] * J[33];
-    wj[22] = w[3] * J[22];
-    wj[28] = w[4] * J[28];
-    wj[34] = w[5] * J[34];
-    wj[23] = w[3] * J[23];
-    wj[29] = w[4] * J[29];
-    wj[35] = w[5] * J[35];
-    g[0] = wj[0] * e[0] + wj[6] * e[1] + wj[30] * e[5];
-    A[0] = wj[0] * J[0] + wj[6] * J[6] + wj[30] * J[30];
-    g[1] = wj[1] * e[0] + wj[7] * e[1] + wj[13] * e[2] + wj[19] * e[3] + wj[25] * e[4];
-    A[6] = wj[1] * J[0] + wj[7] * J[6];
-    A[1] = A[6];
-    A[7] = wj[1] * J[1] + wj[7] * J[7] + wj[13] * J[13] + wj[19] * J[19] + wj[25] * J[25];
-    g[2] = wj[2] * e[0] + wj[8] * e[1] + wj[14] * e[2] + wj[20] * e[3] + wj[26] * e[4];
-    A[12] = wj[2] * J[0] + wj[8] * J[6];
-    A[2] = A[12];
-    A[13] = wj[2] * J[1] + wj[8] * J[7] + wj[14] * J[13] + wj[20] * J[19] + wj[26] * J[25];
-    A[8] = A[13];
-    A[14] = wj[2] * J[2] + wj[8] * J[8] + wj[14] * J[14] + wj[20] * J[20] + wj[26] * J[26];
-    g[3] = wj[21] * e[3] + wj[27] * e[4] + wj[33] * e[5];
-    A[18] = wj[33] * J[30];
-    A[3] = A[18];
-    A[19] = wj[21] * J[19] + wj[27] * J[25];
-    A[9] = A[19];
-    A[20] = wj[21] * J[20] + wj[27] * J[26];
-    A[15] = A[20];
-    A[21] = wj[21] * J[21] + wj[27] * J[27] + wj[33] * J[33];
-    g[4] = wj[22] * e[3] + wj[28] * e[4] + wj[34] * e[5];
-    A[24] = wj[34] * J[30];
-    A[4] = A[24];
-    A[25] = wj[22] * J[19] + wj[28] * J[25];
-    A[10] = A[25];
-    A[26] = wj[22] * J[20] + wj[28] * J[26];
-    A[16] = A[26];
-    A[27] = wj[22] * J[21] + wj[28] * J[27] + wj[34] * J[33];
-    A[22] = A[27];
-    A[28] = wj[22] * J[22] + wj[28] * J[28] + wj[34] * J[34];
-    g[5] = wj[23] * e[3] + wj[29] * e[4] + wj[35] * e[5];
-    A[30] = wj[35] * J[30];
-    A[5] = A[30];
-    A[31] = wj[23] * J[19] + wj[29] * J[25];
-    A[11] = A[31];
-    A[32] = wj[23] * J[20] + wj[29] * J[26];
-    A[17] = A[32];
-    A[33] = wj[23] * J[21] + wj[29] * J[27] + wj[35] * J[33];
-    A[23] = A[33];
-    A[34] = wj[23] * J[22] + wj[29] * J[28] + wj[35] * J[34];
-    A[29] = A[34];
-    A[35] = wj[23] * J[23] + wj[29] * J[29] + wj[35] * J[35];
+    kg_real dmax = KG_R(0.0);
+    const kg_real wj0 = w[0] * J[0];
+    const kg_real wj6 = w[1] * J[6];
+    const kg_real wj30 = w[5] * J[30];
+    const kg_real wj1 = w[0] * J[1];
+    const kg_real wj7 = w[1] * J[7];
+    const kg_real wj13 = w[2] * J[13];
+    const kg_real wj19 = w[3] * J[19];
+    const kg_real wj25 = w[4] * J[25];
+    const kg_real wj2 = w[0] * J[2];
+    const kg_real wj8 = w[1] * J[8];
+    const kg_real wj14 = w[2] * J[14];
+    const kg_real wj20 = w[3] * J[20];
+    const kg_real wj26 = w[4] * J[26];
+    const kg_real wj21 = w[3] * J[21];
+    const kg_real wj27 = w[4] * J[27];
+    const kg_real wj33 = w[5] * J[33];
+    const kg_real wj22 = w[3] * J[22];
+    const kg_real wj28 = w[4] * J[28];
+    const kg_real wj34 = w[5] * J[34];
+    const kg_real wj23 = w[3] * J[23];
+    const kg_real wj29 = w[4] * J[29];
+    const kg_real wj35 = w[5] * J[35];
+    g[0] = wj0 * e[0] + wj6 * e[1] + wj30 * e[5];
+    A[0] = wj0 * J[0] + wj6 * J[6] + wj30 * J[30];
+    if (A[0] > dmax) {
+        dmax = A[0];
+    }
+    g[1] = wj1 * e[0] + wj7 * e[1] + wj13 * e[2] + wj19 * e[3] + wj25 * e[4];
+    A[6] = wj1 * J[0] + wj7 * J[6];
+    A[7] = wj1 * J[1] + wj7 * J[7] + wj13 * J[13] + wj19 * J[19] + wj25 * J[25];
+    if (A[7] > dmax) {
+        dmax = A[7];
+    }
+    g[2] = wj2 * e[0] + wj8 * e[1] + wj14 * e[2] + wj20 * e[3] + wj26 * e[4];
+    A[12] = wj2 * J[0] + wj8 * J[6];
+    A[13] = wj2 * J[1] + wj8 * J[7] + wj14 * J[13] + wj20 * J[19] + wj26 * J[25];
+    A[14] = wj2 * J[2] + wj8 * J[8] + wj14 * J[14] + wj20 * J[20] + wj26 * J[26];
+    if (A[14] > dmax) {
+        dmax = A[14];
+    }
+    g[3] = wj21 * e[3] + wj27 * e[4] + wj33 * e[5];
+    A[18] = wj33 * J[30];
+    A[19] = wj21 * J[19] + wj27 * J[25];
+    A[20] = wj21 * J[20] + wj27 * J[26];
+    A[21] = wj21 * J[21] + wj27 * J[27] + wj33 * J[33];
+    if (A[21] > dmax) {
+        dmax = A[21];
+    }
+    g[4] = wj22 * e[3] + wj28 * e[4] + wj34 * e[5];
+    A[24] = wj34 * J[30];
+    A[25] = wj22 * J[19] + wj28 * J[25];
+    A[26] = wj22 * J[20] + wj28 * J[26];
+    A[27] = wj22 * J[21] + wj28 * J[27] + wj34 * J[33];
+    A[28] = wj22 * J[22] + wj28 * J[28] + wj34 * J[34];
+    if (A[28] > dmax) {
+        dmax = A[28];
+    }
+    g[5] = wj23 * e[3] + wj29 * e[4] + wj35 * e[5];
+    A[30] = wj35 * J[30];
+    A[31] = wj23 * J[19] + wj29 * J[25];
+    A[32] = wj23 * J[20] + wj29 * J[26];
+    A[33] = wj23 * J[21] + wj29 * J[27] + wj35 * J[33];
+    A[34] = wj23 * J[22] + wj29 * J[28] + wj35 * J[34];
+    A[35] = wj23 * J[23] + wj29 * J[29] + wj35 * J[35];
+    if (A[35] > dmax) {
+        dmax = A[35];
+    }
+    return dmax;
 }
 
-/* The damped step: Cholesky solve of (A + lam I) y = g, 6x6 (the factor in S, row stride
-   KG_K), unrolled without branches: returns 0 if a pivot was not positive (y is then
-   meaningless). */
-static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g[KG_N], kg_real S[KG_K * KG_K], kg_real y[KG_K])
+/* The damped step: Cholesky solve of (A + lam I) y = g, 6x6 (A's lower triangle; the factor
+   in locals), unrolled without branches: returns 0 if a pivot was not positive (y is
+   then meaningless). */
+static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g[KG_N], kg_real y[KG_N])
 {
     int ok = 1;
-    {
-        kg_real piv = A[0] + lam;
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[0] = piv;
-        S[6] = (A[6]) / piv;
-        S[12] = (A[12]) / piv;
-        S[18] = (A[18]) / piv;
-        S[24] = (A[24]) / piv;
-        S[30] = (A[30]) / piv;
-    }
-    {
-        kg_real piv = A[7] + lam - S[6] * S[6];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[7] = piv;
-        S[13] = (A[13] - S[12] * S[6]) / piv;
-        S[19] = (A[19] - S[18] * S[6]) / piv;
-        S[25] = (A[25] - S[24] * S[6]) / piv;
-        S[31] = (A[31] - S[30] * S[6]) / piv;
-    }
-    {
-        kg_real piv = A[14] + lam - S[12] * S[12] - S[13] * S[13];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[14] = piv;
-        S[20] = (A[20] - S[18] * S[12] - S[19] * S[13]) / piv;
-        S[26] = (A[26] - S[24] * S[12] - S[25] * S[13]) / piv;
-        S[32] = (A[32] - S[30] * S[12] - S[31] * S[13]) / piv;
-    }
-    {
-        kg_real piv = A[21] + lam - S[18] * S[18] - S[19] * S[19] - S[20] * S[20];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[21] = piv;
-        S[27] = (A[27] - S[24] * S[18] - S[25] * S[19] - S[26] * S[20]) / piv;
-        S[33] = (A[33] - S[30] * S[18] - S[31] * S[19] - S[32] * S[20]) / piv;
-    }
-    {
-        kg_real piv = A[28] + lam - S[24] * S[24] - S[25] * S[25] - S[26] * S[26] - S[27] * S[27];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[28] = piv;
-        S[34] = (A[34] - S[30] * S[24] - S[31] * S[25] - S[32] * S[26] - S[33] * S[27]) / piv;
-    }
-    {
-        kg_real piv = A[35] + lam - S[30] * S[30] - S[31] * S[31] - S[32] * S[32] - S[33] * S[33] - S[34] * S[34];
-        ok &= piv > KG_R(0.0);
-        piv = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
-        S[35] = piv;
-    }
-    y[0] = (g[0]) / S[0];
-    y[1] = (g[1] - S[6] * y[0]) / S[7];
-    y[2] = (g[2] - S[12] * y[0] - S[13] * y[1]) / S[14];
-    y[3] = (g[3] - S[18] * y[0] - S[19] * y[1] - S[20] * y[2]) / S[21];
-    y[4] = (g[4] - S[24] * y[0] - S[25] * y[1] - S[26] * y[2] - S[27] * y[3]) / S[28];
-    y[5] = (g[5] - S[30] * y[0] - S[31] * y[1] - S[32] * y[2] - S[33] * y[3] - S[34] * y[4]) / S[35];
-    y[5] = (y[5]) / S[35];
-    y[4] = (y[4] - S[34] * y[5]) / S[28];
-    y[3] = (y[3] - S[27] * y[4] - S[33] * y[5]) / S[21];
-    y[2] = (y[2] - S[20] * y[3] - S[26] * y[4] - S[32] * y[5]) / S[14];
-    y[1] = (y[1] - S[13] * y[2] - S[19] * y[3] - S[25] * y[4] - S[31] * y[5]) / S[7];
-    y[0] = (y[0] - S[6] * y[1] - S[12] * y[2] - S[18] * y[3] - S[24] * y[4] - S[30] * y[5]) / S[0];
+    kg_real piv;
+    piv = A[0] + lam;
+    ok &= piv > KG_R(0.0);
+    const kg_real s0_0 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s1_0 = (A[6]) / s0_0;
+    const kg_real s2_0 = (A[12]) / s0_0;
+    const kg_real s3_0 = (A[18]) / s0_0;
+    const kg_real s4_0 = (A[24]) / s0_0;
+    const kg_real s5_0 = (A[30]) / s0_0;
+    piv = A[7] + lam - s1_0 * s1_0;
+    ok &= piv > KG_R(0.0);
+    const kg_real s1_1 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s2_1 = (A[13] - s2_0 * s1_0) / s1_1;
+    const kg_real s3_1 = (A[19] - s3_0 * s1_0) / s1_1;
+    const kg_real s4_1 = (A[25] - s4_0 * s1_0) / s1_1;
+    const kg_real s5_1 = (A[31] - s5_0 * s1_0) / s1_1;
+    piv = A[14] + lam - s2_0 * s2_0 - s2_1 * s2_1;
+    ok &= piv > KG_R(0.0);
+    const kg_real s2_2 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s3_2 = (A[20] - s3_0 * s2_0 - s3_1 * s2_1) / s2_2;
+    const kg_real s4_2 = (A[26] - s4_0 * s2_0 - s4_1 * s2_1) / s2_2;
+    const kg_real s5_2 = (A[32] - s5_0 * s2_0 - s5_1 * s2_1) / s2_2;
+    piv = A[21] + lam - s3_0 * s3_0 - s3_1 * s3_1 - s3_2 * s3_2;
+    ok &= piv > KG_R(0.0);
+    const kg_real s3_3 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s4_3 = (A[27] - s4_0 * s3_0 - s4_1 * s3_1 - s4_2 * s3_2) / s3_3;
+    const kg_real s5_3 = (A[33] - s5_0 * s3_0 - s5_1 * s3_1 - s5_2 * s3_2) / s3_3;
+    piv = A[28] + lam - s4_0 * s4_0 - s4_1 * s4_1 - s4_2 * s4_2 - s4_3 * s4_3;
+    ok &= piv > KG_R(0.0);
+    const kg_real s4_4 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    const kg_real s5_4 = (A[34] - s5_0 * s4_0 - s5_1 * s4_1 - s5_2 * s4_2 - s5_3 * s4_3) / s4_4;
+    piv = A[35] + lam - s5_0 * s5_0 - s5_1 * s5_1 - s5_2 * s5_2 - s5_3 * s5_3 - s5_4 * s5_4;
+    ok &= piv > KG_R(0.0);
+    const kg_real s5_5 = KG_SQRT(piv > KG_R(0.0) ? piv : KG_R(1.0));
+    y[0] = (g[0]) / s0_0;
+    y[1] = (g[1] - s1_0 * y[0]) / s1_1;
+    y[2] = (g[2] - s2_0 * y[0] - s2_1 * y[1]) / s2_2;
+    y[3] = (g[3] - s3_0 * y[0] - s3_1 * y[1] - s3_2 * y[2]) / s3_3;
+    y[4] = (g[4] - s4_0 * y[0] - s4_1 * y[1] - s4_2 * y[2] - s4_3 * y[3]) / s4_4;
+    y[5] = (g[5] - s5_0 * y[0] - s5_1 * y[1] - s5_2 * y[2] - s5_3 * y[3] - s5_4 * y[4]) / s5_5;
+    y[5] = (y[5]) / s5_5;
+    y[4] = (y[4] - s5_4 * y[5]) / s4_4;
+    y[3] = (y[3] - s4_3 * y[4] - s5_3 * y[5]) / s3_3;
+    y[2] = (y[2] - s3_2 * y[3] - s4_2 * y[4] - s5_2 * y[5]) / s2_2;
+    y[1] = (y[1] - s2_1 * y[2] - s3_1 * y[3] - s4_1 * y[4] - s5_1 * y[5]) / s1_1;
+    y[0] = (y[0] - s1_0 * y[1] - s2_0 * y[2] - s3_0 * y[3] - s4_0 * y[4] - s5_0 * y[5]) / s0_0;
     return ok;
+}
+
+/* The candidate qn = qc + y projected onto the joint limits (when used), dq = qn - qc
+   before the unlimited revolute joints are wrapped into [-pi, pi]: returns 1 if a joint
+   was clamped. */
+static int kg_lm_project(const kg_real qc[KG_N], const kg_real y[KG_N], int use_limits, kg_real qn[KG_N], kg_real dq[KG_N])
+{
+    int clamped = 0;
+    kg_real v;
+    v = qc[0] + y[0];
+    if (use_limits) {
+        if (v < -2.792526803190927) {
+            v = -2.792526803190927;
+            clamped = 1;
+        } else if (v > 2.792526803190927) {
+            v = 2.792526803190927;
+            clamped = 1;
+        }
+    }
+    dq[0] = v - qc[0];
+    qn[0] = v;
+    v = qc[1] + y[1];
+    if (use_limits) {
+        if (v < -0.7853981633974483) {
+            v = -0.7853981633974483;
+            clamped = 1;
+        } else if (v > 3.9269908169872414) {
+            v = 3.9269908169872414;
+            clamped = 1;
+        }
+    }
+    dq[1] = v - qc[1];
+    qn[1] = v;
+    v = qc[2] + y[2];
+    if (use_limits) {
+        if (v < -3.9269908169872414) {
+            v = -3.9269908169872414;
+            clamped = 1;
+        } else if (v > 0.7853981633974483) {
+            v = 0.7853981633974483;
+            clamped = 1;
+        }
+    }
+    dq[2] = v - qc[2];
+    qn[2] = v;
+    v = qc[3] + y[3];
+    if (use_limits) {
+        if (v < -1.9198621771937625) {
+            v = -1.9198621771937625;
+            clamped = 1;
+        } else if (v > 2.9670597283903604) {
+            v = 2.9670597283903604;
+            clamped = 1;
+        }
+    }
+    dq[3] = v - qc[3];
+    qn[3] = v;
+    v = qc[4] + y[4];
+    if (use_limits) {
+        if (v < -1.7453292519943295) {
+            v = -1.7453292519943295;
+            clamped = 1;
+        } else if (v > 1.7453292519943295) {
+            v = 1.7453292519943295;
+            clamped = 1;
+        }
+    }
+    dq[4] = v - qc[4];
+    qn[4] = v;
+    v = qc[5] + y[5];
+    if (use_limits) {
+        if (v < -4.642575810304916) {
+            v = -4.642575810304916;
+            clamped = 1;
+        } else if (v > 4.642575810304916) {
+            v = 4.642575810304916;
+            clamped = 1;
+        }
+    }
+    dq[5] = v - qc[5];
+    qn[5] = v;
+    return clamped;
+}
+
+/* Active set: a joint at a limit that the gradient g pushes out is held (its row and column
+   of A and its g zeroed, so that the step leaves it: y_j = 0). */
+static void kg_lm_hold(const kg_real qc[KG_N], kg_real A[KG_N * KG_N], kg_real g[KG_N])
+{
+    if ((qc[0] <= -2.792526803190927 && g[0] < KG_R(0.0)) || (qc[0] >= 2.792526803190927 && g[0] > KG_R(0.0))) {
+        A[6] = KG_R(0.0);
+        A[12] = KG_R(0.0);
+        A[18] = KG_R(0.0);
+        A[24] = KG_R(0.0);
+        A[30] = KG_R(0.0);
+        g[0] = KG_R(0.0);
+    }
+    if ((qc[1] <= -0.7853981633974483 && g[1] < KG_R(0.0)) || (qc[1] >= 3.9269908169872414 && g[1] > KG_R(0.0))) {
+        A[6] = KG_R(0.0);
+        A[13] = KG_R(0.0);
+        A[19] = KG_R(0.0);
+        A[25] = KG_R(0.0);
+        A[31] = KG_R(0.0);
+        g[1] = KG_R(0.0);
+    }
+    if ((qc[2] <= -3.9269908169872414 && g[2] < KG_R(0.0)) || (qc[2] >= 0.7853981633974483 && g[2] > KG_R(0.0))) {
+        A[12] = KG_R(0.0);
+        A[13] = KG_R(0.0);
+        A[20] = KG_R(0.0);
+        A[26] = KG_R(0.0);
+        A[32] = KG_R(0.0);
+        g[2] = KG_R(0.0);
+    }
+    if ((qc[3] <= -1.9198621771937625 && g[3] < KG_R(0.0)) || (qc[3] >= 2.9670597283903604 && g[3] > KG_R(0.0))) {
+        A[18] = KG_R(0.0);
+        A[19] = KG_R(0.0);
+        A[20] = KG_R(0.0);
+        A[27] = KG_R(0.0);
+        A[33] = KG_R(0.0);
+        g[3] = KG_R(0.0);
+    }
+    if ((qc[4] <= -1.7453292519943295 && g[4] < KG_R(0.0)) || (qc[4] >= 1.7453292519943295 && g[4] > KG_R(0.0))) {
+        A[24] = KG_R(0.0);
+        A[25] = KG_R(0.0);
+        A[26] = KG_R(0.0);
+        A[27] = KG_R(0.0);
+        A[34] = KG_R(0.0);
+        g[4] = KG_R(0.0);
+    }
+    if ((qc[5] <= -4.642575810304916 && g[5] < KG_R(0.0)) || (qc[5] >= 4.642575810304916 && g[5] > KG_R(0.0))) {
+        A[30] = KG_R(0.0);
+        A[31] = KG_R(0.0);
+        A[32] = KG_R(0.0);
+        A[33] = KG_R(0.0);
+        A[34] = KG_R(0.0);
+        g[5] = KG_R(0.0);
+    }
+}
+
+/* The predicted decrease of the Gauss-Newton model along a clamped step dq:
+   dq'(g - A dq / 2), A symmetric from its lower triangle. */
+static kg_real kg_lm_predicted(const kg_real A[KG_N * KG_N], const kg_real g[KG_N], const kg_real dq[KG_N])
+{
+    kg_real pred = KG_R(0.0);
+    pred += dq[0] * (g[0] - KG_R(0.5) * (A[0] * dq[0] + A[6] * dq[1] + A[12] * dq[2] + A[18] * dq[3] + A[24] * dq[4] + A[30] * dq[5]));
+    pred += dq[1] * (g[1] - KG_R(0.5) * (A[6] * dq[0] + A[7] * dq[1] + A[13] * dq[2] + A[19] * dq[3] + A[25] * dq[4] + A[31] * dq[5]));
+    pred += dq[2] * (g[2] - KG_R(0.5) * (A[12] * dq[0] + A[13] * dq[1] + A[14] * dq[2] + A[20] * dq[3] + A[26] * dq[4] + A[32] * dq[5]));
+    pred += dq[3] * (g[3] - KG_R(0.5) * (A[18] * dq[0] + A[19] * dq[1] + A[20] * dq[2] + A[21] * dq[3] + A[27] * dq[4] + A[33] * dq[5]));
+    pred += dq[4] * (g[4] - KG_R(0.5) * (A[24] * dq[0] + A[25] * dq[1] + A[26] * dq[2] + A[27] * dq[3] + A[28] * dq[4] + A[34] * dq[5]));
+    pred += dq[5] * (g[5] - KG_R(0.5) * (A[30] * dq[0] + A[31] * dq[1] + A[32] * dq[2] + A[33] * dq[3] + A[34] * dq[4] + A[35] * dq[5]));
+    return pred;
 }
 
 /* kg_lm.c - kingen's numerical IK runtime: Levenberg-Marquardt with restarts.
@@ -1204,13 +1353,21 @@ static int kg_lm_step(const kg_real A[KG_N * KG_N], kg_real lam, const kg_real g
      KG_TASK_ROW(i)             the mask entry of task row i (tx ty tz rx ry rz)
      KG_TOL_MIN KG_TOL_MAX KG_WEIGHT_MIN  the accepted range of tol and of a nonzero weight
      KG_LO KG_HI KG_CLAMP KG_WRAP  joint ranges, which joints are clamped / wrapped
+     KG_REVOLUTE                which joints are revolute
      KG_MIN_NORM                1 if the minimum-norm phase exists (more than one joint)
+     KG_NSEED                   rows of the closed-form IK (0: none), the first restart seeds
      kg_lm_options kg_lm_info   the option and report structures of the header
      kg_lm_fkine_jacob0(q, P, J)                  the generated pose and Jacobian
+     kg_lm_closed_form(T, sol)  (if KG_NSEED) the closed-form solutions of T, invalid rows NaN
      kg_lm_error(T, P, w, e)    the pose error e of P against T; returns E = e'We/2
-     kg_lm_normal(w, J, e, A, g)  A = J'WJ (full), g = J'We, structural zeros skipped
-     kg_lm_step(A, lam, g, S, y)  (A + lam I) y = g by Cholesky (factor in S, row stride
-                                KG_K); returns 0 on a non-positive pivot
+     kg_lm_normal(w, J, e, A, g)  A = J'WJ (lower triangle), g = J'We, structural zeros
+                                skipped; returns the largest diagonal entry
+     kg_lm_step(A, lam, g, y)   (A + lam I) y = g by Cholesky; returns 0 on a non-positive
+                                pivot
+     kg_lm_project(qc, y, use_limits, qn, dq)  qn = qc + y on the limits, dq = qn - qc;
+                                returns 1 if a joint was clamped
+     kg_lm_predicted(A, g, dq)  dq'(g - A dq / 2)
+     kg_lm_hold(qc, A, g)       the active set: joints at a limit that g pushes out are held
      kg_lm_valid_target(T)      is T a valid target (<name>_target_valid's test: finite, a
                                 rigid transform)
    Stack arrays only, no heap, no globals; every function is static. The algorithm is
@@ -1258,6 +1415,75 @@ static int kg_lm_cholesky_n(kg_real S[KG_K * KG_K], const kg_real b[KG_K], kg_re
 }
 #endif
 
+#if KG_NSEED
+/* The restart seeds: the closed-form solutions of T (invalid rows left out), each limited
+   revolute joint moved by a turn into its limits when that brings it there (to the
+   admissible one of q, q + 2 pi, q - 2 pi nearest qr), ordered by distance to qr (NULL:
+   zeros), those within the limits first (ties keep the closed form's order). Returns
+   their number. */
+static int kg_lm_seeds(const kg_real T[KG_POSE], const kg_real *qr, int use_limits, kg_real s[KG_NSEED][KG_N])
+{
+    const kg_real lo[KG_N] = KG_LO;
+    const kg_real hi[KG_N] = KG_HI;
+    const int clamp[KG_N] = KG_CLAMP;
+    const int rev[KG_N] = KG_REVOLUTE;
+    kg_real sol[KG_NSEED][KG_N], key[KG_NSEED];
+    int outside[KG_NSEED], left[KG_NSEED];
+    int j, k, m, n = 0;
+    kg_lm_closed_form(T, sol);
+    for (k = 0; k < KG_NSEED; ++k) {
+        kg_real d = KG_R(0.0);
+        int out = 0;
+        left[k] = 1;
+        for (j = 0; j < KG_N && left[k]; ++j) {
+            const kg_real r = qr != 0 ? qr[j] : KG_R(0.0);
+            kg_real v = sol[k][j];
+            if (!isfinite(v)) {
+                left[k] = 0;
+                break;
+            }
+            if (use_limits && clamp[j]) {
+                if (rev[j]) {
+                    /* of v, v + 2 pi and v - 2 pi, the one within the limits nearest r */
+                    const kg_real up = v + KG_R(6.283185307179586), dn = v - KG_R(6.283185307179586);
+                    kg_real best = v, bd = v >= lo[j] && v <= hi[j] ? KG_FABS(v - r) : KG_HUGE;
+                    if (up <= hi[j] && up >= lo[j] && KG_FABS(up - r) < bd) {
+                        best = up;
+                        bd = KG_FABS(up - r);
+                    }
+                    if (dn >= lo[j] && dn <= hi[j] && KG_FABS(dn - r) < bd) {
+                        best = dn;
+                    }
+                    v = best;
+                }
+                if (v < lo[j] || v > hi[j]) {
+                    out = 1;
+                }
+            }
+            sol[k][j] = v;
+            d += (v - r) * (v - r);
+        }
+        key[k] = d;
+        outside[k] = out;
+        n += left[k];
+    }
+    /* selection in order: the smallest (outside, distance) left, the first on ties */
+    for (m = 0; m < n; ++m) {
+        int b = -1;
+        for (k = 0; k < KG_NSEED; ++k) {
+            if (left[k] && (b < 0 || outside[k] < outside[b] || (outside[k] == outside[b] && key[k] < key[b]))) {
+                b = k;
+            }
+        }
+        left[b] = 0;
+        for (j = 0; j < KG_N; ++j) {
+            s[m][j] = sol[b][j];
+        }
+    }
+    return n;
+}
+#endif
+
 /* Clamp q[j] to the joint range (when limits are used and the joint has them). */
 static kg_real kg_lm_clamp(kg_real v, int j, int use_limits, const kg_real lo[KG_N], const kg_real hi[KG_N], const int clamp[KG_N])
 {
@@ -1292,12 +1518,19 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
     kg_real qc[KG_N], qn[KG_N], qbest[KG_N], dq[KG_N], g[KG_N], A[KG_N * KG_N];
     kg_real Tbuf[2][KG_POSE], Jbuf[2][KG_ROWS * KG_N], ebuf[2][KG_ROWS];
     kg_real *Tc = Tbuf[0], *Tn = Tbuf[1], *Jc = Jbuf[0], *Jn = Jbuf[1], *ec = ebuf[0], *en = ebuf[1];
-    kg_real S[KG_K * KG_K], y[KG_K];
+#if KG_MIN_NORM
+    kg_real S[KG_K * KG_K];
+#endif
+    kg_real y[KG_K];
     kg_real Ec = KG_R(0.0), En = KG_R(0.0), Eck = KG_R(0.0), rc = KG_HUGE, rbest = KG_HUGE;
-    kg_real lam = KG_R(-1.0), nu = KG_R(2.0);
+    kg_real lam = KG_R(-1.0), nu = KG_R(2.0), amax = KG_R(0.0);
     unsigned long long rng;
     int i, j, it, attempt, total = 0, attempts = 0, nact = 0, valid, converged = 0;
-    int stalled = 0, best_attempt = -1, best_stalled = 0, status;
+    int stalled = 0, best_attempt = -1, best_stalled = 0, status, fresh = 1;
+#if KG_NSEED
+    kg_real seeds[KG_NSEED][KG_N];
+    int nseed = -1;
+#endif
 
     /* validate the input: the target test of every IK function, a finite q0, and options
        in range (a denormal weight or a huge tol would call any target converged) */
@@ -1339,11 +1572,26 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
         qbest[j] = q0 != 0 ? q0[j] : KG_R(0.0);
     }
     for (attempt = 0; attempt <= o.max_restarts && !converged; ++attempt) {
+        int seeded = 0, hold;
         attempts = attempt + 1;
-        /* start: q0, then pseudo-random configurations within the ranges (splitmix64) */
+#if KG_NSEED
+        /* restarts from the closed-form solutions first, the nearest to q0 first */
+        if (attempt > 0) {
+            if (nseed < 0) {
+                nseed = kg_lm_seeds(T, q0, o.use_limits, seeds);
+            }
+            seeded = attempt <= nseed;
+        }
+#endif
+        /* start: q0, the seeds, then pseudo-random configurations within the ranges
+           (splitmix64) */
         for (j = 0; j < KG_N; ++j) {
             if (attempt == 0) {
                 qc[j] = q0 != 0 ? q0[j] : KG_R(0.0);
+#if KG_NSEED
+            } else if (seeded) {
+                qc[j] = seeds[attempt - 1][j];
+#endif
             } else {
                 unsigned long long z = (rng += 0x9E3779B97F4A7C15ull);
                 z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -1363,9 +1611,12 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
         lam = KG_R(-1.0);
         nu = KG_R(2.0);
         stalled = 0;
+        fresh = 1;
+        /* the active set where no closed-form seed is left to try (a first attempt pinned at
+           a limit ends sooner without it, and the seeds are cheaper than sliding along it) */
+        hold = o.use_limits && !seeded && (attempt > 0 || KG_NSEED == 0);
         for (it = 0;; ++it) {
-            kg_real dmax = KG_R(0.0), pred = KG_R(0.0);
-            int clamped = 0;
+            kg_real pred;
             if (rc < rbest) {
                 rbest = rc;
                 best_attempt = attempt;
@@ -1387,44 +1638,33 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
                 }
                 Eck = Ec;
             }
-            /* normal equations A = J^T W J, g = J^T W e */
-            kg_lm_normal(w, Jc, ec, A, g);
-            for (j = 0; j < KG_N; ++j) {
-                if (A[j * KG_N + j] > dmax) {
-                    dmax = A[j * KG_N + j];
+            if (fresh) {
+                /* normal equations A = J^T W J, g = J^T W e at qc (kept over rejected
+                   steps); active set: a joint at a limit that the gradient g pushes out is
+                   held (its row and column of A and its g are zeroed, so y_j = 0) */
+                amax = kg_lm_normal(w, Jc, ec, A, g);
+                fresh = 0;
+                if (hold) {
+                    kg_lm_hold(qc, A, g);
                 }
             }
             if (lam < KG_R(0.0)) {
                 /* first step: damping lambda0 * max diag, less near a solution (warm starts) */
-                lam = o.lambda0 * (dmax > KG_R(0.0) ? dmax : KG_R(1.0)) * (rc < KG_R(1.0) ? rc * rc : KG_R(1.0));
+                lam = o.lambda0 * (amax > KG_R(0.0) ? amax : KG_R(1.0)) * (rc < KG_R(1.0) ? rc * rc : KG_R(1.0));
             }
-            if (lam < KG_R(1e-12) * dmax) {
-                lam = KG_R(1e-12) * dmax;
+            if (lam < KG_R(1e-12) * amax) {
+                lam = KG_R(1e-12) * amax;
             }
             /* damped step (A + lam I) y = g */
-            if (!kg_lm_step(A, lam, g, S, y)) {
+            if (!kg_lm_step(A, lam, g, y)) {
                 lam *= nu;
                 nu *= KG_R(2.0);
                 continue;
             }
-            for (j = 0; j < KG_N; ++j) {
-                qn[j] = kg_lm_clamp(qc[j] + y[j], j, o.use_limits, lo, hi, clamp);
-                clamped |= qn[j] != qc[j] + y[j];
-                dq[j] = qn[j] - qc[j];
-                if (wrap[j]) {
-                    qn[j] = KG_REMAINDER(qn[j], KG_R(6.283185307179586));
-                }
-            }
             /* predicted decrease of the Gauss-Newton model along the step: g'y - y'Ay/2,
                which is (g'y + lam y'y)/2 for the damped step itself */
-            if (clamped) {
-                for (j = 0; j < KG_N; ++j) {
-                    kg_real acc = A[j * KG_N] * dq[0];
-                    for (i = 1; i < KG_N; ++i) {
-                        acc += A[j * KG_N + i] * dq[i];
-                    }
-                    pred += dq[j] * (g[j] - KG_R(0.5) * acc);
-                }
+            if (kg_lm_project(qc, y, o.use_limits, qn, dq)) {
+                pred = kg_lm_predicted(A, g, dq);
             } else {
                 kg_real acc = y[0] * (g[0] + lam * y[0]);
                 for (j = 1; j < KG_N; ++j) {
@@ -1458,6 +1698,7 @@ static int kg_lm_solve(const kg_real T[KG_POSE], const kg_real q0[KG_N], const k
                 Tn = swap;
                 Ec = En;
                 rc = KG_SQRT(KG_R(2.0) * Ec);
+                fresh = 1;
             } else {
                 lam *= nu;
                 nu *= KG_R(2.0);

@@ -16,4 +16,4 @@ def functions(robot: Robot, solution: Solution | None = None) -> list[ir.Functio
     verified closed-form IK, if the robot has one."""
     closed = ikine.ikine_functions(solution) if solution is not None else []
     return [fkine_function(robot), *jacobian.functions(robot), *closed,
-            *ikine_num.functions(robot)]
+            *ikine_num.functions(robot, solution)]
