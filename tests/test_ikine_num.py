@@ -121,6 +121,27 @@ def test_puma_qn_from_zero():
         assert attempts in (2, None)
 
 
+@pytest.mark.parametrize("name, cases", [("puma560_ets", (109, 321, 394, 444, 514)),
+                                         ("irb140", (276, 651, 930))])
+def test_closed_form_seeds_at_the_workspace_edge(name, cases):
+    """Targets of bench/ikine_num_bench.py (seed 2024) that every one of the 51 attempts
+    from random starts failed before the restarts were seeded by the closed form (nearly
+    stretched, singular arms at the edge of the joint-limited workspace, status
+    SINGULAR): now converged in C and Python (same iterations), the target reproduced by
+    the reference FK within 1e-10, q within the limits."""
+    b = built(name)
+    robot = b.robot
+    _, T, Q0 = ikine_num.random_targets(robot, 10_000, seed=2024)  # the bench's set
+    solve = ikine_num.c_solver(b)
+    for k in cases:
+        s, q, r, its, attempts = solve(T[k], Q0[k])
+        assert s == CONVERGED and r <= TOL and within_limits(robot, q), (k, s, r, attempts)
+        assert reproduce_error(robot, q, T[k]) <= REPRODUCE
+        py = b.py.ikine_num(T[k].tolist(), Q0[k].tolist())
+        assert py[0] == CONVERGED and py[3] == its
+        np.testing.assert_allclose(py[1], q, rtol=0, atol=1e-12)
+
+
 def test_cobra_masked_target():
     """SCARA, T = Txyz(0.4, -0.3, 0.2) RPY(30, 40, 160 deg), mask [1 1 1 0 0 1]: the
     position is reached with the document's q1 q2 q3 (-0.1110, -1.1760, 0.1870); roll and
