@@ -994,7 +994,7 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
     ln = KG_SQRT(lx * lx + ly * ly + lz * lz);
     tr = re[0] + re[4] + re[8];
     if (tr > KG_R(-0.99)) {
-        /* f = angle / ln = asin(s) / (2 s), s = ln / 2; below ln = 1e-4 its series
+        /* f = angle / ln = arcsin(s) / 2s, s = ln / 2; below ln = 1e-4 its series
            1/2 + ln^2/48 (the next term is 5e-19 of it): no atan2 near a solution */
         const kg_real f = ln < KG_R(1e-4) ? KG_R(0.5) + ln * ln * KG_R(0.020833333333333332) : KG_ATAN2(ln, tr - KG_R(1.0)) / ln;
         e[3] = f * lx;

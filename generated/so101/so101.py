@@ -1430,7 +1430,7 @@ def _ik_error_spatial(T, P, w):
     ln = math.sqrt(lx * lx + ly * ly + lz * lz)
     tr = re[0] + re[4] + re[8]
     if tr > -0.99:
-        # f = angle / ln = asin(s) / (2 s), s = ln / 2; below 1e-4 its series (as in C)
+        # f = angle / ln = arcsin(s) / 2s, s = ln / 2; below 1e-4 its series (as in C)
         f = 0.5 + ln * ln * 0.020833333333333332 if ln < 1e-4 else math.atan2(ln, tr - 1.0) / ln
         e[3], e[4], e[5] = f * lx, f * ly, f * lz
     else:  # near pi: the axis from R = c I + s [a]x + (1 - c) a a^T
