@@ -929,31 +929,28 @@ int puma560_ets_ikine_config(const double T[16], unsigned config, double q[PUMA5
     return 0;
 }
 
-/* The angle r + 2 pi k (k an integer) nearest qp: k = 0 without a call when
-   |qp - r| <= pi, else the integer nearest (qp - r) / 2 pi. */
-static double kg_unwrap(double r, double qp)
-{
-    const double d = qp - r;
-    return (d <= 3.141592653589793 && d >= -3.141592653589793) ? r : r + 6.283185307179586 * floor(d * 0.15915494309189535 + 0.5);
-}
-
 /* *r moved by 2 pi k to the representative within [lo, hi] nearest qp: qp clamped to
    [lo, hi] first (the same nearest one, and a huge qp keeps no digits of r), kg_unwrap's
-   if it is within; if that lies below lo, the smallest one >= lo, if above hi, the
-   largest one <= hi (the representatives within then all lie on that side of it, so that
-   one is the nearest), clamped to the limit against rounding. Returns 0 (r unchanged) if
-   none lies within [lo, hi]. */
+   k if r + 2 pi k is within; if that lies below lo, the smallest k giving one >= lo, if
+   above hi, the largest giving one <= hi (the representatives within then all lie on
+   that side of it, so that one is the nearest), clamped to the limit against rounding.
+   r + 2 pi k is formed once from r, so k = 0 gives r itself (a solution on a limit stays
+   on it). Returns 0 (r unchanged) if none lies within [lo, hi]. */
 static int kg_unwrap_within(double *r, double qp, double lo, double hi)
 {
-    double v = kg_unwrap(*r, qp < lo ? lo : (qp > hi ? hi : qp));
+    const double d = (qp < lo ? lo : (qp > hi ? hi : qp)) - *r;
+    double k = (d <= 3.141592653589793 && d >= -3.141592653589793) ? 0.0 : floor(d * 0.15915494309189535 + 0.5);
+    double v = k == 0.0 ? *r : *r + 6.283185307179586 * k;
     if (v < lo) {
-        v = v + 6.283185307179586 * ceil((lo - v) * 0.15915494309189535);
+        k = k + ceil((lo - v) * 0.15915494309189535);
+        v = *r + 6.283185307179586 * k;
         v = v < lo ? lo : v;
         if (v > hi) {
             return 0;
         }
     } else if (v > hi) {
-        v = v - 6.283185307179586 * ceil((v - hi) * 0.15915494309189535);
+        k = k - ceil((v - hi) * 0.15915494309189535);
+        v = *r + 6.283185307179586 * k;
         v = v > hi ? hi : v;
         if (v < lo) {
             return 0;

@@ -1469,16 +1469,17 @@ def _unwrap(r, qp, lim):
     if lim is not None:
         qp = lim[0] if qp < lim[0] else (lim[1] if qp > lim[1] else qp)
     d = qp - r
-    v = r if -_PI <= d <= _PI else r + _TWO_PI * math.floor(d * _INV_TWO_PI + 0.5)
+    k = 0.0 if -_PI <= d <= _PI else float(math.floor(d * _INV_TWO_PI + 0.5))
+    v = r if k == 0.0 else r + _TWO_PI * k
     if lim is None:
         return v
     lo, hi = lim
-    if v < lo:
-        v = v + _TWO_PI * math.ceil((lo - v) * _INV_TWO_PI)
+    if v < lo:  # r + 2 pi k formed once from r: k = 0 gives r itself
+        v = r + _TWO_PI * (k + math.ceil((lo - v) * _INV_TWO_PI))
         v = lo if v < lo else v
         return None if v > hi else v
     if v > hi:
-        v = v - _TWO_PI * math.ceil((v - hi) * _INV_TWO_PI)
+        v = r + _TWO_PI * (k - math.ceil((v - hi) * _INV_TWO_PI))
         v = hi if v > hi else v
         return None if v < lo else v
     return v
@@ -1540,15 +1541,15 @@ def ikine_nearest_batch(targets, Q_prev):
                 if lim is not None:
                     qp = numpy.where(qp < lim[0], lim[0], numpy.where(qp > lim[1], lim[1], qp))
                 d = qp - r
-                near = numpy.abs(d) <= _PI
-                v = numpy.where(near, r, r + _TWO_PI * numpy.floor(d * _INV_TWO_PI + 0.5))
+                k = numpy.where(numpy.abs(d) <= _PI, 0.0, numpy.floor(d * _INV_TWO_PI + 0.5))
+                v = numpy.where(k == 0.0, r, r + _TWO_PI * k)
                 if lim is None:
                     S[:, :, j] = v
                     continue
                 lo, hi = lim
-                up = v + _TWO_PI * numpy.ceil((lo - v) * _INV_TWO_PI)
+                up = r + _TWO_PI * (k + numpy.ceil((lo - v) * _INV_TWO_PI))
                 up = numpy.where(up < lo, lo, up)
-                down = v - _TWO_PI * numpy.ceil((v - hi) * _INV_TWO_PI)
+                down = r + _TWO_PI * (k - numpy.ceil((v - hi) * _INV_TWO_PI))
                 down = numpy.where(down > hi, hi, down)
                 v = numpy.where(v < lo, up, numpy.where(v > hi, down, v))
                 ok &= (v >= lo) & (v <= hi)
