@@ -1,6 +1,6 @@
 """Numeric frames along a chain (numpy): products of elementary matrices, vectorised over
-configurations. Used by `Robot.fkine_all` and the verify layer's reference, and
-independent of the symbolic derivation.
+configurations. `Robot.fkine_all` gives them; the verify layer's reference uses the
+elementary matrices. Independent of the symbolic derivation.
 
 Conventions: ``Rx Ry Rz`` rotate about, ``Tx Ty Tz`` translate along the current frame's
 axis; a chain is read left to right, base to tool.

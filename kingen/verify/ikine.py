@@ -37,8 +37,8 @@ def verify_solution(sol: Solution, count: int = 12, seed: int = 3) -> None:
             raise IKError(f"derived closed form failed verification (error {err:.1e})")
 
 
-def singular(robot: Robot, sol: Solution, Q: np.ndarray, threshold: float = 1e-6
-             ) -> np.ndarray:
+def at_singularity(robot: Robot, sol: Solution, Q: np.ndarray, threshold: float = 1e-6
+                   ) -> np.ndarray:
     """For each row of Q (M, N): is it at a singularity of the task (smallest singular
     value of the central-difference Jacobian of the reference FK below `threshold`)?
     One FK call of 2·N·M poses and one batched SVD."""
@@ -52,8 +52,6 @@ def singular(robot: Robot, sol: Solution, Q: np.ndarray, threshold: float = 1e-6
     J = np.swapaxes((X[:, :n] - X[:, n:]) / (2 * h), 1, 2)  # (M, task, N)
     return np.linalg.svd(J, compute_uv=False)[:, -1] < threshold
 
-
-singular_test = singular  # for evaluate_nearest, whose parameter `singular` is a threshold
 
 
 @dataclass
@@ -93,7 +91,7 @@ def evaluate(sol: Solution, Q: np.ndarray, solutions: np.ndarray,
     has_valid = ok.reshape(M, K).any(axis=1)
     cache = {} if singular_at is None else singular_at
     ask = [m for m in np.nonzero(~recovered & has_valid)[0] if m not in cache]
-    cache.update(zip(ask, singular(robot, sol, Q[ask]).tolist(), strict=True))
+    cache.update(zip(ask, at_singularity(robot, sol, Q[ask]).tolist(), strict=True))
     for m in np.nonzero(~recovered)[0]:
         if has_valid[m] and cache[m]:
             st.singular_unrecovered += 1
@@ -174,7 +172,7 @@ def evaluate_nearest(sol: Solution, Q: np.ndarray, P: np.ndarray, got: np.ndarra
     its target and lies within the limits, and where q (moved by 2π toward P) is within
     the limits by `margin` (a solution on a limit may be computed just outside it and
     rejected), `got` is no farther from P than q (Euclidean, within `near`), away from
-    singularities (`singular_test` at `singular`); recovered: q to `recover`. `single`: the
+    singularities (`at_singularity` at `singular`); recovered: q to `recover`. `single`: the
     float code, whose limits are the float-rounded ones."""
     robot = sol.robot
     st = NearestStats(samples=len(Q))
@@ -198,7 +196,7 @@ def evaluate_nearest(sol: Solution, Q: np.ndarray, P: np.ndarray, got: np.ndarra
     st.recovered = int(recovered.sum())
     doubt = np.nonzero(interior & ~recovered & ~(d_got <= d_rep + near))[0]
     at = dict(zip(doubt[ok[doubt]].tolist(),
-                  singular_test(robot, sol, Q[doubt[ok[doubt]]], singular).tolist(),
+                  at_singularity(robot, sol, Q[doubt[ok[doubt]]], singular).tolist(),
                   strict=True))
     for m in doubt:
         if ok[m] and at[m]:

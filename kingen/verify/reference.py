@@ -13,7 +13,7 @@ import numpy as np
 import sympy as sp
 
 from ..model.evaluate import evaluate
-from ..model.frames import chain_frames, rot, trans
+from ..model.frames import rot, trans
 from ..model.values import ETS, Robot
 
 
@@ -95,15 +95,3 @@ def fkine(robot: Robot, Q, values: dict | None = None) -> np.ndarray:
     if robot.planar:
         return t[:, [0, 1, 3]][:, :, [0, 1, 3]]
     return t
-
-
-def frames(robot: Robot, Q) -> np.ndarray:
-    """The frames along the chain at every configuration of `Q` (M, N): (M, N + 2, 4, 4)
-    (3x3 for planar models): the base, then for each joint j the frame just before its
-    motion (whose x, y or z axis is joint j's axis, as its transform says), then the
-    tool. Products of the elementary matrices of ``base · links · tool``."""
-    Q = np.atleast_2d(np.asarray(Q, dtype=float))
-    if Q.shape[1] != robot.n:
-        raise ValueError(f"expected {robot.n} joint values, got {Q.shape[1]}")
-    return chain_frames(robot.full_chain().ets, len(robot.base), Q,
-                        lambda v: _constant(robot, v, Q.shape[0], None), robot.planar)
