@@ -480,7 +480,13 @@ def test_an_unwritable_folder_is_a_clean_error():
         assert status == "error" and report["errno"] == errno.EACCES, report
         assert report["filename"].startswith(str(out) + "/")
         assert _files(out) == _as_bytes(OLD) and sorted(os.listdir(base)) == ["out"]
-        model = str(ROOT / "models" / "planar1r.yaml")
+        # nobody may not read the checkout (a clone under a 0700 folder): the model is
+        # copied beside the output, and a first run as ourselves loads every module and
+        # template this process needs, so the run as nobody reads nothing else from it
+        model = str(shutil.copy(ROOT / "models" / "planar1r.yaml", top / "planar1r.yaml"))
+        with contextlib.redirect_stderr(io.StringIO()) as err:
+            assert main([model, "--lang", "python", "--out", str(top / "warm")]) == 0, \
+                err.getvalue()
 
         def cli() -> tuple[int, str]:
             with contextlib.redirect_stderr(io.StringIO()) as err:

@@ -71,8 +71,10 @@ def environment(literal: Callable[[float], str]) -> jinja2.Environment:
                              keep_trailing_newline=True, trim_blocks=True,
                              lstrip_blocks=True, autoescape=False)
     env.filters["num"] = literal
-    # hand-written runtime sources (templates/<lang>/runtime/), pasted verbatim
-    env.globals["runtime"] = lambda name: (root / name).read_text(encoding="utf-8")
+    # hand-written runtime sources (templates/<lang>/runtime/), pasted verbatim; read once
+    # per process, like the templates
+    env.globals["runtime"] = functools.cache(
+        lambda name: (root / name).read_text(encoding="utf-8"))
     return env
 
 
