@@ -63,7 +63,11 @@ def _translation(axis: str, v: sp.Expr, size: int) -> sp.Matrix:
 
 
 def _rotation(axis: str, angle: sp.Expr, planar: bool) -> sp.Matrix:
-    return elementary(ET("R" + axis, angle), planar)[:-1, :-1]
+    # sin(−q4 − q5) evaluates as −sin(q4 + q5): under distribute(False) the negated sum
+    # stays −1·(−q4 − q5) and sympy extracts the sign again without end (RecursionError
+    # for any run of flipped joints about one axis, e.g. an inverted chain)
+    with distribute(True):
+        return elementary(ET("R" + axis, angle), planar)[:-1, :-1]
 
 
 def segments(ets: ETS, numeric: dict[sp.Symbol, sp.Expr] | None = None) -> list[sp.Matrix]:
