@@ -11,6 +11,8 @@ Classes, recognised from the structure:
   of that point, joints 4–6 the remaining rotation;
 - *three parallel axes* (6R, axes 2, 3, 4 parallel, axes 5 and 6 meeting: the UR
   family; tried when axes 4–6 have no common point): see `parallel`;
+- *chain inverted* (6 joints outside the two classes above): the arm read from the tool
+  back, so that axes 1–3 meeting or axes 3, 4, 5 parallel fit them: see `inverted`;
 - *position* (3 joints, or planar with 2): joints solve the position of the tool point;
 - *SCARA* (R R P R about parallel axes): x, y, z as position, then the yaw (roll and
   pitch of the target are ignored);
@@ -41,6 +43,7 @@ from ...model.values import Robot, joint_symbol
 from ..fkine import elementary
 from .chain import _axes_parallel, _inv, _perp, _prod, _split, _target
 from .forms import _Samples
+from .inverted import derive_inverted
 from .parallel import CLASS as PARALLEL
 from .parallel import failure as parallel_failure
 from .parallel import solve_parallel, wrist_failure
@@ -72,7 +75,22 @@ def _classify(robot: Robot) -> tuple[str, str]:
 
 
 def derive(robot: Robot) -> Solution:
-    """Derive the closed-form IK of `robot` (raises IKError outside the classes)."""
+    """Derive the closed-form IK of `robot` (raises IKError outside the classes); a 6-joint
+    arm outside the forward classes is tried read from the tool back (`inverted`)."""
+    try:
+        return _derive(robot)
+    except IKError as forward:
+        if robot.n != 6 or robot.planar:
+            raise
+        try:
+            return derive_inverted(robot, _derive)
+        except IKError as backward:
+            raise IKError(f"{forward.message}; nor read from the tool back: "
+                          f"{backward.message}") from None
+
+
+def _derive(robot: Robot) -> Solution:
+    """The forward classes (the chain as given, base to tool)."""
     cls, target = _classify(robot)
     chain = _split(robot)
     tsyms, Tm = _target(robot, target)

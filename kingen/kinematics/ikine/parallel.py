@@ -72,33 +72,49 @@ def _angle(l1: Line, l2: Line) -> float:
     return float(np.arcsin(min(1.0, np.linalg.norm(np.cross(l1[1], l2[1])))))
 
 
-def wrist_failure(chain: _Chain) -> str:
-    """Why axes 4, 5, 6 have no common point, with the largest closest approach."""
+def _axes(number: Callable[[int], int], *axes: int) -> list[int]:
+    """The labels of chain axes (0-based), in increasing order."""
+    return sorted(number(k) for k in axes)
+
+
+def _one(k: int) -> int:
+    return k + 1
+
+
+def wrist_failure(chain: _Chain, number: Callable[[int], int] = _one) -> str:
+    """Why axes 4, 5, 6 have no common point, with the largest closest approach (`number`:
+    the label of a chain axis, for an inverted chain)."""
     lines = _lines(chain)
     d, i, j = max((_approach(lines[i], lines[j]), i, j) for i, j in ((3, 4), (4, 5), (3, 5)))
+    a, b, c = _axes(number, 3, 4, 5)
     if d <= GEOMETRY_TOL:  # pairwise meeting, but not in one point (or two are parallel)
-        return "axes 4, 5, 6 do not meet in one point"
-    return f"axes 4, 5, 6 do not meet in one point: closest approach {d:.4g} m between " \
-           f"{i + 1} and {j + 1}"
+        return f"axes {a}, {b}, {c} do not meet in one point"
+    i, j = _axes(number, i, j)
+    return f"axes {a}, {b}, {c} do not meet in one point: closest approach {d:.4g} m between " \
+           f"{i} and {j}"
 
 
-def failure(structure: str, chain: _Chain) -> str | None:
+def failure(structure: str, chain: _Chain, number: Callable[[int], int] = _one) -> str | None:
     """None if the chain is in the class, else which geometric condition fails (axes at
-    q = 0: directions parallel within GEOMETRY_TOL rad, lines meeting within GEOMETRY_TOL m)."""
+    q = 0: directions parallel within GEOMETRY_TOL rad, lines meeting within GEOMETRY_TOL m;
+    `number`: the label of a chain axis, for an inverted chain)."""
     if structure != "RRRRRR":
         return "not a 6R arm: no three-parallel-axes closed form"
     lines = _lines(chain)
+    a, b, c = _axes(number, 1, 2, 3)
     ang, k = max((_angle(lines[k], lines[k + 1]), k) for k in (1, 2))
     if ang > GEOMETRY_TOL:
-        return (f"axes 2, 3, 4 are not parallel: {math.degrees(ang):.4g}° between "
-                f"{k + 1} and {k + 2}")
+        i, j = _axes(number, k, k + 1)
+        return f"axes {a}, {b}, {c} are not parallel: {math.degrees(ang):.4g}° between {i} and {j}"
     if _angle(lines[0], lines[1]) <= GEOMETRY_TOL:
-        return "axes 1–4 are all parallel: the arm cannot reach out of their plane"
+        lo, *_, hi = _axes(number, 0, 1, 2, 3)
+        return f"axes {lo}–{hi} are all parallel: the arm cannot reach out of their plane"
     if _angle(lines[4], lines[5]) <= GEOMETRY_TOL or _approach(lines[4], lines[5]) > GEOMETRY_TOL:
-        return (f"axes 2, 3, 4 are parallel but axes 5 and 6 do not meet: closest "
+        i, j = _axes(number, 4, 5)
+        return (f"axes {a}, {b}, {c} are parallel but axes {i} and {j} do not meet: closest "
                 f"approach {_approach(lines[4], lines[5]):.4g} m")
     if _angle(lines[1], lines[4]) <= GEOMETRY_TOL:
-        return "axes 2, 3, 4 and 5 are parallel"
+        return f"axes {a}, {b}, {c} and {number(4)} are parallel"
     return None
 
 
