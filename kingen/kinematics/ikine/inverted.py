@@ -28,6 +28,7 @@ from .parallel import CLASS as PARALLEL
 from .parallel import failure as parallel_failure
 from .parallel import wrist_failure
 from .solution import IKError, Solution, Step
+from .wrist import _wrist_centre
 
 WRIST = "spherical wrist (axes 1–3 meet, chain inverted)"
 PARALLEL_INVERTED = "three parallel axes (axes 3–5 parallel, axes 1 and 2 meet, chain inverted)"
@@ -69,13 +70,17 @@ def failure(robot: Robot) -> str | None:
 
     def number(k: int) -> int:  # inverted axis k (0-based) is axis n − k of the arm
         return n - k
-    if not all(e.is_rotation for e in chain.joints[3:6]):
-        wrist = "joints 1–3 are not all revolute: no spherical wrist at the base"
-    else:
-        wrist = wrist_failure(chain, number) + ": no spherical wrist at the base"
+    try:
+        _wrist_centre(chain)
+        return None  # a spherical wrist at the base
+    except IKError as no_wrist:
+        revolute = all(e.is_rotation for e in chain.joints[3:6])
+        wrist = (wrist_failure(chain, number) + ": no spherical wrist at the base" if revolute
+                 else "joints 1–3 are not all revolute: no spherical wrist at the base"
+                 if "revolute" in no_wrist.message else no_wrist.message)
     why = parallel_failure(inv.structure, chain, number)
     if why is None:
-        return None
+        return None  # three parallel axes
     return f"{wrist}; {why}"
 
 

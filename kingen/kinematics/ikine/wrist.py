@@ -35,8 +35,11 @@ def _solve_wrist(chain: _Chain, Rw: sp.Matrix, steps: list[Step], branches: list
     branches.append("wrist")
     b = len(sigmas) - 1
     offset = sp.atan2(sigma * kvec[1], sigma * kvec[0])
-    steps.append(Step(q4, sp.atan2(t[k], t[i]) - offset, 3, b,
-                      "direction of the last axis; σ = sign(sin q5)"))
+    # R_a(±q4) v = t: q4 = ±(atan2(t_k, t_i) − offset); a flipped joint 4 (every joint of
+    # an inverted chain whose arm has none) as atan2(−t_k, t_i) + offset, the same in IEEE
+    # arithmetic (−(+0) is −0), so that its sine and cosine stay algebraic
+    direction = sp.atan2(-t[k], t[i]) + offset if j4.flip else sp.atan2(t[k], t[i]) - offset
+    steps.append(Step(q4, direction, 3, b, "direction of the last axis; σ = sign(sin q5)"))
     u = _rot(ET(j4.kind, joint=3, flip=j4.flip)).T * t
     eqs = [sp.expand(u[n] - v[n]) for n in range(3)]
     cands = [c for c in _revolute_candidates(eqs, 4, q5, sigma) if c.score == 0]
@@ -62,9 +65,19 @@ def _wrist_centre(chain: _Chain) -> tuple[sp.Matrix, sp.Matrix]:
     R4, t4, R5, t5 = C4[:3, :3], C4[:3, 3], C5[:3, :3], C5[:3, 3]
     eqs = list(R4.T * (lam * a4 - t4) - mu * a5) + list(R5.T * (mu * a5 - t5) - nu * a6)
     sol = sp.solve(eqs, [lam, mu, nu], dict=True)
-    if not sol or any(not sol[0].get(x, x).is_number for x in (lam, mu, nu)):
-        raise IKError("joints 4–6 axes do not intersect in one point: no spherical wrist")
-    s = sol[0]
+    if sol and all(sol[0].get(x, x).is_number for x in (lam, mu, nu)):
+        s = sol[0]
+    else:
+        # Float constants (an offset of 0.4 rad, a tool's rpy) leave the six equations
+        # inconsistent by rounding: least squares, accepted if the residual is rounding
+        A, b = sp.linear_eq_to_matrix(eqs, [lam, mu, nu])
+        N = A.T * A
+        if abs(float(N.det())) < 1e-12:
+            raise IKError("joints 4–6 axes do not intersect in one point: no spherical wrist")
+        x = N.inv() * A.T * b
+        if max(abs(float(e)) for e in A * x - b) > 1e-9:
+            raise IKError("joints 4–6 axes do not intersect in one point: no spherical wrist")
+        s = dict(zip((lam, mu, nu), x, strict=True))
     c = lam * a4
     c = c.subs(s)
     c6 = (_inv(C6) * (nu * a6).subs(s).col_join(sp.Matrix([1])))[:3, 0]
