@@ -13,7 +13,6 @@ import math
 import re
 import shutil
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
@@ -21,12 +20,13 @@ import numpy as np
 import pytest
 
 import kingen
+from kingen.cli import main
 from kingen.codegen import emit
 from kingen.kinematics.ikine.inverted import invert
 from kingen.model import sampling
 from kingen.verify import check, harness, ikine, reference
 
-from helpers import ORACLE, ROOT
+from helpers import ORACLE
 
 PI = math.pi
 STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wconversion",
@@ -178,7 +178,7 @@ def test_random_check_every_language(key):
     bad = [r for r in rows if not r.ok]
     assert not bad, "\n".join(map(str, bad))
     solved = [r for r in rows if r.function == "ikine" and r.language == "C"][0]
-    assert solved.value <= 1e-10 and "recovered" in solved.note
+    assert solved.max_error <= 1e-10 and "recovered" in solved.note
 
 
 @pytest.mark.parametrize("key", list(MODELS))
@@ -219,14 +219,14 @@ def test_strict_compile(key, compiler, tmp_path):
                         str(tmp_path / f"{stem}.o")], check=True, capture_output=True, text=True)
 
 
-def test_cli_check_names_the_class(tmp_path):
+def test_cli_check_names_the_class(tmp_path, capsys):
+    """`kingen MODEL --check` on the backward Puma: checked, written, the class noted."""
     model = tmp_path / "puma_back.yaml"
     model.write_text(PUMA_BACK)
-    run = subprocess.run([sys.executable, "-m", "kingen", str(model), "--check", "--out",
-                          str(tmp_path / "out")], capture_output=True, text=True, cwd=ROOT)
-    assert run.returncode == 0, run.stderr
-    assert "puma_back: ok" in run.stdout
-    assert f"closed-form IK: {WRIST}, 8 solutions" in run.stderr
+    assert main([str(model), "--check", "--out", str(tmp_path / "out")]) == 0
+    out, err = capsys.readouterr()
+    assert "puma_back: ok" in out
+    assert f"closed-form IK: {WRIST}, 8 solutions" in err
     assert (tmp_path / "out" / "puma_back.c").exists()
 
 

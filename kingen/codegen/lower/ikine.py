@@ -18,6 +18,7 @@ from ...kinematics.ikine.solution import (
     sigma_bits,
     sign_rule,
 )
+from ...kinematics.ikine.wrist import wrist_joints
 from .. import ir
 from .fkine import fold_constants
 
@@ -71,10 +72,12 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
         vals = joint_values(sol, bits)
         row = [vals[j].xreplace(names) for j in range(robot.n)]
         if flip is not None and bits >> flip & 1:
-            # the other wrist: q4 + π, −q5, q6 + π of the same arm (checked in flip_branch)
+            # the other wrist: q4 + π, −q5, q6 + π of the same arm (checked in flip_branch;
+            # for a wrist at the base q3 + π, −q2, q1 + π)
             base = by_bits[bits & ~(1 << flip)]
-            row[3:6] = [wrap_angle(base[3] + sp.pi), wrap_angle(-base[4]),
-                        wrap_angle(base[5] + sp.pi)]
+            a, b, c = wrist_joints(sol)
+            row[a], row[b], row[c] = (wrap_angle(base[a] + sp.pi), wrap_angle(-base[b]),
+                                      wrap_angle(base[c] + sp.pi))
         by_bits[bits] = row
     for cfg in range(sol.nsol):
         rows += by_bits[sigma_bits(sol, cfg)]

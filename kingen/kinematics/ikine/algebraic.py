@@ -14,6 +14,15 @@ def _split_const(e: sp.Expr, sigmas: list[sp.Symbol]) -> tuple[sp.Expr, sp.Expr]
     return sp.expand(e - k), k
 
 
+def _unit_signs(e: sp.Expr, sigmas: list[sp.Symbol]) -> sp.Expr:
+    """e with |σ| = σ² = 1 for the branch signs: cos(atan2(σ a, σ b)) = σ b / (|σ| r)
+    would cost a division per call (and print a double literal in float code)."""
+    if not any(e.has(s) for s in sigmas):
+        return e
+    return sp.simplify(e.xreplace({sp.Abs(s): 1 for s in sigmas})
+                       .xreplace({s**2: 1 for s in sigmas}))
+
+
 def algebraic_trig(sol: Solution) -> Solution:
     """The same solver with the sine and cosine of every solved angle computed
     algebraically from its own formula instead of calling sin and cos again:
@@ -42,7 +51,7 @@ def algebraic_trig(sol: Solution) -> Solution:
             c0, s0 = sp.Symbol(f"c{name}_0", real=True), sp.Symbol(f"s{name}_0", real=True)
             new += [Step(r, sp.sqrt(x**2 + y**2)), Step(c0, div_or(x, r, 1)),
                     Step(s0, div_or(y, r, 0))]
-            ck, sk = sp.cos(k), sp.sin(k)
+            ck, sk = _unit_signs(sp.cos(k), sol.sigmas), _unit_signs(sp.sin(k), sol.sigmas)
             new += [Step(c_sym, c0 * ck - s0 * sk), Step(s_sym, s0 * ck + c0 * sk)]
             new.append(Step(st.symbol, sp.atan2(s_sym, c_sym), st.joint, st.branch, st.form,
                             st.angle))
@@ -65,7 +74,7 @@ def algebraic_trig(sol: Solution) -> Solution:
             # (1 − u)(1 + u), not 1 − u²: exact near u = ±1 (Sterbenz), so sin(acos(u))
             # agrees with the acos the joint value uses even at a double root
             sa = sigma * sp.sqrt(sp.Mul(1 - ca, 1 + ca, evaluate=False))
-            ck, sk = sp.cos(k), sp.sin(k)
+            ck, sk = _unit_signs(sp.cos(k), sol.sigmas), _unit_signs(sp.sin(k), sol.sigmas)
             c1, s1 = cphi * ca - sphi * sa, sphi * ca + cphi * sa
             new += [Step(c_sym, c1 * ck - s1 * sk), Step(s_sym, s1 * ck + c1 * sk)]
             # the joint value from the same clamped cosine, so that it agrees with

@@ -28,9 +28,9 @@ from .parallel import CLASS as PARALLEL
 from .parallel import failure as parallel_failure
 from .parallel import wrist_failure
 from .solution import IKError, Solution, Step
+from .wrist import INVERTED as WRIST
 from .wrist import _wrist_centre
 
-WRIST = "spherical wrist (axes 1–3 meet, chain inverted)"
 PARALLEL_INVERTED = "three parallel axes (axes 3–5 parallel, axes 1 and 2 meet, chain inverted)"
 CLASSES = {"spherical wrist": WRIST, PARALLEL: PARALLEL_INVERTED}
 # the branches of the inverted arm, named for the arm itself: the inverted wrist is the flip

@@ -84,13 +84,27 @@ def _wrist_centre(chain: _Chain) -> tuple[sp.Matrix, sp.Matrix]:
     return c, c6
 
 
+# the class of a spherical wrist at the base, found by chain inversion (`inverted`)
+INVERTED = "spherical wrist (axes 1–3 meet, chain inverted)"
+
+
+def wrist_joints(sol: Solution) -> tuple[int, int, int] | None:
+    """The joints (a, b, c) of the spherical wrist, in the order of its chain: 3, 4, 5, or
+    for the inverted class 2, 1, 0 (the inverted chain's joints 4, 5, 6); None otherwise."""
+    return {"spherical wrist": (3, 4, 5), INVERTED: (2, 1, 0)}.get(sol.cls)
+
+
 def flip_branch(sol: Solution, count: int = 16, seed: int = 23) -> int | None:
     """The σ index of the wrist if its two branches are related by the wrist flip
-    (q4 + π, −q5, q6 + π) for this arm — checked numerically on reachable targets —
-    so the generated code computes one and derives the other; else None."""
-    if sol.cls != "spherical wrist" or "wrist" not in sol.branches:
+    (q_a + π, −q_b, q_c + π; `wrist_joints`) for this arm — checked numerically on
+    reachable targets — so the generated code computes one and derives the other; else
+    None."""
+    abc = wrist_joints(sol)
+    name = "base wrist" if sol.cls == INVERTED else "wrist"
+    if abc is None or name not in sol.branches:
         return None
-    w = sol.branches.index("wrist")
+    ja, jb, jc = abc
+    w = sol.branches.index(name)
     robot = sol.robot
     Q = sampling.uniform(robot, count, seed)
     solve = numeric_solver(sol)
@@ -101,8 +115,8 @@ def flip_branch(sol: Solution, count: int = 16, seed: int = 23) -> int | None:
             if bits >> w & 1 or np.isnan(row).any():
                 continue
             other = rows[bits | 1 << w]
-            want = np.array([row[3] + math.pi, -row[4], row[5] + math.pi])
-            d = (other[3:6] - want + math.pi) % (2 * math.pi) - math.pi
+            want = np.array([row[ja] + math.pi, -row[jb], row[jc] + math.pi])
+            d = (other[[ja, jb, jc]] - want + math.pi) % (2 * math.pi) - math.pi
             if not np.all(np.abs(d) < 1e-9):
                 return None
     return w
