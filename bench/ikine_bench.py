@@ -4,6 +4,8 @@
     python bench/ikine_bench.py --markdown           # the same as markdown (README)
     python bench/ikine_bench.py --model models/X.yaml  # any model with a closed-form IK
     python bench/ikine_bench.py --keep DIR           # also keep the code and profiles
+    python bench/ikine_bench.py --model bench/puma560_back.yaml  # the chain-inverted classes
+    python bench/ikine_bench.py --model bench/ur5_back.yaml      # (arms written backwards)
 
 The code measured is generated afresh through the kingen API into a temporary
 directory (`kingen.generate` + `kingen.codegen.emit.write_files`), not read from `generated/`.
