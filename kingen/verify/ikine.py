@@ -25,8 +25,8 @@ def verify_solution(sol: Solution, count: int = 12, seed: int = 3) -> None:
     Q = sampling.uniform(robot, count, seed)
     poses = reference.fkine(robot, Q)
     solve = numeric_solver(sol)
-    for _q, T in zip(Q, poses, strict=True):
-        S = solve(target_of(sol, T))
+    for q, T in zip(Q, poses, strict=True):
+        S = solve(target_of(sol, T, q))
         valid = S[~np.isnan(S).any(axis=1)]
         if not len(valid):
             raise IKError("derived closed form failed verification: no solution for a "

@@ -76,4 +76,4 @@ def algebraic_trig(sol: Solution) -> Solution:
         trig[sp.cos(q)] = c_sym
         trig[sp.sin(q)] = s_sym
     return Solution(sol.robot, sol.cls, sol.target, sol.target_symbols, steps,
-                    sol.branches, sol.sigmas)
+                    sol.branches, sol.sigmas, sol.free)

@@ -71,8 +71,10 @@ def _classify(robot: Robot) -> tuple[str, str]:
                   "axes; use the numerical IK")
 
 
-def derive(robot: Robot) -> Solution:
-    """Derive the closed-form IK of `robot` (raises IKError outside the classes)."""
+def derive(robot: Robot, samples: _Samples | None = None) -> Solution:
+    """Derive the closed-form IK of `robot` (raises IKError outside the classes).
+    `samples`: the consistent sample points for sign tests, when `robot` cannot give
+    them itself (a chain with a locked joint: `free`)."""
     cls, target = _classify(robot)
     chain = _split(robot)
     tsyms, Tm = _target(robot, target)
@@ -83,7 +85,8 @@ def derive(robot: Robot) -> Solution:
     branches: list[str] = []
     sigmas: list[sp.Symbol] = []
     dim = size - 1
-    samples = _Samples(robot, tsyms, target)
+    if samples is None:
+        samples = _Samples(robot, tsyms, target)
 
     def define(name: str, exprs) -> sp.Matrix:
         out = []

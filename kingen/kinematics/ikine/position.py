@@ -8,7 +8,7 @@ import sympy as sp
 from ...model.values import Robot, joint_symbol
 from .chain import _Chain, _inv, _prod
 from .forms import _Candidate, _chop, _prismatic_candidates, _revolute_candidates, _Samples
-from .solution import IKError, Step
+from .solution import QFREE, IKError, Step
 
 
 def _position_equations(chain: _Chain, upto: int, w: sp.Matrix, p: sp.Matrix) -> list[sp.Expr]:
@@ -37,7 +37,22 @@ def _position_equations(chain: _Chain, upto: int, w: sp.Matrix, p: sp.Matrix) ->
                 eqs.append(lhs[a] - v[a])
                 eqs.append(sum(lhs[i]**2 for i in range(3) if i != a)
                            - sum(v[i]**2 for i in range(3) if i != a))
-    return [_chop(sp.expand(e)) for e in eqs]
+    eqs = [_chop(sp.expand(e)) for e in eqs]
+    if any(e.has(QFREE) for e in eqs):
+        eqs = [_pythagoras(e) for e in eqs]
+    return eqs
+
+
+def _pythagoras(e: sp.Expr) -> sp.Expr:
+    """e with sin²x = 1 − cos²x for every angle x in it, so that a norm loses the angles
+    it does not depend on (|R(q1)ᵀ p − t|² has q1 only in cos²q1 + sin²q1). Applied to the
+    locked chains of the free-joint class only (constants in cos qfree, sin qfree, where
+    the shoulder-to-elbow norm needs it): other chains keep the derivation they had."""
+    angles = {a.args[0] for a in e.atoms(sp.sin)}
+    if not angles:
+        return e
+    out = sp.expand(e.subs({sp.sin(x) ** 2: 1 - sp.cos(x) ** 2 for x in angles}))
+    return _chop(out)
 
 
 def _solve_position(robot: Robot, chain: _Chain, upto: int, w: sp.Matrix, p: sp.Matrix,

@@ -14,6 +14,9 @@ from ..guards import wrap_angle
 from ..numeric import compile_lines, printer
 
 
+QFREE = sp.Symbol("qfree", real=True)  # the free joint's value, an input of _ikine_free
+
+
 class IKError(KingenError):
     """The model is outside every closed-form class (the message says why)."""
 
@@ -41,6 +44,8 @@ class Solution:
     steps: list[Step]
     branches: list[str]  # a name per σ: "shoulder", "elbow", "wrist"
     sigmas: list[sp.Symbol] = field(default_factory=list)
+    # free-joint class: the 0-based index of the joint whose value is the input QFREE
+    free: int | None = None
 
     @property
     def nsol(self) -> int:
@@ -89,7 +94,7 @@ def output(sol: Solution, j: int, st: Step) -> sp.Expr:
     """A joint's output: revolute angles wrapped to (−π, π], except a bare atan2 (already
     in that range)."""
     v = joint_symbol(j)
-    if sol.robot.structure[j] != "R" or isinstance(st.expr, sp.atan2):
+    if sol.robot.structure[j] != "R" or isinstance(st.expr, sp.atan2) or st.expr == QFREE:
         return v
     return wrap_angle(v)
 
@@ -109,6 +114,8 @@ def numeric_solver(sol: Solution):
     the generated-code printer: target (flat) → (NSOL, N) in configuration order."""
     names = {s: f"t[{i}]" for i, s in enumerate(sol.target_symbols)}
     names |= {s: f"g[{k}]" for k, s in enumerate(sol.sigmas)}
+    if sol.free is not None:  # the free joint's value follows the target: t[16]
+        names[QFREE] = f"t[{len(sol.target_symbols)}]"
     p = printer(names)
     lines = ["def solve(t, g):"]
     lines += [f"    {st.symbol.name} = {p.doprint(st.expr)}" for st in sol.steps]
@@ -130,8 +137,13 @@ def numeric_solver(sol: Solution):
     return solve
 
 
-def target_of(sol: Solution, T: np.ndarray) -> list[float]:
-    """The target values (flat, in target_symbols order) for a pose T from fkine."""
+def target_of(sol: Solution, T: np.ndarray, q: np.ndarray | None = None) -> list[float]:
+    """The target values (flat, in target_symbols order) for a pose T from fkine; for
+    the free-joint class followed by the free joint's value, q[free] (q: T's joints)."""
+    if sol.free is not None:
+        if q is None:
+            raise ValueError("a free-joint solver needs the free joint's value")
+        return [float(x) for x in np.asarray(T).reshape(-1)] + [float(q[sol.free])]
     if sol.target in ("T16", "T9"):
         return [float(x) for x in np.asarray(T).reshape(-1)]
     dim = 2 if sol.target == "p2" else 3
