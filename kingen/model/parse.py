@@ -41,7 +41,8 @@ MAX_YAML_ITEMS = 256  # entries in one YAML list or mapping
 MAX_TEXT_CHARS = 2000
 JOINT_NAME = re.compile(r"q[0-9]+\Z", re.ASCII)
 TOP_KEYS = {"kingen", "name", "manufacturer", "description", "units", "source", "planar",
-            "parameters", "ets", "dh", "base", "tool", "qlim", "configs", "urdf", "snap"}
+            "parameters", "ets", "dh", "base", "tool", "qlim", "configs", "urdf", "snap",
+            "free_joint"}
 URDF_KEYS = {"file", "sha256", "base", "tip", "joints"}
 DH_KEYS = {"convention", "links"}
 LINK_KEYS = {"theta", "d", "a", "alpha", "offset", "type", "flip", "qlim"}
@@ -665,6 +666,20 @@ def load_text(text: str, file: str = "<string>", *, snap: bool = True) -> Robot:
             configs[cname] = tuple(_value(ctx, v, f"configs.{cname}[{k}]")
                                    for k, v in enumerate(items))
 
+    free_joint = None
+    if "free_joint" in top:  # 1-based in the file, like the CLI's --free-joint
+        fnode = top["free_joint"][1]
+        raw = _scalar(ctx, fnode, "free_joint", f"a joint number 1 … {chain.n}")
+        if not re.fullmatch(r"[0-9]+", raw) or not 1 <= int(raw) <= chain.n:
+            raise ctx.error(fnode, f"free_joint must be a joint number 1 … {chain.n}, not "
+                            f"{shorten(raw)!r}")
+        if chain.structure[int(raw) - 1] != "R":
+            raise ctx.error(fnode, f"free_joint {raw} is prismatic: expected a revolute "
+                            "joint")
+        if chain.n != 7 or planar:
+            raise ctx.error(fnode, f"free_joint is for spatial 7-joint arms; this model has "
+                            f"{chain.n} joints{' (planar)' if planar else ''}")
+        free_joint = int(raw) - 1
     source = _urdf_source(ctx, top["urdf"][1], chain.n) if "urdf" in top else None
     if "snap" in top:
         snap = snap and _bool(ctx, top["snap"][1], "snap")
@@ -680,7 +695,8 @@ def load_text(text: str, file: str = "<string>", *, snap: bool = True) -> Robot:
                   manufacturer=meta.get("manufacturer", ""),
                   description=meta.get("description", ""), units=meta.get("units", "m"),
                   source=meta.get("source", ""), path=file,
-                  sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(), urdf=source)
+                  sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(), urdf=source,
+                  free_joint=free_joint)
     return snap_robot(robot) if snap else robot
 
 

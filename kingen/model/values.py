@@ -213,6 +213,8 @@ class Robot:
     sha256: str = ""
     urdf: UrdfSource | None = None  # set for a chain read from (or imported from) a URDF
     snaps: tuple[Snap, ...] = ()  # values read as exact multiples of pi/12 (or 0, ±1)
+    # 7-joint arms: the joint (0-based) the free-joint IK locks; None: the default choice
+    free_joint: int | None = None
 
     @property
     def planar(self) -> bool:
@@ -241,7 +243,8 @@ class Robot:
         parameters, limits): equal for equal models, whatever their name or file."""
         content = repr((self.convention, self.planar, str(self.full_chain()), self.links,
                         sorted((str(k), sp.srepr(v)) for k, v in self.parameters.items()),
-                        self.joint_limits()))
+                        self.joint_limits())
+                       + (() if self.free_joint is None else (("free", self.free_joint),)))
         return hashlib.sha256(content.encode()).hexdigest()
 
     def full_chain(self) -> ETS:

@@ -90,6 +90,14 @@ def check_float(robot: Robot, files: dict[str, str], solution: Solution | None =
         if sol is None:
             return report
         X = ikine.targets(sol, Q)
+        if sol.free is not None:
+            S = ikine.c_ikine_free(built, sol, X, Q[:, sol.free])
+            st = ikine.evaluate(sol, Q, S)
+            report.rows.append(CheckRow("ikine_free residual", "C float", st.samples,
+                                        st.max_residual, FLOAT_IK_TOLERANCE, st.note()))
+            report.rows.extend(ikine.nearest_rows(built, Q, X, FLOAT_IK_TOLERANCE))
+            report.rows.append(ikine.free_reachability(built, "C float"))
+            return report
         st = ikine.evaluate(sol, Q, ikine.c_ikine(built, sol, X))
         report.rows.append(CheckRow("ikine residual", "C float", st.samples, st.max_residual,
                                     FLOAT_IK_TOLERANCE, st.note()))

@@ -50,6 +50,8 @@ def at_singularity(robot: Robot, sol: Solution, Q: np.ndarray, threshold: float 
     T = reference.fkine(robot, P.reshape(-1, n))
     X = task(sol, T).reshape(len(Q), 2 * n, -1)
     J = np.swapaxes((X[:, :n] - X[:, n:]) / (2 * h), 1, 2)  # (M, task, N)
+    if sol.free is not None:  # the free joint is given: singular means the locked chain is
+        J = np.delete(J, sol.free, axis=2)
     return np.linalg.svd(J, compute_uv=False)[:, -1] < threshold
 
 
@@ -60,12 +62,15 @@ class IKStats:
     solutions: int = 0
     recovered: int = 0
     singular_unrecovered: int = 0
+    singular_none: int = 0  # free-joint class: no valid row, at a singularity
     wrong: int = 0  # not recovered and not singular
     max_residual: float = 0.0
 
     def note(self) -> str:
+        none = (f", {self.singular_none} singular without a solution" if self.singular_none
+                else "")
         return (f"solutions {self.solutions}, recovered {self.recovered}/{self.samples}"
-                f" (+{self.singular_unrecovered} singular)")
+                f" (+{self.singular_unrecovered} singular{none})")
 
 
 def evaluate(sol: Solution, Q: np.ndarray, solutions: np.ndarray,
@@ -90,18 +95,28 @@ def evaluate(sol: Solution, Q: np.ndarray, solutions: np.ndarray,
     st.recovered = int(recovered.sum())
     has_valid = ok.reshape(M, K).any(axis=1)
     cache = {} if singular_at is None else singular_at
-    ask = [m for m in np.nonzero(~recovered & has_valid)[0] if m not in cache]
+    # The free-joint class at a singularity of its locked chain may find no solution: at
+    # the arm stretched along axis 1 (iiwa: q2, q4 in {0, pi}) q1 is free, but the acos of
+    # the elbow leaves ~1e-8 m of residue where the shoulder equation needs 0. Such
+    # samples are counted apart (singular_none), never as recovered.
+    none_ok = sol.free is not None
+    ask = [m for m in np.nonzero(~recovered & (has_valid | none_ok))[0] if m not in cache]
     cache.update(zip(ask, at_singularity(robot, sol, Q[ask]).tolist(), strict=True))
     for m in np.nonzero(~recovered)[0]:
         if has_valid[m] and cache[m]:
             st.singular_unrecovered += 1
+        elif none_ok and cache[m]:
+            st.singular_none += 1
         else:
             st.wrong += 1
     return st
 
 
 def targets(sol: Solution, Q: np.ndarray) -> np.ndarray:
-    """Flat targets (M, size) for the configurations Q."""
+    """Flat targets (M, size) for the configurations Q (the free-joint class: the pose
+    alone; its qfree is passed apart)."""
+    if sol.free is not None:
+        return reference.fkine(sol.robot, Q).reshape(len(Q), -1)
     return np.array([target_of(sol, T) for T in reference.fkine(sol.robot, Q)])
 
 
@@ -224,6 +239,69 @@ def nearest_inputs(robot: Robot, Qs: np.ndarray, seed: int = 11) -> np.ndarray:
     return P
 
 
+def c_ikine_free(built, sol: Solution, X: np.ndarray, qfree: np.ndarray) -> np.ndarray:
+    """The compiled `<prefix>ikine_free(T, qfree, q)` for every target row of X at the
+    free joint's value qfree[m]: (M, NSOL, N); its return value must be the number of
+    valid rows."""
+    ffi, lib = built.ffi, built.lib
+    ctype = "float" if built.real == "float" else "double"
+    fn = getattr(lib, built.prefix + "ikine_free")
+    t = ffi.new(f"{ctype}[]", X.shape[1])
+    out = ffi.new(f"{ctype}[]", sol.nsol * sol.robot.n)
+    q = ffi.cast(ffi.typeof(fn).args[2], out)
+    S = np.empty((len(X), sol.nsol, sol.robot.n))
+    for m, (x, qf) in enumerate(zip(X, qfree, strict=True)):
+        t[0:len(x)] = [float(v) for v in x]
+        n = fn(t, float(qf), q)
+        S[m] = np.array(ffi.unpack(out, sol.nsol * sol.robot.n)).reshape(sol.nsol, -1)
+        if n != int((~np.isnan(S[m]).any(axis=1)).sum()):
+            raise AssertionError("ikine_free's return value is not the number of valid rows")
+    return S
+
+
+def far_targets(sol: Solution) -> np.ndarray:
+    """Targets 1 km out on each axis (unreachable for any arm kingen checks), flat."""
+    out = []
+    n = 3 if sol.target == "T9" else 4
+    for axis in range(n - 1):
+        T = np.eye(n)
+        T[axis, -1] = 1e3
+        out.append(T.reshape(-1))
+    return np.array(out)
+
+
+def free_rows(built, Qs: np.ndarray, X: np.ndarray) -> list[tuple[str, str, np.ndarray]]:
+    """(function, language, solutions) of the free-joint class at qfree = each sample's
+    own value of the free joint (C, scalar Python, numpy batch)."""
+    sol = built.solution
+    QF = Qs[:, sol.free]
+    results = []
+    if built.lib is not None:
+        results.append(("ikine_free", "C", c_ikine_free(built, sol, X, QF)))
+    if built.py is not None:
+        py = np.array([built.py.ikine_free(list(x), qf) for x, qf in zip(X, QF, strict=True)],
+                      dtype=float)
+        results.append(("ikine_free", "Python", py))
+        results.append(("ikine_free_batch", "Python/numpy", built.py.ikine_free_batch(X, QF)))
+    return results
+
+
+def free_reachability(built, lang: str) -> CheckRow:
+    """Unreachable targets (1 km out) give NaN rows at every value of the free joint."""
+    sol = built.solution
+    far = far_targets(sol)
+    qf = np.linspace(-math.pi, math.pi, 9)
+    X = np.repeat(far, len(qf), axis=0)
+    QF = np.tile(qf, len(far))
+    if lang.startswith("C"):
+        S = c_ikine_free(built, sol, X, QF)
+    else:
+        S = np.array([built.py.ikine_free(list(x), f) for x, f in zip(X, QF, strict=True)])
+    valid = int((~np.isnan(S).any(axis=2)).sum())
+    return CheckRow("ikine_free reachability", lang, len(X), float(valid), 0.0,
+                    "valid rows for targets 1 km away, qfree in [-pi, pi]")
+
+
 def check_rows(built, Q) -> list:
     """IK rows for kingen.check: residual of every valid solution for fkine of random and
     degenerate configurations (10 per FK sample: 10,000 for the default check), recovery
@@ -234,10 +312,12 @@ def check_rows(built, Q) -> list:
     Qs = np.vstack([sampling.with_degenerate(robot, 10 * len(Q)), Q])
     X = targets(sol, Qs)
     results = []
-    if built.lib is not None:
+    if sol.free is not None:
+        results = free_rows(built, Qs, X)
+    elif built.lib is not None:
         results.append(("ikine", "C", c_ikine(built, sol, X)))
         results.append(("ikine_config", "C", c_ikine_config(built, sol, X)))
-    if built.py is not None:
+    if built.py is not None and sol.free is None:
         py = np.array([built.py.ikine(list(x)) for x in X], dtype=float)
         results.append(("ikine", "Python", py))
         results.append(("ikine_batch", "Python/numpy", built.py.ikine_batch(X)))
@@ -249,7 +329,16 @@ def check_rows(built, Q) -> list:
                              st.note()))
         rows.append(CheckRow(f"{fname} recovery", lang, st.samples, float(st.wrong), 0.0,
                              "samples whose q was not recovered away from singularities"))
+    if sol.free is not None:
+        rows += [free_reachability(built, lang) for lang, ok in
+                 (("C", built.lib is not None), ("Python", built.py is not None)) if ok]
+        # the scalar Python search (up to MAX_FREE_CALLS ikine_free calls a target) on
+        # the first FREE_PYTHON_NEAREST targets: the whole set takes minutes
+        return rows + nearest_rows(built, Qs, X, python_samples=FREE_PYTHON_NEAREST)
     return rows + nearest_rows(built, Qs, X)
+
+
+FREE_PYTHON_NEAREST = 500
 
 
 # float: margins of distances and recovery, and singular within float precision
@@ -276,7 +365,11 @@ def nearest_rows(built, Qs: np.ndarray, X: np.ndarray, tolerance: float = IK_TOL
         pairs = zip(X[:k], P[:k], strict=True)
         py = np.array([built.py.ikine_nearest(list(x), list(p)) for x, p in pairs], dtype=float)
         results.append(("Python", Qs[:k], P[:k], py))
-        results.append(("Python/numpy", Qs, P, built.py.ikine_nearest_batch(X, P)))
+        if sol.free is not None:  # its batch is a loop over the scalar one
+            results.append(("Python/numpy", Qs[:k], P[:k],
+                            built.py.ikine_nearest_batch(X[:k], P[:k])))
+        else:
+            results.append(("Python/numpy", Qs, P, built.py.ikine_nearest_batch(X, P)))
     rows = []
     for lang_, Qk, Pk, got in results:
         st = evaluate_nearest(sol, Qk, Pk, got, **margins)

@@ -75,6 +75,11 @@ def derive(robot: Robot, samples: _Samples | None = None) -> Solution:
     """Derive the closed-form IK of `robot` (raises IKError outside the classes).
     `samples`: the consistent sample points for sign tests, when `robot` cannot give
     them itself (a chain with a locked joint: `free`)."""
+    if robot.n == 7 and not robot.planar and samples is None:
+        # 7 joints: lock one (the model's free_joint, or the first that leaves a
+        # solvable 6R) and solve the rest for each value of it
+        from .free import derive_free
+        return derive_free(robot, robot.free_joint)
     cls, target = _classify(robot)
     chain = _split(robot)
     tsyms, Tm = _target(robot, target)
