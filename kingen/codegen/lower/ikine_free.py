@@ -10,9 +10,10 @@ ikine_nearest), +inf where none:
 1. d at qf = q_prev[K] + o for the offsets `OFFSETS` (rad), len(OFFSETS) calls;
 2. golden-section refinement of d on the interval between the neighbours of the best
    offset, `GOLDEN` iterations (one call each, two to start);
-3. one parabolic step through the three best points of the last bracket (one call),
-   kept if it is better: golden section alone leaves qf within the bracket's width
-   (~1e-4 rad), the parabola brings it to ~1e-8 rad where d is smooth.
+3. one parabolic step through the better inner point of the last bracket and its two
+   neighbours (one call), kept if it is better: golden section alone leaves qf within
+   the bracket's width (~1e-4 rad), the parabola brings it to ~1e-8 rad where d is
+   smooth.
 
 At most `max_calls()` calls of ikine_free; the least d seen wins (ties: the first).
 """
@@ -33,8 +34,8 @@ from .. import ir
 from .fkine import fold_constants
 
 # offsets (rad) of the free joint from q_prev[K] tried first, in order; sorted copy brackets
-OFFSETS = (0.0, -0.01, 0.01, -0.05, 0.05, -0.2, 0.2, -0.6, 0.6)
-GOLDEN = 12  # golden-section iterations: the bracket (≤ 0.8 rad) shrinks by 0.618^12 ≈ 3e-3
+OFFSETS = (0.0, -0.001, 0.001, -0.01, 0.01, -0.05, 0.05, -0.2, 0.2, -0.6, 0.6)
+GOLDEN = 16  # golden-section iterations: the bracket shrinks by 0.618^15 ≈ 7e-4
 
 
 def max_calls() -> int:
@@ -85,7 +86,8 @@ def free_functions(sol: Solution) -> list[ir.Function]:
         (ir.Array("q", (robot.n,), "the nearest solution"),), {}, kind="ikine_free_nearest")
     near.extra = fn.extra | {"joints": joints, "unlimited": unlimited,
                              "offsets": list(OFFSETS),
-                             "sorted_offsets": sorted(OFFSETS), "golden": GOLDEN,
+                             "order": sorted(range(len(OFFSETS)), key=OFFSETS.__getitem__),
+                             "golden": GOLDEN,
                              "max_calls": max_calls(),
                              "ops_note": f"calls ikine_free at most {max_calls()} times"}
     return [fn, near]
