@@ -13,6 +13,7 @@ import argparse
 import os
 import sys
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import sympy as sp
@@ -86,6 +87,12 @@ def _model_arguments(p: argparse.ArgumentParser, what: str = "robot model file (
                    help="keep decimal angles literal (default: angles within 1e-9 of a "
                    "multiple of pi/12, and direction cosines within 1e-9 of 0 or ±1, are "
                    "read as exact; this applies to YAML models too)")
+    f = p.add_argument_group("7-joint arms")
+    f.add_argument("--free-joint", metavar="K", type=int, dest="free_joint",
+                   help="the joint (1-based) the closed-form IK leaves free: "
+                   "<name>_ikine_free(T, qfree, q) takes its value (default: the model's "
+                   "free_joint, else the first of joints 3, 7, 1, 2, 4, 5, 6 whose locking "
+                   "leaves a solvable 6-joint chain)")
 
 
 def _generate_parser() -> argparse.ArgumentParser:
@@ -172,6 +179,16 @@ def _load(args: argparse.Namespace, note: bool = True):
                          "or - for standard input")
     else:
         robot = load(path, args.base, args.tip, args.name, args.snap)
+    k = getattr(args, "free_joint", None)
+    if k is not None:
+        if robot.n != 7 or robot.planar:
+            raise ModelError(f"--free-joint is for spatial 7-joint arms; this model has "
+                             f"{robot.n} joints{' (planar)' if robot.planar else ''}",
+                             robot.path or None)
+        if not 1 <= k <= robot.n or robot.structure[k - 1] != "R":
+            raise ModelError(f"--free-joint must name a revolute joint 1 … {robot.n}, not "
+                             f"{k}", robot.path or None)
+        robot = replace(robot, free_joint=k - 1)
     if note and robot.snaps:
         shown = "; ".join(str(s) for s in robot.snaps[:6])
         more = f"; … ({len(robot.snaps)} in all)" if len(robot.snaps) > 6 else ""
@@ -189,6 +206,10 @@ def _ik_note(robot, solution) -> str:
         why = api.ik_failure(robot).removesuffix("; use the numerical IK")
         return (f"no closed-form IK ({why}); emitted the numerical IK "
                 f"{robot.name}_ikine_num")
+    if solution.free is not None:
+        return (f"closed-form IK: {solution.cls}, {solution.nsol} solutions for each value "
+                f"of joint {solution.free + 1} ({robot.name}_ikine_free, "
+                f"{robot.name}_ikine_nearest), and the numerical IK {robot.name}_ikine_num")
     return (f"closed-form IK: {solution.cls}, {solution.nsol} solutions ({robot.name}_ikine, "
             f"{robot.name}_ikine_config, {robot.name}_ikine_nearest), and the numerical IK "
             f"{robot.name}_ikine_num")

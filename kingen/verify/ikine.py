@@ -339,6 +339,12 @@ def check_rows(built, Q) -> list:
 
 
 FREE_PYTHON_NEAREST = 500
+# The free-joint search resolves qfree to ~1e-6 rad. Next to the edge of the range of
+# qfree for which the locked chain reaches the target (a square-root singularity of it:
+# an acos at ±1) the joints move as √(edge − qfree), so the nearest solution is found to
+# ~1e-3 rad only; such samples (σ_min of the locked chain's Jacobian below FREE_SINGULAR;
+# 6 of 11,022 for the iiwa) count as singular in the nearest rows.
+FREE_SINGULAR = 1e-3
 
 
 # float: margins of distances and recovery, and singular within float precision
@@ -357,6 +363,8 @@ def nearest_rows(built, Qs: np.ndarray, X: np.ndarray, tolerance: float = IK_TOL
     single = built.real == "float"
     lang = "C float" if single else "C"
     margins = FLOAT_NEAREST if single else {}
+    if sol.free is not None:
+        margins = margins | {"singular": FREE_SINGULAR}
     results = []
     if built.lib is not None:
         results.append((lang, Qs, P, c_ikine_nearest(built, sol, X, P)))

@@ -13,7 +13,6 @@ from .. import display
 from ..guards import wrap_angle
 from ..numeric import compile_lines, printer
 
-
 QFREE = sp.Symbol("qfree", real=True)  # the free joint's value, an input of _ikine_free
 
 
