@@ -99,12 +99,14 @@ def derive_free(robot: Robot, free: int | None = None) -> Solution:
         try:
             return derive_locked(robot, k)
         except IKError as e:
-            why.append(f"joint {k + 1}: {e.message}")
+            # the 6R chain's messages number its own axes: say which joints they are
+            arm = ", ".join(str(j + 1) for j in range(robot.n) if j != k)
+            why.append(f"joint {k + 1} locked (chain axes 1–6 = joints {arm}): {e.message}")
     if free is not None:
-        raise IKError(f"locking joint {free + 1} leaves a 6-joint chain without a closed "
-                      f"form: {why[0].split(': ', 1)[1]}")
-    raise IKError("7-joint arm: locking no single joint leaves a 6-joint chain with a "
-                  "closed form (" + "; ".join(why) + ")")
+        raise IKError(f"7-joint arm, free joint {free + 1}: the 6-joint chain left has no "
+                      f"closed form: {why[0]}")
+    raise IKError("7-joint arm: locking any one joint leaves a 6-joint chain outside the "
+                  "closed-form classes: " + "; ".join(why))
 
 
 def is_free(sol: Solution) -> bool:

@@ -34,13 +34,14 @@ from ..guards import residue_or, wrap_angle
 from .chain import _axis_vec, _Chain, _inv, _perp, _prod
 from .forms import _linear_cs, _revolute_candidates, _Samples
 from .position import _solve_position
-from .solution import IKError, Step
+from .solution import QFREE, IKError, Step
 
 CLASS = "three parallel axes"
 # |sin q5|² below this is the wrist singularity: there a wrong ψ costs an orientation
 # error below 2 |sin q5| ≈ 2e-11, within the check's 1e-10
 SINGULAR_TOL = 1e-22
 GEOMETRY_TOL = 1e-9  # m, rad: axes "meet" / "are parallel" within this (exact after snapping)
+FREE_PROBE = 0.7  # rad: the value of a locked joint at which its chain's axes are read
 
 
 Line = tuple[np.ndarray, np.ndarray]
@@ -52,7 +53,9 @@ def _lines(chain: _Chain) -> list[Line]:
     m = chain.consts[0]
     out = []
     for k, e in enumerate(chain.joints):
-        f = np.array(m.evalf(), dtype=float)
+        # a locked chain (free-joint class): its constants hold qfree; the geometry is
+        # read at a generic value of it (the derived solver is checked at sampled ones)
+        f = np.array(m.xreplace({QFREE: FREE_PROBE}).evalf(), dtype=float)
         out.append((f[:3, 3], f[:3, "xyz".index(e.axis)]))
         m = m * chain.mats[k].subs(joint_symbol(k), 0) * chain.consts[k + 1]
     return out
