@@ -89,8 +89,15 @@ def test_numerical_check_passes(rendered):
     # snapped and literal, at 1000 random configurations and the zero one
     urdf_rows = [r for r in report.rows if r.function == "fkine vs URDF"]
     assert [r.samples for r in urdf_rows] == ([1001] * 4 if robot.urdf else [])
+    # scalar ikine_num: 100; free-joint class: its 1 km reachability rows (27 targets) and
+    # its scalar-Python nearest search (FREE_PYTHON_NEAREST targets, up to 29 ikine_free
+    # calls each)
+    free = robot.n == 7 and kingen.closed_form(robot) is not None
     ik = [r for r in report.rows if r.function.startswith("ikine")
-          and not (r.function == "ikine_num" and r.language == "Python")]  # scalar: 100
+          and not (r.function == "ikine_num" and r.language == "Python")
+          and not (free and (r.function.startswith("ikine_free reachability")
+                             or (r.function.startswith("ikine_nearest")
+                                 and r.language.startswith("Python"))))]
     assert all(r.samples >= 10_000 for r in ik)
 
 

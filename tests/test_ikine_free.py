@@ -17,7 +17,7 @@ import pytest
 import kingen
 from kingen.cli import main
 from kingen.codegen.lower import ikine_free as lower_free
-from kingen.kinematics.ikine.free import derive_free, locked_robot
+from kingen.kinematics.ikine.free import locked_robot
 from kingen.model import sampling
 from kingen.verify import harness, reference
 from kingen.verify import ikine as vik
@@ -239,7 +239,7 @@ def test_free_joint_option_and_model_key(capsys, tmp_path):
     assert "spatial 7-joint arms" in capsys.readouterr().err
     text = (ROOT / "models" / "iiwa14.yaml").read_text()
     robot = kingen.load_text(text + "free_joint: 1\n", "iiwa_free1.yaml")
-    assert robot.free_joint == 0 and derive_free(robot, robot.free_joint).free == 0
+    assert robot.free_joint == 0 and kingen.kinematics.ikine.derive(robot).free == 0
     assert kingen.solve_ik(robot).free == 0
     lines = text.count("\n") + 1
     with pytest.raises(kingen.ModelError, match=rf"iiwa_bad.yaml:{lines}:.*free_joint must be"):

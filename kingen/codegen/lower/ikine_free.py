@@ -32,6 +32,7 @@ from ...kinematics.ikine.solution import (
 )
 from .. import ir
 from .fkine import fold_constants
+from .ikine import _definitions  # one renaming of steps per configuration for both
 
 # offsets (rad) of the free joint from q_prev[K] tried first, in order; sorted copy brackets
 OFFSETS = (0.0, -0.001, 0.001, -0.01, 0.01, -0.05, 0.05, -0.2, 0.2, -0.6, 0.6)
@@ -41,11 +42,6 @@ GOLDEN = 16  # golden-section iterations: the bracket shrinks by 0.618^15 ≈ 7e
 def max_calls() -> int:
     """The most ikine_free calls one ikine_nearest makes."""
     return len(OFFSETS) + 2 + (GOLDEN - 1) + 1
-
-
-def _definitions(sol: Solution, config: int):
-    from .ikine import _definitions as defs  # one renaming scheme for both classes
-    return defs(sol, config)
 
 
 def free_functions(sol: Solution) -> list[ir.Function]:

@@ -41,6 +41,7 @@ from ...model.values import Robot, joint_symbol
 from ..fkine import elementary
 from .chain import _axes_parallel, _inv, _perp, _prod, _split, _target
 from .forms import _Samples
+from .free import derive_free
 from .parallel import CLASS as PARALLEL
 from .parallel import failure as parallel_failure
 from .parallel import solve_parallel, wrist_failure
@@ -78,8 +79,7 @@ def derive(robot: Robot, samples: _Samples | None = None) -> Solution:
     if robot.n == 7 and not robot.planar and samples is None:
         # 7 joints: lock one (the model's free_joint, or the first that leaves a
         # solvable 6R) and solve the rest for each value of it
-        from .free import derive_free
-        return derive_free(robot, robot.free_joint)
+        return derive_free(robot, robot.free_joint, derive)
     cls, target = _classify(robot)
     chain = _split(robot)
     tsyms, Tm = _target(robot, target)

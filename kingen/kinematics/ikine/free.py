@@ -21,9 +21,11 @@ the order 3, 7, then 1, 2, 4, 5, 6 (1-based): joint 3 is the literature's choice
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 from ...model.values import ET, ETS, Robot, joint_symbol
+from .chain import _target
 from .forms import _Samples
 from .solution import QFREE, IKError, Solution, Step
 
@@ -52,8 +54,6 @@ def locked_robot(robot: Robot, k: int) -> Robot:
 def _locked_samples(robot: Robot, k: int, locked: Robot) -> _Samples:
     """Sample points of the 7-joint arm, read as points of the locked chain: the joint
     symbols renamed (joint j > k of the arm is joint j − 1 of the chain), qfree = q[k]."""
-    from .chain import _target
-
     tsyms, _ = _target(locked, "T16")
     samples = _Samples(robot, tsyms, "T16")
     for env in samples.points:
@@ -65,11 +65,13 @@ def _locked_samples(robot: Robot, k: int, locked: Robot) -> _Samples:
     return samples
 
 
-def derive_locked(robot: Robot, k: int) -> Solution:
-    """The free-joint solution of `robot` with joint `k` (0-based) free (IKError if the
-    locked 6R chain fits no closed-form class)."""
-    from .derive import derive
+Derive6 = Callable[[Robot, _Samples], Solution]
 
+
+def derive_locked(robot: Robot, k: int, derive: Derive6) -> Solution:
+    """The free-joint solution of `robot` with joint `k` (0-based) free (IKError if the
+    locked 6R chain fits no closed-form class); `derive(chain, samples)`: the class
+    dispatcher of 6-joint arms (`derive.derive`, passed in: it dispatches here)."""
     if robot.n != DOF or robot.planar:
         raise IKError(f"the free-joint class is for spatial 7-joint arms, not "
                       f"{robot.n} joints")
@@ -89,15 +91,15 @@ def derive_locked(robot: Robot, k: int) -> Solution:
                     inner.sigmas, free=k)
 
 
-def derive_free(robot: Robot, free: int | None = None) -> Solution:
+def derive_free(robot: Robot, free: int | None, derive: Derive6) -> Solution:
     """The free-joint solution with joint `free` (0-based) free, or, for None, with the
-    first joint of `DEFAULT_ORDER` whose locked chain is solvable; IKError naming the
-    reason for every joint tried otherwise."""
+    first joint of `DEFAULT_ORDER` whose locked chain is solvable by `derive`; IKError
+    naming the reason for every joint tried otherwise."""
     order = DEFAULT_ORDER if free is None else (free,)
     why = []
     for k in order:
         try:
-            return derive_locked(robot, k)
+            return derive_locked(robot, k, derive)
         except IKError as e:
             # the 6R chain's messages number its own axes: say which joints they are
             arm = ", ".join(str(j + 1) for j in range(robot.n) if j != k)
