@@ -11,6 +11,8 @@ Classes, recognised from the structure:
   of that point, joints 4–6 the remaining rotation;
 - *three parallel axes* (6R, axes 2, 3, 4 parallel, axes 5 and 6 meeting: the UR
   family; tried when axes 4–6 have no common point): see `parallel`;
+- *chain inverted* (6 joints outside the two classes above): the arm read from the tool
+  back, so that axes 1–3 meeting or axes 3, 4, 5 parallel fit them: see `inverted`;
 - *position* (3 joints, or planar with 2): joints solve the position of the tool point;
 - *SCARA* (R R P R about parallel axes): x, y, z as position, then the yaw (roll and
   pitch of the target are ignored);
@@ -41,7 +43,8 @@ from ...model.values import Robot, joint_symbol
 from ..fkine import elementary
 from .chain import _axes_parallel, _inv, _perp, _prod, _split, _target
 from .forms import _Samples
-from .free import derive_free
+from .free import derive_free, inverted_samples
+from .inverted import derive_inverted
 from .parallel import CLASS as PARALLEL
 from .parallel import failure as parallel_failure
 from .parallel import solve_parallel, wrist_failure
@@ -73,13 +76,32 @@ def _classify(robot: Robot) -> tuple[str, str]:
 
 
 def derive(robot: Robot, samples: _Samples | None = None) -> Solution:
-    """Derive the closed-form IK of `robot` (raises IKError outside the classes).
-    `samples`: the consistent sample points for sign tests, when `robot` cannot give
-    them itself (a chain with a locked joint: `free`)."""
+    """Derive the closed-form IK of `robot` (raises IKError outside the classes); a 6-joint
+    arm outside the forward classes is tried read from the tool back (`inverted`), a
+    7-joint arm with one joint locked (`free`). `samples`: the consistent sample points
+    for sign tests, when `robot` cannot give them itself (a chain with a locked joint)."""
     if robot.n == 7 and not robot.planar and samples is None:
         # 7 joints: lock one (the model's free_joint, or the first that leaves a
         # solvable 6R) and solve the rest for each value of it
         return derive_free(robot, robot.free_joint, derive)
+    try:
+        return _derive(robot, samples)
+    except IKError as forward:
+        if robot.n != 6 or robot.planar:
+            raise
+
+        def backward_classes(inv: Robot) -> Solution:
+            # a locked chain's sample points, read for the inverted chain
+            return _derive(inv, None if samples is None else inverted_samples(samples, 6))
+        try:
+            return derive_inverted(robot, backward_classes)
+        except IKError as backward:
+            raise IKError(f"{forward.message}; nor read from the tool back: "
+                          f"{backward.message}") from None
+
+
+def _derive(robot: Robot, samples: _Samples | None = None) -> Solution:
+    """The forward classes (the chain as given, base to tool)."""
     cls, target = _classify(robot)
     chain = _split(robot)
     tsyms, Tm = _target(robot, target)

@@ -21,8 +21,12 @@ the order 3, 7, then 1, 2, 4, 5, 6 (1-based): joint 3 is the literature's choice
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from dataclasses import replace
+
+import numpy as np
+import sympy as sp
 
 from ...model.values import ET, ETS, Robot, joint_symbol
 from .chain import _target
@@ -63,6 +67,29 @@ def _locked_samples(robot: Robot, k: int, locked: Robot) -> _Samples:
             if j != k:
                 env[joint_symbol(j - (j > k))] = q[j]
     return samples
+
+
+def inverted_samples(samples: _Samples, n: int) -> _Samples:
+    """The sample points of a locked chain read for its inverted chain (`inverted`): the
+    target T as T⁻¹ = [Rᵀ, −Rᵀ p], joint k as joint n − 1 − k, qfree kept (intermediates
+    of an earlier attempt dropped)."""
+    names = [[f"r{r + 1}{c + 1}" for c in range(3)] + [f"p{'xyz'[r]}"] for r in range(3)]
+    syms = [[sp.Symbol(x, real=True) for x in row] for row in names]
+    out = copy.copy(samples)
+    out.points = []
+    for env in samples.points:
+        T = np.eye(4)
+        for r in range(3):
+            for c in range(4):
+                T[r, c] = env[syms[r][c]]
+        Ti = np.eye(4)
+        Ti[:3, :3] = T[:3, :3].T
+        Ti[:3, 3] = -T[:3, :3].T @ T[:3, 3]
+        new = {syms[r][c]: float(Ti[r, c]) for r in range(3) for c in range(4)}
+        new |= {joint_symbol(n - 1 - k): env[joint_symbol(k)] for k in range(n)}
+        new[QFREE] = env[QFREE]
+        out.points.append(new)
+    return out
 
 
 Derive6 = Callable[[Robot, _Samples], Solution]

@@ -13,7 +13,7 @@ from ...model.values import ET, joint_symbol
 from ..numeric import pose_function
 from .chain import _axis_vec, _Chain, _inv, _perp, _rot
 from .forms import _revolute_candidates
-from .solution import IKError, Solution, Step, numeric_solver, sigma_bits, target_of
+from .solution import QFREE, IKError, Solution, Step, numeric_solver, sigma_bits, target_of
 
 
 def _solve_wrist(chain: _Chain, Rw: sp.Matrix, steps: list[Step], branches: list[str],
@@ -35,8 +35,11 @@ def _solve_wrist(chain: _Chain, Rw: sp.Matrix, steps: list[Step], branches: list
     branches.append("wrist")
     b = len(sigmas) - 1
     offset = sp.atan2(sigma * kvec[1], sigma * kvec[0])
-    steps.append(Step(q4, sp.atan2(t[k], t[i]) - offset, 3, b,
-                      "direction of the last axis; σ = sign(sin q5)"))
+    # R_a(±q4) v = t: q4 = ±(atan2(t_k, t_i) − offset); a flipped joint 4 (every joint of
+    # an inverted chain whose arm has none) as atan2(−t_k, t_i) + offset, the same in IEEE
+    # arithmetic (−(+0) is −0), so that its sine and cosine stay algebraic
+    direction = sp.atan2(-t[k], t[i]) + offset if j4.flip else sp.atan2(t[k], t[i]) - offset
+    steps.append(Step(q4, direction, 3, b, "direction of the last axis; σ = sign(sin q5)"))
     u = _rot(ET(j4.kind, joint=3, flip=j4.flip)).T * t
     eqs = [sp.expand(u[n] - v[n]) for n in range(3)]
     cands = [c for c in _revolute_candidates(eqs, 4, q5, sigma) if c.score == 0]
@@ -61,23 +64,50 @@ def _wrist_centre(chain: _Chain) -> tuple[sp.Matrix, sp.Matrix]:
     a4, a5, a6 = (_axis_vec(e.axis, 3) for e in (j4, j5, j6))
     R4, t4, R5, t5 = C4[:3, :3], C4[:3, 3], C5[:3, :3], C5[:3, 3]
     eqs = list(R4.T * (lam * a4 - t4) - mu * a5) + list(R5.T * (mu * a5 - t5) - nu * a6)
+    if any(e.has(QFREE) for e in eqs):  # a locked chain (`free`) locked inside the wrist
+        raise IKError("joints 4–6 are separated by the locked joint: no fixed spherical "
+                      "wrist")
     sol = sp.solve(eqs, [lam, mu, nu], dict=True)
-    if not sol or any(not sol[0].get(x, x).is_number for x in (lam, mu, nu)):
-        raise IKError("joints 4–6 axes do not intersect in one point: no spherical wrist")
-    s = sol[0]
+    if sol and all(sol[0].get(x, x).is_number for x in (lam, mu, nu)):
+        s = sol[0]
+    else:
+        # Float constants (an offset of 0.4 rad, a tool's rpy) leave the six equations
+        # inconsistent by rounding: least squares, accepted if the residual is rounding
+        A, b = sp.linear_eq_to_matrix(eqs, [lam, mu, nu])
+        N = A.T * A
+        if abs(float(N.det())) < 1e-12:
+            raise IKError("joints 4–6 axes do not intersect in one point: no spherical wrist")
+        x = N.inv() * A.T * b
+        if max(abs(float(e)) for e in A * x - b) > 1e-9:
+            raise IKError("joints 4–6 axes do not intersect in one point: no spherical wrist")
+        s = dict(zip((lam, mu, nu), x, strict=True))
     c = lam * a4
     c = c.subs(s)
     c6 = (_inv(C6) * (nu * a6).subs(s).col_join(sp.Matrix([1])))[:3, 0]
     return c, c6
 
 
+# the class of a spherical wrist at the base, found by chain inversion (`inverted`)
+INVERTED = "spherical wrist (axes 1–3 meet, chain inverted)"
+
+
+def wrist_joints(sol: Solution) -> tuple[int, int, int] | None:
+    """The joints (a, b, c) of the spherical wrist, in the order of its chain: 3, 4, 5, or
+    for the inverted class 2, 1, 0 (the inverted chain's joints 4, 5, 6); None otherwise."""
+    return {"spherical wrist": (3, 4, 5), INVERTED: (2, 1, 0)}.get(sol.cls)
+
+
 def flip_branch(sol: Solution, count: int = 16, seed: int = 23) -> int | None:
     """The σ index of the wrist if its two branches are related by the wrist flip
-    (q4 + π, −q5, q6 + π) for this arm — checked numerically on reachable targets —
-    so the generated code computes one and derives the other; else None."""
-    if sol.cls != "spherical wrist" or "wrist" not in sol.branches:
+    (q_a + π, −q_b, q_c + π; `wrist_joints`) for this arm — checked numerically on
+    reachable targets — so the generated code computes one and derives the other; else
+    None."""
+    abc = wrist_joints(sol)
+    name = "base wrist" if sol.cls == INVERTED else "wrist"
+    if abc is None or name not in sol.branches:
         return None
-    w = sol.branches.index("wrist")
+    ja, jb, jc = abc
+    w = sol.branches.index(name)
     robot = sol.robot
     Q = sampling.uniform(robot, count, seed)
     solve = numeric_solver(sol)
@@ -88,8 +118,8 @@ def flip_branch(sol: Solution, count: int = 16, seed: int = 23) -> int | None:
             if bits >> w & 1 or np.isnan(row).any():
                 continue
             other = rows[bits | 1 << w]
-            want = np.array([row[3] + math.pi, -row[4], row[5] + math.pi])
-            d = (other[3:6] - want + math.pi) % (2 * math.pi) - math.pi
+            want = np.array([row[ja] + math.pi, -row[jb], row[jc] + math.pi])
+            d = (other[[ja, jb, jc]] - want + math.pi) % (2 * math.pi) - math.pi
             if not np.all(np.abs(d) < 1e-9):
                 return None
     return w
