@@ -202,8 +202,7 @@ def test_classes_recognised(model, nsol, cls):
 
 
 @pytest.mark.parametrize("model, why", [
-    ("panda", "7-joint"), ("hyper3d", "10-joint"), ("planar1r", "planar R"),
-    ("baxter_left", "7-joint"),
+    ("hyper3d", "10-joint"), ("planar1r", "planar R"), ("baxter_left", "7-joint"),
 ])
 def test_unsupported_classes_say_why(model, why):
     with pytest.raises(kingen.IKError, match=why):
@@ -237,16 +236,16 @@ def test_ik_show_cli(capsys):
     out = capsys.readouterr().out
     assert "spherical wrist" in out and "8 solutions" in out and "q1 = " in out
     assert "4 = ruf" in out
-    panda = str(ROOT / "models" / "panda.yaml")
-    assert main(["ik", panda]) == 3  # a valid model without a closed form: not bad input
+    baxter = str(ROOT / "models" / "baxter_left.yaml")
+    assert main(["ik", baxter]) == 3  # a valid model without a closed form: not bad input
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith(f"kingen: {panda}: no closed-form IK: ")
-    assert "7-joint" in err and "panda_ikine_num" in err
+    assert err.count("\n") == 1 and err.startswith(f"kingen: {baxter}: no closed-form IK: ")
+    assert "7-joint" in err and "baxter_left_ikine_num" in err
 
 
 def test_generation_says_which_ik_it_emitted(capsys, tmp_path):
     for model, want in (("puma560", "closed-form IK: spherical wrist, 8 solutions"),
-                        ("panda", "no closed-form IK (7-joint")):
+                        ("baxter_left", "no closed-form IK (7-joint")):
         assert main([str(ROOT / "models" / f"{model}.yaml"), "--lang", "c", "--out",
                      str(tmp_path / model)]) == 0
         notes = [ln for ln in capsys.readouterr().err.splitlines() if "note:" in ln]

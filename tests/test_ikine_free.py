@@ -224,15 +224,19 @@ def test_nearest_bounded_work_and_invalid_q_prev():
 
 def test_free_joint_option_and_model_key(capsys, tmp_path):
     """--free-joint K (1-based) and `free_joint: K` pick the locked joint; joint 1 of the
-    iiwa also leaves a spherical-wrist 6R, joint 7 does not (joints 1–3 meet: chain
-    inversion), and the refusals are located usage errors."""
+    iiwa also leaves a spherical-wrist 6R, joint 7 one whose axes 1–3 meet (chain
+    inversion), joint 4 none; the refusals of bad values are located usage errors."""
     iiwa = str(ROOT / "models" / "iiwa14.yaml")
     assert main(["ik", iiwa, "--free-joint", "1"]) == 0
     assert "free joint 1 (spherical wrist)" in capsys.readouterr().out
-    assert main(["ik", iiwa, "--free-joint", "7"]) == 3
+    assert main(["ik", iiwa, "--free-joint", "7"]) == 0
+    assert "free joint 7 (spherical wrist (axes 1–3 meet, chain inverted))" in \
+        capsys.readouterr().out
+    # the elbow locked: the shoulder-to-wrist distance is fixed, no closed form
+    assert main(["ik", iiwa, "--free-joint", "4"]) == 3
     err = capsys.readouterr().err
-    assert "free joint 7" in err and "joint 7 locked (chain axes 1–6 = joints 1, 2, 3, 4, 5, " \
-        "6)" in err and "iiwa14_ikine_num" in err
+    assert "free joint 4" in err and "joint 4 locked (chain axes 1–6 = joints 1, 2, 3, 5, 6, " \
+        "7)" in err and "iiwa14_ikine_num" in err
     assert main(["ik", iiwa, "--free-joint", "8"]) == 2
     assert "--free-joint must name a revolute joint 1 … 7" in capsys.readouterr().err
     assert main(["ik", str(ROOT / "models" / "puma560.yaml"), "--free-joint", "3"]) == 2
@@ -249,17 +253,38 @@ def test_free_joint_option_and_model_key(capsys, tmp_path):
         kingen.load_text(puma + "free_joint: 3\n", "puma_free.yaml")
 
 
-def test_panda_message_says_why_for_every_joint(capsys):
-    """Today no locked joint of the Panda leaves a solvable 6R (joint 7 leaves joints 1–3
-    meeting: chain inversion): one message naming each joint tried, exit status 3."""
-    panda = str(ROOT / "models" / "panda.yaml")
-    assert main(["ik", panda]) == 3
+def test_offset_wrist_7r_message_says_why_for_every_joint(capsys):
+    """No locked joint of Baxter's arm leaves a solvable 6R (its wrist axes miss by
+    0.01 m): one message naming each joint tried, exit status 3."""
+    baxter = str(ROOT / "models" / "baxter_left.yaml")
+    assert main(["ik", baxter]) == 3
     err = capsys.readouterr().err
     assert err.count("\n") == 1
     assert "7-joint arm: locking any one joint leaves a 6-joint chain outside" in err
     for k in (3, 7, 1, 2, 4, 5, 6):
         assert f"joint {k} locked" in err
-    assert "panda_ikine_num" in err
+    assert "closest approach 0.01 m" in err and "baxter_left_ikine_num" in err
+
+
+def test_panda_locks_joint_7_and_inverts_the_chain():
+    """The Panda locked at joint 7 (He & Liu 2021) leaves a 6R whose axes 1–3 meet: the
+    chain inversion solves it. 2,000 configurations at qfree = their own q7: every valid
+    row reproduces its target (numpy reference), q is recovered unless singular."""
+    robot = load_model("panda")
+    sol = kingen.solve_ik(robot)
+    assert sol.free == 6 and sol.nsol == 8 and "chain inverted" in sol.cls
+    files = kingen.generate(robot, ["c"])
+    b = harness.build(robot, files, Path(_tmp.name) / "panda", sol)
+    Q = sampling.with_degenerate(robot, 2000, seed=43)
+    X = reference.fkine(robot, Q).reshape(len(Q), -1)
+    S = vik.c_ikine_free(b, sol, X, Q[:, 6])
+    ok = ~np.isnan(S).any(axis=2)
+    assert ok.any(axis=1).mean() > 0.95
+    got = reference.fkine(robot, S[ok])
+    assert np.abs(got - np.repeat(reference.fkine(robot, Q), 8, axis=0)[ok.ravel()]).max() \
+        <= 1e-10
+    st = vik.evaluate(sol, Q, S)
+    assert st.wrong == 0 and st.recovered > 0.8 * len(Q)
 
 
 def test_generation_note_names_the_free_functions(capsys, tmp_path):
