@@ -43,6 +43,7 @@ from ...model.values import Robot, joint_symbol
 from ..fkine import elementary
 from .chain import _axes_parallel, _inv, _perp, _prod, _split, _target
 from .forms import _Samples
+from .free import derive_free, inverted_samples
 from .inverted import derive_inverted
 from .parallel import CLASS as PARALLEL
 from .parallel import failure as parallel_failure
@@ -74,22 +75,32 @@ def _classify(robot: Robot) -> tuple[str, str]:
                   "axes; use the numerical IK")
 
 
-def derive(robot: Robot) -> Solution:
+def derive(robot: Robot, samples: _Samples | None = None) -> Solution:
     """Derive the closed-form IK of `robot` (raises IKError outside the classes); a 6-joint
-    arm outside the forward classes is tried read from the tool back (`inverted`)."""
+    arm outside the forward classes is tried read from the tool back (`inverted`), a
+    7-joint arm with one joint locked (`free`). `samples`: the consistent sample points
+    for sign tests, when `robot` cannot give them itself (a chain with a locked joint)."""
+    if robot.n == 7 and not robot.planar and samples is None:
+        # 7 joints: lock one (the model's free_joint, or the first that leaves a
+        # solvable 6R) and solve the rest for each value of it
+        return derive_free(robot, robot.free_joint, derive)
     try:
-        return _derive(robot)
+        return _derive(robot, samples)
     except IKError as forward:
         if robot.n != 6 or robot.planar:
             raise
+
+        def backward_classes(inv: Robot) -> Solution:
+            # a locked chain's sample points, read for the inverted chain
+            return _derive(inv, None if samples is None else inverted_samples(samples, 6))
         try:
-            return derive_inverted(robot, _derive)
+            return derive_inverted(robot, backward_classes)
         except IKError as backward:
             raise IKError(f"{forward.message}; nor read from the tool back: "
                           f"{backward.message}") from None
 
 
-def _derive(robot: Robot) -> Solution:
+def _derive(robot: Robot, samples: _Samples | None = None) -> Solution:
     """The forward classes (the chain as given, base to tool)."""
     cls, target = _classify(robot)
     chain = _split(robot)
@@ -101,7 +112,8 @@ def _derive(robot: Robot) -> Solution:
     branches: list[str] = []
     sigmas: list[sp.Symbol] = []
     dim = size - 1
-    samples = _Samples(robot, tsyms, target)
+    if samples is None:
+        samples = _Samples(robot, tsyms, target)
 
     def define(name: str, exprs) -> sp.Matrix:
         out = []
