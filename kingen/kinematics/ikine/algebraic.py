@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import sympy as sp
 
 from ..guards import acos_clamped, clamp_unit, div_or
@@ -75,5 +77,4 @@ def algebraic_trig(sol: Solution) -> Solution:
         steps += new
         trig[sp.cos(q)] = c_sym
         trig[sp.sin(q)] = s_sym
-    return Solution(sol.robot, sol.cls, sol.target, sol.target_symbols, steps,
-                    sol.branches, sol.sigmas)
+    return replace(sol, steps=steps)

@@ -14,7 +14,9 @@ Classes, recognised from the structure:
 - *position* (3 joints, or planar with 2): joints solve the position of the tool point;
 - *SCARA* (R R P R about parallel axes): x, y, z as position, then the yaw (roll and
   pitch of the target are ignored);
-- *planar 3R*: the point on the last axis as position, then the heading.
+- *planar 3R*: the point on the last axis as position, then the heading;
+- *yaw + parallel pitch* (4R: axis 1 ⟂ axes 2–4, parallel) and *… + roll* (5R, axis 5
+  ⟂ them): position, approach pitch (and roll), see `yaw_pitch`.
 
 Position problems are solved by an equation search (in the spirit of Pieper, Paul and
 IKBT): for every split of the chain, ``(C0 J1 … Jk Ck)⁻¹ p = J(k+1) … w`` gives three
@@ -47,6 +49,8 @@ from .parallel import solve_parallel, wrist_failure
 from .position import _solve_position
 from .solution import IKError, Solution, Step
 from .wrist import _solve_wrist, _wrist_centre
+from .yaw_pitch import CLASSES as YAW_PITCH
+from .yaw_pitch import derive_yaw_pitch
 
 
 def _classify(robot: Robot) -> tuple[str, str]:
@@ -66,6 +70,8 @@ def _classify(robot: Robot) -> tuple[str, str]:
         return "SCARA", "T16"
     if n == 6:
         return "spherical wrist", "T16"
+    if n in (4, 5) and s == "R" * n:
+        return YAW_PITCH[n - 4], "T16"  # or says which of its conditions fails
     raise IKError(f"{n}-joint spatial arm ({s}): closed forms cover 3-joint position arms, "
                   "SCARA (RRPR) and 6-joint arms with a spherical wrist or three parallel "
                   "axes; use the numerical IK")
@@ -74,6 +80,14 @@ def _classify(robot: Robot) -> tuple[str, str]:
 def derive(robot: Robot) -> Solution:
     """Derive the closed-form IK of `robot` (raises IKError outside the classes)."""
     cls, target = _classify(robot)
+    if cls in YAW_PITCH:
+        try:
+            return derive_yaw_pitch(robot)
+        except IKError as e:
+            raise IKError(f"{robot.n}-joint spatial arm ({robot.structure}): {e.message}; "
+                          "closed forms cover 3-joint position arms, SCARA (RRPR), "
+                          "yaw-pitch 4R/5R arms and 6-joint arms with a spherical wrist or "
+                          "three parallel axes; use the numerical IK") from None
     chain = _split(robot)
     tsyms, Tm = _target(robot, target)
     size = chain.size

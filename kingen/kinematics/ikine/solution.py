@@ -41,6 +41,10 @@ class Solution:
     steps: list[Step]
     branches: list[str]  # a name per σ: "shoulder", "elbow", "wrist"
     sigmas: list[sp.Symbol] = field(default_factory=list)
+    # tool-frame unit vectors whose world directions are part of the task, besides the
+    # tool position (yaw-pitch arms: the approach axis, and the roll reference); empty:
+    # the task is what `target` says
+    task_axes: tuple[tuple[float, float, float], ...] = ()
 
     @property
     def nsol(self) -> int:
@@ -139,12 +143,16 @@ def target_of(sol: Solution, T: np.ndarray) -> list[float]:
 
 
 def task(sol: Solution, T: np.ndarray) -> np.ndarray:
-    """The part of the pose the IK controls (all of it, position, or x y z + yaw)."""
+    """The part of the pose the IK controls (all of it, position, x y z + yaw, or for
+    yaw-pitch arms x y z and the directions of `task_axes`)."""
     if sol.target in ("p2", "p3"):
         dim = 2 if sol.target == "p2" else 3
         return T[:, :dim, -1]
     if sol.cls == "SCARA":
         return np.concatenate([T[:, :3, 3], T[:, :2, 0]], axis=1)
+    if sol.task_axes:  # position and the world directions of the task's tool axes
+        return np.concatenate([T[:, :3, 3]] + [T[:, :3, :3] @ np.array(v)
+                                               for v in sol.task_axes], axis=1)
     return T.reshape(len(T), -1)
 
 LETTERS = {"shoulder": ("r", "l"), "elbow": ("u", "d"), "wrist": ("n", "f")}

@@ -1,0 +1,236 @@
+"""Yaw-pitch class: 4-joint arms whose axis 1 (yaw) is perpendicular to axes 2, 3, 4,
+which are parallel (pitch), and 5-joint arms that add a wrist roll (axis 5 perpendicular
+to the pitch axes), recognised from the chain's geometry (axis lines at q = 0).
+
+Such an arm has fewer joints than a pose has freedoms, so it solves a *task*, not T:
+
+- 4 joints: the tool position p (T[0..2][3]) and the approach pitch: the approach axis
+  v (a tool-frame unit vector perpendicular to the pitch axes: the tool's z axis if it
+  is, else x, else y, else z projected) is turned to T's approach direction R v
+  projected on the arm's vertical plane (the plane the pitch axes are normal to);
+- 5 joints: the same with v the roll axis (axis 5), then the roll: q5 is the rotation
+  about axis 5 nearest T's remaining rotation (max trace). If the tool point is off
+  axis 5 the point solved for is its foot on axis 5, T·c with c fixed in the tool frame:
+  exact when T's orientation is reachable, otherwise p is missed by up to the offset
+  times the orientation residual.
+
+The yaw is what the position leaves (roll and pitch that the arm cannot reach, and the
+yaw of T, are ignored); `<name>_ikine_residual(T, q)` reports the angle between the
+orientation reached and T's. Frames as `parallel`: F1 = C0 J1 C1 is the frame in which
+joint 2 turns about its coordinate axis a; P = J2 C2 J3 C3 J4 = R_a(ψ) P0 in rotation,
+ψ = s2 q2 + s3 q3 + s4 q4.
+
+- q1: the a-component of the solved point in F1 is a constant (P keeps it):
+  ``A cos q1 + B sin q1 + C = 0``, the shoulder branch (yaw and yaw ± π);
+- ψ: atan2 of the in-plane components of the approach direction in F1, less that of
+  the approach at ψ = 0;
+- q2, q3: the origin of J4's frame, the point less R_a(ψ) P0 x, a planar 2R problem
+  (position search: q3 by acos, the elbow branch);
+- q4 = s4 (ψ − s2 q2 − s3 q3); q5 (5 joints) from the rotation left, as the SCARA yaw.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import sympy as sp
+
+from ...model.values import Robot, joint_symbol
+from ..fkine import elementary
+from ..guards import wrap_angle
+from .chain import _axis_vec, _Chain, _inv, _perp, _prod, _split, _target
+from .forms import _revolute_candidates, _Samples
+from .parallel import GEOMETRY_TOL, _angle, _lines, _number, _rot_a, _sense
+from .position import _solve_position
+from .solution import IKError, Solution, Step
+
+CLASS4 = "yaw + parallel pitch"
+CLASS5 = "yaw + parallel pitch + roll"
+CLASSES = (CLASS4, CLASS5)
+
+
+def _perpendicular(l1, l2) -> float:
+    """|cos| of the angle between two axes (0 for perpendicular)."""
+    return float(abs(np.dot(l1[1], l2[1])))
+
+
+def failure(structure: str, chain: _Chain) -> str | None:
+    """None if the chain is in the class, else which geometric condition fails (axes at
+    q = 0, directions within GEOMETRY_TOL rad)."""
+    if structure not in ("RRRR", "RRRRR"):
+        return "not a 4R or 5R arm: no yaw-pitch closed form"
+    lines = _lines(chain)
+    ang, k = max((_angle(lines[k], lines[k + 1]), k) for k in (1, 2))
+    if ang > GEOMETRY_TOL:
+        return (f"axes 2, 3, 4 are not parallel: {math.degrees(ang):.4g}° between "
+                f"{k + 1} and {k + 2}")
+    if _perpendicular(lines[0], lines[1]) > GEOMETRY_TOL:
+        return (f"axis 1 is not perpendicular to the parallel axes 2, 3, 4: "
+                f"{90 - math.degrees(math.acos(_perpendicular(lines[0], lines[1]))):.4g}° off")
+    if len(lines) == 5 and _perpendicular(lines[3], lines[4]) > GEOMETRY_TOL:
+        return (f"axis 5 is not perpendicular to the parallel axes 2, 3, 4 (no wrist roll "
+                f"about the approach): "
+                f"{90 - math.degrees(math.acos(_perpendicular(lines[3], lines[4]))):.4g}° off")
+    return None
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def _exact(v: np.ndarray) -> sp.Matrix:
+    return sp.Matrix([_number(x) for x in v])
+
+
+def _approach_axis(n_tool: np.ndarray) -> np.ndarray:
+    """The tool's approach axis for 4 joints: the first of z, x, y perpendicular to the
+    pitch axes' direction n (tool frame), else z projected onto the plane normal to n."""
+    for e in (2, 0, 1):
+        if abs(n_tool[e]) <= GEOMETRY_TOL:
+            return np.eye(3)[e]
+    z = np.eye(3)[2]
+    return _unit(z - np.dot(z, n_tool) * n_tool)
+
+
+def _roll_axis(v: np.ndarray) -> np.ndarray:
+    """A tool-frame reference perpendicular to the approach v (compared for the roll):
+    the first of x, y, z perpendicular to v, else x projected."""
+    for e in (0, 1, 2):
+        if abs(v[e]) <= GEOMETRY_TOL:
+            return np.eye(3)[e]
+    x = np.eye(3)[0]
+    return _unit(x - np.dot(x, v) * v)
+
+
+def _numeric(m: sp.Matrix) -> np.ndarray:
+    return np.array(m.evalf(), dtype=float)
+
+
+def derive_yaw_pitch(robot: Robot) -> Solution:
+    """The closed-form IK of a yaw-pitch arm (4 joints) or yaw-pitch-roll arm (5 joints);
+    raises IKError (saying which condition fails) outside the class."""
+    chain = _split(robot)
+    if robot.planar:
+        raise IKError("planar arm: no yaw-pitch closed form")
+    why = failure(robot.structure, chain)
+    if why is not None:
+        raise IKError(why)
+    n = robot.n
+    tsyms, Tm = _target(robot, "T16")
+    base = _prod([elementary(e, False, robot.parameters) for e in robot.base], 4)
+    tool = _prod([elementary(e, False, robot.parameters) for e in robot.tool], 4)
+    Tb = _inv(base) * Tm  # the base undone (exact); the tool is part of the last constant
+    steps: list[Step] = []
+    branches: list[str] = []
+    sigmas: list[sp.Symbol] = []
+    samples = _Samples(robot, tsyms, "T16")
+
+    def define(name: str, exprs: Sequence[sp.Expr]) -> sp.Matrix:
+        out = []
+        for i, e in enumerate(exprs):
+            e = sp.expand(e)
+            if e.is_number or e.is_Symbol:
+                out.append(e)
+                continue
+            sym = sp.Symbol(f"{name}{i}", real=True)
+            steps.append(Step(sym, e))
+            samples.define(sym, e)
+            out.append(sym)
+        return sp.Matrix(out)
+
+    joints = chain.joints
+    a = joints[1].axis
+    ia = "xyz".index(a)
+    i, k = _perp(a)
+    q = [joint_symbol(j) for j in range(n)]
+    zero = {s: 0 for s in q}
+    F1 = _prod([chain.consts[0], chain.mats[0], chain.consts[1]], 4)
+    P = _prod([chain.mats[1], chain.consts[2], chain.mats[2], chain.consts[3], chain.mats[3]], 4)
+    P0 = P.subs(zero)
+    P0R = P0[:3, :3]
+    s2 = _sense(chain.mats[1][:3, :3], a, q[1])
+    s3 = _sense(_prod([chain.consts[2], chain.mats[2]], 4)[:3, :3], a, q[2])
+    s4 = _sense(_prod([chain.consts[2], chain.consts[3], chain.mats[3]], 4)[:3, :3], a, q[3])
+    at = {q[1]: 0.37, q[2]: -1.1, q[3]: 2.3}
+    err = (P[:3, :3].subs(at) - _rot_a(a, s2 * 0.37 + s3 * -1.1 + s4 * 2.3) * P0R).evalf()
+    if max(abs(float(e)) for e in err) > 1e-9:
+        raise IKError("axes 2, 3, 4 are parallel but their rotation is not planar")
+    avec = _axis_vec(a, 3)
+    origin = sp.Matrix([0, 0, 0, 1])
+    if n == 4:
+        E = chain.consts[4] * tool  # frame after J4 → tool
+        n_tool = _numeric((P0R * E[:3, :3]).T * avec).ravel()
+        v = _approach_axis(n_tool)
+        d0 = P0R * E[:3, :3] * _exact(v)  # approach in F1 at ψ = 0
+        x4 = E * origin  # the tool point after J4
+        x_tool = origin
+        axes = (tuple(float(x) for x in v),)
+    else:
+        E4, E = chain.consts[4], chain.consts[5] * tool
+        a5 = _axis_vec(joints[4].axis, 3)
+        e5 = E[:3, 3]  # tool point in J5's frame; J5 fixes the points on its axis
+        foot = a5 * (a5.T * e5)[0]
+        v = _numeric(E[:3, :3].T * a5).ravel()
+        d0 = P0R * E4[:3, :3] * a5
+        if float(_numeric(e5 - foot).max(initial=0.0)) <= GEOMETRY_TOL \
+                and float(-_numeric(e5 - foot).min(initial=0.0)) <= GEOMETRY_TOL:
+            x4, x_tool = E4 * e5.col_join(sp.Matrix([1])), origin
+        else:  # the foot of the tool point on axis 5: fixed in the tool frame too
+            x4 = E4 * foot.col_join(sp.Matrix([1]))
+            x_tool = _inv(E) * foot.col_join(sp.Matrix([1]))
+        axes = (tuple(float(x) for x in v), tuple(float(x) for x in _roll_axis(v)))
+    psi = sp.Symbol("psi", real=True)
+    for env in samples.points:
+        env[psi] = s2 * env[q[1]] + s3 * env[q[2]] + s4 * env[q[3]]
+
+    # q1: the a-component of the point in F1 is the constant a-component of P0 x4
+    px = define("w_", (Tb * x_tool)[:3, 0])
+    p1 = (_inv(F1) * px.col_join(sp.Matrix([1])))[:3, 0]
+    eq = sp.expand(p1[ia] - (P0 * x4)[ia])
+    sigma = sp.Symbol(f"sigma{len(sigmas) + 1}", real=True)
+    cands = [c for c in _revolute_candidates([eq], 0, q[0], sigma, samples) if c.branch]
+    if not eq.has(q[0]) or not cands:
+        raise IKError("q1: the pitch axes' plane does not depend on joint 1")
+    best = min(cands, key=lambda c: c.ops)
+    sigmas.append(sigma)
+    branches.append("shoulder")
+    steps.append(Step(q[0], best.expr, 0, len(sigmas) - 1,
+                      "a-component of the point in F1 is constant: " + best.form))
+
+    # ψ from the approach direction in F1, projected on the plane normal to a
+    W = define("R_", list(F1[:3, :3].T * Tb[:3, :3]))
+    W = sp.Matrix(3, 3, list(W))
+    d1 = W * _exact(v)
+    phi0 = sp.atan2(_number(_numeric(d0)[k, 0]), _number(_numeric(d0)[i, 0]))
+    if abs(float(_numeric(d0)[ia, 0])) > GEOMETRY_TOL:
+        raise IKError("the approach axis is not perpendicular to the pitch axes")
+    steps.append(Step(psi, sp.atan2(d1[k], d1[i]) - phi0, None, None,
+                      "ψ = s2 q2 + s3 q3 + s4 q4: the approach direction's angle in the "
+                      "plane of the pitch axes (the component along them ignored)",
+                      angle=True))
+
+    # q2, q3: the origin of J4's frame in F1, a planar 2R problem
+    off = _rot_a(a, psi) * P0R * x4[:3, 0]
+    w4 = [0, 0, 0]
+    w4[i], w4[k] = p1[i] - off[i], p1[k] - off[k]
+    w4[ia] = P0[ia, 3]  # a constant (J2 keeps it): not recomputed from the target
+    w4 = define("v_", w4)
+    sub = _Chain([sp.eye(4), chain.consts[2], chain.consts[3]], joints[1:3], chain.mats[1:3],
+                 False)
+    _solve_position(robot, sub, 2, sp.zeros(3, 1), w4, steps, branches, sigmas, samples,
+                    first=1)
+    steps.append(Step(q[3], s4 * (wrap_angle(psi) - s2 * q[1] - s3 * wrap_angle(q[2])), 3,
+                      None, "q4 = s4 (ψ − s2 q2 − s3 q3)"))
+    if n == 5:
+        # the rotation J5 must produce; the one about axis 5 nearest it (max trace)
+        M = (_rot_a(a, psi) * P0R * E4[:3, :3]).T * W * E[:3, :3].T
+        j5 = joints[4]
+        i5, k5 = _perp(j5.axis)
+        sgn = -1 if j5.flip else 1
+        steps.append(Step(q[4], sp.atan2(sgn * (M[k5, i5] - M[i5, k5]), M[i5, i5] + M[k5, k5]),
+                          4, None, "roll: the rotation about axis 5 nearest the target's"))
+    cls = CLASS4 if n == 4 else CLASS5
+    return Solution(robot, cls, "T16", tsyms, steps, branches, sigmas, task_axes=axes)
+
