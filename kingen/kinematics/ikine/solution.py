@@ -41,10 +41,11 @@ class Solution:
     steps: list[Step]
     branches: list[str]  # a name per σ: "shoulder", "elbow", "wrist"
     sigmas: list[sp.Symbol] = field(default_factory=list)
-    # tool-frame unit vectors whose world directions are part of the task, besides the
-    # tool position (yaw-pitch arms: the approach axis, and the roll reference); empty:
-    # the task is what `target` says
-    task_axes: tuple[tuple[float, float, float], ...] = ()
+    # yaw-pitch arms: axis 1 in the world (its direction in the tool frame, Rᵀ u, is the
+    # orientation up to the yaw), and for 4 joints the tool-frame approach axis v (whose
+    # elevation (R v)·u is the task's pitch); None for the other classes
+    yaw_axis: tuple[float, float, float] | None = None
+    approach: tuple[float, float, float] | None = None
 
     @property
     def nsol(self) -> int:
@@ -144,15 +145,20 @@ def target_of(sol: Solution, T: np.ndarray) -> list[float]:
 
 def task(sol: Solution, T: np.ndarray) -> np.ndarray:
     """The part of the pose the IK controls (all of it, position, x y z + yaw, or for
-    yaw-pitch arms x y z and the directions of `task_axes`)."""
+    yaw-pitch arms x y z and the
+    orientation up to the yaw: the approach's elevation, or axis 1 seen from the tool)."""
     if sol.target in ("p2", "p3"):
         dim = 2 if sol.target == "p2" else 3
         return T[:, :dim, -1]
     if sol.cls == "SCARA":
         return np.concatenate([T[:, :3, 3], T[:, :2, 0]], axis=1)
-    if sol.task_axes:  # position and the world directions of the task's tool axes
-        return np.concatenate([T[:, :3, 3]] + [T[:, :3, :3] @ np.array(v)
-                                               for v in sol.task_axes], axis=1)
+    if sol.yaw_axis is not None:  # position, and the orientation up to the yaw
+        u = np.array(sol.yaw_axis)
+        R = T[:, :3, :3]
+        if sol.approach is not None:  # pitch: the elevation of the approach to axis 1
+            return np.concatenate([T[:, :3, 3], (R @ np.array(sol.approach)) @ u[:, None]],
+                                  axis=1)
+        return np.concatenate([T[:, :3, 3], np.swapaxes(R, 1, 2) @ u], axis=1)
     return T.reshape(len(T), -1)
 
 LETTERS = {"shoulder": ("r", "l"), "elbow": ("u", "d"), "wrist": ("n", "f")}

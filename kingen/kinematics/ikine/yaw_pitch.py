@@ -159,6 +159,13 @@ def derive_yaw_pitch(robot: Robot) -> Solution:
         raise IKError("axes 2, 3, 4 are parallel but their rotation is not planar")
     avec = _axis_vec(a, 3)
     origin = sp.Matrix([0, 0, 0, 1])
+    # u: axis 1 in F1 (C1ᵀ e1: J1 turns about it, so it is constant there); h = a × u:
+    # the arm's horizontal; (u, h) span the plane the pitch axes are normal to
+    u = chain.consts[1][:3, :3].T * _axis_vec(joints[0].axis, 3)
+    h = avec.cross(u)
+    yaw_axis = _numeric(base[:3, :3] * chain.consts[0][:3, :3]
+                        * _axis_vec(joints[0].axis, 3)).ravel()  # axis 1 in the world
+    coupled = False  # 5 joints, tool point off axis 5: q1 depends on q5
     if n == 4:
         E = chain.consts[4] * tool  # frame after J4 → tool
         n_tool = _numeric((P0R * E[:3, :3]).T * avec).ravel()
@@ -166,7 +173,6 @@ def derive_yaw_pitch(robot: Robot) -> Solution:
         d0 = P0R * E[:3, :3] * _exact(v)  # approach in F1 at ψ = 0
         x4 = E * origin  # the tool point after J4
         x_tool = origin
-        axes = (tuple(float(x) for x in v),)
     else:
         E4, E = chain.consts[4], chain.consts[5] * tool
         a5 = _axis_vec(joints[4].axis, 3)
@@ -174,44 +180,72 @@ def derive_yaw_pitch(robot: Robot) -> Solution:
         foot = a5 * (a5.T * e5)[0]
         v = _numeric(E[:3, :3].T * a5).ravel()
         d0 = P0R * E4[:3, :3] * a5
-        if float(_numeric(e5 - foot).max(initial=0.0)) <= GEOMETRY_TOL \
-                and float(-_numeric(e5 - foot).min(initial=0.0)) <= GEOMETRY_TOL:
-            x4, x_tool = E4 * e5.col_join(sp.Matrix([1])), origin
-        else:  # the foot of the tool point on axis 5: fixed in the tool frame too
-            x4 = E4 * foot.col_join(sp.Matrix([1]))
+        x4 = E4 * foot.col_join(sp.Matrix([1]))
+        if float(np.abs(_numeric(e5 - foot)).max()) <= GEOMETRY_TOL:
+            x_tool = origin
+        else:  # first the foot of the tool point on axis 5 (fixed in the tool frame too)
             x_tool = _inv(E) * foot.col_join(sp.Matrix([1]))
-        axes = (tuple(float(x) for x in v), tuple(float(x) for x in _roll_axis(v)))
-    psi = sp.Symbol("psi", real=True)
-    for env in samples.points:
-        env[psi] = s2 * env[q[1]] + s3 * env[q[2]] + s4 * env[q[3]]
-
-    # q1: the a-component of the point in F1 is the constant a-component of P0 x4
-    px = define("w_", (Tb * x_tool)[:3, 0])
-    p1 = (_inv(F1) * px.col_join(sp.Matrix([1])))[:3, 0]
-    eq = sp.expand(p1[ia] - (P0 * x4)[ia])
-    sigma = sp.Symbol(f"sigma{len(sigmas) + 1}", real=True)
-    cands = [c for c in _revolute_candidates([eq], 0, q[0], sigma, samples) if c.branch]
-    if not eq.has(q[0]) or not cands:
-        raise IKError("q1: the pitch axes' plane does not depend on joint 1")
-    best = min(cands, key=lambda c: c.ops)
-    sigmas.append(sigma)
-    branches.append("shoulder")
-    steps.append(Step(q[0], best.expr, 0, len(sigmas) - 1,
-                      "a-component of the point in F1 is constant: " + best.form))
-
-    # ψ from the approach direction in F1, projected on the plane normal to a
-    W = define("R_", list(F1[:3, :3].T * Tb[:3, :3]))
-    W = sp.Matrix(3, 3, list(W))
-    d1 = W * _exact(v)
-    phi0 = sp.atan2(_number(_numeric(d0)[k, 0]), _number(_numeric(d0)[i, 0]))
+            coupled = True
     if abs(float(_numeric(d0)[ia, 0])) > GEOMETRY_TOL:
         raise IKError("the approach axis is not perpendicular to the pitch axes")
-    steps.append(Step(psi, sp.atan2(d1[k], d1[i]) - phi0, None, None,
-                      "ψ = s2 q2 + s3 q3 + s4 q4: the approach direction's angle in the "
-                      "plane of the pitch axes (the component along them ignored)",
-                      angle=True))
+    psi = sp.Symbol("psi", real=True)
+    q1w = sp.Symbol("q1_w", real=True) if coupled else q[0]
+    for env in samples.points:
+        env[psi] = s2 * env[q[1]] + s3 * env[q[2]] + s4 * env[q[3]]
+        env[q1w] = env[q[0]]
+    sigma = sp.Symbol(f"sigma{len(sigmas) + 1}", real=True)
+    sigmas.append(sigma)
+    branches.append("shoulder")
+
+    def yaw(point: sp.Matrix, x: sp.Matrix, sym: sp.Symbol, what: str) -> None:
+        """q1 (as `sym`) from: the a-component of `point` in F1 is that of P0 x."""
+        p1 = (_inv(F1) * point.col_join(sp.Matrix([1])))[:3, 0]
+        eq = sp.expand(p1[ia] - (P0 * x)[ia])
+        cands = [c for c in _revolute_candidates([eq], 0, q[0], sigma, samples) if c.branch]
+        if not eq.has(q[0]) or not cands:
+            raise IKError("q1: the pitch axes' plane does not depend on joint 1")
+        best = min(cands, key=lambda c: c.ops)
+        joint = sym == q[0]
+        steps.append(Step(sym, best.expr, 0 if joint else None, 0 if joint else None,
+                          f"a-component of {what} in F1 is constant: {best.form}"))
+
+    px = define("w_", (Tb * x_tool)[:3, 0])
+    yaw(px, x4, q1w, "the point" if not coupled else "the foot of the tool point on axis 5")
+    # ψ: the approach direction d1 (in F1) keeps its elevation e = d1·u (the angle to
+    # axis 1, which the yaw does not change); its horizontal part, of length √(1 − e²),
+    # goes along ±h, the sign of d1·h (the side of T's approach)
+    W = define("R_", list((F1[:3, :3].T * Tb[:3, :3]).xreplace({q[0]: q1w})))
+    W = sp.Matrix(3, 3, list(W))
+    d1 = W * _exact(v)
+    el = define("e_", [d1.dot(u), d1.dot(h), d1.dot(avec)])
+    r = sp.sqrt(el[1] ** 2 + el[2] ** 2)
+    hz = sp.Symbol("hz", real=True)
+    steps.append(Step(hz, sp.Piecewise((-r, el[1] < 0), (r, True))))
+    samples.define(hz, steps[-1].expr)
+    direction = el[0] * u + hz * h
+    d0n = _numeric(d0)
+    phi0 = sp.atan2(_number(d0n[k, 0]), _number(d0n[i, 0]))
+    steps.append(Step(psi, sp.atan2(direction[k], direction[i]) - phi0, None, None,
+                      "ψ = s2 q2 + s3 q3 + s4 q4: the approach keeps T's elevation to "
+                      "axis 1", angle=True))
+    if n == 5:
+        # roll: axis 1 as seen from J5's frame (T's: E Wᵀ u; the arm's before J5:
+        # (R_a(ψ) P0 E4)ᵀ u) turned by q5 about axis 5
+        x5 = define("x_", list(E[:3, :3] * W.T * u))
+        y4 = (_rot_a(a, psi) * P0R * E4[:3, :3]).T * u
+        j5 = joints[4]
+        i5, k5 = _perp(j5.axis)
+        sgn = -1 if j5.flip else 1
+        steps.append(Step(q[4], sgn * sp.atan2(x5[i5] * y4[k5] - x5[k5] * y4[i5],
+                                               x5[i5] * y4[i5] + x5[k5] * y4[k5]), 4, None,
+                          "roll: axis 1 as T sees it from the tool, turned about axis 5"))
+        if coupled:  # now the tool point after J4 is known: q1 from it
+            px = define("p_", Tb[:3, 3])
+            x4 = E4 * chain.mats[4] * E * origin
+            yaw(px, x4, q[0], "the tool point")
 
     # q2, q3: the origin of J4's frame in F1, a planar 2R problem
+    p1 = (_inv(F1) * px.col_join(sp.Matrix([1])))[:3, 0]
     off = _rot_a(a, psi) * P0R * x4[:3, 0]
     w4 = [0, 0, 0]
     w4[i], w4[k] = p1[i] - off[i], p1[k] - off[k]
@@ -223,14 +257,8 @@ def derive_yaw_pitch(robot: Robot) -> Solution:
                     first=1)
     steps.append(Step(q[3], s4 * (wrap_angle(psi) - s2 * q[1] - s3 * wrap_angle(q[2])), 3,
                       None, "q4 = s4 (ψ − s2 q2 − s3 q3)"))
-    if n == 5:
-        # the rotation J5 must produce; the one about axis 5 nearest it (max trace)
-        M = (_rot_a(a, psi) * P0R * E4[:3, :3]).T * W * E[:3, :3].T
-        j5 = joints[4]
-        i5, k5 = _perp(j5.axis)
-        sgn = -1 if j5.flip else 1
-        steps.append(Step(q[4], sp.atan2(sgn * (M[k5, i5] - M[i5, k5]), M[i5, i5] + M[k5, k5]),
-                          4, None, "roll: the rotation about axis 5 nearest the target's"))
+    axes = {"yaw_axis": tuple(float(x) for x in yaw_axis),
+            "approach": tuple(float(x) for x in v) if n == 4 else None}
     cls = CLASS4 if n == 4 else CLASS5
-    return Solution(robot, cls, "T16", tsyms, steps, branches, sigmas, task_axes=axes)
+    return Solution(robot, cls, "T16", tsyms, steps, branches, sigmas, **axes)
 
