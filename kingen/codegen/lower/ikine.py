@@ -18,8 +18,9 @@ from ...kinematics.ikine.solution import (
     sigma_bits,
     sign_rule,
 )
+from ...kinematics.fkine import fkine_sym
 from .. import ir
-from .fkine import fold_constants
+from .fkine import angle_sums, fold_constants, joint_input
 
 
 def _target_array(sol: Solution) -> ir.Array:
@@ -100,7 +101,33 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
              "rule": [([b for b in range(len(sol.branches)) if mask >> b & 1], inv)
                       for mask, inv in sign_rule(sol)]}
     f_all.extra = f_one.extra = extra
-    return [f_all, f_one, nearest_function(sol, tarr, extra)]
+    out = [f_all, f_one, nearest_function(sol, tarr, extra)]
+    if sol.yaw_axis is not None:  # a task smaller than the pose: say how far T is
+        out.append(residual_function(sol, tarr, inputs[0][1]))
+    return out
+
+
+def residual_function(sol: Solution, target: ir.Array, tsyms: list[sp.Symbol]
+                      ) -> ir.Function:
+    """`ikine_residual(T, q)`: the angle between the orientation fkine(q) reaches and T's,
+    θ = atan2(|v| / 2, (tr M − 1) / 2) with M = R(q)ᵀ R_T and v its skew part
+    (M32 − M23, M13 − M31, M21 − M12) = 2 sin θ · axis: exact at 0 and π alike. The
+    IR computes tr M and v; the templates the atan2."""
+    robot = sol.robot
+    R = fkine_sym(robot)[:3, :3]
+    RT = sp.Matrix(4, 4, tsyms)[:3, :3]
+    M = R.T * RT
+    exprs = [M.trace(), M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]]
+    exprs, sums = angle_sums([fold_constants(sp.expand(e)) for e in exprs])
+    doc = ("The angle (rad, in [0, pi]) between the orientation the arm reaches at q and "
+           "the orientation of T: 0 if q reaches T, else how far the solved task (position "
+           "and the orientation up to the yaw) is from T. NaN for a NaN or Inf in T or q.")
+    fn = ir.build("ikine_residual", doc, [(target, tsyms), joint_input(robot)],
+                  [(ir.Array("m", (4,), "tr M and the skew part of M = R(q)^T R_T"), exprs)],
+                  definitions=[(sym, fold_constants(e)) for sym, e in sums])
+    fn.kind = "ikine_residual"
+    fn.extra = {"cls": sol.cls}
+    return fn
 
 
 def nearest_function(sol: Solution, target: ir.Array, extra: dict) -> ir.Function:
