@@ -196,6 +196,8 @@ class CFloatPrinter(CPrinter):
             return f"sqrtf({self._print(base)})"
         if exp == -sp.Rational(1, 2):
             return f"1.0F/sqrtf({self._print(base)})"
+        if exp == -1:  # a float reciprocal (1.0/x would promote to double)
+            return f"1.0F/{self.parenthesize(base, 100)}"  # type: ignore[attr-defined]
         return super()._print_Pow(expr)
 
 

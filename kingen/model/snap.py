@@ -20,10 +20,10 @@ from .values import ET, ETS, DHLink, Robot, Snap
 SNAP_TOLERANCE = 1e-9
 
 
-def snap_angle(v: float) -> sp.Expr | None:
-    """The exact multiple of π/12 within `SNAP_TOLERANCE` of `v`, or None."""
+def snap_angle(v: float, tolerance: float = SNAP_TOLERANCE) -> sp.Expr | None:
+    """The exact multiple of π/12 within `tolerance` of `v`, or None."""
     k = round(v * 12 / math.pi)
-    if abs(v - k * math.pi / 12) <= SNAP_TOLERANCE:
+    if abs(v - k * math.pi / 12) <= tolerance:
         return sp.pi * sp.Rational(k, 12) if k else sp.S.Zero
     return None
 
@@ -36,18 +36,18 @@ def snap_cosine(v: float) -> float:
     return v
 
 
-def _exact(value: sp.Expr) -> sp.Expr | None:
+def _exact(value: sp.Expr, tolerance: float = SNAP_TOLERANCE) -> sp.Expr | None:
     """`value` snapped, if it is a constant written with decimals (not already exact)."""
     value = sp.sympify(value)
     if value.free_symbols or not value.has(sp.Float):
         return None
-    return snap_angle(float(value))
+    return snap_angle(float(value), tolerance)
 
 
-def _ets(ets: ETS, what: str, snaps: list[Snap]) -> ETS:
+def _ets(ets: ETS, what: str, snaps: list[Snap], tolerance: float = SNAP_TOLERANCE) -> ETS:
     out = []
     for k, e in enumerate(ets):
-        exact = None if e.is_joint or not e.is_rotation else _exact(e.value)
+        exact = None if e.is_joint or not e.is_rotation else _exact(e.value, tolerance)
         if exact is None:
             out.append(e)
             continue
@@ -57,29 +57,31 @@ def _ets(ets: ETS, what: str, snaps: list[Snap]) -> ETS:
     return ETS(tuple(out), ets.planar)
 
 
-def _link(link: DHLink, j: int, snaps: list[Snap]) -> DHLink:
+def _link(link: DHLink, j: int, snaps: list[Snap], tolerance: float = SNAP_TOLERANCE
+          ) -> DHLink:
     angles = ["alpha", "offset" if link.is_revolute else "theta"]
     changes = {}
     for f in angles:
-        exact = _exact(getattr(link, f))
+        exact = _exact(getattr(link, f), tolerance)
         if exact is not None:
             snaps.append(Snap(f"dh.links[{j}].{f}", sp.sstr(getattr(link, f)), sp.sstr(exact)))
             changes[f] = exact
     return replace(link, **changes) if changes else link
 
 
-def snap_robot(robot: Robot) -> Robot:
-    """`robot` with its decimal angles read as exact (see the module docstring)."""
+def snap_robot(robot: Robot, tolerance: float = SNAP_TOLERANCE) -> Robot:
+    """`robot` with its decimal angles read as exact (see the module docstring); a
+    larger `tolerance` reads angles written with fewer digits (1.5708 for π/2: 1e-5)."""
     snaps: list[Snap] = []
     if robot.convention == "ets":
-        chain = _ets(robot.chain, "ets", snaps)
+        chain = _ets(robot.chain, "ets", snaps, tolerance)
         links = robot.links
     else:
-        links = tuple(_link(lk, j, snaps) for j, lk in enumerate(robot.links))
+        links = tuple(_link(lk, j, snaps, tolerance) for j, lk in enumerate(robot.links))
         chain = ETS(tuple(e for j, lk in enumerate(links) for e in lk.ets(j, robot.convention)),
                     robot.planar)
-    base = _ets(robot.base, "base", snaps)
-    tool = _ets(robot.tool, "tool", snaps)
+    base = _ets(robot.base, "base", snaps, tolerance)
+    tool = _ets(robot.tool, "tool", snaps, tolerance)
     if not snaps:
         return robot
     return replace(robot, chain=chain, links=links, base=base, tool=tool,

@@ -39,7 +39,7 @@ import sympy as sp
 
 from ...model.values import Robot, joint_symbol
 from ..fkine import elementary
-from ..guards import wrap_angle
+from ..guards import residue_or, wrap_angle
 from .chain import _axis_vec, _Chain, _inv, _perp, _prod, _split, _target
 from .forms import _revolute_candidates, _Samples
 from .parallel import GEOMETRY_TOL, _angle, _lines, _number, _rot_a, _sense
@@ -49,6 +49,10 @@ from .solution import IKError, Solution, Step
 CLASS4 = "yaw + parallel pitch"
 CLASS5 = "yaw + parallel pitch + roll"
 CLASSES = (CLASS4, CLASS5)
+# sin² of the angle between axes 5 and 1 below this: the roll is taken from T's whole
+# rotation (a q5 error δ moves an offset tool point by offset·δ: 1e-8 rad from the
+# rounding of a 1e-8 vector, 1e-10 m at a 0.01 m offset)
+ROLL_TOL = 1e-16
 
 
 def _perpendicular(l1, l2) -> float:
@@ -197,8 +201,10 @@ def derive_yaw_pitch(robot: Robot) -> Solution:
     sigmas.append(sigma)
     branches.append("shoulder")
 
-    def yaw(point: sp.Matrix, x: sp.Matrix, sym: sp.Symbol, what: str) -> None:
-        """q1 (as `sym`) from: the a-component of `point` in F1 is that of P0 x."""
+    def yaw(point: sp.Matrix, x: sp.Matrix, sym: sp.Symbol, what: str,
+            near: sp.Symbol | None = None) -> None:
+        """q1 (as `sym`) from: the a-component of `point` in F1 is that of P0 x; with
+        `near`, the root of the two nearest it instead of a branch of its own."""
         p1 = (_inv(F1) * point.col_join(sp.Matrix([1])))[:3, 0]
         eq = sp.expand(p1[ia] - (P0 * x)[ia])
         cands = [c for c in _revolute_candidates([eq], 0, q[0], sigma, samples) if c.branch]
@@ -206,8 +212,20 @@ def derive_yaw_pitch(robot: Robot) -> Solution:
             raise IKError("q1: the pitch axes' plane does not depend on joint 1")
         best = min(cands, key=lambda c: c.ops)
         joint = sym == q[0]
-        steps.append(Step(sym, best.expr, 0 if joint else None, 0 if joint else None,
-                          f"a-component of {what} in F1 is constant: {best.form}"))
+        expr = best.expr
+        if near is not None:
+            # atan2(B, A) ± α: the root nearer `near` is + iff sin(near − atan2(B, A)) ≥ 0
+            # (α = acos ∈ [0, π]), i.e. A sin(near) − B cos(near) ≥ 0
+            phi = expr.subs(sigma, 0)
+            alpha = sp.expand((expr - phi) / sigma)
+            B, A = phi.args
+            expr = phi + sp.Piecewise((alpha, A * sp.sin(near) - B * sp.cos(near) >= 0),
+                                      (-alpha, True))
+        steps.append(Step(sym, expr, 0 if joint else None,
+                          0 if near is None else None,
+                          f"a-component of {what} in F1 is constant: {best.form}"
+                          + (", the root nearer q1_w" if near is not None else ""),
+                          angle=not joint))
 
     px = define("w_", (Tb * x_tool)[:3, 0])
     yaw(px, x4, q1w, "the point" if not coupled else "the foot of the tool point on axis 5")
@@ -236,13 +254,23 @@ def derive_yaw_pitch(robot: Robot) -> Solution:
         j5 = joints[4]
         i5, k5 = _perp(j5.axis)
         sgn = -1 if j5.flip else 1
-        steps.append(Step(q[4], sgn * sp.atan2(x5[i5] * y4[k5] - x5[k5] * y4[i5],
-                                               x5[i5] * y4[i5] + x5[k5] * y4[k5]), 4, None,
+        ys = x5[i5] * y4[k5] - x5[k5] * y4[i5]
+        xs = x5[i5] * y4[i5] + x5[k5] * y4[k5]
+        if coupled:
+            # Axis 5 along axis 1 (x5 has no component across axis 5): the roll and the
+            # yaw turn about one line and q5 is free for the orientation but not for the
+            # offset tool point: take the rotation about axis 5 nearest T's (exact on
+            # T's yaw, q1_w), (M[k,i] − M[i,k], M[i,i] + M[k,k]) of the remaining M
+            M = (_rot_a(a, psi) * P0R * E4[:3, :3]).T * W * E[:3, :3].T
+            r2 = x5[i5] ** 2 + x5[k5] ** 2
+            ys = residue_or(r2, ROLL_TOL, ys, M[k5, i5] - M[i5, k5])
+            xs = residue_or(r2, ROLL_TOL, xs, M[i5, i5] + M[k5, k5])
+        steps.append(Step(q[4], sgn * sp.atan2(ys, xs), 4, None,
                           "roll: axis 1 as T sees it from the tool, turned about axis 5"))
         if coupled:  # now the tool point after J4 is known: q1 from it
             px = define("p_", Tb[:3, 3])
             x4 = E4 * chain.mats[4] * E * origin
-            yaw(px, x4, q[0], "the tool point")
+            yaw(px, x4, q[0], "the tool point", near=q1w)
 
     # q2, q3: the origin of J4's frame in F1, a planar 2R problem
     p1 = (_inv(F1) * px.col_join(sp.Matrix([1])))[:3, 0]
