@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import sympy as sp
 
 import kingen
 from kingen.kinematics.ikine import IKError, derive
@@ -172,7 +173,8 @@ def test_residual_against_an_independent_angle(key):
 def test_so101_fk_of_ik_against_pinocchio():
     """Targets from Pinocchio's FK of the SO-101 URDF (as written: 1.5708, 3.14159);
     kingen's IK of the snapped model, FK of every solution by Pinocchio: the difference is
-    the snapping alone (axes turned by ≤ 3.7e-6 rad, lever ≤ 0.5 m): ≤ 5e-6 m and rad."""
+    the snapping alone, at most the sum of the angles snapped (14 of them, 2.9e-5 rad) in
+    the task's direction components, and that times the reach (< 1 m) in position."""
     pin = pytest.importorskip("pinocchio")
     b = built("so101")
     robot = b.robot
@@ -203,7 +205,10 @@ def test_so101_fk_of_ik_against_pinocchio():
                         float(np.abs(task(b.solution, got[None]) - task(b.solution, T[None]))
                               .max()))
             count += 1
-    assert count >= 400 and worst < 5e-6
+    snapped = sum(abs(float(sp.sympify(s.literal)) - float(sp.sympify(s.exact)))
+                  for s in robot.snaps)
+    assert len(robot.snaps) == 14 and snapped < 3e-5
+    assert count >= 400 and worst < snapped
 
 
 @pytest.mark.parametrize("key", ["pitch5", "so101"])

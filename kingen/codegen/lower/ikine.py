@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from ...kinematics.fkine import fkine_sym
 from ...kinematics.guards import wrap_angle
 from ...kinematics.ikine import algebraic_trig, flip_branch
 from ...kinematics.ikine.solution import (
@@ -18,7 +19,6 @@ from ...kinematics.ikine.solution import (
     sigma_bits,
     sign_rule,
 )
-from ...kinematics.fkine import fkine_sym
 from .. import ir
 from .fkine import angle_sums, fold_constants, joint_input
 
