@@ -11,6 +11,7 @@ from ...kinematics.guards import wrap_angle
 from ...kinematics.ikine import algebraic_trig, flip_branch
 from ...kinematics.ikine.solution import (
     TARGET_DOC,
+    TASK_DOC,
     Solution,
     config_letters,
     joint_values,
@@ -98,6 +99,7 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
     extra = {"nsol": sol.nsol, "target": sol.target, "cls": sol.cls,
              "branches": sol.branches, "target_doc": TARGET_DOC[sol.target],
              "letters": config_letters(sol), "named": letters(sol),
+             "task": TASK_DOC.get(sol.cls, ""),
              "rule": [([b for b in range(len(sol.branches)) if mask >> b & 1], inv)
                       for mask, inv in sign_rule(sol)]}
     f_all.extra = f_one.extra = extra

@@ -58,6 +58,8 @@ class Solution:
         """The solution steps, readably (``kingen ik MODEL --show``)."""
         lines = [f"{self.robot.name}: {self.cls} ({self.robot.structure}), "
                  f"{self.nsol} solutions; target {TARGET_DOC[self.target]}"]
+        if self.yaw_axis is not None:
+            lines.append("  task: " + TASK_DOC[self.cls])
         for k, name in enumerate(self.branches):
             lines.append(f"  σ{k + 1} = ±1: {name} branch")
         lines.append("  configurations: " + ", ".join(
@@ -86,6 +88,14 @@ class Solution:
         """The steps, readable, as one LaTeX block (Jupyter shows it)."""
         return display.latex_block(self.latex(readable=True))
 
+TASK_DOC = {  # what the yaw-pitch classes solve of T (`yaw_pitch`)
+    "yaw + parallel pitch": "position and approach pitch (the approach's elevation to axis "
+                            "1); the yaw follows from the position, T's roll and yaw are "
+                            "ignored (ikine_residual: the angle to T's orientation)",
+    "yaw + parallel pitch + roll": "position, approach pitch and wrist roll (T's orientation "
+                                   "up to a turn about axis 1); the yaw follows from the "
+                                   "position (ikine_residual: the angle to T's orientation)",
+}
 TARGET_DOC = {"T16": "pose T[16] (4x4 row-major)", "T9": "pose T[9] (3x3 row-major)",
               "p3": "point p[3] (x, y, z)", "p2": "point p[2] (x, y)"}
 

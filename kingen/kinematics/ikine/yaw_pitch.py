@@ -6,13 +6,14 @@ Such an arm has fewer joints than a pose has freedoms, so it solves a *task*, no
 
 - 4 joints: the tool position p (T[0..2][3]) and the approach pitch: the approach axis
   v (a tool-frame unit vector perpendicular to the pitch axes: the tool's z axis if it
-  is, else x, else y, else z projected) is turned to T's approach direction R v
-  projected on the arm's vertical plane (the plane the pitch axes are normal to);
-- 5 joints: the same with v the roll axis (axis 5), then the roll: q5 is the rotation
-  about axis 5 nearest T's remaining rotation (max trace). If the tool point is off
-  axis 5 the point solved for is its foot on axis 5, T·c with c fixed in the tool frame:
-  exact when T's orientation is reachable, otherwise p is missed by up to the offset
-  times the orientation residual.
+  is, else x, else y, else z projected) keeps the elevation of T's approach R v to
+  axis 1, (R v)·u, in the arm's vertical plane, on the side of T's approach;
+- 5 joints: the same with v the roll axis (axis 5), then the roll: T's orientation up
+  to a turn about axis 1, i.e. axis 1 as seen from the tool (Rᵀ u), is matched by q5.
+  If the tool point is off axis 5, q1 depends on q5: q1_w is first solved for the foot
+  of the tool point on axis 5 (T·c, c fixed in the tool frame), ψ and q5 from it (they
+  depend on the yaw only through the side of the approach), then q1 for the tool point
+  itself with q5 known (the root nearer q1_w), so the position stays exact.
 
 The yaw is what the position leaves (roll and pitch that the arm cannot reach, and the
 yaw of T, are ignored); `<name>_ikine_residual(T, q)` reports the angle between the
@@ -22,11 +23,16 @@ joint 2 turns about its coordinate axis a; P = J2 C2 J3 C3 J4 = R_a(ψ) P0 in ro
 
 - q1: the a-component of the solved point in F1 is a constant (P keeps it):
   ``A cos q1 + B sin q1 + C = 0``, the shoulder branch (yaw and yaw ± π);
-- ψ: atan2 of the in-plane components of the approach direction in F1, less that of
-  the approach at ψ = 0;
+- ψ: in F1, the approach e u + ±√(1 − e²) h (e = T's elevation, h = a × u, the sign
+  that of T's approach along h), by atan2, less the angle of the approach at ψ = 0;
 - q2, q3: the origin of J4's frame, the point less R_a(ψ) P0 x, a planar 2R problem
   (position search: q3 by acos, the elbow branch);
-- q4 = s4 (ψ − s2 q2 − s3 q3); q5 (5 joints) from the rotation left, as the SCARA yaw.
+- q4 = s4 (ψ − s2 q2 − s3 q3); q5 (5 joints): the angle about axis 5 from the arm's
+  view of axis 1 to T's (where axis 5 lies along axis 1 and the tool point is offset:
+  the rotation about axis 5 nearest T's remaining rotation).
+
+Unreachable targets (the point beyond the reach, or nearer axis 1 than the lateral
+offset) give NaN through the clamped acos.
 """
 
 from __future__ import annotations
