@@ -45,6 +45,11 @@ class Solution:
     sigmas: list[sp.Symbol] = field(default_factory=list)
     # free-joint class: the 0-based index of the joint whose value is the input QFREE
     free: int | None = None
+    # yaw-pitch arms: axis 1 in the world (its direction in the tool frame, Rᵀ u, is the
+    # orientation up to the yaw), and for 4 joints the tool-frame approach axis v (whose
+    # elevation (R v)·u is the task's pitch); None for the other classes
+    yaw_axis: tuple[float, float, float] | None = None
+    approach: tuple[float, float, float] | None = None
 
     @property
     def nsol(self) -> int:
@@ -57,6 +62,8 @@ class Solution:
         """The solution steps, readably (``kingen ik MODEL --show``)."""
         lines = [f"{self.robot.name}: {self.cls} ({self.robot.structure}), "
                  f"{self.nsol} solutions; target {TARGET_DOC[self.target]}"]
+        if self.yaw_axis is not None:
+            lines.append("  task: " + TASK_DOC[self.cls])
         for k, name in enumerate(self.branches):
             lines.append(f"  σ{k + 1} = ±1: {name} branch")
         lines.append("  configurations: " + ", ".join(
@@ -85,6 +92,14 @@ class Solution:
         """The steps, readable, as one LaTeX block (Jupyter shows it)."""
         return display.latex_block(self.latex(readable=True))
 
+TASK_DOC = {  # what the yaw-pitch classes solve of T (`yaw_pitch`)
+    "yaw + parallel pitch": "position and approach pitch (the approach's elevation to axis "
+                            "1); the yaw follows from the position, T's roll and yaw are "
+                            "ignored (ikine_residual: the angle to T's orientation)",
+    "yaw + parallel pitch + roll": "position, approach pitch and wrist roll (T's orientation "
+                                   "up to a turn about axis 1); the yaw follows from the "
+                                   "position (ikine_residual: the angle to T's orientation)",
+}
 TARGET_DOC = {"T16": "pose T[16] (4x4 row-major)", "T9": "pose T[9] (3x3 row-major)",
               "p3": "point p[3] (x, y, z)", "p2": "point p[2] (x, y)"}
 
@@ -150,12 +165,21 @@ def target_of(sol: Solution, T: np.ndarray, q: np.ndarray | None = None) -> list
 
 
 def task(sol: Solution, T: np.ndarray) -> np.ndarray:
-    """The part of the pose the IK controls (all of it, position, or x y z + yaw)."""
+    """The part of the pose the IK controls (all of it, position, x y z + yaw, or for
+    yaw-pitch arms x y z and the
+    orientation up to the yaw: the approach's elevation, or axis 1 seen from the tool)."""
     if sol.target in ("p2", "p3"):
         dim = 2 if sol.target == "p2" else 3
         return T[:, :dim, -1]
     if sol.cls == "SCARA":
         return np.concatenate([T[:, :3, 3], T[:, :2, 0]], axis=1)
+    if sol.yaw_axis is not None:  # position, and the orientation up to the yaw
+        u = np.array(sol.yaw_axis)
+        R = T[:, :3, :3]
+        if sol.approach is not None:  # pitch: the elevation of the approach to axis 1
+            return np.concatenate([T[:, :3, 3], (R @ np.array(sol.approach)) @ u[:, None]],
+                                  axis=1)
+        return np.concatenate([T[:, :3, 3], np.swapaxes(R, 1, 2) @ u], axis=1)
     return T.reshape(len(T), -1)
 
 LETTERS = {"shoulder": ("r", "l"), "elbow": ("u", "d"), "wrist": ("n", "f")}
