@@ -8,6 +8,7 @@ Emitters never see sympy structure beyond single expressions.
 
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass, field
 
 import sympy as sp
@@ -74,38 +75,64 @@ class Function:
     kind: str = "expr"
     extra: dict = field(default_factory=dict)
 
+    def _exprs(self) -> list[sp.Expr]:
+        return [a.expr for a in self.body if isinstance(a, Assign)] + [w[2] for w in
+                                                                      self.writes]
+
+    def _counted(self, what: str, count):
+        """`count(exprs)` memoised until the body or the writes change (every backend
+        banner and the choice between equal forms ask for it; count_ops walks trees)."""
+        key = (what, len(self.body), len(self.writes), id(self.body), id(self.writes))
+        memo = self.__dict__.setdefault("_memo", {})
+        if key not in memo:
+            memo[key] = count(self._exprs())
+        return memo[key]
+
     def operation_count(self) -> int:
         """Arithmetic operations and function calls (sympy's count_ops) of body + writes."""
-        exprs = [a.expr for a in self.body if isinstance(a, Assign)]
-        exprs += [w[2] for w in self.writes]
-        return int(sum(sp.count_ops(e) for e in exprs))
+        return self._counted("ops", lambda exprs: int(sum(sp.count_ops(e) for e in exprs)))
 
     def function_calls(self) -> dict[str, int]:
         """How many calls to each math function the body makes (e.g. sin, cos)."""
-        calls: dict[str, int] = {}
-        exprs = [a.expr for a in self.body if isinstance(a, Assign)] + [w[2] for w in
-                                                                       self.writes]
-        for e in exprs:
-            for f in e.atoms(sp.Function):
-                calls[f.func.__name__] = calls.get(f.func.__name__, 0) + 1
-        return dict(sorted(calls.items()))
+        def count(exprs: list[sp.Expr]) -> dict[str, int]:
+            calls: dict[str, int] = {}
+            for e in exprs:
+                for f in e.atoms(sp.Function):
+                    calls[f.func.__name__] = calls.get(f.func.__name__, 0) + 1
+            return dict(sorted(calls.items()))
+        return dict(self._counted("calls", count))
 
 
 def _toposort(assigns: list[Assign], known: set[sp.Symbol]) -> list[Assign]:
-    """Order assignments so each comes after what it uses; stable otherwise."""
-    defined = {a.name for a in assigns}
-    done = set(known)
-    pending = list(assigns)
+    """Order assignments so each comes after what it uses; stable otherwise.
+
+    Each step takes the first (lowest-index) assignment whose uses are all defined:
+    Kahn's algorithm with the ready ones in a heap by index, O(n log n + uses) instead
+    of a rescan of the pending list per step.
+    """
+    index = {a.name: i for i, a in enumerate(assigns)}
+    missing = [0] * len(assigns)
+    users: list[list[int]] = [[] for _ in assigns]
+    for i, a in enumerate(assigns):
+        for s in a.expr.free_symbols:
+            j = index.get(s)
+            if j is not None and s not in known:
+                missing[i] += 1
+                users[j].append(i)
+    ready = [i for i, m in enumerate(missing) if m == 0]
+    heapq.heapify(ready)
     ordered: list[Assign] = []
-    while pending:
-        for i, a in enumerate(pending):
-            if all(s in done or s not in defined for s in a.expr.free_symbols):
-                ordered.append(a)
-                done.add(a.name)
-                del pending[i]
-                break
-        else:
-            raise ValueError("circular definitions: " + ", ".join(str(a.name) for a in pending))
+    while ready:
+        i = heapq.heappop(ready)
+        ordered.append(assigns[i])
+        for u in users[i]:
+            missing[u] -= 1
+            if missing[u] == 0:
+                heapq.heappush(ready, u)
+    if len(ordered) < len(assigns):
+        done = {a.name for a in ordered}
+        raise ValueError("circular definitions: " + ", ".join(
+            str(a.name) for a in assigns if a.name not in done))
     return ordered
 
 

@@ -38,7 +38,9 @@ class _Names:
     """Mixin: print input symbols as array elements, numbers as float literals."""
 
     def __init__(self, names: dict[sp.Symbol, str], settings: dict | None = None):
-        super().__init__(settings or {})  # type: ignore[call-arg]
+        # Terms print in sympy's canonical argument order (deterministic): sorting them
+        # for display (`order=None`) was a third of rendering for long chains.
+        super().__init__({"order": "none"} | (settings or {}))  # type: ignore[call-arg]
         self._names = names
 
     def _print_Symbol(self, expr: sp.Symbol) -> str:

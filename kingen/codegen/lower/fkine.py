@@ -11,18 +11,63 @@ from ...model.values import Robot, joint_symbol
 from .. import ir
 
 
-def fold_constants(expr: sp.Expr) -> sp.Expr:
+def _fold(e: sp.Basic, memo: dict) -> tuple[sp.Basic, bool]:
+    """`fold_constants` of `e` and whether it holds a symbol, each node visited once.
+
+    The chain product and the Jacobian columns share their subexpressions (a DAG), so
+    a tree walk (`Basic.replace`) visits a shared suffix product once per use and its
+    cost grows exponentially with the chain; `memo` maps each distinct node to its
+    result. `is_number` (itself a tree walk) is asked only of nodes without symbols.
+    """
+    hit = memo.get(e)
+    if hit is not None:
+        return hit
+    args = e.args
+    if not args:
+        new, sym = e, bool(e.free_symbols)
+    else:
+        done = [_fold(a, memo) for a in args]
+        sym = any(s for _, s in done)
+        new = e if all(n is a for (n, _), a in zip(done, args, strict=True)) else \
+            e.func(*[n for n, _ in done])
+    if not sym and new.is_number and not new.is_Integer and not new.is_Float \
+            and not isinstance(new, sp.core.numbers.NaN):
+        new = sp.Float(new.evalf(30), 30)
+    memo[e] = (new, sym)
+    return new, sym
+
+
+def fold_constants(expr: sp.Expr, memo: dict | None = None) -> sp.Expr:
     """Evaluate every constant subexpression (sqrt(2)/2, cos(7*pi/72), …) to a float.
 
     Evaluated with 30 digits so the value printed (rounded once to a double) is the
     correctly rounded constant; the emitted languages then never see `pi` or `sqrt`
-    of a number (C99 has no M_PI, M_SQRT2).
+    of a number (C99 has no M_PI, M_SQRT2). `memo` may be shared between calls over
+    expressions with common parts (each distinct subexpression is folded once).
     """
     with distribute(False):  # keep 0.4318*(a + b) a product, as the chain built it
-        return sp.sympify(expr).replace(
-            lambda e: e.is_number and not e.is_Integer and not e.is_Float
-            and not isinstance(e, sp.core.numbers.NaN),
-            lambda e: sp.Float(e.evalf(30), 30))
+        return _fold(sp.sympify(expr), {} if memo is None else memo)[0]
+
+
+def dag_replace(e: sp.Basic, query, value, memo: dict) -> sp.Basic:
+    """`e.replace(query, value)` (bottom up: arguments first, then the rebuilt node),
+    visiting each distinct subexpression once (`memo`: node → result), so shared parts
+    of a DAG cost once instead of once per path to them."""
+    hit = memo.get(e)
+    if hit is not None:
+        return hit
+    args = e.args
+    new = e
+    if args:
+        done = [dag_replace(a, query, value, memo) for a in args]
+        if any(n is not a for n, a in zip(done, args, strict=True)):
+            new = e.func(*done)
+    if query(new):
+        v = value(new)
+        if v is not None:
+            new = v
+    memo[e] = new
+    return new
 
 
 def _sum_key(term: sp.Expr) -> tuple[int, str]:
@@ -65,9 +110,12 @@ def angle_sums(exprs: list[sp.Expr]) -> tuple[list[sp.Expr], list[tuple[sp.Symbo
                 order.append((sym, ch * cl - sh * sl if k2 == "c" else sh * cl + ch * sl))
         return defs[key]
 
+    memo: dict = {}
+
     def rewrite(e: sp.Expr) -> sp.Expr:
-        return e.replace(lambda x: isinstance(x, (sp.sin, sp.cos)) and x.args[0].is_Add,
-                         lambda x: trig("c" if isinstance(x, sp.cos) else "s", x.args[0]))
+        return dag_replace(e, lambda x: isinstance(x, (sp.sin, sp.cos)) and x.args[0].is_Add,
+                           lambda x: trig("c" if isinstance(x, sp.cos) else "s", x.args[0]),
+                           memo)
 
     with distribute(False):
         out = [rewrite(e) for e in exprs]
@@ -82,12 +130,13 @@ def joint_input(robot: Robot) -> tuple[ir.Array, list[sp.Symbol]]:
 def fkine_function(robot: Robot) -> ir.Function:
     """T = fkine(q): the pose of the tool in the world frame, base and tool included."""
     shape = robot.pose_shape
-    pose, sums = angle_sums(list(fkine_sym(robot).applyfunc(fold_constants)))
+    memo: dict = {}
+    pose, sums = angle_sums([fold_constants(e, memo) for e in fkine_sym(robot)])
     return ir.build(
         "fkine",
         f"Pose of the tool frame, base and tool included: {shape[0]}x{shape[1]} homogeneous "
         "matrix, row-major.",
         [joint_input(robot)],
         [(ir.Array("T", shape, "pose, row-major"), pose)],
-        definitions=[(sym, fold_constants(e)) for sym, e in sums],
+        definitions=[(sym, fold_constants(e, memo)) for sym, e in sums],
     )

@@ -57,6 +57,7 @@ def _definitions(sol: Solution, config: int | None) -> tuple[list[tuple[sp.Symbo
 def ikine_functions(sol: Solution) -> list[ir.Function]:
     robot = sol.robot
     sol = algebraic_trig(sol)
+    memo: dict = {}  # the configurations share their steps: fold each part once
     tarr = _target_array(sol)
     inputs = [(tarr, sol.target_symbols)]
     # all configurations: shared steps are defined once
@@ -78,11 +79,12 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
         by_bits[bits] = row
     for cfg in range(sol.nsol):
         rows += by_bits[sigma_bits(sol, cfg)]
-    defs_all = [(s, fold_constants(e)) for s, e in seen.items()]
+    defs_all = [(s, fold_constants(e, memo)) for s, e in seen.items()]
     qarr = ir.Array("q", (sol.nsol, robot.n), "solutions, one row per configuration")
     doc = (f"All {sol.nsol} closed-form solutions for a {TARGET_DOC[sol.target]}: row k is "
            "configuration k, invalid rows are NaN.")  # each language says what it returns
-    f_all = ir.build("ikine", doc, inputs, [(qarr, [fold_constants(r) for r in rows])], defs_all)
+    f_all = ir.build("ikine", doc, inputs, [(qarr, [fold_constants(r, memo) for r in rows])],
+                     defs_all)
     f_all.kind = "ikine"
     # one configuration: σ as inputs
     defs, names = _definitions(sol, None)
@@ -91,8 +93,9 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
     q1 = ir.Array("q", (robot.n,), "the solution")
     doc1 = "One configuration (bit k of `config` set selects the − branch of σ(k+1))."
     f_one = ir.build("ikine_config", doc1, inputs + [(sig_arr, sol.sigmas)],
-                     [(q1, [fold_constants(vals[j].xreplace(names)) for j in range(robot.n)])],
-                     [(s, fold_constants(e)) for s, e in defs])
+                     [(q1, [fold_constants(vals[j].xreplace(names), memo)
+                             for j in range(robot.n)])],
+                     [(s, fold_constants(e, memo)) for s, e in defs])
     f_one.kind = "ikine_config"
     extra = {"nsol": sol.nsol, "target": sol.target, "cls": sol.cls,
              "branches": sol.branches, "target_doc": TARGET_DOC[sol.target],

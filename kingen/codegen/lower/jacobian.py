@@ -14,6 +14,8 @@ translational rows only (spatial vx vy vz, planar vx vy).
 
 from __future__ import annotations
 
+import dataclasses
+
 import sympy as sp
 
 from ...kinematics.jacobian import flat, kinematics, row_names, task_rows
@@ -26,14 +28,15 @@ def _build(robot: Robot, name: str, doc: str, outputs: list[tuple[ir.Array, list
            kind: str = "jacobian", extra: dict | None = None) -> ir.Function:
     """Fold constants, angle sums over all outputs, one CSE: as `fkine_function` does."""
     sizes = [len(exprs) for _, exprs in outputs]
-    flat = [fold_constants(e) for _, exprs in outputs for e in exprs]
+    memo: dict = {}  # the columns share the FK's suffix products: fold each part once
+    flat = [fold_constants(e, memo) for _, exprs in outputs for e in exprs]
     flat, sums = angle_sums(flat)
     outs, k = [], 0
     for (arr, _), n in zip(outputs, sizes, strict=True):
         outs.append((arr, flat[k:k + n]))
         k += n
     fn = ir.build(name, doc, [joint_input(robot)], outs,
-                  definitions=[(sym, fold_constants(e)) for sym, e in sums])
+                  definitions=[(sym, fold_constants(e, memo)) for sym, e in sums])
     fn.kind = kind
     # (a Jacobian constant for the model still reads q: the NaN guard every function has)
     fn.extra = dict(extra or {})
@@ -89,11 +92,18 @@ def functions(robot: Robot) -> list[ir.Function]:
         gram = "J^T J" if n < nrows else "J J^T"
         # sqrt(det(J Jᵀ)) is the same in the world and the tool frame (an orthogonal
         # change of frame of the rows): the cheaper of the two Jacobians chosen above.
-        fn, _ = _cheapest(
-            robot, [j0_form, je_form], fname,
-            f"Yoshikawa manipulability sqrt(det({gram})) of the Jacobian, {what} "
-            f"({nrows}x{n}): the product of its singular values, 0 at a singularity.",
-            lambda J, arr=arr: [(arr, flat(J))], nrows, kind="manipulability",
-            extra={"rows": nrows, "cols": n, "gram": min(nrows, n), "transpose": n < nrows})
+        doc = (f"Yoshikawa manipulability sqrt(det({gram})) of the Jacobian, {what} "
+               f"({nrows}x{n}): the product of its singular values, 0 at a singularity.")
+        extra = {"rows": nrows, "cols": n, "gram": min(nrows, n), "transpose": n < nrows}
+        if nrows == rows:
+            # all rows: the same expressions as jacob0's and jacobe's builds; relabel the
+            # cheaper one (ties: the world frame) instead of running CSE on it again
+            src = je if je.operation_count() < j0.operation_count() else j0
+            fns.append(dataclasses.replace(src, name=fname, doc=doc, outputs=(arr,),
+                                           kind="manipulability", extra=extra))
+            continue
+        fn, _ = _cheapest(robot, [j0_form, je_form], fname, doc,
+                          lambda J, arr=arr: [(arr, flat(J))], nrows, kind="manipulability",
+                          extra=extra)
         fns.append(fn)
     return fns
