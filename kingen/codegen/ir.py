@@ -169,7 +169,8 @@ def build(name: str, doc: str, inputs: list[tuple[Array, list[sp.Symbol]]],
     ordered = _live(_toposort(assigns, set(symbols)), list(reduced[len(defs):]))
     # Renumber temporaries in the order they are computed, for readable output.
     fresh = sp.numbered_symbols(temp_prefix, real=True)
-    rename = {a.name: next(fresh) for a in ordered if a.name in {s for s, _ in replacements}}
+    temporaries = {s for s, _ in replacements}
+    rename = {a.name: next(fresh) for a in ordered if a.name in temporaries}
     body = [Assign(rename.get(a.name, a.name), a.expr.xreplace(rename)) for a in ordered]
     fn = Function(name, doc, tuple(a for a, _ in inputs), tuple(a for a, _ in outputs),
                   symbols, body)

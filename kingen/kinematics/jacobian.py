@@ -25,6 +25,8 @@ for the compiler. Rows are ``vx vy vz ωx ωy ωz`` (spatial) or ``vx vy ωz`` (
 
 from __future__ import annotations
 
+import functools
+
 import sympy as sp
 from sympy.core.parameters import distribute
 
@@ -111,6 +113,19 @@ class Kinematics:
             for m in blocks:
                 prefix.append(_mul(prefix[-1], m[:dim, :dim]))
             rows = 3 if planar else 6
+            rotations: dict[tuple[int, str, sp.Expr], sp.Matrix] = {}
+
+            def world_rotation(b: int, axis: str | None, angle: sp.Expr) -> sp.Matrix:
+                """prefix[b]·R_axis(angle), the world rotation inside block b; the
+                columns and the world form ask for the same ones."""
+                if axis is None:
+                    return prefix[b]
+                key = (b, axis, angle)
+                if key not in rotations:
+                    rotations[key] = _mul(prefix[b], _rotation(axis, angle, planar))
+                return rotations[key]
+
+            self._world_rotation = world_rotation
             j0: list[list[sp.Expr]] = [[sp.S.Zero] * robot.n for _ in range(rows)]
             je: list[list[sp.Expr]] = [[sp.S.Zero] * robot.n for _ in range(rows)]
             for b, g in enumerate(groups):
@@ -128,8 +143,7 @@ class Kinematics:
                     after = _mul(rest[0], suffix[b + 1]) if rest else suffix[b + 1]
                     s = [after[i, dim] for i in range(dim)]
                     rs_t = after[:dim, :dim].T
-                    rot = (_mul(prefix[b], _rotation(axis, angle, planar)) if axis
-                           else prefix[b])
+                    rot = world_rotation(b, axis, angle)
                     sign = -1 if e.flip else 1
                     k = "xyz".index(e.axis)
                     col0: list[sp.Expr]
@@ -151,7 +165,12 @@ class Kinematics:
         self.jacob0_suffix = j0
         self.jacobe = je
         self.jacob0_world = self._jacob0_world(groups, prefix, numeric, rows, dim)
-        self.jacobe_rotated = self._rotate_to_tool(self.jacob0_world, dim)
+
+    @functools.cached_property
+    def jacobe_rotated(self) -> list[list[sp.Expr]]:
+        """``diag(Rᵀ, Rᵀ)·J0`` of the world form: built on first use (only planar
+        chains offer it to the code generator, where 2x2 rotations make it cheap)."""
+        return self._rotate_to_tool(self.jacob0_world, 2 if self.robot.planar else 3)
 
     def _rotate_to_tool(self, j0: list[list[sp.Expr]], dim: int) -> list[list[sp.Expr]]:
         """``diag(Rᵀ, Rᵀ) J0``: the tool-frame Jacobian from a world-frame one."""
@@ -181,9 +200,8 @@ class Kinematics:
                     v = e.argument()
                     if numeric:
                         v = v.xreplace(numeric)
-                    rot = (_mul(prefix[b], _rotation(axis, angle + v if e.is_rotation
-                                                     else angle, planar))
-                           if axis else prefix[b])
+                    rot = self._world_rotation(b, axis, angle + v if e.is_rotation
+                                               else angle)
                     k = "xyz".index(e.axis)
                     if e.is_rotation:
                         angle = angle + v
