@@ -16,6 +16,13 @@ The synthetic chains are revolute, with axes z, y, x in turn and alternating Tx/
 temporary folder. The growth exponent is the least-squares slope of log(CPU) against
 log(joints) over the synthetic chains from 6 joints on (below that, start-up dominates).
 
+Measured on 2026-12-18 on the shared 2-core machine (load 5-10, so CPU figures are
+inflated and noisy; compare within one run): `--lang all --real both` of chain14 took
+28.8 and 30.3 s on main and 8.1 and 7.3 s with the DAG-walking lowering, alternating in
+one session (3.5-4.1x); puma560 7.5 s -> 6.5 s. Full table after: startup 1.74 s,
+chain2 2.31, chain6 4.52, chain10 5.70, chain12 6.67, chain16 9.15 s (k = 0.77 over
+N >= 6; before 49.2 s at 16 joints, k = 2.51); --check of puma560 20.0 s.
+
 Benchmarks print figures; they do not fail: the last columns say PASS or MISS against
 the targets of the issue (≤ 3 s CPU for `--lang all` up to 16 joints, ≤ 10 s for
 `--check` of a 6-joint arm, growth no faster than N²).
