@@ -151,8 +151,7 @@ def test_residual_against_an_independent_angle(key):
     assert len(rows) > 300
     got = reference.fkine(robot, rows)
     want = task(sol, targets.reshape(-1, 4, 4))
-    if robot.n == 5 or key.startswith("pitch4"):  # the task (not T) is solved exactly
-        assert np.abs(task(sol, got) - want).max() < 1e-10
+    assert np.abs(task(sol, got) - want).max() < 1e-10  # the task (not T) is solved exactly
     angle = rotation_angle(got[:, :3, :3], targets.reshape(-1, 4, 4)[:, :3, :3])
     assert angle.max() > 0.3  # T itself is missed: the residual has something to say
     _, c = harness.call(b, "ikine_residual", [targets, rows], [])
