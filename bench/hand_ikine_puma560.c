@@ -9,13 +9,14 @@
  *             for both shoulders; W = a3 s3 + d4 c3 = +-sqrt(a3^2 + d4^2 - K^2);
  *             q3 = +-atan2(|W|, K) - atan2(d4, a3); c3, s3 by a 2x2 solve   1 atan2, 1 sqrt
  *   q2:       (X, pz) = R(q2) (a2 + K, W): q2 = atan2(pz, X) - atan2(W, a2 + K), where
- *             the second term only changes sign with W; c2, s2 by a 2x2 solve  3 atan2
+ *             the second term only changes sign with W and the first for -X is
+ *             pi - atan2(pz, X) (mod 2 pi); c2, s2 by a 2x2 solve             2 atan2
  *   wrist:    M = R03^T R (rows shared where they depend on q1 only); no flip
  *             q4 = atan2(M12, M02), q5 = atan2(-sqrt(M02^2 + M12^2), M22), q6 from rows 0-1
  *             of M and (c4, s4) ~ (M02, M12), so q4 + q6 stays right at q5 = 0; the flipped
  *             wrist is (q4 +- pi, -q5, q6 +- pi)                           12 atan2, 4 sqrt
  *
- * 18 atan2 and 6 sqrt (inline sqrtsd) for all 8 solutions; 6 atan2 and 3 sqrt for one
+ * 17 atan2 and 6 sqrt (inline sqrtsd) for all 8 solutions; 6 atan2 and 3 sqrt for one
  * (q2 = atan2 of the 2x2 solve there).
  * Same signatures, configuration numbering (bit 0 shoulder r/l, bit 1 elbow u/d, bit 2
  * wrist n/f), NaN rows and return values as the kingen-generated puma560_ikine and
@@ -99,7 +100,7 @@ static void shoulder(const double T[16], const arm_t *a, double x, shoulder_t *s
     const double c1 = (x * px - D3 * py) * a->inv_r2;
     const double s1 = (D3 * px + x * py) * a->inv_r2;
     int j;
-    s->q1 = wrap(atan2(s1, c1));
+    s->q1 = atan2(s1, c1); /* atan2 is in (-pi, pi] already: no wrap */
     for (j = 0; j < 3; ++j) {
         s->u[j] = c1 * T[j] + s1 * T[4 + j];
         s->v[j] = c1 * T[4 + j] - s1 * T[j];
@@ -129,10 +130,10 @@ static double arm_wrist(const double T[16], const arm_t *a, const shoulder_t *s,
         n5 = -m02;
     }
     q[2] = q3;
-    q[3] = wrap(atan2(s4, c4));
-    q[4] = wrap(atan2(n5, m22));
-    q[5] = wrap(atan2(c4 * s->v[0] - s4 * m00, c4 * s->v[1] - s4 * m01));
-    return with_q2 ? wrap(atan2(sy, cy)) : 0.0;
+    q[3] = atan2(s4, c4);
+    q[4] = atan2(n5, m22);
+    q[5] = atan2(c4 * s->v[0] - s4 * m00, c4 * s->v[1] - s4 * m01);
+    return with_q2 ? atan2(sy, cy) : 0.0;
 }
 
 static void nan_rows(double *q, int n)
@@ -146,7 +147,7 @@ static void nan_rows(double *q, int n)
 int hand_puma560_ikine(const double T[16], double q[8][6])
 {
     arm_t a;
-    double g, h, q3[2], c3[2], s3[2], w[2];
+    double g, h, f0, q3[2], c3[2], s3[2], w[2];
     int sh, el, j;
     if (!arm(T, &a)) {
         nan_rows(&q[0][0], 48);
@@ -161,12 +162,14 @@ int hand_puma560_ikine(const double T[16], double q[8][6])
         c3[el] = (A3 * a.k + D4 * w[el]) * (1.0 / RHO2);
         s3[el] = (A3 * w[el] - D4 * a.k) * (1.0 / RHO2);
     }
+    f0 = atan2(T[11], a.xa);
     for (sh = 0; sh < 2; ++sh) { /* bit 0: r (X > 0), l (X < 0) */
         const double x = sh ? -a.xa : a.xa;
         shoulder_t s;
-        double f;
+        /* q2 = f - atan2(W, a2 + K), f = atan2(pz, X); atan2(pz, -X) = pi - atan2(pz, X)
+           modulo 2 pi (the wrap below), so one atan2 serves both shoulders */
+        const double f = sh ? PI - f0 : f0;
         shoulder(T, &a, x, &s);
-        f = atan2(T[11], x); /* q2 = f - atan2(W, a2 + K) */
         for (el = 0; el < 2; ++el) { /* bit 1: u, d; W < 0 for ru and ld */
             const int e = (sh ^ el) ? 1 : 0;
             double *qn = q[sh | el << 1], *qf = q[sh | el << 1 | 4];

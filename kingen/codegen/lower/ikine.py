@@ -5,9 +5,10 @@ a previous configuration (`ikine_nearest`, which calls `ikine`)."""
 from __future__ import annotations
 
 import sympy as sp
+from sympy.core.parameters import distribute
 
 from ...kinematics.guards import wrap_angle
-from ...kinematics.ikine import algebraic_trig, flip_branch
+from ...kinematics.ikine import algebraic_trig, branch_invariant, flip_branch
 from ...kinematics.ikine.solution import (
     TARGET_DOC,
     Solution,
@@ -28,16 +29,20 @@ def _target_array(sol: Solution) -> ir.Array:
     return ir.Array(name, shape, TARGET_DOC[sol.target])
 
 
-def _definitions(sol: Solution, config: int | None) -> tuple[list[tuple[sp.Symbol, sp.Expr]],
-                                                              dict[sp.Symbol, sp.Symbol]]:
+def _definitions(sol: Solution, config: int | None,
+                 invariant: dict[sp.Symbol, set[int]] | None = None,
+                 ) -> tuple[list[tuple[sp.Symbol, sp.Expr]], dict[sp.Symbol, sp.Symbol]]:
     """Step definitions for one configuration (or with σ symbols, config None), renaming
-    each step symbol by the branch signs it depends on so configurations share steps."""
+    each step symbol by the branch signs it depends on so configurations share steps.
+    A step in `invariant` does not depend on the signs listed there (`branch_invariant`):
+    its name omits them, and the configuration with those signs + defines it (the
+    callers define configurations in increasing order of their σ bits)."""
     depends: dict[sp.Symbol, set[int]] = {}
     for st in sol.steps:
         dep = {k for k, s in enumerate(sol.sigmas) if st.expr.has(s)}
         for other in st.expr.free_symbols:
             dep |= depends.get(other, set())
-        depends[st.symbol] = dep
+        depends[st.symbol] = dep - (invariant or {}).get(st.symbol, set())
     defs: list[tuple[sp.Symbol, sp.Expr]] = []
     names: dict[sp.Symbol, sp.Symbol] = {}
     for st in sol.steps:
@@ -50,13 +55,15 @@ def _definitions(sol: Solution, config: int | None) -> tuple[list[tuple[sp.Symbo
         names[st.symbol] = new
         sig = {} if config is None else {s: (-1 if config >> k & 1 else 1)
                                          for k, s in enumerate(sol.sigmas)}
-        defs.append((new, st.expr.xreplace(sig).xreplace(names)))
+        with distribute(False):  # keep 0.43*(c1*px + s1*py) a product (shared)
+            defs.append((new, st.expr.xreplace(sig).xreplace(names)))
     return defs, names
 
 
 def ikine_functions(sol: Solution) -> list[ir.Function]:
     robot = sol.robot
     sol = algebraic_trig(sol)
+    invariant = branch_invariant(sol)
     tarr = _target_array(sol)
     inputs = [(tarr, sol.target_symbols)]
     # all configurations: shared steps are defined once
@@ -65,7 +72,7 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
     flip = flip_branch(sol)
     by_bits: dict[int, list[sp.Expr]] = {}
     for bits in sorted(range(sol.nsol), key=lambda b: (flip is not None and b >> flip & 1, b)):
-        defs, names = _definitions(sol, bits)
+        defs, names = _definitions(sol, bits, invariant)
         for sym, e in defs:
             seen.setdefault(sym, e)
         vals = joint_values(sol, bits)

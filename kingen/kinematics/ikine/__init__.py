@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from .algebraic import algebraic_trig
 from .derive import derive
-from .solution import IKError, Solution, Step
+from .solution import IKError, Solution, Step, branch_invariant
 from .wrist import flip_branch
 
-__all__ = ["derive", "IKError", "Solution", "Step", "algebraic_trig", "flip_branch"]
+__all__ = ["derive", "IKError", "Solution", "Step", "algebraic_trig", "branch_invariant",
+           "flip_branch"]

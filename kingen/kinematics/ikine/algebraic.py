@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import sympy as sp
+from sympy.core.parameters import distribute
+from sympy.simplify.fu import TR10i
 
 from ..guards import acos_clamped, clamp_unit, div_or
 from .solution import Solution, Step
@@ -10,8 +12,119 @@ from .solution import Solution, Step
 
 def _split_const(e: sp.Expr, sigmas: list[sp.Symbol]) -> tuple[sp.Expr, sp.Expr]:
     """e = core + k with k a number once the branch signs are chosen (0 if none)."""
-    k = sum((t for t in sp.Add.make_args(e) if t.free_symbols <= set(sigmas)), sp.S.Zero)
-    return sp.expand(e - k), k
+    terms = sp.Add.make_args(e)
+    k = sp.Add(*(t for t in terms if t.free_symbols <= set(sigmas)))
+    # not expanded: keep the sums `_collect_trig` collected
+    return sp.Add(*(t for t in terms if not t.free_symbols <= set(sigmas))), k
+
+
+def _latest(e: sp.Expr, rank: dict[sp.Symbol, int]) -> int:
+    """Index of the latest solved angle in a sine or cosine's argument (-1 if none)."""
+    return max((rank.get(s, -1) for s in e.args[0].free_symbols), default=-1)
+
+
+def _angle_sum(arg: sp.Expr, rank: dict[sp.Symbol, int]) -> bool:
+    """A sum of ± solved angles and constants (whose sine and cosine `_sum_trig` builds)."""
+    return all(t.is_number or (t if t.is_Symbol else -t) in rank
+               for t in sp.Add.make_args(arg))
+
+
+def _collect_trig(e: sp.Expr, rank: dict[sp.Symbol, int]) -> sp.Expr:
+    """``e`` with products of sines and cosines merged into those of angle sums
+    (``c2 c3 − s2 s3 → cos(q2 + q3)``, sympy's TR10i) and every sum collected over the
+    sines and cosines of its latest angle, recursively: the coefficients then depend on
+    earlier angles only, so branches that share those angles share the coefficients."""
+    if not e.has(sp.sin, sp.cos):
+        return e
+    if not e.is_Add:
+        return e.func(*(_collect_trig(a, rank) for a in e.args))
+    e = sp.expand(e)
+    merged = TR10i(e)
+    if all(_angle_sum(t.args[0], rank) for t in merged.atoms(sp.sin, sp.cos)):
+        e = merged  # not cos(2 q1) and the like, which would cost a libm call
+    if not e.is_Add:
+        return _collect_trig(e, rank)
+    trig = [t for t in e.atoms(sp.sin, sp.cos) if _latest(t, rank) >= 0]
+    if not trig:
+        return e
+    top = max(_latest(t, rank) for t in trig)
+    keys = sorted((t for t in trig if _latest(t, rank) == top), key=sp.default_sort_key)
+    parts = sp.collect(e, keys, evaluate=False)
+    if set(parts) == {sp.S.One}:
+        return _group_numbers(e)
+    return _group_numbers(sp.Add(*(_signed(k, _collect_trig(parts[k], rank))
+                                   for k in sorted(parts, key=sp.default_sort_key))))
+
+
+def _group_numbers(e: sp.Expr) -> sp.Expr:
+    """A sum with the terms that share a numeric factor (up to sign) grouped,
+    ``0.43 c1 px + 0.43 s1 py + k → 0.43 (c1 px + s1 py) + k``, so that the same linear
+    form under other factors (−0.02 (c1 px + s1 py)) is computed once."""
+    groups: dict[sp.Expr, list[sp.Expr]] = {}
+    for t in sp.Add.make_args(e):
+        num, rest = t.as_coeff_Mul()
+        if num.is_Float or num.is_Rational and num not in (1, -1):
+            groups.setdefault(abs(num), []).append(rest if num > 0 else -rest)
+        else:
+            groups.setdefault(sp.S.One, []).append(t)
+    if all(len(g) < 2 for k, g in groups.items() if k != 1):
+        return e
+    out = list(groups.get(sp.S.One, []))
+    with distribute(False):
+        for k, g in groups.items():
+            if k == 1:
+                continue
+            inner = sp.Add(*g)
+            if len(g) > 1 and sp.Add.make_args(inner)[0].could_extract_minus_sign():
+                out.append(sp.Mul(-k, sp.Add(*(-t for t in g)), evaluate=False))
+            else:
+                out.append(sp.Mul(k, inner, evaluate=False) if len(g) > 1 else k * g[0])
+        return sp.Add(*out)
+
+
+def _signed(k: sp.Expr, coef: sp.Expr) -> sp.Expr:
+    """k·coef with a negated sum written −(…), so that ``−(c1 r11 + s1 r21)`` shares
+    ``c1 r11 + s1 r21`` with the other rows (sympy would distribute the sign)."""
+    if coef.is_Add and sp.Add.make_args(coef)[0].could_extract_minus_sign():
+        return sp.Mul(-1, k, sp.Add(*(-t for t in sp.Add.make_args(coef))), evaluate=False)
+    return k * coef
+
+
+def _sum_trig(e: sp.Expr, trig: dict[sp.Expr, sp.Expr], steps: list[Step],
+              sums: dict[sp.Expr, tuple[sp.Symbol, sp.Symbol]]) -> sp.Expr:
+    """sin/cos of a sum of solved angles (±q plus a constant) from the sines and
+    cosines of its parts, each sum a named step defined once (2 products and a sum)."""
+
+    def cs(arg: sp.Expr) -> tuple[sp.Expr, sp.Expr] | None:
+        if arg.is_number:
+            return sp.cos(arg), sp.sin(arg)
+        if arg.is_Symbol and sp.cos(arg) in trig:
+            return trig[sp.cos(arg)], trig[sp.sin(arg)]
+        if (-arg).is_Symbol and sp.cos(-arg) in trig:
+            return trig[sp.cos(-arg)], -trig[sp.sin(-arg)]
+        if not arg.is_Add:
+            return None
+        if arg in sums:
+            return sums[arg]
+        terms = sorted(sp.Add.make_args(arg), key=sp.default_sort_key)
+        head, last = cs(sp.Add(*terms[:-1])), cs(terms[-1])
+        if head is None or last is None:
+            return None
+        label = "_".join(sp.sstr(t).replace("-", "m").replace("*", "")
+                         for t in terms if not t.is_number)
+        c, s = sp.Symbol(f"c_{label}", real=True), sp.Symbol(f"s_{label}", real=True)
+        (ch, sh), (cl, sl) = head, last
+        steps.extend([Step(c, ch * cl - sh * sl), Step(s, sh * cl + ch * sl)])
+        sums[arg] = (c, s)
+        return c, s
+
+    def rep(x: sp.Expr) -> sp.Expr:
+        got = cs(x.args[0]) if x.args[0].is_Add else None
+        if got is None:
+            return x
+        return got[0] if isinstance(x, sp.cos) else got[1]
+
+    return e.replace(lambda x: isinstance(x, (sp.sin, sp.cos)) and x.args[0].is_Add, rep)
 
 
 def algebraic_trig(sol: Solution) -> Solution:
@@ -23,8 +136,14 @@ def algebraic_trig(sol: Solution) -> Solution:
     always agrees with the trig values used downstream (also for a zero vector)."""
     steps: list[Step] = []
     trig: dict[sp.Expr, sp.Expr] = {}
+    sums: dict[sp.Expr, tuple[sp.Symbol, sp.Symbol]] = {}
+    rank = {st.symbol: n for n, st in enumerate(sol.steps)}
     for n, st in enumerate(sol.steps):
-        expr = st.expr.xreplace(trig) if trig else st.expr
+        expr = st.expr
+        if trig and expr.has(sp.sin, sp.cos):
+            expr = _sum_trig(_collect_trig(expr, rank), trig, steps, sums)
+            with distribute(False):  # keep the factors `_group_numbers` made
+                expr = expr.xreplace(trig)
         q = st.symbol
         used = any(later.expr.has(sp.cos(q)) or later.expr.has(sp.sin(q))
                    for later in sol.steps[n + 1:])

@@ -7,11 +7,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
+from ...model import sampling
 from ...model.errors import KingenError
 from ...model.values import Robot, joint_symbol
 from .. import display
 from ..guards import wrap_angle
-from ..numeric import compile_lines, printer
+from ..numeric import compile_lines, pose_function, printer
 
 
 class IKError(KingenError):
@@ -192,4 +193,60 @@ def config_letters(sol: Solution) -> list[str]:
     for cfg in range(sol.nsol):
         out.append("".join((LETTERS.get(b, ("+", "-")) if letters(sol) else ("+", "-"))
                            [cfg >> k & 1] for k, b in enumerate(sol.branches)))
+    return out
+
+
+def branch_invariant(sol: Solution, count: int = 24, seed: int = 29,
+                     rtol: float = 1e-9) -> dict[sp.Symbol, set[int]]:
+    """Per step symbol, the branch signs σ_k it does not depend on although its inputs do
+    (e.g. the elbow cosine of a Puma, a function of the squared reach the two shoulder
+    branches share; or the norm of q2's atan2 arguments), checked numerically on reachable
+    targets: flipping σ_k changes the value by at most `rtol` (relative) wherever both
+    are finite, on at least half of the targets, and the NaN pattern not at all. The code
+    then computes such a step once for both branches. `sol` is evaluated as given (the
+    lowering passes its algebraic-trig form)."""
+    if not sol.sigmas:
+        return {}
+    robot = sol.robot
+    names = {s: f"t[{i}]" for i, s in enumerate(sol.target_symbols)}
+    names |= {s: f"g[{k}]" for k, s in enumerate(sol.sigmas)}
+    p = printer(names)
+    lines = ["def solve(t, g):", "    v = {}"]
+    for st in sol.steps:
+        lines.append("    try:")
+        lines.append(f"        {st.symbol.name} = {p.doprint(st.expr)}")
+        lines.append("    except (ValueError, ZeroDivisionError, OverflowError):")
+        lines.append(f"        {st.symbol.name} = float('nan')")
+        lines.append(f"    v[{st.symbol.name!r}] = {st.symbol.name}")
+    lines.append("    return v")
+    solve = compile_lines(lines, names)["solve"]
+    targets = [target_of(sol, T) for T in
+               pose_function(robot)(sampling.uniform(robot, count, seed))]
+    nsig = len(sol.sigmas)
+    values = {}
+    for bits in range(2 ** nsig):
+        g = [-1.0 if bits >> k & 1 else 1.0 for k in range(nsig)]
+        values[bits] = [solve(t, g) for t in targets]
+    out: dict[sp.Symbol, set[int]] = {}
+    for st in sol.steps:
+        name = st.symbol.name
+        free = set()
+        for k in range(nsig):
+            ok, finite = True, 0
+            for bits in range(2 ** nsig):
+                if bits >> k & 1:
+                    continue
+                for a, b in zip(values[bits], values[bits | 1 << k], strict=True):
+                    x, y = complex(a[name]), complex(b[name])
+                    if (x != x) != (y != y):
+                        ok = False
+                    elif x == x:
+                        finite += 1
+                        ok &= abs(x - y) <= rtol * max(1.0, abs(x))
+                if not ok:
+                    break
+            if ok and 2 * finite >= count * 2 ** (nsig - 1):
+                free.add(k)
+        if free:
+            out[st.symbol] = free
     return out
