@@ -29,7 +29,7 @@ def _angle_sum(arg: sp.Expr, rank: dict[sp.Symbol, int]) -> bool:
                for t in sp.Add.make_args(arg))
 
 
-def _collect_trig(e: sp.Expr, rank: dict[sp.Symbol, int]) -> sp.Expr:
+def _collect_trig(e: sp.Expr, rank: dict[sp.Symbol, int], depth: int = 0) -> sp.Expr:
     """``e`` with products of sines and cosines merged into those of angle sums
     (``c2 c3 − s2 s3 → cos(q2 + q3)``, sympy's TR10i) and every sum collected over the
     sines and cosines of its latest angle, recursively: the coefficients then depend on
@@ -37,13 +37,13 @@ def _collect_trig(e: sp.Expr, rank: dict[sp.Symbol, int]) -> sp.Expr:
     if not e.has(sp.sin, sp.cos):
         return e
     if not e.is_Add:
-        return e.func(*(_collect_trig(a, rank) for a in e.args))
+        return e.func(*(_collect_trig(a, rank, depth) for a in e.args))
     e = sp.expand(e)
     merged = TR10i(e)
     if all(_angle_sum(t.args[0], rank) for t in merged.atoms(sp.sin, sp.cos)):
         e = merged  # not cos(2 q1) and the like, which would cost a libm call
     if not e.is_Add:
-        return _collect_trig(e, rank)
+        return _collect_trig(e, rank, depth)
     trig = [t for t in e.atoms(sp.sin, sp.cos) if _latest(t, rank) >= 0]
     if not trig:
         return e
@@ -51,9 +51,16 @@ def _collect_trig(e: sp.Expr, rank: dict[sp.Symbol, int]) -> sp.Expr:
     keys = sorted((t for t in trig if _latest(t, rank) == top), key=sp.default_sort_key)
     parts = sp.collect(e, keys, evaluate=False)
     if set(parts) == {sp.S.One}:
-        return _group_numbers(e)
-    return _group_numbers(sp.Add(*(_signed(k, _collect_trig(parts[k], rank))
-                                   for k in sorted(parts, key=sp.default_sort_key))))
+        return e
+    terms = [_signed(k, _collect_trig(parts[k], rank, depth + 1))
+             for k in sorted(parts, key=sp.default_sort_key)]
+    # At the top, group only the terms without the latest angle (shared by its
+    # branches); a term k·c3·v0 is cheaper with k·v0 shared between c3 and s3 terms.
+    # Inside a coefficient, group all: 0.02 (c1 px + s1 py) and 0.43 (c1 px + s1 py).
+    latest = [t for t in terms if depth == 0 and any(_latest(x, rank) == top
+                                                     for x in t.atoms(sp.sin, sp.cos))]
+    rest = [t for t in terms if not any(t is x for x in latest)]
+    return sp.Add(*latest, _group_numbers(sp.Add(*rest)))
 
 
 def _group_numbers(e: sp.Expr) -> sp.Expr:

@@ -1,0 +1,83 @@
+"""What the IK lowering shares between branches (issue 13, item 2): angle sums and collected
+coefficients (`algebraic_trig`), steps that do not depend on a branch sign although their
+inputs do (`branch_invariant`). Checked against the numpy reference: every valid row
+reproduces its target, and the sharing removes the library calls the geometry says are
+redundant."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import kingen
+from kingen.codegen.lower.ikine import ikine_functions
+from kingen.kinematics.ikine import algebraic_trig, branch_invariant
+from kingen.kinematics.ikine.solution import numeric_solver, target_of
+from kingen.model import sampling
+from kingen.verify import ikine, reference
+
+from helpers import load_model
+
+MODELS = ["puma560", "ur5", "irb140", "stanford"]
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_rewritten_steps_reproduce_every_target(name):
+    """The collected, angle-sum form solves what the derived steps solve: every valid row
+    reproduces its target through the numpy reference to 1e-10, with as many valid rows
+    (random configurations, 20 % of the joints at 0, ±π/2 or π)."""
+    robot = load_model(name)
+    sol = kingen.solve_ik(robot)
+    Q = sampling.with_degenerate(robot, 300, seed=41)
+    poses = reference.fkine(robot, Q)
+    derived, rewritten = numeric_solver(sol), numeric_solver(algebraic_trig(sol))
+    rows = np.array([rewritten(target_of(sol, T)) for T in poses])
+    base = np.array([derived(target_of(sol, T)) for T in poses])
+    st = ikine.evaluate(sol, Q, rows)
+    assert st.max_residual <= 1e-10
+    assert st.solutions == int((~np.isnan(base).any(axis=2)).sum())
+    assert st.wrong == 0
+
+
+def _steps(name: str):
+    return algebraic_trig(kingen.solve_ik(load_model(name)))
+
+
+def test_puma_elbow_is_shared_by_the_shoulders():
+    """The Puma's elbow angle depends on the squared distance from the shoulder to the
+    wrist centre only, the same for both shoulder solutions; q1 does not."""
+    sol = _steps("puma560")
+    inv = branch_invariant(sol)
+    by = {s.symbol.name: inv.get(s.symbol, set()) for s in sol.steps}
+    shoulder, elbow = sol.branches.index("shoulder"), sol.branches.index("elbow")
+    assert shoulder in by["cq3_a"] and elbow in by["cq3_a"]  # acos argument: no σ at all
+    assert shoulder in by["q3"] and elbow not in by["q3"]
+    assert shoulder not in by["q1"] and shoulder not in by["cq1"]
+    assert elbow not in by["q2"] and shoulder not in by["q2"]
+    # |(x, y)| of q2's atan2 is the reach in the arm plane: one norm for all four arms
+    assert {shoulder, elbow} <= by["rq2"]
+
+
+def test_invariance_is_not_claimed_for_a_changing_step():
+    """Flipping a sign that changes a step by a half turn (the wrist flip of q4) or a
+    reflection (q1 across the shoulders) is never reported as invariant."""
+    for name in ("puma560", "irb140"):
+        sol = _steps(name)
+        inv = branch_invariant(sol)
+        wrist = sol.branches.index("wrist")
+        q4 = next(s.symbol for s in sol.steps if s.joint == 3)
+        assert wrist not in inv.get(q4, set())
+
+
+def test_puma_ikine_calls_what_the_geometry_needs():
+    """All 8 Puma solutions: one acos for the two shoulders, one for the elbow of both
+    shoulders; one atan2 for the shoulder direction and q2, q4, q5, q6 for each of the
+    four arms (the wrist flip derives the other four rows without library calls); no
+    sin or cos of a solved angle."""
+    f_all, f_one, _ = ikine_functions(kingen.solve_ik(load_model("puma560")))
+    calls = f_all.function_calls()
+    assert calls.get("acos", 0) == 2
+    assert calls.get("atan2", 0) == 1 + 4 * 4
+    assert "sin" not in calls and "cos" not in calls
+    one = f_one.function_calls()
+    assert one.get("acos", 0) == 2 and one.get("atan2", 0) == 5
