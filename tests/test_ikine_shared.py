@@ -51,22 +51,25 @@ def test_puma_elbow_is_shared_by_the_shoulders():
     by = {s.symbol.name: inv.get(s.symbol, set()) for s in sol.steps}
     shoulder, elbow = sol.branches.index("shoulder"), sol.branches.index("elbow")
     assert shoulder in by["cq3_a"] and elbow in by["cq3_a"]  # acos argument: no σ at all
-    assert shoulder in by["q3"] and elbow not in by["q3"]
-    assert shoulder not in by["q1"] and shoulder not in by["cq1"]
-    assert elbow not in by["q2"] and shoulder not in by["q2"]
+    assert shoulder in by["cq3"] and elbow not in by["cq3"]
+    assert shoulder not in by["cq1"] and shoulder not in by["sq1"]
+    assert elbow not in by["cq2_0"] and shoulder not in by["cq2_0"]
+    # joint values are never shared: each branch rounds its own
+    assert all(not inv.get(s.symbol) for s in sol.steps if s.joint is not None)
     # |(x, y)| of q2's atan2 is the reach in the arm plane: one norm for all four arms
     assert {shoulder, elbow} <= by["rq2"]
 
 
 def test_invariance_is_not_claimed_for_a_changing_step():
-    """Flipping a sign that changes a step by a half turn (the wrist flip of q4) or a
-    reflection (q1 across the shoulders) is never reported as invariant."""
+    """Flipping a sign that turns a step's direction over (cos q4 and sin q4 under the
+    wrist flip) is never reported as invariant."""
     for name in ("puma560", "irb140"):
         sol = _steps(name)
         inv = branch_invariant(sol)
         wrist = sol.branches.index("wrist")
-        q4 = next(s.symbol for s in sol.steps if s.joint == 3)
-        assert wrist not in inv.get(q4, set())
+        trig4 = [s.symbol for s in sol.steps if s.symbol.name in ("cq4", "sq4")]
+        assert len(trig4) == 2
+        assert all(wrist not in inv.get(t, set()) for t in trig4)
 
 
 def test_puma_ikine_calls_what_the_geometry_needs():

@@ -247,6 +247,8 @@ def branch_invariant(sol: Solution, count: int = 24, seed: int = 29,
                     break
             if ok and 2 * finite >= count * 2 ** (nsig - 1):
                 free.add(k)
-        if free:
+        # never a joint value itself: each branch rounds its own (a value exactly on a
+        # joint limit must stay within it, kingen.verify.ikine.evaluate_nearest)
+        if free and st.joint is None:
             out[st.symbol] = free
     return out
