@@ -196,6 +196,8 @@ class CFloatPrinter(CPrinter):
             return f"sqrtf({self._print(base)})"
         if exp == -sp.Rational(1, 2):
             return f"1.0F/sqrtf({self._print(base)})"
+        if exp == -1:  # sympy spells it 1.0/x, a double (the Panda's 1/(|a| + 1e-300))
+            return f"1.0F/({self._print(base)})"
         return super()._print_Pow(expr)
 
 
