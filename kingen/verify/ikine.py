@@ -210,11 +210,13 @@ def evaluate_nearest(sol: Solution, Q: np.ndarray, P: np.ndarray, got: np.ndarra
     recovered = ok & has & (np.abs(got - rep) <= recover).all(axis=1)
     st.recovered = int(recovered.sum())
     doubt = np.nonzero(interior & ~recovered & ~(d_got <= d_rep + near))[0]
-    at = dict(zip(doubt[ok[doubt]].tolist(),
-                  at_singularity(robot, sol, Q[doubt[ok[doubt]]], singular).tolist(),
+    # free-joint class: no solution at a singularity of the locked chain (the arm
+    # stretched along axis 1, see `evaluate`) counts as singular too
+    asked = doubt if sol.free is not None else doubt[ok[doubt]]
+    at = dict(zip(asked.tolist(), at_singularity(robot, sol, Q[asked], singular).tolist(),
                   strict=True))
     for m in doubt:
-        if ok[m] and at[m]:
+        if (ok[m] or sol.free is not None) and at[m]:
             st.singular += 1
         else:
             st.wrong += 1
