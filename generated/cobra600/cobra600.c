@@ -9,8 +9,8 @@
  *   cobra600_fkine_jacob0: 31 operations (3 cos, 3 sin)
  *   cobra600_manipulability: 20 operations (2 cos, 2 sin)
  *   cobra600_manipulability_trans: 19 operations (2 cos, 2 sin)
- *   cobra600_ikine: 119 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
- *   cobra600_ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
+ *   cobra600_ikine: 87 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+ *   cobra600_ikine_config: 57 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
  *   cobra600_ikine_nearest: calls ikine, then picks one row
  *   cobra600_ikine_num: iterative (calls the functions above)
  * Checked by `kingen cobra600.yaml --check`: compiled and compared with kingen's
@@ -59,10 +59,10 @@ void cobra600_fkine(const double q[COBRA600_DOF], double T[16])
     const double x3 = cos(q[1]);
     const double x4 = cos(q[3]);
     const double x5 = sin(q[3]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double s_1_2 = x0*x3 + x1*x2;
     const double x6 = c_1_2*x4 + s_1_2*x5;
-    const double x7 = -c_1_2*x5 + s_1_2*x4;
+    const double x7 = s_1_2*x4 - c_1_2*x5;
     T[0] = x6;
     T[1] = x7;
     T[2] = 0.0;
@@ -92,15 +92,15 @@ void cobra600_jacob0(const double q[COBRA600_DOF], double J[24])
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
     const double x3 = cos(q[1]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double x4 = 0.275*c_1_2;
     const double s_1_2 = x0*x3 + x1*x2;
     const double x5 = 0.275*s_1_2;
-    J[0] = -0.325*x0 - x5;
+    J[0] = -x5 - 0.325*x0;
     J[1] = -x5;
     J[2] = 0.0;
     J[3] = 0.0;
-    J[4] = 0.325*x2 + x4;
+    J[4] = x4 + 0.325*x2;
     J[5] = x4;
     J[6] = 0.0;
     J[7] = 0.0;
@@ -130,11 +130,11 @@ void cobra600_jacob0(const double q[COBRA600_DOF], double J[24])
 void cobra600_jacobe(const double q[COBRA600_DOF], double J[24])
 {
     const double x0 = cos(q[1]);
-    const double x1 = 0.275*x0 + 0.325;
+    const double x1 = 0.325 + 0.275*x0;
     const double x2 = cos(q[3]);
     const double x3 = sin(q[1]);
     const double x4 = sin(q[3]);
-    const double x5 = -x0*x4 + x2*x3;
+    const double x5 = x2*x3 - x0*x4;
     const double x6 = x0*x2 + x3*x4;
     const double x7 = 0.275*x3;
     J[0] = x1*x5 - x6*x7;
@@ -176,14 +176,14 @@ void cobra600_fkine_jacob0(const double q[COBRA600_DOF], double T[16], double J[
     const double x3 = cos(q[1]);
     const double x4 = cos(q[3]);
     const double x5 = sin(q[3]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double x6 = 0.275*c_1_2;
-    const double x7 = 0.325*x2 + x6;
+    const double x7 = x6 + 0.325*x2;
     const double s_1_2 = x0*x3 + x1*x2;
     const double x8 = c_1_2*x4 + s_1_2*x5;
-    const double x9 = -c_1_2*x5 + s_1_2*x4;
+    const double x9 = s_1_2*x4 - c_1_2*x5;
     const double x10 = 0.275*s_1_2;
-    const double x11 = 0.325*x0 + x10;
+    const double x11 = x10 + 0.325*x0;
     T[0] = x8;
     T[1] = x9;
     T[2] = 0.0;
@@ -242,15 +242,15 @@ double cobra600_manipulability(const double q[COBRA600_DOF])
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
     const double x3 = cos(q[1]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double x4 = 0.275*c_1_2;
     const double s_1_2 = x0*x3 + x1*x2;
     const double x5 = 0.275*s_1_2;
-    J[0] = -0.325*x0 - x5;
+    J[0] = -x5 - 0.325*x0;
     J[1] = -x5;
     J[2] = 0.0;
     J[3] = 0.0;
-    J[4] = 0.325*x2 + x4;
+    J[4] = x4 + 0.325*x2;
     J[5] = x4;
     J[6] = 0.0;
     J[7] = 0.0;
@@ -306,15 +306,15 @@ double cobra600_manipulability_trans(const double q[COBRA600_DOF])
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
     const double x3 = cos(q[1]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double x4 = 0.275*c_1_2;
     const double s_1_2 = x0*x3 + x1*x2;
     const double x5 = 0.275*s_1_2;
-    J[0] = -0.325*x0 - x5;
+    J[0] = -x5 - 0.325*x0;
     J[1] = -x5;
     J[2] = 0.0;
     J[3] = 0.0;
-    J[4] = 0.325*x2 + x4;
+    J[4] = x4 + 0.325*x2;
     J[5] = x4;
     J[6] = 0.0;
     J[7] = 0.0;
@@ -350,8 +350,9 @@ double cobra600_manipulability_trans(const double q[COBRA600_DOF])
 
 int cobra600_target_valid(const double T[16])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
     const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
     const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
@@ -362,7 +363,7 @@ int cobra600_target_valid(const double T[16])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[12] == 0.0 &&
            T[13] == 0.0 &&
            T[14] == 0.0 &&
@@ -396,53 +397,46 @@ int cobra600_ikine(const double T[16], double q[COBRA600_NSOL][COBRA600_DOF])
     }
     {
         const double q3 = 0.387 - 1.0*T[11];
-        const double cq2_a = ((fabs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) ? (((5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 < -1.0) ? (-1.0) : (((5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 > 1.0) ? (1.0) : (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014))))) : ((double)NAN));
-        const double x0 = sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
+        const double cq2_a = ((fabs(-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7]) <= 1.0 + (1e-10)) ? (((-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] < -1.0) ? (-1.0) : (((-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] > 1.0) ? (1.0) : (-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7]))))) : ((double)NAN));
+        const double x0 = sqrt((1.0 + cq2_a)*(1.0 - cq2_a));
         const double x1 = acos(cq2_a);
         const double cq2 = cq2_a;
         const double x2 = 0.275*cq2;
-        const double x3 = T[3]*x2 + 0.325*T[3];
-        const double x4 = T[7]*x2 + 0.325*T[7];
+        const double x3 = 0.325*T[3] + T[3]*x2;
+        const double x4 = 0.325*T[7] + T[7]*x2;
         const double sq2_p = x0;
         const double x5 = 0.275*sq2_p;
-        const double x6 = T[7]*x5 + x3;
-        const double x7 = -T[3]*x5 + x4;
+        const double x6 = x3 + T[7]*x5;
+        const double x7 = x4 - T[3]*x5;
         const double q2_p = x1;
-        const double rq1_p = sqrt(x6*x6 + x7*x7);
-        const double cq1_0_p = ((rq1_p != 0.0) ? ((x6)/(rq1_p)) : (1.0));
-        const double sq1_0_p = ((rq1_p != 0.0) ? ((x7)/(rq1_p)) : (0.0));
+        const double rq1 = sqrt(x6*x6 + x7*x7);
+        const double cq1_0_p = ((rq1 != 0.0) ? ((x6)/(rq1)) : (1.0));
+        const double sq1_0_p = ((rq1 != 0.0) ? ((x7)/(rq1)) : (0.0));
         const double cq1_p = cq1_0_p;
-        const double x8 = cq1_p*cq2;
-        const double x9 = cq1_p*sq2_p;
         const double sq1_p = sq1_0_p;
-        const double x10 = cq2*sq1_p;
-        const double x11 = sq1_p*sq2_p;
         const double q1_p = atan2(sq1_p, cq1_p);
-        const double R_0_p = -T[0]*x11 + T[0]*x8 + T[4]*x10 + T[4]*x9;
-        const double R_1_p = -T[1]*x11 + T[1]*x8 + T[5]*x10 + T[5]*x9;
-        const double R_3_p = T[0]*x10 + T[0]*x9 + T[4]*x11 - T[4]*x8;
-        const double R_4_p = T[1]*x10 + T[1]*x9 + T[5]*x11 - T[5]*x8;
-        const double q4_p = atan2(-R_1_p + R_3_p, R_0_p + R_4_p);
+        const double c_q1_q2_p = cq1_p*cq2 - sq1_p*sq2_p;
+        const double s_q1_q2_p = cq1_p*sq2_p + cq2*sq1_p;
+        const double R_0_p = c_q1_q2_p*T[0] + T[4]*s_q1_q2_p;
+        const double R_1_p = c_q1_q2_p*T[1] + T[5]*s_q1_q2_p;
+        const double R_3_p = T[0]*s_q1_q2_p - c_q1_q2_p*T[4];
+        const double R_4_p = T[1]*s_q1_q2_p - c_q1_q2_p*T[5];
+        const double q4_p = atan2(R_3_p - R_1_p, R_0_p + R_4_p);
         const double sq2_m = -x0;
-        const double x12 = 0.275*sq2_m;
-        const double x13 = T[7]*x12 + x3;
-        const double x14 = -T[3]*x12 + x4;
+        const double x8 = 0.275*sq2_m;
         const double q2_m = -x1;
-        const double rq1_m = sqrt(x13*x13 + x14*x14);
-        const double cq1_0_m = ((rq1_m != 0.0) ? ((x13)/(rq1_m)) : (1.0));
-        const double sq1_0_m = ((rq1_m != 0.0) ? ((x14)/(rq1_m)) : (0.0));
+        const double cq1_0_m = ((rq1 != 0.0) ? ((x3 + T[7]*x8)/(rq1)) : (1.0));
+        const double sq1_0_m = ((rq1 != 0.0) ? ((x4 - T[3]*x8)/(rq1)) : (0.0));
         const double cq1_m = cq1_0_m;
-        const double x15 = cq1_m*cq2;
-        const double x16 = cq1_m*sq2_m;
         const double sq1_m = sq1_0_m;
-        const double x17 = cq2*sq1_m;
-        const double x18 = sq1_m*sq2_m;
         const double q1_m = atan2(sq1_m, cq1_m);
-        const double R_0_m = T[0]*x15 - T[0]*x18 + T[4]*x16 + T[4]*x17;
-        const double R_1_m = T[1]*x15 - T[1]*x18 + T[5]*x16 + T[5]*x17;
-        const double R_3_m = T[0]*x16 + T[0]*x17 - T[4]*x15 + T[4]*x18;
-        const double R_4_m = T[1]*x16 + T[1]*x17 - T[5]*x15 + T[5]*x18;
-        const double q4_m = atan2(-R_1_m + R_3_m, R_0_m + R_4_m);
+        const double c_q1_q2_m = cq1_m*cq2 - sq1_m*sq2_m;
+        const double s_q1_q2_m = cq1_m*sq2_m + cq2*sq1_m;
+        const double R_0_m = c_q1_q2_m*T[0] + T[4]*s_q1_q2_m;
+        const double R_1_m = c_q1_q2_m*T[1] + T[5]*s_q1_q2_m;
+        const double R_3_m = T[0]*s_q1_q2_m - c_q1_q2_m*T[4];
+        const double R_4_m = T[1]*s_q1_q2_m - c_q1_q2_m*T[5];
+        const double q4_m = atan2(R_3_m - R_1_m, R_0_m + R_4_m);
         q[0][0] = q1_p;
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         q[0][2] = q3;
@@ -478,29 +472,27 @@ int cobra600_ikine_config(const double T[16], unsigned config, double q[COBRA600
     sigma[0] = (((config >> 0) & 1u)) ? -1.0 : 1.0;
     {
         const double q3 = 0.387 - 1.0*T[11];
-        const double cq2_a = ((fabs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) ? (((5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 < -1.0) ? (-1.0) : (((5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 > 1.0) ? (1.0) : (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014))))) : ((double)NAN));
+        const double cq2_a = ((fabs(-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7]) <= 1.0 + (1e-10)) ? (((-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] < -1.0) ? (-1.0) : (((-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] > 1.0) ? (1.0) : (-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7]))))) : ((double)NAN));
         const double cq2 = cq2_a;
         const double x0 = 0.275*cq2;
-        const double sq2 = sigma[0]*sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
+        const double sq2 = sigma[0]*sqrt((1.0 + cq2_a)*(1.0 - cq2_a));
         const double x1 = 0.275*sq2;
-        const double x2 = T[3]*x0 + 0.325*T[3] + T[7]*x1;
-        const double x3 = -T[3]*x1 + T[7]*x0 + 0.325*T[7];
+        const double x2 = 0.325*T[3] + T[3]*x0 + T[7]*x1;
+        const double x3 = 0.325*T[7] + T[7]*x0 - T[3]*x1;
         const double q2 = sigma[0]*acos(cq2_a);
         const double rq1 = sqrt(x2*x2 + x3*x3);
         const double cq1_0 = ((rq1 != 0.0) ? ((x2)/(rq1)) : (1.0));
         const double sq1_0 = ((rq1 != 0.0) ? ((x3)/(rq1)) : (0.0));
         const double cq1 = cq1_0;
-        const double x4 = cq1*cq2;
-        const double x5 = cq1*sq2;
         const double sq1 = sq1_0;
-        const double x6 = cq2*sq1;
-        const double x7 = sq1*sq2;
         const double q1 = atan2(sq1, cq1);
-        const double R_0 = T[0]*x4 - T[0]*x7 + T[4]*x5 + T[4]*x6;
-        const double R_1 = T[1]*x4 - T[1]*x7 + T[5]*x5 + T[5]*x6;
-        const double R_3 = T[0]*x5 + T[0]*x6 - T[4]*x4 + T[4]*x7;
-        const double R_4 = T[1]*x5 + T[1]*x6 - T[5]*x4 + T[5]*x7;
-        const double q4 = atan2(-R_1 + R_3, R_0 + R_4);
+        const double c_q1_q2 = cq1*cq2 - sq1*sq2;
+        const double s_q1_q2 = cq1*sq2 + cq2*sq1;
+        const double R_0 = c_q1_q2*T[0] + T[4]*s_q1_q2;
+        const double R_1 = c_q1_q2*T[1] + T[5]*s_q1_q2;
+        const double R_3 = T[0]*s_q1_q2 - c_q1_q2*T[4];
+        const double R_4 = T[1]*s_q1_q2 - c_q1_q2*T[5];
+        const double q4 = atan2(R_3 - R_1, R_0 + R_4);
         q[0] = q1;
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
         q[2] = q3;
@@ -695,8 +687,9 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
    rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
     const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
     const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
@@ -707,7 +700,7 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[12] == 0.0 &&
            T[13] == 0.0 &&
            T[14] == 0.0 &&

@@ -9,8 +9,8 @@
  *   cobra600_fkine_jacob0: 31 operations (3 cos, 3 sin)
  *   cobra600_manipulability: 20 operations (2 cos, 2 sin)
  *   cobra600_manipulability_trans: 19 operations (2 cos, 2 sin)
- *   cobra600_ikine: 119 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
- *   cobra600_ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
+ *   cobra600_ikine: 87 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+ *   cobra600_ikine_config: 57 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
  *   cobra600_ikine_nearest: calls ikine, then picks one row
  *   cobra600_ikine_num: iterative (calls the functions above)
  * Checked by `kingen cobra600.yaml --check`: compiled and compared with kingen's

@@ -8,8 +8,8 @@
 #   fkine_jacob0: 31 operations (3 cos, 3 sin)
 #   manipulability: 20 operations (2 cos, 2 sin)
 #   manipulability_trans: 19 operations (2 cos, 2 sin)
-#   ikine: 119 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
-#   ikine_config: 71 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
+#   ikine: 87 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+#   ikine_config: 57 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
 #   ikine_nearest: calls ikine, then picks one row
 #   ikine_num: iterative (calls the functions above)
 # Checked by `kingen cobra600.yaml --check`: imported and compared with kingen's
@@ -99,10 +99,10 @@ def fkine(q):
     x3 = math.cos(q[1])
     x4 = math.cos(q[3])
     x5 = math.sin(q[3])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     x6 = c_1_2*x4 + s_1_2*x5
-    x7 = -c_1_2*x5 + s_1_2*x4
+    x7 = s_1_2*x4 - c_1_2*x5
     return [
         [x6, x7, 0.0, 0.275*c_1_2 + 0.325*x2],
         [x7, -x6, 0.0, 0.275*s_1_2 + 0.325*x0],
@@ -126,10 +126,10 @@ def fkine_batch(Q):
     x3 = numpy.cos(q[1])
     x4 = numpy.cos(q[3])
     x5 = numpy.sin(q[3])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     x6 = c_1_2*x4 + s_1_2*x5
-    x7 = -c_1_2*x5 + s_1_2*x4
+    x7 = s_1_2*x4 - c_1_2*x5
     T = numpy.empty((Q.shape[0], 4, 4))
     T[:, 0, 0] = x6
     T[:, 0, 1] = x7
@@ -163,13 +163,13 @@ def jacob0(q):
     x1 = math.sin(q[1])
     x2 = math.cos(q[0])
     x3 = math.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     x4 = 0.275*c_1_2
     s_1_2 = x0*x3 + x1*x2
     x5 = 0.275*s_1_2
     return [
-        [-0.325*x0 - x5, -x5, 0.0, 0.0],
-        [0.325*x2 + x4, x4, 0.0, 0.0],
+        [-x5 - 0.325*x0, -x5, 0.0, 0.0],
+        [x4 + 0.325*x2, x4, 0.0, 0.0],
         [0.0, 0.0, -1.0, 0.0],
         [0.0, 0.0, 0.0, 0.0],
         [0.0, 0.0, 0.0, 0.0],
@@ -190,16 +190,16 @@ def jacob0_batch(Q):
     x1 = numpy.sin(q[1])
     x2 = numpy.cos(q[0])
     x3 = numpy.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     x4 = 0.275*c_1_2
     s_1_2 = x0*x3 + x1*x2
     x5 = 0.275*s_1_2
     J = numpy.empty((Q.shape[0], 6, 4))
-    J[:, 0, 0] = -0.325*x0 - x5
+    J[:, 0, 0] = -x5 - 0.325*x0
     J[:, 0, 1] = -x5
     J[:, 0, 2] = 0.0
     J[:, 0, 3] = 0.0
-    J[:, 1, 0] = 0.325*x2 + x4
+    J[:, 1, 0] = x4 + 0.325*x2
     J[:, 1, 1] = x4
     J[:, 1, 2] = 0.0
     J[:, 1, 3] = 0.0
@@ -232,11 +232,11 @@ def jacobe(q):
     if not _q_finite(q):
         return [[math.nan] * 4 for _ in range(6)]
     x0 = math.cos(q[1])
-    x1 = 0.275*x0 + 0.325
+    x1 = 0.325 + 0.275*x0
     x2 = math.cos(q[3])
     x3 = math.sin(q[1])
     x4 = math.sin(q[3])
-    x5 = -x0*x4 + x2*x3
+    x5 = x2*x3 - x0*x4
     x6 = x0*x2 + x3*x4
     x7 = 0.275*x3
     return [
@@ -259,11 +259,11 @@ def jacobe_batch(Q):
     bad = ~numpy.isfinite(Q).all(axis=1)  # rows with a NaN or Inf joint: NaN out
     q = numpy.where(bad[:, None], 0.0, Q).T
     x0 = numpy.cos(q[1])
-    x1 = 0.275*x0 + 0.325
+    x1 = 0.325 + 0.275*x0
     x2 = numpy.cos(q[3])
     x3 = numpy.sin(q[1])
     x4 = numpy.sin(q[3])
-    x5 = -x0*x4 + x2*x3
+    x5 = x2*x3 - x0*x4
     x6 = x0*x2 + x3*x4
     x7 = 0.275*x3
     J = numpy.empty((Q.shape[0], 6, 4))
@@ -308,14 +308,14 @@ def fkine_jacob0(q):
     x3 = math.cos(q[1])
     x4 = math.cos(q[3])
     x5 = math.sin(q[3])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     x6 = 0.275*c_1_2
-    x7 = 0.325*x2 + x6
+    x7 = x6 + 0.325*x2
     s_1_2 = x0*x3 + x1*x2
     x8 = c_1_2*x4 + s_1_2*x5
-    x9 = -c_1_2*x5 + s_1_2*x4
+    x9 = s_1_2*x4 - c_1_2*x5
     x10 = 0.275*s_1_2
-    x11 = 0.325*x0 + x10
+    x11 = x10 + 0.325*x0
     T = [
         [x8, x9, 0.0, x7],
         [x9, -x8, 0.0, x11],
@@ -348,14 +348,14 @@ def fkine_jacob0_batch(Q):
     x3 = numpy.cos(q[1])
     x4 = numpy.cos(q[3])
     x5 = numpy.sin(q[3])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     x6 = 0.275*c_1_2
-    x7 = 0.325*x2 + x6
+    x7 = x6 + 0.325*x2
     s_1_2 = x0*x3 + x1*x2
     x8 = c_1_2*x4 + s_1_2*x5
-    x9 = -c_1_2*x5 + s_1_2*x4
+    x9 = s_1_2*x4 - c_1_2*x5
     x10 = 0.275*s_1_2
-    x11 = 0.325*x0 + x10
+    x11 = x10 + 0.325*x0
     T = numpy.empty((Q.shape[0], 4, 4))
     J = numpy.empty((Q.shape[0], 6, 4))
     T[:, 0, 0] = x8
@@ -415,11 +415,11 @@ def manipulability(q):
     x1 = math.sin(q[1])
     x2 = math.cos(q[0])
     x3 = math.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     x4 = 0.275*c_1_2
     s_1_2 = x0*x3 + x1*x2
     x5 = 0.275*s_1_2
-    J = [-0.325*x0 - x5, -x5, 0.0, 0.0, 0.325*x2 + x4, x4, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0]
+    J = [-x5 - 0.325*x0, -x5, 0.0, 0.0, x4 + 0.325*x2, x4, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0]
     # Modified Gram-Schmidt on the columns of J: the product of the norms left.
     A = [[J[i * 4 + k] for i in range(6)] for k in range(4)]
     w = 1.0
@@ -455,16 +455,16 @@ def manipulability_batch(Q):
     x1 = numpy.sin(q[1])
     x2 = numpy.cos(q[0])
     x3 = numpy.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     x4 = 0.275*c_1_2
     s_1_2 = x0*x3 + x1*x2
     x5 = 0.275*s_1_2
     J = numpy.empty((Q.shape[0], 6, 4))
-    J[:, 0, 0] = -0.325*x0 - x5
+    J[:, 0, 0] = -x5 - 0.325*x0
     J[:, 0, 1] = -x5
     J[:, 0, 2] = 0.0
     J[:, 0, 3] = 0.0
-    J[:, 1, 0] = 0.325*x2 + x4
+    J[:, 1, 0] = x4 + 0.325*x2
     J[:, 1, 1] = x4
     J[:, 1, 2] = 0.0
     J[:, 1, 3] = 0.0
@@ -501,11 +501,11 @@ def manipulability_trans(q):
     x1 = math.sin(q[1])
     x2 = math.cos(q[0])
     x3 = math.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     x4 = 0.275*c_1_2
     s_1_2 = x0*x3 + x1*x2
     x5 = 0.275*s_1_2
-    J = [-0.325*x0 - x5, -x5, 0.0, 0.0, 0.325*x2 + x4, x4, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0]
+    J = [-x5 - 0.325*x0, -x5, 0.0, 0.0, x4 + 0.325*x2, x4, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0]
     # Modified Gram-Schmidt on the columns of J^T: the product of the norms left.
     A = [[J[k * 4 + i] for i in range(4)] for k in range(3)]
     w = 1.0
@@ -541,16 +541,16 @@ def manipulability_trans_batch(Q):
     x1 = numpy.sin(q[1])
     x2 = numpy.cos(q[0])
     x3 = numpy.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     x4 = 0.275*c_1_2
     s_1_2 = x0*x3 + x1*x2
     x5 = 0.275*s_1_2
     J = numpy.empty((Q.shape[0], 3, 4))
-    J[:, 0, 0] = -0.325*x0 - x5
+    J[:, 0, 0] = -x5 - 0.325*x0
     J[:, 0, 1] = -x5
     J[:, 0, 2] = 0.0
     J[:, 0, 3] = 0.0
-    J[:, 1, 0] = 0.325*x2 + x4
+    J[:, 1, 0] = x4 + 0.325*x2
     J[:, 1, 1] = x4
     J[:, 1, 2] = 0.0
     J[:, 1, 3] = 0.0
@@ -598,53 +598,46 @@ def ikine(T):
     if not target_valid(T):
         return [[math.nan] * DOF for _ in range(NSOL)]
     q3 = 0.387 - 1.0*T[11]
-    cq2_a = ((((-1.0) if (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 < -1.0) else (((1.0) if (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 > 1.0) else (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014))))) if (abs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) else (math.nan))
-    x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+    cq2_a = ((((-1.0) if (-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] < -1.0) else (((1.0) if (-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] > 1.0) else (-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7]))))) if (abs(-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7]) <= 1.0 + (1e-10)) else (math.nan))
+    x0 = ((1.0 + cq2_a)*(1.0 - cq2_a))**0.5
     x1 = math.acos(cq2_a)
     cq2 = cq2_a
     x2 = 0.275*cq2
-    x3 = T[3]*x2 + 0.325*T[3]
-    x4 = T[7]*x2 + 0.325*T[7]
+    x3 = 0.325*T[3] + T[3]*x2
+    x4 = 0.325*T[7] + T[7]*x2
     sq2_p = x0
     x5 = 0.275*sq2_p
-    x6 = T[7]*x5 + x3
-    x7 = -T[3]*x5 + x4
+    x6 = x3 + T[7]*x5
+    x7 = x4 - T[3]*x5
     q2_p = x1
-    rq1_p = (x6*x6 + x7*x7)**0.5
-    cq1_0_p = (((x6)/(rq1_p)) if (rq1_p != 0.0) else (1.0))
-    sq1_0_p = (((x7)/(rq1_p)) if (rq1_p != 0.0) else (0.0))
+    rq1 = (x6*x6 + x7*x7)**0.5
+    cq1_0_p = (((x6)/(rq1)) if (rq1 != 0.0) else (1.0))
+    sq1_0_p = (((x7)/(rq1)) if (rq1 != 0.0) else (0.0))
     cq1_p = cq1_0_p
-    x8 = cq1_p*cq2
-    x9 = cq1_p*sq2_p
     sq1_p = sq1_0_p
-    x10 = cq2*sq1_p
-    x11 = sq1_p*sq2_p
     q1_p = math.atan2(sq1_p, cq1_p)
-    R_0_p = -T[0]*x11 + T[0]*x8 + T[4]*x10 + T[4]*x9
-    R_1_p = -T[1]*x11 + T[1]*x8 + T[5]*x10 + T[5]*x9
-    R_3_p = T[0]*x10 + T[0]*x9 + T[4]*x11 - T[4]*x8
-    R_4_p = T[1]*x10 + T[1]*x9 + T[5]*x11 - T[5]*x8
-    q4_p = math.atan2(-R_1_p + R_3_p, R_0_p + R_4_p)
+    c_q1_q2_p = cq1_p*cq2 - sq1_p*sq2_p
+    s_q1_q2_p = cq1_p*sq2_p + cq2*sq1_p
+    R_0_p = c_q1_q2_p*T[0] + T[4]*s_q1_q2_p
+    R_1_p = c_q1_q2_p*T[1] + T[5]*s_q1_q2_p
+    R_3_p = T[0]*s_q1_q2_p - c_q1_q2_p*T[4]
+    R_4_p = T[1]*s_q1_q2_p - c_q1_q2_p*T[5]
+    q4_p = math.atan2(R_3_p - R_1_p, R_0_p + R_4_p)
     sq2_m = -x0
-    x12 = 0.275*sq2_m
-    x13 = T[7]*x12 + x3
-    x14 = -T[3]*x12 + x4
+    x8 = 0.275*sq2_m
     q2_m = -x1
-    rq1_m = (x13*x13 + x14*x14)**0.5
-    cq1_0_m = (((x13)/(rq1_m)) if (rq1_m != 0.0) else (1.0))
-    sq1_0_m = (((x14)/(rq1_m)) if (rq1_m != 0.0) else (0.0))
+    cq1_0_m = (((x3 + T[7]*x8)/(rq1)) if (rq1 != 0.0) else (1.0))
+    sq1_0_m = (((x4 - T[3]*x8)/(rq1)) if (rq1 != 0.0) else (0.0))
     cq1_m = cq1_0_m
-    x15 = cq1_m*cq2
-    x16 = cq1_m*sq2_m
     sq1_m = sq1_0_m
-    x17 = cq2*sq1_m
-    x18 = sq1_m*sq2_m
     q1_m = math.atan2(sq1_m, cq1_m)
-    R_0_m = T[0]*x15 - T[0]*x18 + T[4]*x16 + T[4]*x17
-    R_1_m = T[1]*x15 - T[1]*x18 + T[5]*x16 + T[5]*x17
-    R_3_m = T[0]*x16 + T[0]*x17 - T[4]*x15 + T[4]*x18
-    R_4_m = T[1]*x16 + T[1]*x17 - T[5]*x15 + T[5]*x18
-    q4_m = math.atan2(-R_1_m + R_3_m, R_0_m + R_4_m)
+    c_q1_q2_m = cq1_m*cq2 - sq1_m*sq2_m
+    s_q1_q2_m = cq1_m*sq2_m + cq2*sq1_m
+    R_0_m = c_q1_q2_m*T[0] + T[4]*s_q1_q2_m
+    R_1_m = c_q1_q2_m*T[1] + T[5]*s_q1_q2_m
+    R_3_m = T[0]*s_q1_q2_m - c_q1_q2_m*T[4]
+    R_4_m = T[1]*s_q1_q2_m - c_q1_q2_m*T[5]
+    q4_m = math.atan2(R_3_m - R_1_m, R_0_m + R_4_m)
     q = [
         [q1_p, ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p)))), q3, q4_p],
         [q1_m, ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m)))), q3, q4_m],
@@ -663,53 +656,46 @@ def ikine_batch(targets):
     T = targets.T
     with numpy.errstate(all="ignore"):
         q3 = 0.387 - 1.0*T[11]
-        cq2_a = numpy.where(numpy.abs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10), numpy.where(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 < -1.0, -1.0, numpy.where(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 > 1.0, 1.0, 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014)), numpy.nan)
-        x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+        cq2_a = numpy.where(numpy.abs(-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7]) <= 1.0 + (1e-10), numpy.where(-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] < -1.0, -1.0, numpy.where(-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] > 1.0, 1.0, -1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7])), numpy.nan)
+        x0 = ((1.0 + cq2_a)*(1.0 - cq2_a))**0.5
         x1 = numpy.arccos(cq2_a)
         cq2 = cq2_a
         x2 = 0.275*cq2
-        x3 = T[3]*x2 + 0.325*T[3]
-        x4 = T[7]*x2 + 0.325*T[7]
+        x3 = 0.325*T[3] + T[3]*x2
+        x4 = 0.325*T[7] + T[7]*x2
         sq2_p = x0
         x5 = 0.275*sq2_p
-        x6 = T[7]*x5 + x3
-        x7 = -T[3]*x5 + x4
+        x6 = x3 + T[7]*x5
+        x7 = x4 - T[3]*x5
         q2_p = x1
-        rq1_p = (x6*x6 + x7*x7)**0.5
-        cq1_0_p = numpy.where(rq1_p != 0.0, (x6)/(rq1_p), 1.0)
-        sq1_0_p = numpy.where(rq1_p != 0.0, (x7)/(rq1_p), 0.0)
+        rq1 = (x6*x6 + x7*x7)**0.5
+        cq1_0_p = numpy.where(rq1 != 0.0, (x6)/(rq1), 1.0)
+        sq1_0_p = numpy.where(rq1 != 0.0, (x7)/(rq1), 0.0)
         cq1_p = cq1_0_p
-        x8 = cq1_p*cq2
-        x9 = cq1_p*sq2_p
         sq1_p = sq1_0_p
-        x10 = cq2*sq1_p
-        x11 = sq1_p*sq2_p
         q1_p = numpy.arctan2(sq1_p, cq1_p)
-        R_0_p = -T[0]*x11 + T[0]*x8 + T[4]*x10 + T[4]*x9
-        R_1_p = -T[1]*x11 + T[1]*x8 + T[5]*x10 + T[5]*x9
-        R_3_p = T[0]*x10 + T[0]*x9 + T[4]*x11 - T[4]*x8
-        R_4_p = T[1]*x10 + T[1]*x9 + T[5]*x11 - T[5]*x8
-        q4_p = numpy.arctan2(-R_1_p + R_3_p, R_0_p + R_4_p)
+        c_q1_q2_p = cq1_p*cq2 - sq1_p*sq2_p
+        s_q1_q2_p = cq1_p*sq2_p + cq2*sq1_p
+        R_0_p = c_q1_q2_p*T[0] + T[4]*s_q1_q2_p
+        R_1_p = c_q1_q2_p*T[1] + T[5]*s_q1_q2_p
+        R_3_p = T[0]*s_q1_q2_p - c_q1_q2_p*T[4]
+        R_4_p = T[1]*s_q1_q2_p - c_q1_q2_p*T[5]
+        q4_p = numpy.arctan2(R_3_p - R_1_p, R_0_p + R_4_p)
         sq2_m = -x0
-        x12 = 0.275*sq2_m
-        x13 = T[7]*x12 + x3
-        x14 = -T[3]*x12 + x4
+        x8 = 0.275*sq2_m
         q2_m = -x1
-        rq1_m = (x13*x13 + x14*x14)**0.5
-        cq1_0_m = numpy.where(rq1_m != 0.0, (x13)/(rq1_m), 1.0)
-        sq1_0_m = numpy.where(rq1_m != 0.0, (x14)/(rq1_m), 0.0)
+        cq1_0_m = numpy.where(rq1 != 0.0, (x3 + T[7]*x8)/(rq1), 1.0)
+        sq1_0_m = numpy.where(rq1 != 0.0, (x4 - T[3]*x8)/(rq1), 0.0)
         cq1_m = cq1_0_m
-        x15 = cq1_m*cq2
-        x16 = cq1_m*sq2_m
         sq1_m = sq1_0_m
-        x17 = cq2*sq1_m
-        x18 = sq1_m*sq2_m
         q1_m = numpy.arctan2(sq1_m, cq1_m)
-        R_0_m = T[0]*x15 - T[0]*x18 + T[4]*x16 + T[4]*x17
-        R_1_m = T[1]*x15 - T[1]*x18 + T[5]*x16 + T[5]*x17
-        R_3_m = T[0]*x16 + T[0]*x17 - T[4]*x15 + T[4]*x18
-        R_4_m = T[1]*x16 + T[1]*x17 - T[5]*x15 + T[5]*x18
-        q4_m = numpy.arctan2(-R_1_m + R_3_m, R_0_m + R_4_m)
+        c_q1_q2_m = cq1_m*cq2 - sq1_m*sq2_m
+        s_q1_q2_m = cq1_m*sq2_m + cq2*sq1_m
+        R_0_m = c_q1_q2_m*T[0] + T[4]*s_q1_q2_m
+        R_1_m = c_q1_q2_m*T[1] + T[5]*s_q1_q2_m
+        R_3_m = T[0]*s_q1_q2_m - c_q1_q2_m*T[4]
+        R_4_m = T[1]*s_q1_q2_m - c_q1_q2_m*T[5]
+        q4_m = numpy.arctan2(R_3_m - R_1_m, R_0_m + R_4_m)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
         out[:, 0, 0] = q1_p
         out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
@@ -734,29 +720,27 @@ def ikine_config(T, config):
         return [math.nan] * DOF
     sigma = [-1.0 if (((config >> 0) & 1)) else 1.0]
     q3 = 0.387 - 1.0*T[11]
-    cq2_a = ((((-1.0) if (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 < -1.0) else (((1.0) if (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014 > 1.0) else (5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014))))) if (abs(5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] - 1.013986013986014) <= 1.0 + (1e-10)) else (math.nan))
+    cq2_a = ((((-1.0) if (-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] < -1.0) else (((1.0) if (-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7] > 1.0) else (-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7]))))) if (abs(-1.013986013986014 + 5.594405594405594*T[3]*T[3] + 5.594405594405594*T[7]*T[7]) <= 1.0 + (1e-10)) else (math.nan))
     cq2 = cq2_a
     x0 = 0.275*cq2
-    sq2 = sigma[0]*((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+    sq2 = sigma[0]*((1.0 + cq2_a)*(1.0 - cq2_a))**0.5
     x1 = 0.275*sq2
-    x2 = T[3]*x0 + 0.325*T[3] + T[7]*x1
-    x3 = -T[3]*x1 + T[7]*x0 + 0.325*T[7]
+    x2 = 0.325*T[3] + T[3]*x0 + T[7]*x1
+    x3 = 0.325*T[7] + T[7]*x0 - T[3]*x1
     q2 = sigma[0]*math.acos(cq2_a)
     rq1 = (x2*x2 + x3*x3)**0.5
     cq1_0 = (((x2)/(rq1)) if (rq1 != 0.0) else (1.0))
     sq1_0 = (((x3)/(rq1)) if (rq1 != 0.0) else (0.0))
     cq1 = cq1_0
-    x4 = cq1*cq2
-    x5 = cq1*sq2
     sq1 = sq1_0
-    x6 = cq2*sq1
-    x7 = sq1*sq2
     q1 = math.atan2(sq1, cq1)
-    R_0 = T[0]*x4 - T[0]*x7 + T[4]*x5 + T[4]*x6
-    R_1 = T[1]*x4 - T[1]*x7 + T[5]*x5 + T[5]*x6
-    R_3 = T[0]*x5 + T[0]*x6 - T[4]*x4 + T[4]*x7
-    R_4 = T[1]*x5 + T[1]*x6 - T[5]*x4 + T[5]*x7
-    q4 = math.atan2(-R_1 + R_3, R_0 + R_4)
+    c_q1_q2 = cq1*cq2 - sq1*sq2
+    s_q1_q2 = cq1*sq2 + cq2*sq1
+    R_0 = c_q1_q2*T[0] + T[4]*s_q1_q2
+    R_1 = c_q1_q2*T[1] + T[5]*s_q1_q2
+    R_3 = T[0]*s_q1_q2 - c_q1_q2*T[4]
+    R_4 = T[1]*s_q1_q2 - c_q1_q2*T[5]
+    q4 = math.atan2(R_3 - R_1, R_0 + R_4)
     q = [q1, ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), q3, q4]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
 

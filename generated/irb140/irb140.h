@@ -9,8 +9,8 @@
  *   irb140_fkine_jacob0: 189 operations (6 cos, 6 sin)
  *   irb140_manipulability: 115 operations (5 cos, 5 sin)
  *   irb140_manipulability_trans: 108 operations (5 cos, 5 sin)
- *   irb140_ikine: 596 operations (2 acos, 18 atan2, 2 clamp_unit, 26 div_or, 16 wrap_angle)
- *   irb140_ikine_config: 200 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 1 cos, 8 div_or, 1 sin, 1 wrap_angle)
+ *   irb140_ikine: 383 operations (2 acos, 18 atan2, 2 clamp_unit, 26 div_or, 16 wrap_angle)
+ *   irb140_ikine_config: 146 operations (1 acos, 5 atan2, 1 clamp_unit, 1 cos, 8 div_or, 1 sin, 1 wrap_angle)
  *   irb140_ikine_nearest: calls ikine, then picks one row
  *   irb140_ikine_num: iterative (calls the functions above)
  * Checked by `kingen irb140.yaml --check`: compiled and compared with kingen's

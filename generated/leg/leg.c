@@ -9,8 +9,8 @@
  *   leg_fkine_jacob0: 47 operations (3 cos, 3 sin)
  *   leg_manipulability: 22 operations (2 cos, 2 sin)
  *   leg_manipulability_trans: 19 operations (2 cos, 2 sin)
- *   leg_ikine: 125 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
- *   leg_ikine_config: 65 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
+ *   leg_ikine: 81 operations (1 acos, 6 atan2, 1 clamp_unit, 2 div_or, 2 wrap_angle)
+ *   leg_ikine_config: 59 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
  *   leg_ikine_nearest: calls ikine, then picks one row
  *   leg_ikine_num: iterative (calls the functions above)
  * Checked by `kingen leg.yaml --check`: compiled and compared with kingen's
@@ -59,9 +59,9 @@ void leg_fkine(const double q[LEG_DOF], double T[16])
     const double x3 = cos(q[2]);
     const double x4 = cos(q[0]);
     const double x5 = sin(q[0]);
-    const double c_2_3 = -x0*x1 + x2*x3;
+    const double c_2_3 = x2*x3 - x0*x1;
     const double s_2_3 = x0*x3 + x1*x2;
-    const double x6 = -0.1*s_2_3 + 0.1*x2;
+    const double x6 = 0.1*x2 - 0.1*s_2_3;
     T[0] = x4;
     T[1] = -c_2_3*x5;
     T[2] = s_2_3*x5;
@@ -97,9 +97,9 @@ void leg_jacob0(const double q[LEG_DOF], double J[18])
     const double x7 = 0.1 - 0.1*x1;
     const double x8 = x0*x7;
     const double x9 = 0.1*x2*x3;
-    const double c_2_3 = -x0*x1 + x2*x3;
+    const double c_2_3 = x2*x3 - x0*x1;
     const double x10 = 0.1*c_2_3;
-    const double s_2_3 = x1*x2 + x4;
+    const double s_2_3 = x4 + x1*x2;
     const double x11 = 0.1*s_2_3;
     const double x12 = -x11 + 0.1*x2;
     J[0] = -x12*x5;
@@ -109,7 +109,7 @@ void leg_jacob0(const double q[LEG_DOF], double J[18])
     J[4] = -x5*x8 - x5*x9;
     J[5] = -x10*x5;
     J[6] = 0.0;
-    J[7] = x2*x7 - 0.1*x4;
+    J[7] = -0.1*x4 + x2*x7;
     J[8] = -x11;
     J[9] = 0.0;
     J[10] = x5;
@@ -135,13 +135,13 @@ void leg_jacobe(const double q[LEG_DOF], double J[18])
     const double x3 = cos(q[2]);
     const double x4 = 0.1*x1;
     const double x5 = 0.1 - x4;
-    const double c_2_3 = -x0*x1 + x2*x3;
+    const double c_2_3 = x2*x3 - x0*x1;
     const double s_2_3 = x0*x3 + x1*x2;
     J[0] = 0.1*s_2_3 - 0.1*x2;
     J[1] = 0.0;
     J[2] = 0.0;
     J[3] = 0.0;
-    J[4] = x1*x5 - 0.1*x3*x3;
+    J[4] = -0.1*x3*x3 + x1*x5;
     J[5] = -0.1;
     J[6] = 0.0;
     J[7] = x3*x4 + x3*x5;
@@ -174,10 +174,10 @@ void leg_fkine_jacob0(const double q[LEG_DOF], double T[16], double J[18])
     const double x7 = 0.1 - 0.1*x1;
     const double x8 = x0*x7;
     const double x9 = 0.1*x2*x3;
-    const double c_2_3 = -x0*x1 + x2*x3;
+    const double c_2_3 = x2*x3 - x0*x1;
     const double x10 = c_2_3*x6;
     const double x11 = c_2_3*x5;
-    const double s_2_3 = x1*x2 + x4;
+    const double s_2_3 = x4 + x1*x2;
     const double x12 = 0.1*s_2_3;
     const double x13 = -x12 + 0.1*x2;
     const double x14 = -x13*x6;
@@ -205,7 +205,7 @@ void leg_fkine_jacob0(const double q[LEG_DOF], double T[16], double J[18])
     J[4] = -x5*x8 - x5*x9;
     J[5] = -0.1*x11;
     J[6] = 0.0;
-    J[7] = x2*x7 - 0.1*x4;
+    J[7] = -0.1*x4 + x2*x7;
     J[8] = -x12;
     J[9] = 0.0;
     J[10] = x5;
@@ -236,13 +236,13 @@ double leg_manipulability(const double q[LEG_DOF])
     const double x3 = cos(q[2]);
     const double x4 = 0.1*x1;
     const double x5 = 0.1 - x4;
-    const double c_2_3 = -x0*x1 + x2*x3;
+    const double c_2_3 = x2*x3 - x0*x1;
     const double s_2_3 = x0*x3 + x1*x2;
     J[0] = 0.1*s_2_3 - 0.1*x2;
     J[1] = 0.0;
     J[2] = 0.0;
     J[3] = 0.0;
-    J[4] = x1*x5 - 0.1*x3*x3;
+    J[4] = -0.1*x3*x3 + x1*x5;
     J[5] = -0.1;
     J[6] = 0.0;
     J[7] = x3*x4 + x3*x5;
@@ -299,7 +299,7 @@ double leg_manipulability_trans(const double q[LEG_DOF])
     J[1] = 0.0;
     J[2] = 0.0;
     J[3] = 0.0;
-    J[4] = x1*x5 - 0.1*x3*x3;
+    J[4] = -0.1*x3*x3 + x1*x5;
     J[5] = -0.1;
     J[6] = 0.0;
     J[7] = x3*x4 + x3*x5;
@@ -357,65 +357,54 @@ int leg_ikine(const double p[3], double q[LEG_NSOL][LEG_DOF])
     {
         const double x0 = p[0]*p[0];
         const double x1 = p[1]*p[1];
-        const double x2 = 49.99999999999999*x1;
-        const double x3 = 49.99999999999999*x0;
-        const double x4 = 49.99999999999999*p[2]*p[2] - 1.0;
-        const double x5 = 0.1*p[1];
-        const double x6 = -0.1*p[2];
-        const double x7 = 0.1*p[2];
-        const double x8 = 0.1*p[0];
+        const double x2 = 0.1*p[2];
         const double rq1 = sqrt(x0 + x1);
         const double cq1_0 = ((rq1 != 0.0) ? ((p[0])/(rq1)) : (1.0));
-        const double x9 = 6.123233995736766e-17*cq1_0;
-        const double x10 = 1.0*cq1_0;
+        const double x3 = 6.123233995736766e-17*cq1_0;
+        const double x4 = 1.0*cq1_0;
         const double sq1_0 = ((rq1 != 0.0) ? ((p[1])/(rq1)) : (0.0));
-        const double x11 = 1.0*sq1_0;
-        const double cq1_p = -x11 + x9;
-        const double x12 = cq1_p*x5;
-        const double sq1_p = 6.123233995736766e-17*sq1_0 + x10;
-        const double x13 = sq1_p*x8;
+        const double x5 = 1.0*sq1_0;
+        const double cq1_p = x3 - x5;
+        const double sq1_p = x4 + 6.123233995736766e-17*sq1_0;
+        const double x6 = cq1_p*p[1] - p[0]*sq1_p;
+        const double x7 = -0.1*x6;
         const double q1_p = atan2(sq1_p, cq1_p);
-        const double cq3_a_p = ((fabs(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4) <= 1.0 + (1e-10)) ? (((-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 < -1.0) ? (-1.0) : (((-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 > 1.0) ? (1.0) : (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4))))) : ((double)NAN));
-        const double x14 = sqrt((1.0 - cq3_a_p)*(cq3_a_p + 1.0));
-        const double x15 = acos(cq3_a_p);
-        const double cq3_pp = -x14;
-        const double sq3_p = cq3_a_p;
-        const double x16 = sq3_p*x7 + x6;
-        const double x17 = -sq3_p*x12 + sq3_p*x13 + x12 - x13;
-        const double q3_pp = x15 + 1.5707963267948966;
-        const double q2_pp = atan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x16, cq3_pp*x7 + x17);
-        const double cq1_m = x11 + x9;
-        const double x18 = cq1_m*x5;
-        const double sq1_m = 6.123233995736766e-17*sq1_0 - x10;
-        const double x19 = sq1_m*x8;
+        const double cq3_a = ((fabs(1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p) <= 1.0 + (1e-10)) ? (((1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p < -1.0) ? (-1.0) : (((1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p > 1.0) ? (1.0) : (1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p))))) : ((double)NAN));
+        const double x8 = sqrt((1.0 + cq3_a)*(1.0 - cq3_a));
+        const double x9 = acos(cq3_a);
+        const double cq3_p = -x8;
+        const double x10 = cq3_p*x2;
+        const double sq3 = cq3_a;
+        const double x11 = x2 - sq3*x2;
+        const double x12 = 0.1*x6 + sq3*x7;
+        const double q3_p = 1.5707963267948966 + x9;
+        const double x13 = ((q3_p > 3.141592653589793) ? (q3_p - 6.283185307179586) : (((q3_p <= -3.141592653589793) ? (q3_p + 6.283185307179586) : (q3_p))));
+        const double q2_pp = atan2(x11 + cq3_p*x7, x10 + x12);
+        const double cq1_m = x3 + x5;
+        const double sq1_m = -x4 + 6.123233995736766e-17*sq1_0;
+        const double x14 = cq1_m*p[1] - p[0]*sq1_m;
+        const double x15 = -0.1*x14;
+        const double x16 = 0.1*x14 + sq3*x15;
         const double q1_m = atan2(sq1_m, cq1_m);
-        const double cq3_a_m = ((fabs(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4) <= 1.0 + (1e-10)) ? (((-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 < -1.0) ? (-1.0) : (((-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 > 1.0) ? (1.0) : (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4))))) : ((double)NAN));
-        const double x20 = sqrt((1.0 - cq3_a_m)*(cq3_a_m + 1.0));
-        const double x21 = acos(cq3_a_m);
-        const double cq3_mp = -x20;
-        const double sq3_m = cq3_a_m;
-        const double x22 = sq3_m*x7 + x6;
-        const double x23 = -sq3_m*x18 + sq3_m*x19 + x18 - x19;
-        const double q3_mp = x21 + 1.5707963267948966;
-        const double q2_mp = atan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x18 - x22, cq3_mp*x7 + x23);
-        const double cq3_pm = x14;
-        const double q3_pm = 1.5707963267948966 - x15;
-        const double q2_pm = atan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x16, cq3_pm*x7 + x17);
-        const double cq3_mm = x20;
-        const double q3_mm = 1.5707963267948966 - x21;
-        const double q2_mm = atan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x18 - x22, cq3_mm*x7 + x23);
+        const double q2_mp = atan2(x11 + cq3_p*x15, x10 + x16);
+        const double cq3_m = x8;
+        const double x17 = cq3_m*x2;
+        const double q3_m = 1.5707963267948966 - x9;
+        const double x18 = ((q3_m > 3.141592653589793) ? (q3_m - 6.283185307179586) : (((q3_m <= -3.141592653589793) ? (q3_m + 6.283185307179586) : (q3_m))));
+        const double q2_pm = atan2(x11 + cq3_m*x7, x12 + x17);
+        const double q2_mm = atan2(x11 + cq3_m*x15, x16 + x17);
         q[0][0] = q1_p;
         q[0][1] = q2_pp;
-        q[0][2] = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
+        q[0][2] = x13;
         q[1][0] = q1_m;
         q[1][1] = q2_mp;
-        q[1][2] = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
+        q[1][2] = x13;
         q[2][0] = q1_p;
         q[2][1] = q2_pm;
-        q[2][2] = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
+        q[2][2] = x18;
         q[3][0] = q1_m;
         q[3][1] = q2_mm;
-        q[3][2] = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
+        q[3][2] = x18;
     }
     for (k = 0; k < LEG_NSOL; ++k) {
         /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
@@ -453,15 +442,15 @@ int leg_ikine_config(const double p[3], unsigned config, double q[LEG_DOF])
         const double cq1_0 = ((rq1 != 0.0) ? ((p[0])/(rq1)) : (1.0));
         const double sq1_0 = ((rq1 != 0.0) ? ((p[1])/(rq1)) : (0.0));
         const double cq1 = cq1_0*x3 - sq1_0*x4;
-        const double x6 = 0.1*cq1*p[1];
         const double sq1 = cq1_0*x4 + sq1_0*x3;
-        const double x7 = 0.1*p[0]*sq1;
+        const double x6 = cq1*p[1] - p[0]*sq1;
+        const double x7 = -0.1*x6;
         const double q1 = atan2(sq1, cq1);
-        const double cq3_a = ((fabs(-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0) <= 1.0 + (1e-10)) ? (((-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0 < -1.0) ? (-1.0) : (((-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0 > 1.0) ? (1.0) : (-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0))))) : ((double)NAN));
-        const double cq3 = -sigma[1]*sqrt((1.0 - cq3_a)*(cq3_a + 1.0));
+        const double cq3_a = ((fabs(1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1) <= 1.0 + (1e-10)) ? (((1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 < -1.0) ? (-1.0) : (((1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 > 1.0) ? (1.0) : (1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1))))) : ((double)NAN));
+        const double cq3 = -sigma[1]*sqrt((1.0 + cq3_a)*(1.0 - cq3_a));
         const double sq3 = cq3_a;
-        const double q3 = sigma[1]*acos(cq3_a) + 1.5707963267948966;
-        const double q2 = atan2(0.1*cq3*p[0]*sq1 - cq3*x6 + 0.1*p[2] - sq3*x5, cq3*x5 - sq3*x6 + sq3*x7 + x6 - x7);
+        const double q3 = 1.5707963267948966 + sigma[1]*acos(cq3_a);
+        const double q2 = atan2(x5 + cq3*x7 - sq3*x5, 0.1*x6 + cq3*x5 + sq3*x7);
         q[0] = q1;
         q[1] = q2;
         q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
@@ -624,8 +613,9 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
    rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
     const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
     const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
@@ -636,7 +626,7 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[12] == 0.0 &&
            T[13] == 0.0 &&
            T[14] == 0.0 &&

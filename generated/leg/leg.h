@@ -9,8 +9,8 @@
  *   leg_fkine_jacob0: 47 operations (3 cos, 3 sin)
  *   leg_manipulability: 22 operations (2 cos, 2 sin)
  *   leg_manipulability_trans: 19 operations (2 cos, 2 sin)
- *   leg_ikine: 125 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
- *   leg_ikine_config: 65 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
+ *   leg_ikine: 81 operations (1 acos, 6 atan2, 1 clamp_unit, 2 div_or, 2 wrap_angle)
+ *   leg_ikine_config: 59 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
  *   leg_ikine_nearest: calls ikine, then picks one row
  *   leg_ikine_num: iterative (calls the functions above)
  * Checked by `kingen leg.yaml --check`: compiled and compared with kingen's

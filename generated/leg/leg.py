@@ -8,8 +8,8 @@
 #   fkine_jacob0: 47 operations (3 cos, 3 sin)
 #   manipulability: 22 operations (2 cos, 2 sin)
 #   manipulability_trans: 19 operations (2 cos, 2 sin)
-#   ikine: 125 operations (2 acos, 6 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
-#   ikine_config: 65 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
+#   ikine: 81 operations (1 acos, 6 atan2, 1 clamp_unit, 2 div_or, 2 wrap_angle)
+#   ikine_config: 59 operations (1 acos, 2 atan2, 1 clamp_unit, 1 cos, 2 div_or, 1 sin, 1 wrap_angle)
 #   ikine_nearest: calls ikine, then picks one row
 #   ikine_num: iterative (calls the functions above)
 # Checked by `kingen leg.yaml --check`: imported and compared with kingen's
@@ -99,9 +99,9 @@ def fkine(q):
     x3 = math.cos(q[2])
     x4 = math.cos(q[0])
     x5 = math.sin(q[0])
-    c_2_3 = -x0*x1 + x2*x3
+    c_2_3 = x2*x3 - x0*x1
     s_2_3 = x0*x3 + x1*x2
-    x6 = -0.1*s_2_3 + 0.1*x2
+    x6 = 0.1*x2 - 0.1*s_2_3
     return [
         [x4, -c_2_3*x5, s_2_3*x5, -x5*x6],
         [x5, c_2_3*x4, -s_2_3*x4, x4*x6],
@@ -125,9 +125,9 @@ def fkine_batch(Q):
     x3 = numpy.cos(q[2])
     x4 = numpy.cos(q[0])
     x5 = numpy.sin(q[0])
-    c_2_3 = -x0*x1 + x2*x3
+    c_2_3 = x2*x3 - x0*x1
     s_2_3 = x0*x3 + x1*x2
-    x6 = -0.1*s_2_3 + 0.1*x2
+    x6 = 0.1*x2 - 0.1*s_2_3
     T = numpy.empty((Q.shape[0], 4, 4))
     T[:, 0, 0] = x4
     T[:, 0, 1] = -c_2_3*x5
@@ -167,15 +167,15 @@ def jacob0(q):
     x7 = 0.1 - 0.1*x1
     x8 = x0*x7
     x9 = 0.1*x2*x3
-    c_2_3 = -x0*x1 + x2*x3
+    c_2_3 = x2*x3 - x0*x1
     x10 = 0.1*c_2_3
-    s_2_3 = x1*x2 + x4
+    s_2_3 = x4 + x1*x2
     x11 = 0.1*s_2_3
     x12 = -x11 + 0.1*x2
     return [
         [-x12*x5, x6*x8 + x6*x9, x10*x6],
         [-x12*x6, -x5*x8 - x5*x9, -x10*x5],
-        [0.0, x2*x7 - 0.1*x4, -x11],
+        [0.0, -0.1*x4 + x2*x7, -x11],
         [0.0, x5, x5],
         [0.0, x6, x6],
         [1.0, 0.0, 0.0],
@@ -201,9 +201,9 @@ def jacob0_batch(Q):
     x7 = 0.1 - 0.1*x1
     x8 = x0*x7
     x9 = 0.1*x2*x3
-    c_2_3 = -x0*x1 + x2*x3
+    c_2_3 = x2*x3 - x0*x1
     x10 = 0.1*c_2_3
-    s_2_3 = x1*x2 + x4
+    s_2_3 = x4 + x1*x2
     x11 = 0.1*s_2_3
     x12 = -x11 + 0.1*x2
     J = numpy.empty((Q.shape[0], 6, 3))
@@ -214,7 +214,7 @@ def jacob0_batch(Q):
     J[:, 1, 1] = -x5*x8 - x5*x9
     J[:, 1, 2] = -x10*x5
     J[:, 2, 0] = 0.0
-    J[:, 2, 1] = x2*x7 - 0.1*x4
+    J[:, 2, 1] = -0.1*x4 + x2*x7
     J[:, 2, 2] = -x11
     J[:, 3, 0] = 0.0
     J[:, 3, 1] = x5
@@ -243,11 +243,11 @@ def jacobe(q):
     x3 = math.cos(q[2])
     x4 = 0.1*x1
     x5 = 0.1 - x4
-    c_2_3 = -x0*x1 + x2*x3
+    c_2_3 = x2*x3 - x0*x1
     s_2_3 = x0*x3 + x1*x2
     return [
         [0.1*s_2_3 - 0.1*x2, 0.0, 0.0],
-        [0.0, x1*x5 - 0.1*x3*x3, -0.1],
+        [0.0, -0.1*x3*x3 + x1*x5, -0.1],
         [0.0, x3*x4 + x3*x5, 0.0],
         [0.0, 1.0, 1.0],
         [s_2_3, 0.0, 0.0],
@@ -270,14 +270,14 @@ def jacobe_batch(Q):
     x3 = numpy.cos(q[2])
     x4 = 0.1*x1
     x5 = 0.1 - x4
-    c_2_3 = -x0*x1 + x2*x3
+    c_2_3 = x2*x3 - x0*x1
     s_2_3 = x0*x3 + x1*x2
     J = numpy.empty((Q.shape[0], 6, 3))
     J[:, 0, 0] = 0.1*s_2_3 - 0.1*x2
     J[:, 0, 1] = 0.0
     J[:, 0, 2] = 0.0
     J[:, 1, 0] = 0.0
-    J[:, 1, 1] = x1*x5 - 0.1*x3*x3
+    J[:, 1, 1] = -0.1*x3*x3 + x1*x5
     J[:, 1, 2] = -0.1
     J[:, 2, 0] = 0.0
     J[:, 2, 1] = x3*x4 + x3*x5
@@ -312,10 +312,10 @@ def fkine_jacob0(q):
     x7 = 0.1 - 0.1*x1
     x8 = x0*x7
     x9 = 0.1*x2*x3
-    c_2_3 = -x0*x1 + x2*x3
+    c_2_3 = x2*x3 - x0*x1
     x10 = c_2_3*x6
     x11 = c_2_3*x5
-    s_2_3 = x1*x2 + x4
+    s_2_3 = x4 + x1*x2
     x12 = 0.1*s_2_3
     x13 = -x12 + 0.1*x2
     x14 = -x13*x6
@@ -329,7 +329,7 @@ def fkine_jacob0(q):
     J = [
         [-x15, x6*x8 + x6*x9, 0.1*x10],
         [x14, -x5*x8 - x5*x9, -0.1*x11],
-        [0.0, x2*x7 - 0.1*x4, -x12],
+        [0.0, -0.1*x4 + x2*x7, -x12],
         [0.0, x5, x5],
         [0.0, x6, x6],
         [1.0, 0.0, 0.0],
@@ -356,10 +356,10 @@ def fkine_jacob0_batch(Q):
     x7 = 0.1 - 0.1*x1
     x8 = x0*x7
     x9 = 0.1*x2*x3
-    c_2_3 = -x0*x1 + x2*x3
+    c_2_3 = x2*x3 - x0*x1
     x10 = c_2_3*x6
     x11 = c_2_3*x5
-    s_2_3 = x1*x2 + x4
+    s_2_3 = x4 + x1*x2
     x12 = 0.1*s_2_3
     x13 = -x12 + 0.1*x2
     x14 = -x13*x6
@@ -389,7 +389,7 @@ def fkine_jacob0_batch(Q):
     J[:, 1, 1] = -x5*x8 - x5*x9
     J[:, 1, 2] = -0.1*x11
     J[:, 2, 0] = 0.0
-    J[:, 2, 1] = x2*x7 - 0.1*x4
+    J[:, 2, 1] = -0.1*x4 + x2*x7
     J[:, 2, 2] = -x12
     J[:, 3, 0] = 0.0
     J[:, 3, 1] = x5
@@ -419,9 +419,9 @@ def manipulability(q):
     x3 = math.cos(q[2])
     x4 = 0.1*x1
     x5 = 0.1 - x4
-    c_2_3 = -x0*x1 + x2*x3
+    c_2_3 = x2*x3 - x0*x1
     s_2_3 = x0*x3 + x1*x2
-    J = [0.1*s_2_3 - 0.1*x2, 0.0, 0.0, 0.0, x1*x5 - 0.1*x3*x3, -0.1, 0.0, x3*x4 + x3*x5, 0.0, 0.0, 1.0, 1.0, s_2_3, 0.0, 0.0, c_2_3, 0.0, 0.0]
+    J = [0.1*s_2_3 - 0.1*x2, 0.0, 0.0, 0.0, -0.1*x3*x3 + x1*x5, -0.1, 0.0, x3*x4 + x3*x5, 0.0, 0.0, 1.0, 1.0, s_2_3, 0.0, 0.0, c_2_3, 0.0, 0.0]
     # Modified Gram-Schmidt on the columns of J: the product of the norms left.
     A = [[J[i * 3 + k] for i in range(6)] for k in range(3)]
     w = 1.0
@@ -459,14 +459,14 @@ def manipulability_batch(Q):
     x3 = numpy.cos(q[2])
     x4 = 0.1*x1
     x5 = 0.1 - x4
-    c_2_3 = -x0*x1 + x2*x3
+    c_2_3 = x2*x3 - x0*x1
     s_2_3 = x0*x3 + x1*x2
     J = numpy.empty((Q.shape[0], 6, 3))
     J[:, 0, 0] = 0.1*s_2_3 - 0.1*x2
     J[:, 0, 1] = 0.0
     J[:, 0, 2] = 0.0
     J[:, 1, 0] = 0.0
-    J[:, 1, 1] = x1*x5 - 0.1*x3*x3
+    J[:, 1, 1] = -0.1*x3*x3 + x1*x5
     J[:, 1, 2] = -0.1
     J[:, 2, 0] = 0.0
     J[:, 2, 1] = x3*x4 + x3*x5
@@ -500,7 +500,7 @@ def manipulability_trans(q):
     x4 = 0.1*x1
     x5 = 0.1 - x4
     s_2_3 = x0*x3 + x1*x2
-    J = [0.1*s_2_3 - 0.1*x2, 0.0, 0.0, 0.0, x1*x5 - 0.1*x3*x3, -0.1, 0.0, x3*x4 + x3*x5, 0.0]
+    J = [0.1*s_2_3 - 0.1*x2, 0.0, 0.0, 0.0, -0.1*x3*x3 + x1*x5, -0.1, 0.0, x3*x4 + x3*x5, 0.0]
     # Modified Gram-Schmidt on the columns of J^T: the product of the norms left.
     A = [[J[k * 3 + i] for i in range(3)] for k in range(3)]
     w = 1.0
@@ -544,7 +544,7 @@ def manipulability_trans_batch(Q):
     J[:, 0, 1] = 0.0
     J[:, 0, 2] = 0.0
     J[:, 1, 0] = 0.0
-    J[:, 1, 1] = x1*x5 - 0.1*x3*x3
+    J[:, 1, 1] = -0.1*x3*x3 + x1*x5
     J[:, 1, 2] = -0.1
     J[:, 2, 0] = 0.0
     J[:, 2, 1] = x3*x4 + x3*x5
@@ -590,58 +590,47 @@ def ikine(p):
         return [[math.nan] * DOF for _ in range(NSOL)]
     x0 = p[0]*p[0]
     x1 = p[1]*p[1]
-    x2 = 49.99999999999999*x1
-    x3 = 49.99999999999999*x0
-    x4 = 49.99999999999999*p[2]*p[2] - 1.0
-    x5 = 0.1*p[1]
-    x6 = -0.1*p[2]
-    x7 = 0.1*p[2]
-    x8 = 0.1*p[0]
+    x2 = 0.1*p[2]
     rq1 = (x0 + x1)**0.5
     cq1_0 = (((p[0])/(rq1)) if (rq1 != 0.0) else (1.0))
-    x9 = 6.123233995736766e-17*cq1_0
-    x10 = 1.0*cq1_0
+    x3 = 6.123233995736766e-17*cq1_0
+    x4 = 1.0*cq1_0
     sq1_0 = (((p[1])/(rq1)) if (rq1 != 0.0) else (0.0))
-    x11 = 1.0*sq1_0
-    cq1_p = -x11 + x9
-    x12 = cq1_p*x5
-    sq1_p = 6.123233995736766e-17*sq1_0 + x10
-    x13 = sq1_p*x8
+    x5 = 1.0*sq1_0
+    cq1_p = x3 - x5
+    sq1_p = x4 + 6.123233995736766e-17*sq1_0
+    x6 = cq1_p*p[1] - p[0]*sq1_p
+    x7 = -0.1*x6
     q1_p = math.atan2(sq1_p, cq1_p)
-    cq3_a_p = ((((-1.0) if (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 < -1.0) else (((1.0) if (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 > 1.0) else (-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4))))) if (abs(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4) <= 1.0 + (1e-10)) else (math.nan))
-    x14 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
-    x15 = math.acos(cq3_a_p)
-    cq3_pp = -x14
-    sq3_p = cq3_a_p
-    x16 = sq3_p*x7 + x6
-    x17 = -sq3_p*x12 + sq3_p*x13 + x12 - x13
-    q3_pp = x15 + 1.5707963267948966
-    q2_pp = math.atan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x16, cq3_pp*x7 + x17)
-    cq1_m = x11 + x9
-    x18 = cq1_m*x5
-    sq1_m = 6.123233995736766e-17*sq1_0 - x10
-    x19 = sq1_m*x8
+    cq3_a = ((((-1.0) if (1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p < -1.0) else (((1.0) if (1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p > 1.0) else (1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p))))) if (abs(1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p) <= 1.0 + (1e-10)) else (math.nan))
+    x8 = ((1.0 + cq3_a)*(1.0 - cq3_a))**0.5
+    x9 = math.acos(cq3_a)
+    cq3_p = -x8
+    x10 = cq3_p*x2
+    sq3 = cq3_a
+    x11 = x2 - sq3*x2
+    x12 = 0.1*x6 + sq3*x7
+    q3_p = 1.5707963267948966 + x9
+    x13 = ((q3_p - 6.283185307179586) if (q3_p > 3.141592653589793) else (((q3_p + 6.283185307179586) if (q3_p <= -3.141592653589793) else (q3_p))))
+    q2_pp = math.atan2(x11 + cq3_p*x7, x10 + x12)
+    cq1_m = x3 + x5
+    sq1_m = -x4 + 6.123233995736766e-17*sq1_0
+    x14 = cq1_m*p[1] - p[0]*sq1_m
+    x15 = -0.1*x14
+    x16 = 0.1*x14 + sq3*x15
     q1_m = math.atan2(sq1_m, cq1_m)
-    cq3_a_m = ((((-1.0) if (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 < -1.0) else (((1.0) if (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 > 1.0) else (-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4))))) if (abs(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4) <= 1.0 + (1e-10)) else (math.nan))
-    x20 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
-    x21 = math.acos(cq3_a_m)
-    cq3_mp = -x20
-    sq3_m = cq3_a_m
-    x22 = sq3_m*x7 + x6
-    x23 = -sq3_m*x18 + sq3_m*x19 + x18 - x19
-    q3_mp = x21 + 1.5707963267948966
-    q2_mp = math.atan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x18 - x22, cq3_mp*x7 + x23)
-    cq3_pm = x14
-    q3_pm = 1.5707963267948966 - x15
-    q2_pm = math.atan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x16, cq3_pm*x7 + x17)
-    cq3_mm = x20
-    q3_mm = 1.5707963267948966 - x21
-    q2_mm = math.atan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x18 - x22, cq3_mm*x7 + x23)
+    q2_mp = math.atan2(x11 + cq3_p*x15, x10 + x16)
+    cq3_m = x8
+    x17 = cq3_m*x2
+    q3_m = 1.5707963267948966 - x9
+    x18 = ((q3_m - 6.283185307179586) if (q3_m > 3.141592653589793) else (((q3_m + 6.283185307179586) if (q3_m <= -3.141592653589793) else (q3_m))))
+    q2_pm = math.atan2(x11 + cq3_m*x7, x12 + x17)
+    q2_mm = math.atan2(x11 + cq3_m*x15, x16 + x17)
     q = [
-        [q1_p, q2_pp, ((q3_pp - 6.283185307179586) if (q3_pp > 3.141592653589793) else (((q3_pp + 6.283185307179586) if (q3_pp <= -3.141592653589793) else (q3_pp))))],
-        [q1_m, q2_mp, ((q3_mp - 6.283185307179586) if (q3_mp > 3.141592653589793) else (((q3_mp + 6.283185307179586) if (q3_mp <= -3.141592653589793) else (q3_mp))))],
-        [q1_p, q2_pm, ((q3_pm - 6.283185307179586) if (q3_pm > 3.141592653589793) else (((q3_pm + 6.283185307179586) if (q3_pm <= -3.141592653589793) else (q3_pm))))],
-        [q1_m, q2_mm, ((q3_mm - 6.283185307179586) if (q3_mm > 3.141592653589793) else (((q3_mm + 6.283185307179586) if (q3_mm <= -3.141592653589793) else (q3_mm))))],
+        [q1_p, q2_pp, x13],
+        [q1_m, q2_mp, x13],
+        [q1_p, q2_pm, x18],
+        [q1_m, q2_mm, x18],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -659,66 +648,55 @@ def ikine_batch(targets):
     with numpy.errstate(all="ignore"):
         x0 = p[0]*p[0]
         x1 = p[1]*p[1]
-        x2 = 49.99999999999999*x1
-        x3 = 49.99999999999999*x0
-        x4 = 49.99999999999999*p[2]*p[2] - 1.0
-        x5 = 0.1*p[1]
-        x6 = -0.1*p[2]
-        x7 = 0.1*p[2]
-        x8 = 0.1*p[0]
+        x2 = 0.1*p[2]
         rq1 = (x0 + x1)**0.5
         cq1_0 = numpy.where(rq1 != 0.0, (p[0])/(rq1), 1.0)
-        x9 = 6.123233995736766e-17*cq1_0
-        x10 = 1.0*cq1_0
+        x3 = 6.123233995736766e-17*cq1_0
+        x4 = 1.0*cq1_0
         sq1_0 = numpy.where(rq1 != 0.0, (p[1])/(rq1), 0.0)
-        x11 = 1.0*sq1_0
-        cq1_p = -x11 + x9
-        x12 = cq1_p*x5
-        sq1_p = 6.123233995736766e-17*sq1_0 + x10
-        x13 = sq1_p*x8
+        x5 = 1.0*sq1_0
+        cq1_p = x3 - x5
+        sq1_p = x4 + 6.123233995736766e-17*sq1_0
+        x6 = cq1_p*p[1] - p[0]*sq1_p
+        x7 = -0.1*x6
         q1_p = numpy.arctan2(sq1_p, cq1_p)
-        cq3_a_p = numpy.where(numpy.abs(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4) <= 1.0 + (1e-10), numpy.where(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 < -1.0, -1.0, numpy.where(-cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4 > 1.0, 1.0, -cq1_p*cq1_p*x2 + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p - sq1_p*sq1_p*x3 - x4)), numpy.nan)
-        x14 = ((1.0 - cq3_a_p)*(cq3_a_p + 1.0))**0.5
-        x15 = numpy.arccos(cq3_a_p)
-        cq3_pp = -x14
-        sq3_p = cq3_a_p
-        x16 = sq3_p*x7 + x6
-        x17 = -sq3_p*x12 + sq3_p*x13 + x12 - x13
-        q3_pp = x15 + 1.5707963267948966
-        q2_pp = numpy.arctan2(0.1*cq3_pp*p[0]*sq1_p - cq3_pp*x12 - x16, cq3_pp*x7 + x17)
-        cq1_m = x11 + x9
-        x18 = cq1_m*x5
-        sq1_m = 6.123233995736766e-17*sq1_0 - x10
-        x19 = sq1_m*x8
+        cq3_a = numpy.where(numpy.abs(1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p) <= 1.0 + (1e-10), numpy.where(1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p < -1.0, -1.0, numpy.where(1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p > 1.0, 1.0, 1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p)), numpy.nan)
+        x8 = ((1.0 + cq3_a)*(1.0 - cq3_a))**0.5
+        x9 = numpy.arccos(cq3_a)
+        cq3_p = -x8
+        x10 = cq3_p*x2
+        sq3 = cq3_a
+        x11 = x2 - sq3*x2
+        x12 = 0.1*x6 + sq3*x7
+        q3_p = 1.5707963267948966 + x9
+        x13 = numpy.where(q3_p > 3.141592653589793, q3_p - 6.283185307179586, numpy.where(q3_p <= -3.141592653589793, q3_p + 6.283185307179586, q3_p))
+        q2_pp = numpy.arctan2(x11 + cq3_p*x7, x10 + x12)
+        cq1_m = x3 + x5
+        sq1_m = -x4 + 6.123233995736766e-17*sq1_0
+        x14 = cq1_m*p[1] - p[0]*sq1_m
+        x15 = -0.1*x14
+        x16 = 0.1*x14 + sq3*x15
         q1_m = numpy.arctan2(sq1_m, cq1_m)
-        cq3_a_m = numpy.where(numpy.abs(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4) <= 1.0 + (1e-10), numpy.where(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 < -1.0, -1.0, numpy.where(-cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4 > 1.0, 1.0, -cq1_m*cq1_m*x2 + 99.99999999999999*cq1_m*p[0]*p[1]*sq1_m - sq1_m*sq1_m*x3 - x4)), numpy.nan)
-        x20 = ((1.0 - cq3_a_m)*(cq3_a_m + 1.0))**0.5
-        x21 = numpy.arccos(cq3_a_m)
-        cq3_mp = -x20
-        sq3_m = cq3_a_m
-        x22 = sq3_m*x7 + x6
-        x23 = -sq3_m*x18 + sq3_m*x19 + x18 - x19
-        q3_mp = x21 + 1.5707963267948966
-        q2_mp = numpy.arctan2(0.1*cq3_mp*p[0]*sq1_m - cq3_mp*x18 - x22, cq3_mp*x7 + x23)
-        cq3_pm = x14
-        q3_pm = 1.5707963267948966 - x15
-        q2_pm = numpy.arctan2(0.1*cq3_pm*p[0]*sq1_p - cq3_pm*x12 - x16, cq3_pm*x7 + x17)
-        cq3_mm = x20
-        q3_mm = 1.5707963267948966 - x21
-        q2_mm = numpy.arctan2(0.1*cq3_mm*p[0]*sq1_m - cq3_mm*x18 - x22, cq3_mm*x7 + x23)
+        q2_mp = numpy.arctan2(x11 + cq3_p*x15, x10 + x16)
+        cq3_m = x8
+        x17 = cq3_m*x2
+        q3_m = 1.5707963267948966 - x9
+        x18 = numpy.where(q3_m > 3.141592653589793, q3_m - 6.283185307179586, numpy.where(q3_m <= -3.141592653589793, q3_m + 6.283185307179586, q3_m))
+        q2_pm = numpy.arctan2(x11 + cq3_m*x7, x12 + x17)
+        q2_mm = numpy.arctan2(x11 + cq3_m*x15, x16 + x17)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
         out[:, 0, 0] = q1_p
         out[:, 0, 1] = q2_pp
-        out[:, 0, 2] = numpy.where(q3_pp > 3.141592653589793, q3_pp - 6.283185307179586, numpy.where(q3_pp <= -3.141592653589793, q3_pp + 6.283185307179586, q3_pp))
+        out[:, 0, 2] = x13
         out[:, 1, 0] = q1_m
         out[:, 1, 1] = q2_mp
-        out[:, 1, 2] = numpy.where(q3_mp > 3.141592653589793, q3_mp - 6.283185307179586, numpy.where(q3_mp <= -3.141592653589793, q3_mp + 6.283185307179586, q3_mp))
+        out[:, 1, 2] = x13
         out[:, 2, 0] = q1_p
         out[:, 2, 1] = q2_pm
-        out[:, 2, 2] = numpy.where(q3_pm > 3.141592653589793, q3_pm - 6.283185307179586, numpy.where(q3_pm <= -3.141592653589793, q3_pm + 6.283185307179586, q3_pm))
+        out[:, 2, 2] = x18
         out[:, 3, 0] = q1_m
         out[:, 3, 1] = q2_mm
-        out[:, 3, 2] = numpy.where(q3_mm > 3.141592653589793, q3_mm - 6.283185307179586, numpy.where(q3_mm <= -3.141592653589793, q3_mm + 6.283185307179586, q3_mm))
+        out[:, 3, 2] = x18
     bad = ~numpy.isfinite(out).all(axis=2) | ~valid[:, None]
     out[bad] = numpy.nan
     return out
@@ -743,15 +721,15 @@ def ikine_config(p, config):
     cq1_0 = (((p[0])/(rq1)) if (rq1 != 0.0) else (1.0))
     sq1_0 = (((p[1])/(rq1)) if (rq1 != 0.0) else (0.0))
     cq1 = cq1_0*x3 - sq1_0*x4
-    x6 = 0.1*cq1*p[1]
     sq1 = cq1_0*x4 + sq1_0*x3
-    x7 = 0.1*p[0]*sq1
+    x6 = cq1*p[1] - p[0]*sq1
+    x7 = -0.1*x6
     q1 = math.atan2(sq1, cq1)
-    cq3_a = ((((-1.0) if (-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0 < -1.0) else (((1.0) if (-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0 > 1.0) else (-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0))))) if (abs(-49.99999999999999*cq1*cq1*x1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*sq1*sq1*x0 + 1.0) <= 1.0 + (1e-10)) else (math.nan))
-    cq3 = -sigma[1]*((1.0 - cq3_a)*(cq3_a + 1.0))**0.5
+    cq3_a = ((((-1.0) if (1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 < -1.0) else (((1.0) if (1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 > 1.0) else (1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1))))) if (abs(1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1) <= 1.0 + (1e-10)) else (math.nan))
+    cq3 = -sigma[1]*((1.0 + cq3_a)*(1.0 - cq3_a))**0.5
     sq3 = cq3_a
-    q3 = sigma[1]*math.acos(cq3_a) + 1.5707963267948966
-    q2 = math.atan2(0.1*cq3*p[0]*sq1 - cq3*x6 + 0.1*p[2] - sq3*x5, cq3*x5 - sq3*x6 + sq3*x7 + x6 - x7)
+    q3 = 1.5707963267948966 + sigma[1]*math.acos(cq3_a)
+    q2 = math.atan2(x5 + cq3*x7 - sq3*x5, 0.1*x6 + cq3*x5 + sq3*x7)
     q = [q1, q2, ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
 

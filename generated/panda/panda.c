@@ -9,6 +9,8 @@
  *   panda_fkine_jacob0: 274 operations (7 cos, 7 sin)
  *   panda_manipulability: 164 operations (6 cos, 6 sin)
  *   panda_manipulability_trans: 150 operations (6 cos, 6 sin)
+ *   panda_ikine_free: 702 operations (2 Abs, 3 acos, 30 atan2, 3 clamp_unit, 1 cos, 36 div_or, 1 sin, 6 wrap_angle)
+ *   panda_ikine_nearest: calls ikine_free at most 29 times
  *   panda_ikine_num: iterative (calls the functions above)
  * Checked by `kingen panda.yaml --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -72,39 +74,39 @@ void panda_fkine(const double q[PANDA_DOF], double T[16])
     const double x19 = x11*x17 + x12*x18;
     const double x20 = x15*x9 + x16*x5;
     const double x21 = 0.088*x3 + 0.21*x8;
-    const double x22 = x2*x21 - 0.0825;
-    const double x23 = -0.21*x3 + 0.088*x8 + 0.384;
-    const double x24 = x22*x6 - x23*x7 + 0.0825;
+    const double x22 = -0.0825 + x2*x21;
+    const double x23 = 0.384 + 0.088*x8 - 0.21*x3;
+    const double x24 = 0.0825 + x22*x6 - x23*x7;
     const double x25 = x21*x4;
     const double x26 = x24*x5 - x25*x9;
-    const double x27 = x22*x7 + x23*x6 + 0.316;
+    const double x27 = 0.316 + x22*x7 + x23*x6;
     const double x28 = x11*x26 + x12*x27;
     const double x29 = x24*x9 + x25*x5;
-    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double c_7_k1 = 0.7071067811865476*x1 - 0.7071067811865476*x0;
     const double x30 = c_7_k1*x2;
     const double x31 = c_7_k1*x4;
     const double x32 = c_7_k1*x8;
-    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double s_7_k2 = 0.7071067811865476*x1 + 0.7071067811865476*x0;
     const double x33 = s_7_k2*x4;
-    const double x34 = x3*x33 + x30;
-    const double x35 = s_7_k2*x2*x3 - x31;
+    const double x34 = x30 + x3*x33;
+    const double x35 = -x31 + s_7_k2*x2*x3;
     const double x36 = s_7_k2*x8;
     const double x37 = x35*x6 - x36*x7;
     const double x38 = x34*x5 + x37*x9;
-    const double x39 = -x34*x9 + x37*x5;
+    const double x39 = x37*x5 - x34*x9;
     const double x40 = x35*x7 + x36*x6;
     const double x41 = x11*x39 + x12*x40;
-    const double x42 = x3*x30 + x33;
+    const double x42 = x33 + x3*x30;
     const double x43 = x32*x6 + x42*x7;
-    const double x44 = -x32*x7 + x42*x6;
-    const double x45 = -s_7_k2*x2 + x3*x31;
+    const double x44 = x42*x6 - x32*x7;
+    const double x45 = x3*x31 - s_7_k2*x2;
     const double x46 = x44*x5 - x45*x9;
     const double x47 = x11*x46 + x12*x43;
     const double x48 = x44*x9 + x45*x5;
-    T[0] = -x10*x38 + x13*x41;
-    T[1] = -x10*x48 + x13*x47;
-    T[2] = -x10*x20 + x13*x19;
-    T[3] = -x10*x29 + x13*x28;
+    T[0] = x13*x41 - x10*x38;
+    T[1] = x13*x47 - x10*x48;
+    T[2] = x13*x19 - x10*x20;
+    T[3] = x13*x28 - x10*x29;
     T[4] = x10*x41 + x13*x38;
     T[5] = x10*x47 + x13*x48;
     T[6] = x10*x19 + x13*x20;
@@ -112,7 +114,7 @@ void panda_fkine(const double q[PANDA_DOF], double T[16])
     T[8] = x11*x40 - x12*x39;
     T[9] = x11*x43 - x12*x46;
     T[10] = x11*x18 - x12*x17;
-    T[11] = x11*x27 - x12*x26 + 0.333;
+    T[11] = 0.333 + x11*x27 - x12*x26;
     T[12] = 0.0;
     T[13] = 0.0;
     T[14] = 0.0;
@@ -130,18 +132,18 @@ void panda_jacob0(const double q[PANDA_DOF], double J[42])
     const double x1 = sin(q[5]);
     const double x2 = 0.088*x0 + 0.21*x1;
     const double x3 = cos(q[4]);
-    const double x4 = x2*x3 - 0.0825;
+    const double x4 = -0.0825 + x2*x3;
     const double x5 = cos(q[3]);
-    const double x6 = -0.21*x0 + 0.088*x1 + 0.384;
+    const double x6 = 0.384 + 0.088*x1 - 0.21*x0;
     const double x7 = sin(q[3]);
-    const double x8 = x4*x5 - x6*x7 + 0.0825;
+    const double x8 = 0.0825 + x4*x5 - x6*x7;
     const double x9 = cos(q[2]);
     const double x10 = sin(q[2]);
     const double x11 = sin(q[4]);
     const double x12 = x11*x2;
-    const double x13 = -x10*x12 + x8*x9;
+    const double x13 = x8*x9 - x10*x12;
     const double x14 = cos(q[1]);
-    const double x15 = x4*x7 + x5*x6 + 0.316;
+    const double x15 = 0.316 + x4*x7 + x5*x6;
     const double x16 = sin(q[1]);
     const double x17 = x13*x14 + x15*x16;
     const double x18 = sin(q[0]);
@@ -152,49 +154,49 @@ void panda_jacob0(const double q[PANDA_DOF], double J[42])
     const double x23 = x16*x22;
     const double x24 = x18*x9;
     const double x25 = x10*x22;
-    const double x26 = -x14*x25 - x24;
+    const double x26 = -x24 - x14*x25;
     const double x27 = x10*x18;
-    const double x28 = x14*x22*x9 - x27;
-    const double x29 = x16*x22*x5 - x28*x7;
+    const double x28 = -x27 + x14*x22*x9;
+    const double x29 = -x28*x7 + x16*x22*x5;
     const double x30 = x23*x7 + x28*x5;
-    const double x31 = -x11*x30 + x26*x3;
+    const double x31 = x26*x3 - x11*x30;
     const double x32 = x11*x26 + x3*x30;
     const double x33 = x0*x29 - x1*x32;
     const double x34 = x16*x18;
-    const double x35 = -x14*x27 + x22*x9;
-    const double x36 = x14*x24 + x25;
-    const double x37 = x16*x18*x5 - x36*x7;
+    const double x35 = x22*x9 - x14*x27;
+    const double x36 = x25 + x14*x24;
+    const double x37 = -x36*x7 + x16*x18*x5;
     const double x38 = x34*x7 + x36*x5;
-    const double x39 = -x11*x38 + x3*x35;
+    const double x39 = x3*x35 - x11*x38;
     const double x40 = x11*x35 + x3*x38;
     const double x41 = x0*x37 - x1*x40;
     const double x42 = x16*x9;
     const double x43 = x14*x5 + x42*x7;
     const double x44 = x14*x7 - x42*x5;
-    const double x45 = x10*x16*x3 - x11*x44;
+    const double x45 = -x11*x44 + x10*x16*x3;
     const double x46 = x10*x16;
     const double x47 = x11*x46 + x3*x44;
     const double x48 = x0*x43 - x1*x47;
     J[0] = -x17*x18 - x21*x22;
     J[1] = -x13*x23 + x14*x15*x22;
-    J[2] = -x12*x28 + x26*x8;
+    J[2] = x26*x8 - x12*x28;
     J[3] = x29*x4 - x30*x6;
     J[4] = x2*x31;
-    J[5] = 0.21*x0*x32 + 0.21*x1*x29 + 0.088*x33;
+    J[5] = 0.088*x33 + 0.21*x0*x32 + 0.21*x1*x29;
     J[6] = 0.0;
     J[7] = x17*x22 - x18*x21;
     J[8] = -x13*x34 + x14*x15*x18;
-    J[9] = -x12*x36 + x35*x8;
+    J[9] = x35*x8 - x12*x36;
     J[10] = x37*x4 - x38*x6;
     J[11] = x2*x39;
-    J[12] = 0.21*x0*x40 + 0.21*x1*x37 + 0.088*x41;
+    J[12] = 0.088*x41 + 0.21*x0*x40 + 0.21*x1*x37;
     J[13] = 0.0;
     J[14] = 0.0;
     J[15] = -x17;
     J[16] = x16*x19 + x16*x20;
     J[17] = x4*x43 - x44*x6;
     J[18] = x2*x45;
-    J[19] = 0.21*x0*x47 + 0.21*x1*x43 + 0.088*x48;
+    J[19] = 0.088*x48 + 0.21*x0*x47 + 0.21*x1*x43;
     J[20] = 0.0;
     J[21] = 0.0;
     J[22] = -x18;
@@ -237,13 +239,13 @@ void panda_jacobe(const double q[PANDA_DOF], double J[42])
     const double x8 = sin(q[5]);
     const double x9 = sin(q[2]);
     const double x10 = 0.088*x3 + 0.21*x8;
-    const double x11 = x10*x2 - 0.0825;
-    const double x12 = -0.21*x3 + 0.088*x8 + 0.384;
-    const double x13 = x11*x6 - x12*x7 + 0.0825;
+    const double x11 = -0.0825 + x10*x2;
+    const double x12 = 0.384 + 0.088*x8 - 0.21*x3;
+    const double x13 = 0.0825 + x11*x6 - x12*x7;
     const double x14 = x10*x4;
     const double x15 = x13*x5 - x14*x9;
     const double x16 = cos(q[1]);
-    const double x17 = x11*x7 + x12*x6 + 0.316;
+    const double x17 = 0.316 + x11*x7 + x12*x6;
     const double x18 = sin(q[1]);
     const double x19 = x15*x16 + x17*x18;
     const double x20 = x13*x9 + x14*x5;
@@ -253,42 +255,42 @@ void panda_jacobe(const double q[PANDA_DOF], double J[42])
     const double x24 = x22*x5 - x23*x9;
     const double x25 = x21*x7 - x3*x6;
     const double x26 = x22*x9 + x23*x5;
-    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double c_7_k1 = 0.7071067811865476*x1 - 0.7071067811865476*x0;
     const double x27 = c_7_k1*x2;
     const double x28 = c_7_k1*x4;
     const double x29 = c_7_k1*x8;
-    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double s_7_k2 = 0.7071067811865476*x1 + 0.7071067811865476*x0;
     const double x30 = s_7_k2*x4;
     const double x31 = x27 + x3*x30;
-    const double x32 = s_7_k2*x2*x3 - x28;
+    const double x32 = -x28 + s_7_k2*x2*x3;
     const double x33 = s_7_k2*x8;
     const double x34 = x32*x6 - x33*x7;
     const double x35 = x31*x5 + x34*x9;
-    const double x36 = -x31*x9 + x34*x5;
+    const double x36 = x34*x5 - x31*x9;
     const double x37 = x32*x7 + x33*x6;
-    const double x38 = x27*x3 + x30;
+    const double x38 = x30 + x27*x3;
     const double x39 = x29*x6 + x38*x7;
-    const double x40 = -x29*x7 + x38*x6;
-    const double x41 = -s_7_k2*x2 + x28*x3;
+    const double x40 = x38*x6 - x29*x7;
+    const double x41 = x28*x3 - s_7_k2*x2;
     const double x42 = x40*x5 - x41*x9;
     const double x43 = x40*x9 + x41*x5;
     J[0] = x19*x35 - x20*(x16*x36 + x18*x37);
-    J[1] = -x15*x37 + x17*x36;
+    J[1] = x17*x36 - x15*x37;
     J[2] = x13*x31 - x14*x34;
     J[3] = x11*x33 - x12*x32;
     J[4] = c_7_k1*x10;
     J[5] = 0.21*s_7_k2;
     J[6] = 0.0;
     J[7] = x19*x43 - x20*(x16*x42 + x18*x39);
-    J[8] = -x15*x39 + x17*x42;
+    J[8] = x17*x42 - x15*x39;
     J[9] = x13*x41 - x14*x40;
     J[10] = x11*x29 - x12*x38;
     J[11] = -s_7_k2*x10;
     J[12] = 0.21*c_7_k1;
     J[13] = 0.0;
     J[14] = x19*x26 - x20*(x16*x24 + x18*x25);
-    J[15] = -x15*x25 + x17*x24;
-    J[16] = x13*x4*x8 - x14*x22;
+    J[15] = x17*x24 - x15*x25;
+    J[16] = -x14*x22 + x13*x4*x8;
     J[17] = -x11*x3 - x12*x21;
     J[18] = 0.0;
     J[19] = -0.088;
@@ -345,33 +347,33 @@ void panda_fkine_jacob0(const double q[PANDA_DOF], double T[16], double J[42])
     const double x19 = x11*x17 + x12*x18;
     const double x20 = x15*x9 + x16*x5;
     const double x21 = 0.088*x3 + 0.21*x8;
-    const double x22 = x2*x21 - 0.0825;
-    const double x23 = -0.21*x3 + 0.088*x8 + 0.384;
-    const double x24 = x22*x6 - x23*x7 + 0.0825;
+    const double x22 = -0.0825 + x2*x21;
+    const double x23 = 0.384 + 0.088*x8 - 0.21*x3;
+    const double x24 = 0.0825 + x22*x6 - x23*x7;
     const double x25 = x21*x4;
     const double x26 = x24*x5 - x25*x9;
-    const double x27 = x22*x7 + x23*x6 + 0.316;
+    const double x27 = 0.316 + x22*x7 + x23*x6;
     const double x28 = x11*x26 + x12*x27;
     const double x29 = x24*x9;
     const double x30 = x25*x5;
     const double x31 = x29 + x30;
-    const double x32 = -x10*x31 + x13*x28;
+    const double x32 = x13*x28 - x10*x31;
     const double x33 = x10*x28 + x13*x31;
     const double x34 = x12*x26;
     const double x35 = x10*x5;
     const double x36 = x13*x9;
-    const double x37 = -x11*x36 - x35;
+    const double x37 = -x35 - x11*x36;
     const double x38 = x10*x9;
-    const double x39 = x11*x13*x5 - x38;
-    const double x40 = x12*x13*x6 - x39*x7;
+    const double x39 = -x38 + x11*x13*x5;
+    const double x40 = -x39*x7 + x12*x13*x6;
     const double x41 = x12*x13;
     const double x42 = x39*x6 + x41*x7;
     const double x43 = x2*x37 - x4*x42;
     const double x44 = x2*x42 + x37*x4;
     const double x45 = x3*x40 - x44*x8;
-    const double x46 = -x11*x38 + x13*x5;
-    const double x47 = x11*x35 + x36;
-    const double x48 = x10*x12*x6 - x47*x7;
+    const double x46 = x13*x5 - x11*x38;
+    const double x47 = x36 + x11*x35;
+    const double x48 = -x47*x7 + x10*x12*x6;
     const double x49 = x10*x12;
     const double x50 = x47*x6 + x49*x7;
     const double x51 = x2*x46 - x4*x50;
@@ -380,34 +382,34 @@ void panda_fkine_jacob0(const double q[PANDA_DOF], double T[16], double J[42])
     const double x54 = x12*x5;
     const double x55 = x11*x6 + x54*x7;
     const double x56 = x11*x7 - x54*x6;
-    const double x57 = x12*x2*x9 - x4*x56;
+    const double x57 = -x4*x56 + x12*x2*x9;
     const double x58 = x12*x9;
     const double x59 = x2*x56 + x4*x58;
     const double x60 = x3*x55 - x59*x8;
-    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double c_7_k1 = 0.7071067811865476*x1 - 0.7071067811865476*x0;
     const double x61 = c_7_k1*x2;
     const double x62 = c_7_k1*x4;
     const double x63 = c_7_k1*x8;
-    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double s_7_k2 = 0.7071067811865476*x1 + 0.7071067811865476*x0;
     const double x64 = s_7_k2*x4;
-    const double x65 = x3*x64 + x61;
-    const double x66 = s_7_k2*x2*x3 - x62;
+    const double x65 = x61 + x3*x64;
+    const double x66 = -x62 + s_7_k2*x2*x3;
     const double x67 = s_7_k2*x8;
     const double x68 = x6*x66 - x67*x7;
     const double x69 = x5*x65 + x68*x9;
     const double x70 = x5*x68 - x65*x9;
     const double x71 = x6*x67 + x66*x7;
     const double x72 = x11*x70 + x12*x71;
-    const double x73 = x3*x61 + x64;
+    const double x73 = x64 + x3*x61;
     const double x74 = x6*x63 + x7*x73;
     const double x75 = x6*x73 - x63*x7;
-    const double x76 = -s_7_k2*x2 + x3*x62;
+    const double x76 = x3*x62 - s_7_k2*x2;
     const double x77 = x5*x75 - x76*x9;
     const double x78 = x11*x77 + x12*x74;
     const double x79 = x5*x76 + x75*x9;
-    T[0] = -x10*x69 + x13*x72;
-    T[1] = -x10*x79 + x13*x78;
-    T[2] = -x10*x20 + x13*x19;
+    T[0] = x13*x72 - x10*x69;
+    T[1] = x13*x78 - x10*x79;
+    T[2] = x13*x19 - x10*x20;
     T[3] = x32;
     T[4] = x10*x72 + x13*x69;
     T[5] = x10*x78 + x13*x79;
@@ -416,31 +418,31 @@ void panda_fkine_jacob0(const double q[PANDA_DOF], double T[16], double J[42])
     T[8] = x11*x71 - x12*x70;
     T[9] = x11*x74 - x12*x77;
     T[10] = x11*x18 - x12*x17;
-    T[11] = x11*x27 - x34 + 0.333;
+    T[11] = 0.333 - x34 + x11*x27;
     T[12] = 0.0;
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
     J[0] = -x33;
-    J[1] = x11*x13*x27 - x13*x34;
+    J[1] = -x13*x34 + x11*x13*x27;
     J[2] = x24*x37 - x25*x39;
     J[3] = x22*x40 - x23*x42;
     J[4] = x21*x43;
-    J[5] = 0.21*x3*x44 + 0.21*x40*x8 + 0.088*x45;
+    J[5] = 0.088*x45 + 0.21*x3*x44 + 0.21*x40*x8;
     J[6] = 0.0;
     J[7] = x32;
-    J[8] = x10*x11*x27 - x10*x34;
+    J[8] = -x10*x34 + x10*x11*x27;
     J[9] = x24*x46 - x25*x47;
     J[10] = x22*x48 - x23*x50;
     J[11] = x21*x51;
-    J[12] = 0.21*x3*x52 + 0.21*x48*x8 + 0.088*x53;
+    J[12] = 0.088*x53 + 0.21*x3*x52 + 0.21*x48*x8;
     J[13] = 0.0;
     J[14] = 0.0;
     J[15] = -x28;
     J[16] = x12*x29 + x12*x30;
     J[17] = x22*x55 - x23*x56;
     J[18] = x21*x57;
-    J[19] = 0.21*x3*x59 + 0.21*x55*x8 + 0.088*x60;
+    J[19] = 0.088*x60 + 0.21*x3*x59 + 0.21*x55*x8;
     J[20] = 0.0;
     J[21] = 0.0;
     J[22] = -x10;
@@ -488,13 +490,13 @@ double panda_manipulability(const double q[PANDA_DOF])
     const double x8 = sin(q[5]);
     const double x9 = sin(q[2]);
     const double x10 = 0.088*x3 + 0.21*x8;
-    const double x11 = x10*x2 - 0.0825;
-    const double x12 = -0.21*x3 + 0.088*x8 + 0.384;
-    const double x13 = x11*x6 - x12*x7 + 0.0825;
+    const double x11 = -0.0825 + x10*x2;
+    const double x12 = 0.384 + 0.088*x8 - 0.21*x3;
+    const double x13 = 0.0825 + x11*x6 - x12*x7;
     const double x14 = x10*x4;
     const double x15 = x13*x5 - x14*x9;
     const double x16 = cos(q[1]);
-    const double x17 = x11*x7 + x12*x6 + 0.316;
+    const double x17 = 0.316 + x11*x7 + x12*x6;
     const double x18 = sin(q[1]);
     const double x19 = x15*x16 + x17*x18;
     const double x20 = x13*x9 + x14*x5;
@@ -504,42 +506,42 @@ double panda_manipulability(const double q[PANDA_DOF])
     const double x24 = x22*x5 - x23*x9;
     const double x25 = x21*x7 - x3*x6;
     const double x26 = x22*x9 + x23*x5;
-    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double c_7_k1 = 0.7071067811865476*x1 - 0.7071067811865476*x0;
     const double x27 = c_7_k1*x2;
     const double x28 = c_7_k1*x4;
     const double x29 = c_7_k1*x8;
-    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double s_7_k2 = 0.7071067811865476*x1 + 0.7071067811865476*x0;
     const double x30 = s_7_k2*x4;
     const double x31 = x27 + x3*x30;
-    const double x32 = s_7_k2*x2*x3 - x28;
+    const double x32 = -x28 + s_7_k2*x2*x3;
     const double x33 = s_7_k2*x8;
     const double x34 = x32*x6 - x33*x7;
     const double x35 = x31*x5 + x34*x9;
-    const double x36 = -x31*x9 + x34*x5;
+    const double x36 = x34*x5 - x31*x9;
     const double x37 = x32*x7 + x33*x6;
-    const double x38 = x27*x3 + x30;
+    const double x38 = x30 + x27*x3;
     const double x39 = x29*x6 + x38*x7;
-    const double x40 = -x29*x7 + x38*x6;
-    const double x41 = -s_7_k2*x2 + x28*x3;
+    const double x40 = x38*x6 - x29*x7;
+    const double x41 = x28*x3 - s_7_k2*x2;
     const double x42 = x40*x5 - x41*x9;
     const double x43 = x40*x9 + x41*x5;
     J[0] = x19*x35 - x20*(x16*x36 + x18*x37);
-    J[1] = -x15*x37 + x17*x36;
+    J[1] = x17*x36 - x15*x37;
     J[2] = x13*x31 - x14*x34;
     J[3] = x11*x33 - x12*x32;
     J[4] = c_7_k1*x10;
     J[5] = 0.21*s_7_k2;
     J[6] = 0.0;
     J[7] = x19*x43 - x20*(x16*x42 + x18*x39);
-    J[8] = -x15*x39 + x17*x42;
+    J[8] = x17*x42 - x15*x39;
     J[9] = x13*x41 - x14*x40;
     J[10] = x11*x29 - x12*x38;
     J[11] = -s_7_k2*x10;
     J[12] = 0.21*c_7_k1;
     J[13] = 0.0;
     J[14] = x19*x26 - x20*(x16*x24 + x18*x25);
-    J[15] = -x15*x25 + x17*x24;
-    J[16] = x13*x4*x8 - x14*x22;
+    J[15] = x17*x24 - x15*x25;
+    J[16] = -x14*x22 + x13*x4*x8;
     J[17] = -x11*x3 - x12*x21;
     J[18] = 0.0;
     J[19] = -0.088;
@@ -608,13 +610,13 @@ double panda_manipulability_trans(const double q[PANDA_DOF])
     const double x8 = sin(q[5]);
     const double x9 = sin(q[2]);
     const double x10 = 0.088*x3 + 0.21*x8;
-    const double x11 = x10*x2 - 0.0825;
-    const double x12 = -0.21*x3 + 0.088*x8 + 0.384;
-    const double x13 = x11*x6 - x12*x7 + 0.0825;
+    const double x11 = -0.0825 + x10*x2;
+    const double x12 = 0.384 + 0.088*x8 - 0.21*x3;
+    const double x13 = 0.0825 + x11*x6 - x12*x7;
     const double x14 = x10*x4;
     const double x15 = x13*x5 - x14*x9;
     const double x16 = cos(q[1]);
-    const double x17 = x11*x7 + x12*x6 + 0.316;
+    const double x17 = 0.316 + x11*x7 + x12*x6;
     const double x18 = sin(q[1]);
     const double x19 = x15*x16 + x17*x18;
     const double x20 = x13*x9 + x14*x5;
@@ -623,40 +625,40 @@ double panda_manipulability_trans(const double q[PANDA_DOF])
     const double x23 = x4*x8;
     const double x24 = x22*x5 - x23*x9;
     const double x25 = x21*x7 - x3*x6;
-    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double c_7_k1 = 0.7071067811865476*x1 - 0.7071067811865476*x0;
     const double x26 = c_7_k1*x2;
     const double x27 = c_7_k1*x4;
     const double x28 = c_7_k1*x8;
-    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double s_7_k2 = 0.7071067811865476*x1 + 0.7071067811865476*x0;
     const double x29 = s_7_k2*x4;
     const double x30 = x26 + x29*x3;
-    const double x31 = s_7_k2*x2*x3 - x27;
+    const double x31 = -x27 + s_7_k2*x2*x3;
     const double x32 = s_7_k2*x8;
     const double x33 = x31*x6 - x32*x7;
-    const double x34 = -x30*x9 + x33*x5;
+    const double x34 = x33*x5 - x30*x9;
     const double x35 = x31*x7 + x32*x6;
-    const double x36 = x26*x3 + x29;
+    const double x36 = x29 + x26*x3;
     const double x37 = x28*x6 + x36*x7;
-    const double x38 = -x28*x7 + x36*x6;
-    const double x39 = -s_7_k2*x2 + x27*x3;
+    const double x38 = x36*x6 - x28*x7;
+    const double x39 = x27*x3 - s_7_k2*x2;
     const double x40 = x38*x5 - x39*x9;
     J[0] = x19*(x30*x5 + x33*x9) - x20*(x16*x34 + x18*x35);
-    J[1] = -x15*x35 + x17*x34;
+    J[1] = x17*x34 - x15*x35;
     J[2] = x13*x30 - x14*x33;
     J[3] = x11*x32 - x12*x31;
     J[4] = c_7_k1*x10;
     J[5] = 0.21*s_7_k2;
     J[6] = 0.0;
     J[7] = x19*(x38*x9 + x39*x5) - x20*(x16*x40 + x18*x37);
-    J[8] = -x15*x37 + x17*x40;
+    J[8] = x17*x40 - x15*x37;
     J[9] = x13*x39 - x14*x38;
     J[10] = x11*x28 - x12*x36;
     J[11] = -s_7_k2*x10;
     J[12] = 0.21*c_7_k1;
     J[13] = 0.0;
     J[14] = x19*(x22*x9 + x23*x5) - x20*(x16*x24 + x18*x25);
-    J[15] = -x15*x25 + x17*x24;
-    J[16] = x13*x4*x8 - x14*x22;
+    J[15] = x17*x24 - x15*x25;
+    J[16] = -x14*x22 + x13*x4*x8;
     J[17] = -x11*x3 - x12*x21;
     J[18] = 0.0;
     J[19] = -0.088;
@@ -685,6 +687,609 @@ double panda_manipulability_trans(const double q[PANDA_DOF])
         }
     }
     return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+}
+
+int panda_target_valid(const double T[16])
+{
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
+    const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
+    const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
+    const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
+    const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
+    const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
+    const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
+    const double det = T[0]*(T[5]*T[10] - T[6]*T[9]) - T[1]*(T[4]*T[10] - T[6]*T[8]) + T[2]*(T[4]*T[9] - T[5]*T[8]);
+    /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
+    return isfinite(p2) && det > 0.0 &&
+           T[12] == 0.0 &&
+           T[13] == 0.0 &&
+           T[14] == 0.0 &&
+           T[15] == 1.0 &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d02) <= 1e-9 &&
+           fabs(d11) <= 1e-9 &&
+           fabs(d12) <= 1e-9 &&
+           fabs(d22) <= 1e-9;
+}
+
+int panda_within_limits(const double q[PANDA_DOF])
+{
+    return (q[0] >= -2.8973 && q[0] <= 2.8973) &&
+           (q[1] >= -1.7628 && q[1] <= 1.7628) &&
+           (q[2] >= -2.8973 && q[2] <= 2.8973) &&
+           (q[3] >= -3.0718 && q[3] <= -0.0698) &&
+           (q[4] >= -2.8973 && q[4] <= 2.8973) &&
+           (q[5] >= -0.0175 && q[5] <= 3.7525) &&
+           (q[6] >= -2.8973 && q[6] <= 2.8973);
+}
+
+int panda_ikine_free(const double T[16], double qfree, double q[PANDA_NSOL][PANDA_DOF])
+{
+    int k, j, n = 0;
+    /* a NaN or Inf qfree would propagate to every row; |qfree| beyond 1e5 rad keeps no
+       digits of its angle */
+    if (!panda_target_valid(T) || !(fabs(qfree) <= 100000.0)) {
+        for (k = 0; k < PANDA_NSOL; ++k) {
+            for (j = 0; j < PANDA_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double x0 = cos(qfree);
+        const double x1 = sin(qfree);
+        const double x2 = 0.7071067811865476*T[0];
+        const double x3 = x0*x2;
+        const double x4 = 0.7071067811865476*T[1];
+        const double x5 = x1*x4;
+        const double x6 = x0*x4 + x1*x2;
+        const double x7 = x3 + x6 - x5;
+        const double x8 = -x7;
+        const double x9 = x5 + x6 - x3;
+        const double x10 = 0.7071067811865476*T[8];
+        const double x11 = x0*x10;
+        const double x12 = 0.7071067811865476*T[9];
+        const double x13 = x1*x12;
+        const double x14 = x0*x12 + x1*x10;
+        const double x15 = x11 + x14 - x13;
+        const double x16 = -x15;
+        const double x17 = x13 + x14 - x11;
+        const double x18 = -x9;
+        const double x19 = -x17;
+        const double q7 = qfree;
+        const double pinv_x = -T[3]*T[0] - T[7]*T[4] - T[11]*T[8];
+        const double x20 = 0.7071067811865476*pinv_x + 0.23546655813512035*T[8];
+        const double pinv_y = -T[3]*T[1] - T[7]*T[5] - T[11]*T[9];
+        const double pinv_z = -T[3]*T[2] - T[7]*T[6] - T[11]*T[10];
+        const double w_0 = x20 + 0.7071067811865476*pinv_y + 0.23546655813512035*T[9];
+        const double x21 = w_0*x0;
+        const double x22 = w_0*x1;
+        const double w_1 = -x20 + 0.7071067811865476*pinv_y + 0.23546655813512035*T[9];
+        const double x23 = w_1*x0;
+        const double x24 = w_1*x1;
+        const double x25 = 0.027808 + 0.316*x21 - 0.316*x24;
+        const double x26 = 0.00726 + 0.0825*x21 - 0.0825*x24;
+        const double x27 = 0.033791999999999996 + 0.384*x21 - 0.384*x24;
+        const double x28 = -0.00726 + 0.0825*x24 - 0.0825*x21;
+        const double w_2 = 0.103 + pinv_z + 0.333*T[10];
+        const double x29 = 0.0088275 + 0.0825*w_2;
+        const double x30 = 0.033812 + 0.316*w_2;
+        const double x31 = -0.0088275 - 0.0825*w_2;
+        const double x32 = 0.041088 + 0.384*w_2;
+        const double cq4_a = ((fabs(0.9422541310714063 - 0.6860368924553377*x21 - 3.897936888950783*w_0*w_0 - 3.897936888950783*w_1*w_1 - 3.897936888950783*w_2*w_2 - 0.8341584942354675*w_2 + 0.6860368924553377*w_1*x1*x1*x1 + 0.6860368924553377*w_1*x1*x0*x0) <= 1.0 + (1e-10)) ? (((0.9422541310714063 - 0.6860368924553377*x21 - 3.897936888950783*w_0*w_0 - 3.897936888950783*w_1*w_1 - 3.897936888950783*w_2*w_2 - 0.8341584942354675*w_2 + 0.6860368924553377*w_1*x1*x1*x1 + 0.6860368924553377*w_1*x1*x0*x0 < -1.0) ? (-1.0) : (((0.9422541310714063 - 0.6860368924553377*x21 - 3.897936888950783*w_0*w_0 - 3.897936888950783*w_1*w_1 - 3.897936888950783*w_2*w_2 - 0.8341584942354675*w_2 + 0.6860368924553377*w_1*x1*x1*x1 + 0.6860368924553377*w_1*x1*x0*x0 > 1.0) ? (1.0) : (0.9422541310714063 - 0.6860368924553377*x21 - 3.897936888950783*w_0*w_0 - 3.897936888950783*w_1*w_1 - 3.897936888950783*w_2*w_2 - 0.8341584942354675*w_2 + 0.6860368924553377*w_1*x1*x1*x1 + 0.6860368924553377*w_1*x1*x0*x0))))) : ((double)NAN));
+        const double x33 = 0.892921841804845*cq4_a;
+        const double x34 = sqrt((1.0 + cq4_a)*(1.0 - cq4_a));
+        const double x35 = 0.4502117106738154*x34;
+        const double x36 = 0.4502117106738154*cq4_a;
+        const double x37 = 0.892921841804845*x34;
+        const double x38 = acos(cq4_a);
+        const double cq4_p = -x33 - x35;
+        const double x39 = cq4_p*x7;
+        const double x40 = cq4_p*T[2];
+        const double x41 = cq4_p*x15;
+        const double x42 = cq4_p*T[10];
+        const double sq4_p = x36 - x37;
+        const double x43 = -0.0825 + 0.316*sq4_p + 0.0825*cq4_p;
+        const double x44 = fabs(x43);
+        const double x45 = 1.0/(1e-300 + x44);
+        const double x46 = ((x44 != 0.0) ? ((0.0)/(x44)) : (1.0));
+        const double x47 = -x43;
+        const double x48 = ((x44 != 0.0) ? ((x47)/(x44)) : (0.0));
+        const double x49 = atan2(x47, 0.0);
+        const double x50 = -x31 - cq4_p*x29 - sq4_p*x30;
+        const double x51 = x27 + cq4_p*x25 - sq4_p*x26;
+        const double x52 = -x28 - cq4_p*x26 - sq4_p*x25;
+        const double x53 = x32 + cq4_p*x30 - sq4_p*x29;
+        const double x54 = T[2]*sq4_p;
+        const double x55 = sq4_p*x8;
+        const double x56 = T[10]*sq4_p;
+        const double x57 = sq4_p*x16;
+        const double q4_p = 2.674590229936782 + x38;
+        const double x58 = ((q4_p > 3.141592653589793) ? (q4_p - 6.283185307179586) : (((q4_p <= -3.141592653589793) ? (q4_p + 6.283185307179586) : (q4_p))));
+        const double cq5_a_p = ((fabs(x22*x45 + x23*x45) <= 1.0 + (1e-10)) ? (((x22*x45 + x23*x45 < -1.0) ? (-1.0) : (((x22*x45 + x23*x45 > 1.0) ? (1.0) : (x22*x45 + x23*x45))))) : ((double)NAN));
+        const double x59 = cq5_a_p*x46;
+        const double x60 = sqrt((1.0 + cq5_a_p)*(1.0 - cq5_a_p));
+        const double x61 = x48*x60;
+        const double x62 = cq5_a_p*x48;
+        const double x63 = x46*x60;
+        const double x64 = acos(cq5_a_p);
+        const double cq5_pp = x59 - x61;
+        const double x65 = -x51 + cq5_pp*x50;
+        const double x66 = x53 + cq5_pp*x52;
+        const double x67 = cq5_pp*sq4_p;
+        const double sq5_pp = x62 + x63;
+        const double x68 = cq4_p*sq5_pp;
+        const double x69 = sq4_p*sq5_pp;
+        const double q5_pp = x49 + x64;
+        const double x70 = ((q5_pp > 3.141592653589793) ? (q5_pp - 6.283185307179586) : (((q5_pp <= -3.141592653589793) ? (q5_pp + 6.283185307179586) : (q5_pp))));
+        const double rq6_pp = sqrt(x65*x65 + x66*x66);
+        const double cq6_0_pp = ((rq6_pp != 0.0) ? ((x66)/(rq6_pp)) : (1.0));
+        const double sq6_0_pp = ((rq6_pp != 0.0) ? ((x65)/(rq6_pp)) : (0.0));
+        const double cq6_pp = cq6_0_pp;
+        const double x71 = cq6_pp*sq5_pp;
+        const double sq6_pp = sq6_0_pp;
+        const double x72 = sq5_pp*sq6_pp;
+        const double q6_pp = atan2(sq6_pp, cq6_pp);
+        const double R_0_pp = cq6_pp*(x54 + cq5_pp*x39) + sq6_pp*(x55 + cq5_pp*x40) + x68*x9;
+        const double R_2_pp = cq6_pp*(x56 + cq5_pp*x41) + sq6_pp*(x57 + cq5_pp*x42) + x17*x68;
+        const double R_3_pp = cq5_pp*x18 + T[2]*x72 + x7*x71;
+        const double R_5_pp = cq5_pp*x19 + T[10]*x72 + x15*x71;
+        const double R_6_pp = sq6_pp*(x39 + cq5_pp*x54) + x69*x9 - cq6_pp*(x40 - x67*x7);
+        const double R_8_pp = sq6_pp*(x41 + cq5_pp*x56) + x17*x69 - cq6_pp*(x42 - x15*x67);
+        const double x73 = R_8_pp*R_8_pp;
+        const double rq3_pp = sqrt(R_2_pp*R_2_pp + R_5_pp*R_5_pp);
+        const double cq3_0_pp = ((rq3_pp != 0.0) ? ((R_2_pp)/(rq3_pp)) : (1.0));
+        const double sq3_0_pp = ((rq3_pp != 0.0) ? ((-R_5_pp)/(rq3_pp)) : (0.0));
+        const double cq3_ppp = -cq3_0_pp;
+        const double sq3_ppp = -sq3_0_pp;
+        const double x74 = R_5_pp*sq3_ppp - R_2_pp*cq3_ppp;
+        const double q3_ppp = atan2(sq3_ppp, cq3_ppp);
+        const double rq2_ppp = sqrt(x73 + x74*x74);
+        const double cq2_0_ppp = ((rq2_ppp != 0.0) ? ((R_8_pp)/(rq2_ppp)) : (1.0));
+        const double sq2_0_ppp = ((rq2_ppp != 0.0) ? ((x74)/(rq2_ppp)) : (0.0));
+        const double cq2_ppp = cq2_0_ppp;
+        const double sq2_ppp = sq2_0_ppp;
+        const double q2_ppp = atan2(sq2_ppp, cq2_ppp);
+        const double q1_ppp = atan2(-R_0_pp*sq3_ppp - R_3_pp*cq3_ppp, R_6_pp*sq2_ppp + cq2_ppp*(R_0_pp*cq3_ppp - R_3_pp*sq3_ppp));
+        const double cq4_m = x35 - x33;
+        const double x75 = cq4_m*x7;
+        const double x76 = cq4_m*T[2];
+        const double x77 = cq4_m*x15;
+        const double x78 = cq4_m*T[10];
+        const double sq4_m = x36 + x37;
+        const double x79 = -0.0825 + 0.316*sq4_m + 0.0825*cq4_m;
+        const double x80 = fabs(x79);
+        const double x81 = 1.0/(1e-300 + x80);
+        const double x82 = ((x80 != 0.0) ? ((0.0)/(x80)) : (1.0));
+        const double x83 = -x79;
+        const double x84 = ((x80 != 0.0) ? ((x83)/(x80)) : (0.0));
+        const double x85 = atan2(x83, 0.0);
+        const double x86 = -x31 - cq4_m*x29 - sq4_m*x30;
+        const double x87 = x27 + cq4_m*x25 - sq4_m*x26;
+        const double x88 = -x28 - cq4_m*x26 - sq4_m*x25;
+        const double x89 = x32 + cq4_m*x30 - sq4_m*x29;
+        const double x90 = T[2]*sq4_m;
+        const double x91 = sq4_m*x8;
+        const double x92 = T[10]*sq4_m;
+        const double x93 = sq4_m*x16;
+        const double q4_m = 2.674590229936782 - x38;
+        const double x94 = ((q4_m > 3.141592653589793) ? (q4_m - 6.283185307179586) : (((q4_m <= -3.141592653589793) ? (q4_m + 6.283185307179586) : (q4_m))));
+        const double cq5_a_m = ((fabs(x22*x81 + x23*x81) <= 1.0 + (1e-10)) ? (((x22*x81 + x23*x81 < -1.0) ? (-1.0) : (((x22*x81 + x23*x81 > 1.0) ? (1.0) : (x22*x81 + x23*x81))))) : ((double)NAN));
+        const double x95 = cq5_a_m*x82;
+        const double x96 = sqrt((1.0 + cq5_a_m)*(1.0 - cq5_a_m));
+        const double x97 = x84*x96;
+        const double x98 = cq5_a_m*x84;
+        const double x99 = x82*x96;
+        const double x100 = acos(cq5_a_m);
+        const double cq5_mp = x95 - x97;
+        const double x101 = -x87 + cq5_mp*x86;
+        const double x102 = x89 + cq5_mp*x88;
+        const double x103 = cq5_mp*sq4_m;
+        const double sq5_mp = x98 + x99;
+        const double x104 = cq4_m*sq5_mp;
+        const double x105 = sq4_m*sq5_mp;
+        const double q5_mp = x100 + x85;
+        const double x106 = ((q5_mp > 3.141592653589793) ? (q5_mp - 6.283185307179586) : (((q5_mp <= -3.141592653589793) ? (q5_mp + 6.283185307179586) : (q5_mp))));
+        const double rq6_mp = sqrt(x101*x101 + x102*x102);
+        const double cq6_0_mp = ((rq6_mp != 0.0) ? ((x102)/(rq6_mp)) : (1.0));
+        const double sq6_0_mp = ((rq6_mp != 0.0) ? ((x101)/(rq6_mp)) : (0.0));
+        const double cq6_mp = cq6_0_mp;
+        const double x107 = cq6_mp*sq5_mp;
+        const double sq6_mp = sq6_0_mp;
+        const double x108 = sq5_mp*sq6_mp;
+        const double q6_mp = atan2(sq6_mp, cq6_mp);
+        const double R_0_mp = cq6_mp*(x90 + cq5_mp*x75) + sq6_mp*(x91 + cq5_mp*x76) + x104*x9;
+        const double R_2_mp = cq6_mp*(x92 + cq5_mp*x77) + sq6_mp*(x93 + cq5_mp*x78) + x104*x17;
+        const double R_3_mp = cq5_mp*x18 + T[2]*x108 + x107*x7;
+        const double R_5_mp = cq5_mp*x19 + T[10]*x108 + x107*x15;
+        const double R_6_mp = sq6_mp*(x75 + cq5_mp*x90) + x105*x9 - cq6_mp*(x76 - x103*x7);
+        const double R_8_mp = sq6_mp*(x77 + cq5_mp*x92) + x105*x17 - cq6_mp*(x78 - x103*x15);
+        const double x109 = R_8_mp*R_8_mp;
+        const double rq3_mp = sqrt(R_2_mp*R_2_mp + R_5_mp*R_5_mp);
+        const double cq3_0_mp = ((rq3_mp != 0.0) ? ((R_2_mp)/(rq3_mp)) : (1.0));
+        const double sq3_0_mp = ((rq3_mp != 0.0) ? ((-R_5_mp)/(rq3_mp)) : (0.0));
+        const double cq3_mpp = -cq3_0_mp;
+        const double sq3_mpp = -sq3_0_mp;
+        const double x110 = R_5_mp*sq3_mpp - R_2_mp*cq3_mpp;
+        const double q3_mpp = atan2(sq3_mpp, cq3_mpp);
+        const double rq2_mpp = sqrt(x109 + x110*x110);
+        const double cq2_0_mpp = ((rq2_mpp != 0.0) ? ((R_8_mp)/(rq2_mpp)) : (1.0));
+        const double sq2_0_mpp = ((rq2_mpp != 0.0) ? ((x110)/(rq2_mpp)) : (0.0));
+        const double cq2_mpp = cq2_0_mpp;
+        const double sq2_mpp = sq2_0_mpp;
+        const double q2_mpp = atan2(sq2_mpp, cq2_mpp);
+        const double q1_mpp = atan2(-R_0_mp*sq3_mpp - R_3_mp*cq3_mpp, R_6_mp*sq2_mpp + cq2_mpp*(R_0_mp*cq3_mpp - R_3_mp*sq3_mpp));
+        const double cq5_pm = x59 + x61;
+        const double x111 = -x51 + cq5_pm*x50;
+        const double x112 = x53 + cq5_pm*x52;
+        const double x113 = cq5_pm*sq4_p;
+        const double sq5_pm = x62 - x63;
+        const double x114 = cq4_p*sq5_pm;
+        const double x115 = sq4_p*sq5_pm;
+        const double q5_pm = x49 - x64;
+        const double x116 = ((q5_pm > 3.141592653589793) ? (q5_pm - 6.283185307179586) : (((q5_pm <= -3.141592653589793) ? (q5_pm + 6.283185307179586) : (q5_pm))));
+        const double rq6_pm = sqrt(x111*x111 + x112*x112);
+        const double cq6_0_pm = ((rq6_pm != 0.0) ? ((x112)/(rq6_pm)) : (1.0));
+        const double sq6_0_pm = ((rq6_pm != 0.0) ? ((x111)/(rq6_pm)) : (0.0));
+        const double cq6_pm = cq6_0_pm;
+        const double x117 = cq6_pm*sq5_pm;
+        const double sq6_pm = sq6_0_pm;
+        const double x118 = sq5_pm*sq6_pm;
+        const double q6_pm = atan2(sq6_pm, cq6_pm);
+        const double R_0_pm = cq6_pm*(x54 + cq5_pm*x39) + sq6_pm*(x55 + cq5_pm*x40) + x114*x9;
+        const double R_2_pm = cq6_pm*(x56 + cq5_pm*x41) + sq6_pm*(x57 + cq5_pm*x42) + x114*x17;
+        const double R_3_pm = cq5_pm*x18 + T[2]*x118 + x117*x7;
+        const double R_5_pm = cq5_pm*x19 + T[10]*x118 + x117*x15;
+        const double R_6_pm = sq6_pm*(x39 + cq5_pm*x54) + x115*x9 - cq6_pm*(x40 - x113*x7);
+        const double R_8_pm = sq6_pm*(x41 + cq5_pm*x56) + x115*x17 - cq6_pm*(x42 - x113*x15);
+        const double x119 = R_8_pm*R_8_pm;
+        const double rq3_pm = sqrt(R_2_pm*R_2_pm + R_5_pm*R_5_pm);
+        const double cq3_0_pm = ((rq3_pm != 0.0) ? ((R_2_pm)/(rq3_pm)) : (1.0));
+        const double sq3_0_pm = ((rq3_pm != 0.0) ? ((-R_5_pm)/(rq3_pm)) : (0.0));
+        const double cq3_pmp = -cq3_0_pm;
+        const double sq3_pmp = -sq3_0_pm;
+        const double x120 = R_5_pm*sq3_pmp - R_2_pm*cq3_pmp;
+        const double q3_pmp = atan2(sq3_pmp, cq3_pmp);
+        const double rq2_pmp = sqrt(x119 + x120*x120);
+        const double cq2_0_pmp = ((rq2_pmp != 0.0) ? ((R_8_pm)/(rq2_pmp)) : (1.0));
+        const double sq2_0_pmp = ((rq2_pmp != 0.0) ? ((x120)/(rq2_pmp)) : (0.0));
+        const double cq2_pmp = cq2_0_pmp;
+        const double sq2_pmp = sq2_0_pmp;
+        const double q2_pmp = atan2(sq2_pmp, cq2_pmp);
+        const double q1_pmp = atan2(-R_0_pm*sq3_pmp - R_3_pm*cq3_pmp, R_6_pm*sq2_pmp + cq2_pmp*(R_0_pm*cq3_pmp - R_3_pm*sq3_pmp));
+        const double cq5_mm = x95 + x97;
+        const double x121 = -x87 + cq5_mm*x86;
+        const double x122 = x89 + cq5_mm*x88;
+        const double x123 = cq5_mm*sq4_m;
+        const double sq5_mm = x98 - x99;
+        const double x124 = cq4_m*sq5_mm;
+        const double x125 = sq4_m*sq5_mm;
+        const double q5_mm = x85 - x100;
+        const double x126 = ((q5_mm > 3.141592653589793) ? (q5_mm - 6.283185307179586) : (((q5_mm <= -3.141592653589793) ? (q5_mm + 6.283185307179586) : (q5_mm))));
+        const double rq6_mm = sqrt(x121*x121 + x122*x122);
+        const double cq6_0_mm = ((rq6_mm != 0.0) ? ((x122)/(rq6_mm)) : (1.0));
+        const double sq6_0_mm = ((rq6_mm != 0.0) ? ((x121)/(rq6_mm)) : (0.0));
+        const double cq6_mm = cq6_0_mm;
+        const double x127 = cq6_mm*sq5_mm;
+        const double sq6_mm = sq6_0_mm;
+        const double x128 = sq5_mm*sq6_mm;
+        const double q6_mm = atan2(sq6_mm, cq6_mm);
+        const double R_0_mm = cq6_mm*(x90 + cq5_mm*x75) + sq6_mm*(x91 + cq5_mm*x76) + x124*x9;
+        const double R_2_mm = cq6_mm*(x92 + cq5_mm*x77) + sq6_mm*(x93 + cq5_mm*x78) + x124*x17;
+        const double R_3_mm = cq5_mm*x18 + T[2]*x128 + x127*x7;
+        const double R_5_mm = cq5_mm*x19 + T[10]*x128 + x127*x15;
+        const double R_6_mm = sq6_mm*(x75 + cq5_mm*x90) + x125*x9 - cq6_mm*(x76 - x123*x7);
+        const double R_8_mm = sq6_mm*(x77 + cq5_mm*x92) + x125*x17 - cq6_mm*(x78 - x123*x15);
+        const double x129 = R_8_mm*R_8_mm;
+        const double rq3_mm = sqrt(R_2_mm*R_2_mm + R_5_mm*R_5_mm);
+        const double cq3_0_mm = ((rq3_mm != 0.0) ? ((R_2_mm)/(rq3_mm)) : (1.0));
+        const double sq3_0_mm = ((rq3_mm != 0.0) ? ((-R_5_mm)/(rq3_mm)) : (0.0));
+        const double cq3_mmp = -cq3_0_mm;
+        const double sq3_mmp = -sq3_0_mm;
+        const double x130 = R_5_mm*sq3_mmp - R_2_mm*cq3_mmp;
+        const double q3_mmp = atan2(sq3_mmp, cq3_mmp);
+        const double rq2_mmp = sqrt(x129 + x130*x130);
+        const double cq2_0_mmp = ((rq2_mmp != 0.0) ? ((R_8_mm)/(rq2_mmp)) : (1.0));
+        const double sq2_0_mmp = ((rq2_mmp != 0.0) ? ((x130)/(rq2_mmp)) : (0.0));
+        const double cq2_mmp = cq2_0_mmp;
+        const double sq2_mmp = sq2_0_mmp;
+        const double q2_mmp = atan2(sq2_mmp, cq2_mmp);
+        const double q1_mmp = atan2(-R_0_mm*sq3_mmp - R_3_mm*cq3_mmp, R_6_mm*sq2_mmp + cq2_mmp*(R_0_mm*cq3_mmp - R_3_mm*sq3_mmp));
+        const double cq3_ppm = cq3_0_pp;
+        const double sq3_ppm = sq3_0_pp;
+        const double x131 = R_5_pp*sq3_ppm - R_2_pp*cq3_ppm;
+        const double q3_ppm = atan2(sq3_ppm, cq3_ppm);
+        const double rq2_ppm = sqrt(x73 + x131*x131);
+        const double cq2_0_ppm = ((rq2_ppm != 0.0) ? ((R_8_pp)/(rq2_ppm)) : (1.0));
+        const double sq2_0_ppm = ((rq2_ppm != 0.0) ? ((x131)/(rq2_ppm)) : (0.0));
+        const double cq2_ppm = cq2_0_ppm;
+        const double sq2_ppm = sq2_0_ppm;
+        const double q2_ppm = atan2(sq2_ppm, cq2_ppm);
+        const double q1_ppm = atan2(-R_0_pp*sq3_ppm - R_3_pp*cq3_ppm, R_6_pp*sq2_ppm + cq2_ppm*(R_0_pp*cq3_ppm - R_3_pp*sq3_ppm));
+        const double cq3_mpm = cq3_0_mp;
+        const double sq3_mpm = sq3_0_mp;
+        const double x132 = R_5_mp*sq3_mpm - R_2_mp*cq3_mpm;
+        const double q3_mpm = atan2(sq3_mpm, cq3_mpm);
+        const double rq2_mpm = sqrt(x109 + x132*x132);
+        const double cq2_0_mpm = ((rq2_mpm != 0.0) ? ((R_8_mp)/(rq2_mpm)) : (1.0));
+        const double sq2_0_mpm = ((rq2_mpm != 0.0) ? ((x132)/(rq2_mpm)) : (0.0));
+        const double cq2_mpm = cq2_0_mpm;
+        const double sq2_mpm = sq2_0_mpm;
+        const double q2_mpm = atan2(sq2_mpm, cq2_mpm);
+        const double q1_mpm = atan2(-R_0_mp*sq3_mpm - R_3_mp*cq3_mpm, R_6_mp*sq2_mpm + cq2_mpm*(R_0_mp*cq3_mpm - R_3_mp*sq3_mpm));
+        const double cq3_pmm = cq3_0_pm;
+        const double sq3_pmm = sq3_0_pm;
+        const double x133 = R_5_pm*sq3_pmm - R_2_pm*cq3_pmm;
+        const double q3_pmm = atan2(sq3_pmm, cq3_pmm);
+        const double rq2_pmm = sqrt(x119 + x133*x133);
+        const double cq2_0_pmm = ((rq2_pmm != 0.0) ? ((R_8_pm)/(rq2_pmm)) : (1.0));
+        const double sq2_0_pmm = ((rq2_pmm != 0.0) ? ((x133)/(rq2_pmm)) : (0.0));
+        const double cq2_pmm = cq2_0_pmm;
+        const double sq2_pmm = sq2_0_pmm;
+        const double q2_pmm = atan2(sq2_pmm, cq2_pmm);
+        const double q1_pmm = atan2(-R_0_pm*sq3_pmm - R_3_pm*cq3_pmm, R_6_pm*sq2_pmm + cq2_pmm*(R_0_pm*cq3_pmm - R_3_pm*sq3_pmm));
+        const double cq3_mmm = cq3_0_mm;
+        const double sq3_mmm = sq3_0_mm;
+        const double x134 = R_5_mm*sq3_mmm - R_2_mm*cq3_mmm;
+        const double q3_mmm = atan2(sq3_mmm, cq3_mmm);
+        const double rq2_mmm = sqrt(x129 + x134*x134);
+        const double cq2_0_mmm = ((rq2_mmm != 0.0) ? ((R_8_mm)/(rq2_mmm)) : (1.0));
+        const double sq2_0_mmm = ((rq2_mmm != 0.0) ? ((x134)/(rq2_mmm)) : (0.0));
+        const double cq2_mmm = cq2_0_mmm;
+        const double sq2_mmm = sq2_0_mmm;
+        const double q2_mmm = atan2(sq2_mmm, cq2_mmm);
+        const double q1_mmm = atan2(-R_0_mm*sq3_mmm - R_3_mm*cq3_mmm, R_6_mm*sq2_mmm + cq2_mmm*(R_0_mm*cq3_mmm - R_3_mm*sq3_mmm));
+        q[0][0] = q1_ppp;
+        q[0][1] = q2_ppp;
+        q[0][2] = q3_ppp;
+        q[0][3] = x58;
+        q[0][4] = x70;
+        q[0][5] = q6_pp;
+        q[0][6] = q7;
+        q[1][0] = q1_mpp;
+        q[1][1] = q2_mpp;
+        q[1][2] = q3_mpp;
+        q[1][3] = x94;
+        q[1][4] = x106;
+        q[1][5] = q6_mp;
+        q[1][6] = q7;
+        q[2][0] = q1_pmp;
+        q[2][1] = q2_pmp;
+        q[2][2] = q3_pmp;
+        q[2][3] = x58;
+        q[2][4] = x116;
+        q[2][5] = q6_pm;
+        q[2][6] = q7;
+        q[3][0] = q1_mmp;
+        q[3][1] = q2_mmp;
+        q[3][2] = q3_mmp;
+        q[3][3] = x94;
+        q[3][4] = x126;
+        q[3][5] = q6_mm;
+        q[3][6] = q7;
+        q[4][0] = q1_ppm;
+        q[4][1] = q2_ppm;
+        q[4][2] = q3_ppm;
+        q[4][3] = x58;
+        q[4][4] = x70;
+        q[4][5] = q6_pp;
+        q[4][6] = q7;
+        q[5][0] = q1_mpm;
+        q[5][1] = q2_mpm;
+        q[5][2] = q3_mpm;
+        q[5][3] = x94;
+        q[5][4] = x106;
+        q[5][5] = q6_mp;
+        q[5][6] = q7;
+        q[6][0] = q1_pmm;
+        q[6][1] = q2_pmm;
+        q[6][2] = q3_pmm;
+        q[6][3] = x58;
+        q[6][4] = x116;
+        q[6][5] = q6_pm;
+        q[6][6] = q7;
+        q[7][0] = q1_mmm;
+        q[7][1] = q2_mmm;
+        q[7][2] = q3_mmm;
+        q[7][3] = x94;
+        q[7][4] = x126;
+        q[7][5] = q6_mm;
+        q[7][6] = q7;
+    }
+    for (k = 0; k < PANDA_NSOL; ++k) {
+        /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
+        if (isfinite(q[k][0] + q[k][1] + q[k][2] + q[k][3] + q[k][4] + q[k][5] + q[k][6])) {
+            ++n;
+        } else {
+            for (j = 0; j < PANDA_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+/* *r moved by 2 pi k to the representative within [lo, hi] nearest qp: qp clamped to
+   [lo, hi] first (the same nearest one, and a huge qp keeps no digits of r), kg_unwrap's
+   k if r + 2 pi k is within; if that lies below lo, the smallest k giving one >= lo, if
+   above hi, the largest giving one <= hi (the representatives within then all lie on
+   that side of it, so that one is the nearest), clamped to the limit against rounding.
+   r + 2 pi k is formed once from r, so k = 0 gives r itself (a solution on a limit stays
+   on it). Returns 0 (r unchanged) if none lies within [lo, hi]. */
+static int kg_unwrap_within(double *r, double qp, double lo, double hi)
+{
+    const double d = (qp < lo ? lo : (qp > hi ? hi : qp)) - *r;
+    double k = (d <= 3.141592653589793 && d >= -3.141592653589793) ? 0.0 : floor(d * 0.15915494309189535 + 0.5);
+    double v = k == 0.0 ? *r : *r + 6.283185307179586 * k;
+    if (v < lo) {
+        k = k + ceil((lo - v) * 0.15915494309189535);
+        v = *r + 6.283185307179586 * k;
+        v = v < lo ? lo : v;
+        if (v > hi) {
+            return 0;
+        }
+    } else if (v > hi) {
+        k = k - ceil((v - hi) * 0.15915494309189535);
+        v = *r + 6.283185307179586 * k;
+        v = v > hi ? hi : v;
+        if (v < lo) {
+            return 0;
+        }
+    }
+    *r = v;
+    return 1;
+}
+
+/* d(qf): of the valid rows of panda_ikine_free(T, qf) within the limits (revolute
+   joints unwrapped toward q_prev), the least sum of squared differences from q_prev,
+   that row in q; -1 if none. */
+static double kg_free_pick(const double T[16], double qf, const double q_prev[PANDA_DOF], double q[PANDA_DOF])
+{
+    double sol[PANDA_NSOL][PANDA_DOF];
+    double best = -1.0;
+    int k, j, pick = -1;
+    if (panda_ikine_free(T, qf, sol) == 0) {
+        return best;
+    }
+    for (k = 0; k < PANDA_NSOL; ++k) {
+        double *r = sol[k];
+        double d;
+        if (isnan(r[0])) {
+            continue; /* an invalid row: all NaN */
+        }
+        if (!kg_unwrap_within(&r[0], q_prev[0], -2.8973, 2.8973)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[1], q_prev[1], -1.7628, 1.7628)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[2], q_prev[2], -2.8973, 2.8973)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[3], q_prev[3], -3.0718, -0.0698)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[4], q_prev[4], -2.8973, 2.8973)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[5], q_prev[5], -0.0175, 3.7525)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[6], q_prev[6], -2.8973, 2.8973)) {
+            continue;
+        }
+        d = (r[0] - q_prev[0]) * (r[0] - q_prev[0]) + (r[1] - q_prev[1]) * (r[1] - q_prev[1]) + (r[2] - q_prev[2]) * (r[2] - q_prev[2]) + (r[3] - q_prev[3]) * (r[3] - q_prev[3]) + (r[4] - q_prev[4]) * (r[4] - q_prev[4]) + (r[5] - q_prev[5]) * (r[5] - q_prev[5]) + (r[6] - q_prev[6]) * (r[6] - q_prev[6]);
+        if (pick < 0 || d < best) {
+            best = d;
+            pick = k;
+        }
+    }
+    if (pick >= 0) {
+        for (j = 0; j < PANDA_DOF; ++j) {
+            q[j] = sol[pick][j];
+        }
+    }
+    return best;
+}
+
+/* kg_free_pick at qf, kept in q (and *best, *qbest) if it is the least d so far;
+   its d as a number to minimise (HUGE_VAL if none). */
+static double kg_free_try(const double T[16], double qf, const double q_prev[PANDA_DOF], double q[PANDA_DOF], double *best, double *qbest)
+{
+    double r[PANDA_DOF];
+    const double d = kg_free_pick(T, qf, q_prev, r);
+    int j;
+    if (d < 0.0) {
+        return (double)HUGE_VAL;
+    }
+    if (*best < 0.0 || d < *best) {
+        *best = d;
+        *qbest = qf;
+        for (j = 0; j < PANDA_DOF; ++j) {
+            q[j] = r[j];
+        }
+    }
+    return d;
+}
+
+int panda_ikine_nearest(const double T[16], const double q_prev[PANDA_DOF], double q[PANDA_DOF])
+{
+    /* offsets of the free joint from q_prev[6]: tried in this order, then sorted */
+    const double offsets[11] = { 0.0, -0.001, 0.001, -0.01, 0.01, -0.05, 0.05, -0.2, 0.2, -0.6, 0.6 };
+    const int order[11] = { 9, 7, 5, 3, 1, 0, 2, 4, 6, 8, 10 };
+    const double g = 0.6180339887498949; /* golden ratio - 1 */
+    double best = -1.0, qbest = 0.0;
+    double f[11]; /* d at each offset (HUGE_VAL: no solution) */
+    double a, b, c, e, fa, fb, fc, fe, x0, x1, x2, f0, f1, f2;
+    int i, it, at = 0;
+    if (kg_q_bad(q_prev) || !panda_target_valid(T)) {
+        kg_nan_fill(q, PANDA_DOF);
+        return 1;
+    }
+    /* 1. the offsets */
+    for (i = 0; i < 11; ++i) {
+        f[i] = kg_free_try(T, q_prev[6] + offsets[i], q_prev, q, &best, &qbest);
+    }
+    if (best < 0.0) {
+        kg_nan_fill(q, PANDA_DOF);
+        return 1;
+    }
+    /* 2. golden section between the neighbours of the best offset (order: the
+       offsets sorted) */
+    for (i = 0; i < 11; ++i) {
+        if (q_prev[6] + offsets[order[i]] == qbest) {
+            at = i;
+        }
+    }
+    a = q_prev[6] + offsets[order[at > 0 ? at - 1 : 0]];
+    fa = f[order[at > 0 ? at - 1 : 0]];
+    b = q_prev[6] + offsets[order[at < 10 ? at + 1 : 10]];
+    fb = f[order[at < 10 ? at + 1 : 10]];
+    c = b - g * (b - a);
+    e = a + g * (b - a);
+    fc = kg_free_try(T, c, q_prev, q, &best, &qbest);
+    fe = kg_free_try(T, e, q_prev, q, &best, &qbest);
+    for (it = 1; it < 16; ++it) {
+        if (fc < fe) {
+            b = e;
+            fb = fe;
+            e = c;
+            fe = fc;
+            c = b - g * (b - a);
+            fc = kg_free_try(T, c, q_prev, q, &best, &qbest);
+        } else {
+            a = c;
+            fa = fc;
+            c = e;
+            fc = fe;
+            e = a + g * (b - a);
+            fe = kg_free_try(T, e, q_prev, q, &best, &qbest);
+        }
+    }
+    /* 3. one parabolic step through the better inner point and its two neighbours */
+    if (fc < fe) {
+        x0 = a; f0 = fa; x1 = c; f1 = fc; x2 = e; f2 = fe;
+    } else {
+        x0 = c; f0 = fc; x1 = e; f1 = fe; x2 = b; f2 = fb;
+    }
+    if (f0 < (double)HUGE_VAL && f1 < (double)HUGE_VAL && f2 < (double)HUGE_VAL) {
+        const double u = x0 - x1, v = x2 - x1;
+        const double du = f0 - f1, dv = f2 - f1;
+        const double den = u * dv - v * du;
+        if (den != 0.0) {
+            const double step = 0.5 * (u * u * dv - v * v * du) / den;
+            if (fabs(step) < fabs(x2 - x0)) {
+                (void)kg_free_try(T, x1 + step, q_prev, q, &best, &qbest);
+            }
+        }
+    }
+    return 0;
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's
@@ -787,8 +1392,9 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
    rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
     const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
     const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
@@ -799,7 +1405,7 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[12] == 0.0 &&
            T[13] == 0.0 &&
            T[14] == 0.0 &&

@@ -9,6 +9,8 @@
  *   panda_urdf_fkine_jacob0: 296 operations (7 cos, 7 sin)
  *   panda_urdf_manipulability: 184 operations (6 cos, 6 sin)
  *   panda_urdf_manipulability_trans: 170 operations (6 cos, 6 sin)
+ *   panda_urdf_ikine_free: 736 operations (2 Abs, 3 acos, 30 atan2, 3 clamp_unit, 1 cos, 36 div_or, 1 sin, 6 wrap_angle)
+ *   panda_urdf_ikine_nearest: calls ikine_free at most 29 times
  *   panda_urdf_ikine_num: iterative (calls the functions above)
  * Checked by `kingen panda.urdf --base panda_link0 --tip panda_hand_tcp --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -71,39 +73,39 @@ void panda_urdf_fkine(const double q[PANDA_URDF_DOF], double T[16])
     const double x18 = x14*x7 - x3*x6;
     const double x19 = x11*x17 + x12*x18;
     const double x20 = x15*x9 + x16*x5;
-    const double x21 = -0.2104*x3 + 0.088*x8;
+    const double x21 = 0.088*x8 - 0.2104*x3;
     const double x22 = 0.088*x3 + 0.2104*x8;
-    const double x23 = x2*x22*x6 - x21*x7 - 0.0825*x6 - 0.384*x7;
+    const double x23 = -0.384*x7 - 0.0825*x6 - x21*x7 + x2*x22*x6;
     const double x24 = x22*x4;
-    const double x25 = x23*x5 - x24*x9 + 0.0825*x5;
-    const double x26 = x2*x22*x7 + x21*x6 + 0.384*x6 - 0.0825*x7;
-    const double x27 = x11*x25 + x12*x26 + 0.316*x12;
-    const double x28 = x23*x9 + x24*x5 + 0.0825*x9;
-    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double x25 = 0.0825*x5 + x23*x5 - x24*x9;
+    const double x26 = 0.384*x6 - 0.0825*x7 + x21*x6 + x2*x22*x7;
+    const double x27 = 0.316*x12 + x11*x25 + x12*x26;
+    const double x28 = 0.0825*x9 + x23*x9 + x24*x5;
+    const double c_7_k1 = 0.7071067811865476*x1 - 0.7071067811865476*x0;
     const double x29 = c_7_k1*x2;
     const double x30 = c_7_k1*x4;
     const double x31 = c_7_k1*x8;
-    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double s_7_k2 = 0.7071067811865476*x1 + 0.7071067811865476*x0;
     const double x32 = s_7_k2*x4;
     const double x33 = x29 + x3*x32;
-    const double x34 = s_7_k2*x2*x3 - x30;
+    const double x34 = -x30 + s_7_k2*x2*x3;
     const double x35 = s_7_k2*x8;
     const double x36 = x34*x6 - x35*x7;
     const double x37 = x33*x5 + x36*x9;
-    const double x38 = -x33*x9 + x36*x5;
+    const double x38 = x36*x5 - x33*x9;
     const double x39 = x34*x7 + x35*x6;
     const double x40 = x11*x38 + x12*x39;
-    const double x41 = x29*x3 + x32;
+    const double x41 = x32 + x29*x3;
     const double x42 = x31*x6 + x41*x7;
-    const double x43 = -x31*x7 + x41*x6;
-    const double x44 = -s_7_k2*x2 + x3*x30;
+    const double x43 = x41*x6 - x31*x7;
+    const double x44 = x3*x30 - s_7_k2*x2;
     const double x45 = x43*x5 - x44*x9;
     const double x46 = x11*x45 + x12*x42;
     const double x47 = x43*x9 + x44*x5;
-    T[0] = -x10*x37 + x13*x40;
-    T[1] = -x10*x47 + x13*x46;
-    T[2] = -x10*x20 + x13*x19;
-    T[3] = -x10*x28 + x13*x27;
+    T[0] = x13*x40 - x10*x37;
+    T[1] = x13*x46 - x10*x47;
+    T[2] = x13*x19 - x10*x20;
+    T[3] = x13*x27 - x10*x28;
     T[4] = x10*x40 + x13*x37;
     T[5] = x10*x46 + x13*x47;
     T[6] = x10*x19 + x13*x20;
@@ -111,7 +113,7 @@ void panda_urdf_fkine(const double q[PANDA_URDF_DOF], double T[16])
     T[8] = x11*x39 - x12*x38;
     T[9] = x11*x42 - x12*x45;
     T[10] = x11*x18 - x12*x17;
-    T[11] = x11*x26 + 0.316*x11 - x12*x25 + 0.333;
+    T[11] = 0.333 + 0.316*x11 + x11*x26 - x12*x25;
     T[12] = 0.0;
     T[13] = 0.0;
     T[14] = 0.0;
@@ -132,74 +134,74 @@ void panda_urdf_jacob0(const double q[PANDA_URDF_DOF], double J[42])
     const double x4 = sin(q[5]);
     const double x5 = cos(q[5]);
     const double x6 = 0.088*x4 - 0.2104*x5;
-    const double x7 = 0.2104*x4 + 0.088*x5;
+    const double x7 = 0.088*x5 + 0.2104*x4;
     const double x8 = cos(q[4]);
-    const double x9 = x2*x6 + 0.384*x2 - x3*x7*x8 + 0.0825*x3;
+    const double x9 = 0.384*x2 + 0.0825*x3 + x2*x6 - x3*x7*x8;
     const double x10 = -x9;
     const double x11 = sin(q[2]);
     const double x12 = sin(q[4]);
     const double x13 = x12*x7;
-    const double x14 = x1*x10 + 0.0825*x1 - x11*x13;
+    const double x14 = 0.0825*x1 + x1*x10 - x11*x13;
     const double x15 = cos(q[1]);
     const double x16 = x14*x15;
     const double x17 = x7*x8;
-    const double x18 = x17*x2 - 0.0825*x2 + x3*x6 + 0.384*x3;
-    const double x19 = x0*x18 + 0.316*x0 + x16;
+    const double x18 = 0.384*x3 - 0.0825*x2 + x17*x2 + x3*x6;
+    const double x19 = x16 + 0.316*x0 + x0*x18;
     const double x20 = sin(q[0]);
     const double x21 = x1*x13;
-    const double x22 = x10*x11 + 0.0825*x11 + x21;
+    const double x22 = x21 + 0.0825*x11 + x10*x11;
     const double x23 = cos(q[0]);
-    const double x24 = -x18 - 0.316;
+    const double x24 = -0.316 - x18;
     const double x25 = x15*x24;
     const double x26 = x0*x23;
     const double x27 = x1*x20;
     const double x28 = x11*x23;
-    const double x29 = -x15*x28 - x27;
+    const double x29 = -x27 - x15*x28;
     const double x30 = 0.0825 - x9;
     const double x31 = x11*x20;
-    const double x32 = x1*x15*x23 - x31;
-    const double x33 = x17 - 0.0825;
-    const double x34 = x0*x23*x3 - x2*x32;
+    const double x32 = -x31 + x1*x15*x23;
+    const double x33 = -0.0825 + x17;
+    const double x34 = -x2*x32 + x0*x23*x3;
     const double x35 = x2*x26 + x3*x32;
-    const double x36 = x6 + 0.384;
-    const double x37 = -x12*x35 + x29*x8;
+    const double x36 = 0.384 + x6;
+    const double x37 = x29*x8 - x12*x35;
     const double x38 = x12*x29 + x35*x8;
     const double x39 = x34*x5 - x38*x4;
     const double x40 = x0*x20;
     const double x41 = x1*x23 - x15*x31;
-    const double x42 = x15*x27 + x28;
-    const double x43 = x0*x20*x3 - x2*x42;
+    const double x42 = x28 + x15*x27;
+    const double x43 = -x2*x42 + x0*x20*x3;
     const double x44 = x2*x40 + x3*x42;
-    const double x45 = -x12*x44 + x41*x8;
+    const double x45 = x41*x8 - x12*x44;
     const double x46 = x12*x41 + x44*x8;
-    const double x47 = -x4*x46 + x43*x5;
+    const double x47 = x43*x5 - x4*x46;
     const double x48 = x0*x11;
     const double x49 = x0*x1;
     const double x50 = x15*x3 + x2*x49;
     const double x51 = x15*x2 - x3*x49;
-    const double x52 = x0*x11*x8 - x12*x51;
+    const double x52 = -x12*x51 + x0*x11*x8;
     const double x53 = x12*x48 + x51*x8;
-    const double x54 = -x4*x53 + x5*x50;
+    const double x54 = x5*x50 - x4*x53;
     J[0] = -x19*x20 - x22*x23;
     J[1] = -x14*x26 - x23*x25;
-    J[2] = -x13*x32 + x29*x30;
+    J[2] = x29*x30 - x13*x32;
     J[3] = x33*x34 - x35*x36;
     J[4] = x37*x7;
-    J[5] = 0.2104*x34*x4 + 0.2104*x38*x5 + 0.088*x39;
+    J[5] = 0.088*x39 + 0.2104*x34*x4 + 0.2104*x38*x5;
     J[6] = 0.0;
     J[7] = x19*x23 - x20*x22;
     J[8] = -x14*x40 - x20*x25;
-    J[9] = -x13*x42 + x30*x41;
+    J[9] = x30*x41 - x13*x42;
     J[10] = x33*x43 - x36*x44;
     J[11] = x45*x7;
-    J[12] = 0.2104*x4*x43 + 0.2104*x46*x5 + 0.088*x47;
+    J[12] = 0.088*x47 + 0.2104*x4*x43 + 0.2104*x46*x5;
     J[13] = 0.0;
     J[14] = 0.0;
-    J[15] = x0*x24 - x16;
+    J[15] = -x16 + x0*x24;
     J[16] = x0*x21 + x30*x48;
     J[17] = x33*x50 - x36*x51;
     J[18] = x52*x7;
-    J[19] = 0.2104*x4*x50 + 0.2104*x5*x53 + 0.088*x54;
+    J[19] = 0.088*x54 + 0.2104*x4*x50 + 0.2104*x5*x53;
     J[20] = 0.0;
     J[21] = 0.0;
     J[22] = -x20;
@@ -242,57 +244,57 @@ void panda_urdf_jacobe(const double q[PANDA_URDF_DOF], double J[42])
     const double x8 = sin(q[5]);
     const double x9 = sin(q[2]);
     const double x10 = sin(q[1]);
-    const double x11 = -0.2104*x3 + 0.088*x8;
+    const double x11 = 0.088*x8 - 0.2104*x3;
     const double x12 = 0.088*x3 + 0.2104*x8;
-    const double x13 = x11*x7 - x12*x2*x6 + 0.0825*x6 + 0.384*x7;
+    const double x13 = 0.384*x7 + 0.0825*x6 + x11*x7 - x12*x2*x6;
     const double x14 = -x13;
     const double x15 = x12*x4;
-    const double x16 = x14*x5 - x15*x9 + 0.0825*x5;
+    const double x16 = 0.0825*x5 + x14*x5 - x15*x9;
     const double x17 = cos(q[1]);
     const double x18 = x12*x2;
-    const double x19 = x11*x6 + x18*x7 + 0.384*x6 - 0.0825*x7;
-    const double x20 = x10*x19 + 0.316*x10 + x16*x17;
-    const double x21 = x14*x9 + x15*x5 + 0.0825*x9;
-    const double x22 = -x19 - 0.316;
+    const double x19 = 0.384*x6 - 0.0825*x7 + x11*x6 + x18*x7;
+    const double x20 = 0.316*x10 + x10*x19 + x16*x17;
+    const double x21 = 0.0825*x9 + x14*x9 + x15*x5;
+    const double x22 = -0.316 - x19;
     const double x23 = 0.0825 - x13;
-    const double x24 = x11 + 0.384;
-    const double x25 = x18 - 0.0825;
+    const double x24 = 0.384 + x11;
+    const double x25 = -0.0825 + x18;
     const double x26 = x2*x8;
     const double x27 = x26*x6 + x3*x7;
     const double x28 = x4*x8;
     const double x29 = x27*x5 - x28*x9;
     const double x30 = x26*x7 - x3*x6;
     const double x31 = x27*x9 + x28*x5;
-    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double c_7_k1 = 0.7071067811865476*x1 - 0.7071067811865476*x0;
     const double x32 = c_7_k1*x2;
     const double x33 = c_7_k1*x4;
     const double x34 = c_7_k1*x8;
-    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double s_7_k2 = 0.7071067811865476*x1 + 0.7071067811865476*x0;
     const double x35 = s_7_k2*x4;
-    const double x36 = x3*x35 + x32;
-    const double x37 = s_7_k2*x2*x3 - x33;
+    const double x36 = x32 + x3*x35;
+    const double x37 = -x33 + s_7_k2*x2*x3;
     const double x38 = s_7_k2*x8;
     const double x39 = x37*x6 - x38*x7;
     const double x40 = x36*x5 + x39*x9;
-    const double x41 = -x36*x9 + x39*x5;
+    const double x41 = x39*x5 - x36*x9;
     const double x42 = x37*x7 + x38*x6;
-    const double x43 = x3*x32 + x35;
+    const double x43 = x35 + x3*x32;
     const double x44 = x34*x6 + x43*x7;
-    const double x45 = -x34*x7 + x43*x6;
-    const double x46 = -s_7_k2*x2 + x3*x33;
+    const double x45 = x43*x6 - x34*x7;
+    const double x46 = x3*x33 - s_7_k2*x2;
     const double x47 = x45*x5 - x46*x9;
     const double x48 = x45*x9 + x46*x5;
     J[0] = x20*x40 - x21*(x10*x42 + x17*x41);
     J[1] = -x16*x42 - x22*x41;
-    J[2] = -x15*x39 + x23*x36;
-    J[3] = -x24*x37 + x25*x38;
+    J[2] = x23*x36 - x15*x39;
+    J[3] = x25*x38 - x24*x37;
     J[4] = c_7_k1*x12;
     J[5] = 0.2104*s_7_k2;
     J[6] = 0.0;
     J[7] = x20*x48 - x21*(x10*x44 + x17*x47);
     J[8] = -x16*x44 - x22*x47;
-    J[9] = -x15*x45 + x23*x46;
-    J[10] = -x24*x43 + x25*x34;
+    J[9] = x23*x46 - x15*x45;
+    J[10] = x25*x34 - x24*x43;
     J[11] = -s_7_k2*x12;
     J[12] = 0.2104*c_7_k1;
     J[13] = 0.0;
@@ -303,21 +305,21 @@ void panda_urdf_jacobe(const double q[PANDA_URDF_DOF], double J[42])
     J[18] = 0.0;
     J[19] = -0.088;
     J[20] = 0.0;
-    J[21] = -x10*x41 + x17*x42;
+    J[21] = x17*x42 - x10*x41;
     J[22] = x40;
     J[23] = x42;
     J[24] = -x36;
     J[25] = x38;
     J[26] = -c_7_k1;
     J[27] = 0.0;
-    J[28] = -x10*x47 + x17*x44;
+    J[28] = x17*x44 - x10*x47;
     J[29] = x48;
     J[30] = x44;
     J[31] = -x46;
     J[32] = x34;
     J[33] = s_7_k2;
     J[34] = 0.0;
-    J[35] = -x10*x29 + x17*x30;
+    J[35] = x17*x30 - x10*x29;
     J[36] = x31;
     J[37] = x30;
     J[38] = -x28;
@@ -354,40 +356,40 @@ void panda_urdf_fkine_jacob0(const double q[PANDA_URDF_DOF], double T[16], doubl
     const double x18 = x14*x7 - x3*x6;
     const double x19 = x11*x17 + x12*x18;
     const double x20 = x15*x9 + x16*x5;
-    const double x21 = -0.2104*x3 + 0.088*x8;
+    const double x21 = 0.088*x8 - 0.2104*x3;
     const double x22 = 0.088*x3 + 0.2104*x8;
-    const double x23 = -x2*x22*x6 + x21*x7 + 0.0825*x6 + 0.384*x7;
+    const double x23 = 0.384*x7 + 0.0825*x6 + x21*x7 - x2*x22*x6;
     const double x24 = -x23;
     const double x25 = x22*x4;
-    const double x26 = x24*x5 - x25*x9 + 0.0825*x5;
+    const double x26 = 0.0825*x5 + x24*x5 - x25*x9;
     const double x27 = x11*x26;
     const double x28 = x2*x22;
-    const double x29 = x21*x6 + x28*x7 + 0.384*x6 - 0.0825*x7;
-    const double x30 = x12*x29 + 0.316*x12 + x27;
+    const double x29 = 0.384*x6 - 0.0825*x7 + x21*x6 + x28*x7;
+    const double x30 = x27 + 0.316*x12 + x12*x29;
     const double x31 = x25*x5;
-    const double x32 = x24*x9 + x31 + 0.0825*x9;
-    const double x33 = -x10*x32 + x13*x30;
+    const double x32 = x31 + 0.0825*x9 + x24*x9;
+    const double x33 = x13*x30 - x10*x32;
     const double x34 = x10*x30 + x13*x32;
-    const double x35 = -x29 - 0.316;
+    const double x35 = -0.316 - x29;
     const double x36 = x11*x35;
     const double x37 = x12*x26;
     const double x38 = x10*x5;
     const double x39 = x13*x9;
-    const double x40 = -x11*x39 - x38;
+    const double x40 = -x38 - x11*x39;
     const double x41 = 0.0825 - x23;
     const double x42 = x10*x9;
-    const double x43 = x11*x13*x5 - x42;
-    const double x44 = x28 - 0.0825;
-    const double x45 = x12*x13*x6 - x43*x7;
+    const double x43 = -x42 + x11*x13*x5;
+    const double x44 = -0.0825 + x28;
+    const double x45 = -x43*x7 + x12*x13*x6;
     const double x46 = x12*x13;
     const double x47 = x43*x6 + x46*x7;
-    const double x48 = x21 + 0.384;
+    const double x48 = 0.384 + x21;
     const double x49 = x2*x40 - x4*x47;
     const double x50 = x2*x47 + x4*x40;
     const double x51 = x3*x45 - x50*x8;
-    const double x52 = -x11*x42 + x13*x5;
-    const double x53 = x11*x38 + x39;
-    const double x54 = x10*x12*x6 - x53*x7;
+    const double x52 = x13*x5 - x11*x42;
+    const double x53 = x39 + x11*x38;
+    const double x54 = -x53*x7 + x10*x12*x6;
     const double x55 = x10*x12;
     const double x56 = x53*x6 + x55*x7;
     const double x57 = x2*x52 - x4*x56;
@@ -397,33 +399,33 @@ void panda_urdf_fkine_jacob0(const double q[PANDA_URDF_DOF], double T[16], doubl
     const double x61 = x12*x5;
     const double x62 = x11*x6 + x61*x7;
     const double x63 = x11*x7 - x6*x61;
-    const double x64 = x12*x2*x9 - x4*x63;
+    const double x64 = -x4*x63 + x12*x2*x9;
     const double x65 = x2*x63 + x4*x60;
     const double x66 = x3*x62 - x65*x8;
-    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double c_7_k1 = 0.7071067811865476*x1 - 0.7071067811865476*x0;
     const double x67 = c_7_k1*x2;
     const double x68 = c_7_k1*x4;
     const double x69 = c_7_k1*x8;
-    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double s_7_k2 = 0.7071067811865476*x1 + 0.7071067811865476*x0;
     const double x70 = s_7_k2*x4;
-    const double x71 = x3*x70 + x67;
-    const double x72 = s_7_k2*x2*x3 - x68;
+    const double x71 = x67 + x3*x70;
+    const double x72 = -x68 + s_7_k2*x2*x3;
     const double x73 = s_7_k2*x8;
     const double x74 = x6*x72 - x7*x73;
     const double x75 = x5*x71 + x74*x9;
     const double x76 = x5*x74 - x71*x9;
     const double x77 = x6*x73 + x7*x72;
     const double x78 = x11*x76 + x12*x77;
-    const double x79 = x3*x67 + x70;
+    const double x79 = x70 + x3*x67;
     const double x80 = x6*x69 + x7*x79;
     const double x81 = x6*x79 - x69*x7;
-    const double x82 = -s_7_k2*x2 + x3*x68;
+    const double x82 = x3*x68 - s_7_k2*x2;
     const double x83 = x5*x81 - x82*x9;
     const double x84 = x11*x83 + x12*x80;
     const double x85 = x5*x82 + x81*x9;
-    T[0] = -x10*x75 + x13*x78;
-    T[1] = -x10*x85 + x13*x84;
-    T[2] = -x10*x20 + x13*x19;
+    T[0] = x13*x78 - x10*x75;
+    T[1] = x13*x84 - x10*x85;
+    T[2] = x13*x19 - x10*x20;
     T[3] = x33;
     T[4] = x10*x78 + x13*x75;
     T[5] = x10*x84 + x13*x85;
@@ -432,31 +434,31 @@ void panda_urdf_fkine_jacob0(const double q[PANDA_URDF_DOF], double T[16], doubl
     T[8] = x11*x77 - x12*x76;
     T[9] = x11*x80 - x12*x83;
     T[10] = x11*x18 - x12*x17;
-    T[11] = x11*x29 + 0.316*x11 - x12*x26 + 0.333;
+    T[11] = 0.333 + 0.316*x11 + x11*x29 - x12*x26;
     T[12] = 0.0;
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
     J[0] = -x34;
     J[1] = -x13*x36 - x13*x37;
-    J[2] = -x25*x43 + x40*x41;
+    J[2] = x40*x41 - x25*x43;
     J[3] = x44*x45 - x47*x48;
     J[4] = x22*x49;
-    J[5] = 0.2104*x3*x50 + 0.2104*x45*x8 + 0.088*x51;
+    J[5] = 0.088*x51 + 0.2104*x3*x50 + 0.2104*x45*x8;
     J[6] = 0.0;
     J[7] = x33;
     J[8] = -x10*x36 - x10*x37;
-    J[9] = -x25*x53 + x41*x52;
+    J[9] = x41*x52 - x25*x53;
     J[10] = x44*x54 - x48*x56;
     J[11] = x22*x57;
-    J[12] = 0.2104*x3*x58 + 0.2104*x54*x8 + 0.088*x59;
+    J[12] = 0.088*x59 + 0.2104*x3*x58 + 0.2104*x54*x8;
     J[13] = 0.0;
     J[14] = 0.0;
-    J[15] = x12*x35 - x27;
+    J[15] = -x27 + x12*x35;
     J[16] = x12*x31 + x41*x60;
     J[17] = x44*x62 - x48*x63;
     J[18] = x22*x64;
-    J[19] = 0.2104*x3*x65 + 0.2104*x62*x8 + 0.088*x66;
+    J[19] = 0.088*x66 + 0.2104*x3*x65 + 0.2104*x62*x8;
     J[20] = 0.0;
     J[21] = 0.0;
     J[22] = -x10;
@@ -504,57 +506,57 @@ double panda_urdf_manipulability(const double q[PANDA_URDF_DOF])
     const double x8 = sin(q[5]);
     const double x9 = sin(q[2]);
     const double x10 = sin(q[1]);
-    const double x11 = -0.2104*x3 + 0.088*x8;
+    const double x11 = 0.088*x8 - 0.2104*x3;
     const double x12 = 0.088*x3 + 0.2104*x8;
-    const double x13 = x11*x7 - x12*x2*x6 + 0.0825*x6 + 0.384*x7;
+    const double x13 = 0.384*x7 + 0.0825*x6 + x11*x7 - x12*x2*x6;
     const double x14 = -x13;
     const double x15 = x12*x4;
-    const double x16 = x14*x5 - x15*x9 + 0.0825*x5;
+    const double x16 = 0.0825*x5 + x14*x5 - x15*x9;
     const double x17 = cos(q[1]);
     const double x18 = x12*x2;
-    const double x19 = x11*x6 + x18*x7 + 0.384*x6 - 0.0825*x7;
-    const double x20 = x10*x19 + 0.316*x10 + x16*x17;
-    const double x21 = x14*x9 + x15*x5 + 0.0825*x9;
-    const double x22 = -x19 - 0.316;
+    const double x19 = 0.384*x6 - 0.0825*x7 + x11*x6 + x18*x7;
+    const double x20 = 0.316*x10 + x10*x19 + x16*x17;
+    const double x21 = 0.0825*x9 + x14*x9 + x15*x5;
+    const double x22 = -0.316 - x19;
     const double x23 = 0.0825 - x13;
-    const double x24 = x11 + 0.384;
-    const double x25 = x18 - 0.0825;
+    const double x24 = 0.384 + x11;
+    const double x25 = -0.0825 + x18;
     const double x26 = x2*x8;
     const double x27 = x26*x6 + x3*x7;
     const double x28 = x4*x8;
     const double x29 = x27*x5 - x28*x9;
     const double x30 = x26*x7 - x3*x6;
     const double x31 = x27*x9 + x28*x5;
-    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double c_7_k1 = 0.7071067811865476*x1 - 0.7071067811865476*x0;
     const double x32 = c_7_k1*x2;
     const double x33 = c_7_k1*x4;
     const double x34 = c_7_k1*x8;
-    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double s_7_k2 = 0.7071067811865476*x1 + 0.7071067811865476*x0;
     const double x35 = s_7_k2*x4;
-    const double x36 = x3*x35 + x32;
-    const double x37 = s_7_k2*x2*x3 - x33;
+    const double x36 = x32 + x3*x35;
+    const double x37 = -x33 + s_7_k2*x2*x3;
     const double x38 = s_7_k2*x8;
     const double x39 = x37*x6 - x38*x7;
     const double x40 = x36*x5 + x39*x9;
-    const double x41 = -x36*x9 + x39*x5;
+    const double x41 = x39*x5 - x36*x9;
     const double x42 = x37*x7 + x38*x6;
-    const double x43 = x3*x32 + x35;
+    const double x43 = x35 + x3*x32;
     const double x44 = x34*x6 + x43*x7;
-    const double x45 = -x34*x7 + x43*x6;
-    const double x46 = -s_7_k2*x2 + x3*x33;
+    const double x45 = x43*x6 - x34*x7;
+    const double x46 = x3*x33 - s_7_k2*x2;
     const double x47 = x45*x5 - x46*x9;
     const double x48 = x45*x9 + x46*x5;
     J[0] = x20*x40 - x21*(x10*x42 + x17*x41);
     J[1] = -x16*x42 - x22*x41;
-    J[2] = -x15*x39 + x23*x36;
-    J[3] = -x24*x37 + x25*x38;
+    J[2] = x23*x36 - x15*x39;
+    J[3] = x25*x38 - x24*x37;
     J[4] = c_7_k1*x12;
     J[5] = 0.2104*s_7_k2;
     J[6] = 0.0;
     J[7] = x20*x48 - x21*(x10*x44 + x17*x47);
     J[8] = -x16*x44 - x22*x47;
-    J[9] = -x15*x45 + x23*x46;
-    J[10] = -x24*x43 + x25*x34;
+    J[9] = x23*x46 - x15*x45;
+    J[10] = x25*x34 - x24*x43;
     J[11] = -s_7_k2*x12;
     J[12] = 0.2104*c_7_k1;
     J[13] = 0.0;
@@ -565,21 +567,21 @@ double panda_urdf_manipulability(const double q[PANDA_URDF_DOF])
     J[18] = 0.0;
     J[19] = -0.088;
     J[20] = 0.0;
-    J[21] = -x10*x41 + x17*x42;
+    J[21] = x17*x42 - x10*x41;
     J[22] = x40;
     J[23] = x42;
     J[24] = -x36;
     J[25] = x38;
     J[26] = -c_7_k1;
     J[27] = 0.0;
-    J[28] = -x10*x47 + x17*x44;
+    J[28] = x17*x44 - x10*x47;
     J[29] = x48;
     J[30] = x44;
     J[31] = -x46;
     J[32] = x34;
     J[33] = s_7_k2;
     J[34] = 0.0;
-    J[35] = -x10*x29 + x17*x30;
+    J[35] = x17*x30 - x10*x29;
     J[36] = x31;
     J[37] = x30;
     J[38] = -x28;
@@ -629,54 +631,54 @@ double panda_urdf_manipulability_trans(const double q[PANDA_URDF_DOF])
     const double x8 = sin(q[5]);
     const double x9 = sin(q[2]);
     const double x10 = sin(q[1]);
-    const double x11 = -0.2104*x3 + 0.088*x8;
+    const double x11 = 0.088*x8 - 0.2104*x3;
     const double x12 = 0.088*x3 + 0.2104*x8;
-    const double x13 = x11*x7 - x12*x2*x6 + 0.0825*x6 + 0.384*x7;
+    const double x13 = 0.384*x7 + 0.0825*x6 + x11*x7 - x12*x2*x6;
     const double x14 = -x13;
     const double x15 = x12*x4;
-    const double x16 = x14*x5 - x15*x9 + 0.0825*x5;
+    const double x16 = 0.0825*x5 + x14*x5 - x15*x9;
     const double x17 = cos(q[1]);
     const double x18 = x12*x2;
-    const double x19 = x11*x6 + x18*x7 + 0.384*x6 - 0.0825*x7;
-    const double x20 = x10*x19 + 0.316*x10 + x16*x17;
-    const double x21 = x14*x9 + x15*x5 + 0.0825*x9;
-    const double x22 = -x19 - 0.316;
+    const double x19 = 0.384*x6 - 0.0825*x7 + x11*x6 + x18*x7;
+    const double x20 = 0.316*x10 + x10*x19 + x16*x17;
+    const double x21 = 0.0825*x9 + x14*x9 + x15*x5;
+    const double x22 = -0.316 - x19;
     const double x23 = 0.0825 - x13;
-    const double x24 = x11 + 0.384;
-    const double x25 = x18 - 0.0825;
+    const double x24 = 0.384 + x11;
+    const double x25 = -0.0825 + x18;
     const double x26 = x2*x8;
     const double x27 = x26*x6 + x3*x7;
     const double x28 = x4*x8;
     const double x29 = x27*x5 - x28*x9;
     const double x30 = x26*x7 - x3*x6;
-    const double c_7_k1 = -0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double c_7_k1 = 0.7071067811865476*x1 - 0.7071067811865476*x0;
     const double x31 = c_7_k1*x2;
     const double x32 = c_7_k1*x4;
     const double x33 = c_7_k1*x8;
-    const double s_7_k2 = 0.7071067811865476*x0 + 0.7071067811865476*x1;
+    const double s_7_k2 = 0.7071067811865476*x1 + 0.7071067811865476*x0;
     const double x34 = s_7_k2*x4;
-    const double x35 = x3*x34 + x31;
-    const double x36 = s_7_k2*x2*x3 - x32;
+    const double x35 = x31 + x3*x34;
+    const double x36 = -x32 + s_7_k2*x2*x3;
     const double x37 = s_7_k2*x8;
     const double x38 = x36*x6 - x37*x7;
-    const double x39 = -x35*x9 + x38*x5;
+    const double x39 = x38*x5 - x35*x9;
     const double x40 = x36*x7 + x37*x6;
-    const double x41 = x3*x31 + x34;
+    const double x41 = x34 + x3*x31;
     const double x42 = x33*x6 + x41*x7;
-    const double x43 = -x33*x7 + x41*x6;
-    const double x44 = -s_7_k2*x2 + x3*x32;
+    const double x43 = x41*x6 - x33*x7;
+    const double x44 = x3*x32 - s_7_k2*x2;
     const double x45 = x43*x5 - x44*x9;
     J[0] = x20*(x35*x5 + x38*x9) - x21*(x10*x40 + x17*x39);
     J[1] = -x16*x40 - x22*x39;
-    J[2] = -x15*x38 + x23*x35;
-    J[3] = -x24*x36 + x25*x37;
+    J[2] = x23*x35 - x15*x38;
+    J[3] = x25*x37 - x24*x36;
     J[4] = c_7_k1*x12;
     J[5] = 0.2104*s_7_k2;
     J[6] = 0.0;
     J[7] = x20*(x43*x9 + x44*x5) - x21*(x10*x42 + x17*x45);
     J[8] = -x16*x42 - x22*x45;
-    J[9] = -x15*x43 + x23*x44;
-    J[10] = -x24*x41 + x25*x33;
+    J[9] = x23*x44 - x15*x43;
+    J[10] = x25*x33 - x24*x41;
     J[11] = -s_7_k2*x12;
     J[12] = 0.2104*c_7_k1;
     J[13] = 0.0;
@@ -711,6 +713,614 @@ double panda_urdf_manipulability_trans(const double q[PANDA_URDF_DOF])
         }
     }
     return kg_q_bad(q) ? (double)NAN : w; /* NaN, not a value, for a NaN or Inf joint */
+}
+
+int panda_urdf_target_valid(const double T[16])
+{
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
+    const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
+    const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
+    const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
+    const double d11 = T[1]*T[1] + T[5]*T[5] + T[9]*T[9] - 1.0;
+    const double d12 = T[1]*T[2] + T[5]*T[6] + T[9]*T[10];
+    const double d22 = T[2]*T[2] + T[6]*T[6] + T[10]*T[10] - 1.0;
+    const double det = T[0]*(T[5]*T[10] - T[6]*T[9]) - T[1]*(T[4]*T[10] - T[6]*T[8]) + T[2]*(T[4]*T[9] - T[5]*T[8]);
+    /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
+       position whose squared norm is finite (the solver squares it) */
+    const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
+    return isfinite(p2) && det > 0.0 &&
+           T[12] == 0.0 &&
+           T[13] == 0.0 &&
+           T[14] == 0.0 &&
+           T[15] == 1.0 &&
+           fabs(d00) <= 1e-9 &&
+           fabs(d01) <= 1e-9 &&
+           fabs(d02) <= 1e-9 &&
+           fabs(d11) <= 1e-9 &&
+           fabs(d12) <= 1e-9 &&
+           fabs(d22) <= 1e-9;
+}
+
+int panda_urdf_within_limits(const double q[PANDA_URDF_DOF])
+{
+    return (q[0] >= -2.8973 && q[0] <= 2.8973) &&
+           (q[1] >= -1.7628 && q[1] <= 1.7628) &&
+           (q[2] >= -2.8973 && q[2] <= 2.8973) &&
+           (q[3] >= -3.0718 && q[3] <= -0.0698) &&
+           (q[4] >= -2.8973 && q[4] <= 2.8973) &&
+           (q[5] >= -0.0175 && q[5] <= 3.7525) &&
+           (q[6] >= -2.8973 && q[6] <= 2.8973);
+}
+
+int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_NSOL][PANDA_URDF_DOF])
+{
+    int k, j, n = 0;
+    /* a NaN or Inf qfree would propagate to every row; |qfree| beyond 1e5 rad keeps no
+       digits of its angle */
+    if (!panda_urdf_target_valid(T) || !(fabs(qfree) <= 100000.0)) {
+        for (k = 0; k < PANDA_URDF_NSOL; ++k) {
+            for (j = 0; j < PANDA_URDF_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+        return 0;
+    }
+    {
+        const double x0 = sin(qfree);
+        const double x1 = x0*x0*x0;
+        const double x2 = cos(qfree);
+        const double x3 = x2*x2;
+        const double x4 = 0.7071067811865476*T[0];
+        const double x5 = x2*x4;
+        const double x6 = 0.7071067811865476*T[1];
+        const double x7 = x0*x6;
+        const double x8 = x0*x4 + x2*x6;
+        const double x9 = x5 + x8 - x7;
+        const double x10 = -x9;
+        const double x11 = x7 + x8 - x5;
+        const double x12 = 0.7071067811865476*T[8];
+        const double x13 = x12*x2;
+        const double x14 = 0.7071067811865476*T[9];
+        const double x15 = x0*x14;
+        const double x16 = x0*x12 + x14*x2;
+        const double x17 = x13 + x16 - x15;
+        const double x18 = -x17;
+        const double x19 = x15 + x16 - x13;
+        const double x20 = -x11;
+        const double x21 = -x19;
+        const double q7 = qfree;
+        const double pinv_x = -T[3]*T[0] - T[7]*T[4] - T[11]*T[8];
+        const double pinv_y = -T[3]*T[1] - T[7]*T[5] - T[11]*T[9];
+        const double pinv_z = -T[3]*T[2] - T[7]*T[6] - T[11]*T[10];
+        const double w_0 = pinv_x + 0.333*T[8];
+        const double x22 = 0.4851013387993156*w_0;
+        const double x23 = 1.4142135623730951*w_0;
+        const double x24 = x0*x23;
+        const double x25 = 0.22344574285494903*w_0;
+        const double x26 = 0.05833630944789017*w_0;
+        const double x27 = 0.27152900397563423*w_0;
+        const double w_1 = pinv_y + 0.333*T[9];
+        const double x28 = w_1*x2;
+        const double x29 = 1.4142135623730951*x28;
+        const double x30 = w_1*x0;
+        const double x31 = 1.4142135623730951*x30;
+        const double x32 = 0.027808 + 0.22344574285494903*x28 - 0.22344574285494903*x30 + x0*x25 + x2*x25;
+        const double x33 = 0.00726 + 0.05833630944789017*x28 - 0.05833630944789017*x30 + x0*x26 + x2*x26;
+        const double x34 = 0.033791999999999996 + 0.27152900397563423*x28 - 0.27152900397563423*x30 + x0*x27 + x2*x27;
+        const double x35 = -0.00726 + 0.04125*x31 - 0.04125*x24 - 0.04125*x29 - 0.04125*x2*x23;
+        const double w_2 = pinv_z + 0.333*T[10];
+        const double x36 = 0.017358000000000002 + 0.0825*w_2;
+        const double x37 = 0.0664864 + 0.316*w_2;
+        const double x38 = -0.017358000000000002 - 0.0825*w_2;
+        const double x39 = 0.08079360000000001 + 0.384*w_2;
+        const double cq4_a = ((fabs(0.8143271166430281 - 3.897936888950783*w_0*w_0 - 3.897936888950783*w_1*w_1 - 3.897936888950783*w_2*w_2 - 1.6402518428704895*w_2 - 0.4851013387993156*x28 - x1*x22 - x2*x22 + 0.48510133879931555*w_1*x1 - x0*x22*x3 + 0.4851013387993156*w_1*x0*x3) <= 1.0 + (1e-10)) ? (((0.8143271166430281 - 3.897936888950783*w_0*w_0 - 3.897936888950783*w_1*w_1 - 3.897936888950783*w_2*w_2 - 1.6402518428704895*w_2 - 0.4851013387993156*x28 - x1*x22 - x2*x22 + 0.48510133879931555*w_1*x1 - x0*x22*x3 + 0.4851013387993156*w_1*x0*x3 < -1.0) ? (-1.0) : (((0.8143271166430281 - 3.897936888950783*w_0*w_0 - 3.897936888950783*w_1*w_1 - 3.897936888950783*w_2*w_2 - 1.6402518428704895*w_2 - 0.4851013387993156*x28 - x1*x22 - x2*x22 + 0.48510133879931555*w_1*x1 - x0*x22*x3 + 0.4851013387993156*w_1*x0*x3 > 1.0) ? (1.0) : (0.8143271166430281 - 3.897936888950783*w_0*w_0 - 3.897936888950783*w_1*w_1 - 3.897936888950783*w_2*w_2 - 1.6402518428704895*w_2 - 0.4851013387993156*x28 - x1*x22 - x2*x22 + 0.48510133879931555*w_1*x1 - x0*x22*x3 + 0.4851013387993156*w_1*x0*x3))))) : ((double)NAN));
+        const double x40 = 0.892921841804845*cq4_a;
+        const double x41 = sqrt((1.0 + cq4_a)*(1.0 - cq4_a));
+        const double x42 = 0.4502117106738154*x41;
+        const double x43 = 0.4502117106738154*cq4_a;
+        const double x44 = 0.892921841804845*x41;
+        const double x45 = acos(cq4_a);
+        const double cq4_p = -x40 - x42;
+        const double x46 = cq4_p*x9;
+        const double x47 = cq4_p*T[2];
+        const double x48 = cq4_p*x17;
+        const double x49 = cq4_p*T[10];
+        const double sq4_p = x43 - x44;
+        const double x50 = -0.0825 + 0.316*sq4_p + 0.0825*cq4_p;
+        const double x51 = fabs(x50);
+        const double x52 = 1.0/(2e-300 + 2.0*x51);
+        const double x53 = ((x51 != 0.0) ? ((0.0)/(x51)) : (1.0));
+        const double x54 = ((x51 != 0.0) ? ((x50)/(x51)) : (0.0));
+        const double x55 = atan2(x50, 0.0);
+        const double x56 = -x38 - cq4_p*x36 - sq4_p*x37;
+        const double x57 = x34 + cq4_p*x32 - sq4_p*x33;
+        const double x58 = -x35 - cq4_p*x33 - sq4_p*x32;
+        const double x59 = x39 + cq4_p*x37 - sq4_p*x36;
+        const double x60 = T[2]*sq4_p;
+        const double x61 = sq4_p*x10;
+        const double x62 = T[10]*sq4_p;
+        const double x63 = sq4_p*x18;
+        const double q4_p = 2.674590229936782 + x45;
+        const double x64 = ((q4_p > 3.141592653589793) ? (q4_p - 6.283185307179586) : (((q4_p <= -3.141592653589793) ? (q4_p + 6.283185307179586) : (q4_p))));
+        const double cq5_a_p = ((fabs(-x24*x52 - x29*x52 - x31*x52 + 1.4142135623730951*w_0*x2*x52) <= 1.0 + (1e-10)) ? (((-x24*x52 - x29*x52 - x31*x52 + 1.4142135623730951*w_0*x2*x52 < -1.0) ? (-1.0) : (((-x24*x52 - x29*x52 - x31*x52 + 1.4142135623730951*w_0*x2*x52 > 1.0) ? (1.0) : (-x24*x52 - x29*x52 - x31*x52 + 1.4142135623730951*w_0*x2*x52))))) : ((double)NAN));
+        const double x65 = cq5_a_p*x53;
+        const double x66 = sqrt((1.0 + cq5_a_p)*(1.0 - cq5_a_p));
+        const double x67 = x54*x66;
+        const double x68 = cq5_a_p*x54;
+        const double x69 = x53*x66;
+        const double x70 = acos(cq5_a_p);
+        const double cq5_pp = x65 - x67;
+        const double x71 = -x57 + cq5_pp*x56;
+        const double x72 = x59 + cq5_pp*x58;
+        const double x73 = cq5_pp*sq4_p;
+        const double sq5_pp = x68 + x69;
+        const double x74 = cq4_p*sq5_pp;
+        const double x75 = sq4_p*sq5_pp;
+        const double q5_pp = x55 + x70;
+        const double x76 = ((q5_pp > 3.141592653589793) ? (q5_pp - 6.283185307179586) : (((q5_pp <= -3.141592653589793) ? (q5_pp + 6.283185307179586) : (q5_pp))));
+        const double rq6_pp = sqrt(x71*x71 + x72*x72);
+        const double cq6_0_pp = ((rq6_pp != 0.0) ? ((x72)/(rq6_pp)) : (1.0));
+        const double sq6_0_pp = ((rq6_pp != 0.0) ? ((x71)/(rq6_pp)) : (0.0));
+        const double cq6_pp = cq6_0_pp;
+        const double x77 = cq6_pp*sq5_pp;
+        const double sq6_pp = sq6_0_pp;
+        const double x78 = sq5_pp*sq6_pp;
+        const double q6_pp = atan2(sq6_pp, cq6_pp);
+        const double R_0_pp = cq6_pp*(x60 + cq5_pp*x46) + sq6_pp*(x61 + cq5_pp*x47) + x11*x74;
+        const double R_2_pp = cq6_pp*(x62 + cq5_pp*x48) + sq6_pp*(x63 + cq5_pp*x49) + x19*x74;
+        const double R_3_pp = cq5_pp*x20 + T[2]*x78 + x77*x9;
+        const double R_5_pp = cq5_pp*x21 + T[10]*x78 + x17*x77;
+        const double R_6_pp = sq6_pp*(x46 + cq5_pp*x60) + x11*x75 - cq6_pp*(x47 - x73*x9);
+        const double R_8_pp = sq6_pp*(x48 + cq5_pp*x62) + x19*x75 - cq6_pp*(x49 - x17*x73);
+        const double x79 = R_8_pp*R_8_pp;
+        const double rq3_pp = sqrt(R_2_pp*R_2_pp + R_5_pp*R_5_pp);
+        const double cq3_0_pp = ((rq3_pp != 0.0) ? ((R_2_pp)/(rq3_pp)) : (1.0));
+        const double sq3_0_pp = ((rq3_pp != 0.0) ? ((-R_5_pp)/(rq3_pp)) : (0.0));
+        const double cq3_ppp = -cq3_0_pp;
+        const double sq3_ppp = -sq3_0_pp;
+        const double x80 = R_5_pp*sq3_ppp - R_2_pp*cq3_ppp;
+        const double q3_ppp = atan2(sq3_ppp, cq3_ppp);
+        const double rq2_ppp = sqrt(x79 + x80*x80);
+        const double cq2_0_ppp = ((rq2_ppp != 0.0) ? ((R_8_pp)/(rq2_ppp)) : (1.0));
+        const double sq2_0_ppp = ((rq2_ppp != 0.0) ? ((x80)/(rq2_ppp)) : (0.0));
+        const double cq2_ppp = cq2_0_ppp;
+        const double sq2_ppp = sq2_0_ppp;
+        const double q2_ppp = atan2(sq2_ppp, cq2_ppp);
+        const double q1_ppp = atan2(-R_0_pp*sq3_ppp - R_3_pp*cq3_ppp, R_6_pp*sq2_ppp + cq2_ppp*(R_0_pp*cq3_ppp - R_3_pp*sq3_ppp));
+        const double cq4_m = x42 - x40;
+        const double x81 = cq4_m*x9;
+        const double x82 = cq4_m*T[2];
+        const double x83 = cq4_m*x17;
+        const double x84 = cq4_m*T[10];
+        const double sq4_m = x43 + x44;
+        const double x85 = -0.0825 + 0.316*sq4_m + 0.0825*cq4_m;
+        const double x86 = fabs(x85);
+        const double x87 = 1.0/(2e-300 + 2.0*x86);
+        const double x88 = ((x86 != 0.0) ? ((0.0)/(x86)) : (1.0));
+        const double x89 = ((x86 != 0.0) ? ((x85)/(x86)) : (0.0));
+        const double x90 = atan2(x85, 0.0);
+        const double x91 = -x38 - cq4_m*x36 - sq4_m*x37;
+        const double x92 = x34 + cq4_m*x32 - sq4_m*x33;
+        const double x93 = -x35 - cq4_m*x33 - sq4_m*x32;
+        const double x94 = x39 + cq4_m*x37 - sq4_m*x36;
+        const double x95 = T[2]*sq4_m;
+        const double x96 = sq4_m*x10;
+        const double x97 = T[10]*sq4_m;
+        const double x98 = sq4_m*x18;
+        const double q4_m = 2.674590229936782 - x45;
+        const double x99 = ((q4_m > 3.141592653589793) ? (q4_m - 6.283185307179586) : (((q4_m <= -3.141592653589793) ? (q4_m + 6.283185307179586) : (q4_m))));
+        const double cq5_a_m = ((fabs(-x24*x87 - x29*x87 - x31*x87 + 1.4142135623730951*w_0*x2*x87) <= 1.0 + (1e-10)) ? (((-x24*x87 - x29*x87 - x31*x87 + 1.4142135623730951*w_0*x2*x87 < -1.0) ? (-1.0) : (((-x24*x87 - x29*x87 - x31*x87 + 1.4142135623730951*w_0*x2*x87 > 1.0) ? (1.0) : (-x24*x87 - x29*x87 - x31*x87 + 1.4142135623730951*w_0*x2*x87))))) : ((double)NAN));
+        const double x100 = cq5_a_m*x88;
+        const double x101 = sqrt((1.0 + cq5_a_m)*(1.0 - cq5_a_m));
+        const double x102 = x101*x89;
+        const double x103 = cq5_a_m*x89;
+        const double x104 = x101*x88;
+        const double x105 = acos(cq5_a_m);
+        const double cq5_mp = x100 - x102;
+        const double x106 = -x92 + cq5_mp*x91;
+        const double x107 = x94 + cq5_mp*x93;
+        const double x108 = cq5_mp*sq4_m;
+        const double sq5_mp = x103 + x104;
+        const double x109 = cq4_m*sq5_mp;
+        const double x110 = sq4_m*sq5_mp;
+        const double q5_mp = x105 + x90;
+        const double x111 = ((q5_mp > 3.141592653589793) ? (q5_mp - 6.283185307179586) : (((q5_mp <= -3.141592653589793) ? (q5_mp + 6.283185307179586) : (q5_mp))));
+        const double rq6_mp = sqrt(x106*x106 + x107*x107);
+        const double cq6_0_mp = ((rq6_mp != 0.0) ? ((x107)/(rq6_mp)) : (1.0));
+        const double sq6_0_mp = ((rq6_mp != 0.0) ? ((x106)/(rq6_mp)) : (0.0));
+        const double cq6_mp = cq6_0_mp;
+        const double x112 = cq6_mp*sq5_mp;
+        const double sq6_mp = sq6_0_mp;
+        const double x113 = sq5_mp*sq6_mp;
+        const double q6_mp = atan2(sq6_mp, cq6_mp);
+        const double R_0_mp = cq6_mp*(x95 + cq5_mp*x81) + sq6_mp*(x96 + cq5_mp*x82) + x109*x11;
+        const double R_2_mp = cq6_mp*(x97 + cq5_mp*x83) + sq6_mp*(x98 + cq5_mp*x84) + x109*x19;
+        const double R_3_mp = cq5_mp*x20 + T[2]*x113 + x112*x9;
+        const double R_5_mp = cq5_mp*x21 + T[10]*x113 + x112*x17;
+        const double R_6_mp = sq6_mp*(x81 + cq5_mp*x95) + x11*x110 - cq6_mp*(x82 - x108*x9);
+        const double R_8_mp = sq6_mp*(x83 + cq5_mp*x97) + x110*x19 - cq6_mp*(x84 - x108*x17);
+        const double x114 = R_8_mp*R_8_mp;
+        const double rq3_mp = sqrt(R_2_mp*R_2_mp + R_5_mp*R_5_mp);
+        const double cq3_0_mp = ((rq3_mp != 0.0) ? ((R_2_mp)/(rq3_mp)) : (1.0));
+        const double sq3_0_mp = ((rq3_mp != 0.0) ? ((-R_5_mp)/(rq3_mp)) : (0.0));
+        const double cq3_mpp = -cq3_0_mp;
+        const double sq3_mpp = -sq3_0_mp;
+        const double x115 = R_5_mp*sq3_mpp - R_2_mp*cq3_mpp;
+        const double q3_mpp = atan2(sq3_mpp, cq3_mpp);
+        const double rq2_mpp = sqrt(x114 + x115*x115);
+        const double cq2_0_mpp = ((rq2_mpp != 0.0) ? ((R_8_mp)/(rq2_mpp)) : (1.0));
+        const double sq2_0_mpp = ((rq2_mpp != 0.0) ? ((x115)/(rq2_mpp)) : (0.0));
+        const double cq2_mpp = cq2_0_mpp;
+        const double sq2_mpp = sq2_0_mpp;
+        const double q2_mpp = atan2(sq2_mpp, cq2_mpp);
+        const double q1_mpp = atan2(-R_0_mp*sq3_mpp - R_3_mp*cq3_mpp, R_6_mp*sq2_mpp + cq2_mpp*(R_0_mp*cq3_mpp - R_3_mp*sq3_mpp));
+        const double cq5_pm = x65 + x67;
+        const double x116 = -x57 + cq5_pm*x56;
+        const double x117 = x59 + cq5_pm*x58;
+        const double x118 = cq5_pm*sq4_p;
+        const double sq5_pm = x68 - x69;
+        const double x119 = cq4_p*sq5_pm;
+        const double x120 = sq4_p*sq5_pm;
+        const double q5_pm = x55 - x70;
+        const double x121 = ((q5_pm > 3.141592653589793) ? (q5_pm - 6.283185307179586) : (((q5_pm <= -3.141592653589793) ? (q5_pm + 6.283185307179586) : (q5_pm))));
+        const double rq6_pm = sqrt(x116*x116 + x117*x117);
+        const double cq6_0_pm = ((rq6_pm != 0.0) ? ((x117)/(rq6_pm)) : (1.0));
+        const double sq6_0_pm = ((rq6_pm != 0.0) ? ((x116)/(rq6_pm)) : (0.0));
+        const double cq6_pm = cq6_0_pm;
+        const double x122 = cq6_pm*sq5_pm;
+        const double sq6_pm = sq6_0_pm;
+        const double x123 = sq5_pm*sq6_pm;
+        const double q6_pm = atan2(sq6_pm, cq6_pm);
+        const double R_0_pm = cq6_pm*(x60 + cq5_pm*x46) + sq6_pm*(x61 + cq5_pm*x47) + x11*x119;
+        const double R_2_pm = cq6_pm*(x62 + cq5_pm*x48) + sq6_pm*(x63 + cq5_pm*x49) + x119*x19;
+        const double R_3_pm = cq5_pm*x20 + T[2]*x123 + x122*x9;
+        const double R_5_pm = cq5_pm*x21 + T[10]*x123 + x122*x17;
+        const double R_6_pm = sq6_pm*(x46 + cq5_pm*x60) + x11*x120 - cq6_pm*(x47 - x118*x9);
+        const double R_8_pm = sq6_pm*(x48 + cq5_pm*x62) + x120*x19 - cq6_pm*(x49 - x118*x17);
+        const double x124 = R_8_pm*R_8_pm;
+        const double rq3_pm = sqrt(R_2_pm*R_2_pm + R_5_pm*R_5_pm);
+        const double cq3_0_pm = ((rq3_pm != 0.0) ? ((R_2_pm)/(rq3_pm)) : (1.0));
+        const double sq3_0_pm = ((rq3_pm != 0.0) ? ((-R_5_pm)/(rq3_pm)) : (0.0));
+        const double cq3_pmp = -cq3_0_pm;
+        const double sq3_pmp = -sq3_0_pm;
+        const double x125 = R_5_pm*sq3_pmp - R_2_pm*cq3_pmp;
+        const double q3_pmp = atan2(sq3_pmp, cq3_pmp);
+        const double rq2_pmp = sqrt(x124 + x125*x125);
+        const double cq2_0_pmp = ((rq2_pmp != 0.0) ? ((R_8_pm)/(rq2_pmp)) : (1.0));
+        const double sq2_0_pmp = ((rq2_pmp != 0.0) ? ((x125)/(rq2_pmp)) : (0.0));
+        const double cq2_pmp = cq2_0_pmp;
+        const double sq2_pmp = sq2_0_pmp;
+        const double q2_pmp = atan2(sq2_pmp, cq2_pmp);
+        const double q1_pmp = atan2(-R_0_pm*sq3_pmp - R_3_pm*cq3_pmp, R_6_pm*sq2_pmp + cq2_pmp*(R_0_pm*cq3_pmp - R_3_pm*sq3_pmp));
+        const double cq5_mm = x100 + x102;
+        const double x126 = -x92 + cq5_mm*x91;
+        const double x127 = x94 + cq5_mm*x93;
+        const double x128 = cq5_mm*sq4_m;
+        const double sq5_mm = x103 - x104;
+        const double x129 = cq4_m*sq5_mm;
+        const double x130 = sq4_m*sq5_mm;
+        const double q5_mm = x90 - x105;
+        const double x131 = ((q5_mm > 3.141592653589793) ? (q5_mm - 6.283185307179586) : (((q5_mm <= -3.141592653589793) ? (q5_mm + 6.283185307179586) : (q5_mm))));
+        const double rq6_mm = sqrt(x126*x126 + x127*x127);
+        const double cq6_0_mm = ((rq6_mm != 0.0) ? ((x127)/(rq6_mm)) : (1.0));
+        const double sq6_0_mm = ((rq6_mm != 0.0) ? ((x126)/(rq6_mm)) : (0.0));
+        const double cq6_mm = cq6_0_mm;
+        const double x132 = cq6_mm*sq5_mm;
+        const double sq6_mm = sq6_0_mm;
+        const double x133 = sq5_mm*sq6_mm;
+        const double q6_mm = atan2(sq6_mm, cq6_mm);
+        const double R_0_mm = cq6_mm*(x95 + cq5_mm*x81) + sq6_mm*(x96 + cq5_mm*x82) + x11*x129;
+        const double R_2_mm = cq6_mm*(x97 + cq5_mm*x83) + sq6_mm*(x98 + cq5_mm*x84) + x129*x19;
+        const double R_3_mm = cq5_mm*x20 + T[2]*x133 + x132*x9;
+        const double R_5_mm = cq5_mm*x21 + T[10]*x133 + x132*x17;
+        const double R_6_mm = sq6_mm*(x81 + cq5_mm*x95) + x11*x130 - cq6_mm*(x82 - x128*x9);
+        const double R_8_mm = sq6_mm*(x83 + cq5_mm*x97) + x130*x19 - cq6_mm*(x84 - x128*x17);
+        const double x134 = R_8_mm*R_8_mm;
+        const double rq3_mm = sqrt(R_2_mm*R_2_mm + R_5_mm*R_5_mm);
+        const double cq3_0_mm = ((rq3_mm != 0.0) ? ((R_2_mm)/(rq3_mm)) : (1.0));
+        const double sq3_0_mm = ((rq3_mm != 0.0) ? ((-R_5_mm)/(rq3_mm)) : (0.0));
+        const double cq3_mmp = -cq3_0_mm;
+        const double sq3_mmp = -sq3_0_mm;
+        const double x135 = R_5_mm*sq3_mmp - R_2_mm*cq3_mmp;
+        const double q3_mmp = atan2(sq3_mmp, cq3_mmp);
+        const double rq2_mmp = sqrt(x134 + x135*x135);
+        const double cq2_0_mmp = ((rq2_mmp != 0.0) ? ((R_8_mm)/(rq2_mmp)) : (1.0));
+        const double sq2_0_mmp = ((rq2_mmp != 0.0) ? ((x135)/(rq2_mmp)) : (0.0));
+        const double cq2_mmp = cq2_0_mmp;
+        const double sq2_mmp = sq2_0_mmp;
+        const double q2_mmp = atan2(sq2_mmp, cq2_mmp);
+        const double q1_mmp = atan2(-R_0_mm*sq3_mmp - R_3_mm*cq3_mmp, R_6_mm*sq2_mmp + cq2_mmp*(R_0_mm*cq3_mmp - R_3_mm*sq3_mmp));
+        const double cq3_ppm = cq3_0_pp;
+        const double sq3_ppm = sq3_0_pp;
+        const double x136 = R_5_pp*sq3_ppm - R_2_pp*cq3_ppm;
+        const double q3_ppm = atan2(sq3_ppm, cq3_ppm);
+        const double rq2_ppm = sqrt(x79 + x136*x136);
+        const double cq2_0_ppm = ((rq2_ppm != 0.0) ? ((R_8_pp)/(rq2_ppm)) : (1.0));
+        const double sq2_0_ppm = ((rq2_ppm != 0.0) ? ((x136)/(rq2_ppm)) : (0.0));
+        const double cq2_ppm = cq2_0_ppm;
+        const double sq2_ppm = sq2_0_ppm;
+        const double q2_ppm = atan2(sq2_ppm, cq2_ppm);
+        const double q1_ppm = atan2(-R_0_pp*sq3_ppm - R_3_pp*cq3_ppm, R_6_pp*sq2_ppm + cq2_ppm*(R_0_pp*cq3_ppm - R_3_pp*sq3_ppm));
+        const double cq3_mpm = cq3_0_mp;
+        const double sq3_mpm = sq3_0_mp;
+        const double x137 = R_5_mp*sq3_mpm - R_2_mp*cq3_mpm;
+        const double q3_mpm = atan2(sq3_mpm, cq3_mpm);
+        const double rq2_mpm = sqrt(x114 + x137*x137);
+        const double cq2_0_mpm = ((rq2_mpm != 0.0) ? ((R_8_mp)/(rq2_mpm)) : (1.0));
+        const double sq2_0_mpm = ((rq2_mpm != 0.0) ? ((x137)/(rq2_mpm)) : (0.0));
+        const double cq2_mpm = cq2_0_mpm;
+        const double sq2_mpm = sq2_0_mpm;
+        const double q2_mpm = atan2(sq2_mpm, cq2_mpm);
+        const double q1_mpm = atan2(-R_0_mp*sq3_mpm - R_3_mp*cq3_mpm, R_6_mp*sq2_mpm + cq2_mpm*(R_0_mp*cq3_mpm - R_3_mp*sq3_mpm));
+        const double cq3_pmm = cq3_0_pm;
+        const double sq3_pmm = sq3_0_pm;
+        const double x138 = R_5_pm*sq3_pmm - R_2_pm*cq3_pmm;
+        const double q3_pmm = atan2(sq3_pmm, cq3_pmm);
+        const double rq2_pmm = sqrt(x124 + x138*x138);
+        const double cq2_0_pmm = ((rq2_pmm != 0.0) ? ((R_8_pm)/(rq2_pmm)) : (1.0));
+        const double sq2_0_pmm = ((rq2_pmm != 0.0) ? ((x138)/(rq2_pmm)) : (0.0));
+        const double cq2_pmm = cq2_0_pmm;
+        const double sq2_pmm = sq2_0_pmm;
+        const double q2_pmm = atan2(sq2_pmm, cq2_pmm);
+        const double q1_pmm = atan2(-R_0_pm*sq3_pmm - R_3_pm*cq3_pmm, R_6_pm*sq2_pmm + cq2_pmm*(R_0_pm*cq3_pmm - R_3_pm*sq3_pmm));
+        const double cq3_mmm = cq3_0_mm;
+        const double sq3_mmm = sq3_0_mm;
+        const double x139 = R_5_mm*sq3_mmm - R_2_mm*cq3_mmm;
+        const double q3_mmm = atan2(sq3_mmm, cq3_mmm);
+        const double rq2_mmm = sqrt(x134 + x139*x139);
+        const double cq2_0_mmm = ((rq2_mmm != 0.0) ? ((R_8_mm)/(rq2_mmm)) : (1.0));
+        const double sq2_0_mmm = ((rq2_mmm != 0.0) ? ((x139)/(rq2_mmm)) : (0.0));
+        const double cq2_mmm = cq2_0_mmm;
+        const double sq2_mmm = sq2_0_mmm;
+        const double q2_mmm = atan2(sq2_mmm, cq2_mmm);
+        const double q1_mmm = atan2(-R_0_mm*sq3_mmm - R_3_mm*cq3_mmm, R_6_mm*sq2_mmm + cq2_mmm*(R_0_mm*cq3_mmm - R_3_mm*sq3_mmm));
+        q[0][0] = q1_ppp;
+        q[0][1] = q2_ppp;
+        q[0][2] = q3_ppp;
+        q[0][3] = x64;
+        q[0][4] = x76;
+        q[0][5] = q6_pp;
+        q[0][6] = q7;
+        q[1][0] = q1_mpp;
+        q[1][1] = q2_mpp;
+        q[1][2] = q3_mpp;
+        q[1][3] = x99;
+        q[1][4] = x111;
+        q[1][5] = q6_mp;
+        q[1][6] = q7;
+        q[2][0] = q1_pmp;
+        q[2][1] = q2_pmp;
+        q[2][2] = q3_pmp;
+        q[2][3] = x64;
+        q[2][4] = x121;
+        q[2][5] = q6_pm;
+        q[2][6] = q7;
+        q[3][0] = q1_mmp;
+        q[3][1] = q2_mmp;
+        q[3][2] = q3_mmp;
+        q[3][3] = x99;
+        q[3][4] = x131;
+        q[3][5] = q6_mm;
+        q[3][6] = q7;
+        q[4][0] = q1_ppm;
+        q[4][1] = q2_ppm;
+        q[4][2] = q3_ppm;
+        q[4][3] = x64;
+        q[4][4] = x76;
+        q[4][5] = q6_pp;
+        q[4][6] = q7;
+        q[5][0] = q1_mpm;
+        q[5][1] = q2_mpm;
+        q[5][2] = q3_mpm;
+        q[5][3] = x99;
+        q[5][4] = x111;
+        q[5][5] = q6_mp;
+        q[5][6] = q7;
+        q[6][0] = q1_pmm;
+        q[6][1] = q2_pmm;
+        q[6][2] = q3_pmm;
+        q[6][3] = x64;
+        q[6][4] = x121;
+        q[6][5] = q6_pm;
+        q[6][6] = q7;
+        q[7][0] = q1_mmm;
+        q[7][1] = q2_mmm;
+        q[7][2] = q3_mmm;
+        q[7][3] = x99;
+        q[7][4] = x131;
+        q[7][5] = q6_mm;
+        q[7][6] = q7;
+    }
+    for (k = 0; k < PANDA_URDF_NSOL; ++k) {
+        /* a row is valid if all its values are finite: NaN or Inf propagates to the sum */
+        if (isfinite(q[k][0] + q[k][1] + q[k][2] + q[k][3] + q[k][4] + q[k][5] + q[k][6])) {
+            ++n;
+        } else {
+            for (j = 0; j < PANDA_URDF_DOF; ++j) {
+                q[k][j] = (double)NAN;
+            }
+        }
+    }
+    return n;
+}
+
+/* *r moved by 2 pi k to the representative within [lo, hi] nearest qp: qp clamped to
+   [lo, hi] first (the same nearest one, and a huge qp keeps no digits of r), kg_unwrap's
+   k if r + 2 pi k is within; if that lies below lo, the smallest k giving one >= lo, if
+   above hi, the largest giving one <= hi (the representatives within then all lie on
+   that side of it, so that one is the nearest), clamped to the limit against rounding.
+   r + 2 pi k is formed once from r, so k = 0 gives r itself (a solution on a limit stays
+   on it). Returns 0 (r unchanged) if none lies within [lo, hi]. */
+static int kg_unwrap_within(double *r, double qp, double lo, double hi)
+{
+    const double d = (qp < lo ? lo : (qp > hi ? hi : qp)) - *r;
+    double k = (d <= 3.141592653589793 && d >= -3.141592653589793) ? 0.0 : floor(d * 0.15915494309189535 + 0.5);
+    double v = k == 0.0 ? *r : *r + 6.283185307179586 * k;
+    if (v < lo) {
+        k = k + ceil((lo - v) * 0.15915494309189535);
+        v = *r + 6.283185307179586 * k;
+        v = v < lo ? lo : v;
+        if (v > hi) {
+            return 0;
+        }
+    } else if (v > hi) {
+        k = k - ceil((v - hi) * 0.15915494309189535);
+        v = *r + 6.283185307179586 * k;
+        v = v > hi ? hi : v;
+        if (v < lo) {
+            return 0;
+        }
+    }
+    *r = v;
+    return 1;
+}
+
+/* d(qf): of the valid rows of panda_urdf_ikine_free(T, qf) within the limits (revolute
+   joints unwrapped toward q_prev), the least sum of squared differences from q_prev,
+   that row in q; -1 if none. */
+static double kg_free_pick(const double T[16], double qf, const double q_prev[PANDA_URDF_DOF], double q[PANDA_URDF_DOF])
+{
+    double sol[PANDA_URDF_NSOL][PANDA_URDF_DOF];
+    double best = -1.0;
+    int k, j, pick = -1;
+    if (panda_urdf_ikine_free(T, qf, sol) == 0) {
+        return best;
+    }
+    for (k = 0; k < PANDA_URDF_NSOL; ++k) {
+        double *r = sol[k];
+        double d;
+        if (isnan(r[0])) {
+            continue; /* an invalid row: all NaN */
+        }
+        if (!kg_unwrap_within(&r[0], q_prev[0], -2.8973, 2.8973)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[1], q_prev[1], -1.7628, 1.7628)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[2], q_prev[2], -2.8973, 2.8973)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[3], q_prev[3], -3.0718, -0.0698)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[4], q_prev[4], -2.8973, 2.8973)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[5], q_prev[5], -0.0175, 3.7525)) {
+            continue;
+        }
+        if (!kg_unwrap_within(&r[6], q_prev[6], -2.8973, 2.8973)) {
+            continue;
+        }
+        d = (r[0] - q_prev[0]) * (r[0] - q_prev[0]) + (r[1] - q_prev[1]) * (r[1] - q_prev[1]) + (r[2] - q_prev[2]) * (r[2] - q_prev[2]) + (r[3] - q_prev[3]) * (r[3] - q_prev[3]) + (r[4] - q_prev[4]) * (r[4] - q_prev[4]) + (r[5] - q_prev[5]) * (r[5] - q_prev[5]) + (r[6] - q_prev[6]) * (r[6] - q_prev[6]);
+        if (pick < 0 || d < best) {
+            best = d;
+            pick = k;
+        }
+    }
+    if (pick >= 0) {
+        for (j = 0; j < PANDA_URDF_DOF; ++j) {
+            q[j] = sol[pick][j];
+        }
+    }
+    return best;
+}
+
+/* kg_free_pick at qf, kept in q (and *best, *qbest) if it is the least d so far;
+   its d as a number to minimise (HUGE_VAL if none). */
+static double kg_free_try(const double T[16], double qf, const double q_prev[PANDA_URDF_DOF], double q[PANDA_URDF_DOF], double *best, double *qbest)
+{
+    double r[PANDA_URDF_DOF];
+    const double d = kg_free_pick(T, qf, q_prev, r);
+    int j;
+    if (d < 0.0) {
+        return (double)HUGE_VAL;
+    }
+    if (*best < 0.0 || d < *best) {
+        *best = d;
+        *qbest = qf;
+        for (j = 0; j < PANDA_URDF_DOF; ++j) {
+            q[j] = r[j];
+        }
+    }
+    return d;
+}
+
+int panda_urdf_ikine_nearest(const double T[16], const double q_prev[PANDA_URDF_DOF], double q[PANDA_URDF_DOF])
+{
+    /* offsets of the free joint from q_prev[6]: tried in this order, then sorted */
+    const double offsets[11] = { 0.0, -0.001, 0.001, -0.01, 0.01, -0.05, 0.05, -0.2, 0.2, -0.6, 0.6 };
+    const int order[11] = { 9, 7, 5, 3, 1, 0, 2, 4, 6, 8, 10 };
+    const double g = 0.6180339887498949; /* golden ratio - 1 */
+    double best = -1.0, qbest = 0.0;
+    double f[11]; /* d at each offset (HUGE_VAL: no solution) */
+    double a, b, c, e, fa, fb, fc, fe, x0, x1, x2, f0, f1, f2;
+    int i, it, at = 0;
+    if (kg_q_bad(q_prev) || !panda_urdf_target_valid(T)) {
+        kg_nan_fill(q, PANDA_URDF_DOF);
+        return 1;
+    }
+    /* 1. the offsets */
+    for (i = 0; i < 11; ++i) {
+        f[i] = kg_free_try(T, q_prev[6] + offsets[i], q_prev, q, &best, &qbest);
+    }
+    if (best < 0.0) {
+        kg_nan_fill(q, PANDA_URDF_DOF);
+        return 1;
+    }
+    /* 2. golden section between the neighbours of the best offset (order: the
+       offsets sorted) */
+    for (i = 0; i < 11; ++i) {
+        if (q_prev[6] + offsets[order[i]] == qbest) {
+            at = i;
+        }
+    }
+    a = q_prev[6] + offsets[order[at > 0 ? at - 1 : 0]];
+    fa = f[order[at > 0 ? at - 1 : 0]];
+    b = q_prev[6] + offsets[order[at < 10 ? at + 1 : 10]];
+    fb = f[order[at < 10 ? at + 1 : 10]];
+    c = b - g * (b - a);
+    e = a + g * (b - a);
+    fc = kg_free_try(T, c, q_prev, q, &best, &qbest);
+    fe = kg_free_try(T, e, q_prev, q, &best, &qbest);
+    for (it = 1; it < 16; ++it) {
+        if (fc < fe) {
+            b = e;
+            fb = fe;
+            e = c;
+            fe = fc;
+            c = b - g * (b - a);
+            fc = kg_free_try(T, c, q_prev, q, &best, &qbest);
+        } else {
+            a = c;
+            fa = fc;
+            c = e;
+            fc = fe;
+            e = a + g * (b - a);
+            fe = kg_free_try(T, e, q_prev, q, &best, &qbest);
+        }
+    }
+    /* 3. one parabolic step through the better inner point and its two neighbours */
+    if (fc < fe) {
+        x0 = a; f0 = fa; x1 = c; f1 = fc; x2 = e; f2 = fe;
+    } else {
+        x0 = c; f0 = fc; x1 = e; f1 = fe; x2 = b; f2 = fb;
+    }
+    if (f0 < (double)HUGE_VAL && f1 < (double)HUGE_VAL && f2 < (double)HUGE_VAL) {
+        const double u = x0 - x1, v = x2 - x1;
+        const double du = f0 - f1, dv = f2 - f1;
+        const double den = u * dv - v * du;
+        if (den != 0.0) {
+            const double step = 0.5 * (u * u * dv - v * v * du) / den;
+            if (fabs(step) < fabs(x2 - x0)) {
+                (void)kg_free_try(T, x1 + step, q_prev, q, &best, &qbest);
+            }
+        }
+    }
+    return 0;
 }
 
 /* ---- Numerical IK: the model's part of the Levenberg-Marquardt runtime below (kingen's
@@ -813,8 +1423,9 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
    rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
     const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
     const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
@@ -825,7 +1436,7 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[12] == 0.0 &&
            T[13] == 0.0 &&
            T[14] == 0.0 &&

@@ -9,6 +9,8 @@
  *   panda_urdf_fkine_jacob0: 296 operations (7 cos, 7 sin)
  *   panda_urdf_manipulability: 184 operations (6 cos, 6 sin)
  *   panda_urdf_manipulability_trans: 170 operations (6 cos, 6 sin)
+ *   panda_urdf_ikine_free: 736 operations (2 Abs, 3 acos, 30 atan2, 3 clamp_unit, 1 cos, 36 div_or, 1 sin, 6 wrap_angle)
+ *   panda_urdf_ikine_nearest: calls ikine_free at most 29 times
  *   panda_urdf_ikine_num: iterative (calls the functions above)
  * Checked by `kingen panda.urdf --base panda_link0 --tip panda_hand_tcp --check`: compiled and compared with kingen's
  *   independent numpy reference at 1000 random configurations within the joint
@@ -50,6 +52,46 @@ double panda_urdf_manipulability(const double q[PANDA_URDF_DOF]);
 
 /* Yoshikawa manipulability sqrt(det(J J^T)) of the Jacobian, translational rows (3x7): the product of its singular values, 0 at a singularity. */
 double panda_urdf_manipulability_trans(const double q[PANDA_URDF_DOF]);
+
+/* Closed-form inverse kinematics (free joint 7 (spherical wrist (axes 1–3 meet, chain inverted))), 8 configurations for each
+ * value qfree of joint 7, the free joint (locked at qfree, the other joints
+ * are solved in closed form; row values of joint 7 are qfree as given).
+ * Target: pose T[16] (4x4 row-major).
+ * Configuration k, bit b of k:
+ *   bit 0: elbow branch (0 +, 1 -: the sign of the acos/sqrt term)
+ *   bit 1: elbow branch (0 +, 1 -: the sign of the acos/sqrt term)
+ *   bit 2: base wrist branch (0 +, 1 -: the sign of the acos/sqrt term)
+ *   configurations: 0 = +++, 1 = -++, 2 = +-+, 3 = --+, 4 = ++-, 5 = -+-, 6 = +--, 7 = ---
+ * Unreachable targets and invalid input (NaN, Inf, a non-orthonormal rotation) give
+ * NaN rows. Angles are wrapped to (-pi, pi]; joint limits are not applied (see
+ * panda_urdf_within_limits). */
+#define PANDA_URDF_NSOL 8
+
+/* 1 if the target is finite, a rigid transform (last row 0 .. 0 1) and its rotation orthonormal
+   within 1e-9 with det > 0 (the one target test: panda_urdf_ikine_num applies it too), else 0. */
+int panda_urdf_target_valid(const double T[16]);
+
+/* 1 if every joint of q is within the model's joint limits (finite where a joint is
+   unlimited), else 0. */
+int panda_urdf_within_limits(const double q[PANDA_URDF_DOF]);
+
+/* All 8 closed-form solutions for a pose T[16] (4x4 row-major) with joint 7 (the free joint) at qfree: row k is configuration k, invalid rows are NaN. A NaN, Inf or |qfree| > 1e5 gives NaN rows. Returns the number of
+   valid rows. */
+int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_NSOL][PANDA_URDF_DOF]);
+
+/* The solution nearest a previous configuration (for control loops that follow a path),
+ * the free joint 7 searched near q_prev[6]: d(qf), the least sum over
+ * joints of (q[j] - q_prev[j])^2 (rad and m alike, unweighted) over the valid rows of
+ * panda_urdf_ikine_free(T, qf) within the limits, each revolute joint unwrapped by a
+ * multiple of 2 pi to the representative nearest q_prev[j] within its limits, is
+ * evaluated at qf = q_prev[6] + (0.0, -0.001, 0.001, -0.01, 0.01, -0.05, 0.05, -0.2, 0.2, -0.6, 0.6) rad, refined by 16
+ * golden-section steps between the neighbours of the best of those and one parabolic
+ * step: at most 29 calls of panda_urdf_ikine_free, stack only. The row of the least d
+ * seen is returned in q (ties: the first). It is the nearest solution if d has one
+ * minimum within the bracket; the result may lie outside (-pi, pi]. Returns 0 if q was
+ * found, nonzero (and q NaN) if the target fails the target test, no solution is within
+ * the limits at any qf tried, or q_prev has a NaN or Inf. */
+int panda_urdf_ikine_nearest(const double T[16], const double q_prev[PANDA_URDF_DOF], double q[PANDA_URDF_DOF]);
 
 #ifndef KINGEN_IK_STATUS
 #define KINGEN_IK_STATUS

@@ -213,8 +213,9 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
    rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[3]*T[3] - 1.0;
     const double d01 = T[0]*T[1] + T[3]*T[4];
     const double d11 = T[1]*T[1] + T[4]*T[4] - 1.0;
@@ -222,7 +223,7 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[2]*T[2] + T[5]*T[5];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[6] == 0.0 &&
            T[7] == 0.0 &&
            T[8] == 1.0 &&

@@ -57,7 +57,7 @@ void planar2r_fkine(const double q[PLANAR2R_DOF], double T[9])
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
     const double x3 = cos(q[1]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double s_1_2 = x0*x3 + x1*x2;
     T[0] = c_1_2;
     T[1] = -s_1_2;
@@ -81,7 +81,7 @@ void planar2r_jacob0(const double q[PLANAR2R_DOF], double J[6])
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
     const double x3 = cos(q[1]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double s_1_2 = x0*x3 + x1*x2;
     J[0] = -s_1_2 - x0;
     J[1] = -s_1_2;
@@ -99,11 +99,11 @@ void planar2r_jacob0(const double q[PLANAR2R_DOF], double J[6])
 void planar2r_jacobe(const double q[PLANAR2R_DOF], double J[6])
 {
     const double x0 = cos(q[1]);
-    const double x1 = x0 + 1.0;
+    const double x1 = 1.0 + x0;
     const double x2 = sin(q[1]);
-    J[0] = -x0*x2 + x1*x2;
+    J[0] = x1*x2 - x0*x2;
     J[1] = 0.0;
-    J[2] = x0*x1 + x2*x2;
+    J[2] = x2*x2 + x0*x1;
     J[3] = 1.0;
     J[4] = 1.0;
     J[5] = 1.0;
@@ -120,7 +120,7 @@ void planar2r_fkine_jacob0(const double q[PLANAR2R_DOF], double T[9], double J[6
     const double x1 = sin(q[1]);
     const double x2 = cos(q[0]);
     const double x3 = cos(q[1]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double x4 = c_1_2 + x2;
     const double s_1_2 = x0*x3 + x1*x2;
     const double x5 = -s_1_2;
@@ -155,11 +155,11 @@ double planar2r_manipulability(const double q[PLANAR2R_DOF])
     int i, k;
     int j;
     const double x0 = cos(q[1]);
-    const double x1 = x0 + 1.0;
+    const double x1 = 1.0 + x0;
     const double x2 = sin(q[1]);
-    J[0] = -x0*x2 + x1*x2;
+    J[0] = x1*x2 - x0*x2;
     J[1] = 0.0;
-    J[2] = x0*x1 + x2*x2;
+    J[2] = x2*x2 + x0*x1;
     J[3] = 1.0;
     J[4] = 1.0;
     J[5] = 1.0;
@@ -196,11 +196,11 @@ double planar2r_manipulability_trans(const double q[PLANAR2R_DOF])
     int i, k;
     int j;
     const double x0 = cos(q[1]);
-    const double x1 = x0 + 1.0;
+    const double x1 = 1.0 + x0;
     const double x2 = sin(q[1]);
-    J[0] = -x0*x2 + x1*x2;
+    J[0] = x1*x2 - x0*x2;
     J[1] = 0.0;
-    J[2] = x0*x1 + x2*x2;
+    J[2] = x2*x2 + x0*x1;
     J[3] = 1.0;
     /* Modified Gram-Schmidt on the 2 columns of J^T (2x2), in place:
        the square root of det(J J^T) = |det R| = product of the column norms left. */
@@ -252,18 +252,18 @@ int planar2r_ikine(const double p[2], double q[PLANAR2R_NSOL][PLANAR2R_DOF])
         return 0;
     }
     {
-        const double cq2_a = ((fabs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) ? (((0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 < -1.0) ? (-1.0) : (((0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 > 1.0) ? (1.0) : (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0))))) : ((double)NAN));
-        const double x0 = sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
+        const double cq2_a = ((fabs(-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1]) <= 1.0 + (1e-10)) ? (((-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1] < -1.0) ? (-1.0) : (((-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1] > 1.0) ? (1.0) : (-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1]))))) : ((double)NAN));
+        const double x0 = sqrt((1.0 + cq2_a)*(1.0 - cq2_a));
         const double x1 = acos(cq2_a);
         const double cq2 = cq2_a;
-        const double x2 = cq2*p[1] + p[1];
-        const double x3 = cq2*p[0] + p[0];
+        const double x2 = p[1] + cq2*p[1];
+        const double x3 = p[0] + cq2*p[0];
         const double sq2_p = x0;
         const double q2_p = x1;
-        const double q1_p = atan2(-p[0]*sq2_p + x2, p[1]*sq2_p + x3);
+        const double q1_p = atan2(x2 - p[0]*sq2_p, x3 + p[1]*sq2_p);
         const double sq2_m = -x0;
         const double q2_m = -x1;
-        const double q1_m = atan2(-p[0]*sq2_m + x2, p[1]*sq2_m + x3);
+        const double q1_m = atan2(x2 - p[0]*sq2_m, x3 + p[1]*sq2_m);
         q[0][0] = q1_p;
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         q[1][0] = q1_m;
@@ -294,11 +294,11 @@ int planar2r_ikine_config(const double p[2], unsigned config, double q[PLANAR2R_
     }
     sigma[0] = (((config >> 0) & 1u)) ? -1.0 : 1.0;
     {
-        const double cq2_a = ((fabs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) ? (((0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 < -1.0) ? (-1.0) : (((0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 > 1.0) ? (1.0) : (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0))))) : ((double)NAN));
+        const double cq2_a = ((fabs(-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1]) <= 1.0 + (1e-10)) ? (((-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1] < -1.0) ? (-1.0) : (((-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1] > 1.0) ? (1.0) : (-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1]))))) : ((double)NAN));
         const double cq2 = cq2_a;
-        const double sq2 = sigma[0]*sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
+        const double sq2 = sigma[0]*sqrt((1.0 + cq2_a)*(1.0 - cq2_a));
         const double q2 = sigma[0]*acos(cq2_a);
-        const double q1 = atan2(cq2*p[1] - p[0]*sq2 + p[1], cq2*p[0] + p[0] + p[1]*sq2);
+        const double q1 = atan2(p[1] + cq2*p[1] - p[0]*sq2, p[0] + cq2*p[0] + p[1]*sq2);
         q[0] = q1;
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
     }
@@ -408,8 +408,9 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
    rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[3]*T[3] - 1.0;
     const double d01 = T[0]*T[1] + T[3]*T[4];
     const double d11 = T[1]*T[1] + T[4]*T[4] - 1.0;
@@ -417,7 +418,7 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[2]*T[2] + T[5]*T[5];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[6] == 0.0 &&
            T[7] == 0.0 &&
            T[8] == 1.0 &&

@@ -97,7 +97,7 @@ def fkine(q):
     x1 = math.sin(q[1])
     x2 = math.cos(q[0])
     x3 = math.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     return [
         [c_1_2, -s_1_2, c_1_2 + x2],
@@ -119,7 +119,7 @@ def fkine_batch(Q):
     x1 = numpy.sin(q[1])
     x2 = numpy.cos(q[0])
     x3 = numpy.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     T = numpy.empty((Q.shape[0], 3, 3))
     T[:, 0, 0] = c_1_2
@@ -147,7 +147,7 @@ def jacob0(q):
     x1 = math.sin(q[1])
     x2 = math.cos(q[0])
     x3 = math.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     return [
         [-s_1_2 - x0, -s_1_2],
@@ -169,7 +169,7 @@ def jacob0_batch(Q):
     x1 = numpy.sin(q[1])
     x2 = numpy.cos(q[0])
     x3 = numpy.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     J = numpy.empty((Q.shape[0], 3, 2))
     J[:, 0, 0] = -s_1_2 - x0
@@ -191,11 +191,11 @@ def jacobe(q):
     if not _q_finite(q):
         return [[math.nan] * 2 for _ in range(3)]
     x0 = math.cos(q[1])
-    x1 = x0 + 1.0
+    x1 = 1.0 + x0
     x2 = math.sin(q[1])
     return [
-        [-x0*x2 + x1*x2, 0.0],
-        [x0*x1 + x2*x2, 1.0],
+        [x1*x2 - x0*x2, 0.0],
+        [x2*x2 + x0*x1, 1.0],
         [1.0, 1.0],
     ]
 
@@ -210,12 +210,12 @@ def jacobe_batch(Q):
     bad = ~numpy.isfinite(Q).all(axis=1)  # rows with a NaN or Inf joint: NaN out
     q = numpy.where(bad[:, None], 0.0, Q).T
     x0 = numpy.cos(q[1])
-    x1 = x0 + 1.0
+    x1 = 1.0 + x0
     x2 = numpy.sin(q[1])
     J = numpy.empty((Q.shape[0], 3, 2))
-    J[:, 0, 0] = -x0*x2 + x1*x2
+    J[:, 0, 0] = x1*x2 - x0*x2
     J[:, 0, 1] = 0.0
-    J[:, 1, 0] = x0*x1 + x2*x2
+    J[:, 1, 0] = x2*x2 + x0*x1
     J[:, 1, 1] = 1.0
     J[:, 2, 0] = 1.0
     J[:, 2, 1] = 1.0
@@ -234,7 +234,7 @@ def fkine_jacob0(q):
     x1 = math.sin(q[1])
     x2 = math.cos(q[0])
     x3 = math.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     x4 = c_1_2 + x2
     s_1_2 = x0*x3 + x1*x2
     x5 = -s_1_2
@@ -265,7 +265,7 @@ def fkine_jacob0_batch(Q):
     x1 = numpy.sin(q[1])
     x2 = numpy.cos(q[0])
     x3 = numpy.cos(q[1])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     x4 = c_1_2 + x2
     s_1_2 = x0*x3 + x1*x2
     x5 = -s_1_2
@@ -301,9 +301,9 @@ def manipulability(q):
     if not _q_finite(q):
         return math.nan
     x0 = math.cos(q[1])
-    x1 = x0 + 1.0
+    x1 = 1.0 + x0
     x2 = math.sin(q[1])
-    J = [-x0*x2 + x1*x2, 0.0, x0*x1 + x2*x2, 1.0, 1.0, 1.0]
+    J = [x1*x2 - x0*x2, 0.0, x2*x2 + x0*x1, 1.0, 1.0, 1.0]
     # Modified Gram-Schmidt on the columns of J: the product of the norms left.
     A = [[J[i * 2 + k] for i in range(3)] for k in range(2)]
     w = 1.0
@@ -336,12 +336,12 @@ def manipulability_batch(Q):
     bad = ~numpy.isfinite(Q).all(axis=1)  # rows with a NaN or Inf joint: NaN out
     q = numpy.where(bad[:, None], 0.0, Q).T
     x0 = numpy.cos(q[1])
-    x1 = x0 + 1.0
+    x1 = 1.0 + x0
     x2 = numpy.sin(q[1])
     J = numpy.empty((Q.shape[0], 3, 2))
-    J[:, 0, 0] = -x0*x2 + x1*x2
+    J[:, 0, 0] = x1*x2 - x0*x2
     J[:, 0, 1] = 0.0
-    J[:, 1, 0] = x0*x1 + x2*x2
+    J[:, 1, 0] = x2*x2 + x0*x1
     J[:, 1, 1] = 1.0
     J[:, 2, 0] = 1.0
     J[:, 2, 1] = 1.0
@@ -359,9 +359,9 @@ def manipulability_trans(q):
     if not _q_finite(q):
         return math.nan
     x0 = math.cos(q[1])
-    x1 = x0 + 1.0
+    x1 = 1.0 + x0
     x2 = math.sin(q[1])
-    J = [-x0*x2 + x1*x2, 0.0, x0*x1 + x2*x2, 1.0]
+    J = [x1*x2 - x0*x2, 0.0, x2*x2 + x0*x1, 1.0]
     # Modified Gram-Schmidt on the columns of J^T: the product of the norms left.
     A = [[J[k * 2 + i] for i in range(2)] for k in range(2)]
     w = 1.0
@@ -394,12 +394,12 @@ def manipulability_trans_batch(Q):
     bad = ~numpy.isfinite(Q).all(axis=1)  # rows with a NaN or Inf joint: NaN out
     q = numpy.where(bad[:, None], 0.0, Q).T
     x0 = numpy.cos(q[1])
-    x1 = x0 + 1.0
+    x1 = 1.0 + x0
     x2 = numpy.sin(q[1])
     J = numpy.empty((Q.shape[0], 2, 2))
-    J[:, 0, 0] = -x0*x2 + x1*x2
+    J[:, 0, 0] = x1*x2 - x0*x2
     J[:, 0, 1] = 0.0
-    J[:, 1, 0] = x0*x1 + x2*x2
+    J[:, 1, 0] = x2*x2 + x0*x1
     J[:, 1, 1] = 1.0
     w = numpy.prod(numpy.linalg.svd(J, compute_uv=False), axis=-1)
     w[bad] = numpy.nan
@@ -440,18 +440,18 @@ def ikine(p):
     p = _target(p, 2)
     if not target_valid(p):
         return [[math.nan] * DOF for _ in range(NSOL)]
-    cq2_a = ((((-1.0) if (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 < -1.0) else (((1.0) if (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 > 1.0) else (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0))))) if (abs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) else (math.nan))
-    x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+    cq2_a = ((((-1.0) if (-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1] < -1.0) else (((1.0) if (-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1] > 1.0) else (-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1]))))) if (abs(-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1]) <= 1.0 + (1e-10)) else (math.nan))
+    x0 = ((1.0 + cq2_a)*(1.0 - cq2_a))**0.5
     x1 = math.acos(cq2_a)
     cq2 = cq2_a
-    x2 = cq2*p[1] + p[1]
-    x3 = cq2*p[0] + p[0]
+    x2 = p[1] + cq2*p[1]
+    x3 = p[0] + cq2*p[0]
     sq2_p = x0
     q2_p = x1
-    q1_p = math.atan2(-p[0]*sq2_p + x2, p[1]*sq2_p + x3)
+    q1_p = math.atan2(x2 - p[0]*sq2_p, x3 + p[1]*sq2_p)
     sq2_m = -x0
     q2_m = -x1
-    q1_m = math.atan2(-p[0]*sq2_m + x2, p[1]*sq2_m + x3)
+    q1_m = math.atan2(x2 - p[0]*sq2_m, x3 + p[1]*sq2_m)
     q = [
         [q1_p, ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p))))],
         [q1_m, ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m))))],
@@ -470,18 +470,18 @@ def ikine_batch(targets):
         valid = numpy.isfinite((targets ** 2).sum(axis=1))
     p = targets.T
     with numpy.errstate(all="ignore"):
-        cq2_a = numpy.where(numpy.abs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10), numpy.where(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 < -1.0, -1.0, numpy.where(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 > 1.0, 1.0, 0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0)), numpy.nan)
-        x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+        cq2_a = numpy.where(numpy.abs(-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1]) <= 1.0 + (1e-10), numpy.where(-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1] < -1.0, -1.0, numpy.where(-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1] > 1.0, 1.0, -1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1])), numpy.nan)
+        x0 = ((1.0 + cq2_a)*(1.0 - cq2_a))**0.5
         x1 = numpy.arccos(cq2_a)
         cq2 = cq2_a
-        x2 = cq2*p[1] + p[1]
-        x3 = cq2*p[0] + p[0]
+        x2 = p[1] + cq2*p[1]
+        x3 = p[0] + cq2*p[0]
         sq2_p = x0
         q2_p = x1
-        q1_p = numpy.arctan2(-p[0]*sq2_p + x2, p[1]*sq2_p + x3)
+        q1_p = numpy.arctan2(x2 - p[0]*sq2_p, x3 + p[1]*sq2_p)
         sq2_m = -x0
         q2_m = -x1
-        q1_m = numpy.arctan2(-p[0]*sq2_m + x2, p[1]*sq2_m + x3)
+        q1_m = numpy.arctan2(x2 - p[0]*sq2_m, x3 + p[1]*sq2_m)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
         out[:, 0, 0] = q1_p
         out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
@@ -501,11 +501,11 @@ def ikine_config(p, config):
     if not 0 <= config < NSOL or not target_valid(p):
         return [math.nan] * DOF
     sigma = [-1.0 if (((config >> 0) & 1)) else 1.0]
-    cq2_a = ((((-1.0) if (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 < -1.0) else (((1.0) if (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0 > 1.0) else (0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0))))) if (abs(0.5*p[0]*p[0] + 0.5*p[1]*p[1] - 1.0) <= 1.0 + (1e-10)) else (math.nan))
+    cq2_a = ((((-1.0) if (-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1] < -1.0) else (((1.0) if (-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1] > 1.0) else (-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1]))))) if (abs(-1.0 + 0.5*p[0]*p[0] + 0.5*p[1]*p[1]) <= 1.0 + (1e-10)) else (math.nan))
     cq2 = cq2_a
-    sq2 = sigma[0]*((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+    sq2 = sigma[0]*((1.0 + cq2_a)*(1.0 - cq2_a))**0.5
     q2 = sigma[0]*math.acos(cq2_a)
-    q1 = math.atan2(cq2*p[1] - p[0]*sq2 + p[1], cq2*p[0] + p[0] + p[1]*sq2)
+    q1 = math.atan2(p[1] + cq2*p[1] - p[0]*sq2, p[0] + cq2*p[0] + p[1]*sq2)
     q = [q1, ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
 

@@ -9,8 +9,8 @@
  *   planar3r_fkine_jacob0: 25 operations (3 cos, 3 sin)
  *   planar3r_manipulability: 25 operations (3 cos, 3 sin)
  *   planar3r_manipulability_trans: 25 operations (3 cos, 3 sin)
- *   planar3r_ikine: 118 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
- *   planar3r_ikine_config: 69 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
+ *   planar3r_ikine: 82 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+ *   planar3r_ikine_config: 53 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
  *   planar3r_ikine_nearest: calls ikine, then picks one row
  *   planar3r_ikine_num: iterative (calls the functions above)
  * Checked by `kingen planar3r.yaml --check`: compiled and compared with kingen's
@@ -59,7 +59,7 @@ void planar3r_fkine(const double q[PLANAR3R_DOF], double T[9])
     const double x3 = cos(q[1]);
     const double x4 = cos(q[2]);
     const double x5 = sin(q[2]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double s_1_2 = x0*x3 + x1*x2;
     const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
     const double s_1_2_3 = c_1_2*x5 + s_1_2*x4;
@@ -87,7 +87,7 @@ void planar3r_jacob0(const double q[PLANAR3R_DOF], double J[9])
     const double x3 = cos(q[1]);
     const double x4 = cos(q[2]);
     const double x5 = sin(q[2]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double s_1_2 = x0*x3 + x1*x2;
     const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
     const double x6 = c_1_2 + c_1_2_3;
@@ -115,13 +115,13 @@ void planar3r_jacobe(const double q[PLANAR3R_DOF], double J[9])
     const double x1 = sin(q[2]);
     const double x2 = cos(q[1]);
     const double x3 = cos(q[2]);
-    const double x4 = x3 + 1.0;
-    const double c_2_3 = -x0*x1 + x2*x3;
-    const double x5 = c_2_3 + x2 + 1.0;
+    const double x4 = 1.0 + x3;
+    const double c_2_3 = x2*x3 - x0*x1;
+    const double x5 = 1.0 + c_2_3 + x2;
     const double s_2_3 = x0*x3 + x1*x2;
     const double x6 = s_2_3 + x0;
-    J[0] = -c_2_3*x6 + s_2_3*x5;
-    J[1] = -x1*x3 + x1*x4;
+    J[0] = s_2_3*x5 - c_2_3*x6;
+    J[1] = x1*x4 - x1*x3;
     J[2] = 0.0;
     J[3] = c_2_3*x5 + s_2_3*x6;
     J[4] = x1*x1 + x3*x4;
@@ -144,7 +144,7 @@ void planar3r_fkine_jacob0(const double q[PLANAR3R_DOF], double T[9], double J[9
     const double x3 = cos(q[1]);
     const double x4 = cos(q[2]);
     const double x5 = sin(q[2]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double s_1_2 = x0*x3 + x1*x2;
     const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
     const double x6 = c_1_2 + c_1_2_3;
@@ -191,7 +191,7 @@ double planar3r_manipulability(const double q[PLANAR3R_DOF])
     const double x3 = cos(q[1]);
     const double x4 = cos(q[2]);
     const double x5 = sin(q[2]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double s_1_2 = x0*x3 + x1*x2;
     const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
     const double x6 = c_1_2 + c_1_2_3;
@@ -244,7 +244,7 @@ double planar3r_manipulability_trans(const double q[PLANAR3R_DOF])
     const double x3 = cos(q[1]);
     const double x4 = cos(q[2]);
     const double x5 = sin(q[2]);
-    const double c_1_2 = -x0*x1 + x2*x3;
+    const double c_1_2 = x2*x3 - x0*x1;
     const double s_1_2 = x0*x3 + x1*x2;
     const double c_1_2_3 = c_1_2*x4 - s_1_2*x5;
     const double x6 = c_1_2 + c_1_2_3;
@@ -284,8 +284,9 @@ double planar3r_manipulability_trans(const double q[PLANAR3R_DOF])
 
 int planar3r_target_valid(const double T[9])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[3]*T[3] - 1.0;
     const double d01 = T[0]*T[1] + T[3]*T[4];
     const double d11 = T[1]*T[1] + T[4]*T[4] - 1.0;
@@ -293,7 +294,7 @@ int planar3r_target_valid(const double T[9])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[2]*T[2] + T[5]*T[5];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[6] == 0.0 &&
            T[7] == 0.0 &&
            T[8] == 1.0 &&
@@ -323,50 +324,43 @@ int planar3r_ikine(const double T[9], double q[PLANAR3R_NSOL][PLANAR3R_DOF])
     {
         const double w_0 = T[2] - T[0];
         const double w_1 = T[5] - T[3];
-        const double cq2_a = ((fabs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) ? (((0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 < -1.0) ? (-1.0) : (((0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 > 1.0) ? (1.0) : (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0))))) : ((double)NAN));
-        const double x0 = sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
+        const double cq2_a = ((fabs(-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1) <= 1.0 + (1e-10)) ? (((-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1 < -1.0) ? (-1.0) : (((-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1 > 1.0) ? (1.0) : (-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1))))) : ((double)NAN));
+        const double x0 = sqrt((1.0 + cq2_a)*(1.0 - cq2_a));
         const double x1 = acos(cq2_a);
         const double cq2 = cq2_a;
-        const double x2 = cq2*w_0 + w_0;
-        const double x3 = cq2*w_1 + w_1;
+        const double x2 = w_0 + cq2*w_0;
+        const double x3 = w_1 + cq2*w_1;
         const double sq2_p = x0;
-        const double x4 = sq2_p*w_1 + x2;
-        const double x5 = -sq2_p*w_0 + x3;
+        const double x4 = x2 + sq2_p*w_1;
+        const double x5 = x3 - sq2_p*w_0;
         const double q2_p = x1;
-        const double rq1_p = sqrt(x4*x4 + x5*x5);
-        const double cq1_0_p = ((rq1_p != 0.0) ? ((x4)/(rq1_p)) : (1.0));
-        const double sq1_0_p = ((rq1_p != 0.0) ? ((x5)/(rq1_p)) : (0.0));
+        const double rq1 = sqrt(x4*x4 + x5*x5);
+        const double cq1_0_p = ((rq1 != 0.0) ? ((x4)/(rq1)) : (1.0));
+        const double sq1_0_p = ((rq1 != 0.0) ? ((x5)/(rq1)) : (0.0));
         const double cq1_p = cq1_0_p;
-        const double x6 = cq1_p*cq2;
-        const double x7 = cq1_p*sq2_p;
         const double sq1_p = sq1_0_p;
-        const double x8 = cq2*sq1_p;
-        const double x9 = sq1_p*sq2_p;
         const double q1_p = atan2(sq1_p, cq1_p);
-        const double R_0_p = T[0]*x6 - T[0]*x9 + T[3]*x7 + T[3]*x8;
-        const double R_1_p = T[1]*x6 - T[1]*x9 + T[4]*x7 + T[4]*x8;
-        const double R_2_p = cq1_p*cq2*T[3] - T[0]*x7 - T[0]*x8 - T[3]*x9;
-        const double R_3_p = cq1_p*cq2*T[4] - T[1]*x7 - T[1]*x8 - T[4]*x9;
-        const double q3_p = atan2(-R_1_p + R_2_p, R_0_p + R_3_p);
+        const double c_q1_q2_p = cq1_p*cq2 - sq1_p*sq2_p;
+        const double s_q1_q2_p = cq1_p*sq2_p + cq2*sq1_p;
+        const double R_0_p = c_q1_q2_p*T[0] + T[3]*s_q1_q2_p;
+        const double R_1_p = c_q1_q2_p*T[1] + T[4]*s_q1_q2_p;
+        const double R_2_p = c_q1_q2_p*T[3] - T[0]*s_q1_q2_p;
+        const double R_3_p = c_q1_q2_p*T[4] - T[1]*s_q1_q2_p;
+        const double q3_p = atan2(R_2_p - R_1_p, R_0_p + R_3_p);
         const double sq2_m = -x0;
-        const double x10 = sq2_m*w_1 + x2;
-        const double x11 = -sq2_m*w_0 + x3;
         const double q2_m = -x1;
-        const double rq1_m = sqrt(x10*x10 + x11*x11);
-        const double cq1_0_m = ((rq1_m != 0.0) ? ((x10)/(rq1_m)) : (1.0));
-        const double sq1_0_m = ((rq1_m != 0.0) ? ((x11)/(rq1_m)) : (0.0));
+        const double cq1_0_m = ((rq1 != 0.0) ? ((x2 + sq2_m*w_1)/(rq1)) : (1.0));
+        const double sq1_0_m = ((rq1 != 0.0) ? ((x3 - sq2_m*w_0)/(rq1)) : (0.0));
         const double cq1_m = cq1_0_m;
-        const double x12 = cq1_m*cq2;
-        const double x13 = cq1_m*sq2_m;
         const double sq1_m = sq1_0_m;
-        const double x14 = cq2*sq1_m;
-        const double x15 = sq1_m*sq2_m;
         const double q1_m = atan2(sq1_m, cq1_m);
-        const double R_0_m = T[0]*x12 - T[0]*x15 + T[3]*x13 + T[3]*x14;
-        const double R_1_m = T[1]*x12 - T[1]*x15 + T[4]*x13 + T[4]*x14;
-        const double R_2_m = cq1_m*cq2*T[3] - T[0]*x13 - T[0]*x14 - T[3]*x15;
-        const double R_3_m = cq1_m*cq2*T[4] - T[1]*x13 - T[1]*x14 - T[4]*x15;
-        const double q3_m = atan2(-R_1_m + R_2_m, R_0_m + R_3_m);
+        const double c_q1_q2_m = cq1_m*cq2 - sq1_m*sq2_m;
+        const double s_q1_q2_m = cq1_m*sq2_m + cq2*sq1_m;
+        const double R_0_m = c_q1_q2_m*T[0] + T[3]*s_q1_q2_m;
+        const double R_1_m = c_q1_q2_m*T[1] + T[4]*s_q1_q2_m;
+        const double R_2_m = c_q1_q2_m*T[3] - T[0]*s_q1_q2_m;
+        const double R_3_m = c_q1_q2_m*T[4] - T[1]*s_q1_q2_m;
+        const double q3_m = atan2(R_2_m - R_1_m, R_0_m + R_3_m);
         q[0][0] = q1_p;
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         q[0][2] = q3_p;
@@ -401,27 +395,25 @@ int planar3r_ikine_config(const double T[9], unsigned config, double q[PLANAR3R_
     {
         const double w_0 = T[2] - T[0];
         const double w_1 = T[5] - T[3];
-        const double cq2_a = ((fabs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) ? (((0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 < -1.0) ? (-1.0) : (((0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 > 1.0) ? (1.0) : (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0))))) : ((double)NAN));
+        const double cq2_a = ((fabs(-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1) <= 1.0 + (1e-10)) ? (((-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1 < -1.0) ? (-1.0) : (((-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1 > 1.0) ? (1.0) : (-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1))))) : ((double)NAN));
         const double cq2 = cq2_a;
-        const double sq2 = sigma[0]*sqrt((1.0 - cq2_a)*(cq2_a + 1.0));
-        const double x0 = cq2*w_0 + sq2*w_1 + w_0;
-        const double x1 = cq2*w_1 - sq2*w_0 + w_1;
+        const double sq2 = sigma[0]*sqrt((1.0 + cq2_a)*(1.0 - cq2_a));
+        const double x0 = w_0 + cq2*w_0 + sq2*w_1;
+        const double x1 = w_1 + cq2*w_1 - sq2*w_0;
         const double q2 = sigma[0]*acos(cq2_a);
         const double rq1 = sqrt(x0*x0 + x1*x1);
         const double cq1_0 = ((rq1 != 0.0) ? ((x0)/(rq1)) : (1.0));
         const double sq1_0 = ((rq1 != 0.0) ? ((x1)/(rq1)) : (0.0));
         const double cq1 = cq1_0;
-        const double x2 = cq1*cq2;
-        const double x3 = cq1*sq2;
         const double sq1 = sq1_0;
-        const double x4 = cq2*sq1;
-        const double x5 = sq1*sq2;
         const double q1 = atan2(sq1, cq1);
-        const double R_0 = T[0]*x2 - T[0]*x5 + T[3]*x3 + T[3]*x4;
-        const double R_1 = T[1]*x2 - T[1]*x5 + T[4]*x3 + T[4]*x4;
-        const double R_2 = cq1*cq2*T[3] - T[0]*x3 - T[0]*x4 - T[3]*x5;
-        const double R_3 = cq1*cq2*T[4] - T[1]*x3 - T[1]*x4 - T[4]*x5;
-        const double q3 = atan2(-R_1 + R_2, R_0 + R_3);
+        const double c_q1_q2 = cq1*cq2 - sq1*sq2;
+        const double s_q1_q2 = cq1*sq2 + cq2*sq1;
+        const double R_0 = c_q1_q2*T[0] + T[3]*s_q1_q2;
+        const double R_1 = c_q1_q2*T[1] + T[4]*s_q1_q2;
+        const double R_2 = c_q1_q2*T[3] - T[0]*s_q1_q2;
+        const double R_3 = c_q1_q2*T[4] - T[1]*s_q1_q2;
+        const double q3 = atan2(R_2 - R_1, R_0 + R_3);
         q[0] = q1;
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
         q[2] = q3;
@@ -532,8 +524,9 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
    rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[3]*T[3] - 1.0;
     const double d01 = T[0]*T[1] + T[3]*T[4];
     const double d11 = T[1]*T[1] + T[4]*T[4] - 1.0;
@@ -541,7 +534,7 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[2]*T[2] + T[5]*T[5];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[6] == 0.0 &&
            T[7] == 0.0 &&
            T[8] == 1.0 &&

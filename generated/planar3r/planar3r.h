@@ -9,8 +9,8 @@
  *   planar3r_fkine_jacob0: 25 operations (3 cos, 3 sin)
  *   planar3r_manipulability: 25 operations (3 cos, 3 sin)
  *   planar3r_manipulability_trans: 25 operations (3 cos, 3 sin)
- *   planar3r_ikine: 118 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
- *   planar3r_ikine_config: 69 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
+ *   planar3r_ikine: 82 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+ *   planar3r_ikine_config: 53 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
  *   planar3r_ikine_nearest: calls ikine, then picks one row
  *   planar3r_ikine_num: iterative (calls the functions above)
  * Checked by `kingen planar3r.yaml --check`: compiled and compared with kingen's

@@ -8,8 +8,8 @@
 #   fkine_jacob0: 25 operations (3 cos, 3 sin)
 #   manipulability: 25 operations (3 cos, 3 sin)
 #   manipulability_trans: 25 operations (3 cos, 3 sin)
-#   ikine: 118 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
-#   ikine_config: 69 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
+#   ikine: 82 operations (1 acos, 4 atan2, 1 clamp_unit, 4 div_or, 2 wrap_angle)
+#   ikine_config: 53 operations (1 acos, 2 atan2, 1 clamp_unit, 2 div_or, 1 wrap_angle)
 #   ikine_nearest: calls ikine, then picks one row
 #   ikine_num: iterative (calls the functions above)
 # Checked by `kingen planar3r.yaml --check`: imported and compared with kingen's
@@ -99,7 +99,7 @@ def fkine(q):
     x3 = math.cos(q[1])
     x4 = math.cos(q[2])
     x5 = math.sin(q[2])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     c_1_2_3 = c_1_2*x4 - s_1_2*x5
     s_1_2_3 = c_1_2*x5 + s_1_2*x4
@@ -125,7 +125,7 @@ def fkine_batch(Q):
     x3 = numpy.cos(q[1])
     x4 = numpy.cos(q[2])
     x5 = numpy.sin(q[2])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     c_1_2_3 = c_1_2*x4 - s_1_2*x5
     s_1_2_3 = c_1_2*x5 + s_1_2*x4
@@ -157,7 +157,7 @@ def jacob0(q):
     x3 = math.cos(q[1])
     x4 = math.cos(q[2])
     x5 = math.sin(q[2])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     c_1_2_3 = c_1_2*x4 - s_1_2*x5
     x6 = c_1_2 + c_1_2_3
@@ -185,7 +185,7 @@ def jacob0_batch(Q):
     x3 = numpy.cos(q[1])
     x4 = numpy.cos(q[2])
     x5 = numpy.sin(q[2])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     c_1_2_3 = c_1_2*x4 - s_1_2*x5
     x6 = c_1_2 + c_1_2_3
@@ -217,13 +217,13 @@ def jacobe(q):
     x1 = math.sin(q[2])
     x2 = math.cos(q[1])
     x3 = math.cos(q[2])
-    x4 = x3 + 1.0
-    c_2_3 = -x0*x1 + x2*x3
-    x5 = c_2_3 + x2 + 1.0
+    x4 = 1.0 + x3
+    c_2_3 = x2*x3 - x0*x1
+    x5 = 1.0 + c_2_3 + x2
     s_2_3 = x0*x3 + x1*x2
     x6 = s_2_3 + x0
     return [
-        [-c_2_3*x6 + s_2_3*x5, -x1*x3 + x1*x4, 0.0],
+        [s_2_3*x5 - c_2_3*x6, x1*x4 - x1*x3, 0.0],
         [c_2_3*x5 + s_2_3*x6, x1*x1 + x3*x4, 1.0],
         [1.0, 1.0, 1.0],
     ]
@@ -242,14 +242,14 @@ def jacobe_batch(Q):
     x1 = numpy.sin(q[2])
     x2 = numpy.cos(q[1])
     x3 = numpy.cos(q[2])
-    x4 = x3 + 1.0
-    c_2_3 = -x0*x1 + x2*x3
-    x5 = c_2_3 + x2 + 1.0
+    x4 = 1.0 + x3
+    c_2_3 = x2*x3 - x0*x1
+    x5 = 1.0 + c_2_3 + x2
     s_2_3 = x0*x3 + x1*x2
     x6 = s_2_3 + x0
     J = numpy.empty((Q.shape[0], 3, 3))
-    J[:, 0, 0] = -c_2_3*x6 + s_2_3*x5
-    J[:, 0, 1] = -x1*x3 + x1*x4
+    J[:, 0, 0] = s_2_3*x5 - c_2_3*x6
+    J[:, 0, 1] = x1*x4 - x1*x3
     J[:, 0, 2] = 0.0
     J[:, 1, 0] = c_2_3*x5 + s_2_3*x6
     J[:, 1, 1] = x1*x1 + x3*x4
@@ -274,7 +274,7 @@ def fkine_jacob0(q):
     x3 = math.cos(q[1])
     x4 = math.cos(q[2])
     x5 = math.sin(q[2])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     c_1_2_3 = c_1_2*x4 - s_1_2*x5
     x6 = c_1_2 + c_1_2_3
@@ -311,7 +311,7 @@ def fkine_jacob0_batch(Q):
     x3 = numpy.cos(q[1])
     x4 = numpy.cos(q[2])
     x5 = numpy.sin(q[2])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     c_1_2_3 = c_1_2*x4 - s_1_2*x5
     x6 = c_1_2 + c_1_2_3
@@ -359,7 +359,7 @@ def manipulability(q):
     x3 = math.cos(q[1])
     x4 = math.cos(q[2])
     x5 = math.sin(q[2])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     c_1_2_3 = c_1_2*x4 - s_1_2*x5
     x6 = c_1_2 + c_1_2_3
@@ -403,7 +403,7 @@ def manipulability_batch(Q):
     x3 = numpy.cos(q[1])
     x4 = numpy.cos(q[2])
     x5 = numpy.sin(q[2])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     c_1_2_3 = c_1_2*x4 - s_1_2*x5
     x6 = c_1_2 + c_1_2_3
@@ -438,7 +438,7 @@ def manipulability_trans(q):
     x3 = math.cos(q[1])
     x4 = math.cos(q[2])
     x5 = math.sin(q[2])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     c_1_2_3 = c_1_2*x4 - s_1_2*x5
     x6 = c_1_2 + c_1_2_3
@@ -482,7 +482,7 @@ def manipulability_trans_batch(Q):
     x3 = numpy.cos(q[1])
     x4 = numpy.cos(q[2])
     x5 = numpy.sin(q[2])
-    c_1_2 = -x0*x1 + x2*x3
+    c_1_2 = x2*x3 - x0*x1
     s_1_2 = x0*x3 + x1*x2
     c_1_2_3 = c_1_2*x4 - s_1_2*x5
     x6 = c_1_2 + c_1_2_3
@@ -536,50 +536,43 @@ def ikine(T):
         return [[math.nan] * DOF for _ in range(NSOL)]
     w_0 = T[2] - T[0]
     w_1 = T[5] - T[3]
-    cq2_a = ((((-1.0) if (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 < -1.0) else (((1.0) if (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 > 1.0) else (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0))))) if (abs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) else (math.nan))
-    x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+    cq2_a = ((((-1.0) if (-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1 < -1.0) else (((1.0) if (-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1 > 1.0) else (-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1))))) if (abs(-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1) <= 1.0 + (1e-10)) else (math.nan))
+    x0 = ((1.0 + cq2_a)*(1.0 - cq2_a))**0.5
     x1 = math.acos(cq2_a)
     cq2 = cq2_a
-    x2 = cq2*w_0 + w_0
-    x3 = cq2*w_1 + w_1
+    x2 = w_0 + cq2*w_0
+    x3 = w_1 + cq2*w_1
     sq2_p = x0
-    x4 = sq2_p*w_1 + x2
-    x5 = -sq2_p*w_0 + x3
+    x4 = x2 + sq2_p*w_1
+    x5 = x3 - sq2_p*w_0
     q2_p = x1
-    rq1_p = (x4*x4 + x5*x5)**0.5
-    cq1_0_p = (((x4)/(rq1_p)) if (rq1_p != 0.0) else (1.0))
-    sq1_0_p = (((x5)/(rq1_p)) if (rq1_p != 0.0) else (0.0))
+    rq1 = (x4*x4 + x5*x5)**0.5
+    cq1_0_p = (((x4)/(rq1)) if (rq1 != 0.0) else (1.0))
+    sq1_0_p = (((x5)/(rq1)) if (rq1 != 0.0) else (0.0))
     cq1_p = cq1_0_p
-    x6 = cq1_p*cq2
-    x7 = cq1_p*sq2_p
     sq1_p = sq1_0_p
-    x8 = cq2*sq1_p
-    x9 = sq1_p*sq2_p
     q1_p = math.atan2(sq1_p, cq1_p)
-    R_0_p = T[0]*x6 - T[0]*x9 + T[3]*x7 + T[3]*x8
-    R_1_p = T[1]*x6 - T[1]*x9 + T[4]*x7 + T[4]*x8
-    R_2_p = cq1_p*cq2*T[3] - T[0]*x7 - T[0]*x8 - T[3]*x9
-    R_3_p = cq1_p*cq2*T[4] - T[1]*x7 - T[1]*x8 - T[4]*x9
-    q3_p = math.atan2(-R_1_p + R_2_p, R_0_p + R_3_p)
+    c_q1_q2_p = cq1_p*cq2 - sq1_p*sq2_p
+    s_q1_q2_p = cq1_p*sq2_p + cq2*sq1_p
+    R_0_p = c_q1_q2_p*T[0] + T[3]*s_q1_q2_p
+    R_1_p = c_q1_q2_p*T[1] + T[4]*s_q1_q2_p
+    R_2_p = c_q1_q2_p*T[3] - T[0]*s_q1_q2_p
+    R_3_p = c_q1_q2_p*T[4] - T[1]*s_q1_q2_p
+    q3_p = math.atan2(R_2_p - R_1_p, R_0_p + R_3_p)
     sq2_m = -x0
-    x10 = sq2_m*w_1 + x2
-    x11 = -sq2_m*w_0 + x3
     q2_m = -x1
-    rq1_m = (x10*x10 + x11*x11)**0.5
-    cq1_0_m = (((x10)/(rq1_m)) if (rq1_m != 0.0) else (1.0))
-    sq1_0_m = (((x11)/(rq1_m)) if (rq1_m != 0.0) else (0.0))
+    cq1_0_m = (((x2 + sq2_m*w_1)/(rq1)) if (rq1 != 0.0) else (1.0))
+    sq1_0_m = (((x3 - sq2_m*w_0)/(rq1)) if (rq1 != 0.0) else (0.0))
     cq1_m = cq1_0_m
-    x12 = cq1_m*cq2
-    x13 = cq1_m*sq2_m
     sq1_m = sq1_0_m
-    x14 = cq2*sq1_m
-    x15 = sq1_m*sq2_m
     q1_m = math.atan2(sq1_m, cq1_m)
-    R_0_m = T[0]*x12 - T[0]*x15 + T[3]*x13 + T[3]*x14
-    R_1_m = T[1]*x12 - T[1]*x15 + T[4]*x13 + T[4]*x14
-    R_2_m = cq1_m*cq2*T[3] - T[0]*x13 - T[0]*x14 - T[3]*x15
-    R_3_m = cq1_m*cq2*T[4] - T[1]*x13 - T[1]*x14 - T[4]*x15
-    q3_m = math.atan2(-R_1_m + R_2_m, R_0_m + R_3_m)
+    c_q1_q2_m = cq1_m*cq2 - sq1_m*sq2_m
+    s_q1_q2_m = cq1_m*sq2_m + cq2*sq1_m
+    R_0_m = c_q1_q2_m*T[0] + T[3]*s_q1_q2_m
+    R_1_m = c_q1_q2_m*T[1] + T[4]*s_q1_q2_m
+    R_2_m = c_q1_q2_m*T[3] - T[0]*s_q1_q2_m
+    R_3_m = c_q1_q2_m*T[4] - T[1]*s_q1_q2_m
+    q3_m = math.atan2(R_2_m - R_1_m, R_0_m + R_3_m)
     q = [
         [q1_p, ((q2_p - 6.283185307179586) if (q2_p > 3.141592653589793) else (((q2_p + 6.283185307179586) if (q2_p <= -3.141592653589793) else (q2_p)))), q3_p],
         [q1_m, ((q2_m - 6.283185307179586) if (q2_m > 3.141592653589793) else (((q2_m + 6.283185307179586) if (q2_m <= -3.141592653589793) else (q2_m)))), q3_m],
@@ -599,50 +592,43 @@ def ikine_batch(targets):
     with numpy.errstate(all="ignore"):
         w_0 = T[2] - T[0]
         w_1 = T[5] - T[3]
-        cq2_a = numpy.where(numpy.abs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10), numpy.where(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 < -1.0, -1.0, numpy.where(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 > 1.0, 1.0, 0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0)), numpy.nan)
-        x0 = ((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
+        cq2_a = numpy.where(numpy.abs(-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1) <= 1.0 + (1e-10), numpy.where(-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1 < -1.0, -1.0, numpy.where(-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1 > 1.0, 1.0, -1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1)), numpy.nan)
+        x0 = ((1.0 + cq2_a)*(1.0 - cq2_a))**0.5
         x1 = numpy.arccos(cq2_a)
         cq2 = cq2_a
-        x2 = cq2*w_0 + w_0
-        x3 = cq2*w_1 + w_1
+        x2 = w_0 + cq2*w_0
+        x3 = w_1 + cq2*w_1
         sq2_p = x0
-        x4 = sq2_p*w_1 + x2
-        x5 = -sq2_p*w_0 + x3
+        x4 = x2 + sq2_p*w_1
+        x5 = x3 - sq2_p*w_0
         q2_p = x1
-        rq1_p = (x4*x4 + x5*x5)**0.5
-        cq1_0_p = numpy.where(rq1_p != 0.0, (x4)/(rq1_p), 1.0)
-        sq1_0_p = numpy.where(rq1_p != 0.0, (x5)/(rq1_p), 0.0)
+        rq1 = (x4*x4 + x5*x5)**0.5
+        cq1_0_p = numpy.where(rq1 != 0.0, (x4)/(rq1), 1.0)
+        sq1_0_p = numpy.where(rq1 != 0.0, (x5)/(rq1), 0.0)
         cq1_p = cq1_0_p
-        x6 = cq1_p*cq2
-        x7 = cq1_p*sq2_p
         sq1_p = sq1_0_p
-        x8 = cq2*sq1_p
-        x9 = sq1_p*sq2_p
         q1_p = numpy.arctan2(sq1_p, cq1_p)
-        R_0_p = T[0]*x6 - T[0]*x9 + T[3]*x7 + T[3]*x8
-        R_1_p = T[1]*x6 - T[1]*x9 + T[4]*x7 + T[4]*x8
-        R_2_p = cq1_p*cq2*T[3] - T[0]*x7 - T[0]*x8 - T[3]*x9
-        R_3_p = cq1_p*cq2*T[4] - T[1]*x7 - T[1]*x8 - T[4]*x9
-        q3_p = numpy.arctan2(-R_1_p + R_2_p, R_0_p + R_3_p)
+        c_q1_q2_p = cq1_p*cq2 - sq1_p*sq2_p
+        s_q1_q2_p = cq1_p*sq2_p + cq2*sq1_p
+        R_0_p = c_q1_q2_p*T[0] + T[3]*s_q1_q2_p
+        R_1_p = c_q1_q2_p*T[1] + T[4]*s_q1_q2_p
+        R_2_p = c_q1_q2_p*T[3] - T[0]*s_q1_q2_p
+        R_3_p = c_q1_q2_p*T[4] - T[1]*s_q1_q2_p
+        q3_p = numpy.arctan2(R_2_p - R_1_p, R_0_p + R_3_p)
         sq2_m = -x0
-        x10 = sq2_m*w_1 + x2
-        x11 = -sq2_m*w_0 + x3
         q2_m = -x1
-        rq1_m = (x10*x10 + x11*x11)**0.5
-        cq1_0_m = numpy.where(rq1_m != 0.0, (x10)/(rq1_m), 1.0)
-        sq1_0_m = numpy.where(rq1_m != 0.0, (x11)/(rq1_m), 0.0)
+        cq1_0_m = numpy.where(rq1 != 0.0, (x2 + sq2_m*w_1)/(rq1), 1.0)
+        sq1_0_m = numpy.where(rq1 != 0.0, (x3 - sq2_m*w_0)/(rq1), 0.0)
         cq1_m = cq1_0_m
-        x12 = cq1_m*cq2
-        x13 = cq1_m*sq2_m
         sq1_m = sq1_0_m
-        x14 = cq2*sq1_m
-        x15 = sq1_m*sq2_m
         q1_m = numpy.arctan2(sq1_m, cq1_m)
-        R_0_m = T[0]*x12 - T[0]*x15 + T[3]*x13 + T[3]*x14
-        R_1_m = T[1]*x12 - T[1]*x15 + T[4]*x13 + T[4]*x14
-        R_2_m = cq1_m*cq2*T[3] - T[0]*x13 - T[0]*x14 - T[3]*x15
-        R_3_m = cq1_m*cq2*T[4] - T[1]*x13 - T[1]*x14 - T[4]*x15
-        q3_m = numpy.arctan2(-R_1_m + R_2_m, R_0_m + R_3_m)
+        c_q1_q2_m = cq1_m*cq2 - sq1_m*sq2_m
+        s_q1_q2_m = cq1_m*sq2_m + cq2*sq1_m
+        R_0_m = c_q1_q2_m*T[0] + T[3]*s_q1_q2_m
+        R_1_m = c_q1_q2_m*T[1] + T[4]*s_q1_q2_m
+        R_2_m = c_q1_q2_m*T[3] - T[0]*s_q1_q2_m
+        R_3_m = c_q1_q2_m*T[4] - T[1]*s_q1_q2_m
+        q3_m = numpy.arctan2(R_2_m - R_1_m, R_0_m + R_3_m)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
         out[:, 0, 0] = q1_p
         out[:, 0, 1] = numpy.where(q2_p > 3.141592653589793, q2_p - 6.283185307179586, numpy.where(q2_p <= -3.141592653589793, q2_p + 6.283185307179586, q2_p))
@@ -666,27 +652,25 @@ def ikine_config(T, config):
     sigma = [-1.0 if (((config >> 0) & 1)) else 1.0]
     w_0 = T[2] - T[0]
     w_1 = T[5] - T[3]
-    cq2_a = ((((-1.0) if (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 < -1.0) else (((1.0) if (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0 > 1.0) else (0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0))))) if (abs(0.5*w_0*w_0 + 0.5*w_1*w_1 - 1.0) <= 1.0 + (1e-10)) else (math.nan))
+    cq2_a = ((((-1.0) if (-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1 < -1.0) else (((1.0) if (-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1 > 1.0) else (-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1))))) if (abs(-1.0 + 0.5*w_0*w_0 + 0.5*w_1*w_1) <= 1.0 + (1e-10)) else (math.nan))
     cq2 = cq2_a
-    sq2 = sigma[0]*((1.0 - cq2_a)*(cq2_a + 1.0))**0.5
-    x0 = cq2*w_0 + sq2*w_1 + w_0
-    x1 = cq2*w_1 - sq2*w_0 + w_1
+    sq2 = sigma[0]*((1.0 + cq2_a)*(1.0 - cq2_a))**0.5
+    x0 = w_0 + cq2*w_0 + sq2*w_1
+    x1 = w_1 + cq2*w_1 - sq2*w_0
     q2 = sigma[0]*math.acos(cq2_a)
     rq1 = (x0*x0 + x1*x1)**0.5
     cq1_0 = (((x0)/(rq1)) if (rq1 != 0.0) else (1.0))
     sq1_0 = (((x1)/(rq1)) if (rq1 != 0.0) else (0.0))
     cq1 = cq1_0
-    x2 = cq1*cq2
-    x3 = cq1*sq2
     sq1 = sq1_0
-    x4 = cq2*sq1
-    x5 = sq1*sq2
     q1 = math.atan2(sq1, cq1)
-    R_0 = T[0]*x2 - T[0]*x5 + T[3]*x3 + T[3]*x4
-    R_1 = T[1]*x2 - T[1]*x5 + T[4]*x3 + T[4]*x4
-    R_2 = cq1*cq2*T[3] - T[0]*x3 - T[0]*x4 - T[3]*x5
-    R_3 = cq1*cq2*T[4] - T[1]*x3 - T[1]*x4 - T[4]*x5
-    q3 = math.atan2(-R_1 + R_2, R_0 + R_3)
+    c_q1_q2 = cq1*cq2 - sq1*sq2
+    s_q1_q2 = cq1*sq2 + cq2*sq1
+    R_0 = c_q1_q2*T[0] + T[3]*s_q1_q2
+    R_1 = c_q1_q2*T[1] + T[4]*s_q1_q2
+    R_2 = c_q1_q2*T[3] - T[0]*s_q1_q2
+    R_3 = c_q1_q2*T[4] - T[1]*s_q1_q2
+    q3 = math.atan2(R_2 - R_1, R_0 + R_3)
     q = [q1, ((q2 - 6.283185307179586) if (q2 > 3.141592653589793) else (((q2 + 6.283185307179586) if (q2 <= -3.141592653589793) else (q2)))), q3]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
 

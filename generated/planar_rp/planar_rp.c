@@ -232,7 +232,7 @@ int planar_rp_ikine(const double p[2], double q[PLANAR_RP_NSOL][PLANAR_RP_DOF])
     {
         const double x0 = p[0]*p[0];
         const double x1 = p[1]*p[1];
-        const double q2 = 0.5*((4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) ? (sqrt(fmax(4.0*x0 + 4.0*x1, 0.0))) : ((double)NAN));
+        const double q2 = 0.5*((4.0*x0 + 4.0*x1 >= -(1e-10 + 4e-10*x0 + 4e-10*x1)) ? (sqrt(fmax(4.0*x0 + 4.0*x1, 0.0))) : ((double)NAN));
         const double q1 = atan2(p[1]*q2, p[0]*q2);
         q[0][0] = q1;
         q[0][1] = q2;
@@ -262,7 +262,7 @@ int planar_rp_ikine_config(const double p[2], unsigned config, double q[PLANAR_R
     {
         const double x0 = p[0]*p[0];
         const double x1 = p[1]*p[1];
-        const double q2 = 0.5*((4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) ? (sqrt(fmax(4.0*x0 + 4.0*x1, 0.0))) : ((double)NAN));
+        const double q2 = 0.5*((4.0*x0 + 4.0*x1 >= -(1e-10 + 4e-10*x0 + 4e-10*x1)) ? (sqrt(fmax(4.0*x0 + 4.0*x1, 0.0))) : ((double)NAN));
         const double q1 = atan2(p[1]*q2, p[0]*q2);
         q[0] = q1;
         q[1] = q2;
@@ -400,8 +400,9 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
    rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[3]*T[3] - 1.0;
     const double d01 = T[0]*T[1] + T[3]*T[4];
     const double d11 = T[1]*T[1] + T[4]*T[4] - 1.0;
@@ -409,7 +410,7 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[2]*T[2] + T[5]*T[5];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[6] == 0.0 &&
            T[7] == 0.0 &&
            T[8] == 1.0 &&

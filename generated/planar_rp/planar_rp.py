@@ -398,7 +398,7 @@ def ikine(p):
         return [[math.nan] * DOF for _ in range(NSOL)]
     x0 = p[0]*p[0]
     x1 = p[1]*p[1]
-    q2 = 0.5*((math.sqrt(max(4.0*x0 + 4.0*x1, 0.0))) if (4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) else (math.nan))
+    q2 = 0.5*((math.sqrt(max(4.0*x0 + 4.0*x1, 0.0))) if (4.0*x0 + 4.0*x1 >= -(1e-10 + 4e-10*x0 + 4e-10*x1)) else (math.nan))
     q1 = math.atan2(p[1]*q2, p[0]*q2)
     q = [
         [q1, q2],
@@ -419,7 +419,7 @@ def ikine_batch(targets):
     with numpy.errstate(all="ignore"):
         x0 = p[0]*p[0]
         x1 = p[1]*p[1]
-        q2 = 0.5*numpy.where(4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10), numpy.sqrt(numpy.maximum(4.0*x0 + 4.0*x1, 0.0)), numpy.nan)
+        q2 = 0.5*numpy.where(4.0*x0 + 4.0*x1 >= -(1e-10 + 4e-10*x0 + 4e-10*x1), numpy.sqrt(numpy.maximum(4.0*x0 + 4.0*x1, 0.0)), numpy.nan)
         q1 = numpy.arctan2(p[1]*q2, p[0]*q2)
         out = numpy.empty((targets.shape[0], NSOL, DOF))
         out[:, 0, 0] = q1
@@ -440,7 +440,7 @@ def ikine_config(p, config):
     sigma = []
     x0 = p[0]*p[0]
     x1 = p[1]*p[1]
-    q2 = 0.5*((math.sqrt(max(4.0*x0 + 4.0*x1, 0.0))) if (4.0*x0 + 4.0*x1 >= -(4e-10*x0 + 4e-10*x1 + 1e-10)) else (math.nan))
+    q2 = 0.5*((math.sqrt(max(4.0*x0 + 4.0*x1, 0.0))) if (4.0*x0 + 4.0*x1 >= -(1e-10 + 4e-10*x0 + 4e-10*x1)) else (math.nan))
     q1 = math.atan2(p[1]*q2, p[0]*q2)
     q = [q1, q2]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF

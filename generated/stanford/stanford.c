@@ -9,8 +9,8 @@
  *   stanford_fkine_jacob0: 99 operations (5 cos, 5 sin)
  *   stanford_manipulability: 48 operations (4 cos, 4 sin)
  *   stanford_manipulability_trans: 18 operations (2 cos, 2 sin)
- *   stanford_ikine: 225 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 14 div_or, 2 sqrt_clamped, 8 wrap_angle)
- *   stanford_ikine_config: 128 operations (2 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 1 wrap_angle)
+ *   stanford_ikine: 197 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 13 div_or, 2 sqrt_clamped, 8 wrap_angle)
+ *   stanford_ikine_config: 119 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 1 wrap_angle)
  *   stanford_ikine_nearest: calls ikine, then picks one row
  *   stanford_ikine_num: iterative (calls the functions above)
  * Checked by `kingen stanford.yaml --check`: compiled and compared with kingen's
@@ -65,14 +65,14 @@ void stanford_fkine(const double q[STANFORD_DOF], double T[16])
     const double x9 = sin(q[1]);
     const double x10 = sin(q[4]);
     const double x11 = x10*x9;
-    const double x12 = -x11*x4 + x7*x8;
+    const double x12 = x7*x8 - x11*x4;
     const double x13 = cos(q[0]);
     const double x14 = x1*x5;
-    const double x15 = -x0*x3*x4 + x14;
+    const double x15 = x14 - x0*x3*x4;
     const double x16 = sin(q[0]);
     const double x17 = x0*x4 - x14*x3;
     const double x18 = x1*x11 + x17*x8;
-    const double x19 = x2*x3 + x6;
+    const double x19 = x6 + x2*x3;
     const double x20 = x10*x8;
     const double x21 = x20*x5 + x3*x9;
     const double x22 = x0*x10;
@@ -80,15 +80,15 @@ void stanford_fkine(const double q[STANFORD_DOF], double T[16])
     T[0] = x12*x13 - x15*x16;
     T[1] = x13*x18 - x16*x19;
     T[2] = x13*x21 + x16*x22;
-    T[3] = x13*x23 - 0.13369999999999999*x16;
+    T[3] = -0.13369999999999999*x16 + x13*x23;
     T[4] = x12*x16 + x13*x15;
     T[5] = x13*x19 + x16*x18;
-    T[6] = -x13*x22 + x16*x21;
+    T[6] = x16*x21 - x13*x22;
     T[7] = 0.13369999999999999*x13 + x16*x23;
     T[8] = -x20*x4 - x7*x9;
     T[9] = x1*x20 - x17*x9;
-    T[10] = -x11*x5 + x3*x8;
-    T[11] = q[2]*x8 + 0.412;
+    T[10] = x3*x8 - x11*x5;
+    T[11] = 0.412 + q[2]*x8;
     T[12] = 0.0;
     T[13] = 0.0;
     T[14] = 0.0;
@@ -116,13 +116,13 @@ void stanford_jacob0(const double q[STANFORD_DOF], double J[36])
     const double x11 = x0*x7;
     const double x12 = sin(q[4]);
     const double x13 = cos(q[4]);
-    J[0] = -q[2]*x3 - 0.13369999999999999*x0;
+    J[0] = -0.13369999999999999*x0 - q[2]*x3;
     J[1] = x0*x5;
     J[2] = x6;
     J[3] = 0.0;
     J[4] = 0.0;
     J[5] = 0.0;
-    J[6] = q[2]*x6 - 0.13369999999999999*x1;
+    J[6] = -0.13369999999999999*x1 + q[2]*x6;
     J[7] = x1*x5;
     J[8] = x3;
     J[9] = 0.0;
@@ -138,20 +138,20 @@ void stanford_jacob0(const double q[STANFORD_DOF], double J[36])
     J[19] = -x1;
     J[20] = 0.0;
     J[21] = x6;
-    J[22] = x0*x4*x9 - x8;
+    J[22] = -x8 + x0*x4*x9;
     J[23] = x12*(x10 + x11*x4) + x13*x6;
     J[24] = 0.0;
     J[25] = x0;
     J[26] = 0.0;
     J[27] = x3;
-    J[28] = x10*x4 + x11;
-    J[29] = x12*(-x0*x9 + x4*x8) + x13*x3;
+    J[28] = x11 + x10*x4;
+    J[29] = x12*(x4*x8 - x0*x9) + x13*x3;
     J[30] = 1.0;
     J[31] = 0.0;
     J[32] = 0.0;
     J[33] = x4;
     J[34] = -x2*x9;
-    J[35] = -x12*x2*x7 + x13*x4;
+    J[35] = x13*x4 - x12*x2*x7;
     /* checked last, so that the valid path keeps its registers: a NaN or Inf joint makes
        every output NaN, also those that do not depend on it */
     if (kg_q_bad(q)) {
@@ -174,15 +174,15 @@ void stanford_jacobe(const double q[STANFORD_DOF], double J[36])
     const double x10 = sin(q[4]);
     const double x11 = x10*x4;
     const double x12 = x1*x5;
-    const double x13 = -x0*x3*x4 + x12;
+    const double x13 = x12 - x0*x3*x4;
     const double x14 = q[2]*x9;
     const double x15 = -x11;
     const double x16 = x0*x4 - x12*x3;
     const double x17 = x1*x10;
-    const double x18 = x2*x3 + x6;
+    const double x18 = x6 + x2*x3;
     const double x19 = x10*x5;
     const double x20 = x0*x10;
-    J[0] = 0.13369999999999999*x11*x9 + x13*x14 - 0.13369999999999999*x7*x8;
+    J[0] = x13*x14 + 0.13369999999999999*x11*x9 - 0.13369999999999999*x7*x8;
     J[1] = q[2]*x7;
     J[2] = x15;
     J[3] = 0.0;
@@ -206,13 +206,13 @@ void stanford_jacobe(const double q[STANFORD_DOF], double J[36])
     J[21] = x15;
     J[22] = x1;
     J[23] = 0.0;
-    J[24] = -x16*x9 + x17*x8;
+    J[24] = x17*x8 - x16*x9;
     J[25] = x18;
     J[26] = 0.0;
     J[27] = x17;
     J[28] = x4;
     J[29] = 0.0;
-    J[30] = -x19*x9 + x3*x8;
+    J[30] = x3*x8 - x19*x9;
     J[31] = -x20;
     J[32] = 0.0;
     J[33] = x3;
@@ -239,24 +239,24 @@ void stanford_fkine_jacob0(const double q[STANFORD_DOF], double T[16], double J[
     const double x9 = sin(q[1]);
     const double x10 = sin(q[4]);
     const double x11 = x10*x9;
-    const double x12 = -x11*x4 + x7*x8;
+    const double x12 = x7*x8 - x11*x4;
     const double x13 = cos(q[0]);
     const double x14 = x1*x5;
-    const double x15 = -x0*x3*x4 + x14;
+    const double x15 = x14 - x0*x3*x4;
     const double x16 = sin(q[0]);
     const double x17 = x0*x4 - x14*x3;
     const double x18 = x1*x11 + x17*x8;
-    const double x19 = x2*x3 + x6;
+    const double x19 = x6 + x2*x3;
     const double x20 = x3*x9;
     const double x21 = x10*x8;
     const double x22 = x20 + x21*x5;
     const double x23 = x0*x16;
     const double x24 = x13*x9;
-    const double x25 = q[2]*x24 - 0.13369999999999999*x16;
+    const double x25 = -0.13369999999999999*x16 + q[2]*x24;
     const double x26 = x0*x13;
     const double x27 = x16*x9;
-    const double x28 = q[2]*x27 + 0.13369999999999999*x13;
-    const double x29 = -x11*x5 + x3*x8;
+    const double x28 = 0.13369999999999999*x13 + q[2]*x27;
+    const double x29 = x3*x8 - x11*x5;
     const double x30 = q[2]*x8;
     const double x31 = x16*x5;
     const double x32 = x13*x5;
@@ -266,12 +266,12 @@ void stanford_fkine_jacob0(const double q[STANFORD_DOF], double T[16], double J[
     T[3] = x25;
     T[4] = x12*x16 + x13*x15;
     T[5] = x13*x19 + x16*x18;
-    T[6] = -x10*x26 + x16*x22;
+    T[6] = x16*x22 - x10*x26;
     T[7] = x28;
     T[8] = -x21*x4 - x7*x9;
     T[9] = x1*x21 - x17*x9;
     T[10] = x29;
-    T[11] = x30 + 0.412;
+    T[11] = 0.412 + x30;
     T[12] = 0.0;
     T[13] = 0.0;
     T[14] = 0.0;
@@ -298,13 +298,13 @@ void stanford_fkine_jacob0(const double q[STANFORD_DOF], double T[16], double J[
     J[19] = -x16;
     J[20] = 0.0;
     J[21] = x24;
-    J[22] = x0*x13*x8 - x31;
+    J[22] = -x31 + x0*x13*x8;
     J[23] = x10*(x23 + x32*x8) + x13*x20;
     J[24] = 0.0;
     J[25] = x13;
     J[26] = 0.0;
     J[27] = x27;
-    J[28] = x23*x8 + x32;
+    J[28] = x32 + x23*x8;
     J[29] = x10*(-x26 + x31*x8) + x16*x20;
     J[30] = 1.0;
     J[31] = 0.0;
@@ -340,13 +340,13 @@ double stanford_manipulability(const double q[STANFORD_DOF])
     const double x11 = x0*x7;
     const double x12 = sin(q[4]);
     const double x13 = cos(q[4]);
-    J[0] = -q[2]*x3 - 0.13369999999999999*x0;
+    J[0] = -0.13369999999999999*x0 - q[2]*x3;
     J[1] = x0*x5;
     J[2] = x6;
     J[3] = 0.0;
     J[4] = 0.0;
     J[5] = 0.0;
-    J[6] = q[2]*x6 - 0.13369999999999999*x1;
+    J[6] = -0.13369999999999999*x1 + q[2]*x6;
     J[7] = x1*x5;
     J[8] = x3;
     J[9] = 0.0;
@@ -362,20 +362,20 @@ double stanford_manipulability(const double q[STANFORD_DOF])
     J[19] = -x1;
     J[20] = 0.0;
     J[21] = x6;
-    J[22] = x0*x4*x9 - x8;
+    J[22] = -x8 + x0*x4*x9;
     J[23] = x12*(x10 + x11*x4) + x13*x6;
     J[24] = 0.0;
     J[25] = x0;
     J[26] = 0.0;
     J[27] = x3;
-    J[28] = x10*x4 + x11;
-    J[29] = x12*(-x0*x9 + x4*x8) + x13*x3;
+    J[28] = x11 + x10*x4;
+    J[29] = x12*(x4*x8 - x0*x9) + x13*x3;
     J[30] = 1.0;
     J[31] = 0.0;
     J[32] = 0.0;
     J[33] = x4;
     J[34] = -x2*x9;
-    J[35] = -x12*x2*x7 + x13*x4;
+    J[35] = x13*x4 - x12*x2*x7;
     /* Modified Gram-Schmidt on the 6 columns of J^T (6x6), in place:
        the square root of det(J J^T) = |det R| = product of the column norms left. */
     for (k = 0; k < 6; ++k) {
@@ -415,13 +415,13 @@ double stanford_manipulability_trans(const double q[STANFORD_DOF])
     const double x4 = cos(q[1]);
     const double x5 = q[2]*x4;
     const double x6 = x0*x2;
-    J[0] = -q[2]*x3 - 0.13369999999999999*x0;
+    J[0] = -0.13369999999999999*x0 - q[2]*x3;
     J[1] = x0*x5;
     J[2] = x6;
     J[3] = 0.0;
     J[4] = 0.0;
     J[5] = 0.0;
-    J[6] = q[2]*x6 - 0.13369999999999999*x1;
+    J[6] = -0.13369999999999999*x1 + q[2]*x6;
     J[7] = x1*x5;
     J[8] = x3;
     J[9] = 0.0;
@@ -461,8 +461,9 @@ double stanford_manipulability_trans(const double q[STANFORD_DOF])
 
 int stanford_target_valid(const double T[16])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
     const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
     const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
@@ -473,7 +474,7 @@ int stanford_target_valid(const double T[16])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[12] == 0.0 &&
            T[13] == 0.0 &&
            T[14] == 0.0 &&
@@ -518,10 +519,10 @@ int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF])
         const double x7 = atan2(x5, x3);
         const double x8 = 4.0*x0;
         const double x9 = 4.0*x1;
-        const double x10 = 4.0*T[11]*T[11] - 3.296*T[11] + 0.6789759999999999;
-        const double cq1_a = ((fabs(0.13369999999999999/(x2 + 1e-300)) <= 1.0 + (1e-10)) ? (((0.13369999999999999/(x2 + 1e-300) < -1.0) ? (-1.0) : (((0.13369999999999999/(x2 + 1e-300) > 1.0) ? (1.0) : (0.13369999999999999/(x2 + 1e-300)))))) : ((double)NAN));
+        const double x10 = 0.6789759999999999 + 4.0*T[11]*T[11] - 3.296*T[11];
+        const double cq1_a = ((fabs(0.13369999999999999/(1e-300 + x2)) <= 1.0 + (1e-10)) ? (((0.13369999999999999/(1e-300 + x2) < -1.0) ? (-1.0) : (((0.13369999999999999/(1e-300 + x2) > 1.0) ? (1.0) : (0.13369999999999999/(1e-300 + x2)))))) : ((double)NAN));
         const double x11 = cq1_a*x4;
-        const double x12 = sqrt((1.0 - cq1_a)*(cq1_a + 1.0));
+        const double x12 = sqrt((1.0 + cq1_a)*(1.0 - cq1_a));
         const double x13 = x12*x6;
         const double x14 = cq1_a*x6;
         const double x15 = x12*x4;
@@ -530,103 +531,92 @@ int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF])
         const double x17 = cq1_p*T[3];
         const double sq1_p = x14 + x15;
         const double x18 = T[7]*sq1_p;
-        const double x19 = cq1_p*cq1_p*x8 + sq1_p*sq1_p*x9 + x10 + 8.0*x17*x18;
+        const double x19 = x10 + x8*cq1_p*cq1_p + x9*sq1_p*sq1_p + 8.0*x17*x18;
+        const double x20 = cq1_p*T[0] + T[4]*sq1_p;
+        const double x21 = cq1_p*T[2] + T[6]*sq1_p;
         const double q1_p = x16 + x7;
-        const double x20 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
-        const double q3_p = 0.5*((x19 >= -(1e-10*fabs(x19) + 1e-10)) ? (sqrt(fmax(x19, 0.0))) : ((double)NAN));
-        const double x21 = T[11]*q3_p - 0.412*q3_p;
-        const double x22 = q3_p*x17 + q3_p*x18;
-        const double rq2_p = sqrt(x21*x21 + x22*x22);
-        const double cq2_0_p = ((rq2_p != 0.0) ? ((x21)/(rq2_p)) : (1.0));
-        const double sq2_0_p = ((rq2_p != 0.0) ? ((x22)/(rq2_p)) : (0.0));
-        const double cq2_p = cq2_0_p;
-        const double x23 = cq1_p*cq2_p;
-        const double x24 = cq2_p*sq1_p;
+        const double x22 = ((q1_p > 3.141592653589793) ? (q1_p - 6.283185307179586) : (((q1_p <= -3.141592653589793) ? (q1_p + 6.283185307179586) : (q1_p))));
+        const double q3_p = 0.5*((x19 >= -(1e-10 + 1e-10*fabs(x19))) ? (sqrt(fmax(x19, 0.0))) : ((double)NAN));
+        const double x23 = -0.412*q3_p + T[11]*q3_p;
+        const double x24 = q3_p*x17 + q3_p*x18;
+        const double rq2 = sqrt(x23*x23 + x24*x24);
+        const double cq2_0 = ((rq2 != 0.0) ? ((x23)/(rq2)) : (1.0));
+        const double sq2_0_p = ((rq2 != 0.0) ? ((x24)/(rq2)) : (0.0));
+        const double cq2 = cq2_0;
+        const double x25 = cq2*T[8];
+        const double x26 = cq2*T[10];
         const double sq2_p = sq2_0_p;
-        const double x25 = cq1_p*sq2_p;
-        const double x26 = sq1_p*sq2_p;
-        const double q2_p = atan2(sq2_p, cq2_p);
-        const double R_0_p = -cq1_p*T[4] + T[0]*sq1_p;
-        const double R_2_p = -cq1_p*T[6] + T[2]*sq1_p;
-        const double R_3_p = T[0]*x23 + T[4]*x24 - T[8]*sq2_p;
-        const double R_5_p = T[2]*x23 + T[6]*x24 - T[10]*sq2_p;
-        const double R_6_p = cq2_p*T[8] + T[0]*x25 + T[4]*x26;
-        const double R_8_p = cq2_p*T[10] + T[2]*x25 + T[6]*x26;
-        const double x27 = R_8_p*R_8_p;
+        const double q2_p = atan2(sq2_p, cq2);
+        const double R_0_p = T[0]*sq1_p - cq1_p*T[4];
+        const double R_2_p = T[2]*sq1_p - cq1_p*T[6];
+        const double R_3_p = cq2*x20 - T[8]*sq2_p;
+        const double R_5_p = cq2*x21 - T[10]*sq2_p;
+        const double R_6_p = x25 + sq2_p*x20;
+        const double R_8_p = x26 + sq2_p*x21;
         const double rq4_p = sqrt(R_2_p*R_2_p + R_5_p*R_5_p);
         const double cq4_0_p = ((rq4_p != 0.0) ? ((R_2_p)/(rq4_p)) : (1.0));
         const double sq4_0_p = ((rq4_p != 0.0) ? ((R_5_p)/(rq4_p)) : (0.0));
         const double cq4_pp = cq4_0_p;
         const double sq4_pp = sq4_0_p;
-        const double x28 = R_2_p*cq4_pp + R_5_p*sq4_pp;
+        const double x27 = R_2_p*cq4_pp + R_5_p*sq4_pp;
         const double q4_pp = atan2(sq4_pp, cq4_pp);
-        const double rq5_pp = sqrt(x27 + x28*x28);
-        const double cq5_0_pp = ((rq5_pp != 0.0) ? ((R_8_p)/(rq5_pp)) : (1.0));
-        const double sq5_0_pp = ((rq5_pp != 0.0) ? ((x28)/(rq5_pp)) : (0.0));
-        const double cq5_pp = cq5_0_pp;
+        const double rq5 = sqrt(R_8_p*R_8_p + x27*x27);
+        const double cq5_0_p = ((rq5 != 0.0) ? ((R_8_p)/(rq5)) : (1.0));
+        const double sq5_0_pp = ((rq5 != 0.0) ? ((x27)/(rq5)) : (0.0));
+        const double cq5_p = cq5_0_p;
         const double sq5_pp = sq5_0_pp;
-        const double q5_pp = atan2(sq5_pp, cq5_pp);
-        const double q6_pp = atan2(-R_0_p*sq4_pp + R_3_p*cq4_pp, R_0_p*cq4_pp*cq5_pp + R_3_p*cq5_pp*sq4_pp - R_6_p*sq5_pp);
+        const double q5_pp = atan2(sq5_pp, cq5_p);
+        const double q6_pp = atan2(R_3_p*cq4_pp - R_0_p*sq4_pp, cq5_p*(R_0_p*cq4_pp + R_3_p*sq4_pp) - R_6_p*sq5_pp);
         const double cq1_m = x11 + x13;
-        const double x29 = cq1_m*T[3];
+        const double x28 = cq1_m*T[3];
         const double sq1_m = x14 - x15;
-        const double x30 = T[7]*sq1_m;
-        const double x31 = cq1_m*cq1_m*x8 + sq1_m*sq1_m*x9 + x10 + 8.0*x29*x30;
-        const double q1_m = -x16 + x7;
-        const double x32 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
-        const double q3_m = 0.5*((x31 >= -(1e-10*fabs(x31) + 1e-10)) ? (sqrt(fmax(x31, 0.0))) : ((double)NAN));
-        const double x33 = T[11]*q3_m - 0.412*q3_m;
-        const double x34 = q3_m*x29 + q3_m*x30;
-        const double rq2_m = sqrt(x33*x33 + x34*x34);
-        const double cq2_0_m = ((rq2_m != 0.0) ? ((x33)/(rq2_m)) : (1.0));
-        const double sq2_0_m = ((rq2_m != 0.0) ? ((x34)/(rq2_m)) : (0.0));
-        const double cq2_m = cq2_0_m;
-        const double x35 = cq1_m*cq2_m;
-        const double x36 = cq2_m*sq1_m;
+        const double x29 = T[7]*sq1_m;
+        const double x30 = x10 + x8*cq1_m*cq1_m + x9*sq1_m*sq1_m + 8.0*x28*x29;
+        const double x31 = cq1_m*T[0] + T[4]*sq1_m;
+        const double x32 = cq1_m*T[2] + T[6]*sq1_m;
+        const double q1_m = x7 - x16;
+        const double x33 = ((q1_m > 3.141592653589793) ? (q1_m - 6.283185307179586) : (((q1_m <= -3.141592653589793) ? (q1_m + 6.283185307179586) : (q1_m))));
+        const double q3_m = 0.5*((x30 >= -(1e-10 + 1e-10*fabs(x30))) ? (sqrt(fmax(x30, 0.0))) : ((double)NAN));
+        const double sq2_0_m = ((rq2 != 0.0) ? ((q3_m*x28 + q3_m*x29)/(rq2)) : (0.0));
         const double sq2_m = sq2_0_m;
-        const double x37 = cq1_m*sq2_m;
-        const double x38 = sq1_m*sq2_m;
-        const double q2_m = atan2(sq2_m, cq2_m);
-        const double R_0_m = -cq1_m*T[4] + T[0]*sq1_m;
-        const double R_2_m = -cq1_m*T[6] + T[2]*sq1_m;
-        const double R_3_m = T[0]*x35 + T[4]*x36 - T[8]*sq2_m;
-        const double R_5_m = T[2]*x35 + T[6]*x36 - T[10]*sq2_m;
-        const double R_6_m = cq2_m*T[8] + T[0]*x37 + T[4]*x38;
-        const double R_8_m = cq2_m*T[10] + T[2]*x37 + T[6]*x38;
-        const double x39 = R_8_m*R_8_m;
+        const double q2_m = atan2(sq2_m, cq2);
+        const double R_0_m = T[0]*sq1_m - cq1_m*T[4];
+        const double R_2_m = T[2]*sq1_m - cq1_m*T[6];
+        const double R_3_m = cq2*x31 - T[8]*sq2_m;
+        const double R_5_m = cq2*x32 - T[10]*sq2_m;
+        const double R_6_m = x25 + sq2_m*x31;
+        const double R_8_m = x26 + sq2_m*x32;
         const double rq4_m = sqrt(R_2_m*R_2_m + R_5_m*R_5_m);
         const double cq4_0_m = ((rq4_m != 0.0) ? ((R_2_m)/(rq4_m)) : (1.0));
         const double sq4_0_m = ((rq4_m != 0.0) ? ((R_5_m)/(rq4_m)) : (0.0));
         const double cq4_mp = cq4_0_m;
         const double sq4_mp = sq4_0_m;
-        const double x40 = R_2_m*cq4_mp + R_5_m*sq4_mp;
         const double q4_mp = atan2(sq4_mp, cq4_mp);
-        const double rq5_mp = sqrt(x39 + x40*x40);
-        const double cq5_0_mp = ((rq5_mp != 0.0) ? ((R_8_m)/(rq5_mp)) : (1.0));
-        const double sq5_0_mp = ((rq5_mp != 0.0) ? ((x40)/(rq5_mp)) : (0.0));
-        const double cq5_mp = cq5_0_mp;
+        const double cq5_0_m = ((rq5 != 0.0) ? ((R_8_m)/(rq5)) : (1.0));
+        const double sq5_0_mp = ((rq5 != 0.0) ? ((R_2_m*cq4_mp + R_5_m*sq4_mp)/(rq5)) : (0.0));
+        const double cq5_m = cq5_0_m;
         const double sq5_mp = sq5_0_mp;
-        const double q5_mp = atan2(sq5_mp, cq5_mp);
-        const double q6_mp = atan2(-R_0_m*sq4_mp + R_3_m*cq4_mp, R_0_m*cq4_mp*cq5_mp + R_3_m*cq5_mp*sq4_mp - R_6_m*sq5_mp);
-        q[0][0] = x32;
+        const double q5_mp = atan2(sq5_mp, cq5_m);
+        const double q6_mp = atan2(R_3_m*cq4_mp - R_0_m*sq4_mp, cq5_m*(R_0_m*cq4_mp + R_3_m*sq4_mp) - R_6_m*sq5_mp);
+        q[0][0] = x33;
         q[0][1] = q2_m;
         q[0][2] = q3_m;
-        q[0][3] = ((q4_mp + 3.141592653589793 > 3.141592653589793) ? (q4_mp + 3.141592653589793 - 6.283185307179586) : (((q4_mp + 3.141592653589793 <= -3.141592653589793) ? (q4_mp + 3.141592653589793 + 6.283185307179586) : (q4_mp + 3.141592653589793))));
+        q[0][3] = ((3.141592653589793 + q4_mp > 3.141592653589793) ? (3.141592653589793 + q4_mp - 6.283185307179586) : (((3.141592653589793 + q4_mp <= -3.141592653589793) ? (3.141592653589793 + q4_mp + 6.283185307179586) : (3.141592653589793 + q4_mp))));
         q[0][4] = ((-q5_mp > 3.141592653589793) ? (-q5_mp - 6.283185307179586) : (((-q5_mp <= -3.141592653589793) ? (-q5_mp + 6.283185307179586) : (-q5_mp))));
-        q[0][5] = ((q6_mp + 3.141592653589793 > 3.141592653589793) ? (q6_mp + 3.141592653589793 - 6.283185307179586) : (((q6_mp + 3.141592653589793 <= -3.141592653589793) ? (q6_mp + 3.141592653589793 + 6.283185307179586) : (q6_mp + 3.141592653589793))));
-        q[1][0] = x20;
+        q[0][5] = ((3.141592653589793 + q6_mp > 3.141592653589793) ? (3.141592653589793 + q6_mp - 6.283185307179586) : (((3.141592653589793 + q6_mp <= -3.141592653589793) ? (3.141592653589793 + q6_mp + 6.283185307179586) : (3.141592653589793 + q6_mp))));
+        q[1][0] = x22;
         q[1][1] = q2_p;
         q[1][2] = q3_p;
-        q[1][3] = ((q4_pp + 3.141592653589793 > 3.141592653589793) ? (q4_pp + 3.141592653589793 - 6.283185307179586) : (((q4_pp + 3.141592653589793 <= -3.141592653589793) ? (q4_pp + 3.141592653589793 + 6.283185307179586) : (q4_pp + 3.141592653589793))));
+        q[1][3] = ((3.141592653589793 + q4_pp > 3.141592653589793) ? (3.141592653589793 + q4_pp - 6.283185307179586) : (((3.141592653589793 + q4_pp <= -3.141592653589793) ? (3.141592653589793 + q4_pp + 6.283185307179586) : (3.141592653589793 + q4_pp))));
         q[1][4] = ((-q5_pp > 3.141592653589793) ? (-q5_pp - 6.283185307179586) : (((-q5_pp <= -3.141592653589793) ? (-q5_pp + 6.283185307179586) : (-q5_pp))));
-        q[1][5] = ((q6_pp + 3.141592653589793 > 3.141592653589793) ? (q6_pp + 3.141592653589793 - 6.283185307179586) : (((q6_pp + 3.141592653589793 <= -3.141592653589793) ? (q6_pp + 3.141592653589793 + 6.283185307179586) : (q6_pp + 3.141592653589793))));
-        q[2][0] = x32;
+        q[1][5] = ((3.141592653589793 + q6_pp > 3.141592653589793) ? (3.141592653589793 + q6_pp - 6.283185307179586) : (((3.141592653589793 + q6_pp <= -3.141592653589793) ? (3.141592653589793 + q6_pp + 6.283185307179586) : (3.141592653589793 + q6_pp))));
+        q[2][0] = x33;
         q[2][1] = q2_m;
         q[2][2] = q3_m;
         q[2][3] = q4_mp;
         q[2][4] = q5_mp;
         q[2][5] = q6_mp;
-        q[3][0] = x20;
+        q[3][0] = x22;
         q[3][1] = q2_p;
         q[3][2] = q3_p;
         q[3][3] = q4_pp;
@@ -666,48 +656,45 @@ int stanford_ikine_config(const double T[16], unsigned config, double q[STANFORD
         const double x4 = ((x2 != 0.0) ? ((x3)/(x2)) : (1.0));
         const double x5 = -1.0*T[3];
         const double x6 = ((x2 != 0.0) ? ((x5)/(x2)) : (0.0));
-        const double x7 = sigma[1]/fabs(sigma[1]);
-        const double cq1_a = ((fabs(0.13369999999999999/(x2 + 1e-300)) <= 1.0 + (1e-10)) ? (((0.13369999999999999/(x2 + 1e-300) < -1.0) ? (-1.0) : (((0.13369999999999999/(x2 + 1e-300) > 1.0) ? (1.0) : (0.13369999999999999/(x2 + 1e-300)))))) : ((double)NAN));
-        const double x8 = sigma[0]*sqrt((1.0 - cq1_a)*(cq1_a + 1.0));
-        const double cq1 = cq1_a*x4 - x6*x8;
-        const double x9 = cq1*T[3];
-        const double sq1 = cq1_a*x6 + x4*x8;
-        const double x10 = T[7]*sq1;
-        const double x11 = 4.0*cq1*cq1*x0 + 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*sq1*sq1*x1 + 8.0*x10*x9 + 0.6789759999999999;
+        const double cq1_a = ((fabs(0.13369999999999999/(1e-300 + x2)) <= 1.0 + (1e-10)) ? (((0.13369999999999999/(1e-300 + x2) < -1.0) ? (-1.0) : (((0.13369999999999999/(1e-300 + x2) > 1.0) ? (1.0) : (0.13369999999999999/(1e-300 + x2)))))) : ((double)NAN));
+        const double x7 = sigma[0]*sqrt((1.0 + cq1_a)*(1.0 - cq1_a));
+        const double cq1 = cq1_a*x4 - x6*x7;
+        const double x8 = cq1*T[3];
+        const double sq1 = cq1_a*x6 + x4*x7;
+        const double x9 = T[7]*sq1;
+        const double x10 = 0.6789759999999999 + 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*x0*cq1*cq1 + 4.0*x1*sq1*sq1 + 8.0*x8*x9;
+        const double x11 = cq1*T[0] + T[4]*sq1;
+        const double x12 = cq1*T[2] + T[6]*sq1;
         const double q1 = sigma[0]*acos(cq1_a) + atan2(x5, x3);
-        const double q3 = 0.5*((x11 >= -(1e-10*fabs(x11) + 1e-10)) ? (sqrt(fmax(x11, 0.0))) : ((double)NAN));
-        const double x12 = T[11]*q3 - 0.412*q3;
-        const double x13 = q3*x10 + q3*x9;
-        const double rq2 = sqrt(x12*x12 + x13*x13);
-        const double cq2_0 = ((rq2 != 0.0) ? ((x12)/(rq2)) : (1.0));
-        const double sq2_0 = ((rq2 != 0.0) ? ((x13)/(rq2)) : (0.0));
+        const double q3 = 0.5*((x10 >= -(1e-10 + 1e-10*fabs(x10))) ? (sqrt(fmax(x10, 0.0))) : ((double)NAN));
+        const double x13 = -0.412*q3 + T[11]*q3;
+        const double x14 = q3*x8 + q3*x9;
+        const double rq2 = sqrt(x13*x13 + x14*x14);
+        const double cq2_0 = ((rq2 != 0.0) ? ((x13)/(rq2)) : (1.0));
+        const double sq2_0 = ((rq2 != 0.0) ? ((x14)/(rq2)) : (0.0));
         const double cq2 = cq2_0;
-        const double x14 = cq1*cq2;
-        const double x15 = cq2*sq1;
         const double sq2 = sq2_0;
-        const double x16 = cq1*sq2;
-        const double x17 = sq1*sq2;
         const double q2 = atan2(sq2, cq2);
-        const double R_0 = -cq1*T[4] + T[0]*sq1;
-        const double R_2 = -cq1*T[6] + T[2]*sq1;
-        const double R_3 = T[0]*x14 + T[4]*x15 - T[8]*sq2;
-        const double R_5 = T[2]*x14 + T[6]*x15 - T[10]*sq2;
-        const double R_6 = cq2*T[8] + T[0]*x16 + T[4]*x17;
-        const double R_8 = cq2*T[10] + T[2]*x16 + T[6]*x17;
+        const double R_0 = T[0]*sq1 - cq1*T[4];
+        const double R_2 = T[2]*sq1 - cq1*T[6];
+        const double R_3 = cq2*x11 - T[8]*sq2;
+        const double R_5 = cq2*x12 - T[10]*sq2;
+        const double R_6 = cq2*T[8] + sq2*x11;
+        const double R_8 = cq2*T[10] + sq2*x12;
         const double rq4 = sqrt(R_2*R_2 + R_5*R_5);
         const double cq4_0 = ((rq4 != 0.0) ? ((R_2)/(rq4)) : (1.0));
         const double sq4_0 = ((rq4 != 0.0) ? ((R_5)/(rq4)) : (0.0));
-        const double cq4 = cq4_0*x7;
-        const double sq4 = sq4_0*x7;
-        const double x18 = R_2*cq4 + R_5*sq4;
+        const double cq4 = cq4_0*sigma[1];
+        const double sq4 = sigma[1]*sq4_0;
+        const double x15 = R_2*cq4 + R_5*sq4;
         const double q4 = atan2(sq4, cq4);
-        const double rq5 = sqrt(R_8*R_8 + x18*x18);
+        const double rq5 = sqrt(R_8*R_8 + x15*x15);
         const double cq5_0 = ((rq5 != 0.0) ? ((R_8)/(rq5)) : (1.0));
-        const double sq5_0 = ((rq5 != 0.0) ? ((x18)/(rq5)) : (0.0));
+        const double sq5_0 = ((rq5 != 0.0) ? ((x15)/(rq5)) : (0.0));
         const double cq5 = cq5_0;
         const double sq5 = sq5_0;
         const double q5 = atan2(sq5, cq5);
-        const double q6 = atan2(-R_0*sq4 + R_3*cq4, R_0*cq4*cq5 + R_3*cq5*sq4 - R_6*sq5);
+        const double q6 = atan2(R_3*cq4 - R_0*sq4, cq5*(R_0*cq4 + R_3*sq4) - R_6*sq5);
         q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
         q[1] = q2;
         q[2] = q3;
@@ -910,8 +897,9 @@ static kg_real kg_lm_error(const kg_real T[KG_POSE], const kg_real P[KG_POSE], c
    rotation within 1e-9), one test for every IK function. */
 static int kg_lm_valid_target(const kg_real T[KG_POSE])
 {
-    /* finite (a NaN or Inf anywhere makes the sum NaN) and R^T R = I within 1e-9 */
-    const double sum = T[0] + T[1] + T[2] + T[3] + T[4] + T[5] + T[6] + T[7] + T[8] + T[9] + T[10] + T[11] + T[12] + T[13] + T[14] + T[15];
+    /* R^T R = I within 1e-9; no separate finiteness test: a NaN or Inf in the
+       rotation makes a diagonal d NaN or Inf, in the position p2, and fails the
+       comparisons of the last row, so each of them already rejects it */
     const double d00 = T[0]*T[0] + T[4]*T[4] + T[8]*T[8] - 1.0;
     const double d01 = T[0]*T[1] + T[4]*T[5] + T[8]*T[9];
     const double d02 = T[0]*T[2] + T[4]*T[6] + T[8]*T[10];
@@ -922,7 +910,7 @@ static int kg_lm_valid_target(const kg_real T[KG_POSE])
     /* a rigid transform: last row (0 ... 0 1), a rotation (not a reflection), and a
        position whose squared norm is finite (the solver squares it) */
     const double p2 = T[3]*T[3] + T[7]*T[7] + T[11]*T[11];
-    return isfinite(sum) && isfinite(p2) && det > 0.0 &&
+    return isfinite(p2) && det > 0.0 &&
            T[12] == 0.0 &&
            T[13] == 0.0 &&
            T[14] == 0.0 &&
