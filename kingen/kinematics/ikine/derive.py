@@ -44,7 +44,7 @@ import sympy as sp
 from ...model.values import Robot, joint_symbol
 from ..fkine import elementary
 from .chain import _axes_parallel, _inv, _perp, _prod, _split, _target
-from .forms import _Samples
+from .forms import _Samples, definer
 from .free import derive_free, inverted_samples
 from .inverted import derive_inverted
 from .parallel import CLASS as PARALLEL
@@ -129,18 +129,7 @@ def _derive(robot: Robot, samples: _Samples | None = None) -> Solution:
     if samples is None:
         samples = _Samples(robot, tsyms, target)
 
-    def define(name: str, exprs) -> sp.Matrix:
-        out = []
-        for i, e in enumerate(exprs):
-            e = sp.expand(e)
-            if e.is_number or e.is_Symbol:
-                out.append(e)
-                continue
-            sym = sp.Symbol(f"{name}{i}", real=True)
-            steps.append(Step(sym, e))
-            samples.define(sym, e)
-            out.append(sym)
-        return sp.Matrix(out)
+    define = definer(steps, samples)
 
     if target in ("p2", "p3"):
         # the tool point, in the end frame of the links, must reach base⁻¹ p

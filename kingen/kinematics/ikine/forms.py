@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import sympy as sp
@@ -11,6 +12,7 @@ from ...model import sampling
 from ...model.values import Robot, joint_symbol
 from ..guards import acos_clamped, sqrt_clamped
 from ..numeric import fast_function, pose_function
+from .solution import Step
 
 CLAMP = 1e-10  # |acos argument| ≤ 1 + CLAMP is the workspace boundary, clamped
 
@@ -89,6 +91,25 @@ class _Samples:
         if all(v < -1e-9 for v in vals):
             return -1
         return None
+
+def definer(steps: list[Step], samples: _Samples) -> Callable[[str, Sequence[sp.Expr]], sp.Matrix]:
+    """``define(name, exprs)``: each expression that is not a number or a symbol becomes
+    the step ``name{i} = expr`` (appended to `steps`, evaluated on `samples`); the
+    result is the column of the symbols (or the inline values)."""
+    def define(name: str, exprs: Sequence[sp.Expr]) -> sp.Matrix:
+        out = []
+        for i, e in enumerate(exprs):
+            e = sp.expand(e)
+            if e.is_number or e.is_Symbol:
+                out.append(e)
+                continue
+            sym = sp.Symbol(f"{name}{i}", real=True)
+            steps.append(Step(sym, e))
+            samples.define(sym, e)
+            out.append(sym)
+        return sp.Matrix(out)
+    return define
+
 
 CHOP = 1e-13
 

@@ -180,6 +180,14 @@ def _meet_56(chain: _Chain) -> tuple[sp.Matrix, sp.Matrix]:
     return x5, c6
 
 
+def _senses(chain: _Chain, a: str, q: list[sp.Symbol]) -> tuple[int, int, int]:
+    """The senses of joints 2, 3, 4 about the direction of their common axis `a`."""
+    return (_sense(chain.mats[1][:3, :3], a, q[1]),
+            _sense(_prod([chain.consts[2], chain.mats[2]], 4)[:3, :3], a, q[2]),
+            _sense(_prod([chain.consts[2], chain.consts[3], chain.mats[3]], 4)[:3, :3], a,
+                   q[3]))
+
+
 def _sense(R: sp.Matrix, axis: str, q: sp.Symbol) -> int:
     """s if R(q) = R_a(s q) · R(0) about coordinate axis a (s = ±1), from R(π/2) R(0)ᵀ."""
     i, k = _perp(axis)
@@ -206,9 +214,7 @@ def solve_parallel(chain: _Chain, Tc: sp.Matrix,
     P = _prod([chain.mats[1], chain.consts[2], chain.mats[2], chain.consts[3], chain.mats[3]], 4)
     P0 = P.subs(zero)
     RP = P[:3, :3]
-    s2 = _sense(chain.mats[1][:3, :3], a, q[1])
-    s3 = _sense(_prod([chain.consts[2], chain.mats[2]], 4)[:3, :3], a, q[2])
-    s4 = _sense(_prod([chain.consts[2], chain.consts[3], chain.mats[3]], 4)[:3, :3], a, q[3])
+    s2, s3, s4 = _senses(chain, a, q)
     psi = sp.Symbol("psi", real=True)
     # P = R_a(ψ) P0: checked at a random joint vector (the derived solver is verified too)
     at = {q[1]: 0.37, q[2]: -1.1, q[3]: 2.3}

@@ -38,7 +38,6 @@ offset) give NaN through the clamped acos.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 import numpy as np
 import sympy as sp
@@ -47,8 +46,8 @@ from ...model.values import Robot, joint_symbol
 from ..fkine import elementary
 from ..guards import residue_or, wrap_angle
 from .chain import _axis_vec, _Chain, _inv, _perp, _prod, _split, _target
-from .forms import _revolute_candidates, _Samples
-from .parallel import GEOMETRY_TOL, _angle, _lines, _number, _rot_a, _sense
+from .forms import _revolute_candidates, _Samples, definer
+from .parallel import GEOMETRY_TOL, _angle, _lines, _number, _rot_a, _senses
 from .position import _solve_position
 from .solution import IKError, Solution, Step
 
@@ -137,18 +136,7 @@ def derive_yaw_pitch(robot: Robot) -> Solution:
     sigmas: list[sp.Symbol] = []
     samples = _Samples(robot, tsyms, "T16")
 
-    def define(name: str, exprs: Sequence[sp.Expr]) -> sp.Matrix:
-        out = []
-        for i, e in enumerate(exprs):
-            e = sp.expand(e)
-            if e.is_number or e.is_Symbol:
-                out.append(e)
-                continue
-            sym = sp.Symbol(f"{name}{i}", real=True)
-            steps.append(Step(sym, e))
-            samples.define(sym, e)
-            out.append(sym)
-        return sp.Matrix(out)
+    define = definer(steps, samples)
 
     joints = chain.joints
     a = joints[1].axis
@@ -160,9 +148,7 @@ def derive_yaw_pitch(robot: Robot) -> Solution:
     P = _prod([chain.mats[1], chain.consts[2], chain.mats[2], chain.consts[3], chain.mats[3]], 4)
     P0 = P.subs(zero)
     P0R = P0[:3, :3]
-    s2 = _sense(chain.mats[1][:3, :3], a, q[1])
-    s3 = _sense(_prod([chain.consts[2], chain.mats[2]], 4)[:3, :3], a, q[2])
-    s4 = _sense(_prod([chain.consts[2], chain.consts[3], chain.mats[3]], 4)[:3, :3], a, q[3])
+    s2, s3, s4 = _senses(chain, a, q)
     at = {q[1]: 0.37, q[2]: -1.1, q[3]: 2.3}
     err = (P[:3, :3].subs(at) - _rot_a(a, s2 * 0.37 + s3 * -1.1 + s4 * 2.3) * P0R).evalf()
     if max(abs(float(e)) for e in err) > 1e-9:
