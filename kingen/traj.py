@@ -334,8 +334,9 @@ def ikine_path(robot: Robot, Ts: np.ndarray, q0, max_step: float | None = None
                ) -> PathSolution:
     """Joint values along the poses `Ts` (M, 4, 4) starting near `q0`: the closed-form
     solution nearest the previous step (revolute joints unwrapped to it) where the arm
-    has one, else the numerical IK seeded from the previous step. A step fails if no
-    solution is found or a joint moves more than `max_step` (default: 0.5 rad or m)."""
+    has one (a free-joint arm keeps its free joint at the previous step's value), else the
+    numerical IK seeded from the previous step. A step fails if no solution is found or a
+    joint moves more than `max_step` (default: 0.5 rad or m)."""
     Ts = np.asarray(Ts, float)
     prev = np.asarray(q0, float).reshape(-1)
     revolute = np.array([c == "R" for c in robot.structure])
@@ -344,15 +345,18 @@ def ikine_path(robot: Robot, Ts: np.ndarray, q0, max_step: float | None = None
     solve = numeric_solver(sol) if sol is not None else None
     out, failed = np.full((len(Ts), robot.n), np.nan), []
     for i, T in enumerate(Ts):
+        q = None
         if solve is not None:
-            rows = solve(target_of(sol, T))
+            rows = solve(target_of(sol, T, prev))
             rows = rows[~np.isnan(rows).any(axis=1)]
-            if not len(rows):
+            if len(rows):
+                rows = np.array([_unwrap(r, prev, revolute) for r in rows])
+                q = rows[np.argmin(np.abs(rows - prev).max(axis=1))]
+            elif sol.free is None:
                 failed.append((i, "no solution (unreachable)"))
                 continue
-            rows = np.array([_unwrap(r, prev, revolute) for r in rows])
-            q = rows[np.argmin(np.abs(rows - prev).max(axis=1))]
-        else:
+        if q is None:
+            # no closed form, or no solution with the free joint held: the numerical IK
             q, ok = _numerical(robot, T, prev)
             if not ok:
                 failed.append((i, "the numerical IK did not converge"))

@@ -141,17 +141,23 @@ def test_ikine_path_follows_a_line_through_the_wrist_singularity():
     assert np.abs(np.diff(ps.q, axis=0)).max() < 0.2
 
 
-def test_ikine_path_numerical_for_a_redundant_arm():
-    robot = kingen.load("panda")
+@pytest.mark.parametrize("name, method", [("panda", "closed form"),
+                                          ("baxter_left", "numerical")])
+def test_ikine_path_for_a_redundant_arm(name, method):
+    """The Panda's free-joint closed form holds joint 7 at its start value; Baxter has no
+    closed form (the numerical IK, seeded from the previous step)."""
+    robot = kingen.load(name)
     q0 = np.array([0.1, -0.3, 0.2, -2.0, 0.1, 1.8, 0.5])
     T0 = reference.fkine(robot, q0)[0]
     T1 = T0.copy()
     T1[:3, 3] += [0.05, -0.05, 0.05]
     Ts = traj.ctraj(T0, T1, 30)
     ps = traj.ikine_path(robot, Ts, q0)
-    assert ps.method == "numerical" and ps.ok, ps.failed
+    assert ps.method == method and ps.ok, ps.failed
     assert np.abs(reference.fkine(robot, ps.q) - Ts).max() < 1e-10
     assert np.abs(np.diff(ps.q, axis=0)).max() < 0.1
+    if method == "closed form":
+        assert np.all(ps.q[:, 6] == q0[6])
 
 
 def test_ikine_path_reports_unreachable_steps():
