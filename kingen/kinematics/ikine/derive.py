@@ -56,6 +56,11 @@ from .wrist import _solve_wrist, _wrist_centre
 from .yaw_pitch import CLASSES as YAW_PITCH
 from .yaw_pitch import derive_yaw_pitch
 
+# the spatial classes, for the message of an arm outside them (one list, kept in step)
+COVERED = ("closed forms cover 3-joint position arms, SCARA (RRPR), yaw-pitch 4R/5R arms, "
+           "6-joint arms with a spherical wrist or three parallel axes (at either end) and "
+           "7-joint arms with a free joint; use the numerical IK")
+
 
 def _classify(robot: Robot) -> tuple[str, str]:
     s, n = robot.structure, robot.n
@@ -76,9 +81,7 @@ def _classify(robot: Robot) -> tuple[str, str]:
         return "spherical wrist", "T16"
     if n in (4, 5) and s == "R" * n:
         return YAW_PITCH[n - 4], "T16"  # or says which of its conditions fails
-    raise IKError(f"{n}-joint spatial arm ({s}): closed forms cover 3-joint position arms, "
-                  "SCARA (RRPR) and 6-joint arms with a spherical wrist or three parallel "
-                  "axes; use the numerical IK")
+    raise IKError(f"{n}-joint spatial arm ({s}): {COVERED}")
 
 
 def derive(robot: Robot, samples: _Samples | None = None) -> Solution:
@@ -114,9 +117,7 @@ def _derive(robot: Robot, samples: _Samples | None = None) -> Solution:
             return derive_yaw_pitch(robot)
         except IKError as e:
             raise IKError(f"{robot.n}-joint spatial arm ({robot.structure}): {e.message}; "
-                          "closed forms cover 3-joint position arms, SCARA (RRPR), "
-                          "yaw-pitch 4R/5R arms and 6-joint arms with a spherical wrist or "
-                          "three parallel axes; use the numerical IK") from None
+                          f"{COVERED}") from None
     chain = _split(robot)
     tsyms, Tm = _target(robot, target)
     size = chain.size
