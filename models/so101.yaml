@@ -12,11 +12,11 @@ urdf:
   tip: "gripper_frame_link"
   joints: ["shoulder_pan", "shoulder_lift", "elbow_flex", "wrist_flex", "wrist_roll"]
 ets: |
-  Tx(0.0388353) Ty(-8.97657e-09) Tz(0.0624) Rz(-3.14159) Rx(3.14159) Rz(q1)
-  Tx(-0.0303992) Ty(-0.0182778) Tz(-0.0542) Ry(-1.5708) Rx(-1.5708) Rz(q2)
-  Tx(-0.11257) Ty(-0.028) Tz(1.73763e-16) Rz(1.5708) Rz(q3)
-  Tx(-0.1349) Ty(0.0052) Tz(3.62355e-17) Rz(-1.5708) Rz(q4)
-  Tx(5.55112e-17) Ty(-0.0611) Tz(0.0181) Rz(3.14159) Ry(0.0486795) Rx(1.5708) Rz(q5) Tx(-0.0079) Ty(-0.000218121) Tz(-0.0981274) Ry(3.14159)
+  Tx(0.0388353) Ty(-8.97657e-09) Tz(0.0624) Rz(-pi) Rx(pi) Rz(q1)
+  Tx(-0.0303992) Ty(-0.0182778) Tz(-0.0542) Ry(-pi/2) Rx(-pi/2) Rz(q2)
+  Tx(-0.11257) Ty(-0.028) Tz(1.73763e-16) Rz(pi/2) Rz(q3)
+  Tx(-0.1349) Ty(0.0052) Tz(3.62355e-17) Rz(-pi/2) Rz(q4)
+  Tx(5.55112e-17) Ty(-0.0611) Tz(0.0181) Rz(pi) Ry(0.0486795) Rx(pi/2) Rz(q5) Tx(-0.0079) Ty(-0.000218121) Tz(-0.0981274) Ry(pi)
 qlim:
   - [-1.91986, 1.91986]  # shoulder_pan
   - [-1.74533, 1.74533]  # shoulder_lift

@@ -30,7 +30,7 @@ from .bounds import check_value
 from .errors import ModelError
 from .expr import ExprError, parse_value, shorten
 from .names import STDLIB_MODULES, check_identifier, check_robot_name
-from .snap import snap_robot
+from .snap import decimal_literal, snap_robot
 from .values import ET, ETS, KINDS, MAX_JOINTS, PLANAR_KINDS, DHLink, Robot, UrdfSource
 
 FORMAT_VERSION = 1
@@ -338,6 +338,12 @@ def _value(ctx: _Ctx, node: yaml.Node, what: str, resolve: Resolver | None = Non
         raise ctx.error(node, f"{what}: {e}", e.column - 1) from None
 
 
+def _written(node: yaml.Node) -> str | None:
+    """The scalar `node` as written if it is one decimal number (for snapping by its
+    digits, `kingen.model.snap`), else None."""
+    return decimal_literal(node.value) if isinstance(node, yaml.ScalarNode) else None
+
+
 def _number(ctx: _Ctx, node: yaml.Node, what: str) -> float:
     return float(_value(ctx, node, what))
 
@@ -444,7 +450,7 @@ def parse_ets(text: str, *, planar: bool = False, resolve: Resolver | None = Non
                 check_value(value, values, 1)
             except ExprError as e:
                 raise fail(f"{shown}: {e}", m.end() + len(arg) - len(arg.lstrip())) from None
-            elements.append(ET(kind, value))
+            elements.append(ET(kind, value, written=decimal_literal(arg)))
         pos = end
     return ETS(tuple(elements), planar)
 
@@ -482,7 +488,7 @@ def _pose(ctx: _Ctx, node: yaml.Node, what: str, planar: bool, resolve: Resolver
     if planar and "theta" in m:
         v = _value(ctx, m["theta"][1], f"{what}.theta", resolve, values)
         if v != 0:
-            out.append(ET("Rz", v))
+            out.append(ET("Rz", v, written=_written(m["theta"][1])))
     if not planar and "rpy" in m:
         rkey, rnode = m["rpy"]
         items = _sequence(ctx, rnode, f"{what}.rpy", "a list of 3 angles")
@@ -490,8 +496,11 @@ def _pose(ctx: _Ctx, node: yaml.Node, what: str, planar: bool, resolve: Resolver
             raise ctx.error(rkey, f"{what}.rpy has {len(items)} values: expected 3 angles "
                             "[roll, pitch, yaw]")
         roll, pitch, yaw = (_value(ctx, i, f"{what}.rpy", resolve, values) for i in items)
+        texts = [_written(i) for i in items]
         # R = Rz(yaw) Ry(pitch) Rx(roll), the usual roll-pitch-yaw (ZYX) convention.
-        out += [ET(k, v) for k, v in (("Rz", yaw), ("Ry", pitch), ("Rx", roll)) if v != 0]
+        out += [ET(k, v, written=w) for k, v, w in (("Rz", yaw, texts[2]),
+                                                     ("Ry", pitch, texts[1]),
+                                                     ("Rx", roll, texts[0])) if v != 0]
     return ETS(tuple(out), planar)
 
 
@@ -734,6 +743,7 @@ def _dh_link(ctx: _Ctx, node: yaml.Node, j: int, resolve: Resolver,
         raise ctx.error(m["type"][1], f"{what}.type must be R or P, not {shorten(sigma)!r}")
     joint_field = "theta" if sigma == "R" else "d"
     vals: dict[str, sp.Expr] = {}
+    written: list[tuple[str, str]] = []
     for f in ("theta", "d", "a", "alpha", "offset"):
         if f not in m:
             vals[f] = sp.S.Zero
@@ -750,13 +760,15 @@ def _dh_link(ctx: _Ctx, node: yaml.Node, j: int, resolve: Resolver,
             vals[f] = sp.S.Zero
             continue
         vals[f] = _value(ctx, vnode, f"{what}.{f}", resolve, values)
+        if (w := _written(vnode)) is not None:
+            written.append((f, w))
     flip = _bool(ctx, m["flip"][1], f"{what}.flip") if "flip" in m else False
     qlim = _limits(ctx, m["qlim"][1], f"{what}.qlim") if "qlim" in m else None
     if planar and (vals["alpha"] != 0 or vals["d"] != 0 or sigma == "P"):
         raise ctx.error(node, f"{what} is not a planar link: expected alpha = 0, d = 0 and "
                         "type R in a planar model")
     return DHLink(theta=vals["theta"], d=vals["d"], a=vals["a"], alpha=vals["alpha"],
-                  sigma=sigma, offset=vals["offset"], flip=flip), qlim
+                  sigma=sigma, offset=vals["offset"], flip=flip, written=tuple(written)), qlim
 
 
 def shipped_models() -> list[str]:

@@ -8,8 +8,10 @@ axis along ±z (``-q`` for -z; likewise x and y), and for any other unit axis ``
 their origin only; continuous joints are unlimited revolute joints.
 
 Exactness: angles (rpy, and the axis angles θ and φ) within `SNAP_TOLERANCE` of a
-multiple of π/12 become that exact multiple, and direction cosines within it of 0 or ±1
-become 0 or ±1, unless ``snap=False``. What was snapped is listed in `Robot.snaps`.
+multiple of π/12, or rpy written as one rounded to at least 4 decimal places (``1.5708``,
+``3.14159``: `kingen.model.snap`), become that exact multiple, and direction cosines
+within `SNAP_TOLERANCE` of 0 or ±1 become 0 or ±1, unless ``snap=False``. What was
+snapped is listed in `Robot.snaps`.
 
 Parsing uses the standard library's expat with every document type declaration refused
 (so no entity expansion, internal or external, and no file is ever read but this one);
@@ -60,7 +62,8 @@ class Element:
 @dataclass(frozen=True)
 class UrdfJoint:
     """A URDF joint with its literal values (floats as written): origin xyz and rpy,
-    unit axis, limits; `line` is where its element starts."""
+    unit axis, limits; `line` is where its element starts; `rpy_written` the rpy as the
+    file writes them (their digits say how precisely, `kingen.model.snap`)."""
 
     name: str
     type: str
@@ -73,6 +76,7 @@ class UrdfJoint:
     upper: float | None
     mimic: str | None
     line: int
+    rpy_written: tuple[str, str, str] = ("0", "0", "0")
 
 
 @dataclass
@@ -318,9 +322,12 @@ def _joint(file: str, el: Element, seen: dict[str, int]) -> UrdfJoint:
     what = f"joint {shorten(name)!r}"
     origin = el.find("origin")
     xyz = rpy = (0.0, 0.0, 0.0)
+    rpy_written = ("0", "0", "0")
     if origin is not None:
         xyz = _numbers(file, origin, "xyz", 3, xyz, what)
         rpy = _numbers(file, origin, "rpy", 3, rpy, what)
+        if "rpy" in origin.attrs:  # _numbers checked: three numbers
+            rpy_written = tuple(origin.attrs["rpy"].split())  # type: ignore[assignment]
     axis_el = el.find("axis")
     axis = (1.0, 0.0, 0.0)  # the URDF default
     if axis_el is not None:
@@ -339,7 +346,8 @@ def _joint(file: str, el: Element, seen: dict[str, int]) -> UrdfJoint:
     mimic = el.find("mimic")
     return UrdfJoint(name, jtype, _link_ref(file, el, "parent", name),
                      _link_ref(file, el, "child", name), xyz, rpy, axis, lower, upper,
-                     mimic.attrs.get("joint", "?") if mimic is not None else None, el.line)
+                     mimic.attrs.get("joint", "?") if mimic is not None else None, el.line,
+                     rpy_written)
 
 
 # ---------------------------------------------------------------- to an ETS
@@ -356,11 +364,11 @@ class _Builder:
         self.ets: list[ET] = []
         self.snaps: list[Snap] = []
 
-    def angle(self, kind: str, v: float, where: str) -> sp.Expr:
-        exact = snap_angle(v) if self.snap and v else None
+    def angle(self, kind: str, v: float, where: str, written: str | None = None) -> sp.Expr:
+        exact = snap_angle(v, written=written) if self.snap and v else None
         value = exact if exact is not None else _length(v)
         if exact is not None:
-            self.snaps.append(Snap(where, repr(v), sp.sstr(exact)))
+            self.snaps.append(Snap(where, written or repr(v), sp.sstr(exact)))
         if value != 0:
             self.ets.append(ET(kind, value))
         return value
@@ -370,8 +378,10 @@ class _Builder:
             if v:
                 self.ets.append(ET("T" + axis, _length(v)))
         roll, pitch, yaw = j.rpy
-        for kind, v, word in (("Rz", yaw, "yaw"), ("Ry", pitch, "pitch"), ("Rx", roll, "roll")):
-            self.angle(kind, v, f"joint {j.name}: origin rpy {word}")
+        wr, wp, wy = j.rpy_written
+        for kind, v, word, w in (("Rz", yaw, "yaw", wy), ("Ry", pitch, "pitch", wp),
+                                 ("Rx", roll, "roll", wr)):
+            self.angle(kind, v, f"joint {j.name}: origin rpy {word}", w)
         if j.type not in MOVABLE:
             return
         motion = "R" if MOVABLE[j.type] == "R" else "T"

@@ -53,6 +53,9 @@ class ET:
     value: sp.Expr = sp.S.Zero
     joint: int | None = None  # 0-based joint index, None for a constant
     flip: bool = False
+    # the constant as the model file wrote it, when that was one decimal number
+    # (``-1.5708``): its digits say how precisely it was written (`kingen.model.snap`)
+    written: str | None = field(default=None, compare=False, repr=False)
 
     @property
     def is_joint(self) -> bool:
@@ -136,6 +139,8 @@ class DHLink:
     sigma: str = "R"
     offset: sp.Expr = sp.S.Zero
     flip: bool = False
+    # (field, text) of the fields the model file wrote as one decimal number, as written
+    written: tuple[tuple[str, str], ...] = field(default=(), compare=False, repr=False)
 
     @property
     def is_revolute(self) -> bool:

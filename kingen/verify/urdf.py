@@ -66,8 +66,8 @@ def fkine(chain: tuple[UrdfJoint, ...], Q: np.ndarray) -> np.ndarray:
     return t
 
 
-def _snap_value(v: float) -> float:
-    exact = snap_angle(v)
+def _snap_value(v: float, written: str | None = None) -> float:
+    exact = snap_angle(v, written=written)
     return v if exact is None else float(exact)
 
 
@@ -84,9 +84,10 @@ def snapped(chain: tuple[UrdfJoint, ...]) -> tuple[UrdfJoint, ...]:
     """The chain with its angles and direction cosines read as exact (the model's rule,
     `kingen.model.snap`), applied to the URDF's own values."""
     return tuple(UrdfJoint(j.name, j.type, j.parent, j.child, j.xyz,
-                           tuple(_snap_value(v) for v in j.rpy),  # type: ignore[arg-type]
+                           tuple(_snap_value(v, w) for v, w in  # type: ignore[arg-type]
+                                 zip(j.rpy, j.rpy_written, strict=True)),
                            _snap_axis(j.axis) if j.type in MOVABLE else j.axis,
-                           j.lower, j.upper, j.mimic, j.line) for j in chain)
+                           j.lower, j.upper, j.mimic, j.line, j.rpy_written) for j in chain)
 
 
 def urdf_chain(robot: Robot) -> tuple[UrdfJoint, ...]:
