@@ -170,15 +170,23 @@ def _generate(argv: list[str]) -> int:
 
 def _load(args: argparse.Namespace, note: bool = True):
     """The model `args.model` names, with the URDF chain options; `-` reads it from
-    standard input (errors name `<stdin>`). Prints a note listing what was snapped."""
+    standard input (errors name `<stdin>`). Prints a note listing what was snapped and
+    how much that moves the pose (against the literal URDF, else the literal model)."""
     path = args.model
     if path == "-":
-        robot = load_text(sys.stdin.read(), "<stdin>", snap=args.snap)
+        text = sys.stdin.read()
+        robot = load_text(text, "<stdin>", snap=args.snap)
+
+        def literal():
+            return load_text(text, "<stdin>", snap=False)
     elif not path.strip():
         raise ModelError("no model given: expected a model file (MODEL.yaml or ARM.urdf), "
                          "or - for standard input")
     else:
         robot = load(path, args.base, args.tip, args.name, args.snap)
+
+        def literal():
+            return load(path, args.base, args.tip, args.name, False)
     k = getattr(args, "free_joint", None)
     if k is not None:
         if robot.n != 7 or robot.planar:
@@ -192,9 +200,15 @@ def _load(args: argparse.Namespace, note: bool = True):
     if note and robot.snaps:
         shown = "; ".join(str(s) for s in robot.snaps[:6])
         more = f"; … ({len(robot.snaps)} in all)" if len(robot.snaps) > 6 else ""
-        diff = urdf.snap_difference(robot)
-        against = (f"; largest FK difference against the literal URDF: {diff:.1e} over "
-                   f"{urdf.samples(robot).shape[0]} configurations") if robot.urdf else ""
+        # the literal model is read again only where no URDF is at hand to compare with
+        lit = None if robot.urdf is not None and urdf.urdf_chain(robot) else literal()
+        diff = urdf.snap_pose_difference(robot, lit)
+        against = ""
+        if diff is not None:
+            what, dp, dr = diff
+            against = (f"; largest FK difference against the literal {what}: {dp:.1e} "
+                       f"{robot.units or 'm'} in position, {dr:.1e} rad in orientation over "
+                       f"{urdf.samples(robot).shape[0]} configurations")
         print(f"kingen: note: read {len(robot.snaps)} decimal values as exact ({shown}{more})"
               f"{against}; --no-snap keeps them literal", file=sys.stderr)
     return robot

@@ -6,6 +6,7 @@ text; poses with small numpy products written here, independent of kingen's refe
 
 from __future__ import annotations
 
+import decimal
 import math
 import random
 from pathlib import Path
@@ -429,3 +430,105 @@ dh:
     assert r.joint_limits() == [(-1.0, 1.0), (-1.0, 1.0)]  # sampling range of joint 2
     assert not hasattr(r.links[0], "qlim")
     assert "qlim:         [-1, 1], none" in r.describe()
+
+
+# ---------------------------------------------------------------- snapping by written digits
+
+# π to 50 digits, written here: the oracle of "kπ/12 rounded to d places" (decimal module)
+PI50 = "3.14159265358979323846264338327950288419716939937510"
+
+
+def rounded(k: int, places: int) -> str:
+    """kπ/12 rounded half-even to `places` decimal places, as a decimal string."""
+    with decimal.localcontext() as c:
+        c.prec = 60
+        x = decimal.Decimal(PI50) * k / 12
+        return str(x.quantize(decimal.Decimal(1).scaleb(-places),
+                              rounding=decimal.ROUND_HALF_EVEN))
+
+
+def ets_angle(text: str, snap: bool = True) -> sp.Expr:
+    robot = load_text(f"kingen: 1\nname: one\nets: Tz(0.1) Rx({text}) Rz(q1)\n", "one.yaml",
+                      snap=snap)
+    return next(e.value for e in robot.chain if e.kind == "Rx")
+
+
+@pytest.mark.parametrize("places", [4, 5, 6, 7, 8])
+def test_kpi12_rounded_to_its_written_places_is_exact(places):
+    """Every k in −24 … 24 (k ≠ 0): kπ/12 rounded to 4 … 8 places (oracle: the decimal
+    module on 50 digits of π) reads as exactly kπ/12 in an ETS, written plainly, with a
+    sign, or with an exponent; one unit more or less in the last place, or the same
+    digits cut to 3 places, stays the decimal it is."""
+    for k in [k for k in range(-24, 25) if k]:
+        exact = sp.pi * sp.Rational(k, 12)
+        text = rounded(k, places)
+        assert ets_angle(text) == exact, text
+        assert ets_angle(text + "e0") == exact and ets_angle(text + "E+00") == exact
+        mantissa = text.replace(".", "")
+        assert ets_angle(f"{mantissa}e-{places}") == exact, mantissa
+        unit = 10.0 ** -places
+        for off in (-1, 1):
+            other = f"{float(text) + off * unit:.{places}f}"
+            assert ets_angle(other) == sp.Float(float(other)), other
+        three = rounded(k, 3)
+        assert ets_angle(three) == sp.Float(float(three)), three
+
+
+def test_written_digits_rule_examples():
+    """The examples of docs/models.md: 4 or more places snap, 3 or fewer do not; a
+    trailing zero is a written digit (1.5708000 claims 7 places, π/2 is 1.5707963)."""
+    for text, exact in [("1.5708", sp.pi / 2), ("-1.5708", -sp.pi / 2), ("3.14159", sp.pi),
+                        ("3.1416", sp.pi), ("0.7854", sp.pi / 4), ("1.0472", sp.pi / 3),
+                        ("1.57080", sp.pi / 2), ("+1.5708e0", sp.pi / 2),
+                        ("0.15708e1", sp.pi / 2), ("-6.2832", -2 * sp.pi)]:
+        assert ets_angle(text) == exact, text
+    for text in ["1.571", "1.57", "1.5707", "1.5709", "1.5708000", "1.57080001", "0.0486795",
+                 "3.142", "0.785"]:
+        assert ets_angle(text) == sp.Float(float(text)), text
+    # only a number written alone: an expression of decimals keeps its value
+    assert ets_angle("2*0.7854") == sp.Float(2 * 0.7854)
+    assert ets_angle("(1.5708)") == sp.Float(1.5708)
+
+
+def test_written_digits_in_every_place_a_model_writes_an_angle():
+    """DH alpha and offset, an ETS transform, base rpy and tool rpy, planar theta: each
+    written 1.5708 reads as π/2 and is listed as written; `snap=False` and `snap: false`
+    keep the literal (Python's float of the text)."""
+    text = """kingen: 1
+name: arm
+dh:
+  convention: standard
+  links:
+    - {d: 0.3, alpha: 1.5708, offset: -0.7854}
+    - {a: 0.4, alpha: -1.571}
+base: {t: [0, 0, 0.1], rpy: [3.14159, 0, 1.5708]}
+tool: Tz(0.05) Ry(-1.5708)
+"""
+    robot = load_text(text, "arm.yaml")
+    assert robot.links[0].alpha == sp.pi / 2 and robot.links[0].offset == -sp.pi / 4
+    assert robot.links[1].alpha == sp.Float(-1.571)
+    assert [e.value for e in robot.base if e.is_rotation] == [sp.pi / 2, sp.pi]
+    assert [e.value for e in robot.tool if e.is_rotation] == [-sp.pi / 2]
+    assert sorted(s.literal for s in robot.snaps) == sorted(
+        ["1.5708", "-0.7854", "3.14159", "1.5708", "-1.5708"])
+    assert "dh.links[0].alpha: 1.5708 -> pi/2" in [str(s) for s in robot.snaps]
+    for literal in (load_text(text, "arm.yaml", snap=False),
+                    load_text(text + "snap: false\n", "arm.yaml")):
+        assert not literal.snaps and literal.links[0].alpha == sp.Float(1.5708)
+        assert [e.value for e in literal.tool if e.is_rotation] == [sp.Float(-1.5708)]
+    planar = load_text("kingen: 1\nname: p\nplanar: true\nets: Tx(0.5) Rz(q1)\n"
+                       "tool: {t: [0.1, 0], theta: 0.5236}\n", "p.yaml")
+    assert [e.value for e in planar.tool if e.is_rotation] == [sp.pi / 6]
+
+
+def test_the_puma_written_with_four_places_is_the_exact_puma():
+    """The Puma 560 with every ±π/2 written ±1.5708: the same model as the exact file
+    (its fingerprint), so the same 8-solution closed form; literal, it is not."""
+    text = (ROOT / "models" / "puma560.yaml").read_text()
+    text = text.replace("alpha: pi/2", "alpha: 1.5708").replace("alpha: -pi/2",
+                                                                  "alpha: -1.5708")
+    assert "1.5708" in text
+    robot = load_text(text, "puma.yaml")
+    exact = load(ROOT / "models" / "puma560.yaml")
+    assert robot.fingerprint() == exact.fingerprint()
+    assert load_text(text, "puma.yaml", snap=False).fingerprint() != exact.fingerprint()

@@ -4,6 +4,7 @@ bad and hostile URDFs. Chains are compared with Pinocchio in test_urdf.py."""
 from __future__ import annotations
 
 import importlib.metadata
+import math
 import random
 import re
 import time
@@ -145,7 +146,8 @@ def test_import_then_generate_is_byte_identical(tmp_path, capsys):
                           "--out", str(tmp_path / "a"))
     assert status == 0, err
     assert re.search(r"note: read 3 decimal values as exact \(.*1\.57079632679 -> pi/2.*\); "
-                     r"largest FK difference against the literal URDF: 1\.5e-11", err)
+                     r"largest FK difference against the literal URDF: 5\.1e-12 m in position, "
+                     r"1\.5e-11 rad in orientation over 1001", err)
     status, _, err = _run(capsys, str(model), "--out", str(tmp_path / "b"))
     assert status == 0, err
     names = sorted(p.name for p in (tmp_path / "a").iterdir())
@@ -361,3 +363,47 @@ def test_the_urdf_check_snaps_axes_as_the_model_does(tmp_path):
     literal = np.abs(vurdf.fkine(chain, Q) - reference.fkine(robot, Q)).max()
     assert exact < 1e-15 < literal < 1e-9
     assert vurdf.snap_difference(robot, Q) == pytest.approx(literal, rel=0.5)
+
+
+def test_urdf_rpy_written_with_four_places_snaps_and_the_note_says_by_how_much(tmp_path,
+                                                                              capsys):
+    """rpy written 1.5708 (as onshape-to-robot writes π/2) reads as π/2; the note gives
+    the pose change against the literal URDF: 0 m (nothing follows the joint) and
+    |1.5708 − π/2| = 3.67e-6 rad, the one snapped roll; --no-snap keeps 1.5708, and the
+    check's snapped URDF FK agrees with the model exactly."""
+    path = _write(tmp_path, TWO.replace('rpy="1.5707963267948966 0 0"', 'rpy="1.5708 0 0"'))
+    robot = kingen.load(path)
+    assert "Rx(pi/2)" in str(robot.chain)
+    assert [str(s) for s in robot.snaps] == ["joint j2: origin rpy roll: 1.5708 -> pi/2"]
+    Q = vurdf.samples(robot, 200)
+    exact = np.abs(vurdf.fkine(vurdf.snapped(robot.urdf.chain), Q) - reference.fkine(robot, Q))
+    assert exact.max() < 1e-15
+    status, _, err = _run(capsys, "show", str(path))
+    assert status == 0, err
+    delta = abs(1.5708 - math.pi / 2)
+    m = re.search(r"literal URDF: (\S+) m in position, (\S+) rad in orientation", err)
+    assert m and float(m.group(1)) < 1e-15 and float(m.group(2)) == pytest.approx(delta,
+                                                                                 rel=0.02)
+    literal = kingen.load(path, snap=False)
+    assert "Rx(1.5708)" in str(literal.chain) and not literal.snaps
+    status, _, err = _run(capsys, "show", str(path), "--no-snap")
+    assert status == 0 and "note: read" not in err
+    # three places are not enough: 1.571 stays a decimal
+    three = kingen.load(_write(tmp_path, TWO.replace('rpy="1.5707963267948966 0 0"',
+                                                     'rpy="1.571 0 0"'), "three.urdf"))
+    assert "Rx(1.571)" in str(three.chain) and not three.snaps
+
+
+def test_note_for_a_yaml_model_gives_the_change_against_its_literal_self(tmp_path, capsys):
+    """A DH model with alpha: 1.5708 and no URDF: the note compares with the same file
+    read literally; a 0.4 m link after the axis tilted by δ = 3.67e-6 rad moves by up to
+    0.4 δ (printed to 2 digits, reached within 10 % over 1001 configurations)."""
+    path = tmp_path / "arm.yaml"
+    path.write_text("kingen: 1\nname: arm\ndh:\n  convention: standard\n  links:\n"
+                    "    - {d: 0.3, alpha: 1.5708}\n    - {a: 0.4}\n", encoding="utf-8")
+    status, _, err = _run(capsys, "show", str(path))
+    assert status == 0, err
+    m = re.search(r"literal model: (\S+) m in position, (\S+) rad in orientation", err)
+    delta = abs(1.5708 - math.pi / 2)
+    assert m and float(m.group(2)) == pytest.approx(delta, rel=0.02)
+    assert 0.9 * 0.4 * delta <= float(m.group(1)) <= 1.04 * 0.4 * delta

@@ -19,6 +19,7 @@ from ..model.errors import KingenError
 from ..model.snap import snap_angle, snap_cosine
 from ..model.urdf import MOVABLE, UrdfJoint, read_urdf_file
 from ..model.values import Robot
+from . import reference
 from .fkine import c_fkine
 from .harness import Built
 from .report import TOLERANCE, CheckRow, max_error
@@ -123,6 +124,29 @@ def snap_difference(robot: Robot, Q: np.ndarray | None = None) -> float:
         return 0.0
     Q = samples(robot) if Q is None else Q
     return max_error(fkine(snapped(chain), Q), fkine(chain, Q))
+
+
+def pose_difference(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
+    """The largest position difference (model units) and orientation difference (the
+    angle of Raᵀ Rb, rad, from ‖Rb − Ra‖_F = 2√2 sin(θ/2)) between two batches of
+    homogeneous poses (spatial 4x4 or planar 3x3)."""
+    dp = float(np.abs(A[..., :-1, -1] - B[..., :-1, -1]).max())
+    chord = np.linalg.norm(A[..., :-1, :-1] - B[..., :-1, :-1], axis=(-2, -1))
+    return dp, float((2 * np.arcsin(np.minimum(1.0, chord / math.sqrt(8)))).max())
+
+
+def snap_pose_difference(robot: Robot, literal: Robot | None = None,
+                         Q: np.ndarray | None = None) -> tuple[str, float, float] | None:
+    """What snapping changes in the pose, over `Q` (default: `samples`): ("URDF",
+    position, angle) against the literal URDF when it is at hand, else ("model", …)
+    against `literal` (the same model read with ``snap=False``), else None."""
+    Q = samples(robot) if Q is None else Q
+    chain = urdf_chain(robot) if robot.urdf is not None and robot.urdf.snap else ()
+    if chain:
+        return ("URDF", *pose_difference(fkine(snapped(chain), Q), fkine(chain, Q)))
+    if literal is None:
+        return None
+    return ("model", *pose_difference(reference.fkine(robot, Q), reference.fkine(literal, Q)))
 
 
 def check_rows(built: Built, Q: np.ndarray) -> list[CheckRow]:
