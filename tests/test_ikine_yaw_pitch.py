@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import math
+import re
 import subprocess
 import tempfile
 from pathlib import Path
@@ -17,11 +18,12 @@ import pytest
 import sympy as sp
 
 import kingen
+import kingen.cli
 from kingen.kinematics.ikine import IKError, derive
 from kingen.kinematics.ikine.solution import task
 from kingen.model import sampling
-from kingen.model.snap import snap_robot
 from kingen.verify import check, harness, ikine, reference
+from kingen.verify import urdf as vurdf
 
 from helpers import ROOT
 
@@ -34,12 +36,15 @@ CLASS4, CLASS5 = "yaw + parallel pitch", "yaw + parallel pitch + roll"
 
 def so101() -> kingen.Robot:
     """The SO-101 from its URDF, whose angles are written 1.5708 and 3.14159: read as
-    π/2 and π (a snap tolerance of 1e-5 rad; axis 5 is 3.7e-6 rad off square as written)."""
-    return snap_robot(kingen.load(SO101_URDF, tip="gripper_frame_link", snap=False), 1e-5)
+    π/2 and π by their written digits, as by default (axis 5 is 3.7e-6 rad off square as
+    written)."""
+    return kingen.load(SO101_URDF, tip="gripper_frame_link")
 
 
 def robot_of(key: str) -> kingen.Robot:
-    return so101() if key == "so101" else kingen.load(ROOT / "models" / f"{key}.yaml")
+    if key == "so101":
+        return so101()
+    return kingen.load(ROOT / "models" / f"{key.removesuffix('_yaml')}.yaml")
 
 
 KEYS = ["pitch4", "pitch4_mdh", "pitch5", "so101"]
@@ -55,7 +60,8 @@ def built(key: str) -> harness.Built:
 
 
 @pytest.mark.parametrize("key, cls", [("pitch4", CLASS4), ("pitch4_mdh", CLASS4),
-                                      ("pitch5", CLASS5), ("so101", CLASS5)])
+                                      ("pitch5", CLASS5), ("so101", CLASS5),
+                                      ("so101_yaml", CLASS5)])
 def test_recognised_from_the_geometry(key, cls):
     sol = kingen.closed_form(robot_of(key))
     assert sol is not None and (sol.cls, sol.nsol, sol.branches) == (cls, 4, ["shoulder",
@@ -63,9 +69,80 @@ def test_recognised_from_the_geometry(key, cls):
 
 
 def test_so101_as_written_is_refused_with_the_failed_condition():
-    """1.5708 for π/2 tilts axis 5 by 3.7e-6 rad: not square to the pitch axes."""
+    """Literal (--no-snap), 1.5708 for π/2 tilts axis 5 by 3.7e-6 rad: not square to the
+    pitch axes, so the numerical IK only."""
     with pytest.raises(IKError, match=r"axis 5 is not perpendicular .* 0\.00021\d*° off"):
-        derive(kingen.load(SO101_URDF, tip="gripper_frame_link"))
+        derive(kingen.load(SO101_URDF, tip="gripper_frame_link", snap=False))
+    text = (ROOT / "models" / "so101.yaml").read_text()
+    literal = text.replace("(pi)", "(3.14159)").replace("(-pi)", "(-3.14159)").replace(
+        "(pi/2)", "(1.5708)").replace("(-pi/2)", "(-1.5708)")
+    assert "pi" not in literal.split("ets: |")[1]
+    with pytest.raises(IKError, match=r"axis 5 is not perpendicular"):
+        derive(kingen.model.parse.load_text(literal + "snap: false\n", "so101.yaml"))
+    # as written, by default: the same exact model as models/so101.yaml and the URDF
+    snapped = kingen.model.parse.load_text(literal, "so101.yaml")
+    assert len(snapped.snaps) == 9 and snapped.chain == so101().chain
+
+
+def test_so101_yaml_and_urdf_are_one_model_and_import_round_trips(tmp_path):
+    """models/so101.yaml (written by `kingen import`, angles snapped as exact) is the
+    URDF's model: the same chain, and `kingen import` writes it again byte for byte."""
+    yaml_model = kingen.load(ROOT / "models" / "so101.yaml")
+    urdf_model = so101()
+    assert yaml_model.chain == urdf_model.chain and not yaml_model.snaps
+    assert len(urdf_model.snaps) == 14
+    out = tmp_path / "so101.yaml"
+    assert kingen.cli.main(["import", str(SO101_URDF), "--tip", "gripper_frame_link",
+                            "--name", "so101", "-o", str(out)]) == 0
+    assert out.read_text() == (ROOT / "models" / "so101.yaml").read_text()
+
+
+def test_so101_urdf_on_the_command_line_emits_the_closed_form(tmp_path, capsys):
+    """`kingen models/so101.urdf` emits the yaw-pitch closed form (so101_ikine) and its
+    note states what snapping moves: the position difference against the literal URDF
+    agrees with Pinocchio's FK of the URDF as written against the numpy reference of the
+    snapped model (a few 1e-6 m), the orientation is ~1.6e-5 rad."""
+    pin = pytest.importorskip("pinocchio")
+    status = kingen.cli.main([str(SO101_URDF), "--tip", "gripper_frame_link", "--name",
+                              "so101", "--lang", "c", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert status == 0, err
+    assert "closed-form IK: yaw + parallel pitch + roll, 4 solutions" in err
+    assert "so101_ikine(" in (tmp_path / "o" / "so101.h").read_text()
+    m = re.search(r"read 14 decimal values as exact .* literal URDF: (\S+) m in position, "
+                  r"(\S+) rad in orientation over 1001 configurations", err)
+    assert m, err
+    robot = so101()
+    model = pin.buildModelFromUrdf(str(SO101_URDF))
+    data = model.createData()
+    tip = model.getFrameId("gripper_frame_link")
+    idx = [model.joints[model.getJointId(j)].idx_q for j in robot.urdf.joints]
+    Q = vurdf.samples(robot)
+    P = []
+    for q in Q:
+        v = pin.neutral(model)
+        v[idx] = q
+        pin.framesForwardKinematics(model, data, v)
+        P.append(data.oMf[tip].homogeneous)
+    dp, dr = vurdf.pose_difference(reference.fkine(robot, Q), np.array(P))
+    assert 1e-6 < dp < 1e-5 and 1e-5 < dr < 3e-5
+    assert float(m.group(1)) == pytest.approx(dp, rel=0.05)
+    assert float(m.group(2)) == pytest.approx(dr, rel=0.05)
+
+
+def test_so101_yaml_fk_of_ik_against_the_numpy_reference():
+    """The closed form of models/so101.yaml, in its generated Python (numpy batch): FK of
+    every solution by the numpy reference of the (snapped, exact) model reproduces the
+    task of the target to 1e-10, on 2,000 targets."""
+    b = built("so101_yaml")
+    Q = sampling.uniform(b.robot, 2000, 3)
+    X = reference.fkine(b.robot, Q)
+    S = b.py.ikine_batch(X.reshape(len(X), -1))
+    rows = [(m, row) for m in range(len(Q)) for row in S[m] if not np.isnan(row).any()]
+    assert len(rows) >= 2 * len(Q)
+    got = reference.fkine(b.robot, np.array([r for _, r in rows]))
+    want = X[[m for m, _ in rows]]
+    assert np.abs(task(b.solution, got) - task(b.solution, want)).max() < 1e-10
 
 
 def test_not_in_the_class_says_why():
@@ -207,6 +284,8 @@ def test_so101_fk_of_ik_against_pinocchio():
     snapped = sum(abs(float(sp.sympify(s.literal)) - float(sp.sympify(s.exact)))
                   for s in robot.snaps)
     assert len(robot.snaps) == 14 and snapped < 3e-5
+    print(f"\nSO-101 FK(IK) by Pinocchio: {count} solutions, worst {worst:.2e} "
+          f"(bound {snapped:.2e})")
     assert count >= 400 and worst < snapped
 
 

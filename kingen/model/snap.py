@@ -74,13 +74,11 @@ def snap_angle(v: float, tolerance: float = SNAP_TOLERANCE,
     it, or (given the literal `written` as in the file) written as kπ/12 rounded to at
     least `MIN_PLACES` decimal places (see the module docstring)."""
     k = round(v * 12 / math.pi)
-    exact = sp.pi * sp.Rational(k, 12) if k else sp.S.Zero
-    if abs(v - k * math.pi / 12) <= tolerance:
-        return exact
-    nd = _written_places(written) if written is not None and k else None
-    if nd is not None and MIN_PLACES <= nd[1] <= _MAX_PLACES and nd[0] == _rounded(k, nd[1]):
-        return exact
-    return None
+    if not abs(v - k * math.pi / 12) <= tolerance:
+        nd = _written_places(written) if written is not None and k else None
+        if nd is None or not MIN_PLACES <= nd[1] <= _MAX_PLACES or nd[0] != _rounded(k, nd[1]):
+            return None
+    return sp.pi * sp.Rational(k, 12) if k else sp.S.Zero
 
 
 def snap_cosine(v: float) -> float:
