@@ -792,10 +792,9 @@ def test_models(model, convention):
     f = F.factor(chain, convention)
     err = max_error(chain, f, 1000, seed=11)
     print(f"\n{robot.name} {convention}: {f}  (max error {err:.1e})")
-    # so101's URDF writes 6-digit angles (3.14159, 1.5708) that stay decimals: their
-    # factorisation loses digits in sympy's 15-digit Float arithmetic (measured 1.35e-11)
-    bound = 1e-10 if robot.name == "so101" else 1e-12
-    assert err <= bound
+    # (so101's 3.14159 and 1.5708 are read as π and π/2 now: 1.1e-15, was 1.35e-11 with
+    # them decimal, in sympy's 15-digit Float arithmetic)
+    assert err <= 1e-12
     # with the model's own constants, via the file format and kingen.verify.reference
     text = f.to_yaml(robot.name + "_dh", robot.parameters, qlim=robot.qlim,
                      configs=robot.configs)
@@ -805,7 +804,7 @@ def test_models(model, convention):
     values = {s.name: float(v) for s, v in robot.parameters.items()}
     want = ets_fk(chain, Q, values)
     got = reference.fkine(back, Q)
-    assert np.max(np.abs(got - (planar3(want) if robot.planar else want))) <= bound
+    assert np.max(np.abs(got - (planar3(want) if robot.planar else want))) <= 1e-12
     for name in robot.configs:
         q = np.array([robot.config_values(name)])
         assert _close(reference.fkine(back, q), reference.fkine(robot, q), 1e-12)

@@ -25,8 +25,8 @@ from helpers import ROOT, load_model
 
 PI = math.pi
 CLOSED = ["cobra600", "irb140", "leg", "pitch4", "pitch4_mdh", "pitch5", "planar2r",
-          "planar3r", "planar_rp", "puma560", "puma560_ets", "puma560_pedestal", "stanford",
-          "ur5"]
+          "planar3r", "planar_rp", "puma560", "puma560_ets", "puma560_pedestal", "so101",
+          "stanford", "ur5"]
 LANGS = ["C", "C float", "Python", "numpy"]
 # FK of a solution against its target; q against the expected one; singular below
 TOL = {"double": {"fk": 1e-10, "q": 1e-9, "recover": 1e-6, "singular": 1e-6},
