@@ -24,7 +24,7 @@ from .kinematics.ikine import IKError
 from .model.bounds import check_value
 from .model.errors import CheckError, CodegenError, KingenError, LimitError, ModelError
 from .model.expr import ExprError, parse_value
-from .model.parse import check_identifier, load, load_text, parse_ets
+from .model.parse import check_identifier, free_joint_error, load, load_text, parse_ets
 from .model.values import ETS
 from .model.writers import urdf_yaml, write_atomic
 from .verify import check, urdf
@@ -87,12 +87,14 @@ def _model_arguments(p: argparse.ArgumentParser, what: str = "robot model file (
                    help="keep decimal angles literal (default: angles within 1e-9 of a "
                    "multiple of pi/12, and direction cosines within 1e-9 of 0 or ±1, are "
                    "read as exact; this applies to YAML models too)")
-    f = p.add_argument_group("7-joint arms")
-    f.add_argument("--free-joint", metavar="K", type=int, dest="free_joint",
+    f = p.add_argument_group("7- and 8-joint arms")
+    f.add_argument("--free-joint", metavar="K[,K2]", dest="free_joint",
                    help="the joint (1-based) the closed-form IK leaves free: "
                    "<name>_ikine_free(T, qfree, q) takes its value (default: the model's "
                    "free_joint, else the first of joints 3, 7, 1, 2, 4, 5, 6 whose locking "
-                   "leaves a solvable 6-joint chain)")
+                   "leaves a solvable 6-joint chain); two joints K,K2 for an 8-joint arm, "
+                   "qfree[2] (default: the first pair that leaves one, prismatic joints "
+                   "first)")
 
 
 def _generate_parser() -> argparse.ArgumentParser:
@@ -179,16 +181,25 @@ def _load(args: argparse.Namespace, note: bool = True):
                          "or - for standard input")
     else:
         robot = load(path, args.base, args.tip, args.name, args.snap)
-    k = getattr(args, "free_joint", None)
-    if k is not None:
-        if robot.n != 7 or robot.planar:
-            raise ModelError(f"--free-joint is for spatial 7-joint arms; this model has "
-                             f"{robot.n} joints{' (planar)' if robot.planar else ''}",
-                             robot.path or None)
-        if not 1 <= k <= robot.n or robot.structure[k - 1] != "R":
-            raise ModelError(f"--free-joint must name a revolute joint 1 … {robot.n}, not "
-                             f"{k}", robot.path or None)
-        robot = replace(robot, free_joint=k - 1)
+    text = getattr(args, "free_joint", None)
+    if text is not None:
+        where = robot.path or None
+        parts = text.split(",")
+        if robot.n not in (7, 8) or robot.planar:
+            raise ModelError(free_joint_error(robot.structure, robot.planar, [], "--free-joint"),
+                             where)
+        if not all(x.strip().isdigit() and 1 <= int(x) <= robot.n for x in parts):
+            what = "a revolute joint" if robot.n == 7 else "joints"
+            raise ModelError(f"--free-joint must name {what} 1 … {robot.n}"
+                             f"{', two for an 8-joint arm (K,K2)' if robot.n == 8 else ''}, "
+                             f"not {text!r}", where)
+        ks = [int(x) for x in parts]
+        why = free_joint_error(robot.structure, robot.planar, ks, "--free-joint")
+        if why is not None:
+            if robot.n == 7 and len(ks) == 1:  # the one-joint wording users know
+                why = f"--free-joint must name a revolute joint 1 … {robot.n}, not {ks[0]}"
+            raise ModelError(why, where)
+        robot = replace(robot, free_joint=tuple(sorted(k - 1 for k in ks)))
     if note and robot.snaps:
         shown = "; ".join(str(s) for s in robot.snaps[:6])
         more = f"; … ({len(robot.snaps)} in all)" if len(robot.snaps) > 6 else ""
@@ -206,9 +217,15 @@ def _ik_note(robot, solution) -> str:
         why = api.ik_failure(robot).removesuffix("; use the numerical IK")
         return (f"no closed-form IK ({why}); emitted the numerical IK "
                 f"{robot.name}_ikine_num")
+    if solution.free is not None and len(solution.free) == 2:
+        a, b = (k + 1 for k in solution.free)
+        return (f"closed-form IK: {solution.cls}, {solution.nsol} solutions for each value "
+                f"of joints {a} and {b} ({robot.name}_ikine_free with qfree[2]; no "
+                f"_ikine_nearest for two free joints), and the numerical IK "
+                f"{robot.name}_ikine_num")
     if solution.free is not None:
         return (f"closed-form IK: {solution.cls}, {solution.nsol} solutions for each value "
-                f"of joint {solution.free + 1} ({robot.name}_ikine_free, "
+                f"of joint {solution.free[0] + 1} ({robot.name}_ikine_free, "
                 f"{robot.name}_ikine_nearest), and the numerical IK {robot.name}_ikine_num")
     return (f"closed-form IK: {solution.cls}, {solution.nsol} solutions ({robot.name}_ikine, "
             f"{robot.name}_ikine_config, {robot.name}_ikine_nearest), and the numerical IK "

@@ -305,6 +305,22 @@ def _sequence(ctx: _Ctx, node: yaml.Node, what: str, expected: str = "a list") -
     return list(node.value)
 
 
+def free_joint_error(structure: str, planar: bool, ks: list[int], what: str) -> str | None:
+    """Why the 1-based joints `ks` cannot be the free joints of an arm of `structure`
+    (None if they can): one revolute joint of a spatial 7-joint arm, or two distinct
+    joints of a spatial 8-joint arm (the 6-joint chain left is solved in closed form)."""
+    n = len(structure)
+    if n not in (7, 8) or planar:
+        return (f"{what} is for spatial 7-joint arms (one free joint) and 8-joint arms "
+                f"(two); this model has {n} joints{' (planar)' if planar else ''}")
+    if len(ks) != n - 6 or len(set(ks)) != len(ks):
+        count = "one joint" if n == 7 else "two distinct joints"
+        return f"{what} of a {n}-joint arm names {count}, not {', '.join(map(str, ks))}"
+    if n == 7 and structure[ks[0] - 1] != "R":
+        return f"{what} {ks[0]} is prismatic: expected a revolute joint"
+    return None
+
+
 def _bool(ctx: _Ctx, node: yaml.Node, what: str) -> bool:
     text = _scalar(ctx, node, what, "true or false").lower()
     if text in ("true", "yes", "on"):
@@ -669,17 +685,20 @@ def load_text(text: str, file: str = "<string>", *, snap: bool = True) -> Robot:
     free_joint = None
     if "free_joint" in top:  # 1-based in the file, like the CLI's --free-joint
         fnode = top["free_joint"][1]
-        raw = _scalar(ctx, fnode, "free_joint", f"a joint number 1 … {chain.n}")
-        if not re.fullmatch(r"[0-9]+", raw) or not 1 <= int(raw) <= chain.n:
-            raise ctx.error(fnode, f"free_joint must be a joint number 1 … {chain.n}, not "
-                            f"{shorten(raw)!r}")
-        if chain.structure[int(raw) - 1] != "R":
-            raise ctx.error(fnode, f"free_joint {raw} is prismatic: expected a revolute "
-                            "joint")
-        if chain.n != 7 or planar:
-            raise ctx.error(fnode, f"free_joint is for spatial 7-joint arms; this model has "
-                            f"{chain.n} joints{' (planar)' if planar else ''}")
-        free_joint = int(raw) - 1
+        expected = f"a joint number 1 … {chain.n}, or a list of two"
+        nodes = (_sequence(ctx, fnode, "free_joint", expected)
+                 if isinstance(fnode, yaml.SequenceNode) else [fnode])
+        ks = []
+        for node in nodes:
+            raw = _scalar(ctx, node, "free_joint", expected)
+            if not re.fullmatch(r"[0-9]+", raw) or not 1 <= int(raw) <= chain.n:
+                raise ctx.error(node, f"free_joint must be a joint number 1 … {chain.n}, "
+                                f"not {shorten(raw)!r}")
+            ks.append(int(raw))
+        why = free_joint_error(chain.structure, planar, ks, "free_joint")
+        if why is not None:
+            raise ctx.error(fnode, why)
+        free_joint = tuple(sorted(k - 1 for k in ks))
     source = _urdf_source(ctx, top["urdf"][1], chain.n) if "urdf" in top else None
     if "snap" in top:
         snap = snap and _bool(ctx, top["snap"][1], "snap")

@@ -213,8 +213,9 @@ class Robot:
     sha256: str = ""
     urdf: UrdfSource | None = None  # set for a chain read from (or imported from) a URDF
     snaps: tuple[Snap, ...] = ()  # values read as exact multiples of pi/12 (or 0, ±1)
-    # 7-joint arms: the joint (0-based) the free-joint IK locks; None: the default choice
-    free_joint: int | None = None
+    # 7-joint arms: the joint (0-based) the free-joint IK locks, as a 1-tuple; 8-joint arms:
+    # the two it locks (ascending); None: the default choice
+    free_joint: tuple[int, ...] | None = None
 
     @property
     def planar(self) -> bool:
@@ -244,8 +245,13 @@ class Robot:
         content = repr((self.convention, self.planar, str(self.full_chain()), self.links,
                         sorted((str(k), sp.srepr(v)) for k, v in self.parameters.items()),
                         self.joint_limits())
-                       + (() if self.free_joint is None else (("free", self.free_joint),)))
+                       + (() if self.free_joint is None else (("free", self._free_key()),)))
         return hashlib.sha256(content.encode()).hexdigest()
+
+    def _free_key(self) -> int | tuple[int, ...]:
+        # one free joint as the int it was before pairs existed: fingerprints unchanged
+        free = self.free_joint or ()
+        return free[0] if len(free) == 1 else free
 
     def full_chain(self) -> ETS:
         """base · links · tool as one ETS."""

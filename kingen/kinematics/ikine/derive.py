@@ -59,7 +59,7 @@ from .yaw_pitch import derive_yaw_pitch
 # the spatial classes, for the message of an arm outside them (one list, kept in step)
 COVERED = ("closed forms cover 3-joint position arms, SCARA (RRPR), yaw-pitch 4R/5R arms, "
            "6-joint arms with a spherical wrist or three parallel axes (at either end) and "
-           "7-joint arms with a free joint; use the numerical IK")
+           "7-joint arms with a free joint (8-joint arms with two); use the numerical IK")
 
 
 def _classify(robot: Robot) -> tuple[str, str]:
@@ -87,10 +87,11 @@ def _classify(robot: Robot) -> tuple[str, str]:
 def derive(robot: Robot, samples: _Samples | None = None) -> Solution:
     """Derive the closed-form IK of `robot` (raises IKError outside the classes); a 6-joint
     arm outside the forward classes is tried read from the tool back (`inverted`), a
-    7-joint arm with one joint locked (`free`). `samples`: the consistent sample points
-    for sign tests, when `robot` cannot give them itself (a chain with a locked joint)."""
-    if robot.n == 7 and not robot.planar and samples is None:
-        # 7 joints: lock one (the model's free_joint, or the first that leaves a
+    7-joint arm with one joint locked (`free`), an 8-joint arm with two. `samples`: the
+    consistent sample points for sign tests, when `robot` cannot give them itself (a chain
+    with a locked joint)."""
+    if robot.n in (7, 8) and not robot.planar and samples is None:
+        # 7 (8) joints: lock one (two: the model's free_joint, or the first that leaves a
         # solvable 6R) and solve the rest for each value of it
         return derive_free(robot, robot.free_joint, derive)
     try:

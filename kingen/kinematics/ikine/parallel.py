@@ -34,7 +34,7 @@ from ..guards import residue_or, wrap_angle
 from .chain import _axis_vec, _Chain, _inv, _perp, _prod
 from .forms import _linear_cs, _revolute_candidates, _Samples
 from .position import _solve_position
-from .solution import QFREE, IKError, Step
+from .solution import FREE_SYMBOLS, QFREE_PAIR, IKError, Step
 
 CLASS = "three parallel axes"
 # |sin q5|² below this is the wrist singularity: there a wrong ψ costs an orientation
@@ -42,6 +42,9 @@ CLASS = "three parallel axes"
 SINGULAR_TOL = 1e-22
 GEOMETRY_TOL = 1e-9  # m, rad: axes "meet" / "are parallel" within this (exact after snapping)
 FREE_PROBE = 0.7  # rad: the value of a locked joint at which its chain's axes are read
+# every free-joint symbol at the probe (two free joints: 0.7 and 0.3, rad or m, so that a
+# pair of locked joints is not read at a coincidence of equal values)
+PROBES = {s: FREE_PROBE for s in FREE_SYMBOLS} | {QFREE_PAIR[1]: 0.3}
 
 
 Line = tuple[np.ndarray, np.ndarray]
@@ -55,7 +58,7 @@ def _lines(chain: _Chain) -> list[Line]:
     for k, e in enumerate(chain.joints):
         # a locked chain (free-joint class): its constants hold qfree; the geometry is
         # read at a generic value of it (the derived solver is checked at sampled ones)
-        f = np.array(m.xreplace({QFREE: FREE_PROBE}).evalf(), dtype=float)
+        f = np.array(m.xreplace(PROBES).evalf(), dtype=float)
         out.append((f[:3, 3], f[:3, "xyz".index(e.axis)]))
         m = m * chain.mats[k].subs(joint_symbol(k), 0) * chain.consts[k + 1]
     return out

@@ -8,7 +8,7 @@ import sympy as sp
 from ...model.values import Robot, joint_symbol
 from .chain import _Chain, _inv, _prod
 from .forms import _Candidate, _chop, _prismatic_candidates, _revolute_candidates, _Samples
-from .solution import QFREE, IKError, Step
+from .solution import FREE_SYMBOLS, IKError, Step
 
 
 def _position_equations(chain: _Chain, upto: int, w: sp.Matrix, p: sp.Matrix) -> list[sp.Expr]:
@@ -38,7 +38,7 @@ def _position_equations(chain: _Chain, upto: int, w: sp.Matrix, p: sp.Matrix) ->
                 eqs.append(sum(lhs[i]**2 for i in range(3) if i != a)
                            - sum(v[i]**2 for i in range(3) if i != a))
     eqs = [_chop(sp.expand(e)) for e in eqs]
-    if any(e.has(QFREE) for e in eqs):
+    if any(e.has(*FREE_SYMBOLS) for e in eqs):
         eqs = [_pythagoras(e) for e in eqs]
     return eqs
 

@@ -15,6 +15,14 @@ from ..guards import wrap_angle
 from ..numeric import compile_lines, pose_function, printer
 
 QFREE = sp.Symbol("qfree", real=True)  # the free joint's value, an input of _ikine_free
+# two free joints (8-joint arms): their values, qfree[0] and qfree[1] of _ikine_free
+QFREE_PAIR = (sp.Symbol("qfree_1", real=True), sp.Symbol("qfree_2", real=True))
+FREE_SYMBOLS = (QFREE, *QFREE_PAIR)  # every symbol a locked chain's constants may hold
+
+
+def free_symbols(count: int) -> tuple[sp.Symbol, ...]:
+    """The input symbols of `count` free joints: (QFREE,) for one, QFREE_PAIR for two."""
+    return (QFREE,) if count == 1 else QFREE_PAIR[:count]
 
 
 class IKError(KingenError):
@@ -44,8 +52,9 @@ class Solution:
     steps: list[Step]
     branches: list[str]  # a name per σ: "shoulder", "elbow", "wrist"
     sigmas: list[sp.Symbol] = field(default_factory=list)
-    # free-joint class: the 0-based index of the joint whose value is the input QFREE
-    free: int | None = None
+    # free-joint class: the 0-based indices of the joints whose values are the inputs
+    # (`free_symbols(len(free))`: one joint of a 7-joint arm, two of an 8-joint arm)
+    free: tuple[int, ...] | None = None
     # yaw-pitch arms: axis 1 in the world (its direction in the tool frame, Rᵀ u, is the
     # orientation up to the yaw), and for 4 joints the tool-frame approach axis v (whose
     # elevation (R v)·u is the task's pitch); None for the other classes
@@ -109,7 +118,7 @@ def output(sol: Solution, j: int, st: Step) -> sp.Expr:
     """A joint's output: revolute angles wrapped to (−π, π], except a bare atan2 (already
     in that range)."""
     v = joint_symbol(j)
-    if sol.robot.structure[j] != "R" or isinstance(st.expr, sp.atan2) or st.expr == QFREE:
+    if sol.robot.structure[j] != "R" or isinstance(st.expr, sp.atan2) or st.expr in FREE_SYMBOLS:
         return v
     return wrap_angle(v)
 
@@ -129,8 +138,9 @@ def numeric_solver(sol: Solution):
     the generated-code printer: target (flat) → (NSOL, N) in configuration order."""
     names = {s: f"t[{i}]" for i, s in enumerate(sol.target_symbols)}
     names |= {s: f"g[{k}]" for k, s in enumerate(sol.sigmas)}
-    if sol.free is not None:  # the free joint's value follows the target: t[16]
-        names[QFREE] = f"t[{len(sol.target_symbols)}]"
+    if sol.free is not None:  # the free joints' values follow the target: t[16], t[17]
+        for i, s in enumerate(free_symbols(len(sol.free))):
+            names[s] = f"t[{len(sol.target_symbols) + i}]"
     p = printer(names)
     lines = ["def solve(t, g):"]
     lines += [f"    {st.symbol.name} = {p.doprint(st.expr)}" for st in sol.steps]
@@ -154,11 +164,11 @@ def numeric_solver(sol: Solution):
 
 def target_of(sol: Solution, T: np.ndarray, q: np.ndarray | None = None) -> list[float]:
     """The target values (flat, in target_symbols order) for a pose T from fkine; for
-    the free-joint class followed by the free joint's value, q[free] (q: T's joints)."""
+    the free-joint class followed by the free joints' values, q[free] (q: T's joints)."""
     if sol.free is not None:
         if q is None:
             raise ValueError("a free-joint solver needs the free joint's value")
-        return [float(x) for x in np.asarray(T).reshape(-1)] + [float(q[sol.free])]
+        return [float(x) for x in np.asarray(T).reshape(-1)] + [float(q[k]) for k in sol.free]
     if sol.target in ("T16", "T9"):
         return [float(x) for x in np.asarray(T).reshape(-1)]
     dim = 2 if sol.target == "p2" else 3

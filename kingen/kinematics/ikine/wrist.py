@@ -13,7 +13,7 @@ from ...model.values import ET, joint_symbol
 from ..numeric import pose_function
 from .chain import _axis_vec, _Chain, _inv, _perp, _rot
 from .forms import _revolute_candidates
-from .solution import QFREE, IKError, Solution, Step, numeric_solver, sigma_bits, target_of
+from .solution import FREE_SYMBOLS, IKError, Solution, Step, numeric_solver, sigma_bits, target_of
 
 
 def _solve_wrist(chain: _Chain, Rw: sp.Matrix, steps: list[Step], branches: list[str],
@@ -64,7 +64,7 @@ def _wrist_centre(chain: _Chain) -> tuple[sp.Matrix, sp.Matrix]:
     a4, a5, a6 = (_axis_vec(e.axis, 3) for e in (j4, j5, j6))
     R4, t4, R5, t5 = C4[:3, :3], C4[:3, 3], C5[:3, :3], C5[:3, 3]
     eqs = list(R4.T * (lam * a4 - t4) - mu * a5) + list(R5.T * (mu * a5 - t5) - nu * a6)
-    if any(e.has(QFREE) for e in eqs):  # a locked chain (`free`) locked inside the wrist
+    if any(e.has(*FREE_SYMBOLS) for e in eqs):  # a locked chain (`free`) locked inside the wrist
         raise IKError("joints 4–6 are separated by the locked joint: no fixed spherical "
                       "wrist")
     sol = sp.solve(eqs, [lam, mu, nu], dict=True)
