@@ -178,9 +178,9 @@ def main() -> None:
     args = ap.parse_args()
     robot = kingen.load(args.model)
     sol = kingen.solve_ik(robot)
-    if sol.free is None:
-        raise SystemExit(f"{robot.name}: not a free-joint class ({sol.cls})")
-    k = sol.free
+    if sol.free is None or len(sol.free) != 1:
+        raise SystemExit(f"{robot.name}: not the one-free-joint class ({sol.cls})")
+    k = sol.free[0]
     lim = np.array(robot.joint_limits(), float)
     rng = np.random.default_rng(1)
     Q = rng.uniform(lim[:, 0] + 0.2, lim[:, 1] - 0.2, (NT, robot.n))

@@ -91,11 +91,12 @@ def check_float(robot: Robot, files: dict[str, str], solution: Solution | None =
             return report
         X = ikine.targets(sol, Q)
         if sol.free is not None:
-            S = ikine.c_ikine_free(built, sol, X, Q[:, sol.free])
+            S = ikine.c_ikine_free(built, sol, X, ikine.free_values(sol, Q))
             st = ikine.evaluate(sol, Q, S)
             report.rows.append(CheckRow("ikine_free residual", "C float", st.samples,
                                         st.max_residual, FLOAT_IK_TOLERANCE, st.note()))
-            report.rows.extend(ikine.nearest_rows(built, Q, X, FLOAT_IK_TOLERANCE))
+            if len(sol.free) == 1:  # no ikine_nearest for two free joints
+                report.rows.extend(ikine.nearest_rows(built, Q, X, FLOAT_IK_TOLERANCE))
             report.rows.append(ikine.free_reachability(built, "C float"))
             return report
         st = ikine.evaluate(sol, Q, ikine.c_ikine(built, sol, X))

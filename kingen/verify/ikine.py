@@ -50,8 +50,8 @@ def at_singularity(robot: Robot, sol: Solution, Q: np.ndarray, threshold: float 
     T = reference.fkine(robot, P.reshape(-1, n))
     X = task(sol, T).reshape(len(Q), 2 * n, -1)
     J = np.swapaxes((X[:, :n] - X[:, n:]) / (2 * h), 1, 2)  # (M, task, N)
-    if sol.free is not None:  # the free joint is given: singular means the locked chain is
-        J = np.delete(J, sol.free, axis=2)
+    if sol.free is not None:  # the free joints are given: singular means the locked chain is
+        J = np.delete(J, list(sol.free), axis=2)
     return np.linalg.svd(J, compute_uv=False)[:, -1] < threshold
 
 
@@ -241,20 +241,29 @@ def nearest_inputs(robot: Robot, Qs: np.ndarray, seed: int = 11) -> np.ndarray:
     return P
 
 
+def free_values(sol: Solution, Q: np.ndarray) -> np.ndarray:
+    """The free joints' values of the configurations Q (M, N), as ikine_free takes them:
+    (M,) for one free joint, (M, 2) for two."""
+    return Q[:, sol.free[0]] if len(sol.free) == 1 else Q[:, list(sol.free)]
+
+
 def c_ikine_free(built, sol: Solution, X: np.ndarray, qfree: np.ndarray) -> np.ndarray:
     """The compiled `<prefix>ikine_free(T, qfree, q)` for every target row of X at the
-    free joint's value qfree[m]: (M, NSOL, N); its return value must be the number of
-    valid rows."""
+    free joint's value qfree[m] (two free joints: the pair qfree[m] of (M, 2), passed as
+    `qfree[2]`): (M, NSOL, N); its return value must be the number of valid rows."""
     ffi, lib = built.ffi, built.lib
     ctype = "float" if built.real == "float" else "double"
     fn = getattr(lib, built.prefix + "ikine_free")
     t = ffi.new(f"{ctype}[]", X.shape[1])
+    pair = ffi.new(f"{ctype}[2]") if len(sol.free) == 2 else None
     out = ffi.new(f"{ctype}[]", sol.nsol * sol.robot.n)
     q = ffi.cast(ffi.typeof(fn).args[2], out)
     S = np.empty((len(X), sol.nsol, sol.robot.n))
     for m, (x, qf) in enumerate(zip(X, qfree, strict=True)):
         t[0:len(x)] = [float(v) for v in x]
-        n = fn(t, float(qf), q)
+        if pair is not None:
+            pair[0:2] = [float(v) for v in qf]
+        n = fn(t, float(qf) if pair is None else pair, q)
         S[m] = np.array(ffi.unpack(out, sol.nsol * sol.robot.n)).reshape(sol.nsol, -1)
         if n != int((~np.isnan(S[m]).any(axis=1)).sum()):
             raise AssertionError("ikine_free's return value is not the number of valid rows")
@@ -274,9 +283,9 @@ def far_targets(sol: Solution) -> np.ndarray:
 
 def free_rows(built, Qs: np.ndarray, X: np.ndarray) -> list[tuple[str, str, np.ndarray]]:
     """(function, language, solutions) of the free-joint class at qfree = each sample's
-    own value of the free joint (C, scalar Python, numpy batch)."""
+    own value of the free joints (C, scalar Python, numpy batch)."""
     sol = built.solution
-    QF = Qs[:, sol.free]
+    QF = free_values(sol, Qs)
     results = []
     if built.lib is not None:
         results.append(("ikine_free", "C", c_ikine_free(built, sol, X, QF)))
@@ -289,12 +298,15 @@ def free_rows(built, Qs: np.ndarray, X: np.ndarray) -> list[tuple[str, str, np.n
 
 
 def free_reachability(built, lang: str) -> CheckRow:
-    """Unreachable targets (1 km out) give NaN rows at every value of the free joint."""
+    """Unreachable targets (1 km out) give NaN rows at every value of the free joint
+    (two free joints: 9 pairs, the second value running backwards)."""
     sol = built.solution
     far = far_targets(sol)
     qf = np.linspace(-math.pi, math.pi, 9)
+    if len(sol.free) == 2:
+        qf = np.column_stack([qf, qf[::-1]])
     X = np.repeat(far, len(qf), axis=0)
-    QF = np.tile(qf, len(far))
+    QF = np.tile(qf, (len(far),) + (1,) * (qf.ndim - 1))
     if lang.startswith("C"):
         S = c_ikine_free(built, sol, X, QF)
     else:
@@ -334,6 +346,8 @@ def check_rows(built, Q) -> list:
     if sol.free is not None:
         rows += [free_reachability(built, lang) for lang, ok in
                  (("C", built.lib is not None), ("Python", built.py is not None)) if ok]
+        if len(sol.free) == 2:  # no ikine_nearest for two free joints
+            return rows
         # the scalar Python search (up to MAX_FREE_CALLS ikine_free calls a target) on
         # the first FREE_PYTHON_NEAREST targets: the whole set takes minutes
         return rows + nearest_rows(built, Qs, X, python_samples=FREE_PYTHON_NEAREST)

@@ -1,6 +1,11 @@
 """Lowering of the free-joint class (`kinematics.ikine.free`): `ikine_free(T, qfree, q)`,
 every configuration for one value of the free joint, and `ikine_nearest(T, q_prev, q)`,
 which searches the free joint near q_prev[K] with a bounded number of `ikine_free` calls.
+Two free joints (8-joint arms): `ikine_free(T, qfree[2], q)` only. No `ikine_nearest` for
+them: the 1-D search below would become a 2-D one (the 11 offsets squared, 121 calls of
+ikine_free before any refinement, and golden section has no 2-D counterpart that keeps the
+bracket), so it is not emitted; callers who track a path hold the free joints at their
+previous values instead (`kingen.traj.ikine_path` does).
 
 The search of `ikine_nearest` (the templates implement it, C and Python alike), with
 d(qf) the least squared distance to q_prev over the rows of ikine_free(T, qf) within the
@@ -24,6 +29,7 @@ import sympy as sp
 
 from ...kinematics.ikine import algebraic_trig
 from ...kinematics.ikine.solution import (
+    QFREE_PAIR,
     TARGET_DOC,
     Solution,
     config_letters,
@@ -62,16 +68,28 @@ def free_functions(sol: Solution) -> list[ir.Function]:
         rows += by_bits[sigma_bits(sol, cfg)]
     defs_all = [(s, fold_constants(e)) for s, e in seen.items()]
     qarr = ir.Array("q", (sol.nsol, robot.n), "solutions, one row per configuration")
-    k = sol.free
-    doc = (f"All {sol.nsol} closed-form solutions for a {TARGET_DOC[sol.target]} with joint "
-           f"{k + 1} (the free joint) at qfree: row k is configuration k, invalid rows are "
-           "NaN.")
-    fn = ir.build("ikine_free", doc, [(tarr, sol.target_symbols)],
-                  [(qarr, [fold_constants(r) for r in rows])], defs_all)
+    inputs = [(tarr, sol.target_symbols)]
+    if len(sol.free) == 1:
+        k = sol.free[0]
+        doc = (f"All {sol.nsol} closed-form solutions for a {TARGET_DOC[sol.target]} with "
+               f"joint {k + 1} (the free joint) at qfree: row k is configuration k, invalid "
+               "rows are NaN.")
+    else:  # qfree[2] is an input array, printed qfree[0], qfree[1] like T's entries
+        k = None
+        inputs.append((ir.Array("qfree", (2,), "the free joints' values"), list(QFREE_PAIR)))
+        a, b = (j + 1 for j in sol.free)
+        doc = (f"All {sol.nsol} closed-form solutions for a {TARGET_DOC[sol.target]} with "
+               f"joints {a} and {b} (the free joints) at qfree[0] and qfree[1]: row k is "
+               "configuration k, invalid rows are NaN.")
+    fn = ir.build("ikine_free", doc, inputs, [(qarr, [fold_constants(r) for r in rows])],
+                  defs_all)
     fn.kind = "ikine_free"
     fn.extra = {"nsol": sol.nsol, "target": sol.target, "cls": sol.cls, "free": k,
-                "branches": sol.branches, "target_doc": TARGET_DOC[sol.target],
+                "frees": list(sol.free), "branches": sol.branches,
+                "target_doc": TARGET_DOC[sol.target],
                 "letters": config_letters(sol), "named": False}
+    if k is None:
+        return [fn]
     joints = [(kind, lim) for kind, lim in zip(robot.structure, robot.limits(), strict=True)]
     unlimited = [j for j, (kind, lim) in enumerate(joints) if kind == "R" and lim is None]
     near = ir.Function(
