@@ -46,7 +46,9 @@ def check_batch(robot: Robot, files: dict[str, str], solution: Solution | None =
             report.rows.append(CheckRow("fkine_batch", "C batch", m, max_error(
                 out, reference.fkine(robot, Q).reshape(m, size)), TOLERANCE,
                 "vs the reference FK"))
-    if solution is not None:
+    # the free-joint classes have no _ikine_batch (their batch C has fkine, jacob0 and
+    # ikine_num only): nothing to check there
+    if solution is not None and solution.free is None:
         Qs = np.vstack([sampling.with_degenerate(robot, 10 * m), Q])
         X = np.ascontiguousarray(ikine.targets(solution, Qs))
         S = np.empty((len(X), solution.nsol, robot.n))
