@@ -64,7 +64,7 @@ def test_iiwa_locks_joint_3_by_default():
     """The first joint whose locking leaves a solvable 6R, in the order 3, 7, 1, …: for
     the SRS iiwa, joint 3 (joints 5–7 then form the spherical wrist)."""
     sol = kingen.solve_ik(load_model("iiwa14"))
-    assert sol.free == 2 and sol.nsol == 8
+    assert sol.free == (2,) and sol.nsol == 8
     assert sol.cls == "free joint 3 (spherical wrist)"
     # the locked chain has 6 joints and joint 3's rotation as a constant in qfree
     locked = locked_robot(load_model("iiwa14"), 2)
@@ -243,8 +243,8 @@ def test_free_joint_option_and_model_key(capsys, tmp_path):
     assert "spatial 7-joint arms" in capsys.readouterr().err
     text = (ROOT / "models" / "iiwa14.yaml").read_text()
     robot = kingen.load_text(text + "free_joint: 1\n", "iiwa_free1.yaml")
-    assert robot.free_joint == 0 and kingen.kinematics.ikine.derive(robot).free == 0
-    assert kingen.solve_ik(robot).free == 0
+    assert robot.free_joint == (0,) and kingen.kinematics.ikine.derive(robot).free == (0,)
+    assert kingen.solve_ik(robot).free == (0,)
     lines = text.count("\n") + 1
     with pytest.raises(kingen.ModelError, match=rf"iiwa_bad.yaml:{lines}:.*free_joint must be"):
         kingen.load_text(text + "free_joint: 0\n", "iiwa_bad.yaml")
@@ -272,7 +272,7 @@ def test_panda_locks_joint_7_and_inverts_the_chain():
     row reproduces its target (numpy reference), q is recovered unless singular."""
     robot = load_model("panda")
     sol = kingen.solve_ik(robot)
-    assert sol.free == 6 and sol.nsol == 8 and "chain inverted" in sol.cls
+    assert sol.free == (6,) and sol.nsol == 8 and "chain inverted" in sol.cls
     files = kingen.generate(robot, ["c"])
     b = harness.build(robot, files, Path(_tmp.name) / "panda", sol)
     Q = sampling.with_degenerate(robot, 2000, seed=43)

@@ -315,7 +315,9 @@ def free_joint_error(structure: str, planar: bool, ks: list[int], what: str) -> 
                 f"(two); this model has {n} joints{' (planar)' if planar else ''}")
     if len(ks) != n - 6 or len(set(ks)) != len(ks):
         count = "one joint" if n == 7 else "two distinct joints"
-        return f"{what} of a {n}-joint arm names {count}, not {', '.join(map(str, ks))}"
+        article = "an" if n == 8 else "a"
+        return (f"{what} of {article} {n}-joint arm names {count}, not "
+                f"{', '.join(map(str, ks))}")
     if n == 7 and structure[ks[0] - 1] != "R":
         return f"{what} {ks[0]} is prismatic: expected a revolute joint"
     return None
