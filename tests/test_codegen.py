@@ -92,7 +92,7 @@ def test_numerical_check_passes(rendered):
     # scalar ikine_num: 100; free-joint class: its 1 km reachability rows (27 targets) and
     # its scalar-Python nearest search (FREE_PYTHON_NEAREST targets, up to 29 ikine_free
     # calls each)
-    free = robot.n == 7 and kingen.closed_form(robot) is not None
+    free = robot.n in (7, 8) and kingen.closed_form(robot) is not None
     ik = [r for r in report.rows if r.function.startswith("ikine")
           and not (r.function == "ikine_num" and r.language == "Python")
           and not (free and (r.function.startswith("ikine_free reachability")
