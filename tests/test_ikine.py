@@ -203,7 +203,7 @@ def test_classes_recognised(model, nsol, cls):
 
 @pytest.mark.parametrize("model, why", [
     ("hyper3d", "10-joint spatial arm .*yaw-pitch 4R/5R arms.*7-joint arms with a free "
-                "joint; use the numerical IK"),
+                r"joint \(8-joint arms with two\); use the numerical IK"),
     ("planar1r", "planar R"), ("baxter_left", "7-joint"),
 ])
 def test_unsupported_classes_say_why(model, why):
