@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import kingen
+from kingen import traj
 from kingen.cli import main
 from kingen.kinematics.ikine.free import default_pairs
 from kingen.model import sampling
@@ -346,3 +347,18 @@ def test_check_rows_of_two_free_joints():
         assert r.ok, r
         if r.function == "ikine_free":
             assert r.samples == 11_000
+
+
+def test_path_holds_the_free_joints():
+    """kingen.traj.ikine_path on the gantry (no _ikine_nearest for two free joints): a
+    0.2 m line in x of 50 steps at a fixed orientation is followed in closed form with the
+    linear axes held at their start (the UR5 reaches it), every pose reproduced (1e-10)."""
+    robot = load_model("gantry_ur5")
+    q0 = np.array([0.8, -0.1, 0.3, -1.2, 1.3, -0.4, 1.1, 0.2])
+    Ts = np.repeat(reference.fkine(robot, q0[None]), 50, axis=0)
+    Ts[:, 0, 3] += np.linspace(0.0, 0.2, 50)
+    path = traj.ikine_path(robot, Ts, q0)
+    assert path.method == "closed form" and path.failed == []
+    np.testing.assert_array_equal(path.q[:, :2], np.repeat(q0[None, :2], 50, axis=0))
+    assert np.abs(gantry_fk(path.q) - Ts).max() <= 1e-10
+    assert np.abs(np.diff(path.q, axis=0)).max() < 0.1
