@@ -3,6 +3,10 @@
 
     python bench/ikine_free_bench.py                         # models/iiwa14.yaml
     python bench/ikine_free_bench.py --model models/X.yaml
+    python bench/ikine_free_bench.py --model models/gantry_ur5.yaml  # two free joints
+
+Two free joints (8-joint arms): `_ikine_free(T, qfree[2], q)` only (no `_ikine_nearest` is
+emitted for them).
 
 Inputs: 4,096 reachable targets, fkine (kingen's numpy reference) of joint vectors
 uniform within the joint limits by 0.2 rad; `_ikine_free` is called at qfree = the joint
@@ -49,7 +53,11 @@ HARNESS = r"""
 #include <time.h>
 #include "NAME.h"
 
-static double T[NT][16], QP[NT][DOF], QF[NT];
+#ifdef NO_NEAREST /* two free joints: no _ikine_nearest; its mode is never run */
+#define NAME_ikine_nearest(T, P, Q) ((void)(T), (void)(P), (Q)[0] = 0.0)
+#endif
+
+static double T[NT][16], QP[NT][DOF], QF[NT]NFREE;
 volatile double sink;
 
 int main(int argc, char **argv)
@@ -134,7 +142,9 @@ def build(robot, work: Path, count_free: bool = False) -> Path:
                                 f"double q[{name.upper()}_NSOL][{name.upper()}_DOF]);\n"
                                 f"int {name}_ikine_free(const double T[16]", 1)
         (work / fname).write_text(text)
-    src = (HARNESS.replace("NAME", name).replace("MACRO", name.upper())
+    two = len(kingen.closed_form(robot).free) == 2
+    src = (HARNESS.replace("NFREE", "[2]" if two else "").replace("NAME", name)
+           .replace("MACRO", name.upper())
            .replace("NT]", f"{NT}]").replace("DOF", f"{name.upper()}_DOF")
            .replace("% NT", f"% {NT}").replace("i < NT", f"i < {NT}"))
     if count_free:
@@ -145,6 +155,7 @@ def build(robot, work: Path, count_free: bool = False) -> Path:
     (work / "harness.c").write_text(src)
     exe = work / ("harness_count" if count_free else "harness")
     run(["gcc", "-std=c99", "-O2", "-D_POSIX_C_SOURCE=199309L", "-I", str(work),
+         *(["-DNO_NEAREST"] if two else []),
          str(work / "harness.c"), str(work / f"{name}.c"), "-o", str(exe), "-lm"])
     return exe
 
@@ -178,9 +189,10 @@ def main() -> None:
     args = ap.parse_args()
     robot = kingen.load(args.model)
     sol = kingen.solve_ik(robot)
-    if sol.free is None or len(sol.free) != 1:
-        raise SystemExit(f"{robot.name}: not the one-free-joint class ({sol.cls})")
-    k = sol.free[0]
+    if sol.free is None:
+        raise SystemExit(f"{robot.name}: not a free-joint class ({sol.cls})")
+    two = len(sol.free) == 2
+    k = list(sol.free) if two else sol.free[0]
     lim = np.array(robot.joint_limits(), float)
     rng = np.random.default_rng(1)
     Q = rng.uniform(lim[:, 0] + 0.2, lim[:, 1] - 0.2, (NT, robot.n))
@@ -197,21 +209,27 @@ def main() -> None:
         ok = ~np.isnan(S).any(axis=2)
         err = np.abs(reference.fkine(robot, S[ok]) - np.repeat(T, sol.nsol, axis=0)[ok.ravel()])
         assert err.max() <= 1e-10, err.max()
-        N = np.array(run([str(exe), str(data), "nearest", "count", "0", "check"]).stdout.split(),
-                     float).reshape(NT, robot.n)
-        good = ~np.isnan(N).any(axis=1)
-        assert good.mean() > 0.99 and np.abs(reference.fkine(robot, N[good]) - T[good]).max() \
-            <= 1e-10
+        good = np.zeros(0, bool)
+        if not two:
+            N = np.array(run([str(exe), str(data), "nearest", "count", "0", "check"])
+                         .stdout.split(), float).reshape(NT, robot.n)
+            good = ~np.isnan(N).any(axis=1)
+            assert good.mean() > 0.99 and \
+                np.abs(reference.fkine(robot, N[good]) - T[good]).max() <= 1e-10
         rows = []
-        for mode, calls in (("free", (20_000, 60_000)), ("nearest", (1_000, 3_000))):
+        modes = (("free", (20_000, 60_000)),) + ((("nearest", (1_000, 3_000)),) if not two
+                                                 else ())
+        for mode, calls in modes:
             ins = instructions(exe, data, mode, calls)
             ns = statistics.median(float(x) for x in run(
                 [str(exe), str(data), mode, "time", str(calls[1])]).stdout.split())
             rows.append((mode, ins, ns))
-        cexe = build(robot, work, count_free=True)
-        r = subprocess.run([str(cexe), str(data), "nearest", "count", str(NT)], check=True,
-                           capture_output=True, text=True)
-        per = int(r.stderr.split()[-1]) / NT
+        per = None
+        if not two:
+            cexe = build(robot, work, count_free=True)
+            r = subprocess.run([str(cexe), str(data), "nearest", "count", str(NT)], check=True,
+                               capture_output=True, text=True)
+            per = int(r.stderr.split()[-1]) / NT
     gen, der = derivation_time(args.model)
     print(f"{robot.name}: {sol.cls}, {sol.nsol} solutions; {NT} targets, valid rows "
           f"{ok.sum()} ({ok.sum() / NT:.2f} per target), nearest found {good.sum()}")
@@ -219,8 +237,9 @@ def main() -> None:
         fname = f"{robot.name}_ikine_{mode}"
         shown = f"{ins:,.0f} instructions" if ins is not None else "valgrind missing"
         print(f"  {fname:28s} {shown:>24s}  {ns:10.1f} ns/call")
-    print(f"  {robot.name}_ikine_nearest calls _ikine_free {per:.2f} times per call "
-          f"(bound {kingen.codegen.lower.ikine_free.max_calls()})")
+    if per is not None:
+        print(f"  {robot.name}_ikine_nearest calls _ikine_free {per:.2f} times per call "
+              f"(bound {kingen.codegen.lower.ikine_free.max_calls()})")
     print(f"  derivation + emission (C and Python): {gen:.2f} s CPU, of it the derivation "
           f"{der:.2f} s (target 3 s: {'PASS' if gen <= 3 else 'MISS'})")
 
