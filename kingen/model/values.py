@@ -250,8 +250,10 @@ class Robot:
 
     def _free_key(self) -> int | tuple[int, ...]:
         # one free joint as the int it was before pairs existed: fingerprints unchanged
-        free = self.free_joint or ()
-        return free[0] if len(free) == 1 else free
+        free = self.free_joint
+        if isinstance(free, int):  # set by hand as before (the IK reads it as (free,))
+            return free
+        return free[0] if len(free) == 1 else tuple(free)
 
     def full_chain(self) -> ETS:
         """base · links · tool as one ETS."""
