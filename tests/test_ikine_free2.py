@@ -1,9 +1,10 @@
 """The free-joint class with two free joints (8-joint arms, two joints locked at the inputs
 qfree[0], qfree[1]): a UR5 on a 2-axis linear base (models/gantry_ur5.yaml: free joints
 1, 2, three parallel axes), a Puma 560 in modified DH on a lift with a tool slide, a base and
-a tool (prismatic joints 2 and 8 free, spherical wrist), and a UR5 on a 2R base (revolute
-free joints). `_ikine_free(T, qfree[2], q)` in C double, C float, Python and numpy, judged
-with the numpy reference FK and with FKs written here from the ETS and the DH table on
+a tool (prismatic joints 2 and 8 free, spherical wrist), a UR5 on a 2R base (revolute
+free joints) and the Panda on a lift (free joints 1, 5, chain inverted).
+`_ikine_free(T, qfree[2], q)` in C double, C float, Python and numpy, judged with the numpy
+reference FK and with FKs written here from the ETS and the DH table on
 10,000 random configurations (20 % of the revolute joints at 0, ±π/2, π; the free joints
 sampled too); unreachable and invalid input gives NaN rows; the default pair search, the
 model key, the CLI option and the message when no pair leaves a solvable 6-joint chain."""
@@ -77,6 +78,29 @@ ets: |
   Tz(0.09465) Ry(q8) Ty(0.0823) Rx(-pi/2)
 """
 
+# The Panda (models/panda.yaml's modified DH and tool) on a lift along its axis 1: the
+# default search frees the lift and the elbow (joints 1, 5), whose locked chain's axes 1–3
+# (the Panda's shoulder) meet: solved read from the tool back, two free symbols carried
+# through the chain inversion.
+LIFT_PANDA = """\
+kingen: 1
+name: lift_panda
+description: Panda on a lift
+units: m
+dh:
+  convention: modified
+  links:
+    - {type: P, theta: 0, d: q1, a: 0, alpha: 0, qlim: [0, 1.5]}
+    - {theta: q2, d: 0.333, a: 0,       alpha: 0,     qlim: [-2.8973, 2.8973]}
+    - {theta: q3, d: 0,     a: 0,       alpha: -pi/2, qlim: [-1.7628, 1.7628]}
+    - {theta: q4, d: 0.316, a: 0,       alpha: pi/2,  qlim: [-2.8973, 2.8973]}
+    - {theta: q5, d: 0,     a: 0.0825,  alpha: pi/2,  qlim: [-3.0718, -0.0698]}
+    - {theta: q6, d: 0.384, a: -0.0825, alpha: -pi/2, qlim: [-2.8973, 2.8973]}
+    - {theta: q7, d: 0,     a: 0,       alpha: pi/2,  qlim: [-0.0175, 3.7525]}
+    - {theta: q8, d: 0.107, a: 0.088,   alpha: pi/2,  qlim: [-2.8973, 2.8973]}
+tool: "Tz(0.103) Rz(-45deg)"
+"""
+
 
 def _rot(axis: str, a: np.ndarray) -> np.ndarray:
     """(M, 4, 4) rotations about a coordinate axis by the angles a (M,)."""
@@ -141,7 +165,7 @@ def lift_puma_fk(Q: np.ndarray) -> np.ndarray:
 def built(name: str = "gantry_ur5") -> tuple[harness.Built, harness.Built]:
     """(double C + Python, float C) of a model (a shipped one, or a text of this file)."""
     if name not in _built:
-        texts = {"lift_puma_mdh": LIFT_PUMA, "scara_ur5": SCARA_UR5}
+        texts = {"lift_puma_mdh": LIFT_PUMA, "scara_ur5": SCARA_UR5, "lift_panda": LIFT_PANDA}
         robot = (kingen.load_text(texts[name], f"{name}.yaml") if name in texts
                  else load_model(name))
         sol = kingen.closed_form(robot)
@@ -255,6 +279,27 @@ def test_other_layouts_are_recognised_from_the_geometry(name):
     assert st.wrong == 0 and st.recovered > 0.8 * len(Q)
     py = solve("Python", X[:200], Q[:200, list(free)], name)
     np.testing.assert_allclose(py, S[:200], atol=1e-9)
+
+
+def test_chain_inverted_with_two_free_joints():
+    """The Panda on a lift: free joints 1, 5 by default, the 6R left solved by chain
+    inversion. 1,000 configurations in C at qfree = their own joints 1, 5: every valid row
+    reproduces its target (numpy reference, 1e-10), none wrong, q recovered unless
+    singular; unreachable targets give NaN rows."""
+    b, _ = built("lift_panda")
+    robot, sol = b.robot, b.solution
+    assert sol.free == (0, 4)
+    assert sol.cls == "free joints 1, 5 (spherical wrist (axes 1–3 meet, chain inverted))"
+    Q = sampling.with_degenerate(robot, 1000, seed=59)
+    X = reference.fkine(robot, Q).reshape(len(Q), -1)
+    S = vik.c_ikine_free(b, sol, X, Q[:, [0, 4]])
+    ok = ~np.isnan(S).any(axis=2)
+    assert ok.any(axis=1).mean() > 0.9
+    want = np.repeat(reference.fkine(robot, Q), 8, axis=0)[ok.ravel()]
+    assert np.abs(reference.fkine(robot, S[ok]) - want).max() <= 1e-10
+    st = vik.evaluate(sol, Q, S)
+    assert st.wrong == 0 and st.recovered > 0.8 * len(Q)
+    assert vik.free_reachability(b, "C").max_error == 0
 
 
 def test_no_pair_leaves_a_solvable_chain_message(capsys):
