@@ -119,7 +119,14 @@ class _Guards:
 
 
 class CPrinter(_Guards, _Names, C99CodePrinter):
-    """C99 expressions over `double`."""
+    """C99 expressions over `double`. atan2 prints as the file's `kg_atan2` (atan2 from
+    atan, templates/c/source.c.j2: glibc's atan2 costs twice its atan)."""
+
+    ATAN2 = "kg_atan2"
+
+    def _print_atan2(self, expr) -> str:
+        y, x = (self._print(a) for a in expr.args)
+        return f"{self.ATAN2}({y}, {x})"
 
     def _cond(self, c: str, a: str, b: str) -> str:
         return f"(({c}) ? ({a}) : ({b}))"

@@ -32,7 +32,10 @@ class CBackend(Backend):
         fns = [f for f in fns if self.supports(f)]
         printed = [print_function(f, printer, lambda arr, i: f"{arr}[{i}]") for f in fns]
         name = self.stem(robot)
+        uses_atan2 = any(f"{printer.ATAN2}(" in text for pf in printed
+                         for text in [rhs for _, rhs in pf.body] + [w for *_, w in pf.writes])
         ctx = context(robot, fns, "c") | {
+            "kg_atan2": uses_atan2,
             "functions": printed, "name": name, "macro": name.upper(), "real": self.real,
             "F": "F" if single else "", "fs": "f" if single else "",
             "nan": "NAN" if single else "(double)NAN",

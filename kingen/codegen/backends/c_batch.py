@@ -40,7 +40,10 @@ _ARITY = {"atan2": 2, "pow": 2}
 
 class CBatchPrinter(CPrinter):
     """C99 over `double` for a kernel lane: sin/cos of an input joint read the block's
-    precomputed values."""
+    precomputed values; atan2 is libm's (libmvec has a vector variant; the scalar file's
+    `kg_atan2` branches per lane)."""
+
+    ATAN2 = "atan2"
 
     def __init__(self, names: dict[sp.Symbol, str], trig: dict[tuple[str, sp.Symbol], str]):
         super().__init__(names)
