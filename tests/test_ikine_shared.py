@@ -76,11 +76,13 @@ def test_puma_ikine_calls_what_the_geometry_needs():
     """All 8 Puma solutions: one acos for the two shoulders, one for the elbow of both
     shoulders; one atan2 for the shoulder direction and q2, q4, q5, q6 for each of the
     four arms (the wrist flip derives the other four rows without library calls); no
-    sin or cos of a solved angle."""
+    sin or cos of a solved angle. One configuration: q1 as the atan2 of its own cosine
+    and sine (`Step.single`: one call for the atan2 + acos the branches share), q3 by
+    acos, q2, q4, q5, q6 by atan2."""
     f_all, f_one, _ = ikine_functions(kingen.solve_ik(load_model("puma560")))
     calls = f_all.function_calls()
     assert calls.get("acos", 0) == 2
     assert calls.get("atan2", 0) == 1 + 4 * 4
     assert "sin" not in calls and "cos" not in calls
     one = f_one.function_calls()
-    assert one.get("acos", 0) == 2 and one.get("atan2", 0) == 5
+    assert one.get("acos", 0) == 1 and one.get("atan2", 0) == 5

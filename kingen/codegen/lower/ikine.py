@@ -4,6 +4,8 @@ a previous configuration (`ikine_nearest`, which calls `ikine`)."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import sympy as sp
 from sympy.core.parameters import distribute
 
@@ -98,9 +100,12 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
     f_all = ir.build("ikine", doc, inputs, [(qarr, [fold_constants(r, memo) for r in rows])],
                      defs_all)
     f_all.kind = "ikine"
-    # one configuration: σ as inputs
-    defs, names = _definitions(sol, None)
-    vals = joint_values_sigma(sol)
+    # one configuration: σ as inputs; a joint value of fewer library calls where there is
+    # one (`Step.single`: what the branches share costs more when only one is computed)
+    one = replace(sol, steps=[replace(st, expr=st.single) if st.single is not None else st
+                              for st in sol.steps])
+    defs, names = _definitions(one, None)
+    vals = joint_values_sigma(one)
     sig_arr = ir.Array("sigma", (len(sol.sigmas),), "branch signs")
     q1 = ir.Array("q", (robot.n,), "the solution")
     doc1 = "One configuration (bit k of `config` set selects the − branch of σ(k+1))."

@@ -151,7 +151,8 @@ def algebraic_trig(sol: Solution) -> Solution:
     ``θ = atan2(y, x) + k`` gives ``cos θ, sin θ`` from ``(x, y)/√(x² + y²)`` and
     ``θ = atan2(B, A) + σ acos(u)`` from ``(A, B)/√(A² + B²)`` and ``(u, σ√(1 − u²))``.
     For the first form the joint value itself becomes ``atan2(sin θ, cos θ)`` so that it
-    always agrees with the trig values used downstream (also for a zero vector)."""
+    always agrees with the trig values used downstream (also for a zero vector); for the
+    second it does so for one configuration (`Step.single`), where that saves the acos."""
     steps: list[Step] = []
     trig: dict[sp.Expr, sp.Expr] = {}
     sums: dict[sp.Expr, tuple[sp.Symbol, sp.Symbol]] = {}
@@ -208,7 +209,10 @@ def algebraic_trig(sol: Solution) -> Solution:
             # the joint value from the same clamped cosine, so that it agrees with
             # (c, s) to the last bit even where u rounds across ±1
             value = (sp.atan2(B, A) if a2 else sp.S.Zero) + sigma * sp.acos(ca) + k
-            new.append(Step(st.symbol, value, st.joint, st.branch, st.form))
+            # one configuration: atan2 of its own (cos θ, sin θ), one call for atan2 + acos
+            # (both branches share the atan2 and the acos: keep them for all of them)
+            single = sp.atan2(s_sym, c_sym) if a2 else None
+            new.append(Step(st.symbol, value, st.joint, st.branch, st.form, single=single))
         steps += new
         trig[sp.cos(q)] = c_sym
         trig[sp.sin(q)] = s_sym

@@ -31,6 +31,10 @@ class Step:
     branch: int | None = None  # index of the σ this step introduces
     form: str = ""
     angle: bool = False  # a non-joint angle whose sine and cosine later steps use
+    # the value for one configuration (`ikine_config`) where it costs fewer library calls
+    # than `expr` (`algebraic_trig`: atan2(sin θ, cos θ) for atan2(B, A) ± acos(u)); None:
+    # `expr`
+    single: sp.Expr | None = None
 
 
 @dataclass
