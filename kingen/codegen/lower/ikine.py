@@ -10,12 +10,13 @@ import sympy as sp
 from sympy.core.parameters import distribute
 
 from ...kinematics.fkine import fkine_sym
-from ...kinematics.guards import wrap_angle
-from ...kinematics.ikine import algebraic_trig, branch_invariant, flip_branch
+from ...kinematics.guards import residue_or, wrap_angle
+from ...kinematics.ikine import algebraic_trig, branch_invariant, branch_mirror, flip_branch
 from ...kinematics.ikine.solution import (
     TARGET_DOC,
     TASK_DOC,
     Solution,
+    Step,
     config_letters,
     joint_values,
     joint_values_sigma,
@@ -36,28 +37,41 @@ def _target_array(sol: Solution) -> ir.Array:
 
 def _definitions(sol: Solution, config: int | None,
                  invariant: dict[sp.Symbol, set[int]] | None = None,
+                 mirror: dict[sp.Symbol, dict[int, str]] | None = None,
                  ) -> tuple[list[tuple[sp.Symbol, sp.Expr]], dict[sp.Symbol, sp.Symbol]]:
     """Step definitions for one configuration (or with σ symbols, config None), renaming
     each step symbol by the branch signs it depends on so configurations share steps.
     A step in `invariant` does not depend on the signs listed there (`branch_invariant`):
     its name omits them, and the configuration with those signs + defines it (the
-    callers define configurations in increasing order of their σ bits)."""
+    callers define configurations in increasing order of their σ bits). An angle in
+    `mirror` (`branch_mirror`) with a listed sign − is the mirror image of its value
+    with that sign +, defined there (−φ, π − φ, φ + π: no atan2)."""
     depends: dict[sp.Symbol, set[int]] = {}
     for st in sol.steps:
         dep = {k for k, s in enumerate(sol.sigmas) if st.expr.has(s)}
         for other in st.expr.free_symbols:
             dep |= depends.get(other, set())
         depends[st.symbol] = dep - (invariant or {}).get(st.symbol, set())
+
+    def tagged(sym: sp.Symbol, bits: int) -> sp.Symbol:
+        dep = sorted(depends[sym])
+        if config is None or not dep:
+            return sym
+        tag = "".join(("m" if bits >> k & 1 else "p") for k in dep)
+        return sp.Symbol(f"{sym.name}_{tag}", real=True)
+
     defs: list[tuple[sp.Symbol, sp.Expr]] = []
     names: dict[sp.Symbol, sp.Symbol] = {}
     for st in sol.steps:
-        dep = sorted(depends[st.symbol])
-        if config is None or not dep:
-            new = st.symbol
-        else:
-            tag = "".join(("m" if config >> k & 1 else "p") for k in dep)
-            new = sp.Symbol(f"{st.symbol.name}_{tag}", real=True)
+        new = tagged(st.symbol, config or 0)
         names[st.symbol] = new
+        flipped = [k for k in sorted((mirror or {}).get(st.symbol, {}))
+                   if config is not None and config >> k & 1 and k in depends[st.symbol]]
+        if flipped:
+            k = flipped[0]
+            base = tagged(st.symbol, config & ~(1 << k))
+            defs.append((new, _mirrored(mirror[st.symbol][k], base)))
+            continue
         sig = {} if config is None else {s: (-1 if config >> k & 1 else 1)
                                          for k, s in enumerate(sol.sigmas)}
         with distribute(False):  # keep 0.43*(c1*px + s1*py) a product (shared)
@@ -65,20 +79,49 @@ def _definitions(sol: Solution, config: int | None,
     return defs, names
 
 
-def ikine_functions(sol: Solution) -> list[ir.Function]:
+def _mirrored(kind: str, phi: sp.Symbol) -> sp.Expr:
+    """The angle of the mirrored vector (`MIRRORS`), in [−π, π] for φ in (−π, π]."""
+    return {"neg": -phi, "pi_minus": wrap_angle(sp.pi - phi),
+            "plus_pi": wrap_angle(phi + sp.pi)}[kind]
+
+
+def split_angles(sol: Solution) -> tuple[Solution, dict[sp.Symbol, tuple[sp.Symbol, sp.Symbol]]]:
+    """`sol` (its algebraic-trig form) with every joint of a rotation pair (`Step.split`)
+    computed as the angle of one vector plus or less that of another, θ = φ_a ± φ_b,
+    each φ = atan2(y, x) a step of its own (its sine and cosine are still those of
+    θ's own (c, s)); θ = 0 where c, s take their default (a zero vector: the r of
+    `algebraic_trig` is 0). Returns it and φ → (y, x) for `branch_mirror`."""
+    steps: list[Step] = []
+    pairs: dict[sp.Symbol, tuple[sp.Symbol, sp.Symbol]] = {}
+    for st in sol.steps:
+        if st.split is None or st.joint is None:
+            steps.append(st)
+            continue
+        A, B, C1, C2, k = st.split
+        n = st.symbol.name
+        r = sp.Symbol(f"r{n}", real=True)
+        phis = []
+        for tag, (y, x) in (("a", (B, A)), ("b", (-C2, -C1))):
+            ys, xs, phi = (sp.Symbol(f"{v}{n}_{tag}", real=True) for v in ("y", "x", "phi"))
+            steps += [Step(ys, y), Step(xs, x), Step(phi, sp.atan2(ys, xs))]
+            pairs[phi] = (ys, xs)
+            phis.append(phi)
+        # r > 0, else the direction of a zero vector (r is NaN only where c and s are,
+        # and the row with them)
+        value = residue_or(r, sp.S.Zero, phis[0] + k * phis[1], sp.S.Zero)
+        steps.append(replace(st, expr=value, split=None))
+    return replace(sol, steps=steps), pairs
+
+
+def _all_rows(sol: Solution, flip: int | None, mirror: dict | None = None,
+              ) -> tuple[dict[sp.Symbol, sp.Expr], dict[int, list[sp.Expr]]]:
+    """The definitions and rows of every configuration (shared steps defined once)."""
     robot = sol.robot
-    sol = algebraic_trig(sol)
-    memo: dict = {}  # the configurations share their steps: fold each part once
     invariant = branch_invariant(sol)
-    tarr = _target_array(sol)
-    inputs = [(tarr, sol.target_symbols)]
-    # all configurations: shared steps are defined once
     seen: dict[sp.Symbol, sp.Expr] = {}
-    rows = []
-    flip = flip_branch(sol)
     by_bits: dict[int, list[sp.Expr]] = {}
     for bits in sorted(range(sol.nsol), key=lambda b: (flip is not None and b >> flip & 1, b)):
-        defs, names = _definitions(sol, bits, invariant)
+        defs, names = _definitions(sol, bits, invariant, mirror)
         for sym, e in defs:
             seen.setdefault(sym, e)
         vals = joint_values(sol, bits)
@@ -91,6 +134,31 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
             row[a], row[b], row[c] = (wrap_angle(base[a] + sp.pi), wrap_angle(-base[b]),
                                       wrap_angle(base[c] + sp.pi))
         by_bits[bits] = row
+    return seen, by_bits
+
+
+def _atan2_calls(seen: dict[sp.Symbol, sp.Expr], by_bits: dict[int, list[sp.Expr]]) -> int:
+    exprs = list(seen.values()) + [e for row in by_bits.values() for e in row]
+    return sum(len(e.atoms(sp.atan2)) for e in exprs)
+
+
+def ikine_functions(sol: Solution) -> list[ir.Function]:
+    robot = sol.robot
+    sol = algebraic_trig(sol)
+    memo: dict = {}  # the configurations share their steps: fold each part once
+    tarr = _target_array(sol)
+    inputs = [(tarr, sol.target_symbols)]
+    # all configurations: shared steps are defined once
+    rows = []
+    flip = flip_branch(sol)
+    seen, by_bits = _all_rows(sol, flip)
+    if any(st.split is not None for st in sol.steps):
+        # θ = φ_a ± φ_b where the mirror images of φ_a and φ_b save atan2 calls
+        split, pairs = split_angles(sol)
+        mirror = branch_mirror(split, pairs)
+        seen2, by_bits2 = _all_rows(split, flip, mirror)
+        if _atan2_calls(seen2, by_bits2) < _atan2_calls(seen, by_bits):
+            seen, by_bits = seen2, by_bits2
     for cfg in range(sol.nsol):
         rows += by_bits[sigma_bits(sol, cfg)]
     defs_all = [(s, fold_constants(e, memo)) for s, e in seen.items()]

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 from .algebraic import algebraic_trig
 from .derive import derive
-from .solution import IKError, Solution, Step, branch_invariant
+from .solution import IKError, Solution, Step, branch_invariant, branch_mirror
 from .wrist import flip_branch
 
 __all__ = ["derive", "IKError", "Solution", "Step", "algebraic_trig", "branch_invariant",
-           "flip_branch"]
+           "branch_mirror", "flip_branch"]

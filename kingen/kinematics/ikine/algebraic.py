@@ -157,12 +157,18 @@ def algebraic_trig(sol: Solution) -> Solution:
     trig: dict[sp.Expr, sp.Expr] = {}
     sums: dict[sp.Expr, tuple[sp.Symbol, sp.Symbol]] = {}
     rank = {st.symbol: n for n, st in enumerate(sol.steps)}
-    for n, st in enumerate(sol.steps):
-        expr = st.expr
+
+    def rewrite(expr: sp.Expr) -> sp.Expr:
         if trig and expr.has(sp.sin, sp.cos):
             expr = _sum_trig(_collect_trig(expr, rank), trig, steps, sums)
             with distribute(False):  # keep the factors `_group_numbers` made
                 expr = expr.xreplace(trig)
+        return expr
+
+    for n, st in enumerate(sol.steps):
+        expr = rewrite(st.expr)
+        split = (tuple(rewrite(e) for e in st.split[:4]) + st.split[4:]
+                 if st.split is not None else None)
         q = st.symbol
         used = any(later.expr.has(sp.cos(q)) or later.expr.has(sp.sin(q))
                    for later in sol.steps[n + 1:])
@@ -183,7 +189,7 @@ def algebraic_trig(sol: Solution) -> Solution:
             ck, sk = _unit_signs(sp.cos(k), sol.sigmas), _unit_signs(sp.sin(k), sol.sigmas)
             new += [Step(c_sym, c0 * ck - s0 * sk), Step(s_sym, s0 * ck + c0 * sk)]
             new.append(Step(st.symbol, sp.atan2(s_sym, c_sym), st.joint, st.branch, st.form,
-                            st.angle))
+                            st.angle, split=split if k == 0 else None))
         else:
             terms = sp.Add.make_args(core)
             a2 = [t for t in terms if isinstance(t, sp.atan2)]

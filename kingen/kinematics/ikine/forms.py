@@ -35,6 +35,7 @@ class _Candidate:
     branch: bool
     form: str
     ops: int = 0
+    split: tuple | None = None  # `Step.split`
 
 
 def _linear_cs(eq: sp.Expr, q: sp.Symbol):
@@ -162,7 +163,7 @@ def _revolute_candidates(eqs: list[sp.Expr], j: int, q: sp.Symbol, sigma: sp.Sym
         expr = sp.atan2(snum, cnum)
         score = 0 if det.is_number else 2
         out.append(_Candidate(score, j, expr, False, "atan2 of two linear equations",
-                              sp.count_ops(expr)))
+                              sp.count_ops(expr), _rotation_pair(A1, B1, C1, A2, B2, C2)))
     for A, B, C in lin:
         if B == 0 and A.is_number and A < 0:  # −cos θ = … reads better as cos θ = …
             A, C = -A, -C
@@ -174,6 +175,17 @@ def _revolute_candidates(eqs: list[sp.Expr], j: int, q: sp.Symbol, sigma: sp.Sym
         out.append(_Candidate(3, j, expr, True, "A cos θ + B sin θ = −C: atan2(B, A) ± acos",
                               sp.count_ops(expr)))
     return out
+
+
+def _rotation_pair(A1, B1, C1, A2, B2, C2) -> tuple | None:
+    """The pair as a rotation, (A2, B2) = ±(−B1, A1): R(θ) takes (A1, ∓B1) to (−C1, −C2)
+    up to scale, so θ = atan2(B1, A1) ± atan2(−C2, −C1) (mod 2π) — the angle of one
+    vector less that of another, each of which may depend on fewer branch signs than θ
+    (`Step.split`). (A1, B1, C1, C2, ±1), or None for another pair."""
+    for sgn in (1, -1):
+        if sp.expand(A2 + sgn * B1) == 0 and sp.expand(B2 - sgn * A1) == 0:
+            return (A1, B1, C1, C2, sgn)
+    return None
 
 
 def _prismatic_candidates(eqs: list[sp.Expr], j: int, q: sp.Symbol, sigma: sp.Symbol,

@@ -86,7 +86,8 @@ def _solve_position(robot: Robot, chain: _Chain, upto: int, w: sp.Matrix, p: sp.
             branch = len(sigmas)
             sigmas.append(sp.Symbol(f"sigma{branch + 1}", real=True))
             branches.append(_branch_name(best.joint))
-        steps.append(Step(joint_symbol(best.joint), best.expr, best.joint, branch, best.form))
+        steps.append(Step(joint_symbol(best.joint), best.expr, best.joint, branch, best.form,
+                          split=best.split))
         unknown.discard(best.joint)
 
 

@@ -35,6 +35,10 @@ class Step:
     # than `expr` (`algebraic_trig`: atan2(sin θ, cos θ) for atan2(B, A) ± acos(u)); None:
     # `expr`
     single: sp.Expr | None = None
+    # θ = atan2(s, c) of a rotation pair as atan2(B1, A1) + k atan2(−C2, −C1):
+    # (A1, B1, C1, C2, k) (`forms._rotation_pair`); the lowering uses it where the two
+    # angles cost fewer atan2 calls over the configurations than θ (`split_angles`)
+    split: tuple | None = None
 
 
 @dataclass
@@ -235,17 +239,9 @@ def config_letters(sol: Solution) -> list[str]:
     return out
 
 
-def branch_invariant(sol: Solution, count: int = 24, seed: int = 29,
-                     rtol: float = 1e-9) -> dict[sp.Symbol, set[int]]:
-    """Per step symbol, the branch signs σ_k it does not depend on although its inputs do
-    (e.g. the elbow cosine of a Puma, a function of the squared reach the two shoulder
-    branches share; or the norm of q2's atan2 arguments), checked numerically on reachable
-    targets: flipping σ_k changes the value by at most `rtol` (relative) wherever both
-    are finite, on at least half of the targets, and the NaN pattern not at all. The code
-    then computes such a step once for both branches. `sol` is evaluated as given (the
-    lowering passes its algebraic-trig form)."""
-    if not sol.sigmas:
-        return {}
+def _branch_values(sol: Solution, count: int, seed: int) -> dict[int, list[dict]]:
+    """Every step's value at `count` reachable targets, per σ assignment (bit k set ⇔
+    σ_k = −1): values[bits][target][step name]; NaN where a step is undefined."""
     robot = sol.robot
     names = {s: f"t[{i}]" for i, s in enumerate(sol.target_symbols)}
     names |= {s: f"g[{k}]" for k, s in enumerate(sol.sigmas)}
@@ -266,6 +262,22 @@ def branch_invariant(sol: Solution, count: int = 24, seed: int = 29,
     for bits in range(2 ** nsig):
         g = [-1.0 if bits >> k & 1 else 1.0 for k in range(nsig)]
         values[bits] = [solve(t, g) for t in targets]
+    return values
+
+
+def branch_invariant(sol: Solution, count: int = 24, seed: int = 29,
+                     rtol: float = 1e-9) -> dict[sp.Symbol, set[int]]:
+    """Per step symbol, the branch signs σ_k it does not depend on although its inputs do
+    (e.g. the elbow cosine of a Puma, a function of the squared reach the two shoulder
+    branches share; or the norm of q2's atan2 arguments), checked numerically on reachable
+    targets: flipping σ_k changes the value by at most `rtol` (relative) wherever both
+    are finite, on at least half of the targets, and the NaN pattern not at all. The code
+    then computes such a step once for both branches. `sol` is evaluated as given (the
+    lowering passes its algebraic-trig form)."""
+    if not sol.sigmas:
+        return {}
+    nsig = len(sol.sigmas)
+    values = _branch_values(sol, count, seed)
     out: dict[sp.Symbol, set[int]] = {}
     for st in sol.steps:
         name = st.symbol.name
@@ -290,4 +302,55 @@ def branch_invariant(sol: Solution, count: int = 24, seed: int = 29,
         # joint limit must stay within it, kingen.verify.ikine.evaluate_nearest)
         if free and st.joint is None:
             out[st.symbol] = free
+    return out
+
+
+def _real(v) -> float:
+    c = complex(v)
+    return c.real if c.imag == 0 else float("nan")
+
+
+# the angle of (x', y') from that of (x, y): the relations `branch_mirror` looks for
+MIRRORS = {"neg": (1, -1), "pi_minus": (-1, 1), "plus_pi": (-1, -1)}
+
+
+def branch_mirror(sol: Solution, pairs: dict[sp.Symbol, tuple[sp.Symbol, sp.Symbol]],
+                  count: int = 24, seed: int = 31, rtol: float = 1e-9,
+                  ) -> dict[sp.Symbol, dict[int, str]]:
+    """Per angle step φ = atan2(y, x) of `pairs` (φ → (y, x), steps of `sol`), the branch
+    signs σ_k whose flip mirrors (x, y): (x, −y) gives −φ (`neg`), (−x, y) π − φ
+    (`pi_minus`), (−x, −y) φ + π (`plus_pi`), checked numerically on reachable targets
+    as `branch_invariant` checks invariance, which it leaves to that (within `rtol`, the NaN
+    pattern unchanged, finite on at least half). The code then computes φ for σ_k = +1
+    only (the Puma's q2 = φ_a − φ_b: the arm plane's (±X, z) under the shoulder flip, the
+    elbow's (a2 + K, ±W) under the elbow flip)."""
+    if not sol.sigmas or not pairs:
+        return {}
+    nsig = len(sol.sigmas)
+    values = _branch_values(sol, count, seed)
+    out: dict[sp.Symbol, dict[int, str]] = {}
+    for phi, (ys, xs) in pairs.items():
+        found: dict[int, str] = {}
+        for k in range(nsig):
+            for kind, (mx, my) in MIRRORS.items():
+                ok, finite = True, 0
+                for bits in range(2 ** nsig):
+                    if bits >> k & 1:
+                        continue
+                    for a, b in zip(values[bits], values[bits | 1 << k], strict=True):
+                        xa, ya, xb, yb = (_real(v) for v in (a[xs.name], a[ys.name],
+                                                            b[xs.name], b[ys.name]))
+                        if any(v != v for v in (xa, ya)) != any(v != v for v in (xb, yb)):
+                            ok = False
+                        elif xa == xa and ya == ya:
+                            finite += 1
+                            scale = rtol * max(1.0, abs(xa), abs(ya))
+                            ok &= abs(xb - mx * xa) <= scale and abs(yb - my * ya) <= scale
+                    if not ok:
+                        break
+                if ok and 2 * finite >= count * 2 ** (nsig - 1):
+                    found[k] = kind
+                    break
+        if found:
+            out[phi] = found
     return out
