@@ -17,7 +17,8 @@
  *             wrist is (q4 +- pi, -q5, q6 +- pi)                           12 atan2, 4 sqrt
  *
  * 17 atan2 and 6 sqrt (inline sqrtsd) for all 8 solutions; 6 atan2 and 3 sqrt for one
- * (q2 = atan2 of the 2x2 solve there).
+ * (q2 = atan2 of the 2x2 solve there). Each atan2 is `angle`, from atan as the generated
+ * code's kg_atan2 (glibc's atan2 costs twice its atan: the same library cost for both).
  * Same signatures, configuration numbering (bit 0 shoulder r/l, bit 1 elbow u/d, bit 2
  * wrist n/f), NaN rows and return values as the kingen-generated puma560_ikine and
  * puma560_ikine_config; the target is checked for finiteness only (not for an
@@ -41,6 +42,21 @@ int hand_puma560_ikine_config(const double T[16], unsigned config, double q[6]);
 #define BETA 1.5238184104468135 /* atan2(d4, a3) */
 #define PI 3.141592653589793
 #define REACH 1e-10
+
+/* atan2 from atan of the smaller |.| over the larger, as the generated code's kg_atan2
+   (glibc's atan2 costs about twice its atan); the library's atan2 for |y| = |x| and NaN. */
+static inline double angle(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) {
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(PI, y) + a;
+    }
+    if (ax < ay) {
+        return copysign(0.5 * PI, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
 
 static double wrap(double a)
 {
@@ -100,7 +116,7 @@ static void shoulder(const double T[16], const arm_t *a, double x, shoulder_t *s
     const double c1 = (x * px - D3 * py) * a->inv_r2;
     const double s1 = (D3 * px + x * py) * a->inv_r2;
     int j;
-    s->q1 = atan2(s1, c1); /* atan2 is in (-pi, pi] already: no wrap */
+    s->q1 = angle(s1, c1); /* atan2 is in (-pi, pi] already: no wrap */
     for (j = 0; j < 3; ++j) {
         s->u[j] = c1 * T[j] + s1 * T[4 + j];
         s->v[j] = c1 * T[4 + j] - s1 * T[j];
@@ -108,7 +124,7 @@ static void shoulder(const double T[16], const arm_t *a, double x, shoulder_t *s
 }
 
 /* c2, s2 and the wrist for one shoulder and elbow: writes q[2..5] of the unflipped row
-   and returns q2 = atan2(sy, cy) if `with_q2`, else 0 (the caller has it). */
+   and returns q2 = angle(sy, cy) if `with_q2`, else 0 (the caller has it). */
 static double arm_wrist(const double T[16], const arm_t *a, const shoulder_t *s, double x,
                         double w, double q3, double c3, double s3, int with_q2, double *q)
 {
@@ -130,10 +146,10 @@ static double arm_wrist(const double T[16], const arm_t *a, const shoulder_t *s,
         n5 = -m02;
     }
     q[2] = q3;
-    q[3] = atan2(s4, c4);
-    q[4] = atan2(n5, m22);
-    q[5] = atan2(c4 * s->v[0] - s4 * m00, c4 * s->v[1] - s4 * m01);
-    return with_q2 ? atan2(sy, cy) : 0.0;
+    q[3] = angle(s4, c4);
+    q[4] = angle(n5, m22);
+    q[5] = angle(c4 * s->v[0] - s4 * m00, c4 * s->v[1] - s4 * m01);
+    return with_q2 ? angle(sy, cy) : 0.0;
 }
 
 static void nan_rows(double *q, int n)
@@ -154,15 +170,15 @@ int hand_puma560_ikine(const double T[16], double q[8][6])
         return 0;
     }
     /* elbow index e: W = -|W| (e = 0), +|W| (e = 1); q3 = atan2(W, K) - beta */
-    g = atan2(a.wa, a.k);
-    h = atan2(a.wa, A2 + a.k); /* atan2(W, a2 + K) for W = +|W| */
+    g = angle(a.wa, a.k);
+    h = angle(a.wa, A2 + a.k); /* atan2(W, a2 + K) for W = +|W| */
     for (el = 0; el < 2; ++el) {
         w[el] = el ? a.wa : -a.wa;
         q3[el] = wrap((el ? g : -g) - BETA);
         c3[el] = (A3 * a.k + D4 * w[el]) * (1.0 / RHO2);
         s3[el] = (A3 * w[el] - D4 * a.k) * (1.0 / RHO2);
     }
-    f0 = atan2(T[11], a.xa);
+    f0 = angle(T[11], a.xa);
     for (sh = 0; sh < 2; ++sh) { /* bit 0: r (X > 0), l (X < 0) */
         const double x = sh ? -a.xa : a.xa;
         shoulder_t s;
@@ -198,7 +214,7 @@ int hand_puma560_ikine_config(const double T[16], unsigned config, double q[6])
     }
     x = (config & 1u) ? -a.xa : a.xa;
     w = ((config ^ (config >> 1)) & 1u) ? a.wa : -a.wa;
-    q3 = wrap(atan2(w, a.k) - BETA);
+    q3 = wrap(angle(w, a.k) - BETA);
     c3 = (A3 * a.k + D4 * w) * (1.0 / RHO2);
     s3 = (A3 * w - D4 * a.k) * (1.0 / RHO2);
     shoulder(T, &a, x, &s);

@@ -96,7 +96,9 @@ ANCHOR_IKGEO_US = 4.4
 ANCHOR_CODEGEN_US = 5.2
 HAND_ALL_INSTR = 3250
 HAND_ONE_INSTR = 1100
-TARGET_ALL_INSTR = 4200  # ≈ 1.3 x the hand-written count
+# issue 13, item 2: all 8 solutions (target_valid included) and one configuration
+TARGET_ALL_INSTR = 3300
+TARGET_ONE_INSTR = 1150
 TARGET_GEN_S = 3.0
 
 CC_FLAGS = ["-std=c99", "-O2"]
@@ -810,7 +812,7 @@ def bench(args: argparse.Namespace) -> int:
         rows.append(Row(f"C `{name}_ikine` (all {nsol}), instructions/call (callgrind, libm "
                         "incl.)", f"{ia.per_call:,.0f}",
                         f"hand-written C ≈ {HAND_ALL_INSTR:,}" if puma else "",
-                        f"≤ ~{TARGET_ALL_INSTR:,}" if puma else "",
+                        f"≤ {TARGET_ALL_INSTR:,}" if puma else "",
                         f"{verdict(ia.per_call <= TARGET_ALL_INSTR)} "
                         f"({ia.per_call / HAND_ALL_INSTR:.2f}× anchor)" if puma else ""))
         rows.append(Row("  solver body / program functions it calls / libm / harness loop",
@@ -819,7 +821,9 @@ def bench(args: argparse.Namespace) -> int:
     if i0 and ic:
         rows.append(Row(f"C `{name}_ikine_config`, instructions/call: config 0 / mean over "
                         "configs", f"{i0.per_call:,.0f} / {ic.per_call:,.0f}",
-                        f"hand-written C ≈ {HAND_ONE_INSTR:,}" if puma else "", "",
+                        f"hand-written C ≈ {HAND_ONE_INSTR:,}" if puma else "",
+                        f"≤ {TARGET_ONE_INSTR:,}" if puma else "",
+                        f"{verdict(i0.per_call <= TARGET_ONE_INSTR)} "
                         f"({i0.per_call / HAND_ONE_INSTR:.2f}× anchor)" if puma else ""))
         rows.append(Row("  solver body / program functions it calls / libm / harness loop",
                         split_row(i0)))
