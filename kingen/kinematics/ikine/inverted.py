@@ -122,8 +122,10 @@ def map_back(robot: Robot, sol: Solution) -> Solution:
     for st in sol.steps:
         joint = None if st.joint is None else n - 1 - st.joint
         form = f"inverted chain: {_renumber(st.form, n)}" if st.form else ""
+        split = (tuple(e.xreplace(subs) for e in st.split[:4]) + st.split[4:]
+                 if st.split is not None else None)
         steps.append(Step(subs.get(st.symbol, st.symbol), st.expr.xreplace(subs), joint,
-                          st.branch, form, st.angle))
+                          st.branch, form, st.angle, split=split))
     branches = [BRANCHES.get(b, re.sub(r"joint (\d+)", lambda m: f"joint {n + 1 - int(m[1])}", b))
                 for b in sol.branches]
     return Solution(robot, CLASSES[sol.cls], sol.target, tsyms, steps, branches, sol.sigmas)
