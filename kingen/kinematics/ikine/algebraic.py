@@ -151,17 +151,24 @@ def algebraic_trig(sol: Solution) -> Solution:
     ``θ = atan2(y, x) + k`` gives ``cos θ, sin θ`` from ``(x, y)/√(x² + y²)`` and
     ``θ = atan2(B, A) + σ acos(u)`` from ``(A, B)/√(A² + B²)`` and ``(u, σ√(1 − u²))``.
     For the first form the joint value itself becomes ``atan2(sin θ, cos θ)`` so that it
-    always agrees with the trig values used downstream (also for a zero vector)."""
+    always agrees with the trig values used downstream (also for a zero vector); for the
+    second it does so for one configuration (`Step.single`), where that saves the acos."""
     steps: list[Step] = []
     trig: dict[sp.Expr, sp.Expr] = {}
     sums: dict[sp.Expr, tuple[sp.Symbol, sp.Symbol]] = {}
     rank = {st.symbol: n for n, st in enumerate(sol.steps)}
-    for n, st in enumerate(sol.steps):
-        expr = st.expr
+
+    def rewrite(expr: sp.Expr) -> sp.Expr:
         if trig and expr.has(sp.sin, sp.cos):
             expr = _sum_trig(_collect_trig(expr, rank), trig, steps, sums)
             with distribute(False):  # keep the factors `_group_numbers` made
                 expr = expr.xreplace(trig)
+        return expr
+
+    for n, st in enumerate(sol.steps):
+        expr = rewrite(st.expr)
+        split = (tuple(rewrite(e) for e in st.split[:4]) + st.split[4:]
+                 if st.split is not None else None)
         q = st.symbol
         used = any(later.expr.has(sp.cos(q)) or later.expr.has(sp.sin(q))
                    for later in sol.steps[n + 1:])
@@ -182,7 +189,7 @@ def algebraic_trig(sol: Solution) -> Solution:
             ck, sk = _unit_signs(sp.cos(k), sol.sigmas), _unit_signs(sp.sin(k), sol.sigmas)
             new += [Step(c_sym, c0 * ck - s0 * sk), Step(s_sym, s0 * ck + c0 * sk)]
             new.append(Step(st.symbol, sp.atan2(s_sym, c_sym), st.joint, st.branch, st.form,
-                            st.angle))
+                            st.angle, split=split if k == 0 else None))
         else:
             terms = sp.Add.make_args(core)
             a2 = [t for t in terms if isinstance(t, sp.atan2)]
@@ -208,7 +215,10 @@ def algebraic_trig(sol: Solution) -> Solution:
             # the joint value from the same clamped cosine, so that it agrees with
             # (c, s) to the last bit even where u rounds across ±1
             value = (sp.atan2(B, A) if a2 else sp.S.Zero) + sigma * sp.acos(ca) + k
-            new.append(Step(st.symbol, value, st.joint, st.branch, st.form))
+            # one configuration: atan2 of its own (cos θ, sin θ), one call for atan2 + acos
+            # (both branches share the atan2 and the acos: keep them for all of them)
+            single = sp.atan2(s_sym, c_sym) if a2 else None
+            new.append(Step(st.symbol, value, st.joint, st.branch, st.form, single=single))
         steps += new
         trig[sp.cos(q)] = c_sym
         trig[sp.sin(q)] = s_sym
