@@ -172,11 +172,11 @@ def derivation_time(model: str) -> tuple[float, float]:
     return float(out[0]), float(out[1])
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--model", default=str(ROOT / "models" / "iiwa14.yaml"))
-    args = ap.parse_args()
-    robot = kingen.load(args.model)
+def measure(model: str, quick: bool = False, generation: bool = True) -> dict:
+    """Validate, then count and time `_ikine_free` and `_ikine_nearest` of one free-joint
+    model (`quick`: a tenth of the calls); `generation`: also the derivation CPU time.
+    Returns the figures `main` prints (and bench/ikine_bench.py --classes tabulates)."""
+    robot = kingen.load(model)
     sol = kingen.solve_ik(robot)
     if sol.free is None:
         raise SystemExit(f"{robot.name}: not a free-joint class ({sol.cls})")
@@ -186,6 +186,7 @@ def main() -> None:
     Q = rng.uniform(lim[:, 0] + 0.2, lim[:, 1] - 0.2, (NT, robot.n))
     T = reference.fkine(robot, Q)
     P = Q + rng.uniform(-1e-3, 1e-3, Q.shape)
+    scale = 10 if quick else 1
     with tempfile.TemporaryDirectory(prefix="kingen-free-bench-") as tmp:
         work = Path(tmp)
         data = work / "targets.bin"
@@ -204,6 +205,7 @@ def main() -> None:
             <= 1e-10
         rows = []
         for mode, calls in (("free", (20_000, 60_000)), ("nearest", (1_000, 3_000))):
+            calls = (calls[0] // scale, calls[1] // scale)
             ins = instructions(exe, data, mode, calls)
             ns = statistics.median(float(x) for x in run(
                 [str(exe), str(data), mode, "time", str(calls[1])]).stdout.split())
@@ -212,17 +214,29 @@ def main() -> None:
         r = subprocess.run([str(cexe), str(data), "nearest", "count", str(NT)], check=True,
                            capture_output=True, text=True)
         per = int(r.stderr.split()[-1]) / NT
-    gen, der = derivation_time(args.model)
+    gen, der = derivation_time(model) if generation else (float("nan"), float("nan"))
+    return {"robot": robot, "sol": sol, "valid": int(ok.sum()), "found": int(good.sum()),
+            "max_residual": float(err.max()), "rows": rows, "free_calls": per,
+            "gen": gen, "derive": der}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--model", default=str(ROOT / "models" / "iiwa14.yaml"))
+    ap.add_argument("--quick", action="store_true", help="a tenth of the calls")
+    args = ap.parse_args()
+    m = measure(args.model, args.quick)
+    robot, sol, gen = m["robot"], m["sol"], m["gen"]
     print(f"{robot.name}: {sol.cls}, {sol.nsol} solutions; {NT} targets, valid rows "
-          f"{ok.sum()} ({ok.sum() / NT:.2f} per target), nearest found {good.sum()}")
-    for mode, ins, ns in rows:
+          f"{m['valid']} ({m['valid'] / NT:.2f} per target), nearest found {m['found']}")
+    for mode, ins, ns in m["rows"]:
         fname = f"{robot.name}_ikine_{mode}"
         shown = f"{ins:,.0f} instructions" if ins is not None else "valgrind missing"
         print(f"  {fname:28s} {shown:>24s}  {ns:10.1f} ns/call")
-    print(f"  {robot.name}_ikine_nearest calls _ikine_free {per:.2f} times per call "
-          f"(bound {kingen.codegen.lower.ikine_free.max_calls()})")
+    print(f"  {robot.name}_ikine_nearest calls _ikine_free {m['free_calls']:.2f} times per "
+          f"call (bound {kingen.codegen.lower.ikine_free.max_calls()})")
     print(f"  derivation + emission (C and Python): {gen:.2f} s CPU, of it the derivation "
-          f"{der:.2f} s (target 3 s: {'PASS' if gen <= 3 else 'MISS'})")
+          f"{m['derive']:.2f} s (target 3 s: {'PASS' if gen <= 3 else 'MISS'})")
 
 
 if __name__ == "__main__":
