@@ -21,21 +21,22 @@
  *             (r^2 = p5x^2 + p5y^2) also c1 p5x + s1 p5y = K: c1, s1 by a 2x2 solve,
  *             q1 = atan2(s1, c1)                                       2 atan2, 1 sqrt
  *   wrist:    z1 in the tool frame is (s5 c6, -s5 s6, c5) (z1 = -y4): c5 = z1.Z6,
- *             |s5| = |(z1.X6, z1.Y6)|, q5 = +-atan2(|s5|, c5), q6 = atan2(-z1.Y6, z1.X6)
+ *             |s5| = |(z1.X6, z1.Y6)|, q5 = +-acos(c5), q6 = atan2(-z1.Y6, z1.X6)
  *             for s5 > 0 and q6 + pi for s5 < 0 (Hawkins takes c5 from the position,
- *             (-s1 px + c1 py - d4) / d6; the orientation is better conditioned and
- *             needs no acos)                              per shoulder 2 atan2, 1 sqrt
+ *             (-s1 px + c1 py - d4) / d6; the orientation is better conditioned)
+ *                                                  per shoulder 1 acos, 1 atan2, 1 sqrt
  *   q2+q3+q4: x4 = c5 (-c6 X6 + s6 Y6) + s5 Z6 = (cos q234, sin q234) in (x1, y1) with
  *             x1 = (c1, s1, 0), y1 = (0, 0, -1); the flipped wrist negates x4, so
  *             q234 + pi                                         per shoulder 1 atan2
  *   elbow:    o4 = p5 - d5 z4, z4 = -s6 X6 - c6 Y6 (negated for the flipped wrist); in
  *             frame 1 (X, Y) = (K -+ d5 z4.x1, d1 - p5z +- d5 z4z) = a2 (c2, s2) +
- *             a3 (c23, s23): c3 = (X^2 + Y^2 - a2^2 - a3^2) / (2 a2 a3), q3 = +-atan2(|s3|,
- *             c3), q2 = atan2(Y, X) -+ atan2(a3 |s3|, a2 + a3 c3),
- *             q4 = q234 - q2 - q3       per shoulder and wrist 3 atan2, 1 sqrt
+ *             a3 (c23, s23): c3 = (X^2 + Y^2 - a2^2 - a3^2) / (2 a2 a3), q3 = +-acos(c3),
+ *             q2 = atan2(Y, X) -+ atan2(a3 |s3|, a2 + a3 c3), |s3| = sqrt(1 - c3^2),
+ *             q4 = q234 - q2 - q3   per shoulder and wrist 1 acos, 2 atan2, 1 sqrt
  *
- * 20 atan2 and 7 sqrt (inline sqrtsd) for all 8 solutions, no other libm call; 7 atan2
- * and 3 sqrt for one.
+ * 14 atan2, 6 acos and 7 sqrt (inline sqrtsd) for all 8 solutions, no other libm call;
+ * 5 atan2, 2 acos and 3 sqrt for one. (glibc's acos costs about half an atan2: ~70
+ * against ~140 instructions here.)
  * Same signatures, NaN rows and return values as the kingen-generated ur5_ikine and
  * ur5_ikine_config; configuration numbering: bit 0 shoulder (K > 0, K < 0), bit 1 wrist
  * (s5 > 0, s5 < 0), bit 2 elbow (s3 > 0, s3 < 0). No validation of the target (neither
@@ -128,7 +129,8 @@ static void shoulder(const double T[16], const reach_t *r, double k, shoulder_t 
     s->c1 = c1;
     s->s1 = s1;
     s->k = k;
-    s->q5 = atan2(s5, c5);
+    /* |q5|: acos as Hawkins (c5 within [-1, 1] up to rounding) */
+    s->q5 = c5 < 1.0 ? (c5 > -1.0 ? acos(c5) : PI) : 0.0;
     s->q6 = atan2(s6, c6);
     s->q234 = atan2(-x4[2], c1 * x4[0] + s1 * x4[1]);
     /* D5 z4 for s5 > 0: its component along x1 and its z */
@@ -153,8 +155,13 @@ static int elbow(const reach_t *r, const shoulder_t *s, double w,
     if (!(fabs(c3) <= 1.0 + REACH)) {
         return 0;
     }
-    s3 = c3 < 1.0 && c3 > -1.0 ? sqrt(1.0 - c3 * c3) : 0.0;
-    g = atan2(s3, c3);
+    if (c3 < 1.0 && c3 > -1.0) {
+        s3 = sqrt(1.0 - c3 * c3);
+        g = acos(c3); /* |q3|: acos is half the instructions of atan2 in glibc */
+    } else { /* stretched or folded within the reach tolerance */
+        s3 = 0.0;
+        g = c3 > 0.0 ? 0.0 : PI;
+    }
     phi = atan2(y, x);
     beta = atan2(A3 * s3, A2 + A3 * c3);
     for (e = 0; e < 2; ++e) {

@@ -84,6 +84,9 @@ ROOT = HERE.parent
 DEFAULT_MODEL = ROOT / "models" / "puma560.yaml"
 HARNESS = HERE / "harness_ikine.c"
 HAND_PUMA = HERE / "hand_ikine_puma560.c"
+HAND_UR5 = HERE / "hand_ikine_ur5.c"
+# hand-written baselines of the kingen signatures, by model name (prefix hand_<name>)
+HANDS = {"puma560": HAND_PUMA, "ur5": HAND_UR5}
 
 NQ = 65536  # distinct targets in the C harness (must match KB_NQ in harness_ikine.c)
 VALIDATE = 4096  # targets solved and checked before timing
@@ -98,6 +101,7 @@ HAND_ALL_INSTR = 3250
 HAND_ONE_INSTR = 1100
 TARGET_ALL_INSTR = 4200  # ≈ 1.3 x the hand-written count
 TARGET_GEN_S = 3.0
+TARGET_HAND_UR5 = 1.3  # issue 11: UR5 instructions ≤ 1.3 x the hand-written count
 
 CC_FLAGS = ["-std=c99", "-O2"]
 LIBM_KINDS = ("atan2", "acos", "asin", "atan", "sincos", "sin", "cos", "sqrt", "hypot",
@@ -199,6 +203,33 @@ class Validation:
     unrecovered: int = 0  # not recovered (singular or wrong: see evaluate)
     min_valid: int = 0
     nearest: object = None  # kingen.verify.ikine.NearestStats of ikine_nearest
+
+
+def prepare(robot: kingen.Robot, sol, files: dict[str, str], work: Path
+            ) -> tuple[np.ndarray, np.ndarray, Path, Path]:
+    """Write the generated code to work/generated and NQ targets (with their q_prev) to
+    work/targets.bin: returns (Q, X, targets file, generated folder)."""
+    gen = work / "generated"
+    kingen.codegen.emit.write_files(files, gen)
+    Q = sample(robot, NQ, seed=2)
+    X = kingen.verify.ikine.targets(sol, Q)
+    tfile = work / "targets.bin"
+    np.ascontiguousarray(X, dtype=np.float64).tofile(tfile)
+    prev = Q + np.random.default_rng(3).uniform(-1e-3, 1e-3, Q.shape)
+    np.ascontiguousarray(prev, dtype=np.float64).tofile(Path(f"{tfile}.qprev"))
+    return Q, X, tfile, gen
+
+
+def hand_solver(cc: str, robot: kingen.Robot, nsol: int, tgt: int, gen: Path,
+                work: Path) -> Solver | None:
+    """The hand-written baseline of this model (HANDS), built into the harness, if any."""
+    src = HANDS.get(robot.name)
+    if src is None or not src.exists():
+        return None
+    p, n = f"hand_{robot.name}", robot.n
+    decl = (f"int {p}_ikine(const double T[16], double q[{nsol}][{n}]);\n"
+            f"int {p}_ikine_config(const double T[16], unsigned config, double q[{n}]);\n")
+    return build_harness(cc, "hand-written C", src, gen, work / "hand", decl, p, n, nsol, tgt)
 
 
 def validate(solver: Solver, sol, targets_file: Path, Q: np.ndarray, work: Path) -> Validation:
@@ -690,6 +721,276 @@ def libm_table(sections: list[tuple[str, Instr | None, dict[str, int], dict[str,
     return fmt_table(head, rows, markdown, right=(2, 3, 4, 5, 6, 7))
 
 
+# ----------------------------------------------------------------------------- issue 11
+
+
+# One model per closed-form class (issue 11, "Benchmark"); the class is what kingen derives.
+CLASS_MODELS = [
+    ROOT / "models" / "puma560.yaml",  # spherical wrist
+    ROOT / "models" / "ur5.yaml",  # three parallel axes
+    HERE / "puma560_back.yaml",  # spherical wrist, chain inverted (axes 1-3 meet)
+    HERE / "ur5_back.yaml",  # three parallel axes, chain inverted
+    ROOT / "models" / "pitch4_mdh.yaml",  # yaw + parallel pitch, 4R
+    ROOT / "models" / "pitch5.yaml",  # yaw + parallel pitch + roll, 5R
+    ROOT / "models" / "iiwa14.yaml",  # free joint (SRS)
+    ROOT / "models" / "panda.yaml",  # free joint 7
+    ROOT / "models" / "planar3r.yaml",  # planar 3R
+    ROOT / "models" / "cobra600.yaml",  # SCARA
+    ROOT / "models" / "leg.yaml",  # 3-joint position
+]
+EAIK_MODELS = [(ROOT / "models" / "ur5.yaml", None), (ROOT / "models" / "panda.yaml", 0.3)]
+TARGET_EAIK = 5.0  # issue 11: kingen ≥ 5x faster than EAIK per pose (UR5, Panda)
+
+
+def generation_cpu(model: Path) -> float:
+    """CPU seconds of `kingen MODEL --lang all` in a child process (bench/gen_scale.py's
+    measure: user + system of the child and its children)."""
+    import gen_scale
+
+    with tempfile.TemporaryDirectory(prefix="kingen-gencpu-") as tmp:
+        cpu, rc = gen_scale.child_cpu([str(model), "--lang", "all", "--out", f"{tmp}/out"],
+                                      Path(tmp))
+    if rc != 0:
+        raise BenchError(f"kingen {model.name} --lang all exited {rc}")
+    return cpu
+
+
+def class_figures(model: Path, args: argparse.Namespace) -> dict:
+    """Instructions and ns per call of `_ikine` (all solutions; `_ikine_free` for a
+    free-joint class, through bench/ikine_free_bench.py) and `_ikine_nearest` of one
+    model, after the same validation as the full benchmark; the hand-written baseline
+    where there is one; CPU of `kingen MODEL --lang all`."""
+    robot = kingen.load(str(model))
+    sol = kingen.solve_ik(robot)
+    name = robot.name
+    out: dict = {"model": model, "name": name, "cls": sol.cls, "nsol": sol.nsol,
+                 "hand": None}
+    cg_calls = (args.cg_calls, 2 * args.cg_calls)
+    if sol.free is not None:
+        import ikine_free_bench
+
+        m = ikine_free_bench.measure(str(model), quick=args.quick, generation=False)
+        (_, fi, fns), (_, ni, nns) = m["rows"]
+        out.update(fn=f"{name}_ikine_free", all=(fi, fns), near=(ni, nns),
+                   check=f"{m['valid']:,} valid rows of {ikine_free_bench.NT:,} targets "
+                         f"(max residual {m['max_residual']:.1e}), nearest found "
+                         f"{m['found']:,}; `_ikine_nearest` calls `_ikine_free` "
+                         f"{m['free_calls']:.1f}× per call")
+    else:
+        files = kingen.generate(robot, ["c"])
+        tgt = TARGET_SIZE[sol.target]
+        with tempfile.TemporaryDirectory(prefix="kingen-ikclass-") as tmp:
+            work = Path(tmp)
+            Q, _, tfile, gen = prepare(robot, sol, files, work)
+            s = build_harness(args.cc, "generated C", gen / f"{name}.c", gen, work / "c",
+                              f'#include "{name}.h"\n', name, robot.n, sol.nsol, tgt,
+                              nearest=True)
+            v = validate(s, sol, tfile, Q, s.exe.parent)
+            pf = program_functions(s.exe)
+            ia = callgrind(s, s.ikine, tfile, ["all"], cg_calls, s.exe.parent, pf)
+            inear = callgrind(s, s.ikine_nearest, tfile, ["nearest"], cg_calls,
+                              s.exe.parent, pf)
+            out.update(fn=f"{name}_ikine",
+                       all=(ia.per_call if ia else None,
+                            time_c(s, tfile, ["all"], args.reps)[0]),
+                       near=(inear.per_call if inear else None,
+                             time_c(s, tfile, ["nearest"], args.reps)[0]),
+                       check=f"{v.solutions:,} valid rows of {v.targets:,} targets (max "
+                             f"residual {v.max_residual:.1e}), q recovered "
+                             f"{v.recovered:,}; nearest max residual "
+                             f"{v.nearest.max_residual:.1e}")
+            h = hand_solver(args.cc, robot, sol.nsol, tgt, gen, work)
+            if h:
+                hv = validate(h, sol, tfile, Q, h.exe.parent)
+                hi = callgrind(h, h.ikine, tfile, ["all"], cg_calls, h.exe.parent,
+                               program_functions(h.exe))
+                out["hand"] = {"file": HANDS[name].name,
+                               "all": (hi.per_call if hi else None,
+                                       time_c(h, tfile, ["all"], args.reps)[0]),
+                               "check": f"{hv.solutions:,} valid rows (max residual "
+                                        f"{hv.max_residual:.1e}), q recovered "
+                                        f"{hv.recovered:,}/{hv.targets:,}"}
+    out["gen_cpu"] = generation_cpu(model)
+    return out
+
+
+def eaik_figures(model: Path, qfree: float | None, poses: int, rounds: int) -> dict:
+    """kingen's C through cffi (`_ikine`, or `_ikine_free` at `qfree`) against EAIK's
+    `IK(T)` from Python, per pose, on the same reachable poses (the free joint at `qfree`
+    in all of them: EAIK locks it when the robot is built). EAIK's robot is an
+    `HPRobot` built from kingen's geometry (bench/peers.py `hp_axes`) and its FK is
+    checked against the reference first; both solvers' solutions are checked by
+    peers.py's one success test (`solution_stats`). Interleaved rounds; the speed-up is
+    the median of the per-round EAIK/kingen ratios."""
+    import peers
+    from eaik.IK_HP import HPRobot
+
+    robot = kingen.load(str(model))
+    sol = kingen.solve_ik(robot)
+    k, name = sol.free, robot.name
+    if (k is None) != (qfree is None):
+        raise BenchError(f"{name}: a free joint value is needed exactly for a free-joint "
+                         "class")
+    Q = sample(robot, poses, seed=11)
+    if k is not None:
+        Q[:, k] = qfree
+    T = kingen.verify.reference.fkine(robot, Q)
+    H, P, R0 = peers.hp_axes(robot)
+    ebot = HPRobot(H, P, fixed_axes=[(k, qfree)] if k is not None else None)
+    C = np.eye(4)
+    C[:3, :3] = R0.T
+    fk = np.array([ebot.fwdKin(q) for q in Q[:64]]) @ np.linalg.inv(C)
+    fk_err = float(np.abs(fk - T[:64]).max())
+    if not fk_err <= peers.FK_AGREE:
+        raise BenchError(f"{name}: EAIK's FK differs from the reference by {fk_err:.1e}")
+    eposes = [np.ascontiguousarray(t @ C) for t in T]
+    eik = ebot.IK
+    egot = [np.asarray(eik(p).Q, dtype=float).reshape(-1, robot.n) for p in eposes]
+
+    with tempfile.TemporaryDirectory(prefix="kingen-eaik-") as tmp:
+        files = kingen.generate(robot, ["c"])
+        ffi, lib = kingen.verify.harness.compile_c(files, name, Path(tmp))
+        tall = ffi.new("double[]", T.size)
+        tall[0:T.size] = T.reshape(-1).tolist()
+        ptrs = [tall + 16 * i for i in range(poses)]
+        qbuf = ffi.new(f"double[{sol.nsol}][{robot.n}]")
+        if k is None:
+            ik = getattr(lib, f"{name}_ikine")
+            fn = f"{name}_ikine"
+
+            def k_c() -> None:
+                for p in ptrs:
+                    ik(p, qbuf)
+
+            def one(p) -> None:
+                ik(p, qbuf)
+        else:
+            ikf = getattr(lib, f"{name}_ikine_free")
+            fn = f"{name}_ikine_free(T, {qfree:g})"
+
+            def k_c() -> None:
+                for p in ptrs:
+                    ikf(p, qfree, qbuf)
+
+            def one(p) -> None:
+                ikf(p, qfree, qbuf)
+        kgot = []
+        for p in ptrs:
+            one(p)
+            kgot.append(np.frombuffer(ffi.buffer(qbuf), dtype=float).copy())
+
+        def e_ik() -> None:
+            for p in eposes:
+                eik(p)
+
+        rows = [peers.Row("ik", f"kingen C `{fn}` via cffi", k_c, poses, kingen=True),
+                peers.Row("ik", "EAIK `IK(T)`", e_ik, poses)]
+        peers.interleave(rows, rounds)
+    speed = [e / kk for kk, e in zip(rows[0].times, rows[1].times, strict=True)]
+    lo, hi = np.percentile(speed, [10, 90])
+    return {"name": name, "fn": fn, "family": ebot.getKinematicFamily(), "fk_err": fk_err,
+            "kingen": rows[0].per_item(), "eaik": rows[1].per_item(),
+            "speedup": statistics.median(speed), "spread": (float(lo), float(hi)),
+            "kcheck": peers.ik_check(peers.solution_stats(robot, kgot, T, Q), poses),
+            "echeck": peers.ik_check(peers.solution_stats(robot, egot, T, Q), poses)}
+
+
+def classes(args: argparse.Namespace) -> int:
+    """Issue 11's benchmark: one table over the closed-form classes, the UR5 against its
+    hand-written baseline, kingen against EAIK, and generation CPU per model."""
+    started = time.perf_counter()
+    when = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    load0 = " ".join(f"{x:.1f}" for x in os.getloadavg())
+    figs = []
+    for model in CLASS_MODELS:
+        print(f"  {model.name} ...", file=sys.stderr, flush=True)
+        figs.append(class_figures(model, args))
+    eaik: list[dict] = []
+    eaik_note = ""
+    if importlib.util.find_spec("eaik") is None:
+        eaik_note = "EAIK not installed (pip install eaik, or the extra `bench`): skipped"
+    else:
+        for model, qfree in EAIK_MODELS:
+            print(f"  EAIK {model.name} ...", file=sys.stderr, flush=True)
+            eaik.append(eaik_figures(model, qfree, args.eaik_poses, args.eaik_rounds))
+    md = args.markdown
+
+    def num(x: float | None, unit: str = "") -> str:
+        return "n/a" if x is None else f"{x:,.0f}{unit}"
+
+    head = ["class (kingen)", "model", "sol.", "all solutions", "instr/call", "ns/call",
+            "`_ikine_nearest` instr/call", "ns/call", "`kingen --lang all` CPU"]
+    body = []
+    for f in figs:
+        gen_ok = verdict(f["gen_cpu"] <= TARGET_GEN_S)
+        body.append([f["cls"], f["model"].name, str(f["nsol"]), f"`{f['fn']}`",
+                     num(f["all"][0]), num(f["all"][1]), num(f["near"][0]),
+                     num(f["near"][1]), f"{f['gen_cpu']:.2f} s {gen_ok}"])
+    print(("### " if md else "") + f"kingen {kingen.__version__}: closed-form IK per class "
+          "(issue 11)\n")
+    print(fmt_table(head, body, md, right=(2, 4, 5, 6, 7, 8)))
+    print()
+    bullet = "- " if md else "  "
+    lines = [f"machine: {machine()}; {cc_version(args.cc)}; Python "
+             f"{platform.python_version()}, numpy {np.__version__}",
+             f"date: {when}; load average (1, 5, 15 min) at the start {load0}, at the end "
+             + " ".join(f"{x:.1f}" for x in os.getloadavg()),
+             f"instructions: callgrind, libm included, difference of two call counts "
+             f"({args.cg_calls:,} and {2 * args.cg_calls:,} for `_ikine`/`_ikine_nearest`; "
+             "bench/ikine_free_bench.py's counts for the free-joint class); ns: harness "
+             f"medians ({args.reps} passes over {NQ:,} targets; free joint: 7 passes over "
+             "4,096), wall clock, moved by the load",
+             "`kingen --lang all` CPU: user + system of a fresh `kingen MODEL --lang all` "
+             f"process and its children (bench/gen_scale.py's `child_cpu`); target ≤ "
+             f"{TARGET_GEN_S:g} s per model",
+             *(f"{f['model'].name}: {f['check']}" for f in figs)]
+    hands = [f for f in figs if f["hand"]]
+    for f in hands:
+        h = f["hand"]
+        ratio_i = f["all"][0] / h["all"][0] if f["all"][0] and h["all"][0] else None
+        target = (f" (target ≤ {TARGET_HAND_UR5:g}×: "
+                  f"{verdict(ratio_i is not None and ratio_i <= TARGET_HAND_UR5)})"
+                  if f["name"] == "ur5" else "")
+        lines.append(f"hand-written C bench/{h['file']} ({f['name']}): "
+                     f"{num(h['all'][0])} instructions, {num(h['all'][1])} ns per call of all "
+                     f"solutions; kingen/hand instructions "
+                     f"{'n/a' if ratio_i is None else f'{ratio_i:.2f}×'}{target}, ns "
+                     f"{f['all'][1] / h['all'][1]:.2f}×; {h['check']}")
+    for s in lines:
+        print(f"{bullet}{s}")
+    if eaik or eaik_note:
+        print(f"\n{'#### ' if md else ''}kingen against EAIK, per pose from Python\n")
+    if eaik:
+        head = ["model", "kingen", "per pose", "EAIK `IK(T)`", "EAIK/kingen (p10–p90)",
+                f"target ≥ {TARGET_EAIK:g}×", "kingen check", "EAIK check"]
+        body = [[e["name"], f"`{e['fn']}`", f"{e['kingen'] * 1e9:,.0f} ns",
+                 f"{e['eaik'] * 1e9:,.0f} ns",
+                 f"{e['speedup']:.1f}× ({e['spread'][0]:.1f}–{e['spread'][1]:.1f})",
+                 verdict(e["speedup"] >= TARGET_EAIK), e["kcheck"], e["echeck"]]
+                for e in eaik]
+        print(fmt_table(head, body, md, right=(2, 3, 4)))
+        print()
+        import peers
+
+        for s in [f"{args.eaik_poses:,} reachable poses (reference FK of q uniform within "
+                  "the limits, the Panda's free joint 7 at 0.3 rad in every pose: EAIK "
+                  "locks it when the robot is built, kingen gets the same qfree); "
+                  f"{args.eaik_rounds} interleaved rounds (bench/peers.py `interleave`)",
+                  "EAIK: `HPRobot(H, P, fixed_axes)` from kingen's axes at q = 0 "
+                  "(bench/peers.py `hp_axes`), its family "
+                  + ", ".join(f"{e['name']} {e['family']}" for e in eaik)
+                  + "; FK against the reference "
+                  + ", ".join(f"{e['name']} {e['fk_err']:.1e}" for e in eaik),
+                  "check: every returned row through the reference FK, "
+                  f"‖[Δt; rotation angle]‖ ≤ {peers.SUCCESS:g} (bench/peers.py "
+                  "`solution_stats`)"]:
+            print(f"{bullet}{s}")
+    if eaik_note:
+        print(f"{bullet}{eaik_note}")
+    print(f"\n{bullet}benchmark ran in {time.perf_counter() - started:.0f} s")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--model", type=Path, default=DEFAULT_MODEL, help="model YAML")
@@ -704,9 +1005,19 @@ def main(argv: list[str] | None = None) -> int:
                          "(default 16384: the difference spans 16,384 distinct targets)")
     ap.add_argument("--keep", type=Path, metavar="DIR",
                     help="copy the rendered code, harness builds and callgrind outputs to DIR")
+    ap.add_argument("--classes", action="store_true",
+                    help="issue 11: one model per closed-form class, the UR5 hand baseline, "
+                         "EAIK, generation CPU (instead of the one-model table)")
+    ap.add_argument("--quick", action="store_true",
+                    help="--classes with small counts: 5 passes, 2,048 callgrind calls, "
+                         "300 EAIK poses, 3 rounds")
+    ap.add_argument("--eaik-poses", type=int, default=2000, help="--classes: EAIK poses")
+    ap.add_argument("--eaik-rounds", type=int, default=15, help="--classes: EAIK rounds")
     args = ap.parse_args(argv)
+    if args.quick:
+        args.reps, args.cg_calls, args.eaik_poses, args.eaik_rounds = 5, 2048, 300, 3
     try:
-        return bench(args)
+        return classes(args) if args.classes else bench(args)
     except (BenchError, kingen.IKError) as e:
         print(f"ikine_bench: {e}", file=sys.stderr)
         return 1
@@ -728,27 +1039,17 @@ def bench(args: argparse.Namespace) -> int:
     body_one = function_source(csrc, f"{name}_ikine_config")
     cg_calls = (args.cg_calls, 2 * args.cg_calls)
 
-    Q = sample(robot, NQ, seed=2)
-    X = kingen.verify.ikine.targets(sol, Q)
     notes: list[str] = []
     with tempfile.TemporaryDirectory(prefix="kingen-ikbench-") as tmp:
         work = Path(tmp)
-        gen = work / "generated"
-        kingen.codegen.emit.write_files(files, gen)
-        tfile = work / "targets.bin"
-        np.ascontiguousarray(X, dtype=np.float64).tofile(tfile)
-        prev = Q + np.random.default_rng(3).uniform(-1e-3, 1e-3, Q.shape)
-        np.ascontiguousarray(prev, dtype=np.float64).tofile(Path(f"{tfile}.qprev"))
+        Q, X, tfile, gen = prepare(robot, sol, files, work)
 
         decl = f'#include "{name}.h"\n'
         solvers = [build_harness(args.cc, "generated C", gen / f"{name}.c", gen,
                                  work / "c", decl, name, robot.n, nsol, tgt, nearest=True)]
-        if is_puma and HAND_PUMA.exists():
-            hdecl = ("int hand_puma560_ikine(const double T[16], double q[8][6]);\n"
-                     "int hand_puma560_ikine_config(const double T[16], unsigned config, "
-                     "double q[6]);\n")
-            solvers.append(build_harness(args.cc, "hand-written C", HAND_PUMA, gen,
-                                         work / "hand", hdecl, "hand_puma560", 6, 8, 16))
+        hand = hand_solver(args.cc, robot, nsol, tgt, gen, work)
+        if hand:
+            solvers.append(hand)
         checks: dict[str, Validation] = {}
         for s in list(solvers):
             try:
@@ -837,12 +1138,16 @@ def bench(args: argparse.Namespace) -> int:
     if hand_s:
         ha, h0, hc = (cg[(hand_s.label, k)] for k in ("all", "c0", "cyc"))
         if ha and h0 and hc:
-            rows.append(Row("hand-written C (bench/hand_ikine_puma560.c), instructions/call: "
-                            "all 8 / config 0 / mean over configs",
+            ur5 = name == "ur5" and ia
+            rows.append(Row(f"hand-written C (bench/{HANDS[name].name}), instructions/call: "
+                            f"all {nsol} / config 0 / mean over configs",
                             f"{ha.per_call:,.0f} / {h0.per_call:,.0f} / {hc.per_call:,.0f}",
-                            "same harness and targets", "",
-                            f"kingen {ia.per_call / ha.per_call:.2f}× / "
-                            f"{i0.per_call / h0.per_call:.2f}×" if ia and i0 else ""))
+                            "same harness and targets",
+                            f"kingen `ikine` ≤ {TARGET_HAND_UR5:g}× hand" if ur5 else "",
+                            (f"{verdict(ia.per_call <= TARGET_HAND_UR5 * ha.per_call)} " if ur5
+                             else "")
+                            + (f"kingen {ia.per_call / ha.per_call:.2f}× / "
+                               f"{i0.per_call / h0.per_call:.2f}×" if ia and i0 else "")))
     a = ns[(G, "all")]
     rows.append(Row(f"C `{name}_ikine` (all {nsol}), ns/call ({args.cc} -O2)",
                     f"{a[0]:,.0f} ns",
@@ -856,7 +1161,7 @@ def bench(args: argparse.Namespace) -> int:
                         f"{ns[(G, 'near')][0]:,.0f} ns", f"`{name}_ikine` {a[0]:,.0f} ns"))
     if hand_s:
         h = [ns[(hand_s.label, k)][0] for k in ("all", "c0", "cyc")]
-        rows.append(Row("hand-written C, ns/call: all 8 / config 0 / mean over configs",
+        rows.append(Row(f"hand-written C, ns/call: all {nsol} / config 0 / mean over configs",
                         f"{h[0]:,.0f} / {h[1]:,.0f} / {h[2]:,.0f} ns", "same harness"))
     rows.append(Row("C through cffi, per call: `ikine` / `ikine_config(T, 0)`",
                     f"{cf['call'] / 1000:.2f} / {cf['config'] / 1000:.2f} µs"))

@@ -218,6 +218,27 @@ def oracle_check(robot: kingen.Robot) -> str:
             f"reference FK of its {len(Q)} samples max abs error {err:.1e}")
 
 
+def hp_axes(robot: kingen.Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joint axes H (N, 3), offsets P (N + 1, 3) between points on them (base origin
+    first, tool origin last) and the tool's rotation R0, all in the base frame at q = 0,
+    from kingen's numpy reference FK alone, so any revolute model works (DH or ETS,
+    offsets, flips, base, tool). Turning joint j by 1 rad moves T(0) by a rotation D
+    about its axis: h = vee(D_R − D_Rᵀ) / (2 sin 1), and a point c on it solves
+    (I − D_R) c = D_t (least squares). This is EAIK's `HPRobot(H, P)`, whose tool rotation
+    at q = 0 is the identity: its pose for kingen's T is T·diag(R0ᵀ, 1)."""
+    n = robot.n
+    T0 = reference.fkine(robot, np.zeros((1, n)))[0]
+    Tj = reference.fkine(robot, np.eye(n))
+    H, C = np.empty((n, 3)), np.empty((n, 3))
+    for j in range(n):
+        D = Tj[j] @ np.linalg.inv(T0)
+        R, t = D[:3, :3], D[:3, 3]
+        H[j] = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) \
+            / (2 * np.sin(1.0))
+        C[j] = np.linalg.lstsq(np.eye(3) - R, t, rcond=None)[0]
+    return H, np.diff(np.vstack([np.zeros(3), C, T0[:3, 3]]), axis=0), T0[:3, :3]
+
+
 def poe(robot: kingen.Robot) -> tuple[np.ndarray, np.ndarray]:
     """ik-geo's product of exponentials at q = 0: axes H (N, 3), offsets P (N + 1, 3).
     The points of joints 4 and 6 are moved along their axes to joint 5's origin, the
