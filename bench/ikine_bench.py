@@ -6,6 +6,7 @@
     python bench/ikine_bench.py --keep DIR           # also keep the code and profiles
     python bench/ikine_bench.py --model bench/puma560_back.yaml  # the chain-inverted classes
     python bench/ikine_bench.py --model bench/ur5_back.yaml      # (arms written backwards)
+    python bench/ikine_bench.py --classes [--quick] [--markdown]  # issue 11: every class
 
 The code measured is generated afresh through the kingen API into a temporary
 directory (`kingen.generate` + `kingen.codegen.emit.write_files`), not read from `generated/`.
@@ -45,9 +46,23 @@ target must get a solution; `<name>_ikine_nearest` must reproduce its target to 
 within the limits and be no farther from q_prev than the original joint vector away from
 singularities (`kingen.verify.ikine.evaluate_nearest`); otherwise the benchmark aborts.
 
-For the Puma 560 a hand-written C solver (bench/hand_ikine_puma560.c) is measured in the
-same harness on the same targets, as a like-for-like baseline for the anchors (after the
-same validation; skipped with a note when it does not solve this model).
+For the Puma 560 and the UR5 a hand-written C solver (bench/hand_ikine_puma560.c,
+bench/hand_ikine_ur5.c, after Hawkins 2013) is measured in the same harness on the same
+targets, as a like-for-like baseline for the anchors (after the same validation; skipped
+with a note when it does not solve this model). Issue 11's target: the UR5's `_ikine`
+within 1.3x the hand-written instructions.
+
+`--classes` (issue 11, "Benchmark") runs one model per closed-form class (CLASS_MODELS:
+spherical wrist, three parallel axes, both chain-inverted, yaw-pitch 4R and 5R, free
+joint, planar, SCARA, 3-joint position) through the same harness and validation, with
+fewer rows: instructions and ns per call of all solutions (`_ikine`, or `_ikine_free`
+through bench/ikine_free_bench.py for a free-joint class) and of `_ikine_nearest`; the
+hand-written baselines beside theirs; the CPU seconds of `kingen MODEL --lang all` in a
+child process (bench/gen_scale.py's measure; target ≤ 3 s); and, where EAIK is
+installed (the extra `bench`), kingen's C through cffi against EAIK's `IK(T)` per pose
+from Python on the UR5 and the Panda with joint 7 fixed (`_ikine_free` at the same
+value), both checked by bench/peers.py's success test (target: kingen ≥ 5x faster).
+`--quick` makes every count small, for a smoke run.
 
 Benchmarks print figures; they do not fail (except on wrong solutions): the last column
 says PASS or MISS against the targets of the issue.
@@ -961,11 +976,13 @@ def classes(args: argparse.Namespace) -> int:
     if eaik or eaik_note:
         print(f"\n{'#### ' if md else ''}kingen against EAIK, per pose from Python\n")
     if eaik:
-        head = ["model", "kingen", "per pose", "EAIK `IK(T)`", "EAIK/kingen (p10–p90)",
+        head = ["model", "kingen", "per pose", "EAIK `IK(T)`",
+                "kingen/EAIK time; speed-up (p10–p90)",
                 f"target ≥ {TARGET_EAIK:g}×", "kingen check", "EAIK check"]
         body = [[e["name"], f"`{e['fn']}`", f"{e['kingen'] * 1e9:,.0f} ns",
                  f"{e['eaik'] * 1e9:,.0f} ns",
-                 f"{e['speedup']:.1f}× ({e['spread'][0]:.1f}–{e['spread'][1]:.1f})",
+                 f"{1 / e['speedup']:.2f}; {e['speedup']:.1f}× "
+                 f"({e['spread'][0]:.1f}–{e['spread'][1]:.1f})",
                  verdict(e["speedup"] >= TARGET_EAIK), e["kcheck"], e["echeck"]]
                 for e in eaik]
         print(fmt_table(head, body, md, right=(2, 3, 4)))
