@@ -920,6 +920,9 @@ def classes(args: argparse.Namespace) -> int:
     for model in CLASS_MODELS:
         print(f"  {model.name} ...", file=sys.stderr, flush=True)
         figs.append(class_figures(model, args))
+    import gen_scale
+
+    startup, _ = gen_scale.child_cpu(["--version"], ROOT)  # import kingen, the parser
     eaik: list[dict] = []
     eaik_note = ""
     if importlib.util.find_spec("eaik") is None:
@@ -957,7 +960,8 @@ def classes(args: argparse.Namespace) -> int:
              "4,096), wall clock, moved by the load",
              "`kingen --lang all` CPU: user + system of a fresh `kingen MODEL --lang all` "
              f"process and its children (bench/gen_scale.py's `child_cpu`); target ≤ "
-             f"{TARGET_GEN_S:g} s per model",
+             f"{TARGET_GEN_S:g} s per model; of it the start-up (`kingen --version`: "
+             f"import kingen, the parser) {startup:.2f} s",
              *(f"{f['model'].name}: {f['check']}" for f in figs)]
     hands = [f for f in figs if f["hand"]]
     for f in hands:
