@@ -815,8 +815,12 @@ def class_figures(model: Path, args: argparse.Namespace) -> dict:
                              f"{v.recovered:,}; nearest max residual "
                              f"{v.nearest.max_residual:.1e}")
             h = hand_solver(args.cc, robot, sol.nsol, tgt, gen, work)
-            if h:
-                hv = validate(h, sol, tfile, Q, h.exe.parent)
+            try:
+                hv = validate(h, sol, tfile, Q, h.exe.parent) if h else None
+            except BenchError as e:  # a baseline that does not solve this model: skipped
+                print(f"ikine_bench: hand-written C skipped: {e}", file=sys.stderr)
+                h = None
+            if h and hv:
                 hi = callgrind(h, h.ikine, tfile, ["all"], cg_calls, h.exe.parent,
                                program_functions(h.exe))
                 out["hand"] = {"file": HANDS[name].name,
