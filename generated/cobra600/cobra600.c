@@ -51,6 +51,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void cobra600_fkine(const double q[COBRA600_DOF], double T[16])
 {
     const double x0 = sin(q[0]);
@@ -414,14 +433,14 @@ int cobra600_ikine(const double T[16], double q[COBRA600_NSOL][COBRA600_DOF])
         const double sq1_0_p = ((rq1 != 0.0) ? ((x7)/(rq1)) : (0.0));
         const double cq1_p = cq1_0_p;
         const double sq1_p = sq1_0_p;
-        const double q1_p = atan2(sq1_p, cq1_p);
+        const double q1_p = kg_atan2(sq1_p, cq1_p);
         const double c_q1_q2_p = cq1_p*cq2 - sq1_p*sq2_p;
         const double s_q1_q2_p = cq1_p*sq2_p + cq2*sq1_p;
         const double R_0_p = c_q1_q2_p*T[0] + T[4]*s_q1_q2_p;
         const double R_1_p = c_q1_q2_p*T[1] + T[5]*s_q1_q2_p;
         const double R_3_p = T[0]*s_q1_q2_p - c_q1_q2_p*T[4];
         const double R_4_p = T[1]*s_q1_q2_p - c_q1_q2_p*T[5];
-        const double q4_p = atan2(R_3_p - R_1_p, R_0_p + R_4_p);
+        const double q4_p = kg_atan2(R_3_p - R_1_p, R_0_p + R_4_p);
         const double sq2_m = -x0;
         const double x8 = 0.275*sq2_m;
         const double q2_m = -x1;
@@ -429,14 +448,14 @@ int cobra600_ikine(const double T[16], double q[COBRA600_NSOL][COBRA600_DOF])
         const double sq1_0_m = ((rq1 != 0.0) ? ((x4 - T[3]*x8)/(rq1)) : (0.0));
         const double cq1_m = cq1_0_m;
         const double sq1_m = sq1_0_m;
-        const double q1_m = atan2(sq1_m, cq1_m);
+        const double q1_m = kg_atan2(sq1_m, cq1_m);
         const double c_q1_q2_m = cq1_m*cq2 - sq1_m*sq2_m;
         const double s_q1_q2_m = cq1_m*sq2_m + cq2*sq1_m;
         const double R_0_m = c_q1_q2_m*T[0] + T[4]*s_q1_q2_m;
         const double R_1_m = c_q1_q2_m*T[1] + T[5]*s_q1_q2_m;
         const double R_3_m = T[0]*s_q1_q2_m - c_q1_q2_m*T[4];
         const double R_4_m = T[1]*s_q1_q2_m - c_q1_q2_m*T[5];
-        const double q4_m = atan2(R_3_m - R_1_m, R_0_m + R_4_m);
+        const double q4_m = kg_atan2(R_3_m - R_1_m, R_0_m + R_4_m);
         q[0][0] = q1_p;
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         q[0][2] = q3;
@@ -485,14 +504,14 @@ int cobra600_ikine_config(const double T[16], unsigned config, double q[COBRA600
         const double sq1_0 = ((rq1 != 0.0) ? ((x3)/(rq1)) : (0.0));
         const double cq1 = cq1_0;
         const double sq1 = sq1_0;
-        const double q1 = atan2(sq1, cq1);
+        const double q1 = kg_atan2(sq1, cq1);
         const double c_q1_q2 = cq1*cq2 - sq1*sq2;
         const double s_q1_q2 = cq1*sq2 + cq2*sq1;
         const double R_0 = c_q1_q2*T[0] + T[4]*s_q1_q2;
         const double R_1 = c_q1_q2*T[1] + T[5]*s_q1_q2;
         const double R_3 = T[0]*s_q1_q2 - c_q1_q2*T[4];
         const double R_4 = T[1]*s_q1_q2 - c_q1_q2*T[5];
-        const double q4 = atan2(R_3 - R_1, R_0 + R_4);
+        const double q4 = kg_atan2(R_3 - R_1, R_0 + R_4);
         q[0] = q1;
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
         q[2] = q3;

@@ -49,6 +49,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void gantry_ur5_fkine(const double q[GANTRY_UR5_DOF], double T[16])
 {
     const double x0 = sin(q[3]);
@@ -707,7 +726,7 @@ int gantry_ur5_ikine_free(const double T[16], const double qfree[2], double q[GA
         const double x3 = sqrt(x0*x0 + x2*x2);
         const double x4 = ((x3 != 0.0) ? ((x2)/(x3)) : (1.0));
         const double x5 = ((x3 != 0.0) ? ((x0)/(x3)) : (0.0));
-        const double x6 = atan2(x0, x2);
+        const double x6 = kg_atan2(x0, x2);
         const double x7 = w_1 - qfree[1];
         const double w_2 = T[11] - 0.0823*T[10];
         const double cq3_a = ((fabs(0.10915/(1e-300 + x3)) <= 1.0 + (1e-10)) ? (((0.10915/(1e-300 + x3) < -1.0) ? (-1.0) : (((0.10915/(1e-300 + x3) > 1.0) ? (1.0) : (0.10915/(1e-300 + x3)))))) : ((double)NAN));
@@ -743,7 +762,7 @@ int gantry_ur5_ikine_free(const double T[16], const double qfree[2], double q[GA
         const double spsi_p = spsi_0_p;
         const double x22 = R_2*spsi_p + R_8_p*cpsi_p;
         const double x23 = 0.09465*spsi_p;
-        const double psi_p = atan2(spsi_p, cpsi_p);
+        const double psi_p = kg_atan2(spsi_p, cpsi_p);
         const double x24 = -((psi_p > 3.141592653589793) ? (psi_p - 6.283185307179586) : (((psi_p <= -3.141592653589793) ? (psi_p + 6.283185307179586) : (psi_p))));
         const double x25 = -((3.141592653589793 + psi_p > 3.141592653589793) ? (3.141592653589793 + psi_p - 6.283185307179586) : (((3.141592653589793 + psi_p <= -3.141592653589793) ? (3.141592653589793 + psi_p + 6.283185307179586) : (3.141592653589793 + psi_p))));
         const double rq5_n_p = sqrt(R_5_p*R_5_p + x22*x22);
@@ -751,8 +770,8 @@ int gantry_ur5_ikine_free(const double T[16], const double qfree[2], double q[GA
         const double sq5_n_0_p = ((rq5_n_p != 0.0) ? ((x22)/(rq5_n_p)) : (0.0));
         const double cq5_n_p = cq5_n_0_p;
         const double sq5_n_p = sq5_n_0_p;
-        const double q5_n_p = atan2(sq5_n_p, cq5_n_p);
-        const double q6_n_p = atan2(cq5_n_p*(R_1*spsi_p + R_7_p*cpsi_p) - R_4_p*sq5_n_p, R_7_p*spsi_p - R_1*cpsi_p);
+        const double q5_n_p = kg_atan2(sq5_n_p, cq5_n_p);
+        const double q6_n_p = kg_atan2(cq5_n_p*(R_1*spsi_p + R_7_p*cpsi_p) - R_4_p*sq5_n_p, R_7_p*spsi_p - R_1*cpsi_p);
         const double q7_pp = q5_n_p;
         const double x26 = ((q7_pp > 3.141592653589793) ? (q7_pp - 6.283185307179586) : (((q7_pp <= -3.141592653589793) ? (q7_pp + 6.283185307179586) : (q7_pp))));
         const double q8_pp = q6_n_p;
@@ -770,7 +789,7 @@ int gantry_ur5_ikine_free(const double T[16], const double qfree[2], double q[GA
         const double x33 = 0.39225*sq5_ppp;
         const double q5_ppp = x29;
         const double x34 = ((q5_ppp > 3.141592653589793) ? (q5_ppp - 6.283185307179586) : (((q5_ppp <= -3.141592653589793) ? (q5_ppp + 6.283185307179586) : (q5_ppp))));
-        const double q4_ppp = atan2(x31 - v_2_pp*x33, x32 + v_0_pp*x33);
+        const double q4_ppp = kg_atan2(x31 - v_2_pp*x33, x32 + v_0_pp*x33);
         const double q6_ppp = -q4_ppp - x24 - x34;
         const double cq3_m = x10 + x8;
         const double sq3_m = x11 - x12;
@@ -793,7 +812,7 @@ int gantry_ur5_ikine_free(const double T[16], const double qfree[2], double q[GA
         const double spsi_m = spsi_0_m;
         const double x41 = R_2*spsi_m + R_8_m*cpsi_m;
         const double x42 = 0.09465*spsi_m;
-        const double psi_m = atan2(spsi_m, cpsi_m);
+        const double psi_m = kg_atan2(spsi_m, cpsi_m);
         const double x43 = -((psi_m > 3.141592653589793) ? (psi_m - 6.283185307179586) : (((psi_m <= -3.141592653589793) ? (psi_m + 6.283185307179586) : (psi_m))));
         const double x44 = -((3.141592653589793 + psi_m > 3.141592653589793) ? (3.141592653589793 + psi_m - 6.283185307179586) : (((3.141592653589793 + psi_m <= -3.141592653589793) ? (3.141592653589793 + psi_m + 6.283185307179586) : (3.141592653589793 + psi_m))));
         const double rq5_n_m = sqrt(R_5_m*R_5_m + x41*x41);
@@ -801,8 +820,8 @@ int gantry_ur5_ikine_free(const double T[16], const double qfree[2], double q[GA
         const double sq5_n_0_m = ((rq5_n_m != 0.0) ? ((x41)/(rq5_n_m)) : (0.0));
         const double cq5_n_m = cq5_n_0_m;
         const double sq5_n_m = sq5_n_0_m;
-        const double q5_n_m = atan2(sq5_n_m, cq5_n_m);
-        const double q6_n_m = atan2(cq5_n_m*(R_1*spsi_m + R_7_m*cpsi_m) - R_4_m*sq5_n_m, R_7_m*spsi_m - R_1*cpsi_m);
+        const double q5_n_m = kg_atan2(sq5_n_m, cq5_n_m);
+        const double q6_n_m = kg_atan2(cq5_n_m*(R_1*spsi_m + R_7_m*cpsi_m) - R_4_m*sq5_n_m, R_7_m*spsi_m - R_1*cpsi_m);
         const double q7_mp = q5_n_m;
         const double x45 = ((q7_mp > 3.141592653589793) ? (q7_mp - 6.283185307179586) : (((q7_mp <= -3.141592653589793) ? (q7_mp + 6.283185307179586) : (q7_mp))));
         const double q8_mp = q6_n_m;
@@ -820,7 +839,7 @@ int gantry_ur5_ikine_free(const double T[16], const double qfree[2], double q[GA
         const double x52 = 0.39225*sq5_mpp;
         const double q5_mpp = x48;
         const double x53 = ((q5_mpp > 3.141592653589793) ? (q5_mpp - 6.283185307179586) : (((q5_mpp <= -3.141592653589793) ? (q5_mpp + 6.283185307179586) : (q5_mpp))));
-        const double q4_mpp = atan2(x50 - v_2_mp*x52, x51 + v_0_mp*x52);
+        const double q4_mpp = kg_atan2(x50 - v_2_mp*x52, x51 + v_0_mp*x52);
         const double q6_mpp = -q4_mpp - x43 - x53;
         const double q7_pm = -q5_n_p;
         const double x54 = ((q7_pm > 3.141592653589793) ? (q7_pm - 6.283185307179586) : (((q7_pm <= -3.141592653589793) ? (q7_pm + 6.283185307179586) : (q7_pm))));
@@ -839,7 +858,7 @@ int gantry_ur5_ikine_free(const double T[16], const double qfree[2], double q[GA
         const double x61 = 0.39225*sq5_pmp;
         const double q5_pmp = x57;
         const double x62 = ((q5_pmp > 3.141592653589793) ? (q5_pmp - 6.283185307179586) : (((q5_pmp <= -3.141592653589793) ? (q5_pmp + 6.283185307179586) : (q5_pmp))));
-        const double q4_pmp = atan2(x59 - v_2_pm*x61, x60 + v_0_pm*x61);
+        const double q4_pmp = kg_atan2(x59 - v_2_pm*x61, x60 + v_0_pm*x61);
         const double q6_pmp = -q4_pmp - x25 - x62;
         const double q7_mm = -q5_n_m;
         const double x63 = ((q7_mm > 3.141592653589793) ? (q7_mm - 6.283185307179586) : (((q7_mm <= -3.141592653589793) ? (q7_mm + 6.283185307179586) : (q7_mm))));
@@ -858,31 +877,31 @@ int gantry_ur5_ikine_free(const double T[16], const double qfree[2], double q[GA
         const double x70 = 0.39225*sq5_mmp;
         const double q5_mmp = x66;
         const double x71 = ((q5_mmp > 3.141592653589793) ? (q5_mmp - 6.283185307179586) : (((q5_mmp <= -3.141592653589793) ? (q5_mmp + 6.283185307179586) : (q5_mmp))));
-        const double q4_mmp = atan2(x68 - v_2_mm*x70, x69 + v_0_mm*x70);
+        const double q4_mmp = kg_atan2(x68 - v_2_mm*x70, x69 + v_0_mm*x70);
         const double q6_mmp = -q4_mmp - x44 - x71;
         const double sq5_ppm = -x28;
         const double x72 = 0.39225*sq5_ppm;
         const double q5_ppm = -x29;
         const double x73 = ((q5_ppm > 3.141592653589793) ? (q5_ppm - 6.283185307179586) : (((q5_ppm <= -3.141592653589793) ? (q5_ppm + 6.283185307179586) : (q5_ppm))));
-        const double q4_ppm = atan2(x31 - v_2_pp*x72, x32 + v_0_pp*x72);
+        const double q4_ppm = kg_atan2(x31 - v_2_pp*x72, x32 + v_0_pp*x72);
         const double q6_ppm = -q4_ppm - x24 - x73;
         const double sq5_mpm = -x47;
         const double x74 = 0.39225*sq5_mpm;
         const double q5_mpm = -x48;
         const double x75 = ((q5_mpm > 3.141592653589793) ? (q5_mpm - 6.283185307179586) : (((q5_mpm <= -3.141592653589793) ? (q5_mpm + 6.283185307179586) : (q5_mpm))));
-        const double q4_mpm = atan2(x50 - v_2_mp*x74, x51 + v_0_mp*x74);
+        const double q4_mpm = kg_atan2(x50 - v_2_mp*x74, x51 + v_0_mp*x74);
         const double q6_mpm = -q4_mpm - x43 - x75;
         const double sq5_pmm = -x56;
         const double x76 = 0.39225*sq5_pmm;
         const double q5_pmm = -x57;
         const double x77 = ((q5_pmm > 3.141592653589793) ? (q5_pmm - 6.283185307179586) : (((q5_pmm <= -3.141592653589793) ? (q5_pmm + 6.283185307179586) : (q5_pmm))));
-        const double q4_pmm = atan2(x59 - v_2_pm*x76, x60 + v_0_pm*x76);
+        const double q4_pmm = kg_atan2(x59 - v_2_pm*x76, x60 + v_0_pm*x76);
         const double q6_pmm = -q4_pmm - x25 - x77;
         const double sq5_mmm = -x65;
         const double x78 = 0.39225*sq5_mmm;
         const double q5_mmm = -x66;
         const double x79 = ((q5_mmm > 3.141592653589793) ? (q5_mmm - 6.283185307179586) : (((q5_mmm <= -3.141592653589793) ? (q5_mmm + 6.283185307179586) : (q5_mmm))));
-        const double q4_mmm = atan2(x68 - v_2_mm*x78, x69 + v_0_mm*x78);
+        const double q4_mmm = kg_atan2(x68 - v_2_mm*x78, x69 + v_0_mm*x78);
         const double q6_mmm = -q4_mmm - x44 - x79;
         q[0][0] = q1;
         q[0][1] = q2;

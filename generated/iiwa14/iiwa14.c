@@ -50,6 +50,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void iiwa14_fkine(const double q[IIWA14_DOF], double T[16])
 {
     const double x0 = sin(q[4]);
@@ -752,7 +771,7 @@ int iiwa14_ikine_free(const double T[16], double qfree, double q[IIWA14_NSOL][II
         const double x9 = 1.0*w_1;
         const double x10 = ((x7 != 0.0) ? ((x9)/(x7)) : (1.0));
         const double x11 = ((x7 != 0.0) ? ((x4)/(x7)) : (0.0));
-        const double x12 = atan2(x4, x9);
+        const double x12 = kg_atan2(x4, x9);
         const double x13 = w_1*x2;
         const double x14 = -x12;
         const double w_2 = T[11] - 0.126*T[10];
@@ -815,7 +834,7 @@ int iiwa14_ikine_free(const double T[16], double qfree, double q[IIWA14_NSOL][II
         const double cq2_pp = cq2_0_pp;
         const double sq2_pp = sq2_0_pp;
         const double x60 = sq2_pp*x0;
-        const double q2_pp = atan2(sq2_pp, cq2_pp);
+        const double q2_pp = kg_atan2(sq2_pp, cq2_pp);
         const double R_0_pp = cq2_pp*(x32 + x23*x44 + x24*x53) + sq2_pp*(x25 + x45 + x54) + x24*x46 - x23*x55;
         const double R_2_pp = cq2_pp*(x33 + x26*x44 + x27*x53) + sq2_pp*(x28 + x47 + x56) + x27*x46 - x26*x55;
         const double R_3_pp = T[4]*x44 + T[8]*x60 - cq2_pp*(T[0]*x46 + T[4]*x55) - T[0]*x53;
@@ -829,14 +848,14 @@ int iiwa14_ikine_free(const double T[16], double qfree, double q[IIWA14_NSOL][II
         const double cq5_ppp = cq5_0_pp;
         const double sq5_ppp = sq5_0_pp;
         const double x62 = R_2_pp*cq5_ppp + R_5_pp*sq5_ppp;
-        const double q5_ppp = atan2(sq5_ppp, cq5_ppp);
+        const double q5_ppp = kg_atan2(sq5_ppp, cq5_ppp);
         const double rq6_ppp = sqrt(x61 + x62*x62);
         const double cq6_0_ppp = ((rq6_ppp != 0.0) ? ((R_8_pp)/(rq6_ppp)) : (1.0));
         const double sq6_0_ppp = ((rq6_ppp != 0.0) ? ((x62)/(rq6_ppp)) : (0.0));
         const double cq6_ppp = cq6_0_ppp;
         const double sq6_ppp = sq6_0_ppp;
-        const double q6_ppp = atan2(sq6_ppp, cq6_ppp);
-        const double q7_ppp = atan2(R_3_pp*cq5_ppp - R_0_pp*sq5_ppp, cq6_ppp*(R_0_pp*cq5_ppp + R_3_pp*sq5_ppp) - R_6_pp*sq6_ppp);
+        const double q6_ppp = kg_atan2(sq6_ppp, cq6_ppp);
+        const double q7_ppp = kg_atan2(R_3_pp*cq5_ppp - R_0_pp*sq5_ppp, cq6_ppp*(R_0_pp*cq5_ppp + R_3_pp*sq5_ppp) - R_6_pp*sq6_ppp);
         const double sq4_m = -x17;
         const double x63 = -sq4_m*x16;
         const double x64 = T[8]*sq4_m;
@@ -878,7 +897,7 @@ int iiwa14_ikine_free(const double T[16], double qfree, double q[IIWA14_NSOL][II
         const double cq2_mp = cq2_0_mp;
         const double sq2_mp = sq2_0_mp;
         const double x92 = sq2_mp*x0;
-        const double q2_mp = atan2(sq2_mp, cq2_mp);
+        const double q2_mp = kg_atan2(sq2_mp, cq2_mp);
         const double R_0_mp = cq2_mp*(x64 + x23*x76 + x24*x85) + sq2_mp*(x25 + x77 + x86) + x24*x78 - x23*x87;
         const double R_2_mp = cq2_mp*(x65 + x26*x76 + x27*x85) + sq2_mp*(x28 + x79 + x88) + x27*x78 - x26*x87;
         const double R_3_mp = T[4]*x76 + T[8]*x92 - cq2_mp*(T[0]*x78 + T[4]*x87) - T[0]*x85;
@@ -892,14 +911,14 @@ int iiwa14_ikine_free(const double T[16], double qfree, double q[IIWA14_NSOL][II
         const double cq5_mpp = cq5_0_mp;
         const double sq5_mpp = sq5_0_mp;
         const double x94 = R_2_mp*cq5_mpp + R_5_mp*sq5_mpp;
-        const double q5_mpp = atan2(sq5_mpp, cq5_mpp);
+        const double q5_mpp = kg_atan2(sq5_mpp, cq5_mpp);
         const double rq6_mpp = sqrt(x93 + x94*x94);
         const double cq6_0_mpp = ((rq6_mpp != 0.0) ? ((R_8_mp)/(rq6_mpp)) : (1.0));
         const double sq6_0_mpp = ((rq6_mpp != 0.0) ? ((x94)/(rq6_mpp)) : (0.0));
         const double cq6_mpp = cq6_0_mpp;
         const double sq6_mpp = sq6_0_mpp;
-        const double q6_mpp = atan2(sq6_mpp, cq6_mpp);
-        const double q7_mpp = atan2(R_3_mp*cq5_mpp - R_0_mp*sq5_mpp, cq6_mpp*(R_0_mp*cq5_mpp + R_3_mp*sq5_mpp) - R_6_mp*sq6_mpp);
+        const double q6_mpp = kg_atan2(sq6_mpp, cq6_mpp);
+        const double q7_mpp = kg_atan2(R_3_mp*cq5_mpp - R_0_mp*sq5_mpp, cq6_mpp*(R_0_mp*cq5_mpp + R_3_mp*sq5_mpp) - R_6_mp*sq6_mpp);
         const double cq1_pm = x37 + x39;
         const double x95 = cq1_pm*sq4_p;
         const double x96 = cq1_pm*x1;
@@ -926,7 +945,7 @@ int iiwa14_ikine_free(const double T[16], double qfree, double q[IIWA14_NSOL][II
         const double cq2_pm = cq2_0_pm;
         const double sq2_pm = sq2_0_pm;
         const double x112 = sq2_pm*x0;
-        const double q2_pm = atan2(sq2_pm, cq2_pm);
+        const double q2_pm = kg_atan2(sq2_pm, cq2_pm);
         const double R_0_pm = cq2_pm*(x32 + x105*x24 + x23*x96) + sq2_pm*(x106 + x25 + x97) + x24*x98 - x107*x23;
         const double R_2_pm = cq2_pm*(x33 + x105*x27 + x26*x96) + sq2_pm*(x108 + x28 + x99) + x27*x98 - x107*x26;
         const double R_3_pm = T[4]*x96 + T[8]*x112 - cq2_pm*(T[0]*x98 + T[4]*x107) - T[0]*x105;
@@ -940,14 +959,14 @@ int iiwa14_ikine_free(const double T[16], double qfree, double q[IIWA14_NSOL][II
         const double cq5_pmp = cq5_0_pm;
         const double sq5_pmp = sq5_0_pm;
         const double x114 = R_2_pm*cq5_pmp + R_5_pm*sq5_pmp;
-        const double q5_pmp = atan2(sq5_pmp, cq5_pmp);
+        const double q5_pmp = kg_atan2(sq5_pmp, cq5_pmp);
         const double rq6_pmp = sqrt(x113 + x114*x114);
         const double cq6_0_pmp = ((rq6_pmp != 0.0) ? ((R_8_pm)/(rq6_pmp)) : (1.0));
         const double sq6_0_pmp = ((rq6_pmp != 0.0) ? ((x114)/(rq6_pmp)) : (0.0));
         const double cq6_pmp = cq6_0_pmp;
         const double sq6_pmp = sq6_0_pmp;
-        const double q6_pmp = atan2(sq6_pmp, cq6_pmp);
-        const double q7_pmp = atan2(R_3_pm*cq5_pmp - R_0_pm*sq5_pmp, cq6_pmp*(R_0_pm*cq5_pmp + R_3_pm*sq5_pmp) - R_6_pm*sq6_pmp);
+        const double q6_pmp = kg_atan2(sq6_pmp, cq6_pmp);
+        const double q7_pmp = kg_atan2(R_3_pm*cq5_pmp - R_0_pm*sq5_pmp, cq6_pmp*(R_0_pm*cq5_pmp + R_3_pm*sq5_pmp) - R_6_pm*sq6_pmp);
         const double cq1_mm = x69 + x71;
         const double x115 = cq1_mm*sq4_m;
         const double x116 = cq1_mm*x1;
@@ -974,7 +993,7 @@ int iiwa14_ikine_free(const double T[16], double qfree, double q[IIWA14_NSOL][II
         const double cq2_mm = cq2_0_mm;
         const double sq2_mm = sq2_0_mm;
         const double x132 = sq2_mm*x0;
-        const double q2_mm = atan2(sq2_mm, cq2_mm);
+        const double q2_mm = kg_atan2(sq2_mm, cq2_mm);
         const double R_0_mm = cq2_mm*(x64 + x116*x23 + x125*x24) + sq2_mm*(x117 + x126 + x25) + x118*x24 - x127*x23;
         const double R_2_mm = cq2_mm*(x65 + x116*x26 + x125*x27) + sq2_mm*(x119 + x128 + x28) + x118*x27 - x127*x26;
         const double R_3_mm = T[4]*x116 + T[8]*x132 - cq2_mm*(T[0]*x118 + T[4]*x127) - T[0]*x125;
@@ -988,58 +1007,58 @@ int iiwa14_ikine_free(const double T[16], double qfree, double q[IIWA14_NSOL][II
         const double cq5_mmp = cq5_0_mm;
         const double sq5_mmp = sq5_0_mm;
         const double x134 = R_2_mm*cq5_mmp + R_5_mm*sq5_mmp;
-        const double q5_mmp = atan2(sq5_mmp, cq5_mmp);
+        const double q5_mmp = kg_atan2(sq5_mmp, cq5_mmp);
         const double rq6_mmp = sqrt(x133 + x134*x134);
         const double cq6_0_mmp = ((rq6_mmp != 0.0) ? ((R_8_mm)/(rq6_mmp)) : (1.0));
         const double sq6_0_mmp = ((rq6_mmp != 0.0) ? ((x134)/(rq6_mmp)) : (0.0));
         const double cq6_mmp = cq6_0_mmp;
         const double sq6_mmp = sq6_0_mmp;
-        const double q6_mmp = atan2(sq6_mmp, cq6_mmp);
-        const double q7_mmp = atan2(R_3_mm*cq5_mmp - R_0_mm*sq5_mmp, cq6_mmp*(R_0_mm*cq5_mmp + R_3_mm*sq5_mmp) - R_6_mm*sq6_mmp);
+        const double q6_mmp = kg_atan2(sq6_mmp, cq6_mmp);
+        const double q7_mmp = kg_atan2(R_3_mm*cq5_mmp - R_0_mm*sq5_mmp, cq6_mmp*(R_0_mm*cq5_mmp + R_3_mm*sq5_mmp) - R_6_mm*sq6_mmp);
         const double cq5_ppm = -cq5_0_pp;
         const double sq5_ppm = -sq5_0_pp;
         const double x135 = R_2_pp*cq5_ppm + R_5_pp*sq5_ppm;
-        const double q5_ppm = atan2(sq5_ppm, cq5_ppm);
+        const double q5_ppm = kg_atan2(sq5_ppm, cq5_ppm);
         const double rq6_ppm = sqrt(x61 + x135*x135);
         const double cq6_0_ppm = ((rq6_ppm != 0.0) ? ((R_8_pp)/(rq6_ppm)) : (1.0));
         const double sq6_0_ppm = ((rq6_ppm != 0.0) ? ((x135)/(rq6_ppm)) : (0.0));
         const double cq6_ppm = cq6_0_ppm;
         const double sq6_ppm = sq6_0_ppm;
-        const double q6_ppm = atan2(sq6_ppm, cq6_ppm);
-        const double q7_ppm = atan2(R_3_pp*cq5_ppm - R_0_pp*sq5_ppm, cq6_ppm*(R_0_pp*cq5_ppm + R_3_pp*sq5_ppm) - R_6_pp*sq6_ppm);
+        const double q6_ppm = kg_atan2(sq6_ppm, cq6_ppm);
+        const double q7_ppm = kg_atan2(R_3_pp*cq5_ppm - R_0_pp*sq5_ppm, cq6_ppm*(R_0_pp*cq5_ppm + R_3_pp*sq5_ppm) - R_6_pp*sq6_ppm);
         const double cq5_mpm = -cq5_0_mp;
         const double sq5_mpm = -sq5_0_mp;
         const double x136 = R_2_mp*cq5_mpm + R_5_mp*sq5_mpm;
-        const double q5_mpm = atan2(sq5_mpm, cq5_mpm);
+        const double q5_mpm = kg_atan2(sq5_mpm, cq5_mpm);
         const double rq6_mpm = sqrt(x93 + x136*x136);
         const double cq6_0_mpm = ((rq6_mpm != 0.0) ? ((R_8_mp)/(rq6_mpm)) : (1.0));
         const double sq6_0_mpm = ((rq6_mpm != 0.0) ? ((x136)/(rq6_mpm)) : (0.0));
         const double cq6_mpm = cq6_0_mpm;
         const double sq6_mpm = sq6_0_mpm;
-        const double q6_mpm = atan2(sq6_mpm, cq6_mpm);
-        const double q7_mpm = atan2(R_3_mp*cq5_mpm - R_0_mp*sq5_mpm, cq6_mpm*(R_0_mp*cq5_mpm + R_3_mp*sq5_mpm) - R_6_mp*sq6_mpm);
+        const double q6_mpm = kg_atan2(sq6_mpm, cq6_mpm);
+        const double q7_mpm = kg_atan2(R_3_mp*cq5_mpm - R_0_mp*sq5_mpm, cq6_mpm*(R_0_mp*cq5_mpm + R_3_mp*sq5_mpm) - R_6_mp*sq6_mpm);
         const double cq5_pmm = -cq5_0_pm;
         const double sq5_pmm = -sq5_0_pm;
         const double x137 = R_2_pm*cq5_pmm + R_5_pm*sq5_pmm;
-        const double q5_pmm = atan2(sq5_pmm, cq5_pmm);
+        const double q5_pmm = kg_atan2(sq5_pmm, cq5_pmm);
         const double rq6_pmm = sqrt(x113 + x137*x137);
         const double cq6_0_pmm = ((rq6_pmm != 0.0) ? ((R_8_pm)/(rq6_pmm)) : (1.0));
         const double sq6_0_pmm = ((rq6_pmm != 0.0) ? ((x137)/(rq6_pmm)) : (0.0));
         const double cq6_pmm = cq6_0_pmm;
         const double sq6_pmm = sq6_0_pmm;
-        const double q6_pmm = atan2(sq6_pmm, cq6_pmm);
-        const double q7_pmm = atan2(R_3_pm*cq5_pmm - R_0_pm*sq5_pmm, cq6_pmm*(R_0_pm*cq5_pmm + R_3_pm*sq5_pmm) - R_6_pm*sq6_pmm);
+        const double q6_pmm = kg_atan2(sq6_pmm, cq6_pmm);
+        const double q7_pmm = kg_atan2(R_3_pm*cq5_pmm - R_0_pm*sq5_pmm, cq6_pmm*(R_0_pm*cq5_pmm + R_3_pm*sq5_pmm) - R_6_pm*sq6_pmm);
         const double cq5_mmm = -cq5_0_mm;
         const double sq5_mmm = -sq5_0_mm;
         const double x138 = R_2_mm*cq5_mmm + R_5_mm*sq5_mmm;
-        const double q5_mmm = atan2(sq5_mmm, cq5_mmm);
+        const double q5_mmm = kg_atan2(sq5_mmm, cq5_mmm);
         const double rq6_mmm = sqrt(x133 + x138*x138);
         const double cq6_0_mmm = ((rq6_mmm != 0.0) ? ((R_8_mm)/(rq6_mmm)) : (1.0));
         const double sq6_0_mmm = ((rq6_mmm != 0.0) ? ((x138)/(rq6_mmm)) : (0.0));
         const double cq6_mmm = cq6_0_mmm;
         const double sq6_mmm = sq6_0_mmm;
-        const double q6_mmm = atan2(sq6_mmm, cq6_mmm);
-        const double q7_mmm = atan2(R_3_mm*cq5_mmm - R_0_mm*sq5_mmm, cq6_mmm*(R_0_mm*cq5_mmm + R_3_mm*sq5_mmm) - R_6_mm*sq6_mmm);
+        const double q6_mmm = kg_atan2(sq6_mmm, cq6_mmm);
+        const double q7_mmm = kg_atan2(R_3_mm*cq5_mmm - R_0_mm*sq5_mmm, cq6_mmm*(R_0_mm*cq5_mmm + R_3_mm*sq5_mmm) - R_6_mm*sq6_mmm);
         q[0][0] = x59;
         q[0][1] = q2_pp;
         q[0][2] = q3;

@@ -51,6 +51,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void irb140_fkine(const double q[IRB140_DOF], double T[16])
 {
     const double x0 = sin(q[1]);
@@ -662,7 +681,7 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
         const double x13 = 0.026600000000000002 - 0.38*x12;
         const double x14 = cq1_p*T[0] + T[4]*sq1_p;
         const double x15 = cq1_p*T[2] + T[6]*sq1_p;
-        const double q1_p = atan2(sq1_p, cq1_p);
+        const double q1_p = kg_atan2(sq1_p, cq1_p);
         const double cq3_a_p = ((fabs(-x4 - x1*cq1_p*cq1_p - x3*sq1_p*sq1_p + 0.5116959064327485*cq1_p*w_0 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x11) <= 1.0 + (1e-10)) ? (((-x4 - x1*cq1_p*cq1_p - x3*sq1_p*sq1_p + 0.5116959064327485*cq1_p*w_0 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x11 < -1.0) ? (-1.0) : (((-x4 - x1*cq1_p*cq1_p - x3*sq1_p*sq1_p + 0.5116959064327485*cq1_p*w_0 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x11 > 1.0) ? (1.0) : (-x4 - x1*cq1_p*cq1_p - x3*sq1_p*sq1_p + 0.5116959064327485*cq1_p*w_0 + 0.5116959064327485*sq1_p*w_1 - 7.309941520467836*x10*x11))))) : ((double)NAN));
         const double x16 = sqrt((1.0 + cq3_a_p)*(1.0 - cq3_a_p));
         const double x17 = acos(cq3_a_p);
@@ -679,7 +698,7 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
         const double sq2_0_pp = ((rq2_p != 0.0) ? ((x21)/(rq2_p)) : (0.0));
         const double cq2_pp = cq2_0_pp;
         const double sq2_pp = sq2_0_pp;
-        const double q2_pp = atan2(sq2_pp, cq2_pp);
+        const double q2_pp = kg_atan2(sq2_pp, cq2_pp);
         const double c_q2_q3_pp = cq2_pp*cq3_pp - sq2_pp*sq3_p;
         const double s_q2_q3_pp = cq2_pp*sq3_p + cq3_pp*sq2_pp;
         const double R_0_pp = c_q2_q3_pp*x14 - T[8]*s_q2_q3_pp;
@@ -695,14 +714,14 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
         const double cq4_ppp = -cq4_0_pp;
         const double sq4_ppp = -sq4_0_pp;
         const double x24 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp;
-        const double q4_ppp = atan2(sq4_ppp, cq4_ppp);
+        const double q4_ppp = kg_atan2(sq4_ppp, cq4_ppp);
         const double rq5_p = sqrt(R_8_pp*R_8_pp + x24*x24);
         const double cq5_0_pp = ((rq5_p != 0.0) ? ((R_8_pp)/(rq5_p)) : (1.0));
         const double sq5_0_ppp = ((rq5_p != 0.0) ? ((x24)/(rq5_p)) : (0.0));
         const double cq5_pp = cq5_0_pp;
         const double sq5_ppp = sq5_0_ppp;
-        const double q5_ppp = atan2(sq5_ppp, cq5_pp);
-        const double q6_ppp = atan2(R_3_p*cq4_ppp - R_0_pp*sq4_ppp, R_6_pp*sq5_ppp + cq5_pp*(R_0_pp*cq4_ppp + R_3_p*sq4_ppp));
+        const double q5_ppp = kg_atan2(sq5_ppp, cq5_pp);
+        const double q6_ppp = kg_atan2(R_3_p*cq4_ppp - R_0_pp*sq4_ppp, R_6_pp*sq5_ppp + cq5_pp*(R_0_pp*cq4_ppp + R_3_p*sq4_ppp));
         const double cq1_m = x7 + x9;
         const double x25 = cq1_m*w_0;
         const double sq1_m = -x8 + 6.123233995736766e-17*sq1_0;
@@ -711,7 +730,7 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
         const double x28 = 0.026600000000000002 - 0.38*x27;
         const double x29 = cq1_m*T[0] + T[4]*sq1_m;
         const double x30 = cq1_m*T[2] + T[6]*sq1_m;
-        const double q1_m = atan2(sq1_m, cq1_m);
+        const double q1_m = kg_atan2(sq1_m, cq1_m);
         const double cq3_a_m = ((fabs(-x4 - x1*cq1_m*cq1_m - x3*sq1_m*sq1_m + 0.5116959064327485*cq1_m*w_0 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x25*x26) <= 1.0 + (1e-10)) ? (((-x4 - x1*cq1_m*cq1_m - x3*sq1_m*sq1_m + 0.5116959064327485*cq1_m*w_0 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x25*x26 < -1.0) ? (-1.0) : (((-x4 - x1*cq1_m*cq1_m - x3*sq1_m*sq1_m + 0.5116959064327485*cq1_m*w_0 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x25*x26 > 1.0) ? (1.0) : (-x4 - x1*cq1_m*cq1_m - x3*sq1_m*sq1_m + 0.5116959064327485*cq1_m*w_0 + 0.5116959064327485*sq1_m*w_1 - 7.309941520467836*x25*x26))))) : ((double)NAN));
         const double x31 = sqrt((1.0 + cq3_a_m)*(1.0 - cq3_a_m));
         const double x32 = acos(cq3_a_m);
@@ -728,7 +747,7 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
         const double sq2_0_mp = ((rq2_m != 0.0) ? ((x36)/(rq2_m)) : (0.0));
         const double cq2_mp = cq2_0_mp;
         const double sq2_mp = sq2_0_mp;
-        const double q2_mp = atan2(sq2_mp, cq2_mp);
+        const double q2_mp = kg_atan2(sq2_mp, cq2_mp);
         const double c_q2_q3_mp = cq2_mp*cq3_mp - sq2_mp*sq3_m;
         const double s_q2_q3_mp = cq2_mp*sq3_m + cq3_mp*sq2_mp;
         const double R_0_mp = c_q2_q3_mp*x29 - T[8]*s_q2_q3_mp;
@@ -744,14 +763,14 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
         const double cq4_mpp = -cq4_0_mp;
         const double sq4_mpp = -sq4_0_mp;
         const double x39 = -R_2_mp*cq4_mpp - R_5_m*sq4_mpp;
-        const double q4_mpp = atan2(sq4_mpp, cq4_mpp);
+        const double q4_mpp = kg_atan2(sq4_mpp, cq4_mpp);
         const double rq5_m = sqrt(R_8_mp*R_8_mp + x39*x39);
         const double cq5_0_mp = ((rq5_m != 0.0) ? ((R_8_mp)/(rq5_m)) : (1.0));
         const double sq5_0_mpp = ((rq5_m != 0.0) ? ((x39)/(rq5_m)) : (0.0));
         const double cq5_mp = cq5_0_mp;
         const double sq5_mpp = sq5_0_mpp;
-        const double q5_mpp = atan2(sq5_mpp, cq5_mp);
-        const double q6_mpp = atan2(R_3_m*cq4_mpp - R_0_mp*sq4_mpp, R_6_mp*sq5_mpp + cq5_mp*(R_0_mp*cq4_mpp + R_3_m*sq4_mpp));
+        const double q5_mpp = kg_atan2(sq5_mpp, cq5_mp);
+        const double q6_mpp = kg_atan2(R_3_m*cq4_mpp - R_0_mp*sq4_mpp, R_6_mp*sq5_mpp + cq5_mp*(R_0_mp*cq4_mpp + R_3_m*sq4_mpp));
         const double cq3_pm = x16;
         const double q3_pm = 1.5707963267948966 - x17;
         const double x40 = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
@@ -759,7 +778,7 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
         const double sq2_0_pm = ((rq2_p != 0.0) ? ((x20 + cq3_pm*x13)/(rq2_p)) : (0.0));
         const double cq2_pm = cq2_0_pm;
         const double sq2_pm = sq2_0_pm;
-        const double q2_pm = atan2(sq2_pm, cq2_pm);
+        const double q2_pm = kg_atan2(sq2_pm, cq2_pm);
         const double c_q2_q3_pm = cq2_pm*cq3_pm - sq2_pm*sq3_p;
         const double s_q2_q3_pm = cq2_pm*sq3_p + cq3_pm*sq2_pm;
         const double R_0_pm = c_q2_q3_pm*x14 - T[8]*s_q2_q3_pm;
@@ -771,13 +790,13 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
         const double sq4_0_pm = ((rq4_pm != 0.0) ? ((R_5_p)/(rq4_pm)) : (0.0));
         const double cq4_pmp = -cq4_0_pm;
         const double sq4_pmp = -sq4_0_pm;
-        const double q4_pmp = atan2(sq4_pmp, cq4_pmp);
+        const double q4_pmp = kg_atan2(sq4_pmp, cq4_pmp);
         const double cq5_0_pm = ((rq5_p != 0.0) ? ((R_8_pm)/(rq5_p)) : (1.0));
         const double sq5_0_pmp = ((rq5_p != 0.0) ? ((-R_2_pm*cq4_pmp - R_5_p*sq4_pmp)/(rq5_p)) : (0.0));
         const double cq5_pm = cq5_0_pm;
         const double sq5_pmp = sq5_0_pmp;
-        const double q5_pmp = atan2(sq5_pmp, cq5_pm);
-        const double q6_pmp = atan2(R_3_p*cq4_pmp - R_0_pm*sq4_pmp, R_6_pm*sq5_pmp + cq5_pm*(R_0_pm*cq4_pmp + R_3_p*sq4_pmp));
+        const double q5_pmp = kg_atan2(sq5_pmp, cq5_pm);
+        const double q6_pmp = kg_atan2(R_3_p*cq4_pmp - R_0_pm*sq4_pmp, R_6_pm*sq5_pmp + cq5_pm*(R_0_pm*cq4_pmp + R_3_p*sq4_pmp));
         const double cq3_mm = x31;
         const double q3_mm = 1.5707963267948966 - x32;
         const double x41 = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
@@ -785,7 +804,7 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
         const double sq2_0_mm = ((rq2_m != 0.0) ? ((x35 + cq3_mm*x28)/(rq2_m)) : (0.0));
         const double cq2_mm = cq2_0_mm;
         const double sq2_mm = sq2_0_mm;
-        const double q2_mm = atan2(sq2_mm, cq2_mm);
+        const double q2_mm = kg_atan2(sq2_mm, cq2_mm);
         const double c_q2_q3_mm = cq2_mm*cq3_mm - sq2_mm*sq3_m;
         const double s_q2_q3_mm = cq2_mm*sq3_m + cq3_mm*sq2_mm;
         const double R_0_mm = c_q2_q3_mm*x29 - T[8]*s_q2_q3_mm;
@@ -797,13 +816,13 @@ int irb140_ikine(const double T[16], double q[IRB140_NSOL][IRB140_DOF])
         const double sq4_0_mm = ((rq4_mm != 0.0) ? ((R_5_m)/(rq4_mm)) : (0.0));
         const double cq4_mmp = -cq4_0_mm;
         const double sq4_mmp = -sq4_0_mm;
-        const double q4_mmp = atan2(sq4_mmp, cq4_mmp);
+        const double q4_mmp = kg_atan2(sq4_mmp, cq4_mmp);
         const double cq5_0_mm = ((rq5_m != 0.0) ? ((R_8_mm)/(rq5_m)) : (1.0));
         const double sq5_0_mmp = ((rq5_m != 0.0) ? ((-R_2_mm*cq4_mmp - R_5_m*sq4_mmp)/(rq5_m)) : (0.0));
         const double cq5_mm = cq5_0_mm;
         const double sq5_mmp = sq5_0_mmp;
-        const double q5_mmp = atan2(sq5_mmp, cq5_mm);
-        const double q6_mmp = atan2(R_3_m*cq4_mmp - R_0_mm*sq4_mmp, R_6_mm*sq5_mmp + cq5_mm*(R_0_mm*cq4_mmp + R_3_m*sq4_mmp));
+        const double q5_mmp = kg_atan2(sq5_mmp, cq5_mm);
+        const double q6_mmp = kg_atan2(R_3_m*cq4_mmp - R_0_mm*sq4_mmp, R_6_mm*sq5_mmp + cq5_mm*(R_0_mm*cq4_mmp + R_3_m*sq4_mmp));
         q[0][0] = q1_m;
         q[0][1] = q2_mp;
         q[0][2] = x37;
@@ -900,7 +919,7 @@ int irb140_ikine_config(const double T[16], unsigned config, double q[IRB140_DOF
         const double x9 = 0.026600000000000002 - 0.38*x8;
         const double x10 = cq1*T[0] + T[4]*sq1;
         const double x11 = cq1*T[2] + T[6]*sq1;
-        const double q1 = atan2(sq1, cq1);
+        const double q1 = kg_atan2(sq1, cq1);
         const double cq3_a = ((fabs(0.530687134502924 + 2.573099415204678*w_2 - 3.654970760233918*w_2*w_2 + 0.5116959064327485*cq1*w_0 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*x3*cq1*cq1 - 3.654970760233918*x4*sq1*sq1 - 7.309941520467836*x6*x7) <= 1.0 + (1e-10)) ? (((0.530687134502924 + 2.573099415204678*w_2 - 3.654970760233918*w_2*w_2 + 0.5116959064327485*cq1*w_0 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*x3*cq1*cq1 - 3.654970760233918*x4*sq1*sq1 - 7.309941520467836*x6*x7 < -1.0) ? (-1.0) : (((0.530687134502924 + 2.573099415204678*w_2 - 3.654970760233918*w_2*w_2 + 0.5116959064327485*cq1*w_0 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*x3*cq1*cq1 - 3.654970760233918*x4*sq1*sq1 - 7.309941520467836*x6*x7 > 1.0) ? (1.0) : (0.530687134502924 + 2.573099415204678*w_2 - 3.654970760233918*w_2*w_2 + 0.5116959064327485*cq1*w_0 + 0.5116959064327485*sq1*w_1 - 3.654970760233918*x3*cq1*cq1 - 3.654970760233918*x4*sq1*sq1 - 7.309941520467836*x6*x7))))) : ((double)NAN));
         const double cq3 = -sigma[1]*sqrt((1.0 + cq3_a)*(1.0 - cq3_a));
         const double sq3 = cq3_a;
@@ -912,7 +931,7 @@ int irb140_ikine_config(const double T[16], unsigned config, double q[IRB140_DOF
         const double sq2_0 = ((rq2 != 0.0) ? ((x13)/(rq2)) : (0.0));
         const double cq2 = cq2_0;
         const double sq2 = sq2_0;
-        const double q2 = atan2(sq2, cq2);
+        const double q2 = kg_atan2(sq2, cq2);
         const double c_q2_q3 = cq2*cq3 - sq2*sq3;
         const double s_q2_q3 = cq2*sq3 + cq3*sq2;
         const double R_0 = c_q2_q3*x10 - T[8]*s_q2_q3;
@@ -927,14 +946,14 @@ int irb140_ikine_config(const double T[16], unsigned config, double q[IRB140_DOF
         const double cq4 = -cq4_0*sigma[2];
         const double sq4 = -sigma[2]*sq4_0;
         const double x14 = -R_2*cq4 - R_5*sq4;
-        const double q4 = atan2(sq4, cq4);
+        const double q4 = kg_atan2(sq4, cq4);
         const double rq5 = sqrt(R_8*R_8 + x14*x14);
         const double cq5_0 = ((rq5 != 0.0) ? ((R_8)/(rq5)) : (1.0));
         const double sq5_0 = ((rq5 != 0.0) ? ((x14)/(rq5)) : (0.0));
         const double cq5 = cq5_0;
         const double sq5 = sq5_0;
-        const double q5 = atan2(sq5, cq5);
-        const double q6 = atan2(R_3*cq4 - R_0*sq4, R_6*sq5 + cq5*(R_0*cq4 + R_3*sq4));
+        const double q5 = kg_atan2(sq5, cq5);
+        const double q6 = kg_atan2(R_3*cq4 - R_0*sq4, R_6*sq5 + cq5*(R_0*cq4 + R_3*sq4));
         q[0] = q1;
         q[1] = q2;
         q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));

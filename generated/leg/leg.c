@@ -51,6 +51,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void leg_fkine(const double q[LEG_DOF], double T[16])
 {
     const double x0 = sin(q[1]);
@@ -368,7 +387,7 @@ int leg_ikine(const double p[3], double q[LEG_NSOL][LEG_DOF])
         const double sq1_p = x4 + 6.123233995736766e-17*sq1_0;
         const double x6 = cq1_p*p[1] - p[0]*sq1_p;
         const double x7 = -0.1*x6;
-        const double q1_p = atan2(sq1_p, cq1_p);
+        const double q1_p = kg_atan2(sq1_p, cq1_p);
         const double cq3_a = ((fabs(1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p) <= 1.0 + (1e-10)) ? (((1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p < -1.0) ? (-1.0) : (((1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p > 1.0) ? (1.0) : (1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1_p*sq1_p - 49.99999999999999*x1*cq1_p*cq1_p + 99.99999999999999*cq1_p*p[0]*p[1]*sq1_p))))) : ((double)NAN));
         const double x8 = sqrt((1.0 + cq3_a)*(1.0 - cq3_a));
         const double x9 = acos(cq3_a);
@@ -379,20 +398,20 @@ int leg_ikine(const double p[3], double q[LEG_NSOL][LEG_DOF])
         const double x12 = 0.1*x6 + sq3*x7;
         const double q3_p = 1.5707963267948966 + x9;
         const double x13 = ((q3_p > 3.141592653589793) ? (q3_p - 6.283185307179586) : (((q3_p <= -3.141592653589793) ? (q3_p + 6.283185307179586) : (q3_p))));
-        const double q2_pp = atan2(x11 + cq3_p*x7, x10 + x12);
+        const double q2_pp = kg_atan2(x11 + cq3_p*x7, x10 + x12);
         const double cq1_m = x3 + x5;
         const double sq1_m = -x4 + 6.123233995736766e-17*sq1_0;
         const double x14 = cq1_m*p[1] - p[0]*sq1_m;
         const double x15 = -0.1*x14;
         const double x16 = 0.1*x14 + sq3*x15;
-        const double q1_m = atan2(sq1_m, cq1_m);
-        const double q2_mp = atan2(x11 + cq3_p*x15, x10 + x16);
+        const double q1_m = kg_atan2(sq1_m, cq1_m);
+        const double q2_mp = kg_atan2(x11 + cq3_p*x15, x10 + x16);
         const double cq3_m = x8;
         const double x17 = cq3_m*x2;
         const double q3_m = 1.5707963267948966 - x9;
         const double x18 = ((q3_m > 3.141592653589793) ? (q3_m - 6.283185307179586) : (((q3_m <= -3.141592653589793) ? (q3_m + 6.283185307179586) : (q3_m))));
-        const double q2_pm = atan2(x11 + cq3_m*x7, x12 + x17);
-        const double q2_mm = atan2(x11 + cq3_m*x15, x16 + x17);
+        const double q2_pm = kg_atan2(x11 + cq3_m*x7, x12 + x17);
+        const double q2_mm = kg_atan2(x11 + cq3_m*x15, x16 + x17);
         q[0][0] = q1_p;
         q[0][1] = q2_pp;
         q[0][2] = x13;
@@ -445,12 +464,12 @@ int leg_ikine_config(const double p[3], unsigned config, double q[LEG_DOF])
         const double sq1 = cq1_0*x4 + sq1_0*x3;
         const double x6 = cq1*p[1] - p[0]*sq1;
         const double x7 = -0.1*x6;
-        const double q1 = atan2(sq1, cq1);
+        const double q1 = kg_atan2(sq1, cq1);
         const double cq3_a = ((fabs(1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1) <= 1.0 + (1e-10)) ? (((1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 < -1.0) ? (-1.0) : (((1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1 > 1.0) ? (1.0) : (1.0 - 49.99999999999999*p[2]*p[2] - 49.99999999999999*x0*sq1*sq1 - 49.99999999999999*x1*cq1*cq1 + 99.99999999999999*cq1*p[0]*p[1]*sq1))))) : ((double)NAN));
         const double cq3 = -sigma[1]*sqrt((1.0 + cq3_a)*(1.0 - cq3_a));
         const double sq3 = cq3_a;
         const double q3 = 1.5707963267948966 + sigma[1]*acos(cq3_a);
-        const double q2 = atan2(x5 + cq3*x7 - sq3*x5, 0.1*x6 + cq3*x5 + sq3*x7);
+        const double q2 = kg_atan2(x5 + cq3*x7 - sq3*x5, 0.1*x6 + cq3*x5 + sq3*x7);
         q[0] = q1;
         q[1] = q2;
         q[2] = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));

@@ -50,6 +50,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void panda_fkine(const double q[PANDA_DOF], double T[16])
 {
     const double x0 = sin(q[6]);
@@ -801,7 +820,7 @@ int panda_ikine_free(const double T[16], double qfree, double q[PANDA_NSOL][PAND
         const double x46 = ((x44 != 0.0) ? ((0.0)/(x44)) : (1.0));
         const double x47 = -x43;
         const double x48 = ((x44 != 0.0) ? ((x47)/(x44)) : (0.0));
-        const double x49 = atan2(x47, 0.0);
+        const double x49 = kg_atan2(x47, 0.0);
         const double x50 = -x31 - cq4_p*x29 - sq4_p*x30;
         const double x51 = x27 + cq4_p*x25 - sq4_p*x26;
         const double x52 = -x28 - cq4_p*x26 - sq4_p*x25;
@@ -835,7 +854,7 @@ int panda_ikine_free(const double T[16], double qfree, double q[PANDA_NSOL][PAND
         const double x71 = cq6_pp*sq5_pp;
         const double sq6_pp = sq6_0_pp;
         const double x72 = sq5_pp*sq6_pp;
-        const double q6_pp = atan2(sq6_pp, cq6_pp);
+        const double q6_pp = kg_atan2(sq6_pp, cq6_pp);
         const double R_0_pp = cq6_pp*(x54 + cq5_pp*x39) + sq6_pp*(x55 + cq5_pp*x40) + x68*x9;
         const double R_2_pp = cq6_pp*(x56 + cq5_pp*x41) + sq6_pp*(x57 + cq5_pp*x42) + x17*x68;
         const double R_3_pp = cq5_pp*x18 + T[2]*x72 + x7*x71;
@@ -849,14 +868,14 @@ int panda_ikine_free(const double T[16], double qfree, double q[PANDA_NSOL][PAND
         const double cq3_ppp = -cq3_0_pp;
         const double sq3_ppp = -sq3_0_pp;
         const double x74 = R_5_pp*sq3_ppp - R_2_pp*cq3_ppp;
-        const double q3_ppp = atan2(sq3_ppp, cq3_ppp);
+        const double q3_ppp = kg_atan2(sq3_ppp, cq3_ppp);
         const double rq2_ppp = sqrt(x73 + x74*x74);
         const double cq2_0_ppp = ((rq2_ppp != 0.0) ? ((R_8_pp)/(rq2_ppp)) : (1.0));
         const double sq2_0_ppp = ((rq2_ppp != 0.0) ? ((x74)/(rq2_ppp)) : (0.0));
         const double cq2_ppp = cq2_0_ppp;
         const double sq2_ppp = sq2_0_ppp;
-        const double q2_ppp = atan2(sq2_ppp, cq2_ppp);
-        const double q1_ppp = atan2(-R_0_pp*sq3_ppp - R_3_pp*cq3_ppp, R_6_pp*sq2_ppp + cq2_ppp*(R_0_pp*cq3_ppp - R_3_pp*sq3_ppp));
+        const double q2_ppp = kg_atan2(sq2_ppp, cq2_ppp);
+        const double q1_ppp = kg_atan2(-R_0_pp*sq3_ppp - R_3_pp*cq3_ppp, R_6_pp*sq2_ppp + cq2_ppp*(R_0_pp*cq3_ppp - R_3_pp*sq3_ppp));
         const double cq4_m = x35 - x33;
         const double x75 = cq4_m*x7;
         const double x76 = cq4_m*T[2];
@@ -869,7 +888,7 @@ int panda_ikine_free(const double T[16], double qfree, double q[PANDA_NSOL][PAND
         const double x82 = ((x80 != 0.0) ? ((0.0)/(x80)) : (1.0));
         const double x83 = -x79;
         const double x84 = ((x80 != 0.0) ? ((x83)/(x80)) : (0.0));
-        const double x85 = atan2(x83, 0.0);
+        const double x85 = kg_atan2(x83, 0.0);
         const double x86 = -x31 - cq4_m*x29 - sq4_m*x30;
         const double x87 = x27 + cq4_m*x25 - sq4_m*x26;
         const double x88 = -x28 - cq4_m*x26 - sq4_m*x25;
@@ -903,7 +922,7 @@ int panda_ikine_free(const double T[16], double qfree, double q[PANDA_NSOL][PAND
         const double x107 = cq6_mp*sq5_mp;
         const double sq6_mp = sq6_0_mp;
         const double x108 = sq5_mp*sq6_mp;
-        const double q6_mp = atan2(sq6_mp, cq6_mp);
+        const double q6_mp = kg_atan2(sq6_mp, cq6_mp);
         const double R_0_mp = cq6_mp*(x90 + cq5_mp*x75) + sq6_mp*(x91 + cq5_mp*x76) + x104*x9;
         const double R_2_mp = cq6_mp*(x92 + cq5_mp*x77) + sq6_mp*(x93 + cq5_mp*x78) + x104*x17;
         const double R_3_mp = cq5_mp*x18 + T[2]*x108 + x107*x7;
@@ -917,14 +936,14 @@ int panda_ikine_free(const double T[16], double qfree, double q[PANDA_NSOL][PAND
         const double cq3_mpp = -cq3_0_mp;
         const double sq3_mpp = -sq3_0_mp;
         const double x110 = R_5_mp*sq3_mpp - R_2_mp*cq3_mpp;
-        const double q3_mpp = atan2(sq3_mpp, cq3_mpp);
+        const double q3_mpp = kg_atan2(sq3_mpp, cq3_mpp);
         const double rq2_mpp = sqrt(x109 + x110*x110);
         const double cq2_0_mpp = ((rq2_mpp != 0.0) ? ((R_8_mp)/(rq2_mpp)) : (1.0));
         const double sq2_0_mpp = ((rq2_mpp != 0.0) ? ((x110)/(rq2_mpp)) : (0.0));
         const double cq2_mpp = cq2_0_mpp;
         const double sq2_mpp = sq2_0_mpp;
-        const double q2_mpp = atan2(sq2_mpp, cq2_mpp);
-        const double q1_mpp = atan2(-R_0_mp*sq3_mpp - R_3_mp*cq3_mpp, R_6_mp*sq2_mpp + cq2_mpp*(R_0_mp*cq3_mpp - R_3_mp*sq3_mpp));
+        const double q2_mpp = kg_atan2(sq2_mpp, cq2_mpp);
+        const double q1_mpp = kg_atan2(-R_0_mp*sq3_mpp - R_3_mp*cq3_mpp, R_6_mp*sq2_mpp + cq2_mpp*(R_0_mp*cq3_mpp - R_3_mp*sq3_mpp));
         const double cq5_pm = x59 + x61;
         const double x111 = -x51 + cq5_pm*x50;
         const double x112 = x53 + cq5_pm*x52;
@@ -941,7 +960,7 @@ int panda_ikine_free(const double T[16], double qfree, double q[PANDA_NSOL][PAND
         const double x117 = cq6_pm*sq5_pm;
         const double sq6_pm = sq6_0_pm;
         const double x118 = sq5_pm*sq6_pm;
-        const double q6_pm = atan2(sq6_pm, cq6_pm);
+        const double q6_pm = kg_atan2(sq6_pm, cq6_pm);
         const double R_0_pm = cq6_pm*(x54 + cq5_pm*x39) + sq6_pm*(x55 + cq5_pm*x40) + x114*x9;
         const double R_2_pm = cq6_pm*(x56 + cq5_pm*x41) + sq6_pm*(x57 + cq5_pm*x42) + x114*x17;
         const double R_3_pm = cq5_pm*x18 + T[2]*x118 + x117*x7;
@@ -955,14 +974,14 @@ int panda_ikine_free(const double T[16], double qfree, double q[PANDA_NSOL][PAND
         const double cq3_pmp = -cq3_0_pm;
         const double sq3_pmp = -sq3_0_pm;
         const double x120 = R_5_pm*sq3_pmp - R_2_pm*cq3_pmp;
-        const double q3_pmp = atan2(sq3_pmp, cq3_pmp);
+        const double q3_pmp = kg_atan2(sq3_pmp, cq3_pmp);
         const double rq2_pmp = sqrt(x119 + x120*x120);
         const double cq2_0_pmp = ((rq2_pmp != 0.0) ? ((R_8_pm)/(rq2_pmp)) : (1.0));
         const double sq2_0_pmp = ((rq2_pmp != 0.0) ? ((x120)/(rq2_pmp)) : (0.0));
         const double cq2_pmp = cq2_0_pmp;
         const double sq2_pmp = sq2_0_pmp;
-        const double q2_pmp = atan2(sq2_pmp, cq2_pmp);
-        const double q1_pmp = atan2(-R_0_pm*sq3_pmp - R_3_pm*cq3_pmp, R_6_pm*sq2_pmp + cq2_pmp*(R_0_pm*cq3_pmp - R_3_pm*sq3_pmp));
+        const double q2_pmp = kg_atan2(sq2_pmp, cq2_pmp);
+        const double q1_pmp = kg_atan2(-R_0_pm*sq3_pmp - R_3_pm*cq3_pmp, R_6_pm*sq2_pmp + cq2_pmp*(R_0_pm*cq3_pmp - R_3_pm*sq3_pmp));
         const double cq5_mm = x95 + x97;
         const double x121 = -x87 + cq5_mm*x86;
         const double x122 = x89 + cq5_mm*x88;
@@ -979,7 +998,7 @@ int panda_ikine_free(const double T[16], double qfree, double q[PANDA_NSOL][PAND
         const double x127 = cq6_mm*sq5_mm;
         const double sq6_mm = sq6_0_mm;
         const double x128 = sq5_mm*sq6_mm;
-        const double q6_mm = atan2(sq6_mm, cq6_mm);
+        const double q6_mm = kg_atan2(sq6_mm, cq6_mm);
         const double R_0_mm = cq6_mm*(x90 + cq5_mm*x75) + sq6_mm*(x91 + cq5_mm*x76) + x124*x9;
         const double R_2_mm = cq6_mm*(x92 + cq5_mm*x77) + sq6_mm*(x93 + cq5_mm*x78) + x124*x17;
         const double R_3_mm = cq5_mm*x18 + T[2]*x128 + x127*x7;
@@ -993,58 +1012,58 @@ int panda_ikine_free(const double T[16], double qfree, double q[PANDA_NSOL][PAND
         const double cq3_mmp = -cq3_0_mm;
         const double sq3_mmp = -sq3_0_mm;
         const double x130 = R_5_mm*sq3_mmp - R_2_mm*cq3_mmp;
-        const double q3_mmp = atan2(sq3_mmp, cq3_mmp);
+        const double q3_mmp = kg_atan2(sq3_mmp, cq3_mmp);
         const double rq2_mmp = sqrt(x129 + x130*x130);
         const double cq2_0_mmp = ((rq2_mmp != 0.0) ? ((R_8_mm)/(rq2_mmp)) : (1.0));
         const double sq2_0_mmp = ((rq2_mmp != 0.0) ? ((x130)/(rq2_mmp)) : (0.0));
         const double cq2_mmp = cq2_0_mmp;
         const double sq2_mmp = sq2_0_mmp;
-        const double q2_mmp = atan2(sq2_mmp, cq2_mmp);
-        const double q1_mmp = atan2(-R_0_mm*sq3_mmp - R_3_mm*cq3_mmp, R_6_mm*sq2_mmp + cq2_mmp*(R_0_mm*cq3_mmp - R_3_mm*sq3_mmp));
+        const double q2_mmp = kg_atan2(sq2_mmp, cq2_mmp);
+        const double q1_mmp = kg_atan2(-R_0_mm*sq3_mmp - R_3_mm*cq3_mmp, R_6_mm*sq2_mmp + cq2_mmp*(R_0_mm*cq3_mmp - R_3_mm*sq3_mmp));
         const double cq3_ppm = cq3_0_pp;
         const double sq3_ppm = sq3_0_pp;
         const double x131 = R_5_pp*sq3_ppm - R_2_pp*cq3_ppm;
-        const double q3_ppm = atan2(sq3_ppm, cq3_ppm);
+        const double q3_ppm = kg_atan2(sq3_ppm, cq3_ppm);
         const double rq2_ppm = sqrt(x73 + x131*x131);
         const double cq2_0_ppm = ((rq2_ppm != 0.0) ? ((R_8_pp)/(rq2_ppm)) : (1.0));
         const double sq2_0_ppm = ((rq2_ppm != 0.0) ? ((x131)/(rq2_ppm)) : (0.0));
         const double cq2_ppm = cq2_0_ppm;
         const double sq2_ppm = sq2_0_ppm;
-        const double q2_ppm = atan2(sq2_ppm, cq2_ppm);
-        const double q1_ppm = atan2(-R_0_pp*sq3_ppm - R_3_pp*cq3_ppm, R_6_pp*sq2_ppm + cq2_ppm*(R_0_pp*cq3_ppm - R_3_pp*sq3_ppm));
+        const double q2_ppm = kg_atan2(sq2_ppm, cq2_ppm);
+        const double q1_ppm = kg_atan2(-R_0_pp*sq3_ppm - R_3_pp*cq3_ppm, R_6_pp*sq2_ppm + cq2_ppm*(R_0_pp*cq3_ppm - R_3_pp*sq3_ppm));
         const double cq3_mpm = cq3_0_mp;
         const double sq3_mpm = sq3_0_mp;
         const double x132 = R_5_mp*sq3_mpm - R_2_mp*cq3_mpm;
-        const double q3_mpm = atan2(sq3_mpm, cq3_mpm);
+        const double q3_mpm = kg_atan2(sq3_mpm, cq3_mpm);
         const double rq2_mpm = sqrt(x109 + x132*x132);
         const double cq2_0_mpm = ((rq2_mpm != 0.0) ? ((R_8_mp)/(rq2_mpm)) : (1.0));
         const double sq2_0_mpm = ((rq2_mpm != 0.0) ? ((x132)/(rq2_mpm)) : (0.0));
         const double cq2_mpm = cq2_0_mpm;
         const double sq2_mpm = sq2_0_mpm;
-        const double q2_mpm = atan2(sq2_mpm, cq2_mpm);
-        const double q1_mpm = atan2(-R_0_mp*sq3_mpm - R_3_mp*cq3_mpm, R_6_mp*sq2_mpm + cq2_mpm*(R_0_mp*cq3_mpm - R_3_mp*sq3_mpm));
+        const double q2_mpm = kg_atan2(sq2_mpm, cq2_mpm);
+        const double q1_mpm = kg_atan2(-R_0_mp*sq3_mpm - R_3_mp*cq3_mpm, R_6_mp*sq2_mpm + cq2_mpm*(R_0_mp*cq3_mpm - R_3_mp*sq3_mpm));
         const double cq3_pmm = cq3_0_pm;
         const double sq3_pmm = sq3_0_pm;
         const double x133 = R_5_pm*sq3_pmm - R_2_pm*cq3_pmm;
-        const double q3_pmm = atan2(sq3_pmm, cq3_pmm);
+        const double q3_pmm = kg_atan2(sq3_pmm, cq3_pmm);
         const double rq2_pmm = sqrt(x119 + x133*x133);
         const double cq2_0_pmm = ((rq2_pmm != 0.0) ? ((R_8_pm)/(rq2_pmm)) : (1.0));
         const double sq2_0_pmm = ((rq2_pmm != 0.0) ? ((x133)/(rq2_pmm)) : (0.0));
         const double cq2_pmm = cq2_0_pmm;
         const double sq2_pmm = sq2_0_pmm;
-        const double q2_pmm = atan2(sq2_pmm, cq2_pmm);
-        const double q1_pmm = atan2(-R_0_pm*sq3_pmm - R_3_pm*cq3_pmm, R_6_pm*sq2_pmm + cq2_pmm*(R_0_pm*cq3_pmm - R_3_pm*sq3_pmm));
+        const double q2_pmm = kg_atan2(sq2_pmm, cq2_pmm);
+        const double q1_pmm = kg_atan2(-R_0_pm*sq3_pmm - R_3_pm*cq3_pmm, R_6_pm*sq2_pmm + cq2_pmm*(R_0_pm*cq3_pmm - R_3_pm*sq3_pmm));
         const double cq3_mmm = cq3_0_mm;
         const double sq3_mmm = sq3_0_mm;
         const double x134 = R_5_mm*sq3_mmm - R_2_mm*cq3_mmm;
-        const double q3_mmm = atan2(sq3_mmm, cq3_mmm);
+        const double q3_mmm = kg_atan2(sq3_mmm, cq3_mmm);
         const double rq2_mmm = sqrt(x129 + x134*x134);
         const double cq2_0_mmm = ((rq2_mmm != 0.0) ? ((R_8_mm)/(rq2_mmm)) : (1.0));
         const double sq2_0_mmm = ((rq2_mmm != 0.0) ? ((x134)/(rq2_mmm)) : (0.0));
         const double cq2_mmm = cq2_0_mmm;
         const double sq2_mmm = sq2_0_mmm;
-        const double q2_mmm = atan2(sq2_mmm, cq2_mmm);
-        const double q1_mmm = atan2(-R_0_mm*sq3_mmm - R_3_mm*cq3_mmm, R_6_mm*sq2_mmm + cq2_mmm*(R_0_mm*cq3_mmm - R_3_mm*sq3_mmm));
+        const double q2_mmm = kg_atan2(sq2_mmm, cq2_mmm);
+        const double q1_mmm = kg_atan2(-R_0_mm*sq3_mmm - R_3_mm*cq3_mmm, R_6_mm*sq2_mmm + cq2_mmm*(R_0_mm*cq3_mmm - R_3_mm*sq3_mmm));
         q[0][0] = q1_ppp;
         q[0][1] = q2_ppp;
         q[0][2] = q3_ppp;

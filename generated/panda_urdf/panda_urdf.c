@@ -50,6 +50,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void panda_urdf_fkine(const double q[PANDA_URDF_DOF], double T[16])
 {
     const double x0 = sin(q[6]);
@@ -833,7 +852,7 @@ int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_
         const double x52 = 1.0/(2e-300 + 2.0*x51);
         const double x53 = ((x51 != 0.0) ? ((0.0)/(x51)) : (1.0));
         const double x54 = ((x51 != 0.0) ? ((x50)/(x51)) : (0.0));
-        const double x55 = atan2(x50, 0.0);
+        const double x55 = kg_atan2(x50, 0.0);
         const double x56 = -x38 - cq4_p*x36 - sq4_p*x37;
         const double x57 = x34 + cq4_p*x32 - sq4_p*x33;
         const double x58 = -x35 - cq4_p*x33 - sq4_p*x32;
@@ -867,7 +886,7 @@ int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_
         const double x77 = cq6_pp*sq5_pp;
         const double sq6_pp = sq6_0_pp;
         const double x78 = sq5_pp*sq6_pp;
-        const double q6_pp = atan2(sq6_pp, cq6_pp);
+        const double q6_pp = kg_atan2(sq6_pp, cq6_pp);
         const double R_0_pp = cq6_pp*(x60 + cq5_pp*x46) + sq6_pp*(x61 + cq5_pp*x47) + x11*x74;
         const double R_2_pp = cq6_pp*(x62 + cq5_pp*x48) + sq6_pp*(x63 + cq5_pp*x49) + x19*x74;
         const double R_3_pp = cq5_pp*x20 + T[2]*x78 + x77*x9;
@@ -881,14 +900,14 @@ int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_
         const double cq3_ppp = -cq3_0_pp;
         const double sq3_ppp = -sq3_0_pp;
         const double x80 = R_5_pp*sq3_ppp - R_2_pp*cq3_ppp;
-        const double q3_ppp = atan2(sq3_ppp, cq3_ppp);
+        const double q3_ppp = kg_atan2(sq3_ppp, cq3_ppp);
         const double rq2_ppp = sqrt(x79 + x80*x80);
         const double cq2_0_ppp = ((rq2_ppp != 0.0) ? ((R_8_pp)/(rq2_ppp)) : (1.0));
         const double sq2_0_ppp = ((rq2_ppp != 0.0) ? ((x80)/(rq2_ppp)) : (0.0));
         const double cq2_ppp = cq2_0_ppp;
         const double sq2_ppp = sq2_0_ppp;
-        const double q2_ppp = atan2(sq2_ppp, cq2_ppp);
-        const double q1_ppp = atan2(-R_0_pp*sq3_ppp - R_3_pp*cq3_ppp, R_6_pp*sq2_ppp + cq2_ppp*(R_0_pp*cq3_ppp - R_3_pp*sq3_ppp));
+        const double q2_ppp = kg_atan2(sq2_ppp, cq2_ppp);
+        const double q1_ppp = kg_atan2(-R_0_pp*sq3_ppp - R_3_pp*cq3_ppp, R_6_pp*sq2_ppp + cq2_ppp*(R_0_pp*cq3_ppp - R_3_pp*sq3_ppp));
         const double cq4_m = x42 - x40;
         const double x81 = cq4_m*x9;
         const double x82 = cq4_m*T[2];
@@ -900,7 +919,7 @@ int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_
         const double x87 = 1.0/(2e-300 + 2.0*x86);
         const double x88 = ((x86 != 0.0) ? ((0.0)/(x86)) : (1.0));
         const double x89 = ((x86 != 0.0) ? ((x85)/(x86)) : (0.0));
-        const double x90 = atan2(x85, 0.0);
+        const double x90 = kg_atan2(x85, 0.0);
         const double x91 = -x38 - cq4_m*x36 - sq4_m*x37;
         const double x92 = x34 + cq4_m*x32 - sq4_m*x33;
         const double x93 = -x35 - cq4_m*x33 - sq4_m*x32;
@@ -934,7 +953,7 @@ int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_
         const double x112 = cq6_mp*sq5_mp;
         const double sq6_mp = sq6_0_mp;
         const double x113 = sq5_mp*sq6_mp;
-        const double q6_mp = atan2(sq6_mp, cq6_mp);
+        const double q6_mp = kg_atan2(sq6_mp, cq6_mp);
         const double R_0_mp = cq6_mp*(x95 + cq5_mp*x81) + sq6_mp*(x96 + cq5_mp*x82) + x109*x11;
         const double R_2_mp = cq6_mp*(x97 + cq5_mp*x83) + sq6_mp*(x98 + cq5_mp*x84) + x109*x19;
         const double R_3_mp = cq5_mp*x20 + T[2]*x113 + x112*x9;
@@ -948,14 +967,14 @@ int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_
         const double cq3_mpp = -cq3_0_mp;
         const double sq3_mpp = -sq3_0_mp;
         const double x115 = R_5_mp*sq3_mpp - R_2_mp*cq3_mpp;
-        const double q3_mpp = atan2(sq3_mpp, cq3_mpp);
+        const double q3_mpp = kg_atan2(sq3_mpp, cq3_mpp);
         const double rq2_mpp = sqrt(x114 + x115*x115);
         const double cq2_0_mpp = ((rq2_mpp != 0.0) ? ((R_8_mp)/(rq2_mpp)) : (1.0));
         const double sq2_0_mpp = ((rq2_mpp != 0.0) ? ((x115)/(rq2_mpp)) : (0.0));
         const double cq2_mpp = cq2_0_mpp;
         const double sq2_mpp = sq2_0_mpp;
-        const double q2_mpp = atan2(sq2_mpp, cq2_mpp);
-        const double q1_mpp = atan2(-R_0_mp*sq3_mpp - R_3_mp*cq3_mpp, R_6_mp*sq2_mpp + cq2_mpp*(R_0_mp*cq3_mpp - R_3_mp*sq3_mpp));
+        const double q2_mpp = kg_atan2(sq2_mpp, cq2_mpp);
+        const double q1_mpp = kg_atan2(-R_0_mp*sq3_mpp - R_3_mp*cq3_mpp, R_6_mp*sq2_mpp + cq2_mpp*(R_0_mp*cq3_mpp - R_3_mp*sq3_mpp));
         const double cq5_pm = x65 + x67;
         const double x116 = -x57 + cq5_pm*x56;
         const double x117 = x59 + cq5_pm*x58;
@@ -972,7 +991,7 @@ int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_
         const double x122 = cq6_pm*sq5_pm;
         const double sq6_pm = sq6_0_pm;
         const double x123 = sq5_pm*sq6_pm;
-        const double q6_pm = atan2(sq6_pm, cq6_pm);
+        const double q6_pm = kg_atan2(sq6_pm, cq6_pm);
         const double R_0_pm = cq6_pm*(x60 + cq5_pm*x46) + sq6_pm*(x61 + cq5_pm*x47) + x11*x119;
         const double R_2_pm = cq6_pm*(x62 + cq5_pm*x48) + sq6_pm*(x63 + cq5_pm*x49) + x119*x19;
         const double R_3_pm = cq5_pm*x20 + T[2]*x123 + x122*x9;
@@ -986,14 +1005,14 @@ int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_
         const double cq3_pmp = -cq3_0_pm;
         const double sq3_pmp = -sq3_0_pm;
         const double x125 = R_5_pm*sq3_pmp - R_2_pm*cq3_pmp;
-        const double q3_pmp = atan2(sq3_pmp, cq3_pmp);
+        const double q3_pmp = kg_atan2(sq3_pmp, cq3_pmp);
         const double rq2_pmp = sqrt(x124 + x125*x125);
         const double cq2_0_pmp = ((rq2_pmp != 0.0) ? ((R_8_pm)/(rq2_pmp)) : (1.0));
         const double sq2_0_pmp = ((rq2_pmp != 0.0) ? ((x125)/(rq2_pmp)) : (0.0));
         const double cq2_pmp = cq2_0_pmp;
         const double sq2_pmp = sq2_0_pmp;
-        const double q2_pmp = atan2(sq2_pmp, cq2_pmp);
-        const double q1_pmp = atan2(-R_0_pm*sq3_pmp - R_3_pm*cq3_pmp, R_6_pm*sq2_pmp + cq2_pmp*(R_0_pm*cq3_pmp - R_3_pm*sq3_pmp));
+        const double q2_pmp = kg_atan2(sq2_pmp, cq2_pmp);
+        const double q1_pmp = kg_atan2(-R_0_pm*sq3_pmp - R_3_pm*cq3_pmp, R_6_pm*sq2_pmp + cq2_pmp*(R_0_pm*cq3_pmp - R_3_pm*sq3_pmp));
         const double cq5_mm = x100 + x102;
         const double x126 = -x92 + cq5_mm*x91;
         const double x127 = x94 + cq5_mm*x93;
@@ -1010,7 +1029,7 @@ int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_
         const double x132 = cq6_mm*sq5_mm;
         const double sq6_mm = sq6_0_mm;
         const double x133 = sq5_mm*sq6_mm;
-        const double q6_mm = atan2(sq6_mm, cq6_mm);
+        const double q6_mm = kg_atan2(sq6_mm, cq6_mm);
         const double R_0_mm = cq6_mm*(x95 + cq5_mm*x81) + sq6_mm*(x96 + cq5_mm*x82) + x11*x129;
         const double R_2_mm = cq6_mm*(x97 + cq5_mm*x83) + sq6_mm*(x98 + cq5_mm*x84) + x129*x19;
         const double R_3_mm = cq5_mm*x20 + T[2]*x133 + x132*x9;
@@ -1024,58 +1043,58 @@ int panda_urdf_ikine_free(const double T[16], double qfree, double q[PANDA_URDF_
         const double cq3_mmp = -cq3_0_mm;
         const double sq3_mmp = -sq3_0_mm;
         const double x135 = R_5_mm*sq3_mmp - R_2_mm*cq3_mmp;
-        const double q3_mmp = atan2(sq3_mmp, cq3_mmp);
+        const double q3_mmp = kg_atan2(sq3_mmp, cq3_mmp);
         const double rq2_mmp = sqrt(x134 + x135*x135);
         const double cq2_0_mmp = ((rq2_mmp != 0.0) ? ((R_8_mm)/(rq2_mmp)) : (1.0));
         const double sq2_0_mmp = ((rq2_mmp != 0.0) ? ((x135)/(rq2_mmp)) : (0.0));
         const double cq2_mmp = cq2_0_mmp;
         const double sq2_mmp = sq2_0_mmp;
-        const double q2_mmp = atan2(sq2_mmp, cq2_mmp);
-        const double q1_mmp = atan2(-R_0_mm*sq3_mmp - R_3_mm*cq3_mmp, R_6_mm*sq2_mmp + cq2_mmp*(R_0_mm*cq3_mmp - R_3_mm*sq3_mmp));
+        const double q2_mmp = kg_atan2(sq2_mmp, cq2_mmp);
+        const double q1_mmp = kg_atan2(-R_0_mm*sq3_mmp - R_3_mm*cq3_mmp, R_6_mm*sq2_mmp + cq2_mmp*(R_0_mm*cq3_mmp - R_3_mm*sq3_mmp));
         const double cq3_ppm = cq3_0_pp;
         const double sq3_ppm = sq3_0_pp;
         const double x136 = R_5_pp*sq3_ppm - R_2_pp*cq3_ppm;
-        const double q3_ppm = atan2(sq3_ppm, cq3_ppm);
+        const double q3_ppm = kg_atan2(sq3_ppm, cq3_ppm);
         const double rq2_ppm = sqrt(x79 + x136*x136);
         const double cq2_0_ppm = ((rq2_ppm != 0.0) ? ((R_8_pp)/(rq2_ppm)) : (1.0));
         const double sq2_0_ppm = ((rq2_ppm != 0.0) ? ((x136)/(rq2_ppm)) : (0.0));
         const double cq2_ppm = cq2_0_ppm;
         const double sq2_ppm = sq2_0_ppm;
-        const double q2_ppm = atan2(sq2_ppm, cq2_ppm);
-        const double q1_ppm = atan2(-R_0_pp*sq3_ppm - R_3_pp*cq3_ppm, R_6_pp*sq2_ppm + cq2_ppm*(R_0_pp*cq3_ppm - R_3_pp*sq3_ppm));
+        const double q2_ppm = kg_atan2(sq2_ppm, cq2_ppm);
+        const double q1_ppm = kg_atan2(-R_0_pp*sq3_ppm - R_3_pp*cq3_ppm, R_6_pp*sq2_ppm + cq2_ppm*(R_0_pp*cq3_ppm - R_3_pp*sq3_ppm));
         const double cq3_mpm = cq3_0_mp;
         const double sq3_mpm = sq3_0_mp;
         const double x137 = R_5_mp*sq3_mpm - R_2_mp*cq3_mpm;
-        const double q3_mpm = atan2(sq3_mpm, cq3_mpm);
+        const double q3_mpm = kg_atan2(sq3_mpm, cq3_mpm);
         const double rq2_mpm = sqrt(x114 + x137*x137);
         const double cq2_0_mpm = ((rq2_mpm != 0.0) ? ((R_8_mp)/(rq2_mpm)) : (1.0));
         const double sq2_0_mpm = ((rq2_mpm != 0.0) ? ((x137)/(rq2_mpm)) : (0.0));
         const double cq2_mpm = cq2_0_mpm;
         const double sq2_mpm = sq2_0_mpm;
-        const double q2_mpm = atan2(sq2_mpm, cq2_mpm);
-        const double q1_mpm = atan2(-R_0_mp*sq3_mpm - R_3_mp*cq3_mpm, R_6_mp*sq2_mpm + cq2_mpm*(R_0_mp*cq3_mpm - R_3_mp*sq3_mpm));
+        const double q2_mpm = kg_atan2(sq2_mpm, cq2_mpm);
+        const double q1_mpm = kg_atan2(-R_0_mp*sq3_mpm - R_3_mp*cq3_mpm, R_6_mp*sq2_mpm + cq2_mpm*(R_0_mp*cq3_mpm - R_3_mp*sq3_mpm));
         const double cq3_pmm = cq3_0_pm;
         const double sq3_pmm = sq3_0_pm;
         const double x138 = R_5_pm*sq3_pmm - R_2_pm*cq3_pmm;
-        const double q3_pmm = atan2(sq3_pmm, cq3_pmm);
+        const double q3_pmm = kg_atan2(sq3_pmm, cq3_pmm);
         const double rq2_pmm = sqrt(x124 + x138*x138);
         const double cq2_0_pmm = ((rq2_pmm != 0.0) ? ((R_8_pm)/(rq2_pmm)) : (1.0));
         const double sq2_0_pmm = ((rq2_pmm != 0.0) ? ((x138)/(rq2_pmm)) : (0.0));
         const double cq2_pmm = cq2_0_pmm;
         const double sq2_pmm = sq2_0_pmm;
-        const double q2_pmm = atan2(sq2_pmm, cq2_pmm);
-        const double q1_pmm = atan2(-R_0_pm*sq3_pmm - R_3_pm*cq3_pmm, R_6_pm*sq2_pmm + cq2_pmm*(R_0_pm*cq3_pmm - R_3_pm*sq3_pmm));
+        const double q2_pmm = kg_atan2(sq2_pmm, cq2_pmm);
+        const double q1_pmm = kg_atan2(-R_0_pm*sq3_pmm - R_3_pm*cq3_pmm, R_6_pm*sq2_pmm + cq2_pmm*(R_0_pm*cq3_pmm - R_3_pm*sq3_pmm));
         const double cq3_mmm = cq3_0_mm;
         const double sq3_mmm = sq3_0_mm;
         const double x139 = R_5_mm*sq3_mmm - R_2_mm*cq3_mmm;
-        const double q3_mmm = atan2(sq3_mmm, cq3_mmm);
+        const double q3_mmm = kg_atan2(sq3_mmm, cq3_mmm);
         const double rq2_mmm = sqrt(x134 + x139*x139);
         const double cq2_0_mmm = ((rq2_mmm != 0.0) ? ((R_8_mm)/(rq2_mmm)) : (1.0));
         const double sq2_0_mmm = ((rq2_mmm != 0.0) ? ((x139)/(rq2_mmm)) : (0.0));
         const double cq2_mmm = cq2_0_mmm;
         const double sq2_mmm = sq2_0_mmm;
-        const double q2_mmm = atan2(sq2_mmm, cq2_mmm);
-        const double q1_mmm = atan2(-R_0_mm*sq3_mmm - R_3_mm*cq3_mmm, R_6_mm*sq2_mmm + cq2_mmm*(R_0_mm*cq3_mmm - R_3_mm*sq3_mmm));
+        const double q2_mmm = kg_atan2(sq2_mmm, cq2_mmm);
+        const double q1_mmm = kg_atan2(-R_0_mm*sq3_mmm - R_3_mm*cq3_mmm, R_6_mm*sq2_mmm + cq2_mmm*(R_0_mm*cq3_mmm - R_3_mm*sq3_mmm));
         q[0][0] = q1_ppp;
         q[0][1] = q2_ppp;
         q[0][2] = q3_ppp;

@@ -52,6 +52,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void pitch4_fkine(const double q[PITCH4_DOF], double T[16])
 {
     const double x0 = sin(q[1]);
@@ -458,7 +477,7 @@ int pitch4_ikine(const double T[16], double q[PITCH4_NSOL][PITCH4_DOF])
         const double x2 = 1.0*sq1_0;
         const double cq1_p = x0 - x2;
         const double sq1_p = x1 + 6.123233995736766e-17*sq1_0;
-        const double q1_p = atan2(sq1_p, cq1_p);
+        const double q1_p = kg_atan2(sq1_p, cq1_p);
         const double R_0_p = cq1_p*T[0] + T[4]*sq1_p;
         const double R_6 = T[0]*sq1_p - cq1_p*T[4];
         const double x3 = R_6*R_6;
@@ -470,7 +489,7 @@ int pitch4_ikine(const double T[16], double q[PITCH4_NSOL][PITCH4_DOF])
         const double spsi_0 = ((rpsi != 0.0) ? ((T[8])/(rpsi)) : (0.0));
         const double cpsi_p = cpsi_0_p;
         const double spsi = spsi_0;
-        const double psi_p = atan2(spsi, cpsi_p);
+        const double psi_p = kg_atan2(spsi, cpsi_p);
         const double x5 = -((psi_p > 3.141592653589793) ? (psi_p - 6.283185307179586) : (((psi_p <= -3.141592653589793) ? (psi_p + 6.283185307179586) : (psi_p))));
         const double v_0_p = -0.09*cpsi_p + cq1_p*T[3] + T[7]*sq1_p;
         const double v_1 = -0.12 + T[11] - 0.09*spsi;
@@ -486,31 +505,31 @@ int pitch4_ikine(const double T[16], double q[PITCH4_NSOL][PITCH4_DOF])
         const double x12 = v_1*x11;
         const double q3_p = x7;
         const double x13 = ((q3_p > 3.141592653589793) ? (q3_p - 6.283185307179586) : (((q3_p <= -3.141592653589793) ? (q3_p + 6.283185307179586) : (q3_p))));
-        const double q2_pp = atan2(x9 - v_0_p*x11, x10 + x12);
+        const double q2_pp = kg_atan2(x9 - v_0_p*x11, x10 + x12);
         const double q4_pp = -q2_pp - x13 - x5;
         const double cq1_m = x0 + x2;
         const double sq1_m = -x1 + 6.123233995736766e-17*sq1_0;
-        const double q1_m = atan2(sq1_m, cq1_m);
+        const double q1_m = kg_atan2(sq1_m, cq1_m);
         const double R_0_m = cq1_m*T[0] + T[4]*sq1_m;
         const double e_1_m = -R_0_m;
         const double x14 = sqrt(x3 + e_1_m*e_1_m);
         const double hz_m = ((e_1_m < 0.0) ? (-x14) : (x14));
         const double cpsi_0_m = ((rpsi != 0.0) ? ((-hz_m)/(rpsi)) : (1.0));
         const double cpsi_m = cpsi_0_m;
-        const double psi_m = atan2(spsi, cpsi_m);
+        const double psi_m = kg_atan2(spsi, cpsi_m);
         const double x15 = -((psi_m > 3.141592653589793) ? (psi_m - 6.283185307179586) : (((psi_m <= -3.141592653589793) ? (psi_m + 6.283185307179586) : (psi_m))));
         const double v_0_m = -0.09*cpsi_m + cq1_m*T[3] + T[7]*sq1_m;
         const double x16 = 0.2*v_0_m + v_0_m*x8;
-        const double q2_mp = atan2(x9 - v_0_m*x11, x12 + x16);
+        const double q2_mp = kg_atan2(x9 - v_0_m*x11, x12 + x16);
         const double q4_mp = -q2_mp - x13 - x15;
         const double sq3_m = -x6;
         const double x17 = 0.16*sq3_m;
         const double x18 = v_1*x17;
         const double q3_m = -x7;
         const double x19 = ((q3_m > 3.141592653589793) ? (q3_m - 6.283185307179586) : (((q3_m <= -3.141592653589793) ? (q3_m + 6.283185307179586) : (q3_m))));
-        const double q2_pm = atan2(x9 - v_0_p*x17, x10 + x18);
+        const double q2_pm = kg_atan2(x9 - v_0_p*x17, x10 + x18);
         const double q4_pm = -q2_pm - x19 - x5;
-        const double q2_mm = atan2(x9 - v_0_m*x17, x16 + x18);
+        const double q2_mm = kg_atan2(x9 - v_0_m*x17, x16 + x18);
         const double q4_mm = -q2_mm - x15 - x19;
         q[0][0] = q1_p;
         q[0][1] = q2_pp;
@@ -563,7 +582,7 @@ int pitch4_ikine_config(const double T[16], unsigned config, double q[PITCH4_DOF
         const double sq1_0 = ((rq1 != 0.0) ? ((T[3])/(rq1)) : (0.0));
         const double cq1 = cq1_0*x1 - sq1_0*x2;
         const double sq1 = cq1_0*x2 + sq1_0*x1;
-        const double q1 = atan2(sq1, cq1);
+        const double q1 = kg_atan2(sq1, cq1);
         const double R_0 = cq1*T[0] + T[4]*sq1;
         const double R_6 = T[0]*sq1 - cq1*T[4];
         const double e_1 = -R_0;
@@ -574,7 +593,7 @@ int pitch4_ikine_config(const double T[16], unsigned config, double q[PITCH4_DOF
         const double spsi_0 = ((rpsi != 0.0) ? ((T[8])/(rpsi)) : (0.0));
         const double cpsi = cpsi_0;
         const double spsi = spsi_0;
-        const double psi = atan2(spsi, cpsi);
+        const double psi = kg_atan2(spsi, cpsi);
         const double v_0 = -0.09*cpsi + cq1*T[3] + T[7]*sq1;
         const double v_1 = -0.12 + T[11] - 0.09*spsi;
         const double cq3_a = ((fabs(-1.0250000000000001 + 15.625*v_0*v_0 + 15.625*v_1*v_1) <= 1.0 + (1e-10)) ? (((-1.0250000000000001 + 15.625*v_0*v_0 + 15.625*v_1*v_1 < -1.0) ? (-1.0) : (((-1.0250000000000001 + 15.625*v_0*v_0 + 15.625*v_1*v_1 > 1.0) ? (1.0) : (-1.0250000000000001 + 15.625*v_0*v_0 + 15.625*v_1*v_1))))) : ((double)NAN));
@@ -584,7 +603,7 @@ int pitch4_ikine_config(const double T[16], unsigned config, double q[PITCH4_DOF
         const double x5 = 0.16*sq3;
         const double q3 = sigma[1]*acos(cq3_a);
         const double x6 = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
-        const double q2 = atan2(0.2*v_1 + v_1*x4 - v_0*x5, 0.2*v_0 + v_0*x4 + v_1*x5);
+        const double q2 = kg_atan2(0.2*v_1 + v_1*x4 - v_0*x5, 0.2*v_0 + v_0*x4 + v_1*x5);
         const double q4 = -q2 - x6 + ((psi > 3.141592653589793) ? (psi - 6.283185307179586) : (((psi <= -3.141592653589793) ? (psi + 6.283185307179586) : (psi))));
         q[0] = q1;
         q[1] = q2;

@@ -10,7 +10,7 @@
  *   pitch4_mdh_manipulability: 69 operations (3 cos, 3 sin)
  *   pitch4_mdh_manipulability_trans: 68 operations (3 cos, 3 sin)
  *   pitch4_mdh_ikine: 308 operations (2 Piecewise, 3 acos, 7 atan2, 3 clamp_unit, 2 div_or, 12 wrap_angle)
- *   pitch4_mdh_ikine_config: 177 operations (1 Piecewise, 2 acos, 3 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
+ *   pitch4_mdh_ikine_config: 173 operations (1 Piecewise, 1 acos, 3 atan2, 2 clamp_unit, 2 div_or, 3 wrap_angle)
  *   pitch4_mdh_ikine_nearest: calls ikine, then picks one row
  *   pitch4_mdh_ikine_residual: 193 operations (4 cos, 4 sin)
  *   pitch4_mdh_ikine_num: iterative (calls the functions above)
@@ -50,6 +50,25 @@ static void kg_nan_fill(double *x, int n)
     for (i = 0; i < n; ++i) {
         x[i] = (double)NAN;
     }
+}
+
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
 }
 
 void pitch4_mdh_fkine(const double q[PITCH4_MDH_DOF], double T[16])
@@ -502,7 +521,7 @@ int pitch4_mdh_ikine(const double T[16], double q[PITCH4_MDH_NSOL][PITCH4_MDH_DO
         const double x10 = sqrt(x8*x8 + x9*x9);
         const double x11 = ((x10 != 0.0) ? ((x8)/(x10)) : (1.0));
         const double x12 = ((x10 != 0.0) ? ((x9)/(x10)) : (0.0));
-        const double x13 = atan2(x9, x8);
+        const double x13 = kg_atan2(x9, x8);
         const double x14 = 0.3461735849691837*w_0 + 0.10708403848828553*w_1;
         const double x15 = 0.3461735849691837*w_1 - 0.10708403848828553*w_0;
         const double x16 = 0.27543638330148074*w_1 + 0.8904109481157688*w_0;
@@ -534,7 +553,7 @@ int pitch4_mdh_ikine(const double T[16], double q[PITCH4_MDH_NSOL][PITCH4_MDH_DO
         const double e_1_p = 0.3623577544766736*R_2_p + 0.9320390859672263*R_5_p;
         const double x31 = sqrt(R_8_p*R_8_p + e_1_p*e_1_p);
         const double hz_p = ((e_1_p < 0.0) ? (-x31) : (x31));
-        const double psi_p = -0.4 + atan2(-x29 + 0.9320390859672263*hz_p, x30 + 0.3623577544766736*hz_p);
+        const double psi_p = -0.4 + kg_atan2(-x29 + 0.9320390859672263*hz_p, x30 + 0.3623577544766736*hz_p);
         const double x32 = -((psi_p > 3.141592653589793) ? (psi_p - 6.283185307179586) : (((psi_p <= -3.141592653589793) ? (psi_p + 6.283185307179586) : (psi_p))));
         const double v_0_p = -x18 - 0.0072471550895334726*x26 - 0.0072471550895334726*x27 + cq1_p*x14 + sq1_p*x15;
         const double x33 = 0.21*v_0_p;
@@ -553,7 +572,7 @@ int pitch4_mdh_ikine(const double T[16], double q[PITCH4_MDH_NSOL][PITCH4_MDH_DO
         const double sq3_pp = x40 - x41;
         const double q3_pp = 2.741592653589793 + x42;
         const double x43 = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
-        const double q2_pp = atan2(x34 + cq3_pp*x35 - sq3_pp*x36, x33 + cq3_pp*x36 + sq3_pp*x35);
+        const double q2_pp = kg_atan2(x34 + cq3_pp*x35 - sq3_pp*x36, x33 + cq3_pp*x36 + sq3_pp*x35);
         const double q4_pp = -q2_pp - x32 - x43;
         const double cq1_m = x20 + x22;
         const double x44 = cq1_m*cq1_m;
@@ -569,7 +588,7 @@ int pitch4_mdh_ikine(const double T[16], double q[PITCH4_MDH_NSOL][PITCH4_MDH_DO
         const double e_1_m = 0.3623577544766736*R_2_m + 0.9320390859672263*R_5_m;
         const double x47 = sqrt(R_8_m*R_8_m + e_1_m*e_1_m);
         const double hz_m = ((e_1_m < 0.0) ? (-x47) : (x47));
-        const double psi_m = -0.4 + atan2(-x29 + 0.9320390859672263*hz_m, x30 + 0.3623577544766736*hz_m);
+        const double psi_m = -0.4 + kg_atan2(-x29 + 0.9320390859672263*hz_m, x30 + 0.3623577544766736*hz_m);
         const double x48 = -((psi_m > 3.141592653589793) ? (psi_m - 6.283185307179586) : (((psi_m <= -3.141592653589793) ? (psi_m + 6.283185307179586) : (psi_m))));
         const double v_0_m = -x18 - 0.0072471550895334726*x44 - 0.0072471550895334726*x45 + cq1_m*x14 + sq1_m*x15;
         const double x49 = 0.21*v_0_m;
@@ -588,19 +607,19 @@ int pitch4_mdh_ikine(const double T[16], double q[PITCH4_MDH_NSOL][PITCH4_MDH_DO
         const double sq3_mp = x56 - x57;
         const double q3_mp = 2.741592653589793 + x58;
         const double x59 = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
-        const double q2_mp = atan2(x50 + cq3_mp*x51 - sq3_mp*x52, x49 + cq3_mp*x52 + sq3_mp*x51);
+        const double q2_mp = kg_atan2(x50 + cq3_mp*x51 - sq3_mp*x52, x49 + cq3_mp*x52 + sq3_mp*x51);
         const double q4_mp = -q2_mp - x48 - x59;
         const double cq3_pm = x39 - x37;
         const double sq3_pm = x40 + x41;
         const double q3_pm = 2.741592653589793 - x42;
         const double x60 = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
-        const double q2_pm = atan2(x34 + cq3_pm*x35 - sq3_pm*x36, x33 + cq3_pm*x36 + sq3_pm*x35);
+        const double q2_pm = kg_atan2(x34 + cq3_pm*x35 - sq3_pm*x36, x33 + cq3_pm*x36 + sq3_pm*x35);
         const double q4_pm = -q2_pm - x32 - x60;
         const double cq3_mm = x55 - x53;
         const double sq3_mm = x56 + x57;
         const double q3_mm = 2.741592653589793 - x58;
         const double x61 = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
-        const double q2_mm = atan2(x50 + cq3_mm*x51 - sq3_mm*x52, x49 + cq3_mm*x52 + sq3_mm*x51);
+        const double q2_mm = kg_atan2(x50 + cq3_mm*x51 - sq3_mm*x52, x49 + cq3_mm*x52 + sq3_mm*x51);
         const double q4_mm = -q2_mm - x48 - x61;
         q[0][0] = x28;
         q[0][1] = q2_pp;
@@ -659,7 +678,7 @@ int pitch4_mdh_ikine_config(const double T[16], unsigned config, double q[PITCH4
         const double x6 = cq1*cq1;
         const double sq1 = cq1_a*x4 + x3*x5;
         const double x7 = sq1*sq1;
-        const double q1 = sigma[0]*acos(cq1_a) + atan2(x1, x0);
+        const double q1 = kg_atan2(sq1, cq1);
         const double c_q1 = 0.8660254037844386*cq1 - 0.5*sq1;
         const double s_q1 = 0.5*cq1 + 0.8660254037844386*sq1;
         const double R_2 = 0.9320390859672263*T[10] + c_q1*(0.3461735849691837*T[2] + 0.10708403848828553*T[6]) + s_q1*(0.3461735849691837*T[6] - 0.10708403848828553*T[2]);
@@ -669,7 +688,7 @@ int pitch4_mdh_ikine_config(const double T[16], unsigned config, double q[PITCH4
         const double e_1 = 0.3623577544766736*R_2 + 0.9320390859672263*R_5;
         const double x8 = sqrt(R_8*R_8 + e_1*e_1);
         const double hz = ((e_1 < 0.0) ? (-x8) : (x8));
-        const double psi = -0.4 + atan2(0.9320390859672263*hz - 0.3623577544766736*e_0, 0.3623577544766736*hz + 0.9320390859672263*e_0);
+        const double psi = -0.4 + kg_atan2(0.9320390859672263*hz - 0.3623577544766736*e_0, 0.3623577544766736*hz + 0.9320390859672263*e_0);
         const double v_0 = -0.11184469031606716 + 0.9320390859672263*w_2 - 0.0072471550895334726*x6 - 0.0072471550895334726*x7 + cq1*(0.3461735849691837*w_0 + 0.10708403848828553*w_1) + sq1*(0.3461735849691837*w_1 - 0.10708403848828553*w_0);
         const double v_1 = 0.043482930537200835 - 0.018640781719344524*x6 - 0.018640781719344524*x7 - 0.3623577544766736*w_2 + cq1*(0.27543638330148074*w_1 + 0.8904109481157688*w_0) + sq1*(0.8904109481157688*w_1 - 0.27543638330148074*w_0);
         const double x9 = 0.1565803689804905*v_1 - 0.0662011181924706*v_0;
@@ -680,9 +699,9 @@ int pitch4_mdh_ikine_config(const double T[16], unsigned config, double q[PITCH4
         const double sq3 = 0.3894183423086505*cq3_a - 0.9210609940028851*x11;
         const double q3 = 2.741592653589793 + sigma[1]*acos(cq3_a);
         const double x12 = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
-        const double q2 = atan2(0.21*v_1 + cq3*x9 - sq3*x10, 0.21*v_0 + cq3*x10 + sq3*x9);
+        const double q2 = kg_atan2(0.21*v_1 + cq3*x9 - sq3*x10, 0.21*v_0 + cq3*x10 + sq3*x9);
         const double q4 = -q2 - x12 + ((psi > 3.141592653589793) ? (psi - 6.283185307179586) : (((psi <= -3.141592653589793) ? (psi + 6.283185307179586) : (psi))));
-        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        q[0] = q1;
         q[1] = q2;
         q[2] = x12;
         q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));

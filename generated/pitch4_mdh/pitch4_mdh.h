@@ -10,7 +10,7 @@
  *   pitch4_mdh_manipulability: 69 operations (3 cos, 3 sin)
  *   pitch4_mdh_manipulability_trans: 68 operations (3 cos, 3 sin)
  *   pitch4_mdh_ikine: 308 operations (2 Piecewise, 3 acos, 7 atan2, 3 clamp_unit, 2 div_or, 12 wrap_angle)
- *   pitch4_mdh_ikine_config: 177 operations (1 Piecewise, 2 acos, 3 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
+ *   pitch4_mdh_ikine_config: 173 operations (1 Piecewise, 1 acos, 3 atan2, 2 clamp_unit, 2 div_or, 3 wrap_angle)
  *   pitch4_mdh_ikine_nearest: calls ikine, then picks one row
  *   pitch4_mdh_ikine_residual: 193 operations (4 cos, 4 sin)
  *   pitch4_mdh_ikine_num: iterative (calls the functions above)

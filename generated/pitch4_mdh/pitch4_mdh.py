@@ -9,7 +9,7 @@
 #   manipulability: 69 operations (3 cos, 3 sin)
 #   manipulability_trans: 68 operations (3 cos, 3 sin)
 #   ikine: 308 operations (2 Piecewise, 3 acos, 7 atan2, 3 clamp_unit, 2 div_or, 12 wrap_angle)
-#   ikine_config: 177 operations (1 Piecewise, 2 acos, 3 atan2, 2 clamp_unit, 2 div_or, 4 wrap_angle)
+#   ikine_config: 173 operations (1 Piecewise, 1 acos, 3 atan2, 2 clamp_unit, 2 div_or, 3 wrap_angle)
 #   ikine_nearest: calls ikine, then picks one row
 #   ikine_residual: 193 operations (4 cos, 4 sin)
 #   ikine_num: iterative (calls the functions above)
@@ -1072,7 +1072,7 @@ def ikine_config(T, config):
     x6 = cq1*cq1
     sq1 = cq1_a*x4 + x3*x5
     x7 = sq1*sq1
-    q1 = sigma[0]*math.acos(cq1_a) + math.atan2(x1, x0)
+    q1 = math.atan2(sq1, cq1)
     c_q1 = 0.8660254037844386*cq1 - 0.5*sq1
     s_q1 = 0.5*cq1 + 0.8660254037844386*sq1
     R_2 = 0.9320390859672263*T[10] + c_q1*(0.3461735849691837*T[2] + 0.10708403848828553*T[6]) + s_q1*(0.3461735849691837*T[6] - 0.10708403848828553*T[2])
@@ -1095,7 +1095,7 @@ def ikine_config(T, config):
     x12 = ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))
     q2 = math.atan2(0.21*v_1 + cq3*x9 - sq3*x10, 0.21*v_0 + cq3*x10 + sq3*x9)
     q4 = -q2 - x12 + ((psi - 6.283185307179586) if (psi > 3.141592653589793) else (((psi + 6.283185307179586) if (psi <= -3.141592653589793) else (psi))))
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2, x12, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4))))]
+    q = [q1, q2, x12, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
 
 _PI = 3.141592653589793

@@ -52,6 +52,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void pitch5_fkine(const double q[PITCH5_DOF], double T[16])
 {
     const double x0 = cos(q[1]);
@@ -535,7 +554,7 @@ int pitch5_ikine(const double T[16], double q[PITCH5_NSOL][PITCH5_DOF])
         const double x2 = 1.0*sq1_0;
         const double cq1_p = x0 - x2;
         const double sq1_p = x1 + 6.123233995736766e-17*sq1_0;
-        const double q1_p = atan2(sq1_p, cq1_p);
+        const double q1_p = kg_atan2(sq1_p, cq1_p);
         const double R_0_p = cq1_p*T[0] + T[4]*sq1_p;
         const double R_3 = cq1_p*T[4] - T[0]*sq1_p;
         const double x3 = R_3*R_3;
@@ -546,9 +565,9 @@ int pitch5_ikine(const double T[16], double q[PITCH5_NSOL][PITCH5_DOF])
         const double spsi_0_p = ((rpsi != 0.0) ? ((hz_p)/(rpsi)) : (0.0));
         const double cpsi_p = spsi_0_p;
         const double spsi = -cpsi_0;
-        const double psi_p = atan2(spsi, cpsi_p);
+        const double psi_p = kg_atan2(spsi, cpsi_p);
         const double x5 = ((psi_p > 3.141592653589793) ? (psi_p - 6.283185307179586) : (((psi_p <= -3.141592653589793) ? (psi_p + 6.283185307179586) : (psi_p))));
-        const double q5_p = atan2(cpsi_p*T[9], cpsi_p*T[10]);
+        const double q5_p = kg_atan2(cpsi_p*T[9], cpsi_p*T[10]);
         const double v_0_p = -0.02*cq1_p*cq1_p - 0.02*sq1_p*sq1_p - 0.12000000000000001*cpsi_p + cq1_p*T[3] + T[7]*sq1_p;
         const double x6 = v_0_p*v_0_p;
         const double v_2 = -0.1 + T[11] + 0.12000000000000001*spsi;
@@ -571,19 +590,19 @@ int pitch5_ikine(const double T[16], double q[PITCH5_NSOL][PITCH5_DOF])
         const double x20 = 0.0044*sq3_pp;
         const double q3_pp = -1.6262948320406136 + x18;
         const double x21 = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
-        const double q2_pp = atan2(x9 + v_2*x20 - v_2*x19, x12 + v_0_p*x19 - v_0_p*x20);
+        const double q2_pp = kg_atan2(x9 + v_2*x20 - v_2*x19, x12 + v_0_p*x19 - v_0_p*x20);
         const double q4_pp = x21 + x5 - q2_pp;
         const double cq1_m = x0 + x2;
         const double sq1_m = -x1 + 6.123233995736766e-17*sq1_0;
-        const double q1_m = atan2(sq1_m, cq1_m);
+        const double q1_m = kg_atan2(sq1_m, cq1_m);
         const double R_0_m = cq1_m*T[0] + T[4]*sq1_m;
         const double x22 = sqrt(x3 + R_0_m*R_0_m);
         const double hz_m = ((R_0_m < 0.0) ? (-x22) : (x22));
         const double spsi_0_m = ((rpsi != 0.0) ? ((hz_m)/(rpsi)) : (0.0));
         const double cpsi_m = spsi_0_m;
-        const double psi_m = atan2(spsi, cpsi_m);
+        const double psi_m = kg_atan2(spsi, cpsi_m);
         const double x23 = ((psi_m > 3.141592653589793) ? (psi_m - 6.283185307179586) : (((psi_m <= -3.141592653589793) ? (psi_m + 6.283185307179586) : (psi_m))));
-        const double q5_m = atan2(cpsi_m*T[9], cpsi_m*T[10]);
+        const double q5_m = kg_atan2(cpsi_m*T[9], cpsi_m*T[10]);
         const double v_0_m = -0.02*cq1_m*cq1_m - 0.02*sq1_m*sq1_m - 0.12000000000000001*cpsi_m + cq1_m*T[3] + T[7]*sq1_m;
         const double x24 = v_0_m*v_0_m;
         const double x25 = 1.0*v_0_m*v_0_m*v_0_m + 0.015899999999999997*v_0_m + 1.0*v_0_m*x7;
@@ -601,7 +620,7 @@ int pitch5_ikine(const double T[16], double q[PITCH5_NSOL][PITCH5_DOF])
         const double x34 = 0.0044*sq3_mp;
         const double q3_mp = -1.6262948320406136 + x32;
         const double x35 = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
-        const double q2_mp = atan2(x25 + v_2*x34 - v_2*x33, x26 + v_0_m*x33 - v_0_m*x34);
+        const double q2_mp = kg_atan2(x25 + v_2*x34 - v_2*x33, x26 + v_0_m*x33 - v_0_m*x34);
         const double q4_mp = x23 + x35 - q2_mp;
         const double cq3_pm = -x13 - x15;
         const double x36 = 0.07919999999999999*cq3_pm;
@@ -609,7 +628,7 @@ int pitch5_ikine(const double T[16], double q[PITCH5_NSOL][PITCH5_DOF])
         const double x37 = 0.0044*sq3_pm;
         const double q3_pm = -1.6262948320406136 - x18;
         const double x38 = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
-        const double q2_pm = atan2(x9 + v_2*x37 - v_2*x36, x12 + v_0_p*x36 - v_0_p*x37);
+        const double q2_pm = kg_atan2(x9 + v_2*x37 - v_2*x36, x12 + v_0_p*x36 - v_0_p*x37);
         const double q4_pm = x38 + x5 - q2_pm;
         const double cq3_mm = -x27 - x29;
         const double x39 = 0.07919999999999999*cq3_mm;
@@ -617,7 +636,7 @@ int pitch5_ikine(const double T[16], double q[PITCH5_NSOL][PITCH5_DOF])
         const double x40 = 0.0044*sq3_mm;
         const double q3_mm = -1.6262948320406136 - x32;
         const double x41 = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
-        const double q2_mm = atan2(x25 + v_2*x40 - v_2*x39, x26 + v_0_m*x39 - v_0_m*x40);
+        const double q2_mm = kg_atan2(x25 + v_2*x40 - v_2*x39, x26 + v_0_m*x39 - v_0_m*x40);
         const double q4_mm = x23 + x41 - q2_mm;
         q[0][0] = q1_p;
         q[0][1] = q2_pp;
@@ -674,7 +693,7 @@ int pitch5_ikine_config(const double T[16], unsigned config, double q[PITCH5_DOF
         const double sq1_0 = ((rq1 != 0.0) ? ((-T[3])/(rq1)) : (0.0));
         const double cq1 = cq1_0*x1 - sq1_0*x2;
         const double sq1 = cq1_0*x2 + sq1_0*x1;
-        const double q1 = atan2(sq1, cq1);
+        const double q1 = kg_atan2(sq1, cq1);
         const double R_0 = cq1*T[0] + T[4]*sq1;
         const double R_3 = cq1*T[4] - T[0]*sq1;
         const double x3 = sqrt(R_0*R_0 + R_3*R_3);
@@ -684,8 +703,8 @@ int pitch5_ikine_config(const double T[16], unsigned config, double q[PITCH5_DOF
         const double spsi_0 = ((rpsi != 0.0) ? ((hz)/(rpsi)) : (0.0));
         const double cpsi = spsi_0;
         const double spsi = -cpsi_0;
-        const double psi = atan2(spsi, cpsi);
-        const double q5 = atan2(cpsi*T[9], cpsi*T[10]);
+        const double psi = kg_atan2(spsi, cpsi);
+        const double q5 = kg_atan2(cpsi*T[9], cpsi*T[10]);
         const double v_0 = -0.02*cq1*cq1 - 0.02*sq1*sq1 - 0.12000000000000001*cpsi + cq1*T[3] + T[7]*sq1;
         const double x4 = v_0*v_0;
         const double v_2 = -0.1 + T[11] + 0.12000000000000001*spsi;
@@ -698,7 +717,7 @@ int pitch5_ikine_config(const double T[16], unsigned config, double q[PITCH5_DOF
         const double x8 = 0.0044*sq3;
         const double q3 = -1.6262948320406136 + sigma[1]*acos(cq3_a);
         const double x9 = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
-        const double q2 = atan2(1.0*v_0*v_0*v_0 + 0.015899999999999997*v_0 + v_2*x8 - v_2*x7 + 1.0*v_0*x5, 1.0*v_2*v_2*v_2 + 0.015899999999999997*v_2 + v_0*x7 - v_0*x8 + 1.0*v_2*x4);
+        const double q2 = kg_atan2(1.0*v_0*v_0*v_0 + 0.015899999999999997*v_0 + v_2*x8 - v_2*x7 + 1.0*v_0*x5, 1.0*v_2*v_2*v_2 + 0.015899999999999997*v_2 + v_0*x7 - v_0*x8 + 1.0*v_2*x4);
         const double q4 = x9 - q2 + ((psi > 3.141592653589793) ? (psi - 6.283185307179586) : (((psi <= -3.141592653589793) ? (psi + 6.283185307179586) : (psi))));
         q[0] = q1;
         q[1] = q2;

@@ -51,6 +51,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void planar2r_fkine(const double q[PLANAR2R_DOF], double T[9])
 {
     const double x0 = sin(q[0]);
@@ -260,10 +279,10 @@ int planar2r_ikine(const double p[2], double q[PLANAR2R_NSOL][PLANAR2R_DOF])
         const double x3 = p[0] + cq2*p[0];
         const double sq2_p = x0;
         const double q2_p = x1;
-        const double q1_p = atan2(x2 - p[0]*sq2_p, x3 + p[1]*sq2_p);
+        const double q1_p = kg_atan2(x2 - p[0]*sq2_p, x3 + p[1]*sq2_p);
         const double sq2_m = -x0;
         const double q2_m = -x1;
-        const double q1_m = atan2(x2 - p[0]*sq2_m, x3 + p[1]*sq2_m);
+        const double q1_m = kg_atan2(x2 - p[0]*sq2_m, x3 + p[1]*sq2_m);
         q[0][0] = q1_p;
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         q[1][0] = q1_m;
@@ -298,7 +317,7 @@ int planar2r_ikine_config(const double p[2], unsigned config, double q[PLANAR2R_
         const double cq2 = cq2_a;
         const double sq2 = sigma[0]*sqrt((1.0 + cq2_a)*(1.0 - cq2_a));
         const double q2 = sigma[0]*acos(cq2_a);
-        const double q1 = atan2(p[1] + cq2*p[1] - p[0]*sq2, p[0] + cq2*p[0] + p[1]*sq2);
+        const double q1 = kg_atan2(p[1] + cq2*p[1] - p[0]*sq2, p[0] + cq2*p[0] + p[1]*sq2);
         q[0] = q1;
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
     }

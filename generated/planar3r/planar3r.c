@@ -51,6 +51,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void planar3r_fkine(const double q[PLANAR3R_DOF], double T[9])
 {
     const double x0 = sin(q[0]);
@@ -339,28 +358,28 @@ int planar3r_ikine(const double T[9], double q[PLANAR3R_NSOL][PLANAR3R_DOF])
         const double sq1_0_p = ((rq1 != 0.0) ? ((x5)/(rq1)) : (0.0));
         const double cq1_p = cq1_0_p;
         const double sq1_p = sq1_0_p;
-        const double q1_p = atan2(sq1_p, cq1_p);
+        const double q1_p = kg_atan2(sq1_p, cq1_p);
         const double c_q1_q2_p = cq1_p*cq2 - sq1_p*sq2_p;
         const double s_q1_q2_p = cq1_p*sq2_p + cq2*sq1_p;
         const double R_0_p = c_q1_q2_p*T[0] + T[3]*s_q1_q2_p;
         const double R_1_p = c_q1_q2_p*T[1] + T[4]*s_q1_q2_p;
         const double R_2_p = c_q1_q2_p*T[3] - T[0]*s_q1_q2_p;
         const double R_3_p = c_q1_q2_p*T[4] - T[1]*s_q1_q2_p;
-        const double q3_p = atan2(R_2_p - R_1_p, R_0_p + R_3_p);
+        const double q3_p = kg_atan2(R_2_p - R_1_p, R_0_p + R_3_p);
         const double sq2_m = -x0;
         const double q2_m = -x1;
         const double cq1_0_m = ((rq1 != 0.0) ? ((x2 + sq2_m*w_1)/(rq1)) : (1.0));
         const double sq1_0_m = ((rq1 != 0.0) ? ((x3 - sq2_m*w_0)/(rq1)) : (0.0));
         const double cq1_m = cq1_0_m;
         const double sq1_m = sq1_0_m;
-        const double q1_m = atan2(sq1_m, cq1_m);
+        const double q1_m = kg_atan2(sq1_m, cq1_m);
         const double c_q1_q2_m = cq1_m*cq2 - sq1_m*sq2_m;
         const double s_q1_q2_m = cq1_m*sq2_m + cq2*sq1_m;
         const double R_0_m = c_q1_q2_m*T[0] + T[3]*s_q1_q2_m;
         const double R_1_m = c_q1_q2_m*T[1] + T[4]*s_q1_q2_m;
         const double R_2_m = c_q1_q2_m*T[3] - T[0]*s_q1_q2_m;
         const double R_3_m = c_q1_q2_m*T[4] - T[1]*s_q1_q2_m;
-        const double q3_m = atan2(R_2_m - R_1_m, R_0_m + R_3_m);
+        const double q3_m = kg_atan2(R_2_m - R_1_m, R_0_m + R_3_m);
         q[0][0] = q1_p;
         q[0][1] = ((q2_p > 3.141592653589793) ? (q2_p - 6.283185307179586) : (((q2_p <= -3.141592653589793) ? (q2_p + 6.283185307179586) : (q2_p))));
         q[0][2] = q3_p;
@@ -406,14 +425,14 @@ int planar3r_ikine_config(const double T[9], unsigned config, double q[PLANAR3R_
         const double sq1_0 = ((rq1 != 0.0) ? ((x1)/(rq1)) : (0.0));
         const double cq1 = cq1_0;
         const double sq1 = sq1_0;
-        const double q1 = atan2(sq1, cq1);
+        const double q1 = kg_atan2(sq1, cq1);
         const double c_q1_q2 = cq1*cq2 - sq1*sq2;
         const double s_q1_q2 = cq1*sq2 + cq2*sq1;
         const double R_0 = c_q1_q2*T[0] + T[3]*s_q1_q2;
         const double R_1 = c_q1_q2*T[1] + T[4]*s_q1_q2;
         const double R_2 = c_q1_q2*T[3] - T[0]*s_q1_q2;
         const double R_3 = c_q1_q2*T[4] - T[1]*s_q1_q2;
-        const double q3 = atan2(R_2 - R_1, R_0 + R_3);
+        const double q3 = kg_atan2(R_2 - R_1, R_0 + R_3);
         q[0] = q1;
         q[1] = ((q2 > 3.141592653589793) ? (q2 - 6.283185307179586) : (((q2 <= -3.141592653589793) ? (q2 + 6.283185307179586) : (q2))));
         q[2] = q3;

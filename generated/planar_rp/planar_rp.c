@@ -51,6 +51,25 @@ static void kg_nan_fill(double *x, int n)
     }
 }
 
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
+
 void planar_rp_fkine(const double q[PLANAR_RP_DOF], double T[9])
 {
     const double x0 = cos(q[0]);
@@ -233,7 +252,7 @@ int planar_rp_ikine(const double p[2], double q[PLANAR_RP_NSOL][PLANAR_RP_DOF])
         const double x0 = p[0]*p[0];
         const double x1 = p[1]*p[1];
         const double q2 = 0.5*((4.0*x0 + 4.0*x1 >= -(1e-10 + 4e-10*x0 + 4e-10*x1)) ? (sqrt(fmax(4.0*x0 + 4.0*x1, 0.0))) : ((double)NAN));
-        const double q1 = atan2(p[1]*q2, p[0]*q2);
+        const double q1 = kg_atan2(p[1]*q2, p[0]*q2);
         q[0][0] = q1;
         q[0][1] = q2;
     }
@@ -263,7 +282,7 @@ int planar_rp_ikine_config(const double p[2], unsigned config, double q[PLANAR_R
         const double x0 = p[0]*p[0];
         const double x1 = p[1]*p[1];
         const double q2 = 0.5*((4.0*x0 + 4.0*x1 >= -(1e-10 + 4e-10*x0 + 4e-10*x1)) ? (sqrt(fmax(4.0*x0 + 4.0*x1, 0.0))) : ((double)NAN));
-        const double q1 = atan2(p[1]*q2, p[0]*q2);
+        const double q1 = kg_atan2(p[1]*q2, p[0]*q2);
         q[0] = q1;
         q[1] = q2;
     }

@@ -9,8 +9,8 @@
  *   puma560_fkine_jacob0: 143 operations (6 cos, 6 sin)
  *   puma560_manipulability: 87 operations (5 cos, 5 sin)
  *   puma560_manipulability_trans: 53 operations (3 cos, 3 sin)
- *   puma560_ikine: 355 operations (2 acos, 17 atan2, 2 clamp_unit, 26 div_or, 16 wrap_angle)
- *   puma560_ikine_config: 147 operations (2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 2 wrap_angle)
+ *   puma560_ikine: 379 operations (2 acos, 15 atan2, 2 clamp_unit, 26 div_or, 4 residue_or, 21 wrap_angle)
+ *   puma560_ikine_config: 143 operations (1 acos, 5 atan2, 2 clamp_unit, 8 div_or, 1 wrap_angle)
  *   puma560_ikine_nearest: calls ikine, then picks one row
  *   puma560_ikine_num: iterative (calls the functions above)
  * Checked by `kingen puma560.yaml --check`: compiled and compared with kingen's

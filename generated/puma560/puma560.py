@@ -8,8 +8,8 @@
 #   fkine_jacob0: 143 operations (6 cos, 6 sin)
 #   manipulability: 87 operations (5 cos, 5 sin)
 #   manipulability_trans: 53 operations (3 cos, 3 sin)
-#   ikine: 355 operations (2 acos, 17 atan2, 2 clamp_unit, 26 div_or, 16 wrap_angle)
-#   ikine_config: 147 operations (2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 2 wrap_angle)
+#   ikine: 379 operations (2 acos, 15 atan2, 2 clamp_unit, 26 div_or, 4 residue_or, 21 wrap_angle)
+#   ikine_config: 143 operations (1 acos, 5 atan2, 2 clamp_unit, 8 div_or, 1 wrap_angle)
 #   ikine_nearest: calls ikine, then picks one row
 #   ikine_num: iterative (calls the functions above)
 # Checked by `kingen puma560.yaml --check`: imported and compared with kingen's
@@ -914,55 +914,66 @@ def ikine(T):
     sq2_0_pp = (((x31)/(rq2)) if (rq2 != 0.0) else (0.0))
     cq2_pp = cq2_0_pp
     sq2_pp = sq2_0_pp
-    q2_pp = math.atan2(sq2_pp, cq2_pp)
+    yq2_a = -0.4318 + 0.4318*sq3_p - 0.0203*cq3_p
+    xq2_a_p = -0.0203*sq3_p - 0.4318*cq3_p
+    phiq2_a_p = math.atan2(yq2_a, xq2_a_p)
+    yq2_b_p = -x18
+    xq2_b = -T[11]
+    phiq2_b_p = math.atan2(yq2_b_p, xq2_b)
+    x34 = -phiq2_b_p
+    q2_pp = ((phiq2_a_p + x34) if (rq2 > (0.0)) else (0.0))
+    x35 = ((q2_pp - 6.283185307179586) if (q2_pp > 3.141592653589793) else (((q2_pp + 6.283185307179586) if (q2_pp <= -3.141592653589793) else (q2_pp))))
     c_q2_q3_pp = cq2_pp*cq3_p - sq2_pp*sq3_p
     s_q2_q3_pp = cq2_pp*sq3_p + cq3_p*sq2_pp
     R_0_pp = c_q2_q3_pp*x22 + T[8]*s_q2_q3_pp
     R_2_pp = c_q2_q3_pp*x23 + T[10]*s_q2_q3_pp
     R_3_p = cq1_p*T[4] - T[0]*sq1_p
     R_5_p = cq1_p*T[6] - T[2]*sq1_p
-    x34 = R_5_p*R_5_p
+    x36 = R_5_p*R_5_p
     R_6_pp = c_q2_q3_pp*T[8] - s_q2_q3_pp*x22
     R_8_pp = c_q2_q3_pp*T[10] - s_q2_q3_pp*x23
-    rq4_pp = (x34 + R_2_pp*R_2_pp)**0.5
+    rq4_pp = (x36 + R_2_pp*R_2_pp)**0.5
     cq4_0_pp = (((R_2_pp)/(rq4_pp)) if (rq4_pp != 0.0) else (1.0))
     sq4_0_pp = (((R_5_p)/(rq4_pp)) if (rq4_pp != 0.0) else (0.0))
     cq4_ppp = -cq4_0_pp
     sq4_ppp = -sq4_0_pp
-    x35 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
+    x37 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
     q4_ppp = math.atan2(sq4_ppp, cq4_ppp)
-    rq5 = (R_8_pp*R_8_pp + x35*x35)**0.5
+    rq5 = (R_8_pp*R_8_pp + x37*x37)**0.5
     cq5_0_pp = (((R_8_pp)/(rq5)) if (rq5 != 0.0) else (1.0))
-    sq5_0_ppp = (((x35)/(rq5)) if (rq5 != 0.0) else (0.0))
+    sq5_0_ppp = (((x37)/(rq5)) if (rq5 != 0.0) else (0.0))
     cq5_pp = cq5_0_pp
     sq5_ppp = sq5_0_ppp
     q5_ppp = math.atan2(sq5_ppp, cq5_pp)
     q6_ppp = math.atan2(R_3_p*cq4_ppp - R_0_pp*sq4_ppp, R_6_pp*sq5_ppp + cq5_pp*(R_0_pp*cq4_ppp + R_3_p*sq4_ppp))
     cq1_m = x10 + x12
     sq1_m = x13 - x14
-    x36 = cq1_m*T[3] + T[7]*sq1_m
-    x37 = 0.4318*x36
-    x38 = x8 + 0.0203*x36
-    x39 = x9 - x37
-    x40 = cq1_m*T[0] + T[4]*sq1_m
-    x41 = cq1_m*T[2] + T[6]*sq1_m
+    x38 = cq1_m*T[3] + T[7]*sq1_m
+    x39 = 0.4318*x38
+    x40 = x8 + 0.0203*x38
+    x41 = x9 - x39
+    x42 = cq1_m*T[0] + T[4]*sq1_m
+    x43 = cq1_m*T[2] + T[6]*sq1_m
     q1_m = x7 - x15
-    x42 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
-    cq2_0_mp = (((x37 + cq3_p*x38 + sq3_p*x39)/(rq2)) if (rq2 != 0.0) else (1.0))
-    sq2_0_mp = (((x8 + cq3_p*x39 - sq3_p*x38)/(rq2)) if (rq2 != 0.0) else (0.0))
+    x44 = ((q1_m - 6.283185307179586) if (q1_m > 3.141592653589793) else (((q1_m + 6.283185307179586) if (q1_m <= -3.141592653589793) else (q1_m))))
+    cq2_0_mp = (((x39 + cq3_p*x40 + sq3_p*x41)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0_mp = (((x8 + cq3_p*x41 - sq3_p*x40)/(rq2)) if (rq2 != 0.0) else (0.0))
     cq2_mp = cq2_0_mp
     sq2_mp = sq2_0_mp
-    q2_mp = math.atan2(sq2_mp, cq2_mp)
+    phiq2_b_m = x34
+    x45 = -phiq2_b_m
+    q2_mp = ((phiq2_a_p + x45) if (rq2 > (0.0)) else (0.0))
+    x46 = ((q2_mp - 6.283185307179586) if (q2_mp > 3.141592653589793) else (((q2_mp + 6.283185307179586) if (q2_mp <= -3.141592653589793) else (q2_mp))))
     c_q2_q3_mp = cq2_mp*cq3_p - sq2_mp*sq3_p
     s_q2_q3_mp = cq2_mp*sq3_p + cq3_p*sq2_mp
-    R_0_mp = c_q2_q3_mp*x40 + T[8]*s_q2_q3_mp
-    R_2_mp = c_q2_q3_mp*x41 + T[10]*s_q2_q3_mp
+    R_0_mp = c_q2_q3_mp*x42 + T[8]*s_q2_q3_mp
+    R_2_mp = c_q2_q3_mp*x43 + T[10]*s_q2_q3_mp
     R_3_m = cq1_m*T[4] - T[0]*sq1_m
     R_5_m = cq1_m*T[6] - T[2]*sq1_m
-    x43 = R_5_m*R_5_m
-    R_6_mp = c_q2_q3_mp*T[8] - s_q2_q3_mp*x40
-    R_8_mp = c_q2_q3_mp*T[10] - s_q2_q3_mp*x41
-    rq4_mp = (x43 + R_2_mp*R_2_mp)**0.5
+    x47 = R_5_m*R_5_m
+    R_6_mp = c_q2_q3_mp*T[8] - s_q2_q3_mp*x42
+    R_8_mp = c_q2_q3_mp*T[10] - s_q2_q3_mp*x43
+    rq4_mp = (x47 + R_2_mp*R_2_mp)**0.5
     cq4_0_mp = (((R_2_mp)/(rq4_mp)) if (rq4_mp != 0.0) else (1.0))
     sq4_0_mp = (((R_5_m)/(rq4_mp)) if (rq4_mp != 0.0) else (0.0))
     cq4_mpp = -cq4_0_mp
@@ -977,19 +988,21 @@ def ikine(T):
     cq3_m = x26 - x27
     sq3_m = x28 + x29
     q3_m = 1.6177742431429798 - x30
-    x44 = ((q3_m - 6.283185307179586) if (q3_m > 3.141592653589793) else (((q3_m + 6.283185307179586) if (q3_m <= -3.141592653589793) else (q3_m))))
+    x48 = ((q3_m - 6.283185307179586) if (q3_m > 3.141592653589793) else (((q3_m + 6.283185307179586) if (q3_m <= -3.141592653589793) else (q3_m))))
     cq2_0_pm = (((x19 + cq3_m*x21 + sq3_m*x20)/(rq2)) if (rq2 != 0.0) else (1.0))
     sq2_0_pm = (((x8 + cq3_m*x20 - sq3_m*x21)/(rq2)) if (rq2 != 0.0) else (0.0))
     cq2_pm = cq2_0_pm
     sq2_pm = sq2_0_pm
-    q2_pm = math.atan2(sq2_pm, cq2_pm)
+    phiq2_a_m = ((3.141592653589793 - phiq2_a_p - 6.283185307179586) if (3.141592653589793 - phiq2_a_p > 3.141592653589793) else (((3.141592653589793 - phiq2_a_p + 6.283185307179586) if (3.141592653589793 - phiq2_a_p <= -3.141592653589793) else (3.141592653589793 - phiq2_a_p))))
+    q2_pm = ((phiq2_a_m + x34) if (rq2 > (0.0)) else (0.0))
+    x49 = ((q2_pm - 6.283185307179586) if (q2_pm > 3.141592653589793) else (((q2_pm + 6.283185307179586) if (q2_pm <= -3.141592653589793) else (q2_pm))))
     c_q2_q3_pm = cq2_pm*cq3_m - sq2_pm*sq3_m
     s_q2_q3_pm = cq2_pm*sq3_m + cq3_m*sq2_pm
     R_0_pm = c_q2_q3_pm*x22 + T[8]*s_q2_q3_pm
     R_2_pm = c_q2_q3_pm*x23 + T[10]*s_q2_q3_pm
     R_6_pm = c_q2_q3_pm*T[8] - s_q2_q3_pm*x22
     R_8_pm = c_q2_q3_pm*T[10] - s_q2_q3_pm*x23
-    rq4_pm = (x34 + R_2_pm*R_2_pm)**0.5
+    rq4_pm = (x36 + R_2_pm*R_2_pm)**0.5
     cq4_0_pm = (((R_2_pm)/(rq4_pm)) if (rq4_pm != 0.0) else (1.0))
     sq4_0_pm = (((R_5_p)/(rq4_pm)) if (rq4_pm != 0.0) else (0.0))
     cq4_pmp = -cq4_0_pm
@@ -1001,18 +1014,19 @@ def ikine(T):
     sq5_pmp = sq5_0_pmp
     q5_pmp = math.atan2(sq5_pmp, cq5_pm)
     q6_pmp = math.atan2(R_3_p*cq4_pmp - R_0_pm*sq4_pmp, R_6_pm*sq5_pmp + cq5_pm*(R_0_pm*cq4_pmp + R_3_p*sq4_pmp))
-    cq2_0_mm = (((x37 + cq3_m*x38 + sq3_m*x39)/(rq2)) if (rq2 != 0.0) else (1.0))
-    sq2_0_mm = (((x8 + cq3_m*x39 - sq3_m*x38)/(rq2)) if (rq2 != 0.0) else (0.0))
+    cq2_0_mm = (((x39 + cq3_m*x40 + sq3_m*x41)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0_mm = (((x8 + cq3_m*x41 - sq3_m*x40)/(rq2)) if (rq2 != 0.0) else (0.0))
     cq2_mm = cq2_0_mm
     sq2_mm = sq2_0_mm
-    q2_mm = math.atan2(sq2_mm, cq2_mm)
+    q2_mm = ((phiq2_a_m + x45) if (rq2 > (0.0)) else (0.0))
+    x50 = ((q2_mm - 6.283185307179586) if (q2_mm > 3.141592653589793) else (((q2_mm + 6.283185307179586) if (q2_mm <= -3.141592653589793) else (q2_mm))))
     c_q2_q3_mm = cq2_mm*cq3_m - sq2_mm*sq3_m
     s_q2_q3_mm = cq2_mm*sq3_m + cq3_m*sq2_mm
-    R_0_mm = c_q2_q3_mm*x40 + T[8]*s_q2_q3_mm
-    R_2_mm = c_q2_q3_mm*x41 + T[10]*s_q2_q3_mm
-    R_6_mm = c_q2_q3_mm*T[8] - s_q2_q3_mm*x40
-    R_8_mm = c_q2_q3_mm*T[10] - s_q2_q3_mm*x41
-    rq4_mm = (x43 + R_2_mm*R_2_mm)**0.5
+    R_0_mm = c_q2_q3_mm*x42 + T[8]*s_q2_q3_mm
+    R_2_mm = c_q2_q3_mm*x43 + T[10]*s_q2_q3_mm
+    R_6_mm = c_q2_q3_mm*T[8] - s_q2_q3_mm*x42
+    R_8_mm = c_q2_q3_mm*T[10] - s_q2_q3_mm*x43
+    rq4_mm = (x47 + R_2_mm*R_2_mm)**0.5
     cq4_0_mm = (((R_2_mm)/(rq4_mm)) if (rq4_mm != 0.0) else (1.0))
     sq4_0_mm = (((R_5_m)/(rq4_mm)) if (rq4_mm != 0.0) else (0.0))
     cq4_mmp = -cq4_0_mm
@@ -1025,14 +1039,14 @@ def ikine(T):
     q5_mmp = math.atan2(sq5_mmp, cq5_mm)
     q6_mmp = math.atan2(R_3_m*cq4_mmp - R_0_mm*sq4_mmp, R_6_mm*sq5_mmp + cq5_mm*(R_0_mm*cq4_mmp + R_3_m*sq4_mmp))
     q = [
-        [x42, q2_mp, x33, ((3.141592653589793 + q4_mpp - 6.283185307179586) if (3.141592653589793 + q4_mpp > 3.141592653589793) else (((3.141592653589793 + q4_mpp + 6.283185307179586) if (3.141592653589793 + q4_mpp <= -3.141592653589793) else (3.141592653589793 + q4_mpp)))), ((-q5_mpp - 6.283185307179586) if (-q5_mpp > 3.141592653589793) else (((-q5_mpp + 6.283185307179586) if (-q5_mpp <= -3.141592653589793) else (-q5_mpp)))), ((3.141592653589793 + q6_mpp - 6.283185307179586) if (3.141592653589793 + q6_mpp > 3.141592653589793) else (((3.141592653589793 + q6_mpp + 6.283185307179586) if (3.141592653589793 + q6_mpp <= -3.141592653589793) else (3.141592653589793 + q6_mpp))))],
-        [x24, q2_pm, x44, ((3.141592653589793 + q4_pmp - 6.283185307179586) if (3.141592653589793 + q4_pmp > 3.141592653589793) else (((3.141592653589793 + q4_pmp + 6.283185307179586) if (3.141592653589793 + q4_pmp <= -3.141592653589793) else (3.141592653589793 + q4_pmp)))), ((-q5_pmp - 6.283185307179586) if (-q5_pmp > 3.141592653589793) else (((-q5_pmp + 6.283185307179586) if (-q5_pmp <= -3.141592653589793) else (-q5_pmp)))), ((3.141592653589793 + q6_pmp - 6.283185307179586) if (3.141592653589793 + q6_pmp > 3.141592653589793) else (((3.141592653589793 + q6_pmp + 6.283185307179586) if (3.141592653589793 + q6_pmp <= -3.141592653589793) else (3.141592653589793 + q6_pmp))))],
-        [x42, q2_mm, x44, ((3.141592653589793 + q4_mmp - 6.283185307179586) if (3.141592653589793 + q4_mmp > 3.141592653589793) else (((3.141592653589793 + q4_mmp + 6.283185307179586) if (3.141592653589793 + q4_mmp <= -3.141592653589793) else (3.141592653589793 + q4_mmp)))), ((-q5_mmp - 6.283185307179586) if (-q5_mmp > 3.141592653589793) else (((-q5_mmp + 6.283185307179586) if (-q5_mmp <= -3.141592653589793) else (-q5_mmp)))), ((3.141592653589793 + q6_mmp - 6.283185307179586) if (3.141592653589793 + q6_mmp > 3.141592653589793) else (((3.141592653589793 + q6_mmp + 6.283185307179586) if (3.141592653589793 + q6_mmp <= -3.141592653589793) else (3.141592653589793 + q6_mmp))))],
-        [x24, q2_pp, x33, ((3.141592653589793 + q4_ppp - 6.283185307179586) if (3.141592653589793 + q4_ppp > 3.141592653589793) else (((3.141592653589793 + q4_ppp + 6.283185307179586) if (3.141592653589793 + q4_ppp <= -3.141592653589793) else (3.141592653589793 + q4_ppp)))), ((-q5_ppp - 6.283185307179586) if (-q5_ppp > 3.141592653589793) else (((-q5_ppp + 6.283185307179586) if (-q5_ppp <= -3.141592653589793) else (-q5_ppp)))), ((3.141592653589793 + q6_ppp - 6.283185307179586) if (3.141592653589793 + q6_ppp > 3.141592653589793) else (((3.141592653589793 + q6_ppp + 6.283185307179586) if (3.141592653589793 + q6_ppp <= -3.141592653589793) else (3.141592653589793 + q6_ppp))))],
-        [x42, q2_mp, x33, q4_mpp, q5_mpp, q6_mpp],
-        [x24, q2_pm, x44, q4_pmp, q5_pmp, q6_pmp],
-        [x42, q2_mm, x44, q4_mmp, q5_mmp, q6_mmp],
-        [x24, q2_pp, x33, q4_ppp, q5_ppp, q6_ppp],
+        [x44, x46, x33, ((3.141592653589793 + q4_mpp - 6.283185307179586) if (3.141592653589793 + q4_mpp > 3.141592653589793) else (((3.141592653589793 + q4_mpp + 6.283185307179586) if (3.141592653589793 + q4_mpp <= -3.141592653589793) else (3.141592653589793 + q4_mpp)))), ((-q5_mpp - 6.283185307179586) if (-q5_mpp > 3.141592653589793) else (((-q5_mpp + 6.283185307179586) if (-q5_mpp <= -3.141592653589793) else (-q5_mpp)))), ((3.141592653589793 + q6_mpp - 6.283185307179586) if (3.141592653589793 + q6_mpp > 3.141592653589793) else (((3.141592653589793 + q6_mpp + 6.283185307179586) if (3.141592653589793 + q6_mpp <= -3.141592653589793) else (3.141592653589793 + q6_mpp))))],
+        [x24, x49, x48, ((3.141592653589793 + q4_pmp - 6.283185307179586) if (3.141592653589793 + q4_pmp > 3.141592653589793) else (((3.141592653589793 + q4_pmp + 6.283185307179586) if (3.141592653589793 + q4_pmp <= -3.141592653589793) else (3.141592653589793 + q4_pmp)))), ((-q5_pmp - 6.283185307179586) if (-q5_pmp > 3.141592653589793) else (((-q5_pmp + 6.283185307179586) if (-q5_pmp <= -3.141592653589793) else (-q5_pmp)))), ((3.141592653589793 + q6_pmp - 6.283185307179586) if (3.141592653589793 + q6_pmp > 3.141592653589793) else (((3.141592653589793 + q6_pmp + 6.283185307179586) if (3.141592653589793 + q6_pmp <= -3.141592653589793) else (3.141592653589793 + q6_pmp))))],
+        [x44, x50, x48, ((3.141592653589793 + q4_mmp - 6.283185307179586) if (3.141592653589793 + q4_mmp > 3.141592653589793) else (((3.141592653589793 + q4_mmp + 6.283185307179586) if (3.141592653589793 + q4_mmp <= -3.141592653589793) else (3.141592653589793 + q4_mmp)))), ((-q5_mmp - 6.283185307179586) if (-q5_mmp > 3.141592653589793) else (((-q5_mmp + 6.283185307179586) if (-q5_mmp <= -3.141592653589793) else (-q5_mmp)))), ((3.141592653589793 + q6_mmp - 6.283185307179586) if (3.141592653589793 + q6_mmp > 3.141592653589793) else (((3.141592653589793 + q6_mmp + 6.283185307179586) if (3.141592653589793 + q6_mmp <= -3.141592653589793) else (3.141592653589793 + q6_mmp))))],
+        [x24, x35, x33, ((3.141592653589793 + q4_ppp - 6.283185307179586) if (3.141592653589793 + q4_ppp > 3.141592653589793) else (((3.141592653589793 + q4_ppp + 6.283185307179586) if (3.141592653589793 + q4_ppp <= -3.141592653589793) else (3.141592653589793 + q4_ppp)))), ((-q5_ppp - 6.283185307179586) if (-q5_ppp > 3.141592653589793) else (((-q5_ppp + 6.283185307179586) if (-q5_ppp <= -3.141592653589793) else (-q5_ppp)))), ((3.141592653589793 + q6_ppp - 6.283185307179586) if (3.141592653589793 + q6_ppp > 3.141592653589793) else (((3.141592653589793 + q6_ppp + 6.283185307179586) if (3.141592653589793 + q6_ppp <= -3.141592653589793) else (3.141592653589793 + q6_ppp))))],
+        [x44, x46, x33, q4_mpp, q5_mpp, q6_mpp],
+        [x24, x49, x48, q4_pmp, q5_pmp, q6_pmp],
+        [x44, x50, x48, q4_mmp, q5_mmp, q6_mmp],
+        [x24, x35, x33, q4_ppp, q5_ppp, q6_ppp],
     ]
     return [row if all(math.isfinite(v) for v in row) else [math.nan] * DOF for row in q]
 
@@ -1094,55 +1108,66 @@ def ikine_batch(targets):
         sq2_0_pp = numpy.where(rq2 != 0.0, (x31)/(rq2), 0.0)
         cq2_pp = cq2_0_pp
         sq2_pp = sq2_0_pp
-        q2_pp = numpy.arctan2(sq2_pp, cq2_pp)
+        yq2_a = -0.4318 + 0.4318*sq3_p - 0.0203*cq3_p
+        xq2_a_p = -0.0203*sq3_p - 0.4318*cq3_p
+        phiq2_a_p = numpy.arctan2(yq2_a, xq2_a_p)
+        yq2_b_p = -x18
+        xq2_b = -T[11]
+        phiq2_b_p = numpy.arctan2(yq2_b_p, xq2_b)
+        x34 = -phiq2_b_p
+        q2_pp = numpy.where(rq2 > (0.0), phiq2_a_p + x34, 0.0)
+        x35 = numpy.where(q2_pp > 3.141592653589793, q2_pp - 6.283185307179586, numpy.where(q2_pp <= -3.141592653589793, q2_pp + 6.283185307179586, q2_pp))
         c_q2_q3_pp = cq2_pp*cq3_p - sq2_pp*sq3_p
         s_q2_q3_pp = cq2_pp*sq3_p + cq3_p*sq2_pp
         R_0_pp = c_q2_q3_pp*x22 + T[8]*s_q2_q3_pp
         R_2_pp = c_q2_q3_pp*x23 + T[10]*s_q2_q3_pp
         R_3_p = cq1_p*T[4] - T[0]*sq1_p
         R_5_p = cq1_p*T[6] - T[2]*sq1_p
-        x34 = R_5_p*R_5_p
+        x36 = R_5_p*R_5_p
         R_6_pp = c_q2_q3_pp*T[8] - s_q2_q3_pp*x22
         R_8_pp = c_q2_q3_pp*T[10] - s_q2_q3_pp*x23
-        rq4_pp = (x34 + R_2_pp*R_2_pp)**0.5
+        rq4_pp = (x36 + R_2_pp*R_2_pp)**0.5
         cq4_0_pp = numpy.where(rq4_pp != 0.0, (R_2_pp)/(rq4_pp), 1.0)
         sq4_0_pp = numpy.where(rq4_pp != 0.0, (R_5_p)/(rq4_pp), 0.0)
         cq4_ppp = -cq4_0_pp
         sq4_ppp = -sq4_0_pp
-        x35 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
+        x37 = -R_2_pp*cq4_ppp - R_5_p*sq4_ppp
         q4_ppp = numpy.arctan2(sq4_ppp, cq4_ppp)
-        rq5 = (R_8_pp*R_8_pp + x35*x35)**0.5
+        rq5 = (R_8_pp*R_8_pp + x37*x37)**0.5
         cq5_0_pp = numpy.where(rq5 != 0.0, (R_8_pp)/(rq5), 1.0)
-        sq5_0_ppp = numpy.where(rq5 != 0.0, (x35)/(rq5), 0.0)
+        sq5_0_ppp = numpy.where(rq5 != 0.0, (x37)/(rq5), 0.0)
         cq5_pp = cq5_0_pp
         sq5_ppp = sq5_0_ppp
         q5_ppp = numpy.arctan2(sq5_ppp, cq5_pp)
         q6_ppp = numpy.arctan2(R_3_p*cq4_ppp - R_0_pp*sq4_ppp, R_6_pp*sq5_ppp + cq5_pp*(R_0_pp*cq4_ppp + R_3_p*sq4_ppp))
         cq1_m = x10 + x12
         sq1_m = x13 - x14
-        x36 = cq1_m*T[3] + T[7]*sq1_m
-        x37 = 0.4318*x36
-        x38 = x8 + 0.0203*x36
-        x39 = x9 - x37
-        x40 = cq1_m*T[0] + T[4]*sq1_m
-        x41 = cq1_m*T[2] + T[6]*sq1_m
+        x38 = cq1_m*T[3] + T[7]*sq1_m
+        x39 = 0.4318*x38
+        x40 = x8 + 0.0203*x38
+        x41 = x9 - x39
+        x42 = cq1_m*T[0] + T[4]*sq1_m
+        x43 = cq1_m*T[2] + T[6]*sq1_m
         q1_m = x7 - x15
-        x42 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
-        cq2_0_mp = numpy.where(rq2 != 0.0, (x37 + cq3_p*x38 + sq3_p*x39)/(rq2), 1.0)
-        sq2_0_mp = numpy.where(rq2 != 0.0, (x8 + cq3_p*x39 - sq3_p*x38)/(rq2), 0.0)
+        x44 = numpy.where(q1_m > 3.141592653589793, q1_m - 6.283185307179586, numpy.where(q1_m <= -3.141592653589793, q1_m + 6.283185307179586, q1_m))
+        cq2_0_mp = numpy.where(rq2 != 0.0, (x39 + cq3_p*x40 + sq3_p*x41)/(rq2), 1.0)
+        sq2_0_mp = numpy.where(rq2 != 0.0, (x8 + cq3_p*x41 - sq3_p*x40)/(rq2), 0.0)
         cq2_mp = cq2_0_mp
         sq2_mp = sq2_0_mp
-        q2_mp = numpy.arctan2(sq2_mp, cq2_mp)
+        phiq2_b_m = x34
+        x45 = -phiq2_b_m
+        q2_mp = numpy.where(rq2 > (0.0), phiq2_a_p + x45, 0.0)
+        x46 = numpy.where(q2_mp > 3.141592653589793, q2_mp - 6.283185307179586, numpy.where(q2_mp <= -3.141592653589793, q2_mp + 6.283185307179586, q2_mp))
         c_q2_q3_mp = cq2_mp*cq3_p - sq2_mp*sq3_p
         s_q2_q3_mp = cq2_mp*sq3_p + cq3_p*sq2_mp
-        R_0_mp = c_q2_q3_mp*x40 + T[8]*s_q2_q3_mp
-        R_2_mp = c_q2_q3_mp*x41 + T[10]*s_q2_q3_mp
+        R_0_mp = c_q2_q3_mp*x42 + T[8]*s_q2_q3_mp
+        R_2_mp = c_q2_q3_mp*x43 + T[10]*s_q2_q3_mp
         R_3_m = cq1_m*T[4] - T[0]*sq1_m
         R_5_m = cq1_m*T[6] - T[2]*sq1_m
-        x43 = R_5_m*R_5_m
-        R_6_mp = c_q2_q3_mp*T[8] - s_q2_q3_mp*x40
-        R_8_mp = c_q2_q3_mp*T[10] - s_q2_q3_mp*x41
-        rq4_mp = (x43 + R_2_mp*R_2_mp)**0.5
+        x47 = R_5_m*R_5_m
+        R_6_mp = c_q2_q3_mp*T[8] - s_q2_q3_mp*x42
+        R_8_mp = c_q2_q3_mp*T[10] - s_q2_q3_mp*x43
+        rq4_mp = (x47 + R_2_mp*R_2_mp)**0.5
         cq4_0_mp = numpy.where(rq4_mp != 0.0, (R_2_mp)/(rq4_mp), 1.0)
         sq4_0_mp = numpy.where(rq4_mp != 0.0, (R_5_m)/(rq4_mp), 0.0)
         cq4_mpp = -cq4_0_mp
@@ -1157,19 +1182,21 @@ def ikine_batch(targets):
         cq3_m = x26 - x27
         sq3_m = x28 + x29
         q3_m = 1.6177742431429798 - x30
-        x44 = numpy.where(q3_m > 3.141592653589793, q3_m - 6.283185307179586, numpy.where(q3_m <= -3.141592653589793, q3_m + 6.283185307179586, q3_m))
+        x48 = numpy.where(q3_m > 3.141592653589793, q3_m - 6.283185307179586, numpy.where(q3_m <= -3.141592653589793, q3_m + 6.283185307179586, q3_m))
         cq2_0_pm = numpy.where(rq2 != 0.0, (x19 + cq3_m*x21 + sq3_m*x20)/(rq2), 1.0)
         sq2_0_pm = numpy.where(rq2 != 0.0, (x8 + cq3_m*x20 - sq3_m*x21)/(rq2), 0.0)
         cq2_pm = cq2_0_pm
         sq2_pm = sq2_0_pm
-        q2_pm = numpy.arctan2(sq2_pm, cq2_pm)
+        phiq2_a_m = numpy.where(3.141592653589793 - phiq2_a_p > 3.141592653589793, 3.141592653589793 - phiq2_a_p - 6.283185307179586, numpy.where(3.141592653589793 - phiq2_a_p <= -3.141592653589793, 3.141592653589793 - phiq2_a_p + 6.283185307179586, 3.141592653589793 - phiq2_a_p))
+        q2_pm = numpy.where(rq2 > (0.0), phiq2_a_m + x34, 0.0)
+        x49 = numpy.where(q2_pm > 3.141592653589793, q2_pm - 6.283185307179586, numpy.where(q2_pm <= -3.141592653589793, q2_pm + 6.283185307179586, q2_pm))
         c_q2_q3_pm = cq2_pm*cq3_m - sq2_pm*sq3_m
         s_q2_q3_pm = cq2_pm*sq3_m + cq3_m*sq2_pm
         R_0_pm = c_q2_q3_pm*x22 + T[8]*s_q2_q3_pm
         R_2_pm = c_q2_q3_pm*x23 + T[10]*s_q2_q3_pm
         R_6_pm = c_q2_q3_pm*T[8] - s_q2_q3_pm*x22
         R_8_pm = c_q2_q3_pm*T[10] - s_q2_q3_pm*x23
-        rq4_pm = (x34 + R_2_pm*R_2_pm)**0.5
+        rq4_pm = (x36 + R_2_pm*R_2_pm)**0.5
         cq4_0_pm = numpy.where(rq4_pm != 0.0, (R_2_pm)/(rq4_pm), 1.0)
         sq4_0_pm = numpy.where(rq4_pm != 0.0, (R_5_p)/(rq4_pm), 0.0)
         cq4_pmp = -cq4_0_pm
@@ -1181,18 +1208,19 @@ def ikine_batch(targets):
         sq5_pmp = sq5_0_pmp
         q5_pmp = numpy.arctan2(sq5_pmp, cq5_pm)
         q6_pmp = numpy.arctan2(R_3_p*cq4_pmp - R_0_pm*sq4_pmp, R_6_pm*sq5_pmp + cq5_pm*(R_0_pm*cq4_pmp + R_3_p*sq4_pmp))
-        cq2_0_mm = numpy.where(rq2 != 0.0, (x37 + cq3_m*x38 + sq3_m*x39)/(rq2), 1.0)
-        sq2_0_mm = numpy.where(rq2 != 0.0, (x8 + cq3_m*x39 - sq3_m*x38)/(rq2), 0.0)
+        cq2_0_mm = numpy.where(rq2 != 0.0, (x39 + cq3_m*x40 + sq3_m*x41)/(rq2), 1.0)
+        sq2_0_mm = numpy.where(rq2 != 0.0, (x8 + cq3_m*x41 - sq3_m*x40)/(rq2), 0.0)
         cq2_mm = cq2_0_mm
         sq2_mm = sq2_0_mm
-        q2_mm = numpy.arctan2(sq2_mm, cq2_mm)
+        q2_mm = numpy.where(rq2 > (0.0), phiq2_a_m + x45, 0.0)
+        x50 = numpy.where(q2_mm > 3.141592653589793, q2_mm - 6.283185307179586, numpy.where(q2_mm <= -3.141592653589793, q2_mm + 6.283185307179586, q2_mm))
         c_q2_q3_mm = cq2_mm*cq3_m - sq2_mm*sq3_m
         s_q2_q3_mm = cq2_mm*sq3_m + cq3_m*sq2_mm
-        R_0_mm = c_q2_q3_mm*x40 + T[8]*s_q2_q3_mm
-        R_2_mm = c_q2_q3_mm*x41 + T[10]*s_q2_q3_mm
-        R_6_mm = c_q2_q3_mm*T[8] - s_q2_q3_mm*x40
-        R_8_mm = c_q2_q3_mm*T[10] - s_q2_q3_mm*x41
-        rq4_mm = (x43 + R_2_mm*R_2_mm)**0.5
+        R_0_mm = c_q2_q3_mm*x42 + T[8]*s_q2_q3_mm
+        R_2_mm = c_q2_q3_mm*x43 + T[10]*s_q2_q3_mm
+        R_6_mm = c_q2_q3_mm*T[8] - s_q2_q3_mm*x42
+        R_8_mm = c_q2_q3_mm*T[10] - s_q2_q3_mm*x43
+        rq4_mm = (x47 + R_2_mm*R_2_mm)**0.5
         cq4_0_mm = numpy.where(rq4_mm != 0.0, (R_2_mm)/(rq4_mm), 1.0)
         sq4_0_mm = numpy.where(rq4_mm != 0.0, (R_5_m)/(rq4_mm), 0.0)
         cq4_mmp = -cq4_0_mm
@@ -1205,50 +1233,50 @@ def ikine_batch(targets):
         q5_mmp = numpy.arctan2(sq5_mmp, cq5_mm)
         q6_mmp = numpy.arctan2(R_3_m*cq4_mmp - R_0_mm*sq4_mmp, R_6_mm*sq5_mmp + cq5_mm*(R_0_mm*cq4_mmp + R_3_m*sq4_mmp))
         out = numpy.empty((targets.shape[0], NSOL, DOF))
-        out[:, 0, 0] = x42
-        out[:, 0, 1] = q2_mp
+        out[:, 0, 0] = x44
+        out[:, 0, 1] = x46
         out[:, 0, 2] = x33
         out[:, 0, 3] = numpy.where(3.141592653589793 + q4_mpp > 3.141592653589793, 3.141592653589793 + q4_mpp - 6.283185307179586, numpy.where(3.141592653589793 + q4_mpp <= -3.141592653589793, 3.141592653589793 + q4_mpp + 6.283185307179586, 3.141592653589793 + q4_mpp))
         out[:, 0, 4] = numpy.where(-q5_mpp > 3.141592653589793, -q5_mpp - 6.283185307179586, numpy.where(-q5_mpp <= -3.141592653589793, -q5_mpp + 6.283185307179586, -q5_mpp))
         out[:, 0, 5] = numpy.where(3.141592653589793 + q6_mpp > 3.141592653589793, 3.141592653589793 + q6_mpp - 6.283185307179586, numpy.where(3.141592653589793 + q6_mpp <= -3.141592653589793, 3.141592653589793 + q6_mpp + 6.283185307179586, 3.141592653589793 + q6_mpp))
         out[:, 1, 0] = x24
-        out[:, 1, 1] = q2_pm
-        out[:, 1, 2] = x44
+        out[:, 1, 1] = x49
+        out[:, 1, 2] = x48
         out[:, 1, 3] = numpy.where(3.141592653589793 + q4_pmp > 3.141592653589793, 3.141592653589793 + q4_pmp - 6.283185307179586, numpy.where(3.141592653589793 + q4_pmp <= -3.141592653589793, 3.141592653589793 + q4_pmp + 6.283185307179586, 3.141592653589793 + q4_pmp))
         out[:, 1, 4] = numpy.where(-q5_pmp > 3.141592653589793, -q5_pmp - 6.283185307179586, numpy.where(-q5_pmp <= -3.141592653589793, -q5_pmp + 6.283185307179586, -q5_pmp))
         out[:, 1, 5] = numpy.where(3.141592653589793 + q6_pmp > 3.141592653589793, 3.141592653589793 + q6_pmp - 6.283185307179586, numpy.where(3.141592653589793 + q6_pmp <= -3.141592653589793, 3.141592653589793 + q6_pmp + 6.283185307179586, 3.141592653589793 + q6_pmp))
-        out[:, 2, 0] = x42
-        out[:, 2, 1] = q2_mm
-        out[:, 2, 2] = x44
+        out[:, 2, 0] = x44
+        out[:, 2, 1] = x50
+        out[:, 2, 2] = x48
         out[:, 2, 3] = numpy.where(3.141592653589793 + q4_mmp > 3.141592653589793, 3.141592653589793 + q4_mmp - 6.283185307179586, numpy.where(3.141592653589793 + q4_mmp <= -3.141592653589793, 3.141592653589793 + q4_mmp + 6.283185307179586, 3.141592653589793 + q4_mmp))
         out[:, 2, 4] = numpy.where(-q5_mmp > 3.141592653589793, -q5_mmp - 6.283185307179586, numpy.where(-q5_mmp <= -3.141592653589793, -q5_mmp + 6.283185307179586, -q5_mmp))
         out[:, 2, 5] = numpy.where(3.141592653589793 + q6_mmp > 3.141592653589793, 3.141592653589793 + q6_mmp - 6.283185307179586, numpy.where(3.141592653589793 + q6_mmp <= -3.141592653589793, 3.141592653589793 + q6_mmp + 6.283185307179586, 3.141592653589793 + q6_mmp))
         out[:, 3, 0] = x24
-        out[:, 3, 1] = q2_pp
+        out[:, 3, 1] = x35
         out[:, 3, 2] = x33
         out[:, 3, 3] = numpy.where(3.141592653589793 + q4_ppp > 3.141592653589793, 3.141592653589793 + q4_ppp - 6.283185307179586, numpy.where(3.141592653589793 + q4_ppp <= -3.141592653589793, 3.141592653589793 + q4_ppp + 6.283185307179586, 3.141592653589793 + q4_ppp))
         out[:, 3, 4] = numpy.where(-q5_ppp > 3.141592653589793, -q5_ppp - 6.283185307179586, numpy.where(-q5_ppp <= -3.141592653589793, -q5_ppp + 6.283185307179586, -q5_ppp))
         out[:, 3, 5] = numpy.where(3.141592653589793 + q6_ppp > 3.141592653589793, 3.141592653589793 + q6_ppp - 6.283185307179586, numpy.where(3.141592653589793 + q6_ppp <= -3.141592653589793, 3.141592653589793 + q6_ppp + 6.283185307179586, 3.141592653589793 + q6_ppp))
-        out[:, 4, 0] = x42
-        out[:, 4, 1] = q2_mp
+        out[:, 4, 0] = x44
+        out[:, 4, 1] = x46
         out[:, 4, 2] = x33
         out[:, 4, 3] = q4_mpp
         out[:, 4, 4] = q5_mpp
         out[:, 4, 5] = q6_mpp
         out[:, 5, 0] = x24
-        out[:, 5, 1] = q2_pm
-        out[:, 5, 2] = x44
+        out[:, 5, 1] = x49
+        out[:, 5, 2] = x48
         out[:, 5, 3] = q4_pmp
         out[:, 5, 4] = q5_pmp
         out[:, 5, 5] = q6_pmp
-        out[:, 6, 0] = x42
-        out[:, 6, 1] = q2_mm
-        out[:, 6, 2] = x44
+        out[:, 6, 0] = x44
+        out[:, 6, 1] = x50
+        out[:, 6, 2] = x48
         out[:, 6, 3] = q4_mmp
         out[:, 6, 4] = q5_mmp
         out[:, 6, 5] = q6_mmp
         out[:, 7, 0] = x24
-        out[:, 7, 1] = q2_pp
+        out[:, 7, 1] = x35
         out[:, 7, 2] = x33
         out[:, 7, 3] = q4_ppp
         out[:, 7, 4] = q5_ppp
@@ -1270,60 +1298,58 @@ def ikine_config(T, config):
     x0 = T[3]*T[3]
     x1 = T[7]*T[7]
     x2 = (1.0*x0 + 1.0*x1)**0.5
-    x3 = -1.0*T[7]
-    x4 = (((x3)/(x2)) if (x2 != 0.0) else (1.0))
-    x5 = 1.0*T[3]
-    x6 = (((x5)/(x2)) if (x2 != 0.0) else (0.0))
-    x7 = 0.4318*T[11]
+    x3 = (((-1.0*T[7])/(x2)) if (x2 != 0.0) else (1.0))
+    x4 = (((1.0*T[3])/(x2)) if (x2 != 0.0) else (0.0))
+    x5 = 0.4318*T[11]
     cq1_a = ((((-1.0) if (0.15/(1e-300 + x2) < -1.0) else (((1.0) if (0.15/(1e-300 + x2) > 1.0) else (0.15/(1e-300 + x2)))))) if (abs(0.15/(1e-300 + x2)) <= 1.0 + (1e-10)) else (math.nan))
-    x8 = sigma[0]*((1.0 + cq1_a)*(1.0 - cq1_a))**0.5
-    cq1 = cq1_a*x4 - x6*x8
-    x9 = cq1*T[3]
-    sq1 = cq1_a*x6 + x4*x8
-    x10 = T[7]*sq1
-    x11 = x10 + x9
-    x12 = 0.4318*x11
-    x13 = -x12 + 0.0203*T[11]
-    x14 = x7 + 0.0203*x11
-    x15 = cq1*T[0] + T[4]*sq1
-    x16 = cq1*T[2] + T[6]*sq1
-    q1 = sigma[0]*math.acos(cq1_a) + math.atan2(x5, x3)
-    cq3_a = ((((-1.0) if (1.0000006092628146 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*cq1*cq1 - 2.6787076895038266*x1*sq1*sq1 - 5.357415379007653*x10*x9 < -1.0) else (((1.0) if (1.0000006092628146 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*cq1*cq1 - 2.6787076895038266*x1*sq1*sq1 - 5.357415379007653*x10*x9 > 1.0) else (1.0000006092628146 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*cq1*cq1 - 2.6787076895038266*x1*sq1*sq1 - 5.357415379007653*x10*x9))))) if (abs(1.0000006092628146 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*cq1*cq1 - 2.6787076895038266*x1*sq1*sq1 - 5.357415379007653*x10*x9) <= 1.0 + (1e-10)) else (math.nan))
-    x17 = sigma[1]*((1.0 + cq3_a)*(1.0 - cq3_a))**0.5
-    cq3 = -0.9988967406110469*x17 - 0.04696063880130679*cq3_a
-    sq3 = 0.9988967406110469*cq3_a - 0.04696063880130679*x17
-    x18 = x7 + cq3*x13 - sq3*x14
-    x19 = x12 + cq3*x14 + sq3*x13
+    x6 = sigma[0]*((1.0 + cq1_a)*(1.0 - cq1_a))**0.5
+    cq1 = cq1_a*x3 - x4*x6
+    x7 = cq1*T[3]
+    sq1 = cq1_a*x4 + x3*x6
+    x8 = T[7]*sq1
+    x9 = x7 + x8
+    x10 = 0.4318*x9
+    x11 = -x10 + 0.0203*T[11]
+    x12 = x5 + 0.0203*x9
+    x13 = cq1*T[0] + T[4]*sq1
+    x14 = cq1*T[2] + T[6]*sq1
+    q1 = math.atan2(sq1, cq1)
+    cq3_a = ((((-1.0) if (1.0000006092628146 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*cq1*cq1 - 2.6787076895038266*x1*sq1*sq1 - 5.357415379007653*x7*x8 < -1.0) else (((1.0) if (1.0000006092628146 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*cq1*cq1 - 2.6787076895038266*x1*sq1*sq1 - 5.357415379007653*x7*x8 > 1.0) else (1.0000006092628146 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*cq1*cq1 - 2.6787076895038266*x1*sq1*sq1 - 5.357415379007653*x7*x8))))) if (abs(1.0000006092628146 - 2.6787076895038266*T[11]*T[11] - 2.6787076895038266*x0*cq1*cq1 - 2.6787076895038266*x1*sq1*sq1 - 5.357415379007653*x7*x8) <= 1.0 + (1e-10)) else (math.nan))
+    x15 = sigma[1]*((1.0 + cq3_a)*(1.0 - cq3_a))**0.5
+    cq3 = -0.9988967406110469*x15 - 0.04696063880130679*cq3_a
+    sq3 = 0.9988967406110469*cq3_a - 0.04696063880130679*x15
+    x16 = x5 + cq3*x11 - sq3*x12
+    x17 = x10 + cq3*x12 + sq3*x11
     q3 = 1.6177742431429798 + sigma[1]*math.acos(cq3_a)
-    rq2 = (x18*x18 + x19*x19)**0.5
-    cq2_0 = (((x19)/(rq2)) if (rq2 != 0.0) else (1.0))
-    sq2_0 = (((x18)/(rq2)) if (rq2 != 0.0) else (0.0))
+    rq2 = (x16*x16 + x17*x17)**0.5
+    cq2_0 = (((x17)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0 = (((x16)/(rq2)) if (rq2 != 0.0) else (0.0))
     cq2 = cq2_0
     sq2 = sq2_0
     q2 = math.atan2(sq2, cq2)
     c_q2_q3 = cq2*cq3 - sq2*sq3
     s_q2_q3 = cq2*sq3 + cq3*sq2
-    R_0 = c_q2_q3*x15 + T[8]*s_q2_q3
-    R_2 = c_q2_q3*x16 + T[10]*s_q2_q3
+    R_0 = c_q2_q3*x13 + T[8]*s_q2_q3
+    R_2 = c_q2_q3*x14 + T[10]*s_q2_q3
     R_3 = cq1*T[4] - T[0]*sq1
     R_5 = cq1*T[6] - T[2]*sq1
-    R_6 = c_q2_q3*T[8] - s_q2_q3*x15
-    R_8 = c_q2_q3*T[10] - s_q2_q3*x16
+    R_6 = c_q2_q3*T[8] - s_q2_q3*x13
+    R_8 = c_q2_q3*T[10] - s_q2_q3*x14
     rq4 = (R_2*R_2 + R_5*R_5)**0.5
     cq4_0 = (((R_2)/(rq4)) if (rq4 != 0.0) else (1.0))
     sq4_0 = (((R_5)/(rq4)) if (rq4 != 0.0) else (0.0))
     cq4 = -cq4_0*sigma[2]
     sq4 = -sigma[2]*sq4_0
-    x20 = -R_2*cq4 - R_5*sq4
+    x18 = -R_2*cq4 - R_5*sq4
     q4 = math.atan2(sq4, cq4)
-    rq5 = (R_8*R_8 + x20*x20)**0.5
+    rq5 = (R_8*R_8 + x18*x18)**0.5
     cq5_0 = (((R_8)/(rq5)) if (rq5 != 0.0) else (1.0))
-    sq5_0 = (((x20)/(rq5)) if (rq5 != 0.0) else (0.0))
+    sq5_0 = (((x18)/(rq5)) if (rq5 != 0.0) else (0.0))
     cq5 = cq5_0
     sq5 = sq5_0
     q5 = math.atan2(sq5, cq5)
     q6 = math.atan2(R_3*cq4 - R_0*sq4, R_6*sq5 + cq5*(R_0*cq4 + R_3*sq4))
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2, ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), q4, q5, q6]
+    q = [q1, q2, ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3)))), q4, q5, q6]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
 
 _PI = 3.141592653589793

@@ -9,8 +9,8 @@
  *   puma560_ets_fkine_jacob0: 139 operations (6 cos, 6 sin)
  *   puma560_ets_manipulability: 82 operations (5 cos, 5 sin)
  *   puma560_ets_manipulability_trans: 51 operations (3 cos, 3 sin)
- *   puma560_ets_ikine: 346 operations (2 acos, 17 atan2, 2 clamp_unit, 26 div_or, 16 wrap_angle)
- *   puma560_ets_ikine_config: 146 operations (2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 2 wrap_angle)
+ *   puma560_ets_ikine: 367 operations (2 acos, 15 atan2, 2 clamp_unit, 26 div_or, 4 residue_or, 20 wrap_angle)
+ *   puma560_ets_ikine_config: 142 operations (1 acos, 5 atan2, 2 clamp_unit, 8 div_or, 1 wrap_angle)
  *   puma560_ets_ikine_nearest: calls ikine, then picks one row
  *   puma560_ets_ikine_num: iterative (calls the functions above)
  * Checked by `kingen puma560_ets.yaml --check`: compiled and compared with kingen's

@@ -9,8 +9,8 @@
  *   puma560_pedestal_fkine_jacob0: 144 operations (6 cos, 6 sin)
  *   puma560_pedestal_manipulability: 87 operations (5 cos, 5 sin)
  *   puma560_pedestal_manipulability_trans: 53 operations (3 cos, 3 sin)
- *   puma560_pedestal_ikine: 364 operations (2 acos, 17 atan2, 2 clamp_unit, 26 div_or, 16 wrap_angle)
- *   puma560_pedestal_ikine_config: 154 operations (2 acos, 5 atan2, 2 clamp_unit, 8 div_or, 2 wrap_angle)
+ *   puma560_pedestal_ikine: 388 operations (2 acos, 15 atan2, 2 clamp_unit, 26 div_or, 4 residue_or, 21 wrap_angle)
+ *   puma560_pedestal_ikine_config: 150 operations (1 acos, 5 atan2, 2 clamp_unit, 8 div_or, 1 wrap_angle)
  *   puma560_pedestal_ikine_nearest: calls ikine, then picks one row
  *   puma560_pedestal_ikine_num: iterative (calls the functions above)
  * Checked by `kingen puma560_pedestal.yaml --check`: compiled and compared with kingen's

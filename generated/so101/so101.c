@@ -10,7 +10,7 @@
  *   so101_manipulability: 134 operations (4 cos, 4 sin)
  *   so101_manipulability_trans: 129 operations (4 cos, 4 sin)
  *   so101_ikine: 433 operations (4 Piecewise, 4 acos, 2 acos_clamped, 9 atan2, 5 clamp_unit, 11 div_or, 4 residue_or, 12 wrap_angle)
- *   so101_ikine_config: 247 operations (2 Piecewise, 2 acos, 1 acos_clamped, 4 atan2, 3 clamp_unit, 8 div_or, 2 residue_or, 4 wrap_angle)
+ *   so101_ikine_config: 243 operations (2 Piecewise, 1 acos, 1 acos_clamped, 4 atan2, 3 clamp_unit, 8 div_or, 2 residue_or, 3 wrap_angle)
  *   so101_ikine_nearest: calls ikine, then picks one row
  *   so101_ikine_residual: 199 operations (5 cos, 5 sin)
  *   so101_ikine_num: iterative (calls the functions above)
@@ -50,6 +50,25 @@ static void kg_nan_fill(double *x, int n)
     for (i = 0; i < n; ++i) {
         x[i] = (double)NAN;
     }
+}
+
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
 }
 
 void so101_fkine(const double q[SO101_DOF], double T[16])
@@ -587,7 +606,7 @@ int so101_ikine(const double T[16], double q[SO101_NSOL][SO101_DOF])
         const double x5 = sqrt(x3*x3 + x4*x4);
         const double x6 = ((x5 != 0.0) ? ((x3)/(x5)) : (1.0));
         const double x7 = ((x5 != 0.0) ? ((x4)/(x5)) : (0.0));
-        const double x8 = atan2(x4, x3);
+        const double x8 = kg_atan2(x4, x3);
         const double x9 = -x4;
         const double w_0 = T[3] + 0.000218121*T[1] - 0.0079*T[0];
         const double x10 = -0.0388353 + 1.0*w_0;
@@ -629,7 +648,7 @@ int so101_ikine(const double T[16], double q[SO101_NSOL][SO101_DOF])
         const double cpsi_p = spsi_0_p;
         const double spsi = -cpsi_0;
         const double x26 = -5.55112e-17*spsi;
-        const double psi_p = atan2(spsi, cpsi_p);
+        const double psi_p = kg_atan2(spsi, cpsi_p);
         const double x27 = -((psi_p > 3.141592653589793) ? (psi_p - 6.283185307179586) : (((psi_p <= -3.141592653589793) ? (psi_p + 6.283185307179586) : (psi_p))));
         const double x_0 = -R_0;
         const double x28 = R_1*R_1 + x_0*x_0;
@@ -647,7 +666,7 @@ int so101_ikine(const double T[16], double q[SO101_NSOL][SO101_DOF])
         const double x35 = ((fabs(x34) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x34, -1.0), 1.0))) : ((double)NAN));
         const double x36 = ((8.97657e-09*sq1_w_p + 0.0388353*cq1_w_p + T[7]*sq1_w_p - cq1_w_p*T[3] >= 0.0) ? (x35) : (-x35))/x35;
         const double x37 = 0.00016655357219686075*sq5_p;
-        const double q5_p = atan2(sq5_p, cq5_p);
+        const double q5_p = kg_atan2(sq5_p, cq5_p);
         const double cq1_a_p = ((fabs(x34) <= 1.0 + (1e-10)) ? (((x34 < -1.0) ? (-1.0) : (((x34 > 1.0) ? (1.0) : (x34))))) : ((double)NAN));
         const double x38 = x36*sqrt((1.0 + cq1_a_p)*(1.0 - cq1_a_p));
         const double cq1_p = cq1_a_p*x6 - x38*x7;
@@ -676,7 +695,7 @@ int so101_ikine(const double T[16], double q[SO101_NSOL][SO101_DOF])
         const double sq3_pp = x52 - x53;
         const double q3_pp = 1.8531112168171318 + x54;
         const double x55 = ((q3_pp > 3.141592653589793) ? (q3_pp - 6.283185307179586) : (((q3_pp <= -3.141592653589793) ? (q3_pp + 6.283185307179586) : (q3_pp))));
-        const double q2_pp = atan2(x47 + cq3_pp*x45 + sq3_pp*x46, -x48 + sq3_pp*x45 - cq3_pp*x46);
+        const double q2_pp = kg_atan2(x47 + cq3_pp*x45 + sq3_pp*x46, -x48 + sq3_pp*x45 - cq3_pp*x46);
         const double q4_pp = -q2_pp - x27 - x55;
         const double cq1_w_m = x15 + x17;
         const double sq1_w_m = x18 - x19;
@@ -692,7 +711,7 @@ int so101_ikine(const double T[16], double q[SO101_NSOL][SO101_DOF])
         const double hz_m = ((e_1_m < 0.0) ? (-x56) : (x56));
         const double spsi_0_m = ((rpsi != 0.0) ? ((hz_m)/(rpsi)) : (0.0));
         const double cpsi_m = spsi_0_m;
-        const double psi_m = atan2(spsi, cpsi_m);
+        const double psi_m = kg_atan2(spsi, cpsi_m);
         const double x57 = -((psi_m > 3.141592653589793) ? (psi_m - 6.283185307179586) : (((psi_m <= -3.141592653589793) ? (psi_m + 6.283185307179586) : (psi_m))));
         const double cq5_0_m = ((rq5 != 0.0) ? ((((x28 > (1e-16)) ? (-cpsi_m*x31) : (0.04866027636027247*R_6_m + 0.9988153870984077*R_7_m + cpsi_m*x23 + spsi*(0.9988153870984077*R_3_m - 0.04866027636027247*R_4_m))))/(rq5)) : (1.0));
         const double sq5_0_m = ((rq5 != 0.0) ? ((((x28 > (1e-16)) ? (cpsi_m*x29) : (0.04866027636027247*R_7_m - 0.9988153870984077*R_6_m + cpsi_m*x21 + spsi*(0.04866027636027247*R_3_m + 0.9988153870984077*R_4_m))))/(rq5)) : (0.0));
@@ -701,7 +720,7 @@ int so101_ikine(const double T[16], double q[SO101_NSOL][SO101_DOF])
         const double x58 = -x1 - sq5_m*x2 + 0.00016655357219686075*cq5_m*x0;
         const double x59 = ((fabs(x58) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x58, -1.0), 1.0))) : ((double)NAN));
         const double x60 = ((8.97657e-09*sq1_w_m + 0.0388353*cq1_w_m + T[7]*sq1_w_m - cq1_w_m*T[3] >= 0.0) ? (x59) : (-x59))/x59;
-        const double q5_m = atan2(sq5_m, cq5_m);
+        const double q5_m = kg_atan2(sq5_m, cq5_m);
         const double cq1_a_m = ((fabs(x58) <= 1.0 + (1e-10)) ? (((x58 < -1.0) ? (-1.0) : (((x58 > 1.0) ? (1.0) : (x58))))) : ((double)NAN));
         const double x61 = x60*sqrt((1.0 + cq1_a_m)*(1.0 - cq1_a_m));
         const double cq1_m = cq1_a_m*x6 - x61*x7;
@@ -724,19 +743,19 @@ int so101_ikine(const double T[16], double q[SO101_NSOL][SO101_DOF])
         const double sq3_mp = x70 - x71;
         const double q3_mp = 1.8531112168171318 + x72;
         const double x73 = ((q3_mp > 3.141592653589793) ? (q3_mp - 6.283185307179586) : (((q3_mp <= -3.141592653589793) ? (q3_mp + 6.283185307179586) : (q3_mp))));
-        const double q2_mp = atan2(x65 + cq3_mp*x63 + sq3_mp*x64, -x66 + sq3_mp*x63 - cq3_mp*x64);
+        const double q2_mp = kg_atan2(x65 + cq3_mp*x63 + sq3_mp*x64, -x66 + sq3_mp*x63 - cq3_mp*x64);
         const double q4_mp = -q2_mp - x57 - x73;
         const double cq3_pm = x51 - x49;
         const double sq3_pm = x52 + x53;
         const double q3_pm = 1.8531112168171318 - x54;
         const double x74 = ((q3_pm > 3.141592653589793) ? (q3_pm - 6.283185307179586) : (((q3_pm <= -3.141592653589793) ? (q3_pm + 6.283185307179586) : (q3_pm))));
-        const double q2_pm = atan2(x47 + cq3_pm*x45 + sq3_pm*x46, -x48 + sq3_pm*x45 - cq3_pm*x46);
+        const double q2_pm = kg_atan2(x47 + cq3_pm*x45 + sq3_pm*x46, -x48 + sq3_pm*x45 - cq3_pm*x46);
         const double q4_pm = -q2_pm - x27 - x74;
         const double cq3_mm = x69 - x67;
         const double sq3_mm = x70 + x71;
         const double q3_mm = 1.8531112168171318 - x72;
         const double x75 = ((q3_mm > 3.141592653589793) ? (q3_mm - 6.283185307179586) : (((q3_mm <= -3.141592653589793) ? (q3_mm + 6.283185307179586) : (q3_mm))));
-        const double q2_mm = atan2(x65 + cq3_mm*x63 + sq3_mm*x64, -x66 + sq3_mm*x63 - cq3_mm*x64);
+        const double q2_mm = kg_atan2(x65 + cq3_mm*x63 + sq3_mm*x64, -x66 + sq3_mm*x63 - cq3_mm*x64);
         const double q4_mm = -q2_mm - x57 - x75;
         q[0][0] = x39;
         q[0][1] = q2_pp;
@@ -824,7 +843,7 @@ int so101_ikine_config(const double T[16], unsigned config, double q[SO101_DOF])
         const double spsi_0 = ((rpsi != 0.0) ? ((hz)/(rpsi)) : (0.0));
         const double cpsi = spsi_0;
         const double spsi = -cpsi_0;
-        const double psi = atan2(spsi, cpsi);
+        const double psi = kg_atan2(spsi, cpsi);
         const double x_0 = -R_0;
         const double x16 = R_1*R_1 + x_0*x_0;
         const double x17 = ((x16 > (1e-16)) ? (cpsi*(x12 - 0.04866027636027247*x_0)) : (0.04866027636027247*R_7 - 0.9988153870984077*R_6 + cpsi*(x12 + 0.04866027636027247*R_0) + spsi*(0.04866027636027247*R_3 + 0.9988153870984077*R_4)));
@@ -837,29 +856,28 @@ int so101_ikine_config(const double T[16], unsigned config, double q[SO101_DOF])
         const double sq5 = sq5_0;
         const double x20 = -0.00017779999999978716*x0 + 0.00016655357219686075*cq5*x0 - 0.007901255386217401*sq5*x0;
         const double x21 = ((fabs(x20) <= 1.0 + (1e-10)) ? (acos(fmin(fmax(x20, -1.0), 1.0))) : ((double)NAN));
-        const double x22 = ((8.97657e-09*sq1_w + 0.0388353*cq1_w + T[7]*sq1_w - cq1_w*T[3] >= 0.0) ? (x21) : (-x21))/x21;
-        const double x23 = 0.00016655357219686075*sq5;
-        const double q5 = atan2(sq5, cq5);
+        const double x22 = 0.00016655357219686075*sq5;
+        const double q5 = kg_atan2(sq5, cq5);
         const double cq1_a = ((fabs(x20) <= 1.0 + (1e-10)) ? (((x20 < -1.0) ? (-1.0) : (((x20 > 1.0) ? (1.0) : (x20))))) : ((double)NAN));
-        const double x24 = x22*sqrt((1.0 + cq1_a)*(1.0 - cq1_a));
-        const double cq1 = cq1_a*x4 - x24*x5;
-        const double sq1 = cq1_a*x5 + x24*x4;
-        const double q1 = x22*acos(cq1_a) + atan2(x2, x1);
-        const double v_0 = 0.1166 - T[11] - 0.15922740000000002*spsi - 5.55112e-17*cpsi - cpsi*x19 - cpsi*x23;
-        const double v_1 = 0.15922740000000002*cpsi + 0.0303992*cq1*cq1 + 0.0303992*sq1*sq1 - 5.55112e-17*spsi + sq1*x1 - cq1*x2 - spsi*x19 - spsi*x23;
-        const double x25 = 0.1349*v_0 - 0.0052*v_1;
-        const double x26 = 0.0052*v_0 + 0.1349*v_1;
+        const double x23 = sqrt((1.0 + cq1_a)*(1.0 - cq1_a))*((8.97657e-09*sq1_w + 0.0388353*cq1_w + T[7]*sq1_w - cq1_w*T[3] >= 0.0) ? (x21) : (-x21))/x21;
+        const double cq1 = cq1_a*x4 - x23*x5;
+        const double sq1 = cq1_a*x5 + x23*x4;
+        const double q1 = kg_atan2(sq1, cq1);
+        const double v_0 = 0.1166 - T[11] - 0.15922740000000002*spsi - 5.55112e-17*cpsi - cpsi*x19 - cpsi*x22;
+        const double v_1 = 0.15922740000000002*cpsi + 0.0303992*cq1*cq1 + 0.0303992*sq1*sq1 - 5.55112e-17*spsi + sq1*x1 - cq1*x2 - spsi*x19 - spsi*x22;
+        const double x24 = 0.1349*v_0 - 0.0052*v_1;
+        const double x25 = 0.0052*v_0 + 0.1349*v_1;
         const double cq3_a = ((fabs(1.011526362501165 - 31.928430593425887*v_0*v_0 - 31.928430593425887*v_1*v_1) <= 1.0 + (1e-10)) ? (((1.011526362501165 - 31.928430593425887*v_0*v_0 - 31.928430593425887*v_1*v_1 < -1.0) ? (-1.0) : (((1.011526362501165 - 31.928430593425887*v_0*v_0 - 31.928430593425887*v_1*v_1 > 1.0) ? (1.0) : (1.011526362501165 - 31.928430593425887*v_0*v_0 - 31.928430593425887*v_1*v_1))))) : ((double)NAN));
-        const double x27 = sigma[1]*sqrt((1.0 + cq3_a)*(1.0 - cq3_a));
-        const double cq3 = -0.27857964376675687*cq3_a - 0.9604131309383409*x27;
-        const double sq3 = 0.9604131309383409*cq3_a - 0.27857964376675687*x27;
+        const double x26 = sigma[1]*sqrt((1.0 + cq3_a)*(1.0 - cq3_a));
+        const double cq3 = -0.27857964376675687*cq3_a - 0.9604131309383409*x26;
+        const double sq3 = 0.9604131309383409*cq3_a - 0.27857964376675687*x26;
         const double q3 = 1.8531112168171318 + sigma[1]*acos(cq3_a);
-        const double x28 = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
-        const double q2 = atan2(0.028*v_0 - 0.11257*v_1 + cq3*x25 + sq3*x26, -0.11257*v_0 - 0.028*v_1 + sq3*x25 - cq3*x26);
-        const double q4 = -q2 - x28 + ((psi > 3.141592653589793) ? (psi - 6.283185307179586) : (((psi <= -3.141592653589793) ? (psi + 6.283185307179586) : (psi))));
-        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        const double x27 = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
+        const double q2 = kg_atan2(0.028*v_0 - 0.11257*v_1 + cq3*x24 + sq3*x25, -0.11257*v_0 - 0.028*v_1 + sq3*x24 - cq3*x25);
+        const double q4 = -q2 - x27 + ((psi > 3.141592653589793) ? (psi - 6.283185307179586) : (((psi <= -3.141592653589793) ? (psi + 6.283185307179586) : (psi))));
+        q[0] = q1;
         q[1] = q2;
-        q[2] = x28;
+        q[2] = x27;
         q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
         q[4] = q5;
     }

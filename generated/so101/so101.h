@@ -10,7 +10,7 @@
  *   so101_manipulability: 134 operations (4 cos, 4 sin)
  *   so101_manipulability_trans: 129 operations (4 cos, 4 sin)
  *   so101_ikine: 433 operations (4 Piecewise, 4 acos, 2 acos_clamped, 9 atan2, 5 clamp_unit, 11 div_or, 4 residue_or, 12 wrap_angle)
- *   so101_ikine_config: 247 operations (2 Piecewise, 2 acos, 1 acos_clamped, 4 atan2, 3 clamp_unit, 8 div_or, 2 residue_or, 4 wrap_angle)
+ *   so101_ikine_config: 243 operations (2 Piecewise, 1 acos, 1 acos_clamped, 4 atan2, 3 clamp_unit, 8 div_or, 2 residue_or, 3 wrap_angle)
  *   so101_ikine_nearest: calls ikine, then picks one row
  *   so101_ikine_residual: 199 operations (5 cos, 5 sin)
  *   so101_ikine_num: iterative (calls the functions above)

@@ -9,7 +9,7 @@
 #   manipulability: 134 operations (4 cos, 4 sin)
 #   manipulability_trans: 129 operations (4 cos, 4 sin)
 #   ikine: 433 operations (4 Piecewise, 4 acos, 2 acos_clamped, 9 atan2, 5 clamp_unit, 11 div_or, 4 residue_or, 12 wrap_angle)
-#   ikine_config: 247 operations (2 Piecewise, 2 acos, 1 acos_clamped, 4 atan2, 3 clamp_unit, 8 div_or, 2 residue_or, 4 wrap_angle)
+#   ikine_config: 243 operations (2 Piecewise, 1 acos, 1 acos_clamped, 4 atan2, 3 clamp_unit, 8 div_or, 2 residue_or, 3 wrap_angle)
 #   ikine_nearest: calls ikine, then picks one row
 #   ikine_residual: 199 operations (5 cos, 5 sin)
 #   ikine_num: iterative (calls the functions above)
@@ -1357,27 +1357,26 @@ def ikine_config(T, config):
     sq5 = sq5_0
     x20 = -0.00017779999999978716*x0 + 0.00016655357219686075*cq5*x0 - 0.007901255386217401*sq5*x0
     x21 = ((math.acos(min(max(x20, -1.0), 1.0))) if (abs(x20) <= 1.0 + (1e-10)) else (math.nan))
-    x22 = ((x21) if (8.97657e-09*sq1_w + 0.0388353*cq1_w + T[7]*sq1_w - cq1_w*T[3] >= 0.0) else (-x21))/x21
-    x23 = 0.00016655357219686075*sq5
+    x22 = 0.00016655357219686075*sq5
     q5 = math.atan2(sq5, cq5)
     cq1_a = ((((-1.0) if (x20 < -1.0) else (((1.0) if (x20 > 1.0) else (x20))))) if (abs(x20) <= 1.0 + (1e-10)) else (math.nan))
-    x24 = x22*((1.0 + cq1_a)*(1.0 - cq1_a))**0.5
-    cq1 = cq1_a*x4 - x24*x5
-    sq1 = cq1_a*x5 + x24*x4
-    q1 = x22*math.acos(cq1_a) + math.atan2(x2, x1)
-    v_0 = 0.1166 - T[11] - 0.15922740000000002*spsi - 5.55112e-17*cpsi - cpsi*x19 - cpsi*x23
-    v_1 = 0.15922740000000002*cpsi + 0.0303992*cq1*cq1 + 0.0303992*sq1*sq1 - 5.55112e-17*spsi + sq1*x1 - cq1*x2 - spsi*x19 - spsi*x23
-    x25 = 0.1349*v_0 - 0.0052*v_1
-    x26 = 0.0052*v_0 + 0.1349*v_1
+    x23 = ((1.0 + cq1_a)*(1.0 - cq1_a))**0.5*((x21) if (8.97657e-09*sq1_w + 0.0388353*cq1_w + T[7]*sq1_w - cq1_w*T[3] >= 0.0) else (-x21))/x21
+    cq1 = cq1_a*x4 - x23*x5
+    sq1 = cq1_a*x5 + x23*x4
+    q1 = math.atan2(sq1, cq1)
+    v_0 = 0.1166 - T[11] - 0.15922740000000002*spsi - 5.55112e-17*cpsi - cpsi*x19 - cpsi*x22
+    v_1 = 0.15922740000000002*cpsi + 0.0303992*cq1*cq1 + 0.0303992*sq1*sq1 - 5.55112e-17*spsi + sq1*x1 - cq1*x2 - spsi*x19 - spsi*x22
+    x24 = 0.1349*v_0 - 0.0052*v_1
+    x25 = 0.0052*v_0 + 0.1349*v_1
     cq3_a = ((((-1.0) if (1.011526362501165 - 31.928430593425887*v_0*v_0 - 31.928430593425887*v_1*v_1 < -1.0) else (((1.0) if (1.011526362501165 - 31.928430593425887*v_0*v_0 - 31.928430593425887*v_1*v_1 > 1.0) else (1.011526362501165 - 31.928430593425887*v_0*v_0 - 31.928430593425887*v_1*v_1))))) if (abs(1.011526362501165 - 31.928430593425887*v_0*v_0 - 31.928430593425887*v_1*v_1) <= 1.0 + (1e-10)) else (math.nan))
-    x27 = sigma[1]*((1.0 + cq3_a)*(1.0 - cq3_a))**0.5
-    cq3 = -0.27857964376675687*cq3_a - 0.9604131309383409*x27
-    sq3 = 0.9604131309383409*cq3_a - 0.27857964376675687*x27
+    x26 = sigma[1]*((1.0 + cq3_a)*(1.0 - cq3_a))**0.5
+    cq3 = -0.27857964376675687*cq3_a - 0.9604131309383409*x26
+    sq3 = 0.9604131309383409*cq3_a - 0.27857964376675687*x26
     q3 = 1.8531112168171318 + sigma[1]*math.acos(cq3_a)
-    x28 = ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))
-    q2 = math.atan2(0.028*v_0 - 0.11257*v_1 + cq3*x25 + sq3*x26, -0.11257*v_0 - 0.028*v_1 + sq3*x25 - cq3*x26)
-    q4 = -q2 - x28 + ((psi - 6.283185307179586) if (psi > 3.141592653589793) else (((psi + 6.283185307179586) if (psi <= -3.141592653589793) else (psi))))
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2, x28, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), q5]
+    x27 = ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))
+    q2 = math.atan2(0.028*v_0 - 0.11257*v_1 + cq3*x24 + sq3*x25, -0.11257*v_0 - 0.028*v_1 + sq3*x24 - cq3*x25)
+    q4 = -q2 - x27 + ((psi - 6.283185307179586) if (psi > 3.141592653589793) else (((psi + 6.283185307179586) if (psi <= -3.141592653589793) else (psi))))
+    q = [q1, q2, x27, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), q5]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
 
 _PI = 3.141592653589793

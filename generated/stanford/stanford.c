@@ -10,7 +10,7 @@
  *   stanford_manipulability: 48 operations (4 cos, 4 sin)
  *   stanford_manipulability_trans: 18 operations (2 cos, 2 sin)
  *   stanford_ikine: 197 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 13 div_or, 2 sqrt_clamped, 8 wrap_angle)
- *   stanford_ikine_config: 119 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 1 wrap_angle)
+ *   stanford_ikine_config: 115 operations (1 Abs, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped)
  *   stanford_ikine_nearest: calls ikine, then picks one row
  *   stanford_ikine_num: iterative (calls the functions above)
  * Checked by `kingen stanford.yaml --check`: compiled and compared with kingen's
@@ -49,6 +49,25 @@ static void kg_nan_fill(double *x, int n)
     for (i = 0; i < n; ++i) {
         x[i] = (double)NAN;
     }
+}
+
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
 }
 
 void stanford_fkine(const double q[STANFORD_DOF], double T[16])
@@ -516,7 +535,7 @@ int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF])
         const double x4 = ((x2 != 0.0) ? ((x3)/(x2)) : (1.0));
         const double x5 = -1.0*T[3];
         const double x6 = ((x2 != 0.0) ? ((x5)/(x2)) : (0.0));
-        const double x7 = atan2(x5, x3);
+        const double x7 = kg_atan2(x5, x3);
         const double x8 = 4.0*x0;
         const double x9 = 4.0*x1;
         const double x10 = 0.6789759999999999 + 4.0*T[11]*T[11] - 3.296*T[11];
@@ -546,7 +565,7 @@ int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF])
         const double x25 = cq2*T[8];
         const double x26 = cq2*T[10];
         const double sq2_p = sq2_0_p;
-        const double q2_p = atan2(sq2_p, cq2);
+        const double q2_p = kg_atan2(sq2_p, cq2);
         const double R_0_p = T[0]*sq1_p - cq1_p*T[4];
         const double R_2_p = T[2]*sq1_p - cq1_p*T[6];
         const double R_3_p = cq2*x20 - T[8]*sq2_p;
@@ -559,14 +578,14 @@ int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF])
         const double cq4_pp = cq4_0_p;
         const double sq4_pp = sq4_0_p;
         const double x27 = R_2_p*cq4_pp + R_5_p*sq4_pp;
-        const double q4_pp = atan2(sq4_pp, cq4_pp);
+        const double q4_pp = kg_atan2(sq4_pp, cq4_pp);
         const double rq5 = sqrt(R_8_p*R_8_p + x27*x27);
         const double cq5_0_p = ((rq5 != 0.0) ? ((R_8_p)/(rq5)) : (1.0));
         const double sq5_0_pp = ((rq5 != 0.0) ? ((x27)/(rq5)) : (0.0));
         const double cq5_p = cq5_0_p;
         const double sq5_pp = sq5_0_pp;
-        const double q5_pp = atan2(sq5_pp, cq5_p);
-        const double q6_pp = atan2(R_3_p*cq4_pp - R_0_p*sq4_pp, cq5_p*(R_0_p*cq4_pp + R_3_p*sq4_pp) - R_6_p*sq5_pp);
+        const double q5_pp = kg_atan2(sq5_pp, cq5_p);
+        const double q6_pp = kg_atan2(R_3_p*cq4_pp - R_0_p*sq4_pp, cq5_p*(R_0_p*cq4_pp + R_3_p*sq4_pp) - R_6_p*sq5_pp);
         const double cq1_m = x11 + x13;
         const double x28 = cq1_m*T[3];
         const double sq1_m = x14 - x15;
@@ -579,7 +598,7 @@ int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF])
         const double q3_m = 0.5*((x30 >= -(1e-10 + 1e-10*fabs(x30))) ? (sqrt(fmax(x30, 0.0))) : ((double)NAN));
         const double sq2_0_m = ((rq2 != 0.0) ? ((q3_m*x28 + q3_m*x29)/(rq2)) : (0.0));
         const double sq2_m = sq2_0_m;
-        const double q2_m = atan2(sq2_m, cq2);
+        const double q2_m = kg_atan2(sq2_m, cq2);
         const double R_0_m = T[0]*sq1_m - cq1_m*T[4];
         const double R_2_m = T[2]*sq1_m - cq1_m*T[6];
         const double R_3_m = cq2*x31 - T[8]*sq2_m;
@@ -591,13 +610,13 @@ int stanford_ikine(const double T[16], double q[STANFORD_NSOL][STANFORD_DOF])
         const double sq4_0_m = ((rq4_m != 0.0) ? ((R_5_m)/(rq4_m)) : (0.0));
         const double cq4_mp = cq4_0_m;
         const double sq4_mp = sq4_0_m;
-        const double q4_mp = atan2(sq4_mp, cq4_mp);
+        const double q4_mp = kg_atan2(sq4_mp, cq4_mp);
         const double cq5_0_m = ((rq5 != 0.0) ? ((R_8_m)/(rq5)) : (1.0));
         const double sq5_0_mp = ((rq5 != 0.0) ? ((R_2_m*cq4_mp + R_5_m*sq4_mp)/(rq5)) : (0.0));
         const double cq5_m = cq5_0_m;
         const double sq5_mp = sq5_0_mp;
-        const double q5_mp = atan2(sq5_mp, cq5_m);
-        const double q6_mp = atan2(R_3_m*cq4_mp - R_0_m*sq4_mp, cq5_m*(R_0_m*cq4_mp + R_3_m*sq4_mp) - R_6_m*sq5_mp);
+        const double q5_mp = kg_atan2(sq5_mp, cq5_m);
+        const double q6_mp = kg_atan2(R_3_m*cq4_mp - R_0_m*sq4_mp, cq5_m*(R_0_m*cq4_mp + R_3_m*sq4_mp) - R_6_m*sq5_mp);
         q[0][0] = x33;
         q[0][1] = q2_m;
         q[0][2] = q3_m;
@@ -652,50 +671,48 @@ int stanford_ikine_config(const double T[16], unsigned config, double q[STANFORD
         const double x0 = T[3]*T[3];
         const double x1 = T[7]*T[7];
         const double x2 = sqrt(1.0*x0 + 1.0*x1);
-        const double x3 = 1.0*T[7];
-        const double x4 = ((x2 != 0.0) ? ((x3)/(x2)) : (1.0));
-        const double x5 = -1.0*T[3];
-        const double x6 = ((x2 != 0.0) ? ((x5)/(x2)) : (0.0));
+        const double x3 = ((x2 != 0.0) ? ((1.0*T[7])/(x2)) : (1.0));
+        const double x4 = ((x2 != 0.0) ? ((-1.0*T[3])/(x2)) : (0.0));
         const double cq1_a = ((fabs(0.13369999999999999/(1e-300 + x2)) <= 1.0 + (1e-10)) ? (((0.13369999999999999/(1e-300 + x2) < -1.0) ? (-1.0) : (((0.13369999999999999/(1e-300 + x2) > 1.0) ? (1.0) : (0.13369999999999999/(1e-300 + x2)))))) : ((double)NAN));
-        const double x7 = sigma[0]*sqrt((1.0 + cq1_a)*(1.0 - cq1_a));
-        const double cq1 = cq1_a*x4 - x6*x7;
-        const double x8 = cq1*T[3];
-        const double sq1 = cq1_a*x6 + x4*x7;
-        const double x9 = T[7]*sq1;
-        const double x10 = 0.6789759999999999 + 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*x0*cq1*cq1 + 4.0*x1*sq1*sq1 + 8.0*x8*x9;
-        const double x11 = cq1*T[0] + T[4]*sq1;
-        const double x12 = cq1*T[2] + T[6]*sq1;
-        const double q1 = sigma[0]*acos(cq1_a) + atan2(x5, x3);
-        const double q3 = 0.5*((x10 >= -(1e-10 + 1e-10*fabs(x10))) ? (sqrt(fmax(x10, 0.0))) : ((double)NAN));
-        const double x13 = -0.412*q3 + T[11]*q3;
-        const double x14 = q3*x8 + q3*x9;
-        const double rq2 = sqrt(x13*x13 + x14*x14);
-        const double cq2_0 = ((rq2 != 0.0) ? ((x13)/(rq2)) : (1.0));
-        const double sq2_0 = ((rq2 != 0.0) ? ((x14)/(rq2)) : (0.0));
+        const double x5 = sigma[0]*sqrt((1.0 + cq1_a)*(1.0 - cq1_a));
+        const double cq1 = cq1_a*x3 - x4*x5;
+        const double x6 = cq1*T[3];
+        const double sq1 = cq1_a*x4 + x3*x5;
+        const double x7 = T[7]*sq1;
+        const double x8 = 0.6789759999999999 + 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*x0*cq1*cq1 + 4.0*x1*sq1*sq1 + 8.0*x6*x7;
+        const double x9 = cq1*T[0] + T[4]*sq1;
+        const double x10 = cq1*T[2] + T[6]*sq1;
+        const double q1 = kg_atan2(sq1, cq1);
+        const double q3 = 0.5*((x8 >= -(1e-10 + 1e-10*fabs(x8))) ? (sqrt(fmax(x8, 0.0))) : ((double)NAN));
+        const double x11 = -0.412*q3 + T[11]*q3;
+        const double x12 = q3*x6 + q3*x7;
+        const double rq2 = sqrt(x11*x11 + x12*x12);
+        const double cq2_0 = ((rq2 != 0.0) ? ((x11)/(rq2)) : (1.0));
+        const double sq2_0 = ((rq2 != 0.0) ? ((x12)/(rq2)) : (0.0));
         const double cq2 = cq2_0;
         const double sq2 = sq2_0;
-        const double q2 = atan2(sq2, cq2);
+        const double q2 = kg_atan2(sq2, cq2);
         const double R_0 = T[0]*sq1 - cq1*T[4];
         const double R_2 = T[2]*sq1 - cq1*T[6];
-        const double R_3 = cq2*x11 - T[8]*sq2;
-        const double R_5 = cq2*x12 - T[10]*sq2;
-        const double R_6 = cq2*T[8] + sq2*x11;
-        const double R_8 = cq2*T[10] + sq2*x12;
+        const double R_3 = cq2*x9 - T[8]*sq2;
+        const double R_5 = cq2*x10 - T[10]*sq2;
+        const double R_6 = cq2*T[8] + sq2*x9;
+        const double R_8 = cq2*T[10] + sq2*x10;
         const double rq4 = sqrt(R_2*R_2 + R_5*R_5);
         const double cq4_0 = ((rq4 != 0.0) ? ((R_2)/(rq4)) : (1.0));
         const double sq4_0 = ((rq4 != 0.0) ? ((R_5)/(rq4)) : (0.0));
         const double cq4 = cq4_0*sigma[1];
         const double sq4 = sigma[1]*sq4_0;
-        const double x15 = R_2*cq4 + R_5*sq4;
-        const double q4 = atan2(sq4, cq4);
-        const double rq5 = sqrt(R_8*R_8 + x15*x15);
+        const double x13 = R_2*cq4 + R_5*sq4;
+        const double q4 = kg_atan2(sq4, cq4);
+        const double rq5 = sqrt(R_8*R_8 + x13*x13);
         const double cq5_0 = ((rq5 != 0.0) ? ((R_8)/(rq5)) : (1.0));
-        const double sq5_0 = ((rq5 != 0.0) ? ((x15)/(rq5)) : (0.0));
+        const double sq5_0 = ((rq5 != 0.0) ? ((x13)/(rq5)) : (0.0));
         const double cq5 = cq5_0;
         const double sq5 = sq5_0;
-        const double q5 = atan2(sq5, cq5);
-        const double q6 = atan2(R_3*cq4 - R_0*sq4, cq5*(R_0*cq4 + R_3*sq4) - R_6*sq5);
-        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        const double q5 = kg_atan2(sq5, cq5);
+        const double q6 = kg_atan2(R_3*cq4 - R_0*sq4, cq5*(R_0*cq4 + R_3*sq4) - R_6*sq5);
+        q[0] = q1;
         q[1] = q2;
         q[2] = q3;
         q[3] = q4;

@@ -10,7 +10,7 @@
  *   stanford_manipulability: 48 operations (4 cos, 4 sin)
  *   stanford_manipulability_trans: 18 operations (2 cos, 2 sin)
  *   stanford_ikine: 197 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 13 div_or, 2 sqrt_clamped, 8 wrap_angle)
- *   stanford_ikine_config: 119 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 1 wrap_angle)
+ *   stanford_ikine_config: 115 operations (1 Abs, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped)
  *   stanford_ikine_nearest: calls ikine, then picks one row
  *   stanford_ikine_num: iterative (calls the functions above)
  * Checked by `kingen stanford.yaml --check`: compiled and compared with kingen's

@@ -9,7 +9,7 @@
 #   manipulability: 48 operations (4 cos, 4 sin)
 #   manipulability_trans: 18 operations (2 cos, 2 sin)
 #   ikine: 197 operations (2 Abs, 1 acos, 9 atan2, 1 clamp_unit, 13 div_or, 2 sqrt_clamped, 8 wrap_angle)
-#   ikine_config: 119 operations (1 Abs, 1 acos, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped, 1 wrap_angle)
+#   ikine_config: 115 operations (1 Abs, 5 atan2, 1 clamp_unit, 8 div_or, 1 sqrt_clamped)
 #   ikine_nearest: calls ikine, then picks one row
 #   ikine_num: iterative (calls the functions above)
 # Checked by `kingen stanford.yaml --check`: imported and compared with kingen's
@@ -1004,50 +1004,48 @@ def ikine_config(T, config):
     x0 = T[3]*T[3]
     x1 = T[7]*T[7]
     x2 = (1.0*x0 + 1.0*x1)**0.5
-    x3 = 1.0*T[7]
-    x4 = (((x3)/(x2)) if (x2 != 0.0) else (1.0))
-    x5 = -1.0*T[3]
-    x6 = (((x5)/(x2)) if (x2 != 0.0) else (0.0))
+    x3 = (((1.0*T[7])/(x2)) if (x2 != 0.0) else (1.0))
+    x4 = (((-1.0*T[3])/(x2)) if (x2 != 0.0) else (0.0))
     cq1_a = ((((-1.0) if (0.13369999999999999/(1e-300 + x2) < -1.0) else (((1.0) if (0.13369999999999999/(1e-300 + x2) > 1.0) else (0.13369999999999999/(1e-300 + x2)))))) if (abs(0.13369999999999999/(1e-300 + x2)) <= 1.0 + (1e-10)) else (math.nan))
-    x7 = sigma[0]*((1.0 + cq1_a)*(1.0 - cq1_a))**0.5
-    cq1 = cq1_a*x4 - x6*x7
-    x8 = cq1*T[3]
-    sq1 = cq1_a*x6 + x4*x7
-    x9 = T[7]*sq1
-    x10 = 0.6789759999999999 + 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*x0*cq1*cq1 + 4.0*x1*sq1*sq1 + 8.0*x8*x9
-    x11 = cq1*T[0] + T[4]*sq1
-    x12 = cq1*T[2] + T[6]*sq1
-    q1 = sigma[0]*math.acos(cq1_a) + math.atan2(x5, x3)
-    q3 = 0.5*((math.sqrt(max(x10, 0.0))) if (x10 >= -(1e-10 + 1e-10*abs(x10))) else (math.nan))
-    x13 = -0.412*q3 + T[11]*q3
-    x14 = q3*x8 + q3*x9
-    rq2 = (x13*x13 + x14*x14)**0.5
-    cq2_0 = (((x13)/(rq2)) if (rq2 != 0.0) else (1.0))
-    sq2_0 = (((x14)/(rq2)) if (rq2 != 0.0) else (0.0))
+    x5 = sigma[0]*((1.0 + cq1_a)*(1.0 - cq1_a))**0.5
+    cq1 = cq1_a*x3 - x4*x5
+    x6 = cq1*T[3]
+    sq1 = cq1_a*x4 + x3*x5
+    x7 = T[7]*sq1
+    x8 = 0.6789759999999999 + 4.0*T[11]*T[11] - 3.296*T[11] + 4.0*x0*cq1*cq1 + 4.0*x1*sq1*sq1 + 8.0*x6*x7
+    x9 = cq1*T[0] + T[4]*sq1
+    x10 = cq1*T[2] + T[6]*sq1
+    q1 = math.atan2(sq1, cq1)
+    q3 = 0.5*((math.sqrt(max(x8, 0.0))) if (x8 >= -(1e-10 + 1e-10*abs(x8))) else (math.nan))
+    x11 = -0.412*q3 + T[11]*q3
+    x12 = q3*x6 + q3*x7
+    rq2 = (x11*x11 + x12*x12)**0.5
+    cq2_0 = (((x11)/(rq2)) if (rq2 != 0.0) else (1.0))
+    sq2_0 = (((x12)/(rq2)) if (rq2 != 0.0) else (0.0))
     cq2 = cq2_0
     sq2 = sq2_0
     q2 = math.atan2(sq2, cq2)
     R_0 = T[0]*sq1 - cq1*T[4]
     R_2 = T[2]*sq1 - cq1*T[6]
-    R_3 = cq2*x11 - T[8]*sq2
-    R_5 = cq2*x12 - T[10]*sq2
-    R_6 = cq2*T[8] + sq2*x11
-    R_8 = cq2*T[10] + sq2*x12
+    R_3 = cq2*x9 - T[8]*sq2
+    R_5 = cq2*x10 - T[10]*sq2
+    R_6 = cq2*T[8] + sq2*x9
+    R_8 = cq2*T[10] + sq2*x10
     rq4 = (R_2*R_2 + R_5*R_5)**0.5
     cq4_0 = (((R_2)/(rq4)) if (rq4 != 0.0) else (1.0))
     sq4_0 = (((R_5)/(rq4)) if (rq4 != 0.0) else (0.0))
     cq4 = cq4_0*sigma[1]
     sq4 = sigma[1]*sq4_0
-    x15 = R_2*cq4 + R_5*sq4
+    x13 = R_2*cq4 + R_5*sq4
     q4 = math.atan2(sq4, cq4)
-    rq5 = (R_8*R_8 + x15*x15)**0.5
+    rq5 = (R_8*R_8 + x13*x13)**0.5
     cq5_0 = (((R_8)/(rq5)) if (rq5 != 0.0) else (1.0))
-    sq5_0 = (((x15)/(rq5)) if (rq5 != 0.0) else (0.0))
+    sq5_0 = (((x13)/(rq5)) if (rq5 != 0.0) else (0.0))
     cq5 = cq5_0
     sq5 = sq5_0
     q5 = math.atan2(sq5, cq5)
     q6 = math.atan2(R_3*cq4 - R_0*sq4, cq5*(R_0*cq4 + R_3*sq4) - R_6*sq5)
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2, q3, q4, q5, q6]
+    q = [q1, q2, q3, q4, q5, q6]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
 
 _PI = 3.141592653589793

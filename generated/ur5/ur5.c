@@ -10,7 +10,7 @@
  *   ur5_manipulability: 113 operations (5 cos, 5 sin)
  *   ur5_manipulability_trans: 108 operations (5 cos, 5 sin)
  *   ur5_ikine: 343 operations (5 acos, 15 atan2, 5 clamp_unit, 10 div_or, 4 residue_or, 30 wrap_angle)
- *   ur5_ikine_config: 131 operations (2 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 6 wrap_angle)
+ *   ur5_ikine_config: 127 operations (1 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 5 wrap_angle)
  *   ur5_ikine_nearest: calls ikine, then picks one row
  *   ur5_ikine_num: iterative (calls the functions above)
  * Checked by `kingen ur5_robot.urdf --base base_link --tip tool0 --check`: compiled and compared with kingen's
@@ -49,6 +49,25 @@ static void kg_nan_fill(double *x, int n)
     for (i = 0; i < n; ++i) {
         x[i] = (double)NAN;
     }
+}
+
+/* The angle of (x, y), as the library's atan2 gives it, from atan of the smaller |.| over
+   the larger, in [-1, 1], where atan is accurate to an ulp: glibc's atan2 costs about
+   twice its atan, 145 against 65 instructions, and the closed-form IK is mostly atan2
+   calls. |y| = |x| (zeros, two infinities) and NaN go to the library's atan2, so that
+   every special value is its answer (signed zeros: the angle of (-0, +0) is pi). Within
+   an ulp or two of the library's result elsewhere (tests/test_atan2.py). */
+static inline double kg_atan2(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) { /* |y/x| < 1; for x < 0 the angle is pi sign(y) plus that of y/x */
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(3.141592653589793, y) + a;
+    }
+    if (ax < ay) { /* |x/y| < 1: pi/2 sign(y) less the angle of x/y */
+        return copysign(1.5707963267948966, y) - atan(x / y);
+    }
+    return atan2(y, x);
 }
 
 void ur5_fkine(const double q[UR5_DOF], double T[16])
@@ -642,7 +661,7 @@ int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF])
         const double x2 = 1.0*w_1;
         const double x3 = ((x1 != 0.0) ? ((x2)/(x1)) : (1.0));
         const double x4 = ((x1 != 0.0) ? ((x0)/(x1)) : (0.0));
-        const double x5 = atan2(x0, x2);
+        const double x5 = kg_atan2(x0, x2);
         const double w_2 = T[11] - 0.0823*T[10];
         const double cq1_a = ((fabs(0.10915/(1e-300 + x1)) <= 1.0 + (1e-10)) ? (((0.10915/(1e-300 + x1) < -1.0) ? (-1.0) : (((0.10915/(1e-300 + x1) > 1.0) ? (1.0) : (0.10915/(1e-300 + x1)))))) : ((double)NAN));
         const double x6 = cq1_a*x3;
@@ -677,7 +696,7 @@ int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF])
         const double spsi_p = spsi_0_p;
         const double x20 = R_2*spsi_p + R_8_p*cpsi_p;
         const double x21 = 0.09465*spsi_p;
-        const double psi_p = atan2(spsi_p, cpsi_p);
+        const double psi_p = kg_atan2(spsi_p, cpsi_p);
         const double x22 = -((psi_p > 3.141592653589793) ? (psi_p - 6.283185307179586) : (((psi_p <= -3.141592653589793) ? (psi_p + 6.283185307179586) : (psi_p))));
         const double x23 = -((3.141592653589793 + psi_p > 3.141592653589793) ? (3.141592653589793 + psi_p - 6.283185307179586) : (((3.141592653589793 + psi_p <= -3.141592653589793) ? (3.141592653589793 + psi_p + 6.283185307179586) : (3.141592653589793 + psi_p))));
         const double rq5_n = sqrt(R_5_p*R_5_p + x20*x20);
@@ -685,8 +704,8 @@ int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF])
         const double sq5_n_0_p = ((rq5_n != 0.0) ? ((x20)/(rq5_n)) : (0.0));
         const double cq5_n_p = cq5_n_0_p;
         const double sq5_n_p = sq5_n_0_p;
-        const double q5_n_p = atan2(sq5_n_p, cq5_n_p);
-        const double q6_n_p = atan2(cq5_n_p*(R_1*spsi_p + R_7_p*cpsi_p) - R_4_p*sq5_n_p, R_7_p*spsi_p - R_1*cpsi_p);
+        const double q5_n_p = kg_atan2(sq5_n_p, cq5_n_p);
+        const double q6_n_p = kg_atan2(cq5_n_p*(R_1*spsi_p + R_7_p*cpsi_p) - R_4_p*sq5_n_p, R_7_p*spsi_p - R_1*cpsi_p);
         const double q5_pp = q5_n_p;
         const double x24 = ((q5_pp > 3.141592653589793) ? (q5_pp - 6.283185307179586) : (((q5_pp <= -3.141592653589793) ? (q5_pp + 6.283185307179586) : (q5_pp))));
         const double q6_pp = q6_n_p;
@@ -704,7 +723,7 @@ int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF])
         const double x31 = 0.39225*sq3_ppp;
         const double q3_ppp = x27;
         const double x32 = ((q3_ppp > 3.141592653589793) ? (q3_ppp - 6.283185307179586) : (((q3_ppp <= -3.141592653589793) ? (q3_ppp + 6.283185307179586) : (q3_ppp))));
-        const double q2_ppp = atan2(x29 - v_2_pp*x31, x30 + v_0_pp*x31);
+        const double q2_ppp = kg_atan2(x29 - v_2_pp*x31, x30 + v_0_pp*x31);
         const double q4_ppp = -q2_ppp - x22 - x32;
         const double cq1_m = x6 + x8;
         const double sq1_m = x9 - x10;
@@ -726,15 +745,15 @@ int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF])
         const double x38 = 0.09465*cpsi_m;
         const double spsi_m = spsi_0_m;
         const double x39 = 0.09465*spsi_m;
-        const double psi_m = atan2(spsi_m, cpsi_m);
+        const double psi_m = kg_atan2(spsi_m, cpsi_m);
         const double x40 = -((psi_m > 3.141592653589793) ? (psi_m - 6.283185307179586) : (((psi_m <= -3.141592653589793) ? (psi_m + 6.283185307179586) : (psi_m))));
         const double x41 = -((3.141592653589793 + psi_m > 3.141592653589793) ? (3.141592653589793 + psi_m - 6.283185307179586) : (((3.141592653589793 + psi_m <= -3.141592653589793) ? (3.141592653589793 + psi_m + 6.283185307179586) : (3.141592653589793 + psi_m))));
         const double cq5_n_0_m = ((rq5_n != 0.0) ? ((R_5_m)/(rq5_n)) : (1.0));
         const double sq5_n_0_m = ((rq5_n != 0.0) ? ((R_2*spsi_m + R_8_m*cpsi_m)/(rq5_n)) : (0.0));
         const double cq5_n_m = cq5_n_0_m;
         const double sq5_n_m = sq5_n_0_m;
-        const double q5_n_m = atan2(sq5_n_m, cq5_n_m);
-        const double q6_n_m = atan2(cq5_n_m*(R_1*spsi_m + R_7_m*cpsi_m) - R_4_m*sq5_n_m, R_7_m*spsi_m - R_1*cpsi_m);
+        const double q5_n_m = kg_atan2(sq5_n_m, cq5_n_m);
+        const double q6_n_m = kg_atan2(cq5_n_m*(R_1*spsi_m + R_7_m*cpsi_m) - R_4_m*sq5_n_m, R_7_m*spsi_m - R_1*cpsi_m);
         const double q5_mp = q5_n_m;
         const double x42 = ((q5_mp > 3.141592653589793) ? (q5_mp - 6.283185307179586) : (((q5_mp <= -3.141592653589793) ? (q5_mp + 6.283185307179586) : (q5_mp))));
         const double q6_mp = q6_n_m;
@@ -752,7 +771,7 @@ int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF])
         const double x49 = 0.39225*sq3_mpp;
         const double q3_mpp = x45;
         const double x50 = ((q3_mpp > 3.141592653589793) ? (q3_mpp - 6.283185307179586) : (((q3_mpp <= -3.141592653589793) ? (q3_mpp + 6.283185307179586) : (q3_mpp))));
-        const double q2_mpp = atan2(x47 - v_2_mp*x49, x48 + v_0_mp*x49);
+        const double q2_mpp = kg_atan2(x47 - v_2_mp*x49, x48 + v_0_mp*x49);
         const double q4_mpp = -q2_mpp - x40 - x50;
         const double q5_pm = -q5_n_p;
         const double x51 = ((q5_pm > 3.141592653589793) ? (q5_pm - 6.283185307179586) : (((q5_pm <= -3.141592653589793) ? (q5_pm + 6.283185307179586) : (q5_pm))));
@@ -771,7 +790,7 @@ int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF])
         const double x58 = 0.39225*sq3_pmp;
         const double q3_pmp = x54;
         const double x59 = ((q3_pmp > 3.141592653589793) ? (q3_pmp - 6.283185307179586) : (((q3_pmp <= -3.141592653589793) ? (q3_pmp + 6.283185307179586) : (q3_pmp))));
-        const double q2_pmp = atan2(x56 - v_2_pm*x58, x57 + v_0_pm*x58);
+        const double q2_pmp = kg_atan2(x56 - v_2_pm*x58, x57 + v_0_pm*x58);
         const double q4_pmp = -q2_pmp - x23 - x59;
         const double q5_mm = -q5_n_m;
         const double x60 = ((q5_mm > 3.141592653589793) ? (q5_mm - 6.283185307179586) : (((q5_mm <= -3.141592653589793) ? (q5_mm + 6.283185307179586) : (q5_mm))));
@@ -790,31 +809,31 @@ int ur5_ikine(const double T[16], double q[UR5_NSOL][UR5_DOF])
         const double x67 = 0.39225*sq3_mmp;
         const double q3_mmp = x63;
         const double x68 = ((q3_mmp > 3.141592653589793) ? (q3_mmp - 6.283185307179586) : (((q3_mmp <= -3.141592653589793) ? (q3_mmp + 6.283185307179586) : (q3_mmp))));
-        const double q2_mmp = atan2(x65 - v_2_mm*x67, x66 + v_0_mm*x67);
+        const double q2_mmp = kg_atan2(x65 - v_2_mm*x67, x66 + v_0_mm*x67);
         const double q4_mmp = -q2_mmp - x41 - x68;
         const double sq3_ppm = -x26;
         const double x69 = 0.39225*sq3_ppm;
         const double q3_ppm = -x27;
         const double x70 = ((q3_ppm > 3.141592653589793) ? (q3_ppm - 6.283185307179586) : (((q3_ppm <= -3.141592653589793) ? (q3_ppm + 6.283185307179586) : (q3_ppm))));
-        const double q2_ppm = atan2(x29 - v_2_pp*x69, x30 + v_0_pp*x69);
+        const double q2_ppm = kg_atan2(x29 - v_2_pp*x69, x30 + v_0_pp*x69);
         const double q4_ppm = -q2_ppm - x22 - x70;
         const double sq3_mpm = -x44;
         const double x71 = 0.39225*sq3_mpm;
         const double q3_mpm = -x45;
         const double x72 = ((q3_mpm > 3.141592653589793) ? (q3_mpm - 6.283185307179586) : (((q3_mpm <= -3.141592653589793) ? (q3_mpm + 6.283185307179586) : (q3_mpm))));
-        const double q2_mpm = atan2(x47 - v_2_mp*x71, x48 + v_0_mp*x71);
+        const double q2_mpm = kg_atan2(x47 - v_2_mp*x71, x48 + v_0_mp*x71);
         const double q4_mpm = -q2_mpm - x40 - x72;
         const double sq3_pmm = -x53;
         const double x73 = 0.39225*sq3_pmm;
         const double q3_pmm = -x54;
         const double x74 = ((q3_pmm > 3.141592653589793) ? (q3_pmm - 6.283185307179586) : (((q3_pmm <= -3.141592653589793) ? (q3_pmm + 6.283185307179586) : (q3_pmm))));
-        const double q2_pmm = atan2(x56 - v_2_pm*x73, x57 + v_0_pm*x73);
+        const double q2_pmm = kg_atan2(x56 - v_2_pm*x73, x57 + v_0_pm*x73);
         const double q4_pmm = -q2_pmm - x23 - x74;
         const double sq3_mmm = -x62;
         const double x75 = 0.39225*sq3_mmm;
         const double q3_mmm = -x63;
         const double x76 = ((q3_mmm > 3.141592653589793) ? (q3_mmm - 6.283185307179586) : (((q3_mmm <= -3.141592653589793) ? (q3_mmm + 6.283185307179586) : (q3_mmm))));
-        const double q2_mmm = atan2(x65 - v_2_mm*x75, x66 + v_0_mm*x75);
+        const double q2_mmm = kg_atan2(x65 - v_2_mm*x75, x66 + v_0_mm*x75);
         const double q4_mmm = -q2_mmm - x41 - x76;
         q[0][0] = x12;
         q[0][1] = q2_ppp;
@@ -895,59 +914,57 @@ int ur5_ikine_config(const double T[16], unsigned config, double q[UR5_DOF])
         const double x0 = 1.5707963267948966 - 1.5707963267948966*sigma[1];
         const double x1 = 0.09465*sigma[1];
         const double w_0 = T[3] - 0.0823*T[2];
-        const double x2 = -1.0*w_0;
         const double w_1 = T[7] - 0.0823*T[6];
-        const double x3 = sqrt(1.0*w_0*w_0 + 1.0*w_1*w_1);
-        const double x4 = 1.0*w_1;
-        const double x5 = ((x3 != 0.0) ? ((x4)/(x3)) : (1.0));
-        const double x6 = ((x3 != 0.0) ? ((x2)/(x3)) : (0.0));
+        const double x2 = sqrt(1.0*w_0*w_0 + 1.0*w_1*w_1);
+        const double x3 = ((x2 != 0.0) ? ((1.0*w_1)/(x2)) : (1.0));
+        const double x4 = ((x2 != 0.0) ? ((-1.0*w_0)/(x2)) : (0.0));
         const double w_2 = T[11] - 0.0823*T[10];
-        const double cq1_a = ((fabs(0.10915/(1e-300 + x3)) <= 1.0 + (1e-10)) ? (((0.10915/(1e-300 + x3) < -1.0) ? (-1.0) : (((0.10915/(1e-300 + x3) > 1.0) ? (1.0) : (0.10915/(1e-300 + x3)))))) : ((double)NAN));
-        const double x7 = sigma[0]*sqrt((1.0 + cq1_a)*(1.0 - cq1_a));
-        const double cq1 = cq1_a*x5 - x6*x7;
-        const double sq1 = cq1_a*x6 + x5*x7;
-        const double q1 = sigma[0]*acos(cq1_a) + atan2(x2, x4);
+        const double cq1_a = ((fabs(0.10915/(1e-300 + x2)) <= 1.0 + (1e-10)) ? (((0.10915/(1e-300 + x2) < -1.0) ? (-1.0) : (((0.10915/(1e-300 + x2) > 1.0) ? (1.0) : (0.10915/(1e-300 + x2)))))) : ((double)NAN));
+        const double x5 = sigma[0]*sqrt((1.0 + cq1_a)*(1.0 - cq1_a));
+        const double cq1 = cq1_a*x3 - x4*x5;
+        const double sq1 = cq1_a*x4 + x3*x5;
+        const double q1 = kg_atan2(sq1, cq1);
         const double R_1 = -T[9];
         const double R_2 = -T[10];
         const double R_4 = cq1*T[5] - T[1]*sq1;
         const double R_5 = cq1*T[6] - T[2]*sq1;
         const double R_7 = cq1*T[1] + T[5]*sq1;
         const double R_8 = cq1*T[2] + T[6]*sq1;
-        const double x8 = R_2*R_2 + R_8*R_8;
+        const double x6 = R_2*R_2 + R_8*R_8;
         const double u_0 = cq1*w_0 + sq1*w_1;
-        const double x9 = ((x8 > (1e-22)) ? (R_2) : (-u_0));
+        const double x7 = ((x6 > (1e-22)) ? (R_2) : (-u_0));
         const double u_1 = 0.089159 - w_2;
-        const double x10 = ((x8 > (1e-22)) ? (R_8) : (u_1));
-        const double rpsi = sqrt(x10*x10 + x9*x9);
-        const double cpsi_0 = ((rpsi != 0.0) ? ((x10)/(rpsi)) : (1.0));
-        const double spsi_0 = ((rpsi != 0.0) ? ((x9)/(rpsi)) : (0.0));
+        const double x8 = ((x6 > (1e-22)) ? (R_8) : (u_1));
+        const double rpsi = sqrt(x7*x7 + x8*x8);
+        const double cpsi_0 = ((rpsi != 0.0) ? ((x8)/(rpsi)) : (1.0));
+        const double spsi_0 = ((rpsi != 0.0) ? ((x7)/(rpsi)) : (0.0));
         const double cpsi = cpsi_0;
         const double spsi = spsi_0;
-        const double x11 = R_2*spsi + R_8*cpsi;
-        const double psi = atan2(spsi, cpsi);
-        const double rq5_n = sqrt(R_5*R_5 + x11*x11);
+        const double x9 = R_2*spsi + R_8*cpsi;
+        const double psi = kg_atan2(spsi, cpsi);
+        const double rq5_n = sqrt(R_5*R_5 + x9*x9);
         const double cq5_n_0 = ((rq5_n != 0.0) ? ((R_5)/(rq5_n)) : (1.0));
-        const double sq5_n_0 = ((rq5_n != 0.0) ? ((x11)/(rq5_n)) : (0.0));
+        const double sq5_n_0 = ((rq5_n != 0.0) ? ((x9)/(rq5_n)) : (0.0));
         const double cq5_n = cq5_n_0;
         const double sq5_n = sq5_n_0;
-        const double q5_n = atan2(sq5_n, cq5_n);
-        const double q6_n = atan2(cq5_n*(R_1*spsi + R_7*cpsi) - R_4*sq5_n, R_7*spsi - R_1*cpsi);
+        const double q5_n = kg_atan2(sq5_n, cq5_n);
+        const double q6_n = kg_atan2(cq5_n*(R_1*spsi + R_7*cpsi) - R_4*sq5_n, R_7*spsi - R_1*cpsi);
         const double q5 = q5_n*sigma[1];
         const double q6 = q6_n + x0;
         const double v_0 = u_1 - cpsi*x1;
         const double v_2 = u_0 + spsi*x1;
         const double cq3_a = ((fabs(-1.0032169234806734 + 2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2) <= 1.0 + (1e-10)) ? (((-1.0032169234806734 + 2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 < -1.0) ? (-1.0) : (((-1.0032169234806734 + 2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 > 1.0) ? (1.0) : (-1.0032169234806734 + 2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2))))) : ((double)NAN));
         const double cq3 = cq3_a;
-        const double x12 = 0.39225*cq3;
+        const double x10 = 0.39225*cq3;
         const double sq3 = sigma[2]*sqrt((1.0 + cq3_a)*(1.0 - cq3_a));
-        const double x13 = 0.39225*sq3;
+        const double x11 = 0.39225*sq3;
         const double q3 = sigma[2]*acos(cq3_a);
-        const double x14 = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
-        const double q2 = atan2(0.425*v_0 + v_0*x12 - v_2*x13, 0.425*v_2 + v_0*x13 + v_2*x12);
-        const double q4 = -q2 - x14 + ((psi + x0 > 3.141592653589793) ? (psi + x0 - 6.283185307179586) : (((psi + x0 <= -3.141592653589793) ? (psi + x0 + 6.283185307179586) : (psi + x0))));
-        q[0] = ((q1 > 3.141592653589793) ? (q1 - 6.283185307179586) : (((q1 <= -3.141592653589793) ? (q1 + 6.283185307179586) : (q1))));
+        const double x12 = ((q3 > 3.141592653589793) ? (q3 - 6.283185307179586) : (((q3 <= -3.141592653589793) ? (q3 + 6.283185307179586) : (q3))));
+        const double q2 = kg_atan2(0.425*v_0 + v_0*x10 - v_2*x11, 0.425*v_2 + v_0*x11 + v_2*x10);
+        const double q4 = -q2 - x12 + ((psi + x0 > 3.141592653589793) ? (psi + x0 - 6.283185307179586) : (((psi + x0 <= -3.141592653589793) ? (psi + x0 + 6.283185307179586) : (psi + x0))));
+        q[0] = q1;
         q[1] = q2;
-        q[2] = x14;
+        q[2] = x12;
         q[3] = ((q4 > 3.141592653589793) ? (q4 - 6.283185307179586) : (((q4 <= -3.141592653589793) ? (q4 + 6.283185307179586) : (q4))));
         q[4] = ((q5 > 3.141592653589793) ? (q5 - 6.283185307179586) : (((q5 <= -3.141592653589793) ? (q5 + 6.283185307179586) : (q5))));
         q[5] = ((q6 > 3.141592653589793) ? (q6 - 6.283185307179586) : (((q6 <= -3.141592653589793) ? (q6 + 6.283185307179586) : (q6))));

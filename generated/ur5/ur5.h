@@ -10,7 +10,7 @@
  *   ur5_manipulability: 113 operations (5 cos, 5 sin)
  *   ur5_manipulability_trans: 108 operations (5 cos, 5 sin)
  *   ur5_ikine: 343 operations (5 acos, 15 atan2, 5 clamp_unit, 10 div_or, 4 residue_or, 30 wrap_angle)
- *   ur5_ikine_config: 131 operations (2 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 6 wrap_angle)
+ *   ur5_ikine_config: 127 operations (1 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 5 wrap_angle)
  *   ur5_ikine_nearest: calls ikine, then picks one row
  *   ur5_ikine_num: iterative (calls the functions above)
  * Checked by `kingen ur5_robot.urdf --base base_link --tip tool0 --check`: compiled and compared with kingen's

@@ -9,7 +9,7 @@
 #   manipulability: 113 operations (5 cos, 5 sin)
 #   manipulability_trans: 108 operations (5 cos, 5 sin)
 #   ikine: 343 operations (5 acos, 15 atan2, 5 clamp_unit, 10 div_or, 4 residue_or, 30 wrap_angle)
-#   ikine_config: 131 operations (2 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 6 wrap_angle)
+#   ikine_config: 127 operations (1 acos, 5 atan2, 2 clamp_unit, 6 div_or, 2 residue_or, 5 wrap_angle)
 #   ikine_nearest: calls ikine, then picks one row
 #   ikine_num: iterative (calls the functions above)
 # Checked by `kingen ur5_robot.urdf --base base_link --tip tool0 --check`: imported and compared with kingen's
@@ -1468,39 +1468,37 @@ def ikine_config(T, config):
     x0 = 1.5707963267948966 - 1.5707963267948966*sigma[1]
     x1 = 0.09465*sigma[1]
     w_0 = T[3] - 0.0823*T[2]
-    x2 = -1.0*w_0
     w_1 = T[7] - 0.0823*T[6]
-    x3 = (1.0*w_0*w_0 + 1.0*w_1*w_1)**0.5
-    x4 = 1.0*w_1
-    x5 = (((x4)/(x3)) if (x3 != 0.0) else (1.0))
-    x6 = (((x2)/(x3)) if (x3 != 0.0) else (0.0))
+    x2 = (1.0*w_0*w_0 + 1.0*w_1*w_1)**0.5
+    x3 = (((1.0*w_1)/(x2)) if (x2 != 0.0) else (1.0))
+    x4 = (((-1.0*w_0)/(x2)) if (x2 != 0.0) else (0.0))
     w_2 = T[11] - 0.0823*T[10]
-    cq1_a = ((((-1.0) if (0.10915/(1e-300 + x3) < -1.0) else (((1.0) if (0.10915/(1e-300 + x3) > 1.0) else (0.10915/(1e-300 + x3)))))) if (abs(0.10915/(1e-300 + x3)) <= 1.0 + (1e-10)) else (math.nan))
-    x7 = sigma[0]*((1.0 + cq1_a)*(1.0 - cq1_a))**0.5
-    cq1 = cq1_a*x5 - x6*x7
-    sq1 = cq1_a*x6 + x5*x7
-    q1 = sigma[0]*math.acos(cq1_a) + math.atan2(x2, x4)
+    cq1_a = ((((-1.0) if (0.10915/(1e-300 + x2) < -1.0) else (((1.0) if (0.10915/(1e-300 + x2) > 1.0) else (0.10915/(1e-300 + x2)))))) if (abs(0.10915/(1e-300 + x2)) <= 1.0 + (1e-10)) else (math.nan))
+    x5 = sigma[0]*((1.0 + cq1_a)*(1.0 - cq1_a))**0.5
+    cq1 = cq1_a*x3 - x4*x5
+    sq1 = cq1_a*x4 + x3*x5
+    q1 = math.atan2(sq1, cq1)
     R_1 = -T[9]
     R_2 = -T[10]
     R_4 = cq1*T[5] - T[1]*sq1
     R_5 = cq1*T[6] - T[2]*sq1
     R_7 = cq1*T[1] + T[5]*sq1
     R_8 = cq1*T[2] + T[6]*sq1
-    x8 = R_2*R_2 + R_8*R_8
+    x6 = R_2*R_2 + R_8*R_8
     u_0 = cq1*w_0 + sq1*w_1
-    x9 = ((R_2) if (x8 > (1e-22)) else (-u_0))
+    x7 = ((R_2) if (x6 > (1e-22)) else (-u_0))
     u_1 = 0.089159 - w_2
-    x10 = ((R_8) if (x8 > (1e-22)) else (u_1))
-    rpsi = (x10*x10 + x9*x9)**0.5
-    cpsi_0 = (((x10)/(rpsi)) if (rpsi != 0.0) else (1.0))
-    spsi_0 = (((x9)/(rpsi)) if (rpsi != 0.0) else (0.0))
+    x8 = ((R_8) if (x6 > (1e-22)) else (u_1))
+    rpsi = (x7*x7 + x8*x8)**0.5
+    cpsi_0 = (((x8)/(rpsi)) if (rpsi != 0.0) else (1.0))
+    spsi_0 = (((x7)/(rpsi)) if (rpsi != 0.0) else (0.0))
     cpsi = cpsi_0
     spsi = spsi_0
-    x11 = R_2*spsi + R_8*cpsi
+    x9 = R_2*spsi + R_8*cpsi
     psi = math.atan2(spsi, cpsi)
-    rq5_n = (R_5*R_5 + x11*x11)**0.5
+    rq5_n = (R_5*R_5 + x9*x9)**0.5
     cq5_n_0 = (((R_5)/(rq5_n)) if (rq5_n != 0.0) else (1.0))
-    sq5_n_0 = (((x11)/(rq5_n)) if (rq5_n != 0.0) else (0.0))
+    sq5_n_0 = (((x9)/(rq5_n)) if (rq5_n != 0.0) else (0.0))
     cq5_n = cq5_n_0
     sq5_n = sq5_n_0
     q5_n = math.atan2(sq5_n, cq5_n)
@@ -1511,14 +1509,14 @@ def ikine_config(T, config):
     v_2 = u_0 + spsi*x1
     cq3_a = ((((-1.0) if (-1.0032169234806734 + 2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 < -1.0) else (((1.0) if (-1.0032169234806734 + 2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2 > 1.0) else (-1.0032169234806734 + 2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2))))) if (abs(-1.0032169234806734 + 2.99928766917857*v_0*v_0 + 2.99928766917857*v_2*v_2) <= 1.0 + (1e-10)) else (math.nan))
     cq3 = cq3_a
-    x12 = 0.39225*cq3
+    x10 = 0.39225*cq3
     sq3 = sigma[2]*((1.0 + cq3_a)*(1.0 - cq3_a))**0.5
-    x13 = 0.39225*sq3
+    x11 = 0.39225*sq3
     q3 = sigma[2]*math.acos(cq3_a)
-    x14 = ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))
-    q2 = math.atan2(0.425*v_0 + v_0*x12 - v_2*x13, 0.425*v_2 + v_0*x13 + v_2*x12)
-    q4 = -q2 - x14 + ((psi + x0 - 6.283185307179586) if (psi + x0 > 3.141592653589793) else (((psi + x0 + 6.283185307179586) if (psi + x0 <= -3.141592653589793) else (psi + x0))))
-    q = [((q1 - 6.283185307179586) if (q1 > 3.141592653589793) else (((q1 + 6.283185307179586) if (q1 <= -3.141592653589793) else (q1)))), q2, x14, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
+    x12 = ((q3 - 6.283185307179586) if (q3 > 3.141592653589793) else (((q3 + 6.283185307179586) if (q3 <= -3.141592653589793) else (q3))))
+    q2 = math.atan2(0.425*v_0 + v_0*x10 - v_2*x11, 0.425*v_2 + v_0*x11 + v_2*x10)
+    q4 = -q2 - x12 + ((psi + x0 - 6.283185307179586) if (psi + x0 > 3.141592653589793) else (((psi + x0 + 6.283185307179586) if (psi + x0 <= -3.141592653589793) else (psi + x0))))
+    q = [q1, q2, x12, ((q4 - 6.283185307179586) if (q4 > 3.141592653589793) else (((q4 + 6.283185307179586) if (q4 <= -3.141592653589793) else (q4)))), ((q5 - 6.283185307179586) if (q5 > 3.141592653589793) else (((q5 + 6.283185307179586) if (q5 <= -3.141592653589793) else (q5)))), ((q6 - 6.283185307179586) if (q6 > 3.141592653589793) else (((q6 + 6.283185307179586) if (q6 <= -3.141592653589793) else (q6))))]
     return q if all(math.isfinite(v) for v in q) else [math.nan] * DOF
 
 _PI = 3.141592653589793
