@@ -228,18 +228,20 @@ def call(built: Built, fname: str, inputs: Sequence[np.ndarray],
     m = len(inputs[0])
     ins = [np.ascontiguousarray(np.asarray(x, dtype=float).reshape(m, -1), dtype=dtype)
            for x in inputs]
-    in_bufs = [ffi.new(f"{ctype}[]", x.shape[1]) for x in ins]
+    # each call reads its row of the inputs in place (the parameters are const)
+    starts = [ffi.cast(f"{ctype} *", ffi.from_buffer(x)) for x in ins]
+    widths = [x.shape[1] for x in ins]
     out_bufs = [ffi.new(f"{ctype}[]", int(np.prod(s))) for s in outputs]
     # cast to the declared parameter types (e.g. double (*)[6] for q[8][6])
     types = ffi.typeof(fn).args[len(ins) + len(extra):]
     out_args = [ffi.cast(ty, b) for ty, b in zip(types, out_bufs, strict=True)]
     outs = [np.empty((m, *s)) for s in outputs]
+    views = [np.frombuffer(ffi.buffer(b), dtype=dtype).reshape(o.shape[1:])
+             for o, b in zip(outs, out_bufs, strict=True)]
     rets = np.zeros(m)
     for k in range(m):
-        for buf, x in zip(in_bufs, ins, strict=True):
-            ffi.memmove(buf, x[k].tobytes(), x.shape[1] * x.itemsize)
-        r = fn(*in_bufs, *extra, *out_args)
+        r = fn(*[p + k * w for p, w in zip(starts, widths, strict=True)], *extra, *out_args)
         rets[k] = 0 if r is None else r
-        for o, b in zip(outs, out_bufs, strict=True):
-            o[k] = np.frombuffer(ffi.buffer(b), dtype=dtype).reshape(o.shape[1:])
+        for o, v in zip(outs, views, strict=True):
+            o[k] = v
     return outs, rets

@@ -45,8 +45,16 @@ def fold_constants(expr: sp.Expr, memo: dict | None = None) -> sp.Expr:
     of a number (C99 has no M_PI, M_SQRT2). `memo` may be shared between calls over
     expressions with common parts (each distinct subexpression is folded once).
     """
+    return fold_all([expr], memo)[0]
+
+
+def fold_all(exprs, memo: dict | None = None) -> list[sp.Expr]:
+    """`fold_constants` of each of `exprs`, under one `distribute(False)` (entering and
+    leaving it clears sympy's cache: once per expression was a tenth of the Jacobians'
+    lowering), sharing `memo`."""
+    memo = {} if memo is None else memo
     with distribute(False):  # keep 0.4318*(a + b) a product, as the chain built it
-        return _fold(sp.sympify(expr), {} if memo is None else memo)[0]
+        return [_fold(sp.sympify(e), memo)[0] for e in exprs]
 
 
 def dag_replace(e: sp.Basic, query, value, memo: dict) -> sp.Basic:
@@ -131,7 +139,7 @@ def fkine_function(robot: Robot) -> ir.Function:
     """T = fkine(q): the pose of the tool in the world frame, base and tool included."""
     shape = robot.pose_shape
     memo: dict = {}
-    pose, sums = angle_sums([fold_constants(e, memo) for e in fkine_sym(robot)])
+    pose, sums = angle_sums(fold_all(fkine_sym(robot), memo))
     return ir.build(
         "fkine",
         f"Pose of the tool frame, base and tool included: {shape[0]}x{shape[1]} homogeneous "

@@ -23,7 +23,7 @@ from ...kinematics.ikine.solution import (
 )
 from ...kinematics.ikine.wrist import wrist_joints
 from .. import ir
-from .fkine import angle_sums, fold_constants, joint_input
+from .fkine import angle_sums, fold_all, fold_constants, joint_input
 
 
 def _target_array(sol: Solution) -> ir.Array:
@@ -34,12 +34,16 @@ def _target_array(sol: Solution) -> ir.Array:
 
 def _definitions(sol: Solution, config: int | None,
                  invariant: dict[sp.Symbol, set[int]] | None = None,
+                 memo: dict | None = None,
                  ) -> tuple[list[tuple[sp.Symbol, sp.Expr]], dict[sp.Symbol, sp.Symbol]]:
     """Step definitions for one configuration (or with σ symbols, config None), renaming
     each step symbol by the branch signs it depends on so configurations share steps.
     A step in `invariant` does not depend on the signs listed there (`branch_invariant`):
     its name omits them, and the configuration with those signs + defines it (the
-    callers define configurations in increasing order of their σ bits)."""
+    callers define configurations in increasing order of their σ bits). `memo` carries
+    the substituted steps from one configuration's call to the next: a step's definition
+    depends only on the signs and step names it contains, which most configurations
+    share."""
     depends: dict[sp.Symbol, set[int]] = {}
     for st in sol.steps:
         dep = {k for k, s in enumerate(sol.sigmas) if st.expr.has(s)}
@@ -48,18 +52,27 @@ def _definitions(sol: Solution, config: int | None,
         depends[st.symbol] = dep - (invariant or {}).get(st.symbol, set())
     defs: list[tuple[sp.Symbol, sp.Expr]] = []
     names: dict[sp.Symbol, sp.Symbol] = {}
-    for st in sol.steps:
-        dep = sorted(depends[st.symbol])
-        if config is None or not dep:
-            new = st.symbol
-        else:
-            tag = "".join(("m" if config >> k & 1 else "p") for k in dep)
-            new = sp.Symbol(f"{st.symbol.name}_{tag}", real=True)
-        names[st.symbol] = new
-        sig = {} if config is None else {s: (-1 if config >> k & 1 else 1)
-                                         for k, s in enumerate(sol.sigmas)}
-        with distribute(False):  # keep 0.43*(c1*px + s1*py) a product (shared)
-            defs.append((new, st.expr.xreplace(sig).xreplace(names)))
+    memo = {} if memo is None else memo
+    sig = {} if config is None else {s: (-1 if config >> k & 1 else 1)
+                                     for k, s in enumerate(sol.sigmas)}
+    # one distribute(False) for all steps: entering and leaving it clears sympy's cache
+    with distribute(False):  # keep 0.43*(c1*px + s1*py) a product (shared)
+        for st in sol.steps:
+            dep = sorted(depends[st.symbol])
+            if config is None or not dep:
+                new = st.symbol
+            else:
+                tag = "".join(("m" if config >> k & 1 else "p") for k in dep)
+                new = sp.Symbol(f"{st.symbol.name}_{tag}", real=True)
+            names[st.symbol] = new
+            free = st.expr.free_symbols
+            key = (st.expr, tuple(sorted(((s, v) for s, v in sig.items() if s in free),
+                                         key=lambda sv: sv[0].name)),
+                   tuple(sorted(((s, v) for s, v in names.items() if s in free),
+                                key=lambda sv: sv[0].name)))
+            if key not in memo:
+                memo[key] = st.expr.xreplace(sig).xreplace(names)
+            defs.append((new, memo[key]))
     return defs, names
 
 
@@ -75,8 +88,9 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
     rows = []
     flip = flip_branch(sol)
     by_bits: dict[int, list[sp.Expr]] = {}
+    steps_memo: dict = {}
     for bits in sorted(range(sol.nsol), key=lambda b: (flip is not None and b >> flip & 1, b)):
-        defs, names = _definitions(sol, bits, invariant)
+        defs, names = _definitions(sol, bits, invariant, steps_memo)
         for sym, e in defs:
             seen.setdefault(sym, e)
         vals = joint_values(sol, bits)
@@ -91,23 +105,22 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
         by_bits[bits] = row
     for cfg in range(sol.nsol):
         rows += by_bits[sigma_bits(sol, cfg)]
-    defs_all = [(s, fold_constants(e, memo)) for s, e in seen.items()]
+    defs_all = list(zip(seen, fold_all(list(seen.values()), memo), strict=True))
     qarr = ir.Array("q", (sol.nsol, robot.n), "solutions, one row per configuration")
     doc = (f"All {sol.nsol} closed-form solutions for a {TARGET_DOC[sol.target]}: row k is "
            "configuration k, invalid rows are NaN.")  # each language says what it returns
-    f_all = ir.build("ikine", doc, inputs, [(qarr, [fold_constants(r, memo) for r in rows])],
-                     defs_all)
+    f_all = ir.build("ikine", doc, inputs, [(qarr, fold_all(rows, memo))], defs_all)
     f_all.kind = "ikine"
     # one configuration: σ as inputs
-    defs, names = _definitions(sol, None)
+    defs, names = _definitions(sol, None, memo=steps_memo)
     vals = joint_values_sigma(sol)
     sig_arr = ir.Array("sigma", (len(sol.sigmas),), "branch signs")
     q1 = ir.Array("q", (robot.n,), "the solution")
     doc1 = "One configuration (bit k of `config` set selects the − branch of σ(k+1))."
     f_one = ir.build("ikine_config", doc1, inputs + [(sig_arr, sol.sigmas)],
-                     [(q1, [fold_constants(vals[j].xreplace(names), memo)
-                             for j in range(robot.n)])],
-                     [(s, fold_constants(e, memo)) for s, e in defs])
+                     [(q1, fold_all([vals[j].xreplace(names) for j in range(robot.n)], memo))],
+                     list(zip([s for s, _ in defs], fold_all([e for _, e in defs], memo),
+                              strict=True)))
     f_one.kind = "ikine_config"
     extra = {"nsol": sol.nsol, "target": sol.target, "cls": sol.cls,
              "branches": sol.branches, "target_doc": TARGET_DOC[sol.target],

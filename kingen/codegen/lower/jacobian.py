@@ -21,22 +21,26 @@ import sympy as sp
 from ...kinematics.jacobian import flat, kinematics, row_names, task_rows
 from ...model.values import Robot
 from .. import ir
-from .fkine import angle_sums, fold_constants, joint_input
+from .fkine import angle_sums, fold_all, joint_input
 
 
 def _build(robot: Robot, name: str, doc: str, outputs: list[tuple[ir.Array, list[sp.Expr]]],
-           kind: str = "jacobian", extra: dict | None = None) -> ir.Function:
-    """Fold constants, angle sums over all outputs, one CSE: as `fkine_function` does."""
+           kind: str = "jacobian", extra: dict | None = None,
+           memo: dict | None = None) -> ir.Function:
+    """Fold constants, angle sums over all outputs, one CSE: as `fkine_function` does.
+    `memo`: the folded subexpressions, shared by every build of the model (the columns
+    and the equal forms share the FK's suffix products: fold each part once)."""
     sizes = [len(exprs) for _, exprs in outputs]
-    memo: dict = {}  # the columns share the FK's suffix products: fold each part once
-    flat = [fold_constants(e, memo) for _, exprs in outputs for e in exprs]
+    memo = {} if memo is None else memo
+    flat = fold_all([e for _, exprs in outputs for e in exprs], memo)
     flat, sums = angle_sums(flat)
     outs, k = [], 0
     for (arr, _), n in zip(outputs, sizes, strict=True):
         outs.append((arr, flat[k:k + n]))
         k += n
     fn = ir.build(name, doc, [joint_input(robot)], outs,
-                  definitions=[(sym, fold_constants(e, memo)) for sym, e in sums])
+                  definitions=list(zip([sym for sym, _ in sums],
+                                       fold_all([e for _, e in sums], memo), strict=True)))
     fn.kind = kind
     # (a Jacobian constant for the model still reads q: the NaN guard every function has)
     fn.extra = dict(extra or {})
@@ -44,12 +48,13 @@ def _build(robot: Robot, name: str, doc: str, outputs: list[tuple[ir.Array, list
 
 
 def _cheapest(robot: Robot, forms: list, name: str, doc: str, outputs, rows: int,
-              kind: str = "jacobian", extra: dict | None = None) -> tuple[ir.Function, list]:
+              kind: str = "jacobian", extra: dict | None = None,
+              memo: dict | None = None) -> tuple[ir.Function, list]:
     """Build with each of the equal `forms` (first `rows` rows); keep the one with fewer
     operations (ties: the first). `outputs(J)` gives the output list."""
     best = None
     for form in forms:
-        fn = _build(robot, name, doc, outputs(form[:rows]), kind, extra)
+        fn = _build(robot, name, doc, outputs(form[:rows]), kind, extra, memo)
         if best is None or fn.operation_count() < best[0].operation_count():
             best = (fn, form)
     assert best is not None
@@ -63,6 +68,7 @@ def functions(robot: Robot) -> list[ir.Function]:
     one with fewer operations after CSE is kept (deterministic: ties keep the first).
     """
     kin = kinematics(robot)
+    memo: dict = {}  # folded subexpressions, shared by all the builds below
     n, rows = robot.n, task_rows(robot)
     shape = robot.pose_shape
     names = row_names(robot)
@@ -74,16 +80,16 @@ def functions(robot: Robot) -> list[ir.Function]:
     j0, j0_form = _cheapest(
         robot, world, "jacob0",
         f"World-frame Jacobian, base and tool included: {rows}x{n} row-major, rows "
-        f"{names}; J[{n}*row + joint].", lambda J: [(jarr, flat(J))], rows)
+        f"{names}; J[{n}*row + joint].", lambda J: [(jarr, flat(J))], rows, memo=memo)
     je, je_form = _cheapest(
         robot, tool, "jacobe",
         f"End-effector-frame Jacobian (velocities in the tool frame): {rows}x{n} "
-        f"row-major, rows {names}.", lambda J: [(jarr, flat(J))], rows)
+        f"row-major, rows {names}.", lambda J: [(jarr, flat(J))], rows, memo=memo)
     fkj, _ = _cheapest(
         robot, world, "fkine_jacob0",
         f"Pose T ({shape[0]}x{shape[1]}, as fkine) and world-frame Jacobian J ({rows}x{n}, "
         "as jacob0) in one pass.", lambda J: [(tarr, list(kin.pose)), (jarr, flat(J))],
-        rows, kind="multi")
+        rows, kind="multi", memo=memo)
     fns = [j0, je, fkj]
     ntrans = 2 if robot.planar else 3
     for fname, nrows, what in (("manipulability", rows, "all rows"),
@@ -104,6 +110,6 @@ def functions(robot: Robot) -> list[ir.Function]:
             continue
         fn, _ = _cheapest(robot, [j0_form, je_form], fname, doc,
                           lambda J, arr=arr: [(arr, flat(J))], nrows, kind="manipulability",
-                          extra=extra)
+                          extra=extra, memo=memo)
         fns.append(fn)
     return fns
