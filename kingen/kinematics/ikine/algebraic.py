@@ -141,8 +141,10 @@ def _unit_signs(e: sp.Expr, sigmas: list[sp.Symbol]) -> sp.Expr:
     would cost a division per call (and print a double literal in float code)."""
     if not any(e.has(s) for s in sigmas):
         return e
-    return sp.simplify(e.xreplace({sp.Abs(s): 1 for s in sigmas})
-                       .xreplace({s**2: 1 for s in sigmas}))
+    e = e.xreplace({sp.Abs(s): 1 for s in sigmas}).xreplace({s**2: 1 for s in sigmas})
+    if all(f.is_Number or f in sigmas for f in sp.Mul.make_args(e)):
+        return e  # k·σ already (simplify returns it as it is, after 0.1 s)
+    return sp.simplify(e)
 
 
 def algebraic_trig(sol: Solution) -> Solution:
