@@ -21,7 +21,9 @@ inflated and noisy; compare within one run): `--lang all --real both` of chain14
 28.8 and 30.3 s on main and 8.1 and 7.3 s with the DAG-walking lowering, alternating in
 one session (3.5-4.1x); puma560 7.5 s -> 6.5 s. Full table after: startup 1.74 s,
 chain2 2.31, chain6 4.52, chain10 5.70, chain12 6.67, chain16 9.15 s (k = 0.77 over
-N >= 6; before 49.2 s at 16 joints, k = 2.51); --check of puma560 20.0 s.
+N >= 6; before 49.2 s at 16 joints, k = 2.51); --check of puma560 20.0 s. On 2026-12-24
+(load 3-5, `--lang all --real both`): puma560 3.5-3.8 s, chain16 4.4-4.5 s, --check of
+puma560 10.8-11.0 s and ur5 10.5-11.2 s (docs/benchmarks.md, "Generation time").
 
 Benchmarks print figures; they do not fail: the last columns say PASS or MISS against
 the targets of the issue (≤ 3 s CPU for `--lang all` up to 16 joints, ≤ 10 s for
