@@ -26,7 +26,7 @@ from ...kinematics.ikine.solution import (
 )
 from ...kinematics.ikine.wrist import wrist_joints
 from .. import ir
-from .fkine import angle_sums, fold_constants, joint_input
+from .fkine import angle_sums, fold_all, fold_constants, joint_input
 
 
 def _target_array(sol: Solution) -> ir.Array:
@@ -38,6 +38,7 @@ def _target_array(sol: Solution) -> ir.Array:
 def _definitions(sol: Solution, config: int | None,
                  invariant: dict[sp.Symbol, set[int]] | None = None,
                  mirror: dict[sp.Symbol, dict[int, str]] | None = None,
+                 memo: dict | None = None,
                  ) -> tuple[list[tuple[sp.Symbol, sp.Expr]], dict[sp.Symbol, sp.Symbol]]:
     """Step definitions for one configuration (or with σ symbols, config None), renaming
     each step symbol by the branch signs it depends on so configurations share steps.
@@ -45,7 +46,10 @@ def _definitions(sol: Solution, config: int | None,
     its name omits them, and the configuration with those signs + defines it (the
     callers define configurations in increasing order of their σ bits). An angle in
     `mirror` (`branch_mirror`) with a listed sign − is the mirror image of its value
-    with that sign +, defined there (−φ, π − φ, φ + π: no atan2)."""
+    with that sign +, defined there (−φ, π − φ, φ + π: no atan2). `memo` carries the
+    substituted steps from one configuration's call to the next: a step's definition
+    depends only on the signs and step names it contains, which most configurations
+    share."""
     depends: dict[sp.Symbol, set[int]] = {}
     for st in sol.steps:
         dep = {k for k, s in enumerate(sol.sigmas) if st.expr.has(s)}
@@ -62,20 +66,30 @@ def _definitions(sol: Solution, config: int | None,
 
     defs: list[tuple[sp.Symbol, sp.Expr]] = []
     names: dict[sp.Symbol, sp.Symbol] = {}
-    for st in sol.steps:
-        new = tagged(st.symbol, config or 0)
-        names[st.symbol] = new
-        flipped = [k for k in sorted((mirror or {}).get(st.symbol, {}))
-                   if config is not None and config >> k & 1 and k in depends[st.symbol]]
-        if flipped:
-            k = flipped[0]
-            base = tagged(st.symbol, config & ~(1 << k))
-            defs.append((new, _mirrored(mirror[st.symbol][k], base)))
-            continue
-        sig = {} if config is None else {s: (-1 if config >> k & 1 else 1)
-                                         for k, s in enumerate(sol.sigmas)}
-        with distribute(False):  # keep 0.43*(c1*px + s1*py) a product (shared)
-            defs.append((new, st.expr.xreplace(sig).xreplace(names)))
+    memo = {} if memo is None else memo
+    sig = {} if config is None else {s: (-1 if config >> k & 1 else 1)
+                                     for k, s in enumerate(sol.sigmas)}
+    # one distribute(False) for all steps: entering and leaving it clears sympy's cache
+    with distribute(False):  # keep 0.43*(c1*px + s1*py) a product (shared)
+        for st in sol.steps:
+            new = tagged(st.symbol, config or 0)
+            names[st.symbol] = new
+            flipped = [k for k in sorted((mirror or {}).get(st.symbol, {}))
+                       if config is not None and config >> k & 1 and k in depends[st.symbol]]
+            if flipped:
+                k = flipped[0]
+                base = tagged(st.symbol, config & ~(1 << k))
+                with distribute(True):  # as the mirrored angle is built everywhere else
+                    defs.append((new, _mirrored(mirror[st.symbol][k], base)))
+                continue
+            free = st.expr.free_symbols
+            key = (st.expr, tuple(sorted(((s, v) for s, v in sig.items() if s in free),
+                                         key=lambda sv: sv[0].name)),
+                   tuple(sorted(((s, v) for s, v in names.items() if s in free),
+                                key=lambda sv: sv[0].name)))
+            if key not in memo:
+                memo[key] = st.expr.xreplace(sig).xreplace(names)
+            defs.append((new, memo[key]))
     return defs, names
 
 
@@ -120,8 +134,9 @@ def _all_rows(sol: Solution, flip: int | None, mirror: dict | None = None,
     invariant = branch_invariant(sol)
     seen: dict[sp.Symbol, sp.Expr] = {}
     by_bits: dict[int, list[sp.Expr]] = {}
+    steps_memo: dict = {}
     for bits in sorted(range(sol.nsol), key=lambda b: (flip is not None and b >> flip & 1, b)):
-        defs, names = _definitions(sol, bits, invariant, mirror)
+        defs, names = _definitions(sol, bits, invariant, mirror, steps_memo)
         for sym, e in defs:
             seen.setdefault(sym, e)
         vals = joint_values(sol, bits)
@@ -161,12 +176,11 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
             seen, by_bits = seen2, by_bits2
     for cfg in range(sol.nsol):
         rows += by_bits[sigma_bits(sol, cfg)]
-    defs_all = [(s, fold_constants(e, memo)) for s, e in seen.items()]
+    defs_all = list(zip(seen, fold_all(list(seen.values()), memo), strict=True))
     qarr = ir.Array("q", (sol.nsol, robot.n), "solutions, one row per configuration")
     doc = (f"All {sol.nsol} closed-form solutions for a {TARGET_DOC[sol.target]}: row k is "
            "configuration k, invalid rows are NaN.")  # each language says what it returns
-    f_all = ir.build("ikine", doc, inputs, [(qarr, [fold_constants(r, memo) for r in rows])],
-                     defs_all)
+    f_all = ir.build("ikine", doc, inputs, [(qarr, fold_all(rows, memo))], defs_all)
     f_all.kind = "ikine"
     # one configuration: σ as inputs; a joint value of fewer library calls where there is
     # one (`Step.single`: what the branches share costs more when only one is computed)
@@ -178,9 +192,9 @@ def ikine_functions(sol: Solution) -> list[ir.Function]:
     q1 = ir.Array("q", (robot.n,), "the solution")
     doc1 = "One configuration (bit k of `config` set selects the − branch of σ(k+1))."
     f_one = ir.build("ikine_config", doc1, inputs + [(sig_arr, sol.sigmas)],
-                     [(q1, [fold_constants(vals[j].xreplace(names), memo)
-                             for j in range(robot.n)])],
-                     [(s, fold_constants(e, memo)) for s, e in defs])
+                     [(q1, fold_all([vals[j].xreplace(names) for j in range(robot.n)], memo))],
+                     list(zip([s for s, _ in defs], fold_all([e for _, e in defs], memo),
+                              strict=True)))
     f_one.kind = "ikine_config"
     extra = {"nsol": sol.nsol, "target": sol.target, "cls": sol.cls,
              "branches": sol.branches, "target_doc": TARGET_DOC[sol.target],
