@@ -644,6 +644,22 @@ def test_dh_model_is_regrouped():
         assert _close(reference.fkine(back, Q), reference.fkine(robot, Q), 1e-12)
 
 
+def test_factor_takes_a_loaded_model():
+    """`kingen.factor(robot)` factorises a loaded model as `kingen factor MODEL.yaml` does
+    (it raised TypeError: unhashable Robot); anything else is a TypeError saying what it
+    takes."""
+    Q = np.random.default_rng(5).uniform(-3, 3, (200, 6))
+    for name in ("puma560_ets", "puma560"):
+        robot = load(ROOT / "models" / f"{name}.yaml")
+        for conv in ("standard", "modified"):
+            f = kingen.factor(robot, conv)
+            assert f.convention == conv and len(f.links) == 6
+            env = {s.name: float(v) for s, v in robot.parameters.items()}
+            assert _close(fact_fk(f, Q, env), reference.fkine(robot, Q), 1e-12)
+    with pytest.raises(TypeError, match="takes an ETS, an ETS string or a Robot"):
+        kingen.factor(3.0)
+
+
 def test_to_robot_and_rtb():
     f = F.factor(ets(LEG))
     robot = f.to_robot("leg", {"L1": 0.1, "L2": 0.1})

@@ -1077,18 +1077,24 @@ def _dhlink(j: _Joint, prm: _Params, a: _Lin, alpha: _Ang) -> DHLink:
                   offset=prm.beta.wrap().expr(), flip=j.flip)
 
 
-def factor(ets: ETS | str, convention: str = "standard") -> Factorisation:
+def factor(ets: ETS | str | Robot, convention: str = "standard") -> Factorisation:
     """Factorise `ets` into DH links, base and tool, exactly and symbolically.
 
     ``ets(q) = base · A_1 ⋯ A_N · tool`` with standard links ``Rz(θ) Tz(d) Tx(a) Rx(α)``
     or modified links ``Rx(α_{j-1}) Tx(a_{j-1}) Rz(θ) Tz(d)``; a planar ETS gives planar
-    DH (α = d = 0).  A string is parsed as a spatial ETS with its names as real symbols.
+    DH (α = d = 0).  A string is parsed as a spatial ETS with its names as real symbols;
+    a `Robot` is `convert`-ed (an ETS robot factorised with its base and tool folded in).
     Raises `ModelError` naming the element when no factorisation exists for every value
     of the constants. `kingen.factor` (`kingen.verify.factor.factor`) also checks the
     result numerically against the numpy reference before it returns it.
     """
+    if isinstance(ets, Robot):  # a loaded model: as `kingen factor MODEL.yaml` does
+        return convert(ets, convention)
     if isinstance(ets, str):
         ets = parse_ets(ets, resolve=lambda name, col: sp.Symbol(name, real=True))
+    if not isinstance(ets, ETS):
+        raise TypeError(f"factor() takes an ETS, an ETS string or a Robot, not "
+                        f"{type(ets).__name__}")
     if convention not in CONVENTIONS:
         raise ModelError(f"unknown DH convention {convention!r}: expected standard or modified")
     core = _core(ets)

@@ -42,7 +42,7 @@ def check_factorisation(f: Factorisation, samples: int = 6) -> None:
                          f"check (max error {err:.2e}); please report this ETS")
 
 
-def factor(ets: ETS | str, convention: str = "standard") -> Factorisation:
+def factor(ets: ETS | str | Robot, convention: str = "standard") -> Factorisation:
     """`kingen.kinematics.factor.factor`, checked numerically before it is returned."""
     f = _factor.factor(ets, convention)
     check_factorisation(f)
