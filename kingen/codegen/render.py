@@ -60,36 +60,17 @@ def _template_root():
     return here if (here / "c" / "header.h.j2").is_file() else resources.files("kingen.templates")
 
 
-class _SharedCode(jinja2.BytecodeCache):
-    """The compiled code of each template, kept in memory and shared by the environments
-    (double and float C differ only in their `num` filter, which a compiled template
-    looks up when it is loaded): each template is compiled once per process."""
-
-    def __init__(self) -> None:
-        self.codes: dict[str, tuple[str, object]] = {}
-
-    def load_bytecode(self, bucket: jinja2.bccache.Bucket) -> None:
-        got = self.codes.get(bucket.key)
-        if got is not None and got[0] == bucket.checksum:
-            bucket.code = got[1]
-
-    def dump_bytecode(self, bucket: jinja2.bccache.Bucket) -> None:
-        self.codes[bucket.key] = (bucket.checksum, bucket.code)
-
-
-_CODE = _SharedCode()
-
-
 @functools.lru_cache(maxsize=8)
 def environment(literal: Callable[[float], str]) -> jinja2.Environment:
     """The templates' environment; the `num` filter spells a number as `literal` does.
-    One per `literal`, each template compiled once per process for all of them
-    (compiling them was a third of rendering)."""
+    One per `literal`, so that each template is compiled once per process (compiling
+    them was a third of rendering). Not shared between literals: jinja's optimiser folds
+    `{{ 0.0|num }}` into the compiled code, so double and float code differ there."""
     root = _template_root()
     loader = jinja2.FunctionLoader(lambda name: (root / name).read_text(encoding="utf-8"))
     env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
                              keep_trailing_newline=True, trim_blocks=True,
-                             lstrip_blocks=True, autoescape=False, bytecode_cache=_CODE)
+                             lstrip_blocks=True, autoescape=False)
     env.filters["num"] = literal
     # hand-written runtime sources (templates/<lang>/runtime/), pasted verbatim; read once
     # per process, like the templates
