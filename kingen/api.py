@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import signal
 import threading
+from collections import OrderedDict
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import replace
@@ -101,7 +102,8 @@ def generate(robot: Robot, langs: Sequence[str] = backends.LANGUAGES,
     return emit.render(robot, _lowered(robot), backends.select(langs, reals, batch))
 
 
-_lowered_cache: dict[str, list] = {}
+_lowered_cache: OrderedDict[str, list] = OrderedDict()
+_LOWERED_KEEP = 64  # least recently used first out (a lowering is ~1 MB of IR)
 
 
 def _lowered(robot: Robot) -> list:
@@ -109,9 +111,13 @@ def _lowered(robot: Robot) -> list:
     `solve_ik` is: the IR holds no name, and rendering reads it without changing it, so
     every language and number type renders from one lowering."""
     key = robot.fingerprint()
-    if key not in _lowered_cache:
-        if len(_lowered_cache) > 32:
-            _lowered_cache.clear()
+    if key in _lowered_cache:
+        _lowered_cache.move_to_end(key)
+    else:
+        # evict the least recently used (clearing all at once re-lowered the models a
+        # long-running process, e.g. a test worker, keeps coming back to)
+        while len(_lowered_cache) >= _LOWERED_KEEP:
+            _lowered_cache.popitem(last=False)
         _lowered_cache[key] = lower.functions(robot, closed_form(robot))
     return list(_lowered_cache[key])
 
