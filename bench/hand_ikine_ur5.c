@@ -36,7 +36,8 @@
  *
  * 14 atan2, 6 acos and 7 sqrt (inline sqrtsd) for all 8 solutions, no other libm call;
  * 5 atan2, 2 acos and 3 sqrt for one. (glibc's acos costs about half an atan2: ~70
- * against ~140 instructions here.)
+ * against ~140 instructions here.) Each atan2 is `angle`, from atan as the generated
+ * code's kg_atan2, so that both pay the same library cost.
  * Same signatures, NaN rows and return values as the kingen-generated ur5_ikine and
  * ur5_ikine_config; configuration numbering: bit 0 shoulder (K > 0, K < 0), bit 1 wrist
  * (s5 > 0, s5 < 0), bit 2 elbow (s3 > 0, s3 < 0). No validation of the target (neither
@@ -61,6 +62,21 @@ int hand_ur5_ikine_config(const double T[16], unsigned config, double q[6]);
 #define D6 0.0823
 #define PI 3.141592653589793
 #define REACH 1e-10
+
+/* atan2 from atan of the smaller |.| over the larger, as the generated code's kg_atan2
+   (glibc's atan2 costs about twice its atan); the library's atan2 for |y| = |x| and NaN. */
+static inline double angle(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    if (ay < ax) {
+        const double a = atan(y / x);
+        return x > 0.0 ? a : copysign(PI, y) + a;
+    }
+    if (ax < ay) {
+        return copysign(0.5 * PI, y) - atan(x / y);
+    }
+    return atan2(y, x);
+}
 
 static double wrap(double a) /* one turn at most */
 {
@@ -125,14 +141,14 @@ static void shoulder(const double T[16], const reach_t *r, double k, shoulder_t 
     for (j = 0; j < 3; ++j) {
         x4[j] = c5 * (s6 * T[4 * j + 1] - c6 * T[4 * j]) + s5 * T[4 * j + 2];
     }
-    s->q1 = atan2(s1, c1);
+    s->q1 = angle(s1, c1);
     s->c1 = c1;
     s->s1 = s1;
     s->k = k;
     /* |q5|: acos as Hawkins (c5 within [-1, 1] up to rounding) */
     s->q5 = c5 < 1.0 ? (c5 > -1.0 ? acos(c5) : PI) : 0.0;
-    s->q6 = atan2(s6, c6);
-    s->q234 = atan2(-x4[2], c1 * x4[0] + s1 * x4[1]);
+    s->q6 = angle(s6, c6);
+    s->q234 = angle(-x4[2], c1 * x4[0] + s1 * x4[1]);
     /* D5 z4 for s5 > 0: its component along x1 and its z */
     s->zx = -D5 * (c1 * (s6 * T[0] + c6 * T[1]) + s1 * (s6 * T[4] + c6 * T[5]));
     s->zz = -D5 * (s6 * T[8] + c6 * T[9]);
@@ -162,8 +178,8 @@ static int elbow(const reach_t *r, const shoulder_t *s, double w,
         s3 = 0.0;
         g = c3 > 0.0 ? 0.0 : PI;
     }
-    phi = atan2(y, x);
-    beta = atan2(A3 * s3, A2 + A3 * c3);
+    phi = angle(y, x);
+    beta = angle(A3 * s3, A2 + A3 * c3);
     for (e = 0; e < 2; ++e) {
         double *row = qm ? (e ? qm : qp) : qp;
         if (!qm && e != minus) {
