@@ -1,12 +1,43 @@
-"""Fixtures: `path` runs a test once per evaluation path (see helpers.PATHS)."""
+"""Fixtures: `path` runs a test once per evaluation path (see helpers.PATHS). Tests of
+one shipped model share an xdist group, so that one worker derives and builds it."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
-from helpers import PATHS
+from helpers import MODELS, PATHS
+
+_NAMES = {m.stem for m in MODELS}
 
 
 @pytest.fixture(params=PATHS)
 def path(request) -> str:
     return request.param
+
+
+def _model_of(item: pytest.Item) -> str | None:
+    """The shipped model a parametrized test runs on (a model path or name among its
+    parameters, or its id), if any."""
+    spec = getattr(item, "callspec", None)
+    if spec is None:
+        return None
+    for value in spec.params.values():
+        if isinstance(value, Path) and value.stem in _NAMES:
+            return value.stem
+        if isinstance(value, str) and value in _NAMES:
+            return value
+    for part in spec.id.split("-"):
+        if part in _NAMES:
+            return part
+    return None
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    # with --dist loadgroup (pyproject's addopts) a group runs on one worker: the model's
+    # derivation, lowering and C builds are then made once, not once per worker
+    for item in items:
+        name = _model_of(item)
+        if name is not None:
+            item.add_marker(pytest.mark.xdist_group(name=name))
