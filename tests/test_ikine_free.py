@@ -67,7 +67,7 @@ def test_iiwa_locks_joint_3_by_default():
     assert sol.free == (2,) and sol.nsol == 8
     assert sol.cls == "free joint 3 (spherical wrist)"
     # the locked chain has 6 joints and joint 3's rotation as a constant in qfree
-    locked = locked_robot(load_model("iiwa14"), 2)
+    locked = locked_robot(load_model("iiwa14"), (2,))
     assert locked.n == 6 and "Rz(qfree)" in str(locked.chain)
 
 

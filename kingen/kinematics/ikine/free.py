@@ -61,16 +61,11 @@ def default_pairs(robot: Robot) -> list[tuple[int, int]]:
     return [tuple(sorted((a, b))) for i, a in enumerate(rank) for b in rank[i + 1:]]
 
 
-def _ks(k: int | tuple[int, ...]) -> tuple[int, ...]:
-    return (k,) if isinstance(k, int) else tuple(sorted(k))
-
-
-def locked_robot(robot: Robot, k: int | tuple[int, ...]) -> Robot:
-    """`robot` with joint `k` (0-based; or each joint of a tuple, in `free_symbols` order)
-    replaced by the constant transform of value ``qfree`` (``-qfree`` for a flipped joint;
-    its offset is a separate constant already), the joints after it renumbered, its limit
+def locked_robot(robot: Robot, ks: tuple[int, ...]) -> Robot:
+    """`robot` with each joint of `ks` (0-based, ascending: `free_symbols` order) replaced
+    by the constant transform of value ``qfree`` (``-qfree`` for a flipped joint; its
+    offset is a separate constant already), the joints after it renumbered, its limit
     dropped. The chain only: base and tool kept."""
-    ks = _ks(k)
     value = dict(zip(ks, free_symbols(len(ks)), strict=True))
     ets = []
     for e in robot.chain:
@@ -128,12 +123,11 @@ def inverted_samples(samples: _Samples, n: int) -> _Samples:
 Derive6 = Callable[[Robot, _Samples], Solution]
 
 
-def derive_locked(robot: Robot, k: int | tuple[int, ...], derive: Derive6) -> Solution:
-    """The free-joint solution of `robot` with joint `k` (0-based; a pair for an 8-joint
-    arm) free (IKError if the locked 6-joint chain fits no closed-form class);
-    `derive(chain, samples)`: the class dispatcher of 6-joint arms (`derive.derive`,
-    passed in: it dispatches here)."""
-    ks = _ks(k)
+def derive_locked(robot: Robot, ks: tuple[int, ...], derive: Derive6) -> Solution:
+    """The free-joint solution of `robot` with the joints `ks` (0-based, ascending; two
+    for an 8-joint arm) free (IKError if the locked 6-joint chain fits no closed-form
+    class); `derive(chain, samples)`: the class dispatcher of 6-joint arms
+    (`derive.derive`, passed in: it dispatches here)."""
     if robot.planar or robot.n - len(ks) != LOCKED_DOF:
         raise IKError(f"the free-joint class is for spatial arms of {LOCKED_DOF} joints plus "
                       f"their free ones, not {robot.n} joints with {len(ks)} free")
@@ -167,7 +161,7 @@ def derive_free(robot: Robot, free: tuple[int, ...] | None, derive: Derive6) -> 
     otherwise."""
     nfree = robot.n - LOCKED_DOF
     if free is not None:
-        order = [_ks(free)]
+        order = [tuple(sorted(free))]
     elif nfree == 1:
         order = [(k,) for k in DEFAULT_ORDER]
     else:
@@ -182,7 +176,7 @@ def derive_free(robot: Robot, free: tuple[int, ...] | None, derive: Derive6) -> 
             why.append(f"{_joints(ks)} locked (chain axes 1–6 = joints {arm}): {e.message}")
     arm = f"{robot.n}-joint arm"
     if free is not None:
-        raise IKError(f"{arm}, free {_joints(_ks(free))}: the 6-joint chain left has no "
+        raise IKError(f"{arm}, free {_joints(order[0])}: the 6-joint chain left has no "
                       f"closed form: {why[0]}")
     if nfree == 1:
         raise IKError(f"{arm}: locking any one joint leaves a 6-joint chain outside the "
