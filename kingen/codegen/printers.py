@@ -111,6 +111,12 @@ class _Guards:
         clamped = self._cond(f"{u} < -{one}", f"-{one}", self._cond(f"{u} > {one}", one, u))
         return self._cond(f"{fabs}({u}) <= {one} + ({tol})", clamped, self._nan())
 
+    POLY4 = "_kg_poly4_root"
+
+    def _print_poly4_root(self, expr) -> str:
+        """The k-th real root of a quartic: the file's helper (templates: `kg_poly4_root`)."""
+        return f"{self.POLY4}({', '.join(self._print(a) for a in expr.args)})"
+
     def _print_wrap_angle(self, expr) -> str:
         x = self._print(expr.args[0])
         pi, two = self._print(sp.Float(3.141592653589793)), self._print(sp.Float(6.283185307179586))
@@ -123,6 +129,7 @@ class CPrinter(_Guards, _Names, C99CodePrinter):
     atan, templates/c/source.c.j2: glibc's atan2 costs twice its atan)."""
 
     ATAN2 = "kg_atan2"
+    POLY4 = "kg_poly4_root"
 
     def _print_atan2(self, expr) -> str:
         y, x = (self._print(a) for a in expr.args)
@@ -225,6 +232,8 @@ class PythonPrinter(_Guards, _Names, PythonCodePrinter):
 
 class NumPyBatchPrinter(_Guards, _Names, NumPyPrinter):
     """Vectorised Python over numpy arrays (one joint per row of `q`)."""
+
+    POLY4 = "_kg_poly4_root_batch"
 
     def _cond(self, c: str, a: str, b: str) -> str:
         return f"numpy.where({c}, {a}, {b})"

@@ -8,6 +8,7 @@ domain (|u| = 1 + 1e-16 at a fully stretched arm). Each is an opaque sympy funct
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import sympy as sp
@@ -101,6 +102,111 @@ class residue_or(sp.Function):  # noqa: N801
         return _numeric(self, prec)
 
 
+class poly4_root(sp.Function):  # noqa: N801
+    """The k-th real root (0-based, ascending) of c4 t⁴ + c3 t³ + c2 t² + c1 t + c0, NaN
+    if it has fewer than k + 1 (or c4 = 0). Bounded work: the roots of p'' in closed form
+    split [−R, R] (R the Cauchy bound) into intervals where p' is monotone, each root of
+    p' is bracketed there, and each root of p between consecutive critical points, found
+    by Newton steps safeguarded by bisection (`poly4_roots`); a critical point where
+    |p| is rounding residue (≤ `POLY4_TANGENT` of its scale) is a double root.
+
+    Arguments: (k, c4, c3, c2, c1, c0)."""
+
+    nargs = 6
+
+    def _eval_evalf(self, prec):
+        return _numeric(self, prec)
+
+    def _sympystr(self, printer):
+        k, *c = (printer._print(a) for a in self.args)
+        return f"root{k}({', '.join(c)})"
+
+    def _latex(self, printer):
+        k, *c = (printer._print(a) for a in self.args)
+        return rf"\operatorname{{root}}_{{{k}}}\left({', '.join(c)}\right)"
+
+
+POLY4_TANGENT = 1e-12  # |p| at a critical point, relative to its scale: a double root
+POLY4_ITERATIONS = 100  # Newton/bisection steps per root at most (bisection alone: 2R/2^100)
+
+
+def poly4_roots(c4: float, c3: float, c2: float, c1: float, c0: float,
+                tangent: float = POLY4_TANGENT) -> list[float]:
+    """The real roots of the quartic, ascending, a double root twice (see `poly4_root`)."""
+    vals = (c4, c3, c2, c1, c0)
+    if c4 == 0 or not all(math.isfinite(v) for v in vals):
+        return []
+    b3, b2, b1, b0 = c3 / c4, c2 / c4, c1 / c4, c0 / c4
+    big = 1.0 + max(abs(b3), abs(b2), abs(b1), abs(b0))
+
+    def p(t):
+        return (((t + b3) * t + b2) * t + b1) * t + b0
+
+    def dp(t):
+        return ((4.0 * t + 3.0 * b3) * t + 2.0 * b2) * t + b1
+
+    def ddp(t):
+        return (12.0 * t + 6.0 * b3) * t + 2.0 * b2
+
+    def scale(t):
+        a = abs(t)
+        return (((a + abs(b3)) * a + abs(b2)) * a + abs(b1)) * a + abs(b0)
+
+    # p'' = 12 t² + 6 b3 t + 2 b2: its roots split [−R, R] where p' is monotone
+    ends = [-big]
+    disc = 36.0 * b3 * b3 - 96.0 * b2
+    if disc > 0.0:
+        s = math.sqrt(disc)
+        ends += [min(max((-6.0 * b3 - s) / 24.0, -big), big),
+                 min(max((-6.0 * b3 + s) / 24.0, -big), big)]
+    ends.append(big)
+    crit = []
+    for lo, hi in itertools.pairwise(ends):
+        x = _bracketed(dp, ddp, lo, hi, dp(lo), dp(hi))
+        if x is not None:
+            crit.append(x)
+    pts = [-big] + crit + [big]
+    fv = [p(x) for x in pts]
+    for i in range(1, len(pts) - 1):  # a tangency lost to rounding: a double root there
+        if abs(fv[i]) <= tangent * scale(pts[i]):
+            fv[i] = 0.0
+    out = []
+    for i in range(len(pts) - 1):
+        x = _bracketed(p, dp, pts[i], pts[i + 1], fv[i], fv[i + 1])
+        if x is not None:
+            out.append(x)
+    return out
+
+
+def _bracketed(f, df, lo: float, hi: float, flo: float, fhi: float) -> float | None:
+    """The root of f, monotone on [lo, hi], if f(lo), f(hi) bracket zero: Newton steps,
+    bisection where a step leaves the bracket, at most POLY4_ITERATIONS."""
+    if flo == 0.0:
+        return lo
+    if fhi == 0.0:
+        return hi
+    if (flo < 0.0) == (fhi < 0.0):
+        return None
+    neg, pos = (lo, hi) if flo < 0.0 else (hi, lo)
+    x = 0.5 * (lo + hi)
+    for _ in range(POLY4_ITERATIONS):
+        fx = f(x)
+        if fx == 0.0:
+            return x
+        if fx < 0.0:
+            neg = x
+        else:
+            pos = x
+        d = df(x)
+        xn = x - fx / d if d != 0.0 else x
+        if not min(neg, pos) < xn < max(neg, pos):
+            xn = 0.5 * (neg + pos)
+        if xn == x or xn == neg or xn == pos:
+            return xn
+        x = xn
+    return x
+
+
 def guard_math(nan: float = float("nan")) -> dict:
     """Python implementations of the guarded functions (for numeric evaluation)."""
 
@@ -122,5 +228,10 @@ def guard_math(nan: float = float("nan")) -> dict:
     def residue(x2, tol, v, w):
         return v if x2 > tol else w
 
+    def root(k, c4, c3, c2, c1, c0):
+        r = poly4_roots(c4, c3, c2, c1, c0)
+        k = int(k)
+        return r[k] if 0 <= k < len(r) else nan
+
     return {"acos_clamped": acos_c, "sqrt_clamped": sqrt_c, "wrap_angle": wrap,
-            "div_or": div, "clamp_unit": clamp, "residue_or": residue}
+            "div_or": div, "clamp_unit": clamp, "residue_or": residue, "poly4_root": root}

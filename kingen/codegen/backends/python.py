@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ...kinematics.guards import POLY4_TANGENT
 from ...model.values import Robot
 from .. import ir
 from ..printers import NumPyBatchPrinter, PythonPrinter, float_literal
@@ -25,8 +26,12 @@ class PythonBackend(Backend):
         scalar = [print_function(f, PythonPrinter, lambda arr, i: f"{arr}[{i}]") for f in fns]
         batch = [print_function(f, NumPyBatchPrinter, lambda arr, i: f"{arr}[{i}]")
                  for f in fns]
+        texts = [rhs for pf in scalar for _, rhs in pf.body] + [w for pf in scalar
+                                                                  for *_, w in pf.writes]
         ctx = context(robot, fns, "python") | {
             "functions": list(zip(scalar, batch, strict=True)),
+            "kg_poly4": any(f"{PythonPrinter.POLY4}(" in t for t in texts),
+            "tangent": POLY4_TANGENT,
             "ortho_tol": "1e-9",  # of the target test, as the double C's
         }
         return {self.file_names(robot)[0]: env.get_template("python/module.py.j2").render(ctx)}

@@ -47,6 +47,9 @@ from .chain import _axes_parallel, _inv, _perp, _prod, _split, _target
 from .forms import _Samples, definer
 from .free import derive_free, inverted_samples
 from .inverted import derive_inverted
+from .mid import CLASS as MID
+from .mid import failure as mid_failure
+from .mid import solve_mid
 from .parallel import CLASS as PARALLEL
 from .parallel import failure as parallel_failure
 from .parallel import solve_parallel, wrist_failure
@@ -128,6 +131,7 @@ def _derive(robot: Robot, samples: _Samples | None = None) -> Solution:
     branches: list[str] = []
     sigmas: list[sp.Symbol] = []
     dim = size - 1
+    locked = samples  # given only for a locked chain (free-joint classes)
     if samples is None:
         samples = _Samples(robot, tsyms, target)
 
@@ -145,13 +149,20 @@ def _derive(robot: Robot, samples: _Samples | None = None) -> Solution:
             try:
                 c, c6 = _wrist_centre(chain)
             except IKError as no_wrist:
-                # not a spherical wrist: three parallel axes (UR family), or say why not
+                # not a spherical wrist: three parallel axes (UR family), axes 3–5 meeting,
+                # or say why not
                 why = parallel_failure(robot.structure, chain)
                 if why is not None:
                     revolute = all(e.is_rotation for e in chain.joints[3:6])
                     wrist = (wrist_failure(chain) + ": no spherical wrist" if revolute
                              else str(no_wrist))
-                    raise IKError(f"{wrist}; {why}") from None
+                    # (not for a locked chain of the free-joint classes: their choice of
+                    # the free joint stays as it was)
+                    mid = mid_failure(robot.structure, chain) if locked is None else ""
+                    if mid is not None:
+                        raise IKError(f"{wrist}; {why}" + (f"; {mid}" if mid else "")) from None
+                    solve_mid(chain, Tc, steps, branches, sigmas)
+                    return Solution(robot, MID, target, tsyms, steps, branches, sigmas)
                 solve_parallel(chain, Tc, define, steps, branches, sigmas, samples, robot)
                 return Solution(robot, PARALLEL, target, tsyms, steps, branches, sigmas)
             upto, w = 3, c

@@ -28,11 +28,14 @@ from .parallel import CLASS as PARALLEL
 from .parallel import failure as parallel_failure
 from .parallel import wrist_failure
 from .solution import IKError, Solution, Step
+from .mid import CLASS as MID
+from .mid import INVERTED as MID_INVERTED
+from .mid import failure as mid_failure
 from .wrist import INVERTED as WRIST
 from .wrist import _wrist_centre
 
 PARALLEL_INVERTED = "three parallel axes (axes 3–5 parallel, axes 1 and 2 meet, chain inverted)"
-CLASSES = {"spherical wrist": WRIST, PARALLEL: PARALLEL_INVERTED}
+CLASSES = {"spherical wrist": WRIST, PARALLEL: PARALLEL_INVERTED, MID: MID_INVERTED}
 # the branches of the inverted arm, named for the arm itself: the inverted wrist is the flip
 # of the base joints, the inverted shoulder the joint at the tool
 BRANCHES = {"wrist": "base wrist", "shoulder": "tool shoulder", "elbow": "elbow"}
@@ -81,7 +84,10 @@ def failure(robot: Robot) -> str | None:
     why = parallel_failure(inv.structure, chain, number)
     if why is None:
         return None  # three parallel axes
-    return f"{wrist}; {why}"
+    mid = mid_failure(inv.structure, chain, number)
+    if mid is None:
+        return None  # axes 2–4 meet
+    return f"{wrist}; {why}; {mid}"
 
 
 def derive_inverted(robot: Robot, derive_forward: Callable[[Robot], Solution]) -> Solution:

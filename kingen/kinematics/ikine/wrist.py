@@ -91,10 +91,18 @@ def _wrist_centre(chain: _Chain) -> tuple[sp.Matrix, sp.Matrix]:
 INVERTED = "spherical wrist (axes 1–3 meet, chain inverted)"
 
 
+# the classes of axes 3–5 meeting (`mid`) and, by inversion, axes 2–4: their joints 3–5
+# (2–4) are solved as a spherical wrist is
+MID = "three axes meeting (axes 3–5 meet in a point)"
+MID_INVERTED = "three axes meeting (axes 2–4 meet in a point, chain inverted)"
+
+
 def wrist_joints(sol: Solution) -> tuple[int, int, int] | None:
     """The joints (a, b, c) of the spherical wrist, in the order of its chain: 3, 4, 5, or
-    for the inverted class 2, 1, 0 (the inverted chain's joints 4, 5, 6); None otherwise."""
-    return {"spherical wrist": (3, 4, 5), INVERTED: (2, 1, 0)}.get(sol.cls)
+    for the inverted class 2, 1, 0 (the inverted chain's joints 4, 5, 6); 2, 3, 4 for axes
+    3–5 meeting (3, 2, 1 inverted); None otherwise."""
+    return {"spherical wrist": (3, 4, 5), INVERTED: (2, 1, 0), MID: (2, 3, 4),
+            MID_INVERTED: (3, 2, 1)}.get(sol.cls)
 
 
 def flip_branch(sol: Solution, count: int = 16, seed: int = 23) -> int | None:
@@ -103,7 +111,7 @@ def flip_branch(sol: Solution, count: int = 16, seed: int = 23) -> int | None:
     reachable targets — so the generated code computes one and derives the other; else
     None."""
     abc = wrist_joints(sol)
-    name = "base wrist" if sol.cls == INVERTED else "wrist"
+    name = "base wrist" if sol.cls in (INVERTED, MID_INVERTED) else "wrist"
     if abc is None or name not in sol.branches:
         return None
     ja, jb, jc = abc

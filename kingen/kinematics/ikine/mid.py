@@ -1,0 +1,218 @@
+"""Three axes meeting in the middle: 6R arms whose axes 3, 4 and 5 meet in one point P (axes
+2, 3, 4 by chain inversion, `inverted`), with axes 1 and 2 skew.
+
+Frames: the chain ``C0 J1 C1 J2 C2 J3 … J6 C6`` (base and tool undone on the target Tc).
+P is fixed on axis 3 (p2 in the frame where J3 turns) and on axis 5 (u in the frame where
+J6 turns), so with M = C0⁻¹ Tc C6⁻¹, known from the target,
+
+    J1(q1) g(q2) = P1(q6),   g(q2) = C1 J2(q2) C2 p2,   P1(q6) = M J6(q6)⁻¹ u.
+
+P1(q6) runs on a circle about axis 6 as q6 turns. The invariants of J1 (the component
+along axis 1, z, and the squared distance from its origin, w) eliminate q1; both are
+linear in (cos q2, sin q2) on the arm side and in (cos q6, sin q6) on the target side:
+``(z, w)(q6) = v0 + N (cos q2, sin q2)`` with N a constant 2×2 matrix, regular when axes 1
+and 2 are skew. So ``e(q6) = N⁻¹ ((z, w)(q6) − v0) = e0 + E1 cos q6 + E2 sin q6`` must be
+a unit vector, and it is (cos q2, sin q2):
+
+    |e(q6)|² = 1,
+
+a trigonometric quadratic in q6, a quartic in t = tan((q6 − φ)/2). The quartic is in
+q6, not q2, on purpose: where axes 1 and 6 meet or are parallel at runtime (at q = 0 of
+many arms) the q6-ellipse (z, w)(q6) degenerates to a segment traced twice, which in q6
+keeps simple roots (two q6, mirror images, for each point), while an equation in q2
+would get double roots there (1e-8 instead of 1e-16). φ ∈ {0, π/2, −π/2} is chosen at
+runtime so that the quartic's leading coefficient |e(φ + π)|² − 1 is the largest of the
+three: no root near t = ∞ (q6 = φ + π), the degree never drops. Its roots (`poly4_root`,
+bounded work) give q6 (two branch signs select the k-th root), e gives q2 by atan2,
+(J1 g = P1) q1 by atan2, and the rotation left, ``J3 D3 J4 D4 J5 D5``, q3, q4, q5 as a
+spherical wrist (`wrist._solve_wrist`, branch: the sign of sin q4). Up to 4 × 2 = 8
+solutions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import sympy as sp
+
+from ...model.values import ET, Robot, joint_symbol
+from ..guards import poly4_root
+from .chain import _Chain, _inv, _perp, _prod, _split
+from .forms import _linear_cs
+from .parallel import GEOMETRY_TOL, _approach, _axes, _lines, _one
+from .solution import IKError, Step
+from .wrist import MID, MID_INVERTED, _solve_wrist, _wrist_centre
+
+CLASS = MID
+INVERTED = MID_INVERTED
+# the branches: two bits of the index of the quartic's root (ascending), and the wrist
+BRANCHES = ("root bit 0", "root bit 1", "wrist")
+SKEW_TOL = 1e-6  # |det N| relative to its scale below this: axes 1 and 2 are not skew
+
+
+def _shifted(chain: _Chain) -> _Chain:
+    """A chain whose joints 4–6 are this chain's joints 3–5 (renumbered 3, 4, 5) and whose
+    constants 4–6 are C3, C4, C5: for the spherical-wrist helpers."""
+    js = [ET(e.kind, joint=e.joint + 1, flip=e.flip) for e in chain.joints[2:5]]
+    eye = sp.eye(4)
+    return _Chain([eye, eye, eye, eye, chain.consts[3], chain.consts[4], chain.consts[5]],
+                  [chain.joints[0]] * 3 + js, [eye] * 3 + [None] * 3, False)
+
+
+def failure(structure: str, chain: _Chain, number: Callable[[int], int] = _one) -> str | None:
+    """None if the chain is in the class, else which geometric condition fails (axes at
+    q = 0; `number`: the label of a chain axis, for an inverted chain)."""
+    if structure != "RRRRRR":
+        return "not a 6R arm: no closed form for axes 3, 4, 5 meeting"
+    lines = _lines(chain)
+    a, b, c = _axes(number, 2, 3, 4)
+    d, i, j = max((_approach(lines[i], lines[j]), i, j) for i, j in ((2, 3), (3, 4), (2, 4)))
+    if d > GEOMETRY_TOL:
+        i, j = _axes(number, i, j)
+        return (f"axes {a}, {b}, {c} do not meet in one point: closest approach {d:.4g} m "
+                f"between {i} and {j}")
+    try:
+        _wrist_centre(_shifted(chain))
+    except IKError:
+        return f"axes {a}, {b}, {c} do not meet in one point"
+    d1, d2 = lines[0][1], lines[1][1]
+    if (np.linalg.norm(np.cross(d1, d2)) <= GEOMETRY_TOL
+            or _approach(lines[0], lines[1]) <= GEOMETRY_TOL):
+        i, j = _axes(number, 0, 1)
+        return (f"axes {a}, {b}, {c} meet but axes {i} and {j} are not skew (they meet or "
+                "are parallel): not covered")
+    return None
+
+
+def _cs_parts(expr: sp.Expr, q: sp.Symbol) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """expr = A cos q + B sin q + C: (A, B, C) (raises IKError if not of that form)."""
+    e = sp.expand(expr)
+    if not e.has(q):
+        return sp.S.Zero, sp.S.Zero, e
+    got = _linear_cs(e, q)
+    if got is None:
+        raise IKError(f"axes 3–5 meet: an invariant is not linear in cos {q}, sin {q}")
+    return got
+
+
+def solve_mid(chain: _Chain, Tc: sp.Matrix, steps: list[Step], branches: list[str],
+              sigmas: list[sp.Symbol]) -> None:
+    """Append the steps of the class to `steps`, its branch signs to `sigmas` (Tc: the
+    target with base and tool undone)."""
+    q = [joint_symbol(j) for j in range(6)]
+    j1 = chain.joints[0]
+    p2, u = _wrist_centre(_shifted(chain))  # P on axis 3 (before J3), on axis 5 (before J6)
+
+    def define(name: str, e: sp.Expr) -> sp.Expr:
+        e = sp.expand(e)
+        if e.is_number or e.is_Symbol:
+            return e
+        sym = sp.Symbol(name, real=True)
+        steps.append(Step(sym, e))
+        return sym
+
+    def vec(name: str, v) -> list[sp.Expr]:
+        return [define(f"{name}{n}", x) for n, x in enumerate(v)]
+
+    a1 = "xyz".index(j1.axis)
+    # the arm side: (z, w) of g(q2) = v0 + N (cos q2, sin q2)
+    g = (chain.consts[1] * chain.mats[1] * chain.consts[2] * p2.col_join(sp.Matrix([1])))[:3, 0]
+    gz = _cs_parts(g[a1], q[1])
+    gw = _cs_parts(sum(x**2 for x in g), q[1])
+    N = sp.Matrix([[gz[0], gz[1]], [gw[0], gw[1]]])
+    Nf = np.array(N.evalf(), dtype=float)
+    if abs(np.linalg.det(Nf)) <= SKEW_TOL * max(1.0, np.abs(Nf).max()) ** 2:
+        raise IKError("axes 3–5 meet but axes 1 and 2 are not skew: not covered")
+    Ninv = sp.Matrix(np.linalg.inv(Nf).tolist()).applyfunc(sp.Float)
+    # the target side: P1(q6) = m + RM R6(q6)ᵀ u, linear in (cos q6, sin q6)
+    M = _inv(chain.consts[0]) * Tc * _inv(chain.consts[6])
+    m = vec("m_", M[:3, 3])
+    R6 = chain.mats[5][:3, :3]
+    c6s, s6s = sp.Symbol("cq6", real=True), sp.Symbol("sq6", real=True)
+    c, s = sp.Dummy("c"), sp.Dummy("s")
+    # the coefficients of cos q6, sin q6 in RM R6ᵀ u, each a linear form in the target
+    rv = [sp.expand((M[:3, :3] * (R6.T * u))[n].subs({sp.cos(q[5]): c, sp.sin(q[5]): s}))
+          for n in range(3)]
+    k0 = vec("k0_", [x.subs({c: 0, s: 0}) for x in rv])
+    kc = vec("kc_", [x.coeff(c) for x in rv])
+    ks = vec("ks_", [x.coeff(s) for x in rv])
+    uu = float(sum(x**2 for x in u))
+    mm = define("mm_", sum(x**2 for x in m))
+    # z, w as (constant, cos q6, sin q6) parts; w = |m|² + |u|² + 2 m·(RM R6ᵀ u)
+    zc = (m[a1] + k0[a1], kc[a1], ks[a1])
+    wc = (mm + uu + 2 * sum(m[n] * k0[n] for n in range(3)),
+          2 * sum(m[n] * kc[n] for n in range(3)), 2 * sum(m[n] * ks[n] for n in range(3)))
+    v0 = (gz[2], gw[2])
+    e0 = vec("e0_", [Ninv[r, 0] * (zc[0] - v0[0]) + Ninv[r, 1] * (wc[0] - v0[1]) for r in (0, 1)])
+    E1 = vec("e1_", [Ninv[r, 0] * zc[1] + Ninv[r, 1] * wc[1] for r in (0, 1)])
+    E2 = vec("e2_", [Ninv[r, 0] * zc[2] + Ninv[r, 1] * wc[2] for r in (0, 1)])
+    # φ: the leading coefficient |e(φ + π)|² − 1 largest of φ = 0, π/2, −π/2
+    lead = [define(f"lead{n}", sum((e0[r] - sg * E[r])**2 for r in (0, 1)) - 1)
+            for n, (sg, E) in enumerate(((1, E1), (1, E2), (-1, E2)))]
+    first = sp.And(sp.Abs(lead[0]) >= sp.Abs(lead[1]), sp.Abs(lead[0]) >= sp.Abs(lead[2]))
+    cphi = define("cphi", sp.Piecewise((1, first), (0, True)))
+    sphi = define("sphi", sp.Piecewise((0, first), (1, sp.Abs(lead[1]) >= sp.Abs(lead[2])),
+                                       (-1, True)))
+    F1 = vec("f1_", [E1[r] * cphi + E2[r] * sphi for r in (0, 1)])
+    F2 = vec("f2_", [E2[r] * cphi - E1[r] * sphi for r in (0, 1)])
+    A = vec("qa_", [e0[r] - F1[r] for r in (0, 1)])
+    B = vec("qb_", [2 * F2[r] for r in (0, 1)])
+    C = vec("qc_", [e0[r] + F1[r] for r in (0, 1)])
+
+    def dot(x, y):
+        return x[0] * y[0] + x[1] * y[1]
+    coeffs = [define("p4", dot(A, A) - 1), define("p3", 2 * dot(A, B)),
+              define("p2", dot(B, B) + 2 * dot(A, C) - 2), define("p1", 2 * dot(B, C)),
+              define("p0", dot(C, C) - 1)]
+    sa, sb = (sp.Symbol(f"sigma{len(sigmas) + n + 1}", real=True) for n in (0, 1))
+    sigmas += [sa, sb]
+    branches += list(BRANCHES[:2])
+    index = (1 - sa) / 2 + (1 - sb)  # root 0 … 3, ascending
+    t = sp.Symbol("t6", real=True)
+    steps.append(Step(t, poly4_root(index, *coeffs), None, len(sigmas) - 2,
+                      "|e(q6)|² = 1: the k-th root of a quartic in tan((q6 − φ)/2)"))
+    den = sp.Symbol("t6d", real=True)
+    steps.append(Step(den, 1 / (1 + t**2)))
+    cp, sp_ = (1 - t**2) * den, 2 * t * den
+    steps.append(Step(c6s, cphi * cp - sphi * sp_))
+    steps.append(Step(s6s, sphi * cp + cphi * sp_))
+    steps.append(Step(q[5], sp.atan2(s6s, c6s), 5, len(sigmas) - 1,
+                      "q6 = φ + 2 atan t (the root's index: the two σ before)"))
+    # q2 from e = (cos q2, sin q2)
+    ex = define("ex2", e0[0] + E1[0] * c6s + E2[0] * s6s)
+    ey = define("ey2", e0[1] + E1[1] * c6s + E2[1] * s6s)
+    steps.append(Step(q[1], sp.atan2(ey, ex), 1, None, "(cos q2, sin q2) = e(q6)"))
+    r2 = define("re2", 1 / sp.sqrt(ex**2 + ey**2))
+    c2s, s2s = define("cq2", ex * r2), define("sq2", ey * r2)
+    trig = {sp.cos(q[5]): c6s, sp.sin(q[5]): s6s, sp.cos(q[1]): c2s, sp.sin(q[1]): s2s}
+    # q1: J1(q1) g = P1, a rotation about axis 1
+    P1 = vec("P1_", [m[n] + k0[n] + kc[n] * c6s + ks[n] * s6s for n in range(3)])
+    gv = vec("g_", [sp.expand(x).xreplace(trig) for x in g])
+    i, k = _perp(j1.axis)
+    sgn = -1 if j1.flip else 1
+    steps.append(Step(q[0], sp.atan2(sgn * (gv[i] * P1[k] - gv[k] * P1[i]),
+                                     gv[i] * P1[i] + gv[k] * P1[k]), 0, None,
+                      "J1(q1) g(q2) = P1(q6): a rotation about axis 1"))
+    # the rotation left: (C0 J1 C1 J2 C2)ᵀ Tc (J6 C6)ᵀ = J3 D3 J4 D4 J5 D5
+    F = _prod([chain.consts[0], chain.mats[0], chain.consts[1], chain.mats[1], chain.consts[2]],
+              4)
+    W = F[:3, :3].T * Tc[:3, :3] * chain.consts[6][:3, :3].T * R6.T
+    Rw = sp.Matrix(3, 3, vec("R_", [sp.expand(x).xreplace(trig) for x in W]))
+    wsteps: list[Step] = []
+    _solve_wrist(_shifted(chain), Rw, wsteps, branches, sigmas)
+    back = {joint_symbol(j + 1): joint_symbol(j) for j in (2, 3, 4)}
+    for st in wsteps:
+        steps.append(Step(st.symbol.xreplace(back), st.expr.xreplace(back),
+                          None if st.joint is None else st.joint - 1, st.branch, st.form))
+
+
+def derive_mid(robot: Robot, Tc: sp.Matrix, steps: list[Step], branches: list[str],
+               sigmas: list[sp.Symbol]) -> None:
+    """The class's steps for `robot` (raises IKError saying why it is not in it)."""
+    chain = _split(robot)
+    why = failure(robot.structure, chain)
+    if why is not None:
+        raise IKError(why)
+    solve_mid(chain, Tc, steps, branches, sigmas)
+
