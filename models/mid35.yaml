@@ -12,7 +12,7 @@ dh:
     - {theta: q2, d: 0,    a: 0.6,  alpha: 0,     qlim: [-120deg, 120deg]}
     - {theta: q3, d: 0.1,  a: 0,    alpha: pi/2,  qlim: [-170deg, 170deg]}
     - {theta: q4, d: 0,    a: 0,    alpha: -pi/2, qlim: [-120deg, 120deg]}
-    - {theta: q5, d: 0.5,  a: 0.08, alpha: pi/2,  qlim: [-170deg, 170deg]}
+    - {theta: q5, d: 0.5,  a: 0.08, alpha: pi/2,  qlim: [-270deg, 270deg]}
     - {theta: q6, d: 0.1,  a: 0,    alpha: 0,     qlim: [-270deg, 270deg]}
 tool: "Tz(0.05) Rx(10deg)"
 configs:
