@@ -111,11 +111,16 @@ class _Guards:
         clamped = self._cond(f"{u} < -{one}", f"-{one}", self._cond(f"{u} > {one}", one, u))
         return self._cond(f"{fabs}({u}) <= {one} + ({tol})", clamped, self._nan())
 
-    POLY4 = "_kg_poly4_root"
+    POLY4 = "_kg_poly4"  # the quartic's helpers: <POLY4>_crit, <POLY4>_root<POLY4_SUFFIX>
+    POLY4_SUFFIX = ""
+
+    def _print_poly4_crit(self, expr) -> str:
+        """A critical point of a monic quartic: the file's helper (templates)."""
+        return f"{self.POLY4}_crit{self.POLY4_SUFFIX}({', '.join(map(self._print, expr.args))})"
 
     def _print_poly4_root(self, expr) -> str:
-        """The k-th real root of a quartic: the file's helper (templates: `kg_poly4_root`)."""
-        return f"{self.POLY4}({', '.join(self._print(a) for a in expr.args)})"
+        """The k-th real root of a monic quartic: the file's helper (templates)."""
+        return f"{self.POLY4}_root{self.POLY4_SUFFIX}({', '.join(map(self._print, expr.args))})"
 
     def _print_wrap_angle(self, expr) -> str:
         x = self._print(expr.args[0])
@@ -129,7 +134,7 @@ class CPrinter(_Guards, _Names, C99CodePrinter):
     atan, templates/c/source.c.j2: glibc's atan2 costs twice its atan)."""
 
     ATAN2 = "kg_atan2"
-    POLY4 = "kg_poly4_root"
+    POLY4 = "kg_poly4"
 
     def _print_atan2(self, expr) -> str:
         y, x = (self._print(a) for a in expr.args)
@@ -233,7 +238,7 @@ class PythonPrinter(_Guards, _Names, PythonCodePrinter):
 class NumPyBatchPrinter(_Guards, _Names, NumPyPrinter):
     """Vectorised Python over numpy arrays (one joint per row of `q`)."""
 
-    POLY4 = "_kg_poly4_root_batch"
+    POLY4_SUFFIX = "_batch"
 
     def _cond(self, c: str, a: str, b: str) -> str:
         return f"numpy.where({c}, {a}, {b})"

@@ -102,43 +102,57 @@ class residue_or(sp.Function):  # noqa: N801
         return _numeric(self, prec)
 
 
-class poly4_root(sp.Function):  # noqa: N801
-    """The k-th real root (0-based, ascending) of c4 t⁴ + c3 t³ + c2 t² + c1 t + c0, NaN
-    if it has fewer than k + 1 (or c4 = 0). Bounded work: the roots of p'' in closed form
-    split [−R, R] (R the Cauchy bound) into intervals where p' is monotone, each root of
-    p' is bracketed there, and each root of p between consecutive critical points, found
-    by Newton steps safeguarded by bisection (`poly4_roots`); a critical point where
-    |p| is rounding residue (≤ `POLY4_TANGENT` of its scale) is a double root.
+class poly4_crit(sp.Function):  # noqa: N801
+    """The j-th real root (0-based, ascending) of p'(t) for the monic quartic
+    p(t) = t⁴ + b3 t³ + b2 t² + b1 t + b0, NaN if p' has fewer (or a b is not finite):
+    the roots of p'' (closed form) split [−R, R], R the Cauchy bound of p, into
+    intervals where p' is monotone; the j-th that brackets a root is solved by Newton
+    steps safeguarded by bisection (bounded work, `POLY4_ITERATIONS`).
 
-    Arguments: (k, c4, c3, c2, c1, c0)."""
+    Arguments: (j, b3, b2, b1, b0)."""
 
-    nargs = 6
+    nargs = 5
 
     def _eval_evalf(self, prec):
         return _numeric(self, prec)
 
     def _sympystr(self, printer):
-        k, *c = (printer._print(a) for a in self.args)
-        return f"root{k}({', '.join(c)})"
+        j, *b = (printer._print(a) for a in self.args)
+        return f"crit{j}({', '.join(b)})"
+
+
+class poly4_root(sp.Function):  # noqa: N801
+    """The k-th real root (0-based, ascending) of the monic quartic p(t) = t⁴ + b3 t³ +
+    b2 t² + b1 t + b0, NaN if it has fewer, given its critical points x0 ≤ x1 ≤ x2
+    (`poly4_crit`, NaN for missing ones): p is monotone between consecutive points of
+    −R, x0, x1, x2, R; the k-th interval that brackets a root is solved (Newton steps
+    safeguarded by bisection). A critical point where |p| is rounding residue (at most
+    `POLY4_TANGENT` of its scale) counts as a double root, on both of its intervals.
+
+    Arguments: (k, b3, b2, b1, b0, x0, x1, x2)."""
+
+    nargs = 8
+
+    def _eval_evalf(self, prec):
+        return _numeric(self, prec)
+
+    def _sympystr(self, printer):
+        k, *b = (printer._print(a) for a in self.args)
+        return f"root{k}({', '.join(b[:4])})"
 
     def _latex(self, printer):
-        k, *c = (printer._print(a) for a in self.args)
-        return rf"\operatorname{{root}}_{{{k}}}\left({', '.join(c)}\right)"
+        k, *b = (printer._print(a) for a in self.args)
+        return rf"\operatorname{{root}}_{{{k}}}\left({', '.join(b[:4])}\right)"
 
 
 POLY4_TANGENT = 1e-12  # |p| at a critical point, relative to its scale: a double root
+# the same for float: a few ulp (a looser one merges roots 0.04 apart, 3e-4 m off)
+POLY4_TANGENT_FLOAT = 5e-7
 POLY4_ITERATIONS = 100  # Newton/bisection steps per root at most (bisection alone: 2R/2^100)
 
 
-def poly4_roots(c4: float, c3: float, c2: float, c1: float, c0: float,
-                tangent: float = POLY4_TANGENT) -> list[float]:
-    """The real roots of the quartic, ascending, a double root twice (see `poly4_root`)."""
-    vals = (c4, c3, c2, c1, c0)
-    if c4 == 0 or not all(math.isfinite(v) for v in vals):
-        return []
-    b3, b2, b1, b0 = c3 / c4, c2 / c4, c1 / c4, c0 / c4
-    big = 1.0 + max(abs(b3), abs(b2), abs(b1), abs(b0))
-
+def _monic(b3: float, b2: float, b1: float, b0: float):
+    """p, p', p'' of the monic quartic and its Cauchy bound R."""
     def p(t):
         return (((t + b3) * t + b2) * t + b1) * t + b0
 
@@ -148,11 +162,18 @@ def poly4_roots(c4: float, c3: float, c2: float, c1: float, c0: float,
     def ddp(t):
         return (12.0 * t + 6.0 * b3) * t + 2.0 * b2
 
-    def scale(t):
-        a = abs(t)
-        return (((a + abs(b3)) * a + abs(b2)) * a + abs(b1)) * a + abs(b0)
+    return p, dp, ddp, 1.0 + max(abs(b3), abs(b2), abs(b1), abs(b0))
 
-    # p'' = 12 t² + 6 b3 t + 2 b2: its roots split [−R, R] where p' is monotone
+
+def _has_root(flo: float, fhi: float) -> bool:
+    return flo == 0.0 or fhi == 0.0 or (flo < 0.0) != (fhi < 0.0)
+
+
+def crit4(j: float, b3: float, b2: float, b1: float, b0: float) -> float:
+    """`poly4_crit`."""
+    if not all(math.isfinite(v) for v in (b3, b2, b1, b0)):
+        return math.nan
+    _, dp, ddp, big = _monic(b3, b2, b1, b0)
     ends = [-big]
     disc = 36.0 * b3 * b3 - 96.0 * b2
     if disc > 0.0:
@@ -160,33 +181,55 @@ def poly4_roots(c4: float, c3: float, c2: float, c1: float, c0: float,
         ends += [min(max((-6.0 * b3 - s) / 24.0, -big), big),
                  min(max((-6.0 * b3 + s) / 24.0, -big), big)]
     ends.append(big)
-    crit = []
+    n = 0
     for lo, hi in itertools.pairwise(ends):
-        x = _bracketed(dp, ddp, lo, hi, dp(lo), dp(hi))
-        if x is not None:
-            crit.append(x)
-    pts = [-big] + crit + [big]
+        flo, fhi = dp(lo), dp(hi)
+        if _has_root(flo, fhi):
+            if n == j:
+                return _bracketed(dp, ddp, lo, hi, flo, fhi)
+            n += 1
+    return math.nan
+
+
+def root4(k: float, b3: float, b2: float, b1: float, b0: float, x0: float, x1: float,
+          x2: float, tangent: float = POLY4_TANGENT) -> float:
+    """`poly4_root`."""
+    if not all(math.isfinite(v) for v in (b3, b2, b1, b0)):
+        return math.nan
+    p, dp, _, big = _monic(b3, b2, b1, b0)
+    pts = [-big] + [x for x in (x0, x1, x2) if not math.isnan(x)] + [big]
     fv = [p(x) for x in pts]
-    for i in range(1, len(pts) - 1):  # a tangency lost to rounding: a double root there
-        if abs(fv[i]) <= tangent * scale(pts[i]):
+    for i in range(1, len(pts) - 1):
+        a = abs(pts[i])
+        if abs(fv[i]) <= tangent * ((((a + abs(b3)) * a + abs(b2)) * a + abs(b1)) * a
+                                    + abs(b0)):
             fv[i] = 0.0
-    out = []
+    n = 0
     for i in range(len(pts) - 1):
-        x = _bracketed(p, dp, pts[i], pts[i + 1], fv[i], fv[i + 1])
-        if x is not None:
-            out.append(x)
-    return out
+        if _has_root(fv[i], fv[i + 1]):
+            if n == k:
+                return _bracketed(p, dp, pts[i], pts[i + 1], fv[i], fv[i + 1])
+            n += 1
+    return math.nan
 
 
-def _bracketed(f, df, lo: float, hi: float, flo: float, fhi: float) -> float | None:
-    """The root of f, monotone on [lo, hi], if f(lo), f(hi) bracket zero: Newton steps,
-    bisection where a step leaves the bracket, at most POLY4_ITERATIONS."""
+def poly4_roots(c4: float, c3: float, c2: float, c1: float, c0: float) -> list[float]:
+    """The real roots of c4 t⁴ + … + c0, ascending, a double root twice (`poly4_root`)."""
+    if c4 == 0.0:
+        return []
+    b = [c / c4 for c in (c3, c2, c1, c0)]
+    x = [crit4(j, *b) for j in range(3)]
+    out = [root4(k, *b, *x) for k in range(4)]
+    return [v for v in out if not math.isnan(v)]
+
+
+def _bracketed(f, df, lo: float, hi: float, flo: float, fhi: float) -> float:
+    """The root of f, monotone on [lo, hi] where f(lo), f(hi) bracket zero: Newton
+    steps, bisection where a step leaves the bracket, at most POLY4_ITERATIONS."""
     if flo == 0.0:
         return lo
     if fhi == 0.0:
         return hi
-    if (flo < 0.0) == (fhi < 0.0):
-        return None
     neg, pos = (lo, hi) if flo < 0.0 else (hi, lo)
     x = 0.5 * (lo + hi)
     for _ in range(POLY4_ITERATIONS):
@@ -228,10 +271,5 @@ def guard_math(nan: float = float("nan")) -> dict:
     def residue(x2, tol, v, w):
         return v if x2 > tol else w
 
-    def root(k, c4, c3, c2, c1, c0):
-        r = poly4_roots(c4, c3, c2, c1, c0)
-        k = int(k)
-        return r[k] if 0 <= k < len(r) else nan
-
     return {"acos_clamped": acos_c, "sqrt_clamped": sqrt_c, "wrap_angle": wrap,
-            "div_or": div, "clamp_unit": clamp, "residue_or": residue, "poly4_root": root}
+            "div_or": div, "clamp_unit": clamp, "residue_or": residue, "poly4_crit": crit4, "poly4_root": root4}

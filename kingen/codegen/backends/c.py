@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...kinematics.guards import POLY4_TANGENT
+from ...kinematics.guards import POLY4_TANGENT, POLY4_TANGENT_FLOAT
 from ...model.values import Robot
 from .. import ir
 from ..printers import CFloatPrinter, CPrinter, float32_literal, float_literal
@@ -35,12 +35,12 @@ class CBackend(Backend):
         name = self.stem(robot)
         uses_atan2 = any(f"{printer.ATAN2}(" in text for pf in printed
                          for text in [rhs for _, rhs in pf.body] + [w for *_, w in pf.writes])
-        uses_poly4 = any(f"{printer.POLY4}(" in text for pf in printed
+        uses_poly4 = any(f"{printer.POLY4}_root(" in text for pf in printed
                          for text in [rhs for _, rhs in pf.body] + [w for *_, w in pf.writes])
         ctx = context(robot, fns, "c") | {
             "kg_atan2": uses_atan2, "kg_poly4": uses_poly4,
             # a critical point's |p| that is rounding residue: a double root (`poly4_root`)
-            "tangent": 1e-5 if single else POLY4_TANGENT,
+            "tangent": POLY4_TANGENT_FLOAT if single else POLY4_TANGENT,
             "functions": printed, "name": name, "macro": name.upper(), "real": self.real,
             "F": "F" if single else "", "fs": "f" if single else "",
             "nan": "NAN" if single else "(double)NAN",

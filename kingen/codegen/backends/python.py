@@ -30,7 +30,7 @@ class PythonBackend(Backend):
                                                                   for *_, w in pf.writes]
         ctx = context(robot, fns, "python") | {
             "functions": list(zip(scalar, batch, strict=True)),
-            "kg_poly4": any(f"{PythonPrinter.POLY4}(" in t for t in texts),
+            "kg_poly4": any(f"{PythonPrinter.POLY4}_root(" in t for t in texts),
             "tangent": POLY4_TANGENT,
             "ortho_tol": "1e-9",  # of the target test, as the double C's
         }

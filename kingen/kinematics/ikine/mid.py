@@ -37,7 +37,7 @@ import numpy as np
 import sympy as sp
 
 from ...model.values import ET, Robot, joint_symbol
-from ..guards import poly4_root
+from ..guards import div_or, poly4_crit, poly4_root, residue_or
 from .chain import _Chain, _inv, _perp, _prod, _split
 from .forms import _linear_cs
 from .parallel import GEOMETRY_TOL, _approach, _axes, _lines, _one
@@ -129,7 +129,7 @@ def solve_mid(chain: _Chain, Tc: sp.Matrix, steps: list[Step], branches: list[st
     M = _inv(chain.consts[0]) * Tc * _inv(chain.consts[6])
     m = vec("m_", M[:3, 3])
     R6 = chain.mats[5][:3, :3]
-    c6s, s6s = sp.Symbol("cq6", real=True), sp.Symbol("sq6", real=True)
+    c6s, s6s = sp.Symbol("q6_c", real=True), sp.Symbol("q6_s", real=True)
     c, s = sp.Dummy("c"), sp.Dummy("s")
     # the coefficients of cos q6, sin q6 in RM R6ᵀ u, each a linear form in the target
     rv = [sp.expand((M[:3, :3] * (R6.T * u))[n].subs({sp.cos(q[5]): c, sp.sin(q[5]): s}))
@@ -150,10 +150,13 @@ def solve_mid(chain: _Chain, Tc: sp.Matrix, steps: list[Step], branches: list[st
     # φ: the leading coefficient |e(φ + π)|² − 1 largest of φ = 0, π/2, −π/2
     lead = [define(f"lead{n}", sum((e0[r] - sg * E[r])**2 for r in (0, 1)) - 1)
             for n, (sg, E) in enumerate(((1, E1), (1, E2), (-1, E2)))]
-    first = sp.And(sp.Abs(lead[0]) >= sp.Abs(lead[1]), sp.Abs(lead[0]) >= sp.Abs(lead[2]))
-    cphi = define("cphi", sp.Piecewise((1, first), (0, True)))
-    sphi = define("sphi", sp.Piecewise((0, first), (1, sp.Abs(lead[1]) >= sp.Abs(lead[2])),
-                                       (-1, True)))
+    # (conditionals of a difference, not of a boolean: the code's common subexpressions
+    # stay numbers) φ = 0 unless |lead1| or |lead2| is larger; then π/2 unless |lead2| is
+    other = define("lead_d", sp.Max(sp.Abs(lead[1]), sp.Abs(lead[2])) - sp.Abs(lead[0]))
+    cphi = define("cphi", residue_or(other, sp.S.Zero, sp.S.Zero, sp.S.One))
+    sphi = define("sphi", residue_or(other, sp.S.Zero,
+                                     residue_or(sp.Abs(lead[2]) - sp.Abs(lead[1]), sp.S.Zero,
+                                                sp.S.NegativeOne, sp.S.One), sp.S.Zero))
     F1 = vec("f1_", [E1[r] * cphi + E2[r] * sphi for r in (0, 1)])
     F2 = vec("f2_", [E2[r] * cphi - E1[r] * sphi for r in (0, 1)])
     A = vec("qa_", [e0[r] - F1[r] for r in (0, 1)])
@@ -162,17 +165,22 @@ def solve_mid(chain: _Chain, Tc: sp.Matrix, steps: list[Step], branches: list[st
 
     def dot(x, y):
         return x[0] * y[0] + x[1] * y[1]
-    coeffs = [define("p4", dot(A, A) - 1), define("p3", 2 * dot(A, B)),
-              define("p2", dot(B, B) + 2 * dot(A, C) - 2), define("p1", 2 * dot(B, C)),
-              define("p0", dot(C, C) - 1)]
+    coeffs = [define("q6_p4", dot(A, A) - 1), define("q6_p3", 2 * dot(A, B)),
+              define("q6_p2", dot(B, B) + 2 * dot(A, C) - 2), define("q6_p1", 2 * dot(B, C)),
+              define("q6_p0", dot(C, C) - 1)]
+    # monic (NaN if the leading coefficient is 0: |e(φ + π)| = 1 for all three φ), its
+    # critical points (shared by the branches), then the k-th root
+    mono = [define(f"q6_b{n}", div_or(cf, coeffs[0], sp.nan)) for n, cf in
+            zip((3, 2, 1, 0), coeffs[1:], strict=True)]
+    crit = [define(f"q6_x{j}", poly4_crit(j, *mono)) for j in range(3)]
     sa, sb = (sp.Symbol(f"sigma{len(sigmas) + n + 1}", real=True) for n in (0, 1))
     sigmas += [sa, sb]
     branches += list(BRANCHES[:2])
     index = (1 - sa) / 2 + (1 - sb)  # root 0 … 3, ascending
-    t = sp.Symbol("t6", real=True)
-    steps.append(Step(t, poly4_root(index, *coeffs), None, len(sigmas) - 2,
+    t = sp.Symbol("q6_t", real=True)
+    steps.append(Step(t, poly4_root(index, *mono, *crit), None, len(sigmas) - 2,
                       "|e(q6)|² = 1: the k-th root of a quartic in tan((q6 − φ)/2)"))
-    den = sp.Symbol("t6d", real=True)
+    den = sp.Symbol("q6_td", real=True)
     steps.append(Step(den, 1 / (1 + t**2)))
     cp, sp_ = (1 - t**2) * den, 2 * t * den
     steps.append(Step(c6s, cphi * cp - sphi * sp_))
@@ -180,11 +188,11 @@ def solve_mid(chain: _Chain, Tc: sp.Matrix, steps: list[Step], branches: list[st
     steps.append(Step(q[5], sp.atan2(s6s, c6s), 5, len(sigmas) - 1,
                       "q6 = φ + 2 atan t (the root's index: the two σ before)"))
     # q2 from e = (cos q2, sin q2)
-    ex = define("ex2", e0[0] + E1[0] * c6s + E2[0] * s6s)
-    ey = define("ey2", e0[1] + E1[1] * c6s + E2[1] * s6s)
+    ex = define("q2_ex", e0[0] + E1[0] * c6s + E2[0] * s6s)
+    ey = define("q2_ey", e0[1] + E1[1] * c6s + E2[1] * s6s)
     steps.append(Step(q[1], sp.atan2(ey, ex), 1, None, "(cos q2, sin q2) = e(q6)"))
-    r2 = define("re2", 1 / sp.sqrt(ex**2 + ey**2))
-    c2s, s2s = define("cq2", ex * r2), define("sq2", ey * r2)
+    r2 = define("q2_r", 1 / sp.sqrt(ex**2 + ey**2))
+    c2s, s2s = define("q2_c", ex * r2), define("q2_s", ey * r2)
     trig = {sp.cos(q[5]): c6s, sp.sin(q[5]): s6s, sp.cos(q[1]): c2s, sp.sin(q[1]): s2s}
     # q1: J1(q1) g = P1, a rotation about axis 1
     P1 = vec("P1_", [m[n] + k0[n] + kc[n] * c6s + ks[n] * s6s for n in range(3)])
