@@ -57,7 +57,7 @@ dh:
     - {alpha: pi/2, d: 0.45, qlim: [-270deg, 270deg]}
     - {alpha: -pi/2, a: 0.07, d: 0.1, offset: -0.4}
 base: "Tz(0.5) Rz(30deg) Tx(0.1)"
-tool: {t: [0.01, 0.02, 0.1], rpy: [0.2, -0.1, 0.3]}
+tool: "Tx(0.01) Tz(0.1) Ry(-30deg)"
 """
 MODELS = {"mid35": None, "modified DH, offsets, flips": MID_MDH, "backward (axes 2-4)": MID_BACK}
 CLASSES = {"mid35": MID, "modified DH, offsets, flips": MID, "backward (axes 2-4)": MID_INVERTED}
@@ -121,9 +121,10 @@ def test_models_are_the_arms_written_here():
 @pytest.mark.parametrize("key", list(MODELS))
 def test_random_check_every_language(key):
     """4,400 configurations for mid35 (4,000 with 20 % of joints at 0, ±π/2, π, and 400
-    uniform; `kingen models/mid35.yaml --check` runs 11,000), 1,100 for the variants: every valid row reproduces its target to 1e-10
-    through the numpy reference, q recovered unless singular, in C (ikine, ikine_config),
-    Python and numpy; ikine_nearest in C, Python and numpy."""
+    uniform; `kingen models/mid35.yaml --check` runs 11,000), 1,100 for the variants:
+    every valid row reproduces its target to 1e-10 through the numpy reference, q
+    recovered unless singular, in C (ikine, ikine_config), Python and numpy; ikine_nearest
+    in C, Python and numpy."""
     b = built(key)
     count = 400 if key == "mid35" else 100
     Q = sampling.uniform(b.robot, count, 1)

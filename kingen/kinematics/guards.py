@@ -272,4 +272,5 @@ def guard_math(nan: float = float("nan")) -> dict:
         return v if x2 > tol else w
 
     return {"acos_clamped": acos_c, "sqrt_clamped": sqrt_c, "wrap_angle": wrap,
-            "div_or": div, "clamp_unit": clamp, "residue_or": residue, "poly4_crit": crit4, "poly4_root": root4}
+            "div_or": div, "clamp_unit": clamp, "residue_or": residue, "poly4_crit": crit4,
+            "poly4_root": root4}

@@ -24,13 +24,13 @@ import sympy as sp
 
 from ...model.values import ET, ETS, Robot, joint_symbol
 from .chain import _split, _target
+from .mid import CLASS as MID
+from .mid import INVERTED as MID_INVERTED
+from .mid import failure as mid_failure
 from .parallel import CLASS as PARALLEL
 from .parallel import failure as parallel_failure
 from .parallel import wrist_failure
 from .solution import IKError, Solution, Step
-from .mid import CLASS as MID
-from .mid import INVERTED as MID_INVERTED
-from .mid import failure as mid_failure
 from .wrist import INVERTED as WRIST
 from .wrist import _wrist_centre
 

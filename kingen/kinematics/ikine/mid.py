@@ -199,9 +199,15 @@ def solve_mid(chain: _Chain, Tc: sp.Matrix, steps: list[Step], branches: list[st
     gv = vec("g_", [sp.expand(x).xreplace(trig) for x in g])
     i, k = _perp(j1.axis)
     sgn = -1 if j1.flip else 1
-    steps.append(Step(q[0], sp.atan2(sgn * (gv[i] * P1[k] - gv[k] * P1[i]),
-                                     gv[i] * P1[i] + gv[k] * P1[k]), 0, None,
+    y1 = define("q1_y", sgn * (gv[i] * P1[k] - gv[k] * P1[i]))
+    x1 = define("q1_x", gv[i] * P1[i] + gv[k] * P1[k])
+    # cos q1, sin q1 from (x, y) (the direction of a zero vector, P on axis 1: q1 = 0),
+    # and q1 from them, so that the two agree to the last bit
+    r1 = define("q1_r", sp.sqrt(x1**2 + y1**2))
+    c1s, s1s = define("q1_c", div_or(x1, r1, sp.S.One)), define("q1_s", div_or(y1, r1, sp.S.Zero))
+    steps.append(Step(q[0], sp.atan2(s1s, c1s), 0, None,
                       "J1(q1) g(q2) = P1(q6): a rotation about axis 1"))
+    trig |= {sp.cos(q[0]): c1s, sp.sin(q[0]): s1s}
     # the rotation left: (C0 J1 C1 J2 C2)ᵀ Tc (J6 C6)ᵀ = J3 D3 J4 D4 J5 D5
     F = _prod([chain.consts[0], chain.mats[0], chain.consts[1], chain.mats[1], chain.consts[2]],
               4)
