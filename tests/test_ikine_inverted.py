@@ -233,7 +233,9 @@ def test_cli_check_names_the_class(tmp_path, capsys):
 def test_neither_way_names_every_condition():
     """A Puma whose wrist axes miss by 0.0098 m (a5 = 0.0098): no class forward, and read
     backwards axes 1, 2, 3 do not meet (the shoulder: a2 = 0.4318 between axes 2 and 3, and
-    axis 3 passes 0.4318 from axis 1 at q = 0) and axes 3, 4, 5 are not parallel."""
+    axis 3 passes 0.4318 from axis 1 at q = 0) and axes 3, 4, 5 are not parallel; nor do
+    axes 3, 4, 5 meet (axis 5 passes 0.4323 from axis 3) or axes 2, 3, 4 (0.4521 between 2
+    and 4)."""
     text = """kingen: 1
 name: puma_offset_wrist
 dh:
@@ -252,10 +254,13 @@ dh:
     forward, backward = msg.split("; nor read from the tool back: ")
     assert re.fullmatch(r"axes 4, 5, 6 do not meet in one point: closest approach 0.0098 m "
                         r"between [456] and 6: no spherical wrist; axes 2, 3, 4 are not "
-                        r"parallel: 90° between 3 and 4", forward), forward
+                        r"parallel: 90° between 3 and 4; axes 3, 4, 5 do not meet in one "
+                        r"point: closest approach 0.4323 m between 3 and 5", forward), forward
     assert re.fullmatch(r"axes 1, 2, 3 do not meet in one point: closest approach 0.4318 m "
                         r"between [12] and 3: no spherical wrist at the base; axes 3, 4, 5 "
-                        r"are not parallel: 90° between (3 and 4|4 and 5)", backward), backward
+                        r"are not parallel: 90° between (3 and 4|4 and 5); axes 2, 3, 4 do "
+                        r"not meet in one point: closest approach 0.4521 m between 2 and 4",
+                        backward), backward
 
 
 def test_inverted_parallel_axes_condition_in_the_arms_numbering():

@@ -1,6 +1,6 @@
 """Closed-form inverse kinematics, derived symbolically from the model's structure, one
-module per IK class (`position`, `wrist`, `parallel`, `inverted` for 6-joint arms read from the
-tool back; SCARA and planar 3R in `derive`), with the
+module per IK class (`position`, `wrist`, `parallel`, `mid`, `inverted` for 6-joint arms
+read from the tool back; SCARA and planar 3R in `derive`), with the
 equation forms (`forms`), the chain algebra (`chain`) and the result (`solution`)."""
 
 from __future__ import annotations

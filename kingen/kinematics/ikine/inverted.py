@@ -1,6 +1,6 @@
 """Chain inversion: 6-joint arms that are in a class only when read from the tool back to the
 base ("wrist first": axes 1–3 meet in a point, or axes 3, 4, 5 parallel with axes 1 and 2
-meeting).
+meeting, or axes 2, 3, 4 meet with axes 5 and 6 skew).
 
 With ``T(q) = B · C0 J1(q1) C1 … J6(q6) C6 · E`` (base B, tool E), the inverse is
 
@@ -10,7 +10,7 @@ again a serial chain: every constant elementary transform inverted (its value ne
 every joint element with its flip toggled (``R_a(q)⁻¹ = R_a(−q)``), so that it keeps the
 same variable, and the order reversed. Joint k of the inverted arm (0-based) is joint
 n − 1 − k of the arm, with its limits; base and tool swap, inverted. The inverted arm is
-derived by the forward classes (`wrist`, `parallel`), and its solution mapped back: its
+derived by the forward classes (`wrist`, `parallel`, `mid`), and its solution mapped back: its
 target is ``T⁻¹ = [Rᵀ, −Rᵀ p]`` (the rotation entries are the transposed target entries,
 the position three steps), its joints renamed k → n − 1 − k.
 """
