@@ -53,9 +53,9 @@ with a note when it does not solve this model). Issue 11's target: the UR5's `_i
 within 1.3x the hand-written instructions.
 
 `--classes` (issue 11, "Benchmark") runs one model per closed-form class (CLASS_MODELS:
-spherical wrist, three parallel axes, both chain-inverted, yaw-pitch 4R and 5R, free
-joint, planar, SCARA, 3-joint position) through the same harness and validation, with
-fewer rows: instructions and ns per call of all solutions (`_ikine`, or `_ikine_free`
+spherical wrist, three parallel axes, both chain-inverted, axes 3-5 meeting, yaw-pitch
+4R and 5R, free joint, planar, SCARA, 3-joint position) through the same harness and validation,
+with fewer rows: instructions and ns per call of all solutions (`_ikine`, or `_ikine_free`
 through bench/ikine_free_bench.py for a free-joint class) and of `_ikine_nearest`; the
 hand-written baselines beside theirs; the CPU seconds of `kingen MODEL --lang all` in a
 child process (bench/gen_scale.py's measure; target ≤ 3 s); and, where EAIK is
@@ -747,6 +747,7 @@ CLASS_MODELS = [
     ROOT / "models" / "ur5.yaml",  # three parallel axes
     HERE / "puma560_back.yaml",  # spherical wrist, chain inverted (axes 1-3 meet)
     HERE / "ur5_back.yaml",  # three parallel axes, chain inverted
+    ROOT / "models" / "mid35.yaml",  # axes 3-5 meet (q6 from a quartic)
     ROOT / "models" / "pitch4_mdh.yaml",  # yaw + parallel pitch, 4R
     ROOT / "models" / "pitch5.yaml",  # yaw + parallel pitch + roll, 5R
     ROOT / "models" / "iiwa14.yaml",  # free joint (SRS)

@@ -23,6 +23,7 @@ from kingen.codegen import emit
 from kingen.kinematics.guards import poly4_roots
 from kingen.model import sampling
 from kingen.verify import check, harness, ikine, reference
+from kingen.verify.batch import check_batch
 
 from helpers import ROOT
 
@@ -255,3 +256,13 @@ def test_near_miss_names_the_condition(tmp_path, capsys):
     model.write_text(text)
     assert main(["ik", str(model)]) == 3
     assert "axes 3, 4, 5 do not meet in one point" in capsys.readouterr().err
+
+
+def test_batch_c():
+    """`--batch`: the ikine kernel calls the same root finder (included in the batch file):
+    its rows equal the scalar C's (angles modulo 2π), each valid row reproduces its target."""
+    robot = robot_of("mid35")
+    files = kingen.generate(robot, ["c"], batch=True)
+    report = check_batch(robot, files, kingen.closed_form(robot), count=100)
+    assert report.ok, report.table()
+    assert any(r.function.startswith("ikine") for r in report.rows)

@@ -225,13 +225,16 @@ def poly4_roots(c4: float, c3: float, c2: float, c1: float, c0: float) -> list[f
 
 def _bracketed(f, df, lo: float, hi: float, flo: float, fhi: float) -> float:
     """The root of f, monotone on [lo, hi] where f(lo), f(hi) bracket zero: Newton
-    steps, bisection where a step leaves the bracket, at most POLY4_ITERATIONS."""
+    steps from the secant point of the bracket, bisection where a step leaves the
+    bracket, at most POLY4_ITERATIONS."""
     if flo == 0.0:
         return lo
     if fhi == 0.0:
         return hi
     neg, pos = (lo, hi) if flo < 0.0 else (hi, lo)
-    x = 0.5 * (lo + hi)
+    x = lo - flo * ((hi - lo) / (fhi - flo))  # the secant point, else the midpoint
+    if not lo < x < hi:
+        x = 0.5 * (lo + hi)
     for _ in range(POLY4_ITERATIONS):
         fx = f(x)
         if fx == 0.0:

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ...kinematics.guards import POLY4_TANGENT
 from ...model.values import Robot
 from .. import ir
 from ..printers import CPrinter, float_literal
@@ -127,6 +128,10 @@ class CBatchBackend(Backend):
             "kernels": kernels, "block": BLOCK, "vector_functions": vector_functions(kernels),
             "ikine": ikine[0] if ikine else None, "ikine_num": bool(ikine_num),
             "pose_size": robot.pose_shape[0] * robot.pose_shape[1], "real": "double",
+            # the quartic's root finder (axes 3-5 meeting), as the scalar double file has it
+            "kg_poly4": any(f"{CBatchPrinter.POLY4}_root(" in rhs for k in kernels
+                            for _, rhs in k.body),
+            "fs": "", "nan": "(double)NAN", "tangent": POLY4_TANGENT,
         }
         header, source = self.file_names(robot)
         return {header: env.get_template("c/batch.h.j2").render(ctx),
