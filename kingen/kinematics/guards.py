@@ -148,6 +148,9 @@ class poly4_root(sp.Function):  # noqa: N801
 POLY4_TANGENT = 1e-12  # |p| at a critical point, relative to its scale: a double root
 # the same for float: a few ulp (a looser one merges roots 0.04 apart, 3e-4 m off)
 POLY4_TANGENT_FLOAT = 5e-7
+# a Newton step this small relative to the root (4 ulp) ends the iteration
+POLY4_STEP = 8.9e-16
+POLY4_STEP_FLOAT = 4.8e-7
 POLY4_ITERATIONS = 100  # Newton/bisection steps per root at most (bisection alone: 2R/2^100)
 
 
@@ -247,8 +250,8 @@ def _bracketed(f, df, lo: float, hi: float, flo: float, fhi: float) -> float:
         xn = x - fx / d if d != 0.0 else x
         if not min(neg, pos) < xn < max(neg, pos):
             xn = 0.5 * (neg + pos)
-        if xn == x or xn == neg or xn == pos:
-            return xn
+        if xn == x or xn == neg or xn == pos or abs(xn - x) <= POLY4_STEP * abs(xn):
+            return xn  # converged (Newton may alternate between neighbouring values)
         x = xn
     return x
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...kinematics.guards import POLY4_TANGENT, POLY4_TANGENT_FLOAT
+from ...kinematics.guards import POLY4_STEP, POLY4_STEP_FLOAT, POLY4_TANGENT, POLY4_TANGENT_FLOAT
 from ...model.values import Robot
 from .. import ir
 from ..printers import CFloatPrinter, CPrinter, float32_literal, float_literal
@@ -41,6 +41,7 @@ class CBackend(Backend):
             "kg_atan2": uses_atan2, "kg_poly4": uses_poly4,
             # a critical point's |p| that is rounding residue: a double root (`poly4_root`)
             "tangent": POLY4_TANGENT_FLOAT if single else POLY4_TANGENT,
+            "step_tol": POLY4_STEP_FLOAT if single else POLY4_STEP,
             "functions": printed, "name": name, "macro": name.upper(), "real": self.real,
             "F": "F" if single else "", "fs": "f" if single else "",
             "nan": "NAN" if single else "(double)NAN",

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ...kinematics.guards import POLY4_TANGENT
+from ...kinematics.guards import POLY4_STEP, POLY4_TANGENT
 from ...model.values import Robot
 from .. import ir
 from ..printers import CPrinter, float_literal
@@ -132,6 +132,7 @@ class CBatchBackend(Backend):
             "kg_poly4": any(f"{CBatchPrinter.POLY4}_root(" in rhs for k in kernels
                             for _, rhs in k.body),
             "fs": "", "nan": "(double)NAN", "tangent": POLY4_TANGENT,
+            "step_tol": POLY4_STEP,
         }
         header, source = self.file_names(robot)
         return {header: env.get_template("c/batch.h.j2").render(ctx),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...kinematics.guards import POLY4_TANGENT
+from ...kinematics.guards import POLY4_STEP, POLY4_TANGENT
 from ...model.values import Robot
 from .. import ir
 from ..printers import NumPyBatchPrinter, PythonPrinter, float_literal
@@ -31,7 +31,7 @@ class PythonBackend(Backend):
         ctx = context(robot, fns, "python") | {
             "functions": list(zip(scalar, batch, strict=True)),
             "kg_poly4": any(f"{PythonPrinter.POLY4}_root(" in t for t in texts),
-            "tangent": POLY4_TANGENT,
+            "tangent": POLY4_TANGENT, "step_tol": POLY4_STEP,
             "ortho_tol": "1e-9",  # of the target test, as the double C's
         }
         return {self.file_names(robot)[0]: env.get_template("python/module.py.j2").render(ctx)}

@@ -191,8 +191,8 @@ def solve_mid(chain: _Chain, Tc: sp.Matrix, steps: list[Step], branches: list[st
     ex = define("q2_ex", e0[0] + E1[0] * c6s + E2[0] * s6s)
     ey = define("q2_ey", e0[1] + E1[1] * c6s + E2[1] * s6s)
     steps.append(Step(q[1], sp.atan2(ey, ex), 1, None, "(cos q2, sin q2) = e(q6)"))
-    r2 = define("q2_r", 1 / sp.sqrt(ex**2 + ey**2))
-    c2s, s2s = define("q2_c", ex * r2), define("q2_s", ey * r2)
+    r2 = define("q2_r", sp.sqrt(ex**2 + ey**2))  # 1 on a solution, up to rounding
+    c2s, s2s = define("q2_c", ex / r2), define("q2_s", ey / r2)
     trig = {sp.cos(q[5]): c6s, sp.sin(q[5]): s6s, sp.cos(q[1]): c2s, sp.sin(q[1]): s2s}
     # q1: J1(q1) g = P1, a rotation about axis 1
     P1 = vec("P1_", [m[n] + k0[n] + kc[n] * c6s + ks[n] * s6s for n in range(3)])
