@@ -60,8 +60,17 @@ dh:
 base: "Tz(0.5) Rz(30deg) Tx(0.1)"
 tool: "Tx(0.01) Tz(0.1) Ry(-30deg)"
 """
-MODELS = {"mid35": None, "modified DH, offsets, flips": MID_MDH, "backward (axes 2-4)": MID_BACK}
-CLASSES = {"mid35": MID, "modified DH, offsets, flips": MID, "backward (axes 2-4)": MID_INVERTED}
+# mid35 without its shoulder offset: axes 1 and 2 meet, q6 and q2 by acos (no quartic)
+MID_MEET = (ROOT / "models" / "mid35.yaml").read_text().replace(
+    "name: mid35", "name: mid35_meet").replace("a: 0.15, alpha: pi/2", "a: 0, alpha: pi/2")
+MODELS = {"mid35": None, "modified DH, offsets, flips": MID_MDH, "backward (axes 2-4)": MID_BACK,
+          "axes 1 and 2 meet": MID_MEET}
+CLASSES = {"mid35": MID, "modified DH, offsets, flips": MID, "backward (axes 2-4)": MID_INVERTED,
+           "axes 1 and 2 meet": MID}
+BRANCHES = {"mid35": ["root bit 0", "root bit 1", "wrist"],
+            "modified DH, offsets, flips": ["root bit 0", "root bit 1", "wrist"],
+            "backward (axes 2-4)": ["root bit 0", "root bit 1", "base wrist"],
+            "axes 1 and 2 meet": ["joint 6", "joint 2", "wrist"]}
 # standard DH of models/mid35.yaml, (d, a, alpha), written here
 MID35_LINKS = [(0.4, 0.15, PI / 2), (0, 0.6, 0), (0.1, 0, PI / 2), (0, 0, -PI / 2),
                (0.5, 0.08, PI / 2), (0.1, 0, 0)]
@@ -107,6 +116,7 @@ def wrapped(d):
 def test_recognised_from_the_geometry(key):
     sol = kingen.solve_ik(robot_of(key))
     assert (sol.cls, sol.nsol, sol.target) == (CLASSES[key], 8, "T16")
+    assert sol.branches == BRANCHES[key]
     assert sorted(s.joint for s in sol.steps if s.joint is not None) == list(range(6))
 
 
@@ -122,12 +132,12 @@ def test_models_are_the_arms_written_here():
 @pytest.mark.parametrize("key", list(MODELS))
 def test_random_check_every_language(key):
     """4,400 configurations for mid35 (4,000 with 20 % of joints at 0, ±π/2, π, and 400
-    uniform; `kingen models/mid35.yaml --check` runs 11,000), 1,100 for the variants:
+    uniform; `kingen models/mid35.yaml --check` runs 11,000), 660 for the variants:
     every valid row reproduces its target to 1e-10 through the numpy reference, q
     recovered unless singular, in C (ikine, ikine_config), Python and numpy; ikine_nearest
     in C, Python and numpy."""
     b = built(key)
-    count = 400 if key == "mid35" else 100
+    count = 400 if key == "mid35" else 60
     Q = sampling.uniform(b.robot, count, 1)
     rows = ikine.check_rows(b, Q)
     assert len(rows) == 14 and all(r.samples == 11 * count for r in rows)

@@ -248,10 +248,12 @@ def _bracketed(f, df, lo: float, hi: float, flo: float, fhi: float) -> float:
             pos = x
         d = df(x)
         xn = x - fx / d if d != 0.0 else x
+        if d != 0.0 and abs(xn - x) <= POLY4_STEP * abs(x):
+            return xn  # converged: a Newton step within a few ulp (before the bracket test)
         if not min(neg, pos) < xn < max(neg, pos):
             xn = 0.5 * (neg + pos)
-        if xn == x or xn == neg or xn == pos or abs(xn - x) <= POLY4_STEP * abs(xn):
-            return xn  # converged (Newton may alternate between neighbouring values)
+        if xn == x or xn == neg or xn == pos:
+            return xn
         x = xn
     return x
 

@@ -165,8 +165,9 @@ def _derive(robot: Robot, samples: _Samples | None = None) -> Solution:
                     mid = mid_failure(robot.structure, chain) if locked is None else ""
                     if mid is not None:
                         raise IKError(f"{wrist}; {why}" + (f"; {mid}" if mid else "")) from None
-                    solve_mid(chain, Tc, steps, branches, sigmas)
-                    return Solution(robot, MID, target, tsyms, steps, branches, sigmas)
+                    independent = solve_mid(chain, Tc, steps, branches, sigmas)
+                    return Solution(robot, MID, target, tsyms, steps, branches, sigmas,
+                                    independent=independent)
                 solve_parallel(chain, Tc, define, steps, branches, sigmas, samples, robot)
                 return Solution(robot, PARALLEL, target, tsyms, steps, branches, sigmas)
             upto, w = 3, c

@@ -134,4 +134,5 @@ def map_back(robot: Robot, sol: Solution) -> Solution:
                           st.branch, form, st.angle, split=split))
     branches = [BRANCHES.get(b, re.sub(r"joint (\d+)", lambda m: f"joint {n + 1 - int(m[1])}", b))
                 for b in sol.branches]
-    return Solution(robot, CLASSES[sol.cls], sol.target, tsyms, steps, branches, sol.sigmas)
+    return Solution(robot, CLASSES[sol.cls], sol.target, tsyms, steps, branches, sol.sigmas,
+                    independent=sol.independent)

@@ -36,10 +36,10 @@ from collections.abc import Callable
 import numpy as np
 import sympy as sp
 
-from ...model.values import ET, Robot, joint_symbol
-from ..guards import div_or, poly4_crit, poly4_root, residue_or
-from .chain import _Chain, _inv, _perp, _prod, _split
-from .forms import _linear_cs
+from ...model.values import ET, joint_symbol
+from ..guards import clamp_unit, div_or, poly4_crit, poly4_root, residue_or
+from .chain import _Chain, _inv, _perp, _prod
+from .forms import CLAMP, _linear_cs
 from .parallel import GEOMETRY_TOL, _approach, _axes, _lines, _one
 from .solution import IKError, Step
 from .wrist import MID, MID_INVERTED, _solve_wrist, _wrist_centre
@@ -76,12 +76,6 @@ def failure(structure: str, chain: _Chain, number: Callable[[int], int] = _one) 
         _wrist_centre(_shifted(chain))
     except IKError:
         return f"axes {a}, {b}, {c} do not meet in one point"
-    d1, d2 = lines[0][1], lines[1][1]
-    if (np.linalg.norm(np.cross(d1, d2)) <= GEOMETRY_TOL
-            or _approach(lines[0], lines[1]) <= GEOMETRY_TOL):
-        i, j = _axes(number, 0, 1)
-        return (f"axes {a}, {b}, {c} meet but axes {i} and {j} are not skew (they meet or "
-                "are parallel): not covered")
     return None
 
 
@@ -97,9 +91,10 @@ def _cs_parts(expr: sp.Expr, q: sp.Symbol) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
 
 
 def solve_mid(chain: _Chain, Tc: sp.Matrix, steps: list[Step], branches: list[str],
-              sigmas: list[sp.Symbol]) -> None:
+              sigmas: list[sp.Symbol]) -> tuple[int, ...]:
     """Append the steps of the class to `steps`, its branch signs to `sigmas` (Tc: the
-    target with base and tool undone)."""
+    target with base and tool undone); returns the σ indices whose branches are
+    reachable independently (`Solution.independent`)."""
     q = [joint_symbol(j) for j in range(6)]
     j1 = chain.joints[0]
     p2, u = _wrist_centre(_shifted(chain))  # P on axis 3 (before J3), on axis 5 (before J6)
@@ -122,9 +117,10 @@ def solve_mid(chain: _Chain, Tc: sp.Matrix, steps: list[Step], branches: list[st
     gw = _cs_parts(sum(x**2 for x in g), q[1])
     N = sp.Matrix([[gz[0], gz[1]], [gw[0], gw[1]]])
     Nf = np.array(N.evalf(), dtype=float)
-    if abs(np.linalg.det(Nf)) <= SKEW_TOL * max(1.0, np.abs(Nf).max()) ** 2:
-        raise IKError("axes 3–5 meet but axes 1 and 2 are not skew: not covered")
-    Ninv = sp.Matrix(np.linalg.inv(Nf).tolist()).applyfunc(sp.Float)
+    if np.abs(Nf).max() <= SKEW_TOL:
+        raise IKError("axes 3–5 meet but joint 2 does not move their common point in "
+                      "joint 1's invariants: not covered")
+    skew = abs(np.linalg.det(Nf)) > SKEW_TOL * max(1.0, np.abs(Nf).max()) ** 2
     # the target side: P1(q6) = m + RM R6(q6)ᵀ u, linear in (cos q6, sin q6)
     M = _inv(chain.consts[0]) * Tc * _inv(chain.consts[6])
     m = vec("m_", M[:3, 3])
@@ -144,6 +140,46 @@ def solve_mid(chain: _Chain, Tc: sp.Matrix, steps: list[Step], branches: list[st
     wc = (mm + uu + 2 * sum(m[n] * k0[n] for n in range(3)),
           2 * sum(m[n] * kc[n] for n in range(3)), 2 * sum(m[n] * ks[n] for n in range(3)))
     v0 = (gz[2], gw[2])
+    if skew:
+        c2s, s2s = _quartic(Nf, zc, wc, v0, c6s, s6s, define, vec, steps, branches, sigmas)
+        independent: tuple[int, ...] = ()  # (roots ascending: a missing one is the last)
+    else:
+        independent = (len(sigmas),)  # q6's branch: q2 may be reachable on one only
+        c2s, s2s = _coplanar(Nf, zc, wc, v0, c6s, s6s, define, steps, branches, sigmas)
+    trig = {sp.cos(q[5]): c6s, sp.sin(q[5]): s6s, sp.cos(q[1]): c2s, sp.sin(q[1]): s2s}
+    # q1: J1(q1) g = P1, a rotation about axis 1
+    P1 = vec("P1_", [m[n] + k0[n] + kc[n] * c6s + ks[n] * s6s for n in range(3)])
+    gv = vec("g_", [sp.expand(x).xreplace(trig) for x in g])
+    i, k = _perp(j1.axis)
+    sgn = -1 if j1.flip else 1
+    y1 = define("q1_y", sgn * (gv[i] * P1[k] - gv[k] * P1[i]))
+    x1 = define("q1_x", gv[i] * P1[i] + gv[k] * P1[k])
+    # cos q1, sin q1 from (x, y) (the direction of a zero vector, P on axis 1: q1 = 0),
+    # and q1 from them, so that the two agree to the last bit
+    r1 = define("q1_r", sp.sqrt(x1**2 + y1**2))
+    c1s, s1s = define("q1_c", div_or(x1, r1, sp.S.One)), define("q1_s", div_or(y1, r1, sp.S.Zero))
+    steps.append(Step(q[0], sp.atan2(s1s, c1s), 0, None,
+                      "J1(q1) g(q2) = P1(q6): a rotation about axis 1"))
+    trig |= {sp.cos(q[0]): c1s, sp.sin(q[0]): s1s}
+    # the rotation left: (C0 J1 C1 J2 C2)ᵀ Tc (J6 C6)ᵀ = J3 D3 J4 D4 J5 D5
+    F = _prod([chain.consts[0], chain.mats[0], chain.consts[1], chain.mats[1], chain.consts[2]],
+              4)
+    W = F[:3, :3].T * Tc[:3, :3] * chain.consts[6][:3, :3].T * R6.T
+    Rw = sp.Matrix(3, 3, vec("R_", [sp.expand(x).xreplace(trig) for x in W]))
+    wsteps: list[Step] = []
+    _solve_wrist(_shifted(chain), Rw, wsteps, branches, sigmas)
+    back = {joint_symbol(j + 1): joint_symbol(j) for j in (2, 3, 4)}
+    for st in wsteps:
+        steps.append(Step(st.symbol.xreplace(back), st.expr.xreplace(back),
+                          None if st.joint is None else st.joint - 1, st.branch, st.form))
+    return independent
+
+
+def _quartic(Nf, zc, wc, v0, c6s, s6s, define, vec, steps, branches, sigmas):
+    """Axes 1 and 2 skew: q6 from the quartic |e(q6)|² = 1, q2 from e; returns the symbols
+    of cos q2, sin q2."""
+    q = [joint_symbol(j) for j in range(6)]
+    Ninv = sp.Matrix(np.linalg.inv(Nf).tolist()).applyfunc(sp.Float)
     e0 = vec("e0_", [Ninv[r, 0] * (zc[0] - v0[0]) + Ninv[r, 1] * (wc[0] - v0[1]) for r in (0, 1)])
     E1 = vec("e1_", [Ninv[r, 0] * zc[1] + Ninv[r, 1] * wc[1] for r in (0, 1)])
     E2 = vec("e2_", [Ninv[r, 0] * zc[2] + Ninv[r, 1] * wc[2] for r in (0, 1)])
@@ -193,40 +229,49 @@ def solve_mid(chain: _Chain, Tc: sp.Matrix, steps: list[Step], branches: list[st
     steps.append(Step(q[1], sp.atan2(ey, ex), 1, None, "(cos q2, sin q2) = e(q6)"))
     r2 = define("q2_r", sp.sqrt(ex**2 + ey**2))  # 1 on a solution, up to rounding
     c2s, s2s = define("q2_c", ex / r2), define("q2_s", ey / r2)
-    trig = {sp.cos(q[5]): c6s, sp.sin(q[5]): s6s, sp.cos(q[1]): c2s, sp.sin(q[1]): s2s}
-    # q1: J1(q1) g = P1, a rotation about axis 1
-    P1 = vec("P1_", [m[n] + k0[n] + kc[n] * c6s + ks[n] * s6s for n in range(3)])
-    gv = vec("g_", [sp.expand(x).xreplace(trig) for x in g])
-    i, k = _perp(j1.axis)
-    sgn = -1 if j1.flip else 1
-    y1 = define("q1_y", sgn * (gv[i] * P1[k] - gv[k] * P1[i]))
-    x1 = define("q1_x", gv[i] * P1[i] + gv[k] * P1[k])
-    # cos q1, sin q1 from (x, y) (the direction of a zero vector, P on axis 1: q1 = 0),
-    # and q1 from them, so that the two agree to the last bit
-    r1 = define("q1_r", sp.sqrt(x1**2 + y1**2))
-    c1s, s1s = define("q1_c", div_or(x1, r1, sp.S.One)), define("q1_s", div_or(y1, r1, sp.S.Zero))
-    steps.append(Step(q[0], sp.atan2(s1s, c1s), 0, None,
-                      "J1(q1) g(q2) = P1(q6): a rotation about axis 1"))
-    trig |= {sp.cos(q[0]): c1s, sp.sin(q[0]): s1s}
-    # the rotation left: (C0 J1 C1 J2 C2)ᵀ Tc (J6 C6)ᵀ = J3 D3 J4 D4 J5 D5
-    F = _prod([chain.consts[0], chain.mats[0], chain.consts[1], chain.mats[1], chain.consts[2]],
-              4)
-    W = F[:3, :3].T * Tc[:3, :3] * chain.consts[6][:3, :3].T * R6.T
-    Rw = sp.Matrix(3, 3, vec("R_", [sp.expand(x).xreplace(trig) for x in W]))
-    wsteps: list[Step] = []
-    _solve_wrist(_shifted(chain), Rw, wsteps, branches, sigmas)
-    back = {joint_symbol(j + 1): joint_symbol(j) for j in (2, 3, 4)}
-    for st in wsteps:
-        steps.append(Step(st.symbol.xreplace(back), st.expr.xreplace(back),
-                          None if st.joint is None else st.joint - 1, st.branch, st.form))
+    return c2s, s2s
 
 
-def derive_mid(robot: Robot, Tc: sp.Matrix, steps: list[Step], branches: list[str],
-               sigmas: list[sp.Symbol]) -> None:
-    """The class's steps for `robot` (raises IKError saying why it is not in it)."""
-    chain = _split(robot)
-    why = failure(robot.structure, chain)
-    if why is not None:
-        raise IKError(why)
-    solve_mid(chain, Tc, steps, branches, sigmas)
+def _cs_of(name: str, A, B, h, sigma, define) -> tuple[sp.Expr, sp.Expr]:
+    """cos, sin of θ = atan2(B, A) ± acos(h / √(A² + B²)) (A cos θ + B sin θ = h; the acos
+    clamped within CLAMP of ±1, NaN beyond; a zero (A, B): θ = ±acos(h / 1e-300), NaN
+    unless h = 0)."""
+    r = define(f"{name}_r", sp.sqrt(A**2 + B**2))
+    ca = define(f"{name}_ca", clamp_unit(h / (r + 1e-300), sp.Float(CLAMP)))
+    # (1 − c)(1 + c), not 1 − c²: exact near c = ±1 (Sterbenz)
+    sa = sigma * sp.sqrt(sp.Mul(1 - ca, 1 + ca, evaluate=False))
+    cp, sp_ = div_or(A, r, sp.S.One), div_or(B, r, sp.S.Zero)
+    return define(f"{name}_c", cp * ca - sp_ * sa), define(f"{name}_s", sp_ * ca + cp * sa)
 
+
+def _coplanar(Nf, zc, wc, v0, c6s, s6s, define, steps, branches, sigmas):
+    """Axes 1 and 2 meet or are parallel: N has rank one, so a combination ℓ of the two
+    invariants does not depend on q2 (the distance from the meeting point, or the height
+    along the parallel axes): ℓ·((z, w)(q6) − v0) = 0 gives q6 by atan2 ± acos, the other
+    row q2 the same way (two branches each). Returns cos q2, sin q2."""
+    q = [joint_symbol(j) for j in range(6)]
+    U, _, _ = np.linalg.svd(Nf)
+    ell, other = U[:, 1], U[:, 0]
+    ell, other = (np.where(np.abs(v) < 1e-12, 0.0, v) for v in (ell, other))
+    ell, other = ell / np.linalg.norm(ell), other / np.linalg.norm(other)
+    H = [define(f"q6_h{n}", float(ell[0]) * (zc[n] - (v0[0] if n == 0 else 0))
+                + float(ell[1]) * (wc[n] - (v0[1] if n == 0 else 0))) for n in range(3)]
+    s6 = sp.Symbol(f"sigma{len(sigmas) + 1}", real=True)
+    sigmas.append(s6)
+    branches.append("joint 6")
+    c6, s6v = _cs_of("q6_a", H[1], H[2], -H[0], s6, define)
+    steps.append(Step(c6s, c6))
+    steps.append(Step(s6s, s6v))
+    steps.append(Step(q[5], sp.atan2(s6s, c6s), 5, len(sigmas) - 1,
+                      "the invariant of joints 1 and 2 together: A cos q6 + B sin q6 = C"))
+    a, b = (float(x) for x in other @ Nf)
+    h2 = define("q2_h", sum(float(other[r]) * ((zc, wc)[r][0] - v0[r]
+                                                + (zc, wc)[r][1] * c6s + (zc, wc)[r][2] * s6s)
+                            for r in (0, 1)))
+    s2 = sp.Symbol(f"sigma{len(sigmas) + 1}", real=True)
+    sigmas.append(s2)
+    branches.append("joint 2")
+    c2s, s2s = _cs_of("q2_a", sp.Float(a), sp.Float(b), h2, s2, define)
+    steps.append(Step(q[1], sp.atan2(s2s, c2s), 1, len(sigmas) - 1,
+                      "the other invariant: a cos q2 + b sin q2 = h(q6)"))
+    return c2s, s2s

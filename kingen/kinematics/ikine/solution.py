@@ -68,6 +68,10 @@ class Solution:
     # elevation (R v)·u is the task's pitch); None for the other classes
     yaw_axis: tuple[float, float, float] | None = None
     approach: tuple[float, float, float] | None = None
+    # branch signs whose − branch may have a solution where the + branch has none (axes
+    # 3–5 meeting, axes 1 and 2 coplanar: q6's two branches): no step is shared across
+    # them (`branch_invariant`), since the shared one is computed on the + branch
+    independent: tuple[int, ...] = ()
 
     @property
     def nsol(self) -> int:
@@ -293,6 +297,8 @@ def branch_invariant(sol: Solution, count: int = 24, seed: int = 29,
         name = st.symbol.name
         free = set()
         for k in range(nsig):
+            if k in sol.independent:
+                continue
             ok, finite = True, 0
             for bits in range(2 ** nsig):
                 if bits >> k & 1:
