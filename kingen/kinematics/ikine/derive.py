@@ -11,8 +11,8 @@ Classes, recognised from the structure:
   of that point, joints 4–6 the remaining rotation;
 - *three parallel axes* (6R, axes 2, 3, 4 parallel, axes 5 and 6 meeting: the UR
   family; tried when axes 4–6 have no common point): see `parallel`;
-- *three axes meeting* (6R, axes 3, 4, 5 meeting in a point, axes 1 and 2 skew; tried
-  after the two above, never for a locked chain): q6 from a quartic, see `mid`;
+- *three axes meeting* (6R, axes 3, 4, 5 meeting in a point; tried after the two above,
+  never for a locked chain): q6 from a quartic (axes 1 and 2 skew) or an acos, see `mid`;
 - *chain inverted* (6 joints outside the classes above): the arm read from the tool
   back, so that axes 1–3 meeting, axes 3, 4, 5 parallel or axes 2, 3, 4 meeting fit them:
   see `inverted`;
@@ -64,9 +64,9 @@ from .yaw_pitch import derive_yaw_pitch
 
 # the spatial classes, for the message of an arm outside them (one list, kept in step)
 COVERED = ("closed forms cover 3-joint position arms, SCARA (RRPR), yaw-pitch 4R/5R arms, "
-           "6-joint arms with a spherical wrist, three parallel axes or axes 3–5 meeting with "
-           "axes 1 and 2 skew (each at either end) and 7-joint arms with a free joint "
-           "(8-joint arms with two); use the numerical IK")
+           "6-joint arms with a spherical wrist, three parallel axes or axes 3–5 meeting "
+           "(each at either end) and 7-joint arms with a free joint (8-joint arms with "
+           "two); use the numerical IK")
 
 
 def _classify(robot: Robot) -> tuple[str, str]:

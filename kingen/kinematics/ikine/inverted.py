@@ -1,6 +1,6 @@
 """Chain inversion: 6-joint arms that are in a class only when read from the tool back to the
 base ("wrist first": axes 1–3 meet in a point, or axes 3, 4, 5 parallel with axes 1 and 2
-meeting, or axes 2, 3, 4 meet with axes 5 and 6 skew).
+meeting, or axes 2, 3, 4 meet).
 
 With ``T(q) = B · C0 J1(q1) C1 … J6(q6) C6 · E`` (base B, tool E), the inverse is
 

@@ -1,5 +1,5 @@
 """Three axes meeting in the middle: 6R arms whose axes 3, 4 and 5 meet in one point P (axes
-2, 3, 4 by chain inversion, `inverted`), with axes 1 and 2 skew.
+2, 3, 4 by chain inversion, `inverted`).
 
 Frames: the chain ``C0 J1 C1 J2 C2 J3 … J6 C6`` (base and tool undone on the target Tc).
 P is fixed on axis 3 (p2 in the frame where J3 turns) and on axis 5 (u in the frame where
@@ -27,6 +27,11 @@ bounded work) give q6 (two branch signs select the k-th root), e gives q2 by ata
 (J1 g = P1) q1 by atan2, and the rotation left, ``J3 D3 J4 D4 J5 D5``, q3, q4, q5 as a
 spherical wrist (`wrist._solve_wrist`, branch: the sign of sin q4). Up to 4 × 2 = 8
 solutions.
+
+Axes 1 and 2 meeting or parallel (N of rank one): a combination ℓ of z and w does not
+depend on q2 (the distance from their meeting point, or the height along them), so
+ℓ·((z, w)(q6) − v0) = 0 gives q6 by atan2 ± acos, the other row q2 the same way (2 × 2 × 2
+solutions); q6's branches are then reachable independently (`Solution.independent`).
 """
 
 from __future__ import annotations
@@ -48,7 +53,8 @@ CLASS = MID
 INVERTED = MID_INVERTED
 # the branches: two bits of the index of the quartic's root (ascending), and the wrist
 BRANCHES = ("root bit 0", "root bit 1", "wrist")
-SKEW_TOL = 1e-6  # |det N| relative to its scale below this: axes 1 and 2 are not skew
+# |det N| relative to its scale at most this: axes 1 and 2 meet or are parallel (rank one)
+SKEW_TOL = 1e-6
 
 
 def _shifted(chain: _Chain) -> _Chain:
