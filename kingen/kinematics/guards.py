@@ -199,7 +199,7 @@ def root4(k: float, b3: float, b2: float, b1: float, b0: float, x0: float, x1: f
     """`poly4_root`."""
     if not all(math.isfinite(v) for v in (b3, b2, b1, b0)):
         return math.nan
-    p, dp, _, big = _monic(b3, b2, b1, b0)
+    p, dp, ddp, big = _monic(b3, b2, b1, b0)
     pts = [-big] + [x for x in (x0, x1, x2) if not math.isnan(x)] + [big]
     fv = [p(x) for x in pts]
     for i in range(1, len(pts) - 1):
@@ -208,10 +208,20 @@ def root4(k: float, b3: float, b2: float, b1: float, b0: float, x0: float, x1: f
                                     + abs(b0)):
             fv[i] = 0.0
     n = 0
+    last = len(pts) - 2
     for i in range(len(pts) - 1):
         if _has_root(fv[i], fv[i + 1]):
             if n == k:
-                return _bracketed(p, dp, pts[i], pts[i + 1], fv[i], fv[i + 1])
+                start = math.nan
+                if last > 0 and i in (0, last):
+                    # an outer interval: from the parabola at its critical point (p''
+                    # > 0 there), which p outgrows: Newton then converges from outside
+                    xc = pts[1] if i == 0 else pts[last]
+                    h = ddp(xc)
+                    if h > 0.0:
+                        d = math.sqrt(max(-2.0 * p(xc) / h, 0.0))
+                        start = xc - d if i == 0 else xc + d
+                return _bracketed(p, dp, pts[i], pts[i + 1], fv[i], fv[i + 1], start)
             n += 1
     return math.nan
 
@@ -226,7 +236,8 @@ def poly4_roots(c4: float, c3: float, c2: float, c1: float, c0: float) -> list[f
     return [v for v in out if not math.isnan(v)]
 
 
-def _bracketed(f, df, lo: float, hi: float, flo: float, fhi: float) -> float:
+def _bracketed(f, df, lo: float, hi: float, flo: float, fhi: float,
+               start: float = math.nan) -> float:
     """The root of f, monotone on [lo, hi] where f(lo), f(hi) bracket zero: Newton
     steps from the secant point of the bracket, bisection where a step leaves the
     bracket, at most POLY4_ITERATIONS."""
@@ -235,7 +246,7 @@ def _bracketed(f, df, lo: float, hi: float, flo: float, fhi: float) -> float:
     if fhi == 0.0:
         return hi
     neg, pos = (lo, hi) if flo < 0.0 else (hi, lo)
-    x = lo - flo * ((hi - lo) / (fhi - flo))  # the secant point, else the midpoint
+    x = start if lo < start < hi else lo - flo * ((hi - lo) / (fhi - flo))  # else the secant
     if not lo < x < hi:
         x = 0.5 * (lo + hi)
     for _ in range(POLY4_ITERATIONS):
