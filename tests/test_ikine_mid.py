@@ -131,13 +131,13 @@ def test_models_are_the_arms_written_here():
 
 @pytest.mark.parametrize("key", list(MODELS))
 def test_random_check_every_language(key):
-    """4,400 configurations for mid35 (4,000 with 20 % of joints at 0, ±π/2, π, and 400
-    uniform; `kingen models/mid35.yaml --check` runs 11,000), 660 for the variants:
-    every valid row reproduces its target to 1e-10 through the numpy reference, q
-    recovered unless singular, in C (ikine, ikine_config), Python and numpy; ikine_nearest
-    in C, Python and numpy."""
+    """2,200 configurations for mid35 (2,000 with 20 % of joints at 0, ±π/2, π, and 200
+    uniform; test_codegen runs `kingen models/mid35.yaml --check`'s 11,022), 660 for the
+    variants: every valid row reproduces its target to 1e-10 through the numpy reference,
+    q recovered unless singular, in C (ikine, ikine_config), Python and numpy;
+    ikine_nearest in C, Python and numpy."""
     b = built(key)
-    count = 400 if key == "mid35" else 60
+    count = 200 if key == "mid35" else 60
     Q = sampling.uniform(b.robot, count, 1)
     rows = ikine.check_rows(b, Q)
     assert len(rows) == 14 and all(r.samples == 11 * count for r in rows)
