@@ -130,13 +130,11 @@ def scan(b: harness.Built, x: np.ndarray, p: np.ndarray, half: float, step: floa
     S = vik.c_ikine_free(b, b.solution, np.repeat(x[None], len(grid), axis=0), grid)
     rows = S.reshape(-1, robot.n)
     rows = rows[~np.isnan(rows).any(axis=1)]
-    best = math.inf
-    for r in rows:
-        shifts = r[:, None] + 2 * PI * np.arange(-2, 3)[None, :]
-        shifts[(shifts < lim[:, :1]) | (shifts > lim[:, 1:])] = np.nan
-        dist = np.nanmin((shifts - p[:, None]) ** 2, axis=1, initial=math.inf)
-        best = min(best, float(dist.sum()))
-    return best
+    # every row at once (rows, joints, shifts k = -2..2)
+    shifts = rows[:, :, None] + 2 * PI * np.arange(-2, 3)[None, None, :]
+    shifts[(shifts < lim[None, :, :1]) | (shifts > lim[None, :, 1:])] = np.nan
+    dist = np.nanmin((shifts - p[None, :, None]) ** 2, axis=2, initial=math.inf)
+    return float(np.min(dist.sum(axis=1), initial=math.inf))
 
 
 @pytest.mark.parametrize("lang", ["C", "C float", "Python"])
