@@ -38,6 +38,19 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     # with --dist loadgroup (pyproject's addopts) a group runs on one worker: the model's
     # derivation, lowering and C builds are then made once, not once per worker
     for item in items:
-        name = _model_of(item)
+        name = _model_of(item) or _paths_group(item)
         if name is not None:
             item.add_marker(pytest.mark.xdist_group(name=name))
+
+
+def _paths_group(item: pytest.Item) -> str | None:
+    """For a test run once per evaluation path (the `path` fixture): the test's id
+    without the path, so that its paths share one worker and one build of the model."""
+    spec = getattr(item, "callspec", None)
+    if spec is None or "path" not in spec.params:
+        return None
+    parts = spec.id.split("-")
+    if spec.params["path"] not in parts:
+        return None
+    parts.remove(spec.params["path"])
+    return f"{item.path.name}::{item.originalname}[{'-'.join(parts)}]"

@@ -31,20 +31,35 @@ def symbolic_fkine(robot: Robot) -> Callable[[np.ndarray], np.ndarray]:
 
 
 def evaluators(robot: Robot) -> dict[str, Callable[[np.ndarray], np.ndarray]]:
-    """name → (Q of shape (M, N) → poses (M, 4, 4) or (M, 3, 3)) for every path."""
+    """name → (Q of shape (M, N) → poses (M, 4, 4) or (M, 3, 3)) for every path. Each
+    path is built on its first call (the C and Python together, once per model): a test
+    of the reference path alone generates and compiles nothing."""
     key = robot.sha256 + robot.name
     if key not in _cache:
-        files = kingen.generate(robot, ["c", "python"])
-        work = Path(_tmp.name) / key
-        ffi, lib = harness.compile_c(files, robot.name, work / "c")
-        (work / "py").mkdir(parents=True)
-        mod = harness.import_python(files, robot.name, work / "py")
+        built: dict[str, object] = {}
+
+        def gen() -> dict[str, object]:
+            if "C" not in built:
+                files = kingen.generate(robot, ["c", "python"])
+                work = Path(_tmp.name) / key
+                ffi, lib = harness.compile_c(files, robot.name, work / "c")
+                (work / "py").mkdir(parents=True)
+                built["C"] = harness.Built(robot, ffi, lib)
+                built["py"] = harness.import_python(files, robot.name, work / "py")
+            return built
+
+        def symbolic(Q: np.ndarray) -> np.ndarray:
+            if "symbolic" not in built:
+                built["symbolic"] = symbolic_fkine(robot)
+            return built["symbolic"](Q)
+
         _cache[key] = {
             "reference": lambda Q: reference.fkine(robot, Q),
-            "symbolic": symbolic_fkine(robot),
-            "C": lambda Q: vfkine.c_fkine(harness.Built(robot, ffi, lib), np.atleast_2d(Q)),
-            "python": lambda Q: np.array([mod.fkine(list(q)) for q in np.atleast_2d(Q)]),
-            "python_batch": lambda Q: mod.fkine_batch(np.atleast_2d(Q)),
+            "symbolic": symbolic,
+            "C": lambda Q: vfkine.c_fkine(gen()["C"], np.atleast_2d(Q)),
+            "python": lambda Q: np.array([gen()["py"].fkine(list(q))
+                                          for q in np.atleast_2d(Q)]),
+            "python_batch": lambda Q: gen()["py"].fkine_batch(np.atleast_2d(Q)),
         }
     return _cache[key]
 
