@@ -102,8 +102,9 @@ def test_split_angles_are_the_joints(name):
         assert pairs  # q2 of the spherical-wrist arms is a rotation pair
     Q = sampling.with_degenerate(robot, 150, seed=43)
     poses = reference.fkine(robot, Q)
-    a = np.array([numeric_solver(sol)(target_of(sol, T)) for T in poses])
-    b = np.array([numeric_solver(split)(target_of(sol, T)) for T in poses])
+    solve_a, solve_b = numeric_solver(sol), numeric_solver(split)  # printed once, not per pose
+    a = np.array([solve_a(target_of(sol, T)) for T in poses])
+    b = np.array([solve_b(target_of(sol, T)) for T in poses])
     # a row is valid where every joint is finite (θ is 0 where r is NaN, in a NaN row)
     ok = ~np.isnan(a).any(axis=2)
     assert np.array_equal(ok, ~np.isnan(b).any(axis=2))
