@@ -371,7 +371,9 @@ class _Ang:
 
     def wrap(self) -> _Ang:
         """Reduced to (−180°, 180°] (for a symbolic angle, its numeric parts)."""
-        r = self.r - 2 * math.ceil((self.r - 1) / 2)
+        r = self.r
+        if not -r.denominator < r.numerator <= r.denominator:  # (integer test: Fraction
+            r = r - 2 * math.ceil((r - 1) / 2)                 # arithmetic is slow)
         f = self.f
         if f != 0:
             if self.s == 0:  # inexact anyway: fold the exact part into the float

@@ -36,17 +36,33 @@ def check_value(value: sp.Expr, values: dict[sp.Symbol, sp.Expr] | None, column:
     (an ETS given on the command line) is checked where it is given them."""
     what = "value"
     numeric = value
+    key: tuple = (value,)
     if value.free_symbols:
         if not values:
             return value
+        key = (value, *((s, values.get(s)) for s in sorted(value.free_symbols, key=str)))
+        if key in _PASSED:
+            return value
         numeric = value.xreplace(values)
         what = "the value with its parameters substituted"
+    elif key in _PASSED:
+        return value
     check_finite(numeric, column, what)
     if numeric.is_number:
         x = _float30(numeric)  # a finite real double: checked just above
         if abs(x) > MAX_MAGNITUDE:
             raise ExprError(f"{what} {x:.6g} is out of range: {_BOUND_HINT}", column)
+    if len(_PASSED) >= _PASSED_KEEP:
+        _PASSED.clear()
+    _PASSED.add(key)
     return value
+
+
+# The (value, its parameters' values) that passed `check_value`: the check depends on
+# nothing else, and a model file, or the same table written in both DH conventions,
+# repeats them; a check costs ~0.1 ms (sympy's substitution and finiteness tests).
+_PASSED: set[tuple] = set()
+_PASSED_KEEP = 16384
 
 
 def finite_in(value: float, real: str) -> bool:

@@ -123,8 +123,31 @@ def check_finite(value: sp.Expr, column: int, what: str = "value") -> sp.Expr:
     return value
 
 
+# Values whose text names no constant, by text: they depend on the text alone, and model
+# files repeat them (0, pi/2, -90deg); parsing one costs ~0.1 ms. Errors are not kept.
+_NAME_FREE: dict[str, sp.Expr] = {}
+_NAME_FREE_KEEP = 8192
+
+
 def parse_value(text: str, resolve: Callable[[str, int], sp.Expr]) -> sp.Expr:
     """Parse `text` to a sympy expression; `resolve(name, column)` maps identifiers."""
+    hit = _NAME_FREE.get(text)
+    if hit is not None:
+        return hit
+    named = False
+
+    def tracked(name: str, column: int) -> sp.Expr:
+        nonlocal named
+        named = True
+        return resolve(name, column)
+
+    value = _parse_value(text, tracked)
+    if not named and len(_NAME_FREE) < _NAME_FREE_KEEP:
+        _NAME_FREE[text] = value
+    return value
+
+
+def _parse_value(text: str, resolve: Callable[[str, int], sp.Expr]) -> sp.Expr:
     if len(text) > MAX_EXPR_CHARS:
         raise ExprError(f"value longer than {MAX_EXPR_CHARS} characters: expected a number "
                         "or a short expression", 1)

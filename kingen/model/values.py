@@ -34,14 +34,32 @@ def joint_symbol(j: int) -> sp.Symbol:
     return sp.Symbol(f"q{j + 1}", real=True)
 
 
+_SYMBOL_KINDS = (sp.Symbol("x").assumptions0, sp.Symbol("x", real=True).assumptions0)
+
+
 @functools.lru_cache(maxsize=4096)
 def _is_zero(value: sp.Expr) -> bool:
-    """value.is_zero, cached: sympy's assumptions cost ~0.5 ms on a sum of names."""
+    """value.is_zero, cached: sympy's assumptions cost ~0.5 ms on a sum of names and
+    ~2 ms on a product with surds. A value of plain or real names that is clearly
+    non-zero at one real point of them is not identically zero, so sympy could only
+    answer False or None there: that evaluation (~0.1 ms) answers first."""
+    names = value.free_symbols
+    if names and all(s.assumptions0 in _SYMBOL_KINDS for s in names):
+        point = {s: sp.Float(0.7316 + 0.1713 * i, 30)
+                 for i, s in enumerate(sorted(names, key=str))}
+        try:
+            z = complex(value.evalf(30, subs=point))
+        except (TypeError, ValueError, ArithmeticError):
+            z = complex(0.0)
+        if math.isfinite(z.real) and math.isfinite(z.imag) and abs(z) > 1e-6:
+            return False
     return bool(value.is_zero)
 
 
+@functools.lru_cache(maxsize=8192)
 def _fmt(value: sp.Expr) -> str:
-    """Print a constant the way the reference notation does: angles stay exact."""
+    """Print a constant the way the reference notation does: angles stay exact (cached:
+    sympy's printer costs ~0.1 ms a value, and an ETS is printed per model written)."""
     return sp.sstr(value, full_prec=False)
 
 

@@ -7,6 +7,7 @@ them (numbers, names, pi, + - * / ^), else as numbers with the exact form in a c
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import tempfile
@@ -287,8 +288,10 @@ def _yaml_plain(text: str) -> str:
     return _yaml_str(text)
 
 
+@functools.lru_cache(maxsize=8192)
 def _grammar(x: sp.Expr) -> str | None:
-    """`x` in the model-file value grammar (numbers, names, pi, + - * / ^), or None."""
+    """`x` in the model-file value grammar (numbers, names, pi, + - * / ^), or None
+    (cached: a factorisation repeats its constants, and sympy's term ordering is slow)."""
     if x.is_Integer:
         return str(int(x))
     if x.is_Rational:
