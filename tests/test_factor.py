@@ -79,28 +79,41 @@ def elem(kind: str, v) -> np.ndarray:
 
 _FUNCS = {sp.cos: np.cos, sp.sin: np.sin, sp.tan: np.tan, sp.atan2: np.arctan2,
           sp.acos: np.arccos, sp.asin: np.arcsin, sp.atan: np.arctan, sp.Abs: np.abs}
-_FLOATS: dict = {}
+_COMPILED: dict = {}
 
 
 def num(x, env: dict):
     """A sympy value at the named constants' values `env` (floats or arrays)."""
     x = sp.sympify(x)
+    f = _COMPILED.get(x)
+    if f is None:  # each value's evaluator built once: the property test repeats them
+        f = _COMPILED[x] = _evaluator(x)
+    return f(env)
+
+
+def _evaluator(x):
+    """env → x: numpy's functions applied to the tree of x, term by term in order."""
     if not x.free_symbols:
-        if x not in _FLOATS:
-            _FLOATS[x] = float(x)
-        return _FLOATS[x]
+        v = float(x)
+        return lambda env: v
     if x.is_Symbol:
-        return env[x.name]
+        name = x.name
+        return lambda env: env[name]
+    parts = [_evaluator(a) for a in x.args]
     if x.is_Add:
-        return sum(num(a, env) for a in x.args)
+        return lambda env: sum(p(env) for p in parts)
     if x.is_Mul:
-        out = 1.0
-        for a in x.args:
-            out = out * num(a, env)
-        return out
+        def mul(env):
+            out = 1.0
+            for p in parts:
+                out = out * p(env)
+            return out
+        return mul
     if x.is_Pow:
-        return np.power(num(x.base, env), num(x.exp, env))
-    return _FUNCS[x.func](*(num(a, env) for a in x.args))
+        base, exp = parts
+        return lambda env: np.power(base(env), exp(env))
+    f = _FUNCS[x.func]
+    return lambda env: f(*(p(env) for p in parts))
 
 
 def ets_fk(e: ETS, Q: np.ndarray, env: dict, t: np.ndarray | None = None) -> np.ndarray:
@@ -111,22 +124,20 @@ def ets_fk(e: ETS, Q: np.ndarray, env: dict, t: np.ndarray | None = None) -> np.
     for x in e:
         if x.joint is not None:
             v = -Q[:, x.joint] if x.flip else Q[:, x.joint]
-        else:
-            v = np.broadcast_to(np.asarray(num(x.value, env), float), (M,))
+        else:  # one 4x4 for a constant of scalar values, broadcast by the product
+            v = np.asarray(num(x.value, env), float)
         t = t @ elem(x.kind, v)
     return t
 
 
 def dh_fk(links, convention: str, Q: np.ndarray, env: dict, t: np.ndarray) -> np.ndarray:
     """t · A_1 ⋯ A_N from the closed-form DH matrices of kingen.verify.reference."""
-    M = Q.shape[0]
     link = reference.dh_standard if convention == "standard" else reference.dh_modified
-    for j, lk in enumerate(links):
+    for j, lk in enumerate(links):  # (the joint value has shape (M,): link broadcasts)
         v = (-Q[:, j] if lk.flip else Q[:, j]) + num(lk.offset, env)
-        theta = v if lk.is_revolute else np.broadcast_to(num(lk.theta, env), (M,))
-        d = np.broadcast_to(num(lk.d, env), (M,)) if lk.is_revolute else v
-        t = t @ link(theta, d, np.broadcast_to(num(lk.a, env), (M,)),
-                     np.broadcast_to(num(lk.alpha, env), (M,)))
+        theta = v if lk.is_revolute else num(lk.theta, env)
+        d = num(lk.d, env) if lk.is_revolute else v
+        t = t @ link(theta, d, num(lk.a, env), num(lk.alpha, env))
     return t
 
 
