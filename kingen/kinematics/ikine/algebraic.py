@@ -41,7 +41,7 @@ def _collect_trig(e: sp.Expr, rank: dict[sp.Symbol, int], depth: int = 0) -> sp.
     if not e.is_Add:
         return e.func(*(_collect_trig(a, rank, depth) for a in e.args))
     e = sp.expand(e)
-    merged = TR10i(e)
+    merged = _tr10i(e)
     if all(_angle_sum(t.args[0], rank) for t in merged.atoms(sp.sin, sp.cos)):
         e = merged  # not cos(2 q1) and the like, which would cost a libm call
     if not e.is_Add:
@@ -63,6 +63,49 @@ def _collect_trig(e: sp.Expr, rank: dict[sp.Symbol, int], depth: int = 0) -> sp.
                                                      for x in t.atoms(sp.sin, sp.cos))]
     rest = [t for t in terms if not any(t is x for x in latest)]
     return sp.Add(*latest, _group_numbers(sp.Add(*rest)))
+
+
+def _plain_key(t: sp.Expr) -> frozenset | None:
+    """The factors of a term other than its number and its sines and cosines (None if
+    it has any but rational or float numbers, symbols, and sines and cosines of
+    trig-free arguments, to integer powers)."""
+    key = []
+    for f in sp.Mul.make_args(t):
+        if f.is_Rational or f.is_Float:
+            continue
+        b, x = f.as_base_exp()
+        if not x.is_Integer:
+            return None
+        if isinstance(b, (sp.sin, sp.cos)) and not b.args[0].has(sp.sin, sp.cos):
+            continue
+        if not b.is_Symbol:
+            return None
+        key.append((b, x))
+    return frozenset(key)
+
+
+def _tr10i(e: sp.Expr) -> sp.Expr:
+    """sympy's TR10i(e), one part of the sum at a time: the terms that share the factors
+    besides their number and their sines and cosines (`_plain_key`).
+
+    TR10i merges a pair of terms only when what is left of each after their common
+    factor is a product of at most two sines and cosines (or one with a radical), so
+    terms of different parts never merge, and a merged term keeps its part; the result
+    is TR10i's. It is not its cost: after merging within its groups, TR10i makes a final
+    pass over every pair of the whole sum (trig_split on each), quadratic in the terms —
+    the 72-term rotation steps of a wrist-first arm with a base and a tool cost 2 s
+    of its 12. Falls back to TR10i(e) where a term has another kind of factor."""
+    if not e.is_Add:
+        return TR10i(e)
+    parts: dict[frozenset, list[sp.Expr]] = {}
+    for t in e.args:
+        key = _plain_key(t)
+        if key is None:
+            return TR10i(e)
+        parts.setdefault(key, []).append(t)
+    if len(parts) < 2:
+        return TR10i(e)
+    return sp.Add(*(TR10i(sp.Add(*terms)) for terms in parts.values()))
 
 
 def _group_numbers(e: sp.Expr) -> sp.Expr:

@@ -6,6 +6,7 @@ import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
 from ...model import sampling
@@ -69,6 +70,7 @@ class _Samples:
         Q = sampling.uniform(robot, count, seed)
         poses = pose_function(robot)(Q)
         self.points: list[dict[sp.Symbol, float]] = []
+        self._values: dict[tuple, list[np.ndarray]] = {}
         for q, T in zip(Q, poses, strict=True):
             vals = (T.reshape(-1) if target_kind.startswith("T") else
                     T[:len(tsyms), -1])
@@ -81,6 +83,17 @@ class _Samples:
         f = fast_function(syms, expr)
         for env in self.points:
             env[sym] = float(f([env[x] for x in syms]))
+
+    def values(self, exprs: Sequence[sp.Expr]) -> list[np.ndarray]:
+        """Each expression's values at the points (memoised: the search meets the same
+        equations every round)."""
+        key = tuple(exprs)
+        if key not in self._values:
+            syms = sorted(set().union(*(e.free_symbols for e in exprs)), key=lambda x: x.name)
+            f = fast_function(syms, list(exprs))
+            rows = np.array([f([env[x] for x in syms]) for env in self.points], dtype=float)
+            self._values[key] = list(rows.T)
+        return self._values[key]
 
     def sign(self, det: sp.Expr) -> int | None:
         """+1/−1 if det has that sign (and is not near zero) at every point."""
@@ -145,19 +158,63 @@ def _sign_of(det: sp.Expr, samples: _Samples | None) -> int | None:
     return samples.sign(det) if samples is not None else None
 
 
+def _det(a: tuple, b: tuple) -> sp.Expr:
+    """A1 B2 − A2 B1, expanded (the determinant of the pair's linear system)."""
+    return _chop(sp.expand(a[0] * b[1] - b[0] * a[1]))
+
+
+def _pairs(lin: list[tuple], samples: _Samples | None) -> list[tuple]:
+    """The pairs of linear equations worth a candidate, as (a, b, det, sign of det):
+    those with a constant nonzero determinant if there is one (the best form there is),
+    else those whose determinant keeps its sign on every sample point.
+
+    Expanding every pair's determinant and compiling it for the sign test cost most of
+    the search (the Panda: 0.85 + 0.4 s of 2.8 s). With sample points, the determinants
+    are evaluated there from A and B of each equation instead (one compiled function per
+    equation, memoised on the samples); only a pair whose determinant is constant on
+    them, up to rounding, is expanded, to see whether it is a number. The sign test reads
+    the same points as `_Samples.sign` (the same verdict up to rounding at its 1e-9
+    threshold)."""
+    combos = list(itertools.combinations(lin, 2))
+    try:
+        values = None if samples is None else [samples.values(t[:2]) for t in lin]
+    except KeyError:  # a symbol without sample values: test the expanded determinants
+        values = None
+    if values is None:
+        pairs = [(a, b, _det(a, b)) for a, b in combos]
+        numeric = [p for p in pairs if p[2].is_number and p[2] != 0]
+        return [(a, b, det, sign) for a, b, det in numeric or pairs
+                if (sign := _sign_of(det, samples)) is not None]
+    index = {id(t): k for k, t in enumerate(lin)}
+    numeric, rest = [], []
+    for a, b in combos:
+        (A1, B1), (A2, B2) = values[index[id(a)]], values[index[id(b)]]
+        d = A1 * B2 - A2 * B1
+        scale = 1 + np.max(np.abs(A1 * B2)) + np.max(np.abs(A2 * B1))
+        det = None
+        if not np.all(np.isfinite(d)) or np.ptp(d) <= 1e-8 * scale:
+            det = _det(a, b)  # constant on the samples: a number?
+            if det.is_number and det != 0:
+                numeric.append((a, b, det, 1 if det > 0 else -1))
+                continue
+        rest.append((a, b, det, d))
+    if numeric:
+        return numeric
+    out = []
+    for a, b, det, d in rest:
+        if det is not None and det.is_number:
+            continue  # zero
+        sign = 1 if np.all(d > 1e-9) else -1 if np.all(d < -1e-9) else None
+        if sign is not None:
+            out.append((a, b, _det(a, b) if det is None else det, sign))
+    return out
+
+
 def _revolute_candidates(eqs: list[sp.Expr], j: int, q: sp.Symbol, sigma: sp.Symbol,
                          samples: _Samples | None = None) -> list[_Candidate]:
     lin = [t for t in (_linear_cs_cached(e, q) for e in eqs) if t is not None]
     out: list[_Candidate] = []
-    pairs = [(a, b, _chop(sp.expand(a[0] * b[1] - b[0] * a[1])))
-             for a, b in itertools.combinations(lin, 2)]
-    # A pair with a constant determinant is the best form there is: when one exists,
-    # skip the (costly, sampled) sign tests of the others.
-    numeric = [p for p in pairs if p[2].is_number and p[2] != 0]
-    for (A1, B1, C1), (A2, B2, C2), det in numeric or pairs:
-        sign = _sign_of(det, samples)
-        if sign is None:
-            continue
+    for (A1, B1, C1), (A2, B2, C2), det, sign in _pairs(lin, samples):
         cnum = sp.expand(sign * (-C1 * B2 + C2 * B1))
         snum = sp.expand(sign * (-A1 * C2 + A2 * C1))
         expr = sp.atan2(snum, cnum)
