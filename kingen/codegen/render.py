@@ -4,6 +4,7 @@ an `ir.Function` with a backend's printer."""
 from __future__ import annotations
 
 import functools
+import os
 import re
 import unicodedata
 from collections.abc import Callable
@@ -60,17 +61,40 @@ def _template_root():
     return here if (here / "c" / "header.h.j2").is_file() else resources.files("kingen.templates")
 
 
+def _bytecode_cache(literal: Callable[[float], str]) -> jinja2.BytecodeCache | None:
+    """jinja2's on-disk cache of compiled templates, one folder per `literal` (and kingen
+    and jinja2 version): ``$KINGEN_CACHE_DIR``, else ``$XDG_CACHE_HOME/kingen`` or
+    ``~/.cache/kingen``; none if ``KINGEN_CACHE_DIR`` is set empty or the folder cannot
+    be made. Compiling the templates cost 0.4-0.6 s of every run (a fifth of a Puma's
+    generation); jinja2 checks each entry against its template's source and writes
+    entries atomically, so an edited template or parallel runs are safe."""
+    where = os.environ.get("KINGEN_CACHE_DIR")
+    if where == "":
+        return None
+    try:
+        base = Path(where) if where else (
+            Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "kingen")
+        folder = base / (f"templates-{__version__}-jinja2-{jinja2.__version__}-"
+                         f"{literal.__module__}.{literal.__qualname__}")
+        folder.mkdir(parents=True, exist_ok=True)
+    except (OSError, RuntimeError):  # RuntimeError: no home directory
+        return None
+    return jinja2.FileSystemBytecodeCache(str(folder))
+
+
 @functools.lru_cache(maxsize=8)
 def environment(literal: Callable[[float], str]) -> jinja2.Environment:
     """The templates' environment; the `num` filter spells a number as `literal` does.
     One per `literal`, so that each template is compiled once per process (compiling
-    them was a third of rendering). Not shared between literals: jinja's optimiser folds
+    them was a third of rendering), and at all only when its source changed
+    (`_bytecode_cache`). Not shared between literals: jinja's optimiser folds
     `{{ 0.0|num }}` into the compiled code, so double and float code differ there."""
     root = _template_root()
     loader = jinja2.FunctionLoader(lambda name: (root / name).read_text(encoding="utf-8"))
     env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
                              keep_trailing_newline=True, trim_blocks=True,
-                             lstrip_blocks=True, autoescape=False)
+                             lstrip_blocks=True, autoescape=False,
+                             bytecode_cache=_bytecode_cache(literal))
     env.filters["num"] = literal
     # hand-written runtime sources (templates/<lang>/runtime/), pasted verbatim; read once
     # per process, like the templates

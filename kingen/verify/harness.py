@@ -100,7 +100,10 @@ def compile_c(files: dict[str, str], name: str, workdir: Path, batch: bool = Fal
             (src_dir / fname).write_text(files[fname], encoding="utf-8")
     cdef = "\n".join(cdef_from_header(files[f"{stem}.h"]) for stem in stems)
     modname = _unique_name(f"_kingen_{name}", "".join(files[f"{s}.c"] for s in stems))
-    flags = ["-std=c99", *(vector_flags() if batch else ["-O2"])]
+    # -g0 after Python's own CFLAGS (-g -O3 -Wall …, which setuptools passes first):
+    # debug information is not checked and cost a third of each compile (Puma: 1.9 ->
+    # 1.4 s); the object code is the same (gcc: -g never changes code generation)
+    flags = ["-std=c99", *(vector_flags() if batch else ["-O2"]), "-g0"]
     key = _unique_name(modname, "\0".join([*(files[f"{s}.{x}"] for s in stems
                                                for x in ("h", "c")), *flags]))
     if key in _BUILDS:  # the same sources with the same flags: built once per process
