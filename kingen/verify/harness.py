@@ -88,6 +88,47 @@ def build_module(modname: str, cdef: str, include: str, sources: list[Path],
 _BUILDS: dict[str, tuple] = {}  # (ffi, lib) of each build in this process, by content
 
 
+def _flags(batch: bool) -> list[str]:
+    # -g0 after Python's own CFLAGS (-g -O3 -Wall …, which setuptools passes first):
+    # debug information is not checked and cost a third of each compile (Puma: 1.9 ->
+    # 1.4 s); the object code is the same (gcc: -g never changes code generation)
+    return ["-std=c99", *(vector_flags() if batch else ["-O2"]), "-g0"]
+
+
+def _key(files: dict[str, str], stems: list[str], flags: list[str]) -> tuple[str, str]:
+    """The module name and the `_BUILDS` key of `stems` built with `flags`."""
+    modname = _unique_name(f"_kingen_{stems[0]}", "".join(files[f"{s}.c"] for s in stems))
+    key = _unique_name(modname, "\0".join([*(files[f"{s}.{x}"] for s in stems
+                                              for x in ("h", "c")), *flags]))
+    return modname, key
+
+
+def _shared_blocks_once(headers: list[str]) -> list[str]:
+    """The headers with each guarded block that an earlier one defines (``#ifndef
+    KINGEN_IK_STATUS`` … ``#endif /* KINGEN_IK_STATUS */``: the declarations every
+    generated header shares) left out, so that their declarations read as one cdef."""
+    seen: set[str] = set()
+    out = []
+    for text in headers:
+        for guard in re.findall(r"^#ifndef (\w+)\n#define \1\n", text, flags=re.M):
+            block = re.compile(rf"^#ifndef {guard}\n#define {guard}\n.*?^#endif /\* {guard} \*/\n",
+                               flags=re.M | re.S)
+            if guard in seen:
+                text = block.sub("", text)
+            elif block.search(text):
+                seen.add(guard)
+        out.append(text)
+    return out
+
+
+def _load(modname: str, so: Path) -> tuple:
+    spec = importlib.util.spec_from_file_location(modname, so)
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.ffi, module.lib
+
+
 def compile_c(files: dict[str, str], name: str, workdir: Path, batch: bool = False):
     """Build `<name>.c` (with `<name>.h`) from `files` as a cffi extension in `workdir`;
     returns its (ffi, lib). `batch`: with `<name>_batch.c`, built with `vector_flags()`.
@@ -95,31 +136,52 @@ def compile_c(files: dict[str, str], name: str, workdir: Path, batch: bool = Fal
     src_dir = workdir / "src"
     src_dir.mkdir(parents=True, exist_ok=True)
     stems = [name, f"{name}_batch"] if batch else [name]
+    flags = _flags(batch)
     for stem in stems:
         for fname in (f"{stem}.h", f"{stem}.c"):
             (src_dir / fname).write_text(files[fname], encoding="utf-8")
-    cdef = "\n".join(cdef_from_header(files[f"{stem}.h"]) for stem in stems)
-    modname = _unique_name(f"_kingen_{name}", "".join(files[f"{s}.c"] for s in stems))
-    # -g0 after Python's own CFLAGS (-g -O3 -Wall …, which setuptools passes first):
-    # debug information is not checked and cost a third of each compile (Puma: 1.9 ->
-    # 1.4 s); the object code is the same (gcc: -g never changes code generation)
-    flags = ["-std=c99", *(vector_flags() if batch else ["-O2"]), "-g0"]
-    key = _unique_name(modname, "\0".join([*(files[f"{s}.{x}"] for s in stems
-                                               for x in ("h", "c")), *flags]))
+    modname, key = _key(files, stems, flags)
     if key in _BUILDS:  # the same sources with the same flags: built once per process
         return _BUILDS[key]
+    cdef = "\n".join(cdef_from_header(files[f"{stem}.h"]) for stem in stems)
     try:
         so = build_module(modname, cdef, f'#include "{stems[-1]}.h"',
                           [src_dir / f"{s}.c" for s in stems], [src_dir], flags,
                           workdir / "build", math_libraries() if batch else ["m"])
     except Exception as e:  # a compiler failure is a check failure, reported as such
         raise CheckError(f"generated C for {name} did not compile: {e}") from None
-    spec = importlib.util.spec_from_file_location(modname, so)
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    _BUILDS[key] = module.ffi, module.lib
-    return module.ffi, module.lib
+    _BUILDS[key] = _load(modname, so)
+    return _BUILDS[key]
+
+
+def compile_together(files: dict[str, str], names: list[str], workdir: Path) -> None:
+    """Build the C files `names` (`<name>.c` with `<name>.h` each, e.g. the double and the
+    float C of one model) as one cffi extension, so that `compile_c` of each returns it
+    from then on: one wrapper to compile and link instead of one per file (0.5 s of a
+    Puma check). Each source is compiled as `compile_c` compiles it, on its own with
+    the same flags; only the wrapper is shared. If that build fails, nothing is kept,
+    and `compile_c` reports the file that does not compile."""
+    flags = _flags(False)
+    keys = [_key(files, [n], flags)[1] for n in names]
+    if all(k in _BUILDS for k in keys):
+        return
+    src_dir = workdir / "src"
+    src_dir.mkdir(parents=True, exist_ok=True)
+    for n in names:
+        for fname in (f"{n}.h", f"{n}.c"):
+            (src_dir / fname).write_text(files[fname], encoding="utf-8")
+    headers = _shared_blocks_once([files[f"{n}.h"] for n in names])
+    cdef = "\n".join(cdef_from_header(h) for h in headers)
+    modname = _key(files, names, flags)[0]
+    include = "\n".join(f'#include "{n}.h"' for n in names)
+    try:
+        so = build_module(modname, cdef, include, [src_dir / f"{n}.c" for n in names],
+                          [src_dir], flags, workdir / "build", ["m"])
+    except Exception:  # noqa: BLE001 - compile_c builds them one by one and says which
+        return
+    both = _load(modname, so)
+    for k in keys:
+        _BUILDS[k] = both
 
 
 def build_package(files: dict[str, str], name: str, outdir: Path) -> Path:
@@ -212,6 +274,9 @@ def build(robot: Robot, files: dict[str, str], workdir: Path, solution=None) -> 
     built = Built(robot, solution=solution)
     stem = BACKENDS[("c", "double")].stem(robot)
     if f"{stem}.c" in files:
+        single = BACKENDS[("c", "float")].stem(robot)
+        if f"{single}.c" in files:  # the float C's check builds from the same extension
+            compile_together(files, [stem, single], workdir / "c")
         built.ffi, built.lib = compile_c(files, stem, workdir / "c")
     if f"{robot.name}.py" in files:
         built.py = import_python(files, robot.name, workdir / "py")
