@@ -50,12 +50,17 @@ def _definitions(sol: Solution, config: int | None,
     substituted steps from one configuration's call to the next: a step's definition
     depends only on the signs and step names it contains, which most configurations
     share."""
-    depends: dict[sp.Symbol, set[int]] = {}
-    for st in sol.steps:
-        dep = {k for k, s in enumerate(sol.sigmas) if st.expr.has(s)}
-        for other in st.expr.free_symbols:
-            dep |= depends.get(other, set())
-        depends[st.symbol] = dep - (invariant or {}).get(st.symbol, set())
+    memo = {} if memo is None else memo
+    if "free symbols" not in memo:  # the same for every configuration: found once
+        frees = [st.expr.free_symbols for st in sol.steps]
+        depends: dict[sp.Symbol, set[int]] = {}
+        for st, free in zip(sol.steps, frees, strict=True):
+            dep = {k for k, s in enumerate(sol.sigmas) if s in free}
+            for other in free:
+                dep |= depends.get(other, set())
+            depends[st.symbol] = dep - (invariant or {}).get(st.symbol, set())
+        memo["free symbols"], memo["depends"] = frees, depends
+    frees, depends = memo["free symbols"], memo["depends"]
 
     def tagged(sym: sp.Symbol, bits: int) -> sp.Symbol:
         dep = sorted(depends[sym])
@@ -66,12 +71,11 @@ def _definitions(sol: Solution, config: int | None,
 
     defs: list[tuple[sp.Symbol, sp.Expr]] = []
     names: dict[sp.Symbol, sp.Symbol] = {}
-    memo = {} if memo is None else memo
     sig = {} if config is None else {s: (-1 if config >> k & 1 else 1)
                                      for k, s in enumerate(sol.sigmas)}
     # one distribute(False) for all steps: entering and leaving it clears sympy's cache
     with distribute(False):  # keep 0.43*(c1*px + s1*py) a product (shared)
-        for st in sol.steps:
+        for st, free in zip(sol.steps, frees, strict=True):
             new = tagged(st.symbol, config or 0)
             names[st.symbol] = new
             flipped = [k for k in sorted((mirror or {}).get(st.symbol, {}))
@@ -82,7 +86,6 @@ def _definitions(sol: Solution, config: int | None,
                 with distribute(True):  # as the mirrored angle is built everywhere else
                     defs.append((new, _mirrored(mirror[st.symbol][k], base)))
                 continue
-            free = st.expr.free_symbols
             key = (st.expr, tuple(sorted(((s, v) for s, v in sig.items() if s in free),
                                          key=lambda sv: sv[0].name)),
                    tuple(sorted(((s, v) for s, v in names.items() if s in free),

@@ -37,7 +37,7 @@ from ...kinematics.ikine.solution import (
     sigma_bits,
 )
 from .. import ir
-from .fkine import fold_constants
+from .fkine import fold_all
 from .ikine import _definitions  # one renaming of steps per configuration for both
 
 # offsets (rad) of the free joint from q_prev[K] tried first, in order; sorted copy brackets
@@ -58,15 +58,18 @@ def free_functions(sol: Solution) -> list[ir.Function]:
     seen: dict[sp.Symbol, sp.Expr] = {}
     rows: list[sp.Expr] = []
     by_bits: dict[int, list[sp.Expr]] = {}
+    steps_memo: dict = {}  # the configurations share most substituted steps
     for bits in range(sol.nsol):
-        defs, names = _definitions(sol, bits)
+        defs, names = _definitions(sol, bits, memo=steps_memo)
         for sym, e in defs:
             seen.setdefault(sym, e)
         vals = joint_values(sol, bits)
         by_bits[bits] = [vals[j].xreplace(names) for j in range(robot.n)]
     for cfg in range(sol.nsol):
         rows += by_bits[sigma_bits(sol, cfg)]
-    defs_all = [(s, fold_constants(e)) for s, e in seen.items()]
+    # one fold memo and one distribute(False) for all (entering it clears sympy's cache)
+    memo: dict = {}
+    defs_all = list(zip(seen, fold_all(list(seen.values()), memo), strict=True))
     qarr = ir.Array("q", (sol.nsol, robot.n), "solutions, one row per configuration")
     inputs = [(tarr, sol.target_symbols)]
     if len(sol.free) == 1:
@@ -81,7 +84,7 @@ def free_functions(sol: Solution) -> list[ir.Function]:
         doc = (f"All {sol.nsol} closed-form solutions for a {TARGET_DOC[sol.target]} with "
                f"joints {a} and {b} (the free joints) at qfree[0] and qfree[1]: row k is "
                "configuration k, invalid rows are NaN.")
-    fn = ir.build("ikine_free", doc, inputs, [(qarr, [fold_constants(r) for r in rows])],
+    fn = ir.build("ikine_free", doc, inputs, [(qarr, fold_all(rows, memo))],
                   defs_all)
     fn.kind = "ikine_free"
     fn.extra = {"nsol": sol.nsol, "target": sol.target, "cls": sol.cls, "free": k,
