@@ -42,7 +42,10 @@ class _Candidate:
 def _linear_cs(eq: sp.Expr, q: sp.Symbol):
     """eq as A cos q + B sin q + C (A, B, C free of q), or None."""
     c, s = sp.Dummy("c"), sp.Dummy("s")
-    g = eq.subs({sp.cos(q): c, sp.sin(q): s})
+    # xreplace, not subs: the same for function atoms (subs matches cos(q) only where
+    # xreplace does, and its powers through their base), without subs' pattern
+    # machinery (equal on every equation of the shipped models)
+    g = eq.xreplace({sp.cos(q): c, sp.sin(q): s})
     if g.has(q):
         return None
     g = sp.expand(g)
