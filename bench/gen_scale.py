@@ -23,7 +23,10 @@ one session (3.5-4.1x); puma560 7.5 s -> 6.5 s. Full table after: startup 1.74 s
 chain2 2.31, chain6 4.52, chain10 5.70, chain12 6.67, chain16 9.15 s (k = 0.77 over
 N >= 6; before 49.2 s at 16 joints, k = 2.51); --check of puma560 20.0 s. On 2026-12-24
 (load 3-5, `--lang all --real both`): puma560 3.5-3.8 s, chain16 4.4-4.5 s, --check of
-puma560 10.8-11.0 s and ur5 10.5-11.2 s (docs/benchmarks.md, "Generation time").
+puma560 10.8-11.0 s and ur5 10.5-11.2 s (docs/benchmarks.md, "Generation time"). Later
+that day, main and the `gen` branch alternating (load 2.4-3.1, best of 3): puma560 4.67
+-> 3.50 s, ur5 3.35 -> 3.01, iiwa14 4.96 -> 3.92, panda 7.52 -> 5.96, wristfirst_mdh
+14.99 -> 10.50, chain16 5.43 -> 4.74; --check puma560 13.26 -> 11.88, ur5 13.68 -> 12.54.
 
 Benchmarks print figures; they do not fail: the last columns say PASS or MISS against
 the targets of the issue (≤ 3 s CPU for `--lang all` up to 16 joints, ≤ 10 s for
