@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
@@ -28,15 +27,44 @@ def safe_sqrt(x: sp.Expr, scale: sp.Expr) -> sp.Expr:
     return sqrt_clamped(x, CLAMP * scale)
 
 
-@dataclass
 class _Candidate:
-    score: int
-    joint: int
-    expr: sp.Expr
-    branch: bool
-    form: str
-    ops: int = 0
-    split: tuple | None = None  # `Step.split`
+    """A closed form of one joint: `score` (lower is better), `expr`, its `ops`
+    (count_ops), whether it takes a branch sign, `split` (`Step.split`). With `build`,
+    expr, ops and split are made on first use, ``build() -> (expr, ops, split)``: the
+    search keeps one candidate a round, and building every atan2 and acos (sympy's
+    atan2 asks the sign of its arguments) cost more than choosing (`best`)."""
+
+    def __init__(self, score: int, joint: int, expr: sp.Expr | None = None,
+                 branch: bool = False, form: str = "", ops: int = 0,
+                 split: tuple | None = None,
+                 build: Callable[[], tuple[sp.Expr, int, tuple | None]] | None = None):
+        self.score, self.joint, self.branch, self.form = score, joint, branch, form
+        self._build = build
+        self._made = (expr, ops, split) if build is None else None
+
+    def _get(self) -> tuple[sp.Expr, int, tuple | None]:
+        if self._made is None:
+            self._made = self._build()
+        return self._made
+
+    @property
+    def expr(self) -> sp.Expr:
+        return self._get()[0]
+
+    @property
+    def ops(self) -> int:
+        return self._get()[1]
+
+    @property
+    def split(self) -> tuple | None:
+        return self._get()[2]
+
+
+def best(cands: list[_Candidate]) -> _Candidate:
+    """The candidate of least (score, ops, joint), the first of equals; ops are built
+    only for the candidates of the least score."""
+    top = min(c.score for c in cands)
+    return min((c for c in cands if c.score == top), key=lambda c: (c.ops, c.joint))
 
 
 def _linear_cs(eq: sp.Expr, q: sp.Symbol):
@@ -218,22 +246,26 @@ def _revolute_candidates(eqs: list[sp.Expr], j: int, q: sp.Symbol, sigma: sp.Sym
     lin = [t for t in (_linear_cs_cached(e, q) for e in eqs) if t is not None]
     out: list[_Candidate] = []
     for (A1, B1, C1), (A2, B2, C2), det, sign in _pairs(lin, samples):
-        cnum = sp.expand(sign * (-C1 * B2 + C2 * B1))
-        snum = sp.expand(sign * (-A1 * C2 + A2 * C1))
-        expr = sp.atan2(snum, cnum)
+        def pair(A1=A1, B1=B1, C1=C1, A2=A2, B2=B2, C2=C2, sign=sign):
+            cnum = sp.expand(sign * (-C1 * B2 + C2 * B1))
+            snum = sp.expand(sign * (-A1 * C2 + A2 * C1))
+            expr = sp.atan2(snum, cnum)
+            return expr, sp.count_ops(expr), _rotation_pair(A1, B1, C1, A2, B2, C2)
         score = 0 if det.is_number else 2
-        out.append(_Candidate(score, j, expr, False, "atan2 of two linear equations",
-                              sp.count_ops(expr), _rotation_pair(A1, B1, C1, A2, B2, C2)))
+        out.append(_Candidate(score, j, branch=False, form="atan2 of two linear equations",
+                              build=pair))
     for A, B, C in lin:
-        if B == 0 and A.is_number and A < 0:  # −cos θ = … reads better as cos θ = …
-            A, C = -A, -C
-        r2 = A**2 + B**2
-        # A = B = C = 0 (a free joint, e.g. the wrist centre on axis 1): u = 0 and
-        # θ = ±π/2, a finite choice; A = B = 0 ≠ C: u = ±inf, NaN (unreachable).
-        u = -C / sp.sqrt(r2) if r2.is_number else -C / (sp.sqrt(r2) + 1e-300)
-        expr = sp.atan2(B, A) + sigma * safe_acos(u)
-        out.append(_Candidate(3, j, expr, True, "A cos θ + B sin θ = −C: atan2(B, A) ± acos",
-                              sp.count_ops(expr)))
+        def single(A=A, B=B, C=C):
+            if B == 0 and A.is_number and A < 0:  # −cos θ = … reads better as cos θ = …
+                A, C = -A, -C
+            r2 = A**2 + B**2
+            # A = B = C = 0 (a free joint, e.g. the wrist centre on axis 1): u = 0 and
+            # θ = ±π/2, a finite choice; A = B = 0 ≠ C: u = ±inf, NaN (unreachable).
+            u = -C / sp.sqrt(r2) if r2.is_number else -C / (sp.sqrt(r2) + 1e-300)
+            expr = sp.atan2(B, A) + sigma * safe_acos(u)
+            return expr, sp.count_ops(expr), None
+        out.append(_Candidate(3, j, branch=True,
+                              form="A cos θ + B sin θ = −C: atan2(B, A) ± acos", build=single))
     return out
 
 

@@ -8,6 +8,7 @@ import sympy as sp
 from ...model.values import Robot, joint_symbol
 from .chain import _Chain, _inv, _prod
 from .forms import _Candidate, _chop, _prismatic_candidates, _revolute_candidates, _Samples
+from .forms import best as best_candidate
 from .solution import FREE_SYMBOLS, IKError, Step
 
 
@@ -80,7 +81,7 @@ def _solve_position(robot: Robot, chain: _Chain, upto: int, w: sp.Matrix, p: sp.
             names = ", ".join(f"q{k + 1}" for k in sorted(unknown))
             raise IKError(f"no closed form found for {names}: no equation of the chain has "
                           "one of them alone in a solvable form")
-        best = min(cands, key=lambda c: (c.score, c.ops, c.joint))
+        best = best_candidate(cands)
         branch = None
         if best.branch:
             branch = len(sigmas)
