@@ -23,7 +23,10 @@ one session (3.5-4.1x); puma560 7.5 s -> 6.5 s. Full table after: startup 1.74 s
 chain2 2.31, chain6 4.52, chain10 5.70, chain12 6.67, chain16 9.15 s (k = 0.77 over
 N >= 6; before 49.2 s at 16 joints, k = 2.51); --check of puma560 20.0 s. On 2026-12-24
 (load 3-5, `--lang all --real both`): puma560 3.5-3.8 s, chain16 4.4-4.5 s, --check of
-puma560 10.8-11.0 s and ur5 10.5-11.2 s (docs/benchmarks.md, "Generation time").
+puma560 10.8-11.0 s and ur5 10.5-11.2 s (docs/benchmarks.md, "Generation time"). Later
+that day, main and the `gen` branch alternating (load 2.4-3.1, best of 3): puma560 4.67
+-> 3.50 s, ur5 3.35 -> 3.01, iiwa14 4.96 -> 3.92, panda 7.52 -> 5.96, wristfirst_mdh
+14.99 -> 10.50, chain16 5.43 -> 4.74; --check puma560 13.26 -> 11.88, ur5 13.68 -> 12.54.
 
 Benchmarks print figures; they do not fail: the last columns say PASS or MISS against
 the targets of the issue (≤ 3 s CPU for `--lang all` up to 16 joints, ≤ 10 s for
@@ -53,6 +56,24 @@ def synthetic_ets(n: int) -> str:
         parts.append(f"R{'zyx'[j % 3]}(q{j + 1})")
         parts.append("Tx(0.3)" if j % 2 == 0 else "Tz(0.25)")
     return " ".join(parts)
+
+
+# the wrist-first arm of tests/test_ikine_inverted.py (modified DH, axes 1-3 meet 0.3
+# above the base frame, offsets, flips, a base and a tool): the slowest 6R derivation
+WRIST_FIRST_MDH = """kingen: 1
+name: wristfirst_mdh
+dh:
+  convention: modified
+  links:
+    - {d: 0.3, qlim: [-170deg, 170deg]}
+    - {alpha: -pi/2, flip: true}
+    - {alpha: pi/2, d: 0.05, offset: 0.4}
+    - {alpha: -pi/2, a: 0.4, d: 0.1}
+    - {a: 0.35, d: -0.08, offset: -0.3}
+    - {alpha: pi/2, a: 0.05, d: 0.12, flip: true, qlim: [-200deg, 200deg]}
+base: "Tz(0.4) Rx(20deg) Ty(0.1)"
+tool: {t: [0.01, 0.02, 0.1], rpy: [0.2, -0.1, 0.3]}
+"""
 
 
 def write_synthetic(folder: Path, n: int) -> Path:
@@ -110,6 +131,9 @@ def main() -> None:
             names = args.models if args.models is not None else sorted(
                 p.stem for p in (ROOT / "models").glob("*.yaml"))
             models += [(name, ROOT / "models" / f"{name}.yaml") for name in names]
+            wrist_first = folder / "wristfirst_mdh.yaml"
+            wrist_first.write_text(WRIST_FIRST_MDH)
+            models.append(("wristfirst_mdh", wrist_first))
         for name, path in models:
             n = joints_of(path)
             out = folder / "out" / name

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
 from ...model import sampling
@@ -27,21 +27,53 @@ def safe_sqrt(x: sp.Expr, scale: sp.Expr) -> sp.Expr:
     return sqrt_clamped(x, CLAMP * scale)
 
 
-@dataclass
 class _Candidate:
-    score: int
-    joint: int
-    expr: sp.Expr
-    branch: bool
-    form: str
-    ops: int = 0
-    split: tuple | None = None  # `Step.split`
+    """A closed form of one joint: `score` (lower is better), `expr`, its `ops`
+    (count_ops), whether it takes a branch sign, `split` (`Step.split`). With `build`,
+    expr, ops and split are made on first use, ``build() -> (expr, ops, split)``: the
+    search keeps one candidate a round, and building every atan2 and acos (sympy's
+    atan2 asks the sign of its arguments) cost more than choosing (`best`)."""
+
+    def __init__(self, score: int, joint: int, expr: sp.Expr | None = None,
+                 branch: bool = False, form: str = "", ops: int = 0,
+                 split: tuple | None = None,
+                 build: Callable[[], tuple[sp.Expr, int, tuple | None]] | None = None):
+        self.score, self.joint, self.branch, self.form = score, joint, branch, form
+        self._build = build
+        self._made = (expr, ops, split) if build is None else None
+
+    def _get(self) -> tuple[sp.Expr, int, tuple | None]:
+        if self._made is None:
+            self._made = self._build()
+        return self._made
+
+    @property
+    def expr(self) -> sp.Expr:
+        return self._get()[0]
+
+    @property
+    def ops(self) -> int:
+        return self._get()[1]
+
+    @property
+    def split(self) -> tuple | None:
+        return self._get()[2]
+
+
+def best(cands: list[_Candidate]) -> _Candidate:
+    """The candidate of least (score, ops, joint), the first of equals; ops are built
+    only for the candidates of the least score."""
+    top = min(c.score for c in cands)
+    return min((c for c in cands if c.score == top), key=lambda c: (c.ops, c.joint))
 
 
 def _linear_cs(eq: sp.Expr, q: sp.Symbol):
     """eq as A cos q + B sin q + C (A, B, C free of q), or None."""
     c, s = sp.Dummy("c"), sp.Dummy("s")
-    g = eq.subs({sp.cos(q): c, sp.sin(q): s})
+    # xreplace, not subs: the same for function atoms (subs matches cos(q) only where
+    # xreplace does, and its powers through their base), without subs' pattern
+    # machinery (equal on every equation of the shipped models)
+    g = eq.xreplace({sp.cos(q): c, sp.sin(q): s})
     if g.has(q):
         return None
     g = sp.expand(g)
@@ -69,6 +101,7 @@ class _Samples:
         Q = sampling.uniform(robot, count, seed)
         poses = pose_function(robot)(Q)
         self.points: list[dict[sp.Symbol, float]] = []
+        self._values: dict[tuple, list[np.ndarray]] = {}
         for q, T in zip(Q, poses, strict=True):
             vals = (T.reshape(-1) if target_kind.startswith("T") else
                     T[:len(tsyms), -1])
@@ -81,6 +114,17 @@ class _Samples:
         f = fast_function(syms, expr)
         for env in self.points:
             env[sym] = float(f([env[x] for x in syms]))
+
+    def values(self, exprs: Sequence[sp.Expr]) -> list[np.ndarray]:
+        """Each expression's values at the points (memoised: the search meets the same
+        equations every round)."""
+        key = tuple(exprs)
+        if key not in self._values:
+            syms = sorted(set().union(*(e.free_symbols for e in exprs)), key=lambda x: x.name)
+            f = fast_function(syms, list(exprs))
+            rows = np.array([f([env[x] for x in syms]) for env in self.points], dtype=float)
+            self._values[key] = list(rows.T)
+        return self._values[key]
 
     def sign(self, det: sp.Expr) -> int | None:
         """+1/−1 if det has that sign (and is not near zero) at every point."""
@@ -145,35 +189,83 @@ def _sign_of(det: sp.Expr, samples: _Samples | None) -> int | None:
     return samples.sign(det) if samples is not None else None
 
 
+def _det(a: tuple, b: tuple) -> sp.Expr:
+    """A1 B2 − A2 B1, expanded (the determinant of the pair's linear system)."""
+    return _chop(sp.expand(a[0] * b[1] - b[0] * a[1]))
+
+
+def _pairs(lin: list[tuple], samples: _Samples | None) -> list[tuple]:
+    """The pairs of linear equations worth a candidate, as (a, b, det, sign of det):
+    those with a constant nonzero determinant if there is one (the best form there is),
+    else those whose determinant keeps its sign on every sample point.
+
+    Expanding every pair's determinant and compiling it for the sign test cost most of
+    the search (the Panda: 0.85 + 0.4 s of 2.8 s). With sample points, the determinants
+    are evaluated there from A and B of each equation instead (one compiled function per
+    equation, memoised on the samples); only a pair whose determinant is constant on
+    them, up to rounding, is expanded, to see whether it is a number. The sign test reads
+    the same points as `_Samples.sign` (the same verdict up to rounding at its 1e-9
+    threshold)."""
+    combos = list(itertools.combinations(lin, 2))
+    try:
+        values = None if samples is None else [samples.values(t[:2]) for t in lin]
+    except KeyError:  # a symbol without sample values: test the expanded determinants
+        values = None
+    if values is None:
+        pairs = [(a, b, _det(a, b)) for a, b in combos]
+        numeric = [p for p in pairs if p[2].is_number and p[2] != 0]
+        return [(a, b, det, sign) for a, b, det in numeric or pairs
+                if (sign := _sign_of(det, samples)) is not None]
+    index = {id(t): k for k, t in enumerate(lin)}
+    numeric, rest = [], []
+    for a, b in combos:
+        (A1, B1), (A2, B2) = values[index[id(a)]], values[index[id(b)]]
+        d = A1 * B2 - A2 * B1
+        scale = 1 + np.max(np.abs(A1 * B2)) + np.max(np.abs(A2 * B1))
+        det = None
+        if not np.all(np.isfinite(d)) or np.ptp(d) <= 1e-8 * scale:
+            det = _det(a, b)  # constant on the samples: a number?
+            if det.is_number and det != 0:
+                numeric.append((a, b, det, 1 if det > 0 else -1))
+                continue
+        rest.append((a, b, det, d))
+    if numeric:
+        return numeric
+    out = []
+    for a, b, det, d in rest:
+        if det is not None and det.is_number:
+            continue  # zero
+        sign = 1 if np.all(d > 1e-9) else -1 if np.all(d < -1e-9) else None
+        if sign is not None:
+            out.append((a, b, _det(a, b) if det is None else det, sign))
+    return out
+
+
 def _revolute_candidates(eqs: list[sp.Expr], j: int, q: sp.Symbol, sigma: sp.Symbol,
                          samples: _Samples | None = None) -> list[_Candidate]:
     lin = [t for t in (_linear_cs_cached(e, q) for e in eqs) if t is not None]
     out: list[_Candidate] = []
-    pairs = [(a, b, _chop(sp.expand(a[0] * b[1] - b[0] * a[1])))
-             for a, b in itertools.combinations(lin, 2)]
-    # A pair with a constant determinant is the best form there is: when one exists,
-    # skip the (costly, sampled) sign tests of the others.
-    numeric = [p for p in pairs if p[2].is_number and p[2] != 0]
-    for (A1, B1, C1), (A2, B2, C2), det in numeric or pairs:
-        sign = _sign_of(det, samples)
-        if sign is None:
-            continue
-        cnum = sp.expand(sign * (-C1 * B2 + C2 * B1))
-        snum = sp.expand(sign * (-A1 * C2 + A2 * C1))
-        expr = sp.atan2(snum, cnum)
+    for (A1, B1, C1), (A2, B2, C2), det, sign in _pairs(lin, samples):
+        def pair(A1=A1, B1=B1, C1=C1, A2=A2, B2=B2, C2=C2, sign=sign):
+            cnum = sp.expand(sign * (-C1 * B2 + C2 * B1))
+            snum = sp.expand(sign * (-A1 * C2 + A2 * C1))
+            expr = sp.atan2(snum, cnum)
+            return expr, sp.count_ops(expr), _rotation_pair(A1, B1, C1, A2, B2, C2)
         score = 0 if det.is_number else 2
-        out.append(_Candidate(score, j, expr, False, "atan2 of two linear equations",
-                              sp.count_ops(expr), _rotation_pair(A1, B1, C1, A2, B2, C2)))
+        out.append(_Candidate(score, j, branch=False, form="atan2 of two linear equations",
+                              build=pair))
     for A, B, C in lin:
-        if B == 0 and A.is_number and A < 0:  # −cos θ = … reads better as cos θ = …
-            A, C = -A, -C
-        r2 = A**2 + B**2
-        # A = B = C = 0 (a free joint, e.g. the wrist centre on axis 1): u = 0 and
-        # θ = ±π/2, a finite choice; A = B = 0 ≠ C: u = ±inf, NaN (unreachable).
-        u = -C / sp.sqrt(r2) if r2.is_number else -C / (sp.sqrt(r2) + 1e-300)
-        expr = sp.atan2(B, A) + sigma * safe_acos(u)
-        out.append(_Candidate(3, j, expr, True, "A cos θ + B sin θ = −C: atan2(B, A) ± acos",
-                              sp.count_ops(expr)))
+        def single(A=A, B=B, C=C):
+            if B == 0 and A.is_number and A < 0:  # −cos θ = … reads better as cos θ = …
+                A, C = -A, -C
+            r2 = A**2 + B**2
+            # A = B = C = 0 (a free joint, e.g. the wrist centre on axis 1): u = 0 and
+            # θ = ±π/2, a finite choice; A = B = 0 ≠ C: u = ±inf, NaN (unreachable).
+            u = -C / sp.sqrt(r2) if r2.is_number else -C / (sp.sqrt(r2) + 1e-300)
+            expr = sp.atan2(B, A) + sigma * safe_acos(u)
+            return expr, sp.count_ops(expr), None
+        out.append(_Candidate(3, j, branch=True,
+                              form="A cos θ + B sin θ = −C: atan2(B, A) ± acos", build=single))
     return out
 
 
