@@ -87,13 +87,15 @@ def environment(literal: Callable[[float], str]) -> jinja2.Environment:
     """The templates' environment; the `num` filter spells a number as `literal` does.
     One per `literal`, so that each template is compiled once per process (compiling
     them was a third of rendering), and at all only when its source changed
-    (`_bytecode_cache`). Not shared between literals: jinja's optimiser folds
-    `{{ 0.0|num }}` into the compiled code, so double and float code differ there."""
+    (`_bytecode_cache`). jinja's optimiser is off: it would fold `{{ 0.0|num }}` into the
+    compiled template, so that a cached template could carry another number type's
+    literals, or those of an earlier `literal`, the cache being keyed by template source
+    only (the output is the same either way; the optimiser saved no measurable time)."""
     root = _template_root()
     loader = jinja2.FunctionLoader(lambda name: (root / name).read_text(encoding="utf-8"))
     env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
                              keep_trailing_newline=True, trim_blocks=True,
-                             lstrip_blocks=True, autoescape=False,
+                             lstrip_blocks=True, autoescape=False, optimized=False,
                              bytecode_cache=_bytecode_cache(literal))
     env.filters["num"] = literal
     # hand-written runtime sources (templates/<lang>/runtime/), pasted verbatim; read once
