@@ -24,7 +24,7 @@ from kingen.verify import check, harness, reference
 from helpers import ROOT, load_model
 
 PI = math.pi
-CLOSED = ["cobra600", "irb140", "leg", "pitch4", "pitch4_mdh", "pitch5", "planar2r",
+CLOSED = ["cobra600", "irb140", "leg", "mid35", "pitch4", "pitch4_mdh", "pitch5", "planar2r",
           "planar3r", "planar_rp", "puma560", "puma560_ets", "puma560_pedestal", "so101",
           "stanford", "ur5"]
 LANGS = ["C", "C float", "Python", "numpy"]
@@ -200,12 +200,17 @@ def test_nearest_is_the_brute_force_nearest_and_recovers_q(name, lang):
     found = ~np.isnan(got).any(axis=1)
     np.testing.assert_array_equal(found, ~np.isnan(best).any(axis=1))
     assert found.mean() > 0.6
-    # the brute-force nearest, or (a tie) a candidate as near
+    # the brute-force nearest, or (a tie) a candidate as near: the same row up to 2π on
+    # revolute joints (a joint exactly π from q_prev has two nearest representatives,
+    # which float rounding may order either way: mid35's q6 = π/2 against q_prev −π/2)
     far = np.abs(got - best).max(axis=1) > tol["q"]
+    rev = np.array([c == "R" for c in robot.structure])
     for m in np.nonzero(found & far)[0]:
         dg = ((got[m] - P[m]) ** 2).sum()
         assert dg <= d[m].min() + tol["q"], (m, got[m], best[m])
-        assert np.nanmin(np.abs(cand[m] - got[m]).max(axis=1)) <= tol["q"]
+        gap = cand[m] - got[m]
+        gap[:, rev] = (gap[:, rev] + PI) % (2 * PI) - PI
+        assert np.nanmin(np.abs(gap).max(axis=1)) <= tol["q"], (m, got[m], cand[m])
     assert (found & far).sum() <= 0.02 * len(Q)
     # within the limits, and reproducing the target
     assert ((got[found] >= lim[:, 0]) & (got[found] <= lim[:, 1])).all()
@@ -215,8 +220,15 @@ def test_nearest_is_the_brute_force_nearest_and_recovers_q(name, lang):
     # q recovered, shifted toward q_prev, unless singular
     E = expected(robot, Q, P, lim, 1e-4 if real(lang) == "float" else 1e-8)
     rec = (np.abs(got - E) <= tol["recover"]).all(axis=1)
+    res = np.full(len(Q), np.inf)
+    res[found] = np.abs(fk - want).max(axis=1)
     for m in np.nonzero(~np.isnan(E).any(axis=1) & ~rec)[0]:
-        assert sigma_min(robot, sol, Q[m]) < tol["singular"], (m, Q[m], P[m], got[m])
+        # singular, or q as far as its own residual allows to first order (|δq| ≤ |δx|/σ,
+        # ×10): float rows of an arm whose roots come from a quartic carry 1e-6 residuals,
+        # so near the wrist singularity q moves by 1e-3; another branch is O(1) away
+        s = sigma_min(robot, sol, Q[m])
+        assert s < tol["singular"] or np.abs(got[m] - E[m]).max() <= 10 * res[m] / s, \
+            (m, Q[m], P[m], got[m], s, res[m])
     assert rec.mean() > 0.6
     # some joints followed q_prev by a turn, where the limits allow |q| > π
     turns = np.array([c == "R" and (v is None or v[1] > PI + 0.1 or v[0] < -PI - 0.1)
