@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -33,6 +34,25 @@ def built(request, tmp_path_factory):
     work = tmp_path_factory.mktemp(f"batch-{robot.name}")
     ffi, lib = harness.compile_c(files, robot.name, work, batch=True)
     return robot, files, harness.Built(robot, ffi, lib, solution=kingen.closed_form(robot)), work
+
+
+_objects: dict[tuple[str, str, bool], tuple[subprocess.CompletedProcess, Path]] = {}
+
+
+def _batch_object(built, compiler: str, vector: bool):
+    """`<name>_batch.c` compiled by `compiler` with the strict flags (and the vector flags)
+    to an object file, once per model: test_strict_compile and test_gcc_calls_libmvec
+    read the same gcc vector build. The compiler's result and the object's path."""
+    robot, files, _, work = built
+    key = (robot.name, compiler, vector)
+    if key not in _objects:
+        out = work / f"obj-{compiler}-{'vector' if vector else 'plain'}"
+        emit.write_files(files, out)
+        flags = STRICT + (harness.vector_flags() if vector else [])
+        run = subprocess.run([compiler, *flags, "-c", f"{robot.name}_batch.c", "-o", "b.o"],
+                             cwd=out, capture_output=True, text=True)
+        _objects[key] = run, out / "b.o"
+    return _objects[key]
 
 
 def _joints(robot, m: int, seed: int = 1) -> np.ndarray:
@@ -65,16 +85,12 @@ def test_no_batch_leaves_the_c_unchanged(built):
 
 @pytest.mark.parametrize("compiler", ["gcc", "clang"])
 @pytest.mark.parametrize("vector", [False, True], ids=["plain", "vector"])
-def test_strict_compile(built, compiler, vector, tmp_path):
+def test_strict_compile(built, compiler, vector):
     """Warning-free as plain C99 and with the vector flags, for gcc and clang."""
     assert shutil.which(compiler), f"{compiler} is required (.ci/run installs it)"
-    robot, files, _, _ = built
-    emit.write_files(files, tmp_path)
-    flags = STRICT + (harness.vector_flags() if vector else [])
-    run = subprocess.run([compiler, *flags, "-c", f"{robot.name}_batch.c", "-o", "b.o"],
-                         cwd=tmp_path, capture_output=True, text=True)
+    run, obj = _batch_object(built, compiler, vector)
     assert run.returncode == 0 and not run.stderr, run.stderr
-    syms = subprocess.run(["nm", "--defined-only", "b.o"], cwd=tmp_path, check=True,
+    syms = subprocess.run(["nm", "--defined-only", obj.name], cwd=obj.parent, check=True,
                           capture_output=True, text=True).stdout.split("\n")
     assert {line.split()[1] for line in syms if line.strip()} <= {"T", "t", "r"}
 
@@ -90,14 +106,12 @@ def test_header_in_cpp(built, tmp_path):
     assert run.returncode == 0, run.stderr
 
 
-def test_gcc_calls_libmvec(built, tmp_path):
+def test_gcc_calls_libmvec(built):
     """Built with the vector flags, gcc's kernels call libmvec's vector sin and cos."""
-    robot, files, _, _ = built
-    emit.write_files(files, tmp_path)
-    subprocess.run(["gcc", *STRICT, *harness.vector_flags(), "-c", f"{robot.name}_batch.c",
-                    "-o", "b.o"], cwd=tmp_path, check=True)
-    undefined = subprocess.run(["nm", "--undefined-only", "b.o"], cwd=tmp_path, check=True,
-                               capture_output=True, text=True).stdout
+    run, obj = _batch_object(built, "gcc", True)
+    assert run.returncode == 0, run.stderr
+    undefined = subprocess.run(["nm", "--undefined-only", obj.name], cwd=obj.parent,
+                               check=True, capture_output=True, text=True).stdout
     assert "_ZGV" in undefined and "v_sin" in undefined and "v_cos" in undefined, undefined
 
 
