@@ -22,10 +22,10 @@ import kingen.cli
 from kingen.kinematics.ikine import IKError, derive
 from kingen.kinematics.ikine.solution import task
 from kingen.model import sampling
-from kingen.verify import check, harness, ikine, reference
+from kingen.verify import harness, ikine, reference
 from kingen.verify import urdf as vurdf
 
-from helpers import ROOT
+from helpers import ROOT, float_report
 
 SO101_URDF = ROOT / "models" / "so101.urdf"
 PIN_SO101 = Path(str(importlib.metadata.distribution("example-robot-data").locate_file(
@@ -170,7 +170,7 @@ def test_random_check_every_language(key):
 def test_float_code(key):
     robot = robot_of(key)
     files = kingen.generate(robot, ["c"], reals=["float"])
-    report = check.check_float(robot, files, kingen.closed_form(robot))
+    report = float_report(robot, files)  # pitch4_mdh's is test_float's
     assert report.ok, report.table()
 
 
@@ -301,9 +301,10 @@ def test_strict_compile(key, tmp_path):
     compilers = ["gcc"] + (["clang"] if subprocess.run(["which", "clang"],
                                                        capture_output=True).returncode == 0
                            else [])
-    for cc in compilers:
-        for src in sorted(tmp_path.glob("*.c")):
-            run = subprocess.run([cc, *flags, "-c", str(src), "-o", str(src) + ".o"],
-                                 capture_output=True, text=True)
-            assert run.returncode == 0, run.stderr
+    sources = sorted(p.name for p in tmp_path.glob("*.c"))
+    assert len(sources) == 2  # double and float
+    for cc in compilers:  # both sources in one invocation, each its own translation unit
+        run = subprocess.run([cc, *flags, "-c", *sources], cwd=tmp_path,
+                             capture_output=True, text=True)
+        assert run.returncode == 0, run.stderr
     assert any("ikine_residual" in t for t in files.values())

@@ -268,13 +268,15 @@ def _lines(text: str):
 
 
 def _compile(c_files: dict[str, str], work: Path) -> None:
+    """Each .c file to its own object, all in one gcc invocation (one translation unit
+    each, as before: the driver's start-up is shared, not the compilation)."""
     for name, src in c_files.items():
         (work / name).write_text(src, encoding="utf-8")
-    for name in c_files:
-        if name.endswith(".c"):
-            run = subprocess.run(["gcc", "-std=c99", "-Wall", "-Werror", "-c", name, "-o",
-                                  name[:-2] + ".o"], cwd=work, capture_output=True, text=True)
-            assert run.returncode == 0, f"{name} does not compile:\n{run.stderr[:2000]}"
+    sources = sorted(name for name in c_files if name.endswith(".c"))
+    run = subprocess.run(["gcc", "-std=c99", "-Wall", "-Werror", "-c", *sources], cwd=work,
+                         capture_output=True, text=True)
+    assert run.returncode == 0, f"{sources} do not compile:\n{run.stderr[:2000]}"
+    assert all((work / (name[:-2] + ".o")).is_file() for name in sources)
 
 
 def _import(name: str, source: str, work: Path, n: int):
