@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -11,8 +12,9 @@ import sympy as sp
 
 import kingen
 from kingen.model import Robot, joint_symbol
+from kingen.verify import check, harness, reference
 from kingen.verify import fkine as vfkine
-from kingen.verify import harness, reference
+from kingen.verify.report import CheckReport
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = sorted((ROOT / "models").glob("*.yaml"))
@@ -66,6 +68,16 @@ def evaluators(robot: Robot) -> dict[str, Callable[[np.ndarray], np.ndarray]]:
 
 PATHS = ["reference", "symbolic", "C", "python", "python_batch"]
 
+_float_reports: dict[tuple[str, str, str], CheckReport] = {}
 
-def load_model(name: str) -> Robot:
-    return kingen.load(ROOT / "models" / f"{name}.yaml")
+
+def float_report(robot: Robot, files: dict[str, str]) -> CheckReport:
+    """`check.check_float(robot, files, closed_form(robot))` with its defaults (1,000
+    configurations, seed 1), computed once per process for the same robot and files:
+    test_float and test_ikine_yaw_pitch check the same pitch4_mdh (one xdist group)."""
+    text = hashlib.sha256("\0".join(f"{k}\0{v}" for k, v in sorted(files.items()))
+                          .encode()).hexdigest()
+    key = (robot.sha256, robot.name, text)
+    if key not in _float_reports:
+        _float_reports[key] = check.check_float(robot, files, kingen.closed_form(robot))
+    return _float_reports[key]

@@ -14,7 +14,7 @@ from kingen.cli import main
 from kingen.codegen import emit
 from kingen.verify import check
 
-from helpers import MODELS, ROOT
+from helpers import MODELS, ROOT, float_report
 
 FLOAT_FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow",
                "-Wconversion", "-Wdouble-promotion", "-Wfloat-conversion",
@@ -43,7 +43,7 @@ def test_float_code_is_strict_and_float_only(rendered, compiler, tmp_path):
 
 def test_float_errors_within_tolerance(rendered):
     robot, files = rendered
-    report = check.check_float(robot, files, kingen.closed_form(robot))
+    report = float_report(robot, files)
     assert report.ok, report.table()
     names = [r.function for r in report.rows]
     assert "fkine position" in names and "fkine rotation" in names
