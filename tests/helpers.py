@@ -81,3 +81,7 @@ def float_report(robot: Robot, files: dict[str, str]) -> CheckReport:
     if key not in _float_reports:
         _float_reports[key] = check.check_float(robot, files, kingen.closed_form(robot))
     return _float_reports[key]
+
+
+def load_model(name: str) -> Robot:
+    return kingen.load(ROOT / "models" / f"{name}.yaml")
