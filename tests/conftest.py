@@ -3,6 +3,10 @@ one shipped model share an xdist group, so that one worker derives and builds it
 
 from __future__ import annotations
 
+import functools
+import linecache
+import re
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -34,11 +38,43 @@ def _model_of(item: pytest.Item) -> str | None:
     return None
 
 
+# a shipped model loaded by name in a test's body: load_model("puma560") or
+# ROOT / "models" / "puma560.yaml"
+_LOADED = re.compile(r"""load_model\(\s*["'](\w+)["']|["']models["']\s*/\s*["'](\w+)\.yaml""")
+
+
+def _model_in_body(item: pytest.Item) -> str | None:
+    """The one shipped model a test loads in its body, if it loads exactly one (a test
+    of several models keeps its own group)."""
+    function = getattr(item, "function", None)
+    return None if function is None else _model_in_source(function)
+
+
+@functools.cache
+def _model_in_source(function: Callable[..., object]) -> str | None:
+    # the function's lines up to the next statement as far left as its def (cheaper than
+    # inspect.getsource's tokenizing, which cost ~1 CPU-s per collection)
+    code = getattr(function, "__code__", None)
+    if code is None:
+        return None
+    lines = linecache.getlines(code.co_filename)
+    start = code.co_firstlineno - 1  # its first decorator, if any
+    while start < len(lines) and not lines[start].lstrip().startswith(("def ", "async def ")):
+        start += 1
+    indent = len(lines[start]) - len(lines[start].lstrip()) if start < len(lines) else 0
+    end = start + 1
+    while end < len(lines) and not re.match(rf"\s{{0,{indent}}}[^\s#)\]]", lines[end]):
+        end += 1
+    names = {a or b for a, b in _LOADED.findall("".join(lines[start:end]))}
+    names &= _NAMES
+    return names.pop() if len(names) == 1 else None
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     # with --dist loadgroup (pyproject's addopts) a group runs on one worker: the model's
     # derivation, lowering and C builds are then made once, not once per worker
     for item in items:
-        name = _model_of(item) or _paths_group(item)
+        name = _model_of(item) or _model_in_body(item) or _paths_group(item)
         if name is not None:
             item.add_marker(pytest.mark.xdist_group(name=name))
 
