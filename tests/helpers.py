@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import math
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -85,3 +86,17 @@ def float_report(robot: Robot, files: dict[str, str]) -> CheckReport:
 
 def load_model(name: str) -> Robot:
     return kingen.load(ROOT / "models" / f"{name}.yaml")
+
+
+def build_closed_form(robot: Robot, folder: Path) -> harness.Built:
+    """The C and Python of a model with a closed-form IK, built in `folder` with its
+    solution (the IK test files keep one per robot)."""
+    return harness.build(robot, kingen.generate(robot, ["c", "python"]), folder,
+                         kingen.closed_form(robot))
+
+
+def dh(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
+    """One standard DH link, written out here (independent of kingen): Rz Tz Tx Rx."""
+    ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
+    return np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st],
+                     [0, sa, ca, d], [0, 0, 0, 1]])

@@ -25,7 +25,7 @@ from kingen.model import sampling
 from kingen.verify import check, harness, ikine, reference
 from kingen.verify.batch import check_batch
 
-from helpers import ROOT
+from helpers import ROOT, build_closed_form, dh
 
 PI = math.pi
 STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wconversion",
@@ -88,16 +88,8 @@ def robot_of(key: str) -> kingen.Robot:
 def built(key: str) -> harness.Built:
     if key not in _built:
         robot = robot_of(key)
-        _built[key] = harness.build(robot, kingen.generate(robot, ["c", "python"]),
-                                    Path(_tmp.name) / str(len(_built)), kingen.closed_form(robot))
+        _built[key] = build_closed_form(robot, Path(_tmp.name) / str(len(_built)))
     return _built[key]
-
-
-def dh(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
-    """One standard DH link, written out here (independent of kingen): Rz Tz Tx Rx."""
-    ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
-    return np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st],
-                     [0, sa, ca, d], [0, 0, 0, 1]])
 
 
 def mid35_fkine(q) -> np.ndarray:
