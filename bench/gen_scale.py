@@ -60,20 +60,7 @@ def synthetic_ets(n: int) -> str:
 
 # the wrist-first arm of tests/test_ikine_inverted.py (modified DH, axes 1-3 meet 0.3
 # above the base frame, offsets, flips, a base and a tool): the slowest 6R derivation
-WRIST_FIRST_MDH = """kingen: 1
-name: wristfirst_mdh
-dh:
-  convention: modified
-  links:
-    - {d: 0.3, qlim: [-170deg, 170deg]}
-    - {alpha: -pi/2, flip: true}
-    - {alpha: pi/2, d: 0.05, offset: 0.4}
-    - {alpha: -pi/2, a: 0.4, d: 0.1}
-    - {a: 0.35, d: -0.08, offset: -0.3}
-    - {alpha: pi/2, a: 0.05, d: 0.12, flip: true, qlim: [-200deg, 200deg]}
-base: "Tz(0.4) Rx(20deg) Ty(0.1)"
-tool: {t: [0.01, 0.02, 0.1], rpy: [0.2, -0.1, 0.3]}
-"""
+WRIST_FIRST_MDH = (ROOT / "tests" / "data" / "wristfirst_mdh.yaml").read_text(encoding="utf-8")
 
 
 def write_synthetic(folder: Path, n: int) -> Path:

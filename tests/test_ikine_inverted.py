@@ -26,7 +26,7 @@ from kingen.kinematics.ikine.inverted import invert
 from kingen.model import sampling
 from kingen.verify import check, harness, ikine, reference
 
-from helpers import ORACLE, build_closed_form, dh
+from helpers import DATA, ORACLE, build_closed_form, dh
 
 PI = math.pi
 STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wconversion",
@@ -43,20 +43,7 @@ qlim: [[-266deg, 266deg], [-100deg, 100deg], [-110deg, 170deg], [-225deg, 45deg]
 """
 # a wrist-first arm of its own layout: modified DH, axes 1–3 meet 0.3 above the base
 # frame, joints 4 and 5 parallel; offsets on q3 and q5, flips on q2 and q6, a base and a tool
-WRIST_FIRST_MDH = """kingen: 1
-name: wristfirst_mdh
-dh:
-  convention: modified
-  links:
-    - {d: 0.3, qlim: [-170deg, 170deg]}
-    - {alpha: -pi/2, flip: true}
-    - {alpha: pi/2, d: 0.05, offset: 0.4}
-    - {alpha: -pi/2, a: 0.4, d: 0.1}
-    - {a: 0.35, d: -0.08, offset: -0.3}
-    - {alpha: pi/2, a: 0.05, d: 0.12, flip: true, qlim: [-200deg, 200deg]}
-base: "Tz(0.4) Rx(20deg) Ty(0.1)"
-tool: {t: [0.01, 0.02, 0.1], rpy: [0.2, -0.1, 0.3]}
-"""
+WRIST_FIRST_MDH = (DATA / "wristfirst_mdh.yaml").read_text(encoding="utf-8")
 # the UR5 (Universal Robots' standard DH table) written from the tool back: axes 3, 4, 5
 # parallel, axes 1 and 2 meeting
 UR5 = (0.089159, -0.425, -0.39225, 0.10915, 0.09465, 0.0823)  # d1, a2, a3, d4, d5, d6
