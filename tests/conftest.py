@@ -4,7 +4,7 @@ one shipped model share an xdist group, so that one worker derives and builds it
 from __future__ import annotations
 
 import functools
-import linecache
+import inspect
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -52,21 +52,11 @@ def _model_in_body(item: pytest.Item) -> str | None:
 
 @functools.cache
 def _model_in_source(function: Callable[..., object]) -> str | None:
-    # the function's lines up to the next statement as far left as its def (cheaper than
-    # inspect.getsource's tokenizing, which cost ~1 CPU-s per collection)
-    code = getattr(function, "__code__", None)
-    if code is None:
+    try:
+        source = inspect.getsource(function)
+    except (OSError, TypeError):
         return None
-    lines = linecache.getlines(code.co_filename)
-    start = code.co_firstlineno - 1  # its first decorator, if any
-    while start < len(lines) and not lines[start].lstrip().startswith(("def ", "async def ")):
-        start += 1
-    indent = len(lines[start]) - len(lines[start].lstrip()) if start < len(lines) else 0
-    end = start + 1
-    while end < len(lines) and not re.match(rf"\s{{0,{indent}}}[^\s#)\]]", lines[end]):
-        end += 1
-    names = {a or b for a, b in _LOADED.findall("".join(lines[start:end]))}
-    names &= _NAMES
+    names = {a or b for a, b in _LOADED.findall(source)} & _NAMES
     return names.pop() if len(names) == 1 else None
 
 
